@@ -1,0 +1,84 @@
+# excavatord — human-in-the-loop automation for the arm of a hydraulic excavator.
+# One CMake target per room of docs/ARCHITECTURE.md; every dependency is a Debian 12 package.
+cmake_minimum_required(VERSION 3.25)
+project(excavatord VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Human-in-the-loop automation for hydraulic excavator arms")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(BUILD_TESTING "Build the unit, closed-loop and fuzz tests" ON)
+option(STRICT "Treat compiler warnings as errors" OFF)
+option(EXC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(EXC_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+include(GNUInstallDirs)
+
+# ---- dependencies (all Debian 12 packages; see .ci/apt-packages.txt) --------------------------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(Ceres REQUIRED)
+find_package(NLopt REQUIRED CONFIG)
+find_package(mujoco REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+find_program(LCM_GEN lcm-gen REQUIRED)
+find_package(Java COMPONENTS Development QUIET)
+find_file(LCM_JAR lcm.jar PATHS /usr/share/java NO_DEFAULT_PATH)
+
+# ---- warnings and sanitizers, applied per target through exc_options ---------------------------
+add_library(exc_options INTERFACE)
+target_compile_options(exc_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                       -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast)
+if(STRICT)
+  target_compile_options(exc_options INTERFACE -Werror)
+endif()
+if(EXC_SANITIZE)
+  target_compile_options(exc_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=undefined)
+  target_link_options(exc_options INTERFACE -fsanitize=address,undefined)
+endif()
+
+set(EXC_INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/include)
+set(EXC_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+configure_file(include/exc/core/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/exc/core/version.hpp @ONLY)
+
+# ---- the rooms, in dependency order ------------------------------------------------------------
+add_subdirectory(src/core)      # exc_core: arm model, joint model, machine config, filters, PID
+add_subdirectory(src/can)       # exc_can: frames, buses, J1939 codecs, logs
+add_subdirectory(src/control)   # exc_control: supervisor, controllers (knows neither CAN nor LCM)
+add_subdirectory(src/lcm)       # exc_lcm: generated types, transport interface, authentication
+add_subdirectory(sim)           # exc_sim: MuJoCo hydraulic plant speaking CAN
+add_subdirectory(src/tools)     # exc-kinematics
+add_subdirectory(src/daemon)    # excavatord
+add_subdirectory(src/teleop)    # exc-teleop
+
+if(BUILD_TESTING)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  # exc_add_test(NAME SOURCES a.cpp b.cpp LIBS lib... [LABELS l...])
+  function(exc_add_test name)
+    cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+    add_executable(${name} ${T_SOURCES})
+    target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gmock GTest::gtest_main exc_options)
+    target_compile_definitions(${name} PRIVATE EXC_SOURCE_DIR="${EXC_SOURCE_DIR}"
+                               EXC_BINARY_DIR="${CMAKE_BINARY_DIR}")
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
+  endfunction()
+  add_subdirectory(test)
+endif()
+add_subdirectory(test/bench)    # exc-bench is a product tool, built with or without tests
+
+if(EXC_FUZZ)
+  add_subdirectory(test/fuzz)
+endif()

@@ -1,0 +1,103 @@
+// State estimation of one control cycle: inclinometer readings -> joint angles (Eq. 1),
+// filtered joint velocities, stick-end and bucket-tip pose (Eq. 2) and per-sensor health.
+//
+// The estimator owns fixed-size state only: update() neither allocates, locks nor throws and is
+// called once per 10 ms cycle from the control loop. Times are CLOCK_MONOTONIC (or simulated)
+// nanoseconds; angles radians; velocities rad/s; positions metres in S0 (exc/core/arm_model.hpp).
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "exc/core/arm_model.hpp"
+#include "exc/core/filters.hpp"
+
+namespace exc::core {
+
+/// Index of the four inclinometers, in the order of Eq. (1).
+enum Sensor : std::uint8_t { kBoomSensor = 0, kStickSensor = 1, kBucketSensor = 2, kCabSensor = 3 };
+inline constexpr int kSensorCount = 4;
+
+/// Health of one inclinometer, as judged by the estimator.
+enum class SensorHealth : std::uint8_t {
+  kOk = 0,
+  kNeverSeen,    ///< no valid frame since start-up
+  kStale,        ///< no valid frame for stale_periods sensor periods
+  kFrozen,       ///< the same raw value for frozen_time_s while the arm is commanded to move
+  kJump,         ///< an implausible step between two frames
+  kError,        ///< the sensor itself reports an error / not-available value
+};
+
+[[nodiscard]] const char* to_string(SensorHealth h) noexcept;
+
+/// One accepted inclinometer sample, mapped to the arm plane and sign of Eq. (1).
+struct SensorSample {
+  double phi_rad = 0.0;
+  std::int64_t time_ns = 0;  ///< local receive time
+  bool error = false;        ///< the sensor reported error / not available
+};
+
+/// What one control cycle knows about the arm.
+struct EstimatedState {
+  std::int64_t time_ns = 0;
+  SensorAngles phi = SensorAngles::Zero();       ///< latest phi_1..4 [rad]
+  JointVector theta = JointVector::Zero();       ///< Eq. (1) [rad]
+  JointVector omega = JointVector::Zero();       ///< filtered joint velocities [rad/s]
+  ArmPose pose;                                  ///< Eq. (2) and bucket
+  std::array<SensorHealth, kSensorCount> health{SensorHealth::kNeverSeen, SensorHealth::kNeverSeen,
+                                                SensorHealth::kNeverSeen, SensorHealth::kNeverSeen};
+  std::array<std::int64_t, kSensorCount> sample_age_ns{};  ///< now - last valid sample time
+  bool valid = false;  ///< every sensor kOk: theta, omega and pose may be used for control
+};
+
+/// What the estimator needs to know; mirrors the machine file's arm and safety sections.
+struct EstimatorConfig {
+  ArmParameters arm;
+  double sensor_period_s = 0.01;       ///< nominal inclinometer period [s]
+  double stale_periods = 2.5;          ///< a sensor is stale after this many periods without a frame
+  double max_jump_rad = 0.15;          ///< larger steps between consecutive frames are implausible
+  double max_rate_rad_s = 2.5;         ///< larger fitted sensor rates are implausible [rad/s]
+  double frozen_time_s = 0.5;          ///< unchanged raw value this long while commanded to move
+  int velocity_window = 6;             ///< samples in the slope fit (lag ~ (N-1)/2 periods)
+};
+
+/// phi -> theta (Eq. 1), omega, pose (Eq. 2) and sensor health, once per control cycle.
+///
+/// Velocities come from a least-squares slope over each sensor's own recent samples, at its own
+/// time stamps (the four sensors run on their own phases), combined by the derivative of Eq. (1):
+/// omega_1 = phi1' - phi4', omega_2 = phi2' - phi1', omega_3 = phi2' - phi3'.
+class Estimator {
+ public:
+  explicit Estimator(const EstimatorConfig& config) noexcept;
+
+  void reset() noexcept;
+  /// Replaces the arm parameters (e.g. after a calibration) without touching sensor history.
+  void set_arm(const ArmParameters& arm) noexcept { config_.arm = arm; }
+  [[nodiscard]] const EstimatorConfig& config() const noexcept { return config_; }
+
+  /// One decoded inclinometer frame of sensor `s` (an angle already mapped to Eq. (1)'s sign).
+  void add_sample(Sensor s, const SensorSample& sample) noexcept;
+
+  /// Judges health and computes the state at now_ns. joint_moving[j]: joint j is being
+  /// commanded to move (used to tell a frozen sensor from a still arm).
+  const EstimatedState& update(std::int64_t now_ns, const std::array<bool, 3>& joint_moving) noexcept;
+
+  [[nodiscard]] const EstimatedState& state() const noexcept { return state_; }
+
+ private:
+  struct Channel {
+    SlopeWindow window;
+    double last_phi = 0.0;
+    std::int64_t last_time_ns = 0;
+    std::int64_t changed_time_ns = 0;  // when the raw value last changed
+    bool seen = false;
+    bool error = false;                // the newest frame reported an error
+    bool jumped = false;               // a jump arrived since the last update
+  };
+
+  EstimatorConfig config_;
+  std::array<Channel, kSensorCount> ch_;
+  EstimatedState state_;
+};
+
+}  // namespace exc::core

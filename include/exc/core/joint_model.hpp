@@ -1,0 +1,61 @@
+// Equivalent joint model of the paper, Section II-B and III-B: omega = omega_m(theta) * v_n(p).
+//
+// Sign convention: a positive duty p moves its joint towards larger theta (boom up, stick out,
+// bucket curl in); duty is a fraction in [-1, 1] here (the PLC frame carries 0.1 % units).
+// omega_m(theta) is the joint speed [rad/s] measured at the reference duty +p_ref (or -p_ref for
+// the negative direction), v_n(|p|) the cylinder speed normalised to 1 at p_ref (Eq. 9).
+//
+// Fixed-size storage, no allocation, no exceptions: evaluation is safe in the 100 Hz loop.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+namespace exc::core {
+
+/// A polynomial of degree <= 7 with coefficients in ascending order: c0 + c1 x + ... .
+struct Polynomial {
+  static constexpr int kMaxDegree = 7;
+  std::array<double, kMaxDegree + 1> c{};
+  int degree = 0;
+
+  [[nodiscard]] double operator()(double x) const noexcept;
+  [[nodiscard]] double derivative(double x) const noexcept;
+};
+
+/// One direction (extend or retract) of one joint.
+struct JointDirectionModel {
+  Polynomial omega_m;    ///< omega_m(theta) [rad/s] at duty +/-p_ref, signed like the motion
+  Polynomial v_n;        ///< v_n(|p|), |p| in [deadzone, 1]; v_n(p_ref) = 1; 0 below deadzone
+  double deadzone = 0.2; ///< |duty| at which the joint starts to move (v_n root) [fraction]
+};
+
+/// Eq. (9) for one joint, both directions.
+struct JointModel {
+  double p_ref = 0.6;            ///< reference duty p_m of the omega_m fit [fraction]
+  JointDirectionModel positive;  ///< duty > 0, theta increasing
+  JointDirectionModel negative;  ///< duty < 0, theta decreasing
+  double theta_min_rad = -3.2;   ///< range of theta the omega_m fits are valid on [rad]
+  double theta_max_rad = 3.2;
+
+  /// Eq. (9): predicted joint velocity [rad/s] for duty p at angle theta.
+  [[nodiscard]] double velocity(double theta_rad, double duty) const noexcept;
+  /// omega_m(theta) of the direction of `sign` (>0 positive, <0 negative) [rad/s].
+  [[nodiscard]] double omega_m(double theta_rad, double sign) const noexcept;
+  /// Eq. (10): feedforward duty p_f = v_n^-1(omega_d / omega_m(theta)), in [-1, 1].
+  /// Zero demand gives zero duty; demands beyond the valve's reach saturate at +/-1.
+  [[nodiscard]] double feedforward_duty(double theta_rad, double omega_desired) const noexcept;
+  /// v_n^-1 for a normalised speed demand (joint-teleop linearisation, Section IV): the duty
+  /// whose cylinder speed is |v| times that at p_ref, signed like v; saturates at +/-1.
+  [[nodiscard]] double duty_for_normalised_speed(double v_normalised) const noexcept;
+};
+
+/// The three joints (boom, stick, bucket).
+using JointModels = std::array<JointModel, 3>;
+
+/// A plausible model for a load-sensing machine: v_n linear from the dead zone to 1 at p_ref and
+/// omega_m constant. A starting point before exc-fit-joints has measured the machine.
+[[nodiscard]] JointModel nominal_joint_model(double omega_pos_rad_s, double omega_neg_rad_s,
+                                             double deadzone, double p_ref) noexcept;
+
+}  // namespace exc::core

@@ -1,0 +1,94 @@
+#include "exc/core/estimator.hpp"
+
+#include <cmath>
+
+namespace exc::core {
+
+const char* to_string(SensorHealth h) noexcept {
+  switch (h) {
+    case SensorHealth::kOk: return "ok";
+    case SensorHealth::kNeverSeen: return "no frame received yet";
+    case SensorHealth::kStale: return "stale: no frame for 2.5 periods";
+    case SensorHealth::kFrozen: return "frozen: value unchanged while the joint moves";
+    case SensorHealth::kJump: return "implausible jump or rate";
+    case SensorHealth::kError: return "sensor reports error / not available";
+  }
+  return "unknown";
+}
+
+Estimator::Estimator(const EstimatorConfig& config) noexcept : config_(config) { reset(); }
+
+void Estimator::reset() noexcept {
+  for (Channel& c : ch_) {
+    c = Channel{};
+    c.window = SlopeWindow(config_.velocity_window,
+                           static_cast<std::int64_t>(config_.sensor_period_s * 1e9 * (config_.velocity_window + 2)));
+  }
+  state_ = EstimatedState{};
+}
+
+void Estimator::add_sample(Sensor s, const SensorSample& sample) noexcept {
+  Channel& c = ch_[s];
+  if (sample.error || !std::isfinite(sample.phi_rad)) {
+    c.error = true;
+    return;
+  }
+  c.error = false;
+  if (c.seen) {
+    if (std::abs(sample.phi_rad - c.last_phi) > config_.max_jump_rad) c.jumped = true;
+    if (sample.phi_rad != c.last_phi) c.changed_time_ns = sample.time_ns;
+  } else {
+    c.changed_time_ns = sample.time_ns;
+  }
+  c.seen = true;
+  c.last_phi = sample.phi_rad;
+  c.last_time_ns = sample.time_ns;
+  c.window.push(sample.phi_rad, sample.time_ns);
+}
+
+const EstimatedState& Estimator::update(std::int64_t now_ns, const std::array<bool, 3>& joint_moving) noexcept {
+  const auto stale_ns = static_cast<std::int64_t>(config_.stale_periods * config_.sensor_period_s * 1e9);
+  const auto frozen_ns = static_cast<std::int64_t>(config_.frozen_time_s * 1e9);
+  SensorAngles phi = state_.phi;
+  SensorAngles rate = SensorAngles::Zero();
+  bool all_ok = true;
+  for (int i = 0; i < kSensorCount; ++i) {
+    Channel& c = ch_[static_cast<std::size_t>(i)];
+    SensorHealth h = SensorHealth::kOk;
+    double value = c.last_phi;
+    double slope = 0.0;
+    const bool have_fit = c.seen && c.window.fit(value, slope);
+    // Moving joint j turns the absolute angle of every link from j outwards; the cab never.
+    const bool should_change = i < 3 && (joint_moving[0] || (i >= 1 && joint_moving[1]) || (i == 2 && joint_moving[2]));
+    if (!c.seen) {
+      h = c.error ? SensorHealth::kError : SensorHealth::kNeverSeen;
+    } else if (c.error) {
+      h = SensorHealth::kError;
+    } else if (now_ns - c.last_time_ns > stale_ns) {
+      h = SensorHealth::kStale;
+    } else if (c.jumped || (have_fit && std::abs(slope) > config_.max_rate_rad_s)) {
+      h = SensorHealth::kJump;
+    } else if (should_change && now_ns - c.changed_time_ns > frozen_ns) {
+      h = SensorHealth::kFrozen;
+    }
+    c.jumped = false;
+    if (!should_change) c.changed_time_ns = c.last_time_ns;  // a still link may repeat its value
+    state_.health[static_cast<std::size_t>(i)] = h;
+    state_.sample_age_ns[static_cast<std::size_t>(i)] = c.seen ? now_ns - c.last_time_ns : 0;
+    if (h != SensorHealth::kOk) all_ok = false;
+    if (c.seen) {
+      phi[i] = have_fit ? value : c.last_phi;
+      rate[i] = have_fit ? slope : 0.0;
+    }
+  }
+  state_.time_ns = now_ns;
+  state_.phi = phi;
+  state_.theta = joint_angles_from_sensors(config_.arm, phi);  // Eq. (1)
+  // The time derivative of Eq. (1); the alphas are constants.
+  state_.omega = JointVector(rate[0] - rate[3], rate[1] - rate[0], rate[1] - rate[2]);
+  state_.pose = forward_kinematics(config_.arm, state_.theta);  // Eq. (2)
+  state_.valid = all_ok;
+  return state_;
+}
+
+}  // namespace exc::core

@@ -1,0 +1,7 @@
+# One folder of tests per room; each folder's CMakeLists.txt is owned by that room.
+add_subdirectory(core)
+add_subdirectory(can)
+add_subdirectory(control)
+add_subdirectory(lcm)
+add_subdirectory(sim)
+add_subdirectory(daemon)

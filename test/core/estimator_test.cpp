@@ -1,0 +1,99 @@
+// The estimator against a known motion: Eq. (1) angles, velocities from the slope fit, health.
+#include "exc/core/estimator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace exc::core {
+namespace {
+
+constexpr std::int64_t kMs = 1'000'000;
+
+EstimatorConfig config() {
+  EstimatorConfig c;
+  c.arm.l1_m = 5.7;
+  c.arm.l2_m = 2.925;
+  c.arm.alpha1_rad = 0.03;
+  c.arm.alpha2_rad = -0.02;
+  c.arm.alpha3_rad = 0.05;
+  return c;
+}
+
+JointVector motion(double t) { return {0.2 + 0.3 * t, 1.6 - 0.2 * t, 0.9 + 0.5 * t}; }
+
+// Feeds all four sensors of the exact motion, each on its own phase, up to time t_end.
+void feed(Estimator& e, const EstimatorConfig& c, double t_end, std::array<bool, 3> moving = {true, true, true}) {
+  for (int k = 0; k * 10 <= static_cast<int>(t_end * 1000); ++k) {
+    for (int s = 0; s < 4; ++s) {
+      const double t = k * 0.01 + s * 0.0023;
+      const SensorAngles phi = sensors_from_joint_angles(c.arm, motion(t), 0.01);
+      e.add_sample(static_cast<Sensor>(s), {phi[s], static_cast<std::int64_t>(t * 1e9), false});
+    }
+    e.update(static_cast<std::int64_t>((k * 0.01 + 0.009) * 1e9), moving);
+  }
+}
+
+TEST(Estimator, NeverSeenUntilFramesArrive) {
+  Estimator e(config());
+  const EstimatedState& s = e.update(0, {false, false, false});
+  EXPECT_FALSE(s.valid);
+  for (SensorHealth h : s.health) EXPECT_EQ(h, SensorHealth::kNeverSeen);
+}
+
+TEST(Estimator, TracksARampWithTheRightVelocities) {
+  const EstimatorConfig c = config();
+  Estimator e(c);
+  feed(e, c, 1.0);
+  const EstimatedState& s = e.state();
+  ASSERT_TRUE(s.valid);
+  EXPECT_NEAR(s.omega[0], 0.3, 1e-6);
+  EXPECT_NEAR(s.omega[1], -0.2, 1e-6);
+  EXPECT_NEAR(s.omega[2], 0.5, 1e-6);
+  // Angles are each sensor's fit at its newest sample: within one period of motion of the truth.
+  EXPECT_NEAR(s.theta[0], motion(1.0)[0], 0.3 * 0.011);
+  EXPECT_TRUE(s.pose.stick_end_m.allFinite());
+}
+
+TEST(Estimator, StaleSensorIsReportedAfterTwoAndAHalfPeriods) {
+  const EstimatorConfig c = config();
+  Estimator e(c);
+  feed(e, c, 0.5);
+  ASSERT_TRUE(e.state().valid);
+  const std::int64_t last = static_cast<std::int64_t>(0.509 * 1e9);
+  EXPECT_EQ(e.update(last + 20 * kMs, {true, true, true}).health[kBoomSensor], SensorHealth::kStale);
+  EXPECT_FALSE(e.state().valid);
+}
+
+TEST(Estimator, JumpAndErrorAreReported) {
+  const EstimatorConfig c = config();
+  Estimator e(c);
+  feed(e, c, 0.3);
+  e.add_sample(kStickSensor, {e.state().phi[kStickSensor] + 0.3, static_cast<std::int64_t>(0.311e9), false});
+  EXPECT_EQ(e.update(static_cast<std::int64_t>(0.312e9), {true, true, true}).health[kStickSensor],
+            SensorHealth::kJump);
+  e.add_sample(kCabSensor, {0.0, static_cast<std::int64_t>(0.313e9), true});
+  EXPECT_EQ(e.update(static_cast<std::int64_t>(0.314e9), {true, true, true}).health[kCabSensor],
+            SensorHealth::kError);
+}
+
+TEST(Estimator, FrozenOnlyWhileTheJointIsCommandedToMove) {
+  const EstimatorConfig c = config();
+  Estimator e(c);
+  // A perfectly constant reading, 1 s long.
+  for (int k = 0; k <= 100; ++k) {
+    for (int s = 0; s < 4; ++s) e.add_sample(static_cast<Sensor>(s), {0.4, k * 10 * kMs, false});
+    e.update(k * 10 * kMs + kMs, {false, false, false});
+  }
+  EXPECT_TRUE(e.state().valid);
+  for (int k = 101; k <= 170; ++k) {
+    for (int s = 0; s < 4; ++s) e.add_sample(static_cast<Sensor>(s), {0.4, k * 10 * kMs, false});
+    e.update(k * 10 * kMs + kMs, {false, false, true});  // only the bucket is commanded
+  }
+  EXPECT_EQ(e.state().health[kBucketSensor], SensorHealth::kFrozen);
+  EXPECT_EQ(e.state().health[kBoomSensor], SensorHealth::kOk);
+  EXPECT_EQ(e.state().health[kCabSensor], SensorHealth::kOk);
+}
+
+}  // namespace
+}  // namespace exc::core
