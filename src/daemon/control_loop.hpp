@@ -1,0 +1,118 @@
+// One 10 ms control cycle of excavatord (docs/ARCHITECTURE.md "Data flow"):
+//   drain CAN -> decode (SSI2 / PLC status) -> estimate (Eq. 1-2) -> read commands ->
+//   supervise -> control (joint teleop, Section IV) -> encode PLC command -> send ->
+//   hand the state snapshot to the publisher.
+//
+// Real-time contract: cycle() neither allocates, locks, throws nor waits on I/O. Everything is
+// sized at construction. Any fault, any error on the way, and every start-up drives all valves
+// to neutral (duty 0) in that same cycle; the PLC's own watchdog is the second line.
+//
+// The loop knows time only as the now_ns it is given: CLOCK_MONOTONIC on the machine, simulated
+// time on the sim bus; commands are stamped with that clock when the loop first reads them, so
+// the 200 ms teleop rule is judged by local receive time in one clock domain.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "exc/can/can_bus.hpp"
+#include "exc/control/joint_teleop.hpp"
+#include "exc/control/supervisor.hpp"
+#include "exc/core/estimator.hpp"
+#include "exc/core/machine_config.hpp"
+#include "exc/lcm/messages.hpp"
+#include "pacer.hpp"
+#include "plc_link.hpp"
+#include "sensor_frontend.hpp"
+
+namespace exc::daemon {
+
+/// Where the loop's commands come from (the LCM receiver thread, or a test).
+class CommandSource {
+ public:
+  virtual ~CommandSource() = default;
+  virtual bool read_teleop(lcm::TeleopCommand& out) noexcept = 0;
+  virtual bool read_task(lcm::TaskCommand& out) noexcept = 0;
+  /// Commands refused so far (bad MAC, replay, second client, malformed).
+  [[nodiscard]] virtual std::uint64_t dropped() const noexcept = 0;
+};
+
+/// Where the loop's state goes (the LCM publisher thread, or a test). Must never block.
+class StateSink {
+ public:
+  virtual ~StateSink() = default;
+  virtual void publish_state(const lcm::ArmStateSnapshot& s) noexcept = 0;
+  virtual void publish_task_status(const lcm::TaskStatusSnapshot& s) noexcept = 0;
+};
+
+/// Totals for the end-of-run summary and the tests.
+struct LoopCounts {
+  std::int64_t cycles = 0;
+  std::int64_t cycles_moving = 0;      ///< cycles with a non-zero duty sent
+  std::int64_t frames_rx = 0;
+  std::int64_t frames_unknown = 0;     ///< neither ours nor the PLC's
+  std::int64_t tx_failures = 0;        ///< PLC command frames the bus refused
+  std::int64_t faults = 0;             ///< faults latched
+  std::int64_t teleop_accepted = 0;
+  std::int64_t tasks_accepted = 0;
+  std::int64_t tasks_rejected = 0;
+  std::int64_t max_cycle_ns = 0;       ///< longest cycle() compute time
+};
+
+class ControlLoop {
+ public:
+  static constexpr std::size_t kRxBatch = 128;
+
+  /// Throws std::invalid_argument if the machine file's sections do not make valid controller
+  /// settings (start-up only).
+  ControlLoop(const core::MachineConfig& machine, can::CanBus& bus, CommandSource& commands, StateSink& sink);
+
+  /// One control cycle at now_ns; `pacer` carries the timing of the wait that preceded it.
+  void cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept;
+
+  /// Sends one neutral command frame with the enable request cleared (shutdown, and the path
+  /// every error takes). Returns whether the bus took it.
+  bool send_neutral() noexcept;
+
+  /// Identifiers to accept on the bus (inclinometers and PLC status), for kernel filters.
+  [[nodiscard]] static std::array<std::uint32_t, 5> rx_ids(const core::MachineConfig& machine) noexcept;
+
+  [[nodiscard]] const lcm::ArmStateSnapshot& snapshot() const noexcept { return snapshot_; }
+  [[nodiscard]] const core::EstimatedState& estimate() const noexcept { return estimator_.state(); }
+  [[nodiscard]] const control::SupervisorOutput& supervision() const noexcept { return supervisor_.last(); }
+  [[nodiscard]] const LoopCounts& counts() const noexcept { return counts_; }
+  [[nodiscard]] const PlcLink& plc() const noexcept { return plc_; }
+  [[nodiscard]] const SensorFrontend& sensors() const noexcept { return frontend_; }
+  /// Healthy for the systemd watchdog: the loop runs on time and still reaches the bus.
+  [[nodiscard]] bool healthy() const noexcept { return healthy_; }
+
+ private:
+  void read_commands(std::int64_t now_ns) noexcept;
+  void handle_task(const lcm::TaskCommand& t, std::int64_t now_ns) noexcept;
+  void fill_snapshot(std::int64_t now_ns, const PacerStats& pacer, std::int64_t cycle_start_ns) noexcept;
+
+  core::MachineConfig machine_;
+  can::CanBus& bus_;
+  CommandSource& commands_;
+  StateSink& sink_;
+  core::Estimator estimator_;
+  SensorFrontend frontend_;
+  PlcLink plc_;
+  control::Supervisor supervisor_;
+  control::JointTeleop joint_teleop_;
+  std::array<can::CanFrame, kRxBatch> rx_{};
+
+  lcm::TeleopCommand teleop_{};
+  bool have_teleop_ = false;
+  control::TaskInput task_input_{};
+  std::array<double, 3> duty_{};
+  control::Fault last_fault_ = control::Fault::kNone;
+  lcm::ArmStateSnapshot snapshot_{};
+  lcm::TaskStatusSnapshot task_status_{};
+  bool task_status_dirty_ = true;
+  LoopCounts counts_;
+  std::int64_t seq_ = 0;
+  bool healthy_ = true;
+};
+
+}  // namespace exc::daemon

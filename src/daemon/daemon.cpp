@@ -1,0 +1,226 @@
+#include "daemon.hpp"
+
+#include <sodium.h>
+
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <ostream>
+#include <thread>
+
+#include "control_loop.hpp"
+#include "exc/can/can_bus.hpp"
+#include "exc/control/modes.hpp"
+#include "exc/core/machine_config.hpp"
+#include "exc/lcm/auth.hpp"
+#include "exc/lcm/command_receiver.hpp"
+#include "exc/lcm/state_publisher.hpp"
+#include "exc/lcm/transport.hpp"
+#include "exc/sim/sim_bus.hpp"
+#include "lcm_io.hpp"
+#include "notify.hpp"
+#include "pacer.hpp"
+#include "realtime.hpp"
+
+namespace exc::daemon {
+
+std::atomic<bool> g_stop_requested{false};
+
+namespace {
+
+constexpr std::int64_t kPeriodNs = 10'000'000;  // 100 Hz
+
+extern "C" void on_signal(int) { g_stop_requested.store(true); }
+
+// Prints one status line per interval from its own thread, so the loop never writes to a terminal.
+class Console {
+ public:
+  Console(LcmIo& io, std::ostream& out, double interval_s) : io_(io), out_(out), interval_s_(interval_s) {
+    if (interval_s_ > 0) thread_ = std::thread([this] { run(); });
+  }
+  ~Console() { stop(); }
+  void stop() {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    if (thread_.joinable()) thread_.join();
+  }
+
+ private:
+  void run() {
+    std::unique_lock<std::mutex> lock(m_);
+    while (!cv_.wait_for(lock, std::chrono::duration<double>(interval_s_), [this] { return stop_; })) {
+      lcm::ArmStateSnapshot s;
+      if (!io_.read_console(s)) continue;
+      char line[256];
+      std::snprintf(line, sizeof line,
+                    "t=%7.2fs mode=%-16s theta=[%6.3f %6.3f %6.3f] tip=(%6.3f, %6.3f) m duty=[%5.2f %5.2f %5.2f] %s\n",
+                    static_cast<double>(s.time_ns) * 1e-9, control::to_string(static_cast<control::Mode>(
+                                                               s.mode == exc::arm_state_t::MODE_FAULT ? 0 : s.mode)),
+                    s.theta[0], s.theta[1], s.theta[2], s.tip_x, s.tip_z, s.duty[0], s.duty[1], s.duty[2],
+                    s.fault_code != 0 ? s.fault_text.data() : "ok");
+      out_ << line << std::flush;
+    }
+  }
+
+  LcmIo& io_;
+  std::ostream& out_;
+  double interval_s_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::thread thread_;
+};
+
+}  // namespace
+
+int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
+  core::MachineConfig machine;
+  try {
+    machine = core::load_machine_config(o.machine_file);
+  } catch (const std::exception& e) {
+    err << "excavatord: machine file refused: " << e.what() << "\n";
+    return 2;
+  }
+
+  if (!lcm::sodium_ready()) {
+    err << "excavatord: libsodium failed to initialise\n";
+    return 2;
+  }
+  lcm::Key key;
+  if (!o.key_file.empty()) {
+    std::string why;
+    std::optional<lcm::Key> k = lcm::load_key_file(o.key_file, why);
+    if (!k) {
+      err << "excavatord: key file refused: " << why << "\n";
+      return 2;
+    }
+    key = *k;
+  } else {
+    // No key: a random one nobody else knows, so every command fails authentication.
+    std::array<std::uint8_t, lcm::kKeyBytes> random{};
+    randombytes_buf(random.data(), random.size());
+    key = lcm::Key(random);
+    err << "excavatord: no --key given: every command will be refused (monitor only)\n";
+  }
+
+  std::unique_ptr<can::CanBus> bus;
+  sim::SimBus* sim = nullptr;
+  try {
+    if (o.bus == "sim" || o.bus.rfind("sim:", 0) == 0) {
+      const std::string plant = o.bus.size() > 4 ? o.bus.substr(4) : sim::default_plant_path();
+      auto s = std::make_unique<sim::SimBus>(plant, o.seed);
+      sim = s.get();
+      bus = std::move(s);
+    } else {
+      const std::array<std::uint32_t, 5> ids = ControlLoop::rx_ids(machine);
+      bus = can::open_bus(o.bus, ids);
+    }
+  } catch (const std::exception& e) {
+    err << "excavatord: bus '" << o.bus << "': " << e.what() << "\n";
+    return 2;
+  }
+
+  std::unique_ptr<lcm::Transport> transport;
+  try {
+    transport = std::make_unique<lcm::LcmTransport>(o.lcm_url);
+  } catch (const std::exception& e) {
+    err << "excavatord: LCM '" << o.lcm_url << "': " << e.what() << "\n";
+    return 2;
+  }
+  lcm::CommandReceiver receiver(*transport, key);
+  lcm::StatePublisher publisher(*transport);
+  LcmIo io(receiver, publisher);
+
+  std::optional<ControlLoop> loop;
+  try {
+    loop.emplace(machine, *bus, io, io);
+  } catch (const std::exception& e) {
+    err << "excavatord: " << e.what() << "\n";
+    return 2;
+  }
+  loop->send_neutral();  // start-up is neutral, before anything else happens
+
+  receiver.start();
+  publisher.start();
+  // Real-time set-up after the helper threads exist, so only this (the loop) thread is FIFO.
+  const RealtimeResult rt = configure_realtime(o.lockstep ? RealtimePolicy::kIgnore : o.realtime, o.priority);
+  out << "excavatord " << EXC_VERSION << ": machine " << machine.name << " (" << o.machine_file << "), bus " << o.bus
+      << ", lcm " << o.lcm_url << (o.lockstep ? ", lock-step" : "") << "\nreal-time: " << rt.message << "\n"
+      << std::flush;
+  if (!rt.ok) {
+    err << "excavatord: --realtime=enforce and real-time set-up failed: " << rt.message << "\n";
+    receiver.stop();
+    publisher.stop();
+    return 2;
+  }
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  Console console(io, out, o.status_interval_s);
+  SystemdNotifier notifier;
+  Pacer pacer(kPeriodNs);
+  pacer.start(monotonic_ns());
+  const std::int64_t max_cycles = o.duration_s > 0 ? std::llround(o.duration_s * 1e9 / kPeriodNs) : -1;
+  const auto wall_start = std::chrono::steady_clock::now();
+  std::int64_t cycles = 0;
+  double tip_path_m = 0.0;
+  Eigen::Vector2d last_tip = Eigen::Vector2d::Zero();
+  bool have_tip = false;
+  while (!g_stop_requested.load(std::memory_order_relaxed) && (max_cycles < 0 || cycles < max_cycles)) {
+    const std::int64_t now = sim != nullptr ? sim->now_ns() : monotonic_ns();
+    loop->cycle(now, pacer.stats());
+    if (cycles == 0) notifier.ready();
+    notifier.cycle(monotonic_ns(), loop->healthy());
+    ++cycles;
+    const core::EstimatedState& e = loop->estimate();
+    if (e.valid) {
+      if (have_tip) tip_path_m += (e.pose.bucket_tip_m - last_tip).norm();
+      last_tip = e.pose.bucket_tip_m;
+      have_tip = true;
+    }
+    if (sim != nullptr) sim->advance(kPeriodNs);
+    if (o.lockstep) {
+      pacer.tick_lockstep();
+    } else {
+      pacer.wait();
+    }
+  }
+  loop->send_neutral();
+  notifier.stopping();
+  console.stop();
+  receiver.stop();
+  publisher.stop();
+
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const LoopCounts& c = loop->counts();
+  const PacerStats& p = pacer.stats();
+  const lcm::ReceiverCounts rc = receiver.counts();
+  out << "summary: " << c.cycles << " cycles (" << static_cast<double>(c.cycles) * kPeriodNs * 1e-9
+      << " s of control, " << wall_s << " s wall), moving in " << c.cycles_moving << ", overruns " << p.overruns
+      << ", max jitter " << static_cast<double>(p.max_jitter_ns) * 1e-6 << " ms, max cycle "
+      << static_cast<double>(c.max_cycle_ns) * 1e-6 << " ms\n"
+      << "summary: frames rx " << c.frames_rx << " (unknown " << c.frames_unknown << "), tx failures "
+      << c.tx_failures << ", faults latched " << c.faults << ", last: "
+      << control::to_string(loop->supervision().fault) << "\n"
+      << "summary: teleop samples used " << c.teleop_accepted << ", tasks " << c.tasks_accepted << " (rejected "
+      << c.tasks_rejected << "), commands dropped " << rc.gate.dropped_total() << ", tip path "
+      << tip_path_m << " m\n";
+  if (sim != nullptr) {
+    const sim::Truth t = sim->truth();
+    const Eigen::Vector2d est = loop->estimate().pose.bucket_tip_m;
+    out << "summary: simulated truth: tip (" << t.tip_m[0] << ", " << t.tip_m[1] << ") m, estimate off by "
+        << std::hypot(est.x() - t.tip_m[0], est.y() - t.tip_m[1]) * 1000.0 << " mm (nominal machine file)\n";
+  }
+  out << std::flush;
+  return 0;
+}
+
+}  // namespace exc::daemon

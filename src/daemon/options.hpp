@@ -1,0 +1,39 @@
+// excavatord's settings: command line over an optional daemon config file
+// (/etc/excavatord/excavatord.yaml when installed) over built-in defaults. Start-up only.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "realtime.hpp"
+
+namespace exc::daemon {
+
+struct Options {
+  std::string config_file;      ///< daemon config file ("" = none)
+  std::string machine_file;     ///< machine file (config/machines/*.yaml)
+  std::string bus = "sim";      ///< socketcan:IF | cannelloni:H:P[:L] | sim[:PLANT] | replay:FILE
+  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
+  std::string key_file;         ///< MAC key; without one every command is refused
+  bool lockstep = false;        ///< sim bus only: advance simulated time instead of sleeping
+  double duration_s = 0.0;      ///< stop after this long (0 = run until SIGTERM / SIGINT)
+  std::uint64_t seed = 1;       ///< sim bus only: plant noise seed
+  RealtimePolicy realtime = RealtimePolicy::kTry;
+  int priority = 80;            ///< SCHED_FIFO priority of the loop thread
+  double status_interval_s = 1.0;  ///< console status line period (0 = none)
+  bool help = false;
+  bool version = false;
+};
+
+/// Parses argv (and the --config file it names). Throws std::runtime_error with a message that
+/// names the flag, or the file, line and column, and the rule broken.
+Options parse_options(int argc, const char* const* argv);
+
+/// The usage text of --help.
+std::string usage();
+
+/// Machine file to use when none is given: the installed default, else the source tree's.
+std::string default_machine_file();
+
+}  // namespace exc::daemon

@@ -1,0 +1,40 @@
+// Paces the loop: sleeps to absolute deadlines next += period (clock_nanosleep, CLOCK_MONOTONIC,
+// TIMER_ABSTIME). A late wake-up is an overrun: counted, and the schedule skips to the next
+// future deadline rather than bursting to catch up. Measures jitter (wake - deadline).
+// Real-time safe: no allocation, lock or exception.
+#pragma once
+
+#include <cstdint>
+
+namespace exc::daemon {
+
+std::int64_t monotonic_ns() noexcept;
+
+struct PacerStats {
+  std::int64_t cycles = 0;
+  std::int64_t overruns = 0;              ///< deadlines missed in all
+  int consecutive_overruns = 0;           ///< deadlines missed in a row, up to the last wait
+  std::int64_t last_jitter_ns = 0;        ///< wake-up minus deadline of the last wait
+  std::int64_t max_jitter_ns = 0;
+};
+
+class Pacer {
+ public:
+  explicit Pacer(std::int64_t period_ns) noexcept : period_ns_(period_ns) {}
+  /// Starts the schedule at `now_ns` (the first deadline is now + period).
+  void start(std::int64_t now_ns) noexcept;
+  /// Sleeps until the next deadline; returns the number of deadlines missed before it (0 normally).
+  int wait() noexcept;
+  /// For lock-step runs and tests: accounts a cycle whose deadline was met by simulated time.
+  void tick_lockstep() noexcept;
+  [[nodiscard]] const PacerStats& stats() const noexcept { return stats_; }
+  [[nodiscard]] std::int64_t period_ns() const noexcept { return period_ns_; }
+  [[nodiscard]] std::int64_t deadline_ns() const noexcept { return next_ns_; }
+
+ private:
+  std::int64_t period_ns_;
+  std::int64_t next_ns_ = 0;
+  PacerStats stats_;
+};
+
+}  // namespace exc::daemon

@@ -1,0 +1,29 @@
+// Real-time set-up of the loop thread: mlockall and SCHED_FIFO, after libfranka's
+// RealtimeConfig and ros2_control's realtime_tools. Start-up only (may allocate, never throws).
+#pragma once
+
+#include <string>
+
+namespace exc::daemon {
+
+enum class RealtimePolicy {
+  kEnforce,  ///< refuse to run without SCHED_FIFO and locked memory (the cab PC)
+  kTry,      ///< ask for them, report what was granted, run anyway (default)
+  kIgnore,   ///< do not ask (tests, simulation on a laptop)
+};
+
+/// Parses "enforce" | "try" | "ignore"; false on anything else.
+bool parse_realtime_policy(const std::string& text, RealtimePolicy& out) noexcept;
+
+struct RealtimeResult {
+  bool ok = true;            ///< false only when the policy is kEnforce and something failed
+  bool memory_locked = false;
+  bool fifo = false;
+  std::string message;       ///< what was granted or refused, for the log
+};
+
+/// Locks memory (mlockall current and future), pre-faults `stack_bytes` of stack, and sets
+/// SCHED_FIFO at `priority` for the calling thread, as the policy asks.
+RealtimeResult configure_realtime(RealtimePolicy policy, int priority, std::size_t stack_bytes = 512 * 1024);
+
+}  // namespace exc::daemon
