@@ -35,13 +35,13 @@ enum class BusState : std::uint8_t { kActive = 0, kWarning, kPassive, kBusOff };
 [[nodiscard]] const char* to_string(BusState s) noexcept;
 
 struct BusStats {
-  std::uint64_t rx_frames = 0;    ///< data frames received
-  std::uint64_t tx_frames = 0;    ///< data frames sent
-  std::uint64_t rx_errors = 0;    ///< failed or malformed reads
-  std::uint64_t tx_errors = 0;    ///< failed writes other than a full queue
-  std::uint64_t tx_dropped = 0;   ///< writes refused because the queue was full
-  std::uint64_t rx_dropped = 0;   ///< frames lost before we read them (SO_RXQ_OVFL, sequence gaps)
-  std::uint64_t error_frames = 0; ///< error frames seen
+  std::uint64_t rx_frames = 0;     ///< data frames received
+  std::uint64_t tx_frames = 0;     ///< data frames sent
+  std::uint64_t rx_errors = 0;     ///< failed or malformed reads
+  std::uint64_t tx_errors = 0;     ///< failed writes other than a full queue
+  std::uint64_t tx_dropped = 0;    ///< writes refused because the queue was full
+  std::uint64_t rx_dropped = 0;    ///< frames lost before we read them (SO_RXQ_OVFL, sequence gaps)
+  std::uint64_t error_frames = 0;  ///< error frames seen
 };
 
 class CanBus {

@@ -16,17 +16,17 @@ namespace exc::can {
 
 // ---- identifiers ----------------------------------------------------------------------------
 struct J1939Id {
-  std::uint8_t priority = 6;       ///< 0..7
-  std::uint32_t pgn = 0;           ///< 18-bit parameter group number (PS zeroed for PDU1)
-  std::uint8_t destination = 0xFF; ///< PDU1 only (PF < 240); 0xFF for PDU2
-  std::uint8_t source = 0xFE;      ///< source address
+  std::uint8_t priority = 6;        ///< 0..7
+  std::uint32_t pgn = 0;            ///< 18-bit parameter group number (PS zeroed for PDU1)
+  std::uint8_t destination = 0xFF;  ///< PDU1 only (PF < 240); 0xFF for PDU2
+  std::uint8_t source = 0xFE;       ///< source address
 };
 
-[[nodiscard]] std::uint32_t compose_id(const J1939Id& id) noexcept;   ///< 29-bit id
+[[nodiscard]] std::uint32_t compose_id(const J1939Id& id) noexcept;  ///< 29-bit id
 [[nodiscard]] J1939Id parse_id(std::uint32_t id29) noexcept;
 
-inline constexpr std::uint32_t kPgnSsi = 61459;    ///< 0xF013 slope sensor information
-inline constexpr std::uint32_t kPgnSsi2 = 61481;   ///< 0xF029 slope sensor information 2
+inline constexpr std::uint32_t kPgnSsi = 61459;   ///< 0xF013 slope sensor information
+inline constexpr std::uint32_t kPgnSsi2 = 61481;  ///< 0xF029 slope sensor information 2
 inline constexpr std::uint32_t kPgnPlcCommand = 0xFF10;
 inline constexpr std::uint32_t kPgnPlcStatus = 0xFF11;
 inline constexpr std::uint8_t kDaemonAddress = 0x27;  ///< the cab PC's source address
@@ -40,16 +40,18 @@ inline constexpr std::uint8_t kPriorityControl = 3;
 [[nodiscard]] constexpr std::uint32_t ssi_id(std::uint8_t source, std::uint8_t priority = 3) noexcept {
   return (std::uint32_t{priority} & 7u) << 26 | kPgnSsi << 8 | source;
 }
-inline constexpr std::uint32_t kPlcCommandId = std::uint32_t{kPriorityControl} << 26 | kPgnPlcCommand << 8 | kDaemonAddress;
-inline constexpr std::uint32_t kPlcStatusId = std::uint32_t{kPriorityControl} << 26 | kPgnPlcStatus << 8 | kPlcAddress;
+inline constexpr std::uint32_t kPlcCommandId =
+    std::uint32_t{kPriorityControl} << 26 | kPgnPlcCommand << 8 | kDaemonAddress;
+inline constexpr std::uint32_t kPlcStatusId =
+    std::uint32_t{kPriorityControl} << 26 | kPgnPlcStatus << 8 | kPlcAddress;
 
 enum class DecodeStatus : std::uint8_t {
   kOk = 0,
-  kWrongId,         ///< not the PGN (or source) this decoder is for
-  kWrongLength,     ///< data length is not 8
+  kWrongId,      ///< not the PGN (or source) this decoder is for
+  kWrongLength,  ///< data length is not 8
   kBadCrc,
-  kStaleCounter,    ///< alive counter did not advance (repeated or old frame)
-  kOutOfRange,      ///< a field outside its defined range
+  kStaleCounter,  ///< alive counter did not advance (repeated or old frame)
+  kOutOfRange,    ///< a field outside its defined range
 };
 
 [[nodiscard]] const char* to_string(DecodeStatus s) noexcept;
@@ -61,12 +63,12 @@ enum class SensorStatus : std::uint8_t { kOk = 0, kDegraded, kError, kNotAvailab
 [[nodiscard]] const char* to_string(SensorStatus s) noexcept;
 
 struct SlopeReading {
-  double pitch_rad = 0.0;    ///< valid only when pitch_status is kOk or kDegraded
-  double roll_rad = 0.0;     ///< valid only when roll_status is kOk or kDegraded
+  double pitch_rad = 0.0;  ///< valid only when pitch_status is kOk or kDegraded
+  double roll_rad = 0.0;   ///< valid only when roll_status is kOk or kDegraded
   SensorStatus pitch_status = SensorStatus::kNotAvailable;
   SensorStatus roll_status = SensorStatus::kNotAvailable;
-  double latency_s = 0.0;    ///< byte 7, 0.5 ms/bit (0 when not available)
-  std::uint8_t source = 0;   ///< J1939 source address
+  double latency_s = 0.0;   ///< byte 7, 0.5 ms/bit (0 when not available)
+  std::uint8_t source = 0;  ///< J1939 source address
   /// Byte 6 as received (figure-of-merit / compensation bit pairs), for diagnostics. The decoders
   /// already fold the figures of merit into the statuses; encoders ignore this field.
   std::uint8_t merit_bits = 0xFF;
@@ -87,11 +89,13 @@ struct SlopeReading {
 /// error indicator (never clamped into a plausible angle), kNotAvailable as 0xFF.., compensation
 /// pairs as 11, and latency clamped to 0..125 ms (0xFF when negative or non-finite).
 [[nodiscard]] DecodeStatus decode_ssi2(const CanFrame& f, SlopeReading& out) noexcept;
-[[nodiscard]] CanFrame encode_ssi2(const SlopeReading& r, std::uint8_t source, std::uint8_t priority = 3) noexcept;
+[[nodiscard]] CanFrame encode_ssi2(const SlopeReading& r, std::uint8_t source,
+                                   std::uint8_t priority = 3) noexcept;
 /// SSI (PGN 61459): 16-bit LE, 0.002 deg/bit (deg/s for the pitch rate, bytes 4-5), offset -64;
 /// valid raw 0..0xFAFF (-64 .. +64.51 deg); byte 6 pairs from bit 0: pitch, roll, rate FoM.
 [[nodiscard]] DecodeStatus decode_ssi(const CanFrame& f, SlopeReading& out) noexcept;
-[[nodiscard]] CanFrame encode_ssi(const SlopeReading& r, std::uint8_t source, std::uint8_t priority = 3) noexcept;
+[[nodiscard]] CanFrame encode_ssi(const SlopeReading& r, std::uint8_t source,
+                                  std::uint8_t priority = 3) noexcept;
 
 // ---- PLC ----------------------------------------------------------------------------------
 inline constexpr int kDutyMax = 1000;  ///< duty unit is 0.1 %: -1000..1000, sign = direction

@@ -1,0 +1,131 @@
+// Loop-side mirrors of the LCM messages: plain fixed-size, trivially copyable structs (no
+// std::string, no std::vector) that cross the thread boundary through exc/lcm/realtime_buffer.hpp.
+// Translation from / to the lcm-gen types (which allocate) happens in the LCM threads only.
+//
+// Units and frames as in src/lcm/types/*.lcm: S0 machine frame, radians, metres, seconds;
+// times are CLOCK_MONOTONIC (or simulated) nanoseconds.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+#include "exc/arm_state_t.hpp"
+#include "exc/task_cmd_t.hpp"
+#include "exc/task_status_t.hpp"
+#include "exc/teleop_cmd_t.hpp"
+
+namespace exc::lcm {
+
+/// Longest client id accepted on the wire.
+inline constexpr std::size_t kClientIdMax = 31;
+
+/// A client id in fixed storage (NUL-terminated).
+struct ClientId {
+  std::array<char, kClientIdMax + 1> chars{};
+
+  /// Copies s if it is 1..kClientIdMax printable ASCII characters; false (and empty) otherwise.
+  bool assign(std::string_view s) noexcept;
+  [[nodiscard]] std::string_view view() const noexcept;
+  [[nodiscard]] bool empty() const noexcept { return chars[0] == '\0'; }
+  friend bool operator==(const ClientId& a, const ClientId& b) noexcept { return a.view() == b.view(); }
+};
+
+enum class TeleopMode : std::int8_t {
+  kJoint = exc::teleop_cmd_t::MODE_JOINT,
+  kCartesian = exc::teleop_cmd_t::MODE_CARTESIAN,
+};
+
+/// One accepted teleop sample (see teleop_cmd_t.lcm for the meaning of the axes).
+struct TeleopCommand {
+  std::int64_t seq = 0;
+  ClientId client;
+  TeleopMode mode = TeleopMode::kJoint;
+  std::array<double, 3> axes{};  ///< each in [-1, 1]
+  bool bucket_lock = false;
+  bool deadman = false;
+  std::int64_t receive_time_ns = 0;  ///< local CLOCK_MONOTONIC receive time (the 200 ms rule)
+};
+
+enum class TaskKind : std::int8_t {
+  kEnable = exc::task_cmd_t::KIND_ENABLE,
+  kDisable = exc::task_cmd_t::KIND_DISABLE,
+  kCancel = exc::task_cmd_t::KIND_CANCEL,
+  kDig = exc::task_cmd_t::KIND_DIG,
+  kGrade = exc::task_cmd_t::KIND_GRADE,
+  kTrajectory = exc::task_cmd_t::KIND_TRAJECTORY,
+};
+[[nodiscard]] const char* to_string(TaskKind kind) noexcept;
+
+inline constexpr std::size_t kMaxWaypoints = 24;
+inline constexpr std::size_t kWaypointParams = 4;  ///< t_s, theta boom, stick, bucket [rad]
+inline constexpr std::size_t kMaxTaskParams = kMaxWaypoints * kWaypointParams;
+
+/// One accepted task command. params[0..num_params) as documented in task_cmd_t.lcm.
+struct TaskCommand {
+  std::int64_t seq = 0;
+  ClientId client;
+  TaskKind kind = TaskKind::kCancel;
+  std::int32_t num_params = 0;
+  std::array<double, kMaxTaskParams> params{};
+  std::int64_t receive_time_ns = 0;  ///< local CLOCK_MONOTONIC receive time
+};
+
+/// Checks every field of msg (client id, mode, finite axes in [-1, 1]) and fills out (except
+/// receive_time_ns). Returns nullptr if valid, else a static string naming the broken rule.
+[[nodiscard]] const char* to_teleop_command(const exc::teleop_cmd_t& msg, TeleopCommand& out) noexcept;
+
+/// Checks kind, parameter count and values for that kind (task_cmd_t.lcm) and fills out (except
+/// receive_time_ns). Returns nullptr if valid, else a static string naming the broken rule.
+[[nodiscard]] const char* to_task_command(const exc::task_cmd_t& msg, TaskCommand& out) noexcept;
+
+/// State snapshot the loop hands to the publisher each cycle; mirrors exc.arm_state_t field by
+/// field (see arm_state_t.lcm for units). seq is the loop's cycle counter, so gaps on EXC_STATE
+/// also reveal snapshots overwritten before the publisher thread took them.
+struct ArmStateSnapshot {
+  std::int64_t time_ns = 0;
+  std::int64_t seq = 0;
+  std::array<double, 3> theta{};
+  std::array<double, 3> omega{};
+  std::array<double, 4> phi{};
+  double stick_end_x = 0, stick_end_z = 0;
+  double tip_x = 0, tip_z = 0;
+  double bucket_angle = 0;
+  std::array<double, 3> duty{};
+  std::int8_t mode = exc::arm_state_t::MODE_NEUTRAL;
+  bool enabled = false;
+  bool bucket_lock = false;
+  std::int32_t fault_code = 0;
+  std::array<char, 64> fault_text{};  ///< NUL-terminated, truncated to 63 characters
+  std::array<std::int8_t, 4> sensor_health{};
+  std::array<double, 4> sensor_age_s{};
+  double cycle_time_s = 0, jitter_s = 0;
+  std::int64_t overrun_count = 0;
+  std::int8_t plc_state = 0, plc_flags = 0;
+  std::int64_t commands_dropped = 0;
+
+  /// Copies text into fault_text, truncating. Real-time safe.
+  void set_fault_text(std::string_view text) noexcept;
+};
+
+/// Task status the loop hands to the publisher on change; mirrors exc.task_status_t.
+struct TaskStatusSnapshot {
+  std::int64_t time_ns = 0;
+  ClientId control_client;
+  bool enabled = false;
+  std::int64_t task_seq = 0;
+  std::int8_t kind = 0;
+  std::int8_t state = exc::task_status_t::STATE_IDLE;
+  double progress = 0;
+  std::array<char, 64> message{};  ///< NUL-terminated, truncated to 63 characters
+
+  void set_message(std::string_view text) noexcept;
+};
+
+/// Snapshot -> LCM message (allocates: publisher thread only).
+void to_message(const ArmStateSnapshot& s, exc::arm_state_t& msg);
+/// Snapshot -> LCM message; seq is the publisher's counter (allocates: publisher thread only).
+void to_message(const TaskStatusSnapshot& s, std::int64_t seq, exc::task_status_t& msg);
+
+}  // namespace exc::lcm

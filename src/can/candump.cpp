@@ -1,0 +1,323 @@
+// candump -l log line parser/formatter, the replay:FILE bus and the log writer.
+#include "exc/can/candump.hpp"
+
+#include <linux/can.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <stdexcept>
+
+#include "clock.hpp"
+
+namespace exc::can {
+namespace {
+
+constexpr std::uint32_t kErrFlag = CAN_ERR_FLAG;
+
+int hex_value(char c) noexcept {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+bool is_space(char c) noexcept {
+  return c == ' ' || c == '\t';
+}
+
+constexpr char kHex[] = "0123456789ABCDEF";
+
+/// Appends to a fixed buffer; remembers overflow instead of failing at every step.
+struct Out {
+  std::span<char> buf;
+  std::size_t n = 0;
+  bool overflow = false;
+  void put(char c) noexcept {
+    if (n < buf.size())
+      buf[n++] = c;
+    else
+      overflow = true;
+  }
+  void put(std::string_view s) noexcept {
+    for (const char c : s) put(c);
+  }
+  void hex(std::uint32_t v, int digits) noexcept {
+    for (int i = digits - 1; i >= 0; --i) put(kHex[(v >> (4 * i)) & 0xFu]);
+  }
+  void dec(std::uint64_t v, int min_digits) noexcept {
+    char tmp[20];
+    int k = 0;
+    do {
+      tmp[k++] = static_cast<char>('0' + v % 10);
+      v /= 10;
+    } while (v != 0 && k < 20);
+    for (int i = k; i < min_digits; ++i) put('0');
+    while (k > 0) put(tmp[--k]);
+  }
+};
+
+}  // namespace
+
+CandumpParse parse_candump_line(std::string_view line, CandumpRecord& out) noexcept {
+  while (!line.empty() && (line.back() == '\n' || line.back() == '\r' || is_space(line.back())))
+    line.remove_suffix(1);
+  std::size_t pos = 0;
+  while (pos < line.size() && is_space(line[pos])) ++pos;
+  if (pos == line.size() || line[pos] != '(') return {CandumpLineKind::kSkipped, nullptr, 0};
+  const auto bad = [&](const char* why) { return CandumpParse{CandumpLineKind::kMalformed, why, pos}; };
+  const auto at_end = [&] { return pos >= line.size(); };
+  ++pos;
+
+  // (secs.frac): seconds up to 10 digits, checked below so that nanoseconds fit an int64.
+  std::int64_t secs = 0;
+  std::size_t digits = 0;
+  while (!at_end() && line[pos] >= '0' && line[pos] <= '9') {
+    if (++digits > 10) return bad("timestamp seconds too long");
+    secs = secs * 10 + (line[pos++] - '0');
+  }
+  if (digits == 0) return bad("expected timestamp seconds after '('");
+  if (secs > 9'223'372'035) return bad("timestamp seconds out of range");  // ns must fit int64
+  if (at_end() || line[pos] != '.') return bad("expected '.' in the timestamp");
+  ++pos;
+  std::int64_t frac_ns = 0;
+  std::int64_t scale = 100'000'000;
+  digits = 0;
+  while (!at_end() && line[pos] >= '0' && line[pos] <= '9') {
+    if (++digits > 9) return bad("timestamp fraction longer than 9 digits");
+    frac_ns += (line[pos++] - '0') * scale;
+    scale /= 10;
+  }
+  if (digits == 0) return bad("expected timestamp fraction after '.'");
+  if (at_end() || line[pos] != ')') return bad("expected ')' after the timestamp");
+  ++pos;
+
+  if (at_end() || !is_space(line[pos])) return bad("expected a space after the timestamp");
+  while (!at_end() && is_space(line[pos])) ++pos;
+  const std::size_t iface_start = pos;
+  while (!at_end() && !is_space(line[pos])) {
+    const auto c = static_cast<unsigned char>(line[pos]);
+    if (c < 0x21 || c > 0x7E) return bad("interface name must be printable ASCII");
+    ++pos;
+  }
+  const std::size_t iface_len = pos - iface_start;
+  if (iface_len == 0) return bad("expected an interface name");
+  if (iface_len >= std::tuple_size_v<decltype(out.iface)>) {
+    pos = iface_start;
+    return bad("interface name longer than 15 characters");
+  }
+  if (at_end()) return bad("expected a frame after the interface name");
+  while (!at_end() && is_space(line[pos])) ++pos;
+
+  // ID#DATA
+  CanFrame f;
+  const std::size_t id_start = pos;
+  std::uint32_t id = 0;
+  while (!at_end() && line[pos] != '#') {
+    const int h = hex_value(line[pos]);
+    if (h < 0) return bad("bad hex digit in the identifier");
+    if (pos - id_start >= 8) return bad("identifier longer than 8 hex digits");
+    id = id << 4 | static_cast<std::uint32_t>(h);
+    ++pos;
+  }
+  const std::size_t id_len = pos - id_start;
+  if (at_end()) return bad("expected '#' after the identifier");
+  if (id_len == 3) {
+    if (id > CAN_SFF_MASK) {
+      pos = id_start;
+      return bad("standard identifier above 0x7FF");
+    }
+    f.id = id;
+  } else if (id_len == 8) {
+    if ((id & kErrFlag) != 0) {
+      f.error = true;
+      f.id = id & CAN_ERR_MASK;
+    } else if (id > CAN_EFF_MASK) {
+      pos = id_start;
+      return bad("extended identifier above 0x1FFFFFFF");
+    } else {
+      f.extended = true;
+      f.id = id;
+    }
+  } else {
+    pos = id_start;
+    return bad("identifier must have 3 (standard) or 8 (extended) hex digits");
+  }
+  ++pos;  // '#'
+  if (!at_end() && line[pos] == '#') return bad("CAN FD frames are not supported");
+  if (!at_end() && (line[pos] == 'R' || line[pos] == 'r')) {
+    if (f.error) return bad("an error frame cannot be a remote frame");
+    f.remote = true;
+    ++pos;
+    if (!at_end() && !is_space(line[pos])) {
+      const char c = line[pos];
+      if (c < '0' || c > '8') return bad("remote frame length must be one digit 0..8");
+      f.len = static_cast<std::uint8_t>(c - '0');
+      ++pos;
+    }
+  } else {
+    while (!at_end() && !is_space(line[pos])) {
+      const int hi = hex_value(line[pos]);
+      if (hi < 0) return bad("bad hex digit in the data");
+      if (pos + 1 >= line.size() || is_space(line[pos + 1]))
+        return bad("odd number of hex digits in the data");
+      const int lo = hex_value(line[pos + 1]);
+      if (lo < 0) {
+        ++pos;
+        return bad("bad hex digit in the data");
+      }
+      if (f.len == 8) return bad("more than 8 data bytes");
+      f.data[f.len++] = static_cast<std::uint8_t>(hi << 4 | lo);
+      pos += 2;
+    }
+  }
+  if (!at_end()) {
+    if (!is_space(line[pos])) return bad("unexpected character after the frame");
+    while (!at_end() && is_space(line[pos])) ++pos;
+    // python-can appends the direction: " R" (received) or " T" (transmitted).
+    if (pos + 1 != line.size() ||
+        (line[pos] != 'R' && line[pos] != 'T' && line[pos] != 'r' && line[pos] != 't')) {
+      return bad("unexpected text after the frame");
+    }
+  }
+  f.timestamp_ns = secs * 1'000'000'000 + frac_ns;
+  out.frame = f;
+  out.iface.fill('\0');
+  std::copy_n(line.begin() + static_cast<std::ptrdiff_t>(iface_start), iface_len, out.iface.begin());
+  return {CandumpLineKind::kFrame, nullptr, 0};
+}
+
+std::size_t format_candump_line(const CanFrame& f, std::int64_t time_ns, std::string_view iface,
+                                std::span<char> buf) noexcept {
+  if (f.len > 8 || iface.empty() || iface.size() > 15) return 0;
+  if (time_ns < 0) time_ns = 0;
+  Out o{buf};
+  o.put('(');
+  o.dec(static_cast<std::uint64_t>(time_ns / 1'000'000'000), 1);
+  o.put('.');
+  o.dec(static_cast<std::uint64_t>(time_ns % 1'000'000'000 / 1000), 6);  // candump writes microseconds
+  o.put(") ");
+  o.put(iface);
+  o.put(' ');
+  if (f.error)
+    o.hex((f.id & CAN_ERR_MASK) | kErrFlag, 8);
+  else if (f.extended)
+    o.hex(f.id & CAN_EFF_MASK, 8);
+  else
+    o.hex(f.id & CAN_SFF_MASK, 3);
+  o.put('#');
+  if (f.remote && !f.error) {
+    o.put('R');
+    if (f.len > 0) o.put(static_cast<char>('0' + f.len));
+  } else {
+    for (std::size_t i = 0; i < f.len; ++i) o.hex(f.data[i], 2);
+  }
+  return o.overflow ? 0 : o.n;
+}
+
+// ---- replay ---------------------------------------------------------------------------------
+ReplayBus::ReplayBus(const std::string& path, std::span<const std::uint32_t> rx_ids, bool paced)
+    : paced_(paced) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("replay:" + path + ": cannot open: " + std::strerror(errno));
+  std::vector<std::uint32_t> ids(rx_ids.begin(), rx_ids.end());
+  std::sort(ids.begin(), ids.end());
+  std::string line;
+  std::size_t line_no = 0;
+  CandumpRecord rec;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const CandumpParse p = parse_candump_line(line, rec);
+    if (p.kind == CandumpLineKind::kMalformed) {
+      ++stats_.rx_errors;
+      diagnostics_.push_back(path + ":" + std::to_string(line_no) + ": " + p.error + " (column " +
+                             std::to_string(p.column + 1) + ")");
+      continue;
+    }
+    if (p.kind != CandumpLineKind::kFrame) continue;
+    if (!ids.empty() && !rec.frame.error &&
+        !(rec.frame.extended && std::binary_search(ids.begin(), ids.end(), rec.frame.id))) {
+      continue;
+    }
+    frames_.push_back(rec.frame);
+  }
+  if (in.bad()) throw std::runtime_error("replay:" + path + ": read error: " + std::strerror(errno));
+  if (paced_ && !frames_.empty()) offset_ns_ = detail::monotonic_ns() - frames_.front().timestamp_ns;
+}
+
+IoStatus ReplayBus::send(const CanFrame& /*frame*/) noexcept {
+  ++stats_.tx_frames;  // nobody listens to a log
+  return IoStatus::kOk;
+}
+
+IoStatus ReplayBus::receive(CanFrame& frame, std::int64_t timeout_ns) noexcept {
+  if (next_ >= frames_.size()) return IoStatus::kClosed;
+  CanFrame f = frames_[next_];
+  if (paced_) {
+    f.timestamp_ns += offset_ns_;
+    const std::int64_t now = detail::monotonic_ns();
+    if (f.timestamp_ns > now) {
+      if (timeout_ns == 0 || (timeout_ns > 0 && f.timestamp_ns - now > timeout_ns)) {
+        // Not due within the timeout: sleep the timeout out so callers see real waiting.
+        if (timeout_ns > 0) {
+          const timespec ts{static_cast<time_t>(timeout_ns / 1'000'000'000),
+                            static_cast<long>(timeout_ns % 1'000'000'000)};
+          ::nanosleep(&ts, nullptr);
+        }
+        return IoStatus::kTimeout;
+      }
+      const std::int64_t wait = f.timestamp_ns - now;
+      const timespec ts{static_cast<time_t>(wait / 1'000'000'000), static_cast<long>(wait % 1'000'000'000)};
+      ::nanosleep(&ts, nullptr);
+    }
+  }
+  ++next_;
+  if (f.error) {
+    ++stats_.error_frames;
+    state_ = next_bus_state(state_, f);
+  } else {
+    ++stats_.rx_frames;
+  }
+  frame = f;
+  return IoStatus::kOk;
+}
+
+std::unique_ptr<CanBus> open_replay(std::string_view path, std::span<const std::uint32_t> rx_ids) {
+  if (path.empty()) throw std::runtime_error("CAN bus URL 'replay:': expected replay:FILE");
+  auto bus = std::make_unique<ReplayBus>(std::string(path), rx_ids, true);
+  for (const std::string& d : bus->diagnostics()) std::cerr << "warning: " << d << " (line skipped)\n";
+  return bus;
+}
+
+// ---- writer ---------------------------------------------------------------------------------
+CandumpWriter::CandumpWriter(const std::string& path, std::string iface)
+    : path_(path), iface_(std::move(iface)), buffer_(new char[64 * 1024]) {
+  if (iface_.empty() || iface_.size() > 15) {
+    throw std::runtime_error(path_ + ": candump interface name '" + iface_ + "' must be 1..15 characters");
+  }
+  file_ = std::fopen(path_.c_str(), "w");
+  if (file_ == nullptr)
+    throw std::runtime_error(path_ + ": cannot create candump log: " + std::strerror(errno));
+  std::setvbuf(file_, buffer_.get(), _IOFBF, 64 * 1024);
+}
+
+CandumpWriter::~CandumpWriter() {
+  if (file_ != nullptr) std::fclose(file_);
+}
+
+bool CandumpWriter::write(const CanFrame& f, std::int64_t time_ns) noexcept {
+  std::array<char, kCandumpMaxLine> line;
+  // One byte kept back for the newline.
+  const std::size_t n = format_candump_line(f, time_ns, iface_, std::span(line).first(line.size() - 1));
+  if (n == 0) return false;
+  line[n] = '\n';
+  return std::fwrite(line.data(), 1, n + 1, file_) == n + 1;
+}
+
+bool CandumpWriter::flush() noexcept {
+  return std::fflush(file_) == 0;
+}
+
+}  // namespace exc::can

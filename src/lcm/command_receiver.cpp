@@ -1,0 +1,93 @@
+// CommandReceiver: LCM thread -> CommandGate -> wait-free mailboxes read by the loop.
+#include "exc/lcm/command_receiver.hpp"
+
+#include <time.h>
+
+namespace exc::lcm {
+
+std::int64_t monotonic_now_ns() noexcept {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+CommandReceiver::CommandReceiver(Transport& transport, const Key& key, ReceiverConfig config, NanoClock clock)
+    : transport_(transport), config_(std::move(config)), clock_(std::move(clock)), gate_(key, config_.gate) {
+  // The transport has no unsubscribe: the handlers check a flag that the destructor clears, so a
+  // transport pumped after this object is gone ignores the commands instead of touching freed memory.
+  transport_.subscribe(config_.teleop_channel,
+                       [this, alive = alive_](std::string_view channel, std::span<const std::uint8_t> bytes) {
+                         if (alive->load(std::memory_order_acquire)) on_teleop(channel, bytes);
+                       });
+  transport_.subscribe(config_.task_channel,
+                       [this, alive = alive_](std::string_view channel, std::span<const std::uint8_t> bytes) {
+                         if (alive->load(std::memory_order_acquire)) on_task(channel, bytes);
+                       });
+}
+
+CommandReceiver::~CommandReceiver() {
+  stop();
+  alive_->store(false, std::memory_order_release);
+}
+
+void CommandReceiver::on_teleop(std::string_view channel, std::span<const std::uint8_t> bytes) {
+  // Stamp first: the 200 ms teleop timeout is about when the sample arrived, not when the gate
+  // finished with it.
+  const std::int64_t now = clock_();
+  exc::teleop_cmd_t msg;
+  if (!decode_message(bytes, msg)) {
+    gate_.count_malformed();
+    return;
+  }
+  TeleopCommand cmd;
+  if (!gate_.check_teleop(channel, msg, now, cmd)) teleop_.write(cmd);
+}
+
+void CommandReceiver::on_task(std::string_view channel, std::span<const std::uint8_t> bytes) {
+  const std::int64_t now = clock_();
+  exc::task_cmd_t msg;
+  if (!decode_message(bytes, msg)) {
+    gate_.count_malformed();
+    return;
+  }
+  TaskCommand cmd;
+  if (!gate_.check_task(channel, msg, now, cmd) && !tasks_.try_push(cmd)) {
+    task_queue_full_.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+void CommandReceiver::start() {
+  if (running_.exchange(true)) return;
+  thread_ = std::thread([this] { run(); });
+}
+
+void CommandReceiver::stop() {
+  running_.store(false);
+  if (thread_.joinable()) thread_.join();
+}
+
+int CommandReceiver::poll(int timeout_ms) {
+  const int r = transport_.handle(timeout_ms);
+  if (r < 0) transport_errors_.fetch_add(1, std::memory_order_relaxed);
+  return r;
+}
+
+void CommandReceiver::run() {
+  while (running_.load(std::memory_order_relaxed)) {
+    if (poll(config_.handle_timeout_ms) < 0) {
+      // A broken transport must not turn into a busy loop; the loop's teleop timeout stops the arm.
+      timespec pause{0, 10'000'000};
+      ::nanosleep(&pause, nullptr);
+    }
+  }
+}
+
+ReceiverCounts CommandReceiver::counts() const noexcept {
+  ReceiverCounts c;
+  c.gate = gate_.counts();
+  c.task_queue_full = task_queue_full_.load(std::memory_order_relaxed);
+  c.transport_errors = transport_errors_.load(std::memory_order_relaxed);
+  return c;
+}
+
+}  // namespace exc::lcm

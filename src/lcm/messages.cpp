@@ -1,0 +1,170 @@
+// Validation and translation between the lcm-gen types and the loop-side fixed-size structs.
+#include "exc/lcm/messages.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace exc::lcm {
+
+namespace {
+
+template <std::size_t N>
+void copy_truncated(std::array<char, N>& dst, std::string_view text) noexcept {
+  const std::size_t n = std::min(text.size(), N - 1);
+  std::memcpy(dst.data(), text.data(), n);
+  dst[n] = '\0';
+}
+
+template <std::size_t N>
+std::string_view view_of(const std::array<char, N>& a) noexcept {
+  return std::string_view(a.data(), ::strnlen(a.data(), N));
+}
+
+bool finite_all(const double* v, std::size_t n) noexcept {
+  return std::all_of(v, v + n, [](double x) { return std::isfinite(x); });
+}
+
+}  // namespace
+
+bool ClientId::assign(std::string_view s) noexcept {
+  chars.fill('\0');
+  if (s.empty() || s.size() > kClientIdMax) return false;
+  // Printable ASCII only: ids end up in logs and status lines.
+  if (!std::all_of(s.begin(), s.end(), [](char c) { return c > ' ' && c < 127; })) return false;
+  std::memcpy(chars.data(), s.data(), s.size());
+  return true;
+}
+
+std::string_view ClientId::view() const noexcept {
+  return view_of(chars);
+}
+
+const char* to_string(TaskKind kind) noexcept {
+  switch (kind) {
+    case TaskKind::kEnable:
+      return "enable";
+    case TaskKind::kDisable:
+      return "disable";
+    case TaskKind::kCancel:
+      return "cancel";
+    case TaskKind::kDig:
+      return "dig";
+    case TaskKind::kGrade:
+      return "grade";
+    case TaskKind::kTrajectory:
+      return "trajectory";
+  }
+  return "unknown";
+}
+
+const char* to_teleop_command(const exc::teleop_cmd_t& msg, TeleopCommand& out) noexcept {
+  if (msg.seq <= 0) return "seq must be > 0";
+  if (!out.client.assign(msg.client_id)) return "client_id must be 1..31 printable ASCII characters";
+  if (msg.mode != exc::teleop_cmd_t::MODE_JOINT && msg.mode != exc::teleop_cmd_t::MODE_CARTESIAN) {
+    return "mode must be MODE_JOINT or MODE_CARTESIAN";
+  }
+  for (const double a : msg.axes) {
+    if (!std::isfinite(a) || a < -1.0 || a > 1.0) return "axes must be finite and within [-1, 1]";
+  }
+  out.seq = msg.seq;
+  out.mode = static_cast<TeleopMode>(msg.mode);
+  std::copy(std::begin(msg.axes), std::end(msg.axes), out.axes.begin());
+  out.bucket_lock = msg.bucket_lock;
+  out.deadman = msg.deadman;
+  return nullptr;
+}
+
+const char* to_task_command(const exc::task_cmd_t& msg, TaskCommand& out) noexcept {
+  if (msg.seq <= 0) return "seq must be > 0";
+  if (!out.client.assign(msg.client_id)) return "client_id must be 1..31 printable ASCII characters";
+  if (msg.num_params < 0 || static_cast<std::size_t>(msg.num_params) != msg.params.size()) {
+    return "num_params does not match params";
+  }
+  const auto n = static_cast<std::size_t>(msg.num_params);
+  const double* p = msg.params.data();
+  if (!finite_all(p, n)) return "params must be finite";
+  switch (msg.kind) {
+    case exc::task_cmd_t::KIND_ENABLE:
+    case exc::task_cmd_t::KIND_DISABLE:
+    case exc::task_cmd_t::KIND_CANCEL:
+      if (n != 0) return "enable/disable/cancel take no params";
+      break;
+    case exc::task_cmd_t::KIND_DIG:
+      if (n != 3) return "dig takes 3 params: x_m z_m depth_m";
+      if (p[2] <= 0) return "dig depth_m must be > 0";
+      break;
+    case exc::task_cmd_t::KIND_GRADE:
+      if (n != 4) return "grade takes 4 params: x_m z_m slope_rad length_m";
+      if (std::abs(p[2]) >= M_PI / 2) return "grade slope_rad must be within (-pi/2, pi/2)";
+      if (p[3] <= 0) return "grade length_m must be > 0";
+      break;
+    case exc::task_cmd_t::KIND_TRAJECTORY: {
+      if (n == 0 || n % kWaypointParams != 0 || n > kMaxTaskParams) {
+        return "trajectory takes 4*N params (t_s theta1 theta2 theta3), 1 <= N <= 24";
+      }
+      double last_t = -1.0;
+      for (std::size_t i = 0; i < n; i += kWaypointParams) {
+        if (p[i] < 0 || p[i] <= last_t) return "trajectory t_s must be >= 0 and strictly increasing";
+        last_t = p[i];
+      }
+      break;
+    }
+    default:
+      return "unknown task kind";
+  }
+  out.seq = msg.seq;
+  out.kind = static_cast<TaskKind>(msg.kind);
+  out.num_params = static_cast<std::int32_t>(n);
+  out.params.fill(0.0);
+  std::copy(p, p + n, out.params.begin());
+  return nullptr;
+}
+
+void ArmStateSnapshot::set_fault_text(std::string_view text) noexcept {
+  copy_truncated(fault_text, text);
+}
+void TaskStatusSnapshot::set_message(std::string_view text) noexcept {
+  copy_truncated(message, text);
+}
+
+void to_message(const ArmStateSnapshot& s, exc::arm_state_t& m) {
+  m.time_ns = s.time_ns;
+  m.seq = s.seq;
+  std::copy(s.theta.begin(), s.theta.end(), m.theta);
+  std::copy(s.omega.begin(), s.omega.end(), m.omega);
+  std::copy(s.phi.begin(), s.phi.end(), m.phi);
+  m.stick_end_x = s.stick_end_x;
+  m.stick_end_z = s.stick_end_z;
+  m.tip_x = s.tip_x;
+  m.tip_z = s.tip_z;
+  m.bucket_angle = s.bucket_angle;
+  std::copy(s.duty.begin(), s.duty.end(), m.duty);
+  m.mode = s.mode;
+  m.enabled = s.enabled;
+  m.bucket_lock = s.bucket_lock;
+  m.fault_code = s.fault_code;
+  m.fault_text = std::string(view_of(s.fault_text));
+  std::copy(s.sensor_health.begin(), s.sensor_health.end(), m.sensor_health);
+  std::copy(s.sensor_age_s.begin(), s.sensor_age_s.end(), m.sensor_age_s);
+  m.cycle_time_s = s.cycle_time_s;
+  m.jitter_s = s.jitter_s;
+  m.overrun_count = s.overrun_count;
+  m.plc_state = s.plc_state;
+  m.plc_flags = s.plc_flags;
+  m.commands_dropped = s.commands_dropped;
+}
+
+void to_message(const TaskStatusSnapshot& s, std::int64_t seq, exc::task_status_t& m) {
+  m.time_ns = s.time_ns;
+  m.seq = seq;
+  m.control_client = std::string(s.control_client.view());
+  m.enabled = s.enabled;
+  m.task_seq = s.task_seq;
+  m.kind = s.kind;
+  m.state = s.state;
+  m.progress = s.progress;
+  m.message = std::string(view_of(s.message));
+}
+
+}  // namespace exc::lcm

@@ -1,0 +1,143 @@
+// Transport implementations: liblcm and an in-memory bus for tests.
+#include "exc/lcm/transport.hpp"
+
+#include <lcm/lcm.h>
+
+#include <chrono>
+#include <stdexcept>
+
+namespace exc::lcm {
+
+void Transport::dispatch(const RawHandler& handler, std::string_view channel,
+                         std::span<const std::uint8_t> bytes) noexcept {
+  try {
+    handler(channel, bytes);
+  } catch (...) {
+    // A handler's bug must not take down the thread that pumps the transport (Drake's rule:
+    // handlers never throw); it is counted so tests and the daemon can see it.
+    handler_exceptions_.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+// ---- LcmTransport ------------------------------------------------------------------------------
+
+struct LcmTransport::Subscription {
+  LcmTransport* owner = nullptr;
+  RawHandler handler;
+  lcm_subscription_t* sub = nullptr;
+};
+
+namespace {
+
+lcm_t* as_lcm(void* p) {
+  return static_cast<lcm_t*>(p);
+}
+
+// lcm_subscribe() takes a POSIX regular expression; our interface promises exact names.
+std::string escape_regex(std::string_view channel) {
+  std::string out;
+  out.reserve(channel.size() * 2);
+  for (const char c : channel) {
+    const bool plain = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_';
+    if (!plain) out.push_back('\\');
+    out.push_back(c);
+  }
+  return out;
+}
+
+}  // namespace
+
+LcmTransport::LcmTransport(const std::string& url) : url_(url) {
+  lcm_ = lcm_create(url.c_str());
+  if (lcm_ == nullptr) {
+    throw std::runtime_error("LCM: cannot open URL '" + url +
+                             "' (bad provider or options, or no multicast route: for udpm:// outside "
+                             "a network with multicast, add a route for 224.0.0.0/4)");
+  }
+}
+
+LcmTransport::~LcmTransport() {
+  for (auto& s : subscriptions_) lcm_unsubscribe(as_lcm(lcm_), s->sub);
+  lcm_destroy(as_lcm(lcm_));
+}
+
+bool LcmTransport::publish(std::string_view channel, std::span<const std::uint8_t> bytes) {
+  const std::string name(channel);
+  return lcm_publish(as_lcm(lcm_), name.c_str(), bytes.data(), static_cast<unsigned int>(bytes.size())) == 0;
+}
+
+void LcmTransport::trampoline(const void* rbuf, const char* channel, void* user) noexcept {
+  auto* s = static_cast<Subscription*>(user);
+  const auto* buf = static_cast<const lcm_recv_buf_t*>(rbuf);
+  s->owner->dispatch(
+      s->handler, channel,
+      std::span<const std::uint8_t>(static_cast<const std::uint8_t*>(buf->data), buf->data_size));
+}
+
+void LcmTransport::subscribe(std::string_view channel, RawHandler handler) {
+  auto s = std::make_unique<Subscription>();
+  s->owner = this;
+  s->handler = std::move(handler);
+  const std::string pattern = escape_regex(channel);
+  s->sub = lcm_subscribe(
+      as_lcm(lcm_), pattern.c_str(),
+      [](const lcm_recv_buf_t* rbuf, const char* ch, void* user) { trampoline(rbuf, ch, user); }, s.get());
+  if (s->sub == nullptr)
+    throw std::runtime_error("LCM: cannot subscribe to channel '" + std::string(channel) + "'");
+  subscriptions_.push_back(std::move(s));
+}
+
+int LcmTransport::handle(int timeout_ms) {
+  int r = lcm_handle_timeout(as_lcm(lcm_), timeout_ms);
+  if (r < 0) return -1;
+  if (r == 0) return 0;
+  int count = 1;
+  // Drain what has already arrived, bounded so a flood cannot pin the caller forever.
+  while (count < 1000 && (r = lcm_handle_timeout(as_lcm(lcm_), 0)) > 0) ++count;
+  return r < 0 ? -1 : count;
+}
+
+// ---- InMemoryTransport -------------------------------------------------------------------------
+
+bool InMemoryTransport::publish(std::string_view channel, std::span<const std::uint8_t> bytes) {
+  if (fail_publish_.load()) return false;
+  Message m{std::string(channel), std::vector<std::uint8_t>(bytes.begin(), bytes.end())};
+  {
+    std::lock_guard lock(mutex_);
+    log_.push_back(m);
+    queue_.push_back(std::move(m));
+  }
+  cv_.notify_all();
+  return true;
+}
+
+void InMemoryTransport::subscribe(std::string_view channel, RawHandler handler) {
+  std::lock_guard lock(mutex_);
+  handlers_.emplace_back(std::string(channel), std::move(handler));
+}
+
+int InMemoryTransport::handle(int timeout_ms) {
+  std::deque<Message> batch;
+  std::vector<std::pair<std::string, RawHandler>> handlers;
+  {
+    std::unique_lock lock(mutex_);
+    if (queue_.empty() && timeout_ms > 0) {
+      cv_.wait_for(lock, std::chrono::milliseconds(timeout_ms), [this] { return !queue_.empty(); });
+    }
+    batch.swap(queue_);
+    handlers = handlers_;  // handlers run unlocked so they may publish
+  }
+  for (const auto& m : batch) {
+    for (const auto& [channel, handler] : handlers) {
+      if (channel == m.channel) dispatch(handler, m.channel, m.bytes);
+    }
+  }
+  return static_cast<int>(batch.size());
+}
+
+std::vector<InMemoryTransport::Message> InMemoryTransport::published() const {
+  std::lock_guard lock(mutex_);
+  return log_;
+}
+
+}  // namespace exc::lcm

@@ -1,0 +1,10 @@
+# exc-teleop: LCM teleoperation client (keyboard, joystick, script; one-shot task commands).
+# The input mapping lives in a small library so test/lcm can test it without a terminal.
+add_library(exc_teleop_input STATIC teleop_input.cpp)
+target_include_directories(exc_teleop_input PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(exc_teleop_input PUBLIC exc_lcm PRIVATE exc_options)
+
+add_executable(exc-teleop teleop_main.cpp)
+target_include_directories(exc-teleop PRIVATE ${CMAKE_BINARY_DIR}/generated)  # exc/core/version.hpp
+target_link_libraries(exc-teleop PRIVATE exc_teleop_input exc_lcm exc_options)
+install(TARGETS exc-teleop RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,135 @@
+// StatePublisher: snapshots handed over by the "loop" come out as LCM messages.
+#include "exc/lcm/state_publisher.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <thread>
+
+namespace exc::lcm {
+namespace {
+
+template <class Pred>
+bool wait_for(Pred pred, int ms = 2000) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+TEST(StatePublisher, PublishesEverySnapshotInOrder) {
+  LcmTransport lcm("memq://");
+  std::vector<exc::arm_state_t> got;
+  subscribe_message<exc::arm_state_t>(lcm, kStateChannel,
+                                      [&](const exc::arm_state_t& m) { got.push_back(m); });
+  StatePublisher pub(lcm);
+  pub.start();
+  ArmStateSnapshot s;
+  s.mode = exc::arm_state_t::MODE_DIG;
+  s.set_fault_text("none");
+  for (int i = 1; i <= 20; ++i) {
+    s.seq = i;
+    s.theta[1] = 0.01 * i;
+    // The thread took the previous snapshot, so nothing is overwritten (timing-independent: we
+    // wait for it rather than assume it keeps up with a 10 ms period on a loaded machine).
+    EXPECT_TRUE(pub.try_publish(s));
+    ASSERT_TRUE(wait_for([&] { return pub.counts().state_published == static_cast<std::uint64_t>(i); }));
+  }
+  pub.stop();
+  while (lcm.handle(0) > 0) {
+  }
+  ASSERT_EQ(got.size(), 20u);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].seq, static_cast<std::int64_t>(i + 1));
+    EXPECT_DOUBLE_EQ(got[i].theta[1], 0.01 * static_cast<double>(i + 1));
+    EXPECT_EQ(got[i].mode, +exc::arm_state_t::MODE_DIG);
+    EXPECT_EQ(got[i].fault_text, "none");
+  }
+  EXPECT_EQ(pub.counts().skipped, 0u);
+}
+
+TEST(StatePublisher, BurstKeepsOrderAndNewestAndCountsSkips) {
+  LcmTransport lcm("memq://");
+  std::vector<std::int64_t> seqs;
+  subscribe_message<exc::arm_state_t>(lcm, kStateChannel,
+                                      [&](const exc::arm_state_t& m) { seqs.push_back(m.seq); });
+  StatePublisher pub(lcm);
+  pub.start();
+  ArmStateSnapshot s;
+  for (int i = 1; i <= 1000; ++i) {  // far faster than the thread publishes
+    s.seq = i;
+    pub.try_publish(s);
+  }
+  ASSERT_TRUE(wait_for([&] { return pub.counts().state_published + pub.counts().skipped == 1000; }));
+  pub.stop();
+  while (lcm.handle(0) > 0) {
+  }
+  ASSERT_FALSE(seqs.empty());
+  EXPECT_EQ(seqs.back(), 1000);  // the newest always goes out
+  EXPECT_TRUE(std::is_sorted(seqs.begin(), seqs.end()));
+  EXPECT_EQ(seqs.size() + pub.counts().skipped, 1000u);
+}
+
+TEST(StatePublisher, FaultTextIsTruncatedNotOverrun) {
+  ArmStateSnapshot s;
+  s.set_fault_text(std::string(200, 'x'));
+  exc::arm_state_t m;
+  to_message(s, m);
+  EXPECT_EQ(m.fault_text.size(), 63u);
+}
+
+TEST(StatePublisher, TaskStatusOnChangeAndAtFiveHertz) {
+  InMemoryTransport bus;
+  PublisherConfig cfg;
+  cfg.status_period_ns = 50'000'000;  // 20 Hz to keep the test short; the default is 5 Hz
+  StatePublisher pub(bus, cfg);
+  pub.start();
+  TaskStatusSnapshot st;
+  st.control_client.assign("A");
+  st.state = exc::task_status_t::STATE_RUNNING;
+  st.set_message("digging");
+  pub.try_publish(st);
+  std::this_thread::sleep_for(std::chrono::milliseconds(180));
+  pub.stop();
+  std::vector<exc::task_status_t> got;
+  subscribe_message<exc::task_status_t>(bus, kTaskStatusChannel,
+                                        [&](const exc::task_status_t& m) { got.push_back(m); });
+  bus.handle(0);
+  // One on change plus a repeat every 50 ms: 4 in 180 ms, fewer only if the machine is so loaded
+  // that wake-ups come late; never 1 (no repeat), never a flood.
+  ASSERT_GE(got.size(), 2u);
+  EXPECT_LE(got.size(), 5u);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].seq, static_cast<std::int64_t>(i + 1));
+    EXPECT_EQ(got[i].control_client, "A");
+    EXPECT_EQ(got[i].message, "digging");
+    EXPECT_EQ(got[i].state, +exc::task_status_t::STATE_RUNNING);
+  }
+}
+
+TEST(StatePublisher, TransportFailuresAreCounted) {
+  InMemoryTransport bus;
+  bus.set_fail_publish(true);
+  StatePublisher pub(bus);
+  pub.start();
+  pub.try_publish(ArmStateSnapshot{});
+  ASSERT_TRUE(wait_for([&] { return pub.counts().publish_failures >= 1; }));
+  pub.stop();
+  EXPECT_EQ(pub.counts().state_published, 0u);
+}
+
+TEST(StatePublisher, SlowReaderSkipsInsteadOfBlockingTheLoop) {
+  InMemoryTransport bus;
+  StatePublisher pub(bus);  // not started: nobody takes snapshots
+  ArmStateSnapshot s;
+  EXPECT_TRUE(pub.try_publish(s));
+  EXPECT_FALSE(pub.try_publish(s));
+  EXPECT_FALSE(pub.try_publish(s));
+  EXPECT_EQ(pub.counts().skipped, 2u);
+}
+
+}  // namespace
+}  // namespace exc::lcm

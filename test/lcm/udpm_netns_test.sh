@@ -1,0 +1,99 @@
+#!/bin/sh
+# LCM over real UDP multicast, inside a private network namespace so nothing leaves this test:
+#  - exc-teleop publishes signed teleop and task commands over udpm:// to lcm_probe (a
+#    CommandReceiver + StatePublisher, the daemon's LCM side) and shows its EXC_STATE;
+#  - a client with the wrong key is dropped (bad MAC), a second client's enable is refused;
+#  - lcm-logger records EXC_TELEOP/EXC_TASK and lcm-logplayer replays the log into the still
+#    running probe, which must drop every replayed command as a replay.
+# usage: udpm_netns_test.sh EXC_TELEOP LCM_PROBE
+# Exit 77 (CTest SKIP_RETURN_CODE) only if a network namespace cannot be created.
+set -eu
+
+TELEOP=$1
+PROBE=$2
+
+if [ "${EXC_IN_NETNS:-}" != 1 ]; then
+  if ! unshare -n true 2>/dev/null; then
+    echo "SKIP: unshare -n is not permitted here (needs root or user namespaces)"
+    exit 77
+  fi
+  EXC_IN_NETNS=1 exec unshare -n sh "$0" "$@"
+fi
+
+ip link set lo up
+ip route add 224.0.0.0/4 dev lo
+URL="udpm://239.255.76.67:7667?ttl=0"
+
+TMP=$(mktemp -d /tmp/exc_udpm_test.XXXXXX)
+PROBE_PID=
+LOGGER_PID=
+cleanup() {
+  [ -n "$LOGGER_PID" ] && kill "$LOGGER_PID" 2>/dev/null || true
+  [ -n "$PROBE_PID" ] && kill "$PROBE_PID" 2>/dev/null || true
+  rm -rf "$TMP"
+}
+trap cleanup EXIT
+
+fail() {
+  echo "FAIL: $*"
+  echo "--- probe output"; cat "$TMP/probe.out" 2>/dev/null || true
+  echo "--- teleop output"; cat "$TMP/teleop.err" 2>/dev/null || true
+  exit 1
+}
+
+"$TELEOP" keygen "$TMP/key" >/dev/null
+"$TELEOP" keygen "$TMP/other.key" >/dev/null
+cat > "$TMP/script.txt" <<'SCRIPT'
+# t_s mode a1 a2 a3 lock deadman: one second of boom-up, then stop
+0.0 joint 0.5 0 0 0 1
+0.5 joint 0.5 -0.2 0 1 1
+1.0 joint 0 0 0 0 0
+SCRIPT
+
+"$PROBE" --lcm "$URL" --key "$TMP/key" --duration 6 --state 250 > "$TMP/probe.out" 2>&1 &
+PROBE_PID=$!
+i=0
+until grep -q ready "$TMP/probe.out" 2>/dev/null; do
+  i=$((i + 1)); [ $i -gt 100 ] && fail "probe did not start"; sleep 0.05
+done
+
+# Long options: lcm-logger 1.3.1 does not accept the short -l.
+lcm-logger --quiet --force --channel='EXC_TELEOP|EXC_TASK' --lcm-url="$URL" "$TMP/commands.lcmlog" &
+LOGGER_PID=$!
+sleep 0.3
+
+"$TELEOP" --lcm "$URL" --key "$TMP/key" --client-id op1 --quiet task enable || fail "task enable"
+"$TELEOP" --lcm "$URL" --key "$TMP/key" --client-id op1 --rate 50 --script "$TMP/script.txt" 2> "$TMP/teleop.err" \
+  || fail "teleop script run"
+"$TELEOP" --lcm "$URL" --key "$TMP/other.key" --client-id op1 --rate 50 --quiet --script "$TMP/script.txt" \
+  || fail "intruder run"
+"$TELEOP" --lcm "$URL" --key "$TMP/key" --client-id op2 --quiet task enable || fail "op2 enable"
+sleep 0.3
+kill -INT "$LOGGER_PID"; wait "$LOGGER_PID" || true; LOGGER_PID=
+[ -s "$TMP/commands.lcmlog" ] || fail "lcm-logger wrote nothing"
+
+lcm-logplayer --speed=2 --lcm-url="$URL" "$TMP/commands.lcmlog" || fail "lcm-logplayer"
+wait "$PROBE_PID" || fail "probe exited with an error"; PROBE_PID=
+
+get() { awk -v k="$1" '$1 == k { print $2 }' "$TMP/probe.out"; }
+cat "$TMP/probe.out"
+grep "received" "$TMP/teleop.err" || true
+
+at=$(get accepted_teleop); ak=$(get accepted_task)
+bad=$(get dropped_bad_mac); nc=$(get dropped_not_controller)
+rep=$(( $(get dropped_replayed) + $(get dropped_out_of_order) ))
+read_t=$(get teleop_read); dm=$(get deadman_samples); tasks=$(get tasks_read)
+
+# 1 s at 50 Hz plus 3 stop samples: about 53 teleop messages per run.
+[ "$ak" -eq 1 ] || fail "accepted_task $ak, expected 1 (op1's enable; op2's refused)"
+[ "$tasks" -eq 1 ] || fail "tasks_read $tasks, expected 1"
+[ "$at" -ge 45 ] && [ "$at" -le 60 ] || fail "accepted_teleop $at, expected about 53"
+[ "$read_t" -ge 40 ] || fail "the loop side read only $read_t teleop samples"
+[ "$dm" -ge 30 ] || fail "only $dm samples with the deadman held"
+[ "$bad" -ge 45 ] || fail "dropped_bad_mac $bad: the wrong-key client was not dropped"
+[ "$nc" -ge 1 ] || fail "op2's enable was not refused"
+# Replay: every logged authentic command comes back with a seq already seen (the newest of each
+# stream as "replayed", all older ones as "out_of_order").
+[ "$rep" -ge $((at + ak)) ] || fail "replayed + out_of_order $rep < $((at + ak)) replayed authentic commands"
+grep -q "received [1-9][0-9]* EXC_STATE" "$TMP/teleop.err" || fail "exc-teleop did not receive EXC_STATE"
+echo "PASS"
