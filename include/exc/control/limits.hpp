@@ -1,0 +1,92 @@
+// Motion limits applied to every joint-velocity command, in every mode (DESIGN.md "Safety"):
+// soft joint limits with a slow-down band, joint speed limits, and a workspace box for the
+// bucket tip (depth floor z_min, ceiling z_max, virtual walls x_min / x_max, all in S0).
+//
+// How a command is limited (limit_joint_velocity):
+//   1. speed: if any |omega_i| exceeds max_speed_i, the whole vector is scaled by one factor, so
+//      the direction of motion (and a Cartesian path) is kept;
+//   2. joints: the speed towards a soft limit is capped at max_speed_i * d / joint_band_rad, d the
+//      distance to the limit (0 at and beyond it); motion away from a limit is never reduced;
+//   3. workspace: for each wall, the approach speed of the tip n.(J_tip omega) (n the wall's
+//      inward normal, J_tip the tip Jacobian) is capped at approach_speed_m_s * d / band, 0 at and
+//      beyond the wall. When it is too high, only the joints whose motion carries the tip into
+//      the wall are slowed, by one common factor; joints moving the tip away or along the wall
+//      are untouched. No joint is ever reversed or started, so operators are not surprised by
+//      motion they did not command.
+//   When two walls pull against each other (a joint helping one hurts the other) and 16 rounds
+//   of these corrections do not settle (kConflict), the exact answer is computed instead: per-
+//   joint factors in [0, 1] keeping the most joint speed with every wall's cap met (a 3-variable
+//   linear programme, solved by enumerating its vertices). Every constraint then holds —
+//   standing still is always feasible — so the result never drives further into any limit.
+//
+// Units: rad, rad/s, m, m/s; frames as exc/core/arm_model.hpp. Pure functions: no allocation,
+// no locks, no exceptions; safe in the 100 Hz loop.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+
+#include "exc/core/arm_model.hpp"
+
+namespace exc::core {
+struct LimitsConfig;
+}
+
+namespace exc::control {
+
+/// Box the bucket tip must stay in, in S0 [m].
+struct Workspace {
+  double z_min_m = -6.0;  ///< depth floor
+  double z_max_m = 7.0;   ///< ceiling
+  double x_min_m = 1.5;   ///< near virtual wall (towards the cab)
+  double x_max_m = 10.5;  ///< far virtual wall
+};
+
+struct LimitSettings {
+  core::JointLimits joints;                        ///< soft joint limits [rad]
+  Eigen::Vector3d max_speed_rad_s{0.8, 1.0, 1.5};  ///< max |omega| per joint [rad/s]
+  Workspace workspace;                             ///< tip box in S0 [m]
+  bool workspace_enabled = true;                   ///< false: joint and speed limits only
+  double joint_band_rad = 0.1;                     ///< slow-down band inside each joint limit [rad]
+  double workspace_band_m = 0.3;                   ///< slow-down band inside each wall [m]
+  double approach_speed_m_s = 0.5;  ///< tip speed allowed towards a wall at the band edge [m/s]
+};
+
+/// Joint, speed and workspace limits of a loaded machine file; bands keep their defaults.
+[[nodiscard]] LimitSettings limit_settings_from(const core::LimitsConfig& c) noexcept;
+
+/// nullptr when s is usable, otherwise a static message naming the bad field.
+[[nodiscard]] const char* validate(const LimitSettings& s) noexcept;
+
+/// Which limits changed a command (bits of LimitResult::active).
+namespace limit_bit {
+inline constexpr std::uint32_t kSpeed = 1u << 0;  ///< speed scaling
+[[nodiscard]] constexpr std::uint32_t joint_lower(int j) noexcept {
+  return 1u << (1 + 2 * j);
+}
+[[nodiscard]] constexpr std::uint32_t joint_upper(int j) noexcept {
+  return 1u << (2 + 2 * j);
+}
+inline constexpr std::uint32_t kFloor = 1u << 7;          ///< z_min
+inline constexpr std::uint32_t kCeiling = 1u << 8;        ///< z_max
+inline constexpr std::uint32_t kNearWall = 1u << 9;       ///< x_min
+inline constexpr std::uint32_t kFarWall = 1u << 10;       ///< x_max
+inline constexpr std::uint32_t kConflict = 1u << 11;      ///< walls conflicted: command zeroed
+inline constexpr std::uint32_t kInvalidInput = 1u << 12;  ///< non-finite input: command zeroed
+}  // namespace limit_bit
+
+struct LimitResult {
+  Eigen::Vector3d omega = Eigen::Vector3d::Zero();  ///< limited joint velocities [rad/s]
+  std::uint32_t active = 0;                         ///< limit_bit mask of the limits that acted
+};
+
+/// d(tip x, tip z)/d(theta) [m/rad]: Eq. (3)'s stick-end rows plus the bucket link's rotation.
+[[nodiscard]] Eigen::Matrix<double, 2, 3> tip_jacobian(const core::ArmParameters& arm,
+                                                       const core::JointVector& theta) noexcept;
+
+/// Limits a desired joint-velocity command at the estimated angles theta (see the header notes).
+[[nodiscard]] LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSettings& s,
+                                               const core::JointVector& theta,
+                                               const Eigen::Vector3d& omega_desired) noexcept;
+
+}  // namespace exc::control

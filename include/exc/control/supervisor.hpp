@@ -1,0 +1,176 @@
+// The daemon's safety supervisor (DESIGN.md "Safety"): turns what one control cycle knows —
+// estimated state and sensor health, PLC status, teleop and task commands, bus and loop health —
+// into whether the valves may move, in which mode, and which fault stopped them.
+//
+// Contract
+//   - Deterministic: update() is a function of the configuration, the supervisor's own small
+//     state (what is latched) and this cycle's inputs, including the injected time now_ns
+//     (CLOCK_MONOTONIC or simulated nanoseconds). It reads no clock, does no I/O.
+//   - Real time: update() neither allocates, locks nor throws; all state is fixed-size and the
+//     object is a plain copyable value (tests snapshot it).
+//   - Not thread-safe: one instance belongs to the control thread.
+//   - exc_control knows no CAN or LCM: the daemon translates decoded PLC frames and authenticated
+//     LCM commands into the plain input structs below.
+//
+// Rules (each is a scenario in test/control/supervisor_test.cpp)
+//   1. Start-up is neutral: nothing moves before an explicit enable request (TaskInput::enable).
+//   2. Any fault -> motion_allowed = false and mode = kNeutral in the same update() call, and the
+//      fault is latched (the first one, with its joint and time). Latched faults:
+//        sensor missing / stale / frozen / jumping / error (per sensor; stale is also checked here
+//        from sample_age_ns against sensor_stale_periods, in case the estimate itself is old),
+//        implausible angle or rate (per joint), estimator invalid, PLC status stale, PLC watchdog
+//        tripped, PLC e-stop, PLC not enabling (or dropping to neutral) while we request enable,
+//        key off, operator moving a cab lever, consecutive overruns, CAN bus-off, time going back.
+//   3. Re-enable only by an explicit enable request, and only once no fault condition is present
+//      (the refused request is reported with the blocking condition). PLC watchdog / not-enabled
+//      do not block: our enable request is what brings the PLC back, and the PLC is then given
+//      plc_enable_timeout_s to report enabled.
+//   4. Teleop (the operator is holding the controls): a command older than teleop_timeout_s by
+//      local receive time stops motion, and so does a released deadman. These two do NOT latch:
+//      they are the operator's normal way to stop (and radio links drop packets), so motion
+//      resumes on the next fresh command with the deadman held — except after a timeout, which
+//      needs the deadman released and pressed again (kDeadmanRearm), so that a link coming back
+//      with the stick still deflected does not start the arm by surprise.
+//   5. Operator lever in the cab -> automation (and remote teleop) yields at once: latched
+//      kOperatorOverride, cleared by an enable once the lever is released.
+//   6. Automation modes (trajectory, dig, grade, sweep) come from TaskInput::automation_mode. With
+//      automation_requires_deadman (default) they also need a fresh teleop command with the
+//      deadman held: the human stays in the loop. Any stop or fault while automation is requested
+//      sets abort_task (the task layer must cancel its task); a request left standing is not
+//      resumed: it must go back to kNeutral before a new one is accepted.
+//   7. motion_allowed also needs the PLC to report enabled (the valves ignore us otherwise); while
+//      we wait for it, the inhibit is kPlcNotEnabled.
+//   Limits (soft joint, velocity, workspace) are enforced on every command by exc/control/limits.hpp,
+//   not latched here.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "exc/control/modes.hpp"
+#include "exc/core/arm_model.hpp"
+#include "exc/core/estimator.hpp"
+
+namespace exc::core {
+struct MachineConfig;
+}
+
+namespace exc::control {
+
+/// PLC state byte of the status frame (PGN 0xFF11, byte 0).
+enum class PlcState : std::uint8_t { kNeutral = 0, kEnabled = 1, kWatchdog = 2, kEStop = 3 };
+
+/// The latest valid PLC status frame, decoded by the daemon.
+struct PlcInput {
+  bool valid = false;                   ///< a status frame with good CRC has been received since start-up
+  PlcState state = PlcState::kNeutral;  ///< byte 0 of the latest valid frame
+  bool operator_lever = false;          ///< flag bit 0: the operator in the cab is moving a lever
+  bool estop_input = false;             ///< flag bit 1: the hard-wired e-stop input is active
+  bool key_on = false;                  ///< flag bit 2: machine key on
+  std::int64_t last_valid_ns = 0;       ///< local receive time of that frame [ns]
+};
+
+/// The latest accepted (authenticated, in order) teleop command.
+struct TeleopInput {
+  bool present = false;                  ///< a command has been accepted since start-up
+  std::int64_t receive_ns = 0;           ///< its local receive time [ns] (never the sender's clock)
+  bool deadman = false;                  ///< the operator's enabling button is held
+  Mode requested_mode = Mode::kNeutral;  ///< kNeutral, kJointTeleop or kCartesianTeleop
+};
+
+/// Task-channel requests of this cycle.
+struct TaskInput {
+  bool enable = false;   ///< an explicit enable request arrived this cycle (an event, not a level)
+  bool disable = false;  ///< an explicit disable request arrived this cycle (wins over enable)
+  Mode automation_mode = Mode::kNeutral;  ///< mode of the running task, kNeutral when none
+};
+
+/// Everything but the estimate that one cycle feeds the supervisor.
+struct SupervisorInputs {
+  std::int64_t now_ns = 0;  ///< time of this cycle [ns], monotonic
+  PlcInput plc;
+  TeleopInput teleop;
+  TaskInput task;
+  bool bus_off = false;          ///< the CAN bus backend reports bus-off
+  int consecutive_overruns = 0;  ///< control cycles missed in a row, 0 after an on-time cycle
+};
+
+/// Thresholds (defaults = DESIGN.md and the machine file's safety section).
+struct SupervisorConfig {
+  std::array<double, core::kSensorCount> sensor_period_s{0.01, 0.01, 0.01, 0.01};  ///< nominal [s]
+  double sensor_stale_periods = 2.5;   ///< a sensor older than this many periods is stale
+  double teleop_timeout_s = 0.2;       ///< teleop command older than this -> stop [s]
+  double plc_status_timeout_s = 0.1;   ///< no valid PLC status for this long -> fault [s]
+  double plc_enable_timeout_s = 0.2;   ///< after our enable request the PLC must report enabled [s]
+  double cycle_period_s = 0.01;        ///< control period; command receive times up to one period
+                                       ///< after now_ns are accepted (stamped mid-cycle) [s]
+  int consecutive_overruns_fault = 2;  ///< this many missed cycles in a row -> fault
+  core::JointLimits plausible_range{core::JointVector(-1.05, 0.22, -0.9),
+                                    core::JointVector(1.38, 2.81, 2.7)};  ///< beyond -> implausible [rad]
+  double max_plausible_rate_rad_s = 3.0;    ///< |omega| above this -> implausible [rad/s]
+  bool automation_requires_deadman = true;  ///< automation needs a fresh teleop deadman too
+};
+
+/// nullptr when c is usable, otherwise a static message naming the bad field.
+[[nodiscard]] const char* validate(const SupervisorConfig& c) noexcept;
+
+/// The supervisor's settings from a loaded machine file: sensor periods, safety and PLC sections;
+/// the plausible range is the soft joint limits widened by plausible_margin_rad.
+[[nodiscard]] SupervisorConfig supervisor_config_from(const core::MachineConfig& m,
+                                                      double plausible_margin_rad = 0.3) noexcept;
+
+/// Result of one cycle. Publish fault / inhibit / enable_blocker with to_string() as the reason.
+struct SupervisorOutput {
+  bool motion_allowed = false;          ///< valves may be driven this cycle (else all duties zero)
+  Mode mode = Mode::kNeutral;           ///< mode that drives them; kNeutral whenever !motion_allowed
+  bool engaged = false;                 ///< explicitly enabled and not faulted since
+  bool request_plc_enable = false;      ///< set the enable-request bit of the PLC command frame
+  Fault fault = Fault::kNone;           ///< latched fault (kNone when none); cleared by a good enable
+  int fault_joint = kNoJoint;           ///< sensor / joint the fault concerns (0..3), kNoJoint
+  std::int64_t fault_time_ns = 0;       ///< now_ns of the cycle that latched it
+  Fault inhibit = Fault::kNotEnabled;   ///< why motion is not allowed this cycle (kNone when allowed)
+  Fault enable_blocker = Fault::kNone;  ///< first present condition that would refuse an enable now
+  int enable_blocker_joint = kNoJoint;
+  bool enable_refused = false;   ///< this cycle's enable request was refused (see enable_blocker)
+  bool abort_task = false;       ///< automation was requested but is stopped: cancel the task
+  std::uint32_t conditions = 0;  ///< every fault condition present this cycle (fault_bit mask)
+};
+
+class Supervisor {
+ public:
+  /// c should pass validate(); an invalid config makes every update() report kConfigInvalid.
+  explicit Supervisor(const SupervisorConfig& c = {}) noexcept;
+
+  /// One control cycle. The estimate is the one computed this cycle (its time_ns is checked).
+  [[nodiscard]] SupervisorOutput update(const core::EstimatedState& estimate,
+                                        const SupervisorInputs& in) noexcept;
+
+  /// Back to start-up state (disengaged, nothing latched).
+  void reset() noexcept;
+
+  [[nodiscard]] const SupervisorConfig& config() const noexcept { return config_; }
+  [[nodiscard]] const SupervisorOutput& last() const noexcept { return out_; }
+
+ private:
+  struct Condition {
+    Fault fault = Fault::kNone;
+    int joint = kNoJoint;
+  };
+  /// Fault conditions present now, highest priority first in `first`; fills out_.conditions.
+  Condition evaluate_conditions(const core::EstimatedState& e, const SupervisorInputs& in) noexcept;
+  void latch(Fault f, int joint, std::int64_t now_ns) noexcept;
+  void disengage() noexcept;
+
+  SupervisorConfig config_;
+  bool config_ok_ = false;
+  SupervisorOutput out_;
+  bool engaged_ = false;
+  std::int64_t engaged_since_ns_ = 0;
+  bool plc_seen_enabled_ = false;      ///< the PLC reported enabled since we engaged
+  bool deadman_rearm_needed_ = false;  ///< a teleop timeout happened: wait for deadman release
+  bool automation_blocked_ = false;    ///< a stopped automation request must go to kNeutral first
+  bool have_time_ = false;
+  std::int64_t last_now_ns_ = 0;
+};
+
+}  // namespace exc::control

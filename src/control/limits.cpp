@@ -1,0 +1,226 @@
+#include "exc/control/limits.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "exc/core/machine_config.hpp"
+
+namespace exc::control {
+namespace {
+
+// Approach speeds within this of the cap count as satisfied: the workspace step's own rounding
+// must not trip its final check and zero a good command.
+constexpr double kSpeedTolerance = 1e-9;
+
+// Allowed speed towards a limit at distance d: full speed outside the band, falling linearly to
+// zero at the limit, zero beyond it (only motion away remains).
+double band_cap(double full_speed, double d, double band) noexcept {
+  return full_speed * std::clamp(d / band, 0.0, 1.0);
+}
+
+struct Wall {
+  Eigen::RowVector3d g;  // d(distance to the wall)/d(theta): n^T J_tip
+  double allowed = 0.0;  // max approach speed [m/s]; infinity outside the band
+  std::uint32_t bit = 0;
+};
+
+bool violated(const Wall& w, const Eigen::Vector3d& omega) noexcept {
+  return w.g.dot(omega) < -w.allowed - kSpeedTolerance;
+}
+
+bool feasible_all(const std::array<Wall, 4>& walls, const Eigen::Vector3d& v) noexcept {
+  for (const Wall& wall : walls) {
+    if (violated(wall, v)) return false;
+  }
+  return true;
+}
+
+// The vertex enumeration described at its call site. Planes: s_j = 0, s_j = 1 (j = 0..2) and
+// a_k . s = -allowed_k for walls in their band, a_kj = g_kj w_j. At most C(10, 3) = 120 tiny
+// solves, no allocation. Falls back to standing still, which is always feasible.
+Eigen::Vector3d best_vertex(const std::array<Wall, 4>& walls, const Eigen::Vector3d& w) noexcept {
+  std::array<Eigen::RowVector3d, 10> n;
+  std::array<double, 10> rhs{};
+  int planes = 0;
+  for (int j = 0; j < 3; ++j) {
+    n[static_cast<std::size_t>(planes)] = Eigen::RowVector3d::Unit(j);
+    rhs[static_cast<std::size_t>(planes++)] = 0.0;
+    n[static_cast<std::size_t>(planes)] = Eigen::RowVector3d::Unit(j);
+    rhs[static_cast<std::size_t>(planes++)] = 1.0;
+  }
+  for (const Wall& wall : walls) {
+    if (!std::isfinite(wall.allowed)) continue;
+    n[static_cast<std::size_t>(planes)] = wall.g.cwiseProduct(w.transpose());
+    rhs[static_cast<std::size_t>(planes++)] = -wall.allowed;
+  }
+  Eigen::Vector3d best = Eigen::Vector3d::Zero();
+  double best_value = 0.0;
+  for (int a = 0; a < planes; ++a) {
+    for (int b = a + 1; b < planes; ++b) {
+      for (int c = b + 1; c < planes; ++c) {
+        Eigen::Matrix3d m;
+        m << n[static_cast<std::size_t>(a)], n[static_cast<std::size_t>(b)], n[static_cast<std::size_t>(c)];
+        if (std::abs(m.determinant()) < 1e-12) continue;
+        const Eigen::Vector3d s =
+            m.inverse() * Eigen::Vector3d(rhs[static_cast<std::size_t>(a)], rhs[static_cast<std::size_t>(b)],
+                                          rhs[static_cast<std::size_t>(c)]);
+        if ((s.array() < -1e-12).any() || (s.array() > 1.0 + 1e-12).any()) continue;
+        const Eigen::Vector3d v = w.cwiseProduct(s.cwiseMax(0.0).cwiseMin(1.0));
+        if (!feasible_all(walls, v)) continue;
+        const double value = v.cwiseAbs().sum();
+        if (value > best_value) {
+          best_value = value;
+          best = v;
+        }
+      }
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+LimitSettings limit_settings_from(const core::LimitsConfig& c) noexcept {
+  LimitSettings s;
+  s.joints = c.joints;
+  s.max_speed_rad_s = c.max_speed_rad_s;
+  s.workspace = {c.workspace.z_min_m, c.workspace.z_max_m, c.workspace.x_min_m, c.workspace.x_max_m};
+  return s;
+}
+
+const char* validate(const LimitSettings& s) noexcept {
+  if (!s.joints.lower.allFinite() || !s.joints.upper.allFinite() ||
+      !(s.joints.lower.array() < s.joints.upper.array()).all()) {
+    return "limits: joint limits must be finite with lower < upper for every joint";
+  }
+  if (!s.max_speed_rad_s.allFinite() || !(s.max_speed_rad_s.array() > 0.0).all()) {
+    return "limits: max_speed_rad_s must be finite and > 0 for every joint";
+  }
+  const Workspace& w = s.workspace;
+  if (!std::isfinite(w.z_min_m) || !std::isfinite(w.z_max_m) || !(w.z_min_m < w.z_max_m)) {
+    return "limits: workspace needs finite z_min_m < z_max_m";
+  }
+  if (!std::isfinite(w.x_min_m) || !std::isfinite(w.x_max_m) || !(w.x_min_m < w.x_max_m)) {
+    return "limits: workspace needs finite x_min_m < x_max_m";
+  }
+  if (!std::isfinite(s.joint_band_rad) || !(s.joint_band_rad > 0.0))
+    return "limits: joint_band_rad must be > 0";
+  if (!std::isfinite(s.workspace_band_m) || !(s.workspace_band_m > 0.0)) {
+    return "limits: workspace_band_m must be > 0";
+  }
+  if (!std::isfinite(s.approach_speed_m_s) || !(s.approach_speed_m_s > 0.0)) {
+    return "limits: approach_speed_m_s must be > 0";
+  }
+  return nullptr;
+}
+
+Eigen::Matrix<double, 2, 3> tip_jacobian(const core::ArmParameters& arm,
+                                         const core::JointVector& theta) noexcept {
+  // tip = stick_end + r (cos Theta, -sin Theta), Theta = theta_3 - theta_1 - theta_2 + pi, so
+  // d tip / d theta = J_stick_end + r (-sin Theta, -cos Theta)^T (-1, -1, 1) (Eq. 3, rows 1-3).
+  const Eigen::Matrix3d j = core::jacobian(arm, theta);
+  const double big_theta = core::bucket_angle(theta);
+  const Eigen::Vector2d d_tip_d_big_theta(-arm.bucket_tip_m * std::sin(big_theta),
+                                          -arm.bucket_tip_m * std::cos(big_theta));
+  Eigen::Matrix<double, 2, 3> jt = j.topRows<2>();
+  jt += d_tip_d_big_theta * j.row(2);
+  return jt;
+}
+
+LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSettings& s,
+                                 const core::JointVector& theta,
+                                 const Eigen::Vector3d& omega_desired) noexcept {
+  LimitResult r;
+  if (!theta.allFinite() || !omega_desired.allFinite()) {
+    r.active = limit_bit::kInvalidInput;
+    return r;  // omega zero
+  }
+  Eigen::Vector3d w = omega_desired;
+
+  // 1. Speed: one factor for all joints keeps the direction of motion.
+  double scale = 1.0;
+  for (int j = 0; j < 3; ++j) {
+    if (std::abs(w[j]) > s.max_speed_rad_s[j]) scale = std::min(scale, s.max_speed_rad_s[j] / std::abs(w[j]));
+  }
+  if (scale < 1.0) {
+    w *= scale;
+    r.active |= limit_bit::kSpeed;
+  }
+
+  // 2. Soft joint limits with a slow-down band; only the component towards the limit is capped.
+  for (int j = 0; j < 3; ++j) {
+    if (w[j] > 0.0) {
+      const double cap = band_cap(s.max_speed_rad_s[j], s.joints.upper[j] - theta[j], s.joint_band_rad);
+      if (w[j] > cap) {
+        w[j] = cap;
+        r.active |= limit_bit::joint_upper(j);
+      }
+    } else if (w[j] < 0.0) {
+      const double cap = band_cap(s.max_speed_rad_s[j], theta[j] - s.joints.lower[j], s.joint_band_rad);
+      if (-w[j] > cap) {
+        w[j] = -cap;
+        r.active |= limit_bit::joint_lower(j);
+      }
+    }
+  }
+
+  // 3. Workspace walls on the bucket tip.
+  if (s.workspace_enabled) {
+    const Eigen::Vector2d tip = core::forward_kinematics(arm, theta).bucket_tip_m;
+    const Eigen::Matrix<double, 2, 3> jt = tip_jacobian(arm, theta);
+    const Workspace& b = s.workspace;
+    // Inward normals and distances: floor and near wall push +z / +x, ceiling and far wall -z / -x.
+    const std::array<Eigen::Vector2d, 4> normal{Eigen::Vector2d(0, 1), Eigen::Vector2d(0, -1),
+                                                Eigen::Vector2d(1, 0), Eigen::Vector2d(-1, 0)};
+    const std::array<double, 4> distance{tip.y() - b.z_min_m, b.z_max_m - tip.y(), tip.x() - b.x_min_m,
+                                         b.x_max_m - tip.x()};
+    const std::array<std::uint32_t, 4> bits{limit_bit::kFloor, limit_bit::kCeiling, limit_bit::kNearWall,
+                                            limit_bit::kFarWall};
+    std::array<Wall, 4> walls;
+    for (std::size_t k = 0; k < walls.size(); ++k) {
+      walls[k].g = normal[k].transpose() * jt;
+      walls[k].allowed = distance[k] >= s.workspace_band_m
+                             ? std::numeric_limits<double>::infinity()
+                             : band_cap(s.approach_speed_m_s, distance[k], s.workspace_band_m);
+      walls[k].bit = bits[k];
+    }
+    // Each correction only slows joints (never reverses one), so joint limits stay met; a
+    // correction for one wall may slow a joint that kept another wall satisfied, hence passes.
+    for (int pass = 0; pass < 16; ++pass) {
+      bool changed = false;
+      for (const Wall& wall : walls) {
+        if (!violated(wall, w)) continue;
+        double good = 0.0;  // approach contributions away from the wall (>= 0)
+        double bad = 0.0;   // contributions into it (< 0)
+        for (int j = 0; j < 3; ++j) {
+          const double c = wall.g[j] * w[j];
+          (c > 0.0 ? good : bad) += c;
+        }
+        // good + f * bad = -allowed  ->  f = (allowed + good) / -bad, in [0, 1) when violated.
+        const double f = std::clamp((wall.allowed + good) / -bad, 0.0, 1.0);
+        for (int j = 0; j < 3; ++j) {
+          if (wall.g[j] * w[j] < 0.0) w[j] *= f;
+        }
+        r.active |= wall.bit;
+        changed = true;
+      }
+      if (!changed) break;
+    }
+    // Alternating corrections converge only geometrically when a joint helps one wall and hurts
+    // the other. Then solve the problem exactly instead: per-joint factors s in [0, 1]^3 on the
+    // current command, every wall's approach within its cap, keeping the most joint speed
+    // (max sum |w_j| s_j). It is a linear programme in three variables whose feasible set holds
+    // s = 0, so its optimum lies on a vertex: enumerate them.
+    if (!feasible_all(walls, w)) {
+      r.active |= limit_bit::kConflict;
+      w = best_vertex(walls, w);
+    }
+  }
+  r.omega = w;
+  return r;
+}
+
+}  // namespace exc::control

@@ -1,0 +1,288 @@
+#include "exc/control/supervisor.hpp"
+
+#include <cmath>
+
+#include "exc/core/machine_config.hpp"
+
+namespace exc::control {
+namespace {
+
+constexpr double kNsPerS = 1e9;
+
+std::int64_t to_ns(double s) noexcept {
+  return static_cast<std::int64_t>(std::llround(s * kNsPerS));
+}
+
+Fault sensor_fault(core::SensorHealth h) noexcept {
+  switch (h) {
+    case core::SensorHealth::kOk:
+      return Fault::kNone;
+    case core::SensorHealth::kNeverSeen:
+      return Fault::kSensorMissing;
+    case core::SensorHealth::kStale:
+      return Fault::kSensorStale;
+    case core::SensorHealth::kFrozen:
+      return Fault::kSensorFrozen;
+    case core::SensorHealth::kJump:
+      return Fault::kSensorJump;
+    case core::SensorHealth::kError:
+      return Fault::kSensorError;
+  }
+  return Fault::kSensorError;  // an out-of-range value is itself an error
+}
+
+bool positive_finite(double x) noexcept {
+  return std::isfinite(x) && x > 0.0;
+}
+
+}  // namespace
+
+const char* validate(const SupervisorConfig& c) noexcept {
+  for (double p : c.sensor_period_s) {
+    if (!positive_finite(p)) return "supervisor: sensor_period_s must be finite and > 0";
+  }
+  if (!positive_finite(c.sensor_stale_periods))
+    return "supervisor: sensor_stale_periods must be finite and > 0";
+  if (!positive_finite(c.teleop_timeout_s)) return "supervisor: teleop_timeout_s must be finite and > 0";
+  if (!positive_finite(c.plc_status_timeout_s))
+    return "supervisor: plc_status_timeout_s must be finite and > 0";
+  if (!positive_finite(c.plc_enable_timeout_s))
+    return "supervisor: plc_enable_timeout_s must be finite and > 0";
+  if (!positive_finite(c.cycle_period_s)) return "supervisor: cycle_period_s must be finite and > 0";
+  if (c.consecutive_overruns_fault < 1) return "supervisor: consecutive_overruns_fault must be >= 1";
+  if (!c.plausible_range.lower.allFinite() || !c.plausible_range.upper.allFinite() ||
+      !(c.plausible_range.lower.array() < c.plausible_range.upper.array()).all()) {
+    return "supervisor: plausible_range must be finite with lower < upper for every joint";
+  }
+  if (!positive_finite(c.max_plausible_rate_rad_s)) {
+    return "supervisor: max_plausible_rate_rad_s must be finite and > 0";
+  }
+  return nullptr;
+}
+
+SupervisorConfig supervisor_config_from(const core::MachineConfig& m, double plausible_margin_rad) noexcept {
+  SupervisorConfig c;
+  for (std::size_t i = 0; i < c.sensor_period_s.size(); ++i)
+    c.sensor_period_s[i] = m.sensors.sensor[i].period_s;
+  c.sensor_stale_periods = m.safety.sensor_stale_periods;
+  c.teleop_timeout_s = m.safety.teleop_timeout_s;
+  c.consecutive_overruns_fault = m.safety.consecutive_overruns_fault;
+  c.max_plausible_rate_rad_s = m.safety.max_sensor_rate_rad_s;
+  c.plc_status_timeout_s = m.plc.status_timeout_s;
+  c.cycle_period_s = m.plc.command_period_s;
+  c.plausible_range.lower = m.limits.joints.lower.array() - plausible_margin_rad;
+  c.plausible_range.upper = m.limits.joints.upper.array() + plausible_margin_rad;
+  return c;
+}
+
+Supervisor::Supervisor(const SupervisorConfig& c) noexcept : config_(c), config_ok_(validate(c) == nullptr) {}
+
+void Supervisor::reset() noexcept {
+  const SupervisorConfig c = config_;
+  *this = Supervisor(c);
+}
+
+void Supervisor::disengage() noexcept {
+  engaged_ = false;
+  plc_seen_enabled_ = false;
+}
+
+void Supervisor::latch(Fault f, int joint, std::int64_t now_ns) noexcept {
+  // Keep the first fault: it is the root cause; later ones are usually its consequences and
+  // remain visible in `conditions`.
+  if (out_.fault != Fault::kNone) return;
+  out_.fault = f;
+  out_.fault_joint = joint;
+  out_.fault_time_ns = now_ns;
+}
+
+Supervisor::Condition Supervisor::evaluate_conditions(const core::EstimatedState& e,
+                                                      const SupervisorInputs& in) noexcept {
+  // Every present condition goes into the mask; the first in this priority order (machine
+  // stops and operator first, then the loop and links, then sensors) is the one reported.
+  Condition first;
+  std::uint32_t mask = 0;
+  auto add = [&](Fault f, int joint) {
+    mask |= fault_bit(f);
+    if (first.fault == Fault::kNone) first = {f, joint};
+  };
+  const std::int64_t now = in.now_ns;
+  const std::int64_t slack_ns = to_ns(config_.cycle_period_s);
+
+  if (!config_ok_) add(Fault::kConfigInvalid, kNoJoint);
+  if (have_time_ && now < last_now_ns_) add(Fault::kClockError, kNoJoint);
+
+  // A PLC status is trusted only while fresh; its flags are meaningless once it is stale. A
+  // receive time in the future beyond one cycle is a stamping bug, so it is not trusted either.
+  const std::int64_t plc_age = now - in.plc.last_valid_ns;
+  const bool plc_fresh =
+      in.plc.valid && plc_age <= to_ns(config_.plc_status_timeout_s) && plc_age >= -slack_ns;
+  if (plc_fresh && (in.plc.state == PlcState::kEStop || in.plc.estop_input)) add(Fault::kPlcEStop, kNoJoint);
+  if (plc_fresh && in.plc.operator_lever) add(Fault::kOperatorOverride, kNoJoint);
+  if (in.bus_off) add(Fault::kBusOff, kNoJoint);
+  if (in.consecutive_overruns >= config_.consecutive_overruns_fault) add(Fault::kOverrun, kNoJoint);
+  if (!plc_fresh) add(Fault::kPlcStatusStale, kNoJoint);
+  if (plc_fresh && !in.plc.key_on) add(Fault::kPlcKeyOff, kNoJoint);
+
+  // Sensors: the estimator's verdict, then staleness re-judged against this cycle's time (the
+  // estimate may be older than now if the estimator did not run).
+  const std::int64_t estimate_age = now - e.time_ns;
+  bool sensors_ok = true;
+  for (int i = 0; i < core::kSensorCount; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    Fault f = sensor_fault(e.health[k]);
+    if (f == Fault::kNone) {
+      const double limit_ns = config_.sensor_stale_periods * config_.sensor_period_s[k] * kNsPerS;
+      if (static_cast<double>(estimate_age + e.sample_age_ns[k]) > limit_ns) f = Fault::kSensorStale;
+    }
+    if (f != Fault::kNone) {
+      add(f, i);
+      sensors_ok = false;
+    }
+  }
+  // Angles and rates are only meaningful from good sensors; otherwise the sensor fault says it.
+  if (sensors_ok) {
+    for (int j = 0; j < 3; ++j) {
+      const double th = e.theta[j];
+      if (!std::isfinite(th) || th < config_.plausible_range.lower[j] ||
+          th > config_.plausible_range.upper[j]) {
+        add(Fault::kAngleImplausible, j);
+      }
+    }
+    for (int j = 0; j < 3; ++j) {
+      const double w = e.omega[j];
+      if (!std::isfinite(w) || std::abs(w) > config_.max_plausible_rate_rad_s)
+        add(Fault::kRateImplausible, j);
+    }
+  }
+  if (!e.valid || estimate_age > slack_ns || estimate_age < -slack_ns)
+    add(Fault::kEstimatorInvalid, kNoJoint);
+
+  out_.conditions = mask;
+  return first;
+}
+
+SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
+                                    const SupervisorInputs& in) noexcept {
+  const std::int64_t now = in.now_ns;
+  const Condition cond = evaluate_conditions(estimate, in);
+  have_time_ = true;
+  last_now_ns_ = now;
+
+  // Per-cycle fields; the latched fault fields persist.
+  out_.motion_allowed = false;
+  out_.mode = Mode::kNeutral;
+  out_.request_plc_enable = false;
+  out_.enable_refused = false;
+  out_.abort_task = false;
+  out_.enable_blocker = cond.fault;
+  out_.enable_blocker_joint = cond.joint;
+
+  // 1. Faults while engaged latch and drop to neutral in this very cycle.
+  if (engaged_) {
+    Condition f = cond;
+    if (in.plc.state == PlcState::kEnabled) plc_seen_enabled_ = true;
+    // Our enable request is what brings the PLC out of neutral / watchdog, so those states are
+    // faults only once the PLC has been enabled since we engaged, or had its grace time.
+    const bool plc_due = plc_seen_enabled_ || now - engaged_since_ns_ > to_ns(config_.plc_enable_timeout_s);
+    if (f.fault == Fault::kNone && plc_due) {
+      if (in.plc.state == PlcState::kWatchdog) f = {Fault::kPlcWatchdog, kNoJoint};
+      if (in.plc.state == PlcState::kNeutral) f = {Fault::kPlcNotEnabled, kNoJoint};
+    }
+    if (f.fault != Fault::kNone) {
+      out_.conditions |= fault_bit(f.fault);
+      latch(f.fault, f.joint, now);
+      disengage();
+    }
+  }
+
+  // 2. Disable wins over enable; both are explicit operator requests.
+  if (in.task.disable) {
+    disengage();
+  } else if (in.task.enable && !engaged_) {
+    // An enable that arrives in the cycle a fault latched was sent before the operator could
+    // see that fault: it does not clear it.
+    const bool fault_this_cycle = out_.fault != Fault::kNone && out_.fault_time_ns == now;
+    if (cond.fault == Fault::kNone && !fault_this_cycle) {
+      engaged_ = true;
+      engaged_since_ns_ = now;
+      plc_seen_enabled_ = false;
+      deadman_rearm_needed_ = false;
+      out_.fault = Fault::kNone;
+      out_.fault_joint = kNoJoint;
+      out_.fault_time_ns = 0;
+    } else {
+      out_.enable_refused = true;
+      if (cond.fault == Fault::kNone) {
+        out_.enable_blocker = out_.fault;
+        out_.enable_blocker_joint = out_.fault_joint;
+      }
+    }
+  }
+  out_.engaged = engaged_;
+
+  // 3. Teleop freshness by local receive time; a receive time up to one cycle after now is a
+  //    command stamped later in this cycle by the receiving thread.
+  const TeleopInput& t = in.teleop;
+  const std::int64_t teleop_age = now - t.receive_ns;
+  const bool teleop_fresh = t.present && teleop_age <= to_ns(config_.teleop_timeout_s) &&
+                            teleop_age >= -to_ns(config_.cycle_period_s);
+  if (t.present && !teleop_fresh && t.deadman && engaged_) deadman_rearm_needed_ = true;
+  if (teleop_fresh && !t.deadman) deadman_rearm_needed_ = false;
+  auto teleop_gate = [&]() -> Fault {
+    if (!t.present) return Fault::kNoCommand;
+    if (!teleop_fresh) return Fault::kTeleopTimeout;
+    if (deadman_rearm_needed_) return Fault::kDeadmanRearm;
+    if (!t.deadman) return Fault::kDeadmanReleased;
+    return Fault::kNone;
+  };
+
+  // 4. Mode selection: a task's automation mode wins over teleop.
+  const Mode task_mode = in.task.automation_mode;
+  const bool automation_requested = is_automation_mode(task_mode);
+  if (task_mode == Mode::kNeutral) automation_blocked_ = false;
+
+  Mode want = Mode::kNeutral;
+  Fault why = Fault::kNone;
+  if (!engaged_) {
+    why = out_.fault != Fault::kNone ? out_.fault : Fault::kNotEnabled;
+  } else if (task_mode != Mode::kNeutral && !automation_requested) {
+    why = Fault::kInvalidRequest;
+  } else if (automation_requested) {
+    if (automation_blocked_) {
+      why = Fault::kAutomationBlocked;
+    } else {
+      why = config_.automation_requires_deadman ? teleop_gate() : Fault::kNone;
+      want = task_mode;
+    }
+  } else {
+    why = teleop_gate();
+    if (why == Fault::kNone) {
+      if (t.requested_mode == Mode::kNeutral) {
+        why = Fault::kNoCommand;
+      } else if (!is_teleop_mode(t.requested_mode)) {
+        why = Fault::kInvalidRequest;
+      } else {
+        want = t.requested_mode;
+      }
+    }
+  }
+  if (engaged_) {
+    out_.request_plc_enable = true;
+    if (why == Fault::kNone && in.plc.state != PlcState::kEnabled) why = Fault::kPlcNotEnabled;
+  }
+
+  out_.motion_allowed = why == Fault::kNone && want != Mode::kNeutral;
+  out_.mode = out_.motion_allowed ? want : Mode::kNeutral;
+  out_.inhibit = out_.motion_allowed ? Fault::kNone : why;
+
+  // 5. A stopped automation task is cancelled, not paused: the trajectory it was following is
+  //    no longer where the arm is. Waiting for the PLC right after enable is not a stop.
+  if (automation_requested && !out_.motion_allowed && why != Fault::kPlcNotEnabled) {
+    out_.abort_task = true;
+    automation_blocked_ = true;
+  }
+  return out_;
+}
+
+}  // namespace exc::control

@@ -1,0 +1,8 @@
+exc_add_test(exc_control_test
+  SOURCES
+    modes_test.cpp
+    supervisor_test.cpp
+    limits_test.cpp
+    joint_teleop_test.cpp
+  LIBS exc_control
+  LABELS control)

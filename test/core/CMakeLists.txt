@@ -1,0 +1,19 @@
+exc_add_test(exc_core_test
+  SOURCES
+    arm_model_test.cpp
+    joint_model_test.cpp
+    pid_test.cpp
+    filters_test.cpp
+    estimator_test.cpp
+    machine_config_test.cpp
+  LIBS exc_core
+  LABELS core)
+
+# exc-kinematics (src/tools): in-process CLI tests and runs of the real program.
+exc_add_test(exc_kinematics_cli_test
+  SOURCES
+    exc_kinematics_cli_test.cpp
+  LIBS exc_kinematics_cli
+  LABELS core tools)
+target_compile_definitions(exc_kinematics_cli_test PRIVATE EXC_KINEMATICS_EXE="$<TARGET_FILE:exc-kinematics>")
+add_dependencies(exc_kinematics_cli_test exc-kinematics)
