@@ -1,0 +1,194 @@
+// Machine configuration: everything the daemon believes about one machine (arm parameters, sensor
+// mapping, limits, joint model, gains, safety and PLC settings), loaded from config/machines/*.yaml.
+//
+// File format (schema_version 1, written out in config/machines/ze205e.yaml):
+//   - every key is required and every unknown key is refused, at every nesting level; keys carry
+//     their unit as a suffix: `_deg` angles in degrees, `_m` metres, `_s` seconds, `_rad_s`
+//     angular rates in rad/s. The structs below hold SI units (radians, metres, seconds).
+//   - polynomial coefficients are lists in ascending powers; omega_m's argument is theta in rad.
+//   - a bad file is refused with a ConfigError whose what() reads
+//       FILE:LINE:COLUMN: KEY.PATH: rule broken
+//     (1-based line and column), or `FILE: (no position): KEY.PATH: rule broken` when the
+//     offending node carries no mark (e.g. an empty file, a missing file, a directory).
+//
+// Exact round trip: save(x) then load gives back x field for field. Plain numbers are written in
+// their shortest exact decimal form; angles are written in degrees with as many digits as the
+// radian value needs to come back bit-identical (degree -> radian conversion in long double).
+//
+// Threading / real time: loading, validating and saving allocate and throw; they are start-up and
+// CLI operations, never called from the 100 Hz loop. The loaded structs are plain values that the
+// loop may read freely.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include "exc/core/arm_model.hpp"
+#include "exc/core/estimator.hpp"
+#include "exc/core/joint_model.hpp"
+#include "exc/core/pid.hpp"
+
+namespace exc::core {
+
+/// A refused machine file (or an invalid in-memory configuration given to save/validate).
+class ConfigError : public std::runtime_error {
+ public:
+  /// line and column are 1-based; 0 means "no position".
+  ConfigError(std::string file, int line, int column, std::string key_path, std::string rule);
+
+  [[nodiscard]] const std::string& file() const noexcept { return file_; }
+  [[nodiscard]] int line() const noexcept { return line_; }      ///< 1-based, 0 = no position
+  [[nodiscard]] int column() const noexcept { return column_; }  ///< 1-based, 0 = no position
+  [[nodiscard]] const std::string& key_path() const noexcept { return key_path_; }  ///< e.g. arm.l1_m
+  [[nodiscard]] const std::string& rule() const noexcept { return rule_; }
+
+ private:
+  std::string file_;
+  int line_;
+  int column_;
+  std::string key_path_;
+  std::string rule_;
+};
+
+/// Where the numbers came from (written by the calibration CLIs).
+struct Provenance {
+  std::string date = "1970-01-01";  ///< ISO 8601 date (YYYY-MM-DD, optionally followed by T...)
+  std::string source = "nominal";   ///< "nominal", "exc-calibrate-arm", "exc-fit-joints", ...
+  std::string input_digest;         ///< digest of the calibration input data ("" when nominal)
+  double residual_rms_m = 0.0;      ///< RMS residual of the fit that produced the file [m] (0: none)
+};
+
+/// Which J1939 slope frame an inclinometer sends.
+enum class SlopePgn : std::uint8_t {
+  kSsi2 = 0,  ///< PGN 61481, 1/32768 deg/bit (YAML: ssi2)
+  kSsi = 1,   ///< PGN 61459, 0.002 deg/bit (YAML: ssi)
+};
+/// Which of the sensor's two axes lies in the arm plane.
+enum class SlopeAxis : std::uint8_t {
+  kPitch = 0,  ///< YAML: pitch
+  kRoll = 1,   ///< YAML: roll
+};
+
+[[nodiscard]] const char* to_string(SlopePgn p) noexcept;
+[[nodiscard]] const char* to_string(SlopeAxis a) noexcept;
+
+/// Mapping of one inclinometer to phi_i of Eq. (1): phi_i = sign * (reading of `axis`).
+struct SensorMapping {
+  std::uint8_t source_address = 0xE2;  ///< J1939 source address, 0..253
+  SlopePgn pgn = SlopePgn::kSsi2;      ///< frame the sensor sends
+  SlopeAxis axis = SlopeAxis::kPitch;  ///< axis in the arm plane
+  int sign = 1;                        ///< +1 or -1: sensor axis sense -> S0 convention
+  double period_s = 0.01;              ///< nominal transmit period [s] (staleness is counted in it)
+};
+
+/// The four inclinometers, indexed by exc::core::Sensor (boom, stick, bucket, cab). The defaults
+/// are the convention shared with the simulator.
+struct SensorsConfig {
+  std::array<SensorMapping, 4> sensor{{
+      {0xE2, SlopePgn::kSsi2, SlopeAxis::kPitch, 1, 0.01},  // boom
+      {0xE3, SlopePgn::kSsi2, SlopeAxis::kPitch, 1, 0.01},  // stick
+      {0xE4, SlopePgn::kSsi2, SlopeAxis::kRoll, -1, 0.01},  // bucket
+      {0xE5, SlopePgn::kSsi2, SlopeAxis::kPitch, 1, 0.01},  // cab
+  }};
+};
+
+/// Box the bucket tip must stay in, in S0 [m] (soft limits enforced in every mode).
+struct WorkspaceLimits {
+  double z_min_m = -6.0;  ///< depth floor: lowest tip height [m]
+  double z_max_m = 7.0;   ///< ceiling: highest tip height [m]
+  double x_min_m = 1.5;   ///< near virtual wall (towards the cab) [m]
+  double x_max_m = 10.5;  ///< far virtual wall [m]
+};
+
+struct LimitsConfig {
+  JointLimits joints;                              ///< soft joint limits, theta convention [rad]
+  Eigen::Vector3d max_speed_rad_s{0.8, 1.0, 2.0};  ///< max |omega| per joint [rad/s]
+  WorkspaceLimits workspace;                       ///< tip box in S0
+};
+
+struct GainsConfig {
+  static constexpr AntiWindup kCond = AntiWindup::kConditionalIntegration;
+  /// Joint velocity PID of Eq. (11)-(12), per joint: error [rad/s] -> duty [fraction];
+  /// kp [1/(rad/s)], ki [1/rad], kd [1/(rad/s^2)], output clamp [duty fraction, within +/-1].
+  std::array<PidGains, 3> velocity{{{0.3, 0.5, 0.0, -0.5, 0.5, kCond, 0.0},
+                                    {0.3, 0.5, 0.0, -0.5, 0.5, kCond, 0.0},
+                                    {0.3, 0.5, 0.0, -0.5, 0.5, kCond, 0.0}}};
+  /// Trajectory position PID of Eq. (13), per joint: error [rad] -> velocity correction [rad/s];
+  /// kp [1/s], ki [1/s^2], kd [1], output clamp [rad/s].
+  std::array<PidGains, 3> trajectory{{{2.0, 0.1, 0.0, -0.5, 0.5, kCond, 0.0},
+                                      {2.0, 0.1, 0.0, -0.5, 0.5, kCond, 0.0},
+                                      {2.0, 0.1, 0.0, -0.5, 0.5, kCond, 0.0}}};
+  /// Bucket lock of Eq. (15): bucket-angle error [rad] -> bucket joint velocity [rad/s].
+  PidGains bucket_lock{3.0, 0.2, 0.0, -1.0, 1.0, kCond, 0.0};
+};
+
+struct SafetyConfig {
+  double sensor_stale_periods = 2.5;          ///< a sensor is stale after this many periods without a frame
+  double max_sensor_rate_rad_s = 2.5;         ///< larger fitted sensor rates are implausible [rad/s]
+  double max_jump_rad = 0.15009831567151236;  ///< larger steps between two frames are implausible
+                                              ///< [rad] (YAML max_jump_deg, default 8.6 deg)
+  double frozen_time_s = 0.5;                 ///< unchanged reading this long while commanded to move [s]
+  double teleop_timeout_s = 0.2;       ///< teleop command older than this (local receive time) -> stop [s]
+  int consecutive_overruns_fault = 2;  ///< this many missed cycles in a row -> fault
+};
+
+struct PlcConfig {
+  std::uint8_t source_address = 0x21;  ///< the PLC's J1939 source address (status frames), 0..253
+  std::uint8_t daemon_address = 0x27;  ///< our source address on command frames, 0..253
+  double command_period_s = 0.01;      ///< period of the PLC command frame [s]
+  double status_timeout_s = 0.1;       ///< no PLC status for this long -> fault [s]
+};
+
+/// Nominal joint models of a 20 t class machine (plant-parameters.md speeds, dead zone 0.2,
+/// p_ref 0.6), valid over the default joint limits.
+[[nodiscard]] JointModels nominal_joint_models();
+
+/// Everything the daemon believes about one machine. Defaults: a nominal ZE205E-10.
+struct MachineConfig {
+  static constexpr int kSchemaVersion = 1;
+  std::string name = "ze205e";                              ///< short machine id
+  std::string description = "Zoomlion ZE205E-10, nominal";  ///< free text
+  Provenance provenance;                                    ///< where the numbers came from
+  ArmParameters arm;                                        ///< Eq. (1)-(2) parameters
+  SensorsConfig sensors;                                    ///< inclinometer mapping
+  LimitsConfig limits;                                      ///< joint, speed and workspace limits
+  JointModels joint_model = nominal_joint_models();         ///< Eq. (9) per joint (boom, stick, bucket)
+  GainsConfig gains;                                        ///< controller gains
+  SafetyConfig safety;                                      ///< supervisor thresholds
+  PlcConfig plc;                                            ///< PLC link
+};
+
+/// Reads, parses and validates a machine file. Throws ConfigError (file, line, column, rule).
+[[nodiscard]] MachineConfig load_machine_config(const std::filesystem::path& file);
+
+/// Parses and validates YAML text; `file_label` names it in error messages.
+[[nodiscard]] MachineConfig parse_machine_config(std::string_view yaml_text, const std::string& file_label);
+
+/// Validates an in-memory configuration with the same rules as load (errors have no position).
+void validate_machine_config(const MachineConfig& config);
+
+/// The YAML text save writes (commented, units in the keys).
+[[nodiscard]] std::string to_yaml_string(const MachineConfig& config);
+
+/// Validates, then writes atomically: FILE.tmp.XXXXXX in the same directory, fsync, the old FILE
+/// (if any) hard-linked to FILE.bak, rename over FILE, fsync of the directory. On any failure the
+/// previous FILE is untouched. Throws ConfigError (invalid config) or std::system_error (I/O).
+void save_machine_config(const MachineConfig& config, const std::filesystem::path& file);
+
+/// Key path of the first field where a and b differ (e.g. "arm.l1_m"), "" when every field is
+/// equal. Polynomials compare degree and coefficients up to the degree.
+[[nodiscard]] std::string first_difference(const MachineConfig& a, const MachineConfig& b);
+
+/// The estimator's settings from a machine file: arm, safety thresholds, and the longest sensor
+/// period (staleness is judged against the slowest sensor). velocity_window keeps its default.
+[[nodiscard]] EstimatorConfig estimator_config(const MachineConfig& config) noexcept;
+
+[[nodiscard]] inline bool operator==(const MachineConfig& a, const MachineConfig& b) {
+  return first_difference(a, b).empty();
+}
+
+}  // namespace exc::core

@@ -1,0 +1,28 @@
+// exc-kinematics: where is the bucket for these sensor readings, and the reverse.
+//
+// The command line lives in a function (not in main) so that tests can run it in-process with
+// their own streams; exc_kinematics_main.cpp only forwards argv. Not real-time code: it reads a
+// machine file, allocates and prints.
+#pragma once
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace exc::tools {
+
+/// Exit codes of exc-kinematics.
+inline constexpr int kExitOk = 0;
+/// Bad arguments, an unreadable or invalid machine file, an unreachable target, or an IK solution
+/// outside the joint limits (the message on `err` says which).
+inline constexpr int kExitError = 2;
+
+/// Runs `exc-kinematics ARGS...` (args excludes the program name). Results go to `out`, errors
+/// and warnings to `err`. Returns the process exit code.
+[[nodiscard]] int run_kinematics_cli(const std::vector<std::string>& args, std::ostream& out,
+                                     std::ostream& err);
+
+/// The --help text.
+[[nodiscard]] std::string kinematics_usage();
+
+}  // namespace exc::tools

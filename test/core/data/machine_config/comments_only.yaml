@@ -1,0 +1,3 @@
+# a machine file with nothing but comments
+
+# (still empty)

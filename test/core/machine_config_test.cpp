@@ -1,0 +1,709 @@
+// Machine configuration: the shipped files load, broken files are refused with file, line, column
+// and the rule broken, save is atomic and round-trips every field exactly.
+#include "exc/core/machine_config.hpp"
+
+#include <gtest/gtest.h>
+#include <stdlib.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <sstream>
+#include <string>
+
+namespace exc::core {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+const fs::path kMachines = fs::path(EXC_SOURCE_DIR) / "config" / "machines";
+const fs::path kData = fs::path(EXC_SOURCE_DIR) / "test" / "core" / "data" / "machine_config";
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out << text;
+}
+
+/// A fresh directory per test, removed afterwards.
+class MachineConfigFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = (fs::temp_directory_path() / "exc_machine_config_XXXXXX").string();
+    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
+    dir_ = tmpl;
+    base_ = read_text(kMachines / "ze205e.yaml");
+    ASSERT_FALSE(base_.empty());
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  /// 1-based line and column of `needle`'s character `offset` in `text` (which must contain it once).
+  static std::pair<int, int> position(const std::string& text, const std::string& needle,
+                                      std::size_t offset = 0) {
+    const std::size_t at = text.find(needle);
+    EXPECT_NE(at, std::string::npos) << needle;
+    EXPECT_EQ(text.find(needle, at + 1), std::string::npos) << "ambiguous needle " << needle;
+    const std::size_t pos = at + offset;
+    const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(pos), '\n');
+    const std::size_t line_start = text.rfind('\n', pos == 0 ? 0 : pos - 1);
+    const std::size_t col = line_start == std::string::npos || pos == 0 ? pos + 1 : pos - line_start;
+    return {static_cast<int>(line), static_cast<int>(col)};
+  }
+
+  /// The base file with `from` replaced once by `to`.
+  std::string mutate(const std::string& from, const std::string& to) const {
+    std::string t = base_;
+    const std::size_t at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    EXPECT_EQ(t.find(from, at + 1), std::string::npos) << "ambiguous " << from;
+    if (at != std::string::npos) t.replace(at, from.size(), to);
+    return t;
+  }
+
+  /// Loads `text` from a file and expects a refusal at line:column naming key and rule.
+  void expect_refused(const std::string& text, int line, int column, const std::string& key,
+                      const std::string& rule) {
+    const fs::path file = dir_ / "machine.yaml";
+    write_text(file, text);
+    try {
+      (void)load_machine_config(file);
+      ADD_FAILURE() << "accepted a file that breaks: " << key << ": " << rule;
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      const std::string prefix =
+          file.string() + ":" + std::to_string(line) + ":" + std::to_string(column) + ": ";
+      EXPECT_EQ(what.rfind(prefix, 0), 0U) << what << "\n  expected prefix " << prefix;
+      EXPECT_NE(what.find(key + ": "), std::string::npos) << what;
+      EXPECT_NE(what.find(rule), std::string::npos) << what;
+      EXPECT_EQ(e.file(), file.string());
+      EXPECT_EQ(e.line(), line);
+      EXPECT_EQ(e.column(), column);
+      EXPECT_EQ(e.key_path(), key);
+    }
+  }
+
+  /// Same, for refusals that have no position.
+  static void expect_refused_without_position(const fs::path& file, const std::string& key,
+                                              const std::string& rule) {
+    try {
+      (void)load_machine_config(file);
+      ADD_FAILURE() << "accepted " << file;
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(what, file.string() + ": (no position): " + key + ": " + e.rule());
+      EXPECT_NE(e.rule().find(rule), std::string::npos) << what;
+      EXPECT_EQ(e.line(), 0);
+    }
+  }
+
+  fs::path dir_;
+  std::string base_;
+};
+
+// ---- the shipped files ---------------------------------------------------------------------------
+
+TEST(ShippedMachines, Ze205eLoadsWithTheNominalGeometry) {
+  const MachineConfig c = load_machine_config(kMachines / "ze205e.yaml");
+  EXPECT_EQ(c.name, "ze205e");
+  EXPECT_EQ(c.provenance.source, "nominal");
+  EXPECT_EQ(c.arm.l1_m, 5.7);
+  EXPECT_EQ(c.arm.l2_m, 2.925);
+  EXPECT_EQ(c.arm.bucket_tip_m, 1.47);
+  EXPECT_EQ(c.arm.alpha1_rad, 0.0);
+  EXPECT_NEAR(c.limits.joints.lower[0], -43 * kDeg, 1e-15);
+  EXPECT_NEAR(c.limits.joints.upper[0], 62 * kDeg, 1e-15);
+  EXPECT_NEAR(c.limits.joints.lower[1], 30 * kDeg, 1e-15);
+  EXPECT_NEAR(c.limits.joints.upper[1], 144 * kDeg, 1e-15);
+  EXPECT_NEAR(c.limits.joints.upper[2] - c.limits.joints.lower[2], 169 * kDeg, 1e-12);
+  // The sensor convention shared with the simulator.
+  const std::array<unsigned, 4> addresses{0xE2, 0xE3, 0xE4, 0xE5};
+  const std::array<int, 4> signs{1, 1, -1, 1};
+  const std::array<SlopeAxis, 4> axes{SlopeAxis::kPitch, SlopeAxis::kPitch, SlopeAxis::kRoll,
+                                      SlopeAxis::kPitch};
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(c.sensors.sensor[i].source_address, addresses[i]) << i;
+    EXPECT_EQ(c.sensors.sensor[i].sign, signs[i]) << i;
+    EXPECT_EQ(c.sensors.sensor[i].axis, axes[i]) << i;
+    EXPECT_EQ(c.sensors.sensor[i].pgn, SlopePgn::kSsi2) << i;
+    EXPECT_DOUBLE_EQ(c.sensors.sensor[i].period_s, 0.01);
+  }
+  EXPECT_DOUBLE_EQ(c.safety.sensor_stale_periods, 2.5);
+  EXPECT_DOUBLE_EQ(c.safety.teleop_timeout_s, 0.2);
+  EXPECT_EQ(c.safety.consecutive_overruns_fault, 2);
+  // The nominal joint model: v_n normalised at p_ref, omega_m signed like the motion.
+  for (const JointModel& m : c.joint_model) {
+    EXPECT_NEAR(m.positive.v_n(m.p_ref), 1.0, 1e-12);
+    EXPECT_GT(m.positive.omega_m(0.5), 0.0);
+    EXPECT_LT(m.negative.omega_m(0.5), 0.0);
+  }
+}
+
+TEST(ShippedMachines, Xe75dLoadsAndIsTheSmallerMachine) {
+  const MachineConfig small = load_machine_config(kMachines / "xe75d.yaml");
+  const MachineConfig large = load_machine_config(kMachines / "ze205e.yaml");
+  EXPECT_EQ(small.name, "xe75d");
+  EXPECT_EQ(small.arm.l1_m, 3.7);
+  EXPECT_EQ(small.arm.l2_m, 1.95);
+  EXPECT_NEAR(small.arm.bucket_tip_m, 1.0, 1e-12);
+  EXPECT_LT(small.limits.workspace.x_max_m, large.limits.workspace.x_max_m);
+  EXPECT_GT(small.limits.workspace.z_min_m, large.limits.workspace.z_min_m);
+}
+
+TEST(ShippedMachines, TheInClassDefaultsAreValid) {
+  EXPECT_NO_THROW(validate_machine_config(MachineConfig{}));
+}
+
+TEST(ShippedMachines, EstimatorSettingsComeFromTheFile) {
+  MachineConfig c = load_machine_config(kMachines / "ze205e.yaml");
+  c.sensors.sensor[kCabSensor].period_s = 0.02;
+  c.safety.max_jump_rad = 0.2;
+  const EstimatorConfig e = estimator_config(c);
+  EXPECT_EQ(e.arm.l1_m, c.arm.l1_m);
+  EXPECT_DOUBLE_EQ(e.sensor_period_s, 0.02);  // the slowest sensor
+  EXPECT_DOUBLE_EQ(e.max_jump_rad, 0.2);
+  EXPECT_DOUBLE_EQ(e.stale_periods, c.safety.sensor_stale_periods);
+  EXPECT_DOUBLE_EQ(e.max_rate_rad_s, c.safety.max_sensor_rate_rad_s);
+  EXPECT_DOUBLE_EQ(e.frozen_time_s, c.safety.frozen_time_s);
+}
+
+// ---- broken files ----------------------------------------------------------------------------
+
+TEST_F(MachineConfigFiles, MissingKeyIsReportedAtItsMapping) {
+  const std::string text =
+      mutate("  l2_m: 2.925  # stick link, boom/stick pin -> stick/bucket pin [m]\n", "");
+  const auto [line, col] = position(text, "  l1_m: 5.7", 2);
+  expect_refused(text, line, col, "arm.l2_m", "required key missing");
+}
+
+TEST_F(MachineConfigFiles, MissingSectionIsReportedAtTheTopLevel) {
+  std::string text = base_;
+  text.erase(text.find("plc:"));
+  const auto [line, col] = position(text, "schema_version:");
+  expect_refused(text, line, col, "plc", "required key missing");
+}
+
+TEST_F(MachineConfigFiles, WrongTypesAreRefused) {
+  {
+    const std::string text = mutate("l1_m: 5.7", "l1_m: [5.7]");
+    const auto [line, col] = position(text, "l1_m: [5.7]", 6);
+    expect_refused(text, line, col, "arm.l1_m", "expected a number, got a sequence");
+  }
+  {
+    const std::string text = mutate("l1_m: 5.7", "l1_m: \"5.7\"");
+    const auto [line, col] = position(text, "l1_m: \"5.7\"", 6);
+    expect_refused(text, line, col, "arm.l1_m", "expected a number, got the quoted string");
+  }
+  {
+    const std::string text = mutate("l2_m: 2.925", "l2_m: long");
+    const auto [line, col] = position(text, "l2_m: long", 6);
+    expect_refused(text, line, col, "arm.l2_m", "expected a number, got \"long\"");
+  }
+  {
+    const std::string text = mutate("consecutive_overruns_fault: 2", "consecutive_overruns_fault: 2.5");
+    const auto [line, col] = position(text, "consecutive_overruns_fault: 2.5", 28);
+    expect_refused(text, line, col, "safety.consecutive_overruns_fault", "expected an integer");
+  }
+  {
+    const std::string text = mutate("name: \"ze205e\"", "name: {first: ze}");
+    const auto [line, col] = position(text, "name: {first", 6);
+    expect_refused(text, line, col, "name", "expected a string, got a mapping");
+  }
+  {
+    std::string text = base_;
+    const std::size_t at = text.find("provenance:");
+    const std::size_t end = text.find("arm:");
+    text.replace(at, end - at, "provenance: yesterday\n");
+    const auto [line, col] = position(text, "provenance: yesterday", 12);
+    expect_refused(text, line, col, "provenance", "expected a mapping, got \"yesterday\"");
+  }
+}
+
+TEST_F(MachineConfigFiles, ChoicesSignsAndAddressesAreChecked) {
+  {
+    const std::string text = mutate("    pgn: ssi2  # ssi2 (PGN 61481) | ssi (PGN 61459)\n    axis: roll",
+                                    "    pgn: ssi3  # ssi2 (PGN 61481) | ssi (PGN 61459)\n    axis: roll");
+    const auto [line, col] = position(text, "ssi3", 0);
+    expect_refused(text, line, col, "sensors.bucket.pgn", "must be one of: ssi2, ssi");
+  }
+  {
+    const std::string text = mutate("    sign: -1", "    sign: 2");
+    const auto [line, col] = position(text, "    sign: 2", 10);
+    expect_refused(text, line, col, "sensors.bucket.sign", "must be +1 or -1");
+  }
+  {
+    const std::string text = mutate("source_address: 0xE5", "source_address: 254");
+    const auto [line, col] = position(text, "source_address: 254", 16);
+    expect_refused(text, line, col, "sensors.cab.source_address", "[0, 253]");
+  }
+  {
+    const std::string text = mutate("source_address: 0xE3", "source_address: 0xE2");
+    const std::string stick_part = text.substr(text.find("  stick:"));
+    const auto [line, col] = position(stick_part, "source_address: 0xE2", 16);
+    const int stick_line = static_cast<int>(
+        std::count(text.begin(), text.begin() + static_cast<long>(text.find("  stick:")), '\n'));
+    expect_refused(text, stick_line + line, col, "sensors.stick.source_address",
+                   "address 0xE2 is already used by sensors.boom.source_address");
+  }
+}
+
+TEST_F(MachineConfigFiles, NotANumberAndInfinityAreRefused) {
+  {
+    const std::string text = mutate("l1_m: 5.7", "l1_m: .nan");
+    const auto [line, col] = position(text, "l1_m: .nan", 6);
+    expect_refused(text, line, col, "arm.l1_m", "must be a finite number (got .nan)");
+  }
+  {
+    const std::string text = mutate("frozen_time_s: 0.5", "frozen_time_s: .inf");
+    const auto [line, col] = position(text, "frozen_time_s: .inf", 15);
+    expect_refused(text, line, col, "safety.frozen_time_s", "must be a finite number (got .inf)");
+  }
+  {
+    const std::string text = mutate("alpha2_deg: 0", "alpha2_deg: -.Inf");
+    const auto [line, col] = position(text, "alpha2_deg: -.Inf", 12);
+    expect_refused(text, line, col, "arm.alpha2_deg", "must be a finite number");
+  }
+}
+
+TEST_F(MachineConfigFiles, NegativeAndZeroLengthsAreRefused) {
+  {
+    const std::string text = mutate("l1_m: 5.7", "l1_m: -5.7");
+    const auto [line, col] = position(text, "l1_m: -5.7", 6);
+    expect_refused(text, line, col, "arm.l1_m", "must be in (0, 50] m (got -5.7)");
+  }
+  {
+    const std::string text = mutate("bucket_tip_m: 1.47", "bucket_tip_m: 0");
+    const auto [line, col] = position(text, "bucket_tip_m: 0", 14);
+    expect_refused(text, line, col, "arm.bucket_tip_m", "must be in (0, 20] m (got 0)");
+  }
+}
+
+TEST_F(MachineConfigFiles, AnglesOutOfRangeAreRefused) {
+  {
+    const std::string text = mutate("alpha1_deg: 0", "alpha1_deg: 200");
+    const auto [line, col] = position(text, "alpha1_deg: 200", 12);
+    expect_refused(text, line, col, "arm.alpha1_deg", "must be in [-180, 180] deg (got 200)");
+  }
+  {
+    const std::string text = mutate(" max_deg: 144", " max_deg: 180");
+    const auto [line, col] = position(text, " max_deg: 180", 10);
+    expect_refused(text, line, col, "limits.joints.stick.max_deg", "must be in (0, 180) deg (got 180)");
+  }
+  {
+    const std::string text = mutate(" max_deg: 62", " max_deg: -50");
+    const auto [line, col] = position(text, " max_deg: -50", 10);
+    expect_refused(text, line, col, "limits.joints.boom.max_deg", "must be greater than min_deg (-43 deg)");
+  }
+}
+
+TEST_F(MachineConfigFiles, UnknownKeysAreRefusedAtEveryLevel) {
+  {
+    const std::string text = base_ + "colour: yellow\n";
+    const auto [line, col] = position(text, "colour: yellow");
+    expect_refused(text, line, col, "colour", "unknown key (expected one of: schema_version, name,");
+  }
+  {
+    const std::string text =
+        mutate("  boom:\n    source_address: 0xE2", "  boom:\n    offset_deg: 1\n    source_address: 0xE2");
+    const auto [line, col] = position(text, "offset_deg: 1");
+    expect_refused(text, line, col, "sensors.boom.offset_deg", "unknown key");
+  }
+  {
+    std::string text = base_;
+    const std::size_t at = text.find("      deadzone: 0.2", text.find("joint_model:"));
+    text.insert(at, "      hysteresis: 0.03\n");
+    const auto [line, col] = position(text, "hysteresis: 0.03");
+    expect_refused(text, line, col, "joint_model.boom.positive.hysteresis", "unknown key");
+  }
+  {
+    const std::string text = mutate("  l1_m: 5.7", "  l1_m: 5.7\n  l1_m: 6.0");
+    const auto [line, col] = position(text, "l1_m: 6.0");
+    expect_refused(text, line, col, "arm.l1_m", "duplicate key");
+  }
+}
+
+TEST_F(MachineConfigFiles, ListSizesAreChecked) {
+  std::string text = base_;
+  const std::size_t at = text.find("omega_m_rad_s: [0.4]");
+  ASSERT_NE(at, std::string::npos);
+  {
+    std::string t = text;
+    t.replace(at, std::string("omega_m_rad_s: [0.4]").size(), "omega_m_rad_s: []");
+    const auto [line, col] = position(t, "omega_m_rad_s: []", 15);
+    expect_refused(t, line, col, "joint_model.boom.positive.omega_m_rad_s",
+                   "must list 1 to 8 coefficients (got 0)");
+  }
+  {
+    std::string t = text;
+    t.replace(at, std::string("omega_m_rad_s: [0.4]").size(), "omega_m_rad_s: [0.4, 0, 0, 0, 0, 0, 0, 0, 0]");
+    const auto [line, col] = position(t, "omega_m_rad_s: [0.4, 0", 15);
+    expect_refused(t, line, col, "joint_model.boom.positive.omega_m_rad_s", "(got 9)");
+  }
+  {
+    std::string t = text;
+    t.replace(at, std::string("omega_m_rad_s: [0.4]").size(), "omega_m_rad_s: [0.4, x]");
+    const auto [line, col] = position(t, "omega_m_rad_s: [0.4, x]", 21);
+    expect_refused(t, line, col, "joint_model.boom.positive.omega_m_rad_s[1]", "expected a number");
+  }
+}
+
+TEST_F(MachineConfigFiles, JointModelRulesAreChecked) {
+  {
+    const std::string text = mutate("omega_m_rad_s: [-0.7]", "omega_m_rad_s: [0.7]");
+    const auto [line, col] = position(text, "omega_m_rad_s: [0.7]", 15);
+    expect_refused(text, line, col, "joint_model.boom.negative.omega_m_rad_s",
+                   "must be < 0 on [theta_min, theta_max]");
+  }
+  {
+    // A polynomial that changes sign inside the valid range: 0.4 - 1.0 * theta crosses 0 at 0.4 rad.
+    const std::string text = mutate("omega_m_rad_s: [0.4]", "omega_m_rad_s: [0.4, -1.0]");
+    const auto [line, col] = position(text, "omega_m_rad_s: [0.4, -1.0]", 15);
+    expect_refused(text, line, col, "joint_model.boom.positive.omega_m_rad_s", "must be > 0");
+  }
+  {
+    std::string text = base_;
+    const std::size_t at = text.find("v_n: [-0.5, 2.5]");
+    text.replace(at, 16, "v_n: [-0.5, 2.4]");
+    const auto [line, col] = position(text, "v_n: [-0.5, 2.4]", 5);
+    expect_refused(text, line, col, "joint_model.boom.positive.v_n", "v_n(p_ref = 0.6) must be 1");
+  }
+  {
+    const std::string text = mutate("theta_max_deg: 62", "theta_max_deg: -60");
+    const auto [line, col] = position(text, "theta_max_deg: -60", 15);
+    expect_refused(text, line, col, "joint_model.boom.theta_max_deg", "must be greater than theta_min_deg");
+  }
+}
+
+TEST_F(MachineConfigFiles, GainsAreChecked) {
+  {
+    std::string text = base_;
+    text.replace(text.find("anti_windup: conditional_integration"), 36, "anti_windup: clamp");
+    const auto [line, col] = position(text, "anti_windup: clamp", 13);
+    expect_refused(text, line, col, "gains.velocity.boom.anti_windup",
+                   "must be one of: none, conditional_integration, back_calculation (got \"clamp\")");
+  }
+  {
+    std::string text = base_;
+    const std::size_t at = text.find("output_max: 0.5", text.find("trajectory:"));
+    text.replace(at, 15, "output_max: -0.6");
+    const auto [line, col] = position(text, "output_max: -0.6", 12);
+    expect_refused(text, line, col, "gains.trajectory.boom.output_max",
+                   "must be greater than output_min (-0.5)");
+  }
+  {
+    const std::string text =
+        mutate("  bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]\n    kp: 3",
+               "  bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]\n    kp: -3");
+    const auto [line, col] = position(text, "kp: -3", 4);
+    expect_refused(text, line, col, "gains.bucket_lock.kp", "must be in [0, 10000] (got -3)");
+  }
+}
+
+TEST_F(MachineConfigFiles, DeepNestingIsRefused) {
+  {
+    const std::string text = mutate("l1_m: 5.7", "l1_m: [[[[[[[[5.7]]]]]]]]");
+    // root (1), arm (2), then the lists: the fourth '[' is the sixth level.
+    const auto [line, col] = position(text, "l1_m: [[[[", 9);
+    expect_refused(text, line, col, "(document)", "nested 6 levels deep; the schema never nests more than 5");
+  }
+  {
+    // Far beyond anything the schema allows: the parser's own recursion guard refuses it.
+    const std::string text = "arm: " + std::string(100000, '[');
+    write_text(dir_ / "machine.yaml", text);
+    try {
+      (void)load_machine_config(dir_ / "machine.yaml");
+      ADD_FAILURE() << "accepted deep nesting";
+    } catch (const ConfigError& e) {
+      EXPECT_GT(e.line(), 0) << e.what();
+      EXPECT_EQ(e.key_path(), "(document)");
+      EXPECT_NE(std::string(e.what()).find("nested deeper than the YAML parser allows"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+TEST_F(MachineConfigFiles, SyntaxErrorsCarryTheParsersPosition) {
+  const std::string text = read_text(kData / "syntax_error.yaml");
+  // yaml-cpp notices the unclosed flow sequence where it meets the next key's colon.
+  const auto [line, col] = position(text, ": 2.925", 0);
+  expect_refused(text, line, col, "(syntax)", "not valid YAML: end of sequence flow not found");
+}
+
+TEST_F(MachineConfigFiles, OtherDocumentShapesAreRefused) {
+  {
+    const std::string text = base_ + "---\nname: second\n";
+    const auto [line, col] = position(text, "name: second");
+    expect_refused(text, line, col, "(document)", "more than one YAML document");
+  }
+  {
+    const std::string text = "- arm\n- sensors\n";
+    expect_refused(text, 1, 1, "(document)", "expected a mapping at the top level, got a sequence");
+  }
+  {
+    const std::string text = mutate("schema_version: 1", "schema_version: 2");
+    const auto [line, col] = position(text, "schema_version: 2", 16);
+    expect_refused(text, line, col, "schema_version", "must be in [1, 1] (got 2)");
+  }
+  {
+    const std::string text = mutate("date: \"", "date: \"14.12.");
+    const auto [line, col] = position(text, "date: \"14.12.", 6);
+    expect_refused(text, line, col, "provenance.date", "must be an ISO 8601 date");
+  }
+}
+
+TEST_F(MachineConfigFiles, EmptyMissingAndDirectoryAreRefusedWithoutPosition) {
+  expect_refused_without_position(kData / "empty.yaml", "(document)", "file is empty");
+  expect_refused_without_position(kData / "comments_only.yaml", "(document)", "file is empty");
+  expect_refused_without_position(kData, "(file)", "is a directory");
+  expect_refused_without_position(dir_ / "no_such_machine.yaml", "(file)",
+                                  "cannot open: No such file or directory");
+}
+
+// ---- save and round trip -------------------------------------------------------------------------
+
+/// Every field, compared independently of first_difference().
+void expect_identical(const MachineConfig& a, const MachineConfig& b) {
+  EXPECT_EQ(a.name, b.name);
+  EXPECT_EQ(a.description, b.description);
+  EXPECT_EQ(a.provenance.date, b.provenance.date);
+  EXPECT_EQ(a.provenance.source, b.provenance.source);
+  EXPECT_EQ(a.provenance.input_digest, b.provenance.input_digest);
+  EXPECT_EQ(a.provenance.residual_rms_m, b.provenance.residual_rms_m);
+  EXPECT_EQ(a.arm.l1_m, b.arm.l1_m);
+  EXPECT_EQ(a.arm.l2_m, b.arm.l2_m);
+  EXPECT_EQ(a.arm.alpha1_rad, b.arm.alpha1_rad);
+  EXPECT_EQ(a.arm.alpha2_rad, b.arm.alpha2_rad);
+  EXPECT_EQ(a.arm.alpha3_rad, b.arm.alpha3_rad);
+  EXPECT_EQ(a.arm.bucket_tip_m, b.arm.bucket_tip_m);
+  EXPECT_EQ(a.arm.bucket_bottom_rad, b.arm.bucket_bottom_rad);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(a.sensors.sensor[i].source_address, b.sensors.sensor[i].source_address) << i;
+    EXPECT_EQ(a.sensors.sensor[i].pgn, b.sensors.sensor[i].pgn) << i;
+    EXPECT_EQ(a.sensors.sensor[i].axis, b.sensors.sensor[i].axis) << i;
+    EXPECT_EQ(a.sensors.sensor[i].sign, b.sensors.sensor[i].sign) << i;
+    EXPECT_EQ(a.sensors.sensor[i].period_s, b.sensors.sensor[i].period_s) << i;
+  }
+  for (Eigen::Index j = 0; j < 3; ++j) {
+    EXPECT_EQ(a.limits.joints.lower[j], b.limits.joints.lower[j]) << j;
+    EXPECT_EQ(a.limits.joints.upper[j], b.limits.joints.upper[j]) << j;
+    EXPECT_EQ(a.limits.max_speed_rad_s[j], b.limits.max_speed_rad_s[j]) << j;
+  }
+  EXPECT_EQ(a.limits.workspace.z_min_m, b.limits.workspace.z_min_m);
+  EXPECT_EQ(a.limits.workspace.z_max_m, b.limits.workspace.z_max_m);
+  EXPECT_EQ(a.limits.workspace.x_min_m, b.limits.workspace.x_min_m);
+  EXPECT_EQ(a.limits.workspace.x_max_m, b.limits.workspace.x_max_m);
+  for (std::size_t j = 0; j < 3; ++j) {
+    const JointModel& ma = a.joint_model[j];
+    const JointModel& mb = b.joint_model[j];
+    EXPECT_EQ(ma.p_ref, mb.p_ref);
+    EXPECT_EQ(ma.theta_min_rad, mb.theta_min_rad);
+    EXPECT_EQ(ma.theta_max_rad, mb.theta_max_rad);
+    for (const auto& [da, db] :
+         {std::pair{&ma.positive, &mb.positive}, std::pair{&ma.negative, &mb.negative}}) {
+      EXPECT_EQ(da->deadzone, db->deadzone);
+      for (const auto& [pa, pb] : {std::pair{&da->omega_m, &db->omega_m}, std::pair{&da->v_n, &db->v_n}}) {
+        ASSERT_EQ(pa->degree, pb->degree);
+        for (int k = 0; k <= pa->degree; ++k)
+          EXPECT_EQ(pa->c[static_cast<std::size_t>(k)], pb->c[static_cast<std::size_t>(k)]);
+      }
+    }
+  }
+  auto same_pid = [](const PidGains& x, const PidGains& y) {
+    EXPECT_EQ(x.kp, y.kp);
+    EXPECT_EQ(x.ki, y.ki);
+    EXPECT_EQ(x.kd, y.kd);
+    EXPECT_EQ(x.output_min, y.output_min);
+    EXPECT_EQ(x.output_max, y.output_max);
+    EXPECT_EQ(x.anti_windup, y.anti_windup);
+    EXPECT_EQ(x.tracking_gain, y.tracking_gain);
+  };
+  for (std::size_t j = 0; j < 3; ++j) {
+    same_pid(a.gains.velocity[j], b.gains.velocity[j]);
+    same_pid(a.gains.trajectory[j], b.gains.trajectory[j]);
+  }
+  same_pid(a.gains.bucket_lock, b.gains.bucket_lock);
+  EXPECT_EQ(a.safety.sensor_stale_periods, b.safety.sensor_stale_periods);
+  EXPECT_EQ(a.safety.max_sensor_rate_rad_s, b.safety.max_sensor_rate_rad_s);
+  EXPECT_EQ(a.safety.max_jump_rad, b.safety.max_jump_rad);
+  EXPECT_EQ(a.safety.frozen_time_s, b.safety.frozen_time_s);
+  EXPECT_EQ(a.safety.teleop_timeout_s, b.safety.teleop_timeout_s);
+  EXPECT_EQ(a.safety.consecutive_overruns_fault, b.safety.consecutive_overruns_fault);
+  EXPECT_EQ(a.plc.source_address, b.plc.source_address);
+  EXPECT_EQ(a.plc.daemon_address, b.plc.daemon_address);
+  EXPECT_EQ(a.plc.command_period_s, b.plc.command_period_s);
+  EXPECT_EQ(a.plc.status_timeout_s, b.plc.status_timeout_s);
+}
+
+/// A configuration where every field differs from the defaults, with values no short decimal
+/// represents (as a calibration writes them).
+MachineConfig calibrated_looking() {
+  std::mt19937_64 rng(20240519);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  auto r = [&](double lo, double hi) { return lo + (hi - lo) * u(rng); };
+  MachineConfig c;
+  c.name = "ze205e-#7 \"test\"";
+  c.description = "calibrated: tab\there, backslash \\ and ünïcode";
+  c.provenance = {"2024-05-19T10:11:12Z", "exc-calibrate-arm", "sha256:0123abcd", r(0.001, 0.02)};
+  c.arm = {r(5.6, 5.8), r(2.8, 3.0), r(-0.1, 0.1), r(-0.1, 0.1), r(-0.1, 0.1), r(1.4, 1.5), r(-0.5, 0.5)};
+  const std::array<std::uint8_t, 4> addr{0x10, 0x11, 0x12, 0x13};
+  for (std::size_t i = 0; i < 4; ++i) {
+    c.sensors.sensor[i] = {addr[i], i % 2 ? SlopePgn::kSsi : SlopePgn::kSsi2,
+                           i % 2 ? SlopeAxis::kPitch : SlopeAxis::kRoll, i == 3 ? 1 : -1, r(0.005, 0.05)};
+  }
+  c.limits.joints.lower = {r(-0.8, -0.7), r(0.5, 0.6), r(-0.7, -0.5)};
+  c.limits.joints.upper = {r(1.0, 1.1), r(2.4, 2.6), r(2.3, 2.5)};
+  c.limits.max_speed_rad_s = {r(0.5, 1), r(0.5, 1), r(1, 2)};
+  c.limits.workspace = {r(-7, -5), r(6, 8), r(1, 2), r(9, 11)};
+  for (std::size_t j = 0; j < 3; ++j) {
+    JointModel& m = c.joint_model[j];
+    m.p_ref = r(0.55, 0.65);
+    m.theta_min_rad = c.limits.joints.lower[static_cast<Eigen::Index>(j)];
+    m.theta_max_rad = c.limits.joints.upper[static_cast<Eigen::Index>(j)];
+    for (JointDirectionModel* d : {&m.positive, &m.negative}) {
+      const double s = d == &m.positive ? 1.0 : -1.0;
+      d->deadzone = r(0.15, 0.25);
+      d->omega_m.degree = 3;
+      d->omega_m.c = {s * r(0.5, 0.6), s * r(0, 0.01), s * r(0, 0.01), s * r(0, 0.001)};
+      d->v_n.degree = 1;
+      d->v_n.c[1] = 1.0 / (m.p_ref - d->deadzone);
+      d->v_n.c[0] = -d->deadzone * d->v_n.c[1];
+    }
+  }
+  for (std::size_t j = 0; j < 3; ++j) {
+    c.gains.velocity[j] = {
+        r(0.1, 1), r(0.1, 1), r(0, 0.1), r(-1, -0.3), r(0.3, 1), AntiWindup::kBackCalculation, r(0, 5)};
+    c.gains.trajectory[j] = {r(1, 3), r(0, 0.5), r(0, 0.1), r(-1, -0.3), r(0.3, 1), AntiWindup::kNone, 0.0};
+  }
+  c.gains.bucket_lock = {
+      r(1, 5), r(0, 1), r(0, 0.1), r(-2, -0.5), r(0.5, 2), AntiWindup::kConditionalIntegration, r(0, 1)};
+  c.safety = {r(2, 3), r(2, 3), r(0.1, 0.2), r(0.3, 1), r(0.1, 0.3), 3};
+  c.plc = {0x30, 0x31, r(0.009, 0.011), r(0.05, 0.2)};
+  return c;
+}
+
+TEST_F(MachineConfigFiles, SaveThenLoadGivesBackEveryFieldExactly) {
+  const MachineConfig original = calibrated_looking();
+  ASSERT_NO_THROW(validate_machine_config(original));
+  const fs::path file = dir_ / "calibrated.yaml";
+  save_machine_config(original, file);
+  const MachineConfig back = load_machine_config(file);
+  expect_identical(original, back);
+  EXPECT_EQ(first_difference(original, back), "");
+  EXPECT_TRUE(original == back);
+  // And the text is stable: saving what was loaded writes the same bytes.
+  EXPECT_EQ(to_yaml_string(back), read_text(file));
+}
+
+TEST_F(MachineConfigFiles, ShippedFilesRoundTrip) {
+  for (const char* name : {"ze205e.yaml", "xe75d.yaml"}) {
+    const MachineConfig c = load_machine_config(kMachines / name);
+    const MachineConfig back = parse_machine_config(to_yaml_string(c), name);
+    expect_identical(c, back);
+  }
+}
+
+TEST(MachineConfigText, AnyRadianValueSurvivesTheDegreeFile) {
+  // Degrees in the file, radians in the struct: every double must come back bit-identical.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-std::numbers::pi, std::numbers::pi);
+  MachineConfig c;
+  for (int k = 0; k < 100; ++k) {
+    c.arm.alpha1_rad = u(rng);
+    c.arm.alpha2_rad = u(rng) * 1e-7;  // small angles take many digits
+    c.arm.alpha3_rad = std::nextafter(u(rng), 10.0);
+    c.arm.bucket_bottom_rad = u(rng) * 1e3 / std::numbers::pi * std::numbers::pi / 1e3;
+    const MachineConfig back = parse_machine_config(to_yaml_string(c), "memory");
+    ASSERT_EQ(back.arm.alpha1_rad, c.arm.alpha1_rad) << k;
+    ASSERT_EQ(back.arm.alpha2_rad, c.arm.alpha2_rad) << k;
+    ASSERT_EQ(back.arm.alpha3_rad, c.arm.alpha3_rad) << k;
+    ASSERT_EQ(back.arm.bucket_bottom_rad, c.arm.bucket_bottom_rad) << k;
+  }
+}
+
+TEST(MachineConfigText, FirstDifferenceNamesTheChangedField) {
+  const MachineConfig a = calibrated_looking();
+  MachineConfig b = a;
+  EXPECT_EQ(first_difference(a, b), "");
+  b.sensors.sensor[kCabSensor].sign = -b.sensors.sensor[kCabSensor].sign;
+  EXPECT_EQ(first_difference(a, b), "sensors.cab.sign");
+  b = a;
+  b.joint_model[2].negative.omega_m.c[3] = std::nextafter(b.joint_model[2].negative.omega_m.c[3], 1.0);
+  EXPECT_EQ(first_difference(a, b), "joint_model.bucket.negative.omega_m_rad_s");
+  b = a;
+  b.plc.status_timeout_s *= 2;
+  EXPECT_FALSE(a == b);
+}
+
+TEST_F(MachineConfigFiles, SaveKeepsThePreviousFileAsBackup) {
+  const fs::path file = dir_ / "machine.yaml";
+  MachineConfig first = load_machine_config(kMachines / "ze205e.yaml");
+  save_machine_config(first, file);
+  EXPECT_FALSE(fs::exists(dir_ / "machine.yaml.bak"));  // nothing to keep the first time
+
+  MachineConfig second = first;
+  second.arm.l1_m = 5.746;
+  second.provenance.source = "exc-calibrate-arm";
+  save_machine_config(second, file);
+  EXPECT_EQ(load_machine_config(file).arm.l1_m, 5.746);
+  EXPECT_EQ(load_machine_config(dir_ / "machine.yaml.bak").arm.l1_m, 5.7);
+
+  // Only the file and its backup remain: no temporary files left behind.
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_)) ++entries;
+  EXPECT_EQ(entries, 2);
+}
+
+TEST_F(MachineConfigFiles, AnInvalidConfigurationIsNeverWritten) {
+  const fs::path file = dir_ / "machine.yaml";
+  const MachineConfig good = load_machine_config(kMachines / "ze205e.yaml");
+  save_machine_config(good, file);
+  const std::string before = read_text(file);
+  MachineConfig bad = good;
+  bad.arm.l2_m = -1.0;
+  try {
+    save_machine_config(bad, file);
+    ADD_FAILURE() << "saved a negative stick length";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key_path(), "arm.l2_m");
+    EXPECT_EQ(e.line(), 0);
+    EXPECT_NE(std::string(e.what()).find("(no position)"), std::string::npos);
+  }
+  EXPECT_EQ(read_text(file), before);
+  EXPECT_FALSE(fs::exists(dir_ / "machine.yaml.bak"));
+}
+
+TEST_F(MachineConfigFiles, SaveIntoAMissingDirectoryFailsCleanly) {
+  EXPECT_THROW(save_machine_config(MachineConfig{}, dir_ / "no" / "such" / "dir.yaml"), std::system_error);
+}
+
+TEST(MachineConfigValidation, InMemoryRulesMatchTheFileRules) {
+  MachineConfig c;
+  c.arm.alpha3_rad = std::nan("");
+  EXPECT_THROW(validate_machine_config(c), ConfigError);
+  c = MachineConfig{};
+  c.limits.joints.lower[1] = 2.6;  // above the upper stick limit
+  try {
+    validate_machine_config(c);
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key_path(), "limits.joints.stick.max_deg");
+  }
+  c = MachineConfig{};
+  c.plc.daemon_address = c.sensors.sensor[kBoomSensor].source_address;
+  EXPECT_THROW(validate_machine_config(c), ConfigError);
+  c = MachineConfig{};
+  c.joint_model[0].positive.omega_m.degree = 9;
+  EXPECT_THROW(validate_machine_config(c), ConfigError);
+}
+
+}  // namespace
+}  // namespace exc::core
