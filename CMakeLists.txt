@@ -82,3 +82,23 @@ add_subdirectory(test/bench)    # exc-bench is a product tool, built with or wit
 if(EXC_FUZZ)
   add_subdirectory(test/fuzz)
 endif()
+
+# ---- installation and the .deb ------------------------------------------------------------------
+install(FILES config/systemd/excavatord.service DESTINATION lib/systemd/system)
+install(FILES config/systemd/excavatord.sysusers DESTINATION lib/sysusers.d RENAME excavatord.conf)
+install(FILES config/excavatord.yaml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/excavatord)
+install(DIRECTORY config/machines/ DESTINATION ${CMAKE_INSTALL_DATADIR}/excavatord/machines FILES_MATCHING PATTERN "*.yaml")
+install(FILES config/excavator.dbc DESTINATION ${CMAKE_INSTALL_DATADIR}/excavatord)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME excavatord)
+set(CPACK_PACKAGE_CONTACT "excavatord maintainers <maintainers@excavatord.invalid>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "${PROJECT_DESCRIPTION}")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_SECTION misc)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${CMAKE_CURRENT_SOURCE_DIR}/config/debian/postinst)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)
+include(CPack)

@@ -50,16 +50,16 @@ sensors:  # inclinometers: phi_i = sign * reading(axis)
 limits:  # soft limits, enforced in every mode
   joints:  # theta convention of exc/core/arm_model.hpp
     boom:
-      min_deg: -43  # lower soft limit
-      max_deg: 62  # upper soft limit
+      min_deg: -39  # lower soft limit
+      max_deg: 58  # upper soft limit
       max_speed_rad_s: 1  # max |omega| [rad/s]
     stick:
-      min_deg: 30  # lower soft limit
-      max_deg: 144  # upper soft limit
+      min_deg: 32  # lower soft limit
+      max_deg: 139  # upper soft limit
       max_speed_rad_s: 1.2  # max |omega| [rad/s]
     bucket:
-      min_deg: -33  # lower soft limit
-      max_deg: 136  # upper soft limit
+      min_deg: -44  # lower soft limit
+      max_deg: 105  # upper soft limit
       max_speed_rad_s: 2.5  # max |omega| [rad/s]
   workspace:  # bucket tip box in S0
     z_min_m: -4  # depth floor [m]

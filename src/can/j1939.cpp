@@ -362,8 +362,14 @@ bool AliveCounter::accept(std::uint16_t counter) noexcept {
   if (modulo_ == 0 || counter >= modulo_) return false;
   if (have_last_) {
     const auto step = static_cast<std::uint16_t>((counter + modulo_ - last_) % modulo_);
-    // 0 = repeated frame; beyond max_step = too many lost, or an old frame replayed.
-    if (step == 0 || step > max_step_) return false;
+    // 0 = repeated frame: rejected. Beyond max_step = too many lost, or an old frame replayed:
+    // rejected too, but the counter re-synchronises on it, so after a gap (bus-off, unplugged
+    // cable) the next consecutive frame is fresh again instead of every later one being refused.
+    if (step == 0) return false;
+    if (step > max_step_) {
+      last_ = counter;
+      return false;
+    }
   }
   last_ = counter;
   have_last_ = true;

@@ -13,13 +13,21 @@ std::int64_t monotonic_ns() noexcept {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
+void sleep_until_ns(std::int64_t deadline_ns) noexcept {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(deadline_ns / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(deadline_ns % 1'000'000'000);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
 void Pacer::start(std::int64_t now_ns) noexcept {
   next_ns_ = now_ns + period_ns_;
   stats_ = PacerStats{};
 }
 
 int Pacer::wait() noexcept {
-  std::int64_t now = monotonic_ns();
+  std::int64_t now = now_();
   int missed = 0;
   if (now > next_ns_) {
     // The cycle's work ran past its deadline: that deadline is gone. Skip to the first one in
@@ -27,12 +35,8 @@ int Pacer::wait() noexcept {
     missed = static_cast<int>((now - next_ns_) / period_ns_) + 1;
     next_ns_ += static_cast<std::int64_t>(missed) * period_ns_;
   }
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(next_ns_ / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(next_ns_ % 1'000'000'000);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-  now = monotonic_ns();
+  sleep_until_(next_ns_);
+  now = now_();
   stats_.last_jitter_ns = now - next_ns_;
   stats_.max_jitter_ns = std::max(stats_.max_jitter_ns, stats_.last_jitter_ns);
   stats_.overruns += missed;

@@ -18,9 +18,17 @@ struct PacerStats {
   std::int64_t max_jitter_ns = 0;
 };
 
+/// Sleeps until an absolute CLOCK_MONOTONIC time (clock_nanosleep, TIMER_ABSTIME, EINTR retried).
+void sleep_until_ns(std::int64_t deadline_ns) noexcept;
+
 class Pacer {
  public:
-  explicit Pacer(std::int64_t period_ns) noexcept : period_ns_(period_ns) {}
+  using NowFn = std::int64_t (*)() noexcept;
+  using SleepUntilFn = void (*)(std::int64_t deadline_ns) noexcept;
+
+  /// now / sleep_until are injectable so tests can run the schedule on a fake clock.
+  explicit Pacer(std::int64_t period_ns, NowFn now = monotonic_ns, SleepUntilFn sleep_until = sleep_until_ns) noexcept
+      : period_ns_(period_ns), now_(now), sleep_until_(sleep_until) {}
   /// Starts the schedule at `now_ns` (the first deadline is now + period).
   void start(std::int64_t now_ns) noexcept;
   /// Sleeps until the next deadline; returns the number of deadlines missed before it (0 normally).
@@ -33,6 +41,8 @@ class Pacer {
 
  private:
   std::int64_t period_ns_;
+  NowFn now_;
+  SleepUntilFn sleep_until_;
   std::int64_t next_ns_ = 0;
   PacerStats stats_;
 };

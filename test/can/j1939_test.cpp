@@ -386,9 +386,7 @@ TEST(AliveCounter, AcceptsAdvancesRejectsRepeatsAndJumps) {
   EXPECT_FALSE(ac.accept(14));  // repeated
   EXPECT_TRUE(ac.accept(15));
   EXPECT_TRUE(ac.accept(1));    // wraps, step 2
-  EXPECT_FALSE(ac.accept(0));   // old frame (step 15)
-  EXPECT_FALSE(ac.accept(5));   // step 4 > max_step
-  EXPECT_TRUE(ac.accept(4));    // step 3 from the last accepted (1)
+  EXPECT_TRUE(ac.accept(4));    // step 3 = max_step
   EXPECT_FALSE(ac.accept(16));  // outside the modulo
   ac.reset();
   EXPECT_TRUE(ac.accept(9));
@@ -396,6 +394,16 @@ TEST(AliveCounter, AcceptsAdvancesRejectsRepeatsAndJumps) {
   EXPECT_TRUE(status.accept(255));
   EXPECT_TRUE(status.accept(0));
   EXPECT_FALSE(status.accept(2));
+}
+
+TEST(AliveCounter, AGapIsRefusedOnceThenTheCounterResynchronises) {
+  AliveCounter ac(16, 3);
+  EXPECT_TRUE(ac.accept(1));
+  EXPECT_FALSE(ac.accept(9));   // 8 frames lost (bus-off): not fresh
+  EXPECT_TRUE(ac.accept(10));   // consecutive again: fresh
+  EXPECT_FALSE(ac.accept(10));  // and a repeat is still a repeat
+  EXPECT_FALSE(ac.accept(9));   // an old frame (step 15) is refused
+  EXPECT_TRUE(ac.accept(10));   // ... and only a consecutive one brings it back
 }
 
 TEST(ToString, NamesEveryValue) {

@@ -120,11 +120,13 @@ TEST(ShippedMachines, Ze205eLoadsWithTheNominalGeometry) {
   EXPECT_EQ(c.arm.l2_m, 2.925);
   EXPECT_EQ(c.arm.bucket_tip_m, 1.47);
   EXPECT_EQ(c.arm.alpha1_rad, 0.0);
-  EXPECT_NEAR(c.limits.joints.lower[0], -43 * kDeg, 1e-15);
-  EXPECT_NEAR(c.limits.joints.upper[0], 62 * kDeg, 1e-15);
-  EXPECT_NEAR(c.limits.joints.lower[1], 30 * kDeg, 1e-15);
+  // Soft limits a few degrees inside the 20 t class's stroke ends (boom -43..62 deg, stick
+  // 36..148 deg, bucket -35..130 deg), leaving room for uncalibrated sensor offsets.
+  EXPECT_NEAR(c.limits.joints.lower[0], -39 * kDeg, 1e-15);
+  EXPECT_NEAR(c.limits.joints.upper[0], 58 * kDeg, 1e-15);
+  EXPECT_NEAR(c.limits.joints.lower[1], 40 * kDeg, 1e-15);
   EXPECT_NEAR(c.limits.joints.upper[1], 144 * kDeg, 1e-15);
-  EXPECT_NEAR(c.limits.joints.upper[2] - c.limits.joints.lower[2], 169 * kDeg, 1e-12);
+  EXPECT_NEAR(c.limits.joints.upper[2] - c.limits.joints.lower[2], 157 * kDeg, 1e-12);
   // The sensor convention shared with the simulator.
   const std::array<unsigned, 4> addresses{0xE2, 0xE3, 0xE4, 0xE5};
   const std::array<int, 4> signs{1, 1, -1, 1};
@@ -299,9 +301,9 @@ TEST_F(MachineConfigFiles, AnglesOutOfRangeAreRefused) {
     expect_refused(text, line, col, "limits.joints.stick.max_deg", "must be in (0, 180) deg (got 180)");
   }
   {
-    const std::string text = mutate(" max_deg: 62", " max_deg: -50");
+    const std::string text = mutate(" max_deg: 58", " max_deg: -50");
     const auto [line, col] = position(text, " max_deg: -50", 10);
-    expect_refused(text, line, col, "limits.joints.boom.max_deg", "must be greater than min_deg (-43 deg)");
+    expect_refused(text, line, col, "limits.joints.boom.max_deg", "must be greater than min_deg (-39 deg)");
   }
 }
 

@@ -135,7 +135,9 @@ struct PlcStatus {
 [[nodiscard]] DecodeStatus decode_plc_status(const CanFrame& f, PlcStatus& out) noexcept;
 
 /// Judges an alive counter of `modulo` values: a frame is fresh when its counter advanced by
-/// 1..max_step (mod modulo) since the last accepted one; the first frame is always accepted.
+/// 1..max_step (mod modulo) since the last one; the first frame is always accepted. A repeated
+/// counter is refused; a larger jump is refused but re-synchronises, so after a gap the second
+/// consecutive frame is fresh again.
 class AliveCounter {
  public:
   explicit AliveCounter(std::uint16_t modulo, std::uint16_t max_step = 3) noexcept

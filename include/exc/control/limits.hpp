@@ -47,7 +47,9 @@ struct LimitSettings {
   Eigen::Vector3d max_speed_rad_s{0.8, 1.0, 1.5};  ///< max |omega| per joint [rad/s]
   Workspace workspace;                             ///< tip box in S0 [m]
   bool workspace_enabled = true;                   ///< false: joint and speed limits only
-  double joint_band_rad = 0.1;                     ///< slow-down band inside each joint limit [rad]
+  /// Slow-down band inside each joint limit [rad]: max_speed * band^-1 must leave the valve lag
+  /// (spool 60-120 ms + dead time + sensing, ~0.2 s) time to stop before the limit.
+  double joint_band_rad = 0.25;
   double workspace_band_m = 0.3;                   ///< slow-down band inside each wall [m]
   double approach_speed_m_s = 0.5;  ///< tip speed allowed towards a wall at the band edge [m/s]
 };

@@ -1,0 +1,297 @@
+// exc-sim: the simulated excavator as its own process.
+//
+//   exc-sim --plant FILE --bus cannelloni:HOST:PORT[:LOCAL_PORT] [--seed N] [--truth-csv FILE]
+//           [--duration S]
+//       Runs the plant in real time (1 ms steps on CLOCK_MONOTONIC, clock_nanosleep) behind a
+//       cannelloni UDP bus: frames from the network go to the PLC emulator, sensor and PLC
+//       status frames go out. Ground truth goes to the CSV log (and to the truth hook).
+//   exc-sim --plant FILE --plot-side-view OUT.png      side view of the arm at three poses
+//   exc-sim --plant FILE --sweep OUT.png [--joint stick] [--sweep-csv FILE]
+//       constant-PWM sweeps in lock-step (paper Fig. 3a): omega against theta per duty.
+//
+// Exit codes: 0 ok, 1 runtime failure, 2 usage or bad plant file.
+#include <signal.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "exc/can/can_bus.hpp"
+#include "exc/sim/linkage.hpp"
+#include "exc/sim/plant.hpp"
+#include "exc/sim/plant_config.hpp"
+#include "exc/sim/sim_bus.hpp"
+#include "exc/sim/truth_csv.hpp"
+
+namespace {
+
+volatile sig_atomic_t g_stop = 0;
+void on_signal(int) {
+  g_stop = 1;
+}
+
+struct Options {
+  std::string plant;
+  std::string bus;
+  std::uint64_t seed = 1;
+  std::string truth_csv;
+  double duration_s = 0.0;  // 0 = until a signal
+  std::string side_view_png;
+  std::string sweep_png;
+  std::string sweep_csv;
+  std::string joint = "stick";
+};
+
+void usage(std::FILE* f) {
+  std::fputs(
+      "usage: exc-sim [--plant FILE] --bus cannelloni:HOST:PORT[:LOCAL_PORT] [--seed N]\n"
+      "               [--truth-csv FILE] [--duration S]\n"
+      "       exc-sim [--plant FILE] --plot-side-view OUT.png\n"
+      "       exc-sim [--plant FILE] --sweep OUT.png [--joint boom|stick|bucket] [--sweep-csv FILE]\n"
+      "The plant defaults to the ze205e plant file.\n",
+      f);
+}
+
+bool parse(int argc, char** argv, Options& o) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](std::string& out) {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "exc-sim: %s needs a value\n", a.c_str());
+        return false;
+      }
+      out = argv[++i];
+      return true;
+    };
+    std::string v;
+    if (a == "--help" || a == "-h") {
+      usage(stdout);
+      std::exit(0);
+    } else if (a == "--plant") {
+      if (!value(o.plant)) return false;
+    } else if (a == "--bus") {
+      if (!value(o.bus)) return false;
+    } else if (a == "--seed") {
+      if (!value(v)) return false;
+      char* end = nullptr;
+      o.seed = std::strtoull(v.c_str(), &end, 10);
+      if (end == v.c_str() || *end != '\0') {
+        std::fprintf(stderr, "exc-sim: --seed wants a non-negative integer, got '%s'\n", v.c_str());
+        return false;
+      }
+    } else if (a == "--truth-csv") {
+      if (!value(o.truth_csv)) return false;
+    } else if (a == "--duration") {
+      if (!value(v)) return false;
+      char* end = nullptr;
+      o.duration_s = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !(o.duration_s >= 0.0)) {
+        std::fprintf(stderr, "exc-sim: --duration wants seconds >= 0, got '%s'\n", v.c_str());
+        return false;
+      }
+    } else if (a == "--plot-side-view") {
+      if (!value(o.side_view_png)) return false;
+    } else if (a == "--sweep") {
+      if (!value(o.sweep_png)) return false;
+    } else if (a == "--sweep-csv") {
+      if (!value(o.sweep_csv)) return false;
+    } else if (a == "--joint") {
+      if (!value(o.joint)) return false;
+      if (o.joint != "boom" && o.joint != "stick" && o.joint != "bucket") {
+        std::fprintf(stderr, "exc-sim: --joint must be boom, stick or bucket\n");
+        return false;
+      }
+    } else {
+      std::fprintf(stderr, "exc-sim: unknown argument '%s'\n", a.c_str());
+      return false;
+    }
+  }
+  if (o.plant.empty()) o.plant = exc::sim::default_plant_path();
+  if (o.bus.empty() && o.side_view_png.empty() && o.sweep_png.empty() && o.sweep_csv.empty()) {
+    std::fprintf(stderr, "exc-sim: give --bus, --plot-side-view or --sweep\n");
+    return false;
+  }
+  return true;
+}
+
+std::string plot_script() {
+#ifdef EXC_SIM_PLOT_SCRIPT
+  if (std::filesystem::exists(EXC_SIM_PLOT_SCRIPT)) return EXC_SIM_PLOT_SCRIPT;
+#endif
+#ifdef EXC_SIM_INSTALLED_PLOT_SCRIPT
+  return EXC_SIM_INSTALLED_PLOT_SCRIPT;
+#else
+  return "plot_plant.py";
+#endif
+}
+
+int run_plot(const std::string& kind, const std::string& csv, const std::string& png) {
+  // The system Python carries python3-matplotlib; a user's pyenv shim may not.
+  const std::string py = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  const std::string cmd = py + " '" + plot_script() + "' " + kind + " '" + csv + "' '" + png + "'";
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) {
+    std::fprintf(stderr, "exc-sim: plotting failed (%s)\n", cmd.c_str());
+    return 1;
+  }
+  std::printf("wrote %s\n", png.c_str());
+  return 0;
+}
+
+int side_view(const exc::sim::PlantConfig& cfg, const std::string& png) {
+  exc::sim::Plant plant(cfg);
+  const auto lim = plant.joint_limits();
+  const std::string csv = png + ".csv";
+  std::FILE* f = std::fopen(csv.c_str(), "w");
+  if (f == nullptr) {
+    std::fprintf(stderr, "exc-sim: cannot write %s: %s\n", csv.c_str(), std::strerror(errno));
+    return 1;
+  }
+  std::fprintf(f, "pose,pin,x,z\n");
+  const std::array<double, 3> fr{0.15, 0.5, 0.85};
+  for (int pose = 0; pose < 3; ++pose) {
+    std::array<double, 3> q{};
+    for (int j = 0; j < 3; ++j)
+      q[j] = exc::sim::theta_to_q(j, lim.lower[j] + fr[pose] * (lim.upper[j] - lim.lower[j]));
+    const exc::sim::ArmPins p = exc::sim::arm_pins(cfg.geometry, q);
+    const std::pair<const char*, exc::sim::Vec2> pins[] = {
+        {"C", p.c}, {"A", p.a}, {"B", p.b}, {"D", p.d}, {"F", p.f}, {"E", p.e},
+        {"I", p.i}, {"K", p.k}, {"J", p.j}, {"L", p.l}, {"G", p.g}, {"tip", p.tip}};
+    for (const auto& [name, v] : pins) std::fprintf(f, "%d,%s,%.4f,%.4f\n", pose, name, v.x, v.z);
+  }
+  std::fprintf(f, "-1,ground,%.4f,%.4f\n", cfg.soil.x_min_m,
+               cfg.soil.surface_z_m - cfg.geometry.boom_foot_world_m.z);
+  std::fclose(f);
+  return run_plot("side-view", csv, png);
+}
+
+int sweep(const exc::sim::PlantConfig& cfg_in, const std::string& joint_name, const std::string& csv_in,
+          const std::string& png) {
+  exc::sim::PlantConfig cfg = cfg_in;
+  cfg.soil.x_min_m = 1e3;  // no load
+  exc::sim::Plant plant(cfg);
+  const int j = joint_name == "boom" ? 0 : joint_name == "stick" ? 1 : 2;
+  const auto lim = plant.joint_limits();
+  const std::string csv = csv_in.empty() ? png + ".csv" : csv_in;
+  std::FILE* f = std::fopen(csv.c_str(), "w");
+  if (f == nullptr) {
+    std::fprintf(stderr, "exc-sim: cannot write %s: %s\n", csv.c_str(), std::strerror(errno));
+    return 1;
+  }
+  std::fprintf(f, "joint,duty,t_s,theta,omega\n");
+  const std::array<double, 3> pose{0.35, 1.6, 1.0};
+  for (double duty : {0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0, -0.3, -0.4, -0.5, -0.6, -0.7, -0.8, -1.0}) {
+    std::array<double, 3> start = pose;
+    start[j] = duty > 0 ? lim.lower[j] : lim.upper[j];
+    plant.set_pose(start);
+    std::array<double, 3> d{0, 0, 0};
+    d[j] = duty;
+    plant.set_duty(d);
+    for (int k = 0; k < 20000; ++k) {
+      plant.step();
+      const double th = plant.theta()[j];
+      if (k % 10 == 0) std::fprintf(f, "%d,%.2f,%.3f,%.5f,%.5f\n", j, duty, k * 1e-3, th, plant.omega()[j]);
+      const double frac = (th - lim.lower[j]) / (lim.upper[j] - lim.lower[j]);
+      if ((duty > 0 && frac > 0.995) || (duty < 0 && frac < 0.005)) break;
+    }
+  }
+  std::fclose(f);
+  if (png.empty()) return 0;
+  return run_plot("sweep", csv, png);
+}
+
+void add_ns(timespec& t, long ns) {
+  t.tv_nsec += ns;
+  while (t.tv_nsec >= 1'000'000'000L) t.tv_nsec -= 1'000'000'000L, ++t.tv_sec;
+}
+
+int serve(const exc::sim::PlantConfig& cfg, const Options& o) {
+  exc::sim::SimBus sim(cfg, o.seed);
+  std::unique_ptr<exc::can::CanBus> net = exc::can::open_bus(o.bus);
+  std::FILE* csv = nullptr;
+  if (!o.truth_csv.empty()) {
+    csv = std::fopen(o.truth_csv.c_str(), "w");
+    if (csv == nullptr) {
+      std::fprintf(stderr, "exc-sim: cannot write %s: %s\n", o.truth_csv.c_str(), std::strerror(errno));
+      return 1;
+    }
+    exc::sim::write_truth_csv_header(csv);
+  }
+  // The truth hook: the CSV log today; the EXC_SIM_TRUTH LCM publisher joins here.
+  std::vector<std::function<void(const exc::sim::Truth&)>> truth_sinks;
+  if (csv != nullptr)
+    truth_sinks.emplace_back([csv](const exc::sim::Truth& t) { exc::sim::write_truth_csv_row(csv, t); });
+  sim.set_truth_callback([&truth_sinks](const exc::sim::Truth& t) {
+    for (auto& s : truth_sinks) s(t);
+  });
+
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  constexpr long kPeriodNs = 1'000'000;
+  std::array<exc::can::CanFrame, 64> out{};
+  timespec next{};
+  clock_gettime(CLOCK_MONOTONIC, &next);
+  std::uint64_t overruns = 0;
+  const auto end_ns = static_cast<std::int64_t>(o.duration_s * 1e9);
+  std::printf("exc-sim: plant %s, seed %llu, bus %s\n", cfg.name.c_str(),
+              static_cast<unsigned long long>(o.seed), o.bus.c_str());
+  std::fflush(stdout);
+  while (!g_stop && (end_ns == 0 || sim.now_ns() < end_ns)) {
+    exc::can::CanFrame f;
+    while (net->receive(f, 0) == exc::can::IoStatus::kOk) (void)sim.send(f);
+    sim.advance(kPeriodNs);
+    const std::size_t n = sim.drain(out);
+    for (std::size_t i = 0; i < n; ++i) (void)net->send(out[i]);
+    add_ns(next, kPeriodNs);
+    timespec now{};
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    const long long late = (now.tv_sec - next.tv_sec) * 1'000'000'000LL + (now.tv_nsec - next.tv_nsec);
+    if (late > 10 * kPeriodNs) {  // far behind: resynchronise rather than burst to catch up
+      ++overruns;
+      next = now;
+    }
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+  }
+  if (csv != nullptr) std::fclose(csv);
+  std::printf("exc-sim: stopped at t = %.3f s, %llu overruns\n", static_cast<double>(sim.now_ns()) * 1e-9,
+              static_cast<unsigned long long>(overruns));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  if (!parse(argc, argv, o)) {
+    usage(stderr);
+    return 2;
+  }
+  exc::sim::PlantConfig cfg;
+  try {
+    cfg = exc::sim::load_plant(o.plant);
+  } catch (const exc::sim::PlantConfigError& e) {
+    std::fprintf(stderr, "exc-sim: %s\n", e.what());
+    return 2;
+  }
+  try {
+    if (!o.side_view_png.empty()) return side_view(cfg, o.side_view_png);
+    if (!o.sweep_png.empty() || !o.sweep_csv.empty()) return sweep(cfg, o.joint, o.sweep_csv, o.sweep_png);
+    return serve(cfg, o);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "exc-sim: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,83 @@
+// Valve-controlled cylinders of the plant, per valve:
+//   PWM duty -> pilot (solenoid hysteresis, play) -> spring dead zone -> main spool (dead time,
+//   first-order lag) -> meter-in flow through a load-sensing pressure compensator and meter-out
+//   orifice to tank -> chamber pressure dynamics -> cylinder force (minus seal friction).
+// One pump is shared: its pressure follows the highest load + the LS margin (capped by relief),
+// its flow is limited by displacement and engine power, and when the valves ask for more than it
+// gives, every valve gets the same fraction (flow sharing).
+//
+// Orifice: Q = K a(x) sqrt(dp), linear below 2 bar. Chambers (plant-parameters.md):
+//   dp_A/dt = beta / (V_A0 + A_A (L - L_min)) (Q_A - A_A Ldot - C_leak (p_A - p_B)), likewise B.
+// Pressures are integrated with a linearly implicit Euler step per chamber, so small chamber
+// volumes near the stroke ends stay stable at the MuJoCo step.
+//
+// Units: SI; duty is a fraction in [-1, 1] with the sign of the daemon's convention (positive
+// raises theta of arm_model.hpp); spool position is in [-1, 1] with + = cylinder extending.
+// Real-time: no allocation after construction, noexcept stepping.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "exc/sim/linkage.hpp"
+#include "exc/sim/plant_config.hpp"
+
+namespace exc::sim {
+
+/// Everything one valve-cylinder pair exposes to tests and the truth output.
+struct ValveCylinderState {
+  double duty = 0.0;          ///< commanded duty [-1, 1] (theta sign)
+  double pilot = 0.0;         ///< duty after the solenoid hysteresis [-1, 1] (theta sign)
+  double spool_target = 0.0;  ///< spool position the pilot asks for, + = extend [-1, 1]
+  double spool = 0.0;         ///< actual spool position after dead time and lag [-1, 1]
+  double p_a_pa = 0.0;        ///< bore-side pressure [Pa]
+  double p_b_pa = 0.0;        ///< rod-side pressure [Pa]
+  double q_in_m3_s = 0.0;     ///< meter-in flow delivered (after flow sharing) [m^3/s]
+  double force_n = 0.0;       ///< rod force, + pushes the cylinder longer [N]
+};
+
+class Hydraulics {
+ public:
+  /// `extend_sign_theta` comes from compute_stroke_limits: maps the duty sign onto the spool.
+  Hydraulics(const PlantConfig& config, const JointRanges& ranges);
+
+  /// Sets chamber pressures that hold `static_force_n` at rest (low side at 2 MPa) and clears the
+  /// spool and pilot history.
+  void reset(const std::array<double, kJoints>& length_m,
+             const std::array<double, kJoints>& static_force_n) noexcept;
+
+  /// The duty the PLC applies to each valve [-1, 1] (clamped; non-finite counts as 0).
+  void set_duty(const std::array<double, kJoints>& duty) noexcept;
+
+  /// Advances by dt (one mechanics step) given the cylinder lengths and rates at the start of the
+  /// step; updates the forces that act during the next step.
+  void step(double dt_s, const std::array<double, kJoints>& length_m,
+            const std::array<double, kJoints>& velocity_m_s) noexcept;
+
+  [[nodiscard]] const ValveCylinderState& state(int joint) const noexcept { return st_[joint]; }
+  [[nodiscard]] double force(int joint) const noexcept { return st_[joint].force_n; }
+  [[nodiscard]] double pump_pressure_pa() const noexcept { return p_pump_; }
+  [[nodiscard]] double pump_flow_m3_s() const noexcept { return q_pump_; }
+  /// Fraction of the demanded flow the pump delivered in the last step (1 = not saturated).
+  [[nodiscard]] double flow_share() const noexcept { return share_; }
+  [[nodiscard]] double area_a_m2(int joint) const noexcept { return area_a_[joint]; }
+  [[nodiscard]] double area_b_m2(int joint) const noexcept { return area_b_[joint]; }
+
+ private:
+  static constexpr int kDelaySlots = 1024;
+
+  const PlantConfig& cfg_;  // owned by the caller (Plant), outlives this object
+  std::array<int, kJoints> extend_sign_{};
+  std::array<double, kJoints> area_a_{};
+  std::array<double, kJoints> area_b_{};
+  std::array<double, kJoints> k_out_ext_{};  // meter-out orifice coefficient from B when extending
+  std::array<double, kJoints> k_out_ret_{};  // from A when retracting
+  std::array<ValveCylinderState, kJoints> st_{};
+  std::array<std::array<double, kDelaySlots>, kJoints> delay_{};
+  int delay_head_ = 0;
+  double p_pump_ = 0.0;
+  double q_pump_ = 0.0;
+  double share_ = 1.0;
+};
+
+}  // namespace exc::sim

@@ -1,0 +1,180 @@
+// The plant description: the TRUTH of one simulated excavator (sim/plants/*.yaml), kept apart
+// from config/machines/*.yaml (what the daemon believes). Pin coordinates, link masses, cylinder
+// sizes, hydraulic constants, hidden sensor mounting offsets, sensor noise, soil.
+//
+// Frames (all planar, in the arm plane; y of MuJoCo is the pin axis):
+//   world  x forward, z up, origin on the ground below the swing axis.
+//   S0     the arm frame of exc/core/arm_model.hpp: origin at the boom foot pin C, axes parallel
+//          to world (the machine stands level).
+//   link   each link frame has its origin at the link's proximal pin and x along the link line
+//          of the simplified arm model (boom: C -> F, stick: F -> G, bucket: G -> tip); z is x
+//          turned +90 deg (towards +z when the link is horizontal and points forward).
+// Hinge angles of the MuJoCo model (q) relate to theta of arm_model.hpp as
+//   q1 = theta_1, q2 = theta_2 - pi, q3 = -theta_3 (all counter-clockwise seen from the left).
+//
+// Units: SI throughout (m, kg, s, Pa, m^3/s, rad) unless a key's name says otherwise (`_deg`
+// keys in the YAML are converted to radians on load).
+//
+// Loading allocates and throws PlantConfigError; nothing here is for the 100 Hz loop.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+namespace exc::sim {
+
+/// The three arm joints, in the order used by every array in exc_sim.
+enum Joint : int { kBoom = 0, kStick = 1, kBucket = 2 };
+/// The four inclinometers, in the order of phi_1..phi_4 of Eq. (1).
+enum SensorIndex : int { kBoomSensor = 0, kStickSensor = 1, kBucketSensor = 2, kCabSensor = 3 };
+
+inline constexpr int kJoints = 3;
+inline constexpr int kSensors = 4;
+
+/// A point or vector in a planar frame: (x, z) [m].
+struct Vec2 {
+  double x = 0.0;
+  double z = 0.0;
+};
+
+struct GeometryConfig {
+  Vec2 boom_foot_world_m{0.15, 2.0};     ///< boom foot pin C in world [m]
+  double boom_length_m = 5.746;          ///< C -> F, the true l1 [m]
+  double stick_length_m = 2.938;         ///< F -> G, the true l2 [m]
+  Vec2 boom_cyl_base_m{0.10, -0.85};     ///< pin A, relative to C in the chassis (world) frame
+  Vec2 boom_cyl_rod_m{2.50, -0.10};      ///< pin B, boom frame
+  Vec2 stick_cyl_base_m{3.10, 1.00};     ///< pin D, boom frame
+  Vec2 stick_cyl_rod_m{-0.85, 0.30};     ///< pin E, stick frame
+  Vec2 bucket_cyl_base_m{0.35, 0.55};    ///< pin I, stick frame
+  Vec2 rocker_pivot_m{2.425, 0.0};       ///< pin K, stick frame
+  double rocker_length_m = 0.70;         ///< K -> J (J is the bucket cylinder rod pin)
+  double coupler_length_m = 0.65;        ///< J -> L
+  double bucket_link_radius_m = 0.50;    ///< G -> L
+  double bucket_link_angle_rad = 1.745;  ///< direction of G -> L in the bucket frame [rad]
+  double bucket_tip_radius_m = 1.47;     ///< G -> tip [m]
+  double bucket_bottom_rad = 0.0;        ///< pin->tip line to bucket floor (reported, not simulated)
+};
+
+struct LinkConfig {
+  double mass_kg = 1000.0;
+  Vec2 com_m{1.0, 0.0};          ///< centre of mass, link frame [m]
+  double inertia_kgm2 = 1000.0;  ///< about the pin axis through the centre of mass [kg m^2]
+};
+
+struct CylinderConfig {
+  double bore_m = 0.12;
+  double rod_m = 0.085;
+  double length_min_m = 1.9;           ///< pin-to-pin length, fully retracted [m]
+  double length_max_m = 3.2;           ///< pin-to-pin length, fully extended [m]
+  int count = 1;                       ///< cylinders acting in parallel (the boom has two)
+  double dead_volume_m3 = 2e-3;        ///< hose + valve volume per chamber (all cylinders) [m^3]
+  double coulomb_friction_n = 3000.0;  ///< seal friction (all cylinders) [N]
+  double viscous_friction_ns_m = 2e4;  ///< [N s/m]
+  double leakage_m3_s_pa = 1e-13;      ///< piston leakage A <-> B [m^3/(s Pa)]
+};
+
+struct ValveConfig {
+  double deadzone_pos = 0.20;              ///< |duty| fraction where the spool starts to open, positive duty
+  double deadzone_neg = 0.20;              ///< same for negative duty
+  double hysteresis = 0.04;                ///< pilot hysteresis (play) as a duty fraction
+  double spool_tau_s = 0.08;               ///< main spool first-order lag [s]
+  double dead_time_s = 0.03;               ///< main spool dead time [s]
+  double flow_extend_m3_s = 6e-3;          ///< compensated meter-in flow at full spool, extending
+  double flow_retract_m3_s = 4e-3;         ///< same, retracting
+  double meter_out_dp_extend_pa = 1.0e6;   ///< meter-out pressure drop at full extend flow
+  double meter_out_dp_retract_pa = 1.0e6;  ///< same, retracting (large = load-holding notch)
+  double opening_exponent = 1.3;           ///< area ~ spool^n: progressive metering notches
+};
+
+struct HydraulicConfig {
+  double pump_flow_max_m3_s = 7.3e-3;
+  double pump_power_w = 1.1e5;
+  double pump_efficiency = 0.85;
+  double standby_pressure_pa = 2.0e6;
+  double relief_pressure_pa = 34.3e6;
+  double ls_margin_pa = 2.5e6;     ///< load-sensing compensator margin
+  double bulk_modulus_pa = 1.0e9;  ///< effective (oil + hoses)
+  double tank_pressure_pa = 0.2e6;
+};
+
+enum class SensorAxis : std::uint8_t { kPitch = 0, kRoll = 1 };
+
+struct SensorConfig {
+  std::uint8_t address = 0xE2;           ///< J1939 source address
+  SensorAxis axis = SensorAxis::kPitch;  ///< which SSI2 axis carries the arm-plane angle
+  int sign = 1;                          ///< reading(axis) = sign * phi_i
+  double alpha_rad = 0.0;                ///< mounting offset: exactly alpha_i of Eq. (1) in arm_model.hpp
+  Vec2 position_m{1.0, 0.3};             ///< site on its link (cab: on the chassis, world frame)
+  double bias_rad = 0.0;                 ///< constant output bias of the in-plane angle
+  double other_axis_rad = 0.0;           ///< true value of the out-of-plane axis (side tilt)
+  double phase_s = 0.0;                  ///< first sample time, sets its own 100 Hz phase
+};
+
+struct InclinometerConfig {
+  double rate_hz = 100.0;
+  double lpf_hz = 10.0;        ///< first-order low-pass on specific force
+  double noise_rad = 1.75e-4;  ///< white noise RMS on each angle
+  double quant_rad = 1.75e-4;  ///< output resolution
+  double can_delay_s = 0.005;  ///< sample -> arrival on the bus
+  /// Fraction of the acceleration-induced angle error (about a/g rad) the sensor's internal gyro
+  /// fusion removes: 0 = a plain accelerometer inclinometer, 0.9 a typical dynamic one.
+  double dynamic_compensation = 0.9;
+};
+
+struct SoilConfig {
+  double surface_z_m = 0.0;          ///< soil surface height in world [m]
+  double x_min_m = 3.0;              ///< soil starts this far in front of C (S0 x) [m]
+  double cutting_n_per_m = 2.0e5;    ///< resistance opposing tip motion, per m of depth [N/m]
+  double bearing_n_per_m = 4.0e5;    ///< upward force per m of depth [N/m]
+  double damping_ns_per_m2 = 2.0e5;  ///< viscous, per m of depth [N s/m^2]
+};
+
+struct PlantConfig {
+  std::string name;
+  std::string source_file;  ///< where it was loaded from (for messages)
+  GeometryConfig geometry;
+  std::array<LinkConfig, kJoints> links{};
+  std::array<CylinderConfig, kJoints> cylinders{};
+  std::array<ValveConfig, kJoints> valves{};
+  HydraulicConfig hydraulics;
+  std::array<SensorConfig, kSensors> sensors{};
+  InclinometerConfig inclinometer;
+  SoilConfig soil;
+  double timestep_s = 0.001;   ///< MuJoCo step
+  int hydraulic_substeps = 4;  ///< pressure integration steps per MuJoCo step
+  std::array<double, kJoints> initial_theta_rad{0.35, 1.75, 1.2};  ///< theta of arm_model.hpp
+  std::uint16_t plc_watchdog_ms = 50;
+  std::uint16_t plc_status_period_ms = 20;
+};
+
+/// A plant file that breaks a rule. what() reads "FILE:LINE:COLUMN: RULE" (1-based).
+class PlantConfigError : public std::runtime_error {
+ public:
+  PlantConfigError(const std::string& file, int line, int column, const std::string& rule);
+  [[nodiscard]] const std::string& file() const noexcept { return file_; }
+  [[nodiscard]] int line() const noexcept { return line_; }
+  [[nodiscard]] int column() const noexcept { return column_; }
+  [[nodiscard]] const std::string& rule() const noexcept { return rule_; }
+
+ private:
+  std::string file_;
+  int line_;
+  int column_;
+  std::string rule_;
+};
+
+/// Loads and validates a plant file. Throws PlantConfigError (bad content) naming file, line,
+/// column and rule; unknown keys are errors too (a typo must not silently fall back to a default).
+[[nodiscard]] PlantConfig load_plant(const std::string& path);
+/// Same from YAML text; `name_for_errors` stands in for the file name in messages.
+[[nodiscard]] PlantConfig load_plant_from_string(const std::string& yaml, const std::string& name_for_errors);
+
+/// The ze205e plant: the source tree's sim/plants/ze205e.yaml when it exists, else the installed
+/// ${datadir}/excavatord/plants/ze205e.yaml.
+[[nodiscard]] std::string default_plant_path();
+/// A named plant file ("ze205e", "xe75d") resolved like default_plant_path().
+[[nodiscard]] std::string plant_path(const std::string& name);
+
+}  // namespace exc::sim

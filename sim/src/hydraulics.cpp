@@ -1,0 +1,205 @@
+#include "exc/sim/hydraulics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace exc::sim {
+namespace {
+
+constexpr double kLinearBelowPa = 2e5;     // orifices are laminar (linear) below ~2 bar
+constexpr double kSpoolLeakM3sPa = 1e-14;  // closed-centre spool leakage to tank in neutral
+constexpr double kFrictionVelocityMs = 0.005;
+constexpr double kRestLowPressurePa = 2e6;
+constexpr double kCompensatorDroop = 0.10;  // flow loss at relief pressure, fraction
+
+// sqrt(dp) with a linear laminar region; `slope` gets d/d(dp).
+double orifice(double dp, double& slope) {
+  if (dp <= 0.0) {
+    slope = 0.0;
+    return 0.0;
+  }
+  if (dp < kLinearBelowPa) {
+    slope = 1.0 / std::sqrt(kLinearBelowPa);
+    return dp * slope;
+  }
+  const double s = std::sqrt(dp);
+  slope = 0.5 / s;
+  return s;
+}
+
+// Play operator: the output follows the input only once the input leaves a band of `width`.
+double play(double out, double in, double width) {
+  const double h = 0.5 * width;
+  if (in > out + h) return in - h;
+  if (in < out - h) return in + h;
+  return out;
+}
+
+}  // namespace
+
+Hydraulics::Hydraulics(const PlantConfig& config, const JointRanges& ranges) : cfg_(config) {
+  for (int j = 0; j < kJoints; ++j) {
+    const CylinderConfig& c = cfg_.cylinders[j];
+    const ValveConfig& v = cfg_.valves[j];
+    extend_sign_[j] = ranges.extend_sign_theta[j];
+    area_a_[j] = c.count * std::numbers::pi * 0.25 * c.bore_m * c.bore_m;
+    area_b_[j] = c.count * std::numbers::pi * 0.25 * (c.bore_m * c.bore_m - c.rod_m * c.rod_m);
+    // Sized so that at full opening and full meter-in flow the return side drops the
+    // configured pressure: the return flow is the meter-in flow times the area ratio.
+    k_out_ext_[j] = v.flow_extend_m3_s * (area_b_[j] / area_a_[j]) / std::sqrt(v.meter_out_dp_extend_pa);
+    k_out_ret_[j] = v.flow_retract_m3_s * (area_a_[j] / area_b_[j]) / std::sqrt(v.meter_out_dp_retract_pa);
+  }
+  p_pump_ = cfg_.hydraulics.standby_pressure_pa;
+}
+
+void Hydraulics::reset(const std::array<double, kJoints>& length_m,
+                       const std::array<double, kJoints>& static_force_n) noexcept {
+  (void)length_m;
+  for (int j = 0; j < kJoints; ++j) {
+    ValveCylinderState& s = st_[j];
+    s = ValveCylinderState{};
+    const double f = static_force_n[j];
+    if (f >= 0.0) {
+      s.p_b_pa = kRestLowPressurePa;
+      s.p_a_pa = (f + s.p_b_pa * area_b_[j]) / area_a_[j];
+    } else {
+      s.p_a_pa = kRestLowPressurePa;
+      s.p_b_pa = (s.p_a_pa * area_a_[j] - f) / area_b_[j];
+    }
+    const double relief = cfg_.hydraulics.relief_pressure_pa;
+    s.p_a_pa = std::clamp(s.p_a_pa, 0.0, relief);
+    s.p_b_pa = std::clamp(s.p_b_pa, 0.0, relief);
+    s.force_n = s.p_a_pa * area_a_[j] - s.p_b_pa * area_b_[j];
+    delay_[j].fill(0.0);
+  }
+  delay_head_ = 0;
+  p_pump_ = cfg_.hydraulics.standby_pressure_pa;
+  q_pump_ = 0.0;
+  share_ = 1.0;
+}
+
+void Hydraulics::set_duty(const std::array<double, kJoints>& duty) noexcept {
+  for (int j = 0; j < kJoints; ++j)
+    st_[j].duty = std::isfinite(duty[j]) ? std::clamp(duty[j], -1.0, 1.0) : 0.0;
+}
+
+void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
+                      const std::array<double, kJoints>& velocity_m_s) noexcept {
+  const HydraulicConfig& hc = cfg_.hydraulics;
+
+  // ---- pilot stage and spool, once per mechanics step --------------------------------------
+  delay_head_ = (delay_head_ + 1) % kDelaySlots;
+  for (int j = 0; j < kJoints; ++j) {
+    const ValveConfig& v = cfg_.valves[j];
+    ValveCylinderState& s = st_[j];
+    s.pilot = play(s.pilot, s.duty, v.hysteresis);
+    // The pilot spring preload: nothing moves until the pilot passes the dead zone, then the
+    // spool opens proportionally over the rest of the range.
+    const double mag = std::abs(s.pilot);
+    const double dz = s.pilot >= 0.0 ? v.deadzone_pos : v.deadzone_neg;
+    const double open = mag > dz ? std::min((mag - dz) / (1.0 - dz), 1.0) : 0.0;
+    s.spool_target = (s.pilot >= 0.0 ? 1.0 : -1.0) * extend_sign_[j] * open;
+    delay_[j][delay_head_] = s.spool_target;
+    const int lag_steps = std::clamp(static_cast<int>(std::lround(v.dead_time_s / dt_s)), 0, kDelaySlots - 1);
+    const double delayed = delay_[j][(delay_head_ - lag_steps + kDelaySlots) % kDelaySlots];
+    s.spool += (delayed - s.spool) * std::min(dt_s / v.spool_tau_s, 1.0);
+  }
+
+  // ---- pressures, in substeps ---------------------------------------------------------------
+  const int n = std::max(cfg_.hydraulic_substeps, 1);
+  const double h = dt_s / n;
+  for (int sub = 0; sub < n; ++sub) {
+    // Pump pressure follows the highest meter-in chamber pressure plus the LS margin.
+    double p_ls = 0.0;
+    bool any = false;
+    std::array<double, kJoints> a{};
+    for (int j = 0; j < kJoints; ++j) {
+      const ValveCylinderState& s = st_[j];
+      a[j] = std::pow(std::abs(s.spool), cfg_.valves[j].opening_exponent);
+      if (a[j] > 1e-6) {
+        any = true;
+        p_ls = std::max(p_ls, s.spool > 0.0 ? s.p_a_pa : s.p_b_pa);
+      }
+    }
+    p_pump_ = any ? std::min(std::max(p_ls + hc.ls_margin_pa, hc.standby_pressure_pa), hc.relief_pressure_pa)
+                  : hc.standby_pressure_pa;
+
+    // Compensated meter-in demand: the compensator holds the margin across the spool, so the
+    // flow depends on the opening only, until the pump cannot keep the margin.
+    std::array<double, kJoints> q_demand{};
+    std::array<double, kJoints> dq_demand{};  // d q / d p_in (<= 0)
+    double q_sum = 0.0;
+    for (int j = 0; j < kJoints; ++j) {
+      const ValveCylinderState& s = st_[j];
+      if (a[j] <= 1e-6) continue;
+      const ValveConfig& v = cfg_.valves[j];
+      const double qmax = s.spool > 0.0 ? v.flow_extend_m3_s : v.flow_retract_m3_s;
+      const double p_in = s.spool > 0.0 ? s.p_a_pa : s.p_b_pa;
+      const double dp = std::min(p_pump_ - p_in, hc.ls_margin_pa);
+      double slope = 0.0;
+      const double root = orifice(dp, slope);
+      const double scale = qmax * a[j] / std::sqrt(hc.ls_margin_pa);
+      // A real compensator droops: its flow falls slightly with load pressure. That flow-pressure
+      // coefficient is also what damps the hydraulic resonance of the arm.
+      const double droop = 1.0 - kCompensatorDroop * std::clamp(p_in / hc.relief_pressure_pa, 0.0, 1.0);
+      q_demand[j] = scale * root * droop;
+      dq_demand[j] = (p_pump_ - p_in < hc.ls_margin_pa ? -scale * slope * droop : 0.0) -
+                     scale * root * kCompensatorDroop / hc.relief_pressure_pa;
+      q_sum += q_demand[j];
+    }
+    const double q_avail =
+        std::min(hc.pump_flow_max_m3_s, hc.pump_efficiency * hc.pump_power_w / std::max(p_pump_, 1e6));
+    share_ = q_sum > q_avail ? q_avail / q_sum : 1.0;
+    q_pump_ = std::min(q_sum, q_avail);
+
+    for (int j = 0; j < kJoints; ++j) {
+      ValveCylinderState& s = st_[j];
+      const CylinderConfig& c = cfg_.cylinders[j];
+      const double aa = area_a_[j], ab = area_b_[j];
+      const double len = std::clamp(length_m[j], c.length_min_m, c.length_max_m);
+      const double vel = velocity_m_s[j];
+      const double va = c.dead_volume_m3 + aa * (len - c.length_min_m);
+      const double vb = c.dead_volume_m3 + ab * (c.length_max_m - len);
+      const double leak = c.leakage_m3_s_pa * (s.p_a_pa - s.p_b_pa);
+
+      // Net flow into each chamber f(p) and its derivative df/dp (for the implicit step).
+      double fa = -aa * vel - leak, dfa = -c.leakage_m3_s_pa;
+      double fb = ab * vel + leak, dfb = -c.leakage_m3_s_pa;
+      const double q_in = q_demand[j] * share_;
+      const double dq_in = dq_demand[j] * share_;
+      double slope = 0.0;
+      if (s.spool > 0.0 && a[j] > 1e-6) {  // P -> A, B -> T
+        fa += q_in, dfa += dq_in;
+        const double q_out = k_out_ext_[j] * a[j] * orifice(s.p_b_pa - hc.tank_pressure_pa, slope);
+        fb -= q_out, dfb -= k_out_ext_[j] * a[j] * slope;
+      } else if (s.spool < 0.0 && a[j] > 1e-6) {  // P -> B, A -> T
+        fb += q_in, dfb += dq_in;
+        const double q_out = k_out_ret_[j] * a[j] * orifice(s.p_a_pa - hc.tank_pressure_pa, slope);
+        fa -= q_out, dfa -= k_out_ret_[j] * a[j] * slope;
+      } else {  // neutral: closed centre, only spool leakage
+        fa -= kSpoolLeakM3sPa * (s.p_a_pa - hc.tank_pressure_pa), dfa -= kSpoolLeakM3sPa;
+        fb -= kSpoolLeakM3sPa * (s.p_b_pa - hc.tank_pressure_pa), dfb -= kSpoolLeakM3sPa;
+      }
+      s.q_in_m3_s = q_in;
+      const double ka = hc.bulk_modulus_pa / va, kb = hc.bulk_modulus_pa / vb;
+      // Linearly implicit Euler: p' = p + h k f / (1 - h k df/dp), df/dp <= 0.
+      s.p_a_pa += h * ka * fa / (1.0 - h * ka * std::min(dfa, 0.0));
+      s.p_b_pa += h * kb * fb / (1.0 - h * kb * std::min(dfb, 0.0));
+      // Port reliefs cap the pressure; anti-cavitation check valves refill from tank.
+      s.p_a_pa = std::clamp(s.p_a_pa, 0.0, hc.relief_pressure_pa);
+      s.p_b_pa = std::clamp(s.p_b_pa, 0.0, hc.relief_pressure_pa);
+    }
+  }
+
+  for (int j = 0; j < kJoints; ++j) {
+    const CylinderConfig& c = cfg_.cylinders[j];
+    ValveCylinderState& s = st_[j];
+    const double v = velocity_m_s[j];
+    const double friction =
+        c.coulomb_friction_n * std::tanh(v / kFrictionVelocityMs) + c.viscous_friction_ns_m * v;
+    s.force_n = s.p_a_pa * area_a_[j] - s.p_b_pa * area_b_[j] - friction;
+  }
+}
+
+}  // namespace exc::sim

@@ -1,0 +1,336 @@
+#include "exc/sim/plant.hpp"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <iomanip>
+#include <memory>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+namespace exc::sim {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr std::array<const char*, kSensors> kSensorSite{"boom_sensor", "stick_sensor", "bucket_sensor",
+                                                        "cab_sensor"};
+
+// In-plane orientation of each sensor site relative to its link, chosen so that the site's x
+// axis makes exactly the angle phi_i of sensors_from_joint_angles() (arm_model.cpp) with the
+// horizontal: phi_1 = psi_1 + alpha_1, phi_2 = psi_2 - alpha_2, phi_3 = psi_3 + alpha_3.
+double site_angle(const PlantConfig& c, int sensor) {
+  switch (sensor) {
+    case kBoomSensor:
+      return c.sensors[kBoomSensor].alpha_rad;
+    case kStickSensor:
+      return -c.sensors[kStickSensor].alpha_rad;
+    case kBucketSensor:
+      return c.sensors[kBucketSensor].alpha_rad;
+    default:
+      return 0.0;
+  }
+}
+
+JointRanges checked_ranges(const PlantConfig& c) {
+  JointRanges r;
+  std::string why;
+  if (!compute_stroke_limits(c, r, why)) throw std::runtime_error(c.source_file + ": " + why);
+  return r;
+}
+
+}  // namespace
+
+std::string generate_mjcf(const PlantConfig& c, const JointRanges& r) {
+  const GeometryConfig& g = c.geometry;
+  std::ostringstream x;
+  x << std::setprecision(12);
+  auto p3 = [&](Vec2 v) {
+    std::ostringstream o;
+    o << std::setprecision(12) << v.x << " 0 " << v.z;
+    return o.str();
+  };
+  auto inertial = [&](const LinkConfig& l) {
+    std::ostringstream o;
+    o << std::setprecision(12) << "<inertial pos=\"" << l.com_m.x << " 0 " << l.com_m.z << "\" mass=\""
+      << l.mass_kg << "\" diaginertia=\"" << l.inertia_kgm2 << ' ' << l.inertia_kgm2 << ' ' << l.inertia_kgm2
+      << "\"/>";
+    return o.str();
+  };
+  auto sensor_site = [&](int i) {
+    std::ostringstream o;
+    o << std::setprecision(12) << "<site name=\"" << kSensorSite[i] << "\" pos=\""
+      << p3(c.sensors[i].position_m) << "\" axisangle=\"0 -1 0 " << site_angle(c, i)
+      << "\" size=\"0.06\" rgba=\"0.1 0.8 0.1 1\"/>";
+    return o.str();
+  };
+  const Vec2 cw = g.boom_foot_world_m;
+  const double soil_depth = 3.0;
+  x << "<mujoco model=\"" << c.name << "\">\n"
+    << "  <compiler angle=\"radian\" inertiafromgeom=\"false\"/>\n"
+    << "  <option timestep=\"" << c.timestep_s << "\" gravity=\"0 0 -9.81\" integrator=\"Euler\">\n"
+    << "    <flag contact=\"disable\"/>\n  </option>\n"
+    << "  <default><geom contype=\"0\" conaffinity=\"0\" rgba=\"0.9 0.7 0.1 1\"/>"
+    << "<joint limited=\"true\" solreflimit=\"0.004 1\" damping=\"100\"/></default>\n"
+    << "  <worldbody>\n"
+    << "    <geom name=\"ground\" type=\"plane\" size=\"30 5 0.1\" rgba=\"0.5 0.5 0.5 1\"/>\n"
+    << "    <geom name=\"soil\" type=\"box\" pos=\"" << cw.x + c.soil.x_min_m + 10.0 << " 0 "
+    << c.soil.surface_z_m - soil_depth / 2 << "\" size=\"10 2 " << soil_depth / 2
+    << "\" rgba=\"0.55 0.4 0.25 0.5\"/>\n"
+    << "    <geom name=\"chassis\" type=\"box\" pos=\"" << cw.x - 1.0 << " 0 " << 0.5 * cw.z
+    << "\" size=\"1.5 1.2 " << 0.5 * cw.z << "\" rgba=\"0.3 0.3 0.3 1\"/>\n"
+    << "    <site name=\"boom_cyl_base\" pos=\""
+    << p3({cw.x + g.boom_cyl_base_m.x, cw.z + g.boom_cyl_base_m.z}) << "\"/>\n"
+    << "    <site name=\"cab_sensor\" pos=\""
+    << p3({cw.x + c.sensors[kCabSensor].position_m.x, cw.z + c.sensors[kCabSensor].position_m.z})
+    << "\" size=\"0.06\"/>\n"
+    << "    <body name=\"boom\" pos=\"" << p3(cw) << "\">\n"
+    << "      <joint name=\"boom\" type=\"hinge\" axis=\"0 -1 0\" range=\"" << r.q_lower[0] << ' '
+    << r.q_upper[0] << "\"/>\n"
+    << "      " << inertial(c.links[kBoom]) << "\n"
+    << "      <geom type=\"capsule\" fromto=\"0 0 0 " << g.boom_length_m << " 0 0\" size=\"0.2\"/>\n"
+    << "      <site name=\"boom_cyl_rod\" pos=\"" << p3(g.boom_cyl_rod_m) << "\"/>\n"
+    << "      <site name=\"stick_cyl_base\" pos=\"" << p3(g.stick_cyl_base_m) << "\"/>\n"
+    << "      " << sensor_site(kBoomSensor) << "\n"
+    << "      <body name=\"stick\" pos=\"" << g.boom_length_m << " 0 0\">\n"
+    << "        <joint name=\"stick\" type=\"hinge\" axis=\"0 -1 0\" range=\"" << r.q_lower[1] << ' '
+    << r.q_upper[1] << "\"/>\n"
+    << "        " << inertial(c.links[kStick]) << "\n"
+    << "        <geom type=\"capsule\" fromto=\"" << g.stick_cyl_rod_m.x << " 0 " << g.stick_cyl_rod_m.z
+    << ' ' << g.stick_length_m << " 0 0\" size=\"0.15\"/>\n"
+    << "        <site name=\"stick_cyl_rod\" pos=\"" << p3(g.stick_cyl_rod_m) << "\"/>\n"
+    << "        <site name=\"bucket_cyl_base\" pos=\"" << p3(g.bucket_cyl_base_m) << "\"/>\n"
+    << "        <site name=\"rocker_pivot\" pos=\"" << p3(g.rocker_pivot_m) << "\"/>\n"
+    << "        " << sensor_site(kStickSensor) << "\n"
+    << "        <body name=\"bucket\" pos=\"" << g.stick_length_m << " 0 0\">\n"
+    << "          <joint name=\"bucket\" type=\"hinge\" axis=\"0 -1 0\" range=\"" << r.q_lower[2] << ' '
+    << r.q_upper[2] << "\"/>\n"
+    << "          " << inertial(c.links[kBucket]) << "\n"
+    << "          <geom type=\"capsule\" fromto=\"0 0 0 " << g.bucket_tip_radius_m
+    << " 0 0\" size=\"0.1\"/>\n"
+    << "          <site name=\"tip\" pos=\"" << g.bucket_tip_radius_m << " 0 0\" size=\"0.05\"/>\n"
+    << "          " << sensor_site(kBucketSensor) << "\n"
+    << "        </body>\n      </body>\n    </body>\n  </worldbody>\n"
+    << "  <tendon>\n"
+    << "    <spatial name=\"boom_cyl\" width=\"0.06\"><site site=\"boom_cyl_base\"/><site "
+       "site=\"boom_cyl_rod\"/>"
+    << "</spatial>\n"
+    << "    <spatial name=\"stick_cyl\" width=\"0.06\"><site site=\"stick_cyl_base\"/><site "
+       "site=\"stick_cyl_rod\"/>"
+    << "</spatial>\n"
+    << "  </tendon>\n"
+    << "  <actuator>\n"
+    << "    <motor name=\"boom_cyl\" tendon=\"boom_cyl\" gear=\"1\"/>\n"
+    << "    <motor name=\"stick_cyl\" tendon=\"stick_cyl\" gear=\"1\"/>\n"
+    << "  </actuator>\n"
+    << "  <sensor>\n";
+  for (int i = 0; i < kSensors; ++i)
+    x << "    <accelerometer name=\"" << kSensorSite[i] << "\" site=\"" << kSensorSite[i] << "\"/>\n";
+  x << "  </sensor>\n</mujoco>\n";
+  return x.str();
+}
+
+Plant::Plant(PlantConfig config)
+    : cfg_(std::move(config)), ranges_(checked_ranges(cfg_)), hyd_(cfg_, ranges_) {
+  mjcf_ = generate_mjcf(cfg_, ranges_);
+
+  // Load from memory through a virtual file system (mjVFS is ~2 MB: keep it on the heap).
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const std::string fname = "plant.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), fname.c_str(), static_cast<int>(mjcf_.size())) != 0)
+    throw std::runtime_error("exc_sim: cannot create the MuJoCo VFS file");
+  const int idx = mj_findFileVFS(vfs.get(), fname.c_str());
+  std::memcpy(vfs->filedata[idx], mjcf_.data(), mjcf_.size());
+  char err[1000] = "";
+  m_ = mj_loadXML(fname.c_str(), vfs.get(), err, sizeof err);
+  mj_deleteVFS(vfs.get());
+  if (m_ == nullptr)
+    throw std::runtime_error(cfg_.source_file + ": MuJoCo rejected the generated MJCF: " + err);
+  d_ = mj_makeData(m_);
+  step_ns_ = static_cast<std::int64_t>(std::llround(m_->opt.timestep * 1e9));
+  for (int i = 0; i < kSensors; ++i) {
+    const int id = mj_name2id(m_, mjOBJ_SENSOR, kSensorSite[i]);
+    sensor_adr_[i] = m_->sensor_adr[id];
+    sensor_site_[i] = mj_name2id(m_, mjOBJ_SITE, kSensorSite[i]);
+  }
+  tip_site_ = mj_name2id(m_, mjOBJ_SITE, "tip");
+  bucket_body_ = mj_name2id(m_, mjOBJ_BODY, "bucket");
+  set_pose(cfg_.initial_theta_rad);
+}
+
+Plant::~Plant() {
+  if (d_ != nullptr) mj_deleteData(d_);
+  if (m_ != nullptr) mj_deleteModel(m_);
+}
+
+void Plant::cylinder_kinematics(std::array<double, kJoints>& len, std::array<double, kJoints>& vel,
+                                std::array<double, kJoints>& arm) const noexcept {
+  for (int j = 0; j < kJoints; ++j) {
+    const double q = d_->qpos[j];
+    double l = 0.0, a = 0.0;
+    if (!cylinder_length(cfg_.geometry, j, q, l) || !cylinder_moment_arm(cfg_.geometry, j, q, a)) {
+      // The range check at load time guarantees closure inside the stroke; outside it (joint-
+      // limit overshoot by a hair) keep the stroke end.
+      l = j == kBucket ? cfg_.cylinders[j].length_min_m : l;
+      a = 0.0;
+    }
+    len[j] = l;
+    arm[j] = a;
+    vel[j] = a * d_->qvel[j];
+  }
+}
+
+void Plant::set_pose(const std::array<double, kJoints>& theta_rad) noexcept {
+  mj_resetData(m_, d_);
+  for (int j = 0; j < kJoints; ++j) {
+    const double q = theta_to_q(j, theta_rad[j]);
+    const double margin = 1e-3;
+    d_->qpos[j] = std::clamp(q, ranges_.q_lower[j] + margin, ranges_.q_upper[j] - margin);
+  }
+  mj_forward(m_, d_);
+  // Static hold: gravity's generalised force divided by each cylinder's moment arm.
+  std::array<double, kJoints> len{}, vel{}, arm{}, force{};
+  cylinder_kinematics(len, vel, arm);
+  for (int j = 0; j < kJoints; ++j) force[j] = std::abs(arm[j]) > 1e-6 ? d_->qfrc_bias[j] / arm[j] : 0.0;
+  hyd_.reset(len, force);
+  hyd_.set_duty({0.0, 0.0, 0.0});
+  soil_force_ = {0.0, 0.0};
+  tip_depth_ = 0.0;
+}
+
+void Plant::apply_soil() noexcept {
+  const SoilConfig& s = cfg_.soil;
+  const Vec2 cw = cfg_.geometry.boom_foot_world_m;
+  const mjtNum* tip = d_->site_xpos + 3 * tip_site_;
+  const double depth = s.surface_z_m - tip[2];
+  tip_depth_ = depth;
+  soil_force_ = {0.0, 0.0};
+  if (depth <= 0.0 || tip[0] - cw.x < s.x_min_m) return;
+  mjtNum jacp[9];
+  mj_jacSite(m_, d_, jacp, nullptr, tip_site_);
+  double vx = 0.0, vz = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    vx += jacp[0 * 3 + k] * d_->qvel[k];
+    vz += jacp[2 * 3 + k] * d_->qvel[k];
+  }
+  // Cutting resistance grows with depth and opposes the motion (saturated below 0.2 m/s), soil bears the
+  // bucket up, and a viscous part damps. The force is explicit in MuJoCo's step, so the velocity saturation
+  // (0.2 m/s) and the depth cap (the bucket height, 0.6 m) bound its effective damping to what a 1 ms step
+  // integrates stably; a buried tip just meets the largest resistance.
+  const double d = std::min(depth, 0.6);
+  const double speed = std::hypot(vx, vz);
+  const double cut = s.cutting_n_per_m * d / (speed + 0.2);
+  const double fx = -cut * vx - s.damping_ns_per_m2 * d * vx;
+  const double fz = -cut * vz - s.damping_ns_per_m2 * d * vz + s.bearing_n_per_m * d;
+  soil_force_ = {fx, fz};
+  const mjtNum f[3] = {fx, 0.0, fz};
+  const mjtNum t[3] = {0.0, 0.0, 0.0};
+  mjtNum point[3] = {tip[0], tip[1], tip[2]};
+  mj_applyFT(m_, d_, f, t, point, bucket_body_, d_->qfrc_applied);
+}
+
+void Plant::step() noexcept {
+  std::array<double, kJoints> len{}, vel{}, arm{};
+  cylinder_kinematics(len, vel, arm);
+  hyd_.step(m_->opt.timestep, len, vel);
+  d_->ctrl[0] = hyd_.force(kBoom);
+  d_->ctrl[1] = hyd_.force(kStick);
+  mju_zero(d_->qfrc_applied, m_->nv);
+  d_->qfrc_applied[kBucket] = hyd_.force(kBucket) * arm[kBucket];
+  apply_soil();
+  mj_step(m_, d_);
+  time_ns_ += step_ns_;
+}
+
+exc::core::JointLimits Plant::joint_limits() const noexcept {
+  exc::core::JointLimits l;
+  for (int j = 0; j < kJoints; ++j) {
+    const double a = q_to_theta(j, ranges_.q_lower[j]), b = q_to_theta(j, ranges_.q_upper[j]);
+    l.lower[j] = std::min(a, b);
+    l.upper[j] = std::max(a, b);
+  }
+  return l;
+}
+
+std::array<double, kJoints> Plant::theta() const noexcept {
+  return {q_to_theta(0, d_->qpos[0]), q_to_theta(1, d_->qpos[1]), q_to_theta(2, d_->qpos[2])};
+}
+
+std::array<double, kJoints> Plant::omega() const noexcept {
+  return {d_->qvel[0], d_->qvel[1], -d_->qvel[2]};
+}
+
+std::array<double, 3> Plant::specific_force(int sensor) const noexcept {
+  const mjtNum* s = d_->sensordata + sensor_adr_[sensor];
+  return {s[0], s[1], s[2]};
+}
+
+std::array<double, 3> Plant::static_specific_force(int sensor) const noexcept {
+  // site_xmat is row-major with the site axes as columns: gravity in the site frame is the third
+  // row (world z expressed in the site axes) times 9.81.
+  const mjtNum* r = d_->site_xmat + 9 * sensor_site_[sensor];
+  const double g = -m_->opt.gravity[2];
+  return {r[6] * g, r[7] * g, r[8] * g};
+}
+
+std::array<double, 2> Plant::frame_origin_s0(int which) const noexcept {
+  const Vec2 cw = cfg_.geometry.boom_foot_world_m;
+  const mjtNum* p = which < 3 ? d_->xpos + 3 * (which + 1) : d_->site_xpos + 3 * tip_site_;
+  return {p[0] - cw.x, p[2] - cw.z};
+}
+
+double Plant::tendon_length(int joint) const noexcept {
+  return d_->ten_length[joint];
+}
+
+Truth Plant::truth() const noexcept {
+  Truth t;
+  t.time_ns = time_ns_;
+  t.theta_rad = theta();
+  t.omega_rad_s = omega();
+  t.stick_end_m = frame_origin_s0(2);
+  t.tip_m = frame_origin_s0(3);
+  t.bucket_angle_rad = std::remainder(t.theta_rad[2] - t.theta_rad[0] - t.theta_rad[1] + kPi, 2.0 * kPi);
+  const Vec2 cw = cfg_.geometry.boom_foot_world_m;
+  t.soil_surface_z_m = cfg_.soil.surface_z_m - cw.z;
+  t.soil_x_min_m = cfg_.soil.x_min_m;
+  t.tip_depth_m = tip_depth_;
+  t.soil_force_n = soil_force_;
+  std::array<double, kJoints> len{}, vel{}, arm{};
+  cylinder_kinematics(len, vel, arm);
+  for (int j = 0; j < kJoints; ++j) {
+    const ValveCylinderState& s = hyd_.state(j);
+    t.duty[j] = s.duty;
+    t.spool[j] = s.spool;
+    t.p_a_pa[j] = s.p_a_pa;
+    t.p_b_pa[j] = s.p_b_pa;
+    t.cylinder_length_m[j] = len[j];
+    t.cylinder_force_n[j] = s.force_n;
+  }
+  t.pump_pressure_pa = hyd_.pump_pressure_pa();
+  t.pump_flow_m3_s = hyd_.pump_flow_m3_s();
+  t.flow_share = hyd_.flow_share();
+  return t;
+}
+
+exc::core::ArmParameters Plant::true_arm_parameters() const noexcept {
+  exc::core::ArmParameters p;
+  const auto& s = cfg_.sensors;
+  p.l1_m = cfg_.geometry.boom_length_m;
+  p.l2_m = cfg_.geometry.stick_length_m;
+  // phi_i(read) = phi_i(true) + bias_i; Eq. (1) differences the cab reading, so its bias moves
+  // into every alpha (read phi_i = true phi_i + b_i in Eq. (1): alpha1 = a1 + b1 - b4, alpha2 = a2 - b2 + b4,
+  // alpha3 = a3 + b3 - b4).
+  const double b4 = s[kCabSensor].bias_rad;
+  p.alpha1_rad = s[kBoomSensor].alpha_rad + s[kBoomSensor].bias_rad - b4;
+  p.alpha2_rad = s[kStickSensor].alpha_rad - s[kStickSensor].bias_rad + b4;
+  p.alpha3_rad = s[kBucketSensor].alpha_rad + s[kBucketSensor].bias_rad - b4;
+  p.bucket_tip_m = cfg_.geometry.bucket_tip_radius_m;
+  p.bucket_bottom_rad = cfg_.geometry.bucket_bottom_rad;
+  return p;
+}
+
+}  // namespace exc::sim

@@ -1,0 +1,1 @@
+# Owned by the room that builds here; filled in by its issue.

@@ -1,0 +1,82 @@
+// Proves the loop allocates nothing: malloc, calloc, realloc and operator new are counted while
+// the guard is armed, around thousands of control cycles on the simulated excavator (teleop,
+// faults, re-enable). The plant's own stepping is outside the guard: it is not the daemon.
+#include <dlfcn.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "harness.hpp"
+
+namespace {
+std::atomic<bool> g_armed{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+extern "C" void* __libc_malloc(std::size_t);
+extern "C" void* __libc_calloc(std::size_t, std::size_t);
+extern "C" void* __libc_realloc(void*, std::size_t);
+
+extern "C" void* malloc(std::size_t n) {
+  if (g_armed.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  return __libc_malloc(n);
+}
+extern "C" void* calloc(std::size_t a, std::size_t b) {
+  if (g_armed.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  return __libc_calloc(a, b);
+}
+extern "C" void* realloc(void* p, std::size_t n) {
+  if (g_armed.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  return __libc_realloc(p, n);
+}
+
+namespace exc::daemon::testing {
+namespace {
+
+struct Guard {
+  Guard() { g_armed = true; }
+  ~Guard() { g_armed = false; }
+};
+
+TEST(NoAllocation, TheGuardSeesAnAllocation) {
+  long before = g_allocations;
+  {
+    Guard g;
+    void* p = std::malloc(16);  // NOLINT: this is the allocation the guard must see
+    std::free(p);
+  }
+  EXPECT_EQ(g_allocations - before, 1);
+}
+
+TEST(NoAllocation, ThousandsOfCyclesAllocateNothing) {
+  Harness h;
+  auto cycles = [&h](int n) {
+    for (int i = 0; i < n; ++i) {
+      {
+        Guard g;
+        h.loop.cycle(h.sim.now_ns(), h.pacer);
+      }
+      h.sim.advance(kCycleNs);
+    }
+  };
+  cycles(100);  // warm-up outside the count is not needed, but the first cycles see every path
+  const long before = g_allocations;
+  h.commands.teleop({0, 0, 0}, true);
+  h.commands.task(lcm::TaskKind::kEnable);
+  cycles(20);
+  h.commands.teleop({0.5, -0.3, 0.4}, true);
+  cycles(1000);
+  h.sim.set_sensor_fault(1, sim::SensorFault::kStopped);  // a fault path
+  cycles(50);
+  h.sim.set_sensor_fault(1, sim::SensorFault::kNone);
+  h.commands.task(lcm::TaskKind::kDig);  // a refused task path
+  h.commands.task(lcm::TaskKind::kEnable);
+  cycles(500);
+  EXPECT_EQ(g_allocations - before, 0);
+  EXPECT_GT(h.loop.counts().cycles_moving, 500);
+}
+
+}  // namespace
+}  // namespace exc::daemon::testing

@@ -1,0 +1,233 @@
+// The daemon's loop on the simulated excavator, driven through CAN frames as on the machine:
+// joint teleop moves the arm, and every safety rule of DESIGN.md takes the valves to neutral
+// within one cycle, publishes a reason, and needs an explicit enable afterwards.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "exc/control/modes.hpp"
+#include "harness.hpp"
+
+namespace exc::daemon::testing {
+namespace {
+
+using control::Fault;
+using control::Mode;
+
+TEST(StartUp, ComesUpNeutralAndStaysStillWithoutEnable) {
+  Harness h;
+  const sim::Truth before = h.sim.truth();
+  h.commands.teleop({1.0, 1.0, 1.0}, true);  // sticks fully deflected, but no enable
+  h.run_s(2.0);
+  EXPECT_TRUE(h.neutral());
+  EXPECT_FALSE(h.sink.last_state.enabled);
+  EXPECT_EQ(h.sink.last_state.fault_code, static_cast<int>(Fault::kNotEnabled));
+  const sim::Truth after = h.sim.truth();
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(after.theta_rad[j], before.theta_rad[j], 0.01) << "joint " << j;
+  EXPECT_EQ(after.duty[0], 0.0);
+  EXPECT_GT(h.loop.counts().frames_rx, 700);
+  EXPECT_TRUE(h.loop.estimate().valid);
+}
+
+TEST(JointTeleop, EachAxisMovesItsJointTheWayOfTheConvention) {
+  for (int joint = 0; joint < 3; ++joint) {
+    Harness h;
+    h.engage();
+    const double theta0 = h.sim.truth().theta_rad[joint];
+    std::array<double, 3> axes{0, 0, 0};
+    axes[joint] = 0.6;
+    h.commands.teleop(axes, true);
+    h.run_s(1.0);
+    EXPECT_EQ(h.loop.supervision().mode, Mode::kJointTeleop) << control::to_string(h.loop.supervision().inhibit);
+    EXPECT_GT(h.sink.last_state.duty[joint], 0.2) << "joint " << joint;
+    EXPECT_GT(h.sim.truth().theta_rad[joint] - theta0, 0.05) << "joint " << joint;
+    // The other valves stay shut.
+    for (int k = 0; k < 3; ++k) {
+      if (k != joint) {
+        EXPECT_EQ(h.sink.last_state.duty[k], 0.0);
+      }
+    }
+    // Sticks released: duty zero at once, the arm stops.
+    h.commands.teleop({0, 0, 0}, true);
+    h.run(1);
+    EXPECT_TRUE(h.neutral());
+  }
+}
+
+TEST(JointTeleop, EstimateFollowsTheTruthWhileMoving) {
+  Harness h;
+  h.engage();
+  h.commands.teleop({0.5, -0.4, 0.3}, true);
+  double worst_theta = 0.0;
+  for (int i = 0; i < 150; ++i) {
+    h.run(1);
+    if (i < 20) continue;  // let the estimator window fill
+    const sim::Truth t = h.sim.truth();
+    // Eq. (1) with the nominal machine file: off by the uncalibrated sensor offsets, but not more.
+    for (int j = 0; j < 3; ++j) worst_theta = std::max(worst_theta, std::abs(h.loop.estimate().theta[j] - t.theta_rad[j]));
+  }
+  EXPECT_LT(worst_theta, 0.15);
+  EXPECT_GT(h.loop.counts().cycles_moving, 100);
+}
+
+// --- the safety rules, one by one -----------------------------------------------------------
+
+struct FaultCase {
+  const char* name;
+  void (*inject)(Harness&);
+  void (*clear)(Harness&);
+  Fault expected;
+};
+
+class SafetyRule : public ::testing::TestWithParam<FaultCase> {};
+
+TEST_P(SafetyRule, NeutralWithinOneCycleThenOnlyAnExplicitEnableRestarts) {
+  const FaultCase& c = GetParam();
+  Harness h;
+  h.engage();
+  h.commands.teleop({0.5, 0.0, 0.0}, true);
+  h.run(30);
+  ASSERT_FALSE(h.neutral()) << "the arm must be moving before the fault";
+  c.inject(h);
+  // Within the detection time of the rule, then one cycle to neutral.
+  int cycles = 0;
+  while (!h.neutral() && cycles < 60) {
+    h.run(1);
+    ++cycles;
+  }
+  ASSERT_TRUE(h.neutral()) << c.name;
+  EXPECT_EQ(h.loop.supervision().fault, c.expected)
+      << c.name << ": latched " << control::to_string(h.loop.supervision().fault);
+  EXPECT_EQ(h.sink.last_state.fault_code, static_cast<int>(c.expected));
+  EXPECT_STRNE(h.sink.last_state.fault_text.data(), "");
+  EXPECT_EQ(int{h.sink.last_state.mode}, int{exc::arm_state_t::MODE_FAULT});
+  // The PLC applies neutral when the frame arrives, or (bus-off: nothing arrives) when its own
+  // 50 ms watchdog trips.
+  h.run(6);
+  EXPECT_EQ(h.sim.truth().duty[0], 0.0) << c.name;
+
+  // Clearing the cause is not enough: no motion until an explicit enable.
+  c.clear(h);
+  h.commands.teleop({0.5, 0.0, 0.0}, true);
+  h.run(50);
+  EXPECT_TRUE(h.neutral()) << c.name;
+  h.commands.teleop({0.0, 0.0, 0.0}, false);
+  h.run(3);
+  h.commands.teleop({0.0, 0.0, 0.0}, true);
+  h.commands.task(lcm::TaskKind::kEnable);
+  h.run(10);
+  h.commands.teleop({0.5, 0.0, 0.0}, true);
+  h.run(10);
+  EXPECT_FALSE(h.neutral()) << c.name << ": re-enable failed: " << control::to_string(h.loop.supervision().inhibit)
+                            << " / " << control::to_string(h.loop.supervision().enable_blocker);
+}
+
+const FaultCase kFaultCases[] = {
+    {"stale boom sensor", [](Harness& h) { h.sim.set_sensor_fault(0, sim::SensorFault::kStopped); },
+     [](Harness& h) { h.sim.set_sensor_fault(0, sim::SensorFault::kNone); }, Fault::kSensorStale},
+    {"frozen stick sensor", [](Harness& h) { h.sim.set_sensor_fault(1, sim::SensorFault::kFrozen); },
+     [](Harness& h) { h.sim.set_sensor_fault(1, sim::SensorFault::kNone); }, Fault::kSensorFrozen},
+    {"bucket sensor error", [](Harness& h) { h.sim.set_sensor_fault(2, sim::SensorFault::kError); },
+     [](Harness& h) { h.sim.set_sensor_fault(2, sim::SensorFault::kNone); }, Fault::kSensorError},
+    {"jumping boom sensor", [](Harness& h) { h.sim.add_sensor_jump(0, 0.4); },
+     [](Harness&) {}, Fault::kSensorJump},
+    {"PLC e-stop", [](Harness& h) { h.sim.set_plc_estop(true); }, [](Harness& h) { h.sim.set_plc_estop(false); },
+     Fault::kPlcEStop},
+    {"operator moves a cab lever", [](Harness& h) { h.sim.set_operator_lever(true); },
+     [](Harness& h) { h.sim.set_operator_lever(false); }, Fault::kOperatorOverride},
+    {"CAN bus-off", [](Harness& h) { h.sim.set_bus_off(true); }, [](Harness& h) { h.sim.set_bus_off(false); },
+     Fault::kBusOff},
+    {"two missed cycles", [](Harness& h) { h.pacer.consecutive_overruns = 2; },
+     [](Harness& h) { h.pacer.consecutive_overruns = 0; }, Fault::kOverrun},
+};
+
+INSTANTIATE_TEST_SUITE_P(Daemon, SafetyRule, ::testing::ValuesIn(kFaultCases),
+                         [](const ::testing::TestParamInfo<FaultCase>& i) {
+                           std::string n = i.param.name;
+                           for (char& ch : n) if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           return n;
+                         });
+
+TEST(Teleop, CommandOlderThan200msStopsTheArm) {
+  Harness h;
+  h.engage();
+  h.commands.teleop({0.5, 0.0, 0.0}, true);
+  h.run(30);
+  ASSERT_FALSE(h.neutral());
+  h.commands.silence();  // the radio link drops
+  int cycles = 0;
+  while (!h.neutral()) {
+    h.run(1);
+    ++cycles;
+    ASSERT_LT(cycles, 40);
+  }
+  // The last sample was read at most one cycle after it arrived; stop when 200 ms old.
+  EXPECT_GE(cycles, 19);
+  EXPECT_LE(cycles, 22);
+  EXPECT_EQ(h.loop.supervision().inhibit, Fault::kTeleopTimeout);
+}
+
+TEST(Teleop, DeadmanReleaseStopsWithinOneCycle) {
+  Harness h;
+  h.engage();
+  h.commands.teleop({0.0, 0.6, 0.0}, true);
+  h.run(30);
+  ASSERT_FALSE(h.neutral());
+  h.commands.teleop({0.0, 0.6, 0.0}, false);
+  h.run(1);
+  EXPECT_TRUE(h.neutral());
+  EXPECT_EQ(h.loop.supervision().inhibit, Fault::kDeadmanReleased);
+}
+
+TEST(Limits, BoomStopsAtItsSoftLimit) {
+  Harness h;
+  h.engage();
+  h.commands.teleop({1.0, 0.0, 0.0}, true);
+  h.run_s(8.0);  // longer than a full boom stroke
+  const double upper = h.machine.limits.joints.upper[0];
+  EXPECT_LT(h.loop.estimate().theta[0], upper + 0.02);
+  EXPECT_TRUE(h.neutral() || h.sink.last_state.duty[0] < 0.3);
+}
+
+TEST(Tasks, AutomationTaskKindsAreRefusedWithAReason) {
+  Harness h;
+  h.engage();
+  h.commands.task(lcm::TaskKind::kDig);
+  h.run(2);
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_REJECTED});
+  EXPECT_STRNE(h.sink.last_status.message.data(), "");
+  EXPECT_EQ(h.loop.counts().tasks_rejected, 1);
+}
+
+TEST(Tasks, DisableStopsAtOnce) {
+  Harness h;
+  h.engage();
+  h.commands.teleop({0.5, 0.0, 0.0}, true);
+  h.run(20);
+  ASSERT_FALSE(h.neutral());
+  h.commands.task(lcm::TaskKind::kDisable);
+  h.run(1);
+  EXPECT_TRUE(h.neutral());
+  EXPECT_FALSE(h.sink.last_state.enabled);
+}
+
+TEST(BadInput, CorruptedAndLostFramesNeverMoveTheArmUnsupervised) {
+  Harness h(7);
+  h.engage();
+  h.commands.teleop({0.4, 0.0, 0.0}, true);
+  h.sim.set_corrupt_probability(sim::FrameDirection::kToDaemon, 0.05);
+  h.sim.set_drop_probability(sim::FrameDirection::kToDaemon, 0.05);
+  for (int i = 0; i < 300; ++i) {
+    h.run(1);
+    // Whatever arrives, either the state is valid or the valves are neutral.
+    if (!h.loop.estimate().valid) {
+      EXPECT_TRUE(h.neutral());
+    }
+  }
+  const SensorFrontendCounts& c = h.loop.sensors().counts();
+  EXPECT_GT(c.frames[0], 100u);  // good frames still got through
+  EXPECT_GT(h.loop.plc().counts().bad_crc + h.loop.counts().frames_unknown, 0);
+}
+
+}  // namespace
+}  // namespace exc::daemon::testing

@@ -1,0 +1,115 @@
+// A daemon on the simulated excavator, in-process and in lock-step: the ControlLoop that
+// excavatord runs, talking CAN frames to the SimBus exactly as it would to the machine, with
+// commands injected where the LCM receiver would post them (already authenticated).
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "control_loop.hpp"
+#include "exc/core/machine_config.hpp"
+#include "exc/sim/sim_bus.hpp"
+
+namespace exc::daemon::testing {
+
+inline constexpr std::int64_t kCycleNs = 10'000'000;
+
+/// Commands as the receiver thread would post them. A fixed ring, so reads never allocate.
+class FakeCommands final : public CommandSource {
+ public:
+  bool read_teleop(lcm::TeleopCommand& out) noexcept override {
+    if (!teleop_fresh_) return false;
+    out = teleop_;
+    if (!streaming_) teleop_fresh_ = false;
+    return true;
+  }
+  bool read_task(lcm::TaskCommand& out) noexcept override {
+    if (head_ == tail_) return false;
+    out = tasks_[head_++ % tasks_.size()];
+    return true;
+  }
+  [[nodiscard]] std::uint64_t dropped() const noexcept override { return 0; }
+
+  /// A client streaming teleop every cycle (streaming) or one sample only.
+  void teleop(std::array<double, 3> axes, bool deadman, bool streaming = true,
+              lcm::TeleopMode mode = lcm::TeleopMode::kJoint) {
+    teleop_.seq++;
+    teleop_.client.assign("test");
+    teleop_.axes = axes;
+    teleop_.deadman = deadman;
+    teleop_.mode = mode;
+    teleop_fresh_ = true;
+    streaming_ = streaming;
+  }
+  /// The client goes silent (radio link lost).
+  void silence() { teleop_fresh_ = false; streaming_ = false; }
+  void task(lcm::TaskKind kind) {
+    lcm::TaskCommand t;
+    t.seq = ++task_seq_;
+    t.client.assign("test");
+    t.kind = kind;
+    tasks_[tail_++ % tasks_.size()] = t;
+  }
+
+ private:
+  lcm::TeleopCommand teleop_{};
+  bool teleop_fresh_ = false;
+  bool streaming_ = false;
+  std::array<lcm::TaskCommand, 8> tasks_{};
+  std::size_t head_ = 0, tail_ = 0;
+  std::int64_t task_seq_ = 0;
+};
+
+/// Keeps the last snapshots the loop published.
+class RecordingSink final : public StateSink {
+ public:
+  void publish_state(const lcm::ArmStateSnapshot& s) noexcept override {
+    last_state = s;
+    ++states;
+  }
+  void publish_task_status(const lcm::TaskStatusSnapshot& s) noexcept override {
+    last_status = s;
+    ++statuses;
+  }
+  lcm::ArmStateSnapshot last_state{};
+  lcm::TaskStatusSnapshot last_status{};
+  std::int64_t states = 0, statuses = 0;
+};
+
+struct Harness {
+  explicit Harness(std::uint64_t seed = 42, const char* machine_file = EXC_SOURCE_DIR "/config/machines/ze205e.yaml")
+      : machine(core::load_machine_config(machine_file)),
+        sim(sim::default_plant_path(), seed),
+        loop(machine, sim, commands, sink) {}
+
+  /// n control cycles of 10 ms, lock-step.
+  void run(int n) {
+    for (int i = 0; i < n; ++i) {
+      loop.cycle(sim.now_ns(), pacer);
+      sim.advance(kCycleNs);
+    }
+  }
+  void run_s(double seconds) { run(static_cast<int>(seconds * 100.0 + 0.5)); }
+
+  /// Explicit enable with the deadman held and the sticks centred, then wait for the PLC.
+  void engage() {
+    run(30);  // the operator enables once the sensors have reported for a while
+    commands.teleop({0, 0, 0}, true);
+    commands.task(lcm::TaskKind::kEnable);
+    run(10);
+  }
+
+  [[nodiscard]] bool neutral() const {
+    const auto& d = sink.last_state.duty;
+    return d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0;
+  }
+
+  core::MachineConfig machine;
+  sim::SimBus sim;
+  FakeCommands commands;
+  RecordingSink sink;
+  ControlLoop loop;
+  PacerStats pacer;
+};
+
+}  // namespace exc::daemon::testing

@@ -1,0 +1,74 @@
+// The pacer on a fake clock: the schedule, overrun counting, no burst after a late cycle.
+#include "pacer.hpp"
+
+#include <gtest/gtest.h>
+
+namespace exc::daemon {
+namespace {
+
+// A fake CLOCK_MONOTONIC: sleeping jumps to the deadline plus a wake-up latency; "work" advances it.
+std::int64_t g_now = 0;
+std::int64_t g_latency = 0;
+int g_sleeps = 0;
+std::int64_t fake_now() noexcept { return g_now; }
+void fake_sleep_until(std::int64_t deadline) noexcept {
+  ++g_sleeps;
+  if (deadline > g_now) g_now = deadline;
+  g_now += g_latency;
+}
+
+constexpr std::int64_t kPeriod = 10'000'000;
+
+struct PacerTest : ::testing::Test {
+  void SetUp() override {
+    g_now = 1'000'000'000;
+    g_latency = 50'000;  // 50 us wake-up latency
+    g_sleeps = 0;
+  }
+};
+
+TEST_F(PacerTest, SleepsToAbsoluteDeadlinesAndMeasuresJitter) {
+  Pacer p(kPeriod, fake_now, fake_sleep_until);
+  p.start(g_now);
+  const std::int64_t t0 = g_now;
+  for (int i = 0; i < 100; ++i) {
+    g_now += 3'000'000;  // 3 ms of work
+    EXPECT_EQ(p.wait(), 0);
+  }
+  EXPECT_EQ(p.stats().overruns, 0);
+  EXPECT_EQ(p.stats().cycles, 100);
+  EXPECT_EQ(p.stats().last_jitter_ns, 50'000);
+  // Absolute deadlines: latency does not accumulate into drift.
+  EXPECT_EQ(g_now, t0 + 100 * kPeriod + 50'000);
+}
+
+TEST_F(PacerTest, ALateCycleIsCountedAndTheScheduleSkipsInsteadOfBursting) {
+  Pacer p(kPeriod, fake_now, fake_sleep_until);
+  p.start(g_now);
+  p.wait();
+  const std::int64_t deadline = p.deadline_ns();
+  g_now += 35'000'000;  // a 35 ms cycle runs past its deadline and the two after it
+  EXPECT_EQ(p.wait(), 3);
+  EXPECT_EQ(p.stats().overruns, 3);
+  EXPECT_EQ(p.stats().consecutive_overruns, 3);
+  // It woke on the first deadline still in the future, not on the missed ones.
+  EXPECT_EQ(g_now, deadline + 3 * kPeriod + 50'000);
+  // The next, on-time cycle sleeps a full period again and clears the run of misses.
+  const std::int64_t before = g_now;
+  g_now += 1'000'000;
+  EXPECT_EQ(p.wait(), 0);
+  EXPECT_EQ(g_now - before, kPeriod);
+  EXPECT_EQ(p.stats().consecutive_overruns, 0);
+}
+
+TEST_F(PacerTest, TheRealClockSleepsToo) {
+  Pacer p(1'000'000);
+  const std::int64_t t0 = monotonic_ns();
+  p.start(t0);
+  p.wait();
+  p.wait();
+  EXPECT_GE(monotonic_ns() - t0, 2'000'000);  // at least the two periods, whatever the load
+}
+
+}  // namespace
+}  // namespace exc::daemon

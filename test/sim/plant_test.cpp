@@ -1,0 +1,214 @@
+#include "exc/sim/plant.hpp"
+
+#include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "exc/core/arm_model.hpp"
+#include "sim_test_util.hpp"
+
+namespace exc::sim {
+namespace {
+
+using test::kDeg;
+
+// Time [s] for joint j to cross from one stroke end to 98 % of the range at full duty `dir`.
+double stroke_time(Plant& p, int j, double dir, const std::array<double, kJoints>& pose) {
+  const auto lim = p.joint_limits();
+  std::array<double, kJoints> start = pose;
+  start[j] = dir > 0 ? lim.lower[j] : lim.upper[j];
+  p.set_pose(start);
+  std::array<double, kJoints> d{0, 0, 0};
+  d[j] = dir;
+  p.set_duty(d);
+  const double range = lim.upper[j] - lim.lower[j];
+  for (int k = 1; k < 10000; ++k) {
+    p.step();
+    const double th = p.theta()[j];
+    const double frac = dir > 0 ? (th - lim.lower[j]) / range : (lim.upper[j] - th) / range;
+    if (frac > 0.98) return k * p.config().timestep_s;
+  }
+  return 1e9;
+}
+
+TEST(Plant, KinematicsAgreeWithMuJoCoAndTheArmModel) {
+  Plant p(test::no_load());
+  const exc::core::ArmParameters truth = p.true_arm_parameters();
+  EXPECT_DOUBLE_EQ(truth.l1_m, 5.746);
+  EXPECT_DOUBLE_EQ(truth.l2_m, 2.938);
+  const auto lim = p.joint_limits();
+  int n = 0;
+  for (double a : {0.1, 0.5, 0.9})
+    for (double b : {0.1, 0.5, 0.9})
+      for (double c : {0.2, 0.8}) {
+        std::array<double, kJoints> th{};
+        const std::array<double, 3> f{a, b, c};
+        for (int j = 0; j < kJoints; ++j) th[j] = lim.lower[j] + f[j] * (lim.upper[j] - lim.lower[j]);
+        p.set_pose(th);
+        const auto theta = p.theta();
+        const exc::core::JointVector tv(theta[0], theta[1], theta[2]);
+        const exc::core::ArmPose pose = exc::core::forward_kinematics(truth, tv);
+        const auto g = p.frame_origin_s0(2);
+        const auto tip = p.frame_origin_s0(3);
+        // Stick end (Eq. 2) and tip within 1 mm of MuJoCo's own body and site positions.
+        EXPECT_NEAR(pose.stick_end_m.x(), g[0], 1e-3);
+        EXPECT_NEAR(pose.stick_end_m.y(), g[1], 1e-3);
+        EXPECT_NEAR(pose.bucket_tip_m.x(), tip[0], 1e-3);
+        EXPECT_NEAR(pose.bucket_tip_m.y(), tip[1], 1e-3);
+        // Boom/stick pin F at l1 from C.
+        const auto f_pin = p.frame_origin_s0(1);
+        EXPECT_NEAR(std::hypot(f_pin[0], f_pin[1]), truth.l1_m, 1e-9);
+        // MuJoCo's tendons are the linkage's cylinder lengths.
+        for (int j = 0; j < 2; ++j) {
+          double len = 0.0;
+          ASSERT_TRUE(cylinder_length(p.config().geometry, j, theta_to_q(j, theta[j]), len));
+          EXPECT_NEAR(p.tendon_length(j), len, 1e-9);
+        }
+        ++n;
+      }
+  EXPECT_EQ(n, 18);
+}
+
+TEST(Plant, TendonJacobianIsTheMomentArm) {
+  Plant p(test::no_load());
+  for (int j = 0; j < 2; ++j) {
+    double arm = 0.0;
+    ASSERT_TRUE(cylinder_moment_arm(p.config().geometry, j, p.data()->qpos[j], arm));
+    EXPECT_NEAR(p.data()->ten_J[j * p.model()->nv + j], arm, 1e-6);
+  }
+}
+
+TEST(Plant, HoldsStillAtZeroDuty) {
+  Plant p(test::no_load());
+  const auto before = p.theta();
+  for (int k = 0; k < 5000; ++k) p.step();  // 5 s
+  const auto after = p.theta();
+  for (int j = 0; j < kJoints; ++j) EXPECT_NEAR(after[j], before[j], 0.05 * kDeg) << "joint " << j;
+}
+
+TEST(Plant, StrokeTimesAtFullDutyMatchThe20TonClass) {
+  Plant p(test::no_load());
+  const std::array<double, kJoints> pose{0.35, 1.2, 1.0};
+  const double boom_up = stroke_time(p, kBoom, 1.0, pose);
+  const double boom_down = stroke_time(p, kBoom, -1.0, pose);
+  const double stick_out = stroke_time(p, kStick, 1.0, pose);
+  const double stick_in = stroke_time(p, kStick, -1.0, pose);
+  const double curl = stroke_time(p, kBucket, 1.0, pose);
+  const double dump = stroke_time(p, kBucket, -1.0, pose);
+  std::printf(
+      "stroke times [s]: boom up %.2f down %.2f, stick out %.2f in %.2f, bucket curl %.2f dump %.2f\n",
+      boom_up, boom_down, stick_out, stick_in, curl, dump);
+  EXPECT_GE(boom_up, 3.0);
+  EXPECT_LE(boom_up, 4.5);
+  EXPECT_GE(stick_out, 2.5);
+  EXPECT_LE(stick_out, 4.0);
+  EXPECT_GE(stick_in, 2.5);
+  EXPECT_LE(stick_in, 4.0);
+  // Published 20 t figures: boom down 1.8-2.5 s class, bucket 2-4 s; retract beats extend
+  // where the rod side is the meter-in side.
+  EXPECT_GE(boom_down, 1.5);
+  EXPECT_LE(boom_down, 4.0);
+  EXPECT_GE(curl, 2.0);
+  EXPECT_LE(curl, 4.5);
+  EXPECT_GE(dump, 1.5);
+  EXPECT_LT(dump, curl);
+}
+
+TEST(Plant, SmallMachineStrokeTimesArePlausible) {
+  Plant p(test::no_load("xe75d"));
+  const std::array<double, kJoints> pose{0.35, 1.2, 1.0};
+  for (int j = 0; j < kJoints; ++j)
+    for (double dir : {1.0, -1.0}) {
+      const double t = stroke_time(p, j, dir, pose);
+      EXPECT_GT(t, 1.5) << j << " " << dir;
+      EXPECT_LT(t, 5.0) << j << " " << dir;
+    }
+}
+
+TEST(Plant, DeadZoneAndLagAreVisible) {
+  Plant p(test::no_load());
+  const double dz = p.config().valves[kStick].deadzone_neg;
+  const auto start = p.theta();
+  p.set_duty({0.0, -(dz - 0.04), 0.0});
+  for (int k = 0; k < 1000; ++k) p.step();
+  EXPECT_NEAR(p.theta()[kStick], start[kStick], 0.05 * kDeg);  // inside the dead zone: nothing
+  p.set_pose(start);
+  p.set_duty({0.0, -1.0, 0.0});
+  double t_move = -1.0;
+  for (int k = 1; k < 1000 && t_move < 0; ++k) {
+    p.step();
+    if (std::abs(p.omega()[kStick]) > 0.02) t_move = k * 1e-3;
+  }
+  // Nothing before the dead time; then spool lag and pressure build-up before it gets going.
+  EXPECT_GT(t_move, p.config().valves[kStick].dead_time_s + 0.01);
+  EXPECT_LT(t_move, 0.3);
+}
+
+TEST(Plant, ConstantDutySweepShowsOmegaDependingOnTheta) {
+  // Fig. 3(a): at constant PWM the cylinder speed is about constant, the joint speed is not.
+  Plant p(test::no_load());
+  const auto lim = p.joint_limits();
+  p.set_pose({0.35, lim.upper[kStick], 1.0});
+  p.set_duty({0.0, -0.7, 0.0});
+  double w_min = 1e9, w_max = 0.0;
+  for (int k = 0; k < 8000; ++k) {
+    p.step();
+    const double th = p.theta()[kStick];
+    const double frac = (th - lim.lower[kStick]) / (lim.upper[kStick] - lim.lower[kStick]);
+    if (frac > 0.15 && frac < 0.85 && k > 500) {
+      w_min = std::min(w_min, std::abs(p.omega()[kStick]));
+      w_max = std::max(w_max, std::abs(p.omega()[kStick]));
+    }
+  }
+  std::printf("stick sweep at -70 %%: |omega| %.3f .. %.3f rad/s\n", w_min, w_max);
+  EXPECT_GT(w_min, 0.1);
+  EXPECT_GT(w_max / w_min, 1.2);
+}
+
+TEST(Plant, FlowSharingSlowsSimultaneousMotion) {
+  Plant p(test::no_load());
+  const std::array<double, kJoints> pose{0.2, 1.6, 0.6};
+  auto speed = [&](const std::array<double, kJoints>& duty) {
+    p.set_pose(pose);
+    p.set_duty(duty);
+    for (int k = 0; k < 800; ++k) p.step();
+    return std::abs(p.omega()[kStick]);
+  };
+  const double alone = speed({0.0, -1.0, 0.0});
+  const double shared = speed({1.0, -1.0, 1.0});
+  EXPECT_LT(shared, 0.8 * alone);
+  EXPECT_LT(p.truth().flow_share, 0.9);
+}
+
+TEST(Plant, SoilResistsTheBucket) {
+  PlantConfig c = load_plant(test::plant_file("ze205e"));
+  Plant p(c);
+  // Boom down with the tip in front of the machine: the tip goes below the surface and the soil
+  // pushes back.
+  p.set_pose({0.0, 1.9, 0.6});
+  p.set_duty({-0.8, 0.0, 0.0});
+  double max_up = 0.0;
+  for (int k = 0; k < 4000; ++k) {
+    p.step();
+    max_up = std::max(max_up, p.truth().soil_force_n[1]);
+  }
+  const Truth t = p.truth();
+  EXPECT_GT(t.tip_depth_m, 0.0);
+  EXPECT_GT(max_up, 1e4);
+  EXPECT_LT(t.tip_depth_m, 0.8);
+  EXPECT_NEAR(t.soil_surface_z_m, c.soil.surface_z_m - c.geometry.boom_foot_world_m.z, 1e-12);
+}
+
+TEST(Plant, MjcfNamesTheModelParts) {
+  Plant p(test::no_load());
+  const std::string& x = p.mjcf();
+  for (const char* s : {"<tendon>", "boom_cyl", "stick_cyl", "accelerometer", "name=\"soil\"", "range="})
+    EXPECT_NE(x.find(s), std::string::npos) << s;
+  EXPECT_EQ(p.model()->njnt, 3);
+  EXPECT_EQ(p.model()->ntendon, 2);
+}
+
+}  // namespace
+}  // namespace exc::sim
