@@ -27,6 +27,9 @@
 #include <vector>
 
 #include "exc/can/can_bus.hpp"
+#include "exc/lcm/channels.hpp"
+#include "exc/lcm/transport.hpp"
+#include "exc/sim_truth_t.hpp"
 #include "exc/sim/linkage.hpp"
 #include "exc/sim/plant.hpp"
 #include "exc/sim/plant_config.hpp"
@@ -45,6 +48,7 @@ struct Options {
   std::string bus;
   std::uint64_t seed = 1;
   std::string truth_csv;
+  std::string lcm_url;  // "" = no EXC_SIM_TRUTH
   double duration_s = 0.0;  // 0 = until a signal
   std::string side_view_png;
   std::string sweep_png;
@@ -55,7 +59,8 @@ struct Options {
 void usage(std::FILE* f) {
   std::fputs(
       "usage: exc-sim [--plant FILE] --bus cannelloni:HOST:PORT[:LOCAL_PORT] [--seed N]\n"
-      "               [--truth-csv FILE] [--duration S]\n"
+      "               [--truth-csv FILE] [--lcm URL] [--duration S]\n"
+      "  --lcm URL   publish the ground truth on EXC_SIM_TRUTH (benchmarks only) at 100 Hz\n"
       "       exc-sim [--plant FILE] --plot-side-view OUT.png\n"
       "       exc-sim [--plant FILE] --sweep OUT.png [--joint boom|stick|bucket] [--sweep-csv FILE]\n"
       "The plant defaults to the ze205e plant file.\n",
@@ -91,6 +96,8 @@ bool parse(int argc, char** argv, Options& o) {
       }
     } else if (a == "--truth-csv") {
       if (!value(o.truth_csv)) return false;
+    } else if (a == "--lcm") {
+      if (!value(o.lcm_url)) return false;
     } else if (a == "--duration") {
       if (!value(v)) return false;
       char* end = nullptr;
@@ -227,10 +234,30 @@ int serve(const exc::sim::PlantConfig& cfg, const Options& o) {
     }
     exc::sim::write_truth_csv_header(csv);
   }
-  // The truth hook: the CSV log today; the EXC_SIM_TRUTH LCM publisher joins here.
+  // The truth hook: the CSV log and the EXC_SIM_TRUTH publisher (benchmarks only).
   std::vector<std::function<void(const exc::sim::Truth&)>> truth_sinks;
   if (csv != nullptr)
     truth_sinks.emplace_back([csv](const exc::sim::Truth& t) { exc::sim::write_truth_csv_row(csv, t); });
+  std::unique_ptr<exc::lcm::Transport> lcm;
+  if (!o.lcm_url.empty()) {
+    lcm = std::make_unique<exc::lcm::LcmTransport>(o.lcm_url);
+    truth_sinks.emplace_back([&lcm, seq = std::int64_t{0}](const exc::sim::Truth& t) mutable {
+      exc::sim_truth_t m;
+      m.time_ns = t.time_ns;
+      m.seq = ++seq;
+      for (int j = 0; j < 3; ++j) {
+        m.theta[j] = t.theta_rad[static_cast<std::size_t>(j)];
+        m.omega[j] = t.omega_rad_s[static_cast<std::size_t>(j)];
+      }
+      m.stick_end_x = t.stick_end_m[0];
+      m.stick_end_z = t.stick_end_m[1];
+      m.tip_x = t.tip_m[0];
+      m.tip_z = t.tip_m[1];
+      m.bucket_angle = t.bucket_angle_rad;
+      m.soil_height_at_tip = t.soil_surface_z_m;
+      exc::lcm::publish_message(*lcm, exc::lcm::kSimTruthChannel, m);
+    });
+  }
   sim.set_truth_callback([&truth_sinks](const exc::sim::Truth& t) {
     for (auto& s : truth_sinks) s(t);
   });

@@ -106,8 +106,8 @@ const char* validate(const LimitSettings& s) noexcept {
   if (!std::isfinite(w.x_min_m) || !std::isfinite(w.x_max_m) || !(w.x_min_m < w.x_max_m)) {
     return "limits: workspace needs finite x_min_m < x_max_m";
   }
-  if (!std::isfinite(s.joint_band_rad) || !(s.joint_band_rad > 0.0))
-    return "limits: joint_band_rad must be > 0";
+  if (!std::isfinite(s.joint_stop_time_s) || !(s.joint_stop_time_s > 0.0))
+    return "limits: joint_stop_time_s must be > 0";
   if (!std::isfinite(s.workspace_band_m) || !(s.workspace_band_m > 0.0)) {
     return "limits: workspace_band_m must be > 0";
   }
@@ -153,13 +153,13 @@ LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSett
   // 2. Soft joint limits with a slow-down band; only the component towards the limit is capped.
   for (int j = 0; j < 3; ++j) {
     if (w[j] > 0.0) {
-      const double cap = band_cap(s.max_speed_rad_s[j], s.joints.upper[j] - theta[j], s.joint_band_rad);
+      const double cap = band_cap(s.max_speed_rad_s[j], s.joints.upper[j] - theta[j], s.max_speed_rad_s[j] * s.joint_stop_time_s);
       if (w[j] > cap) {
         w[j] = cap;
         r.active |= limit_bit::joint_upper(j);
       }
     } else if (w[j] < 0.0) {
-      const double cap = band_cap(s.max_speed_rad_s[j], theta[j] - s.joints.lower[j], s.joint_band_rad);
+      const double cap = band_cap(s.max_speed_rad_s[j], theta[j] - s.joints.lower[j], s.max_speed_rad_s[j] * s.joint_stop_time_s);
       if (-w[j] > cap) {
         w[j] = -cap;
         r.active |= limit_bit::joint_lower(j);

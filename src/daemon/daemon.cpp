@@ -148,12 +148,16 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   }
   loop->send_neutral();  // start-up is neutral, before anything else happens
 
+  // The helper threads must not inherit a real-time policy the service manager gave the process.
+  const bool was_realtime = demote_to_normal_scheduling();
   receiver.start();
   publisher.start();
+  Console console(io, out, o.status_interval_s);
   // Real-time set-up after the helper threads exist, so only this (the loop) thread is FIFO.
   const RealtimeResult rt = configure_realtime(o.lockstep ? RealtimePolicy::kIgnore : o.realtime, o.priority);
   out << "excavatord " << EXC_VERSION << ": machine " << machine.name << " (" << o.machine_file << "), bus " << o.bus
-      << ", lcm " << o.lcm_url << (o.lockstep ? ", lock-step" : "") << "\nreal-time: " << rt.message << "\n"
+      << ", lcm " << o.lcm_url << (o.lockstep ? ", lock-step" : "") << "\nreal-time: " << rt.message
+      << (was_realtime ? " (helper threads moved to SCHED_OTHER)" : "") << "\n"
       << std::flush;
   if (!rt.ok) {
     err << "excavatord: --realtime=enforce and real-time set-up failed: " << rt.message << "\n";
@@ -164,7 +168,6 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  Console console(io, out, o.status_interval_s);
   SystemdNotifier notifier;
   Pacer pacer(kPeriodNs);
   pacer.start(monotonic_ns());

@@ -25,6 +25,15 @@ __attribute__((noinline)) void prefault_stack(std::size_t bytes) {
 }
 }  // namespace
 
+bool demote_to_normal_scheduling() noexcept {
+  int policy = 0;
+  sched_param sp{};
+  if (pthread_getschedparam(pthread_self(), &policy, &sp) != 0) return false;
+  if (policy != SCHED_FIFO && policy != SCHED_RR) return false;
+  sp.sched_priority = 0;
+  return pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp) == 0;
+}
+
 RealtimeResult configure_realtime(RealtimePolicy policy, int priority, std::size_t stack_bytes) {
   RealtimeResult r;
   if (policy == RealtimePolicy::kIgnore) {

@@ -22,6 +22,12 @@ struct RealtimeResult {
   std::string message;       ///< what was granted or refused, for the log
 };
 
+/// Moves the calling thread to SCHED_OTHER if it runs under a real-time policy (the unit's
+/// CPUSchedulingPolicy=fifo gives the whole process FIFO). Called before the LCM and console
+/// threads are created, so they inherit the normal policy; the loop thread then asks for FIFO
+/// again in configure_realtime(). Returns true when the thread was real-time.
+bool demote_to_normal_scheduling() noexcept;
+
 /// Locks memory (mlockall current and future), pre-faults `stack_bytes` of stack, and sets
 /// SCHED_FIFO at `priority` for the calling thread, as the policy asks.
 RealtimeResult configure_realtime(RealtimePolicy policy, int priority, std::size_t stack_bytes = 512 * 1024);

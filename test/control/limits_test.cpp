@@ -37,7 +37,7 @@ TEST(LimitsValidate, RefusesEmptyRangesAndNonPositiveBands) {
   s.max_speed_rad_s[2] = 0.0;
   EXPECT_NE(validate(s), nullptr);
   s = {};
-  s.joint_band_rad = std::nan("");
+  s.joint_stop_time_s = std::nan("");
   EXPECT_NE(validate(s), nullptr);
 }
 
@@ -100,7 +100,7 @@ TEST(Limits, BeyondALowerJointLimitOnlyMotionAwayRemains) {
 TEST(Limits, InsideTheSlowDownBandSpeedTowardsTheLimitFallsLinearly) {
   const LimitSettings s = joints_only();
   core::JointVector th = kMid;
-  th[2] = s.joints.upper[2] - 0.25 * s.joint_band_rad;
+  th[2] = s.joints.upper[2] - 0.25 * s.max_speed_rad_s[2] * s.joint_stop_time_s;
   const LimitResult r = limit_joint_velocity(kArm, s, th, Eigen::Vector3d(0, 0, 1.4));
   EXPECT_NEAR(r.omega[2], 0.25 * s.max_speed_rad_s[2], 1e-12);
   // Slower than the cap passes untouched.

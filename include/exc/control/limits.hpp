@@ -5,8 +5,9 @@
 // How a command is limited (limit_joint_velocity):
 //   1. speed: if any |omega_i| exceeds max_speed_i, the whole vector is scaled by one factor, so
 //      the direction of motion (and a Cartesian path) is kept;
-//   2. joints: the speed towards a soft limit is capped at max_speed_i * d / joint_band_rad, d the
-//      distance to the limit (0 at and beyond it); motion away from a limit is never reduced;
+//   2. joints: the speed towards a soft limit is capped at min(max_speed_i, d / joint_stop_time_s),
+//      d the distance to the limit (0 at and beyond it): the arm approaches a limit no faster than
+//      it can stop given the valve lag; motion away from a limit is never reduced;
 //   3. workspace: for each wall, the approach speed of the tip n.(J_tip omega) (n the wall's
 //      inward normal, J_tip the tip Jacobian) is capped at approach_speed_m_s * d / band, 0 at and
 //      beyond the wall. When it is too high, only the joints whose motion carries the tip into
@@ -47,9 +48,11 @@ struct LimitSettings {
   Eigen::Vector3d max_speed_rad_s{0.8, 1.0, 1.5};  ///< max |omega| per joint [rad/s]
   Workspace workspace;                             ///< tip box in S0 [m]
   bool workspace_enabled = true;                   ///< false: joint and speed limits only
-  /// Slow-down band inside each joint limit [rad]: max_speed * band^-1 must leave the valve lag
-  /// (spool 60-120 ms + dead time + sensing, ~0.2 s) time to stop before the limit.
-  double joint_band_rad = 0.25;
+  /// Time constant of the approach to a soft joint limit [s]: the speed towards it is at most
+  /// distance / joint_stop_time_s. It must exceed the time the valve chain needs to stop a joint
+  /// (spool lag 60-120 ms + dead time 20-40 ms + sensing ~40 ms), so fast joints get a wider
+  /// slow-down band (max_speed * joint_stop_time_s) than slow ones.
+  double joint_stop_time_s = 0.3;
   double workspace_band_m = 0.3;                   ///< slow-down band inside each wall [m]
   double approach_speed_m_s = 0.5;  ///< tip speed allowed towards a wall at the band edge [m/s]
 };

@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# excavatord and exc-sim as separate processes, as on the machine: the plant behind a cannelloni
+# UDP bus on 127.0.0.1, the daemon on the other end, and an operator's exc-teleop publishing
+# signed commands over LCM udpm, all inside a private network namespace (nothing leaves it).
+# Checks: control is taken by a signed enable, the arm moves under joint teleop (the plant's own
+# truth log says so), an unsigned client is dropped, and the daemon ends neutral and fault-free.
+# usage: multiprocess_test.sh BUILD_DIR SOURCE_DIR      (exit 77 = skipped: no namespaces)
+set -euo pipefail
+build=$1
+src=$2
+if [ "${EXC_IN_NETNS:-}" != 1 ]; then
+  if ! unshare -n true 2>/dev/null; then
+    echo "SKIP: unshare -n is not permitted here"
+    exit 77
+  fi
+  exec unshare -n env EXC_IN_NETNS=1 bash "$0" "$@"
+fi
+ip link set lo up
+ip route add 224.0.0.0/4 dev lo
+url="udpm://239.255.76.67:7667?ttl=0"
+tmp=$(mktemp -d /tmp/exc_multiprocess.XXXXXX)
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$tmp"' EXIT
+fail() {
+  echo "FAIL: $*"
+  echo "--- excavatord"; cat "$tmp/daemon.log" || true
+  echo "--- exc-sim"; cat "$tmp/sim.log" || true
+  echo "--- exc-teleop"; cat "$tmp/teleop.log" || true
+  exit 1
+}
+teleop=$build/src/teleop/exc-teleop
+"$teleop" keygen "$tmp/key" >/dev/null
+"$teleop" keygen "$tmp/wrong.key" >/dev/null
+cat > "$tmp/script" <<'SCRIPT'
+0.0 joint 0.0 0.0 0.0 0 1
+1.5 joint 0.5 0.0 0.0 0 1
+3.5 joint 0.0 0.0 0.0 0 1
+4.0 joint 0.0 0.0 0.0 0 0
+SCRIPT
+
+"$build/sim/exc-sim" --bus cannelloni:127.0.0.1:21000:21001 --duration 8 --truth-csv "$tmp/truth.csv" \
+  > "$tmp/sim.log" 2>&1 &
+"$build/src/daemon/excavatord" --bus cannelloni:127.0.0.1:21001:21000 --lcm "$url" --key "$tmp/key" \
+  --machine "$src/config/machines/ze205e.yaml" --realtime=ignore --duration 6 --status-interval 1 \
+  > "$tmp/daemon.log" 2>&1 &
+daemon=$!
+sleep 0.5
+"$teleop" --lcm "$url" --key "$tmp/key" --client-id op --quiet --script "$tmp/script" > "$tmp/teleop.log" 2>&1 &
+# An intruder without the key streams the same commands: every one must be dropped.
+"$teleop" --lcm "$url" --key "$tmp/wrong.key" --client-id op --quiet --script "$tmp/script" \
+  >> "$tmp/teleop.log" 2>&1 &
+sleep 0.7
+"$teleop" --lcm "$url" --key "$tmp/key" --client-id op task enable >> "$tmp/teleop.log" 2>&1
+wait "$daemon" || fail "excavatord exited with $?"
+wait || true
+
+grep -q "summary:" "$tmp/daemon.log" || fail "no summary from excavatord"
+moving=$(sed -n 's/.*moving in \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
+dropped=$(sed -n 's/.*commands dropped \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
+faults=$(sed -n 's/.*faults latched \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
+[ "${moving:-0}" -gt 100 ] || fail "the daemon drove the valves in only ${moving:-0} cycles"
+[ "${dropped:-0}" -gt 100 ] || fail "the unsigned client's commands were not dropped (${dropped:-0})"
+[ "${faults:-1}" -eq 0 ] || fail "faults were latched"
+# The plant's truth log: the boom (theta1 [rad]) rose by more than 0.15 rad.
+rise=$(/usr/bin/python3 - "$tmp/truth.csv" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+vals = [float(r["theta1"]) for r in rows]
+print(f"{max(vals) - vals[0]:.3f}")
+PY
+)
+/usr/bin/python3 -c "import sys; sys.exit(0 if float('$rise') > 0.15 else 1)" || fail "the boom rose only $rise rad"
+echo "ok: moving cycles $moving, commands dropped $dropped, boom rose $rise rad (truth)"
