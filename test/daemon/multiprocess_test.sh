@@ -37,36 +37,70 @@ cat > "$tmp/script" <<'SCRIPT'
 4.0 joint 0.0 0.0 0.0 0 0
 SCRIPT
 
-"$build/sim/exc-sim" --bus cannelloni:127.0.0.1:21000:21001 --duration 8 --truth-csv "$tmp/truth.csv" \
-  > "$tmp/sim.log" 2>&1 &
-"$build/src/daemon/excavatord" --bus cannelloni:127.0.0.1:21001:21000 --lcm "$url" --key "$tmp/key" \
-  --machine "$src/config/machines/ze205e.yaml" --realtime=ignore --duration 6 --status-interval 1 \
-  > "$tmp/daemon.log" 2>&1 &
-daemon=$!
-sleep 0.5
-"$teleop" --lcm "$url" --key "$tmp/key" --client-id op --quiet --script "$tmp/script" > "$tmp/teleop.log" 2>&1 &
-# An intruder without the key streams the same commands: every one must be dropped.
-"$teleop" --lcm "$url" --key "$tmp/wrong.key" --client-id op --quiet --script "$tmp/script" \
-  >> "$tmp/teleop.log" 2>&1 &
-sleep 0.7
-"$teleop" --lcm "$url" --key "$tmp/key" --client-id op task enable >> "$tmp/teleop.log" 2>&1
-wait "$daemon" || fail "excavatord exited with $?"
-wait || true
+# One run of the session. Returns 0 on success, 3 when a check failed in a run where the host
+# stalled one of the real-time processes (this kernel and VM can miss whole cycles under load, and
+# the daemon is right to stop the arm then), after which the session is retried; any other
+# failure fails the test at once.
+check() {  # check STATUS MESSAGE: a failure counts as timing-induced when either process
+  [ "$1" -eq 0 ] && return 0  # reported missed cycles (the host stalled it), and is retried
+  local d s
+  d=$(sed -n 's/.*, overruns \([0-9]*\),.*/\1/p' "$tmp/daemon.log" 2>/dev/null)
+  s=$(sed -n 's/.*, \([0-9]*\) overruns$/\1/p' "$tmp/sim.log" 2>/dev/null)
+  if [ "${d:-0}" -gt 0 ] || [ "${s:-0}" -gt 0 ]; then
+    echo "retry: $2, in a run with missed cycles (daemon ${d:-0}, plant ${s:-0})"
+    return 3
+  fi
+  fail "$2"
+}
+run_once() {
+  rm -f "$tmp"/*.log "$tmp/truth.csv" "$tmp/session.lcmlog"
+  # lcm-logger records every channel, as a user debugging the machine would.
+  lcm-logger --lcm-url="$url" -f "$tmp/session.lcmlog" > /dev/null 2>&1 &
+  local logger=$!
+  # Both ends run in real time; SCHED_FIFO where permitted (root, as in CI), as on a cab PC.
+  local rt=""
+  chrt -f 70 true 2>/dev/null && rt="chrt -f 70"
+  $rt "$build/sim/exc-sim" --bus cannelloni:127.0.0.1:21000:21001 --duration 8 --truth-csv "$tmp/truth.csv" \
+    --lcm "$url" > "$tmp/sim.log" 2>&1 &
+  "$build/src/daemon/excavatord" --bus cannelloni:127.0.0.1:21001:21000 --lcm "$url" --key "$tmp/key" \
+    --machine "$src/config/machines/ze205e.yaml" --realtime=try --duration 6 --status-interval 1 \
+    > "$tmp/daemon.log" 2>&1 &
+  local daemon=$!
+  sleep 0.5
+  "$teleop" --lcm "$url" --key "$tmp/key" --client-id op --quiet --script "$tmp/script" > "$tmp/teleop.log" 2>&1 &
+  # An intruder without the key streams the same commands: every one must be dropped.
+  "$teleop" --lcm "$url" --key "$tmp/wrong.key" --client-id op --quiet --script "$tmp/script" \
+    >> "$tmp/teleop.log" 2>&1 &
+  sleep 0.7
+  "$teleop" --lcm "$url" --key "$tmp/key" --client-id op task enable >> "$tmp/teleop.log" 2>&1
+  local rc=0
+  wait "$daemon" || rc=$?
+  sleep 0.3
+  kill "$logger" 2>/dev/null || true
+  wait || true
+  [ "$rc" -eq 0 ] || fail "excavatord exited with $rc"
+  grep -q "summary:" "$tmp/daemon.log" || fail "no summary from excavatord"
 
-grep -q "summary:" "$tmp/daemon.log" || fail "no summary from excavatord"
-moving=$(sed -n 's/.*moving in \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
-dropped=$(sed -n 's/.*commands dropped \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
-faults=$(sed -n 's/.*faults latched \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
-[ "${moving:-0}" -gt 100 ] || fail "the daemon drove the valves in only ${moving:-0} cycles"
-[ "${dropped:-0}" -gt 100 ] || fail "the unsigned client's commands were not dropped (${dropped:-0})"
-[ "${faults:-1}" -eq 0 ] || fail "faults were latched"
-# The plant's truth log: the boom (theta1 [rad]) rose by more than 0.15 rad.
-rise=$(/usr/bin/python3 - "$tmp/truth.csv" <<'PY'
+  local moving dropped faults rise
+  moving=$(sed -n 's/.*moving in \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
+  dropped=$(sed -n 's/.*commands dropped \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
+  faults=$(sed -n 's/.*faults latched \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
+  [ "${dropped:-0}" -gt 100 ] || fail "the unsigned client's commands were not dropped (${dropped:-0})"
+  for ch in EXC_STATE EXC_TELEOP EXC_TASK EXC_TASK_STATUS EXC_SIM_TRUTH; do
+    grep -qa "$ch" "$tmp/session.lcmlog" || fail "lcm-logger recorded nothing on $ch"
+  done
+  check "$([ "${faults:-1}" -eq 0 ]; echo $?)" "faults were latched" || return 3
+  check "$([ "${moving:-0}" -gt 100 ]; echo $?)" "the daemon drove the valves in only ${moving:-0} cycles" || return 3
+  # The plant's truth log: the boom (theta1 [rad]) rose by more than 0.15 rad.
+  rise=$(/usr/bin/python3 -c '
 import csv, sys
-rows = list(csv.DictReader(open(sys.argv[1])))
-vals = [float(r["theta1"]) for r in rows]
-print(f"{max(vals) - vals[0]:.3f}")
-PY
-)
-/usr/bin/python3 -c "import sys; sys.exit(0 if float('$rise') > 0.15 else 1)" || fail "the boom rose only $rise rad"
-echo "ok: moving cycles $moving, commands dropped $dropped, boom rose $rise rad (truth)"
+vals = [float(r["theta1"]) for r in csv.DictReader(open(sys.argv[1]))]
+print(f"{max(vals) - vals[0]:.3f}")' "$tmp/truth.csv")
+  /usr/bin/python3 -c "import sys; sys.exit(0 if float('$rise') > 0.15 else 1)" || fail "the boom rose only $rise rad"
+  echo "ok: moving cycles $moving, commands dropped $dropped, boom rose $rise rad (truth)"
+}
+for attempt in 1 2 3; do
+  if run_once; then exit 0; fi
+  echo "attempt $attempt stopped by a timing fault"
+done
+fail "three runs in a row were stopped by timing faults"
