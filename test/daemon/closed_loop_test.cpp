@@ -189,6 +189,33 @@ TEST(Limits, BoomStopsAtItsSoftLimit) {
   EXPECT_TRUE(h.neutral() || h.sink.last_state.duty[0] < 0.3);
 }
 
+TEST(Limits, TheBucketTipStopsAtTheDepthFloor) {
+  Harness h;
+  h.run(30);
+  const double floor = h.loop.estimate().pose.bucket_tip_m.y() - 0.8;  // 0.8 m below the tip
+  h.machine.limits.workspace.z_min_m = floor;
+  ControlLoop loop(h.machine, h.sim, h.commands, h.sink);  // the same daemon with that floor
+  auto run = [&](int n) {
+    for (int i = 0; i < n; ++i) {
+      loop.cycle(h.sim.now_ns(), h.pacer);
+      h.sim.advance(kCycleNs);
+    }
+  };
+  run(30);
+  h.commands.teleop({0, 0, 0}, true);
+  h.commands.task(lcm::TaskKind::kEnable);
+  run(10);
+  h.commands.teleop({-0.6, 0.0, 0.0}, true);  // boom down: the tip sinks towards the floor
+  double lowest = 1e9;
+  for (int i = 0; i < 400; ++i) {
+    run(1);
+    lowest = std::min(lowest, loop.estimate().pose.bucket_tip_m.y());
+  }
+  EXPECT_GT(lowest, floor - 0.05) << "the tip went " << floor - lowest << " m below the floor";
+  EXPECT_LT(lowest, floor + 0.3) << "the boom never came near the floor";
+  EXPECT_EQ(loop.supervision().fault, Fault::kNone);
+}
+
 TEST(Tasks, AutomationTaskKindsAreRefusedWithAReason) {
   Harness h;
   h.engage();
