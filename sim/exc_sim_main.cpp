@@ -29,12 +29,12 @@
 #include "exc/can/can_bus.hpp"
 #include "exc/lcm/channels.hpp"
 #include "exc/lcm/transport.hpp"
-#include "exc/sim_truth_t.hpp"
 #include "exc/sim/linkage.hpp"
 #include "exc/sim/plant.hpp"
 #include "exc/sim/plant_config.hpp"
 #include "exc/sim/sim_bus.hpp"
 #include "exc/sim/truth_csv.hpp"
+#include "exc/sim_truth_t.hpp"
 
 namespace {
 
@@ -48,7 +48,7 @@ struct Options {
   std::string bus;
   std::uint64_t seed = 1;
   std::string truth_csv;
-  std::string lcm_url;  // "" = no EXC_SIM_TRUTH
+  std::string lcm_url;      // "" = no EXC_SIM_TRUTH
   double duration_s = 0.0;  // 0 = until a signal
   std::string side_view_png;
   std::string sweep_png;
@@ -242,7 +242,7 @@ int serve(const exc::sim::PlantConfig& cfg, const Options& o) {
   if (!o.lcm_url.empty()) {
     lcm = std::make_unique<exc::lcm::LcmTransport>(o.lcm_url);
     truth_sinks.emplace_back([&lcm, seq = std::int64_t{0}](const exc::sim::Truth& t) mutable {
-      exc::sim_truth_t m;
+      exc::sim_truth_t m{};  // a field added to the .lcm later is sent as 0, not as stack garbage
       m.time_ns = t.time_ns;
       m.seq = ++seq;
       for (int j = 0; j < 3; ++j) {

@@ -165,7 +165,7 @@ gains:  # controller gains
     tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
 safety:  # supervisor thresholds
   sensor_stale_periods: 2.5  # stale after this many sensor periods without a frame [periods]
-  max_sensor_rate_rad_s: 2.5  # implausible sensor rate [rad/s]
+  max_sensor_rate_rad_s: 4  # implausible joint rate [rad/s]; a link sensor may see the sum of its joints
   max_jump_deg: 8.6  # implausible step between frames
   frozen_time_s: 0.5  # unchanged while moving -> frozen [s]
   teleop_timeout_s: 0.2  # teleop command too old -> stop [s]

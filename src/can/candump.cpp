@@ -308,7 +308,7 @@ CandumpWriter::~CandumpWriter() {
 }
 
 bool CandumpWriter::write(const CanFrame& f, std::int64_t time_ns) noexcept {
-  std::array<char, kCandumpMaxLine> line;
+  std::array<char, kCandumpMaxLine> line{};
   // One byte kept back for the newline.
   const std::size_t n = format_candump_line(f, time_ns, iface_, std::span(line).first(line.size() - 1));
   if (n == 0) return false;

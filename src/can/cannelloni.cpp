@@ -6,9 +6,11 @@
 #include <linux/can.h>
 #include <netdb.h>
 #include <sys/socket.h>
+#include <sys/uio.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -205,6 +207,8 @@ CannelloniBus::CannelloniBus(const CannelloniEndpoint& ep, std::span<const std::
   socklen_t len = sizeof local;
   if (::getsockname(fd_, reinterpret_cast<sockaddr*>(&local), &len) < 0) fail("getsockname");
   local_port_ = ntohs(local.sin_port);
+  const int on = 1;
+  if (::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) < 0) fail("setsockopt(SO_TIMESTAMPNS)");
 }
 
 CannelloniBus::~CannelloniBus() {
@@ -241,18 +245,34 @@ bool CannelloniBus::accepted(const CanFrame& f) const noexcept {
 }
 
 CannelloniBus::ReadResult CannelloniBus::read_datagram() noexcept {
-  std::array<std::uint8_t, kCannelloniMaxDatagram + 1> buf;  // +1 detects oversize datagrams
+  std::array<std::uint8_t, kCannelloniMaxDatagram + 1> buf{};  // +1 detects oversize datagrams
   sockaddr_in from{};
-  socklen_t from_len = sizeof from;
-  const ssize_t n =
-      ::recvfrom(fd_, buf.data(), buf.size(), MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &from_len);
+  iovec iov{buf.data(), buf.size()};
+  alignas(cmsghdr) std::array<char, CMSG_SPACE(sizeof(timespec))> control{};
+  msghdr msg{};
+  msg.msg_name = &from;
+  msg.msg_namelen = sizeof from;
+  msg.msg_iov = &iov;
+  msg.msg_iovlen = 1;
+  msg.msg_control = control.data();
+  msg.msg_controllen = control.size();
+  const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
   if (n < 0) {
     if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return ReadResult::kEmpty;
     if (errno == ECONNREFUSED) return ReadResult::kEmpty;  // ICMP from our own earlier send
     ++stats_.rx_errors;
     return ReadResult::kError;
   }
-  const std::int64_t now = detail::monotonic_ns();
+  // The kernel's arrival stamp (SO_TIMESTAMPNS), not the time we got round to reading: the
+  // estimator judges staleness and velocity on when frames arrived.
+  std::int64_t now = detail::monotonic_ns();
+  for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS && c->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
+      timespec ts{};
+      std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+      now = detail::realtime_to_monotonic_ns(static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec);
+    }
+  }
   if (from.sin_addr.s_addr != remote_.sin_addr.s_addr || from.sin_port != remote_.sin_port) {
     ++stats_.rx_errors;  // not our peer: never let a stray sender inject frames
     return ReadResult::kGot;

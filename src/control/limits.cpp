@@ -153,13 +153,15 @@ LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSett
   // 2. Soft joint limits with a slow-down band; only the component towards the limit is capped.
   for (int j = 0; j < 3; ++j) {
     if (w[j] > 0.0) {
-      const double cap = band_cap(s.max_speed_rad_s[j], s.joints.upper[j] - theta[j], s.max_speed_rad_s[j] * s.joint_stop_time_s);
+      const double cap = band_cap(s.max_speed_rad_s[j], s.joints.upper[j] - theta[j],
+                                  s.max_speed_rad_s[j] * s.joint_stop_time_s);
       if (w[j] > cap) {
         w[j] = cap;
         r.active |= limit_bit::joint_upper(j);
       }
     } else if (w[j] < 0.0) {
-      const double cap = band_cap(s.max_speed_rad_s[j], theta[j] - s.joints.lower[j], s.max_speed_rad_s[j] * s.joint_stop_time_s);
+      const double cap = band_cap(s.max_speed_rad_s[j], theta[j] - s.joints.lower[j],
+                                  s.max_speed_rad_s[j] * s.joint_stop_time_s);
       if (-w[j] > cap) {
         w[j] = -cap;
         r.active |= limit_bit::joint_lower(j);

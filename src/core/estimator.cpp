@@ -1,6 +1,7 @@
 #include "exc/core/estimator.hpp"
 
 #include <cmath>
+#include <numbers>
 
 namespace exc::core {
 
@@ -34,16 +35,22 @@ void Estimator::add_sample(Sensor s, const SensorSample& sample) noexcept {
     return;
   }
   c.error = false;
+  // Inclinometers report (-180, 180] degrees: a link pointing backwards (a curled bucket) crosses
+  // the +-pi seam. Unwrap against the previous sample so steps, slopes and Eq. (1) see a
+  // continuous angle (Eq. (1) wraps its results itself).
+  double phi = sample.phi_rad;
   if (c.seen) {
-    if (std::abs(sample.phi_rad - c.last_phi) > config_.max_jump_rad) c.jumped = true;
-    if (sample.phi_rad != c.last_phi) c.changed_time_ns = sample.time_ns;
+    phi = c.last_phi + std::remainder(sample.phi_rad - c.last_phi, 2.0 * std::numbers::pi);
+    if (std::abs(phi - c.last_phi) > config_.max_jump_rad) c.jumped = true;
+    if (phi != c.last_phi) c.changed_time_ns = sample.time_ns;
   } else {
     c.changed_time_ns = sample.time_ns;
   }
   c.seen = true;
-  c.last_phi = sample.phi_rad;
+  c.last_phi = phi;
   c.last_time_ns = sample.time_ns;
-  c.window.push(sample.phi_rad, sample.time_ns);
+  c.last_receive_ns = sample.receive_time_ns != 0 ? sample.receive_time_ns : sample.time_ns;
+  c.window.push(phi, sample.time_ns);
 }
 
 const EstimatedState& Estimator::update(std::int64_t now_ns, const std::array<bool, 3>& joint_moving) noexcept {
@@ -57,6 +64,7 @@ const EstimatedState& Estimator::update(std::int64_t now_ns, const std::array<bo
     SensorHealth h = SensorHealth::kOk;
     double value = c.last_phi;
     double slope = 0.0;
+    const double max_rate = config_.max_rate_rad_s * (i < 3 ? i + 1 : 1);
     const bool have_fit = c.seen && c.window.fit(value, slope);
     // Moving joint j turns the absolute angle of every link from j outwards; the cab never.
     const bool should_change = i < 3 && (joint_moving[0] || (i >= 1 && joint_moving[1]) || (i == 2 && joint_moving[2]));
@@ -64,9 +72,10 @@ const EstimatedState& Estimator::update(std::int64_t now_ns, const std::array<bo
       h = c.error ? SensorHealth::kError : SensorHealth::kNeverSeen;
     } else if (c.error) {
       h = SensorHealth::kError;
-    } else if (now_ns - c.last_time_ns > stale_ns) {
+    } else if (now_ns - c.last_receive_ns > stale_ns) {
+      // Judged on when frames arrive: the latency a sensor reports dates its samples, not its link.
       h = SensorHealth::kStale;
-    } else if (c.jumped || (have_fit && std::abs(slope) > config_.max_rate_rad_s)) {
+    } else if (c.jumped || (have_fit && std::abs(slope) > max_rate)) {
       h = SensorHealth::kJump;
     } else if (should_change && now_ns - c.changed_time_ns > frozen_ns) {
       h = SensorHealth::kFrozen;
@@ -74,10 +83,10 @@ const EstimatedState& Estimator::update(std::int64_t now_ns, const std::array<bo
     c.jumped = false;
     if (!should_change) c.changed_time_ns = c.last_time_ns;  // a still link may repeat its value
     state_.health[static_cast<std::size_t>(i)] = h;
-    state_.sample_age_ns[static_cast<std::size_t>(i)] = c.seen ? now_ns - c.last_time_ns : 0;
+    state_.sample_age_ns[static_cast<std::size_t>(i)] = c.seen ? now_ns - c.last_receive_ns : 0;
     if (h != SensorHealth::kOk) all_ok = false;
     if (c.seen) {
-      phi[i] = have_fit ? value : c.last_phi;
+      phi[i] = std::remainder(have_fit ? value : c.last_phi, 2.0 * std::numbers::pi);  // report (-pi, pi]
       rate[i] = have_fit ? slope : 0.0;
     }
   }

@@ -2,6 +2,7 @@
 
 #include <sodium.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -37,6 +38,19 @@ constexpr std::int64_t kPeriodNs = 10'000'000;  // 100 Hz
 
 extern "C" void on_signal(int) { g_stop_requested.store(true); }
 
+const char* task_state_name(std::int8_t state) {
+  switch (state) {
+    case exc::task_status_t::STATE_IDLE: return "idle";
+    case exc::task_status_t::STATE_ACCEPTED: return "accepted";
+    case exc::task_status_t::STATE_RUNNING: return "running";
+    case exc::task_status_t::STATE_SUCCEEDED: return "succeeded";
+    case exc::task_status_t::STATE_CANCELLED: return "cancelled";
+    case exc::task_status_t::STATE_FAILED: return "failed";
+    case exc::task_status_t::STATE_REJECTED: return "rejected";
+    default: return "unknown";
+  }
+}
+
 // Prints one status line per interval from its own thread, so the loop never writes to a terminal.
 class Console {
  public:
@@ -57,14 +71,20 @@ class Console {
   void run() {
     std::unique_lock<std::mutex> lock(m_);
     while (!cv_.wait_for(lock, std::chrono::duration<double>(interval_s_), [this] { return stop_; })) {
+      lcm::TaskStatusSnapshot ts;
+      if (io_.read_console(ts)) {
+        out_ << "task: " << task_state_name(ts.state) << " (" << ts.message.data() << ")\n";
+      }
       lcm::ArmStateSnapshot s;
       if (!io_.read_console(s)) continue;
       char line[256];
       std::snprintf(line, sizeof line,
-                    "t=%7.2fs mode=%-16s theta=[%6.3f %6.3f %6.3f] tip=(%6.3f, %6.3f) m duty=[%5.2f %5.2f %5.2f] %s\n",
+                    "t=%7.2fs mode=%-16s theta=[%6.3f %6.3f %6.3f] tip=(%6.3f, %6.3f) m duty=[%5.2f %5.2f %5.2f] "
+                    "sensor age %2.0f ms  %s\n",
                     static_cast<double>(s.time_ns) * 1e-9, control::to_string(static_cast<control::Mode>(
                                                                s.mode == exc::arm_state_t::MODE_FAULT ? 0 : s.mode)),
                     s.theta[0], s.theta[1], s.theta[2], s.tip_x, s.tip_z, s.duty[0], s.duty[1], s.duty[2],
+                    1e3 * *std::max_element(s.sensor_age_s.begin(), s.sensor_age_s.end()),
                     s.fault_code != 0 ? s.fault_text.data() : "ok");
       out_ << line << std::flush;
     }

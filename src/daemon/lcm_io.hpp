@@ -25,15 +25,20 @@ class LcmIo final : public CommandSource, public StateSink {
     publisher_.try_publish(s);
     console_.write(s);
   }
-  void publish_task_status(const lcm::TaskStatusSnapshot& s) noexcept override { publisher_.try_publish(s); }
+  void publish_task_status(const lcm::TaskStatusSnapshot& s) noexcept override {
+    publisher_.try_publish(s);
+    console_status_.write(s);
+  }
 
-  /// The console thread's side: the newest state since its last read.
+  /// The console thread's side: the newest state (and task status) since its last read.
   bool read_console(lcm::ArmStateSnapshot& out) noexcept { return console_.try_read(out); }
+  bool read_console(lcm::TaskStatusSnapshot& out) noexcept { return console_status_.try_read(out); }
 
  private:
   lcm::CommandReceiver& receiver_;
   lcm::StatePublisher& publisher_;
   lcm::LatestValue<lcm::ArmStateSnapshot> console_;
+  lcm::LatestValue<lcm::TaskStatusSnapshot> console_status_;
 };
 
 }  // namespace exc::daemon

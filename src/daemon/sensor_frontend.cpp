@@ -32,6 +32,7 @@ bool SensorFrontend::handle(const can::CanFrame& f, core::Estimator& estimator) 
     core::SensorSample sample;
     // The sensor measured latency_s before the frame left it: date the sample when it was taken.
     sample.time_ns = f.timestamp_ns - static_cast<std::int64_t>(r.latency_s * 1e9);
+    sample.receive_time_ns = f.timestamp_ns;
     sample.error = status == can::SensorStatus::kError || status == can::SensorStatus::kNotAvailable;
     sample.phi_rad = sample.error ? 0.0 : m.sign * (pitch ? r.pitch_rad : r.roll_rad);
     if (sample.error) {

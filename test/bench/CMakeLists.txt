@@ -1,1 +1,39 @@
-# Owned by the room that builds here; filled in by its issue.
+# exc-bench: the product's figures measured in simulation (DESIGN.md "exc-bench output"). A
+# product tool, built with or without BUILD_TESTING; its smoke test joins CTest when testing is on.
+add_executable(exc-bench
+  bench_main.cpp
+  report.cpp
+  rig.cpp
+  exp_sim_speed.cpp
+  exp_stroke_times.cpp
+  exp_pwm_sweep.cpp
+  exp_estimator.cpp
+  exp_joint_teleop_step.cpp
+  exp_safety_latency.cpp
+)
+target_compile_definitions(exc-bench PRIVATE
+  EXC_SOURCE_DIR="${EXC_SOURCE_DIR}"
+  EXC_BENCH_MACHINE_DIR="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/machines"
+  EXC_BENCH_PLOT_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/plot_results.py")
+target_link_libraries(exc-bench PRIVATE exc_daemon exc_sim exc_control exc_core exc_can exc_options)
+install(TARGETS exc-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(PROGRAMS plot_results.py DESTINATION ${CMAKE_INSTALL_DATADIR}/excavatord)
+
+if(BUILD_TESTING)
+  # Smoke test: a short sim_speed run must write a JSON object with the documented keys. No timing
+  # is asserted (the machine is shared); check_bench_json.py fails on a missing key or bad JSON.
+  find_program(EXC_BENCH_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(NOT EXC_BENCH_PYTHON)
+    find_program(EXC_BENCH_PYTHON NAMES python3 REQUIRED)
+  endif()
+  add_test(NAME exc_bench_sim_speed_smoke
+           COMMAND ${CMAKE_COMMAND}
+                   -DBENCH=$<TARGET_FILE:exc-bench>
+                   -DPYTHON=${EXC_BENCH_PYTHON}
+                   -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/check_bench_json.py
+                   -DJSON=${CMAKE_CURRENT_BINARY_DIR}/sim_speed_smoke.json
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.cmake)
+  set_tests_properties(exc_bench_sim_speed_smoke PROPERTIES LABELS bench TIMEOUT 120)
+  add_test(NAME exc_bench_rejects_unknown_experiment COMMAND exc-bench no_such_experiment)
+  set_tests_properties(exc_bench_rejects_unknown_experiment PROPERTIES LABELS bench WILL_FAIL TRUE)
+endif()

@@ -11,6 +11,8 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cerrno>
+#include <cstring>
 #include <vector>
 
 #include "exc/can/j1939.hpp"
@@ -108,16 +110,26 @@ TEST(CannelloniEndpoint, ParsesAndRejectsSpecs) {
 class Peer {
  public:
   Peer() {
+    // A constructor cannot ASSERT: a failed set-up is reported and leaves port() at 0.
     fd_ = socket(AF_INET, SOCK_DGRAM, 0);
+    if (fd_ < 0) {
+      ADD_FAILURE() << "Peer: socket(): " << std::strerror(errno);
+      return;
+    }
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
     socklen_t len = sizeof a;
-    getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len);
+    if (bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+        getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+      ADD_FAILURE() << "Peer: bind/getsockname on 127.0.0.1: " << std::strerror(errno);
+      return;
+    }
     port_ = ntohs(a.sin_port);
   }
-  ~Peer() { close(fd_); }
+  ~Peer() {
+    if (fd_ >= 0) close(fd_);
+  }
   [[nodiscard]] std::uint16_t port() const { return port_; }
   void send_to(std::uint16_t port, const std::vector<std::uint8_t>& d) const {
     sockaddr_in a{};

@@ -39,7 +39,7 @@ TEST(Eq1, HandWorkedLevelCabNoOffsets) {
   const JointVector t = joint_angles_from_sensors(p, phi);
   EXPECT_NEAR(t[0], 30 * kDeg, 1e-12);
   EXPECT_NEAR(t[1], 180 * kDeg - 30 * kDeg - 90 * kDeg, 1e-12);  // pi - phi1 + phi2
-  EXPECT_NEAR(t[2], -90 * kDeg + 120 * kDeg, 1e-12);              // phi2 - phi3
+  EXPECT_NEAR(t[2], -90 * kDeg + 120 * kDeg, 1e-12);             // phi2 - phi3
 }
 
 TEST(Eq1, CabPitchCancelsOutOfTheJointAngles) {
@@ -58,8 +58,8 @@ TEST(Eq1, MountingOffsetsShiftEachSensorAsDocumented) {
   p.alpha3_rad = 0.3;
   const JointVector theta(0.5, 2.0, 1.0);
   const SensorAngles phi = sensors_from_joint_angles(p, theta, 0.0);
-  EXPECT_NEAR(phi[0], 0.5 + 0.1, 1e-12);                 // boom reads its link + alpha1
-  EXPECT_NEAR(phi[1], 0.5 + 2.0 - kPi - 0.2, 1e-12);     // stick reads its link - alpha2
+  EXPECT_NEAR(phi[0], 0.5 + 0.1, 1e-12);                    // boom reads its link + alpha1
+  EXPECT_NEAR(phi[1], 0.5 + 2.0 - kPi - 0.2, 1e-12);        // stick reads its link - alpha2
   EXPECT_NEAR(phi[2], 0.5 + 2.0 - kPi - 1.0 + 0.3, 1e-12);  // bucket link + alpha3
 }
 

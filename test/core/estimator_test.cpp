@@ -20,10 +20,13 @@ EstimatorConfig config() {
   return c;
 }
 
-JointVector motion(double t) { return {0.2 + 0.3 * t, 1.6 - 0.2 * t, 0.9 + 0.5 * t}; }
+JointVector motion(double t) {
+  return {0.2 + 0.3 * t, 1.6 - 0.2 * t, 0.9 + 0.5 * t};
+}
 
 // Feeds all four sensors of the exact motion, each on its own phase, up to time t_end.
-void feed(Estimator& e, const EstimatorConfig& c, double t_end, std::array<bool, 3> moving = {true, true, true}) {
+void feed(Estimator& e, const EstimatorConfig& c, double t_end,
+          std::array<bool, 3> moving = {true, true, true}) {
   for (int k = 0; k * 10 <= static_cast<int>(t_end * 1000); ++k) {
     for (int s = 0; s < 4; ++s) {
       const double t = k * 0.01 + s * 0.0023;
@@ -93,6 +96,32 @@ TEST(Estimator, FrozenOnlyWhileTheJointIsCommandedToMove) {
   EXPECT_EQ(e.state().health[kBucketSensor], SensorHealth::kFrozen);
   EXPECT_EQ(e.state().health[kBoomSensor], SensorHealth::kOk);
   EXPECT_EQ(e.state().health[kCabSensor], SensorHealth::kOk);
+}
+
+}  // namespace
+}  // namespace exc::core
+
+namespace exc::core {
+namespace {
+
+TEST(Estimator, ALinkCrossingThePlusMinusPiSeamIsNotAJump) {
+  EstimatorConfig c = config();
+  Estimator e(c);
+  // The bucket sensor turns steadily at 1 rad/s through +-180 degrees (a curled bucket).
+  double worst_rate_error = 0.0;
+  for (int k = 0; k < 60; ++k) {
+    const std::int64_t t = k * 10 * kMs;
+    const double raw = std::remainder(3.0 + 0.01 * k, 2.0 * M_PI);  // wraps to -pi near k = 15
+    e.add_sample(kBoomSensor, {0.3, t, false});
+    e.add_sample(kStickSensor, {-1.0, t, false});
+    e.add_sample(kBucketSensor, {raw, t, false});
+    e.add_sample(kCabSensor, {0.0, t, false});
+    const EstimatedState& s = e.update(t + kMs, {true, true, true});
+    ASSERT_NE(s.health[kBucketSensor], SensorHealth::kJump) << "sample " << k;
+    if (k > 8) worst_rate_error = std::max(worst_rate_error, std::abs(s.omega[2] - (-1.0)));
+  }
+  // theta_3 = phi_2 - phi_3 + ..., so its rate is -1 rad/s throughout.
+  EXPECT_LT(worst_rate_error, 1e-6);
 }
 
 }  // namespace

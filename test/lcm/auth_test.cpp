@@ -27,7 +27,7 @@ class KeyFile : public ::testing::Test {
     ::rmdir(dir_.c_str());
   }
   std::string write(const std::string& name, const std::string& content, mode_t mode) {
-    const std::string path = dir_ + "/" + name;
+    std::string path = dir_ + "/" + name;  // not const, so that the return moves
     std::ofstream(path, std::ios::binary) << content;
     ::chmod(path.c_str(), mode);
     files_.push_back(path);

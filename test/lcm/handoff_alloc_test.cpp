@@ -24,10 +24,13 @@ thread_local std::size_t t_allocations = 0;
 
 #ifndef EXC_NO_INTERPOSE
 extern "C" {
+// glibc's own allocator entry points: reserved names, but the only way to forward to it.
+// NOLINTBEGIN(bugprone-reserved-identifier)
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
 void* __libc_realloc(void*, std::size_t);
 void* __libc_memalign(std::size_t, std::size_t);
+// NOLINTEND(bugprone-reserved-identifier)
 
 void* malloc(std::size_t n) {
   ++t_allocations;

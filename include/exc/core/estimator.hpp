@@ -33,8 +33,10 @@ enum class SensorHealth : std::uint8_t {
 /// One accepted inclinometer sample, mapped to the arm plane and sign of Eq. (1).
 struct SensorSample {
   double phi_rad = 0.0;
-  std::int64_t time_ns = 0;  ///< local receive time
-  bool error = false;        ///< the sensor reported error / not available
+  std::int64_t time_ns = 0;          ///< when the sensor measured it (receive time - its latency)
+  bool error = false;                ///< the sensor reported error / not available
+  std::int64_t receive_time_ns = 0;  ///< local receive time of the frame (staleness is judged on
+                                     ///< it); 0 = the same as time_ns
 };
 
 /// What one control cycle knows about the arm.
@@ -46,7 +48,7 @@ struct EstimatedState {
   ArmPose pose;                                  ///< Eq. (2) and bucket
   std::array<SensorHealth, kSensorCount> health{SensorHealth::kNeverSeen, SensorHealth::kNeverSeen,
                                                 SensorHealth::kNeverSeen, SensorHealth::kNeverSeen};
-  std::array<std::int64_t, kSensorCount> sample_age_ns{};  ///< now - last valid sample time
+  std::array<std::int64_t, kSensorCount> sample_age_ns{};  ///< now - receive time of the last valid frame
   bool valid = false;  ///< every sensor kOk: theta, omega and pose may be used for control
 };
 
@@ -56,7 +58,10 @@ struct EstimatorConfig {
   double sensor_period_s = 0.01;       ///< nominal inclinometer period [s]
   double stale_periods = 2.5;          ///< a sensor is stale after this many periods without a frame
   double max_jump_rad = 0.15;          ///< larger steps between consecutive frames are implausible
-  double max_rate_rad_s = 2.5;         ///< larger fitted sensor rates are implausible [rad/s]
+  /// A joint rate no machine reaches [rad/s]. The sensor on link k (boom 0, stick 1, bucket 2)
+  /// turns with the sum of joints 0..k, so its fitted rate is implausible above (k + 1) times
+  /// this; the cab sensor's above this.
+  double max_rate_rad_s = 4.0;
   double frozen_time_s = 0.5;          ///< unchanged raw value this long while commanded to move
   int velocity_window = 6;             ///< samples in the slope fit (lag ~ (N-1)/2 periods)
 };
@@ -88,7 +93,8 @@ class Estimator {
   struct Channel {
     SlopeWindow window;
     double last_phi = 0.0;
-    std::int64_t last_time_ns = 0;
+    std::int64_t last_time_ns = 0;     // measurement time of the newest sample
+    std::int64_t last_receive_ns = 0;  // its receive time
     std::int64_t changed_time_ns = 0;  // when the raw value last changed
     bool seen = false;
     bool error = false;                // the newest frame reported an error

@@ -128,7 +128,8 @@ struct GainsConfig {
 
 struct SafetyConfig {
   double sensor_stale_periods = 2.5;          ///< a sensor is stale after this many periods without a frame
-  double max_sensor_rate_rad_s = 2.5;         ///< larger fitted sensor rates are implausible [rad/s]
+  double max_sensor_rate_rad_s = 4.0;         ///< larger joint rates are implausible [rad/s]; the
+                                              ///< sensor on link k may see k+1 times it
   double max_jump_rad = 0.15009831567151236;  ///< larger steps between two frames are implausible
                                               ///< [rad] (YAML max_jump_deg, default 8.6 deg)
   double frozen_time_s = 0.5;                 ///< unchanged reading this long while commanded to move [s]

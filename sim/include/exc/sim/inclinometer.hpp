@@ -36,8 +36,7 @@ class Inclinometer {
   /// static_force: gravity alone in the site frame (Plant::static_specific_force); the
   /// sensor's gyro fusion removes dynamic_compensation of the difference.
   bool update(std::int64_t now_ns, double dt_s, const std::array<double, 3>& specific_force,
-              const std::array<double, 3>& static_force,
-              exc::can::CanFrame& frame) noexcept;
+              const std::array<double, 3>& static_force, exc::can::CanFrame& frame) noexcept;
 
   /// Starts the filter at `specific_force` (no start-up transient).
   void reset(const std::array<double, 3>& specific_force) noexcept;

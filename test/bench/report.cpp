@@ -1,0 +1,357 @@
+// Output of exc-bench: the printed tables, the JSON object of DESIGN.md, trace files for the
+// plotting script, and docs/RESULTS.md.
+#include <sys/utsname.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+#include "bench.hpp"
+
+#ifndef EXC_SOURCE_DIR
+#define EXC_SOURCE_DIR ""
+#endif
+#ifndef EXC_BENCH_PLOT_SCRIPT
+#define EXC_BENCH_PLOT_SCRIPT ""
+#endif
+
+namespace exc::bench {
+
+std::vector<double>& Trace::column(const std::string& key) {
+  for (auto& [k, v] : columns)
+    if (k == key) return v;
+  columns.emplace_back(key, std::vector<double>{});
+  return columns.back().second;
+}
+
+// ---- numbers ------------------------------------------------------------------------------
+
+std::string fmt(double v, int digits) {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+std::string fmt_ms(double seconds, int digits) {
+  return fmt(seconds * 1e3, digits);
+}
+
+std::string name_number(double v, int digits) {
+  std::string s = fmt(std::abs(v), digits);
+  std::replace(s.begin(), s.end(), '.', 'p');
+  return s;
+}
+
+double mean(const std::vector<double>& v) {
+  if (v.empty()) return NAN;
+  return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+}
+
+double rms(const std::vector<double>& v) {
+  if (v.empty()) return NAN;
+  double s = 0.0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s / static_cast<double>(v.size()));
+}
+
+double stddev(const std::vector<double>& v) {
+  if (v.size() < 2) return NAN;
+  const double m = mean(v);
+  double s = 0.0;
+  for (double x : v) s += (x - m) * (x - m);
+  return std::sqrt(s / static_cast<double>(v.size() - 1));
+}
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+double max_abs(const std::vector<double>& v) {
+  double m = 0.0;
+  for (double x : v) m = std::max(m, std::abs(x));
+  return v.empty() ? NAN : m;
+}
+
+std::int64_t monotonic_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+// ---- printing -----------------------------------------------------------------------------
+
+namespace {
+
+void print_table(const Table& t) {
+  std::vector<std::size_t> w(t.header.size(), 0);
+  for (std::size_t c = 0; c < t.header.size(); ++c) w[c] = t.header[c].size();
+  for (const auto& row : t.rows)
+    for (std::size_t c = 0; c < row.size() && c < w.size(); ++c) w[c] = std::max(w[c], row[c].size());
+  auto line = [&](const std::vector<std::string>& cells) {
+    std::string s;
+    for (std::size_t c = 0; c < w.size(); ++c) {
+      const std::string cell = c < cells.size() ? cells[c] : "";
+      s += (c == 0 ? "" : "  ") + cell + std::string(w[c] - cell.size(), ' ');
+    }
+    while (!s.empty() && s.back() == ' ') s.pop_back();
+    std::cout << s << "\n";
+  };
+  line(t.header);
+  std::string rule;
+  for (std::size_t c = 0; c < w.size(); ++c) rule += (c == 0 ? "" : "  ") + std::string(w[c], '-');
+  std::cout << rule << "\n";
+  for (const auto& row : t.rows) line(row);
+}
+
+std::string markdown_table(const Table& t) {
+  std::ostringstream s;
+  auto row = [&](const std::vector<std::string>& cells) {
+    s << "|";
+    for (std::size_t c = 0; c < t.header.size(); ++c) s << " " << (c < cells.size() ? cells[c] : "") << " |";
+    s << "\n";
+  };
+  row(t.header);
+  s << "|";
+  for (std::size_t c = 0; c < t.header.size(); ++c) s << " --- |";
+  s << "\n";
+  for (const auto& r : t.rows) row(r);
+  return s.str();
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (char ch : s) {
+    switch (ch) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      default:
+        if (static_cast<unsigned char>(ch) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(ch)));
+          out += buf;
+        } else {
+          out += ch;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+std::string json_object(const std::vector<std::pair<std::string, double>>& kv, const std::string& indent) {
+  if (kv.empty()) return "{}";
+  std::string s = "{\n";
+  for (std::size_t i = 0; i < kv.size(); ++i) {
+    s += indent + "  " + json_string(kv[i].first) + ": " + json_number(kv[i].second);
+    s += i + 1 < kv.size() ? ",\n" : "\n";
+  }
+  return s + indent + "}";
+}
+
+std::string run_capture(const std::string& cmd) {
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return out;
+  char buf[256];
+  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
+  pclose(p);
+  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
+  return out;
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+}  // namespace
+
+void print_result(const Result& r) {
+  std::cout << "\n== " << r.experiment << ": " << r.title << "\n";
+  std::cout << "plant " << r.plant << ", machine " << r.machine << ", seed " << r.seed << "\n\n";
+  for (const Table& t : r.tables) {
+    print_table(t);
+    std::cout << "\n";
+  }
+  for (const std::string& n : r.notes) std::cout << n << "\n\n";
+  std::cout << "(" << fmt(r.wall_time_s, 1) << " s wall)\n";
+}
+
+std::string result_json(const Result& r) {
+  std::string s = "{\n";
+  s += "  \"experiment\": " + json_string(r.experiment) + ",\n";
+  s += "  \"plant\": " + json_string(r.plant) + ",\n";
+  s += "  \"machine\": " + json_string(r.machine) + ",\n";
+  s += "  \"seed\": " + std::to_string(r.seed) + ",\n";
+  s += "  \"metrics\": " + json_object(r.metrics, "  ") + ",\n";
+  s += "  \"paper\": " + json_object(r.paper, "  ") + "\n";
+  return s + "}\n";
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  const std::filesystem::path p(path);
+  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+  // Written next to the target and renamed, so a reader never sees half a file.
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw std::runtime_error("cannot write '" + tmp + "'");
+    f << text;
+    if (!f.flush()) throw std::runtime_error("error writing '" + tmp + "'");
+  }
+  std::filesystem::rename(tmp, p);
+}
+
+void write_traces(const Result& r, const std::string& dir) {
+  for (const Trace& t : r.traces) {
+    std::string s = "{\n  \"experiment\": " + json_string(r.experiment) + ",\n  \"attributes\": {";
+    bool first = true;
+    for (const auto& [k, v] : t.attributes) {
+      s += (first ? "" : ", ") + json_string(k) + ": " + json_string(v);
+      first = false;
+    }
+    s += "},\n  \"columns\": {\n";
+    for (std::size_t c = 0; c < t.columns.size(); ++c) {
+      s += "    " + json_string(t.columns[c].first) + ": [";
+      const auto& v = t.columns[c].second;
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        char buf[32];
+        if (std::isfinite(v[i])) {
+          std::snprintf(buf, sizeof buf, "%.6g", v[i]);
+        } else {
+          std::snprintf(buf, sizeof buf, "null");
+        }
+        s += (i ? "," : "") + std::string(buf);
+      }
+      s += c + 1 < t.columns.size() ? "],\n" : "]\n";
+    }
+    s += "  }\n}\n";
+    write_text_file(dir + "/" + t.name + ".trace.json", s);
+  }
+}
+
+bool run_plot_script(const std::string& results_dir, const std::vector<std::string>& names) {
+  std::string script;
+  for (const std::string& cand :
+       {std::string(EXC_SOURCE_DIR) + "/test/bench/plot_results.py", std::string(EXC_BENCH_PLOT_SCRIPT)}) {
+    std::error_code ec;
+    if (!cand.empty() && std::filesystem::is_regular_file(cand, ec)) {
+      script = cand;
+      break;
+    }
+  }
+  if (script.empty()) {
+    std::cerr << "exc-bench: plot_results.py not found: no plots\n";
+    return false;
+  }
+  // Debian's python3 has matplotlib (python3-matplotlib); a python3 earlier on PATH may not.
+  const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  std::string cmd = python + " " + shell_quote(script) + " " + shell_quote(results_dir);
+  for (const std::string& n : names) cmd += " " + shell_quote(n);
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) {
+    std::cerr << "exc-bench: plotting failed (" << cmd << ", status " << rc << ")\n";
+    return false;
+  }
+  return true;
+}
+
+std::string results_markdown(const std::vector<Result>& results, const Options& o, double total_wall_s) {
+  std::ostringstream md;
+  std::string commit;
+  if (std::string(EXC_SOURCE_DIR).empty() == false) {
+    commit = run_capture("git -C " + shell_quote(EXC_SOURCE_DIR) + " rev-parse HEAD 2>/dev/null");
+  }
+  if (commit.empty()) commit = "unknown";
+  char date[64];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  utsname u{};
+  uname(&u);
+  const long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+
+  md << "# excavatord — results in simulation\n\n";
+  md << "The figures of this product, measured by `exc-bench` on the simulated excavator (the MuJoCo "
+        "hydraulic plant of `sim/`, driven through its CAN frames by the same `ControlLoop` that "
+        "`excavatord` runs, in lock-step). Nothing below is typed in by hand: every number is measured "
+        "by the experiment that prints it, and the JSON of each experiment is in `docs/results/`.\n\n";
+  md << "Generated " << date << " from commit `" << commit << "` (the working tree may have held "
+     << "uncommitted changes on top of it), on " << u.sysname << " " << u.release << " " << u.machine
+     << " with " << cpus << " CPUs; plant `" << std::filesystem::path(o.plant_file).filename().string()
+     << "`, machine file `" << std::filesystem::path(o.machine_file).filename().string() << "`, seed "
+     << o.seed << "; all experiments took " << fmt(total_wall_s, 1) << " s of wall time.\n\n";
+  md << "## How to reproduce\n\n```sh\n"
+        "cmake -S . -B build -G Ninja\n"
+        "cmake --build build --target exc-bench\n"
+        "build/test/bench/exc-bench all --out docs        # this file, docs/results/*.json and *.png\n"
+        "build/test/bench/exc-bench list                  # the experiments\n"
+        "build/test/bench/exc-bench stroke_times --plant sim/plants/xe75d.yaml --json /tmp/x.json\n"
+        "```\n\n"
+        "Plots need `/usr/bin/python3` with matplotlib (Debian `python3-matplotlib`); the script is "
+        "`test/bench/plot_results.py` and reads the `*.trace.json` files next to the plots.\n\n";
+  md << "**Machine files and calibration.** The daemon runs here with the *nominal* machine file "
+        "(`config/machines/<plant>.yaml`: manufacturer lengths, zero sensor offsets, a generic joint "
+        "model), not with a calibrated one: the calibration tools (`exc-calibrate-arm`, `exc-fit-joints`) "
+        "do not exist yet. Commissioning-by-calibration — benchmarking a plant after fitting both "
+        "calibrations on it, as DESIGN.md asks for plants without a calibrated machine file — arrives "
+        "with the calibration issue; until then the figures that depend on calibration (angle error, "
+        "feedforward steady-state error) show what the nominal file gives, and say so. The FF-PID "
+        "velocity controller, the trajectory controller and the automation modes arrive with the "
+        "controllers issue: their rows of the paper are not reproduced yet.\n\n";
+  md << "Metric names in the JSON are snake_case with the SI unit as suffix and are stable once "
+        "published; `paper` holds the paper's (or a published) figure where one exists.\n\n";
+
+  int n = 0;
+  for (const Result& r : results) {
+    md << "## " << ++n << ". " << r.title << " (`" << r.experiment << "`)\n\n";
+    if (!r.summary.empty()) md << r.summary << "\n\n";
+    for (const Table& t : r.tables) md << markdown_table(t) << "\n";
+    for (const auto& [png, caption] : r.plots) {
+      std::error_code ec;
+      const std::string path = o.out_dir + "/results/" + png;
+      if (std::filesystem::exists(path, ec)) {
+        md << "![" << caption << "](results/" << png << ")\n\n*" << caption << "*\n\n";
+      } else {
+        md << "*(plot `" << png << "` not generated: see the plotting note above)*\n\n";
+      }
+    }
+    for (const std::string& note : r.notes) md << note << "\n\n";
+    md << "Data: [`results/" << r.experiment << ".json`](results/" << r.experiment << ".json); "
+       << fmt(r.wall_time_s, 1) << " s wall.\n\n";
+  }
+  return md.str();
+}
+
+}  // namespace exc::bench

@@ -1,0 +1,125 @@
+#include "rig.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <utility>
+
+#ifndef EXC_SOURCE_DIR
+#define EXC_SOURCE_DIR ""
+#endif
+#ifndef EXC_BENCH_MACHINE_DIR
+#define EXC_BENCH_MACHINE_DIR "/usr/share/excavatord/machines"
+#endif
+
+namespace exc::bench {
+
+bool BenchCommands::read_teleop(lcm::TeleopCommand& out) noexcept {
+  if (!fresh_) return false;
+  out = teleop_;
+  if (!streaming_) fresh_ = false;
+  return true;
+}
+
+bool BenchCommands::read_task(lcm::TaskCommand& out) noexcept {
+  if (head_ == tail_) return false;
+  out = tasks_[head_++ % tasks_.size()];
+  return true;
+}
+
+void BenchCommands::teleop(std::array<double, 3> axes, bool deadman, bool streaming) {
+  teleop_.seq++;
+  teleop_.client.assign("exc-bench");
+  teleop_.axes = axes;
+  teleop_.deadman = deadman;
+  teleop_.mode = lcm::TeleopMode::kJoint;
+  fresh_ = true;
+  streaming_ = streaming;
+}
+
+void BenchCommands::silence() noexcept {
+  fresh_ = false;
+  streaming_ = false;
+}
+
+void BenchCommands::task(lcm::TaskKind kind) {
+  lcm::TaskCommand t;
+  t.seq = ++task_seq_;
+  t.client.assign("exc-bench");
+  t.kind = kind;
+  tasks_[tail_++ % tasks_.size()] = t;
+}
+
+DaemonRig::DaemonRig(const std::string& plant_file, const core::MachineConfig& m, std::uint64_t seed)
+    : machine(m), sim(plant_file, seed), loop(machine, sim, commands, sink) {}
+
+DaemonRig::DaemonRig(sim::PlantConfig plant, const core::MachineConfig& m, std::uint64_t seed)
+    : machine(m), sim(std::move(plant), seed), loop(machine, sim, commands, sink) {}
+
+void DaemonRig::cycle() noexcept {
+  loop.cycle(sim.now_ns(), pacer);
+  sim.advance(kCycleNs);
+}
+
+void DaemonRig::cycle_only() noexcept {
+  loop.cycle(sim.now_ns(), pacer);
+}
+
+bool DaemonRig::engage() {
+  run_cycles(30);  // an operator enables once the sensors have reported for a while
+  commands.teleop({0, 0, 0}, true);
+  commands.task(lcm::TaskKind::kEnable);
+  run_cycles(10);
+  return loop.supervision().motion_allowed && loop.supervision().mode == control::Mode::kJointTeleop;
+}
+
+bool DaemonRig::daemon_neutral() const noexcept {
+  const auto& d = sink.last.duty;
+  return d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0;
+}
+
+PlcRig::PlcRig(const std::string& plant_file, std::uint64_t seed) : sim(plant_file, seed) {}
+PlcRig::PlcRig(sim::PlantConfig plant, std::uint64_t seed) : sim(std::move(plant), seed) {}
+
+sim::PlantConfig plant_without_soil(const std::string& plant_file) {
+  sim::PlantConfig c = sim::load_plant(plant_file);
+  c.soil.cutting_n_per_m = 0.0;
+  c.soil.bearing_n_per_m = 0.0;
+  c.soil.damping_ns_per_m2 = 0.0;
+  return c;
+}
+
+void PlcRig::command(const std::array<double, 3>& duty, bool enable) noexcept {
+  can::PlcCommand c;
+  for (std::size_t j = 0; j < 3; ++j)
+    c.duty[j] = static_cast<std::int16_t>(std::lround(duty[j] * can::kDutyMax));
+  c.counter = counter_;
+  counter_ = static_cast<std::uint8_t>((counter_ + 1) & 0x0F);
+  c.enable = enable;
+  (void)sim.send(can::encode_plc_command(c));
+  // Nobody reads the sensors here: empty the receive queue so it never fills.
+  while (sim.drain(rx_) == rx_.size()) {
+  }
+}
+
+bool PlcRig::enable() {
+  command({0, 0, 0}, false);
+  sim.advance(kCycleNs);
+  command({0, 0, 0}, true);
+  sim.advance(kCycleNs);
+  return sim.plc().state() == can::PlcState::kEnabled;
+}
+
+std::string find_machine_file(const std::string& plant_name) {
+  namespace fs = std::filesystem;
+  const std::string file = plant_name + ".yaml";
+  const std::string source_dir = EXC_SOURCE_DIR;
+  for (const std::string& dir : {source_dir.empty() ? std::string() : source_dir + "/config/machines",
+                                 std::string(EXC_BENCH_MACHINE_DIR)}) {
+    if (dir.empty()) continue;
+    std::error_code ec;
+    if (fs::is_regular_file(fs::path(dir) / file, ec)) return (fs::path(dir) / file).string();
+  }
+  return {};
+}
+
+}  // namespace exc::bench

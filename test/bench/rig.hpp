@@ -1,0 +1,113 @@
+// Test rigs of exc-bench: the simulated excavator driven by the daemon's own ControlLoop
+// (DaemonRig), or open-loop by PLC command frames the bench writes itself (PlcRig).
+//
+// DaemonRig is the in-process, lock-step daemon of test/daemon/harness.hpp: the ControlLoop that
+// excavatord runs, talking CAN frames to the SimBus, with teleop and task commands injected where
+// the LCM receiver would post them (already authenticated). Time is simulated time; the loop gets
+// sim.now_ns() as its clock. Ground truth (sim.truth()) is read by the bench only, never by the loop.
+//
+// Both rigs can step in 1 ms sub-steps between control cycles (substep()), so latencies and step
+// responses are resolved to the plant's MuJoCo step, not just to the 10 ms cycle.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "control_loop.hpp"
+#include "exc/can/j1939.hpp"
+#include "exc/core/machine_config.hpp"
+#include "exc/sim/sim_bus.hpp"
+
+namespace exc::bench {
+
+inline constexpr std::int64_t kCycleNs = 10'000'000;
+inline constexpr std::int64_t kSubstepNs = 1'000'000;
+
+/// Commands as the LCM receiver thread would post them; reads never allocate.
+class BenchCommands final : public daemon::CommandSource {
+ public:
+  bool read_teleop(lcm::TeleopCommand& out) noexcept override;
+  bool read_task(lcm::TaskCommand& out) noexcept override;
+  [[nodiscard]] std::uint64_t dropped() const noexcept override { return 0; }
+
+  /// A client streaming this teleop sample every cycle (streaming) or posting it once.
+  void teleop(std::array<double, 3> axes, bool deadman, bool streaming = true);
+  /// The client goes silent (radio link lost).
+  void silence() noexcept;
+  void task(lcm::TaskKind kind);
+
+ private:
+  lcm::TeleopCommand teleop_{};
+  bool fresh_ = false;
+  bool streaming_ = false;
+  std::array<lcm::TaskCommand, 8> tasks_{};
+  std::size_t head_ = 0, tail_ = 0;
+  std::int64_t task_seq_ = 0;
+};
+
+/// Keeps the last published snapshot.
+class LastStateSink final : public daemon::StateSink {
+ public:
+  void publish_state(const lcm::ArmStateSnapshot& s) noexcept override { last = s; }
+  void publish_task_status(const lcm::TaskStatusSnapshot& s) noexcept override { status = s; }
+  lcm::ArmStateSnapshot last{};
+  lcm::TaskStatusSnapshot status{};
+};
+
+struct DaemonRig {
+  DaemonRig(const std::string& plant_file, const core::MachineConfig& machine, std::uint64_t seed);
+  DaemonRig(sim::PlantConfig plant, const core::MachineConfig& machine, std::uint64_t seed);
+
+  /// One lock-step control cycle: loop.cycle(now) then advance 10 ms in one go.
+  void cycle() noexcept;
+  /// The loop's cycle at the current time only (no advance); then call substep() 10 times.
+  void cycle_only() noexcept;
+  /// Advances the plant by 1 ms.
+  void substep() noexcept { sim.advance(kSubstepNs); }
+  void run_cycles(int n) noexcept {
+    for (int i = 0; i < n; ++i) cycle();
+  }
+  /// Lets the sensors report, enables (kEnable + teleop with the deadman held, sticks centred)
+  /// and waits for the PLC. Returns whether the supervisor then allows joint teleop.
+  bool engage();
+  [[nodiscard]] bool daemon_neutral() const noexcept;
+  [[nodiscard]] double t_s() const noexcept { return static_cast<double>(sim.now_ns()) * 1e-9; }
+
+  core::MachineConfig machine;
+  sim::SimBus sim;
+  BenchCommands commands;
+  LastStateSink sink;
+  daemon::PacerStats pacer;
+  daemon::ControlLoop loop;
+};
+
+/// The plant driven open-loop by the bench's own PLC command frames (stroke times, sweeps).
+class PlcRig {
+ public:
+  PlcRig(const std::string& plant_file, std::uint64_t seed);
+  PlcRig(sim::PlantConfig plant, std::uint64_t seed);
+
+  /// Sends one command frame (alive counter advancing) and drains the frames the bus has for us.
+  void command(const std::array<double, 3>& duty, bool enable) noexcept;
+  /// Sends neutral with enable clear, then with enable set (the PLC's rising edge) and checks
+  /// that the PLC reports enabled.
+  bool enable();
+
+  sim::SimBus sim;
+
+ private:
+  std::uint8_t counter_ = 0;
+  std::array<can::CanFrame, 256> rx_{};
+};
+
+/// The plant of `plant_file` with the soil's forces switched off (cutting, bearing, damping 0): the
+/// arm moves in air wherever the bucket goes. The boom's lower stop puts the stick end below ground
+/// level, so no-load strokes and steps over the whole range need this (on a machine: over a pit).
+sim::PlantConfig plant_without_soil(const std::string& plant_file);
+
+/// The machine file to use: --machine, else config/machines/<plant name>.yaml in the source tree
+/// or the installed share directory; empty when none exists.
+std::string find_machine_file(const std::string& plant_name);
+
+}  // namespace exc::bench
