@@ -36,8 +36,8 @@ cylinders:                           # bore, rod diameter; pin-to-pin lengths; p
            dead_volume: 1.5e-3, coulomb_friction: 3000, viscous_friction: 1.5e4, leakage: 1.0e-13}
 valves:                              # deadzone_pos/neg: duty fraction where the spool opens
   boom: {deadzone_pos: 0.22, deadzone_neg: 0.18, hysteresis: 0.04, spool_tau: 0.09, dead_time: 0.030,
-         flow_extend: 8.0e-3, flow_retract: 4.8e-3, meter_out_dp_extend: 1.0e6,
-         meter_out_dp_retract: 6.0e6, opening_exponent: 1.3}
+         flow_extend: 8.0e-3, flow_retract: 6.5e-3, meter_out_dp_extend: 1.0e6,   # boom-down regeneration
+         meter_out_dp_retract: 3.0e6, opening_exponent: 1.3}
   stick: {deadzone_pos: 0.25, deadzone_neg: 0.21, hysteresis: 0.035, spool_tau: 0.08, dead_time: 0.025,
           flow_extend: 7.0e-3, flow_retract: 4.2e-3, meter_out_dp_extend: 1.5e6,
           meter_out_dp_retract: 1.5e6, opening_exponent: 1.3}
