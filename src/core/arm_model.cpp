@@ -23,7 +23,9 @@ double wrap_2pi(double a) noexcept {
 }
 
 // Absolute direction of the stick link in S0 (from Eq. 2: x = l1 cos t1 - l2 cos(t1 + t2)).
-double stick_direction(const JointVector& t) noexcept { return t[0] + t[1] - kPi; }
+double stick_direction(const JointVector& t) noexcept {
+  return t[0] + t[1] - kPi;
+}
 
 }  // namespace
 
@@ -58,7 +60,9 @@ Eigen::Vector2d stick_end_position(const ArmParameters& p, const JointVector& th
   return {p.l1_m * std::cos(t1) + p.l2_m * std::sin(t12), p.l1_m * std::sin(t1) - p.l2_m * std::cos(t12)};
 }
 
-double bucket_angle(const JointVector& theta) noexcept { return wrap_pi(theta[2] - theta[0] - theta[1] + kPi); }
+double bucket_angle(const JointVector& theta) noexcept {
+  return wrap_pi(theta[2] - theta[0] - theta[1] + kPi);
+}
 
 ArmPose forward_kinematics(const ArmParameters& p, const JointVector& theta) noexcept {
   ArmPose pose;
@@ -66,7 +70,7 @@ ArmPose forward_kinematics(const ArmParameters& p, const JointVector& theta) noe
   pose.bucket_angle_rad = bucket_angle(theta);
   // Theta is measured clockwise, so the pin -> tip direction is -Theta.
   pose.bucket_tip_m = pose.stick_end_m + p.bucket_tip_m * Eigen::Vector2d(std::cos(pose.bucket_angle_rad),
-                                                                           -std::sin(pose.bucket_angle_rad));
+                                                                          -std::sin(pose.bucket_angle_rad));
   return pose;
 }
 
@@ -97,14 +101,20 @@ bool joint_velocity(const ArmParameters& p, const JointVector& theta, const Eige
   return true;
 }
 
-double singularity_measure(const JointVector& theta) noexcept { return std::abs(std::sin(theta[1])); }
+double singularity_measure(const JointVector& theta) noexcept {
+  return std::abs(std::sin(theta[1]));
+}
 
 const char* to_string(IkStatus s) noexcept {
   switch (s) {
-    case IkStatus::kOk: return "ok";
-    case IkStatus::kUnreachable: return "target unreachable: farther than l1 + l2 or nearer than |l1 - l2|";
-    case IkStatus::kOutsideLimits: return "target outside the joint limits";
-    case IkStatus::kInvalidInput: return "non-finite target";
+    case IkStatus::kOk:
+      return "ok";
+    case IkStatus::kUnreachable:
+      return "target unreachable: farther than l1 + l2 or nearer than |l1 - l2|";
+    case IkStatus::kOutsideLimits:
+      return "target outside the joint limits";
+    case IkStatus::kInvalidInput:
+      return "non-finite target";
   }
   return "unknown";
 }
@@ -113,8 +123,9 @@ bool within_limits(const JointLimits& limits, const JointVector& theta) noexcept
   return (theta.array() >= limits.lower.array()).all() && (theta.array() <= limits.upper.array()).all();
 }
 
-IkStatus inverse_kinematics(const ArmParameters& p, const JointLimits& limits, const Eigen::Vector2d& stick_end_m,
-                            double bucket_angle_rad, JointVector& theta) noexcept {
+IkStatus inverse_kinematics(const ArmParameters& p, const JointLimits& limits,
+                            const Eigen::Vector2d& stick_end_m, double bucket_angle_rad,
+                            JointVector& theta) noexcept {
   if (!stick_end_m.allFinite() || !std::isfinite(bucket_angle_rad)) return IkStatus::kInvalidInput;
   const double r2 = stick_end_m.squaredNorm();
   const double c2 = (p.l1_m * p.l1_m + p.l2_m * p.l2_m - r2) / (2.0 * p.l1_m * p.l2_m);
@@ -131,11 +142,13 @@ IkStatus inverse_kinematics(const ArmParameters& p, const JointLimits& limits, c
   return IkStatus::kOk;
 }
 
-IkStatus inverse_kinematics_tip(const ArmParameters& p, const JointLimits& limits, const Eigen::Vector2d& bucket_tip_m,
-                                double bucket_angle_rad, JointVector& theta) noexcept {
+IkStatus inverse_kinematics_tip(const ArmParameters& p, const JointLimits& limits,
+                                const Eigen::Vector2d& bucket_tip_m, double bucket_angle_rad,
+                                JointVector& theta) noexcept {
   if (!bucket_tip_m.allFinite() || !std::isfinite(bucket_angle_rad)) return IkStatus::kInvalidInput;
   const Eigen::Vector2d stick_end =
-      bucket_tip_m - p.bucket_tip_m * Eigen::Vector2d(std::cos(bucket_angle_rad), -std::sin(bucket_angle_rad));
+      bucket_tip_m -
+      p.bucket_tip_m * Eigen::Vector2d(std::cos(bucket_angle_rad), -std::sin(bucket_angle_rad));
   return inverse_kinematics(p, limits, stick_end, bucket_angle_rad, theta);
 }
 

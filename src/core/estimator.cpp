@@ -7,23 +7,31 @@ namespace exc::core {
 
 const char* to_string(SensorHealth h) noexcept {
   switch (h) {
-    case SensorHealth::kOk: return "ok";
-    case SensorHealth::kNeverSeen: return "no frame received yet";
-    case SensorHealth::kStale: return "stale: no frame for 2.5 periods";
-    case SensorHealth::kFrozen: return "frozen: value unchanged while the joint moves";
-    case SensorHealth::kJump: return "implausible jump or rate";
-    case SensorHealth::kError: return "sensor reports error / not available";
+    case SensorHealth::kOk:
+      return "ok";
+    case SensorHealth::kNeverSeen:
+      return "no frame received yet";
+    case SensorHealth::kStale:
+      return "stale: no frame for 2.5 periods";
+    case SensorHealth::kFrozen:
+      return "frozen: value unchanged while the joint moves";
+    case SensorHealth::kJump:
+      return "implausible jump or rate";
+    case SensorHealth::kError:
+      return "sensor reports error / not available";
   }
   return "unknown";
 }
 
-Estimator::Estimator(const EstimatorConfig& config) noexcept : config_(config) { reset(); }
+Estimator::Estimator(const EstimatorConfig& config) noexcept : config_(config) {
+  reset();
+}
 
 void Estimator::reset() noexcept {
   for (Channel& c : ch_) {
     c = Channel{};
-    c.window = SlopeWindow(config_.velocity_window,
-                           static_cast<std::int64_t>(config_.sensor_period_s * 1e9 * (config_.velocity_window + 2)));
+    c.window = SlopeWindow(config_.velocity_window, static_cast<std::int64_t>(config_.sensor_period_s * 1e9 *
+                                                                              (config_.velocity_window + 2)));
   }
   state_ = EstimatedState{};
 }
@@ -53,7 +61,8 @@ void Estimator::add_sample(Sensor s, const SensorSample& sample) noexcept {
   c.window.push(phi, sample.time_ns);
 }
 
-const EstimatedState& Estimator::update(std::int64_t now_ns, const std::array<bool, 3>& joint_moving) noexcept {
+const EstimatedState& Estimator::update(std::int64_t now_ns,
+                                        const std::array<bool, 3>& joint_moving) noexcept {
   const auto stale_ns = static_cast<std::int64_t>(config_.stale_periods * config_.sensor_period_s * 1e9);
   const auto frozen_ns = static_cast<std::int64_t>(config_.frozen_time_s * 1e9);
   SensorAngles phi = state_.phi;
@@ -67,7 +76,8 @@ const EstimatedState& Estimator::update(std::int64_t now_ns, const std::array<bo
     const double max_rate = config_.max_rate_rad_s * (i < 3 ? i + 1 : 1);
     const bool have_fit = c.seen && c.window.fit(value, slope);
     // Moving joint j turns the absolute angle of every link from j outwards; the cab never.
-    const bool should_change = i < 3 && (joint_moving[0] || (i >= 1 && joint_moving[1]) || (i == 2 && joint_moving[2]));
+    const bool should_change =
+        i < 3 && (joint_moving[0] || (i >= 1 && joint_moving[1]) || (i == 2 && joint_moving[2]));
     if (!c.seen) {
       h = c.error ? SensorHealth::kError : SensorHealth::kNeverSeen;
     } else if (c.error) {

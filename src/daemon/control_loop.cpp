@@ -9,16 +9,20 @@ namespace {
 
 control::PlcState to_control(can::PlcState s) noexcept {
   switch (s) {
-    case can::PlcState::kNeutral: return control::PlcState::kNeutral;
-    case can::PlcState::kEnabled: return control::PlcState::kEnabled;
-    case can::PlcState::kWatchdogTripped: return control::PlcState::kWatchdog;
-    case can::PlcState::kEStop: return control::PlcState::kEStop;
+    case can::PlcState::kNeutral:
+      return control::PlcState::kNeutral;
+    case can::PlcState::kEnabled:
+      return control::PlcState::kEnabled;
+    case can::PlcState::kWatchdogTripped:
+      return control::PlcState::kWatchdog;
+    case can::PlcState::kEStop:
+      return control::PlcState::kEStop;
   }
   return control::PlcState::kNeutral;
 }
 
 control::SupervisorConfig checked_supervisor_config(const core::MachineConfig& m) {
-  const control::SupervisorConfig c = control::supervisor_config_from(m);
+  control::SupervisorConfig c = control::supervisor_config_from(m);
   if (const char* err = control::validate(c)) {
     throw std::invalid_argument(std::string("machine file '") + m.name + "': supervisor settings: " + err);
   }
@@ -26,7 +30,7 @@ control::SupervisorConfig checked_supervisor_config(const core::MachineConfig& m
 }
 
 control::LimitSettings checked_limits(const core::MachineConfig& m) {
-  const control::LimitSettings s = control::limit_settings_from(m.limits);
+  control::LimitSettings s = control::limit_settings_from(m.limits);
   if (const char* err = control::validate(s)) {
     throw std::invalid_argument(std::string("machine file '") + m.name + "': limits: " + err);
   }
@@ -159,8 +163,8 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
     in.teleop.present = true;
     in.teleop.receive_ns = teleop_.receive_time_ns;
     in.teleop.deadman = teleop_.deadman;
-    in.teleop.requested_mode =
-        teleop_.mode == lcm::TeleopMode::kJoint ? control::Mode::kJointTeleop : control::Mode::kCartesianTeleop;
+    in.teleop.requested_mode = teleop_.mode == lcm::TeleopMode::kJoint ? control::Mode::kJointTeleop
+                                                                       : control::Mode::kCartesianTeleop;
   }
   in.task = task_input_;
   in.bus_off = bus_.state() == can::BusState::kBusOff;
@@ -169,7 +173,8 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   if (sup.fault != control::Fault::kNone && sup.fault != last_fault_) ++counts_.faults;
   last_fault_ = sup.fault;
   if (task_input_.enable) {
-    task_status_.state = sup.enable_refused ? exc::task_status_t::STATE_REJECTED : exc::task_status_t::STATE_SUCCEEDED;
+    task_status_.state =
+        sup.enable_refused ? exc::task_status_t::STATE_REJECTED : exc::task_status_t::STATE_SUCCEEDED;
     task_status_.set_message(sup.enable_refused ? control::to_string(sup.enable_blocker) : "enabled");
     task_status_.enabled = sup.engaged;
     task_status_dirty_ = true;
@@ -209,7 +214,8 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   if (spent > counts_.max_cycle_ns) counts_.max_cycle_ns = spent;
 }
 
-void ControlLoop::fill_snapshot(std::int64_t now_ns, const PacerStats& pacer, std::int64_t cycle_start_ns) noexcept {
+void ControlLoop::fill_snapshot(std::int64_t now_ns, const PacerStats& pacer,
+                                std::int64_t cycle_start_ns) noexcept {
   const core::EstimatedState& e = estimator_.state();
   const control::SupervisorOutput& sup = supervisor_.last();
   lcm::ArmStateSnapshot& s = snapshot_;
@@ -221,8 +227,10 @@ void ControlLoop::fill_snapshot(std::int64_t now_ns, const PacerStats& pacer, st
   }
   for (int i = 0; i < 4; ++i) {
     s.phi[static_cast<std::size_t>(i)] = e.phi[i];
-    s.sensor_health[static_cast<std::size_t>(i)] = static_cast<std::int8_t>(e.health[static_cast<std::size_t>(i)]);
-    s.sensor_age_s[static_cast<std::size_t>(i)] = static_cast<double>(e.sample_age_ns[static_cast<std::size_t>(i)]) * 1e-9;
+    s.sensor_health[static_cast<std::size_t>(i)] =
+        static_cast<std::int8_t>(e.health[static_cast<std::size_t>(i)]);
+    s.sensor_age_s[static_cast<std::size_t>(i)] =
+        static_cast<double>(e.sample_age_ns[static_cast<std::size_t>(i)]) * 1e-9;
   }
   s.stick_end_x = e.pose.stick_end_m.x();
   s.stick_end_z = e.pose.stick_end_m.y();
@@ -230,7 +238,8 @@ void ControlLoop::fill_snapshot(std::int64_t now_ns, const PacerStats& pacer, st
   s.tip_z = e.pose.bucket_tip_m.y();
   s.bucket_angle = e.pose.bucket_angle_rad;
   s.duty = duty_;
-  s.mode = sup.fault != control::Fault::kNone ? exc::arm_state_t::MODE_FAULT : static_cast<std::int8_t>(sup.mode);
+  s.mode =
+      sup.fault != control::Fault::kNone ? exc::arm_state_t::MODE_FAULT : static_cast<std::int8_t>(sup.mode);
   s.enabled = sup.engaged;
   s.bucket_lock = have_teleop_ && teleop_.bucket_lock;
   const control::Fault shown = sup.fault != control::Fault::kNone ? sup.fault : sup.inhibit;
@@ -242,7 +251,8 @@ void ControlLoop::fill_snapshot(std::int64_t now_ns, const PacerStats& pacer, st
   if (plc_.have_status()) {
     const can::PlcStatus& p = plc_.status();
     s.plc_state = static_cast<std::int8_t>(p.state);
-    s.plc_flags = static_cast<std::int8_t>((p.operator_lever ? 1 : 0) | (p.estop_input ? 2 : 0) | (p.key_on ? 4 : 0));
+    s.plc_flags =
+        static_cast<std::int8_t>((p.operator_lever ? 1 : 0) | (p.estop_input ? 2 : 0) | (p.key_on ? 4 : 0));
   }
   s.commands_dropped = static_cast<std::int64_t>(commands_.dropped());
 }

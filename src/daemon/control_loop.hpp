@@ -48,15 +48,15 @@ class StateSink {
 /// Totals for the end-of-run summary and the tests.
 struct LoopCounts {
   std::int64_t cycles = 0;
-  std::int64_t cycles_moving = 0;      ///< cycles with a non-zero duty sent
+  std::int64_t cycles_moving = 0;  ///< cycles with a non-zero duty sent
   std::int64_t frames_rx = 0;
-  std::int64_t frames_unknown = 0;     ///< neither ours nor the PLC's
-  std::int64_t tx_failures = 0;        ///< PLC command frames the bus refused
-  std::int64_t faults = 0;             ///< faults latched
+  std::int64_t frames_unknown = 0;  ///< neither ours nor the PLC's
+  std::int64_t tx_failures = 0;     ///< PLC command frames the bus refused
+  std::int64_t faults = 0;          ///< faults latched
   std::int64_t teleop_accepted = 0;
   std::int64_t tasks_accepted = 0;
   std::int64_t tasks_rejected = 0;
-  std::int64_t max_cycle_ns = 0;       ///< longest cycle() compute time
+  std::int64_t max_cycle_ns = 0;  ///< longest cycle() compute time
 };
 
 class ControlLoop {

@@ -36,18 +36,28 @@ namespace {
 
 constexpr std::int64_t kPeriodNs = 10'000'000;  // 100 Hz
 
-extern "C" void on_signal(int) { g_stop_requested.store(true); }
+extern "C" void on_signal(int) {
+  g_stop_requested.store(true);
+}
 
 const char* task_state_name(std::int8_t state) {
   switch (state) {
-    case exc::task_status_t::STATE_IDLE: return "idle";
-    case exc::task_status_t::STATE_ACCEPTED: return "accepted";
-    case exc::task_status_t::STATE_RUNNING: return "running";
-    case exc::task_status_t::STATE_SUCCEEDED: return "succeeded";
-    case exc::task_status_t::STATE_CANCELLED: return "cancelled";
-    case exc::task_status_t::STATE_FAILED: return "failed";
-    case exc::task_status_t::STATE_REJECTED: return "rejected";
-    default: return "unknown";
+    case exc::task_status_t::STATE_IDLE:
+      return "idle";
+    case exc::task_status_t::STATE_ACCEPTED:
+      return "accepted";
+    case exc::task_status_t::STATE_RUNNING:
+      return "running";
+    case exc::task_status_t::STATE_SUCCEEDED:
+      return "succeeded";
+    case exc::task_status_t::STATE_CANCELLED:
+      return "cancelled";
+    case exc::task_status_t::STATE_FAILED:
+      return "failed";
+    case exc::task_status_t::STATE_REJECTED:
+      return "rejected";
+    default:
+      return "unknown";
   }
 }
 
@@ -78,14 +88,15 @@ class Console {
       lcm::ArmStateSnapshot s;
       if (!io_.read_console(s)) continue;
       char line[256];
-      std::snprintf(line, sizeof line,
-                    "t=%7.2fs mode=%-16s theta=[%6.3f %6.3f %6.3f] tip=(%6.3f, %6.3f) m duty=[%5.2f %5.2f %5.2f] "
-                    "sensor age %2.0f ms  %s\n",
-                    static_cast<double>(s.time_ns) * 1e-9, control::to_string(static_cast<control::Mode>(
-                                                               s.mode == exc::arm_state_t::MODE_FAULT ? 0 : s.mode)),
-                    s.theta[0], s.theta[1], s.theta[2], s.tip_x, s.tip_z, s.duty[0], s.duty[1], s.duty[2],
-                    1e3 * *std::max_element(s.sensor_age_s.begin(), s.sensor_age_s.end()),
-                    s.fault_code != 0 ? s.fault_text.data() : "ok");
+      std::snprintf(
+          line, sizeof line,
+          "t=%7.2fs mode=%-16s theta=[%6.3f %6.3f %6.3f] tip=(%6.3f, %6.3f) m duty=[%5.2f %5.2f %5.2f] "
+          "sensor age %2.0f ms  %s\n",
+          static_cast<double>(s.time_ns) * 1e-9,
+          control::to_string(static_cast<control::Mode>(s.mode == exc::arm_state_t::MODE_FAULT ? 0 : s.mode)),
+          s.theta[0], s.theta[1], s.theta[2], s.tip_x, s.tip_z, s.duty[0], s.duty[1], s.duty[2],
+          1e3 * *std::max_element(s.sensor_age_s.begin(), s.sensor_age_s.end()),
+          s.fault_code != 0 ? s.fault_text.data() : "ok");
       out_ << line << std::flush;
     }
   }
@@ -175,8 +186,8 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   Console console(io, out, o.status_interval_s);
   // Real-time set-up after the helper threads exist, so only this (the loop) thread is FIFO.
   const RealtimeResult rt = configure_realtime(o.lockstep ? RealtimePolicy::kIgnore : o.realtime, o.priority);
-  out << "excavatord " << EXC_VERSION << ": machine " << machine.name << " (" << o.machine_file << "), bus " << o.bus
-      << ", lcm " << o.lcm_url << (o.lockstep ? ", lock-step" : "") << "\nreal-time: " << rt.message
+  out << "excavatord " << EXC_VERSION << ": machine " << machine.name << " (" << o.machine_file << "), bus "
+      << o.bus << ", lcm " << o.lcm_url << (o.lockstep ? ", lock-step" : "") << "\nreal-time: " << rt.message
       << (was_realtime ? " (helper threads moved to SCHED_OTHER)" : "") << "\n"
       << std::flush;
   if (!rt.ok) {
@@ -227,15 +238,15 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   const PacerStats& p = pacer.stats();
   const lcm::ReceiverCounts rc = receiver.counts();
   out << "summary: " << c.cycles << " cycles (" << static_cast<double>(c.cycles) * kPeriodNs * 1e-9
-      << " s of control, " << wall_s << " s wall), moving in " << c.cycles_moving << ", overruns " << p.overruns
-      << ", max jitter " << static_cast<double>(p.max_jitter_ns) * 1e-6 << " ms, max cycle "
+      << " s of control, " << wall_s << " s wall), moving in " << c.cycles_moving << ", overruns "
+      << p.overruns << ", max jitter " << static_cast<double>(p.max_jitter_ns) * 1e-6 << " ms, max cycle "
       << static_cast<double>(c.max_cycle_ns) * 1e-6 << " ms\n"
       << "summary: frames rx " << c.frames_rx << " (unknown " << c.frames_unknown << "), tx failures "
-      << c.tx_failures << ", faults latched " << c.faults << ", last: "
-      << control::to_string(loop->supervision().fault) << "\n"
-      << "summary: teleop samples used " << c.teleop_accepted << ", tasks " << c.tasks_accepted << " (rejected "
-      << c.tasks_rejected << "), commands dropped " << rc.gate.dropped_total() << ", tip path "
-      << tip_path_m << " m\n";
+      << c.tx_failures << ", faults latched " << c.faults
+      << ", last: " << control::to_string(loop->supervision().fault) << "\n"
+      << "summary: teleop samples used " << c.teleop_accepted << ", tasks " << c.tasks_accepted
+      << " (rejected " << c.tasks_rejected << "), commands dropped " << rc.gate.dropped_total()
+      << ", tip path " << tip_path_m << " m\n";
   if (sim != nullptr) {
     const sim::Truth t = sim->truth();
     const Eigen::Vector2d est = loop->estimate().pose.bucket_tip_m;

@@ -56,7 +56,8 @@ void SystemdNotifier::cycle(std::int64_t now_ns, bool healthy) noexcept {
   if (fd_ < 0 || !healthy) return;
   if (now_ns - last_ping_ns_ < watchdog_ns_ / 2) return;
   static constexpr char kPing[] = "WATCHDOG=1";
-  if (send(fd_, kPing, sizeof kPing - 1, MSG_DONTWAIT | MSG_NOSIGNAL) == static_cast<ssize_t>(sizeof kPing - 1)) {
+  if (send(fd_, kPing, sizeof kPing - 1, MSG_DONTWAIT | MSG_NOSIGNAL) ==
+      static_cast<ssize_t>(sizeof kPing - 1)) {
     ++pings_;
   } else {
     ++pings_dropped_;

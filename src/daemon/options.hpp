@@ -11,16 +11,16 @@
 namespace exc::daemon {
 
 struct Options {
-  std::string config_file;      ///< daemon config file ("" = none)
-  std::string machine_file;     ///< machine file (config/machines/*.yaml)
-  std::string bus = "sim";      ///< socketcan:IF | cannelloni:H:P[:L] | sim[:PLANT] | replay:FILE
+  std::string config_file;   ///< daemon config file ("" = none)
+  std::string machine_file;  ///< machine file (config/machines/*.yaml)
+  std::string bus = "sim";   ///< socketcan:IF | cannelloni:H:P[:L] | sim[:PLANT] | replay:FILE
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
-  std::string key_file;         ///< MAC key; without one every command is refused
-  bool lockstep = false;        ///< sim bus only: advance simulated time instead of sleeping
-  double duration_s = 0.0;      ///< stop after this long (0 = run until SIGTERM / SIGINT)
-  std::uint64_t seed = 1;       ///< sim bus only: plant noise seed
+  std::string key_file;     ///< MAC key; without one every command is refused
+  bool lockstep = false;    ///< sim bus only: advance simulated time instead of sleeping
+  double duration_s = 0.0;  ///< stop after this long (0 = run until SIGTERM / SIGINT)
+  std::uint64_t seed = 1;   ///< sim bus only: plant noise seed
   RealtimePolicy realtime = RealtimePolicy::kTry;
-  int priority = 80;            ///< SCHED_FIFO priority of the loop thread
+  int priority = 80;               ///< SCHED_FIFO priority of the loop thread
   double status_interval_s = 1.0;  ///< console status line period (0 = none)
   bool help = false;
   bool version = false;

@@ -12,9 +12,9 @@ std::int64_t monotonic_ns() noexcept;
 
 struct PacerStats {
   std::int64_t cycles = 0;
-  std::int64_t overruns = 0;              ///< deadlines missed in all
-  int consecutive_overruns = 0;           ///< deadlines missed in a row, up to the last wait
-  std::int64_t last_jitter_ns = 0;        ///< wake-up minus deadline of the last wait
+  std::int64_t overruns = 0;        ///< deadlines missed in all
+  int consecutive_overruns = 0;     ///< deadlines missed in a row, up to the last wait
+  std::int64_t last_jitter_ns = 0;  ///< wake-up minus deadline of the last wait
   std::int64_t max_jitter_ns = 0;
 };
 
@@ -27,7 +27,8 @@ class Pacer {
   using SleepUntilFn = void (*)(std::int64_t deadline_ns) noexcept;
 
   /// now / sleep_until are injectable so tests can run the schedule on a fake clock.
-  explicit Pacer(std::int64_t period_ns, NowFn now = monotonic_ns, SleepUntilFn sleep_until = sleep_until_ns) noexcept
+  explicit Pacer(std::int64_t period_ns, NowFn now = monotonic_ns,
+                 SleepUntilFn sleep_until = sleep_until_ns) noexcept
       : period_ns_(period_ns), now_(now), sleep_until_(sleep_until) {}
   /// Starts the schedule at `now_ns` (the first deadline is now + period).
   void start(std::int64_t now_ns) noexcept;

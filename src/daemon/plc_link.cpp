@@ -28,10 +28,17 @@ bool PlcLink::handle(const can::CanFrame& f) noexcept {
   if (id.pgn != can::kPgnPlcStatus || id.source != config_.source_address) return false;
   can::PlcStatus s;
   switch (can::decode_plc_status(f, s)) {
-    case can::DecodeStatus::kOk: break;
-    case can::DecodeStatus::kBadCrc: ++counts_.bad_crc; return true;
-    case can::DecodeStatus::kWrongLength: ++counts_.bad_length; return true;
-    default: ++counts_.out_of_range; return true;
+    case can::DecodeStatus::kOk:
+      break;
+    case can::DecodeStatus::kBadCrc:
+      ++counts_.bad_crc;
+      return true;
+    case can::DecodeStatus::kWrongLength:
+      ++counts_.bad_length;
+      return true;
+    default:
+      ++counts_.out_of_range;
+      return true;
   }
   if (!status_counter_.accept(s.counter)) {
     ++counts_.stale_counter;

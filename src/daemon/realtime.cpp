@@ -10,10 +10,14 @@
 namespace exc::daemon {
 
 bool parse_realtime_policy(const std::string& text, RealtimePolicy& out) noexcept {
-  if (text == "enforce") out = RealtimePolicy::kEnforce;
-  else if (text == "try") out = RealtimePolicy::kTry;
-  else if (text == "ignore") out = RealtimePolicy::kIgnore;
-  else return false;
+  if (text == "enforce")
+    out = RealtimePolicy::kEnforce;
+  else if (text == "try")
+    out = RealtimePolicy::kTry;
+  else if (text == "ignore")
+    out = RealtimePolicy::kIgnore;
+  else
+    return false;
   return true;
 }
 

@@ -16,10 +16,10 @@ enum class RealtimePolicy {
 bool parse_realtime_policy(const std::string& text, RealtimePolicy& out) noexcept;
 
 struct RealtimeResult {
-  bool ok = true;            ///< false only when the policy is kEnforce and something failed
+  bool ok = true;  ///< false only when the policy is kEnforce and something failed
   bool memory_locked = false;
   bool fifo = false;
-  std::string message;       ///< what was granted or refused, for the log
+  std::string message;  ///< what was granted or refused, for the log
 };
 
 /// Moves the calling thread to SCHED_OTHER if it runs under a real-time policy (the unit's

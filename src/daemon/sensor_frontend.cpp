@@ -22,7 +22,8 @@ bool SensorFrontend::handle(const can::CanFrame& f, core::Estimator& estimator) 
     if (id.source != m.source_address || id.pgn != want) continue;
     const auto idx = static_cast<std::size_t>(i);
     can::SlopeReading r;
-    const can::DecodeStatus st = m.pgn == core::SlopePgn::kSsi2 ? can::decode_ssi2(f, r) : can::decode_ssi(f, r);
+    const can::DecodeStatus st =
+        m.pgn == core::SlopePgn::kSsi2 ? can::decode_ssi2(f, r) : can::decode_ssi(f, r);
     if (st != can::DecodeStatus::kOk) {
       ++counts_.malformed[idx];
       return true;  // ours but unusable: the estimator sees no sample and judges staleness
@@ -31,7 +32,7 @@ bool SensorFrontend::handle(const can::CanFrame& f, core::Estimator& estimator) 
     const can::SensorStatus status = pitch ? r.pitch_status : r.roll_status;
     core::SensorSample sample;
     // The sensor measured latency_s before the frame left it: date the sample when it was taken.
-    sample.time_ns = f.timestamp_ns - static_cast<std::int64_t>(r.latency_s * 1e9);
+    sample.time_ns = can::measurement_time_ns(f, r);
     sample.receive_time_ns = f.timestamp_ns;
     sample.error = status == can::SensorStatus::kError || status == can::SensorStatus::kNotAvailable;
     sample.phi_rad = sample.error ? 0.0 : m.sign * (pitch ? r.pitch_rad : r.roll_rad);

@@ -10,11 +10,23 @@
 
 #include "harness.hpp"
 
+// Under AddressSanitizer the sanitizer owns malloc: interposing it here would hand glibc memory to
+// ASan's free. The guard then cannot count, and the tests say so (skipped).
+#if defined(__SANITIZE_ADDRESS__)
+#define EXC_NO_INTERPOSE 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define EXC_NO_INTERPOSE 1
+#endif
+#endif
+
 namespace {
 std::atomic<bool> g_armed{false};
 std::atomic<long> g_allocations{0};
 }  // namespace
 
+#ifndef EXC_NO_INTERPOSE
+// NOLINTBEGIN(bugprone-reserved-identifier): glibc's own entry points, to forward to.
 extern "C" void* __libc_malloc(std::size_t);
 extern "C" void* __libc_calloc(std::size_t, std::size_t);
 extern "C" void* __libc_realloc(void*, std::size_t);
@@ -31,6 +43,8 @@ extern "C" void* realloc(void* p, std::size_t n) {
   if (g_armed.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
   return __libc_realloc(p, n);
 }
+// NOLINTEND(bugprone-reserved-identifier)
+#endif
 
 namespace exc::daemon::testing {
 namespace {
@@ -41,6 +55,9 @@ struct Guard {
 };
 
 TEST(NoAllocation, TheGuardSeesAnAllocation) {
+#ifdef EXC_NO_INTERPOSE
+  GTEST_SKIP() << "malloc is owned by the sanitizer in this build";
+#endif
   long before = g_allocations;
   {
     Guard g;
@@ -51,6 +68,9 @@ TEST(NoAllocation, TheGuardSeesAnAllocation) {
 }
 
 TEST(NoAllocation, ThousandsOfCyclesAllocateNothing) {
+#ifdef EXC_NO_INTERPOSE
+  GTEST_SKIP() << "malloc is owned by the sanitizer in this build";
+#endif
   Harness h;
   auto cycles = [&h](int n) {
     for (int i = 0; i < n; ++i) {

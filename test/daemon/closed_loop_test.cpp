@@ -38,7 +38,8 @@ TEST(JointTeleop, EachAxisMovesItsJointTheWayOfTheConvention) {
     axes[joint] = 0.6;
     h.commands.teleop(axes, true);
     h.run_s(1.0);
-    EXPECT_EQ(h.loop.supervision().mode, Mode::kJointTeleop) << control::to_string(h.loop.supervision().inhibit);
+    EXPECT_EQ(h.loop.supervision().mode, Mode::kJointTeleop)
+        << control::to_string(h.loop.supervision().inhibit);
     EXPECT_GT(h.sink.last_state.duty[joint], 0.2) << "joint " << joint;
     EXPECT_GT(h.sim.truth().theta_rad[joint] - theta0, 0.05) << "joint " << joint;
     // The other valves stay shut.
@@ -64,7 +65,8 @@ TEST(JointTeleop, EstimateFollowsTheTruthWhileMoving) {
     if (i < 20) continue;  // let the estimator window fill
     const sim::Truth t = h.sim.truth();
     // Eq. (1) with the nominal machine file: off by the uncalibrated sensor offsets, but not more.
-    for (int j = 0; j < 3; ++j) worst_theta = std::max(worst_theta, std::abs(h.loop.estimate().theta[j] - t.theta_rad[j]));
+    for (int j = 0; j < 3; ++j)
+      worst_theta = std::max(worst_theta, std::abs(h.loop.estimate().theta[j] - t.theta_rad[j]));
   }
   EXPECT_LT(worst_theta, 0.15);
   EXPECT_GT(h.loop.counts().cycles_moving, 100);
@@ -118,7 +120,8 @@ TEST_P(SafetyRule, NeutralWithinOneCycleThenOnlyAnExplicitEnableRestarts) {
   h.run(10);
   h.commands.teleop({0.5, 0.0, 0.0}, true);
   h.run(10);
-  EXPECT_FALSE(h.neutral()) << c.name << ": re-enable failed: " << control::to_string(h.loop.supervision().inhibit)
+  EXPECT_FALSE(h.neutral()) << c.name
+                            << ": re-enable failed: " << control::to_string(h.loop.supervision().inhibit)
                             << " / " << control::to_string(h.loop.supervision().enable_blocker);
 }
 
@@ -129,10 +132,10 @@ const FaultCase kFaultCases[] = {
      [](Harness& h) { h.sim.set_sensor_fault(1, sim::SensorFault::kNone); }, Fault::kSensorFrozen},
     {"bucket sensor error", [](Harness& h) { h.sim.set_sensor_fault(2, sim::SensorFault::kError); },
      [](Harness& h) { h.sim.set_sensor_fault(2, sim::SensorFault::kNone); }, Fault::kSensorError},
-    {"jumping boom sensor", [](Harness& h) { h.sim.add_sensor_jump(0, 0.4); },
-     [](Harness&) {}, Fault::kSensorJump},
-    {"PLC e-stop", [](Harness& h) { h.sim.set_plc_estop(true); }, [](Harness& h) { h.sim.set_plc_estop(false); },
-     Fault::kPlcEStop},
+    {"jumping boom sensor", [](Harness& h) { h.sim.add_sensor_jump(0, 0.4); }, [](Harness&) {},
+     Fault::kSensorJump},
+    {"PLC e-stop", [](Harness& h) { h.sim.set_plc_estop(true); },
+     [](Harness& h) { h.sim.set_plc_estop(false); }, Fault::kPlcEStop},
     {"operator moves a cab lever", [](Harness& h) { h.sim.set_operator_lever(true); },
      [](Harness& h) { h.sim.set_operator_lever(false); }, Fault::kOperatorOverride},
     {"CAN bus-off", [](Harness& h) { h.sim.set_bus_off(true); }, [](Harness& h) { h.sim.set_bus_off(false); },
@@ -144,7 +147,8 @@ const FaultCase kFaultCases[] = {
 INSTANTIATE_TEST_SUITE_P(Daemon, SafetyRule, ::testing::ValuesIn(kFaultCases),
                          [](const ::testing::TestParamInfo<FaultCase>& i) {
                            std::string n = i.param.name;
-                           for (char& ch : n) if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           for (char& ch : n)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
                            return n;
                          });
 

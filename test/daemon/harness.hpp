@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "control_loop.hpp"
@@ -42,7 +43,10 @@ class FakeCommands final : public CommandSource {
     streaming_ = streaming;
   }
   /// The client goes silent (radio link lost).
-  void silence() { teleop_fresh_ = false; streaming_ = false; }
+  void silence() {
+    teleop_fresh_ = false;
+    streaming_ = false;
+  }
   void task(lcm::TaskKind kind) {
     lcm::TaskCommand t;
     t.seq = ++task_seq_;
@@ -77,7 +81,8 @@ class RecordingSink final : public StateSink {
 };
 
 struct Harness {
-  explicit Harness(std::uint64_t seed = 42, const char* machine_file = EXC_SOURCE_DIR "/config/machines/ze205e.yaml")
+  explicit Harness(std::uint64_t seed = 42,
+                   const char* machine_file = EXC_SOURCE_DIR "/config/machines/ze205e.yaml")
       : machine(core::load_machine_config(machine_file)),
         sim(sim::default_plant_path(), seed),
         loop(machine, sim, commands, sink) {}
@@ -89,7 +94,7 @@ struct Harness {
       sim.advance(kCycleNs);
     }
   }
-  void run_s(double seconds) { run(static_cast<int>(seconds * 100.0 + 0.5)); }
+  void run_s(double seconds) { run(static_cast<int>(std::lround(seconds * 100.0))); }
 
   /// Explicit enable with the deadman held and the sticks centred, then wait for the PLC.
   void engage() {

@@ -36,7 +36,8 @@ TEST(Options, DefaultsAreTheEmbeddedSimulator) {
 }
 
 TEST(Options, FlagsInBothSpellings) {
-  const Options o = parse({"--bus", "cannelloni:127.0.0.1:20000", "--realtime=ignore", "--duration=2.5", "--seed", "9"});
+  const Options o =
+      parse({"--bus", "cannelloni:127.0.0.1:20000", "--realtime=ignore", "--duration=2.5", "--seed", "9"});
   EXPECT_EQ(o.bus, "cannelloni:127.0.0.1:20000");
   EXPECT_EQ(o.realtime, RealtimePolicy::kIgnore);
   EXPECT_DOUBLE_EQ(o.duration_s, 2.5);
@@ -52,7 +53,8 @@ TEST(Options, BadFlagsAreNamed) {
 }
 
 TEST(Options, ConfigFileIsReadAndFlagsOverrideIt) {
-  const std::string f = write_temp("excd_ok.yaml", "bus: replay:/tmp/x.log\nlcm: memq://\nrealtime: ignore\npriority: 40\n");
+  const std::string f =
+      write_temp("excd_ok.yaml", "bus: replay:/tmp/x.log\nlcm: memq://\nrealtime: ignore\npriority: 40\n");
   const Options o = parse({"--config", f.c_str(), "--bus", "sim"});
   EXPECT_EQ(o.bus, "sim");
   EXPECT_EQ(o.lcm_url, "memq://");
@@ -61,7 +63,8 @@ TEST(Options, ConfigFileIsReadAndFlagsOverrideIt) {
 
 TEST(Options, BrokenConfigFilesNameFileLineAndColumn) {
   const std::string unknown = write_temp("excd_unknown.yaml", "bus: sim\nbsu: sim\n");
-  EXPECT_NE(error_of({"--config", unknown.c_str()}).find("excd_unknown.yaml:2:1: bsu: unknown key"), std::string::npos)
+  EXPECT_NE(error_of({"--config", unknown.c_str()}).find("excd_unknown.yaml:2:1: bsu: unknown key"),
+            std::string::npos)
       << error_of({"--config", unknown.c_str()});
   const std::string badprio = write_temp("excd_prio.yaml", "priority: 200\n");
   EXPECT_NE(error_of({"--config", badprio.c_str()}).find(":1:11: priority"), std::string::npos)

@@ -10,7 +10,9 @@ namespace {
 std::int64_t g_now = 0;
 std::int64_t g_latency = 0;
 int g_sleeps = 0;
-std::int64_t fake_now() noexcept { return g_now; }
+std::int64_t fake_now() noexcept {
+  return g_now;
+}
 void fake_sleep_until(std::int64_t deadline) noexcept {
   ++g_sleeps;
   if (deadline > g_now) g_now = deadline;

@@ -78,7 +78,9 @@ struct SlopeReading {
 
 /// When the sensor measured the angles: receive time minus the latency the sensor reports [ns].
 [[nodiscard]] constexpr std::int64_t measurement_time_ns(const CanFrame& f, const SlopeReading& r) noexcept {
-  return f.timestamp_ns - static_cast<std::int64_t>(r.latency_s * 1e9 + 0.5);
+  // latency_s is never negative (0.5 ms/bit of an unsigned byte): + 0.5 rounds, and keeps constexpr.
+  return f.timestamp_ns -
+         static_cast<std::int64_t>(r.latency_s * 1e9 + 0.5);  // NOLINT(bugprone-incorrect-roundings)
 }
 
 /// SSI2 (PGN 61481): 24-bit LE, 1/32768 deg/bit, offset -250 deg; >= 0xFE0000 error, >= 0xFF0000 n/a.

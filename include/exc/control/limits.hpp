@@ -53,7 +53,7 @@ struct LimitSettings {
   /// (spool lag 60-120 ms + dead time 20-40 ms + sensing ~40 ms), so fast joints get a wider
   /// slow-down band (max_speed * joint_stop_time_s) than slow ones.
   double joint_stop_time_s = 0.3;
-  double workspace_band_m = 0.3;                   ///< slow-down band inside each wall [m]
+  double workspace_band_m = 0.3;    ///< slow-down band inside each wall [m]
   double approach_speed_m_s = 0.5;  ///< tip speed allowed towards a wall at the band edge [m/s]
 };
 

@@ -25,13 +25,13 @@ namespace exc::core {
 
 /// Kinematic parameters of one arm (what the daemon believes; calibrated by exc-calibrate-arm).
 struct ArmParameters {
-  double l1_m = 5.7;        ///< boom link length, foot pin -> boom/stick pin [m]
-  double l2_m = 2.925;      ///< stick link length, boom/stick pin -> stick/bucket pin [m]
-  double alpha1_rad = 0.0;  ///< boom sensor mounting angle, Eq. (1) [rad]
-  double alpha2_rad = 0.0;  ///< stick sensor mounting angle, Eq. (1) [rad]
-  double alpha3_rad = 0.0;  ///< bucket sensor mounting angle, Eq. (1) [rad]
-  double bucket_tip_m = 1.47;          ///< stick/bucket pin -> bucket tip distance [m]
-  double bucket_bottom_rad = 0.0;      ///< angle from the pin->tip line to the bucket floor [rad]
+  double l1_m = 5.7;               ///< boom link length, foot pin -> boom/stick pin [m]
+  double l2_m = 2.925;             ///< stick link length, boom/stick pin -> stick/bucket pin [m]
+  double alpha1_rad = 0.0;         ///< boom sensor mounting angle, Eq. (1) [rad]
+  double alpha2_rad = 0.0;         ///< stick sensor mounting angle, Eq. (1) [rad]
+  double alpha3_rad = 0.0;         ///< bucket sensor mounting angle, Eq. (1) [rad]
+  double bucket_tip_m = 1.47;      ///< stick/bucket pin -> bucket tip distance [m]
+  double bucket_bottom_rad = 0.0;  ///< angle from the pin->tip line to the bucket floor [rad]
 };
 
 /// Joint angles theta_1..3 [rad] (see the frame notes above).
@@ -41,7 +41,7 @@ using SensorAngles = Eigen::Vector4d;
 
 /// Task-space pose of the arm in S0.
 struct ArmPose {
-  Eigen::Vector2d stick_end_m{0.0, 0.0};  ///< Eq. (2): stick/bucket pin (x, z) [m]
+  Eigen::Vector2d stick_end_m{0.0, 0.0};   ///< Eq. (2): stick/bucket pin (x, z) [m]
   Eigen::Vector2d bucket_tip_m{0.0, 0.0};  ///< bucket tip (x, z) [m]
   double bucket_angle_rad = 0.0;           ///< Theta, bucket angle to the horizontal [rad]
 };
@@ -49,8 +49,7 @@ struct ArmPose {
 /// Eq. (1): inclinometer angles -> joint angles. The third line is the sign-consistent form
 /// theta_3 = phi_2 - phi_3 + alpha_2 + alpha_3 (the printed form contradicts Eq. (3); see
 /// docs/FRAMES.md).
-[[nodiscard]] JointVector joint_angles_from_sensors(const ArmParameters& p,
-                                                    const SensorAngles& phi) noexcept;
+[[nodiscard]] JointVector joint_angles_from_sensors(const ArmParameters& p, const SensorAngles& phi) noexcept;
 
 /// The inverse of Eq. (1) for a given cab angle phi_4 (used by the simulator and by tests).
 [[nodiscard]] SensorAngles sensors_from_joint_angles(const ArmParameters& p, const JointVector& theta,
@@ -90,9 +89,9 @@ struct JointLimits {
 
 enum class IkStatus : std::uint8_t {
   kOk = 0,
-  kUnreachable,       ///< the stick end is beyond l1 + l2 or inside |l1 - l2|
-  kOutsideLimits,     ///< a solution exists but violates the joint limits
-  kInvalidInput,      ///< a non-finite input
+  kUnreachable,    ///< the stick end is beyond l1 + l2 or inside |l1 - l2|
+  kOutsideLimits,  ///< a solution exists but violates the joint limits
+  kInvalidInput,   ///< a non-finite input
 };
 
 [[nodiscard]] const char* to_string(IkStatus s) noexcept;

@@ -21,11 +21,11 @@ inline constexpr int kSensorCount = 4;
 /// Health of one inclinometer, as judged by the estimator.
 enum class SensorHealth : std::uint8_t {
   kOk = 0,
-  kNeverSeen,    ///< no valid frame since start-up
-  kStale,        ///< no valid frame for stale_periods sensor periods
-  kFrozen,       ///< the same raw value for frozen_time_s while the arm is commanded to move
-  kJump,         ///< an implausible step between two frames
-  kError,        ///< the sensor itself reports an error / not-available value
+  kNeverSeen,  ///< no valid frame since start-up
+  kStale,      ///< no valid frame for stale_periods sensor periods
+  kFrozen,     ///< the same raw value for frozen_time_s while the arm is commanded to move
+  kJump,       ///< an implausible step between two frames
+  kError,      ///< the sensor itself reports an error / not-available value
 };
 
 [[nodiscard]] const char* to_string(SensorHealth h) noexcept;
@@ -42,10 +42,10 @@ struct SensorSample {
 /// What one control cycle knows about the arm.
 struct EstimatedState {
   std::int64_t time_ns = 0;
-  SensorAngles phi = SensorAngles::Zero();       ///< latest phi_1..4 [rad]
-  JointVector theta = JointVector::Zero();       ///< Eq. (1) [rad]
-  JointVector omega = JointVector::Zero();       ///< filtered joint velocities [rad/s]
-  ArmPose pose;                                  ///< Eq. (2) and bucket
+  SensorAngles phi = SensorAngles::Zero();  ///< latest phi_1..4 [rad]
+  JointVector theta = JointVector::Zero();  ///< Eq. (1) [rad]
+  JointVector omega = JointVector::Zero();  ///< filtered joint velocities [rad/s]
+  ArmPose pose;                             ///< Eq. (2) and bucket
   std::array<SensorHealth, kSensorCount> health{SensorHealth::kNeverSeen, SensorHealth::kNeverSeen,
                                                 SensorHealth::kNeverSeen, SensorHealth::kNeverSeen};
   std::array<std::int64_t, kSensorCount> sample_age_ns{};  ///< now - receive time of the last valid frame
@@ -55,15 +55,15 @@ struct EstimatedState {
 /// What the estimator needs to know; mirrors the machine file's arm and safety sections.
 struct EstimatorConfig {
   ArmParameters arm;
-  double sensor_period_s = 0.01;       ///< nominal inclinometer period [s]
-  double stale_periods = 2.5;          ///< a sensor is stale after this many periods without a frame
-  double max_jump_rad = 0.15;          ///< larger steps between consecutive frames are implausible
+  double sensor_period_s = 0.01;  ///< nominal inclinometer period [s]
+  double stale_periods = 2.5;     ///< a sensor is stale after this many periods without a frame
+  double max_jump_rad = 0.15;     ///< larger steps between consecutive frames are implausible
   /// A joint rate no machine reaches [rad/s]. The sensor on link k (boom 0, stick 1, bucket 2)
   /// turns with the sum of joints 0..k, so its fitted rate is implausible above (k + 1) times
   /// this; the cab sensor's above this.
   double max_rate_rad_s = 4.0;
-  double frozen_time_s = 0.5;          ///< unchanged raw value this long while commanded to move
-  int velocity_window = 6;             ///< samples in the slope fit (lag ~ (N-1)/2 periods)
+  double frozen_time_s = 0.5;  ///< unchanged raw value this long while commanded to move
+  int velocity_window = 6;     ///< samples in the slope fit (lag ~ (N-1)/2 periods)
 };
 
 /// phi -> theta (Eq. 1), omega, pose (Eq. 2) and sensor health, once per control cycle.
@@ -97,8 +97,8 @@ class Estimator {
     std::int64_t last_receive_ns = 0;  // its receive time
     std::int64_t changed_time_ns = 0;  // when the raw value last changed
     bool seen = false;
-    bool error = false;                // the newest frame reported an error
-    bool jumped = false;               // a jump arrived since the last update
+    bool error = false;   // the newest frame reported an error
+    bool jumped = false;  // a jump arrived since the last update
   };
 
   EstimatorConfig config_;

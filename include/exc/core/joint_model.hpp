@@ -25,9 +25,9 @@ struct Polynomial {
 
 /// One direction (extend or retract) of one joint.
 struct JointDirectionModel {
-  Polynomial omega_m;    ///< omega_m(theta) [rad/s] at duty +/-p_ref, signed like the motion
-  Polynomial v_n;        ///< v_n(|p|), |p| in [deadzone, 1]; v_n(p_ref) = 1; 0 below deadzone
-  double deadzone = 0.2; ///< |duty| at which the joint starts to move (v_n root) [fraction]
+  Polynomial omega_m;     ///< omega_m(theta) [rad/s] at duty +/-p_ref, signed like the motion
+  Polynomial v_n;         ///< v_n(|p|), |p| in [deadzone, 1]; v_n(p_ref) = 1; 0 below deadzone
+  double deadzone = 0.2;  ///< |duty| at which the joint starts to move (v_n root) [fraction]
 };
 
 /// Eq. (9) for one joint, both directions.
@@ -55,7 +55,7 @@ using JointModels = std::array<JointModel, 3>;
 
 /// A plausible model for a load-sensing machine: v_n linear from the dead zone to 1 at p_ref and
 /// omega_m constant. A starting point before exc-fit-joints has measured the machine.
-[[nodiscard]] JointModel nominal_joint_model(double omega_pos_rad_s, double omega_neg_rad_s,
-                                             double deadzone, double p_ref) noexcept;
+[[nodiscard]] JointModel nominal_joint_model(double omega_pos_rad_s, double omega_neg_rad_s, double deadzone,
+                                             double p_ref) noexcept;
 
 }  // namespace exc::core
