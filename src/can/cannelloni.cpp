@@ -321,16 +321,9 @@ IoStatus CannelloniBus::receive(CanFrame& frame, std::int64_t timeout_ns) noexce
     const ReadResult r = read_datagram();
     if (r == ReadResult::kError) return IoStatus::kError;
     if (r == ReadResult::kGot) continue;
-    if (timeout_ns == 0) return IoStatus::kTimeout;
-    std::int64_t wait_ns = -1;
-    if (timeout_ns > 0) {
-      wait_ns = deadline - detail::monotonic_ns();
-      if (wait_ns <= 0) return IoStatus::kTimeout;
-    }
-    if (detail::wait_readable(fd_, wait_ns) < 0) {
-      ++stats_.rx_errors;
-      return IoStatus::kError;
-    }
+    const IoStatus w = detail::wait_for_more(fd_, timeout_ns, deadline);
+    if (w == IoStatus::kError) ++stats_.rx_errors;
+    if (w != IoStatus::kOk) return w;
   }
 }
 

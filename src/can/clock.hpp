@@ -7,6 +7,8 @@
 #include <cerrno>
 #include <cstdint>
 
+#include "exc/can/can_bus.hpp"
+
 namespace exc::can::detail {
 
 inline std::int64_t clock_ns(clockid_t clock) noexcept {
@@ -43,6 +45,19 @@ inline int wait_readable(int fd, std::int64_t timeout_ns) noexcept {
   const int r = ::ppoll(&p, 1, tsp, nullptr);
   if (r < 0) return errno == EINTR ? 0 : -1;
   return r > 0 ? 1 : 0;
+}
+
+/// The waiting half of a receive(frame, timeout_ns) that found nothing queued: kTimeout when the
+/// caller asked not to wait or its deadline passed, kError when poll failed, kOk when `fd` became
+/// readable (read again). timeout_ns < 0 waits forever.
+inline IoStatus wait_for_more(int fd, std::int64_t timeout_ns, std::int64_t deadline_ns) noexcept {
+  if (timeout_ns == 0) return IoStatus::kTimeout;
+  std::int64_t wait_ns = -1;
+  if (timeout_ns > 0) {
+    wait_ns = deadline_ns - monotonic_ns();
+    if (wait_ns <= 0) return IoStatus::kTimeout;
+  }
+  return wait_readable(fd, wait_ns) < 0 ? IoStatus::kError : IoStatus::kOk;
 }
 
 }  // namespace exc::can::detail
