@@ -310,8 +310,15 @@ CannelloniBus::ReadResult CannelloniBus::read_datagram() noexcept {
   return ReadResult::kGot;
 }
 
+namespace {
+constexpr int kMaxEmptyDatagramsPerReceive = 64;
+}  // namespace
+
 IoStatus CannelloniBus::receive(CanFrame& frame, std::int64_t timeout_ns) noexcept {
   const std::int64_t deadline = timeout_ns > 0 ? detail::monotonic_ns() + timeout_ns : 0;
+  // Datagrams that carry no frame for us (another sender, all filtered) are read and dropped; a
+  // bounded number per call, so a flood on the port cannot hold the caller's thread.
+  int empty_datagrams = 0;
   for (;;) {
     if (pending_count_ > 0) {
       frame = pending_[pending_head_++];
@@ -320,7 +327,10 @@ IoStatus CannelloniBus::receive(CanFrame& frame, std::int64_t timeout_ns) noexce
     }
     const ReadResult r = read_datagram();
     if (r == ReadResult::kError) return IoStatus::kError;
-    if (r == ReadResult::kGot) continue;
+    if (r == ReadResult::kGot) {
+      if (++empty_datagrams >= kMaxEmptyDatagramsPerReceive) return IoStatus::kTimeout;
+      continue;
+    }
     const IoStatus w = detail::wait_for_more(fd_, timeout_ns, deadline);
     if (w == IoStatus::kError) ++stats_.rx_errors;
     if (w != IoStatus::kOk) return w;

@@ -78,6 +78,8 @@ const char* to_string(Fault f) noexcept {
       return "supervisor configuration invalid";
     case Fault::kAutomationBlocked:
       return "stopped automation task still requested: send a new task";
+    case Fault::kSticksNotCentred:
+      return "centre the sticks: after an enable, motion starts from neutral axes";
     case Fault::kCount:
       break;
   }

@@ -208,6 +208,9 @@ SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
       engaged_since_ns_ = now;
       plc_seen_enabled_ = false;
       deadman_rearm_needed_ = false;
+      // An enable must not start the arm with the sticks already deflected (the operator might
+      // be holding them from before the fault): motion waits for one centred sample.
+      sticks_centred_needed_ = true;
       out_.fault = Fault::kNone;
       out_.fault_joint = kNoJoint;
       out_.fault_time_ns = 0;
@@ -229,11 +232,13 @@ SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
                             teleop_age >= -to_ns(config_.cycle_period_s);
   if (t.present && !teleop_fresh && t.deadman && engaged_) deadman_rearm_needed_ = true;
   if (teleop_fresh && !t.deadman) deadman_rearm_needed_ = false;
+  if (teleop_fresh && t.deadman && t.axes_neutral) sticks_centred_needed_ = false;
   auto teleop_gate = [&]() -> Fault {
     if (!t.present) return Fault::kNoCommand;
     if (!teleop_fresh) return Fault::kTeleopTimeout;
     if (deadman_rearm_needed_) return Fault::kDeadmanRearm;
     if (!t.deadman) return Fault::kDeadmanReleased;
+    if (sticks_centred_needed_) return Fault::kSticksNotCentred;
     return Fault::kNone;
   };
 
@@ -248,6 +253,9 @@ SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
     why = out_.fault != Fault::kNone ? out_.fault : Fault::kNotEnabled;
   } else if (task_mode != Mode::kNeutral && !automation_requested) {
     why = Fault::kInvalidRequest;
+  } else if (automation_requested &&
+             (config_.drivable_modes & (1u << static_cast<unsigned>(task_mode))) == 0) {
+    why = Fault::kInvalidRequest;
   } else if (automation_requested) {
     if (automation_blocked_) {
       why = Fault::kAutomationBlocked;
@@ -260,7 +268,8 @@ SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
     if (why == Fault::kNone) {
       if (t.requested_mode == Mode::kNeutral) {
         why = Fault::kNoCommand;
-      } else if (!is_teleop_mode(t.requested_mode)) {
+      } else if (!is_teleop_mode(t.requested_mode) ||
+                 (config_.drivable_modes & (1u << static_cast<unsigned>(t.requested_mode))) == 0) {
         why = Fault::kInvalidRequest;
       } else {
         want = t.requested_mode;

@@ -7,6 +7,13 @@
 namespace exc::daemon {
 namespace {
 
+// An axis this close to zero counts as centred (JointTeleopSettings' deadband).
+constexpr double kCentredAxis = 0.02;
+// Bounds on one cycle's CAN drain: a flooding bus must not hold the loop (the rest waits a cycle).
+constexpr int kMaxRxBatches = 4;
+// This many refused command frames in a row is a bus fault (the PLC watchdog is the backstop).
+constexpr int kTxFailuresFault = 2;
+
 control::PlcState to_control(can::PlcState s) noexcept {
   switch (s) {
     case can::PlcState::kNeutral:
@@ -23,6 +30,9 @@ control::PlcState to_control(can::PlcState s) noexcept {
 
 control::SupervisorConfig checked_supervisor_config(const core::MachineConfig& m) {
   control::SupervisorConfig c = control::supervisor_config_from(m);
+  // This loop drives joint teleop only (Cartesian teleop, trajectories and tasks arrive with the
+  // controllers): the supervisor refuses the other modes rather than granting them.
+  c.drivable_modes = 1u << static_cast<unsigned>(control::Mode::kJointTeleop);
   if (const char* err = control::validate(c)) {
     throw std::invalid_argument(std::string("machine file '") + m.name + "': supervisor settings: " + err);
   }
@@ -123,10 +133,9 @@ void ControlLoop::read_commands(std::int64_t now_ns) noexcept {
 void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   const std::int64_t cycle_start = monotonic_ns();
 
-  // 1. Drain the bus and route every frame.
-  std::size_t n = 0;
-  do {
-    n = bus_.drain(rx_);
+  // 1. Drain the bus and route every frame, a bounded number of batches per cycle.
+  for (int batch = 0; batch < kMaxRxBatches; ++batch) {
+    const std::size_t n = bus_.drain(rx_);
     for (std::size_t i = 0; i < n; ++i) {
       const can::CanFrame& f = rx_[i];
       ++counts_.frames_rx;
@@ -134,7 +143,8 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
       if (plc_.handle(f)) continue;
       ++counts_.frames_unknown;
     }
-  } while (n == rx_.size());
+    if (n < rx_.size()) break;
+  }
 
   // 2. Estimate. A joint counts as moving while its duty is beyond the valve's dead zone.
   std::array<bool, 3> moving{};
@@ -165,14 +175,20 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
     in.teleop.deadman = teleop_.deadman;
     in.teleop.requested_mode = teleop_.mode == lcm::TeleopMode::kJoint ? control::Mode::kJointTeleop
                                                                        : control::Mode::kCartesianTeleop;
+    in.teleop.axes_neutral = true;
+    for (double a : teleop_.axes) {
+      if (!(std::abs(a) <= kCentredAxis)) in.teleop.axes_neutral = false;
+    }
   }
   in.task = task_input_;
-  in.bus_off = bus_.state() == can::BusState::kBusOff;
+  // Bus-off, or the bus refusing our command frames cycle after cycle: either way the PLC no longer
+  // hears us, so stop (and let its watchdog, which is already counting, do the rest).
+  in.bus_off = bus_.state() == can::BusState::kBusOff || tx_failure_streak_ >= kTxFailuresFault;
   in.consecutive_overruns = pacer.consecutive_overruns;
   const control::SupervisorOutput& sup = supervisor_.update(est, in);
   if (sup.fault != control::Fault::kNone && sup.fault != last_fault_) ++counts_.faults;
   last_fault_ = sup.fault;
-  if (task_input_.enable) {
+  if (task_input_.enable && !task_input_.disable) {
     task_status_.state =
         sup.enable_refused ? exc::task_status_t::STATE_REJECTED : exc::task_status_t::STATE_SUCCEEDED;
     task_status_.set_message(sup.enable_refused ? control::to_string(sup.enable_blocker) : "enabled");
@@ -193,11 +209,17 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
 
   // 6. Encode and send. A refused frame is counted; the PLC watchdog neutralises if it persists.
   const can::CanFrame cmd = plc_.command_frame(duty_, sup.request_plc_enable);
-  if (bus_.send(cmd) != can::IoStatus::kOk) ++counts_.tx_failures;
+  if (bus_.send(cmd) == can::IoStatus::kOk) {
+    tx_failure_streak_ = 0;
+  } else {
+    ++counts_.tx_failures;
+    ++tx_failure_streak_;
+  }
   // The watchdog's health check: on time and still on the bus. A latched fault is not
-  // unhealthy: the daemon is doing its job holding the valves neutral, and a restart would not help.
+  // unhealthy: the daemon is doing its job holding the valves neutral, and a restart would not
+  // help; a daemon that cannot reach the bus is, and systemd restarts it.
   healthy_ = pacer.consecutive_overruns < machine_.safety.consecutive_overruns_fault &&
-             bus_.state() != can::BusState::kBusOff;
+             bus_.state() != can::BusState::kBusOff && tx_failure_streak_ < kTxFailuresFault;
 
   ++counts_.cycles;
   if (duty_[0] != 0.0 || duty_[1] != 0.0 || duty_[2] != 0.0) ++counts_.cycles_moving;
@@ -241,7 +263,7 @@ void ControlLoop::fill_snapshot(std::int64_t now_ns, const PacerStats& pacer,
   s.mode =
       sup.fault != control::Fault::kNone ? exc::arm_state_t::MODE_FAULT : static_cast<std::int8_t>(sup.mode);
   s.enabled = sup.engaged;
-  s.bucket_lock = have_teleop_ && teleop_.bucket_lock;
+  s.bucket_lock = false;  // Eq. (15)'s bucket-lock overlay arrives with the controllers: never claimed
   const control::Fault shown = sup.fault != control::Fault::kNone ? sup.fault : sup.inhibit;
   s.fault_code = static_cast<std::int32_t>(shown);
   s.set_fault_text(control::to_string(shown));

@@ -112,6 +112,7 @@ class ControlLoop {
   bool task_status_dirty_ = true;
   LoopCounts counts_;
   std::int64_t seq_ = 0;
+  int tx_failure_streak_ = 0;  // command frames refused in a row
   bool healthy_ = true;
 };
 

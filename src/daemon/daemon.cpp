@@ -227,7 +227,17 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
       pacer.wait();
     }
   }
-  loop->send_neutral();
+  // Shutdown: neutral with the enable bit clear, a few times over (each frame advances the alive
+  // counter), so one refused frame cannot leave the last duty standing until the PLC watchdog.
+  int neutral_sent = 0;
+  for (int i = 0; i < 3; ++i) {
+    if (loop->send_neutral()) ++neutral_sent;
+    if (sim != nullptr)
+      sim->advance(kPeriodNs);
+    else if (i < 2)
+      sleep_until_ns(monotonic_ns() + kPeriodNs);
+  }
+  if (neutral_sent == 0) err << "excavatord: warning: no neutral frame reached the bus at shutdown\n";
   notifier.stopping();
   console.stop();
   receiver.stop();

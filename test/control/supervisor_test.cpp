@@ -131,6 +131,38 @@ TEST(SupervisorEnable, TeleopSelectsCartesianMode) {
   EXPECT_TRUE(r.out.engaged);
 }
 
+TEST(SupervisorEnable, AnEnableWithTheSticksDeflectedWaitsForThemToCentre) {
+  Rig r;
+  r.in.teleop.axes_neutral = false;  // the operator holds a stick over while enabling
+  r.step();
+  r.enable();
+  r.steps(5);
+  expect_stopped(r.out);
+  EXPECT_EQ(r.out.inhibit, Fault::kSticksNotCentred);
+  EXPECT_TRUE(r.out.engaged);
+  r.in.teleop.axes_neutral = true;  // sticks centred: armed
+  r.step();
+  EXPECT_TRUE(r.out.motion_allowed);
+  r.in.teleop.axes_neutral = false;  // and now a deflection drives
+  r.step();
+  EXPECT_TRUE(r.out.motion_allowed);
+}
+
+TEST(SupervisorEnable, ModesTheCallerCannotDriveAreRefused) {
+  SupervisorConfig c;
+  c.drivable_modes = 1u << static_cast<unsigned>(Mode::kJointTeleop);
+  Rig r(c);
+  r.in.teleop.requested_mode = Mode::kCartesianTeleop;
+  r.step();
+  r.enable();
+  r.steps(2);
+  expect_stopped(r.out);
+  EXPECT_EQ(r.out.inhibit, Fault::kInvalidRequest);
+  r.in.teleop.requested_mode = Mode::kJointTeleop;
+  r.step();
+  EXPECT_TRUE(r.out.motion_allowed);
+}
+
 TEST(SupervisorEnable, DisableStopsWithoutAFaultAndNeedsANewEnable) {
   Rig r;
   r.engage();

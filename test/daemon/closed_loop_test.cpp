@@ -152,6 +152,30 @@ INSTANTIATE_TEST_SUITE_P(Daemon, SafetyRule, ::testing::ValuesIn(kFaultCases),
                            return n;
                          });
 
+TEST(Teleop, AnEnableWithTheStickHeldOverDoesNotStartTheArm) {
+  Harness h;
+  h.run(30);
+  h.commands.teleop({0.6, 0.0, 0.0}, true);  // deflected before and during the enable
+  h.commands.task(lcm::TaskKind::kEnable);
+  h.run(50);
+  EXPECT_TRUE(h.neutral());
+  EXPECT_EQ(h.loop.supervision().inhibit, Fault::kSticksNotCentred);
+  h.commands.teleop({0.0, 0.0, 0.0}, true);  // centred: armed
+  h.run(2);
+  h.commands.teleop({0.6, 0.0, 0.0}, true);
+  h.run(5);
+  EXPECT_FALSE(h.neutral());
+}
+
+TEST(Teleop, CartesianTeleopIsRefusedUntilItHasAController) {
+  Harness h;
+  h.engage();
+  h.commands.teleop({0.3, 0.0, 0.0}, true, true, lcm::TeleopMode::kCartesian);
+  h.run(10);
+  EXPECT_TRUE(h.neutral());
+  EXPECT_EQ(h.loop.supervision().inhibit, Fault::kInvalidRequest);
+}
+
 TEST(Teleop, CommandOlderThan200msStopsTheArm) {
   Harness h;
   h.engage();

@@ -71,7 +71,8 @@ enum class Fault : std::uint16_t {
   kClockError = 23,         ///< the injected time went backwards
   kConfigInvalid = 24,      ///< the supervisor was built with a configuration validate() refuses
   kAutomationBlocked = 25,  ///< a stopped automation task is still requested: withdraw it, send a new one
-  kCount = 26,              ///< number of codes (not a fault)
+  kSticksNotCentred = 26,   ///< after an enable, motion waits for a sample with every axis centred
+  kCount = 27,              ///< number of codes (not a fault)
 };
 static_assert(static_cast<int>(Fault::kCount) <= 32, "Fault values must fit a 32-bit mask");
 

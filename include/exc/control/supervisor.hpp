@@ -76,6 +76,7 @@ struct TeleopInput {
   std::int64_t receive_ns = 0;           ///< its local receive time [ns] (never the sender's clock)
   bool deadman = false;                  ///< the operator's enabling button is held
   Mode requested_mode = Mode::kNeutral;  ///< kNeutral, kJointTeleop or kCartesianTeleop
+  bool axes_neutral = true;              ///< every axis within its deadband (sticks centred)
 };
 
 /// Task-channel requests of this cycle.
@@ -109,6 +110,9 @@ struct SupervisorConfig {
                                     core::JointVector(1.38, 2.81, 2.7)};  ///< beyond -> implausible [rad]
   double max_plausible_rate_rad_s = 3.0;    ///< |omega| above this -> implausible [rad/s]
   bool automation_requires_deadman = true;  ///< automation needs a fresh teleop deadman too
+  /// Modes the caller has a controller for (bit i = Mode i); a request for another mode is refused
+  /// as kInvalidRequest instead of being granted and driving nothing.
+  std::uint32_t drivable_modes = 0xFFFFFFFFu;
 };
 
 /// nullptr when c is usable, otherwise a static message naming the bad field.
@@ -166,9 +170,10 @@ class Supervisor {
   SupervisorOutput out_;
   bool engaged_ = false;
   std::int64_t engaged_since_ns_ = 0;
-  bool plc_seen_enabled_ = false;      ///< the PLC reported enabled since we engaged
-  bool deadman_rearm_needed_ = false;  ///< a teleop timeout happened: wait for deadman release
-  bool automation_blocked_ = false;    ///< a stopped automation request must go to kNeutral first
+  bool plc_seen_enabled_ = false;       ///< the PLC reported enabled since we engaged
+  bool sticks_centred_needed_ = false;  ///< engaged: no motion before a centred-axes sample
+  bool deadman_rearm_needed_ = false;   ///< a teleop timeout happened: wait for deadman release
+  bool automation_blocked_ = false;     ///< a stopped automation request must go to kNeutral first
   bool have_time_ = false;
   std::int64_t last_now_ns_ = 0;
 };
