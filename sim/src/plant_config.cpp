@@ -13,8 +13,17 @@
 
 namespace exc::sim {
 
+namespace {
+// "FILE:LINE:COLUMN" with 1-based positions, or "FILE: (no position)" when there is none (a file
+// that cannot be opened, a rule about the whole file), as the machine-file errors say it.
+std::string where(const std::string& file, int line, int column) {
+  if (line <= 0) return file + ": (no position)";
+  return file + ":" + std::to_string(line) + ":" + std::to_string(column);
+}
+}  // namespace
+
 PlantConfigError::PlantConfigError(const std::string& file, int line, int column, const std::string& rule)
-    : std::runtime_error(file + ":" + std::to_string(line) + ":" + std::to_string(column) + ": " + rule),
+    : std::runtime_error(where(file, line, column) + ": " + rule),
       file_(file),
       line_(line),
       column_(column),
