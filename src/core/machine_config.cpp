@@ -363,7 +363,8 @@ void describe(V& v, MachineConfig& c, int& schema_version) {
   v.section("plc", "PLC link (PGN 0xFF10 command, 0xFF11 status)", [&] {
     v.address("source_address", c.plc.source_address, "the PLC's J1939 source address");
     v.address("daemon_address", c.plc.daemon_address, "our source address on command frames");
-    v.real("command_period_s", c.plc.command_period_s, open_closed(0, 1, "s"), "command frame period");
+    v.real("command_period_s", c.plc.command_period_s, open_closed(0, 0.025, "s"),
+           "command frame period = control period (well inside the PLC's 50 ms watchdog)");
     v.real("status_timeout_s", c.plc.status_timeout_s, open_closed(0, 10, "s"),
            "no status this long -> fault");
   });

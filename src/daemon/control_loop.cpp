@@ -7,8 +7,10 @@
 namespace exc::daemon {
 namespace {
 
-// An axis this close to zero counts as centred (JointTeleopSettings' deadband).
-constexpr double kCentredAxis = 0.02;
+// An axis inside the joint-teleop deadband counts as centred.
+constexpr double kCentredAxis = control::JointTeleopSettings{}.axis_deadband;
+// The receiver's task queue holds this many; reading at most as many keeps the loop bounded.
+constexpr int kMaxTasksPerCycle = 16;
 // Bounds on one cycle's CAN drain: a flooding bus must not hold the loop (the rest waits a cycle).
 constexpr int kMaxRxBatches = 4;
 // This many refused command frames in a row is a bus fault (the PLC watchdog is the backstop).
@@ -127,7 +129,7 @@ void ControlLoop::read_commands(std::int64_t now_ns) noexcept {
   task_input_.disable = false;
   lcm::TaskCommand task;
   // Bounded: the receiver's queue holds at most kTaskQueueCapacity commands.
-  for (int i = 0; i < 16 && commands_.read_task(task); ++i) handle_task(task, now_ns);
+  for (int i = 0; i < kMaxTasksPerCycle && commands_.read_task(task); ++i) handle_task(task, now_ns);
 }
 
 void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {

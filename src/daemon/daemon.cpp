@@ -34,8 +34,6 @@ std::atomic<bool> g_stop_requested{false};
 
 namespace {
 
-constexpr std::int64_t kPeriodNs = 10'000'000;  // 100 Hz
-
 extern "C" void on_signal(int) {
   g_stop_requested.store(true);
 }
@@ -200,9 +198,12 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   SystemdNotifier notifier;
-  Pacer pacer(kPeriodNs);
+  // One cycle per PLC command frame: the machine file's period (10 ms = 100 Hz as shipped).
+  const std::int64_t period_ns = std::llround(machine.plc.command_period_s * 1e9);
+  Pacer pacer(period_ns);
   pacer.start(monotonic_ns());
-  const std::int64_t max_cycles = o.duration_s > 0 ? std::llround(o.duration_s * 1e9 / kPeriodNs) : -1;
+  const std::int64_t max_cycles =
+      o.duration_s > 0 ? std::llround(o.duration_s / machine.plc.command_period_s) : -1;
   const auto wall_start = std::chrono::steady_clock::now();
   std::int64_t cycles = 0;
   double tip_path_m = 0.0;
@@ -220,7 +221,7 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
       last_tip = e.pose.bucket_tip_m;
       have_tip = true;
     }
-    if (sim != nullptr) sim->advance(kPeriodNs);
+    if (sim != nullptr) sim->advance(period_ns);
     if (o.lockstep) {
       pacer.tick_lockstep();
     } else {
@@ -233,9 +234,9 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   for (int i = 0; i < 3; ++i) {
     if (loop->send_neutral()) ++neutral_sent;
     if (sim != nullptr)
-      sim->advance(kPeriodNs);
+      sim->advance(period_ns);
     else if (i < 2)
-      sleep_until_ns(monotonic_ns() + kPeriodNs);
+      sleep_until_ns(monotonic_ns() + period_ns);
   }
   if (neutral_sent == 0) err << "excavatord: warning: no neutral frame reached the bus at shutdown\n";
   notifier.stopping();
@@ -247,9 +248,10 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   const LoopCounts& c = loop->counts();
   const PacerStats& p = pacer.stats();
   const lcm::ReceiverCounts rc = receiver.counts();
-  out << "summary: " << c.cycles << " cycles (" << static_cast<double>(c.cycles) * kPeriodNs * 1e-9
-      << " s of control, " << wall_s << " s wall), moving in " << c.cycles_moving << ", overruns "
-      << p.overruns << ", max jitter " << static_cast<double>(p.max_jitter_ns) * 1e-6 << " ms, max cycle "
+  out << "summary: " << c.cycles << " cycles ("
+      << static_cast<double>(c.cycles) * machine.plc.command_period_s << " s of control, " << wall_s
+      << " s wall), moving in " << c.cycles_moving << ", overruns " << p.overruns << ", max jitter "
+      << static_cast<double>(p.max_jitter_ns) * 1e-6 << " ms, max cycle "
       << static_cast<double>(c.max_cycle_ns) * 1e-6 << " ms\n"
       << "summary: frames rx " << c.frames_rx << " (unknown " << c.frames_unknown << "), tx failures "
       << c.tx_failures << ", faults latched " << c.faults
