@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "exc/lcm/channels.hpp"
+#include "signed_messages.hpp"
 
 namespace exc::lcm {
 namespace {
@@ -32,14 +33,7 @@ class Gate : public ::testing::Test {
   }
   exc::task_cmd_t task(const std::string& client, std::int64_t seq, std::int8_t kind,
                        std::vector<double> p = {}) {
-    exc::task_cmd_t m{};
-    m.seq = seq;
-    m.client_id = client;
-    m.kind = kind;
-    m.num_params = static_cast<std::int16_t>(p.size());
-    m.params = std::move(p);
-    sign(key_, kTaskChannel, m);
-    return m;
+    return testing::signed_task(key_, client, seq, kind, std::move(p));
   }
   std::optional<DropReason> send(const exc::teleop_cmd_t& m) {
     TeleopCommand out;

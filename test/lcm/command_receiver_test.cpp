@@ -6,6 +6,8 @@
 #include <chrono>
 #include <thread>
 
+#include "signed_messages.hpp"
+
 namespace exc::lcm {
 namespace {
 
@@ -18,13 +20,7 @@ class Receiver : public ::testing::Test {
 
   void publish_task(const std::string& client, std::int64_t seq, std::int8_t kind,
                     std::vector<double> p = {}) {
-    exc::task_cmd_t m{};
-    m.seq = seq;
-    m.client_id = client;
-    m.kind = kind;
-    m.num_params = static_cast<std::int16_t>(p.size());
-    m.params = std::move(p);
-    sign(key_, kTaskChannel, m);
+    const exc::task_cmd_t m = testing::signed_task(key_, client, seq, kind, std::move(p));
     ASSERT_TRUE(publish_message(bus_, kTaskChannel, m));
   }
   void publish_teleop(const std::string& client, std::int64_t seq, double a0) {
