@@ -45,6 +45,8 @@ const char* to_string(ControllerKind k) noexcept {
       return "cartesian teleop";
     case ControllerKind::kTrajectory:
       return "trajectory";
+    case ControllerKind::kCalibrationSweep:
+      return "calibration sweep";
     case ControllerKind::kCount:
       break;
   }
@@ -59,6 +61,8 @@ ControllerKind controller_for(Mode m) noexcept {
       return ControllerKind::kCartesianTeleop;
     case Mode::kTrajectory:
       return ControllerKind::kTrajectory;
+    case Mode::kCalibrationSweep:
+      return ControllerKind::kCalibrationSweep;
     default:
       return ControllerKind::kNone;
   }
@@ -70,6 +74,7 @@ const char* validate(const ModeManagerSettings& s) noexcept {
   if (const char* e = validate(s.cartesian)) return e;
   if (const char* e = validate(s.trajectory)) return e;
   if (core::validate(s.bucket_lock.pid) != nullptr) return "bucket lock: pid gains invalid";
+  if (const char* e = validate(s.sweep)) return e;
   if (!(s.joint_teleop.axis_deadband >= 0.0 && s.joint_teleop.axis_deadband < 1.0)) {
     return "joint teleop: axis_deadband in [0, 1)";
   }
@@ -85,6 +90,7 @@ ModeManager::ModeManager(const core::JointModels& models, const core::ArmParamet
       joint_teleop_(models, settings.joint_teleop, settings.joint_teleop_closed_loop),
       cartesian_(arm, settings.cartesian),
       trajectory_(settings.trajectory),
+      sweep_(models, settings.limits, settings.sweep),
       bucket_lock_(settings.bucket_lock),
       velocity_(models, settings.velocity) {}
 
@@ -100,6 +106,13 @@ const char* ModeManager::load_trajectory(const JointTrajectory& t) noexcept {
   return err;
 }
 
+const char* ModeManager::load_sweep(const CalibrationSweep& s, double theta_now_rad) noexcept {
+  const char* err = sweep_.set_sweep(s, theta_now_rad);
+  // A new run while one is active: re-activate next cycle, anchoring it at the pose of then.
+  if (err == nullptr && active_ == ControllerKind::kCalibrationSweep) active_ = ControllerKind::kNone;
+  return err;
+}
+
 Controller* ModeManager::controller(ControllerKind k) noexcept {
   switch (k) {
     case ControllerKind::kJointTeleop:
@@ -110,6 +123,8 @@ Controller* ModeManager::controller(ControllerKind k) noexcept {
       return &cartesian_;
     case ControllerKind::kTrajectory:
       return &trajectory_;
+    case ControllerKind::kCalibrationSweep:
+      return &sweep_;
     default:
       return nullptr;
   }
@@ -127,8 +142,10 @@ void ModeManager::neutral(ModeManagerOutput& out, const char* reason) noexcept {
 ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
   ModeManagerOutput out;
   const ControlInput& c = in.control;
-  const bool lock_rising = in.bucket_lock && !lock_request_prev_;
-  lock_request_prev_ = in.bucket_lock;
+  // A sweep's bucket runs are open loop at constant duty: the lock switch does not apply to them.
+  const bool lock_wanted = in.bucket_lock && in.kind != ControllerKind::kCalibrationSweep;
+  const bool lock_rising = lock_wanted && !lock_request_prev_;
+  lock_request_prev_ = lock_wanted;
   if (config_error_ != nullptr) {
     neutral(out, config_error_);
     out.status = ControllerStatus::kRefused;
@@ -161,7 +178,7 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
 
   // Bucket lock overlay, Eq. (15). A rising edge (or the first allowed cycle with the switch on)
   // locks at the current bucket angle.
-  if (!in.bucket_lock) {
+  if (!lock_wanted) {
     bucket_lock_.unlock();
   } else if (lock_rising || !bucket_lock_.locked()) {
     bucket_lock_.lock(theta);

@@ -1,6 +1,7 @@
 #include "control_loop.hpp"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -21,10 +22,11 @@ constexpr int kTxFailuresFault = 2;
 control::SupervisorConfig checked_supervisor_config(const core::MachineConfig& m) {
   control::SupervisorConfig c = control::supervisor_config_from(m);
   // The modes this loop has a controller for (control::controller_for); dig, grade and the
-  // calibration sweep are refused by the supervisor rather than granted and driving nothing.
+  // (the calibration sweep is driven since issue 10) are refused by the supervisor rather than granted and
+  // driving nothing.
   c.drivable_modes = 0;
-  for (const control::Mode mode :
-       {control::Mode::kJointTeleop, control::Mode::kCartesianTeleop, control::Mode::kTrajectory}) {
+  for (const control::Mode mode : {control::Mode::kJointTeleop, control::Mode::kCartesianTeleop,
+                                   control::Mode::kTrajectory, control::Mode::kCalibrationSweep}) {
     c.drivable_modes |= 1u << static_cast<unsigned>(mode);
   }
   if (const char* err = control::validate(c)) {
@@ -99,6 +101,10 @@ void ControlLoop::handle_task(const lcm::TaskCommand& t, std::int64_t now_ns) no
       task_status_.set_message("disabled: valves neutral");
       break;
     case lcm::TaskKind::kCancel:
+      if (sweep_running_) {  // a constant-duty run has no path to decelerate on: neutral now
+        end_sweep(exc::task_status_t::STATE_CANCELLED, "cancelled: valves neutral");
+        break;
+      }
       if (trajectory_running_) {
         // A running trajectory decelerates on its path and reports "cancelled: at rest".
         trajectory_cancel_ = true;
@@ -119,6 +125,9 @@ void ControlLoop::handle_task(const lcm::TaskCommand& t, std::int64_t now_ns) no
       ++counts_.tasks_rejected;
       task_status_.state = exc::task_status_t::STATE_REJECTED;
       task_status_.set_message("rejected: this daemon has no automation controllers for this task kind");
+      break;
+    case lcm::TaskKind::kCalibrationSweep:
+      handle_sweep_task(t);
       break;
   }
   task_status_dirty_ = true;
@@ -319,6 +328,7 @@ void ControlLoop::control(const core::EstimatedState& est, const control::Superv
   mi.control.command.cancel = trajectory_cancel_;
   control_out_ = modes_.update(mi);
   duty_ = control_out_.duty;
+  if (sweep_running_) update_sweep(sup);
 
   if (!trajectory_running_) return;
   // The trajectory's own rules: any stop the supervisor imposes (cab lever, deadman, fault) aborts
@@ -342,6 +352,94 @@ void ControlLoop::control(const core::EstimatedState& est, const control::Superv
     task_status_dirty_ = true;
   }
   task_status_.set_message(control_out_.reason);
+  task_status_.progress = control_out_.progress;
+}
+
+// --- the calibration sweep task (issue 10) -----------------------------------------------------
+
+void ControlLoop::handle_sweep_task(const lcm::TaskCommand& t) noexcept {
+  // The gate checked the count, the joint and 0 < |duty| <= 1 (lcm::to_task_command).
+  control::CalibrationSweep s;
+  s.joint = static_cast<int>(t.params[0]);
+  s.duty = t.params[1];
+  s.theta_stop_rad = t.params[2];
+  --counts_.tasks_accepted;  // handle_task counted it; start_sweep counts it again
+  (void)start_sweep(s);
+}
+
+const char* ControlLoop::start_sweep(const control::CalibrationSweep& s) noexcept {
+  ++counts_.tasks_accepted;
+  task_status_.kind = static_cast<std::int8_t>(lcm::TaskKind::kCalibrationSweep);
+  task_status_.progress = 0.0;
+  task_status_dirty_ = true;
+  const core::EstimatedState& est = estimator_.state();
+  const double theta_now = est.valid && s.joint >= 0 && s.joint < 3
+                               ? est.theta[s.joint]
+                               : std::numeric_limits<double>::quiet_NaN();
+  const char* why = nullptr;
+  if (sweep_running_) {
+    why = "rejected: a calibration sweep is already running";
+  } else if (trajectory_running_) {
+    why = "rejected: a trajectory is running";
+  } else {
+    why = modes_.load_sweep(s, theta_now);
+  }
+  if (why != nullptr) {
+    ++counts_.tasks_rejected;
+    task_status_.state = exc::task_status_t::STATE_REJECTED;
+    task_status_.set_message(why);
+    return why;
+  }
+  sweep_running_ = true;
+  task_input_.automation_mode = control::Mode::kCalibrationSweep;
+  task_status_.state = exc::task_status_t::STATE_ACCEPTED;
+  task_status_.set_message("calibration sweep accepted");
+  return nullptr;
+}
+
+void ControlLoop::end_sweep(std::int8_t state, const char* reason) noexcept {
+  sweep_running_ = false;
+  task_input_.automation_mode = control::Mode::kNeutral;
+  task_status_.state = state;
+  task_status_.set_message(reason);
+  task_status_dirty_ = true;
+}
+
+void ControlLoop::update_sweep(const control::SupervisorOutput& sup) noexcept {
+  if (task_input_.automation_mode != control::Mode::kCalibrationSweep) {
+    // Another task took the automation request (in-process start_trajectory): this run is over.
+    duty_ = {0.0, 0.0, 0.0};
+    end_sweep(exc::task_status_t::STATE_CANCELLED, "cancelled: another task started");
+    return;
+  }
+  // Any stop the supervisor imposes (fault, cab lever, deadman, teleop timeout, disable) ends the
+  // run: the data so far stays in EXC_STATE, the collect procedure decides whether to repeat it.
+  if (sup.abort_task) {
+    end_sweep(exc::task_status_t::STATE_FAILED,
+              control::to_string(sup.fault != control::Fault::kNone ? sup.fault : sup.inhibit));
+    return;
+  }
+  if (control_out_.active != control::ControllerKind::kCalibrationSweep) return;  // waiting for the PLC
+  const control::CalibrationSweep& run = modes_.sweep().sweep();
+  const auto j = static_cast<std::size_t>(run.joint);
+  if (control_out_.status == control::ControllerStatus::kOk && control_out_.duty[j] != run.duty) {
+    // The limits changed the duty (workspace box, speed): the run is no longer at constant duty,
+    // and it is heading for a limit. Neutral in this cycle, not one later.
+    duty_ = {0.0, 0.0, 0.0};
+    end_sweep(exc::task_status_t::STATE_FAILED, "stopped: a limit slowed the sweep (workspace or speed)");
+    return;
+  }
+  const std::int8_t state = task_state_for(control_out_.status);
+  if (state != exc::task_status_t::STATE_RUNNING) {
+    task_status_.progress = state == exc::task_status_t::STATE_SUCCEEDED ? 1.0 : control_out_.progress;
+    end_sweep(state, control_out_.reason);
+    return;
+  }
+  if (task_status_.state != exc::task_status_t::STATE_RUNNING) {
+    task_status_.state = exc::task_status_t::STATE_RUNNING;
+    task_status_.set_message(control_out_.reason);
+    task_status_dirty_ = true;
+  }
   task_status_.progress = control_out_.progress;
 }
 

@@ -101,6 +101,16 @@ class ControlLoop {
   void set_velocity_mode(control::VelocityControlMode mode) noexcept { modes_.set_velocity_mode(mode); }
   /// A trajectory is requested and has not ended.
   [[nodiscard]] bool trajectory_running() const noexcept { return trajectory_running_; }
+  /// The calibration sweep task (task_cmd_t KIND_CALIBRATION_SWEEP; also in-process for the bench):
+  /// validates `s` (control::CalibrationSweepController::set_sweep: theta_stop inside the soft
+  /// limits less the reversing margin, the current angle on the near side) and requests the
+  /// supervisor's kCalibrationSweep mode, which needs the deadman like every automation mode.
+  /// nullptr when accepted, else the static reason (published as REJECTED). Allocation-free.
+  /// The run ends SUCCEEDED (theta_stop passed), CANCELLED (a cancel: neutral in that cycle) or
+  /// FAILED with the reason (any stop the supervisor imposes, a limit slowing the duty, the
+  /// controller's own stops); every end is neutral in the cycle it happens.
+  const char* start_sweep(const control::CalibrationSweep& s) noexcept;
+  [[nodiscard]] bool sweep_running() const noexcept { return sweep_running_; }
 
   [[nodiscard]] const lcm::ArmStateSnapshot& snapshot() const noexcept { return snapshot_; }
   [[nodiscard]] const lcm::TaskStatusSnapshot& task_status() const noexcept { return task_status_; }
@@ -126,6 +136,9 @@ class ControlLoop {
   void control(const core::EstimatedState& est, const control::SupervisorOutput& sup,
                std::int64_t now_ns) noexcept;
   void end_trajectory(std::int8_t state, const char* reason) noexcept;
+  void handle_sweep_task(const lcm::TaskCommand& t) noexcept;
+  void update_sweep(const control::SupervisorOutput& sup) noexcept;
+  void end_sweep(std::int8_t state, const char* reason) noexcept;
   void fill_snapshot(std::int64_t now_ns, const PacerStats& pacer, std::int64_t cycle_start_ns) noexcept;
 
   core::MachineConfig machine_;
@@ -151,6 +164,7 @@ class ControlLoop {
   Eigen::Vector3d bench_omega_ = Eigen::Vector3d::Zero();
   bool trajectory_running_ = false;
   bool trajectory_cancel_ = false;
+  bool sweep_running_ = false;
   bool have_prev_now_ = false;
   std::int64_t prev_now_ns_ = 0;
   control::Fault last_fault_ = control::Fault::kNone;

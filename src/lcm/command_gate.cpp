@@ -198,6 +198,7 @@ std::optional<DropReason> CommandGate::check_task(std::string_view channel,
       case TaskKind::kDig:
       case TaskKind::kGrade:
       case TaskKind::kTrajectory:
+      case TaskKind::kCalibrationSweep:
         if (holder) {
           controller_last_ns_ = now_ns;
         } else {

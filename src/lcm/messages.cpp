@@ -54,6 +54,8 @@ const char* to_string(TaskKind kind) noexcept {
       return "grade";
     case TaskKind::kTrajectory:
       return "trajectory";
+    case TaskKind::kCalibrationSweep:
+      return "calibration sweep";
   }
   return "unknown";
 }
@@ -110,6 +112,11 @@ const char* to_task_command(const exc::task_cmd_t& msg, TaskCommand& out) noexce
       }
       break;
     }
+    case exc::task_cmd_t::KIND_CALIBRATION_SWEEP:
+      if (n != kSweepParams) return "calibration sweep takes 3 params: joint duty theta_stop_rad";
+      if (p[0] != 0.0 && p[0] != 1.0 && p[0] != 2.0) return "calibration sweep joint must be 0, 1 or 2";
+      if (p[1] == 0.0 || std::abs(p[1]) > 1.0) return "calibration sweep duty must satisfy 0 < |duty| <= 1";
+      break;
     default:
       return "unknown task kind";
   }

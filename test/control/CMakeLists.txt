@@ -8,6 +8,7 @@ exc_add_test(exc_control_test
     joint_trajectory_controller_test.cpp
     cartesian_teleop_test.cpp
     mode_manager_test.cpp
+    calibration_sweep_test.cpp
   LIBS exc_control
   LABELS control)
 

@@ -1,8 +1,8 @@
 // Proves the controllers and the velocity estimate allocate nothing per cycle: malloc, calloc and
 // realloc (operator new goes through malloc) are counted while the guard is armed, around
 // ModeManager::update with every controller kind, switches, the bucket lock, a trajectory run,
-// abort and cancel, and JointKalman's add_sample / command / update. The simulated arm's own
-// stepping is outside the guard: it is not the loop.
+// abort and cancel, calibration sweeps, and JointKalman's add_sample / command / update. The simulated arm's
+// own stepping is outside the guard: it is not the loop.
 #include <dlfcn.h>
 #include <gtest/gtest.h>
 
@@ -106,6 +106,12 @@ TEST(ControllerNoAllocation, EveryControllerAndTheEstimatorAllocateNothingPerCyc
   cancel.cancel = true;
   cycles(ControllerKind::kTrajectory, 30, ControllerCommand{}, false);
   cycles(ControllerKind::kTrajectory, 100, cancel, false);
+  // A calibration sweep to its theta_stop, one cancelled.
+  ASSERT_EQ(m.load_sweep({1, 0.5, sim.estimate().theta[1] + 0.15}, sim.estimate().theta[1]), nullptr);
+  cycles(ControllerKind::kCalibrationSweep, 150, ControllerCommand{}, true);
+  ASSERT_EQ(m.load_sweep({2, -0.5, sim.estimate().theta[2] - 0.3}, sim.estimate().theta[2]), nullptr);
+  cycles(ControllerKind::kCalibrationSweep, 20, ControllerCommand{}, false);
+  cycles(ControllerKind::kCalibrationSweep, 10, cancel, false);
   cycles(ControllerKind::kNone, 20, teleop, false);
   EXPECT_EQ(counted, 0);
   EXPECT_TRUE(kf.state().valid);

@@ -15,7 +15,7 @@ target_compile_definitions(exc_daemon_test PRIVATE EXCAVATORD_EXE="$<TARGET_FILE
 add_dependencies(exc_daemon_test excavatord)
 
 if(EXC_WITH_SIM)
-  exc_add_test(exc_daemon_closed_loop_test SOURCES closed_loop_test.cpp daemon_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
+  exc_add_test(exc_daemon_closed_loop_test SOURCES closed_loop_test.cpp daemon_test.cpp calibration_sweep_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
 
   # The daemon config file on the config engine, and one error format across the three file kinds
   # (the cross-kind test reads a plant file, so it needs the simulator).

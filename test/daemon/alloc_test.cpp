@@ -82,6 +82,31 @@ TEST(NoAllocation, ThousandsOfCyclesAllocateNothing) {
   h.loop.command_joint_velocity(Eigen::Vector3d(0.1, -0.3, 0.2));
   cycles(200);
   h.loop.clear_joint_velocity();
+  // Calibration sweeps (the wire task): one to theta_stop, one refused, one cancelled, and one
+  // that the fault below ends.
+  h.commands.teleop({0.0, 0.0, 0.0}, true);
+  auto sweep_towards_middle = [&h](int j, double distance) {
+    const double th = h.loop.estimate().theta[j];
+    const double mid = 0.5 * (h.machine.limits.joints.lower(j) + h.machine.limits.joints.upper(j));
+    const double sign = th < mid ? 1.0 : -1.0;
+    h.commands.task(lcm::TaskKind::kCalibrationSweep,
+                    {static_cast<double>(j), 0.5 * sign, th + sign * distance});
+  };
+  sweep_towards_middle(2, 0.2);
+  cycles(150);
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_SUCCEEDED})
+      << h.sink.last_status.message.data();
+  h.commands.task(lcm::TaskKind::kCalibrationSweep, {0.0, 1.0, 50.0});
+  cycles(5);
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_REJECTED});
+  sweep_towards_middle(1, 0.3);
+  cycles(40);
+  h.commands.task(lcm::TaskKind::kCancel);
+  cycles(5);
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_CANCELLED});
+  sweep_towards_middle(0, 0.3);
+  cycles(30);
+  EXPECT_TRUE(h.loop.sweep_running());
   h.sim.set_sensor_fault(1, sim::SensorFault::kStopped);  // a fault path
   cycles(50);
   h.sim.set_sensor_fault(1, sim::SensorFault::kNone);

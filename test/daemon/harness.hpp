@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 
 #include "control_loop.hpp"
 #include "exc/core/machine_config.hpp"
@@ -49,11 +50,14 @@ class FakeCommands final : public CommandSource {
     teleop_fresh_ = false;
     streaming_ = false;
   }
-  void task(lcm::TaskKind kind) {
+  void task(lcm::TaskKind kind) { task(kind, {}); }
+  /// A task with its params (as the gate would pass them: count and values already checked).
+  void task(lcm::TaskKind kind, std::initializer_list<double> params) {
     lcm::TaskCommand t;
     t.seq = ++task_seq_;
     t.client.assign("test");
     t.kind = kind;
+    for (const double p : params) t.params[static_cast<std::size_t>(t.num_params++)] = p;
     tasks_[tail_++ % tasks_.size()] = t;
   }
 

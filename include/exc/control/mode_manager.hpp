@@ -8,7 +8,8 @@
 //      of that moment: the arm may have been moved from the cab meanwhile);
 //   2. a new kind: the incoming controller is activated (its references anchored at the pose);
 //   3. the active controller's per-joint demands (velocity or duty);
-//   4. bucket lock requested: the bucket joint's demand becomes Eq. (15)'s velocity, fed forward
+//   4. bucket lock requested (never during a calibration sweep, whose bucket runs must be open loop): the
+//   bucket joint's demand becomes Eq. (15)'s velocity, fed forward
 //      from the boom and stick demands (a duty demand counts with its Eq. (9) velocity);
 //   5. limits, ONCE, for every controller: the joint velocity vector (velocity demands, and Eq. (9)
 //      for duty demands) through limit_joint_velocity (exc/control/limits.hpp); a duty joint the
@@ -28,6 +29,7 @@
 #include <array>
 #include <cstdint>
 
+#include "exc/control/calibration_sweep.hpp"
 #include "exc/control/cartesian_teleop.hpp"
 #include "exc/control/controller.hpp"
 #include "exc/control/joint_space_controllers.hpp"
@@ -39,12 +41,13 @@
 namespace exc::control {
 
 enum class ControllerKind : std::uint8_t {
-  kNone = 0,             ///< valves neutral
-  kJointTeleop = 1,      ///< JointTeleopController
-  kJointVelocity = 2,    ///< VelocityCommandController (bench, tasks)
-  kCartesianTeleop = 3,  ///< CartesianTeleopController
-  kTrajectory = 4,       ///< JointTrajectoryController
-  kCount = 5,
+  kNone = 0,              ///< valves neutral
+  kJointTeleop = 1,       ///< JointTeleopController
+  kJointVelocity = 2,     ///< VelocityCommandController (bench, tasks)
+  kCartesianTeleop = 3,   ///< CartesianTeleopController
+  kTrajectory = 4,        ///< JointTrajectoryController
+  kCalibrationSweep = 5,  ///< CalibrationSweepController (constant duty on one joint, no bucket lock)
+  kCount = 6,
 };
 
 [[nodiscard]] const char* to_string(ControllerKind k) noexcept;
@@ -60,6 +63,7 @@ struct ModeManagerSettings {
   CartesianTeleopSettings cartesian;
   TrajectorySettings trajectory;
   BucketLockSettings bucket_lock;
+  CalibrationSweepSettings sweep;
 };
 
 /// nullptr when s is usable, otherwise the first static message naming the bad part.
@@ -95,6 +99,10 @@ class ModeManager {
   /// Hands the trajectory controller its next trajectory (copied; allocation-free). nullptr when
   /// accepted, else the static reason it was refused.
   const char* load_trajectory(const JointTrajectory& t) noexcept;
+  /// Hands the calibration sweep controller its next run, validated against the soft limits and
+  /// the joint model (CalibrationSweepController::set_sweep; theta_now_rad: the joint's angle now).
+  /// nullptr when accepted, else the static reason. Allocation-free.
+  const char* load_sweep(const CalibrationSweep& s, double theta_now_rad) noexcept;
 
   [[nodiscard]] ModeManagerOutput update(const ModeManagerInput& in) noexcept;
 
@@ -108,6 +116,7 @@ class ModeManager {
   [[nodiscard]] const CartesianTeleopController& cartesian() const noexcept { return cartesian_; }
   [[nodiscard]] const JointTrajectoryController& trajectory() const noexcept { return trajectory_; }
   [[nodiscard]] const BucketLock& bucket_lock() const noexcept { return bucket_lock_; }
+  [[nodiscard]] const CalibrationSweepController& sweep() const noexcept { return sweep_; }
 
  private:
   Controller* controller(ControllerKind k) noexcept;
@@ -121,6 +130,7 @@ class ModeManager {
   VelocityCommandController joint_velocity_;
   CartesianTeleopController cartesian_;
   JointTrajectoryController trajectory_;
+  CalibrationSweepController sweep_;
   BucketLock bucket_lock_;
   JointVelocityController velocity_;
   ControllerKind active_ = ControllerKind::kNone;

@@ -56,12 +56,15 @@ enum class TaskKind : std::int8_t {
   kDig = exc::task_cmd_t::KIND_DIG,
   kGrade = exc::task_cmd_t::KIND_GRADE,
   kTrajectory = exc::task_cmd_t::KIND_TRAJECTORY,
+  kCalibrationSweep = exc::task_cmd_t::KIND_CALIBRATION_SWEEP,
 };
 [[nodiscard]] const char* to_string(TaskKind kind) noexcept;
 
 inline constexpr std::size_t kMaxWaypoints = 24;
 inline constexpr std::size_t kWaypointParams = 4;  ///< t_s, theta boom, stick, bucket [rad]
 inline constexpr std::size_t kMaxTaskParams = kMaxWaypoints * kWaypointParams;
+/// KIND_CALIBRATION_SWEEP: joint (0, 1, 2), duty (0 < |duty| <= 1), theta_stop_rad.
+inline constexpr std::size_t kSweepParams = 3;
 
 /// One accepted task command. params[0..num_params) as documented in task_cmd_t.lcm.
 struct TaskCommand {
