@@ -16,7 +16,7 @@ add_library(exc_calib STATIC
 )
 target_include_directories(exc_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(exc_calib PUBLIC exc_core Ceres::ceres nlohmann_json::nlohmann_json
-                      PRIVATE PkgConfig::SODIUM exc_options)
+                      PRIVATE PkgConfig::SODIUM exc_lcm exc_options)  # exc_lcm: the generated exc.arm_state_t
 target_compile_definitions(exc_calib PRIVATE
   EXC_CALIB_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot_calibration.py"
   EXC_CALIB_INSTALLED_PLOT_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/plot_calibration.py")

@@ -1,6 +1,8 @@
 // exc-fit-joints: the equivalent joint models of Eq. (9) from constant-duty runs (Section III-B).
 //
 //   exc-fit-joints --machine M.yaml --data SWEEPS.csv [--report R.json] [--p-ref 0.6] [--no-plots]
+//   exc-fit-joints --machine M.yaml --from-log EXC_STATE.lcmlog [--drop-interrupted] ...
+//     (an lcm-logger file of the daemon's calibration sweep tasks: calib/README.md)
 //
 // Exit codes: 0 done; 1 bad input (usage, data, machine file: nothing written); 3 writing failed
 // (the previous machine file is intact).
@@ -15,12 +17,19 @@
 int main(int argc, char** argv) {
   using namespace exc;
   CLI::App app{"exc-fit-joints: omega_m(theta) and v_n(p) per joint and direction (Eq. 9-10)"};
-  std::string machine_file, data_file, report;
+  std::string machine_file, data_file, log_file, report;
   bool no_plots = false, dry_run = false;
+  calib::StateRowOptions log_options;
   calib::JointFitOptions o;
   app.add_option("--machine", machine_file, "machine file to update (atomically; FILE.bak keeps the old one)")
       ->required();
-  app.add_option("--data", data_file, "sweep CSV (calib/README.md)")->required();
+  CLI::Option* data_opt = app.add_option("--data", data_file, "sweep CSV (calib/README.md)");
+  CLI::Option* log_opt = app.add_option("--from-log", log_file,
+                                        "lcm-logger file with the EXC_STATE of the daemon's sweep tasks");
+  data_opt->excludes(log_opt);
+  log_opt->excludes(data_opt);
+  app.add_flag("--drop-interrupted", log_options.drop_interrupted,
+               "--from-log: leave out sweeps a fault or a stop ended (default: refuse the log)");
   app.add_option("--report", report, "JSON statistics (default: MACHINE.fit-joints.json)");
   app.add_option("--p-ref", o.p_ref, "reference duty of stage 1")->check(CLI::Range(0.05, 1.0));
   app.add_option("--transient-s", o.transient_s, "dropped after each change of duty [s]")
@@ -30,7 +39,15 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     const core::MachineConfig machine = core::load_machine_config(machine_file);
-    const calib::SweepData data = calib::load_sweep_data(data_file);
+    if (data_file.empty() == log_file.empty()) {
+      std::cerr << "exc-fit-joints: give --data CSV or --from-log LOG\n";
+      return 2;
+    }
+    calib::StateRowReport log_report;
+    const calib::SweepData data = log_file.empty()
+                                      ? calib::load_sweep_data(data_file)
+                                      : calib::load_sweep_log(log_file, log_options, &log_report);
+    for (const std::string& d : log_report.dropped) std::cout << "left out: " << d << "\n";
     const calib::JointFitResult r = calib::fit_joints(data, machine, o);
     std::cout << calib::format_joint_report(r);
     if (report.empty())

@@ -1,8 +1,12 @@
 #include "exc/calib/joint_data.hpp"
 
 #include <cmath>
+#include <fstream>
 #include <iomanip>
+#include <iterator>
 #include <sstream>
+
+#include "exc/arm_state_t.hpp"
 
 namespace exc::calib {
 namespace {
@@ -80,6 +84,173 @@ std::string to_csv(const SweepData& data) {
     o << ",ok\n";
   }
   return o.str();
+}
+
+}  // namespace exc::calib
+
+// --- EXC_STATE samples and lcm-logger files --------------------------------------------------
+
+namespace exc::calib {
+namespace {
+
+constexpr std::uint32_t kLogSync = 0xEDA1DA01u;
+constexpr std::size_t kLogHeaderBytes = 4 + 8 + 8 + 4 + 4;
+constexpr std::int8_t kModeCalibration = 6;  // arm_state_t.MODE_CALIBRATION
+constexpr std::int8_t kModeFault = 7;        // arm_state_t.MODE_FAULT
+
+std::uint64_t be(const unsigned char* p, int n) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < n; ++i) v = (v << 8) | p[i];
+  return v;
+}
+
+bool finite3(const std::array<double, 3>& a) {
+  return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
+}
+
+}  // namespace
+
+SweepData sweep_data_from_states(const std::vector<StateSample>& states, const std::string& label,
+                                 const std::string& sha256_hex, const StateRowOptions& options,
+                                 StateRowReport* report) {
+  SweepData d;
+  d.label = label;
+  d.sha256_hex = sha256_hex;
+  // Duty per row: the sweep's while in MODE_CALIBRATION, else 0. Runs = stretches of calibration
+  // samples; one that is followed by a fault or an inhibit was stopped by the daemon.
+  std::vector<const StateSample*> kept;
+  kept.reserve(states.size());
+  for (const StateSample& s : states) {
+    if (!kept.empty() && s.seq == kept.back()->seq && s.time_ns == kept.back()->time_ns) continue;  // repeat
+    if (!finite3(s.theta_rad) || !finite3(s.omega_rad_s) || !finite3(s.duty)) {
+      throw DataError(label, s.source, 0, "EXC_STATE sample with a non-finite theta, omega or duty");
+    }
+    if (!kept.empty() && s.time_ns <= kept.back()->time_ns) {
+      throw DataError(label, s.source, 0,
+                      "EXC_STATE time_ns does not increase (two daemons, or a log spliced)");
+    }
+    kept.push_back(&s);
+  }
+  std::vector<bool> use(kept.size(), false);
+  std::size_t calibration_rows = 0;
+  for (std::size_t i = 0; i < kept.size();) {
+    if (kept[i]->mode != kModeCalibration) {
+      ++i;
+      continue;
+    }
+    const std::size_t begin = i;
+    while (i < kept.size() && kept[i]->mode == kModeCalibration) ++i;
+    // The sample after the run (or its last, if the log ends in it) says how it ended.
+    const StateSample& after = i < kept.size() ? *kept[i] : *kept[i - 1];
+    const bool interrupted = after.mode == kModeFault || after.fault_code != 0;
+    if (interrupted) {
+      const std::string why =
+          "sweep interrupted: " +
+          (after.fault_text.empty() ? "fault " + std::to_string(after.fault_code) : after.fault_text) +
+          " (the run from " + std::to_string(kept[begin]->source) + " on)";
+      if (!options.drop_interrupted) {
+        throw DataError(label, after.source, 0,
+                        why +
+                            "; re-run it, or fit without it (--drop-interrupted); the machine file is "
+                            "left as it was");
+      }
+      if (report != nullptr)
+        report->dropped.push_back(label + ":" + std::to_string(after.source) + ": " + why);
+      continue;
+    }
+    for (std::size_t k = begin; k < i; ++k) use[k] = true;
+    calibration_rows += i - begin;
+  }
+  if (calibration_rows == 0) {
+    throw DataError(label, 0, 0,
+                    "no complete calibration sweep (EXC_STATE in MODE_CALIBRATION) in " +
+                        std::to_string(states.size()) + " samples");
+  }
+  d.samples.reserve(kept.size());
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    SweepSample smp;
+    smp.t_s = static_cast<double>(kept[k]->time_ns) * 1e-9;
+    smp.theta_rad = kept[k]->theta_rad;
+    smp.omega_rad_s = kept[k]->omega_rad_s;
+    if (use[k]) smp.duty = kept[k]->duty;
+    d.samples.push_back(smp);
+    d.lines.push_back(kept[k]->source);
+  }
+  return d;
+}
+
+std::vector<StateSample> read_state_log(const std::filesystem::path& file, std::string* sha256,
+                                        const std::string& channel) {
+  const std::string label = file.string();
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw DataError(label, 0, 0, "cannot open the log file");
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (bytes.empty()) throw DataError(label, 0, 0, "empty log file");
+  if (sha256 != nullptr) *sha256 = sha256_hex(bytes);
+  const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
+  const std::size_t n = bytes.size();
+  std::vector<StateSample> out;
+  std::size_t pos = 0;
+  int event = 0;
+  while (pos < n) {
+    ++event;
+    if (n - pos < kLogHeaderBytes) {
+      throw DataError(label, event, 0,
+                      "truncated event: " + std::to_string(n - pos) + " bytes left, an event header has " +
+                          std::to_string(kLogHeaderBytes));
+    }
+    if (be(p + pos, 4) != kLogSync) {
+      throw DataError(label, event, 0,
+                      event == 1 ? "not an LCM log (no sync word 0xEDA1DA01 at the start)"
+                                 : "bad sync word at byte " + std::to_string(pos) + " (corrupt log)");
+    }
+    const std::uint64_t channel_len = be(p + pos + 20, 4);
+    const std::uint64_t data_len = be(p + pos + 24, 4);
+    if (channel_len == 0 || channel_len > 256 || data_len > (1u << 28)) {
+      throw DataError(label, event, 0, "implausible event lengths (corrupt log)");
+    }
+    pos += kLogHeaderBytes;
+    if (n - pos < channel_len + data_len) {
+      throw DataError(label, event, 0,
+                      "truncated event: " + std::to_string(channel_len + data_len) + " bytes announced, " +
+                          std::to_string(n - pos) + " left");
+    }
+    const std::string name(bytes.data() + pos, channel_len);
+    pos += channel_len;
+    const unsigned char* data = p + pos;
+    pos += data_len;
+    if (name != channel) continue;
+    exc::arm_state_t msg;
+    if (msg.decode(data, 0, static_cast<int>(data_len)) != static_cast<int>(data_len)) {
+      throw DataError(label, event, 0,
+                      channel +
+                          " does not decode as this version of exc.arm_state_t (a foreign type or "
+                          "another release's log)");
+    }
+    StateSample s;
+    s.time_ns = msg.time_ns;
+    s.seq = msg.seq;
+    for (std::size_t j = 0; j < 3; ++j) {
+      s.theta_rad[j] = msg.theta[j];
+      s.omega_rad_s[j] = msg.omega[j];
+      s.duty[j] = msg.duty[j];
+    }
+    s.mode = msg.mode;
+    s.fault_code = msg.fault_code;
+    s.fault_text = msg.fault_text;
+    s.source = event;
+    out.push_back(std::move(s));
+  }
+  if (out.empty())
+    throw DataError(label, 0, 0, "no " + channel + " event in " + std::to_string(event) + " events");
+  return out;
+}
+
+SweepData load_sweep_log(const std::filesystem::path& file, const StateRowOptions& options,
+                         StateRowReport* report) {
+  std::string sha;
+  const std::vector<StateSample> states = read_state_log(file, &sha);
+  return sweep_data_from_states(states, file.string(), sha, options, report);
 }
 
 }  // namespace exc::calib
