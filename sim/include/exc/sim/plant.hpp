@@ -8,7 +8,10 @@
 // between their pin sites with a motor actuator each (ctrl = rod force [N]); the bucket cylinder
 // acts through the computed four-bar linkage (linkage.hpp) as a generalised force on the bucket
 // hinge; accelerometer sensors at the four inclinometer sites measure specific force; a ground
-// plane and a visual soil box. Contacts are disabled: the soil is a computed force at the tip.
+// plane and a visual soil box. Contacts are disabled: the soil is a computed force at the bucket's
+// cutting edge (the tip site): with soil.model earthmoving the Soil of soil.hpp (surface cut,
+// bucket load added to the bucket body's mass, spoil), with model tip the old depth-proportional
+// force, with none nothing.
 //
 // Threading: one thread at a time. step() and the getters do not allocate or throw.
 #pragma once
@@ -22,6 +25,7 @@
 #include "exc/sim/hydraulics.hpp"
 #include "exc/sim/linkage.hpp"
 #include "exc/sim/plant_config.hpp"
+#include "exc/sim/soil.hpp"
 
 struct mjModel_;
 struct mjData_;
@@ -36,10 +40,18 @@ struct Truth {
   std::array<double, 2> stick_end_m{};        ///< G (stick/bucket pin) in S0 (x, z)
   std::array<double, 2> tip_m{};              ///< bucket tip in S0 (x, z)
   double bucket_angle_rad = 0.0;              ///< Theta of arm_model.hpp
-  double soil_surface_z_m = 0.0;              ///< soil surface height in S0
+  double soil_surface_z_m = 0.0;              ///< soil surface height in S0 at the tip's x
   double soil_x_min_m = 0.0;                  ///< soil starts at this S0 x
-  double tip_depth_m = 0.0;                   ///< > 0: tip below the soil surface
-  std::array<double, 2> soil_force_n{};       ///< force of the soil on the tip (x, z)
+  double tip_depth_m = 0.0;                   ///< > 0: tip below the soil surface (cut depth)
+  std::array<double, 2> soil_force_n{};       ///< force of the soil on the tip (x, z) [N]
+  // ---- issue 13: the earthmoving soil (all 0 unless soil.model is earthmoving) -------------
+  double bucket_load_kg = 0.0;        ///< material in the bucket
+  double bucket_fill_m3 = 0.0;        ///< its loose volume
+  double bucket_fill_fraction = 0.0;  ///< of the heaped capacity
+  double soil_mass_kg = 0.0;          ///< Soil::material_mass_kg(): constant (conservation)
+  double soil_profile_x0_m = 0.0;     ///< S0 x of soil_profile_z_m[0]
+  double soil_profile_dx_m = 0.0;     ///< spacing of soil_profile_z_m
+  std::array<double, kSoilProfileSamples> soil_profile_z_m{};  ///< surface heights in S0
   std::array<double, kJoints> duty{};         ///< applied valve duty [-1, 1]
   std::array<double, kJoints> spool{};        ///< spool positions [-1, 1], + = extend
   std::array<double, kJoints> p_a_pa{};
@@ -95,6 +107,12 @@ class Plant {
   [[nodiscard]] double tendon_length(int joint) const noexcept;
 
   [[nodiscard]] Truth truth() const noexcept;
+  /// The earthmoving soil (surface, bucket load, grade deviation); nullptr unless soil.model is
+  /// earthmoving. The mutable form is for tests and benches that prepare a surface.
+  [[nodiscard]] const Soil* soil() const noexcept { return soil_.get(); }
+  [[nodiscard]] Soil* soil() noexcept { return soil_.get(); }
+  /// Back to the initial surface with an empty bucket (and the bucket's own mass).
+  void reset_soil() noexcept;
   /// The true kinematic parameters in the convention of arm_model.hpp: l1, l2 from the pins, the
   /// effective alphas (mounting offsets with the sensor biases folded in, so that noise-free
   /// readings satisfy Eq. (1) exactly), the tip radius and bucket floor angle.
@@ -108,6 +126,9 @@ class Plant {
   void cylinder_kinematics(std::array<double, kJoints>& len, std::array<double, kJoints>& vel,
                            std::array<double, kJoints>& arm) const noexcept;
   void apply_soil() noexcept;
+  void apply_tip_soil() noexcept;
+  void apply_earthmoving_soil() noexcept;
+  void set_bucket_load(double kg) noexcept;
 
   PlantConfig cfg_;
   JointRanges ranges_;
@@ -123,6 +144,11 @@ class Plant {
   int bucket_body_ = -1;
   std::array<double, 2> soil_force_{};
   double tip_depth_ = 0.0;
+  std::unique_ptr<Soil> soil_;
+  double bucket_mass_kg_ = 0.0;  ///< the empty bucket (MuJoCo's body_mass is this + the load)
+  std::array<double, 3> bucket_ipos_{};
+  double bucket_inertia_ = 0.0;
+  double applied_load_kg_ = -1.0;  ///< load last written into the model
 };
 
 }  // namespace exc::sim
