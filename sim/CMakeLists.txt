@@ -21,6 +21,7 @@ add_library(exc_sim STATIC
   src/linkage.cpp
   src/hydraulics.cpp
   src/plant.cpp
+  src/soil.cpp
   src/plant_family.cpp
   src/inclinometer.cpp
   src/plc_emulator.cpp

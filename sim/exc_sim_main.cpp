@@ -201,6 +201,11 @@ int side_view(const exc::sim::PlantConfig& cfg, const std::string& png) {
   }
   std::fprintf(f, "-1,ground,%.4f,%.4f\n", cfg.soil.x_min_m,
                cfg.soil.surface_z_m - cfg.geometry.boom_foot_world_m.z);
+  // The earthmoving soil's surface (issue 13): plot_plant.py draws these rows as the profile.
+  if (const exc::sim::Soil* soil = plant.soil()) {
+    for (int i = 0; i < soil->cells(); i += 5)
+      std::fprintf(f, "-1,soil,%.4f,%.4f\n", soil->x0() + soil->dx() * i, soil->cell_surface_z(i));
+  }
   std::fclose(f);
   return run_plot("side-view", csv, png);
 }
@@ -280,6 +285,16 @@ int serve(const exc::sim::PlantConfig& cfg, const Options& o) {
       m.tip_z = t.tip_m[1];
       m.bucket_angle = t.bucket_angle_rad;
       m.soil_height_at_tip = t.soil_surface_z_m;
+      m.tip_depth = t.tip_depth_m;
+      m.cut_force_x = t.soil_force_n[0];
+      m.cut_force_z = t.soil_force_n[1];
+      m.bucket_load_kg = t.bucket_load_kg;
+      m.bucket_fill_m3 = t.bucket_fill_m3;
+      m.bucket_fill_fraction = t.bucket_fill_fraction;
+      m.soil_profile_x0 = t.soil_profile_x0_m;
+      m.soil_profile_dx = t.soil_profile_dx_m;
+      for (int k = 0; k < exc::sim::kSoilProfileSamples; ++k)
+        m.soil_profile_z[k] = t.soil_profile_z_m[static_cast<std::size_t>(k)];
       exc::lcm::publish_message(*lcm, exc::lcm::kSimTruthChannel, m);
     });
   }

@@ -3,7 +3,9 @@
 
   plot_plant.py side-view PINS.csv OUT.png   arm side view from `exc-sim --plot-side-view`
   plot_plant.py sweep SWEEP.csv OUT.png      constant-PWM sweeps (omega vs theta, paper Fig. 3a)
-  plot_plant.py truth TRUTH.csv OUT.png      joint angles and speeds from `exc-sim --truth-csv`
+  plot_plant.py truth TRUTH.csv OUT.png      joint angles and speeds from `exc-sim --truth-csv`;
+                                             with the soil's columns also the tip's path over the
+                                             surface before and after, and the bucket fill
 """
 import csv
 import math
@@ -23,10 +25,14 @@ CYLINDERS = [("A", "B"), ("D", "E"), ("I", "J")]
 def side_view(path, out):
     poses = defaultdict(dict)
     ground = None
+    soil = []
     with open(path) as f:
         for row in csv.DictReader(f):
             if row["pin"] == "ground":
                 ground = (float(row["x"]), float(row["z"]))
+                continue
+            if row["pin"] == "soil":
+                soil.append((float(row["x"]), float(row["z"])))
                 continue
             poses[int(row["pose"])][row["pin"]] = (float(row["x"]), float(row["z"]))
     fig, ax = plt.subplots(figsize=(10, 6))
@@ -41,7 +47,13 @@ def side_view(path, out):
             ax.plot(x, z, "o", color=c, ms=3)
             if k == 1:
                 ax.annotate(name, (x, z), textcoords="offset points", xytext=(4, 4), fontsize=8)
-    if ground:
+    if soil:
+        # The earthmoving soil's surface profile (issue 13), filled down to the plot's bottom.
+        xs, zs = zip(*soil)
+        bottom = min(min(zs) - 1.0, ax.get_ylim()[0])
+        ax.fill_between(xs, zs, bottom, color="saddlebrown", alpha=0.3, lw=0)
+        ax.plot(xs, zs, color="saddlebrown", lw=1.5, label="soil surface")
+    elif ground:
         ax.axhline(ground[1], color="saddlebrown", lw=1)
         ax.axvspan(ground[0], ax.get_xlim()[1], ymax=0.02, color="saddlebrown", alpha=0.3)
     ax.set_aspect("equal")
@@ -78,7 +90,35 @@ def truth(path, out):
         for row in csv.DictReader(f):
             for k, v in row.items():
                 cols[k].append(float(v))
-    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
+    soil = "z0" in cols and "profile_dx" in cols and cols["profile_dx"] and cols["profile_dx"][-1] > 0
+    if soil:
+        fig = plt.figure(figsize=(10, 10))
+        a1 = fig.add_subplot(4, 1, 1)
+        a2 = fig.add_subplot(4, 1, 2, sharex=a1)
+        a3 = fig.add_subplot(4, 1, 3, sharex=a1)
+        a4 = fig.add_subplot(4, 1, 4)
+        a3.plot(cols["t_s"], cols["fill_fraction"], label="bucket fill (of heaped capacity)")
+        a3.set_ylabel("fill [-]")
+        a3b = a3.twinx()
+        a3b.plot(cols["t_s"], [v / 1e3 for v in cols["soil_fx"]], color="tab:red", lw=0.8, label="cut force x")
+        a3b.plot(cols["t_s"], [v / 1e3 for v in cols["soil_fz"]], color="tab:purple", lw=0.8, label="cut force z")
+        a3b.set_ylabel("kN")
+        a3.legend(loc="upper left", fontsize=7)
+        a3b.legend(loc="upper right", fontsize=7)
+        # The surface before (first row) and after (last row), the tip's path over it (Fig. 13 style).
+        n = sum(1 for k in cols if k.startswith("z") and k[1:].isdigit())
+        for row, style, name in ((0, "--", "surface before"), (-1, "-", "surface after")):
+            x0, dx = cols["profile_x0"][row], cols["profile_dx"][row]
+            a4.plot([x0 + dx * k for k in range(n)], [cols[f"z{k}"][row] for k in range(n)], style,
+                    color="saddlebrown", label=name)
+        a4.plot(cols["tip_x"], cols["tip_z"], color="tab:blue", lw=0.8, label="tip path")
+        a4.set_aspect("equal")
+        a4.set_xlabel("x in S0 [m]")
+        a4.set_ylabel("z in S0 [m]")
+        a4.legend(fontsize=7)
+        a4.grid(True, alpha=0.3)
+    else:
+        fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
     for j in (1, 2, 3):
         a1.plot(cols["t_s"], [math.degrees(v) for v in cols[f"theta{j}"]], label=f"theta{j}")
         a2.plot(cols["t_s"], cols[f"omega{j}"], label=f"omega{j}")

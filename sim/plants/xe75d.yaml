@@ -70,7 +70,28 @@ inclinometer: {rate_hz: 100, lpf_hz: 10, noise_deg: 0.01, quant_deg: 0.01, can_d
                gyro_arw_deg_rth: 0.2, gyro_bias_deg_s: 0.1, gyro_bias_instability_deg_h: 5,
                gyro_bias_tau_s: 100, bias_estimator_tau_s: 30, accel_reject_g: 0.1, innovation_limit_deg: 2,
                bias_update_max_rate_deg_s: 1.0, rate_frame: false}
-soil: {surface_z_m: 0.0, x_min_m: 2.0, cutting_n_per_m: 6.0e4, bearing_n_per_m: 1.2e5, damping_ns_per_m2: 6.0e4}
+soil:                                # docs/SOIL.md: model, equations, sources of these figures
+  model: earthmoving                 # none | tip (the pre-issue-13 tip force) | earthmoving
+  surface_z_m: 0.0                   # flat initial surface, world z
+  x_min_m: 2.0                       # soil from 2 m in front of C (S0 x) ...
+  length_m: 5.5                      # ... over 5.5 m (beyond the reach)
+  resolution_m: 0.02
+  unit_weight_n_m3: 18000            # medium clay loam, bank (1.83 t/m^3)
+  cohesion_pa: 12000
+  friction_angle_deg: 28
+  tool_friction_deg: 18
+  adhesion_pa: 5000
+  surcharge_pa: 0
+  swell_factor: 1.25
+  repose_angle_deg: 35
+  bucket_width_m: 0.70               # the 0.28 m^3 bucket of a 7-8 t machine
+  bucket_capacity_m3: 0.28           # heaped (SAE J296)
+  load_com_m: [0.48, 0.16]           # bucket frame
+  dump_begin_deg: 90
+  dump_end_deg: 30
+  cutting_n_per_m: 6.0e4             # model: tip only
+  bearing_n_per_m: 1.2e5
+  damping_ns_per_m2: 6.0e4
 simulation:
   timestep_s: 0.001
   hydraulic_substeps: 4

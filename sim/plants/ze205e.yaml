@@ -73,7 +73,28 @@ inclinometer: {rate_hz: 100, lpf_hz: 10, noise_deg: 0.01, quant_deg: 0.01, can_d
                gyro_arw_deg_rth: 0.2, gyro_bias_deg_s: 0.1, gyro_bias_instability_deg_h: 5,
                gyro_bias_tau_s: 100, bias_estimator_tau_s: 30, accel_reject_g: 0.1, innovation_limit_deg: 2,
                bias_update_max_rate_deg_s: 1.0, rate_frame: false}
-soil: {surface_z_m: 0.0, x_min_m: 3.0, cutting_n_per_m: 2.0e5, bearing_n_per_m: 4.0e5, damping_ns_per_m2: 2.0e5}
+soil:                                # docs/SOIL.md: model, equations, sources of these figures
+  model: earthmoving                 # none | tip (the pre-issue-13 tip force) | earthmoving
+  surface_z_m: 0.0                   # flat initial surface, world z
+  x_min_m: 3.0                       # soil from 3 m in front of C (S0 x) ...
+  length_m: 9.0                      # ... over 9 m (beyond the 8.7 m reach)
+  resolution_m: 0.02
+  unit_weight_n_m3: 18000            # medium clay loam, bank (1.83 t/m^3)
+  cohesion_pa: 12000
+  friction_angle_deg: 28
+  tool_friction_deg: 18
+  adhesion_pa: 5000
+  surcharge_pa: 0
+  swell_factor: 1.25                 # loose 1.47 t/m^3
+  repose_angle_deg: 35
+  bucket_width_m: 1.20               # general-purpose 1.0 m^3 bucket of a 20 t machine
+  bucket_capacity_m3: 1.00           # heaped (SAE J296)
+  load_com_m: [0.75, 0.25]           # bucket frame
+  dump_begin_deg: 90
+  dump_end_deg: 30
+  cutting_n_per_m: 2.0e5             # model: tip only
+  bearing_n_per_m: 4.0e5
+  damping_ns_per_m2: 2.0e5
 simulation:
   timestep_s: 0.001
   hydraulic_substeps: 4

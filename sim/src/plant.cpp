@@ -158,6 +158,17 @@ Plant::Plant(PlantConfig config)
   }
   tip_site_ = mj_name2id(m_, mjOBJ_SITE, "tip");
   bucket_body_ = mj_name2id(m_, mjOBJ_BODY, "bucket");
+  bucket_mass_kg_ = m_->body_mass[bucket_body_];
+  for (int k = 0; k < 3; ++k) bucket_ipos_[k] = m_->body_ipos[3 * bucket_body_ + k];
+  bucket_inertia_ = m_->body_inertia[3 * bucket_body_ + 1];  // diaginertia: all three equal
+  if (cfg_.soil.model == SoilModel::kEarthmoving) {
+    try {
+      soil_ = std::make_unique<Soil>(cfg_.soil, cfg_.geometry.boom_foot_world_m.z);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(cfg_.source_file + ": " + e.what());
+    }
+  }
+  set_bucket_load(0.0);
   set_pose(cfg_.initial_theta_rad);
 }
 
@@ -199,9 +210,79 @@ void Plant::set_pose(const std::array<double, kJoints>& theta_rad) noexcept {
   hyd_.set_duty({0.0, 0.0, 0.0});
   soil_force_ = {0.0, 0.0};
   tip_depth_ = 0.0;
+  if (soil_) soil_->forget_edge();
+}
+
+void Plant::set_bucket_load(double kg) noexcept {
+  if (kg == applied_load_kg_) return;
+  applied_load_kg_ = kg;
+  // The load is a point mass at load_com_m in the bucket frame: the body's mass, centre of mass
+  // and inertia about it (parallel axes, the arm plane's distance for every axis: the hinges all
+  // turn about y) follow, so gravity and inertia reach the cylinders through MuJoCo's dynamics.
+  const double mb = bucket_mass_kg_, ml = kg, m = mb + ml;
+  const std::array<double, 3> cl{cfg_.soil.load_com_m.x, 0.0, cfg_.soil.load_com_m.z};
+  std::array<double, 3> c{};
+  for (int k = 0; k < 3; ++k) c[k] = (mb * bucket_ipos_[k] + ml * cl[k]) / m;
+  auto d2 = [&](const std::array<double, 3>& p) {
+    return (p[0] - c[0]) * (p[0] - c[0]) + (p[2] - c[2]) * (p[2] - c[2]);
+  };
+  const double inertia = bucket_inertia_ + mb * d2(bucket_ipos_) + ml * d2(cl);
+  m_->body_mass[bucket_body_] = m;
+  for (int k = 0; k < 3; ++k) {
+    m_->body_ipos[3 * bucket_body_ + k] = c[k];
+    m_->body_inertia[3 * bucket_body_ + k] = inertia;
+  }
+}
+
+void Plant::reset_soil() noexcept {
+  if (soil_) soil_->reset();
+  set_bucket_load(0.0);
+  soil_force_ = {0.0, 0.0};
+  tip_depth_ = 0.0;
 }
 
 void Plant::apply_soil() noexcept {
+  switch (cfg_.soil.model) {
+    case SoilModel::kNone:
+      soil_force_ = {0.0, 0.0};
+      tip_depth_ = 0.0;
+      return;
+    case SoilModel::kTip:
+      apply_tip_soil();
+      return;
+    case SoilModel::kEarthmoving:
+      apply_earthmoving_soil();
+      return;
+  }
+}
+
+void Plant::apply_earthmoving_soil() noexcept {
+  const Vec2 cw = cfg_.geometry.boom_foot_world_m;
+  const mjtNum* tip = d_->site_xpos + 3 * tip_site_;
+  mjtNum jacp[9];
+  mj_jacSite(m_, d_, jacp, nullptr, tip_site_);
+  EdgeState e;
+  e.x_m = tip[0] - cw.x;
+  e.z_m = tip[2] - cw.z;
+  for (int k = 0; k < 3; ++k) {
+    e.vx_m_s += jacp[0 * 3 + k] * d_->qvel[k];
+    e.vz_m_s += jacp[2 * 3 + k] * d_->qvel[k];
+  }
+  // Theta = theta3 - theta1 - theta2 + pi with q1 = theta1, q2 = theta2 - pi, q3 = -theta3.
+  e.bucket_angle_rad = -d_->qpos[0] - d_->qpos[1] - d_->qpos[2];
+  e.blade_rad = e.bucket_angle_rad + cfg_.geometry.bucket_bottom_rad;
+  const SoilStepResult r = soil_->step(e, m_->opt.timestep);
+  tip_depth_ = r.depth_m;
+  soil_force_ = r.force_n;
+  set_bucket_load(soil_->load_kg());
+  if (r.force_n[0] == 0.0 && r.force_n[1] == 0.0) return;
+  const mjtNum f[3] = {r.force_n[0], 0.0, r.force_n[1]};
+  const mjtNum t[3] = {0.0, 0.0, 0.0};
+  mjtNum point[3] = {tip[0], tip[1], tip[2]};
+  mj_applyFT(m_, d_, f, t, point, bucket_body_, d_->qfrc_applied);
+}
+
+void Plant::apply_tip_soil() noexcept {
   const SoilConfig& s = cfg_.soil;
   const Vec2 cw = cfg_.geometry.boom_foot_world_m;
   const mjtNum* tip = d_->site_xpos + 3 * tip_site_;
@@ -297,6 +378,14 @@ Truth Plant::truth() const noexcept {
   const Vec2 cw = cfg_.geometry.boom_foot_world_m;
   t.soil_surface_z_m = cfg_.soil.surface_z_m - cw.z;
   t.soil_x_min_m = cfg_.soil.x_min_m;
+  if (soil_) {
+    t.soil_surface_z_m = soil_->surface_z(t.tip_m[0]);
+    t.bucket_load_kg = soil_->load_kg();
+    t.bucket_fill_m3 = soil_->load_m3();
+    t.bucket_fill_fraction = soil_->fill_fraction();
+    t.soil_mass_kg = soil_->material_mass_kg();
+    soil_->sample_profile(t.soil_profile_z_m, t.soil_profile_x0_m, t.soil_profile_dx_m);
+  }
   t.tip_depth_m = tip_depth_;
   t.soil_force_n = soil_force_;
   std::array<double, kJoints> len{}, vel{}, arm{};

@@ -51,6 +51,9 @@ constexpr Unit kMicroGPerRtHz{"ug/sqrt(Hz)", 9.80665e-6L};
 constexpr std::array<cfg::Choice<InclinometerModel>, 2> kInclinometerModels{
     {{"fused", InclinometerModel::kFused}, {"accelerometer", InclinometerModel::kAccelerometer}}};
 constexpr std::array<cfg::Choice<bool>, 2> kBooleans{{{"true", true}, {"false", false}}};
+constexpr std::array<cfg::Choice<SoilModel>, 3> kSoilModels{
+    {{"none", SoilModel::kNone}, {"tip", SoilModel::kTip}, {"earthmoving", SoilModel::kEarthmoving}}};
+constexpr Unit kNPerM3{"N/m^3"};
 
 template <class V>
 void vec2(V& v, const char* key, Vec2& x, double lim, const char* doc, cfg::Need need = cfg::kRequired) {
@@ -226,10 +229,57 @@ void describe_plant(V& v, PlantConfig& c) {
       "soil", "soil model",
       [&] {
         SoilConfig& s = c.soil;
-        v.real("surface_z_m", s.surface_z_m, closed(-10.0, 10.0, kMetres), "soil surface height in world",
-               kOptional);
+        v.choice("model", s.model, kSoilModels,
+                 "none | tip (force at the tip only) | earthmoving (cut surface, bucket load; docs/SOIL.md)",
+                 kOptional);
+        v.real("surface_z_m", s.surface_z_m, closed(-10.0, 10.0, kMetres),
+               "flat soil surface height in world", kOptional);
         v.real("x_min_m", s.x_min_m, closed(0.0, 30.0, kMetres), "soil starts this far in front of C",
                kOptional);
+        // The earthmoving model (docs/SOIL.md: equations, sources of the defaults).
+        v.real("length_m", s.length_m, closed(0.5, 100.0, kMetres), "profile length from x_min_m", kOptional);
+        v.real("resolution_m", s.resolution_m, closed(0.005, 0.1, kMetres), "profile cell width", kOptional);
+        v.integer("profile_points", s.profile_points, 0, kSoilProfilePoints,
+                  "0: flat at surface_z_m; 2..8: piecewise linear through the first N points (S0)",
+                  kOptional);
+        auto& px = s.profile_x_m;
+        auto& pz = s.profile_z_m;
+        v.list("profile_x_m",
+               std::array<double*, kSoilProfilePoints>{&px[0], &px[1], &px[2], &px[3], &px[4], &px[5], &px[6],
+                                                       &px[7]},
+               closed(-50.0, 100.0, kMetres), "breakpoint x in S0 (increasing)", kOptional);
+        v.list("profile_z_m",
+               std::array<double*, kSoilProfilePoints>{&pz[0], &pz[1], &pz[2], &pz[3], &pz[4], &pz[5], &pz[6],
+                                                       &pz[7]},
+               closed(-20.0, 20.0, kMetres), "breakpoint z in S0", kOptional);
+        v.real("unit_weight_n_m3", s.unit_weight_n_m3, closed(5e3, 3e4, kNPerM3), "gamma, bank unit weight",
+               kOptional);
+        v.real("cohesion_pa", s.cohesion_pa, closed(0.0, 5e5, kPa), "c", kOptional);
+        v.real("friction_angle_deg", s.friction_angle_rad, closed(0.5, 50.0, kDegrees),
+               "phi, internal friction", kOptional);
+        v.real("tool_friction_deg", s.tool_friction_rad, closed(0.0, 45.0, kDegrees),
+               "delta, soil-steel friction", kOptional);
+        v.real("adhesion_pa", s.adhesion_pa, closed(0.0, 5e5, kPa), "c_a, soil-steel adhesion", kOptional);
+        v.real("surcharge_pa", s.surcharge_pa, closed(0.0, 1e6, kPa), "q, load on the surface ahead",
+               kOptional);
+        v.real("swell_factor", s.swell_factor, closed(1.0, 2.0), "loose / bank volume", kOptional);
+        v.real("repose_angle_deg", s.repose_angle_rad, closed(10.0, 60.0, kDegrees), "loose material at rest",
+               kOptional);
+        v.real("rake_min_deg", s.rake_min_rad, closed(1.0, 45.0, kDegrees),
+               "rake angle clamp [this, 180 - this]", kOptional);
+        v.real("edge_thickness_m", s.edge_thickness_m, closed(0.0, 0.3, kMetres), "bearing width of the edge",
+               kOptional);
+        v.real("rest_speed_m_s", s.rest_speed_m_s, closed(0.01, 1.0, kMPerS), "resistance onset speed v0",
+               kOptional);
+        v.real("bucket_width_m", s.bucket_width_m, closed(0.1, 5.0, kMetres), "cutting width", kOptional);
+        v.real("bucket_capacity_m3", s.bucket_capacity_m3, closed(0.01, 20.0, kM3),
+               "heaped capacity (SAE J296)", kOptional);
+        vec2(v, "load_com_m", s.load_com_m, 5.0, "load's centre of mass, bucket frame", kOptional);
+        v.real("dump_begin_deg", s.dump_begin_rad, closed(-180.0, 360.0, kDegrees),
+               "out of the ground, Theta below this starts the dump", kOptional);
+        v.real("dump_end_deg", s.dump_end_rad, closed(-180.0, 360.0, kDegrees),
+               "Theta where the bucket is empty", kOptional);
+        // The pre-issue-13 tip model (model: tip).
         v.real("cutting_n_per_m", s.cutting_n_per_m, closed(0.0, 1e8, kNPerM), "resistance per m of depth",
                kOptional);
         v.real("bearing_n_per_m", s.bearing_n_per_m, closed(0.0, 1e8, kNPerM), "upward force per m of depth",
@@ -294,6 +344,20 @@ void check_inclinometer(const PlantConfig& c, const Reporter& rep) {
     rep.fail("inclinometer.bias_estimator_tau_s", "must be >= 3 / (2 pi crossover_hz)");
 }
 
+void check_soil(const PlantConfig& c, const Reporter& rep) {
+  const SoilConfig& s = c.soil;
+  if (s.profile_points == 1)
+    rep.fail("soil.profile_points", "must be 0 (flat) or 2..8 (a line needs two points)");
+  for (int k = 1; k < s.profile_points; ++k) {
+    if (!(s.profile_x_m[static_cast<std::size_t>(k)] > s.profile_x_m[static_cast<std::size_t>(k - 1)] + 1e-3))
+      rep.fail("soil.profile_x_m[" + std::to_string(k) + "]",
+               "must exceed the point before by more than 1 mm (x increasing)");
+  }
+  if (!(s.length_m >= 4.0 * s.resolution_m)) rep.fail("soil.length_m", "must be at least 4 x resolution_m");
+  if (!(s.dump_begin_rad > s.dump_end_rad + 1e-3))
+    rep.fail("soil.dump_begin_deg", "must exceed dump_end_deg");
+}
+
 void check_timestep(const PlantConfig& c, const Reporter& rep) {
   if (std::fmod(std::round(c.timestep_s * 1e9), 1e4) != 0.0)
     rep.fail("simulation.timestep_s", "must be a whole number of 10 microseconds");
@@ -334,7 +398,8 @@ struct PlantSchema {
   static void describe(V& v, PlantConfig& c) {
     describe_plant(v, c);
   }
-  static constexpr std::array<cfg::Check<PlantConfig>, 5> kChecks{{
+  static constexpr std::array<cfg::Check<PlantConfig>, 6> kChecks{{
+      {"soil: profile points increasing, dump angles ordered", check_soil},
       {"cylinders: rod below bore, stroke > 5 cm", check_cylinders},
       {"inclinometer: rate frame needs a gyro, filter crossovers", check_inclinometer},
       {"sensors: one address each, no cab offset", check_sensors},

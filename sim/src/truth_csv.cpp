@@ -9,7 +9,12 @@ namespace exc::sim {
 
 const char* truth_csv_header() noexcept {
   return "t_s,theta1,theta2,theta3,omega1,omega2,omega3,stick_x,stick_z,tip_x,tip_z,bucket_angle,tip_depth,"
-         "duty1,duty2,duty3,spool1,spool2,spool3,pa1,pa2,pa3,pb1,pb2,pb3,pump_pa,flow_share,plc_state\n";
+         "duty1,duty2,duty3,spool1,spool2,spool3,pa1,pa2,pa3,pb1,pb2,pb3,pump_pa,flow_share,plc_state,"
+         "soil_fx,soil_fz,surface_z,load_kg,fill_m3,fill_fraction,soil_mass_kg,profile_x0,profile_dx,"
+         "z0,z1,z2,z3,z4,z5,z6,z7,z8,z9,z10,z11,z12,z13,z14,z15,z16,z17,z18,z19,z20,z21,z22,z23,z24,z25,z26,"
+         "z27,z28,z29,z30,z31,z32,z33,z34,z35,z36,z37,z38,z39,z40,z41,z42,z43,z44,z45,z46,z47,z48,z49,z50,"
+         "z51,"
+         "z52,z53,z54,z55,z56,z57,z58,z59,z60,z61,z62,z63\n";
 }
 
 void write_truth_csv_header(std::FILE* f) {
@@ -37,12 +42,17 @@ std::size_t format_truth_csv_row(char* buf, std::size_t size, const Truth& t) no
   for (double v : t.spool) put(",%.4f", v);
   for (double v : t.p_a_pa) put(",%.0f", v);
   for (double v : t.p_b_pa) put(",%.0f", v);
-  put(",%.0f,%.4f,%u\n", t.pump_pressure_pa, t.flow_share, static_cast<unsigned>(t.plc_state));
+  put(",%.0f,%.4f,%u", t.pump_pressure_pa, t.flow_share, static_cast<unsigned>(t.plc_state));
+  put(",%.1f,%.1f,%.5f,%.2f,%.5f,%.5f,%.3f,%.4f,%.6f", t.soil_force_n[0], t.soil_force_n[1],
+      t.soil_surface_z_m, t.bucket_load_kg, t.bucket_fill_m3, t.bucket_fill_fraction, t.soil_mass_kg,
+      t.soil_profile_x0_m, t.soil_profile_dx_m);
+  for (double v : t.soil_profile_z_m) put(",%.4f", v);
+  put("%s", "\n");
   return ok ? n : 0;
 }
 
 void write_truth_csv_row(std::FILE* f, const Truth& t) {
-  char buf[1024];
+  char buf[4096];
   const std::size_t n = format_truth_csv_row(buf, sizeof buf, t);
   if (n > 0) std::fwrite(buf, 1, n, f);
 }
@@ -97,7 +107,7 @@ void TruthCsvWriter::emit(const char* line, std::size_t n) noexcept {
 void TruthCsvWriter::run() noexcept {
   const char* header = truth_csv_header();
   emit(header, std::strlen(header));
-  char buf[1024];
+  char buf[4096];
   for (;;) {
     // Read stop before the ring: a row pushed before stop was set is then always seen below.
     const bool stopping = stop_.load(std::memory_order_acquire);

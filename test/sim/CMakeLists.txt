@@ -10,3 +10,4 @@ exc_add_test(exc_sim_plc_emulator_test SOURCES plc_emulator_test.cpp LIBS exc_si
 exc_add_test(exc_sim_sim_bus_test SOURCES sim_bus_test.cpp LIBS exc_sim LABELS sim)
 exc_add_test(exc_sim_plant_family_test SOURCES plant_family_test.cpp LIBS exc_sim LABELS sim)
 exc_add_test(exc_sim_truth_csv_test SOURCES truth_csv_test.cpp LIBS exc_sim LABELS sim)
+exc_add_test(exc_sim_soil_test SOURCES soil_test.cpp LIBS exc_sim exc_can LABELS sim)

@@ -113,9 +113,11 @@ TEST(TruthCsvWriter, WritesEveryRowToTheFileAndFlushesAtClose) {
   EXPECT_EQ(lines[0] + "\n", truth_csv_header());
   EXPECT_EQ(lines[1].rfind("0.0000,0.000000,1.700000,-0.300000,", 0), 0u) << lines[1];
   EXPECT_EQ(lines[500].rfind("4.9900,49.900000,", 0), 0u) << lines[500];
-  // Every row has the header's 28 columns.
+  // Every row has the header's 101 columns (28 of the arm, 9 + 64 of the soil).
+  const std::string header = truth_csv_header();
+  EXPECT_EQ(std::count(header.begin(), header.end(), ','), 100);
   for (const std::string& l : {lines[1], lines[250], lines[500]})
-    EXPECT_EQ(std::count(l.begin(), l.end(), ','), 27) << l;
+    EXPECT_EQ(std::count(l.begin(), l.end(), ','), 100) << l;
 }
 
 TEST(TruthCsvWriter, AFileThatCannotBeOpenedIsNamed) {
@@ -128,7 +130,7 @@ TEST(TruthCsvWriter, AFileThatCannotBeOpenedIsNamed) {
 }
 
 TEST(TruthCsvWriter, SynchronousRowMatchesTheFormatter) {
-  char buf[1024];
+  char buf[4096];
   const std::size_t n = format_truth_csv_row(buf, sizeof buf, row(3));
   ASSERT_GT(n, 0u);
   EXPECT_EQ(buf[n - 1], '\n');

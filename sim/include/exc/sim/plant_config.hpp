@@ -199,6 +199,7 @@ enum class SoilModel : std::uint8_t {
 
 /// Most breakpoints of an initial profile (SoilConfig::profile_points).
 inline constexpr int kSoilProfilePoints = 8;
+inline constexpr double kSoilDeg = 3.14159265358979323846 / 180.0;
 
 /// The soil (docs/SOIL.md for the model, the sources of the defaults and what is not modelled).
 /// Defaults: a medium (firm) clay loam, the bucket of a 20 t machine.
@@ -207,33 +208,33 @@ struct SoilConfig {
   double surface_z_m = 0.0;  ///< flat initial surface height in world [m] (profile_points == 0)
   double x_min_m = 3.0;      ///< soil starts this far in front of C (S0 x) [m]
   // ---- issue 13: the earthmoving model -----------------------------------------------------
-  double length_m = 9.0;      ///< the profile runs from x_min_m over this length [m]
+  double length_m = 9.0;       ///< the profile runs from x_min_m over this length [m]
   double resolution_m = 0.02;  ///< cell width [m]
   /// Initial shape: 0 = flat at surface_z_m; 2..8 = piecewise linear through the first N points
   /// (S0 x, S0 z, x increasing), held flat beyond the first and last.
   int profile_points = 0;
   std::array<double, kSoilProfilePoints> profile_x_m{};
   std::array<double, kSoilProfilePoints> profile_z_m{};
-  double unit_weight_n_m3 = 18.0e3;  ///< gamma, bank (in situ) unit weight [N/m^3]
-  double cohesion_pa = 12.0e3;       ///< c [Pa]
-  double friction_angle_rad = 0.4887;  ///< phi, internal friction angle (28 deg)
-  double tool_friction_rad = 0.3142;   ///< delta, soil-steel friction angle (18 deg)
-  double adhesion_pa = 5.0e3;          ///< c_a, soil-steel adhesion [Pa]
-  double surcharge_pa = 0.0;           ///< q, load on the surface in front of the blade [Pa]
-  double swell_factor = 1.25;          ///< loose volume / bank volume of the same mass [-]
-  double repose_angle_rad = 0.6109;    ///< loose material's angle of repose (35 deg)
-  double rake_min_rad = 0.1745;        ///< the rake angle used is clamped to [this, pi - this] (10 deg)
-  double edge_thickness_m = 0.04;      ///< bearing width of the edge when it is pushed straight in [m]
+  double unit_weight_n_m3 = 18.0e3;             ///< gamma, bank (in situ) unit weight [N/m^3]
+  double cohesion_pa = 12.0e3;                  ///< c [Pa]
+  double friction_angle_rad = 28.0 * kSoilDeg;  ///< phi, internal friction angle
+  double tool_friction_rad = 18.0 * kSoilDeg;   ///< delta, soil-steel friction angle
+  double adhesion_pa = 5.0e3;                   ///< c_a, soil-steel adhesion [Pa]
+  double surcharge_pa = 0.0;                    ///< q, load on the surface in front of the blade [Pa]
+  double swell_factor = 1.25;                   ///< loose volume / bank volume of the same mass [-]
+  double repose_angle_rad = 35.0 * kSoilDeg;    ///< loose material's angle of repose
+  double rake_min_rad = 10.0 * kSoilDeg;        ///< the rake angle used is clamped to [this, pi - this]
+  double edge_thickness_m = 0.04;  ///< bearing width of the edge when it is pushed straight in [m]
   /// Below this edge speed the resistance is scaled by v / sqrt(v^2 + v0^2) (regularised
   /// Coulomb-like onset; keeps the explicit 1 ms force stable) [m/s].
   double rest_speed_m_s = 0.1;
-  double bucket_width_m = 1.20;          ///< cutting width [m]
-  double bucket_capacity_m3 = 1.00;      ///< heaped capacity (SAE J296 / ISO 7451), loose [m^3]
-  Vec2 load_com_m{0.75, 0.25};           ///< centre of mass of the load, bucket frame [m]
+  double bucket_width_m = 1.20;      ///< cutting width [m]
+  double bucket_capacity_m3 = 1.00;  ///< heaped capacity (SAE J296 / ISO 7451), loose [m^3]
+  Vec2 load_com_m{0.75, 0.25};       ///< centre of mass of the load, bucket frame [m]
   /// Out of the ground the bucket holds all it can while Theta >= dump_begin, nothing at
   /// dump_end, linearly between (Theta of docs/FRAMES.md) [rad].
-  double dump_begin_rad = 1.5708;  ///< 90 deg
-  double dump_end_rad = 0.5236;    ///< 30 deg
+  double dump_begin_rad = 90.0 * kSoilDeg;
+  double dump_end_rad = 30.0 * kSoilDeg;
   // ---- the pre-issue-13 tip model (model: tip) ---------------------------------------------
   double cutting_n_per_m = 2.0e5;    ///< resistance opposing tip motion, per m of depth [N/m]
   double bearing_n_per_m = 4.0e5;    ///< upward force per m of depth [N/m]

@@ -29,10 +29,10 @@ namespace exc::sim {
 /// Points of the sampled profile in Truth and EXC_SIM_TRUTH (sim_truth_t.soil_profile_z).
 inline constexpr int kSoilProfileSamples = 64;
 
-/// The dimensionless factors of the fundamental earthmoving equation, McKyes (1985) Eqs. 4.10-4.14
-/// (two-dimensional wedge, no side effects), for rake angle alpha (blade to the horizontal, on the
-/// side it travels towards), failure-plane angle beta, soil internal friction phi, soil-tool
-/// friction delta [rad].
+/// The dimensionless factors of the fundamental earthmoving equation, docs/SOIL.md Eqs. (S2)-(S6)
+/// (McKyes 1985 Ch. 4: two-dimensional wedge, no side effects), for rake angle alpha (blade to the
+/// horizontal, on the side it travels towards), failure-plane angle beta, soil internal friction phi,
+/// soil-tool friction delta [rad].
 struct EarthmovingFactors {
   double n_gamma = 0.0;  ///< weight
   double n_c = 0.0;      ///< cohesion
@@ -43,22 +43,25 @@ struct EarthmovingFactors {
 [[nodiscard]] EarthmovingFactors earthmoving_factors(double alpha_rad, double beta_rad, double phi_rad,
                                                      double delta_rad) noexcept;
 
-/// One evaluation of the fundamental earthmoving equation, McKyes (1985) Eq. 4.9:
+/// One evaluation of the fundamental earthmoving equation, docs/SOIL.md Eq. (S1) (Reece 1964,
+/// with McKyes' adhesion and inertia terms):
 ///   F = w (gamma d^2 N_gamma + c d N_c + c_a d N_ca + q d N_q + (gamma v^2 / g) d N_a),
 /// minimised over the failure angle beta (the soil fails where it resists least). F acts on the
-/// blade at delta to its normal: horizontal H = F sin(alpha + delta) against the travel,
-/// vertical V = F cos(alpha + delta) downwards (Eqs. 4.15-4.16, adhesion folded into F).
+/// blade at delta to its normal, the adhesion c_a d w / sin(alpha) along it: horizontal
+/// H = F sin(alpha + delta) + c_a d w cot(alpha) against the travel, vertical
+/// V = F cos(alpha + delta) - c_a d w downwards (docs/SOIL.md Eq. (S7)).
 struct CutResistance {
-  double force_n = 0.0;         ///< F [N]
-  double horizontal_n = 0.0;    ///< H = F sin(alpha + delta), opposes the travel [N]
-  double vertical_n = 0.0;      ///< V = F cos(alpha + delta), > 0 pushes the blade down [N]
-  double beta_rad = 0.0;        ///< the failure-plane angle that minimised F
-  EarthmovingFactors factors;   ///< at that beta
+  double force_n = 0.0;        ///< F [N]
+  double horizontal_n = 0.0;   ///< H, opposes the travel [N]
+  double vertical_n = 0.0;     ///< V, > 0 pushes the blade down [N]
+  double beta_rad = 0.0;       ///< the failure-plane angle that minimised F
+  EarthmovingFactors factors;  ///< at that beta
 };
 /// depth_m: cut depth d (clamped to >= 0), width_m: w, speed_m_s: v, alpha_rad: rake angle
 /// (clamped to [SoilConfig::rake_min_rad, pi - that]).
-[[nodiscard]] CutResistance fundamental_earthmoving_force(const SoilConfig& soil, double depth_m, double width_m,
-                                                          double speed_m_s, double alpha_rad) noexcept;
+[[nodiscard]] CutResistance fundamental_earthmoving_force(const SoilConfig& soil, double depth_m,
+                                                          double width_m, double speed_m_s,
+                                                          double alpha_rad) noexcept;
 
 /// The cutting edge in one plant step, S0.
 struct EdgeState {
@@ -67,6 +70,9 @@ struct EdgeState {
   double vx_m_s = 0.0;
   double vz_m_s = 0.0;
   double bucket_angle_rad = 0.0;  ///< Theta of docs/FRAMES.md (pin->tip line, clockwise from +x)
+  /// Direction the blade (bucket floor, heel -> edge) points, clockwise from +x: Theta plus the
+  /// bucket's floor angle (GeometryConfig::bucket_bottom_rad) [rad]. Sets the rake angle.
+  double blade_rad = 0.0;
 };
 
 /// What step() did, for the truth.
@@ -96,6 +102,8 @@ class Soil {
 
   /// Back to the initial surface with an empty bucket.
   void reset() noexcept;
+  /// The edge jumped (Plant::set_pose): the next step() starts a new sweep where the edge is.
+  void forget_edge() noexcept { have_prev_ = false; }
 
   /// One plant step of `dt_s`: cuts the surface where the edge passed below it, loads the bucket
   /// (the rest spills in front of the edge), empties it when opened out of the ground (onto the
@@ -139,8 +147,8 @@ class Soil {
 
  private:
   [[nodiscard]] int cell_of(double x_m) const noexcept;
-  void deposit(double x_m, double kg) noexcept;
-  void settle() noexcept;
+  void deposit(double x_m, double kg, int wall_cell, int wall_dir) noexcept;
+  void settle(int wall_cell) noexcept;
 
   SoilConfig cfg_;
   double x0_ = 0.0;
@@ -155,7 +163,7 @@ class Soil {
   double prev_x_ = 0.0;
   double prev_z_ = 0.0;
   bool have_prev_ = false;
-  int dirty_lo_ = 0;   ///< cells that may break the angle of repose (settle() works on these)
+  int dirty_lo_ = 0;  ///< cells that may break the angle of repose (settle() works on these)
   int dirty_hi_ = -1;
 };
 
