@@ -26,10 +26,13 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <system_error>
+#include <utility>
 #include <vector>
 
 #include "exc/can/can_bus.hpp"
 #include "exc/can/cannelloni.hpp"
+#include "exc/core/run_program.hpp"
 #include "exc/lcm/channels.hpp"
 #include "exc/lcm/transport.hpp"
 #include "exc/sim/linkage.hpp"
@@ -73,6 +76,8 @@ constexpr const char* kDescription =
     "  exc-sim [--plant FILE] --sweep OUT.png [--joint boom|stick|bucket] [--sweep-csv FILE]\n"
     "      constant-PWM sweeps in lock-step (the paper's Fig. 3a)\n";
 
+constexpr double kMaxDurationS = 365.0 * 24 * 3600;
+
 constexpr const char* kExitStatus =
     "Exit status: 0 ok; 1 runtime failure; 2 bad arguments or a bad plant file.";
 
@@ -105,12 +110,14 @@ void build(CLI::App& app, Options& o) {
       cli::add_text(app, "--bus", o.bus, "URL",
                     "serve the plant in real time on this bus: cannelloni:HOST:PORT[:LOCAL_PORT]")
           ->check(CLI::Validator(check_bus, "", "BUS"));
-  cli::add_unsigned(app, "--seed", o.seed, "plant noise seed");
+  cli::add_unsigned(app, "--seed", o.seed, "plant noise seed");  // plain decimal: no -1, 1e30, 1.5
   cli::add_text(app, "--truth-csv", o.truth_csv, "FILE", "with --bus: log the ground truth to this CSV file");
   cli::add_text(app, "--lcm", o.lcm_url, "URL",
                 "with --bus: publish the ground truth on EXC_SIM_TRUTH at 100 Hz (benchmarks only; "
                 "default: none)");
-  cli::add_number(app, "--duration", o.duration_s, cli::at_least(0), "S",
+  // 0, or at least one 1 ms step (1e-12 rounded to 0 ns and ran for ever) and at most a year
+  // (the end time in ns must fit an int64: 1e300 wrapped).
+  cli::add_number(app, "--duration", o.duration_s, cli::zero_or_between(1e-3, kMaxDurationS), "S",
                   "with --bus: stop after S seconds of simulated time (0: until SIGTERM / SIGINT)");
   CLI::Option* side = cli::add_text(app, "--plot-side-view", o.side_view_png, "OUT.png",
                                     "plot a side view of the arm at three poses");
@@ -144,6 +151,19 @@ int parse(int argc, char** argv, Options& o) {
         break;
     }
     o.has_family = app.count("--plant-family") > 0;
+    // An output that is a directory failed late and obscurely ("cannot keep the previous file as
+    // DIR.bak: Invalid argument"): refuse it up front, naming the flag.
+    const std::pair<const char*, const std::string*> outputs[] = {{"--write-plant", &o.write_plant},
+                                                                  {"--truth-csv", &o.truth_csv},
+                                                                  {"--sweep-csv", &o.sweep_csv},
+                                                                  {"--sweep", &o.sweep_png},
+                                                                  {"--plot-side-view", &o.side_view_png}};
+    for (const auto& [flag, path] : outputs) {
+      std::error_code ec;
+      if (!path->empty() && std::filesystem::is_directory(*path, ec))
+        throw cli::UsageError(std::string(flag) + ": '" + *path +
+                              "' is a directory, expected a file to write");
+    }
     if (o.bus.empty() && o.side_view_png.empty() && o.sweep_png.empty() && o.sweep_csv.empty() &&
         o.write_plant.empty())
       throw cli::UsageError("give --bus, --plot-side-view, --sweep or --write-plant");
@@ -168,10 +188,14 @@ std::string plot_script() {
 int run_plot(const std::string& kind, const std::string& csv, const std::string& png) {
   // The system Python carries python3-matplotlib; a user's pyenv shim may not.
   const std::string py = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  const std::string cmd = py + " '" + plot_script() + "' " + kind + " '" + csv + "' '" + png + "'";
-  const int rc = std::system(cmd.c_str());
-  if (rc != 0) {
-    std::fprintf(stderr, "exc-sim: plotting failed (%s)\n", cmd.c_str());
+  // An argument vector, no shell: the file names came from the command line, and quoting them
+  // into a shell command let --plot-side-view "x'$(touch INJECTED)'.png" run a command.
+  const std::vector<std::string> argv{py, plot_script(), kind, csv, png};
+  const exc::core::ProgramResult r = exc::core::run_program(argv);
+  if (!r.ok()) {
+    std::fprintf(
+        stderr, "exc-sim: plotting failed (%s: %s)\n", exc::core::describe_command(argv).c_str(),
+        r.started && r.error.empty() ? ("exit " + std::to_string(r.exit_code)).c_str() : r.error.c_str());
     return 1;
   }
   std::printf("wrote %s\n", png.c_str());
@@ -329,9 +353,7 @@ int serve(const exc::sim::PlantConfig& cfg, const Options& o) {
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   Options o;
   if (const int code = parse(argc, argv, o); code >= 0) return code;
   exc::sim::PlantConfig cfg;
@@ -341,17 +363,21 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "exc-sim: %s\n", e.what());
     return exc::cli::kExitUsage;
   }
-  try {
-    if (!o.write_plant.empty()) {
-      exc::sim::save_plant(cfg, o.write_plant);  // validated, atomic, previous file kept as .bak
-      std::printf("exc-sim: plant %s written to %s\n", cfg.name.c_str(), o.write_plant.c_str());
-      if (o.bus.empty() && o.side_view_png.empty() && o.sweep_png.empty() && o.sweep_csv.empty()) return 0;
-    }
-    if (!o.side_view_png.empty()) return side_view(cfg, o.side_view_png);
-    if (!o.sweep_png.empty() || !o.sweep_csv.empty()) return sweep(cfg, o.joint, o.sweep_csv, o.sweep_png);
-    return serve(cfg, o);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "exc-sim: %s\n", e.what());
-    return 1;
+  {
+    exc::sim::save_plant(cfg, o.write_plant);  // validated, atomic, previous file kept as .bak
+    std::printf("exc-sim: plant %s written to %s\n", cfg.name.c_str(), o.write_plant.c_str());
+    if (o.bus.empty() && o.side_view_png.empty() && o.sweep_png.empty() && o.sweep_csv.empty()) return 0;
   }
+  if (!o.side_view_png.empty()) return side_view(cfg, o.side_view_png);
+  if (!o.sweep_png.empty() || !o.sweep_csv.empty()) return sweep(cfg, o.joint, o.sweep_csv, o.sweep_png);
+  return serve(cfg, o);
+}
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Whatever escapes (a std::ios_failure from a plant directory aborted exc-sim) is reported and
+  // is exit 1, never std::terminate.
+  return exc::cli::run_main("exc-sim", [&] { return run(argc, argv); });
 }

@@ -1,5 +1,7 @@
 #include "exc/calib/data_file.hpp"
 
+#include "exc/core/file_input.hpp"
+
 #include <sodium.h>
 
 #include <cerrno>
@@ -67,14 +69,14 @@ CsvFile parse_csv(std::string_view text, const std::string& label) {
 
 CsvFile read_csv(const std::filesystem::path& file) {
   const std::string label = file.string();
-  std::error_code ec;
-  if (std::filesystem::is_directory(file, ec))
-    throw DataError(label, 0, 0, "is a directory, not a data file");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw DataError(label, 0, 0, std::string("cannot open: ") + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  // Opened without blocking (a FIFO), checked on the descriptor, bounded (file_input.hpp): 64 MiB
+  // is far beyond any calibration run (a 100 Hz sweep of every joint is a few MB).
+  std::string text;
+  try {
+    text = core::read_input_file(label, std::uint64_t{64} << 20, "calibration data file");
+  } catch (const core::FileInputError& e) {
+    throw DataError(label, 0, 0, e.rule());
+  }
   CsvFile f = parse_csv(text, label);
   if (f.rows.empty()) throw DataError(label, 1, 0, "empty data file (no data lines)");
   return f;

@@ -1,5 +1,7 @@
 #include "exc/calib/report.hpp"
 
+#include "exc/core/run_program.hpp"
+
 #include <sys/wait.h>
 
 #include <cmath>
@@ -26,12 +28,6 @@ nlohmann::json num(double v) {
 
 double display(int i, double v) {
   return i >= 2 && i <= 4 ? v / kDeg : v;
-}
-
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
 }
 
 }  // namespace
@@ -172,11 +168,11 @@ std::string draw_plots(const std::string& kind, const std::filesystem::path& rep
   // Debian's interpreter first: that is where python3-matplotlib installs (a python3 earlier on
   // PATH, e.g. a pyenv shim, may not have it).
   const std::string python = std::filesystem::exists("/usr/bin/python3", ec) ? "/usr/bin/python3" : "python3";
-  const std::string cmd = python + " " + shell_quote(script) + " " + kind + " " +
-                          shell_quote(report_json.string()) + " " + shell_quote(out_dir.string());
-  const int rc = std::system(cmd.c_str());
-  if (rc == -1 || !WIFEXITED(rc)) return "plots skipped: python3 could not be run";
-  const int code = WEXITSTATUS(rc);
+  // An argument vector, no shell (issue 12: no std::system in the tree).
+  const core::ProgramResult run =
+      core::run_program({python, script, kind, report_json.string(), out_dir.string()});
+  if (!run.started || run.exit_code < 0) return "plots skipped: python3 could not be run";
+  const int code = run.exit_code;
   if (code == 3)
     return "plots skipped: python3-matplotlib is not installed (apt-get install python3-matplotlib)";
   if (code != 0) return "plots skipped: plot_calibration.py failed (exit " + std::to_string(code) + ")";

@@ -10,7 +10,7 @@ add_library(exc_can STATIC
   socketcan_bus.cpp
 )
 target_include_directories(exc_can PUBLIC ${EXC_INCLUDE_DIR})
-target_link_libraries(exc_can PRIVATE exc_options)
+target_link_libraries(exc_can PUBLIC exc_core_io PRIVATE exc_options)
 # Only for the message of a sim: URL in a build without the simulator.
 if(EXC_WITH_SIM)
   set_source_files_properties(bus_registry.cpp PROPERTIES COMPILE_DEFINITIONS EXC_WITH_SIM=1)

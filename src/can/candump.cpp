@@ -6,11 +6,11 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <iostream>
 #include <stdexcept>
 
 #include "clock.hpp"
+#include "exc/core/file_input.hpp"
 
 namespace exc::can {
 namespace {
@@ -220,30 +220,53 @@ std::size_t format_candump_line(const CanFrame& f, std::int64_t time_ns, std::st
 // ---- replay ---------------------------------------------------------------------------------
 ReplayBus::ReplayBus(const std::string& path, std::span<const std::uint32_t> rx_ids, bool paced)
     : paced_(paced) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("replay:" + path + ": cannot open: " + std::strerror(errno));
+  // Opened without blocking and refused unless a regular file of bounded size (a FIFO hung the
+  // open, /dev/zero grew one line to 2 GB); streamed line by line through a fixed buffer, with
+  // the diagnostics capped (a log of 10 M bad lines printed 10 M warnings and took 2 GB).
   std::vector<std::uint32_t> ids(rx_ids.begin(), rx_ids.end());
   std::sort(ids.begin(), ids.end());
-  std::string line;
-  std::size_t line_no = 0;
-  CandumpRecord rec;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const CandumpParse p = parse_candump_line(line, rec);
-    if (p.kind == CandumpLineKind::kMalformed) {
-      ++stats_.rx_errors;
-      diagnostics_.push_back(path + ":" + std::to_string(line_no) + ": " + p.error + " (column " +
-                             std::to_string(p.column + 1) + ")");
-      continue;
+  std::uint64_t frames_in_log = 0;
+  try {
+    core::InputFile in(path, kReplayMaxBytes, "candump log");
+    core::LineReader lines(in, kReplayMaxLine);
+    std::string_view line;
+    CandumpRecord rec;
+    for (core::LineReader::Status st; (st = lines.next(line)) != core::LineReader::Status::kEnd;) {
+      CandumpParse p{};
+      if (st == core::LineReader::Status::kTooLong) {
+        p = {CandumpLineKind::kMalformed, "line longer than 4096 characters", kReplayMaxLine};
+      } else {
+        p = parse_candump_line(line, rec);
+      }
+      if (p.kind == CandumpLineKind::kMalformed) {
+        ++stats_.rx_errors;
+        if (diagnostics_.size() < kReplayMaxDiagnostics) {
+          diagnostics_.push_back(path + ":" + std::to_string(lines.line_number()) + ": " + p.error +
+                                 " (column " + std::to_string(p.column + 1) + ")");
+        }
+        continue;
+      }
+      if (p.kind != CandumpLineKind::kFrame) continue;
+      ++frames_in_log;
+      if (!ids.empty() && !rec.frame.error &&
+          !(rec.frame.extended && std::binary_search(ids.begin(), ids.end(), rec.frame.id))) {
+        continue;
+      }
+      if (frames_.size() == kReplayMaxFrames) {
+        throw std::runtime_error("replay:" + path + ": more than " + std::to_string(kReplayMaxFrames) +
+                                 " frames (split the log)");
+      }
+      frames_.push_back(rec.frame);
     }
-    if (p.kind != CandumpLineKind::kFrame) continue;
-    if (!ids.empty() && !rec.frame.error &&
-        !(rec.frame.extended && std::binary_search(ids.begin(), ids.end(), rec.frame.id))) {
-      continue;
-    }
-    frames_.push_back(rec.frame);
+  } catch (const core::FileInputError& e) {
+    throw std::runtime_error("replay:" + e.path() + ": " + e.rule());
   }
-  if (in.bad()) throw std::runtime_error("replay:" + path + ": read error: " + std::strerror(errno));
+  if (frames_in_log == 0) {
+    throw std::runtime_error(
+        "replay:" + path + ": no valid frame in the log (" + std::to_string(stats_.rx_errors) +
+        " malformed line" + (stats_.rx_errors == 1 ? "" : "s") +
+        (diagnostics_.empty() ? std::string() : "; first: " + diagnostics_.front()) + ")");
+  }
   if (paced_ && !frames_.empty()) offset_ns_ = detail::monotonic_ns() - frames_.front().timestamp_ns;
 }
 
@@ -288,6 +311,11 @@ std::unique_ptr<CanBus> open_replay(std::string_view path, std::span<const std::
   if (path.empty()) throw std::runtime_error("CAN bus URL 'replay:': expected replay:FILE");
   auto bus = std::make_unique<ReplayBus>(std::string(path), rx_ids, true);
   for (const std::string& d : bus->diagnostics()) std::cerr << "warning: " << d << " (line skipped)\n";
+  if (bus->malformed_lines() > bus->diagnostics().size()) {
+    std::cerr << "warning: replay:" << path << ": " << bus->malformed_lines() - bus->diagnostics().size()
+              << " more malformed lines skipped (" << bus->malformed_lines() << " in all, "
+              << bus->frame_count() << " frames kept)\n";
+  }
   return bus;
 }
 

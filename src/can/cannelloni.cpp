@@ -44,6 +44,39 @@ std::uint16_t parse_port(std::string_view s, std::string_view what, bool allow_z
   return static_cast<std::uint16_t>(v);
 }
 
+/// HOST must be a dotted-quad IPv4 address (four decimal parts 0..255, as inet_pton reads it) or
+/// a host name (RFC 1123 labels of letters, digits and '-', the last one starting with a letter).
+/// getaddrinfo() would take "999999" as the address 0.15.66.63, "10.1" as 10.0.0.1 and
+/// "0x7f000001" as 127.0.0.1 (inet_aton's legacy forms): a mistyped port read as an address.
+void check_host(std::string_view host) {
+  const std::string h(host);
+  in_addr a{};
+  if (::inet_pton(AF_INET, h.c_str(), &a) == 1) return;
+  const auto bad = [&](const std::string& why) { throw std::invalid_argument("host '" + h + "' " + why); };
+  if (h.size() > 253) bad("is longer than 253 characters");
+  const bool numeric = h.find_first_not_of("0123456789.") == std::string::npos;
+  if (numeric) bad("is not an IPv4 address a.b.c.d with each part 0..255");
+  std::size_t start = 0;
+  std::string_view last;
+  for (;;) {
+    const std::size_t dot = h.find('.', start);
+    const std::string_view label =
+        std::string_view(h).substr(start, dot == std::string::npos ? dot : dot - start);
+    if (label.empty() || label.size() > 63) bad("has an empty or over-long (> 63) name label");
+    for (const char c : label) {
+      const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-';
+      if (!ok) bad("is neither an IPv4 address nor a host name (letters, digits, '-' and '.')");
+    }
+    if (label.front() == '-' || label.back() == '-') bad("has a name label starting or ending with '-'");
+    last = label;
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  const char c0 = last.front();
+  if (!((c0 >= 'a' && c0 <= 'z') || (c0 >= 'A' && c0 <= 'Z')))
+    bad("is not an IPv4 address a.b.c.d, and a host name's last label starts with a letter");
+}
+
 }  // namespace
 
 const char* to_string(CannelloniError e) noexcept {
@@ -167,6 +200,7 @@ CannelloniEndpoint parse_cannelloni_endpoint(std::string_view spec) {
     throw std::invalid_argument("expected HOST:PORT[:LOCAL_PORT], got '" + std::string(spec) + "'");
   }
   ep.host = std::string(spec.substr(0, c1));
+  check_host(ep.host);
   const std::string_view rest = spec.substr(c1 + 1);
   const auto c2 = rest.find(':');
   ep.remote_port = parse_port(rest.substr(0, c2), "remote port", false);
@@ -180,9 +214,17 @@ CannelloniBus::CannelloniBus(const CannelloniEndpoint& ep, std::span<const std::
             std::to_string(ep.local_port)),
       rx_ids_(rx_ids.begin(), rx_ids.end()) {
   std::sort(rx_ids_.begin(), rx_ids_.end());
+  try {
+    check_host(ep.host);  // an endpoint built in code gets the URL's rule too
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(name_ + ": " + e.what());
+  }
   addrinfo hints{};
   hints.ai_family = AF_INET;
   hints.ai_socktype = SOCK_DGRAM;
+  // An address is taken only in the strict dotted-quad form (check_host); a name is resolved.
+  in_addr numeric{};
+  if (::inet_pton(AF_INET, ep.host.c_str(), &numeric) == 1) hints.ai_flags = AI_NUMERICHOST;
   addrinfo* res = nullptr;
   if (const int rc = ::getaddrinfo(ep.host.c_str(), nullptr, &hints, &res); rc != 0 || res == nullptr) {
     throw std::runtime_error(name_ + ": cannot resolve host '" + ep.host + "': " + ::gai_strerror(rc));

@@ -1,5 +1,15 @@
 # exc_core: arm model (Eq. 1-4, IK), joint model (Eq. 5, 9, 10), machine configuration, filters,
 # PID, estimator. Uses Eigen and yaml-cpp only.
+
+# exc_core_io: opening outside input files (file_input.hpp) and running a helper program without a
+# shell (run_program.hpp). No dependencies, so that exc_can (replay logs) uses it as well.
+add_library(exc_core_io STATIC
+  file_input.cpp
+  run_program.cpp
+)
+target_include_directories(exc_core_io PUBLIC ${EXC_INCLUDE_DIR})
+target_link_libraries(exc_core_io PRIVATE exc_options)
+
 add_library(exc_core STATIC
   arm_model.cpp
   joint_model.cpp
@@ -11,4 +21,4 @@ add_library(exc_core STATIC
   machine_config.cpp
 )
 target_include_directories(exc_core PUBLIC ${EXC_INCLUDE_DIR} ${CMAKE_BINARY_DIR}/generated)
-target_link_libraries(exc_core PUBLIC Eigen3::Eigen yaml-cpp PRIVATE exc_options)
+target_link_libraries(exc_core PUBLIC Eigen3::Eigen yaml-cpp exc_core_io PRIVATE exc_options)

@@ -1,6 +1,7 @@
 // The config engine's non-template half: number text, the structural pre-scan of a document,
 // the visitors' per-field rules, file reading and the atomic write.
 #include "exc/core/config_schema.hpp"
+#include "exc/core/file_input.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -382,29 +383,13 @@ constexpr std::uintmax_t kMaxFileBytes = 1U << 20;
 }
 
 std::string read_file(const std::filesystem::path& file, const char* kind) {
-  const std::string label = file.string();
-  std::error_code ec;
-  const auto status = std::filesystem::status(file, ec);
-  if (ec || !std::filesystem::exists(status)) {
-    throw ConfigError(label, 0, 0, "(file)",
-                      "cannot be read: " + (ec ? ec.message() : std::string(std::strerror(ENOENT))));
+  // One way to open outside input (file_input.hpp): without blocking (a FIFO named as a machine
+  // file hung start-up), checked on the descriptor, bounded while it is read.
+  try {
+    return read_input_file(file.string(), kMaxFileBytes, kind);
+  } catch (const FileInputError& e) {
+    throw ConfigError(file.string(), 0, 0, "(file)", e.rule());
   }
-  if (std::filesystem::is_directory(status))
-    throw ConfigError(label, 0, 0, "(file)", std::string("is a directory, expected a ") + kind);
-  if (!std::filesystem::is_regular_file(status))
-    throw ConfigError(label, 0, 0, "(file)", "is not a regular file");
-  const auto size = std::filesystem::file_size(file, ec);
-  if (!ec && size > kMaxFileBytes) {
-    throw ConfigError(label, 0, 0, "(file)",
-                      "is " + std::to_string(size) + " bytes, more than the 1 MiB a " + kind + " may have");
-  }
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw ConfigError(label, 0, 0, "(file)", std::string("cannot be read: ") + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad())
-    throw ConfigError(label, 0, 0, "(file)", std::string("cannot be read: ") + std::strerror(errno));
-  return text.str();
 }
 
 // ---- atomic write ------------------------------------------------------------------------------

@@ -59,7 +59,9 @@ void build(CLI::App& app, Options& o, std::string& realtime) {
                 "32-byte MAC key for commands (default: none, and then every command is refused)");
   cli::add_switch(app, "--lockstep", o.lockstep,
                   "sim bus: advance simulated time each cycle instead of sleeping (default: off)");
-  cli::add_number(app, "--duration", o.duration_s, cli::at_least(0), "S",
+  // 0, or one 10 ms cycle up to a year: 1e-12 rounded to 0 ns (= run for ever) and 1e300
+  // overflowed the end time in ns.
+  cli::add_number(app, "--duration", o.duration_s, cli::zero_or_between(1e-3, 365.0 * 24 * 3600), "S",
                   "stop after S seconds (of simulated time with --lockstep; 0: run until SIGTERM)");
   cli::add_unsigned(app, "--seed", o.seed, "sim bus: plant noise seed");
   app.add_option("--realtime", realtime, "SCHED_FIFO + mlockall: enforce | try | ignore")

@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 namespace exc::lcm {
 
@@ -112,6 +113,16 @@ LcmTransport::LcmTransport(const std::string& url) : url_(url) {
                              "' (bad provider or options, or no multicast route: for udpm:// outside "
                              "a network with multicast, add a route for 224.0.0.0/4)");
   }
+  // liblcm's own handle functions FD_SET its descriptor without a check; a provider that could
+  // not connect (tcpq:// with no server) hands back -1 and lcm_handle_timeout() aborted the
+  // process in glibc's FD_SET guard. No descriptor, no transport.
+  if (lcm_get_fileno(as_lcm(lcm_)) < 0) {
+    lcm_destroy(as_lcm(lcm_));
+    lcm_ = nullptr;
+    throw std::runtime_error("LCM: URL '" + url +
+                             "' gave no receive descriptor (for tcpq://: no LCM TCP server listening at that "
+                             "address)");
+  }
 }
 
 LcmTransport::~LcmTransport() {
@@ -146,12 +157,19 @@ void LcmTransport::subscribe(std::string_view channel, RawHandler handler) {
 }
 
 int LcmTransport::handle(int timeout_ms) {
+  // A provider may lose its descriptor later (tcpq:// when the server goes away): an error, not
+  // an FD_SET(-1) abort. The timeout is still waited, so a caller's poll loop does not spin.
+  if (lcm_get_fileno(as_lcm(lcm_)) < 0) {
+    if (timeout_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
+    return -1;
+  }
   int r = lcm_handle_timeout(as_lcm(lcm_), timeout_ms);
   if (r < 0) return -1;
   if (r == 0) return 0;
   int count = 1;
   // Drain what has already arrived, bounded so a flood cannot pin the caller forever.
-  while (count < 1000 && (r = lcm_handle_timeout(as_lcm(lcm_), 0)) > 0) ++count;
+  while (count < 1000 && lcm_get_fileno(as_lcm(lcm_)) >= 0 && (r = lcm_handle_timeout(as_lcm(lcm_), 0)) > 0)
+    ++count;
   return r < 0 ? -1 : count;
 }
 

@@ -20,5 +20,5 @@ target_link_libraries(exc_kinematics_cli PUBLIC exc_core PRIVATE exc_cli nlohman
 add_executable(exc-kinematics
   exc_kinematics_main.cpp
 )
-target_link_libraries(exc-kinematics PRIVATE exc_kinematics_cli exc_options)
+target_link_libraries(exc-kinematics PRIVATE exc_kinematics_cli exc_cli exc_options)
 install(TARGETS exc-kinematics RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

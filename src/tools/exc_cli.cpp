@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -84,6 +85,7 @@ std::string shortest(double v) {
 }
 
 bool inside(const Range& r, double v) {
+  if (r.zero_also && v == 0.0) return true;
   return (r.lo_open ? v > r.lo : v >= r.lo) && v <= r.hi;
 }
 
@@ -172,6 +174,13 @@ Range at_least(double lo) {
 
 Range between(double lo, double hi) {
   return Range{lo, hi, false, "in [" + shortest(lo) + ", " + shortest(hi) + "]"};
+}
+
+Range zero_or_between(double lo, double hi) {
+  Range r = between(lo, hi);
+  r.zero_also = true;
+  r.text = "0 or " + r.text;
+  return r;
 }
 
 CLI::Validator non_empty() {
@@ -312,6 +321,22 @@ Parsed parse(CLI::App& app, int argc, const char* const* argv) {
 std::string help_text(const CLI::App& app) {
   if (!app.get_subcommands().empty()) return app.help();  // CLI11 delegates to the one selected
   return app.help("", CLI::AppFormatMode::All);
+}
+
+int run_main(const std::string& program, const std::function<int()>& body) noexcept {
+  // Every write here is to stderr through stdio: nothing that could throw again.
+  try {
+    return body();
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "%s: error: %s\n(see %s --help)\n", program.c_str(), e.what(), program.c_str());
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", program.c_str(), e.what());
+    return kExitFailure;
+  } catch (...) {
+    std::fprintf(stderr, "%s: error: unexpected failure (an exception of unknown type)\n", program.c_str());
+    return kExitFailure;
+  }
 }
 
 }  // namespace exc::cli

@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -48,11 +49,15 @@ void configure(CLI::App& app, const std::string& program);
 struct Range {
   double lo = std::numeric_limits<double>::lowest();  ///< default: every finite number
   double hi = std::numeric_limits<double>::max();
-  bool lo_open = false;  ///< lo itself excluded
-  std::string text;      ///< e.g. ">= 0", "1..200", "(0, 3600]"
+  bool lo_open = false;    ///< lo itself excluded
+  bool zero_also = false;  ///< 0 is allowed besides [lo, hi]
+  std::string text;        ///< e.g. ">= 0", "1..200", "(0, 3600]"
 };
 [[nodiscard]] Range at_least(double lo);
 [[nodiscard]] Range between(double lo, double hi);
+/// 0 (meaning "none" / "unbounded") or a value in [lo, hi]: a tiny positive value that would
+/// round to nothing (a duration of 1e-12 s) is refused rather than taken as 0.
+[[nodiscard]] Range zero_or_between(double lo, double hi);
 
 /// Validator: a non-empty value.
 [[nodiscard]] CLI::Validator non_empty();
@@ -94,5 +99,13 @@ enum class Parsed {
 /// The help to print after Parsed::kHelp: that of the subcommand --help was given to, or the
 /// whole program's with every subcommand and its options.
 [[nodiscard]] std::string help_text(const CLI::App& app);
+
+// ---- main --------------------------------------------------------------------------------------
+
+/// Runs a program's body and keeps the exit-code promise whatever escapes it: a UsageError is
+/// "PROGRAM: error: WHAT\n(see PROGRAM --help)" and kExitUsage; any other exception (a
+/// std::ios_failure, std::bad_alloc, a library's own type) is "PROGRAM: error: WHAT" and
+/// kExitFailure; never std::terminate. Every main() of the tree goes through it or does the same.
+int run_main(const std::string& program, const std::function<int()>& body) noexcept;
 
 }  // namespace exc::cli

@@ -5,15 +5,13 @@
 #include <string>
 #include <vector>
 
+#include "exc_cli.hpp"
 #include "kinematics_cli.hpp"
 
 int main(int argc, char** argv) {
-  try {
+  // run_kinematics_cli reports every expected error itself; run_main is the last resort (exit 1).
+  return exc::cli::run_main("exc-kinematics", [&] {
     const std::vector<std::string> args(argv + 1, argv + argc);
     return exc::tools::run_kinematics_cli(args, std::cout, std::cerr);
-  } catch (const std::exception& e) {
-    // run_kinematics_cli reports every expected error itself; this is the last resort.
-    std::cerr << "exc-kinematics: internal error: " << e.what() << "\n";
-    return 1;
-  }
+  });
 }

@@ -271,6 +271,10 @@ int run(const Options& o, std::ostream& out) {
   if (status != core::IkStatus::kOk)
     throw TargetError{explain_ik_failure(m, status, stick_end, bucket_angle, o.deg)};
   report(o, m, theta, core::sensors_from_joint_angles(m.arm, theta, o.cab * k), out);
+  // A pose the daemon would refuse to go to (its workspace box) is no answer to "take me there":
+  // the report is printed, and the exit code says so (it said 0 with only "OUTSIDE" in the text).
+  const std::string workspace = workspace_violations(m, core::forward_kinematics(m.arm, theta));
+  if (!workspace.empty()) throw TargetError{"the pose is outside the machine's workspace: " + workspace};
   return kExitOk;
 }
 

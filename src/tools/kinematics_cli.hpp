@@ -13,8 +13,9 @@ namespace exc::tools {
 
 /// Exit codes of exc-kinematics (the exc_cli conventions: 0 ok, 1 failure, 2 usage).
 inline constexpr int kExitOk = 0;
-/// A well-formed request without an answer: the target is out of reach, or its solution is
-/// outside the joint limits (the message on `err` says which, with the numbers).
+/// A well-formed request without an answer: the target is out of reach, its solution is outside
+/// the joint limits, or (ik) the pose lies outside the workspace box the daemon enforces; the
+/// message on `err` says which, with the numbers (ik outside the workspace still prints its report).
 inline constexpr int kExitNoSolution = 1;
 /// Bad arguments, or an unreadable or invalid machine file (the message names the flag, or the
 /// file, line and column).

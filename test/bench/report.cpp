@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench.hpp"
+#include "exc/core/run_program.hpp"
 
 #ifndef EXC_SOURCE_DIR
 #define EXC_SOURCE_DIR ""
@@ -159,21 +160,12 @@ double six_digits(double v) {
   return std::strtod(buf, nullptr);
 }
 
-std::string run_capture(const std::string& cmd) {
+/// The program's standard output, without trailing newlines ("" if it fails). No shell.
+std::string run_capture(const std::vector<std::string>& argv) {
   std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return out;
-  char buf[256];
-  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
-  pclose(p);
+  if (!exc::core::run_program_capture(argv, out).ok()) return "";
   while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
   return out;
-}
-
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
 }
 
 }  // namespace
@@ -247,11 +239,12 @@ bool run_plot_script(const std::string& results_dir, const std::vector<std::stri
   }
   // Debian's python3 has matplotlib (python3-matplotlib); a python3 earlier on PATH may not.
   const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  std::string cmd = python + " " + shell_quote(script) + " " + shell_quote(results_dir);
-  for (const std::string& n : names) cmd += " " + shell_quote(n);
-  const int rc = std::system(cmd.c_str());
-  if (rc != 0) {
-    std::cerr << "exc-bench: plotting failed (" << cmd << ", status " << rc << ")\n";
+  std::vector<std::string> argv{python, script, results_dir};  // an argument vector, no shell
+  argv.insert(argv.end(), names.begin(), names.end());
+  const exc::core::ProgramResult rc = exc::core::run_program(argv);
+  if (!rc.ok()) {
+    std::cerr << "exc-bench: plotting failed (" << exc::core::describe_command(argv) << ", status "
+              << rc.exit_code << (rc.error.empty() ? "" : ", " + rc.error) << ")\n";
     return false;
   }
   return true;
@@ -261,7 +254,7 @@ std::string results_markdown(const std::vector<Result>& results, const Options& 
   std::ostringstream md;
   std::string commit;
   if (std::string(EXC_SOURCE_DIR).empty() == false) {
-    commit = run_capture("git -C " + shell_quote(EXC_SOURCE_DIR) + " rev-parse HEAD 2>/dev/null");
+    commit = run_capture({"git", "-C", EXC_SOURCE_DIR, "rev-parse", "HEAD"});
   }
   if (commit.empty()) commit = "unknown";
   char date[64];

@@ -2,6 +2,7 @@
 # logs, and cross-checks against python3-can and python3-canmatrix with config/excavator.dbc.
 exc_add_test(exc_can_test
   SOURCES
+    bus_input_test.cpp
     bus_registry_test.cpp
     can_bus_test.cpp
     candump_test.cpp

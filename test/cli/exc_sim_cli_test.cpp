@@ -2,6 +2,7 @@
 // --version, usage errors exit 2 naming the flag (no std::exit, no silent defaults), and the
 // flags the multi-process test uses still serve the plant.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -75,6 +76,107 @@ TEST(ExcSimCli, TheMultiprocessFlagsStillServeThePlant) {
   std::string header;
   EXPECT_TRUE(std::getline(in, header)) << "no truth CSV written";
   std::filesystem::remove(csv);
+}
+
+// ---- outside inputs (issue 12): each case crashed, hung, ran a command or was misread --------
+
+/// Text for the shell program_run uses, delivering `s` to the program as one argument.
+std::string quoted(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+class ExcSimInput : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("exc_sim_input_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::filesystem::path dir_;
+};
+
+TEST_F(ExcSimInput, APlotFileNameIsNeverRunAsAShellCommand) {
+  // std::system() ran this: the quote closes the script's quoting and $(...) runs touch.
+  const std::filesystem::path marker = dir_ / "INJECTED";
+  const std::string png = (dir_ / ("x'$(touch " + marker.string() + ")'.png")).string();
+  const ProgramRun r = sim("--plot-side-view " + quoted(png));
+  EXPECT_FALSE(std::filesystem::exists(marker)) << "the file name ran a command: " << r.out;
+  // The plot itself is the plotting script's business (python3-matplotlib); the CSV is ours,
+  // written under the very name given.
+  EXPECT_TRUE(std::filesystem::exists(png + ".csv")) << r.out;
+  EXPECT_TRUE(r.code == 0 || r.out.find("plotting failed") != std::string::npos) << r.code << ": " << r.out;
+}
+
+TEST_F(ExcSimInput, PlantFilesThatAreNotRegularFilesExitTwoWithoutBlocking) {
+  const std::string fifo = (dir_ / "plant.fifo").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string bus = " --bus cannelloni:127.0.0.1:21994 --duration 0.01";
+  const struct {
+    std::string plant;
+    std::string rule;
+  } cases[] = {
+      {dir_.string(), "is a directory, expected a plant file"},
+      {fifo, "is a FIFO (named pipe), expected a plant file (a regular file)"},
+      {"/dev/zero", "is a character device, expected a plant file (a regular file)"},
+  };
+  for (const auto& c : cases) {
+    const ProgramRun r = sim("--plant " + quoted(c.plant) + bus);
+    EXPECT_EQ(r.code, 2) << c.plant << ": " << r.out;
+    EXPECT_NE(r.out.find(c.plant + ": (no position): (file): " + c.rule), std::string::npos) << r.out;
+  }
+}
+
+TEST_F(ExcSimInput, ReplayLogsThatAreNotRegularFilesExitOne) {
+  const std::string fifo = (dir_ / "log.fifo").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::string& log : {fifo, std::string("/dev/zero")}) {
+    const ProgramRun r = sim("--bus " + quoted("replay:" + log) + " --duration 0.01");
+    EXPECT_EQ(r.code, 1) << log << ": " << r.out;
+    EXPECT_NE(r.out.find("replay:" + log + ": is a "), std::string::npos) << r.out;
+  }
+}
+
+TEST_F(ExcSimInput, DurationsThatRoundToNothingOrOverflowAreUsageErrors) {
+  // 1e-12 s rounded to 0 ns, which meant "until a signal": exc-sim never stopped.
+  for (const char* d : {"1e-12", "0.0005", "1e300", "1e10"}) {
+    const ProgramRun r = sim(std::string("--duration ") + d + " --bus cannelloni:127.0.0.1:21994");
+    EXPECT_EQ(r.code, 2) << d << ": " << r.out;
+    EXPECT_NE(r.out.find("--duration: must be 0 or in [0.001, 31536000]"), std::string::npos)
+        << d << ": " << r.out;
+  }
+}
+
+TEST_F(ExcSimInput, AnAllDigitHostIsRefusedNotReadAsAnAddress) {
+  // getaddrinfo("999999") is 0.15.66.63: a port typed in the host's place was served there.
+  for (const char* url :
+       {"cannelloni:999999:20000", "cannelloni:127.1:20000", "cannelloni:0x7f000001:20000"}) {
+    const ProgramRun r = sim(std::string("--bus ") + url + " --duration 0.01");
+    EXPECT_EQ(r.code, 2) << url << ": " << r.out;
+    EXPECT_NE(r.out.find("--bus: host '"), std::string::npos) << url << ": " << r.out;
+  }
+}
+
+TEST_F(ExcSimInput, AnLcmUrlWithoutAServerIsAnErrorNotAnAbort) {
+  // liblcm's tcpq provider without a server: FD_SET(-1) aborted exc-sim (SIGABRT, exit 134).
+  const ProgramRun r = sim("--bus cannelloni:127.0.0.1:21994 --duration 0.01 --lcm tcpq://127.0.0.1:1");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("exc-sim: error: LCM: URL 'tcpq://127.0.0.1:1' gave no receive descriptor"),
+            std::string::npos)
+      << r.out;
+}
+
+TEST_F(ExcSimInput, OutputPathsThatAreDirectoriesAreUsageErrors) {
+  for (const std::string& flag : {"--write-plant", "--truth-csv", "--sweep-csv", "--plot-side-view"}) {
+    std::string args = flag + " " + quoted(dir_.string());
+    if (flag == "--truth-csv") args += " --bus cannelloni:127.0.0.1:21994 --duration 0.01";
+    const ProgramRun r = sim(args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.out;
+    EXPECT_NE(r.out.find(flag + ": '" + dir_.string() + "' is a directory"), std::string::npos)
+        << args << ": " << r.out;
+  }
 }
 
 }  // namespace

@@ -53,9 +53,19 @@ struct CandumpParse {
 [[nodiscard]] std::size_t format_candump_line(const CanFrame& f, std::int64_t time_ns, std::string_view iface,
                                               std::span<char> out) noexcept;
 
-/// replay:FILE — frames of a candump -l log. The whole file is parsed at construction; malformed
-/// lines are skipped, counted in stats().rx_errors and listed in diagnostics() as
-/// "FILE:LINE: message (column N)". receive() returns kClosed after the last frame.
+/// Bounds of a log to replay: at most kReplayMaxBytes (about 3 h of one machine's bus at
+/// 25 kB/s), lines of at most kReplayMaxLine characters, kReplayMaxFrames frames kept (32 bytes
+/// each), and the first kReplayMaxDiagnostics malformed lines described (all are counted).
+inline constexpr std::uint64_t kReplayMaxBytes = std::uint64_t{256} << 20;
+inline constexpr std::size_t kReplayMaxLine = 4096;
+inline constexpr std::size_t kReplayMaxFrames = std::size_t{8} << 20;
+inline constexpr std::size_t kReplayMaxDiagnostics = 20;
+
+/// replay:FILE — frames of a candump -l log. The whole file is parsed at construction (streamed
+/// through a fixed buffer; the file is opened without blocking and must be a regular file within
+/// the bounds above); malformed lines are skipped, counted in stats().rx_errors and the first
+/// kReplayMaxDiagnostics listed in diagnostics() as "FILE:LINE: message (column N)". A log with
+/// no valid frame at all is refused. receive() returns kClosed after the last frame.
 ///
 /// Paced (the default, what open_bus uses): frame i becomes available at open time + (t_i - t_0)
 /// on CLOCK_MONOTONIC, and carries that monotonic time, so the daemon sees the log's timing.
@@ -64,7 +74,8 @@ struct CandumpParse {
 /// update state().
 class ReplayBus final : public CanBus {
  public:
-  /// Throws std::runtime_error naming the file and errno text if it cannot be read.
+  /// Throws std::runtime_error "replay:FILE: rule" if it cannot be read, is not a regular file,
+  /// is beyond a bound, or holds no valid frame.
   explicit ReplayBus(const std::string& path, std::span<const std::uint32_t> rx_ids = {}, bool paced = true);
 
   IoStatus send(const CanFrame& frame) noexcept override;
@@ -74,6 +85,8 @@ class ReplayBus final : public CanBus {
 
   [[nodiscard]] const std::vector<std::string>& diagnostics() const noexcept { return diagnostics_; }
   [[nodiscard]] std::size_t frame_count() const noexcept { return frames_.size(); }
+  /// Every malformed line (diagnostics() describes the first kReplayMaxDiagnostics).
+  [[nodiscard]] std::uint64_t malformed_lines() const noexcept { return stats_.rx_errors; }
 
  private:
   std::vector<CanFrame> frames_;

@@ -67,7 +67,10 @@ struct CannelloniPacket {
 [[nodiscard]] std::size_t encode_cannelloni(std::span<const CanFrame> frames, std::uint8_t seq,
                                             std::span<std::uint8_t> out) noexcept;
 
-/// Parsed "HOST:PORT[:LOCAL_PORT]".
+/// Parsed "HOST:PORT[:LOCAL_PORT]". HOST is a dotted-quad IPv4 address (each part 0..255) or a
+/// host name whose last label starts with a letter: the legacy numeric forms getaddrinfo() would
+/// take ("999999" = 0.15.66.63, "10.1", "0x7f000001") are refused. Ports are decimal 1..65535
+/// (LOCAL_PORT may be 0: any free port).
 struct CannelloniEndpoint {
   std::string host;
   std::uint16_t remote_port = 0;

@@ -68,7 +68,9 @@ class Transport {
 };
 
 /// Transport over liblcm. Construction throws std::runtime_error naming the URL if LCM cannot be
-/// initialised (start-up only). A udpm:// URL without recv_buf_size gets
+/// initialised or the provider has no descriptor to wait on (tcpq:// with no server listening:
+/// liblcm itself would abort in FD_SET(-1)) (start-up only). handle() returns -1, after waiting
+/// its timeout, while the provider has no descriptor. A udpm:// URL without recv_buf_size gets
 /// recv_buf_size=kUdpmReceiveBuffer: the kernel default (~200 kB) holds well under a second of
 /// EXC_STATE plus a command flood, and liblcm warns about it.
 inline constexpr int kUdpmReceiveBuffer = 4 * 1024 * 1024;  // [bytes]
