@@ -363,7 +363,7 @@ int run(int argc, char** argv) {
     std::fprintf(stderr, "exc-sim: %s\n", e.what());
     return exc::cli::kExitUsage;
   }
-  {
+  if (!o.write_plant.empty()) {
     exc::sim::save_plant(cfg, o.write_plant);  // validated, atomic, previous file kept as .bak
     std::printf("exc-sim: plant %s written to %s\n", cfg.name.c_str(), o.write_plant.c_str());
     if (o.bus.empty() && o.side_view_png.empty() && o.sweep_png.empty() && o.sweep_csv.empty()) return 0;
@@ -371,7 +371,6 @@ int run(int argc, char** argv) {
   if (!o.side_view_png.empty()) return side_view(cfg, o.side_view_png);
   if (!o.sweep_png.empty() || !o.sweep_csv.empty()) return sweep(cfg, o.joint, o.sweep_csv, o.sweep_png);
   return serve(cfg, o);
-}
 }
 
 }  // namespace

@@ -50,8 +50,8 @@ struct Range {
   double lo = std::numeric_limits<double>::lowest();  ///< default: every finite number
   double hi = std::numeric_limits<double>::max();
   bool lo_open = false;    ///< lo itself excluded
-  bool zero_also = false;  ///< 0 is allowed besides [lo, hi]
   std::string text;        ///< e.g. ">= 0", "1..200", "(0, 3600]"
+  bool zero_also = false;  ///< 0 is allowed besides [lo, hi] (last: aggregates above stay valid)
 };
 [[nodiscard]] Range at_least(double lo);
 [[nodiscard]] Range between(double lo, double hi);

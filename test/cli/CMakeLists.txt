@@ -22,3 +22,8 @@ if(EXC_WITH_SIM)
   add_dependencies(exc_sim_cli_test exc-sim)
   add_dependencies(exc_bench_cli_test exc-bench)
 endif()
+
+# excavatord's outside inputs (issue 12), run as the program.
+exc_add_test(excavatord_input_test SOURCES excavatord_input_test.cpp LABELS cli)
+target_compile_definitions(excavatord_input_test PRIVATE EXCAVATORD_EXE="$<TARGET_FILE:excavatord>")
+add_dependencies(excavatord_input_test excavatord)

@@ -99,11 +99,15 @@ class ExcSimInput : public ::testing::Test {
 };
 
 TEST_F(ExcSimInput, APlotFileNameIsNeverRunAsAShellCommand) {
-  // std::system() ran this: the quote closes the script's quoting and $(...) runs touch.
-  const std::filesystem::path marker = dir_ / "INJECTED";
-  const std::string png = (dir_ / ("x'$(touch " + marker.string() + ")'.png")).string();
+  // std::system() ran this: the quote closes the script's quoting and $(...) runs touch (in the
+  // working directory of exc-sim, which is ours).
+  const std::string name = "INJECTED_" + std::to_string(::getpid());
+  const std::filesystem::path marker = std::filesystem::current_path() / name;
+  std::filesystem::remove(marker);
+  const std::string png = (dir_ / ("x'$(touch " + name + ")'.png")).string();
   const ProgramRun r = sim("--plot-side-view " + quoted(png));
   EXPECT_FALSE(std::filesystem::exists(marker)) << "the file name ran a command: " << r.out;
+  std::filesystem::remove(marker);
   // The plot itself is the plotting script's business (python3-matplotlib); the CSV is ours,
   // written under the very name given.
   EXPECT_TRUE(std::filesystem::exists(png + ".csv")) << r.out;
@@ -169,7 +173,7 @@ TEST_F(ExcSimInput, AnLcmUrlWithoutAServerIsAnErrorNotAnAbort) {
 }
 
 TEST_F(ExcSimInput, OutputPathsThatAreDirectoriesAreUsageErrors) {
-  for (const std::string& flag : {"--write-plant", "--truth-csv", "--sweep-csv", "--plot-side-view"}) {
+  for (const std::string flag : {"--write-plant", "--truth-csv", "--sweep-csv", "--plot-side-view"}) {
     std::string args = flag + " " + quoted(dir_.string());
     if (flag == "--truth-csv") args += " --bus cannelloni:127.0.0.1:21994 --duration 0.01";
     const ProgramRun r = sim(args);

@@ -187,7 +187,9 @@ TEST(KinematicsCli, FkThenIkRoundTripsOverTheWorkspace) {
           const double angle = json_numbers(fk.out, "bucket_angle_rad")[0];
           const CliRun ik = cli({"ik", "--machine", machine, "--tip", str(tip[0]), str(tip[1]),
                                  "--bucket-angle", str(angle), "--json"});
-          ASSERT_EQ(ik.code, kExitOk) << ik.err;
+          // A grid point outside the workspace box is solved and reported, but exit 1 (issue 12).
+          const bool inside = fk.out.find("\"within_workspace\":true") != std::string::npos;
+          ASSERT_EQ(ik.code, inside ? kExitOk : kExitNoSolution) << ik.err;
           const auto theta = json_numbers(ik.out, "theta_rad");
           for (int q = 0; q < 3; ++q)
             EXPECT_NEAR(theta[q], std::strtod(theta_in[q].c_str(), nullptr), 1e-9) << machine;
@@ -202,6 +204,25 @@ TEST(KinematicsCli, FkThenIkRoundTripsOverTheWorkspace) {
       }
     }
   }
+}
+
+TEST(KinematicsCli, IkToATipOutsideTheWorkspaceExitsOneWithTheReason) {
+  // A pose inside the joint limits whose tip is nearer than ze205e's near wall (x_min 1.5 m): the
+  // daemon would refuse to go there, so "ik" must not exit 0 (it printed only "OUTSIDE").
+  const CliRun fk = cli({"fk", "--machine", kZe205e, "--theta", "-35", "45", "40", "--deg", "--json"});
+  ASSERT_EQ(fk.code, kExitOk) << fk.err;
+  ASSERT_NE(fk.out.find("\"within_joint_limits\":true"), std::string::npos) << fk.out;
+  ASSERT_NE(fk.out.find("\"within_workspace\":false"), std::string::npos) << fk.out;
+  const auto tip = json_numbers(fk.out, "bucket_tip_m");
+  const std::string angle = str(json_numbers(fk.out, "bucket_angle_rad")[0]);
+  const CliRun r =
+      cli({"ik", "--machine", kZe205e, "--tip", str(tip[0]), str(tip[1]), "--bucket-angle", angle});
+  EXPECT_EQ(r.code, kExitNoSolution) << r.out << r.err;
+  EXPECT_NE(r.out.find("workspace     OUTSIDE: tip x "), std::string::npos) << r.out;  // the report, still
+  EXPECT_NE(r.err.find("exc-kinematics: error: the pose is outside the machine's workspace: tip x "),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("nearer than the wall at 1.5000 m"), std::string::npos) << r.err;
 }
 
 TEST(KinematicsCli, StickEndTargetAndCabTilt) {
