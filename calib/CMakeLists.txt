@@ -22,9 +22,9 @@ target_compile_definitions(exc_calib PRIVATE
   EXC_CALIB_INSTALLED_PLOT_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/plot_calibration.py")
 
 add_executable(exc-calibrate-arm exc_calibrate_arm_main.cpp)
-target_link_libraries(exc-calibrate-arm PRIVATE exc_calib CLI11::CLI11 exc_options)
+target_link_libraries(exc-calibrate-arm PRIVATE exc_calib CLI11::CLI11 exc_cli exc_options)
 add_executable(exc-fit-joints exc_fit_joints_main.cpp)
-target_link_libraries(exc-fit-joints PRIVATE exc_calib CLI11::CLI11 exc_options)
+target_link_libraries(exc-fit-joints PRIVATE exc_calib CLI11::CLI11 exc_cli exc_options)
 
 install(TARGETS exc-calibrate-arm exc-fit-joints RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(PROGRAMS plot_calibration.py DESTINATION ${CMAKE_INSTALL_DATADIR}/excavatord)

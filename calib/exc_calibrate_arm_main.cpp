@@ -13,6 +13,7 @@
 
 #include "exc/calib/arm_calibration.hpp"
 #include "exc/calib/report.hpp"
+#include "exc_cli.hpp"
 
 namespace {
 
@@ -107,7 +108,8 @@ int main(int argc, char** argv) {
   p->add_option("--bucket-poses", po.bucket_poses, "bucket-tip poses (0 or >= 3)")->check(CLI::Range(0, 30));
   p->add_option("--out", out, "plan CSV (default: standard output)");
 
-  CLI11_PARSE(app, argc, argv);
+  // Strict numbers and exit 2 on a usage error (exc_cli; CLI11_PARSE took "1e30" for --seed).
+  if (const int code = exc::cli::parse_or_exit(app, argc, argv, "exc-calibrate-arm"); code >= 0) return code;
   options.loss = loss == "huber" ? calib::RobustLoss::kHuber
                                  : (loss == "cauchy" ? calib::RobustLoss::kCauchy : calib::RobustLoss::kNone);
   try {

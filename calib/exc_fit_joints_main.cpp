@@ -11,6 +11,7 @@
 
 #include "exc/calib/joint_fit.hpp"
 #include "exc/calib/report.hpp"
+#include "exc_cli.hpp"
 
 int main(int argc, char** argv) {
   using namespace exc;
@@ -27,7 +28,8 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--no-plots", no_plots, "do not draw the PNGs");
   app.add_flag("--dry-run", dry_run, "fit and report, write nothing");
-  CLI11_PARSE(app, argc, argv);
+  // Strict numbers and exit 2 on a usage error (exc_cli; CLI11_PARSE took "1e30" for --seed).
+  if (const int code = exc::cli::parse_or_exit(app, argc, argv, "exc-fit-joints"); code >= 0) return code;
   try {
     const core::MachineConfig machine = core::load_machine_config(machine_file);
     const calib::SweepData data = calib::load_sweep_data(data_file);

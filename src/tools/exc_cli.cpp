@@ -323,6 +323,75 @@ std::string help_text(const CLI::App& app) {
   return app.help("", CLI::AppFormatMode::All);
 }
 
+namespace {
+
+/// The kind of number a plain CLI11 option converts to, from its type name ("INT", "UINT",
+/// "FLOAT", and in containers e.g. "[FLOAT,FLOAT]"); 0 for anything else.
+char numeric_kind(const std::string& type_name) {
+  if (type_name.find("UINT") != std::string::npos) return 'u';
+  if (type_name.find("INT") != std::string::npos) return 'i';
+  if (type_name.find("FLOAT") != std::string::npos) return 'f';
+  return 0;
+}
+
+void harden_options(CLI::App& app) {
+  for (CLI::Option* opt : app.get_options()) {
+    if (is_flag(opt)) continue;
+    const char kind = numeric_kind(opt->get_type_name());
+    if (kind == 0) continue;
+    // transform() puts the check in front of the option's own validators (CLI11 runs them in
+    // order), and rewriting the text means CLI11's conversion reads exactly what was checked.
+    opt->transform(CLI::Validator(
+        [kind](std::string& s) -> std::string {
+          if (kind == 'u') {
+            std::uint64_t v = 0;
+            if (!parse_unsigned(s, v))
+              return "must be an integer in 0..18446744073709551615 (plain decimal), got '" + s + "'";
+            s = std::to_string(v);
+          } else if (kind == 'i') {
+            std::int64_t v = 0;
+            if (!parse_integer(s, std::numeric_limits<std::int64_t>::min(),
+                               std::numeric_limits<std::int64_t>::max(), v))
+              return "must be an integer (plain decimal), got '" + s + "'";
+            s = std::to_string(v);
+          } else {
+            double v = 0;
+            if (!parse_finite(s, v)) return "not a finite number, got '" + s + "'";
+            s = shortest(v);
+          }
+          return "";
+        },
+        "", "STRICT"));
+  }
+  for (CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) harden_options(*sub);
+}
+
+}  // namespace
+
+void harden(CLI::App& app) {
+  harden_options(app);
+}
+
+int parse_or_exit(CLI::App& app, int argc, const char* const* argv, const std::string& program) {
+  harden(app);
+  try {
+    switch (parse(app, argc, argv)) {
+      case Parsed::kHelp:
+        std::fputs(help_text(app).c_str(), stdout);
+        return kExitOk;
+      case Parsed::kVersion:
+        std::printf("%s\n", version_line(program).c_str());
+        return kExitOk;
+      case Parsed::kRun:
+        break;
+    }
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "%s: error: %s\n(see %s --help)\n", program.c_str(), e.what(), program.c_str());
+    return kExitUsage;
+  }
+  return -1;
+}
+
 int run_main(const std::string& program, const std::function<int()>& body) noexcept {
   // Every write here is to stderr through stdio: nothing that could throw again.
   try {

@@ -100,6 +100,21 @@ enum class Parsed {
 /// whole program's with every subcommand and its options.
 [[nodiscard]] std::string help_text(const CLI::App& app);
 
+// ---- programs that declare options with plain CLI11 ---------------------------------------
+
+/// Makes every numeric option of `app` and of its subcommands strict, whatever declared it
+/// (app.add_option(name, variable) with an int, unsigned or double variable): CLI11 2.1 alone
+/// takes "1e30" for an integer through an undefined double-to-integer cast, "-1" for an
+/// unsigned as 2^64 - 1, "nan" past its Range validator, and "010" as octal. Each value is
+/// checked first (plain decimal integers; finite numbers) and handed on in canonical form, so
+/// the option's own validators and conversion see a sane number. Flags and text are untouched.
+void harden(CLI::App& app);
+
+/// harden(app), then parse() with the conventions: returns -1 to go on, else the exit code
+/// after printing the help (0), the version (0) or "PROGRAM: error: ..." (2) as `program`.
+/// For a main() written with CLI11_PARSE (which exits 105, 106... on a usage error).
+[[nodiscard]] int parse_or_exit(CLI::App& app, int argc, const char* const* argv, const std::string& program);
+
 // ---- main --------------------------------------------------------------------------------------
 
 /// Runs a program's body and keeps the exit-code promise whatever escapes it: a UsageError is

@@ -24,7 +24,7 @@ if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJo
   # The figures of issue 10 on a simulated plant: writes the data files the CLIs read, and
   # evaluates a calibrated machine file against the plant's truth (not a test, a bench tool).
   add_executable(exc-calib-sim-data sim_data_main.cpp)
-  target_link_libraries(exc-calib-sim-data PRIVATE exc_calib_sim_collect CLI11::CLI11 exc_options)
+  target_link_libraries(exc-calib-sim-data PRIVATE exc_calib_sim_collect CLI11::CLI11 exc_cli exc_options)
 endif()
 
 # The two CLIs end to end on temporary copies of a machine file.

@@ -12,6 +12,7 @@
 #include <numbers>
 
 #include "exc/calib/report.hpp"
+#include "exc_cli.hpp"
 #include "sim_collect.hpp"
 
 int main(int argc, char** argv) {
@@ -40,7 +41,8 @@ int main(int argc, char** argv) {
   CLI::App* ev = app.get_subcommand("evaluate");
   ev->add_option("--nominal", nominal_file, "the nominal file, for comparison");
   ev->add_option("--tip-poses", tip_poses, "random still poses for tip_error_mean_m");
-  CLI11_PARSE(app, argc, argv);
+  // Strict numbers and exit 2 on a usage error (exc_cli; CLI11_PARSE took "1e30" for --seed).
+  if (const int code = exc::cli::parse_or_exit(app, argc, argv, "exc-calib-sim-data"); code >= 0) return code;
   try {
     const core::MachineConfig m = core::load_machine_config(machine_file);
     sim::SimBus bus(calib::testing::plant_in_air(plant), seed);

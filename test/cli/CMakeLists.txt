@@ -27,3 +27,13 @@ endif()
 exc_add_test(excavatord_input_test SOURCES excavatord_input_test.cpp LABELS cli)
 target_compile_definitions(excavatord_input_test PRIVATE EXCAVATORD_EXE="$<TARGET_FILE:excavatord>")
 add_dependencies(excavatord_input_test excavatord)
+
+# The calibration programs' numbers (issue 12), run as programs.
+exc_add_test(calib_cli_input_test SOURCES calib_cli_input_test.cpp LABELS cli calib)
+target_compile_definitions(calib_cli_input_test PRIVATE EXC_CALIBRATE_ARM_EXE="$<TARGET_FILE:exc-calibrate-arm>"
+                           EXC_FIT_JOINTS_EXE="$<TARGET_FILE:exc-fit-joints>")
+add_dependencies(calib_cli_input_test exc-calibrate-arm exc-fit-joints)
+if(EXC_WITH_SIM)  # exc-calib-sim-data (test/calib) needs the simulator
+  target_compile_definitions(calib_cli_input_test PRIVATE EXC_CALIB_SIM_DATA_EXE="$<TARGET_FILE:exc-calib-sim-data>")
+  add_dependencies(calib_cli_input_test exc-calib-sim-data)
+endif()

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <ios>
 #include <limits>
 #include <string>
 #include <vector>
@@ -148,6 +149,89 @@ TEST(ExcCli, AMissingSubcommandIsNamedWithTheChoices) {
   app.add_subcommand("keygen", "k");
   EXPECT_EQ(error_of(app, {}), "needs a subcommand: task | keygen");
   EXPECT_EQ(error_of(app, {"task"}), "task: needs a subcommand: enable | cancel");
+}
+
+// ---- issue 12: plain CLI11 options, zero-or-range, and whatever escapes a main --------------
+
+TEST(ExcCliHarden, PlainCli11NumericOptionsBecomeStrict) {
+  // As exc-calibrate-arm and exc-calib-sim-data declare them: plain add_option on variables.
+  CLI::App app;
+  std::uint64_t seed = 1;
+  int poses = 10;
+  double sigma = 0.002;
+  std::string name = "x";
+  CLI::App* sub = app.add_subcommand("solve", "");
+  sub->add_option("--seed", seed, "");
+  sub->add_option("--poses", poses, "")->check(CLI::Range(3, 100));
+  sub->add_option("--sigma-m", sigma, "")->check(CLI::PositiveNumber);
+  sub->add_option("--name", name, "");
+  harden(app);
+  // Before: "1e30" went through an undefined cast, "-1" wrapped, "nan" passed PositiveNumber,
+  // "010" was octal 8.
+  const std::vector<std::vector<std::string>> bad = {
+      {"solve", "--seed", "1e30"},   {"solve", "--seed", "-1"},     {"solve", "--seed", "1.5"},
+      {"solve", "--seed", "inf"},    {"solve", "--poses", "1e1"},   {"solve", "--poses", "0x10"},
+      {"solve", "--sigma-m", "nan"}, {"solve", "--sigma-m", "inf"}, {"solve", "--sigma-m", "1e999"}};
+  for (const auto& args : bad) {
+    CLI::App a;
+    std::uint64_t s2 = 1;
+    int p2 = 10;
+    double g2 = 0.002;
+    CLI::App* b = a.add_subcommand("solve", "");
+    b->add_option("--seed", s2, "");
+    b->add_option("--poses", p2, "")->check(CLI::Range(3, 100));
+    b->add_option("--sigma-m", g2, "")->check(CLI::PositiveNumber);
+    harden(a);
+    const std::string e = error_of(a, args);
+    EXPECT_NE(e.find(args[1]), std::string::npos) << args[1] << " " << args[2] << ": '" << e << "'";
+    EXPECT_NE(e.find(args[2]), std::string::npos) << args[1] << " " << args[2] << ": '" << e << "'";
+  }
+  EXPECT_EQ(error_of(app, {"solve", "--seed", "18446744073709551615", "--poses", "010", "--sigma-m", "1e-3",
+                           "--name", "1e30"}),
+            "");
+  EXPECT_EQ(seed, 18446744073709551615ULL);
+  EXPECT_EQ(poses, 10);  // decimal, never octal
+  EXPECT_EQ(sigma, 1e-3);
+  EXPECT_EQ(name, "1e30");  // text is not a number
+}
+
+TEST(ExcCliHarden, TheOptionsOwnRangeStillApplies) {
+  CLI::App app;
+  int poses = 10;
+  app.add_option("--poses", poses, "")->check(CLI::Range(3, 100));
+  harden(app);
+  EXPECT_NE(error_of(app, {"--poses", "101"}), "");
+  EXPECT_EQ(error_of(app, {"--poses", "+7"}), "");
+  EXPECT_EQ(poses, 7);
+}
+
+TEST(ExcCliZeroOrBetween, ZeroOrTheRangeNothingInBetween) {
+  CLI::App app;
+  double d = 0;
+  add_number(app, "--duration", d, zero_or_between(1e-3, 10), "S", "");
+  EXPECT_EQ(error_of(app, {"--duration", "0"}), "");
+  EXPECT_EQ(d, 0.0);
+  EXPECT_EQ(error_of(app, {"--duration", "0.001"}), "");
+  EXPECT_EQ(d, 1e-3);
+  for (const char* bad : {"1e-12", "0.0009", "-0.5", "10.5", "1e300"}) {
+    EXPECT_EQ(error_of(app, {"--duration", bad}),
+              std::string("--duration: must be 0 or in [0.001, 10], got '") + bad + "'")
+        << bad;
+  }
+}
+
+TEST(ExcCliRunMain, WhateverEscapesIsReportedAndIsExitOneOrTwo) {
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(run_main("prog", [] { return 7; }), 7);
+  EXPECT_EQ(run_main("prog", []() -> int { throw UsageError("--x: bad"); }), kExitUsage);
+  EXPECT_EQ(run_main("prog", []() -> int { throw std::ios_base::failure("basic_filebuf::underflow"); }),
+            kExitFailure);
+  EXPECT_EQ(run_main("prog", []() -> int { throw 42; }), kExitFailure);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("prog: error: --x: bad\n(see prog --help)\n"), std::string::npos) << err;
+  EXPECT_NE(err.find("prog: error: basic_filebuf::underflow"), std::string::npos) << err;
+  EXPECT_NE(err.find("prog: error: unexpected failure (an exception of unknown type)"), std::string::npos)
+      << err;
 }
 
 }  // namespace
