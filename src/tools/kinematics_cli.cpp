@@ -125,6 +125,32 @@ void check(const CLI::App& app, Options& o) {
   } else if (o.tip.empty() == o.stick_end.empty()) {
     throw cli::UsageError("ik needs exactly one of --tip or --stick-end");
   }
+  // Finite is not enough: --phi 1e308 gave NaN joint angles reported as "within" the limits and
+  // "inside" the workspace, exit 0. An angle is one turn either way at most (an inclinometer
+  // reads +-180 deg), a position within 100 m of the boom foot (no excavator reaches half).
+  const double turn = o.deg ? 360.0 : 2 * std::numbers::pi;
+  const auto g = [](double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", x);
+    return std::string(buf);
+  };
+  const auto angles = [&](const char* flag, const std::vector<double>& v) {
+    for (const double a : v) {
+      if (std::abs(a) > turn)
+        throw cli::UsageError(std::string(flag) + ": angle " + g(a) + (o.deg ? " deg" : " rad") +
+                              " is more than one turn (|angle| <= " + (o.deg ? "360 deg" : "2 pi rad") + ")");
+    }
+  };
+  angles("--phi", o.phi);
+  angles("--theta", o.theta);
+  angles("--cab", {o.cab});
+  angles("--bucket-angle", {o.bucket_angle});
+  for (const auto& [flag, v] : {std::pair{"--tip", &o.tip}, std::pair{"--stick-end", &o.stick_end}}) {
+    for (const double x : *v) {
+      if (std::abs(x) > 100.0)
+        throw cli::UsageError(std::string(flag) + ": " + g(x) + " m is more than 100 m from the boom foot");
+    }
+  }
 }
 
 /// Human-readable list of joint-limit violations, empty when within limits.

@@ -225,6 +225,34 @@ TEST(KinematicsCli, IkToATipOutsideTheWorkspaceExitsOneWithTheReason) {
   EXPECT_NE(r.err.find("nearer than the wall at 1.5000 m"), std::string::npos) << r.err;
 }
 
+TEST(KinematicsCli, AnglesBeyondATurnAndPositionsBeyondReachAreUsageErrors) {
+  // fk --phi 1e308 printed NaN joint angles as "within" the limits and "inside" the workspace,
+  // and exited 0.
+  const struct {
+    std::vector<std::string> args;
+    std::string error;
+  } cases[] = {
+      {{"fk", "--machine", kZe205e, "--phi", "1e308", "-1e308", "1e308", "1e308"},
+       "--phi: angle 1e+308 rad is more than one turn (|angle| <= 2 pi rad)"},
+      {{"fk", "--machine", kZe205e, "--theta", "0", "400", "0", "--deg"},
+       "--theta: angle 400 deg is more than one turn (|angle| <= 360 deg)"},
+      {{"fk", "--machine", kZe205e, "--theta", "0", "1", "0", "--cab", "7"},
+       "--cab: angle 7 rad is more than one turn"},
+      {{"ik", "--machine", kZe205e, "--tip", "5", "0", "--bucket-angle", "1e308"},
+       "--bucket-angle: angle 1e+308 rad"},
+      {{"ik", "--machine", kZe205e, "--tip", "1e308", "0", "--bucket-angle", "0"},
+       "--tip: 1e+308 m is more than 100 m from the boom foot"},
+      {{"ik", "--machine", kZe205e, "--stick-end", "5", "-101", "--bucket-angle", "0"},
+       "--stick-end: -101 m"},
+  };
+  for (const auto& c : cases) {
+    const CliRun r = cli(c.args);
+    EXPECT_EQ(r.code, kExitUsage) << c.error << ": " << r.err;
+    EXPECT_NE(r.err.find("exc-kinematics: error: " + c.error), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(cli({"fk", "--machine", kZe205e, "--theta", "0", "360", "-360", "--deg"}).code, kExitOk);
+}
+
 TEST(KinematicsCli, StickEndTargetAndCabTilt) {
   const CliRun r = cli({"ik", "--machine", kZe205e, "--stick-end", "6", "0.5", "--bucket-angle", "90",
                         "--cab", "5", "--deg", "--json"});
