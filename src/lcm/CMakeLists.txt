@@ -32,7 +32,7 @@ add_dependencies(exc_lcm exc_lcm_types_cpp)
 target_include_directories(exc_lcm PUBLIC ${EXC_INCLUDE_DIR})
 # SYSTEM: lcm-gen's code uses C casts and narrowing that -Wold-style-cast/-Wconversion reject.
 target_include_directories(exc_lcm SYSTEM PUBLIC ${EXC_LCM_GEN_DIR}/cpp)
-target_link_libraries(exc_lcm PUBLIC PkgConfig::LCM PkgConfig::SODIUM Threads::Threads PRIVATE exc_options)
+target_link_libraries(exc_lcm PUBLIC PkgConfig::LCM PkgConfig::SODIUM Threads::Threads PRIVATE exc_core_io exc_options)
 
 # Java classes and a jar, so lcm-spy can decode our channels:
 #   CLASSPATH=/usr/share/java/lcm.jar:<build>/src/lcm/exc_lcm_types.jar lcm-spy

@@ -1,14 +1,18 @@
 // Transport implementations: liblcm and an in-memory bus for tests.
 #include "exc/lcm/transport.hpp"
 
+#include "exc/core/file_input.hpp"
+
 #include <lcm/lcm.h>
 
 #include <dirent.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -106,7 +110,43 @@ void LcmTransport::refresh_receive_drops() {
   receive_drops_.store(udp_receive_drops(port), std::memory_order_relaxed);
 }
 
+namespace {
+
+/// file://PATH[?mode=r|w|a...]: liblcm fopen()s PATH by name, so a FIFO blocked start-up and
+/// /dev/zero was read as an endless log (excavatord hung, --duration and SIGTERM unheard). A log
+/// to read must be a regular file (file_input.hpp's rules; no size bound: liblcm streams it); a
+/// log to write must not be an existing non-regular file.
+void check_file_url(const std::string& url) {
+  constexpr std::string_view kFile = "file://";
+  if (url.rfind(kFile, 0) != 0) return;
+  const std::size_t q = url.find('?');
+  const std::string path =
+      url.substr(kFile.size(), q == std::string::npos ? std::string::npos : q - kFile.size());
+  std::string mode = "r";
+  if (q != std::string::npos) {
+    const std::size_t m = url.find("mode=", q);
+    if (m != std::string::npos)
+      mode = url.substr(m + 5,
+                        url.find('&', m) == std::string::npos ? std::string::npos : url.find('&', m) - m - 5);
+  }
+  try {
+    if (mode.find('r') != std::string::npos) {
+      (void)core::InputFile(path, std::numeric_limits<std::uint64_t>::max(),
+                            "log for LCM's file:// provider");
+    } else {
+      struct stat st {};
+      if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+        throw core::FileInputError(path, "exists and is not a regular file, expected an LCM log to write");
+    }
+  } catch (const core::FileInputError& e) {
+    throw std::runtime_error("LCM: URL '" + url + "': " + e.what());
+  }
+}
+
+}  // namespace
+
 LcmTransport::LcmTransport(const std::string& url) : url_(url) {
+  check_file_url(url);
   lcm_ = lcm_create(with_receive_buffer(url).c_str());
   if (lcm_ == nullptr) {
     throw std::runtime_error("LCM: cannot open URL '" + url +

@@ -45,6 +45,19 @@ TEST_F(ExcavatordInput, LcmTcpqWithoutAServerIsAFailedStartNotAnAbort) {
       << r.out;
 }
 
+TEST_F(ExcavatordInput, AnLcmFileLogThatIsAFifoOrADeviceIsAFailedStartNotAHang) {
+  // liblcm's file:// provider fopen()ed a FIFO (blocked) or read /dev/zero for ever: the daemon
+  // ran past --duration (killed by the timeout).
+  for (const std::string& path : {fifo_, std::string("/dev/zero")}) {
+    const ProgramRun r = excavatord("--bus sim --lockstep --duration 0.05 --realtime=ignore --lcm 'file://" +
+                                    path + "?mode=r'");
+    EXPECT_EQ(r.code, 2) << path << ": " << r.out;
+    EXPECT_NE(r.out.find(path + ": is a "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("expected a log for LCM's file:// provider (a regular file)"), std::string::npos)
+        << r.out;
+  }
+}
+
 TEST_F(ExcavatordInput, AnAllDigitCannelloniHostIsAUsageError) {
   // It was served at 0.15.66.63 and ran (exit 0).
   const ProgramRun r = excavatord("--bus cannelloni:999999:20000 --duration 0.1" + kQuiet);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <string>
@@ -46,6 +47,38 @@ TEST(LcmTransportDescriptor, PortOneAsInTheIssueIsRefusedToo) {
 TEST(LcmTransportDescriptor, MemqStillHasADescriptorAndHandles) {
   LcmTransport t("memq://");
   EXPECT_EQ(t.handle(0), 0);
+}
+
+TEST(LcmTransportDescriptor, AFileLogThatIsAFifoOrADeviceIsRefusedWithoutBlocking) {
+  // liblcm fopen()s the log by name: a FIFO blocked start-up, /dev/zero was an endless log and
+  // excavatord hung past --duration.
+  const std::string fifo = ::testing::TempDir() + "lcm_log_" + std::to_string(::getpid()) + ".fifo";
+  ::unlink(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::string& path : {fifo, std::string("/dev/zero")}) {
+    const std::string url = "file://" + path + "?mode=r";
+    try {
+      LcmTransport t(url);
+      FAIL() << url << " was opened";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("LCM: URL '" + url + "': " + path + ": is a "), std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_THROW(LcmTransport("file://" + fifo + "?mode=w"), std::runtime_error);
+  ::unlink(fifo.c_str());
+}
+
+TEST(LcmTransportDescriptor, ARegularFileLogStillOpens) {
+  const std::string log = ::testing::TempDir() + "lcm_log_" + std::to_string(::getpid()) + ".lcmlog";
+  ::unlink(log.c_str());
+  {
+    LcmTransport w("file://" + log + "?mode=w");
+    const std::uint8_t byte = 1;
+    ASSERT_TRUE(w.publish("X", std::span<const std::uint8_t>(&byte, 1)));  // liblcm refuses an empty log
+  }
+  LcmTransport r("file://" + log + "?mode=r");
+  ::unlink(log.c_str());
 }
 
 }  // namespace
