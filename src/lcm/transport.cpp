@@ -1,17 +1,22 @@
 // Transport implementations: liblcm and an in-memory bus for tests.
 #include "exc/lcm/transport.hpp"
 
+#include "exc/core/file_input.hpp"
+
 #include <lcm/lcm.h>
 
 #include <dirent.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 namespace exc::lcm {
 
@@ -105,12 +110,58 @@ void LcmTransport::refresh_receive_drops() {
   receive_drops_.store(udp_receive_drops(port), std::memory_order_relaxed);
 }
 
+namespace {
+
+/// file://PATH[?mode=r|w|a...]: liblcm fopen()s PATH by name, so a FIFO blocked start-up and
+/// /dev/zero was read as an endless log (excavatord hung, --duration and SIGTERM unheard). A log
+/// to read must be a regular file (file_input.hpp's rules; no size bound: liblcm streams it); a
+/// log to write must not be an existing non-regular file.
+void check_file_url(const std::string& url) {
+  constexpr std::string_view kFile = "file://";
+  if (url.rfind(kFile, 0) != 0) return;
+  const std::size_t q = url.find('?');
+  const std::string path =
+      url.substr(kFile.size(), q == std::string::npos ? std::string::npos : q - kFile.size());
+  std::string mode = "r";
+  if (q != std::string::npos) {
+    const std::size_t m = url.find("mode=", q);
+    if (m != std::string::npos)
+      mode = url.substr(m + 5,
+                        url.find('&', m) == std::string::npos ? std::string::npos : url.find('&', m) - m - 5);
+  }
+  try {
+    if (mode.find('r') != std::string::npos) {
+      (void)core::InputFile(path, std::numeric_limits<std::uint64_t>::max(),
+                            "log for LCM's file:// provider");
+    } else {
+      struct stat st {};
+      if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+        throw core::FileInputError(path, "exists and is not a regular file, expected an LCM log to write");
+    }
+  } catch (const core::FileInputError& e) {
+    throw std::runtime_error("LCM: URL '" + url + "': " + e.what());
+  }
+}
+
+}  // namespace
+
 LcmTransport::LcmTransport(const std::string& url) : url_(url) {
+  check_file_url(url);
   lcm_ = lcm_create(with_receive_buffer(url).c_str());
   if (lcm_ == nullptr) {
     throw std::runtime_error("LCM: cannot open URL '" + url +
                              "' (bad provider or options, or no multicast route: for udpm:// outside "
                              "a network with multicast, add a route for 224.0.0.0/4)");
+  }
+  // liblcm's own handle functions FD_SET its descriptor without a check; a provider that could
+  // not connect (tcpq:// with no server) hands back -1 and lcm_handle_timeout() aborted the
+  // process in glibc's FD_SET guard. No descriptor, no transport.
+  if (lcm_get_fileno(as_lcm(lcm_)) < 0) {
+    lcm_destroy(as_lcm(lcm_));
+    lcm_ = nullptr;
+    throw std::runtime_error("LCM: URL '" + url +
+                             "' gave no receive descriptor (for tcpq://: no LCM TCP server listening at that "
+                             "address)");
   }
 }
 
@@ -146,12 +197,19 @@ void LcmTransport::subscribe(std::string_view channel, RawHandler handler) {
 }
 
 int LcmTransport::handle(int timeout_ms) {
+  // A provider may lose its descriptor later (tcpq:// when the server goes away): an error, not
+  // an FD_SET(-1) abort. The timeout is still waited, so a caller's poll loop does not spin.
+  if (lcm_get_fileno(as_lcm(lcm_)) < 0) {
+    if (timeout_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
+    return -1;
+  }
   int r = lcm_handle_timeout(as_lcm(lcm_), timeout_ms);
   if (r < 0) return -1;
   if (r == 0) return 0;
   int count = 1;
   // Drain what has already arrived, bounded so a flood cannot pin the caller forever.
-  while (count < 1000 && (r = lcm_handle_timeout(as_lcm(lcm_), 0)) > 0) ++count;
+  while (count < 1000 && lcm_get_fileno(as_lcm(lcm_)) >= 0 && (r = lcm_handle_timeout(as_lcm(lcm_), 0)) > 0)
+    ++count;
   return r < 0 ? -1 : count;
 }
 

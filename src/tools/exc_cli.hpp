@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -48,11 +49,15 @@ void configure(CLI::App& app, const std::string& program);
 struct Range {
   double lo = std::numeric_limits<double>::lowest();  ///< default: every finite number
   double hi = std::numeric_limits<double>::max();
-  bool lo_open = false;  ///< lo itself excluded
-  std::string text;      ///< e.g. ">= 0", "1..200", "(0, 3600]"
+  bool lo_open = false;    ///< lo itself excluded
+  std::string text;        ///< e.g. ">= 0", "1..200", "(0, 3600]"
+  bool zero_also = false;  ///< 0 is allowed besides [lo, hi] (last: aggregates above stay valid)
 };
 [[nodiscard]] Range at_least(double lo);
 [[nodiscard]] Range between(double lo, double hi);
+/// 0 (meaning "none" / "unbounded") or a value in [lo, hi]: a tiny positive value that would
+/// round to nothing (a duration of 1e-12 s) is refused rather than taken as 0.
+[[nodiscard]] Range zero_or_between(double lo, double hi);
 
 /// Validator: a non-empty value.
 [[nodiscard]] CLI::Validator non_empty();
@@ -94,5 +99,28 @@ enum class Parsed {
 /// The help to print after Parsed::kHelp: that of the subcommand --help was given to, or the
 /// whole program's with every subcommand and its options.
 [[nodiscard]] std::string help_text(const CLI::App& app);
+
+// ---- programs that declare options with plain CLI11 ---------------------------------------
+
+/// Makes every numeric option of `app` and of its subcommands strict, whatever declared it
+/// (app.add_option(name, variable) with an int, unsigned or double variable): CLI11 2.1 alone
+/// takes "1e30" for an integer through an undefined double-to-integer cast, "-1" for an
+/// unsigned as 2^64 - 1, "nan" past its Range validator, and "010" as octal. Each value is
+/// checked first (plain decimal integers; finite numbers) and handed on in canonical form, so
+/// the option's own validators and conversion see a sane number. Flags and text are untouched.
+void harden(CLI::App& app);
+
+/// harden(app), then parse() with the conventions: returns -1 to go on, else the exit code
+/// after printing the help (0), the version (0) or "PROGRAM: error: ..." (2) as `program`.
+/// For a main() written with CLI11_PARSE (which exits 105, 106... on a usage error).
+[[nodiscard]] int parse_or_exit(CLI::App& app, int argc, const char* const* argv, const std::string& program);
+
+// ---- main --------------------------------------------------------------------------------------
+
+/// Runs a program's body and keeps the exit-code promise whatever escapes it: a UsageError is
+/// "PROGRAM: error: WHAT\n(see PROGRAM --help)" and kExitUsage; any other exception (a
+/// std::ios_failure, std::bad_alloc, a library's own type) is "PROGRAM: error: WHAT" and
+/// kExitFailure; never std::terminate. Every main() of the tree goes through it or does the same.
+int run_main(const std::string& program, const std::function<int()>& body) noexcept;
 
 }  // namespace exc::cli

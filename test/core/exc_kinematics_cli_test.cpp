@@ -187,7 +187,9 @@ TEST(KinematicsCli, FkThenIkRoundTripsOverTheWorkspace) {
           const double angle = json_numbers(fk.out, "bucket_angle_rad")[0];
           const CliRun ik = cli({"ik", "--machine", machine, "--tip", str(tip[0]), str(tip[1]),
                                  "--bucket-angle", str(angle), "--json"});
-          ASSERT_EQ(ik.code, kExitOk) << ik.err;
+          // A grid point outside the workspace box is solved and reported, but exit 1 (issue 12).
+          const bool inside = fk.out.find("\"within_workspace\":true") != std::string::npos;
+          ASSERT_EQ(ik.code, inside ? kExitOk : kExitNoSolution) << ik.err;
           const auto theta = json_numbers(ik.out, "theta_rad");
           for (int q = 0; q < 3; ++q)
             EXPECT_NEAR(theta[q], std::strtod(theta_in[q].c_str(), nullptr), 1e-9) << machine;
@@ -202,6 +204,53 @@ TEST(KinematicsCli, FkThenIkRoundTripsOverTheWorkspace) {
       }
     }
   }
+}
+
+TEST(KinematicsCli, IkToATipOutsideTheWorkspaceExitsOneWithTheReason) {
+  // A pose inside the joint limits whose tip is nearer than ze205e's near wall (x_min 1.5 m): the
+  // daemon would refuse to go there, so "ik" must not exit 0 (it printed only "OUTSIDE").
+  const CliRun fk = cli({"fk", "--machine", kZe205e, "--theta", "-35", "45", "40", "--deg", "--json"});
+  ASSERT_EQ(fk.code, kExitOk) << fk.err;
+  ASSERT_NE(fk.out.find("\"within_joint_limits\":true"), std::string::npos) << fk.out;
+  ASSERT_NE(fk.out.find("\"within_workspace\":false"), std::string::npos) << fk.out;
+  const auto tip = json_numbers(fk.out, "bucket_tip_m");
+  const std::string angle = str(json_numbers(fk.out, "bucket_angle_rad")[0]);
+  const CliRun r =
+      cli({"ik", "--machine", kZe205e, "--tip", str(tip[0]), str(tip[1]), "--bucket-angle", angle});
+  EXPECT_EQ(r.code, kExitNoSolution) << r.out << r.err;
+  EXPECT_NE(r.out.find("workspace     OUTSIDE: tip x "), std::string::npos) << r.out;  // the report, still
+  EXPECT_NE(r.err.find("exc-kinematics: error: the pose is outside the machine's workspace: tip x "),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("nearer than the wall at 1.5000 m"), std::string::npos) << r.err;
+}
+
+TEST(KinematicsCli, AnglesBeyondATurnAndPositionsBeyondReachAreUsageErrors) {
+  // fk --phi 1e308 printed NaN joint angles as "within" the limits and "inside" the workspace,
+  // and exited 0.
+  const struct {
+    std::vector<std::string> args;
+    std::string error;
+  } cases[] = {
+      {{"fk", "--machine", kZe205e, "--phi", "1e308", "-1e308", "1e308", "1e308"},
+       "--phi: angle 1e+308 rad is more than one turn (|angle| <= 2 pi rad)"},
+      {{"fk", "--machine", kZe205e, "--theta", "0", "400", "0", "--deg"},
+       "--theta: angle 400 deg is more than one turn (|angle| <= 360 deg)"},
+      {{"fk", "--machine", kZe205e, "--theta", "0", "1", "0", "--cab", "7"},
+       "--cab: angle 7 rad is more than one turn"},
+      {{"ik", "--machine", kZe205e, "--tip", "5", "0", "--bucket-angle", "1e308"},
+       "--bucket-angle: angle 1e+308 rad"},
+      {{"ik", "--machine", kZe205e, "--tip", "1e308", "0", "--bucket-angle", "0"},
+       "--tip: 1e+308 m is more than 100 m from the boom foot"},
+      {{"ik", "--machine", kZe205e, "--stick-end", "5", "-101", "--bucket-angle", "0"},
+       "--stick-end: -101 m"},
+  };
+  for (const auto& c : cases) {
+    const CliRun r = cli(c.args);
+    EXPECT_EQ(r.code, kExitUsage) << c.error << ": " << r.err;
+    EXPECT_NE(r.err.find("exc-kinematics: error: " + c.error), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(cli({"fk", "--machine", kZe205e, "--theta", "0", "360", "-360", "--deg"}).code, kExitOk);
 }
 
 TEST(KinematicsCli, StickEndTargetAndCabTilt) {
