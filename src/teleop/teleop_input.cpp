@@ -28,10 +28,6 @@ bool parse_flag(const std::string& s, bool& out) {
   return true;
 }
 
-TeleopMode toggled(TeleopMode m) {
-  return m == TeleopMode::kJoint ? TeleopMode::kCartesian : TeleopMode::kJoint;
-}
-
 }  // namespace
 
 bool parse_script(std::istream& in, const std::string& filename, std::vector<ScriptStep>& steps,
@@ -99,122 +95,6 @@ std::optional<TeleopSample> sample_at(const std::vector<ScriptStep>& steps, doub
   return std::prev(after)->sample;
 }
 
-bool KeyboardMapper::key(char c, std::int64_t now_ns) {
-  const auto bump = [&](std::size_t axis, double delta) {
-    s_.axes[axis] = std::clamp(s_.axes[axis] + delta, -1.0, 1.0);
-  };
-  switch (c) {
-    case 'w':
-      bump(0, kStep);
-      break;
-    case 's':
-      bump(0, -kStep);
-      break;
-    case 'e':
-      bump(1, kStep);
-      break;
-    case 'd':
-      bump(1, -kStep);
-      break;
-    case 'r':
-      bump(2, kStep);
-      break;
-    case 'f':
-      bump(2, -kStep);
-      break;
-    case 'x':
-      s_.axes = {};
-      break;
-    case 'm':
-      s_.mode = toggled(s_.mode);
-      s_.axes = {};  // axes mean different things in the two modes
-      break;
-    case 'b':
-      s_.bucket_lock = !s_.bucket_lock;
-      break;
-    case ' ':
-      if (hold_ns_ > 0) {
-        deadman_until_ns_ = now_ns + hold_ns_;
-        s_.deadman = true;
-      } else {
-        s_.deadman = !s_.deadman;
-        if (!s_.deadman) s_.axes = {};
-      }
-      break;
-    case 'q':
-    case 3:   // Ctrl-C in raw mode
-    case 27:  // Esc
-      return false;
-    default:
-      break;
-  }
-  return true;
-}
-
-TeleopSample KeyboardMapper::sample(std::int64_t now_ns) {
-  if (hold_ns_ > 0 && s_.deadman && now_ns >= deadman_until_ns_) {
-    s_.deadman = false;
-    s_.axes = {};
-  }
-  return s_;
-}
-
-const char* KeyboardMapper::help() noexcept {
-  return "keys: w/s a1+/-  e/d a2+/-  r/f a3+/-  x zero  m joint/cartesian  b bucket lock  "
-         "space deadman  q quit";
-}
-
-bool parse_axis_map(const std::string& text, JoystickMap& map, std::string& error) {
-  std::istringstream in(text);
-  std::string item;
-  for (std::size_t i = 0; i < 3; ++i) {
-    if (!std::getline(in, item, ',') || item.empty()) {
-      error = "--js-axes '" + text + "': expected three comma-separated axis numbers, e.g. -1,-4,3";
-      return false;
-    }
-    const bool inv = item[0] == '-';
-    const std::string digits = inv ? item.substr(1) : item;
-    if (digits.empty() || digits.size() > 2 || !std::all_of(digits.begin(), digits.end(), ::isdigit)) {
-      error = "--js-axes '" + text + "': '" + item + "' is not an axis number";
-      return false;
-    }
-    map.axis[i] = std::atoi(digits.c_str());
-    map.invert[i] = inv;
-  }
-  if (std::getline(in, item)) {
-    error = "--js-axes '" + text + "': more than three axes";
-    return false;
-  }
-  return true;
-}
-
-void JoystickMapper::event(const js_event& e) {
-  const auto type = static_cast<unsigned>(e.type & ~JS_EVENT_INIT);
-  if (type == JS_EVENT_AXIS) {
-    for (std::size_t i = 0; i < 3; ++i) {
-      if (map_.axis[i] != e.number) continue;
-      double v = std::clamp(static_cast<double>(e.value) / 32767.0, -1.0, 1.0);
-      if (map_.invert[i]) v = -v;
-      // Dead zone, rescaled so the output is continuous and still reaches +-1.
-      const double mag = std::abs(v);
-      raw_[i] = mag <= map_.deadzone ? 0.0 : std::copysign((mag - map_.deadzone) / (1.0 - map_.deadzone), v);
-    }
-  } else if (type == JS_EVENT_BUTTON) {
-    const bool pressed = e.value != 0;
-    const bool init = (e.type & JS_EVENT_INIT) != 0;
-    if (e.number == map_.deadman_button) s_.deadman = pressed;
-    // Toggles fire on a real press only, not on the device's initial-state report.
-    if (pressed && !init && e.number == map_.mode_button) s_.mode = toggled(s_.mode);
-    if (pressed && !init && e.number == map_.lock_button) s_.bucket_lock = !s_.bucket_lock;
-  }
-}
-
-TeleopSample JoystickMapper::sample() const {
-  TeleopSample out = s_;
-  out.axes = s_.deadman ? raw_ : std::array<double, 3>{};
-  return out;
-}
-
 bool parse_task(const std::vector<std::string>& args, exc::task_cmd_t& msg, std::string& error) {
   if (args.empty()) {
     error = "task: expected enable|disable|cancel|dig|grade|trajectory";
@@ -269,6 +149,73 @@ bool parse_task(const std::vector<std::string>& args, exc::task_cmd_t& msg, std:
   exc::lcm::TaskCommand out;
   if (const char* why = exc::lcm::to_task_command(probe, out)) {
     error = "task " + kind + ": " + why;
+    return false;
+  }
+  return true;
+}
+
+bool parse_trajectory_csv(std::istream& in, const std::string& filename, exc::task_cmd_t& msg,
+                          std::string& error) {
+  msg = exc::task_cmd_t{};
+  msg.kind = exc::task_cmd_t::KIND_TRAJECTORY;
+  std::string line;
+  bool data_seen = false;
+  for (int number = 1; std::getline(in, line); ++number) {
+    const std::string where = filename + ":" + std::to_string(number) + ": ";
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const auto first = line.find_first_not_of(" \t");
+    if (first == std::string::npos || line[first] == '#') continue;
+    std::vector<std::string> fields;
+    std::istringstream cells(line);
+    for (std::string cell; std::getline(cells, cell, ',');) {
+      const auto b = cell.find_first_not_of(" \t");
+      const auto e = cell.find_last_not_of(" \t");
+      fields.push_back(b == std::string::npos ? std::string() : cell.substr(b, e - b + 1));
+    }
+    if (!line.empty() && line.back() == ',') fields.emplace_back();
+    if (!data_seen && fields.size() == 4 && fields[0] == "t_s" && fields[1] == "theta_boom_rad" &&
+        fields[2] == "theta_stick_rad" && fields[3] == "theta_bucket_rad")
+      continue;  // the header
+    data_seen = true;
+    if (fields.size() != 4) {
+      error = where + "expected 4 fields 't_s,theta_boom_rad,theta_stick_rad,theta_bucket_rad', found " +
+              std::to_string(fields.size());
+      return false;
+    }
+    static const char* const names[] = {"t_s", "theta_boom_rad", "theta_stick_rad", "theta_bucket_rad"};
+    double v[4];
+    for (std::size_t i = 0; i < 4; ++i) {
+      if (!parse_double(fields[i], v[i])) {
+        error = where + names[i] + " '" + fields[i] + "' is not a finite number";
+        return false;
+      }
+    }
+    if (v[0] < 0) {
+      error = where + "t_s " + fields[0] + " is negative";
+      return false;
+    }
+    if (!msg.params.empty() && v[0] <= msg.params[msg.params.size() - 4]) {
+      error = where + "t_s " + fields[0] + " is not after the previous waypoint's";
+      return false;
+    }
+    if (msg.params.size() / 4 >= exc::lcm::kMaxWaypoints) {
+      error =
+          where + "more than " + std::to_string(exc::lcm::kMaxWaypoints) + " waypoints (task_cmd_t's limit)";
+      return false;
+    }
+    msg.params.insert(msg.params.end(), v, v + 4);
+  }
+  if (msg.params.empty()) {
+    error = filename + ": no waypoints";
+    return false;
+  }
+  msg.num_params = static_cast<std::int16_t>(msg.params.size());
+  exc::task_cmd_t probe = msg;
+  probe.seq = 1;
+  probe.client_id = "x";
+  exc::lcm::TaskCommand out;
+  if (const char* why = exc::lcm::to_task_command(probe, out)) {
+    error = filename + ": " + why;
     return false;
   }
   return true;

@@ -1,9 +1,7 @@
-// exc-teleop's input sources, kept free of terminals and devices so they can be tested:
-// a script player, a keyboard key mapper, a Linux joystick event mapper, and the parser of the
-// one-shot `task ...` command line. All produce a TeleopSample (teleop_cmd_t's payload).
+// exc-teleop's text inputs, kept free of terminals and devices so they can be tested: the script
+// player, the parser of the one-shot `task ...` command line and the trajectory CSV file. The
+// terminal and joystick live in input_devices.hpp, their maps in teleop_map.hpp.
 #pragma once
-
-#include <linux/joystick.h>
 
 #include <array>
 #include <cstdint>
@@ -43,67 +41,23 @@ bool parse_script(std::istream& in, const std::string& filename, std::vector<Scr
 /// first step a neutral sample (deadman released). nullopt once t_s is past the last step.
 std::optional<TeleopSample> sample_at(const std::vector<ScriptStep>& steps, double t_s);
 
-// ---- keyboard ---------------------------------------------------------------------------------
-
-/// Maps terminal key presses to a sample. A terminal reports presses (and auto-repeats), never
-/// releases, so axes move in steps and stay until changed:
-///   w/s  axis 1 +/-     e/d  axis 2 +/-     r/f  axis 3 +/-     x  all axes to 0
-///   m    toggle joint/cartesian (axes to 0)  b  toggle bucket lock
-///   space  deadman: toggle, or with hold mode active while space repeats (auto-repeat)
-///   q, Ctrl-C, Esc  quit
-/// Releasing the deadman also zeroes the axes, so motion never resumes by itself.
-class KeyboardMapper {
- public:
-  static constexpr double kStep = 0.25;
-  /// hold_ns > 0: deadman held while space events come at most hold_ns apart; 0: toggle.
-  explicit KeyboardMapper(std::int64_t hold_ns = 0) : hold_ns_(hold_ns) {}
-
-  /// Applies one key pressed at now_ns. Returns false if the key asks to quit.
-  bool key(char c, std::int64_t now_ns);
-  /// The sample at now_ns (expires a held deadman).
-  TeleopSample sample(std::int64_t now_ns);
-
-  static const char* help() noexcept;
-
- private:
-  std::int64_t hold_ns_;
-  std::int64_t deadman_until_ns_ = 0;
-  TeleopSample s_;
-};
-
-// ---- joystick ---------------------------------------------------------------------------------
-
-/// Mapping of a Linux joystick (/dev/input/jsN, linux/joystick.h) onto the three axes.
-struct JoystickMap {
-  std::array<int, 3> axis{1, 4, 3};               ///< js axis number for a1, a2, a3
-  std::array<bool, 3> invert{true, true, false};  ///< js Y axes grow downwards
-  double deadzone = 0.08;                         ///< fraction of full scale ignored around 0
-  int deadman_button = 0;                         ///< held = deadman
-  int mode_button = 1;                            ///< press toggles joint/cartesian
-  int lock_button = 2;                            ///< press toggles bucket lock
-};
-
-/// Parses "-1,-4,3" (axis numbers, '-' = inverted) into map. False + error on bad syntax.
-bool parse_axis_map(const std::string& text, JoystickMap& map, std::string& error);
-
-class JoystickMapper {
- public:
-  explicit JoystickMapper(JoystickMap map = {}) : map_(map) {}
-  /// Applies one event read from the device (initial-state events included).
-  void event(const js_event& e);
-  [[nodiscard]] TeleopSample sample() const;
-
- private:
-  JoystickMap map_;
-  std::array<double, 3> raw_{};
-  TeleopSample s_;
-};
-
 // ---- one-shot task commands --------------------------------------------------------------------
 
 /// Parses `enable | disable | cancel | dig X Z DEPTH | grade X Z SLOPE_RAD LENGTH |
 /// trajectory T TH1 TH2 TH3 [T TH1 TH2 TH3 ...]` into msg.kind / num_params / params.
 /// Values are checked with the daemon's own rules (exc::lcm::to_task_command).
 bool parse_task(const std::vector<std::string>& args, exc::task_cmd_t& msg, std::string& error);
+
+// ---- trajectory file ----------------------------------------------------------------------------
+
+/// Parses a trajectory CSV into a KIND_TRAJECTORY task command (docs/TELEOP.md):
+///   # comment lines and blank lines are ignored
+///   t_s,theta_boom_rad,theta_stick_rad,theta_bucket_rad      (optional header, exactly this)
+///   0.0,0.52,1.83,0.44                                        one waypoint per line
+/// t_s from the start of the task, strictly increasing, >= 0; angles in radians (Eq. (1)'s
+/// joint angles); 1..24 waypoints. Fields separated by ',' (spaces around them allowed).
+/// On error false with error = "FILE:LINE: what is wrong" (FILE: for whole-file rules).
+bool parse_trajectory_csv(std::istream& in, const std::string& filename, exc::task_cmd_t& msg,
+                          std::string& error);
 
 }  // namespace exc::teleop

@@ -1,39 +1,50 @@
-// exc-teleop: LCM teleoperation client for excavatord (DESIGN.md "LCM").
+// exc-teleop: the operator's station for excavatord (DESIGN.md "LCM", docs/TELEOP.md).
 //
-//   exc-teleop [OPTIONS]                    keyboard in this terminal (default)
-//   exc-teleop --joystick /dev/input/js0    Linux joystick
-//   exc-teleop --script FILE                scripted samples (tests, demos)
-//   exc-teleop task enable|disable|cancel|dig X Z DEPTH|grade X Z SLOPE LENGTH|trajectory ...
-//   exc-teleop keygen FILE                  write a new key file (mode 0600)
+//   exc-teleop [OPTIONS]                           keyboard in this terminal, live status view
+//   exc-teleop --joystick DEV [OPTIONS]            a gamepad (/dev/input/js* or /dev/input/event*)
+//   exc-teleop --script FILE [OPTIONS]             scripted samples (tests, demos)
+//   exc-teleop task enable|disable|cancel|dig ...  one task command
+//   exc-teleop keygen FILE                         write a new key file (mode 0600)
 //
 // Every command is signed with the key file (--key) and carries the daemon's session id, the
 // newest daemon time heard on EXC_STATE and a seq seeded from it (session.hpp): nothing is sent
-// before the daemon has been heard.
-#include <fcntl.h>
+// before the daemon has been heard. Teleop samples go out at a fixed rate; losing the terminal
+// (SIGHUP, end of input) or the joystick (read error, unplugged, its FIFO closed) sends the stop
+// (deadman released, then DISABLE; command_stream.hpp) and exits 1.
 #include <poll.h>
-#include <termios.h>
+#include <sys/ioctl.h>
 #include <unistd.h>
 
 #include <atomic>
-#include <chrono>
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "command_stream.hpp"
 #include "exc/arm_state_t.hpp"
+#include "exc/core/config_schema.hpp"
 #include "exc/lcm/auth.hpp"
 #include "exc/lcm/channels.hpp"
 #include "exc/lcm/command_receiver.hpp"  // monotonic_now_ns
 #include "exc/lcm/transport.hpp"
+#include "exc/sim_truth_t.hpp"
+#include "exc/task_status_t.hpp"
 #include "exc_cli.hpp"
+#include "input_devices.hpp"
+#include "screen.hpp"
 #include "session.hpp"
+#include "station.hpp"
+#include "status_model.hpp"
 #include "teleop_input.hpp"
+#include "teleop_map.hpp"
 
 namespace {
 
@@ -44,9 +55,26 @@ constexpr int kExitOk = exc::cli::kExitOk;
 constexpr int kExitError = exc::cli::kExitFailure;
 constexpr int kExitUsage = exc::cli::kExitUsage;
 
-std::atomic<bool> g_stop{false};
-void on_signal(int) {
-  g_stop.store(true);
+volatile std::sig_atomic_t g_signal = 0;
+void on_signal(int sig) {
+  g_signal = sig;
+}
+/// A crash must not leave the operator's terminal raw and without a cursor.
+void on_fatal(int sig) {
+  exc::teleop::RawTerminal::restore_now();
+  static const char show[] = "\033[?25h\r\n";
+  (void)!::write(STDOUT_FILENO, show, sizeof(show) - 1);
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
+
+void install_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;  // no SA_RESTART: poll() returns and the loop sees the flag
+  sigemptyset(&sa.sa_mask);
+  for (int s : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) sigaction(s, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+  for (int s : {SIGSEGV, SIGABRT, SIGBUS, SIGFPE, SIGILL}) std::signal(s, on_fatal);
 }
 
 struct Options {
@@ -56,63 +84,27 @@ struct Options {
   double rate_hz = 50.0;
   std::string script;
   std::string joystick;
-  exc::teleop::JoystickMap js_map;
-  bool deadman_hold = false;
+  std::string joystick_format = "auto";
+  std::string map_file;
+  std::string pattern;  ///< "" = the map's
+  std::vector<double> dig, grade;
+  std::string trajectory;
   double duration_s = 0;
   bool quiet = false;
+  bool print_map = false;
+  exc::teleop::TeleopMap map;
+  exc::teleop::TaskPresets presets;
   std::vector<std::string> positional;  ///< {"keygen", FILE} or {"task", KIND, ARGS...}; empty: stream
 };
 
-/// Restores the terminal on every way out.
-class RawTerminal {
- public:
-  bool enable() {
-    if (!isatty(STDIN_FILENO) || tcgetattr(STDIN_FILENO, &saved_) != 0) return false;
-    termios raw = saved_;
-    raw.c_lflag &= ~static_cast<tcflag_t>(ICANON | ECHO | ISIG);
-    raw.c_cc[VMIN] = 0;
-    raw.c_cc[VTIME] = 0;
-    active_ = tcsetattr(STDIN_FILENO, TCSANOW, &raw) == 0;
-    return active_;
-  }
-  ~RawTerminal() {
-    if (active_) tcsetattr(STDIN_FILENO, TCSANOW, &saved_);
-  }
-
- private:
-  termios saved_{};
-  bool active_ = false;
-};
-
-const char* mode_name(std::int8_t mode) {
-  static const char* const names[] = {"NEUTRAL", "JOINT", "CARTESIAN", "TRAJECTORY",
-                                      "DIG",     "GRADE", "CALIB",     "FAULT"};
-  return mode >= 0 && mode < 8 ? names[mode] : "?";
-}
-
-std::string status_line(const std::optional<exc::arm_state_t>& st, const TeleopSample& s,
-                        std::uint64_t sent) {
-  char buf[320];
-  const char* mode = s.mode == exc::lcm::TeleopMode::kJoint ? "joint" : "cart";
-  int n = std::snprintf(buf, sizeof(buf), "tx#%llu %s [%+.2f %+.2f %+.2f]%s%s | ",
-                        static_cast<unsigned long long>(sent), mode, s.axes[0], s.axes[1], s.axes[2],
-                        s.bucket_lock ? " LOCK" : "", s.deadman ? " DEADMAN" : " (deadman off)");
-  if (!st) {
-    std::snprintf(buf + n, sizeof(buf) - static_cast<std::size_t>(n), "no EXC_STATE yet");
-  } else {
-    std::snprintf(buf + n, sizeof(buf) - static_cast<std::size_t>(n),
-                  "%s%s th=[%+.3f %+.3f %+.3f] tip=(%.2f, %.2f) m%s%s", mode_name(st->mode),
-                  st->enabled ? " en" : "", st->theta[0], st->theta[1], st->theta[2], st->tip_x, st->tip_z,
-                  st->fault_code != 0 ? " FAULT: " : "", st->fault_code != 0 ? st->fault_text.c_str() : "");
-  }
-  return buf;
-}
-
 constexpr const char* kDescription =
-    R"(exc-teleop: teleoperation client for excavatord. Publishes signed exc.teleop_cmd_t on EXC_TELEOP at
-a fixed rate (keyboard in this terminal, --joystick or --script), or one signed exc.task_cmd_t on
-EXC_TASK (task ...), and shows EXC_STATE as a status line. Control must first be taken with
-`task enable` using the same --client-id.
+    R"(exc-teleop: the operator's station for excavatord. Streams signed exc.teleop_cmd_t on EXC_TELEOP at a
+fixed rate from the keyboard in this terminal (hold space, then WASD / IJKL as the two sticks),
+a gamepad (--joystick) or a script (--script); sends task commands (enable, disable, cancel,
+dig, grade, pause, resume, trajectory) on EXC_TASK from keys or the ':' command line; shows
+EXC_STATE, EXC_TASK_STATUS and EXC_SIM_TRUTH as a live 80x24 view with a side view of the arm.
+Take control first (E, or `task enable`) with the same --client-id. docs/TELEOP.md has the keys,
+maps and patterns.
   exc-teleop [OPTIONS]                                  stream keyboard / joystick / script input
   exc-teleop [OPTIONS] task enable|disable|cancel
   exc-teleop [OPTIONS] task dig X_M Z_M DEPTH_M
@@ -122,14 +114,11 @@ EXC_TASK (task ...), and shows EXC_STATE as a status line. Control must first be
 )";
 
 constexpr const char* kExitStatus =
-    "Exit status: 0 ok; 1 runtime failure (key file refused, LCM or publishing failed, script or\n"
-    "joystick unreadable); 2 bad arguments (or standard input not a terminal for the keyboard).";
+    "Exit status: 0 ok; 1 runtime failure (key file refused, LCM or publishing failed, script, joystick\n"
+    "or trajectory unreadable, the terminal or the joystick lost: the stop was sent); 2 bad arguments or\n"
+    "a bad map file (or standard input not a terminal for the keyboard).";
 
-/// What the command line gives besides Options: the JS axis text and the deadman mode, checked
-/// and converted after the parse.
 struct Text {
-  std::string js_axes = "-1,-4,3";
-  std::string deadman = "toggle";
   std::string key_out;            ///< keygen FILE
   std::vector<std::string> args;  ///< task KIND's arguments
 };
@@ -151,31 +140,35 @@ void build(CLI::App& app, Options& o, Text& t) {
             return id.assign(s) ? std::string() : "must be 1..31 printable ASCII characters without spaces";
           },
           "", "CLIENTID"));
-  cli::add_number(app, "--rate", o.rate_hz, cli::between(1, 200), "HZ", "teleop publish rate, 1..200 Hz");
+  cli::add_number(app, "--rate", o.rate_hz, cli::between(20, 50), "HZ",
+                  "teleop publish rate, 20..50 Hz (the daemon stops the arm after its teleop timeout)");
   CLI::Option* script = cli::add_text(app, "--script", o.script, "FILE",
                                       "play FILE: lines 't_s mode a1 a2 a3 lock deadman' (mode "
                                       "joint|cartesian, axes in [-1,1], lock/deadman 0|1)");
   CLI::Option* joystick =
-      cli::add_text(app, "--joystick", o.joystick, "DEV", "read a Linux joystick, e.g. /dev/input/js0");
+      cli::add_text(app, "--joystick", o.joystick, "DEV",
+                    "read a gamepad: /dev/input/jsN, /dev/input/eventN, or a FIFO / file of "
+                    "recorded events (with --joystick-format)");
   script->excludes(joystick);
-  app.add_option("--js-axes", t.js_axes, "joystick axes for a1,a2,a3, '-' inverts")
-      ->type_name("LIST")
+  app.add_option("--joystick-format", o.joystick_format, "event format of --joystick")
+      ->type_name("auto|js|evdev")
       ->capture_default_str()
-      ->check(CLI::Validator(
-          [](const std::string& s) {
-            exc::teleop::JoystickMap map;
-            std::string error;
-            if (exc::teleop::parse_axis_map(s, map, error)) return std::string();
-            return error.rfind("--js-axes ", 0) == 0 ? error.substr(10) : error;
-          },
-          "", "AXES"));
-  app.add_option("--deadman", t.deadman, "keyboard space bar: toggle, or hold (held while it repeats)")
-      ->type_name("toggle|hold")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"toggle", "hold"}).description(""));
+      ->check(CLI::IsMember({"auto", "js", "evdev"}).description(""));
+  cli::add_text(app, "--map", o.map_file, "FILE",
+                "input map (config/teleop/gamepad.yaml: pattern, sticks, buttons, dead band, expo, key "
+                "repeat); default: the built-in one (--print-map)");
+  app.add_option("--pattern", o.pattern, "control pattern, overrides the map's")
+      ->type_name("iso|sae")
+      ->check(CLI::IsMember({"iso", "sae"}).description(""));
+  cli::add_numbers(app, "--dig", o.dig, 3, "X_M Z_M DEPTH_M", "what the D key digs (S0 point, depth)");
+  cli::add_numbers(app, "--grade", o.grade, 4, "X_M Z_M SLOPE_RAD LENGTH_M", "what the G key grades");
+  cli::add_text(app, "--trajectory", o.trajectory, "FILE",
+                "what the T key sends: CSV t_s,theta_boom_rad,theta_stick_rad,theta_bucket_rad");
   cli::add_number(app, "--duration", o.duration_s, cli::at_least(0), "S",
-                  "stop after S seconds (keyboard / joystick; 0: until q or Ctrl-C)");
-  cli::add_switch(app, "--quiet", o.quiet, "no status line");
+                  "stop after S seconds (keyboard / joystick; 0: until q)");
+  cli::add_switch(app, "--quiet", o.quiet, "no status view or status lines");
+  cli::add_switch(app, "--print-map", o.print_map,
+                  "print the input map in force (--map or built in) and exit");
 
   CLI::App* keygen = app.add_subcommand("keygen", "write a new random key file (mode 0600)");
   keygen->add_option("FILE", t.key_out, "the key file to create")
@@ -221,22 +214,46 @@ int parse_options(int argc, char** argv, Options& o) {
       case cli::Parsed::kRun:
         break;
     }
-    std::string error;
-    if (!exc::teleop::parse_axis_map(t.js_axes, o.js_map, error)) throw cli::UsageError(error);
-    o.deadman_hold = t.deadman == "hold";
     if (app.got_subcommand("keygen")) {
       o.positional = {"keygen", t.key_out};
     } else if (CLI::App* task = app.get_subcommand("task"); task->parsed()) {
       o.positional = {"task", task->get_subcommands().front()->get_name()};
       o.positional.insert(o.positional.end(), t.args.begin(), t.args.end());
     }
-    if (o.positional.empty() || o.positional[0] != "keygen") {
+    if (!o.print_map && (o.positional.empty() || o.positional[0] != "keygen")) {
       if (o.key_file.empty())
         throw cli::UsageError("--key FILE is required (commands are signed; see `exc-teleop keygen`)");
     }
   } catch (const cli::UsageError& e) {
     std::cerr << "exc-teleop: error: " << e.what() << "\n(see exc-teleop --help)\n";
     return kExitUsage;
+  }
+  // The map file and the presets: bad files are named with their position.
+  try {
+    if (!o.map_file.empty()) o.map = exc::teleop::load_teleop_map(o.map_file);
+  } catch (const exc::core::ConfigError& e) {
+    std::cerr << "exc-teleop: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  if (o.pattern == "iso") o.map.pattern = exc::teleop::Pattern::kIso;
+  if (o.pattern == "sae") o.map.pattern = exc::teleop::Pattern::kSae;
+  if (o.dig.size() == 3) o.presets.dig = {{o.dig[0], o.dig[1], o.dig[2]}};
+  if (o.grade.size() == 4) o.presets.grade = {{o.grade[0], o.grade[1], o.grade[2], o.grade[3]}};
+  if (!o.trajectory.empty()) {
+    std::ifstream in(o.trajectory);
+    exc::task_cmd_t msg{};
+    std::string error;
+    if (!in) {
+      std::cerr << "exc-teleop: cannot open trajectory '" << o.trajectory << "': " << std::strerror(errno)
+                << "\n";
+      return kExitError;
+    }
+    if (!exc::teleop::parse_trajectory_csv(in, o.trajectory, msg, error)) {
+      std::cerr << "exc-teleop: " << error << "\n";
+      return kExitError;
+    }
+    o.presets.trajectory = msg;
+    o.presets.trajectory_file = o.trajectory;
   }
   return -1;
 }
@@ -258,26 +275,55 @@ int run_task(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& lc
     std::cerr << "exc-teleop: " << error << "\n";
     return kExitUsage;
   }
-  msg.client_id = o.client_id;
-  exc::teleop::DaemonSession session;  // session id + daemon time for the MAC (session.hpp)
+  exc::teleop::CommandStream stream(lcm, key, o.client_id);
   exc::lcm::subscribe_message<exc::arm_state_t>(lcm, exc::lcm::kStateChannel,
-                                                [&](const exc::arm_state_t& m) { session.on_state(m); });
-  if (!exc::teleop::wait_for_daemon(lcm, session, 3000) || !session.stamp(msg)) {
+                                                [&](const exc::arm_state_t& m) { stream.on_state(m); });
+  if (!exc::teleop::wait_for_daemon(lcm, stream.session(), 3000)) {
     std::cerr << "exc-teleop: no EXC_STATE from excavatord within 3 s on " << o.url << "; nothing sent\n";
     return kExitError;
   }
-  if (!exc::lcm::sign(key, exc::lcm::kTaskChannel, msg) ||
-      !exc::lcm::publish_message(lcm, exc::lcm::kTaskChannel, msg)) {
-    std::cerr << "exc-teleop: could not publish on " << exc::lcm::kTaskChannel << " (" << o.url << ")\n";
+  if (!stream.send(msg, error)) {
+    std::cerr << "exc-teleop: " << error << " (" << o.url << ")\n";
     return kExitError;
   }
-  if (!o.quiet)
-    std::cout << "sent task " << o.positional[1] << " seq " << msg.seq << " as " << o.client_id << "\n";
+  if (!o.quiet) std::cout << "sent task " << o.positional[1] << " as " << o.client_id << "\n";
   return kExitOk;
 }
 
+/// Why the stream ended.
+enum class End { kQuit, kScriptDone, kDuration, kSignal, kTerminalLost, kDeviceLost };
+
+void write_all(int fd, const std::string& s) {
+  std::size_t off = 0;
+  while (off < s.size()) {
+    const ssize_t w = ::write(fd, s.data() + off, s.size() - off);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return;  // the terminal is gone: nothing to draw on
+    off += static_cast<std::size_t>(w);
+  }
+}
+
+std::string status_line(const exc::teleop::StatusModel& model, const TeleopSample& s, std::uint64_t sent,
+                        std::int64_t now) {
+  char buf[320];
+  const char* mode = s.mode == exc::lcm::TeleopMode::kJoint ? "joint" : "cart";
+  int n = std::snprintf(buf, sizeof(buf), "tx#%llu %s [%+.2f %+.2f %+.2f]%s%s | ",
+                        static_cast<unsigned long long>(sent), mode, s.axes[0], s.axes[1], s.axes[2],
+                        s.bucket_lock ? " LOCK" : "", s.deadman ? " DEADMAN" : " (deadman off)");
+  const auto& st = model.state();
+  if (!st) {
+    std::snprintf(buf + n, sizeof(buf) - static_cast<std::size_t>(n), "no EXC_STATE yet");
+  } else {
+    std::snprintf(buf + n, sizeof(buf) - static_cast<std::size_t>(n),
+                  "%s%s th=[%+.3f %+.3f %+.3f] tip=(%.2f, %.2f) m link %s%s%s",
+                  exc::teleop::mode_name(st->mode), st->enabled ? " en" : "", st->theta[0], st->theta[1],
+                  st->theta[2], st->tip_x, st->tip_z, exc::teleop::to_string(model.link(now)),
+                  st->fault_code != 0 ? " FAULT: " : "", st->fault_code != 0 ? st->fault_text.c_str() : "");
+  }
+  return buf;
+}
+
 int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& lcm) {
-  // Input source.
   std::vector<exc::teleop::ScriptStep> script;
   if (!o.script.empty()) {
     std::ifstream in(o.script);
@@ -291,111 +337,158 @@ int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& 
       return kExitError;
     }
   }
-  int js_fd = -1;
-  exc::teleop::JoystickMapper joystick(o.js_map);
+  exc::teleop::Station station(o.map, o.presets);
+  std::unique_ptr<exc::teleop::InputDevice> device;
   if (!o.joystick.empty()) {
-    js_fd = ::open(o.joystick.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-    if (js_fd < 0) {
-      std::cerr << "exc-teleop: cannot open joystick '" << o.joystick << "': " << std::strerror(errno)
-                << "\n";
+    const auto format = o.joystick_format == "js"      ? exc::teleop::DeviceFormat::kJs
+                        : o.joystick_format == "evdev" ? exc::teleop::DeviceFormat::kEvdev
+                                                       : exc::teleop::DeviceFormat::kAuto;
+    std::string error;
+    device = exc::teleop::InputDevice::open(o.joystick, format, o.map, error);
+    if (!device) {
+      std::cerr << "exc-teleop: " << error << "\n";
       return kExitError;
     }
+    station.use_device(device->format());
   }
-  const bool use_keyboard = script.empty() && js_fd < 0;
-  RawTerminal terminal;
-  if (use_keyboard && !terminal.enable()) {
-    std::cerr << "exc-teleop: standard input is not a terminal; use --script FILE or --joystick DEV\n";
-    return kExitUsage;
+  const bool scripted = !script.empty();
+  // The keyboard: always when there is nothing else; with a joystick too if stdin is a terminal.
+  exc::teleop::RawTerminal terminal;
+  bool keyboard = false;
+  if (!scripted) {
+    keyboard = terminal.enable();
+    if (!keyboard && !device) {
+      std::cerr << "exc-teleop: standard input is not a terminal; use --script FILE or --joystick DEV\n";
+      return kExitUsage;
+    }
   }
-  exc::teleop::KeyboardMapper keyboard(o.deadman_hold ? 600'000'000 : 0);
-  if (use_keyboard && !o.quiet) std::cerr << exc::teleop::KeyboardMapper::help() << "\r\n";
+  const bool screen_on = !o.quiet && ::isatty(STDOUT_FILENO) && !scripted;
+  exc::teleop::TerminalScreen screen;
+  std::string input_name = scripted ? "script " + o.script
+                           : device ? std::string(exc::teleop::to_string(device->format())) + " " +
+                                          device->name() + (keyboard ? " + keyboard" : "")
+                                    : "keyboard";
 
-  std::optional<exc::arm_state_t> state;
-  std::uint64_t states = 0;
-  exc::teleop::DaemonSession session;  // nothing is sent before the daemon is heard (session.hpp)
+  exc::teleop::StatusModel model;
+  exc::teleop::CommandStream stream(lcm, key, o.client_id);
   exc::lcm::subscribe_message<exc::arm_state_t>(lcm, exc::lcm::kStateChannel, [&](const exc::arm_state_t& m) {
-    state = m;
-    ++states;
-    session.on_state(m);
+    model.on_state(m, monotonic_now_ns());
+    stream.on_state(m);
   });
-
-  exc::teleop_cmd_t msg{};
-  msg.client_id = o.client_id;
-  std::uint64_t sent = 0, failures = 0;
-  const auto send = [&](const TeleopSample& s) {
-    if (!session.stamp(msg)) return;
-    msg.mode = static_cast<std::int8_t>(s.mode);
-    for (std::size_t i = 0; i < 3; ++i) msg.axes[i] = s.axes[i];
-    msg.bucket_lock = s.bucket_lock;
-    msg.deadman = s.deadman;
-    const bool ok = exc::lcm::sign(key, exc::lcm::kTeleopChannel, msg) &&
-                    exc::lcm::publish_message(lcm, exc::lcm::kTeleopChannel, msg);
-    ok ? ++sent : ++failures;
-  };
+  exc::lcm::subscribe_message<exc::task_status_t>(
+      lcm, exc::lcm::kTaskStatusChannel,
+      [&](const exc::task_status_t& m) { model.on_task(m, monotonic_now_ns()); });
+  exc::lcm::subscribe_message<exc::sim_truth_t>(
+      lcm, exc::lcm::kSimTruthChannel,
+      [&](const exc::sim_truth_t& m) { model.on_truth(m, monotonic_now_ns()); });
 
   const auto period_ns = static_cast<std::int64_t>(1e9 / o.rate_hz);
   const std::int64_t start = monotonic_now_ns();
   std::int64_t next = start;
   std::int64_t next_status = start;
+  std::optional<End> end;
+  std::string lost_why;
   TeleopSample sample;
-  bool quit = false;
-  while (!quit && !g_stop.load()) {
+  std::vector<exc::teleop::DeviceEvent> events;
+  while (!end) {
+    // Wait for input, at most until the next sample is due, and at least every 5 ms for LCM.
+    pollfd fds[2];
+    nfds_t n = 0;
+    if (keyboard) fds[n++] = {STDIN_FILENO, POLLIN, 0};
+    if (device) fds[n++] = {device->fd(), POLLIN, 0};
+    const int rc = ::poll(fds, n, 0);
     const std::int64_t now = monotonic_now_ns();
-    const double t_s = static_cast<double>(now - start) * 1e-9;
-    if (use_keyboard) {
-      char c = 0;
-      while (::read(STDIN_FILENO, &c, 1) == 1) {
-        if (!keyboard.key(c, now)) quit = true;
-      }
-      sample = keyboard.sample(now);
-    } else if (js_fd >= 0) {
-      js_event e{};
-      ssize_t r = 0;
-      while ((r = ::read(js_fd, &e, sizeof(e))) == static_cast<ssize_t>(sizeof(e))) joystick.event(e);
-      if (r >= 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) {
-        // End of file or an error: the device is gone (unplugged); stop rather than send stale input.
-        std::cerr << "\nexc-teleop: joystick '" << o.joystick
-                  << "': " << (r >= 0 ? "disconnected" : std::strerror(errno)) << "\n";
-        quit = true;
-      }
-      sample = joystick.sample();
-    } else {
-      const auto s = exc::teleop::sample_at(script, t_s);
-      if (!s) break;
-      sample = *s;
+    if (g_signal != 0) {
+      end = g_signal == SIGHUP ? End::kTerminalLost : End::kSignal;
+      lost_why = g_signal == SIGHUP ? "the terminal hung up (SIGHUP)" : strsignal(g_signal);
+      break;
     }
-    if (o.duration_s > 0 && t_s >= o.duration_s) break;
-    if (quit) break;
+    if (rc > 0 && keyboard && fds[0].revents != 0) {
+      unsigned char buf[64];
+      const ssize_t r = ::read(STDIN_FILENO, buf, sizeof(buf));
+      if (r > 0) {
+        for (ssize_t i = 0; i < r; ++i) station.key(buf[i], now);
+        station.end_of_read();
+      } else if (r == 0 || (errno != EAGAIN && errno != EINTR)) {
+        end = End::kTerminalLost;
+        lost_why = r == 0 ? "end of input on the terminal" : std::string("terminal: ") + std::strerror(errno);
+        break;
+      }
+    }
+    if (device && (keyboard ? rc > 0 && fds[1].revents != 0 : rc > 0)) {
+      events.clear();
+      std::string why;
+      const bool alive = device->read(events, why);
+      for (const auto& e : events) station.device_event(e);
+      if (!alive) {
+        end = End::kDeviceLost;
+        lost_why = "joystick '" + o.joystick + "': " + why;
+        break;
+      }
+    }
+    const double t_s = static_cast<double>(now - start) * 1e-9;
+    if (scripted) {
+      const auto s = exc::teleop::sample_at(script, t_s);
+      if (!s) {
+        end = End::kScriptDone;
+        break;
+      }
+      sample = *s;
+    } else {
+      sample = station.sample(now);
+    }
+    if (station.quit()) end = End::kQuit;
+    if (o.duration_s > 0 && t_s >= o.duration_s) end = End::kDuration;
+    if (end) break;
 
+    for (const exc::task_cmd_t& t : station.take_tasks()) {
+      std::string why;
+      if (stream.send(t, why)) {
+        station.note("sent " + station.message());
+      } else {
+        station.note(std::string(exc::teleop::task_kind_name(t.kind)) + " not sent: " + why);
+        if (!o.quiet && !screen_on) std::fprintf(stderr, "exc-teleop: %s\n", station.message().c_str());
+      }
+    }
     if (now >= next) {
-      send(sample);
+      stream.send(sample);
       // Never burst to catch up after a stall: skip to the next period boundary.
       next += period_ns * (1 + (now - next) / period_ns);
     }
     if (!o.quiet && now >= next_status) {
-      const std::string line = status_line(state, sample, sent);
-      if (use_keyboard) {
-        std::fprintf(stderr, "\r\033[K%s", line.c_str());
+      if (screen_on) {
+        write_all(
+            STDOUT_FILENO,
+            screen.update(exc::teleop::render_frame({model, station, stream, o.client_id, input_name, now})));
+        next_status = now + 100'000'000;  // 10 Hz is smooth enough and cheap over ssh
       } else {
-        std::fprintf(stderr, "%s\n", line.c_str());
+        std::fprintf(stderr, "%s\n",
+                     status_line(model, stream.last_sent(), stream.teleop_sent(), now).c_str());
+        next_status += 1'000'000'000;
       }
-      next_status += use_keyboard ? 100'000'000 : 1'000'000'000;
     }
     const std::int64_t wait_ns = std::max<std::int64_t>(0, next - monotonic_now_ns());
-    // Wake at least every 5 ms to read keys / joystick; LCM state is handled while waiting.
     lcm.handle(static_cast<int>(std::min<std::int64_t>(wait_ns / 1'000'000, 5)));
   }
-  // Leave the machine stopped: a few samples with the deadman released and all axes zero.
-  TeleopSample stop;
-  stop.mode = sample.mode;
-  for (int i = 0; i < 3; ++i) send(stop);
-  if (js_fd >= 0) ::close(js_fd);
+  // Leave the machine stopped. A script that ran to its end only releases the deadman (the
+  // control stays, as after any sample); every other way out also gives control back.
+  const bool disable = *end != End::kScriptDone;
+  stream.stop(sample.mode, disable);
+  if (screen_on) write_all(STDOUT_FILENO, screen.leave());
+  exc::teleop::RawTerminal::restore_now();  // before the summary is printed
+  const bool lost = *end == End::kTerminalLost || *end == End::kDeviceLost;
+  if (lost) std::fprintf(stderr, "exc-teleop: %s: stop sent (deadman released, disable)\n", lost_why.c_str());
   if (!o.quiet) {
-    std::fprintf(stderr, "%sexc-teleop: sent %llu teleop messages (%llu failed), received %llu EXC_STATE\n",
-                 use_keyboard ? "\r\n" : "", static_cast<unsigned long long>(sent),
-                 static_cast<unsigned long long>(failures), static_cast<unsigned long long>(states));
+    std::fprintf(stderr,
+                 "exc-teleop: sent %llu teleop messages and %llu task commands (%llu failed), received %llu "
+                 "EXC_STATE\n",
+                 static_cast<unsigned long long>(stream.teleop_sent()),
+                 static_cast<unsigned long long>(stream.tasks_sent()),
+                 static_cast<unsigned long long>(stream.failures()),
+                 static_cast<unsigned long long>(model.states()));
   }
-  return failures == 0 ? kExitOk : kExitError;
+  if (lost) return kExitError;
+  return stream.failures() == 0 ? kExitOk : kExitError;
 }
 
 }  // namespace
@@ -403,19 +496,23 @@ int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& 
 int main(int argc, char** argv) {
   Options o;
   if (const int code = parse_options(argc, argv, o); code >= 0) return code;
+  if (o.print_map) {
+    std::cout << exc::teleop::teleop_map_to_yaml(o.map);
+    return kExitOk;
+  }
   if (!o.positional.empty() && o.positional[0] == "keygen") return run_keygen(o);
   std::string error;
   const auto key = exc::lcm::load_key_file(o.key_file, error);
   if (!key) {
-    std::cerr << "exc-teleop: " << error << "\n";
+    std::cerr << "exc-teleop: " << error << " (refusing to start without this station's key)\n";
     return kExitError;
   }
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  install_signals();
   try {
     exc::lcm::LcmTransport lcm(o.url);
     return o.positional.empty() ? run_stream(o, *key, lcm) : run_task(o, *key, lcm);
   } catch (const std::exception& e) {
+    exc::teleop::RawTerminal::restore_now();
     std::cerr << "exc-teleop: " << e.what() << "\n";
     return kExitError;
   }

@@ -1,4 +1,4 @@
-// exc-teleop input sources: script parsing and playback, keyboard and joystick mapping, task args.
+// exc-teleop's text inputs: script parsing and playback, task args (keys and joysticks: test/teleop).
 #include "teleop_input.hpp"
 
 #include <gtest/gtest.h>
@@ -62,107 +62,6 @@ TEST(Script, SampleAtHoldsEachStepUntilTheNextAndEnds) {
   EXPECT_DOUBLE_EQ(sample_at(steps, 2.5)->axes[0], 0.2);
   EXPECT_TRUE(sample_at(steps, 3.0).has_value());
   EXPECT_FALSE(sample_at(steps, 3.01).has_value());
-}
-
-TEST(Keyboard, StepsAxesAndClamps) {
-  KeyboardMapper k;
-  for (int i = 0; i < 6; ++i) k.key('w', 0);
-  k.key('d', 0);
-  k.key('r', 0);
-  const auto s = k.sample(0);
-  EXPECT_DOUBLE_EQ(s.axes[0], 1.0);
-  EXPECT_DOUBLE_EQ(s.axes[1], -KeyboardMapper::kStep);
-  EXPECT_DOUBLE_EQ(s.axes[2], KeyboardMapper::kStep);
-  k.key('x', 0);
-  EXPECT_EQ(k.sample(0).axes, (std::array<double, 3>{}));
-}
-
-TEST(Keyboard, ModeToggleZeroesAxesAndLockToggles) {
-  KeyboardMapper k;
-  k.key('w', 0);
-  k.key('m', 0);
-  EXPECT_EQ(k.sample(0).mode, TeleopMode::kCartesian);
-  EXPECT_DOUBLE_EQ(k.sample(0).axes[0], 0.0);
-  k.key('b', 0);
-  EXPECT_TRUE(k.sample(0).bucket_lock);
-  k.key('b', 0);
-  EXPECT_FALSE(k.sample(0).bucket_lock);
-}
-
-TEST(Keyboard, ToggleDeadmanReleaseZeroesAxes) {
-  KeyboardMapper k;
-  k.key(' ', 0);
-  k.key('w', 0);
-  EXPECT_TRUE(k.sample(0).deadman);
-  k.key(' ', 0);
-  EXPECT_FALSE(k.sample(0).deadman);
-  EXPECT_DOUBLE_EQ(k.sample(0).axes[0], 0.0);
-}
-
-TEST(Keyboard, HoldDeadmanExpiresWithoutRepeats) {
-  const std::int64_t hold = 600'000'000;
-  KeyboardMapper k(hold);
-  k.key(' ', 0);
-  k.key('w', 0);
-  EXPECT_TRUE(k.sample(hold - 1).deadman);
-  k.key(' ', 500'000'000);  // auto-repeat keeps it alive
-  EXPECT_TRUE(k.sample(1'000'000'000).deadman);
-  EXPECT_FALSE(k.sample(1'100'000'000).deadman);
-  EXPECT_DOUBLE_EQ(k.sample(1'100'000'000).axes[0], 0.0);
-}
-
-TEST(Keyboard, QuitKeys) {
-  KeyboardMapper k;
-  EXPECT_TRUE(k.key('w', 0));
-  EXPECT_FALSE(k.key('q', 0));
-  EXPECT_FALSE(k.key(3, 0));
-}
-
-js_event axis(std::uint8_t n, std::int16_t v) {
-  return js_event{0, v, JS_EVENT_AXIS, n};
-}
-js_event button(std::uint8_t n, bool pressed, bool init = false) {
-  return js_event{0, static_cast<std::int16_t>(pressed ? 1 : 0),
-                  static_cast<std::uint8_t>(JS_EVENT_BUTTON | (init ? JS_EVENT_INIT : 0)), n};
-}
-
-TEST(Joystick, AxesMapInvertDeadzoneAndNeedDeadman) {
-  JoystickMapper j;  // a1 = -axis1, a2 = -axis4, a3 = axis3
-  j.event(axis(1, -32767));
-  j.event(axis(4, 1000));  // inside the dead zone
-  j.event(axis(3, 16384));
-  EXPECT_EQ(j.sample().axes, (std::array<double, 3>{}));  // deadman not held
-  j.event(button(0, true));
-  const auto s = j.sample();
-  EXPECT_TRUE(s.deadman);
-  EXPECT_NEAR(s.axes[0], 1.0, 1e-9);
-  EXPECT_DOUBLE_EQ(s.axes[1], 0.0);
-  EXPECT_NEAR(s.axes[2], (16384.0 / 32767.0 - 0.08) / 0.92, 1e-9);
-  j.event(button(0, false));
-  EXPECT_FALSE(j.sample().deadman);
-}
-
-TEST(Joystick, ButtonsToggleOnRealPressesOnly) {
-  JoystickMapper j;
-  j.event(button(1, true, /*init=*/true));  // device reports initial state: no toggle
-  EXPECT_EQ(j.sample().mode, TeleopMode::kJoint);
-  j.event(button(1, true));
-  EXPECT_EQ(j.sample().mode, TeleopMode::kCartesian);
-  j.event(button(1, false));
-  j.event(button(2, true));
-  EXPECT_TRUE(j.sample().bucket_lock);
-}
-
-TEST(Joystick, AxisMapParsing) {
-  JoystickMap m;
-  std::string err;
-  ASSERT_TRUE(parse_axis_map("0,-2,5", m, err)) << err;
-  EXPECT_EQ(m.axis, (std::array<int, 3>{0, 2, 5}));
-  EXPECT_EQ(m.invert, (std::array<bool, 3>{false, true, false}));
-  EXPECT_FALSE(parse_axis_map("0,1", m, err));
-  EXPECT_FALSE(parse_axis_map("0,1,x", m, err));
-  EXPECT_NE(err.find("'x'"), std::string::npos);
-  EXPECT_FALSE(parse_axis_map("0,1,2,3", m, err));
 }
 
 TEST(TaskArgs, ParsesEveryKind) {

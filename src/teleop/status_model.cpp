@@ -1,0 +1,93 @@
+// exc-teleop's status model (see status_model.hpp).
+#include "status_model.hpp"
+
+#include <cmath>
+
+#include "exc/task_cmd_t.hpp"
+
+namespace exc::teleop {
+
+const char* to_string(LinkHealth h) noexcept {
+  switch (h) {
+    case LinkHealth::kOk:
+      return "OK";
+    case LinkHealth::kLate:
+      return "LATE";
+    case LinkHealth::kLost:
+      return "LOST";
+    case LinkHealth::kNone:
+      break;
+  }
+  return "NONE";
+}
+
+void StatusModel::on_state(const exc::arm_state_t& m, std::int64_t now_ns) {
+  // A seq gap is lost messages; a new session (daemon restart) starts counting afresh.
+  if (state_ && state_->session_id == m.session_id && m.seq > state_->seq + 1)
+    lost_ += m.seq - state_->seq - 1;
+  if (state_ && state_->session_id == m.session_id && m.seq <= state_->seq) return;  // late datagram
+  state_ = m;
+  state_rx_ns_ = now_ns;
+  ++states_;
+  if (std::isfinite(m.tip_x) && std::isfinite(m.tip_z)) {
+    trail_.emplace_back(m.tip_x, m.tip_z);
+    if (trail_.size() > kTrail) trail_.pop_front();
+  }
+}
+
+void StatusModel::on_task(const exc::task_status_t& m, std::int64_t /*now_ns*/) {
+  task_ = m;
+}
+
+void StatusModel::on_truth(const exc::sim_truth_t& m, std::int64_t /*now_ns*/) {
+  truth_ = m;
+  if (std::isfinite(m.tip_x) && std::isfinite(m.soil_height_at_tip) && std::abs(m.tip_x) < 1e3)
+    soil_[static_cast<int>(std::lround(m.tip_x / kSoilBinM))] = m.soil_height_at_tip;
+}
+
+double StatusModel::link_age_s(std::int64_t now_ns) const noexcept {
+  if (!state_) return -1.0;
+  return static_cast<double>(now_ns - state_rx_ns_) * 1e-9;
+}
+
+LinkHealth StatusModel::link(std::int64_t now_ns) const noexcept {
+  const double age = link_age_s(now_ns);
+  if (age < 0) return LinkHealth::kNone;
+  if (age <= kLateS) return LinkHealth::kOk;
+  if (age <= kLostS) return LinkHealth::kLate;
+  return LinkHealth::kLost;
+}
+
+const char* mode_name(std::int8_t mode) noexcept {
+  static const char* const names[] = {"NEUTRAL", "JOINT TELEOP", "CARTESIAN TELEOP", "TRAJECTORY",
+                                      "DIG",     "GRADE",        "CALIBRATION",      "FAULT"};
+  return mode >= 0 && mode < 8 ? names[mode] : "?";
+}
+
+const char* task_state_name(std::int8_t state) noexcept {
+  static const char* const names[] = {"IDLE",      "ACCEPTED", "RUNNING", "SUCCEEDED",
+                                      "CANCELLED", "FAILED",   "REJECTED"};
+  return state >= 0 && state < 7 ? names[state] : "?";
+}
+
+const char* task_kind_name(std::int8_t kind) noexcept {
+  switch (kind) {
+    case exc::task_cmd_t::KIND_ENABLE:
+      return "ENABLE";
+    case exc::task_cmd_t::KIND_DISABLE:
+      return "DISABLE";
+    case exc::task_cmd_t::KIND_CANCEL:
+      return "CANCEL";
+    case exc::task_cmd_t::KIND_DIG:
+      return "DIG";
+    case exc::task_cmd_t::KIND_GRADE:
+      return "GRADE";
+    case exc::task_cmd_t::KIND_TRAJECTORY:
+      return "TRAJECTORY";
+    default:
+      break;
+  }
+  return kind == 0 ? "-" : "?";
+}
+
+}  // namespace exc::teleop

@@ -1,0 +1,71 @@
+// What exc-teleop's status view shows, from EXC_STATE, EXC_TASK_STATUS and (simulation only)
+// EXC_SIM_TRUTH: the daemon's mode, joints, tip, bucket angle and lock, the task and its progress,
+// faults with their reasons, link health (the age of the newest EXC_STATE, by this client's clock
+// at receipt: no clock is shared with the daemon), a trail of the tip and the soil surface.
+//
+// The soil surface: sim_truth_t carries the soil height under the tip (soil_height_at_tip); the
+// model keeps the newest height per 0.1 m of x where the tip has been, so the view draws the
+// surface the bucket has passed over. Frames and units: S0, metres, radians (arm_state_t.lcm).
+//
+// Not thread-safe; not real-time code.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "exc/arm_state_t.hpp"
+#include "exc/sim_truth_t.hpp"
+#include "exc/task_status_t.hpp"
+
+namespace exc::teleop {
+
+enum class LinkHealth : std::uint8_t { kNone, kOk, kLate, kLost };
+[[nodiscard]] const char* to_string(LinkHealth h) noexcept;
+
+class StatusModel {
+ public:
+  static constexpr double kLateS = 0.1;       ///< newest EXC_STATE older than this: late (10 cycles)
+  static constexpr double kLostS = 0.5;       ///< older than this: lost
+  static constexpr std::size_t kTrail = 400;  ///< tip positions kept for the trail
+  static constexpr double kSoilBinM = 0.1;
+
+  /// Each takes the message and this client's CLOCK_MONOTONIC receive time.
+  void on_state(const exc::arm_state_t& m, std::int64_t now_ns);
+  void on_task(const exc::task_status_t& m, std::int64_t now_ns);
+  void on_truth(const exc::sim_truth_t& m, std::int64_t now_ns);
+
+  [[nodiscard]] const std::optional<exc::arm_state_t>& state() const noexcept { return state_; }
+  [[nodiscard]] const std::optional<exc::task_status_t>& task() const noexcept { return task_; }
+  [[nodiscard]] const std::optional<exc::sim_truth_t>& truth() const noexcept { return truth_; }
+  [[nodiscard]] std::uint64_t states() const noexcept { return states_; }
+  /// Age of the newest EXC_STATE [s], negative if none yet.
+  [[nodiscard]] double link_age_s(std::int64_t now_ns) const noexcept;
+  [[nodiscard]] LinkHealth link(std::int64_t now_ns) const noexcept;
+  /// EXC_STATE messages lost on the way (gaps in its seq).
+  [[nodiscard]] std::int64_t states_lost() const noexcept { return lost_; }
+  /// Tip positions (x, z) [m], oldest first.
+  [[nodiscard]] const std::deque<std::pair<double, double>>& trail() const noexcept { return trail_; }
+  /// Soil surface z [m] by x bin (x = bin * kSoilBinM).
+  [[nodiscard]] const std::map<int, double>& soil() const noexcept { return soil_; }
+
+ private:
+  std::optional<exc::arm_state_t> state_;
+  std::optional<exc::task_status_t> task_;
+  std::optional<exc::sim_truth_t> truth_;
+  std::int64_t state_rx_ns_ = 0;
+  std::uint64_t states_ = 0;
+  std::int64_t lost_ = 0;
+  std::deque<std::pair<double, double>> trail_;
+  std::map<int, double> soil_;
+};
+
+/// Names of arm_state_t.mode, task_status_t.state and task_cmd_t.kind ("?" if unknown).
+[[nodiscard]] const char* mode_name(std::int8_t mode) noexcept;
+[[nodiscard]] const char* task_state_name(std::int8_t state) noexcept;
+[[nodiscard]] const char* task_kind_name(std::int8_t kind) noexcept;
+
+}  // namespace exc::teleop
