@@ -1,0 +1,28 @@
+# exc-teleop, the operator station (label "teleop"): its units in-process; the program under tmux,
+# fed joystick events through a FIFO, and end to end with excavatord and the simulated plant.
+exc_add_test(teleop_units_test SOURCES teleop_units_test.cpp LIBS exc_teleop_input LABELS teleop)
+
+# A stand-in for the daemon's LCM side that records what the station sends (the process tests).
+add_executable(teleop_recorder teleop_recorder.cpp)
+target_link_libraries(teleop_recorder PRIVATE exc_lcm exc_options)
+
+find_program(TMUX_EXE tmux)
+if(TMUX_EXE)
+  add_test(NAME teleop.keyboard_tmux
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/keyboard_tmux_test.sh $<TARGET_FILE:exc-teleop>
+                   $<TARGET_FILE:teleop_recorder> ${TMUX_EXE})
+  set_tests_properties(teleop.keyboard_tmux PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE
+                       LABELS "teleop;netns")
+endif()
+add_test(NAME teleop.joystick_fifo
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/joystick_fifo_test.sh $<TARGET_FILE:exc-teleop>
+                 $<TARGET_FILE:teleop_recorder>)
+set_tests_properties(teleop.joystick_fifo PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 90 RUN_SERIAL TRUE
+                     LABELS "teleop;netns")
+if(EXC_WITH_SIM)
+  add_test(NAME teleop.cartesian_rectangle_e2e
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cartesian_rectangle_test.sh ${CMAKE_BINARY_DIR} ${EXC_SOURCE_DIR}
+                   $<TARGET_FILE:teleop_recorder>)
+  set_tests_properties(teleop.cartesian_rectangle_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE
+                       LABELS "teleop;netns")
+endif()
