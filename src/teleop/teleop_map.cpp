@@ -141,8 +141,9 @@ std::array<double, 3> levers_to_axes(const Levers& l, Pattern p, exc::lcm::Teleo
   const double bucket_lever = -l.right_x;                                // left = curl (+)
   // Either mode: axes[0..2] = boom (+up), stick (+out), bucket (+curl) in joint space
   // (docs/FRAMES.md: positive duty = larger theta), or tip x (+out), tip z (+up), bucket rate.
-  if (mode == exc::lcm::TeleopMode::kJoint) return {-boom_lever, stick_lever, bucket_lever};
-  return {stick_lever, -boom_lever, bucket_lever};
+  // (+ 0.0: a centred lever negated is -0.0; the wire and the view should read 0.)
+  if (mode == exc::lcm::TeleopMode::kJoint) return {-boom_lever + 0.0, stick_lever + 0.0, bucket_lever + 0.0};
+  return {stick_lever + 0.0, -boom_lever + 0.0, bucket_lever + 0.0};
 }
 
 }  // namespace exc::teleop

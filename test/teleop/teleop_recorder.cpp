@@ -6,13 +6,15 @@
 // (as today's daemon does for dig, grade and trajectory). Every EXC_TELEOP / EXC_TASK message is
 // written to the CSV --out as it arrives, with whether its MAC verifies with --key and whether it
 // names this session:
-//   t_s,channel,client,seq,mode,a1,a2,a3,lock,deadman,kind,num_params,mac_ok,session_ok
+//   t_s (CLOCK_REALTIME [s]),channel,client,seq,mode,a1,a2,a3,lock,deadman,kind,num_params,mac_ok,session_ok
 // With --passive it publishes nothing (a real daemon is on the bus) and also writes every
 // EXC_SIM_TRUTH to --truth-out CSV (t_s,tip_x,tip_z,omega1,omega2,omega3), on the same clock as
 // the commands, so a test can tell how long the plant took to stop after the deadman went.
 // usage: teleop_recorder --lcm URL --key FILE --out CSV [--duration S] [--fault TEXT]
 //                        [--passive --truth-out CSV]
 // Prints "ready" once subscribed; exits 0 after --duration seconds or on SIGTERM / SIGINT.
+#include <time.h>
+
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -83,14 +85,21 @@ int main(int argc, char** argv) {
   exc::lcm::LcmTransport lcm(url);
   const std::int64_t session = static_cast<std::int64_t>(std::random_device{}() | 1u) << 20;
   const std::int64_t t0 = exc::lcm::monotonic_now_ns();
-  const auto t_s = [&] { return static_cast<double>(exc::lcm::monotonic_now_ns() - t0) * 1e-9; };
+  // CSV times are CLOCK_REALTIME seconds (bash's $EPOCHREALTIME), so a test script can tell when
+  // a command arrived relative to the keys it sent without starting a process per time stamp.
+  const auto t_s = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+  };
+  const auto run_s = [&] { return static_cast<double>(exc::lcm::monotonic_now_ns() - t0) * 1e-9; };
 
   exc::task_status_t status{};
   status.state = exc::task_status_t::STATE_IDLE;
   bool status_due = true;
   exc::lcm::subscribe_message<exc::teleop_cmd_t>(
       lcm, exc::lcm::kTeleopChannel, [&](const exc::teleop_cmd_t& m) {
-        std::fprintf(out, "%.4f,EXC_TELEOP,%s,%lld,%d,%.4f,%.4f,%.4f,%d,%d,0,0,%d,%d\n", t_s(),
+        std::fprintf(out, "%.6f,EXC_TELEOP,%s,%lld,%d,%.4f,%.4f,%.4f,%d,%d,0,0,%d,%d\n", t_s(),
                      m.client_id.c_str(), static_cast<long long>(m.seq), m.mode, m.axes[0], m.axes[1],
                      m.axes[2], m.bucket_lock ? 1 : 0, m.deadman ? 1 : 0,
                      exc::lcm::verify(*key, exc::lcm::kTeleopChannel, m) ? 1 : 0,
@@ -99,7 +108,7 @@ int main(int argc, char** argv) {
       });
   exc::lcm::subscribe_message<exc::task_cmd_t>(lcm, exc::lcm::kTaskChannel, [&](const exc::task_cmd_t& m) {
     const bool ok = exc::lcm::verify(*key, exc::lcm::kTaskChannel, m) && m.session_id == session;
-    std::fprintf(out, "%.4f,EXC_TASK,%s,%lld,0,0,0,0,0,0,%d,%d,%d,%d\n", t_s(), m.client_id.c_str(),
+    std::fprintf(out, "%.6f,EXC_TASK,%s,%lld,0,0,0,0,0,0,%d,%d,%d,%d\n", t_s(), m.client_id.c_str(),
                  static_cast<long long>(m.seq), m.kind, m.num_params,
                  exc::lcm::verify(*key, exc::lcm::kTaskChannel, m) ? 1 : 0, m.session_id == session ? 1 : 0);
     std::fflush(out);
@@ -128,7 +137,7 @@ int main(int argc, char** argv) {
     std::fprintf(truth, "t_s,tip_x,tip_z,omega1,omega2,omega3\n");
     exc::lcm::subscribe_message<exc::sim_truth_t>(
         lcm, exc::lcm::kSimTruthChannel, [&](const exc::sim_truth_t& m) {
-          std::fprintf(truth, "%.4f,%.5f,%.5f,%.5f,%.5f,%.5f\n", t_s(), m.tip_x, m.tip_z, m.omega[0],
+          std::fprintf(truth, "%.6f,%.5f,%.5f,%.5f,%.5f,%.5f\n", t_s(), m.tip_x, m.tip_z, m.omega[0],
                        m.omega[1], m.omega[2]);
         });
   }
@@ -150,7 +159,7 @@ int main(int argc, char** argv) {
   st.fault_text = fault;
   st.receive_buffer_drops = -1;
   std::int64_t next_state = exc::lcm::monotonic_now_ns(), next_status = next_state;
-  for (std::int64_t seq = 1; !g_stop && t_s() < duration_s;) {
+  for (std::int64_t seq = 1; !g_stop && run_s() < duration_s;) {
     const std::int64_t now = exc::lcm::monotonic_now_ns();
     if (passive) {
       lcm.handle(5);
