@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <string>
 
@@ -39,9 +40,14 @@ TEST_F(ExcTeleopCli, HelpListsEveryOptionSubcommandAndDefault) {
                              "--rate HZ",
                              "--script FILE",
                              "--joystick DEV",
-                             "--js-axes LIST",
-                             "--deadman toggle|hold",
+                             "--joystick-format auto|js|evdev",
+                             "--map FILE",
+                             "--pattern iso|sae",
+                             "--dig X_M Z_M DEPTH_M",
+                             "--grade X_M Z_M SLOPE_RAD LENGTH_M",
+                             "--trajectory FILE",
                              "--duration S",
+                             "--print-map",
                              "--quiet",
                              "--help",
                              "--version",
@@ -56,8 +62,7 @@ TEST_F(ExcTeleopCli, HelpListsEveryOptionSubcommandAndDefault) {
                              "(default: udpm://239.255.76.67:7667?ttl=0)",
                              "(default: exc-teleop)",
                              "(default: 50)",
-                             "(default: -1,-4,3)",
-                             "(default: toggle)",
+                             "(default: auto)",
                              "Exit status: 0 ok"})
     EXPECT_NE(r.out.find(option), std::string::npos) << option << " not in\n" << r.out;
   const ProgramRun dig = teleop("task dig --help");
@@ -74,10 +79,12 @@ TEST_F(ExcTeleopCli, VersionIsTheProjectVersion) {
 TEST_F(ExcTeleopCli, BadValuesExitTwoNamingTheFlag) {
   const std::string k = " --key " + key_ + " --lcm memq://";
   for (const std::string& args :
-       {"--rate 0" + k, "--rate 201" + k, "--rate inf" + k, "--rate nan" + k, "--duration -1" + k,
-        "--duration inf" + k, "--quiet=no" + k, "--quiet=false" + k, std::string("--key="), "--lcm=" + k,
-        "--client-id ''" + k, "--client-id 'a b'" + k, "--js-axes 1,2" + k, "--deadman sometimes" + k,
-        "--script=" + k, "--script a --joystick b" + k, "--frobnicate" + k}) {
+       {"--rate 0" + k,       "--rate 19" + k,         "--rate 51" + k,       "--rate inf" + k,
+        "--rate nan" + k,     "--duration -1" + k,     "--duration inf" + k,  "--duration nan" + k,
+        "--quiet=no" + k,     "--quiet=false" + k,     std::string("--key="), "--lcm=" + k,
+        "--client-id ''" + k, "--client-id 'a b'" + k, "--pattern jcb" + k,   "--joystick-format usb" + k,
+        "--dig 1 2" + k,      "--grade 1 2 nan 3" + k, "--script=" + k,       "--script a --joystick b" + k,
+        "--frobnicate" + k}) {
     const ProgramRun r = teleop(args);
     EXPECT_EQ(r.code, 2) << args << ": " << r.out;
     EXPECT_EQ(r.out.rfind("exc-teleop: error: ", 0), 0u) << args << ": " << r.out;
@@ -112,6 +119,43 @@ TEST_F(ExcTeleopCli, TaskCommandsParseWithNegativeNumbersAndOptionsAnywhere) {
   }
   // A key file that cannot be read is a runtime failure: 1.
   EXPECT_EQ(teleop("--key /nonexistent/k --lcm memq:// task enable").code, 1);
+}
+
+TEST_F(ExcTeleopCli, InputFilesAndDevicesAreCheckedBeforeAnythingIsSent) {
+  const std::string k = " --key " + key_ + " --lcm memq://";
+  const std::string dir = std::filesystem::path(key_).parent_path().string();
+  const std::string map = dir + "/exc_teleop_cli_" + std::to_string(::getpid()) + ".yaml";
+  const std::string traj = dir + "/exc_teleop_cli_" + std::to_string(::getpid()) + ".csv";
+  {
+    std::FILE* f = std::fopen(map.c_str(), "w");
+    std::fputs("pattern: sae\nexpo: 2\n", f);
+    std::fclose(f);
+    f = std::fopen(traj.c_str(), "w");
+    std::fputs("t_s,theta_boom_rad,theta_stick_rad,theta_bucket_rad\n0,0.5,1.8,0.4\n1,0.5\n", f);
+    std::fclose(f);
+  }
+  // A bad map file: exit 2, FILE:LINE:COL: key: rule.
+  ProgramRun r = teleop("--map " + map + k);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find(map + ":2:7: expo"), std::string::npos) << r.out;
+  // A bad trajectory file: exit 1, FILE:LINE.
+  r = teleop("--trajectory " + traj + k);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find(traj + ":3: expected 4 fields"), std::string::npos) << r.out;
+  // Something that is not a joystick (it used to run and exit 0).
+  r = teleop("--joystick /dev/null" + k);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("'/dev/null': not a joystick or gamepad"), std::string::npos) << r.out;
+  // Without its key the station does not start.
+  r = teleop("--key /nonexistent/k --lcm memq:// --joystick /dev/null");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("refusing to start without this station's key"), std::string::npos) << r.out;
+  // The map in force, printed, is a map file that reads back (with the pattern override).
+  r = teleop("--print-map --pattern sae");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("pattern: sae"), std::string::npos) << r.out;
+  std::filesystem::remove(map);
+  std::filesystem::remove(traj);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 // stop, and the 80x24 view with its row-wise redraw.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <sstream>
 
 #include "command_stream.hpp"
@@ -88,6 +89,16 @@ TEST(TeleopMap, FileOverridesDefaultsAndErrorsNamePosition) {
   EXPECT_EQ(back.pattern, m.pattern);
   EXPECT_EQ(back.js.right_y.number, 5);
   EXPECT_DOUBLE_EQ(back.repeat_gap_s, m.repeat_gap_s);
+}
+
+TEST(TeleopMap, ShippedFilesLoadAndAreTheBuiltInMap) {
+  const TeleopMap shipped = load_teleop_map(std::string(EXC_SOURCE_DIR) + "/config/teleop/gamepad.yaml");
+  EXPECT_EQ(teleop_map_to_yaml(shipped), teleop_map_to_yaml(TeleopMap{}));
+  std::ifstream lift(std::string(EXC_SOURCE_DIR) + "/config/teleop/lift.csv");
+  exc::task_cmd_t msg{};
+  std::string err;
+  EXPECT_TRUE(parse_trajectory_csv(lift, "lift.csv", msg, err)) << err;
+  EXPECT_EQ(msg.num_params, 12);
 }
 
 // ---- keyboard -----------------------------------------------------------------------------------
