@@ -19,7 +19,7 @@ install(TARGETS exc-teleop RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The LCM types as a Java jar, so lcm-spy can decode every channel (optional: only where javac and
 # liblcm-java's lcm.jar are found). lcm-spy -c build/src/teleop/exc_lcm_types.jar (docs/TELEOP.md).
-find_package(Java COMPONENTS Development QUIET)
+find_package(Java COMPONENTS Runtime Development QUIET)
 find_file(LCM_JAR lcm.jar PATHS /usr/share/java /usr/local/share/java NO_DEFAULT_PATH)
 find_program(LCM_GEN_EXE lcm-gen)
 if(Java_JAVAC_EXECUTABLE AND Java_JAR_EXECUTABLE AND LCM_JAR AND LCM_GEN_EXE)
