@@ -172,8 +172,11 @@ void KeyboardSticks::release_all() noexcept {
 }
 
 const char* KeyboardSticks::help() noexcept {
-  return "hold space+keys: WASD left stick, IJKL right | m mode b lock +- speed | E enable X disable | "
-         "D dig G grade P/R pause/resume C cancel T traj | : command q quit";
+  return "hold space, then WASD (left stick) / IJKL (right) | m mode  b lock  +/- speed  q quit";
+}
+
+const char* KeyboardSticks::help_tasks() noexcept {
+  return "E enable X disable  D dig G grade  P pause R resume C cancel  T trajectory  : command";
 }
 
 // ---- joystick / gamepad -------------------------------------------------------------------------

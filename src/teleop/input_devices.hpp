@@ -86,8 +86,9 @@ class KeyboardSticks {
   /// Forget every held key and the deadman (the command line opened, focus lost).
   void release_all() noexcept;
 
-  /// The layout as one help line.
+  /// The layout as two help lines of at most 80 characters: the sticks, the task keys.
   static const char* help() noexcept;
+  static const char* help_tasks() noexcept;
 
  private:
   [[nodiscard]] bool stream_alive(std::int64_t now_ns) const noexcept;

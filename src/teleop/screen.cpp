@@ -76,7 +76,8 @@ std::vector<std::string> render_side_view(const StatusModel& model, int rows, in
   for (auto it = soil.begin(); it != soil.end(); ++it) {
     const auto next = std::next(it);
     const double x = it->first * StatusModel::kSoilBinM;
-    if (next != soil.end() && next->first - it->first <= 3)
+    // A profile is a surface: joined; samples under the tip only where they lie close together.
+    if (next != soil.end() && (model.soil_is_profile() || next->first - it->first <= 3))
       c.line(x, it->second, next->first * StatusModel::kSoilBinM, next->second, '~');
     else
       c.put(x, it->second, '~');
@@ -160,14 +161,13 @@ std::vector<std::string> render_frame(const FrameInput& in) {
   }
   const int view_rows = kScreenRows - 10;
   std::vector<std::string> view = render_side_view(m, view_rows, kScreenCols);
+  const std::string caption = format("side view (S0) | input: %s", in.input_name.c_str());
+  view.front().replace(0, std::min(caption.size(), view.front().size()), caption, 0,
+                       std::min(caption.size(), view.front().size()));
   for (std::string& row : view) f.push_back(std::move(row));
-  f.push_back(format("> %s", st.message().c_str()));
-  if (st.prompt_open()) {
-    f.push_back(format(":%s_", st.prompt().c_str()));
-  } else {
-    f.push_back(format("input: %s", in.input_name.c_str()));
-  }
+  f.push_back(st.prompt_open() ? format(":%s_", st.prompt().c_str()) : format("> %s", st.message().c_str()));
   f.push_back(KeyboardSticks::help());
+  f.push_back(KeyboardSticks::help_tasks());
   for (std::string& row : f) row = fit(std::move(row));
   return f;
 }

@@ -6,8 +6,8 @@
 // bucket lock, PLC, who holds control), 2-3 joints, tip, bucket angle, duty, 4 operator input
 // (mode, pattern, deadman, speed, axes), 5 task (kind, seq, state, progress, message), 6 fault
 // (code and reason), 7-20 a side view of the arm in S0 (boom, stick, bucket, the tip's trail, the
-// soil surface where the simulator reports it), 21 the newest message, 22 the command line or
-// the key help, 23 a second help line. ASCII only: one byte is one column.
+// soil surface where the simulator reports it; its first row names the input), 21 the newest
+// message or the open command line, 22-23 the keys. ASCII only: one byte is one column.
 //
 // Not thread-safe; not real-time code.
 #pragma once

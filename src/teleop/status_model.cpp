@@ -6,6 +6,26 @@
 #include "exc/task_cmd_t.hpp"
 
 namespace exc::teleop {
+namespace {
+
+// Kinds other branches add to task_cmd_t, named where this build has them (T dependent, so a
+// missing constant is no error).
+template <class T = exc::task_cmd_t>
+const char* added_kind_name(std::int8_t kind) noexcept {
+  if constexpr (requires { T::KIND_CALIBRATION_SWEEP; }) {
+    if (kind == T::KIND_CALIBRATION_SWEEP) return "CALIBRATION";
+  }
+  if constexpr (requires { T::KIND_PAUSE; }) {
+    if (kind == T::KIND_PAUSE) return "PAUSE";
+  }
+  if constexpr (requires { T::KIND_RESUME; }) {
+    if (kind == T::KIND_RESUME) return "RESUME";
+  }
+  (void)kind;
+  return nullptr;
+}
+
+}  // namespace
 
 const char* to_string(LinkHealth h) noexcept {
   switch (h) {
@@ -41,8 +61,22 @@ void StatusModel::on_task(const exc::task_status_t& m, std::int64_t /*now_ns*/) 
 
 void StatusModel::on_truth(const exc::sim_truth_t& m, std::int64_t /*now_ns*/) {
   truth_ = m;
+  if (SoilProfile p; soil_profile_of(m, p)) {
+    on_profile(p);
+    return;
+  }
+  if (profile_seen_) return;  // a whole profile beats the samples under the tip
   if (std::isfinite(m.tip_x) && std::isfinite(m.soil_height_at_tip) && std::abs(m.tip_x) < 1e3)
     soil_[static_cast<int>(std::lround(m.tip_x / kSoilBinM))] = m.soil_height_at_tip;
+}
+
+void StatusModel::on_profile(const SoilProfile& p) {
+  profile_seen_ = true;
+  soil_.clear();
+  for (std::size_t k = 0; k < p.z.size(); ++k) {
+    const double x = p.x0 + static_cast<double>(k) * p.dx;
+    if (std::abs(x) < 1e3) soil_[static_cast<int>(std::lround(x / kSoilBinM))] = p.z[k];
+  }
 }
 
 double StatusModel::link_age_s(std::int64_t now_ns) const noexcept {
@@ -87,6 +121,7 @@ const char* task_kind_name(std::int8_t kind) noexcept {
     default:
       break;
   }
+  if (const char* name = added_kind_name(kind)) return name;
   return kind == 0 ? "-" : "?";
 }
 

@@ -3,25 +3,57 @@
 // faults with their reasons, link health (the age of the newest EXC_STATE, by this client's clock
 // at receipt: no clock is shared with the daemon), a trail of the tip and the soil surface.
 //
-// The soil surface: sim_truth_t carries the soil height under the tip (soil_height_at_tip); the
-// model keeps the newest height per 0.1 m of x where the tip has been, so the view draws the
-// surface the bucket has passed over. Frames and units: S0, metres, radians (arm_state_t.lcm).
+// The soil surface: where this build's sim_truth_t carries a sampled profile (soil_profile_x0,
+// soil_profile_dx, soil_profile_z[], the earthmoving soil of issue 13) the view draws it whole;
+// otherwise the model keeps the newest soil_height_at_tip per 0.1 m of x where the tip has been,
+// so the view draws the surface the bucket has passed over. Frames and units: S0, metres,
+// radians (arm_state_t.lcm).
 //
 // Not thread-safe; not real-time code.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <deque>
 #include <map>
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "exc/arm_state_t.hpp"
 #include "exc/sim_truth_t.hpp"
 #include "exc/task_status_t.hpp"
 
 namespace exc::teleop {
+
+/// A soil surface profile: z [m] at x0 + k dx [m] in S0.
+struct SoilProfile {
+  double x0 = 0, dx = 0;
+  std::vector<double> z;
+};
+
+/// The profile of a truth message whose type has the fields (found at compile time, so this
+/// builds against a sim_truth_t with or without them). False, p unchanged, if it has none or the
+/// message says none (dx <= 0, non-finite values).
+template <class Truth>
+bool soil_profile_of(const Truth& m, SoilProfile& p) {
+  if constexpr (requires { m.soil_profile_x0, m.soil_profile_dx, m.soil_profile_z[0]; }) {
+    if (!(m.soil_profile_dx > 0) || !std::isfinite(m.soil_profile_x0) || !std::isfinite(m.soil_profile_dx))
+      return false;
+    SoilProfile out{m.soil_profile_x0, m.soil_profile_dx, {}};
+    for (double z : m.soil_profile_z) {
+      if (!std::isfinite(z)) return false;
+      out.z.push_back(z);
+    }
+    p = std::move(out);
+    return true;
+  } else {
+    (void)m;
+    (void)p;
+    return false;
+  }
+}
 
 enum class LinkHealth : std::uint8_t { kNone, kOk, kLate, kLost };
 [[nodiscard]] const char* to_string(LinkHealth h) noexcept;
@@ -49,8 +81,13 @@ class StatusModel {
   [[nodiscard]] std::int64_t states_lost() const noexcept { return lost_; }
   /// Tip positions (x, z) [m], oldest first.
   [[nodiscard]] const std::deque<std::pair<double, double>>& trail() const noexcept { return trail_; }
-  /// Soil surface z [m] by x bin (x = bin * kSoilBinM).
+  /// Soil surface z [m] by x bin (x = bin * kSoilBinM): the profile's samples, or those seen
+  /// under the tip.
   [[nodiscard]] const std::map<int, double>& soil() const noexcept { return soil_; }
+  /// True once a truth message carried a whole profile.
+  [[nodiscard]] bool soil_is_profile() const noexcept { return profile_seen_; }
+  /// Takes a profile (what on_truth does with one). Public for tests.
+  void on_profile(const SoilProfile& p);
 
  private:
   std::optional<exc::arm_state_t> state_;
@@ -61,6 +98,7 @@ class StatusModel {
   std::int64_t lost_ = 0;
   std::deque<std::pair<double, double>> trail_;
   std::map<int, double> soil_;
+  bool profile_seen_ = false;
 };
 
 /// Names of arm_state_t.mode, task_status_t.state and task_cmd_t.kind ("?" if unknown).

@@ -4,6 +4,7 @@
 // stop, and the 80x24 view with its row-wise redraw.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -133,6 +134,11 @@ TEST(KeyboardSticks, DeadmanArmedBySpaceHeldWhileTheStreamGoesOn) {
   EXPECT_FALSE(k.deadman(2650 * kMs));  // everything released
   k.key('w', 2660 * kMs);               // a stick key does not re-arm it
   EXPECT_FALSE(k.deadman(2670 * kMs));
+}
+
+TEST(KeyboardSticks, HelpFitsTheScreen) {
+  EXPECT_LE(std::string(KeyboardSticks::help()).size(), 80u);
+  EXPECT_LE(std::string(KeyboardSticks::help_tasks()).size(), 80u);
 }
 
 TEST(KeyboardSticks, ActionsAndEscapeSequences) {
@@ -403,12 +409,43 @@ TEST(Screen, FrameIs80x24WithStatusFaultTaskAndArm) {
     EXPECT_EQ(row.size(), 80u);
     all += row + "\n";
   }
-  for (const char* want : {"session 1234abcd", "link OK 0.05s", "FAULT", "LATCHED 9: boom sensor stale",
-                           "DIG #12 REJECTED", "no dig controller", "tip x +6.40 z +0.40", "input: keyboard"})
+  for (const char* want :
+       {"session 1234abcd", "link OK 0.05s", "FAULT", "LATCHED 9: boom sensor stale", "DIG #12 REJECTED",
+        "no dig controller", "tip x +6.40 z +0.40", "input: keyboard", "T trajectory"})
     EXPECT_NE(all.find(want), std::string::npos) << want << " not in\n" << all;
   // The side view: foot pin, elbow and stick-end pins, tip, the soil seen under the tip.
   for (char c : {'H', 'o', 'V', '#', '=', '~'}) EXPECT_NE(all.find(c), std::string::npos) << c << "\n" << all;
   EXPECT_EQ(model.link(600 * kMs), LinkHealth::kLost);
+}
+
+// A truth message with issue 13's sampled soil profile (the fields another branch adds to
+// sim_truth_t): found at compile time, drawn whole.
+struct TruthWithProfile {
+  double soil_profile_x0 = 4.0;
+  double soil_profile_dx = 0.5;
+  double soil_profile_z[4] = {-1.0, -1.2, -1.4, -1.2};
+};
+struct TruthWithout {
+  double tip_x = 0;
+};
+
+TEST(Screen, SoilProfileFieldsAreUsedWhereTheTypeHasThem) {
+  SoilProfile p;
+  EXPECT_FALSE(soil_profile_of(TruthWithout{}, p));
+  ASSERT_TRUE(soil_profile_of(TruthWithProfile{}, p));
+  EXPECT_EQ(p.z.size(), 4u);
+  TruthWithProfile none;
+  none.soil_profile_dx = 0;  // "no profile" in the message
+  EXPECT_FALSE(soil_profile_of(none, p));
+  StatusModel model;
+  model.on_profile(p);
+  EXPECT_TRUE(model.soil_is_profile());
+  ASSERT_EQ(model.soil().size(), 4u);
+  EXPECT_DOUBLE_EQ(model.soil().at(50), -1.4);  // x = 5.0 m
+  const auto view = render_side_view(model, 14, 80);
+  std::size_t tildes = 0;
+  for (const auto& row : view) tildes += static_cast<std::size_t>(std::count(row.begin(), row.end(), '~'));
+  EXPECT_GE(tildes, 8u);  // 1.5 m of surface at 0.16 m per column, joined between samples
 }
 
 TEST(Screen, RedrawWritesOnlyChangedRows) {
