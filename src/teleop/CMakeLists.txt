@@ -1,5 +1,5 @@
-#exc - teleop : the operator's station (keyboard, gamepad, script; task commands; live status view).
-#Everything but main() lives in a library so test / teleop and test / lcm test it without a terminal.
+# exc-teleop: the operator's station (keyboard, gamepad, script; task commands; live status view).
+# Everything but main() lives in a library so test/teleop and test/lcm test it without a terminal.
 add_library(exc_teleop_input STATIC
   teleop_input.cpp     # script, one-shot task arguments, trajectory CSV
   session.cpp          # the daemon's session, echoed time, seq
@@ -17,8 +17,8 @@ add_executable(exc-teleop teleop_main.cpp)
 target_link_libraries(exc-teleop PRIVATE exc_teleop_input exc_lcm exc_cli exc_options)
 install(TARGETS exc-teleop RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-#The LCM types as a Java jar, so lcm - spy can decode every channel(optional : only where javac and
-#liblcm - java's lcm.jar are found). lcm-spy -c build/src/teleop/exc_lcm_types.jar (docs/TELEOP.md).
+# The LCM types as a Java jar, so lcm-spy can decode every channel (optional: only where javac and
+# liblcm-java's lcm.jar are found). lcm-spy -c build/src/teleop/exc_lcm_types.jar (docs/TELEOP.md).
 find_package(Java COMPONENTS Runtime Development QUIET)
 find_file(LCM_JAR lcm.jar PATHS /usr/share/java /usr/local/share/java NO_DEFAULT_PATH)
 find_program(LCM_GEN_EXE lcm-gen)

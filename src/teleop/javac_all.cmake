@@ -1,6 +1,5 @@
-#Compiles every.java file under SRC into OUT against LCM_JAR(javac has no recursive mode).
-file(GLOB_RECURSE _sources ${
-  SRC}/*.java)
+# Compiles every .java file under SRC into OUT against LCM_JAR (javac has no recursive mode).
+file(GLOB_RECURSE _sources ${SRC}/*.java)
 if(NOT _sources)
   message(FATAL_ERROR "lcm-gen --java wrote no .java files under ${SRC}")
 endif()
