@@ -172,11 +172,11 @@ void KeyboardSticks::release_all() noexcept {
 }
 
 const char* KeyboardSticks::help() noexcept {
-  return "hold space, then WASD (left stick) / IJKL (right)  m mode b lock +/- speed q quit";
+  return "hold space, then WASD (left stick) / IJKL (right) m mode b lock +/- speed q quit";
 }
 
 const char* KeyboardSticks::help_tasks() noexcept {
-  return "E enable X disable D dig G grade P pause R resume C cancel T trajectory : command";
+  return "E enable X disable D dig G grade P pause R resume C cancel T trajectory :command";
 }
 
 // ---- joystick / gamepad -------------------------------------------------------------------------
