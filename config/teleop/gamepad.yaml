@@ -8,7 +8,7 @@ expo: 0.3           # 0 linear .. 1 cubic: finer control near the centre
 speed_scale: 0.5    # start value of the speed scale (+ / - keys, speed buttons)
 speed_step: 0.1
 keyboard:           # terminal key repeat: a held key is a held lever
-  repeat_delay_ms: 600  # a pressed key is held this long, waiting for its first repeat
+  repeat_delay_ms: 700  # a pressed key is held this long, waiting for its first repeat (X: 660 ms)
   repeat_gap_ms: 150    # a repeating key counts as released after this long without a repeat
 js:                 # /dev/input/js* (struct js_event): axis and button indices (Xbox-style pad)
   left_x: 0

@@ -61,14 +61,15 @@ struct DeviceMap {
 
 struct TeleopMap {
   Pattern pattern = Pattern::kIso;
-  double dead_band = 0.08;      ///< fraction of full lever travel read as 0, [0, 0.5]
-  double expo = 0.3;            ///< 0 linear .. 1 cubic: fine control near the centre
-  double speed_scale = 0.5;     ///< start value of the speed scale, (0, 1]
-  double speed_step = 0.1;      ///< speed up / down step
-  double repeat_delay_s = 0.6;  ///< keyboard: a pressed key counts as held this long before its first repeat
-  double repeat_gap_s = 0.15;   ///< keyboard: once repeating, released after this long without a repeat
-  DeviceMap js;                 ///< /dev/input/js* numbering (struct js_event)
-  DeviceMap evdev;              ///< /dev/input/event* numbering (struct input_event)
+  double dead_band = 0.08;   ///< fraction of full lever travel read as 0, [0, 0.5]
+  double expo = 0.3;         ///< 0 linear .. 1 cubic: fine control near the centre
+  double speed_scale = 0.5;  ///< start value of the speed scale, (0, 1]
+  double speed_step = 0.1;   ///< speed up / down step
+  double repeat_delay_s =
+      0.7;  ///< keyboard: a pressed key counts as held this long before its first repeat (X: 660 ms)
+  double repeat_gap_s = 0.15;  ///< keyboard: once repeating, released after this long without a repeat
+  DeviceMap js;                ///< /dev/input/js* numbering (struct js_event)
+  DeviceMap evdev;             ///< /dev/input/event* numbering (struct input_event)
 
   TeleopMap();  ///< the shipped gamepad buttons (config/teleop/gamepad.yaml has the same)
 };
