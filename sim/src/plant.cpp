@@ -271,13 +271,23 @@ void Plant::apply_earthmoving_soil() noexcept {
   // Theta = theta3 - theta1 - theta2 + pi with q1 = theta1, q2 = theta2 - pi, q3 = -theta3.
   e.bucket_angle_rad = -d_->qpos[0] - d_->qpos[1] - d_->qpos[2];
   e.blade_rad = e.bucket_angle_rad + cfg_.geometry.bucket_bottom_rad;
+  // The body: the heel where the floor (from the edge, at bucket_bottom to the pin->tip line)
+  // meets the back dropped square from the pin: floor length R cos(bottom).
+  const mjtNum* g = d_->xpos + 3 * bucket_body_;
+  const double floor = cfg_.geometry.bucket_tip_radius_m * std::cos(cfg_.geometry.bucket_bottom_rad);
+  e.has_body = true;
+  e.pin_x_m = g[0] - cw.x;
+  e.pin_z_m = g[2] - cw.z;
+  e.heel_x_m = e.x_m - floor * std::cos(e.blade_rad);
+  e.heel_z_m = e.z_m + floor * std::sin(e.blade_rad);
+  e.omega_rad_s = d_->qvel[0] + d_->qvel[1] + d_->qvel[2];
   const SoilStepResult r = soil_->step(e, m_->opt.timestep);
   tip_depth_ = r.depth_m;
   soil_force_ = r.force_n;
   set_bucket_load(soil_->load_kg());
-  if (r.force_n[0] == 0.0 && r.force_n[1] == 0.0) return;
+  if (r.force_n[0] == 0.0 && r.force_n[1] == 0.0 && r.torque_y_nm == 0.0) return;
   const mjtNum f[3] = {r.force_n[0], 0.0, r.force_n[1]};
-  const mjtNum t[3] = {0.0, 0.0, 0.0};
+  const mjtNum t[3] = {0.0, r.torque_y_nm, 0.0};
   mjtNum point[3] = {tip[0], tip[1], tip[2]};
   mj_applyFT(m_, d_, f, t, point, bucket_body_, d_->qfrc_applied);
 }

@@ -266,9 +266,11 @@ void describe_plant(V& v, PlantConfig& c) {
         v.real("repose_angle_deg", s.repose_angle_rad, closed(10.0, 60.0, kDegrees), "loose material at rest",
                kOptional);
         v.real("rake_min_deg", s.rake_min_rad, closed(1.0, 45.0, kDegrees),
-               "rake angle clamp [this, 180 - this]", kOptional);
+               "rake angle clamp [this, 100 deg]", kOptional);
         v.real("edge_thickness_m", s.edge_thickness_m, closed(0.0, 0.3, kMetres), "bearing width of the edge",
                kOptional);
+        v.real("body_modulus_n_m3", s.body_modulus_n_m3, closed(0.0, 1e9, kNPerM3),
+               "subgrade modulus under the bucket's floor and back", kOptional);
         v.real("rest_speed_m_s", s.rest_speed_m_s, closed(0.01, 1.0, kMPerS), "resistance onset speed v0",
                kOptional);
         v.real("bucket_width_m", s.bucket_width_m, closed(0.1, 5.0, kMetres), "cutting width", kOptional);

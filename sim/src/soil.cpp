@@ -12,6 +12,19 @@ namespace {
 
 constexpr double kG = 9.81;
 constexpr double kPi = std::numbers::pi;
+// Above this rake the blade leans over its own edge and the wedge of (S1) has no meaningful
+// equilibrium (D of (S2)-(S6) tends to 0 and F to infinity): the resistance is taken at it.
+constexpr double kRakeMax = 100.0 * kPi / 180.0;
+
+// Eq. (S11): q = c N_c + gamma D N_q + gamma B N_gamma / 2 (strip footing, Vesic's factors).
+double strip_bearing_capacity(const SoilConfig& s, double depth_m, double width_m) {
+  const double phi = s.friction_angle_rad;
+  const double nq = std::exp(kPi * std::tan(phi)) * std::pow(std::tan(kPi / 4.0 + phi / 2.0), 2.0);
+  const double nc = (nq - 1.0) / std::tan(phi);
+  const double ng = 2.0 * (nq + 1.0) * std::tan(phi);
+  return s.cohesion_pa * nc + s.unit_weight_n_m3 * std::max(0.0, depth_m) * nq +
+         0.5 * s.unit_weight_n_m3 * std::max(0.0, width_m) * ng;
+}
 
 // Resistance of one failure-plane angle (Eq. (S1)); +inf where the wedge has no equilibrium
 // (the denominator of Eqs. (S2)-(S6) <= 0), so the minimum never picks such a beta.
@@ -51,8 +64,9 @@ CutResistance fundamental_earthmoving_force(const SoilConfig& s, double depth_m,
   CutResistance r;
   const double d = std::max(0.0, depth_m);
   if (d <= 0.0 || width_m <= 0.0) return r;
-  const double alpha = std::clamp(alpha_rad, s.rake_min_rad, kPi - s.rake_min_rad);
-  const double v = std::abs(speed_m_s);
+  const double alpha = std::clamp(alpha_rad, s.rake_min_rad, kRakeMax);
+  // The inertia term grows with v^2; beyond a few m/s an edge is not cutting but flying.
+  const double v = std::min(std::abs(speed_m_s), 3.0);
   // The soil fails on the plane of least resistance (passive failure): minimise F over beta in
   // (0, pi - phi). A coarse scan finds the basin (F(beta) is unimodal where finite, but +inf
   // outside the wedge's equilibrium range), golden-section search refines it.
@@ -88,7 +102,9 @@ CutResistance fundamental_earthmoving_force(const SoilConfig& s, double depth_m,
   else
     r.beta_rad = beta;
   if (!std::isfinite(F)) return CutResistance{};
-  r.force_n = std::max(0.0, F);
+  // The face cannot be pushed harder than the soil in front of it bears (its d x w loaded as a
+  // strip footing of width d, Eq. (S11)); only near-degenerate wedges reach this.
+  r.force_n = std::clamp(F, 0.0, strip_bearing_capacity(s, d, d) * d * width_m);
   // Eq. (S7): the blade force at delta to the blade normal, plus the adhesion along the blade.
   const double ca = s.adhesion_pa * d * width_m;
   r.horizontal_n = r.force_n * std::sin(alpha + s.tool_friction_rad) + ca / std::tan(alpha);
@@ -264,6 +280,8 @@ void Soil::settle(int wall_cell) noexcept {
 SoilStepResult Soil::step(const EdgeState& e, double /*dt_s*/) noexcept {
   SoilStepResult r;
   const int n = cells();
+  if (!std::isfinite(e.x_m) || !std::isfinite(e.z_m) || !std::isfinite(e.vx_m_s) || !std::isfinite(e.vz_m_s))
+    return r;  // a diverged plant: no soil rather than NaN in the surface
   if (!have_prev_) prev_x_ = e.x_m, prev_z_ = e.z_m, have_prev_ = true;
   const int i = cell_of(e.x_m);
   // The cut depth is measured against the uncut surface around the edge (two cells either side):
@@ -327,10 +345,14 @@ SoilStepResult Soil::step(const EdgeState& e, double /*dt_s*/) noexcept {
   if (in_ground && i >= 0) {
     // Rake angle: the blade face (edge -> heel) against the travel direction.
     const double alpha = std::atan2(std::sin(e.blade_rad), travel * std::cos(e.blade_rad));
-    r.rake_rad = std::clamp(alpha, cfg_.rake_min_rad, kPi - cfg_.rake_min_rad);
+    r.rake_rad = std::clamp(alpha, cfg_.rake_min_rad, kRakeMax);
     const double speed = std::hypot(e.vx_m_s, e.vz_m_s);
-    const CutResistance cr =
-        fundamental_earthmoving_force(cfg_, r.depth_m, cfg_.bucket_width_m, speed, r.rake_rad);
+    // A bucket cuts at most its own height (the back, heel -> pin); deeper, the soil above it
+    // rides over its top and (S1) no longer describes it.
+    const double d_cap =
+        e.has_body ? std::max(0.1, std::hypot(e.pin_x_m - e.heel_x_m, e.pin_z_m - e.heel_z_m)) : 1.0;
+    const CutResistance cr = fundamental_earthmoving_force(cfg_, std::min(r.depth_m, d_cap),
+                                                           cfg_.bucket_width_m, speed, r.rake_rad);
     const double v0 = cfg_.rest_speed_m_s;
     const double gx = e.vx_m_s / std::sqrt(e.vx_m_s * e.vx_m_s + v0 * v0);
     r.force_n[0] = -gx * cr.horizontal_n;
@@ -338,18 +360,77 @@ SoilStepResult Soil::step(const EdgeState& e, double /*dt_s*/) noexcept {
     // Pushed straight in, the edge bears on the soil like a strip footing of its thickness
     // (Terzaghi's bearing capacity with Vesic's factors, Eq. (S11)).
     if (e.vz_m_s < 0.0) {
-      const double phi = cfg_.friction_angle_rad;
-      const double nq = std::exp(kPi * std::tan(phi)) * std::pow(std::tan(kPi / 4.0 + phi / 2.0), 2.0);
-      const double nc = (nq - 1.0) / std::tan(phi);
-      const double ng = 2.0 * (nq + 1.0) * std::tan(phi);
-      const double t = cfg_.edge_thickness_m;
-      const double q = cfg_.cohesion_pa * nc + cfg_.unit_weight_n_m3 * r.depth_m * nq +
-                       0.5 * cfg_.unit_weight_n_m3 * t * ng;
       const double gz = -e.vz_m_s / std::sqrt(e.vz_m_s * e.vz_m_s + v0 * v0);
-      r.force_n[1] += gz * q * t * cfg_.bucket_width_m;
+      r.force_n[1] += gz * bearing_capacity(r.depth_m, cfg_.edge_thickness_m) * cfg_.edge_thickness_m *
+                      cfg_.bucket_width_m;
     }
   }
+  const double displaced = body_bearing(e, r);
+  if (displaced > 0.0) {
+    // Pushed out beyond the edge, on the side away from the body (heel -> edge).
+    const double out = e.x_m >= e.heel_x_m ? 1.0 : -1.0;
+    r.displaced_kg = displaced;
+    deposit(e.x_m + out * 4.0 * dx_, displaced, i, out > 0.0 ? 1 : -1);
+  }
   return r;
+}
+
+double Soil::bearing_capacity(double depth_m, double width_m) const noexcept {
+  return strip_bearing_capacity(cfg_, depth_m, width_m);
+}
+
+double Soil::body_bearing(const EdgeState& e, SoilStepResult& r) noexcept {
+  // Eq. (S12): the floor (edge -> heel) and the back (heel -> pin) do not cut; where they lie
+  // below the surface the soil bears on them like a Winkler foundation, p = k_s e, vertically,
+  // over the horizontal width each sample stands for. Where p would exceed the bearing capacity
+  // (S11) the soil fails: the surface under that width is pushed down to where p = q_b and the
+  // displaced mass is returned (it heaves up in front of the edge). A spring that yields, not a
+  // rate law: it carries the arm at rest, it never pushes a buried bucket out (plastic), and it
+  // is stable in the explicit 1 ms step (the damping is a 2 ms time constant on the same spring).
+  if (!e.has_body || !(cfg_.body_modulus_n_m3 > 0.0)) return 0.0;
+  constexpr int kPerSide = 8;
+  constexpr double kTau = 0.002;
+  const std::array<std::array<double, 4>, 2> sides{
+      {{e.x_m, e.z_m, e.heel_x_m, e.heel_z_m}, {e.heel_x_m, e.heel_z_m, e.pin_x_m, e.pin_z_m}}};
+  const int n = cells();
+  double fz = 0.0, ty = 0.0, displaced_kg = 0.0;
+  for (const auto& sd : sides) {
+    const double hx = std::abs(sd[2] - sd[0]) / kPerSide;  // horizontal width per sample
+    if (!(hx > 1e-6)) continue;
+    for (int k = 0; k < kPerSide; ++k) {
+      const double u = (k + 0.5) / kPerSide;
+      const double x = sd[0] + u * (sd[2] - sd[0]), z = sd[1] + u * (sd[3] - sd[1]);
+      if (cell_of(x) < 0) continue;
+      const double emb = surface_z(x) - z;
+      if (emb <= 0.0) continue;
+      const double q = bearing_capacity(emb, hx);
+      const double yield_emb = q / cfg_.body_modulus_n_m3;
+      if (emb > yield_emb) {
+        // Bearing failure: the cells under this sample sink to z + yield_emb.
+        const int c0 = std::max(0, cell_of(x - 0.5 * hx)), c1 = cell_of(x + 0.5 * hx);
+        for (int c = c0; c <= (c1 < 0 ? n - 1 : c1); ++c) {
+          const auto i = static_cast<std::size_t>(c);
+          const double cut = cell_surface_z(c) - (z + yield_emb);
+          if (cut <= 0.0) continue;
+          const double from_loose = std::min(cut, loose_[i]);
+          loose_[i] -= from_loose;
+          bank_[i] -= cut - from_loose;
+          displaced_kg +=
+              (from_loose * loose_density_ + (cut - from_loose) * bank_density_) * dx_ * cfg_.bucket_width_m;
+        }
+      }
+      // Vertical velocity of this point of the rigid bucket: v_edge + omega x (p - edge).
+      const double vz = e.vz_m_s + e.omega_rad_s * (x - e.x_m);
+      const double p = std::clamp(cfg_.body_modulus_n_m3 * (std::min(emb, yield_emb) - kTau * vz), 0.0, q);
+      const double f = p * hx * cfg_.bucket_width_m;
+      fz += f;
+      ty -= (x - e.x_m) * f;  // tau_y = r_z F_x - r_x F_z
+    }
+  }
+  r.force_n[1] += fz;
+  r.torque_y_nm += ty;
+  r.body_bearing_n = fz;
+  return displaced_kg;
 }
 
 void Soil::sample_profile(std::array<double, kSoilProfileSamples>& z_m, double& x0_out_m,

@@ -186,7 +186,9 @@ TEST(Plant, FlowSharingSlowsSimultaneousMotion) {
 }
 
 TEST(Plant, SoilResistsTheBucket) {
+  // The pre-issue-13 tip model (the earthmoving soil has its own tests in soil_test.cpp).
   PlantConfig c = load_plant(test::plant_file("ze205e"));
+  c.soil.model = SoilModel::kTip;
   Plant p(c);
   // Boom down with the tip in front of the machine: the tip goes below the surface and the soil
   // pushes back.

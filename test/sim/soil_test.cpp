@@ -477,6 +477,28 @@ TEST(SoilPlant, TheLoadWeighsOnTheBoomAndResetEmptiesIt) {
   EXPECT_EQ(p.truth().bucket_load_kg, 0.0);
 }
 
+TEST(SoilPlant, TheBucketPushedDownIsCarriedByItsBody) {
+  // Boom down at 80 % from 0.6 m above the surface, the tip in front of the machine: the edge
+  // cuts in, then floor and back bear on the soil and stop the arm inside the bucket's depth.
+  PlantConfig c = load_plant(test::plant_file("ze205e"));
+  Plant p(c);
+  p.set_pose({0.4, 1.9, 0.6});
+  ASSERT_GT(p.truth().tip_m[1] - p.truth().soil_surface_z_m, 0.5);
+  p.set_duty({-0.8, 0.0, 0.0});
+  double max_up = 0.0;
+  for (int k = 0; k < 4000; ++k) {
+    p.step();
+    max_up = std::max(max_up, p.truth().soil_force_n[1]);
+  }
+  const Truth t = p.truth();
+  EXPECT_NEAR(p.soil()->material_mass_kg(), t.soil_mass_kg, 1e-9 * t.soil_mass_kg);
+  std::printf("pushed down: depth %.3f m, largest upward force %.0f N\n", t.tip_depth_m, max_up);
+  EXPECT_GT(t.tip_depth_m, 0.05);
+  EXPECT_LT(t.tip_depth_m, 0.8);
+  EXPECT_GT(max_up, 5e4);
+  EXPECT_LT(std::abs(t.omega_rad_s[kBoom]), 0.01);  // held, not sinking
+}
+
 TEST(SoilPlant, OldTipModelStaysSelectable) {
   PlantConfig cfg = load_plant(test::plant_file("ze205e"));
   cfg.soil.model = SoilModel::kTip;

@@ -223,8 +223,11 @@ struct SoilConfig {
   double surcharge_pa = 0.0;                    ///< q, load on the surface in front of the blade [Pa]
   double swell_factor = 1.25;                   ///< loose volume / bank volume of the same mass [-]
   double repose_angle_rad = 35.0 * kSoilDeg;    ///< loose material's angle of repose
-  double rake_min_rad = 10.0 * kSoilDeg;        ///< the rake angle used is clamped to [this, pi - this]
+  double rake_min_rad = 10.0 * kSoilDeg;        ///< the rake angle used is clamped to [this, 100 deg]
   double edge_thickness_m = 0.04;  ///< bearing width of the edge when it is pushed straight in [m]
+  /// Subgrade modulus under the bucket's floor and back (Winkler): pressure per m of the body's
+  /// embedding below the surface, up to the bearing capacity (S11) [N/m^3].
+  double body_modulus_n_m3 = 3.0e7;
   /// Below this edge speed the resistance is scaled by v / sqrt(v^2 + v0^2) (regularised
   /// Coulomb-like onset; keeps the explicit 1 ms force stable) [m/s].
   double rest_speed_m_s = 0.1;

@@ -58,7 +58,8 @@ struct CutResistance {
   EarthmovingFactors factors;  ///< at that beta
 };
 /// depth_m: cut depth d (clamped to >= 0), width_m: w, speed_m_s: v, alpha_rad: rake angle
-/// (clamped to [SoilConfig::rake_min_rad, pi - that]).
+/// (clamped to [SoilConfig::rake_min_rad, 100 deg]). F is capped by the bearing capacity of the
+/// face (d x w as a strip footing of width d, docs/SOIL.md Eq. (S11)).
 [[nodiscard]] CutResistance fundamental_earthmoving_force(const SoilConfig& soil, double depth_m,
                                                           double width_m, double speed_m_s,
                                                           double alpha_rad) noexcept;
@@ -73,16 +74,28 @@ struct EdgeState {
   /// Direction the blade (bucket floor, heel -> edge) points, clockwise from +x: Theta plus the
   /// bucket's floor angle (GeometryConfig::bucket_bottom_rad) [rad]. Sets the rake angle.
   double blade_rad = 0.0;
+  /// The bucket's body for its bearing on the soil (Eq. (S12)): the stick/bucket pin G and the
+  /// heel (where the floor, from the edge along -blade, meets the back from G), S0 [m], and
+  /// the bucket's angular velocity in the arm plane, counter-clockwise seen from the left [rad/s].
+  bool has_body = false;  ///< false: the edge alone meets the soil
+  double pin_x_m = 0.0;
+  double pin_z_m = 0.0;
+  double heel_x_m = 0.0;
+  double heel_z_m = 0.0;
+  double omega_rad_s = 0.0;
 };
 
 /// What step() did, for the truth.
 struct SoilStepResult {
-  std::array<double, 2> force_n{};  ///< force of the soil on the edge, S0 (x, z) [N]
+  std::array<double, 2> force_n{};  ///< force of the soil on the bucket at the edge, S0 (x, z) [N]
+  double torque_y_nm = 0.0;         ///< with it, the moment about the edge, about S0 (MuJoCo) +y [N m]
+  double body_bearing_n = 0.0;      ///< of force_n[1]: the body's bearing (S12) [N]
   double depth_m = 0.0;             ///< edge below the uncut surface around it (> 0: in the ground)
   double rake_rad = 0.0;            ///< alpha used
   double removed_kg = 0.0;          ///< material cut from the surface this step
   double dumped_kg = 0.0;           ///< material that left the bucket onto the surface this step
   double spilled_kg = 0.0;          ///< cut material that did not fit and stays in front of the edge
+  double displaced_kg = 0.0;        ///< pushed aside by the body's bearing failure (S12), in front too
 };
 
 /// Deviation of the finished surface from a design line, over the cells whose centres lie
@@ -149,6 +162,8 @@ class Soil {
   [[nodiscard]] int cell_of(double x_m) const noexcept;
   void deposit(double x_m, double kg, int wall_cell, int wall_dir) noexcept;
   void settle(int wall_cell) noexcept;
+  [[nodiscard]] double bearing_capacity(double depth_m, double width_m) const noexcept;
+  double body_bearing(const EdgeState& e, SoilStepResult& r) noexcept;
 
   SoilConfig cfg_;
   double x0_ = 0.0;
