@@ -26,11 +26,38 @@ double strip_bearing_capacity(const SoilConfig& s, double depth_m, double width_
          0.5 * s.unit_weight_n_m3 * std::max(0.0, width_m) * ng;
 }
 
+// The alpha-only parts of Eqs. (S2)-(S6), computed once per evaluation of (S1).
+struct AlphaTerms {
+  double cot_a;
+  double cos_ad;  // cos(alpha + delta)
+  double sin_ad;  // sin(alpha + delta)
+};
+
+EarthmovingFactors factors(const AlphaTerms& a, double beta, double phi) {
+  const double tan_b = std::tan(beta);
+  const double cot_b = 1.0 / tan_b;
+  const double cot_bp = 1.0 / std::tan(beta + phi);
+  // Common denominator: the projection of the blade force on the direction normal to the
+  // failure-plane reaction (the reaction's own direction drops out of the balance).
+  const double den = a.cos_ad + a.sin_ad * cot_bp;
+  if (!(den > 1e-9)) {
+    const double inf = std::numeric_limits<double>::infinity();
+    return {inf, inf, inf, inf, inf};
+  }
+  EarthmovingFactors f;
+  f.n_gamma = (a.cot_a + cot_b) / (2.0 * den);                 // (S2) wedge weight
+  f.n_c = (1.0 + cot_b * cot_bp) / den;                        // (S3) cohesion, failure plane
+  f.n_ca = (1.0 - a.cot_a * cot_bp) / den;                     // (S4) adhesion, blade
+  f.n_q = (a.cot_a + cot_b) / den;                             // (S5) surcharge
+  f.n_a = (tan_b + cot_bp) / (den * (1.0 + tan_b * a.cot_a));  // (S6) inertia
+  return f;
+}
+
 // Resistance of one failure-plane angle (Eq. (S1)); +inf where the wedge has no equilibrium
 // (the denominator of Eqs. (S2)-(S6) <= 0), so the minimum never picks such a beta.
-double fee_force(const SoilConfig& s, double d, double w, double v, double alpha, double beta,
+double fee_force(const SoilConfig& s, double d, double w, double v, const AlphaTerms& a, double beta,
                  EarthmovingFactors& f) {
-  f = earthmoving_factors(alpha, beta, s.friction_angle_rad, s.tool_friction_rad);
+  f = factors(a, beta, s.friction_angle_rad);
   if (!std::isfinite(f.n_gamma)) return std::numeric_limits<double>::infinity();
   const double g = s.unit_weight_n_m3;
   return w * (g * d * d * f.n_gamma + s.cohesion_pa * d * f.n_c + s.adhesion_pa * d * f.n_ca +
@@ -40,23 +67,7 @@ double fee_force(const SoilConfig& s, double d, double w, double v, double alpha
 }  // namespace
 
 EarthmovingFactors earthmoving_factors(double alpha, double beta, double phi, double delta) noexcept {
-  EarthmovingFactors f;
-  const double cot_a = 1.0 / std::tan(alpha);
-  const double cot_b = 1.0 / std::tan(beta);
-  const double cot_bp = 1.0 / std::tan(beta + phi);
-  // Common denominator: the projection of the blade force on the direction normal to the
-  // failure-plane reaction (the reaction's own direction drops out of the balance).
-  const double den = std::cos(alpha + delta) + std::sin(alpha + delta) * cot_bp;
-  if (!(den > 1e-9)) {
-    const double inf = std::numeric_limits<double>::infinity();
-    return {inf, inf, inf, inf, inf};
-  }
-  f.n_gamma = (cot_a + cot_b) / (2.0 * den);                                   // (S2) wedge weight
-  f.n_c = (1.0 + cot_b * cot_bp) / den;                                        // (S3) cohesion, failure plane
-  f.n_ca = (1.0 - cot_a * cot_bp) / den;                                       // (S4) adhesion, blade
-  f.n_q = (cot_a + cot_b) / den;                                               // (S5) surcharge
-  f.n_a = (std::tan(beta) + cot_bp) / (den * (1.0 + std::tan(beta) * cot_a));  // (S6) inertia
-  return f;
+  return factors({1.0 / std::tan(alpha), std::cos(alpha + delta), std::sin(alpha + delta)}, beta, phi);
 }
 
 CutResistance fundamental_earthmoving_force(const SoilConfig& s, double depth_m, double width_m,
@@ -71,34 +82,36 @@ CutResistance fundamental_earthmoving_force(const SoilConfig& s, double depth_m,
   // (0, pi - phi). A coarse scan finds the basin (F(beta) is unimodal where finite, but +inf
   // outside the wedge's equilibrium range), golden-section search refines it.
   const double lo = 0.02, hi = std::min(kPi - s.friction_angle_rad, kPi / 2.0 + 0.5) - 0.02;
-  constexpr int kScan = 16;
+  constexpr int kScan = 12;
+  const AlphaTerms at{1.0 / std::tan(alpha), std::cos(alpha + s.tool_friction_rad),
+                      std::sin(alpha + s.tool_friction_rad)};
   EarthmovingFactors f;
   double best = std::numeric_limits<double>::infinity(), best_beta = lo;
   for (int k = 0; k <= kScan; ++k) {
     const double b = lo + (hi - lo) * k / kScan;
-    const double F = fee_force(s, d, width_m, v, alpha, b, f);
+    const double F = fee_force(s, d, width_m, v, at, b, f);
     if (F < best) best = F, best_beta = b;
   }
   const double step = (hi - lo) / kScan;
   double a = std::max(lo, best_beta - step), c = std::min(hi, best_beta + step);
   constexpr double kInvPhi = 0.6180339887498949;
   double x1 = c - kInvPhi * (c - a), x2 = a + kInvPhi * (c - a);
-  double f1 = fee_force(s, d, width_m, v, alpha, x1, f), f2 = fee_force(s, d, width_m, v, alpha, x2, f);
-  for (int it = 0; it < 24; ++it) {
+  double f1 = fee_force(s, d, width_m, v, at, x1, f), f2 = fee_force(s, d, width_m, v, at, x2, f);
+  for (int it = 0; it < 14; ++it) {
     if (f1 < f2) {
       c = x2, x2 = x1, f2 = f1;
       x1 = c - kInvPhi * (c - a);
-      f1 = fee_force(s, d, width_m, v, alpha, x1, f);
+      f1 = fee_force(s, d, width_m, v, at, x1, f);
     } else {
       a = x1, x1 = x2, f1 = f2;
       x2 = a + kInvPhi * (c - a);
-      f2 = fee_force(s, d, width_m, v, alpha, x2, f);
+      f2 = fee_force(s, d, width_m, v, at, x2, f);
     }
   }
   const double beta = 0.5 * (a + c);
-  double F = fee_force(s, d, width_m, v, alpha, beta, r.factors);
+  double F = fee_force(s, d, width_m, v, at, beta, r.factors);
   if (!std::isfinite(F) || F > best)
-    F = fee_force(s, d, width_m, v, alpha, best_beta, r.factors), r.beta_rad = best_beta;
+    F = fee_force(s, d, width_m, v, at, best_beta, r.factors), r.beta_rad = best_beta;
   else
     r.beta_rad = beta;
   if (!std::isfinite(F)) return CutResistance{};
@@ -122,6 +135,10 @@ Soil::Soil(const SoilConfig& config, double boom_foot_world_z_m) : cfg_(config) 
   dx_ = cfg_.length_m / static_cast<double>(n);
   x0_ = cfg_.x_min_m + 0.5 * dx_;
   bank_density_ = cfg_.unit_weight_n_m3 / kG;
+  const double phi = cfg_.friction_angle_rad;
+  bearing_nq_ = std::exp(kPi * std::tan(phi)) * std::pow(std::tan(kPi / 4.0 + phi / 2.0), 2.0);
+  bearing_nc_ = (bearing_nq_ - 1.0) / std::tan(phi);
+  bearing_ng_ = 2.0 * (bearing_nq_ + 1.0) * std::tan(phi);
   loose_density_ = bank_density_ / cfg_.swell_factor;
   initial_.resize(n);
   const int np = cfg_.profile_points;
@@ -376,7 +393,9 @@ SoilStepResult Soil::step(const EdgeState& e, double /*dt_s*/) noexcept {
 }
 
 double Soil::bearing_capacity(double depth_m, double width_m) const noexcept {
-  return strip_bearing_capacity(cfg_, depth_m, width_m);
+  // Eq. (S11) with the factors computed once (the body samples call this 16 times a step).
+  return cfg_.cohesion_pa * bearing_nc_ + cfg_.unit_weight_n_m3 * std::max(0.0, depth_m) * bearing_nq_ +
+         0.5 * cfg_.unit_weight_n_m3 * std::max(0.0, width_m) * bearing_ng_;
 }
 
 double Soil::body_bearing(const EdgeState& e, SoilStepResult& r) noexcept {

@@ -499,6 +499,25 @@ TEST(SoilPlant, TheBucketPushedDownIsCarriedByItsBody) {
   EXPECT_LT(std::abs(t.omega_rad_s[kBoom]), 0.01);  // held, not sinking
 }
 
+TEST(SoilPlant, DiggingThroughTheBusDoesNotAllocate) {
+  // The lock-step hot path with the edge in the ground, cutting, filling and spilling.
+  const PlantConfig cfg = load_plant(test::plant_file("ze205e"));
+  SimBus bus(cfg, 5);
+  DigDaemon d(bus, cfg);
+  d.read();
+  d.send({0, 0, 0}, false);
+  d.send({0, 0, 0}, true);
+  for (int k = 0; k < 200; ++k) ASSERT_TRUE(d.track(7.0, -1.6, 80 * kDeg));
+  g_allocs = 0;
+  g_count = true;
+  for (int k = 0; k < 300; ++k) (void)d.track(7.0, -1.6 - 0.8 * k / 300.0, 80 * kDeg);
+  for (int k = 0; k < 300; ++k) (void)d.track(7.0 - 2.0 * k / 300.0, -2.4, (80.0 + 40.0 * k / 300.0) * kDeg);
+  const Truth t = bus.truth();
+  g_count = false;
+  EXPECT_EQ(g_allocs.load(), 0);
+  EXPECT_GT(t.bucket_load_kg, 100.0);
+}
+
 TEST(SoilPlant, OldTipModelStaysSelectable) {
   PlantConfig cfg = load_plant(test::plant_file("ze205e"));
   cfg.soil.model = SoilModel::kTip;

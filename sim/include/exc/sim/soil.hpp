@@ -171,6 +171,9 @@ class Soil {
   double bank_density_ = 1800.0;
   double loose_density_ = 1440.0;
   double datum_z_ = -10.0;
+  double bearing_nq_ = 0.0;  ///< Vesic's factors of Eq. (S11), from phi
+  double bearing_nc_ = 0.0;
+  double bearing_ng_ = 0.0;
   std::vector<double> initial_;
   std::vector<double> bank_;
   std::vector<double> loose_;
