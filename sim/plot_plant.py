@@ -124,7 +124,7 @@ def truth(path, out):
         a2.plot(cols["t_s"], cols[f"omega{j}"], label=f"omega{j}")
     a1.set_ylabel("deg")
     a2.set_ylabel("rad/s")
-    a2.set_xlabel("t [s]")
+    (a3 if soil else a2).set_xlabel("t [s]")
     a1.legend()
     a2.legend()
     fig.savefig(out, dpi=120, bbox_inches="tight")
