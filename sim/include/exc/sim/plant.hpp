@@ -52,8 +52,8 @@ struct Truth {
   double soil_profile_x0_m = 0.0;     ///< S0 x of soil_profile_z_m[0]
   double soil_profile_dx_m = 0.0;     ///< spacing of soil_profile_z_m
   std::array<double, kSoilProfileSamples> soil_profile_z_m{};  ///< surface heights in S0
-  std::array<double, kJoints> duty{};         ///< applied valve duty [-1, 1]
-  std::array<double, kJoints> spool{};        ///< spool positions [-1, 1], + = extend
+  std::array<double, kJoints> duty{};                          ///< applied valve duty [-1, 1]
+  std::array<double, kJoints> spool{};                         ///< spool positions [-1, 1], + = extend
   std::array<double, kJoints> p_a_pa{};
   std::array<double, kJoints> p_b_pa{};
   std::array<double, kJoints> cylinder_length_m{};
