@@ -130,7 +130,10 @@ void Inclinometer::step_fused(double dt_s, const std::array<double, 3>& specific
 
   // 5. The sensor's own output filter on angles and rates (yaw rate: turn-on bias removed only).
   const double b = lpf_gain(common_.output_lpf_hz, dt_s);
-  for (int k = 0; k < 2; ++k) out_angle_[k] += b * wrap(est_[k] - out_angle_[k]);
+  // Wrapped like est_: a real sensor reports its angle in [-180, 180] deg, and an unwrapped
+  // output past +252 deg (a bucket sensor whose range spans the seam) would be sent as an SSI2
+  // error code (found by exc-bench soak: the bucket faulted ~8 times a second).
+  for (int k = 0; k < 2; ++k) out_angle_[k] = wrap(out_angle_[k] + b * wrap(est_[k] - out_angle_[k]));
   for (int k = 0; k < 3; ++k) out_rate_[k] += b * (gyro[k] - bias_hat_[k] - out_rate_[k]);
 }
 

@@ -19,6 +19,7 @@ add_executable(exc-bench
   exp_trajectory.cpp
   exp_teleop.cpp
   exp_bucket_lock.cpp
+  exp_soak.cpp
 )
 target_compile_definitions(exc-bench PRIVATE
   EXC_SOURCE_DIR="${EXC_SOURCE_DIR}"

@@ -88,6 +88,7 @@ Result run_velocity(const Options& o);
 Result run_trajectory(const Options& o);
 Result run_teleop(const Options& o);
 Result run_bucket_lock(const Options& o);
+Result run_soak(const Options& o);
 
 // ---- small shared helpers -----------------------------------------------------------------
 /// Fixed-point text of v with `digits` decimals ("n/a" for NaN).

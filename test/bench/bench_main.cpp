@@ -48,6 +48,9 @@ const std::vector<Experiment>& experiments() {
       {"teleop", "Cartesian teleop (Eq. 14) of a rectangle: mean tip error vs truth (Fig. 11)", run_teleop},
       {"bucket_lock", "bucket lock (Eq. 15) under boom/stick motion, slow and fast: angle error (Fig. 12)",
        run_bucket_lock},
+      {"soak",
+       "simulated hours (default 2) of joint teleop in lock-step: cycle time and memory, start vs end",
+       run_soak},
   };
   return list;
 }

@@ -1,0 +1,151 @@
+// soak: the daemon's ControlLoop on the plant in lock-step for simulated hours (default 2 h,
+// --duration S), joint teleop streaming slow sinusoids every cycle as an operator would, so the
+// estimator, supervisor, controllers and CAN codecs run the whole time with the arm moving.
+// Reported at the start and at the end of the run (the first and the last simulated minute): the
+// compute time of loop.cycle() (mean, p99, max: CLOCK_MONOTONIC around the cycle alone) and the
+// process's resident memory (VmRSS, /proc/self/status); over the whole run: faults latched (each
+// re-enabled as an operator would: deadman released, pressed, enable), cycles moving, wall time.
+// What a soak can show in lock-step: growth (memory, compute time) and false trips; real-time
+// behaviour (jitter, overruns) is the paced daemon's and needs the machine.
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "bench.hpp"
+#include "exc/control/modes.hpp"
+#include "rig.hpp"
+
+namespace exc::bench {
+namespace {
+
+constexpr std::array<const char*, 4> kSensorName{"boom", "stick", "bucket", "cab"};
+
+/// VmRSS of this process [bytes]; NaN if /proc is not readable.
+double resident_bytes() {
+  std::ifstream in("/proc/self/status");
+  std::string key;
+  while (in >> key) {
+    if (key == "VmRSS:") {
+      double kb = NAN;
+      in >> kb;
+      return kb * 1024.0;
+    }
+    std::getline(in, key);
+  }
+  return NAN;
+}
+
+struct Window {
+  std::vector<double> cycle_s;
+  double rss_bytes = NAN;
+};
+
+}  // namespace
+
+Result run_soak(const Options& o) {
+  Result r;
+  r.title = "Soak: simulated hours of joint teleop in lock-step";
+  const double sim_s = o.duration_s.value_or(7200.0);
+  const double period_s = static_cast<double>(machine_period_ns(o.machine_file)) * 1e-9;
+  const auto cycles = static_cast<std::int64_t>(std::llround(sim_s / period_s));
+  const std::int64_t window = std::min<std::int64_t>(std::llround(60.0 / period_s), cycles / 2);
+  const double two_pi = 2.0 * std::numbers::pi;
+
+  const core::MachineConfig machine = core::load_machine_config(o.machine_file);
+  DaemonRig rig(o.plant_file, machine, o.seed);
+  const bool engaged = rig.engage();
+  Window start, end;
+  start.cycle_s.reserve(static_cast<std::size_t>(window));
+  end.cycle_s.reserve(static_cast<std::size_t>(window));
+  start.rss_bytes = resident_bytes();
+  int faults = 0, rearm = 0;
+  std::int64_t moving_cycles = 0;
+  std::map<std::string, int> fault_reasons;
+  const std::int64_t t0 = monotonic_ns();
+  for (std::int64_t i = 0; i < cycles; ++i) {
+    const double t = static_cast<double>(i) * period_s;
+    const control::SupervisorOutput& sup = rig.loop.supervision();
+    if (rearm == 0 && sup.fault != control::Fault::kNone) {
+      ++faults;
+      std::string why = control::to_string(sup.fault);
+      if (sup.fault_joint >= 0 && sup.fault_joint < 4)
+        why += " (" + std::string(kSensorName[sup.fault_joint]) + ")";
+      ++fault_reasons[why];
+      rearm = 1;
+    }
+    if (rearm > 0) {
+      if (rearm <= 3) {
+        rig.commands.teleop({0, 0, 0}, false);
+      } else {
+        rig.commands.teleop({0, 0, 0}, true);
+        if (rearm == 4) rig.commands.task(lcm::TaskKind::kEnable);
+      }
+      rearm = rearm >= 8 ? 0 : rearm + 1;
+    } else {
+      // Periods of 40, 30 and 25 s: the whole range of each joint, slowly, for hours.
+      rig.commands.teleop({0.35 * std::sin(two_pi * t / 40.0), 0.35 * std::sin(two_pi * t / 30.0),
+                           0.4 * std::sin(two_pi * t / 25.0)},
+                          true);
+    }
+    const std::int64_t c0 = monotonic_ns();
+    rig.cycle_only();
+    const double c = static_cast<double>(monotonic_ns() - c0) * 1e-9;
+    if (i < window) start.cycle_s.push_back(c);
+    if (i >= cycles - window) end.cycle_s.push_back(c);
+    if (!rig.daemon_neutral()) ++moving_cycles;
+    rig.runner.finish_period();
+  }
+  const double wall_s = static_cast<double>(monotonic_ns() - t0) * 1e-9;
+  end.rss_bytes = resident_bytes();
+  const double moving_fraction = static_cast<double>(moving_cycles) / static_cast<double>(cycles);
+
+  r.metric("soak_simulated_s", sim_s);
+  r.metric("soak_wall_s", wall_s);
+  r.metric("soak_realtime_factor", sim_s / wall_s);
+  r.metric("soak_moving_cycle_fraction", moving_fraction);
+  r.metric("soak_faults", faults);
+  r.metric("soak_rss_start_bytes", start.rss_bytes);
+  r.metric("soak_rss_end_bytes", end.rss_bytes);
+  r.metric("soak_cycle_mean_start_s", mean(start.cycle_s));
+  r.metric("soak_cycle_mean_end_s", mean(end.cycle_s));
+  r.metric("soak_cycle_p99_start_s", quantile(start.cycle_s, 0.99));
+  r.metric("soak_cycle_p99_end_s", quantile(end.cycle_s, 0.99));
+  r.metric("soak_cycle_max_start_s", quantile(start.cycle_s, 1.0));
+  r.metric("soak_cycle_max_end_s", quantile(end.cycle_s, 1.0));
+
+  r.summary = fmt(sim_s / 3600.0, 2) + " simulated hours (" + fmt(wall_s, 0) +
+              " s wall) of the daemon's ControlLoop on the plant in lock-step, joint teleop streaming "
+              "sinusoids every cycle (the arm moved in " +
+              fmt(100.0 * moving_fraction, 0) +
+              " % of the cycles). Start = the first, end = the last simulated minute. Compute time is "
+              "CLOCK_MONOTONIC around loop.cycle() alone; memory is the whole process's VmRSS (plant "
+              "included). Lock-step cannot show jitter or overruns: those are the paced daemon's.";
+  Table t;
+  t.header = {"measure", "start", "end"};
+  t.rows.push_back(
+      {"loop.cycle() mean [us]", fmt(mean(start.cycle_s) * 1e6, 1), fmt(mean(end.cycle_s) * 1e6, 1)});
+  t.rows.push_back({"loop.cycle() p99 [us]", fmt(quantile(start.cycle_s, 0.99) * 1e6, 1),
+                    fmt(quantile(end.cycle_s, 0.99) * 1e6, 1)});
+  t.rows.push_back({"loop.cycle() max [us]", fmt(quantile(start.cycle_s, 1.0) * 1e6, 1),
+                    fmt(quantile(end.cycle_s, 1.0) * 1e6, 1)});
+  t.rows.push_back({"resident memory VmRSS [MiB]", fmt(start.rss_bytes / 1048576.0, 1),
+                    fmt(end.rss_bytes / 1048576.0, 1)});
+  t.rows.push_back({"faults latched (whole run)", "", std::to_string(faults)});
+  r.tables.push_back(t);
+  if (faults > 0) {
+    std::string list;
+    for (const auto& [why, n] : fault_reasons)
+      list += (list.empty() ? "" : "; ") + why + " x" + std::to_string(n);
+    r.notes.push_back("**Finding:** " + std::to_string(faults) + " fault(s) latched with nothing injected (" +
+                      list + "); the bench re-enabled each time as an operator would.");
+  }
+  if (!engaged)
+    r.notes.push_back("**Warning:** the daemon did not engage joint teleop; the soak ran a neutral loop.");
+  return r;
+}
+
+}  // namespace exc::bench
