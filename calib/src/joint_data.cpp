@@ -1,5 +1,7 @@
 #include "exc/calib/joint_data.hpp"
 
+#include <array>
+#include <charconv>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -73,7 +75,11 @@ std::string to_csv(const SweepData& data) {
   for (std::size_t i = 0; i < 11; ++i) o << kColumns[i] << (i + 1 < 11 ? ',' : '\n');
   o << std::setprecision(9);
   for (const SweepSample& s : data.samples) {
-    o << s.t_s;
+    // Time exactly: with 9 digits two samples 10 ms apart at t >= 1e7 s (CLOCK_MONOTONIC
+    // after 116 days) were written equal, and the file no longer read back (fuzz_calib_data).
+    // The shortest text that reads back exactly (std::to_chars).
+    std::array<char, 32> t{};
+    o.write(t.data(), std::to_chars(t.data(), t.data() + t.size(), s.t_s).ptr - t.data());
     for (double v : s.theta_rad) o << ',' << v;
     for (double v : s.omega_rad_s) o << ',' << v;
     for (double v : s.duty) o << ',' << v;

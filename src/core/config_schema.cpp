@@ -657,7 +657,10 @@ void Writer::address(const char* key, const std::uint8_t& x, const char* doc, Ne
 void Writer::sign(const char* key, const int& x, const char* doc, Need) {
   line(std::string(key) + ": " + (x < 0 ? "-1" : "+1"), doc ? doc : "");
 }
-void Writer::text(const char* key, const std::string& x, TextRule, const char* doc, Need) {
+void Writer::text(const char* key, const std::string& x, TextRule rule, const char* doc, Need need) {
+  // An empty optional text whose rule refuses "" is written as absent (which keeps the default on
+  // load): `key: ""` would not read back (fuzz_daemon_yaml: a daemon config without machine).
+  if (x.empty() && rule == TextRule::kNonEmpty && need == Need::kOptional) return;
   line(std::string(key) + ": " + quote(x), doc ? doc : "");
 }
 void Writer::poly(const char* key, const Polynomial& p, const char* doc, Need) {

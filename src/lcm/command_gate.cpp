@@ -109,7 +109,9 @@ std::optional<DropReason> CommandGate::admit(std::string_view channel, std::span
   if (msg.session_id != config_.session_id) return DropReason::kWrongSession;
   const std::int64_t daemon_now = daemon_time_ns_.load(std::memory_order_acquire);
   // Ahead of anything published cannot have been heard; older than max_age is a held-back command.
-  if (msg.daemon_time_ns > daemon_now || daemon_now - msg.daemon_time_ns > config_.max_age_ns)
+  // Compared without subtracting the echo: daemon_now - INT64_MIN overflowed (undefined; in
+  // practice it wrapped negative and passed as fresh for ever: fuzz_lcm_commands).
+  if (msg.daemon_time_ns > daemon_now || msg.daemon_time_ns < daemon_now - config_.max_age_ns)
     return DropReason::kStale;
   if (translate(msg, out) != nullptr) return DropReason::kMalformed;
   if (out.seq > daemon_now / 1000 + kMaxSeqLeadUs) return DropReason::kSeqJump;
