@@ -73,8 +73,8 @@ while read -r line; do
 done <"$tmp/filter_lines"
 sort -u "$tmp/allowed" -o "$tmp/allowed"
 
-echo "system calls made by excavatord (--bus sim --lcm $lcm, ${secs} s; name calls):"
-tr '\n' ' ' <"$tmp/used" | fold -s -w 100
+echo "system calls made by excavatord (--bus sim --lcm $lcm, ${secs} s; name(calls)):"
+awk '{ printf "%s(%s) ", $1, $2 }' "$tmp/used" | fold -s -w 100
 echo
 cut -d' ' -f1 "$tmp/used" | sort -u | comm -23 - "$tmp/allowed" >"$tmp/refused"
 if [ -s "$tmp/refused" ]; then
