@@ -79,6 +79,34 @@ double deadzone_from(const core::Polynomial& p, double lo, double hi) {
   return 0.5 * (lo + hi);
 }
 
+// omega from theta: the slope of a least-squares line through theta(t) over the samples of the
+// run within half_window_s of sample k (NaN when the window does not fit inside the run). Over a
+// constant-duty run the speed changes slowly with theta, so a line over a few tenths of a second
+// is unbiased, and it averages the inclinometers' noise far better than the estimator's 6-sample
+// slope; it also keeps the fit independent of the daemon's velocity estimate (the Kalman filter's
+// omega leans on the very joint model that is being fitted).
+double slope_at(const std::vector<SweepSample>& s, std::size_t j, std::size_t begin, std::size_t end,
+                std::size_t k, double half_window_s) {
+  const double tk = s[k].t_s;
+  if (tk - s[begin].t_s < half_window_s || s[end - 1].t_s - tk < half_window_s) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  std::size_t a = k, b = k;
+  while (a > begin && tk - s[a - 1].t_s <= half_window_s) --a;
+  while (b + 1 < end && s[b + 1].t_s - tk <= half_window_s) ++b;
+  double st = 0, sy = 0, stt = 0, sty = 0;
+  const auto n = static_cast<double>(b - a + 1);
+  for (std::size_t i = a; i <= b; ++i) {
+    const double t = s[i].t_s - tk, y = s[i].theta_rad[j];
+    st += t;
+    sy += y;
+    stt += t * t;
+    sty += t * y;
+  }
+  const double den = n * stt - st * st;
+  return n >= 3 && den > 0 ? (n * sty - st * sy) / den : std::numeric_limits<double>::quiet_NaN();
+}
+
 }  // namespace
 
 core::Polynomial fit_polynomial(const std::vector<double>& x, const std::vector<double>& y, int degree) {
@@ -135,27 +163,70 @@ JointFitResult fit_joints(const SweepData& data, const core::MachineConfig& mach
                              ": no constant-duty runs; the machine file's model is kept");
       continue;
     }
-    // Cleaning and the held-out split.
+    // The velocity of each sample: from theta (slope_at), or the data's own omega.
+    std::vector<double> w(s.size(), std::numeric_limits<double>::quiet_NaN());
+    for (const Run& r : runs) {
+      for (std::size_t k = r.begin; k < r.end; ++k) {
+        w[k] = o.velocity_window_s > 0 ? slope_at(s, j, r.begin, r.end, k, 0.5 * o.velocity_window_s)
+                                       : s[k].omega_rad_s[j];
+      }
+    }
+    // Cleaning and the held-out split. A run is used up to its first anomaly: a stall (the joint
+    // still for stall_s while driven: an end stop, an obstruction, or a duty inside the dead zone
+    // from the start), a jump of theta or a gap in the samples (a sensor glitch, an estimate that
+    // was invalid); before a stall the last end_margin_rad of travel are dropped too (the end
+    // stop's cushion), before a jump the velocity window that straddles it.
+    const double hw = o.velocity_window_s > 0 ? 0.5 * o.velocity_window_s : 0.0;
     for (Run& r : runs) {
       const double t0 = s[r.begin].t_s;
+      std::size_t use_end = r.end;
+      double stall_theta = std::numeric_limits<double>::quiet_NaN();
+      std::size_t still_from = r.end;
+      for (std::size_t k = r.begin + 1; k < r.end; ++k) {
+        const double dt = s[k].t_s - s[k - 1].t_s;
+        if (std::abs(s[k].theta_rad[j] - s[k - 1].theta_rad[j]) > o.jump_rad || dt > o.gap_s) {
+          use_end = k;
+          while (use_end > r.begin && s[k].t_s - s[use_end - 1].t_s <= hw + 1e-9) --use_end;
+          break;
+        }
+        if (s[k].t_s - t0 < o.transient_s + hw || !std::isfinite(w[k])) continue;
+        if (std::abs(w[k]) < o.still_rad_s) {
+          if (still_from == r.end) still_from = k;
+          if (s[k].t_s - s[still_from].t_s >= o.stall_s) {
+            // The slope first reads still about half a window after the joint stopped; every
+            // window reaching past the stop is biased, so the run ends a whole window earlier.
+            use_end = still_from;
+            while (use_end > r.begin && s[still_from].t_s - s[use_end - 1].t_s <= 2 * hw + 1e-9) --use_end;
+            stall_theta = s[still_from].theta_rad[j];
+            break;
+          }
+        } else {
+          still_from = r.end;
+        }
+      }
       std::vector<double> speeds;
-      for (std::size_t k = r.begin; k < r.end; ++k) {
+      for (std::size_t k = r.begin; k < use_end; ++k) {
         const double t = s[k].t_s - t0;
         const double th = s[k].theta_rad[j];
-        if (t < o.transient_s) continue;                                                 // transient
-        if (th < th_min + o.end_margin_rad || th > th_max - o.end_margin_rad) continue;  // end stops
-        speeds.push_back(s[k].omega_rad_s[j]);
+        // The transient, and a velocity window reaching into it.
+        if (t < o.transient_s + hw || !std::isfinite(w[k])) continue;
+        if (std::isfinite(stall_theta) && std::abs(th - stall_theta) < o.end_margin_rad) continue;  // cushion
+        speeds.push_back(w[k]);
         const auto block = static_cast<long>(std::floor(t / o.holdout_block_s));
         (block % o.holdout_every == o.holdout_every - 1 ? r.held : r.fit).push_back(k);
       }
       const double med = median(speeds);
       r.moving = !speeds.empty() && med * r.duty > 0.0 && std::abs(med) >= o.still_rad_s;
-      if (r.moving) jf.seconds_of_motion += s[r.end - 1].t_s - t0;
+      if (!r.moving) {
+        r.fit.clear();
+        r.held.clear();
+      }
+      if (r.moving) jf.seconds_of_motion += s[use_end - 1].t_s - t0;
     }
     // Per direction.
     bool ok = true;
     std::array<core::Polynomial, 2> omega_m;
-    double valid_lo = th_min + o.end_margin_rad, valid_hi = th_max - o.end_margin_rad;
+    double valid_lo = th_min, valid_hi = th_max;
     for (int dir = 0; dir < 2 && ok; ++dir) {
       const double sign = dir == 0 ? 1.0 : -1.0;
       DirectionFit& df = jf.direction[static_cast<std::size_t>(dir)];
@@ -166,7 +237,7 @@ JointFitResult fit_joints(const SweepData& data, const core::MachineConfig& mach
         if (!r.moving || std::abs(std::abs(r.duty) - o.p_ref) > 1e-9 || r.duty * sign < 0) continue;
         for (std::size_t k : r.fit) {
           x.push_back(s[k].theta_rad[j]);
-          y.push_back(s[k].omega_rad_s[j]);
+          y.push_back(w[k]);
           fold.push_back(static_cast<int>(std::floor((s[k].t_s - s[r.begin].t_s) / o.holdout_block_s)) % 5);
           lo = std::min(lo, x.back());
           hi = std::max(hi, x.back());
@@ -233,7 +304,7 @@ JointFitResult fit_joints(const SweepData& data, const core::MachineConfig& mach
           continue;
         }
         std::vector<double> v;
-        for (std::size_t k : r.fit) v.push_back(s[k].omega_rad_s[j] / pm(s[k].theta_rad[j]));
+        for (std::size_t k : r.fit) v.push_back(w[k] / pm(s[k].theta_rad[j]));
         if (v.size() < 5) continue;
         df.levels.emplace_back(ap, median(v));
         min_moving = std::min(min_moving, ap);
@@ -298,7 +369,7 @@ JointFitResult fit_joints(const SweepData& data, const core::MachineConfig& mach
       for (std::size_t k : r.held) {
         const double th = s[k].theta_rad[j];
         if (th < valid_lo || th > valid_hi) continue;
-        const double pf = jf.model.feedforward_duty(th, s[k].omega_rad_s[j]);
+        const double pf = jf.model.feedforward_duty(th, w[k]);
         errors.push_back(std::abs(pf - r.duty));
         if (errors.size() % 4 == 0) jf.holdout.push_back({r.duty, pf, th});
       }

@@ -22,16 +22,21 @@ double true_wm(double th, double sign) {
   return sign > 0 ? 0.5 + 0.15 * std::sin(th) : -(0.7 - 0.1 * th);
 }
 
-SweepData synthetic_sweeps(std::size_t joint, const core::JointLimits& lim, double noise,
-                           std::uint64_t seed) {
+// noise: on the omega column [rad/s]; theta_noise: on theta [rad] (what the inclinometers give);
+// omega_bias: the omega column is this factor times the truth (an estimate leaning on a wrong
+// model); glitch: one sample of the -p_ref run reads 1 rad off and the next 5 are lost.
+SweepData synthetic_sweeps(std::size_t joint, const core::JointLimits& lim, double noise, std::uint64_t seed,
+                           double theta_noise = 0.0, double omega_bias = 1.0, bool glitch = false) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n(0.0, noise);
+  std::normal_distribution<double> nt(0.0, theta_noise > 0 ? theta_noise : 1e-300);
   SweepData d;
   d.label = "sweeps.csv";
   double t = 0.0;
   const auto j = static_cast<Eigen::Index>(joint);
-  auto run = [&](double p, double th0, double seconds) {
+  auto run = [&](double p, double th0, double seconds, bool with_glitch = false) {
     double th = th0, w = 0.0;
+    int i = 0;
     const double dz = p > 0 ? 0.25 : 0.3;
     for (double s = 0.0; s < seconds; s += 0.01) {
       const double target = (p > 0 ? 1 : -1) * 0 + true_wm(th, p) * true_v(std::abs(p), dz);
@@ -40,11 +45,16 @@ SweepData synthetic_sweeps(std::size_t joint, const core::JointLimits& lim, doub
       if (th >= lim.upper[j] && w > 0) w = 0.0;
       if (th <= lim.lower[j] && w < 0) w = 0.0;
       th += w * 0.01;
+      ++i;
+      if (with_glitch && i > 150 && i <= 155) {  // lost samples after the glitch
+        t += 0.01;
+        continue;
+      }
       SweepSample smp;
       smp.t_s = t;
       smp.theta_rad = {0.2, 1.6, 0.8};
-      smp.theta_rad[joint] = th;
-      smp.omega_rad_s[joint] = w + n(rng);
+      smp.theta_rad[joint] = th + (theta_noise > 0 ? nt(rng) : 0.0) + (with_glitch && i == 150 ? 1.0 : 0.0);
+      smp.omega_rad_s[joint] = omega_bias * w + n(rng);
       smp.duty[joint] = p;
       d.samples.push_back(smp);
       d.lines.push_back(static_cast<int>(d.samples.size()) + 2);
@@ -53,7 +63,7 @@ SweepData synthetic_sweeps(std::size_t joint, const core::JointLimits& lim, doub
     return th;
   };
   double th = run(0.6, lim.lower[j], 12.0);  // through the range and into the end stop
-  (void)run(-0.6, th, 12.0);
+  (void)run(-0.6, th, 12.0, glitch);
   for (double p : {0.15, 0.22, 0.28, 0.32, 0.36, 0.4, 0.5, 0.7, 0.85, 1.0}) {
     (void)run(p, lim.lower[j] + 0.2, 2.0);
     (void)run(-p, lim.upper[j] - 0.2, 2.0);
@@ -81,6 +91,30 @@ TEST(JointFit, RecoversAKnownModelFromRunsWithTransientsEndStopsAndDeadZone) {
   EXPECT_GT(f.holdout_samples, 100);
   EXPECT_GT(f.seconds_of_motion, 10.0);
   EXPECT_NO_THROW(core::validate_machine_config(apply_joint_fit(m, r, "ab", "2026-12-15")));
+}
+
+TEST(JointFit, TheVelocityComesFromNoisyThetaNotFromABiasedOmegaAndGlitchesEndARun) {
+  const core::MachineConfig m = nominal();
+  // 2 mrad of noise on theta (the plant's inclinometers: ~1 mrad), an omega column 30 % off, and a
+  // sensor glitch with lost samples in the middle of the -p_ref run.
+  const SweepData d = synthetic_sweeps(2, m.limits.joints, 0.02, 7, 0.002, 1.3, true);
+  const JointFitResult r = fit_joints(d, m);
+  const JointFit& f = r.joints[2];
+  ASSERT_TRUE(f.fitted) << format_joint_report(r);
+  for (double th = f.model.theta_min_rad; th <= f.model.theta_max_rad; th += 0.2) {
+    EXPECT_NEAR(f.model.positive.omega_m(th), true_wm(th, 1), 0.015) << th;
+    EXPECT_NEAR(f.model.negative.omega_m(th), true_wm(th, -1), 0.015) << th;
+  }
+  EXPECT_NEAR(f.model.positive.deadzone, 0.25, 0.03);
+  EXPECT_NEAR(f.model.negative.deadzone, 0.30, 0.03);
+  EXPECT_LT(f.pwm_error_p95, 0.01);
+  // The same data with the omega column used as is: the 30 % bias goes straight into omega_m.
+  JointFitOptions raw;
+  raw.velocity_window_s = 0.0;
+  const JointFitResult b =
+      fit_joints(synthetic_sweeps(2, m.limits.joints, 0.02, 7, 0.002, 1.3, false), m, raw);
+  EXPECT_GT(std::abs(b.joints[2].model.positive.omega_m(1.0) / true_wm(1.0, 1) - 1.0), 0.1);
+  EXPECT_LT(std::abs(f.model.positive.omega_m(1.0) / true_wm(1.0, 1) - 1.0), 0.03);
 }
 
 TEST(JointFit, DataWithoutARunAtPRefIsRefused) {

@@ -10,9 +10,13 @@
 //            [deadzone, 1];
 //   dead zone the root of v_n between the largest duty that did not move the joint and the
 //            smallest that did;
-//   cleaning the first transient_s after every change of duty (valve dead time, spool, the
-//            arm's acceleration), samples within end_margin_rad of the joint's extreme angles
-//            (end stops, reversals), and runs in which the joint stayed still (dead-zone runs);
+//   velocity the slope of theta(t) over velocity_window_s inside the run (not the daemon's
+//            omega estimate, which is noisier and, as a Kalman filter's, leans on the old model);
+//   cleaning the first transient_s (+ half the window) after every change of duty (valve dead
+//            time, spool, the arm's acceleration); a run ends at its first stall (still for
+//            stall_s while driven: an end stop; the last end_margin_rad before it dropped), jump
+//            of theta or gap in the samples; runs in which the joint stayed still (dead-zone runs)
+//            count as "did not move" for the dead zone;
 //   held out every holdout_every-th block of holdout_block_s of each run: not used by either
 //            stage, they give pwm_error (|p_f - p| with p_f = Eq. (10) at the measured theta and
 //            omega).
@@ -32,8 +36,14 @@ namespace exc::calib {
 struct JointFitOptions {
   double p_ref = 0.6;            ///< reference duty of stage 1 (the data must have runs at it)
   double transient_s = 0.4;      ///< dropped after each change of duty [s]
-  double end_margin_rad = 0.05;  ///< dropped near the joint's extreme angles [rad]
-  double still_rad_s = 0.01;     ///< a run with median |omega| below this did not move
+  double end_margin_rad = 0.05;  ///< dropped before a stall (an end stop's cushion) [rad]
+  double still_rad_s = 0.01;     ///< slower is still: a run with median |omega| below this did not move
+  double stall_s = 0.3;          ///< still this long while driven: the run ends there (end stop) [s]
+  double jump_rad = 0.1;         ///< a step of theta between two samples beyond this ends the run [rad]
+  double gap_s = 0.05;           ///< so does a gap between two samples longer than this [s]
+  /// omega of a sample = slope of theta(t) over this window centred on it, inside its run [s];
+  /// 0 uses the data's own omega column (the daemon's estimate).
+  double velocity_window_s = 0.4;
   int max_degree_omega = 5;
   int max_degree_vn = 3;
   double holdout_block_s = 0.5;
