@@ -60,7 +60,10 @@ int main(int argc, char** argv) {
         calib::apply_joint_fit(machine, r, data.sha256_hex, calib::utc_date_today());
     try {
       core::save_machine_config(out, machine_file);
-      calib::write_file_atomically(report, calib::to_json(r, data.label, data.sha256_hex).dump(2) + "\n");
+      nlohmann::json rep = calib::to_json(r, data.label, data.sha256_hex);
+      rep["joint_model_provenance"] =
+          calib::to_json(calib::joint_model_provenance(r, data.sha256_hex, out.provenance.date));
+      calib::write_file_atomically(report, rep.dump(2) + "\n");
     } catch (const std::system_error& e) {
       std::cerr << "exc-fit-joints: " << e.what() << "\n";
       return 3;

@@ -222,6 +222,7 @@ JointFitResult fit_joints(const SweepData& data, const core::MachineConfig& mach
         r.held.clear();
       }
       if (r.moving) jf.seconds_of_motion += s[use_end - 1].t_s - t0;
+      jf.seconds_of_runs += s[r.end - 1].t_s - t0;
     }
     // Per direction.
     bool ok = true;
@@ -403,11 +404,60 @@ core::MachineConfig apply_joint_fit(const core::MachineConfig& machine, const Jo
                                     const std::string& data_sha256_hex, const std::string& date) {
   core::MachineConfig out = machine;
   for (std::size_t j = 0; j < 3; ++j) out.joint_model[j] = r.joints[j].model;
-  out.provenance.date = date;
-  out.provenance.source = "exc-fit-joints";
-  out.provenance.input_digest = "sha256:" + data_sha256_hex;
-  // residual_rms_m is the arm calibration's [m]; the joint fit's statistics go to the report.
+  write_joint_provenance(out, joint_model_provenance(r, data_sha256_hex, date));
   return out;
+}
+
+JointModelProvenance joint_model_provenance(const JointFitResult& r, const std::string& data_sha256_hex,
+                                            const std::string& date) {
+  JointModelProvenance p;
+  p.date = date;
+  p.data_digest = "sha256:" + data_sha256_hex;
+  p.pwm_error_p95 = r.pwm_error_p95;
+  for (std::size_t j = 0; j < 3; ++j) {
+    const JointFit& f = r.joints[j];
+    JointModelProvenance::Joint& q = p.joints[j];
+    q.fitted = f.fitted;
+    q.pwm_error_p95 = f.pwm_error_p95;
+    q.holdout_samples = f.holdout_samples;
+    q.seconds_of_motion = f.seconds_of_motion;
+    q.seconds_of_runs = f.seconds_of_runs;
+    for (std::size_t d = 0; d < 2; ++d) {
+      q.omega_degree[d] = f.direction[d].omega_degree;
+      q.vn_degree[d] = f.direction[d].vn_degree;
+      q.deadzone[d] = f.direction[d].deadzone;
+    }
+  }
+  return p;
+}
+
+void write_joint_provenance(core::MachineConfig& m, const JointModelProvenance& p) {
+  m.provenance.date = p.date;
+  m.provenance.source = p.source;
+  m.provenance.input_digest = p.data_digest;
+  // residual_rms_m is the arm calibration's [m] and stays; the joint statistics have no key yet.
+}
+
+nlohmann::json to_json(const JointModelProvenance& p) {
+  nlohmann::json j;
+  j["date"] = p.date;
+  j["source"] = p.source;
+  j["data_digest"] = p.data_digest;
+  j["pwm_error_p95"] = p.pwm_error_p95;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const JointModelProvenance::Joint& q = p.joints[k];
+    nlohmann::json e;
+    e["fitted"] = q.fitted;
+    e["pwm_error_p95"] = q.pwm_error_p95;
+    e["holdout_samples"] = q.holdout_samples;
+    e["seconds_of_motion"] = q.seconds_of_motion;
+    e["seconds_of_runs"] = q.seconds_of_runs;
+    e["omega_m_degree"] = {q.omega_degree[0], q.omega_degree[1]};
+    e["v_n_degree"] = {q.vn_degree[0], q.vn_degree[1]};
+    e["deadzone"] = {q.deadzone[0], q.deadzone[1]};
+    j["joints"][kJoint[k]] = e;
+  }
+  return j;
 }
 
 std::string format_joint_report(const JointFitResult& r) {

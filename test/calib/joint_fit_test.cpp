@@ -91,6 +91,19 @@ TEST(JointFit, RecoversAKnownModelFromRunsWithTransientsEndStopsAndDeadZone) {
   EXPECT_GT(f.holdout_samples, 100);
   EXPECT_GT(f.seconds_of_motion, 10.0);
   EXPECT_NO_THROW(core::validate_machine_config(apply_joint_fit(m, r, "ab", "2026-12-15")));
+  // Provenance: one block, assembled in one place, written by one function.
+  const core::MachineConfig out = apply_joint_fit(m, r, "ab", "2026-12-15");
+  EXPECT_EQ(out.provenance.source, "exc-fit-joints");
+  EXPECT_EQ(out.provenance.input_digest, "sha256:ab");
+  EXPECT_EQ(out.provenance.date, "2026-12-15");
+  const JointModelProvenance p = joint_model_provenance(r, "ab", "2026-12-15");
+  EXPECT_TRUE(p.joints[1].fitted);
+  EXPECT_FALSE(p.joints[0].fitted);
+  EXPECT_EQ(p.joints[1].pwm_error_p95, f.pwm_error_p95);
+  EXPECT_EQ(p.joints[1].omega_degree[0], f.direction[0].omega_degree);
+  EXPECT_EQ(p.joints[1].seconds_of_motion, f.seconds_of_motion);
+  EXPECT_GE(p.joints[1].seconds_of_runs, p.joints[1].seconds_of_motion);
+  EXPECT_EQ(to_json(p)["joints"]["stick"]["holdout_samples"], f.holdout_samples);
 }
 
 TEST(JointFit, TheVelocityComesFromNoisyThetaNotFromABiasedOmegaAndGlitchesEndARun) {

@@ -28,6 +28,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "exc/calib/joint_data.hpp"
 #include "exc/core/machine_config.hpp"
 
@@ -66,6 +68,7 @@ struct JointFit {
   core::JointModel model;
   std::array<DirectionFit, 2> direction;  ///< 0 positive, 1 negative
   double seconds_of_motion = 0.0;         ///< duration of the runs in which the joint moved [s]
+  double seconds_of_runs = 0.0;           ///< duration of all its constant-duty runs, still ones too [s]
   int samples_used = 0;
   int holdout_samples = 0;
   double pwm_error_p95 = 0.0;  ///< of |p_f - p| over the held-out samples [duty fraction]
@@ -93,6 +96,36 @@ struct JointFitResult {
                                                   const std::string& date);
 
 [[nodiscard]] std::string format_joint_report(const JointFitResult& result);
+
+/// Provenance of the joint-model section: what the fit wrote it from and how well it predicts.
+struct JointModelProvenance {
+  struct Joint {
+    bool fitted = false;
+    double pwm_error_p95 = 0.0;  ///< held-out |p_f - p|, 95th percentile [duty fraction]
+    int holdout_samples = 0;
+    double seconds_of_motion = 0.0;     ///< [s]
+    double seconds_of_runs = 0.0;       ///< [s]
+    std::array<int, 2> omega_degree{};  ///< stage 1, positive / negative direction
+    std::array<int, 2> vn_degree{};     ///< stage 2
+    std::array<double, 2> deadzone{};   ///< found from the data [duty fraction]
+  };
+  std::string date;  ///< YYYY-MM-DD
+  std::string source = "exc-fit-joints";
+  std::string data_digest;     ///< "sha256:<64 hex>" of the sweep data (CSV or log bytes)
+  double pwm_error_p95 = 0.0;  ///< over every fitted joint's held-out samples
+  std::array<Joint, 3> joints;
+};
+
+/// The provenance block of a fit (the one place it is assembled; the machine file's per-section
+/// provenance takes it as is).
+[[nodiscard]] JointModelProvenance joint_model_provenance(const JointFitResult& result,
+                                                          const std::string& data_sha256_hex,
+                                                          const std::string& date);
+/// Writes p into the machine file: the one function through which the joint fit's provenance
+/// reaches it. Today's schema has one provenance block (date, source, input_digest); the fit
+/// statistics go to the report (to_json below) until the joint-model section has its own block.
+void write_joint_provenance(core::MachineConfig& machine, const JointModelProvenance& p);
+[[nodiscard]] nlohmann::json to_json(const JointModelProvenance& p);
 
 /// Least-squares polynomial of `degree` through (x, y) (column-pivoting QR on the Vandermonde
 /// matrix).
