@@ -26,6 +26,16 @@ if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJo
 
   # The figures of issue 10 on a simulated plant: writes the data files the CLIs read, and
   # evaluates a calibrated machine file against the plant's truth (not a test, a bench tool).
+  # A real lcm-logger file of the daemon's sweep tasks, recorded over udpm in `unshare -n`.
+  add_executable(exc_sweep_state_pub sweep_state_pub.cpp)
+  target_include_directories(exc_sweep_state_pub PRIVATE ${EXC_SOURCE_DIR}/test/daemon)
+  target_compile_definitions(exc_sweep_state_pub PRIVATE EXC_SOURCE_DIR="${EXC_SOURCE_DIR}")
+  target_link_libraries(exc_sweep_state_pub PRIVATE exc_calib exc_daemon exc_sim exc_lcm exc_options)
+  add_test(NAME calib.sweep_log_udpm
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sweep_log_udpm_test.sh $<TARGET_FILE:exc_sweep_state_pub>
+                   $<TARGET_FILE:exc-fit-joints> ${EXC_SOURCE_DIR}/config/machines/ze205e.yaml)
+  set_tests_properties(calib.sweep_log_udpm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS "calib;netns")
+
   add_executable(exc-calib-sim-data sim_data_main.cpp)
   target_link_libraries(exc-calib-sim-data PRIVATE exc_calib_sim_collect CLI11::CLI11 exc_options)
 endif()
