@@ -26,6 +26,13 @@ if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJo
 
   # The figures of issue 10 on a simulated plant: writes the data files the CLIs read, and
   # evaluates a calibrated machine file against the plant's truth (not a test, a bench tool).
+  # The daemon's own sweep tasks on the simulated plant, fitted (collect's path, one joint).
+  exc_add_test(exc_calib_daemon_sweep_test
+    SOURCES daemon_sweep_fit_test.cpp
+    LIBS exc_calib exc_daemon exc_sim
+    LABELS calib sim daemon)
+  target_include_directories(exc_calib_daemon_sweep_test PRIVATE ${EXC_SOURCE_DIR}/test/daemon)
+
   # A real lcm-logger file of the daemon's sweep tasks, recorded over udpm in `unshare -n`.
   add_executable(exc_sweep_state_pub sweep_state_pub.cpp)
   target_include_directories(exc_sweep_state_pub PRIVATE ${EXC_SOURCE_DIR}/test/daemon)
