@@ -90,6 +90,54 @@ const char* validate(const JointTrajectory& t) noexcept {
   return nullptr;
 }
 
+void derive_velocities(JointTrajectory& t) noexcept {
+  const int n = t.count;
+  for (int i = 0; i < n; ++i) {
+    TrajectoryPoint& p = t.points[static_cast<std::size_t>(i)];
+    p.omega.setZero();
+    if (i == 0 || i == n - 1) continue;  // at rest at both ends
+    const TrajectoryPoint& a = t.points[static_cast<std::size_t>(i - 1)];
+    const TrajectoryPoint& b = t.points[static_cast<std::size_t>(i + 1)];
+    const double h0 = p.time_s - a.time_s, h1 = b.time_s - p.time_s;
+    for (int j = 0; j < 3; ++j) {
+      const double d0 = (p.theta[j] - a.theta[j]) / h0, d1 = (b.theta[j] - p.theta[j]) / h1;
+      if (d0 * d1 <= 0.0) continue;  // a reversal or a stop: zero, no overshoot
+      // Fritsch-Carlson's weighted harmonic mean: |omega| <= 3 min(|d0|, |d1|), monotone segments.
+      p.omega[j] = 3.0 * (h0 + h1) / ((2.0 * h1 + h0) / d0 + (h1 + 2.0 * h0) / d1);
+    }
+  }
+}
+
+Eigen::Vector3d peak_speed(const JointTrajectory& t) noexcept {
+  Eigen::Vector3d peak = Eigen::Vector3d::Zero();
+  for (int i = 0; i < t.count; ++i) {
+    peak = peak.cwiseMax(t.points[static_cast<std::size_t>(i)].omega.cwiseAbs());
+  }
+  for (int i = 1; i < t.count; ++i) {
+    const TrajectoryPoint& a = t.points[static_cast<std::size_t>(i - 1)];
+    const TrajectoryPoint& b = t.points[static_cast<std::size_t>(i)];
+    if (t.has_accel) {
+      core::JointVector th;
+      Eigen::Vector3d w;
+      for (int k = 1; k < 8; ++k) {
+        interpolate(a, b, true, a.time_s + (b.time_s - a.time_s) * k / 8.0, th, w);
+        peak = peak.cwiseMax(w.cwiseAbs());
+      }
+      continue;
+    }
+    // The cubic Hermite's velocity in s = tau / h is the quadratic q2 s^2 + q1 s + va, D the mean slope.
+    const double h = b.time_s - a.time_s;
+    for (int j = 0; j < 3; ++j) {
+      const double D = (b.theta[j] - a.theta[j]) / h, va = a.omega[j], vb = b.omega[j];
+      const double q2 = -6.0 * D + 3.0 * va + 3.0 * vb, q1 = 6.0 * D - 4.0 * va - 2.0 * vb;
+      if (q2 == 0.0) continue;
+      const double s = -q1 / (2.0 * q2);
+      if (s > 0.0 && s < 1.0) peak[j] = std::max(peak[j], std::abs(va + s * (q1 + s * q2)));
+    }
+  }
+  return peak;
+}
+
 const char* validate(const TrajectorySettings& s) noexcept {
   for (const core::PidGains& g : s.position) {
     if (core::validate(g) != nullptr) return "trajectory: position pid gains invalid";
@@ -109,18 +157,49 @@ JointTrajectoryController::JointTrajectoryController(const TrajectorySettings& s
   }
 }
 
-const char* JointTrajectoryController::set_trajectory(const JointTrajectory& t) noexcept {
+const char* JointTrajectoryController::set_trajectory(const JointTrajectory& t,
+                                                      const core::JointVector* pose) noexcept {
   if (!settings_ok_) return "trajectory: settings invalid";
   if (const char* err = validate(t)) return err;
   for (int i = 0; i < t.count; ++i) {
     const TrajectoryPoint& p = t.points[static_cast<std::size_t>(i)];
     if (!core::within_limits(s_.joints, p.theta)) return "trajectory: a point outside the soft joint limits";
-    if ((p.omega.cwiseAbs().array() > s_.max_speed_rad_s.array()).any()) {
+    if (!t.derive_velocities && (p.omega.cwiseAbs().array() > s_.max_speed_rad_s.array()).any()) {
       return "trajectory: a point faster than the joint speed limits";
     }
   }
+  // Checked on a scratch copy: a refused trajectory leaves a running or loaded one as it was.
+  if (pose != nullptr) {
+    if (const char* err = prepare_run(t, *pose, scratch_)) return err;
+  }
   loaded_ = t;
   phase_ = Phase::kLoaded;
+  return nullptr;
+}
+
+const char* JointTrajectoryController::prepare_run(const JointTrajectory& in, const core::JointVector& pose,
+                                                   JointTrajectory& run) const noexcept {
+  run = in;
+  if (run.points[0].time_s > 0.0) {
+    // Start from where the arm is, at rest (ros2's joint_trajectory_controller does the same).
+    if (run.count >= JointTrajectory::kCapacity) return "trajectory: full, no room for the start pose";
+    for (int i = run.count; i > 0; --i) {
+      run.points[static_cast<std::size_t>(i)] = run.points[static_cast<std::size_t>(i - 1)];
+    }
+    TrajectoryPoint start;
+    start.theta = pose;
+    run.points[0] = start;
+    ++run.count;
+  } else if (((run.points[0].theta - pose).cwiseAbs().array() > s_.tolerances.path_rad.array()).any()) {
+    return "trajectory does not start at the current pose";
+  }
+  if (run.derive_velocities) derive_velocities(run);
+  // Reachable: the interpolated speed (between the points too, and from the pose to the first
+  // point) within what the joints may do; the limits stage would otherwise slow the arm off the
+  // path and the path tolerance would abort it halfway.
+  if ((peak_speed(run).array() > s_.max_speed_rad_s.array() * (1.0 + 1e-9)).any()) {
+    return "trajectory: not reachable: faster than the joint speed limits";
+  }
   return nullptr;
 }
 
@@ -137,29 +216,13 @@ void JointTrajectoryController::activate(const core::EstimatedState& estimate,
     phase_ = Phase::kRefused;
     return;
   }
-  run_ = loaded_;
-  phase_ = Phase::kRunning;
-  if (run_.points[0].time_s > 0.0) {
-    // Start from where the arm is, at rest (ros2's joint_trajectory_controller does the same).
-    if (run_.count >= JointTrajectory::kCapacity) {
-      hold_status_ = ControllerStatus::kRefused;
-      hold_reason_ = "trajectory: full, no room for the start pose";
-      phase_ = Phase::kRefused;
-      return;
-    }
-    for (int i = run_.count; i > 0; --i) {
-      run_.points[static_cast<std::size_t>(i)] = run_.points[static_cast<std::size_t>(i - 1)];
-    }
-    TrajectoryPoint start;
-    start.theta = estimate.theta;
-    run_.points[0] = start;
-    ++run_.count;
-  } else if (((run_.points[0].theta - estimate.theta).cwiseAbs().array() > s_.tolerances.path_rad.array())
-                 .any()) {
+  if (const char* err = prepare_run(loaded_, estimate.theta, run_)) {
     hold_status_ = ControllerStatus::kRefused;
-    hold_reason_ = "trajectory does not start at the current pose";
+    hold_reason_ = err;
     phase_ = Phase::kRefused;
+    return;
   }
+  phase_ = Phase::kRunning;
 }
 
 ControlOutput JointTrajectoryController::hold(ControllerStatus s, const char* reason) noexcept {

@@ -93,8 +93,8 @@ void ModeManager::set_velocity_mode(VelocityControlMode mode) noexcept {
   velocity_ = JointVelocityController(models_, s_.velocity);
 }
 
-const char* ModeManager::load_trajectory(const JointTrajectory& t) noexcept {
-  const char* err = trajectory_.set_trajectory(t);
+const char* ModeManager::load_trajectory(const JointTrajectory& t, const core::JointVector* pose) noexcept {
+  const char* err = trajectory_.set_trajectory(t, pose);
   // A new trajectory while one runs: re-activate next cycle (a bumpless take-over).
   if (err == nullptr && active_ == ControllerKind::kTrajectory) active_ = ControllerKind::kNone;
   return err;

@@ -98,11 +98,13 @@ void JointKalman::reset() noexcept {
   cmd_head_ = 0;
   cmd_count_ = 0;
   seen_ = {false, false, false, false};
+  newest_sample_ns_ = {0, 0, 0, 0};
   out_ = JointKalmanState{};
 }
 
 void JointKalman::add_sample(Sensor s, const SensorSample& sample) noexcept {
   if (sample.error || !std::isfinite(sample.phi_rad) || s >= kSensorCount) return;
+  newest_sample_ns_[s] = std::max(newest_sample_ns_[s], sample.time_ns);
   if (!initialised_) {
     first_phi_[s] = sample.phi_rad;
     first_time_[s] = sample.time_ns;

@@ -1,6 +1,9 @@
 #include "control_loop.hpp"
 
+#include <algorithm>
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -110,18 +113,67 @@ void ControlLoop::handle_task(const lcm::TaskCommand& t, std::int64_t now_ns) no
       task_status_.state = exc::task_status_t::STATE_CANCELLED;
       task_status_.set_message("cancelled: no task running");
       break;
+    case lcm::TaskKind::kTrajectory:
+      start_wire_trajectory(t);
+      break;
     case lcm::TaskKind::kDig:
     case lcm::TaskKind::kGrade:
-    case lcm::TaskKind::kTrajectory:
-      // Dig and grade need task controllers this daemon does not have; the trajectory message
-      // (points, signed) is not on the wire yet (exc-bench and tests use start_trajectory). Refused
-      // explicitly rather than accepted and ignored.
+      // Dig and grade need task controllers this daemon does not have. Refused explicitly rather
+      // than accepted and ignored.
       ++counts_.tasks_rejected;
       task_status_.state = exc::task_status_t::STATE_REJECTED;
       task_status_.set_message("rejected: this daemon has no automation controllers for this task kind");
       break;
   }
   task_status_dirty_ = true;
+}
+
+void ControlLoop::drain_bus() noexcept {
+  for (int batch = 0; batch < kMaxRxBatches; ++batch) {
+    const std::size_t n = bus_.drain(rx_);
+    for (std::size_t i = 0; i < n; ++i) {
+      const can::CanFrame& f = rx_[i];
+      ++counts_.frames_rx;
+      if (frontend_.handle(f, estimator_, &kalman_)) continue;
+      if (plc_.handle(f)) continue;
+      ++counts_.frames_unknown;
+    }
+    if (n < rx_.size()) break;
+  }
+}
+
+bool ControlLoop::poll_sensor_group() noexcept {
+  drain_bus();
+  const auto& frames = frontend_.counts().frames;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    if (frames[i] <= frames_at_cycle_[i]) return false;
+  }
+  return true;
+}
+
+void ControlLoop::note_sensor_age(std::int64_t send_ns) noexcept {
+  age_.valid = true;
+  age_.newest_ns = INT64_MAX;
+  age_.oldest_ns = 0;
+  for (int i = 0; i < core::kSensorCount; ++i) {
+    const std::int64_t t = kalman_.newest_sample_ns(static_cast<core::Sensor>(i));
+    if (t <= 0) {
+      age_.valid = false;
+      continue;
+    }
+    const std::int64_t a = send_ns - t;
+    age_.age_ns[static_cast<std::size_t>(i)] = a;
+    age_.newest_ns = std::min(age_.newest_ns, a);
+    age_.oldest_ns = std::max(age_.oldest_ns, a);
+  }
+  if (!age_.valid) {
+    age_.newest_ns = 0;
+    return;
+  }
+  ++counts_.age_cycles;
+  counts_.age_oldest_sum_ns += age_.oldest_ns;
+  counts_.age_newest_sum_ns += age_.newest_ns;
+  counts_.age_oldest_max_ns = std::max(counts_.age_oldest_max_ns, age_.oldest_ns);
 }
 
 void ControlLoop::read_commands(std::int64_t now_ns) noexcept {
@@ -145,17 +197,8 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   const std::int64_t cycle_start = monotonic_ns();
 
   // 1. Drain the bus and route every frame, a bounded number of batches per cycle.
-  for (int batch = 0; batch < kMaxRxBatches; ++batch) {
-    const std::size_t n = bus_.drain(rx_);
-    for (std::size_t i = 0; i < n; ++i) {
-      const can::CanFrame& f = rx_[i];
-      ++counts_.frames_rx;
-      if (frontend_.handle(f, estimator_, &kalman_)) continue;
-      if (plc_.handle(f)) continue;
-      ++counts_.frames_unknown;
-    }
-    if (n < rx_.size()) break;
-  }
+  drain_bus();
+  frames_at_cycle_ = frontend_.counts().frames;
 
   // 2. Estimate. A joint counts as moving while its duty is beyond the valve's dead zone.
   std::array<bool, 3> moving{};
@@ -225,6 +268,9 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   // 6. Encode and send. A refused frame is counted; the PLC watchdog neutralises if it persists.
   const can::CanFrame cmd = plc_.command_frame(duty_, sup.request_plc_enable);
   kalman_.command(duty_, now_ns);  // the process model's input: the duty as it leaves
+  // The loop's clock is the bus's (sample stamps are in it); within the cycle it stands still, so
+  // the compute so far is added: the frame leaves that much after now_ns.
+  note_sensor_age(now_ns + (monotonic_ns() - cycle_start));
   if (bus_.send(cmd) == can::IoStatus::kOk) {
     tx_failure_streak_ = 0;
   } else {
@@ -267,8 +313,46 @@ const char* ControlLoop::start_trajectory(const control::JointTrajectory& t) noe
   task_status_.kind = static_cast<std::int8_t>(lcm::TaskKind::kTrajectory);
   task_status_.progress = 0.0;
   task_status_dirty_ = true;
+  return begin_trajectory(t, nullptr);
+}
+
+void ControlLoop::start_wire_trajectory(const lcm::TaskCommand& t) noexcept {
+  // The gate checked the count (4*N, N <= 24), finiteness and strictly increasing t_s >= 0.
+  control::JointTrajectory& w = wire_trajectory_;
+  w.count = 0;
+  w.has_accel = false;
+  w.derive_velocities = true;  // the wire carries positions; velocities from them, zero at the ends
+  const char* why = nullptr;
+  for (std::int32_t i = 0; i + 3 < t.num_params && why == nullptr; i += 4) {
+    const auto k = static_cast<std::size_t>(i);
+    control::TrajectoryPoint p;
+    p.time_s = t.params[k];
+    p.theta = core::JointVector(t.params[k + 1], t.params[k + 2], t.params[k + 3]);
+    // Where the tip would be, by the machine file's arm: the workspace box is a hard rule, so a
+    // waypoint outside it is refused rather than run into the limits stage's wall.
+    const core::ArmPose pose = core::forward_kinematics(machine_.arm, p.theta);
+    const core::WorkspaceLimits& box = machine_.limits.workspace;
+    const Eigen::Vector2d& tip = pose.bucket_tip_m;
+    if (tip.x() < box.x_min_m || tip.x() > box.x_max_m || tip.y() < box.z_min_m || tip.y() > box.z_max_m) {
+      why = "rejected: a waypoint's bucket tip is outside the workspace";
+    } else if (!w.push(p)) {
+      why = "rejected: too many waypoints";
+    }
+  }
+  if (why == nullptr && !control_est_.valid) why = "rejected: no valid estimate of the pose";
+  if (why == nullptr) {
+    (void)begin_trajectory(w, &control_est_.theta);
+    return;
+  }
+  ++counts_.tasks_rejected;
+  task_status_.state = exc::task_status_t::STATE_REJECTED;
+  task_status_.set_message(why);
+}
+
+const char* ControlLoop::begin_trajectory(const control::JointTrajectory& t,
+                                          const core::JointVector* pose) noexcept {
   const char* why =
-      trajectory_running_ ? "rejected: a trajectory is already running" : modes_.load_trajectory(t);
+      trajectory_running_ ? "rejected: a trajectory is already running" : modes_.load_trajectory(t, pose);
   if (why != nullptr) {
     ++counts_.tasks_rejected;
     task_status_.state = exc::task_status_t::STATE_REJECTED;

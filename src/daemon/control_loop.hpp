@@ -5,11 +5,15 @@
 //   limits once, the FF-PID stage Eq. (10)-(12)) -> encode PLC command -> send ->
 //   hand the state snapshot to the publisher.
 //
-// Commands: teleop and tasks from the CommandSource (LCM). Joint velocity demands and joint
-// trajectories have no wire message yet: exc-bench and the tests hand them to the loop in-process
-// (command_joint_velocity, start_trajectory), under the same supervisor rules as the wire would
-// (a trajectory is the supervisor's kTrajectory automation mode: it needs the deadman too, and any
-// stop, a tolerance violation or a cab lever, ends it with its reason in EXC_TASK_STATUS).
+// Commands: teleop and tasks from the CommandSource (LCM). A KIND_TRAJECTORY task (signed, its
+// 4*N params t_s, theta1..3 waypoints) becomes a JointTrajectory (velocities derived, monotone
+// cubic) checked before it is accepted: times, soft joint limits, every waypoint's tip inside the
+// workspace box, reachable from the current pose within the joint speed limits; a refusal is
+// published as REJECTED with its reason. Joint velocity demands have no wire message: exc-bench and
+// the tests hand them (and trajectories, start_trajectory) to the loop in-process, under the same
+// supervisor rules (a trajectory is the supervisor's kTrajectory automation mode: it needs the
+// deadman too, and any stop, a tolerance violation or a cab lever, ends it with its reason in
+// EXC_TASK_STATUS; KIND_CANCEL decelerates it on its path).
 //
 // Real-time contract: cycle() neither allocates, locks, throws nor waits on I/O. Everything is
 // sized at construction. Any fault, any error on the way, and every start-up drives all valves
@@ -53,6 +57,16 @@ class StateSink {
   virtual void publish_task_status(const lcm::TaskStatusSnapshot& s) noexcept = 0;
 };
 
+/// How old the inclinometers' newest samples are when a cycle's command frame leaves: the send
+/// time (the cycle's time plus its compute up to the send) minus each sensor's newest measurement
+/// time (the sample's stamp: receive time minus the latency the sensor reports) [ns].
+struct SensorCommandAge {
+  std::array<std::int64_t, core::kSensorCount> age_ns{};  ///< per sensor (boom, stick, bucket, cab)
+  std::int64_t newest_ns = 0;                             ///< the youngest of the four
+  std::int64_t oldest_ns = 0;  ///< the oldest of the four: the staleness the command rests on
+  bool valid = false;          ///< every sensor has reported
+};
+
 /// Totals for the end-of-run summary and the tests.
 struct LoopCounts {
   std::int64_t cycles = 0;
@@ -65,6 +79,11 @@ struct LoopCounts {
   std::int64_t tasks_accepted = 0;
   std::int64_t tasks_rejected = 0;
   std::int64_t max_cycle_ns = 0;  ///< longest cycle() compute time
+  // Sensor-to-command age (SensorCommandAge) over the cycles where it was valid.
+  std::int64_t age_cycles = 0;
+  std::int64_t age_oldest_sum_ns = 0;
+  std::int64_t age_oldest_max_ns = 0;
+  std::int64_t age_newest_sum_ns = 0;
 };
 
 class ControlLoop {
@@ -81,6 +100,11 @@ class ControlLoop {
   /// Sends one neutral command frame with the enable request cleared (shutdown, and the path
   /// every error takes). Returns whether the bus took it.
   bool send_neutral() noexcept;
+
+  /// The sensor-group trigger (LoopRunner, Trigger::kSensorGroup): drains and routes what the bus
+  /// holds now (the cycle's step 1, bounded the same way) and returns whether every inclinometer
+  /// has delivered a sample since the last cycle. Real-time safe; never waits.
+  bool poll_sensor_group() noexcept;
 
   /// Identifiers to accept on the bus (inclinometers and PLC status), for kernel filters.
   [[nodiscard]] static std::array<std::uint32_t, 5> rx_ids(const core::MachineConfig& machine) noexcept;
@@ -115,17 +139,25 @@ class ControlLoop {
   [[nodiscard]] const core::JointKalmanState& kalman() const noexcept { return kalman_.state(); }
   [[nodiscard]] const control::SupervisorOutput& supervision() const noexcept { return supervisor_.last(); }
   [[nodiscard]] const LoopCounts& counts() const noexcept { return counts_; }
+  /// The last cycle's sensor-to-command age.
+  [[nodiscard]] const SensorCommandAge& sensor_command_age() const noexcept { return age_; }
   [[nodiscard]] const PlcLink& plc() const noexcept { return plc_; }
   [[nodiscard]] const SensorFrontend& sensors() const noexcept { return frontend_; }
   /// Healthy for the systemd watchdog: the loop runs on time and still reaches the bus.
   [[nodiscard]] bool healthy() const noexcept { return healthy_; }
 
  private:
+  void drain_bus() noexcept;
+  void note_sensor_age(std::int64_t send_ns) noexcept;
   void read_commands(std::int64_t now_ns) noexcept;
   void handle_task(const lcm::TaskCommand& t, std::int64_t now_ns) noexcept;
   void control(const core::EstimatedState& est, const control::SupervisorOutput& sup,
                std::int64_t now_ns) noexcept;
   void end_trajectory(std::int8_t state, const char* reason) noexcept;
+  /// The wire's KIND_TRAJECTORY: params -> wire_trajectory_ -> begin_trajectory.
+  void start_wire_trajectory(const lcm::TaskCommand& t) noexcept;
+  /// Loads t (checked from `pose` when given) and requests kTrajectory; nullptr or the reason.
+  const char* begin_trajectory(const control::JointTrajectory& t, const core::JointVector* pose) noexcept;
   void fill_snapshot(std::int64_t now_ns, const PacerStats& pacer, std::int64_t cycle_start_ns) noexcept;
 
   core::MachineConfig machine_;
@@ -149,6 +181,7 @@ class ControlLoop {
   std::array<double, 3> duty_{};
   bool bench_velocity_ = false;
   Eigen::Vector3d bench_omega_ = Eigen::Vector3d::Zero();
+  control::JointTrajectory wire_trajectory_{};  // the wire's waypoints, converted (fixed storage)
   bool trajectory_running_ = false;
   bool trajectory_cancel_ = false;
   bool have_prev_now_ = false;
@@ -158,6 +191,8 @@ class ControlLoop {
   lcm::TaskStatusSnapshot task_status_{};
   bool task_status_dirty_ = true;
   LoopCounts counts_;
+  SensorCommandAge age_{};
+  std::array<std::uint64_t, core::kSensorCount> frames_at_cycle_{};  // sensor frames at the last cycle
   std::int64_t seq_ = 0;
   int tx_failure_streak_ = 0;  // command frames refused in a row
   bool healthy_ = true;

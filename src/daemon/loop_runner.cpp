@@ -26,6 +26,7 @@ void LoopRunner::start() noexcept {
 }
 
 void LoopRunner::cycle() noexcept {
+  cycle_start_ns_ = monotonic_ns();
   PacerStats stats = pacer_.stats();
   if (forced_overruns_ > 0) stats.consecutive_overruns = forced_overruns_;
   loop_.cycle(time_.now_ns(), stats);
@@ -41,6 +42,10 @@ void LoopRunner::advance_within(std::int64_t dt_ns) noexcept {
 }
 
 void LoopRunner::finish_period() noexcept {
+  if (trigger_ == Trigger::kSensorGroup) {
+    finish_triggered();
+    return;
+  }
   if (advanced_ns_ < period_ns_) time_.advance(period_ns_ - advanced_ns_);
   advanced_ns_ = 0;
   if (pacing_ == Pacing::kRealTime) {
@@ -48,6 +53,37 @@ void LoopRunner::finish_period() noexcept {
   } else {
     pacer_.tick_lockstep();
   }
+}
+
+void LoopRunner::finish_triggered() noexcept {
+  // Not before half a period (a group completing right after a cycle is the next one's), at the
+  // latest a period and a fifth after the last start (the timer, with room for the group's jitter).
+  const std::int64_t min_gap = period_ns_ / 2;
+  const std::int64_t latest = period_ns_ + period_ns_ / 5;
+  if (pacing_ == Pacing::kLockstep) {
+    constexpr std::int64_t kPollNs = 1'000'000;  // the plant's step: frames arrive on it
+    std::int64_t t = advanced_ns_;
+    while (t < latest) {
+      const std::int64_t dt = std::min(kPollNs, latest - t);
+      time_.advance(dt);
+      t += dt;
+      if (t >= min_gap && loop_.poll_sensor_group()) break;
+    }
+    advanced_ns_ = 0;
+    pacer_.tick_lockstep();
+    return;
+  }
+  constexpr std::int64_t kPollNs = 250'000;
+  const std::int64_t start = cycle_start_ns_;
+  const bool late = monotonic_ns() - start > latest;  // the cycle itself ran past the fallback
+  for (;;) {
+    const std::int64_t now = monotonic_ns();
+    if (now - start >= latest) break;
+    if (now - start >= min_gap && loop_.poll_sensor_group()) break;
+    sleep_until_ns(std::min(now + kPollNs, start + latest));
+  }
+  advanced_ns_ = 0;
+  pacer_.tick_triggered(late, monotonic_ns() - start - period_ns_);
 }
 
 std::int64_t LoopRunner::cycles_in(double seconds) const noexcept {

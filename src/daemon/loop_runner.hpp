@@ -5,6 +5,17 @@
 //   finish_period()  time.advance(what is left of the period), then, paced in real time, sleep to
 //                    the period's absolute deadline (Pacer); in lock-step, count the cycle as on
 //                    time and go on at once.
+// What starts a cycle (Trigger):
+//   kTimer        the free-running schedule: one cycle per period (the default).
+//   kSensorGroup  the arrival of the inclinometer group: the next cycle starts as soon as every
+//                 sensor has delivered a sample since the last cycle (ControlLoop::
+//                 poll_sensor_group, polled every 1 ms of simulated time in lock-step, every
+//                 250 us on CLOCK_MONOTONIC in real time), but not before half a period and at the
+//                 latest one period plus a grace of a fifth of a period after the last start: the
+//                 timer is the fallback deadline, so a lost sensor never stops the loop (the
+//                 supervisor judges the staleness). With sensors at the loop's rate the cycles
+//                 lock to the group's phase and the command frame leaves on the freshest samples.
+//                 In real time, a cycle whose compute ends past that deadline is an overrun.
 // excavatord (--lockstep or not), the closed-loop tests (test/daemon/harness.hpp) and exc-bench's
 // rigs (test/bench/rig.hpp) all step the loop through it; none of them knows a period of its own.
 //
@@ -23,6 +34,11 @@ namespace exc::daemon {
 enum class Pacing : std::uint8_t {
   kRealTime,  ///< sleep to each period's deadline (CLOCK_MONOTONIC), overruns counted
   kLockstep,  ///< next cycle as soon as this one is done: simulated time, tests, benchmarks
+};
+
+enum class Trigger : std::uint8_t {
+  kTimer,        ///< one cycle per period on the free-running schedule
+  kSensorGroup,  ///< on the inclinometer group's arrival, the timer as the fallback deadline
 };
 
 /// The control period of a machine file [ns] (plc.command_period_s, validated <= 25 ms).
@@ -57,6 +73,10 @@ class LoopRunner {
   /// Whole periods in `seconds` (rounded to the nearest).
   [[nodiscard]] std::int64_t cycles_in(double seconds) const noexcept;
 
+  /// What starts the next cycle (see the file comment). Real-time safe.
+  void set_trigger(Trigger t) noexcept { trigger_ = t; }
+  [[nodiscard]] Trigger trigger() const noexcept { return trigger_; }
+
   /// Makes the loop see `n` consecutive missed deadlines from the next cycle on, until set back
   /// to 0: the overrun rule, in tests of a lock-step run (which never misses a deadline).
   void force_consecutive_overruns(int n) noexcept { forced_overruns_ = n; }
@@ -75,7 +95,11 @@ class LoopRunner {
   can::TimeSource& time_;
   Pacing pacing_;
   Pacer pacer_;
-  std::int64_t advanced_ns_ = 0;  // advanced within the current period so far
+  void finish_triggered() noexcept;
+
+  Trigger trigger_ = Trigger::kTimer;
+  std::int64_t cycle_start_ns_ = 0;  // CLOCK_MONOTONIC at the last cycle's start (real time)
+  std::int64_t advanced_ns_ = 0;     // advanced within the current period so far
   std::int64_t cycles_ = 0;
   int forced_overruns_ = 0;
 };

@@ -46,6 +46,15 @@ int Pacer::wait() noexcept {
   return missed;
 }
 
+void Pacer::tick_triggered(bool late, std::int64_t offset_ns) noexcept {
+  ++stats_.cycles;
+  stats_.overruns += late ? 1 : 0;
+  stats_.consecutive_overruns = late ? stats_.consecutive_overruns + 1 : 0;
+  stats_.last_jitter_ns = offset_ns;
+  stats_.max_jitter_ns = std::max(stats_.max_jitter_ns, offset_ns);
+  next_ns_ = now_() + period_ns_;  // a switch back to the timer starts from here
+}
+
 void Pacer::tick_lockstep() noexcept {
   ++stats_.cycles;
   stats_.consecutive_overruns = 0;

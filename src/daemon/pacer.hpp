@@ -36,6 +36,10 @@ class Pacer {
   int wait() noexcept;
   /// For lock-step runs and tests: accounts a cycle whose deadline was met by simulated time.
   void tick_lockstep() noexcept;
+  /// For a cycle started by the sensor-group trigger in real time (LoopRunner): `late` when its
+  /// compute ran past the fallback deadline (an overrun); `offset_ns` = start of the next cycle
+  /// minus one period after this one's (recorded as jitter). Restarts the schedule from now.
+  void tick_triggered(bool late, std::int64_t offset_ns) noexcept;
   [[nodiscard]] const PacerStats& stats() const noexcept { return stats_; }
   [[nodiscard]] std::int64_t period_ns() const noexcept { return period_ns_; }
   [[nodiscard]] std::int64_t deadline_ns() const noexcept { return next_ns_; }

@@ -142,6 +142,74 @@ TEST(JointTrajectoryController, ALaterFirstPointStartsFromThePose) {
   EXPECT_NEAR((c.reference() - kStart).norm(), 0.0, 1e-3) << "the reference starts at the pose";
 }
 
+// The wire's waypoints carry positions only: monotone cubic velocities, zero at the ends and at a
+// reversal, and the interpolant never leaves the waypoints' range (no overshoot past a limit).
+TEST(JointTrajectory, DerivedVelocitiesAreMonotoneAndStopAtReversals) {
+  JointTrajectory t;
+  t.derive_velocities = true;
+  t.push(point(0.0, kStart));
+  t.push(point(1.0, kStart + core::JointVector(0.1, 0.3, 0.0)));
+  t.push(point(1.5, kStart + core::JointVector(0.4, 0.4, 0.0)));  // boom speeds up, stick slows
+  t.push(point(3.0, kStart + core::JointVector(0.0, 0.5, 0.0)));  // the boom comes back
+  derive_velocities(t);
+  EXPECT_EQ(t.points[0].omega, Eigen::Vector3d::Zero());
+  EXPECT_EQ(t.points[3].omega, Eigen::Vector3d::Zero());
+  EXPECT_DOUBLE_EQ(t.points[2].omega[0], 0.0) << "the boom turns back at point 2";
+  EXPECT_GT(t.points[1].omega[0], 0.0);
+  EXPECT_GT(t.points[1].omega[1], 0.0);
+  EXPECT_DOUBLE_EQ(t.points[1].omega[2], 0.0) << "a joint standing still stays still";
+  // Fritsch-Carlson: at most three times the smaller neighbouring slope.
+  EXPECT_LE(t.points[1].omega[0], 3.0 * 0.1 + 1e-12);
+  double lo = 1e9, hi = -1e9;
+  for (int i = 0; i <= 300; ++i) {
+    core::JointVector th;
+    Eigen::Vector3d w;
+    t.sample(i * 0.01, th, w);
+    lo = std::min(lo, th[0] - kStart[0]);
+    hi = std::max(hi, th[0] - kStart[0]);
+  }
+  EXPECT_GE(lo, -1e-12);
+  EXPECT_LE(hi, 0.4 + 1e-12) << "overshoot past the highest waypoint";
+}
+
+TEST(JointTrajectory, PeakSpeedIsTheCubicsMaximumBetweenThePoints) {
+  JointTrajectory t;
+  t.push(point(0.0, kStart));
+  t.push(point(2.0, kStart + core::JointVector(0.3, 0.0, -0.6)));
+  // Rest to rest in h: the cubic's peak is 1.5 times the mean speed, at the middle.
+  const Eigen::Vector3d peak = peak_speed(t);
+  EXPECT_NEAR(peak[0], 1.5 * 0.15, 1e-12);
+  EXPECT_NEAR(peak[1], 0.0, 1e-12);
+  EXPECT_NEAR(peak[2], 1.5 * 0.3, 1e-12);
+  double sampled = 0.0;
+  for (int i = 0; i <= 2000; ++i) {
+    core::JointVector th;
+    Eigen::Vector3d w;
+    t.sample(i * 1e-3, th, w);
+    sampled = std::max(sampled, std::abs(w[2]));
+  }
+  EXPECT_NEAR(sampled, peak[2], 1e-6);
+}
+
+TEST(JointTrajectoryController, AWaypointTrajectoryTooFastFromThePoseIsNotReachable) {
+  JointTrajectoryController c;
+  JointTrajectory t;
+  t.derive_velocities = true;
+  t.push(point(0.5, kStart + core::JointVector(0.0, 0.0, 0.8)));  // 0.8 rad in 0.5 s: 2.4 rad/s peak
+  const core::JointVector pose = kStart;
+  EXPECT_STREQ(c.set_trajectory(t, &pose), "trajectory: not reachable: faster than the joint speed limits");
+  t.points[0].time_s = 1.0;  // 1.2 rad/s peak: within the bucket's 2 rad/s
+  EXPECT_EQ(c.set_trajectory(t, &pose), nullptr);
+  // A refused load leaves the accepted one in place.
+  JointTrajectory bad = t;
+  bad.points[0].time_s = 0.2;
+  EXPECT_NE(c.set_trajectory(bad, &pose), nullptr);
+  const core::EstimatedState e = at(kStart);
+  c.activate(e, 0);
+  const ControlOutput o = c.update(input(e, 10'000'000));
+  EXPECT_EQ(o.status, ControllerStatus::kOk) << o.reason;
+}
+
 TEST(JointTrajectoryController, Eq13IsThePlannedVelocityPlusPositionFeedback) {
   TrajectorySettings s;
   JointTrajectoryController c(s);

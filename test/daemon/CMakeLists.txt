@@ -17,6 +17,9 @@ add_dependencies(exc_daemon_test excavatord)
 if(EXC_WITH_SIM)
   exc_add_test(exc_daemon_closed_loop_test SOURCES closed_loop_test.cpp daemon_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
 
+  # KIND_TRAJECTORY signed over memq:// through the real CommandReceiver into the loop on the plant.
+  exc_add_test(exc_daemon_trajectory_wire_test SOURCES trajectory_wire_test.cpp LIBS exc_daemon exc_sim LABELS daemon lcm)
+
   # The daemon config file on the config engine, and one error format across the three file kinds
   # (the cross-kind test reads a plant file, so it needs the simulator).
   exc_add_test(exc_daemon_config_test SOURCES daemon_config_test.cpp LIBS exc_daemon exc_sim LABELS daemon config)

@@ -88,8 +88,33 @@ TEST(NoAllocation, ThousandsOfCyclesAllocateNothing) {
   h.commands.task(lcm::TaskKind::kDig);  // a refused task path
   h.commands.task(lcm::TaskKind::kEnable);
   cycles(500);
+  // A trajectory from the wire (KIND_TRAJECTORY: waypoints, velocities derived, checked from the
+  // pose), then a cancel; and a refused one (too fast to reach).
+  h.commands.task(lcm::TaskKind::kEnable);  // the sensor fault above is latched until an enable
+  cycles(20);
+  const core::JointVector th = h.loop.estimate().theta;
+  core::JointVector towards_mid;  // +-1 per joint: the way to the middle of the soft limits
+  for (int j = 0; j < 3; ++j) {
+    const double mid = 0.5 * (h.machine.limits.joints.lower(j) + h.machine.limits.joints.upper(j));
+    towards_mid[j] = th[j] < mid ? 1.0 : -1.0;
+  }
+  const core::JointVector a = th + 0.05 * towards_mid, b = th + 0.1 * towards_mid;
+  h.commands.task(lcm::TaskKind::kTrajectory, {1.0, a[0], a[1], a[2], 2.0, b[0], b[1], b[2]});
+  cycles(100);
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_RUNNING})
+      << h.sink.last_status.message.data();
+  h.commands.task(lcm::TaskKind::kCancel);
+  cycles(100);
+  h.commands.task(lcm::TaskKind::kTrajectory, {0.1, th[0] + 0.3 * towards_mid[0], th[1], th[2]});
+  cycles(10);
+  // The sensor-group trigger (LoopRunner): the poll between cycles.
+  h.runner.set_trigger(Trigger::kSensorGroup);
+  h.commands.teleop({0.3, 0.0, 0.0}, true);
+  cycles(200);
+  h.runner.set_trigger(Trigger::kTimer);
   EXPECT_EQ(g_allocations - before, 0);
   EXPECT_GT(h.loop.counts().cycles_moving, 1500);
+  EXPECT_EQ(h.loop.counts().tasks_rejected, 2);  // the dig and the too fast trajectory, not the first one
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 
 #include "control_loop.hpp"
 #include "exc/core/machine_config.hpp"
@@ -54,6 +55,18 @@ class FakeCommands final : public CommandSource {
     t.seq = ++task_seq_;
     t.client.assign("test");
     t.kind = kind;
+    tasks_[tail_++ % tasks_.size()] = t;
+  }
+  /// A task with parameters (as the gate passes them on: count and values already checked).
+  void task(lcm::TaskKind kind, std::initializer_list<double> params) {
+    lcm::TaskCommand t;
+    t.seq = ++task_seq_;
+    t.client.assign("test");
+    t.kind = kind;
+    for (double v : params) {
+      if (static_cast<std::size_t>(t.num_params) < t.params.size())
+        t.params[static_cast<std::size_t>(t.num_params++)] = v;
+    }
     tasks_[tail_++ % tasks_.size()] = t;
   }
 

@@ -45,6 +45,11 @@ struct JointTrajectory {
   std::array<TrajectoryPoint, kCapacity> points{};
   int count = 0;
   bool has_accel = false;  ///< every point carries accelerations: quintic interpolation
+  /// Positions only (the wire's waypoints): the points' omega are ignored and derived when the run
+  /// is prepared (activation pose included), monotone cubic (Fritsch-Carlson): zero at the ends and
+  /// where a joint reverses, else a weighted harmonic mean of the two segments' slopes, so the
+  /// interpolant never overshoots a waypoint (waypoints within the limits keep the path within them).
+  bool derive_velocities = false;
 
   /// Appends a point; false when full.
   bool push(const TrajectoryPoint& p) noexcept;
@@ -56,6 +61,14 @@ struct JointTrajectory {
 /// nullptr when t is a usable trajectory, otherwise a static reason (count, times strictly
 /// increasing and >= 0, values finite).
 [[nodiscard]] const char* validate(const JointTrajectory& t) noexcept;
+
+/// Fills omega of every point from the positions (see JointTrajectory::derive_velocities) [rad/s].
+void derive_velocities(JointTrajectory& t) noexcept;
+
+/// The largest |omega_d(t)| of each joint over the whole trajectory, exact for the cubic Hermite
+/// segments (the extremum of each segment's quadratic velocity), the points' own for quintic ones
+/// plus their segment peaks sampled at 8 points [rad/s].
+[[nodiscard]] Eigen::Vector3d peak_speed(const JointTrajectory& t) noexcept;
 
 struct TrajectoryTolerances {
   Eigen::Vector3d path_rad{0.08, 0.08, 0.12};  ///< |theta_d - theta| allowed while tracking [rad]
@@ -82,9 +95,13 @@ class JointTrajectoryController final : public Controller {
  public:
   explicit JointTrajectoryController(const TrajectorySettings& s = {}) noexcept;
 
-  /// Loads the trajectory to run at the next activation (not in the loop's hot path, but
-  /// allocation-free). nullptr when accepted, otherwise the static reason it was refused.
-  const char* set_trajectory(const JointTrajectory& t) noexcept;
+  /// Loads the trajectory to run at the next activation (allocation-free; on the wire path it runs
+  /// in the loop: O(points)). nullptr when accepted, otherwise the static reason it was refused.
+  /// With `pose` (the estimate now), the run is prepared from it as activation will (start pose
+  /// prepended, velocities derived) and refused if it is not reachable: it does not start at the
+  /// pose (first point at t = 0), or some segment is faster than max_speed_rad_s. Activation checks
+  /// the same again from the pose it then sees (refused there = kRefused).
+  const char* set_trajectory(const JointTrajectory& t, const core::JointVector* pose = nullptr) noexcept;
 
   void activate(const core::EstimatedState& estimate, std::int64_t time_ns) noexcept override;
   [[nodiscard]] ControlOutput update(const ControlInput& in) noexcept override;
@@ -96,11 +113,15 @@ class JointTrajectoryController final : public Controller {
  private:
   enum class Phase : std::uint8_t { kEmpty, kLoaded, kRunning, kCancelling, kHolding, kRefused };
   ControlOutput hold(ControllerStatus s, const char* reason) noexcept;
+  /// `run` from `in` and the pose: nullptr or the reason it is not reachable.
+  const char* prepare_run(const JointTrajectory& in, const core::JointVector& pose,
+                          JointTrajectory& run) const noexcept;
 
   TrajectorySettings s_;
   bool settings_ok_ = false;
-  JointTrajectory loaded_;  // as given by set_trajectory
-  JointTrajectory run_;     // as run: possibly with the activation pose prepended
+  JointTrajectory loaded_;   // as given by set_trajectory
+  JointTrajectory run_;      // as run: possibly with the activation pose prepended
+  JointTrajectory scratch_;  // set_trajectory's reachability check from a given pose
   Phase phase_ = Phase::kEmpty;
   std::int64_t t0_ns_ = 0;
   std::array<core::Pid, 3> pid_;

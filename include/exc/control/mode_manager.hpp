@@ -93,8 +93,9 @@ class ModeManager {
               const ModeManagerSettings& settings) noexcept;
 
   /// Hands the trajectory controller its next trajectory (copied; allocation-free). nullptr when
-  /// accepted, else the static reason it was refused.
-  const char* load_trajectory(const JointTrajectory& t) noexcept;
+  /// accepted, else the static reason it was refused. With `pose`, also refused when it is not
+  /// reachable from there (JointTrajectoryController::set_trajectory).
+  const char* load_trajectory(const JointTrajectory& t, const core::JointVector* pose = nullptr) noexcept;
 
   [[nodiscard]] ModeManagerOutput update(const ModeManagerInput& in) noexcept;
 

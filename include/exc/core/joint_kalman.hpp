@@ -102,6 +102,11 @@ class JointKalman {
   const JointKalmanState& update(std::int64_t now_ns) noexcept;
 
   [[nodiscard]] const JointKalmanState& state() const noexcept { return out_; }
+  /// When sensor s measured its newest valid angle sample (SensorSample::time_ns), 0 = none yet
+  /// [ns]: the loop's sensor-to-command age is the command frame's send time minus this.
+  [[nodiscard]] std::int64_t newest_sample_ns(Sensor s) const noexcept {
+    return s < kSensorCount ? newest_sample_ns_[s] : 0;
+  }
   [[nodiscard]] const JointKalmanConfig& config() const noexcept { return c_; }
   [[nodiscard]] bool config_ok() const noexcept { return ok_; }
 
@@ -142,6 +147,7 @@ class JointKalman {
   std::array<double, kSensorCount> first_phi_{};  // newest angle per sensor before initialisation
   std::array<std::int64_t, kSensorCount> first_time_{};
   std::array<bool, kSensorCount> seen_{};
+  std::array<std::int64_t, kSensorCount> newest_sample_ns_{};
   JointKalmanState out_;
 };
 
