@@ -107,7 +107,7 @@ joint_model:  # Eq. (9): omega = omega_m(theta) * v_n(|p|); duty p as a fraction
 gains:  # controller gains
   velocity:  # Eq. (11)-(12): normalised velocity error (omega_d - omega) / |omega_m(theta)| -> duty [fraction]
     boom:
-      kp_per_normalised: 0.4  # proportional gain [duty per unit normalised velocity]
+      kp_per_normalised: 0.2  # proportional gain [duty per unit normalised velocity]
       ki_per_normalised_s: 3  # integral gain [duty / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -0.5  # lower output clamp [duty]
@@ -115,19 +115,19 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp_per_normalised: 0.4  # proportional gain [duty per unit normalised velocity]
-      ki_per_normalised_s: 3  # integral gain [duty / (unit normalised velocity s)]
+      kp_per_normalised: 1  # proportional gain [duty per unit normalised velocity]
+      ki_per_normalised_s: 8  # integral gain [duty / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
-      output_min: -0.5  # lower output clamp [duty]
-      output_max: 0.5  # upper output clamp [duty]
+      output_min: -0.8  # lower output clamp [duty]
+      output_max: 0.8  # upper output clamp [duty]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp_per_normalised: 0.4  # proportional gain [duty per unit normalised velocity]
-      ki_per_normalised_s: 3  # integral gain [duty / (unit normalised velocity s)]
+      kp_per_normalised: 0.6  # proportional gain [duty per unit normalised velocity]
+      ki_per_normalised_s: 4  # integral gain [duty / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
-      output_min: -0.5  # lower output clamp [duty]
-      output_max: 0.5  # upper output clamp [duty]
+      output_min: -0.6  # lower output clamp [duty]
+      output_max: 0.6  # upper output clamp [duty]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   trajectory:  # Eq. (13): position error [rad] -> velocity [rad/s]

@@ -93,6 +93,11 @@ void ModeManager::set_velocity_mode(VelocityControlMode mode) noexcept {
   velocity_ = JointVelocityController(models_, s_.velocity);
 }
 
+void ModeManager::set_velocity_adaptation(bool on) noexcept {
+  for (JointVelocityGains& g : s_.velocity.joint) g.adapt.enabled = on;
+  velocity_ = JointVelocityController(models_, s_.velocity);
+}
+
 const char* ModeManager::load_trajectory(const JointTrajectory& t, const core::JointVector* pose) noexcept {
   const char* err = trajectory_.set_trajectory(t, pose);
   // A new trajectory while one runs: re-activate next cycle (a bumpless take-over).

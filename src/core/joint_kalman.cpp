@@ -81,6 +81,15 @@ JointKalmanConfig joint_kalman_config(const MachineConfig& m,
   c.arm = m.arm;
   c.models = m.joint_model;
   c.valve = valve;
+  // Tuned on the shipped plants' inclinometers (exc-bench estimator, docs/CONTROL.md): fused
+  // MEMS sensors whose angle output goes through a 20 Hz low-pass (docs/SENSORS.md), not the
+  // 10 Hz of a plain accelerometer sensor; omega following the joint model within 50 ms instead
+  // of 10 ms, with half the acceleration noise, so a joint model that is off (the nominal bucket
+  // ignores its four-bar: its speed varies with the angle) bends the estimate less: RMS while
+  // moving 0.027 / 0.021 / 0.112 -> 0.020 / 0.018 / 0.066 rad/s on ze205e (boom / stick / bucket).
+  c.sensor_lowpass_hz = 20.0;
+  c.model_time_constant_s = 0.05;
+  c.accel_noise = 0.5;
   return c;
 }
 

@@ -123,6 +123,8 @@ class ControlLoop {
   void cancel_trajectory() noexcept;
   /// Bench and tests only: FF, PID or FF-PID in the velocity stage (default: FF-PID).
   void set_velocity_mode(control::VelocityControlMode mode) noexcept { modes_.set_velocity_mode(mode); }
+  /// Bench and tests only: online adaptation of the feedforward's gain (beyond the paper) on/off.
+  void set_velocity_adaptation(bool on) noexcept { modes_.set_velocity_adaptation(on); }
   /// A trajectory is requested and has not ended.
   [[nodiscard]] bool trajectory_running() const noexcept { return trajectory_running_; }
 

@@ -29,16 +29,26 @@ struct Run {
   double mean_abs_error = NAN;
   std::vector<double> t, w, w_d;
   std::vector<double> compute_s;
+  std::vector<double> age_oldest_s, age_newest_s;  // sensor-to-command age of each cycle
+};
+
+// How a run differs from the shipped daemon: beyond-the-paper adaptation of the feedforward's
+// gain, and the cycle started by the sensor group instead of the timer.
+struct Variant {
+  bool adapt = false;
+  daemon::Trigger trigger = daemon::Trigger::kTimer;
 };
 
 // Runs omega_d(t) on joint j for `duration` seconds in a fresh rig.
 template <class Demand>
 Run run_demand(const Options& o, const core::MachineConfig& m, control::VelocityControlMode mode, int j,
-               double duration, Demand demand) {
+               double duration, Demand demand, Variant v = {}) {
   Run r;
   DaemonRig rig(plant_without_soil(o.plant_file), m, o.seed);
   rig.loop.set_velocity_mode(mode);
+  rig.loop.set_velocity_adaptation(v.adapt);
   if (!rig.engage()) return r;
+  rig.runner.set_trigger(v.trigger);
   const double t0 = rig.t_s();
   std::vector<double> err;
   const int n = static_cast<int>(duration / rig.period_s());
@@ -48,13 +58,23 @@ Run run_demand(const Options& o, const core::MachineConfig& m, control::Velocity
     Eigen::Vector3d omega = Eigen::Vector3d::Zero();
     omega[j] = wd;
     rig.loop.command_joint_velocity(omega);
-    rig.cycle();
+    // The loop's cycle() alone, timed around the call (the snapshot's cycle_time_s stops before
+    // the publish and the task status).
+    const std::int64_t c0 = daemon::monotonic_ns();
+    rig.runner.cycle();
+    r.compute_s.push_back(static_cast<double>(daemon::monotonic_ns() - c0) * 1e-9);
+    rig.runner.finish_period();
+    const daemon::SensorCommandAge& age = rig.loop.sensor_command_age();
+    if (age.valid) {
+      r.age_oldest_s.push_back(static_cast<double>(age.oldest_ns) * 1e-9);
+      r.age_newest_s.push_back(static_cast<double>(age.newest_ns) * 1e-9);
+    }
+    // Errors at the cycle's own time grid: with the sensor trigger the period is the sensors'.
     const double w = rig.sim.truth().omega_rad_s[static_cast<std::size_t>(j)];
     err.push_back(std::abs(w - wd));
     r.t.push_back(t);
     r.w.push_back(w);
     r.w_d.push_back(wd);
-    r.compute_s.push_back(rig.sink.last.cycle_time_s);
   }
   r.mean_abs_error = mean(err);
   return r;
@@ -110,12 +130,23 @@ Result run_velocity(const Options& o) {
   t.header = {"joint", "mode", "steps [rad/s]", "periodic [rad/s]", "paper (stick) steps / periodic"};
   std::vector<double> compute;
   std::array<std::array<double, 3>, 3> steps{}, periodic{};
+  Run timer_ages_steps, timer_ages_periodic;  // the FF-PID runs' sensor-to-command ages (timer)
   for (int j = 0; j < 3; ++j) {
     const double w = kAmplitude[static_cast<std::size_t>(j)];
     for (std::size_t k = 0; k < kModes.size(); ++k) {
       const Run s = run_demand(o, m, kModes[k], j, 4 * kStepS, [w](double tt) { return step_demand(tt, w); });
       const Run p = run_demand(o, m, kModes[k], j, 2 * kPeriodS,
                                [w](double tt) { return w * std::sin(2.0 * M_PI * tt / kPeriodS); });
+      if (kModes[k] == control::VelocityControlMode::kFfPid) {
+        timer_ages_steps.age_oldest_s.insert(timer_ages_steps.age_oldest_s.end(), s.age_oldest_s.begin(),
+                                             s.age_oldest_s.end());
+        timer_ages_steps.age_newest_s.insert(timer_ages_steps.age_newest_s.end(), s.age_newest_s.begin(),
+                                             s.age_newest_s.end());
+        timer_ages_periodic.age_oldest_s.insert(timer_ages_periodic.age_oldest_s.end(),
+                                                p.age_oldest_s.begin(), p.age_oldest_s.end());
+        timer_ages_periodic.age_newest_s.insert(timer_ages_periodic.age_newest_s.end(),
+                                                p.age_newest_s.begin(), p.age_newest_s.end());
+      }
       steps[static_cast<std::size_t>(j)][k] = s.mean_abs_error;
       periodic[static_cast<std::size_t>(j)][k] = p.mean_abs_error;
       compute.insert(compute.end(), s.compute_s.begin(), s.compute_s.end());
@@ -135,6 +166,64 @@ Result run_velocity(const Options& o) {
     if (periodic[j][2] < periodic[j][1] && periodic[j][1] < periodic[j][0]) ++ordered;
   }
   r.metric("ordering_ffpid_pid_ff_count", ordered);  // of 6 (3 joints x steps / periodic)
+
+  // Beyond the paper (adapt_*: FF and FF-PID with the online adaptation of k_s) and the cycle
+  // started on the sensor group's arrival (trigger_*: FF-PID), the same signals.
+  Table tv;
+  tv.header = {"joint", "variant", "steps [rad/s]", "periodic [rad/s]", "shipped (timer, no adaptation)"};
+  std::vector<double> age_timer_old, age_timer_new, age_trig_old, age_trig_new;
+  for (int j = 0; j < 3; ++j) {
+    const auto jj = static_cast<std::size_t>(j);
+    const double w = kAmplitude[jj];
+    struct Case {
+      const char* name;
+      control::VelocityControlMode mode;
+      Variant v;
+      std::size_t shipped;
+    };
+    const Case cases[] = {
+        {"adapt_ff", control::VelocityControlMode::kFeedforward, {true, daemon::Trigger::kTimer}, 0},
+        {"adapt_ffpid", control::VelocityControlMode::kFfPid, {true, daemon::Trigger::kTimer}, 2},
+        {"trigger_ffpid", control::VelocityControlMode::kFfPid, {false, daemon::Trigger::kSensorGroup}, 2}};
+    for (const Case& c : cases) {
+      const Run s = run_demand(
+          o, m, c.mode, j, 4 * kStepS, [w](double tt) { return step_demand(tt, w); }, c.v);
+      const Run p = run_demand(
+          o, m, c.mode, j, 2 * kPeriodS, [w](double tt) { return w * std::sin(2.0 * M_PI * tt / kPeriodS); },
+          c.v);
+      const std::string base = std::string(c.name) + "_" + kJoint[jj];
+      r.metric(base + "_mean_abs_error_steps_rad_s", s.mean_abs_error);
+      r.metric(base + "_mean_abs_error_periodic_rad_s", p.mean_abs_error);
+      tv.rows.push_back({kJoint[jj], c.name, fmt(s.mean_abs_error), fmt(p.mean_abs_error),
+                         fmt(steps[jj][c.shipped]) + " / " + fmt(periodic[jj][c.shipped])});
+      if (c.v.trigger == daemon::Trigger::kSensorGroup) {
+        for (const Run* x : {&s, &p}) {
+          age_trig_old.insert(age_trig_old.end(), x->age_oldest_s.begin(), x->age_oldest_s.end());
+          age_trig_new.insert(age_trig_new.end(), x->age_newest_s.begin(), x->age_newest_s.end());
+        }
+      }
+    }
+  }
+  r.tables.push_back(tv);
+  for (const Run* x : {&timer_ages_steps, &timer_ages_periodic}) {
+    age_timer_old.insert(age_timer_old.end(), x->age_oldest_s.begin(), x->age_oldest_s.end());
+    age_timer_new.insert(age_timer_new.end(), x->age_newest_s.begin(), x->age_newest_s.end());
+  }
+  // Sensor-to-command age: how old the inclinometers' newest samples are when the command frame
+  // leaves (the oldest of the four sensors' newest, and the youngest), timer against sensor trigger.
+  r.metric("sensor_to_command_age_oldest_mean_s", mean(age_timer_old));
+  r.metric("sensor_to_command_age_oldest_max_s", quantile(age_timer_old, 1.0));
+  r.metric("sensor_to_command_age_newest_mean_s", mean(age_timer_new));
+  r.metric("trigger_sensor_to_command_age_oldest_mean_s", mean(age_trig_old));
+  r.metric("trigger_sensor_to_command_age_oldest_max_s", quantile(age_trig_old, 1.0));
+  r.metric("trigger_sensor_to_command_age_newest_mean_s", mean(age_trig_new));
+  Table ta;
+  ta.header = {"cycle start", "oldest sample, mean [ms]", "oldest, max [ms]", "newest, mean [ms]"};
+  ta.rows.push_back({"timer (shipped)", fmt_ms(mean(age_timer_old), 1),
+                     fmt_ms(quantile(age_timer_old, 1.0), 1), fmt_ms(mean(age_timer_new), 1)});
+  ta.rows.push_back({"sensor group", fmt_ms(mean(age_trig_old), 1), fmt_ms(quantile(age_trig_old, 1.0), 1),
+                     fmt_ms(mean(age_trig_new), 1)});
+  r.tables.push_back(ta);
   r.paper_value("ffpid_stick_mean_abs_error_steps_rad_s", 0.051);
   r.paper_value("ffpid_stick_mean_abs_error_periodic_rad_s", 0.052);
   r.paper_value("ff_stick_mean_abs_error_steps_rad_s", 0.141);

@@ -102,6 +102,9 @@ class ModeManager {
   /// Selects FF, PID or FF-PID for the velocity stage (the paper's comparison; exc-bench and the
   /// tests). The stage restarts from rest (integrators cleared). Allocation-free.
   void set_velocity_mode(VelocityControlMode mode) noexcept;
+  /// Online adaptation of the feedforward's velocity gain k_s (beyond the paper) on or off for
+  /// every joint (JointVelocityGains::adapt.enabled); resets the stage. Not in the hot path.
+  void set_velocity_adaptation(bool on) noexcept;
 
   [[nodiscard]] const ModeManagerSettings& settings() const noexcept { return s_; }
   [[nodiscard]] const char* config_error() const noexcept { return config_error_; }
