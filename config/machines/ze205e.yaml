@@ -115,8 +115,8 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp_per_normalised: 1  # proportional gain [duty per unit normalised velocity]
-      ki_per_normalised_s: 8  # integral gain [duty / (unit normalised velocity s)]
+      kp_per_normalised: 0.6  # proportional gain [duty per unit normalised velocity]
+      ki_per_normalised_s: 6  # integral gain [duty / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -0.8  # lower output clamp [duty]
       output_max: 0.8  # upper output clamp [duty]
@@ -156,7 +156,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]
-    kp: 3  # proportional gain
+    kp: 5  # proportional gain
     ki: 0.2  # integral gain
     kd: 0  # derivative gain
     output_min: -1  # lower output clamp [rad/s]

@@ -180,11 +180,12 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
   const bool task_stopped =
       co.status == ControllerStatus::kToleranceViolated || co.status == ControllerStatus::kRefused;
   if (bucket_lock_.locked() && !task_stopped) {
-    // The boom and stick demands are the feedforward omega_bar_bo, omega_bar_st.
-    const double w_bo =
-        co.kind[0] == DemandKind::kDuty ? models_[0].velocity(theta[0], co.duty[0]) : co.omega[0];
-    const double w_st =
-        co.kind[1] == DemandKind::kDuty ? models_[1].velocity(theta[1], co.duty[1]) : co.omega[1];
+    // The boom and stick demands are the feedforward omega_bar_bo, omega_bar_st. A joint driven
+    // by a duty (open-loop joint teleop) has no velocity demand: its estimated velocity is the
+    // motion the bucket must counter (Eq. (9) at that duty is only as good as the joint model, and
+    // a nominal one can be off by a factor of four).
+    const double w_bo = co.kind[0] == DemandKind::kDuty ? est->omega[0] : co.omega[0];
+    const double w_st = co.kind[1] == DemandKind::kDuty ? est->omega[1] : co.omega[1];
     co.kind[2] = DemandKind::kVelocity;
     omega[2] = bucket_lock_.update(theta, w_bo, w_st, c.dt_s);
   }

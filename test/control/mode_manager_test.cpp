@@ -173,15 +173,17 @@ TEST(ModeManager, StartingFromRestJumpsStraightToTheFeedforward) {
 
 TEST(ModeManager, BucketLockOverlaysJointTeleop) {
   ModeManager m(test_models(), kArm, free_space());
-  const core::EstimatedState e0 = at(kMid);
+  core::EstimatedState e0 = at(kMid);
+  e0.omega[0] = 0.3;  // the boom is rising (estimated)
   ModeManagerInput in = input(ControllerKind::kJointTeleop, e0, 0);
   in.control.command.axes = {0.6, 0.0, 0.0};  // boom up, bucket axis centred
   in.bucket_lock = true;
   ModeManagerOutput o = m.update(in);
   EXPECT_TRUE(o.bucket_locked);
-  // Boom rising at its Eq. (9) speed: the bucket is asked to follow it (Eq. 15's feedforward).
-  const double w_bo = test_models()[0].velocity(kMid[0], o.duty[0]);
-  EXPECT_NEAR(o.omega_unlimited[2], w_bo, 1e-9);
+  // The boom is duty-driven (open-loop joint teleop): the bucket is asked to follow its estimated
+  // speed (Eq. 15's feedforward), not Eq. (9)'s prediction for the duty.
+  EXPECT_NEAR(o.omega_unlimited[2], 0.3, 1e-9);
+  EXPECT_NE(o.omega_unlimited[2], test_models()[0].velocity(kMid[0], o.duty[0]));
   EXPECT_GT(o.duty[2], 0.0);
   // Released: the bucket axis (centred) rules again.
   in.bucket_lock = false;
