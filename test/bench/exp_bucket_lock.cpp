@@ -32,8 +32,11 @@ LockRun run_lock(const Options& o, const core::MachineConfig& m, double a) {
     rig.commands.teleop(
         {a * std::sin(2 * M_PI * t / period), a * std::sin(2 * M_PI * t / period + M_PI / 2), 0.0}, true,
         true, lcm::TeleopMode::kJoint, true);
-    rig.cycle();
-    out.compute_s.push_back(rig.sink.last.cycle_time_s);
+    // cycle() alone, timed around the call (the snapshot's cycle_time_s ends before the publish).
+    const std::int64_t c0 = daemon::monotonic_ns();
+    rig.runner.cycle();
+    out.compute_s.push_back(static_cast<double>(daemon::monotonic_ns() - c0) * 1e-9);
+    rig.runner.finish_period();
     err.push_back(std::abs(rig.sim.truth().bucket_angle_rad - locked) * 180.0 / M_PI);
   }
   out.mean_deg = mean(err);

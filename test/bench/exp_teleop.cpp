@@ -56,8 +56,11 @@ Result run_teleop(const Options& o) {
     rig.commands.teleop({axis * dir[s].x(), axis * dir[s].y(), 0.0}, true, true, lcm::TeleopMode::kCartesian);
     const int n = static_cast<int>(len[s] / v / rig.period_s());
     for (int i = 0; i < n; ++i) {
-      rig.cycle();
-      compute.push_back(rig.sink.last.cycle_time_s);
+      // cycle() alone, timed around the call (the snapshot's cycle_time_s ends before the publish).
+      const std::int64_t c0 = daemon::monotonic_ns();
+      rig.runner.cycle();
+      compute.push_back(static_cast<double>(daemon::monotonic_ns() - c0) * 1e-9);
+      rig.runner.finish_period();
       const Vec2 p = tip();
       double d = 1e9;
       for (std::size_t k = 0; k < 4; ++k) d = std::min(d, distance_to_segment(p, corner[k], corner[k + 1]));

@@ -114,8 +114,11 @@ Outcome draw(const Options& o, const core::MachineConfig& m, std::vector<Vec2> p
   const Vec2 true_tip0(rig.sim.truth().tip_m[0], rig.sim.truth().tip_m[1]);
   for (int i = 0; i < static_cast<int>((duration + 3.0) / rig.period_s()) && rig.loop.trajectory_running();
        ++i) {
-    rig.cycle();
-    out.compute_s.push_back(rig.sink.last.cycle_time_s);
+    // cycle() alone, timed around the call (the snapshot's cycle_time_s ends before the publish).
+    const std::int64_t c0 = daemon::monotonic_ns();
+    rig.runner.cycle();
+    out.compute_s.push_back(static_cast<double>(daemon::monotonic_ns() - c0) * 1e-9);
+    rig.runner.finish_period();
     if (t0 < 0 && rig.loop.control_output().active == control::ControllerKind::kTrajectory)
       t0 = rig.sim.now_ns();
     if (t0 < 0) continue;
