@@ -60,6 +60,18 @@ class FakeCommands final : public CommandSource {
     for (const double p : params) t.params[static_cast<std::size_t>(t.num_params++)] = p;
     tasks_[tail_++ % tasks_.size()] = t;
   }
+  /// A task with parameters (as the gate passes them on: count and values already checked).
+  void task(lcm::TaskKind kind, std::initializer_list<double> params) {
+    lcm::TaskCommand t;
+    t.seq = ++task_seq_;
+    t.client.assign("test");
+    t.kind = kind;
+    for (double v : params) {
+      if (static_cast<std::size_t>(t.num_params) < t.params.size())
+        t.params[static_cast<std::size_t>(t.num_params++)] = v;
+    }
+    tasks_[tail_++ % tasks_.size()] = t;
+  }
 
  private:
   lcm::TeleopCommand teleop_{};

@@ -97,8 +97,9 @@ class ModeManager {
               const ModeManagerSettings& settings) noexcept;
 
   /// Hands the trajectory controller its next trajectory (copied; allocation-free). nullptr when
-  /// accepted, else the static reason it was refused.
-  const char* load_trajectory(const JointTrajectory& t) noexcept;
+  /// accepted, else the static reason it was refused. With `pose`, also refused when it is not
+  /// reachable from there (JointTrajectoryController::set_trajectory).
+  const char* load_trajectory(const JointTrajectory& t, const core::JointVector* pose = nullptr) noexcept;
   /// Hands the calibration sweep controller its next run, validated against the soft limits and
   /// the joint model (CalibrationSweepController::set_sweep; theta_now_rad: the joint's angle now).
   /// nullptr when accepted, else the static reason. Allocation-free.
@@ -109,6 +110,9 @@ class ModeManager {
   /// Selects FF, PID or FF-PID for the velocity stage (the paper's comparison; exc-bench and the
   /// tests). The stage restarts from rest (integrators cleared). Allocation-free.
   void set_velocity_mode(VelocityControlMode mode) noexcept;
+  /// Online adaptation of the feedforward's velocity gain k_s (beyond the paper) on or off for
+  /// every joint (JointVelocityGains::adapt.enabled); resets the stage. Not in the hot path.
+  void set_velocity_adaptation(bool on) noexcept;
 
   [[nodiscard]] const ModeManagerSettings& settings() const noexcept { return s_; }
   [[nodiscard]] const char* config_error() const noexcept { return config_error_; }
