@@ -51,15 +51,6 @@ class FakeCommands final : public CommandSource {
     streaming_ = false;
   }
   void task(lcm::TaskKind kind) { task(kind, {}); }
-  /// A task with its params (as the gate would pass them: count and values already checked).
-  void task(lcm::TaskKind kind, std::initializer_list<double> params) {
-    lcm::TaskCommand t;
-    t.seq = ++task_seq_;
-    t.client.assign("test");
-    t.kind = kind;
-    for (const double p : params) t.params[static_cast<std::size_t>(t.num_params++)] = p;
-    tasks_[tail_++ % tasks_.size()] = t;
-  }
   /// A task with parameters (as the gate passes them on: count and values already checked).
   void task(lcm::TaskKind kind, std::initializer_list<double> params) {
     lcm::TaskCommand t;
