@@ -62,6 +62,7 @@ configure_file(include/exc/core/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/gener
 add_subdirectory(src/core)      # exc_core: arm model, joint model, machine config, filters, PID
 add_subdirectory(src/can)       # exc_can: frames, buses, J1939 codecs, logs
 add_subdirectory(src/control)   # exc_control: supervisor, controllers (knows neither CAN nor LCM)
+add_subdirectory(src/planning)  # exc_planning: Cartesian paths, time scaling, dig and grade planners
 add_subdirectory(src/lcm)       # exc_lcm: generated types, transport interface, authentication
 if(EXC_WITH_SIM)
   add_subdirectory(sim)         # exc_sim: MuJoCo hydraulic plant speaking CAN

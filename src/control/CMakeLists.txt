@@ -10,5 +10,6 @@ add_library(exc_control STATIC
   cartesian_teleop.cpp
   joint_space_controllers.cpp
   mode_manager.cpp
+  dig_grade_controller.cpp
 )
 target_link_libraries(exc_control PUBLIC exc_core PRIVATE exc_options)

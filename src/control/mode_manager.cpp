@@ -6,6 +6,12 @@
 namespace exc::control {
 namespace {
 
+TaskControllerSettings task_settings(const ModeManagerSettings& s) noexcept {
+  TaskControllerSettings t = s.task;
+  t.joints = s.limits.joints;  // one set of soft limits: the machine file's
+  return t;
+}
+
 // As JointTeleop: where the model predicts no motion for a non-zero duty (dead-zone edge), a token
 // rate of the duty's sign lets the limits still stop a duty pointing into a limit.
 double judged_rate(const core::JointModel& m, double theta, double duty) noexcept {
@@ -45,6 +51,10 @@ const char* to_string(ControllerKind k) noexcept {
       return "cartesian teleop";
     case ControllerKind::kTrajectory:
       return "trajectory";
+    case ControllerKind::kDig:
+      return "dig";
+    case ControllerKind::kGrade:
+      return "grade";
     case ControllerKind::kCount:
       break;
   }
@@ -59,6 +69,10 @@ ControllerKind controller_for(Mode m) noexcept {
       return ControllerKind::kCartesianTeleop;
     case Mode::kTrajectory:
       return ControllerKind::kTrajectory;
+    case Mode::kDig:
+      return ControllerKind::kDig;
+    case Mode::kGrade:
+      return ControllerKind::kGrade;
     default:
       return ControllerKind::kNone;
   }
@@ -69,6 +83,7 @@ const char* validate(const ModeManagerSettings& s) noexcept {
   if (const char* e = validate(s.velocity)) return e;
   if (const char* e = validate(s.cartesian)) return e;
   if (const char* e = validate(s.trajectory)) return e;
+  if (const char* e = validate(s.task)) return e;
   if (core::validate(s.bucket_lock.pid) != nullptr) return "bucket lock: pid gains invalid";
   if (!(s.joint_teleop.axis_deadband >= 0.0 && s.joint_teleop.axis_deadband < 1.0)) {
     return "joint teleop: axis_deadband in [0, 1)";
@@ -85,6 +100,7 @@ ModeManager::ModeManager(const core::JointModels& models, const core::ArmParamet
       joint_teleop_(models, settings.joint_teleop, settings.joint_teleop_closed_loop),
       cartesian_(arm, settings.cartesian),
       trajectory_(settings.trajectory),
+      dig_grade_(arm, task_settings(settings)),
       bucket_lock_(settings.bucket_lock),
       velocity_(models, settings.velocity) {}
 
@@ -100,6 +116,14 @@ const char* ModeManager::load_trajectory(const JointTrajectory& t) noexcept {
   return err;
 }
 
+const char* ModeManager::load_task_plan(const TaskPlan& p) noexcept {
+  const char* err = dig_grade_.load(p);
+  if (err == nullptr && (active_ == ControllerKind::kDig || active_ == ControllerKind::kGrade)) {
+    active_ = ControllerKind::kNone;
+  }
+  return err;
+}
+
 Controller* ModeManager::controller(ControllerKind k) noexcept {
   switch (k) {
     case ControllerKind::kJointTeleop:
@@ -110,6 +134,9 @@ Controller* ModeManager::controller(ControllerKind k) noexcept {
       return &cartesian_;
     case ControllerKind::kTrajectory:
       return &trajectory_;
+    case ControllerKind::kDig:
+    case ControllerKind::kGrade:
+      return &dig_grade_;
     default:
       return nullptr;
   }

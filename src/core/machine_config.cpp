@@ -42,6 +42,8 @@ constexpr std::array<config::Choice<AntiWindup>, 3> kAntiWindupChoices{
 constexpr std::array<config::Choice<VelocityEstimatorKind>, 2> kEstimatorChoices{
     {{"slope", VelocityEstimatorKind::kSlope}, {"kalman", VelocityEstimatorKind::kKalman}}};
 
+constexpr std::array<config::Choice<bool>, 2> kOnOffChoices{{{"true", true}, {"false", false}}};
+
 constexpr std::array<const char*, 3> kJointNames{"boom", "stick", "bucket"};
 constexpr std::array<const char*, 4> kSensorNames{"boom", "stick", "bucket", "cab"};
 
@@ -124,6 +126,18 @@ void describe_machine(V& v, MachineConfig& c) {
       v.real("x_min_m", c.limits.workspace.x_min_m, closed(-100, 100, kMetres), "near virtual wall");
       v.real("x_max_m", c.limits.workspace.x_max_m, closed(-100, 100, kMetres), "far virtual wall");
     });
+    v.section(
+        "efence", "site e-fence on tip and stick end in S0, every mode",
+        [&] {
+          EfenceConfig& e = c.limits.efence;
+          v.choice("enabled", e.enabled, kOnOffChoices, "true | false");
+          v.real("depth_floor_m", e.depth_floor_m, closed(-100, 100, kMetres), "depth floor");
+          v.real("height_ceiling_m", e.height_ceiling_m, closed(-100, 100, kMetres), "height ceiling");
+          v.real("near_wall_m", e.near_wall_m, closed(-100, 100, kMetres), "near virtual wall");
+          v.real("far_wall_m", e.far_wall_m, closed(-100, 100, kMetres), "far virtual wall");
+          v.real("band_m", e.band_m, closed(0.05, 2, kMetres), "slow-down band inside each fence");
+        },
+        config::kOptional);
   });
   v.section("joint_model", "Eq. (9): omega = omega_m(theta) * v_n(|p|); duty p as a fraction", [&] {
     for (std::size_t j = 0; j < 3; ++j) {
@@ -235,6 +249,19 @@ void check_workspace(const MachineConfig& c, const Reporter& rep) {
     rep.fail("limits.workspace.x_max_m", "must be greater than x_min_m (" + format_real(w.x_min_m) + " m)");
 }
 
+void check_efence(const MachineConfig& c, const Reporter& rep) {
+  const EfenceConfig& e = c.limits.efence;
+  if (!(e.height_ceiling_m > e.depth_floor_m + 2 * e.band_m)) {
+    rep.fail("limits.efence.height_ceiling_m", "must be more than two bands (" + format_real(2 * e.band_m) +
+                                                   " m) above depth_floor_m (" +
+                                                   format_real(e.depth_floor_m) + " m)");
+  }
+  if (!(e.far_wall_m > e.near_wall_m + 2 * e.band_m)) {
+    rep.fail("limits.efence.far_wall_m", "must be more than two bands (" + format_real(2 * e.band_m) +
+                                             " m) beyond near_wall_m (" + format_real(e.near_wall_m) + " m)");
+  }
+}
+
 void check_addresses(const MachineConfig& c, const Reporter& rep) {
   // Every device on the bus needs its own source address, or frames would be attributed to the
   // wrong sensor (a silent, dangerous mix-up).
@@ -330,9 +357,10 @@ struct MachineSchema {
   static void describe(V& v, MachineConfig& c) {
     describe_machine(v, c);
   }
-  static constexpr std::array<config::Check<MachineConfig>, 5> kChecks{{
+  static constexpr std::array<config::Check<MachineConfig>, 6> kChecks{{
       {"joint limits: max above min", check_joint_limits},
       {"workspace: max above min", check_workspace},
+      {"efence: ceiling above floor, far wall beyond near wall", check_efence},
       {"bus addresses: one device each", check_addresses},
       {"gains: output_max above output_min, PID rules", check_gains},
       {"joint model: Eq. (9) shape", check_joint_models},

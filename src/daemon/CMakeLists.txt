@@ -23,7 +23,7 @@ target_compile_definitions(exc_daemon PRIVATE
   EXC_INSTALL_SYSCONFDIR="${CMAKE_INSTALL_FULL_SYSCONFDIR}"
   EXC_VERSION="${PROJECT_VERSION}")
 target_link_libraries(exc_daemon
-  PUBLIC exc_control exc_can exc_lcm exc_core
+  PUBLIC exc_planning exc_control exc_can exc_lcm exc_core
   PRIVATE PkgConfig::SYSTEMD PkgConfig::SODIUM Threads::Threads exc_cli exc_options)
 # The simulator is one bus backend among others, registered by bus_backends.cpp alone; without it
 # (-DEXC_WITH_SIM=OFF, the cab PC build) excavatord links neither MuJoCo nor GL. PRIVATE: users of

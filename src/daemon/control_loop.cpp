@@ -1,8 +1,10 @@
 #include "control_loop.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "loop_mapping.hpp"
 
@@ -21,10 +23,10 @@ constexpr int kTxFailuresFault = 2;
 control::SupervisorConfig checked_supervisor_config(const core::MachineConfig& m) {
   control::SupervisorConfig c = control::supervisor_config_from(m);
   // The modes this loop has a controller for (control::controller_for); dig, grade and the
-  // calibration sweep are refused by the supervisor rather than granted and driving nothing.
+  // calibration sweep is refused by the supervisor rather than granted and driving nothing.
   c.drivable_modes = 0;
-  for (const control::Mode mode :
-       {control::Mode::kJointTeleop, control::Mode::kCartesianTeleop, control::Mode::kTrajectory}) {
+  for (const control::Mode mode : {control::Mode::kJointTeleop, control::Mode::kCartesianTeleop,
+                                   control::Mode::kTrajectory, control::Mode::kDig, control::Mode::kGrade}) {
     c.drivable_modes |= 1u << static_cast<unsigned>(mode);
   }
   if (const char* err = control::validate(c)) {
@@ -60,7 +62,9 @@ ControlLoop::ControlLoop(const core::MachineConfig& machine, can::CanBus& bus, C
       frontend_(machine.sensors),
       plc_(machine.plc),
       supervisor_(checked_supervisor_config(machine)),
-      modes_(machine.joint_model, machine.arm, mode_manager_settings(machine)) {
+      modes_(machine.joint_model, machine.arm, mode_manager_settings(machine)),
+      planner_(machine.arm, machine.joint_model, planning::plan_settings_from(machine.limits)) {
+  grade_bucket_rad_ = std::nan("");
   task_status_.set_message("idle");
 }
 
@@ -99,6 +103,13 @@ void ControlLoop::handle_task(const lcm::TaskCommand& t, std::int64_t now_ns) no
       task_status_.set_message("disabled: valves neutral");
       break;
     case lcm::TaskKind::kCancel:
+      if (task_running_) {
+        // A running dig or grade decelerates on its path and reports "cancelled: at rest".
+        task_cancel_ = true;
+        task_status_.state = exc::task_status_t::STATE_RUNNING;
+        task_status_.set_message("cancelling: decelerating");
+        break;
+      }
       if (trajectory_running_) {
         // A running trajectory decelerates on its path and reports "cancelled: at rest".
         trajectory_cancel_ = true;
@@ -112,10 +123,11 @@ void ControlLoop::handle_task(const lcm::TaskCommand& t, std::int64_t now_ns) no
       break;
     case lcm::TaskKind::kDig:
     case lcm::TaskKind::kGrade:
+      handle_dig_grade(t);
+      break;
     case lcm::TaskKind::kTrajectory:
-      // Dig and grade need task controllers this daemon does not have; the trajectory message
-      // (points, signed) is not on the wire yet (exc-bench and tests use start_trajectory). Refused
-      // explicitly rather than accepted and ignored.
+      // The trajectory message (points, signed) is not on the wire yet (exc-bench and tests use
+      // start_trajectory). Refused explicitly rather than accepted and ignored.
       ++counts_.tasks_rejected;
       task_status_.state = exc::task_status_t::STATE_REJECTED;
       task_status_.set_message("rejected: this daemon has no automation controllers for this task kind");
@@ -175,6 +187,7 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
 
   // 3. Commands.
   read_commands(now_ns);
+  preempt_task_by_teleop();
 
   // 4. Supervise.
   control::SupervisorInputs in;
@@ -316,9 +329,10 @@ void ControlLoop::control(const core::EstimatedState& est, const control::Superv
   have_prev_now_ = true;
   mi.control.command.axes = teleop_.axes;
   mi.control.command.omega = bench_omega_;
-  mi.control.command.cancel = trajectory_cancel_;
+  mi.control.command.cancel = trajectory_cancel_ || task_cancel_;
   control_out_ = modes_.update(mi);
   duty_ = control_out_.duty;
+  if (task_running_) step_task(sup);
 
   if (!trajectory_running_) return;
   // The trajectory's own rules: any stop the supervisor imposes (cab lever, deadman, fault) aborts
@@ -343,6 +357,176 @@ void ControlLoop::control(const core::EstimatedState& est, const control::Superv
   }
   task_status_.set_message(control_out_.reason);
   task_status_.progress = control_out_.progress;
+}
+
+// ---- dig and grade ------------------------------------------------------------------------------
+// Tasks are planned here, on the loop thread, in the cycle they arrive: the planner is
+// allocation-free and bounded (docs/PLANNING.md), so no hand-off to another thread is needed and
+// the plan always starts from this cycle's estimate.
+
+const char* ControlLoop::refuse_task(const char* reason) noexcept {
+  ++counts_.tasks_rejected;
+  task_status_.state = exc::task_status_t::STATE_REJECTED;
+  task_status_.set_message(reason);
+  task_status_dirty_ = true;
+  return reason;
+}
+
+void ControlLoop::handle_dig_grade(const lcm::TaskCommand& t) noexcept {
+  --counts_.tasks_accepted;  // start_dig / start_grade count it
+  const double* p = t.params.data();
+  if (t.kind == lcm::TaskKind::kDig) {
+    planning::DigRequest r;
+    r.point = Eigen::Vector2d(p[0], p[1]);
+    r.depth_m = p[2];
+    if (t.num_params >= 5) {
+      r.has_dump = true;
+      r.dump = Eigen::Vector2d(p[3], p[4]);
+    }
+    if (t.num_params >= 6) {
+      if (!(p[5] >= 1.0 && p[5] <= planning::DigSettings::kMaxCycles && p[5] == std::floor(p[5]))) {
+        ++counts_.tasks_accepted;
+        (void)refuse_task("rejected: dig cycles must be a whole number 1..10");
+        return;
+      }
+      r.cycles = static_cast<int>(p[5]);
+    }
+    (void)start_dig(r);
+  } else {
+    planning::GradeRequest r;
+    r.start = Eigen::Vector2d(p[0], p[1]);
+    r.slope_rad = p[2];
+    r.length_m = p[3];
+    (void)start_grade(r);
+  }
+}
+
+const char* ControlLoop::begin_task(control::Mode mode, std::int8_t kind) noexcept {
+  ++counts_.tasks_accepted;
+  task_status_.kind = kind;
+  task_status_.progress = 0.0;
+  task_status_dirty_ = true;
+  if (task_running_ || trajectory_running_) return refuse_task("rejected: a task is already running");
+  if (!control_est_.valid || !control_est_.theta.allFinite())
+    return refuse_task("rejected: no valid estimate");
+  task_mode_ = mode;
+  return nullptr;
+}
+
+const char* ControlLoop::start_dig(const planning::DigRequest& r) noexcept {
+  if (const char* e = begin_task(control::Mode::kDig, static_cast<std::int8_t>(lcm::TaskKind::kDig)))
+    return e;
+  if (const char* e = planning::validate(r)) return refuse_task(e);
+  const planning::PlanResult res =
+      planning::plan_dig_cycle(planner_, r, dig_settings_, 0, control_est_.theta, plan_scratch_);
+  if (!res.ok()) return refuse_task(res.reason);
+  if (const char* e = modes_.load_task_plan(plan_scratch_)) return refuse_task(e);
+  dig_ = r;
+  task_cycle_ = 0;
+  task_running_ = true;
+  task_cancel_ = false;
+  task_input_.automation_mode = control::Mode::kDig;
+  task_status_.state = exc::task_status_t::STATE_ACCEPTED;
+  task_status_.set_message("dig accepted");
+  return nullptr;
+}
+
+const char* ControlLoop::start_grade(const planning::GradeRequest& r) noexcept {
+  if (const char* e = begin_task(control::Mode::kGrade, static_cast<std::int8_t>(lcm::TaskKind::kGrade))) {
+    return e;
+  }
+  if (const char* e = planning::validate(r)) return refuse_task(e);
+  double bucket = 0.0;
+  const planning::PlanResult res =
+      planning::plan_grade(planner_, r, grade_settings_, control_est_.theta, plan_scratch_, bucket);
+  if (!res.ok()) return refuse_task(res.reason);
+  if (const char* e = modes_.load_task_plan(plan_scratch_)) return refuse_task(e);
+  grade_ = r;
+  grade_bucket_rad_ = bucket;
+  task_cycle_ = 0;
+  task_running_ = true;
+  task_cancel_ = false;
+  task_input_.automation_mode = control::Mode::kGrade;
+  task_status_.state = exc::task_status_t::STATE_ACCEPTED;
+  task_status_.set_message("grade accepted");
+  return nullptr;
+}
+
+void ControlLoop::pause_task(bool paused) noexcept {
+  if (!task_running_) return;
+  modes_.set_task_paused(paused);
+  task_status_dirty_ = true;
+}
+
+void ControlLoop::end_task(std::int8_t state, const char* reason) noexcept {
+  task_running_ = false;
+  task_cancel_ = false;
+  modes_.set_task_paused(false);
+  task_input_.automation_mode = control::Mode::kNeutral;
+  task_status_.state = state;
+  task_status_.set_message(reason);
+  task_status_dirty_ = true;
+}
+
+void ControlLoop::preempt_task_by_teleop() noexcept {
+  // The operator deflecting a teleop stick takes over at once: the task ends before the supervisor
+  // runs, so the same cycle is already the operator's (a cab lever is the supervisor's rule 5).
+  if (!task_running_ || !have_teleop_ || !teleop_.deadman) return;
+  for (double a : teleop_.axes) {
+    if (!(std::abs(a) <= kCentredAxis)) {
+      end_task(exc::task_status_t::STATE_CANCELLED, "operator teleop input took over");
+      return;
+    }
+  }
+}
+
+void ControlLoop::step_task(const control::SupervisorOutput& sup) noexcept {
+  if (sup.abort_task) {
+    end_task(exc::task_status_t::STATE_FAILED, control::to_string(sup.inhibit));
+    return;
+  }
+  const bool mine = control_out_.active == control::ControllerKind::kDig ||
+                    control_out_.active == control::ControllerKind::kGrade;
+  if (!mine) return;  // waiting for the PLC
+  const bool dig = task_mode_ == control::Mode::kDig;
+  const int cycles = dig ? dig_.cycles : 1;
+  const std::int8_t state = task_state_for(control_out_.status);
+  if (state != exc::task_status_t::STATE_RUNNING) {
+    const bool done = control_out_.status == control::ControllerStatus::kFinished;
+    if (done && task_cancel_) {
+      end_task(exc::task_status_t::STATE_CANCELLED, control_out_.reason);
+      return;
+    }
+    if (done && dig && task_cycle_ + 1 < cycles) {
+      // The next cycle, planned from where this one ended (the layer below).
+      const planning::PlanResult res = planning::plan_dig_cycle(
+          planner_, dig_, dig_settings_, task_cycle_ + 1, control_est_.theta, plan_scratch_);
+      const char* e = res.ok() ? modes_.load_task_plan(plan_scratch_) : res.reason;
+      if (e != nullptr) {
+        end_task(exc::task_status_t::STATE_FAILED, e);
+        return;
+      }
+      ++task_cycle_;
+      return;
+    }
+    end_task(state, control_out_.reason);
+    return;
+  }
+  if (task_status_.state != exc::task_status_t::STATE_RUNNING)
+    task_status_.state = exc::task_status_t::STATE_RUNNING;
+  const double progress = (task_cycle_ + control_out_.progress) / cycles;
+  if (dig) {
+    std::snprintf(task_text_.data(), task_text_.size(), "dig cycle %d/%d: %s", task_cycle_ + 1, cycles,
+                  control_out_.reason);
+  } else {
+    std::snprintf(task_text_.data(), task_text_.size(), "grade: %s", control_out_.reason);
+  }
+  // Publish on a change of phase or state (and the 5 Hz status carries the progress).
+  if (std::string_view(task_text_.data()) != std::string_view(task_status_.message.data())) {
+    task_status_dirty_ = true;
+  }
+  task_status_.set_message(task_text_.data());
+  task_status_.progress = progress;
 }
 
 void ControlLoop::fill_snapshot(std::int64_t now_ns, const PacerStats& pacer,

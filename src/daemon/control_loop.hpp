@@ -29,6 +29,8 @@
 #include "exc/core/estimator.hpp"
 #include "exc/core/machine_config.hpp"
 #include "exc/lcm/messages.hpp"
+#include "exc/planning/planner.hpp"
+#include "exc/planning/tasks.hpp"
 #include "pacer.hpp"
 #include "plc_link.hpp"
 #include "sensor_frontend.hpp"
@@ -97,6 +99,25 @@ class ControlLoop {
   const char* start_trajectory(const control::JointTrajectory& t) noexcept;
   /// A cancel: the running trajectory decelerates to rest and finishes as cancelled.
   void cancel_trajectory() noexcept;
+  // ---- dig and grade (docs/TASKS.md) ----------------------------------------------------------
+  /// Starts a dig (as KIND_DIG would): plans its first cycle from the current pose on this thread
+  /// (allocation-free, bounded) and requests the supervisor's kDig. nullptr when accepted, else the
+  /// reason (also published as REJECTED).
+  const char* start_dig(const planning::DigRequest& r) noexcept;
+  /// Starts a grade (as KIND_GRADE would).
+  const char* start_grade(const planning::GradeRequest& r) noexcept;
+  /// Pauses (true) / resumes (false) the running dig or grade on its path.
+  void pause_task(bool paused) noexcept;
+  /// A dig or grade is requested and has not ended.
+  [[nodiscard]] bool task_running() const noexcept { return task_running_; }
+  /// The running dig's cycle (0-based).
+  [[nodiscard]] int task_cycle() const noexcept { return task_cycle_; }
+  /// The plan being played (the current dig cycle, or the grade).
+  [[nodiscard]] const control::TaskPlan& task_plan() const noexcept { return modes_.task().plan(); }
+  [[nodiscard]] const planning::Planner& planner() const noexcept { return planner_; }
+  /// The grade's locked bucket angle [rad] (NaN before a grade).
+  [[nodiscard]] double grade_bucket_angle() const noexcept { return grade_bucket_rad_; }
+
   /// Bench and tests only: FF, PID or FF-PID in the velocity stage (default: FF-PID).
   void set_velocity_mode(control::VelocityControlMode mode) noexcept { modes_.set_velocity_mode(mode); }
   /// A trajectory is requested and has not ended.
@@ -126,6 +147,13 @@ class ControlLoop {
   void control(const core::EstimatedState& est, const control::SupervisorOutput& sup,
                std::int64_t now_ns) noexcept;
   void end_trajectory(std::int8_t state, const char* reason) noexcept;
+  // Dig and grade section (control_loop.cpp, "dig and grade").
+  void handle_dig_grade(const lcm::TaskCommand& t) noexcept;
+  const char* begin_task(control::Mode mode, std::int8_t kind) noexcept;
+  void preempt_task_by_teleop() noexcept;
+  void step_task(const control::SupervisorOutput& sup) noexcept;
+  void end_task(std::int8_t state, const char* reason) noexcept;
+  const char* refuse_task(const char* reason) noexcept;
   void fill_snapshot(std::int64_t now_ns, const PacerStats& pacer, std::int64_t cycle_start_ns) noexcept;
 
   core::MachineConfig machine_;
@@ -151,6 +179,18 @@ class ControlLoop {
   Eigen::Vector3d bench_omega_ = Eigen::Vector3d::Zero();
   bool trajectory_running_ = false;
   bool trajectory_cancel_ = false;
+  planning::Planner planner_;
+  planning::DigSettings dig_settings_;
+  planning::GradeSettings grade_settings_;
+  planning::DigRequest dig_{};
+  planning::GradeRequest grade_{};
+  control::TaskPlan plan_scratch_{};  // the planner's output, loaded into the mode manager
+  bool task_running_ = false;
+  bool task_cancel_ = false;
+  control::Mode task_mode_ = control::Mode::kNeutral;
+  int task_cycle_ = 0;
+  double grade_bucket_rad_ = 0.0;
+  std::array<char, 64> task_text_{};
   bool have_prev_now_ = false;
   std::int64_t prev_now_ns_ = 0;
   control::Fault last_fault_ = control::Fault::kNone;

@@ -91,7 +91,8 @@ const char* to_task_command(const exc::task_cmd_t& msg, TaskCommand& out) noexce
       if (n != 0) return "enable/disable/cancel take no params";
       break;
     case exc::task_cmd_t::KIND_DIG:
-      if (n != 3) return "dig takes 3 params: x_m z_m depth_m";
+      if (n != 3 && n != 5 && n != 6)
+        return "dig takes 3, 5 or 6 params: x_m z_m depth_m [dump_x_m dump_z_m [cycles]]";
       if (p[2] <= 0) return "dig depth_m must be > 0";
       break;
     case exc::task_cmd_t::KIND_GRADE:

@@ -48,7 +48,9 @@ TEST(ModeManager, ControllerForEachSupervisorMode) {
   EXPECT_EQ(controller_for(Mode::kCartesianTeleop), ControllerKind::kCartesianTeleop);
   EXPECT_EQ(controller_for(Mode::kTrajectory), ControllerKind::kTrajectory);
   EXPECT_EQ(controller_for(Mode::kNeutral), ControllerKind::kNone);
-  EXPECT_EQ(controller_for(Mode::kDig), ControllerKind::kNone);
+  EXPECT_EQ(controller_for(Mode::kDig), ControllerKind::kDig);
+  EXPECT_EQ(controller_for(Mode::kGrade), ControllerKind::kGrade);
+  EXPECT_EQ(controller_for(Mode::kCalibrationSweep), ControllerKind::kNone);
 }
 
 TEST(ModeManager, NoMotionAllowedIsZeroDuty) {

@@ -16,6 +16,8 @@ add_dependencies(exc_daemon_test excavatord)
 
 if(EXC_WITH_SIM)
   exc_add_test(exc_daemon_closed_loop_test SOURCES closed_loop_test.cpp daemon_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
+  # Dig and grade through the daemon on the plant (docs/TASKS.md).
+  exc_add_test(exc_daemon_task_test SOURCES task_test.cpp LIBS exc_daemon exc_sim LABELS daemon tasks)
 
   # The daemon config file on the config engine, and one error format across the three file kinds
   # (the cross-kind test reads a plant file, so it needs the simulator).

@@ -30,6 +30,7 @@
 
 #include "exc/control/cartesian_teleop.hpp"
 #include "exc/control/controller.hpp"
+#include "exc/control/dig_grade_controller.hpp"
 #include "exc/control/joint_space_controllers.hpp"
 #include "exc/control/joint_trajectory_controller.hpp"
 #include "exc/control/joint_velocity_controller.hpp"
@@ -44,7 +45,9 @@ enum class ControllerKind : std::uint8_t {
   kJointVelocity = 2,    ///< VelocityCommandController (bench, tasks)
   kCartesianTeleop = 3,  ///< CartesianTeleopController
   kTrajectory = 4,       ///< JointTrajectoryController
-  kCount = 5,
+  kDig = 5,              ///< DigGradeController playing a dig plan
+  kGrade = 6,            ///< DigGradeController playing a grade plan
+  kCount = 7,
 };
 
 [[nodiscard]] const char* to_string(ControllerKind k) noexcept;
@@ -60,6 +63,7 @@ struct ModeManagerSettings {
   CartesianTeleopSettings cartesian;
   TrajectorySettings trajectory;
   BucketLockSettings bucket_lock;
+  TaskControllerSettings task;  ///< dig and grade
 };
 
 /// nullptr when s is usable, otherwise the first static message naming the bad part.
@@ -96,6 +100,12 @@ class ModeManager {
   /// accepted, else the static reason it was refused.
   const char* load_trajectory(const JointTrajectory& t) noexcept;
 
+  /// Hands the dig/grade controller its plan (copied; allocation-free); a load while a dig or grade
+  /// runs re-activates next cycle (the next dig cycle continues from the pose). nullptr when accepted.
+  const char* load_task_plan(const TaskPlan& p) noexcept;
+  /// Pauses (true) or resumes (false) a running dig or grade on its path.
+  void set_task_paused(bool paused) noexcept { dig_grade_.set_paused(paused); }
+
   [[nodiscard]] ModeManagerOutput update(const ModeManagerInput& in) noexcept;
 
   /// Selects FF, PID or FF-PID for the velocity stage (the paper's comparison; exc-bench and the
@@ -108,6 +118,7 @@ class ModeManager {
   [[nodiscard]] const CartesianTeleopController& cartesian() const noexcept { return cartesian_; }
   [[nodiscard]] const JointTrajectoryController& trajectory() const noexcept { return trajectory_; }
   [[nodiscard]] const BucketLock& bucket_lock() const noexcept { return bucket_lock_; }
+  [[nodiscard]] const DigGradeController& task() const noexcept { return dig_grade_; }
 
  private:
   Controller* controller(ControllerKind k) noexcept;
@@ -121,6 +132,7 @@ class ModeManager {
   VelocityCommandController joint_velocity_;
   CartesianTeleopController cartesian_;
   JointTrajectoryController trajectory_;
+  DigGradeController dig_grade_;
   BucketLock bucket_lock_;
   JointVelocityController velocity_;
   ControllerKind active_ = ControllerKind::kNone;

@@ -21,10 +21,26 @@ struct WorkspaceLimits {
   double x_max_m = 10.5;  ///< far virtual wall [m]
 };
 
+/// The job site's e-fence in the arm plane (what commercial systems call it): a depth floor, a
+/// height ceiling and two virtual walls, kept by the bucket tip AND the stick end (the stick/bucket
+/// pin, Eq. (2)) in every mode. It narrows the machine's workspace box for one site (a trench
+/// floor, a ceiling under a power line, a wall near a road); the limits stage slows the arm on the
+/// approach (band_m) and stops it at the fence (exc/control/limits.hpp). Machine file
+/// `limits.efence:` (optional; absent = off).
+struct EfenceConfig {
+  bool enabled = false;           ///< the section is present and `enabled: true`
+  double depth_floor_m = -4.0;    ///< lowest z of tip and stick end in S0 [m]
+  double height_ceiling_m = 5.0;  ///< highest z [m]
+  double near_wall_m = 2.0;       ///< smallest x (towards the cab) [m]
+  double far_wall_m = 9.5;        ///< largest x [m]
+  double band_m = 0.3;            ///< slow-down band inside each fence [m]
+};
+
 struct LimitsConfig {
   JointLimits joints;                              ///< soft joint limits, theta convention [rad]
   Eigen::Vector3d max_speed_rad_s{0.8, 1.0, 2.0};  ///< max |omega| per joint [rad/s]
   WorkspaceLimits workspace;                       ///< tip box in S0
+  EfenceConfig efence;                             ///< site fence on tip and stick end (off by default)
 };
 
 struct SafetyConfig {

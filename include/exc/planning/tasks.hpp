@@ -1,0 +1,86 @@
+// The dig and grade planners (the paper's Section V-D): the operator's few numbers -> a TaskPlan
+// of joint trajectories, one per phase, for control::DigGradeController.
+//
+// Dig (inputs: the excavation point on the surface (x, z) in S0 and the depth below it; optional
+// dump point; cycle k of N digs the layer between k*depth and (k+1)*depth below the point):
+//   approach   tip to approach_height_m above the point, the bucket turning to the attack angle;
+//   penetrate  tip down to the depth, running penetrate_run_m towards the cab (the teeth lead);
+//   drag       tip along the depth, drag_length_m towards the cab, the bucket curling slowly;
+//   curl       stick end still, the bucket curled in to curl_angle_rad (the cut closes);
+//   lift out   stick end straight up to lift_clearance_m above the surface, then over the dump
+//              point at dump_height_m, the bucket fixed (nothing spills);
+//   dump       stick end still over the dump point, the bucket curled out (the arm plane only: no
+//              swing) to dump_angle_rad. The height over the dump point is the lowest (from
+//              dump_height_m up, in 0.1 m steps) at which the whole curl-out is reachable.
+// The early exit of a stall goes from where the bucket is to the lift-out's end pose and resumes
+// at the dump. Grade (inputs: start (x, z) on the design line, slope [rad, + = rising towards the
+// cab], length towards the cab): approach to clearance above the start, lower onto it, the tip
+// along the design line with the bucket locked (Theta fixed), lift off. The grade's bucket angle
+// is chosen (unless given) as the one keeping the joints furthest from their soft limits along
+// the whole line: a bounded 1-D search over a grid, refined by golden section (allocation-free).
+//
+// Everything here is allocation-free and bounded (the Planner's fixed arrays); the daemon plans on
+// the loop thread in the cycle the task arrives (docs/PLANNING.md). Units: m, rad; frame S0.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+
+#include "exc/control/dig_grade_controller.hpp"
+#include "exc/planning/planner.hpp"
+
+namespace exc::planning {
+
+struct DigRequest {
+  Eigen::Vector2d point = Eigen::Vector2d(6.5, -2.0);  ///< excavation point on the surface [m]
+  double depth_m = 0.4;                                ///< cut depth below it, > 0 [m]
+  bool has_dump = false;
+  Eigen::Vector2d dump = Eigen::Vector2d::Zero();  ///< dump point on the ground [m]
+  int cycles = 1;                                  ///< 1..kMaxCycles
+};
+
+struct DigSettings {
+  static constexpr int kMaxCycles = 10;
+  double approach_height_m = 0.35;     ///< tip above the point before penetrating [m]
+  double attack_angle_rad = 2.0;       ///< Theta at penetration [rad] (teeth down and towards the cab)
+  double drag_angle_rad = 2.5;         ///< Theta at the end of the drag [rad]
+  double curl_angle_rad = 3.4;         ///< Theta curled in [rad]
+  double dump_angle_rad = 1.0;         ///< Theta curled out [rad]
+  double penetrate_run_m = 0.35;       ///< towards the cab while penetrating [m]
+  double drag_length_m = 1.3;          ///< along the depth [m]
+  double lift_clearance_m = 0.5;       ///< stick end above the surface after the lift [m]
+  double dump_height_m = 1.0;          ///< stick end at least this high above the dump point [m]
+  double default_dump_offset_m = 0.5;  ///< no dump point: this far towards the cab from the cut's end [m]
+};
+
+struct GradeRequest {
+  Eigen::Vector2d start = Eigen::Vector2d(7.0, -2.0);  ///< start of the design line [m]
+  double slope_rad = 0.0;                  ///< to the horizontal, + = rising towards the cab [rad]
+  double length_m = 3.0;                   ///< along the line towards the cab, > 0 [m]
+  double bucket_angle_rad = std::nan("");  ///< Theta to lock; NaN = the planner chooses
+};
+
+struct GradeSettings {
+  double clearance_m = 0.3;     ///< approach above the start, lift off [m]
+  double bucket_min_rad = 1.2;  ///< the search range of the locked Theta [rad]
+  double bucket_max_rad = 3.0;
+  double preferred_bucket_rad = 2.0;  ///< ties (margins within 0.02 rad) go to the angle nearest this
+};
+
+/// The design line's end point [m].
+[[nodiscard]] Eigen::Vector2d grade_end(const GradeRequest& g) noexcept;
+
+/// nullptr when the request's numbers are usable, else a static reason.
+[[nodiscard]] const char* validate(const DigRequest& r) noexcept;
+[[nodiscard]] const char* validate(const GradeRequest& r) noexcept;
+
+/// One dig cycle (0-based `cycle` of r.cycles) from the arm at theta_now into `out` (overwritten).
+PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettings& s, int cycle,
+                          const core::JointVector& theta_now, control::TaskPlan& out) noexcept;
+
+/// The grade from the arm at theta_now into `out` (overwritten). `bucket_rad` gets the locked Theta.
+PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettings& s,
+                      const core::JointVector& theta_now, control::TaskPlan& out,
+                      double& bucket_rad) noexcept;
+
+}  // namespace exc::planning

@@ -1,0 +1,351 @@
+#include "exc/control/dig_grade_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace exc::control {
+namespace {
+
+// A straight joint-space line from `from` to `to` with one trapezoidal speed profile for all
+// joints (the slowest joint sets the time, so the others keep the line): the stall's bridge.
+void append_line(JointTrajectory& t, double& t0, const core::JointVector& from, const core::JointVector& to,
+                 double vmax, double amax) noexcept {
+  const double d = (to - from).cwiseAbs().maxCoeff();
+  if (!(d > 1e-6)) return;
+  // Trapezoid (or triangle) on the largest joint travel d.
+  const double ta = std::min(vmax / amax, std::sqrt(d / amax));
+  const double v = amax * ta;
+  const double tc = std::max(0.0, (d - v * ta) / v);
+  const double total = 2.0 * ta + tc;
+  constexpr int kPoints = 24;
+  for (int k = 1; k <= kPoints; ++k) {
+    const double tt = total * static_cast<double>(k) / kPoints;
+    double s = 0.0;
+    double sd = 0.0;
+    if (tt < ta) {
+      s = 0.5 * amax * tt * tt;
+      sd = amax * tt;
+    } else if (tt < ta + tc) {
+      s = 0.5 * v * ta + v * (tt - ta);
+      sd = v;
+    } else {
+      const double tr = std::max(total - tt, 0.0);
+      s = d - 0.5 * amax * tr * tr;
+      sd = amax * tr;
+    }
+    TrajectoryPoint p;
+    p.time_s = t0 + tt;
+    p.theta = from + (to - from) * (s / d);
+    p.omega = (to - from) * (sd / d);
+    (void)t.push(p);
+  }
+  t0 += total;
+}
+
+}  // namespace
+
+const char* to_string(TaskPhase p) noexcept {
+  switch (p) {
+    case TaskPhase::kNone:
+      return "none";
+    case TaskPhase::kApproach:
+      return "approach";
+    case TaskPhase::kPenetrate:
+      return "penetrate";
+    case TaskPhase::kDrag:
+      return "drag";
+    case TaskPhase::kCurl:
+      return "curl";
+    case TaskPhase::kLiftOut:
+      return "lift out";
+    case TaskPhase::kDump:
+      return "dump";
+    case TaskPhase::kLower:
+      return "lower";
+    case TaskPhase::kGrade:
+      return "grade";
+    case TaskPhase::kLiftOff:
+      return "lift off";
+    case TaskPhase::kEarlyExit:
+      return "early exit (stalled)";
+    case TaskPhase::kCount:
+      break;
+  }
+  return "unknown";
+}
+
+bool TaskPlan::push(TaskPhase phase, bool stall_watch, const JointTrajectory& t) noexcept {
+  if (count >= kMaxSegments || t.count < 2) return false;
+  TaskSegment& s = segments[static_cast<std::size_t>(count++)];
+  s.phase = phase;
+  s.stall_watch = stall_watch;
+  s.trajectory = t;
+  return true;
+}
+
+double TaskPlan::duration_s() const noexcept {
+  double d = 0.0;
+  for (int i = 0; i < count; ++i) d += segments[static_cast<std::size_t>(i)].trajectory.duration_s();
+  return d;
+}
+
+const char* validate(const TaskPlan& p) noexcept {
+  if (p.count < 1 || p.count > TaskPlan::kMaxSegments) return "task plan: no segments";
+  for (int i = 0; i < p.count; ++i) {
+    const JointTrajectory& t = p.segments[static_cast<std::size_t>(i)].trajectory;
+    if (t.count < 2) return "task plan: a segment has fewer than two points";
+    if (const char* e = validate(t)) return e;
+    if (t.points[0].time_s != 0.0) return "task plan: a segment does not start at t = 0";
+  }
+  if (p.resume_segment >= p.count) return "task plan: resume segment out of range";
+  if (p.resume_segment >= 0 && (!p.early_exit_theta.allFinite() || !std::isfinite(p.curl_bucket_angle_rad))) {
+    return "task plan: early exit pose not finite";
+  }
+  return nullptr;
+}
+
+const char* validate(const TaskControllerSettings& s) noexcept {
+  if (!(s.kp_per_s.array() >= 0.0).all() || !s.kp_per_s.allFinite()) return "task controller: kp >= 0";
+  if (!(s.ki_per_s2.array() >= 0.0).all() || !s.ki_per_s2.allFinite() ||
+      !(s.integral_rad_s.array() >= 0.0).all()) {
+    return "task controller: ki and its clamp >= 0";
+  }
+  if (!(s.correction_rad_s.array() >= 0.0).all() || !s.correction_rad_s.allFinite()) {
+    return "task controller: correction clamp >= 0";
+  }
+  if (!(s.path_tolerance_rad.array() > 0.0).all() || !(s.goal_tolerance_rad.array() > 0.0).all() ||
+      !(s.tip_tolerance_m > 0.0)) {
+    return "task controller: tolerances > 0";
+  }
+  if (!(s.warp_start >= 0.0 && s.warp_stop > s.warp_start))
+    return "task controller: 0 <= warp_start < warp_stop";
+  if (!(s.rate_ramp_per_s > 0.0) || !(s.stall_time_s > 0.0) || !(s.stuck_time_s > 0.0) ||
+      !(s.goal_time_s > 0.0) || !(s.bridge_speed_rad_s > 0.0) || !(s.bridge_accel_rad_s2 > 0.0)) {
+    return "task controller: times, ramps and bridge limits > 0";
+  }
+  return nullptr;
+}
+
+DigGradeController::DigGradeController(const core::ArmParameters& arm,
+                                       const TaskControllerSettings& s) noexcept
+    : arm_(arm), s_(s), settings_ok_(validate(s) == nullptr) {}
+
+const char* DigGradeController::load(const TaskPlan& plan) noexcept {
+  if (!settings_ok_) return "task controller: settings invalid";
+  if (const char* e = validate(plan)) {
+    state_ = State::kEmpty;
+    return e;
+  }
+  plan_ = plan;
+  state_ = State::kLoaded;
+  return nullptr;
+}
+
+const JointTrajectory& DigGradeController::current() const noexcept {
+  return state_ == State::kBridge ? bridge_ : plan_.segments[static_cast<std::size_t>(seg_)].trajectory;
+}
+
+TaskPhase DigGradeController::phase() const noexcept {
+  if (state_ == State::kBridge) return TaskPhase::kEarlyExit;
+  if (state_ == State::kEmpty || plan_.count == 0) return TaskPhase::kNone;
+  return plan_.segments[static_cast<std::size_t>(std::clamp(seg_, 0, plan_.count - 1))].phase;
+}
+
+void DigGradeController::activate(const core::EstimatedState& estimate, std::int64_t /*time_ns*/) noexcept {
+  theta_d_ = estimate.theta;
+  integral_.setZero();
+  paused_ = false;
+  cancelled_ = false;
+  stalls_ = 0;
+  stall_s_ = stuck_s_ = converge_s_ = 0.0;
+  seg_ = 0;
+  tau_s_ = 0.0;
+  rate_ = 0.0;  // ramps up: a start from rest
+  if (!settings_ok_) {
+    state_ = State::kFailed;
+    hold_status_ = ControllerStatus::kRefused;
+    hold_reason_ = "task controller: settings invalid";
+    return;
+  }
+  if (state_ != State::kLoaded) {
+    state_ = State::kFailed;
+    hold_status_ = ControllerStatus::kRefused;
+    hold_reason_ = "no task plan";
+    return;
+  }
+  const core::JointVector& start = plan_.segments[0].trajectory.points[0].theta;
+  if (((start - estimate.theta).cwiseAbs().array() > s_.path_tolerance_rad.array()).any()) {
+    state_ = State::kFailed;
+    hold_status_ = ControllerStatus::kRefused;
+    hold_reason_ = "task plan does not start at the current pose";
+    return;
+  }
+  state_ = State::kRunning;
+}
+
+ControlOutput DigGradeController::hold(ControllerStatus s, const char* reason) noexcept {
+  ControlOutput out;  // zero velocity demand: the closed valves hold the arm
+  out.status = s;
+  out.reason = reason;
+  out.progress = hold_status_ == ControllerStatus::kFinished ? 1.0 : 0.0;
+  return out;
+}
+
+bool DigGradeController::build_bridge(const core::JointVector& theta) noexcept {
+  bridge_.count = 0;
+  bridge_.has_accel = false;
+  TrajectoryPoint p0;
+  p0.theta = theta;
+  (void)bridge_.push(p0);
+  // Curl first where the bucket is (theta_3 such that Theta = the curl angle), then go.
+  core::JointVector curled = theta;
+  curled[2] = std::clamp(plan_.curl_bucket_angle_rad + theta[0] + theta[1] - M_PI,
+                         s_.joints.lower[2] + s_.limit_margin_rad, s_.joints.upper[2] - s_.limit_margin_rad);
+  double t0 = 0.0;
+  append_line(bridge_, t0, theta, curled, s_.bridge_speed_rad_s * 2.0, s_.bridge_accel_rad_s2 * 2.0);
+  append_line(bridge_, t0, curled, plan_.early_exit_theta, s_.bridge_speed_rad_s, s_.bridge_accel_rad_s2);
+  return bridge_.count >= 2 && validate(bridge_) == nullptr;
+}
+
+ControlOutput DigGradeController::update(const ControlInput& in) noexcept {
+  switch (state_) {
+    case State::kEmpty:
+    case State::kLoaded:
+      return hold(ControllerStatus::kRefused, "no task plan");
+    case State::kFailed:
+    case State::kDone:
+      return hold(hold_status_, hold_reason_);
+    default:
+      break;
+  }
+  const core::EstimatedState& est = *in.estimate;
+  const double dt = in.dt_s;
+  if (in.command.cancel) cancelled_ = true;
+
+  // Eq. (13) at the current reference.
+  const JointTrajectory& traj = current();
+  core::JointVector th_d;
+  Eigen::Vector3d w_d;
+  traj.sample(tau_s_, th_d, w_d);
+  theta_d_ = th_d;
+  const Eigen::Vector3d err = th_d - est.theta;
+  const double tip_err = (core::forward_kinematics(arm_, th_d).bucket_tip_m -
+                          core::forward_kinematics(arm_, est.theta).bucket_tip_m)
+                             .norm();
+  const double e = std::max((err.cwiseAbs().array() / s_.path_tolerance_rad.array()).maxCoeff(),
+                            tip_err / s_.tip_tolerance_m);
+
+  // The rate: the warp of the tracking error, and the operator's pause / cancel, ramped.
+  double target = std::clamp((s_.warp_stop - e) / (s_.warp_stop - s_.warp_start), 0.0, 1.0);
+  if (paused_ || cancelled_ || state_ == State::kConverging) target = 0.0;
+  const double ramp = s_.rate_ramp_per_s * dt;
+  // The warp may stop the reference faster than the operator's ramp (the arm is already behind it).
+  rate_ = target < rate_ ? std::max(target, rate_ - (paused_ || cancelled_ ? ramp : 4.0 * ramp))
+                         : std::min(target, rate_ + ramp);
+
+  ControlOutput out;
+  for (int j = 0; j < 3; ++j) {
+    // Conditional integration: the integral is clamped on its own and frozen while the arm stands
+    // for a pause or cancel (the valves are closed; nothing to integrate against).
+    if (!(paused_ || cancelled_)) {
+      integral_[j] = std::clamp(integral_[j] + s_.ki_per_s2[j] * err[j] * dt, -s_.integral_rad_s[j],
+                                s_.integral_rad_s[j]);
+    }
+    const double c =
+        std::clamp(s_.kp_per_s[j] * err[j] + integral_[j], -s_.correction_rad_s[j], s_.correction_rad_s[j]);
+    out.omega[j] = (state_ == State::kConverging ? 0.0 : rate_ * w_d[j]) + c;
+  }
+  out.status = ControllerStatus::kOk;
+  out.reason = to_string(phase());
+  double done = 0.0;
+  for (int i = 0; i < std::min(seg_, plan_.count); ++i) {
+    done += plan_.segments[static_cast<std::size_t>(i)].trajectory.duration_s();
+  }
+  const double total = plan_.duration_s();
+  out.progress =
+      total > 0.0 ? std::clamp((done + (state_ == State::kBridge ? 0.0 : tau_s_)) / total, 0.0, 1.0) : 0.0;
+
+  if (cancelled_ || paused_) {
+    const bool at_rest = rate_ == 0.0 && est.omega.cwiseAbs().maxCoeff() < s_.rest_speed_rad_s;
+    if (cancelled_ && at_rest) {
+      state_ = State::kDone;
+      hold_status_ = ControllerStatus::kFinished;
+      hold_reason_ = "cancelled: at rest";
+      return hold(hold_status_, hold_reason_);
+    }
+    out.reason =
+        cancelled_ ? "cancelling: decelerating" : (rate_ == 0.0 ? "paused" : "pausing: decelerating");
+    if (rate_ == 0.0) {
+      // Standing on the path: hold the valves closed rather than servo on the soil.
+      out.omega.setZero();
+    }
+    return out;
+  }
+
+  if (state_ == State::kConverging) {
+    converge_s_ += dt;
+    const bool in_goal = (err.cwiseAbs().array() <= s_.goal_tolerance_rad.array()).all();
+    if (in_goal || converge_s_ >= s_.goal_time_s) {
+      state_ = State::kDone;
+      hold_status_ = ControllerStatus::kFinished;
+      hold_reason_ = in_goal ? "task done" : "task done (goal tolerance not reached)";
+      return hold(hold_status_, hold_reason_);
+    }
+    out.reason = "task done: converging";
+    return out;
+  }
+
+  // Stall: the soil holds the bucket (dig phases that cut).
+  const bool watch = state_ == State::kRunning && plan_.segments[static_cast<std::size_t>(seg_)].stall_watch;
+  const double demand = out.omega.head<2>().norm();
+  const double speed = est.omega.head<2>().norm();
+  const bool slow = demand > s_.stall_min_demand_rad_s && speed < s_.stall_speed_fraction * demand;
+  if (watch && tau_s_ > 0.3 && (slow || rate_ < s_.stall_rate)) {
+    stall_s_ += dt;
+  } else {
+    stall_s_ = 0.0;
+  }
+  stuck_s_ = rate_ < 0.05 ? stuck_s_ + dt : 0.0;
+  if (watch && stall_s_ >= s_.stall_time_s) {
+    ++stalls_;
+    stall_s_ = 0.0;
+    if (plan_.resume_segment < 0 || stalls_ > 1 || !build_bridge(est.theta)) {
+      state_ = State::kFailed;
+      hold_status_ = ControllerStatus::kToleranceViolated;
+      hold_reason_ = "stalled: the soil holds the bucket";
+      return hold(hold_status_, hold_reason_);
+    }
+    state_ = State::kBridge;
+    tau_s_ = 0.0;
+    rate_ = 0.0;
+    out.reason = to_string(TaskPhase::kEarlyExit);
+    return out;
+  }
+  if (stuck_s_ >= s_.stuck_time_s) {
+    state_ = State::kFailed;
+    hold_status_ = ControllerStatus::kToleranceViolated;
+    hold_reason_ = "stalled: the arm cannot follow the path";
+    return hold(hold_status_, hold_reason_);
+  }
+
+  // Advance the plan's clock; segments chain without a stop in the demand.
+  tau_s_ += rate_ * dt;
+  if (tau_s_ >= traj.duration_s()) {
+    const double over = tau_s_ - traj.duration_s();
+    if (state_ == State::kBridge) {
+      state_ = State::kRunning;
+      seg_ = plan_.resume_segment;
+      tau_s_ = over;
+    } else if (seg_ + 1 < plan_.count) {
+      ++seg_;
+      tau_s_ = over;
+    } else {
+      tau_s_ = traj.duration_s();
+      state_ = State::kConverging;
+      converge_s_ = 0.0;
+    }
+  }
+  return out;
+}
+
+}  // namespace exc::control

@@ -1,0 +1,8 @@
+# exc_planning: Cartesian paths, inverse kinematics along them, time scaling, the dig and grade
+# planners. Outputs control::JointTrajectory / control::TaskPlan (the controllers' value types).
+add_library(exc_planning STATIC
+  path.cpp
+  planner.cpp
+  tasks.cpp
+)
+target_link_libraries(exc_planning PUBLIC exc_core exc_control PRIVATE exc_options)

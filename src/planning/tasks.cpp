@@ -1,0 +1,278 @@
+#include "exc/planning/tasks.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace exc::planning {
+namespace {
+
+PlanResult refused(PlanStatus st, const char* why) noexcept {
+  PlanResult r;
+  r.status = st;
+  r.reason = why;
+  return r;
+}
+
+Eigen::Vector2d stick_end_for(const core::ArmParameters& arm, const Eigen::Vector2d& tip,
+                              double theta_big) noexcept {
+  return tip - arm.bucket_tip_m * Eigen::Vector2d(std::cos(theta_big), -std::sin(theta_big));
+}
+
+// Plans `path` from `theta` and appends it as a segment; `theta` becomes the segment's end pose.
+// A path shorter than a millimetre (the arm is already there) is skipped.
+PlanResult add(Planner& planner, control::TaskPlan& out, control::TaskPhase phase, bool stall_watch,
+               const CartesianPath& path, core::JointVector& theta,
+               control::JointTrajectory& scratch) noexcept {
+  if (path.length() < 1e-3) return PlanResult{};
+  PlanResult r = planner.plan(path, theta, scratch);
+  if (!r.ok()) return r;
+  if (!out.push(phase, stall_watch, scratch))
+    return refused(PlanStatus::kInvalidRequest, "too many task segments");
+  theta = scratch.points[static_cast<std::size_t>(scratch.count - 1)].theta;
+  return r;
+}
+
+// The smallest joint-limit margin along the grade line with the bucket at theta_big [rad];
+// -infinity when a sample is unreachable, beyond a limit or outside the fence.
+double grade_margin(const Planner& planner, const GradeRequest& r, double theta_big) noexcept {
+  const Eigen::Vector2d a = r.start;
+  const Eigen::Vector2d b = grade_end(r);
+  const core::JointLimits& lim = planner.settings().joints;
+  double margin = std::numeric_limits<double>::infinity();
+  core::JointVector th = core::JointVector::Zero();
+  constexpr int kSamples = 12;
+  for (int k = 0; k <= kSamples; ++k) {
+    const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(k) / kSamples);
+    if (planner.solve(PathPoint::kTip, BucketMode::kFixed, p, theta_big, 0.0, th, th) !=
+        core::IkStatus::kOk) {
+      return -std::numeric_limits<double>::infinity();
+    }
+    if (fence_violation(planner.arm(), planner.settings().fence, th) != nullptr) {
+      return -std::numeric_limits<double>::infinity();
+    }
+    margin = std::min(margin, std::min((th - lim.lower).minCoeff(), (lim.upper - th).minCoeff()));
+  }
+  return margin;
+}
+
+}  // namespace
+
+Eigen::Vector2d grade_end(const GradeRequest& g) noexcept {
+  return g.start + g.length_m * Eigen::Vector2d(-std::cos(g.slope_rad), std::sin(g.slope_rad));
+}
+
+const char* validate(const DigRequest& r) noexcept {
+  if (!r.point.allFinite()) return "dig: the excavation point is not finite";
+  if (!(r.depth_m > 0.0 && r.depth_m <= 2.0)) return "dig: depth_m must be in (0, 2] m";
+  if (r.has_dump && !r.dump.allFinite()) return "dig: the dump point is not finite";
+  if (r.cycles < 1 || r.cycles > DigSettings::kMaxCycles) return "dig: cycles must be 1..10";
+  return nullptr;
+}
+
+const char* validate(const GradeRequest& r) noexcept {
+  if (!r.start.allFinite()) return "grade: the start point is not finite";
+  if (!(std::abs(r.slope_rad) <= 0.8)) return "grade: |slope_rad| must be <= 0.8 rad";
+  if (!(r.length_m > 0.0 && r.length_m <= 8.0)) return "grade: length_m must be in (0, 8] m";
+  return nullptr;
+}
+
+PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettings& s, int cycle,
+                          const core::JointVector& theta_now, control::TaskPlan& out) noexcept {
+  out = control::TaskPlan{};
+  if (const char* e = validate(r)) return refused(PlanStatus::kInvalidRequest, e);
+  if (cycle < 0 || cycle >= r.cycles) return refused(PlanStatus::kInvalidRequest, "dig: cycle out of range");
+  const core::ArmParameters& arm = planner.arm();
+  const double surface = r.point.y();
+  const double top = surface - cycle * r.depth_m;  // this cycle's layer starts here
+  const Eigen::Vector2d a(r.point.x(), top + s.approach_height_m);
+  const Eigen::Vector2d b(r.point.x() - s.penetrate_run_m, top - r.depth_m);
+  const Eigen::Vector2d c(b.x() - s.drag_length_m, b.y());
+  const Eigen::Vector2d dump =
+      r.has_dump ? r.dump : Eigen::Vector2d(c.x() - s.default_dump_offset_m, surface);
+  // Over the dump point: the lowest stick-end height (from dump_height_m up) at which the whole
+  // curl-out, curl_angle -> dump_angle, stays reachable inside the limits (bounded scan).
+  Eigen::Vector2d over_dump(dump.x(), dump.y() + s.dump_height_m);
+  {
+    bool found = false;
+    for (int k = 0; k <= 40 && !found; ++k) {
+      over_dump.y() = std::max(dump.y() + s.dump_height_m, surface + s.lift_clearance_m) + 0.1 * k;
+      found = true;
+      for (int i = 0; i <= 8 && found; ++i) {
+        const double tb = s.curl_angle_rad + (s.dump_angle_rad - s.curl_angle_rad) * i / 8.0;
+        core::JointVector th;
+        found = planner.solve(PathPoint::kStickEnd, BucketMode::kFixed, over_dump, tb, 0.0, theta_now, th) ==
+                    core::IkStatus::kOk &&
+                fence_violation(arm, planner.settings().fence, th) == nullptr;
+      }
+    }
+    if (!found) {
+      return refused(PlanStatus::kUnreachable, "dig: no height over the dump point lets the bucket curl out");
+    }
+  }
+
+  core::JointVector theta = theta_now;
+  const core::ArmPose now = core::forward_kinematics(arm, theta_now);
+  control::JointTrajectory scratch;
+  PlanResult last;
+  auto tip_path = [&](const Eigen::Vector2d& from, double b0) {
+    CartesianPath p;
+    p.point = PathPoint::kTip;
+    p.bucket = BucketMode::kScheduled;
+    p.start = from;
+    p.bucket_start_rad = b0;
+    p.bucket_tip_m = arm.bucket_tip_m;
+    return p;
+  };
+  {  // approach
+    CartesianPath p = tip_path(now.bucket_tip_m, now.bucket_angle_rad);
+    (void)p.line_to(a, s.attack_angle_rad);
+    if (!(last = add(planner, out, control::TaskPhase::kApproach, false, p, theta, scratch)).ok())
+      return last;
+  }
+  {  // penetrate
+    CartesianPath p = tip_path(a, s.attack_angle_rad);
+    (void)p.line_to(b, s.attack_angle_rad + 0.15);
+    if (!(last = add(planner, out, control::TaskPhase::kPenetrate, true, p, theta, scratch)).ok())
+      return last;
+  }
+  {  // drag
+    CartesianPath p = tip_path(b, s.attack_angle_rad + 0.15);
+    (void)p.line_to(c, s.drag_angle_rad);
+    if (!(last = add(planner, out, control::TaskPhase::kDrag, true, p, theta, scratch)).ok()) return last;
+  }
+  const Eigen::Vector2d se_c = stick_end_for(arm, c, s.drag_angle_rad);
+  {  // curl: the stick end stands, the bucket closes the cut
+    CartesianPath p;
+    p.point = PathPoint::kStickEnd;
+    p.bucket = BucketMode::kScheduled;
+    p.start = se_c;
+    p.bucket_start_rad = s.drag_angle_rad;
+    p.bucket_tip_m = arm.bucket_tip_m;
+    (void)p.rotate_bucket_to(s.curl_angle_rad);
+    if (!(last = add(planner, out, control::TaskPhase::kCurl, false, p, theta, scratch)).ok()) return last;
+  }
+  {  // lift out and carry over the dump point, the bucket fixed
+    CartesianPath p;
+    p.point = PathPoint::kStickEnd;
+    p.bucket = BucketMode::kFixed;
+    p.start = se_c;
+    p.bucket_start_rad = s.curl_angle_rad;
+    p.bucket_tip_m = arm.bucket_tip_m;
+    (void)p.line_to(Eigen::Vector2d(se_c.x(), std::min(surface + s.lift_clearance_m, over_dump.y())));
+    (void)p.line_to(over_dump);
+    if (!(last = add(planner, out, control::TaskPhase::kLiftOut, false, p, theta, scratch)).ok()) return last;
+  }
+  out.early_exit_theta = theta;
+  out.curl_bucket_angle_rad = s.curl_angle_rad;
+  {  // dump: curl out over the dump point
+    CartesianPath p;
+    p.point = PathPoint::kStickEnd;
+    p.bucket = BucketMode::kScheduled;
+    p.start = over_dump;
+    p.bucket_start_rad = s.curl_angle_rad;
+    p.bucket_tip_m = arm.bucket_tip_m;
+    (void)p.rotate_bucket_to(s.dump_angle_rad);
+    out.resume_segment = out.count;
+    if (!(last = add(planner, out, control::TaskPhase::kDump, false, p, theta, scratch)).ok()) return last;
+  }
+  PlanResult r_ok;
+  r_ok.duration_s = out.duration_s();
+  return r_ok;
+}
+
+PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettings& s,
+                      const core::JointVector& theta_now, control::TaskPlan& out,
+                      double& bucket_rad) noexcept {
+  out = control::TaskPlan{};
+  if (const char* e = validate(r)) return refused(PlanStatus::kInvalidRequest, e);
+  const core::ArmParameters& arm = planner.arm();
+  double tb = r.bucket_angle_rad;
+  if (!std::isfinite(tb)) {
+    // The locked bucket angle: the one keeping every joint furthest from its soft limits along the
+    // whole line (a maximin over a nonconvex, nonsmooth function of one variable: a grid finds the
+    // best basin, golden section refines it; bounded work, no allocation).
+    constexpr int kGrid = 36;
+    const double step = (s.bucket_max_rad - s.bucket_min_rad) / kGrid;
+    std::array<double, kGrid + 1> margin{};
+    double best = -std::numeric_limits<double>::infinity();
+    for (int k = 0; k <= kGrid; ++k) {
+      margin[static_cast<std::size_t>(k)] = grade_margin(planner, r, s.bucket_min_rad + step * k);
+      best = std::max(best, margin[static_cast<std::size_t>(k)]);
+    }
+    if (!(best > 0.0)) {
+      return refused(PlanStatus::kUnreachable,
+                     "grade: no bucket angle lets the tip follow the whole design line inside the limits");
+    }
+    // Near-ties go to the preferred angle (the operator's usual grading attitude).
+    double best_tb = s.preferred_bucket_rad;
+    bool have = false;
+    for (int k = 0; k <= kGrid; ++k) {
+      const double t = s.bucket_min_rad + step * k;
+      if (margin[static_cast<std::size_t>(k)] < best - 0.02) continue;
+      if (!have || std::abs(t - s.preferred_bucket_rad) < std::abs(best_tb - s.preferred_bucket_rad))
+        best_tb = t;
+      have = true;
+    }
+    // Golden section on the margin around the chosen grid point.
+    double lo = std::max(s.bucket_min_rad, best_tb - step);
+    double hi = std::min(s.bucket_max_rad, best_tb + step);
+    const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+    for (int it = 0; it < 20; ++it) {
+      const double x1 = hi - g * (hi - lo);
+      const double x2 = lo + g * (hi - lo);
+      if (grade_margin(planner, r, x1) >= grade_margin(planner, r, x2)) {
+        hi = x2;
+      } else {
+        lo = x1;
+      }
+    }
+    const double refined = 0.5 * (lo + hi);
+    tb = grade_margin(planner, r, refined) > grade_margin(planner, r, best_tb) + 0.02 ? refined : best_tb;
+  }
+  bucket_rad = tb;
+  const Eigen::Vector2d a = r.start;
+  const Eigen::Vector2d b = grade_end(r);
+  const Eigen::Vector2d above_a(a.x(), a.y() + s.clearance_m);
+  const Eigen::Vector2d above_b(b.x(), b.y() + s.clearance_m);
+  core::JointVector theta = theta_now;
+  const core::ArmPose now = core::forward_kinematics(arm, theta_now);
+  control::JointTrajectory scratch;
+  PlanResult last;
+  auto path = [&](BucketMode mode, const Eigen::Vector2d& from, double b0) {
+    CartesianPath p;
+    p.point = PathPoint::kTip;
+    p.bucket = mode;
+    p.start = from;
+    p.bucket_start_rad = b0;
+    p.bucket_tip_m = arm.bucket_tip_m;
+    return p;
+  };
+  {
+    CartesianPath p = path(BucketMode::kScheduled, now.bucket_tip_m, now.bucket_angle_rad);
+    (void)p.line_to(above_a, tb);
+    if (!(last = add(planner, out, control::TaskPhase::kApproach, false, p, theta, scratch)).ok())
+      return last;
+  }
+  {
+    CartesianPath p = path(BucketMode::kFixed, above_a, tb);
+    (void)p.line_to(a);
+    if (!(last = add(planner, out, control::TaskPhase::kLower, false, p, theta, scratch)).ok()) return last;
+  }
+  {
+    CartesianPath p = path(BucketMode::kFixed, a, tb);
+    (void)p.line_to(b);
+    if (!(last = add(planner, out, control::TaskPhase::kGrade, false, p, theta, scratch)).ok()) return last;
+  }
+  {
+    CartesianPath p = path(BucketMode::kFixed, b, tb);
+    (void)p.line_to(above_b);
+    if (!(last = add(planner, out, control::TaskPhase::kLiftOff, false, p, theta, scratch)).ok()) return last;
+  }
+  PlanResult ok;
+  ok.duration_s = out.duration_s();
+  return ok;
+}
+
+}  // namespace exc::planning
