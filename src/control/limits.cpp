@@ -21,17 +21,28 @@ double band_cap(double full_speed, double d, double band) noexcept {
   return full_speed * std::clamp(d / band, 0.0, 1.0);
 }
 
+// The e-fence's cap on the approach speed at distance d: d / tau with tau = band / approach speed
+// (approach_speed_m_s at band_m), at every distance, so the cap is continuous — a fast arm is
+// slowed from far away (at 5 m/s tip speed from 3 m with the defaults) and never meets a step it
+// could not follow through the valves' dead time and lag; it approaches the fence exponentially.
+double fence_cap(const LimitSettings& s, double d) noexcept {
+  return std::max(d, 0.0) * s.approach_speed_m_s / s.efence.band_m;
+}
+
 struct Wall {
   Eigen::RowVector3d g;  // d(distance to the wall)/d(theta): n^T J_tip
   double allowed = 0.0;  // max approach speed [m/s]; infinity outside the band
   std::uint32_t bit = 0;
+  bool beyond = false;  // at or beyond the wall: no joint may carry the point further in
 };
 
 bool violated(const Wall& w, const Eigen::Vector3d& omega) noexcept {
   return w.g.dot(omega) < -w.allowed - kSpeedTolerance;
 }
 
-bool feasible_all(const std::array<Wall, 4>& walls, const Eigen::Vector3d& v) noexcept {
+constexpr std::size_t kWalls = 8;  // floor, ceiling, near, far: for the tip, then for the stick end
+
+bool feasible_all(const std::array<Wall, kWalls>& walls, const Eigen::Vector3d& v) noexcept {
   for (const Wall& wall : walls) {
     if (violated(wall, v)) return false;
   }
@@ -39,11 +50,11 @@ bool feasible_all(const std::array<Wall, 4>& walls, const Eigen::Vector3d& v) no
 }
 
 // The vertex enumeration described at its call site. Planes: s_j = 0, s_j = 1 (j = 0..2) and
-// a_k . s = -allowed_k for walls in their band, a_kj = g_kj w_j. At most C(10, 3) = 120 tiny
+// a_k . s = -allowed_k for walls in their band, a_kj = g_kj w_j. At most C(14, 3) = 364 tiny
 // solves, no allocation. Falls back to standing still, which is always feasible.
-Eigen::Vector3d best_vertex(const std::array<Wall, 4>& walls, const Eigen::Vector3d& w) noexcept {
-  std::array<Eigen::RowVector3d, 10> n;
-  std::array<double, 10> rhs{};
+Eigen::Vector3d best_vertex(const std::array<Wall, kWalls>& walls, const Eigen::Vector3d& w) noexcept {
+  std::array<Eigen::RowVector3d, 6 + kWalls> n;
+  std::array<double, 6 + kWalls> rhs{};
   int planes = 0;
   for (int j = 0; j < 3; ++j) {
     n[static_cast<std::size_t>(planes)] = Eigen::RowVector3d::Unit(j);
@@ -104,6 +115,14 @@ const char* validate(const LimitSettings& s) noexcept {
   if (!std::isfinite(w.x_min_m) || !std::isfinite(w.x_max_m) || !(w.x_min_m < w.x_max_m)) {
     return "limits: workspace needs finite x_min_m < x_max_m";
   }
+  const core::EfenceConfig& e = s.efence;
+  if (e.enabled &&
+      (!std::isfinite(e.depth_floor_m) || !std::isfinite(e.height_ceiling_m) ||
+       !std::isfinite(e.near_wall_m) || !std::isfinite(e.far_wall_m) ||
+       !(e.depth_floor_m < e.height_ceiling_m) || !(e.near_wall_m < e.far_wall_m) || !(e.band_m > 0.0))) {
+    return "limits: efence needs finite depth_floor_m < height_ceiling_m, near_wall_m < far_wall_m, band_m > "
+           "0";
+  }
   if (!std::isfinite(s.joint_stop_time_s) || !(s.joint_stop_time_s > 0.0))
     return "limits: joint_stop_time_s must be > 0";
   if (!std::isfinite(s.workspace_band_m) || !(s.workspace_band_m > 0.0)) {
@@ -159,31 +178,71 @@ LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSett
     }
   }
 
-  // 3. Workspace walls on the bucket tip.
+  // 3. Workspace walls on the bucket tip, and the site e-fence on the tip and the stick end.
   if (s.workspace_enabled) {
-    const Eigen::Vector2d tip = core::forward_kinematics(arm, theta).bucket_tip_m;
+    const core::ArmPose pose = core::forward_kinematics(arm, theta);
     const Eigen::Matrix<double, 2, 3> jt = tip_jacobian(arm, theta);
+    const Eigen::Matrix<double, 2, 3> js = core::jacobian(arm, theta).topRows<2>();
     const Workspace& b = s.workspace;
-    // Inward normals and distances: floor and near wall push +z / +x, ceiling and far wall -z / -x.
+    const core::EfenceConfig& e = s.efence;
+    // Inward normals: floor and near wall push +z / +x, ceiling and far wall -z / -x.
     const std::array<Eigen::Vector2d, 4> normal{Eigen::Vector2d(0, 1), Eigen::Vector2d(0, -1),
                                                 Eigen::Vector2d(1, 0), Eigen::Vector2d(-1, 0)};
-    const std::array<double, 4> distance{tip.y() - b.z_min_m, b.z_max_m - tip.y(), tip.x() - b.x_min_m,
-                                         b.x_max_m - tip.x()};
     const std::array<std::uint32_t, 4> bits{limit_bit::kFloor, limit_bit::kCeiling, limit_bit::kNearWall,
                                             limit_bit::kFarWall};
-    std::array<Wall, 4> walls;
-    for (std::size_t k = 0; k < walls.size(); ++k) {
+    // Signed distances inside each boundary (the tip's is the nearer of box and fence).
+    const std::array<double, 4> box{pose.bucket_tip_m.y() - b.z_min_m, b.z_max_m - pose.bucket_tip_m.y(),
+                                    pose.bucket_tip_m.x() - b.x_min_m, b.x_max_m - pose.bucket_tip_m.x()};
+    const auto fence_distance = [&](const Eigen::Vector2d& p) {
+      // The limiter stops efence_stop_margin_m short of each fence: what the valves' dead time and
+      // lag carry the arm on after the demand reaches zero (the plant's truth must stay inside).
+      const double m = s.efence_stop_margin_m;
+      return std::array<double, 4>{p.y() - e.depth_floor_m - m, e.height_ceiling_m - p.y() - m,
+                                   p.x() - e.near_wall_m - m, e.far_wall_m - p.x() - m};
+    };
+    const std::array<double, 4> tip_fence = fence_distance(pose.bucket_tip_m);
+    const std::array<double, 4> stick_fence = fence_distance(pose.stick_end_m);
+    std::array<Wall, kWalls> walls;
+    for (std::size_t k = 0; k < 4; ++k) {
+      // Tip: the workspace box, or the e-fence where it is nearer (each with its own band).
+      const double d = box[k];
+      const double band = s.workspace_band_m;
+      std::uint32_t bit = bits[k];
+      double allowed =
+          d >= band ? std::numeric_limits<double>::infinity() : band_cap(s.approach_speed_m_s, d, band);
+      if (e.enabled && fence_cap(s, tip_fence[k]) < allowed) {
+        allowed = fence_cap(s, tip_fence[k]);
+        bit |= limit_bit::kEfence;
+      }
       walls[k].g = normal[k].transpose() * jt;
-      walls[k].allowed = distance[k] >= s.workspace_band_m
-                             ? std::numeric_limits<double>::infinity()
-                             : band_cap(s.approach_speed_m_s, distance[k], s.workspace_band_m);
-      walls[k].bit = bits[k];
+      walls[k].allowed = allowed;
+      walls[k].bit = bit;
+      walls[k].beyond = (e.enabled && tip_fence[k] <= 0.0) || d <= 0.0;
+      // Stick end: the e-fence only.
+      Wall& w2 = walls[k + 4];
+      w2.g = normal[k].transpose() * js;
+      w2.allowed = e.enabled ? fence_cap(s, stick_fence[k]) : std::numeric_limits<double>::infinity();
+      w2.bit = bits[k] | limit_bit::kEfence | limit_bit::kStickEnd;
+      w2.beyond = e.enabled && stick_fence[k] <= 0.0;
     }
     // Each correction only slows joints (never reverses one), so joint limits stay met; a
     // correction for one wall may slow a joint that kept another wall satisfied, hence passes.
     for (int pass = 0; pass < 16; ++pass) {
       bool changed = false;
       for (const Wall& wall : walls) {
+        if (wall.beyond) {
+          // At or beyond the wall a net motion away is not enough: the joints do not follow their
+          // demands in the exact ratio (valves, load), so a joint carrying the point in would drag
+          // it further across. Each such joint stops.
+          for (int j = 0; j < 3; ++j) {
+            if (wall.g[j] * w[j] < 0.0) {
+              w[j] = 0.0;
+              r.active |= wall.bit;
+              changed = true;
+            }
+          }
+          continue;
+        }
         if (!violated(wall, w)) continue;
         double good = 0.0;  // approach contributions away from the wall (>= 0)
         double bad = 0.0;   // contributions into it (< 0)

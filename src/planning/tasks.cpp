@@ -90,7 +90,7 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   const Eigen::Vector2d b(r.point.x() - s.penetrate_run_m, top - r.depth_m);
   const Eigen::Vector2d c(b.x() - s.drag_length_m, b.y());
   const Eigen::Vector2d dump =
-      r.has_dump ? r.dump : Eigen::Vector2d(c.x() - s.default_dump_offset_m, surface);
+      r.has_dump ? r.dump : Eigen::Vector2d(r.point.x() + s.default_dump_offset_m, surface);
   // Over the dump point: the lowest stick-end height (from dump_height_m up) at which the whole
   // curl-out, curl_angle -> dump_angle, stays reachable inside the limits (bounded scan).
   Eigen::Vector2d over_dump(dump.x(), dump.y() + s.dump_height_m);
@@ -104,7 +104,9 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
         core::JointVector th;
         found = planner.solve(PathPoint::kStickEnd, BucketMode::kFixed, over_dump, tb, 0.0, theta_now, th) ==
                     core::IkStatus::kOk &&
-                fence_violation(arm, planner.settings().fence, th) == nullptr;
+                fence_violation(arm, planner.settings().fence, th) == nullptr &&
+                // Curled out well before the bucket cylinder's end (its stop jolts the arm).
+                th[2] >= planner.settings().joints.lower[2] + s.dump_limit_margin_rad;
       }
     }
     if (!found) {

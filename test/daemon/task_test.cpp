@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <utility>
 
 #include "harness.hpp"
 
@@ -53,6 +56,7 @@ struct TaskRun {
   double lowest_tip_z = 1e9;
   double end_tip_z = 0;
   int phases_seen = 0;  // bit mask of TaskPhase
+  double max_fill = 0;  // bucket fill fraction (truth)
 };
 
 // Runs until the task ends (or `limit_s`), recording what the truth saw.
@@ -64,13 +68,15 @@ TaskRun run_task(Rig& h, double limit_s, bool verbose = false) {
     h.run(1);
     const sim::Truth t = h.sim.truth();
     r.lowest_tip_z = std::min(r.lowest_tip_z, t.tip_m[1]);
+    r.max_fill = std::max(r.max_fill, t.bucket_fill_fraction);
     const int ph = static_cast<int>(h.loop.modes().task().phase());
     r.phases_seen |= 1 << ph;
     if (verbose && ph != last_phase) {
-      std::printf("t=%.2f phase %s tip (%.2f, %.2f) est (%.2f, %.2f) Theta %.2f  %s\n", i * h.period_s(),
-                  control::to_string(h.loop.modes().task().phase()), t.tip_m[0], t.tip_m[1],
-                  h.loop.estimate().pose.bucket_tip_m.x(), h.loop.estimate().pose.bucket_tip_m.y(),
-                  t.bucket_angle_rad, h.sink.last_status.message.data());
+      std::printf("t=%.2f fill %.2f phase %s tip (%.2f, %.2f) est (%.2f, %.2f) Theta %.2f  %s\n",
+                  i * h.period_s(), t.bucket_fill_fraction, control::to_string(h.loop.modes().task().phase()),
+                  t.tip_m[0], t.tip_m[1], h.loop.estimate().pose.bucket_tip_m.x(),
+                  h.loop.estimate().pose.bucket_tip_m.y(), t.bucket_angle_rad,
+                  h.sink.last_status.message.data());
       last_phase = ph;
     }
     r.seconds = (i + 1) * h.period_s();
@@ -95,7 +101,9 @@ TEST(Dig, RunsEveryPhaseAndEndsWithTheBucketOutOfTheGround) {
       << h.sink.last_status.message.data();
   EXPECT_LT(r.lowest_tip_z, t0.soil_surface_z_m - 0.15) << "the bucket never cut";
   EXPECT_GT(r.end_tip_z, t0.soil_surface_z_m + 0.2) << "the bucket ended in the ground";
-  std::printf("dig: %.2f s, lowest tip %.2f\n", r.seconds, r.lowest_tip_z);
+  std::printf("dig: %.2f s, lowest tip %.2f, fill %.2f, in the bucket at the end %.2f, stalls %d\n",
+              r.seconds, r.lowest_tip_z, r.max_fill, h.sim.truth().bucket_fill_fraction,
+              h.loop.modes().task().stalls());
 }
 
 TEST(Grade, EndsInsideALooseToleranceOfTheDesignLine) {
@@ -126,6 +134,199 @@ TEST(Grade, EndsInsideALooseToleranceOfTheDesignLine) {
   EXPECT_LT(worst, 0.10) << "tip left the design line by " << worst << " m";
   std::printf("grade: worst %.3f m over %d samples, bucket %.2f rad\n", worst, n,
               h.loop.grade_bucket_angle());
+}
+
+}  // namespace
+}  // namespace exc::daemon::testing
+
+namespace exc::daemon::testing {
+namespace {
+
+// E-fence in every mode (limits.efence, exc/control/limits.hpp): joint teleop and Cartesian teleop
+// drive the tip and the stick end at each fence; the plant's truth must never cross one (a few
+// centimetres for the valve chain's stop and the estimate).
+TEST(Efence, NoTeleopModeCrossesItJudgedByThePlantsTruth) {
+  Rig h;
+  h.engage();
+  h.commands.teleop({0.6, 0.0, 0.0}, true);  // boom up: away from the ground
+  h.run_s(2.0);
+  h.commands.teleop({0, 0, 0}, true);
+  h.run_s(0.5);
+  const sim::Truth t0 = h.sim.truth();
+  core::MachineConfig m = h.machine;
+  core::EfenceConfig& e = m.limits.efence;
+  e.enabled = true;
+  e.depth_floor_m = t0.tip_m[1] - 0.6;
+  e.height_ceiling_m = t0.stick_end_m[1] + 0.6;
+  e.near_wall_m = std::min(t0.tip_m[0], t0.stick_end_m[0]) - 0.6;
+  e.far_wall_m = std::max(t0.tip_m[0], t0.stick_end_m[0]) + 0.6;
+  ControlLoop loop(m, h.sim, h.commands, h.sink);  // the same daemon with that fence
+  LoopRunner runner(loop, control_period_ns(m), h.sim, Pacing::kLockstep);
+  runner.run(30);
+  h.commands.teleop({0, 0, 0}, true);
+  h.commands.task(lcm::TaskKind::kEnable);
+  runner.run(10);
+  double worst = -1e9;  // largest crossing of any fence by tip or stick end [m]
+  std::array<double, 4> closest{1e9, 1e9, 1e9, 1e9};
+  auto check = [&](int n) {
+    for (int i = 0; i < n; ++i) {
+      runner.run(1);
+      const sim::Truth t = h.sim.truth();
+      for (const auto& p : {t.tip_m, t.stick_end_m}) {
+        const std::array<double, 4> d{p[1] - e.depth_floor_m, e.height_ceiling_m - p[1], p[0] - e.near_wall_m,
+                                      e.far_wall_m - p[0]};
+        for (std::size_t k = 0; k < 4; ++k) {
+          if (k == 2 && i % 20 == 0 && getenv("TRACE")) {
+            std::printf(
+                "i %d d %.2f est se x %.2f truth %.2f duty %.2f %.2f lim 0x%x w %.3f %.3f wu %.3f %.3f om "
+                "%.3f %.3f\n",
+                i, d[k], loop.estimate().pose.stick_end_m.x(), t.stick_end_m[0], loop.snapshot().duty[0],
+                loop.snapshot().duty[1], loop.control_output().limits, loop.control_output().omega_demand[0],
+                loop.control_output().omega_demand[1], loop.control_output().omega_unlimited[0],
+                loop.control_output().omega_unlimited[1], t.omega_rad_s[0], t.omega_rad_s[1]);
+          }
+          if (-d[k] > worst + 0.05 && -d[k] > 0.0) {
+            std::printf("cross %zu by %.2f at cycle %d limits 0x%x est tip z %.2f truth %.2f floor %.2f\n", k,
+                        -d[k], i, loop.control_output().limits, loop.estimate().pose.bucket_tip_m.y(),
+                        t.tip_m[1], e.depth_floor_m);
+          }
+          worst = std::max(worst, -d[k]);
+          closest[k] = std::min(closest[k], d[k]);
+        }
+      }
+    }
+  };
+  const lcm::TeleopMode joint = lcm::TeleopMode::kJoint;
+  const lcm::TeleopMode cart = lcm::TeleopMode::kCartesian;
+  for (const auto& [axes, mode] : std::initializer_list<std::pair<std::array<double, 3>, lcm::TeleopMode>>{
+           {{-0.7, 0.0, 0.0}, joint},   // boom down: the tip at the floor
+           {{0.8, 0.0, 0.0}, joint},    // boom up: the stick end at the ceiling
+           {{0.0, -0.8, 0.0}, joint},   // stick in: the near wall
+           {{0.0, 0.8, 0.0}, joint},    // stick out: the far wall
+           {{0.0, -0.8, 0.0}, cart},    // tip down (Cartesian): the floor
+           {{-0.8, 0.0, 0.0}, cart},    // tip towards the cab: the near wall
+           {{0.0, 0.8, 0.0}, cart}}) {  // tip up: the ceiling
+    h.commands.teleop(axes, true, true, mode);
+    check(400);
+    const sim::Truth t = h.sim.truth();
+    std::printf(
+        "after %.1f %.1f: tip (%.2f %.2f) se (%.2f %.2f) fence z [%.2f %.2f] x [%.2f %.2f] lim 0x%x %s\n",
+        axes[0], axes[1], t.tip_m[0], t.tip_m[1], t.stick_end_m[0], t.stick_end_m[1], e.depth_floor_m,
+        e.height_ceiling_m, e.near_wall_m, e.far_wall_m, loop.control_output().limits,
+        control::to_string(loop.supervision().inhibit));
+  }
+  EXPECT_LT(worst, 0.02) << "a fence was crossed by " << worst << " m";
+  // The floor, the ceiling and the near wall were reached (the check is not vacuous; the far wall
+  // is beyond the stick's reach at this pose).
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_LT(closest[k], 0.25) << "fence " << k << " never approached";
+  EXPECT_EQ(loop.supervision().fault, control::Fault::kNone);
+  std::printf("efence: worst crossing %.3f m, closest %.3f %.3f %.3f %.3f m\n", worst, closest[0], closest[1],
+              closest[2], closest[3]);
+}
+
+TEST(Efence, ADigBelowTheFloorIsRefusedWithTheReason) {
+  Rig h0;
+  core::MachineConfig m = h0.machine;
+  m.limits.efence.enabled = true;
+  m.limits.efence.depth_floor_m = -2.2;
+  ControlLoop loop(m, h0.sim, h0.commands, h0.sink);
+  LoopRunner runner(loop, control_period_ns(m), h0.sim, Pacing::kLockstep);
+  runner.run(30);
+  h0.commands.teleop({0, 0, 0}, true);
+  h0.commands.task(lcm::TaskKind::kEnable);
+  runner.run(10);
+  h0.commands.task(lcm::TaskKind::kDig, {6.5, -2.0, 0.4});
+  runner.run(1);
+  EXPECT_FALSE(loop.task_running());
+  EXPECT_EQ(int{h0.sink.last_status.state}, int{exc::task_status_t::STATE_REJECTED});
+  EXPECT_NE(std::string(h0.sink.last_status.message.data()).find("e-fence depth floor"), std::string::npos)
+      << h0.sink.last_status.message.data();
+}
+
+}  // namespace
+}  // namespace exc::daemon::testing
+
+namespace exc::daemon::testing {
+namespace {
+
+// Starts a dig and runs until it is cutting (the drag phase).
+void start_dig_and_reach_drag(Rig& h) {
+  h.engage();
+  h.commands.teleop({0, 0, 0}, true);
+  h.commands.task(lcm::TaskKind::kDig, {6.5, h.sim.truth().soil_surface_z_m, 0.3});
+  for (int i = 0; i < 1000 && h.loop.modes().task().phase() != TaskPhase::kDrag; ++i) h.run(1);
+  ASSERT_EQ(h.loop.modes().task().phase(), TaskPhase::kDrag);
+}
+
+TEST(Dig, ACabLeverMidTaskStopsItWithinOneCycle) {
+  Rig h;
+  start_dig_and_reach_drag(h);
+  ASSERT_FALSE(h.neutral());
+  h.sim.set_operator_lever(true);
+  // The PLC reports the lever in its next status frame (every 20 ms); from that cycle on, neutral.
+  int cycles = 0;
+  while (!h.neutral() && cycles < 10) {
+    h.run(1);
+    ++cycles;
+  }
+  EXPECT_TRUE(h.neutral());
+  EXPECT_LE(cycles, 3) << "cycles until neutral (status period 20 ms = 2 cycles, + this one)";
+  h.run(1);
+  EXPECT_FALSE(h.loop.task_running());
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_FAILED});
+  EXPECT_NE(std::string(h.sink.last_status.message.data()).find("lever"), std::string::npos)
+      << h.sink.last_status.message.data();
+}
+
+TEST(Dig, TeleopInputTakesOverAtOnce) {
+  Rig h;
+  start_dig_and_reach_drag(h);
+  h.commands.teleop({0.5, 0.0, 0.0}, true);  // the operator pulls the boom stick
+  h.run(1);
+  EXPECT_FALSE(h.loop.task_running());
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_CANCELLED});
+  EXPECT_EQ(h.loop.supervision().mode, control::Mode::kJointTeleop);  // the same cycle is teleop's
+  EXPECT_GT(h.sink.last_state.duty[0], 0.0);
+}
+
+TEST(Dig, PauseHoldsOnThePathAndResumeFinishesIt) {
+  Rig h;
+  start_dig_and_reach_drag(h);
+  h.loop.pause_task(true);
+  h.run_s(1.5);  // the 0.5 s ramp, then standing
+  EXPECT_TRUE(h.loop.task_running());
+  EXPECT_STREQ(h.sink.last_status.message.data(), "dig cycle 1/1: paused");
+  const sim::Truth a = h.sim.truth();
+  h.run_s(1.0);
+  const sim::Truth b = h.sim.truth();
+  EXPECT_LT(std::hypot(b.tip_m[0] - a.tip_m[0], b.tip_m[1] - a.tip_m[1]), 0.03) << "moved while paused";
+  h.loop.pause_task(false);
+  run_task(h, 30.0);
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_SUCCEEDED})
+      << h.sink.last_status.message.data();
+}
+
+TEST(Dig, CancelDeceleratesToRestAndReportsCancelled) {
+  Rig h;
+  start_dig_and_reach_drag(h);
+  h.commands.task(lcm::TaskKind::kCancel);
+  run_task(h, 3.0);
+  EXPECT_FALSE(h.loop.task_running());
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_CANCELLED});
+  EXPECT_STREQ(h.sink.last_status.message.data(), "cancelled: at rest");
+  EXPECT_TRUE(h.neutral());
+}
+
+TEST(Dig, AnUnreachablePointIsRefusedWithTheReason) {
+  Rig h;
+  h.engage();
+  h.commands.teleop({0, 0, 0}, true);
+  h.commands.task(lcm::TaskKind::kDig, {9.8, -2.0, 0.3});  // beyond the 8.7 m reach, inside the box
+  h.run(1);
+  EXPECT_FALSE(h.loop.task_running());
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_REJECTED});
+  EXPECT_NE(std::string(h.sink.last_status.message.data()).find("cannot reach"), std::string::npos)
+      << h.sink.last_status.message.data();
 }
 
 }  // namespace

@@ -95,8 +95,8 @@ struct TaskControllerSettings {
   double stall_rate = 0.3;               ///< or the warp below this ...
   double stall_time_s = 0.6;             ///< ... this long: stalled [s]
   double stuck_time_s = 4.0;             ///< a phase not following its path this long aborts [s]
-  double bridge_speed_rad_s = 0.35;      ///< the early exit's joint speeds [rad/s]
-  double bridge_accel_rad_s2 = 0.8;      ///< its accelerations [rad/s^2]
+  double bridge_speed_rad_s = 0.5;       ///< the early exit's joint speeds [rad/s]
+  double bridge_accel_rad_s2 = 1.0;      ///< its accelerations [rad/s^2]
   double rest_speed_rad_s = 0.03;        ///< |omega| below this counts as at rest [rad/s]
   core::JointLimits joints;              ///< soft joint limits: the bridge's curl stays inside [rad]
   double limit_margin_rad = 0.05;        ///< by this much [rad] (ModeManager fills joints from its limits)

@@ -8,12 +8,17 @@
 //   2. joints: the speed towards a soft limit is capped at min(max_speed_i, d / joint_stop_time_s),
 //      d the distance to the limit (0 at and beyond it): the arm approaches a limit no faster than
 //      it can stop given the valve lag; motion away from a limit is never reduced;
-//   3. workspace: for each wall, the approach speed of the tip n.(J_tip omega) (n the wall's
-//      inward normal, J_tip the tip Jacobian) is capped at approach_speed_m_s * d / band, 0 at and
-//      beyond the wall. When it is too high, only the joints whose motion carries the tip into
-//      the wall are slowed, by one common factor; joints moving the tip away or along the wall
-//      are untouched. No joint is ever reversed or started, so operators are not surprised by
-//      motion they did not command.
+//   3. workspace and e-fence: the tip keeps the workspace box and, when the machine file's
+//      limits.efence is enabled, the site e-fence (core::EfenceConfig: depth floor, height
+//      ceiling, near and far virtual walls, its own band); the stick end keeps the e-fence too
+//      (J_stick = Eq. (3)'s first two rows). For each wall, the approach speed of the point
+//      n.(J omega) (n the wall's inward normal, J the point's Jacobian) is capped at
+//      approach_speed_m_s * d / band, 0 at and beyond the wall: for the workspace box inside its
+//      band only, for the e-fence at every distance (a continuous cap: a fast arm is slowed from
+//      afar and approaches the fence exponentially, time constant band / approach speed). When it is too
+//      high, only the joints whose motion carries the tip into the wall are slowed, by one common factor;
+//      joints moving the tip away or along the wall are untouched. No joint is ever reversed or started, so
+//      operators are not surprised by motion they did not command.
 //   When two walls pull against each other (a joint helping one hurts the other) and 16 rounds
 //   of these corrections do not settle (kConflict), the exact answer is computed instead: per-
 //   joint factors in [0, 1] keeping the most joint speed with every wall's cap met (a 3-variable
@@ -46,6 +51,9 @@ struct LimitSettings : core::LimitsConfig {
   double joint_stop_time_s = 0.3;
   double workspace_band_m = 0.3;    ///< slow-down band inside each wall [m]
   double approach_speed_m_s = 0.5;  ///< tip speed allowed towards a wall at the band edge [m/s]
+  /// The e-fence's walls are kept this far inside [m]: the overrun after the demand reaches zero
+  /// (test/daemon/task_test.cpp measures it on the plant's truth).
+  double efence_stop_margin_m = 0.08;
 };
 
 /// Joint, speed and workspace limits of a loaded machine file; bands keep their defaults.
@@ -69,6 +77,8 @@ inline constexpr std::uint32_t kNearWall = 1u << 9;       ///< x_min
 inline constexpr std::uint32_t kFarWall = 1u << 10;       ///< x_max
 inline constexpr std::uint32_t kConflict = 1u << 11;      ///< walls conflicted: command zeroed
 inline constexpr std::uint32_t kInvalidInput = 1u << 12;  ///< non-finite input: command zeroed
+inline constexpr std::uint32_t kEfence = 1u << 13;        ///< the wall was the site e-fence's
+inline constexpr std::uint32_t kStickEnd = 1u << 14;      ///< ... kept by the stick end
 }  // namespace limit_bit
 
 struct LimitResult {

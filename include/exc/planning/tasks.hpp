@@ -41,16 +41,17 @@ struct DigRequest {
 
 struct DigSettings {
   static constexpr int kMaxCycles = 10;
-  double approach_height_m = 0.35;     ///< tip above the point before penetrating [m]
-  double attack_angle_rad = 2.0;       ///< Theta at penetration [rad] (teeth down and towards the cab)
-  double drag_angle_rad = 2.5;         ///< Theta at the end of the drag [rad]
-  double curl_angle_rad = 3.4;         ///< Theta curled in [rad]
-  double dump_angle_rad = 1.0;         ///< Theta curled out [rad]
-  double penetrate_run_m = 0.35;       ///< towards the cab while penetrating [m]
-  double drag_length_m = 1.3;          ///< along the depth [m]
-  double lift_clearance_m = 0.5;       ///< stick end above the surface after the lift [m]
-  double dump_height_m = 1.0;          ///< stick end at least this high above the dump point [m]
-  double default_dump_offset_m = 0.5;  ///< no dump point: this far towards the cab from the cut's end [m]
+  double approach_height_m = 0.35;      ///< tip above the point before penetrating [m]
+  double attack_angle_rad = 2.0;        ///< Theta at penetration [rad] (teeth down and towards the cab)
+  double drag_angle_rad = 2.5;          ///< Theta at the end of the drag [rad]
+  double curl_angle_rad = 3.0;          ///< Theta curled in [rad]
+  double dump_angle_rad = 0.5;          ///< Theta curled out [rad]
+  double penetrate_run_m = 0.35;        ///< towards the cab while penetrating [m]
+  double drag_length_m = 1.3;           ///< along the depth [m]
+  double lift_clearance_m = 0.5;        ///< stick end above the surface after the lift [m]
+  double dump_limit_margin_rad = 0.15;  ///< the dumped bucket joint this far inside its limit [rad]
+  double dump_height_m = 1.0;           ///< stick end at least this high above the dump point [m]
+  double default_dump_offset_m = 0.6;   ///< no dump point: this far beyond the excavation point [m]
 };
 
 struct GradeRequest {
