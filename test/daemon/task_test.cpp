@@ -321,12 +321,14 @@ TEST(Dig, AnUnreachablePointIsRefusedWithTheReason) {
   Rig h;
   h.engage();
   h.commands.teleop({0, 0, 0}, true);
-  h.commands.task(lcm::TaskKind::kDig, {9.8, -2.0, 0.3});  // beyond the 8.7 m reach, inside the box
+  h.commands.task(lcm::TaskKind::kDig, {11.5, -2.0, 0.3, 7.0, -2.0});  // beyond any reach
   h.run(1);
   EXPECT_FALSE(h.loop.task_running());
   EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_REJECTED});
-  EXPECT_NE(std::string(h.sink.last_status.message.data()).find("cannot reach"), std::string::npos)
-      << h.sink.last_status.message.data();
+  const std::string why = h.sink.last_status.message.data();
+  // The approach leaves the joint limits before it leaves the reach.
+  EXPECT_TRUE(why.find("soft limit") != std::string::npos || why.find("cannot reach") != std::string::npos)
+      << why;
 }
 
 }  // namespace
