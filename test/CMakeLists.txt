@@ -2,6 +2,7 @@
 add_subdirectory(core)
 add_subdirectory(can)
 add_subdirectory(control)
+add_subdirectory(planning)  # exc_planning: paths, time scaling, dig and grade planners
 add_subdirectory(lcm)
 if(EXC_WITH_SIM)
   add_subdirectory(sim)

@@ -1,0 +1,1 @@
+exc_add_test(exc_planning_test SOURCES planner_test.cpp LIBS exc_planning LABELS planning)

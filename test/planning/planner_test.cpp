@@ -1,0 +1,249 @@
+// exc_planning: Cartesian paths, IK along them, validity checks and time scaling (planner.hpp),
+// and the dig / grade planners (tasks.hpp).
+#include "exc/planning/planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "exc/core/machine_config.hpp"
+#include "exc/planning/tasks.hpp"
+
+namespace exc::planning {
+namespace {
+
+core::MachineConfig machine() {
+  return core::load_machine_config(EXC_SOURCE_DIR "/config/machines/ze205e.yaml");
+}
+
+const core::JointVector kStart(20 * M_PI / 180, 100 * M_PI / 180, 60 * M_PI / 180);
+
+CartesianPath tip_line_from(const core::ArmParameters& arm, const core::JointVector& th,
+                            const Eigen::Vector2d& to) {
+  const core::ArmPose pose = core::forward_kinematics(arm, th);
+  CartesianPath p;
+  p.point = PathPoint::kTip;
+  p.bucket = BucketMode::kFixed;
+  p.start = pose.bucket_tip_m;
+  p.bucket_start_rad = pose.bucket_angle_rad;
+  p.bucket_tip_m = arm.bucket_tip_m;
+  EXPECT_TRUE(p.line_to(to));
+  return p;
+}
+
+// Joint speeds and accelerations of a planned trajectory at its points (finite differences of
+// the node velocities for the accelerations).
+struct Peaks {
+  Eigen::Vector3d speed = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel = Eigen::Vector3d::Zero();
+};
+Peaks peaks(const control::JointTrajectory& t) {
+  Peaks p;
+  for (int i = 0; i < t.count; ++i) {
+    p.speed = p.speed.cwiseMax(t.points[i].omega.cwiseAbs());
+    if (i > 0) {
+      const double dt = t.points[i].time_s - t.points[i - 1].time_s;
+      p.accel = p.accel.cwiseMax(((t.points[i].omega - t.points[i - 1].omega) / dt).cwiseAbs());
+    }
+  }
+  return p;
+}
+
+TEST(Path, LinesArcsAndBucketRotationsHaveTheirLengthAndSamples) {
+  CartesianPath p;
+  p.bucket = BucketMode::kScheduled;
+  p.start = Eigen::Vector2d(5, 0);
+  p.bucket_start_rad = 1.0;
+  p.bucket_tip_m = 1.5;
+  ASSERT_TRUE(p.line_to(Eigen::Vector2d(5, -1), 1.0));
+  ASSERT_TRUE(p.arc_to(Eigen::Vector2d(4, -1), M_PI / 2, 1.0));  // quarter circle, radius 1
+  ASSERT_TRUE(p.rotate_bucket_to(2.0));                          // 1 rad at the tip's 1.5 m
+  EXPECT_NEAR(p.length(), 1.0 + M_PI / 2 + 1.5, 1e-12);
+  EXPECT_NEAR((p.end_point() - Eigen::Vector2d(4, 0)).norm(), 0.0, 1e-12);
+  Eigen::Vector2d x;
+  double b = 0;
+  p.sample(0.5, x, b);
+  EXPECT_NEAR((x - Eigen::Vector2d(5, -0.5)).norm(), 0.0, 1e-12);
+  p.sample(p.length(), x, b);
+  EXPECT_NEAR(b, 2.0, 1e-12);
+  p.sample(p.length() - 0.75, x, b);  // half-way through the rotation: the point stands
+  EXPECT_NEAR(b, 1.5, 1e-12);
+  EXPECT_NEAR((x - Eigen::Vector2d(4, 0)).norm(), 0.0, 1e-12);
+  CartesianPath fixed;
+  EXPECT_FALSE(fixed.rotate_bucket_to(1.0)) << "a rotation needs a scheduled bucket";
+}
+
+TEST(Planner, FollowsATipLineWithTheBucketFixedAndStartsAtThePose) {
+  const core::MachineConfig m = machine();
+  Planner pl(m.arm, m.joint_model, plan_settings_from(m.limits));
+  const CartesianPath path = tip_line_from(m.arm, kStart, Eigen::Vector2d(5.0, -1.0));
+  control::JointTrajectory t;
+  const PlanResult r = pl.plan(path, kStart, t);
+  ASSERT_TRUE(r.ok()) << r.reason;
+  EXPECT_EQ(control::validate(t), nullptr);
+  EXPECT_NEAR((t.points[0].theta - kStart).norm(), 0.0, 1e-9);
+  for (int i = 0; i < t.count; ++i) {
+    const core::ArmPose pose = core::forward_kinematics(m.arm, t.points[i].theta);
+    Eigen::Vector2d x;
+    double b = 0;
+    path.sample(path.length() * i / (t.count - 1), x, b);
+    EXPECT_NEAR((pose.bucket_tip_m - x).norm(), 0.0, 1e-6);
+    EXPECT_NEAR(pose.bucket_angle_rad, path.bucket_start_rad, 1e-6);  // bucket locked
+  }
+  EXPECT_EQ(t.points[0].omega.norm(), 0.0);
+  EXPECT_EQ(t.points[t.count - 1].omega.norm(), 0.0);  // at rest at both ends
+}
+
+TEST(Planner, TimeScalingRespectsJointSpeedAccelerationAndTheSharedPump) {
+  const core::MachineConfig m = machine();
+  PlanSettings s = plan_settings_from(m.limits);
+  s.max_accel_rad_s2 = Eigen::Vector3d(0.5, 0.6, 1.0);
+  Planner pl(m.arm, m.joint_model, s);
+  const CartesianPath path = tip_line_from(m.arm, kStart, Eigen::Vector2d(4.0, 0.5));
+  control::JointTrajectory t;
+  ASSERT_TRUE(pl.plan(path, kStart, t).ok());
+  const Peaks p = peaks(t);
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_LE(p.speed[j], s.max_speed_rad_s[j] + 1e-9) << "joint " << j;
+    EXPECT_LE(p.accel[j], s.max_accel_rad_s2[j] * 1.05) << "joint " << j;
+  }
+  for (int i = 0; i < t.count; ++i) {
+    double flow = 0.0;  // sum of |omega_j| / full-duty speed: the pump's share
+    for (int j = 0; j < 3; ++j) {
+      const double w = t.points[i].omega[j];
+      if (w == 0.0) continue;
+      const double full = std::abs(m.joint_model[j].velocity(t.points[i].theta[j], w > 0 ? 1.0 : -1.0));
+      EXPECT_LE(std::abs(w), s.speed_fraction * full + 1e-9);
+      flow += std::abs(w) / full;
+    }
+    EXPECT_LE(flow, s.pump_share * s.speed_fraction + 1e-6) << "point " << i;
+  }
+}
+
+TEST(Planner, WhenThePumpSaturatesEveryJointSlowsTogether) {
+  const core::MachineConfig m = machine();
+  PlanSettings wide = plan_settings_from(m.limits);
+  wide.pump_share = 10.0;  // no pump limit
+  PlanSettings tight = wide;
+  tight.pump_share = 0.5;  // the pump feeds half a joint's full flow
+  Planner a(m.arm, m.joint_model, wide);
+  Planner b(m.arm, m.joint_model, tight);
+  const CartesianPath path = tip_line_from(m.arm, kStart, Eigen::Vector2d(4.0, 0.5));
+  control::JointTrajectory ta, tb;
+  const PlanResult ra = a.plan(path, kStart, ta);
+  const PlanResult rb = b.plan(path, kStart, tb);
+  ASSERT_TRUE(ra.ok() && rb.ok());
+  EXPECT_GT(rb.duration_s, 1.3 * ra.duration_s);
+  // The same path: every point's joint velocity is the free plan's scaled by ONE factor (the
+  // direction of motion, hence the tip's path, is kept).
+  ASSERT_EQ(ta.count, tb.count);
+  for (int i = 1; i + 1 < ta.count; ++i) {
+    const Eigen::Vector3d& wa = ta.points[i].omega;
+    const Eigen::Vector3d& wb = tb.points[i].omega;
+    if (wa.norm() < 1e-3) continue;
+    EXPECT_NEAR(wa.normalized().dot(wb.normalized()), 1.0, 1e-9) << "point " << i;
+    EXPECT_LE(wb.norm(), wa.norm() + 1e-9);
+  }
+}
+
+TEST(Planner, RefusesUnreachableOutsideLimitsFenceAndNotAtStartWithTheReason) {
+  const core::MachineConfig m = machine();
+  core::LimitsConfig lim = m.limits;
+  lim.efence.enabled = true;
+  lim.efence.depth_floor_m = -2.5;
+  Planner pl(m.arm, m.joint_model, plan_settings_from(lim));
+  control::JointTrajectory t;
+  // Beyond the reach (joint limits opened wide, so the reach is what fails first).
+  PlanSettings wide = plan_settings_from(lim);
+  wide.joints.lower = core::JointVector(-1.5, 0.01, -3.0);
+  wide.joints.upper = core::JointVector(1.5, 3.1, 3.0);
+  wide.fence.tip.x_max_m = 50.0;
+  Planner open(m.arm, m.joint_model, wide);
+  PlanResult r = open.plan(tip_line_from(m.arm, kStart, Eigen::Vector2d(12.0, 0.0)), kStart, t);
+  EXPECT_EQ(r.status, PlanStatus::kUnreachable);
+  EXPECT_STREQ(r.reason, "the bucket tip cannot reach a point of the path");
+  EXPECT_GT(r.where_m.x(), 7.5);  // where: at the edge of the reach
+  EXPECT_EQ(t.count, 0);
+  r = pl.plan(tip_line_from(m.arm, kStart, Eigen::Vector2d(3.0, -3.0)), kStart, t);
+  EXPECT_EQ(r.status, PlanStatus::kOutsideFence) << r.reason;
+  EXPECT_STREQ(r.reason, "the bucket tip would go below the e-fence depth floor");
+  r = pl.plan(tip_line_from(m.arm, kStart, Eigen::Vector2d(2.0, 3.0)), kStart, t);
+  EXPECT_EQ(r.status, PlanStatus::kOutsideLimits) << r.reason;
+  const core::JointVector elsewhere = kStart + core::JointVector(0.2, 0.0, 0.0);
+  r = pl.plan(tip_line_from(m.arm, kStart, Eigen::Vector2d(5.0, -1.0)), elsewhere, t);
+  EXPECT_EQ(r.status, PlanStatus::kNotAtStart);
+  CartesianPath empty;
+  EXPECT_EQ(pl.plan(empty, kStart, t).status, PlanStatus::kInvalidRequest);
+}
+
+TEST(Planner, AFreeBucketHoldsTheBucketJoint) {
+  const core::MachineConfig m = machine();
+  Planner pl(m.arm, m.joint_model, plan_settings_from(m.limits));
+  for (const PathPoint point : {PathPoint::kTip, PathPoint::kStickEnd}) {
+    CartesianPath p = tip_line_from(m.arm, kStart, Eigen::Vector2d(5.0, -0.5));
+    p.bucket = BucketMode::kFree;
+    p.point = point;
+    if (point == PathPoint::kStickEnd) {
+      p.start = core::stick_end_position(m.arm, kStart);
+      p.count = 0;
+      ASSERT_TRUE(p.line_to(Eigen::Vector2d(4.5, 1.0)));
+    }
+    control::JointTrajectory t;
+    const PlanResult r = pl.plan(p, kStart, t);
+    ASSERT_TRUE(r.ok()) << r.reason;
+    for (int i = 0; i < t.count; ++i) EXPECT_NEAR(t.points[i].theta[2], kStart[2], 1e-12);
+    const core::ArmPose end = core::forward_kinematics(m.arm, t.points[t.count - 1].theta);
+    EXPECT_NEAR(((point == PathPoint::kTip ? end.bucket_tip_m : end.stick_end_m) - p.end_point()).norm(), 0,
+                1e-6);
+  }
+}
+
+TEST(Tasks, ADigCycleHasItsPhasesChainedAndTheGradeLocksTheBucket) {
+  const core::MachineConfig m = machine();
+  Planner pl(m.arm, m.joint_model, plan_settings_from(m.limits));
+  control::TaskPlan plan;
+  DigRequest d;
+  d.point = Eigen::Vector2d(6.5, -2.0);
+  d.depth_m = 0.4;
+  ASSERT_TRUE(plan_dig_cycle(pl, d, DigSettings{}, 0, kStart, plan).ok());
+  EXPECT_EQ(control::validate(plan), nullptr);
+  const control::TaskPhase want[] = {control::TaskPhase::kApproach, control::TaskPhase::kPenetrate,
+                                     control::TaskPhase::kDrag,     control::TaskPhase::kCurl,
+                                     control::TaskPhase::kLiftOut,  control::TaskPhase::kDump};
+  ASSERT_EQ(plan.count, 6);
+  for (int i = 0; i < plan.count; ++i) {
+    EXPECT_EQ(plan.segments[i].phase, want[i]);
+    if (i > 0) {
+      const auto& prev = plan.segments[i - 1].trajectory;
+      EXPECT_NEAR((prev.points[prev.count - 1].theta - plan.segments[i].trajectory.points[0].theta).norm(), 0,
+                  1e-9);
+    }
+  }
+  EXPECT_TRUE(plan.segments[2].stall_watch);
+  EXPECT_EQ(plan.resume_segment, 5);
+  // The drag runs at the depth.
+  const auto& drag = plan.segments[2].trajectory;
+  EXPECT_NEAR(core::forward_kinematics(m.arm, drag.points[drag.count - 1].theta).bucket_tip_m.y(), -2.4,
+              1e-6);
+
+  GradeRequest g;
+  g.start = Eigen::Vector2d(7.0, -2.0);
+  g.slope_rad = 0.1;
+  g.length_m = 3.0;
+  double bucket = 0;
+  ASSERT_TRUE(plan_grade(pl, g, GradeSettings{}, kStart, plan, bucket).ok());
+  const auto& line = plan.segments[2].trajectory;
+  EXPECT_EQ(plan.segments[2].phase, control::TaskPhase::kGrade);
+  for (int i = 0; i < line.count; ++i) {
+    const core::ArmPose p = core::forward_kinematics(m.arm, line.points[i].theta);
+    EXPECT_NEAR(p.bucket_angle_rad, bucket, 1e-6);
+    // On the design line: z - z0 = -tan(slope) (x - x0) (rising towards the cab).
+    EXPECT_NEAR(p.bucket_tip_m.y() - g.start.y(), -std::tan(g.slope_rad) * (p.bucket_tip_m.x() - g.start.x()),
+                1e-6);
+  }
+  d.depth_m = -1;
+  EXPECT_EQ(plan_dig_cycle(pl, d, DigSettings{}, 0, kStart, plan).status, PlanStatus::kInvalidRequest);
+}
+
+}  // namespace
+}  // namespace exc::planning
