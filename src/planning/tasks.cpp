@@ -34,6 +34,32 @@ PlanResult add(Planner& planner, control::TaskPlan& out, control::TaskPhase phas
   return r;
 }
 
+// The approach: a straight tip line with the bucket turning, or — when that line leaves the limits
+// or the fence (the arm is folded or stretched elsewhere) — a straight line in joint space to the
+// same pose, checked against the fence sample by sample.
+PlanResult add_approach(Planner& planner, control::TaskPlan& out, const CartesianPath& path,
+                        core::JointVector& theta, control::JointTrajectory& scratch) noexcept {
+  if (path.length() < 1e-3) return PlanResult{};
+  PlanResult r = planner.plan(path, theta, scratch);
+  if (!r.ok() && r.status != PlanStatus::kNotAtStart && r.status != PlanStatus::kInvalidRequest) {
+    Eigen::Vector2d goal;
+    double tb = 0.0;
+    path.sample(path.length(), goal, tb);
+    core::JointVector target;
+    if (planner.solve(path.point, path.bucket, goal, tb, theta[2], theta, target) != core::IkStatus::kOk)
+      return r;
+    const PlanResult j = planner.plan_joint_move(theta, target, scratch);
+    if (!j.ok()) return r;  // the Cartesian line's reason names the first problem
+    r = j;
+  }
+  if (!r.ok()) return r;
+  if (!out.push(control::TaskPhase::kApproach, false, scratch)) {
+    return refused(PlanStatus::kInvalidRequest, "too many task segments");
+  }
+  theta = scratch.points[static_cast<std::size_t>(scratch.count - 1)].theta;
+  return r;
+}
+
 // The smallest joint-limit margin along the grade line with the bucket at theta_big [rad];
 // -infinity when a sample is unreachable, beyond a limit or outside the fence.
 double grade_margin(const Planner& planner, const GradeRequest& r, double theta_big) noexcept {
@@ -130,8 +156,7 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   {  // approach
     CartesianPath p = tip_path(now.bucket_tip_m, now.bucket_angle_rad);
     (void)p.line_to(a, s.attack_angle_rad);
-    if (!(last = add(planner, out, control::TaskPhase::kApproach, false, p, theta, scratch)).ok())
-      return last;
+    if (!(last = add_approach(planner, out, p, theta, scratch)).ok()) return last;
   }
   {  // penetrate
     CartesianPath p = tip_path(a, s.attack_angle_rad);
@@ -254,8 +279,7 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
   {
     CartesianPath p = path(BucketMode::kScheduled, now.bucket_tip_m, now.bucket_angle_rad);
     (void)p.line_to(above_a, tb);
-    if (!(last = add(planner, out, control::TaskPhase::kApproach, false, p, theta, scratch)).ok())
-      return last;
+    if (!(last = add_approach(planner, out, p, theta, scratch)).ok()) return last;
   }
   {
     CartesianPath p = path(BucketMode::kFixed, above_a, tb);

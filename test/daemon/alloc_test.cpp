@@ -88,7 +88,30 @@ TEST(NoAllocation, ThousandsOfCyclesAllocateNothing) {
   h.commands.task(lcm::TaskKind::kDig);  // a refused task path
   h.commands.task(lcm::TaskKind::kEnable);
   cycles(500);
+  // Dig and grade: planned in the loop on arrival (exc_planning), played by the task controller,
+  // paused, resumed, cancelled; the next dig cycle is planned in the loop too.
+  h.commands.teleop({0.0, 0.0, 0.0}, true);
+  h.commands.task(lcm::TaskKind::kEnable);  // the sensor fault above latched: enable again
+  cycles(20);
+  h.commands.task(lcm::TaskKind::kDig, {6.5, -2.0, 0.3, 7.1, -2.0, 2});
+  cycles(300);
+  const bool dig_ran = h.loop.task_running();
+  if (!dig_ran) std::printf("dig: %s\n", h.sink.last_status.message.data());
+  h.loop.pause_task(true);
+  cycles(100);
+  h.loop.pause_task(false);
+  cycles(2500);
+  h.commands.task(lcm::TaskKind::kCancel);
+  cycles(300);
+  h.commands.task(lcm::TaskKind::kGrade, {7.0, -1.9, 0.0, 2.5});
+  cycles(300);
+  const bool grade_ran = h.loop.task_running();
+  cycles(1200);
+  h.commands.task(lcm::TaskKind::kDig, {30.0, -2.0, 0.3});  // refused by the planner: unreachable
+  cycles(10);
   EXPECT_EQ(g_allocations - before, 0);
+  EXPECT_TRUE(dig_ran) << "the dig was not accepted: nothing was measured";
+  EXPECT_TRUE(grade_ran) << "the grade was not accepted: nothing was measured";
   EXPECT_GT(h.loop.counts().cycles_moving, 1500);
 }
 
