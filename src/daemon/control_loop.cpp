@@ -65,6 +65,7 @@ ControlLoop::ControlLoop(const core::MachineConfig& machine, can::CanBus& bus, C
       modes_(machine.joint_model, machine.arm, mode_manager_settings(machine)),
       planner_(machine.arm, machine.joint_model, planning::plan_settings_from(machine.limits)) {
   grade_bucket_rad_ = std::nan("");
+  dig_settings_ = planning::dig_settings_for(machine.arm);
   task_status_.set_message("idle");
 }
 

@@ -85,6 +85,18 @@ double grade_margin(const Planner& planner, const GradeRequest& r, double theta_
 
 }  // namespace
 
+DigSettings dig_settings_for(const core::ArmParameters& arm) noexcept {
+  DigSettings s;
+  const double k = std::clamp((arm.l1_m + arm.l2_m) / 8.625, 0.2, 3.0);
+  s.approach_height_m *= k;
+  s.penetrate_run_m *= k;
+  s.drag_length_m *= k;
+  s.lift_clearance_m *= k;
+  s.dump_height_m *= k;
+  s.default_dump_offset_m *= k;
+  return s;
+}
+
 Eigen::Vector2d grade_end(const GradeRequest& g) noexcept {
   return g.start + g.length_m * Eigen::Vector2d(-std::cos(g.slope_rad), std::sin(g.slope_rad));
 }

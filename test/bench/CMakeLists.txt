@@ -19,6 +19,8 @@ add_executable(exc-bench
   exp_trajectory.cpp
   exp_teleop.cpp
   exp_bucket_lock.cpp
+  exp_dig.cpp
+  exp_grade.cpp
 )
 target_compile_definitions(exc-bench PRIVATE
   EXC_SOURCE_DIR="${EXC_SOURCE_DIR}"

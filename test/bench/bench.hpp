@@ -88,6 +88,8 @@ Result run_velocity(const Options& o);
 Result run_trajectory(const Options& o);
 Result run_teleop(const Options& o);
 Result run_bucket_lock(const Options& o);
+Result run_dig(const Options& o);
+Result run_grade(const Options& o);
 
 // ---- small shared helpers -----------------------------------------------------------------
 /// Fixed-point text of v with `digits` decimals ("n/a" for NaN).

@@ -48,6 +48,10 @@ const std::vector<Experiment>& experiments() {
       {"teleop", "Cartesian teleop (Eq. 14) of a rectangle: mean tip error vs truth (Fig. 11)", run_teleop},
       {"bucket_lock", "bucket lock (Eq. 15) under boom/stick motion, slow and fast: angle error (Fig. 12)",
        run_bucket_lock},
+      {"dig", "semi-automatic dig (Section V-D): cycle time and bucket fill on the earthmoving soil",
+       run_dig},
+      {"grade", "semi-automatic grade (Section V-D): finished surface vs design line, RMS and max",
+       run_grade},
   };
   return list;
 }

@@ -54,6 +54,10 @@ struct DigSettings {
   double default_dump_offset_m = 0.6;   ///< no dump point: this far beyond the excavation point [m]
 };
 
+/// The dig's lengths scaled by the arm's reach (l1 + l2) against the 8.625 m of the ZE205E the
+/// defaults were set on; angles unchanged. What the daemon uses.
+[[nodiscard]] DigSettings dig_settings_for(const core::ArmParameters& arm) noexcept;
+
 struct GradeRequest {
   Eigen::Vector2d start = Eigen::Vector2d(7.0, -2.0);  ///< start of the design line [m]
   double slope_rad = 0.0;                  ///< to the horizontal, + = rising towards the cab [rad]

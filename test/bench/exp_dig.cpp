@@ -1,0 +1,89 @@
+// dig: the semi-automatic dig of the paper's Section V-D (Fig. 13(a)) through the daemon's loop on
+// the plant with the earthmoving soil: KIND_DIG at an excavation point 0.75 of the reach out, 2
+// cycles (the second a layer deeper), dump in front of the cut. Cycle time = task time / cycles
+// (approach included); fill = the bucket's largest fill fraction (truth) per cycle, mean of both.
+// The machine file's arm parameters are the plant's true ones: a stand-in for commissioning (the
+// bench does not run exc-calibrate-arm yet; its accuracy, < 3 cm at the tip, is measured by
+// test/calib/sim_calibration_test.cpp); the joint model is the shipped, uncalibrated one.
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "bench.hpp"
+#include "plant_source.hpp"
+#include "rig.hpp"
+
+namespace exc::bench {
+
+Result run_dig(const Options& o) {
+  Result r;
+  r.title = "Semi-automatic dig (Section V-D, Fig. 13(a))";
+  const sim::PlantConfig plant = load_plant_source(o.plant_file);
+  core::MachineConfig m = core::load_machine_config(o.machine_file);
+  m.arm = sim::SimBus(plant, o.seed).true_arm_parameters();
+  DaemonRig rig(plant, m, o.seed);
+  const int cycles = 2;
+  if (!rig.engage()) throw std::runtime_error("dig: the daemon did not engage");
+  rig.commands.teleop({0, 0, 0}, true);  // the operator holds the deadman
+  rig.run_cycles(5);
+  const sim::Truth t0 = rig.sim.truth();
+  const double reach = m.arm.l1_m + m.arm.l2_m;
+  planning::DigRequest req;
+  req.point = Eigen::Vector2d(0.75 * reach, t0.soil_surface_z_m);
+  req.depth_m = 0.045 * reach;
+  req.cycles = cycles;
+  const sim::Soil* soil = rig.sim.plant().soil();
+  Trace path{"dig", {}, {{"title", "dig: tip path (truth) and the surface before/after"}}};
+  Trace& tr = path;
+  if (soil != nullptr) {
+    for (int i = 0; i < soil->cells(); i += 5) {
+      tr.column("surface_x_m").push_back(soil->x0() + i * soil->dx());
+      tr.column("surface_before_m").push_back(soil->cell_surface_z(i));
+    }
+  }
+  if (const char* why = rig.loop.start_dig(req)) throw std::runtime_error(std::string("dig refused: ") + why);
+  const double start = rig.t_s();
+  std::vector<double> fill(cycles, 0.0);
+  const int limit = static_cast<int>(60.0 / rig.period_s());
+  for (int i = 0; i < limit && rig.loop.task_running(); ++i) {
+    rig.cycle();
+    const sim::Truth t = rig.sim.truth();
+    const int c = std::clamp(rig.loop.task_cycle(), 0, cycles - 1);
+    fill[static_cast<std::size_t>(c)] = std::max(fill[static_cast<std::size_t>(c)], t.bucket_fill_fraction);
+    if (i % 5 == 0) {
+      tr.column("t_s").push_back(rig.t_s() - start);
+      tr.column("tip_x_m").push_back(t.tip_m[0]);
+      tr.column("tip_z_m").push_back(t.tip_m[1]);
+      const Eigen::Vector2d ref =
+          core::forward_kinematics(m.arm, rig.loop.modes().task().reference()).bucket_tip_m;
+      tr.column("ref_x_m").push_back(ref.x());
+      tr.column("ref_z_m").push_back(ref.y());
+    }
+  }
+  const double total = rig.t_s() - start;
+  const bool ok = rig.sink.status.state == exc::task_status_t::STATE_SUCCEEDED;
+  if (soil != nullptr) {
+    for (int i = 0; i < soil->cells(); i += 5)
+      tr.column("surface_after_m").push_back(soil->cell_surface_z(i));
+  }
+  r.metric("dig_cycle_time_s", ok ? total / cycles : NAN);
+  r.metric("dig_bucket_fill_fraction", ok ? mean(fill) : NAN);
+  r.metric("dig_stalls", rig.loop.modes().task().stalls());
+  r.paper_value("dig_cycle_time_s", 12.0);
+  r.summary =
+      "KIND_DIG at x = 0.75 reach on the surface, depth 0.045 reach per cycle, " + std::to_string(cycles) +
+      " cycles, dump in front of the cut; the daemon plans each cycle in its loop (exc_planning) and the "
+      "dig/grade controller follows it (Eq. 13 with a time warp). Arm parameters: the plant's truth "
+      "(stand-in for commissioning); joint model: the shipped file. Ended: " +
+      std::string(rig.sink.status.message.data()) + ".";
+  Table t;
+  t.header = {"metric", "measured", "paper / humans", "goal"};
+  t.rows.push_back({"cycle time [s]", fmt(total / cycles, 2), "12 / 15-18", "<= 12"});
+  t.rows.push_back({"bucket fill (per cycle)", fmt(fill[0], 2) + ", " + fmt(fill[1], 2), "-", ">= 0.8"});
+  r.tables.push_back(t);
+  r.traces.push_back(path);
+  r.plots.emplace_back("dig.png", "dig: tip path (truth), its reference, surface before/after");
+  return r;
+}
+
+}  // namespace exc::bench

@@ -1,0 +1,89 @@
+// grade: the semi-automatic grade of the paper's Section V-D (Fig. 13(b)) through the daemon's loop
+// on the plant with the earthmoving soil: KIND_GRADE from 0.8 of the reach, level (slope 0), 0.35 of
+// the reach long, 5 cm below the surface; the bucket locked, the tip along the design line. Judged
+// on the FINISHED SURFACE (the soil's profile after the pass) against the design line over its
+// length: RMS and max deviation. Arm parameters as exp_dig.cpp (the plant's truth, a stand-in for
+// commissioning).
+#include <cmath>
+
+#include "bench.hpp"
+#include "plant_source.hpp"
+#include "rig.hpp"
+
+namespace exc::bench {
+
+Result run_grade(const Options& o) {
+  Result r;
+  r.title = "Semi-automatic grade (Section V-D, Fig. 13(b))";
+  const sim::PlantConfig plant = load_plant_source(o.plant_file);
+  core::MachineConfig m = core::load_machine_config(o.machine_file);
+  m.arm = sim::SimBus(plant, o.seed).true_arm_parameters();
+  DaemonRig rig(plant, m, o.seed);
+  if (!rig.engage()) throw std::runtime_error("grade: the daemon did not engage");
+  rig.commands.teleop({0, 0, 0}, true);
+  rig.run_cycles(5);
+  const double reach = m.arm.l1_m + m.arm.l2_m;
+  planning::GradeRequest g;
+  g.start = Eigen::Vector2d(0.8 * reach, rig.sim.truth().soil_surface_z_m - 0.05);
+  g.slope_rad = 0.0;
+  g.length_m = 0.35 * reach;
+  const Eigen::Vector2d end = planning::grade_end(g);
+  const sim::Soil* soil = rig.sim.plant().soil();
+  Trace tr{"grade", {}, {{"title", "grade: tip path (truth), design line, surface before/after"}}};
+  if (soil != nullptr) {
+    for (int i = 0; i < soil->cells(); i += 5) {
+      tr.column("surface_x_m").push_back(soil->x0() + i * soil->dx());
+      tr.column("surface_before_m").push_back(soil->cell_surface_z(i));
+    }
+  }
+  if (const char* why = rig.loop.start_grade(g))
+    throw std::runtime_error(std::string("grade refused: ") + why);
+  const double start = rig.t_s();
+  const int limit = static_cast<int>(60.0 / rig.period_s());
+  for (int i = 0; i < limit && rig.loop.task_running(); ++i) {
+    rig.cycle();
+    if (i % 5 == 0) {
+      const sim::Truth t = rig.sim.truth();
+      tr.column("t_s").push_back(rig.t_s() - start);
+      tr.column("tip_x_m").push_back(t.tip_m[0]);
+      tr.column("tip_z_m").push_back(t.tip_m[1]);
+    }
+  }
+  const double total = rig.t_s() - start;
+  const bool ok = rig.sink.status.state == exc::task_status_t::STATE_SUCCEEDED;
+  sim::SurfaceDeviation dev;
+  if (soil != nullptr) {
+    // The design line's ends are where the bucket is lowered and lifted: 5 % in from each end.
+    const Eigen::Vector2d a = g.start + 0.05 * (end - g.start);
+    const Eigen::Vector2d b = end - 0.05 * (end - g.start);
+    dev = soil->deviation_from_line({a.x(), a.y()}, {b.x(), b.y()});
+    for (int i = 0; i < soil->cells(); i += 5)
+      tr.column("surface_after_m").push_back(soil->cell_surface_z(i));
+  }
+  tr.column("design_x_m") = {g.start.x(), end.x()};
+  tr.column("design_z_m") = {g.start.y(), end.y()};
+  r.metric("grade_rms_deviation_m", ok && dev.samples > 0 ? dev.rms_m : NAN);
+  r.metric("grade_max_deviation_m", ok && dev.samples > 0 ? dev.max_abs_m : NAN);
+  r.metric("grade_mean_deviation_m", ok && dev.samples > 0 ? dev.mean_m : NAN);
+  r.metric("grade_time_s", total);
+  r.metric("grade_bucket_angle_rad", rig.loop.grade_bucket_angle());
+  r.paper_value("grade_rms_deviation_m", 0.018);
+  r.summary =
+      "KIND_GRADE level, from x = 0.8 reach, 0.35 reach long, 5 cm below the surface; the finished "
+      "surface (the soil's profile, " +
+      std::to_string(dev.samples) +
+      " cells over the middle 90 % of the line) against the design line. Arm parameters: the plant's "
+      "truth (stand-in for commissioning). Ended: " +
+      std::string(rig.sink.status.message.data()) + ".";
+  Table t;
+  t.header = {"metric", "measured", "best published", "goal"};
+  t.rows.push_back({"RMS deviation [m]", fmt(dev.rms_m, 4), "0.018 (0.047 commercial)", "<= 0.015"});
+  t.rows.push_back({"max deviation [m]", fmt(dev.max_abs_m, 4), "-", "<= 0.03"});
+  t.rows.push_back({"mean deviation [m]", fmt(dev.mean_m, 4), "-", "-"});
+  r.tables.push_back(t);
+  r.traces.push_back(tr);
+  r.plots.emplace_back("grade.png", "grade: design line, tip path (truth), surface before/after");
+  return r;
+}
+
+}  // namespace exc::bench
