@@ -132,19 +132,25 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   // Over the dump point: the lowest stick-end height (from dump_height_m up) at which the whole
   // curl-out, curl_angle -> dump_angle, stays reachable inside the limits (bounded scan).
   Eigen::Vector2d over_dump(dump.x(), dump.y() + s.dump_height_m);
+  double dump_angle = s.dump_angle_rad;
   {
     bool found = false;
-    for (int k = 0; k <= 40 && !found; ++k) {
-      over_dump.y() = std::max(dump.y() + s.dump_height_m, surface + s.lift_clearance_m) + 0.1 * k;
-      found = true;
-      for (int i = 0; i <= 8 && found; ++i) {
-        const double tb = s.curl_angle_rad + (s.dump_angle_rad - s.curl_angle_rad) * i / 8.0;
-        core::JointVector th;
-        found = planner.solve(PathPoint::kStickEnd, BucketMode::kFixed, over_dump, tb, 0.0, theta_now, th) ==
-                    core::IkStatus::kOk &&
-                fence_violation(arm, planner.settings().fence, th) == nullptr &&
-                // Curled out well before the bucket cylinder's end (its stop jolts the arm).
-                th[2] >= planner.settings().joints.lower[2] + s.dump_limit_margin_rad;
+    // The dump angle empties the bucket fully where reachable; a smaller machine may only open it
+    // less far (up to 0.5 rad more, in 0.1 rad steps: most of the load still leaves).
+    for (int step = 0; step <= 5 && !found; ++step) {
+      dump_angle = s.dump_angle_rad + 0.1 * step;
+      for (int k = 0; k <= 40 && !found; ++k) {
+        over_dump.y() = std::max(dump.y() + s.dump_height_m, surface + s.lift_clearance_m) + 0.1 * k;
+        found = true;
+        for (int i = 0; i <= 8 && found; ++i) {
+          const double tb = s.curl_angle_rad + (dump_angle - s.curl_angle_rad) * i / 8.0;
+          core::JointVector th;
+          found = planner.solve(PathPoint::kStickEnd, BucketMode::kFixed, over_dump, tb, 0.0, theta_now,
+                                th) == core::IkStatus::kOk &&
+                  fence_violation(arm, planner.settings().fence, th) == nullptr &&
+                  // Curled out well before the bucket cylinder's end (its stop jolts the arm).
+                  th[2] >= planner.settings().joints.lower[2] + s.dump_limit_margin_rad;
+        }
       }
     }
     if (!found) {
@@ -212,7 +218,7 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
     p.start = over_dump;
     p.bucket_start_rad = s.curl_angle_rad;
     p.bucket_tip_m = arm.bucket_tip_m;
-    (void)p.rotate_bucket_to(s.dump_angle_rad);
+    (void)p.rotate_bucket_to(dump_angle);
     out.resume_segment = out.count;
     if (!(last = add(planner, out, control::TaskPhase::kDump, false, p, theta, scratch)).ok()) return last;
   }

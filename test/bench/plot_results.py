@@ -86,7 +86,31 @@ PLOTS = {
     "pwm_sweep": plot_pwm_sweep,
     "estimator": plot_estimator,
     "joint_teleop_step": plot_joint_teleop_step,
+    "dig": lambda c, o: plot_side_view(c, o, "semi-automatic dig (side view)"),
+    "grade": lambda c, o: plot_side_view(c, o, "semi-automatic grade (side view)", design=True),
 }
+
+
+def plot_side_view(cols, out, title, design=None):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(cols["surface_x_m"], cols["surface_before_m"], color="0.6", label="surface before")
+    ax.plot(cols["surface_x_m"], cols["surface_after_m"], color="saddlebrown", label="surface after")
+    if "ref_x_m" in cols:
+        ax.plot(cols["ref_x_m"], cols["ref_z_m"], "--", color="tab:blue", lw=0.8, label="tip reference")
+    ax.plot(cols["tip_x_m"], cols["tip_z_m"], color="tab:red", lw=0.8, label="tip (truth)")
+    if design:
+        ax.plot(cols["design_x_m"], cols["design_z_m"], "k:", label="design line")
+    ax.set_xlabel("x in S0 [m]")
+    ax.set_ylabel("z in S0 [m]")
+    ax.set_aspect("equal")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
 
 
 def main():
