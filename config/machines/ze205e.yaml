@@ -67,6 +67,13 @@ limits:  # soft limits, enforced in every mode
     z_max_m: 7  # ceiling [m]
     x_min_m: 1.5  # near virtual wall [m]
     x_max_m: 10.5  # far virtual wall [m]
+  efence:  # site e-fence on tip and stick end in S0, every mode
+    enabled: false  # true | false
+    depth_floor_m: -4  # depth floor [m]
+    height_ceiling_m: 5  # height ceiling [m]
+    near_wall_m: 2  # near virtual wall [m]
+    far_wall_m: 9.5  # far virtual wall [m]
+    band_m: 0.3  # slow-down band inside each fence [m]
 joint_model:  # Eq. (9): omega = omega_m(theta) * v_n(|p|); duty p as a fraction
   boom:
     p_ref: 0.6  # reference duty of the omega_m fit
