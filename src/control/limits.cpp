@@ -217,7 +217,7 @@ LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSett
       walls[k].g = normal[k].transpose() * jt;
       walls[k].allowed = allowed;
       walls[k].bit = bit;
-      walls[k].beyond = (e.enabled && tip_fence[k] <= 0.0) || d <= 0.0;
+      walls[k].beyond = e.enabled && tip_fence[k] <= 0.0;  // the e-fence only: the box keeps its rule
       // Stick end: the e-fence only.
       Wall& w2 = walls[k + 4];
       w2.g = normal[k].transpose() * js;
