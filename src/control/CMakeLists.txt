@@ -11,5 +11,6 @@ add_library(exc_control STATIC
   joint_space_controllers.cpp
   mode_manager.cpp
   calibration_sweep.cpp
+  dig_grade_controller.cpp
 )
 target_link_libraries(exc_control PUBLIC exc_core PRIVATE exc_options)

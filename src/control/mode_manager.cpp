@@ -6,6 +6,12 @@
 namespace exc::control {
 namespace {
 
+TaskControllerSettings task_settings(const ModeManagerSettings& s) noexcept {
+  TaskControllerSettings t = s.task;
+  t.joints = s.limits.joints;  // one set of soft limits: the machine file's
+  return t;
+}
+
 // As JointTeleop: where the model predicts no motion for a non-zero duty (dead-zone edge), a token
 // rate of the duty's sign lets the limits still stop a duty pointing into a limit.
 double judged_rate(const core::JointModel& m, double theta, double duty) noexcept {
@@ -47,6 +53,10 @@ const char* to_string(ControllerKind k) noexcept {
       return "trajectory";
     case ControllerKind::kCalibrationSweep:
       return "calibration sweep";
+    case ControllerKind::kDig:
+      return "dig";
+    case ControllerKind::kGrade:
+      return "grade";
     case ControllerKind::kCount:
       break;
   }
@@ -63,6 +73,10 @@ ControllerKind controller_for(Mode m) noexcept {
       return ControllerKind::kTrajectory;
     case Mode::kCalibrationSweep:
       return ControllerKind::kCalibrationSweep;
+    case Mode::kDig:
+      return ControllerKind::kDig;
+    case Mode::kGrade:
+      return ControllerKind::kGrade;
     default:
       return ControllerKind::kNone;
   }
@@ -73,6 +87,7 @@ const char* validate(const ModeManagerSettings& s) noexcept {
   if (const char* e = validate(s.velocity)) return e;
   if (const char* e = validate(s.cartesian)) return e;
   if (const char* e = validate(s.trajectory)) return e;
+  if (const char* e = validate(s.task)) return e;
   if (core::validate(s.bucket_lock.pid) != nullptr) return "bucket lock: pid gains invalid";
   if (const char* e = validate(s.sweep)) return e;
   if (!(s.joint_teleop.axis_deadband >= 0.0 && s.joint_teleop.axis_deadband < 1.0)) {
@@ -91,6 +106,7 @@ ModeManager::ModeManager(const core::JointModels& models, const core::ArmParamet
       cartesian_(arm, settings.cartesian),
       trajectory_(settings.trajectory),
       sweep_(models, settings.limits, settings.sweep),
+      dig_grade_(arm, task_settings(settings)),
       bucket_lock_(settings.bucket_lock),
       velocity_(models, settings.velocity) {}
 
@@ -118,6 +134,14 @@ const char* ModeManager::load_sweep(const CalibrationSweep& s, double theta_now_
   return err;
 }
 
+const char* ModeManager::load_task_plan(const TaskPlan& p) noexcept {
+  const char* err = dig_grade_.load(p);
+  if (err == nullptr && (active_ == ControllerKind::kDig || active_ == ControllerKind::kGrade)) {
+    active_ = ControllerKind::kNone;
+  }
+  return err;
+}
+
 Controller* ModeManager::controller(ControllerKind k) noexcept {
   switch (k) {
     case ControllerKind::kJointTeleop:
@@ -130,6 +154,9 @@ Controller* ModeManager::controller(ControllerKind k) noexcept {
       return &trajectory_;
     case ControllerKind::kCalibrationSweep:
       return &sweep_;
+    case ControllerKind::kDig:
+    case ControllerKind::kGrade:
+      return &dig_grade_;
     default:
       return nullptr;
   }

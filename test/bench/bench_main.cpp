@@ -51,6 +51,10 @@ const std::vector<Experiment>& experiments() {
       {"soak",
        "simulated hours (default 2) of joint teleop in lock-step: cycle time and memory, start vs end",
        run_soak},
+      {"dig", "semi-automatic dig (Section V-D): cycle time and bucket fill on the earthmoving soil",
+       run_dig},
+      {"grade", "semi-automatic grade (Section V-D): finished surface vs design line, RMS and max",
+       run_grade},
   };
   return list;
 }

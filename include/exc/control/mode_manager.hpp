@@ -32,6 +32,7 @@
 #include "exc/control/calibration_sweep.hpp"
 #include "exc/control/cartesian_teleop.hpp"
 #include "exc/control/controller.hpp"
+#include "exc/control/dig_grade_controller.hpp"
 #include "exc/control/joint_space_controllers.hpp"
 #include "exc/control/joint_trajectory_controller.hpp"
 #include "exc/control/joint_velocity_controller.hpp"
@@ -47,7 +48,9 @@ enum class ControllerKind : std::uint8_t {
   kCartesianTeleop = 3,   ///< CartesianTeleopController
   kTrajectory = 4,        ///< JointTrajectoryController
   kCalibrationSweep = 5,  ///< CalibrationSweepController (constant duty on one joint, no bucket lock)
-  kCount = 6,
+  kDig = 6,               ///< DigGradeController playing a dig plan
+  kGrade = 7,             ///< DigGradeController playing a grade plan
+  kCount = 8,
 };
 
 [[nodiscard]] const char* to_string(ControllerKind k) noexcept;
@@ -64,6 +67,7 @@ struct ModeManagerSettings {
   TrajectorySettings trajectory;
   BucketLockSettings bucket_lock;
   CalibrationSweepSettings sweep;
+  TaskControllerSettings task;  ///< dig and grade
 };
 
 /// nullptr when s is usable, otherwise the first static message naming the bad part.
@@ -105,6 +109,12 @@ class ModeManager {
   /// nullptr when accepted, else the static reason. Allocation-free.
   const char* load_sweep(const CalibrationSweep& s, double theta_now_rad) noexcept;
 
+  /// Hands the dig/grade controller its plan (copied; allocation-free); a load while a dig or grade
+  /// runs re-activates next cycle (the next dig cycle continues from the pose). nullptr when accepted.
+  const char* load_task_plan(const TaskPlan& p) noexcept;
+  /// Pauses (true) or resumes (false) a running dig or grade on its path.
+  void set_task_paused(bool paused) noexcept { dig_grade_.set_paused(paused); }
+
   [[nodiscard]] ModeManagerOutput update(const ModeManagerInput& in) noexcept;
 
   /// Selects FF, PID or FF-PID for the velocity stage (the paper's comparison; exc-bench and the
@@ -121,6 +131,7 @@ class ModeManager {
   [[nodiscard]] const JointTrajectoryController& trajectory() const noexcept { return trajectory_; }
   [[nodiscard]] const BucketLock& bucket_lock() const noexcept { return bucket_lock_; }
   [[nodiscard]] const CalibrationSweepController& sweep() const noexcept { return sweep_; }
+  [[nodiscard]] const DigGradeController& task() const noexcept { return dig_grade_; }
 
  private:
   Controller* controller(ControllerKind k) noexcept;
@@ -135,6 +146,7 @@ class ModeManager {
   CartesianTeleopController cartesian_;
   JointTrajectoryController trajectory_;
   CalibrationSweepController sweep_;
+  DigGradeController dig_grade_;
   BucketLock bucket_lock_;
   JointVelocityController velocity_;
   ControllerKind active_ = ControllerKind::kNone;
