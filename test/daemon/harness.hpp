@@ -63,17 +63,7 @@ class FakeCommands final : public CommandSource {
     }
     tasks_[tail_++ % tasks_.size()] = t;
   }
-  /// A task with parameters (as task_cmd_t.params after the gate's checks).
-  void task(lcm::TaskKind kind, std::initializer_list<double> params) {
-    lcm::TaskCommand t;
-    t.seq = ++task_seq_;
-    t.client.assign("test");
-    t.kind = kind;
-    t.num_params = static_cast<std::int32_t>(params.size());
-    std::size_t i = 0;
-    for (double v : params) t.params[i++] = v;
-    tasks_[tail_++ % tasks_.size()] = t;
-  }
+
 
  private:
   lcm::TeleopCommand teleop_{};
