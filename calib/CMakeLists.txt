@@ -21,8 +21,18 @@ target_compile_definitions(exc_calib PRIVATE
   EXC_CALIB_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot_calibration.py"
   EXC_CALIB_INSTALLED_PLOT_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/plot_calibration.py")
 
+# The collect procedures and the machine link (exc/calib/machine_link.hpp, collect.hpp): what the
+# tools see of the running daemon. Over LCM it signs as exc-teleop does (src/teleop/session.hpp).
+add_library(exc_calib_collect STATIC
+  src/machine_link.cpp
+  src/lcm_link.cpp
+  src/arm_collect.cpp
+)
+target_include_directories(exc_calib_collect PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(exc_calib_collect PUBLIC exc_calib exc_lcm PRIVATE exc_teleop_input exc_options)
+
 add_executable(exc-calibrate-arm exc_calibrate_arm_main.cpp)
-target_link_libraries(exc-calibrate-arm PRIVATE exc_calib CLI11::CLI11 exc_options)
+target_link_libraries(exc-calibrate-arm PRIVATE exc_calib exc_calib_collect exc_lcm CLI11::CLI11 exc_options)
 add_executable(exc-fit-joints exc_fit_joints_main.cpp)
 target_link_libraries(exc-fit-joints PRIVATE exc_calib CLI11::CLI11 exc_options)
 

@@ -2,17 +2,25 @@
 //
 //   exc-calibrate-arm solve --machine M.yaml --data D.csv [--report R.json] [--no-plots] ...
 //   exc-calibrate-arm plan  --machine M.yaml [--poses N] [--bucket-poses M] [--out PLAN.csv]
+//   exc-calibrate-arm collect --machine M.yaml --key KEY --out D.csv [--plan PLAN.csv] [--sim-truth] ...
 //
 // Exit codes: 0 done; 1 bad input (usage, data, machine file: nothing written); 2 the solver gave
-// no usable solution (nothing written); 3 writing failed (the previous machine file is intact).
+// no usable solution (nothing written); 3 writing failed (the previous machine file is intact);
+// 4 collect stopped before the last pose (fault, operator, Ctrl-C: the poses so far are kept in
+// D.csv.partial, the machine was sent neutral and disabled).
 #include <CLI/CLI.hpp>
 
+#include <atomic>
+#include <csignal>
 #include <filesystem>
 #include <iostream>
 #include <numbers>
 
 #include "exc/calib/arm_calibration.hpp"
+#include "exc/calib/collect.hpp"
+#include "exc/calib/lcm_link.hpp"
 #include "exc/calib/report.hpp"
+#include "exc/lcm/channels.hpp"
 
 namespace {
 
@@ -75,6 +83,60 @@ int plan(const std::string& machine_file, const calib::PlanOptions& po, const st
   return 0;
 }
 
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) {
+  g_stop.store(true);
+}
+
+struct CollectArgs {
+  std::string plan_file, out, key_file, client_id = "exc-calibrate-arm", lcm_url = exc::lcm::kDefaultUrl;
+  bool sim_truth = false, drive = false;
+  calib::ArmCollectOptions o;
+};
+
+int collect(const std::string& machine_file, const calib::PlanOptions& po, CollectArgs a) {
+  const core::MachineConfig machine = core::load_machine_config(machine_file);
+  const calib::Plan plan =
+      a.plan_file.empty() ? calib::plan_poses(machine, po) : calib::load_plan(a.plan_file);
+  std::string error;
+  const std::optional<lcm::Key> key = lcm::load_key_file(a.key_file, error);
+  if (!key) throw std::runtime_error(error);
+  a.o.sim_truth = a.sim_truth;
+  a.o.drive = a.drive || a.sim_truth;  // the simulated machine: the tool drives itself
+  lcm::LcmTransport transport(a.lcm_url);
+  calib::LcmLinkOptions lo;
+  lo.client_id = a.client_id;
+  calib::LcmMachineLink link(transport, *key, lo);
+  // Ctrl-C: the procedure sees the flag within a cycle, stops the machine and returns. sigaction
+  // without SA_RESTART, so a prompt waiting for the operator returns too.
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  const std::string partial = a.out + ".partial";
+  calib::StreamOperator op(std::cin, std::cout);
+  std::cout << "collect: " << plan.poses.size() << " poses through " << link.describe() << "; "
+            << (a.o.drive ? "the tool drives the arm (joint teleop)"
+                          : "the operator brings the arm to each pose")
+            << ", displacements " << (a.o.sim_truth ? "from EXC_SIM_TRUTH + noise" : "typed by the operator")
+            << "\n";
+  const calib::ArmCollectResult r = calib::collect_arm(
+      link, machine, plan, a.o, op, &g_stop,
+      [&](const calib::ArmData& d) { calib::write_file_atomically(partial, calib::to_csv(d)); });
+  if (!r.complete) {
+    std::cerr << "exc-calibrate-arm: collect stopped: " << r.reason << "; machine sent neutral and disabled; "
+              << r.data.poses.size() << " of " << r.poses_planned << " poses kept in "
+              << (r.data.poses.empty() ? std::string("(none)") : partial) << "\n";
+    return 4;
+  }
+  std::filesystem::rename(partial, a.out);
+  std::cout << "wrote " << a.out << ": " << r.data.poses.size() << " poses, " << r.data.pairs.size()
+            << " displacements in " << r.seconds << " s; next: exc-calibrate-arm solve --machine "
+            << machine_file << " --data " << a.out << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -107,11 +169,32 @@ int main(int argc, char** argv) {
   p->add_option("--bucket-poses", po.bucket_poses, "bucket-tip poses (0 or >= 3)")->check(CLI::Range(0, 30));
   p->add_option("--out", out, "plan CSV (default: standard output)");
 
+  CollectArgs ca;
+  calib::PlanOptions cpo;
+  CLI::App* c =
+      app.add_subcommand("collect", "take the poses through the running daemon (LCM) into a data file");
+  c->add_option("--machine", machine_file, "machine file (nominal values, soft limits)")->required();
+  c->add_option("--out", ca.out, "data CSV to write (D.csv.partial while collecting)")->required();
+  c->add_option("--key", ca.key_file, "this station's key file (as exc-teleop --key)")->required();
+  c->add_option("--client-id", ca.client_id, "client id the key belongs to");
+  c->add_option("--lcm", ca.lcm_url, "LCM URL of the daemon");
+  c->add_option("--plan", ca.plan_file, "plan CSV (default: plan --poses/--bucket-poses now)");
+  c->add_option("--poses", cpo.poses, "without --plan: stick-end poses")->check(CLI::Range(3, 100));
+  c->add_option("--bucket-poses", cpo.bucket_poses, "without --plan: bucket-tip poses")
+      ->check(CLI::Range(0, 30));
+  c->add_flag("--sim-truth", ca.sim_truth,
+              "simulated machine: displacements from EXC_SIM_TRUTH + noise, and the tool drives the arm");
+  c->add_flag("--drive", ca.drive, "the tool drives the arm by joint teleop (a position loop on EXC_STATE)");
+  c->add_option("--noise-m", ca.o.noise_m, "--sim-truth: displacement noise per component [m]")
+      ->check(CLI::NonNegativeNumber);
+  c->add_option("--seed", ca.o.seed, "--sim-truth: seed of that noise");
+
   CLI11_PARSE(app, argc, argv);
   options.loss = loss == "huber" ? calib::RobustLoss::kHuber
                                  : (loss == "cauchy" ? calib::RobustLoss::kCauchy : calib::RobustLoss::kNone);
   try {
     if (s->parsed()) return solve(machine_file, data_file, report, !no_plots, dry_run, options);
+    if (c->parsed()) return collect(machine_file, cpo, ca);
     return plan(machine_file, po, out);
   } catch (const calib::DataError& e) {
     std::cerr << e.what() << "\n";

@@ -2,10 +2,18 @@
 # product tool, built with or without BUILD_TESTING; its smoke test joins CTest when testing is on.
 find_package(CLI11 CONFIG REQUIRED)         # the command line, through exc_cli (src/tools)
 find_package(nlohmann_json 3 REQUIRED)      # the JSON of report.cpp
+# The rigs (the in-process lock-step daemon, its calibration MachineLink) and the plant sources,
+# also used by the calibration tests in test/calib.
+add_library(exc_bench_rig STATIC rig.cpp plant_source.cpp)
+target_include_directories(exc_bench_rig PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(exc_bench_rig PRIVATE
+  EXC_SOURCE_DIR="${EXC_SOURCE_DIR}"
+  EXC_BENCH_MACHINE_DIR="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/machines")
+target_link_libraries(exc_bench_rig PUBLIC exc_daemon exc_sim exc_calib_collect exc_core exc_can PRIVATE exc_options)
+
 add_executable(exc-bench
   bench_main.cpp
   report.cpp
-  rig.cpp
   exp_sim_speed.cpp
   exp_stroke_times.cpp
   exp_pwm_sweep.cpp
@@ -14,7 +22,6 @@ add_executable(exc-bench
   exp_joint_teleop_step.cpp
   exp_safety_latency.cpp
   exp_plant_realism.cpp
-  plant_source.cpp
   exp_velocity.cpp
   exp_trajectory.cpp
   exp_teleop.cpp
@@ -24,7 +31,7 @@ target_compile_definitions(exc-bench PRIVATE
   EXC_SOURCE_DIR="${EXC_SOURCE_DIR}"
   EXC_BENCH_MACHINE_DIR="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/machines"
   EXC_BENCH_PLOT_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/plot_results.py")
-target_link_libraries(exc-bench PRIVATE exc_daemon exc_sim exc_control exc_core exc_can exc_cli
+target_link_libraries(exc-bench PRIVATE exc_bench_rig exc_daemon exc_sim exc_control exc_core exc_can exc_cli
                       nlohmann_json::nlohmann_json exc_options)
 install(TARGETS exc-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(PROGRAMS plot_results.py DESTINATION ${CMAKE_INSTALL_DATADIR}/excavatord)

@@ -1,5 +1,8 @@
 #include "rig.hpp"
 
+#include "exc/calib/lcm_link.hpp"
+
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <utility>
@@ -43,12 +46,16 @@ void BenchCommands::silence() noexcept {
   streaming_ = false;
 }
 
-void BenchCommands::task(lcm::TaskKind kind) {
+std::int64_t BenchCommands::task(lcm::TaskKind kind, std::span<const double> params) {
   lcm::TaskCommand t;
   t.seq = ++task_seq_;
   t.client.assign("exc-bench");
+  t.control_client.assign("exc-bench");
   t.kind = kind;
+  t.num_params = static_cast<std::int32_t>(std::min(params.size(), t.params.size()));
+  std::copy_n(params.begin(), t.num_params, t.params.begin());
   tasks_[tail_++ % tasks_.size()] = t;
+  return t.seq;
 }
 
 std::int64_t machine_period_ns(const std::string& machine_file) {
@@ -78,6 +85,47 @@ bool DaemonRig::engage() {
 bool DaemonRig::daemon_neutral() const noexcept {
   const auto& d = sink.last.duty;
   return d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0;
+}
+
+bool RigLink::advance() {
+  received_.clear();
+  rig_.cycle();
+  const lcm::ArmStateSnapshot& s = rig_.sink.last;
+  if (s.seq != last_seq_) {
+    last_seq_ = s.seq;
+    exc::arm_state_t msg{};
+    lcm::to_message(s, msg);
+    received_.push_back(calib::machine_state_from(msg));
+    state_ = received_.back();
+  }
+  const lcm::TaskStatusSnapshot& ts = rig_.sink.status;
+  if (ts.time_ns != last_status_time_ns_ && ts.time_ns != 0) {
+    last_status_time_ns_ = ts.time_ns;
+    exc::task_status_t msg{};
+    lcm::to_message(ts, 0, msg);
+    status_ = calib::task_status_from(msg);
+  }
+  const sim::Truth t = rig_.sim.truth();
+  calib::SimTruth st;
+  st.time_s = static_cast<double>(t.time_ns) * 1e-9;
+  st.theta_rad = t.theta_rad;
+  st.stick_end_m = {t.stick_end_m[0], t.stick_end_m[1]};
+  st.tip_m = {t.tip_m[0], t.tip_m[1]};
+  truth_ = st;
+  return !received_.empty();
+}
+
+bool RigLink::send_teleop(const std::array<double, 3>& axes, bool deadman) {
+  rig_.commands.teleop(axes, deadman, /*streaming=*/false);
+  return true;
+}
+
+std::int64_t RigLink::send_task(int kind, std::span<const double> params) {
+  return rig_.commands.task(static_cast<lcm::TaskKind>(kind), params);
+}
+
+std::string RigLink::describe() const {
+  return "in-process daemon on the simulated plant " + rig_.sim.plant().config().name;
 }
 
 PlcRig::PlcRig(const std::string& plant_file, std::uint64_t seed, std::int64_t period_ns)

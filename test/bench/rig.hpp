@@ -14,9 +14,11 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <string>
 
 #include "control_loop.hpp"
+#include "exc/calib/machine_link.hpp"
 #include "exc/can/j1939.hpp"
 #include "exc/core/machine_config.hpp"
 #include "exc/sim/sim_bus.hpp"
@@ -41,7 +43,8 @@ class BenchCommands final : public daemon::CommandSource {
               lcm::TeleopMode mode = lcm::TeleopMode::kJoint, bool bucket_lock = false);
   /// The client goes silent (radio link lost).
   void silence() noexcept;
-  void task(lcm::TaskKind kind);
+  /// Posts a task command (params as task_cmd_t.lcm for the kind); returns its seq.
+  std::int64_t task(lcm::TaskKind kind, std::span<const double> params = {});
 
  private:
   lcm::TeleopCommand teleop_{};
@@ -89,6 +92,26 @@ struct DaemonRig {
   LastStateSink sink;
   daemon::ControlLoop loop;
   daemon::LoopRunner runner;
+};
+
+/// The calibration procedures' MachineLink (exc/calib/machine_link.hpp) over a DaemonRig: what
+/// LcmMachineLink gives against excavatord, in-process and in lock-step. advance() is one control
+/// cycle; a teleop sample is posted once, as the LCM receiver posts one (the loop stamps it when
+/// it reads it, so the daemon's teleop timeout applies as on the wire); the snapshots the loop
+/// publishes are read through the same EXC_STATE / EXC_TASK_STATUS conversion as over LCM; the
+/// truth is the SimBus's (EXC_SIM_TRUTH).
+class RigLink final : public calib::MachineLink {
+ public:
+  explicit RigLink(DaemonRig& rig) : rig_(rig) {}
+  bool advance() override;
+  bool send_teleop(const std::array<double, 3>& axes, bool deadman) override;
+  std::int64_t send_task(int kind, std::span<const double> params = {}) override;
+  [[nodiscard]] std::string describe() const override;
+
+ private:
+  DaemonRig& rig_;
+  std::int64_t last_seq_ = -1;
+  std::int64_t last_status_time_ns_ = -1;
 };
 
 /// The plant driven open-loop by the bench's own PLC command frames (stroke times, sweeps).

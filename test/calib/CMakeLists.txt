@@ -21,6 +21,12 @@ if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJo
     LIBS exc_calib_sim_collect
     LABELS calib sim)
 
+  # The collect procedures through the in-process lock-step daemon (exc-bench's rig and link).
+  exc_add_test(exc_calib_collect_test
+    SOURCES collect_test.cpp
+    LIBS exc_bench_rig exc_calib_collect
+    LABELS calib sim)
+
   # The figures of issue 10 on a simulated plant: writes the data files the CLIs read, and
   # evaluates a calibrated machine file against the plant's truth (not a test, a bench tool).
   add_executable(exc-calib-sim-data sim_data_main.cpp)

@@ -1,0 +1,368 @@
+// exc-calibrate-arm collect (exc/calib/collect.hpp): the poses of a plan through the daemon.
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <iomanip>
+#include <istream>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <ostream>
+#include <random>
+#include <sstream>
+
+#include "exc/calib/collect.hpp"
+
+namespace exc::calib {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr int kFaultTeleopTimeout = 15;  // exc::control::Fault::kTeleopTimeout
+constexpr int kFaultDeadmanRearm = 17;   // exc::control::Fault::kDeadmanRearm
+constexpr double kMinAxis = 0.05;        // past the daemon's axis dead band (0.02)
+constexpr double kBoostPerS = 0.15;      // growth of the extra demand of a stuck joint [1/s]
+
+std::string degrees(const std::array<double, 3>& theta) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(1) << "boom " << theta[0] / kDeg << " deg, stick " << theta[1] / kDeg
+    << " deg, bucket " << theta[2] / kDeg << " deg";
+  return o.str();
+}
+
+bool sensors_ok(const MachineState& s) {
+  return std::all_of(s.sensor_health.begin(), s.sensor_health.end(), [](int h) { return h == 0; });
+}
+
+// One procedure run: the link, the options, and how to check and hold the machine each cycle.
+class ArmRun {
+ public:
+  ArmRun(MachineLink& link, const core::MachineConfig& m, const ArmCollectOptions& o, Operator& op,
+         const std::atomic<bool>* stop)
+      : link_(link), m_(m), o_(o), op_(op), stop_(stop) {}
+
+  // One cycle: in drive mode the current demand goes out first (the daemon stops the arm when
+  // teleop samples stop coming). Returns the reason to stop, or "".
+  std::string step(const std::array<double, 3>& axes = {0, 0, 0}) {
+    if (o_.drive) {
+      const MachineState* s = link_.state() ? &*link_.state() : nullptr;
+      // After a gap in our samples (the operator typing) the daemon wants the deadman re-pressed.
+      const bool rearm =
+          s != nullptr && (s->fault_code == kFaultTeleopTimeout || s->fault_code == kFaultDeadmanRearm);
+      (void)link_.send_teleop(rearm ? std::array<double, 3>{0, 0, 0} : axes, !rearm);
+    }
+    if (!link_.advance()) return "the daemon went silent (" + link_.describe() + ")";
+    if (o_.drive) return stop_reason(link_, stop_);
+    if (stop_ != nullptr && stop_->load()) return "stop requested (Ctrl-C)";
+    if (!sensors_ok(*link_.state()))
+      return "an inclinometer is not healthy (" + link_.state()->fault_text + ")";
+    return {};
+  }
+
+  // Drive: a proportional position loop on EXC_STATE theta through joint teleop. The axes are
+  // normalised cylinder speeds through the machine file's (nominal) joint model, whose dead zone
+  // may be smaller than the machine's: a joint that is off target and does not move gets a
+  // growing extra demand until it does (and loses it when its error changes sign).
+  std::string drive_to(const PlannedPose& p) {
+    const double t0 = link_.state()->time_s;
+    const Eigen::Vector3d vmax = m_.limits.max_speed_rad_s;
+    std::array<double, 3> boost{}, last_err{};
+    double t_prev = t0;
+    for (;;) {
+      const MachineState& s = *link_.state();
+      const double dt = std::max(0.0, s.time_s - t_prev);
+      t_prev = s.time_s;
+      std::array<double, 3> axes{};
+      bool there = true;
+      for (std::size_t j = 0; j < 3; ++j) {
+        const double err = p.theta_rad[static_cast<Eigen::Index>(j)] - s.theta_rad[j];
+        if (err * last_err[j] < 0.0) boost[j] = 0.0;
+        last_err[j] = err;
+        if (std::abs(err) <= o_.tolerance_rad) {
+          boost[j] = 0.0;
+          continue;
+        }
+        there = false;
+        if (std::abs(s.omega_rad_s[j]) < 0.02) boost[j] = std::min(boost[j] + kBoostPerS * dt, o_.max_axis);
+        const double a = o_.drive_gain_per_s * std::abs(err) / vmax[static_cast<Eigen::Index>(j)] + boost[j];
+        axes[j] = std::copysign(std::clamp(a, kMinAxis, o_.max_axis), err);
+      }
+      if (there) return {};
+      if (s.time_s - t0 > o_.move_timeout_s) {
+        return "pose " + p.id + " not reached within " + std::to_string(static_cast<int>(o_.move_timeout_s)) +
+               " s (at " + degrees(s.theta_rad) + "; target " +
+               degrees({p.theta_rad[0], p.theta_rad[1], p.theta_rad[2]}) + "; daemon mode " +
+               std::to_string(s.mode) + ", " + (s.fault_code != 0 ? s.fault_text : "no inhibit") + ")";
+      }
+      if (std::string why = step(axes); !why.empty()) return why;
+    }
+  }
+
+  std::string wait_still() {
+    const double t0 = link_.state()->time_s;
+    double since = link_.state()->time_s;
+    for (;;) {
+      if (std::string why = step(); !why.empty()) return why;
+      for (const MachineState& s : link_.received()) {
+        const bool still = std::all_of(s.omega_rad_s.begin(), s.omega_rad_s.end(),
+                                       [&](double w) { return std::abs(w) < o_.still_rad_s; });
+        if (!still) since = s.time_s;
+      }
+      const double now = link_.state()->time_s;
+      if (now - since >= o_.still_s) return {};
+      if (now - t0 > o_.still_timeout_s)
+        return "the arm did not come to rest within " + std::to_string(static_cast<int>(o_.still_timeout_s)) +
+               " s";
+    }
+  }
+
+  // Mean phi (and, with the truth, the mean true stick end and tip) over average_s.
+  std::string average(core::SensorAngles& phi, Eigen::Vector2d& stick_end, Eigen::Vector2d& tip,
+                      std::array<double, 3>& theta) {
+    phi.setZero();
+    stick_end.setZero();
+    tip.setZero();
+    theta = {0, 0, 0};
+    int n = 0, nt = 0;
+    const double t0 = link_.state()->time_s;
+    while (link_.state()->time_s - t0 < o_.average_s) {
+      if (std::string why = step(); !why.empty()) return why;
+      for (const MachineState& s : link_.received()) {
+        for (int k = 0; k < 4; ++k) phi[k] += s.phi_rad[static_cast<std::size_t>(k)];
+        for (std::size_t j = 0; j < 3; ++j) theta[j] += s.theta_rad[j];
+        ++n;
+      }
+      if (link_.truth()) {
+        stick_end += link_.truth()->stick_end_m;
+        tip += link_.truth()->tip_m;
+        ++nt;
+      }
+    }
+    if (n == 0) return "no EXC_STATE while averaging";
+    phi /= n;
+    for (double& t : theta) t /= n;
+    if (o_.sim_truth) {
+      if (nt == 0) return "--sim-truth: no EXC_SIM_TRUTH from the machine (is it simulated?)";
+      stick_end /= nt;
+      tip /= nt;
+    }
+    return {};
+  }
+
+ private:
+  MachineLink& link_;
+  const core::MachineConfig& m_;
+  const ArmCollectOptions& o_;
+  Operator& op_;
+  const std::atomic<bool>* stop_;
+};
+
+}  // namespace
+
+void StreamOperator::say(const std::string& text) {
+  out_ << text << "\n" << std::flush;
+}
+
+std::optional<std::string> StreamOperator::ask(const std::string& prompt) {
+  out_ << prompt << std::flush;
+  std::string line;
+  if (!std::getline(in_, line)) return std::nullopt;
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  return line;
+}
+
+std::optional<Eigen::Vector2d> parse_displacement(const std::string& text, const std::string& where,
+                                                  std::string& error) {
+  std::array<double, 2> v{};
+  std::size_t i = 0;
+  auto blank = [&](char c) { return c == ' ' || c == '\t'; };
+  auto fail = [&](std::size_t col, const std::string& rule) -> std::optional<Eigen::Vector2d> {
+    error = where + ":" + std::to_string(col + 1) + ": " + rule + ", got '" + text + "'";
+    return std::nullopt;
+  };
+  for (std::size_t k = 0; k < 2; ++k) {
+    while (i < text.size() && blank(text[i])) ++i;
+    if (k == 1 && i < text.size() && text[i] == ',') {
+      ++i;
+      while (i < text.size() && blank(text[i])) ++i;
+    }
+    if (i >= text.size()) return fail(i, "expected two numbers DX DZ in metres");
+    const char* b = text.data() + i;
+    const char* e = text.data() + text.size();
+    if (*b == '+') return fail(i, "a number without a '+' sign");
+    const auto [p, ec] = std::from_chars(b, e, v[k]);
+    if (ec != std::errc() || p == b) return fail(i, std::string(k == 0 ? "DX" : "DZ") + ": not a number");
+    if (!std::isfinite(v[k]) || std::abs(v[k]) > 50.0)
+      return fail(i, std::string(k == 0 ? "DX" : "DZ") + ": must be finite and within +/-50 m");
+    const std::size_t end = static_cast<std::size_t>(p - text.data());
+    if (end < text.size() && !blank(text[end]) && text[end] != ',')
+      return fail(end, std::string(k == 0 ? "DX" : "DZ") + ": unexpected character after the number");
+    i = end;
+  }
+  while (i < text.size() && blank(text[i])) ++i;
+  if (i != text.size()) return fail(i, "unexpected text after DX DZ");
+  return Eigen::Vector2d(v[0], v[1]);
+}
+
+ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machine, const Plan& plan,
+                             const ArmCollectOptions& o, Operator& op,
+                             const std::atomic<bool>* stop_requested,
+                             const std::function<void(const ArmData&)>& on_pose) {
+  ArmCollectResult r;
+  r.poses_planned = static_cast<int>(plan.poses.size());
+  r.data.label = "collect (" + link.describe() + ")";
+  ArmRun run(link, machine, o, op, stop_requested);
+  std::mt19937_64 rng(o.seed);
+  std::normal_distribution<double> noise(0.0, o.noise_m);
+  double t_start = std::numeric_limits<double>::quiet_NaN();
+  auto finish = [&](std::string why) {
+    const bool interrupted = stop_requested != nullptr && stop_requested->load() && !why.empty();
+    r.reason = interrupted ? "stop requested (Ctrl-C)" : std::move(why);
+    stop_machine(link);
+    if (link.state() && std::isfinite(t_start)) r.seconds = link.state()->time_s - t_start;
+    return r;
+  };
+  if (o.drive) {
+    const core::JointLimits& lim = machine.limits.joints;
+    for (const PlannedPose& p : plan.poses)
+      for (Eigen::Index j = 0; j < 3; ++j)
+        if (p.theta_rad[j] < lim.lower[j] || p.theta_rad[j] > lim.upper[j])
+          return finish("pose " + p.id + " lies outside the machine file's soft joint limits (joint " +
+                        std::to_string(j + 1) + ")");
+  }
+
+  if (o.drive) {
+    std::string why;
+    if (!engage_joint_teleop(link, why)) return finish(why);
+  } else {
+    for (int i = 0; i < 300 && !link.state(); ++i)
+      if (!link.advance() && !link.state()) break;
+    if (!link.state()) return finish("no EXC_STATE from the daemon (" + link.describe() + ")");
+  }
+  t_start = link.state()->time_s;
+  r.reached_theta_rad.reserve(plan.poses.size());
+
+  std::array<int, 2> first{-1, -1};
+  std::array<Eigen::Vector2d, 2> first_pos{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  int typed_lines = 0;
+  for (const PlannedPose& p : plan.poses) {
+    const std::array<double, 3> target{p.theta_rad[0], p.theta_rad[1], p.theta_rad[2]};
+    const char* point = p.point == MeasuredPoint::kTip ? "bucket tip" : "stick end";
+    if (o.drive) {
+      if (std::string why = run.drive_to(p); !why.empty()) return finish(why);
+    } else {
+      op.say("pose " + p.id + ": bring the arm to " + degrees(target) + " (now " +
+             degrees(link.state()->theta_rad) + ")" +
+             (p.point == MeasuredPoint::kTip ? ", boom and stick held, only the bucket turned" : ""));
+      const std::optional<std::string> ans = op.ask("press Enter when the arm is there (q to stop): ");
+      ++typed_lines;
+      if (!ans) return finish("end of input at pose " + p.id);
+      if (*ans == "q" || *ans == "Q") return finish("stopped by the operator at pose " + p.id);
+    }
+    if (std::string why = run.wait_still(); !why.empty()) return finish(why);
+    CalibPose cp;
+    cp.id = p.id;
+    cp.point = p.point;
+    Eigen::Vector2d stick_end, tip;
+    std::array<double, 3> theta{};
+    if (std::string why = run.average(cp.phi_rad, stick_end, tip, theta); !why.empty()) return finish(why);
+    const auto k = static_cast<std::size_t>(p.point);
+    const Eigen::Vector2d truth_pos = p.point == MeasuredPoint::kTip ? tip : stick_end;
+    const int idx = static_cast<int>(r.data.poses.size());
+    cp.line = idx + 2;
+    std::optional<Displacement> disp;
+    if (first[k] >= 0) {
+      disp.emplace();
+      disp->a = idx;
+      disp->b = first[k];
+      if (o.sim_truth) {
+        disp->delta_m = truth_pos - first_pos[k] + Eigen::Vector2d(noise(rng), noise(rng));
+      } else {
+        const std::string& ref = r.data.poses[static_cast<std::size_t>(first[k])].id;
+        bool got = false;
+        for (int attempt = 0; attempt < o.attempts && !got; ++attempt) {
+          const std::optional<std::string> line =
+              op.ask("pose " + p.id + ": how far did the " + point + " move from " + ref +
+                     "? DX DZ in metres (x away from the cab, z up): ");
+          ++typed_lines;
+          if (!line) return finish("end of input at pose " + p.id + " (its displacement was not taken)");
+          if (*line == "q" || *line == "Q") return finish("stopped by the operator at pose " + p.id);
+          std::string error;
+          const auto v = parse_displacement(*line, "stdin:" + std::to_string(typed_lines), error);
+          if (v) {
+            disp->delta_m = *v;
+            got = true;
+          } else {
+            op.say(error);
+          }
+        }
+        if (!got)
+          return finish("pose " + p.id + ": no valid displacement after " + std::to_string(o.attempts) +
+                        " attempts");
+      }
+    } else {
+      first[k] = idx;
+      first_pos[k] = truth_pos;
+    }
+    r.data.poses.push_back(cp);
+    if (disp) {
+      disp->line = cp.line;
+      r.data.pairs.push_back(*disp);
+    }
+    r.reached_theta_rad.push_back(theta);
+    op.say("pose " + p.id + " taken at " + degrees(theta) + " (" + std::to_string(r.data.poses.size()) + "/" +
+           std::to_string(plan.poses.size()) + ")");
+    if (on_pose) on_pose(r.data);
+  }
+  r.complete = true;
+  return finish({});
+}
+
+Plan load_plan(const std::filesystem::path& file) {
+  const CsvFile f = read_csv(file);
+  expect_format(f, "exc-arm-plan", 1);
+  Plan plan;
+  std::map<std::string, int> seen;
+  for (std::size_t i = 1; i < f.rows.size(); ++i) {
+    const CsvRow& row = f.rows[i];
+    if (row.fields[0].text != "plan")
+      throw DataError(f.label, row.line, row.fields[0].column,
+                      "expected a 'plan' row, got '" + row.fields[0].text + "'");
+    if (row.fields.size() != 6)
+      throw DataError(f.label, row.line, 0,
+                      "plan: expected 6 fields (plan,ID,POINT,THETA1_DEG,THETA2_DEG,THETA3_DEG), got " +
+                          std::to_string(row.fields.size()));
+    PlannedPose p;
+    p.id = row.fields[1].text;
+    const bool id_ok =
+        !p.id.empty() && p.id.size() <= 64 && std::all_of(p.id.begin(), p.id.end(), [](char c) {
+          return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-' || c == '.';
+        });
+    if (!id_ok)
+      throw DataError(f.label, row.line, row.fields[1].column,
+                      "pose id: '" + p.id + "' must be 1-64 characters of [A-Za-z0-9_.-]");
+    if (!seen.emplace(p.id, row.line).second)
+      throw DataError(f.label, row.line, row.fields[1].column,
+                      "pose id: '" + p.id + "' already used on line " + std::to_string(seen[p.id]));
+    const std::string& point = row.fields[2].text;
+    if (point == "stick_end")
+      p.point = MeasuredPoint::kStickEnd;
+    else if (point == "tip")
+      p.point = MeasuredPoint::kTip;
+    else
+      throw DataError(f.label, row.line, row.fields[2].column,
+                      "point: '" + point + "' must be stick_end or tip");
+    static constexpr const char* kTheta[3] = {"theta1_deg", "theta2_deg", "theta3_deg"};
+    for (int j = 0; j < 3; ++j) {
+      const double deg = field_real(f, row, static_cast<std::size_t>(3 + j), kTheta[j]);
+      if (std::abs(deg) > 360.0)
+        throw DataError(f.label, row.line, row.fields[static_cast<std::size_t>(3 + j)].column,
+                        std::string(kTheta[j]) + ": must be within +/-360");
+      p.theta_rad[j] = deg * kDeg;
+    }
+    plan.poses.push_back(p);
+  }
+  if (plan.poses.empty()) throw DataError(f.label, f.last_line, 0, "the plan has no poses");
+  return plan;
+}
+
+}  // namespace exc::calib

@@ -1,0 +1,156 @@
+#include "exc/calib/lcm_link.hpp"
+
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include "exc/arm_state_t.hpp"
+#include "exc/lcm/channels.hpp"
+#include "exc/lcm/messages.hpp"
+#include "exc/sim_truth_t.hpp"
+#include "exc/task_cmd_t.hpp"
+#include "exc/task_status_t.hpp"
+#include "exc/teleop_cmd_t.hpp"
+#include "session.hpp"
+
+namespace exc::calib {
+
+struct LcmMachineLink::Shared {
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::vector<MachineState> states;  // arrived since the last advance()
+  std::optional<TaskStatus> status;
+  std::optional<SimTruth> truth;
+  teleop::DaemonSession session;  // session id, newest daemon time, seq (exc-teleop's)
+};
+
+MachineState machine_state_from(const exc::arm_state_t& m) {
+  MachineState s;
+  s.seq = m.seq;
+  s.time_s = static_cast<double>(m.time_ns) * 1e-9;
+  for (std::size_t i = 0; i < 4; ++i) {
+    s.phi_rad[i] = m.phi[i];
+    s.sensor_health[i] = m.sensor_health[i];
+  }
+  for (std::size_t j = 0; j < 3; ++j) {
+    s.theta_rad[j] = m.theta[j];
+    s.omega_rad_s[j] = m.omega[j];
+    s.duty[j] = m.duty[j];
+  }
+  s.stick_end_m = {m.stick_end_x, m.stick_end_z};
+  s.tip_m = {m.tip_x, m.tip_z};
+  s.mode = m.mode;
+  s.enabled = m.enabled;
+  s.fault_code = m.fault_code;
+  s.fault_text = m.fault_text;
+  s.plc_state = m.plc_state;
+  s.plc_flags = m.plc_flags;
+  return s;
+}
+
+TaskStatus task_status_from(const exc::task_status_t& m) {
+  TaskStatus t;
+  t.time_s = static_cast<double>(m.time_ns) * 1e-9;
+  t.task_seq = m.task_seq;
+  t.kind = m.kind;
+  t.state = m.state;
+  t.progress = m.progress;
+  t.message = m.message;
+  t.enabled = m.enabled;
+  t.control_client = m.control_client;
+  return t;
+}
+
+LcmMachineLink::LcmMachineLink(lcm::Transport& transport, const lcm::Key& key, LcmLinkOptions options)
+    : transport_(transport), key_(key), options_(std::move(options)), shared_(std::make_shared<Shared>()) {
+  lcm::ClientId id;
+  if (!id.assign(options_.client_id))
+    throw std::invalid_argument("client id '" + options_.client_id +
+                                "': must be 1..31 printable ASCII characters without spaces");
+  std::shared_ptr<Shared> sh = shared_;
+  lcm::subscribe_message<exc::arm_state_t>(transport_, lcm::kStateChannel, [sh](const exc::arm_state_t& m) {
+    std::lock_guard<std::mutex> lock(sh->mutex);
+    sh->session.on_state(m);
+    sh->states.push_back(machine_state_from(m));
+    sh->cv.notify_all();
+  });
+  lcm::subscribe_message<exc::task_status_t>(transport_, lcm::kTaskStatusChannel,
+                                             [sh](const exc::task_status_t& m) {
+                                               TaskStatus t = task_status_from(m);
+                                               std::lock_guard<std::mutex> lock(sh->mutex);
+                                               sh->status = std::move(t);
+                                             });
+  lcm::subscribe_message<exc::sim_truth_t>(transport_, lcm::kSimTruthChannel,
+                                           [sh](const exc::sim_truth_t& m) {
+                                             SimTruth t;
+                                             t.time_s = static_cast<double>(m.time_ns) * 1e-9;
+                                             for (std::size_t j = 0; j < 3; ++j) t.theta_rad[j] = m.theta[j];
+                                             t.stick_end_m = {m.stick_end_x, m.stick_end_z};
+                                             t.tip_m = {m.tip_x, m.tip_z};
+                                             std::lock_guard<std::mutex> lock(sh->mutex);
+                                             sh->truth = t;
+                                           });
+}
+
+LcmMachineLink::~LcmMachineLink() = default;
+
+bool LcmMachineLink::advance() {
+  received_.clear();
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(options_.timeout_ms);
+  std::unique_lock<std::mutex> lock(shared_->mutex);
+  while (shared_->states.empty()) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= deadline) break;
+    if (options_.pump) {
+      lock.unlock();
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now).count();
+      (void)transport_.handle(static_cast<int>(std::min<long long>(std::max<long long>(left, 1), 20)));
+      lock.lock();
+    } else {
+      shared_->cv.wait_until(lock, deadline);
+    }
+  }
+  received_.swap(shared_->states);
+  if (!received_.empty()) state_ = received_.back();
+  status_ = shared_->status;
+  truth_ = shared_->truth;
+  return !received_.empty();
+}
+
+bool LcmMachineLink::send_teleop(const std::array<double, 3>& axes, bool deadman) {
+  exc::teleop_cmd_t msg{};
+  msg.client_id = options_.client_id;
+  msg.mode = exc::teleop_cmd_t::MODE_JOINT;
+  for (std::size_t j = 0; j < 3; ++j) msg.axes[j] = axes[j];
+  msg.bucket_lock = false;
+  msg.deadman = deadman;
+  {
+    std::lock_guard<std::mutex> lock(shared_->mutex);
+    if (!shared_->session.stamp(msg)) return false;  // nothing heard from the daemon yet
+  }
+  return lcm::sign(key_, lcm::kTeleopChannel, msg) &&
+         lcm::publish_message(transport_, lcm::kTeleopChannel, msg);
+}
+
+std::int64_t LcmMachineLink::send_task(int kind, std::span<const double> params) {
+  exc::task_cmd_t msg{};
+  msg.client_id = options_.client_id;
+  msg.kind = static_cast<std::int8_t>(kind);
+  msg.num_params = static_cast<std::int16_t>(params.size());
+  msg.params.assign(params.begin(), params.end());
+  {
+    std::lock_guard<std::mutex> lock(shared_->mutex);
+    if (!shared_->session.stamp(msg)) return 0;
+  }
+  if (!lcm::sign(key_, lcm::kTaskChannel, msg) || !lcm::publish_message(transport_, lcm::kTaskChannel, msg))
+    return 0;
+  return msg.seq;
+}
+
+std::string LcmMachineLink::describe() const {
+  if (const auto* t = dynamic_cast<const lcm::LcmTransport*>(&transport_))
+    return "excavatord over LCM " + t->url();
+  return "excavatord over LCM";
+}
+
+}  // namespace exc::calib

@@ -1,0 +1,226 @@
+// The collect procedure of exc-calibrate-arm through the daemon: the in-process lock-step daemon
+// (exc-bench's DaemonRig and its RigLink: the ControlLoop excavatord runs, CAN frames to the
+// simulated plant), the tool driving the arm by joint teleop, displacements from the plant's
+// truth plus 2 mm noise. And what happens on bad input: garbage typed by the operator, a fault
+// in the middle of the poses, a plan outside the soft limits.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include "exc/calib/arm_calibration.hpp"
+#include "exc/calib/collect.hpp"
+#include "plant_source.hpp"
+#include "rig.hpp"
+
+namespace exc::calib {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+std::string plant_file(const std::string& name) {
+  return std::string(EXC_SOURCE_DIR) + "/sim/plants/" + name + ".yaml";
+}
+core::MachineConfig machine_file(const std::string& name) {
+  return core::load_machine_config(std::string(EXC_SOURCE_DIR) + "/config/machines/" + name + ".yaml");
+}
+
+/// An operator whose lines are given in advance; records what the tool said.
+class ScriptedOperator final : public Operator {
+ public:
+  explicit ScriptedOperator(std::vector<std::string> lines = {}) : lines_(std::move(lines)) {}
+  void say(const std::string& text) override { said += text + "\n"; }
+  std::optional<std::string> ask(const std::string& prompt) override {
+    said += prompt + "\n";
+    if (next_ >= lines_.size()) return std::nullopt;
+    return lines_[next_++];
+  }
+  std::string said;
+
+ private:
+  std::vector<std::string> lines_;
+  std::size_t next_ = 0;
+};
+
+/// The nominal machine file believed by an in-process daemon on the plant (in air).
+struct Machine {
+  explicit Machine(const std::string& name, std::uint64_t seed = 7)
+      : nominal(machine_file(name)),
+        rig(bench::without_soil(bench::load_plant_source(plant_file(name))), nominal, seed),
+        link(rig) {}
+  core::MachineConfig nominal;
+  bench::DaemonRig rig;
+  bench::RigLink link;
+};
+
+Plan small_plan(const core::MachineConfig& m, int poses) {
+  PlanOptions po;
+  po.poses = poses;
+  po.bucket_poses = 0;
+  return plan_poses(m, po);
+}
+
+ArmCollectOptions driving() {
+  ArmCollectOptions o;
+  o.drive = true;
+  o.sim_truth = true;
+  o.seed = 3;
+  return o;
+}
+
+TEST(ParseDisplacement, TakesTwoNumbersSeparatedByBlanksOrAComma) {
+  std::string error;
+  EXPECT_EQ(parse_displacement("0.512 -0.25", "stdin:1", error), Eigen::Vector2d(0.512, -0.25));
+  EXPECT_EQ(parse_displacement("  1.5,2 ", "stdin:1", error), Eigen::Vector2d(1.5, 2.0));
+  EXPECT_EQ(parse_displacement("-3e-1\t4", "stdin:1", error), Eigen::Vector2d(-0.3, 4.0));
+}
+
+TEST(ParseDisplacement, RefusesAnythingElseNamingWhereAndWhat) {
+  std::string error;
+  EXPECT_FALSE(parse_displacement("abc", "stdin:4", error));
+  EXPECT_EQ(error, "stdin:4:1: DX: not a number, got 'abc'");
+  EXPECT_FALSE(parse_displacement("0.5", "stdin:4", error));
+  EXPECT_EQ(error, "stdin:4:4: expected two numbers DX DZ in metres, got '0.5'");
+  EXPECT_FALSE(parse_displacement("0.5 nan", "stdin:4", error));
+  EXPECT_EQ(error, "stdin:4:5: DZ: must be finite and within +/-50 m, got '0.5 nan'");
+  EXPECT_FALSE(parse_displacement("0.5 1e9", "stdin:4", error));
+  EXPECT_NE(error.find("within +/-50 m"), std::string::npos) << error;
+  EXPECT_FALSE(parse_displacement("0.5 0.2 0.1", "stdin:4", error));
+  EXPECT_EQ(error, "stdin:4:9: unexpected text after DX DZ, got '0.5 0.2 0.1'");
+  EXPECT_FALSE(parse_displacement("0.5m 0.2", "stdin:4", error));
+  EXPECT_NE(error.find("stdin:4:4: DX: unexpected character"), std::string::npos) << error;
+  EXPECT_FALSE(parse_displacement("", "stdin:4", error));
+  EXPECT_FALSE(parse_displacement("+1 2", "stdin:4", error));
+}
+
+TEST(ArmCollectThroughTheDaemon, RecoversTheHiddenOffsetsOfZe205e) {
+  Machine m("ze205e");
+  PlanOptions po;
+  po.poses = 8;
+  po.bucket_poses = 4;
+  const Plan plan = plan_poses(m.nominal, po);
+  ScriptedOperator op;
+  int callbacks = 0;
+  const ArmCollectResult r =
+      collect_arm(m.link, m.nominal, plan, driving(), op, nullptr, [&](const ArmData&) { ++callbacks; });
+  ASSERT_TRUE(r.complete) << r.reason << "\n" << op.said;
+  EXPECT_EQ(callbacks, 12);
+  ASSERT_EQ(r.data.poses.size(), 12u);
+  EXPECT_EQ(r.data.pairs.size(), 10u);  // each pose against the first of its point
+  // The poses were reached (tolerance 0.02 rad, plus what the arm does while stopping).
+  for (std::size_t i = 0; i < plan.poses.size(); ++i)
+    for (Eigen::Index j = 0; j < 3; ++j)
+      EXPECT_NEAR(r.reached_theta_rad[i][static_cast<std::size_t>(j)], plan.poses[i].theta_rad[j], 0.05)
+          << plan.poses[i].id << " joint " << j;
+  // Stopped at the end: neutral, disabled.
+  EXPECT_TRUE(m.rig.daemon_neutral());
+  EXPECT_FALSE(m.link.state()->enabled);
+
+  const ArmCalibrationResult c = calibrate_arm(r.data, m.nominal);
+  ASSERT_TRUE(c.usable) << format_arm_report(c);
+  const core::ArmParameters t = m.rig.sim.true_arm_parameters();
+  EXPECT_NEAR(c.arm.l1_m, t.l1_m, 0.02) << format_arm_report(c);
+  EXPECT_NEAR(c.arm.l2_m, t.l2_m, 0.02);
+  EXPECT_NEAR(c.arm.alpha1_rad, t.alpha1_rad, 0.4 * kDeg);
+  EXPECT_NEAR(c.arm.alpha2_rad, t.alpha2_rad, 0.4 * kDeg);
+  EXPECT_NEAR(c.arm.alpha3_rad, t.alpha3_rad, 1.0 * kDeg);
+  // The nominal file is off by more than that, so the bounds above say something.
+  EXPECT_GT(std::abs(m.nominal.arm.alpha1_rad - t.alpha1_rad), 1.0 * kDeg);
+}
+
+TEST(ArmCollectThroughTheDaemon, GarbageTypedByTheOperatorIsRefusedThenStopsTheProcedure) {
+  Machine m("ze205e");
+  ArmCollectOptions o = driving();
+  o.sim_truth = false;  // the operator types the displacements
+  // Pose 2: one refused entry, then a good one; pose 3: garbage three times.
+  ScriptedOperator op({"abc", "0.40 -0.10", "1,2,3", "x y", "0.3"});
+  const ArmCollectResult r = collect_arm(m.link, m.nominal, small_plan(m.nominal, 4), o, op);
+  EXPECT_FALSE(r.complete);
+  EXPECT_NE(r.reason.find("no valid displacement after 3 attempts"), std::string::npos) << r.reason;
+  EXPECT_NE(op.said.find("stdin:1:1: DX: not a number, got 'abc'"), std::string::npos) << op.said;
+  // The data so far is kept: two poses, the typed displacement of the second.
+  ASSERT_EQ(r.data.poses.size(), 2u);
+  ASSERT_EQ(r.data.pairs.size(), 1u);
+  EXPECT_EQ(r.data.pairs[0].delta_m, Eigen::Vector2d(0.40, -0.10));
+  EXPECT_TRUE(m.rig.daemon_neutral());
+  EXPECT_FALSE(m.link.state()->enabled);
+}
+
+TEST(ArmCollectThroughTheDaemon, AFaultMidCollectStopsNeutralKeepsTheDataAndSaysWhy) {
+  Machine m("ze205e");
+  const ArmCollectResult r =
+      collect_arm(m.link, m.nominal, small_plan(m.nominal, 5), driving(),
+                  *std::make_unique<ScriptedOperator>(), nullptr, [&](const ArmData& d) {
+                    // The stick's inclinometer dies after the second pose.
+                    if (d.poses.size() == 2) m.rig.sim.set_sensor_fault(1, sim::SensorFault::kStopped);
+                  });
+  EXPECT_FALSE(r.complete);
+  EXPECT_NE(r.reason.find("fault"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.data.poses.size(), 2u);
+  EXPECT_TRUE(m.rig.daemon_neutral());
+  EXPECT_NEAR(m.rig.sim.truth().duty[0], 0.0, 1e-12);
+}
+
+TEST(ArmCollectThroughTheDaemon, AStopRequestEndsItAtOnce) {
+  Machine m("ze205e");
+  std::atomic<bool> stop{false};
+  ScriptedOperator op;
+  const ArmCollectResult r = collect_arm(m.link, m.nominal, small_plan(m.nominal, 4), driving(), op, &stop,
+                                         [&](const ArmData&) { stop = true; });
+  EXPECT_FALSE(r.complete);
+  EXPECT_EQ(r.reason, "stop requested (Ctrl-C)");
+  EXPECT_EQ(r.data.poses.size(), 1u);
+  EXPECT_TRUE(m.rig.daemon_neutral());
+}
+
+TEST(ArmCollectThroughTheDaemon, APlanOutsideTheSoftLimitsIsRefusedBeforeAnythingMoves) {
+  Machine m("ze205e");
+  Plan plan = small_plan(m.nominal, 3);
+  plan.poses[1].theta_rad[1] = m.nominal.limits.joints.upper[1] + 0.1;
+  ScriptedOperator op;
+  const ArmCollectResult r = collect_arm(m.link, m.nominal, plan, driving(), op);
+  EXPECT_FALSE(r.complete);
+  EXPECT_NE(r.reason.find("outside the machine file's soft joint limits (joint 2)"), std::string::npos)
+      << r.reason;
+  EXPECT_TRUE(r.data.poses.empty());
+}
+
+TEST(ArmCollectThroughTheDaemon, AnOperatorWhoQuitsStopsTheProcedure) {
+  Machine m("ze205e");
+  ArmCollectOptions o;  // the operator drives and types
+  ScriptedOperator op({"q"});
+  const ArmCollectResult r = collect_arm(m.link, m.nominal, small_plan(m.nominal, 3), o, op);
+  EXPECT_FALSE(r.complete);
+  EXPECT_EQ(r.reason, "stopped by the operator at pose " + small_plan(m.nominal, 3).poses[0].id);
+}
+
+TEST(LoadPlan, ReadsWhatPlanWritesAndRefusesABadRowWithItsLine) {
+  const core::MachineConfig m = machine_file("ze205e");
+  const Plan p = small_plan(m, 4);
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "exc_collect_test";
+  std::filesystem::create_directories(dir);
+  { std::ofstream(dir / "plan.csv") << plan_to_csv(p); }
+  const Plan back = load_plan(dir / "plan.csv");
+  ASSERT_EQ(back.poses.size(), p.poses.size());
+  for (std::size_t i = 0; i < p.poses.size(); ++i) {
+    EXPECT_EQ(back.poses[i].id, p.poses[i].id);
+    EXPECT_NEAR(back.poses[i].theta_rad[0], p.poses[i].theta_rad[0], 0.01 * kDeg);  // 2 decimals in degrees
+  }
+  {
+    std::ofstream(dir / "bad.csv")
+        << "format,exc-arm-plan,1\nplan,P01,stick_end,10,100,50\nplan,P02,elbow,1,2,3\n";
+  }
+  try {
+    (void)load_plan(dir / "bad.csv");
+    FAIL() << "accepted a bad point";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv:3:10: point: 'elbow' must be stick_end or tip"),
+              std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace exc::calib
