@@ -12,6 +12,7 @@ add_library(exc_calib STATIC
   src/arm_calibration.cpp
   src/joint_data.cpp
   src/joint_fit.cpp
+  src/provenance.cpp
   src/report.cpp
 )
 target_include_directories(exc_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -27,6 +28,7 @@ add_library(exc_calib_collect STATIC
   src/machine_link.cpp
   src/lcm_link.cpp
   src/arm_collect.cpp
+  src/sweep_collect.cpp
 )
 target_include_directories(exc_calib_collect PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(exc_calib_collect PUBLIC exc_calib exc_lcm PRIVATE exc_teleop_input exc_options)
@@ -34,7 +36,7 @@ target_link_libraries(exc_calib_collect PUBLIC exc_calib exc_lcm PRIVATE exc_tel
 add_executable(exc-calibrate-arm exc_calibrate_arm_main.cpp)
 target_link_libraries(exc-calibrate-arm PRIVATE exc_calib exc_calib_collect exc_lcm CLI11::CLI11 exc_options)
 add_executable(exc-fit-joints exc_fit_joints_main.cpp)
-target_link_libraries(exc-fit-joints PRIVATE exc_calib CLI11::CLI11 exc_options)
+target_link_libraries(exc-fit-joints PRIVATE exc_calib exc_calib_collect exc_lcm CLI11::CLI11 exc_options)
 
 install(TARGETS exc-calibrate-arm exc-fit-joints RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(PROGRAMS plot_calibration.py DESTINATION ${CMAKE_INSTALL_DATADIR}/excavatord)

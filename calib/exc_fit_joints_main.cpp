@@ -1,16 +1,78 @@
 // exc-fit-joints: the equivalent joint models of Eq. (9) from constant-duty runs (Section III-B).
 //
 //   exc-fit-joints --machine M.yaml --data SWEEPS.csv [--report R.json] [--p-ref 0.6] [--no-plots]
+//   exc-fit-joints collect --machine M.yaml --key KEY --out SWEEPS.csv [--levels ...] [--run-s 2.5]
 //
 // Exit codes: 0 done; 1 bad input (usage, data, machine file: nothing written); 3 writing failed
-// (the previous machine file is intact).
+// (the previous machine file is intact); 4 collect stopped before the end of its schedule (fault,
+// Ctrl-C: the runs so far are kept in SWEEPS.csv.partial, the machine sent neutral and disabled).
 #include <CLI/CLI.hpp>
 
+#include <atomic>
+#include <csignal>
 #include <filesystem>
 #include <iostream>
 
+#include "exc/calib/collect.hpp"
 #include "exc/calib/joint_fit.hpp"
+#include "exc/calib/lcm_link.hpp"
 #include "exc/calib/report.hpp"
+#include "exc/lcm/channels.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) {
+  g_stop.store(true);
+}
+
+struct CollectArgs {
+  std::string machine_file, out, key_file, client_id = "exc-fit-joints", lcm_url = exc::lcm::kDefaultUrl;
+  std::vector<std::string> joints{"boom", "stick", "bucket"};
+  exc::calib::SweepCollectOptions o;
+};
+
+// The sweep schedule through the running daemon (calib/README.md "exc-fit-joints collect").
+int collect(CollectArgs a) {
+  using namespace exc;
+  const core::MachineConfig machine = core::load_machine_config(a.machine_file);
+  a.o.joints = {false, false, false};
+  static constexpr const char* kNames[3] = {"boom", "stick", "bucket"};
+  for (const std::string& j : a.joints)
+    for (std::size_t k = 0; k < 3; ++k)
+      if (j == kNames[k]) a.o.joints[k] = true;
+  std::string error;
+  const std::optional<lcm::Key> key = lcm::load_key_file(a.key_file, error);
+  if (!key) throw std::runtime_error(error);
+  lcm::LcmTransport transport(a.lcm_url);
+  calib::LcmLinkOptions lo;
+  lo.client_id = a.client_id;
+  calib::LcmMachineLink link(transport, *key, lo);
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  std::cout << "collect: sweeps through " << link.describe() << "\n" << std::flush;
+  const calib::SweepCollectResult r = calib::collect_sweeps(
+      link, machine, a.o, &g_stop, [](const std::string& line) { std::cout << line << "\n"
+                                                                           << std::flush; });
+  const std::string partial = a.out + ".partial";
+  calib::write_file_atomically(r.complete ? a.out : partial, calib::to_csv(r.data));
+  std::cout << "seconds of motion: boom " << r.motion_s[0] << " s, stick " << r.motion_s[1] << " s, bucket "
+            << r.motion_s[2] << " s (" << r.runs << " runs, " << r.seconds << " s in all)\n";
+  for (const std::string& n : r.notes) std::cout << "note: " << n << "\n";
+  if (!r.complete) {
+    std::cerr << "exc-fit-joints: collect stopped: " << r.reason << "; machine sent neutral and disabled; "
+              << r.data.samples.size() << " samples kept in " << partial << "\n";
+    return 4;
+  }
+  std::cout << "wrote " << a.out << ": " << r.data.samples.size()
+            << " samples; next: exc-fit-joints --machine " << a.machine_file << " --data " << a.out << "\n";
+  return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace exc;
@@ -18,16 +80,46 @@ int main(int argc, char** argv) {
   std::string machine_file, data_file, report;
   bool no_plots = false, dry_run = false;
   calib::JointFitOptions o;
-  app.add_option("--machine", machine_file, "machine file to update (atomically; FILE.bak keeps the old one)")
-      ->required();
-  app.add_option("--data", data_file, "sweep CSV (calib/README.md)")->required();
+  app.require_subcommand(0, 1);
+  app.add_option("--machine", machine_file,
+                 "machine file to update (atomically; FILE.bak keeps the old one)");
+  app.add_option("--data", data_file, "sweep CSV (calib/README.md)");
   app.add_option("--report", report, "JSON statistics (default: MACHINE.fit-joints.json)");
   app.add_option("--p-ref", o.p_ref, "reference duty of stage 1")->check(CLI::Range(0.05, 1.0));
   app.add_option("--transient-s", o.transient_s, "dropped after each change of duty [s]")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--no-plots", no_plots, "do not draw the PNGs");
   app.add_flag("--dry-run", dry_run, "fit and report, write nothing");
+  CollectArgs ca;
+  CLI::App* c =
+      app.add_subcommand("collect", "run the sweeps through the running daemon (LCM) into a data file");
+  c->add_option("--machine", ca.machine_file, "machine file (soft limits, joint model for the margins)")
+      ->required();
+  c->add_option("--out", ca.out, "sweep CSV to write (SWEEPS.csv.partial if interrupted)")->required();
+  c->add_option("--key", ca.key_file, "this station's key file (as exc-teleop --key)")->required();
+  c->add_option("--client-id", ca.client_id, "client id the key belongs to");
+  c->add_option("--lcm", ca.lcm_url, "LCM URL of the daemon");
+  c->add_option("--p-ref", ca.o.p_ref, "reference duty of stage 1")->check(CLI::Range(0.05, 1.0));
+  c->add_option("--levels", ca.o.levels, "stage-2 duties, comma-separated")
+      ->delimiter(',')
+      ->check(CLI::Range(0.01, 1.0));
+  c->add_option("--run-s", ca.o.run_s, "stage-2 run length [s]")->check(CLI::Range(0.5, 60.0));
+  c->add_option("--joints", ca.joints, "joints to sweep, comma-separated")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"boom", "stick", "bucket"}));
   CLI11_PARSE(app, argc, argv);
+  if (c->parsed()) {
+    try {
+      return collect(ca);
+    } catch (const std::exception& e) {
+      std::cerr << "exc-fit-joints: " << e.what() << "\n";
+      return 1;
+    }
+  }
+  if (machine_file.empty() || data_file.empty()) {
+    std::cerr << "exc-fit-joints: --machine and --data are required (or: exc-fit-joints collect ...)\n";
+    return 1;
+  }
   try {
     const core::MachineConfig machine = core::load_machine_config(machine_file);
     const calib::SweepData data = calib::load_sweep_data(data_file);

@@ -543,6 +543,11 @@ core::MachineConfig apply_arm_calibration(const core::MachineConfig& machine, co
   out.provenance.source = "exc-calibrate-arm";
   out.provenance.input_digest = "sha256:" + data_sha256_hex;
   out.provenance.residual_rms_m = r.rms_m;
+  // The arm section's own record: a later joint fit rewrites the top-level fields, not this.
+  out.provenance.arm.date = date;
+  out.provenance.arm.source = "exc-calibrate-arm";
+  out.provenance.arm.input_digest = out.provenance.input_digest;
+  out.provenance.arm.statistic = r.rms_m;
   return out;
 }
 

@@ -17,17 +17,6 @@ namespace exc::calib {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
-constexpr int kFaultTeleopTimeout = 15;  // exc::control::Fault::kTeleopTimeout
-constexpr int kFaultDeadmanRearm = 17;   // exc::control::Fault::kDeadmanRearm
-constexpr double kMinAxis = 0.05;        // past the daemon's axis dead band (0.02)
-constexpr double kBoostPerS = 0.15;      // growth of the extra demand of a stuck joint [1/s]
-
-std::string degrees(const std::array<double, 3>& theta) {
-  std::ostringstream o;
-  o << std::fixed << std::setprecision(1) << "boom " << theta[0] / kDeg << " deg, stick " << theta[1] / kDeg
-    << " deg, bucket " << theta[2] / kDeg << " deg";
-  return o.str();
-}
 
 bool sensors_ok(const MachineState& s) {
   return std::all_of(s.sensor_health.begin(), s.sensor_health.end(), [](int h) { return h == 0; });
@@ -36,65 +25,30 @@ bool sensors_ok(const MachineState& s) {
 // One procedure run: the link, the options, and how to check and hold the machine each cycle.
 class ArmRun {
  public:
-  ArmRun(MachineLink& link, const core::MachineConfig& m, const ArmCollectOptions& o, Operator& op,
+  ArmRun(MachineLink& link, const core::MachineConfig& m, const ArmCollectOptions& o,
          const std::atomic<bool>* stop)
-      : link_(link), m_(m), o_(o), op_(op), stop_(stop) {}
+      : link_(link), m_(m), o_(o), stop_(stop) {}
 
   // One cycle: in drive mode the current demand goes out first (the daemon stops the arm when
   // teleop samples stop coming). Returns the reason to stop, or "".
   std::string step(const std::array<double, 3>& axes = {0, 0, 0}) {
-    if (o_.drive) {
-      const MachineState* s = link_.state() ? &*link_.state() : nullptr;
-      // After a gap in our samples (the operator typing) the daemon wants the deadman re-pressed.
-      const bool rearm =
-          s != nullptr && (s->fault_code == kFaultTeleopTimeout || s->fault_code == kFaultDeadmanRearm);
-      (void)link_.send_teleop(rearm ? std::array<double, 3>{0, 0, 0} : axes, !rearm);
-    }
+    if (o_.drive) return drive_step(link_, axes, stop_);
     if (!link_.advance()) return "the daemon went silent (" + link_.describe() + ")";
-    if (o_.drive) return stop_reason(link_, stop_);
     if (stop_ != nullptr && stop_->load()) return "stop requested (Ctrl-C)";
     if (!sensors_ok(*link_.state()))
       return "an inclinometer is not healthy (" + link_.state()->fault_text + ")";
     return {};
   }
 
-  // Drive: a proportional position loop on EXC_STATE theta through joint teleop. The axes are
-  // normalised cylinder speeds through the machine file's (nominal) joint model, whose dead zone
-  // may be smaller than the machine's: a joint that is off target and does not move gets a
-  // growing extra demand until it does (and loses it when its error changes sign).
   std::string drive_to(const PlannedPose& p) {
-    const double t0 = link_.state()->time_s;
-    const Eigen::Vector3d vmax = m_.limits.max_speed_rad_s;
-    std::array<double, 3> boost{}, last_err{};
-    double t_prev = t0;
-    for (;;) {
-      const MachineState& s = *link_.state();
-      const double dt = std::max(0.0, s.time_s - t_prev);
-      t_prev = s.time_s;
-      std::array<double, 3> axes{};
-      bool there = true;
-      for (std::size_t j = 0; j < 3; ++j) {
-        const double err = p.theta_rad[static_cast<Eigen::Index>(j)] - s.theta_rad[j];
-        if (err * last_err[j] < 0.0) boost[j] = 0.0;
-        last_err[j] = err;
-        if (std::abs(err) <= o_.tolerance_rad) {
-          boost[j] = 0.0;
-          continue;
-        }
-        there = false;
-        if (std::abs(s.omega_rad_s[j]) < 0.02) boost[j] = std::min(boost[j] + kBoostPerS * dt, o_.max_axis);
-        const double a = o_.drive_gain_per_s * std::abs(err) / vmax[static_cast<Eigen::Index>(j)] + boost[j];
-        axes[j] = std::copysign(std::clamp(a, kMinAxis, o_.max_axis), err);
-      }
-      if (there) return {};
-      if (s.time_s - t0 > o_.move_timeout_s) {
-        return "pose " + p.id + " not reached within " + std::to_string(static_cast<int>(o_.move_timeout_s)) +
-               " s (at " + degrees(s.theta_rad) + "; target " +
-               degrees({p.theta_rad[0], p.theta_rad[1], p.theta_rad[2]}) + "; daemon mode " +
-               std::to_string(s.mode) + ", " + (s.fault_code != 0 ? s.fault_text : "no inhibit") + ")";
-      }
-      if (std::string why = step(axes); !why.empty()) return why;
-    }
+    DriveOptions d;
+    d.tolerance_rad = {o_.tolerance_rad, o_.tolerance_rad, o_.tolerance_rad};
+    d.gain_per_s = o_.drive_gain_per_s;
+    d.max_axis = o_.max_axis;
+    d.timeout_s = o_.move_timeout_s;
+    const std::string why =
+        calib::drive_to(link_, m_, {p.theta_rad[0], p.theta_rad[1], p.theta_rad[2]}, d, stop_);
+    return why.empty() ? why : "pose " + p.id + ": " + why;
   }
 
   std::string wait_still() {
@@ -152,7 +106,6 @@ class ArmRun {
   MachineLink& link_;
   const core::MachineConfig& m_;
   const ArmCollectOptions& o_;
-  Operator& op_;
   const std::atomic<bool>* stop_;
 };
 
@@ -210,7 +163,7 @@ ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machi
   ArmCollectResult r;
   r.poses_planned = static_cast<int>(plan.poses.size());
   r.data.label = "collect (" + link.describe() + ")";
-  ArmRun run(link, machine, o, op, stop_requested);
+  ArmRun run(link, machine, o, stop_requested);
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> noise(0.0, o.noise_m);
   double t_start = std::numeric_limits<double>::quiet_NaN();
@@ -250,8 +203,8 @@ ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machi
     if (o.drive) {
       if (std::string why = run.drive_to(p); !why.empty()) return finish(why);
     } else {
-      op.say("pose " + p.id + ": bring the arm to " + degrees(target) + " (now " +
-             degrees(link.state()->theta_rad) + ")" +
+      op.say("pose " + p.id + ": bring the arm to " + format_theta_deg(target) + " (now " +
+             format_theta_deg(link.state()->theta_rad) + ")" +
              (p.point == MeasuredPoint::kTip ? ", boom and stick held, only the bucket turned" : ""));
       const std::optional<std::string> ans = op.ask("press Enter when the arm is there (q to stop): ");
       ++typed_lines;
@@ -309,8 +262,8 @@ ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machi
       r.data.pairs.push_back(*disp);
     }
     r.reached_theta_rad.push_back(theta);
-    op.say("pose " + p.id + " taken at " + degrees(theta) + " (" + std::to_string(r.data.poses.size()) + "/" +
-           std::to_string(plan.poses.size()) + ")");
+    op.say("pose " + p.id + " taken at " + format_theta_deg(theta) + " (" +
+           std::to_string(r.data.poses.size()) + "/" + std::to_string(plan.poses.size()) + ")");
     if (on_pose) on_pose(r.data);
   }
   r.complete = true;

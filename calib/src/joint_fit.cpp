@@ -336,6 +336,7 @@ core::MachineConfig apply_joint_fit(const core::MachineConfig& machine, const Jo
   out.provenance.source = "exc-fit-joints";
   out.provenance.input_digest = "sha256:" + data_sha256_hex;
   // residual_rms_m is the arm calibration's [m]; the joint fit's statistics go to the report.
+  out.provenance.joint_model = joint_model_provenance(r, data_sha256_hex, date);
   return out;
 }
 

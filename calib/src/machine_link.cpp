@@ -1,10 +1,79 @@
-// What every collect procedure does with a MachineLink: engage, watch for a reason to stop, stop.
-#include <chrono>
+// What every collect procedure does with a MachineLink: engage, drive, watch for a reason to
+// stop, stop.
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <numbers>
+#include <sstream>
 
 #include "exc/calib/collect.hpp"
 #include "exc/calib/machine_link.hpp"
 
 namespace exc::calib {
+namespace {
+
+constexpr int kFaultTeleopTimeout = 15;  // exc::control::Fault::kTeleopTimeout
+constexpr int kFaultDeadmanRearm = 17;   // exc::control::Fault::kDeadmanRearm
+constexpr double kMinAxis = 0.05;        // past the daemon's axis dead band (0.02)
+constexpr double kBoostPerS = 0.15;      // growth of the extra demand of a stuck joint [1/s]
+constexpr double kStuckRadS = 0.02;      // a joint slower than this is not moving [rad/s]
+
+}  // namespace
+
+std::string format_theta_deg(const std::array<double, 3>& theta) {
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(1) << "boom " << theta[0] / kDeg << " deg, stick " << theta[1] / kDeg
+    << " deg, bucket " << theta[2] / kDeg << " deg";
+  return o.str();
+}
+
+std::string drive_step(MachineLink& link, const std::array<double, 3>& axes, const std::atomic<bool>* stop) {
+  const MachineState* s = link.state() ? &*link.state() : nullptr;
+  // After a gap in our samples (the operator typing) the daemon wants the deadman re-pressed.
+  const bool rearm =
+      s != nullptr && (s->fault_code == kFaultTeleopTimeout || s->fault_code == kFaultDeadmanRearm);
+  (void)link.send_teleop(rearm ? std::array<double, 3>{0, 0, 0} : axes, !rearm);
+  if (!link.advance()) return "the daemon went silent (" + link.describe() + ")";
+  return stop_reason(link, stop);
+}
+
+std::string drive_to(MachineLink& link, const core::MachineConfig& m, const std::array<double, 3>& target,
+                     const DriveOptions& o, const std::atomic<bool>* stop) {
+  if (!link.state()) return "no EXC_STATE from the daemon";
+  const double t0 = link.state()->time_s;
+  const Eigen::Vector3d vmax = m.limits.max_speed_rad_s;
+  std::array<double, 3> boost{}, last_err{};
+  double t_prev = t0;
+  for (;;) {
+    const MachineState& s = *link.state();
+    const double dt = std::max(0.0, s.time_s - t_prev);
+    t_prev = s.time_s;
+    std::array<double, 3> axes{};
+    bool there = true;
+    for (std::size_t j = 0; j < 3; ++j) {
+      const double err = target[j] - s.theta_rad[j];
+      if (err * last_err[j] < 0.0) boost[j] = 0.0;
+      last_err[j] = err;
+      if (std::abs(err) <= o.tolerance_rad[j]) {
+        boost[j] = 0.0;
+        continue;
+      }
+      there = false;
+      if (std::abs(s.omega_rad_s[j]) < kStuckRadS)
+        boost[j] = std::min(boost[j] + kBoostPerS * dt, o.max_axis);
+      const double a = o.gain_per_s * std::abs(err) / vmax[static_cast<Eigen::Index>(j)] + boost[j];
+      axes[j] = std::copysign(std::clamp(a, kMinAxis, o.max_axis), err);
+    }
+    if (there) return {};
+    if (s.time_s - t0 > o.timeout_s) {
+      return "not reached within " + std::to_string(static_cast<int>(o.timeout_s)) + " s (at " +
+             format_theta_deg(s.theta_rad) + "; target " + format_theta_deg(target) + "; daemon mode " +
+             std::to_string(s.mode) + ", " + (s.fault_code != 0 ? s.fault_text : "no inhibit") + ")";
+    }
+    if (std::string why = drive_step(link, axes, stop); !why.empty()) return why;
+  }
+}
 
 void stop_machine(MachineLink& link) noexcept {
   try {

@@ -80,6 +80,32 @@ void describe_machine(V& v, MachineConfig& c) {
     v.text("input_digest", c.provenance.input_digest, TextRule::kAny, "digest of the calibration input data");
     v.real("residual_rms_m", c.provenance.residual_rms_m, closed(0, 100, kMetres),
            "RMS residual of the fit, 0 = none");
+    // Per section (optional: files from before they existed keep the "nominal" defaults).
+    v.section(
+        "arm", "where the arm section came from",
+        [&] {
+          SectionProvenance& a = c.provenance.arm;
+          v.text("date", a.date, TextRule::kDate, "ISO 8601 date of the calibration");
+          v.text("source", a.source, TextRule::kNonEmpty, "nominal | exc-calibrate-arm");
+          v.text("input_digest", a.input_digest, TextRule::kAny, "sha256 of the calibration data");
+          v.real("residual_rms_m", a.statistic, closed(0, 100, kMetres), "RMS residual of Eq. (7), 0 = none");
+        },
+        config::kOptional);
+    v.section(
+        "joint_model", "where the joint_model section came from",
+        [&] {
+          SectionProvenance& j = c.provenance.joint_model;
+          v.text("date", j.date, TextRule::kDate, "ISO 8601 date of the fit");
+          v.text("source", j.source, TextRule::kNonEmpty, "nominal | exc-fit-joints");
+          v.text("input_digest", j.input_digest, TextRule::kAny, "sha256 of the sweep data");
+          v.real("pwm_error_p95", j.statistic, closed(0, 2, kNoUnit),
+                 "held-out |p_f - p|, 95th percentile, fraction of full duty; 0 = none");
+          v.section("seconds_of_motion_s", "sweep data per joint [s]", [&] {
+            for (std::size_t k = 0; k < 3; ++k)
+              v.real(kJointNames[k], j.seconds_of_motion_s[k], closed(0, 1e5, kSeconds), "seconds of motion");
+          });
+        },
+        config::kOptional);
   });
   v.section("arm", "simplified arm model, Eq. (1)-(2)", [&] {
     v.real("l1_m", c.arm.l1_m, open_closed(0, 50, kMetres), "boom link, foot pin -> boom/stick pin");

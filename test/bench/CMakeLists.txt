@@ -26,6 +26,8 @@ add_executable(exc-bench
   exp_trajectory.cpp
   exp_teleop.cpp
   exp_bucket_lock.cpp
+  exp_commission.cpp
+  exp_calibration.cpp
 )
 target_compile_definitions(exc-bench PRIVATE
   EXC_SOURCE_DIR="${EXC_SOURCE_DIR}"

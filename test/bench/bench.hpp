@@ -25,6 +25,8 @@ struct Options {
   std::string plant_file;    ///< plant YAML (the simulated truth); default: the ze205e plant
   std::string plant_name;    ///< its stem ("ze205e"), for messages and the machine file lookup
   std::string machine_file;  ///< machine YAML the daemon believes; default config/machines/<plant>.yaml
+  /// The nominal file machine_file was commissioned from ("" when machine_file is used as given).
+  std::string nominal_machine_file;
   std::uint64_t seed = 42;
   std::optional<double> duration_s;  ///< experiment-specific length override (sim_speed: simulated s)
   std::string json_file;             ///< --json: write the result object here
@@ -88,6 +90,8 @@ Result run_velocity(const Options& o);
 Result run_trajectory(const Options& o);
 Result run_teleop(const Options& o);
 Result run_bucket_lock(const Options& o);
+Result run_calibration(const Options& o);
+Result run_joint_model(const Options& o);
 
 // ---- small shared helpers -----------------------------------------------------------------
 /// Fixed-point text of v with `digits` decimals ("n/a" for NaN).

@@ -48,6 +48,10 @@ const std::vector<Experiment>& experiments() {
       {"teleop", "Cartesian teleop (Eq. 14) of a rectangle: mean tip error vs truth (Fig. 11)", run_teleop},
       {"bucket_lock", "bucket lock (Eq. 15) under boom/stick motion, slow and fast: angle error (Fig. 12)",
        run_bucket_lock},
+      {"calibration", "exc-calibrate-arm through the daemon: arm parameters and still tip error vs truth",
+       run_calibration},
+      {"joint_model", "exc-fit-joints sweeps through the daemon: held-out PWM error, seconds of motion",
+       run_joint_model},
   };
   return list;
 }
@@ -59,10 +63,13 @@ constexpr const char* kDescription =
     "plant, in lock-step), prints its table and, with --json, writes {experiment, plant, seed, metrics,\n"
     "paper}. --out DIR also writes DIR/results/EXPERIMENT.json, trace files and PNG plots. `all` runs\n"
     "every experiment and writes DIR/RESULTS.md. Without --machine, config/machines/<plant name>.yaml\n"
-    "is used.\n"
+    "is used; with --plant and a nominal machine file (provenance nominal) the plant is commissioned first\n"
+    "(both calibrations through the in-process daemon, cached in $TMPDIR/excavatord-commission/) unless\n"
+    "--no-commission. `commission` writes the calibrated file to --out (a file there, not a directory).\n"
     "  exc-bench EXPERIMENT [--plant FILE|NAME|family:SEED] [--machine FILE] [--seed N] [--duration S]\n"
     "                       [--json FILE] [--out DIR]\n"
     "  exc-bench list\n"
+    "  exc-bench commission --plant P --machine NOMINAL.yaml --out CALIBRATED.yaml\n"
     "  exc-bench all [--out DIR] [--plant FILE|NAME|family:SEED] [--machine FILE] [--seed N] [--duration "
     "S]\n";
 
@@ -101,6 +108,7 @@ struct Command {
   Options o;
   std::string plant = "ze205e";
   double duration_s = 0.0;
+  bool no_commission = false;
 };
 
 void build(CLI::App& app, Command& c) {
@@ -125,7 +133,12 @@ void build(CLI::App& app, Command& c) {
   cli::add_text(
       app, "--out", c.o.out_dir, "DIR",
       "write DIR/results/: JSON, traces and plots (all: also DIR/RESULTS.md; default for all: docs)");
+  app.add_flag("--no-commission", c.no_commission,
+               "with --plant and a nominal machine file: benchmark the nominal file as it is");
   for (const Experiment& e : experiments()) app.add_subcommand(e.name, e.description);
+  app.add_subcommand(
+      "commission",
+      "calibrate --machine (nominal) on --plant through the in-process daemon; write --out FILE");
   app.add_subcommand("list", "print the experiments, one a line: NAME<TAB>DESCRIPTION");
   app.add_subcommand("all", "run every experiment and write DIR/RESULTS.md");
 }
@@ -150,7 +163,18 @@ Options resolve(const CLI::App& app, const Command& c) {
       throw UsageError("--machine: no file '" + o.machine_file + "'");
   }
   // Refuse a bad machine file here, with its file:line:column message, not inside an experiment.
-  (void)core::load_machine_config(o.machine_file);
+  const core::MachineConfig m = core::load_machine_config(o.machine_file);
+  // DESIGN.md "exc-bench output": a plant benchmarked with a nominal machine file is commissioned
+  // first, as a user would. The calibration experiments commission themselves (they report it).
+  const std::string what = app.get_subcommands().front()->get_name();
+  const bool self_commissioning = what == "calibration" || what == "joint_model" || what == "commission";
+  if (app.count("--plant") > 0 && !c.no_commission && is_nominal(m) && !self_commissioning &&
+      what != "list") {
+    std::string log;
+    o.nominal_machine_file = o.machine_file;
+    o.machine_file = commissioned_machine_file(o.plant_file, o.machine_file, o.seed, log);
+    std::cerr << "exc-bench: " << log << "\n";
+  }
   return o;
 }
 
@@ -160,6 +184,9 @@ Result run_one(const Experiment& e, const Options& o) {
   r.experiment = e.name;
   r.plant = o.plant_file;
   r.machine = o.machine_file;
+  if (!o.nominal_machine_file.empty())
+    r.notes.push_back("Machine file `" + o.machine_file + "`: commissioned on this plant from the nominal `" +
+                      o.nominal_machine_file + "` (exc-bench commission).");
   r.seed = o.seed;
   r.wall_time_s = static_cast<double>(monotonic_ns() - t0) * 1e-9;
   return r;
@@ -230,6 +257,22 @@ int main_impl(int argc, char** argv) {
     return 0;
   }
   if (what == "all") return run_all(resolve(app, c));
+  if (what == "commission") {
+    const Options o = resolve(app, c);
+    if (o.out_dir.empty()) throw UsageError("commission: --out CALIBRATED.yaml is required");
+    const core::MachineConfig nominal = core::load_machine_config(o.machine_file);
+    std::cerr << "exc-bench: commissioning plant " << o.plant_file << " from " << o.machine_file << " ...\n";
+    const Commissioning cm = commission(load_plant_source(o.plant_file), nominal, o.seed);
+    write_commissioning(cm, o.out_dir);
+    std::cout << "wrote " << o.out_dir << " (arm: " << cm.arm.data.poses.size() << " poses, RMS residual "
+              << fmt(cm.arm_fit.rms_m * 1000, 2) << " mm; joints: pwm_error_p95 "
+              << fmt(cm.joint_fit.pwm_error_p95, 4) << ", seconds of motion "
+              << fmt(cm.joint_fit.joints[0].seconds_of_motion, 1) << " / "
+              << fmt(cm.joint_fit.joints[1].seconds_of_motion, 1) << " / "
+              << fmt(cm.joint_fit.joints[2].seconds_of_motion, 1) << " s; " << fmt(cm.wall_s, 1)
+              << " s wall) and its data beside it\n";
+    return 0;
+  }
   for (const Experiment& e : experiments()) {
     if (e.name != what) continue;
     const Options o = resolve(app, c);

@@ -290,15 +290,17 @@ std::string results_markdown(const std::vector<Result>& results, const Options& 
         "```\n\n"
         "Plots need `/usr/bin/python3` with matplotlib (Debian `python3-matplotlib`); the script is "
         "`test/bench/plot_results.py` and reads the `*.trace.json` files next to the plots.\n\n";
-  md << "**Machine files and calibration.** The daemon runs here with the *nominal* machine file "
-        "(`config/machines/<plant>.yaml`: manufacturer lengths, zero sensor offsets, a generic joint "
-        "model), not with a calibrated one: the calibration tools (`exc-calibrate-arm`, `exc-fit-joints`) "
-        "do not exist yet. Commissioning-by-calibration — benchmarking a plant after fitting both "
-        "calibrations on it, as DESIGN.md asks for plants without a calibrated machine file — arrives "
-        "with the calibration issue; until then the figures that depend on calibration (angle error, "
-        "feedforward steady-state error) show what the nominal file gives, and say so. The FF-PID "
-        "velocity controller, the trajectory controller and the automation modes arrive with the "
-        "controllers issue: their rows of the paper are not reproduced yet.\n\n";
+  md << "**Machine files and calibration.** Without `--plant`, every experiment runs with the shipped "
+        "*nominal* machine file (`config/machines/<plant>.yaml`: manufacturer lengths, zero sensor offsets, "
+        "a "
+        "generic joint model), so the figures that depend on calibration show what the nominal file gives. "
+        "With `--plant P` and a nominal machine file, exc-bench first *commissions* the plant as a user "
+        "would "
+        "(`exc-bench commission`: `exc-calibrate-arm collect` + `solve` and `exc-fit-joints collect` + `fit` "
+        "through the in-process daemon, cached per plant under `$TMPDIR/excavatord-commission/`) and "
+        "benchmarks with the calibrated file; each experiment's header names the machine file it used. "
+        "`calibration` and `joint_model` commission themselves and judge the result against the plant's "
+        "truth.\n\n";
   md << "Metric names in the JSON are snake_case with the SI unit as suffix and are stable once "
         "published; `paper` holds the paper's (or a published) figure where one exists.\n\n";
 

@@ -18,6 +18,9 @@
 #include <string>
 
 #include "control_loop.hpp"
+#include "exc/calib/arm_calibration.hpp"
+#include "exc/calib/collect.hpp"
+#include "exc/calib/joint_fit.hpp"
 #include "exc/calib/machine_link.hpp"
 #include "exc/can/j1939.hpp"
 #include "exc/core/machine_config.hpp"
@@ -148,5 +151,51 @@ sim::PlantConfig plant_without_soil(const std::string& plant_file);
 /// The machine file to use: --machine, else config/machines/<plant name>.yaml in the source tree
 /// or the installed share directory; empty when none exists.
 std::string find_machine_file(const std::string& plant_name);
+
+// ---- commissioning (exp_commission.cpp) ---------------------------------------------------
+
+/// What commissioning a plant produced: both procedures through the in-process daemon (RigLink),
+/// the solve and the fit, and the calibrated machine file.
+struct Commissioning {
+  core::MachineConfig nominal;
+  core::MachineConfig calibrated;
+  calib::ArmCollectResult arm;          ///< poses through the daemon (nominal machine file)
+  calib::ArmCalibrationResult arm_fit;  ///< Eq. (7)-(8)
+  calib::SweepCollectResult sweeps;     ///< sweeps through the daemon (arm-calibrated file)
+  calib::JointFitResult joint_fit;      ///< Eq. (9)-(10)
+  std::string arm_csv, sweeps_csv;      ///< the data as written beside the machine file
+  double wall_s = 0.0;
+};
+
+/// Commissions the plant as a user would (calib/README.md, docs/CALIBRATION.md): exc-calibrate-arm
+/// plan (8 + 4 poses) and collect with the tool driving and the truth + 2 mm noise as the
+/// rangefinder, solve; then, on the arm-calibrated file, exc-fit-joints collect and fit. The plant
+/// runs in air (no soil forces). Throws std::runtime_error naming the step that failed.
+[[nodiscard]] Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfig& nominal,
+                                       std::uint64_t seed);
+
+/// Writes c.calibrated to out_file atomically (FILE.bak keeps an old one) with the data beside it
+/// (OUT.arm.csv, OUT.sweeps.csv: the files the provenance digests name).
+void write_commissioning(const Commissioning& c, const std::string& out_file);
+
+/// The commissioned machine file of (plant, nominal file, seed): from the cache
+/// $TMPDIR/excavatord-commission/<sha256 of the plant file, the nominal file and the seed>.yaml,
+/// commissioning (and filling the cache) on a miss. `log` gets one line about what was done.
+[[nodiscard]] std::string commissioned_machine_file(const std::string& plant_file,
+                                                    const std::string& nominal_file, std::uint64_t seed,
+                                                    std::string& log);
+
+/// The same Commissioning once per process (calibration, joint_model and the cache share it).
+[[nodiscard]] const Commissioning& commissioning_for(const std::string& plant_file,
+                                                     const std::string& nominal_file, std::uint64_t seed);
+
+/// Mean |tip estimated by the daemon - true tip| [m] over n random still poses inside the soft
+/// limits (the plant in air, machine file m; exp_calibration.cpp).
+[[nodiscard]] double still_tip_error_mean(const std::string& plant_file, const core::MachineConfig& m, int n,
+                                          std::uint64_t seed);
+
+/// True when no calibration has touched the machine file (provenance source nominal, and the
+/// per-section records nominal).
+[[nodiscard]] bool is_nominal(const core::MachineConfig& m);
 
 }  // namespace exc::bench

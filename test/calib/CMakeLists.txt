@@ -27,6 +27,12 @@ if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJo
     LIBS exc_bench_rig exc_calib_collect
     LABELS calib sim)
 
+  # The LCM link against the daemon's own LCM side and loop, in-process over memq:// (real time).
+  exc_add_test(exc_calib_lcm_link_test
+    SOURCES lcm_link_test.cpp
+    LIBS exc_bench_rig exc_calib_collect exc_daemon
+    LABELS calib sim lcm)
+
   # The figures of issue 10 on a simulated plant: writes the data files the CLIs read, and
   # evaluates a calibrated machine file against the plant's truth (not a test, a bench tool).
   add_executable(exc-calib-sim-data sim_data_main.cpp)

@@ -11,6 +11,7 @@
 
 #include "exc/calib/arm_calibration.hpp"
 #include "exc/calib/collect.hpp"
+#include "exc/calib/joint_fit.hpp"
 #include "plant_source.hpp"
 #include "rig.hpp"
 
@@ -220,6 +221,64 @@ TEST(LoadPlan, ReadsWhatPlanWritesAndRefusesABadRowWithItsLine) {
         << e.what();
   }
   std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace exc::calib
+
+namespace exc::calib {
+namespace {
+
+TEST(SweepCollectThroughTheDaemon, RunsTheScheduleAsSweepTasksAndTheFitUsesIt) {
+  Machine m("ze205e", 21);
+  SweepCollectOptions o;
+  o.levels = {0.1, 0.18, 0.26, 0.34, 0.45, 0.7, 1.0};
+  o.run_s = 2.0;
+  std::vector<std::string> lines;
+  const SweepCollectResult r =
+      collect_sweeps(m.link, m.nominal, o, nullptr, [&](const std::string& l) { lines.push_back(l); });
+  std::string all;
+  for (const auto& l : lines) all += l + "\n";
+  ASSERT_TRUE(r.complete) << r.reason << "\n" << all;
+  EXPECT_EQ(r.runs, 3 * (2 + 2 * 7));  // per joint: stage 1 both ways, 7 levels both ways
+  for (std::size_t j = 0; j < 3; ++j) {
+    EXPECT_GT(r.motion_s[j], 10.0) << j;
+    EXPECT_LT(r.motion_s[j], 180.0) << j;
+  }
+  // Only one joint is ever commanded at a time, and only at the scheduled duties.
+  for (const SweepSample& s : r.data.samples) {
+    int moving = 0;
+    for (double d : s.duty) moving += d != 0.0 ? 1 : 0;
+    EXPECT_LE(moving, 1);
+  }
+  EXPECT_TRUE(m.rig.daemon_neutral());
+  const JointFitResult f = fit_joints(r.data, m.nominal);
+  for (std::size_t j = 0; j < 3; ++j) {
+    ASSERT_TRUE(f.joints[j].fitted) << format_joint_report(f) << all;
+    EXPECT_LT(f.joints[j].pwm_error_p95, 0.1) << format_joint_report(f);
+  }
+}
+
+TEST(SweepCollectThroughTheDaemon, AFaultMidSweepGoesNeutralKeepsTheDataAndSaysWhy) {
+  Machine m("ze205e", 22);
+  SweepCollectOptions o;
+  o.levels = {0.3};
+  bool injected = false;
+  const SweepCollectResult r = collect_sweeps(m.link, m.nominal, o, nullptr, [&](const std::string& line) {
+    // In the second stage-1 run of the boom, its inclinometer starts reporting an error.
+    if (!injected && line.find("sweep boom at -0.60") != std::string::npos &&
+        line.find("running") != std::string::npos) {
+      m.rig.sim.set_sensor_fault(0, sim::SensorFault::kError);
+      injected = true;
+    }
+  });
+  ASSERT_TRUE(injected);
+  EXPECT_FALSE(r.complete);
+  EXPECT_NE(r.reason.find("fault"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("during the sweep boom at -0.60"), std::string::npos) << r.reason;
+  EXPECT_FALSE(r.data.samples.empty());
+  EXPECT_TRUE(m.rig.daemon_neutral());
+  EXPECT_EQ(m.rig.sim.truth().duty[0], 0.0);
 }
 
 }  // namespace

@@ -38,12 +38,30 @@
 
 namespace exc::core {
 
-/// Where the numbers came from (written by the calibration CLIs).
+/// Where one calibrated section's numbers came from (provenance.arm, provenance.joint_model):
+/// each calibration tool writes only its own, so a second calibration keeps the first's record.
+struct SectionProvenance {
+  std::string date = "1970-01-01";  ///< ISO 8601 date of the calibration
+  std::string source = "nominal";   ///< "nominal", "exc-calibrate-arm", "exc-fit-joints", ...
+  std::string input_digest;         ///< "sha256:<hex>" of the calibration data ("" when nominal)
+  /// Fit statistic: arm residual_rms_m (RMS residual of Eq. 7 [m]); joint_model pwm_error_p95
+  /// (95th percentile of |p_f - p| over held-out samples, fraction of full duty). 0: none.
+  double statistic = 0.0;
+  /// joint_model only: seconds of motion of the sweeps per joint [s] (0: none).
+  std::array<double, 3> seconds_of_motion_s{};
+};
+
+/// Where the numbers came from (written by the calibration CLIs). The top-level fields describe
+/// the file's last change (whichever tool wrote it); `arm` and `joint_model` say separately where
+/// each calibrated section came from. Both are optional in the file (files written before they
+/// existed load with "nominal" records).
 struct Provenance {
   std::string date = "1970-01-01";  ///< ISO 8601 date (YYYY-MM-DD, optionally followed by T...)
   std::string source = "nominal";   ///< "nominal", "exc-calibrate-arm", "exc-fit-joints", ...
   std::string input_digest;         ///< digest of the calibration input data ("" when nominal)
   double residual_rms_m = 0.0;      ///< RMS residual of the fit that produced the file [m] (0: none)
+  SectionProvenance arm;            ///< the arm section (exc-calibrate-arm)
+  SectionProvenance joint_model;    ///< the joint_model section (exc-fit-joints)
 };
 
 /// Which J1939 slope frame an inclinometer sends.

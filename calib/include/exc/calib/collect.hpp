@@ -62,6 +62,31 @@ bool engage_joint_teleop(MachineLink& link, std::string& reason, double timeout_
 /// lever, a stop request. Call once engaged.
 [[nodiscard]] std::string stop_reason(const MachineLink& link, const std::atomic<bool>* stop_requested);
 
+/// The tool's own position loop through joint teleop (the simulated machine; a real one with
+/// --drive): a proportional demand on the EXC_STATE theta error, and a growing extra demand for a
+/// joint that is off target and does not move (the machine file's nominal dead zone may be smaller
+/// than the machine's), lost when its error changes sign.
+struct DriveOptions {
+  std::array<double, 3> tolerance_rad{0.02, 0.02, 0.02};  ///< reached when every joint is this close
+  double gain_per_s = 1.5;  ///< normalised demand = gain * error / max_speed_rad_s (+ the extra)
+  double max_axis = 0.6;    ///< largest normalised demand
+  double timeout_s = 60.0;  ///< not reached after this long: the reason says where the arm is
+};
+
+/// One cycle of a driving procedure: sends `axes` with the deadman held (or a deadman re-arm after
+/// a teleop timeout, when the procedure waited for the operator), advances, and returns the reason
+/// to stop or "".
+[[nodiscard]] std::string drive_step(MachineLink& link, const std::array<double, 3>& axes,
+                                     const std::atomic<bool>* stop_requested);
+
+/// Drives the arm to target (theta, rad) with drive_step; "" when there, else the reason.
+[[nodiscard]] std::string drive_to(MachineLink& link, const core::MachineConfig& machine,
+                                   const std::array<double, 3>& target, const DriveOptions& options,
+                                   const std::atomic<bool>* stop_requested);
+
+/// "boom 10.0 deg, stick 90.0 deg, bucket 45.0 deg".
+[[nodiscard]] std::string format_theta_deg(const std::array<double, 3>& theta_rad);
+
 // ---- exc-calibrate-arm collect ------------------------------------------------------------
 
 struct ArmCollectOptions {
@@ -103,6 +128,47 @@ struct ArmCollectResult {
                                            const Plan& plan, const ArmCollectOptions& options, Operator& op,
                                            const std::atomic<bool>* stop_requested = nullptr,
                                            const std::function<void(const ArmData&)>& on_pose = {});
+
+// ---- exc-fit-joints collect --------------------------------------------------------------
+
+/// The sweep schedule (calib/README.md "exc-fit-joints collect"): per joint, with the other two
+/// held at mid-range, stage 1 at +p_ref from near the lower soft limit to near the upper one and
+/// -p_ref back; stage 2 each level of `levels` (but p_ref) up for run_s then down for run_s, from
+/// near the lower limit. Each run is one KIND_CALIBRATION_SWEEP task; the daemon ends it at
+/// theta_stop (SUCCEEDED) or earlier with its reason; stage-2 runs are cancelled after run_s.
+struct SweepCollectOptions {
+  double p_ref = 0.6;
+  std::vector<double> levels{0.1, 0.14, 0.18, 0.22, 0.26, 0.3, 0.34, 0.38, 0.45, 0.52, 0.7, 0.85, 1.0};
+  double run_s = 2.5;                            ///< stage-2 run length [s]
+  std::array<bool, 3> joints{true, true, true};  ///< which joints to sweep
+  double margin_extra_rad = 0.02;  ///< added to the daemon's reversing margin for theta_stop [rad]
+  double after_run_s = 0.5;        ///< recorded after each run ends (the stop is in the data) [s]
+  DriveOptions drive{{0.03, 0.03, 0.05}, 1.5, 0.6, 60.0};  ///< positioning between runs
+};
+
+struct SweepCollectResult {
+  SweepData data;                    ///< EXC_STATE of every run (and after_run_s after it)
+  bool complete = false;             ///< every run of the schedule was sent
+  std::string reason;                ///< why it stopped early ("" when complete)
+  std::array<double, 3> motion_s{};  ///< seconds of data with the joint swept (non-zero duty) [s]
+  double seconds = 0.0;              ///< daemon time of the whole procedure [s]
+  int runs = 0;                      ///< sweep tasks sent
+  std::vector<std::string> notes;    ///< runs the daemon refused or ended early, and why
+};
+
+/// The reversing margin the daemon's sweep asks before the soft limit for `duty` on `joint`
+/// (CalibrationSweepController::margin_rad's rule on the machine file's joint model) plus extra.
+[[nodiscard]] double sweep_margin_rad(const core::MachineConfig& machine, int joint, double duty,
+                                      double extra);
+
+/// Runs the schedule through the daemon (engage, then per run: drive to the start, send the
+/// sweep task, keep the deadman samples coming, record EXC_STATE until it ends). Stops at once
+/// on a fault, a lost enable, the cab lever or a stop request, with the data so far and the
+/// reason. Ends with stop_machine in every case. `log`, if given, gets one line per run.
+[[nodiscard]] SweepCollectResult collect_sweeps(MachineLink& link, const core::MachineConfig& machine,
+                                                const SweepCollectOptions& options,
+                                                const std::atomic<bool>* stop_requested = nullptr,
+                                                const std::function<void(const std::string&)>& log = {});
 
 /// Reads a plan CSV (`format,exc-arm-plan,1`, what `plan` writes). Throws DataError.
 [[nodiscard]] Plan load_plan(const std::filesystem::path& file);

@@ -89,4 +89,11 @@ struct JointFitResult {
 [[nodiscard]] core::Polynomial fit_polynomial(const std::vector<double>& x, const std::vector<double>& y,
                                               int degree);
 
+/// The joint_model section's provenance record of a fit (source exc-fit-joints, date, digest,
+/// pwm_error_p95 of the fit, seconds of motion per joint); written by apply_joint_fit.
+/// (calib/src/provenance.cpp)
+[[nodiscard]] core::SectionProvenance joint_model_provenance(const JointFitResult& r,
+                                                             const std::string& data_sha256_hex,
+                                                             const std::string& date);
+
 }  // namespace exc::calib

@@ -1,0 +1,168 @@
+// exc-fit-joints collect (exc/calib/collect.hpp): the constant-duty runs through the daemon's
+// calibration sweep task.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "exc/calib/collect.hpp"
+
+namespace exc::calib {
+namespace {
+
+constexpr double kMinMarginRad = 0.03;  // CalibrationSweepSettings::min_margin_rad
+constexpr double kSpeedFactor = 1.5;    // CalibrationSweepSettings::speed_factor
+constexpr double kStopTimeS = 0.3;      // control::LimitSettings::joint_stop_time_s
+constexpr const char* kJointNames[3] = {"boom", "stick", "bucket"};
+
+std::string fmt(double v, int digits = 2) {
+  std::ostringstream o;
+  o.setf(std::ios::fixed);
+  o.precision(digits);
+  o << v;
+  return o.str();
+}
+
+}  // namespace
+
+double sweep_margin_rad(const core::MachineConfig& m, int joint, double duty, double extra) {
+  const auto j = static_cast<Eigen::Index>(joint);
+  const double lo = m.limits.joints.lower[j], hi = m.limits.joints.upper[j];
+  double w_max = 0.0;
+  for (int k = 0; k <= 32; ++k) {
+    const double w =
+        std::abs(m.joint_model[static_cast<std::size_t>(joint)].velocity(lo + (hi - lo) * k / 32.0, duty));
+    if (std::isfinite(w)) w_max = std::max(w_max, w);
+  }
+  return kMinMarginRad + kSpeedFactor * w_max * kStopTimeS + extra;
+}
+
+SweepCollectResult collect_sweeps(MachineLink& link, const core::MachineConfig& m,
+                                  const SweepCollectOptions& o, const std::atomic<bool>* stop,
+                                  const std::function<void(const std::string&)>& log) {
+  SweepCollectResult r;
+  r.data.label = "collect (" + link.describe() + ")";
+  double t_start = std::numeric_limits<double>::quiet_NaN();
+  auto say = [&](const std::string& line) {
+    if (log) log(line);
+  };
+  auto finish = [&](std::string why) {
+    r.reason = std::move(why);
+    stop_machine(link);
+    if (link.state() && std::isfinite(t_start)) r.seconds = link.state()->time_s - t_start;
+    for (std::size_t i = 1; i < r.data.samples.size(); ++i) {
+      const SweepSample& s = r.data.samples[i];
+      const double dt = s.t_s - r.data.samples[i - 1].t_s;
+      for (std::size_t j = 0; j < 3; ++j)
+        if (s.duty[j] != 0.0) r.motion_s[j] += dt;
+    }
+    return r;
+  };
+  auto record = [&] {
+    for (const MachineState& s : link.received()) {
+      if (!r.data.samples.empty() && s.time_s <= r.data.samples.back().t_s) continue;
+      SweepSample smp;
+      smp.t_s = s.time_s;
+      smp.theta_rad = s.theta_rad;
+      smp.omega_rad_s = s.omega_rad_s;
+      smp.duty = s.duty;
+      r.data.samples.push_back(smp);
+      r.data.lines.push_back(static_cast<int>(r.data.samples.size()) + 2);  // as the CSV's rows
+    }
+  };
+
+  std::string why;
+  if (!engage_joint_teleop(link, why)) return finish(why);
+  t_start = link.state()->time_s;
+  const core::JointLimits& lim = m.limits.joints;
+  std::array<double, 3> mid{};
+  for (Eigen::Index j = 0; j < 3; ++j) mid[static_cast<std::size_t>(j)] = 0.5 * (lim.lower[j] + lim.upper[j]);
+
+  // One sweep task: returns "" to go on (the run ended, whatever the daemon's reason), or the
+  // reason to stop the procedure.
+  auto run = [&](int joint, double duty, double max_s) -> std::string {
+    const auto j = static_cast<Eigen::Index>(joint);
+    const double margin = sweep_margin_rad(m, joint, duty, o.margin_extra_rad);
+    const double theta_stop = duty > 0 ? lim.upper[j] - margin : lim.lower[j] + margin;
+    const double params[3] = {static_cast<double>(joint), duty, theta_stop};
+    const std::int64_t seq = link.send_task(kTaskCalibrationSweep, params);
+    if (seq == 0) return "could not send the sweep task";
+    ++r.runs;
+    const std::string what =
+        std::string(kJointNames[joint]) + " at " + fmt(duty) + " to " + fmt(theta_stop, 3) + " rad";
+    double t_run = std::numeric_limits<double>::quiet_NaN();
+    const double t_sent = link.state()->time_s;
+    std::int64_t cancel_seq = -1;  // the daemon reports the cancelled run under the cancel's seq
+    for (;;) {
+      if (std::string stop_why = drive_step(link, {0, 0, 0}, stop); !stop_why.empty()) {
+        record();
+        return stop_why + " (during the sweep " + what + ")";
+      }
+      record();
+      const double now = link.state()->time_s;
+      // The daemon ends a run by itself within its max_duration_s (150 s); a stage-2 run is
+      // cancelled after max_s. Past that something is wrong: stop.
+      if (now - t_sent > std::min(max_s, 170.0) + 30.0)
+        return "the sweep " + what + " did not end within " + std::to_string(static_cast<int>(now - t_sent)) +
+               " s";
+      const auto& ts = link.task_status();
+      if (!ts || (ts->task_seq != seq && ts->task_seq != cancel_seq)) {
+        if (!std::isfinite(t_run) && now - t_sent > 2.0)
+          return "the daemon did not answer the sweep task " + what;
+        continue;
+      }
+      if (ts->state == kStateRunning && !std::isfinite(t_run)) {
+        t_run = now;
+        say("sweep " + what + ": running");
+      }
+      if (ts->state == kStateRunning && std::isfinite(t_run) && cancel_seq < 0 && now - t_run >= max_s) {
+        cancel_seq = link.send_task(kTaskCancel);
+        if (cancel_seq == 0) return "could not send the cancel of the sweep " + what;
+      }
+      if (ts->state == kStateSucceeded || ts->state == kStateCancelled || ts->state == kStateFailed ||
+          ts->state == kStateRejected) {
+        if (ts->state == kStateRejected || ts->state == kStateFailed)
+          r.notes.push_back(what + ": " + ts->message);
+        say("sweep " + what + ": " + ts->message);
+        break;
+      }
+    }
+    const double t_end = link.state()->time_s;
+    while (link.state()->time_s - t_end < o.after_run_s) {
+      if (std::string stop_why = drive_step(link, {0, 0, 0}, stop); !stop_why.empty()) return stop_why;
+      record();
+    }
+    return {};
+  };
+
+  for (int joint = 0; joint < 3; ++joint) {
+    if (!o.joints[static_cast<std::size_t>(joint)]) continue;
+    const auto j = static_cast<Eigen::Index>(joint);
+    // Start near the lower limit, the others at mid-range.
+    std::array<double, 3> start = mid;
+    const double low_start = lim.lower[j] + sweep_margin_rad(m, joint, -o.p_ref, o.margin_extra_rad) + 0.02;
+    start[static_cast<std::size_t>(joint)] = low_start;
+    say(std::string(kJointNames[joint]) + ": to the start, " + format_theta_deg(start));
+    if (std::string w = drive_to(link, m, start, o.drive, stop); !w.empty())
+      return finish("to the start of the " + std::string(kJointNames[joint]) + " sweeps: " + w);
+    // Stage 1: +p_ref through the range, -p_ref back.
+    for (const double duty : {o.p_ref, -o.p_ref})
+      if (std::string w = run(joint, duty, 1e9); !w.empty()) return finish(w);
+    // Stage 2: each level up then down, starting near the lower limit.
+    for (const double level : o.levels) {
+      if (std::abs(level - o.p_ref) < 1e-9) continue;
+      const double here = link.state()->theta_rad[static_cast<std::size_t>(joint)];
+      if (here > low_start + 0.3 * (lim.upper[j] - lim.lower[j])) {
+        std::array<double, 3> back = link.state()->theta_rad;
+        back[static_cast<std::size_t>(joint)] = low_start;
+        if (std::string w = drive_to(link, m, back, o.drive, stop); !w.empty()) return finish(w);
+      }
+      for (const double duty : {level, -level})
+        if (std::string w = run(joint, duty, o.run_s); !w.empty()) return finish(w);
+    }
+  }
+  r.complete = true;
+  return finish({});
+}
+
+}  // namespace exc::calib

@@ -1,0 +1,134 @@
+// Commissioning a plant nobody has calibrated (issue 10, DESIGN.md "exc-bench output"): both
+// calibration procedures through the in-process daemon, exactly as the CLIs run them against
+// excavatord over LCM (the same collect_arm / collect_sweeps over a MachineLink), then the solve
+// and the fit, and the calibrated machine file with per-section provenance.
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <tuple>
+
+#include "bench.hpp"
+#include "exc/calib/data_file.hpp"
+#include "exc/calib/report.hpp"
+#include "plant_source.hpp"
+#include "rig.hpp"
+
+namespace exc::bench {
+namespace {
+
+std::string slurp(const std::string& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + file);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// A collect procedure's operator on the simulated machine: nobody types; messages are dropped.
+class SilentOperator final : public calib::Operator {
+ public:
+  void say(const std::string&) override {}
+  std::optional<std::string> ask(const std::string&) override { return std::nullopt; }
+};
+
+}  // namespace
+
+bool is_nominal(const core::MachineConfig& m) {
+  return m.provenance.source == "nominal" && m.provenance.arm.source == "nominal" &&
+         m.provenance.joint_model.source == "nominal";
+}
+
+Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfig& nominal,
+                         std::uint64_t seed) {
+  const std::int64_t t0 = monotonic_ns();
+  Commissioning c;
+  c.nominal = nominal;
+  const std::string date = calib::utc_date_today();
+  const sim::PlantConfig air = without_soil(plant);
+  {  // Procedure 1: the arm, on the nominal file.
+    DaemonRig rig(air, nominal, seed);
+    RigLink link(rig);
+    calib::PlanOptions po;
+    po.poses = 8;
+    po.bucket_poses = 4;
+    const calib::Plan plan = calib::plan_poses(nominal, po);
+    calib::ArmCollectOptions ao;
+    ao.drive = true;
+    ao.sim_truth = true;
+    ao.seed = seed + 1000;
+    SilentOperator op;
+    c.arm = calib::collect_arm(link, nominal, plan, ao, op);
+    if (!c.arm.complete)
+      throw std::runtime_error("commission: exc-calibrate-arm collect stopped: " + c.arm.reason);
+    c.arm_csv = calib::to_csv(c.arm.data);
+    c.arm.data.sha256_hex = calib::sha256_hex(c.arm_csv);
+    c.arm_fit = calib::calibrate_arm(c.arm.data, nominal);
+    if (!c.arm_fit.usable)
+      throw std::runtime_error("commission: exc-calibrate-arm solve found no usable solution");
+    c.calibrated = calib::apply_arm_calibration(nominal, c.arm_fit, c.arm.data.sha256_hex, date);
+  }
+  {  // Procedure 2: the joints, on the arm-calibrated file (theta as the daemon will compute it).
+    DaemonRig rig(air, c.calibrated, seed + 1);
+    RigLink link(rig);
+    c.sweeps = calib::collect_sweeps(link, c.calibrated, calib::SweepCollectOptions{});
+    if (!c.sweeps.complete)
+      throw std::runtime_error("commission: exc-fit-joints collect stopped: " + c.sweeps.reason);
+    c.sweeps_csv = calib::to_csv(c.sweeps.data);
+    c.sweeps.data.sha256_hex = calib::sha256_hex(c.sweeps_csv);
+    c.joint_fit = calib::fit_joints(c.sweeps.data, c.calibrated);
+    c.calibrated = calib::apply_joint_fit(c.calibrated, c.joint_fit, c.sweeps.data.sha256_hex, date);
+  }
+  c.calibrated.description = nominal.description + " (commissioned by exc-bench on plant " + plant.name + ")";
+  core::validate_machine_config(c.calibrated);
+  c.wall_s = static_cast<double>(monotonic_ns() - t0) * 1e-9;
+  return c;
+}
+
+void write_commissioning(const Commissioning& c, const std::string& out_file) {
+  const std::filesystem::path out(out_file);
+  const std::string stem = (out.parent_path() / out.stem()).string();
+  calib::write_file_atomically(stem + ".arm.csv", c.arm_csv);
+  calib::write_file_atomically(stem + ".sweeps.csv", c.sweeps_csv);
+  core::save_machine_config(c.calibrated, out);
+}
+
+const Commissioning& commissioning_for(const std::string& plant_file, const std::string& nominal_file,
+                                       std::uint64_t seed) {
+  static std::map<std::tuple<std::string, std::string, std::uint64_t>, std::unique_ptr<Commissioning>> cache;
+  auto& slot = cache[{plant_file, nominal_file, seed}];
+  if (!slot) {
+    slot = std::make_unique<Commissioning>(
+        commission(load_plant_source(plant_file), core::load_machine_config(nominal_file), seed));
+  }
+  return *slot;
+}
+
+std::string commissioned_machine_file(const std::string& plant_file, const std::string& nominal_file,
+                                      std::uint64_t seed, std::string& log) {
+  const std::string key =
+      calib::sha256_hex(slurp(plant_file) + '\0' + slurp(nominal_file) + '\0' + std::to_string(seed));
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "excavatord-commission";
+  const std::filesystem::path file = dir / (key.substr(0, 16) + ".yaml");
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(file, ec)) {
+    try {
+      (void)core::load_machine_config(file);
+      log = "machine file " + file.string() + " (commissioned earlier from " + nominal_file +
+            " on this plant, cached)";
+      return file.string();
+    } catch (const core::ConfigError&) {
+      // A damaged cache entry: commission again.
+    }
+  }
+  std::filesystem::create_directories(dir);
+  const Commissioning& c = commissioning_for(plant_file, nominal_file, seed);
+  write_commissioning(c, file.string());
+  log = "machine file " + file.string() + " (commissioned now from " + nominal_file + " on this plant in " +
+        fmt(c.wall_s, 1) + " s)";
+  return file.string();
+}
+
+}  // namespace exc::bench

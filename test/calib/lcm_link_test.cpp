@@ -1,0 +1,157 @@
+// LcmMachineLink against a real daemon in-process over memq://: the daemon's own pieces (the
+// CommandReceiver with its gate, the StatePublisher, LcmIo, the ControlLoop on the simulated
+// plant, paced in real time by the LoopRunner) on one LCM transport, and the calibration tool's
+// link on the same transport. The link engages like an operator station (signed enable, centred
+// sticks), drives a joint through EXC_TELEOP, sees EXC_STATE, EXC_TASK_STATUS and EXC_SIM_TRUTH,
+// and its stop leaves the machine neutral and disabled; with the wrong key nothing is accepted.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+
+#include "control_loop.hpp"
+#include "exc/calib/collect.hpp"
+#include "exc/calib/lcm_link.hpp"
+#include "exc/lcm/channels.hpp"
+#include "exc/lcm/command_receiver.hpp"
+#include "exc/lcm/state_publisher.hpp"
+#include "exc/sim/sim_bus.hpp"
+#include "exc/sim_truth_t.hpp"
+#include "lcm_io.hpp"
+#include "loop_runner.hpp"
+#include "plant_source.hpp"
+
+namespace exc::calib {
+namespace {
+
+/// excavatord's LCM side and loop, in-process, on `transport`, running until destroyed.
+class InProcessDaemon {
+ public:
+  InProcessDaemon(lcm::Transport& transport, const lcm::Key& key)
+      : machine_(core::load_machine_config(std::string(EXC_SOURCE_DIR) + "/config/machines/ze205e.yaml")),
+        bus_(bench::without_soil(bench::load_plant_source(std::string(EXC_SOURCE_DIR) + "/sim/plants/ze205e.yaml")),
+             5),
+        receiver_(transport, lcm::KeyRing::shared(key), receiver_config(machine_)),
+        publisher_(transport),
+        io_(receiver_, publisher_),
+        loop_(machine_, bus_, io_, io_),
+        runner_(loop_, daemon::control_period_ns(machine_), bus_, daemon::Pacing::kRealTime),
+        transport_(transport) {
+    // EXC_SIM_TRUTH as exc-sim publishes it (from the loop's thread: a test, allocation is fine).
+    bus_.set_truth_callback([this](const sim::Truth& t) {
+      exc::sim_truth_t m{};
+      m.time_ns = t.time_ns;
+      m.seq = ++truth_seq_;
+      for (std::size_t j = 0; j < 3; ++j) {
+        m.theta[j] = t.theta_rad[j];
+        m.omega[j] = t.omega_rad_s[j];
+      }
+      m.stick_end_x = t.stick_end_m[0];
+      m.stick_end_z = t.stick_end_m[1];
+      m.tip_x = t.tip_m[0];
+      m.tip_z = t.tip_m[1];
+      (void)lcm::publish_message(transport_, lcm::kSimTruthChannel, m);
+    });
+    loop_.send_neutral();
+    receiver_.start();
+    publisher_.start();
+    thread_ = std::thread([this] {
+      while (!stop_.load()) runner_.step();
+    });
+  }
+  ~InProcessDaemon() {
+    stop_ = true;
+    thread_.join();
+    receiver_.stop();
+    publisher_.stop();
+  }
+  /// Read only after the loop thread is stopped or for values that are atomic in effect (tests).
+  [[nodiscard]] sim::Truth truth() const { return bus_.truth(); }
+
+ private:
+  static lcm::ReceiverConfig receiver_config(const core::MachineConfig& m) {
+    lcm::ReceiverConfig c;
+    c.gate.max_age_ns = static_cast<std::int64_t>(m.safety.teleop_timeout_s * 1e9);
+    return c;
+  }
+  core::MachineConfig machine_;
+  sim::SimBus bus_;
+  lcm::CommandReceiver receiver_;
+  lcm::StatePublisher publisher_;
+  daemon::LcmIo io_;
+  daemon::ControlLoop loop_;
+  daemon::LoopRunner runner_;
+  lcm::Transport& transport_;
+  std::int64_t truth_seq_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+LcmLinkOptions shared_transport() {
+  LcmLinkOptions o;
+  o.client_id = "calib-test";
+  o.pump = false;  // the daemon's receiver thread pumps the shared memq:// transport
+  return o;
+}
+
+TEST(LcmMachineLink, EngagesDrivesAJointSeesStateStatusAndTruthAndStopsTheMachine) {
+  lcm::LcmTransport transport("memq://");
+  const lcm::Key key = lcm::Key::generate();
+  LcmMachineLink link(transport, key, shared_transport());  // subscribed before anyone pumps
+  InProcessDaemon daemon(transport, key);
+  std::string why;
+  ASSERT_TRUE(engage_joint_teleop(link, why)) << why;
+  ASSERT_TRUE(link.state());
+  EXPECT_TRUE(link.state()->enabled);
+  EXPECT_EQ(link.state()->mode, kModeJointTeleop);
+  ASSERT_TRUE(link.task_status());
+  EXPECT_EQ(link.task_status()->control_client, "calib-test");
+  EXPECT_EQ(link.task_status()->state, kStateSucceeded);
+  ASSERT_TRUE(link.truth());  // EXC_SIM_TRUTH
+
+  // Drive the bucket 0.25 rad up by the tool's position loop; judged by the plant's truth.
+  const std::array<double, 3> start = link.state()->theta_rad;
+  std::array<double, 3> target = start;
+  target[2] += 0.25;
+  DriveOptions d;
+  d.timeout_s = 20.0;
+  ASSERT_EQ(drive_to(link, core::load_machine_config(std::string(EXC_SOURCE_DIR) + "/config/machines/ze205e.yaml"),
+                     target, d, nullptr),
+            "");
+  EXPECT_NEAR(link.truth()->theta_rad[2] - start[2], 0.25, 0.08);  // the nominal file's alpha3 is off by 3 deg
+  EXPECT_NEAR(link.state()->theta_rad[2], target[2], 0.03);
+  // Several messages per advance are possible, never none.
+  EXPECT_FALSE(link.received().empty());
+
+  stop_machine(link);
+  for (int i = 0; i < 20; ++i) ASSERT_TRUE(link.advance());
+  EXPECT_FALSE(link.state()->enabled);
+  for (double duty : link.state()->duty) EXPECT_EQ(duty, 0.0);
+}
+
+TEST(LcmMachineLink, WithAnotherKeyTheDaemonAcceptsNothingAndEngageSaysSo) {
+  lcm::LcmTransport transport("memq://");
+  LcmMachineLink link(transport, lcm::Key::generate(), shared_transport());
+  InProcessDaemon daemon(transport, lcm::Key::generate());
+  std::string why;
+  EXPECT_FALSE(engage_joint_teleop(link, why, 1.0));
+  EXPECT_NE(why.find("did not engage joint teleop"), std::string::npos) << why;
+  ASSERT_TRUE(link.state());
+  EXPECT_FALSE(link.state()->enabled);
+}
+
+TEST(LcmMachineLink, WithoutADaemonAdvanceTimesOutAndNothingIsSent) {
+  lcm::LcmTransport transport("memq://");
+  LcmLinkOptions o;
+  o.timeout_ms = 100;
+  LcmMachineLink link(transport, lcm::Key::generate(), o);
+  EXPECT_FALSE(link.advance());
+  EXPECT_FALSE(link.send_teleop({0, 0, 0}, true));  // no session to sign for
+  EXPECT_EQ(link.send_task(kTaskEnable), 0);
+  std::string why;
+  EXPECT_FALSE(engage_joint_teleop(link, why));
+  EXPECT_NE(why.find("no EXC_STATE"), std::string::npos) << why;
+}
+
+}  // namespace
+}  // namespace exc::calib
