@@ -1,6 +1,8 @@
 // exc-fit-joints: the equivalent joint models of Eq. (9) from constant-duty runs (Section III-B).
 //
 //   exc-fit-joints --machine M.yaml --data SWEEPS.csv [--report R.json] [--p-ref 0.6] [--no-plots]
+//   exc-fit-joints --machine M.yaml --from-log EXC_STATE.lcmlog [--drop-interrupted] ...
+//     (an lcm-logger file of the daemon's calibration sweep tasks: calib/README.md)
 //   exc-fit-joints collect --machine M.yaml --key KEY --out SWEEPS.csv [--levels ...] [--run-s 2.5]
 //
 // Exit codes: 0 done; 1 bad input (usage, data, machine file: nothing written); 3 writing failed
@@ -77,13 +79,21 @@ int collect(CollectArgs a) {
 int main(int argc, char** argv) {
   using namespace exc;
   CLI::App app{"exc-fit-joints: omega_m(theta) and v_n(p) per joint and direction (Eq. 9-10)"};
-  std::string machine_file, data_file, report;
+  std::string machine_file, data_file, log_file, report;
   bool no_plots = false, dry_run = false;
+  calib::StateRowOptions log_options;
   calib::JointFitOptions o;
   app.require_subcommand(0, 1);
+  // Required unless `collect` (which has its own): checked after parsing.
   app.add_option("--machine", machine_file,
                  "machine file to update (atomically; FILE.bak keeps the old one)");
-  app.add_option("--data", data_file, "sweep CSV (calib/README.md)");
+  CLI::Option* data_opt = app.add_option("--data", data_file, "sweep CSV (calib/README.md)");
+  CLI::Option* log_opt = app.add_option("--from-log", log_file,
+                                        "lcm-logger file with the EXC_STATE of the daemon's sweep tasks");
+  data_opt->excludes(log_opt);
+  log_opt->excludes(data_opt);
+  app.add_flag("--drop-interrupted", log_options.drop_interrupted,
+               "--from-log: leave out sweeps a fault or a stop ended (default: refuse the log)");
   app.add_option("--report", report, "JSON statistics (default: MACHINE.fit-joints.json)");
   app.add_option("--p-ref", o.p_ref, "reference duty of stage 1")->check(CLI::Range(0.05, 1.0));
   app.add_option("--transient-s", o.transient_s, "dropped after each change of duty [s]")
@@ -116,13 +126,21 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  if (machine_file.empty() || data_file.empty()) {
-    std::cerr << "exc-fit-joints: --machine and --data are required (or: exc-fit-joints collect ...)\n";
-    return 1;
+  if (machine_file.empty()) {
+    std::cerr << "exc-fit-joints: --machine is required (or: exc-fit-joints collect ...)\n";
+    return 2;
   }
   try {
     const core::MachineConfig machine = core::load_machine_config(machine_file);
-    const calib::SweepData data = calib::load_sweep_data(data_file);
+    if (data_file.empty() == log_file.empty()) {
+      std::cerr << "exc-fit-joints: give --data CSV or --from-log LOG\n";
+      return 2;
+    }
+    calib::StateRowReport log_report;
+    const calib::SweepData data = log_file.empty()
+                                      ? calib::load_sweep_data(data_file)
+                                      : calib::load_sweep_log(log_file, log_options, &log_report);
+    for (const std::string& d : log_report.dropped) std::cout << "left out: " << d << "\n";
     const calib::JointFitResult r = calib::fit_joints(data, machine, o);
     std::cout << calib::format_joint_report(r);
     if (report.empty())
@@ -135,7 +153,10 @@ int main(int argc, char** argv) {
         calib::apply_joint_fit(machine, r, data.sha256_hex, calib::utc_date_today());
     try {
       core::save_machine_config(out, machine_file);
-      calib::write_file_atomically(report, calib::to_json(r, data.label, data.sha256_hex).dump(2) + "\n");
+      nlohmann::json rep = calib::to_json(r, data.label, data.sha256_hex);
+      rep["joint_model_provenance"] =
+          calib::to_json(calib::joint_model_provenance(r, data.sha256_hex, out.provenance.date));
+      calib::write_file_atomically(report, rep.dump(2) + "\n");
     } catch (const std::system_error& e) {
       std::cerr << "exc-fit-joints: " << e.what() << "\n";
       return 3;

@@ -27,6 +27,7 @@ struct LcmMachineLink::Shared {
 MachineState machine_state_from(const exc::arm_state_t& m) {
   MachineState s;
   s.seq = m.seq;
+  s.time_ns = m.time_ns;
   s.time_s = static_cast<double>(m.time_ns) * 1e-9;
   for (std::size_t i = 0; i < 4; ++i) {
     s.phi_rad[i] = m.phi[i];

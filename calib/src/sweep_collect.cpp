@@ -46,10 +46,22 @@ SweepCollectResult collect_sweeps(MachineLink& link, const core::MachineConfig& 
   auto say = [&](const std::string& line) {
     if (log) log(line);
   };
+  std::vector<StateSample> states;  // EXC_STATE of the runs, for sweep_data_from_states
   auto finish = [&](std::string why) {
     r.reason = std::move(why);
     stop_machine(link);
     if (link.state() && std::isfinite(t_start)) r.seconds = link.state()->time_s - t_start;
+    // The fit's rows, by the one conversion the log reader uses too: a run a fault ended is left
+    // out (and named), the rest is kept.
+    StateRowOptions ro;
+    ro.drop_interrupted = true;
+    StateRowReport report;
+    try {
+      if (!states.empty()) r.data = sweep_data_from_states(states, r.data.label, "", ro, &report);
+    } catch (const DataError& e) {
+      r.notes.push_back(std::string("no usable rows: ") + e.what());
+    }
+    for (const std::string& d : report.dropped) r.notes.push_back("left out: " + d);
     for (std::size_t i = 1; i < r.data.samples.size(); ++i) {
       const SweepSample& s = r.data.samples[i];
       const double dt = s.t_s - r.data.samples[i - 1].t_s;
@@ -60,14 +72,18 @@ SweepCollectResult collect_sweeps(MachineLink& link, const core::MachineConfig& 
   };
   auto record = [&] {
     for (const MachineState& s : link.received()) {
-      if (!r.data.samples.empty() && s.time_s <= r.data.samples.back().t_s) continue;
-      SweepSample smp;
-      smp.t_s = s.time_s;
+      if (!states.empty() && s.time_ns <= states.back().time_ns) continue;
+      StateSample smp;
+      smp.time_ns = s.time_ns;
+      smp.seq = s.seq;
       smp.theta_rad = s.theta_rad;
       smp.omega_rad_s = s.omega_rad_s;
       smp.duty = s.duty;
-      r.data.samples.push_back(smp);
-      r.data.lines.push_back(static_cast<int>(r.data.samples.size()) + 2);  // as the CSV's rows
+      smp.mode = static_cast<std::int8_t>(s.mode);
+      smp.fault_code = s.fault_code;
+      smp.fault_text = s.fault_text;
+      smp.source = static_cast<int>(states.size()) + 1;
+      states.push_back(std::move(smp));
     }
   };
 

@@ -29,7 +29,8 @@ class InProcessDaemon {
  public:
   InProcessDaemon(lcm::Transport& transport, const lcm::Key& key)
       : machine_(core::load_machine_config(std::string(EXC_SOURCE_DIR) + "/config/machines/ze205e.yaml")),
-        bus_(bench::without_soil(bench::load_plant_source(std::string(EXC_SOURCE_DIR) + "/sim/plants/ze205e.yaml")),
+        bus_(bench::without_soil(
+                 bench::load_plant_source(std::string(EXC_SOURCE_DIR) + "/sim/plants/ze205e.yaml")),
              5),
         receiver_(transport, lcm::KeyRing::shared(key), receiver_config(machine_)),
         publisher_(transport),
@@ -115,10 +116,12 @@ TEST(LcmMachineLink, EngagesDrivesAJointSeesStateStatusAndTruthAndStopsTheMachin
   target[2] += 0.25;
   DriveOptions d;
   d.timeout_s = 20.0;
-  ASSERT_EQ(drive_to(link, core::load_machine_config(std::string(EXC_SOURCE_DIR) + "/config/machines/ze205e.yaml"),
-                     target, d, nullptr),
-            "");
-  EXPECT_NEAR(link.truth()->theta_rad[2] - start[2], 0.25, 0.08);  // the nominal file's alpha3 is off by 3 deg
+  ASSERT_EQ(
+      drive_to(link, core::load_machine_config(std::string(EXC_SOURCE_DIR) + "/config/machines/ze205e.yaml"),
+               target, d, nullptr),
+      "");
+  EXPECT_NEAR(link.truth()->theta_rad[2] - start[2], 0.25,
+              0.08);  // the nominal file's alpha3 is off by 3 deg
   EXPECT_NEAR(link.state()->theta_rad[2], target[2], 0.03);
   // Several messages per advance are possible, never none.
   EXPECT_FALSE(link.received().empty());

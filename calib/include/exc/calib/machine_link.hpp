@@ -27,7 +27,8 @@ namespace exc::calib {
 /// One EXC_STATE message (the fields the procedures use).
 struct MachineState {
   std::int64_t seq = 0;
-  double time_s = 0.0;                  ///< daemon time [s]
+  std::int64_t time_ns = 0;             ///< daemon time [ns]
+  double time_s = 0.0;                  ///< the same [s]
   std::array<double, 4> phi_rad{};      ///< inclinometers boom, stick, bucket, cab (arm plane, Eq. 1 sign)
   std::array<double, 3> theta_rad{};    ///< Eq. (1)
   std::array<double, 3> omega_rad_s{};  ///< the daemon's filtered estimate
