@@ -150,6 +150,18 @@ Options resolve(const CLI::App& app, const Command& c) {
   if (app.count("--duration") > 0) o.duration_s = c.duration_s;
   o.plant_file = resolve_plant(c.plant);
   o.plant_name = std::filesystem::path(o.plant_file).stem().string();
+  if (o.machine_file.empty() && family_seed(c.plant)) {
+    // A member of the family has no machine file: write the installer's nominal one (sensors as
+    // mounted, catalogue lengths), which commissioning then calibrates.
+    const std::string base = find_machine_file("ze205e");
+    if (!base.empty()) {
+      const std::filesystem::path file =
+          std::filesystem::path(o.plant_file).replace_extension(".nominal.yaml");
+      core::save_machine_config(
+          installer_nominal(load_plant_source(o.plant_file), core::load_machine_config(base)), file);
+      o.machine_file = file.string();
+    }
+  }
   if (o.machine_file.empty()) {
     o.machine_file = find_machine_file(o.plant_name);
     if (o.machine_file.empty()) {

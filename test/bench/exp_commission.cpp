@@ -2,6 +2,7 @@
 // calibration procedures through the in-process daemon, exactly as the CLIs run them against
 // excavatord over LCM (the same collect_arm / collect_sweeps over a MachineLink), then the solve
 // and the fit, and the calibrated machine file with per-section provenance.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -35,6 +36,42 @@ class SilentOperator final : public calib::Operator {
 };
 
 }  // namespace
+
+core::MachineConfig installer_nominal(const sim::PlantConfig& plant, const core::MachineConfig& base) {
+  core::MachineConfig m = base;
+  m.name = plant.name;
+  m.description =
+      "installer's nominal file for plant " + plant.name + " (catalogue lengths, sensors as mounted)";
+  m.provenance = core::Provenance{};
+  m.provenance.date = calib::utc_date_today();
+  for (std::size_t i = 0; i < 4; ++i) {
+    core::SensorMapping& s = m.sensors.sensor[i];
+    s.source_address = plant.sensors[i].address;
+    s.axis =
+        plant.sensors[i].axis == sim::SensorAxis::kPitch ? core::SlopeAxis::kPitch : core::SlopeAxis::kRoll;
+    s.sign = plant.sensors[i].sign;
+  }
+  const sim::SimBus bus(plant, 1);
+  const core::ArmParameters t = bus.true_arm_parameters();
+  auto catalogue = [](double x) { return std::round(x * 10.0) / 10.0; };
+  const double scale = catalogue(t.l1_m) / base.arm.l1_m;
+  m.arm.l1_m = catalogue(t.l1_m);
+  m.arm.l2_m = catalogue(t.l2_m);
+  m.arm.bucket_tip_m = catalogue(t.bucket_tip_m);
+  m.arm.alpha1_rad = m.arm.alpha2_rad = m.arm.alpha3_rad = 0.0;
+  const core::JointLimits stroke = bus.true_joint_limits();
+  for (Eigen::Index j = 0; j < 3; ++j) {
+    const double range = stroke.upper[j] - stroke.lower[j];
+    m.limits.joints.lower[j] = stroke.lower[j] + 0.05 * range;
+    m.limits.joints.upper[j] = stroke.upper[j] - 0.05 * range;
+  }
+  m.limits.workspace.z_min_m *= scale;
+  m.limits.workspace.z_max_m *= scale;
+  m.limits.workspace.x_min_m *= scale;
+  m.limits.workspace.x_max_m *= scale;
+  core::validate_machine_config(m);
+  return m;
+}
 
 bool is_nominal(const core::MachineConfig& m) {
   return m.provenance.source == "nominal" && m.provenance.arm.source == "nominal" &&

@@ -194,6 +194,15 @@ void write_commissioning(const Commissioning& c, const std::string& out_file);
 [[nodiscard]] double still_tip_error_mean(const std::string& plant_file, const core::MachineConfig& m, int n,
                                           std::uint64_t seed);
 
+/// The nominal machine file an installer writes for a plant nobody has a file for (a member of the
+/// family): `base` (config/machines/ze205e.yaml) with the sensors mapped as they were mounted
+/// (source address, axis, sign: the installer knows them; the mounting offsets are what the arm
+/// calibration finds, 0 here), the catalogue's lengths (the plant's, rounded to 0.1 m), soft
+/// joint limits 5 % of the range inside the cylinders' stroke ends, the workspace box scaled with
+/// the boom length, the base's generic joint model. Provenance nominal.
+[[nodiscard]] core::MachineConfig installer_nominal(const sim::PlantConfig& plant,
+                                                    const core::MachineConfig& base);
+
 /// True when no calibration has touched the machine file (provenance source nominal, and the
 /// per-section records nominal).
 [[nodiscard]] bool is_nominal(const core::MachineConfig& m);
