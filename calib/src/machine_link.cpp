@@ -55,7 +55,10 @@ std::string drive_to(MachineLink& link, const core::MachineConfig& m, const std:
       const double err = target[j] - s.theta_rad[j];
       if (err * last_err[j] < 0.0) boost[j] = 0.0;
       last_err[j] = err;
-      if (std::abs(err) <= o.tolerance_rad[j]) {
+      // A pose need not be exact (phi is measured wherever the arm stops): a joint that keeps
+      // hunting around its target is accepted within a tolerance that widens, to 3x in 20 s.
+      const double widen = std::min(3.0, 1.0 + (s.time_s - t0) / 10.0);
+      if (std::abs(err) <= o.tolerance_rad[j] * widen) {
         boost[j] = 0.0;
         continue;
       }

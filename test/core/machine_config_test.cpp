@@ -600,7 +600,11 @@ MachineConfig calibrated_looking() {
   MachineConfig c;
   c.name = "ze205e-#7 \"test\"";
   c.description = "calibrated: tab\there, backslash \\ and ünïcode";
-  c.provenance = {"2024-05-19T10:11:12Z", "exc-calibrate-arm", "sha256:0123abcd", r(0.001, 0.02)};
+  c.provenance = {"2024-05-19T10:11:12Z", "exc-calibrate-arm", "sha256:0123abcd", r(0.001, 0.02), {}, {}};
+  // The per-section records (issue 10) round-trip too.
+  c.provenance.arm = {"2024-05-18", "exc-calibrate-arm", "sha256:aa11", r(0.001, 0.02), {}};
+  c.provenance.joint_model = {
+      "2024-05-19", "exc-fit-joints", "sha256:bb22", r(0.001, 0.02), {r(10, 90), r(10, 90), r(10, 90)}};
   c.arm = {r(5.6, 5.8), r(2.8, 3.0), r(-0.1, 0.1), r(-0.1, 0.1), r(-0.1, 0.1), r(1.4, 1.5), r(-0.5, 0.5)};
   const std::array<std::uint8_t, 4> addr{0x10, 0x11, 0x12, 0x13};
   for (std::size_t i = 0; i < 4; ++i) {

@@ -65,7 +65,8 @@ bool engage_joint_teleop(MachineLink& link, std::string& reason, double timeout_
 /// The tool's own position loop through joint teleop (the simulated machine; a real one with
 /// --drive): a proportional demand on the EXC_STATE theta error, and a growing extra demand for a
 /// joint that is off target and does not move (the machine file's nominal dead zone may be smaller
-/// than the machine's), lost when its error changes sign.
+/// than the machine's), lost when its error changes sign. The tolerance widens with time (to 3x
+/// after 20 s) so that a joint hunting around its target does not hold the procedure.
 struct DriveOptions {
   std::array<double, 3> tolerance_rad{0.02, 0.02, 0.02};  ///< reached when every joint is this close
   double gain_per_s = 1.5;  ///< normalised demand = gain * error / max_speed_rad_s (+ the extra)
