@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "exc/calib/joint_data.hpp"
 #include "exc/arm_state_t.hpp"
+#include "exc/calib/joint_data.hpp"
 #include "exc/task_status_t.hpp"
 
 namespace exc::calib {
