@@ -435,7 +435,14 @@ void write_joint_provenance(core::MachineConfig& m, const JointModelProvenance& 
   m.provenance.date = p.date;
   m.provenance.source = p.source;
   m.provenance.input_digest = p.data_digest;
-  // residual_rms_m is the arm calibration's [m] and stays; the joint statistics have no key yet.
+  // residual_rms_m is the arm calibration's [m] and stays. The joint model's own record
+  // (provenance.joint_model): a later arm calibration keeps it.
+  m.provenance.joint_model.date = p.date;
+  m.provenance.joint_model.source = p.source;
+  m.provenance.joint_model.input_digest = p.data_digest;
+  m.provenance.joint_model.statistic = p.pwm_error_p95;
+  for (std::size_t k = 0; k < 3; ++k)
+    m.provenance.joint_model.seconds_of_motion_s[k] = p.joints[k].seconds_of_motion;
 }
 
 nlohmann::json to_json(const JointModelProvenance& p) {

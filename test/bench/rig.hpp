@@ -14,9 +14,14 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <string>
 
 #include "control_loop.hpp"
+#include "exc/calib/arm_calibration.hpp"
+#include "exc/calib/collect.hpp"
+#include "exc/calib/joint_fit.hpp"
+#include "exc/calib/machine_link.hpp"
 #include "exc/can/j1939.hpp"
 #include "exc/core/machine_config.hpp"
 #include "exc/sim/sim_bus.hpp"
@@ -41,7 +46,8 @@ class BenchCommands final : public daemon::CommandSource {
               lcm::TeleopMode mode = lcm::TeleopMode::kJoint, bool bucket_lock = false);
   /// The client goes silent (radio link lost).
   void silence() noexcept;
-  void task(lcm::TaskKind kind);
+  /// Posts a task command (params as task_cmd_t.lcm for the kind); returns its seq.
+  std::int64_t task(lcm::TaskKind kind, std::span<const double> params = {});
 
  private:
   lcm::TeleopCommand teleop_{};
@@ -91,6 +97,26 @@ struct DaemonRig {
   daemon::LoopRunner runner;
 };
 
+/// The calibration procedures' MachineLink (exc/calib/machine_link.hpp) over a DaemonRig: what
+/// LcmMachineLink gives against excavatord, in-process and in lock-step. advance() is one control
+/// cycle; a teleop sample is posted once, as the LCM receiver posts one (the loop stamps it when
+/// it reads it, so the daemon's teleop timeout applies as on the wire); the snapshots the loop
+/// publishes are read through the same EXC_STATE / EXC_TASK_STATUS conversion as over LCM; the
+/// truth is the SimBus's (EXC_SIM_TRUTH).
+class RigLink final : public calib::MachineLink {
+ public:
+  explicit RigLink(DaemonRig& rig) : rig_(rig) {}
+  bool advance() override;
+  bool send_teleop(const std::array<double, 3>& axes, bool deadman) override;
+  std::int64_t send_task(int kind, std::span<const double> params = {}) override;
+  [[nodiscard]] std::string describe() const override;
+
+ private:
+  DaemonRig& rig_;
+  std::int64_t last_seq_ = -1;
+  std::int64_t last_status_time_ns_ = -1;
+};
+
 /// The plant driven open-loop by the bench's own PLC command frames (stroke times, sweeps).
 class PlcRig {
  public:
@@ -125,5 +151,60 @@ sim::PlantConfig plant_without_soil(const std::string& plant_file);
 /// The machine file to use: --machine, else config/machines/<plant name>.yaml in the source tree
 /// or the installed share directory; empty when none exists.
 std::string find_machine_file(const std::string& plant_name);
+
+// ---- commissioning (exp_commission.cpp) ---------------------------------------------------
+
+/// What commissioning a plant produced: both procedures through the in-process daemon (RigLink),
+/// the solve and the fit, and the calibrated machine file.
+struct Commissioning {
+  core::MachineConfig nominal;
+  core::MachineConfig calibrated;
+  calib::ArmCollectResult arm;          ///< poses through the daemon (nominal machine file)
+  calib::ArmCalibrationResult arm_fit;  ///< Eq. (7)-(8)
+  calib::SweepCollectResult sweeps;     ///< sweeps through the daemon (arm-calibrated file)
+  calib::JointFitResult joint_fit;      ///< Eq. (9)-(10)
+  std::string arm_csv, sweeps_csv;      ///< the data as written beside the machine file
+  double wall_s = 0.0;
+};
+
+/// Commissions the plant as a user would (calib/README.md, docs/CALIBRATION.md): exc-calibrate-arm
+/// plan (8 + 4 poses) and collect with the tool driving and the truth + 2 mm noise as the
+/// rangefinder, solve; then, on the arm-calibrated file, exc-fit-joints collect and fit. The plant
+/// runs in air (no soil forces). Throws std::runtime_error naming the step that failed.
+[[nodiscard]] Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfig& nominal,
+                                       std::uint64_t seed);
+
+/// Writes c.calibrated to out_file atomically (FILE.bak keeps an old one) with the data beside it
+/// (OUT.arm.csv, OUT.sweeps.csv: the files the provenance digests name).
+void write_commissioning(const Commissioning& c, const std::string& out_file);
+
+/// The commissioned machine file of (plant, nominal file, seed): from the cache
+/// $TMPDIR/excavatord-commission/<sha256 of the plant file, the nominal file and the seed>.yaml,
+/// commissioning (and filling the cache) on a miss. `log` gets one line about what was done.
+[[nodiscard]] std::string commissioned_machine_file(const std::string& plant_file,
+                                                    const std::string& nominal_file, std::uint64_t seed,
+                                                    std::string& log);
+
+/// The same Commissioning once per process (calibration, joint_model and the cache share it).
+[[nodiscard]] const Commissioning& commissioning_for(const std::string& plant_file,
+                                                     const std::string& nominal_file, std::uint64_t seed);
+
+/// Mean |tip estimated by the daemon - true tip| [m] over n random still poses inside the soft
+/// limits (the plant in air, machine file m; exp_calibration.cpp).
+[[nodiscard]] double still_tip_error_mean(const std::string& plant_file, const core::MachineConfig& m, int n,
+                                          std::uint64_t seed);
+
+/// The nominal machine file an installer writes for a plant nobody has a file for (a member of the
+/// family): `base` (config/machines/ze205e.yaml) with the sensors mapped as they were mounted
+/// (source address, axis, sign: the installer knows them; the mounting offsets are what the arm
+/// calibration finds, 0 here), the catalogue's lengths (the plant's, rounded to 0.1 m), soft
+/// joint limits 5 % of the range inside the cylinders' stroke ends, the workspace box scaled with
+/// the boom length, the base's generic joint model. Provenance nominal.
+[[nodiscard]] core::MachineConfig installer_nominal(const sim::PlantConfig& plant,
+                                                    const core::MachineConfig& base);
+
+/// True when no calibration has touched the machine file (provenance source nominal, and the
+/// per-section records nominal).
+[[nodiscard]] bool is_nominal(const core::MachineConfig& m);
 
 }  // namespace exc::bench

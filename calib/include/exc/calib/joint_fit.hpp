@@ -122,8 +122,9 @@ struct JointModelProvenance {
                                                           const std::string& data_sha256_hex,
                                                           const std::string& date);
 /// Writes p into the machine file: the one function through which the joint fit's provenance
-/// reaches it. Today's schema has one provenance block (date, source, input_digest); the fit
-/// statistics go to the report (to_json below) until the joint-model section has its own block.
+/// reaches it: the file-level block (date, source, input_digest) and the section's own
+/// provenance.joint_model (date, source, digest, pwm_error_p95, seconds of motion per joint); the
+/// full statistics go to the report (to_json below).
 void write_joint_provenance(core::MachineConfig& machine, const JointModelProvenance& p);
 [[nodiscard]] nlohmann::json to_json(const JointModelProvenance& p);
 

@@ -1,0 +1,177 @@
+// The collect procedures of both calibrations, through a MachineLink (exc/calib/machine_link.hpp):
+// the same code against the running excavatord over LCM (exc-calibrate-arm collect,
+// exc-fit-joints collect) and against the bench's in-process lock-step daemon (exc-bench
+// commission). calib/README.md "collect" describes them step by step.
+//
+// Safety: the procedures only ever ask the daemon (joint teleop inside its soft and speed limits,
+// calibration-sweep tasks it runs under every safety rule). They stop at once on any fault the
+// daemon reports (a latched fault, a lost enable, the operator's cab lever, a failed or cancelled
+// task), on an operator abort, on a stop request (Ctrl-C) and on a silent daemon: neutral, a
+// cancel and a disable are sent (stop_machine), the data taken so far is kept in the result, and
+// the reason says what happened. Offline code: allocates, throws only for programming errors.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "exc/calib/arm_calibration.hpp"
+#include "exc/calib/joint_data.hpp"
+#include "exc/calib/machine_link.hpp"
+#include "exc/core/machine_config.hpp"
+
+namespace exc::calib {
+
+/// The operator at the cab PC: messages out, typed lines in. Tests script it.
+class Operator {
+ public:
+  virtual ~Operator() = default;
+  virtual void say(const std::string& text) = 0;
+  /// Shows prompt and returns the next line typed (without the newline), nullopt at end of input.
+  virtual std::optional<std::string> ask(const std::string& prompt) = 0;
+};
+
+/// An operator on a terminal (or a pipe): prompts to `out`, lines from `in`.
+class StreamOperator final : public Operator {
+ public:
+  StreamOperator(std::istream& in, std::ostream& out) : in_(in), out_(out) {}
+  void say(const std::string& text) override;
+  std::optional<std::string> ask(const std::string& prompt) override;
+
+ private:
+  std::istream& in_;
+  std::ostream& out_;
+};
+
+/// Parses a typed displacement "DX DZ" (or "DX,DZ") in metres: two finite numbers, each within
+/// +/- 50 m, nothing else. On failure returns nullopt and sets error to
+/// "<where>:COL: <rule>, got '<text>'" (COL 1-based, where the problem starts).
+[[nodiscard]] std::optional<Eigen::Vector2d> parse_displacement(const std::string& text,
+                                                                const std::string& where, std::string& error);
+
+/// Sends enable, then centred sticks with the deadman held, until the daemon reports joint teleop
+/// engaged. False (reason set: the daemon's refusal, a fault, no answer within timeout_s) if not.
+bool engage_joint_teleop(MachineLink& link, std::string& reason, double timeout_s = 5.0);
+
+/// Why the procedure must stop now, or "" to go on: a latched fault, a lost enable, the cab
+/// lever, a stop request. Call once engaged.
+[[nodiscard]] std::string stop_reason(const MachineLink& link, const std::atomic<bool>* stop_requested);
+
+/// The tool's own position loop through joint teleop (the simulated machine; a real one with
+/// --drive): a proportional demand on the EXC_STATE theta error, and a growing extra demand for a
+/// joint that is off target and does not move (the machine file's nominal dead zone may be smaller
+/// than the machine's), lost when its error changes sign. The tolerance widens with time (to 3x
+/// after 20 s) so that a joint hunting around its target does not hold the procedure.
+struct DriveOptions {
+  std::array<double, 3> tolerance_rad{0.02, 0.02, 0.02};  ///< reached when every joint is this close
+  double gain_per_s = 1.5;  ///< normalised demand = gain * error / max_speed_rad_s (+ the extra)
+  double max_axis = 0.6;    ///< largest normalised demand
+  double timeout_s = 60.0;  ///< not reached after this long: the reason says where the arm is
+};
+
+/// One cycle of a driving procedure: sends `axes` with the deadman held (or a deadman re-arm after
+/// a teleop timeout, when the procedure waited for the operator), advances, and returns the reason
+/// to stop or "".
+[[nodiscard]] std::string drive_step(MachineLink& link, const std::array<double, 3>& axes,
+                                     const std::atomic<bool>* stop_requested);
+
+/// Drives the arm to target (theta, rad) with drive_step; "" when there, else the reason.
+[[nodiscard]] std::string drive_to(MachineLink& link, const core::MachineConfig& machine,
+                                   const std::array<double, 3>& target, const DriveOptions& options,
+                                   const std::atomic<bool>* stop_requested);
+
+/// "boom 10.0 deg, stick 90.0 deg, bucket 45.0 deg".
+[[nodiscard]] std::string format_theta_deg(const std::array<double, 3>& theta_rad);
+
+// ---- exc-calibrate-arm collect ------------------------------------------------------------
+
+struct ArmCollectOptions {
+  /// The tool brings the arm to each pose itself (joint teleop, a position loop on EXC_STATE
+  /// theta): the simulated machine. Otherwise the operator does and confirms with Enter.
+  bool drive = false;
+  /// The displacement is the stick end / tip of EXC_SIM_TRUTH (averaged over the same window as
+  /// phi) plus N(0, noise_m) per component; otherwise the operator types it.
+  bool sim_truth = false;
+  double noise_m = 0.002;         ///< measurement noise of --sim-truth [m]
+  std::uint64_t seed = 1;         ///< of that noise
+  double tolerance_rad = 0.02;    ///< drive: the pose is reached when every joint is this close [rad]
+  double drive_gain_per_s = 1.5;  ///< drive: joint speed demand = gain * error, capped at max_axis
+  double max_axis = 0.6;          ///< drive: largest normalised speed demand
+  double move_timeout_s = 60.0;   ///< drive: give up on a pose after this long
+  double still_rad_s = 0.01;      ///< still: every |omega| below this ...
+  double still_s = 0.5;           ///< ... for this long
+  double still_timeout_s = 20.0;  ///< not still after this long: stop
+  double average_s = 1.0;         ///< phi (and the truth) averaged over this window
+  int attempts = 3;               ///< typed displacement: refused entries before the procedure stops
+};
+
+struct ArmCollectResult {
+  ArmData data;           ///< every pose and pair taken (a CSV solve reads, when complete)
+  bool complete = false;  ///< all poses of the plan taken
+  std::string reason;     ///< why it stopped early ("" when complete)
+  int poses_planned = 0;
+  double seconds = 0.0;                                  ///< daemon time the procedure took [s]
+  std::vector<std::array<double, 3>> reached_theta_rad;  ///< theta at each averaged pose
+};
+
+/// Works through the plan's poses (calib/README.md "collect"): engage, for each pose bring the arm
+/// there (drive, or the operator), wait for stillness, average phi over average_s, take the
+/// displacement of the plan's point against the first pose of that point (sim truth + noise, or
+/// typed), and call on_pose with the data so far (the CLI rewrites its partial file there).
+/// Ends with stop_machine in every case. Never throws for machine trouble or operator input: the
+/// result says why it stopped.
+[[nodiscard]] ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machine,
+                                           const Plan& plan, const ArmCollectOptions& options, Operator& op,
+                                           const std::atomic<bool>* stop_requested = nullptr,
+                                           const std::function<void(const ArmData&)>& on_pose = {});
+
+// ---- exc-fit-joints collect --------------------------------------------------------------
+
+/// The sweep schedule (calib/README.md "exc-fit-joints collect"): per joint, with the other two
+/// held at mid-range, stage 1 at +p_ref from near the lower soft limit to near the upper one and
+/// -p_ref back; stage 2 each level of `levels` (but p_ref) up for run_s then down for run_s, from
+/// near the lower limit. Each run is one KIND_CALIBRATION_SWEEP task; the daemon ends it at
+/// theta_stop (SUCCEEDED) or earlier with its reason; stage-2 runs are cancelled after run_s.
+struct SweepCollectOptions {
+  double p_ref = 0.6;
+  std::vector<double> levels{0.1, 0.14, 0.18, 0.22, 0.26, 0.3, 0.34, 0.38, 0.45, 0.52, 0.7, 0.85, 1.0};
+  double run_s = 2.5;                            ///< stage-2 run length [s]
+  std::array<bool, 3> joints{true, true, true};  ///< which joints to sweep
+  double margin_extra_rad = 0.02;  ///< added to the daemon's reversing margin for theta_stop [rad]
+  double after_run_s = 0.5;        ///< recorded after each run ends (the stop is in the data) [s]
+  DriveOptions drive{{0.03, 0.03, 0.05}, 1.5, 0.6, 60.0};  ///< positioning between runs
+};
+
+struct SweepCollectResult {
+  SweepData data;                    ///< EXC_STATE of every run (and after_run_s after it)
+  bool complete = false;             ///< every run of the schedule was sent
+  std::string reason;                ///< why it stopped early ("" when complete)
+  std::array<double, 3> motion_s{};  ///< seconds of data with the joint swept (non-zero duty) [s]
+  double seconds = 0.0;              ///< daemon time of the whole procedure [s]
+  int runs = 0;                      ///< sweep tasks sent
+  std::vector<std::string> notes;    ///< runs the daemon refused or ended early, and why
+};
+
+/// The reversing margin the daemon's sweep asks before the soft limit for `duty` on `joint`
+/// (CalibrationSweepController::margin_rad's rule on the machine file's joint model) plus extra.
+[[nodiscard]] double sweep_margin_rad(const core::MachineConfig& machine, int joint, double duty,
+                                      double extra);
+
+/// Runs the schedule through the daemon (engage, then per run: drive to the start, send the
+/// sweep task, keep the deadman samples coming, record EXC_STATE until it ends). Stops at once
+/// on a fault, a lost enable, the cab lever or a stop request, with the data so far and the
+/// reason. Ends with stop_machine in every case. `log`, if given, gets one line per run.
+[[nodiscard]] SweepCollectResult collect_sweeps(MachineLink& link, const core::MachineConfig& machine,
+                                                const SweepCollectOptions& options,
+                                                const std::atomic<bool>* stop_requested = nullptr,
+                                                const std::function<void(const std::string&)>& log = {});
+
+/// Reads a plan CSV (`format,exc-arm-plan,1`, what `plan` writes). Throws DataError.
+[[nodiscard]] Plan load_plan(const std::filesystem::path& file);
+
+}  // namespace exc::calib

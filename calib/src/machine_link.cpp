@@ -1,0 +1,156 @@
+// What every collect procedure does with a MachineLink: engage, drive, watch for a reason to
+// stop, stop.
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <numbers>
+#include <sstream>
+
+#include "exc/calib/collect.hpp"
+#include "exc/calib/machine_link.hpp"
+
+namespace exc::calib {
+namespace {
+
+constexpr int kFaultTeleopTimeout = 15;  // exc::control::Fault::kTeleopTimeout
+constexpr int kFaultDeadmanRearm = 17;   // exc::control::Fault::kDeadmanRearm
+constexpr double kMinAxis = 0.05;        // past the daemon's axis dead band (0.02)
+constexpr double kBoostPerS = 0.15;      // growth of the extra demand of a stuck joint [1/s]
+constexpr double kStuckRadS = 0.02;      // a joint slower than this is not moving [rad/s]
+
+}  // namespace
+
+std::string format_theta_deg(const std::array<double, 3>& theta) {
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(1) << "boom " << theta[0] / kDeg << " deg, stick " << theta[1] / kDeg
+    << " deg, bucket " << theta[2] / kDeg << " deg";
+  return o.str();
+}
+
+std::string drive_step(MachineLink& link, const std::array<double, 3>& axes, const std::atomic<bool>* stop) {
+  const MachineState* s = link.state() ? &*link.state() : nullptr;
+  // After a gap in our samples (the operator typing) the daemon wants the deadman re-pressed.
+  const bool rearm =
+      s != nullptr && (s->fault_code == kFaultTeleopTimeout || s->fault_code == kFaultDeadmanRearm);
+  (void)link.send_teleop(rearm ? std::array<double, 3>{0, 0, 0} : axes, !rearm);
+  if (!link.advance()) return "the daemon went silent (" + link.describe() + ")";
+  return stop_reason(link, stop);
+}
+
+std::string drive_to(MachineLink& link, const core::MachineConfig& m, const std::array<double, 3>& target,
+                     const DriveOptions& o, const std::atomic<bool>* stop) {
+  if (!link.state()) return "no EXC_STATE from the daemon";
+  const double t0 = link.state()->time_s;
+  const Eigen::Vector3d vmax = m.limits.max_speed_rad_s;
+  std::array<double, 3> boost{}, last_err{};
+  double t_prev = t0;
+  for (;;) {
+    const MachineState& s = *link.state();
+    const double dt = std::max(0.0, s.time_s - t_prev);
+    t_prev = s.time_s;
+    std::array<double, 3> axes{};
+    bool there = true;
+    for (std::size_t j = 0; j < 3; ++j) {
+      const double err = target[j] - s.theta_rad[j];
+      if (err * last_err[j] < 0.0) boost[j] = 0.0;
+      last_err[j] = err;
+      // A pose need not be exact (phi is measured wherever the arm stops): a joint that keeps
+      // hunting around its target is accepted within a tolerance that widens, to 3x in 20 s.
+      const double widen = std::min(3.0, 1.0 + (s.time_s - t0) / 10.0);
+      if (std::abs(err) <= o.tolerance_rad[j] * widen) {
+        boost[j] = 0.0;
+        continue;
+      }
+      there = false;
+      if (std::abs(s.omega_rad_s[j]) < kStuckRadS)
+        boost[j] = std::min(boost[j] + kBoostPerS * dt, o.max_axis);
+      const double a = o.gain_per_s * std::abs(err) / vmax[static_cast<Eigen::Index>(j)] + boost[j];
+      axes[j] = std::copysign(std::clamp(a, kMinAxis, o.max_axis), err);
+    }
+    if (there) return {};
+    if (s.time_s - t0 > o.timeout_s) {
+      return "not reached within " + std::to_string(static_cast<int>(o.timeout_s)) + " s (at " +
+             format_theta_deg(s.theta_rad) + "; target " + format_theta_deg(target) + "; daemon mode " +
+             std::to_string(s.mode) + ", " + (s.fault_code != 0 ? s.fault_text : "no inhibit") + ")";
+    }
+    if (std::string why = drive_step(link, axes, stop); !why.empty()) return why;
+  }
+}
+
+void stop_machine(MachineLink& link) noexcept {
+  try {
+    // Neutral with the deadman released, a cancel of any running task and a disable: each alone
+    // stops the arm; all three so that whichever arrives first does.
+    (void)link.send_teleop({0, 0, 0}, false);
+    (void)link.send_task(kTaskCancel);
+    (void)link.send_task(kTaskDisable);
+    for (int i = 0; i < 5; ++i) {
+      if (!link.advance()) break;
+      (void)link.send_teleop({0, 0, 0}, false);
+    }
+  } catch (...) {  // a stop must not throw: it runs on every way out
+  }
+}
+
+bool engage_joint_teleop(MachineLink& link, std::string& reason, double timeout_s) {
+  // The daemon must have been heard before anything is signed for its session.
+  for (int i = 0; i < 300 && !link.state(); ++i) {
+    if (!link.advance() && !link.state()) break;
+  }
+  if (!link.state()) {
+    reason = "no EXC_STATE from the daemon (" + link.describe() + ")";
+    return false;
+  }
+  // Sensors first: an enable is refused while an inclinometer has not reported.
+  const double t_heard = link.state()->time_s;
+  auto sensors_ok = [&] {
+    for (int h : link.state()->sensor_health)
+      if (h != 0) return false;
+    return true;
+  };
+  while (!sensors_ok() || link.state()->time_s - t_heard < 0.3) {
+    if (!link.advance()) break;
+    if (link.state()->time_s - t_heard > timeout_s) {
+      reason = "the inclinometers did not all report within " + std::to_string(timeout_s) + " s";
+      return false;
+    }
+  }
+  const double t0 = link.state()->time_s;
+  const std::int64_t seq = link.send_task(kTaskEnable);
+  if (seq == 0) {
+    reason = "could not send the enable task";
+    return false;
+  }
+  while (link.state()->time_s - t0 < timeout_s) {
+    // An enable starts from centred sticks with the deadman held (the daemon's rule).
+    (void)link.send_teleop({0, 0, 0}, true);
+    if (!link.advance()) {
+      reason = "the daemon went silent while enabling (" + link.describe() + ")";
+      return false;
+    }
+    const auto& ts = link.task_status();
+    if (ts && ts->task_seq == seq && ts->state == kStateRejected) {
+      reason = "enable refused by the daemon: " + ts->message;
+      return false;
+    }
+    const MachineState& s = *link.state();
+    if (s.enabled && s.mode == kModeJointTeleop) return true;
+  }
+  const MachineState& s = *link.state();
+  reason = "the daemon did not engage joint teleop within " + std::to_string(timeout_s) + " s (mode " +
+           std::to_string(s.mode) + ", " + (s.fault_text.empty() ? "no reason given" : s.fault_text) + ")";
+  return false;
+}
+
+std::string stop_reason(const MachineLink& link, const std::atomic<bool>* stop_requested) {
+  if (stop_requested != nullptr && stop_requested->load()) return "stop requested (Ctrl-C)";
+  if (!link.state()) return "no EXC_STATE from the daemon";
+  const MachineState& s = *link.state();
+  if (s.mode == kModeFault) return "daemon fault: " + s.fault_text;
+  if (!s.enabled) return "the daemon disengaged: " + s.fault_text;
+  if ((s.plc_flags & 0x01) != 0) return "the operator moved a cab lever";
+  return {};
+}
+
+}  // namespace exc::calib
