@@ -50,7 +50,7 @@ TEST(ModeManager, ControllerForEachSupervisorMode) {
   EXPECT_EQ(controller_for(Mode::kNeutral), ControllerKind::kNone);
   EXPECT_EQ(controller_for(Mode::kDig), ControllerKind::kDig);
   EXPECT_EQ(controller_for(Mode::kGrade), ControllerKind::kGrade);
-  EXPECT_EQ(controller_for(Mode::kCalibrationSweep), ControllerKind::kNone);
+  EXPECT_EQ(controller_for(Mode::kCalibrationSweep), ControllerKind::kCalibrationSweep);
 }
 
 TEST(ModeManager, NoMotionAllowedIsZeroDuty) {

@@ -162,7 +162,8 @@ TEST(NoAllocation, ThousandsOfCyclesAllocateNothing) {
   EXPECT_TRUE(dig_ran) << "the dig was not accepted: nothing was measured";
   EXPECT_TRUE(grade_ran) << "the grade was not accepted: nothing was measured";
   EXPECT_GT(h.loop.counts().cycles_moving, 1500);
-  EXPECT_EQ(h.loop.counts().tasks_rejected, 2);  // the dig and the too fast trajectory, not the first one
+  // The refused sweep, the parameterless dig, the too fast trajectory and the unreachable dig.
+  EXPECT_EQ(h.loop.counts().tasks_rejected, 4);
 }
 
 }  // namespace

@@ -64,7 +64,6 @@ class FakeCommands final : public CommandSource {
     tasks_[tail_++ % tasks_.size()] = t;
   }
 
-
  private:
   lcm::TeleopCommand teleop_{};
   bool teleop_fresh_ = false;

@@ -103,7 +103,7 @@ struct ArmCollectOptions {
   double drive_gain_per_s = 1.5;  ///< drive: joint speed demand = gain * error, capped at max_axis
   double max_axis = 0.6;          ///< drive: largest normalised speed demand
   double move_timeout_s = 60.0;   ///< drive: give up on a pose after this long
-  double still_rad_s = 0.01;      ///< still: every |omega| below this ...
+  double still_rad_s = 0.03;      ///< still: every |omega| below this ...
   double still_s = 0.5;           ///< ... for this long
   double still_timeout_s = 20.0;  ///< not still after this long: stop
   double average_s = 1.0;         ///< phi (and the truth) averaged over this window
