@@ -64,37 +64,16 @@ extern "C" int LLVMFuzzerTestOneInput(const unsigned char* data, std::size_t siz
     check(!error.empty());
   }
 
-  // --js-axes.
-  teleop::JoystickMap map;
+  // The same bytes as a trajectory CSV (--trajectory FILE -> KIND_TRAJECTORY). The station's
+  // key, joystick and map parsers are exercised by test/teleop (teleop_units_test).
+  std::istringstream csv(text);
+  exc::task_cmd_t traj{};
   error.clear();
-  if (teleop::parse_axis_map(text, map, error)) {
-    for (const int a : map.axis) check(a >= 0 && a <= 99);
+  if (teleop::parse_trajectory_csv(csv, "path.csv", traj, error)) {
+    check(traj.num_params > 0 && static_cast<std::size_t>(traj.num_params) == traj.params.size());
+    for (const double p : traj.params) check(std::isfinite(p));
   } else {
     check(!error.empty());
-  }
-
-  // The bytes as joystick events (with the default map and the parsed one) and as key presses.
-  teleop::JoystickMapper js_default;
-  teleop::JoystickMapper js_parsed(map);
-  teleop::KeyboardMapper keys_toggle;
-  teleop::KeyboardMapper keys_hold(300'000'000);
-  for (std::size_t at = 0; at + sizeof(js_event) <= size; at += sizeof(js_event)) {
-    js_event e{};
-    std::memcpy(&e, data + at, sizeof e);
-    js_default.event(e);
-    js_parsed.event(e);
-    check_sample(js_default.sample());
-    check_sample(js_parsed.sample());
-  }
-  std::int64_t now_ns = 0;
-  for (std::size_t i = 0; i < size; ++i) {
-    now_ns += 20'000'000;
-    (void)keys_toggle.key(static_cast<char>(data[i]), now_ns);
-    (void)keys_hold.key(static_cast<char>(data[i]), now_ns);
-    const teleop::TeleopSample t = keys_toggle.sample(now_ns);
-    const teleop::TeleopSample h = keys_hold.sample(now_ns);
-    check_sample(t);
-    check_sample(h);
   }
   return 0;
 }
