@@ -35,8 +35,11 @@ fi
 for t in exc-sim exc-bench; do
   if ninja -C "$dir" -t targets all 2>/dev/null | grep "^$t:" >/dev/null; then fail "-DEXC_WITH_SIM=OFF still defines $t"; fi
 done
-# Only the programs the package installs (install() does not depend on `all` here).
-cmake --build "$dir" -j2 --target excavatord exc-teleop exc-kinematics exc-calibrate-arm exc-fit-joints > "$dir.build.log" 2>&1 ||
+# Only what the package installs (install() does not depend on `all` here): the programs and, where
+# Java and lcm.jar were found at configure time, the LCM types' jar that install_jar() packages.
+targets=(excavatord exc-teleop exc-kinematics exc-calibrate-arm exc-fit-joints)
+if ninja -C "$dir" -t targets all 2>/dev/null | grep "^exc_lcm_types_jar:" >/dev/null; then targets+=(exc_lcm_types_jar); fi
+cmake --build "$dir" -j2 --target "${targets[@]}" > "$dir.build.log" 2>&1 ||
   { tail -50 "$dir.build.log"; fail "build of the .deb's programs"; }
 rm -f "$dir"/excavatord_*.deb
 (cd "$dir" && cpack -G DEB > "$dir.cpack.log" 2>&1) || { cat "$dir.cpack.log"; fail "cpack -G DEB"; }
