@@ -14,6 +14,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -123,7 +124,32 @@ void write_text_file(const std::string& path, const std::string& text);
 void write_traces(const Result& r, const std::string& dir);
 /// Runs plot_results.py on dir; returns false (with a message on stderr) when it cannot.
 bool run_plot_script(const std::string& results_dir, const std::vector<std::string>& experiments);
-/// docs/RESULTS.md text for these results.
-std::string results_markdown(const std::vector<Result>& results, const Options& o, double total_wall_s);
+/// The experiments of one plant for the goals table of RESULTS.md.
+struct PlantResults {
+  std::string plant;    ///< as given to --plant / --plants ("ze205e", "family:7")
+  std::string machine;  ///< the (commissioned) machine file the experiments used
+  std::vector<Result> results;
+  std::vector<std::string> failed;  ///< "experiment: reason" for those that threw
+};
+
+/// One goal an issue sets on a metric (goals to reach and report, never test thresholds).
+struct Goal {
+  std::string experiment;  ///< "" = the worst value over every experiment that reports the metric
+  std::string metric;
+  double bound = 0.0;
+  bool at_most = true;  ///< metric <= bound (else >= bound)
+  std::string issue;    ///< e.g. "#11"
+};
+
+/// The issues' goals, in the order of the table.
+const std::vector<Goal>& goals();
+/// The experiments the goals table needs.
+std::set<std::string> goal_experiments();
+/// "family:7" -> "family_7": a plant spec as a directory name.
+std::string sanitize_plant(const std::string& plant);
+
+/// docs/RESULTS.md text for these results; `plants` (the main one first) fills the goals table.
+std::string results_markdown(const std::vector<Result>& results, const Options& o, double total_wall_s,
+                             const std::vector<PlantResults>& plants = {});
 
 }  // namespace exc::bench

@@ -3,13 +3,14 @@
 //   exc-bench EXPERIMENT [--plant FILE|NAME|family:SEED] [--machine FILE] [--seed N] [--duration S]
 //                        [--json FILE] [--out DIR]
 //   exc-bench list
-//   exc-bench all [--out DIR] [--plant ...] [--seed N]     (default DIR: docs)
+//   exc-bench all [--out DIR] [--plant ...] [--seed N] [--plants LIST]   (default DIR: docs)
 //
 // Exit status: 0 done, 1 an experiment failed, 2 bad usage or input.
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -78,7 +79,9 @@ constexpr const char* kDescription =
     "  exc-bench list\n"
     "  exc-bench commission --plant P --machine NOMINAL.yaml --out CALIBRATED.yaml\n"
     "  exc-bench all [--out DIR] [--plant FILE|NAME|family:SEED] [--machine FILE] [--seed N] [--duration "
-    "S]\n";
+    "S]\n"
+    "                [--plants LIST]   (RESULTS.md's goals table on further plants; default\n"
+    "                                   xe75d,family:7,family:11; `all` always commissions)\n";
 
 constexpr const char* kExitStatus =
     "Exit status: 0 done; 1 an experiment failed; 2 bad arguments, or a bad plant or machine file.";
@@ -116,6 +119,8 @@ struct Command {
   std::string plant = "ze205e";
   double duration_s = 0.0;
   bool no_commission = false;
+  /// `all` only: the further plants of the goals table ("none": just the main plant).
+  std::string plants = "xe75d,family:7,family:11";
 };
 
 void build(CLI::App& app, Command& c) {
@@ -140,6 +145,10 @@ void build(CLI::App& app, Command& c) {
   cli::add_text(
       app, "--out", c.o.out_dir, "DIR",
       "write DIR/results/: JSON, traces and plots (all: also DIR/RESULTS.md; default for all: docs)");
+  cli::add_text(app, "--plants", c.plants, "LIST",
+                "all only: further plants, comma-separated, on which the experiments with goals run again "
+                "(commissioned) for RESULTS.md's goals table; 'none' for none (default: "
+                "xe75d,family:7,family:11)");
   app.add_flag("--no-commission", c.no_commission,
                "with --plant and a nominal machine file: benchmark the nominal file as it is");
   for (const Experiment& e : experiments()) app.add_subcommand(e.name, e.description);
@@ -152,9 +161,9 @@ void build(CLI::App& app, Command& c) {
 
 /// Resolves the plant and machine files of `c` (refusing bad ones here, with their
 /// file:line:column message, rather than inside an experiment).
-Options resolve(const CLI::App& app, const Command& c) {
+Options resolve_for(const Command& c, const std::string& what, bool plant_given, bool duration_given) {
   Options o = c.o;
-  if (app.count("--duration") > 0) o.duration_s = c.duration_s;
+  if (duration_given) o.duration_s = c.duration_s;
   o.plant_file = resolve_plant(c.plant);
   o.plant_name = std::filesystem::path(o.plant_file).stem().string();
   if (o.machine_file.empty() && family_seed(c.plant)) {
@@ -185,9 +194,10 @@ Options resolve(const CLI::App& app, const Command& c) {
   const core::MachineConfig m = core::load_machine_config(o.machine_file);
   // DESIGN.md "exc-bench output": a plant benchmarked with a nominal machine file is commissioned
   // first, as a user would. The calibration experiments commission themselves (they report it).
-  const std::string what = app.get_subcommands().front()->get_name();
   const bool self_commissioning = what == "calibration" || what == "joint_model" || what == "commission";
-  if (app.count("--plant") > 0 && !c.no_commission && is_nominal(m) && !self_commissioning &&
+  // `all` writes RESULTS.md, whose accuracy figures are promised on calibrated files: it
+  // commissions its plant whether --plant was typed or defaulted.
+  if ((plant_given || what == "all") && !c.no_commission && is_nominal(m) && !self_commissioning &&
       what != "list") {
     std::string log;
     o.nominal_machine_file = o.machine_file;
@@ -195,6 +205,28 @@ Options resolve(const CLI::App& app, const Command& c) {
     std::cerr << "exc-bench: " << log << "\n";
   }
   return o;
+}
+
+Options resolve(const CLI::App& app, const Command& c) {
+  return resolve_for(c, app.get_subcommands().front()->get_name(), app.count("--plant") > 0,
+                     app.count("--duration") > 0);
+}
+
+/// The comma-separated plant list of --plants ("none" or empty: none).
+std::vector<std::string> split_plants(const std::string& list) {
+  std::vector<std::string> out;
+  if (list.empty() || list == "none") return out;
+  std::size_t start = 0;
+  while (start <= list.size()) {
+    const std::size_t comma = list.find(',', start);
+    const std::string item =
+        list.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (item.empty()) throw UsageError("--plants: an empty item in '" + list + "'");
+    out.push_back(item);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
 }
 
 Result run_one(const Experiment& e, const Options& o) {
@@ -221,7 +253,41 @@ void save_outputs(const Result& r, const Options& o, bool plot) {
   }
 }
 
-int run_all(Options o) {
+/// The experiments the goals table needs, run on one further plant (commissioned first).
+PlantResults run_on_plant(const Command& base, const std::string& plant, bool duration_given,
+                          const std::string& out_dir) {
+  Command c = base;
+  c.plant = plant;
+  c.o.machine_file.clear();  // each plant's own (or its installer's nominal) file
+  PlantResults pr;
+  pr.plant = plant;
+  const std::set<std::string> wanted = goal_experiments();
+  bool commissioned = false;
+  for (const Experiment& e : experiments()) {
+    if (wanted.count(e.name) == 0) continue;
+    std::cerr << "exc-bench: " << plant << ": " << e.name << " ..." << std::flush;
+    try {
+      // The calibration experiments commission themselves; the others share the cached file.
+      Options o = resolve_for(c, e.name, true, duration_given);
+      if (!o.nominal_machine_file.empty()) commissioned = true;
+      o.out_dir.clear();
+      o.quiet = true;
+      Result r = run_one(e, o);
+      std::cerr << " " << fmt(r.wall_time_s, 1) << " s\n";
+      const std::string dir = out_dir + "/results/plants/" + sanitize_plant(plant);
+      write_text_file(dir + "/" + r.experiment + ".json", result_json(r));
+      if (pr.machine.empty() && !o.nominal_machine_file.empty()) pr.machine = o.machine_file;
+      pr.results.push_back(std::move(r));
+    } catch (const std::exception& ex) {
+      std::cerr << "\nexc-bench: " << plant << ": " << e.name << " failed: " << ex.what() << "\n";
+      pr.failed.push_back(e.name + ": " + ex.what());
+    }
+  }
+  if (!commissioned) pr.machine = "(not commissioned)";
+  return pr;
+}
+
+int run_all(Options o, const Command& c, bool duration_given) {
   if (!o.json_file.empty()) throw UsageError("all: --json is per experiment; use --out");
   if (o.out_dir.empty()) o.out_dir = "docs";
   const std::int64_t t0 = monotonic_ns();
@@ -243,8 +309,21 @@ int run_all(Options o) {
     }
   }
   run_plot_script(o.out_dir + "/results", names);
+  std::vector<PlantResults> plants;
+  {
+    PlantResults main_plant;
+    main_plant.plant = c.plant;
+    main_plant.machine = o.machine_file;
+    main_plant.results = results;
+    plants.push_back(std::move(main_plant));
+  }
+  for (const std::string& p : split_plants(c.plants)) {
+    if (p == c.plant) continue;
+    plants.push_back(run_on_plant(c, p, duration_given, o.out_dir));
+    failed += static_cast<int>(plants.back().failed.size());
+  }
   const double total = static_cast<double>(monotonic_ns() - t0) * 1e-9;
-  write_text_file(o.out_dir + "/RESULTS.md", results_markdown(results, o, total));
+  write_text_file(o.out_dir + "/RESULTS.md", results_markdown(results, o, total, plants));
   std::cerr << "exc-bench: wrote " << o.out_dir << "/RESULTS.md (" << fmt(total, 1) << " s)\n";
   return failed == 0 ? 0 : 1;
 }
@@ -275,7 +354,11 @@ int main_impl(int argc, char** argv) {
     for (const Experiment& e : experiments()) std::cout << e.name << "\t" << e.description << "\n";
     return 0;
   }
-  if (what == "all") return run_all(resolve(app, c));
+  if (what == "all") {
+    const Options o = resolve(app, c);
+    split_plants(c.plants);  // refuse a malformed list before an hour of experiments
+    return run_all(o, c, app.count("--duration") > 0);
+  }
   if (what == "commission") {
     const Options o = resolve(app, c);
     if (o.out_dir.empty()) throw UsageError("commission: --out CALIBRATED.yaml is required");

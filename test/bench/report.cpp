@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -13,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -250,7 +252,150 @@ bool run_plot_script(const std::string& results_dir, const std::vector<std::stri
   return true;
 }
 
-std::string results_markdown(const std::vector<Result>& results, const Options& o, double total_wall_s) {
+const std::vector<Goal>& goals() {
+  // From the issues' figure tables (calibration #10, control #11, dig and grade #13).
+  static const std::vector<Goal> list = {
+      {"calibration", "l1_error_m", 0.01, true, "#10"},
+      {"calibration", "l2_error_m", 0.01, true, "#10"},
+      {"calibration", "alpha1_error_deg", 0.2, true, "#10"},
+      {"calibration", "alpha2_error_deg", 0.2, true, "#10"},
+      {"calibration", "alpha3_error_deg", 0.5, true, "#10"},
+      {"calibration", "tip_error_mean_m", 0.015, true, "#10"},
+      {"calibration", "poses_used", 12, true, "#10"},
+      {"joint_model", "pwm_error_p95", 0.01, true, "#10"},
+      {"joint_model", "sweep_seconds_per_joint", 180, true, "#10"},
+      {"estimator", "boom_omega_rms_error_rad_s", 0.03, true, "#11"},
+      {"estimator", "stick_omega_rms_error_rad_s", 0.03, true, "#11"},
+      {"estimator", "bucket_omega_rms_error_rad_s", 0.05, true, "#11"},
+      {"estimator", "boom_omega_lag_s", 0.025, true, "#11"},
+      {"estimator", "stick_omega_lag_s", 0.025, true, "#11"},
+      {"estimator", "bucket_omega_lag_s", 0.025, true, "#11"},
+      {"velocity", "ffpid_boom_mean_abs_error_steps_rad_s", 0.025, true, "#11"},
+      {"velocity", "ffpid_stick_mean_abs_error_steps_rad_s", 0.025, true, "#11"},
+      {"velocity", "ffpid_bucket_mean_abs_error_steps_rad_s", 0.025, true, "#11"},
+      {"velocity", "ffpid_boom_mean_abs_error_periodic_rad_s", 0.03, true, "#11"},
+      {"velocity", "ffpid_stick_mean_abs_error_periodic_rad_s", 0.03, true, "#11"},
+      {"velocity", "ffpid_bucket_mean_abs_error_periodic_rad_s", 0.03, true, "#11"},
+      {"velocity", "ordering_ffpid_pid_ff_count", 6, false, "#11"},
+      {"velocity", "ffpid_stick_settling_time_s", 0.4, true, "#11"},
+      {"trajectory", "line_horizontal_max_tip_error_m", 0.02, true, "#11"},
+      {"trajectory", "line_vertical_max_tip_error_m", 0.02, true, "#11"},
+      {"trajectory", "letters_max_tip_error_m", 0.03, true, "#11"},
+      {"teleop", "rectangle_mean_tip_error_m", 0.015, true, "#11"},
+      {"bucket_lock", "bucket_lock_slow_mean_error_deg", 0.5, true, "#11"},
+      {"bucket_lock", "bucket_lock_fast_mean_error_deg", 1.5, true, "#11"},
+      {"", "loop_compute_p99_s", 20e-6, true, "#11"},
+      {"dig", "dig_cycle_time_s", 12, true, "#13"},
+      {"dig", "dig_bucket_fill_fraction", 0.8, false, "#13"},
+      {"grade", "grade_rms_deviation_m", 0.015, true, "#13"},
+      {"grade", "grade_max_deviation_m", 0.03, true, "#13"},
+  };
+  return list;
+}
+
+std::set<std::string> goal_experiments() {
+  std::set<std::string> out;
+  for (const Goal& g : goals()) {
+    if (!g.experiment.empty()) out.insert(g.experiment);
+  }
+  return out;
+}
+
+std::string sanitize_plant(const std::string& plant) {
+  std::string s = std::filesystem::path(plant).stem().string();
+  if (plant.rfind("family:", 0) == 0) s = "family_" + plant.substr(7);
+  for (char& ch : s) {
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_') ch = '_';
+  }
+  return s;
+}
+
+namespace {
+
+/// The goal's metric in these results (the worst over every experiment for a goal without one;
+/// NaN when none measured it) and the paper's figure (NaN when none).
+std::pair<double, double> goal_value(const Goal& g, const std::vector<Result>& results) {
+  double value = std::numeric_limits<double>::quiet_NaN();
+  double paper = std::numeric_limits<double>::quiet_NaN();
+  for (const Result& r : results) {
+    if (!g.experiment.empty() && r.experiment != g.experiment) continue;
+    for (const auto& [name, v] : r.metrics) {
+      if (name != g.metric || !std::isfinite(v)) continue;
+      if (std::isnan(value) || (g.at_most ? v > value : v < value)) value = v;
+    }
+    for (const auto& [name, v] : r.paper) {
+      if (name == g.metric) paper = v;
+    }
+  }
+  return {value, paper};
+}
+
+/// Enough decimals to show a figure of this size.
+int digits_for(double v) {
+  const double a = std::abs(v);
+  if (a == 0.0) return 0;
+  if (a < 1e-3) return 6;
+  if (a < 0.1) return 4;
+  if (a < 10) return 3;
+  return 1;
+}
+
+std::string goal_cell(const Goal& g, double v) {
+  if (std::isnan(v)) return "not measured";
+  const bool met = g.at_most ? v <= g.bound : v >= g.bound;
+  return fmt(v, digits_for(v)) + (met ? " (met)" : " (**missed**)");
+}
+
+std::string goals_markdown(const std::vector<PlantResults>& plants) {
+  std::ostringstream md;
+  md << "## Goals across plants\n\n"
+        "The issues' goals (goals to reach and report, not test thresholds), measured on the main plant "
+        "and again on each further plant of `exc-bench all --plants`. Every plant is *commissioned* first "
+        "(`exc-bench commission`: both calibration procedures through the in-process daemon, then solve and "
+        "fit), so each column is the figure a user gets from the machine file the calibration tools "
+        "produced, judged against that plant's truth; `family:N` plants are generated members of the plant "
+        "family that nobody tuned for. `loop_compute_p99_s` is the worst over the experiments that report "
+        "it. A missed goal is reported as missed; the sections below and the issues' notes say why.\n\n";
+  Table t;
+  t.header = {"metric", "issue", "goal", "paper"};
+  for (const PlantResults& p : plants) t.header.push_back(p.plant);
+  int met = 0;
+  int measured = 0;
+  for (const Goal& g : goals()) {
+    std::vector<std::string> row{
+        "`" + g.metric + "`" + (g.experiment.empty() ? "" : " (" + g.experiment + ")"), g.issue,
+        std::string(g.at_most ? "<= " : ">= ") + fmt(g.bound, digits_for(g.bound))};
+    double paper = std::numeric_limits<double>::quiet_NaN();
+    std::vector<std::string> cells;
+    for (const PlantResults& p : plants) {
+      const auto [v, pv] = goal_value(g, p.results);
+      if (!std::isnan(pv)) paper = pv;
+      if (!std::isnan(v)) {
+        ++measured;
+        if (g.at_most ? v <= g.bound : v >= g.bound) ++met;
+      }
+      cells.push_back(goal_cell(g, v));
+    }
+    row.push_back(std::isnan(paper) ? "" : fmt(paper, digits_for(paper)));
+    row.insert(row.end(), cells.begin(), cells.end());
+    t.rows.push_back(std::move(row));
+  }
+  md << markdown_table(t) << "\n";
+  md << met << " of " << measured << " measured figures meet their goal.\n\n";
+  for (const PlantResults& p : plants) {
+    md << "- `" << p.plant << "`: machine file `" << p.machine << "`";
+    if (&p != &plants.front()) md << "; JSON in `results/plants/" << sanitize_plant(p.plant) << "/`";
+    md << "\n";
+    for (const std::string& f : p.failed) md << "  - failed: " << f << "\n";
+  }
+  md << "\n";
+  return md.str();
+}
+
+}  // namespace
+
+std::string results_markdown(const std::vector<Result>& results, const Options& o, double total_wall_s,
+                             const std::vector<PlantResults>& plants) {
   std::ostringstream md;
   std::string commit;
   if (std::string(EXC_SOURCE_DIR).empty() == false) {
@@ -283,7 +428,9 @@ std::string results_markdown(const std::vector<Result>& results, const Options& 
         "```\n\n"
         "Plots need `/usr/bin/python3` with matplotlib (Debian `python3-matplotlib`); the script is "
         "`test/bench/plot_results.py` and reads the `*.trace.json` files next to the plots.\n\n";
-  md << "**Machine files and calibration.** Without `--plant`, every experiment runs with the shipped "
+  md << "**Machine files and calibration.** `exc-bench all` (this file) always commissions its plants, so "
+        "every figure here comes from the machine file the calibration tools produced on that plant. "
+        "Run alone, without `--plant`, an experiment uses the shipped "
         "*nominal* machine file (`config/machines/<plant>.yaml`: manufacturer lengths, zero sensor offsets, "
         "a "
         "generic joint model), so the figures that depend on calibration show what the nominal file gives. "
@@ -296,6 +443,8 @@ std::string results_markdown(const std::vector<Result>& results, const Options& 
         "truth.\n\n";
   md << "Metric names in the JSON are snake_case with the SI unit as suffix and are stable once "
         "published; `paper` holds the paper's (or a published) figure where one exists.\n\n";
+
+  if (!plants.empty()) md << goals_markdown(plants);
 
   int n = 0;
   for (const Result& r : results) {
