@@ -91,6 +91,8 @@ bool ControlLoop::send_neutral() noexcept {
 }
 
 void ControlLoop::handle_task(const lcm::TaskCommand& t, std::int64_t now_ns) noexcept {
+  const bool busy = task_running_ || trajectory_running_ || sweep_running_;
+  if (busy) status_before_ = task_status_;  // fixed-size copy
   ++counts_.tasks_accepted;
   task_status_.time_ns = now_ns;
   task_status_.control_client = t.control_client;  // who holds control, not who sent this
@@ -142,8 +144,20 @@ void ControlLoop::handle_task(const lcm::TaskCommand& t, std::int64_t now_ns) no
     case lcm::TaskKind::kCalibrationSweep:
       handle_sweep_task(t);
       break;
+    case lcm::TaskKind::kPause:
+    case lcm::TaskKind::kResume:
+      handle_pause_task(t.kind == lcm::TaskKind::kPause);
+      break;
   }
   task_status_dirty_ = true;
+  if (busy && task_status_.state == exc::task_status_t::STATE_REJECTED) {
+    // The running task's status would overwrite the refusal before it was published: the refusal
+    // goes out this cycle on its own, the running task's status (still this task's) resumes next.
+    rejection_ = task_status_;
+    rejection_pending_ = true;
+    task_status_ = status_before_;
+    task_status_.control_client = t.control_client;
+  }
 }
 
 void ControlLoop::drain_bus() noexcept {
@@ -308,7 +322,11 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   // 7. Hand the state over; the publisher thread does the encoding and the I/O.
   fill_snapshot(now_ns, pacer, cycle_start);
   sink_.publish_state(snapshot_);
-  if (task_status_dirty_) {
+  if (rejection_pending_) {
+    rejection_.time_ns = now_ns;
+    sink_.publish_task_status(rejection_);
+    rejection_pending_ = false;  // task_status_dirty_ stays: the running task's status follows
+  } else if (task_status_dirty_) {
     task_status_.time_ns = now_ns;
     sink_.publish_task_status(task_status_);
     task_status_dirty_ = false;
@@ -597,6 +615,23 @@ void ControlLoop::pause_task(bool paused) noexcept {
   if (!task_running_) return;
   modes_.set_task_paused(paused);
   task_status_dirty_ = true;
+}
+
+void ControlLoop::handle_pause_task(bool paused) noexcept {
+  // Only a dig or grade has a path to hold on: a trajectory is timed (it is cancelled instead), a
+  // sweep is at constant duty. The status answers this command (its seq and kind, as a cancel).
+  if (!task_running_) {
+    (void)refuse_task(paused ? "rejected: pause: no dig or grade running"
+                             : "rejected: resume: no dig or grade running");
+    return;
+  }
+  if (!paused && task_cancel_) {
+    (void)refuse_task("rejected: resume: the task is cancelling");
+    return;
+  }
+  pause_task(paused);
+  task_status_.state = exc::task_status_t::STATE_RUNNING;
+  task_status_.set_message(paused ? "pausing: decelerating on the path" : "resumed");
 }
 
 void ControlLoop::end_task(std::int8_t state, const char* reason) noexcept {

@@ -13,7 +13,8 @@
 // the tests hand them (and trajectories, start_trajectory) to the loop in-process, under the same
 // supervisor rules (a trajectory is the supervisor's kTrajectory automation mode: it needs the
 // deadman too, and any stop, a tolerance violation or a cab lever, ends it with its reason in
-// EXC_TASK_STATUS; KIND_CANCEL decelerates it on its path).
+// EXC_TASK_STATUS; KIND_CANCEL decelerates it on its path). KIND_PAUSE / KIND_RESUME hold and
+// release a running dig or grade on its path (pause_task); with none running they are REJECTED.
 //
 // Real-time contract: cycle() neither allocates, locks, throws nor waits on I/O. Everything is
 // sized at construction. Any fault, any error on the way, and every start-up drives all valves
@@ -188,6 +189,8 @@ class ControlLoop {
                std::int64_t now_ns) noexcept;
   void end_trajectory(std::int8_t state, const char* reason) noexcept;
   void handle_sweep_task(const lcm::TaskCommand& t) noexcept;
+  /// KIND_PAUSE (true) / KIND_RESUME (false): pause_task, or REJECTED with the reason.
+  void handle_pause_task(bool paused) noexcept;
   void update_sweep(const control::SupervisorOutput& sup) noexcept;
   void end_sweep(std::int8_t state, const char* reason) noexcept;
   /// The wire's KIND_TRAJECTORY: params -> wire_trajectory_ -> begin_trajectory.
@@ -246,6 +249,12 @@ class ControlLoop {
   lcm::ArmStateSnapshot snapshot_{};
   lcm::TaskStatusSnapshot task_status_{};
   bool task_status_dirty_ = true;
+  // A command refused while another task runs (a pause during a trajectory, a second dig): its
+  // REJECTED goes out this cycle instead of the running task's status, which follows next cycle
+  // (one snapshot per cycle: the publisher keeps only the newest).
+  lcm::TaskStatusSnapshot status_before_{};
+  lcm::TaskStatusSnapshot rejection_{};
+  bool rejection_pending_ = false;
   LoopCounts counts_;
   SensorCommandAge age_{};
   std::array<std::uint64_t, core::kSensorCount> frames_at_cycle_{};  // sensor frames at the last cycle

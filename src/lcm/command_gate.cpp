@@ -195,8 +195,13 @@ std::optional<DropReason> CommandGate::check_task(std::string_view channel,
         }
         break;  // a stop from anyone authenticated is always let through
       case TaskKind::kCancel:
+      case TaskKind::kPause:
+        // Stops: let through from anyone authenticated, like DISABLE (a second station or a
+        // supervisor who sees danger must be able to hold the arm); only the holder's refresh
+        // its control.
         if (holder) controller_last_ns_ = now_ns;
         break;
+      case TaskKind::kResume:  // starts motion again: the controlling client's decision alone
       case TaskKind::kDig:
       case TaskKind::kGrade:
       case TaskKind::kTrajectory:

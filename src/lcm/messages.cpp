@@ -56,6 +56,10 @@ const char* to_string(TaskKind kind) noexcept {
       return "trajectory";
     case TaskKind::kCalibrationSweep:
       return "calibration sweep";
+    case TaskKind::kPause:
+      return "pause";
+    case TaskKind::kResume:
+      return "resume";
   }
   return "unknown";
 }
@@ -91,6 +95,10 @@ const char* to_task_command(const exc::task_cmd_t& msg, TaskCommand& out) noexce
     case exc::task_cmd_t::KIND_DISABLE:
     case exc::task_cmd_t::KIND_CANCEL:
       if (n != 0) return "enable/disable/cancel take no params";
+      break;
+    case exc::task_cmd_t::KIND_PAUSE:
+    case exc::task_cmd_t::KIND_RESUME:
+      if (n != 0) return "pause/resume take no params";
       break;
     case exc::task_cmd_t::KIND_DIG:
       if (n != 3 && n != 5 && n != 6)

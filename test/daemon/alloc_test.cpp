@@ -128,6 +128,8 @@ TEST(NoAllocation, ThousandsOfCyclesAllocateNothing) {
   cycles(100);
   EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_RUNNING})
       << h.sink.last_status.message.data();
+  h.commands.task(lcm::TaskKind::kPause);  // refused (a trajectory is only cancelled), published at once
+  cycles(2);
   h.commands.task(lcm::TaskKind::kCancel);
   cycles(100);
   h.commands.task(lcm::TaskKind::kTrajectory, {0.1, th[0] + 0.3 * towards_mid[0], th[1], th[2]});
@@ -146,9 +148,9 @@ TEST(NoAllocation, ThousandsOfCyclesAllocateNothing) {
   cycles(300);
   const bool dig_ran = h.loop.task_running();
   if (!dig_ran) std::printf("dig: %s\n", h.sink.last_status.message.data());
-  h.loop.pause_task(true);
+  h.commands.task(lcm::TaskKind::kPause);  // KIND_PAUSE / KIND_RESUME as from the wire
   cycles(100);
-  h.loop.pause_task(false);
+  h.commands.task(lcm::TaskKind::kResume);
   cycles(2500);
   h.commands.task(lcm::TaskKind::kCancel);
   cycles(300);
@@ -162,8 +164,9 @@ TEST(NoAllocation, ThousandsOfCyclesAllocateNothing) {
   EXPECT_TRUE(dig_ran) << "the dig was not accepted: nothing was measured";
   EXPECT_TRUE(grade_ran) << "the grade was not accepted: nothing was measured";
   EXPECT_GT(h.loop.counts().cycles_moving, 1500);
-  // The refused sweep, the parameterless dig, the too fast trajectory and the unreachable dig.
-  EXPECT_EQ(h.loop.counts().tasks_rejected, 4);
+  // The refused sweep, the parameterless dig, the too fast trajectory, the pause during a
+  // trajectory and the unreachable dig.
+  EXPECT_EQ(h.loop.counts().tasks_rejected, 5);
 }
 
 }  // namespace

@@ -132,5 +132,20 @@ int main(int argc, char** argv) {
   lcm::sign(shared, lcm::kTeleopChannel, future);
   t.add(kTeleop, future);
   ok = write(dir + "/absurd_daemon_times", t) && ok;
+
+  // Pause and resume (KIND_PAUSE / KIND_RESUME): the holder digs, pauses, resumes; a second client
+  // pauses (a stop, let through) and tries to resume (refused: not the controller); a pause with a
+  // parameter (malformed).
+  Records pr(false);
+  pr.add(kTask, task(shared, "cab", T::KIND_ENABLE));
+  pr.add(kTeleop | kTen, teleop(&shared, "cab", 0.0, true));
+  pr.add(kTask, task(shared, "cab", T::KIND_DIG, {6.0, -1.0, 0.5}));
+  pr.add(kTask | kTen, task(shared, "cab", T::KIND_PAUSE));
+  pr.add(kTask | kTen, task(shared, "cab", T::KIND_RESUME));
+  pr.add(kTask, task(shared, "spotter", T::KIND_PAUSE));
+  pr.add(kTask, task(shared, "spotter", T::KIND_RESUME));
+  pr.add(kTask, task(shared, "cab", T::KIND_PAUSE, {1.0}));
+  pr.add(kTask | kTen, task(shared, "cab", T::KIND_DISABLE));
+  ok = write(dir + "/pause_resume", pr) && ok;
   return ok ? 0 : 1;
 }

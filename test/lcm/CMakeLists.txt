@@ -23,3 +23,10 @@ if(LCM_LOGGER AND LCM_LOGPLAYER)
   set_tests_properties(lcm_udpm_netns_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS "lcm;netns"
                        RUN_SERIAL TRUE)
 endif()
+
+# KIND_PAUSE / KIND_RESUME signed over memq:// through the real CommandReceiver into the daemon's
+# loop on the simulated plant (needs the simulator).
+if(EXC_WITH_SIM)
+  exc_add_test(lcm_pause_resume_wire_test SOURCES pause_resume_wire_test.cpp LIBS exc_daemon exc_sim
+               LABELS lcm daemon)
+endif()

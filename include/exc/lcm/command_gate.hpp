@@ -20,9 +20,10 @@
 // from the daemon time it heard, as exc-teleop does, is always within it).
 // Control: at most one client holds control. KIND_ENABLE takes it (if free, expired, or already
 // held by the sender); KIND_DISABLE from the holder releases it. Control also lapses after
-// control_timeout_ns without an accepted command from the holder. Teleop, dig, grade and
-// trajectory need control. KIND_DISABLE and KIND_CANCEL from any authenticated client are
-// accepted as stops (a stop must never be refused) but do not change who holds control. Every
+// control_timeout_ns without an accepted command from the holder. Teleop, dig, grade,
+// trajectory, calibration sweep and KIND_RESUME need control. KIND_DISABLE, KIND_CANCEL and
+// KIND_PAUSE from any authenticated client are accepted as stops (a stop must never be refused)
+// but do not change who holds control. Every
 // change of holder (take-over after a lapse, release) increments control_epoch, which accepted
 // commands carry to the loop: the supervisor disengages when it changes (hand-over rule).
 // Step 8 records the seq of every authentic, well-formed command, even one refused at step 9, so

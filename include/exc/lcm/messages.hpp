@@ -57,6 +57,8 @@ enum class TaskKind : std::int8_t {
   kGrade = exc::task_cmd_t::KIND_GRADE,
   kTrajectory = exc::task_cmd_t::KIND_TRAJECTORY,
   kCalibrationSweep = exc::task_cmd_t::KIND_CALIBRATION_SWEEP,
+  kPause = exc::task_cmd_t::KIND_PAUSE,    ///< a stop: any authenticated client (CommandGate)
+  kResume = exc::task_cmd_t::KIND_RESUME,  ///< motion again: the controlling client only
 };
 [[nodiscard]] const char* to_string(TaskKind kind) noexcept;
 
