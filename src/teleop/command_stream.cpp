@@ -7,6 +7,13 @@
 
 namespace exc::teleop {
 
+bool is_release(const TeleopSample& sent, const TeleopSample& next) noexcept {
+  const auto moving = [](const TeleopSample& s) {
+    return s.deadman && (s.axes[0] != 0.0 || s.axes[1] != 0.0 || s.axes[2] != 0.0);
+  };
+  return (sent.deadman && !next.deadman) || (moving(sent) && !moving(next));
+}
+
 CommandStream::CommandStream(exc::lcm::Transport& transport, const exc::lcm::Key& key, std::string client_id)
     : transport_(transport), key_(key), client_id_(std::move(client_id)) {
   teleop_.client_id = client_id_;
@@ -42,6 +49,7 @@ bool CommandStream::send(exc::task_cmd_t msg, std::string& why) {
     return false;
   }
   ++tasks_sent_;
+  last_task_seq_ = msg.seq;
   return true;
 }
 

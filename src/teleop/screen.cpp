@@ -147,9 +147,9 @@ std::vector<std::string> render_frame(const FrameInput& in) {
                      sent.axes[0], sent.axes[1], sent.axes[2], st.bucket_lock() ? "LOCK " : "",
                      st.waiting_for_centre() ? "centre sticks" : ""));
   if (const auto& tk = m.task(); tk && tk->kind != 0) {
-    f.push_back(format("task   %s #%lld %s %3.0f%%  %s", task_kind_name(tk->kind),
-                       static_cast<long long>(tk->task_seq), task_state_name(tk->state), tk->progress * 100,
-                       tk->message.c_str()));
+    f.push_back(format(
+        "task   %s #%lld %s %3.0f%%  %s", task_kind_name(tk->kind), static_cast<long long>(tk->task_seq),
+        m.task_paused() ? "PAUSED" : task_state_name(tk->state), tk->progress * 100, tk->message.c_str()));
   } else {
     f.push_back(m.task() ? "task   none" : "task   no EXC_TASK_STATUS yet");
   }

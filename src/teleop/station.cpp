@@ -169,13 +169,8 @@ void Station::command(const std::string& line) {
   };
   if (verb == "quit" || verb == "q") {
     quit_ = true;
-  } else if (verb == "pause" || verb == "resume") {
-    const std::int8_t kind = verb == "pause" ? pause_kind() : resume_kind();
-    if (kind == 0) {
-      message_ = verb + ": this build's task_cmd_t has no KIND_" + (verb == "pause" ? "PAUSE" : "RESUME");
-    } else {
-      task(kind, {}, verb);
-    }
+  } else if ((verb == "pause" || verb == "resume") && w.size() == 1) {
+    task(verb == "pause" ? exc::task_cmd_t::KIND_PAUSE : exc::task_cmd_t::KIND_RESUME, {}, verb);
   } else if (verb == "speed" && w.size() == 2) {
     double s = 0;
     if (!number(w[1], s) || s <= 0 || s > 1) {

@@ -9,9 +9,9 @@
 //  - Speed scale multiplies every axis; it is clamped to [speed_step, 1].
 //
 // Task commands: enable, disable, cancel, dig and grade with their parameters (the presets from
-// the command line or typed at ':'), pause and resume (only where this build's task_cmd_t has
-// KIND_PAUSE / KIND_RESUME; otherwise refused here, saying so), and a trajectory from a CSV file
-// (parse_trajectory_csv). Not thread-safe; not real-time code.
+// the command line or typed at ':'), pause and resume (KIND_PAUSE / KIND_RESUME: the running dig
+// or grade holds on its path / goes on), and a trajectory from a CSV file (parse_trajectory_csv).
+// Not thread-safe; not real-time code.
 #pragma once
 
 #include <array>
@@ -26,22 +26,6 @@
 #include "teleop_map.hpp"
 
 namespace exc::teleop {
-
-/// task_cmd_t's pause / resume kinds where this build's message has them, else 0.
-template <class T = exc::task_cmd_t>
-constexpr std::int8_t pause_kind() noexcept {
-  if constexpr (requires { T::KIND_PAUSE; })
-    return T::KIND_PAUSE;
-  else
-    return 0;
-}
-template <class T = exc::task_cmd_t>
-constexpr std::int8_t resume_kind() noexcept {
-  if constexpr (requires { T::KIND_RESUME; })
-    return T::KIND_RESUME;
-  else
-    return 0;
-}
 
 /// What the D, G and T keys send.
 struct TaskPresets {

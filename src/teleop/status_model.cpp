@@ -2,30 +2,12 @@
 #include "status_model.hpp"
 
 #include <cmath>
+#include <string_view>
 
 #include "exc/task_cmd_t.hpp"
 
 namespace exc::teleop {
-namespace {
-
-// Kinds other branches add to task_cmd_t, named where this build has them (T dependent, so a
-// missing constant is no error).
-template <class T = exc::task_cmd_t>
-const char* added_kind_name(std::int8_t kind) noexcept {
-  if constexpr (requires { T::KIND_CALIBRATION_SWEEP; }) {
-    if (kind == T::KIND_CALIBRATION_SWEEP) return "CALIBRATION";
-  }
-  if constexpr (requires { T::KIND_PAUSE; }) {
-    if (kind == T::KIND_PAUSE) return "PAUSE";
-  }
-  if constexpr (requires { T::KIND_RESUME; }) {
-    if (kind == T::KIND_RESUME) return "RESUME";
-  }
-  (void)kind;
-  return nullptr;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 const char* to_string(LinkHealth h) noexcept {
   switch (h) {
@@ -57,6 +39,15 @@ void StatusModel::on_state(const exc::arm_state_t& m, std::int64_t now_ns) {
 
 void StatusModel::on_task(const exc::task_status_t& m, std::int64_t /*now_ns*/) {
   task_ = m;
+}
+
+bool StatusModel::task_paused() const noexcept {
+  if (!task_ || task_->state != exc::task_status_t::STATE_RUNNING) return false;
+  // The daemon's words (control_loop.cpp, the task controller's "paused" phase text).
+  const std::string_view msg = task_->message;
+  constexpr std::string_view kPaused = ": paused";
+  return msg.starts_with("pausing") ||
+         (msg.size() >= kPaused.size() && msg.substr(msg.size() - kPaused.size()) == kPaused);
 }
 
 void StatusModel::on_truth(const exc::sim_truth_t& m, std::int64_t /*now_ns*/) {
@@ -118,10 +109,15 @@ const char* task_kind_name(std::int8_t kind) noexcept {
       return "GRADE";
     case exc::task_cmd_t::KIND_TRAJECTORY:
       return "TRAJECTORY";
+    case exc::task_cmd_t::KIND_CALIBRATION_SWEEP:
+      return "CALIBRATION";
+    case exc::task_cmd_t::KIND_PAUSE:
+      return "PAUSE";
+    case exc::task_cmd_t::KIND_RESUME:
+      return "RESUME";
     default:
       break;
   }
-  if (const char* name = added_kind_name(kind)) return name;
   return kind == 0 ? "-" : "?";
 }
 

@@ -72,6 +72,9 @@ class StatusModel {
 
   [[nodiscard]] const std::optional<exc::arm_state_t>& state() const noexcept { return state_; }
   [[nodiscard]] const std::optional<exc::task_status_t>& task() const noexcept { return task_; }
+  /// The running dig or grade is paused or pausing (EXC_TASK_STATUS RUNNING with the daemon's
+  /// "...: paused" or "pausing: ..." message): the view shows PAUSED.
+  [[nodiscard]] bool task_paused() const noexcept;
   [[nodiscard]] const std::optional<exc::sim_truth_t>& truth() const noexcept { return truth_; }
   [[nodiscard]] std::uint64_t states() const noexcept { return states_; }
   /// Age of the newest EXC_STATE [s], negative if none yet.

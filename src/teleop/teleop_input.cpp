@@ -96,40 +96,41 @@ std::optional<TeleopSample> sample_at(const std::vector<ScriptStep>& steps, doub
 }
 
 bool parse_task(const std::vector<std::string>& args, exc::task_cmd_t& msg, std::string& error) {
+  constexpr const char* kKinds = "enable|disable|cancel|pause|resume|dig|grade|trajectory";
   if (args.empty()) {
-    error = "task: expected enable|disable|cancel|dig|grade|trajectory";
+    error = std::string("task: expected ") + kKinds;
     return false;
   }
   const std::string& kind = args[0];
   std::size_t expect = 0;
+  const char* usage = "";
   if (kind == "enable") {
     msg.kind = exc::task_cmd_t::KIND_ENABLE;
   } else if (kind == "disable") {
     msg.kind = exc::task_cmd_t::KIND_DISABLE;
   } else if (kind == "cancel") {
     msg.kind = exc::task_cmd_t::KIND_CANCEL;
+  } else if (kind == "pause") {
+    msg.kind = exc::task_cmd_t::KIND_PAUSE;
+  } else if (kind == "resume") {
+    msg.kind = exc::task_cmd_t::KIND_RESUME;
   } else if (kind == "dig") {
     msg.kind = exc::task_cmd_t::KIND_DIG;
     expect = 3;
+    usage = " X_M Z_M DEPTH_M";
   } else if (kind == "grade") {
     msg.kind = exc::task_cmd_t::KIND_GRADE;
     expect = 4;
+    usage = " X_M Z_M SLOPE_RAD LENGTH_M";
   } else if (kind == "trajectory") {
     msg.kind = exc::task_cmd_t::KIND_TRAJECTORY;
     expect = args.size() - 1;  // checked below: 4 per waypoint
   } else {
-    error = "task: unknown kind '" + kind + "' (enable|disable|cancel|dig|grade|trajectory)";
+    error = "task: unknown kind '" + kind + "' (" + kKinds + ")";
     return false;
   }
-  static const char* const usage[] = {"",
-                                      "enable",
-                                      "disable",
-                                      "cancel",
-                                      "dig X_M Z_M DEPTH_M",
-                                      "grade X_M Z_M SLOPE_RAD LENGTH_M",
-                                      "trajectory T_S TH1 TH2 TH3 ..."};
   if (args.size() - 1 != expect) {
-    error = std::string("task: usage: ") + usage[msg.kind];
+    error = "task: usage: " + kind + usage;
     return false;
   }
   msg.params.clear();

@@ -43,7 +43,7 @@ std::optional<TeleopSample> sample_at(const std::vector<ScriptStep>& steps, doub
 
 // ---- one-shot task commands --------------------------------------------------------------------
 
-/// Parses `enable | disable | cancel | dig X Z DEPTH | grade X Z SLOPE_RAD LENGTH |
+/// Parses `enable | disable | cancel | pause | resume | dig X Z DEPTH | grade X Z SLOPE_RAD LENGTH |
 /// trajectory T TH1 TH2 TH3 [T TH1 TH2 TH3 ...]` into msg.kind / num_params / params.
 /// Values are checked with the daemon's own rules (exc::lcm::to_task_command).
 bool parse_task(const std::vector<std::string>& args, exc::task_cmd_t& msg, std::string& error);

@@ -4,6 +4,7 @@
 //   exc-teleop --joystick DEV [OPTIONS]            a gamepad (/dev/input/js* or /dev/input/event*)
 //   exc-teleop --script FILE [OPTIONS]             scripted samples (tests, demos)
 //   exc-teleop task enable|disable|cancel|dig ...  one task command
+//   exc-teleop task trajectory FILE                a trajectory from a CSV file; waits for its end
 //   exc-teleop keygen FILE                         write a new key file (mode 0600)
 //
 // Every command is signed with the key file (--key) and carries the daemon's session id, the
@@ -106,17 +107,21 @@ EXC_STATE, EXC_TASK_STATUS and EXC_SIM_TRUTH as a live 80x24 view with a side vi
 Take control first (E, or `task enable`) with the same --client-id. docs/TELEOP.md has the keys,
 maps and patterns.
   exc-teleop [OPTIONS]                                  stream keyboard / joystick / script input
-  exc-teleop [OPTIONS] task enable|disable|cancel
+  exc-teleop [OPTIONS] task enable|disable|cancel|pause|resume
   exc-teleop [OPTIONS] task dig X_M Z_M DEPTH_M
   exc-teleop [OPTIONS] task grade X_M Z_M SLOPE_RAD LENGTH_M
-  exc-teleop [OPTIONS] task trajectory T_S TH1 TH2 TH3 [T_S TH1 TH2 TH3 ...]
+  exc-teleop [OPTIONS] task trajectory FILE | T_S TH1 TH2 TH3 [T_S TH1 TH2 TH3 ...]
   exc-teleop keygen FILE
+`task trajectory` waits for the trajectory's end in EXC_TASK_STATUS, prints it and exits 0 on
+SUCCEEDED, 1 with the daemon's reason otherwise (the deadman must be held meanwhile, e.g. by a
+station streaming with the same --client-id: the daemon needs it for every automation task).
 )";
 
 constexpr const char* kExitStatus =
     "Exit status: 0 ok; 1 runtime failure (key file refused, LCM or publishing failed, script, joystick\n"
-    "or trajectory unreadable, the terminal or the joystick lost: the stop was sent); 2 bad arguments or\n"
-    "a bad map file (or standard input not a terminal for the keyboard).";
+    "or trajectory unreadable, the terminal or the joystick lost: the stop was sent; `task trajectory`\n"
+    "REJECTED, FAILED, CANCELLED or no answer); 2 bad arguments or a bad map file (or standard input\n"
+    "not a terminal for the keyboard).";
 
 struct Text {
   std::string key_out;            ///< keygen FILE
@@ -180,6 +185,8 @@ void build(CLI::App& app, Options& o, Text& t) {
   task->add_subcommand("enable", "take control (the same --client-id streams teleop afterwards)");
   task->add_subcommand("disable", "give control back");
   task->add_subcommand("cancel", "cancel the running task");
+  task->add_subcommand("pause", "pause the running dig or grade on its path (a stop: any client may)");
+  task->add_subcommand("resume", "resume the paused dig or grade (the client holding control)");
   task->add_subcommand("dig", "dig at (X_M, Z_M) in S0 down to DEPTH_M")
       ->add_option("X_M Z_M DEPTH_M", t.args, "target x, z [m] and depth [m]")
       ->type_name("")
@@ -190,10 +197,14 @@ void build(CLI::App& app, Options& o, Text& t) {
       ->type_name("")
       ->expected(4)
       ->required();
-  task->add_subcommand("trajectory", "joint-space trajectory through waypoints (T_S TH1 TH2 TH3 each)")
-      ->add_option("T_S TH1 TH2 TH3", t.args, "time [s] and joint angles [rad] of each waypoint, repeated")
+  task->add_subcommand(
+          "trajectory",
+          "joint-space trajectory: a CSV FILE (t_s,theta_boom_rad,theta_stick_rad,theta_bucket_rad "
+          "per line) or the waypoints inline (T_S TH1 TH2 TH3 each); waits for its end")
+      ->add_option("FILE | T_S TH1 TH2 TH3", t.args,
+                   "a CSV file, or time [s] and joint angles [rad] of each waypoint, repeated")
       ->type_name("")
-      ->expected(4, -1)
+      ->expected(1, -1)
       ->required();
 }
 
@@ -219,6 +230,12 @@ int parse_options(int argc, char** argv, Options& o) {
     } else if (CLI::App* task = app.get_subcommand("task"); task->parsed()) {
       o.positional = {"task", task->get_subcommands().front()->get_name()};
       o.positional.insert(o.positional.end(), t.args.begin(), t.args.end());
+      if (o.positional[1] == "trajectory" && t.args.size() != 1 && t.args.size() % 4 != 0) {
+        throw cli::UsageError(
+            "task trajectory: expected FILE, or T_S TH1 TH2 TH3 for each waypoint (4*N "
+            "numbers); got " +
+            std::to_string(t.args.size()) + " arguments");
+      }
     }
     if (!o.print_map && (o.positional.empty() || o.positional[0] != "keygen")) {
       if (o.key_file.empty())
@@ -268,16 +285,100 @@ int run_keygen(const Options& o) {
   return kExitOk;
 }
 
-int run_task(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& lcm) {
-  exc::task_cmd_t msg{};
+/// A one-shot command's message: `task trajectory FILE` reads the CSV, the rest parse_task.
+/// Returns -1 to go on, else the exit code.
+int task_message(const Options& o, exc::task_cmd_t& msg) {
   std::string error;
+  const bool file = o.positional.size() == 3 && o.positional[1] == "trajectory";
+  if (file) {
+    std::ifstream in(o.positional[2]);
+    if (!in) {
+      std::cerr << "exc-teleop: cannot open trajectory '" << o.positional[2] << "': " << std::strerror(errno)
+                << "\n";
+      return kExitError;
+    }
+    if (!exc::teleop::parse_trajectory_csv(in, o.positional[2], msg, error)) {
+      std::cerr << "exc-teleop: " << error << "\n";
+      return kExitError;
+    }
+    return -1;
+  }
   if (!exc::teleop::parse_task({o.positional.begin() + 1, o.positional.end()}, msg, error)) {
     std::cerr << "exc-teleop: " << error << "\n";
     return kExitUsage;
   }
+  return -1;
+}
+
+/// Waits for the end of the trajectory sent as `sent` (EXC_TASK_STATUS with its seq in a final
+/// state, or a cancel's "cancelled" after it ran) for at most its duration plus 10 s. Prints the
+/// outcome; 0 on SUCCEEDED, else 1 with the daemon's reason.
+int wait_for_trajectory(const Options& o, const exc::task_cmd_t& sent, exc::lcm::Transport& lcm,
+                        std::optional<exc::task_status_t>& status) {
+  namespace ts = exc::teleop;
+  const double duration_s = sent.params.empty() ? 0.0 : sent.params[sent.params.size() - 4];
+  const std::int64_t start = monotonic_now_ns();
+  const std::int64_t answer_by = start + 3'000'000'000;
+  const std::int64_t end_by = start + static_cast<std::int64_t>((duration_s + 10.0) * 1e9);
+  const auto final_state = [](std::int8_t state) {
+    return state == exc::task_status_t::STATE_SUCCEEDED || state == exc::task_status_t::STATE_CANCELLED ||
+           state == exc::task_status_t::STATE_FAILED || state == exc::task_status_t::STATE_REJECTED;
+  };
+  bool answered = false;
+  std::int8_t shown = -1;
+  while (g_signal == 0) {
+    const std::int64_t now = monotonic_now_ns();
+    if (status) {
+      const exc::task_status_t& st = *status;
+      const bool mine = st.task_seq == sent.seq;
+      answered = answered || mine;
+      if (mine && st.state != shown && !final_state(st.state) && !o.quiet) {
+        std::cout << "trajectory " << ts::task_state_name(st.state) << ": " << st.message << std::endl;
+        shown = st.state;
+      }
+      // Ours, ended; or, once it ran, ended by another command (a cancel, a disable).
+      const bool ended_by_other = answered && !mine && st.kind != exc::task_cmd_t::KIND_PAUSE &&
+                                  st.kind != exc::task_cmd_t::KIND_RESUME && final_state(st.state) &&
+                                  st.state != exc::task_status_t::STATE_REJECTED;
+      if ((mine && final_state(st.state)) || ended_by_other) {
+        const char* state = ts::task_state_name(st.state);
+        if (mine && st.state == exc::task_status_t::STATE_SUCCEEDED) {
+          if (!o.quiet) std::cout << "trajectory SUCCEEDED: " << st.message << "\n";
+          return kExitOk;
+        }
+        std::cerr << "exc-teleop: trajectory " << (mine ? state : "ended") << ": "
+                  << (mine ? "" : std::string(ts::task_kind_name(st.kind)) + " " + state + ": ") << st.message
+                  << "\n";
+        return kExitError;
+      }
+    }
+    if (!answered && now > answer_by) {
+      std::cerr << "exc-teleop: no EXC_TASK_STATUS for the trajectory within 3 s on " << o.url << "\n";
+      return kExitError;
+    }
+    if (now > end_by) {
+      std::cerr << "exc-teleop: the trajectory (" << duration_s << " s) has not ended after "
+                << duration_s + 10.0 << " s" << (status ? std::string(": ") + status->message : std::string())
+                << "\n";
+      return kExitError;
+    }
+    lcm.handle(20);
+  }
+  std::cerr << "exc-teleop: " << strsignal(g_signal) << " while waiting; the trajectory goes on (cancel it "
+            << "with `exc-teleop task cancel`)\n";
+  return kExitError;
+}
+
+int run_task(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& lcm) {
+  exc::task_cmd_t msg{};
+  if (const int code = task_message(o, msg); code >= 0) return code;
+  std::string error;
   exc::teleop::CommandStream stream(lcm, key, o.client_id);
   exc::lcm::subscribe_message<exc::arm_state_t>(lcm, exc::lcm::kStateChannel,
                                                 [&](const exc::arm_state_t& m) { stream.on_state(m); });
+  std::optional<exc::task_status_t> status;
+  exc::lcm::subscribe_message<exc::task_status_t>(lcm, exc::lcm::kTaskStatusChannel,
+                                                  [&](const exc::task_status_t& m) { status = m; });
   if (!exc::teleop::wait_for_daemon(lcm, stream.session(), 3000)) {
     std::cerr << "exc-teleop: no EXC_STATE from excavatord within 3 s on " << o.url << "; nothing sent\n";
     return kExitError;
@@ -287,7 +388,10 @@ int run_task(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& lc
     return kExitError;
   }
   if (!o.quiet) std::cout << "sent task " << o.positional[1] << " as " << o.client_id << "\n";
-  return kExitOk;
+  if (msg.kind != exc::task_cmd_t::KIND_TRAJECTORY) return kExitOk;
+  msg.seq = stream.last_task_seq();  // the stream stamped its own copy
+  status.reset();                    // only what comes after the command counts
+  return wait_for_trajectory(o, msg, lcm, status);
 }
 
 /// Why the stream ended.
@@ -389,6 +493,7 @@ int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& 
   std::optional<End> end;
   std::string lost_why;
   TeleopSample sample;
+  TeleopSample attempted;  // the last sample handed to the stream (sent or not)
   std::vector<exc::teleop::DeviceEvent> events;
   while (!end) {
     // Wait for input, at most until the next sample is due, and at least every 5 ms for LCM.
@@ -452,8 +557,15 @@ int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& 
     }
     if (now >= next) {
       stream.send(sample);
+      attempted = sample;
       // Never burst to catch up after a stall: skip to the next period boundary.
       next += period_ns * (1 + (now - next) / period_ns);
+    } else if (exc::teleop::is_release(attempted, sample)) {
+      // A release goes out now, not up to a period later (command_stream.hpp); the rate resumes
+      // a full period after it.
+      stream.send(sample);
+      attempted = sample;
+      next = now + period_ns;
     }
     if (!o.quiet && now >= next_status) {
       if (screen_on) {

@@ -11,9 +11,14 @@
 #    bounds are the daemon's Cartesian controller's own accuracy on the uncalibrated machine file
 #    with margin (exc-bench teleop, docs/RESULTS.md section 11: mean 0.057 m, max 0.20 m,
 #    closure 0.35 m), not the station's: this test is about the chain station -> daemon -> plant;
-#  - releasing the deadman with the stick still deflected stops the tip (below 0.02 m/s) within the
-#    machine file's teleop timeout.
-# The figures are printed (rectangle_mean_tip_error_m, ..., deadman_stop_s).
+#  - releasing the deadman with the stick still deflected: exc-teleop sends the released sample at
+#    once; the daemon is neutral (EXC_STATE duties 0) within a quarter of the shipped teleop
+#    timeout (0.2 s, so the stop is not the timeout's), and the true tip is at rest (below
+#    0.02 m/s for 0.3 s) within 0.5 s. The rest of the stop is the plant's own (valve dead time,
+#    spool lag, a settling tail: 0.26-0.37 s from neutral on ze205e; docs/TELEOP.md "Stopping"),
+#    so at rest within the 0.2 s timeout is not physically possible.
+# The figures are printed (rectangle_mean_tip_error_m, ..., deadman_stop_s,
+# deadman_release_to_neutral_s, deadman_speed_down_90pct_s, plant_open_loop_stop_s).
 # usage: cartesian_rectangle_test.sh BUILD_DIR SOURCE_DIR TELEOP_RECORDER      (77 = skipped)
 set -euo pipefail
 build=$1
@@ -34,13 +39,13 @@ fail() {
   exit 1
 }
 teleop=$build/src/teleop/exc-teleop
-# As daemon.multiprocess_cannelloni_udpm: the machine file's timing rules widened for a shared CI
-# host (each rule stays active); the teleop timeout is then 0.5 s, and the stop is judged by it.
-sed -e 's/^\(  sensor_stale_periods:\) 2.5/\1 15/' -e 's/^\(  teleop_timeout_s:\) 0.2/\1 0.5/' \
+# As daemon.multiprocess_cannelloni_udpm: the machine file's sensor and cycle timing rules widened
+# for a shared CI host (each rule stays active). The teleop timeout is the shipped one.
+sed -e 's/^\(  sensor_stale_periods:\) 2.5/\1 15/' \
     -e 's/^\(  consecutive_overruns_fault:\) 2 /\1 20 /' -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' \
     "$src/config/machines/ze205e.yaml" > "$tmp/machine.yaml"
 timeout_s=$(sed -n 's/^  teleop_timeout_s: \([0-9.]*\).*/\1/p' "$tmp/machine.yaml")
-[ "$timeout_s" = 0.5 ] || fail "could not widen teleop_timeout_s in the machine file"
+[ -n "$timeout_s" ] || fail "no teleop_timeout_s in the machine file"
 "$teleop" keygen "$tmp/key" > /dev/null
 # Axis 0.5 = 0.25 m/s (the Cartesian controller's max_task_velocity is 0.5 m/s at axis 1).
 cat > "$tmp/rectangle.txt" <<'SCRIPT'
@@ -61,7 +66,7 @@ run_once() {
   local rt=""
   chrt -f 70 true 2>/dev/null && rt="chrt -f 70"
   "$recorder" --passive --lcm "$url" --key "$tmp/key" --out "$tmp/cmd.csv" --truth-out "$tmp/truth.csv" \
-    --duration 25 > "$tmp/rec.log" 2>&1 &
+    --state-out "$tmp/state.csv" --duration 25 > "$tmp/rec.log" 2>&1 &
   $rt "$build/sim/exc-sim" --bus cannelloni:127.0.0.1:21000:21001 --duration 22 --lcm "$url" > "$tmp/sim.log" 2>&1 &
   "$build/src/daemon/excavatord" --bus cannelloni:127.0.0.1:21001:21000 --lcm "$url" --key "$tmp/key" \
     --machine "$tmp/machine.yaml" --realtime=try --duration 20 --status-interval 1 > "$tmp/daemon.log" 2>&1 &
@@ -72,7 +77,8 @@ run_once() {
     || fail "exc-teleop --script"
   wait "$daemon" || fail "excavatord exited with $?"
   wait || true
-  python3 - "$tmp/cmd.csv" "$tmp/truth.csv" "$timeout_s" <<'PY'
+  [ -n "${EXC_E2E_KEEP:-}" ] && cp "$tmp"/*.csv "$EXC_E2E_KEEP"/  # for a look at the traces
+  python3 - "$tmp/cmd.csv" "$tmp/truth.csv" "$timeout_s" "$tmp/state.csv" <<'PY'
 import csv, math, sys
 cmd = [r for r in csv.DictReader(open(sys.argv[1])) if r["channel"] == "EXC_TELEOP"]
 truth = [(float(r["t_s"]), float(r["tip_x"]), float(r["tip_z"])) for r in csv.DictReader(open(sys.argv[2]))]
@@ -122,13 +128,30 @@ def speed(at, dt=0.05):
 moving = speed(t[6])
 after = [s[0] for s in truth if t[6] <= s[0] <= t[6] + 2.0]
 stop = next((x - t[6] for x in after if all(speed(y) < 0.02 for y in after if x <= y <= x + 0.3)), float("inf"))
+# The split: release -> the daemon's neutral (EXC_STATE duties all 0), and from there the plant's
+# own open-loop stop (valve dead time, spool lag, the arm's inertia) to the same rest criterion.
+state = [(float(r["t_s"]), max(abs(float(r["duty1"])), abs(float(r["duty2"])), abs(float(r["duty3"]))))
+         for r in csv.DictReader(open(sys.argv[4]))]
+neutral_at = next((s[0] for s in state if s[0] >= t[6] and s[1] == 0.0), float("inf"))
+to_neutral = neutral_at - t[6]
+plant_stop = stop - to_neutral
+# 90 % of the speed gone: the true tip below a tenth of its speed at release, for 0.1 s.
+slow = next((x - t[6] for x in after
+             if all(speed(y, 0.03) < 0.1 * moving for y in after if x <= y <= x + 0.1)), float("inf"))
 print(f"rectangle_mean_tip_error_m {mean_err:.4f}")
 print(f"rectangle_max_tip_error_m {max_err:.4f}")
 print(f"rectangle_closure_error_m {closure:.4f}")
 print(f"speed_at_deadman_release_m_s {moving:.3f}")
 print(f"deadman_stop_s {stop:.3f} (teleop timeout {timeout_s} s)")
+print(f"deadman_release_to_neutral_s {to_neutral:.3f}")
+print(f"deadman_speed_down_90pct_s {slow:.3f}")
+print(f"plant_open_loop_stop_s {plant_stop:.3f}")
 ok &= mean_err <= 0.1 and max_err <= 0.25 and closure <= 0.3
-ok &= moving > 0.1 and stop <= timeout_s
+# The stop is the station's and the daemon's, not the timeout's: the daemon is neutral within a
+# quarter of its teleop timeout. The arm then comes to rest as the plant's valves let it (dead time,
+# spool lag, a slow settling tail): 0.26-0.37 s from neutral on this plant, so "at rest within the
+# 0.2 s timeout" is not physically possible; bounded here at 0.5 s (docs/TELEOP.md "Stopping").
+ok &= moving > 0.1 and to_neutral <= timeout_s / 4 and stop <= 0.5
 sys.exit(0 if ok else 1)
 PY
 }

@@ -8,10 +8,12 @@
 // names this session:
 //   t_s (CLOCK_REALTIME [s]),channel,client,seq,mode,a1,a2,a3,lock,deadman,kind,num_params,mac_ok,session_ok
 // With --passive it publishes nothing (a real daemon is on the bus) and also writes every
-// EXC_SIM_TRUTH to --truth-out CSV (t_s,tip_x,tip_z,omega1,omega2,omega3), on the same clock as
-// the commands, so a test can tell how long the plant took to stop after the deadman went.
+// EXC_SIM_TRUTH to --truth-out CSV (t_s,tip_x,tip_z,omega1..3,theta1..3), on the same clock as
+// the commands, so a test can tell how long the plant took to stop after the deadman went, and
+// with --state-out every EXC_STATE's duties and estimated angles (t_s,duty1..3,theta1..3): when
+// the daemon went neutral, and where it thinks the arm is. Both are flushed per row (read live).
 // usage: teleop_recorder --lcm URL --key FILE --out CSV [--duration S] [--fault TEXT]
-//                        [--passive --truth-out CSV]
+//                        [--passive --truth-out CSV [--state-out CSV]]
 // Prints "ready" once subscribed; exits 0 after --duration seconds or on SIGTERM / SIGINT.
 #include <time.h>
 
@@ -39,7 +41,7 @@ void on_signal(int) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string url, key_file, out_file, fault, truth_file;
+  std::string url, key_file, out_file, fault, truth_file, state_file;
   bool passive = false;
   double duration_s = 30;
   for (int i = 1; i < argc; i += 2) {
@@ -63,6 +65,8 @@ int main(int argc, char** argv) {
       duration_s = std::atof(argv[i + 1]);
     else if (a == "--truth-out")
       truth_file = argv[i + 1];
+    else if (a == "--state-out")
+      state_file = argv[i + 1];
     else if (a == "--fault")
       fault = argv[i + 1];
     else {
@@ -134,11 +138,24 @@ int main(int argc, char** argv) {
   });
   std::FILE* truth = truth_file.empty() ? nullptr : std::fopen(truth_file.c_str(), "w");
   if (truth) {
-    std::fprintf(truth, "t_s,tip_x,tip_z,omega1,omega2,omega3\n");
+    std::fprintf(truth, "t_s,tip_x,tip_z,omega1,omega2,omega3,theta1,theta2,theta3\n");
     exc::lcm::subscribe_message<exc::sim_truth_t>(
         lcm, exc::lcm::kSimTruthChannel, [&](const exc::sim_truth_t& m) {
-          std::fprintf(truth, "%.6f,%.5f,%.5f,%.5f,%.5f,%.5f\n", t_s(), m.tip_x, m.tip_z, m.omega[0],
-                       m.omega[1], m.omega[2]);
+          std::fprintf(truth, "%.6f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f\n", t_s(), m.tip_x, m.tip_z,
+                       m.omega[0], m.omega[1], m.omega[2], m.theta[0], m.theta[1], m.theta[2]);
+          std::fflush(truth);
+        });
+  }
+  // --passive with a daemon: EXC_STATE's duties (t_s,duty1,duty2,duty3) on the same clock, so a
+  // test can tell the daemon's neutral from the plant coming to rest.
+  std::FILE* state = passive && !state_file.empty() ? std::fopen(state_file.c_str(), "w") : nullptr;
+  if (state) {
+    std::fprintf(state, "t_s,duty1,duty2,duty3,theta1,theta2,theta3\n");
+    exc::lcm::subscribe_message<exc::arm_state_t>(
+        lcm, exc::lcm::kStateChannel, [&](const exc::arm_state_t& m) {
+          std::fprintf(state, "%.6f,%.4f,%.4f,%.4f,%.5f,%.5f,%.5f\n", t_s(), m.duty[0], m.duty[1], m.duty[2],
+                       m.theta[0], m.theta[1], m.theta[2]);
+          std::fflush(state);
         });
   }
   std::printf("ready\n");
@@ -183,5 +200,6 @@ int main(int argc, char** argv) {
   }
   std::fclose(out);
   if (truth) std::fclose(truth);
+  if (state) std::fclose(state);
   return 0;
 }

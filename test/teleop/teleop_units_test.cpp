@@ -283,10 +283,16 @@ TEST(Station, TasksFromKeysAndTheCommandLine) {
   EXPECT_EQ(tasks[0].num_params, 4);
   st.command("grade 6 -1.5 0.1 -2");  // the daemon's own rules: length > 0
   EXPECT_TRUE(st.take_tasks().empty());
-  st.command("pause");
-  if (pause_kind() == 0) {
-    EXPECT_NE(st.message().find("no KIND_PAUSE"), std::string::npos);
-  }
+  // Pause and resume: the P / R keys and the command line, no parameters.
+  st.key('P', 0);
+  st.command("resume");
+  st.command("pause now");  // takes nothing: refused here
+  tasks = st.take_tasks();
+  ASSERT_EQ(tasks.size(), 2u);
+  EXPECT_EQ(tasks[0].kind, int{exc::task_cmd_t::KIND_PAUSE});
+  EXPECT_EQ(tasks[1].kind, int{exc::task_cmd_t::KIND_RESUME});
+  EXPECT_EQ(tasks[0].num_params, 0);
+  EXPECT_TRUE(tasks[1].params.empty());
   st.command("speed 0.3");
   EXPECT_DOUBLE_EQ(st.speed(), 0.3);
   st.command("quit");
@@ -358,6 +364,30 @@ TEST(CommandStream, NothingBeforeTheDaemonThenSignedAndTheStopEndsWithDisable) {
   EXPECT_TRUE(exc::lcm::verify(key, exc::lcm::kTaskChannel, off));
 }
 
+TEST(CommandStream, AReleaseIsTheDeadmanLetGoOrTheSticksBackToZero) {
+  TeleopSample moving;
+  moving.deadman = true;
+  moving.axes = {0.0, 0.5, 0.0};
+  TeleopSample held = moving;
+  held.axes = {0.0, 0.0, 0.0};
+  TeleopSample released = moving;
+  released.deadman = false;
+  released.axes = {0.0, 0.0, 0.0};
+  TeleopSample let_go = moving;  // the deadman let go with the stick still deflected
+  let_go.deadman = false;
+  EXPECT_TRUE(is_release(moving, let_go));
+  EXPECT_TRUE(is_release(moving, released));
+  EXPECT_TRUE(is_release(moving, held));
+  EXPECT_TRUE(is_release(held, released));
+  EXPECT_FALSE(is_release(moving, moving));
+  EXPECT_FALSE(is_release(held, held));
+  EXPECT_FALSE(is_release(released, released));
+  EXPECT_FALSE(is_release(released, moving));
+  TeleopSample other = moving;  // a different deflection is no release
+  other.axes = {0.2, 0.5, 0.0};
+  EXPECT_FALSE(is_release(moving, other));
+}
+
 // ---- view ---------------------------------------------------------------------------------------
 
 TEST(Screen, ElbowFromTheStateMatchesEq2) {
@@ -416,6 +446,37 @@ TEST(Screen, FrameIs80x24WithStatusFaultTaskAndArm) {
   // The side view: foot pin, elbow and stick-end pins, tip, the soil seen under the tip.
   for (char c : {'H', 'o', 'V', '#', '=', '~'}) EXPECT_NE(all.find(c), std::string::npos) << c << "\n" << all;
   EXPECT_EQ(model.link(600 * kMs), LinkHealth::kLost);
+}
+
+TEST(Screen, APausedDigShowsPaused) {
+  StatusModel model;
+  exc::task_status_t tk{};
+  tk.kind = exc::task_cmd_t::KIND_PAUSE;
+  tk.task_seq = 30;
+  tk.state = exc::task_status_t::STATE_RUNNING;
+  tk.message = "dig cycle 1/1: approach";
+  model.on_task(tk, 0);
+  EXPECT_FALSE(model.task_paused());
+  for (const char* text : {"pausing: decelerating on the path", "dig cycle 1/1: paused", "grade: paused"}) {
+    tk.message = text;
+    model.on_task(tk, 0);
+    EXPECT_TRUE(model.task_paused()) << text;
+  }
+  Station station(TeleopMap{}, {});
+  exc::lcm::InMemoryTransport bus;
+  const exc::lcm::Key key = exc::lcm::Key::generate();
+  CommandStream stream(bus, key, "op1");
+  std::string all;
+  for (const auto& row : render_frame({model, station, stream, "op1", "keyboard", 0})) all += row + "\n";
+  EXPECT_NE(all.find("task   PAUSE #30 PAUSED"), std::string::npos) << all;
+  tk.kind = exc::task_cmd_t::KIND_RESUME;
+  tk.message = "resumed";
+  model.on_task(tk, 0);
+  EXPECT_FALSE(model.task_paused());
+  tk.state = exc::task_status_t::STATE_REJECTED;  // a refused pause is not a paused task
+  tk.message = "rejected: pause: no dig or grade running";
+  model.on_task(tk, 0);
+  EXPECT_FALSE(model.task_paused());
 }
 
 // A truth message with issue 13's sampled soil profile (the fields another branch adds to
