@@ -26,6 +26,8 @@ js:                 # /dev/input/js* (struct js_event): axis and button indices 
     enable: 7       # start
     disable: 6      # back
     cancel: 1       # B
+    pause: 0        # A: the running dig or grade holds on its path
+    resume: 10      # the right stick pressed
     speed_up: 5     # RB
     speed_down: -1
 evdev:              # /dev/input/event* (struct input_event): ABS_* and key codes (linux/input-event-codes.h)
@@ -44,6 +46,8 @@ evdev:              # /dev/input/event* (struct input_event): ABS_* and key code
     enable: 315     # BTN_START
     disable: 314    # BTN_SELECT
     cancel: 305     # BTN_EAST
+    pause: 304      # BTN_SOUTH
+    resume: 318     # BTN_THUMBR
     speed_up: 311   # BTN_TR
     speed_down: -1
   abs_min: -32768   # used only when the device cannot say (a FIFO or file of recorded events)

@@ -259,6 +259,8 @@ Action GamepadState::event(const DeviceEvent& e) noexcept {
   if (e.number == b.enable) return Action::kEnable;
   if (e.number == b.disable) return Action::kDisable;
   if (e.number == b.cancel) return Action::kCancel;
+  if (e.number == b.pause) return Action::kPause;
+  if (e.number == b.resume) return Action::kResume;
   if (e.number == b.speed_up) return Action::kSpeedUp;
   if (e.number == b.speed_down) return Action::kSpeedDown;
   return Action::kNone;

@@ -35,6 +35,8 @@ void describe_device(V& v, DeviceMap& d) {
         v.integer("enable", b.enable, -1, 1023, "task enable", cfg::kOptional);
         v.integer("disable", b.disable, -1, 1023, "task disable", cfg::kOptional);
         v.integer("cancel", b.cancel, -1, 1023, "task cancel", cfg::kOptional);
+        v.integer("pause", b.pause, -1, 1023, "task pause", cfg::kOptional);
+        v.integer("resume", b.resume, -1, 1023, "task resume", cfg::kOptional);
         v.integer("speed_up", b.speed_up, -1, 1023, "speed scale up", cfg::kOptional);
         v.integer("speed_down", b.speed_down, -1, 1023, "speed scale down", cfg::kOptional);
       },
@@ -98,6 +100,8 @@ TeleopMap::TeleopMap() {
                 .enable = 7,
                 .disable = 6,
                 .cancel = 1,
+                .pause = 0,    // A
+                .resume = 10,  // the right stick pressed: a deliberate press to move again
                 .speed_up = 5,
                 .speed_down = -1};
   evdev.buttons = {.deadman = 310,   // BTN_TL
@@ -106,6 +110,8 @@ TeleopMap::TeleopMap() {
                    .enable = 315,    // BTN_START
                    .disable = 314,   // BTN_SELECT
                    .cancel = 305,    // BTN_EAST (B)
+                   .pause = 304,     // BTN_SOUTH (A)
+                   .resume = 318,    // BTN_THUMBR (the right stick pressed)
                    .speed_up = 311,  // BTN_TR
                    .speed_down = -1};
 }

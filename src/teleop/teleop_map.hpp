@@ -45,6 +45,8 @@ struct ButtonMap {
   int enable = -1;      ///< press: task enable (take control)
   int disable = -1;     ///< press: task disable (stop, give control back)
   int cancel = -1;      ///< press: cancel the running task
+  int pause = -1;       ///< press: pause the running dig or grade (holds on its path)
+  int resume = -1;      ///< press: resume it
   int speed_up = -1;    ///< press: speed scale + step
   int speed_down = -1;  ///< press: speed scale - step
 };

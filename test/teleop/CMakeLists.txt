@@ -25,6 +25,12 @@ if(EXC_WITH_SIM)
                    $<TARGET_FILE:teleop_recorder>)
   set_tests_properties(teleop.cartesian_rectangle_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE
                        LABELS "teleop;netns")
+  # `exc-teleop task trajectory FILE` against excavatord and exc-sim: SUCCEEDED, REJECTED, FAILED.
+  add_test(NAME teleop.trajectory_oneshot_e2e
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/trajectory_oneshot_test.sh ${CMAKE_BINARY_DIR} ${EXC_SOURCE_DIR}
+                   $<TARGET_FILE:teleop_recorder>)
+  set_tests_properties(teleop.trajectory_oneshot_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE
+                       LABELS "teleop;netns")
 endif()
 
 # The Java jar for lcm-spy (built by src/teleop where javac and liblcm-java are found).

@@ -7,7 +7,8 @@
 # deadman button the sticks send nothing; with it, a stick at full / half travel sends the
 # pattern's axis (ISO for js, SAE for evdev) shaped by dead band and expo and the speed scale;
 # the mode button switches to Cartesian only after the sticks were centred; releasing the
-# deadman stops; closing the FIFO (the device lost) sends deadman-off samples then DISABLE and
+# deadman stops; the pause and resume buttons send KIND_PAUSE / KIND_RESUME; closing the FIFO
+# (the device lost) sends deadman-off samples then DISABLE and
 # exits 1. And: /dev/null and a FIFO without --joystick-format are refused (exit 1).
 # usage: joystick_fifo_test.sh EXC_TELEOP TELEOP_RECORDER            (exit 77: no namespaces)
 set -euo pipefail
@@ -93,6 +94,10 @@ time.sleep(0.8)
 phase("release")
 send(button(4, 310, 0))        # deadman released, stick still forward
 time.sleep(0.8)
+send(button(0, 304, 1) + button(0, 304, 0))    # pause: A (js 0, BTN_SOUTH)
+time.sleep(0.2)
+send(button(10, 318, 1) + button(10, 318, 0))  # resume: the right stick pressed (js 10, BTN_THUMBR)
+time.sleep(0.4)
 phase("close")
 PY
   exec 3>&-  # the last writer goes: exc-teleop reads end of file = the device is lost
@@ -126,6 +131,8 @@ check js half mode "all(a(r) == ('1', '1', 0, $half, 0) for r in tel)" "ISO left
 check js mode centred 'all(a(r) == ("1", "2", 0, 0, 0) for r in tel)' "after the mode button a deflected stick moved"
 check js cart release 'all(a(r) == ("1", "2", 0.5, 0, 0) for r in tel)' "Cartesian left stick forward is not tip x out"
 check js release close 'all(a(r)[0] == "0" and a(r)[2:] == (0, 0, 0) for r in tel)' "releasing the deadman did not stop"
+check js release close '[(r["kind"], r["mac_ok"]) for r in rows if r["channel"] == "EXC_TASK"] == [("8", "1"), ("9", "1")]' \
+  "the pause and resume buttons did not send signed KIND_PAUSE, KIND_RESUME"
 check js close end 'any(r["channel"] == "EXC_TASK" and r["kind"] == "2" and r["mac_ok"] == "1" for r in rows) and all(r["deadman"] == "0" for r in tel)' \
   "losing the device did not send DISABLE"
 run_pad evdev sae
@@ -135,6 +142,8 @@ check evdev half mode "all(a(r) == ('1', '1', -$half, 0, 0) for r in tel)" "SAE 
 check evdev mode centred 'all(a(r) == ("1", "2", 0, 0, 0) for r in tel)' "after the mode button a deflected stick moved"
 check evdev cart release 'all(a(r) == ("1", "2", 0, -0.5, 0) for r in tel)' "SAE Cartesian left stick forward is not tip down"
 check evdev release close 'all(a(r)[0] == "0" and a(r)[2:] == (0, 0, 0) for r in tel)' "releasing the deadman did not stop"
+check evdev release close '[(r["kind"], r["mac_ok"]) for r in rows if r["channel"] == "EXC_TASK"] == [("8", "1"), ("9", "1")]' \
+  "the pause and resume buttons did not send signed KIND_PAUSE, KIND_RESUME"
 check evdev close end 'any(r["channel"] == "EXC_TASK" and r["kind"] == "2" and r["mac_ok"] == "1" for r in rows)' \
   "losing the device did not send DISABLE"
 echo "PASS"

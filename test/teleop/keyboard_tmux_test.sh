@@ -4,8 +4,9 @@
 # a recording stand-in for the daemon (teleop_recorder) gets the commands over LCM udpm inside a
 # private network namespace. Checks: sticks alone send no motion (deadman off), space + a held key
 # sends the ISO lever's axis at the speed scale with the deadman, release stops (deadman off, axes
-# zero) within the repeat gap, Cartesian mode, E / D send signed task commands, the view shows
-# the link, the deadman, the recorder's REJECTED answer and its fault, and closing the terminal
+# zero) within the repeat gap, Cartesian mode, E / D / P / R send signed task commands (enable,
+# dig, pause, resume), the view shows the link, the deadman, the recorder's REJECTED answer, a
+# PAUSED task and its fault, and closing the terminal
 # (SIGHUP) sends the stop: deadman released, then DISABLE.
 # usage: keyboard_tmux_test.sh EXC_TELEOP TELEOP_RECORDER TMUX        (exit 77: no namespaces)
 set -euo pipefail
@@ -107,6 +108,16 @@ check "$a" "$b" '[(r["kind"], r["num_params"], r["mac_ok"], r["session_ok"]) for
 wait_screen "DIG #"
 wait_screen "REJECTED"
 wait_screen "recorder: no controller"
+# 5b. P (pause) and R (resume): signed KIND_PAUSE / KIND_RESUME; the view shows the task PAUSED.
+a=$(now); tm send-keys -t op -l P; sleep 0.3
+wait_screen "PAUSED"
+screen; cp "$tmp/screen.txt" "$tmp/screen_paused.txt"
+grep -q "task   PAUSE #[0-9]* PAUSED" "$tmp/screen_paused.txt" || fail "the task row does not read PAUSE ... PAUSED"
+tm send-keys -t op -l R; sleep 0.5; b=$(now)
+check "$a" "$b" '[(r["kind"], r["num_params"], r["mac_ok"], r["session_ok"]) for r in rows if r["channel"] == "EXC_TASK"] == [("8","0","1","1"), ("9","0","1","1")]' \
+  "P, R did not send pause, resume signed for the session"
+wait_screen "RESUME #"
+screen; grep -q "PAUSED" "$tmp/screen.txt" && fail "still PAUSED after the resume"
 # 6. The terminal goes away while the deadman is held: the stop, then DISABLE.
 a=$(now); tm send-keys -t op -l ' '; hold w 0.6
 tm kill-session -t op

@@ -2,10 +2,10 @@
 // excavatord's LCM side that records what an operator's station sends. It publishes EXC_STATE at
 // 100 Hz (a session id, its own CLOCK_MONOTONIC as daemon time, a fixed arm pose, an optional
 // fault text) and EXC_TASK_STATUS at 5 Hz and after every task command: an enable gives control
-// to its client, a disable takes it back, every other kind is answered REJECTED with a reason
-// (as today's daemon does for dig, grade and trajectory). Every EXC_TELEOP / EXC_TASK message is
-// written to the CSV --out as it arrives, with whether its MAC verifies with --key and whether it
-// names this session:
+// to its client, a disable takes it back, a pause / resume is answered RUNNING as the daemon does
+// with a dig running ("pausing: ..." / "resumed"), every other kind REJECTED with a reason. Every EXC_TELEOP
+// / EXC_TASK message is written to the CSV --out as it arrives, with whether its MAC verifies with --key and
+// whether it names this session:
 //   t_s (CLOCK_REALTIME [s]),channel,client,seq,mode,a1,a2,a3,lock,deadman,kind,num_params,mac_ok,session_ok
 // With --passive it publishes nothing (a real daemon is on the bus) and also writes every
 // EXC_SIM_TRUTH to --truth-out CSV (t_s,tip_x,tip_z,omega1..3,theta1..3), on the same clock as
@@ -130,6 +130,11 @@ int main(int argc, char** argv) {
       status.enabled = false;
       status.state = exc::task_status_t::STATE_SUCCEEDED;
       status.message = "";
+    } else if (m.kind == exc::task_cmd_t::KIND_PAUSE || m.kind == exc::task_cmd_t::KIND_RESUME) {
+      // As the daemon answers them with a dig running (control_loop.cpp).
+      status.state = exc::task_status_t::STATE_RUNNING;
+      status.message =
+          m.kind == exc::task_cmd_t::KIND_PAUSE ? "pausing: decelerating on the path" : "resumed";
     } else {
       status.state = exc::task_status_t::STATE_REJECTED;
       status.message = "recorder: no controller for this task";

@@ -148,6 +148,8 @@ TEST(KeyboardSticks, ActionsAndEscapeSequences) {
   EXPECT_EQ(k.key('E', 0), Action::kEnable);
   EXPECT_EQ(k.key('X', 0), Action::kDisable);
   EXPECT_EQ(k.key('D', 0), Action::kDig);
+  EXPECT_EQ(k.key('P', 0), Action::kPause);
+  EXPECT_EQ(k.key('R', 0), Action::kResume);
   EXPECT_EQ(k.key(':', 0), Action::kPrompt);
   // An arrow key (ESC [ A) is swallowed whole: its 'A' is no key.
   EXPECT_EQ(k.key(27, 0), Action::kNone);
@@ -180,6 +182,9 @@ TEST(Joystick, JsEventsDecodeAndInitReportsFireNoAction) {
   EXPECT_TRUE(pad.deadman());
   feed(JS_EVENT_BUTTON, 4, 0);
   EXPECT_FALSE(pad.deadman());
+  EXPECT_EQ(feed(JS_EVENT_BUTTON, 0, 1), Action::kPause);  // A
+  EXPECT_EQ(feed(JS_EVENT_BUTTON, 0, 0), Action::kNone);
+  EXPECT_EQ(feed(JS_EVENT_BUTTON, 10, 1), Action::kResume);  // the right stick pressed
 }
 
 TEST(Joystick, EvdevEventsScaleByTheAxisRangeAndIgnoreKeyRepeat) {
@@ -205,6 +210,8 @@ TEST(Joystick, EvdevEventsScaleByTheAxisRangeAndIgnoreKeyRepeat) {
   EXPECT_EQ(feed(EV_KEY, BTN_TL, 2), Action::kNone);  // auto-repeat: still held
   EXPECT_TRUE(pad.deadman());
   EXPECT_EQ(feed(EV_KEY, BTN_START, 1), Action::kEnable);
+  EXPECT_EQ(feed(EV_KEY, BTN_SOUTH, 1), Action::kPause);
+  EXPECT_EQ(feed(EV_KEY, BTN_THUMBR, 1), Action::kResume);
   EXPECT_EQ(feed(EV_KEY, BTN_TL, 0), Action::kNone);
   EXPECT_FALSE(pad.deadman());
 }
