@@ -192,11 +192,12 @@ TEST(PauseResumeWire, APausedDigHoldsOnItsPathAndResumesFromThere) {
   r.run_s(1.5);
   EXPECT_TRUE(r.loop.task_running());
   EXPECT_STREQ(r.io.status.message.data(), "dig cycle 1/1: paused");
-  const double progress_paused = r.io.status.progress;
+  // The loop's own status (updated every cycle; EXC_TASK_STATUS goes out on a change).
+  const double progress_paused = r.loop.task_status().progress;
   const double held = r.tip_speed_over(1.0);
   std::printf("paused: true tip speed %.4f m/s over 1 s, progress held at %.3f\n", held, progress_paused);
   EXPECT_LT(held, 0.01) << "the arm moved while paused";
-  EXPECT_EQ(r.io.status.progress, progress_paused) << "the path advanced while paused";
+  EXPECT_EQ(r.loop.task_status().progress, progress_paused) << "the path advanced while paused";
   EXPECT_TRUE(r.loop.task_running());
 
   r.task(exc::task_cmd_t::KIND_RESUME);
@@ -204,9 +205,10 @@ TEST(PauseResumeWire, APausedDigHoldsOnItsPathAndResumesFromThere) {
   EXPECT_EQ(int{r.io.status.kind}, int{exc::task_cmd_t::KIND_RESUME});
   EXPECT_EQ(int{r.io.status.state}, int{exc::task_status_t::STATE_RUNNING}) << r.io.status.message.data();
   const double moving = r.tip_speed_over(1.5);
-  std::printf("resumed: true tip speed %.4f m/s over 1.5 s, progress %.3f\n", moving, r.io.status.progress);
+  std::printf("resumed: true tip speed %.4f m/s over 1.5 s, progress %.3f\n", moving,
+              r.loop.task_status().progress);
   EXPECT_GT(moving, 0.05) << r.io.status.message.data();
-  EXPECT_GT(r.io.status.progress, progress_paused);
+  EXPECT_GT(r.loop.task_status().progress, progress_paused);
   EXPECT_NE(std::string(r.io.status.message.data()).find("dig cycle 1/1"), std::string::npos)
       << r.io.status.message.data();
 }
