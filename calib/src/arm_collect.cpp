@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <deque>
 #include <iomanip>
 #include <istream>
 #include <limits>
@@ -51,54 +52,52 @@ class ArmRun {
     return why.empty() ? why : "pose " + p.id + ": " + why;
   }
 
-  std::string wait_still() {
+  // Waits for a still window and averages over it (one step: the window that is judged still is
+  // the one averaged, so nothing the arm did before it comes to rest reaches the data). A sliding
+  // window of average_s of EXC_STATE, judged each cycle on the inclinometers' own phi
+  // (measure_stillness); its mean phi and theta, and the mean truth of the same cycles, are the
+  // pose. Returns the reason to stop, or "".
+  std::string still_average(core::SensorAngles& phi, Eigen::Vector2d& stick_end, Eigen::Vector2d& tip,
+                            std::array<double, 3>& theta, Stillness& judged, double& waited_s) {
+    struct Truth {
+      double time_s;
+      Eigen::Vector2d stick_end, tip;
+    };
+    std::vector<MachineState> window;
+    std::deque<Truth> truths;
     const double t0 = link_.state()->time_s;
-    double since = link_.state()->time_s;
     for (;;) {
       if (std::string why = step(); !why.empty()) return why;
-      for (const MachineState& s : link_.received()) {
-        const bool still = std::all_of(s.omega_rad_s.begin(), s.omega_rad_s.end(),
-                                       [&](double w) { return std::abs(w) < o_.still_rad_s; });
-        if (!still) since = s.time_s;
-      }
+      for (const MachineState& s : link_.received()) window.push_back(s);
       const double now = link_.state()->time_s;
-      if (now - since >= o_.still_s) return {};
-      if (now - t0 > o_.still_timeout_s)
+      if (link_.truth()) truths.push_back({now, link_.truth()->stick_end_m, link_.truth()->tip_m});
+      // Keep (now - average_s, now]: about average_s * 100 Hz messages.
+      const auto old = std::find_if(window.begin(), window.end(),
+                                    [&](const MachineState& s) { return s.time_s > now - o_.average_s; });
+      window.erase(window.begin(), old);
+      while (!truths.empty() && truths.front().time_s <= now - o_.average_s) truths.pop_front();
+      if (now - t0 >= o_.average_s && !window.empty()) {
+        judged = measure_stillness(window);
+        if (judged.still(o_)) break;
+      }
+      if (now - t0 > o_.still_timeout_s + o_.average_s)
         return "the arm did not come to rest within " + std::to_string(static_cast<int>(o_.still_timeout_s)) +
-               " s";
+               " s: " +
+               (window.empty() ? std::string("no EXC_STATE") : measure_stillness(window).describe(o_));
     }
-  }
-
-  // Mean phi (and, with the truth, the mean true stick end and tip) over average_s.
-  std::string average(core::SensorAngles& phi, Eigen::Vector2d& stick_end, Eigen::Vector2d& tip,
-                      std::array<double, 3>& theta) {
-    phi.setZero();
+    waited_s = link_.state()->time_s - t0;
+    for (int k = 0; k < 4; ++k) phi[k] = judged.mean_rad[static_cast<std::size_t>(k)];
+    theta = {0, 0, 0};
+    for (const MachineState& s : window)
+      for (std::size_t j = 0; j < 3; ++j) theta[j] += s.theta_rad[j] / static_cast<double>(window.size());
     stick_end.setZero();
     tip.setZero();
-    theta = {0, 0, 0};
-    int n = 0, nt = 0;
-    const double t0 = link_.state()->time_s;
-    while (link_.state()->time_s - t0 < o_.average_s) {
-      if (std::string why = step(); !why.empty()) return why;
-      for (const MachineState& s : link_.received()) {
-        for (int k = 0; k < 4; ++k) phi[k] += s.phi_rad[static_cast<std::size_t>(k)];
-        for (std::size_t j = 0; j < 3; ++j) theta[j] += s.theta_rad[j];
-        ++n;
-      }
-      if (link_.truth()) {
-        stick_end += link_.truth()->stick_end_m;
-        tip += link_.truth()->tip_m;
-        ++nt;
-      }
+    for (const Truth& t : truths) {
+      stick_end += t.stick_end / static_cast<double>(truths.size());
+      tip += t.tip / static_cast<double>(truths.size());
     }
-    if (n == 0) return "no EXC_STATE while averaging";
-    phi /= n;
-    for (double& t : theta) t /= n;
-    if (o_.sim_truth) {
-      if (nt == 0) return "--sim-truth: no EXC_SIM_TRUTH from the machine (is it simulated?)";
-      stick_end /= nt;
-      tip /= nt;
-    }
+    if (o_.sim_truth && truths.empty())
+      return "--sim-truth: no EXC_SIM_TRUTH from the machine (is it simulated?)";
     return {};
   }
 
@@ -110,6 +109,67 @@ class ArmRun {
 };
 
 }  // namespace
+
+Stillness measure_stillness(std::span<const MachineState> window) {
+  Stillness st;
+  st.samples = static_cast<int>(window.size());
+  if (window.empty()) return st;
+  st.span_s = window.back().time_s - window.front().time_s;
+  const double n = static_cast<double>(window.size());
+  double tm = 0.0;
+  for (const MachineState& s : window) tm += s.time_s / n;
+  double stt = 0.0;
+  for (const MachineState& s : window) stt += (s.time_s - tm) * (s.time_s - tm);
+  for (std::size_t k = 0; k < 4; ++k) {
+    // Unwrapped against the first sample: remainder() gives the nearest representation of the
+    // difference, so a reading just past +pi counts as just past, not as 2 pi less.
+    const double ref = window.front().phi_rad[k];
+    auto d = [&](const MachineState& s) {
+      return std::remainder(s.phi_rad[k] - ref, 2.0 * std::numbers::pi);
+    };
+    double dm = 0.0;
+    for (const MachineState& s : window) dm += d(s) / n;
+    double sty = 0.0;
+    for (const MachineState& s : window) sty += (s.time_s - tm) * (d(s) - dm);
+    const double slope = stt > 0.0 ? sty / stt : 0.0;
+    double ss = 0.0;
+    for (const MachineState& s : window) {
+      const double r = d(s) - dm - slope * (s.time_s - tm);
+      ss += r * r;
+    }
+    st.slope_rad_s[k] = slope;
+    st.rms_rad[k] = std::sqrt(ss / n);
+    st.mean_rad[k] = std::remainder(ref + dm, 2.0 * std::numbers::pi);
+  }
+  return st;
+}
+
+bool Stillness::still(const ArmCollectOptions& o) const {
+  if (samples < 3) return false;
+  for (std::size_t k = 0; k < 4; ++k)
+    if (!(std::abs(slope_rad_s[k]) < o.still_slope_rad_s) || !(rms_rad[k] < o.still_rms_rad)) return false;
+  return true;
+}
+
+std::string Stillness::describe(const ArmCollectOptions& o) const {
+  static constexpr const char* kSensor[4] = {"boom", "stick", "bucket", "cab"};
+  std::size_t worst = 0;
+  double worst_ratio = -1.0;
+  for (std::size_t k = 0; k < 4; ++k) {
+    const double ratio =
+        std::max(std::abs(slope_rad_s[k]) / o.still_slope_rad_s, rms_rad[k] / o.still_rms_rad);
+    if (ratio > worst_ratio) {
+      worst_ratio = ratio;
+      worst = k;
+    }
+  }
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(4) << kSensor[worst] << " phi moves at " << slope_rad_s[worst]
+      << " rad/s, RMS " << rms_rad[worst] << " rad about that line over " << std::setprecision(2) << span_s
+      << " s (" << samples << " samples; still: below " << std::setprecision(4) << o.still_slope_rad_s
+      << " rad/s and " << o.still_rms_rad << " rad)";
+  return out.str();
+}
 
 void StreamOperator::say(const std::string& text) {
   out_ << text << "\n" << std::flush;
@@ -211,13 +271,16 @@ ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machi
       if (!ans) return finish("end of input at pose " + p.id);
       if (*ans == "q" || *ans == "Q") return finish("stopped by the operator at pose " + p.id);
     }
-    if (std::string why = run.wait_still(); !why.empty()) return finish(why);
     CalibPose cp;
     cp.id = p.id;
     cp.point = p.point;
     Eigen::Vector2d stick_end, tip;
     std::array<double, 3> theta{};
-    if (std::string why = run.average(cp.phi_rad, stick_end, tip, theta); !why.empty()) return finish(why);
+    Stillness judged;
+    double waited_s = 0.0;
+    if (std::string why = run.still_average(cp.phi_rad, stick_end, tip, theta, judged, waited_s);
+        !why.empty())
+      return finish("pose " + p.id + ": " + why);
     const auto k = static_cast<std::size_t>(p.point);
     const Eigen::Vector2d truth_pos = p.point == MeasuredPoint::kTip ? tip : stick_end;
     const int idx = static_cast<int>(r.data.poses.size());
@@ -262,6 +325,8 @@ ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machi
       r.data.pairs.push_back(*disp);
     }
     r.reached_theta_rad.push_back(theta);
+    r.stillness.push_back(judged);
+    r.wait_still_s.push_back(waited_s);
     op.say("pose " + p.id + " taken at " + format_theta_deg(theta) + " (" +
            std::to_string(r.data.poses.size()) + "/" + std::to_string(plan.poses.size()) + ")");
     if (on_pose) on_pose(r.data);

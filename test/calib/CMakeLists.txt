@@ -13,6 +13,9 @@ exc_add_test(exc_calib_test
 # EXC_STATE samples -> rows and the lcm-logger reader (logs written with liblcm's LogFile).
 exc_add_test(exc_calib_log_test SOURCES sweep_log_test.cpp LIBS exc_calib exc_lcm LABELS calib)
 
+# Stillness on the inclinometers' own angles (collect's wait before it averages): a scripted link.
+exc_add_test(exc_calib_stillness_test SOURCES stillness_test.cpp LIBS exc_calib_collect LABELS calib)
+
 if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJoCo
   add_library(exc_calib_sim_collect STATIC sim_collect.cpp)
   target_include_directories(exc_calib_sim_collect PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <iostream>
 #include <numbers>
 #include <sstream>
 
@@ -114,6 +115,9 @@ TEST(ArmCollectThroughTheDaemon, RecoversTheHiddenOffsetsOfZe205e) {
     for (Eigen::Index j = 0; j < 3; ++j)
       EXPECT_NEAR(r.reached_theta_rad[i][static_cast<std::size_t>(j)], plan.poses[i].theta_rad[j], 0.05)
           << plan.poses[i].id << " joint " << j;
+  // Every pose was averaged over a window the inclinometers judged still.
+  ASSERT_EQ(r.stillness.size(), 12u);
+  for (const Stillness& s : r.stillness) EXPECT_TRUE(s.still(driving())) << s.describe(driving());
   // Stopped at the end: neutral, disabled.
   EXPECT_TRUE(m.rig.daemon_neutral());
   EXPECT_FALSE(m.link.state()->enabled);
@@ -128,6 +132,76 @@ TEST(ArmCollectThroughTheDaemon, RecoversTheHiddenOffsetsOfZe205e) {
   EXPECT_NEAR(c.arm.alpha3_rad, t.alpha3_rad, 1.0 * kDeg);
   // The nominal file is off by more than that, so the bounds above say something.
   EXPECT_GT(std::abs(m.nominal.arm.alpha1_rad - t.alpha1_rad), 1.0 * kDeg);
+}
+
+// The rig's link, recording the plant's true joint angles at every cycle (what the procedure sees
+// is unchanged).
+class TruthRecordingLink final : public MachineLink {
+ public:
+  explicit TruthRecordingLink(Machine& m) : m_(m) {}
+  bool advance() override {
+    const bool ok = m_.link.advance();
+    received_ = m_.link.received();
+    state_ = m_.link.state();
+    status_ = m_.link.task_status();
+    truth_ = m_.link.truth();
+    if (state_) theta.push_back({state_->time_s, m_.rig.sim.truth().theta_rad});
+    return ok;
+  }
+  bool send_teleop(const std::array<double, 3>& axes, bool deadman) override {
+    return m_.link.send_teleop(axes, deadman);
+  }
+  std::int64_t send_task(int kind, std::span<const double> params) override {
+    return m_.link.send_task(kind, params);
+  }
+  [[nodiscard]] std::string describe() const override { return m_.link.describe(); }
+  std::vector<std::pair<double, std::array<double, 3>>> theta;
+
+ private:
+  Machine& m_;
+};
+
+// Stillness judged on the sensors through the real loop, on both plants and several seeds (the
+// plant's sensor noise and the daemon's): every pose is taken, not after the timeout, and over
+// each window judged still the plant's true joint angles moved less than the threshold allows
+// (their least-squares slope, taken as measure_stillness takes phi's).
+TEST(ArmCollectThroughTheDaemon, StillnessOnTheSensorsHoldsByThePlantsTruthAcrossSeeds) {
+  for (const char* plant : {"ze205e", "xe75d"})
+    for (std::uint64_t seed : {1, 2, 3}) {
+      Machine m(plant, seed);
+      TruthRecordingLink link(m);
+      ArmCollectOptions o = driving();
+      o.seed = seed;
+      ScriptedOperator op;
+      double worst_true_slope = 0.0;
+      const ArmCollectResult r =
+          collect_arm(link, m.nominal, small_plan(m.nominal, 4), o, op, nullptr, [&](const ArmData&) {
+            // The true theta over the window just averaged, as phi-like samples.
+            std::vector<MachineState> window;
+            for (const auto& [t, th] : link.theta)
+              if (t > link.state()->time_s - o.average_s) {
+                MachineState s;
+                s.time_s = t;
+                s.phi_rad = {th[0], th[1], th[2], 0.0};
+                window.push_back(s);
+              }
+            const Stillness truth = measure_stillness(window);
+            EXPECT_TRUE(truth.still(o))
+                << plant << " seed " << seed << " (true theta): " << truth.describe(o);
+            for (double v : truth.slope_rad_s) worst_true_slope = std::max(worst_true_slope, std::abs(v));
+          });
+      ASSERT_TRUE(r.complete) << plant << " seed " << seed << ": " << r.reason;
+      double worst_slope = 0.0, longest_wait = 0.0;
+      for (std::size_t i = 0; i < r.stillness.size(); ++i) {
+        EXPECT_TRUE(r.stillness[i].still(o)) << r.stillness[i].describe(o);
+        for (double v : r.stillness[i].slope_rad_s) worst_slope = std::max(worst_slope, std::abs(v));
+        longest_wait = std::max(longest_wait, r.wait_still_s[i]);
+        EXPECT_LT(r.wait_still_s[i], 0.5 * o.still_timeout_s) << plant << " seed " << seed << " pose " << i;
+      }
+      std::cout << plant << " seed " << seed << ": worst |phi slope| " << worst_slope
+                << " rad/s, worst true |theta slope| " << worst_true_slope << " rad/s, longest wait "
+                << longest_wait << " s\n";
+    }
 }
 
 TEST(ArmCollectThroughTheDaemon, GarbageTypedByTheOperatorIsRefusedThenStopsTheProcedure) {

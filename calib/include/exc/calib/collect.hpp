@@ -17,6 +17,7 @@
 #include <functional>
 #include <iosfwd>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -103,12 +104,45 @@ struct ArmCollectOptions {
   double drive_gain_per_s = 1.5;  ///< drive: joint speed demand = gain * error, capped at max_axis
   double max_axis = 0.6;          ///< drive: largest normalised speed demand
   double move_timeout_s = 60.0;   ///< drive: give up on a pose after this long
-  double still_rad_s = 0.03;      ///< still: every |omega| below this ...
-  double still_s = 0.5;           ///< ... for this long
-  double still_timeout_s = 20.0;  ///< not still after this long: stop
-  double average_s = 1.0;         ///< phi (and the truth) averaged over this window
+  double average_s = 1.0;         ///< phi (and the truth) averaged over this window [s]
+  /// Still: judged on what the inclinometers say over that same averaging window (measure_stillness),
+  /// not on the daemon's filtered omega, whose standstill noise is the Kalman filter's tuning. The
+  /// least-squares slope of every phi (boom, stick, bucket, cab) must lie below this [rad/s]. Why
+  /// 0.002: the arm then turns at most 2 mrad (0.11 deg) across the 1 s window, so the averaged phi
+  /// stands for the pose to within 1 mrad (0.06 deg), under a third of the 0.2 deg goal on alpha1
+  /// and alpha2; and it is 15 standard errors of the slope a still arm shows with the sensor class's
+  /// 0.01 deg RMS noise (sim/plants/*.yaml inclinometer.noise_deg): even counting only the ~20
+  /// independent samples a second its 10 Hz bandwidth leaves, sigma_slope = sigma * sqrt(12 / N) /
+  /// T = 1.4e-4 rad/s, so a still arm passes its first window. A creep at 0.01 rad/s is 5x over.
+  double still_slope_rad_s = 0.002;
+  /// ... and the RMS of every phi about its fitted line below this [rad] (a swinging arm or a shaken
+  /// sensor has no slope but is not still): 1 mrad (0.057 deg) is 6x the sensor's noise, and
+  /// ~0.01 m/s^2 of arm acceleration (an inclinometer reads a/g rad of it).
+  double still_rms_rad = 0.001;
+  double still_timeout_s = 20.0;  ///< no still window this long after the pose was reached: stop [s]
   int attempts = 3;               ///< typed displacement: refused entries before the procedure stops
 };
+
+/// How still the arm was over a window of EXC_STATE messages, from the inclinometer angles they
+/// carry (phi_rad: boom, stick, bucket, cab). Each phi is unwrapped against the window's first
+/// sample (a bucket near +/-pi reads on both sides of the wrap), so the slope and mean are those
+/// of the angle, not of its representation.
+struct Stillness {
+  int samples = 0;
+  double span_s = 0.0;                  ///< last minus first sample time [s]
+  std::array<double, 4> slope_rad_s{};  ///< least-squares slope of each phi over the window [rad/s]
+  std::array<double, 4> rms_rad{};      ///< RMS of each phi about that line [rad]
+  std::array<double, 4> mean_rad{};     ///< mean of each phi, wrapped to (-pi, pi] [rad]
+  /// Every |slope| below options.still_slope_rad_s and every RMS below options.still_rms_rad
+  /// (and at least 3 samples).
+  [[nodiscard]] bool still(const ArmCollectOptions& options) const;
+  /// The sensor furthest from still: "stick phi moves at 0.0100 rad/s, RMS 0.0002 rad about that
+  /// line over 1.00 s (still: below 0.002 rad/s and 0.001 rad)".
+  [[nodiscard]] std::string describe(const ArmCollectOptions& options) const;
+};
+
+/// Least-squares line of each phi through window's (time_s, phi_rad) points.
+[[nodiscard]] Stillness measure_stillness(std::span<const MachineState> window);
 
 struct ArmCollectResult {
   ArmData data;           ///< every pose and pair taken (a CSV solve reads, when complete)
@@ -117,10 +151,14 @@ struct ArmCollectResult {
   int poses_planned = 0;
   double seconds = 0.0;                                  ///< daemon time the procedure took [s]
   std::vector<std::array<double, 3>> reached_theta_rad;  ///< theta at each averaged pose
+  std::vector<Stillness> stillness;                      ///< of each pose's averaging window
+  std::vector<double>
+      wait_still_s;  ///< per pose: from reached (or confirmed) to the end of its still window [s]
 };
 
 /// Works through the plan's poses (calib/README.md "collect"): engage, for each pose bring the arm
-/// there (drive, or the operator), wait for stillness, average phi over average_s, take the
+/// there (drive, or the operator), wait for a still window of average_s (measure_stillness) and
+/// take its mean phi, take the
 /// displacement of the plan's point against the first pose of that point (sim truth + noise, or
 /// typed), and call on_pose with the data so far (the CLI rewrites its partial file there).
 /// Ends with stop_machine in every case. Never throws for machine trouble or operator input: the
