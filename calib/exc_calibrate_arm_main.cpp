@@ -10,8 +10,6 @@
 // D.csv.partial, the machine was sent neutral and disabled).
 #include <CLI/CLI.hpp>
 
-#include <atomic>
-#include <csignal>
 #include <filesystem>
 #include <iostream>
 #include <numbers>
@@ -84,11 +82,6 @@ int plan(const std::string& machine_file, const calib::PlanOptions& po, const st
   return 0;
 }
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) {
-  g_stop.store(true);
-}
-
 struct CollectArgs {
   std::string plan_file, out, key_file, client_id = "exc-calibrate-arm", lcm_url = exc::lcm::kDefaultUrl;
   bool sim_truth = false, drive = false;
@@ -99,22 +92,10 @@ int collect(const std::string& machine_file, const calib::PlanOptions& po, Colle
   const core::MachineConfig machine = core::load_machine_config(machine_file);
   const calib::Plan plan =
       a.plan_file.empty() ? calib::plan_poses(machine, po) : calib::load_plan(a.plan_file);
-  std::string error;
-  const std::optional<lcm::Key> key = lcm::load_key_file(a.key_file, error);
-  if (!key) throw std::runtime_error(error);
   a.o.sim_truth = a.sim_truth;
   a.o.drive = a.drive || a.sim_truth;  // the simulated machine: the tool drives itself
-  lcm::LcmTransport transport(a.lcm_url);
-  calib::LcmLinkOptions lo;
-  lo.client_id = a.client_id;
-  calib::LcmMachineLink link(transport, *key, lo);
-  // Ctrl-C: the procedure sees the flag within a cycle, stops the machine and returns. sigaction
-  // without SA_RESTART, so a prompt waiting for the operator returns too.
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  calib::LcmSession session = calib::open_lcm_link(a.key_file, a.lcm_url, a.client_id);
+  calib::LcmMachineLink& link = *session.link;
   const std::string partial = a.out + ".partial";
   calib::StreamOperator op(std::cin, std::cout);
   std::cout << "collect: " << plan.poses.size() << " poses through " << link.describe() << "; "
@@ -123,7 +104,7 @@ int collect(const std::string& machine_file, const calib::PlanOptions& po, Colle
             << ", displacements " << (a.o.sim_truth ? "from EXC_SIM_TRUTH + noise" : "typed by the operator")
             << "\n";
   const calib::ArmCollectResult r = calib::collect_arm(
-      link, machine, plan, a.o, op, &g_stop,
+      link, machine, plan, a.o, op, &calib::stop_requested(),
       [&](const calib::ArmData& d) { calib::write_file_atomically(partial, calib::to_csv(d)); });
   if (!r.complete) {
     std::cerr << "exc-calibrate-arm: collect stopped: " << r.reason << "; machine sent neutral and disabled; "

@@ -10,8 +10,6 @@
 // Ctrl-C: the runs so far are kept in SWEEPS.csv.partial, the machine sent neutral and disabled).
 #include <CLI/CLI.hpp>
 
-#include <atomic>
-#include <csignal>
 #include <filesystem>
 #include <iostream>
 
@@ -23,11 +21,6 @@
 #include "exc_cli.hpp"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) {
-  g_stop.store(true);
-}
 
 struct CollectArgs {
   std::string machine_file, out, key_file, client_id = "exc-fit-joints", lcm_url = exc::lcm::kDefaultUrl;
@@ -44,22 +37,13 @@ int collect(CollectArgs a) {
   for (const std::string& j : a.joints)
     for (std::size_t k = 0; k < 3; ++k)
       if (j == kNames[k]) a.o.joints[k] = true;
-  std::string error;
-  const std::optional<lcm::Key> key = lcm::load_key_file(a.key_file, error);
-  if (!key) throw std::runtime_error(error);
-  lcm::LcmTransport transport(a.lcm_url);
-  calib::LcmLinkOptions lo;
-  lo.client_id = a.client_id;
-  calib::LcmMachineLink link(transport, *key, lo);
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  calib::LcmSession session = calib::open_lcm_link(a.key_file, a.lcm_url, a.client_id);
+  calib::LcmMachineLink& link = *session.link;
   std::cout << "collect: sweeps through " << link.describe() << "\n" << std::flush;
-  const calib::SweepCollectResult r = calib::collect_sweeps(
-      link, machine, a.o, &g_stop, [](const std::string& line) { std::cout << line << "\n"
-                                                                           << std::flush; });
+  const calib::SweepCollectResult r =
+      calib::collect_sweeps(link, machine, a.o, &calib::stop_requested(), [](const std::string& line) {
+        std::cout << line << "\n" << std::flush;
+      });
   const std::string partial = a.out + ".partial";
   calib::write_file_atomically(r.complete ? a.out : partial, calib::to_csv(r.data));
   std::cout << "seconds of motion: boom " << r.motion_s[0] << " s, stick " << r.motion_s[1] << " s, bucket "

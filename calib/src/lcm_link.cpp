@@ -1,5 +1,7 @@
 #include "exc/calib/lcm_link.hpp"
 
+#include <csignal>
+#include <optional>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -152,6 +154,44 @@ std::string LcmMachineLink::describe() const {
   if (const auto* t = dynamic_cast<const lcm::LcmTransport*>(&transport_))
     return "excavatord over LCM " + t->url();
   return "excavatord over LCM";
+}
+
+namespace {
+std::atomic<bool> g_stop_requested{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler stores into it");
+extern "C" void on_stop_signal(int) {
+  g_stop_requested.store(true);
+}
+}  // namespace
+
+const std::atomic<bool>& stop_requested() noexcept {
+  return g_stop_requested;
+}
+
+LcmSession open_lcm_link(const std::string& key_file, const std::string& lcm_url,
+                         const std::string& client_id) {
+  std::string error;
+  const std::optional<lcm::Key> key = lcm::load_key_file(key_file, error);
+  if (!key) throw LinkSetupError("--key " + key_file + ": " + error);
+  LcmSession s;
+  try {
+    s.transport = std::make_unique<lcm::LcmTransport>(lcm_url);
+  } catch (const std::exception& e) {
+    throw LinkSetupError("--lcm " + lcm_url + ": " + e.what());
+  }
+  LcmLinkOptions lo;
+  lo.client_id = client_id;
+  try {
+    s.link = std::make_unique<LcmMachineLink>(*s.transport, *key, lo);
+  } catch (const std::invalid_argument& e) {
+    throw LinkSetupError("--client-id " + client_id + ": " + e.what());
+  }
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  return s;
 }
 
 }  // namespace exc::calib

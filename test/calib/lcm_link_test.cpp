@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <csignal>
+#include <filesystem>
 #include <thread>
 
 #include "control_loop.hpp"
@@ -154,6 +156,42 @@ TEST(LcmMachineLink, WithoutADaemonAdvanceTimesOutAndNothingIsSent) {
   std::string why;
   EXPECT_FALSE(engage_joint_teleop(link, why));
   EXPECT_NE(why.find("no EXC_STATE"), std::string::npos) << why;
+}
+
+// The collect CLIs' one set-up (open_lcm_link): each failing step is named with its option and
+// value; a good one gives a working link and installs the Ctrl-C handlers.
+TEST(OpenLcmLink, NamesTheOptionThatFailedAndInstallsTheStopHandlers) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "exc_open_lcm_link_test";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string key_file = (dir / "station.key").string();
+  std::string error;
+  ASSERT_TRUE(lcm::write_key_file(key_file, lcm::Key::generate(), error)) << error;
+  auto what = [](auto&& f) {
+    try {
+      f();
+    } catch (const LinkSetupError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no LinkSetupError)");
+  };
+  const std::string missing = (dir / "missing.key").string();
+  EXPECT_EQ(what([&] { (void)open_lcm_link(missing, "memq://", "op1"); }).rfind("--key " + missing + ": ", 0),
+            0u);
+  EXPECT_EQ(what([&] { (void)open_lcm_link(key_file, "bogus://x", "op1"); }).rfind("--lcm bogus://x: ", 0),
+            0u);
+  EXPECT_EQ(what([&] {
+              (void)open_lcm_link(key_file, "memq://", "two words");
+            }).rfind("--client-id two words: ", 0),
+            0u);
+
+  LcmSession s = open_lcm_link(key_file, "memq://", "op1");
+  ASSERT_TRUE(s.transport && s.link);
+  EXPECT_EQ(s.link->describe().find("memq://") != std::string::npos, true) << s.link->describe();
+  EXPECT_FALSE(stop_requested().load());
+  std::raise(SIGINT);  // the handler, not the default action (which would end this test)
+  EXPECT_TRUE(stop_requested().load());
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -11,10 +11,12 @@
 // advance() hands them over. Offline code, not for a real-time loop.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 
 #include "exc/arm_state_t.hpp"
@@ -57,5 +59,31 @@ class LcmMachineLink final : public MachineLink {
   LcmLinkOptions options_;
   std::shared_ptr<Shared> shared_;  // also held by the subscriptions' handlers
 };
+
+/// The set-up both collect CLIs share (exc-calibrate-arm collect, exc-fit-joints collect): the
+/// station's key, the LCM transport, the link, and Ctrl-C. The transport is owned here and
+/// outlives the link (declared first, destroyed last).
+struct LcmSession {
+  std::unique_ptr<lcm::LcmTransport> transport;
+  std::unique_ptr<LcmMachineLink> link;
+};
+
+/// A set-up step that failed; what() names the option and the value: "--key FILE: ...",
+/// "--lcm URL: ...", "--client-id ID: ...".
+class LinkSetupError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Loads key_file (lcm::load_key_file's checks), opens the transport at lcm_url, makes the link
+/// for client_id, and installs SIGINT/SIGTERM handlers that set stop_requested() — with
+/// sigaction and no SA_RESTART, so a prompt waiting for the operator returns too; the procedure
+/// sees the flag within a cycle, stops the machine and returns. Throws LinkSetupError.
+[[nodiscard]] LcmSession open_lcm_link(const std::string& key_file, const std::string& lcm_url,
+                                       const std::string& client_id);
+
+/// Set by SIGINT/SIGTERM once open_lcm_link installed its handlers (async-signal-safe: a lock-free
+/// atomic store).
+[[nodiscard]] const std::atomic<bool>& stop_requested() noexcept;
 
 }  // namespace exc::calib
