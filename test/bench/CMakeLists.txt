@@ -27,6 +27,7 @@ add_executable(exc-bench
   exp_teleop.cpp
   exp_bucket_lock.cpp
   exp_soak.cpp
+  teleop_run.cpp
   exp_dig.cpp
   exp_grade.cpp
   exp_commission.cpp

@@ -4,20 +4,15 @@
 // The plant is kept busy in both runs (valves moving), so the figure is not that of an idle model.
 #include <array>
 #include <cmath>
-#include <map>
 #include <numbers>
 #include <string>
 #include <vector>
 
-#include "exc/control/modes.hpp"
-
 #include "bench.hpp"
 #include "rig.hpp"
+#include "teleop_run.hpp"
 
 namespace exc::bench {
-namespace {
-constexpr std::array<const char*, 4> kSensorName{"boom", "stick", "bucket", "cab"};
-}  // namespace
 
 Result run_sim_speed(const Options& o) {
   Result r;
@@ -50,48 +45,15 @@ Result run_sim_speed(const Options& o) {
   const bool engaged = rig.engage();
   std::vector<double> cycle_s;
   cycle_s.reserve(static_cast<std::size_t>(cycles));
-  std::int64_t moving_cycles = 0;
-  const std::int64_t t0 = monotonic_ns();
-  // A latched fault stops the arm; the operator re-enables (deadman released, pressed, enable) so
-  // the run keeps the arm moving. Faults are counted: in this normal use there should be none.
-  int faults = 0, rearm = 0;
-  std::map<std::string, int> fault_reasons;
-  for (int i = 0; i < cycles; ++i) {
-    const double t = static_cast<double>(i) * period_s;
-    const control::SupervisorOutput& sup = rig.loop.supervision();
-    if (rearm == 0 && sup.fault != control::Fault::kNone) {
-      ++faults;
-      std::string why = control::to_string(sup.fault);
-      if (sup.fault_joint >= 0 && sup.fault_joint < 4)
-        why += " (" + std::string(kSensorName[sup.fault_joint]) + ")";
-      ++fault_reasons[why];
-      rearm = 1;
-    }
-    if (rearm > 0) {
-      // 3 cycles deadman released, then pressed with the enable request.
-      if (rearm <= 3) {
-        rig.commands.teleop({0, 0, 0}, false);
-      } else {
-        rig.commands.teleop({0, 0, 0}, true);
-        if (rearm == 4) rig.commands.task(lcm::TaskKind::kEnable);
-      }
-      rearm = rearm >= 8 ? 0 : rearm + 1;
-    } else {
-      rig.commands.teleop({0.4 * std::sin(two_pi * t / 8.0), 0.4 * std::sin(two_pi * t / 6.0),
-                           0.5 * std::sin(two_pi * t / 5.0)},
-                          true);
-    }
-    const std::int64_t c0 = monotonic_ns();
-    rig.cycle_only();
-    const std::int64_t c1 = monotonic_ns();
-    cycle_s.push_back(static_cast<double>(c1 - c0) * 1e-9);
-    if (!rig.daemon_neutral()) ++moving_cycles;
-    rig.runner.finish_period();
-  }
-  const double wall = static_cast<double>(monotonic_ns() - t0) * 1e-9;
+  // A latched fault stops the arm; the operator re-enables so the run keeps the arm moving. Faults
+  // are counted: in this normal use there should be none.
+  const TeleopRunResult run = run_teleop_sines(rig, cycles, period_s, {{0.4, 0.4, 0.5}, {8.0, 6.0, 5.0}},
+                                               [&](std::int64_t, double c) { cycle_s.push_back(c); });
+  const double wall = run.wall_s;
+  const int faults = run.faults;
   const double daemon_factor = sim_s / wall;
   const double c_mean = mean(cycle_s), c_p99 = quantile(cycle_s, 0.99), c_max = quantile(cycle_s, 1.0);
-  const double moving_fraction = static_cast<double>(moving_cycles) / static_cast<double>(cycles);
+  const double moving_fraction = static_cast<double>(run.moving_cycles) / static_cast<double>(cycles);
 
   r.metric("simulated_duration_s", sim_s);
   r.metric("plant_realtime_factor", plant_factor);
@@ -127,15 +89,12 @@ Result run_sim_speed(const Options& o) {
                     fmt(100.0 * c_p99 / period_s, 2) + " %", ""});
   t.rows.push_back({"faults latched during the run", std::to_string(faults), "0"});
   r.tables.push_back(t);
-  if (faults > 0) {
-    std::string list;
-    for (const auto& [why, n] : fault_reasons)
-      list += (list.empty() ? "" : "; ") + why + " x" + std::to_string(n);
+  if (faults > 0)
     r.notes.push_back("**Finding:** the daemon latched " + std::to_string(faults) +
-                      " fault(s) during this ordinary sinusoidal joint-teleop run (" + list +
+                      " fault(s) during this ordinary sinusoidal joint-teleop run (" +
+                      fault_list(run.reasons) +
                       "); the bench re-enabled each time as an operator would. No fault was injected: these "
                       "are false trips of the safety rules, reported to their owners.");
-  }
   if (!engaged)
     r.notes.push_back("**Warning:** the daemon did not engage joint teleop; run B measured a neutral loop.");
   r.notes.push_back(

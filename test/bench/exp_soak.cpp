@@ -10,19 +10,15 @@
 #include <array>
 #include <cmath>
 #include <fstream>
-#include <map>
-#include <numbers>
 #include <string>
 #include <vector>
 
 #include "bench.hpp"
-#include "exc/control/modes.hpp"
 #include "rig.hpp"
+#include "teleop_run.hpp"
 
 namespace exc::bench {
 namespace {
-
-constexpr std::array<const char*, 4> kSensorName{"boom", "stick", "bucket", "cab"};
 
 /// VmRSS of this process [bytes]; NaN if /proc is not readable.
 double resident_bytes() {
@@ -53,7 +49,6 @@ Result run_soak(const Options& o) {
   const double period_s = static_cast<double>(machine_period_ns(o.machine_file)) * 1e-9;
   const auto cycles = static_cast<std::int64_t>(std::llround(sim_s / period_s));
   const std::int64_t window = std::min<std::int64_t>(std::llround(60.0 / period_s), cycles / 2);
-  const double two_pi = 2.0 * std::numbers::pi;
 
   const core::MachineConfig machine = core::load_machine_config(o.machine_file);
   DaemonRig rig(o.plant_file, machine, o.seed);
@@ -62,46 +57,16 @@ Result run_soak(const Options& o) {
   start.cycle_s.reserve(static_cast<std::size_t>(window));
   end.cycle_s.reserve(static_cast<std::size_t>(window));
   start.rss_bytes = resident_bytes();
-  int faults = 0, rearm = 0;
-  std::int64_t moving_cycles = 0;
-  std::map<std::string, int> fault_reasons;
-  const std::int64_t t0 = monotonic_ns();
-  for (std::int64_t i = 0; i < cycles; ++i) {
-    const double t = static_cast<double>(i) * period_s;
-    const control::SupervisorOutput& sup = rig.loop.supervision();
-    if (rearm == 0 && sup.fault != control::Fault::kNone) {
-      ++faults;
-      std::string why = control::to_string(sup.fault);
-      if (sup.fault_joint >= 0 && sup.fault_joint < 4)
-        why += " (" + std::string(kSensorName[sup.fault_joint]) + ")";
-      ++fault_reasons[why];
-      rearm = 1;
-    }
-    if (rearm > 0) {
-      if (rearm <= 3) {
-        rig.commands.teleop({0, 0, 0}, false);
-      } else {
-        rig.commands.teleop({0, 0, 0}, true);
-        if (rearm == 4) rig.commands.task(lcm::TaskKind::kEnable);
-      }
-      rearm = rearm >= 8 ? 0 : rearm + 1;
-    } else {
-      // Periods of 40, 30 and 25 s: the whole range of each joint, slowly, for hours.
-      rig.commands.teleop({0.35 * std::sin(two_pi * t / 40.0), 0.35 * std::sin(two_pi * t / 30.0),
-                           0.4 * std::sin(two_pi * t / 25.0)},
-                          true);
-    }
-    const std::int64_t c0 = monotonic_ns();
-    rig.cycle_only();
-    const double c = static_cast<double>(monotonic_ns() - c0) * 1e-9;
-    if (i < window) start.cycle_s.push_back(c);
-    if (i >= cycles - window) end.cycle_s.push_back(c);
-    if (!rig.daemon_neutral()) ++moving_cycles;
-    rig.runner.finish_period();
-  }
-  const double wall_s = static_cast<double>(monotonic_ns() - t0) * 1e-9;
+  // Periods of 40, 30 and 25 s: the whole range of each joint, slowly, for hours.
+  const TeleopRunResult run = run_teleop_sines(rig, cycles, period_s, {{0.35, 0.35, 0.4}, {40.0, 30.0, 25.0}},
+                                               [&](std::int64_t i, double c) {
+                                                 if (i < window) start.cycle_s.push_back(c);
+                                                 if (i >= cycles - window) end.cycle_s.push_back(c);
+                                               });
+  const double wall_s = run.wall_s;
+  const int faults = run.faults;
   end.rss_bytes = resident_bytes();
-  const double moving_fraction = static_cast<double>(moving_cycles) / static_cast<double>(cycles);
+  const double moving_fraction = static_cast<double>(run.moving_cycles) / static_cast<double>(cycles);
 
   r.metric("soak_simulated_s", sim_s);
   r.metric("soak_wall_s", wall_s);
@@ -136,13 +101,9 @@ Result run_soak(const Options& o) {
                     fmt(end.rss_bytes / 1048576.0, 1)});
   t.rows.push_back({"faults latched (whole run)", "", std::to_string(faults)});
   r.tables.push_back(t);
-  if (faults > 0) {
-    std::string list;
-    for (const auto& [why, n] : fault_reasons)
-      list += (list.empty() ? "" : "; ") + why + " x" + std::to_string(n);
+  if (faults > 0)
     r.notes.push_back("**Finding:** " + std::to_string(faults) + " fault(s) latched with nothing injected (" +
-                      list + "); the bench re-enabled each time as an operator would.");
-  }
+                      fault_list(run.reasons) + "); the bench re-enabled each time as an operator would.");
   if (!engaged)
     r.notes.push_back("**Warning:** the daemon did not engage joint teleop; the soak ran a neutral loop.");
   return r;
