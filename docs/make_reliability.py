@@ -176,7 +176,7 @@ def main():
     what = {"ssi2": "SSI2 inclinometer frame", "ssi": "SSI frame", "ari": "angular rate frame", "plc": "PLC command / status frame",
             "cannelloni": "cannelloni datagram", "candump": "candump log line", "machine_yaml": "machine file",
             "plant_yaml": "plant file", "daemon_yaml": "daemon config file",
-            "teleop_script": "exc-teleop script, task words, --js-axes, joystick events, keys",
+            "teleop_script": "exc-teleop script, task words, trajectory CSV",
             "lcm_commands": "EXC_TELEOP / EXC_TASK bytes through the receiver and gate",
             "calib_data": "calibration data files (arm data, joint sweeps)"}
     for name, execs, s, cov in rows:

@@ -15,17 +15,9 @@ set -eu
 TELEOP=$1
 PROBE=$2
 
-if [ "${EXC_IN_NETNS:-}" != 1 ]; then
-  if ! unshare -n true 2>/dev/null; then
-    echo "SKIP: unshare -n is not permitted here (needs root or user namespaces)"
-    exit 77
-  fi
-  EXC_IN_NETNS=1 exec unshare -n sh "$0" "$@"
-fi
-
-ip link set lo up
-ip route add 224.0.0.0/4 dev lo
-URL="udpm://239.255.76.67:7667?ttl=0"
+. "$(dirname "$0")/../support/netns.sh"
+exc_netns_enter sh "$@"
+URL=$EXC_UDPM_URL
 
 TMP=$(mktemp -d /tmp/exc_udpm_test.XXXXXX)
 PROBE_PID=

@@ -16,15 +16,10 @@ command -v strace >/dev/null 2>&1 || { echo "SKIP: no strace (apt-get install st
 strace -f -qq -o /dev/null true 2>/dev/null || { echo "SKIP: ptrace is not permitted here"; exit 77; }
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
-if [ "${EXC_IN_NETNS:-}" != 1 ] && unshare -n true 2>/dev/null; then
-  EXC_IN_NETNS=1 exec unshare -n sh "$0" "$@"
-fi
+. "$(dirname "$0")/../support/netns.sh"
+exc_netns_try sh "$@"
 lcm="memq://"
-if [ "${EXC_IN_NETNS:-}" = 1 ]; then
-  ip link set lo up
-  ip route add 224.0.0.0/4 dev lo
-  lcm="udpm://239.255.76.67:7667?ttl=0"
-fi
+if [ "${EXC_IN_NETNS:-}" = 1 ]; then lcm=$EXC_UDPM_URL; fi
 
 tmp=$(mktemp -d /tmp/exc_syscalls_test.XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
