@@ -103,7 +103,9 @@ def bench(build, experiment, extra, timeout):
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, experiment + ".json")
         cmd = [os.path.join(build, "test/bench/exc-bench"), experiment, "--json", path] + extra
-        rc, out, secs = run(cmd, timeout)
+        # In the temporary directory: MuJoCo writes its warning log (MUJOCO_LOG.TXT) into the
+        # working directory, which would otherwise be the caller's (often the source root).
+        rc, out, secs = run(cmd, timeout, cwd=tmp)
         data = json.load(open(path)) if rc == 0 and os.path.exists(path) else None
         return data, out, secs, " ".join(["exc-bench", experiment, "--json", "FILE"] + extra)
 
@@ -260,8 +262,9 @@ def main():
     md.append("```")
     md.extend(l.rstrip() for l in out.splitlines() if "✗" in l)
     md.append("```\n")
-    rc, out, _ = run(["sh", os.path.join(SRC, "test/service/syscalls_test.sh"), unit,
-                      os.path.join(build, "src/daemon/excavatord"), "3"], 300)
+    with tempfile.TemporaryDirectory() as tmp:  # the daemon's simulated plant: MUJOCO_LOG.TXT lands there
+        rc, out, _ = run(["sh", os.path.join(SRC, "test/service/syscalls_test.sh"), unit,
+                          os.path.join(build, "src/daemon/excavatord"), "3"], 300, cwd=tmp)
     md.append("System calls the daemon really makes (`strace -f -c` of `excavatord --bus sim` for 3 s, paced, "
               "real-time asked for, a key file, LCM udpm in a private network namespace), all allowed by the "
               f"unit's `SystemCallFilter` ({'PASS' if rc == 0 else ('skipped' if rc == 77 else 'FAIL')}):\n")
