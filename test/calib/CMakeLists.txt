@@ -19,7 +19,7 @@ exc_add_test(exc_calib_stillness_test SOURCES stillness_test.cpp LIBS exc_calib_
 if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJoCo
   add_library(exc_calib_sim_collect STATIC sim_collect.cpp)
   target_include_directories(exc_calib_sim_collect PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(exc_calib_sim_collect PUBLIC exc_calib exc_sim exc_can PRIVATE exc_options)
+  target_link_libraries(exc_calib_sim_collect PUBLIC exc_calib exc_sim exc_can exc_bench_rig PRIVATE exc_options)
 
   # Against the simulated plant in lock-step (MuJoCo): a few simulated minutes each.
   exc_add_test(exc_calib_sim_test

@@ -12,6 +12,7 @@
 
 #include "exc/calib/joint_fit.hpp"
 #include "harness.hpp"
+#include "state_sample_of.hpp"
 
 namespace exc::calib {
 namespace {
@@ -27,17 +28,7 @@ struct Collector {
     for (int i = 0; i < n; ++i) {
       h.run(1);
       const lcm::ArmStateSnapshot& s = h.sink.last_state;
-      StateSample c;
-      c.time_ns = s.time_ns;
-      c.seq = s.seq;
-      c.theta_rad = s.theta;
-      c.omega_rad_s = s.omega;
-      c.duty = s.duty;
-      c.mode = s.mode;
-      c.fault_code = s.fault_code;
-      c.fault_text = s.fault_text.data();
-      c.source = static_cast<int>(states.size()) + 1;
-      states.push_back(c);
+      states.push_back(testing::sample_of(s, static_cast<int>(states.size()) + 1));
       if (h.loop.sweep_running()) sweep_s += h.period_s();
     }
   }

@@ -26,7 +26,7 @@ class SimArmCalibration : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(SimArmCalibration, CalibratesTheNominalFileCloseToThePlantsTruth) {
   const core::MachineConfig m = machine(GetParam());
-  sim::SimBus bus(testing::plant_in_air(plant_file(GetParam())), 11);
+  sim::SimBus bus(testing::plant_without_soil(plant_file(GetParam())), 11);
   const core::ArmParameters t = bus.true_arm_parameters();
   PlanOptions po;
   po.poses = 8;
@@ -50,7 +50,7 @@ INSTANTIATE_TEST_SUITE_P(Plants, SimArmCalibration, ::testing::Values("ze205e", 
 
 TEST(SimJointFit, FitsEveryJointFromSweepsOfTheSimulatedPlant) {
   const core::MachineConfig m = machine("ze205e");
-  sim::SimBus bus(testing::plant_in_air(plant_file("ze205e")), 21);
+  sim::SimBus bus(testing::plant_without_soil(plant_file("ze205e")), 21);
   const SweepData d = testing::collect_sweeps(bus, m, 0.6, {0.1, 0.18, 0.26, 0.34, 0.45, 0.7, 1.0}, 2.0);
   const JointFitResult r = fit_joints(d, m);
   for (std::size_t j = 0; j < 3; ++j) {

@@ -51,15 +51,6 @@ std::array<double, 3> mid_pose(const core::MachineConfig& m) {
 
 }  // namespace
 
-sim::PlantConfig plant_in_air(const std::string& plant_file) {
-  sim::PlantConfig c = sim::load_plant(plant_file);
-  c.soil.cutting_n_per_m = 0.0;
-  c.soil.bearing_n_per_m = 0.0;
-  c.soil.damping_ns_per_m2 = 0.0;
-  c.soil.model = sim::SoilModel::kNone;  // issue 13: the earthmoving soil off too
-  return c;
-}
-
 core::SensorAngles average_phi(sim::SimBus& bus, const core::MachineConfig& m, double seconds) {
   core::SensorAngles sum = core::SensorAngles::Zero();
   std::array<int, 4> count{};

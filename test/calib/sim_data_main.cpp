@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
   if (const int code = exc::cli::parse_or_exit(app, argc, argv, "exc-calib-sim-data"); code >= 0) return code;
   try {
     const core::MachineConfig m = core::load_machine_config(machine_file);
-    sim::SimBus bus(calib::testing::plant_in_air(plant), seed);
+    sim::SimBus bus(calib::testing::plant_without_soil(plant), seed);
     if (arm->parsed()) {
       calib::PlanOptions po;
       po.poses = poses;

@@ -20,6 +20,7 @@
 
 #include "exc/calib/joint_data.hpp"
 #include "harness.hpp"
+#include "state_sample_of.hpp"
 
 namespace {
 
@@ -27,19 +28,7 @@ namespace lcm = exc::lcm;
 namespace calib = exc::calib;
 namespace daemon = exc::daemon;
 
-calib::StateSample sample_of(const lcm::ArmStateSnapshot& s, int source) {
-  calib::StateSample c;
-  c.time_ns = s.time_ns;
-  c.seq = s.seq;
-  c.theta_rad = s.theta;
-  c.omega_rad_s = s.omega;
-  c.duty = s.duty;
-  c.mode = s.mode;
-  c.fault_code = s.fault_code;
-  c.fault_text = s.fault_text.data();
-  c.source = source;
-  return c;
-}
+using calib::testing::sample_of;
 
 int publish(const std::string& url, const std::string& rows_file) {
   ::lcm::LCM lc(url);
