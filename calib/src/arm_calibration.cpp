@@ -114,10 +114,33 @@ struct Candidate {
   core::JointVector theta;
 };
 
+// Whether p lies inside the workspace box by at least `margin` [m].
+bool inside_box(const core::WorkspaceLimits& w, const Eigen::Vector2d& p, double margin) {
+  return p.x() >= w.x_min_m + margin && p.x() <= w.x_max_m - margin && p.y() >= w.z_min_m + margin &&
+         p.y() <= w.z_max_m - margin;
+}
+
+// Whether the straight joint-space path from a to b (what drive_to commands, every joint heading
+// for its target) keeps the tip and the stick end inside the box by `margin`: the daemon's
+// workspace limit acts on both, and a path through a wall stalls the collect at the wall.
+bool path_inside(const core::MachineConfig& m, const core::ArmParameters& arm, const core::JointVector& a,
+                 const core::JointVector& b, double margin) {
+  constexpr int kSamples = 24;
+  for (int i = 1; i < kSamples; ++i) {
+    const core::JointVector t = a + (b - a) * (static_cast<double>(i) / kSamples);
+    const core::ArmPose pose = core::forward_kinematics(arm, t);
+    if (!inside_box(m.limits.workspace, pose.stick_end_m, margin) ||
+        !inside_box(m.limits.workspace, pose.bucket_tip_m, margin))
+      return false;
+  }
+  return true;
+}
+
 // Joint poses on a grid inside the soft limits (with a margin) whose stick end and tip stay in
-// the workspace box.
+// the workspace box by `box_margin`.
 std::vector<Candidate> candidate_poses(const core::MachineConfig& m, const core::ArmParameters& arm, int grid,
-                                       double margin, bool vary_bucket, const core::JointVector& hold) {
+                                       double margin, double box_margin, bool vary_bucket,
+                                       const core::JointVector& hold) {
   std::vector<Candidate> out;
   const core::JointLimits& l = m.limits.joints;
   auto at = [&](int j, int k) {
@@ -125,10 +148,7 @@ std::vector<Candidate> candidate_poses(const core::MachineConfig& m, const core:
     const double hi = l.upper[j] - margin * (l.upper[j] - l.lower[j]);
     return grid <= 1 ? 0.5 * (lo + hi) : lo + (hi - lo) * k / (grid - 1);
   };
-  const auto& w = m.limits.workspace;
-  auto inside = [&](const Eigen::Vector2d& p) {
-    return p.x() >= w.x_min_m && p.x() <= w.x_max_m && p.y() >= w.z_min_m && p.y() <= w.z_max_m;
-  };
+  auto inside = [&](const Eigen::Vector2d& p) { return inside_box(m.limits.workspace, p, box_margin); };
   if (vary_bucket) {
     for (int k = 0; k < grid; ++k) {
       core::JointVector t = hold;
@@ -580,8 +600,8 @@ Plan plan_poses(const core::MachineConfig& machine, const PlanOptions& po) {
   if (po.bucket_poses != 0 && po.bucket_poses < 3)
     throw DataError("plan", 0, 0, "--bucket-poses must be 0 or >= 3");
   const core::ArmParameters& arm = machine.arm;
-  const std::vector<Candidate> cands =
-      candidate_poses(machine, arm, po.grid, po.margin, false, core::JointVector::Zero());
+  const std::vector<Candidate> cands = candidate_poses(
+      machine, arm, po.grid, po.margin, po.workspace_margin_m, false, core::JointVector::Zero());
   if (static_cast<int>(cands.size()) < po.poses) {
     throw DataError(
         "plan", 0, 0,
@@ -605,6 +625,10 @@ Plan plan_poses(const core::MachineConfig& machine, const PlanOptions& po) {
     std::size_t best_c = 0;
     for (std::size_t c = 0; c < cands.size(); ++c) {
       if (std::find(chosen.begin(), chosen.end(), c) != chosen.end()) continue;
+      // The collect tool drives the poses in this order: the way from the one before must be open.
+      if (!chosen.empty() &&
+          !path_inside(machine, arm, cands[chosen.back()].theta, cands[c].theta, 0.5 * po.workspace_margin_m))
+        continue;
       double score = 0.0;
       if (chosen.empty()) {
         // First pose: the most central one (a comfortable reference).
@@ -618,6 +642,12 @@ Plan plan_poses(const core::MachineConfig& machine, const PlanOptions& po) {
         best = score;
         best_c = c;
       }
+    }
+    if (!std::isfinite(best)) {
+      throw DataError("plan", 0, 0,
+                      "no pose " + std::to_string(n + 1) + " of " + std::to_string(po.poses) +
+                          " can be reached from the one before inside the workspace box (" +
+                          std::to_string(cands.size()) + " candidates; lower --poses or widen the box)");
     }
     h = info_with(best_c);
     chosen.push_back(best_c);
@@ -637,8 +667,8 @@ Plan plan_poses(const core::MachineConfig& machine, const PlanOptions& po) {
           core::stick_end_position(arm, cands[hold].theta).y())
         hold = c;
     }
-    const std::vector<Candidate> bc =
-        candidate_poses(machine, arm, po.bucket_poses, po.margin, true, cands[hold].theta);
+    const std::vector<Candidate> bc = candidate_poses(machine, arm, po.bucket_poses, po.margin,
+                                                      po.workspace_margin_m, true, cands[hold].theta);
     std::vector<core::JointVector> tips;
     for (const Candidate& c : bc) tips.push_back(c.theta);
     if (static_cast<int>(tips.size()) < 3)

@@ -114,9 +114,14 @@ struct PlannedPose {
 };
 
 struct PlanOptions {
-  int poses = 10;          ///< stick-end poses (>= 3)
-  int bucket_poses = 4;    ///< tip poses (boom and stick held, bucket turned), 0 or >= 3
-  double margin = 0.08;    ///< keep this fraction of each joint's range away from its soft limits
+  int poses = 10;        ///< stick-end poses (>= 3)
+  int bucket_poses = 4;  ///< tip poses (boom and stick held, bucket turned), 0 or >= 3
+  double margin = 0.08;  ///< keep this fraction of each joint's range away from its soft limits
+  /// Keep every pose's tip and stick end this far inside the workspace box [m], and the joint-space
+  /// path the collect tool drives to it from the pose before at least half as far: the daemon's
+  /// limits slow motion towards a wall inside its 0.3 m band and stop it at the wall, so a pose at
+  /// the box's edge (or reached through it) is never reached.
+  double workspace_margin_m = 0.4;
   int grid = 11;           ///< candidate grid per joint
   double sigma_m = 0.002;  ///< for the predicted standard deviations
 };
