@@ -21,7 +21,7 @@ arm:  # simplified arm model, Eq. (1)-(2)
   alpha2_deg: 0  # stick sensor mounting angle
   alpha3_deg: 0  # bucket sensor mounting angle
   bucket_tip_m: 1  # stick/bucket pin -> bucket tip [m]
-  bucket_bottom_deg: 0  # pin->tip line -> bucket floor angle
+  bucket_bottom_deg: 35  # pin->tip line -> bucket floor angle (measured on the bucket: the dig plans its rake with it)
 sensors:  # inclinometers: phi_i = sign * reading(axis)
   boom:
     source_address: 0xE2  # J1939 source address, 0..253

@@ -89,12 +89,17 @@ DigSettings dig_settings_for(const core::ArmParameters& arm) noexcept {
   DigSettings s;
   const double k = std::clamp((arm.l1_m + arm.l2_m) / 8.625, 0.2, 3.0);
   s.approach_height_m *= k;
-  s.penetrate_run_m *= k;
   s.drag_length_m *= k;
   s.lift_clearance_m *= k;
   s.dump_height_m *= k;
   s.default_dump_offset_m *= k;
   return s;
+}
+
+double bucket_angle_for_rake(const core::ArmParameters& arm, double rake_rad) noexcept {
+  // The floor (heel -> edge) points at Theta + bucket_bottom clockwise from +x; travelling towards
+  // the cab (-x) its rake is pi - (Theta + bucket_bottom).
+  return M_PI - arm.bucket_bottom_rad - rake_rad;
 }
 
 Eigen::Vector2d grade_end(const GradeRequest& g) noexcept {
@@ -123,9 +128,16 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   if (cycle < 0 || cycle >= r.cycles) return refused(PlanStatus::kInvalidRequest, "dig: cycle out of range");
   const core::ArmParameters& arm = planner.arm();
   const double surface = r.point.y();
-  const double top = surface - cycle * r.depth_m;  // this cycle's layer starts here
-  const Eigen::Vector2d a(r.point.x(), top + s.approach_height_m);
-  const Eigen::Vector2d b(r.point.x() - s.penetrate_run_m, top - r.depth_m);
+  // Dig geometry (docs/PLANNING.md): the edge enters at the point and runs down a line psi below
+  // the horizontal, psi = penetrate_rake - clearance, so the floor, rising behind the edge at the
+  // rake, stays above the edge's own cut. Cycle k runs down the same line to (k+1) depth (the
+  // earlier cycles' slope is already cut: that stretch meets no soil), then drags at that depth.
+  const double psi = std::clamp(s.penetrate_rake_rad - s.penetrate_clearance_rad, 0.15, 1.4);
+  const double theta_pen = bucket_angle_for_rake(arm, s.penetrate_rake_rad);
+  const double theta_drag = bucket_angle_for_rake(arm, s.drag_rake_rad);
+  const double bottom = surface - (cycle + 1) * r.depth_m;
+  const Eigen::Vector2d a(r.point.x() + s.approach_height_m / std::tan(psi), surface + s.approach_height_m);
+  const Eigen::Vector2d b(r.point.x() - (surface - bottom) / std::tan(psi), bottom);
   const Eigen::Vector2d c(b.x() - s.drag_length_m, b.y());
   const Eigen::Vector2d dump =
       r.has_dump ? r.dump : Eigen::Vector2d(r.point.x() + s.default_dump_offset_m, surface);
@@ -173,27 +185,27 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   };
   {  // approach
     CartesianPath p = tip_path(now.bucket_tip_m, now.bucket_angle_rad);
-    (void)p.line_to(a, s.attack_angle_rad);
+    (void)p.line_to(a, theta_pen);
     if (!(last = add_approach(planner, out, p, theta, scratch)).ok()) return last;
   }
   {  // penetrate
-    CartesianPath p = tip_path(a, s.attack_angle_rad);
-    (void)p.line_to(b, s.attack_angle_rad + 0.15);
+    CartesianPath p = tip_path(a, theta_pen);
+    (void)p.line_to(b, theta_pen);
     if (!(last = add(planner, out, control::TaskPhase::kPenetrate, true, p, theta, scratch)).ok())
       return last;
   }
   {  // drag
-    CartesianPath p = tip_path(b, s.attack_angle_rad + 0.15);
-    (void)p.line_to(c, s.drag_angle_rad);
+    CartesianPath p = tip_path(b, theta_pen);
+    (void)p.line_to(c, theta_drag);
     if (!(last = add(planner, out, control::TaskPhase::kDrag, true, p, theta, scratch)).ok()) return last;
   }
-  const Eigen::Vector2d se_c = stick_end_for(arm, c, s.drag_angle_rad);
+  const Eigen::Vector2d se_c = stick_end_for(arm, c, theta_drag);
   {  // curl: the stick end stands, the bucket closes the cut
     CartesianPath p;
     p.point = PathPoint::kStickEnd;
     p.bucket = BucketMode::kScheduled;
     p.start = se_c;
-    p.bucket_start_rad = s.drag_angle_rad;
+    p.bucket_start_rad = theta_drag;
     p.bucket_tip_m = arm.bucket_tip_m;
     (void)p.rotate_bucket_to(s.curl_angle_rad);
     if (!(last = add(planner, out, control::TaskPhase::kCurl, false, p, theta, scratch)).ok()) return last;

@@ -59,6 +59,40 @@ struct TaskRun {
   double max_fill = 0;  // bucket fill fraction (truth)
 };
 
+// EXC_TASK_TRACE=1: every 0.25 s, the truth of the cut (docs/SOIL.md): the edge's depth and the
+// soil's force on the bucket, the rake angle and the deepest embedment of the floor (edge -> heel)
+// and the back (heel -> pin) below the surface (what Eq. S12 bears on), the cylinders' pressures.
+void trace_line(Rig& h, double t_s) {
+  const sim::Truth t = h.sim.truth();
+  const sim::Soil* soil = h.sim.plant().soil();
+  const auto& g = h.sim.plant().config().geometry;
+  const double blade = t.bucket_angle_rad + g.bucket_bottom_rad;
+  const double floor_len = g.bucket_tip_radius_m * std::cos(g.bucket_bottom_rad);
+  const double hx = t.tip_m[0] - floor_len * std::cos(blade), hz = t.tip_m[1] + floor_len * std::sin(blade);
+  double floor_emb = 0.0, back_emb = 0.0;
+  if (soil != nullptr) {
+    for (int k = 0; k <= 16; ++k) {
+      const double u = k / 16.0;
+      const double fx = t.tip_m[0] + u * (hx - t.tip_m[0]), fz = t.tip_m[1] + u * (hz - t.tip_m[1]);
+      const double bx = hx + u * (t.stick_end_m[0] - hx), bz = hz + u * (t.stick_end_m[1] - hz);
+      if (k > 0) floor_emb = std::max(floor_emb, soil->surface_z(fx) - fz);
+      back_emb = std::max(back_emb, soil->surface_z(bx) - bz);
+    }
+  }
+  const double rake = M_PI - blade;
+  std::printf(
+      "  t %5.2f %-9s tip (%.2f %.2f) Th %.2f rake %4.0f deg depth %.2f F (%6.1f %6.1f) kN floor %.2f back %.2f "
+      "fill %.2f pA/pB MPa %4.1f/%4.1f %4.1f/%4.1f %4.1f/%4.1f rate %.2f th %.0f %.0f %.0f ref %.0f %.0f %.0f "
+      "duty %.2f %.2f %.2f lim 0x%x\n",
+      t_s, control::to_string(h.loop.modes().task().phase()), t.tip_m[0], t.tip_m[1], t.bucket_angle_rad,
+      rake * 180.0 / M_PI, t.tip_depth_m, t.soil_force_n[0] / 1e3, t.soil_force_n[1] / 1e3, floor_emb, back_emb,
+      t.bucket_fill_fraction, t.p_a_pa[0] / 1e6, t.p_b_pa[0] / 1e6, t.p_a_pa[1] / 1e6, t.p_b_pa[1] / 1e6,
+      t.p_a_pa[2] / 1e6, t.p_b_pa[2] / 1e6, h.loop.modes().task().rate(), t.theta_rad[0] * 57.3,
+      t.theta_rad[1] * 57.3, t.theta_rad[2] * 57.3, h.loop.modes().task().reference()[0] * 57.3,
+      h.loop.modes().task().reference()[1] * 57.3, h.loop.modes().task().reference()[2] * 57.3, t.duty[0],
+      t.duty[1], t.duty[2], static_cast<unsigned>(h.loop.control_output().limits));
+}
+
 // Runs until the task ends (or `limit_s`), recording what the truth saw.
 TaskRun run_task(Rig& h, double limit_s, bool verbose = false) {
   TaskRun r;
@@ -79,6 +113,7 @@ TaskRun run_task(Rig& h, double limit_s, bool verbose = false) {
                   h.sink.last_status.message.data());
       last_phase = ph;
     }
+    if (std::getenv("EXC_TASK_TRACE") != nullptr && i % 25 == 0) trace_line(h, i * h.period_s());
     r.seconds = (i + 1) * h.period_s();
   }
   r.end_tip_z = h.sim.truth().tip_m[1];

@@ -2,10 +2,18 @@
 // of joint trajectories, one per phase, for control::DigGradeController.
 //
 // Dig (inputs: the excavation point on the surface (x, z) in S0 and the depth below it; optional
-// dump point; cycle k of N digs the layer between k*depth and (k+1)*depth below the point):
-//   approach   tip to approach_height_m above the point, the bucket turning to the attack angle;
-//   penetrate  tip down to the depth, running penetrate_run_m towards the cab (the teeth lead);
-//   drag       tip along the depth, drag_length_m towards the cab, the bucket curling slowly;
+// dump point; cycle k of N digs the layer between k*depth and (k+1)*depth below the point). The
+// bucket's attitude is set by its rake angle alpha (the floor, edge -> heel, against the
+// horizontal on the side the edge travels to; Theta = pi - bucket_bottom - alpha, the floor angle
+// bucket_bottom from the machine file): a bucket cuts on its edge with its floor CLEAR of the cut,
+// which holds while the edge travels at a smaller angle below the horizontal than the floor rises
+// behind it (docs/PLANNING.md "Dig geometry"; a floor below the cut bears on the soil, docs/SOIL.md
+// Eq. S12, and stops the arm):
+//   approach   tip to approach_height_m above the penetration line, the bucket at penetrate_rake;
+//   penetrate  tip down to the depth along a line penetrate_clearance below the floor's angle
+//              (the teeth lead, the floor follows in the edge's own cut), entering at the point;
+//   drag       tip along the depth, drag_length_m towards the cab, the rake falling to drag_rake
+//              (kept above the angle under which the floor would touch the penetration's slope);
 //   curl       stick end still, the bucket curled in to curl_angle_rad (the cut closes);
 //   lift out   stick end straight up to lift_clearance_m above the surface, then over the dump
 //              point at dump_height_m, the bucket fixed (nothing spills);
@@ -41,21 +49,25 @@ struct DigRequest {
 
 struct DigSettings {
   static constexpr int kMaxCycles = 10;
-  double approach_height_m = 0.35;      ///< tip above the point before penetrating [m]
-  double attack_angle_rad = 2.0;        ///< Theta at penetration [rad] (teeth down and towards the cab)
-  double drag_angle_rad = 2.5;          ///< Theta at the end of the drag [rad]
+  double approach_height_m = 0.25;          ///< tip above the surface before penetrating [m]
+  double penetrate_rake_rad = 1.05;         ///< rake alpha while penetrating (60 deg) [rad]
+  double penetrate_clearance_rad = 0.26;    ///< the edge's path this far below the floor's angle [rad]
+  double drag_rake_rad = 0.52;              ///< rake at the end of the drag (30 deg) [rad]
   double curl_angle_rad = 3.0;          ///< Theta curled in [rad]
   double dump_angle_rad = 0.5;          ///< Theta curled out [rad]
-  double penetrate_run_m = 0.35;        ///< towards the cab while penetrating [m]
   double drag_length_m = 1.3;           ///< along the depth [m]
   double lift_clearance_m = 0.5;        ///< stick end above the surface after the lift [m]
   double dump_limit_margin_rad = 0.15;  ///< the dumped bucket joint this far inside its limit [rad]
   double dump_height_m = 1.0;           ///< stick end at least this high above the dump point [m]
-  double default_dump_offset_m = 0.6;   ///< no dump point: this far beyond the excavation point [m]
+  double default_dump_offset_m = 0.9;   ///< no dump point: this far beyond the excavation point [m]
 };
 
 /// The dig's lengths scaled by the arm's reach (l1 + l2) against the 8.625 m of the ZE205E the
 /// defaults were set on; angles unchanged. What the daemon uses.
+/// Theta [rad] of a bucket whose floor makes the rake `rake_rad` with the horizontal, the edge
+/// travelling towards the cab (docs/PLANNING.md "Dig geometry").
+[[nodiscard]] double bucket_angle_for_rake(const core::ArmParameters& arm, double rake_rad) noexcept;
+
 [[nodiscard]] DigSettings dig_settings_for(const core::ArmParameters& arm) noexcept;
 
 struct GradeRequest {
