@@ -229,10 +229,20 @@ ControlOutput DigGradeController::update(const ControlInput& in) noexcept {
   traj.sample(tau_s_, th_d, w_d);
   theta_d_ = th_d;
   const Eigen::Vector3d err = th_d - est.theta;
+  // The warp waits for an arm that lags its reference, not for one that is ahead of it: a joint
+  // past the reference in the direction its segment travels (the valves' delay carries the arm
+  // beyond a decelerating reference, e.g. at the end of the drag) does not count, else the
+  // reference would stand while the feedback pulls the arm back against the soil it just cut.
+  const Eigen::Vector3d travel =
+      traj.points[static_cast<std::size_t>(traj.count - 1)].theta - traj.points[0].theta;
+  Eigen::Vector3d lag = err;
+  for (int j = 0; j < 3; ++j) {
+    if (std::abs(travel[j]) > s_.path_tolerance_rad[j] && err[j] * travel[j] < 0.0) lag[j] = 0.0;
+  }
   const double tip_err = (core::forward_kinematics(arm_, th_d).bucket_tip_m -
-                          core::forward_kinematics(arm_, est.theta).bucket_tip_m)
+                          core::forward_kinematics(arm_, th_d - lag).bucket_tip_m)
                              .norm();
-  const double e = std::max((err.cwiseAbs().array() / s_.path_tolerance_rad.array()).maxCoeff(),
+  const double e = std::max((lag.cwiseAbs().array() / s_.path_tolerance_rad.array()).maxCoeff(),
                             tip_err / s_.tip_tolerance_m);
 
   // The rate: the warp of the tracking error, and the operator's pause / cancel, ramped.

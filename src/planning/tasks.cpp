@@ -141,9 +141,11 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   const Eigen::Vector2d c(b.x() - s.drag_length_m, b.y());
   const Eigen::Vector2d dump =
       r.has_dump ? r.dump : Eigen::Vector2d(r.point.x() + s.default_dump_offset_m, surface);
-  // Over the dump point: the lowest stick-end height (from dump_height_m up) at which the whole
-  // curl-out, curl_angle -> dump_angle, stays reachable inside the limits (bounded scan).
-  Eigen::Vector2d over_dump(dump.x(), dump.y() + s.dump_height_m);
+  // Over the dump point: the lowest stick-end height at which the whole curl-out, curl_angle ->
+  // dump_angle, stays reachable inside the limits (bounded scan), with the tip's circle about the
+  // pin (its lowest point a tip radius below it) dump_height_m above the dump point.
+  const double dump_floor = dump.y() + arm.bucket_tip_m + s.dump_height_m;
+  Eigen::Vector2d over_dump(dump.x(), dump_floor);
   double dump_angle = s.dump_angle_rad;
   {
     bool found = false;
@@ -152,7 +154,7 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
     for (int step = 0; step <= 5 && !found; ++step) {
       dump_angle = s.dump_angle_rad + 0.1 * step;
       for (int k = 0; k <= 40 && !found; ++k) {
-        over_dump.y() = std::max(dump.y() + s.dump_height_m, surface + s.lift_clearance_m) + 0.1 * k;
+        over_dump.y() = std::max(dump_floor, surface + s.lift_clearance_m) + 0.1 * k;
         found = true;
         for (int i = 0; i <= 8 && found; ++i) {
           const double tb = s.curl_angle_rad + (dump_angle - s.curl_angle_rad) * i / 8.0;

@@ -81,16 +81,19 @@ void trace_line(Rig& h, double t_s) {
   }
   const double rake = M_PI - blade;
   std::printf(
-      "  t %5.2f %-9s tip (%.2f %.2f) Th %.2f rake %4.0f deg depth %.2f F (%6.1f %6.1f) kN floor %.2f back %.2f "
-      "fill %.2f pA/pB MPa %4.1f/%4.1f %4.1f/%4.1f %4.1f/%4.1f rate %.2f th %.0f %.0f %.0f ref %.0f %.0f %.0f "
+      "  t %5.2f %-9s tip (%.2f %.2f) Th %.2f rake %4.0f deg depth %.2f F (%6.1f %6.1f) kN floor %.2f back "
+      "%.2f "
+      "fill %.2f pA/pB MPa %4.1f/%4.1f %4.1f/%4.1f %4.1f/%4.1f rate %.2f th %.0f %.0f %.0f ref %.0f %.0f "
+      "%.0f "
       "duty %.2f %.2f %.2f lim 0x%x\n",
       t_s, control::to_string(h.loop.modes().task().phase()), t.tip_m[0], t.tip_m[1], t.bucket_angle_rad,
-      rake * 180.0 / M_PI, t.tip_depth_m, t.soil_force_n[0] / 1e3, t.soil_force_n[1] / 1e3, floor_emb, back_emb,
-      t.bucket_fill_fraction, t.p_a_pa[0] / 1e6, t.p_b_pa[0] / 1e6, t.p_a_pa[1] / 1e6, t.p_b_pa[1] / 1e6,
-      t.p_a_pa[2] / 1e6, t.p_b_pa[2] / 1e6, h.loop.modes().task().rate(), t.theta_rad[0] * 57.3,
-      t.theta_rad[1] * 57.3, t.theta_rad[2] * 57.3, h.loop.modes().task().reference()[0] * 57.3,
-      h.loop.modes().task().reference()[1] * 57.3, h.loop.modes().task().reference()[2] * 57.3, t.duty[0],
-      t.duty[1], t.duty[2], static_cast<unsigned>(h.loop.control_output().limits));
+      rake * 180.0 / M_PI, t.tip_depth_m, t.soil_force_n[0] / 1e3, t.soil_force_n[1] / 1e3, floor_emb,
+      back_emb, t.bucket_fill_fraction, t.p_a_pa[0] / 1e6, t.p_b_pa[0] / 1e6, t.p_a_pa[1] / 1e6,
+      t.p_b_pa[1] / 1e6, t.p_a_pa[2] / 1e6, t.p_b_pa[2] / 1e6, h.loop.modes().task().rate(),
+      t.theta_rad[0] * 57.3, t.theta_rad[1] * 57.3, t.theta_rad[2] * 57.3,
+      h.loop.modes().task().reference()[0] * 57.3, h.loop.modes().task().reference()[1] * 57.3,
+      h.loop.modes().task().reference()[2] * 57.3, t.duty[0], t.duty[1], t.duty[2],
+      static_cast<unsigned>(h.loop.control_output().limits));
 }
 
 // Runs until the task ends (or `limit_s`), recording what the truth saw.

@@ -247,3 +247,27 @@ TEST(Tasks, ADigCycleHasItsPhasesChainedAndTheGradeLocksTheBucket) {
 
 }  // namespace
 }  // namespace exc::planning
+
+namespace exc::planning {
+TEST(Scratch, DumpScan) {
+  const core::MachineConfig m = machine();
+  Planner pl(m.arm, m.joint_model, plan_settings_from(m.limits));
+  const auto& lim = pl.settings().joints;
+  for (double x = 6.6; x <= 8.6; x += 0.2) {
+    for (double y = -1.6; y <= 1.0; y += 0.2) {
+      std::string row;
+      for (double tb : {3.0, 2.0, 1.5, 1.0, 0.7, 0.5}) {
+        core::JointVector th;
+        const auto st = pl.solve(PathPoint::kStickEnd, BucketMode::kFixed, Eigen::Vector2d(x, y), tb, 0.0, kStart, th);
+        char c = '.';
+        if (st != core::IkStatus::kOk) c = 'U';
+        else if (th[2] < lim.lower[2] + 0.15) c = 'b';
+        else if (fence_violation(m.arm, pl.settings().fence, th) != nullptr) c = 'f';
+        else if (((th - lim.lower).array() < 0).any() || ((lim.upper - th).array() < 0).any()) c = 'L';
+        row += c;
+      }
+      std::printf("x %.1f y %.1f %s\n", x, y, row.c_str());
+    }
+  }
+}
+}  // namespace exc::planning
