@@ -60,17 +60,24 @@ PlanResult add_approach(Planner& planner, control::TaskPlan& out, const Cartesia
   return r;
 }
 
-// The smallest joint-limit margin along the grade line with the bucket at theta_big [rad];
-// -infinity when a sample is unreachable, beyond a limit or outside the fence.
-double grade_margin(const Planner& planner, const GradeRequest& r, double theta_big) noexcept {
+// The lead-in's start (GradeSettings::lead_in_m): beyond the start, above the line.
+Eigen::Vector2d lead_in_start(const GradeRequest& r, const GradeSettings& s) noexcept {
+  const Eigen::Vector2d dir = (grade_end(r) - r.start).normalized();
+  return r.start - s.lead_in_m * dir + Eigen::Vector2d(0.0, s.lead_in_m * std::tan(s.lead_in_rad));
+}
+
+// The smallest joint-limit margin along the grade line (and its lead-in) with the bucket at
+// theta_big [rad]; -infinity when a sample is unreachable, beyond a limit or outside the fence.
+double grade_margin(const Planner& planner, const GradeRequest& r, const GradeSettings& s,
+                    double theta_big) noexcept {
   const Eigen::Vector2d a = r.start;
   const Eigen::Vector2d b = grade_end(r);
   const core::JointLimits& lim = planner.settings().joints;
   double margin = std::numeric_limits<double>::infinity();
   core::JointVector th = core::JointVector::Zero();
   constexpr int kSamples = 12;
-  for (int k = 0; k <= kSamples; ++k) {
-    const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(k) / kSamples);
+  for (int k = -1; k <= kSamples; ++k) {
+    const Eigen::Vector2d p = k < 0 ? lead_in_start(r, s) : a + (b - a) * (static_cast<double>(k) / kSamples);
     if (planner.solve(PathPoint::kTip, BucketMode::kFixed, p, theta_big, 0.0, th, th) !=
         core::IkStatus::kOk) {
       return -std::numeric_limits<double>::infinity();
@@ -257,7 +264,7 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
     std::array<double, kGrid + 1> margin{};
     double best = -std::numeric_limits<double>::infinity();
     for (int k = 0; k <= kGrid; ++k) {
-      margin[static_cast<std::size_t>(k)] = grade_margin(planner, r, s.bucket_min_rad + step * k);
+      margin[static_cast<std::size_t>(k)] = grade_margin(planner, r, s, s.bucket_min_rad + step * k);
       best = std::max(best, margin[static_cast<std::size_t>(k)]);
     }
     if (!(best > 0.0)) {
@@ -281,19 +288,24 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
     for (int it = 0; it < 20; ++it) {
       const double x1 = hi - g * (hi - lo);
       const double x2 = lo + g * (hi - lo);
-      if (grade_margin(planner, r, x1) >= grade_margin(planner, r, x2)) {
+      if (grade_margin(planner, r, s, x1) >= grade_margin(planner, r, s, x2)) {
         hi = x2;
       } else {
         lo = x1;
       }
     }
     const double refined = 0.5 * (lo + hi);
-    tb = grade_margin(planner, r, refined) > grade_margin(planner, r, best_tb) + 0.02 ? refined : best_tb;
+    tb = grade_margin(planner, r, s, refined) > grade_margin(planner, r, s, best_tb) + 0.02 ? refined
+                                                                                            : best_tb;
   }
   bucket_rad = tb;
   const Eigen::Vector2d a = r.start;
   const Eigen::Vector2d b = grade_end(r);
-  const Eigen::Vector2d above_a(a.x(), a.y() + s.clearance_m);
+  // The lead-in's start: lead_in_m beyond the start (away from the cab), lead_in_rad above the line.
+  const Eigen::Vector2d dir = (b - a).normalized();
+  const Eigen::Vector2d ramp =
+      a - s.lead_in_m * dir + Eigen::Vector2d(0.0, s.lead_in_m * std::tan(s.lead_in_rad));
+  const Eigen::Vector2d above_a(ramp.x(), ramp.y() + s.clearance_m);
   const Eigen::Vector2d above_b(b.x(), b.y() + s.clearance_m);
   core::JointVector theta = theta_now;
   const core::ArmPose now = core::forward_kinematics(arm, theta_now);
@@ -315,11 +327,12 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
   }
   {
     CartesianPath p = path(BucketMode::kFixed, above_a, tb);
-    (void)p.line_to(a);
+    (void)p.line_to(ramp);
     if (!(last = add(planner, out, control::TaskPhase::kLower, false, p, theta, scratch)).ok()) return last;
   }
   {
-    CartesianPath p = path(BucketMode::kFixed, a, tb);
+    CartesianPath p = path(BucketMode::kFixed, ramp, tb);
+    (void)p.line_to(a);
     (void)p.line_to(b);
     if (!(last = add(planner, out, control::TaskPhase::kGrade, false, p, theta, scratch)).ok()) return last;
   }

@@ -123,11 +123,7 @@ TaskRun run_task(Rig& h, double limit_s, bool verbose = false) {
   return r;
 }
 
-// DISABLED (issue 13, open): written against the first soil model; on the merged one the bucket
-// body's bearing (docs/SOIL.md Eq. S12) stalls the dig 9 cm into the penetrate phase and the grade
-// ends 0.129 m off the line (bound 0.10). The planner and the task controller are to be retuned on
-// it; the test stays as the acceptance check (run with --gtest_also_run_disabled_tests).
-TEST(Dig, DISABLED_RunsEveryPhaseAndEndsWithTheBucketOutOfTheGround) {
+TEST(Dig, RunsEveryPhaseAndEndsWithTheBucketOutOfTheGround) {
   Rig h;
   h.engage();
   const sim::Truth t0 = h.sim.truth();
@@ -143,16 +139,20 @@ TEST(Dig, DISABLED_RunsEveryPhaseAndEndsWithTheBucketOutOfTheGround) {
       << h.sink.last_status.message.data();
   EXPECT_LT(r.lowest_tip_z, t0.soil_surface_z_m - 0.15) << "the bucket never cut";
   EXPECT_GT(r.end_tip_z, t0.soil_surface_z_m + 0.2) << "the bucket ended in the ground";
-  std::printf("dig: %.2f s, lowest tip %.2f, fill %.2f, in the bucket at the end %.2f, stalls %d\n",
-              r.seconds, r.lowest_tip_z, r.max_fill, h.sim.truth().bucket_fill_fraction,
-              h.loop.modes().task().stalls());
+  // Soil was removed and carried out: the cut's cross-section (a 0.3 m deep, ~1.5 m long drag is
+  // ~0.45 m^2) and a bucket that filled, then emptied over the dump point.
+  const sim::Soil* soil = h.sim.plant().soil();
+  ASSERT_NE(soil, nullptr);
+  EXPECT_GT(soil->excavated_area_m2(), 0.25);
+  EXPECT_GT(r.max_fill, 0.5);
+  EXPECT_LT(h.sim.truth().bucket_fill_fraction, 0.1) << "the bucket was not emptied";
+  std::printf(
+      "dig: %.2f s, lowest tip %.2f, fill %.2f, in the bucket at the end %.2f, stalls %d, cut %.2f m^2\n",
+      r.seconds, r.lowest_tip_z, r.max_fill, h.sim.truth().bucket_fill_fraction,
+      h.loop.modes().task().stalls(), soil->excavated_area_m2());
 }
 
-// DISABLED (issue 13, open): written against the first soil model; on the merged one the bucket
-// body's bearing (docs/SOIL.md Eq. S12) stalls the dig 9 cm into the penetrate phase and the grade
-// ends 0.129 m off the line (bound 0.10). The planner and the task controller are to be retuned on
-// it; the test stays as the acceptance check (run with --gtest_also_run_disabled_tests).
-TEST(Grade, DISABLED_EndsInsideALooseToleranceOfTheDesignLine) {
+TEST(Grade, EndsInsideALooseToleranceOfTheDesignLine) {
   Rig h;
   h.engage();
   const sim::Truth t0 = h.sim.truth();
@@ -166,6 +166,7 @@ TEST(Grade, DISABLED_EndsInsideALooseToleranceOfTheDesignLine) {
   const int limit = static_cast<int>(40.0 / h.period_s());
   for (int i = 0; i < limit && h.loop.task_running(); ++i) {
     h.run(1);
+    if (std::getenv("EXC_TASK_TRACE") != nullptr && i % 25 == 0) trace_line(h, i * h.period_s());
     if (h.loop.modes().task().phase() == TaskPhase::kGrade) {
       const sim::Truth t = h.sim.truth();
       if (t.tip_m[0] < 6.9 && t.tip_m[0] > 4.1) {
@@ -304,11 +305,7 @@ void start_dig_and_reach_drag(Rig& h) {
   ASSERT_EQ(h.loop.modes().task().phase(), TaskPhase::kDrag);
 }
 
-// DISABLED (issue 13, open): written against the first soil model; on the merged one the bucket
-// body's bearing (docs/SOIL.md Eq. S12) stalls the dig 9 cm into the penetrate phase and the grade
-// ends 0.129 m off the line (bound 0.10). The planner and the task controller are to be retuned on
-// it; the test stays as the acceptance check (run with --gtest_also_run_disabled_tests).
-TEST(Dig, DISABLED_ACabLeverMidTaskStopsItWithinOneCycle) {
+TEST(Dig, ACabLeverMidTaskStopsItWithinOneCycle) {
   Rig h;
   start_dig_and_reach_drag(h);
   ASSERT_FALSE(h.neutral());
@@ -328,11 +325,7 @@ TEST(Dig, DISABLED_ACabLeverMidTaskStopsItWithinOneCycle) {
       << h.sink.last_status.message.data();
 }
 
-// DISABLED (issue 13, open): written against the first soil model; on the merged one the bucket
-// body's bearing (docs/SOIL.md Eq. S12) stalls the dig 9 cm into the penetrate phase and the grade
-// ends 0.129 m off the line (bound 0.10). The planner and the task controller are to be retuned on
-// it; the test stays as the acceptance check (run with --gtest_also_run_disabled_tests).
-TEST(Dig, DISABLED_TeleopInputTakesOverAtOnce) {
+TEST(Dig, TeleopInputTakesOverAtOnce) {
   Rig h;
   start_dig_and_reach_drag(h);
   h.commands.teleop({0.5, 0.0, 0.0}, true);  // the operator pulls the boom stick
@@ -343,11 +336,7 @@ TEST(Dig, DISABLED_TeleopInputTakesOverAtOnce) {
   EXPECT_GT(h.sink.last_state.duty[0], 0.0);
 }
 
-// DISABLED (issue 13, open): written against the first soil model; on the merged one the bucket
-// body's bearing (docs/SOIL.md Eq. S12) stalls the dig 9 cm into the penetrate phase and the grade
-// ends 0.129 m off the line (bound 0.10). The planner and the task controller are to be retuned on
-// it; the test stays as the acceptance check (run with --gtest_also_run_disabled_tests).
-TEST(Dig, DISABLED_PauseHoldsOnThePathAndResumeFinishesIt) {
+TEST(Dig, PauseHoldsOnThePathAndResumeFinishesIt) {
   Rig h;
   start_dig_and_reach_drag(h);
   h.loop.pause_task(true);
@@ -364,11 +353,7 @@ TEST(Dig, DISABLED_PauseHoldsOnThePathAndResumeFinishesIt) {
       << h.sink.last_status.message.data();
 }
 
-// DISABLED (issue 13, open): written against the first soil model; on the merged one the bucket
-// body's bearing (docs/SOIL.md Eq. S12) stalls the dig 9 cm into the penetrate phase and the grade
-// ends 0.129 m off the line (bound 0.10). The planner and the task controller are to be retuned on
-// it; the test stays as the acceptance check (run with --gtest_also_run_disabled_tests).
-TEST(Dig, DISABLED_CancelDeceleratesToRestAndReportsCancelled) {
+TEST(Dig, CancelDeceleratesToRestAndReportsCancelled) {
   Rig h;
   start_dig_and_reach_drag(h);
   h.commands.task(lcm::TaskKind::kCancel);

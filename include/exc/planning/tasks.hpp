@@ -24,8 +24,9 @@
 //              spoil pile grows there: a bucket that curls out into it digs it up again).
 // The early exit of a stall goes from where the bucket is to the lift-out's end pose and resumes
 // at the dump. Grade (inputs: start (x, z) on the design line, slope [rad, + = rising towards the
-// cab], length towards the cab): approach to clearance above the start, lower onto it, the tip
-// along the design line with the bucket locked (Theta fixed), lift off. The grade's bucket angle
+// cab], length towards the cab): approach to clearance above the lead-in's start, lower onto it,
+// the tip down the lead-in ramp into the design line and along it with the bucket locked (Theta
+// fixed), lift off. The grade's bucket angle
 // is chosen (unless given) as the one keeping the joints furthest from their soft limits along
 // the whole line: a bounded 1-D search over a grid, refined by golden section (allocation-free).
 //
@@ -80,7 +81,12 @@ struct GradeRequest {
 };
 
 struct GradeSettings {
-  double clearance_m = 0.3;     ///< approach above the start, lift off [m]
+  double clearance_m = 0.3;  ///< approach above the start, lift off [m]
+  /// The lead-in: the tip enters the design line along a ramp this long (horizontally, beyond the
+  /// start) descending at lead_in_rad, so the edge cuts into the soil with the floor clear instead
+  /// of being pushed down onto it (the edge's bearing, docs/SOIL.md Eq. S11, winds up the boom).
+  double lead_in_m = 0.5;
+  double lead_in_rad = 0.17;    ///< below the rake of the locked bucket (~20 deg) [rad]
   double bucket_min_rad = 1.2;  ///< the search range of the locked Theta [rad]
   double bucket_max_rad = 3.0;
   double preferred_bucket_rad = 2.0;  ///< ties (margins within 0.02 rad) go to the angle nearest this
