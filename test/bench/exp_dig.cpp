@@ -2,11 +2,13 @@
 // the plant with the earthmoving soil: KIND_DIG at an excavation point 0.75 of the reach out, 2
 // cycles (the second a layer deeper), dump in front of the cut. Cycle time = task time / cycles
 // (approach included); fill = the bucket's largest fill fraction (truth) per cycle, mean of both.
-// The machine file's arm parameters are the plant's true ones: a stand-in for commissioning (the
-// bench does not run exc-calibrate-arm yet; its accuracy, < 3 cm at the tip, is measured by
-// test/calib/sim_calibration_test.cpp); the joint model is the shipped, uncalibrated one.
+// The machine file as given: with --plant P, the one exc-bench commissioned on that plant (both
+// calibrations, bench_main.cpp); the plant's true parameters are never used.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "bench.hpp"
@@ -19,8 +21,7 @@ Result run_dig(const Options& o) {
   Result r;
   r.title = "Semi-automatic dig (Section V-D, Fig. 13(a))";
   const sim::PlantConfig plant = load_plant_source(o.plant_file);
-  core::MachineConfig m = core::load_machine_config(o.machine_file);
-  m.arm = sim::SimBus(plant, o.seed).true_arm_parameters();
+  const core::MachineConfig m = core::load_machine_config(o.machine_file);
   DaemonRig rig(plant, m, o.seed);
   const int cycles = 2;
   if (!rig.engage()) throw std::runtime_error("dig: the daemon did not engage");
@@ -30,7 +31,7 @@ Result run_dig(const Options& o) {
   const double reach = m.arm.l1_m + m.arm.l2_m;
   planning::DigRequest req;
   req.point = Eigen::Vector2d(0.75 * reach, t0.soil_surface_z_m);
-  req.depth_m = 0.045 * reach;
+  req.depth_m = 0.035 * reach;
   req.cycles = cycles;
   const sim::Soil* soil = rig.sim.plant().soil();
   Trace path{"dig", {}, {{"title", "dig: tip path (truth) and the surface before/after"}}};
@@ -45,9 +46,28 @@ Result run_dig(const Options& o) {
   const double start = rig.t_s();
   std::vector<double> fill(cycles, 0.0);
   const int limit = static_cast<int>(60.0 / rig.period_s());
+  std::string phases;  // "cycle:phase@t" at each change: where the time goes
+  int last_phase = -1;
   for (int i = 0; i < limit && rig.loop.task_running(); ++i) {
     rig.cycle();
     const sim::Truth t = rig.sim.truth();
+    const int ph = static_cast<int>(rig.loop.modes().task().phase()) + 16 * rig.loop.task_cycle();
+    if (std::getenv("EXC_BENCH_TRACE") != nullptr && i % 50 == 0) {  // where a dig stalls, by hand
+      const core::JointVector& ref = rig.loop.modes().task().reference();
+      std::fprintf(stderr,
+                   "t %5.1f %-9s tip (%.2f %.2f) Th %.2f fill %.2f rate %.2f th %.2f %.2f %.2f ref %.2f %.2f "
+                   "%.2f duty %.2f %.2f %.2f p %.1f/%.1f %.1f/%.1f %.1f/%.1f\n",
+                   rig.t_s() - start, control::to_string(rig.loop.modes().task().phase()), t.tip_m[0],
+                   t.tip_m[1], t.bucket_angle_rad, t.bucket_fill_fraction, rig.loop.modes().task().rate(),
+                   t.theta_rad[0], t.theta_rad[1], t.theta_rad[2], ref[0], ref[1], ref[2], t.duty[0],
+                   t.duty[1], t.duty[2], t.p_a_pa[0] / 1e6, t.p_b_pa[0] / 1e6, t.p_a_pa[1] / 1e6,
+                   t.p_b_pa[1] / 1e6, t.p_a_pa[2] / 1e6, t.p_b_pa[2] / 1e6);
+    }
+    if (ph != last_phase) {
+      last_phase = ph;
+      phases += " " + std::to_string(rig.loop.task_cycle() + 1) + ":" +
+                control::to_string(rig.loop.modes().task().phase()) + "@" + fmt(rig.t_s() - start, 1);
+    }
     const int c = std::clamp(rig.loop.task_cycle(), 0, cycles - 1);
     fill[static_cast<std::size_t>(c)] = std::max(fill[static_cast<std::size_t>(c)], t.bucket_fill_fraction);
     if (i % 5 == 0) {
@@ -71,11 +91,13 @@ Result run_dig(const Options& o) {
   r.metric("dig_stalls", rig.loop.modes().task().stalls());
   r.paper_value("dig_cycle_time_s", 12.0);
   r.summary =
-      "KIND_DIG at x = 0.75 reach on the surface, depth 0.045 reach per cycle, " + std::to_string(cycles) +
+      "KIND_DIG at x = 0.75 reach on the surface, depth 0.035 reach per cycle, " + std::to_string(cycles) +
       " cycles, dump in front of the cut; the daemon plans each cycle in its loop (exc_planning) and the "
-      "dig/grade controller follows it (Eq. 13 with a time warp). Arm parameters: the plant's truth "
-      "(stand-in for commissioning); joint model: the shipped file. Ended: " +
-      std::string(rig.sink.status.message.data()) + ".";
+      "dig/grade controller follows it (Eq. 13 with a time warp). Machine file: " +
+      o.machine_file + ". Ended: " + std::string(rig.sink.status.message.data()) + ".";
+  r.notes.push_back("Ended: " + std::string(rig.sink.status.message.data()) +
+                    ". Phases (cycle:phase@s):" + phases + ". Excavated cross-section " +
+                    fmt(soil != nullptr ? soil->excavated_area_m2() : 0.0, 2) + " m^2.");
   Table t;
   t.header = {"metric", "measured", "paper / humans", "goal"};
   t.rows.push_back({"cycle time [s]", fmt(total / cycles, 2), "12 / 15-18", "<= 12"});

@@ -2,8 +2,7 @@
 // on the plant with the earthmoving soil: KIND_GRADE from 0.8 of the reach, level (slope 0), 0.35 of
 // the reach long, 5 cm below the surface; the bucket locked, the tip along the design line. Judged
 // on the FINISHED SURFACE (the soil's profile after the pass) against the design line over its
-// length: RMS and max deviation. Arm parameters as exp_dig.cpp (the plant's truth, a stand-in for
-// commissioning).
+// length: RMS and max deviation. The machine file as exp_dig.cpp (commissioned with --plant).
 #include <cmath>
 
 #include "bench.hpp"
@@ -16,8 +15,7 @@ Result run_grade(const Options& o) {
   Result r;
   r.title = "Semi-automatic grade (Section V-D, Fig. 13(b))";
   const sim::PlantConfig plant = load_plant_source(o.plant_file);
-  core::MachineConfig m = core::load_machine_config(o.machine_file);
-  m.arm = sim::SimBus(plant, o.seed).true_arm_parameters();
+  const core::MachineConfig m = core::load_machine_config(o.machine_file);
   DaemonRig rig(plant, m, o.seed);
   if (!rig.engage()) throw std::runtime_error("grade: the daemon did not engage");
   rig.commands.teleop({0, 0, 0}, true);
@@ -72,9 +70,8 @@ Result run_grade(const Options& o) {
       "KIND_GRADE level, from x = 0.8 reach, 0.35 reach long, 5 cm below the surface; the finished "
       "surface (the soil's profile, " +
       std::to_string(dev.samples) +
-      " cells over the middle 90 % of the line) against the design line. Arm parameters: the plant's "
-      "truth (stand-in for commissioning). Ended: " +
-      std::string(rig.sink.status.message.data()) + ".";
+      " cells over the middle 90 % of the line) against the design line. Machine file: " + o.machine_file +
+      ". Ended: " + std::string(rig.sink.status.message.data()) + ".";
   Table t;
   t.header = {"metric", "measured", "best published", "goal"};
   t.rows.push_back({"RMS deviation [m]", fmt(dev.rms_m, 4), "0.018 (0.047 commercial)", "<= 0.015"});
