@@ -146,16 +146,22 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   const Eigen::Vector2d a(r.point.x() + s.approach_height_m / std::tan(psi), surface + s.approach_height_m);
   const Eigen::Vector2d b(r.point.x() - (surface - bottom) / std::tan(psi), bottom);
   const Eigen::Vector2d c(b.x() - s.drag_length_m, b.y());
-  const Eigen::Vector2d dump =
+  // Without a dump point: default_dump_offset_m beyond the point, or (not reachable there) the
+  // nearest of +-0.2, +-0.4, +-0.6 of it in reach-scaled steps (smaller and larger machines).
+  Eigen::Vector2d dump =
       r.has_dump ? r.dump : Eigen::Vector2d(r.point.x() + s.default_dump_offset_m, surface);
-  // Over the dump point: the lowest stick-end height at which the whole curl-out, curl_angle ->
-  // dump_angle, stays reachable inside the limits (bounded scan), with the tip's circle about the
-  // pin (its lowest point a tip radius below it) dump_height_m above the dump point.
-  const double dump_floor = dump.y() + arm.bucket_tip_m + s.dump_height_m;
-  Eigen::Vector2d over_dump(dump.x(), dump_floor);
+  const double dump_step = 0.4 * s.default_dump_offset_m;
+  Eigen::Vector2d over_dump(dump.x(), dump.y());
   double dump_angle = s.dump_angle_rad;
-  {
-    bool found = false;
+  bool found = false;
+  for (int shift = 0; shift <= (r.has_dump ? 0 : 6) && !found; ++shift) {
+    const int sign = shift % 2 == 1 ? -1 : 1;
+    if (!r.has_dump) dump.x() = r.point.x() + s.default_dump_offset_m + sign * ((shift + 1) / 2) * dump_step;
+    // Over the dump point: the lowest stick-end height at which the whole curl-out, curl_angle ->
+    // dump_angle, stays reachable inside the limits (bounded scan), with the tip's circle about
+    // the pin (its lowest point a tip radius below it) dump_height_m above the dump point.
+    const double dump_floor = dump.y() + arm.bucket_tip_m + s.dump_height_m;
+    over_dump = Eigen::Vector2d(dump.x(), dump_floor);
     // The dump angle empties the bucket fully where reachable; a smaller machine may only open it
     // less far (up to 0.5 rad more, in 0.1 rad steps: most of the load still leaves).
     for (int step = 0; step <= 5 && !found; ++step) {
@@ -174,6 +180,8 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
         }
       }
     }
+  }
+  {
     if (!found) {
       return refused(PlanStatus::kUnreachable, "dig: no height over the dump point lets the bucket curl out");
     }

@@ -237,37 +237,20 @@ TEST(Tasks, ADigCycleHasItsPhasesChainedAndTheGradeLocksTheBucket) {
   for (int i = 0; i < line.count; ++i) {
     const core::ArmPose p = core::forward_kinematics(m.arm, line.points[i].theta);
     EXPECT_NEAR(p.bucket_angle_rad, bucket, 1e-6);
-    // On the design line: z - z0 = -tan(slope) (x - x0) (rising towards the cab).
-    EXPECT_NEAR(p.bucket_tip_m.y() - g.start.y(), -std::tan(g.slope_rad) * (p.bucket_tip_m.x() - g.start.x()),
-                1e-6);
+    // On the design line from its start: z - z0 = -tan(slope) (x - x0) (rising towards the cab);
+    // before it, the lead-in ramp comes down onto the start from above the line.
+    const double off =
+        p.bucket_tip_m.y() - g.start.y() + std::tan(g.slope_rad) * (p.bucket_tip_m.x() - g.start.x());
+    if (p.bucket_tip_m.x() <= g.start.x() - 1e-9) {
+      EXPECT_NEAR(off, 0.0, 1e-6);
+    } else {
+      EXPECT_GT(off, -1e-6);
+      EXPECT_LT(off, GradeSettings{}.lead_in_m * std::tan(GradeSettings{}.lead_in_rad) + 0.1);
+    }
   }
   d.depth_m = -1;
   EXPECT_EQ(plan_dig_cycle(pl, d, DigSettings{}, 0, kStart, plan).status, PlanStatus::kInvalidRequest);
 }
 
 }  // namespace
-}  // namespace exc::planning
-
-namespace exc::planning {
-TEST(Scratch, DumpScan) {
-  const core::MachineConfig m = machine();
-  Planner pl(m.arm, m.joint_model, plan_settings_from(m.limits));
-  const auto& lim = pl.settings().joints;
-  for (double x = 6.6; x <= 8.6; x += 0.2) {
-    for (double y = -1.6; y <= 1.0; y += 0.2) {
-      std::string row;
-      for (double tb : {3.0, 2.0, 1.5, 1.0, 0.7, 0.5}) {
-        core::JointVector th;
-        const auto st = pl.solve(PathPoint::kStickEnd, BucketMode::kFixed, Eigen::Vector2d(x, y), tb, 0.0, kStart, th);
-        char c = '.';
-        if (st != core::IkStatus::kOk) c = 'U';
-        else if (th[2] < lim.lower[2] + 0.15) c = 'b';
-        else if (fence_violation(m.arm, pl.settings().fence, th) != nullptr) c = 'f';
-        else if (((th - lim.lower).array() < 0).any() || ((lim.upper - th).array() < 0).any()) c = 'L';
-        row += c;
-      }
-      std::printf("x %.1f y %.1f %s\n", x, y, row.c_str());
-    }
-  }
-}
 }  // namespace exc::planning
