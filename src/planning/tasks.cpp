@@ -60,17 +60,24 @@ PlanResult add_approach(Planner& planner, control::TaskPlan& out, const Cartesia
   return r;
 }
 
-// The smallest joint-limit margin along the grade line with the bucket at theta_big [rad];
-// -infinity when a sample is unreachable, beyond a limit or outside the fence.
-double grade_margin(const Planner& planner, const GradeRequest& r, double theta_big) noexcept {
+// The lead-in's start (GradeSettings::lead_in_m): beyond the start, above the line.
+Eigen::Vector2d lead_in_start(const GradeRequest& r, const GradeSettings& s) noexcept {
+  const Eigen::Vector2d dir = (grade_end(r) - r.start).normalized();
+  return r.start - s.lead_in_m * dir + Eigen::Vector2d(0.0, s.lead_in_m * std::tan(s.lead_in_rad));
+}
+
+// The smallest joint-limit margin along the grade line (and its lead-in) with the bucket at
+// theta_big [rad]; -infinity when a sample is unreachable, beyond a limit or outside the fence.
+double grade_margin(const Planner& planner, const GradeRequest& r, const GradeSettings& s,
+                    double theta_big) noexcept {
   const Eigen::Vector2d a = r.start;
   const Eigen::Vector2d b = grade_end(r);
   const core::JointLimits& lim = planner.settings().joints;
   double margin = std::numeric_limits<double>::infinity();
   core::JointVector th = core::JointVector::Zero();
   constexpr int kSamples = 12;
-  for (int k = 0; k <= kSamples; ++k) {
-    const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(k) / kSamples);
+  for (int k = -1; k <= kSamples; ++k) {
+    const Eigen::Vector2d p = k < 0 ? lead_in_start(r, s) : a + (b - a) * (static_cast<double>(k) / kSamples);
     if (planner.solve(PathPoint::kTip, BucketMode::kFixed, p, theta_big, 0.0, th, th) !=
         core::IkStatus::kOk) {
       return -std::numeric_limits<double>::infinity();
@@ -89,12 +96,17 @@ DigSettings dig_settings_for(const core::ArmParameters& arm) noexcept {
   DigSettings s;
   const double k = std::clamp((arm.l1_m + arm.l2_m) / 8.625, 0.2, 3.0);
   s.approach_height_m *= k;
-  s.penetrate_run_m *= k;
   s.drag_length_m *= k;
   s.lift_clearance_m *= k;
   s.dump_height_m *= k;
   s.default_dump_offset_m *= k;
   return s;
+}
+
+double bucket_angle_for_rake(const core::ArmParameters& arm, double rake_rad) noexcept {
+  // The floor (heel -> edge) points at Theta + bucket_bottom clockwise from +x; travelling towards
+  // the cab (-x) its rake is pi - (Theta + bucket_bottom).
+  return M_PI - arm.bucket_bottom_rad - rake_rad;
 }
 
 Eigen::Vector2d grade_end(const GradeRequest& g) noexcept {
@@ -123,24 +135,39 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   if (cycle < 0 || cycle >= r.cycles) return refused(PlanStatus::kInvalidRequest, "dig: cycle out of range");
   const core::ArmParameters& arm = planner.arm();
   const double surface = r.point.y();
-  const double top = surface - cycle * r.depth_m;  // this cycle's layer starts here
-  const Eigen::Vector2d a(r.point.x(), top + s.approach_height_m);
-  const Eigen::Vector2d b(r.point.x() - s.penetrate_run_m, top - r.depth_m);
+  // Dig geometry (docs/PLANNING.md): the edge enters at the point and runs down a line psi below
+  // the horizontal, psi = penetrate_rake - clearance, so the floor, rising behind the edge at the
+  // rake, stays above the edge's own cut. Cycle k runs down the same line to (k+1) depth (the
+  // earlier cycles' slope is already cut: that stretch meets no soil), then drags at that depth.
+  const double psi = std::clamp(s.penetrate_rake_rad - s.penetrate_clearance_rad, 0.15, 1.4);
+  const double theta_pen = bucket_angle_for_rake(arm, s.penetrate_rake_rad);
+  const double theta_drag = bucket_angle_for_rake(arm, s.drag_rake_rad);
+  const double bottom = surface - (cycle + 1) * r.depth_m;
+  const Eigen::Vector2d a(r.point.x() + s.approach_height_m / std::tan(psi), surface + s.approach_height_m);
+  const Eigen::Vector2d b(r.point.x() - (surface - bottom) / std::tan(psi), bottom);
   const Eigen::Vector2d c(b.x() - s.drag_length_m, b.y());
-  const Eigen::Vector2d dump =
+  // Without a dump point: default_dump_offset_m beyond the point, or (not reachable there) the
+  // nearest of +-0.2, +-0.4, +-0.6 of it in reach-scaled steps (smaller and larger machines).
+  Eigen::Vector2d dump =
       r.has_dump ? r.dump : Eigen::Vector2d(r.point.x() + s.default_dump_offset_m, surface);
-  // Over the dump point: the lowest stick-end height (from dump_height_m up) at which the whole
-  // curl-out, curl_angle -> dump_angle, stays reachable inside the limits (bounded scan).
-  Eigen::Vector2d over_dump(dump.x(), dump.y() + s.dump_height_m);
+  const double dump_step = 0.4 * s.default_dump_offset_m;
+  Eigen::Vector2d over_dump(dump.x(), dump.y());
   double dump_angle = s.dump_angle_rad;
-  {
-    bool found = false;
+  bool found = false;
+  for (int shift = 0; shift <= (r.has_dump ? 0 : 6) && !found; ++shift) {
+    const int sign = shift % 2 == 1 ? -1 : 1;
+    if (!r.has_dump) dump.x() = r.point.x() + s.default_dump_offset_m + sign * ((shift + 1) / 2) * dump_step;
+    // Over the dump point: the lowest stick-end height at which the whole curl-out, curl_angle ->
+    // dump_angle, stays reachable inside the limits (bounded scan), with the tip's circle about
+    // the pin (its lowest point a tip radius below it) dump_height_m above the dump point.
+    const double dump_floor = dump.y() + arm.bucket_tip_m + s.dump_height_m;
+    over_dump = Eigen::Vector2d(dump.x(), dump_floor);
     // The dump angle empties the bucket fully where reachable; a smaller machine may only open it
     // less far (up to 0.5 rad more, in 0.1 rad steps: most of the load still leaves).
     for (int step = 0; step <= 5 && !found; ++step) {
       dump_angle = s.dump_angle_rad + 0.1 * step;
       for (int k = 0; k <= 40 && !found; ++k) {
-        over_dump.y() = std::max(dump.y() + s.dump_height_m, surface + s.lift_clearance_m) + 0.1 * k;
+        over_dump.y() = std::max(dump_floor, surface + s.lift_clearance_m) + 0.1 * k;
         found = true;
         for (int i = 0; i <= 8 && found; ++i) {
           const double tb = s.curl_angle_rad + (dump_angle - s.curl_angle_rad) * i / 8.0;
@@ -153,6 +180,8 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
         }
       }
     }
+  }
+  {
     if (!found) {
       return refused(PlanStatus::kUnreachable, "dig: no height over the dump point lets the bucket curl out");
     }
@@ -173,27 +202,27 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   };
   {  // approach
     CartesianPath p = tip_path(now.bucket_tip_m, now.bucket_angle_rad);
-    (void)p.line_to(a, s.attack_angle_rad);
+    (void)p.line_to(a, theta_pen);
     if (!(last = add_approach(planner, out, p, theta, scratch)).ok()) return last;
   }
   {  // penetrate
-    CartesianPath p = tip_path(a, s.attack_angle_rad);
-    (void)p.line_to(b, s.attack_angle_rad + 0.15);
+    CartesianPath p = tip_path(a, theta_pen);
+    (void)p.line_to(b, theta_pen);
     if (!(last = add(planner, out, control::TaskPhase::kPenetrate, true, p, theta, scratch)).ok())
       return last;
   }
   {  // drag
-    CartesianPath p = tip_path(b, s.attack_angle_rad + 0.15);
-    (void)p.line_to(c, s.drag_angle_rad);
+    CartesianPath p = tip_path(b, theta_pen);
+    (void)p.line_to(c, theta_drag);
     if (!(last = add(planner, out, control::TaskPhase::kDrag, true, p, theta, scratch)).ok()) return last;
   }
-  const Eigen::Vector2d se_c = stick_end_for(arm, c, s.drag_angle_rad);
+  const Eigen::Vector2d se_c = stick_end_for(arm, c, theta_drag);
   {  // curl: the stick end stands, the bucket closes the cut
     CartesianPath p;
     p.point = PathPoint::kStickEnd;
     p.bucket = BucketMode::kScheduled;
     p.start = se_c;
-    p.bucket_start_rad = s.drag_angle_rad;
+    p.bucket_start_rad = theta_drag;
     p.bucket_tip_m = arm.bucket_tip_m;
     (void)p.rotate_bucket_to(s.curl_angle_rad);
     if (!(last = add(planner, out, control::TaskPhase::kCurl, false, p, theta, scratch)).ok()) return last;
@@ -243,7 +272,7 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
     std::array<double, kGrid + 1> margin{};
     double best = -std::numeric_limits<double>::infinity();
     for (int k = 0; k <= kGrid; ++k) {
-      margin[static_cast<std::size_t>(k)] = grade_margin(planner, r, s.bucket_min_rad + step * k);
+      margin[static_cast<std::size_t>(k)] = grade_margin(planner, r, s, s.bucket_min_rad + step * k);
       best = std::max(best, margin[static_cast<std::size_t>(k)]);
     }
     if (!(best > 0.0)) {
@@ -267,19 +296,24 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
     for (int it = 0; it < 20; ++it) {
       const double x1 = hi - g * (hi - lo);
       const double x2 = lo + g * (hi - lo);
-      if (grade_margin(planner, r, x1) >= grade_margin(planner, r, x2)) {
+      if (grade_margin(planner, r, s, x1) >= grade_margin(planner, r, s, x2)) {
         hi = x2;
       } else {
         lo = x1;
       }
     }
     const double refined = 0.5 * (lo + hi);
-    tb = grade_margin(planner, r, refined) > grade_margin(planner, r, best_tb) + 0.02 ? refined : best_tb;
+    tb = grade_margin(planner, r, s, refined) > grade_margin(planner, r, s, best_tb) + 0.02 ? refined
+                                                                                            : best_tb;
   }
   bucket_rad = tb;
   const Eigen::Vector2d a = r.start;
   const Eigen::Vector2d b = grade_end(r);
-  const Eigen::Vector2d above_a(a.x(), a.y() + s.clearance_m);
+  // The lead-in's start: lead_in_m beyond the start (away from the cab), lead_in_rad above the line.
+  const Eigen::Vector2d dir = (b - a).normalized();
+  const Eigen::Vector2d ramp =
+      a - s.lead_in_m * dir + Eigen::Vector2d(0.0, s.lead_in_m * std::tan(s.lead_in_rad));
+  const Eigen::Vector2d above_a(ramp.x(), ramp.y() + s.clearance_m);
   const Eigen::Vector2d above_b(b.x(), b.y() + s.clearance_m);
   core::JointVector theta = theta_now;
   const core::ArmPose now = core::forward_kinematics(arm, theta_now);
@@ -301,11 +335,12 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
   }
   {
     CartesianPath p = path(BucketMode::kFixed, above_a, tb);
-    (void)p.line_to(a);
+    (void)p.line_to(ramp);
     if (!(last = add(planner, out, control::TaskPhase::kLower, false, p, theta, scratch)).ok()) return last;
   }
   {
-    CartesianPath p = path(BucketMode::kFixed, a, tb);
+    CartesianPath p = path(BucketMode::kFixed, ramp, tb);
+    (void)p.line_to(a);
     (void)p.line_to(b);
     if (!(last = add(planner, out, control::TaskPhase::kGrade, false, p, theta, scratch)).ok()) return last;
   }

@@ -59,6 +59,43 @@ struct TaskRun {
   double max_fill = 0;  // bucket fill fraction (truth)
 };
 
+// EXC_TASK_TRACE=1: every 0.25 s, the truth of the cut (docs/SOIL.md): the edge's depth and the
+// soil's force on the bucket, the rake angle and the deepest embedment of the floor (edge -> heel)
+// and the back (heel -> pin) below the surface (what Eq. S12 bears on), the cylinders' pressures.
+void trace_line(Rig& h, double t_s) {
+  const sim::Truth t = h.sim.truth();
+  const sim::Soil* soil = h.sim.plant().soil();
+  const auto& g = h.sim.plant().config().geometry;
+  const double blade = t.bucket_angle_rad + g.bucket_bottom_rad;
+  const double floor_len = g.bucket_tip_radius_m * std::cos(g.bucket_bottom_rad);
+  const double hx = t.tip_m[0] - floor_len * std::cos(blade), hz = t.tip_m[1] + floor_len * std::sin(blade);
+  double floor_emb = 0.0, back_emb = 0.0;
+  if (soil != nullptr) {
+    for (int k = 0; k <= 16; ++k) {
+      const double u = k / 16.0;
+      const double fx = t.tip_m[0] + u * (hx - t.tip_m[0]), fz = t.tip_m[1] + u * (hz - t.tip_m[1]);
+      const double bx = hx + u * (t.stick_end_m[0] - hx), bz = hz + u * (t.stick_end_m[1] - hz);
+      if (k > 0) floor_emb = std::max(floor_emb, soil->surface_z(fx) - fz);
+      back_emb = std::max(back_emb, soil->surface_z(bx) - bz);
+    }
+  }
+  const double rake = M_PI - blade;
+  std::printf(
+      "  t %5.2f %-9s tip (%.2f %.2f) Th %.2f rake %4.0f deg depth %.2f F (%6.1f %6.1f) kN floor %.2f back "
+      "%.2f "
+      "fill %.2f pA/pB MPa %4.1f/%4.1f %4.1f/%4.1f %4.1f/%4.1f rate %.2f th %.0f %.0f %.0f ref %.0f %.0f "
+      "%.0f "
+      "duty %.2f %.2f %.2f lim 0x%x\n",
+      t_s, control::to_string(h.loop.modes().task().phase()), t.tip_m[0], t.tip_m[1], t.bucket_angle_rad,
+      rake * 180.0 / M_PI, t.tip_depth_m, t.soil_force_n[0] / 1e3, t.soil_force_n[1] / 1e3, floor_emb,
+      back_emb, t.bucket_fill_fraction, t.p_a_pa[0] / 1e6, t.p_b_pa[0] / 1e6, t.p_a_pa[1] / 1e6,
+      t.p_b_pa[1] / 1e6, t.p_a_pa[2] / 1e6, t.p_b_pa[2] / 1e6, h.loop.modes().task().rate(),
+      t.theta_rad[0] * 57.3, t.theta_rad[1] * 57.3, t.theta_rad[2] * 57.3,
+      h.loop.modes().task().reference()[0] * 57.3, h.loop.modes().task().reference()[1] * 57.3,
+      h.loop.modes().task().reference()[2] * 57.3, t.duty[0], t.duty[1], t.duty[2],
+      static_cast<unsigned>(h.loop.control_output().limits));
+}
+
 // Runs until the task ends (or `limit_s`), recording what the truth saw.
 TaskRun run_task(Rig& h, double limit_s, bool verbose = false) {
   TaskRun r;
@@ -79,17 +116,14 @@ TaskRun run_task(Rig& h, double limit_s, bool verbose = false) {
                   h.sink.last_status.message.data());
       last_phase = ph;
     }
+    if (std::getenv("EXC_TASK_TRACE") != nullptr && i % 25 == 0) trace_line(h, i * h.period_s());
     r.seconds = (i + 1) * h.period_s();
   }
   r.end_tip_z = h.sim.truth().tip_m[1];
   return r;
 }
 
-// DISABLED (issue 13, open): written against the first soil model; on the merged one the bucket
-// body's bearing (docs/SOIL.md Eq. S12) stalls the dig 9 cm into the penetrate phase and the grade
-// ends 0.129 m off the line (bound 0.10). The planner and the task controller are to be retuned on
-// it; the test stays as the acceptance check (run with --gtest_also_run_disabled_tests).
-TEST(Dig, DISABLED_RunsEveryPhaseAndEndsWithTheBucketOutOfTheGround) {
+TEST(Dig, RunsEveryPhaseAndEndsWithTheBucketOutOfTheGround) {
   Rig h;
   h.engage();
   const sim::Truth t0 = h.sim.truth();
@@ -105,16 +139,20 @@ TEST(Dig, DISABLED_RunsEveryPhaseAndEndsWithTheBucketOutOfTheGround) {
       << h.sink.last_status.message.data();
   EXPECT_LT(r.lowest_tip_z, t0.soil_surface_z_m - 0.15) << "the bucket never cut";
   EXPECT_GT(r.end_tip_z, t0.soil_surface_z_m + 0.2) << "the bucket ended in the ground";
-  std::printf("dig: %.2f s, lowest tip %.2f, fill %.2f, in the bucket at the end %.2f, stalls %d\n",
-              r.seconds, r.lowest_tip_z, r.max_fill, h.sim.truth().bucket_fill_fraction,
-              h.loop.modes().task().stalls());
+  // Soil was removed and carried out: the cut's cross-section (a 0.3 m deep, ~1.5 m long drag is
+  // ~0.45 m^2) and a bucket that filled, then emptied over the dump point.
+  const sim::Soil* soil = h.sim.plant().soil();
+  ASSERT_NE(soil, nullptr);
+  EXPECT_GT(soil->excavated_area_m2(), 0.25);
+  EXPECT_GT(r.max_fill, 0.5);
+  EXPECT_LT(h.sim.truth().bucket_fill_fraction, 0.1) << "the bucket was not emptied";
+  std::printf(
+      "dig: %.2f s, lowest tip %.2f, fill %.2f, in the bucket at the end %.2f, stalls %d, cut %.2f m^2\n",
+      r.seconds, r.lowest_tip_z, r.max_fill, h.sim.truth().bucket_fill_fraction,
+      h.loop.modes().task().stalls(), soil->excavated_area_m2());
 }
 
-// DISABLED (issue 13, open): written against the first soil model; on the merged one the bucket
-// body's bearing (docs/SOIL.md Eq. S12) stalls the dig 9 cm into the penetrate phase and the grade
-// ends 0.129 m off the line (bound 0.10). The planner and the task controller are to be retuned on
-// it; the test stays as the acceptance check (run with --gtest_also_run_disabled_tests).
-TEST(Grade, DISABLED_EndsInsideALooseToleranceOfTheDesignLine) {
+TEST(Grade, EndsInsideALooseToleranceOfTheDesignLine) {
   Rig h;
   h.engage();
   const sim::Truth t0 = h.sim.truth();
@@ -128,6 +166,7 @@ TEST(Grade, DISABLED_EndsInsideALooseToleranceOfTheDesignLine) {
   const int limit = static_cast<int>(40.0 / h.period_s());
   for (int i = 0; i < limit && h.loop.task_running(); ++i) {
     h.run(1);
+    if (std::getenv("EXC_TASK_TRACE") != nullptr && i % 25 == 0) trace_line(h, i * h.period_s());
     if (h.loop.modes().task().phase() == TaskPhase::kGrade) {
       const sim::Truth t = h.sim.truth();
       if (t.tip_m[0] < 6.9 && t.tip_m[0] > 4.1) {
@@ -266,11 +305,7 @@ void start_dig_and_reach_drag(Rig& h) {
   ASSERT_EQ(h.loop.modes().task().phase(), TaskPhase::kDrag);
 }
 
-// DISABLED (issue 13, open): written against the first soil model; on the merged one the bucket
-// body's bearing (docs/SOIL.md Eq. S12) stalls the dig 9 cm into the penetrate phase and the grade
-// ends 0.129 m off the line (bound 0.10). The planner and the task controller are to be retuned on
-// it; the test stays as the acceptance check (run with --gtest_also_run_disabled_tests).
-TEST(Dig, DISABLED_ACabLeverMidTaskStopsItWithinOneCycle) {
+TEST(Dig, ACabLeverMidTaskStopsItWithinOneCycle) {
   Rig h;
   start_dig_and_reach_drag(h);
   ASSERT_FALSE(h.neutral());
@@ -290,11 +325,7 @@ TEST(Dig, DISABLED_ACabLeverMidTaskStopsItWithinOneCycle) {
       << h.sink.last_status.message.data();
 }
 
-// DISABLED (issue 13, open): written against the first soil model; on the merged one the bucket
-// body's bearing (docs/SOIL.md Eq. S12) stalls the dig 9 cm into the penetrate phase and the grade
-// ends 0.129 m off the line (bound 0.10). The planner and the task controller are to be retuned on
-// it; the test stays as the acceptance check (run with --gtest_also_run_disabled_tests).
-TEST(Dig, DISABLED_TeleopInputTakesOverAtOnce) {
+TEST(Dig, TeleopInputTakesOverAtOnce) {
   Rig h;
   start_dig_and_reach_drag(h);
   h.commands.teleop({0.5, 0.0, 0.0}, true);  // the operator pulls the boom stick
@@ -305,11 +336,7 @@ TEST(Dig, DISABLED_TeleopInputTakesOverAtOnce) {
   EXPECT_GT(h.sink.last_state.duty[0], 0.0);
 }
 
-// DISABLED (issue 13, open): written against the first soil model; on the merged one the bucket
-// body's bearing (docs/SOIL.md Eq. S12) stalls the dig 9 cm into the penetrate phase and the grade
-// ends 0.129 m off the line (bound 0.10). The planner and the task controller are to be retuned on
-// it; the test stays as the acceptance check (run with --gtest_also_run_disabled_tests).
-TEST(Dig, DISABLED_PauseHoldsOnThePathAndResumeFinishesIt) {
+TEST(Dig, PauseHoldsOnThePathAndResumeFinishesIt) {
   Rig h;
   start_dig_and_reach_drag(h);
   h.loop.pause_task(true);
@@ -326,11 +353,7 @@ TEST(Dig, DISABLED_PauseHoldsOnThePathAndResumeFinishesIt) {
       << h.sink.last_status.message.data();
 }
 
-// DISABLED (issue 13, open): written against the first soil model; on the merged one the bucket
-// body's bearing (docs/SOIL.md Eq. S12) stalls the dig 9 cm into the penetrate phase and the grade
-// ends 0.129 m off the line (bound 0.10). The planner and the task controller are to be retuned on
-// it; the test stays as the acceptance check (run with --gtest_also_run_disabled_tests).
-TEST(Dig, DISABLED_CancelDeceleratesToRestAndReportsCancelled) {
+TEST(Dig, CancelDeceleratesToRestAndReportsCancelled) {
   Rig h;
   start_dig_and_reach_drag(h);
   h.commands.task(lcm::TaskKind::kCancel);

@@ -237,9 +237,16 @@ TEST(Tasks, ADigCycleHasItsPhasesChainedAndTheGradeLocksTheBucket) {
   for (int i = 0; i < line.count; ++i) {
     const core::ArmPose p = core::forward_kinematics(m.arm, line.points[i].theta);
     EXPECT_NEAR(p.bucket_angle_rad, bucket, 1e-6);
-    // On the design line: z - z0 = -tan(slope) (x - x0) (rising towards the cab).
-    EXPECT_NEAR(p.bucket_tip_m.y() - g.start.y(), -std::tan(g.slope_rad) * (p.bucket_tip_m.x() - g.start.x()),
-                1e-6);
+    // On the design line from its start: z - z0 = -tan(slope) (x - x0) (rising towards the cab);
+    // before it, the lead-in ramp comes down onto the start from above the line.
+    const double off =
+        p.bucket_tip_m.y() - g.start.y() + std::tan(g.slope_rad) * (p.bucket_tip_m.x() - g.start.x());
+    if (p.bucket_tip_m.x() <= g.start.x() - 1e-9) {
+      EXPECT_NEAR(off, 0.0, 1e-6);
+    } else {
+      EXPECT_GT(off, -1e-6);
+      EXPECT_LT(off, GradeSettings{}.lead_in_m * std::tan(GradeSettings{}.lead_in_rad) + 0.1);
+    }
   }
   d.depth_m = -1;
   EXPECT_EQ(plan_dig_cycle(pl, d, DigSettings{}, 0, kStart, plan).status, PlanStatus::kInvalidRequest);
