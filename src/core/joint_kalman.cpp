@@ -237,19 +237,35 @@ void JointKalman::propagate(Vec& x, std::array<double, 3>& spool, std::int64_t f
     q(kGain + j, kGain + j) = c_.gain_noise * c_.gain_noise * dt;
   }
   q(kCab, kCab) = c_.cab_noise * c_.cab_noise * dt;
-  // F P F^T = F (F P)^T for a symmetric P, with F applied by its non-zeros only (F is the
-  // identity plus ~40 entries): a quarter of the dense products' work.
-  const auto left = [&f](const Mat& in) {
-    Mat out = Mat::Zero();
-    for (int i = 0; i < kStates; ++i) {
-      for (int k = 0; k < kStates; ++k) {
-        if (f(i, k) != 0.0) out.row(i) += f(i, k) * in.row(k);
-      }
-    }
-    return out;
+  // F P F^T with F = I + E, E's ~40 non-zeros listed once: B = P F^T column by column
+  // (B.col(i) = sum_k f(i,k) P.col(k), P symmetric), then F P F^T = (F B) = B^T F^T, again by
+  // columns of B^T. Eigen's matrices are column-major, so every step is a contiguous 14-wide axpy
+  // (vectorised), where the former row-wise form strode through memory and tested all 196 entries
+  // of F twice: the covariance step was a third of the loop's cycle (callgrind, exc-bench
+  // bucket_lock), now a fraction of it.
+  struct Entry {
+    int i, k;
+    double v;
   };
-  const Mat fp = left(pm);
-  pm = left(fp.transpose()) + q;
+  std::array<Entry, kStates * kStates> nz;
+  int n_nz = 0;
+  for (int k = 0; k < kStates; ++k) {
+    for (int i = 0; i < kStates; ++i) {
+      if (i != k && f(i, k) != 0.0) nz[static_cast<std::size_t>(n_nz++)] = Entry{i, k, f(i, k)};
+    }
+  }
+  const auto times_ft = [&](const Mat& in, Mat& out) {  // out = in F^T
+    for (int i = 0; i < kStates; ++i) out.col(i) = f(i, i) * in.col(i);
+    for (int e = 0; e < n_nz; ++e) {
+      const Entry& en = nz[static_cast<std::size_t>(e)];
+      out.col(en.i) += en.v * in.col(en.k);
+    }
+  };
+  Mat b;
+  times_ft(pm, b);
+  const Mat bt = b.transpose();
+  times_ft(bt, pm);
+  pm += q;
   // k is unobservable while a joint stands still: keep its uncertainty within the gain range.
   const double kmax = (c_.gain_max - c_.gain_min) * (c_.gain_max - c_.gain_min);
   for (int j = 0; j < 3; ++j) {
