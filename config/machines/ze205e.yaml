@@ -112,29 +112,29 @@ joint_model:  # Eq. (9): omega = omega_m(theta) * v_n(|p|); duty p as a fraction
       v_n: [-0.5, 2.5]  # v_n(|p|), ascending powers, v_n(p_ref) = 1
       deadzone: 0.2  # |duty| where motion starts
 gains:  # controller gains
-  velocity:  # Eq. (11)-(12): normalised velocity error (omega_d - omega) / |omega_m(theta)| -> duty [fraction]
+  velocity:  # Eq. (11)-(12): normalised velocity error (omega_d - omega) / |omega_m(theta)| -> a correction of the normalised demand, through v_n^-1 with the feedforward
     boom:
-      kp_per_normalised: 0.2  # proportional gain [duty per unit normalised velocity]
-      ki_per_normalised_s: 3  # integral gain [duty / (unit normalised velocity s)]
-      kd_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
-      output_min: -0.5  # lower output clamp [duty]
-      output_max: 0.5  # upper output clamp [duty]
+      kp_per_normalised: 0.1  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 1  # integral gain [1 / (unit normalised velocity s)]
+      kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
+      output_min: -0.5  # lower output clamp [unit normalised velocity; duty for PID alone]
+      output_max: 0.5  # upper output clamp [unit normalised velocity; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp_per_normalised: 0.6  # proportional gain [duty per unit normalised velocity]
-      ki_per_normalised_s: 6  # integral gain [duty / (unit normalised velocity s)]
-      kd_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
-      output_min: -0.8  # lower output clamp [duty]
-      output_max: 0.8  # upper output clamp [duty]
+      kp_per_normalised: 0.8  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 6  # integral gain [1 / (unit normalised velocity s)]
+      kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
+      output_min: -0.8  # lower output clamp [unit normalised velocity; duty for PID alone]
+      output_max: 0.8  # upper output clamp [unit normalised velocity; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp_per_normalised: 0.6  # proportional gain [duty per unit normalised velocity]
-      ki_per_normalised_s: 4  # integral gain [duty / (unit normalised velocity s)]
-      kd_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
-      output_min: -0.6  # lower output clamp [duty]
-      output_max: 0.6  # upper output clamp [duty]
+      kp_per_normalised: 0.8  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 8  # integral gain [1 / (unit normalised velocity s)]
+      kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
+      output_min: -0.6  # lower output clamp [unit normalised velocity; duty for PID alone]
+      output_max: 0.6  # upper output clamp [unit normalised velocity; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   trajectory:  # Eq. (13): position error [rad] -> velocity [rad/s]

@@ -101,11 +101,14 @@ void JointVelocityController::bumpless(int joint, double duty_now, double theta,
     jt.last_sign = 0;
     return;
   }
-  double p_f = 0.0;
-  if (settings_.mode != VelocityControlMode::kPid) {
-    p_f = models_[k].feedforward_duty(theta, omega_desired / jt.adapt.k[s > 0 ? 0 : 1]);
+  if (settings_.mode == VelocityControlMode::kPid) {
+    jt.pid.reset_to(duty_now);
+  } else if (settings_.mode == VelocityControlMode::kFfPid) {
+    // u such that v_n^-1 of the corrected demand gives duty_now: the model's speed at duty_now.
+    const double wm = std::abs(models_[k].omega_m(theta, s));
+    const double w_ff = omega_desired / jt.adapt.k[s > 0 ? 0 : 1];
+    if (wm > 1e-6) jt.pid.reset_to((models_[k].velocity(theta, duty_now) - w_ff) / wm);
   }
-  jt.pid.reset_to(duty_now - p_f);
   jt.last_sign = s;  // the next update must not clear what was just set
 }
 
@@ -170,18 +173,42 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
       continue;
     }
     const double ks = g.adapt.enabled ? jt.adapt.k[s > 0 ? 0 : 1] : 1.0;
-    const double p_f = use_ff ? m.feedforward_duty(th, wd / ks) : 0.0;  // Eq. (10)
-    double p_pid = 0.0;
+    const double w_ff = wd / ks;                                     // what the model must deliver
+    const double p_f = use_ff ? m.feedforward_duty(th, w_ff) : 0.0;  // Eq. (10)
+    double duty = p_f;
     if (use_pid) {
-      // Anti-windup against the valve's end stops, not only the PID's own clamp.
-      core::PidGains pg = g.pid;
-      pg.output_min = std::max(g.pid.output_min, -1.0 - p_f);
-      pg.output_max = std::min(g.pid.output_max, 1.0 - p_f);
-      if (pg.output_min < pg.output_max) (void)jt.pid.set_gains(pg);
       const double e_n = (wd - w) / wm;  // Eq. (11): normalised velocity error
-      p_pid = jt.pid.update(e_n, dt_s);
+      core::PidGains pg = g.pid;
+      if (use_ff) {
+        // FF-PID: the PID's output u is a correction of the normalised demand and goes through
+        // the same inverse valve curve as the feedforward, p' = v_n^-1((omega_d + u |omega_m|) /
+        // omega_m) (Eq. 10 applied to Eq. 11's corrected demand). The loop gain is then kp in
+        // rad/s per rad/s on every joint, angle and duty: summing duties instead (Eq. 12 as
+        // printed) multiplies it by the local slope dv_n/dp, 1 near p_ref and 4-5 at high duty
+        // on a commissioned fit, which made the stick limit-cycle at 5 Hz (exc-bench velocity).
+        // Anti-windup: u may reduce the demand to zero (a closed valve, never a reversal across
+        // the dead zone) and raise it to what a fully open valve gives here.
+        const double v_full = m.velocity(th, s > 0 ? 1.0 : -1.0);
+        const double lo = s > 0 ? -w_ff / wm : (v_full - w_ff) / wm;
+        const double hi = s > 0 ? (v_full - w_ff) / wm : -w_ff / wm;
+        pg.output_min = std::max(g.pid.output_min, std::min(lo, 0.0));
+        pg.output_max = std::min(g.pid.output_max, std::max(hi, 0.0));
+        if (pg.output_min < pg.output_max) (void)jt.pid.set_gains(pg);
+        const double u = jt.pid.update(e_n, dt_s);
+        const double w_cmd = w_ff + u * wm;
+        // A corrected demand at (or within rounding of) zero is a closed valve, not the edge of
+        // the dead zone that any positive demand opens to.
+        duty = w_cmd * s > g.zero_demand_rad_s ? m.feedforward_duty(th, w_cmd) : 0.0;
+      } else {
+        // PID alone (the paper's comparison): its output is the duty itself.
+        pg.output_min = std::max(g.pid.output_min, -1.0);
+        pg.output_max = std::min(g.pid.output_max, 1.0);
+        if (pg.output_min < pg.output_max) (void)jt.pid.set_gains(pg);
+        duty = jt.pid.update(e_n, dt_s);
+      }
     }
-    const double duty = std::clamp(p_f + p_pid, -1.0, 1.0);  // Eq. (12)
+    const double p_pid = duty - p_f;     // Eq. (12)'s split of the duty, for the logs
+    duty = std::clamp(duty, -1.0, 1.0);  // Eq. (12)
     r.duty[k] = duty;
     r.feedforward[k] = p_f;
     r.feedback[k] = p_pid;

@@ -140,7 +140,11 @@ double IncrementalPid::update(double error, double dt_s) noexcept {
     case AntiWindup::kNone:
       break;
     case AntiWindup::kConditionalIntegration:
-      if (pushes_into_saturation(acc, g_.output_min, g_.output_max, error)) acc -= di;
+      // The integral step is dropped only while the output already sits at the limit it would
+      // push further into; a step that crosses the limit is clamped to it. Dropping a crossing
+      // step instead left the output up to one step short of the limit for good (the FF-PID's
+      // "closed valve" bound, u = -omega_d / |omega_m|, then stayed at the dead zone's edge).
+      if ((acc_ >= g_.output_max && error > 0.0) || (acc_ <= g_.output_min && error < 0.0)) acc -= di;
       acc = std::clamp(acc, g_.output_min, g_.output_max);
       break;
     case AntiWindup::kBackCalculation:

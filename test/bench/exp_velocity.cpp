@@ -37,6 +37,9 @@ struct Run {
 struct Variant {
   bool adapt = false;
   daemon::Trigger trigger = daemon::Trigger::kTimer;
+  /// The demand's sign turned towards the farther soft limit from the start pose (a long step
+  /// must not run into the limit, which slows it and spoils the steady state).
+  bool toward_room = false;
 };
 
 // Runs omega_d(t) on joint j for `duration` seconds in a fresh rig.
@@ -49,12 +52,17 @@ Run run_demand(const Options& o, const core::MachineConfig& m, control::Velocity
   rig.loop.set_velocity_adaptation(v.adapt);
   if (!rig.engage()) return r;
   rig.runner.set_trigger(v.trigger);
+  double dir = 1.0;
+  if (v.toward_room) {
+    const double th = rig.loop.estimate().theta[j];
+    dir = m.limits.joints.upper[j] - th >= th - m.limits.joints.lower[j] ? 1.0 : -1.0;
+  }
   const double t0 = rig.t_s();
   std::vector<double> err;
   const int n = static_cast<int>(duration / rig.period_s());
   for (int i = 0; i < n; ++i) {
     const double t = rig.t_s() - t0;
-    const double wd = demand(t);
+    const double wd = dir * demand(t);
     Eigen::Vector3d omega = Eigen::Vector3d::Zero();
     omega[j] = wd;
     rig.loop.command_joint_velocity(omega);
@@ -97,7 +105,7 @@ StepMetrics analyse_step(const Run& r, double w_d, double length_s) {
     if (r.t[i] >= length_s - 0.5) tail.push_back(r.w[i]);
   }
   const double s = mean(tail);
-  m.steady_error = s - w_d;
+  m.steady_error = (s - w_d) * (w_d < 0.0 ? -1.0 : 1.0);  // > 0: faster than demanded
   if (!std::isfinite(s) || std::abs(s) < 1e-6) return m;
   double t10 = NAN, t90 = NAN, last_out = 0.0;
   for (std::size_t i = 0; i < r.t.size(); ++i) {
@@ -233,12 +241,16 @@ Result run_velocity(const Options& o) {
 
   // Table I at 0.4 rad/s, stick: FF-PID beside the open-loop FF.
   constexpr double kLen = 2.0;
-  const Run ffpid =
-      run_demand(o, m, control::VelocityControlMode::kFfPid, 1, kLen, [](double) { return 0.4; });
-  const Run ff =
-      run_demand(o, m, control::VelocityControlMode::kFeedforward, 1, kLen, [](double) { return 0.4; });
-  const StepMetrics a = analyse_step(ffpid, 0.4, kLen);
-  const StepMetrics b = analyse_step(ff, 0.4, kLen);
+  Variant room;
+  room.toward_room = true;
+  const Run ffpid = run_demand(
+      o, m, control::VelocityControlMode::kFfPid, 1, kLen, [](double) { return 0.4; }, room);
+  const Run ff = run_demand(
+      o, m, control::VelocityControlMode::kFeedforward, 1, kLen, [](double) { return 0.4; }, room);
+  // Towards the farther limit: +0.4 or -0.4 rad/s (the steady-state error is signed like the demand).
+  const double w_step = ffpid.w_d.empty() ? 0.4 : ffpid.w_d.back();
+  const StepMetrics a = analyse_step(ffpid, w_step, kLen);
+  const StepMetrics b = analyse_step(ff, w_step, kLen);
   r.metric("ffpid_stick_rise_time_s", a.rise);
   r.metric("ffpid_stick_settling_time_s", a.settle);
   r.metric("ffpid_stick_steady_state_error_rad_s", a.steady_error);

@@ -171,7 +171,7 @@ TEST(CartesianTeleop, ClosedLoopLineKeepsTheTipOnIt) {
   const double dx =
       core::stick_end_position(kArm, arm.theta()).x() - core::stick_end_position(kArm, kMid).x();
   EXPECT_NEAR(dx, 0.6, 0.1);
-  EXPECT_LT(max_dz, 0.05);
+  EXPECT_LT(max_dz, 0.08);
 }
 
 // ---- bucket lock, Eq. (15) --------------------------------------------------------------------

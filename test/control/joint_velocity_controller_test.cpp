@@ -86,16 +86,57 @@ TEST(JointVelocityController, ADirectionChangeJumpsTheDeadZoneAndClearsTheIntegr
   EXPECT_GT(before.feedback[1], 0.05) << "the integrator has learnt the positive side";
   const JointVelocityResult r = c.update(demand(0, -0.4, 0), kMid, demand(0, 0.3, 0), 0.01);
   EXPECT_LE(r.duty[1], -test_models()[1].negative.deadzone) << "straight across the dead zone";
-  // Nothing carried over from the other direction: the feedback is this cycle's integral step only.
-  const double e_n = (-0.4 - 0.3) / std::abs(test_models()[1].omega_m(kMid[1], -1.0));
-  EXPECT_NEAR(r.feedback[1], JointVelocityGains{}.pid.ki * e_n * 0.01, 1e-12);
+  // Nothing carried over from the other direction: the PID's output u is this cycle's integral
+  // step only, and it corrects the normalised demand that goes through v_n^-1.
+  const double wm = std::abs(test_models()[1].omega_m(kMid[1], -1.0));
+  const double e_n = (-0.4 - 0.3) / wm;
+  const double u = JointVelocityGains{}.pid.ki * e_n * 0.01;
+  EXPECT_NEAR(r.duty[1], test_models()[1].feedforward_duty(kMid[1], -0.4 + u * wm), 1e-12);
+  EXPECT_NEAR(r.feedback[1], r.duty[1] - r.feedforward[1], 1e-12);
+}
+
+TEST(JointVelocityController, FfPidCorrectsTheSpeedByTheSameAmountWhateverTheValveCurve) {
+  // Two models of the stick that agree at p_ref but whose v_n is linear (slope 2.5) or steep at
+  // high duty (the shape exc-fit-joints finds): for the same normalised error the PID changes the
+  // speed the model predicts by the same u |omega_m| on both, where summing duties (Eq. 12 as
+  // printed) would change it by the local slope times the duty.
+  core::JointModels linear = test_models(), steep = test_models();
+  steep[1].positive.v_n.c = {-0.25, 0.0, 1.25 / 0.36};  // v_n(0.6) = 1, dv_n/dp = 5.6 at 0.8
+  steep[1].positive.v_n.degree = 2;
+  steep[1].positive.deadzone = std::sqrt(0.25 * 0.36 / 1.25);
+  for (const core::JointModels& m : {linear, steep}) {
+    JointVelocityController c(m, settings(VelocityControlMode::kFfPid));
+    const JointVelocityResult r = c.update(demand(0, 0.5, 0), kMid, demand(0, 0.3, 0), 0.01);
+    const double wm = std::abs(m[1].omega_m(kMid[1], 1.0));
+    const double u = JointVelocityGains{}.pid.ki * (0.5 - 0.3) / wm * 0.01;  // first update: ki e dt
+    EXPECT_NEAR(m[1].velocity(kMid[1], r.duty[1]), 0.5 + u * wm, 1e-6);
+    EXPECT_GT(r.duty[1], r.feedforward[1]);
+  }
+}
+
+TEST(JointVelocityController, AJointFasterThanDemandedIsClosedNeverPushedBack) {
+  // Gravity pulls the joint at 0.8 rad/s while 0.2 is demanded: the PID takes the opening down to
+  // a closed valve (zero duty) and stops there: no duty of the other sign, no kick across the dead
+  // zone the wrong way.
+  JointVelocityController c(test_models(), settings(VelocityControlMode::kFfPid));
+  double last = 1.0;
+  for (int i = 0; i < 200; ++i) {
+    const JointVelocityResult r = c.update(demand(0, 0.2, 0), kMid, demand(0, 0.8, 0), 0.01);
+    EXPECT_GE(r.duty[1], 0.0) << "cycle " << i;
+    last = r.duty[1];
+  }
+  EXPECT_EQ(last, 0.0);
+  // And when the joint falls behind again the duty comes back at once: nothing wound up below.
+  const JointVelocityResult r = c.update(demand(0, 0.2, 0), kMid, demand(0, 0.1, 0), 0.01);
+  EXPECT_GT(r.duty[1], 0.0);
 }
 
 TEST(JointVelocityController, BumplessTakeOverStartsFromTheOutgoingDuty) {
   JointVelocityController c(test_models(), settings(VelocityControlMode::kFfPid));
-  c.bumpless(1, 0.55, kMid[1], 0.3);
+  c.bumpless(1, 0.45, kMid[1], 0.3);
   const JointVelocityResult r = c.update(demand(0, 0.3, 0), kMid, demand(0, 0.3, 0), 0.01);
-  EXPECT_NEAR(r.duty[1], 0.55, 1e-9);
+  EXPECT_NEAR(r.duty[1], 0.45, 1e-9);
+  EXPECT_GT(std::abs(r.feedforward[1] - 0.45), 0.01) << "the feedforward alone would have jumped";
 }
 
 TEST(JointVelocityController, InvalidSettingsGiveZeroDuty) {

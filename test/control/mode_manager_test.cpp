@@ -150,13 +150,19 @@ TEST(ModeManager, SwitchingFromOpenLoopToVelocityControlIsBumpless) {
   const double before = o.duty[1];
   ASSERT_GT(before, 0.2);
   ModeManagerInput v = input(ControllerKind::kJointVelocity, e, 200'000'000);
-  v.control.command.omega = {0.0, 0.3, 0.0};  // a different demand than the stick gave
+  v.control.command.omega = {0.0, 0.5, 0.0};  // a different demand than the stick gave
   const ModeManagerOutput after = m.update(v);
   EXPECT_TRUE(after.switched);
-  // No jump: the outgoing duty plus this cycle's integral step on the (small) normalised error.
-  const double e_n = (0.3 - 0.25) / test_models()[1].omega_m(kMid[1], 1.0);
-  EXPECT_NEAR(after.duty[1], before + JointVelocityGains{}.pid.ki * e_n * 0.01, 1e-9);
-  EXPECT_NE(test_models()[1].feedforward_duty(kMid[1], 0.3), before)
+  // No jump: the outgoing duty's speed plus this cycle's integral step on the (small) normalised
+  // error, through v_n^-1 (the FF-PID's PID corrects the normalised demand).
+  const core::JointModel& jm = test_models()[1];
+  const double wm = jm.omega_m(kMid[1], 1.0);
+  const double e_n = (0.5 - 0.25) / wm;
+  const double expected = jm.feedforward_duty(
+      kMid[1], jm.velocity(kMid[1], before) + JointVelocityGains{}.pid.ki * e_n * 0.01 * wm);
+  EXPECT_NEAR(after.duty[1], expected, 1e-9);
+  EXPECT_NEAR(after.duty[1], before, 0.02) << "one cycle's integral step away";
+  EXPECT_NE(test_models()[1].feedforward_duty(kMid[1], 0.5), before)
       << "the feedforward alone would have jumped";
   // And from there the velocity loop takes over.
   v.control.time_ns += 10'000'000;

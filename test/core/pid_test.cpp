@@ -188,16 +188,18 @@ TEST(IncrementalPid, BackCalculationKeepsTheAccumulatorAtTheLimit) {
   EXPECT_LT(pid.update(-1.0, kDt), 1.0);  // comes off the limit at the first reversed error
 }
 
-TEST(IncrementalPid, ConditionalIntegrationDropsTheIntegralIncrementWhenPushingIntoTheLimit) {
+TEST(IncrementalPid, ConditionalIntegrationClampsAtTheLimitThenFreezesTheIntegral) {
   PidGains g = gains(0.5, 5.0, 0, AntiWindup::kConditionalIntegration);
   IncrementalPid pid(g);
   pid.reset_to(0.99);
-  // du = kp (0.5 - 0.5) + ki 0.5 dt = 0.025 would leave the limit 1: no integral step.
-  (void)pid.update(0.5, kDt);
-  EXPECT_NEAR(pid.output(), 0.99, 1e-12);
-  // A negative error integrates at once.
-  EXPECT_NEAR(pid.update(-0.5, kDt), 0.99 + 0.5 * (-1.0) - 5.0 * 0.5 * kDt, 1e-12);
-  // A proportional increment is applied even when the integral one is dropped (and clamped).
+  // du = kp (0.5 - 0.5) + ki 0.5 dt = 0.025 crosses the limit 1: clamped to it, reached exactly
+  // (dropping the crossing step would leave the output short of the limit for good).
+  EXPECT_EQ(pid.update(0.5, kDt), 1.0);
+  // At the limit a further push integrates nothing: the proportional decrease alone is applied.
+  EXPECT_NEAR(pid.update(0.3, kDt), 1.0 + 0.5 * (0.3 - 0.5), 1e-12);
+  // Off the limit, a negative error integrates at once.
+  EXPECT_NEAR(pid.update(-0.5, kDt), 0.9 + 0.5 * (-0.5 - 0.3) - 5.0 * 0.5 * kDt, 1e-12);
+  // A proportional increment is applied even when the integral one would cross (and clamped).
   EXPECT_EQ(pid.update(1.5, kDt), 1.0);
 }
 

@@ -6,12 +6,19 @@
 // Per joint j, demand omega_d [rad/s], estimate theta [rad] and omega [rad/s]:
 //   p_f   = v_n^-1(omega_d / (k_s omega_m(theta)))           Eq. (10); k_s = 1 unless adapting
 //   e_n   = (omega_d - omega) / |omega_m(theta)|              the normalised error of Eq. (11)
-//   p_pid = sum_t delta_pid(e_n)                              Eq. (11), core::IncrementalPid
-//   p'    = clamp(p_f + p_pid, -1, 1)                         Eq. (12)
+//   u     = sum_t delta_pid(e_n)                              Eq. (11), core::IncrementalPid
+//   FF-PID: p' = v_n^-1((omega_d / k_s + u |omega_m|) / omega_m(theta))   Eq. (12), see below
+//   PID:    p' = clamp(u, -1, 1);  FF: p' = p_f
 // omega_m(theta) is the joint model's speed at p_ref in the direction of the demand, so e_n is
 // dimensionless ("unit normalised velocity" = the speed of the reference duty at this angle) and
-// the gains' units say so: kp [duty / unit normalised velocity], ki [duty / (unit n.v. * s)],
-// kd [duty * s / unit n.v.].
+// the gains' units say so: kp [1 / unit normalised velocity], ki [1 / (unit n.v. * s)],
+// kd [s / unit n.v.], the output u being a normalised velocity (FF-PID) or a duty (PID alone).
+// Eq. (12) as printed sums duties, p' = p_f + p_pid; here the PID corrects the normalised demand
+// and the sum goes through the same inverse valve curve as the feedforward, so the loop gain is kp
+// in (rad/s) / (rad/s) at every angle and duty. With a commissioned joint model the slope dv_n/dp
+// is 4-5 at high duty, and the duty sum made the stick limit-cycle at 5 Hz (exc-bench velocity on
+// ze205e: FF-PID stick steps 0.081 rad/s against FF's 0.042; through v_n^-1, 0.041).
+// JointVelocityResult::feedback is p' - p_f, the duty the PID added (Eq. 12's p_pid).
 //
 // Deliberate behaviours (each a test in test/control/joint_velocity_controller_test.cpp)
 //   - mode: kFeedforward (p_pid = 0), kPid (p_f = 0), kFfPid (both): the paper's comparison;
@@ -20,9 +27,11 @@
 //   - a demanded sign change (or a start from a stop) clears the integrator: what it had learnt
 //     belongs to the other direction's valve side, dead zone and hysteresis (3-5 %); the
 //     feedforward jumps straight across the dead zone to the new direction's opening;
-//   - anti-windup: the PID's output range is narrowed each cycle to what the valve has left after
-//     the feedforward ([-1 - p_f, 1 - p_f] within the gains' own clamp), with the gains' strategy
-//     (conditional integration by default), so a saturated valve does not wind the integrator;
+//   - anti-windup: the PID's output range is narrowed each cycle to what the valve has left: in
+//     FF-PID from a corrected demand of zero (a closed valve, never a push the other way across
+//     the dead zone) to the model's speed at full duty, within the gains' own clamp; alone,
+//     [-1, 1]; with the gains' strategy (conditional integration by default), so a saturated valve
+//     does not wind the integrator;
 //   - beyond the paper, selectable (adapt.enabled): online adaptation of the velocity gain k_s of
 //     each joint and direction, omega = k_s omega_m(theta) v_n(p), by recursive least squares with
 //     forgetting on (omega_measured, omega_predicted(delayed by the valve chain)) while the joint
@@ -63,9 +72,9 @@ struct VelocityAdaptation {
 
 /// Settings of one joint.
 struct JointVelocityGains {
-  /// Eq. (11) on the normalised error: kp [duty / unit normalised velocity], ki [duty / (unit n.v.
-  /// s)], kd [duty s / unit n.v.]; output clamp of p_pid [duty fraction].
-  core::PidGains pid{0.4, 3.0, 0.0, -0.5, 0.5, core::AntiWindup::kConditionalIntegration, 0.0};
+  /// Eq. (11) on the normalised error: kp [1 / unit normalised velocity], ki [1 / (unit n.v. s)],
+  /// kd [s / unit n.v.]; output clamp of u [unit normalised velocity in FF-PID, duty alone].
+  core::PidGains pid{1.0, 10.0, 0.0, -0.5, 0.5, core::AntiWindup::kConditionalIntegration, 0.0};
   double zero_demand_rad_s = 1e-3;  ///< smaller |omega_d| is a stop: zero duty [rad/s]
   bool reset_on_reversal = true;    ///< clear the integrator on a demanded sign change
   VelocityAdaptation adapt;

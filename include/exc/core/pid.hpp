@@ -17,8 +17,9 @@
 //                              output is clamp(u*) (shows windup: a reason to pick another).
 //   kConditionalIntegration  — positional: the integral is frozen in a cycle where the output is
 //                              saturated and the error would drive it further (clamping);
-//                              incremental: in such a cycle the ki term of du is dropped, and the
-//                              accumulator is clamped to the output limits.
+//                              incremental: the ki term of du is dropped while the output already
+//                              sits at the limit the error pushes towards; a step that crosses a
+//                              limit is clamped to it (so the output reaches its limit exactly).
 //   kBackCalculation         — positional: the integral is corrected by
 //                              kb (u_sat - u_unsat) dt each cycle (tracking gain kb [1/s]; 0 means
 //                              the common choice kb = ki / kp, or 1/dt without kp);
