@@ -480,7 +480,8 @@ ArmCalibrationResult calibrate_arm(const ArmData& data, const core::MachineConfi
       std::string hint;
       if (ref != nullptr) {
         const core::JointVector tref = core::joint_angles_from_sensors(res.arm, ref->phi_rad);
-        const std::vector<Candidate> cands = candidate_poses(machine, res.arm, 9, 0.05, tip_weak, tref);
+        const std::vector<Candidate> cands =
+            candidate_poses(machine, res.arm, 9, 0.05, PlanOptions{}.workspace_margin_m, tip_weak, tref);
         std::array<bool, kArmParams> est = res.estimated;
         Params before = stddev_ratio(h, est);
         for (int pick = 0; pick < 3 && !cands.empty(); ++pick) {

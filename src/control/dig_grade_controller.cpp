@@ -1,10 +1,14 @@
 #include "exc/control/dig_grade_controller.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace exc::control {
 namespace {
+
+// A reference joint speed below this is a joint standing on its path [rad/s].
+constexpr double kStandingRadS = 1e-3;
 
 // A straight joint-space line from `from` to `to` with one trapezoidal speed profile for all
 // joints (the slowest joint sets the time, so the others keep the line): the stall's bridge.
@@ -117,6 +121,8 @@ const char* validate(const TaskControllerSettings& s) noexcept {
       !(s.tip_tolerance_m > 0.0)) {
     return "task controller: tolerances > 0";
   }
+  if (!(s.hold_band_rad.array() >= 0.0).all() || !s.hold_band_rad.allFinite())
+    return "task controller: hold band >= 0";
   if (!(s.warp_start >= 0.0 && s.warp_stop > s.warp_start))
     return "task controller: 0 <= warp_start < warp_stop";
   if (!(s.rate_ramp_per_s > 0.0) || !(s.stall_time_s > 0.0) || !(s.stuck_time_s > 0.0) ||
@@ -236,8 +242,14 @@ ControlOutput DigGradeController::update(const ControlInput& in) noexcept {
   const Eigen::Vector3d travel =
       traj.points[static_cast<std::size_t>(traj.count - 1)].theta - traj.points[0].theta;
   Eigen::Vector3d lag = err;
+  // A joint whose reference stands here, with its error inside the hold band, is held: closed
+  // valves, no feedback, no integration, and no say in the warp.
+  std::array<bool, 3> holding{};
   for (int j = 0; j < 3; ++j) {
     if (std::abs(travel[j]) > s_.path_tolerance_rad[j] && err[j] * travel[j] < 0.0) lag[j] = 0.0;
+    holding[static_cast<std::size_t>(j)] =
+        std::abs(w_d[j]) < kStandingRadS && std::abs(err[j]) < s_.hold_band_rad[j];
+    if (holding[static_cast<std::size_t>(j)]) lag[j] = 0.0;
   }
   const double tip_err = (core::forward_kinematics(arm_, th_d).bucket_tip_m -
                           core::forward_kinematics(arm_, th_d - lag).bucket_tip_m)
@@ -257,6 +269,10 @@ ControlOutput DigGradeController::update(const ControlInput& in) noexcept {
   for (int j = 0; j < 3; ++j) {
     // Conditional integration: the integral is clamped on its own and frozen while the arm stands
     // for a pause or cancel (the valves are closed; nothing to integrate against).
+    if (holding[static_cast<std::size_t>(j)]) {
+      out.omega[j] = 0.0;
+      continue;
+    }
     if (!(paused_ || cancelled_)) {
       integral_[j] = std::clamp(integral_[j] + s_.ki_per_s2[j] * err[j] * dt, -s_.integral_rad_s[j],
                                 s_.integral_rad_s[j]);

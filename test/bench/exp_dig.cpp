@@ -100,7 +100,8 @@ Result run_dig(const Options& o) {
                     fmt(soil != nullptr ? soil->excavated_area_m2() : 0.0, 2) + " m^2.");
   Table t;
   t.header = {"metric", "measured", "paper / humans", "goal"};
-  t.rows.push_back({"cycle time [s]", fmt(total / cycles, 2), "12 / 15-18", "<= 12"});
+  t.rows.push_back({"cycle time [s]", ok ? fmt(total / cycles, 2) : "not finished in " + fmt(total, 0) + " s",
+                    "12 / 15-18", "<= 12"});
   t.rows.push_back({"bucket fill (per cycle)", fmt(fill[0], 2) + ", " + fmt(fill[1], 2), "-", ">= 0.8"});
   r.tables.push_back(t);
   r.traces.push_back(path);

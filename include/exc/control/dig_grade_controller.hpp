@@ -84,6 +84,10 @@ struct TaskControllerSettings {
   Eigen::Vector3d integral_rad_s{0.15, 0.15, 0.2};       ///< |integral term| clamp [rad/s]
   Eigen::Vector3d correction_rad_s{0.3, 0.3, 0.5};       ///< |feedback| clamp [rad/s]
   Eigen::Vector3d path_tolerance_rad{0.10, 0.10, 0.15};  ///< the warp's unit in joint space [rad]
+  /// A joint whose reference stands (the boom through a dump) is held with closed valves while its
+  /// error is inside this band [rad]: position feedback across the valves' dead zone would open
+  /// them at their smallest flow, overshoot and reverse (a ~1 Hz hunt of the loaded boom).
+  Eigen::Vector3d hold_band_rad{0.03, 0.03, 0.04};
   double tip_tolerance_m = 0.12;  ///< and at the bucket tip (reference vs estimate, Eq. 2) [m]
   Eigen::Vector3d goal_tolerance_rad{0.03, 0.03, 0.05};  ///< end of the last segment [rad]
   double goal_time_s = 1.5;                              ///< after the end, at most this long converging [s]
