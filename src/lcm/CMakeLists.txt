@@ -25,6 +25,7 @@ add_library(exc_lcm STATIC
   command_gate.cpp
   command_receiver.cpp
   messages.cpp
+  wire_check.cpp
   state_publisher.cpp
   transport.cpp
 )

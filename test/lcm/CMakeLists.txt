@@ -6,6 +6,7 @@ exc_add_test(lcm_auth_test SOURCES auth_test.cpp LIBS exc_lcm LABELS lcm)
 exc_add_test(lcm_command_gate_test SOURCES command_gate_test.cpp LIBS exc_lcm LABELS lcm)
 exc_add_test(lcm_realtime_buffer_test SOURCES realtime_buffer_test.cpp LIBS exc_lcm LABELS lcm)
 exc_add_test(lcm_command_receiver_test SOURCES command_receiver_test.cpp LIBS exc_lcm LABELS lcm)
+exc_add_test(lcm_wire_check_test SOURCES wire_check_test.cpp LIBS exc_lcm LABELS lcm)
 exc_add_test(lcm_state_publisher_test SOURCES state_publisher_test.cpp LIBS exc_lcm LABELS lcm)
 # Interposes malloc to prove the loop-side handoff calls allocate nothing: its own binary.
 exc_add_test(lcm_handoff_alloc_test SOURCES handoff_alloc_test.cpp LIBS exc_lcm LABELS lcm)

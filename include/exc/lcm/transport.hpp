@@ -28,6 +28,8 @@
 #include <string_view>
 #include <vector>
 
+#include "exc/lcm/wire_check.hpp"
+
 namespace exc::lcm {
 
 /// Receives one message: the channel it came on and its encoded bytes (valid during the call).
@@ -154,10 +156,13 @@ bool publish_message(Transport& transport, std::string_view channel, const Msg& 
   return transport.publish(channel, buffer);
 }
 
-/// Decodes bytes into msg. Never throws: hostile lengths in variable-size fields (which make the
-/// generated decode() throw from std::vector::resize) are reported as failure.
+/// Decodes bytes into msg. Never throws: hostile lengths in variable-size fields are reported as
+/// failure. For the received command types the lengths are checked before the generated decode()
+/// runs (wire_check.hpp: it has undefined behaviour on some of them); the try also catches what
+/// it throws from std::vector::resize on other types.
 template <class Msg>
 bool decode_message(std::span<const std::uint8_t> bytes, Msg& msg) noexcept {
+  if (wire_error(bytes, &msg) != nullptr) return false;
   try {
     return msg.decode(bytes.data(), 0, static_cast<int>(bytes.size())) == static_cast<int>(bytes.size());
   } catch (...) {
