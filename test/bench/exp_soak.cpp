@@ -7,6 +7,12 @@
 // re-enabled as an operator would: deadman released, pressed, enable), cycles moving, wall time.
 // What a soak can show in lock-step: growth (memory, compute time) and false trips; real-time
 // behaviour (jitter, overruns) is the paced daemon's and needs the machine.
+// In air (plant_without_soil, as the other teleop experiments): blind sinusoids over the whole
+// range of every joint are not digging, and with the soil they drove the bucket into the soil's
+// near edge (S0 x = x_min), where Soil::deposit finds no cell for material pushed towards the
+// cab and stacks it as a ~225 m column on cell 0; its bearing force (1.3 MN) threw the bucket at
+// 27 rad/s, which the supervisor rightly latched as an inclinometer jump / implausible rate (the
+// "250 false faults" were true ones, of the plant). Digging is dig/grade's bench.
 #include <array>
 #include <cmath>
 #include <fstream>
@@ -51,7 +57,7 @@ Result run_soak(const Options& o) {
   const std::int64_t window = std::min<std::int64_t>(std::llround(60.0 / period_s), cycles / 2);
 
   const core::MachineConfig machine = core::load_machine_config(o.machine_file);
-  DaemonRig rig(o.plant_file, machine, o.seed);
+  DaemonRig rig(plant_without_soil(o.plant_file), machine, o.seed);
   const bool engaged = rig.engage();
   Window start, end;
   start.cycle_s.reserve(static_cast<std::size_t>(window));
@@ -83,7 +89,8 @@ Result run_soak(const Options& o) {
   r.metric("soak_cycle_max_end_s", quantile(end.cycle_s, 1.0));
 
   r.summary = fmt(sim_s / 3600.0, 2) + " simulated hours (" + fmt(wall_s, 0) +
-              " s wall) of the daemon's ControlLoop on the plant in lock-step, joint teleop streaming "
+              " s wall) of the daemon's ControlLoop on the plant (in air: no soil) in lock-step, joint "
+              "teleop streaming "
               "sinusoids every cycle (the arm moved in " +
               fmt(100.0 * moving_fraction, 0) +
               " % of the cycles). Start = the first, end = the last simulated minute. Compute time is "
