@@ -1,7 +1,11 @@
 // LcmMachineLink against a real daemon in-process over memq://: the daemon's own pieces (the
 // CommandReceiver with its gate, the StatePublisher, LcmIo, the ControlLoop on the simulated
-// plant, paced in real time by the LoopRunner) on one LCM transport, and the calibration tool's
-// link on the same transport. The link engages like an operator station (signed enable, centred
+// plant, run by the LoopRunner) on one LCM transport, and the calibration tool's link on the same
+// transport. The daemon runs in lock-step with the link (StepLink: each advance() is one control
+// cycle on the plant's clock, then the link waits for that cycle's EXC_STATE), not paced by the
+// wall clock: a loaded test machine must not make the loop "overrun" (the real-time pacer and its
+// overrun fault are loop_runner_test's and safety_latency's), and the test sees the same cycles
+// on every run. The link engages like an operator station (signed enable, centred
 // sticks), drives a joint through EXC_TELEOP, sees EXC_STATE, EXC_TASK_STATUS and EXC_SIM_TRUTH,
 // and its stop leaves the machine neutral and disabled; with the wrong key nothing is accepted.
 #include <gtest/gtest.h>
@@ -9,7 +13,6 @@
 #include <atomic>
 #include <csignal>
 #include <filesystem>
-#include <thread>
 
 #include "control_loop.hpp"
 #include "exc/calib/collect.hpp"
@@ -26,7 +29,7 @@
 namespace exc::calib {
 namespace {
 
-/// excavatord's LCM side and loop, in-process, on `transport`, running until destroyed.
+/// excavatord's LCM side and loop, in-process, on `transport`, one control cycle per step().
 class InProcessDaemon {
  public:
   InProcessDaemon(lcm::Transport& transport, const lcm::Key& key)
@@ -34,11 +37,13 @@ class InProcessDaemon {
         bus_(bench::without_soil(
                  bench::load_plant_source(std::string(EXC_SOURCE_DIR) + "/sim/plants/ze205e.yaml")),
              5),
-        receiver_(transport, lcm::KeyRing::shared(key), receiver_config(machine_)),
+        // The gate's clock is the plant's, as the loop's: lock-step time throughout.
+        receiver_(transport, lcm::KeyRing::shared(key), receiver_config(machine_),
+                  [this] { return bus_.now_ns(); }),
         publisher_(transport),
         io_(receiver_, publisher_),
         loop_(machine_, bus_, io_, io_),
-        runner_(loop_, daemon::control_period_ns(machine_), bus_, daemon::Pacing::kRealTime),
+        runner_(loop_, daemon::control_period_ns(machine_), bus_, daemon::Pacing::kLockstep),
         transport_(transport) {
     // EXC_SIM_TRUTH as exc-sim publishes it (from the loop's thread: a test, allocation is fine).
     bus_.set_truth_callback([this](const sim::Truth& t) {
@@ -56,19 +61,18 @@ class InProcessDaemon {
       (void)lcm::publish_message(transport_, lcm::kSimTruthChannel, m);
     });
     loop_.send_neutral();
-    receiver_.start();
-    publisher_.start();
-    thread_ = std::thread([this] {
-      while (!stop_.load()) runner_.step();
-    });
+    publisher_.start();  // EXC_STATE leaves through the daemon's own publisher thread
   }
-  ~InProcessDaemon() {
-    stop_ = true;
-    thread_.join();
-    receiver_.stop();
-    publisher_.stop();
+  ~InProcessDaemon() { publisher_.stop(); }
+  /// One control cycle: every command on the transport through the gate (the receiver's thread
+  /// would have done it by now), then the loop's cycle and the rest of the period on the plant.
+  void step() {
+    while (receiver_.poll(0) > 0) {
+    }
+    runner_.step();
   }
-  /// Read only after the loop thread is stopped or for values that are atomic in effect (tests).
+  /// The simulated time [s].
+  [[nodiscard]] double time_s() const { return static_cast<double>(bus_.now_ns()) * 1e-9; }
   [[nodiscard]] sim::Truth truth() const { return bus_.truth(); }
 
  private:
@@ -86,22 +90,54 @@ class InProcessDaemon {
   daemon::LoopRunner runner_;
   lcm::Transport& transport_;
   std::int64_t truth_seq_ = 0;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
+};
+
+/// The LcmMachineLink the tool uses, with the in-process daemon stepped once per advance():
+/// advance() is one control cycle, and returns once that cycle's EXC_STATE has arrived (the
+/// publisher thread sends it; a state is dated at the start of its cycle).
+class StepLink final : public MachineLink {
+ public:
+  StepLink(LcmMachineLink& link, InProcessDaemon& daemon) : link_(link), daemon_(daemon) {}
+  bool advance() override {
+    const double cycle_start_s = daemon_.time_s();
+    daemon_.step();
+    received_.clear();
+    // Several states may come in one link advance, an older one first; wait for this cycle's.
+    while (link_.advance()) {
+      received_.insert(received_.end(), link_.received().begin(), link_.received().end());
+      if (link_.state()->time_s >= cycle_start_s - 1e-9) break;
+    }
+    state_ = link_.state();
+    status_ = link_.task_status();
+    truth_ = link_.truth();
+    return !received_.empty();
+  }
+  bool send_teleop(const std::array<double, 3>& axes, bool deadman) override {
+    return link_.send_teleop(axes, deadman);
+  }
+  std::int64_t send_task(int kind, std::span<const double> params = {}) override {
+    return link_.send_task(kind, params);
+  }
+  [[nodiscard]] std::string describe() const override { return link_.describe() + " (lock-step)"; }
+
+ private:
+  LcmMachineLink& link_;
+  InProcessDaemon& daemon_;
 };
 
 LcmLinkOptions shared_transport() {
   LcmLinkOptions o;
   o.client_id = "calib-test";
-  o.pump = false;  // the daemon's receiver thread pumps the shared memq:// transport
+  o.pump = true;  // the test's one thread pumps the shared memq:// transport (no receiver thread)
   return o;
 }
 
 TEST(LcmMachineLink, EngagesDrivesAJointSeesStateStatusAndTruthAndStopsTheMachine) {
   lcm::LcmTransport transport("memq://");
   const lcm::Key key = lcm::Key::generate();
-  LcmMachineLink link(transport, key, shared_transport());  // subscribed before anyone pumps
+  LcmMachineLink lcm_link(transport, key, shared_transport());  // subscribed before anyone pumps
   InProcessDaemon daemon(transport, key);
+  StepLink link(lcm_link, daemon);
   std::string why;
   ASSERT_TRUE(engage_joint_teleop(link, why)) << why;
   ASSERT_TRUE(link.state());
@@ -136,8 +172,9 @@ TEST(LcmMachineLink, EngagesDrivesAJointSeesStateStatusAndTruthAndStopsTheMachin
 
 TEST(LcmMachineLink, WithAnotherKeyTheDaemonAcceptsNothingAndEngageSaysSo) {
   lcm::LcmTransport transport("memq://");
-  LcmMachineLink link(transport, lcm::Key::generate(), shared_transport());
+  LcmMachineLink lcm_link(transport, lcm::Key::generate(), shared_transport());
   InProcessDaemon daemon(transport, lcm::Key::generate());
+  StepLink link(lcm_link, daemon);
   std::string why;
   EXPECT_FALSE(engage_joint_teleop(link, why, 1.0));
   EXPECT_NE(why.find("did not engage joint teleop"), std::string::npos) << why;
