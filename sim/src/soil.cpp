@@ -170,6 +170,7 @@ void Soil::reset() noexcept {
   std::copy(initial_.begin(), initial_.end(), bank_.begin());
   std::fill(loose_.begin(), loose_.end(), 0.0);
   load_kg_ = 0.0;
+  off_strip_kg_ = 0.0;
   have_prev_ = false;
   dirty_lo_ = 0;
   dirty_hi_ = -1;
@@ -209,6 +210,14 @@ void Soil::deposit(double x_m, double kg, int wall_cell, int wall_dir) noexcept 
   // window of cells around x_m, doubled until the pile does not reach its ends. With wall_dir != 0
   // the bucket stands at wall_cell: only the cells beyond it in wall_dir receive material.
   const int n = cells();
+  // Pushed past an end of the strip (the bucket at its first or last cell, travelling out): the
+  // material leaves the modelled strip. It is kept in off_strip_kg(), not stacked on the end
+  // cell: a pile of a push's worth of soil on one 2 cm cell stood 225 m high and threw the
+  // bucket through it at 27 rad/s (the soak's false "inclinometer jump" faults).
+  if (wall_dir != 0 && (wall_cell + wall_dir < 0 || wall_cell + wall_dir > n - 1)) {
+    off_strip_kg_ += kg;
+    return;
+  }
   const double xp = std::clamp(x_m, x0_, x_end());
   int ic = std::clamp(cell_of(xp), 0, n - 1);
   if (wall_dir != 0 && (ic - wall_cell) * wall_dir <= 0) ic = std::clamp(wall_cell + wall_dir, 0, n - 1);
@@ -494,7 +503,8 @@ double Soil::material_mass_kg() const noexcept {
     bank += bank_[i] - datum_z_;
     loose += loose_[i];
   }
-  return (bank * bank_density_ + loose * loose_density_) * dx_ * cfg_.bucket_width_m + load_kg_;
+  return (bank * bank_density_ + loose * loose_density_) * dx_ * cfg_.bucket_width_m + load_kg_ +
+         off_strip_kg_;
 }
 
 }  // namespace exc::sim

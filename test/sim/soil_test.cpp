@@ -210,6 +210,23 @@ TEST(Soil, FillSaturatesAtCapacityAndTheRestStaysInFrontOfTheEdge) {
   EXPECT_NEAR(soil.material_mass_kg(), m0, 1e-9 * m0);
 }
 
+TEST(Soil, MaterialPushedPastTheStripsEndLeavesItInsteadOfStackingOnTheEndCell) {
+  // The soak found it: a full bucket dragged towards the cab past x_min pushed its surplus onto
+  // the first cell as a 225 m column. Now it leaves the strip, counted, and no cell towers.
+  Soil soil(flat_soil(), kFootZ);
+  const double m0 = soil.material_mass_kg();
+  drag(soil, 5.0, 0.5, 5.0, -0.4, 0.3, 150.0 * kDeg);
+  drag(soil, 5.0, -0.4, 2.5, -0.4, 0.5, 150.0 * kDeg);  // out through the near end (x0 = 3 m)
+  EXPECT_GT(soil.off_strip_kg(), 0.0);
+  double highest = -1e9;
+  for (int i = 0; i < soil.cells(); ++i)
+    highest = std::max(highest, soil.surface_z(soil.x0() + soil.dx() * i));
+  EXPECT_LT(highest, 1.0) << "a cell towers over the 0 m surface";
+  EXPECT_NEAR(soil.material_mass_kg(), m0, 1e-9 * m0);
+  soil.reset();
+  EXPECT_EQ(soil.off_strip_kg(), 0.0);
+}
+
 TEST(Soil, DumpingEmptiesTheBucketAndRaisesTheSurfaceAtTheDumpPointAtItsAngleOfRepose) {
   Soil soil(flat_soil(), kFootZ);
   const double m0 = soil.material_mass_kg();

@@ -152,8 +152,11 @@ class Soil {
   [[nodiscard]] double fill_fraction() const noexcept { return load_m3() / cfg_.bucket_capacity_m3; }
 
   // ---- conservation and parameters ------------------------------------------------------------
-  /// Everything above the datum (1 m below the lowest initial point) plus the bucket's load [kg].
+  /// Everything above the datum (1 m below the lowest initial point) plus the bucket's load and
+  /// what was pushed off the strip's ends [kg].
   [[nodiscard]] double material_mass_kg() const noexcept;
+  /// Material the bucket pushed past an end of the strip: it left the modelled surface [kg].
+  [[nodiscard]] double off_strip_kg() const noexcept { return off_strip_kg_; }
   [[nodiscard]] double bank_density_kg_m3() const noexcept { return bank_density_; }
   [[nodiscard]] double loose_density_kg_m3() const noexcept { return loose_density_; }
   [[nodiscard]] const SoilConfig& config() const noexcept { return cfg_; }
@@ -178,6 +181,7 @@ class Soil {
   std::vector<double> bank_;
   std::vector<double> loose_;
   double load_kg_ = 0.0;
+  double off_strip_kg_ = 0.0;
   double prev_x_ = 0.0;
   double prev_z_ = 0.0;
   bool have_prev_ = false;
