@@ -359,7 +359,10 @@ YAML::Node load_document(std::string_view text, const Reporter& rep, int max_dep
     {
       std::istringstream in{std::string(text)};
       YAML::Parser parser(in);
-      while (parser.HandleNextDocument(scan)) {
+      // Two documents are enough to know the file has more than one (refused); and yaml-cpp 0.7
+      // can return true forever without consuming input (",&\x18" hung excavatord --config:
+      // found by fuzz_daemon_yaml), so the loop is bounded rather than run until false.
+      for (int i = 0; i < 2 && parser.HandleNextDocument(scan); ++i) {
       }
     }
     scan.raise(rep);

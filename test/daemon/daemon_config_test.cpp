@@ -114,6 +114,9 @@ TEST_F(DaemonConfigFile, EveryStrictnessRuleHolds) {
   EXPECT_EQ(dup.line(), 3);
   EXPECT_EQ(dup.key_path(), "bus");
   EXPECT_NE(dup.rule().find("duplicate key (first at line 1)"), std::string::npos);
+  // yaml-cpp 0.7 reports documents for ever on ",&\x18" without consuming input (a hang of
+  // excavatord --config, found by fuzz_daemon_yaml): refused, and the call returns.
+  EXPECT_FALSE(refusal(std::string(",&\x18")).rule().empty());
   const auto two = refusal("bus: sim\n---\nbus: socketcan:can0\n");
   EXPECT_EQ(two.line(), 3);
   EXPECT_EQ(two.rule(), "more than one YAML document");
