@@ -200,6 +200,19 @@ def main():
         "- `exc-bench soak` (section below): the plant's inclinometer output was not wrapped, so a bucket sensor "
         "whose range spans ±180° went past +252° and was sent as the SSI2 error code (1023 bucket faults in 120 "
         "simulated seconds before, 0 after; sim/src/inclinometer.cpp).",
+        "- `fuzz_lcm_commands`: a `client_id` length of INT32_MIN overflowed inside lcm-gen's generated "
+        "`teleop_cmd_t` decode (UBSan signed overflow). src/lcm/wire_check.cpp checks every length field of the "
+        "received types on the raw bytes before the generated decode runs; corpus `ubsan_client_id_len_int32_min`.",
+        "- `fuzz_daemon_yaml` (in the fresh-root check's 1 s run): yaml-cpp 0.7 reports documents for ever on "
+        "`,&\\x18` without consuming input, so `excavatord --config` hung on such a file; the config prescan "
+        "(src/core/config_schema.cpp) reads at most two documents; corpus `hang_yaml_cpp_anchor_after_comma`.",
+        "- `exc-bench soak`: 250 false faults in 2 h (bucket \"inclinometer jump\", \"joint rate implausible\") "
+        "were real motion: the soil stacked material pushed past its strip's end on the end cell as a 225 m "
+        "column, which threw the bucket at 27 rad/s. The soil now lets it leave the strip (sim/src/soil.cpp, "
+        "`off_strip_kg`), and the soak runs in air.",
+        "- `fuzz_teleop_script`: a script time of 6.7e43 s was accepted, and one second after its end was the end "
+        "itself (t + 1 == t). parse_script (src/teleop/teleop_input.cpp) refuses times beyond a day, naming the "
+        "line; corpus `script_time_6e43_s`.",
     ])
     md.append("")
 

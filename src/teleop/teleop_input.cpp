@@ -8,6 +8,10 @@
 
 namespace exc::teleop {
 
+namespace {
+constexpr double kMaxScriptTimeS = 86400.0;  ///< a script's last time at most a day [s]
+}  // namespace
+
 using exc::lcm::TeleopMode;
 
 namespace {
@@ -47,8 +51,10 @@ bool parse_script(std::istream& in, const std::string& filename, std::vector<Scr
       return false;
     }
     ScriptStep step;
-    if (!parse_double(w[0], step.t_s) || step.t_s < 0) {
-      error = where() + "t_s '" + w[0] + "' is not a time >= 0 in seconds";
+    // A script longer than a day is a typing error, and past ~1e15 s a time no longer changes by
+    // a second (the fuzzer's 6.7e43 s made "one second after the end" the end itself).
+    if (!parse_double(w[0], step.t_s) || step.t_s < 0 || step.t_s > kMaxScriptTimeS) {
+      error = where() + "t_s '" + w[0] + "' is not a time in [0, 86400] seconds";
       return false;
     }
     if (!steps.empty() && step.t_s < steps.back().t_s) {

@@ -43,6 +43,8 @@ TEST(Script, ErrorsNameFileLineAndField) {
   fails("0 joint 0 0 0 2 1\n", "lock '2'");
   fails("0 joint 0 0 0 0 yes\n", "deadman 'yes'");
   fails("1 joint 0 0 0 0 1\n0.5 joint 0 0 0 0 1\n", "s.txt:2: t_s 0.5 is before");
+  // Longer than a day: refused (fuzz_teleop_script's 6.7e43 s did not change by a second).
+  fails("0 joint 0 0 0 0 1\n86401 joint 0 0 0 0 1\n", "s.txt:2: t_s '86401' is not a time in [0, 86400]");
   fails("-1 joint 0 0 0 0 1\n", "t_s '-1'");
   fails("# nothing\n", "no script lines");
 }
