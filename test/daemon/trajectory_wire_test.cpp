@@ -9,153 +9,35 @@
 #include <cstdio>
 #include <vector>
 
-#include "control_loop.hpp"
-#include "exc/can/j1939.hpp"
-#include "exc/lcm/channels.hpp"
-#include "exc/lcm/command_receiver.hpp"
-#include "exc/lcm/transport.hpp"
-#include "exc/sim/sim_bus.hpp"
-#include "loop_runner.hpp"
+#include "../support/wire_rig.hpp"
+#include "exc/core/machine_config.hpp"
 
 namespace exc::daemon {
 namespace {
 
-/// The SimBus with every PLC command frame the daemon sends recorded (the duties on the bus).
-class TapBus final : public can::CanBus {
- public:
-  explicit TapBus(sim::SimBus& sim) : sim_(sim) {}
-  can::IoStatus send(const can::CanFrame& f) noexcept override {
-    can::PlcCommand c;
-    if (can::decode_plc_command(f, c) == can::DecodeStatus::kOk) {
-      last_duty = c.duty;
-      ++commands;
-    }
-    return sim_.send(f);
-  }
-  can::IoStatus receive(can::CanFrame& f, std::int64_t timeout_ns) noexcept override {
-    return sim_.receive(f, timeout_ns);
-  }
-  std::size_t drain(std::span<can::CanFrame> out) noexcept override { return sim_.drain(out); }
-  [[nodiscard]] can::BusStats stats() const noexcept override { return sim_.stats(); }
-  [[nodiscard]] can::BusState state() const noexcept override { return sim_.state(); }
-  [[nodiscard]] bool neutral() const { return last_duty[0] == 0 && last_duty[1] == 0 && last_duty[2] == 0; }
+using testing::WireRig;
 
-  std::array<std::int16_t, 3> last_duty{};
-  std::int64_t commands = 0;
-
- private:
-  sim::SimBus& sim_;
-};
-
-/// The loop's side of the receiver, as the daemon's LcmIo: commands from its mailboxes, the
-/// published daemon time noted for the gate's age rule.
-class WireIo final : public CommandSource, public StateSink {
- public:
-  explicit WireIo(lcm::CommandReceiver& rx) : rx_(rx) {}
-  bool read_teleop(lcm::TeleopCommand& out) noexcept override { return rx_.try_read(out); }
-  bool read_task(lcm::TaskCommand& out) noexcept override { return rx_.try_read(out); }
-  [[nodiscard]] std::uint64_t dropped() const noexcept override { return rx_.counts().gate.dropped_total(); }
-  void publish_state(const lcm::ArmStateSnapshot& s) noexcept override {
-    state = s;
-    rx_.note_daemon_time(s.time_ns);
-  }
-  void publish_task_status(const lcm::TaskStatusSnapshot& s) noexcept override {
-    status = s;
-    statuses.push_back(s.state);
-  }
-  lcm::ArmStateSnapshot state{};
-  lcm::TaskStatusSnapshot status{};
-  std::vector<std::int8_t> statuses;
-
- private:
-  lcm::CommandReceiver& rx_;
-};
-
-struct WireRig {
-  WireRig()
-      : machine(core::load_machine_config(EXC_SOURCE_DIR "/config/machines/ze205e.yaml")),
-        sim(sim::default_plant_path(), 7),
-        tap(sim),
-        transport("memq://"),
-        key(lcm::Key::generate()),
-        rx(transport, key, lcm::ReceiverConfig{}, [this] { return sim.now_ns(); }),
-        io(rx),
-        loop(machine, tap, io, io),
-        runner(loop, control_period_ns(machine), sim, Pacing::kLockstep) {}
-
-  // The operator's station: seq from the daemon time in microseconds (as exc-teleop), echoing
-  // the newest EXC_STATE time heard.
-  std::int64_t next_seq() {
-    const std::int64_t s = std::max(last_seq + 1, io.state.time_ns / 1000);
-    last_seq = s;
-    return s;
-  }
-  void task(std::int8_t kind, std::vector<double> p = {}) {
-    exc::task_cmd_t m{};
-    m.seq = next_seq();
-    m.client_id = "station";
-    m.session_id = rx.session_id();
-    m.daemon_time_ns = io.state.time_ns;
-    m.kind = kind;
-    m.num_params = static_cast<std::int16_t>(p.size());
-    m.params = std::move(p);
-    lcm::sign(key, lcm::kTaskChannel, m);
-    ASSERT_TRUE(lcm::publish_message(transport, lcm::kTaskChannel, m));
-  }
-  void teleop_deadman() {
-    exc::teleop_cmd_t m{};
-    m.seq = next_seq();
-    m.client_id = "station";
-    m.session_id = rx.session_id();
-    m.daemon_time_ns = io.state.time_ns;
-    m.mode = exc::teleop_cmd_t::MODE_JOINT;
-    m.deadman = true;
-    lcm::sign(key, lcm::kTeleopChannel, m);
-    ASSERT_TRUE(lcm::publish_message(transport, lcm::kTeleopChannel, m));
-  }
-  /// One cycle with the station streaming the deadman (centred sticks) before it.
-  void cycle() {
-    teleop_deadman();
-    while (rx.poll(0) > 0) {
-    }
-    runner.step();
-  }
-  void cycles(int n) {
-    for (int i = 0; i < n; ++i) cycle();
-  }
-  void engage() {
-    runner.run_s(0.3);  // the sensors report
-    cycle();            // EXC_STATE heard: the station knows the daemon time
-    task(exc::task_cmd_t::KIND_ENABLE);
-    cycles(10);
-  }
+struct Rig : WireRig {
+  Rig()
+      : WireRig(7, [](const sim::SimBus&) {
+          return core::load_machine_config(EXC_SOURCE_DIR "/config/machines/ze205e.yaml");
+        }) {}
   /// Waypoints (t, theta) as the wire's params.
   static std::vector<double> params(const std::vector<std::array<double, 4>>& pts) {
     std::vector<double> p;
     for (const auto& q : pts) p.insert(p.end(), q.begin(), q.end());
     return p;
   }
-
-  core::MachineConfig machine;
-  sim::SimBus sim;
-  TapBus tap;
-  lcm::LcmTransport transport;
-  lcm::Key key;
-  lcm::CommandReceiver rx;
-  WireIo io;
-  ControlLoop loop;
-  LoopRunner runner;
-  std::int64_t last_seq = 0;
 };
 
 // Two waypoints away from the pose the arm is in (boom up, stick in, a second one back).
 std::vector<double> a_move(const core::JointVector& th) {
-  return WireRig::params(
+  return Rig::params(
       {{1.5, th[0] + 0.12, th[1] - 0.15, th[2] + 0.1}, {3.0, th[0] + 0.05, th[1] - 0.25, th[2] + 0.1}});
 }
 
 TEST(TrajectoryWire, ASignedTrajectoryIsFollowedByThePlantAndSucceeds) {
-  WireRig r;
+  Rig r;
   r.engage();
   ASSERT_TRUE(r.io.state.enabled) << r.io.status.message.data();
   const core::JointVector th0 = r.loop.estimate().theta;
@@ -192,7 +74,7 @@ TEST(TrajectoryWire, ASignedTrajectoryIsFollowedByThePlantAndSucceeds) {
 }
 
 TEST(TrajectoryWire, ACabLeverMidTrajectoryStopsTheDutyFramesWithinOneCycle) {
-  WireRig r;
+  Rig r;
   r.engage();
   r.task(exc::task_cmd_t::KIND_TRAJECTORY, a_move(r.loop.estimate().theta));
   r.cycles(100);
@@ -215,7 +97,7 @@ TEST(TrajectoryWire, ACabLeverMidTrajectoryStopsTheDutyFramesWithinOneCycle) {
 }
 
 TEST(TrajectoryWire, ACancelDeceleratesAndEndsCancelled) {
-  WireRig r;
+  Rig r;
   r.engage();
   r.task(exc::task_cmd_t::KIND_TRAJECTORY, a_move(r.loop.estimate().theta));
   r.cycles(90);
@@ -239,17 +121,17 @@ struct BadCase {
 const BadCase kBad[] = {
     {"OutsideTheJointLimits",
      [](const core::JointVector& th, const core::MachineConfig& m) {
-       return WireRig::params({{2.0, m.limits.joints.upper[0] + 0.05, th[1], th[2]}});
+       return Rig::params({{2.0, m.limits.joints.upper[0] + 0.05, th[1], th[2]}});
      },
      "trajectory: a point outside the soft joint limits"},
     {"TooFastToReach",
      [](const core::JointVector& th, const core::MachineConfig&) {
-       return WireRig::params({{0.3, th[0], th[1] - 0.6, th[2]}});  // 0.6 rad in 0.3 s: 3 rad/s peak
+       return Rig::params({{0.3, th[0], th[1] - 0.6, th[2]}});  // 0.6 rad in 0.3 s: 3 rad/s peak
      },
      "trajectory: not reachable: faster than the joint speed limits"},
     {"NotStartingAtThePose",
      [](const core::JointVector& th, const core::MachineConfig&) {
-       return WireRig::params({{0.0, th[0] + 0.3, th[1], th[2]}, {2.0, th[0] + 0.3, th[1], th[2]}});
+       return Rig::params({{0.0, th[0] + 0.3, th[1], th[2]}, {2.0, th[0] + 0.3, th[1], th[2]}});
      },
      "trajectory does not start at the current pose"},
 };
@@ -257,7 +139,7 @@ const BadCase kBad[] = {
 class TrajectoryWireRejects : public ::testing::TestWithParam<BadCase> {};
 
 TEST_P(TrajectoryWireRejects, WithItsReasonAndNoMotion) {
-  WireRig r;
+  Rig r;
   r.engage();
   const std::int64_t rejected = r.loop.counts().tasks_rejected;
   r.task(exc::task_cmd_t::KIND_TRAJECTORY, GetParam().make(r.loop.estimate().theta, r.machine));
@@ -276,7 +158,7 @@ INSTANTIATE_TEST_SUITE_P(Daemon, TrajectoryWireRejects, ::testing::ValuesIn(kBad
                          });
 
 TEST(TrajectoryWire, AnUnsignedTrajectoryNeverReachesTheLoop) {
-  WireRig r;
+  Rig r;
   r.engage();
   exc::task_cmd_t m{};
   m.seq = r.next_seq();

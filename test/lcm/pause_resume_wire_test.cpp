@@ -15,58 +15,13 @@
 #include <string>
 #include <vector>
 
-#include "control_loop.hpp"
-#include "exc/can/j1939.hpp"
+#include "../support/wire_rig.hpp"
 #include "exc/core/machine_config.hpp"
-#include "exc/lcm/channels.hpp"
-#include "exc/lcm/command_receiver.hpp"
-#include "exc/lcm/transport.hpp"
-#include "exc/sim/sim_bus.hpp"
-#include "loop_runner.hpp"
 
 namespace exc::daemon {
 namespace {
 
-/// The SimBus with the newest PLC command frame the daemon sent (the duties on the bus).
-class TapBus final : public can::CanBus {
- public:
-  explicit TapBus(sim::SimBus& sim) : sim_(sim) {}
-  can::IoStatus send(const can::CanFrame& f) noexcept override {
-    can::PlcCommand c;
-    if (can::decode_plc_command(f, c) == can::DecodeStatus::kOk) last_duty = c.duty;
-    return sim_.send(f);
-  }
-  can::IoStatus receive(can::CanFrame& f, std::int64_t timeout_ns) noexcept override {
-    return sim_.receive(f, timeout_ns);
-  }
-  std::size_t drain(std::span<can::CanFrame> out) noexcept override { return sim_.drain(out); }
-  [[nodiscard]] can::BusStats stats() const noexcept override { return sim_.stats(); }
-  [[nodiscard]] can::BusState state() const noexcept override { return sim_.state(); }
-  [[nodiscard]] bool neutral() const { return last_duty[0] == 0 && last_duty[1] == 0 && last_duty[2] == 0; }
-  std::array<std::int16_t, 3> last_duty{};
-
- private:
-  sim::SimBus& sim_;
-};
-
-/// The loop's side of the receiver, as the daemon's LcmIo.
-class WireIo final : public CommandSource, public StateSink {
- public:
-  explicit WireIo(lcm::CommandReceiver& rx) : rx_(rx) {}
-  bool read_teleop(lcm::TeleopCommand& out) noexcept override { return rx_.try_read(out); }
-  bool read_task(lcm::TaskCommand& out) noexcept override { return rx_.try_read(out); }
-  [[nodiscard]] std::uint64_t dropped() const noexcept override { return rx_.counts().gate.dropped_total(); }
-  void publish_state(const lcm::ArmStateSnapshot& s) noexcept override {
-    state = s;
-    rx_.note_daemon_time(s.time_ns);
-  }
-  void publish_task_status(const lcm::TaskStatusSnapshot& s) noexcept override { status = s; }
-  lcm::ArmStateSnapshot state{};
-  lcm::TaskStatusSnapshot status{};
-
- private:
-  lcm::CommandReceiver& rx_;
-};
+using testing::WireRig;
 
 // The daemon with the arm commissioned (the plant's true arm parameters, what exc-calibrate-arm
 // finds to < 3 cm), so the dig is planned where the plant's soil is.
@@ -76,77 +31,8 @@ core::MachineConfig commissioned(const sim::SimBus& bus) {
   return m;
 }
 
-struct WireRig {
-  WireRig()
-      : sim(sim::default_plant_path(), 42),
-        machine(commissioned(sim)),
-        tap(sim),
-        transport("memq://"),
-        key(lcm::Key::generate()),
-        rx(transport, key, lcm::ReceiverConfig{}, [this] { return sim.now_ns(); }),
-        io(rx),
-        loop(machine, tap, io, io),
-        runner(loop, control_period_ns(machine), sim, Pacing::kLockstep) {}
-
-  // seq from the daemon time in microseconds (as exc-teleop), one counter for every client id
-  // here: the gate only needs each client's to increase.
-  std::int64_t next_seq() {
-    const std::int64_t s = std::max(last_seq + 1, io.state.time_ns / 1000);
-    last_seq = s;
-    return s;
-  }
-  exc::task_cmd_t signed_task(std::int8_t kind, const char* client = "station") {
-    exc::task_cmd_t m{};
-    m.seq = next_seq();
-    m.client_id = client;
-    m.session_id = rx.session_id();
-    m.daemon_time_ns = io.state.time_ns;
-    m.kind = kind;
-    m.num_params = 0;
-    lcm::sign(key, lcm::kTaskChannel, m);
-    return m;
-  }
-  void send(const exc::task_cmd_t& m) { ASSERT_TRUE(lcm::publish_message(transport, lcm::kTaskChannel, m)); }
-  void task(std::int8_t kind, std::vector<double> p = {}) {
-    exc::task_cmd_t m{};
-    m.seq = next_seq();
-    m.client_id = "station";
-    m.session_id = rx.session_id();
-    m.daemon_time_ns = io.state.time_ns;
-    m.kind = kind;
-    m.num_params = static_cast<std::int16_t>(p.size());
-    m.params = std::move(p);
-    lcm::sign(key, lcm::kTaskChannel, m);
-    send(m);
-  }
-  void teleop_deadman() {
-    exc::teleop_cmd_t m{};
-    m.seq = next_seq();
-    m.client_id = "station";
-    m.session_id = rx.session_id();
-    m.daemon_time_ns = io.state.time_ns;
-    m.mode = exc::teleop_cmd_t::MODE_JOINT;
-    m.deadman = true;
-    lcm::sign(key, lcm::kTeleopChannel, m);
-    ASSERT_TRUE(lcm::publish_message(transport, lcm::kTeleopChannel, m));
-  }
-  /// One cycle with the station streaming the deadman (centred sticks) before it.
-  void cycle() {
-    teleop_deadman();
-    while (rx.poll(0) > 0) {
-    }
-    runner.step();
-  }
-  void cycles(int n) {
-    for (int i = 0; i < n; ++i) cycle();
-  }
-  void run_s(double s) { cycles(static_cast<int>(std::lround(s / runner.period_s()))); }
-  void engage() {
-    runner.run_s(0.3);  // the sensors report
-    cycle();            // EXC_STATE heard: the station knows the daemon time
-    task(exc::task_cmd_t::KIND_ENABLE);
-    cycles(10);
-  }
+struct Rig : WireRig {
+  Rig() : WireRig(42, commissioned) {}
   /// Enables, starts a dig and runs it until the arm is moving on its path (truth tip speed).
   void dig_and_move() {
     engage();
@@ -168,21 +54,10 @@ struct WireRig {
   [[nodiscard]] std::uint64_t dropped(lcm::DropReason r) const {
     return rx.counts().gate.dropped[static_cast<std::size_t>(r)];
   }
-
-  sim::SimBus sim;
-  core::MachineConfig machine;
-  TapBus tap;
-  lcm::LcmTransport transport;
-  lcm::Key key;
-  lcm::CommandReceiver rx;
-  WireIo io;
-  ControlLoop loop;
-  LoopRunner runner;
-  std::int64_t last_seq = 0;
 };
 
 TEST(PauseResumeWire, APausedDigHoldsOnItsPathAndResumesFromThere) {
-  WireRig r;
+  Rig r;
   r.dig_and_move();
   r.task(exc::task_cmd_t::KIND_PAUSE);
   r.cycle();
@@ -214,7 +89,7 @@ TEST(PauseResumeWire, APausedDigHoldsOnItsPathAndResumesFromThere) {
 }
 
 TEST(PauseResumeWire, PauseOrResumeWithNoDigOrGradeIsRejectedWithTheReason) {
-  WireRig r;
+  Rig r;
   r.engage();
   const std::int64_t rejected = r.loop.counts().tasks_rejected;
   r.task(exc::task_cmd_t::KIND_PAUSE);
@@ -232,7 +107,7 @@ TEST(PauseResumeWire, PauseOrResumeWithNoDigOrGradeIsRejectedWithTheReason) {
 }
 
 TEST(PauseResumeWire, APauseDuringATrajectoryIsRejectedAndTheTrajectoryGoesOn) {
-  WireRig r;
+  Rig r;
   r.engage();
   const core::JointVector th = r.loop.estimate().theta;
   r.task(exc::task_cmd_t::KIND_TRAJECTORY, {2.0, th[0] + 0.1, th[1] - 0.15, th[2] + 0.1});
@@ -252,7 +127,7 @@ TEST(PauseResumeWire, APauseDuringATrajectoryIsRejectedAndTheTrajectoryGoesOn) {
 }
 
 TEST(PauseResumeWire, AResumeWhileCancellingIsRejected) {
-  WireRig r;
+  Rig r;
   r.dig_and_move();
   r.task(exc::task_cmd_t::KIND_PAUSE);
   r.cycle();
@@ -270,16 +145,16 @@ TEST(PauseResumeWire, AResumeWhileCancellingIsRejected) {
 // A pause is a stop: another authenticated client may send it (as CANCEL and DISABLE), but only
 // the client holding control may resume.
 TEST(PauseResumeWire, AnyAuthenticatedClientMayPauseOnlyTheControllerMayResume) {
-  WireRig r;
+  Rig r;
   r.dig_and_move();
-  r.send(r.signed_task(exc::task_cmd_t::KIND_PAUSE, "supervisor"));
+  r.send(r.signed_task(exc::task_cmd_t::KIND_PAUSE, {}, "supervisor"));
   r.cycle();
   EXPECT_EQ(int{r.io.status.kind}, int{exc::task_cmd_t::KIND_PAUSE});
   EXPECT_EQ(int{r.io.status.state}, int{exc::task_status_t::STATE_RUNNING}) << r.io.status.message.data();
   r.run_s(1.5);
   EXPECT_LT(r.tip_speed_over(0.5), 0.01);
   const std::uint64_t not_controller = r.dropped(lcm::DropReason::kNotController);
-  r.send(r.signed_task(exc::task_cmd_t::KIND_RESUME, "supervisor"));
+  r.send(r.signed_task(exc::task_cmd_t::KIND_RESUME, {}, "supervisor"));
   r.cycle();
   EXPECT_EQ(r.dropped(lcm::DropReason::kNotController), not_controller + 1);
   EXPECT_EQ(int{r.io.status.kind}, int{exc::task_cmd_t::KIND_PAUSE}) << "the resume reached the loop";
@@ -288,7 +163,7 @@ TEST(PauseResumeWire, AnyAuthenticatedClientMayPauseOnlyTheControllerMayResume) 
 }
 
 TEST(PauseResumeWire, UnsignedOrGarbledPausesAndResumesNeverReachTheLoop) {
-  WireRig r;
+  Rig r;
   r.dig_and_move();
   const std::int64_t accepted = r.loop.counts().tasks_accepted;
   // Unsigned.
