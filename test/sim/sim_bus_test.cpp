@@ -14,24 +14,8 @@
 #include "exc/core/arm_model.hpp"
 #include "sim_test_util.hpp"
 
-// Counts heap allocations while armed, to prove the lock-step hot path allocates nothing.
-// (GCC cannot see that the replaced operator new is malloc-based and warns about the free.)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<bool> g_count{false};
-std::atomic<long> g_allocs{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  if (g_count.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
+// Heap allocations counted while armed, to prove the lock-step hot path allocates nothing.
+#include "../support/malloc_counter.hpp"
 
 namespace exc::sim {
 namespace {
@@ -248,16 +232,19 @@ TEST(SimBus, EStopAndLeverFlags) {
 }
 
 TEST(SimBus, HotPathDoesNotAllocate) {
+#ifdef EXC_NO_INTERPOSE
+  GTEST_SKIP() << "malloc is owned by the sanitizer in this build";
+#endif
   SimBus bus(test::no_load(), 9);
   MiniDaemon d{bus};
   d.enable();
   d.cycle({500, 500, 500}, true);
-  g_allocs = 0;
-  g_count = true;
+  g_allocations = 0;
+  g_armed = true;
   for (int i = 0; i < 200; ++i) d.cycle({500, -500, 500}, true);
   (void)bus.truth();
-  g_count = false;
-  EXPECT_EQ(g_allocs.load(), 0);
+  g_armed = false;
+  EXPECT_EQ(g_allocations.load(), 0);
 }
 
 TEST(SimBus, NaiveProportionalCommandDoesNotTrackExactly) {

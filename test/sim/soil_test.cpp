@@ -17,23 +17,8 @@
 #include "exc/sim/sim_bus.hpp"
 #include "sim_test_util.hpp"
 
-// Counts heap allocations while armed (the soil runs inside the plant's step).
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<bool> g_count{false};
-std::atomic<long> g_allocs{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  if (g_count.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
+// Heap allocations counted while armed (the soil runs inside the plant's step).
+#include "../support/malloc_counter.hpp"
 
 namespace exc::sim {
 namespace {
@@ -296,9 +281,12 @@ TEST(Soil, ResetRestoresTheInitialSurface) {
 }
 
 TEST(Soil, StepDoesNotAllocate) {
+#ifdef EXC_NO_INTERPOSE
+  GTEST_SKIP() << "malloc is owned by the sanitizer in this build";
+#endif
   Soil soil(flat_soil(), kFootZ);
-  g_allocs = 0;
-  g_count = true;
+  g_allocations = 0;
+  g_armed = true;
   drag(soil, 10.0, 0.5, 10.0, -0.4, 0.3, 150.0 * kDeg);
   drag(soil, 10.0, -0.4, 6.0, -0.4, 0.5, 150.0 * kDeg);  // fills and spills
   drag(soil, 6.0, -0.4, 6.0, 1.0, 0.5, 150.0 * kDeg);
@@ -307,8 +295,8 @@ TEST(Soil, StepDoesNotAllocate) {
   double x0 = 0.0, dx = 0.0;
   soil.sample_profile(z, x0, dx);
   (void)soil.deviation_from_line({4.0, 0.0}, {8.0, 0.0});
-  g_count = false;
-  EXPECT_EQ(g_allocs.load(), 0);
+  g_armed = false;
+  EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_NEAR(x0, soil.x0(), 1e-12);
   EXPECT_NEAR(x0 + dx * (kSoilProfileSamples - 1), soil.x_end(), 1e-9);
 }
@@ -517,6 +505,9 @@ TEST(SoilPlant, TheBucketPushedDownIsCarriedByItsBody) {
 }
 
 TEST(SoilPlant, DiggingThroughTheBusDoesNotAllocate) {
+#ifdef EXC_NO_INTERPOSE
+  GTEST_SKIP() << "malloc is owned by the sanitizer in this build";
+#endif
   // The lock-step hot path with the edge in the ground, cutting, filling and spilling.
   const PlantConfig cfg = load_plant(test::plant_file("ze205e"));
   SimBus bus(cfg, 5);
@@ -525,13 +516,13 @@ TEST(SoilPlant, DiggingThroughTheBusDoesNotAllocate) {
   d.send({0, 0, 0}, false);
   d.send({0, 0, 0}, true);
   for (int k = 0; k < 200; ++k) ASSERT_TRUE(d.track(7.0, -1.6, 80 * kDeg));
-  g_allocs = 0;
-  g_count = true;
+  g_allocations = 0;
+  g_armed = true;
   for (int k = 0; k < 300; ++k) (void)d.track(7.0, -1.6 - 0.8 * k / 300.0, 80 * kDeg);
   for (int k = 0; k < 300; ++k) (void)d.track(7.0 - 2.0 * k / 300.0, -2.4, (80.0 + 40.0 * k / 300.0) * kDeg);
   const Truth t = bus.truth();
-  g_count = false;
-  EXPECT_EQ(g_allocs.load(), 0);
+  g_armed = false;
+  EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_GT(t.bucket_load_kg, 100.0);
 }
 
