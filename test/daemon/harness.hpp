@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <initializer_list>
 
 #include "control_loop.hpp"
@@ -102,8 +103,14 @@ struct Harness {
   /// `period_s` > 0 runs the loop at that period instead of the machine file's.
   explicit Harness(std::uint64_t seed = 42, const char* machine_file = kDefaultMachineFile,
                    double period_s = 0)
-      : machine(load_machine(machine_file, period_s)),
-        sim(sim::default_plant_path(), seed),
+      : sim(sim::default_plant_path(), seed),
+        machine(load_machine(machine_file, period_s)),
+        loop(machine, sim, commands, sink),
+        runner(loop, control_period_ns(machine), sim, Pacing::kLockstep) {}
+  /// The machine file made from the plant (e.g. the shipped file with the plant's true arm).
+  Harness(std::uint64_t seed, const std::function<core::MachineConfig(const sim::SimBus&)>& machine_for)
+      : sim(sim::default_plant_path(), seed),
+        machine(machine_for(sim)),
         loop(machine, sim, commands, sink),
         runner(loop, control_period_ns(machine), sim, Pacing::kLockstep) {}
 
@@ -126,8 +133,8 @@ struct Harness {
     return d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0;
   }
 
-  core::MachineConfig machine;
   sim::SimBus sim;
+  core::MachineConfig machine;
   FakeCommands commands;
   RecordingSink sink;
   ControlLoop loop;

@@ -27,12 +27,9 @@ using control::TaskPhase;
 inline constexpr const char* kCommissionedFile = EXC_SOURCE_DIR "/test/daemon/data/ze205e.commissioned.yaml";
 enum class JointModel { kShipped, kCommissioned };
 
-struct Rig {
+struct Rig : Harness {
   explicit Rig(std::uint64_t seed = 42, JointModel jm = JointModel::kCommissioned)
-      : sim(sim::default_plant_path(), seed),
-        machine(commissioned(sim, jm)),
-        loop(machine, sim, commands, sink),
-        runner(loop, control_period_ns(machine), sim, Pacing::kLockstep) {}
+      : Harness(seed, [jm](const sim::SimBus& bus) { return commissioned(bus, jm); }) {}
   static core::MachineConfig commissioned(const sim::SimBus& bus, JointModel jm) {
     core::MachineConfig m = load_machine(kDefaultMachineFile, 0);
     m.arm = bus.true_arm_parameters();
@@ -40,25 +37,6 @@ struct Rig {
       m.joint_model = core::load_machine_config(kCommissionedFile).joint_model;
     return m;
   }
-  void run(std::int64_t n) { runner.run(n); }
-  void run_s(double s) { runner.run_s(s); }
-  [[nodiscard]] double period_s() const { return runner.period_s(); }
-  void engage() {
-    run_s(0.3);
-    commands.teleop({0, 0, 0}, true);
-    commands.task(lcm::TaskKind::kEnable);
-    run_s(0.1);
-  }
-  [[nodiscard]] bool neutral() const {
-    const auto& d = sink.last_state.duty;
-    return d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0;
-  }
-  sim::SimBus sim;
-  core::MachineConfig machine;
-  FakeCommands commands;
-  RecordingSink sink;
-  ControlLoop loop;
-  LoopRunner runner;
 };
 
 struct TaskRun {
