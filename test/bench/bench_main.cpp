@@ -182,8 +182,8 @@ Options resolve_for(const Command& c, const std::string& what, bool plant_given,
     o.machine_file = find_machine_file(o.plant_name);
     if (o.machine_file.empty()) {
       throw UsageError("no machine file for plant '" + o.plant_name +
-                       "': pass --machine FILE (commissioning a plant by calibration arrives with the "
-                       "calibration tools)");
+                       "': pass --machine FILE (`exc-bench commission --plant P --machine NOMINAL --out "
+                       "FILE` makes one by calibration)");
     }
   } else {
     std::error_code ec;

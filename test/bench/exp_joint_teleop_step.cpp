@@ -1,9 +1,9 @@
 // joint_teleop_step: steps of one joint-teleop axis, the daemon in joint teleop (open-loop
-// feedforward through the linearised PWM of Section IV; no velocity feedback yet). The axis is
+// feedforward through the linearised PWM of Section IV; joint teleop has no velocity feedback). The axis is
 // chosen so that the machine file's joint model (Eq. 9) predicts the target joint rate; the rate
 // the plant then reaches, how fast (rise 10-90 %, settling to 5 %) and how far from the prediction
 // (steady-state error) is the feedforward's quality. The paper's Table I "FF" row (Eq. 10 alone,
-// stick) is the nearest published comparison; its FF-PID row needs the velocity controller.
+// stick) is the nearest published comparison; its FF-PID row is measured by `velocity`.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -240,8 +240,8 @@ Result run_joint_teleop_step(const Options& o) {
       "(Eq. 9, the linearised PWM of Section IV) predicts gives the target rate, held for " +
       fmt(kStepS, 1) +
       " s, from a pose well inside the soft limits, in air (the soil's forces switched off). This is "
-      "open-loop feedforward only — the daemon has no "
-      "velocity feedback yet (the FF-PID controller of Eq. 10-12 arrives with the controllers issue). "
+      "open-loop feedforward only: joint teleop has no "
+      "velocity feedback (the FF-PID controller of Eq. 10-12 is measured by `velocity`, section 9). "
       "Rise time 10-90 % and settling time (to within 5 % of the final value, from the moment the loop "
       "read the command; *n/a*: the ripple stays above 5 % of the final value) on the plant's true joint "
       "rate sampled every 1 ms; the same from the daemon's "
@@ -249,10 +249,12 @@ Result run_joint_teleop_step(const Options& o) {
       "(negative: slower than the joint model predicts). The paper's Table I gives these figures for its "
       "FF controller on the stick: they are the nearest comparison, labelled as such.";
   r.notes.push_back(
-      "The steady-state error here is the error of the *nominal* joint model in the machine file (a "
-      "generic 20 t class model: dead zone 0.2, linear v_n, constant omega_m) against this plant; the "
-      "joint-model fit of Section III-B (exc-fit-joints, calibration issue) is what should shrink it, and "
-      "the FF-PID loop removes the rest. Mean |omega - target| over the stick's positive steps: " +
+      "The steady-state error here is the error of the machine file's joint model (Eq. 9) against this "
+      "plant: with the shipped nominal file (a generic 20 t class model: dead zone 0.2, linear v_n, "
+      "constant omega_m) it is the generic model's; with the file the joint-model fit of Section III-B "
+      "produced (exc-fit-joints; the machine file line below says which was used) it is the fit's "
+      "residual, and the FF-PID loop removes the rest. Mean |omega - target| over the stick's positive "
+      "steps: " +
       fmt(mean(stick_abs_err), 3) + " rad/s (paper, over its Fig. 8 steps: FF 0.141, FF-PID 0.051 rad/s).");
   if (limited > 0)
     r.notes.push_back(
