@@ -15,6 +15,10 @@ namespace {
 // must not trip its final check and zero a good command.
 constexpr double kSpeedTolerance = 1e-9;
 
+// The velocity estimate's lag behind the truth (issue 11's estimator figures: 11-28 ms), counted in
+// the e-fence's reaction time.
+constexpr double kEstimateLagS = 0.02;
+
 // Allowed speed towards a limit at distance d: full speed outside the band, falling linearly to
 // zero at the limit, zero beyond it (only motion away remains).
 double band_cap(double full_speed, double d, double band) noexcept {
@@ -27,6 +31,35 @@ double band_cap(double full_speed, double d, double band) noexcept {
 // could not follow through the valves' dead time and lag; it approaches the fence exponentially.
 double fence_cap(const LimitSettings& s, double d) noexcept {
   return std::max(d, 0.0) * s.approach_speed_m_s / s.efence.band_m;
+}
+
+// How far a point approaching at v [m/s] travels after its demand goes to zero: the reaction
+// time (dead time + spool lag + one period + the estimate's lag) at speed v, then braking at the
+// deceleration the arm can take. The cap above alone assumed the demanded speed is the speed
+// obtained and that it stops at once; neither is true on a plant whose joint model is off (the
+// commissioned ze205e's boom rose at 0.6 rad/s on a 0.1 rad/s demand) or through 0.1 s of valve.
+double stop_distance(const LimitSettings& s, double v) noexcept {
+  const double a = std::max(v, 0.0);
+  return a * s.efence_reaction_time_s + a * a / (2.0 * s.efence_deceleration_m_s2);
+}
+
+// The approach speed a fence at distance d allows, judged two ways, the worse one kept:
+//  - the demand v itself: v <= k (d - stop_distance(v)), k = approach speed / band (the arm
+//    reaches v, then needs stop_distance(v) to stop). Solved for v: (k / 2a) v^2 + (1 + kT) v
+//    - k d = 0, taken in the form 2C / (B + sqrt(B^2 + 4AC)), which has no cancellation;
+//  - the estimated speed v_est the arm has now, whatever it was asked for: the command sent now
+//    acts only after the reaction time, so the fence is judged from where that carries the arm,
+//    d - stop_distance(v_est).
+// Both are continuous in d and v_est (no step to chatter on) and zero at and beyond the fence.
+// With T = 0 and a = infinity both reduce to fence_cap(d).
+double fence_allowed(const LimitSettings& s, double d, double v_est) noexcept {
+  if (!(d > 0.0)) return 0.0;
+  const double k = s.approach_speed_m_s / s.efence.band_m;
+  const double a_coef = k / (2.0 * s.efence_deceleration_m_s2);
+  const double b_coef = 1.0 + k * s.efence_reaction_time_s;
+  const double c_coef = k * d;
+  const double on_demand = 2.0 * c_coef / (b_coef + std::sqrt(b_coef * b_coef + 4.0 * a_coef * c_coef));
+  return std::min(on_demand, fence_cap(s, d - stop_distance(s, v_est)));
 }
 
 struct Wall {
@@ -100,6 +133,16 @@ LimitSettings limit_settings_from(const core::LimitsConfig& c) noexcept {
   return s;
 }
 
+LimitSettings limit_settings_from(const core::MachineConfig& m) noexcept {
+  LimitSettings s = limit_settings_from(m.limits);
+  double valve = 0.0;  // the slowest joint's valve chain: any joint may carry a point to a fence
+  for (const core::ValveTimingConfig& v : m.velocity_estimate.valve) {
+    valve = std::max(valve, v.dead_time_s + v.lag_s);
+  }
+  s.efence_reaction_time_s = valve + m.plc.command_period_s + kEstimateLagS;
+  return s;
+}
+
 const char* validate(const LimitSettings& s) noexcept {
   if (!s.joints.lower.allFinite() || !s.joints.upper.allFinite() ||
       !(s.joints.lower.array() < s.joints.upper.array()).all()) {
@@ -131,6 +174,13 @@ const char* validate(const LimitSettings& s) noexcept {
   if (!std::isfinite(s.approach_speed_m_s) || !(s.approach_speed_m_s > 0.0)) {
     return "limits: approach_speed_m_s must be > 0";
   }
+  if (!std::isfinite(s.efence_stop_margin_m) || !(s.efence_stop_margin_m >= 0.0)) {
+    return "limits: efence_stop_margin_m must be >= 0";
+  }
+  if (!std::isfinite(s.efence_reaction_time_s) || !(s.efence_reaction_time_s >= 0.0)) {
+    return "limits: efence_reaction_time_s must be >= 0";
+  }
+  if (!(s.efence_deceleration_m_s2 > 0.0)) return "limits: efence_deceleration_m_s2 must be > 0";
   return nullptr;
 }
 
@@ -142,8 +192,14 @@ Eigen::Matrix<double, 2, 3> tip_jacobian(const core::ArmParameters& arm,
 LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSettings& s,
                                  const core::JointVector& theta,
                                  const Eigen::Vector3d& omega_desired) noexcept {
+  return limit_joint_velocity(arm, s, theta, omega_desired, Eigen::Vector3d::Zero());
+}
+
+LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSettings& s,
+                                 const core::JointVector& theta, const Eigen::Vector3d& omega_desired,
+                                 const Eigen::Vector3d& omega_estimated) noexcept {
   LimitResult r;
-  if (!theta.allFinite() || !omega_desired.allFinite()) {
+  if (!theta.allFinite() || !omega_desired.allFinite() || !omega_estimated.allFinite()) {
     r.active = limit_bit::kInvalidInput;
     return r;  // omega zero
   }
@@ -210,18 +266,22 @@ LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSett
       std::uint32_t bit = bits[k];
       double allowed =
           d >= band ? std::numeric_limits<double>::infinity() : band_cap(s.approach_speed_m_s, d, band);
-      if (e.enabled && fence_cap(s, tip_fence[k]) < allowed) {
-        allowed = fence_cap(s, tip_fence[k]);
-        bit |= limit_bit::kEfence;
-      }
       walls[k].g = normal[k].transpose() * jt;
+      if (e.enabled) {
+        const double fence = fence_allowed(s, tip_fence[k], -walls[k].g.dot(omega_estimated));
+        if (fence < allowed) {
+          allowed = fence;
+          bit |= limit_bit::kEfence;
+        }
+      }
       walls[k].allowed = allowed;
       walls[k].bit = bit;
       walls[k].beyond = e.enabled && tip_fence[k] <= 0.0;  // the e-fence only: the box keeps its rule
       // Stick end: the e-fence only.
       Wall& w2 = walls[k + 4];
       w2.g = normal[k].transpose() * js;
-      w2.allowed = e.enabled ? fence_cap(s, stick_fence[k]) : std::numeric_limits<double>::infinity();
+      w2.allowed = e.enabled ? fence_allowed(s, stick_fence[k], -w2.g.dot(omega_estimated))
+                             : std::numeric_limits<double>::infinity();
       w2.bit = bits[k] | limit_bit::kEfence | limit_bit::kStickEnd;
       w2.beyond = e.enabled && stick_fence[k] <= 0.0;
     }

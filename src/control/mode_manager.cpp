@@ -236,7 +236,9 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
   out.omega_unlimited = omega;
 
   // Limits, once, on the velocity demand of whichever controller is active.
-  const LimitResult lim = limit_joint_velocity(arm_, s_.limits, theta, omega);
+  // The e-fence judges the approach by the estimated velocity too: the demand is not what a joint
+  // with an imperfect model obtains, and the valves carry the arm on after the demand drops.
+  const LimitResult lim = limit_joint_velocity(arm_, s_.limits, theta, omega, est->omega);
   out.limits = lim.active;
   out.omega_demand = lim.omega;
 

@@ -47,7 +47,7 @@ std::int8_t task_state_for(control::ControllerStatus s) noexcept {
 
 control::ModeManagerSettings mode_manager_settings(const core::MachineConfig& m) {
   control::ModeManagerSettings s;
-  s.limits = control::limit_settings_from(m.limits);
+  s.limits = control::limit_settings_from(m);  // the e-fence's reaction time from the valve timing
   // Eq. (11) feeds back the normalised error (omega_d - omega) / |omega_m(theta)|: the machine
   // file's velocity gains are in those units (gains.velocity.*: duty per unit normalised velocity).
   for (std::size_t j = 0; j < 3; ++j) s.velocity.joint[j].pid = m.gains.velocity[j];

@@ -15,7 +15,13 @@
 //      n.(J omega) (n the wall's inward normal, J the point's Jacobian) is capped at
 //      approach_speed_m_s * d / band, 0 at and beyond the wall: for the workspace box inside its
 //      band only, for the e-fence at every distance (a continuous cap: a fast arm is slowed from
-//      afar and approaches the fence exponentially, time constant band / approach speed). When it is too
+//      afar and approaches the fence exponentially, time constant band / approach speed). The
+//      e-fence (d counted efence_stop_margin_m inside it) also judges the approach by its stopping
+//      distance s(v) = v T + v^2 / 2a (T efence_reaction_time_s: dead time + spool lag + period +
+//      estimate lag; a efence_deceleration_m_s2), on the demand and on the *estimated* velocity,
+//      the worse kept: the demand v must satisfy v <= k (d - s(v)), and the cap is at most
+//      k (d - s(v_est)), k = approach speed / band — so an arm moving faster than it was asked
+//      (a joint model that is off, the valve's lag) is braked before the fence, not at it. When it is too
 //      high, only the joints whose motion carries the tip into the wall are slowed, by one common factor;
 //      joints moving the tip away or along the wall are untouched. No joint is ever reversed or started, so
 //      operators are not surprised by motion they did not command.
@@ -35,6 +41,10 @@
 #include "exc/core/arm_model.hpp"
 #include "exc/core/config_structs.hpp"
 
+namespace exc::core {
+struct MachineConfig;
+}
+
 namespace exc::control {
 
 /// Box the bucket tip must stay in, in S0 [m]: the machine file's struct, one definition.
@@ -51,13 +61,23 @@ struct LimitSettings : core::LimitsConfig {
   double joint_stop_time_s = 0.3;
   double workspace_band_m = 0.3;    ///< slow-down band inside each wall [m]
   double approach_speed_m_s = 0.5;  ///< tip speed allowed towards a wall at the band edge [m/s]
-  /// The e-fence's walls are kept this far inside [m]: the overrun after the demand reaches zero
-  /// (test/daemon/task_test.cpp measures it on the plant's truth).
+  /// The e-fence's walls are kept this far inside [m]: what the pose estimate and the plant's
+  /// ringing leave after the stopping distance below is accounted for (test/daemon/efence_test.cpp
+  /// measures the overrun on the plant's truth).
   double efence_stop_margin_m = 0.08;
+  /// Time from a command to the valves to the arm's reacting [s]: dead time + spool lag of the
+  /// slowest joint + one control period + the velocity estimate's lag. limit_settings_from(machine)
+  /// takes it from the machine file (velocity_estimate.valves, plc.command_period_s).
+  double efence_reaction_time_s = 0.16;
+  /// Deceleration of a fence's point once the valves have closed [m/s^2] (the v^2 / 2a part of
+  /// the stopping distance).
+  double efence_deceleration_m_s2 = 6.0;
 };
 
 /// Joint, speed and workspace limits of a loaded machine file; bands keep their defaults.
 [[nodiscard]] LimitSettings limit_settings_from(const core::LimitsConfig& c) noexcept;
+/// The same, with the e-fence's reaction time from the machine's valve timing and period.
+[[nodiscard]] LimitSettings limit_settings_from(const core::MachineConfig& m) noexcept;
 
 /// nullptr when s is usable, otherwise a static message naming the bad field.
 [[nodiscard]] const char* validate(const LimitSettings& s) noexcept;
@@ -91,7 +111,14 @@ struct LimitResult {
 [[nodiscard]] Eigen::Matrix<double, 2, 3> tip_jacobian(const core::ArmParameters& arm,
                                                        const core::JointVector& theta) noexcept;
 
-/// Limits a desired joint-velocity command at the estimated angles theta (see the header notes).
+/// Limits a desired joint-velocity command at the estimated angles theta (see the header notes);
+/// omega_estimated: the joints' estimated velocity now [rad/s], which the e-fence judges the
+/// approach by as well as by the demand (any non-finite input gives zero, kInvalidInput).
+[[nodiscard]] LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSettings& s,
+                                               const core::JointVector& theta,
+                                               const Eigen::Vector3d& omega_desired,
+                                               const Eigen::Vector3d& omega_estimated) noexcept;
+/// The same with the arm judged at rest (the demand alone: unit tests, JointTeleop).
 [[nodiscard]] LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSettings& s,
                                                const core::JointVector& theta,
                                                const Eigen::Vector3d& omega_desired) noexcept;
