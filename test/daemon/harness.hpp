@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <functional>
 #include <initializer_list>
+#include <utility>
 
 #include "control_loop.hpp"
 #include "exc/core/machine_config.hpp"
@@ -110,6 +111,14 @@ struct Harness {
   /// The machine file made from the plant (e.g. the shipped file with the plant's true arm).
   Harness(std::uint64_t seed, const std::function<core::MachineConfig(const sim::SimBus&)>& machine_for)
       : sim(sim::default_plant_path(), seed),
+        machine(machine_for(sim)),
+        loop(machine, sim, commands, sink),
+        runner(loop, control_period_ns(machine), sim, Pacing::kLockstep) {}
+
+  /// Another plant (e.g. xe75d's file, a member of the family), the machine file made from it.
+  Harness(sim::PlantConfig plant, std::uint64_t seed,
+          const std::function<core::MachineConfig(const sim::SimBus&)>& machine_for)
+      : sim(std::move(plant), seed),
         machine(machine_for(sim)),
         loop(machine, sim, commands, sink),
         runner(loop, control_period_ns(machine), sim, Pacing::kLockstep) {}
