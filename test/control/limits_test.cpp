@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <type_traits>
@@ -263,6 +265,149 @@ TEST(Limits, SettingsFromTheMachineFile) {
   EXPECT_EQ(s.workspace.x_max_m, 9.0);
   EXPECT_EQ(s.workspace.x_min_m, c.workspace.x_min_m);
   EXPECT_EQ(validate(s), nullptr);
+}
+
+// ---- the e-fence's approach cap (limits.hpp step 3) ------------------------------------------
+
+// A fence whose floor is `d` below the lower of tip and stick end at theta; every other fence and
+// the workspace box far away.
+LimitSettings floor_at(const core::JointVector& theta, double d) {
+  LimitSettings s;
+  const core::ArmPose p = core::forward_kinematics(kArm, theta);
+  s.workspace = {-50.0, 50.0, -50.0, 50.0};
+  s.efence.enabled = true;
+  s.efence.depth_floor_m = std::min(p.bucket_tip_m.y(), p.stick_end_m.y()) - d;
+  s.efence.height_ceiling_m = 40.0;
+  s.efence.near_wall_m = -40.0;
+  s.efence.far_wall_m = 40.0;
+  return s;
+}
+
+// Boom down: carries the tip (the lower point at kMid) straight at the floor.
+const Eigen::Vector3d kBoomDown(-0.8, 0.0, 0.0);
+
+// Approach speed of the tip towards the floor [m/s] for joint velocities w at kMid.
+double tip_down_speed(const Eigen::Vector3d& w) {
+  return -(tip_jacobian(kArm, kMid) * w).y();
+}
+
+double limited_down_speed(const LimitSettings& s, const Eigen::Vector3d& w_est) {
+  return tip_down_speed(limit_joint_velocity(kArm, s, kMid, kBoomDown, w_est).omega);
+}
+
+TEST(Efence, TheCapIsZeroInsideTheStopMarginAndGrowsSmoothlyWithDistance) {
+  ASSERT_LT(tip(kMid).y(), core::forward_kinematics(kArm, kMid).stick_end_m.y());
+  ASSERT_GT(tip_down_speed(kBoomDown), 2.0);  // fast enough for the cap to bite everywhere below
+  const LimitSettings s0;
+  double prev = 0.0;
+  for (int mm = 0; mm <= 1500; ++mm) {
+    const double d = mm * 1e-3;
+    const LimitSettings s = floor_at(kMid, d);
+    const double v = limited_down_speed(s, Eigen::Vector3d::Zero());
+    if (d <= s0.efence_stop_margin_m - 1e-9) {
+      EXPECT_EQ(v, 0.0) << "d " << d;  // within the stop margin nothing approaches
+    } else if (d > s0.efence_stop_margin_m + 1e-9) {
+      EXPECT_GT(v, 0.0) << "d " << d;
+      EXPECT_GE(v, prev - 1e-12) << "d " << d;  // farther never allows less
+      // Continuous: the slope is at most the approach gain k = approach speed / band.
+      EXPECT_LE(v - prev, 1e-3 * s.approach_speed_m_s / s.efence.band_m + 1e-9) << "d " << d;
+      // The demand can stop in the distance left: v T + v^2 / 2a <= d - margin.
+      const double stop = v * s.efence_reaction_time_s + v * v / (2.0 * s.efence_deceleration_m_s2);
+      EXPECT_LE(stop, d - s.efence_stop_margin_m + 1e-12) << "d " << d;
+    }
+    EXPECT_NE(limit_joint_velocity(kArm, s, kMid, kBoomDown).active & limit_bit::kEfence, 0u);
+    prev = v;
+  }
+}
+
+TEST(Efence, AnArmMovingFasterThanItWasAskedIsBrakedEarlier) {
+  const LimitSettings s = floor_at(kMid, 0.5);
+  const double at_rest = limited_down_speed(s, Eigen::Vector3d::Zero());
+  ASSERT_GT(at_rest, 0.1);
+  // Estimated to be moving towards the floor at 1 m/s (a model that under-predicts, the valve's
+  // lag): the cap is judged from where the reaction time and braking carry the arm.
+  const double w1 = 1.0 / tip_down_speed(Eigen::Vector3d::UnitX() * -1.0);  // boom rad/s for 1 m/s
+  const double coming = limited_down_speed(s, Eigen::Vector3d(-w1, 0, 0));
+  EXPECT_LT(coming, at_rest);
+  const double d_left = 0.5 - s.efence_stop_margin_m -
+                        (1.0 * s.efence_reaction_time_s + 1.0 / (2.0 * s.efence_deceleration_m_s2));
+  EXPECT_NEAR(coming, d_left * s.approach_speed_m_s / s.efence.band_m, 1e-9);
+  // Fast enough that its stopping distance reaches the fence: no approach at all.
+  EXPECT_EQ(limited_down_speed(s, Eigen::Vector3d(-3.0 * w1, 0, 0)), 0.0);
+  // Moving away, or estimated at rest: judged on the demand alone.
+  EXPECT_EQ(limited_down_speed(s, Eigen::Vector3d(w1, 0, 0)), at_rest);
+  // The same for the stick end against the ceiling (the stick end's own Jacobian).
+  LimitSettings c = s;
+  c.efence.depth_floor_m = -40.0;
+  c.efence.height_ceiling_m = core::forward_kinematics(kArm, kMid).stick_end_m.y() + 0.5;
+  const Eigen::Vector3d boom_up(0.8, 0.0, 0.0);
+  const auto up_speed = [&](const Eigen::Vector3d& w_est) {
+    return (core::jacobian(kArm, kMid).topRows<2>() *
+            limit_joint_velocity(kArm, c, kMid, boom_up, w_est).omega)
+        .y();
+  };
+  EXPECT_LT(up_speed(Eigen::Vector3d(0.3, 0, 0)), up_speed(Eigen::Vector3d::Zero()));
+  EXPECT_GT(up_speed(Eigen::Vector3d::Zero()), 0.0);
+}
+
+TEST(Efence, WithNoReactionTimeAndNoBrakingLimitTheCapIsTheExponentialApproach) {
+  LimitSettings s = floor_at(kMid, 0.4);
+  s.efence_reaction_time_s = 0.0;
+  s.efence_deceleration_m_s2 = 1e300;
+  const double k = s.approach_speed_m_s / s.efence.band_m;
+  EXPECT_NEAR(limited_down_speed(s, Eigen::Vector3d::Zero()), k * (0.4 - s.efence_stop_margin_m), 1e-9);
+}
+
+TEST(Efence, NonFiniteEstimateGivesZero) {
+  const LimitSettings s = floor_at(kMid, 1.0);
+  const LimitResult r = limit_joint_velocity(kArm, s, kMid, kBoomDown, Eigen::Vector3d(0, std::nan(""), 0));
+  EXPECT_EQ(r.omega, Eigen::Vector3d::Zero());
+  EXPECT_EQ(r.active, limit_bit::kInvalidInput);
+}
+
+TEST(Efence, ValidateRefusesABadStopModel) {
+  for (int k = 0; k < 5; ++k) {
+    LimitSettings s;
+    if (k == 0) s.efence_stop_margin_m = -0.01;
+    if (k == 1) s.efence_reaction_time_s = -0.1;
+    if (k == 2) s.efence_reaction_time_s = std::nan("");
+    if (k == 3) s.efence_deceleration_m_s2 = 0.0;
+    if (k == 4) s.efence_deceleration_m_s2 = std::nan("");
+    EXPECT_NE(validate(s), nullptr) << k;
+  }
+}
+
+TEST(Efence, TheReactionTimeComesFromTheMachinesValveTimingAndPeriod) {
+  core::MachineConfig m;
+  m.velocity_estimate.valve[1].dead_time_s = 0.04;
+  m.velocity_estimate.valve[1].lag_s = 0.12;
+  m.plc.command_period_s = 0.02;
+  const LimitSettings s = limit_settings_from(m);
+  EXPECT_NEAR(s.efence_reaction_time_s, 0.04 + 0.12 + 0.02 + 0.02,
+              1e-12);  // slowest joint + period + estimate lag
+  EXPECT_EQ(s.max_speed_rad_s, m.limits.max_speed_rad_s);
+}
+
+// The approach profile the cap makes (docs/SAFETY.md quotes it): the allowed approach speed with
+// the arm at rest, and where the arm runs at the speed it is allowed (the steady approach, a fixed
+// point of the estimate rule). The two rules agree there (the demand's rule is that fixed point),
+// and the speed falls with the distance.
+TEST(Efence, ApproachProfile) {
+  double prev_steady = 1e9;
+  for (const double d : {1.5, 1.0, 0.5, 0.3, 0.2, 0.15, 0.13}) {
+    const LimitSettings s = floor_at(kMid, d);
+    const double rest = limited_down_speed(s, Eigen::Vector3d::Zero());
+    double v = rest;  // iterate v <- cap(d, v_est = v)
+    const double w_per_m_s = 1.0 / tip_down_speed(Eigen::Vector3d::UnitX() * -1.0);
+    for (int i = 0; i < 200; ++i)
+      v = 0.5 * v + 0.5 * limited_down_speed(s, Eigen::Vector3d(-v * w_per_m_s, 0, 0));
+    std::printf(
+        "efence approach at d = %.2f m: at rest %.3f m/s, steady %.3f m/s (exponential cap alone %.3f)\n", d,
+        rest, v, (d - s.efence_stop_margin_m) * s.approach_speed_m_s / s.efence.band_m);
+    EXPECT_NEAR(v, rest, 1e-9);
+    EXPECT_LT(v, prev_steady);
+    prev_steady = v;
+  }
 }
 
 }  // namespace

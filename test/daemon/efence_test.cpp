@@ -187,14 +187,19 @@ TEST(Efence, JointTeleopOnTheShippedJointModelCrossesNoFence) {
   expect_no_crossing_and_fences_reached(f, 3, "joint teleop, shipped ze205e");
 }
 
+// The tightest mode (the Cartesian loop keeps pushing at the fence while the boom rings), on six
+// seeds of the plant's noise.
 TEST(Efence, CartesianTeleopCrossesNoFence) {
-  Harness h(42, [](const sim::SimBus& b) {
-    return machine_for(b, kDefaultMachineFile, JointModel::kCommissioned);
-  });
-  raise(h);
-  Fenced f(h, 0.6);
-  drive(f, kCartesianDrives, 4.0);
-  expect_no_crossing_and_fences_reached(f, 3, "cartesian teleop, commissioned ze205e");
+  for (const std::uint64_t seed : {42, 1, 2, 3, 4, 5}) {
+    Harness h(seed, [](const sim::SimBus& b) {
+      return machine_for(b, kDefaultMachineFile, JointModel::kCommissioned);
+    });
+    raise(h);
+    Fenced f(h, 0.6);
+    drive(f, kCartesianDrives, 4.0);
+    const std::string what = "cartesian teleop, commissioned ze205e, seed " + std::to_string(seed);
+    expect_no_crossing_and_fences_reached(f, 3, what.c_str());
+  }
 }
 
 TEST(Efence, JointTeleopOnXe75dCrossesNoFence) {
@@ -232,8 +237,8 @@ TEST(Efence, ATrajectoryThroughTheFloorIsStoppedAtItNotCarriedAcross) {
 
 // A dig and a grade with the floor 0.2 m below their planned paths (the planner accepts them; the
 // limiter's band reaches them): the fence must hold the truth above it, and the tasks still finish.
-// Then 0.1 m below: inside the limiter's stop margin and stopping distance, the task cannot follow
-// its path and stops with its reason; the truth stays above the floor all the same.
+// Then 0.1 m below: inside the limiter's stop margin (0.12 m), the task may not follow
+// its path (it stops with its reason); the truth stays above the floor all the same.
 TEST(Efence, ADigAndAGradeWithTheFloorBelowTheirPathsCrossNothing) {
   for (const auto& [grade, gap] :
        std::initializer_list<std::pair<bool, double>>{{false, 0.2}, {true, 0.2}, {false, 0.1}, {true, 0.1}}) {

@@ -64,7 +64,7 @@ struct LimitSettings : core::LimitsConfig {
   /// The e-fence's walls are kept this far inside [m]: what the pose estimate and the plant's
   /// ringing leave after the stopping distance below is accounted for (test/daemon/efence_test.cpp
   /// measures the overrun on the plant's truth).
-  double efence_stop_margin_m = 0.10;
+  double efence_stop_margin_m = 0.12;
   /// Time from a command to the valves to the arm's reacting [s]: dead time + spool lag of the
   /// slowest joint + one control period + the velocity estimate's lag. limit_settings_from(machine)
   /// takes it from the machine file (velocity_estimate.valves, plc.command_period_s).
