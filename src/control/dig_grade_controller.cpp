@@ -247,8 +247,12 @@ ControlOutput DigGradeController::update(const ControlInput& in) noexcept {
   std::array<bool, 3> holding{};
   for (int j = 0; j < 3; ++j) {
     if (std::abs(travel[j]) > s_.path_tolerance_rad[j] && err[j] * travel[j] < 0.0) lag[j] = 0.0;
+    // Standing is judged on the reference as played (rate * omega_d), not as planned: while the
+    // warp holds the reference for a joint that lags (the boom pressing through soil in a grade's
+    // lower), the others' references stand too, and their feedback across the dead zone would
+    // hunt (stick and bucket duties alternating +-0.3 in .ci/demo's grade, 2026-12-15).
     holding[static_cast<std::size_t>(j)] =
-        std::abs(w_d[j]) < kStandingRadS && std::abs(err[j]) < s_.hold_band_rad[j];
+        std::abs(rate_ * w_d[j]) < kStandingRadS && std::abs(err[j]) < s_.hold_band_rad[j];
     if (holding[static_cast<std::size_t>(j)]) lag[j] = 0.0;
   }
   const double tip_err = (core::forward_kinematics(arm_, th_d).bucket_tip_m -

@@ -66,6 +66,19 @@ Eigen::Vector2d lead_in_start(const GradeRequest& r, const GradeSettings& s) noe
   return r.start - s.lead_in_m * dir + Eigen::Vector2d(0.0, s.lead_in_m * std::tan(s.lead_in_rad));
 }
 
+// The lower's start: clearance_m above the lead-in's start and, away from the cab, on the line
+// that comes down onto it entry_clearance_rad below the locked bucket's rake (not vertically):
+// soil above the line (a spoil pile, a ridge the dig left) is met by the edge, which cuts it with
+// the floor clear behind it, as in the dig's penetration. A vertical lower pressed the floor down
+// onto such soil (docs/SOIL.md Eq. S12's bearing: the boom at relief, 58 kN up on the bucket, in
+// .ci/demo's grade after its dig), and the warp held the reference there for ever.
+Eigen::Vector2d lower_start(const core::ArmParameters& arm, const GradeRequest& r, const GradeSettings& s,
+                            double theta_big) noexcept {
+  const double rake = M_PI - arm.bucket_bottom_rad - theta_big;
+  const double entry = std::clamp(rake - s.entry_clearance_rad, s.lead_in_rad, 1.3);
+  return lead_in_start(r, s) + s.clearance_m * Eigen::Vector2d(1.0 / std::tan(entry), 1.0);
+}
+
 // The smallest joint-limit margin along the grade line (and its lead-in) with the bucket at
 // theta_big [rad]; -infinity when a sample is unreachable, beyond a limit or outside the fence.
 double grade_margin(const Planner& planner, const GradeRequest& r, const GradeSettings& s,
@@ -76,8 +89,10 @@ double grade_margin(const Planner& planner, const GradeRequest& r, const GradeSe
   double margin = std::numeric_limits<double>::infinity();
   core::JointVector th = core::JointVector::Zero();
   constexpr int kSamples = 12;
-  for (int k = -1; k <= kSamples; ++k) {
-    const Eigen::Vector2d p = k < 0 ? lead_in_start(r, s) : a + (b - a) * (static_cast<double>(k) / kSamples);
+  for (int k = -2; k <= kSamples; ++k) {
+    const Eigen::Vector2d p = k == -2   ? lower_start(planner.arm(), r, s, theta_big)
+                              : k == -1 ? lead_in_start(r, s)
+                                        : a + (b - a) * (static_cast<double>(k) / kSamples);
     if (planner.solve(PathPoint::kTip, BucketMode::kFixed, p, theta_big, 0.0, th, th) !=
         core::IkStatus::kOk) {
       return -std::numeric_limits<double>::infinity();
@@ -313,7 +328,7 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
   const Eigen::Vector2d dir = (b - a).normalized();
   const Eigen::Vector2d ramp =
       a - s.lead_in_m * dir + Eigen::Vector2d(0.0, s.lead_in_m * std::tan(s.lead_in_rad));
-  const Eigen::Vector2d above_a(ramp.x(), ramp.y() + s.clearance_m);
+  const Eigen::Vector2d above_a = lower_start(arm, r, s, tb);
   const Eigen::Vector2d above_b(b.x(), b.y() + s.clearance_m);
   core::JointVector theta = theta_now;
   const core::ArmPose now = core::forward_kinematics(arm, theta_now);

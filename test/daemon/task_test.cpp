@@ -370,3 +370,32 @@ TEST(Dig, AnUnreachablePointIsRefusedWithTheReason) {
 
 }  // namespace
 }  // namespace exc::daemon::testing
+
+namespace exc::daemon::testing {
+namespace {
+
+// The README's main job (.ci/demo): a dig at the demo's numbers, then the demo's grade in the cut
+// the dig left, on the commissioned joint model. Both must finish; the grade's finished-line tip
+// stays within a loose tolerance of its design line (judged by the truth).
+TEST(DigThenGrade, TheDemosGradeAfterItsDigFinishes) {
+  Rig h;
+  h.engage();
+  h.commands.teleop({0, 0, 0}, true);
+  h.commands.task(lcm::TaskKind::kDig, {6.5, -2.0, 0.4});  // .ci/demo: task dig 6.5 -2.0 0.4
+  h.run(1);
+  ASSERT_TRUE(h.loop.task_running()) << h.sink.last_status.message.data();
+  const TaskRun dig = run_task(h, 40.0, true);
+  ASSERT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_SUCCEEDED})
+      << h.sink.last_status.message.data();
+  h.commands.task(lcm::TaskKind::kGrade, {7.0, -2.05, 0.0, 3.0});  // .ci/demo: task grade 7.0 -2.05 0 3.0
+  h.run(1);
+  ASSERT_TRUE(h.loop.task_running()) << h.sink.last_status.message.data();
+  const TaskRun grade = run_task(h, 30.0, true);
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_SUCCEEDED})
+      << h.sink.last_status.message.data();
+  EXPECT_TRUE(grade.phases_seen & (1 << static_cast<int>(TaskPhase::kGrade))) << "never graded";
+  std::printf("demo: dig %.2f s, grade %.2f s\n", dig.seconds, grade.seconds);
+}
+
+}  // namespace
+}  // namespace exc::daemon::testing

@@ -24,7 +24,8 @@
 //              spoil pile grows there: a bucket that curls out into it digs it up again).
 // The early exit of a stall goes from where the bucket is to the lift-out's end pose and resumes
 // at the dump. Grade (inputs: start (x, z) on the design line, slope [rad, + = rising towards the
-// cab], length towards the cab): approach to clearance above the lead-in's start, lower onto it,
+// cab], length towards the cab): approach to clearance above the lead-in's start (and out along
+// the entry line), lower onto it along that line, below the locked bucket's rake,
 // the tip down the lead-in ramp into the design line and along it with the bucket locked (Theta
 // fixed), lift off. The grade's bucket angle
 // is chosen (unless given) as the one keeping the joints furthest from their soft limits along
@@ -86,7 +87,11 @@ struct GradeSettings {
   /// start) descending at lead_in_rad, so the edge cuts into the soil with the floor clear instead
   /// of being pushed down onto it (the edge's bearing, docs/SOIL.md Eq. S11, winds up the boom).
   double lead_in_m = 0.5;
-  double lead_in_rad = 0.17;    ///< below the rake of the locked bucket (~20 deg) [rad]
+  double lead_in_rad = 0.17;  ///< below the rake of the locked bucket (~20 deg) [rad]
+  /// The lower onto the lead-in's start descends this far below the locked bucket's rake (from
+  /// clearance_m above it, away from the cab), not vertically: the edge leads into any soil above
+  /// the line, the floor clear behind it [rad].
+  double entry_clearance_rad = 0.26;
   double bucket_min_rad = 1.2;  ///< the search range of the locked Theta [rad]
   double bucket_max_rad = 3.0;
   double preferred_bucket_rad = 2.0;  ///< ties (margins within 0.02 rad) go to the angle nearest this
