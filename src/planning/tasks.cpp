@@ -168,38 +168,56 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   const double dump_step = 0.4 * s.default_dump_offset_m;
   Eigen::Vector2d over_dump(dump.x(), dump.y());
   double dump_angle = s.dump_angle_rad;
+  double carry = s.curl_angle_rad;
+  const double carry_min = bucket_angle_for_rake(arm, s.carry_rake_max_rad);
+  const core::JointLimits& lim = planner.settings().joints;
+  // Theta reachable with the stick end at `p`, the bucket joint margin_rad inside both its limits
+  // (the cylinder's end stop jolts the arm: curled in and out well before it).
+  auto bucket_fits = [&](const Eigen::Vector2d& p, double tb) {
+    core::JointVector th;
+    return planner.solve(PathPoint::kStickEnd, BucketMode::kFixed, p, tb, 0.0, theta_now, th) ==
+               core::IkStatus::kOk &&
+           th[2] >= lim.lower[2] + s.dump_limit_margin_rad && th[2] <= lim.upper[2] - s.dump_limit_margin_rad;
+  };
   bool found = false;
   for (int shift = 0; shift <= (r.has_dump ? 0 : 6) && !found; ++shift) {
     const int sign = shift % 2 == 1 ? -1 : 1;
     if (!r.has_dump) dump.x() = r.point.x() + s.default_dump_offset_m + sign * ((shift + 1) / 2) * dump_step;
-    // Over the dump point: the lowest stick-end height at which the whole curl-out, curl_angle ->
-    // dump_angle, stays reachable inside the limits (bounded scan), with the tip's circle about
-    // the pin (its lowest point a tip radius below it) dump_height_m above the dump point.
+    // Over the dump point: the lowest stick-end height (bounded scan) at which the bucket, carried
+    // as far curled as its joint allows there (curl_angle_rad, or less, in 0.1 rad steps, down to
+    // the floor level, carry_rake_max_rad: the XE75D's bucket joint cannot curl to 3.0 rad with
+    // the stick reaching out over the dump point; a floor no lower at the edge than at the heel
+    // still holds the load), curls out to the dump angle (dump_angle,
+    // or up to 0.5 rad less far on a smaller machine: most of the load still leaves), the tip's
+    // circle about the pin (its lowest point a tip radius below it) dump_height_m above the dump
+    // point, every pose of the curl-out inside the limits and the fence.
     const double dump_floor = dump.y() + arm.bucket_tip_m + s.dump_height_m;
-    over_dump = Eigen::Vector2d(dump.x(), dump_floor);
-    // The dump angle empties the bucket fully where reachable; a smaller machine may only open it
-    // less far (up to 0.5 rad more, in 0.1 rad steps: most of the load still leaves).
-    for (int step = 0; step <= 5 && !found; ++step) {
-      dump_angle = s.dump_angle_rad + 0.1 * step;
-      for (int k = 0; k <= 40 && !found; ++k) {
-        over_dump.y() = std::max(dump_floor, surface + s.lift_clearance_m) + 0.1 * k;
-        found = true;
-        for (int i = 0; i <= 8 && found; ++i) {
-          const double tb = s.curl_angle_rad + (dump_angle - s.curl_angle_rad) * i / 8.0;
-          core::JointVector th;
-          found = planner.solve(PathPoint::kStickEnd, BucketMode::kFixed, over_dump, tb, 0.0, theta_now,
-                                th) == core::IkStatus::kOk &&
-                  fence_violation(arm, planner.settings().fence, th) == nullptr &&
-                  // Curled out well before the bucket cylinder's end (its stop jolts the arm).
-                  th[2] >= planner.settings().joints.lower[2] + s.dump_limit_margin_rad;
-        }
+    for (int k = 0; k <= 40 && !found; ++k) {
+      over_dump = Eigen::Vector2d(dump.x(), std::max(dump_floor, surface + s.lift_clearance_m) + 0.1 * k);
+      bool have_carry = false;
+      for (int n = 0; !have_carry && s.curl_angle_rad - 0.1 * n >= carry_min - 1e-9; ++n) {
+        carry = s.curl_angle_rad - 0.1 * n;
+        have_carry = bucket_fits(over_dump, carry);
+      }
+      if (!have_carry) continue;
+      bool have_dump = false;
+      for (int step = 0; step <= 5 && !have_dump; ++step) {
+        dump_angle = s.dump_angle_rad + 0.1 * step;
+        have_dump = bucket_fits(over_dump, dump_angle);
+      }
+      if (!have_dump) continue;
+      found = true;
+      for (int i = 1; i < 8 && found; ++i) {
+        const double tb = carry + (dump_angle - carry) * i / 8.0;
+        core::JointVector th;
+        found = planner.solve(PathPoint::kStickEnd, BucketMode::kFixed, over_dump, tb, 0.0, theta_now, th) ==
+                    core::IkStatus::kOk &&
+                fence_violation(arm, planner.settings().fence, th) == nullptr;
       }
     }
   }
-  {
-    if (!found) {
-      return refused(PlanStatus::kUnreachable, "dig: no height over the dump point lets the bucket curl out");
-    }
+  if (!found) {
+    return refused(PlanStatus::kUnreachable, "dig: no height over the dump point lets the bucket curl out");
   }
 
   core::JointVector theta = theta_now;
@@ -239,7 +257,7 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
     p.start = se_c;
     p.bucket_start_rad = theta_drag;
     p.bucket_tip_m = arm.bucket_tip_m;
-    (void)p.rotate_bucket_to(s.curl_angle_rad);
+    (void)p.rotate_bucket_to(carry);
     if (!(last = add(planner, out, control::TaskPhase::kCurl, false, p, theta, scratch)).ok()) return last;
   }
   {  // lift out and carry over the dump point, the bucket fixed
@@ -247,20 +265,20 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
     p.point = PathPoint::kStickEnd;
     p.bucket = BucketMode::kFixed;
     p.start = se_c;
-    p.bucket_start_rad = s.curl_angle_rad;
+    p.bucket_start_rad = carry;
     p.bucket_tip_m = arm.bucket_tip_m;
     (void)p.line_to(Eigen::Vector2d(se_c.x(), std::min(surface + s.lift_clearance_m, over_dump.y())));
     (void)p.line_to(over_dump);
     if (!(last = add(planner, out, control::TaskPhase::kLiftOut, false, p, theta, scratch)).ok()) return last;
   }
   out.early_exit_theta = theta;
-  out.curl_bucket_angle_rad = s.curl_angle_rad;
+  out.curl_bucket_angle_rad = carry;
   {  // dump: curl out over the dump point
     CartesianPath p;
     p.point = PathPoint::kStickEnd;
     p.bucket = BucketMode::kScheduled;
     p.start = over_dump;
-    p.bucket_start_rad = s.curl_angle_rad;
+    p.bucket_start_rad = carry;
     p.bucket_tip_m = arm.bucket_tip_m;
     (void)p.rotate_bucket_to(dump_angle);
     out.resume_segment = out.count;

@@ -252,5 +252,48 @@ TEST(Tasks, ADigCycleHasItsPhasesChainedAndTheGradeLocksTheBucket) {
   EXPECT_EQ(plan_dig_cycle(pl, d, DigSettings{}, 0, kStart, plan).status, PlanStatus::kInvalidRequest);
 }
 
+// The XE75D's bucket joint (-44..105 deg) cannot curl the bucket to 3.0 rad with the stick
+// reaching out over the dump point: the dig carries it as far curled as the joint allows there,
+// down to the floor level (was refused: "no height over the dump point lets the bucket curl out").
+TEST(Tasks, TheXe75dDigCarriesTheBucketAsFarCurledAsItsJointAllows) {
+  const core::MachineConfig m = core::load_machine_config(EXC_SOURCE_DIR "/config/machines/xe75d.yaml");
+  Planner pl(m.arm, m.joint_model, plan_settings_from(m.limits));
+  const DigSettings s = dig_settings_for(m.arm);
+  const double reach = m.arm.l1_m + m.arm.l2_m;
+  DigRequest d;  // exc-bench dig's request
+  d.point = Eigen::Vector2d(0.75 * reach, -1.3);
+  d.depth_m = 0.035 * reach;
+  d.cycles = 2;
+  const core::JointVector start(0.3, 1.5, 1.0);
+  control::TaskPlan plan;
+  for (int cycle = 0; cycle < 2; ++cycle) {
+    const PlanResult r = plan_dig_cycle(pl, d, s, cycle, start, plan);
+    ASSERT_TRUE(r.ok()) << "cycle " << cycle << ": " << r.reason;
+    EXPECT_EQ(control::validate(plan), nullptr);
+    const double carry = plan.curl_bucket_angle_rad;
+    EXPECT_LT(carry, s.curl_angle_rad);
+    EXPECT_GE(carry, bucket_angle_for_rake(m.arm, s.carry_rake_max_rad) - 1e-9);
+    ASSERT_EQ(plan.segments[5].phase, control::TaskPhase::kDump);
+    const control::JointTrajectory& dump = plan.segments[5].trajectory;
+    const core::ArmPose first = core::forward_kinematics(m.arm, dump.points[0].theta);
+    const core::ArmPose last = core::forward_kinematics(m.arm, dump.points[dump.count - 1].theta);
+    EXPECT_NEAR(first.bucket_angle_rad, carry, 1e-6);
+    EXPECT_LE(last.bucket_angle_rad, s.dump_angle_rad + 0.5 + 1e-6);
+    // The tip's circle about the pin clears the dump point (here the default one) by dump_height_m.
+    EXPECT_GE(first.stick_end_m.y() - m.arm.bucket_tip_m, d.point.y() + s.dump_height_m - 1e-6);
+    // The bucket joint stays dump_limit_margin_rad inside both its limits through the dump.
+    for (int i = 0; i < dump.count; ++i) {
+      EXPECT_GE(dump.points[i].theta[2], m.limits.joints.lower[2] + s.dump_limit_margin_rad - 1e-6);
+      EXPECT_LE(dump.points[i].theta[2], m.limits.joints.upper[2] - s.dump_limit_margin_rad + 1e-6);
+    }
+  }
+  // Carried only at the full curl, as before, it cannot be planned, and says why.
+  DigSettings full = s;
+  full.carry_rake_max_rad = M_PI - m.arm.bucket_bottom_rad - s.curl_angle_rad;
+  const PlanResult r = plan_dig_cycle(pl, d, full, 0, start, plan);
+  EXPECT_EQ(r.status, PlanStatus::kUnreachable);
+  EXPECT_STREQ(r.reason, "dig: no height over the dump point lets the bucket curl out");
+}
+
 }  // namespace
 }  // namespace exc::planning

@@ -14,14 +14,17 @@
 //              (the teeth lead, the floor follows in the edge's own cut), entering at the point;
 //   drag       tip along the depth, drag_length_m towards the cab, the rake falling to drag_rake
 //              (kept above the angle under which the floor would touch the penetration's slope);
-//   curl       stick end still, the bucket curled in to curl_angle_rad (the cut closes);
+//   curl       stick end still, the bucket curled in to curl_angle_rad (the cut closes), or
+//              less where the bucket joint cannot curl so far over the dump point (the
+//              carry angle: down to the floor level, carry_rake_max_rad);
 //   lift out   stick end straight up to lift_clearance_m above the surface, then over the dump
 //              point, the bucket fixed (nothing spills);
 //   dump       stick end still over the dump point, the bucket curled out (the arm plane only: no
 //              swing) to dump_angle_rad. The height over the dump point is the lowest (in
-//              0.1 m steps) at which the whole curl-out is reachable and the tip, at the bottom
-//              of its circle about the pin, stays dump_height_m above the dump point (the
-//              spoil pile grows there: a bucket that curls out into it digs it up again).
+//              0.1 m steps) at which the whole curl-out, carry -> dump angle, stays inside the
+//              limits, the bucket joint dump_limit_margin_rad inside both its ends, and the tip, at the
+//              bottom of its circle about the pin, stays dump_height_m above the dump point (the spoil pile
+//              grows there: a bucket that curls out into it digs it up again).
 // The early exit of a stall goes from where the bucket is to the lift-out's end pose and resumes
 // at the dump. Grade (inputs: start (x, z) on the design line, slope [rad, + = rising towards the
 // cab], length towards the cab): approach to clearance above the lead-in's start (and out along
@@ -57,13 +60,15 @@ struct DigSettings {
   double penetrate_rake_rad = 1.05;       ///< rake alpha while penetrating (60 deg) [rad]
   double penetrate_clearance_rad = 0.26;  ///< the edge's path this far below the floor's angle [rad]
   double drag_rake_rad = 0.52;            ///< rake at the end of the drag (30 deg) [rad]
-  double curl_angle_rad = 3.0;            ///< Theta curled in [rad]
-  double dump_angle_rad = 0.5;            ///< Theta curled out [rad]
-  double drag_length_m = 1.3;             ///< along the depth [m]
-  double lift_clearance_m = 0.5;          ///< stick end above the surface after the lift [m]
-  double dump_limit_margin_rad = 0.15;    ///< the dumped bucket joint this far inside its limit [rad]
-  double dump_height_m = 0.9;             ///< the curling-out tip at least this high above the dump point [m]
-  double default_dump_offset_m = 0.5;     ///< no dump point: this far beyond the excavation point [m]
+  double curl_angle_rad = 3.0;            ///< Theta curled in (where the bucket joint allows) [rad]
+  /// ... else less far, down to the floor at this rake (0: level; the load stays in) [rad]
+  double carry_rake_max_rad = 0.0;
+  double dump_angle_rad = 0.5;          ///< Theta curled out [rad]
+  double drag_length_m = 1.3;           ///< along the depth [m]
+  double lift_clearance_m = 0.5;        ///< stick end above the surface after the lift [m]
+  double dump_limit_margin_rad = 0.15;  ///< the dumped bucket joint this far inside its limit [rad]
+  double dump_height_m = 0.9;           ///< the curling-out tip at least this high above the dump point [m]
+  double default_dump_offset_m = 0.5;   ///< no dump point: this far beyond the excavation point [m]
 };
 
 /// The dig's lengths scaled by the arm's reach (l1 + l2) against the 8.625 m of the ZE205E the
