@@ -72,25 +72,29 @@ Eigen::Vector2d lead_in_start(const GradeRequest& r, const GradeSettings& s) noe
 // the floor clear behind it, as in the dig's penetration. A vertical lower pressed the floor down
 // onto such soil (docs/SOIL.md Eq. S12's bearing: the boom at relief, 58 kN up on the bucket, in
 // .ci/demo's grade after its dig), and the warp held the reference there for ever.
+// entry_h [m] is the height above the lead-in's start it comes from (clearance_m, or less where the
+// line out from there leaves the reach or the limits; 0: the approach ends on the lead-in's start).
 Eigen::Vector2d lower_start(const core::ArmParameters& arm, const GradeRequest& r, const GradeSettings& s,
-                            double theta_big) noexcept {
+                            double theta_big, double entry_h) noexcept {
   const double rake = M_PI - arm.bucket_bottom_rad - theta_big;
   const double entry = std::clamp(rake - s.entry_clearance_rad, s.lead_in_rad, 1.3);
-  return lead_in_start(r, s) + s.clearance_m * Eigen::Vector2d(1.0 / std::tan(entry), 1.0);
+  return lead_in_start(r, s) + entry_h * Eigen::Vector2d(1.0 / std::tan(entry), 1.0);
 }
 
 // The smallest joint-limit margin along the grade line (and its lead-in) with the bucket at
 // theta_big [rad]; -infinity when a sample is unreachable, beyond a limit or outside the fence.
-double grade_margin(const Planner& planner, const GradeRequest& r, const GradeSettings& s,
-                    double theta_big) noexcept {
+double grade_margin(const Planner& planner, const GradeRequest& r, const GradeSettings& s, double theta_big,
+                    double entry_h) noexcept {
   const Eigen::Vector2d a = r.start;
   const Eigen::Vector2d b = grade_end(r);
   const core::JointLimits& lim = planner.settings().joints;
   double margin = std::numeric_limits<double>::infinity();
   core::JointVector th = core::JointVector::Zero();
   constexpr int kSamples = 12;
-  for (int k = -2; k <= kSamples; ++k) {
-    const Eigen::Vector2d p = k == -2   ? lower_start(planner.arm(), r, s, theta_big)
+  for (int k = -3; k <= kSamples; ++k) {
+    const Eigen::Vector2d p = k == -3
+                                  ? Eigen::Vector2d(b + Eigen::Vector2d(0.0, s.clearance_m))  // lifted off
+                              : k == -2 ? lower_start(planner.arm(), r, s, theta_big, entry_h)
                               : k == -1 ? lead_in_start(r, s)
                                         : a + (b - a) * (static_cast<double>(k) / kSamples);
     if (planner.solve(PathPoint::kTip, BucketMode::kFixed, p, theta_big, 0.0, th, th) !=
@@ -296,7 +300,13 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
   if (const char* e = validate(r)) return refused(PlanStatus::kInvalidRequest, e);
   const core::ArmParameters& arm = planner.arm();
   double tb = r.bucket_angle_rad;
-  if (!std::isfinite(tb)) {
+  // The lower's height above the lead-in's start: clearance_m, else (out of reach or limits) the
+  // highest of 2/3, 1/3 of it, else 0.
+  double entry_h = s.clearance_m;
+  if (std::isfinite(tb)) {
+    for (int f = 3; f > 0 && !(grade_margin(planner, r, s, tb, entry_h) > 0.0); --f)
+      entry_h = s.clearance_m * (f - 1) / 3.0;
+  } else {
     // The locked bucket angle: the one keeping every joint furthest from its soft limits along the
     // whole line (a maximin over a nonconvex, nonsmooth function of one variable: a grid finds the
     // best basin, golden section refines it; bounded work, no allocation).
@@ -304,9 +314,13 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
     const double step = (s.bucket_max_rad - s.bucket_min_rad) / kGrid;
     std::array<double, kGrid + 1> margin{};
     double best = -std::numeric_limits<double>::infinity();
-    for (int k = 0; k <= kGrid; ++k) {
-      margin[static_cast<std::size_t>(k)] = grade_margin(planner, r, s, s.bucket_min_rad + step * k);
-      best = std::max(best, margin[static_cast<std::size_t>(k)]);
+    for (int f = 3; f >= 0 && !(best > 0.0); --f) {
+      entry_h = s.clearance_m * f / 3.0;
+      for (int k = 0; k <= kGrid; ++k) {
+        margin[static_cast<std::size_t>(k)] =
+            grade_margin(planner, r, s, s.bucket_min_rad + step * k, entry_h);
+        best = std::max(best, margin[static_cast<std::size_t>(k)]);
+      }
     }
     if (!(best > 0.0)) {
       return refused(PlanStatus::kUnreachable,
@@ -329,15 +343,16 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
     for (int it = 0; it < 20; ++it) {
       const double x1 = hi - g * (hi - lo);
       const double x2 = lo + g * (hi - lo);
-      if (grade_margin(planner, r, s, x1) >= grade_margin(planner, r, s, x2)) {
+      if (grade_margin(planner, r, s, x1, entry_h) >= grade_margin(planner, r, s, x2, entry_h)) {
         hi = x2;
       } else {
         lo = x1;
       }
     }
     const double refined = 0.5 * (lo + hi);
-    tb = grade_margin(planner, r, s, refined) > grade_margin(planner, r, s, best_tb) + 0.02 ? refined
-                                                                                            : best_tb;
+    tb = grade_margin(planner, r, s, refined, entry_h) > grade_margin(planner, r, s, best_tb, entry_h) + 0.02
+             ? refined
+             : best_tb;
   }
   bucket_rad = tb;
   const Eigen::Vector2d a = r.start;
@@ -346,7 +361,7 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
   const Eigen::Vector2d dir = (b - a).normalized();
   const Eigen::Vector2d ramp =
       a - s.lead_in_m * dir + Eigen::Vector2d(0.0, s.lead_in_m * std::tan(s.lead_in_rad));
-  const Eigen::Vector2d above_a = lower_start(arm, r, s, tb);
+  const Eigen::Vector2d above_a = lower_start(arm, r, s, tb, entry_h);
   const Eigen::Vector2d above_b(b.x(), b.y() + s.clearance_m);
   core::JointVector theta = theta_now;
   const core::ArmPose now = core::forward_kinematics(arm, theta_now);
