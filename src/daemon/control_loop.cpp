@@ -712,7 +712,8 @@ void ControlLoop::step_task(const control::SupervisorOutput& sup) noexcept {
       return;
     }
     if (done && dig && task_cycle_ + 1 < cycles) {
-      // The next cycle, planned from where this one ended (the layer below).
+      // The next cycle, planned from where this one ended (the layer below; thinner after a stall).
+      planning::adapt_after_cycle(dig_, dig_settings_, task_cycle_, modes_.task().stalls() > 0);
       const planning::PlanResult res = planning::plan_dig_cycle(
           planner_, dig_, dig_settings_, task_cycle_ + 1, control_est_.theta, plan_scratch_);
       const char* e = res.ok() ? modes_.load_task_plan(plan_scratch_) : res.reason;

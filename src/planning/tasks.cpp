@@ -137,6 +137,10 @@ const char* validate(const DigRequest& r) noexcept {
   if (!(r.depth_m > 0.0 && r.depth_m <= 2.0)) return "dig: depth_m must be in (0, 2] m";
   if (r.has_dump && !r.dump.allFinite()) return "dig: the dump point is not finite";
   if (r.cycles < 1 || r.cycles > DigSettings::kMaxCycles) return "dig: cycles must be 1..10";
+  if (std::isnan(r.dug_m) != std::isnan(r.layer_m)) return "dig: dug_m and layer_m are set together";
+  if (!std::isnan(r.dug_m) && !(r.dug_m >= 0.0 && r.dug_m <= 20.0 && r.layer_m > 0.0 && r.layer_m <= 2.0)) {
+    return "dig: dug_m must be in [0, 20] m and layer_m in (0, 2] m";
+  }
   return nullptr;
 }
 
@@ -161,7 +165,7 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   const double psi = std::clamp(s.penetrate_rake_rad - s.penetrate_clearance_rad, 0.15, 1.4);
   const double theta_pen = bucket_angle_for_rake(arm, s.penetrate_rake_rad);
   const double theta_drag = bucket_angle_for_rake(arm, s.drag_rake_rad);
-  const double bottom = surface - (cycle + 1) * r.depth_m;
+  const double bottom = surface - (std::isnan(r.dug_m) ? (cycle + 1) * r.depth_m : r.dug_m + r.layer_m);
   const Eigen::Vector2d a(r.point.x() + s.approach_height_m / std::tan(psi), surface + s.approach_height_m);
   const Eigen::Vector2d b(r.point.x() - (surface - bottom) / std::tan(psi), bottom);
   const Eigen::Vector2d c(b.x() - s.drag_length_m, b.y());
@@ -291,6 +295,18 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   PlanResult r_ok;
   r_ok.duration_s = out.duration_s();
   return r_ok;
+}
+
+void adapt_after_cycle(DigRequest& r, const DigSettings& s, int cycle, bool stalled) noexcept {
+  const double dug = std::isnan(r.dug_m) ? cycle * r.depth_m : r.dug_m;  // before this cycle
+  const double layer = std::isnan(r.layer_m) ? r.depth_m : r.layer_m;
+  if (stalled) {
+    r.dug_m = dug;
+    r.layer_m = std::max(s.min_layer_fraction * r.depth_m, s.stall_layer_factor * layer);
+  } else {
+    r.dug_m = dug + layer;
+    r.layer_m = layer;
+  }
 }
 
 PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettings& s,

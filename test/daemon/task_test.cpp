@@ -399,3 +399,46 @@ TEST(DigThenGrade, TheDemosGradeAfterItsDigFinishes) {
 
 }  // namespace
 }  // namespace exc::daemon::testing
+
+namespace exc::daemon::testing {
+namespace {
+
+// Stall adaptation across cycles: a 0.9 m layer stalls the bucket in the first cycle (it skips the
+// rest of its cut: the early exit), so the second cycle digs that layer again, thinner
+// (DigSettings::stall_layer_factor), instead of the 0.9 m below it, and finishes without a stall.
+TEST(Dig, AStalledCycleIsDugShallowerNextTime) {
+  Rig h;
+  h.engage();
+  h.commands.teleop({0, 0, 0}, true);
+  const double z = h.sim.truth().soil_surface_z_m;
+  const double depth = 0.9;
+  h.commands.task(lcm::TaskKind::kDig, {6.5, z, depth, 7.0, z, 2.0});  // dump point as the default
+  h.run(1);
+  ASSERT_TRUE(h.loop.task_running()) << h.sink.last_status.message.data();
+  int first_stalls = -1;
+  double second_drag_z = 0.0;
+  const int limit = static_cast<int>(60.0 / h.period_s());
+  for (int i = 0; i < limit && h.loop.task_running(); ++i) {
+    const int stalls = h.loop.modes().task().stalls();
+    h.run(1);
+    if (first_stalls < 0 && h.loop.task_cycle() == 1) {
+      first_stalls = stalls;
+      const control::TaskPlan& p = h.loop.modes().task().plan();
+      ASSERT_EQ(p.segments[2].phase, TaskPhase::kDrag);
+      const control::JointTrajectory& drag = p.segments[2].trajectory;
+      second_drag_z =
+          core::forward_kinematics(h.machine.arm, drag.points[drag.count - 1].theta).bucket_tip_m.y();
+    }
+  }
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_SUCCEEDED})
+      << h.sink.last_status.message.data();
+  EXPECT_EQ(first_stalls, 1) << "the first cycle did not stall: the test shows nothing";
+  const planning::DigSettings s = planning::dig_settings_for(h.machine.arm);
+  EXPECT_NEAR(second_drag_z, z - s.stall_layer_factor * depth, 1e-6) << "not the stalled layer, thinner";
+  EXPECT_EQ(h.loop.modes().task().stalls(), 0) << "the second cycle stalled too";
+  std::printf("stall: first cycle stalled %d, second drags at %.2f (surface %.2f), %s\n", first_stalls,
+              second_drag_z, z, h.sink.last_status.message.data());
+}
+
+}  // namespace
+}  // namespace exc::daemon::testing

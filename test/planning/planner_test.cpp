@@ -297,3 +297,38 @@ TEST(Tasks, TheXe75dDigCarriesTheBucketAsFarCurledAsItsJointAllows) {
 
 }  // namespace
 }  // namespace exc::planning
+
+namespace exc::planning {
+namespace {
+
+TEST(Tasks, AfterAStalledCycleTheNextDigsTheSameLayerThinner) {
+  const core::MachineConfig m = machine();
+  Planner pl(m.arm, m.joint_model, plan_settings_from(m.limits));
+  const DigSettings s;
+  DigRequest d;
+  d.point = Eigen::Vector2d(6.5, -2.0);
+  d.depth_m = 0.4;
+  d.cycles = 4;
+  auto drag_z = [&](int cycle) {
+    control::TaskPlan plan;
+    const PlanResult r = plan_dig_cycle(pl, d, s, cycle, kStart, plan);
+    EXPECT_TRUE(r.ok()) << r.reason;
+    const control::JointTrajectory& t = plan.segments[2].trajectory;
+    return core::forward_kinematics(m.arm, t.points[t.count - 1].theta).bucket_tip_m.y();
+  };
+  EXPECT_NEAR(drag_z(0), -2.4, 1e-6);
+  adapt_after_cycle(d, s, 0, false);  // cycle 0 dug its layer: cycle 1 the one below, as without
+  EXPECT_NEAR(drag_z(1), -2.8, 1e-6);
+  adapt_after_cycle(d, s, 1, true);  // cycle 1 stalled: its layer again, thinner
+  EXPECT_NEAR(drag_z(2), -2.4 - 0.6 * 0.4, 1e-6);
+  adapt_after_cycle(d, s, 2, true);  // and again: thinner still, not below min_layer_fraction
+  EXPECT_NEAR(d.layer_m, std::max(0.25 * 0.4, 0.36 * 0.4), 1e-9);
+  EXPECT_NEAR(drag_z(3), -2.4 - d.layer_m, 1e-6);
+  for (int k = 0; k < 5; ++k) adapt_after_cycle(d, s, 3, true);
+  EXPECT_NEAR(d.layer_m, 0.25 * 0.4, 1e-9);
+  d.layer_m = std::nan("");  // half set
+  EXPECT_STREQ(validate(d), "dig: dug_m and layer_m are set together");
+}
+
+}  // namespace
+}  // namespace exc::planning

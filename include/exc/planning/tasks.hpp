@@ -2,7 +2,8 @@
 // of joint trajectories, one per phase, for control::DigGradeController.
 //
 // Dig (inputs: the excavation point on the surface (x, z) in S0 and the depth below it; optional
-// dump point; cycle k of N digs the layer between k*depth and (k+1)*depth below the point). The
+// dump point; cycle k of N digs the layer between k*depth and (k+1)*depth below the point, or,
+// after a stalled cycle, a thinner one: adapt_after_cycle). The
 // bucket's attitude is set by its rake angle alpha (the floor, edge -> heel, against the
 // horizontal on the side the edge travels to; Theta = pi - bucket_bottom - alpha, the floor angle
 // bucket_bottom from the machine file): a bucket cuts on its edge with its floor CLEAR of the cut,
@@ -52,6 +53,11 @@ struct DigRequest {
   bool has_dump = false;
   Eigen::Vector2d dump = Eigen::Vector2d::Zero();  ///< dump point on the ground [m]
   int cycles = 1;                                  ///< 1..kMaxCycles
+  /// Across cycles (adapt_after_cycle, between cycles): the depth below the point the finished
+  /// cycles have dug [m], and the next cycle's layer [m]. Both NaN (a new request): cycle k digs
+  /// the layer between k and k+1 depths.
+  double dug_m = std::nan("");
+  double layer_m = std::nan("");
 };
 
 struct DigSettings {
@@ -69,6 +75,8 @@ struct DigSettings {
   double dump_limit_margin_rad = 0.15;  ///< the dumped bucket joint this far inside its limit [rad]
   double dump_height_m = 0.9;           ///< the curling-out tip at least this high above the dump point [m]
   double default_dump_offset_m = 0.5;   ///< no dump point: this far beyond the excavation point [m]
+  double stall_layer_factor = 0.6;      ///< after a stalled cycle the layer is this much thinner [1]
+  double min_layer_fraction = 0.25;     ///< ... but at least this fraction of depth_m [1]
 };
 
 /// The dig's lengths scaled by the arm's reach (l1 + l2) against the 8.625 m of the ZE205E the
@@ -112,6 +120,13 @@ struct GradeSettings {
 /// One dig cycle (0-based `cycle` of r.cycles) from the arm at theta_now into `out` (overwritten).
 PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettings& s, int cycle,
                           const core::JointVector& theta_now, control::TaskPlan& out) noexcept;
+
+/// Stall adaptation across cycles (the "adapts when the soil stalls the bucket"): after
+/// `cycle` ended, stalled (the controller skipped the rest of its cut) or not. A stalled cycle did
+/// not dig its layer through: the next cycle digs it again, stall_layer_factor thinner (at least
+/// min_layer_fraction of depth_m), and so do the cycles after it (the soil is as hard there); a
+/// cycle that was not stalled counts its layer as dug. Call before planning cycle + 1.
+void adapt_after_cycle(DigRequest& r, const DigSettings& s, int cycle, bool stalled) noexcept;
 
 /// The grade from the arm at theta_now into `out` (overwritten). `bucket_rad` gets the locked Theta.
 PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettings& s,
