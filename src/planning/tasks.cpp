@@ -268,15 +268,19 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
     (void)p.rotate_bucket_to(carry);
     if (!(last = add(planner, out, control::TaskPhase::kCurl, false, p, theta, scratch)).ok()) return last;
   }
-  {  // lift out and carry over the dump point, the bucket fixed
+  // The curl-out starts on the way over the dump point (the phases overlap): the bucket opens to
+  // carry_out_rake_rad, the floor tilted towards the edge by less than the soil's angle of repose
+  // (the load stays in), while the arm carries it; the dump then has only the rest to turn.
+  const double opened = std::clamp(bucket_angle_for_rake(arm, s.carry_out_rake_rad), dump_angle, carry);
+  {  // lift out (the bucket fixed while in the ground) and carry over the dump point
     CartesianPath p;
     p.point = PathPoint::kStickEnd;
-    p.bucket = BucketMode::kFixed;
+    p.bucket = BucketMode::kScheduled;
     p.start = se_c;
     p.bucket_start_rad = carry;
     p.bucket_tip_m = arm.bucket_tip_m;
-    (void)p.line_to(Eigen::Vector2d(se_c.x(), std::min(surface + s.lift_clearance_m, over_dump.y())));
-    (void)p.line_to(over_dump);
+    (void)p.line_to(Eigen::Vector2d(se_c.x(), std::min(surface + s.lift_clearance_m, over_dump.y())), carry);
+    (void)p.line_to(over_dump, opened);
     if (!(last = add(planner, out, control::TaskPhase::kLiftOut, false, p, theta, scratch)).ok()) return last;
   }
   out.early_exit_theta = theta;
@@ -286,7 +290,7 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
     p.point = PathPoint::kStickEnd;
     p.bucket = BucketMode::kScheduled;
     p.start = over_dump;
-    p.bucket_start_rad = carry;
+    p.bucket_start_rad = opened;
     p.bucket_tip_m = arm.bucket_tip_m;
     (void)p.rotate_bucket_to(dump_angle);
     out.resume_segment = out.count;

@@ -277,7 +277,10 @@ TEST(Tasks, TheXe75dDigCarriesTheBucketAsFarCurledAsItsJointAllows) {
     const control::JointTrajectory& dump = plan.segments[5].trajectory;
     const core::ArmPose first = core::forward_kinematics(m.arm, dump.points[0].theta);
     const core::ArmPose last = core::forward_kinematics(m.arm, dump.points[dump.count - 1].theta);
-    EXPECT_NEAR(first.bucket_angle_rad, carry, 1e-6);
+    // Carried out of the ground at the carry angle, opened on the way to carry_out_rake.
+    const control::JointTrajectory& lift = plan.segments[4].trajectory;
+    EXPECT_NEAR(core::forward_kinematics(m.arm, lift.points[0].theta).bucket_angle_rad, carry, 1e-6);
+    EXPECT_NEAR(first.bucket_angle_rad, bucket_angle_for_rake(m.arm, s.carry_out_rake_rad), 1e-6);
     EXPECT_LE(last.bucket_angle_rad, s.dump_angle_rad + 0.5 + 1e-6);
     // The tip's circle about the pin clears the dump point (here the default one) by dump_height_m.
     EXPECT_GE(first.stick_end_m.y() - m.arm.bucket_tip_m, d.point.y() + s.dump_height_m - 1e-6);

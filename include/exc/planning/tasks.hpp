@@ -18,8 +18,9 @@
 //   curl       stick end still, the bucket curled in to curl_angle_rad (the cut closes), or
 //              less where the bucket joint cannot curl so far over the dump point (the
 //              carry angle: down to the floor level, carry_rake_max_rad);
-//   lift out   stick end straight up to lift_clearance_m above the surface, then over the dump
-//              point, the bucket fixed (nothing spills);
+//   lift out   stick end straight up to lift_clearance_m above the surface, the bucket fixed,
+//              then over the dump point, the bucket opening on the way to carry_out_rake_rad
+//              (the curl-out overlaps the carry; nothing spills);
 //   dump       stick end still over the dump point, the bucket curled out (the arm plane only: no
 //              swing) to dump_angle_rad. The height over the dump point is the lowest (in
 //              0.1 m steps) at which the whole curl-out, carry -> dump angle, stays inside the
@@ -69,6 +70,9 @@ struct DigSettings {
   double curl_angle_rad = 3.0;            ///< Theta curled in (where the bucket joint allows) [rad]
   /// ... else less far, down to the floor at this rake (0: level; the load stays in) [rad]
   double carry_rake_max_rad = 0.0;
+  /// On the way over the dump point the bucket already opens to this rake (the floor tilted
+  /// towards the edge by less than the soil's angle of repose, ~35 deg: the load stays) [rad]
+  double carry_out_rake_rad = 0.45;
   double dump_angle_rad = 0.5;          ///< Theta curled out [rad]
   double drag_length_m = 1.3;           ///< along the depth [m]
   double lift_clearance_m = 0.5;        ///< stick end above the surface after the lift [m]
