@@ -279,7 +279,10 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
     p.start = se_c;
     p.bucket_start_rad = carry;
     p.bucket_tip_m = arm.bucket_tip_m;
-    (void)p.line_to(Eigen::Vector2d(se_c.x(), std::min(surface + s.lift_clearance_m, over_dump.y())), carry);
+    // Straight up to lift_clearance_m above the surface, when the curl has not already taken the
+    // stick end higher (it had: the leg went DOWN 0.6 m first, back towards the cut, 2026-12-15).
+    const double up = std::min(std::max(se_c.y(), surface + s.lift_clearance_m), over_dump.y());
+    if (up - se_c.y() > 1e-3) (void)p.line_to(Eigen::Vector2d(se_c.x(), up), carry);
     (void)p.line_to(over_dump, opened);
     if (!(last = add(planner, out, control::TaskPhase::kLiftOut, false, p, theta, scratch)).ok()) return last;
   }
