@@ -66,18 +66,37 @@ Eigen::Vector2d lead_in_start(const GradeRequest& r, const GradeSettings& s) noe
   return r.start - s.lead_in_m * dir + Eigen::Vector2d(0.0, s.lead_in_m * std::tan(s.lead_in_rad));
 }
 
+// The lower's start: clearance_m above the lead-in's start and, away from the cab, on the line
+// that comes down onto it entry_clearance_rad below the locked bucket's rake (not vertically):
+// soil above the line (a spoil pile, a ridge the dig left) is met by the edge, which cuts it with
+// the floor clear behind it, as in the dig's penetration. A vertical lower pressed the floor down
+// onto such soil (docs/SOIL.md Eq. S12's bearing: the boom at relief, 58 kN up on the bucket, in
+// .ci/demo's grade after its dig), and the warp held the reference there for ever.
+// entry_h [m] is the height above the lead-in's start it comes from (clearance_m, or less where the
+// line out from there leaves the reach or the limits; 0: the approach ends on the lead-in's start).
+Eigen::Vector2d lower_start(const core::ArmParameters& arm, const GradeRequest& r, const GradeSettings& s,
+                            double theta_big, double entry_h) noexcept {
+  const double rake = M_PI - arm.bucket_bottom_rad - theta_big;
+  const double entry = std::clamp(rake - s.entry_clearance_rad, s.lead_in_rad, 1.3);
+  return lead_in_start(r, s) + entry_h * Eigen::Vector2d(1.0 / std::tan(entry), 1.0);
+}
+
 // The smallest joint-limit margin along the grade line (and its lead-in) with the bucket at
 // theta_big [rad]; -infinity when a sample is unreachable, beyond a limit or outside the fence.
-double grade_margin(const Planner& planner, const GradeRequest& r, const GradeSettings& s,
-                    double theta_big) noexcept {
+double grade_margin(const Planner& planner, const GradeRequest& r, const GradeSettings& s, double theta_big,
+                    double entry_h) noexcept {
   const Eigen::Vector2d a = r.start;
   const Eigen::Vector2d b = grade_end(r);
   const core::JointLimits& lim = planner.settings().joints;
   double margin = std::numeric_limits<double>::infinity();
   core::JointVector th = core::JointVector::Zero();
   constexpr int kSamples = 12;
-  for (int k = -1; k <= kSamples; ++k) {
-    const Eigen::Vector2d p = k < 0 ? lead_in_start(r, s) : a + (b - a) * (static_cast<double>(k) / kSamples);
+  for (int k = -3; k <= kSamples; ++k) {
+    const Eigen::Vector2d p = k == -3
+                                  ? Eigen::Vector2d(b + Eigen::Vector2d(0.0, s.clearance_m))  // lifted off
+                              : k == -2 ? lower_start(planner.arm(), r, s, theta_big, entry_h)
+                              : k == -1 ? lead_in_start(r, s)
+                                        : a + (b - a) * (static_cast<double>(k) / kSamples);
     if (planner.solve(PathPoint::kTip, BucketMode::kFixed, p, theta_big, 0.0, th, th) !=
         core::IkStatus::kOk) {
       return -std::numeric_limits<double>::infinity();
@@ -118,6 +137,10 @@ const char* validate(const DigRequest& r) noexcept {
   if (!(r.depth_m > 0.0 && r.depth_m <= 2.0)) return "dig: depth_m must be in (0, 2] m";
   if (r.has_dump && !r.dump.allFinite()) return "dig: the dump point is not finite";
   if (r.cycles < 1 || r.cycles > DigSettings::kMaxCycles) return "dig: cycles must be 1..10";
+  if (std::isnan(r.dug_m) != std::isnan(r.layer_m)) return "dig: dug_m and layer_m are set together";
+  if (!std::isnan(r.dug_m) && !(r.dug_m >= 0.0 && r.dug_m <= 20.0 && r.layer_m > 0.0 && r.layer_m <= 2.0)) {
+    return "dig: dug_m must be in [0, 20] m and layer_m in (0, 2] m";
+  }
   return nullptr;
 }
 
@@ -142,7 +165,7 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   const double psi = std::clamp(s.penetrate_rake_rad - s.penetrate_clearance_rad, 0.15, 1.4);
   const double theta_pen = bucket_angle_for_rake(arm, s.penetrate_rake_rad);
   const double theta_drag = bucket_angle_for_rake(arm, s.drag_rake_rad);
-  const double bottom = surface - (cycle + 1) * r.depth_m;
+  const double bottom = surface - (std::isnan(r.dug_m) ? (cycle + 1) * r.depth_m : r.dug_m + r.layer_m);
   const Eigen::Vector2d a(r.point.x() + s.approach_height_m / std::tan(psi), surface + s.approach_height_m);
   const Eigen::Vector2d b(r.point.x() - (surface - bottom) / std::tan(psi), bottom);
   const Eigen::Vector2d c(b.x() - s.drag_length_m, b.y());
@@ -153,38 +176,56 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   const double dump_step = 0.4 * s.default_dump_offset_m;
   Eigen::Vector2d over_dump(dump.x(), dump.y());
   double dump_angle = s.dump_angle_rad;
+  double carry = s.curl_angle_rad;
+  const double carry_min = bucket_angle_for_rake(arm, s.carry_rake_max_rad);
+  const core::JointLimits& lim = planner.settings().joints;
+  // Theta reachable with the stick end at `p`, the bucket joint margin_rad inside both its limits
+  // (the cylinder's end stop jolts the arm: curled in and out well before it).
+  auto bucket_fits = [&](const Eigen::Vector2d& p, double tb) {
+    core::JointVector th;
+    return planner.solve(PathPoint::kStickEnd, BucketMode::kFixed, p, tb, 0.0, theta_now, th) ==
+               core::IkStatus::kOk &&
+           th[2] >= lim.lower[2] + s.dump_limit_margin_rad && th[2] <= lim.upper[2] - s.dump_limit_margin_rad;
+  };
   bool found = false;
   for (int shift = 0; shift <= (r.has_dump ? 0 : 6) && !found; ++shift) {
     const int sign = shift % 2 == 1 ? -1 : 1;
     if (!r.has_dump) dump.x() = r.point.x() + s.default_dump_offset_m + sign * ((shift + 1) / 2) * dump_step;
-    // Over the dump point: the lowest stick-end height at which the whole curl-out, curl_angle ->
-    // dump_angle, stays reachable inside the limits (bounded scan), with the tip's circle about
-    // the pin (its lowest point a tip radius below it) dump_height_m above the dump point.
+    // Over the dump point: the lowest stick-end height (bounded scan) at which the bucket, carried
+    // as far curled as its joint allows there (curl_angle_rad, or less, in 0.1 rad steps, down to
+    // the floor level, carry_rake_max_rad: the XE75D's bucket joint cannot curl to 3.0 rad with
+    // the stick reaching out over the dump point; a floor no lower at the edge than at the heel
+    // still holds the load), curls out to the dump angle (dump_angle,
+    // or up to 0.5 rad less far on a smaller machine: most of the load still leaves), the tip's
+    // circle about the pin (its lowest point a tip radius below it) dump_height_m above the dump
+    // point, every pose of the curl-out inside the limits and the fence.
     const double dump_floor = dump.y() + arm.bucket_tip_m + s.dump_height_m;
-    over_dump = Eigen::Vector2d(dump.x(), dump_floor);
-    // The dump angle empties the bucket fully where reachable; a smaller machine may only open it
-    // less far (up to 0.5 rad more, in 0.1 rad steps: most of the load still leaves).
-    for (int step = 0; step <= 5 && !found; ++step) {
-      dump_angle = s.dump_angle_rad + 0.1 * step;
-      for (int k = 0; k <= 40 && !found; ++k) {
-        over_dump.y() = std::max(dump_floor, surface + s.lift_clearance_m) + 0.1 * k;
-        found = true;
-        for (int i = 0; i <= 8 && found; ++i) {
-          const double tb = s.curl_angle_rad + (dump_angle - s.curl_angle_rad) * i / 8.0;
-          core::JointVector th;
-          found = planner.solve(PathPoint::kStickEnd, BucketMode::kFixed, over_dump, tb, 0.0, theta_now,
-                                th) == core::IkStatus::kOk &&
-                  fence_violation(arm, planner.settings().fence, th) == nullptr &&
-                  // Curled out well before the bucket cylinder's end (its stop jolts the arm).
-                  th[2] >= planner.settings().joints.lower[2] + s.dump_limit_margin_rad;
-        }
+    for (int k = 0; k <= 40 && !found; ++k) {
+      over_dump = Eigen::Vector2d(dump.x(), std::max(dump_floor, surface + s.lift_clearance_m) + 0.1 * k);
+      bool have_carry = false;
+      for (int n = 0; !have_carry && s.curl_angle_rad - 0.1 * n >= carry_min - 1e-9; ++n) {
+        carry = s.curl_angle_rad - 0.1 * n;
+        have_carry = bucket_fits(over_dump, carry);
+      }
+      if (!have_carry) continue;
+      bool have_dump = false;
+      for (int step = 0; step <= 5 && !have_dump; ++step) {
+        dump_angle = s.dump_angle_rad + 0.1 * step;
+        have_dump = bucket_fits(over_dump, dump_angle);
+      }
+      if (!have_dump) continue;
+      found = true;
+      for (int i = 1; i < 8 && found; ++i) {
+        const double tb = carry + (dump_angle - carry) * i / 8.0;
+        core::JointVector th;
+        found = planner.solve(PathPoint::kStickEnd, BucketMode::kFixed, over_dump, tb, 0.0, theta_now, th) ==
+                    core::IkStatus::kOk &&
+                fence_violation(arm, planner.settings().fence, th) == nullptr;
       }
     }
   }
-  {
-    if (!found) {
-      return refused(PlanStatus::kUnreachable, "dig: no height over the dump point lets the bucket curl out");
-    }
+  if (!found) {
+    return refused(PlanStatus::kUnreachable, "dig: no height over the dump point lets the bucket curl out");
   }
 
   core::JointVector theta = theta_now;
@@ -224,28 +265,35 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
     p.start = se_c;
     p.bucket_start_rad = theta_drag;
     p.bucket_tip_m = arm.bucket_tip_m;
-    (void)p.rotate_bucket_to(s.curl_angle_rad);
+    (void)p.rotate_bucket_to(carry);
     if (!(last = add(planner, out, control::TaskPhase::kCurl, false, p, theta, scratch)).ok()) return last;
   }
-  {  // lift out and carry over the dump point, the bucket fixed
+  // The curl-out starts on the way over the dump point (the phases overlap): the bucket opens to
+  // carry_out_rake_rad, the floor tilted towards the edge by less than the soil's angle of repose
+  // (the load stays in), while the arm carries it; the dump then has only the rest to turn.
+  const double opened = std::clamp(bucket_angle_for_rake(arm, s.carry_out_rake_rad), dump_angle, carry);
+  {  // lift out (the bucket fixed while in the ground) and carry over the dump point
     CartesianPath p;
     p.point = PathPoint::kStickEnd;
-    p.bucket = BucketMode::kFixed;
+    p.bucket = BucketMode::kScheduled;
     p.start = se_c;
-    p.bucket_start_rad = s.curl_angle_rad;
+    p.bucket_start_rad = carry;
     p.bucket_tip_m = arm.bucket_tip_m;
-    (void)p.line_to(Eigen::Vector2d(se_c.x(), std::min(surface + s.lift_clearance_m, over_dump.y())));
-    (void)p.line_to(over_dump);
+    // Straight up to lift_clearance_m above the surface, when the curl has not already taken the
+    // stick end higher (it had: the leg went DOWN 0.6 m first, back towards the cut, 2026-12-15).
+    const double up = std::min(std::max(se_c.y(), surface + s.lift_clearance_m), over_dump.y());
+    if (up - se_c.y() > 1e-3) (void)p.line_to(Eigen::Vector2d(se_c.x(), up), carry);
+    (void)p.line_to(over_dump, opened);
     if (!(last = add(planner, out, control::TaskPhase::kLiftOut, false, p, theta, scratch)).ok()) return last;
   }
   out.early_exit_theta = theta;
-  out.curl_bucket_angle_rad = s.curl_angle_rad;
+  out.curl_bucket_angle_rad = carry;
   {  // dump: curl out over the dump point
     CartesianPath p;
     p.point = PathPoint::kStickEnd;
     p.bucket = BucketMode::kScheduled;
     p.start = over_dump;
-    p.bucket_start_rad = s.curl_angle_rad;
+    p.bucket_start_rad = opened;
     p.bucket_tip_m = arm.bucket_tip_m;
     (void)p.rotate_bucket_to(dump_angle);
     out.resume_segment = out.count;
@@ -256,6 +304,18 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   return r_ok;
 }
 
+void adapt_after_cycle(DigRequest& r, const DigSettings& s, int cycle, bool stalled) noexcept {
+  const double dug = std::isnan(r.dug_m) ? cycle * r.depth_m : r.dug_m;  // before this cycle
+  const double layer = std::isnan(r.layer_m) ? r.depth_m : r.layer_m;
+  if (stalled) {
+    r.dug_m = dug;
+    r.layer_m = std::max(s.min_layer_fraction * r.depth_m, s.stall_layer_factor * layer);
+  } else {
+    r.dug_m = dug + layer;
+    r.layer_m = layer;
+  }
+}
+
 PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettings& s,
                       const core::JointVector& theta_now, control::TaskPlan& out,
                       double& bucket_rad) noexcept {
@@ -263,7 +323,13 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
   if (const char* e = validate(r)) return refused(PlanStatus::kInvalidRequest, e);
   const core::ArmParameters& arm = planner.arm();
   double tb = r.bucket_angle_rad;
-  if (!std::isfinite(tb)) {
+  // The lower's height above the lead-in's start: clearance_m, else (out of reach or limits) the
+  // highest of 2/3, 1/3 of it, else 0.
+  double entry_h = s.clearance_m;
+  if (std::isfinite(tb)) {
+    for (int f = 3; f > 0 && !(grade_margin(planner, r, s, tb, entry_h) > 0.0); --f)
+      entry_h = s.clearance_m * (f - 1) / 3.0;
+  } else {
     // The locked bucket angle: the one keeping every joint furthest from its soft limits along the
     // whole line (a maximin over a nonconvex, nonsmooth function of one variable: a grid finds the
     // best basin, golden section refines it; bounded work, no allocation).
@@ -271,9 +337,13 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
     const double step = (s.bucket_max_rad - s.bucket_min_rad) / kGrid;
     std::array<double, kGrid + 1> margin{};
     double best = -std::numeric_limits<double>::infinity();
-    for (int k = 0; k <= kGrid; ++k) {
-      margin[static_cast<std::size_t>(k)] = grade_margin(planner, r, s, s.bucket_min_rad + step * k);
-      best = std::max(best, margin[static_cast<std::size_t>(k)]);
+    for (int f = 3; f >= 0 && !(best > 0.0); --f) {
+      entry_h = s.clearance_m * f / 3.0;
+      for (int k = 0; k <= kGrid; ++k) {
+        margin[static_cast<std::size_t>(k)] =
+            grade_margin(planner, r, s, s.bucket_min_rad + step * k, entry_h);
+        best = std::max(best, margin[static_cast<std::size_t>(k)]);
+      }
     }
     if (!(best > 0.0)) {
       return refused(PlanStatus::kUnreachable,
@@ -296,15 +366,16 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
     for (int it = 0; it < 20; ++it) {
       const double x1 = hi - g * (hi - lo);
       const double x2 = lo + g * (hi - lo);
-      if (grade_margin(planner, r, s, x1) >= grade_margin(planner, r, s, x2)) {
+      if (grade_margin(planner, r, s, x1, entry_h) >= grade_margin(planner, r, s, x2, entry_h)) {
         hi = x2;
       } else {
         lo = x1;
       }
     }
     const double refined = 0.5 * (lo + hi);
-    tb = grade_margin(planner, r, s, refined) > grade_margin(planner, r, s, best_tb) + 0.02 ? refined
-                                                                                            : best_tb;
+    tb = grade_margin(planner, r, s, refined, entry_h) > grade_margin(planner, r, s, best_tb, entry_h) + 0.02
+             ? refined
+             : best_tb;
   }
   bucket_rad = tb;
   const Eigen::Vector2d a = r.start;
@@ -313,7 +384,7 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
   const Eigen::Vector2d dir = (b - a).normalized();
   const Eigen::Vector2d ramp =
       a - s.lead_in_m * dir + Eigen::Vector2d(0.0, s.lead_in_m * std::tan(s.lead_in_rad));
-  const Eigen::Vector2d above_a(ramp.x(), ramp.y() + s.clearance_m);
+  const Eigen::Vector2d above_a = lower_start(arm, r, s, tb, entry_h);
   const Eigen::Vector2d above_b(b.x(), b.y() + s.clearance_m);
   core::JointVector theta = theta_now;
   const core::ArmPose now = core::forward_kinematics(arm, theta_now);

@@ -2,7 +2,8 @@
 // of joint trajectories, one per phase, for control::DigGradeController.
 //
 // Dig (inputs: the excavation point on the surface (x, z) in S0 and the depth below it; optional
-// dump point; cycle k of N digs the layer between k*depth and (k+1)*depth below the point). The
+// dump point; cycle k of N digs the layer between k*depth and (k+1)*depth below the point, or,
+// after a stalled cycle, a thinner one: adapt_after_cycle). The
 // bucket's attitude is set by its rake angle alpha (the floor, edge -> heel, against the
 // horizontal on the side the edge travels to; Theta = pi - bucket_bottom - alpha, the floor angle
 // bucket_bottom from the machine file): a bucket cuts on its edge with its floor CLEAR of the cut,
@@ -14,17 +15,22 @@
 //              (the teeth lead, the floor follows in the edge's own cut), entering at the point;
 //   drag       tip along the depth, drag_length_m towards the cab, the rake falling to drag_rake
 //              (kept above the angle under which the floor would touch the penetration's slope);
-//   curl       stick end still, the bucket curled in to curl_angle_rad (the cut closes);
-//   lift out   stick end straight up to lift_clearance_m above the surface, then over the dump
-//              point, the bucket fixed (nothing spills);
+//   curl       stick end still, the bucket curled in to curl_angle_rad (the cut closes), or
+//              less where the bucket joint cannot curl so far over the dump point (the
+//              carry angle: down to the floor level, carry_rake_max_rad);
+//   lift out   stick end straight up to lift_clearance_m above the surface, the bucket fixed,
+//              then over the dump point, the bucket opening on the way to carry_out_rake_rad
+//              (the curl-out overlaps the carry; nothing spills);
 //   dump       stick end still over the dump point, the bucket curled out (the arm plane only: no
 //              swing) to dump_angle_rad. The height over the dump point is the lowest (in
-//              0.1 m steps) at which the whole curl-out is reachable and the tip, at the bottom
-//              of its circle about the pin, stays dump_height_m above the dump point (the
-//              spoil pile grows there: a bucket that curls out into it digs it up again).
+//              0.1 m steps) at which the whole curl-out, carry -> dump angle, stays inside the
+//              limits, the bucket joint dump_limit_margin_rad inside both its ends, and the tip, at the
+//              bottom of its circle about the pin, stays dump_height_m above the dump point (the spoil pile
+//              grows there: a bucket that curls out into it digs it up again).
 // The early exit of a stall goes from where the bucket is to the lift-out's end pose and resumes
 // at the dump. Grade (inputs: start (x, z) on the design line, slope [rad, + = rising towards the
-// cab], length towards the cab): approach to clearance above the lead-in's start, lower onto it,
+// cab], length towards the cab): approach to clearance above the lead-in's start (and out along
+// the entry line), lower onto it along that line, below the locked bucket's rake,
 // the tip down the lead-in ramp into the design line and along it with the bucket locked (Theta
 // fixed), lift off. The grade's bucket angle
 // is chosen (unless given) as the one keeping the joints furthest from their soft limits along
@@ -48,6 +54,11 @@ struct DigRequest {
   bool has_dump = false;
   Eigen::Vector2d dump = Eigen::Vector2d::Zero();  ///< dump point on the ground [m]
   int cycles = 1;                                  ///< 1..kMaxCycles
+  /// Across cycles (adapt_after_cycle, between cycles): the depth below the point the finished
+  /// cycles have dug [m], and the next cycle's layer [m]. Both NaN (a new request): cycle k digs
+  /// the layer between k and k+1 depths.
+  double dug_m = std::nan("");
+  double layer_m = std::nan("");
 };
 
 struct DigSettings {
@@ -56,13 +67,20 @@ struct DigSettings {
   double penetrate_rake_rad = 1.05;       ///< rake alpha while penetrating (60 deg) [rad]
   double penetrate_clearance_rad = 0.26;  ///< the edge's path this far below the floor's angle [rad]
   double drag_rake_rad = 0.52;            ///< rake at the end of the drag (30 deg) [rad]
-  double curl_angle_rad = 3.0;            ///< Theta curled in [rad]
-  double dump_angle_rad = 0.5;            ///< Theta curled out [rad]
-  double drag_length_m = 1.3;             ///< along the depth [m]
-  double lift_clearance_m = 0.5;          ///< stick end above the surface after the lift [m]
-  double dump_limit_margin_rad = 0.15;    ///< the dumped bucket joint this far inside its limit [rad]
-  double dump_height_m = 0.9;             ///< the curling-out tip at least this high above the dump point [m]
-  double default_dump_offset_m = 0.5;     ///< no dump point: this far beyond the excavation point [m]
+  double curl_angle_rad = 3.0;            ///< Theta curled in (where the bucket joint allows) [rad]
+  /// ... else less far, down to the floor at this rake (0: level; the load stays in) [rad]
+  double carry_rake_max_rad = 0.0;
+  /// On the way over the dump point the bucket already opens to this rake (the floor tilted
+  /// towards the edge by less than the soil's angle of repose, ~35 deg: the load stays) [rad]
+  double carry_out_rake_rad = 0.45;
+  double dump_angle_rad = 0.5;          ///< Theta curled out [rad]
+  double drag_length_m = 1.3;           ///< along the depth [m]
+  double lift_clearance_m = 0.5;        ///< stick end above the surface after the lift [m]
+  double dump_limit_margin_rad = 0.15;  ///< the dumped bucket joint this far inside its limit [rad]
+  double dump_height_m = 0.9;           ///< the curling-out tip at least this high above the dump point [m]
+  double default_dump_offset_m = 0.5;   ///< no dump point: this far beyond the excavation point [m]
+  double stall_layer_factor = 0.6;      ///< after a stalled cycle the layer is this much thinner [1]
+  double min_layer_fraction = 0.25;     ///< ... but at least this fraction of depth_m [1]
 };
 
 /// The dig's lengths scaled by the arm's reach (l1 + l2) against the 8.625 m of the ZE205E the
@@ -86,7 +104,11 @@ struct GradeSettings {
   /// start) descending at lead_in_rad, so the edge cuts into the soil with the floor clear instead
   /// of being pushed down onto it (the edge's bearing, docs/SOIL.md Eq. S11, winds up the boom).
   double lead_in_m = 0.5;
-  double lead_in_rad = 0.17;    ///< below the rake of the locked bucket (~20 deg) [rad]
+  double lead_in_rad = 0.17;  ///< below the rake of the locked bucket (~20 deg) [rad]
+  /// The lower onto the lead-in's start descends this far below the locked bucket's rake (from
+  /// clearance_m above it, away from the cab), not vertically: the edge leads into any soil above
+  /// the line, the floor clear behind it [rad].
+  double entry_clearance_rad = 0.26;
   double bucket_min_rad = 1.2;  ///< the search range of the locked Theta [rad]
   double bucket_max_rad = 3.0;
   double preferred_bucket_rad = 2.0;  ///< ties (margins within 0.02 rad) go to the angle nearest this
@@ -102,6 +124,13 @@ struct GradeSettings {
 /// One dig cycle (0-based `cycle` of r.cycles) from the arm at theta_now into `out` (overwritten).
 PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettings& s, int cycle,
                           const core::JointVector& theta_now, control::TaskPlan& out) noexcept;
+
+/// Stall adaptation across cycles (the "adapts when the soil stalls the bucket"): after
+/// `cycle` ended, stalled (the controller skipped the rest of its cut) or not. A stalled cycle did
+/// not dig its layer through: the next cycle digs it again, stall_layer_factor thinner (at least
+/// min_layer_fraction of depth_m), and so do the cycles after it (the soil is as hard there); a
+/// cycle that was not stalled counts its layer as dug. Call before planning cycle + 1.
+void adapt_after_cycle(DigRequest& r, const DigSettings& s, int cycle, bool stalled) noexcept;
 
 /// The grade from the arm at theta_now into `out` (overwritten). `bucket_rad` gets the locked Theta.
 PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettings& s,
