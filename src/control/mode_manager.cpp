@@ -21,6 +21,13 @@ double judged_rate(const core::JointModel& m, double theta, double duty) noexcep
   return std::copysign(1e-6, duty);
 }
 
+// The models with v_n^-1 tabulated (core::JointModel::prepare_inverse): every controller the
+// manager owns gets this copy, so the loop's feedforward and linearisation are a table search.
+core::JointModels prepared(core::JointModels models) noexcept {
+  for (core::JointModel& m : models) m.prepare_inverse();
+  return models;
+}
+
 }  // namespace
 
 const char* to_string(ControllerStatus s) noexcept {
@@ -98,17 +105,17 @@ const char* validate(const ModeManagerSettings& s) noexcept {
 
 ModeManager::ModeManager(const core::JointModels& models, const core::ArmParameters& arm,
                          const ModeManagerSettings& settings) noexcept
-    : models_(models),
+    : models_(prepared(models)),
       arm_(arm),
       s_(settings),
       config_error_(validate(settings)),
-      joint_teleop_(models, settings.joint_teleop, settings.joint_teleop_closed_loop),
+      joint_teleop_(models_, settings.joint_teleop, settings.joint_teleop_closed_loop),
       cartesian_(arm, settings.cartesian),
       trajectory_(settings.trajectory),
-      sweep_(models, settings.limits, settings.sweep),
+      sweep_(models_, settings.limits, settings.sweep),
       dig_grade_(arm, task_settings(settings)),
       bucket_lock_(settings.bucket_lock),
-      velocity_(models, settings.velocity) {}
+      velocity_(models_, settings.velocity) {}
 
 void ModeManager::set_velocity_mode(VelocityControlMode mode) noexcept {
   s_.velocity.mode = mode;

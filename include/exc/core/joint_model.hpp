@@ -23,11 +23,25 @@ struct Polynomial {
   [[nodiscard]] double derivative(double x) const noexcept;
 };
 
+/// v_n at the 65 points of the 64-cell grid on [deadzone, 1] that v_n^-1 searches, tabulated once
+/// (JointModel::prepare_inverse) so that the loop's inversions do not evaluate v_n 113 times
+/// each. It remembers the v_n and dead zone it was built for: an inversion uses it only while they
+/// are unchanged (a model edited after preparing falls back to the untabulated search, same
+/// numbers), and only where v_n rises through every cell (else the untabulated search too).
+struct VnInverseTable {
+  static constexpr int kCells = 64;
+  std::array<double, kCells + 1> v{};  ///< normalised speed at deadzone + k (1 - deadzone) / 64
+  Polynomial for_v_n;                  ///< the v_n it was built for
+  double for_deadzone = -1.0;          ///< its dead zone (-1: not built)
+  bool rising = false;                 ///< v_n' > 0 on [deadzone, 1] (sampled 8 times a cell)
+};
+
 /// One direction (extend or retract) of one joint.
 struct JointDirectionModel {
-  Polynomial omega_m;     ///< omega_m(theta) [rad/s] at duty +/-p_ref, signed like the motion
-  Polynomial v_n;         ///< v_n(|p|), |p| in [deadzone, 1]; v_n(p_ref) = 1; 0 below deadzone
-  double deadzone = 0.2;  ///< |duty| at which the joint starts to move (v_n root) [fraction]
+  Polynomial omega_m;      ///< omega_m(theta) [rad/s] at duty +/-p_ref, signed like the motion
+  Polynomial v_n;          ///< v_n(|p|), |p| in [deadzone, 1]; v_n(p_ref) = 1; 0 below deadzone
+  double deadzone = 0.2;   ///< |duty| at which the joint starts to move (v_n root) [fraction]
+  VnInverseTable inverse;  ///< cost only (prepare_inverse): never changes a result beyond 1e-12
 };
 
 /// Eq. (9) for one joint, both directions.
@@ -54,6 +68,11 @@ struct JointModel {
   /// v_n^-1 for a normalised speed demand (joint-teleop linearisation, Section IV): the duty
   /// whose cylinder speed is |v| times that at p_ref, signed like v; saturates at +/-1.
   [[nodiscard]] double duty_for_normalised_speed(double v_normalised) const noexcept;
+  /// Tabulates v_n for both directions (VnInverseTable) so feedforward_duty and
+  /// duty_for_normalised_speed cost a binary search and a few Newton steps instead of 113
+  /// evaluations of v_n; results agree with the untabulated search to 1e-12. Configure time
+  /// (allocation-free all the same); call again after editing v_n or the dead zone, or not at all.
+  void prepare_inverse() noexcept;
 };
 
 /// The three joints (boom, stick, bucket).
