@@ -155,7 +155,7 @@ TEST(ModeManager, SwitchingFromOpenLoopToVelocityControlIsBumpless) {
   EXPECT_TRUE(after.switched);
   // No jump: the outgoing duty's speed plus this cycle's integral step on the (small) normalised
   // error, through v_n^-1 (the FF-PID's PID corrects the normalised demand).
-  const core::JointModel& jm = test_models()[1];
+  const core::JointModel jm = test_models()[1];  // a copy: the array is a temporary
   const double wm = jm.omega_m(kMid[1], 1.0);
   const double e_n = (0.5 - 0.25) / wm;
   const double expected = jm.feedforward_duty(
