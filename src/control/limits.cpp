@@ -235,12 +235,18 @@ LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSett
   }
 
   // 3. Workspace walls on the bucket tip, and the site e-fence on the tip and the stick end.
-  if (s.workspace_enabled) {
-    const core::ArmPose pose = core::forward_kinematics(arm, theta);
+  const core::ArmPose pose = s.workspace_enabled ? core::forward_kinematics(arm, theta) : core::ArmPose{};
+  const Workspace& b = s.workspace;
+  const core::EfenceConfig& e = s.efence;
+  // Without an e-fence and with the tip outside every band of the box no wall can act (every cap
+  // is infinite): the Jacobians are not needed (cost only).
+  const bool box_near = pose.bucket_tip_m.y() - b.z_min_m < s.workspace_band_m ||
+                        b.z_max_m - pose.bucket_tip_m.y() < s.workspace_band_m ||
+                        pose.bucket_tip_m.x() - b.x_min_m < s.workspace_band_m ||
+                        b.x_max_m - pose.bucket_tip_m.x() < s.workspace_band_m;
+  if (s.workspace_enabled && (e.enabled || box_near)) {
     const Eigen::Matrix<double, 2, 3> jt = tip_jacobian(arm, theta);
     const Eigen::Matrix<double, 2, 3> js = core::jacobian(arm, theta).topRows<2>();
-    const Workspace& b = s.workspace;
-    const core::EfenceConfig& e = s.efence;
     // Inward normals: floor and near wall push +z / +x, ceiling and far wall -z / -x.
     const std::array<Eigen::Vector2d, 4> normal{Eigen::Vector2d(0, 1), Eigen::Vector2d(0, -1),
                                                 Eigen::Vector2d(1, 0), Eigen::Vector2d(-1, 0)};
