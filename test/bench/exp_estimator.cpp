@@ -13,6 +13,7 @@
 
 #include "bench.hpp"
 #include "exc/core/arm_model.hpp"
+#include "exc/core/joint_model.hpp"
 #include "rig.hpp"
 
 namespace exc::bench {
@@ -46,6 +47,39 @@ double xcorr_lag_s(const std::vector<double>& est, const std::vector<double>& tr
   return best_lag * 1e-3;
 }
 
+/// The joint model of Eq. (9) driven by the valve duty through a dead time and a first-order spool
+/// lag, stepped every 1 ms: what the process model alone predicts, without any sensor.
+class ModelPrediction {
+ public:
+  ModelPrediction(const core::JointModel& m, double dead_time_s, double lag_s)
+      : m_(m), delay_(static_cast<std::size_t>(std::lround(dead_time_s * 1e3)) + 1, 0.0), lag_s_(lag_s) {}
+  double step(double duty, double theta) {
+    delay_[head_] = duty;
+    head_ = (head_ + 1) % delay_.size();
+    spool_ += (1.0 - std::exp(-1e-3 / lag_s_)) * (delay_[head_] - spool_);  // the oldest = delayed duty
+    return m_.velocity(theta, spool_);
+  }
+
+ private:
+  core::JointModel m_;
+  std::vector<double> delay_;
+  std::size_t head_ = 0;
+  double lag_s_;
+  double spool_ = 0.0;
+};
+
+/// RMS of err over the indices where keep[i].
+double rms_where(const std::vector<double>& err, const std::vector<bool>& keep) {
+  double s = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < err.size(); ++i) {
+    if (!keep[i]) continue;
+    s += err[i] * err[i];
+    ++n;
+  }
+  return n > 0 ? std::sqrt(s / static_cast<double>(n)) : 0.0;
+}
+
 }  // namespace
 
 Result run_estimator(const Options& o) {
@@ -69,6 +103,19 @@ Result run_estimator(const Options& o) {
       err_theta_nom, err_theta_true;
   std::vector<double> err_stick_end_nom, err_stick_end_true;
   std::array<std::int64_t, 4> max_age_ns{};
+  // For the error breakdown: the truth every 1 ms over the moving phase (cycle k of it at index
+  // 10 k), the joint model's own prediction at each moving cycle (driven by the valve duty the plant
+  // applied, through the plant's true valve timing, and through the machine file's), and the tip's
+  // depth in the soil.
+  const sim::PlantConfig& plant_cfg = rig.sim.plant().config();
+  std::array<std::vector<double>, 3> move_true_ms, model_plant_valves, model_file_valves;
+  std::vector<ModelPrediction> pred_plant, pred_file;
+  for (std::size_t j = 0; j < 3; ++j) {
+    pred_plant.emplace_back(machine.joint_model[j], plant_cfg.valves[j].dead_time_s, plant_cfg.valves[j].spool_tau_s);
+    pred_file.emplace_back(machine.joint_model[j], machine.velocity_estimate.valve[j].dead_time_s,
+                           machine.velocity_estimate.valve[j].lag_s);
+  }
+  std::array<double, 3> pred_a{}, pred_b{};
   Trace tr;
   tr.name = "estimator";
   tr.attributes = {{"omega_unit", "rad/s"}, {"time_unit", "s"}};
@@ -103,6 +150,8 @@ Result run_estimator(const Options& o) {
     for (std::size_t j = 0; j < 3; ++j) {
       const auto ji = static_cast<Eigen::Index>(j);
       if (moving_phase) {
+        model_plant_valves[j].push_back(pred_a[j]);
+        model_file_valves[j].push_back(pred_b[j]);
         est_w[j].push_back(w_used[ji]);
         other_w[j].push_back(w_other[ji]);
         true_w_cycle[j].push_back(tru.omega_rad_s[j]);
@@ -124,12 +173,19 @@ Result run_estimator(const Options& o) {
           std::hypot(end_true_par.x() - tru.stick_end_m[0], end_true_par.y() - tru.stick_end_m[1]));
     }
     tr.column("t_s").push_back(rig.t_s() - t_begin);
+    tr.column("tip_depth_m").push_back(tru.tip_depth_m);
     for (std::size_t j = 0; j < 3; ++j) {
       tr.column(std::string(kJoint[j]) + "_omega_est").push_back(w_used[static_cast<Eigen::Index>(j)]);
       tr.column(std::string(kJoint[j]) + "_omega_true").push_back(tru.omega_rad_s[j]);
     }
     // Truth at 1 ms through the cycle, for the lag estimate.
     for (int ms = 0; ms < rig.substeps_per_cycle(); ++ms) {
+      const sim::Truth tm = rig.sim.truth();
+      for (std::size_t j = 0; j < 3; ++j) {
+        if (moving_phase) move_true_ms[j].push_back(tm.omega_rad_s[j]);
+        pred_a[j] = pred_plant[j].step(tm.duty[j], tm.theta_rad[j]);
+        pred_b[j] = pred_file[j].step(tm.duty[j], tm.theta_rad[j]);
+      }
       if (segment >= 0 && segment < 3) {
         seg_true_ms[static_cast<std::size_t>(segment)].push_back(
             rig.sim.truth().omega_rad_s[static_cast<std::size_t>(segment)]);
@@ -193,6 +249,128 @@ Result run_estimator(const Options& o) {
     oth.rows.push_back({kJoint[j], fmt(rms(err_used), 4) + " / " + fmt_ms(lag_used, 0),
                         fmt(rms(err), 4) + " / " + fmt_ms(lag, 0)});
   }
+  // Where the error comes from. Impacts: cycles within 0.2 s of a true joint acceleration above
+  // 20 rad/s^2 on any joint (the arm stopping hard, the tip striking the soil: the joints ring on
+  // their oil columns, uncommanded, at 10-20 Hz); an operator's sinusoid or a valve start reaches a
+  // few rad/s^2. Their floor: the error of a perfect angle path that is only late by the sensors'
+  // own latency (CAN delay + output filter group delay), truth(t) - truth(t - latency).
+  const std::size_t n_mov = est_w[0].size();
+  const int sub = rig.substeps_per_cycle();
+  std::vector<bool> impact(n_mov, false);
+  {
+    const int win = static_cast<int>(std::lround(0.2 / rig.period_s()));
+    for (std::size_t k = 1; k < n_mov; ++k) {
+      bool hard = false;
+      for (std::size_t j = 0; j < 3; ++j)
+        hard = hard || std::abs(true_w_cycle[j][k] - true_w_cycle[j][k - 1]) / rig.period_s() > 20.0;
+      if (!hard) continue;
+      for (int d = -win; d <= win; ++d) {
+        const long i = static_cast<long>(k) + d;
+        if (i >= 0 && i < static_cast<long>(n_mov)) impact[static_cast<std::size_t>(i)] = true;
+      }
+    }
+  }
+  std::vector<bool> smooth(n_mov);
+  for (std::size_t k = 0; k < n_mov; ++k) smooth[k] = !impact[k];
+  double impact_cycles = 0;
+  for (bool b : impact) impact_cycles += b ? 1.0 : 0.0;
+  r.metric("impact_time_fraction", n_mov > 0 ? impact_cycles / static_cast<double>(n_mov) : 0.0);
+  const auto latency_ms = static_cast<long>(
+      std::lround(1e3 * (plant_cfg.inclinometer.can_delay_s +
+                         1.0 / (2.0 * std::numbers::pi * plant_cfg.inclinometer.output_lpf_hz))));
+  Table why;
+  why.header = {"joint",
+                "RMS total",
+                "impacts: RMS (share of MS)",
+                "impacts: latency floor",
+                "rest: RMS",
+                "rest: lag-free RMS (lag)",
+                "rest: bias + / -",
+                "rest: noise",
+                "model alone: plant / file valves"};
+  for (std::size_t j = 0; j < 3; ++j) {
+    std::vector<double> err(n_mov), floor_err(n_mov), ea(n_mov), eb(n_mov);
+    for (std::size_t k = 0; k < n_mov; ++k) {
+      err[k] = est_w[j][k] - true_w_cycle[j][k];
+      const long i = static_cast<long>(k) * sub;
+      floor_err[k] = i - latency_ms >= 0 ? move_true_ms[j][static_cast<std::size_t>(i)] -
+                                               move_true_ms[j][static_cast<std::size_t>(i - latency_ms)]
+                                         : 0.0;
+      ea[k] = model_plant_valves[j][k] - true_w_cycle[j][k];
+      eb[k] = model_file_valves[j][k] - true_w_cycle[j][k];
+    }
+    double ms_all = 0.0, ms_imp = 0.0;
+    for (std::size_t k = 0; k < n_mov; ++k) {
+      ms_all += err[k] * err[k];
+      if (impact[k]) ms_imp += err[k] * err[k];
+    }
+    const double share = ms_all > 0.0 ? ms_imp / ms_all : 0.0;
+    // Lag-free: the estimate against the truth shifted by the best lag (outside the impacts).
+    double best = 1e9;
+    int best_lag = 0;
+    for (int d = 0; d <= 60; ++d) {
+      double sq = 0.0;
+      std::size_t n = 0;
+      for (std::size_t k = 0; k < n_mov; ++k) {
+        const long i = static_cast<long>(k) * sub - d;
+        if (!smooth[k] || i < 0) continue;
+        const double e = est_w[j][k] - move_true_ms[j][static_cast<std::size_t>(i)];
+        sq += e * e;
+        ++n;
+      }
+      const double v = n > 0 ? std::sqrt(sq / static_cast<double>(n)) : 0.0;
+      if (v < best) {
+        best = v;
+        best_lag = d;
+      }
+    }
+    // Bias while moving, each direction; noise: the error less its centred 5-cycle mean.
+    std::vector<double> pos, neg, hf;
+    for (std::size_t k = 0; k < n_mov; ++k) {
+      if (!smooth[k]) continue;
+      if (true_w_cycle[j][k] > 0.05) pos.push_back(err[k]);
+      if (true_w_cycle[j][k] < -0.05) neg.push_back(err[k]);
+      if (k >= 2 && k + 2 < n_mov) {
+        const double m5 = (err[k - 2] + err[k - 1] + err[k] + err[k + 1] + err[k + 2]) / 5.0;
+        hf.push_back(err[k] - m5);
+      }
+    }
+    const std::string n = kJoint[j];
+    const double rms_imp = rms_where(err, impact), rms_rest = rms_where(err, smooth);
+    const double floor_imp = rms_where(floor_err, impact);
+    const double ma = rms_where(ea, smooth), mb = rms_where(eb, smooth);
+    r.metric(n + "_omega_rms_error_impacts_rad_s", rms_imp);
+    r.metric(n + "_omega_impact_share_of_mean_square", share);
+    r.metric(n + "_omega_impact_latency_floor_rad_s", floor_imp);
+    r.metric(n + "_omega_rms_error_smooth_rad_s", rms_rest);
+    r.metric(n + "_omega_rms_error_smooth_lag_free_rad_s", best);
+    r.metric(n + "_omega_smooth_lag_s", best_lag * 1e-3);
+    r.metric(n + "_omega_bias_extend_rad_s", mean(pos));
+    r.metric(n + "_omega_bias_retract_rad_s", mean(neg));
+    r.metric(n + "_omega_noise_moving_rad_s", rms(hf));
+    r.metric(n + "_model_rms_error_plant_valves_rad_s", ma);
+    r.metric(n + "_model_rms_error_file_valves_rad_s", mb);
+    why.rows.push_back({n, fmt(rms(err), 4), fmt(rms_imp, 4) + " (" + fmt(100.0 * share, 0) + " %)",
+                        fmt(floor_imp, 4), fmt(rms_rest, 4),
+                        fmt(best, 4) + " (" + std::to_string(best_lag) + " ms)",
+                        fmt(mean(pos), 4) + " / " + fmt(mean(neg), 4), fmt(rms(hf), 4),
+                        fmt(ma, 3) + " / " + fmt(mb, 3)});
+  }
+  r.tables.push_back(why);
+  r.notes.push_back(
+      "Where the error comes from (all in rad/s, over the moving phases). Impacts: the cycles within "
+      "0.2 s of a true joint acceleration above 20 rad/s^2 on any joint (" +
+      fmt(100.0 * (n_mov > 0 ? impact_cycles / static_cast<double>(n_mov) : 0.0), 0) +
+      " % of the moving time here): the arm stopping hard or the tip striking the soil, after which the "
+      "joints ring, uncommanded, on their oil columns at 10-20 Hz. Their latency floor is the error of "
+      "a perfect angle path that is only late by the sensors' own latency (" +
+      std::to_string(latency_ms) +
+      " ms: CAN delay and output filter), truth(t) - truth(t - latency): no estimate from these sensors "
+      "without a model of the ringing does much better. Rest: everything else; lag-free is the RMS "
+      "against the truth shifted by the lag that minimises it; bias is the mean error while the joint "
+      "moves each way; noise the error less its centred 5-cycle mean. Model alone: Eq. (9) with the "
+      "machine file's fitted joint model at the true angle, driven by the plant's applied duty through "
+      "the plant's true valve timing, or through the file's.");
   r.metric("stick_end_mean_error_nominal_m", mean(err_stick_end_nom));
   r.metric("stick_end_max_error_nominal_m", max_abs(err_stick_end_nom));
   r.metric("stick_end_max_error_true_params_m", max_abs(err_stick_end_true));
