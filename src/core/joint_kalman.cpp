@@ -10,11 +10,18 @@ namespace exc::core {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr int kTheta = 0;
-constexpr int kOmega = 3;
-constexpr int kGain = 6;
+// State layout: (theta, omega, k) of joint j at 3 j, 3 j + 1, 3 j + 2; the cab angle last.
+constexpr int th(int j) noexcept {
+  return 3 * j;
+}
+constexpr int om(int j) noexcept {
+  return 3 * j + 1;
+}
+constexpr int gn(int j) noexcept {
+  return 3 * j + 2;
+}
 constexpr int kCab = 9;
-constexpr int kLpf = 10;  // the four sensors' own low-pass outputs
+constexpr double kMaxSubstepS = 0.005;  // the valve chain's sub-step: well below its 50-150 ms lag
 
 bool finite_pos(double x) noexcept {
   return std::isfinite(x) && x > 0.0;
@@ -56,11 +63,9 @@ const char* validate(const JointKalmanConfig& c) noexcept {
     }
     if (!finite_pos(v.lag_s)) return "joint kalman: valve lag_s must be > 0";
   }
-  if (!(std::isfinite(c.sensor_lowpass_hz) && c.sensor_lowpass_hz >= 0.0)) {
-    return "joint kalman: sensor_lowpass_hz must be >= 0";
+  if (!(std::isfinite(c.sensor_delay_s) && c.sensor_delay_s >= 0.0 && c.sensor_delay_s <= 0.1)) {
+    return "joint kalman: sensor_delay_s must be in [0, 0.1] s";
   }
-  if (!(std::isfinite(c.sensor_delay_s) && c.sensor_delay_s >= 0.0))
-    return "joint kalman: sensor_delay_s >= 0";
   if (!finite_pos(c.angle_noise_rad) || !finite_pos(c.rate_noise_rad_s)) {
     return "joint kalman: measurement noises must be > 0";
   }
@@ -81,19 +86,19 @@ JointKalmanConfig joint_kalman_config(const MachineConfig& m,
   c.arm = m.arm;
   c.models = m.joint_model;
   c.valve = valve;
-  // Tuned on the shipped plants' inclinometers (exc-bench estimator, docs/CONTROL.md): fused
-  // MEMS sensors whose angle output goes through a 20 Hz low-pass (docs/SENSORS.md), not the
-  // 10 Hz of a plain accelerometer sensor; omega following the joint model within 50 ms instead
-  // of 10 ms, with half the acceleration noise, so a joint model that is off (the nominal bucket
-  // ignores its four-bar: its speed varies with the angle) bends the estimate less: RMS while
-  // moving 0.027 / 0.021 / 0.112 -> 0.020 / 0.018 / 0.066 rad/s on ze205e (boom / stick / bucket).
-  c.sensor_lowpass_hz = 20.0;
+  // Tuned on commissioned machine files of ze205e, xe75d, family:7 and family:11 (exc-bench
+  // estimator, docs/CONTROL.md): omega follows the joint model within 50 ms instead of 10 ms, with
+  // half the acceleration noise, so a joint model that is off (its fitted omega_m(theta), the
+  // hysteresis it ignores, the pump's flow sharing) bends the estimate less.
   c.model_time_constant_s = 0.05;
   c.accel_noise = 0.5;
   return c;
 }
 
-JointKalman::JointKalman(const JointKalmanConfig& c) noexcept : c_(c), ok_(validate(c) == nullptr) {
+JointKalman::JointKalman(const JointKalmanConfig& c) noexcept
+    : c_(c),
+      ok_(validate(c) == nullptr),
+      delay_ns_(ok_ ? static_cast<std::int64_t>(c.sensor_delay_s * 1e9) : 0) {
   reset();
 }
 
@@ -101,6 +106,7 @@ void JointKalman::reset() noexcept {
   x_.setZero();
   p_.setZero();
   spool_ = {0.0, 0.0, 0.0};
+  model_speed_ = {0.0, 0.0, 0.0};
   t_ns_ = 0;
   initialised_ = false;
   queued_ = 0;
@@ -121,12 +127,13 @@ void JointKalman::add_sample(Sensor s, const SensorSample& sample) noexcept {
     return;
   }
   if (queued_ >= kQueueCapacity) return;  // more than a cycle's worth: the newest wait is dropped
-  queue_[static_cast<std::size_t>(queued_++)] = Pending{sample.time_ns, sample.phi_rad, s, false};
+  // The reading shows the angle sensor_delay_s before its stamp: it is applied at that instant.
+  queue_[static_cast<std::size_t>(queued_++)] = Pending{sample.time_ns - delay_ns_, sample.phi_rad, s, false};
 }
 
 void JointKalman::add_rate_sample(Sensor s, double rate_rad_s, std::int64_t time_ns) noexcept {
   if (!initialised_ || !std::isfinite(rate_rad_s) || s >= kCabSensor || queued_ >= kQueueCapacity) return;
-  queue_[static_cast<std::size_t>(queued_++)] = Pending{time_ns, rate_rad_s, s, true};
+  queue_[static_cast<std::size_t>(queued_++)] = Pending{time_ns - delay_ns_, rate_rad_s, s, true};
 }
 
 void JointKalman::command(const std::array<double, 3>& duty, std::int64_t time_ns) noexcept {
@@ -154,126 +161,100 @@ void JointKalman::initialise() noexcept {
     phi[i] = first_phi_[static_cast<std::size_t>(i)];
     newest = std::max(newest, first_time_[static_cast<std::size_t>(i)]);
   }
+  const JointVector theta = joint_angles_from_sensors(c_.arm, phi);  // Eq. (1)
   x_.setZero();
-  x_.segment<3>(kTheta) = joint_angles_from_sensors(c_.arm, phi);  // Eq. (1)
-  x_.segment<3>(kGain).setOnes();
-  x_[kCab] = phi[3];
   p_.setZero();
   for (int j = 0; j < 3; ++j) {
-    p_(kTheta + j, kTheta + j) = 1e-4;
-    p_(kOmega + j, kOmega + j) = 0.25;
-    p_(kGain + j, kGain + j) = 0.04;
+    x_[th(j)] = theta[j];
+    x_[gn(j)] = 1.0;
+    p_(th(j), th(j)) = 1e-4;
+    p_(om(j), om(j)) = 0.25;
+    p_(gn(j), gn(j)) = 0.04;
   }
+  x_[kCab] = phi[3];
   p_(kCab, kCab) = 1e-4;
-  for (int i = 0; i < kSensorCount; ++i) {
-    x_[kLpf + i] = phi[i];
-    p_(kLpf + i, kLpf + i) = 1e-6;
-  }
   t_ns_ = newest;
   initialised_ = true;
 }
 
 void JointKalman::propagate(Vec& x, std::array<double, 3>& spool, std::int64_t from_ns, std::int64_t to_ns,
-                            Mat* p) const noexcept {
+                            std::array<double, 3>* speed) const noexcept {
   double dt = static_cast<double>(to_ns - from_ns) * 1e-9;
   if (!(dt > 0.0)) return;
   dt = std::min(dt, 0.2);  // after a long gap the covariance, not the model, carries the truth
-  constexpr int kSub = 4;
-  const double h = dt / kSub;
-  const double a = 1.0 - std::exp(-dt / c_.model_time_constant_s);
-  Eigen::Vector3d m;
+  const int n = std::max(1, static_cast<int>(std::ceil(dt / kMaxSubstepS)));
+  const double h = dt / n;
+  const double a = 1.0 - std::exp(-h / c_.model_time_constant_s);
   for (int j = 0; j < 3; ++j) {
     const auto k = static_cast<std::size_t>(j);
     const ValveDynamics& v = c_.valve[k];
     const double b = 1.0 - std::exp(-h / v.lag_s);
-    double mean = 0.0;
-    for (int i = 0; i < kSub; ++i) {
+    const auto dead_ns = static_cast<std::int64_t>(v.dead_time_s * 1e9);
+    double w = x[om(j)];
+    double theta = x[th(j)];
+    const double gain = x[gn(j)];
+    double m = 0.0;
+    for (int i = 0; i < n; ++i) {
       const auto t_i = from_ns + static_cast<std::int64_t>((i + 0.5) * h * 1e9);
-      const double u = duty_at(t_i - static_cast<std::int64_t>(v.dead_time_s * 1e9))[k];
-      spool[k] += b * (u - spool[k]);  // the spool's first-order lag behind the delayed command
-      const double th = x[kTheta + j] + x[kOmega + j] * (i + 1) * h;
-      mean += c_.models[k].velocity(th, spool[k]) / kSub;  // Eq. (9) at the spool's opening
+      spool[k] += b * (duty_at(t_i - dead_ns)[k] - spool[k]);    // the spool's lag behind the delayed command
+      m = c_.models[k].velocity(theta + 0.5 * h * w, spool[k]);  // Eq. (9) at the spool's opening
+      const double w_next = w + a * (gain * m - w);
+      theta += 0.5 * h * (w + w_next);  // trapezoid over the sub-step
+      w = w_next;
     }
-    m[j] = mean;
+    x[th(j)] = theta;
+    x[om(j)] = w;
+    if (speed != nullptr) (*speed)[k] = m;
   }
-  Mat f = Mat::Identity();
-  const bool cov = p != nullptr;
-  if (c_.sensor_lowpass_hz > 0.0) {
-    // Each sensor's first-order low-pass follows its link's angle, taken at mid-step.
-    const double tau = 1.0 / (2.0 * kPi * c_.sensor_lowpass_hz);
-    const double b = 1.0 - std::exp(-dt / tau);
-    for (int i = 0; i < kSensorCount; ++i) {
-      const Eigen::Vector3d g = link_coefficients(i);
-      const double psi_mid =
-          g.dot(x.segment<3>(kTheta) + 0.5 * dt * x.segment<3>(kOmega)) + x[kCab] + link_offset(c_.arm, i);
-      const double y = x[kLpf + i];
-      x[kLpf + i] = y + b * std::remainder(psi_mid - y, 2.0 * kPi);  // the +-pi seam
-      f(kLpf + i, kLpf + i) = 1.0 - b;
-      f.block<1, 3>(kLpf + i, kTheta) = b * g.transpose();
-      f.block<1, 3>(kLpf + i, kOmega) = 0.5 * dt * b * g.transpose();
-      f(kLpf + i, kCab) = b;
-    }
-  }
+}
+
+void JointKalman::propagate_covariance(const Vec& x, double dt) noexcept {
+  if (!(dt > 0.0)) return;
+  dt = std::min(dt, 0.2);
+  const double a = 1.0 - std::exp(-dt / c_.model_time_constant_s);
+  // Per joint: theta' = theta + dt (1 - a/2) omega + dt a m k / 2, omega' = (1 - a) omega + a m k,
+  // k' = k (the model speed's own dependence on theta is neglected: omega_m varies slowly).
+  std::array<Eigen::Matrix3d, 3> f;
   for (int j = 0; j < 3; ++j) {
-    const double w = x[kOmega + j];
-    const double kg = x[kGain + j];
-    const double w_next = w + a * (kg * m[j] - w);
-    x[kTheta + j] += 0.5 * dt * (w + w_next);  // trapezoid over the step
-    x[kOmega + j] = w_next;
-    f(kTheta + j, kOmega + j) = dt * (1.0 - 0.5 * a);
-    f(kTheta + j, kGain + j) = 0.5 * dt * a * m[j];
-    f(kOmega + j, kOmega + j) = 1.0 - a;
-    f(kOmega + j, kGain + j) = a * m[j];
+    const double m = model_speed_[static_cast<std::size_t>(j)];
+    Eigen::Matrix3d& fj = f[static_cast<std::size_t>(j)];
+    fj << 1.0, dt * (1.0 - 0.5 * a), 0.5 * dt * a * m,  //
+        0.0, 1.0 - a, a * m,                            //
+        0.0, 0.0, 1.0;
   }
-  if (!cov) return;
-  Mat& pm = *p;
-  Mat q = Mat::Zero();
+  (void)x;
+  // F P F^T block by block: F is block diagonal, so block (i, j) is F_i P_ij F_j^T (and the cab's
+  // row F_i P_ic); nine 3x3 products in place of a dense 10x10 one.
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Matrix3d& fi = f[static_cast<std::size_t>(i)];
+    for (int j = i; j < 3; ++j) {
+      const Eigen::Matrix3d blk =
+          fi * p_.block<3, 3>(3 * i, 3 * j) * f[static_cast<std::size_t>(j)].transpose();
+      p_.block<3, 3>(3 * i, 3 * j) = blk;
+      if (j != i) p_.block<3, 3>(3 * j, 3 * i) = blk.transpose();
+    }
+    const Eigen::Vector3d col = fi * p_.block<3, 1>(3 * i, kCab);
+    p_.block<3, 1>(3 * i, kCab) = col;
+    p_.block<1, 3>(kCab, 3 * i) = col.transpose();
+  }
   const double qa = c_.accel_noise * c_.accel_noise;
   for (int j = 0; j < 3; ++j) {
     // White acceleration noise on omega (the model's error), integrated into theta.
-    q(kTheta + j, kTheta + j) = qa * dt * dt * dt / 3.0;
-    q(kTheta + j, kOmega + j) = q(kOmega + j, kTheta + j) = qa * dt * dt / 2.0;
-    q(kOmega + j, kOmega + j) = qa * dt;
-    q(kGain + j, kGain + j) = c_.gain_noise * c_.gain_noise * dt;
+    p_(th(j), th(j)) += qa * dt * dt * dt / 3.0;
+    p_(th(j), om(j)) += qa * dt * dt / 2.0;
+    p_(om(j), th(j)) += qa * dt * dt / 2.0;
+    p_(om(j), om(j)) += qa * dt;
+    p_(gn(j), gn(j)) += c_.gain_noise * c_.gain_noise * dt;
   }
-  q(kCab, kCab) = c_.cab_noise * c_.cab_noise * dt;
-  // F P F^T with F = I + E, E's ~40 non-zeros listed once: B = P F^T column by column
-  // (B.col(i) = sum_k f(i,k) P.col(k), P symmetric), then F P F^T = (F B) = B^T F^T, again by
-  // columns of B^T. Eigen's matrices are column-major, so every step is a contiguous 14-wide axpy
-  // (vectorised), where the former row-wise form strode through memory and tested all 196 entries
-  // of F twice: the covariance step was a third of the loop's cycle (callgrind, exc-bench
-  // bucket_lock), now a fraction of it.
-  struct Entry {
-    int i, k;
-    double v;
-  };
-  std::array<Entry, kStates * kStates> nz;
-  int n_nz = 0;
-  for (int k = 0; k < kStates; ++k) {
-    for (int i = 0; i < kStates; ++i) {
-      if (i != k && f(i, k) != 0.0) nz[static_cast<std::size_t>(n_nz++)] = Entry{i, k, f(i, k)};
-    }
-  }
-  const auto times_ft = [&](const Mat& in, Mat& out) {  // out = in F^T
-    for (int i = 0; i < kStates; ++i) out.col(i) = f(i, i) * in.col(i);
-    for (int e = 0; e < n_nz; ++e) {
-      const Entry& en = nz[static_cast<std::size_t>(e)];
-      out.col(en.i) += en.v * in.col(en.k);
-    }
-  };
-  Mat b;
-  times_ft(pm, b);
-  const Mat bt = b.transpose();
-  times_ft(bt, pm);
-  pm += q;
+  p_(kCab, kCab) += c_.cab_noise * c_.cab_noise * dt;
   // k is unobservable while a joint stands still: keep its uncertainty within the gain range.
   const double kmax = (c_.gain_max - c_.gain_min) * (c_.gain_max - c_.gain_min);
   for (int j = 0; j < 3; ++j) {
-    const double pk = pm(kGain + j, kGain + j);
+    const double pk = p_(gn(j), gn(j));
     if (pk > kmax) {
       const double r = std::sqrt(kmax / pk);
-      pm.row(kGain + j) *= r;
-      pm.col(kGain + j) *= r;
+      p_.row(gn(j)) *= r;
+      p_.col(gn(j)) *= r;
     }
   }
 }
@@ -282,62 +263,46 @@ void JointKalman::correct(const Pending& s) noexcept {
   const double age_meas = static_cast<double>(t_ns_ - s.time_ns) * 1e-9;
   if (!(age_meas >= 0.0 && age_meas <= c_.max_sample_age_s)) return;  // too old
   const Eigen::Vector3d g = link_coefficients(s.sensor);
-  Eigen::Matrix<double, 1, kStates> hrow = Eigen::Matrix<double, 1, kStates>::Zero();
-  double predicted = 0.0;
-  double r = 0.0;
+  // The measurement row touches the joints the link turns with (theta, and omega through the
+  // back-extrapolation) and the cab: h x = sum_j g_j (theta_j - age omega_j) + c.
+  Vec hrow = Vec::Zero();
   const double qa = c_.accel_noise * c_.accel_noise;
-  const double age_pos = std::max(0.0, age_meas);
-  if (!s.rate && c_.sensor_lowpass_hz > 0.0) {
-    // The sample is the sensor's low-pass output at its stamp (minus the unstamped delay):
-    // y(t_m) = y(now) - age y'(now), y' = (psi - y) / tau.
-    const double tau = 1.0 / (2.0 * kPi * c_.sensor_lowpass_hz);
-    const double age = age_meas + c_.sensor_delay_s;
-    const double y = x_[kLpf + s.sensor];
-    const double psi = g.dot(x_.segment<3>(kTheta)) + x_[kCab] + link_offset(c_.arm, s.sensor);
-    const double ydot = std::remainder(psi - y, 2.0 * kPi) / tau;
-    predicted = y - age * ydot;
-    hrow[kLpf + s.sensor] = 1.0 + age / tau;
-    hrow.segment<3>(kTheta) = -(age / tau) * g.transpose();
-    hrow[kCab] = -age / tau;
-    const double ae = age_pos + c_.sensor_delay_s;
-    r = c_.angle_noise_rad * c_.angle_noise_rad + g.squaredNorm() * qa * ae * ae * ae / 3.0;
-  } else if (!s.rate) {
-    // No sensor filter: the angle at the stamp, back-extrapolated from now.
-    const double age = age_meas + c_.sensor_delay_s;
-    hrow.segment<3>(kTheta) = g.transpose();
-    hrow.segment<3>(kOmega) = -age * g.transpose();
+  double r = 0.0;
+  if (!s.rate) {
+    const double age = age_meas;  // a late sample: back-extrapolated from the filter's time
+    for (int j = 0; j < 3; ++j) {
+      hrow[th(j)] = g[j];
+      hrow[om(j)] = -age * g[j];
+    }
     hrow[kCab] = 1.0;
-    predicted = hrow.dot(x_) + link_offset(c_.arm, s.sensor);
-    const double ae = age_pos + c_.sensor_delay_s;
-    r = c_.angle_noise_rad * c_.angle_noise_rad + g.squaredNorm() * qa * ae * ae * ae / 3.0;
+    r = c_.angle_noise_rad * c_.angle_noise_rad + g.squaredNorm() * qa * age * age * age / 3.0;
   } else {
-    hrow.segment<3>(kOmega) = g.transpose();
-    predicted = hrow.dot(x_);
-    r = c_.rate_noise_rad_s * c_.rate_noise_rad_s + g.squaredNorm() * qa * age_pos;
+    for (int j = 0; j < 3; ++j) hrow[om(j)] = g[j];
+    r = c_.rate_noise_rad_s * c_.rate_noise_rad_s + g.squaredNorm() * qa * age_meas;
   }
+  const double predicted = hrow.dot(x_) + (s.rate ? 0.0 : link_offset(c_.arm, s.sensor));
   double residual = s.value - predicted;
   if (!s.rate) residual = std::remainder(residual, 2.0 * kPi);  // the sensors' +-pi seam
-  const Vec ph = p_ * hrow.transpose();
+  const Vec ph = p_ * hrow;
   const double sv = hrow.dot(ph) + r;
   if (!(sv > 0.0) || !std::isfinite(residual)) return;
-  const Vec k = ph / sv;
-  x_ += k * residual;
-  p_ -= k * ph.transpose();
-  p_ = 0.5 * (p_ + p_.transpose());
-  for (int j = 0; j < 3; ++j) x_[kGain + j] = std::clamp(x_[kGain + j], c_.gain_min, c_.gain_max);
+  // P - ph ph^T / s is symmetric by construction: no re-symmetrising.
+  x_.noalias() += (residual / sv) * ph;
+  p_.noalias() -= (1.0 / sv) * ph * ph.transpose();
+  for (int j = 0; j < 3; ++j) x_[gn(j)] = std::clamp(x_[gn(j)], c_.gain_min, c_.gain_max);
 }
 
 void JointKalman::publish(std::int64_t now_ns, const Vec& x) noexcept {
   out_.time_ns = now_ns;
   out_.valid = initialised_;
-  out_.theta = x.segment<3>(kTheta);
-  out_.omega = x.segment<3>(kOmega);
-  out_.gain = x.segment<3>(kGain);
-  out_.cab_rad = x[kCab];
   for (int j = 0; j < 3; ++j) {
-    out_.theta_std[j] = std::sqrt(std::max(0.0, p_(kTheta + j, kTheta + j)));
-    out_.omega_std[j] = std::sqrt(std::max(0.0, p_(kOmega + j, kOmega + j)));
+    out_.theta[j] = x[th(j)];
+    out_.omega[j] = x[om(j)];
+    out_.gain[j] = x[gn(j)];
+    out_.theta_std[j] = std::sqrt(std::max(0.0, p_(th(j), th(j))));
+    out_.omega_std[j] = std::sqrt(std::max(0.0, p_(om(j), om(j))));
   }
+  out_.cab_rad = x[kCab];
 }
 
 const JointKalmanState& JointKalman::update(std::int64_t now_ns) noexcept {
@@ -364,7 +329,8 @@ const JointKalmanState& JointKalman::update(std::int64_t now_ns) noexcept {
     const Pending& s = queue_[static_cast<std::size_t>(i)];
     if (s.time_ns > now_ns) continue;  // stamped in the future: not believable
     if (s.time_ns > t_ns_) {
-      propagate(x_, spool_, t_ns_, s.time_ns, &p_);
+      propagate_covariance(x_, static_cast<double>(s.time_ns - t_ns_) * 1e-9);
+      propagate(x_, spool_, t_ns_, s.time_ns, &model_speed_);
       t_ns_ = s.time_ns;
     }
     correct(s);
@@ -373,13 +339,14 @@ const JointKalmanState& JointKalman::update(std::int64_t now_ns) noexcept {
   // Without samples the filter's own time still follows the loop, a bounded age behind it.
   const auto max_age_ns = static_cast<std::int64_t>(c_.max_sample_age_s * 1e9);
   if (now_ns - t_ns_ > max_age_ns) {
-    propagate(x_, spool_, t_ns_, now_ns - max_age_ns, &p_);
+    propagate_covariance(x_, static_cast<double>(now_ns - max_age_ns - t_ns_) * 1e-9);
+    propagate(x_, spool_, t_ns_, now_ns - max_age_ns, &model_speed_);
     t_ns_ = now_ns - max_age_ns;
   }
   // The output is the state carried forward to now (a copy: the filter stays at its newest sample).
   Vec x = x_;
   std::array<double, 3> spool = spool_;
-  propagate(x, spool, t_ns_, now_ns, nullptr);
+  propagate(x, spool, t_ns_, now_ns);
   publish(now_ns, x);
   return out_;
 }

@@ -111,7 +111,8 @@ Result run_estimator(const Options& o) {
   std::array<std::vector<double>, 3> move_true_ms, model_plant_valves, model_file_valves;
   std::vector<ModelPrediction> pred_plant, pred_file;
   for (std::size_t j = 0; j < 3; ++j) {
-    pred_plant.emplace_back(machine.joint_model[j], plant_cfg.valves[j].dead_time_s, plant_cfg.valves[j].spool_tau_s);
+    pred_plant.emplace_back(machine.joint_model[j], plant_cfg.valves[j].dead_time_s,
+                            plant_cfg.valves[j].spool_tau_s);
     pred_file.emplace_back(machine.joint_model[j], machine.velocity_estimate.valve[j].dead_time_s,
                            machine.velocity_estimate.valve[j].lag_s);
   }
@@ -350,11 +351,10 @@ Result run_estimator(const Options& o) {
     r.metric(n + "_omega_noise_moving_rad_s", rms(hf));
     r.metric(n + "_model_rms_error_plant_valves_rad_s", ma);
     r.metric(n + "_model_rms_error_file_valves_rad_s", mb);
-    why.rows.push_back({n, fmt(rms(err), 4), fmt(rms_imp, 4) + " (" + fmt(100.0 * share, 0) + " %)",
-                        fmt(floor_imp, 4), fmt(rms_rest, 4),
-                        fmt(best, 4) + " (" + std::to_string(best_lag) + " ms)",
-                        fmt(mean(pos), 4) + " / " + fmt(mean(neg), 4), fmt(rms(hf), 4),
-                        fmt(ma, 3) + " / " + fmt(mb, 3)});
+    why.rows.push_back(
+        {n, fmt(rms(err), 4), fmt(rms_imp, 4) + " (" + fmt(100.0 * share, 0) + " %)", fmt(floor_imp, 4),
+         fmt(rms_rest, 4), fmt(best, 4) + " (" + std::to_string(best_lag) + " ms)",
+         fmt(mean(pos), 4) + " / " + fmt(mean(neg), 4), fmt(rms(hf), 4), fmt(ma, 3) + " / " + fmt(mb, 3)});
   }
   r.tables.push_back(why);
   r.notes.push_back(
@@ -421,11 +421,14 @@ Result run_estimator(const Options& o) {
   age.rows.push_back(row);
   r.tables.push_back(age);
   r.metric("stale_rule_min_margin_s", min_margin);
+  const sim::InclinometerConfig& inc = plant_cfg.inclinometer;
+  const bool fused = inc.model == sim::InclinometerModel::kFused;
+  const double latency_byte_s = 1.0 / (2.0 * std::numbers::pi * (fused ? inc.output_lpf_hz : inc.lpf_hz));
   r.notes.push_back(
       "Sample age: the time since the newest frame of each sensor arrived, which is what the stale rule "
-      "judges. (The velocity fit dates each sample earlier, at its arrival minus the latency the sensor "
-      "reports in byte 7 — here the 10 Hz filter's group delay, " +
-      fmt_ms(1.0 / (2.0 * std::numbers::pi * rig.sim.plant().config().inclinometer.lpf_hz), 1) +
+      "judges. (Both estimators date each sample earlier, at its arrival minus the latency the sensor "
+      "reports in byte 7 — here its " +
+      std::string(fused ? "output filter's" : "low-pass's") + " group delay, " + fmt_ms(latency_byte_s, 1) +
       " ms.) In normal operation the smallest margin to the " + fmt_ms(stale_s, 0) + " ms stale limit was " +
       fmt_ms(min_margin, 1) + " ms in this run.");
 
@@ -433,22 +436,32 @@ Result run_estimator(const Options& o) {
   r.plots.emplace_back("estimator.png", "Estimated vs true joint rates during the joint-teleop moves");
   r.summary =
       "The daemon engaged in joint teleop on the plant: 2 s standstill, then 6 s of sinusoidal axis "
-      "commands on the boom, the stick, the bucket alone, then on all three. The velocity estimate is "
-      "`loop.estimate().omega` (least-squares slopes over each inclinometer's own samples, combined by the "
-      "derivative of Eq. (1)); the truth is the plant's joint rate. Errors are over all moving phases; the "
-      "lag is the shift that maximises the normalised cross-correlation of estimate and truth (truth "
-      "sampled every 1 ms) within the joint's own single-joint segment. Standstill noise is "
-      "the standard deviation of the estimate with the valves neutral.";
+      "commands on the boom, the stick, the bucket alone, then on all three. The velocity estimate is the "
+      "one the loop feeds back, `loop.control_estimate().omega`: with `velocity_estimate.kind: kalman` "
+      "(the shipped files) the model-based filter of exc/core/joint_kalman.hpp (Eq. (9) through the "
+      "valves' dead time and lag, corrected by the four inclinometer angles at their own time stamps), "
+      "otherwise the least-squares slopes over each inclinometer's own samples, combined by the "
+      "derivative of Eq. (1); the other one is reported beside it. The truth is the plant's joint rate. "
+      "Errors are over all moving phases; the lag is the shift that maximises the normalised "
+      "cross-correlation of estimate and truth (truth sampled every 1 ms) within the joint's own "
+      "single-joint segment. Standstill noise is the standard deviation of the estimate with the valves "
+      "neutral.";
   r.notes.push_back(
-      "Angle error: Eq. (1) with the nominal machine file is off by the sensors' hidden mounting offsets "
-      "and biases (alpha and bias of the plant file, unknown to the daemon), and the stick-end position "
-      "of Eq. (2) additionally by the link-length error. The same sensor readings through the plant's true "
-      "parameters leave only noise, filter lag and the inclinometers' residual dynamic error: this is the "
-      "gap that arm calibration (Eq. 7-8, exc-calibrate-arm) must close. Calibration arrives with the "
-      "calibration issue; no calibrated figure is shown here.");
+      "Angle error: Eq. (1) with the daemon's machine file (" +
+      std::string(machine.provenance.source == "nominal" ? "nominal"
+                                                         : "calibrated: " + machine.provenance.source) +
+      ") against the plant's truth, beside the same sensor readings through the plant's true parameters. "
+      "The latter leaves only noise, the sensors' latency (their output filter and the CAN delay, times "
+      "the joint's speed) and their residual dynamic error; any gap between the two columns is what arm "
+      "calibration (Eq. 7-8, exc-calibrate-arm; exc-bench commission before the experiment) has left. "
+      "The angles are the slope estimator's (Eq. (1) from each sensor's fitted newest value).");
   r.notes.push_back(
-      "Lag sources, for reading the figure: the inclinometers' 10 Hz low-pass (~16 ms), 5 ms CAN delay, "
-      "and the estimator's slope window (6 samples: ~25 ms).");
+      "Lag sources, for reading the figure: the sensors' own latency (" + fmt_ms(latency_byte_s, 0) +
+      " ms output filter, dated away by the latency byte, and " + fmt_ms(inc.can_delay_s, 0) +
+      " ms CAN delay, which the Kalman filter models as `sensor_delay_s`); the Kalman filter's pull "
+      "towards the joint model (`model_time_constant_s`); for the slope estimator its 6-sample window "
+      "(~25 ms). Around the soil strikes the lag figure is the sensors' latency itself: see the "
+      "breakdown table.");
   return r;
 }
 

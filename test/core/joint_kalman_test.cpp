@@ -92,6 +92,10 @@ Result run(const Scenario& sc) {
   std::mt19937 rng(sc.seed);
   std::normal_distribution<double> noise(0.0, 0.01 * kDeg);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
+  // The rate frames' noise has its own stream, so that a scenario with them moves the arm exactly
+  // as the one without (one shared stream shifted the duty programme and compared two motions).
+  std::mt19937 rate_rng(sc.seed + 1);
+  std::normal_distribution<double> rate_noise(0.0, 0.005);  // [rad/s]
 
   JointKalmanConfig kc;
   kc.arm = arm;
@@ -113,6 +117,7 @@ Result run(const Scenario& sc) {
   }
   const std::array<int, 4> phase_ms{0, 3, 6, 9};
   constexpr int kDelayMs = 5;
+  const auto kLatencyByteNs = static_cast<std::int64_t>(1e9 / (2.0 * kPi * 10.0));  // 15.9 ms
   struct InFlight {
     int arrive_ms;
     Sensor s;
@@ -130,6 +135,7 @@ Result run(const Scenario& sc) {
   std::array<double, 3> seg_amp{};
   const int total_ms = static_cast<int>(sc.duration_s * 1000);
   Eigen::Vector3d prev_link_angle = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rate_lpf = Eigen::Vector3d::Zero();  // the rate frames' output filter
   for (int t = 0; t < total_ms; ++t) {
     // Control cycle every 10 ms at +1 ms: deliver, estimate, command.
     if (t % 10 == 1) {
@@ -193,6 +199,8 @@ Result run(const Scenario& sc) {
     const Eigen::Vector3d link(theta[0], theta[0] + theta[1], theta[0] + theta[1] - theta[2]);
     const Eigen::Vector3d link_rate = (link - prev_link_angle) * 1e3;
     prev_link_angle = link;
+    // The sensor sends its rate through the same low-pass as its angle (one latency byte for both).
+    if (t > 0) rate_lpf += (1.0 - std::exp(-1e-3 * 2.0 * kPi * 10.0)) * (link_rate - rate_lpf);
     const double b = 1.0 - std::exp(-1e-3 * 2.0 * kPi * 10.0);
     for (int i = 0; i < 4; ++i) {
       const auto k = static_cast<std::size_t>(i);
@@ -203,12 +211,13 @@ Result run(const Scenario& sc) {
       const double out = std::round((lpf[k] + noise(rng)) / q) * q;
       SensorSample s;
       s.phi_rad = std::remainder(out, 2.0 * kPi);
-      s.time_ns = static_cast<std::int64_t>(t + 1) * 1'000'000;  // receive time - the latency byte
+      // Dated as the daemon's sensor front end dates it: the arrival minus the latency the sensor
+      // reports in byte 7, its low-pass's group delay (the transport delay stays unaccounted).
       s.receive_time_ns = static_cast<std::int64_t>(t + 1 + kDelayMs) * 1'000'000;
+      s.time_ns = s.receive_time_ns - kLatencyByteNs;
       wire.push_back({t + 1 + kDelayMs, static_cast<Sensor>(i), s, 0.0});
       if (sc.rate_samples && i < 3 && t > 0) {
-        InFlight r{t + 1 + kDelayMs, static_cast<Sensor>(i), s,
-                   link_rate[i] + 0.005 * noise(rng) / (0.01 * kDeg)};
+        InFlight r{t + 1 + kDelayMs, static_cast<Sensor>(i), s, rate_lpf[i] + rate_noise(rate_rng)};
         if (r.rate == 0.0) r.rate = 1e-12;
         wire.push_back(r);
       }

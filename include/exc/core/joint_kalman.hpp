@@ -4,27 +4,29 @@
 // sensors, at their own time stamps) and, where a sensor sends them, by angular-rate samples.
 // It sits beside core::Estimator (which keeps judging sensor health); the loop picks.
 //
-// State (14): theta_1..3 [rad], omega_1..3 [rad/s], k_1..3 (velocity gain of each joint's model,
-// [1], so a machine 20 % faster than its calibration is learnt), c (the cab inclinometer's angle
-// phi_4 [rad]) and y_1..4 (each inclinometer's own first-order low-pass output [rad]). One filter
-// for the three joints because the link sensors see sums of joints (Eq. (1) solved for phi:
-// psi_1 = theta_1 + c + alpha_1, psi_2 = theta_1 + theta_2 - pi + c - alpha_2,
-// psi_3 = theta_1 + theta_2 - theta_3 - pi + c + alpha_3, psi_4 = c).
+// State (10), ordered per joint: (theta_j [rad], omega_j [rad/s], k_j [1]) for j = boom, stick,
+// bucket, then c, the cab inclinometer's angle phi_4 [rad]. k_j is the velocity gain of joint j's
+// model (a machine 20 % faster than its calibration is learnt). One filter for the three joints
+// because the link sensors see sums of joints (Eq. (1) solved for phi: psi_1 = theta_1 + c +
+// alpha_1, psi_2 = theta_1 + theta_2 - pi + c - alpha_2, psi_3 = theta_1 + theta_2 - theta_3 - pi + c
+// + alpha_3, psi_4 = c): the bucket joint is the difference of the stick's and the bucket link's
+// readings, so its estimate uses both, with their joint covariance.
 //
-// Prediction over a step dt (the valve chain in 4 sub-steps):
+// Prediction over a step dt (sub-steps of at most 5 ms):
 //   spool s_j:  ds/dt = (u_j(t - dead_time_j) - s) / lag_j        (deterministic, from commands)
-//   m_j      = omega_m_j(theta_j) v_n_j(s_j)                       Eq. (9), averaged over the step
-//   theta'   = theta + dt (omega + omega') / 2
-//   omega'   = omega + a (k m - omega),  a = 1 - exp(-dt / model_time_constant_s)
-//   y_i'     = y_i + b (psi_i(mid-step) - y_i),  b = 1 - exp(-dt 2 pi f_lpf)
+//   m_j      = omega_m_j(theta_j) v_n_j(s_j)                       Eq. (9)
+//   omega'   = omega + a (k m - omega),  a = 1 - exp(-h / model_time_constant_s)
+//   theta'   = theta + h (omega + omega') / 2
 //   k', c'   = k, c (random walks)
+// The Jacobian F is block diagonal (a 3x3 block per joint, 1 for c), so F P F^T is nine 3x3
+// products, not a dense 10x10 one.
 // Correction: update(now) takes the pending samples in time order; the filter steps to each
-// sample's own stamp and applies it there (sensors up to a period apart in phase cost nothing), an
-// angle sample measuring y_i (so a 10 Hz sensor filter costs no lag), a rate sample psi_i'. A
-// sample older than the filter's time (a late arrival) is back-extrapolated along y_i' = (psi_i -
-// y_i) / tau, its variance inflated by the process noise over its age. Residuals are wrapped to
-// (-pi, pi] (the sensors' seam). The output is the state carried forward to `now` (a copy). Cost:
-// ~4 us per cycle with four samples (docs/CONTROL.md).
+// sample's own time and corrects it there (sensors up to a period apart in phase cost nothing). A sample's
+// stamp is when it was measured as the daemon dates it (arrival minus the latency the sensor reports, its
+// output filter's group delay), so the reading is psi(stamp - sensor_delay_s), the transport delay the stamp
+// leaves out: it is applied at that instant. A sample older than the filter's time (a late arrival) is
+// back-extrapolated along omega, its variance inflated by the process noise over its age. Residuals are
+// wrapped to (-pi, pi] (the sensors' seam). The output is the mean carried forward to `now` (a copy).
 //
 // Units: rad, rad/s, s; times CLOCK_MONOTONIC (or simulated) ns. Fixed-size state and queues:
 // add_sample / add_rate_sample / command / update neither allocate, lock nor throw; 100 Hz loop
@@ -53,8 +55,10 @@ struct JointKalmanConfig {
   ArmParameters arm;
   JointModels models{};
   std::array<ValveDynamics, 3> valve{};
-  double sensor_lowpass_hz = 10.0;      ///< the inclinometers' own first-order low-pass; 0 = none [Hz]
-  double sensor_delay_s = 0.0;          ///< delay not accounted for in the samples' time stamps [s]
+  /// Delay between a sample's stamp and the instant its reading shows, not accounted for in the
+  /// stamp: the transport from the sensor to the daemon (the stamp is the arrival minus the
+  /// latency the sensor reports, which covers its own filters only) [s].
+  double sensor_delay_s = 0.005;
   double angle_noise_rad = 2.5e-4;      ///< angle sample std dev (noise and quantisation) [rad]
   double rate_noise_rad_s = 0.01;       ///< rate sample std dev [rad/s]
   double accel_noise = 1.0;             ///< omega's process noise density [rad/s^2 / sqrt(Hz)]
@@ -111,7 +115,7 @@ class JointKalman {
   [[nodiscard]] bool config_ok() const noexcept { return ok_; }
 
  private:
-  static constexpr int kStates = 14;
+  static constexpr int kStates = 10;
   using Vec = Eigen::Matrix<double, kStates, 1>;
   using Mat = Eigen::Matrix<double, kStates, kStates>;
   struct Pending {
@@ -126,17 +130,22 @@ class JointKalman {
   };
   [[nodiscard]] std::array<double, 3> duty_at(std::int64_t t_ns) const noexcept;
   void initialise() noexcept;
-  /// Carries x (and spool) from from_ns to to_ns; the covariance too when p is given.
+  /// Carries the mean x (and spool) from from_ns to to_ns; speed (if given) gets Eq. (9)'s m_j of
+  /// the last sub-step.
   void propagate(Vec& x, std::array<double, 3>& spool, std::int64_t from_ns, std::int64_t to_ns,
-                 Mat* p) const noexcept;
+                 std::array<double, 3>* speed = nullptr) const noexcept;
+  /// Predicts p_ over dt_s from the mean x (the Jacobian at x, the model speeds m).
+  void propagate_covariance(const Vec& x, double dt_s) noexcept;
   void correct(const Pending& p) noexcept;
   void publish(std::int64_t now_ns, const Vec& x) noexcept;
 
   JointKalmanConfig c_;
   bool ok_ = false;
+  std::int64_t delay_ns_ = 0;  // sensor_delay_s
   Vec x_ = Vec::Zero();
   Mat p_ = Mat::Zero();
   std::array<double, 3> spool_{};
+  std::array<double, 3> model_speed_{};  // Eq. (9) at the newest mean step, for the Jacobian [rad/s]
   std::int64_t t_ns_ = 0;
   bool initialised_ = false;
   std::array<Pending, kQueueCapacity> queue_{};
