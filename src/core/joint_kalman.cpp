@@ -145,13 +145,15 @@ void JointKalman::command(const std::array<double, 3>& duty, std::int64_t time_n
   cmd_count_ = std::min(cmd_count_ + 1, kCommandCapacity);
 }
 
-std::array<double, 3> JointKalman::duty_at(std::int64_t t_ns) const noexcept {
-  for (int i = 1; i <= cmd_count_; ++i) {
-    const Command& c =
-        commands_[static_cast<std::size_t>((cmd_head_ - i + kCommandCapacity) % kCommandCapacity)];
-    if (c.time_ns <= t_ns) return c.duty;
+double JointKalman::duty_at(std::int64_t t_ns, std::size_t joint) const noexcept {
+  // Newest first: the dead time reaches a few commands back.
+  int idx = cmd_head_;
+  for (int i = 0; i < cmd_count_; ++i) {
+    idx = idx == 0 ? kCommandCapacity - 1 : idx - 1;
+    const Command& c = commands_[static_cast<std::size_t>(idx)];
+    if (c.time_ns <= t_ns) return c.duty[joint];
   }
-  return {0.0, 0.0, 0.0};
+  return 0.0;
 }
 
 void JointKalman::initialise() noexcept {
@@ -196,7 +198,7 @@ void JointKalman::propagate(Vec& x, std::array<double, 3>& spool, std::int64_t f
     double m = 0.0;
     for (int i = 0; i < n; ++i) {
       const auto t_i = from_ns + static_cast<std::int64_t>((i + 0.5) * h * 1e9);
-      spool[k] += b * (duty_at(t_i - dead_ns)[k] - spool[k]);    // the spool's lag behind the delayed command
+      spool[k] += b * (duty_at(t_i - dead_ns, k) - spool[k]);    // the spool's lag behind the delayed command
       m = c_.models[k].velocity(theta + 0.5 * h * w, spool[k]);  // Eq. (9) at the spool's opening
       const double w_next = w + a * (gain * m - w);
       theta += 0.5 * h * (w + w_next);  // trapezoid over the sub-step
@@ -214,29 +216,39 @@ void JointKalman::propagate_covariance(const Vec& x, double dt) noexcept {
   const double a = 1.0 - std::exp(-dt / c_.model_time_constant_s);
   // Per joint: theta' = theta + dt (1 - a/2) omega + dt a m k / 2, omega' = (1 - a) omega + a m k,
   // k' = k (the model speed's own dependence on theta is neglected: omega_m varies slowly).
-  std::array<Eigen::Matrix3d, 3> f;
-  for (int j = 0; j < 3; ++j) {
-    const double m = model_speed_[static_cast<std::size_t>(j)];
-    Eigen::Matrix3d& fj = f[static_cast<std::size_t>(j)];
-    fj << 1.0, dt * (1.0 - 0.5 * a), 0.5 * dt * a * m,  //
-        0.0, 1.0 - a, a * m,                            //
-        0.0, 0.0, 1.0;
+  // F_j = [1 f01 f02; 0 f11 f12; 0 0 1]: its non-trivial entries per joint.
+  struct Block {
+    double f01, f02, f11, f12;
+  };
+  std::array<Block, 3> f{};
+  for (std::size_t j = 0; j < 3; ++j) {
+    const double m = model_speed_[j];
+    f[j] = Block{dt * (1.0 - 0.5 * a), 0.5 * dt * a * m, 1.0 - a, a * m};
+  }
+  // F P F^T: F is block diagonal, so the block of joints (i, j) is F_i P_ij F_j^T and the cab's
+  // column F_i P_ic. Left multiplication by F_i mixes rows 0 and 1 of a block with the rows below
+  // them, right multiplication by F_j^T the columns: twelve multiply-adds per row or column pass,
+  // no dense 10x10 product (and no 3x3 one through Eigen's generic kernels, which the profile
+  // showed not inlined).
+  const auto left = [](const Block& b, double* r0, double* r1, const double* r2, int n, int stride) {
+    for (int c = 0; c < n; ++c) {
+      const int o = c * stride;
+      r0[o] = r0[o] + b.f01 * r1[o] + b.f02 * r2[o];
+      r1[o] = b.f11 * r1[o] + b.f12 * r2[o];
+    }
+  };
+  double* pd = p_.data();        // column-major: p_(r, c) = pd[r + 10 c]
+  for (int i = 0; i < 3; ++i) {  // rows of joint i: P <- F P (every column, the cab's too)
+    left(f[static_cast<std::size_t>(i)], pd + th(i), pd + om(i), pd + gn(i), kStates, kStates);
+  }
+  for (int j = 0; j < 3; ++j) {  // columns of joint j: (F P) <- (F P) F^T
+    left(f[static_cast<std::size_t>(j)], pd + kStates * th(j), pd + kStates * om(j), pd + kStates * gn(j),
+         kStates, 1);
+  }
+  for (int c = 1; c < kStates; ++c) {  // the two passes round differently on each side: mirror
+    for (int r = 0; r < c; ++r) p_(c, r) = p_(r, c);
   }
   (void)x;
-  // F P F^T block by block: F is block diagonal, so block (i, j) is F_i P_ij F_j^T (and the cab's
-  // row F_i P_ic); nine 3x3 products in place of a dense 10x10 one.
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Matrix3d& fi = f[static_cast<std::size_t>(i)];
-    for (int j = i; j < 3; ++j) {
-      const Eigen::Matrix3d blk =
-          fi * p_.block<3, 3>(3 * i, 3 * j) * f[static_cast<std::size_t>(j)].transpose();
-      p_.block<3, 3>(3 * i, 3 * j) = blk;
-      if (j != i) p_.block<3, 3>(3 * j, 3 * i) = blk.transpose();
-    }
-    const Eigen::Vector3d col = fi * p_.block<3, 1>(3 * i, kCab);
-    p_.block<3, 1>(3 * i, kCab) = col;
-    p_.block<1, 3>(kCab, 3 * i) = col.transpose();
-  }
   const double qa = c_.accel_noise * c_.accel_noise;
   for (int j = 0; j < 3; ++j) {
     // White acceleration noise on omega (the model's error), integrated into theta.
@@ -282,8 +294,12 @@ void JointKalman::correct(const Pending& s) noexcept {
   }
   const double predicted = hrow.dot(x_) + (s.rate ? 0.0 : link_offset(c_.arm, s.sensor));
   double residual = s.value - predicted;
-  if (!s.rate) residual = std::remainder(residual, 2.0 * kPi);  // the sensors' +-pi seam
-  const Vec ph = p_ * hrow;
+  if (!s.rate && std::abs(residual) > kPi) residual = std::remainder(residual, 2.0 * kPi);  // the +-pi seam
+  // P h over h's non-zeros only (the link's joints and the cab).
+  Vec ph = p_.col(kCab) * hrow[kCab];
+  for (int k = 0; k < kCab; ++k) {
+    if (hrow[k] != 0.0) ph.noalias() += p_.col(k) * hrow[k];
+  }
   const double sv = hrow.dot(ph) + r;
   if (!(sv > 0.0) || !std::isfinite(residual)) return;
   // P - ph ph^T / s is symmetric by construction: no re-symmetrising.

@@ -128,7 +128,8 @@ class JointKalman {
     std::int64_t time_ns = 0;
     std::array<double, 3> duty{};
   };
-  [[nodiscard]] std::array<double, 3> duty_at(std::int64_t t_ns) const noexcept;
+  /// The duty of `joint` in force at t_ns (the newest command sent at or before it; 0 before any).
+  [[nodiscard]] double duty_at(std::int64_t t_ns, std::size_t joint) const noexcept;
   void initialise() noexcept;
   /// Carries the mean x (and spool) from from_ns to to_ns; speed (if given) gets Eq. (9)'s m_j of
   /// the last sub-step.
