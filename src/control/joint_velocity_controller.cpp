@@ -18,6 +18,23 @@ bool finite_pos(double x) noexcept {
 // away only as evidence accumulates ((rad/s)^2: a slow joint's squared speed).
 constexpr double kPriorWeight = 0.0025;
 
+// The valve's opening beyond the dead zone of the duty's side, signed like the duty [-1, 1]: the
+// model's dead zone is where the joint starts to move, i.e. where the spool starts to open.
+double opening_of(const core::JointModel& m, double duty) noexcept {
+  if (duty == 0.0) return 0.0;
+  const double dz = duty > 0.0 ? m.positive.deadzone : m.negative.deadzone;
+  const double o = std::max(std::abs(duty) - dz, 0.0) / std::max(1.0 - dz, 1e-6);
+  return duty > 0.0 ? o : -o;
+}
+
+// Inverse of opening_of for a non-zero opening; zero opening is a closed valve: duty 0.
+double duty_of(const core::JointModel& m, double opening) noexcept {
+  if (opening == 0.0) return 0.0;
+  const double dz = opening > 0.0 ? m.positive.deadzone : m.negative.deadzone;
+  const double d = dz + std::min(std::abs(opening), 1.0) * (1.0 - dz);
+  return opening > 0.0 ? d : -d;
+}
+
 }  // namespace
 
 const char* to_string(VelocityControlMode m) noexcept {
@@ -45,6 +62,10 @@ const char* validate(const JointVelocitySettings& s) noexcept {
     }
     if (!(std::isfinite(g.zero_demand_rad_s) && g.zero_demand_rad_s >= 0.0)) {
       return "joint velocity: zero_demand_rad_s must be finite and >= 0";
+    }
+    if (!(std::isfinite(g.lead.lag_s) && g.lead.lag_s >= 0.0 && finite_pos(g.lead.target_s) &&
+          std::isfinite(g.lead.release) && g.lead.release >= 0.0 && g.lead.release < 1.0)) {
+      return "joint velocity: lead needs lag_s >= 0, target_s > 0, 0 <= release < 1";
     }
     const VelocityAdaptation& a = g.adapt;
     if (!finite_pos(a.time_constant_s)) return "joint velocity: adapt.time_constant_s must be > 0";
@@ -78,7 +99,30 @@ void JointVelocityController::reset() noexcept {
   for (Joint& j : joints_) {
     j.pid.reset();
     j.last_sign = 0;
+    j.spool = 0.0;
   }
+}
+
+double JointVelocityController::lead_step(int j, double duty, double p_f, double dt_s) noexcept {
+  const auto k = static_cast<std::size_t>(j);
+  const SpoolLead& l = settings_.joint[k].lead;
+  Joint& jt = joints_[k];
+  if (settings_.mode != VelocityControlMode::kFfPid || !(l.lag_s > l.target_s)) return duty;
+  const core::JointModel& m = models_[k];
+  // The lead acts on the feedforward's opening only: amplifying the PID's correction as well
+  // (lag/target = 2-3 at high frequency) made the bucket limit-cycle at 5 Hz on ze205e.
+  const double o_f = opening_of(m, p_f);
+  const double a = 1.0 - std::exp(-dt_s / l.lag_s);  // the modelled spool's step response in one cycle
+  // The gain lag/target, but never more than lands the modelled spool on o_f in one cycle (1/a):
+  // the model's spool never overshoots its demand, so a brake never crosses the centre on it.
+  double u_f = std::clamp(jt.spool + std::min(l.lag_s / l.target_s, 1.0 / a) * (o_f - jt.spool), -1.0, 1.0);
+  // A brake ends where the modelled spool is closed: from then on a stop is a closed valve.
+  if (o_f == 0.0 && std::abs(jt.spool) <= l.release) u_f = 0.0;
+  jt.spool += (u_f - jt.spool) * a;
+  if (o_f == 0.0 && u_f == 0.0) jt.spool = 0.0;
+  const double o = opening_of(m, duty);
+  if (o == 0.0 && u_f == 0.0) return 0.0;
+  return duty_of(m, std::clamp(o + (u_f - o_f), -1.0, 1.0));
 }
 
 void JointVelocityController::reset_adaptation() noexcept {
@@ -96,6 +140,11 @@ void JointVelocityController::bumpless(int joint, double duty_now, double theta,
   const auto k = static_cast<std::size_t>(joint);
   Joint& jt = joints_[k];
   const int s = std::abs(omega_desired) < settings_.joint[k].zero_demand_rad_s ? 0 : sign_of(omega_desired);
+  // The spool-lag compensation's modelled spool: where the outgoing duty holds it (long enough
+  // ago) at a stop, else where the feedforward asks for, so the lead adds nothing at the switch.
+  jt.spool = s == 0 ? opening_of(models_[k], std::clamp(duty_now, -1.0, 1.0))
+                    : opening_of(models_[k], models_[k].feedforward_duty(
+                                                 theta, omega_desired / jt.adapt.k[s > 0 ? 0 : 1]));
   if (s == 0) {
     jt.pid.reset();
     jt.last_sign = 0;
@@ -156,11 +205,20 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
     const double wd = omega_desired[j];
     const double th = theta[j];
     const double w = omega[j];
-    if (!std::isfinite(wd) || !std::isfinite(th) || !std::isfinite(w) || std::abs(wd) < g.zero_demand_rad_s) {
-      // A stop: the closed valve holds the cylinder; nothing to integrate.
+    if (!std::isfinite(wd) || !std::isfinite(th) || !std::isfinite(w)) {
+      jt.pid.reset();  // nothing to trust: a closed valve, no brake
+      jt.last_sign = 0;
+      jt.spool = 0.0;
+      continue;
+    }
+    if (std::abs(wd) < g.zero_demand_rad_s) {
+      // A stop: the closed valve holds the cylinder; nothing to integrate. With the spool-lag
+      // compensation the spool is first braked shut (a few cycles), then the duty is zero.
       jt.pid.reset();
       jt.last_sign = 0;
-      if (g.adapt.enabled && std::isfinite(th)) adapt_step(j, th, w, 0.0, dt_s);
+      r.duty[k] = lead_step(j, 0.0, 0.0, dt_s);
+      r.lead[k] = r.duty[k];
+      if (g.adapt.enabled) adapt_step(j, th, w, r.duty[k], dt_s);
       continue;
     }
     const int s = sign_of(wd);
@@ -170,6 +228,8 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
     const double wm = std::abs(m.omega_m(th, s));
     if (!(wm > 1e-6)) {
       jt.pid.reset();  // the model says this direction cannot move here: refuse to push
+      r.duty[k] = lead_step(j, 0.0, 0.0, dt_s);
+      r.lead[k] = r.duty[k];
       continue;
     }
     const double ks = g.adapt.enabled ? jt.adapt.k[s > 0 ? 0 : 1] : 1.0;
@@ -209,6 +269,9 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
     }
     const double p_pid = duty - p_f;     // Eq. (12)'s split of the duty, for the logs
     duty = std::clamp(duty, -1.0, 1.0);  // Eq. (12)
+    const double sent = lead_step(j, duty, p_f, dt_s);
+    r.lead[k] = sent - duty;
+    duty = sent;
     r.duty[k] = duty;
     r.feedforward[k] = p_f;
     r.feedback[k] = p_pid;

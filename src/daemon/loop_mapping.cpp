@@ -50,7 +50,13 @@ control::ModeManagerSettings mode_manager_settings(const core::MachineConfig& m)
   s.limits = control::limit_settings_from(m.limits);
   // Eq. (11) feeds back the normalised error (omega_d - omega) / |omega_m(theta)|: the machine
   // file's velocity gains are in those units (gains.velocity.*: duty per unit normalised velocity).
-  for (std::size_t j = 0; j < 3; ++j) s.velocity.joint[j].pid = m.gains.velocity[j];
+  for (std::size_t j = 0; j < 3; ++j) {
+    s.velocity.joint[j].pid = m.gains.velocity[j];
+    // The FF-PID's spool-lag compensation models the spool the velocity estimate models; not on
+    // the boom, whose 1.6 Hz ringing the sharper start and brake excite (exc-bench velocity on four
+    // commissioned plants: boom steps 0.036-0.057 rad/s without, 0.050-0.076 with).
+    if (j > 0) s.velocity.joint[j].lead.lag_s = m.velocity_estimate.valve[j].lag_s;
+  }
   s.trajectory.position = m.gains.trajectory;
   s.trajectory.joints = m.limits.joints;
   s.trajectory.max_speed_rad_s = m.limits.max_speed_rad_s;

@@ -8,6 +8,7 @@
 // open-loop FF's. The controllers feed back the loop's velocity estimate (the machine file's kind).
 #include <array>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "bench.hpp"
@@ -24,10 +25,13 @@ constexpr std::array<control::VelocityControlMode, 3> kModes{control::VelocityCo
 constexpr std::array<const char*, 3> kModeName{"ff", "pid", "ffpid"};
 constexpr double kStepS = 1.5;
 constexpr double kPeriodS = 4.0;
+constexpr double kTransientS = 0.3;  // a step's transient: dead time + 2-3 spool lags
 
 struct Run {
   double mean_abs_error = NAN;
+  double transient_error = NAN;  // the part of mean_abs_error within kTransientS of a demand change
   std::vector<double> t, w, w_d;
+  std::vector<double> w_est, duty;  // the loop's estimate and the applied duty (traces)
   std::vector<double> compute_s;
   std::vector<double> age_oldest_s, age_newest_s;  // sensor-to-command age of each cycle
 };
@@ -83,8 +87,19 @@ Run run_demand(const Options& o, const core::MachineConfig& m, control::Velocity
     r.t.push_back(t);
     r.w.push_back(w);
     r.w_d.push_back(wd);
+    r.w_est.push_back(rig.loop.control_estimate().omega[j]);
+    r.duty.push_back(rig.sim.truth().duty[static_cast<std::size_t>(j)]);
   }
   r.mean_abs_error = mean(err);
+  // The part of the mean accumulated within kTransientS of a change of the demand (a step's start,
+  // stop or reversal): what the valve's dead time and lag cost before any feedback can act.
+  double transient = 0.0, since_change = 1e9;
+  for (std::size_t i = 0; i < err.size(); ++i) {
+    if (i == 0 ? r.w_d[0] != 0.0 : r.w_d[i] != r.w_d[i - 1]) since_change = 0.0;
+    if (since_change < kTransientS) transient += err[i];
+    since_change += rig.period_s();
+  }
+  r.transient_error = err.empty() ? NAN : transient / static_cast<double>(err.size());
   return r;
 }
 
@@ -132,8 +147,13 @@ Result run_velocity(const Options& o) {
       "are mean |omega_true - omega_d| over every cycle, from the plant's truth. The controllers feed back "
       "the loop's velocity estimate (`velocity_estimate.kind` = " +
       std::string(m.velocity_estimate.kind == core::VelocityEstimatorKind::kKalman ? "kalman" : "slope") +
-      "). Measured on the shipped, uncalibrated machine file: its joint models are nominal, not fitted "
-      "to this plant (calibration of machine files comes later), which is what FF alone shows.";
+      "). The machine file is the one printed below: with --plant, the nominal file commissioned on this "
+      "plant by the calibration tools (exc-bench commission), so FF alone is the fitted joint model's "
+      "feedforward, far better than the paper's (stick steps 0.141 rad/s). `*_steps_transient_error_rad_s` "
+      "is the part of the steps figure accumulated within 0.3 s of each change of the demand: what the "
+      "valve's dead time and spool lag cost before any feedback can act. FF-PID here adds, beyond the "
+      "paper, the spool-lag compensation of the stick and bucket valves (JointVelocityController's "
+      "SpoolLead); FF and PID alone are the paper's.";
   Table t;
   t.header = {"joint", "mode", "steps [rad/s]", "periodic [rad/s]", "paper (stick) steps / periodic"};
   std::vector<double> compute;
@@ -162,6 +182,7 @@ Result run_velocity(const Options& o) {
       const std::string base = std::string(kModeName[k]) + "_" + kJoint[static_cast<std::size_t>(j)];
       r.metric(base + "_mean_abs_error_steps_rad_s", s.mean_abs_error);
       r.metric(base + "_mean_abs_error_periodic_rad_s", p.mean_abs_error);
+      r.metric(base + "_steps_transient_error_rad_s", s.transient_error);
       static constexpr std::array<const char*, 3> kPaper{"0.141 / 0.111", "0.070 / 0.093", "0.051 / 0.052"};
       t.rows.push_back({kJoint[static_cast<std::size_t>(j)], kModeName[k], fmt(s.mean_abs_error),
                         fmt(p.mean_abs_error), j == 1 ? kPaper[k] : "-"});
@@ -280,6 +301,8 @@ Result run_velocity(const Options& o) {
   tr.column("omega_ffpid_rad_s") = ffpid.w;
   tr.column("omega_ff_rad_s") = ff.w;
   tr.column("omega_d_rad_s") = ffpid.w_d;
+  tr.column("omega_ffpid_estimate_rad_s") = ffpid.w_est;
+  tr.column("duty_ffpid") = ffpid.duty;
   r.traces.push_back(tr);
   return r;
 }

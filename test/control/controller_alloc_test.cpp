@@ -43,6 +43,7 @@ TEST(ControllerNoAllocation, EveryControllerAndTheEstimatorAllocateNothingPerCyc
   const core::ArmParameters arm;
   ModeManagerSettings s;
   s.velocity.joint[1].adapt.enabled = true;  // the adaptation path too
+  s.velocity.joint[2].lead.lag_s = 0.08;     // and the spool-lag compensation's
   ModeManager m(testing::test_models(), arm, s);
   core::JointKalmanConfig kc;
   kc.models = testing::test_models();

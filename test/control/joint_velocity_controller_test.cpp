@@ -139,6 +139,104 @@ TEST(JointVelocityController, BumplessTakeOverStartsFromTheOutgoingDuty) {
   EXPECT_GT(std::abs(r.feedforward[1] - 0.45), 0.01) << "the feedforward alone would have jumped";
 }
 
+// ---- spool-lag compensation (SpoolLead) -------------------------------------------------------
+
+JointVelocitySettings with_lead(VelocityControlMode m) {
+  JointVelocitySettings s = settings(m);
+  for (auto& j : s.joint) {
+    j.lead.lag_s = 0.08;
+    j.lead.target_s = 0.03;
+  }
+  return s;
+}
+
+TEST(JointVelocityController, SpoolLeadStartsWithABurstThatFadesIntoTheFfPidDuty) {
+  // The estimate is held at the demand (no feedback action): what is left is the lead alone.
+  JointVelocityController plain(test_models(), settings(VelocityControlMode::kFfPid));
+  JointVelocityController lead(test_models(), with_lead(VelocityControlMode::kFfPid));
+  const JointVelocityResult first = lead.update(demand(0, 0.4, 0), kMid, demand(0, 0.4, 0), 0.01);
+  const JointVelocityResult ref = plain.update(demand(0, 0.4, 0), kMid, demand(0, 0.4, 0), 0.01);
+  // From a closed spool the opening sent is lag/target = 2.67 times the feedforward's.
+  const double dz = test_models()[1].positive.deadzone;
+  const double o = (ref.duty[1] - dz) / (1.0 - dz);
+  EXPECT_NEAR(first.duty[1], dz + std::min(1.0, 0.08 / 0.03 * o) * (1.0 - dz), 1e-9);
+  EXPECT_GT(first.duty[1], ref.duty[1] + 0.1) << "a burst at the start";
+  EXPECT_NEAR(first.lead[1], first.duty[1] - ref.duty[1], 1e-12);
+  double prev = first.duty[1];
+  JointVelocityResult r = first;
+  for (int i = 0; i < 40; ++i) {
+    r = lead.update(demand(0, 0.4, 0), kMid, demand(0, 0.4, 0), 0.01);
+    EXPECT_LE(r.duty[1], prev + 1e-12) << "the burst only fades, cycle " << i;
+    EXPECT_GE(r.duty[1], ref.duty[1] - 1e-12) << "never below the uncompensated duty, cycle " << i;
+    prev = r.duty[1];
+  }
+  EXPECT_NEAR(r.duty[1], ref.duty[1], 2e-3) << "after 0.4 s the modelled spool has arrived";
+}
+
+TEST(JointVelocityController, SpoolLeadBrakesAStopThenTheDutyIsExactlyZero) {
+  JointVelocityController c(test_models(), with_lead(VelocityControlMode::kFfPid));
+  for (int i = 0; i < 100; ++i) (void)c.update(demand(0, 0.4, 0), kMid, demand(0, 0.4, 0), 0.01);
+  const JointVelocityResult brake = c.update(demand(0, 0, 0), kMid, demand(0, 0.4, 0), 0.01);
+  EXPECT_LE(brake.duty[1], -test_models()[1].negative.deadzone) << "driven past the centre";
+  int zero_from = -1;
+  for (int i = 0; i < 100; ++i) {
+    const JointVelocityResult r = c.update(demand(0, 0, 0), kMid, demand(0, 0.2, 0), 0.01);
+    EXPECT_LE(r.duty[1], 0.0) << "a brake, never a push on in the old direction, cycle " << i;
+    if (r.duty[1] == 0.0 && zero_from < 0) zero_from = i;
+    if (zero_from >= 0) {
+      EXPECT_EQ(r.duty[1], 0.0) << "once closed, a stop stays a closed valve, cycle " << i;
+    }
+  }
+  ASSERT_GE(zero_from, 0);
+  EXPECT_LT(zero_from, 25) << "the brake ends when the modelled spool is shut";
+}
+
+TEST(JointVelocityController, SpoolLeadFromRestIsNothingAndNonFiniteInputDropsIt) {
+  JointVelocityController c(test_models(), with_lead(VelocityControlMode::kFfPid));
+  const JointVelocityResult rest = c.update(demand(0, 0, 0), kMid, demand(0, 0, 0), 0.01);
+  for (double d : rest.duty) EXPECT_EQ(d, 0.0);
+  for (int i = 0; i < 50; ++i) (void)c.update(demand(0, 0.4, 0), kMid, demand(0, 0.4, 0), 0.01);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const JointVelocityResult r = c.update(demand(0, nan, 0), kMid, demand(0, 0.4, 0), 0.01);
+  EXPECT_EQ(r.duty[1], 0.0) << "nothing to trust: no brake either";
+  const JointVelocityResult after = c.update(demand(0, 0, 0), kMid, demand(0, 0.4, 0), 0.01);
+  EXPECT_EQ(after.duty[1], 0.0) << "the modelled spool was dropped with the input";
+}
+
+TEST(JointVelocityController, SpoolLeadIsOffForFfAndPidAlone) {
+  for (VelocityControlMode m : {VelocityControlMode::kFeedforward, VelocityControlMode::kPid}) {
+    JointVelocityController a(test_models(), settings(m));
+    JointVelocityController b(test_models(), with_lead(m));
+    for (int i = 0; i < 30; ++i) {
+      const double wd = i < 15 ? 0.4 : 0.0;
+      const JointVelocityResult ra = a.update(demand(0, wd, 0), kMid, demand(0, 0.1, 0), 0.01);
+      const JointVelocityResult rb = b.update(demand(0, wd, 0), kMid, demand(0, 0.1, 0), 0.01);
+      EXPECT_EQ(ra.duty[1], rb.duty[1]) << to_string(m) << " cycle " << i;
+      EXPECT_EQ(rb.lead[1], 0.0);
+    }
+  }
+}
+
+TEST(JointVelocityController, SpoolLeadKeepsTheBumplessTakeOver) {
+  JointVelocityController c(test_models(), with_lead(VelocityControlMode::kFfPid));
+  c.bumpless(1, 0.45, kMid[1], 0.3);
+  const JointVelocityResult r = c.update(demand(0, 0.3, 0), kMid, demand(0, 0.3, 0), 0.01);
+  EXPECT_NEAR(r.duty[1], 0.45, 1e-9);
+  EXPECT_EQ(r.lead[1], 0.0) << "the modelled spool starts where the feedforward asks";
+}
+
+TEST(JointVelocityController, SpoolLeadSettingsAreValidated) {
+  JointVelocitySettings s = with_lead(VelocityControlMode::kFfPid);
+  s.joint[2].lead.target_s = 0.0;
+  EXPECT_NE(validate(s), nullptr);
+  s = with_lead(VelocityControlMode::kFfPid);
+  s.joint[0].lead.lag_s = std::numeric_limits<double>::infinity();
+  EXPECT_NE(validate(s), nullptr);
+  s = with_lead(VelocityControlMode::kFfPid);
+  s.joint[1].lead.release = 1.0;
+  EXPECT_NE(validate(s), nullptr);
+}
+
 TEST(JointVelocityController, InvalidSettingsGiveZeroDuty) {
   JointVelocitySettings s;
   s.joint[0].pid.kp = -1.0;
@@ -213,6 +311,39 @@ TEST(JointVelocityClosedLoop, FfPidStepSettlesAndBeatsFfAndPidAlone) {
   EXPECT_LT(ffpid.steady_state_error, 0.01) << "the integrator removes the model's error";
   EXPECT_GT(ff.steady_state_error, 0.03) << "the plant really differs from the model";
   EXPECT_LT(ffpid.settling_time_s, 1.5);
+}
+
+TEST(JointVelocityClosedLoop, SpoolLeadCutsTheStartAndStopTransientsWithoutAReversal) {
+  // +0.4 rad/s for 1.5 s, then a stop, on the simulated valve (dead time 30 ms, lag 80 ms): the
+  // error in the 0.3 s after the start and after the stop, with and without the compensation.
+  struct Transients {
+    double start = 0.0, stop = 0.0, min_after_stop = 0.0;
+  };
+  auto run = [](const JointVelocitySettings& s) {
+    JointVelocityController c(test_models(), s);
+    SimArm arm(kMid);
+    Transients t;
+    for (int i = 0; i < 300; ++i) {
+      const double wd = i < 150 ? 0.4 : 0.0;
+      const core::EstimatedState e = arm.estimate();
+      const JointVelocityResult r = c.update(demand(0, wd, 0), e.theta, e.omega, 0.01);
+      arm.step(r.duty, 0.01);
+      const double err = std::abs(arm.omega()[1] - wd);
+      if (i < 30) t.start += err * 0.01;
+      if (i >= 150 && i < 180) t.stop += err * 0.01;
+      if (i >= 150) t.min_after_stop = std::min(t.min_after_stop, arm.omega()[1]);
+    }
+    return t;
+  };
+  const Transients plain = run(settings(VelocityControlMode::kFfPid));
+  const Transients lead = run(with_lead(VelocityControlMode::kFfPid));
+  std::printf(
+      "integrated |error| [rad] start / stop: without %.4f / %.4f, with %.4f / %.4f; min omega after stop "
+      "%.4f\n",
+      plain.start, plain.stop, lead.start, lead.stop, lead.min_after_stop);
+  EXPECT_LT(lead.start, 0.8 * plain.start);
+  EXPECT_LT(lead.stop, 0.8 * plain.stop);
+  EXPECT_GT(lead.min_after_stop, -0.02) << "the brake closes the valve, it does not drive the joint back";
 }
 
 TEST(JointVelocityClosedLoop, AdaptationLearnsTheSlowerMachine) {

@@ -70,6 +70,23 @@ struct VelocityAdaptation {
   double k_max = 1.6;
 };
 
+/// Spool-lag compensation (beyond the paper; FF-PID only). The main spool follows its pilot's
+/// demand with a first-order lag of lag_s (60-120 ms on these valves); the duty overdrives the
+/// pilot so that the spool, as a first-order model driven by the duties actually sent predicts it,
+/// follows the FF-PID's opening with target_s instead:
+///   o   = opening of the FF-PID duty beyond its dead zone, signed    [fraction of the spool stroke]
+///   u   = clamp(x + (lag_s / target_s) (o - x), -1, 1)                 the opening sent
+///   x  += (u - x) (1 - exp(-dt / lag_s))                               the modelled spool
+/// At a start u is a full-duty burst until x nears o; at a stop or a reversal the pilot is driven
+/// past the centre for the few cycles x needs to reach zero (a brake, not a push: x itself never
+/// crosses zero on the model), then the duty is exactly zero once |x| < release. Off (the paper's
+/// FF-PID) unless 0 < target_s < lag_s.
+struct SpoolLead {
+  double lag_s = 0.0;      ///< the spool's first-order time constant (machine file) [s]; 0 = off
+  double target_s = 0.03;  ///< time constant the compensated spool follows its demand with [s]
+  double release = 0.01;   ///< |modelled opening| below which a stop is exactly zero duty [1]
+};
+
 /// Settings of one joint.
 struct JointVelocityGains {
   /// Eq. (11) on the normalised error: kp [1 / unit normalised velocity], ki [1 / (unit n.v. s)],
@@ -77,6 +94,7 @@ struct JointVelocityGains {
   core::PidGains pid{1.0, 10.0, 0.0, -0.5, 0.5, core::AntiWindup::kConditionalIntegration, 0.0};
   double zero_demand_rad_s = 1e-3;  ///< smaller |omega_d| is a stop: zero duty [rad/s]
   bool reset_on_reversal = true;    ///< clear the integrator on a demanded sign change
+  SpoolLead lead;                   ///< FF-PID's spool-lag compensation (off by default)
   VelocityAdaptation adapt;
 };
 
@@ -93,6 +111,7 @@ struct JointVelocityResult {
   std::array<double, 3> duty{};               ///< p' of Eq. (12) [fraction]
   std::array<double, 3> feedforward{};        ///< p_f of Eq. (10)
   std::array<double, 3> feedback{};           ///< p_pid of Eq. (11)
+  std::array<double, 3> lead{};               ///< duty the spool-lag compensation added
   std::array<double, 3> gain{1.0, 1.0, 1.0};  ///< k_s used by the feedforward this cycle
 };
 
@@ -133,10 +152,12 @@ class JointVelocityController {
   };
   struct Joint {
     core::IncrementalPid pid;
-    int last_sign = 0;  // sign of the previous demand; 0 = stopped
+    int last_sign = 0;   // sign of the previous demand; 0 = stopped
+    double spool = 0.0;  // modelled spool opening under the duties sent, signed [1] (SpoolLead)
     Adapt adapt;
   };
   void reset_adapt(Adapt& a) const noexcept;
+  double lead_step(int j, double duty, double p_f, double dt_s) noexcept;
   void adapt_step(int j, double theta, double omega, double duty, double dt_s) noexcept;
 
   core::JointModels models_;
