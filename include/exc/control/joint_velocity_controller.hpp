@@ -18,12 +18,14 @@
 // in (rad/s) / (rad/s) at every angle and duty. With a commissioned joint model the slope dv_n/dp
 // is 4-5 at high duty, and the duty sum made the stick limit-cycle at 5 Hz (exc-bench velocity on
 // ze205e: FF-PID stick steps 0.081 rad/s against FF's 0.042; through v_n^-1, 0.041).
-// JointVelocityResult::feedback is p' - p_f, the duty the PID added (Eq. 12's p_pid).
+// JointVelocityResult::feedback is p' - p_f, the duty the PID added (Eq. 12's p_pid), lead the
+// duty the spool-lag compensation added on top (below).
 //
 // Deliberate behaviours (each a test in test/control/joint_velocity_controller_test.cpp)
 //   - mode: kFeedforward (p_pid = 0), kPid (p_f = 0), kFfPid (both): the paper's comparison;
 //   - |omega_d| < zero_demand_rad_s is a stop: exactly zero duty (the closed valve holds the
-//     cylinder) and the integrator is cleared;
+//     cylinder) and the integrator is cleared; with the spool-lag compensation, after the brake
+//     that shuts the modelled spool (a few cycles); a non-finite input is zero duty at once;
 //   - a demanded sign change (or a start from a stop) clears the integrator: what it had learnt
 //     belongs to the other direction's valve side, dead zone and hysteresis (3-5 %); the
 //     feedforward jumps straight across the dead zone to the new direction's opening;
@@ -37,7 +39,13 @@
 //     forgetting on (omega_measured, omega_predicted(delayed by the valve chain)) while the joint
 //     moves, bounded to [k_min, k_max]. It corrects the feedforward for a machine whose speed
 //     differs from its calibration (oil temperature, load, gravity on one side).
-//   - bumpless(): initialises the integrator so the first duty equals the outgoing controller's.
+//   - beyond the paper, FF-PID only (lead.lag_s > lead.target_s): spool-lag compensation
+//     (SpoolLead): the feedforward's valve opening is overdriven through a first-order model of
+//     the spool so that the spool follows it with target_s instead of lag_s: a full-duty burst at
+//     a start, a brake past the centre at a stop or reversal, never more than lands the modelled
+//     spool on its demand; the PID's correction is added unamplified;
+//   - bumpless(): initialises the integrator so the first duty equals the outgoing controller's
+//     (and the modelled spool so the compensation adds nothing at the switch).
 //
 // update() is allocation-, lock- and exception-free; fixed-size state; not thread-safe.
 #pragma once
