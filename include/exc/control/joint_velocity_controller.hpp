@@ -18,12 +18,14 @@
 // in (rad/s) / (rad/s) at every angle and duty. With a commissioned joint model the slope dv_n/dp
 // is 4-5 at high duty, and the duty sum made the stick limit-cycle at 5 Hz (exc-bench velocity on
 // ze205e: FF-PID stick steps 0.081 rad/s against FF's 0.042; through v_n^-1, 0.041).
-// JointVelocityResult::feedback is p' - p_f, the duty the PID added (Eq. 12's p_pid).
+// JointVelocityResult::feedback is p' - p_f, the duty the PID added (Eq. 12's p_pid), lead the
+// duty the spool-lag compensation added on top (below).
 //
 // Deliberate behaviours (each a test in test/control/joint_velocity_controller_test.cpp)
 //   - mode: kFeedforward (p_pid = 0), kPid (p_f = 0), kFfPid (both): the paper's comparison;
 //   - |omega_d| < zero_demand_rad_s is a stop: exactly zero duty (the closed valve holds the
-//     cylinder) and the integrator is cleared;
+//     cylinder) and the integrator is cleared; with the spool-lag compensation, after the brake
+//     that shuts the modelled spool (a few cycles); a non-finite input is zero duty at once;
 //   - a demanded sign change (or a start from a stop) clears the integrator: what it had learnt
 //     belongs to the other direction's valve side, dead zone and hysteresis (3-5 %); the
 //     feedforward jumps straight across the dead zone to the new direction's opening;
@@ -37,7 +39,13 @@
 //     forgetting on (omega_measured, omega_predicted(delayed by the valve chain)) while the joint
 //     moves, bounded to [k_min, k_max]. It corrects the feedforward for a machine whose speed
 //     differs from its calibration (oil temperature, load, gravity on one side).
-//   - bumpless(): initialises the integrator so the first duty equals the outgoing controller's.
+//   - beyond the paper, FF-PID only (lead.lag_s > lead.target_s): spool-lag compensation
+//     (SpoolLead): the feedforward's valve opening is overdriven through a first-order model of
+//     the spool so that the spool follows it with target_s instead of lag_s: a full-duty burst at
+//     a start, a brake past the centre at a stop or reversal, never more than lands the modelled
+//     spool on its demand; the PID's correction is added unamplified;
+//   - bumpless(): initialises the integrator so the first duty equals the outgoing controller's
+//     (and the modelled spool so the compensation adds nothing at the switch).
 //
 // update() is allocation-, lock- and exception-free; fixed-size state; not thread-safe.
 #pragma once
@@ -70,6 +78,23 @@ struct VelocityAdaptation {
   double k_max = 1.6;
 };
 
+/// Spool-lag compensation (beyond the paper; FF-PID only). The main spool follows its pilot's
+/// demand with a first-order lag of lag_s (60-120 ms on these valves); the duty overdrives the
+/// pilot so that the spool, as a first-order model driven by the duties actually sent predicts it,
+/// follows the FF-PID's opening with target_s instead:
+///   o   = opening of the FF-PID duty beyond its dead zone, signed    [fraction of the spool stroke]
+///   u   = clamp(x + (lag_s / target_s) (o - x), -1, 1)                 the opening sent
+///   x  += (u - x) (1 - exp(-dt / lag_s))                               the modelled spool
+/// At a start u is a full-duty burst until x nears o; at a stop or a reversal the pilot is driven
+/// past the centre for the few cycles x needs to reach zero (a brake, not a push: x itself never
+/// crosses zero on the model), then the duty is exactly zero once |x| < release. Off (the paper's
+/// FF-PID) unless 0 < target_s < lag_s.
+struct SpoolLead {
+  double lag_s = 0.0;      ///< the spool's first-order time constant (machine file) [s]; 0 = off
+  double target_s = 0.03;  ///< time constant the compensated spool follows its demand with [s]
+  double release = 0.01;   ///< |modelled opening| below which a stop is exactly zero duty [1]
+};
+
 /// Settings of one joint.
 struct JointVelocityGains {
   /// Eq. (11) on the normalised error: kp [1 / unit normalised velocity], ki [1 / (unit n.v. s)],
@@ -77,6 +102,7 @@ struct JointVelocityGains {
   core::PidGains pid{1.0, 10.0, 0.0, -0.5, 0.5, core::AntiWindup::kConditionalIntegration, 0.0};
   double zero_demand_rad_s = 1e-3;  ///< smaller |omega_d| is a stop: zero duty [rad/s]
   bool reset_on_reversal = true;    ///< clear the integrator on a demanded sign change
+  SpoolLead lead;                   ///< FF-PID's spool-lag compensation (off by default)
   VelocityAdaptation adapt;
 };
 
@@ -93,6 +119,7 @@ struct JointVelocityResult {
   std::array<double, 3> duty{};               ///< p' of Eq. (12) [fraction]
   std::array<double, 3> feedforward{};        ///< p_f of Eq. (10)
   std::array<double, 3> feedback{};           ///< p_pid of Eq. (11)
+  std::array<double, 3> lead{};               ///< duty the spool-lag compensation added
   std::array<double, 3> gain{1.0, 1.0, 1.0};  ///< k_s used by the feedforward this cycle
 };
 
@@ -133,10 +160,12 @@ class JointVelocityController {
   };
   struct Joint {
     core::IncrementalPid pid;
-    int last_sign = 0;  // sign of the previous demand; 0 = stopped
+    int last_sign = 0;   // sign of the previous demand; 0 = stopped
+    double spool = 0.0;  // modelled spool opening under the duties sent, signed [1] (SpoolLead)
     Adapt adapt;
   };
   void reset_adapt(Adapt& a) const noexcept;
+  double lead_step(int j, double duty, double p_f, double dt_s) noexcept;
   void adapt_step(int j, double theta, double omega, double duty, double dt_s) noexcept;
 
   core::JointModels models_;
