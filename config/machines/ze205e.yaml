@@ -163,7 +163,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]
-    kp: 5  # proportional gain
+    kp: 8  # proportional gain
     ki: 0.2  # integral gain
     kd: 0  # derivative gain
     output_min: -1  # lower output clamp [rad/s]

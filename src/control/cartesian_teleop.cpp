@@ -29,6 +29,9 @@ const char* validate(const CartesianTeleopSettings& s) noexcept {
   if (!(std::isfinite(s.reanchor_period_s) && s.reanchor_period_s > 0.0)) {
     return "cartesian teleop: reanchor_period_s must be > 0";
   }
+  if (!s.reanchor_keep.allFinite() || !(s.reanchor_keep.array() >= 0.0).all()) {
+    return "cartesian teleop: reanchor_keep must be >= 0";
+  }
   if (!(s.singular_threshold > 0.0 && s.singular_threshold <= 1.0)) {
     return "cartesian teleop: singular_threshold in (0, 1]";
   }
@@ -65,16 +68,41 @@ CartesianTeleopController::CartesianTeleopController(const core::ArmParameters& 
   }
 }
 
-void CartesianTeleopController::anchor(const core::JointVector& theta, std::int64_t time_ns) noexcept {
-  theta_ref_ = theta;  // j = t: the accumulated tracking error is dropped
+namespace {
+
+// The task vector of Eq. (4): stick end (x, z) [m], bucket angle Theta [rad].
+Eigen::Vector3d task_vector(const core::ArmParameters& arm, const core::JointVector& theta) noexcept {
+  const Eigen::Vector2d g = core::stick_end_position(arm, theta);
+  return {g.x(), g.y(), core::bucket_angle(theta)};
+}
+
+}  // namespace
+
+void CartesianTeleopController::anchor(const core::JointVector& theta, std::int64_t time_ns,
+                                       bool keep) noexcept {
+  const Eigen::Vector3d x = task_vector(arm_, theta);
+  theta_ref_ = theta;  // j = t
   anchor_ns_ = time_ns;
-  for (core::Pid& p : pid_) p.reset();
+  if (!keep) {
+    task_ref_ = x;
+    for (core::Pid& p : pid_) p.reset();
+    return;
+  }
+  // Keep the tracking error, bounded (the reference never runs further than reanchor_keep ahead
+  // of the tip), as a joint offset through the same damped inverse as the command. The PIDs keep
+  // their state: the error they act on is continuous across the re-anchoring (up to the drift).
+  const Eigen::Vector3d e = (task_ref_ - x).cwiseMax(-s_.reanchor_keep).cwiseMin(s_.reanchor_keep);
+  task_ref_ = x + e;
+  const Eigen::Vector3d dtheta =
+      damped_joint_velocity(arm_, theta, e, s_.singular_threshold, s_.damping_max_m);
+  if (dtheta.allFinite()) theta_ref_ += dtheta;
 }
 
 void CartesianTeleopController::activate(const core::EstimatedState& estimate,
                                          std::int64_t time_ns) noexcept {
-  anchor(estimate.theta, time_ns);
+  anchor(estimate.theta, time_ns, false);
   omega_d_.setZero();
+  task_v_.setZero();
   reanchors_ = 0;
 }
 
@@ -99,18 +127,21 @@ ControlOutput CartesianTeleopController::update(const ControlInput& in) noexcept
     }
   }
   if (!v.allFinite()) v.setZero();
-  // Eq. (14)'s reference integrates the previous cycle's omega_d over this cycle's period.
+  // Eq. (14)'s reference integrates the previous cycle's omega_d over this cycle's period; the
+  // task reference the task velocity that omega_d stood for (Eq. 4 at the pose it was made at).
+  task_ref_ += task_v_ * in.dt_s;
   theta_ref_ += omega_d_ * in.dt_s;
   if (v.isZero(0.0)) {
     // The operator let go: stand still where the arm is (no pull back to an old reference).
-    anchor(theta, in.time_ns);
+    anchor(theta, in.time_ns, false);
     omega_d_.setZero();
+    task_v_.setZero();
     out.status = ControllerStatus::kIdle;
     out.reason = "no tip velocity commanded";
     return out;
   }
   if (static_cast<double>(in.time_ns - anchor_ns_) * 1e-9 >= s_.reanchor_period_s) {
-    anchor(theta, in.time_ns);
+    anchor(theta, in.time_ns, true);
     ++reanchors_;
   }
   Eigen::Vector3d w = damped_joint_velocity(arm_, theta, v, s_.singular_threshold, s_.damping_max_m);
@@ -129,6 +160,7 @@ ControlOutput CartesianTeleopController::update(const ControlInput& in) noexcept
     reason = "slowed near a joint limit";
   }
   omega_d_ = w;
+  task_v_ = core::task_velocity(arm_, theta, w);
   for (int j = 0; j < 3; ++j) {
     const double e = theta_ref_[j] - theta[j];
     out.omega[j] = w[j] + pid_[static_cast<std::size_t>(j)].update(e, in.dt_s);  // Eq. (14)

@@ -147,6 +147,12 @@ const char* validate(const TrajectorySettings& s) noexcept {
   if (!(std::isfinite(t.goal_time_s) && t.goal_time_s >= 0.0)) return "trajectory: goal_time_s must be >= 0";
   if (!finite_pos(s.max_decel_rad_s2)) return "trajectory: max_decel_rad_s2 must be > 0";
   if (!finite_pos(s.max_speed_rad_s)) return "trajectory: max_speed_rad_s must be > 0";
+  if (!(std::isfinite(s.feedforward_lead_s) && s.feedforward_lead_s >= 0.0 && s.feedforward_lead_s <= 1.0)) {
+    return "trajectory: feedforward_lead_s in [0, 1]";
+  }
+  if (!(std::isfinite(s.feedback_delay_s) && s.feedback_delay_s >= 0.0 && s.feedback_delay_s <= 1.0)) {
+    return "trajectory: feedback_delay_s in [0, 1]";
+  }
   return nullptr;
 }
 
@@ -283,6 +289,15 @@ ControlOutput JointTrajectoryController::update(const ControlInput& in) noexcept
   Eigen::Vector3d omega_d;
   run_.sample(t, theta_d_, omega_d);
   const Eigen::Vector3d err = theta_d_ - theta;
+  // The feedforward of Eq. (13), read ahead by the velocity stage's delay, and the feedback's
+  // reference, read back by the angle estimate's age (both 0: Eq. (13) as printed). The tolerances
+  // stay judged against theta_d(t).
+  core::JointVector theta_unused;
+  Eigen::Vector3d omega_ff = omega_d;
+  if (s_.feedforward_lead_s > 0.0) run_.sample(t + s_.feedforward_lead_s, theta_unused, omega_ff);
+  core::JointVector theta_fb = theta_d_;
+  if (s_.feedback_delay_s > 0.0) run_.sample(t - s_.feedback_delay_s, theta_fb, omega_unused_);
+  const Eigen::Vector3d err_fb = theta_fb - theta;
   if (t <= t_end) {
     for (int j = 0; j < 3; ++j) {
       if (std::abs(err[j]) > s_.tolerances.path_rad[j]) {
@@ -300,7 +315,7 @@ ControlOutput JointTrajectoryController::update(const ControlInput& in) noexcept
   }
   for (int j = 0; j < 3; ++j) {
     // Eq. (13): the planned velocity plus position feedback on the tracking error.
-    out.omega[j] = omega_d[j] + pid_[static_cast<std::size_t>(j)].update(err[j], in.dt_s);
+    out.omega[j] = omega_ff[j] + pid_[static_cast<std::size_t>(j)].update(err_fb[j], in.dt_s);
   }
   last_omega_ = out.omega;
   out.status = ControllerStatus::kOk;

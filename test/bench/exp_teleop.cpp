@@ -67,6 +67,7 @@ Result run_teleop(const Options& o) {
       err.push_back(d);
       tr.column("x_m").push_back(p.x());
       tr.column("z_m").push_back(p.y());
+      tr.column("error_m").push_back(d);
     }
   }
   rig.commands.teleop({0, 0, 0}, true, true, lcm::TeleopMode::kCartesian);

@@ -28,9 +28,15 @@ struct Outcome {
   double mean_error_m = NAN;
   double max_relative_m =
       NAN;  // tip displacement from the start vs the path's: the arm model's offset removed
+  // The decomposition of the tip error (each the max over the drawn part) [m]:
+  double max_model_m = NAN;          // |true tip - FK_model(true theta)|: the arm model's own error
+  double max_estimate_m = NAN;       // |FK_model(true theta) - FK_model(estimated theta)|: the angle estimate
+  double max_tracking_m = NAN;       // |FK_model(estimated theta) - FK_model(theta_d)|: what Eq. (13) sees
+  double max_joint_error_rad = NAN;  // max |theta_d - true theta| over the joints
   bool ok = false;
   std::string reason;
   std::vector<double> compute_s;
+  Trace trace;
 };
 
 // The tip path at time t of `poly` walked at kSpeed after kApproachS from `from`.
@@ -110,7 +116,11 @@ Outcome draw(const Options& o, const core::MachineConfig& m, std::vector<Vec2> p
     return out;
   }
   std::int64_t t0 = -1;
-  std::vector<double> err, rel;
+  std::vector<double> err, rel, model, estimate, tracking, joint;
+  const auto tip_of = [&](const core::JointVector& th) {
+    const core::ArmPose p = core::forward_kinematics(m.arm, th);
+    return Vec2(p.bucket_tip_m.x(), p.bucket_tip_m.y());
+  };
   const Vec2 true_tip0(rig.sim.truth().tip_m[0], rig.sim.truth().tip_m[1]);
   for (int i = 0; i < static_cast<int>((duration + 3.0) / rig.period_s()) && rig.loop.trajectory_running();
        ++i) {
@@ -118,6 +128,8 @@ Outcome draw(const Options& o, const core::MachineConfig& m, std::vector<Vec2> p
     const std::int64_t c0 = daemon::monotonic_ns();
     rig.runner.cycle();
     out.compute_s.push_back(static_cast<double>(daemon::monotonic_ns() - c0) * 1e-9);
+    // The truth at the cycle's own time, for the angle estimate's part (the estimate is of now).
+    const auto tt = rig.sim.truth().theta_rad;
     rig.runner.finish_period();
     if (t0 < 0 && rig.loop.control_output().active == control::ControllerKind::kTrajectory)
       t0 = rig.sim.now_ns();
@@ -130,12 +142,42 @@ Outcome draw(const Options& o, const core::MachineConfig& m, std::vector<Vec2> p
     const auto& tip = rig.sim.truth().tip_m;
     err.push_back((Vec2(tip[0], tip[1]) - want).norm());
     rel.push_back(((Vec2(tip[0], tip[1]) - true_tip0) - (want - tip0)).norm());
+    const auto& te = rig.sim.truth().theta_rad;
+    const core::JointVector th_true(te[0], te[1], te[2]);
+    const core::JointVector th_cycle(tt[0], tt[1], tt[2]);
+    const core::JointVector& th_est = rig.loop.control_estimate().theta;
+    const core::JointVector& th_d = rig.loop.modes().trajectory().reference();
+    model.push_back((Vec2(tip[0], tip[1]) - tip_of(th_true)).norm());
+    estimate.push_back((tip_of(th_cycle) - tip_of(th_est)).norm());
+    tracking.push_back((tip_of(th_est) - tip_of(th_d)).norm());
+    joint.push_back((th_d - th_true).cwiseAbs().maxCoeff());
+    out.trace.column("t_s").push_back(t);
+    out.trace.column("error_m").push_back(err.back());
+    for (int j = 0; j < 3; ++j) {
+      static const char* const kName[3] = {"boom", "stick", "bucket"};
+      out.trace.column(std::string(kName[j]) + "_error_rad").push_back(th_d[j] - th_true[j]);
+      out.trace.column(std::string(kName[j]) + "_estimate_error_rad").push_back(th_est[j] - th_cycle[j]);
+      out.trace.column(std::string(kName[j]) + "_omega_d_rad_s")
+          .push_back(rig.loop.control_output().omega_demand[j]);
+      out.trace.column(std::string(kName[j]) + "_omega_true_rad_s")
+          .push_back(rig.sim.truth().omega_rad_s[static_cast<std::size_t>(j)]);
+      out.trace.column(std::string(kName[j]) + "_omega_est_rad_s")
+          .push_back(rig.loop.control_estimate().omega[j]);
+      const control::JointVelocityResult& v = rig.loop.control_output().velocity;
+      out.trace.column(std::string(kName[j]) + "_duty").push_back(v.duty[static_cast<std::size_t>(j)]);
+      out.trace.column(std::string(kName[j]) + "_duty_ff")
+          .push_back(v.feedforward[static_cast<std::size_t>(j)]);
+    }
   }
   out.ok = rig.sink.status.state == exc::task_status_t::STATE_SUCCEEDED;
   out.reason = rig.sink.status.message.data();
   out.max_error_m = err.empty() ? NAN : max_abs(err);
   out.mean_error_m = mean(err);
   out.max_relative_m = rel.empty() ? NAN : max_abs(rel);
+  out.max_model_m = model.empty() ? NAN : max_abs(model);
+  out.max_estimate_m = estimate.empty() ? NAN : max_abs(estimate);
+  out.max_tracking_m = tracking.empty() ? NAN : max_abs(tracking);
+  out.max_joint_error_rad = joint.empty() ? NAN : max_abs(joint);
   return out;
 }
 
@@ -164,27 +206,41 @@ Result run_trajectory(const Options& o) {
       "commanded point of the same instant, over the drawn part (the approach to the start is not "
       "measured). Shipped machine files: arm model and joint models not calibrated to the plant.";
   Table t;
-  t.header = {"path", "max tip error [m]", "mean [m]", "max, relative to the start [m]", "end status"};
+  t.header = {"path",          "max tip error [m]",  "mean [m]",     "max, relative to the start [m]",
+              "arm model [m]", "angle estimate [m]", "tracking [m]", "max joint error [rad]",
+              "end status"};
   std::vector<double> compute;
   auto add = [&](const std::string& name, const Outcome& oc) {
-    t.rows.push_back(
-        {name, fmt(oc.max_error_m, 4), fmt(oc.mean_error_m, 4), fmt(oc.max_relative_m, 4), oc.reason});
+    t.rows.push_back({name, fmt(oc.max_error_m, 4), fmt(oc.mean_error_m, 4), fmt(oc.max_relative_m, 4),
+                      fmt(oc.max_model_m, 4), fmt(oc.max_estimate_m, 4), fmt(oc.max_tracking_m, 4),
+                      fmt(oc.max_joint_error_rad, 4), oc.reason});
     compute.insert(compute.end(), oc.compute_s.begin(), oc.compute_s.end());
   };
-  const Outcome hz = draw(o, m, {{0.0, 0.0}, {0.8, 0.0}}, true);
+  Outcome hz = draw(o, m, {{0.0, 0.0}, {0.8, 0.0}}, true);
   add("horizontal line 0.8 m", hz);
-  const Outcome vt = draw(o, m, {{0.0, 0.0}, {0.0, 0.6}}, true);
+  Outcome vt = draw(o, m, {{0.0, 0.0}, {0.0, 0.6}}, true);
   add("vertical line 0.6 m", vt);
+  hz.trace.name = "trajectory_line_horizontal";
+  vt.trace.name = "trajectory_line_vertical";
+  r.traces.push_back(std::move(hz.trace));
+  r.traces.push_back(std::move(vt.trace));
   r.metric("line_horizontal_max_tip_error_m", hz.max_error_m);
   r.metric("line_vertical_max_tip_error_m", vt.max_error_m);
   r.metric("line_horizontal_max_relative_tip_error_m", hz.max_relative_m);
   r.metric("line_vertical_max_relative_tip_error_m", vt.max_relative_m);
+  r.metric("line_horizontal_max_arm_model_tip_error_m", hz.max_model_m);
+  r.metric("line_vertical_max_arm_model_tip_error_m", vt.max_model_m);
+  r.metric("line_horizontal_max_tracking_tip_error_m", hz.max_tracking_m);
+  r.metric("line_vertical_max_tracking_tip_error_m", vt.max_tracking_m);
   double letters_max = 0.0, letters_rel = 0.0;
   const char* names = "FUXI";
   int i = 0;
   for (const auto& letter : letters()) {
-    const Outcome oc = draw(o, m, letter, true);
-    add(std::string("letter ") + names[i++], oc);
+    Outcome oc = draw(o, m, letter, true);
+    add(std::string("letter ") + names[i], oc);
+    oc.trace.name = std::string("trajectory_letter_") + static_cast<char>(names[i] - 'A' + 'a');
+    r.traces.push_back(std::move(oc.trace));
+    ++i;
     letters_max = std::isfinite(oc.max_error_m) ? std::max(letters_max, oc.max_error_m) : NAN;
     letters_rel = std::isfinite(oc.max_relative_m) ? std::max(letters_rel, oc.max_relative_m) : NAN;
   }

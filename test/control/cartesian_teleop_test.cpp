@@ -129,9 +129,10 @@ TEST(CartesianTeleop, NearAJointLimitTheWholeMotionSlowsKeepingItsDirection) {
 
 TEST(CartesianTeleop, TheReferenceIsReanchoredEveryPeriod) {
   // A stick that does not move: the reference runs away from the pose (Eq. 14's accumulated
-  // error) until j = t re-anchors it, every reanchor_period_s.
+  // error) until j = t re-anchors it, every reanchor_period_s. reanchor_keep = 0: the paper's j = t.
   CartesianTeleopSettings s = direct();
   s.reanchor_period_s = 0.5;
+  s.reanchor_keep.setZero();
   CartesianTeleopController c(kArm, s);
   const core::EstimatedState e = at(kMid);  // the arm stays put
   c.activate(e, 0);
@@ -153,6 +154,72 @@ TEST(CartesianTeleop, TheReferenceIsReanchoredEveryPeriod) {
   EXPECT_GT(max_err, 0.5 * per_period);
 }
 
+TEST(CartesianTeleop, AReanchoringKeepsTheTaskErrorUpToTheBound) {
+  // The same stalled arm with the default reanchor_keep: at each re-anchoring the reference
+  // comes back to the pose plus the task error, bounded by reanchor_keep, not to the pose alone.
+  CartesianTeleopSettings s = direct();
+  s.reanchor_period_s = 0.5;
+  s.reanchor_keep = Eigen::Vector3d(0.05, 0.05, 0.05);
+  CartesianTeleopController c(kArm, s);
+  const core::EstimatedState e = at(kMid);
+  c.activate(e, 0);
+  const Eigen::Vector3d v(0.2, 0.0, 0.0);  // 0.1 m per period: more than the bound
+  const Eigen::Vector2d g0 = core::stick_end_position(kArm, kMid);
+  for (int i = 1; i <= 200; ++i) {
+    (void)c.update(task(e, v, i * 10'000'000LL));
+    if (i % 50 == 0) {
+      // The task reference: 5 cm ahead of the stalled tip in x (the bound), nothing in z / Theta.
+      EXPECT_NEAR(c.task_reference().x() - g0.x(), 0.05, 1e-9) << "at " << i * 0.01 << " s";
+      EXPECT_NEAR(c.task_reference().y() - g0.y(), 0.0, 1e-9);
+      EXPECT_NEAR(c.task_reference().z() - core::bucket_angle(kMid), 0.0, 1e-9);
+      // The joint reference: the damped inverse of that error, so its tip is ~5 cm ahead too.
+      const Eigen::Vector2d g = core::stick_end_position(kArm, c.reference());
+      EXPECT_NEAR(g.x() - g0.x(), 0.05, 0.005);
+      EXPECT_NEAR(g.y() - g0.y(), 0.0, 0.005);
+    }
+  }
+  EXPECT_EQ(c.reanchor_count(), 4);
+  // Letting go re-anchors at the pose itself: nothing is kept.
+  (void)c.update(task(e, Eigen::Vector3d::Zero(), 201 * 10'000'000LL));
+  EXPECT_EQ(c.reference(), kMid);
+  EXPECT_NEAR((c.task_reference().head<2>() - g0).norm(), 0.0, 1e-12);
+}
+
+// A Cartesian line at 0.2 m/s on the simulated arm with every joint 20 % slower than the model:
+// the end point's shortfall [m] (the tip's distance to where the integrated command put it).
+double slow_arm_line_shortfall(const Eigen::Vector3d& keep) {
+  CartesianTeleopSettings s = direct();
+  s.reanchor_keep = keep;
+  CartesianTeleopController c(kArm, s);
+  JointVelocityController vel(testing::test_models(), JointVelocitySettings{});
+  std::array<testing::SimJointParams, 3> p{};
+  for (auto& j : p) j.gain = 0.68;  // 0.85 * 0.8
+  SimArm arm(kMid, p);
+  c.activate(arm.estimate(), arm.time_ns());
+  const Eigen::Vector2d g0 = core::stick_end_position(kArm, kMid);
+  for (int i = 0; i < 300; ++i) {
+    const core::EstimatedState e = arm.estimate();
+    const ControlOutput o = c.update(task(e, Eigen::Vector3d(0.2, 0.0, 0.0), arm.time_ns() + 10'000'000));
+    const JointVelocityResult d = vel.update(o.omega, e.theta, e.omega, 0.01);
+    arm.step(d.duty, 0.01);
+  }
+  const Eigen::Vector2d g = core::stick_end_position(kArm, arm.theta());
+  return (g - (g0 + Eigen::Vector2d(0.6, 0.0))).norm();
+}
+
+TEST(CartesianTeleop, KeepingTheErrorAtReanchoringsStopsTheDriftOfASlowArm) {
+  // With j = t (keep 0) every re-anchoring accepts the error of that moment for good; keeping it
+  // lets the position feedback remove it. Judged by the simulated arm's true pose.
+  const double paper = slow_arm_line_shortfall(Eigen::Vector3d::Zero());
+  const double kept = slow_arm_line_shortfall(Eigen::Vector3d(0.05, 0.05, 0.05));
+  std::printf("cartesian line on a 20 %% slow arm, end point shortfall: %.4f m with j = t, %.4f m kept\n",
+              paper, kept);
+  // What remains kept is the lag of a 20 % slow joint behind a 0.2 m/s reference under kp 2.5
+  // (0.04 / 2.5 = 0.016 m) plus the valve delay's share; j = t adds one period's shortfall each time.
+  EXPECT_LT(kept, 0.7 * paper);
+  EXPECT_LT(kept, 0.025);
+}
+
 TEST(CartesianTeleop, ClosedLoopLineKeepsTheTipOnIt) {
   // A horizontal line at 0.2 m/s for 3 s through the FF-PID stage on the simulated arm.
   CartesianTeleopController c(kArm, direct());
@@ -170,8 +237,9 @@ TEST(CartesianTeleop, ClosedLoopLineKeepsTheTipOnIt) {
   }
   const double dx =
       core::stick_end_position(kArm, arm.theta()).x() - core::stick_end_position(kArm, kMid).x();
+  std::printf("cartesian line at 0.2 m/s: max |dz| %.4f m, dx %.4f m\n", max_dz, dx);
   EXPECT_NEAR(dx, 0.6, 0.1);
-  EXPECT_LT(max_dz, 0.08);
+  EXPECT_LT(max_dz, 0.05);
 }
 
 // ---- bucket lock, Eq. (15) --------------------------------------------------------------------

@@ -212,6 +212,8 @@ TEST(JointTrajectoryController, AWaypointTrajectoryTooFastFromThePoseIsNotReacha
 
 TEST(JointTrajectoryController, Eq13IsThePlannedVelocityPlusPositionFeedback) {
   TrajectorySettings s;
+  s.feedforward_lead_s = 0.0;  // Eq. (13) as printed
+  s.feedback_delay_s = 0.0;
   JointTrajectoryController c(s);
   ASSERT_EQ(c.set_trajectory(move()), nullptr);
   c.activate(at(kStart), 0);
@@ -225,6 +227,36 @@ TEST(JointTrajectoryController, Eq13IsThePlannedVelocityPlusPositionFeedback) {
   EXPECT_NEAR(o.omega[0], w[0], 1e-12);
   EXPECT_NEAR(o.omega[1], w[1] + s.position[1].kp * 0.02 + s.position[1].ki * 0.02 * 0.01, 1e-12);
   EXPECT_EQ(o.status, ControllerStatus::kOk);
+}
+
+TEST(JointTrajectoryController, TheFeedforwardLeadsAndTheFeedbackWaitsForTheEstimate) {
+  // feedforward_lead_s: the planned velocity of t + lead; feedback_delay_s: the position error
+  // against theta_d(t - delay), so an arm exactly `delay` behind its reference gets no correction.
+  TrajectorySettings s;
+  s.feedforward_lead_s = 0.1;
+  s.feedback_delay_s = 0.05;
+  JointTrajectoryController c(s);
+  ASSERT_EQ(c.set_trajectory(move()), nullptr);
+  c.activate(at(kStart), 0);
+  const JointTrajectory t = move();
+  core::JointVector th_now, th_back, th_unused;
+  Eigen::Vector3d w_now, w_ahead, w_unused;
+  t.sample(1.0, th_now, w_now);
+  t.sample(1.1, th_unused, w_ahead);
+  t.sample(0.95, th_back, w_unused);
+  ASSERT_GT((w_ahead - w_now).cwiseAbs().maxCoeff(), 1e-3) << "the test needs a changing velocity";
+  const ControlOutput o = c.update(input(at(th_back), 1'000'000'000));
+  EXPECT_EQ(o.status, ControllerStatus::kOk);
+  EXPECT_NEAR((o.omega - w_ahead).cwiseAbs().maxCoeff(), 0.0, 1e-12);
+  // The tolerances are still judged against the reference of now.
+  EXPECT_NEAR((c.reference() - th_now).norm(), 0.0, 1e-12);
+  // Out-of-range settings are refused with the name of the field.
+  TrajectorySettings bad;
+  bad.feedforward_lead_s = -0.1;
+  EXPECT_STREQ(validate(bad), "trajectory: feedforward_lead_s in [0, 1]");
+  bad = TrajectorySettings{};
+  bad.feedback_delay_s = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_STREQ(validate(bad), "trajectory: feedback_delay_s in [0, 1]");
 }
 
 // Closed loop: trajectory -> FF-PID velocity stage -> simulated arm.

@@ -30,9 +30,12 @@ namespace exc::control {
 struct CartesianTeleopSettings {
   /// Full-scale task velocity for axes = +/-1: xdot, zdot [m/s], Thetadot [rad/s].
   Eigen::Vector3d max_task_velocity{0.5, 0.5, 0.8};
-  bool from_axes = true;             ///< command from ControllerCommand::axes (else task_velocity)
-  double axis_deadband = 0.02;       ///< |axis| below this is zero; the rest rescaled to [0, 1]
-  double reanchor_period_s = 1.0;    ///< j = t every this long [s]
+  bool from_axes = true;           ///< command from ControllerCommand::axes (else task_velocity)
+  double axis_deadband = 0.02;     ///< |axis| below this is zero; the rest rescaled to [0, 1]
+  double reanchor_period_s = 1.0;  ///< j = t every this long [s]
+  /// What a re-anchoring keeps of the tip's error against the integrated command [m, m, rad]
+  /// (x, z of the stick end, Theta); 0 = the paper's j = t, which drops it all (see above).
+  Eigen::Vector3d reanchor_keep{0.05, 0.05, 0.05};
   double singular_threshold = 0.25;  ///< s0: |sin theta_2| below which damping starts [1]
   double damping_max_m = 0.5;        ///< lambda_max: damping at the singular pose [m]
   core::JointLimits joints;          ///< soft joint limits the slow-down looks at [rad]
@@ -41,9 +44,9 @@ struct CartesianTeleopSettings {
   /// Eq. (14)'s position PID per joint: error [rad] -> velocity correction [rad/s]; kp [1/s],
   /// ki [1/s^2], kd [1], output clamp [rad/s].
   std::array<core::PidGains, 3> position{
-      {{2.0, 0.0, 0.0, -0.3, 0.3, core::AntiWindup::kConditionalIntegration, 0.0},
-       {2.0, 0.0, 0.0, -0.3, 0.3, core::AntiWindup::kConditionalIntegration, 0.0},
-       {2.0, 0.0, 0.0, -0.4, 0.4, core::AntiWindup::kConditionalIntegration, 0.0}}};
+      {{2.5, 0.0, 0.0, -0.3, 0.3, core::AntiWindup::kConditionalIntegration, 0.0},
+       {2.5, 0.0, 0.0, -0.3, 0.3, core::AntiWindup::kConditionalIntegration, 0.0},
+       {2.5, 0.0, 0.0, -0.4, 0.4, core::AntiWindup::kConditionalIntegration, 0.0}}};
 };
 
 [[nodiscard]] const char* validate(const CartesianTeleopSettings& s) noexcept;
@@ -63,18 +66,23 @@ class CartesianTeleopController final : public Controller {
   [[nodiscard]] const char* name() const noexcept override { return "cartesian teleop"; }
 
   [[nodiscard]] const core::JointVector& reference() const noexcept { return theta_ref_; }
+  /// The integrated commanded task vector: stick end x, z [m], Theta [rad].
+  [[nodiscard]] const Eigen::Vector3d& task_reference() const noexcept { return task_ref_; }
   [[nodiscard]] int reanchor_count() const noexcept { return reanchors_; }
   /// The last omega_d before feedback [rad/s].
   [[nodiscard]] const Eigen::Vector3d& omega_desired() const noexcept { return omega_d_; }
 
  private:
-  void anchor(const core::JointVector& theta, std::int64_t time_ns) noexcept;
+  /// j = t at the pose; with keep, the task error (bounded by reanchor_keep) is kept.
+  void anchor(const core::JointVector& theta, std::int64_t time_ns, bool keep) noexcept;
 
   core::ArmParameters arm_;
   CartesianTeleopSettings s_;
   bool ok_ = false;
   std::array<core::Pid, 3> pid_;
   core::JointVector theta_ref_ = core::JointVector::Zero();
+  Eigen::Vector3d task_ref_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d task_v_ = Eigen::Vector3d::Zero();   // J omega_d of the last cycle (Eq. 4)
   Eigen::Vector3d omega_d_ = Eigen::Vector3d::Zero();  // omega_d(i - 1) of Eq. (14)
   std::int64_t anchor_ns_ = 0;
   int reanchors_ = 0;

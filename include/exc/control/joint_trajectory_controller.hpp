@@ -87,6 +87,17 @@ struct TrajectorySettings {
   Eigen::Vector3d max_decel_rad_s2{1.0, 1.5, 2.0};  ///< cancel ramp limit per joint [rad/s^2]
   core::JointLimits joints;                         ///< a trajectory outside these is refused [rad]
   Eigen::Vector3d max_speed_rad_s{0.8, 1.0, 2.0};   ///< a trajectory faster than this is refused [rad/s]
+  /// Eq. (13)'s omega_d is read this far ahead of the position reference [s], in [0, 1]: the
+  /// velocity stage's demand reaches the joint after the valve's dead time and spool lag, so the
+  /// planned velocity of t + lead is what the joint must be asked for now to move at omega_d(t)
+  /// at t. Default 0: measured on the plant (exc-bench trajectory, 0.05-0.15 s) it did not help
+  /// (docs/CONTROL.md), because the stage's low-speed error, not its delay, dominates.
+  double feedforward_lead_s = 0.0;
+  /// The position feedback compares the estimate with theta_d(t - delay) [s], in [0, 1]: the angle
+  /// estimate is that old (sensor filter, transport: 20-70 ms measured on the shipped plants), and
+  /// feedback on a lag it cannot remove only pushes the arm past the path. 0.05 s measured best
+  /// (0.03 / 0.05 tried, lines and letters on ze205e, xe75d, family:7 and :11).
+  double feedback_delay_s = 0.05;
 };
 
 [[nodiscard]] const char* validate(const TrajectorySettings& s) noexcept;
@@ -127,6 +138,7 @@ class JointTrajectoryController final : public Controller {
   std::array<core::Pid, 3> pid_;
   core::JointVector theta_d_ = core::JointVector::Zero();
   Eigen::Vector3d last_omega_ = Eigen::Vector3d::Zero();  // the last demand, for the cancel ramp
+  Eigen::Vector3d omega_unused_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d cancel_v0_ = Eigen::Vector3d::Zero();
   double cancel_t0_s_ = 0.0;
   double cancel_T_s_ = 0.0;
