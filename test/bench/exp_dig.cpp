@@ -1,7 +1,8 @@
 // dig: the semi-automatic dig of the paper's Section V-D (Fig. 13(a)) through the daemon's loop on
 // the plant with the earthmoving soil: KIND_DIG at an excavation point 0.75 of the reach out, 2
-// cycles (the second a layer deeper), dump in front of the cut. Cycle time = task time / cycles
-// (approach included); fill = the bucket's largest fill fraction (truth) per cycle, mean of both.
+// cycles (the second a layer deeper, or the first one again, thinner, if it stalled), dump in
+// front of the cut. Cycle time = task time / cycles (approach included); fill = the bucket's
+// largest fill fraction (truth) per cycle, mean of both.
 // The machine file as given: with --plant P, the one exc-bench commissioned on that plant (both
 // calibrations, bench_main.cpp); the plant's true parameters are never used.
 #include <algorithm>
