@@ -69,9 +69,11 @@ const char* validate(const JointKalmanConfig& c) noexcept {
   if (!finite_pos(c.angle_noise_rad) || !finite_pos(c.rate_noise_rad_s)) {
     return "joint kalman: measurement noises must be > 0";
   }
-  if (!finite_pos(c.accel_noise) || !finite_pos(c.model_time_constant_s) || !finite_pos(c.gain_noise) ||
-      !finite_pos(c.cab_noise)) {
-    return "joint kalman: process noises and model_time_constant_s must be > 0";
+  for (double tau : c.model_time_constant_s) {
+    if (!finite_pos(tau)) return "joint kalman: model_time_constant_s must be > 0";
+  }
+  if (!finite_pos(c.accel_noise) || !finite_pos(c.gain_noise) || !finite_pos(c.cab_noise)) {
+    return "joint kalman: process noises must be > 0";
   }
   if (!(finite_pos(c.gain_min) && std::isfinite(c.gain_max) && c.gain_min <= 1.0 && c.gain_max >= 1.0)) {
     return "joint kalman: gain bounds need 0 < gain_min <= 1 <= gain_max";
@@ -90,7 +92,10 @@ JointKalmanConfig joint_kalman_config(const MachineConfig& m,
   // estimator, docs/CONTROL.md): omega follows the joint model within 50 ms instead of 10 ms, with
   // half the acceleration noise, so a joint model that is off (its fitted omega_m(theta), the
   // hysteresis it ignores, the pump's flow sharing) bends the estimate less.
-  c.model_time_constant_s = 0.05;
+  // The bucket, the lightest joint on the smallest oil columns, follows its valve faster than boom
+  // and stick: 30 ms there cut its lag from 30 to 23 ms on ze205e with its RMS error no worse on
+  // any of the four plants, where 30 ms on the boom would cost it 0.002-0.004 rad/s.
+  c.model_time_constant_s = {0.05, 0.05, 0.03};
   c.accel_noise = 0.5;
   return c;
 }
@@ -186,9 +191,9 @@ void JointKalman::propagate(Vec& x, std::array<double, 3>& spool, std::int64_t f
   dt = std::min(dt, 0.2);  // after a long gap the covariance, not the model, carries the truth
   const int n = std::max(1, static_cast<int>(std::ceil(dt / kMaxSubstepS)));
   const double h = dt / n;
-  const double a = 1.0 - std::exp(-h / c_.model_time_constant_s);
   for (int j = 0; j < 3; ++j) {
     const auto k = static_cast<std::size_t>(j);
+    const double a = 1.0 - std::exp(-h / c_.model_time_constant_s[k]);
     const ValveDynamics& v = c_.valve[k];
     const double b = 1.0 - std::exp(-h / v.lag_s);
     const auto dead_ns = static_cast<std::int64_t>(v.dead_time_s * 1e9);
@@ -213,7 +218,6 @@ void JointKalman::propagate(Vec& x, std::array<double, 3>& spool, std::int64_t f
 void JointKalman::propagate_covariance(const Vec& x, double dt) noexcept {
   if (!(dt > 0.0)) return;
   dt = std::min(dt, 0.2);
-  const double a = 1.0 - std::exp(-dt / c_.model_time_constant_s);
   // Per joint: theta' = theta + dt (1 - a/2) omega + dt a m k / 2, omega' = (1 - a) omega + a m k,
   // k' = k (the model speed's own dependence on theta is neglected: omega_m varies slowly).
   // F_j = [1 f01 f02; 0 f11 f12; 0 0 1]: its non-trivial entries per joint.
@@ -223,6 +227,7 @@ void JointKalman::propagate_covariance(const Vec& x, double dt) noexcept {
   std::array<Block, 3> f{};
   for (std::size_t j = 0; j < 3; ++j) {
     const double m = model_speed_[j];
+    const double a = 1.0 - std::exp(-dt / c_.model_time_constant_s[j]);
     f[j] = Block{dt * (1.0 - 0.5 * a), 0.5 * dt * a * m, 1.0 - a, a * m};
   }
   // F P F^T: F is block diagonal, so the block of joints (i, j) is F_i P_ij F_j^T and the cab's

@@ -15,7 +15,7 @@
 // Prediction over a step dt (sub-steps of at most 5 ms):
 //   spool s_j:  ds/dt = (u_j(t - dead_time_j) - s) / lag_j        (deterministic, from commands)
 //   m_j      = omega_m_j(theta_j) v_n_j(s_j)                       Eq. (9)
-//   omega'   = omega + a (k m - omega),  a = 1 - exp(-h / model_time_constant_s)
+//   omega'   = omega + a (k m - omega),  a = 1 - exp(-h / model_time_constant_s_j)
 //   theta'   = theta + h (omega + omega') / 2
 //   k', c'   = k, c (random walks)
 // The Jacobian F is block diagonal (a 3x3 block per joint, 1 for c), so F P F^T is nine 3x3
@@ -59,12 +59,13 @@ struct JointKalmanConfig {
   /// stamp: the transport from the sensor to the daemon (the stamp is the arrival minus the
   /// latency the sensor reports, which covers its own filters only) [s].
   double sensor_delay_s = 0.005;
-  double angle_noise_rad = 2.5e-4;      ///< angle sample std dev (noise and quantisation) [rad]
-  double rate_noise_rad_s = 0.01;       ///< rate sample std dev [rad/s]
-  double accel_noise = 1.0;             ///< omega's process noise density [rad/s^2 / sqrt(Hz)]
-  double model_time_constant_s = 0.01;  ///< how fast omega follows the model (the flow's lag) [s]
-  double gain_noise = 0.6;              ///< k's random walk [1 / sqrt(s)]
-  double gain_min = 0.5;                ///< bounds of k [1]
+  double angle_noise_rad = 2.5e-4;  ///< angle sample std dev (noise and quantisation) [rad]
+  double rate_noise_rad_s = 0.01;   ///< rate sample std dev [rad/s]
+  double accel_noise = 1.0;         ///< omega's process noise density [rad/s^2 / sqrt(Hz)]
+  /// How fast omega follows the model (the flow's lag), boom, stick, bucket [s].
+  std::array<double, 3> model_time_constant_s{0.01, 0.01, 0.01};
+  double gain_noise = 0.6;  ///< k's random walk [1 / sqrt(s)]
+  double gain_min = 0.5;    ///< bounds of k [1]
   double gain_max = 1.6;
   double cab_noise = 0.01;        ///< c's random walk [rad / sqrt(s)]
   double max_sample_age_s = 0.1;  ///< older samples are dropped [s]
