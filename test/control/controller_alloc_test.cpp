@@ -6,7 +6,9 @@
 #include <dlfcn.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdint>
 #include <cstdlib>
 
 #include "exc/control/mode_manager.hpp"
@@ -44,6 +46,20 @@ TEST(ControllerNoAllocation, EveryControllerAndTheEstimatorAllocateNothingPerCyc
   ModeManagerSettings s;
   s.velocity.joint[1].adapt.enabled = true;  // the adaptation path too
   ModeManager m(testing::test_models(), arm, s);
+  // The same with an e-fence just around the arm (tip and stick end 0.2 m from the fences): the
+  // e-fence's stop model on the estimate, its corrections and corner solves.
+  ModeManagerSettings fenced = s;
+  {
+    const core::ArmPose p = core::forward_kinematics(arm, core::JointVector(0.2, 1.5, 0.9));
+    core::EfenceConfig& e = fenced.limits.efence;
+    e.enabled = true;
+    e.depth_floor_m = std::min(p.bucket_tip_m.y(), p.stick_end_m.y()) - 0.2;
+    e.height_ceiling_m = std::max(p.bucket_tip_m.y(), p.stick_end_m.y()) + 0.2;
+    e.near_wall_m = std::min(p.bucket_tip_m.x(), p.stick_end_m.x()) - 0.2;
+    e.far_wall_m = std::max(p.bucket_tip_m.x(), p.stick_end_m.x()) + 0.2;
+  }
+  ModeManager m_fenced(testing::test_models(), arm, fenced);
+  ModeManager* mm = &m;
   core::JointKalmanConfig kc;
   kc.models = testing::test_models();
   core::JointKalman kf(kc);
@@ -59,6 +75,7 @@ TEST(ControllerNoAllocation, EveryControllerAndTheEstimatorAllocateNothingPerCyc
   long counted = 0;
   std::int64_t t = 0;
   std::array<double, 3> duty{};
+  std::uint32_t limits_seen = 0;
   auto cycles = [&](ControllerKind kind, int n, const ControllerCommand& cmd, bool lock) {
     for (int i = 0; i < n; ++i) {
       const core::EstimatedState e = sim.estimate();
@@ -82,8 +99,9 @@ TEST(ControllerNoAllocation, EveryControllerAndTheEstimatorAllocateNothingPerCyc
         }
         kf.add_rate_sample(core::kStickSensor, e.omega[0] + e.omega[1], t);
         (void)kf.update(t);
-        const ModeManagerOutput o = m.update(in);
+        const ModeManagerOutput o = mm->update(in);
         duty = o.duty;
+        limits_seen |= o.limits;
         kf.command(duty, t);
       }
       counted += g_allocations - before;
@@ -113,6 +131,12 @@ TEST(ControllerNoAllocation, EveryControllerAndTheEstimatorAllocateNothingPerCyc
   cycles(ControllerKind::kCalibrationSweep, 20, ControllerCommand{}, false);
   cycles(ControllerKind::kCalibrationSweep, 10, cancel, false);
   cycles(ControllerKind::kNone, 20, teleop, false);
+  mm = &m_fenced;
+  limits_seen = 0;
+  cycles(ControllerKind::kJointTeleop, 100, teleop, false);
+  cycles(ControllerKind::kCartesianTeleop, 100, teleop, false);
+  cycles(ControllerKind::kJointVelocity, 100, vel, false);
+  EXPECT_NE(limits_seen & limit_bit::kEfence, 0u) << "the e-fence never acted";
   EXPECT_EQ(counted, 0);
   EXPECT_TRUE(kf.state().valid);
 }
