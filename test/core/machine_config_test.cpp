@@ -449,7 +449,7 @@ TEST_F(MachineConfigFiles, GainsAreChecked) {
   }
   {
     const std::string text =
-        mutate("  bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]\n    kp: 5",
+        mutate("  bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]\n    kp: 8",
                "  bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]\n    kp: -3");
     const auto [line, col] = position(text, "kp: -3", 4);
     expect_refused(text, line, col, "gains.bucket_lock.kp", "must be in [0, 10000] (got -3)");

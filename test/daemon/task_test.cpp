@@ -294,7 +294,7 @@ TEST(DigThenGrade, TheDemosGradeAfterItsDigFinishes) {
 namespace exc::daemon::testing {
 namespace {
 
-// Stall adaptation across cycles: a 0.9 m layer stalls the bucket in the first cycle (it skips the
+// Stall adaptation across cycles: a 1.3 m layer stalls the bucket in the first cycle (it skips the
 // rest of its cut: the early exit), so the second cycle digs that layer again, thinner
 // (DigSettings::stall_layer_factor), instead of the 0.9 m below it, and finishes without a stall.
 TEST(Dig, AStalledCycleIsDugShallowerNextTime) {
@@ -302,7 +302,7 @@ TEST(Dig, AStalledCycleIsDugShallowerNextTime) {
   h.engage();
   h.commands.teleop({0, 0, 0}, true);
   const double z = h.sim.truth().soil_surface_z_m;
-  const double depth = 0.9;
+  const double depth = 1.3;
   h.commands.task(lcm::TaskKind::kDig, {6.5, z, depth, 7.0, z, 2.0});  // dump point as the default
   h.run(1);
   ASSERT_TRUE(h.loop.task_running()) << h.sink.last_status.message.data();
