@@ -52,7 +52,8 @@ Result run_bucket_lock(const Options& o) {
   const core::MachineConfig m = core::load_machine_config(o.machine_file);
   r.summary =
       "Lock on, then boom and stick axes a sin / a cos (period 4 s, 8 s) in joint teleop, slow a = 0.35 and "
-      "fast a = 0.8; error |Theta_true - Theta_locked| from the plant's truth. Shipped machine file.";
+      "fast a = 0.8; error |Theta_true - Theta_locked| from the plant's truth. The machine file used "
+      "(shipped or commissioned) is named below.";
   const LockRun slow = run_lock(o, m, 0.35);
   const LockRun fast = run_lock(o, m, 0.8);
   r.metric("bucket_lock_slow_mean_error_deg", slow.mean_deg);

@@ -32,7 +32,7 @@ Result run_teleop(const Options& o) {
   r.summary =
       "Cartesian teleop of a 0.6 m x 0.4 m rectangle (in, up, out, down) at 0.15 m/s per side, bucket "
       "angle rate zero, streamed as teleop_cmd in Cartesian mode; mean distance of the true tip to the "
-      "commanded rectangle. Shipped machine file (uncalibrated).";
+      "commanded rectangle. The machine file used (shipped or commissioned) is named below.";
   if (!rig.engage()) {
     r.notes.push_back("engage failed");
     r.metric("rectangle_mean_tip_error_m", NAN);

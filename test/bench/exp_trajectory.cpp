@@ -204,7 +204,7 @@ Result run_trajectory(const Options& o) {
       "model into joint trajectories (a point every 0.1 s, cubic Hermite), tracked by Eq. (13) and the "
       "FF-PID stage in the daemon's loop on the plant without soil. Error: distance of the true tip to the "
       "commanded point of the same instant, over the drawn part (the approach to the start is not "
-      "measured). Shipped machine files: arm model and joint models not calibrated to the plant.";
+      "measured). The machine file used (shipped or commissioned) is named below.";
   Table t;
   t.header = {"path",          "max tip error [m]",  "mean [m]",     "max, relative to the start [m]",
               "arm model [m]", "angle estimate [m]", "tracking [m]", "max joint error [rad]",
@@ -253,7 +253,7 @@ Result run_trajectory(const Options& o) {
   r.notes.push_back(
       "Goals (issue 11): lines <= 2 cm, letters <= 3 cm max tip error (paper: 5 cm on lines). The absolute "
       "error "
-      "includes the uncalibrated arm model's tip offset (the path is placed by the machine file's forward "
+      "includes the machine file's arm-model tip error (the path is placed by the machine file's forward "
       "kinematics, the truth is the plant's); the relative column compares displacements from the start.");
   return r;
 }
