@@ -171,12 +171,6 @@ TEST(Grade, EndsInsideALooseToleranceOfTheDesignLine) {
               h.loop.grade_bucket_angle());
 }
 
-}  // namespace
-}  // namespace exc::daemon::testing
-
-namespace exc::daemon::testing {
-namespace {
-
 // Starts a dig and runs until it is cutting (the drag phase).
 void start_dig_and_reach_drag(Rig& h) {
   h.engage();
@@ -259,15 +253,9 @@ TEST(Dig, AnUnreachablePointIsRefusedWithTheReason) {
       << why;
 }
 
-}  // namespace
-}  // namespace exc::daemon::testing
-
-namespace exc::daemon::testing {
-namespace {
-
 // The README's main job (.ci/demo): a dig at the demo's numbers, then the demo's grade in the cut
-// the dig left, on the commissioned joint model. Both must finish; the grade's finished-line tip
-// stays within a loose tolerance of its design line (judged by the truth).
+// the dig left, on the commissioned joint model. Both must finish, the grade having graded (its
+// lower used to hunt on the dig's spoil for ever); the line's accuracy is exc-bench grade's figure.
 TEST(DigThenGrade, TheDemosGradeAfterItsDigFinishes) {
   Rig h;
   h.engage();
@@ -287,12 +275,6 @@ TEST(DigThenGrade, TheDemosGradeAfterItsDigFinishes) {
   EXPECT_TRUE(grade.phases_seen & (1 << static_cast<int>(TaskPhase::kGrade))) << "never graded";
   std::printf("demo: dig %.2f s, grade %.2f s\n", dig.seconds, grade.seconds);
 }
-
-}  // namespace
-}  // namespace exc::daemon::testing
-
-namespace exc::daemon::testing {
-namespace {
 
 // Stall adaptation across cycles: a 1.3 m layer stalls the bucket in the first cycle (it skips the
 // rest of its cut: the early exit), so the second cycle digs that layer again, thinner
