@@ -6,6 +6,7 @@ find_package(CLI11 CONFIG REQUIRED)  # options.cpp, through exc_cli (src/tools)
 add_library(exc_daemon STATIC
   bus_backends.cpp
   control_loop.cpp
+  task_runner.cpp
   daemon_config.cpp
   daemon.cpp
   loop_mapping.cpp

@@ -69,11 +69,7 @@ ControlLoop::ControlLoop(const core::MachineConfig& machine, can::CanBus& bus, C
       plc_(machine.plc),
       supervisor_(checked_supervisor_config(machine)),
       modes_(machine.joint_model, machine.arm, mode_manager_settings(machine)),
-      planner_(machine.arm, machine.joint_model, planning::plan_settings_from(machine.limits)) {
-  grade_bucket_rad_ = std::nan("");
-  dig_settings_ = planning::dig_settings_for(machine.arm);
-  task_status_.set_message("idle");
-}
+      tasks_(machine, modes_, counts_.tasks_accepted, counts_.tasks_rejected) {}
 
 std::array<std::uint32_t, 5> ControlLoop::rx_ids(const core::MachineConfig& machine) noexcept {
   const SensorFrontend frontend(machine.sensors);
@@ -91,73 +87,61 @@ bool ControlLoop::send_neutral() noexcept {
 }
 
 void ControlLoop::handle_task(const lcm::TaskCommand& t, std::int64_t now_ns) noexcept {
-  const bool busy = task_running_ || trajectory_running_ || sweep_running_;
-  if (busy) status_before_ = task_status_;  // fixed-size copy
-  ++counts_.tasks_accepted;
-  task_status_.time_ns = now_ns;
-  task_status_.control_client = t.control_client;  // who holds control, not who sent this
+  (void)now_ns;                        // the status is stamped when it is published
+  control_client_ = t.control_client;  // who holds control, not who sent this
   control_epoch_ = t.control_epoch;
-  task_status_.task_seq = t.seq;
-  task_status_.kind = static_cast<std::int8_t>(t.kind);
-  task_status_.progress = 0.0;
+  const std::int64_t seq = t.seq;
   switch (t.kind) {
     case lcm::TaskKind::kEnable:
-      task_input_.enable = true;
-      task_status_.state = exc::task_status_t::STATE_ACCEPTED;
-      task_status_.set_message("enable requested");
+      tasks_.request_enable(seq);
       break;
     case lcm::TaskKind::kDisable:
-      task_input_.disable = true;
-      task_status_.state = exc::task_status_t::STATE_SUCCEEDED;
-      task_status_.set_message("disabled: valves neutral");
+      tasks_.request_disable(seq);
       break;
     case lcm::TaskKind::kCancel:
-      if (sweep_running_) {  // a constant-duty run has no path to decelerate on: neutral now
-        end_sweep(exc::task_status_t::STATE_CANCELLED, "cancelled: valves neutral");
-        break;
-      }
-      if (task_running_) {
-        // A running dig or grade decelerates on its path and reports "cancelled: at rest".
-        task_cancel_ = true;
-        task_status_.state = exc::task_status_t::STATE_RUNNING;
-        task_status_.set_message("cancelling: decelerating");
-        break;
-      }
-      if (trajectory_running_) {
-        // A running trajectory decelerates on its path and reports "cancelled: at rest".
-        trajectory_cancel_ = true;
-        task_status_.state = exc::task_status_t::STATE_RUNNING;
-        task_status_.set_message("cancelling: decelerating");
-        break;
-      }
-      task_input_.automation_mode = control::Mode::kNeutral;
-      task_status_.state = exc::task_status_t::STATE_CANCELLED;
-      task_status_.set_message("cancelled: no task running");
+      tasks_.cancel(seq);
       break;
     case lcm::TaskKind::kTrajectory:
-      start_wire_trajectory(t);
+      if (const char* why = to_trajectory(t, machine_, wire_trajectory_)) {
+        tasks_.reject(TaskType::kTrajectory, seq, why);
+      } else if (!control_est_.valid) {
+        tasks_.reject(TaskType::kTrajectory, seq, "rejected: no valid estimate of the pose");
+      } else {
+        (void)tasks_.start_trajectory(wire_trajectory_, &control_est_.theta, seq);
+      }
       break;
-    case lcm::TaskKind::kDig:
+    case lcm::TaskKind::kDig: {
+      planning::DigRequest r;
+      if (const char* why = to_dig_request(t, r)) {
+        tasks_.reject(TaskType::kDig, seq, why);
+      } else {
+        (void)tasks_.start_dig(r, control_est_, seq);
+      }
+      break;
+    }
     case lcm::TaskKind::kGrade:
-      handle_dig_grade(t);
+      (void)tasks_.start_grade(to_grade_request(t), control_est_, seq);
       break;
     case lcm::TaskKind::kCalibrationSweep:
-      handle_sweep_task(t);
+      (void)tasks_.start_sweep(to_sweep(t), control_est_, seq);
       break;
     case lcm::TaskKind::kPause:
     case lcm::TaskKind::kResume:
-      handle_pause_task(t.kind == lcm::TaskKind::kPause);
+      tasks_.pause(t.kind == lcm::TaskKind::kPause, seq);
       break;
   }
-  task_status_dirty_ = true;
-  if (busy && task_status_.state == exc::task_status_t::STATE_REJECTED) {
-    // The running task's status would overwrite the refusal before it was published: the refusal
-    // goes out this cycle on its own, the running task's status (still this task's) resumes next.
-    rejection_ = task_status_;
-    rejection_pending_ = true;
-    task_status_ = status_before_;
-    task_status_.control_client = t.control_client;
-  }
+}
+
+lcm::TaskStatusSnapshot ControlLoop::wire_status(const TaskStatus& st) const noexcept {
+  lcm::TaskStatusSnapshot w;
+  w.control_client = control_client_;
+  w.enabled = supervisor_.last().engaged;
+  w.task_seq = st.seq;
+  w.kind = to_wire(st.type);
+  w.state = to_wire(st.state);
+  w.progress = st.progress;
+  w.message = st.message;
+  return w;
 }
 
 void ControlLoop::drain_bus() noexcept {
@@ -218,8 +202,7 @@ void ControlLoop::read_commands(std::int64_t now_ns) noexcept {
     control_epoch_ = t.control_epoch;
     ++counts_.teleop_accepted;
   }
-  task_input_.enable = false;
-  task_input_.disable = false;
+  tasks_.begin_cycle();
   lcm::TaskCommand task;
   // Bounded: the receiver's queue holds at most kTaskQueueCapacity commands.
   for (int i = 0; i < kMaxTasksPerCycle && commands_.read_task(task); ++i) handle_task(task, now_ns);
@@ -250,7 +233,13 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
 
   // 3. Commands.
   read_commands(now_ns);
-  preempt_task_by_teleop();
+  if (have_teleop_) {
+    bool centred = true;
+    for (double a : teleop_.axes) {
+      if (!(std::abs(a) <= kCentredAxis)) centred = false;
+    }
+    tasks_.preempt_by_teleop(teleop_.deadman, centred);
+  }
 
   // 4. Supervise.
   control::SupervisorInputs in;
@@ -274,7 +263,7 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
       if (!(std::abs(a) <= kCentredAxis)) in.teleop.axes_neutral = false;
     }
   }
-  in.task = task_input_;
+  in.task = tasks_.input();
   // Bus-off, or the bus refusing our command frames cycle after cycle: either way the PLC no longer
   // hears us, so stop (and let its watchdog, which is already counting, do the rest).
   in.bus_off = bus_.state() == can::BusState::kBusOff || tx_failure_streak_ >= kTxFailuresFault;
@@ -283,17 +272,9 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   const control::SupervisorOutput& sup = supervisor_.update(est, in);
   if (sup.fault != control::Fault::kNone && sup.fault != last_fault_) ++counts_.faults;
   last_fault_ = sup.fault;
-  if (task_input_.enable && !task_input_.disable) {
-    task_status_.state =
-        sup.enable_refused ? exc::task_status_t::STATE_REJECTED : exc::task_status_t::STATE_SUCCEEDED;
-    task_status_.set_message(sup.enable_refused ? control::to_string(sup.enable_blocker) : "enabled");
-    task_status_.enabled = sup.engaged;
-    task_status_dirty_ = true;
-  }
-  if (task_status_.enabled != sup.engaged) {
-    task_status_.enabled = sup.engaged;
-    task_status_dirty_ = true;
-  }
+  tasks_.note_enable(sup);
+  // The status carries `enabled`: a change of it is news even when the task's is not.
+  if (published_enabled_ != sup.engaged) status_changed_ = true;
 
   // 5. Control. Neutral unless the supervisor allows motion in a mode this loop can drive.
   control(control_est_, sup, now_ns);
@@ -322,14 +303,19 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   // 7. Hand the state over; the publisher thread does the encoding and the I/O.
   fill_snapshot(now_ns, pacer, cycle_start);
   sink_.publish_state(snapshot_);
-  if (rejection_pending_) {
-    rejection_.time_ns = now_ns;
-    sink_.publish_task_status(rejection_);
-    rejection_pending_ = false;  // task_status_dirty_ stays: the running task's status follows
-  } else if (task_status_dirty_) {
-    task_status_.time_ns = now_ns;
-    sink_.publish_task_status(task_status_);
-    task_status_dirty_ = false;
+  // One task status per cycle (the publisher keeps only the newest): a command refused while
+  // another task ran goes out first, the running task's status (still dirty) follows next cycle.
+  if (TaskStatus refused; tasks_.take_rejection(refused)) {
+    lcm::TaskStatusSnapshot w = wire_status(refused);
+    w.time_ns = now_ns;
+    sink_.publish_task_status(w);
+  } else if (tasks_.dirty() || status_changed_) {
+    lcm::TaskStatusSnapshot w = wire_status(tasks_.status());
+    w.time_ns = now_ns;
+    sink_.publish_task_status(w);
+    tasks_.clear_dirty();
+    status_changed_ = false;
+    published_enabled_ = w.enabled;
   }
   const std::int64_t spent = monotonic_ns() - cycle_start;
   if (spent > counts_.max_cycle_ns) counts_.max_cycle_ns = spent;
@@ -346,75 +332,27 @@ void ControlLoop::clear_joint_velocity() noexcept {
 }
 
 const char* ControlLoop::start_trajectory(const control::JointTrajectory& t) noexcept {
-  ++counts_.tasks_accepted;
-  task_status_.kind = static_cast<std::int8_t>(lcm::TaskKind::kTrajectory);
-  task_status_.progress = 0.0;
-  task_status_dirty_ = true;
-  return begin_trajectory(t, nullptr);
-}
-
-void ControlLoop::start_wire_trajectory(const lcm::TaskCommand& t) noexcept {
-  // The gate checked the count (4*N, N <= 24), finiteness and strictly increasing t_s >= 0.
-  control::JointTrajectory& w = wire_trajectory_;
-  w.count = 0;
-  w.has_accel = false;
-  w.derive_velocities = true;  // the wire carries positions; velocities from them, zero at the ends
-  const char* why = nullptr;
-  for (std::int32_t i = 0; i + 3 < t.num_params && why == nullptr; i += 4) {
-    const auto k = static_cast<std::size_t>(i);
-    control::TrajectoryPoint p;
-    p.time_s = t.params[k];
-    p.theta = core::JointVector(t.params[k + 1], t.params[k + 2], t.params[k + 3]);
-    // Where the tip would be, by the machine file's arm: the workspace box is a hard rule, so a
-    // waypoint outside it is refused rather than run into the limits stage's wall.
-    const core::ArmPose pose = core::forward_kinematics(machine_.arm, p.theta);
-    const core::WorkspaceLimits& box = machine_.limits.workspace;
-    const Eigen::Vector2d& tip = pose.bucket_tip_m;
-    if (tip.x() < box.x_min_m || tip.x() > box.x_max_m || tip.y() < box.z_min_m || tip.y() > box.z_max_m) {
-      why = "rejected: a waypoint's bucket tip is outside the workspace";
-    } else if (!w.push(p)) {
-      why = "rejected: too many waypoints";
-    }
-  }
-  if (why == nullptr && !control_est_.valid) why = "rejected: no valid estimate of the pose";
-  if (why == nullptr) {
-    (void)begin_trajectory(w, &control_est_.theta);
-    return;
-  }
-  ++counts_.tasks_rejected;
-  task_status_.state = exc::task_status_t::STATE_REJECTED;
-  task_status_.set_message(why);
-}
-
-const char* ControlLoop::begin_trajectory(const control::JointTrajectory& t,
-                                          const core::JointVector* pose) noexcept {
-  const char* why =
-      trajectory_running_ ? "rejected: a trajectory is already running" : modes_.load_trajectory(t, pose);
-  if (why != nullptr) {
-    ++counts_.tasks_rejected;
-    task_status_.state = exc::task_status_t::STATE_REJECTED;
-    task_status_.set_message(why);
-    return why;
-  }
-  trajectory_running_ = true;
-  trajectory_cancel_ = false;
-  task_input_.automation_mode = control::Mode::kTrajectory;
-  task_status_.state = exc::task_status_t::STATE_ACCEPTED;
-  task_status_.set_message("trajectory accepted");
-  return nullptr;
+  return tasks_.start_trajectory(t, nullptr, TaskRunner::kKeepSeq);
 }
 
 void ControlLoop::cancel_trajectory() noexcept {
-  if (trajectory_running_) trajectory_cancel_ = true;
+  tasks_.cancel_trajectory();
 }
 
-void ControlLoop::end_trajectory(std::int8_t state, const char* reason) noexcept {
-  trajectory_running_ = false;
-  trajectory_cancel_ = false;
-  task_input_.automation_mode = control::Mode::kNeutral;
-  task_status_.state = state;
-  task_status_.set_message(reason);
-  task_status_dirty_ = true;
+const char* ControlLoop::start_sweep(const control::CalibrationSweep& s) noexcept {
+  return tasks_.start_sweep(s, estimator_.state(), TaskRunner::kKeepSeq);
+}
+
+const char* ControlLoop::start_dig(const planning::DigRequest& r) noexcept {
+  return tasks_.start_dig(r, control_est_, TaskRunner::kKeepSeq);
+}
+
+const char* ControlLoop::start_grade(const planning::GradeRequest& r) noexcept {
+  return tasks_.start_grade(r, control_est_, TaskRunner::kKeepSeq);
+}
+
+void ControlLoop::pause_task(bool paused) noexcept {
+  tasks_.set_paused(paused);
 }
 
 void ControlLoop::control(const core::EstimatedState& est, const control::SupervisorOutput& sup,
@@ -437,311 +375,12 @@ void ControlLoop::control(const core::EstimatedState& est, const control::Superv
   have_prev_now_ = true;
   mi.control.command.axes = teleop_.axes;
   mi.control.command.omega = bench_omega_;
-  mi.control.command.cancel = trajectory_cancel_ || task_cancel_;
+  mi.control.command.cancel = tasks_.cancel_requested();
   control_out_ = modes_.update(mi);
   duty_ = control_out_.duty;
-  if (sweep_running_) update_sweep(sup);
-  if (task_running_) step_task(sup);
-
-  if (!trajectory_running_) return;
-  // The trajectory's own rules: any stop the supervisor imposes (cab lever, deadman, fault) aborts
-  // it — the arm is no longer where the trajectory is — and so does a tolerance violation; both
-  // are published with their reason.
-  if (sup.abort_task) {
-    end_trajectory(exc::task_status_t::STATE_FAILED, control::to_string(sup.inhibit));
-    return;
-  }
-  if (control_out_.active != control::ControllerKind::kTrajectory) return;  // waiting for the PLC
-  const std::int8_t state = task_state_for(control_out_.status);
-  if (state != exc::task_status_t::STATE_RUNNING) {
-    end_trajectory(trajectory_cancel_ && control_out_.status == control::ControllerStatus::kFinished
-                       ? exc::task_status_t::STATE_CANCELLED
-                       : state,
-                   control_out_.reason);
-    return;
-  }
-  if (task_status_.state != exc::task_status_t::STATE_RUNNING) {
-    task_status_.state = exc::task_status_t::STATE_RUNNING;
-    task_status_dirty_ = true;
-  }
-  task_status_.set_message(control_out_.reason);
-  task_status_.progress = control_out_.progress;
-}
-
-// --- the calibration sweep task (issue 10) -----------------------------------------------------
-
-void ControlLoop::handle_sweep_task(const lcm::TaskCommand& t) noexcept {
-  // The gate checked the count, the joint and 0 < |duty| <= 1 (lcm::to_task_command).
-  control::CalibrationSweep s;
-  s.joint = static_cast<int>(t.params[0]);
-  s.duty = t.params[1];
-  s.theta_stop_rad = t.params[2];
-  --counts_.tasks_accepted;  // handle_task counted it; start_sweep counts it again
-  (void)start_sweep(s);
-}
-
-const char* ControlLoop::start_sweep(const control::CalibrationSweep& s) noexcept {
-  ++counts_.tasks_accepted;
-  task_status_.kind = static_cast<std::int8_t>(lcm::TaskKind::kCalibrationSweep);
-  task_status_.progress = 0.0;
-  task_status_dirty_ = true;
-  const core::EstimatedState& est = estimator_.state();
-  const double theta_now = est.valid && s.joint >= 0 && s.joint < 3
-                               ? est.theta[s.joint]
-                               : std::numeric_limits<double>::quiet_NaN();
-  const char* why = nullptr;
-  if (sweep_running_) {
-    why = "rejected: a calibration sweep is already running";
-  } else if (trajectory_running_) {
-    why = "rejected: a trajectory is running";
-  } else {
-    why = modes_.load_sweep(s, theta_now);
-  }
-  if (why != nullptr) {
-    ++counts_.tasks_rejected;
-    task_status_.state = exc::task_status_t::STATE_REJECTED;
-    task_status_.set_message(why);
-    return why;
-  }
-  sweep_running_ = true;
-  task_input_.automation_mode = control::Mode::kCalibrationSweep;
-  task_status_.state = exc::task_status_t::STATE_ACCEPTED;
-  task_status_.set_message("calibration sweep accepted");
-  return nullptr;
-}
-
-void ControlLoop::end_sweep(std::int8_t state, const char* reason) noexcept {
-  sweep_running_ = false;
-  task_input_.automation_mode = control::Mode::kNeutral;
-  task_status_.state = state;
-  task_status_.set_message(reason);
-  task_status_dirty_ = true;
-}
-
-// ---- dig and grade ------------------------------------------------------------------------------
-// Tasks are planned here, on the loop thread, in the cycle they arrive: the planner is
-// allocation-free and bounded (docs/PLANNING.md), so no hand-off to another thread is needed and
-// the plan always starts from this cycle's estimate.
-
-const char* ControlLoop::refuse_task(const char* reason) noexcept {
-  ++counts_.tasks_rejected;
-  task_status_.state = exc::task_status_t::STATE_REJECTED;
-  task_status_.set_message(reason);
-  task_status_dirty_ = true;
-  return reason;
-}
-
-void ControlLoop::handle_dig_grade(const lcm::TaskCommand& t) noexcept {
-  --counts_.tasks_accepted;  // start_dig / start_grade count it
-  const double* p = t.params.data();
-  if (t.kind == lcm::TaskKind::kDig) {
-    planning::DigRequest r;
-    r.point = Eigen::Vector2d(p[0], p[1]);
-    r.depth_m = p[2];
-    if (t.num_params >= 5) {
-      r.has_dump = true;
-      r.dump = Eigen::Vector2d(p[3], p[4]);
-    }
-    if (t.num_params >= 6) {
-      if (!(p[5] >= 1.0 && p[5] <= planning::DigSettings::kMaxCycles && p[5] == std::floor(p[5]))) {
-        ++counts_.tasks_accepted;
-        (void)refuse_task("rejected: dig cycles must be a whole number 1..10");
-        return;
-      }
-      r.cycles = static_cast<int>(p[5]);
-    }
-    (void)start_dig(r);
-  } else {
-    planning::GradeRequest r;
-    r.start = Eigen::Vector2d(p[0], p[1]);
-    r.slope_rad = p[2];
-    r.length_m = p[3];
-    (void)start_grade(r);
-  }
-}
-
-const char* ControlLoop::begin_task(control::Mode mode, std::int8_t kind) noexcept {
-  ++counts_.tasks_accepted;
-  task_status_.kind = kind;
-  task_status_.progress = 0.0;
-  task_status_dirty_ = true;
-  if (task_running_ || trajectory_running_) return refuse_task("rejected: a task is already running");
-  if (!control_est_.valid || !control_est_.theta.allFinite())
-    return refuse_task("rejected: no valid estimate");
-  task_mode_ = mode;
-  return nullptr;
-}
-
-const char* ControlLoop::start_dig(const planning::DigRequest& r) noexcept {
-  if (const char* e = begin_task(control::Mode::kDig, static_cast<std::int8_t>(lcm::TaskKind::kDig)))
-    return e;
-  if (const char* e = planning::validate(r)) return refuse_task(e);
-  const planning::PlanResult res =
-      planning::plan_dig_cycle(planner_, r, dig_settings_, 0, control_est_.theta, plan_scratch_);
-  if (!res.ok()) return refuse_task(res.reason);
-  if (const char* e = modes_.load_task_plan(plan_scratch_)) return refuse_task(e);
-  dig_ = r;
-  task_cycle_ = 0;
-  task_running_ = true;
-  task_cancel_ = false;
-  task_input_.automation_mode = control::Mode::kDig;
-  task_status_.state = exc::task_status_t::STATE_ACCEPTED;
-  task_status_.set_message("dig accepted");
-  return nullptr;
-}
-
-const char* ControlLoop::start_grade(const planning::GradeRequest& r) noexcept {
-  if (const char* e = begin_task(control::Mode::kGrade, static_cast<std::int8_t>(lcm::TaskKind::kGrade))) {
-    return e;
-  }
-  if (const char* e = planning::validate(r)) return refuse_task(e);
-  double bucket = 0.0;
-  const planning::PlanResult res =
-      planning::plan_grade(planner_, r, grade_settings_, control_est_.theta, plan_scratch_, bucket);
-  if (!res.ok()) return refuse_task(res.reason);
-  if (const char* e = modes_.load_task_plan(plan_scratch_)) return refuse_task(e);
-  grade_ = r;
-  grade_bucket_rad_ = bucket;
-  task_cycle_ = 0;
-  task_running_ = true;
-  task_cancel_ = false;
-  task_input_.automation_mode = control::Mode::kGrade;
-  task_status_.state = exc::task_status_t::STATE_ACCEPTED;
-  task_status_.set_message("grade accepted");
-  return nullptr;
-}
-
-void ControlLoop::pause_task(bool paused) noexcept {
-  if (!task_running_) return;
-  modes_.set_task_paused(paused);
-  task_status_dirty_ = true;
-}
-
-void ControlLoop::handle_pause_task(bool paused) noexcept {
-  // Only a dig or grade has a path to hold on: a trajectory is timed (it is cancelled instead), a
-  // sweep is at constant duty. The status answers this command (its seq and kind, as a cancel).
-  if (!task_running_) {
-    (void)refuse_task(paused ? "rejected: pause: no dig or grade running"
-                             : "rejected: resume: no dig or grade running");
-    return;
-  }
-  if (!paused && task_cancel_) {
-    (void)refuse_task("rejected: resume: the task is cancelling");
-    return;
-  }
-  pause_task(paused);
-  task_status_.state = exc::task_status_t::STATE_RUNNING;
-  task_status_.set_message(paused ? "pausing: decelerating on the path" : "resumed");
-}
-
-void ControlLoop::end_task(std::int8_t state, const char* reason) noexcept {
-  task_running_ = false;
-  task_cancel_ = false;
-  modes_.set_task_paused(false);
-  task_input_.automation_mode = control::Mode::kNeutral;
-  task_status_.state = state;
-  task_status_.set_message(reason);
-  task_status_dirty_ = true;
-}
-
-void ControlLoop::update_sweep(const control::SupervisorOutput& sup) noexcept {
-  if (task_input_.automation_mode != control::Mode::kCalibrationSweep) {
-    // Another task took the automation request (in-process start_trajectory): this run is over.
-    duty_ = {0.0, 0.0, 0.0};
-    end_sweep(exc::task_status_t::STATE_CANCELLED, "cancelled: another task started");
-    return;
-  }
-  // Any stop the supervisor imposes (fault, cab lever, deadman, teleop timeout, disable) ends the
-  // run: the data so far stays in EXC_STATE, the collect procedure decides whether to repeat it.
-  if (sup.abort_task) {
-    end_sweep(exc::task_status_t::STATE_FAILED,
-              control::to_string(sup.fault != control::Fault::kNone ? sup.fault : sup.inhibit));
-    return;
-  }
-  if (control_out_.active != control::ControllerKind::kCalibrationSweep) return;  // waiting for the PLC
-  const control::CalibrationSweep& run = modes_.sweep().sweep();
-  const auto j = static_cast<std::size_t>(run.joint);
-  if (control_out_.status == control::ControllerStatus::kOk && control_out_.duty[j] != run.duty) {
-    // The limits changed the duty (workspace box, speed): the run is no longer at constant duty,
-    // and it is heading for a limit. Neutral in this cycle, not one later.
-    duty_ = {0.0, 0.0, 0.0};
-    end_sweep(exc::task_status_t::STATE_FAILED, "stopped: a limit slowed the sweep (workspace or speed)");
-    return;
-  }
-  const std::int8_t state = task_state_for(control_out_.status);
-  if (state != exc::task_status_t::STATE_RUNNING) {
-    task_status_.progress = state == exc::task_status_t::STATE_SUCCEEDED ? 1.0 : control_out_.progress;
-    end_sweep(state, control_out_.reason);
-    return;
-  }
-  if (task_status_.state != exc::task_status_t::STATE_RUNNING) {
-    task_status_.state = exc::task_status_t::STATE_RUNNING;
-    task_status_.set_message(control_out_.reason);
-    task_status_dirty_ = true;
-  }
-  task_status_.progress = control_out_.progress;
-}
-
-void ControlLoop::preempt_task_by_teleop() noexcept {
-  // The operator deflecting a teleop stick takes over at once: the task ends before the supervisor
-  // runs, so the same cycle is already the operator's (a cab lever is the supervisor's rule 5).
-  if (!task_running_ || !have_teleop_ || !teleop_.deadman) return;
-  for (double a : teleop_.axes) {
-    if (!(std::abs(a) <= kCentredAxis)) {
-      end_task(exc::task_status_t::STATE_CANCELLED, "operator teleop input took over");
-      return;
-    }
-  }
-}
-
-void ControlLoop::step_task(const control::SupervisorOutput& sup) noexcept {
-  if (sup.abort_task) {
-    end_task(exc::task_status_t::STATE_FAILED, control::to_string(sup.inhibit));
-    return;
-  }
-  const bool mine = control_out_.active == control::ControllerKind::kDig ||
-                    control_out_.active == control::ControllerKind::kGrade;
-  if (!mine) return;  // waiting for the PLC
-  const bool dig = task_mode_ == control::Mode::kDig;
-  const int cycles = dig ? dig_.cycles : 1;
-  const std::int8_t state = task_state_for(control_out_.status);
-  if (state != exc::task_status_t::STATE_RUNNING) {
-    const bool done = control_out_.status == control::ControllerStatus::kFinished;
-    if (done && task_cancel_) {
-      end_task(exc::task_status_t::STATE_CANCELLED, control_out_.reason);
-      return;
-    }
-    if (done && dig && task_cycle_ + 1 < cycles) {
-      // The next cycle, planned from where this one ended (the layer below; thinner after a stall).
-      planning::adapt_after_cycle(dig_, dig_settings_, task_cycle_, modes_.task().stalls() > 0);
-      const planning::PlanResult res = planning::plan_dig_cycle(
-          planner_, dig_, dig_settings_, task_cycle_ + 1, control_est_.theta, plan_scratch_);
-      const char* e = res.ok() ? modes_.load_task_plan(plan_scratch_) : res.reason;
-      if (e != nullptr) {
-        end_task(exc::task_status_t::STATE_FAILED, e);
-        return;
-      }
-      ++task_cycle_;
-      return;
-    }
-    end_task(state, control_out_.reason);
-    return;
-  }
-  if (task_status_.state != exc::task_status_t::STATE_RUNNING)
-    task_status_.state = exc::task_status_t::STATE_RUNNING;
-  const double progress = (task_cycle_ + control_out_.progress) / cycles;
-  if (dig) {
-    std::snprintf(task_text_.data(), task_text_.size(), "dig cycle %d/%d: %s", task_cycle_ + 1, cycles,
-                  control_out_.reason);
-  } else {
-    std::snprintf(task_text_.data(), task_text_.size(), "grade: %s", control_out_.reason);
-  }
-  // Publish on a change of phase or state (and the 5 Hz status carries the progress).
-  if (std::string_view(task_text_.data()) != std::string_view(task_status_.message.data())) {
-    task_status_dirty_ = true;
-  }
-  task_status_.set_message(task_text_.data());
-  task_status_.progress = progress;
+  // The running task is judged on what the supervisor and its controller did this cycle; an end
+  // that must be neutral now (a sweep slowed by a limit) zeroes the duty before it is sent.
+  tasks_.after_control(sup, control_out_, est, duty_);
 }
 
 void ControlLoop::fill_snapshot(std::int64_t now_ns, const PacerStats& pacer,
@@ -768,8 +407,7 @@ void ControlLoop::fill_snapshot(std::int64_t now_ns, const PacerStats& pacer,
   s.tip_z = e.pose.bucket_tip_m.y();
   s.bucket_angle = e.pose.bucket_angle_rad;
   s.duty = duty_;
-  s.mode =
-      sup.fault != control::Fault::kNone ? exc::arm_state_t::MODE_FAULT : static_cast<std::int8_t>(sup.mode);
+  s.mode = to_wire_mode(sup);
   s.enabled = sup.engaged;
   s.bucket_lock = control_out_.bucket_locked;  // on only in cycles where Eq. (15) drives the bucket
   const control::Fault shown = sup.fault != control::Fault::kNone ? sup.fault : sup.inhibit;

@@ -23,6 +23,10 @@
 // The loop knows time only as the now_ns it is given: CLOCK_MONOTONIC on the machine, simulated
 // time on the sim bus; commands are stamped with that clock when the loop first reads them, so
 // the 200 ms teleop rule is judged by local receive time in one clock domain.
+//
+// The task state machine (which task runs, its start, refusal, pause, cancel, end and status) is
+// task_runner.hpp's; the wire's constants and the decoding of task_cmd_t parameters are
+// loop_mapping.hpp's. This file is the cycle.
 #pragma once
 
 #include <array>
@@ -39,6 +43,7 @@
 #include "pacer.hpp"
 #include "plc_link.hpp"
 #include "sensor_frontend.hpp"
+#include "task_runner.hpp"
 
 namespace exc::daemon {
 
@@ -134,21 +139,21 @@ class ControlLoop {
   /// Pauses (true) / resumes (false) the running dig or grade on its path.
   void pause_task(bool paused) noexcept;
   /// A dig or grade is requested and has not ended.
-  [[nodiscard]] bool task_running() const noexcept { return task_running_; }
+  [[nodiscard]] bool task_running() const noexcept { return tasks_.task_running(); }
   /// The running dig's cycle (0-based).
-  [[nodiscard]] int task_cycle() const noexcept { return task_cycle_; }
+  [[nodiscard]] int task_cycle() const noexcept { return tasks_.task_cycle(); }
   /// The plan being played (the current dig cycle, or the grade).
   [[nodiscard]] const control::TaskPlan& task_plan() const noexcept { return modes_.task().plan(); }
-  [[nodiscard]] const planning::Planner& planner() const noexcept { return planner_; }
+  [[nodiscard]] const planning::Planner& planner() const noexcept { return tasks_.planner(); }
   /// The grade's locked bucket angle [rad] (NaN before a grade).
-  [[nodiscard]] double grade_bucket_angle() const noexcept { return grade_bucket_rad_; }
+  [[nodiscard]] double grade_bucket_angle() const noexcept { return tasks_.grade_bucket_angle(); }
 
   /// Bench and tests only: FF, PID or FF-PID in the velocity stage (default: FF-PID).
   void set_velocity_mode(control::VelocityControlMode mode) noexcept { modes_.set_velocity_mode(mode); }
   /// Bench and tests only: online adaptation of the feedforward's gain (beyond the paper) on/off.
   void set_velocity_adaptation(bool on) noexcept { modes_.set_velocity_adaptation(on); }
   /// A trajectory is requested and has not ended.
-  [[nodiscard]] bool trajectory_running() const noexcept { return trajectory_running_; }
+  [[nodiscard]] bool trajectory_running() const noexcept { return tasks_.trajectory_running(); }
   /// The calibration sweep task (task_cmd_t KIND_CALIBRATION_SWEEP; also in-process for the bench):
   /// validates `s` (control::CalibrationSweepController::set_sweep: theta_stop inside the soft
   /// limits less the reversing margin, the current angle on the near side) and requests the
@@ -158,10 +163,13 @@ class ControlLoop {
   /// FAILED with the reason (any stop the supervisor imposes, a limit slowing the duty, the
   /// controller's own stops); every end is neutral in the cycle it happens.
   const char* start_sweep(const control::CalibrationSweep& s) noexcept;
-  [[nodiscard]] bool sweep_running() const noexcept { return sweep_running_; }
+  [[nodiscard]] bool sweep_running() const noexcept { return tasks_.sweep_running(); }
 
   [[nodiscard]] const lcm::ArmStateSnapshot& snapshot() const noexcept { return snapshot_; }
-  [[nodiscard]] const lcm::TaskStatusSnapshot& task_status() const noexcept { return task_status_; }
+  /// The task status as published on EXC_TASK_STATUS (the running task's, or the last one's).
+  [[nodiscard]] lcm::TaskStatusSnapshot task_status() const noexcept { return wire_status(tasks_.status()); }
+  /// The task state machine.
+  [[nodiscard]] const TaskRunner& tasks() const noexcept { return tasks_; }
   /// What the controllers did this cycle (demands before and after the limits, status, reason).
   [[nodiscard]] const control::ModeManagerOutput& control_output() const noexcept { return control_out_; }
   [[nodiscard]] const control::ModeManager& modes() const noexcept { return modes_; }
@@ -184,26 +192,13 @@ class ControlLoop {
   void drain_bus() noexcept;
   void note_sensor_age(std::int64_t send_ns) noexcept;
   void read_commands(std::int64_t now_ns) noexcept;
+  /// A task_cmd_t: decoded (loop_mapping.hpp) and handed to the task state machine.
   void handle_task(const lcm::TaskCommand& t, std::int64_t now_ns) noexcept;
+  /// The state machine's status with the loop's fields (who holds control, enabled).
+  [[nodiscard]] lcm::TaskStatusSnapshot wire_status(const TaskStatus& s) const noexcept;
+  /// Step 5: the mode manager's controllers, then the task state machine on their outcome.
   void control(const core::EstimatedState& est, const control::SupervisorOutput& sup,
                std::int64_t now_ns) noexcept;
-  void end_trajectory(std::int8_t state, const char* reason) noexcept;
-  void handle_sweep_task(const lcm::TaskCommand& t) noexcept;
-  /// KIND_PAUSE (true) / KIND_RESUME (false): pause_task, or REJECTED with the reason.
-  void handle_pause_task(bool paused) noexcept;
-  void update_sweep(const control::SupervisorOutput& sup) noexcept;
-  void end_sweep(std::int8_t state, const char* reason) noexcept;
-  /// The wire's KIND_TRAJECTORY: params -> wire_trajectory_ -> begin_trajectory.
-  void start_wire_trajectory(const lcm::TaskCommand& t) noexcept;
-  /// Loads t (checked from `pose` when given) and requests kTrajectory; nullptr or the reason.
-  const char* begin_trajectory(const control::JointTrajectory& t, const core::JointVector* pose) noexcept;
-  // Dig and grade section (control_loop.cpp, "dig and grade").
-  void handle_dig_grade(const lcm::TaskCommand& t) noexcept;
-  const char* begin_task(control::Mode mode, std::int8_t kind) noexcept;
-  void preempt_task_by_teleop() noexcept;
-  void step_task(const control::SupervisorOutput& sup) noexcept;
-  void end_task(std::int8_t state, const char* reason) noexcept;
-  const char* refuse_task(const char* reason) noexcept;
   void fill_snapshot(std::int64_t now_ns, const PacerStats& pacer, std::int64_t cycle_start_ns) noexcept;
 
   core::MachineConfig machine_;
@@ -223,39 +218,19 @@ class ControlLoop {
   lcm::TeleopCommand teleop_{};
   bool have_teleop_ = false;
   std::uint32_t control_epoch_ = 0;  // the gate's, from the newest command (supervisor rule 8)
-  control::TaskInput task_input_{};
   std::array<double, 3> duty_{};
   bool bench_velocity_ = false;
   Eigen::Vector3d bench_omega_ = Eigen::Vector3d::Zero();
   control::JointTrajectory wire_trajectory_{};  // the wire's waypoints, converted (fixed storage)
-  bool trajectory_running_ = false;
-  bool trajectory_cancel_ = false;
-  bool sweep_running_ = false;
-  planning::Planner planner_;
-  planning::DigSettings dig_settings_;
-  planning::GradeSettings grade_settings_;
-  planning::DigRequest dig_{};
-  planning::GradeRequest grade_{};
-  control::TaskPlan plan_scratch_{};  // the planner's output, loaded into the mode manager
-  bool task_running_ = false;
-  bool task_cancel_ = false;
-  control::Mode task_mode_ = control::Mode::kNeutral;
-  int task_cycle_ = 0;
-  double grade_bucket_rad_ = 0.0;
-  std::array<char, 64> task_text_{};
   bool have_prev_now_ = false;
   std::int64_t prev_now_ns_ = 0;
   control::Fault last_fault_ = control::Fault::kNone;
   lcm::ArmStateSnapshot snapshot_{};
-  lcm::TaskStatusSnapshot task_status_{};
-  bool task_status_dirty_ = true;
-  // A command refused while another task runs (a pause during a trajectory, a second dig): its
-  // REJECTED goes out this cycle instead of the running task's status, which follows next cycle
-  // (one snapshot per cycle: the publisher keeps only the newest).
-  lcm::TaskStatusSnapshot status_before_{};
-  lcm::TaskStatusSnapshot rejection_{};
-  bool rejection_pending_ = false;
+  lcm::ClientId control_client_{};  // who holds control (the gate's, from the newest task command)
+  bool published_enabled_ = false;  // `enabled` as last published on EXC_TASK_STATUS
+  bool status_changed_ = false;     // the loop's part of the status changed (enabled)
   LoopCounts counts_;
+  TaskRunner tasks_;  // after counts_ and modes_: it counts into the one and drives the other
   SensorCommandAge age_{};
   std::array<std::uint64_t, core::kSensorCount> frames_at_cycle_{};  // sensor frames at the last cycle
   std::int64_t seq_ = 0;

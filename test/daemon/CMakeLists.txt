@@ -14,6 +14,9 @@ target_compile_definitions(exc_daemon_test PRIVATE EXCAVATORD_EXE="$<TARGET_FILE
                            EXC_PROJECT_VERSION="${PROJECT_VERSION}")
 add_dependencies(exc_daemon_test excavatord)
 
+# The task state machine on its own (task_runner.hpp) and the task wire mapping (loop_mapping.hpp).
+exc_add_test(exc_daemon_task_runner_test SOURCES task_runner_test.cpp LIBS exc_daemon LABELS daemon tasks)
+
 if(EXC_WITH_SIM)
   exc_add_test(exc_daemon_closed_loop_test SOURCES closed_loop_test.cpp daemon_test.cpp calibration_sweep_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
 
