@@ -139,7 +139,7 @@ gains:  # controller gains
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   trajectory:  # Eq. (13): position error [rad] -> velocity [rad/s]
     boom:
-      kp: 2  # proportional gain
+      kp: 4  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0.1  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -147,7 +147,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp: 2  # proportional gain
+      kp: 4  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0.1  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -155,7 +155,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp: 2  # proportional gain
+      kp: 4  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0.1  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]

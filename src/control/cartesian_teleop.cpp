@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "exc/control/reversal_guard.hpp"
+
 namespace exc::control {
 namespace {
 
@@ -40,6 +42,9 @@ const char* validate(const CartesianTeleopSettings& s) noexcept {
   if (!(std::isfinite(s.limit_band_rad) && s.limit_band_rad > 0.0))
     return "cartesian teleop: limit_band_rad > 0";
   if (!(s.limit_floor > 0.0 && s.limit_floor <= 1.0)) return "cartesian teleop: limit_floor in (0, 1]";
+  if (!(std::isfinite(s.reversal_wait_s) && s.reversal_wait_s >= 0.0 && s.reversal_wait_s <= 10.0)) {
+    return "cartesian teleop: reversal_wait_s in [0, 10]";
+  }
   for (const core::PidGains& g : s.position) {
     if (core::validate(g) != nullptr) return "cartesian teleop: position pid gains invalid";
   }
@@ -162,8 +167,11 @@ ControlOutput CartesianTeleopController::update(const ControlInput& in) noexcept
   omega_d_ = w;
   task_v_ = core::task_velocity(arm_, theta, w);
   for (int j = 0; j < 3; ++j) {
+    const auto js = static_cast<std::size_t>(j);
     const double e = theta_ref_[j] - theta[j];
-    out.omega[j] = w[j] + pid_[static_cast<std::size_t>(j)].update(e, in.dt_s);  // Eq. (14)
+    // A joint ahead of its moving reference waits for it instead of reversing (reversal_guard.hpp).
+    (void)pid_[js].set_gains(hold_not_reverse(s_.position[js], w[j], e, s_.reversal_wait_s));
+    out.omega[j] = w[j] + pid_[js].update(e, in.dt_s);  // Eq. (14)
   }
   out.status = ControllerStatus::kOk;
   out.reason = reason;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "exc/control/reversal_guard.hpp"
+
 namespace exc::control {
 namespace {
 
@@ -152,6 +154,9 @@ const char* validate(const TrajectorySettings& s) noexcept {
   }
   if (!(std::isfinite(s.feedback_delay_s) && s.feedback_delay_s >= 0.0 && s.feedback_delay_s <= 1.0)) {
     return "trajectory: feedback_delay_s in [0, 1]";
+  }
+  if (!(std::isfinite(s.reversal_wait_s) && s.reversal_wait_s >= 0.0 && s.reversal_wait_s <= 10.0)) {
+    return "trajectory: reversal_wait_s in [0, 10]";
   }
   return nullptr;
 }
@@ -314,8 +319,11 @@ ControlOutput JointTrajectoryController::update(const ControlInput& in) noexcept
     }
   }
   for (int j = 0; j < 3; ++j) {
+    const auto js = static_cast<std::size_t>(j);
+    // A joint ahead of its moving reference waits for it instead of reversing (reversal_guard.hpp).
+    (void)pid_[js].set_gains(hold_not_reverse(s_.position[js], omega_ff[j], err_fb[j], s_.reversal_wait_s));
     // Eq. (13): the planned velocity plus position feedback on the tracking error.
-    out.omega[j] = omega_ff[j] + pid_[static_cast<std::size_t>(j)].update(err_fb[j], in.dt_s);
+    out.omega[j] = omega_ff[j] + pid_[js].update(err_fb[j], in.dt_s);
   }
   last_omega_ = out.omega;
   out.status = ControllerStatus::kOk;

@@ -153,8 +153,12 @@ Outcome draw(const Options& o, const core::MachineConfig& m, std::vector<Vec2> p
     joint.push_back((th_d - th_true).cwiseAbs().maxCoeff());
     out.trace.column("t_s").push_back(t);
     out.trace.column("error_m").push_back(err.back());
+    core::JointVector th_plan;
+    Eigen::Vector3d omega_plan;
+    traj.sample(t, th_plan, omega_plan);
     for (int j = 0; j < 3; ++j) {
       static const char* const kName[3] = {"boom", "stick", "bucket"};
+      out.trace.column(std::string(kName[j]) + "_omega_plan_rad_s").push_back(omega_plan[j]);
       out.trace.column(std::string(kName[j]) + "_error_rad").push_back(th_d[j] - th_true[j]);
       out.trace.column(std::string(kName[j]) + "_estimate_error_rad").push_back(th_est[j] - th_cycle[j]);
       out.trace.column(std::string(kName[j]) + "_omega_d_rad_s")

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <utility>
 
 #include "exc/control/joint_velocity_controller.hpp"
 #include "sim_joint.hpp"
@@ -243,6 +244,38 @@ TEST(CartesianTeleop, ClosedLoopLineKeepsTheTipOnIt) {
 }
 
 // ---- bucket lock, Eq. (15) --------------------------------------------------------------------
+
+TEST(CartesianTeleop, WithReversalWaitAJointAheadOfTheReferenceStopsInsteadOfReversing) {
+  const Eigen::Vector3d v(0.3, 0.0, 0.0);
+  const auto demand_when_ahead = [&](double wait_s, int* joint) {
+    CartesianTeleopSettings s = direct();
+    s.reversal_wait_s = wait_s;
+    for (core::PidGains& g : s.position)
+      g = {20.0, 0.0, 0.0, -1.0, 1.0, core::AntiWindup::kConditionalIntegration, 0.0};
+    CartesianTeleopController c(kArm, s);
+    c.activate(at(kMid), 0);
+    const core::EstimatedState e0 = at(kMid);
+    const Eigen::Vector3d w = c.update(task(e0, v, 10'000'000)).omega;
+    int j = 0;
+    w.cwiseAbs().maxCoeff(&j);
+    *joint = j;
+    // The joint has run 0.02 rad ahead of its reference (reached in < wait_s at |w|).
+    core::JointVector ahead = kMid;
+    ahead[j] += std::copysign(0.02, w[j]);
+    EXPECT_GT(std::abs(w[j]) * 0.5, 0.03) << "the test needs a joint that is moving";
+    const ControlOutput o = c.update(task(at(ahead), v, 20'000'000));
+    return std::make_pair(o.omega[j], w[j]);
+  };
+  int j = 0;
+  const auto [plain, w_plain] = demand_when_ahead(0.0, &j);
+  EXPECT_LT(plain * w_plain, 0.0) << "Eq. (14) as printed drives joint " << j << " back";
+  const auto [held, w_held] = demand_when_ahead(0.5, &j);
+  EXPECT_EQ(held, 0.0) << "joint " << j << " waits for its reference, planned " << w_held;
+  CartesianTeleopSettings bad = direct();
+  bad.reversal_wait_s = 11.0;
+  EXPECT_STREQ(validate(bad), "cartesian teleop: reversal_wait_s in [0, 10]");
+  EXPECT_EQ(CartesianTeleopSettings{}.reversal_wait_s, 0.0);  // off by default (measured: docs/CONTROL.md)
+}
 
 TEST(BucketLock, TheTargetKeepsTheBucketAngleToTheHorizontal) {
   BucketLock lock;

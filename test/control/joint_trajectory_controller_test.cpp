@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "exc/control/joint_velocity_controller.hpp"
+#include "exc/control/reversal_guard.hpp"
 #include "sim_joint.hpp"
 
 namespace exc::control {
@@ -257,6 +258,79 @@ TEST(JointTrajectoryController, TheFeedforwardLeadsAndTheFeedbackWaitsForTheEsti
   bad = TrajectorySettings{};
   bad.feedback_delay_s = std::numeric_limits<double>::quiet_NaN();
   EXPECT_STREQ(validate(bad), "trajectory: feedback_delay_s in [0, 1]");
+}
+
+TEST(ReversalGuard, AJointAheadOfAMovingReferenceMayStopButNotReverse) {
+  const core::PidGains g{4.0, 0.1, 0.0, -0.5, 0.5, core::AntiWindup::kConditionalIntegration, 0.0};
+  // Moving up at 0.1 rad/s, 0.02 rad ahead (error < 0), reached in 0.2 s < 0.5 s: the correction
+  // may cancel the plan (>= -0.1) but not exceed it.
+  core::PidGains h = hold_not_reverse(g, 0.1, -0.02, 0.5);
+  EXPECT_DOUBLE_EQ(h.output_min, -0.1);
+  EXPECT_DOUBLE_EQ(h.output_max, 0.5);
+  // Mirrored for a joint moving down.
+  h = hold_not_reverse(g, -0.1, 0.02, 0.5);
+  EXPECT_DOUBLE_EQ(h.output_min, -0.5);
+  EXPECT_DOUBLE_EQ(h.output_max, 0.1);
+  // Unchanged: further ahead than the wait covers (0.06 > 0.1 * 0.5), off, a joint at rest in the
+  // plan, a non-finite input.
+  for (const core::PidGains& u :
+       {hold_not_reverse(g, 0.1, -0.06, 0.5), hold_not_reverse(g, 0.1, -0.02, 0.0),
+        hold_not_reverse(g, 0.0, -0.02, 0.5), hold_not_reverse(g, 0.1, std::nan(""), 0.5)}) {
+    EXPECT_DOUBLE_EQ(u.output_min, -0.5);
+    EXPECT_DOUBLE_EQ(u.output_max, 0.5);
+  }
+  // A plan faster than the clamp leaves it as it was (the clamp is tighter already).
+  h = hold_not_reverse(g, 0.8, -0.02, 0.5);
+  EXPECT_DOUBLE_EQ(h.output_min, -0.5);
+}
+
+TEST(JointTrajectoryController, AJointAheadOfItsMovingReferenceWaitsForItInsteadOfReversing) {
+  TrajectorySettings s;
+  s.feedforward_lead_s = 0.0;
+  s.feedback_delay_s = 0.0;
+  for (core::PidGains& g : s.position) g.kp = 10.0;  // a P term that would reverse the stick
+  const JointTrajectory t = move();
+  core::JointVector th;
+  Eigen::Vector3d w;
+  t.sample(1.0, th, w);
+  ASSERT_GT(w[1], 0.06) << "the test needs the stick moving up";
+  const double ahead = 0.02;  // reached by the reference in 0.02 / w[1] < reversal_wait_s
+  const core::EstimatedState e = at(th + core::JointVector(0, ahead, 0));
+  {
+    TrajectorySettings plain = s;
+    plain.reversal_wait_s = 0.0;  // Eq. (13) as printed: driven back
+    JointTrajectoryController c(plain);
+    ASSERT_EQ(c.set_trajectory(move()), nullptr);
+    c.activate(at(kStart), 0);
+    EXPECT_LT(c.update(input(e, 1'000'000'000)).omega[1], -0.05);
+  }
+  JointTrajectoryController c(s);
+  ASSERT_EQ(c.set_trajectory(move()), nullptr);
+  c.activate(at(kStart), 0);
+  const ControlOutput o = c.update(input(e, 1'000'000'000));
+  EXPECT_EQ(o.status, ControllerStatus::kOk);
+  EXPECT_EQ(o.omega[1], 0.0);            // stopped, waiting: not reversed
+  EXPECT_NEAR(o.omega[0], w[0], 1e-12);  // the other joints, on their reference, as planned
+  // Held for 0.2 s at the same lead, the integral is frozen: once the reference has caught up
+  // the demand is the plan's, with nothing wound up.
+  std::int64_t t_ns = 1'000'000'000;
+  for (int i = 0; i < 20; ++i) {
+    t_ns += 10'000'000;
+    t.sample(static_cast<double>(t_ns) * 1e-9, th, w);
+    EXPECT_EQ(c.update(input(at(th + core::JointVector(0, ahead, 0)), t_ns)).omega[1], 0.0);
+  }
+  t_ns += 10'000'000;
+  t.sample(static_cast<double>(t_ns) * 1e-9, th, w);
+  EXPECT_NEAR(c.update(input(at(th), t_ns)).omega[1], w[1], 1e-12);
+  // Further ahead than the wait covers, it is driven back (Eq. 13).
+  const double far = w[1] * s.reversal_wait_s + 0.01;
+  ASSERT_LT(far, s.tolerances.path_rad[1]);
+  t_ns += 10'000'000;
+  t.sample(static_cast<double>(t_ns) * 1e-9, th, w);
+  EXPECT_LT(c.update(input(at(th + core::JointVector(0, far, 0)), t_ns)).omega[1], 0.0);
+  TrajectorySettings bad;
+  bad.reversal_wait_s = -1.0;
+  EXPECT_STREQ(validate(bad), "trajectory: reversal_wait_s in [0, 10]");
 }
 
 // Closed loop: trajectory -> FF-PID velocity stage -> simulated arm.

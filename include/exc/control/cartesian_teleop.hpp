@@ -41,6 +41,13 @@ struct CartesianTeleopSettings {
   core::JointLimits joints;          ///< soft joint limits the slow-down looks at [rad]
   double limit_band_rad = 0.15;      ///< slow-down band before a soft joint limit [rad]
   double limit_floor = 0.3;          ///< slowest scale at a limit [1], > 0: never dead stop
+  /// Hold instead of reversing [s], in [0, 10] (reversal_guard.hpp): a joint ahead of its moving
+  /// reference stops and waits for it while the reference reaches it within this time. 0 = off,
+  /// the default: on the rectangle (exc-bench teleop, four commissioned plants) 0.5 s gave a mean
+  /// tip error of 0.0185 / 0.0167 / 0.0175 / 0.0157 m against 0.0158 / 0.0164 / 0.0178 / 0.0172
+  /// without: no better overall (the operator's reference, re-anchored every second, rarely leaves
+  /// a joint ahead of it for long, unlike a planned trajectory's).
+  double reversal_wait_s = 0.0;
   /// Eq. (14)'s position PID per joint: error [rad] -> velocity correction [rad/s]; kp [1/s],
   /// ki [1/s^2], kd [1], output clamp [rad/s].
   std::array<core::PidGains, 3> position{

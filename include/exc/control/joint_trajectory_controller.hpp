@@ -98,6 +98,14 @@ struct TrajectorySettings {
   /// feedback on a lag it cannot remove only pushes the arm past the path. 0.05 s measured best
   /// (0.03 / 0.05 tried, lines and letters on ze205e, xe75d, family:7 and :11).
   double feedback_delay_s = 0.05;
+  /// Hold instead of reversing [s], in [0, 10] (reversal_guard.hpp): while the plan moves a joint,
+  /// a joint that has run ahead of its reference stops and waits for it, rather than being driven
+  /// back across its valve's dead zone, as long as the reference reaches it within this time
+  /// (|error| < |omega_d| * wait). 0 = off (Eq. (13) as printed). 0.5 s with kp 4 (the shipped
+  /// machine files): the sum of the twelve line and letter figures (four commissioned plants) went
+  /// from 0.655 to 0.561 m at seed 42, 0.624 to 0.553 at seed 7, 0.596 to 0.547 at seed 99; kp 4
+  /// without it 0.624 (seed 42), kp 2 with it 0.656 (docs/CONTROL.md).
+  double reversal_wait_s = 0.5;
 };
 
 [[nodiscard]] const char* validate(const TrajectorySettings& s) noexcept;
