@@ -30,24 +30,28 @@ sensors:  # inclinometers: phi_i = sign * reading(axis)
     axis: pitch  # pitch | roll: the axis in the arm plane
     sign: +1  # +1 | -1
     period_s: 0.01  # transmit period [s]
+    rate_frame: false  # true | false: also sends ARI (PGN 61482)
   stick:
     source_address: 0xE3  # J1939 source address, 0..253
     pgn: ssi2  # ssi2 (PGN 61481) | ssi (PGN 61459)
     axis: pitch  # pitch | roll: the axis in the arm plane
     sign: +1  # +1 | -1
     period_s: 0.01  # transmit period [s]
+    rate_frame: false  # true | false: also sends ARI (PGN 61482)
   bucket:
     source_address: 0xE4  # J1939 source address, 0..253
     pgn: ssi2  # ssi2 (PGN 61481) | ssi (PGN 61459)
     axis: roll  # pitch | roll: the axis in the arm plane
     sign: -1  # +1 | -1
     period_s: 0.01  # transmit period [s]
+    rate_frame: false  # true | false: also sends ARI (PGN 61482)
   cab:
     source_address: 0xE5  # J1939 source address, 0..253
     pgn: ssi2  # ssi2 (PGN 61481) | ssi (PGN 61459)
     axis: pitch  # pitch | roll: the axis in the arm plane
     sign: +1  # +1 | -1
     period_s: 0.01  # transmit period [s]
+    rate_frame: false  # true | false: also sends ARI (PGN 61482)
 limits:  # soft limits, enforced in every mode
   joints:  # theta convention of exc/core/arm_model.hpp
     boom:

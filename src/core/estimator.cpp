@@ -19,6 +19,8 @@ const char* to_string(SensorHealth h) noexcept {
       return "implausible jump or rate";
     case SensorHealth::kError:
       return "sensor reports error / not available";
+    case SensorHealth::kRateStale:
+      return "stale: no angular-rate frame for 2.5 periods";
   }
   return "unknown";
 }
@@ -53,12 +55,28 @@ void Estimator::add_sample(Sensor s, const SensorSample& sample) noexcept {
     if (phi != c.last_phi) c.changed_time_ns = sample.time_ns;
   } else {
     c.changed_time_ns = sample.time_ns;
+    c.first_receive_ns = sample.receive_time_ns != 0 ? sample.receive_time_ns : sample.time_ns;
   }
   c.seen = true;
   c.last_phi = phi;
   c.last_time_ns = sample.time_ns;
   c.last_receive_ns = sample.receive_time_ns != 0 ? sample.receive_time_ns : sample.time_ns;
   c.window.push(phi, sample.time_ns);
+}
+
+bool Estimator::add_rate_sample(Sensor s, const RateSample& sample) noexcept {
+  if (s >= kSensorCount || !config_.rate_frames[s]) return false;
+  Channel& c = ch_[s];
+  // The same bound as the angles' fitted slope (update()): a link turns with the sum of the
+  // joints inboard of it. A rate beyond it is the same fault as an implausible angle step.
+  const double max_rate = config_.max_rate_rad_s * (s < kCabSensor ? s + 1 : 1);
+  if (!(std::abs(sample.rate_rad_s) <= max_rate)) {
+    c.jumped = true;
+    return false;
+  }
+  c.rate_seen = true;
+  c.rate_receive_ns = sample.receive_time_ns != 0 ? sample.receive_time_ns : sample.time_ns;
+  return true;
 }
 
 const EstimatedState& Estimator::update(std::int64_t now_ns,
@@ -89,6 +107,11 @@ const EstimatedState& Estimator::update(std::int64_t now_ns,
       h = SensorHealth::kJump;
     } else if (should_change && now_ns - c.changed_time_ns > frozen_ns) {
       h = SensorHealth::kFrozen;
+    } else if (config_.rate_frames[static_cast<std::size_t>(i)] &&
+               now_ns - (c.rate_seen ? c.rate_receive_ns : c.first_receive_ns) > stale_ns) {
+      // The machine file promises a rate stream this sensor does not deliver (any more); its
+      // first angle starts the same grace a stream that never came gets.
+      h = SensorHealth::kRateStale;
     }
     c.jumped = false;
     if (!should_change) c.changed_time_ns = c.last_time_ns;  // a still link may repeat its value

@@ -128,6 +128,9 @@ void describe_machine(V& v, MachineConfig& c) {
         v.choice("axis", s.axis, kAxisChoices, "pitch | roll: the axis in the arm plane");
         v.sign("sign", s.sign, "+1 | -1");
         v.real("period_s", s.period_s, open_closed(0, 1, kSeconds), "transmit period");
+        // Optional so that files written before the key load (as false: angles only).
+        v.choice("rate_frame", s.rate_frame, kOnOffChoices, "true | false: also sends ARI (PGN 61482)",
+                 config::kOptional);
       });
     }
   });
@@ -427,6 +430,8 @@ EstimatorConfig estimator_config(const MachineConfig& config) noexcept {
   e.max_jump_rad = config.safety.max_jump_rad;
   e.max_rate_rad_s = config.safety.max_sensor_rate_rad_s;
   e.frozen_time_s = config.safety.frozen_time_s;
+  for (std::size_t i = 0; i < e.rate_frames.size(); ++i)
+    e.rate_frames[i] = config.sensors.sensor[i].rate_frame;
   return e;
 }
 

@@ -75,14 +75,21 @@ ControlLoop::ControlLoop(const core::MachineConfig& machine, can::CanBus& bus, C
   task_status_.set_message("idle");
 }
 
-std::array<std::uint32_t, 5> ControlLoop::rx_ids(const core::MachineConfig& machine) noexcept {
+std::array<std::uint32_t, 9> ControlLoop::rx_ids(const core::MachineConfig& machine) noexcept {
   const SensorFrontend frontend(machine.sensors);
   can::J1939Id plc;
   plc.priority = can::kPriorityControl;
   plc.pgn = can::kPgnPlcStatus;
   plc.source = machine.plc.source_address;
-  return {frontend.frame_id(core::kBoomSensor), frontend.frame_id(core::kStickSensor),
-          frontend.frame_id(core::kBucketSensor), frontend.frame_id(core::kCabSensor), can::compose_id(plc)};
+  return {frontend.frame_id(core::kBoomSensor),
+          frontend.frame_id(core::kStickSensor),
+          frontend.frame_id(core::kBucketSensor),
+          frontend.frame_id(core::kCabSensor),
+          can::compose_id(plc),
+          frontend.rate_frame_id(core::kBoomSensor),
+          frontend.rate_frame_id(core::kStickSensor),
+          frontend.rate_frame_id(core::kBucketSensor),
+          frontend.rate_frame_id(core::kCabSensor)};
 }
 
 bool ControlLoop::send_neutral() noexcept {

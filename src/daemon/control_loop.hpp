@@ -109,8 +109,10 @@ class ControlLoop {
   /// has delivered a sample since the last cycle. Real-time safe; never waits.
   bool poll_sensor_group() noexcept;
 
-  /// Identifiers to accept on the bus (inclinometers and PLC status), for kernel filters.
-  [[nodiscard]] static std::array<std::uint32_t, 5> rx_ids(const core::MachineConfig& machine) noexcept;
+  /// Identifiers to accept on the bus, for kernel filters: the four inclinometers' angle frames,
+  /// the PLC status, then the four sensors' angular-rate frames (accepted whether or not the
+  /// machine file expects them, so that an unexpected gyro is counted, not filtered out unseen).
+  [[nodiscard]] static std::array<std::uint32_t, 9> rx_ids(const core::MachineConfig& machine) noexcept;
 
   /// Bench and tests only (not a wire path): while set, a cycle in which the supervisor grants
   /// joint teleop drives these joint velocity demands [rad/s] (boom, stick, bucket) through the

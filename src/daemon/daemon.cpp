@@ -145,7 +145,7 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   std::unique_ptr<can::CanBus> bus;
   try {
     register_bus_backends();
-    const std::array<std::uint32_t, 5> ids = ControlLoop::rx_ids(machine);
+    const auto ids = ControlLoop::rx_ids(machine);
     bus = can::open_bus(o.bus, ids, can::BusOptions{.seed = o.seed});
   } catch (const std::exception& e) {
     err << "excavatord: bus '" << o.bus << "': " << e.what() << "\n";

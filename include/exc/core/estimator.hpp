@@ -27,6 +27,10 @@ enum class SensorHealth : std::uint8_t {
   kFrozen,     ///< the same raw value for frozen_time_s while the arm is commanded to move
   kJump,       ///< an implausible step between two frames
   kError,      ///< the sensor itself reports an error / not-available value
+  /// The machine file says the sensor sends angular-rate frames (ARI, PGN 61482) and none came for
+  /// stale_periods sensor periods (or none since its first angle): the supervisor treats it like a
+  /// stale sensor (docs/SENSORS.md "Angular-rate frames" says why it does not degrade instead).
+  kRateStale,
 };
 
 [[nodiscard]] const char* to_string(SensorHealth h) noexcept;
@@ -38,6 +42,14 @@ struct SensorSample {
   bool error = false;                ///< the sensor reported error / not available
   std::int64_t receive_time_ns = 0;  ///< local receive time of the frame (staleness is judged on
                                      ///< it); 0 = the same as time_ns
+};
+
+/// One accepted angular-rate sample (ARI), the in-plane axis mapped to Eq. (1)'s sign: the rate of
+/// the sensor's link angle psi_i [rad/s].
+struct RateSample {
+  double rate_rad_s = 0.0;
+  std::int64_t time_ns = 0;          ///< when the sensor measured it (receive time - its latency)
+  std::int64_t receive_time_ns = 0;  ///< local receive time (staleness is judged on it); 0 = time_ns
 };
 
 /// What one control cycle knows about the arm.
@@ -68,6 +80,9 @@ struct EstimatorConfig {
   double frozen_time_s =
       SafetyConfig{}.frozen_time_s;  ///< unchanged raw value this long while commanded to move
   int velocity_window = 6;           ///< samples in the slope fit (lag ~ (N-1)/2 periods)
+  /// Sensors the machine file says also send angular-rate frames (sensors.*.rate_frame): their
+  /// rate stream is judged for staleness and plausibility like their angles.
+  std::array<bool, 4> rate_frames{};
 };
 
 /// phi -> theta (Eq. 1), omega, pose (Eq. 2) and sensor health, once per control cycle.
@@ -86,6 +101,11 @@ class Estimator {
 
   /// One decoded inclinometer frame of sensor `s` (an angle already mapped to Eq. (1)'s sign).
   void add_sample(Sensor s, const SensorSample& sample) noexcept;
+  /// One decoded angular-rate frame of sensor `s`. Returns false (and marks the sensor kJump at the
+  /// next update) when the rate is implausible: beyond (k + 1) max_rate_rad_s for the link k sensor,
+  /// max_rate_rad_s for the cab, or not finite; such a sample must not reach a filter. A sensor
+  /// whose rate frames are not configured is ignored (false) and its health is not touched.
+  bool add_rate_sample(Sensor s, const RateSample& sample) noexcept;
 
   /// Judges health and computes the state at now_ns. joint_moving[j]: joint j is being
   /// commanded to move (used to tell a frozen sensor from a still arm).
@@ -101,8 +121,11 @@ class Estimator {
     std::int64_t last_receive_ns = 0;  // its receive time
     std::int64_t changed_time_ns = 0;  // when the raw value last changed
     bool seen = false;
-    bool error = false;   // the newest frame reported an error
-    bool jumped = false;  // a jump arrived since the last update
+    bool error = false;                 // the newest frame reported an error
+    bool jumped = false;                // a jump arrived since the last update
+    bool rate_seen = false;             // an accepted angular-rate frame since reset
+    std::int64_t rate_receive_ns = 0;   // receive time of the newest one
+    std::int64_t first_receive_ns = 0;  // receive time of the first angle (the rate stream's grace)
   };
 
   EstimatorConfig config_;

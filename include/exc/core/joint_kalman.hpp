@@ -91,7 +91,7 @@ struct JointKalmanState {
 
 class JointKalman {
  public:
-  static constexpr int kQueueCapacity = 16;    ///< pending samples between two updates
+  static constexpr int kQueueCapacity = 32;    ///< pending samples between two updates (angles and rates)
   static constexpr int kCommandCapacity = 64;  ///< command history (>= dead time / period + 2)
 
   explicit JointKalman(const JointKalmanConfig& c) noexcept;

@@ -85,16 +85,21 @@ struct SensorMapping {
   SlopeAxis axis = SlopeAxis::kPitch;  ///< axis in the arm plane
   int sign = 1;                        ///< +1 or -1: sensor axis sense -> S0 convention
   double period_s = 0.01;              ///< nominal transmit period [s] (staleness is counted in it)
+  /// The sensor also sends Angular Rate Information (ARI, PGN 61482) from the same address, once
+  /// per angle frame (YAML rate_frame, optional, default false). Independent of pgn. When true the
+  /// daemon feeds the in-plane rate (same axis and sign) to the velocity estimate, and a missing
+  /// rate stream is a stale sensor (docs/SENSORS.md).
+  bool rate_frame = false;
 };
 
 /// The four inclinometers, indexed by exc::core::Sensor (boom, stick, bucket, cab). The defaults
 /// are the convention shared with the simulator.
 struct SensorsConfig {
   std::array<SensorMapping, 4> sensor{{
-      {0xE2, SlopePgn::kSsi2, SlopeAxis::kPitch, 1, 0.01},  // boom
-      {0xE3, SlopePgn::kSsi2, SlopeAxis::kPitch, 1, 0.01},  // stick
-      {0xE4, SlopePgn::kSsi2, SlopeAxis::kRoll, -1, 0.01},  // bucket
-      {0xE5, SlopePgn::kSsi2, SlopeAxis::kPitch, 1, 0.01},  // cab
+      {0xE2, SlopePgn::kSsi2, SlopeAxis::kPitch, 1, 0.01, false},  // boom
+      {0xE3, SlopePgn::kSsi2, SlopeAxis::kPitch, 1, 0.01, false},  // stick
+      {0xE4, SlopePgn::kSsi2, SlopeAxis::kRoll, -1, 0.01, false},  // bucket
+      {0xE5, SlopePgn::kSsi2, SlopeAxis::kPitch, 1, 0.01, false},  // cab
   }};
 };
 
