@@ -52,6 +52,7 @@ bool SensorFrontend::handle_rate(const can::CanFrame& f, std::size_t i, core::Es
     return true;
   }
   ++counts_.rate_frames[i];
+  last_rate_[i] = sample;
   if (kalman != nullptr) kalman->add_rate_sample(s, sample.rate_rad_s, sample.time_ns);
   return true;
 }

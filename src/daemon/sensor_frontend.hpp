@@ -48,6 +48,11 @@ class SensorFrontend {
               core::JointKalman* kalman = nullptr) noexcept;
 
   [[nodiscard]] const SensorFrontendCounts& counts() const noexcept { return counts_; }
+  /// The newest rate sample fed for sensor s (all zero before one): value and dates, for tests
+  /// and diagnostics.
+  [[nodiscard]] const core::RateSample& last_rate_sample(core::Sensor s) const noexcept {
+    return last_rate_[s];
+  }
 
  private:
   bool handle_rate(const can::CanFrame& f, std::size_t sensor, core::Estimator& estimator,
@@ -55,6 +60,7 @@ class SensorFrontend {
 
   core::SensorsConfig config_;
   SensorFrontendCounts counts_;
+  std::array<core::RateSample, core::kSensorCount> last_rate_{};
 };
 
 }  // namespace exc::daemon

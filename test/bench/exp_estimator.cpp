@@ -80,6 +80,109 @@ double rms_where(const std::vector<double>& err, const std::vector<bool>& keep) 
   return n > 0 ? std::sqrt(s / static_cast<double>(n)) : 0.0;
 }
 
+/// The operator's axes at time t of the schedule: 2 s standstill, then 6 s sinusoidal moves of
+/// each joint alone, then 6 s of all three.
+std::array<double, 3> schedule_axes(double t) {
+  constexpr double kStill = 2.0, kSeg = 6.0;
+  std::array<double, 3> axes{0, 0, 0};
+  if (t < kStill) return axes;
+  const double u = t - kStill;
+  const int seg = std::min(3, static_cast<int>(u / kSeg));
+  const double s = u - seg * kSeg;
+  const std::array<double, 3> amp{0.5, 0.5, 0.6};
+  const std::array<double, 3> period{3.0, 2.0, 1.5};
+  for (int j = 0; j < 3; ++j) {
+    if (seg == j || seg == 3)
+      axes[static_cast<std::size_t>(j)] = amp[j] * std::sin(2.0 * std::numbers::pi * s / period[j]);
+  }
+  return axes;
+}
+
+/// Cycles within 0.2 s of a true joint acceleration above 20 rad/s^2 on any joint (the breakdown's
+/// impact rule, below).
+std::vector<bool> impact_cycles_of(const std::array<std::vector<double>, 3>& true_w, double period_s) {
+  const std::size_t n = true_w[0].size();
+  std::vector<bool> impact(n, false);
+  const int win = static_cast<int>(std::lround(0.2 / period_s));
+  for (std::size_t k = 1; k < n; ++k) {
+    bool hard = false;
+    for (std::size_t j = 0; j < 3; ++j)
+      hard = hard || std::abs(true_w[j][k] - true_w[j][k - 1]) / period_s > 20.0;
+    if (!hard) continue;
+    for (int d = -win; d <= win; ++d) {
+      const long i = static_cast<long>(k) + d;
+      if (i >= 0 && i < static_cast<long>(n)) impact[static_cast<std::size_t>(i)] = true;
+    }
+  }
+  return impact;
+}
+
+/// The same schedule on the plant with its sensors sending angular-rate frames (ARI, PGN 61482) and
+/// the machine file saying so (`sensors.*.rate_frame: true`): the rates reach the Kalman filter.
+struct RatePass {
+  std::array<double, 3> rms{}, lag{}, impacts{}, smooth{}, still{};
+  double all_rms = 0.0;
+  std::uint64_t rate_frames = 0;   // fed to the estimate, all sensors
+  std::uint64_t rate_dropped = 0;  // malformed, not valid, implausible or unexpected
+};
+
+RatePass run_with_rates(const Options& o, core::MachineConfig machine) {
+  sim::PlantConfig plant = sim::load_plant(o.plant_file);
+  plant.inclinometer.rate_frame = true;
+  for (core::SensorMapping& s : machine.sensors.sensor) s.rate_frame = true;
+  DaemonRig rig(std::move(plant), machine, o.seed);
+  if (!rig.engage()) throw std::runtime_error("estimator: with rate frames, the daemon did not engage");
+  const double total = 2.0 + 4 * 6.0;
+  const auto cycles = static_cast<int>(rig.runner.cycles_in(total));
+  std::array<std::vector<double>, 3> est, tru, still, seg_est, seg_true_ms;
+  for (int i = 0; i < cycles; ++i) {
+    const double t = static_cast<double>(i) * rig.period_s();
+    rig.commands.teleop(schedule_axes(t), true);
+    rig.cycle_only();
+    const Eigen::Vector3d w = rig.loop.control_estimate().omega;
+    const sim::Truth tr = rig.sim.truth();
+    const int segment = t >= 2.0 ? std::min(3, static_cast<int>((t - 2.0) / 6.0)) : -1;
+    for (std::size_t j = 0; j < 3; ++j) {
+      const double wj = w[static_cast<Eigen::Index>(j)];
+      if (t >= 2.0) {
+        est[j].push_back(wj);
+        tru[j].push_back(tr.omega_rad_s[j]);
+      }
+      if (segment == static_cast<int>(j)) seg_est[j].push_back(wj);
+      if (t >= 0.5 && t < 2.0) still[j].push_back(wj);
+    }
+    for (int ms = 0; ms < rig.substeps_per_cycle(); ++ms) {
+      if (segment >= 0 && segment < 3)
+        seg_true_ms[static_cast<std::size_t>(segment)].push_back(
+            rig.sim.truth().omega_rad_s[static_cast<std::size_t>(segment)]);
+      rig.substep();
+    }
+  }
+  RatePass out;
+  const std::vector<bool> impact = impact_cycles_of(tru, rig.period_s());
+  std::vector<bool> smooth(impact.size());
+  for (std::size_t k = 0; k < impact.size(); ++k) smooth[k] = !impact[k];
+  std::vector<double> all;
+  for (std::size_t j = 0; j < 3; ++j) {
+    std::vector<double> err(est[j].size());
+    for (std::size_t k = 0; k < err.size(); ++k) err[k] = est[j][k] - tru[j][k];
+    all.insert(all.end(), err.begin(), err.end());
+    out.rms[j] = rms(err);
+    out.lag[j] = xcorr_lag_s(seg_est[j], seg_true_ms[j], 200);
+    out.impacts[j] = rms_where(err, impact);
+    out.smooth[j] = rms_where(err, smooth);
+    out.still[j] = stddev(still[j]);
+  }
+  out.all_rms = rms(all);
+  const daemon::SensorFrontendCounts& c = rig.loop.sensors().counts();
+  for (std::size_t s = 0; s < 4; ++s) {
+    out.rate_frames += c.rate_frames[s];
+    out.rate_dropped +=
+        c.rate_malformed[s] + c.rate_not_valid[s] + c.rate_implausible[s] + c.rate_unexpected[s];
+  }
+  return out;
+}
+
 }  // namespace
 
 Result run_estimator(const Options& o) {
@@ -90,7 +193,6 @@ Result run_estimator(const Options& o) {
   if (!rig.engage()) throw std::runtime_error("estimator: the daemon did not engage joint teleop");
   const core::ArmParameters truth_arm = rig.sim.true_arm_parameters();
   const bool kalman_used = machine.velocity_estimate.kind == core::VelocityEstimatorKind::kKalman;
-  const double two_pi = 2.0 * std::numbers::pi;
 
   // Schedule: 2 s standstill, then 6 s sinusoidal moves of each joint alone, then 6 s of all three.
   constexpr double kStill = 2.0, kSeg = 6.0;
@@ -123,19 +225,7 @@ Result run_estimator(const Options& o) {
   const double t_begin = rig.t_s();
   for (int i = 0; i < cycles; ++i) {
     const double t = static_cast<double>(i) * rig.period_s();
-    std::array<double, 3> axes{0, 0, 0};
-    if (t >= kStill) {
-      const double u = t - kStill;
-      const int seg = std::min(3, static_cast<int>(u / kSeg));
-      const double s = u - seg * kSeg;
-      const std::array<double, 3> amp{0.5, 0.5, 0.6};
-      const std::array<double, 3> period{3.0, 2.0, 1.5};
-      for (int j = 0; j < 3; ++j) {
-        if (seg == j || seg == 3)
-          axes[static_cast<std::size_t>(j)] = amp[j] * std::sin(two_pi * s / period[j]);
-      }
-    }
-    rig.commands.teleop(axes, true);
+    rig.commands.teleop(schedule_axes(t), true);
     rig.cycle_only();
     const core::EstimatedState& e = rig.loop.estimate();
     // The estimate the loop feeds back (the machine file's velocity_estimate.kind) and the other.
@@ -257,20 +347,7 @@ Result run_estimator(const Options& o) {
   // own latency (CAN delay + output filter group delay), truth(t) - truth(t - latency).
   const std::size_t n_mov = est_w[0].size();
   const int sub = rig.substeps_per_cycle();
-  std::vector<bool> impact(n_mov, false);
-  {
-    const int win = static_cast<int>(std::lround(0.2 / rig.period_s()));
-    for (std::size_t k = 1; k < n_mov; ++k) {
-      bool hard = false;
-      for (std::size_t j = 0; j < 3; ++j)
-        hard = hard || std::abs(true_w_cycle[j][k] - true_w_cycle[j][k - 1]) / rig.period_s() > 20.0;
-      if (!hard) continue;
-      for (int d = -win; d <= win; ++d) {
-        const long i = static_cast<long>(k) + d;
-        if (i >= 0 && i < static_cast<long>(n_mov)) impact[static_cast<std::size_t>(i)] = true;
-      }
-    }
-  }
+  const std::vector<bool> impact = impact_cycles_of(true_w_cycle, rig.period_s());
   std::vector<bool> smooth(n_mov);
   for (std::size_t k = 0; k < n_mov; ++k) smooth[k] = !impact[k];
   double impact_cycles = 0;
@@ -357,6 +434,51 @@ Result run_estimator(const Options& o) {
          fmt(mean(pos), 4) + " / " + fmt(mean(neg), 4), fmt(rms(hf), 4), fmt(ma, 3) + " / " + fmt(mb, 3)});
   }
   r.tables.push_back(why);
+  // The same schedule with the sensors' angular-rate frames on (plant and machine file), when the
+  // plant's sensors have a gyro to send them from.
+  if (plant_cfg.inclinometer.model == sim::InclinometerModel::kFused) {
+    const RatePass wr = run_with_rates(o, machine);
+    const auto metric_of = [&r](const std::string& name) {
+      for (const auto& [k, v] : r.metrics)
+        if (k == name) return v;
+      return std::nan("");
+    };
+    Table rt;
+    rt.header = {
+        "joint",     "RMS: angles only / with rates", "lag [ms]: angles only / with rates", "impacts: RMS",
+        "rest: RMS", "standstill noise (std)"};
+    for (std::size_t j = 0; j < 3; ++j) {
+      const std::string n = kJoint[j];
+      r.metric(n + "_omega_rms_error_with_rates_rad_s", wr.rms[j]);
+      r.metric(n + "_omega_lag_with_rates_s", wr.lag[j]);
+      r.metric(n + "_omega_rms_error_impacts_with_rates_rad_s", wr.impacts[j]);
+      r.metric(n + "_omega_rms_error_smooth_with_rates_rad_s", wr.smooth[j]);
+      r.metric(n + "_omega_standstill_noise_with_rates_rad_s", wr.still[j]);
+      const double base = metric_of(n + "_omega_rms_error_rad_s");
+      const double base_lag = metric_of(n + "_omega_lag_s");
+      const double base_imp = metric_of(n + "_omega_rms_error_impacts_rad_s");
+      const double base_smooth = metric_of(n + "_omega_rms_error_smooth_rad_s");
+      const double base_still = metric_of(n + "_omega_standstill_noise_rad_s");
+      rt.rows.push_back({n, fmt(base, 4) + " / " + fmt(wr.rms[j], 4),
+                         fmt_ms(base_lag, 0) + " / " + fmt_ms(wr.lag[j], 0),
+                         fmt(base_imp, 4) + " / " + fmt(wr.impacts[j], 4),
+                         fmt(base_smooth, 4) + " / " + fmt(wr.smooth[j], 4),
+                         fmt(base_still, 5) + " / " + fmt(wr.still[j], 5)});
+    }
+    r.metric("omega_rms_error_with_rates_rad_s", wr.all_rms);
+    r.metric("rate_frames_fed_with_rates", static_cast<double>(wr.rate_frames));
+    r.metric("rate_frames_dropped_with_rates", static_cast<double>(wr.rate_dropped));
+    r.tables.push_back(rt);
+    r.notes.push_back(
+        "With rate frames: the same schedule again, on the plant with `inclinometer.rate_frame: true` "
+        "(its fused sensors send ARI, PGN 61482, right behind each angle frame) and the same machine "
+        "file with `sensors.*.rate_frame: true` (commissioning reads the angle frames only, so the "
+        "calibrated file is the same but for that key). The daemon fed " +
+        std::to_string(wr.rate_frames) + " rate samples to the Kalman filter and dropped " +
+        std::to_string(wr.rate_dropped) +
+        ". Each cell: angles only / with rates. The gyro's rate reaches the daemon as late as the angle "
+        "(the same output filter and CAN delay), so it cannot lower the impacts' latency floor.");
+  }
   r.notes.push_back(
       "Where the error comes from (all in rad/s, over the moving phases). Impacts: the cycles within "
       "0.2 s of a true joint acceleration above 20 rad/s^2 on any joint (" +

@@ -177,7 +177,7 @@ class BoomRun {
 /// The daemon's velocity estimate while moving, on the schedule of `exc-bench estimator`.
 std::array<double, 3> omega_rms_error(const sim::PlantConfig& plant, const core::MachineConfig& machine,
                                       std::uint64_t seed, std::array<double, 3>& true_rms,
-                                      std::int64_t& frames_unknown) {
+                                      std::int64_t& frames_unknown, std::int64_t& rate_unexpected) {
   DaemonRig rig(plant, machine, seed);
   if (!rig.engage()) throw std::runtime_error("sensor_dynamics: the daemon did not engage joint teleop");
   constexpr double kStill = 2.0, kSeg = 6.0;
@@ -207,7 +207,10 @@ std::array<double, 3> omega_rms_error(const sim::PlantConfig& plant, const core:
       tru[j].push_back(truth.omega_rad_s[j]);
     }
   }
-  frames_unknown = rig.loop.counts().frames_unknown;
+  frames_unknown = static_cast<std::int64_t>(rig.loop.counts().frames_unknown);
+  rate_unexpected = 0;
+  for (const std::uint64_t n : rig.loop.sensors().counts().rate_unexpected)
+    rate_unexpected += static_cast<std::int64_t>(n);
   std::array<double, 3> out{};
   for (std::size_t j = 0; j < 3; ++j) {
     out[j] = rms(err[j]);
@@ -266,20 +269,29 @@ Result run_sensor_dynamics(const Options& o) {
                          deg(f.still_error_rad, 3)});
     // The estimator run uses the plant with its soil (as `exc-bench estimator` does).
     // The fused sensors also send their rate frames here (it changes no reading: the frame uses
-    // no randomness): the daemon must stay engaged with ARI on the bus, which it does not read yet.
+    // no randomness), while the machine file says they send none (rate_frame: false): the daemon
+    // must stay engaged, count them as unexpected and feed none of them (`exc-bench estimator`
+    // measures them fed, with the machine file saying so).
     sim::PlantConfig with_soil = sim::load_plant(o.plant_file);
     with_soil.inclinometer = plant.inclinometer;
     with_soil.inclinometer.rate_frame = v.model == sim::InclinometerModel::kFused;
-    std::int64_t unknown = 0;
-    const std::array<double, 3> w = omega_rms_error(with_soil, machine, o.seed, true_rms, unknown);
+    std::int64_t unknown = 0, unexpected = 0;
+    core::MachineConfig angles_only = machine;
+    for (core::SensorMapping& m : angles_only.sensors.sensor) m.rate_frame = false;
+    const std::array<double, 3> w =
+        omega_rms_error(with_soil, angles_only, o.seed, true_rms, unknown, unexpected);
     if (with_soil.inclinometer.rate_frame) {
       r.metric("fused_daemon_frames_unknown_with_rate_frames", static_cast<double>(unknown));
+      r.metric("fused_daemon_rate_frames_unexpected", static_cast<double>(unexpected));
       r.notes.push_back(
-          "With the fused sensors sending ARI (PGN 61482) during the velocity run, the daemon "
-          "stayed engaged; it counted " +
+          "With the fused sensors sending ARI (PGN 61482) during the velocity run and the machine file "
+          "saying they send none (`rate_frame: false`), the daemon stayed engaged; it counted " +
+          std::to_string(unexpected) +
+          " rate frames as unexpected (`rate_unexpected`, from its own sensors' addresses: ignored, never "
+          "fed to the estimate) and " +
           std::to_string(unknown) +
-          " frames as not its own (`frames_unknown`, a diagnostic counter with no supervisor "
-          "rule): the rate frames it does not read yet.");
+          " frames as not its own (`frames_unknown`). `exc-bench estimator` measures the estimate with "
+          "the rates fed (the machine file saying `rate_frame: true`).");
     }
     r.metric(n + "_boom_omega_rms_error_rad_s", w[0]);
     r.metric(n + "_stick_omega_rms_error_rad_s", w[1]);

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "exc/core/estimator.hpp"
+#include "exc/core/machine_config.hpp"
 
 namespace exc::core {
 namespace {
@@ -325,6 +326,237 @@ TEST(JointKalman, BadConfigurationIsRefused) {
   JointKalman kf(c);
   EXPECT_FALSE(kf.config_ok());
   EXPECT_FALSE(kf.update(1).valid);
+}
+
+// ---- convergence, tracking, noise, stale sensor ----------------------------------------------
+// A deterministic arm: each joint Eq. (9) through the filter's own valve model (so any error is
+// the filter's, not a model mismatch) times a true gain; angles sampled every 10 ms on four phases,
+// exactly dated (sensor_delay_s 0), with optional noise; optional rate samples.
+struct Synthetic {
+  JointKalmanConfig config;
+  std::array<double, 3> gain{1.0, 1.0, 1.0};
+  double angle_noise_rad = 0.0;
+  double rate_noise_rad_s = 0.0;
+  bool rates = false;
+  int silent_sensor = -1;  // this sensor sends nothing from silent_from_ms to silent_to_ms
+  int silent_from_ms = 0, silent_to_ms = 0;
+  int filter_starts_ms = 0;  // samples reach the filter from here (commands from 0)
+  unsigned seed = 3;
+
+  JointVector theta{0.2, 1.6, 1.0};
+  std::array<double, 3> spool{};
+  std::deque<std::array<double, 3>> history;  // duty per ms (the dead time)
+  std::mt19937 rng{seed};
+  std::normal_distribution<double> unit{0.0, 1.0};
+
+  Synthetic() {
+    config.models = filter_models();
+    config.sensor_delay_s = 0.0;
+  }
+  /// Steps the arm 1 ms under `duty`; returns the true omega.
+  Eigen::Vector3d step(const std::array<double, 3>& duty) {
+    history.push_back(duty);
+    if (history.size() > 200) history.pop_front();
+    Eigen::Vector3d w;
+    for (std::size_t j = 0; j < 3; ++j) {
+      const ValveDynamics& v = config.valve[j];
+      const auto delay = static_cast<std::size_t>(std::lround(v.dead_time_s * 1000));
+      const double u = history.size() > delay ? history[history.size() - 1 - delay][j] : 0.0;
+      spool[j] += (1.0 - std::exp(-1e-3 / v.lag_s)) * (u - spool[j]);
+      const auto ji = static_cast<Eigen::Index>(j);
+      w[ji] = gain[j] * config.models[j].velocity(theta[ji], spool[j]);
+      theta[ji] += w[ji] * 1e-3;
+    }
+    return w;
+  }
+};
+
+struct Trace {
+  std::vector<Eigen::Vector3d> est, truth, omega_std, slope;
+  std::vector<bool> valid;
+};
+
+/// Runs `ms` milliseconds of duty(t_ms); the control cycle (update, command) every 10 ms.
+template <class Duty>
+Trace simulate(Synthetic& sy, int ms, Duty duty) {
+  JointKalman kf(sy.config);
+  EXPECT_TRUE(kf.config_ok());
+  EstimatorConfig ec;
+  ec.arm = sy.config.arm;
+  Estimator ls(ec);  // the slope estimator on the same samples, for comparison
+  Trace tr;
+  std::array<double, 3> u{};
+  Eigen::Vector3d w = Eigen::Vector3d::Zero();
+  const std::array<int, 4> phase{0, 3, 6, 9};
+  for (int t = 0; t < ms; ++t) {
+    const std::int64_t now = static_cast<std::int64_t>(t) * 1'000'000;
+    if (t % 10 == 0) {
+      const JointKalmanState& k = kf.update(now);
+      tr.est.push_back(k.omega);
+      tr.truth.push_back(w);
+      tr.omega_std.push_back(k.omega_std);
+      tr.valid.push_back(k.valid);
+      tr.slope.push_back(ls.update(now, {false, false, false}).omega);
+      u = duty(t);
+      kf.command(u, now);
+    }
+    w = sy.step(u);
+    const SensorAngles phi = sensors_from_joint_angles(sy.config.arm, sy.theta, 0.01);
+    const Eigen::Vector3d link(w[0], w[0] + w[1], w[0] + w[1] - w[2]);
+    for (int i = 0; i < 4; ++i) {
+      if (t % 10 != phase[static_cast<std::size_t>(i)] || t < sy.filter_starts_ms) continue;
+      if (i == sy.silent_sensor && t >= sy.silent_from_ms && t < sy.silent_to_ms) continue;
+      SensorSample s;
+      s.phi_rad = std::remainder(phi[i] + sy.angle_noise_rad * sy.unit(sy.rng), 2.0 * kPi);
+      s.time_ns = now;
+      s.receive_time_ns = now;
+      kf.add_sample(static_cast<Sensor>(i), s);
+      ls.add_sample(static_cast<Sensor>(i), s);
+      if (sy.rates && i < 3)
+        kf.add_rate_sample(static_cast<Sensor>(i), link[i] + sy.rate_noise_rad_s * sy.unit(sy.rng), now);
+    }
+  }
+  return tr;
+}
+
+double max_error(const Trace& tr, std::size_t from, std::size_t to, int joint) {
+  double m = 0.0;
+  for (std::size_t k = from; k < std::min(to, tr.est.size()); ++k)
+    m = std::max(m, std::abs(tr.est[k][joint] - tr.truth[k][joint]));
+  return m;
+}
+
+// The filter starts while the arm already moves at full speed (its omega 0, its spool shut, its
+// gain 1 against a true 1.3): the angles alone bring omega to the truth within 30 cycles.
+TEST(JointKalmanBehaviour, ConvergesFromAWrongInitialStateWithinThirtyCycles) {
+  Synthetic sy;
+  sy.gain = {1.3, 0.75, 1.3};
+  sy.filter_starts_ms = 1000;
+  const Trace tr = simulate(sy, 3000, [](int) { return std::array<double, 3>{0.5, -0.5, 0.5}; });
+  const std::size_t start = 101;  // the first cycle with every sensor seen
+  ASSERT_TRUE(tr.valid[start]);
+  double initial = 0.0;
+  for (int j = 0; j < 3; ++j) initial = std::max(initial, std::abs(tr.est[start][j] - tr.truth[start][j]));
+  EXPECT_GT(initial, 0.1);  // the wrong start is really wrong
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_LT(max_error(tr, start + 30, tr.est.size(), j), 0.03) << "joint " << j;
+  }
+}
+
+// An omega step the model does not predict (a load change: the true gain jumps 1.0 -> 1.4 while
+// the duty stays): tracked within 0.03 rad/s after 30 cycles, angles only; faster with rates.
+TEST(JointKalmanBehaviour, TracksAnUnmodelledOmegaStep) {
+  std::array<double, 2> settle_cycles{};
+  for (int with_rates = 0; with_rates < 2; ++with_rates) {
+    Synthetic sy;
+    sy.rates = with_rates == 1;
+    sy.rate_noise_rad_s = 0.005;
+    // Run 2 s at gain 1, then step the gain (the truth) at 2 s.
+    std::array<double, 3> duty{0.5, 0.5, -0.5};
+    Trace tr;
+    {
+      // One run, the gain switched from inside the duty programme (it is read at every ms).
+      Synthetic* p = &sy;
+      tr = simulate(sy, 4000, [p, duty](int t) {
+        if (t >= 2000) p->gain = {1.4, 1.4, 1.4};
+        return duty;
+      });
+    }
+    const std::size_t step = 200;
+    double jump = 0.0;
+    for (int j = 0; j < 3; ++j)
+      jump = std::max(jump, std::abs(tr.truth[step + 20][j] - tr.truth[step - 1][j]));
+    EXPECT_GT(jump, 0.1);
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_LT(max_error(tr, 150, step, j), 0.01) << "before the step, joint " << j;
+      EXPECT_LT(max_error(tr, step + 30, tr.est.size(), j), 0.03)
+          << "after, joint " << j << " rates " << with_rates;
+    }
+    // Cycles until every joint is within 0.03 for good.
+    std::size_t k = tr.est.size();
+    while (k > step && max_error(tr, k - 1, k, 0) < 0.03 && max_error(tr, k - 1, k, 1) < 0.03 &&
+           max_error(tr, k - 1, k, 2) < 0.03)
+      --k;
+    settle_cycles[static_cast<std::size_t>(with_rates)] = static_cast<double>(k - step);
+  }
+  std::printf("omega step tracked within 0.03 rad/s after %.0f cycles (angles), %.0f (angles + rates)\n",
+              settle_cycles[0], settle_cycles[1]);
+  EXPECT_LE(settle_cycles[1], settle_cycles[0]);
+}
+
+// At standstill the angles' noise (0.01 deg, the class's) must not become velocity. With the
+// daemon's tuning (joint_kalman_config) and angles only, the filter's omega scatters less than half
+// of what differencing two consecutive samples would give (0.01 deg * sqrt(2) / 10 ms = 0.025 rad/s
+// per sensor), but it is not quieter than the slope estimator's 6-sample fit: its acceleration
+// noise is set for tracking moves. With rate samples (0.002 rad/s noise, the plant's gyro class) it
+// is less than half the slope estimator's.
+TEST(JointKalmanBehaviour, RejectsAngleNoiseAtStandstill) {
+  for (int with_rates = 0; with_rates < 2; ++with_rates) {
+    Synthetic sy;
+    MachineConfig m;
+    m.joint_model = filter_models();
+    sy.config = joint_kalman_config(m);
+    sy.config.sensor_delay_s = 0.0;
+    sy.angle_noise_rad = 0.01 * kDeg;
+    sy.rates = with_rates == 1;
+    sy.rate_noise_rad_s = 0.002;
+    const Trace tr = simulate(sy, 5000, [](int) { return std::array<double, 3>{0.0, 0.0, 0.0}; });
+    for (int j = 0; j < 3; ++j) {
+      double s = 0.0, sl = 0.0;
+      int n = 0;
+      for (std::size_t k = 100; k < tr.est.size(); ++k) {
+        s += tr.est[k][j] * tr.est[k][j];
+        sl += tr.slope[k][j] * tr.slope[k][j];
+        ++n;
+      }
+      const double rms = std::sqrt(s / n), rms_slope = std::sqrt(sl / n);
+      std::printf("standstill omega RMS joint %d%s: kalman %.5f, slope %.5f rad/s\n", j,
+                  with_rates ? " (rates)" : "", rms, rms_slope);
+      const double differencing = 0.01 * kDeg * std::sqrt(2.0) / 0.01;
+      EXPECT_LT(rms, 0.5 * differencing) << "joint " << j;
+      if (with_rates) {
+        EXPECT_LT(rms, 0.5 * rms_slope) << "joint " << j;
+      }
+    }
+  }
+}
+
+// The bucket's sensor goes silent for 0.5 s while every joint moves: the estimate stays finite
+// and bounded (the model carries it), its uncertainty grows (the flag a consumer can read beside
+// the estimator's kStale), and it is back on the truth within 30 cycles of the sensor's return.
+TEST(JointKalmanBehaviour, StaysBoundedAndFlaggedUnderAStaleSensor) {
+  Synthetic sy;
+  sy.gain = {1.2, 0.8, 1.2};
+  sy.silent_sensor = kBucketSensor;
+  sy.silent_from_ms = 2000;
+  sy.silent_to_ms = 2500;
+  const Trace tr = simulate(sy, 4000, [](int t) {
+    const double s = std::sin(2.0 * kPi * 0.5 * t * 1e-3);
+    return std::array<double, 3>{0.5 * s, -0.5 * s, 0.6 * s};
+  });
+  const double std_before = tr.omega_std[199][2];
+  double std_max = 0.0;
+  for (std::size_t k = 200; k < 250; ++k) {
+    for (int j = 0; j < 3; ++j) {
+      ASSERT_TRUE(std::isfinite(tr.est[k][j]));
+      EXPECT_LT(std::abs(tr.est[k][j]), 2.0);  // nothing the machine can do
+    }
+    std_max = std::max(std_max, tr.omega_std[k][2]);
+  }
+  std::printf("bucket omega std before %.4f, max while stale %.4f rad/s\n", std_before, std_max);
+  EXPECT_GT(std_max, 3.0 * std_before);
+  EXPECT_LT(max_error(tr, 280, tr.est.size(), 2), 0.05);
+  // And the estimator, on the same silence, calls the sensor stale.
+  EstimatorConfig ec;
+  Estimator e(ec);
+  for (int t = 0; t < 100; t += 10) {
+    for (int i = 0; i < 4; ++i) {
+      SensorSample s;
+      s.time_ns = s.receive_time_ns = static_cast<std::int64_t>(t) * 1'000'000;
+      if (i != kBucketSensor || t < 50) e.add_sample(static_cast<Sensor>(i), s);
+    }
+  }
+  EXPECT_EQ(e.update(95'000'000, {false, false, false}).health[kBucketSensor], SensorHealth::kStale);
 }
 
 }  // namespace

@@ -13,6 +13,8 @@ exc_add_test(exc_daemon_test
 target_compile_definitions(exc_daemon_test PRIVATE EXCAVATORD_EXE="$<TARGET_FILE:excavatord>"
                            EXC_PROJECT_VERSION="${PROJECT_VERSION}")
 add_dependencies(exc_daemon_test excavatord)
+# Angular-rate frames through the sensor front end, the estimator's rate health and the supervisor.
+exc_add_test(exc_daemon_rate_frame_test SOURCES rate_frame_test.cpp LIBS exc_daemon LABELS daemon)
 
 if(EXC_WITH_SIM)
   exc_add_test(exc_daemon_closed_loop_test SOURCES closed_loop_test.cpp daemon_test.cpp calibration_sweep_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
