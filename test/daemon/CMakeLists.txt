@@ -30,6 +30,9 @@ if(EXC_WITH_SIM)
   # (the cross-kind test reads a plant file, so it needs the simulator).
   exc_add_test(exc_daemon_config_test SOURCES daemon_config_test.cpp LIBS exc_daemon exc_sim LABELS daemon config)
 
+  # The sensors' angular-rate frames end to end on the plant, judged by the truth.
+  exc_add_test(exc_daemon_rate_frame_closed_loop_test SOURCES rate_frame_closed_loop_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
+
   # Its own binary: it interposes malloc for the whole process.
   exc_add_test(exc_daemon_alloc_test SOURCES alloc_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
 

@@ -169,5 +169,47 @@ TEST(NoAllocation, ThousandsOfCyclesAllocateNothing) {
   EXPECT_EQ(h.loop.counts().tasks_rejected, 5);
 }
 
+// The sensors' angular-rate frames (ARI): fed from boom, stick and bucket (the machine file says
+// so), counted as unexpected from the cab (it says not), a rate stream lost with its sensor (the
+// stale path) and back.
+TEST(NoAllocation, CyclesWithRateFramesAllocateNothing) {
+#ifdef EXC_NO_INTERPOSE
+  GTEST_SKIP() << "malloc is owned by the sanitizer in this build";
+#endif
+  sim::PlantConfig plant = sim::load_plant(sim::default_plant_path());
+  plant.inclinometer.rate_frame = true;
+  Harness h(std::move(plant), 42, [](const sim::SimBus&) {
+    core::MachineConfig m = load_machine(kDefaultMachineFile, 0);
+    for (std::size_t s = 0; s < 3; ++s) m.sensors.sensor[s].rate_frame = true;
+    return m;
+  });
+  auto cycles = [&h](int n) {
+    for (int i = 0; i < n; ++i) {
+      Guard g;
+      h.runner.step();
+    }
+  };
+  cycles(50);
+  const long before = g_allocations;
+  h.commands.teleop({0, 0, 0}, true);
+  h.commands.task(lcm::TaskKind::kEnable);
+  cycles(20);
+  h.commands.teleop({0.5, -0.3, 0.4}, true);
+  cycles(500);
+  h.sim.set_sensor_fault(2, sim::SensorFault::kStopped);  // its angles and its rates stop
+  cycles(30);
+  h.sim.set_sensor_fault(2, sim::SensorFault::kNone);
+  h.commands.teleop({0, 0, 0}, true);
+  h.commands.task(lcm::TaskKind::kEnable);
+  cycles(20);
+  h.commands.teleop({-0.4, 0.3, -0.4}, true);
+  cycles(300);
+  EXPECT_EQ(g_allocations - before, 0);
+  const SensorFrontendCounts& c = h.loop.sensors().counts();
+  for (std::size_t s = 0; s < 3; ++s) EXPECT_GT(c.rate_frames[s], 500u) << "sensor " << s;
+  EXPECT_GT(c.rate_unexpected[3], 500u);
+  EXPECT_GT(h.loop.counts().faults, 0);  // the stopped sensor latched its fault
+}
+
 }  // namespace
 }  // namespace exc::daemon::testing
