@@ -97,6 +97,13 @@ JointKalmanConfig joint_kalman_config(const MachineConfig& m,
   // any of the four plants, where 30 ms on the boom would cost it 0.002-0.004 rad/s.
   c.model_time_constant_s = {0.05, 0.05, 0.03};
   c.accel_noise = 0.5;
+  // Angular-rate samples (ARI, where the machine file says a sensor sends them), tuned on the truth
+  // of family:7 and family:11 (exc-bench estimator, docs/CONTROL.md): 0.003 rad/s beat 0.01 and
+  // 0.03 on every joint but one (family:7's stick, 0.0380 against 0.0378). The plant's gyro noise
+  // after its filter is a tenth of that; what the figure stands for is the rate's own error in
+  // the strikes (its output filter attenuates the 10-20 Hz ringing). accel_noise stays 0.5 with
+  // rates: 0.25 helped boom and standstill but cost the bucket, 1.5 cost every joint.
+  c.rate_noise_rad_s = 0.003;
   return c;
 }
 
