@@ -13,6 +13,8 @@ exc_add_test(exc_daemon_test
 target_compile_definitions(exc_daemon_test PRIVATE EXCAVATORD_EXE="$<TARGET_FILE:excavatord>"
                            EXC_PROJECT_VERSION="${PROJECT_VERSION}")
 add_dependencies(exc_daemon_test excavatord)
+# Angular-rate frames through the sensor front end, the estimator's rate health and the supervisor.
+exc_add_test(exc_daemon_rate_frame_test SOURCES rate_frame_test.cpp LIBS exc_daemon LABELS daemon)
 
 # The task state machine on its own (task_runner.hpp) and the task wire mapping (loop_mapping.hpp).
 exc_add_test(exc_daemon_task_runner_test SOURCES task_runner_test.cpp LIBS exc_daemon LABELS daemon tasks)
@@ -30,6 +32,9 @@ if(EXC_WITH_SIM)
   # The daemon config file on the config engine, and one error format across the three file kinds
   # (the cross-kind test reads a plant file, so it needs the simulator).
   exc_add_test(exc_daemon_config_test SOURCES daemon_config_test.cpp LIBS exc_daemon exc_sim LABELS daemon config)
+
+  # The sensors' angular-rate frames end to end on the plant, judged by the truth.
+  exc_add_test(exc_daemon_rate_frame_closed_loop_test SOURCES rate_frame_closed_loop_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
 
   # Its own binary: it interposes malloc for the whole process.
   exc_add_test(exc_daemon_alloc_test SOURCES alloc_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
