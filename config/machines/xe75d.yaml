@@ -53,14 +53,20 @@ limits:  # soft limits, enforced in every mode
       min_deg: -39  # lower soft limit
       max_deg: 58  # upper soft limit
       max_speed_rad_s: 1  # max |omega| [rad/s]
+      stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
+      deceleration_rad_s2: 3  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
     stick:
       min_deg: 32  # lower soft limit
       max_deg: 139  # upper soft limit
       max_speed_rad_s: 1.2  # max |omega| [rad/s]
+      stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
+      deceleration_rad_s2: 8  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
     bucket:
       min_deg: -44  # lower soft limit
       max_deg: 105  # upper soft limit
       max_speed_rad_s: 2.5  # max |omega| [rad/s]
+      stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
+      deceleration_rad_s2: 12  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
   workspace:  # bucket tip box in S0
     z_min_m: -4  # depth floor [m]
     z_max_m: 5  # ceiling [m]
@@ -73,6 +79,8 @@ limits:  # soft limits, enforced in every mode
     near_wall_m: 2  # near virtual wall [m]
     far_wall_m: 9.5  # far virtual wall [m]
     band_m: 0.3  # slow-down band inside each fence [m]
+    stop_margin_m: 0.12  # the limiter stops tip and stick end this far inside each fence [m]
+    deceleration_m_s2: 6  # deceleration once the valves have closed (stopping distance v T + v^2 / 2a) [m/s^2]
 joint_model:  # Eq. (9): omega = omega_m(theta) * v_n(|p|); duty p as a fraction
   boom:
     p_ref: 0.6  # reference duty of the omega_m fit

@@ -18,6 +18,10 @@ constexpr double kSpeedTolerance = 1e-9;
 // The velocity estimate's lag behind the truth (issue 11's estimator figures: 11-28 ms), counted in
 // the e-fence's reaction time.
 constexpr double kEstimateLagS = 0.02;
+// The joint angle estimate's age at the cycle (Eq. (1) from each sensor's newest sample: up to a
+// period old, plus the CAN delay; measured 30-35 ms behind the truth at speed on the plant), which
+// the soft joint limits' stopping distance counts on top of the velocity estimate's lag.
+constexpr double kJointEstimateLagS = 0.04;
 
 // Allowed speed towards a limit at distance d: full speed outside the band, falling linearly to
 // zero at the limit, zero beyond it (only motion away remains).
@@ -40,7 +44,7 @@ double fence_cap(const LimitSettings& s, double d) noexcept {
 // commissioned ze205e's boom rose at 0.6 rad/s on a 0.1 rad/s demand) or through 0.1 s of valve.
 double stop_distance(const LimitSettings& s, double v) noexcept {
   const double a = std::max(v, 0.0);
-  return a * s.efence_reaction_time_s + a * a / (2.0 * s.efence_deceleration_m_s2);
+  return a * s.efence_reaction_time_s + a * a / (2.0 * s.efence.deceleration_m_s2);
 }
 
 // The approach speed a fence at distance d allows, judged two ways, the worse one kept:
@@ -55,11 +59,33 @@ double stop_distance(const LimitSettings& s, double v) noexcept {
 double fence_allowed(const LimitSettings& s, double d, double v_est) noexcept {
   if (!(d > 0.0)) return 0.0;
   const double k = s.approach_speed_m_s / s.efence.band_m;
-  const double a_coef = k / (2.0 * s.efence_deceleration_m_s2);
+  const double a_coef = k / (2.0 * s.efence.deceleration_m_s2);
   const double b_coef = 1.0 + k * s.efence_reaction_time_s;
   const double c_coef = k * d;
   const double on_demand = 2.0 * c_coef / (b_coef + std::sqrt(b_coef * b_coef + 4.0 * a_coef * c_coef));
   return std::min(on_demand, fence_cap(s, d - stop_distance(s, v_est)));
+}
+
+// The soft joint limit's cap on joint j's speed towards a limit at distance d [rad] (the limit
+// less the joint's stop margin), w_est the joint's estimated speed towards it, the worse of:
+//  - the demand: the linear band min(max_speed, d / joint_stop_time_s), as it always was. A joint
+//    that obtains what it is asked approaches exponentially with that time constant, which covers
+//    its valve's reaction (the calibration sweep's margins are planned on it);
+//  - the estimate: the joint at w_est goes on for w_est T + w_est^2 / 2 alpha after a demand of
+//    zero (T its valve's dead time + spool lag + period + the estimate's lag): the speed allowed is
+//    what the band allows from where that leaves it, on the rest of the stop time. The old rule
+//    trusted the demand: the commissioned ze205e's boom rose at 0.6 rad/s by the truth on a
+//    0.1 rad/s demand (the fitted model's dead-zone edge is off) and ran into its soft limit.
+// Continuous in d and w_est; zero at and beyond d = 0; with T = 0 and alpha = infinity the
+// estimate's judgement is the demand's at w_est = 0.
+double joint_allowed(const LimitSettings& s, int j, double d, double w_est) noexcept {
+  if (!(d > 0.0)) return 0.0;
+  const double v = std::max(w_est, 0.0);
+  const double t_react = s.joint_reaction_time_s[j];
+  const double stop = v * t_react + v * v / (2.0 * s.joint_deceleration_rad_s2[j]);
+  const double on_demand = std::min(s.max_speed_rad_s[j], d / s.joint_stop_time_s);
+  const double on_estimate = std::max(d - stop, 0.0) / (s.joint_stop_time_s - t_react);
+  return std::min(on_demand, on_estimate);
 }
 
 struct Wall {
@@ -140,6 +166,11 @@ LimitSettings limit_settings_from(const core::MachineConfig& m) noexcept {
     valve = std::max(valve, v.dead_time_s + v.lag_s);
   }
   s.efence_reaction_time_s = valve + m.plc.command_period_s + kEstimateLagS;
+  for (std::size_t j = 0; j < 3; ++j) {
+    const core::ValveTimingConfig& v = m.velocity_estimate.valve[j];
+    s.joint_reaction_time_s[static_cast<Eigen::Index>(j)] =
+        v.dead_time_s + v.lag_s + m.plc.command_period_s + kJointEstimateLagS;
+  }
   return s;
 }
 
@@ -174,13 +205,24 @@ const char* validate(const LimitSettings& s) noexcept {
   if (!std::isfinite(s.approach_speed_m_s) || !(s.approach_speed_m_s > 0.0)) {
     return "limits: approach_speed_m_s must be > 0";
   }
-  if (!std::isfinite(s.efence_stop_margin_m) || !(s.efence_stop_margin_m >= 0.0)) {
-    return "limits: efence_stop_margin_m must be >= 0";
+  if (!std::isfinite(e.stop_margin_m) || !(e.stop_margin_m >= 0.0)) {
+    return "limits: efence.stop_margin_m must be >= 0";
   }
   if (!std::isfinite(s.efence_reaction_time_s) || !(s.efence_reaction_time_s >= 0.0)) {
     return "limits: efence_reaction_time_s must be >= 0";
   }
-  if (!(s.efence_deceleration_m_s2 > 0.0)) return "limits: efence_deceleration_m_s2 must be > 0";
+  if (!(e.deceleration_m_s2 > 0.0)) return "limits: efence.deceleration_m_s2 must be > 0";
+  if (!s.joint_stop_margin_rad.allFinite() || !(s.joint_stop_margin_rad.array() >= 0.0).all() ||
+      !(2.0 * s.joint_stop_margin_rad.array() < (s.joints.upper - s.joints.lower).array()).all()) {
+    return "limits: joint stop margins must be >= 0 and leave room between the soft limits";
+  }
+  if (!(s.joint_deceleration_rad_s2.array() > 0.0).all()) {
+    return "limits: joint decelerations must be > 0";
+  }
+  if (!s.joint_reaction_time_s.allFinite() || !(s.joint_reaction_time_s.array() >= 0.0).all() ||
+      !(s.joint_reaction_time_s.array() < s.joint_stop_time_s).all()) {
+    return "limits: joint reaction times must be >= 0 and below joint_stop_time_s";
+  }
   return nullptr;
 }
 
@@ -215,18 +257,18 @@ LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSett
     r.active |= limit_bit::kSpeed;
   }
 
-  // 2. Soft joint limits with a slow-down band; only the component towards the limit is capped.
+  // 2. Soft joint limits, judged on the demand and on the estimate (joint_allowed); only the
+  // component towards the limit is capped.
   for (int j = 0; j < 3; ++j) {
+    const double m = s.joint_stop_margin_rad[j];
     if (w[j] > 0.0) {
-      const double cap = band_cap(s.max_speed_rad_s[j], s.joints.upper[j] - theta[j],
-                                  s.max_speed_rad_s[j] * s.joint_stop_time_s);
+      const double cap = joint_allowed(s, j, s.joints.upper[j] - m - theta[j], omega_estimated[j]);
       if (w[j] > cap) {
         w[j] = cap;
         r.active |= limit_bit::joint_upper(j);
       }
     } else if (w[j] < 0.0) {
-      const double cap = band_cap(s.max_speed_rad_s[j], theta[j] - s.joints.lower[j],
-                                  s.max_speed_rad_s[j] * s.joint_stop_time_s);
+      const double cap = joint_allowed(s, j, theta[j] - s.joints.lower[j] - m, -omega_estimated[j]);
       if (-w[j] > cap) {
         w[j] = -cap;
         r.active |= limit_bit::joint_lower(j);
@@ -256,9 +298,9 @@ LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSett
     const std::array<double, 4> box{pose.bucket_tip_m.y() - b.z_min_m, b.z_max_m - pose.bucket_tip_m.y(),
                                     pose.bucket_tip_m.x() - b.x_min_m, b.x_max_m - pose.bucket_tip_m.x()};
     const auto fence_distance = [&](const Eigen::Vector2d& p) {
-      // The limiter stops efence_stop_margin_m short of each fence: what the valves' dead time and
+      // The limiter stops efence.stop_margin_m short of each fence: what the valves' dead time and
       // lag carry the arm on after the demand reaches zero (the plant's truth must stay inside).
-      const double m = s.efence_stop_margin_m;
+      const double m = e.stop_margin_m;
       return std::array<double, 4>{p.y() - e.depth_floor_m - m, e.height_ceiling_m - p.y() - m,
                                    p.x() - e.near_wall_m - m, e.far_wall_m - p.x() - m};
     };

@@ -175,6 +175,7 @@ void ModeManager::neutral(ModeManagerOutput& out, const char* reason) noexcept {
   velocity_.reset();
   prev_duty_ = {0.0, 0.0, 0.0};
   prev_kind_ = {DemandKind::kDuty, DemandKind::kDuty, DemandKind::kDuty};
+  limit_stopped_ = {};
   out.reason = reason;
 }
 
@@ -245,7 +246,29 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
   // Limits, once, on the velocity demand of whichever controller is active.
   // The e-fence judges the approach by the estimated velocity too: the demand is not what a joint
   // with an imperfect model obtains, and the valves carry the arm on after the demand drops.
-  const LimitResult lim = limit_joint_velocity(arm_, s_.limits, theta, omega, est->omega);
+  LimitResult lim = limit_joint_velocity(arm_, s_.limits, theta, omega, est->omega);
+  // A joint the soft limit has stopped towards it stays stopped while its demand still points that
+  // way: the next approach starts when the operator (or task) lets go or turns away. Without this a
+  // joint whose model is off at small duties rings back from the stop, is let in again at the speed
+  // the band allows at rest, obtains two or three times that, and runs over (measured on the
+  // commissioned ze205e's boom: test/daemon/soft_limit_test.cpp).
+  for (int j = 0; j < 3; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    for (std::size_t side = 0; side < 2; ++side) {
+      const double sign = side == 0 ? -1.0 : 1.0;
+      if (!(omega[j] * sign > 0.0)) {
+        limit_stopped_[k][side] = false;  // released or turned away
+        continue;
+      }
+      if (limit_stopped_[k][side]) {
+        lim.omega[j] = 0.0;
+        lim.active |= side == 0 ? limit_bit::joint_lower(j) : limit_bit::joint_upper(j);
+      } else if (lim.omega[j] == 0.0 &&
+                 (lim.active & (side == 0 ? limit_bit::joint_lower(j) : limit_bit::joint_upper(j))) != 0u) {
+        limit_stopped_[k][side] = true;
+      }
+    }
+  }
   out.limits = lim.active;
   out.omega_demand = lim.omega;
 

@@ -143,6 +143,14 @@ void describe_machine(V& v, MachineConfig& c) {
           v.real("min_deg", c.limits.joints.lower(i), ranges[j], "lower soft limit");
           v.real("max_deg", c.limits.joints.upper(i), ranges[j], "upper soft limit");
           v.real("max_speed_rad_s", c.limits.max_speed_rad_s(i), open_closed(0, 10, kRadPerS), "max |omega|");
+          // The soft limits' stop model (optional: older files keep the defaults of
+          // core::LimitsConfig). exc/control/limits.hpp, docs/SAFETY.md.
+          v.real("stop_margin_deg", c.limits.joint_stop_margin_rad(i), closed(0, 10, kDegrees),
+                 "the limiter stops the joint this far inside its soft limits", config::kOptional);
+          v.real("deceleration_rad_s2", c.limits.joint_deceleration_rad_s2(i),
+                 open_closed(0, 1000, config::Unit{"rad/s^2", 1.0L}),
+                 "deceleration once the valve has closed (stopping distance w T + w^2 / 2a)",
+                 config::kOptional);
         });
       }
     });
@@ -162,6 +170,12 @@ void describe_machine(V& v, MachineConfig& c) {
           v.real("near_wall_m", e.near_wall_m, closed(-100, 100, kMetres), "near virtual wall");
           v.real("far_wall_m", e.far_wall_m, closed(-100, 100, kMetres), "far virtual wall");
           v.real("band_m", e.band_m, closed(0.05, 2, kMetres), "slow-down band inside each fence");
+          // The stop model (optional: older files keep core::EfenceConfig's defaults).
+          v.real("stop_margin_m", e.stop_margin_m, closed(0, 2, kMetres),
+                 "the limiter stops tip and stick end this far inside each fence", config::kOptional);
+          v.real("deceleration_m_s2", e.deceleration_m_s2, open_closed(0, 100, config::Unit{"m/s^2", 1.0L}),
+                 "deceleration once the valves have closed (stopping distance v T + v^2 / 2a)",
+                 config::kOptional);
         },
         config::kOptional);
   });
@@ -263,6 +277,12 @@ void check_joint_limits(const MachineConfig& c, const Reporter& rep) {
     if (!(c.limits.joints.upper(i) > c.limits.joints.lower(i))) {
       rep.fail(base + ".max_deg",
                "must be greater than min_deg (" + deg_text(c.limits.joints.lower(i)) + " deg)");
+    } else if (!(2.0 * c.limits.joint_stop_margin_rad(i) <
+                 c.limits.joints.upper(i) - c.limits.joints.lower(i))) {
+      // The limiter stops the joint stop_margin_deg inside each soft limit: room must be left between.
+      rep.fail(base + ".stop_margin_deg",
+               "must be less than half of max_deg - min_deg (" +
+                   deg_text(0.5 * (c.limits.joints.upper(i) - c.limits.joints.lower(i))) + " deg)");
     }
   }
 }

@@ -72,7 +72,8 @@ constexpr const char* kDescription =
     "paper}. --out DIR also writes DIR/results/EXPERIMENT.json, trace files and PNG plots. `all` runs\n"
     "every experiment and writes DIR/RESULTS.md. Without --machine, config/machines/<plant name>.yaml\n"
     "is used; with --plant and a nominal machine file (provenance nominal) the plant is commissioned first\n"
-    "(both calibrations through the in-process daemon, cached in $TMPDIR/excavatord-commission/) unless\n"
+    "(both calibrations through the in-process daemon, cached in $TMPDIR/excavatord-commission/ by plant,\n"
+    "nominal file, seed and the exc-bench executable's sha256) unless\n"
     "--no-commission. `commission` writes the calibrated file to --out (a file there, not a directory).\n"
     "  exc-bench EXPERIMENT [--plant FILE|NAME|family:SEED] [--machine FILE] [--seed N] [--duration S]\n"
     "                       [--json FILE] [--out DIR]\n"
@@ -237,7 +238,7 @@ Result run_one(const Experiment& e, const Options& o) {
   r.machine = o.machine_file;
   if (!o.nominal_machine_file.empty())
     r.notes.push_back("Machine file `" + o.machine_file + "`: commissioned on this plant from the nominal `" +
-                      o.nominal_machine_file + "` (exc-bench commission).");
+                      o.nominal_machine_file + "` (exc-bench commission; " + commission_key_note() + ").");
   r.seed = o.seed;
   r.wall_time_s = static_cast<double>(monotonic_ns() - t0) * 1e-9;
   return r;

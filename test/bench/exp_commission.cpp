@@ -132,6 +132,12 @@ void write_commissioning(const Commissioning& c, const std::string& out_file) {
   core::save_machine_config(c.calibrated, out);
 }
 
+std::string commission_key_note() {
+  return "cache key: sha256 of the plant file, the nominal file, the seed and the exc-bench executable "
+         "(sha256 " +
+         code_digest().substr(0, 16) + ")";
+}
+
 const Commissioning& commissioning_for(const std::string& plant_file, const std::string& nominal_file,
                                        std::uint64_t seed) {
   static std::map<std::tuple<std::string, std::string, std::uint64_t>, std::unique_ptr<Commissioning>> cache;
@@ -143,10 +149,23 @@ const Commissioning& commissioning_for(const std::string& plant_file, const std:
   return *slot;
 }
 
+const std::string& code_digest() {
+  // The commissioning's result depends on the code that ran it (the calibration tools, the daemon's
+  // loop, the plant): a file commissioned by an older build must not be reused. The running
+  // executable's bytes stand for all of it (exc-bench links every room statically).
+  static const std::string digest = [] {
+    std::error_code ec;
+    const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    if (ec) throw std::runtime_error("commission cache: cannot find the running executable (/proc/self/exe)");
+    return calib::sha256_hex(slurp(exe.string()));
+  }();
+  return digest;
+}
+
 std::string commissioned_machine_file(const std::string& plant_file, const std::string& nominal_file,
                                       std::uint64_t seed, std::string& log) {
-  const std::string key =
-      calib::sha256_hex(slurp(plant_file) + '\0' + slurp(nominal_file) + '\0' + std::to_string(seed));
+  const std::string key = calib::sha256_hex(slurp(plant_file) + '\0' + slurp(nominal_file) + '\0' +
+                                            std::to_string(seed) + '\0' + code_digest());
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "excavatord-commission";
   const std::filesystem::path file = dir / (key.substr(0, 16) + ".yaml");
   std::error_code ec;
@@ -154,7 +173,7 @@ std::string commissioned_machine_file(const std::string& plant_file, const std::
     try {
       (void)core::load_machine_config(file);
       log = "machine file " + file.string() + " (commissioned earlier from " + nominal_file +
-            " on this plant, cached)";
+            " on this plant by this exc-bench, cached; " + commission_key_note() + ")";
       return file.string();
     } catch (const core::ConfigError&) {
       // A damaged cache entry: commission again.
@@ -164,7 +183,7 @@ std::string commissioned_machine_file(const std::string& plant_file, const std::
   const Commissioning& c = commissioning_for(plant_file, nominal_file, seed);
   write_commissioning(c, file.string());
   log = "machine file " + file.string() + " (commissioned now from " + nominal_file + " on this plant in " +
-        fmt(c.wall_s, 1) + " s)";
+        fmt(c.wall_s, 1) + " s; " + commission_key_note() + ")";
   return file.string();
 }
 

@@ -437,7 +437,9 @@ std::string results_markdown(const std::vector<Result>& results, const Options& 
         "With `--plant P` and a nominal machine file, exc-bench first *commissions* the plant as a user "
         "would "
         "(`exc-bench commission`: `exc-calibrate-arm collect` + `solve` and `exc-fit-joints collect` + `fit` "
-        "through the in-process daemon, cached per plant under `$TMPDIR/excavatord-commission/`) and "
+        "through the in-process daemon, cached under `$TMPDIR/excavatord-commission/`, keyed by the plant "
+        "file, the nominal file, the seed and the exc-bench executable's sha256, so a file commissioned by "
+        "another build is not reused) and "
         "benchmarks with the calibrated file; each experiment's header names the machine file it used. "
         "`calibration` and `joint_model` commission themselves and judge the result against the plant's "
         "truth.\n\n";

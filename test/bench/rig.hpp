@@ -178,8 +178,14 @@ struct Commissioning {
 /// (OUT.arm.csv, OUT.sweeps.csv: the files the provenance digests name).
 void write_commissioning(const Commissioning& c, const std::string& out_file);
 
-/// The commissioned machine file of (plant, nominal file, seed): from the cache
-/// $TMPDIR/excavatord-commission/<sha256 of the plant file, the nominal file and the seed>.yaml,
+/// sha256 (hex) of the running executable's bytes (/proc/self/exe): the code part of the commission
+/// cache's key. Computed once.
+[[nodiscard]] const std::string& code_digest();
+/// One sentence naming what the commission cache is keyed by, with the code digest's first 16 digits.
+[[nodiscard]] std::string commission_key_note();
+/// The commissioned machine file of (plant, nominal file, seed, code): from the cache
+/// $TMPDIR/excavatord-commission/<sha256 of the plant file, the nominal file, the seed and
+/// code_digest()>.yaml (a file commissioned by another build of exc-bench is not reused),
 /// commissioning (and filling the cache) on a miss. `log` gets one line about what was done.
 [[nodiscard]] std::string commissioned_machine_file(const std::string& plant_file,
                                                     const std::string& nominal_file, std::uint64_t seed,

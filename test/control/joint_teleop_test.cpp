@@ -121,7 +121,8 @@ TEST(JointTeleop, InTheSlowDownBandTheDutyGivesTheCappedSpeed) {
   LimitSettings s = free_space();
   s.max_speed_rad_s = {0.8, 1.0, 1.5};
   core::JointVector th = kMid;
-  th[1] = s.joints.upper[1] - 0.3 * s.joint_stop_time_s;  // cap 0.3 rad/s towards the limit
+  // Cap 0.3 rad/s towards the limit (counted from the limit less its stop margin).
+  th[1] = s.joints.upper[1] - s.joint_stop_margin_rad[1] - 0.3 * s.joint_stop_time_s;
   const JointTeleop jt(models(), kArm, s);
   const JointTeleopResult r = jt.update(th, {0.0, 1.0, 0.0});  // asks 0.9 rad/s
   EXPECT_NEAR(r.omega_predicted[1], 0.3, 1e-6);

@@ -9,6 +9,7 @@
 #include <limits>
 #include <random>
 #include <type_traits>
+#include <vector>
 
 #include "exc/core/machine_config.hpp"
 
@@ -126,7 +127,8 @@ TEST(Limits, BeyondALowerJointLimitOnlyMotionAwayRemains) {
 TEST(Limits, InsideTheSlowDownBandSpeedTowardsTheLimitFallsLinearly) {
   const LimitSettings s = joints_only();
   core::JointVector th = kMid;
-  th[2] = s.joints.upper[2] - 0.25 * s.max_speed_rad_s[2] * s.joint_stop_time_s;
+  // A quarter of the band inside the stop margin (the limit less stop_margin_deg).
+  th[2] = s.joints.upper[2] - s.joint_stop_margin_rad[2] - 0.25 * s.max_speed_rad_s[2] * s.joint_stop_time_s;
   const LimitResult r = limit_joint_velocity(kArm, s, th, Eigen::Vector3d(0, 0, 1.4));
   EXPECT_NEAR(r.omega[2], 0.25 * s.max_speed_rad_s[2], 1e-12);
   // Slower than the cap passes untouched.
@@ -304,16 +306,16 @@ TEST(Efence, TheCapIsZeroInsideTheStopMarginAndGrowsSmoothlyWithDistance) {
     const double d = mm * 1e-3;
     const LimitSettings s = floor_at(kMid, d);
     const double v = limited_down_speed(s, Eigen::Vector3d::Zero());
-    if (d <= s0.efence_stop_margin_m - 1e-9) {
+    if (d <= s0.efence.stop_margin_m - 1e-9) {
       EXPECT_EQ(v, 0.0) << "d " << d;  // within the stop margin nothing approaches
-    } else if (d > s0.efence_stop_margin_m + 1e-9) {
+    } else if (d > s0.efence.stop_margin_m + 1e-9) {
       EXPECT_GT(v, 0.0) << "d " << d;
       EXPECT_GE(v, prev - 1e-12) << "d " << d;  // farther never allows less
       // Continuous: the slope is at most the approach gain k = approach speed / band.
       EXPECT_LE(v - prev, 1e-3 * s.approach_speed_m_s / s.efence.band_m + 1e-9) << "d " << d;
       // The demand can stop in the distance left: v T + v^2 / 2a <= d - margin.
-      const double stop = v * s.efence_reaction_time_s + v * v / (2.0 * s.efence_deceleration_m_s2);
-      EXPECT_LE(stop, d - s.efence_stop_margin_m + 1e-12) << "d " << d;
+      const double stop = v * s.efence_reaction_time_s + v * v / (2.0 * s.efence.deceleration_m_s2);
+      EXPECT_LE(stop, d - s.efence.stop_margin_m + 1e-12) << "d " << d;
     }
     EXPECT_NE(limit_joint_velocity(kArm, s, kMid, kBoomDown).active & limit_bit::kEfence, 0u);
     prev = v;
@@ -329,8 +331,8 @@ TEST(Efence, AnArmMovingFasterThanItWasAskedIsBrakedEarlier) {
   const double w1 = 1.0 / tip_down_speed(Eigen::Vector3d::UnitX() * -1.0);  // boom rad/s for 1 m/s
   const double coming = limited_down_speed(s, Eigen::Vector3d(-w1, 0, 0));
   EXPECT_LT(coming, at_rest);
-  const double d_left = 0.5 - s.efence_stop_margin_m -
-                        (1.0 * s.efence_reaction_time_s + 1.0 / (2.0 * s.efence_deceleration_m_s2));
+  const double d_left = 0.5 - s.efence.stop_margin_m -
+                        (1.0 * s.efence_reaction_time_s + 1.0 / (2.0 * s.efence.deceleration_m_s2));
   EXPECT_NEAR(coming, d_left * s.approach_speed_m_s / s.efence.band_m, 1e-9);
   // Fast enough that its stopping distance reaches the fence: no approach at all.
   EXPECT_EQ(limited_down_speed(s, Eigen::Vector3d(-3.0 * w1, 0, 0)), 0.0);
@@ -353,9 +355,9 @@ TEST(Efence, AnArmMovingFasterThanItWasAskedIsBrakedEarlier) {
 TEST(Efence, WithNoReactionTimeAndNoBrakingLimitTheCapIsTheExponentialApproach) {
   LimitSettings s = floor_at(kMid, 0.4);
   s.efence_reaction_time_s = 0.0;
-  s.efence_deceleration_m_s2 = 1e300;
+  s.efence.deceleration_m_s2 = 1e300;
   const double k = s.approach_speed_m_s / s.efence.band_m;
-  EXPECT_NEAR(limited_down_speed(s, Eigen::Vector3d::Zero()), k * (0.4 - s.efence_stop_margin_m), 1e-9);
+  EXPECT_NEAR(limited_down_speed(s, Eigen::Vector3d::Zero()), k * (0.4 - s.efence.stop_margin_m), 1e-9);
 }
 
 TEST(Efence, NonFiniteEstimateGivesZero) {
@@ -368,11 +370,11 @@ TEST(Efence, NonFiniteEstimateGivesZero) {
 TEST(Efence, ValidateRefusesABadStopModel) {
   for (int k = 0; k < 5; ++k) {
     LimitSettings s;
-    if (k == 0) s.efence_stop_margin_m = -0.01;
+    if (k == 0) s.efence.stop_margin_m = -0.01;
     if (k == 1) s.efence_reaction_time_s = -0.1;
     if (k == 2) s.efence_reaction_time_s = std::nan("");
-    if (k == 3) s.efence_deceleration_m_s2 = 0.0;
-    if (k == 4) s.efence_deceleration_m_s2 = std::nan("");
+    if (k == 3) s.efence.deceleration_m_s2 = 0.0;
+    if (k == 4) s.efence.deceleration_m_s2 = std::nan("");
     EXPECT_NE(validate(s), nullptr) << k;
   }
 }
@@ -403,10 +405,204 @@ TEST(Efence, ApproachProfile) {
       v = 0.5 * v + 0.5 * limited_down_speed(s, Eigen::Vector3d(-v * w_per_m_s, 0, 0));
     std::printf(
         "efence approach at d = %.2f m: at rest %.3f m/s, steady %.3f m/s (exponential cap alone %.3f)\n", d,
-        rest, v, (d - s.efence_stop_margin_m) * s.approach_speed_m_s / s.efence.band_m);
+        rest, v, (d - s.efence.stop_margin_m) * s.approach_speed_m_s / s.efence.band_m);
     EXPECT_NEAR(v, rest, 1e-9);
     EXPECT_LT(v, prev_steady);
     prev_steady = v;
+  }
+}
+
+// ---- the soft joint limits' stop model (limits.hpp step 2) ------------------------------------
+
+// The stick (joint 1) `delta` [rad] below its upper soft limit, every other limit far away.
+core::JointVector stick_below_upper(const LimitSettings& s, double delta) {
+  core::JointVector th = kMid;
+  th[1] = s.joints.upper[1] - delta;
+  return th;
+}
+
+// The stick's allowed speed towards its upper limit for a full-speed demand, estimate w_est.
+double stick_allowed(const LimitSettings& s, double delta, double w_est) {
+  return limit_joint_velocity(kArm, s, stick_below_upper(s, delta),
+                              Eigen::Vector3d(0, s.max_speed_rad_s[1], 0), Eigen::Vector3d(0, w_est, 0))
+      .omega[1];
+}
+
+double joint_stop_distance(const LimitSettings& s, int j, double w) {
+  return w * s.joint_reaction_time_s[j] + w * w / (2.0 * s.joint_deceleration_rad_s2[j]);
+}
+
+TEST(JointStop, TheCapIsZeroInsideTheStopMarginAndGrowsSmoothlyWithDistance) {
+  const LimitSettings s = joints_only();
+  const double m = s.joint_stop_margin_rad[1];
+  ASSERT_GT(m, 0.0);
+  for (const double w_est : {0.0, 0.3, 0.8}) {
+    double prev = 0.0;
+    for (int mrad = 0; mrad <= 800; ++mrad) {
+      const double delta = mrad * 1e-3;
+      const double v = stick_allowed(s, delta, w_est);
+      if (delta <= m - 1e-9) {
+        EXPECT_EQ(v, 0.0) << "delta " << delta << " w_est " << w_est;  // within the margin nothing approaches
+      } else {
+        EXPECT_GE(v, prev - 1e-12) << "delta " << delta;  // farther never allows less
+        // Continuous: the slope is at most 1 / (joint_stop_time_s - T) (the estimate's judgement).
+        EXPECT_LE(v - prev, 1e-3 / (s.joint_stop_time_s - s.joint_reaction_time_s[1]) + 1e-9)
+            << "delta " << delta;
+        EXPECT_LE(v, s.max_speed_rad_s[1]);
+      }
+      prev = v;
+    }
+    EXPECT_EQ(prev, s.max_speed_rad_s[1]) << "far from the limit the demand passes, w_est " << w_est;
+  }
+}
+
+TEST(JointStop, AJointFasterThanItsDemandIsBrakedEarlierAndStoppedWhereItCanOnlyJustStop) {
+  const LimitSettings s = joints_only();
+  const double delta = 0.2;
+  const double d = delta - s.joint_stop_margin_rad[1];
+  const double at_rest = stick_allowed(s, delta, 0.0);
+  EXPECT_NEAR(at_rest, std::min(s.max_speed_rad_s[1], d / s.joint_stop_time_s), 1e-12);  // the demand's band
+  // Estimated at 0.6 rad/s towards the limit (the commissioned boom's case: 0.6 by the truth on a
+  // 0.1 demand): judged from where its stopping distance leaves it.
+  const double coming = stick_allowed(s, delta, 0.6);
+  EXPECT_LT(coming, at_rest);
+  EXPECT_NEAR(coming,
+              (d - joint_stop_distance(s, 1, 0.6)) / (s.joint_stop_time_s - s.joint_reaction_time_s[1]),
+              1e-12);
+  // Fast enough that it can only just stop before the margin: nothing more is asked of it.
+  double w_stop = 0.0;
+  while (joint_stop_distance(s, 1, w_stop) < d) w_stop += 1e-4;
+  EXPECT_EQ(stick_allowed(s, delta, w_stop), 0.0);
+  EXPECT_GT(stick_allowed(s, delta, w_stop - 0.01), 0.0);
+  // Moving away (estimated), the demand alone judges; motion away from the limit is never reduced;
+  // a zero demand is never started, a demand is never reversed.
+  EXPECT_EQ(stick_allowed(s, delta, -0.6), at_rest);
+  const core::JointVector th = stick_below_upper(s, delta);
+  EXPECT_EQ(
+      limit_joint_velocity(kArm, s, th, Eigen::Vector3d(0, -0.7, 0), Eigen::Vector3d(0, 5.0, 0)).omega[1],
+      -0.7);
+  EXPECT_EQ(limit_joint_velocity(kArm, s, th, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 5.0, 0)).omega,
+            Eigen::Vector3d::Zero());
+  const LimitResult r =
+      limit_joint_velocity(kArm, s, th, Eigen::Vector3d(0, 0.5, 0), Eigen::Vector3d(0, 5.0, 0));
+  EXPECT_EQ(r.omega[1], 0.0);
+  EXPECT_EQ(r.active, limit_bit::joint_upper(1));
+  // The lower limit alike (the boom going down, estimated faster than asked).
+  core::JointVector low = kMid;
+  low[0] = s.joints.lower[0] + 0.15;
+  const double down_rest = -limit_joint_velocity(kArm, s, low, Eigen::Vector3d(-0.8, 0, 0)).omega[0];
+  const double down_coming =
+      -limit_joint_velocity(kArm, s, low, Eigen::Vector3d(-0.8, 0, 0), Eigen::Vector3d(-0.6, 0, 0)).omega[0];
+  EXPECT_GT(down_rest, 0.0);
+  EXPECT_LT(down_coming, down_rest);
+}
+
+TEST(JointStop, WithNoReactionTimeNoBrakingLimitAndNoMarginItIsTheOldLinearBand) {
+  LimitSettings s = joints_only();
+  s.joint_reaction_time_s.setZero();
+  s.joint_deceleration_rad_s2.setConstant(1e300);
+  s.joint_stop_margin_rad.setZero();
+  for (const double delta : {0.0, 0.05, 0.1, 0.2, 0.29, 0.5}) {
+    for (const double w_est : {0.0, 0.5, 1.0}) {
+      EXPECT_NEAR(stick_allowed(s, delta, w_est), std::min(s.max_speed_rad_s[1], delta / s.joint_stop_time_s),
+                  1e-12)
+          << delta << " " << w_est;
+    }
+  }
+}
+
+// A joint that runs 40 % faster than it is asked (a joint model that is off), reacting after its
+// valve's delay (the reaction time less the period and the estimate's age, which the rule counts
+// besides) and braking at the deceleration of the stop model, driven at full demand at its upper
+// limit, the limiter fed its true speed as the estimate every 10 ms. It stops inside the limit; the
+// old rule (the demand alone: the estimate passed as zero) runs over. (A memoryless rule has its
+// limits: at 1.7 times the demand this one overruns too, by about 0.03 rad; the daemon's figures
+// on the plant are test/daemon/soft_limit_test.cpp's.)
+double overrun_of_a_fast_joint(const LimitSettings& s, bool use_estimate) {
+  const int j = 1;
+  const double dt = 0.01, dt_sim = 0.001;
+  const double delay = s.joint_reaction_time_s[j] - dt - 0.04;
+  const int delay_steps = static_cast<int>(std::lround(delay / dt_sim));
+  std::vector<double> pipe(static_cast<std::size_t>(delay_steps) + 1, 0.0);
+  core::JointVector th = stick_below_upper(s, 0.8);
+  double w = 0.0, demand = 0.0, worst = -1e9;
+  for (int k = 0; k < 4000; ++k) {
+    if (k % 10 == 0) {
+      const Eigen::Vector3d est = use_estimate ? Eigen::Vector3d(0, w, 0) : Eigen::Vector3d::Zero();
+      demand = limit_joint_velocity(kArm, s, th, Eigen::Vector3d(0, s.max_speed_rad_s[j], 0), est).omega[j];
+    }
+    pipe[static_cast<std::size_t>(k) % pipe.size()] = demand;
+    const double late = pipe[static_cast<std::size_t>(k + 1) % pipe.size()];  // demand of `delay` ago
+    const double target = late > 0.0 ? 1.4 * late : 0.0;
+    w = target >= w ? target : std::max(target, w - s.joint_deceleration_rad_s2[j] * dt_sim);
+    th[j] += w * dt_sim;
+    worst = std::max(worst, th[j] - s.joints.upper[j]);
+  }
+  return worst;
+}
+
+TEST(JointStop, AJointFasterThanItsDemandStopsInsideItsLimitWhereTheOldRuleRanOver) {
+  const LimitSettings s = joints_only();
+  const double with_estimate = overrun_of_a_fast_joint(s, true);
+  const double demand_only = overrun_of_a_fast_joint(s, false);
+  std::printf(
+      "fast joint at its soft limit: overrun %.4f rad with the estimate, %.4f rad on the demand alone\n",
+      with_estimate, demand_only);
+  EXPECT_LT(with_estimate, 0.0);
+  EXPECT_GT(demand_only, 0.0);  // the test can fail: the rule the estimate replaced did
+}
+
+TEST(JointStop, ValidateRefusesABadStopModel) {
+  for (int k = 0; k < 7; ++k) {
+    LimitSettings s;
+    if (k == 0) s.joint_stop_margin_rad[0] = -0.01;
+    if (k == 1) s.joint_stop_margin_rad[1] = std::nan("");
+    if (k == 2) s.joint_stop_margin_rad[2] = 0.5 * (s.joints.upper[2] - s.joints.lower[2]);  // no room left
+    if (k == 3) s.joint_deceleration_rad_s2[0] = 0.0;
+    if (k == 4) s.joint_deceleration_rad_s2[1] = std::nan("");
+    if (k == 5) s.joint_reaction_time_s[2] = s.joint_stop_time_s;  // no time left to approach in
+    if (k == 6) s.joint_reaction_time_s[0] = -0.01;
+    EXPECT_NE(validate(s), nullptr) << k;
+  }
+  EXPECT_EQ(validate(LimitSettings{}), nullptr);
+}
+
+TEST(JointStop, EachJointsReactionTimeIsItsOwnValvesAndTheStopModelTheMachineFiles) {
+  core::MachineConfig m;
+  m.velocity_estimate.valve[0].dead_time_s = 0.03;
+  m.velocity_estimate.valve[0].lag_s = 0.08;
+  m.velocity_estimate.valve[2].dead_time_s = 0.02;
+  m.velocity_estimate.valve[2].lag_s = 0.05;
+  m.plc.command_period_s = 0.02;
+  m.limits.joint_stop_margin_rad = {0.02, 0.03, 0.04};
+  m.limits.joint_deceleration_rad_s2 = {2.0, 3.0, 4.0};
+  m.limits.efence.stop_margin_m = 0.2;
+  m.limits.efence.deceleration_m_s2 = 3.0;
+  const LimitSettings s = limit_settings_from(m);
+  // Dead time + spool lag + period + the angle estimate's age (0.04 s).
+  EXPECT_NEAR(s.joint_reaction_time_s[0], 0.03 + 0.08 + 0.02 + 0.04, 1e-12);
+  EXPECT_NEAR(s.joint_reaction_time_s[2], 0.02 + 0.05 + 0.02 + 0.04, 1e-12);
+  EXPECT_EQ(s.joint_stop_margin_rad, m.limits.joint_stop_margin_rad);
+  EXPECT_EQ(s.joint_deceleration_rad_s2, m.limits.joint_deceleration_rad_s2);
+  EXPECT_EQ(s.efence.stop_margin_m, 0.2);
+  EXPECT_EQ(s.efence.deceleration_m_s2, 3.0);
+  EXPECT_EQ(validate(s), nullptr);
+}
+
+// The approach profile of the soft limit (docs/SAFETY.md quotes it): the stick's allowed speed at
+// rest and in the steady approach (the fixed point of the estimate's judgement), by distance.
+TEST(JointStop, ApproachProfile) {
+  const LimitSettings s = joints_only();
+  double prev = 1e9;
+  for (const double delta : {0.5, 0.3, 0.2, 0.1, 0.05, 0.02}) {
+    const double rest = stick_allowed(s, delta, 0.0);
+    double v = rest;
+    for (int i = 0; i < 400; ++i) v = 0.5 * v + 0.5 * stick_allowed(s, delta, v);
+    std::printf("soft limit approach at %.2f rad: at rest %.3f rad/s, steady %.3f rad/s (old band %.3f)\n",
+                delta, rest, v, std::min(s.max_speed_rad_s[1], delta / s.joint_stop_time_s));
+    EXPECT_LE(v, rest + 1e-12);
+    EXPECT_LT(v, prev);
+    prev = v;
   }
 }
 

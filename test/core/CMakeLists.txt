@@ -7,6 +7,7 @@ exc_add_test(exc_core_test
     estimator_test.cpp
     joint_kalman_test.cpp
     machine_config_test.cpp
+    machine_limits_keys_test.cpp
   LIBS exc_core
   LABELS core)
 

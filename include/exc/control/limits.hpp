@@ -5,9 +5,19 @@
 // How a command is limited (limit_joint_velocity):
 //   1. speed: if any |omega_i| exceeds max_speed_i, the whole vector is scaled by one factor, so
 //      the direction of motion (and a Cartesian path) is kept;
-//   2. joints: the speed towards a soft limit is capped at min(max_speed_i, d / joint_stop_time_s),
-//      d the distance to the limit (0 at and beyond it): the arm approaches a limit no faster than
-//      it can stop given the valve lag; motion away from a limit is never reduced;
+//   2. joints: the speed towards a soft limit is capped, d the distance to the limit less the
+//      joint's stop margin (limits.joints.<joint>.stop_margin_deg; 0 at and beyond it), at the worse
+//      of two judgements, as the e-fence's (3. below):
+//        - the demand:   min(max_speed_i, d / joint_stop_time_s), the old linear band;
+//        - the estimate: (d - s_i(w_est)) / (joint_stop_time_s - T_i), s_i(w) = w T_i + w^2 / 2 alpha_i
+//          the joint's stopping distance at its *estimated* speed towards the limit (T_i the joint's
+//          reaction time: its valve's dead time + spool lag + one period + the estimate's lag;
+//          alpha_i limits.joints.<joint>.deceleration_rad_s2). A joint that follows its demand sees
+//          the same band as before (joint_stop_time_s is the whole stop: T_i of reaction, then the
+//          approach); one whose estimate overshoots its demand (a joint model that is off) is braked
+//          by where that speed carries it, and stopped once it can only just stop before the margin.
+//      Both are continuous in d and w_est. Motion away from a limit is never reduced, no joint is
+//      started or reversed;
 //   3. workspace and e-fence: the tip keeps the workspace box and, when the machine file's
 //      limits.efence is enabled, the site e-fence (core::EfenceConfig: depth floor, height
 //      ceiling, near and far virtual walls, its own band); the stick end keeps the e-fence too
@@ -16,9 +26,9 @@
 //      approach_speed_m_s * d / band, 0 at and beyond the wall: for the workspace box inside its
 //      band only, for the e-fence at every distance (a continuous cap: a fast arm is slowed from
 //      afar and approaches the fence exponentially, time constant band / approach speed). The
-//      e-fence (d counted efence_stop_margin_m inside it) also judges the approach by its stopping
+//      e-fence (d counted efence.stop_margin_m inside it) also judges the approach by its stopping
 //      distance s(v) = v T + v^2 / 2a (T efence_reaction_time_s: dead time + spool lag + period +
-//      estimate lag; a efence_deceleration_m_s2), on the demand and on the *estimated* velocity,
+//      estimate lag; a efence.deceleration_m_s2), on the demand and on the *estimated* velocity,
 //      the worse kept: the demand v must satisfy v <= k (d - s(v)), and the cap is at most
 //      k (d - s(v_est)), k = approach speed / band — so an arm moving faster than it was asked
 //      (a joint model that is off, the valve's lag) is braked before the fence, not at it. When it is too
@@ -61,22 +71,22 @@ struct LimitSettings : core::LimitsConfig {
   double joint_stop_time_s = 0.3;
   double workspace_band_m = 0.3;    ///< slow-down band inside each wall [m]
   double approach_speed_m_s = 0.5;  ///< tip speed allowed towards a wall at the band edge [m/s]
-  /// The e-fence's walls are kept this far inside [m]: what the pose estimate and the plant's
-  /// ringing leave after the stopping distance below is accounted for (test/daemon/efence_test.cpp
-  /// measures the overrun on the plant's truth).
-  double efence_stop_margin_m = 0.12;
+  // The e-fence's stop margin and deceleration are the machine file's (efence.stop_margin_m,
+  // efence.deceleration_m_s2: core::EfenceConfig), as are the soft limits' (joint_stop_margin_rad,
+  // joint_deceleration_rad_s2: core::LimitsConfig).
   /// Time from a command to the valves to the arm's reacting [s]: dead time + spool lag of the
   /// slowest joint + one control period + the velocity estimate's lag. limit_settings_from(machine)
   /// takes it from the machine file (velocity_estimate.valves, plc.command_period_s).
   double efence_reaction_time_s = 0.16;
-  /// Deceleration of a fence's point once the valves have closed [m/s^2] (the v^2 / 2a part of
-  /// the stopping distance).
-  double efence_deceleration_m_s2 = 6.0;
+  /// The same for each joint's own valve [s] (the soft joint limits' stopping distance); must stay
+  /// below joint_stop_time_s (validate()).
+  Eigen::Vector3d joint_reaction_time_s{0.16, 0.16, 0.16};
 };
 
 /// Joint, speed and workspace limits of a loaded machine file; bands keep their defaults.
 [[nodiscard]] LimitSettings limit_settings_from(const core::LimitsConfig& c) noexcept;
-/// The same, with the e-fence's reaction time from the machine's valve timing and period.
+/// The same, with the e-fence's and each joint's reaction time from the machine's valve timing and
+/// period.
 [[nodiscard]] LimitSettings limit_settings_from(const core::MachineConfig& m) noexcept;
 
 /// nullptr when s is usable, otherwise a static message naming the bad field.

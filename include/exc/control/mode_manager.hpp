@@ -13,7 +13,8 @@
 //      from the boom and stick demands (a duty demand counts with its Eq. (9) velocity);
 //   5. limits, ONCE, for every controller: the joint velocity vector (velocity demands, and Eq. (9)
 //      for duty demands) through limit_joint_velocity (exc/control/limits.hpp); a duty joint the
-//      limits slowed gets the duty of the reduced cylinder speed, zero duty when stopped;
+//      limits slowed gets the duty of the reduced cylinder speed, zero duty when stopped. A joint a
+//      soft limit has stopped stays stopped towards it until its demand is zero or turns away;
 //   6. velocity demands -> duties by the FF-PID stage (JointVelocityController); a joint whose
 //      demand changes kind or controller this cycle is taken over bumplessly: the stage's
 //      integrator starts so that its first duty is the duty sent the cycle before.
@@ -153,6 +154,8 @@ class ModeManager {
   bool lock_request_prev_ = false;
   std::array<double, 3> prev_duty_{};
   std::array<DemandKind, 3> prev_kind_{DemandKind::kDuty, DemandKind::kDuty, DemandKind::kDuty};
+  /// Per joint, lower / upper: the soft limit stopped it and its demand still points there.
+  std::array<std::array<bool, 2>, 3> limit_stopped_{};
 };
 
 }  // namespace exc::control

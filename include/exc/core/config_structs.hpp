@@ -34,6 +34,13 @@ struct EfenceConfig {
   double near_wall_m = 2.0;       ///< smallest x (towards the cab) [m]
   double far_wall_m = 9.5;        ///< largest x [m]
   double band_m = 0.3;            ///< slow-down band inside each fence [m]
+  /// The limiter keeps each fence this far inside [m] (`stop_margin_m`, optional): what the pose
+  /// estimate's error and the plant's ringing leave after the stopping distance is accounted for
+  /// (test/daemon/efence_test.cpp measures the overrun on the plant's truth; docs/SAFETY.md).
+  double stop_margin_m = 0.12;
+  /// Deceleration of a fence's point once the valves have closed [m/s^2] (`deceleration_m_s2`,
+  /// optional): the v^2 / 2a part of the stopping distance.
+  double deceleration_m_s2 = 6.0;
 };
 
 struct LimitsConfig {
@@ -41,6 +48,13 @@ struct LimitsConfig {
   Eigen::Vector3d max_speed_rad_s{0.8, 1.0, 2.0};  ///< max |omega| per joint [rad/s]
   WorkspaceLimits workspace;                       ///< tip box in S0
   EfenceConfig efence;                             ///< site fence on tip and stick end (off by default)
+  /// The soft joint limits' stop model (limits.joints.<joint>.stop_margin_deg and
+  /// deceleration_rad_s2, optional), as the e-fence's: each joint is stopped this far inside its
+  /// soft limits [rad], and once its valve has closed it decelerates at this rate [rad/s^2] (the
+  /// w^2 / 2 alpha part of its stopping distance; exc/control/limits.hpp, docs/SAFETY.md).
+  Eigen::Vector3d joint_stop_margin_rad{0.017453292519943295, 0.017453292519943295,
+                                        0.017453292519943295};  ///< 1 deg
+  Eigen::Vector3d joint_deceleration_rad_s2{3.0, 8.0, 12.0};
 };
 
 struct SafetyConfig {
