@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "sim_joint.hpp"
@@ -167,6 +168,67 @@ TEST(ModeManager, SwitchingFromOpenLoopToVelocityControlIsBumpless) {
   // And from there the velocity loop takes over.
   v.control.time_ns += 10'000'000;
   EXPECT_NE(m.update(v).duty[1], before);
+}
+
+// A switch between two velocity controllers (joint velocity demands -> Cartesian teleop) while the
+// stick moves: the incoming controller's first duty starts from the outgoing one's, not from its
+// own feedforward.
+TEST(ModeManager, SwitchingBetweenTwoVelocityControllersIsBumpless) {
+  ModeManager m(test_models(), kArm, free_space());
+  const core::EstimatedState e = at(kMid, Eigen::Vector3d(0.0, 0.3, 0.0));
+  ModeManagerInput v = input(ControllerKind::kJointVelocity, e, 0);
+  v.control.command.omega = {0.0, 0.3, 0.0};
+  ModeManagerOutput o;
+  for (int i = 0; i < 30; ++i) {
+    v.control.time_ns = i * 10'000'000LL;
+    o = m.update(v);
+  }
+  const std::array<double, 3> before = o.duty;
+  ASSERT_GT(before[1], 0.2);
+  ModeManagerInput c = input(ControllerKind::kCartesianTeleop, e, 300'000'000);
+  c.control.command.axes = {0.5, 0.0, 0.0};  // the tip out: a different stick demand
+  const ModeManagerOutput after = m.update(c);
+  EXPECT_TRUE(after.switched);
+  EXPECT_NE(after.omega_demand[1], 0.3);
+  const core::JointModel jm = test_models()[1];
+  EXPECT_GT(std::abs(jm.feedforward_duty(kMid[1], after.omega_demand[1]) - before[1]), 0.03)
+      << "the feedforward alone would have jumped";
+  EXPECT_NEAR(after.duty[1], before[1], 0.03) << "one cycle's integral step away";
+}
+
+// A joint the soft limit stopped stays stopped towards it while its demand points there, and moves
+// again once the demand has been released (limits.hpp step 2; docs/SAFETY.md).
+TEST(ModeManager, AJointTheSoftLimitStoppedStaysStoppedUntilItsDemandIsReleased) {
+  ModeManagerSettings s = free_space();
+  ModeManager m(test_models(), kArm, s);
+  core::JointVector theta = kMid;
+  theta[1] = s.limits.joints.upper[1] - 0.1;
+  // Estimated at 0.8 rad/s towards the limit 0.1 rad away: it can only just stop, nothing is allowed.
+  core::EstimatedState e = at(theta, Eigen::Vector3d(0.0, 0.8, 0.0));
+  ModeManagerInput v = input(ControllerKind::kJointVelocity, e, 0);
+  v.control.command.omega = {0.0, 0.5, 0.0};
+  ModeManagerOutput o = m.update(v);
+  EXPECT_EQ(o.omega_demand[1], 0.0);
+  EXPECT_NE(o.limits & limit_bit::joint_upper(1), 0u);
+  // At rest now, where the band alone would let it in again: still stopped, the demand held.
+  e = at(theta);
+  v.control.time_ns = 10'000'000;
+  o = m.update(v);
+  EXPECT_EQ(o.omega_demand[1], 0.0);
+  EXPECT_EQ(o.duty[1], 0.0);
+  EXPECT_GT(limit_joint_velocity(kArm, s.limits, theta, o.omega_unlimited).omega[1], 0.2)
+      << "the band allows it";
+  // Motion away is never held; the other joints are untouched.
+  v.control.command.omega = {0.2, -0.3, 0.0};
+  v.control.time_ns = 20'000'000;
+  o = m.update(v);
+  EXPECT_EQ(o.omega_demand[1], -0.3);
+  EXPECT_EQ(o.omega_demand[0], 0.2);
+  // Released (turned away) and pushed again: the band lets it approach.
+  v.control.command.omega = {0.0, 0.5, 0.0};
+  v.control.time_ns = 30'000'000;
+  o = m.update(v);
+  EXPECT_GT(o.omega_demand[1], 0.2);
 }
 
 TEST(ModeManager, StartingFromRestJumpsStraightToTheFeedforward) {
