@@ -27,6 +27,8 @@ if(EXC_WITH_SIM)
   exc_add_test(exc_daemon_soft_limit_test SOURCES soft_limit_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
   # The bucket lock under Cartesian teleop and under a trajectory, judged by the plant's truth.
   exc_add_test(exc_daemon_bucket_lock_modes_test SOURCES bucket_lock_modes_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
+  # The sensor-to-command age and the sensor-group trigger (lock-step, simulated time).
+  exc_add_test(exc_daemon_trigger_age_test SOURCES trigger_age_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
 
   # The daemon config file on the config engine, and one error format across the three file kinds
   # (the cross-kind test reads a plant file, so it needs the simulator).
