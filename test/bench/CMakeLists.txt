@@ -57,6 +57,15 @@ if(BUILD_TESTING)
                    -DJSON=${CMAKE_CURRENT_BINARY_DIR}/sim_speed_smoke.json
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.cmake)
   set_tests_properties(exc_bench_sim_speed_smoke PROPERTIES LABELS bench TIMEOUT 120)
+  # Issue 11's JSON metric names, produced by the five experiments that report them.
+  add_test(NAME exc_bench_issue11_metric_names
+           COMMAND ${CMAKE_COMMAND}
+                   -DBENCH=$<TARGET_FILE:exc-bench>
+                   -DPYTHON=${EXC_BENCH_PYTHON}
+                   -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/check_bench_json.py
+                   -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/metric_names_test.cmake)
+  set_tests_properties(exc_bench_issue11_metric_names PROPERTIES LABELS bench TIMEOUT 900)
   add_test(NAME exc_bench_rejects_unknown_experiment COMMAND exc-bench no_such_experiment)
   set_tests_properties(exc_bench_rejects_unknown_experiment PROPERTIES LABELS bench WILL_FAIL TRUE)
 endif()
