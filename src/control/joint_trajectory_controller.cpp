@@ -303,14 +303,16 @@ ControlOutput JointTrajectoryController::update(const ControlInput& in) noexcept
   core::JointVector theta_fb = theta_d_;
   if (s_.feedback_delay_s > 0.0) run_.sample(t - s_.feedback_delay_s, theta_fb, omega_unused_);
   const Eigen::Vector3d err_fb = theta_fb - theta;
+  // Joints judged: all three, or boom and stick while the bucket lock drives the bucket.
+  const int judged = in.command.bucket_locked ? 2 : 3;
   if (t <= t_end) {
-    for (int j = 0; j < 3; ++j) {
+    for (int j = 0; j < judged; ++j) {
       if (std::abs(err[j]) > s_.tolerances.path_rad[j]) {
         return hold(ControllerStatus::kToleranceViolated, kPathViolated[j]);
       }
     }
   } else {
-    if ((err.cwiseAbs().array() <= s_.tolerances.goal_rad.array()).all()) {
+    if ((err.head(judged).cwiseAbs().array() <= s_.tolerances.goal_rad.head(judged).array()).all()) {
       return hold(ControllerStatus::kFinished, "goal reached");
     }
     if (t > t_end + s_.tolerances.goal_time_s) {

@@ -182,8 +182,11 @@ void ModeManager::neutral(ModeManagerOutput& out, const char* reason) noexcept {
 ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
   ModeManagerOutput out;
   const ControlInput& c = in.control;
-  // A sweep's bucket runs are open loop at constant duty: the lock switch does not apply to them.
-  const bool lock_wanted = in.bucket_lock && in.kind != ControllerKind::kCalibrationSweep;
+  // The lock switch does not apply where the task owns the bucket: a sweep's bucket runs are open
+  // loop at constant duty, and a dig or grade plans its bucket (the curl, the grade's own locked
+  // rake); overriding the plan would leave the cut to the operator's switch.
+  const bool lock_wanted = in.bucket_lock && in.kind != ControllerKind::kCalibrationSweep &&
+                           in.kind != ControllerKind::kDig && in.kind != ControllerKind::kGrade;
   const bool lock_rising = lock_wanted && !lock_request_prev_;
   lock_request_prev_ = lock_wanted;
   if (config_error_ != nullptr) {
@@ -213,7 +216,11 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
     active_ = in.kind;
     out.switched = true;
   }
-  ControlOutput co = ctl->update(c);
+  // A controller whose bucket the lock takes over judges no tolerance on it (a trajectory with the
+  // lock on still tracks boom and stick and ends on their goal).
+  ControlInput ci = c;
+  ci.command.bucket_locked = lock_wanted;
+  ControlOutput co = ctl->update(ci);
   const core::JointVector& theta = est->theta;
 
   // Bucket lock overlay, Eq. (15). A rising edge (or the first allowed cycle with the switch on)

@@ -44,12 +44,14 @@ core::EstimatedState at(const core::JointVector& theta) {
   return e;
 }
 
-ControlInput input(const core::EstimatedState& e, std::int64_t t_ns, bool cancel = false) {
+ControlInput input(const core::EstimatedState& e, std::int64_t t_ns, bool cancel = false,
+                   bool bucket_locked = false) {
   ControlInput in;
   in.estimate = &e;
   in.time_ns = t_ns;
   in.dt_s = 0.01;
   in.command.cancel = cancel;
+  in.command.bucket_locked = bucket_locked;
   return in;
 }
 
@@ -344,14 +346,16 @@ struct RunResult {
   Eigen::Vector3d last_demand = Eigen::Vector3d::Ones();
 };
 
-RunResult run(JointTrajectoryController& c, SimArm& arm, int max_cycles, int cancel_at = -1) {
+RunResult run(JointTrajectoryController& c, SimArm& arm, int max_cycles, int cancel_at = -1,
+              bool bucket_locked = false) {
   JointVelocityController vel(testing::test_models(), JointVelocitySettings{});
   c.activate(arm.estimate(), arm.time_ns());
   RunResult r;
   Eigen::Vector3d prev = Eigen::Vector3d::Zero();
   for (int i = 0; i < max_cycles; ++i) {
     const core::EstimatedState e = arm.estimate();
-    const ControlOutput o = c.update(input(e, arm.time_ns() + 10'000'000, i >= cancel_at && cancel_at >= 0));
+    const ControlOutput o =
+        c.update(input(e, arm.time_ns() + 10'000'000, i >= cancel_at && cancel_at >= 0, bucket_locked));
     if (i == cancel_at) r.omega_at_cancel = prev;
     if (cancel_at >= 0 && i >= cancel_at) {
       r.max_decel = std::max(r.max_decel, ((o.omega - prev).cwiseAbs().array() / 0.01).maxCoeff());
@@ -397,6 +401,31 @@ TEST(JointTrajectoryController, AJammedJointAbortsWithTheReasonAndHolds) {
   const ControlOutput o = c.update(input(e, arm.time_ns() + 10'000'000));
   EXPECT_EQ(o.status, ControllerStatus::kToleranceViolated);
   EXPECT_EQ(o.omega, Eigen::Vector3d::Zero());
+}
+
+TEST(JointTrajectoryController, UnderTheBucketLockTheBucketIsNotJudged) {
+  // The bucket-lock overlay (Eq. 15) drives the bucket instead of the trajectory: a bucket that does
+  // not follow its path is the lock's doing, not a tracking failure. Boom and stick still are.
+  for (const bool locked : {false, true}) {
+    JointTrajectoryController c;
+    ASSERT_EQ(c.set_trajectory(move()), nullptr);
+    SimArm arm(kStart);
+    arm.params(2).stuck = true;  // the bucket stays where it is, as a lock holding its angle would
+    const RunResult r = run(c, arm, 700, -1, locked);
+    if (locked) {
+      EXPECT_EQ(r.status, ControllerStatus::kFinished) << r.reason;
+      EXPECT_STREQ(r.reason, "goal reached");
+    } else {
+      EXPECT_EQ(r.status, ControllerStatus::kToleranceViolated);
+      EXPECT_STREQ(r.reason, "path tolerance violated: bucket");
+    }
+  }
+  // A jammed stick is still a violation with the lock on.
+  JointTrajectoryController c;
+  ASSERT_EQ(c.set_trajectory(move()), nullptr);
+  SimArm arm(kStart);
+  arm.params(1).stuck = true;
+  EXPECT_STREQ(run(c, arm, 700, -1, true).reason, "path tolerance violated: stick");
 }
 
 TEST(JointTrajectoryController, AGoalNotReachedInTimeIsAViolation) {

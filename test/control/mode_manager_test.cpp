@@ -263,6 +263,19 @@ TEST(ModeManager, BucketLockOverlaysJointTeleop) {
   EXPECT_EQ(o.duty[2], 0.0);
 }
 
+TEST(ModeManager, TheLockSwitchDoesNotOverrideADigOrGradesPlannedBucket) {
+  // A dig or grade plans its bucket (the curl, the grade's locked rake): the operator's lock
+  // switch must not take it over, whichever of the two runs.
+  for (const ControllerKind kind : {ControllerKind::kDig, ControllerKind::kGrade}) {
+    ModeManager m(test_models(), kArm, free_space());
+    ModeManagerInput in = input(kind, at(kMid), 0);
+    in.bucket_lock = true;
+    const ModeManagerOutput o = m.update(in);
+    EXPECT_FALSE(o.bucket_locked) << static_cast<int>(kind);
+    EXPECT_FALSE(m.bucket_lock().locked());
+  }
+}
+
 TEST(ModeManager, AStopReleasesTheLockAndAResumeRelocksAtTheNewAngle) {
   ModeManager m(test_models(), kArm, free_space());
   const core::EstimatedState e0 = at(kMid);

@@ -84,7 +84,9 @@ TEST(BucketLockModes, UnderATrajectoryTheLockHoldsTheBucketAngle) {
   EXPECT_GT(free, 0.3) << "unlocked, the bucket angle follows boom and stick";
   EXPECT_LT(held, 0.1);
   EXPECT_EQ(state_free, int{exc::task_status_t::STATE_SUCCEEDED}) << msg_free;
-  EXPECT_NE(state_locked, int{exc::task_status_t::STATE_RUNNING}) << "the locked run ended: " << msg_locked;
+  // The lock takes the bucket from the trajectory, which then judges boom and stick alone and ends
+  // on their goal (before, it failed on "path tolerance violated: bucket").
+  EXPECT_EQ(state_locked, int{exc::task_status_t::STATE_SUCCEEDED}) << msg_locked;
 }
 
 }  // namespace

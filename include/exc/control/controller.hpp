@@ -50,6 +50,10 @@ struct ControllerCommand {
   Eigen::Vector3d task_velocity = Eigen::Vector3d::Zero();  ///< Cartesian: xdot, zdot [m/s], Thetadot
                                                             ///< (bucket angle rate) [rad/s]
   bool cancel = false;                                      ///< finite tasks: decelerate to rest and finish
+  /// The bucket-lock overlay (Eq. 15) drives the bucket this cycle (the ModeManager sets it): the
+  /// controller's bucket demand is replaced, so it must judge no path or goal tolerance on the
+  /// bucket joint — the operator has taken the bucket over.
+  bool bucket_locked = false;
 };
 
 /// Inputs of one cycle.
