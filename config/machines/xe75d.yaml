@@ -136,6 +136,66 @@ gains:  # controller gains
       output_max: 0.6  # upper output clamp [unit normalised velocity; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
+  velocity_pid:  # PID alone (the paper's comparison, Eq. (11) without feedforward): normalised velocity error -> duty; all gains 0 = use gains.velocity (exc-bench velocity, four commissioned plants: tuned as a plain PID, not the FF-PID's correction gains)
+    boom:
+      kp_duty_per_normalised: 0.1  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 1.5  # integral gain [duty / (unit normalised velocity s)]
+      kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
+      output_min: -1  # lower duty clamp [duty]
+      output_max: 1  # upper duty clamp [duty]
+      anti_windup: conditional_integration  # none | conditional_integration | back_calculation
+      tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
+    stick:
+      kp_duty_per_normalised: 0.3  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 4  # integral gain [duty / (unit normalised velocity s)]
+      kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
+      output_min: -1  # lower duty clamp [duty]
+      output_max: 1  # upper duty clamp [duty]
+      anti_windup: conditional_integration  # none | conditional_integration | back_calculation
+      tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
+    bucket:
+      kp_duty_per_normalised: 0.3  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 4  # integral gain [duty / (unit normalised velocity s)]
+      kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
+      output_min: -1  # lower duty clamp [duty]
+      output_max: 1  # upper duty clamp [duty]
+      anti_windup: conditional_integration  # none | conditional_integration | back_calculation
+      tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
+  velocity_lead:  # FF-PID's spool-lag compensation (beyond the paper): the feedforward's opening overdriven through a first-order spool model; off on the boom, whose 1.6 Hz ringing the sharper start and brake excite
+    boom:
+      enabled: false  # true | false
+      lag_s: 0  # spool time constant, 0 = velocity_estimate.valves lag_s [s]
+      target_s: 0.03  # time constant the compensated spool follows with [s]
+      release: 0.01  # |modelled opening| below which a stop is zero duty
+    stick:
+      enabled: true  # true | false
+      lag_s: 0  # spool time constant, 0 = velocity_estimate.valves lag_s [s]
+      target_s: 0.03  # time constant the compensated spool follows with [s]
+      release: 0.01  # |modelled opening| below which a stop is zero duty
+    bucket:
+      enabled: true  # true | false
+      lag_s: 0  # spool time constant, 0 = velocity_estimate.valves lag_s [s]
+      target_s: 0.03  # time constant the compensated spool follows with [s]
+      release: 0.01  # |modelled opening| below which a stop is zero duty
+  velocity_edge:  # FF-PID's learnt dead-zone edge and hysteresis inverse (beyond the paper): the boom's slow motion (line tracking, the grade) crosses its valve's edge and play; not measured on stick and bucket (off)
+    boom:
+      gain_per_s: 1  # learning rate, 0 = off [duty/(n.v. s)]
+      band: 0.05  # largest |offset| [duty]
+      max_fraction: 0.25  # learn while |omega_d| <= this fraction of |omega_m|
+      settle_s: 0.3  # not within this long of a start or reversal [s]
+      hysteresis: 0.03  # the pilot's play the duty is corrected for, 0 = off [duty]
+    stick:
+      gain_per_s: 0  # learning rate, 0 = off [duty/(n.v. s)]
+      band: 0.05  # largest |offset| [duty]
+      max_fraction: 0.25  # learn while |omega_d| <= this fraction of |omega_m|
+      settle_s: 0.3  # not within this long of a start or reversal [s]
+      hysteresis: 0  # the pilot's play the duty is corrected for, 0 = off [duty]
+    bucket:
+      gain_per_s: 0  # learning rate, 0 = off [duty/(n.v. s)]
+      band: 0.05  # largest |offset| [duty]
+      max_fraction: 0.25  # learn while |omega_d| <= this fraction of |omega_m|
+      settle_s: 0.3  # not within this long of a start or reversal [s]
+      hysteresis: 0  # the pilot's play the duty is corrected for, 0 = off [duty]
   trajectory:  # Eq. (13): position error [rad] -> velocity [rad/s]
     boom:
       kp: 2  # proportional gain

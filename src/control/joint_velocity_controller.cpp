@@ -35,6 +35,41 @@ double duty_of(const core::JointModel& m, double opening) noexcept {
   return opening > 0.0 ? d : -d;
 }
 
+// DeadZoneEdge: the duty's magnitude moved by the learnt edge offset delta, fully at the fitted
+// dead zone and not at all from p_ref up (the offset is the valve's edge, not its gain). Monotone
+// in |duty| while |delta| < p_ref - dead zone (validate bounds delta well below that).
+double edge_taper(const core::JointModel& m, double duty, double& dz, double& span) noexcept {
+  dz = duty > 0.0 ? m.positive.deadzone : m.negative.deadzone;
+  span = std::max(m.p_ref - dz, 1e-6);
+  return std::clamp(1.0 - (std::abs(duty) - dz) / span, 0.0, 1.0);
+}
+
+double edge_shift(const core::JointModel& m, double duty, double delta) noexcept {
+  if (duty == 0.0 || delta == 0.0) return duty;
+  double dz = 0.0, span = 1.0;
+  const double taper = edge_taper(m, duty, dz, span);
+  const double mag = std::clamp(std::abs(duty) + delta * taper, 0.0, 1.0);
+  return duty > 0.0 ? mag : -mag;
+}
+
+// Inverse of edge_shift (for the bumpless switch): the duty before the shift.
+double edge_unshift(const core::JointModel& m, double shifted, double delta) noexcept {
+  if (shifted == 0.0 || delta == 0.0) return shifted;
+  const double dz = shifted > 0.0 ? m.positive.deadzone : m.negative.deadzone;
+  const double span = std::max(m.p_ref - dz, 1e-6);
+  const double a = std::abs(shifted);
+  double mag = a;
+  if (a < m.p_ref) mag = std::max((a - delta * (1.0 + dz / span)) / (1.0 - delta / span), dz);
+  return shifted > 0.0 ? mag : -mag;
+}
+
+// The PID's gains in the controller's mode: PID alone has its own (the paper's plain PID, tuned as
+// one), unless unset (all zero), then the FF-PID's as before.
+const core::PidGains& mode_pid(const JointVelocityGains& g, VelocityControlMode mode) noexcept {
+  const bool own = g.pid_only.kp > 0.0 || g.pid_only.ki > 0.0 || g.pid_only.kd > 0.0;
+  return mode == VelocityControlMode::kPid && own ? g.pid_only : g.pid;
+}
+
 }  // namespace
 
 const char* to_string(VelocityControlMode m) noexcept {
@@ -60,6 +95,19 @@ const char* validate(const JointVelocitySettings& s) noexcept {
     if (!(g.pid.output_min <= 0.0 && g.pid.output_max >= 0.0)) {
       return "joint velocity: pid output clamp must contain 0";
     }
+    if (core::validate(g.pid_only) != nullptr ||
+        !(g.pid_only.output_min <= 0.0 && g.pid_only.output_max >= 0.0)) {
+      return "joint velocity: pid_only gains invalid (finite, >= 0, min < max, clamp containing 0)";
+    }
+    const DeadZoneEdge& e = g.edge;
+    if (!(std::isfinite(e.gain_per_s) && e.gain_per_s >= 0.0 && std::isfinite(e.band) && e.band >= 0.0 &&
+          e.band < 0.5 && std::isfinite(e.max_fraction) && e.max_fraction > 0.0 && e.max_fraction <= 1.0 &&
+          std::isfinite(e.settle_s) && e.settle_s >= 0.0 && std::isfinite(e.hysteresis) &&
+          e.hysteresis >= 0.0 && e.hysteresis <= 0.2)) {
+      return "joint velocity: edge needs gain_per_s >= 0, 0 <= band < 0.5, 0 < max_fraction <= 1, settle_s "
+             ">= 0, "
+             "0 <= hysteresis <= 0.2";
+    }
     if (!(std::isfinite(g.zero_demand_rad_s) && g.zero_demand_rad_s >= 0.0)) {
       return "joint velocity: zero_demand_rad_s must be finite and >= 0";
     }
@@ -84,7 +132,7 @@ JointVelocityController::JointVelocityController(const core::JointModels& models
                                                  const JointVelocitySettings& settings) noexcept
     : models_(models), settings_(settings), ok_(validate(settings) == nullptr) {
   for (std::size_t j = 0; j < 3; ++j) {
-    if (ok_) (void)joints_[j].pid.set_gains(settings_.joint[j].pid);
+    if (ok_) (void)joints_[j].pid.set_gains(mode_pid(settings_.joint[j], settings_.mode));
     reset_adapt(joints_[j].adapt);
   }
 }
@@ -100,7 +148,25 @@ void JointVelocityController::reset() noexcept {
     j.pid.reset();
     j.last_sign = 0;
     j.spool = 0.0;
+    j.since_start_s = 0.0;
+    j.pilot = 0.0;
   }
+}
+
+double JointVelocityController::hysteresis_step(int j, double duty) noexcept {
+  const auto k = static_cast<std::size_t>(j);
+  Joint& jt = joints_[k];
+  const double h = settings_.mode == VelocityControlMode::kFfPid ? settings_.joint[k].edge.hysteresis : 0.0;
+  if (!(h > 0.0)) return duty;
+  const double half = 0.5 * h;
+  // The inverse of the play: a duty away from the model pilot is sent h/2 beyond it, so the
+  // pilot (which trails the duty by h/2 once it moves) lands on it; a stop stays exactly zero.
+  double u = duty;
+  if (duty != 0.0 && duty > jt.pilot) u = std::min(duty + half, 1.0);
+  if (duty != 0.0 && duty < jt.pilot) u = std::max(duty - half, -1.0);
+  if (u > jt.pilot + half) jt.pilot = u - half;  // the play operator, as the valve applies it
+  if (u < jt.pilot - half) jt.pilot = u + half;
+  return u;
 }
 
 double JointVelocityController::lead_step(int j, double duty, double p_f, double dt_s) noexcept {
@@ -126,7 +192,15 @@ double JointVelocityController::lead_step(int j, double duty, double p_f, double
 }
 
 void JointVelocityController::reset_adaptation() noexcept {
-  for (Joint& j : joints_) reset_adapt(j.adapt);
+  for (Joint& j : joints_) {
+    reset_adapt(j.adapt);
+    j.edge = {0.0, 0.0};
+  }
+}
+
+double JointVelocityController::edge_offset(int joint, double sign) const noexcept {
+  if (joint < 0 || joint > 2) return 0.0;
+  return joints_[static_cast<std::size_t>(joint)].edge[sign >= 0.0 ? 0 : 1];
 }
 
 double JointVelocityController::adapted_gain(int joint, double sign) const noexcept {
@@ -140,6 +214,8 @@ void JointVelocityController::bumpless(int joint, double duty_now, double theta,
   const auto k = static_cast<std::size_t>(joint);
   Joint& jt = joints_[k];
   const int s = std::abs(omega_desired) < settings_.joint[k].zero_demand_rad_s ? 0 : sign_of(omega_desired);
+  // The model pilot where the outgoing duty holds it: the next duty equal to duty_now is sent as is.
+  jt.pilot = std::clamp(duty_now, -1.0, 1.0);
   // The spool-lag compensation's modelled spool: where the outgoing duty holds it (long enough
   // ago) at a stop, else where the feedforward asks for, so the lead adds nothing at the switch.
   jt.spool = s == 0 ? opening_of(models_[k], std::clamp(duty_now, -1.0, 1.0))
@@ -153,10 +229,12 @@ void JointVelocityController::bumpless(int joint, double duty_now, double theta,
   if (settings_.mode == VelocityControlMode::kPid) {
     jt.pid.reset_to(duty_now);
   } else if (settings_.mode == VelocityControlMode::kFfPid) {
-    // u such that v_n^-1 of the corrected demand gives duty_now: the model's speed at duty_now.
+    // u such that v_n^-1 of the corrected demand gives duty_now: the model's speed at duty_now
+    // (before the learnt edge's shift, which the next update applies again).
     const double wm = std::abs(models_[k].omega_m(theta, s));
     const double w_ff = omega_desired / jt.adapt.k[s > 0 ? 0 : 1];
-    if (wm > 1e-6) jt.pid.reset_to((models_[k].velocity(theta, duty_now) - w_ff) / wm);
+    const double unshifted = edge_unshift(models_[k], duty_now, jt.edge[s > 0 ? 0 : 1]);
+    if (wm > 1e-6) jt.pid.reset_to((models_[k].velocity(theta, unshifted) - w_ff) / wm);
   }
   jt.last_sign = s;  // the next update must not clear what was just set
 }
@@ -209,6 +287,7 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
       jt.pid.reset();  // nothing to trust: a closed valve, no brake
       jt.last_sign = 0;
       jt.spool = 0.0;
+      (void)hysteresis_step(j, 0.0);  // the model pilot sees the zero duty sent
       continue;
     }
     if (std::abs(wd) < g.zero_demand_rad_s) {
@@ -216,7 +295,7 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
       // compensation the spool is first braked shut (a few cycles), then the duty is zero.
       jt.pid.reset();
       jt.last_sign = 0;
-      r.duty[k] = lead_step(j, 0.0, 0.0, dt_s);
+      r.duty[k] = hysteresis_step(j, lead_step(j, 0.0, 0.0, dt_s));
       r.lead[k] = r.duty[k];
       if (g.adapt.enabled) adapt_step(j, th, w, r.duty[k], dt_s);
       continue;
@@ -224,17 +303,21 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
     const int s = sign_of(wd);
     // A reversal or a start: the integrator's content belongs to the other side of the dead zone.
     if (s != jt.last_sign && (jt.last_sign == 0 || g.reset_on_reversal)) jt.pid.reset();
+    jt.since_start_s = s == jt.last_sign ? jt.since_start_s + dt_s : 0.0;
     jt.last_sign = s;
     const double wm = std::abs(m.omega_m(th, s));
     if (!(wm > 1e-6)) {
       jt.pid.reset();  // the model says this direction cannot move here: refuse to push
-      r.duty[k] = lead_step(j, 0.0, 0.0, dt_s);
+      r.duty[k] = hysteresis_step(j, lead_step(j, 0.0, 0.0, dt_s));
       r.lead[k] = r.duty[k];
       continue;
     }
     const double ks = g.adapt.enabled ? jt.adapt.k[s > 0 ? 0 : 1] : 1.0;
-    const double w_ff = wd / ks;                                     // what the model must deliver
-    const double p_f = use_ff ? m.feedforward_duty(th, w_ff) : 0.0;  // Eq. (10)
+    const double w_ff = wd / ks;  // what the model must deliver
+    // Eq. (10); in FF-PID through the learnt dead-zone edge (DeadZoneEdge, 0 unless learnt).
+    const std::size_t dir = s > 0 ? 0 : 1;
+    const double delta = use_ff && use_pid ? jt.edge[dir] : 0.0;
+    const double p_f = use_ff ? edge_shift(m, m.feedforward_duty(th, w_ff), delta) : 0.0;
     double duty = p_f;
     if (use_pid) {
       const double e_n = (wd - w) / wm;  // Eq. (11): normalised velocity error
@@ -258,11 +341,20 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
         const double w_cmd = w_ff + u * wm;
         // A corrected demand at (or within rounding of) zero is a closed valve, not the edge of
         // the dead zone that any positive demand opens to.
-        duty = w_cmd * s > g.zero_demand_rad_s ? m.feedforward_duty(th, w_cmd) : 0.0;
+        duty = w_cmd * s > g.zero_demand_rad_s ? edge_shift(m, m.feedforward_duty(th, w_cmd), delta) : 0.0;
+        // DeadZoneEdge: learn the edge while the demand is slow, the valve open and past the
+        // start's dead time and lag. Too fast at the edge lowers it, too slow raises it.
+        const DeadZoneEdge& e = g.edge;
+        if (e.gain_per_s > 0.0 && duty != 0.0 && jt.since_start_s >= e.settle_s &&
+            std::abs(wd) <= e.max_fraction * wm) {
+          jt.edge[dir] =
+              std::clamp(jt.edge[dir] - e.gain_per_s * (s * w - std::abs(wd)) / wm * dt_s, -e.band, e.band);
+        }
       } else {
-        // PID alone (the paper's comparison): its output is the duty itself.
-        pg.output_min = std::max(g.pid.output_min, -1.0);
-        pg.output_max = std::min(g.pid.output_max, 1.0);
+        // PID alone (the paper's comparison): its output is the duty itself, with its own gains.
+        pg = mode_pid(g, settings_.mode);
+        pg.output_min = std::max(pg.output_min, -1.0);
+        pg.output_max = std::min(pg.output_max, 1.0);
         if (pg.output_min < pg.output_max) (void)jt.pid.set_gains(pg);
         duty = jt.pid.update(e_n, dt_s);
       }
@@ -271,7 +363,7 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
     duty = std::clamp(duty, -1.0, 1.0);  // Eq. (12)
     const double sent = lead_step(j, duty, p_f, dt_s);
     r.lead[k] = sent - duty;
-    duty = sent;
+    duty = hysteresis_step(j, sent);
     r.duty[k] = duty;
     r.feedforward[k] = p_f;
     r.feedback[k] = p_pid;

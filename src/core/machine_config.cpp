@@ -196,6 +196,84 @@ void describe_machine(V& v, MachineConfig& c) {
                   });
                 }
               });
+    // Beyond gains.velocity (issue 11, session 6): plain PID's own gains, the spool lead and the
+    // learnt dead-zone edge, all optional (absent keys keep GainsConfig's defaults).
+    v.section(
+        "velocity_pid",
+        "PID alone (the paper's comparison, Eq. (11) without feedforward): normalised velocity error -> "
+        "duty; all gains 0 = use gains.velocity",
+        [&] {
+          for (std::size_t j = 0; j < 3; ++j) {
+            v.section(
+                kJointNames[j], nullptr,
+                [&] {
+                  PidGains& p = c.gains.velocity_pid[j];
+                  v.real("kp_duty_per_normalised", p.kp, closed(0, 1e4, kNoUnit),
+                         "proportional gain [duty per unit normalised velocity]", config::kOptional);
+                  v.real("ki_duty_per_normalised_s", p.ki, closed(0, 1e4, kNoUnit),
+                         "integral gain [duty / (unit normalised velocity s)]", config::kOptional);
+                  v.real("kd_duty_s_per_normalised", p.kd, closed(0, 1e4, kNoUnit),
+                         "derivative gain [duty s / unit normalised velocity]", config::kOptional);
+                  v.real("output_min", p.output_min, closed(-1, 1, Unit{"duty"}), "lower duty clamp",
+                         config::kOptional);
+                  v.real("output_max", p.output_max, closed(-1, 1, Unit{"duty"}), "upper duty clamp",
+                         config::kOptional);
+                  v.choice("anti_windup", p.anti_windup, kAntiWindupChoices,
+                           "none | conditional_integration | back_calculation", config::kOptional);
+                  v.real("tracking_gain_per_s", p.tracking_gain, closed(0, 1e4, Unit{"1/s"}),
+                         "back-calculation kb, 0 = ki/kp", config::kOptional);
+                },
+                config::kOptional);
+          }
+        },
+        config::kOptional);
+    v.section(
+        "velocity_lead",
+        "FF-PID's spool-lag compensation (beyond the paper): the feedforward's opening overdriven through "
+        "a first-order spool model",
+        [&] {
+          for (std::size_t j = 0; j < 3; ++j) {
+            v.section(
+                kJointNames[j], nullptr,
+                [&] {
+                  GainsConfig::VelocityLead& l = c.gains.velocity_lead[j];
+                  v.choice("enabled", l.enabled, kOnOffChoices, "true | false", config::kOptional);
+                  v.real("lag_s", l.lag_s, closed(0, 1, kSeconds),
+                         "spool time constant, 0 = velocity_estimate.valves lag_s", config::kOptional);
+                  v.real("target_s", l.target_s, open_closed(0, 1, kSeconds),
+                         "time constant the compensated spool follows with", config::kOptional);
+                  v.real("release", l.release, closed_open(0, 1, kNoUnit),
+                         "|modelled opening| below which a stop is zero duty", config::kOptional);
+                },
+                config::kOptional);
+          }
+        },
+        config::kOptional);
+    v.section(
+        "velocity_edge",
+        "FF-PID's learnt dead-zone edge (beyond the paper): the edge offset learnt at low speed, kept "
+        "across stops",
+        [&] {
+          for (std::size_t j = 0; j < 3; ++j) {
+            v.section(
+                kJointNames[j], nullptr,
+                [&] {
+                  GainsConfig::VelocityEdge& e = c.gains.velocity_edge[j];
+                  v.real("gain_per_s", e.gain_per_s, closed(0, 100, Unit{"duty/(n.v. s)"}),
+                         "learning rate, 0 = off", config::kOptional);
+                  v.real("band", e.band, closed_open(0, 0.5, Unit{"duty"}), "largest |offset|",
+                         config::kOptional);
+                  v.real("max_fraction", e.max_fraction, open_closed(0, 1, kNoUnit),
+                         "learn while |omega_d| <= this fraction of |omega_m|", config::kOptional);
+                  v.real("settle_s", e.settle_s, closed(0, 5, kSeconds),
+                         "not within this long of a start or reversal", config::kOptional);
+                  v.real("hysteresis", e.hysteresis, closed(0, 0.2, Unit{"duty"}),
+                         "the pilot's play the duty is corrected for, 0 = off", config::kOptional);
+                },
+                config::kOptional);
+          }
+        },
+        config::kOptional);
     v.section("trajectory", "Eq. (13): position error [rad] -> velocity [rad/s]", [&] {
       for (std::size_t j = 0; j < 3; ++j) {
         v.section(kJointNames[j], nullptr, [&] { describe_pid(v, c.gains.trajectory[j], 10.0, kRadPerS); });
@@ -317,6 +395,18 @@ void check_gains(const MachineConfig& c, const Reporter& rep) {
   };
   for (std::size_t j = 0; j < 3; ++j) {
     check_pid(c.gains.velocity[j], std::string("gains.velocity.") + kJointNames[j]);
+    check_pid(c.gains.velocity_pid[j], std::string("gains.velocity_pid.") + kJointNames[j]);
+    if (!(c.gains.velocity_pid[j].output_min <= 0.0 && c.gains.velocity_pid[j].output_max >= 0.0)) {
+      rep.fail(std::string("gains.velocity_pid.") + kJointNames[j] + ".output_min",
+               "the duty clamp must contain 0 (output_min <= 0 <= output_max)");
+    }
+    // The edge offset must leave the shifted inverse monotone: well inside the dead zone to p_ref.
+    const JointModel& jm = c.joint_model[j];
+    const double span = jm.p_ref - std::max(jm.positive.deadzone, jm.negative.deadzone);
+    if (c.gains.velocity_edge[j].band > 0.5 * span) {
+      rep.fail(std::string("gains.velocity_edge.") + kJointNames[j] + ".band",
+               "must be at most half of p_ref - deadzone (" + format_real(0.5 * span) + ")");
+    }
     check_pid(c.gains.trajectory[j], std::string("gains.trajectory.") + kJointNames[j]);
   }
   check_pid(c.gains.bucket_lock, "gains.bucket_lock");

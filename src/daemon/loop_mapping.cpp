@@ -55,7 +55,16 @@ control::ModeManagerSettings mode_manager_settings(const core::MachineConfig& m)
     // The FF-PID's spool-lag compensation models the spool the velocity estimate models; not on
     // the boom, whose 1.6 Hz ringing the sharper start and brake excite (exc-bench velocity on four
     // commissioned plants: boom steps 0.036-0.057 rad/s without, 0.050-0.076 with).
-    if (j > 0) s.velocity.joint[j].lead.lag_s = m.velocity_estimate.valve[j].lag_s;
+    // Machine-file keys since session 6 (gains.velocity_lead / velocity_edge / velocity_pid).
+    const core::GainsConfig::VelocityLead& lead = m.gains.velocity_lead[j];
+    s.velocity.joint[j].lead.lag_s =
+        !lead.enabled ? 0.0 : (lead.lag_s > 0.0 ? lead.lag_s : m.velocity_estimate.valve[j].lag_s);
+    s.velocity.joint[j].lead.target_s = lead.target_s;
+    s.velocity.joint[j].lead.release = lead.release;
+    const core::GainsConfig::VelocityEdge& edge = m.gains.velocity_edge[j];
+    s.velocity.joint[j].edge = {edge.gain_per_s, edge.band, edge.max_fraction, edge.settle_s,
+                                edge.hysteresis};
+    s.velocity.joint[j].pid_only = m.gains.velocity_pid[j];
   }
   s.trajectory.position = m.gains.trajectory;
   s.trajectory.joints = m.limits.joints;

@@ -26,6 +26,10 @@ constexpr std::array<const char*, 3> kModeName{"ff", "pid", "ffpid"};
 constexpr double kStepS = 1.5;
 constexpr double kPeriodS = 4.0;
 constexpr double kTransientS = 0.3;  // a step's transient: dead time + 2-3 spool lags
+constexpr double kLowSpeed = 0.03;   // rad/s: a joint's share of 0.15 m/s at the tip
+constexpr double kLowStepS = 2.0;
+constexpr double kLowRampPeak = 0.05;  // rad/s
+constexpr double kLowRampS = 8.0;
 
 struct Run {
   double mean_abs_error = NAN;
@@ -44,7 +48,15 @@ struct Variant {
   /// The demand's sign turned towards the farther soft limit from the start pose (a long step
   /// must not run into the limit, which slows it and spoils the steady state).
   bool toward_room = false;
+  /// Before the measured run, the joint is driven to within kPrepositionMarginRad of the nearer
+  /// soft limit and held still for a second, so that a step towards the farther one has the whole
+  /// range (the stick's 0.74 rad on ze205e is 1.8 s at 0.4 rad/s; from mid-range the run reached
+  /// the limit's slow-down within 1.2 s, which Table I's steady state then averaged).
+  bool preposition = false;
 };
+
+constexpr double kPrepositionMarginRad = 0.06;
+constexpr double kPrepositionSpeed = 0.3;  // rad/s
 
 // Runs omega_d(t) on joint j for `duration` seconds in a fresh rig.
 template <class Demand>
@@ -56,6 +68,27 @@ Run run_demand(const Options& o, const core::MachineConfig& m, control::Velocity
   rig.loop.set_velocity_adaptation(v.adapt);
   if (!rig.engage()) return r;
   rig.runner.set_trigger(v.trigger);
+  if (v.preposition) {
+    const double th0 = rig.loop.estimate().theta[j];
+    const bool to_lower = th0 - m.limits.joints.lower[j] <= m.limits.joints.upper[j] - th0;
+    const double goal = to_lower ? m.limits.joints.lower[j] + kPrepositionMarginRad
+                                 : m.limits.joints.upper[j] - kPrepositionMarginRad;
+    Eigen::Vector3d omega = Eigen::Vector3d::Zero();
+    for (int i = 0; i < static_cast<int>(8.0 / rig.period_s()); ++i) {
+      const double th = rig.loop.estimate().theta[j];
+      if (to_lower ? th <= goal : th >= goal) break;
+      omega[j] = to_lower ? -kPrepositionSpeed : kPrepositionSpeed;
+      rig.loop.command_joint_velocity(omega);
+      rig.runner.cycle();
+      rig.runner.finish_period();
+    }
+    omega[j] = 0.0;
+    for (int i = 0; i < static_cast<int>(1.0 / rig.period_s()); ++i) {
+      rig.loop.command_joint_velocity(omega);
+      rig.runner.cycle();
+      rig.runner.finish_period();
+    }
+  }
   double dir = 1.0;
   if (v.toward_room) {
     const double th = rig.loop.estimate().theta[j];
@@ -261,9 +294,12 @@ Result run_velocity(const Options& o) {
   r.paper_value("pid_stick_mean_abs_error_periodic_rad_s", 0.093);
 
   // Table I at 0.4 rad/s, stick: FF-PID beside the open-loop FF.
-  constexpr double kLen = 2.0;
+  // 1.5 s at 0.4 rad/s is 0.6 rad: inside the stick's range from the preposition (its far end
+  // is what the soft limit's slow-down would otherwise put into the steady state).
+  constexpr double kLen = 1.5;
   Variant room;
   room.toward_room = true;
+  room.preposition = true;
   const Run ffpid = run_demand(
       o, m, control::VelocityControlMode::kFfPid, 1, kLen, [](double) { return 0.4; }, room);
   const Run ff = run_demand(
@@ -287,6 +323,42 @@ Result run_velocity(const Options& o) {
   ti.rows.push_back(
       {"FF (open loop)", fmt(b.rise), fmt(b.settle), fmt(b.steady_error), "0.137 / 0.668 / -0.103"});
   r.tables.push_back(ti);
+
+  // Low speed (issue 11): what line tracking at 0.15 m/s tip speed asks of a joint, 0.01-0.05
+  // rad/s, where the feedforward sits at the dead zone's edge. Small steps (+w, 0, -w, 0 at
+  // kLowSpeed, 2 s each) and a slow ramp (a triangle through zero, +-kLowRampPeak over 8 s), FF-PID
+  // and FF alone; the mean |omega_true - omega_d| over every cycle.
+  Table tl;
+  tl.header = {"joint", "mode", "steps 0.03 rad/s [rad/s]", "ramp +-0.05 rad/s [rad/s]"};
+  Run low_boom;
+  for (int j = 0; j < 3; ++j) {
+    const auto jj = static_cast<std::size_t>(j);
+    for (const std::size_t k : {std::size_t{0}, std::size_t{2}}) {
+      const Run s = run_demand(o, m, kModes[k], j, 4 * kLowStepS, [](double tt) {
+        const int phase = static_cast<int>(tt / kLowStepS) % 4;
+        return phase == 0 ? kLowSpeed : phase == 2 ? -kLowSpeed : 0.0;
+      });
+      const Run ramp = run_demand(o, m, kModes[k], j, kLowRampS, [](double tt) {
+        // 0 -> +peak -> -peak -> 0: two crossings of zero, each through the dead zone.
+        const double x = tt / kLowRampS;
+        return kLowRampPeak * (x < 0.25 ? 4.0 * x : x < 0.75 ? 2.0 - 4.0 * x : 4.0 * x - 4.0);
+      });
+      const std::string base = std::string(kModeName[k]) + "_" + kJoint[jj];
+      r.metric(base + "_low_speed_mean_abs_error_rad_s", s.mean_abs_error);
+      r.metric(base + "_slow_ramp_mean_abs_error_rad_s", ramp.mean_abs_error);
+      tl.rows.push_back({kJoint[jj], kModeName[k], fmt(s.mean_abs_error), fmt(ramp.mean_abs_error)});
+      if (j == 0 && k == 2) low_boom = s;
+    }
+  }
+  r.tables.push_back(tl);
+  Trace tlow;
+  tlow.name = "velocity_ffpid_boom_low_speed";
+  tlow.column("t_s") = low_boom.t;
+  tlow.column("omega_rad_s") = low_boom.w;
+  tlow.column("omega_d_rad_s") = low_boom.w_d;
+  tlow.column("omega_estimate_rad_s") = low_boom.w_est;
+  tlow.column("duty") = low_boom.duty;
+  r.traces.push_back(tlow);
 
   r.metric("loop_compute_p99_s", quantile(compute, 0.99));
   r.notes.push_back(

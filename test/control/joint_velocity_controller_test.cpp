@@ -379,5 +379,174 @@ TEST(JointVelocityClosedLoop, ReversalsTrackInBothDirections) {
   EXPECT_LT(late_error / late_n, 0.02);
 }
 
+// ---- low speed: the learnt dead-zone edge and the hysteresis inverse (DeadZoneEdge) ----------
+
+JointVelocitySettings with_edge(double gain, double hysteresis) {
+  JointVelocitySettings s = settings(VelocityControlMode::kFfPid);
+  for (auto& j : s.joint) {
+    j.edge.gain_per_s = gain;
+    j.edge.hysteresis = hysteresis;
+  }
+  return s;
+}
+
+TEST(JointVelocityController, TheHysteresisInverseLandsThePilotOnTheDutyAndKeepsAStopZero) {
+  // The valve's play of width h: a duty away from the pilot is sent h/2 beyond it; a duty the
+  // pilot already sits at is sent as it is; zero demand is exactly zero duty.
+  JointVelocityController plain(test_models(), settings(VelocityControlMode::kFfPid));
+  JointVelocityController c(test_models(), with_edge(0.0, 0.04));
+  const JointVelocityResult a = plain.update(demand(0, 0.3, 0), kMid, demand(0, 0.3, 0), 0.01);
+  const JointVelocityResult b = c.update(demand(0, 0.3, 0), kMid, demand(0, 0.3, 0), 0.01);
+  EXPECT_NEAR(b.duty[1], a.duty[1] + 0.02, 1e-12) << "opening from the centre: h/2 beyond";
+  const JointVelocityResult b2 = c.update(demand(0, 0.3, 0), kMid, demand(0, 0.3, 0), 0.01);
+  const JointVelocityResult a2 = plain.update(demand(0, 0.3, 0), kMid, demand(0, 0.3, 0), 0.01);
+  EXPECT_NEAR(b2.duty[1], a2.duty[1], 1e-12) << "the same duty again: the pilot is already there";
+  // Slower: the duty falls, so the correction turns: h/2 below the new duty.
+  const JointVelocityResult a3 = plain.update(demand(0, 0.1, 0), kMid, demand(0, 0.1, 0), 0.01);
+  const JointVelocityResult b3 = c.update(demand(0, 0.1, 0), kMid, demand(0, 0.1, 0), 0.01);
+  ASSERT_GT(a3.duty[1], 0.0);
+  EXPECT_NEAR(b3.duty[1], a3.duty[1] - 0.02, 1e-12);
+  const JointVelocityResult b4 = c.update(demand(0, 0, 0), kMid, demand(0, 0.1, 0), 0.01);
+  EXPECT_EQ(b4.duty[1], 0.0);
+  // FF and PID alone stay the paper's: no correction.
+  JointVelocitySettings ff = with_edge(0.0, 0.04);
+  ff.mode = VelocityControlMode::kFeedforward;
+  JointVelocityController f(test_models(), ff);
+  const JointVelocityResult rf = f.update(demand(0, 0.3, 0), kMid, demand(0, 0.3, 0), 0.01);
+  EXPECT_DOUBLE_EQ(rf.duty[1], test_models()[1].feedforward_duty(kMid[1], 0.3));
+}
+
+TEST(JointVelocityController, ADirectionChangeCrossesTheDeadZoneWithoutAKick) {
+  // +0.2 -> -0.2 rad/s with the hysteresis inverse on: the first duty of the new direction is the
+  // new direction's feedforward plus h/2 (the play), no proportional or integral kick from the
+  // old direction's error.
+  JointVelocityController c(test_models(), with_edge(0.0, 0.04));
+  for (int i = 0; i < 50; ++i) (void)c.update(demand(0, 0.2, 0), kMid, demand(0, 0.15, 0), 0.01);
+  const JointVelocityResult r = c.update(demand(0, -0.2, 0), kMid, demand(0, 0.15, 0), 0.01);
+  EXPECT_NEAR(r.duty[1], r.feedforward[1] + r.feedback[1] - 0.02, 1e-12);
+  // One integral step of the new error (ki 10, (-0.2 - 0.15) / |omega_m|, 10 ms) and nothing of
+  // the old: the corrected demand is -0.2 + 10 * -0.35 * 0.01 rad/s (|omega_m| cancels).
+  EXPECT_NEAR(r.feedforward[1] + r.feedback[1], test_models()[1].feedforward_duty(kMid[1], -0.235), 1e-9);
+  EXPECT_LT(r.duty[1], -test_models()[1].negative.deadzone) << "straight across the dead zone";
+}
+
+TEST(JointVelocityController, TheLearntEdgeIsKeptAcrossStopsAndBounded) {
+  // A joint running faster than demanded at the edge lowers the edge, within the band; a stop and
+  // a restart keep it (the integrator is cleared, the edge is the valve's); reset_adaptation clears it.
+  JointVelocitySettings s = with_edge(5.0, 0.0);
+  s.joint[1].edge.band = 0.03;
+  s.joint[1].pid.kp = s.joint[1].pid.ki = 0.0;  // the edge alone (the PID would close the valve)
+  JointVelocityController c(test_models(), s);
+  for (int i = 0; i < 300; ++i) (void)c.update(demand(0, 0.02, 0), kMid, demand(0, 0.06, 0), 0.01);
+  EXPECT_DOUBLE_EQ(c.edge_offset(1, +1), -0.03) << "too fast at the edge: lowered to the band";
+  EXPECT_EQ(c.edge_offset(1, -1), 0.0) << "the other direction's edge is its own";
+  (void)c.update(demand(0, 0, 0), kMid, demand(0, 0, 0), 0.01);
+  const JointVelocityResult r = c.update(demand(0, 0.02, 0), kMid, demand(0, 0, 0), 0.01);
+  EXPECT_DOUBLE_EQ(c.edge_offset(1, +1), -0.03);
+  EXPECT_NEAR(r.feedforward[1], test_models()[1].feedforward_duty(kMid[1], 0.02) - 0.03, 0.002)
+      << "the feedforward starts at the learnt edge";
+  // Not learnt at speed: a fast demand leaves the edge alone.
+  JointVelocityController fast(test_models(), s);
+  for (int i = 0; i < 300; ++i) (void)fast.update(demand(0, 0.5, 0), kMid, demand(0, 0.6, 0), 0.01);
+  EXPECT_EQ(fast.edge_offset(1, +1), 0.0);
+  c.reset_adaptation();
+  EXPECT_EQ(c.edge_offset(1, +1), 0.0);
+}
+
+TEST(JointVelocityController, EdgeAndHysteresisKeepTheBumplessTakeOver) {
+  JointVelocitySettings s = with_edge(5.0, 0.04);
+  s.joint[1].pid.kp = s.joint[1].pid.ki = 0.0;
+  JointVelocityController c(test_models(), s);
+  for (int i = 0; i < 300; ++i) (void)c.update(demand(0, 0.02, 0), kMid, demand(0, 0.06, 0), 0.01);
+  ASSERT_LT(c.edge_offset(1, +1), 0.0);
+  c.bumpless(1, 0.35, kMid[1], 0.05);
+  const JointVelocityResult r = c.update(demand(0, 0.05, 0), kMid, demand(0, 0.05, 0), 0.01);
+  EXPECT_NEAR(r.duty[1], 0.35, 1e-9);
+}
+
+TEST(JointVelocityController, PidAloneUsesItsOwnGains) {
+  // PID alone has its own gains (the paper's plain PID: normalised error -> duty); unset, the
+  // FF-PID's, as files from before behave.
+  JointVelocitySettings s = settings(VelocityControlMode::kPid);
+  JointVelocityController shared(test_models(), s);
+  s.joint[1].pid_only = {0.0, 20.0, 0.0, -1.0, 1.0, core::AntiWindup::kConditionalIntegration, 0.0};
+  JointVelocityController own(test_models(), s);
+  const JointVelocityResult a = shared.update(demand(0, 0.3, 0), kMid, demand(0, 0, 0), 0.01);
+  const JointVelocityResult b = own.update(demand(0, 0.3, 0), kMid, demand(0, 0, 0), 0.01);
+  const double e_n = 0.3 / std::abs(test_models()[1].omega_m(kMid[1], 1.0));
+  EXPECT_NEAR(a.duty[1], 10.0 * e_n * 0.01, 1e-12) << "the default JointVelocityGains::pid, ki 10";
+  EXPECT_NEAR(b.duty[1], 20.0 * e_n * 0.01, 1e-12) << "pid_only's ki 20";
+  EXPECT_EQ(b.feedforward[1], 0.0) << "no feedforward smuggled in";
+  // The FF-PID ignores pid_only.
+  s.mode = VelocityControlMode::kFfPid;
+  JointVelocitySettings t = settings(VelocityControlMode::kFfPid);
+  JointVelocityController x(test_models(), s), y(test_models(), t);
+  EXPECT_EQ(x.update(demand(0, 0.3, 0), kMid, demand(0, 0.1, 0), 0.01).duty[1],
+            y.update(demand(0, 0.3, 0), kMid, demand(0, 0.1, 0), 0.01).duty[1]);
+  // The plain PID's bumpless take-over is not cut by the FF-PID's +-0.5 clamp.
+  JointVelocitySettings u = settings(VelocityControlMode::kPid);
+  u.joint[1].pid_only = {0.5, 5.0, 0.0, -1.0, 1.0, core::AntiWindup::kConditionalIntegration, 0.0};
+  JointVelocityController z(test_models(), u);
+  z.bumpless(1, 0.8, kMid[1], 0.5);
+  EXPECT_NEAR(z.update(demand(0, 0.5, 0), kMid, demand(0, 0.5, 0), 0.01).duty[1], 0.8, 1e-9);
+}
+
+TEST(JointVelocityController, EdgeAndPidOnlySettingsAreValidated) {
+  JointVelocitySettings s = with_edge(1.0, 0.04);
+  EXPECT_EQ(validate(s), nullptr);
+  s.joint[0].edge.band = 0.6;
+  EXPECT_NE(validate(s), nullptr);
+  s = with_edge(-1.0, 0.0);
+  EXPECT_NE(validate(s), nullptr);
+  s = with_edge(1.0, 0.3);
+  EXPECT_NE(validate(s), nullptr);
+  s = with_edge(1.0, 0.0);
+  s.joint[2].edge.max_fraction = 0.0;
+  EXPECT_NE(validate(s), nullptr);
+  s = settings(VelocityControlMode::kPid);
+  s.joint[1].pid_only.output_min = 0.2;  // the clamp must contain 0
+  EXPECT_NE(validate(s), nullptr);
+}
+
+TEST(JointVelocityClosedLoop, ALowSpeedDemandCreepsInsteadOfStickingAndSlipping) {
+  // A slow demand wandering between 0.005 and 0.035 rad/s (line tracking's boom) for 8 s, with the
+  // boom's weak machine-file gains (kp 0.1, ki 1), on the simulated valve whose dead zone is 0.03
+  // below the model's (the fitted edge already runs the joint too fast) and whose spool has
+  // +-0.03 of backlash (each turn of the duty crosses 0.06 doing nothing). With the learnt edge
+  // and the hysteresis inverse the mean |error| falls and the joint keeps moving forward.
+  auto run = [](const JointVelocitySettings& base) {
+    JointVelocitySettings s = base;
+    s.joint[1].pid.kp = 0.1;
+    s.joint[1].pid.ki = 1.0;
+    JointVelocityController c(test_models(), s);
+    std::array<testing::SimJointParams, 3> p{};
+    for (auto& q : p) {
+      q.gravity = 0.0;
+      q.gain = 1.0;
+      q.deadzone = 0.17;
+    }
+    SimArm arm(kMid, p);
+    double err = 0.0;
+    int n = 0;
+    for (int i = 0; i < 800; ++i) {
+      const double t = i * 0.01;
+      const double wd = 0.02 + 0.015 * std::sin(2.0 * M_PI * t / 2.0);
+      const core::EstimatedState e = arm.estimate();
+      const JointVelocityResult r = c.update(demand(0, wd, 0), e.theta, e.omega, 0.01);
+      arm.step(r.duty, 0.01);
+      if (i >= 200) {
+        err += std::abs(arm.omega()[1] - wd);
+        ++n;
+      }
+    }
+    return err / n;
+  };
+  const double plain = run(settings(VelocityControlMode::kFfPid));
+  const double edge = run(with_edge(1.0, 0.06));
+  std::printf("0.005-0.035 rad/s: mean |error| without / with edge and hysteresis %.4f / %.4f rad/s\n", plain,
+              edge);
+  EXPECT_LT(edge, 0.7 * plain);
+}
+
 }  // namespace
 }  // namespace exc::control

@@ -95,6 +95,31 @@ struct SpoolLead {
   double release = 0.01;   ///< |modelled opening| below which a stop is exactly zero duty [1]
 };
 
+/// Learnt dead-zone edge (beyond the paper; FF-PID only). The fitted dead zone of Eq. (9) is
+/// where the sweep saw motion start, a few per cent of duty off the valve's true edge (the pilot's
+/// hysteresis alone moves it by +-h/2, oil temperature and load by more): at the fitted edge the
+/// boom already runs at 0.02 rad/s on ze205e, so demands of 0.005-0.02 rad/s (line tracking at
+/// 0.15 m/s) could only be met by switching the valve on and off. Per joint and direction an
+/// offset delta of the edge is learnt while the joint is demanded slowly, and kept across stops
+/// and starts (the PID's integrator is cleared at each; delta is what the valve is):
+///   |p| += delta * taper(|p|),  taper = 1 at the edge, falling linearly to 0 at p_ref
+///   d delta / dt = -gain_per_s * (s omega - |omega_d|) / |omega_m(theta)|   clamped to +-band
+/// learnt only while |omega_d| <= max_fraction |omega_m|, settle_s after a start or reversal (the
+/// valve's dead time and lag are not the edge) and with a finite estimate. Off when gain_per_s = 0.
+/// Hysteresis (the pilot stage's play of width h: the pilot follows the duty only once the duty
+/// leaves a band of h around it) is inverted on the duty sent: a model pilot x of the duties
+/// sent; a desired duty d != x is sent as d + sign(d - x) h/2, so the pilot lands on d; a stop is
+/// still exactly zero duty. Without it, each turn of the duty's change (the PID slowing a slow
+/// joint, then speeding it again) crossed h of duty doing nothing: the boom stuck for 0.4 s, broke
+/// away, overshot (line tracking on ze205e). Off when hysteresis = 0.
+struct DeadZoneEdge {
+  double gain_per_s = 0.0;     ///< learning rate [duty / (unit normalised velocity s)]; 0 = off
+  double band = 0.05;          ///< |delta| at most [duty fraction]
+  double max_fraction = 0.25;  ///< learn while |omega_d| <= this fraction of |omega_m| [1]
+  double settle_s = 0.3;       ///< not within this long of a start or reversal [s]
+  double hysteresis = 0.0;     ///< the pilot's play width h the duty is corrected for [duty]; 0 = off
+};
+
 /// Settings of one joint.
 struct JointVelocityGains {
   /// Eq. (11) on the normalised error: kp [1 / unit normalised velocity], ki [1 / (unit n.v. s)],
@@ -103,6 +128,11 @@ struct JointVelocityGains {
   double zero_demand_rad_s = 1e-3;  ///< smaller |omega_d| is a stop: zero duty [rad/s]
   bool reset_on_reversal = true;    ///< clear the integrator on a demanded sign change
   SpoolLead lead;                   ///< FF-PID's spool-lag compensation (off by default)
+  DeadZoneEdge edge;                ///< FF-PID's learnt dead-zone edge (off by default)
+  /// PID alone's own gains (the paper's plain PID: the normalised error to the duty, no
+  /// feedforward): kp [duty / unit n.v.], ki [duty / (unit n.v. s)], kd [duty s / unit n.v.],
+  /// clamp in duty. Unset (all gains 0) = the FF-PID's `pid` (how earlier files behaved).
+  core::PidGains pid_only{0.0, 0.0, 0.0, -1.0, 1.0, core::AntiWindup::kConditionalIntegration, 0.0};
   VelocityAdaptation adapt;
 };
 
@@ -146,6 +176,8 @@ class JointVelocityController {
   [[nodiscard]] bool ok() const noexcept { return ok_; }
   /// Adapted gain of joint j in the direction of sign (> 0 positive).
   [[nodiscard]] double adapted_gain(int joint, double sign) const noexcept;
+  /// Learnt dead-zone edge offset of joint j in the direction of sign [duty fraction] (DeadZoneEdge).
+  [[nodiscard]] double edge_offset(int joint, double sign) const noexcept;
 
  private:
   static constexpr int kDelayCapacity = 64;
@@ -160,12 +192,16 @@ class JointVelocityController {
   };
   struct Joint {
     core::IncrementalPid pid;
-    int last_sign = 0;   // sign of the previous demand; 0 = stopped
-    double spool = 0.0;  // modelled spool opening under the duties sent, signed [1] (SpoolLead)
+    int last_sign = 0;             // sign of the previous demand; 0 = stopped
+    double spool = 0.0;            // modelled spool opening under the duties sent, signed [1] (SpoolLead)
+    std::array<double, 2> edge{};  // learnt dead-zone edge offsets [positive, negative] (DeadZoneEdge)
+    double since_start_s = 0.0;    // time moving in last_sign's direction [s]
+    double pilot = 0.0;            // model pilot under the duties sent (DeadZoneEdge::hysteresis)
     Adapt adapt;
   };
   void reset_adapt(Adapt& a) const noexcept;
   double lead_step(int j, double duty, double p_f, double dt_s) noexcept;
+  double hysteresis_step(int j, double duty) noexcept;
   void adapt_step(int j, double theta, double omega, double duty, double dt_s) noexcept;
 
   core::JointModels models_;

@@ -108,6 +108,33 @@ struct GainsConfig {
   std::array<PidGains, 3> velocity{{{0.4, 3.0, 0.0, -0.5, 0.5, kCond, 0.0},
                                     {0.4, 3.0, 0.0, -0.5, 0.5, kCond, 0.0},
                                     {0.4, 3.0, 0.0, -0.5, 0.5, kCond, 0.0}}};
+  /// PID alone's own gains (YAML gains.velocity_pid, optional): the paper's plain PID of Eq. (11),
+  /// the normalised error -> duty, no feedforward; kp [duty / unit n.v.], ki [duty / (unit n.v.
+  /// s)], kd [duty s / unit n.v.], clamp [duty]. All three gains 0 = PID alone uses `velocity`
+  /// (how files from before this section behaved).
+  std::array<PidGains, 3> velocity_pid{{{0.0, 0.0, 0.0, -1.0, 1.0, kCond, 0.0},
+                                        {0.0, 0.0, 0.0, -1.0, 1.0, kCond, 0.0},
+                                        {0.0, 0.0, 0.0, -1.0, 1.0, kCond, 0.0}}};
+  /// FF-PID's spool-lag compensation per joint (YAML gains.velocity_lead, optional;
+  /// exc/control/joint_velocity_controller.hpp's SpoolLead).
+  struct VelocityLead {
+    bool enabled = true;
+    double lag_s = 0.0;      ///< spool time constant [s]; 0 = velocity_estimate.valves.<joint>.lag_s
+    double target_s = 0.03;  ///< time constant the compensated spool follows with [s]
+    double release = 0.01;   ///< |modelled opening| below which a stop is zero duty [1]
+  };
+  /// Defaults: off on the boom (its 1.6 Hz ringing), on for stick and bucket (as before the keys).
+  std::array<VelocityLead, 3> velocity_lead{{{false, 0.0, 0.03, 0.01}, {}, {}}};
+  /// FF-PID's learnt dead-zone edge per joint (YAML gains.velocity_edge, optional;
+  /// DeadZoneEdge): gain 0 = off.
+  struct VelocityEdge {
+    double gain_per_s = 0.0;     ///< [duty / (unit n.v. s)]
+    double band = 0.05;          ///< |offset| at most [duty]
+    double max_fraction = 0.25;  ///< learn while |omega_d| <= this fraction of |omega_m| [1]
+    double settle_s = 0.3;       ///< not within this long of a start or reversal [s]
+    double hysteresis = 0.0;     ///< the pilot's play the duty is corrected for [duty]; 0 = off
+  };
+  std::array<VelocityEdge, 3> velocity_edge{};
   /// Trajectory position PID of Eq. (13), per joint: error [rad] -> velocity correction [rad/s];
   /// kp [1/s], ki [1/s^2], kd [1], output clamp [rad/s].
   std::array<PidGains, 3> trajectory{{{2.0, 0.1, 0.0, -0.5, 0.5, kCond, 0.0},
