@@ -44,8 +44,10 @@ TEST(ControllerNoAllocation, EveryControllerAndTheEstimatorAllocateNothingPerCyc
 #endif
   const core::ArmParameters arm;
   ModeManagerSettings s;
-  s.velocity.joint[1].adapt.enabled = true;  // the adaptation path too
-  s.velocity.joint[2].lead.lag_s = 0.08;     // and the spool-lag compensation's
+  s.velocity.joint[1].adapt.enabled = true;   // the adaptation path too
+  s.velocity.joint[2].lead.lag_s = 0.08;      // and the spool-lag compensation's
+  s.velocity.joint[0].edge.gain_per_s = 1.0;  // the learnt dead-zone edge and the hysteresis inverse
+  s.velocity.joint[0].edge.hysteresis = 0.03;
   ModeManager m(testing::test_models(), arm, s);
   // The same with an e-fence just around the arm (tip and stick end 0.2 m from the fences): the
   // e-fence's stop model on the estimate, its corrections and corner solves.

@@ -456,6 +456,80 @@ TEST_F(MachineConfigFiles, GainsAreChecked) {
   }
 }
 
+// gains.velocity_pid / velocity_lead / velocity_edge (issue 11, session 6): read, optional (a file
+// without them keeps the defaults: plain PID on gains.velocity, the lead on stick and bucket, no
+// edge), and checked with the file's position.
+TEST_F(MachineConfigFiles, VelocityStageKeysAreReadOptionalAndChecked) {
+  const MachineConfig shipped = load_machine_config(kMachines / "ze205e.yaml");
+  EXPECT_EQ(shipped.gains.velocity_pid[1].kp, 0.3);
+  EXPECT_EQ(shipped.gains.velocity_pid[1].ki, 4.0);
+  EXPECT_FALSE(shipped.gains.velocity_lead[0].enabled);
+  EXPECT_TRUE(shipped.gains.velocity_lead[2].enabled);
+  EXPECT_EQ(shipped.gains.velocity_edge[0].gain_per_s, 1.0);
+  EXPECT_EQ(shipped.gains.velocity_edge[0].hysteresis, 0.03);
+  EXPECT_EQ(shipped.gains.velocity_edge[1].gain_per_s, 0.0);
+  {
+    // Without the three sections: the defaults.
+    std::string text = base_;
+    const std::size_t from = text.find("  velocity_pid:");
+    const std::size_t to = text.find("  trajectory:  # Eq. (13)");
+    ASSERT_NE(from, std::string::npos);
+    ASSERT_LT(from, to);
+    text.erase(from, to - from);
+    const fs::path file = dir_ / "old.yaml";
+    write_text(file, text);
+    const MachineConfig old = load_machine_config(file);
+    const GainsConfig d;
+    for (std::size_t j = 0; j < 3; ++j) {
+      EXPECT_EQ(old.gains.velocity_pid[j].kp, 0.0);
+      EXPECT_EQ(old.gains.velocity_pid[j].ki, 0.0);
+      EXPECT_EQ(old.gains.velocity_lead[j].enabled, d.velocity_lead[j].enabled);
+      EXPECT_EQ(old.gains.velocity_edge[j].gain_per_s, 0.0);
+      EXPECT_EQ(old.gains.velocity_edge[j].hysteresis, 0.0);
+    }
+    EXPECT_FALSE(old.gains.velocity_lead[0].enabled);
+    EXPECT_TRUE(old.gains.velocity_lead[1].enabled);
+  }
+  {
+    const std::string text = mutate("hysteresis: 0.03", "hysteresis: 0.5");
+    const auto [line, col] = position(text, "hysteresis: 0.5", 12);
+    expect_refused(text, line, col, "gains.velocity_edge.boom.hysteresis", "must be in [0, 0.2]");
+  }
+  {
+    std::string text = base_;
+    const std::size_t at = text.find("enabled: false", text.find("  velocity_lead:"));
+    text.replace(at, 14, "enabled: maybe");
+    const auto [line, col] = position(text, "enabled: maybe", 9);
+    expect_refused(text, line, col, "gains.velocity_lead.boom.enabled", "must be one of: true, false");
+  }
+  {
+    std::string text = base_;
+    const std::size_t at = text.find("target_s: 0.03", text.find("  velocity_lead:"));
+    text.replace(at, 14, "target_s: 0");
+    const auto [line, col] = position(text, "target_s: 0  #", 10);
+    expect_refused(text, line, col, "gains.velocity_lead.boom.target_s", "must be in (0, 1]");
+  }
+  {
+    std::string text = base_;
+    const std::size_t at = text.find("output_min: -1", text.find("  velocity_pid:"));
+    text.replace(at, 14, "output_min: 0.2");
+    const auto [line, col] = position(text, "output_min: 0.2", 12);
+    expect_refused(text, line, col, "gains.velocity_pid.boom.output_min", "the duty clamp must contain 0");
+  }
+  {
+    const std::string text = mutate(
+        "band: 0.05  # largest |offset| [duty]\n      max_fraction: 0.25  # learn while "
+        "|omega_d| <= this fraction of |omega_m|\n      settle_s: 0.3  # not within this "
+        "long of a start or reversal [s]\n      hysteresis: 0.03",
+        "band: 0.3  # largest |offset| [duty]\n      max_fraction: 0.25  # learn while "
+        "|omega_d| <= this fraction of |omega_m|\n      settle_s: 0.3  # not within this "
+        "long of a start or reversal [s]\n      hysteresis: 0.03");
+    const auto [line, col] = position(text, "band: 0.3", 6);
+    expect_refused(text, line, col, "gains.velocity_edge.boom.band",
+                   "must be at most half of p_ref - deadzone");
+  }
+}
+
 TEST_F(MachineConfigFiles, DeepNestingIsRefused) {
   {
     const std::string text = mutate("l1_m: 5.7", "l1_m: [[[[[[[[5.7]]]]]]]]");
