@@ -186,7 +186,13 @@ Result run_velocity(const Options& o) {
       "is the part of the steps figure accumulated within 0.3 s of each change of the demand: what the "
       "valve's dead time and spool lag cost before any feedback can act. FF-PID here adds, beyond the "
       "paper, the spool-lag compensation of the stick and bucket valves (JointVelocityController's "
-      "SpoolLead); FF and PID alone are the paper's.";
+      "SpoolLead) and, on the boom, the learnt dead-zone edge and the valve-play inverse (DeadZoneEdge); FF "
+      "is the "
+      "paper's, PID alone the paper's structure with its own machine-file gains (`gains.velocity_pid`). "
+      "`*_low_speed_mean_abs_error_rad_s`: steps +-0.03 rad/s (2 s each, what line tracking at 0.15 m/s "
+      "asks); `*_slow_ramp_mean_abs_error_rad_s`: a triangle through zero, +-0.05 rad/s over 8 s. Table I's "
+      "stick step starts 0.06 rad from the stick's nearer soft limit and runs 1.5 s towards the far one "
+      "(from mid-range a 2 s step reached the far limit's slow-down).";
   Table t;
   t.header = {"joint", "mode", "steps [rad/s]", "periodic [rad/s]", "paper (stick) steps / periodic"};
   std::vector<double> compute;

@@ -44,8 +44,12 @@
 //     the spool so that the spool follows it with target_s instead of lag_s: a full-duty burst at
 //     a start, a brake past the centre at a stop or reversal, never more than lands the modelled
 //     spool on its demand; the PID's correction is added unamplified;
+//   - beyond the paper, FF-PID only (edge.gain_per_s > 0, edge.hysteresis > 0): the learnt
+//     dead-zone edge and the hysteresis inverse (DeadZoneEdge) for slow demands;
+//   - PID alone uses its own gains (pid_only) when set: the paper's plain PID tuned as one;
 //   - bumpless(): initialises the integrator so the first duty equals the outgoing controller's
-//     (and the modelled spool so the compensation adds nothing at the switch).
+//     (and the modelled spool so the compensation adds nothing at the switch, and the model pilot
+//     so the hysteresis inverse adds nothing either).
 //
 // update() is allocation-, lock- and exception-free; fixed-size state; not thread-safe.
 #pragma once
