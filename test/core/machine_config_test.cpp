@@ -650,6 +650,16 @@ void expect_identical(const MachineConfig& a, const MachineConfig& b) {
   };
   for (std::size_t j = 0; j < 3; ++j) {
     same_pid(a.gains.velocity[j], b.gains.velocity[j]);
+    same_pid(a.gains.velocity_pid[j], b.gains.velocity_pid[j]);
+    EXPECT_EQ(a.gains.velocity_lead[j].enabled, b.gains.velocity_lead[j].enabled);
+    EXPECT_EQ(a.gains.velocity_lead[j].lag_s, b.gains.velocity_lead[j].lag_s);
+    EXPECT_EQ(a.gains.velocity_lead[j].target_s, b.gains.velocity_lead[j].target_s);
+    EXPECT_EQ(a.gains.velocity_lead[j].release, b.gains.velocity_lead[j].release);
+    EXPECT_EQ(a.gains.velocity_edge[j].gain_per_s, b.gains.velocity_edge[j].gain_per_s);
+    EXPECT_EQ(a.gains.velocity_edge[j].band, b.gains.velocity_edge[j].band);
+    EXPECT_EQ(a.gains.velocity_edge[j].max_fraction, b.gains.velocity_edge[j].max_fraction);
+    EXPECT_EQ(a.gains.velocity_edge[j].settle_s, b.gains.velocity_edge[j].settle_s);
+    EXPECT_EQ(a.gains.velocity_edge[j].hysteresis, b.gains.velocity_edge[j].hysteresis);
     same_pid(a.gains.trajectory[j], b.gains.trajectory[j]);
   }
   same_pid(a.gains.bucket_lock, b.gains.bucket_lock);
