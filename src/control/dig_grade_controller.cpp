@@ -46,6 +46,25 @@ void append_line(JointTrajectory& t, double& t0, const core::JointVector& from, 
   t0 += total;
 }
 
+// Static texts for EXC_TASK_STATUS (no formatting on the loop thread).
+const char* settling_reason(TaskPhase p) noexcept {
+  switch (p) {
+    case TaskPhase::kLower:
+      return "lower: settling on the lead-in";
+    default:
+      return "settling";
+  }
+}
+
+const char* unsettled_reason(TaskPhase p) noexcept {
+  switch (p) {
+    case TaskPhase::kGrade:
+      return "grade (entry not settled in time)";
+    default:
+      return "not settled in time, going on";
+  }
+}
+
 }  // namespace
 
 const char* to_string(TaskPhase p) noexcept {
@@ -100,6 +119,12 @@ const char* validate(const TaskPlan& p) noexcept {
     if (t.count < 2) return "task plan: a segment has fewer than two points";
     if (const char* e = validate(t)) return e;
     if (t.points[0].time_s != 0.0) return "task plan: a segment does not start at t = 0";
+    const TaskSegment& g = p.segments[static_cast<std::size_t>(i)];
+    if (!(g.settle_tip_m >= 0.0 && std::isfinite(g.settle_tip_m)) ||
+        !(g.settle_time_s >= 0.0 && std::isfinite(g.settle_time_s)) ||
+        (g.settle_tip_m > 0.0 && !(g.settle_time_s > 0.0))) {
+      return "task plan: a settle needs settle_tip_m >= 0 and, when set, settle_time_s > 0";
+    }
   }
   if (p.resume_segment >= p.count) return "task plan: resume segment out of range";
   if (p.resume_segment >= 0 && (!p.early_exit_theta.allFinite() || !std::isfinite(p.curl_bucket_angle_rad))) {
@@ -163,7 +188,9 @@ void DigGradeController::activate(const core::EstimatedState& estimate, std::int
   paused_ = false;
   cancelled_ = false;
   stalls_ = 0;
-  stall_s_ = stuck_s_ = converge_s_ = 0.0;
+  stall_s_ = stuck_s_ = converge_s_ = settle_s_ = 0.0;
+  settle_timeouts_ = 0;
+  unsettled_ = false;
   seg_ = 0;
   tau_s_ = 0.0;
   rate_ = 0.0;  // ramps up: a start from rest
@@ -251,8 +278,10 @@ ControlOutput DigGradeController::update(const ControlInput& in) noexcept {
     // warp holds the reference for a joint that lags (the boom pressing through soil in a grade's
     // lower), the others' references stand too, and their feedback across the dead zone would
     // hunt (stick and bucket duties alternating +-0.3 in .ci/demo's grade, 2026-12-15).
-    holding[static_cast<std::size_t>(j)] =
-        std::abs(rate_ * w_d[j]) < kStandingRadS && std::abs(err[j]) < s_.hold_band_rad[j];
+    // A settle is the exception: its point is to close the error the band would leave.
+    holding[static_cast<std::size_t>(j)] = state_ != State::kSettling &&
+                                           std::abs(rate_ * w_d[j]) < kStandingRadS &&
+                                           std::abs(err[j]) < s_.hold_band_rad[j];
     if (holding[static_cast<std::size_t>(j)]) lag[j] = 0.0;
   }
   const double tip_err = (core::forward_kinematics(arm_, th_d).bucket_tip_m -
@@ -263,7 +292,7 @@ ControlOutput DigGradeController::update(const ControlInput& in) noexcept {
 
   // The rate: the warp of the tracking error, and the operator's pause / cancel, ramped.
   double target = std::clamp((s_.warp_stop - e) / (s_.warp_stop - s_.warp_start), 0.0, 1.0);
-  if (paused_ || cancelled_ || state_ == State::kConverging) target = 0.0;
+  if (paused_ || cancelled_ || state_ == State::kConverging || state_ == State::kSettling) target = 0.0;
   const double ramp = s_.rate_ramp_per_s * dt;
   // The warp may stop the reference faster than the operator's ramp (the arm is already behind it).
   rate_ = target < rate_ ? std::max(target, rate_ - (paused_ || cancelled_ ? ramp : 4.0 * ramp))
@@ -283,10 +312,10 @@ ControlOutput DigGradeController::update(const ControlInput& in) noexcept {
     }
     const double c =
         std::clamp(s_.kp_per_s[j] * err[j] + integral_[j], -s_.correction_rad_s[j], s_.correction_rad_s[j]);
-    out.omega[j] = (state_ == State::kConverging ? 0.0 : rate_ * w_d[j]) + c;
+    out.omega[j] = (state_ == State::kConverging || state_ == State::kSettling ? 0.0 : rate_ * w_d[j]) + c;
   }
   out.status = ControllerStatus::kOk;
-  out.reason = to_string(phase());
+  out.reason = unsettled_ ? unsettled_reason(phase()) : to_string(phase());
   double done = 0.0;
   for (int i = 0; i < std::min(seg_, plan_.count); ++i) {
     done += plan_.segments[static_cast<std::size_t>(i)].trajectory.duration_s();
@@ -322,6 +351,29 @@ ControlOutput DigGradeController::update(const ControlInput& in) noexcept {
       return hold(hold_status_, hold_reason_);
     }
     out.reason = "task done: converging";
+    return out;
+  }
+
+  if (state_ == State::kSettling) {
+    // The settle at a segment's end: the reference stands, the PI pulls the arm onto it.
+    settle_s_ += dt;
+    const double tip_off = (core::forward_kinematics(arm_, th_d).bucket_tip_m -
+                            core::forward_kinematics(arm_, est.theta).bucket_tip_m)
+                               .norm();
+    const TaskSegment& g = plan_.segments[static_cast<std::size_t>(seg_)];
+    const bool at_rest = est.omega.cwiseAbs().maxCoeff() < s_.rest_speed_rad_s;
+    const bool settled = tip_off <= g.settle_tip_m && at_rest;
+    if (settled || settle_s_ >= g.settle_time_s) {
+      if (!settled) ++settle_timeouts_;
+      unsettled_ = !settled;
+      state_ = State::kRunning;
+      ++seg_;
+      tau_s_ = 0.0;
+      stuck_s_ = 0.0;
+      out.reason = unsettled_ ? unsettled_reason(phase()) : to_string(phase());
+      return out;
+    }
+    out.reason = settling_reason(phase());
     return out;
   }
 
@@ -366,9 +418,14 @@ ControlOutput DigGradeController::update(const ControlInput& in) noexcept {
       state_ = State::kRunning;
       seg_ = plan_.resume_segment;
       tau_s_ = over;
+    } else if (seg_ + 1 < plan_.count && plan_.segments[static_cast<std::size_t>(seg_)].settle_tip_m > 0.0) {
+      tau_s_ = traj.duration_s();  // the reference stands at the segment's end until the arm is on it
+      state_ = State::kSettling;
+      settle_s_ = 0.0;
     } else if (seg_ + 1 < plan_.count) {
       ++seg_;
       tau_s_ = over;
+      unsettled_ = false;
     } else {
       tau_s_ = traj.duration_s();
       state_ = State::kConverging;

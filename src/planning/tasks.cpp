@@ -408,6 +408,12 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
     CartesianPath p = path(BucketMode::kFixed, above_a, tb);
     (void)p.line_to(ramp);
     if (!(last = add(planner, out, control::TaskPhase::kLower, false, p, theta, scratch)).ok()) return last;
+    // The entry settle: the grade starts with the tip on the lead-in's start (GradeSettings).
+    if (out.count > 0 &&
+        out.segments[static_cast<std::size_t>(out.count - 1)].phase == control::TaskPhase::kLower) {
+      out.segments[static_cast<std::size_t>(out.count - 1)].settle_tip_m = s.entry_settle_m;
+      out.segments[static_cast<std::size_t>(out.count - 1)].settle_time_s = s.entry_settle_time_s;
+    }
   }
   {
     CartesianPath p = path(BucketMode::kFixed, ramp, tb);

@@ -4,6 +4,8 @@
 // on the FINISHED SURFACE (the soil's profile after the pass) against the design line over its
 // length: RMS and max deviation. The machine file as exp_dig.cpp (commissioned with --plant).
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include "bench.hpp"
 #include "plant_source.hpp"
@@ -37,14 +39,43 @@ Result run_grade(const Options& o) {
   if (const char* why = rig.loop.start_grade(g))
     throw std::runtime_error(std::string("grade refused: ") + why);
   const double start = rig.t_s();
+  // The entry: the true tip's height above the design line where it first passes the line's start
+  // in the grade phase (what the finished surface's first decimetres keep) [m].
+  double entry_error = NAN;
   const int limit = static_cast<int>(60.0 / rig.period_s());
   for (int i = 0; i < limit && rig.loop.task_running(); ++i) {
     rig.cycle();
+    const sim::Truth t = rig.sim.truth();
+    const control::DigGradeController& task = rig.loop.modes().task();
+    const core::JointVector& ref = task.reference();
+    const Eigen::Vector2d ref_tip = core::forward_kinematics(m.arm, ref).bucket_tip_m;
+    const double toward_cab = (t.tip_m[0] - g.start.x()) * (end.x() - g.start.x()) +
+                              (t.tip_m[1] - g.start.y()) * (end.y() - g.start.y());
+    if (std::isnan(entry_error) && task.phase() == control::TaskPhase::kGrade && toward_cab >= 0.0) {
+      // Height above the line, perpendicular to it (slope 0: z - z_design).
+      const Eigen::Vector2d u = (end - g.start).normalized();
+      entry_error = u.y() * (t.tip_m[0] - g.start.x()) - u.x() * (t.tip_m[1] - g.start.y());
+    }
+    if (std::getenv("EXC_BENCH_TRACE") != nullptr && i % 10 == 0) {  // where the grade deviates, by hand
+      const core::EstimatedState& est = rig.loop.estimate();
+      const Eigen::Vector2d est_tip = core::forward_kinematics(m.arm, est.theta).bucket_tip_m;
+      std::fprintf(
+          stderr,
+          "t %5.2f %-8s rate %.2f tip (%.3f %.3f) ref (%.3f %.3f) est (%.3f %.3f) e_true %+.4f %+.4f "
+          "%+.4f e_est %+.4f %+.4f %+.4f duty %+.2f %+.2f %+.2f depth %.3f F %.0f %.0f\n",
+          rig.t_s() - start, control::to_string(task.phase()), task.rate(), t.tip_m[0], t.tip_m[1],
+          ref_tip.x(), ref_tip.y(), est_tip.x(), est_tip.y(), ref[0] - t.theta_rad[0],
+          ref[1] - t.theta_rad[1], ref[2] - t.theta_rad[2], ref[0] - est.theta[0], ref[1] - est.theta[1],
+          ref[2] - est.theta[2], t.duty[0], t.duty[1], t.duty[2], t.tip_depth_m, t.soil_force_n[0],
+          t.soil_force_n[1]);
+    }
     if (i % 5 == 0) {
-      const sim::Truth t = rig.sim.truth();
       tr.column("t_s").push_back(rig.t_s() - start);
       tr.column("tip_x_m").push_back(t.tip_m[0]);
       tr.column("tip_z_m").push_back(t.tip_m[1]);
+      tr.column("ref_x_m").push_back(ref_tip.x());
+      tr.column("ref_z_m").push_back(ref_tip.y());
+      tr.column("phase").push_back(static_cast<double>(task.phase()));
     }
   }
   const double total = rig.t_s() - start;
@@ -65,6 +96,8 @@ Result run_grade(const Options& o) {
   r.metric("grade_mean_deviation_m", ok && dev.samples > 0 ? dev.mean_m : NAN);
   r.metric("grade_time_s", total);
   r.metric("grade_bucket_angle_rad", rig.loop.grade_bucket_angle());
+  r.metric("grade_entry_height_error_m", entry_error);
+  r.metric("grade_entry_settle_timeouts", rig.loop.modes().task().settle_timeouts());
   r.paper_value("grade_rms_deviation_m", 0.018);
   r.summary =
       "KIND_GRADE level, from x = 0.8 reach, 0.35 reach long, 5 cm below the surface; the finished "
@@ -77,6 +110,7 @@ Result run_grade(const Options& o) {
   t.rows.push_back({"RMS deviation [m]", fmt(dev.rms_m, 4), "0.018 (0.047 commercial)", "<= 0.015"});
   t.rows.push_back({"max deviation [m]", fmt(dev.max_abs_m, 4), "-", "<= 0.03"});
   t.rows.push_back({"mean deviation [m]", fmt(dev.mean_m, 4), "-", "-"});
+  t.rows.push_back({"tip above the line at its start [m]", fmt(entry_error, 4), "-", "-"});
   r.tables.push_back(t);
   r.traces.push_back(tr);
   r.plots.emplace_back("grade.png", "grade: design line, tip path (truth), surface before/after");

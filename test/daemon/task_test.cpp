@@ -171,6 +171,61 @@ TEST(Grade, EndsInsideALooseToleranceOfTheDesignLine) {
               h.loop.grade_bucket_angle());
 }
 
+// The grade's entry (GradeSettings::entry_settle_m): the lower ends in a settle on the lead-in's
+// start, so the cut begins with the tip there, at rest, judged by the truth, instead of with the
+// lower's overshoot and rebound (0.04 m below, then 0.07 m above, in exc-bench grade's trace
+// before the settle). Measured: the true tip's distance from the lead-in's start when the grade
+// phase begins, and that the status said it was settling and did not time out.
+TEST(Grade, TheLowerSettlesOnTheLeadInBeforeTheCut) {
+  Rig h;
+  h.engage();
+  h.commands.teleop({0, 0, 0}, true);
+  const double z = h.sim.truth().soil_surface_z_m - 0.05;
+  h.commands.task(lcm::TaskKind::kGrade, {7.0, z, 0.0, 3.0});
+  h.run(1);
+  ASSERT_TRUE(h.loop.task_running()) << h.sink.last_status.message.data();
+  bool settling_seen = false;
+  double off_at_cut = -1.0;
+  double est_off_at_cut = -1.0;
+  double settle_s = 0.0;
+  std::string grade_message;
+  const int limit = static_cast<int>(40.0 / h.period_s());
+  for (int i = 0; i < limit && h.loop.task_running(); ++i) {
+    const TaskPhase before = h.loop.modes().task().phase();
+    h.run(1);
+    const std::string msg = h.sink.last_status.message.data();
+    if (msg.find("settling") != std::string::npos) settling_seen = true;
+    if (h.loop.modes().task().settling()) settle_s += h.period_s();
+    if (before == TaskPhase::kLower && h.loop.modes().task().phase() == TaskPhase::kGrade) {
+      const control::TaskPlan& p = h.loop.modes().task().plan();
+      const int seg = h.loop.modes().task().segment();
+      const Eigen::Vector2d lead_in =
+          core::forward_kinematics(h.machine.arm, p.segments[seg].trajectory.points[0].theta).bucket_tip_m;
+      const sim::Truth t = h.sim.truth();
+      off_at_cut = std::hypot(t.tip_m[0] - lead_in.x(), t.tip_m[1] - lead_in.y());
+      est_off_at_cut = (h.loop.control_estimate().pose.bucket_tip_m - lead_in).norm();
+      std::printf("at the cut: true tip (%.3f %.3f) estimate (%.3f %.3f) lead-in start (%.3f %.3f)\n",
+                  t.tip_m[0], t.tip_m[1], h.loop.control_estimate().pose.bucket_tip_m.x(),
+                  h.loop.control_estimate().pose.bucket_tip_m.y(), lead_in.x(), lead_in.y());
+      grade_message = msg;
+    }
+  }
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_SUCCEEDED})
+      << h.sink.last_status.message.data();
+  EXPECT_TRUE(settling_seen) << "the status never said the lower was settling";
+  EXPECT_EQ(h.loop.modes().task().settle_timeouts(), 0) << "the settle ended on its time bound";
+  const planning::GradeSettings s;
+  ASSERT_GE(off_at_cut, 0.0) << "the grade never began";
+  // The settle's tolerance is on the estimate; the truth adds the estimate's error at the tip at
+  // rest (0.02 m here: estimate (7.497, -1.955), truth (7.510, -1.941)). Without the settle the
+  // lower's end left the true tip 0.04 m below its reference.
+  EXPECT_LT(off_at_cut, s.entry_settle_m + 0.02) << "the cut began with the tip off the lead-in's start";
+  EXPECT_LE(est_off_at_cut, s.entry_settle_m + 1e-9) << "the estimate was not within the settle's tolerance";
+  EXPECT_EQ(grade_message.find("not settled"), std::string::npos) << grade_message;
+  std::printf("grade entry: settled in %.2f s, true tip %.4f m from the lead-in's start at the cut\n",
+              settle_s, off_at_cut);
+}
+
 // Starts a dig and runs until it is cutting (the drag phase).
 void start_dig_and_reach_drag(Rig& h) {
   h.engage();

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "exc/core/machine_config.hpp"
 #include "exc/planning/tasks.hpp"
@@ -333,5 +334,158 @@ TEST(Tasks, AfterAStalledCycleTheNextDigsTheSameLayerThinner) {
   EXPECT_STREQ(validate(d), "dig: dug_m and layer_m are set together");
 }
 
+// The grade's entry settle (GradeSettings::entry_settle_m): the lower, and only the lower, ends in a
+// settle; 0 plans none; a settle without a time bound is refused by the plan's validation.
+TEST(Tasks, TheGradesLowerEndsInABoundedSettle) {
+  const core::MachineConfig m = machine();
+  Planner pl(m.arm, m.joint_model, plan_settings_from(m.limits));
+  GradeRequest g;
+  g.start = Eigen::Vector2d(7.0, -2.05);
+  g.length_m = 3.0;
+  control::TaskPlan plan;
+  double bucket = 0;
+  const GradeSettings s;
+  ASSERT_TRUE(plan_grade(pl, g, s, kStart, plan, bucket).ok());
+  ASSERT_EQ(control::validate(plan), nullptr);
+  int lowers = 0;
+  for (int i = 0; i < plan.count; ++i) {
+    const control::TaskSegment& seg = plan.segments[i];
+    if (seg.phase == control::TaskPhase::kLower) {
+      ++lowers;
+      EXPECT_DOUBLE_EQ(seg.settle_tip_m, s.entry_settle_m);
+      EXPECT_DOUBLE_EQ(seg.settle_time_s, s.entry_settle_time_s);
+      // It settles on the lead-in's start: the grade segment begins where the lower ends.
+      ASSERT_LT(i + 1, plan.count);
+      EXPECT_EQ(plan.segments[i + 1].phase, control::TaskPhase::kGrade);
+    } else {
+      EXPECT_EQ(seg.settle_tip_m, 0.0) << control::to_string(seg.phase);
+    }
+  }
+  EXPECT_EQ(lowers, 1);
+  EXPECT_GT(s.entry_settle_m, 0.0);
+  EXPECT_GT(s.entry_settle_time_s, 0.0);
+
+  GradeSettings off = s;
+  off.entry_settle_m = 0.0;
+  ASSERT_TRUE(plan_grade(pl, g, off, kStart, plan, bucket).ok());
+  for (int i = 0; i < plan.count; ++i) EXPECT_EQ(plan.segments[i].settle_tip_m, 0.0);
+
+  ASSERT_TRUE(plan_grade(pl, g, s, kStart, plan, bucket).ok());
+  plan.segments[1].settle_time_s = 0.0;
+  EXPECT_NE(control::validate(plan), nullptr);
+  plan.segments[1].settle_time_s = 1.0;
+  plan.segments[1].settle_tip_m = std::nan("");
+  EXPECT_NE(control::validate(plan), nullptr);
+}
+
+// The task controller's settle, on an ideal arm (the estimate integrates the demand, plus an
+// optional fixed offset the feedback cannot remove): with the arm off the lower's end the grade
+// does not begin until the tip is within the tolerance and the arm at rest ("lower: settling on the
+// lead-in" meanwhile); an arm that cannot get there waits settle_time_s, then the grade begins and
+// says so.
+struct IdealArmRun {
+  double settle_s = 0.0;          // time the reference stood at the lower's end
+  double tip_off_at_grade = 1e9;  // |tip(estimate) - tip(reference)| when the grade began [m]
+  bool saw_settling = false;
+  std::string grade_reason;
+  int timeouts = -1;
+  bool finished = false;
+};
+
+IdealArmRun run_on_ideal_arm(const core::ArmParameters& arm, const control::TaskPlan& plan,
+                             const core::JointVector& offset_at_lower_end, bool hold_bucket) {
+  control::TaskControllerSettings ts;
+  ts.joints.lower = core::JointVector::Constant(-10.0);
+  ts.joints.upper = core::JointVector::Constant(10.0);
+  control::DigGradeController c(arm, ts);
+  EXPECT_EQ(c.load(plan), nullptr);
+  core::EstimatedState est;
+  est.valid = true;
+  est.theta = plan.segments[0].trajectory.points[0].theta;
+  c.activate(est, 0);
+  IdealArmRun r;
+  bool offset_done = false;
+  control::ControlInput in;
+  in.estimate = &est;
+  in.dt_s = 0.01;
+  for (int k = 0; k < 6000; ++k) {
+    const control::ControlOutput out = c.update(in);
+    if (out.status == control::ControllerStatus::kFinished) {
+      r.finished = true;
+      break;
+    }
+    if (out.status != control::ControllerStatus::kOk) break;
+    if (c.settling()) {
+      if (!offset_done) {
+        // The lower has just ended: the arm is knocked off its end by `offset`.
+        est.theta += offset_at_lower_end;
+        offset_done = true;
+      }
+      r.settle_s += in.dt_s;
+      r.saw_settling = r.saw_settling || std::string(out.reason) == "lower: settling on the lead-in";
+    }
+    if (c.phase() == control::TaskPhase::kGrade && r.grade_reason.empty()) {
+      r.grade_reason = out.reason;
+      r.tip_off_at_grade = (core::forward_kinematics(arm, c.reference()).bucket_tip_m -
+                            core::forward_kinematics(arm, est.theta).bucket_tip_m)
+                               .norm();
+    }
+    est.omega = out.omega;
+    if (hold_bucket && c.settling()) est.omega[2] = 0.0;  // a bucket joint that cannot move
+    est.theta += est.omega * in.dt_s;
+    in.time_ns += 10'000'000;
+  }
+  r.timeouts = c.settle_timeouts();
+  return r;
+}
+
+TEST(Tasks, TheGradeBeginsOnlyWhenTheSettleHasPutTheTipOnTheLeadIn) {
+  const core::MachineConfig m = machine();
+  Planner pl(m.arm, m.joint_model, plan_settings_from(m.limits));
+  GradeRequest g;
+  g.start = Eigen::Vector2d(7.0, -2.05);
+  g.length_m = 3.0;
+  control::TaskPlan plan;
+  double bucket = 0;
+  const GradeSettings s;
+  ASSERT_TRUE(plan_grade(pl, g, s, kStart, plan, bucket).ok());
+  // The boom 0.01 rad (~6 cm at the tip) above the lower's end, the stick 0.01 rad out.
+  const IdealArmRun ok = run_on_ideal_arm(m.arm, plan, core::JointVector(0.01, -0.01, 0.0), false);
+  EXPECT_TRUE(ok.finished);
+  EXPECT_TRUE(ok.saw_settling);
+  EXPECT_GT(ok.settle_s, 0.1) << "the grade began before the arm was back on the lead-in";
+  EXPECT_LT(ok.settle_s, s.entry_settle_time_s);
+  EXPECT_LE(ok.tip_off_at_grade, s.entry_settle_m);
+  EXPECT_EQ(ok.grade_reason, "grade");
+  EXPECT_EQ(ok.timeouts, 0);
+
+  // Without the settle the same knock is carried into the grade.
+  GradeSettings off = s;
+  off.entry_settle_m = 0.0;
+  control::TaskPlan plain;
+  ASSERT_TRUE(plan_grade(pl, g, off, kStart, plain, bucket).ok());
+  const IdealArmRun none = run_on_ideal_arm(m.arm, plain, core::JointVector(0.01, -0.01, 0.0), false);
+  EXPECT_FALSE(none.saw_settling);
+  EXPECT_EQ(none.settle_s, 0.0);
+}
+
+TEST(Tasks, ASettleThatCannotCloseEndsOnItsBoundAndSaysSo) {
+  const core::MachineConfig m = machine();
+  Planner pl(m.arm, m.joint_model, plan_settings_from(m.limits));
+  GradeRequest g;
+  g.start = Eigen::Vector2d(7.0, -2.05);
+  g.length_m = 3.0;
+  control::TaskPlan plan;
+  double bucket = 0;
+  const GradeSettings s;
+  ASSERT_TRUE(plan_grade(pl, g, s, kStart, plan, bucket).ok());
+  // The bucket joint knocked 0.05 rad (~7 cm at the tip) and held there during the settle.
+  const IdealArmRun r = run_on_ideal_arm(m.arm, plan, core::JointVector(0.0, 0.0, 0.05), true);
+  EXPECT_TRUE(r.finished);
+  EXPECT_TRUE(r.saw_settling);
+  EXPECT_NEAR(r.settle_s, s.entry_settle_time_s, 0.02);
+  EXPECT_EQ(r.timeouts, 1);
+  EXPECT_NE(r.grade_reason.find("not settled"), std::string::npos) << r.grade_reason;
+}
 }  // namespace
 }  // namespace exc::planning

@@ -20,8 +20,14 @@
 // the plan resumes at resume_segment (the dump). A second stall, or any phase that cannot follow
 // its path for stuck_time_s, aborts with kToleranceViolated and the reason.
 //
-// Statuses: kOk "<phase>" / "paused" / "cancelling: decelerating"; kFinished "task done" /
-// "cancelled: at rest"; kToleranceViolated "stalled: ..." ; kRefused "no task plan" / the loader's.
+// Settle (a segment's settle_tip_m > 0; the grade's lower): at the segment's end the reference
+// stands at its last point and every joint's PI pulls the arm onto it (the hold band does not
+// apply: the point is to close the error the band would leave), until the estimated tip is within
+// settle_tip_m of the reference's tip with the arm at rest; bounded by settle_time_s, after which
+// the next segment starts anyway and its phase is published as "grade (entry not settled in time)".
+//
+// Statuses: kOk "<phase>" / "<phase>: settling" / "paused" / "cancelling: decelerating"; kFinished "task
+// done" / "cancelled: at rest"; kToleranceViolated "stalled: ..." ; kRefused "no task plan" / the loader's.
 // Plans are built by exc_planning (the daemon plans them off this controller, before the mode is
 // entered): this controller knows no Cartesian geometry. load() copies into fixed storage;
 // activate() and update() neither allocate, lock nor throw. Not thread-safe.
@@ -58,6 +64,11 @@ enum class TaskPhase : std::uint8_t {
 struct TaskSegment {
   TaskPhase phase = TaskPhase::kNone;
   bool stall_watch = false;  ///< the soil may stall the bucket here: skip to the early exit
+  /// Settle at this segment's end (0: none): the reference stands at its last point, with the
+  /// position feedback on every joint (no hold band), until the estimated tip is within this of the
+  /// reference's tip and the arm is at rest, or settle_time_s has passed [m].
+  double settle_tip_m = 0.0;
+  double settle_time_s = 0.0;  ///< the settle's bound [s]; past it the next segment starts anyway
   JointTrajectory trajectory;
 };
 
@@ -127,11 +138,24 @@ class DigGradeController final : public Controller {
   [[nodiscard]] bool paused() const noexcept { return paused_; }
   [[nodiscard]] double rate() const noexcept { return rate_; }
   [[nodiscard]] int stalls() const noexcept { return stalls_; }
+  /// True while the reference stands at a settling segment's end.
+  [[nodiscard]] bool settling() const noexcept { return state_ == State::kSettling; }
+  /// Settles of this task that ended on their time bound (not on the tolerance).
+  [[nodiscard]] int settle_timeouts() const noexcept { return settle_timeouts_; }
   [[nodiscard]] const core::JointVector& reference() const noexcept { return theta_d_; }
   [[nodiscard]] const TaskPlan& plan() const noexcept { return plan_; }
 
  private:
-  enum class State : std::uint8_t { kEmpty, kLoaded, kRunning, kBridge, kConverging, kDone, kFailed };
+  enum class State : std::uint8_t {
+    kEmpty,
+    kLoaded,
+    kRunning,
+    kBridge,
+    kSettling,
+    kConverging,
+    kDone,
+    kFailed
+  };
   ControlOutput hold(ControllerStatus s, const char* reason) noexcept;
   bool build_bridge(const core::JointVector& theta) noexcept;
   [[nodiscard]] const JointTrajectory& current() const noexcept;
@@ -148,7 +172,10 @@ class DigGradeController final : public Controller {
   double stall_s_ = 0.0;
   double stuck_s_ = 0.0;
   double converge_s_ = 0.0;
+  double settle_s_ = 0.0;
   int stalls_ = 0;
+  int settle_timeouts_ = 0;
+  bool unsettled_ = false;  // the current segment began after a settle timed out
   bool paused_ = false;
   bool cancelled_ = false;
   core::JointVector theta_d_ = core::JointVector::Zero();

@@ -109,7 +109,11 @@ struct GradeSettings {
   /// clearance_m above it, away from the cab), not vertically: the edge leads into any soil above
   /// the line, the floor clear behind it [rad].
   double entry_clearance_rad = 0.26;
-  double bucket_min_rad = 1.2;  ///< the search range of the locked Theta [rad]
+  /// The entry settle: at the lower's end the reference stands on the lead-in's start until the
+  /// estimated tip is within entry_settle_m of it and the arm is at rest (0: no settle) [m] ...
+  double entry_settle_m = 0.01;
+  double entry_settle_time_s = 2.0;  ///< ... for at most this long, then the grade starts anyway [s]
+  double bucket_min_rad = 1.2;       ///< the search range of the locked Theta [rad]
   double bucket_max_rad = 3.0;
   double preferred_bucket_rad = 2.0;  ///< ties (margins within 0.02 rad) go to the angle nearest this
 };
