@@ -166,7 +166,13 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   const double theta_pen = bucket_angle_for_rake(arm, s.penetrate_rake_rad);
   const double theta_drag = bucket_angle_for_rake(arm, s.drag_rake_rad);
   const double bottom = surface - (std::isnan(r.dug_m) ? (cycle + 1) * r.depth_m : r.dug_m + r.layer_m);
-  const Eigen::Vector2d a(r.point.x() + s.approach_height_m / std::tan(psi), surface + s.approach_height_m);
+  // Cycle k > 0 enters the line where the cycles before it left off (dug below the point), not at
+  // the surface: the stretch above was cut already, and above the surface lies the spoil the earlier
+  // dumps spread towards the point (family:11's second penetration met it: warp 0.09, 2.3 s against
+  // 1.3 s). The approach ends approach_height_m above that entry, on the line, in the open cut.
+  const double dug = std::isnan(r.dug_m) ? cycle * r.depth_m : r.dug_m;
+  const Eigen::Vector2d a(r.point.x() - dug / std::tan(psi) + s.approach_height_m / std::tan(psi),
+                          surface - dug + s.approach_height_m);
   const Eigen::Vector2d b(r.point.x() - (surface - bottom) / std::tan(psi), bottom);
   const Eigen::Vector2d c(b.x() - s.drag_length_m, b.y());
   // Without a dump point: default_dump_offset_m beyond the point, or (not reachable there) the

@@ -487,5 +487,42 @@ TEST(Tasks, ASettleThatCannotCloseEndsOnItsBoundAndSaysSo) {
   EXPECT_EQ(r.timeouts, 1);
   EXPECT_NE(r.grade_reason.find("not settled"), std::string::npos) << r.grade_reason;
 }
+
+// Cycle k > 0 of a dig enters the penetration line where the cycles before it left off, below the
+// surface, in the open cut: not from above the surface, where the earlier dumps' spoil lies.
+TEST(Tasks, ALaterDigCycleEntersTheLineAtTheDepthAlreadyDug) {
+  const core::MachineConfig m = machine();
+  Planner pl(m.arm, m.joint_model, plan_settings_from(m.limits));
+  DigRequest d;
+  d.point = Eigen::Vector2d(6.5, -2.0);
+  d.depth_m = 0.3;
+  d.cycles = 2;
+  const DigSettings s = dig_settings_for(m.arm);
+  const double psi = s.penetrate_rake_rad - s.penetrate_clearance_rad;
+  auto penetration = [&](int cycle, const DigRequest& r, Eigen::Vector2d& from, Eigen::Vector2d& to) {
+    control::TaskPlan plan;
+    ASSERT_TRUE(plan_dig_cycle(pl, r, s, cycle, kStart, plan).ok());
+    ASSERT_EQ(plan.segments[1].phase, control::TaskPhase::kPenetrate);
+    const control::JointTrajectory& t = plan.segments[1].trajectory;
+    from = core::forward_kinematics(m.arm, t.points[0].theta).bucket_tip_m;
+    to = core::forward_kinematics(m.arm, t.points[t.count - 1].theta).bucket_tip_m;
+  };
+  Eigen::Vector2d a0, b0, a1, b1;
+  penetration(0, d, a0, b0);
+  penetration(1, d, a1, b1);
+  // The first cycle starts approach_height_m above the surface; the second as far above the first
+  // cycle's depth, on the same line (the same slope psi), and ends a layer deeper.
+  EXPECT_NEAR(a0.y(), d.point.y() + s.approach_height_m, 1e-6);
+  EXPECT_NEAR(a1.y(), d.point.y() - d.depth_m + s.approach_height_m, 1e-6);
+  EXPECT_NEAR(b0.y(), d.point.y() - d.depth_m, 1e-6);
+  EXPECT_NEAR(b1.y(), d.point.y() - 2 * d.depth_m, 1e-6);
+  EXPECT_NEAR((a1.y() - b0.y()) / (a1.x() - b0.x()), std::tan(psi), 1e-6) << "not on the first cycle's line";
+  EXPECT_LT(a1.y(), d.point.y()) << "the second cycle still enters from above the surface";
+  // After a stalled first cycle (adapt_after_cycle: nothing counted as dug) it enters at the surface.
+  DigRequest again = d;
+  adapt_after_cycle(again, s, 0, true);
+  penetration(1, again, a1, b1);
+  EXPECT_NEAR(a1.y(), d.point.y() + s.approach_height_m, 1e-6);
+}
 }  // namespace
 }  // namespace exc::planning
