@@ -226,6 +226,53 @@ TEST(Grade, TheLowerSettlesOnTheLeadInBeforeTheCut) {
               settle_s, off_at_cut);
 }
 
+// Two cycles with the dump over the excavation point (the spoil piles on the old entry path): the
+// second cycle's penetration enters the line in the open cut the first left, at the first cycle's
+// depth, so it does not come down through the spoil the first dump piled beyond the point. Judged
+// by the truth: the soil's force on the bucket while the second cycle's edge is above the original
+// surface (where only spoil lies), against the first cycle's penetration force.
+// Before the change the second cycle met 15 kN of spoil there (the old planner on this test).
+constexpr double kDumpX = 6.5;
+TEST(Dig, TheSecondCycleEntersInTheOpenCutClearOfTheSpoil) {
+  Rig h;
+  h.engage();
+  h.commands.teleop({0, 0, 0}, true);
+  const double z = h.sim.truth().soil_surface_z_m;
+  const double depth = 0.3;
+  h.commands.task(lcm::TaskKind::kDig, {6.5, z, depth, kDumpX, z, 2.0});
+  h.run(1);
+  ASSERT_TRUE(h.loop.task_running()) << h.sink.last_status.message.data();
+  double force_above = 0.0;   // the largest |soil force| on the bucket, cycle 2, edge above the surface [N]
+  double force_cycle1 = 0.0;  // the largest in cycle 1's penetration [N]
+  int samples = 0;
+  const int limit = static_cast<int>(60.0 / h.period_s());
+  for (int i = 0; i < limit && h.loop.task_running(); ++i) {
+    h.run(1);
+    const TaskPhase ph = h.loop.modes().task().phase();
+    if (ph != TaskPhase::kApproach && ph != TaskPhase::kPenetrate) continue;
+    const sim::Truth t = h.sim.truth();
+    const double f = std::hypot(t.soil_force_n[0], t.soil_force_n[1]);
+    if (h.loop.task_cycle() == 0) {
+      if (ph == TaskPhase::kPenetrate) force_cycle1 = std::max(force_cycle1, f);
+    } else if (t.tip_m[1] > z + 0.02) {
+      if (std::getenv("EXC_TASK_TRACE") != nullptr && i % 10 == 0)
+        std::printf("  %s tip (%.2f %.2f) surface %.2f F %.0f\n", control::to_string(ph), t.tip_m[0],
+                    t.tip_m[1], t.soil_surface_z_m, f);
+      force_above = std::max(force_above, f);
+      ++samples;
+    }
+  }
+  EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_SUCCEEDED})
+      << h.sink.last_status.message.data();
+  EXPECT_GT(samples, 20);
+  EXPECT_GT(force_cycle1, 1000.0) << "the first cycle's penetration cut nothing: the test shows nothing";
+  EXPECT_LT(force_above, 0.05 * force_cycle1) << "the second cycle met the spoil above the surface";
+  std::printf(
+      "second cycle above the surface: largest soil force %.0f N (cycle 1's penetration: %.0f N), %d "
+      "samples\n",
+      force_above, force_cycle1, samples);
+}
+
 // Starts a dig and runs until it is cutting (the drag phase).
 void start_dig_and_reach_drag(Rig& h) {
   h.engage();
