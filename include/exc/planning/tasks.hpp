@@ -12,7 +12,9 @@
 // Eq. S12, and stops the arm):
 //   approach   tip to approach_height_m above the penetration line, the bucket at penetrate_rake;
 //   penetrate  tip down to the depth along a line penetrate_clearance below the floor's angle
-//              (the teeth lead, the floor follows in the edge's own cut), entering at the point;
+//              (the teeth lead, the floor follows in the edge's own cut), entering at the point
+//              (cycle k > 0: on the same line at the depth already dug, in the open cut, clear
+//              of the spoil the earlier dumps left above the surface);
 //   drag       tip along the depth, drag_length_m towards the cab, the rake falling to drag_rake
 //              (kept above the angle under which the floor would touch the penetration's slope);
 //   curl       stick end still, the bucket curled in to curl_angle_rad (the cut closes), or
@@ -31,6 +33,7 @@
 // at the dump. Grade (inputs: start (x, z) on the design line, slope [rad, + = rising towards the
 // cab], length towards the cab): approach to clearance above the lead-in's start (and out along
 // the entry line), lower onto it along that line, below the locked bucket's rake,
+// settle there (GradeSettings::entry_settle_m: the reference stands until the tip is on it),
 // the tip down the lead-in ramp into the design line and along it with the bucket locked (Theta
 // fixed), lift off. The grade's bucket angle
 // is chosen (unless given) as the one keeping the joints furthest from their soft limits along
