@@ -177,13 +177,13 @@ gains:  # controller gains
       lag_s: 0  # spool time constant, 0 = velocity_estimate.valves lag_s [s]
       target_s: 0.03  # time constant the compensated spool follows with [s]
       release: 0.01  # |modelled opening| below which a stop is zero duty
-  velocity_edge:  # FF-PID's learnt dead-zone edge and hysteresis inverse (beyond the paper): the boom's slow motion (line tracking, the grade) crosses its valve's edge and play; not measured on stick and bucket (off)
+  velocity_edge:  # FF-PID's learnt dead-zone edge and hysteresis inverse (beyond the paper): the boom's slow motion (line tracking, the grade) crosses its valve's edge and play; not measured on stick and bucket (off); off on the boom too, since gain 1 with hysteresis 0.03 (better lines and grade) let Cartesian teleop cross the e-fence by 0.012 m in efence_test
     boom:
-      gain_per_s: 1  # learning rate, 0 = off [duty/(n.v. s)]
+      gain_per_s: 0  # learning rate, 0 = off [duty/(n.v. s)]
       band: 0.05  # largest |offset| [duty]
       max_fraction: 0.25  # learn while |omega_d| <= this fraction of |omega_m|
       settle_s: 0.3  # not within this long of a start or reversal [s]
-      hysteresis: 0.03  # the pilot's play the duty is corrected for, 0 = off [duty]
+      hysteresis: 0  # the pilot's play the duty is corrected for, 0 = off [duty]
     stick:
       gain_per_s: 0  # learning rate, 0 = off [duty/(n.v. s)]
       band: 0.05  # largest |offset| [duty]

@@ -465,8 +465,8 @@ TEST_F(MachineConfigFiles, VelocityStageKeysAreReadOptionalAndChecked) {
   EXPECT_EQ(shipped.gains.velocity_pid[1].ki, 4.0);
   EXPECT_FALSE(shipped.gains.velocity_lead[0].enabled);
   EXPECT_TRUE(shipped.gains.velocity_lead[2].enabled);
-  EXPECT_EQ(shipped.gains.velocity_edge[0].gain_per_s, 1.0);
-  EXPECT_EQ(shipped.gains.velocity_edge[0].hysteresis, 0.03);
+  EXPECT_EQ(shipped.gains.velocity_edge[0].gain_per_s, 0.0);  // off: see the file's comment
+  EXPECT_EQ(shipped.gains.velocity_edge[0].hysteresis, 0.0);
   EXPECT_EQ(shipped.gains.velocity_edge[1].gain_per_s, 0.0);
   {
     // Without the three sections: the defaults.
@@ -491,7 +491,9 @@ TEST_F(MachineConfigFiles, VelocityStageKeysAreReadOptionalAndChecked) {
     EXPECT_TRUE(old.gains.velocity_lead[1].enabled);
   }
   {
-    const std::string text = mutate("hysteresis: 0.03", "hysteresis: 0.5");
+    std::string text = base_;
+    const std::size_t at = text.find("hysteresis: 0  #", text.find("  velocity_edge:"));
+    text.replace(at, 13, "hysteresis: 0.5");
     const auto [line, col] = position(text, "hysteresis: 0.5", 12);
     expect_refused(text, line, col, "gains.velocity_edge.boom.hysteresis", "must be in [0, 0.2]");
   }
@@ -517,13 +519,9 @@ TEST_F(MachineConfigFiles, VelocityStageKeysAreReadOptionalAndChecked) {
     expect_refused(text, line, col, "gains.velocity_pid.boom.output_min", "the duty clamp must contain 0");
   }
   {
-    const std::string text = mutate(
-        "band: 0.05  # largest |offset| [duty]\n      max_fraction: 0.25  # learn while "
-        "|omega_d| <= this fraction of |omega_m|\n      settle_s: 0.3  # not within this "
-        "long of a start or reversal [s]\n      hysteresis: 0.03",
-        "band: 0.3  # largest |offset| [duty]\n      max_fraction: 0.25  # learn while "
-        "|omega_d| <= this fraction of |omega_m|\n      settle_s: 0.3  # not within this "
-        "long of a start or reversal [s]\n      hysteresis: 0.03");
+    std::string text = base_;
+    const std::size_t at = text.find("band: 0.05", text.find("  velocity_edge:"));
+    text.replace(at, 10, "band: 0.3");
     const auto [line, col] = position(text, "band: 0.3", 6);
     expect_refused(text, line, col, "gains.velocity_edge.boom.band",
                    "must be at most half of p_ref - deadzone");
