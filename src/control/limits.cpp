@@ -42,9 +42,14 @@ double fence_cap(const LimitSettings& s, double d) noexcept {
 // deceleration the arm can take. The cap above alone assumed the demanded speed is the speed
 // obtained and that it stops at once; neither is true on a plant whose joint model is off (the
 // commissioned ze205e's boom rose at 0.6 rad/s on a 0.1 rad/s demand) or through 0.1 s of valve.
-double stop_distance(const LimitSettings& s, double v) noexcept {
+// The same model, in radians, stops a joint before its soft limit (joint_allowed).
+double stop_distance(double v, double reaction_s, double deceleration) noexcept {
   const double a = std::max(v, 0.0);
-  return a * s.efence_reaction_time_s + a * a / (2.0 * s.efence.deceleration_m_s2);
+  return a * reaction_s + a * a / (2.0 * deceleration);
+}
+
+double stop_distance(const LimitSettings& s, double v) noexcept {
+  return stop_distance(v, s.efence_reaction_time_s, s.efence.deceleration_m_s2);
 }
 
 // The approach speed a fence at distance d allows, judged two ways, the worse one kept:
@@ -80,9 +85,8 @@ double fence_allowed(const LimitSettings& s, double d, double v_est) noexcept {
 // estimate's judgement is the demand's at w_est = 0.
 double joint_allowed(const LimitSettings& s, int j, double d, double w_est) noexcept {
   if (!(d > 0.0)) return 0.0;
-  const double v = std::max(w_est, 0.0);
   const double t_react = s.joint_reaction_time_s[j];
-  const double stop = v * t_react + v * v / (2.0 * s.joint_deceleration_rad_s2[j]);
+  const double stop = stop_distance(w_est, t_react, s.joint_deceleration_rad_s2[j]);
   const double on_demand = std::min(s.max_speed_rad_s[j], d / s.joint_stop_time_s);
   const double on_estimate = std::max(d - stop, 0.0) / (s.joint_stop_time_s - t_react);
   return std::min(on_demand, on_estimate);

@@ -93,8 +93,8 @@ bool ControlLoop::send_neutral() noexcept {
   return bus_.send(plc_.command_frame(duty_, false)) == can::IoStatus::kOk;
 }
 
-void ControlLoop::handle_task(const lcm::TaskCommand& t, std::int64_t now_ns) noexcept {
-  (void)now_ns;                        // the status is stamped when it is published
+void ControlLoop::handle_task(const lcm::TaskCommand& t) noexcept {
+  // The status is stamped with the cycle's time when it is published.
   control_client_ = t.control_client;  // who holds control, not who sent this
   control_epoch_ = t.control_epoch;
   const std::int64_t seq = t.seq;
@@ -212,7 +212,7 @@ void ControlLoop::read_commands(std::int64_t now_ns) noexcept {
   tasks_.begin_cycle();
   lcm::TaskCommand task;
   // Bounded: the receiver's queue holds at most kTaskQueueCapacity commands.
-  for (int i = 0; i < kMaxTasksPerCycle && commands_.read_task(task); ++i) handle_task(task, now_ns);
+  for (int i = 0; i < kMaxTasksPerCycle && commands_.read_task(task); ++i) handle_task(task);
 }
 
 void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {

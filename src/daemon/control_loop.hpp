@@ -195,7 +195,7 @@ class ControlLoop {
   void note_sensor_age(std::int64_t send_ns) noexcept;
   void read_commands(std::int64_t now_ns) noexcept;
   /// A task_cmd_t: decoded (loop_mapping.hpp) and handed to the task state machine.
-  void handle_task(const lcm::TaskCommand& t, std::int64_t now_ns) noexcept;
+  void handle_task(const lcm::TaskCommand& t) noexcept;
   /// The state machine's status with the loop's fields (who holds control, enabled).
   [[nodiscard]] lcm::TaskStatusSnapshot wire_status(const TaskStatus& s) const noexcept;
   /// Step 5: the mode manager's controllers, then the task state machine on their outcome.

@@ -41,9 +41,9 @@ bool SensorFrontend::handle_rate(const can::CanFrame& f, std::size_t i, core::Es
     return true;
   }
   core::RateSample sample;
-  // Dated like the angle sample (measurement_time_ns): the latency byte is the sensor's own
-  // output filter, the same on both frames of one sample.
-  sample.time_ns = f.timestamp_ns - static_cast<std::int64_t>(r.latency_s * 1e9 + 0.5);
+  // Dated like the angle sample: the latency byte is the sensor's own output filter, the same on
+  // both frames of one sample.
+  sample.time_ns = can::measurement_time_ns(f, r);
   sample.receive_time_ns = f.timestamp_ns;
   sample.rate_rad_s = m.sign * (pitch ? r.pitch_rate_rad_s : r.roll_rate_rad_s);
   const auto s = static_cast<core::Sensor>(i);

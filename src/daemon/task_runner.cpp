@@ -81,6 +81,14 @@ void TaskRunner::accept(control::Mode mode, const char* message) noexcept {
   status_.set_message(message);
 }
 
+void TaskRunner::run_dig_grade(control::Mode mode, const char* message) noexcept {
+  task_mode_ = mode;
+  task_cycle_ = 0;
+  task_running_ = true;
+  task_cancel_ = false;
+  accept(mode, message);
+}
+
 void TaskRunner::end(TaskState state, const char* reason) noexcept {
   trajectory_running_ = false;
   trajectory_cancel_ = false;
@@ -205,11 +213,7 @@ const char* TaskRunner::start_dig(const planning::DigRequest& r, const core::Est
         why = refuse(e2);
       } else {
         dig_ = r;
-        task_mode_ = control::Mode::kDig;
-        task_cycle_ = 0;
-        task_running_ = true;
-        task_cancel_ = false;
-        accept(control::Mode::kDig, "dig accepted");
+        run_dig_grade(control::Mode::kDig, "dig accepted");
       }
     }
   }
@@ -233,11 +237,7 @@ const char* TaskRunner::start_grade(const planning::GradeRequest& r, const core:
         why = refuse(e2);
       } else {
         grade_bucket_rad_ = bucket;
-        task_mode_ = control::Mode::kGrade;
-        task_cycle_ = 0;
-        task_running_ = true;
-        task_cancel_ = false;
-        accept(control::Mode::kGrade, "grade accepted");
+        run_dig_grade(control::Mode::kGrade, "grade accepted");
       }
     }
   }

@@ -161,6 +161,8 @@ class TaskRunner {
   const char* refuse(const char* reason) noexcept;
   const char* begin_dig_grade(const core::EstimatedState& est) noexcept;
   void accept(control::Mode mode, const char* message) noexcept;
+  /// A planned dig or grade, loaded: it runs from its first cycle.
+  void run_dig_grade(control::Mode mode, const char* message) noexcept;
   void end(TaskState state, const char* reason) noexcept;
   void update_trajectory(const control::SupervisorOutput& sup,
                          const control::ModeManagerOutput& out) noexcept;

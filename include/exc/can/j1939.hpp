@@ -118,6 +118,12 @@ struct AngularRate {
   std::uint8_t merit_bits = 0xFF;  ///< byte 6 as received (decoders fold it into the statuses)
 };
 
+/// When the sensor measured the rates: receive time minus its latency, as for the angles.
+[[nodiscard]] constexpr std::int64_t measurement_time_ns(const CanFrame& f, const AngularRate& r) noexcept {
+  return f.timestamp_ns -
+         static_cast<std::int64_t>(r.latency_s * 1e9 + 0.5);  // NOLINT(bugprone-incorrect-roundings)
+}
+
 /// ARI (PGN 61482, 0xF02A): three 16-bit LE rates (bytes 0-1 pitch, 2-3 roll, 4-5 yaw), 1/128
 /// (deg/s)/bit, offset -250 deg/s; valid raw 0..0xFAFF (-250 .. +251.99 deg/s), 0xFB00..0xFDFF
 /// reserved (counts as error), 0xFE00.. error, 0xFF00.. not available. Byte 6: figure-of-merit
