@@ -1,10 +1,13 @@
 // exc-sim: the simulated excavator as its own process.
 //
 //   exc-sim --plant FILE --bus cannelloni:HOST:PORT[:LOCAL_PORT] [--seed N] [--truth-csv FILE]
-//           [--duration S]
+//           [--duration S] [--realtime enforce|try|ignore] [--priority N]
 //       Runs the plant in real time (1 ms steps on CLOCK_MONOTONIC, clock_nanosleep) behind a
 //       cannelloni UDP bus: frames from the network go to the PLC emulator, sensor and PLC
-//       status frames go out. Ground truth goes to the CSV log (and to the truth hook).
+//       status frames go out. Ground truth goes to the CSV log (and to the truth hook). The
+//       plant loop asks for SCHED_FIFO and locked memory as excavatord's loop does
+//       (exc/core/realtime.hpp): a plant that stalls on a busy VM starves the daemon of sensor
+//       frames, and its 25 ms staleness limit trips although nothing is wrong with the machine.
 //   exc-sim --plant FILE --plot-side-view OUT.png      side view of the arm at three poses
 //   exc-sim --plant FILE --sweep OUT.png [--joint stick] [--sweep-csv FILE]
 //       constant-PWM sweeps in lock-step (paper Fig. 3a): omega against theta per duty.
@@ -32,6 +35,7 @@
 
 #include "exc/can/can_bus.hpp"
 #include "exc/can/cannelloni.hpp"
+#include "exc/core/realtime.hpp"
 #include "exc/core/run_program.hpp"
 #include "exc/lcm/channels.hpp"
 #include "exc/lcm/transport.hpp"
@@ -64,13 +68,15 @@ struct Options {
   std::string joint = "stick";
   std::uint64_t plant_family = 0;  // with has_family: a member of the seeded plant family
   bool has_family = false;
-  std::string write_plant;  // write the plant used to this file
+  std::string write_plant;       // write the plant used to this file
+  std::string realtime = "try";  // --realtime, parsed by exc::core::parse_realtime_policy
+  int priority = 70;             // below excavatord's loop (80): the daemon is the one that must not miss
 };
 
 constexpr const char* kDescription =
     "exc-sim: the simulated excavator as its own process.\n"
     "  exc-sim [--plant FILE] --bus cannelloni:HOST:PORT[:LOCAL_PORT] [--seed N] [--truth-csv FILE]\n"
-    "          [--lcm URL] [--duration S]\n"
+    "          [--lcm URL] [--duration S] [--realtime enforce|try|ignore] [--priority N]\n"
     "      runs the plant in real time (1 ms steps) behind a cannelloni UDP bus\n"
     "  exc-sim [--plant FILE] --plot-side-view OUT.png      side view of the arm at three poses\n"
     "  exc-sim [--plant FILE] --sweep OUT.png [--joint boom|stick|bucket] [--sweep-csv FILE]\n"
@@ -79,7 +85,8 @@ constexpr const char* kDescription =
 constexpr double kMaxDurationS = 365.0 * 24 * 3600;
 
 constexpr const char* kExitStatus =
-    "Exit status: 0 ok; 1 runtime failure; 2 bad arguments or a bad plant file.";
+    "Exit status: 0 ok; 1 runtime failure; 2 bad arguments, a bad plant file, or real-time\n"
+    "refused under --realtime=enforce.";
 
 /// A cannelloni URL is checked here, so that a bad port is a usage error naming --bus; other
 /// URLs are checked by the bus when it opens.
@@ -119,6 +126,16 @@ void build(CLI::App& app, Options& o) {
   // (the end time in ns must fit an int64: 1e300 wrapped).
   cli::add_number(app, "--duration", o.duration_s, cli::zero_or_between(1e-3, kMaxDurationS), "S",
                   "with --bus: stop after S seconds of simulated time (0: until SIGTERM / SIGINT)");
+  CLI::Option* rt =
+      app.add_option("--realtime", o.realtime,
+                     "with --bus: SCHED_FIFO + mlockall for the plant loop: enforce (refuse to run "
+                     "without them) | try (ask, run anyway) | ignore")
+          ->type_name("enforce|try|ignore")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"enforce", "try", "ignore"}).description(""));
+  CLI::Option* prio =
+      cli::add_integer(app, "--priority", o.priority, 1, 99,
+                       "with --bus: SCHED_FIFO priority of the plant loop, 1..99 (excavatord's: 80)");
   CLI::Option* side = cli::add_text(app, "--plot-side-view", o.side_view_png, "OUT.png",
                                     "plot a side view of the arm at three poses");
   CLI::Option* sweep = cli::add_text(app, "--sweep", o.sweep_png, "OUT.png",
@@ -130,6 +147,8 @@ void build(CLI::App& app, Options& o) {
   CLI::Option* sweep_csv = cli::add_text(app, "--sweep-csv", o.sweep_csv, "FILE",
                                          "sweep samples to FILE (default: OUT.png.csv; alone: no plot)");
   bus->excludes(side)->excludes(sweep)->excludes(sweep_csv);
+  rt->needs(bus);
+  prio->needs(bus);
   side->excludes(sweep)->excludes(sweep_csv);
 }
 
@@ -330,6 +349,18 @@ int serve(const exc::sim::PlantConfig& cfg, const Options& o) {
   sa.sa_handler = on_signal;
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+
+  // Real time for this (the plant loop's) thread only: the CSV writer thread already exists and
+  // keeps the normal policy.
+  exc::core::RealtimePolicy policy = exc::core::RealtimePolicy::kTry;
+  (void)exc::core::parse_realtime_policy(o.realtime, policy);  // the option's check allows only these
+  const exc::core::RealtimeResult rt = exc::core::configure_realtime(policy, o.priority);
+  std::printf("exc-sim: real-time: %s\n", rt.message.c_str());
+  if (!rt.ok) {
+    std::fprintf(stderr, "exc-sim: --realtime=enforce and real-time set-up failed: %s\n", rt.message.c_str());
+    if (csv != nullptr) (void)csv->close();
+    return exc::cli::kExitUsage;
+  }
 
   constexpr long kPeriodNs = 1'000'000;
   std::array<exc::can::CanFrame, 64> out{};

@@ -33,7 +33,11 @@ std::string drive_step(MachineLink& link, const std::array<double, 3>& axes, con
   // After a gap in our samples (the operator typing) the daemon wants the deadman re-pressed.
   const bool rearm =
       s != nullptr && (s->fault_code == kFaultTeleopTimeout || s->fault_code == kFaultDeadmanRearm);
-  (void)link.send_teleop(rearm ? std::array<double, 3>{0, 0, 0} : axes, !rearm);
+  // After any stop the daemon starts motion only from centred sticks (docs/SAFETY.md): one
+  // centred sample with the deadman held, then the demand again.
+  constexpr int kFaultSticksNotCentred = 26;  // exc::control::Fault::kSticksNotCentred
+  const bool centre = s != nullptr && s->fault_code == kFaultSticksNotCentred;
+  (void)link.send_teleop(rearm || centre ? std::array<double, 3>{0, 0, 0} : axes, !rearm);
   if (!link.advance()) return "the daemon went silent (" + link.describe() + ")";
   return stop_reason(link, stop);
 }

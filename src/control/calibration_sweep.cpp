@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 namespace exc::control {
@@ -57,6 +58,16 @@ const char* CalibrationSweepController::set_sweep(const CalibrationSweep& s, dou
   }
   if (!std::isfinite(s.theta_stop_rad)) return "rejected: theta_stop_rad must be finite";
   const int j = s.joint;
+  const core::JointModel& model = models_[static_cast<std::size_t>(j)];
+  const double deadzone = s.duty > 0.0 ? model.positive.deadzone : model.negative.deadzone;
+  const double min_duty = std::max(kMinSweepDuty, kMinSweepDutyOfDeadzone * deadzone);
+  if (std::abs(s.duty) < min_duty) {
+    // Named with the numbers: the operator sees which dead zone the machine file holds.
+    constexpr const char* kJoint[] = {"boom", "stick", "bucket"};
+    std::snprintf(refusal_.data(), refusal_.size(), "rejected: |duty| %.2g < %.2g (%s dead zone %.2f)",
+                  std::abs(s.duty), min_duty, kJoint[j], deadzone);
+    return refusal_.data();
+  }
   const double lo = limits_.joints.lower[j], hi = limits_.joints.upper[j];
   const double margin = margin_rad(j, s.duty);
   if (s.duty > 0.0 ? s.theta_stop_rad > hi - margin : s.theta_stop_rad < lo + margin) {

@@ -1,5 +1,8 @@
 #include "exc/control/modes.hpp"
 
+#include <cmath>
+#include <cstdio>
+
 namespace exc::control {
 
 const char* to_string(Mode m) noexcept {
@@ -79,11 +82,93 @@ const char* to_string(Fault f) noexcept {
     case Fault::kAutomationBlocked:
       return "stopped automation task still requested: send a new task";
     case Fault::kSticksNotCentred:
-      return "centre the sticks: after an enable, motion starts from neutral axes";
+      return "centre the sticks: after an enable or a stop, motion starts from neutral";
     case Fault::kCount:
       break;
   }
   return "unknown fault";
+}
+
+namespace {
+
+// A duration for a fault text: ms below a second, then seconds.
+void format_duration(double s, char* buf, std::size_t size) noexcept {
+  if (s < 0.9995) {
+    std::snprintf(buf, size, "%.0f ms", s * 1e3);
+  } else if (s < 999.5) {
+    std::snprintf(buf, size, "%.1f s", s);
+  } else {
+    std::snprintf(buf, size, "%.0f s", s);
+  }
+}
+
+}  // namespace
+
+const char* describe_fault(Fault f, int joint, double value, double limit, char* buf,
+                           std::size_t size) noexcept {
+  if (buf == nullptr || size == 0) return to_string(f);
+  const char* who = joint_name(joint);
+  const bool has_value = std::isfinite(value);
+  const bool has_limit = std::isfinite(limit);
+  char age[24];
+  char lim[24];
+  format_duration(value, age, sizeof age);
+  format_duration(limit, lim, sizeof lim);
+  const bool sensor = joint >= 0 && joint <= 3;
+  const bool link = joint >= 0 && joint <= 2;
+  switch (f) {
+    case Fault::kSensorMissing:
+      if (!sensor) break;
+      std::snprintf(buf, size, "%s inclinometer missing: never heard since start-up", who);
+      return buf;
+    case Fault::kSensorStale:
+      if (!sensor) break;
+      if (has_value && has_limit) {
+        std::snprintf(buf, size, "%s inclinometer stale: last sample %s ago (limit %s)", who, age, lim);
+      } else if (has_limit) {
+        std::snprintf(buf, size, "%s inclinometer stale: no sample within %s", who, lim);
+      } else {
+        std::snprintf(buf, size, "%s inclinometer stale", who);
+      }
+      return buf;
+    case Fault::kSensorFrozen:
+      if (!sensor) break;
+      if (has_value && has_limit) {
+        std::snprintf(buf, size, "%s inclinometer frozen: %.2f rad unchanged for %.2g s", who, value, limit);
+      } else {
+        std::snprintf(buf, size, "%s inclinometer frozen while the arm is commanded", who);
+      }
+      return buf;
+    case Fault::kSensorJump:
+      if (!sensor) break;
+      if (has_value && has_limit) {
+        std::snprintf(buf, size, "%s inclinometer jump to %.2f rad (limit %.2g rad per frame)", who, value,
+                      limit);
+      } else {
+        std::snprintf(buf, size, "%s inclinometer jump: implausible step", who);
+      }
+      return buf;
+    case Fault::kSensorError:
+      if (!sensor) break;
+      if (has_value) {
+        std::snprintf(buf, size, "%s inclinometer error: last valid sample %s ago", who, age);
+      } else {
+        std::snprintf(buf, size, "%s inclinometer error: no valid sample yet", who);
+      }
+      return buf;
+    case Fault::kAngleImplausible:
+      if (!link || !has_limit) break;
+      std::snprintf(buf, size, "%s angle %.3f rad implausible: beyond %.3f rad", who, value, limit);
+      return buf;
+    case Fault::kRateImplausible:
+      if (!link || !has_limit) break;
+      std::snprintf(buf, size, "%s rate %.2f rad/s implausible: above %.2f rad/s", who, value, limit);
+      return buf;
+    default:
+      break;
+  }
+  std::snprintf(buf, size, "%s", to_string(f));
+  return buf;
 }
 
 const char* joint_name(int joint) noexcept {

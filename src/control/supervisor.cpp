@@ -1,6 +1,7 @@
 #include "exc/control/supervisor.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "exc/core/machine_config.hpp"
 
@@ -69,6 +70,8 @@ SupervisorConfig supervisor_config_from(const core::MachineConfig& m, double pla
   c.teleop_timeout_s = m.safety.teleop_timeout_s;
   c.consecutive_overruns_fault = m.safety.consecutive_overruns_fault;
   c.max_plausible_rate_rad_s = m.safety.max_sensor_rate_rad_s;
+  c.frozen_time_s = m.safety.frozen_time_s;
+  c.max_jump_rad = m.safety.max_jump_rad;
   c.plc_status_timeout_s = m.plc.status_timeout_s;
   c.cycle_period_s = m.plc.command_period_s;
   c.plausible_range.lower = m.limits.joints.lower.array() - plausible_margin_rad;
@@ -88,13 +91,15 @@ void Supervisor::disengage() noexcept {
   plc_seen_enabled_ = false;
 }
 
-void Supervisor::latch(Fault f, int joint, std::int64_t now_ns) noexcept {
+void Supervisor::latch(const Condition& c, std::int64_t now_ns) noexcept {
   // Keep the first fault: it is the root cause; later ones are usually its consequences and
   // remain visible in `conditions`.
   if (out_.fault != Fault::kNone) return;
-  out_.fault = f;
-  out_.fault_joint = joint;
+  out_.fault = c.fault;
+  out_.fault_joint = c.joint;
   out_.fault_time_ns = now_ns;
+  out_.fault_value = c.value;
+  out_.fault_limit = c.limit;
 }
 
 Supervisor::Condition Supervisor::evaluate_conditions(const core::EstimatedState& e,
@@ -103,9 +108,11 @@ Supervisor::Condition Supervisor::evaluate_conditions(const core::EstimatedState
   // stops and operator first, then the loop and links, then sensors) is the one reported.
   Condition first;
   std::uint32_t mask = 0;
-  auto add = [&](Fault f, int joint) {
+  constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+  auto add = [&](Fault f, int joint, double value = std::numeric_limits<double>::quiet_NaN(),
+                 double limit = std::numeric_limits<double>::quiet_NaN()) {
     mask |= fault_bit(f);
-    if (first.fault == Fault::kNone) first = {f, joint};
+    if (first.fault == Fault::kNone) first = {f, joint, value, limit};
   };
   const std::int64_t now = in.now_ns;
   const std::int64_t slack_ns = to_ns(config_.cycle_period_s);
@@ -132,12 +139,42 @@ Supervisor::Condition Supervisor::evaluate_conditions(const core::EstimatedState
   for (int i = 0; i < core::kSensorCount; ++i) {
     const auto k = static_cast<std::size_t>(i);
     Fault f = sensor_fault(e.health[k]);
-    if (f == Fault::kNone) {
-      const double limit_ns = config_.sensor_stale_periods * config_.sensor_period_s[k] * kNsPerS;
-      if (static_cast<double>(estimate_age + e.sample_age_ns[k]) > limit_ns) f = Fault::kSensorStale;
+    const double stale_limit_s = config_.sensor_stale_periods * config_.sensor_period_s[k];
+    // The number each verdict is about, for the fault text (SupervisorOutput::fault_value).
+    const double age_s = static_cast<double>(estimate_age + e.sample_age_ns[k]) / kNsPerS;
+    double value = kNone, limit = kNone;
+    switch (e.health[k]) {
+      case core::SensorHealth::kOk:
+        if (age_s > stale_limit_s) {
+          f = Fault::kSensorStale;
+          value = age_s;
+          limit = stale_limit_s;
+        }
+        break;
+      case core::SensorHealth::kStale:
+        value = age_s;
+        limit = stale_limit_s;
+        break;
+      case core::SensorHealth::kRateStale:  // the stream that went quiet is the rate's
+        value = static_cast<double>(estimate_age + e.rate_age_ns[k]) / kNsPerS;
+        limit = stale_limit_s;
+        break;
+      case core::SensorHealth::kFrozen:
+        value = e.phi[i];
+        limit = config_.frozen_time_s;
+        break;
+      case core::SensorHealth::kJump:
+        value = e.phi[i];
+        limit = config_.max_jump_rad;
+        break;
+      case core::SensorHealth::kError:
+        value = e.sample_age_ns[k] >= 0 ? age_s : kNone;
+        break;
+      case core::SensorHealth::kNeverSeen:
+        break;
     }
     if (f != Fault::kNone) {
-      add(f, i);
+      add(f, i, value, limit);
       sensors_ok = false;
     }
   }
@@ -147,13 +184,15 @@ Supervisor::Condition Supervisor::evaluate_conditions(const core::EstimatedState
       const double th = e.theta[j];
       if (!std::isfinite(th) || th < config_.plausible_range.lower[j] ||
           th > config_.plausible_range.upper[j]) {
-        add(Fault::kAngleImplausible, j);
+        const bool low = th < config_.plausible_range.lower[j];
+        add(Fault::kAngleImplausible, j, th,
+            low ? config_.plausible_range.lower[j] : config_.plausible_range.upper[j]);
       }
     }
     for (int j = 0; j < 3; ++j) {
       const double w = e.omega[j];
       if (!std::isfinite(w) || std::abs(w) > config_.max_plausible_rate_rad_s)
-        add(Fault::kRateImplausible, j);
+        add(Fault::kRateImplausible, j, w, config_.max_plausible_rate_rad_s);
     }
   }
   if (!e.valid || estimate_age > slack_ns || estimate_age < -slack_ns)
@@ -178,6 +217,8 @@ SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
   out_.abort_task = false;
   out_.enable_blocker = cond.fault;
   out_.enable_blocker_joint = cond.joint;
+  out_.enable_blocker_value = cond.value;
+  out_.enable_blocker_limit = cond.limit;
 
   // 1. Faults while engaged latch and drop to neutral in this very cycle.
   if (engaged_) {
@@ -192,7 +233,7 @@ SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
     }
     if (f.fault != Fault::kNone) {
       out_.conditions |= fault_bit(f.fault);
-      latch(f.fault, f.joint, now);
+      latch(f, now);
       disengage();
     }
   }
@@ -200,9 +241,23 @@ SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
   // Rule 8: another client in control (or none) never inherits this engagement.
   if (engaged_ && in.control_epoch != engaged_epoch_) disengage();
 
+  // Rule 9: from here on no motion before a neutral sample received after this cycle's (the one
+  // held now predates the interruption, whoever sent it).
+  const TeleopInput& t = in.teleop;
+  auto need_centred = [&]() {
+    if (sticks_centred_needed_) return;
+    sticks_centred_needed_ = true;
+    centred_after_ns_ = t.present && t.receive_ns > now ? t.receive_ns : now;
+  };
+
   // 2. Disable wins over enable; both are explicit operator requests.
   if (in.task.disable) {
     disengage();
+  } else if (in.task.enable && engaged_) {
+    // A repeated enable is answered as every enable is (rule 9): it re-arms, so the arm stops
+    // until the operator has centred the sticks, instead of carrying on under a deflected stick.
+    sticks_centred_needed_ = false;
+    need_centred();
   } else if (in.task.enable && !engaged_) {
     // An enable that arrives in the cycle a fault latched was sent before the operator could
     // see that fault: it does not clear it.
@@ -214,16 +269,22 @@ SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
       plc_seen_enabled_ = false;
       deadman_rearm_needed_ = false;
       // An enable must not start the arm with the sticks already deflected (the operator might
-      // be holding them from before the fault): motion waits for one centred sample.
-      sticks_centred_needed_ = true;
+      // be holding them from before the fault): motion waits for one centred sample, sent after
+      // the enable (the sample held now may be the previous holder's, or from before the stop).
+      sticks_centred_needed_ = false;
+      need_centred();
       out_.fault = Fault::kNone;
       out_.fault_joint = kNoJoint;
       out_.fault_time_ns = 0;
+      out_.fault_value = std::numeric_limits<double>::quiet_NaN();
+      out_.fault_limit = std::numeric_limits<double>::quiet_NaN();
     } else {
       out_.enable_refused = true;
       if (cond.fault == Fault::kNone) {
         out_.enable_blocker = out_.fault;
         out_.enable_blocker_joint = out_.fault_joint;
+        out_.enable_blocker_value = out_.fault_value;
+        out_.enable_blocker_limit = out_.fault_limit;
       }
     }
   }
@@ -231,15 +292,17 @@ SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
 
   // 3. Teleop freshness by local receive time; a receive time up to one cycle after now is a
   //    command stamped later in this cycle by the receiving thread.
-  const TeleopInput& t = in.teleop;
+  //    Rule 8: a sample accepted under another control epoch is not this holder's command.
+  const bool teleop_present = t.present && t.control_epoch == in.control_epoch;
   const std::int64_t teleop_age = now - t.receive_ns;
-  const bool teleop_fresh = t.present && teleop_age <= to_ns(config_.teleop_timeout_s) &&
+  const bool teleop_fresh = teleop_present && teleop_age <= to_ns(config_.teleop_timeout_s) &&
                             teleop_age >= -to_ns(config_.cycle_period_s);
-  if (t.present && !teleop_fresh && t.deadman && engaged_) deadman_rearm_needed_ = true;
+  if (teleop_present && !teleop_fresh && t.deadman && engaged_) deadman_rearm_needed_ = true;
   if (teleop_fresh && !t.deadman) deadman_rearm_needed_ = false;
-  if (teleop_fresh && t.deadman && t.axes_neutral) sticks_centred_needed_ = false;
+  const bool neutral_command = teleop_fresh && t.deadman && t.axes_neutral;
+  if (neutral_command && t.receive_ns > centred_after_ns_) sticks_centred_needed_ = false;
   auto teleop_gate = [&]() -> Fault {
-    if (!t.present) return Fault::kNoCommand;
+    if (!teleop_present) return Fault::kNoCommand;
     if (!teleop_fresh) return Fault::kTeleopTimeout;
     if (deadman_rearm_needed_) return Fault::kDeadmanRearm;
     if (!t.deadman) return Fault::kDeadmanReleased;
@@ -289,6 +352,10 @@ SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
   out_.motion_allowed = why == Fault::kNone && want != Mode::kNeutral;
   out_.mode = out_.motion_allowed ? want : Mode::kNeutral;
   out_.inhibit = out_.motion_allowed ? Fault::kNone : why;
+
+  // Rule 9: an engaged cycle without motion is an interruption, unless it only waits for the PLC
+  // (the enable already asked for centred sticks) or the operator is sending a neutral command.
+  if (engaged_ && !out_.motion_allowed && why != Fault::kPlcNotEnabled && !neutral_command) need_centred();
 
   // 5. A stopped automation task is cancelled, not paused: the trajectory it was following is
   //    no longer where the arm is. Waiting for the PLC right after enable is not a stop.

@@ -1,6 +1,7 @@
 #include "exc/core/estimator.hpp"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace exc::core {
@@ -116,11 +117,20 @@ const EstimatedState& Estimator::update(std::int64_t now_ns,
     c.jumped = false;
     if (!should_change) c.changed_time_ns = c.last_time_ns;  // a still link may repeat its value
     state_.health[static_cast<std::size_t>(i)] = h;
-    state_.sample_age_ns[static_cast<std::size_t>(i)] = c.seen ? now_ns - c.last_receive_ns : 0;
+    state_.sample_age_ns[static_cast<std::size_t>(i)] = c.seen ? now_ns - c.last_receive_ns : kNeverHeardNs;
+    state_.rate_age_ns[static_cast<std::size_t>(i)] =
+        config_.rate_frames[static_cast<std::size_t>(i)] && c.seen
+            ? now_ns - (c.rate_seen ? c.rate_receive_ns : c.first_receive_ns)
+            : kNeverHeardNs;
     if (h != SensorHealth::kOk) all_ok = false;
     if (c.seen) {
       phi[i] = std::remainder(have_fit ? value : c.last_phi, 2.0 * std::numbers::pi);  // report (-pi, pi]
       rate[i] = have_fit ? slope : 0.0;
+    } else {
+      // Never heard: its angle is unknown. NaN carries that through Eq. (1) and (2) into exactly
+      // the joints and the pose that depend on it (a zero here made up a pose: theta = [0 pi 0]).
+      phi[i] = std::numeric_limits<double>::quiet_NaN();
+      rate[i] = std::numeric_limits<double>::quiet_NaN();
     }
   }
   state_.time_ns = now_ns;

@@ -15,7 +15,6 @@ add_library(exc_daemon STATIC
   options.cpp
   pacer.cpp
   plc_link.cpp
-  realtime.cpp
   sensor_frontend.cpp
 )
 target_include_directories(exc_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -96,7 +96,7 @@ bool ControlLoop::send_neutral() noexcept {
 void ControlLoop::handle_task(const lcm::TaskCommand& t) noexcept {
   // The status is stamped with the cycle's time when it is published.
   control_client_ = t.control_client;  // who holds control, not who sent this
-  control_epoch_ = t.control_epoch;
+  note_control_epoch(t.control_epoch);
   const std::int64_t seq = t.seq;
   switch (t.kind) {
     case lcm::TaskKind::kEnable:
@@ -199,14 +199,35 @@ void ControlLoop::note_sensor_age(std::int64_t send_ns) noexcept {
   counts_.age_oldest_max_ns = std::max(counts_.age_oldest_max_ns, age_.oldest_ns);
 }
 
+namespace {
+// Epochs count up by one per change of holder (uint32, wrapping): a is after b.
+bool epoch_after(std::uint32_t a, std::uint32_t b) noexcept {
+  return static_cast<std::int32_t>(a - b) > 0;
+}
+}  // namespace
+
+void ControlLoop::note_control_epoch(std::uint32_t epoch) noexcept {
+  // The teleop mailbox and the task queue are read one after the other, so a sample accepted
+  // before a change of holder can be read after it: the loop's epoch never goes back.
+  if (!epoch_after(epoch, control_epoch_)) return;
+  control_epoch_ = epoch;
+  // Another holder (or none): the previous holder's last sample is dropped, so its axes drive
+  // nothing and its centred sticks never arm the new holder (supervisor rule 8).
+  if (have_teleop_ && teleop_.control_epoch != epoch) {
+    teleop_ = lcm::TeleopCommand{};
+    have_teleop_ = false;
+  }
+}
+
 void ControlLoop::read_commands(std::int64_t now_ns) noexcept {
   lcm::TeleopCommand t;
-  // Only the newest teleop sample matters; stamp it with the loop's clock (see the header).
-  if (commands_.read_teleop(t)) {
+  // Only the newest teleop sample matters; stamp it with the loop's clock (see the header). One
+  // from before the current holder took control is not a command any more.
+  if (commands_.read_teleop(t) && !epoch_after(control_epoch_, t.control_epoch)) {
+    note_control_epoch(t.control_epoch);
     teleop_ = t;
     teleop_.receive_time_ns = now_ns;
     have_teleop_ = true;
-    control_epoch_ = t.control_epoch;
     ++counts_.teleop_accepted;
   }
   tasks_.begin_cycle();
@@ -265,6 +286,7 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
     in.teleop.receive_ns = teleop_.receive_time_ns;
     in.teleop.deadman = teleop_.deadman;
     in.teleop.requested_mode = to_control(teleop_.mode);
+    in.teleop.control_epoch = teleop_.control_epoch;
     in.teleop.axes_neutral = true;
     for (double a : teleop_.axes) {
       if (!(std::abs(a) <= kCentredAxis)) in.teleop.axes_neutral = false;
@@ -405,8 +427,11 @@ void ControlLoop::fill_snapshot(std::int64_t now_ns, const PacerStats& pacer,
     s.phi[static_cast<std::size_t>(i)] = e.phi[i];
     s.sensor_health[static_cast<std::size_t>(i)] =
         static_cast<std::int8_t>(e.health[static_cast<std::size_t>(i)]);
-    s.sensor_age_s[static_cast<std::size_t>(i)] =
-        static_cast<double>(e.sample_age_ns[static_cast<std::size_t>(i)]) * 1e-9;
+    // Never heard: +infinity (arm_state_t.lcm), so that any "age below a limit" test says stale.
+    const std::int64_t age_ns = e.sample_age_ns[static_cast<std::size_t>(i)];
+    s.sensor_age_s[static_cast<std::size_t>(i)] = age_ns == core::kNeverHeardNs
+                                                      ? std::numeric_limits<double>::infinity()
+                                                      : static_cast<double>(age_ns) * 1e-9;
   }
   s.stick_end_x = e.pose.stick_end_m.x();
   s.stick_end_z = e.pose.stick_end_m.y();
@@ -417,9 +442,25 @@ void ControlLoop::fill_snapshot(std::int64_t now_ns, const PacerStats& pacer,
   s.mode = to_wire_mode(sup);
   s.enabled = sup.engaged;
   s.bucket_lock = control_out_.bucket_locked;  // on only in cycles where Eq. (15) drives the bucket
-  const control::Fault shown = sup.fault != control::Fault::kNone ? sup.fault : sup.inhibit;
+  // The latched fault; else, while disengaged, what would refuse an enable now (a sensor never
+  // heard, a silent PLC: "not enabled" alone hid it); else why this cycle does not move.
+  control::Fault shown = sup.inhibit;
+  int joint = control::kNoJoint;
+  double value = std::numeric_limits<double>::quiet_NaN(), limit = value;
+  if (sup.fault != control::Fault::kNone) {
+    shown = sup.fault;
+    joint = sup.fault_joint;
+    value = sup.fault_value;
+    limit = sup.fault_limit;
+  } else if (!sup.engaged && sup.enable_blocker != control::Fault::kNone) {
+    shown = sup.enable_blocker;
+    joint = sup.enable_blocker_joint;
+    value = sup.enable_blocker_value;
+    limit = sup.enable_blocker_limit;
+  }
   s.fault_code = static_cast<std::int32_t>(shown);
-  s.set_fault_text(control::to_string(shown));
+  std::array<char, 64> text{};  // the wire's fault_text holds 63 characters
+  s.set_fault_text(control::describe_fault(shown, joint, value, limit, text.data(), text.size()));
   s.cycle_time_s = static_cast<double>(monotonic_ns() - cycle_start_ns) * 1e-9;
   s.jitter_s = static_cast<double>(pacer.last_jitter_ns) * 1e-9;
   s.overrun_count = pacer.overruns;

@@ -194,6 +194,8 @@ class ControlLoop {
   void drain_bus() noexcept;
   void note_sensor_age(std::int64_t send_ns) noexcept;
   void read_commands(std::int64_t now_ns) noexcept;
+  /// The gate's control epoch of a command just read; a newer one drops the held teleop sample.
+  void note_control_epoch(std::uint32_t epoch) noexcept;
   /// A task_cmd_t: decoded (loop_mapping.hpp) and handed to the task state machine.
   void handle_task(const lcm::TaskCommand& t) noexcept;
   /// The state machine's status with the loop's fields (who holds control, enabled).

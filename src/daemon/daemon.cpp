@@ -12,6 +12,7 @@
 #include <mutex>
 #include <optional>
 #include <ostream>
+#include <string>
 #include <thread>
 
 #include "bus_backends.hpp"
@@ -60,6 +61,57 @@ const char* task_state_name(std::int8_t state) {
   }
 }
 
+// One console line of EXC_STATE. A pose is printed only when the estimate has one (a sensor never
+// heard makes its angles NaN: "theta=[unknown]", not a made-up pose); the sensors' part names every
+// sensor that is not healthy, with its age ("boom never heard", "stick stale 41 ms").
+std::string status_line(const lcm::ArmStateSnapshot& s) {
+  constexpr const char* kSensor[] = {"boom", "stick", "bucket", "cab"};
+  // core::SensorHealth's values, short (core::to_string's are sentences).
+  constexpr const char* kHealth[] = {"ok", "never heard", "stale", "frozen", "jump", "error", "rate stale"};
+  auto health_name = [&](std::int8_t v) { return v >= 0 && v <= 6 ? kHealth[v] : "unknown"; };
+  char buf[160];
+  std::snprintf(
+      buf, sizeof buf, "t=%7.2fs mode=%-16s ", static_cast<double>(s.time_ns) * 1e-9,
+      control::to_string(static_cast<control::Mode>(s.mode == exc::arm_state_t::MODE_FAULT ? 0 : s.mode)));
+  std::string line = buf;
+  const bool pose = std::all_of(s.theta.begin(), s.theta.end(), [](double t) { return std::isfinite(t); }) &&
+                    std::isfinite(s.tip_x) && std::isfinite(s.tip_z);
+  if (pose) {
+    std::snprintf(buf, sizeof buf, "theta=[%6.3f %6.3f %6.3f] tip=(%6.3f, %6.3f) m ", s.theta[0], s.theta[1],
+                  s.theta[2], s.tip_x, s.tip_z);
+  } else {
+    std::snprintf(buf, sizeof buf, "theta=[unknown] tip=unknown ");
+  }
+  line += buf;
+  std::snprintf(buf, sizeof buf, "duty=[%5.2f %5.2f %5.2f] ", s.duty[0], s.duty[1], s.duty[2]);
+  line += buf;
+  std::string bad;
+  for (std::size_t i = 0; i < 4; ++i) {
+    if (s.sensor_health[i] == 0) continue;
+    if (static_cast<core::SensorHealth>(s.sensor_health[i]) == core::SensorHealth::kNeverSeen) {
+      std::snprintf(buf, sizeof buf, "%s%s never heard", bad.empty() ? "" : ", ", kSensor[i]);
+    } else if (!std::isfinite(s.sensor_age_s[i])) {
+      std::snprintf(buf, sizeof buf, "%s%s %s, no valid sample", bad.empty() ? "" : ", ", kSensor[i],
+                    health_name(s.sensor_health[i]));
+    } else {
+      std::snprintf(buf, sizeof buf, "%s%s %s %.0f ms", bad.empty() ? "" : ", ", kSensor[i],
+                    health_name(s.sensor_health[i]), 1e3 * s.sensor_age_s[i]);
+    }
+    bad += buf;
+  }
+  if (bad.empty()) {
+    std::snprintf(buf, sizeof buf, "sensor age %2.0f ms",
+                  1e3 * *std::max_element(s.sensor_age_s.begin(), s.sensor_age_s.end()));
+    line += buf;
+  } else {
+    line += "sensors: " + bad;
+  }
+  line += "  ";
+  line += s.fault_code != 0 ? s.fault_text.data() : "ok";
+  line += "\n";
+  return line;
+}
+
 // Prints one status line per interval from its own thread, so the loop never writes to a terminal.
 class Console {
  public:
@@ -86,17 +138,7 @@ class Console {
       }
       lcm::ArmStateSnapshot s;
       if (!io_.read_console(s)) continue;
-      char line[256];
-      std::snprintf(
-          line, sizeof line,
-          "t=%7.2fs mode=%-16s theta=[%6.3f %6.3f %6.3f] tip=(%6.3f, %6.3f) m duty=[%5.2f %5.2f %5.2f] "
-          "sensor age %2.0f ms  %s\n",
-          static_cast<double>(s.time_ns) * 1e-9,
-          control::to_string(static_cast<control::Mode>(s.mode == exc::arm_state_t::MODE_FAULT ? 0 : s.mode)),
-          s.theta[0], s.theta[1], s.theta[2], s.tip_x, s.tip_z, s.duty[0], s.duty[1], s.duty[2],
-          1e3 * *std::max_element(s.sensor_age_s.begin(), s.sensor_age_s.end()),
-          s.fault_code != 0 ? s.fault_text.data() : "ok");
-      out_ << line << std::flush;
+      out_ << status_line(s) << std::flush;
     }
   }
 

@@ -1,35 +1,15 @@
-// Real-time set-up of the loop thread: mlockall and SCHED_FIFO, after libfranka's
-// RealtimeConfig and ros2_control's realtime_tools. Start-up only (may allocate, never throws).
+// The daemon's real-time set-up is the shared one of exc/core/realtime.hpp (exc-sim uses it too);
+// these names keep the daemon's code as it was.
 #pragma once
 
-#include <string>
+#include "exc/core/realtime.hpp"
 
 namespace exc::daemon {
 
-enum class RealtimePolicy {
-  kEnforce,  ///< refuse to run without SCHED_FIFO and locked memory (the cab PC)
-  kTry,      ///< ask for them, report what was granted, run anyway (default)
-  kIgnore,   ///< do not ask (tests, simulation on a laptop)
-};
-
-/// Parses "enforce" | "try" | "ignore"; false on anything else.
-bool parse_realtime_policy(const std::string& text, RealtimePolicy& out) noexcept;
-
-struct RealtimeResult {
-  bool ok = true;  ///< false only when the policy is kEnforce and something failed
-  bool memory_locked = false;
-  bool fifo = false;
-  std::string message;  ///< what was granted or refused, for the log
-};
-
-/// Moves the calling thread to SCHED_OTHER if it runs under a real-time policy (the unit's
-/// CPUSchedulingPolicy=fifo gives the whole process FIFO). Called before the LCM and console
-/// threads are created, so they inherit the normal policy; the loop thread then asks for FIFO
-/// again in configure_realtime(). Returns true when the thread was real-time.
-bool demote_to_normal_scheduling() noexcept;
-
-/// Locks memory (mlockall current and future), pre-faults `stack_bytes` of stack, and sets
-/// SCHED_FIFO at `priority` for the calling thread, as the policy asks.
-RealtimeResult configure_realtime(RealtimePolicy policy, int priority, std::size_t stack_bytes = 512 * 1024);
+using core::configure_realtime;
+using core::demote_to_normal_scheduling;
+using core::parse_realtime_policy;
+using core::RealtimePolicy;
+using core::RealtimeResult;
 
 }  // namespace exc::daemon

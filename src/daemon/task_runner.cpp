@@ -205,6 +205,8 @@ const char* TaskRunner::start_dig(const planning::DigRequest& r, const core::Est
   if (why == nullptr) {
     if (const char* e = planning::validate(r)) {
       why = refuse(e);
+    } else if (const char* far = planning::check_reach(planner_.arm(), r, reason_text_)) {
+      why = refuse(far);
     } else {
       const planning::PlanResult res =
           planning::plan_dig_cycle(planner_, r, dig_settings_, 0, est.theta, plan_scratch_);
@@ -229,6 +231,8 @@ const char* TaskRunner::start_grade(const planning::GradeRequest& r, const core:
     double bucket = 0.0;
     if (const char* e = planning::validate(r)) {
       why = refuse(e);
+    } else if (const char* far = planning::check_reach(planner_.arm(), r, reason_text_)) {
+      why = refuse(far);
     } else {
       const planning::PlanResult res =
           planning::plan_grade(planner_, r, grade_settings_, est.theta, plan_scratch_, bucket);
@@ -280,10 +284,24 @@ void TaskRunner::preempt_by_teleop(bool deadman, bool axes_centred) noexcept {
     end(TaskState::kCancelled, "operator teleop input took over");
 }
 
+const char* TaskRunner::stop_reason(const control::SupervisorOutput& sup) noexcept {
+  // A latched fault with its sensor or joint and numbers; a stop that latches nothing (deadman,
+  // timeout, cab lever's inhibit) is the supervisor's inhibit.
+  if (sup.fault == control::Fault::kNone) return control::to_string(sup.inhibit);
+  return control::describe_fault(sup.fault, sup.fault_joint, sup.fault_value, sup.fault_limit,
+                                 reason_text_.data(), reason_text_.size());
+}
+
 void TaskRunner::note_enable(const control::SupervisorOutput& sup) noexcept {
   if (!input_.enable || input_.disable) return;
   status_.state = sup.enable_refused ? TaskState::kRejected : TaskState::kSucceeded;
-  status_.set_message(sup.enable_refused ? control::to_string(sup.enable_blocker) : "enabled");
+  if (sup.enable_refused) {
+    // The blocker with its sensor and numbers ("boom inclinometer stale: last sample ...").
+    (void)control::describe_fault(sup.enable_blocker, sup.enable_blocker_joint, sup.enable_blocker_value,
+                                  sup.enable_blocker_limit, status_.message.data(), status_.message.size());
+  } else {
+    status_.set_message("enabled");
+  }
   dirty_ = true;
 }
 
@@ -300,7 +318,7 @@ void TaskRunner::update_trajectory(const control::SupervisorOutput& sup,
   // it — the arm is no longer where the trajectory is — and so does a tolerance violation; both
   // are published with their reason.
   if (sup.abort_task) {
-    end(TaskState::kFailed, control::to_string(sup.inhibit));
+    end(TaskState::kFailed, stop_reason(sup));
     return;
   }
   if (out.active != control::ControllerKind::kTrajectory) return;  // waiting for the PLC
@@ -331,7 +349,7 @@ void TaskRunner::update_sweep(const control::SupervisorOutput& sup, const contro
   // Any stop the supervisor imposes (fault, cab lever, deadman, teleop timeout, disable) ends the
   // run: the data so far stays in EXC_STATE, the collect procedure decides whether to repeat it.
   if (sup.abort_task) {
-    end(TaskState::kFailed, control::to_string(sup.fault != control::Fault::kNone ? sup.fault : sup.inhibit));
+    end(TaskState::kFailed, stop_reason(sup));
     return;
   }
   if (out.active != control::ControllerKind::kCalibrationSweep) return;  // waiting for the PLC
@@ -362,7 +380,7 @@ void TaskRunner::update_sweep(const control::SupervisorOutput& sup, const contro
 void TaskRunner::update_dig_grade(const control::SupervisorOutput& sup, const control::ModeManagerOutput& out,
                                   const core::EstimatedState& est) noexcept {
   if (sup.abort_task) {
-    end(TaskState::kFailed, control::to_string(sup.inhibit));
+    end(TaskState::kFailed, stop_reason(sup));
     return;
   }
   const bool mine =

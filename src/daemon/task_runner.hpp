@@ -164,6 +164,8 @@ class TaskRunner {
   /// A planned dig or grade, loaded: it runs from its first cycle.
   void run_dig_grade(control::Mode mode, const char* message) noexcept;
   void end(TaskState state, const char* reason) noexcept;
+  /// Why the supervisor stopped the running task, with the fault's numbers (reason_text_).
+  const char* stop_reason(const control::SupervisorOutput& sup) noexcept;
   void update_trajectory(const control::SupervisorOutput& sup,
                          const control::ModeManagerOutput& out) noexcept;
   void update_sweep(const control::SupervisorOutput& sup, const control::ModeManagerOutput& out,
@@ -190,6 +192,7 @@ class TaskRunner {
   int task_cycle_ = 0;
   double grade_bucket_rad_;
   std::array<char, 64> task_text_{};
+  std::array<char, 64> reason_text_{};  // a formatted reason (out of reach, a fault's numbers)
 
   TaskStatus status_{};
   bool dirty_ = true;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <initializer_list>
 #include <limits>
 
 namespace exc::planning {
@@ -134,7 +136,9 @@ Eigen::Vector2d grade_end(const GradeRequest& g) noexcept {
 
 const char* validate(const DigRequest& r) noexcept {
   if (!r.point.allFinite()) return "dig: the excavation point is not finite";
-  if (!(r.depth_m > 0.0 && r.depth_m <= 2.0)) return "dig: depth_m must be in (0, 2] m";
+  static_assert(kMinDigDepthM == 0.05 && kMaxDigDepthM == 2.0, "the reason below names them");
+  if (!(r.depth_m >= kMinDigDepthM && r.depth_m <= kMaxDigDepthM))
+    return "dig: depth_m must be in [0.05, 2] m";
   if (r.has_dump && !r.dump.allFinite()) return "dig: the dump point is not finite";
   if (r.cycles < 1 || r.cycles > DigSettings::kMaxCycles) return "dig: cycles must be 1..10";
   if (std::isnan(r.dug_m) != std::isnan(r.layer_m)) return "dig: dug_m and layer_m are set together";
@@ -142,6 +146,40 @@ const char* validate(const DigRequest& r) noexcept {
     return "dig: dug_m must be in [0, 20] m and layer_m in (0, 2] m";
   }
   return nullptr;
+}
+
+double arm_reach_m(const core::ArmParameters& arm) noexcept {
+  return arm.l1_m + arm.l2_m + arm.bucket_tip_m;
+}
+
+namespace {
+
+// The first of `points` beyond the reach, reported into buf; nullptr when all are within it.
+const char* reach_reason(const core::ArmParameters& arm, const char* task,
+                         std::initializer_list<Eigen::Vector2d> points, std::span<char> buf) noexcept {
+  const double reach = arm_reach_m(arm);
+  for (const Eigen::Vector2d& p : points) {
+    // Compared by coordinate first: the norm of (1e300, 1e300) overflows to inf, which would
+    // still be "beyond", but a finite reason reads better from the coordinates themselves.
+    if (std::abs(p.x()) <= reach && std::abs(p.y()) <= reach && p.norm() <= reach) continue;
+    if (buf.empty()) return "out of reach";
+    std::snprintf(buf.data(), buf.size(), "%s: out of reach: x=%.3g z=%.3g m, arm's reach %.3g m", task,
+                  p.x(), p.y(), reach);
+    return buf.data();
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+const char* check_reach(const core::ArmParameters& arm, const DigRequest& r, std::span<char> buf) noexcept {
+  const Eigen::Vector2d bottom = r.point - Eigen::Vector2d(0.0, r.depth_m);
+  if (r.has_dump) return reach_reason(arm, "dig", {r.point, bottom, r.dump}, buf);
+  return reach_reason(arm, "dig", {r.point, bottom}, buf);
+}
+
+const char* check_reach(const core::ArmParameters& arm, const GradeRequest& r, std::span<char> buf) noexcept {
+  return reach_reason(arm, "grade", {r.start, grade_end(r)}, buf);
 }
 
 const char* validate(const GradeRequest& r) noexcept {

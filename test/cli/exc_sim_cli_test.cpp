@@ -183,5 +183,43 @@ TEST_F(ExcSimInput, OutputPathsThatAreDirectoriesAreUsageErrors) {
   }
 }
 
+// --realtime / --priority, as excavatord's: the plant loop asks for SCHED_FIFO and locked memory
+// (a plant stalled by a busy VM starves the daemon of sensor frames: its 25 ms staleness trips).
+TEST(ExcSimCli, RealtimeIsExcavatordsOption) {
+  const ProgramRun help = sim("--help");
+  for (const char* text : {"--realtime enforce|try|ignore", "(default: try)", "--priority", "(default: 70)"})
+    EXPECT_NE(help.out.find(text), std::string::npos) << text << " not in\n" << help.out;
+  const std::string bus = " --bus cannelloni:127.0.0.1:21994:21995 --duration 0.05";
+  for (const std::string& args :
+       {"--realtime on" + bus, "--realtime=" + bus, "--priority 0" + bus, "--priority 100" + bus,
+        "--priority 1.5" + bus, std::string("--realtime try --sweep /tmp/x.png")}) {
+    const ProgramRun r = sim(args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.out;
+    EXPECT_NE(r.out.find(flag_of(args)), std::string::npos) << args << ": " << r.out;
+  }
+  const ProgramRun ignore = sim("--realtime ignore" + bus);
+  EXPECT_EQ(ignore.code, 0) << ignore.out;
+  EXPECT_NE(ignore.out.find("real-time: real-time scheduling not requested"), std::string::npos)
+      << ignore.out;
+  // try: what was granted is reported, and the plant is served either way.
+  const ProgramRun attempt = sim("--realtime=try --priority 11" + bus);
+  EXPECT_EQ(attempt.code, 0) << attempt.out;
+  const bool fifo = attempt.out.find("SCHED_FIFO priority 11") != std::string::npos;
+  const bool refused = attempt.out.find("SCHED_FIFO refused") != std::string::npos;
+  EXPECT_TRUE(fifo != refused) << attempt.out;
+  EXPECT_NE(attempt.out.find("stopped at t ="), std::string::npos) << attempt.out;
+  // enforce: runs where both are granted, else exits 2 saying why, before serving anything.
+  const ProgramRun enforce = sim("--realtime=enforce --priority 11" + bus);
+  const bool locked = enforce.out.find("memory locked") != std::string::npos;
+  if (fifo && locked) {
+    EXPECT_EQ(enforce.code, 0) << enforce.out;
+  } else {
+    EXPECT_EQ(enforce.code, 2) << enforce.out;
+    EXPECT_NE(enforce.out.find("--realtime=enforce and real-time set-up failed"), std::string::npos)
+        << enforce.out;
+    EXPECT_EQ(enforce.out.find("stopped at t ="), std::string::npos) << enforce.out;
+  }
+}
+
 }  // namespace
 }  // namespace exc::test

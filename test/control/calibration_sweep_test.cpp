@@ -148,6 +148,24 @@ TEST(CalibrationSweep, AJointThatDoesNotMoveStopsAfterStallTime) {
   EXPECT_EQ(o.duty[0], 0.0);
 }
 
+// A duty far inside the dead zone cannot move the joint: refused with the numbers. The
+// calibration's own probes below the file's dead zone (exc-fit-joints collect's levels from 0.1)
+// are still accepted: they measure where motion starts.
+TEST(CalibrationSweep, RefusesADutyFarInsideTheDeadZoneAndKeepsTheCalibrationsProbes) {
+  CalibrationSweepController c(test_models(), limits(), {});  // dead zone 0.2 both ways
+  EXPECT_STREQ(c.set_sweep({1, -1e-300, 0.9}, 1.8), "rejected: |duty| 1e-300 < 0.067 (stick dead zone 0.20)");
+  EXPECT_FALSE(c.has_sweep());
+  EXPECT_STREQ(c.set_sweep({0, 0.06, 0.8}, 0.0), "rejected: |duty| 0.06 < 0.067 (boom dead zone 0.20)");
+  EXPECT_EQ(c.set_sweep({0, 0.1, 0.8}, 0.0), nullptr);  // collect's lowest level
+  EXPECT_EQ(c.set_sweep({1, -0.1, 0.9}, 1.8), nullptr);
+  // A joint model without a dead zone still refuses what the PLC frame cannot tell from 0.
+  core::JointModels models = test_models();
+  models[2].positive.deadzone = 0.0;
+  CalibrationSweepController none(models, limits(), {});
+  EXPECT_STREQ(none.set_sweep({2, 0.005, 2.0}, 0.0), "rejected: |duty| 0.005 < 0.01 (bucket dead zone 0.00)");
+  EXPECT_EQ(none.set_sweep({2, 0.01, 2.0}, 0.0), nullptr);
+}
+
 TEST(CalibrationSweep, RefusesBadParameters) {
   CalibrationSweepController c(test_models(), limits(), {});
   EXPECT_NE(c.set_sweep({3, 0.5, 0.5}, 0.0), nullptr);

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <type_traits>
@@ -45,7 +46,12 @@ struct Rig {
     est.time_ns = in.now_ns;
     if (sensors_streaming) est.sample_age_ns.fill(3 * kMs);
     if (plc_streaming) in.plc.last_valid_ns = in.now_ns - 2 * kMs;
-    if (teleop_streaming) in.teleop.receive_ns = in.now_ns - 4 * kMs;
+    // A streaming client's samples are accepted in the current control epoch (the gate stamps
+    // them); a silent one's last sample keeps the epoch it came in.
+    if (teleop_streaming) {
+      in.teleop.receive_ns = in.now_ns - 4 * kMs;
+      in.teleop.control_epoch = in.control_epoch;
+    }
     out = sup.update(est, in);
     // What the PLC will report next cycle.
     if (plc_follows) in.plc.state = out.request_plc_enable ? PlcState::kEnabled : PlcState::kNeutral;
@@ -133,7 +139,8 @@ TEST(SupervisorEnable, ExplicitEnableRequestsPlcEnableAndMovesOncePlcReportsEnab
   EXPECT_TRUE(r.out.engaged);
   EXPECT_TRUE(r.out.request_plc_enable);
   expect_stopped(r.out);
-  EXPECT_EQ(r.out.inhibit, Fault::kPlcNotEnabled);
+  // Rule 9: the sample held in the enable's cycle was sent before it; the next one arms.
+  EXPECT_EQ(r.out.inhibit, Fault::kSticksNotCentred);
   r.step();
   EXPECT_TRUE(r.out.motion_allowed);
   EXPECT_EQ(r.out.mode, Mode::kJointTeleop);
@@ -265,6 +272,185 @@ TEST(SupervisorHandOver, ControlReleasedDisengages) {
   EXPECT_FALSE(r.out.request_plc_enable);
 }
 
+// Rule 8, the sample's epoch: A hands over with its last sample centred and the deadman held,
+// still fresh when B enables. It is A's command, not B's: it neither drives nor arms B.
+TEST(SupervisorHandOver, ThePreviousHoldersFreshCentredSampleDoesNotArmTheNewHolder) {
+  Rig r;
+  r.in.control_epoch = 1;
+  r.engage();
+  r.teleop_streaming = false;  // A's last sample: centred, deadman held, accepted in epoch 1
+  r.in.teleop.receive_ns = r.in.now_ns;
+  r.in.control_epoch = 2;  // A released control
+  r.step();
+  EXPECT_FALSE(r.out.engaged);
+  r.in.control_epoch = 3;  // B took control and enables 20 ms after A's sample
+  r.enable();
+  EXPECT_TRUE(r.out.engaged);
+  r.step();
+  expect_stopped(r.out);
+  EXPECT_EQ(r.out.inhibit, Fault::kNoCommand) << to_string(r.out.inhibit);  // A's is no command for B
+  // B's own first sample is deflected: no motion; B's centred one arms.
+  r.teleop_streaming = true;
+  r.in.teleop.axes_neutral = false;
+  r.steps(5);
+  expect_stopped(r.out);
+  EXPECT_EQ(r.out.inhibit, Fault::kSticksNotCentred);
+  r.in.teleop.axes_neutral = true;
+  r.step();
+  EXPECT_TRUE(r.out.motion_allowed) << to_string(r.out.inhibit);
+  r.in.teleop.axes_neutral = false;
+  r.step();
+  EXPECT_TRUE(r.out.motion_allowed);
+}
+
+// ---- rule 9: restart from neutral after any interruption ------------------------------------
+
+// The stick is held over through the interruption; motion waits for a centred sample after it.
+void expect_needs_neutral(Rig& r, const char* what) {
+  r.in.teleop.axes_neutral = false;
+  r.in.teleop.deadman = true;
+  r.steps(5);
+  expect_stopped(r.out);
+  EXPECT_EQ(r.out.inhibit, Fault::kSticksNotCentred) << what << ": " << to_string(r.out.inhibit);
+  r.in.teleop.axes_neutral = true;
+  r.step();
+  EXPECT_TRUE(r.out.motion_allowed) << what << ": " << to_string(r.out.inhibit);
+  r.in.teleop.axes_neutral = false;
+  r.step();
+  EXPECT_TRUE(r.out.motion_allowed) << what;
+}
+
+TEST(SupervisorNeutralStart, TheSampleHeldInTheEnablesCycleDoesNotArm) {
+  Rig r;
+  r.step();
+  r.teleop_streaming = false;  // centred and fresh, but sent before the enable
+  r.in.teleop.receive_ns = r.in.now_ns;
+  r.enable();
+  r.steps(3);
+  expect_stopped(r.out);
+  EXPECT_EQ(r.out.inhibit, Fault::kSticksNotCentred) << to_string(r.out.inhibit);
+  r.teleop_streaming = true;  // the next centred sample arms
+  r.step();
+  EXPECT_TRUE(r.out.motion_allowed) << to_string(r.out.inhibit);
+}
+
+TEST(SupervisorNeutralStart, DeadmanReleasedAndPressedAgainWithTheStickOver) {
+  Rig r;
+  r.engage();
+  r.in.teleop.axes_neutral = false;
+  r.step();
+  ASSERT_TRUE(r.out.motion_allowed);
+  r.in.teleop.deadman = false;
+  r.step();
+  EXPECT_EQ(r.out.inhibit, Fault::kDeadmanReleased);
+  expect_needs_neutral(r, "deadman");
+}
+
+TEST(SupervisorNeutralStart, TeleopTimeoutThenRearmWithTheStickOver) {
+  Rig r;
+  r.engage();
+  r.in.teleop.axes_neutral = false;
+  r.step();
+  r.teleop_streaming = false;
+  r.steps(25);
+  EXPECT_EQ(r.out.inhibit, Fault::kTeleopTimeout);
+  r.teleop_streaming = true;
+  r.in.teleop.deadman = false;  // the rearm of rule 4
+  r.step();
+  expect_needs_neutral(r, "timeout");
+}
+
+TEST(SupervisorNeutralStart, ARepeatedEnableWhileEngagedStopsAndReArms) {
+  Rig r;
+  r.engage();
+  r.in.teleop.axes_neutral = false;
+  r.step();
+  ASSERT_TRUE(r.out.motion_allowed);
+  r.enable();
+  EXPECT_TRUE(r.out.engaged);
+  EXPECT_FALSE(r.out.enable_refused);
+  expect_stopped(r.out);
+  EXPECT_EQ(r.out.inhibit, Fault::kSticksNotCentred);
+  expect_needs_neutral(r, "repeated enable");
+}
+
+TEST(SupervisorNeutralStart, AFaultThenEnableWithTheStickOver) {
+  Rig r;
+  r.engage();
+  r.in.plc.operator_lever = true;
+  r.step();
+  EXPECT_EQ(r.out.fault, Fault::kOperatorOverride);
+  r.in.plc.operator_lever = false;
+  r.in.teleop.axes_neutral = false;
+  r.step();
+  r.enable();
+  EXPECT_TRUE(r.out.engaged);
+  expect_needs_neutral(r, "fault");
+}
+
+TEST(SupervisorNeutralStart, ARefusedModeWithTheStickOverIsAnInterruption) {
+  SupervisorConfig c;
+  c.drivable_modes = 1u << static_cast<unsigned>(Mode::kJointTeleop);
+  Rig r(c);
+  r.engage();
+  r.in.teleop.requested_mode = Mode::kCartesianTeleop;  // refused, stick over
+  r.in.teleop.axes_neutral = false;
+  r.step();
+  EXPECT_EQ(r.out.inhibit, Fault::kInvalidRequest);
+  r.in.teleop.requested_mode = Mode::kJointTeleop;
+  expect_needs_neutral(r, "refused mode");
+}
+
+TEST(SupervisorNeutralStart, AStoppedAutomationTaskIsAnInterruption) {
+  Rig r;
+  r.engage();
+  r.in.task.automation_mode = Mode::kTrajectory;
+  r.step();
+  ASSERT_TRUE(r.out.motion_allowed);
+  r.in.teleop.deadman = false;  // stops the task: abort
+  r.step();
+  EXPECT_TRUE(r.out.abort_task);
+  r.in.task.automation_mode = Mode::kNeutral;  // the task layer withdrew it
+  expect_needs_neutral(r, "automation stopped");
+}
+
+TEST(SupervisorNeutralStart, WaitingForThePlcIsNotAnInterruption) {
+  Rig r;
+  r.plc_follows = false;  // the PLC reports enabled two cycles after the request
+  r.step();
+  r.enable();
+  r.step();  // a centred sample after the enable, the PLC still neutral
+  EXPECT_EQ(r.out.inhibit, Fault::kPlcNotEnabled);
+  r.in.teleop.axes_neutral = false;
+  r.step();
+  EXPECT_EQ(r.out.inhibit, Fault::kPlcNotEnabled);
+  r.in.plc.state = PlcState::kEnabled;
+  r.step();
+  EXPECT_TRUE(r.out.motion_allowed) << to_string(r.out.inhibit);
+}
+
+TEST(SupervisorNeutralStart, ANeutralCommandSelectingNoModeIsNotAnInterruption) {
+  Rig r;
+  r.engage();
+  r.in.teleop.requested_mode = Mode::kNeutral;  // deadman held, sticks centred, no mode
+  r.steps(3);
+  EXPECT_EQ(r.out.inhibit, Fault::kNoCommand);
+  r.in.teleop.requested_mode = Mode::kJointTeleop;
+  r.in.teleop.axes_neutral = false;
+  r.step();
+  EXPECT_TRUE(r.out.motion_allowed) << to_string(r.out.inhibit);
+}
+
+TEST(SupervisorNeutralStart, AutomationHeldWithCentredSticksRunsOnThroughItsOwnStart) {
+  Rig r;
+  r.engage();
+  r.in.task.automation_mode = Mode::kDig;
+  for (int i = 0; i < 20; ++i) {
+    r.step();
+    EXPECT_TRUE(r.out.motion_allowed) << i << ": " << to_string(r.out.inhibit);
+  }
+}
+
 class SupervisorSensorHealth : public ::testing::TestWithParam<SensorCase> {};
 
 TEST_P(SupervisorSensorHealth, FaultsThatSensorInTheSameCycleLatchedUntilClearedAndEnabled) {
@@ -317,6 +503,39 @@ TEST(SupervisorSensors, SampleOlderThanTwoAndAHalfPeriodsIsStaleEvenIfTheEstimat
   expect_stopped(r.out);
   EXPECT_EQ(r.out.fault, Fault::kSensorStale);
   EXPECT_EQ(r.out.fault_joint, 2);
+  // The numbers for the fault text: that sample's age and the limit (2.5 periods of 10 ms).
+  EXPECT_NEAR(r.out.fault_value, 0.026, 1e-9);
+  EXPECT_NEAR(r.out.fault_limit, 0.025, 1e-9);
+}
+
+TEST(SupervisorSensors, EveryFaultCarriesItsNumbersAndAnEnableAfterwardsClearsThem) {
+  Rig r;
+  r.engage();
+  r.est.theta[1] = 3.5;  // beyond the plausible stick range
+  r.step();
+  EXPECT_EQ(r.out.fault, Fault::kAngleImplausible);
+  EXPECT_EQ(r.out.fault_joint, 1);
+  EXPECT_EQ(r.out.fault_value, 3.5);
+  EXPECT_EQ(r.out.fault_limit, SupervisorConfig{}.plausible_range.upper[1]);
+  r.est.theta[1] = 1.5;
+  r.engage();
+  EXPECT_TRUE(std::isnan(r.out.fault_value));
+  r.est.omega[0] = -9.0;
+  r.step();
+  EXPECT_EQ(r.out.fault, Fault::kRateImplausible);
+  EXPECT_EQ(r.out.fault_value, -9.0);
+  EXPECT_EQ(r.out.fault_limit, SupervisorConfig{}.max_plausible_rate_rad_s);
+  // A sensor never heard has no age; the enable blocker says which one.
+  r.est.omega[0] = 0.0;
+  r.est.health[3] = core::SensorHealth::kNeverSeen;
+  r.est.sample_age_ns[3] = core::kNeverHeardNs;
+  r.est.valid = false;
+  r.sensors_streaming = false;
+  r.enable();
+  EXPECT_TRUE(r.out.enable_refused);
+  EXPECT_EQ(r.out.enable_blocker, Fault::kSensorMissing);
+  EXPECT_EQ(r.out.enable_blocker_joint, 3);
+  EXPECT_TRUE(std::isnan(r.out.enable_blocker_value));
 }
 
 TEST(SupervisorSensors, AnEstimateNotOfThisCycleIsInvalid) {

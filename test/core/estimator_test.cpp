@@ -44,6 +44,33 @@ TEST(Estimator, NeverSeenUntilFramesArrive) {
   for (SensorHealth h : s.health) EXPECT_EQ(h, SensorHealth::kNeverSeen);
 }
 
+// A sensor never heard has no age and no angle: what depends on it is NaN, not a made-up pose
+// (the zero angle it used to stand in for gave theta = [0 pi 0] on a bus with no frames).
+TEST(Estimator, ANeverHeardSensorHasNoAgeAndTheAnglesItFeedsAreUnknown) {
+  Estimator e(config());
+  const EstimatedState& none = e.update(0, {false, false, false});
+  for (std::int64_t age : none.sample_age_ns) EXPECT_EQ(age, kNeverHeardNs);
+  EXPECT_FALSE(none.theta.array().isFinite().any());
+  EXPECT_FALSE(none.pose.bucket_tip_m.allFinite());
+  // Boom, stick and cab heard, the bucket not: theta_1 and theta_2 are known, theta_3 is not.
+  for (int k = 1; k <= 3; ++k) {
+    const std::int64_t t = k * 10'000'000;
+    e.add_sample(kBoomSensor, {0.3, t, false, t});
+    e.add_sample(kStickSensor, {1.2, t, false, t});
+    e.add_sample(kCabSensor, {0.0, t, false, t});
+  }
+  const EstimatedState& s = e.update(30'000'000, {false, false, false});
+  EXPECT_FALSE(s.valid);
+  EXPECT_EQ(s.health[kBucketSensor], SensorHealth::kNeverSeen);
+  EXPECT_EQ(s.sample_age_ns[kBucketSensor], kNeverHeardNs);
+  EXPECT_EQ(s.sample_age_ns[kBoomSensor], 0);
+  EXPECT_TRUE(std::isfinite(s.theta[0]));
+  EXPECT_TRUE(std::isfinite(s.theta[1]));
+  EXPECT_TRUE(std::isnan(s.theta[2]));
+  EXPECT_TRUE(s.pose.stick_end_m.allFinite());  // Eq. (2) to the stick end needs theta_1, theta_2 only
+  EXPECT_FALSE(s.pose.bucket_tip_m.allFinite());
+}
+
 TEST(Estimator, TracksARampWithTheRightVelocities) {
   const EstimatorConfig c = config();
   Estimator e(c);

@@ -24,6 +24,11 @@ if(EXC_WITH_SIM)
 
   # KIND_TRAJECTORY signed over memq:// through the real CommandReceiver into the loop on the plant.
   exc_add_test(exc_daemon_trajectory_wire_test SOURCES trajectory_wire_test.cpp LIBS exc_daemon exc_sim LABELS daemon lcm)
+  # Hand-over between two signed stations and restart from neutral after every interruption
+  # (docs/SAFETY.md), judged by the plant's truth.
+  exc_add_test(exc_daemon_handover_test SOURCES handover_wire_test.cpp neutral_restart_test.cpp LIBS exc_daemon exc_sim LABELS daemon lcm)
+  # What EXC_STATE says about the sensors: never heard (no pose), each fault named with its numbers.
+  exc_add_test(exc_daemon_sensor_report_test SOURCES sensor_report_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
   # Dig and grade through the daemon on the plant (docs/TASKS.md).
   exc_add_test(exc_daemon_task_test SOURCES task_test.cpp LIBS exc_daemon exc_sim LABELS daemon tasks)
   # The e-fence in every mode, judged by the plant's truth at 1 ms (docs/SAFETY.md).

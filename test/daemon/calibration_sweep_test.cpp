@@ -140,7 +140,12 @@ TEST_P(SweepStop, NeutralWithinOneCycleAndFailedWithTheReason) {
   EXPECT_TRUE(r.h.neutral()) << c.name;
   EXPECT_FALSE(r.h.loop.sweep_running());
   EXPECT_EQ(int{r.state()}, int{exc::task_status_t::STATE_FAILED}) << c.name;
-  EXPECT_STREQ(r.message(), control::to_string(c.expected)) << c.name;
+  // The reason as the fault text gives it: a sensor fault names the sensor, its age and limit.
+  const control::SupervisorOutput& sup = r.h.loop.supervision();
+  char reason[64];
+  EXPECT_STREQ(r.message(), control::describe_fault(c.expected, sup.fault_joint, sup.fault_value,
+                                                    sup.fault_limit, reason, sizeof reason))
+      << c.name;
   r.h.run(10);
   EXPECT_TRUE(r.h.neutral());
   EXPECT_EQ(r.h.sim.truth().duty[1], 0.0);

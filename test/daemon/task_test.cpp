@@ -6,9 +6,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <initializer_list>
 #include <string>
 #include <utility>
 
+#include "exc/control/calibration_sweep.hpp"
+#include "exc/planning/tasks.hpp"
 #include "harness.hpp"
 
 namespace exc::daemon::testing {
@@ -341,6 +344,13 @@ TEST(Dig, CancelDeceleratesToRestAndReportsCancelled) {
   EXPECT_TRUE(h.neutral());
 }
 
+// The arm's reach as the refusals print it (%.3g of l1 + l2 + the pin-to-tip distance).
+std::string reach_text(const Harness& h) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%.3g", planning::arm_reach_m(h.machine.arm));
+  return buf;
+}
+
 TEST(Dig, AnUnreachablePointIsRefusedWithTheReason) {
   Rig h;
   h.engage();
@@ -349,10 +359,48 @@ TEST(Dig, AnUnreachablePointIsRefusedWithTheReason) {
   h.run(1);
   EXPECT_FALSE(h.loop.task_running());
   EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_REJECTED});
-  const std::string why = h.sink.last_status.message.data();
-  // The approach leaves the joint limits before it leaves the reach.
-  EXPECT_TRUE(why.find("soft limit") != std::string::npos || why.find("cannot reach") != std::string::npos)
-      << why;
+  // Named for what it is, with the point and the reach (it used to be refused for the first soft
+  // limit the approach met on its way out, which sent the operator looking at the limits).
+  EXPECT_EQ(std::string(h.sink.last_status.message.data()),
+            "dig: out of reach: x=11.5 z=-2 m, arm's reach " + reach_text(h) + " m");
+}
+
+// Numbers that mean nothing physically are refused with the reason on EXC_TASK_STATUS, and
+// nothing moves: a cut of 1e-300 m, a point at x = 1e300 m, a sweep at a duty of -1e-300.
+TEST(Tasks, AbsurdParametersAreRefusedForWhatTheyMean) {
+  Rig h;
+  h.engage();
+  h.commands.teleop({0, 0, 0}, true);
+  struct Case {
+    lcm::TaskKind kind;
+    std::initializer_list<double> params;
+    std::string reason;
+  };
+  const std::array<double, 3> truth0 = h.sim.truth().theta_rad;
+  // The stick's retracting dead zone in this (commissioned) machine file, and a third of it.
+  const double dz = h.machine.joint_model[1].negative.deadzone;
+  char sweep_reason[64];
+  std::snprintf(sweep_reason, sizeof sweep_reason, "rejected: |duty| 1e-300 < %.2g (stick dead zone %.2f)",
+                dz * control::kMinSweepDutyOfDeadzone, dz);
+  const std::string reach = reach_text(h);
+  for (const Case& c : {Case{lcm::TaskKind::kDig, {6.5, -2.0, 1e-300}, "dig: depth_m must be in [0.05, 2] m"},
+                        Case{lcm::TaskKind::kDig,
+                             {1e300, -2.0, 0.4},
+                             "dig: out of reach: x=1e+300 z=-2 m, arm's reach " + reach + " m"},
+                        Case{lcm::TaskKind::kGrade,
+                             {7.0, -50.0, 0.0, 3.0},
+                             "grade: out of reach: x=7 z=-50 m, arm's reach " + reach + " m"},
+                        Case{lcm::TaskKind::kCalibrationSweep, {1.0, -1e-300, 0.5}, sweep_reason}}) {
+    h.commands.task(c.kind, c.params);
+    h.run(2);
+    EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_REJECTED}) << c.reason;
+    EXPECT_EQ(std::string(h.sink.last_status.message.data()), c.reason);
+    EXPECT_FALSE(h.loop.task_running());
+    EXPECT_FALSE(h.loop.sweep_running());
+  }
+  h.run_s(1.0);
+  EXPECT_TRUE(h.neutral());
+  for (std::size_t j = 0; j < 3; ++j) EXPECT_NEAR(h.sim.truth().theta_rad[j], truth0[j], 0.005) << j;
 }
 
 // The README's main job (.ci/demo): a dig at the demo's numbers, then the demo's grade in the cut

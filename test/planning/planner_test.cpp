@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -524,5 +525,44 @@ TEST(Tasks, ALaterDigCycleEntersTheLineAtTheDepthAlreadyDug) {
   penetration(1, again, a1, b1);
   EXPECT_NEAR(a1.y(), d.point.y() + s.approach_height_m, 1e-6);
 }
+// Absurd numbers are refused for what they mean: a cut too thin to be one, a point no pose of the
+// arm reaches (named with its coordinates and the reach, not with a limit it happened to hit).
+TEST(Tasks, ADigDepthMustBeACutAndEveryPointWithinTheArmsReach) {
+  const core::MachineConfig m = machine();
+  DigRequest d;
+  d.point = Eigen::Vector2d(6.5, -2.0);
+  for (double bad : {1e-300, 0.0, 0.049, 2.01, -0.3}) {
+    d.depth_m = bad;
+    EXPECT_STREQ(validate(d), "dig: depth_m must be in [0.05, 2] m") << bad;
+  }
+  for (double good : {kMinDigDepthM, 0.4, kMaxDigDepthM}) {
+    d.depth_m = good;
+    EXPECT_EQ(validate(d), nullptr) << good;
+  }
+  const double reach = m.arm.l1_m + m.arm.l2_m + m.arm.bucket_tip_m;
+  EXPECT_DOUBLE_EQ(arm_reach_m(m.arm), reach);
+  std::array<char, 64> buf{};
+  d.depth_m = 0.4;
+  EXPECT_EQ(check_reach(m.arm, d, buf), nullptr);
+  d.point.x() = 1e300;
+  EXPECT_STREQ(check_reach(m.arm, d, buf), "dig: out of reach: x=1e+300 z=-2 m, arm's reach 10.1 m");
+  d.point = Eigen::Vector2d(6.5, -(reach - 0.2));  // the point is within reach, the cut's bottom not
+  EXPECT_NE(std::string(check_reach(m.arm, d, buf)).find("dig: out of reach: x=6.5 z=-10.3 m"),
+            std::string::npos)
+      << buf.data();
+  d.point = Eigen::Vector2d(6.5, -2.0);
+  d.has_dump = true;
+  d.dump = Eigen::Vector2d(-20.0, 0.0);
+  EXPECT_STREQ(check_reach(m.arm, d, buf), "dig: out of reach: x=-20 z=0 m, arm's reach 10.1 m");
+  GradeRequest g;
+  EXPECT_EQ(check_reach(m.arm, g, buf), nullptr);
+  g.start = Eigen::Vector2d(-1e300, -1e300);  // the worst case still fits the 63 characters
+  const std::string far = check_reach(m.arm, g, buf);
+  EXPECT_EQ(far, "grade: out of reach: x=-1e+300 z=-1e+300 m, arm's reach 10.1 m");
+  EXPECT_LE(far.size(), 63u);
+  g.start = Eigen::Vector2d(9.5, -2.0);  // the start within reach, the end (3 m on) also
+  EXPECT_EQ(check_reach(m.arm, g, buf), nullptr);
+}
+
 }  // namespace
 }  // namespace exc::planning

@@ -17,7 +17,13 @@
 //     to rest well before the soft limit (and so never near an end stop beyond it);
 //   - the predicted speed at that duty stays below the joint's max_speed_rad_s (else the limiter
 //     would scale the duty and the run would not be constant-duty);
-//   - the current angle lies on the near side of theta_stop (a positive duty starts below it).
+//   - the current angle lies on the near side of theta_stop (a positive duty starts below it);
+//   - |duty| is at least kMinSweepDutyOfDeadzone (a third) of the machine file's dead zone of
+//     that direction, and at least kMinSweepDuty: a duty far inside the dead zone cannot move the
+//     joint, so it would only wait out stall_s and measure nothing. Not the whole dead zone:
+//     exc-fit-joints collect probes below the file's dead zone on purpose, to measure where
+//     motion starts (its levels start at 0.1; the nominal file says 0.2, a commissioned one up to
+//     0.28, test/daemon/data/ze205e.commissioned.yaml): a third keeps every level it sends.
 //
 // Statuses (ControlOutput::status / reason, all static strings):
 //   kOk                "sweeping"
@@ -39,6 +45,7 @@
 // lock nor throw. Not thread-safe.
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 #include "exc/control/controller.hpp"
@@ -53,6 +60,11 @@ struct CalibrationSweep {
   double duty = 0.0;          ///< signed fraction, 0 < |duty| <= 1; positive moves theta up
   double theta_stop_rad = 0;  ///< the run ends when theta passes it [rad]
 };
+
+/// The smallest |duty| of a sweep: this fraction of the joint model's dead zone [1] ...
+inline constexpr double kMinSweepDutyOfDeadzone = 1.0 / 3.0;
+/// ... and never below this (ten steps of the PLC frame's 0.1 % duty resolution) [fraction].
+inline constexpr double kMinSweepDuty = 0.01;
 
 struct CalibrationSweepSettings {
   double min_margin_rad = 0.03;   ///< margin to the soft limit at zero speed [rad]
@@ -76,8 +88,8 @@ class CalibrationSweepController final : public Controller {
 
   /// Validates s against the soft limits, the joint model and the current angle theta_now_rad of
   /// the joint (non-finite: not checked here, activate() checks it). nullptr when accepted (the
-  /// controller then runs it from its next activation), else the static reason; a refused sweep
-  /// leaves the controller without one.
+  /// controller then runs it from its next activation), else the reason (static, or this
+  /// controller's buffer until the next set_sweep); a refused sweep leaves it without one.
   const char* set_sweep(const CalibrationSweep& s, double theta_now_rad) noexcept;
 
   void activate(const core::EstimatedState& estimate, std::int64_t time_ns) noexcept override;
@@ -98,6 +110,7 @@ class CalibrationSweepController final : public Controller {
   bool done_ = false;  // a final status was reported: neutral until the next sweep
   ControllerStatus final_status_ = ControllerStatus::kRefused;
   const char* final_reason_ = "no sweep";
+  std::array<char, 64> refusal_{};  // a refusal that names numbers (set_sweep's return)
   double theta_start_ = 0.0;
   double stall_ref_theta_ = 0.0;
   std::int64_t stall_ref_ns_ = 0;

@@ -5,6 +5,7 @@
 // to_string() returns a static, human-readable reason: no allocation, safe in the 100 Hz loop.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 namespace exc::control {
@@ -71,13 +72,22 @@ enum class Fault : std::uint16_t {
   kClockError = 23,         ///< the injected time went backwards
   kConfigInvalid = 24,      ///< the supervisor was built with a configuration validate() refuses
   kAutomationBlocked = 25,  ///< a stopped automation task is still requested: withdraw it, send a new one
-  kSticksNotCentred = 26,   ///< after an enable, motion waits for a sample with every axis centred
+  kSticksNotCentred = 26,   ///< after an enable or a stop, motion waits for a centred sample
   kCount = 27,              ///< number of codes (not a fault)
 };
 static_assert(static_cast<int>(Fault::kCount) <= 32, "Fault values must fit a 32-bit mask");
 
 /// A human-readable reason for f, e.g. "teleop command older than the timeout".
 [[nodiscard]] const char* to_string(Fault f) noexcept;
+
+/// The reason as EXC_STATE.fault_text and the task status give it: for the sensor and joint
+/// faults it names the sensor or joint and the numbers (SupervisorOutput::fault_value and
+/// fault_limit, NaN where there is none), e.g. "boom inclinometer stale: last sample 41 ms ago
+/// (limit 25 ms)", "stick angle 3.102 rad implausible: beyond 3.110 rad"; every other fault is
+/// to_string(f). Writes at most `size` bytes into `buf` (NUL-terminated, a 64-byte buffer holds
+/// every text) and returns buf. No allocation (snprintf of numbers): safe in the 100 Hz loop.
+const char* describe_fault(Fault f, int joint, double value, double limit, char* buf,
+                           std::size_t size) noexcept;
 
 /// Bit of f in a uint32_t fault set.
 [[nodiscard]] constexpr std::uint32_t fault_bit(Fault f) noexcept {

@@ -28,9 +28,8 @@
 //   4. Teleop (the operator is holding the controls): a command older than teleop_timeout_s by
 //      local receive time stops motion, and so does a released deadman. These two do NOT latch:
 //      they are the operator's normal way to stop (and radio links drop packets), so motion
-//      resumes on the next fresh command with the deadman held — except after a timeout, which
-//      needs the deadman released and pressed again (kDeadmanRearm), so that a link coming back
-//      with the stick still deflected does not start the arm by surprise.
+//      resumes with the deadman held and, by rule 9, from a centred sample — and after a timeout
+//      only once the deadman has been released and pressed again (kDeadmanRearm).
 //   5. Operator lever in the cab -> automation (and remote teleop) yields at once: latched
 //      kOperatorOverride, cleared by an enable once the lever is released.
 //   6. Automation modes (trajectory, dig, grade, sweep) come from TaskInput::automation_mode. With
@@ -41,7 +40,20 @@
 //   8. Hand-over: a change of the controlling client (SupervisorInputs::control_epoch, which the
 //      command gate increments whenever another client takes control or control is released)
 //      disengages at once; motion needs an explicit enable again and, as after every enable, a
-//      centred-sticks sample first. A new client's enable therefore never inherits an engagement.
+//      centred-sticks sample first. A teleop sample counts only in the epoch it was accepted in
+//      (TeleopInput::control_epoch): the previous holder's sample is no command at all for the
+//      new holder, neither for motion nor for the centred-sticks rule. A new client's enable
+//      therefore never inherits an engagement, and never the old holder's centred sticks.
+//   9. Restart from neutral (ISO 15817 practice): after ANY interruption of motion, motion resumes
+//      only from a neutral command — a fresh sample of the current epoch, received after the
+//      interruption, with the deadman held and every axis inside its deadband. Interruptions:
+//      every enable (also a repeated enable while engaged, which re-arms and stops), and every
+//      cycle in which, engaged, motion is not allowed and the current sample is not itself such
+//      a neutral command (deadman released, teleop timeout, a refused or blocked mode, a stopped
+//      task); faults and disables end the engagement, so their enable re-arms. Not an
+//      interruption: waiting for the PLC to report enabled (kPlcNotEnabled), and a neutral
+//      command that selects no mode. Until then the inhibit is kSticksNotCentred. Automation
+//      with the deadman (rule 6) is under the same rule: tasks are driven with centred sticks.
 //   7. motion_allowed also needs the PLC to report enabled (the valves ignore us otherwise); while
 //      we wait for it, the inhibit is kPlcNotEnabled.
 //   Limits (soft joint, velocity, workspace) are enforced on every command by exc/control/limits.hpp,
@@ -50,6 +62,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 
 #include "exc/control/modes.hpp"
 #include "exc/core/arm_model.hpp"
@@ -82,6 +95,7 @@ struct TeleopInput {
   bool deadman = false;                  ///< the operator's enabling button is held
   Mode requested_mode = Mode::kNeutral;  ///< kNeutral, kJointTeleop or kCartesianTeleop
   bool axes_neutral = true;              ///< every axis within its deadband (sticks centred)
+  std::uint32_t control_epoch = 0;       ///< SupervisorInputs::control_epoch it was accepted in
 };
 
 /// Task-channel requests of this cycle.
@@ -117,6 +131,9 @@ struct SupervisorConfig {
                                                                ///< are accepted (stamped mid-cycle) [s]
   int consecutive_overruns_fault =
       core::SafetyConfig{}.consecutive_overruns_fault;  ///< missed in a row -> fault
+  double frozen_time_s =
+      core::SafetyConfig{}.frozen_time_s;                   ///< the estimator's frozen limit (fault text) [s]
+  double max_jump_rad = core::SafetyConfig{}.max_jump_rad;  ///< the estimator's jump limit (fault text) [rad]
   core::JointLimits plausible_range{core::JointVector(-1.05, 0.22, -0.9),
                                     core::JointVector(1.38, 2.81, 2.7)};  ///< beyond -> implausible [rad]
   double max_plausible_rate_rad_s =
@@ -137,16 +154,24 @@ struct SupervisorConfig {
 
 /// Result of one cycle. Publish fault / inhibit / enable_blocker with to_string() as the reason.
 struct SupervisorOutput {
-  bool motion_allowed = false;          ///< valves may be driven this cycle (else all duties zero)
-  Mode mode = Mode::kNeutral;           ///< mode that drives them; kNeutral whenever !motion_allowed
-  bool engaged = false;                 ///< explicitly enabled and not faulted since
-  bool request_plc_enable = false;      ///< set the enable-request bit of the PLC command frame
-  Fault fault = Fault::kNone;           ///< latched fault (kNone when none); cleared by a good enable
-  int fault_joint = kNoJoint;           ///< sensor / joint the fault concerns (0..3), kNoJoint
-  std::int64_t fault_time_ns = 0;       ///< now_ns of the cycle that latched it
+  bool motion_allowed = false;      ///< valves may be driven this cycle (else all duties zero)
+  Mode mode = Mode::kNeutral;       ///< mode that drives them; kNeutral whenever !motion_allowed
+  bool engaged = false;             ///< explicitly enabled and not faulted since
+  bool request_plc_enable = false;  ///< set the enable-request bit of the PLC command frame
+  Fault fault = Fault::kNone;       ///< latched fault (kNone when none); cleared by a good enable
+  int fault_joint = kNoJoint;       ///< sensor / joint the fault concerns (0..3), kNoJoint
+  std::int64_t fault_time_ns = 0;   ///< now_ns of the cycle that latched it
+  /// What was measured when it latched and the limit it broke, for the fault text
+  /// (describe_fault): sensor stale -> sample age [s]; frozen / jump -> the reading phi [rad];
+  /// error -> age of the last valid sample [s]; angle -> theta [rad]; rate -> omega [rad/s].
+  /// NaN where the fault has no such number (a sensor never heard, the PLC, the loop).
+  double fault_value = std::numeric_limits<double>::quiet_NaN();
+  double fault_limit = std::numeric_limits<double>::quiet_NaN();  ///< same unit as fault_value
   Fault inhibit = Fault::kNotEnabled;   ///< why motion is not allowed this cycle (kNone when allowed)
   Fault enable_blocker = Fault::kNone;  ///< first present condition that would refuse an enable now
   int enable_blocker_joint = kNoJoint;
+  double enable_blocker_value = std::numeric_limits<double>::quiet_NaN();  ///< as fault_value
+  double enable_blocker_limit = std::numeric_limits<double>::quiet_NaN();  ///< as fault_limit
   bool enable_refused = false;   ///< this cycle's enable request was refused (see enable_blocker)
   bool abort_task = false;       ///< automation was requested but is stopped: cancel the task
   std::uint32_t conditions = 0;  ///< every fault condition present this cycle (fault_bit mask)
@@ -171,10 +196,12 @@ class Supervisor {
   struct Condition {
     Fault fault = Fault::kNone;
     int joint = kNoJoint;
+    double value = std::numeric_limits<double>::quiet_NaN();
+    double limit = std::numeric_limits<double>::quiet_NaN();
   };
   /// Fault conditions present now, highest priority first in `first`; fills out_.conditions.
   Condition evaluate_conditions(const core::EstimatedState& e, const SupervisorInputs& in) noexcept;
-  void latch(Fault f, int joint, std::int64_t now_ns) noexcept;
+  void latch(const Condition& c, std::int64_t now_ns) noexcept;
   void disengage() noexcept;
 
   SupervisorConfig config_;
@@ -183,7 +210,8 @@ class Supervisor {
   bool engaged_ = false;
   std::int64_t engaged_since_ns_ = 0;
   bool plc_seen_enabled_ = false;       ///< the PLC reported enabled since we engaged
-  bool sticks_centred_needed_ = false;  ///< engaged: no motion before a centred-axes sample
+  bool sticks_centred_needed_ = false;  ///< rule 9: no motion before a neutral sample
+  std::int64_t centred_after_ns_ = 0;   ///< rule 9: only a sample received after this counts
   std::uint32_t engaged_epoch_ = 0;     ///< control_epoch of the enable that engaged
   bool deadman_rearm_needed_ = false;   ///< a teleop timeout happened: wait for deadman release
   bool automation_blocked_ = false;     ///< a stopped automation request must go to kNeutral first

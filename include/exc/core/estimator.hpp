@@ -52,6 +52,9 @@ struct RateSample {
   std::int64_t receive_time_ns = 0;  ///< local receive time (staleness is judged on it); 0 = time_ns
 };
 
+/// EstimatedState's sample age of a sensor never heard since start-up (no age exists) [ns].
+inline constexpr std::int64_t kNeverHeardNs = -1;
+
 /// What one control cycle knows about the arm.
 struct EstimatedState {
   std::int64_t time_ns = 0;
@@ -61,8 +64,17 @@ struct EstimatedState {
   ArmPose pose;                             ///< Eq. (2) and bucket
   std::array<SensorHealth, kSensorCount> health{SensorHealth::kNeverSeen, SensorHealth::kNeverSeen,
                                                 SensorHealth::kNeverSeen, SensorHealth::kNeverSeen};
-  std::array<std::int64_t, kSensorCount> sample_age_ns{};  ///< now - receive time of the last valid frame
-  bool valid = false;  ///< every sensor kOk: theta, omega and pose may be used for control
+  /// now - receive time of the last valid frame [ns]; kNeverHeardNs for a sensor never heard.
+  std::array<std::int64_t, kSensorCount> sample_age_ns{kNeverHeardNs, kNeverHeardNs, kNeverHeardNs,
+                                                       kNeverHeardNs};
+  /// Sensors with rate frames (EstimatorConfig::rate_frames): now - receive time of the last rate
+  /// frame, or of the first angle while no rate frame came (the grace kRateStale is judged on)
+  /// [ns]; kNeverHeardNs otherwise.
+  std::array<std::int64_t, kSensorCount> rate_age_ns{kNeverHeardNs, kNeverHeardNs, kNeverHeardNs,
+                                                     kNeverHeardNs};
+  /// Every sensor kOk: theta, omega and pose may be used for control. While a sensor has never
+  /// been heard, the angles that depend on it, and the pose, are NaN (unknown), not a guess.
+  bool valid = false;
 };
 
 /// What the estimator needs to know; mirrors the machine file's arm and safety sections.

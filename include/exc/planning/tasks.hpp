@@ -46,14 +46,22 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include <span>
 #include "exc/control/dig_grade_controller.hpp"
+
 #include "exc/planning/planner.hpp"
 
 namespace exc::planning {
 
+/// The cut depth a dig accepts [m]: below 5 cm a bucket's teeth only scratch the surface (the
+/// edge's own radius and the soil's roughness are of that size), and 2 m is deeper than a
+/// penetration line the planner's approach can reach on any arm it serves.
+inline constexpr double kMinDigDepthM = 0.05;
+inline constexpr double kMaxDigDepthM = 2.0;
+
 struct DigRequest {
   Eigen::Vector2d point = Eigen::Vector2d(6.5, -2.0);  ///< excavation point on the surface [m]
-  double depth_m = 0.4;                                ///< cut depth below it, > 0 [m]
+  double depth_m = 0.4;  ///< cut depth below it, kMinDigDepthM..kMaxDigDepthM [m]
   bool has_dump = false;
   Eigen::Vector2d dump = Eigen::Vector2d::Zero();  ///< dump point on the ground [m]
   int cycles = 1;                                  ///< 1..kMaxCycles
@@ -127,6 +135,17 @@ struct GradeSettings {
 /// nullptr when the request's numbers are usable, else a static reason.
 [[nodiscard]] const char* validate(const DigRequest& r) noexcept;
 [[nodiscard]] const char* validate(const GradeRequest& r) noexcept;
+
+/// The farthest the bucket tip gets from the boom foot pin (the origin of S0) in any pose:
+/// l1 + l2 + the pin-to-tip distance [m]. The joint limits keep some nearer points out of reach
+/// too; the planner names those.
+[[nodiscard]] double arm_reach_m(const core::ArmParameters& arm) noexcept;
+/// nullptr when every point the request names (dig: the point, the bottom of the cut, the dump
+/// point; grade: the line's start and end) is within arm_reach_m, else `buf` holding e.g.
+/// "dig: out of reach: x=12.5 z=-2 m, arm's reach 10.1 m" (and returned). No
+/// allocation (snprintf into `buf`): callable in the control loop.
+const char* check_reach(const core::ArmParameters& arm, const DigRequest& r, std::span<char> buf) noexcept;
+const char* check_reach(const core::ArmParameters& arm, const GradeRequest& r, std::span<char> buf) noexcept;
 
 /// One dig cycle (0-based `cycle` of r.cycles) from the arm at theta_now into `out` (overwritten).
 PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettings& s, int cycle,

@@ -1,4 +1,4 @@
-#include "realtime.hpp"
+#include "exc/core/realtime.hpp"
 
 #include <pthread.h>
 #include <sched.h>
@@ -7,7 +7,7 @@
 #include <cerrno>
 #include <cstring>
 
-namespace exc::daemon {
+namespace exc::core {
 
 bool parse_realtime_policy(const std::string& text, RealtimePolicy& out) noexcept {
   if (text == "enforce")
@@ -66,4 +66,4 @@ RealtimeResult configure_realtime(RealtimePolicy policy, int priority, std::size
   return r;
 }
 
-}  // namespace exc::daemon
+}  // namespace exc::core
