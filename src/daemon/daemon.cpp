@@ -112,6 +112,24 @@ std::string status_line(const lcm::ArmStateSnapshot& s) {
   return line;
 }
 
+// The summary's verdict on each inclinometer at the end: "boom ok, stick never heard, ...".
+std::string sensors_summary(const core::EstimatedState& e) {
+  constexpr const char* kSensor[] = {"boom", "stick", "bucket", "cab"};
+  std::string text;
+  for (std::size_t i = 0; i < 4; ++i) {
+    if (!text.empty()) text += ", ";
+    text += kSensor[i];
+    if (e.health[i] == core::SensorHealth::kNeverSeen) {
+      text += " never heard";
+    } else if (e.health[i] == core::SensorHealth::kOk) {
+      text += " ok";
+    } else {
+      text += std::string(" ") + core::to_string(e.health[i]);
+    }
+  }
+  return text;
+}
+
 // Prints one status line per interval from its own thread, so the loop never writes to a terminal.
 class Console {
  public:
@@ -281,13 +299,17 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   const LoopCounts& c = loop->counts();
   const PacerStats& p = runner.pacer();
   const lcm::ReceiverCounts rc = receiver.counts();
+  const control::SupervisorOutput& sup = loop->supervision();
+  char last_fault[64];
+  control::describe_fault(sup.fault, sup.fault_joint, sup.fault_value, sup.fault_limit, last_fault,
+                          sizeof last_fault);
   out << "summary: " << c.cycles << " cycles (" << static_cast<double>(c.cycles) * runner.period_s()
       << " s of control, " << wall_s << " s wall), moving in " << c.cycles_moving << ", overruns "
       << p.overruns << ", max jitter " << static_cast<double>(p.max_jitter_ns) * 1e-6 << " ms, max cycle "
       << static_cast<double>(c.max_cycle_ns) * 1e-6 << " ms\n"
       << "summary: frames rx " << c.frames_rx << " (unknown " << c.frames_unknown << "), tx failures "
-      << c.tx_failures << ", faults latched " << c.faults
-      << ", last: " << control::to_string(loop->supervision().fault) << "\n"
+      << c.tx_failures << ", faults latched " << c.faults << ", last: " << last_fault << "\n"
+      << "summary: sensors: " << sensors_summary(loop->estimate()) << "\n"
       << "summary: teleop samples used " << c.teleop_accepted << ", tasks " << c.tasks_accepted
       << " (rejected " << c.tasks_rejected << "), commands dropped " << rc.gate.dropped_total()
       << ", tip path " << tip_path_m << " m\n";

@@ -209,15 +209,34 @@ TEST(ExcSimCli, RealtimeIsExcavatordsOption) {
   EXPECT_TRUE(fifo != refused) << attempt.out;
   EXPECT_NE(attempt.out.find("stopped at t ="), std::string::npos) << attempt.out;
   // enforce: runs where both are granted, else exits 2 saying why, before serving anything.
-  const ProgramRun enforce = sim("--realtime=enforce --priority 11" + bus);
-  const bool locked = enforce.out.find("memory locked") != std::string::npos;
-  if (fifo && locked) {
-    EXPECT_EQ(enforce.code, 0) << enforce.out;
-  } else {
-    EXPECT_EQ(enforce.code, 2) << enforce.out;
-    EXPECT_NE(enforce.out.find("--realtime=enforce and real-time set-up failed"), std::string::npos)
-        << enforce.out;
-    EXPECT_EQ(enforce.out.find("stopped at t ="), std::string::npos) << enforce.out;
+  auto expect_enforce = [&](const ProgramRun& enforce) {
+    const bool granted = enforce.out.find("memory locked; SCHED_FIFO priority 11") != std::string::npos;
+    if (granted) {
+      EXPECT_EQ(enforce.code, 0) << enforce.out;
+    } else {
+      EXPECT_EQ(enforce.code, 2) << enforce.out;
+      EXPECT_NE(enforce.out.find("--realtime=enforce and real-time set-up failed"), std::string::npos)
+          << enforce.out;
+      EXPECT_EQ(enforce.out.find("stopped at t ="), std::string::npos) << enforce.out;
+    }
+    return granted;
+  };
+  (void)expect_enforce(sim("--realtime=enforce --priority 11" + bus));
+  // Without the right to either (no CAP_SYS_NICE / CAP_IPC_LOCK, RLIMIT_RTPRIO 0, a small
+  // RLIMIT_MEMLOCK), so that the refusal is exercised here too; try still serves the plant.
+  if (std::filesystem::exists("/usr/bin/prlimit") && std::filesystem::exists("/usr/bin/setpriv")) {
+    const std::string jail = std::string(::geteuid() == 0 ? "--bounding-set -sys_nice,-ipc_lock " : "") +
+                             "--inh-caps -all -- /usr/bin/prlimit --rtprio=0 --memlock=65536 '" +
+                             EXC_SIM_EXE + "' ";
+    const ProgramRun refused =
+        run_program("/usr/bin/setpriv", jail + "--realtime=enforce --priority 11" + bus);
+    if (refused.out.rfind("setpriv:", 0) == 0) return;  // not allowed to drop them here: nothing to judge
+    EXPECT_FALSE(expect_enforce(refused)) << refused.out;
+    EXPECT_NE(refused.out.find("SCHED_FIFO refused"), std::string::npos) << refused.out;
+    const ProgramRun refused_try = run_program("/usr/bin/setpriv", jail + "--realtime=try" + bus);
+    EXPECT_EQ(refused_try.code, 0) << refused_try.out;
+    EXPECT_NE(refused_try.out.find("SCHED_FIFO refused"), std::string::npos) << refused_try.out;
+    EXPECT_NE(refused_try.out.find("stopped at t ="), std::string::npos) << refused_try.out;
   }
 }
 

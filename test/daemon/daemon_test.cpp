@@ -62,6 +62,31 @@ TEST(Daemon, LockstepRunsTheMachineFilesPeriodAndPrintsNoTruth) {
   }
 }
 
+// A bus with nothing on it (cannelloni to a port no one sends from): the status lines and the
+// summary say the sensors were never heard and show no pose (it printed theta=[0 3.142 0],
+// "sensor age 0 ms", "no fault").
+TEST(Daemon, OnABusWithNoFramesTheConsoleSaysNoSensorWasHeardAndShowsNoPose) {
+  Options o;
+  o.machine_file = EXC_SOURCE_DIR "/config/machines/ze205e.yaml";
+  o.bus = "cannelloni:127.0.0.1:21998:21999";
+  o.lcm_url = "memq://";
+  o.duration_s = 0.5;
+  o.status_interval_s = 0.15;
+  o.realtime = RealtimePolicy::kIgnore;
+  std::ostringstream out, err;
+  g_stop_requested = false;
+  ASSERT_EQ(run_daemon(o, out, err), 0) << err.str();
+  const std::string text = out.str();
+  for (const char* expect :
+       {"theta=[unknown] tip=unknown",
+        "sensors: boom never heard, stick never heard, bucket never heard, cab never heard",
+        "summary: sensors: boom never heard, stick never heard, bucket never heard, cab never heard",
+        "PLC status stale"})
+    EXPECT_NE(text.find(expect), std::string::npos) << expect << " not in\n" << text;
+  EXPECT_EQ(text.find("3.142"), std::string::npos) << text;
+  EXPECT_EQ(text.find("sensor age"), std::string::npos) << text;
+}
+
 TEST(Daemon, AnUnknownBusSchemeIsAStartUpErrorNamingTheKnownOnes) {
   Options o;
   o.machine_file = EXC_SOURCE_DIR "/config/machines/ze205e.yaml";

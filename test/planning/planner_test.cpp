@@ -546,8 +546,8 @@ TEST(Tasks, ADigDepthMustBeACutAndEveryPointWithinTheArmsReach) {
   EXPECT_EQ(check_reach(m.arm, d, buf), nullptr);
   d.point.x() = 1e300;
   EXPECT_STREQ(check_reach(m.arm, d, buf), "dig: out of reach: x=1e+300 z=-2 m, arm's reach 10.1 m");
-  d.point = Eigen::Vector2d(6.5, -(reach - 0.2));  // the point is within reach, the cut's bottom not
-  EXPECT_NE(std::string(check_reach(m.arm, d, buf)).find("dig: out of reach: x=6.5 z=-10.3 m"),
+  d.point = Eigen::Vector2d(0.0, -(reach - 0.2));  // the point is within reach, the cut's bottom not
+  EXPECT_NE(std::string(check_reach(m.arm, d, buf)).find("dig: out of reach: x=0 z=-10.3 m"),
             std::string::npos)
       << buf.data();
   d.point = Eigen::Vector2d(6.5, -2.0);
