@@ -228,11 +228,11 @@ TEST(ExcSimCli, RealtimeIsExcavatordsOption) {
     const std::string jail = std::string(::geteuid() == 0 ? "--bounding-set -sys_nice,-ipc_lock " : "") +
                              "--inh-caps -all -- /usr/bin/prlimit --rtprio=0 --memlock=65536 '" +
                              EXC_SIM_EXE + "' ";
-    const ProgramRun refused =
+    const ProgramRun jailed =
         run_program("/usr/bin/setpriv", jail + "--realtime=enforce --priority 11" + bus);
-    if (refused.out.rfind("setpriv:", 0) == 0) return;  // not allowed to drop them here: nothing to judge
-    EXPECT_FALSE(expect_enforce(refused)) << refused.out;
-    EXPECT_NE(refused.out.find("SCHED_FIFO refused"), std::string::npos) << refused.out;
+    if (jailed.out.rfind("setpriv:", 0) == 0) return;  // not allowed to drop them here: nothing to judge
+    EXPECT_FALSE(expect_enforce(jailed)) << jailed.out;
+    EXPECT_NE(jailed.out.find("SCHED_FIFO refused"), std::string::npos) << jailed.out;
     const ProgramRun refused_try = run_program("/usr/bin/setpriv", jail + "--realtime=try" + bus);
     EXPECT_EQ(refused_try.code, 0) << refused_try.out;
     EXPECT_NE(refused_try.out.find("SCHED_FIFO refused"), std::string::npos) << refused_try.out;
