@@ -128,6 +128,9 @@ SweepData sweep_data_from_states(const std::vector<StateSample>& states, const s
   kept.reserve(states.size());
   for (const StateSample& s : states) {
     if (!kept.empty() && s.seq == kept.back()->seq && s.time_ns == kept.back()->time_ns) continue;  // repeat
+    // Until every inclinometer was first heard the daemon has no pose (theta and omega NaN,
+    // arm_state_t.lcm): a log's first samples may carry nothing to fit.
+    if (kept.empty() && (!finite3(s.theta_rad) || !finite3(s.omega_rad_s))) continue;
     if (!finite3(s.theta_rad) || !finite3(s.omega_rad_s) || !finite3(s.duty)) {
       throw DataError(label, s.source, 0, "EXC_STATE sample with a non-finite theta, omega or duty");
     }
