@@ -192,7 +192,7 @@ TEST(ExcSimCli, RealtimeIsExcavatordsOption) {
   const std::string bus = " --bus cannelloni:127.0.0.1:21994:21995 --duration 0.05";
   for (const std::string& args :
        {"--realtime on" + bus, "--realtime=" + bus, "--priority 0" + bus, "--priority 100" + bus,
-        "--priority 1.5" + bus, std::string("--realtime try --sweep /tmp/x.png")}) {
+        "--priority 1.5" + bus, std::string("--realtime try --sweep x.png")}) {
     const ProgramRun r = sim(args);
     EXPECT_EQ(r.code, 2) << args << ": " << r.out;
     EXPECT_NE(r.out.find(flag_of(args)), std::string::npos) << args << ": " << r.out;
