@@ -390,7 +390,7 @@ TEST(Tasks, AbsurdParametersAreRefusedForWhatTheyMean) {
                         Case{lcm::TaskKind::kGrade,
                              {7.0, -50.0, 0.0, 3.0},
                              "grade: out of reach: x=7 z=-50 m, arm's reach " + reach + " m"},
-                        Case{lcm::TaskKind::kCalibrationSweep, {1.0, -1e-300, 0.5}, sweep_reason}}) {
+                        Case{lcm::TaskKind::kCalibrationSweep, {1.0, -1e-300, 1.0}, sweep_reason}}) {
     h.commands.task(c.kind, c.params);
     h.run(2);
     EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_REJECTED}) << c.reason;
