@@ -70,15 +70,20 @@ if [ "${1:-}" = --inside ]; then
     fail "bash .ci/demo failed in the fresh root (see above)"
   grep -q '^summary: ' "$root/demo.log" || fail "bash .ci/demo exited 0 but the daemon printed no summary"
 
-  # 2. The README's second command, quick: no nested fresh-root test, no second cab-PC package
-  # build (the host's run has built and checked it; packaging is no question of the list), 1 s
-  # per fuzz target.
-  phase tests "$root/run.log" env EXC_CTEST_EXCLUDE_LABELS="fresh|packaging" EXC_SKIP_FRESH=1 \
+  # 2. The README's second command as written: every test of every label but this test's own
+  # ("fresh": no recursion), the packaging build included (it needs tools of the list too);
+  # only the fuzzing is shorter, 1 s per target.
+  phase tests "$root/run.log" env EXC_CTEST_EXCLUDE_LABELS="^fresh\$" \
     EXC_FUZZ_SECONDS="${EXC_FRESH_FUZZ_SECONDS:-1}" bash .ci/run || fail "bash .ci/run failed in the fresh root (see above)"
   last=$(tail -n 1 "$root/run.log")
   if ! [[ $last =~ ^tests:\ ([0-9]+)\ passed,\ 0\ failed$ ]] || ((BASH_REMATCH[1] == 0)); then
     fail "bash .ci/run did not close with 'tests: N passed, 0 failed' (N > 0): '$last'"
   fi
+  # Every registered test but the fresh one ran: none left out by a label or not registered.
+  want=$(in_root ctest --test-dir /src/excavatord/build -N -LE '^fresh$' | sed -n 's/^Total Tests: //p')
+  ran=$(sed -n 's/.* tests failed out of \([0-9]*\)$/\1/p' "$root/run.log" | tail -1)
+  [ -n "$want" ] && [ "$want" = "$ran" ] || fail "the nested .ci/run ran ${ran:-?} tests of the ${want:-?} registered outside label fresh"
+  grep -q 'packaging\.cab_pc_deb .*Passed' "$root/run.log" || fail "the nested .ci/run did not pass packaging.cab_pc_deb"
   ! grep -q 'fresh\.readme_commands' "$root/run.log" || fail "the nested .ci/run ran the fresh-root test itself"
   grep -q '^setup: built in /src/excavatord/build ' "$root/run.log" ||
     fail "the nested .ci/run did not build the root's own clone (/src/excavatord/build)"

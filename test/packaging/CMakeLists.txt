@@ -13,4 +13,7 @@ if(EXC_DPKG_DEB)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cab_pc_deb.sh ${EXC_SOURCE_DIR}
                    ${CMAKE_BINARY_DIR}/packaging-cab "${CMAKE_CXX_COMPILER_LAUNCHER}" "${_exc_on_daemon}")
   set_tests_properties(packaging.cab_pc_deb PROPERTIES LABELS packaging RUN_SERIAL TRUE TIMEOUT 1800)
+  # .ci/apt-packages.txt brings in every program and Python module the suite runs.
+  add_test(NAME packaging.apt_list_covers_tools COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apt_list_test.sh ${EXC_SOURCE_DIR})
+  set_tests_properties(packaging.apt_list_covers_tools PROPERTIES LABELS packaging TIMEOUT 120)
 endif()
