@@ -1,10 +1,11 @@
 # exc_core: arm model (Eq. 1-4, IK), joint model (Eq. 5, 9, 10), machine configuration, filters,
 # PID, estimator. Uses Eigen and yaml-cpp only.
 
-# exc_core_io: opening outside input files (file_input.hpp) and running a helper program without a
-# shell (run_program.hpp). No dependencies, so that exc_can (replay logs) uses it as well.
+# exc_core_io: opening outside input files (file_input.hpp), the one atomic save of output files
+# (file_output.hpp) and running a helper program without a shell (run_program.hpp). No dependencies, so that exc_can (replay logs) uses it as well.
 add_library(exc_core_io STATIC
   file_input.cpp
+  file_output.cpp
   run_program.cpp
 )
 target_include_directories(exc_core_io PUBLIC ${EXC_INCLUDE_DIR})

@@ -2,6 +2,7 @@
 // the visitors' per-field rules, file reading and the atomic write.
 #include "exc/core/config_schema.hpp"
 #include "exc/core/file_input.hpp"
+#include "exc/core/file_output.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -397,69 +398,10 @@ std::string read_file(const std::filesystem::path& file, const char* kind) {
 
 // ---- atomic write ------------------------------------------------------------------------------
 
-namespace {
-
-[[noreturn]] void throw_errno(const std::string& what, const std::filesystem::path& p) {
-  throw std::system_error(errno, std::generic_category(), what + " " + p.string());
-}
-
-void write_all(int fd, const std::string& data, const std::filesystem::path& p) {
-  std::size_t done = 0;
-  while (done < data.size()) {
-    const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      throw_errno("cannot write", p);
-    }
-    done += static_cast<std::size_t>(n);
-  }
-}
-
-}  // namespace
-
 void atomic_write(const std::filesystem::path& file, const std::string& text) {
-  const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
-  std::string tmpl = file.string() + ".tmp.XXXXXX";
-  const int fd = ::mkstemp(tmpl.data());
-  if (fd < 0) throw_errno("cannot create a temporary file next to", file);
-  const std::filesystem::path tmp = tmpl;
-  try {
-    struct stat old {};
-    const bool had_old = ::stat(file.c_str(), &old) == 0;
-    const mode_t mode = had_old ? (old.st_mode & 07777) : 0644;
-    if (::fchmod(fd, mode) != 0) throw_errno("cannot set the mode of", tmp);
-    write_all(fd, text, tmp);
-    if (::fsync(fd) != 0) throw_errno("cannot fsync", tmp);
-    if (::close(fd) != 0) throw_errno("cannot close", tmp);
-  } catch (...) {
-    ::close(fd);  // harmless EBADF if it was already closed
-    ::unlink(tmpl.c_str());
-    throw;
-  }
-  try {
-    struct stat old {};
-    if (::stat(file.c_str(), &old) == 0) {
-      // Keep the previous file as FILE.bak. A hard link is atomic and costs no copy; the rename
-      // below then only swaps the name FILE to the new inode.
-      const std::string bak = file.string() + ".bak";
-      if (::unlink(bak.c_str()) != 0 && errno != ENOENT) throw_errno("cannot remove the old backup", bak);
-      if (::link(file.c_str(), bak.c_str()) != 0) {
-        std::error_code ec;
-        std::filesystem::copy_file(file, bak, std::filesystem::copy_options::overwrite_existing, ec);
-        if (ec) throw std::system_error(ec, "cannot keep the previous file as " + bak);
-      }
-    }
-    if (::rename(tmpl.c_str(), file.c_str()) != 0) throw_errno("cannot rename the temporary file onto", file);
-  } catch (...) {
-    ::unlink(tmpl.c_str());
-    throw;
-  }
-  // Make the rename itself durable.
-  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
-  }
+  // The one atomic save (file_output.hpp): unique temporary, fsync, non-regular targets refused,
+  // a symbolic link written through, the previous file kept as FILE.bak.
+  atomic_save(file, text, SaveOptions{.keep_backup = true});
 }
 
 // ---- Reader ----------------------------------------------------------------------------------

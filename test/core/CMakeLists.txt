@@ -13,6 +13,8 @@ exc_add_test(exc_core_test
 
 # Opening outside input files and running helper programs without a shell (exc_core_io).
 exc_add_test(file_input_test SOURCES file_input_test.cpp LIBS exc_core_io LABELS core)
+# The one atomic save of output files and the output-over-input check (exc_core_io).
+exc_add_test(file_output_test SOURCES file_output_test.cpp LIBS exc_core_io LABELS core)
 
 # exc-kinematics (src/tools): in-process CLI tests and runs of the real program.
 exc_add_test(exc_kinematics_cli_test

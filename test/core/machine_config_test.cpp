@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 #include <stdlib.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -817,6 +818,22 @@ TEST_F(MachineConfigFiles, AnInvalidConfigurationIsNeverWritten) {
 
 TEST_F(MachineConfigFiles, SaveIntoAMissingDirectoryFailsCleanly) {
   EXPECT_THROW(save_machine_config(MachineConfig{}, dir_ / "no" / "such" / "dir.yaml"), std::system_error);
+}
+
+// The atomic save renamed over whatever had the name: a FIFO (or, as root, /dev/full) was
+// replaced by a plain file. Now refused, and the special file stays what it was.
+TEST_F(MachineConfigFiles, SaveOverAFifoOrADeviceIsRefusedAndLeavesItAsItWas) {
+  const MachineConfig good = load_machine_config(kMachines / "ze205e.yaml");
+  const fs::path fifo = dir_ / "machine.yaml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_THROW(save_machine_config(good, fifo), std::system_error);
+  EXPECT_EQ(fs::status(fifo).type(), fs::file_type::fifo);
+  EXPECT_FALSE(fs::exists(dir_ / "machine.yaml.bak"));
+  EXPECT_THROW(save_machine_config(good, "/dev/null"), std::system_error);
+  EXPECT_EQ(fs::status("/dev/null").type(), fs::file_type::character);
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_)) ++entries;
+  EXPECT_EQ(entries, 1);  // the FIFO only: no temporary left behind
 }
 
 TEST(MachineConfigValidation, InMemoryRulesMatchTheFileRules) {

@@ -53,9 +53,10 @@
 //   - a range rule or a cross-field check broken.
 //
 // Saving (save_file): validate, render, re-read the text and compare (the text must come back as
-// the same value), then write atomically: FILE.tmp.XXXXXX in the same directory, fsync, the old
-// FILE kept as FILE.bak (hard link), rename over FILE, fsync of the directory. On any failure the
-// previous FILE is untouched.
+// the same value), then write atomically with exc/core/file_output.hpp's atomic_save:
+// FILE.tmp.XXXXXX in the same directory, fsync, the old FILE kept as FILE.bak (hard link), rename
+// over FILE, fsync of the directory; a FILE that is a device, FIFO, socket or directory is refused,
+// a symbolic link written through to its target. On any failure the previous FILE is untouched.
 //
 // Threading / real time: everything here allocates and throws; start-up and CLI only, never in
 // the 100 Hz loop.
