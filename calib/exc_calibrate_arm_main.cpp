@@ -112,7 +112,9 @@ int collect(const std::string& machine_file, const calib::PlanOptions& po, Colle
               << (r.data.poses.empty() ? std::string("(none)") : partial) << "\n";
     return 4;
   }
-  std::filesystem::rename(partial, a.out);
+  // The one atomic save, not a rename of the .partial file: a.out is checked like every output.
+  calib::write_file_atomically(a.out, calib::to_csv(r.data));
+  std::filesystem::remove(partial);
   std::cout << "wrote " << a.out << ": " << r.data.poses.size() << " poses, " << r.data.pairs.size()
             << " displacements in " << r.seconds << " s; next: exc-calibrate-arm solve --machine "
             << machine_file << " --data " << a.out << "\n";

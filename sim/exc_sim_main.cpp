@@ -32,6 +32,7 @@
 
 #include "exc/can/can_bus.hpp"
 #include "exc/can/cannelloni.hpp"
+#include "exc/core/file_output.hpp"
 #include "exc/core/run_program.hpp"
 #include "exc/lcm/channels.hpp"
 #include "exc/lcm/transport.hpp"
@@ -164,6 +165,23 @@ int parse(int argc, char** argv, Options& o) {
         throw cli::UsageError(std::string(flag) + ": '" + *path +
                               "' is a directory, expected a file to write");
     }
+    // An output over the plant file truncated it (--truth-csv PLANT): no output may be an input.
+    if (!o.has_family) {
+      const std::string sweep_csv =
+          o.sweep_csv.empty() && !o.sweep_png.empty() ? o.sweep_png + ".csv" : o.sweep_csv;
+      const std::string side_csv = o.side_view_png.empty() ? "" : o.side_view_png + ".csv";
+      const std::pair<const char*, std::string> written[] = {{"--write-plant", o.write_plant},
+                                                             {"--truth-csv", o.truth_csv},
+                                                             {"--sweep-csv", sweep_csv},
+                                                             {"--sweep", o.sweep_png},
+                                                             {"--plot-side-view", o.side_view_png},
+                                                             {"--plot-side-view", side_csv}};
+      for (const auto& [flag, path] : written) {
+        std::string why;
+        if (exc::core::refuse_output_over_inputs(path, {{o.plant, "plant file (--plant)"}}, why))
+          throw cli::UsageError(std::string(flag) + ": " + why);
+      }
+    }
     if (o.bus.empty() && o.side_view_png.empty() && o.sweep_png.empty() && o.sweep_csv.empty() &&
         o.write_plant.empty())
       throw cli::UsageError("give --bus, --plot-side-view, --sweep or --write-plant");
@@ -206,11 +224,8 @@ int side_view(const exc::sim::PlantConfig& cfg, const std::string& png) {
   exc::sim::Plant plant(cfg);
   const auto lim = plant.joint_limits();
   const std::string csv = png + ".csv";
-  std::FILE* f = std::fopen(csv.c_str(), "w");
-  if (f == nullptr) {
-    std::fprintf(stderr, "exc-sim: cannot write %s: %s\n", csv.c_str(), std::strerror(errno));
-    return 1;
-  }
+  exc::core::AtomicOutputFile out(csv);  // the one atomic save: refuses a device, FIFO, ...
+  std::FILE* f = out.stream();
   std::fprintf(f, "pose,pin,x,z\n");
   const std::array<double, 3> fr{0.15, 0.5, 0.85};
   for (int pose = 0; pose < 3; ++pose) {
@@ -230,7 +245,7 @@ int side_view(const exc::sim::PlantConfig& cfg, const std::string& png) {
     for (int i = 0; i < soil->cells(); i += 5)
       std::fprintf(f, "-1,soil,%.4f,%.4f\n", soil->x0() + soil->dx() * i, soil->cell_surface_z(i));
   }
-  std::fclose(f);
+  out.commit();
   return run_plot("side-view", csv, png);
 }
 
@@ -242,11 +257,8 @@ int sweep(const exc::sim::PlantConfig& cfg_in, const std::string& joint_name, co
   const int j = joint_name == "boom" ? 0 : joint_name == "stick" ? 1 : 2;
   const auto lim = plant.joint_limits();
   const std::string csv = csv_in.empty() ? png + ".csv" : csv_in;
-  std::FILE* f = std::fopen(csv.c_str(), "w");
-  if (f == nullptr) {
-    std::fprintf(stderr, "exc-sim: cannot write %s: %s\n", csv.c_str(), std::strerror(errno));
-    return 1;
-  }
+  exc::core::AtomicOutputFile out(csv);
+  std::FILE* f = out.stream();
   std::fprintf(f, "joint,duty,t_s,theta,omega\n");
   const std::array<double, 3> pose{0.35, 1.6, 1.0};
   for (double duty : {0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0, -0.3, -0.4, -0.5, -0.6, -0.7, -0.8, -1.0}) {
@@ -264,7 +276,7 @@ int sweep(const exc::sim::PlantConfig& cfg_in, const std::string& joint_name, co
       if ((duty > 0 && frac > 0.995) || (duty < 0 && frac < 0.005)) break;
     }
   }
-  std::fclose(f);
+  out.commit();
   if (png.empty()) return 0;
   return run_plot("sweep", csv, png);
 }
@@ -357,7 +369,8 @@ int serve(const exc::sim::PlantConfig& cfg, const Options& o) {
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
   }
   if (csv != nullptr) {
-    if (!csv->close()) std::fprintf(stderr, "exc-sim: writing %s failed\n", o.truth_csv.c_str());
+    if (!csv->close())
+      std::fprintf(stderr, "exc-sim: writing %s failed: %s\n", o.truth_csv.c_str(), csv->error().c_str());
     if (csv->dropped() > 0)
       std::fprintf(stderr, "exc-sim: %s: %llu of %llu truth rows dropped (writer too slow)\n",
                    o.truth_csv.c_str(), static_cast<unsigned long long>(csv->dropped()),

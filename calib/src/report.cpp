@@ -1,5 +1,6 @@
 #include "exc/calib/report.hpp"
 
+#include "exc/core/file_output.hpp"
 #include "exc/core/run_program.hpp"
 
 #include <sys/wait.h>
@@ -139,15 +140,9 @@ nlohmann::json to_json(const JointFitResult& r, const std::string& label, const 
 }
 
 void write_file_atomically(const std::filesystem::path& file, const std::string& text) {
-  const std::filesystem::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::system_error(errno, std::generic_category(), "cannot write " + tmp.string());
-    out << text;
-    out.flush();
-    if (!out) throw std::system_error(errno, std::generic_category(), "cannot write " + tmp.string());
-  }
-  std::filesystem::rename(tmp, file);
+  // The one atomic save (exc/core/file_output.hpp): a unique temporary, never a fixed FILE.tmp
+  // that a planted link could redirect; a device, FIFO or directory as FILE refused.
+  exc::core::atomic_save(file, text);
 }
 
 std::string draw_plots(const std::string& kind, const std::filesystem::path& report_json,

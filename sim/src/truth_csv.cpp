@@ -59,8 +59,8 @@ void write_truth_csv_row(std::FILE* f, const Truth& t) {
 
 // ---- TruthCsvWriter -------------------------------------------------------------------------
 TruthCsvWriter::TruthCsvWriter(const std::string& path, std::size_t capacity) {
-  file_ = std::fopen(path.c_str(), "w");
-  if (file_ == nullptr) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  out_ = std::make_unique<core::AtomicOutputFile>(path);
+  file_ = out_->stream();
   start(capacity);
 }
 
@@ -132,10 +132,19 @@ bool TruthCsvWriter::close() {
   if (closed_.exchange(true)) return !write_failed_;
   stop_.store(true, std::memory_order_release);
   if (thread_.joinable()) thread_.join();
-  if (file_ != nullptr) {
-    if (std::fflush(file_) != 0) write_failed_ = true;
-    if (std::fclose(file_) != 0) write_failed_ = true;
+  if (out_ != nullptr) {
     file_ = nullptr;
+    if (write_failed_) {
+      error_ = "a write to the temporary file failed; " + out_->target().string() + " not replaced";
+      out_.reset();  // removes the temporary
+    } else {
+      try {
+        out_->commit();
+      } catch (const core::FileOutputError& e) {
+        write_failed_ = true;
+        error_ = e.what();
+      }
+    }
   }
   return !write_failed_;
 }

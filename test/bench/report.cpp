@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench.hpp"
+#include "exc/core/file_output.hpp"
 #include "exc/core/run_program.hpp"
 
 #ifndef EXC_SOURCE_DIR
@@ -197,15 +198,9 @@ std::string result_json(const Result& r) {
 void write_text_file(const std::string& path, const std::string& text) {
   const std::filesystem::path p(path);
   if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
-  // Written next to the target and renamed, so a reader never sees half a file.
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw std::runtime_error("cannot write '" + tmp + "'");
-    f << text;
-    if (!f.flush()) throw std::runtime_error("error writing '" + tmp + "'");
-  }
-  std::filesystem::rename(tmp, p);
+  // The one atomic save (exc/core/file_output.hpp): a reader never sees half a file, a fixed
+  // PATH.tmp link is never followed, a device or FIFO as PATH is refused.
+  exc::core::atomic_save(p, text);
 }
 
 void write_traces(const Result& r, const std::string& dir) {

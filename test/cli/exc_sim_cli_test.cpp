@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "program_run.hpp"
@@ -181,6 +182,53 @@ TEST_F(ExcSimInput, OutputPathsThatAreDirectoriesAreUsageErrors) {
     EXPECT_NE(r.out.find(flag + ": '" + dir_.string() + "' is a directory"), std::string::npos)
         << args << ": " << r.out;
   }
+}
+
+// An output over the plant file truncated the plant (exit 0 for --sweep-csv): every output that
+// names the plant (by another spelling or a link too) is a usage error, the plant untouched.
+TEST_F(ExcSimInput, AnOutputThatIsThePlantFileIsRefusedAndThePlantKept) {
+  const std::filesystem::path plant = dir_ / "plant.yaml";
+  std::filesystem::copy_file(EXC_SOURCE_DIR "/sim/plants/ze205e.yaml", plant);
+  std::filesystem::create_symlink(plant, dir_ / "link.yaml");
+  const std::string before = [&] {
+    std::ifstream in(plant);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
+  const std::string bus = " --bus cannelloni:127.0.0.1:21994 --duration 0.01";
+  const std::pair<std::string, std::string> cases[] = {
+      {"--truth-csv " + plant.string() + bus, "--truth-csv"},
+      {"--truth-csv " + (dir_ / "." / "plant.yaml").string() + bus, "--truth-csv"},
+      {"--sweep-csv " + (dir_ / "link.yaml").string(), "--sweep-csv"},
+      {"--write-plant " + plant.string(), "--write-plant"},
+  };
+  for (const auto& [args, flag] : cases) {
+    const ProgramRun r = sim("--plant " + plant.string() + " " + args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.out;
+    EXPECT_NE(r.out.find(flag + ": "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("is the same file as the plant file (--plant) " + plant.string()), std::string::npos)
+        << r.out;
+    std::ifstream in(plant);
+    EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), before) << args;
+  }
+}
+
+// The CSV writers opened their output with fopen("w"): a FIFO blocked exc-sim for ever, a device
+// was written to. Now refused (exit 1, naming it), and the special file is left as it was.
+TEST_F(ExcSimInput, ACsvOutputThatIsNotARegularFileIsRefusedWithoutBlocking) {
+  const std::string fifo = (dir_ / "out.fifo").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::string& args :
+       {"--sweep-csv " + fifo, "--truth-csv " + fifo + " --bus cannelloni:127.0.0.1:21994 --duration 0.01",
+        std::string("--sweep-csv /dev/null")}) {
+    const ProgramRun r = sim(args);
+    EXPECT_EQ(r.code, 1) << args << ": " << r.out;
+    EXPECT_NE(r.out.find("expected a regular file to replace; not written"), std::string::npos) << r.out;
+  }
+  EXPECT_EQ(std::filesystem::status(fifo).type(), std::filesystem::file_type::fifo);
+  EXPECT_EQ(std::filesystem::status("/dev/null").type(), std::filesystem::file_type::character);
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir_)) ++entries;
+  EXPECT_EQ(entries, 1);  // no temporary left
 }
 
 }  // namespace

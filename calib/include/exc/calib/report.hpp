@@ -19,7 +19,8 @@ namespace exc::calib {
 [[nodiscard]] nlohmann::json to_json(const JointFitResult& r, const std::string& data_label,
                                      const std::string& data_sha256_hex);
 
-/// Writes text to FILE.tmp then renames it over FILE (a reader never sees half a report).
+/// Writes text atomically (exc::core::atomic_save: a unique temporary beside FILE, renamed over
+/// it; a FILE that is a device, FIFO or directory is refused). Throws std::system_error.
 void write_file_atomically(const std::filesystem::path& file, const std::string& text);
 
 /// Draws the PNGs of a JSON report (kind "arm" or "joints") into out_dir. Returns a line for the

@@ -24,6 +24,7 @@
 #include <string>
 #include <thread>
 
+#include "exc/core/file_output.hpp"
 #include "exc/sim/plant.hpp"
 
 namespace exc::sim {
@@ -40,8 +41,11 @@ class TruthCsvWriter {
   /// Receives each formatted line (header first), on the writer thread. For tests and pipes.
   using Sink = std::function<void(const char* line, std::size_t n)>;
 
-  /// Opens `path` for writing (truncates); throws std::runtime_error naming the file and the
-  /// reason when it cannot. `capacity` rows are preallocated (rounded up to a power of two).
+  /// Writes `path` with the one atomic save (exc/core/file_output.hpp): the rows go to a unique
+  /// temporary beside it, which replaces `path` at close() (so a device, FIFO or directory named
+  /// as the log is refused here, and a run that is killed leaves the previous file). Throws
+  /// std::runtime_error (a FileOutputError) naming the file and the reason when it cannot.
+  /// `capacity` rows are preallocated (rounded up to a power of two).
   explicit TruthCsvWriter(const std::string& path, std::size_t capacity = 16384);
   /// Writes through `sink` instead of a file.
   TruthCsvWriter(Sink sink, std::size_t capacity);
@@ -52,9 +56,11 @@ class TruthCsvWriter {
   /// Real-time safe (no allocation, lock or system call; one producer thread only): queues a
   /// copy of `t`. Returns false, and counts a drop, when the ring is full.
   bool push(const Truth& t) noexcept;
-  /// Writes what is queued, flushes, stops the writer thread and closes the file. Idempotent;
-  /// push() after close() drops. Returns false if a write or the close failed.
+  /// Writes what is queued, flushes, stops the writer thread and puts the file in place.
+  /// Idempotent; push() after close() drops. Returns false if a write or the close failed
+  /// (error() says why).
   bool close();
+  [[nodiscard]] const std::string& error() const noexcept { return error_; }
 
   [[nodiscard]] std::uint64_t pushed() const noexcept { return pushed_.load(std::memory_order_relaxed); }
   [[nodiscard]] std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
@@ -67,7 +73,9 @@ class TruthCsvWriter {
   void run() noexcept;
   void emit(const char* line, std::size_t n) noexcept;
 
-  std::FILE* file_ = nullptr;
+  std::unique_ptr<core::AtomicOutputFile> out_;
+  std::FILE* file_ = nullptr;  // out_'s stream
+  std::string error_;
   Sink sink_;
   std::unique_ptr<Truth[]> ring_;
   std::size_t mask_ = 0;
