@@ -19,7 +19,7 @@ js:                 # /dev/input/js* (struct js_event): axis and button indices 
   right_x_sign: +1
   right_y: 4
   right_y_sign: -1
-  buttons:          # -1 = none
+  buttons:          # -1 = none; one function per button (the deadman's button does nothing else)
     deadman: 4      # LB, held
     mode: 3         # Y: joint <-> cartesian
     lock: 2         # X: bucket lock

@@ -3,6 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
+#include <string>
+#include <utility>
 
 #include "exc/core/config_schema.hpp"
 
@@ -86,8 +89,59 @@ struct TeleopMapSchema {
     if (m.repeat_gap_s > m.repeat_delay_s)
       rep.fail("keyboard.repeat_gap_ms", "must not exceed keyboard.repeat_delay_ms");
   }
-  static constexpr std::array<cfg::Check<TeleopMap>, 2> kChecks{
-      {{"abs range", &check_ranges}, {"repeat timing", &check_repeat}}};
+  // One function per button and one lever per axis. The deadman on the enable button made one
+  // press take control and arm motion at once; two levers on one axis moved two joints with one
+  // stick. The key named is the one the file sets (a clash with a built-in value names the file's
+  // key), else the later one.
+  static void check_device(const char* device, const DeviceMap& d, const cfg::Reporter& rep) {
+    const std::string dev = device;
+    const auto named = [&](const std::string& a, const std::string& b) {
+      return rep.where(b).line > 0 || rep.where(a).line == 0 ? b : a;
+    };
+    const ButtonMap& b = d.buttons;
+    const std::pair<const char*, int> buttons[] = {{"deadman", b.deadman},   {"mode", b.mode},
+                                                   {"lock", b.lock},         {"enable", b.enable},
+                                                   {"disable", b.disable},   {"cancel", b.cancel},
+                                                   {"pause", b.pause},       {"resume", b.resume},
+                                                   {"speed_up", b.speed_up}, {"speed_down", b.speed_down}};
+    for (std::size_t i = 0; i < std::size(buttons); ++i) {
+      for (std::size_t j = i + 1; j < std::size(buttons); ++j) {
+        if (buttons[i].second < 0 || buttons[i].second != buttons[j].second) continue;
+        const std::string a = dev + ".buttons." + buttons[i].first;
+        const std::string c = dev + ".buttons." + buttons[j].first;
+        const std::string key = named(a, c);
+        const std::string other = key == a ? c : a;
+        const std::string n = std::to_string(buttons[i].second);
+        if (i == 0) {
+          rep.fail(key,
+                   "button " + n + " is also " + (key == a ? other : "the deadman (" + a + ")") +
+                       ": the deadman must be a button of its own, held for motion and for nothing else");
+        }
+        rep.fail(key, "button " + n + " is also " + other + ": one function per button");
+      }
+    }
+    const std::pair<const char*, int> axes[] = {{"left_x", d.left_x.number},
+                                                {"left_y", d.left_y.number},
+                                                {"right_x", d.right_x.number},
+                                                {"right_y", d.right_y.number}};
+    for (std::size_t i = 0; i < std::size(axes); ++i) {
+      for (std::size_t j = i + 1; j < std::size(axes); ++j) {
+        if (axes[i].second != axes[j].second) continue;
+        const std::string a = dev + "." + axes[i].first;
+        const std::string c = dev + "." + axes[j].first;
+        const std::string key = named(a, c);
+        rep.fail(key, "axis " + std::to_string(axes[i].second) + " is also " + (key == a ? c : a) +
+                          ": one lever per axis (one stick would move two joints)");
+      }
+    }
+  }
+  static void check_functions(const TeleopMap& m, const cfg::Reporter& rep) {
+    check_device("js", m.js, rep);
+    check_device("evdev", m.evdev, rep);
+  }
+  static constexpr std::array<cfg::Check<TeleopMap>, 3> kChecks{{{"abs range", &check_ranges},
+                                                                 {"repeat timing", &check_repeat},
+                                                                 {"one function each", &check_functions}}};
 };
 
 }  // namespace

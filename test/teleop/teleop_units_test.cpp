@@ -62,14 +62,14 @@ TEST(TeleopMap, IsoAndSaeSwapBoomAndStickBetweenTheSticks) {
 TEST(TeleopMap, FileOverridesDefaultsAndErrorsNamePosition) {
   const TeleopMap m = parse_teleop_map(
       "pattern: sae\ndead_band: 0.1\nkeyboard:\n  repeat_gap_ms: 200\njs:\n  right_y: 5\n  right_y_sign: 1\n"
-      "  buttons:\n    deadman: 0\n",
+      "  buttons:\n    deadman: 8\n",  // 8: a free button (0 is pause: one function per button)
       "pad.yaml");
   EXPECT_EQ(m.pattern, Pattern::kSae);
   EXPECT_DOUBLE_EQ(m.dead_band, 0.1);
   EXPECT_DOUBLE_EQ(m.repeat_gap_s, 0.2);
   EXPECT_EQ(m.js.right_y.number, 5);
   EXPECT_EQ(m.js.right_y.sign, 1);
-  EXPECT_EQ(m.js.buttons.deadman, 0);
+  EXPECT_EQ(m.js.buttons.deadman, 8);
   EXPECT_EQ(m.js.buttons.mode, TeleopMap().js.buttons.mode);  // untouched keys keep the defaults
   const auto fails = [](const std::string& text, const std::string& expect) {
     try {
