@@ -27,9 +27,11 @@ struct DaemonSchema {
     using cfg::TextRule;
     v.text("machine", o.machine_file, TextRule::kNonEmpty, "machine file (relative to this file)", kOptional);
     v.text("bus", o.bus, TextRule::kNonEmpty,
-           "socketcan:IF | cannelloni:HOST:PORT[:LOCAL] | sim[:PLANT] | replay:FILE", kOptional);
+           "socketcan:IF | cannelloni:HOST:PORT[:LOCAL] | sim[:PLANT] | replay:FILE (PLANT, FILE relative to "
+           "this file)",
+           kOptional);
     v.text("lcm", o.lcm_url, TextRule::kNonEmpty, "LCM URL", kOptional);
-    v.text("key_file", o.key_file, TextRule::kAny, "MAC key file", kOptional);
+    v.text("key_file", o.key_file, TextRule::kAny, "MAC key file (relative to this file)", kOptional);
     v.choice("realtime", o.realtime, kRealtimeChoices, "enforce | try | ignore", kOptional);
     v.integer("priority", o.priority, 1, 99, "SCHED_FIFO priority of the loop thread", kOptional);
     v.integer("seed", o.seed, 0, std::numeric_limits<long long>::max(), "sim bus only: plant noise seed",
@@ -43,15 +45,39 @@ struct DaemonSchema {
 
 }  // namespace
 
+namespace {
+
+/// `path` taken relative to the config file's directory when it is relative (one rule for every
+/// path in the file: the daemon must not pick up whichever file lies in its working directory).
+std::string beside(const std::string& label, const std::string& path) {
+  if (path.empty() || std::filesystem::path(path).is_absolute()) return path;
+  return (std::filesystem::path(label).parent_path() / path).string();
+}
+
+/// A bus URL with its file part (sim:PLANT, replay:LOG) resolved as above.
+std::string bus_beside(const std::string& label, const std::string& bus) {
+  for (const std::string scheme : {"sim:", "replay:"}) {
+    if (bus.rfind(scheme, 0) == 0 && bus.size() > scheme.size())
+      return scheme + beside(label, bus.substr(scheme.size()));
+  }
+  return bus;
+}
+
+// Marks a key the file did not set (no YAML text reads as this: it holds a NUL).
+const std::string kUnset("\0unset", 6);
+
+}  // namespace
+
 void parse_daemon_config(const std::string& text, const std::string& label, Options& o) {
   Options y = o;
-  y.machine_file.clear();  // set again only when the file names one (it may not be empty)
+  // Set again only when the file names them, and then resolved against the file's directory.
+  y.machine_file = kUnset;
+  y.key_file = kUnset;
+  y.bus = kUnset;
   cfg::parse_into<DaemonSchema>(text, label, y);
-  if (y.machine_file.empty()) {
-    y.machine_file = o.machine_file;
-  } else if (std::filesystem::path(y.machine_file).is_relative()) {
-    y.machine_file = (std::filesystem::path(label).parent_path() / y.machine_file).string();
-  }
+  y.machine_file = y.machine_file == kUnset ? o.machine_file : beside(label, y.machine_file);
+  y.key_file = y.key_file == kUnset ? o.key_file : beside(label, y.key_file);
+  y.bus = y.bus == kUnset ? o.bus : bus_beside(label, y.bus);
   o = std::move(y);
 }
 

@@ -24,8 +24,10 @@ namespace exc::daemon {
 /// std::runtime_error) whose what() reads `FILE:LINE:COL: key: rule`.
 void load_daemon_config_file(const std::string& file, Options& o);
 
-/// Same from text; `label` names it in messages; a relative machine path is taken relative to
-/// label's directory.
+/// Same from text; `label` names it in messages. Every relative path the file names (machine,
+/// key_file, the PLANT of bus sim:PLANT, the FILE of bus replay:FILE) is taken relative to
+/// label's directory, never to the working directory; paths given on the command line are the
+/// caller's (relative to the working directory).
 void parse_daemon_config(const std::string& text, const std::string& label, Options& o);
 
 /// The commented YAML of the file keys of `o` (every key written).

@@ -71,6 +71,38 @@ TEST_F(DaemonConfigFile, AbsentKeysKeepWhatTheOptionsHold) {
   EXPECT_EQ(o.machine_file, "/etc/excavatord/machine.yaml");
 }
 
+// key_file, sim:PLANT and replay:LOG resolved against the working directory while machine was
+// resolved against the file: the daemon used whichever command.key lay where it was started.
+// One rule now: every relative path in the file is relative to the file.
+TEST_F(DaemonConfigFile, EveryRelativePathIsRelativeToTheFileNotTheWorkingDirectory) {
+  fs::create_directories(dir_ / "etc" / "keys");
+  fs::create_directories(dir_ / "cwd");
+  const std::string file = write(
+      "etc/excavatord.yaml", "machine: machine.yaml\nkey_file: keys/command.key\nbus: sim:plants/p.yaml\n");
+  const fs::path cwd = fs::current_path();
+  fs::current_path(dir_ / "cwd");  // elsewhere: a command.key here must not be the one used
+  Options o;
+  load_daemon_config_file(file, o);
+  EXPECT_EQ(o.machine_file, (dir_ / "etc" / "machine.yaml").string());
+  EXPECT_EQ(o.key_file, (dir_ / "etc" / "keys" / "command.key").string());
+  EXPECT_EQ(o.bus, "sim:" + (dir_ / "etc" / "plants" / "p.yaml").string());
+  Options r;
+  load_daemon_config_file(write("etc/replay.yaml", "bus: replay:logs/frames.log\n"), r);
+  EXPECT_EQ(r.bus, "replay:" + (dir_ / "etc" / "logs" / "frames.log").string());
+  // Absolute paths, other buses and a bare sim stay as written; absent keys keep the options'.
+  Options a;
+  a.key_file = "given/on/the/command/line.key";
+  load_daemon_config_file(write("etc/abs.yaml", "key_file: /etc/excavatord/command.key\nbus: sim\n"), a);
+  EXPECT_EQ(a.key_file, "/etc/excavatord/command.key");
+  EXPECT_EQ(a.bus, "sim");
+  Options b;
+  b.key_file = "given.key";
+  load_daemon_config_file(write("etc/can.yaml", "bus: cannelloni:127.0.0.1:20000\n"), b);
+  EXPECT_EQ(b.bus, "cannelloni:127.0.0.1:20000");
+  EXPECT_EQ(b.key_file, "given.key");
+  fs::current_path(cwd);
+}
+
 TEST_F(DaemonConfigFile, ARefusedFileChangesNothing) {
   Options o;
   const std::string file = write("a.yaml", "bus: replay:/x\npriority: 0\n");
