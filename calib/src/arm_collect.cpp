@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <deque>
 #include <iomanip>
 #include <istream>
@@ -13,6 +14,7 @@
 #include <sstream>
 
 #include "exc/calib/collect.hpp"
+#include "exc/core/decimal.hpp"
 
 namespace exc::calib {
 namespace {
@@ -199,14 +201,19 @@ std::optional<Eigen::Vector2d> parse_displacement(const std::string& text, const
       while (i < text.size() && blank(text[i])) ++i;
     }
     if (i >= text.size()) return fail(i, "expected two numbers DX DZ in metres");
-    const char* b = text.data() + i;
-    const char* e = text.data() + text.size();
-    if (*b == '+') return fail(i, "a number without a '+' sign");
-    const auto [p, ec] = std::from_chars(b, e, v[k]);
-    if (ec != std::errc() || p == b) return fail(i, std::string(k == 0 ? "DX" : "DZ") + ": not a number");
-    if (!std::isfinite(v[k]) || std::abs(v[k]) > 50.0)
+    // The number's characters, then the one number grammar (exc/core/decimal.hpp) on them.
+    std::size_t end = i;
+    while (end < text.size() && std::strchr("+-.0123456789eE", text[end]) != nullptr) ++end;
+    const std::string_view word = std::string_view(text).substr(i, end - i);
+    const core::DecimalStatus st = core::parse_decimal(word, v[k]);
+    // "nan", "inf": letters, so not in `word`.
+    const bool non_finite =
+        st == core::DecimalStatus::kNotFinite ||
+        (word.empty() && (text.compare(i, 3, "nan") == 0 || text.compare(i, 3, "inf") == 0));
+    if (non_finite || (st == core::DecimalStatus::kOk && std::abs(v[k]) > 50.0))
       return fail(i, std::string(k == 0 ? "DX" : "DZ") + ": must be finite and within +/-50 m");
-    const std::size_t end = static_cast<std::size_t>(p - text.data());
+    if (st != core::DecimalStatus::kOk)
+      return fail(i, std::string(k == 0 ? "DX" : "DZ") + ": " + core::describe(st));
     if (end < text.size() && !blank(text[end]) && text[end] != ',')
       return fail(end, std::string(k == 0 ? "DX" : "DZ") + ": unexpected character after the number");
     i = end;

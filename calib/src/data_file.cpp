@@ -1,5 +1,6 @@
 #include "exc/calib/data_file.hpp"
 
+#include "exc/core/decimal.hpp"
 #include "exc/core/file_input.hpp"
 
 #include <sodium.h>
@@ -77,7 +78,9 @@ CsvFile read_csv(const std::filesystem::path& file) {
   } catch (const core::FileInputError& e) {
     throw DataError(label, 0, 0, e.rule());
   }
-  CsvFile f = parse_csv(text, label);
+  // Excel's "CSV UTF-8" byte-order mark is skipped; the hash stays that of the file as it is.
+  CsvFile f = parse_csv(core::without_utf8_bom(text), label);
+  f.sha256_hex = sha256_hex(text);
   if (f.rows.empty()) throw DataError(label, 1, 0, "empty data file (no data lines)");
   return f;
 }
@@ -103,18 +106,21 @@ double field_real(const CsvFile& f, const CsvRow& row, std::size_t i, std::strin
   }
   const CsvField& fld = row.fields[i];
   double v = 0.0;
-  const char* b = fld.text.data();
-  const char* e = b + fld.text.size();
-  const auto [ptr, err] = std::from_chars(b, e, v);
-  if (fld.text.empty() || err != std::errc() || ptr != e) {
-    throw DataError(f.label, row.line, fld.column,
-                    std::string(what) + ": '" + fld.text + "' is not a number");
+  // The one number grammar (exc/core/decimal.hpp), as exc-teleop and the YAML files read.
+  switch (core::parse_decimal(fld.text, v)) {
+    case core::DecimalStatus::kOk:
+      return v;
+    case core::DecimalStatus::kNotFinite:
+      throw DataError(f.label, row.line, fld.column,
+                      std::string(what) + ": must be finite (is " + fld.text + ")");
+    case core::DecimalStatus::kTooSmall:
+      throw DataError(
+          f.label, row.line, fld.column,
+          std::string(what) + ": '" + fld.text + "' is " + core::describe(core::DecimalStatus::kTooSmall));
+    case core::DecimalStatus::kNotANumber:
+      break;
   }
-  if (!std::isfinite(v)) {
-    throw DataError(f.label, row.line, fld.column,
-                    std::string(what) + ": must be finite (is " + fld.text + ")");
-  }
-  return v;
+  throw DataError(f.label, row.line, fld.column, std::string(what) + ": '" + fld.text + "' is not a number");
 }
 
 void expect_format(const CsvFile& f, std::string_view name, int version) {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "exc/arm_state_t.hpp"
+#include "exc/core/file_input.hpp"
 
 namespace exc::calib {
 namespace {
@@ -101,6 +102,7 @@ namespace {
 
 constexpr std::uint32_t kLogSync = 0xEDA1DA01u;
 constexpr std::size_t kLogHeaderBytes = 4 + 8 + 8 + 4 + 4;
+constexpr std::uint64_t kMaxLogBytes = std::uint64_t{1} << 30;
 constexpr std::int8_t kModeCalibration = 6;  // arm_state_t.MODE_CALIBRATION
 constexpr std::int8_t kModeFault = 7;        // arm_state_t.MODE_FAULT
 
@@ -188,9 +190,14 @@ SweepData sweep_data_from_states(const std::vector<StateSample>& states, const s
 std::vector<StateSample> read_state_log(const std::filesystem::path& file, std::string* sha256,
                                         const std::string& channel) {
   const std::string label = file.string();
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw DataError(label, 0, 0, "cannot open the log file");
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // Opened as every outside input (exc/core/file_input.hpp): a FIFO blocked for ever, /dev/zero
+  // ended in std::bad_alloc. 1 GiB is hours of every channel at full rate.
+  std::string bytes;
+  try {
+    bytes = core::read_input_file(label, kMaxLogBytes, "lcm-logger log file");
+  } catch (const core::FileInputError& e) {
+    throw DataError(label, 0, 0, e.rule());
+  }
   if (bytes.empty()) throw DataError(label, 0, 0, "empty log file");
   if (sha256 != nullptr) *sha256 = sha256_hex(bytes);
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());

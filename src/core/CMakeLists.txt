@@ -2,8 +2,10 @@
 # PID, estimator. Uses Eigen and yaml-cpp only.
 
 # exc_core_io: opening outside input files (file_input.hpp), the one atomic save of output files
-# (file_output.hpp) and running a helper program without a shell (run_program.hpp). No dependencies, so that exc_can (replay logs) uses it as well.
+# (file_output.hpp), the one number grammar (decimal.hpp) and running a helper program without a
+# shell (run_program.hpp). No dependencies, so that exc_can (replay logs) uses it as well.
 add_library(exc_core_io STATIC
+  decimal.cpp
   file_input.cpp
   file_output.cpp
   run_program.cpp

@@ -1,6 +1,7 @@
 // The config engine's non-template half: number text, the structural pre-scan of a document,
 // the visitors' per-field rules, file reading and the atomic write.
 #include "exc/core/config_schema.hpp"
+#include "exc/core/decimal.hpp"
 #include "exc/core/file_input.hpp"
 #include "exc/core/file_output.hpp"
 
@@ -13,6 +14,7 @@
 
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -56,12 +58,13 @@ bool parse_float(std::string_view s, T& out) {
     out = std::numeric_limits<T>::quiet_NaN();
     return true;
   }
-  if (body.empty() || !(std::isdigit(static_cast<unsigned char>(body.front())) || body.front() == '.')) {
-    return false;
-  }
+  // Otherwise the one number grammar of every reader (exc/core/decimal.hpp): no hex, no
+  // subnormals, nothing after the number.
+  if (!decimal_syntax(body)) return false;
   T v{};
   const auto r = std::from_chars(body.data(), body.data() + body.size(), v, std::chars_format::general);
   if (r.ec != std::errc() || r.ptr != body.data() + body.size()) return false;
+  if (v != 0 && std::abs(v) < static_cast<T>(std::numeric_limits<double>::min())) return false;
   out = negative ? -v : v;
   return true;
 }

@@ -158,7 +158,34 @@ LineReader::Status LineReader::next(std::string_view& line) {
   if (too_long) return Status::kTooLong;
   if (!line_.empty() && line_.back() == '\r') line_.pop_back();
   line = line_;
+  // One UTF-8 byte-order mark at the start of the file is an encoding mark (Excel's "CSV UTF-8"
+  // writes it), not text: skipped, as yaml-cpp skips it in the YAML files.
+  if (line_no_ == 1) line = without_utf8_bom(line);
   return Status::kLine;
+}
+
+std::string_view without_utf8_bom(std::string_view text) noexcept {
+  if (text.size() >= 3 && text.compare(0, 3, kUtf8Bom) == 0) text.remove_prefix(3);
+  return text;
+}
+
+std::string read_text_file(const std::string& path, std::uint64_t max_bytes, std::size_t max_line,
+                           std::string_view what) {
+  InputFile f(path, max_bytes, what);
+  LineReader lines(f, max_line);
+  std::string out;
+  out.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(f.size(), max_bytes)));
+  std::string_view line;
+  for (LineReader::Status st; (st = lines.next(line)) != LineReader::Status::kEnd;) {
+    if (st == LineReader::Status::kTooLong) {
+      throw FileInputError(path, "line " + std::to_string(lines.line_number()) + " is longer than " +
+                                     bytes_text(max_line) + ", the longest line a " + std::string(what) +
+                                     " may have");
+    }
+    out.append(line);
+    out += '\n';
+  }
+  return out;
 }
 
 }  // namespace exc::core

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "exc/core/decimal.hpp"
 #include "exc/lcm/messages.hpp"
 
 namespace exc::teleop {
@@ -162,11 +163,8 @@ void Station::command(const std::string& line) {
     return;
   }
   const std::string& verb = w[0];
-  const auto number = [&](const std::string& s, double& out) {
-    char* end = nullptr;
-    out = std::strtod(s.c_str(), &end);
-    return !s.empty() && end == s.c_str() + s.size() && std::isfinite(out);
-  };
+  // The one number grammar (exc/core/decimal.hpp), as in scripts and task words.
+  const auto number = [&](const std::string& s, double& out) { return core::parse_decimal_ok(s, out); };
   if (verb == "quit" || verb == "q") {
     quit_ = true;
   } else if ((verb == "pause" || verb == "resume") && w.size() == 1) {
@@ -185,12 +183,9 @@ void Station::command(const std::string& line) {
   } else if (verb == "lock" && w.size() == 2 && (w[1] == "on" || w[1] == "off")) {
     if ((w[1] == "on") != lock_) act(Action::kLock);
   } else if (verb == "trajectory" && w.size() == 2) {
-    std::ifstream f(w[1]);
     exc::task_cmd_t msg{};
     std::string error;
-    if (!f) {
-      message_ = "trajectory: cannot open '" + w[1] + "'";
-    } else if (!parse_trajectory_csv(f, w[1], msg, error)) {
+    if (!load_trajectory_file(w[1], msg, error)) {  // bounded, a FIFO refused (file_input.hpp)
       message_ = error;
     } else {
       presets_.trajectory = msg;

@@ -1,9 +1,11 @@
 // exc-teleop input sources (see teleop_input.hpp).
 #include "teleop_input.hpp"
 
+#include "exc/core/decimal.hpp"
+#include "exc/core/file_input.hpp"
+
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <sstream>
 
 namespace exc::teleop {
@@ -16,10 +18,10 @@ using exc::lcm::TeleopMode;
 
 namespace {
 
+// The one number grammar (exc/core/decimal.hpp): strtod took hex (`0x6` = 6.0), hex floats and
+// subnormals that every other reader refuses.
 bool parse_double(const std::string& s, double& out) {
-  char* end = nullptr;
-  out = std::strtod(s.c_str(), &end);
-  return !s.empty() && end == s.c_str() + s.size() && std::isfinite(out);
+  return core::parse_decimal_ok(s, out);
 }
 
 bool parse_flag(const std::string& s, bool& out) {
@@ -226,6 +228,34 @@ bool parse_trajectory_csv(std::istream& in, const std::string& filename, exc::ta
     return false;
   }
   return true;
+}
+
+namespace {
+/// The text of a script or trajectory file, or false with error = "FILE: what is wrong".
+bool read_bounded(const std::string& path, std::uint64_t max_bytes, const char* what, std::string& text,
+                  std::string& error) {
+  try {
+    text = core::read_text_file(path, max_bytes, kMaxInputLineBytes, what);
+    return true;
+  } catch (const core::FileInputError& e) {
+    error = e.what();
+    return false;
+  }
+}
+}  // namespace
+
+bool load_script_file(const std::string& path, std::vector<ScriptStep>& steps, std::string& error) {
+  std::string text;
+  if (!read_bounded(path, kMaxScriptBytes, "teleop script", text, error)) return false;
+  std::istringstream in(text);
+  return parse_script(in, path, steps, error);
+}
+
+bool load_trajectory_file(const std::string& path, exc::task_cmd_t& msg, std::string& error) {
+  std::string text;
+  if (!read_bounded(path, kMaxTrajectoryBytes, "trajectory file", text, error)) return false;
+  std::istringstream in(text);
+  return parse_trajectory_csv(in, path, msg, error);
 }
 
 }  // namespace exc::teleop

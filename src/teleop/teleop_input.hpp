@@ -60,4 +60,19 @@ bool parse_task(const std::vector<std::string>& args, exc::task_cmd_t& msg, std:
 bool parse_trajectory_csv(std::istream& in, const std::string& filename, exc::task_cmd_t& msg,
                           std::string& error);
 
+// ---- files ------------------------------------------------------------------------------------
+
+/// Bounds of the files below: a script holds one line per change of the sticks (a day of them
+/// fits), a trajectory at most kMaxWaypoints lines besides comments; no line needs 4 KiB.
+inline constexpr std::uint64_t kMaxScriptBytes = std::uint64_t{16} << 20;
+inline constexpr std::uint64_t kMaxTrajectoryBytes = std::uint64_t{1} << 20;
+inline constexpr std::size_t kMaxInputLineBytes = 4096;
+
+/// Reads `path` as every outside input is read (exc/core/file_input.hpp: a FIFO, device,
+/// socket or directory refused at once without blocking, at most kMaxScriptBytes and
+/// kMaxInputLineBytes a line, one leading UTF-8 byte-order mark skipped), then parse_script.
+bool load_script_file(const std::string& path, std::vector<ScriptStep>& steps, std::string& error);
+/// The same for a trajectory CSV (kMaxTrajectoryBytes), then parse_trajectory_csv.
+bool load_trajectory_file(const std::string& path, exc::task_cmd_t& msg, std::string& error);
+
 }  // namespace exc::teleop

@@ -257,15 +257,9 @@ int parse_options(int argc, char** argv, Options& o) {
   if (o.dig.size() == 3) o.presets.dig = {{o.dig[0], o.dig[1], o.dig[2]}};
   if (o.grade.size() == 4) o.presets.grade = {{o.grade[0], o.grade[1], o.grade[2], o.grade[3]}};
   if (!o.trajectory.empty()) {
-    std::ifstream in(o.trajectory);
     exc::task_cmd_t msg{};
     std::string error;
-    if (!in) {
-      std::cerr << "exc-teleop: cannot open trajectory '" << o.trajectory << "': " << std::strerror(errno)
-                << "\n";
-      return kExitError;
-    }
-    if (!exc::teleop::parse_trajectory_csv(in, o.trajectory, msg, error)) {
+    if (!exc::teleop::load_trajectory_file(o.trajectory, msg, error)) {
       std::cerr << "exc-teleop: " << error << "\n";
       return kExitError;
     }
@@ -291,13 +285,7 @@ int task_message(const Options& o, exc::task_cmd_t& msg) {
   std::string error;
   const bool file = o.positional.size() == 3 && o.positional[1] == "trajectory";
   if (file) {
-    std::ifstream in(o.positional[2]);
-    if (!in) {
-      std::cerr << "exc-teleop: cannot open trajectory '" << o.positional[2] << "': " << std::strerror(errno)
-                << "\n";
-      return kExitError;
-    }
-    if (!exc::teleop::parse_trajectory_csv(in, o.positional[2], msg, error)) {
+    if (!exc::teleop::load_trajectory_file(o.positional[2], msg, error)) {
       std::cerr << "exc-teleop: " << error << "\n";
       return kExitError;
     }
@@ -430,13 +418,8 @@ std::string status_line(const exc::teleop::StatusModel& model, const TeleopSampl
 int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& lcm) {
   std::vector<exc::teleop::ScriptStep> script;
   if (!o.script.empty()) {
-    std::ifstream in(o.script);
-    if (!in) {
-      std::cerr << "exc-teleop: cannot open script '" << o.script << "': " << std::strerror(errno) << "\n";
-      return kExitError;
-    }
     std::string error;
-    if (!exc::teleop::parse_script(in, o.script, script, error)) {
+    if (!exc::teleop::load_script_file(o.script, script, error)) {
       std::cerr << "exc-teleop: " << error << "\n";
       return kExitError;
     }

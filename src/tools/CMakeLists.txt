@@ -9,7 +9,7 @@ add_library(exc_cli STATIC
 )
 target_include_directories(exc_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(exc_cli PRIVATE ${CMAKE_BINARY_DIR}/generated)  # exc/core/version.hpp
-target_link_libraries(exc_cli PUBLIC CLI11::CLI11 PRIVATE exc_options)
+target_link_libraries(exc_cli PUBLIC CLI11::CLI11 PRIVATE exc_core_io exc_options)
 
 add_library(exc_kinematics_cli STATIC
   kinematics_cli.cpp

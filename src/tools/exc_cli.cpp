@@ -15,6 +15,7 @@
 #include <memory>
 #include <system_error>
 
+#include "exc/core/decimal.hpp"
 #include "exc/core/version.hpp"
 
 namespace exc::cli {
@@ -135,14 +136,7 @@ void configure(CLI::App& app, const std::string& program) {
 }
 
 bool parse_finite(const std::string& text, double& out) noexcept {
-  const char* first = text.data();
-  const char* last = text.data() + text.size();
-  if (first != last && *first == '+' && first + 1 != last && first[1] != '-') ++first;  // "+-1" stays bad
-  double v = 0;
-  const auto r = std::from_chars(first, last, v, std::chars_format::general);
-  if (text.empty() || r.ec != std::errc() || r.ptr != last || !std::isfinite(v)) return false;
-  out = v;
-  return true;
+  return exc::core::parse_decimal_ok(text, out);  // the one number grammar (exc/core/decimal.hpp)
 }
 
 bool parse_integer(const std::string& text, std::int64_t lo, std::int64_t hi, std::int64_t& out) noexcept {

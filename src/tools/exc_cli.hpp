@@ -37,7 +37,8 @@ void configure(CLI::App& app, const std::string& program);
 
 // ---- strict values ---------------------------------------------------------------------------
 
-/// Whole string a finite decimal number ("1.5", "-2", "1e-3"); false on "inf", "nan", "", "1x".
+/// Whole string a finite decimal number ("1.5", "-2", "1e-3") by the one number grammar
+/// (exc/core/decimal.hpp); false on "inf", "nan", "", "1x", "0x6", a subnormal.
 [[nodiscard]] bool parse_finite(const std::string& text, double& out) noexcept;
 /// Whole string a plain decimal integer in [lo, hi] ("+" and "-" allowed, no exponent, no point).
 [[nodiscard]] bool parse_integer(const std::string& text, std::int64_t lo, std::int64_t hi,

@@ -13,6 +13,9 @@ exc_add_test(exc_calib_test
 # EXC_STATE samples -> rows and the lcm-logger reader (logs written with liblcm's LogFile).
 exc_add_test(exc_calib_log_test SOURCES sweep_log_test.cpp LIBS exc_calib exc_lcm LABELS calib)
 
+# Inputs read as every outside input (FIFO, /dev/zero, byte-order mark) and the one number grammar.
+exc_add_test(exc_calib_input_test SOURCES input_files_test.cpp LIBS exc_calib_collect LABELS calib)
+
 # Stillness on the inclinometers' own angles (collect's wait before it averages): a scripted link.
 exc_add_test(exc_calib_stillness_test SOURCES stillness_test.cpp LIBS exc_calib_collect LABELS calib)
 

@@ -93,7 +93,7 @@ TEST(ParseDisplacement, RefusesAnythingElseNamingWhereAndWhat) {
   EXPECT_FALSE(parse_displacement("0.5m 0.2", "stdin:4", error));
   EXPECT_NE(error.find("stdin:4:4: DX: unexpected character"), std::string::npos) << error;
   EXPECT_FALSE(parse_displacement("", "stdin:4", error));
-  EXPECT_FALSE(parse_displacement("+1 2", "stdin:4", error));
+  // "+1 2" is accepted now: one number grammar everywhere (input_files_test.cpp).
 }
 
 TEST(ArmCollectThroughTheDaemon, RecoversTheHiddenOffsetsOfZe205e) {

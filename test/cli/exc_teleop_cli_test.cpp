@@ -2,11 +2,13 @@
 // arguments, --version, usage errors exit 2 naming the flag, and one-shot task commands (with
 // negative numbers, options before or after the subcommand) still go out over memq://.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <utility>
 
 #include "program_run.hpp"
 
@@ -156,6 +158,28 @@ TEST_F(ExcTeleopCli, InputFilesAndDevicesAreCheckedBeforeAnythingIsSent) {
   EXPECT_NE(r.out.find("pattern: sae"), std::string::npos) << r.out;
   std::filesystem::remove(map);
   std::filesystem::remove(traj);
+}
+
+// A FIFO named as a script or trajectory blocked exc-teleop for ever; /dev/zero as a script grew
+// to 16.8 GB before it was refused. Now each is refused at once, naming what it is (exit 1).
+TEST_F(ExcTeleopCli, ScriptsAndTrajectoriesThatAreNotRegularFilesAreRefusedAtOnce) {
+  const std::string k = " --key " + key_ + " --lcm memq://";
+  const std::string fifo = std::filesystem::path(key_).parent_path().string() + "/exc_teleop_cli_" +
+                           std::to_string(::getpid()) + ".fifo";
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::pair<std::string, std::string> cases[] = {
+      {"--script /dev/zero" + k, "/dev/zero: is a character device, expected a teleop script"},
+      {"--script " + fifo + k, fifo + ": is a FIFO (named pipe), expected a teleop script"},
+      {"--trajectory " + fifo + k, fifo + ": is a FIFO (named pipe), expected a trajectory file"},
+      {"task trajectory " + fifo + k, fifo + ": is a FIFO (named pipe), expected a trajectory file"},
+  };
+  for (const auto& [args, expect] : cases) {
+    const ProgramRun r = teleop(args);
+    EXPECT_EQ(r.code, 1) << args << ": " << r.out;
+    EXPECT_NE(r.out.find(expect), std::string::npos) << args << ": " << r.out;
+  }
+  std::filesystem::remove(fifo);
 }
 
 }  // namespace

@@ -15,6 +15,8 @@ exc_add_test(exc_core_test
 exc_add_test(file_input_test SOURCES file_input_test.cpp LIBS exc_core_io LABELS core)
 # The one atomic save of output files and the output-over-input check (exc_core_io).
 exc_add_test(file_output_test SOURCES file_output_test.cpp LIBS exc_core_io LABELS core)
+# The one number grammar, in every reader (exc_core: the config files use it too).
+exc_add_test(decimal_test SOURCES decimal_test.cpp LIBS exc_core LABELS core)
 
 # exc-kinematics (src/tools): in-process CLI tests and runs of the real program.
 exc_add_test(exc_kinematics_cli_test

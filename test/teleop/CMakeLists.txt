@@ -1,6 +1,9 @@
 # exc-teleop, the operator station (label "teleop"): its units in-process; the program under tmux,
 # fed joystick events through a FIFO, and end to end with excavatord and the simulated plant.
 exc_add_test(teleop_units_test SOURCES teleop_units_test.cpp LIBS exc_teleop_input LABELS teleop)
+# Scripts and trajectories read as every outside input, the one number grammar, one function per
+# button and axis in the map.
+exc_add_test(teleop_files_test SOURCES teleop_files_test.cpp LIBS exc_teleop_input LABELS teleop)
 
 # A stand-in for the daemon's LCM side that records what the station sends (the process tests).
 add_executable(teleop_recorder teleop_recorder.cpp)

@@ -75,12 +75,26 @@ class InputFile {
 [[nodiscard]] std::string read_input_file(const std::string& path, std::uint64_t max_bytes,
                                           std::string_view what);
 
+/// The UTF-8 byte-order mark (EF BB BF).
+inline constexpr std::string_view kUtf8Bom = "\xEF\xBB\xBF";
+/// `text` without one leading UTF-8 byte-order mark. Every text reader skips it (Excel's "CSV
+/// UTF-8" writes one; yaml-cpp skips it in YAML files), so it never reaches a parser as text.
+[[nodiscard]] std::string_view without_utf8_bom(std::string_view text) noexcept;
+
+/// The text of a line-oriented file (scripts, trajectories): opened and bounded as InputFile
+/// (max_bytes), streamed through LineReader, so every line is at most max_line bytes (a longer
+/// one is refused: "line N is longer than ..."), one leading byte-order mark skipped, each line
+/// returned with '\n' (a '\r' before it dropped). Throws FileInputError.
+[[nodiscard]] std::string read_text_file(const std::string& path, std::uint64_t max_bytes,
+                                         std::size_t max_line, std::string_view what);
+
 /// The lines of an InputFile, streamed through one buffer: memory stays within max_line + 64 KiB
 /// whatever the file holds (a file without a newline is not gathered into one huge line).
 class LineReader {
  public:
   enum class Status : std::uint8_t {
-    kLine,     ///< `line` holds the next line, without its '\n' (and without a trailing '\r')
+    kLine,     ///< `line` holds the next line, without its '\n' (and without a trailing '\r';
+               ///< the first line without a leading UTF-8 byte-order mark)
     kTooLong,  ///< the next line is longer than max_line: it was skipped, `line` is empty
     kEnd,      ///< no more lines
   };
