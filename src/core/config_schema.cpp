@@ -60,7 +60,7 @@ bool parse_float(std::string_view s, T& out) {
   }
   // Otherwise the one number grammar of every reader (exc/core/decimal.hpp): no hex, no
   // subnormals, nothing after the number.
-  if (!decimal_syntax(body)) return false;
+  if (!decimal_syntax(s)) return false;
   T v{};
   const auto r = std::from_chars(body.data(), body.data() + body.size(), v, std::chars_format::general);
   if (r.ec != std::errc() || r.ptr != body.data() + body.size()) return false;

@@ -91,53 +91,61 @@ struct TeleopMapSchema {
   }
   // One function per button and one lever per axis. The deadman on the enable button made one
   // press take control and arm motion at once; two levers on one axis moved two joints with one
-  // stick. The key named is the one the file sets (a clash with a built-in value names the file's
-  // key), else the later one.
-  static void check_device(const char* device, const DeviceMap& d, const cfg::Reporter& rep) {
-    const std::string dev = device;
-    const auto named = [&](const std::string& a, const std::string& b) {
-      return rep.where(b).line > 0 || rep.where(a).line == 0 ? b : a;
-    };
-    const ButtonMap& b = d.buttons;
-    const std::pair<const char*, int> buttons[] = {{"deadman", b.deadman},   {"mode", b.mode},
-                                                   {"lock", b.lock},         {"enable", b.enable},
-                                                   {"disable", b.disable},   {"cancel", b.cancel},
-                                                   {"pause", b.pause},       {"resume", b.resume},
-                                                   {"speed_up", b.speed_up}, {"speed_down", b.speed_down}};
-    for (std::size_t i = 0; i < std::size(buttons); ++i) {
-      for (std::size_t j = i + 1; j < std::size(buttons); ++j) {
-        if (buttons[i].second < 0 || buttons[i].second != buttons[j].second) continue;
-        const std::string a = dev + ".buttons." + buttons[i].first;
-        const std::string c = dev + ".buttons." + buttons[j].first;
-        const std::string key = named(a, c);
-        const std::string other = key == a ? c : a;
-        const std::string n = std::to_string(buttons[i].second);
-        if (i == 0) {
+  // stick. The key named is the one whose value is not the built-in one (the file's change that
+  // made the clash), else the later one.
+  static std::array<std::pair<const char*, int>, 10> buttons_of(const ButtonMap& b) {
+    return {{{"deadman", b.deadman},
+             {"mode", b.mode},
+             {"lock", b.lock},
+             {"enable", b.enable},
+             {"disable", b.disable},
+             {"cancel", b.cancel},
+             {"pause", b.pause},
+             {"resume", b.resume},
+             {"speed_up", b.speed_up},
+             {"speed_down", b.speed_down}}};
+  }
+  static std::array<std::pair<const char*, int>, 4> axes_of(const DeviceMap& d) {
+    return {{{"left_x", d.left_x.number},
+             {"left_y", d.left_y.number},
+             {"right_x", d.right_x.number},
+             {"right_y", d.right_y.number}}};
+  }
+  template <std::size_t N>
+  static void check_unique(const std::string& prefix, const std::array<std::pair<const char*, int>, N>& v,
+                           const std::array<std::pair<const char*, int>, N>& built_in, bool buttons,
+                           const cfg::Reporter& rep) {
+    for (std::size_t i = 0; i < N; ++i) {
+      for (std::size_t j = i + 1; j < N; ++j) {
+        if (v[i].second != v[j].second || (buttons && v[i].second < 0)) continue;
+        const bool i_changed = v[i].second != built_in[i].second;
+        const bool j_changed = v[j].second != built_in[j].second;
+        const std::size_t k = i_changed && !j_changed ? i : j;  // the key named
+        const std::string key = prefix + v[k].first;
+        const std::string other = prefix + v[k == i ? j : i].first;
+        const std::string n = std::to_string(v[i].second);
+        if (!buttons)
+          rep.fail(key, "axis " + n + " is also " + other +
+                            ": one lever per axis (one stick would move two joints)");
+        if (i == 0) {  // the deadman
           rep.fail(key,
-                   "button " + n + " is also " + (key == a ? other : "the deadman (" + a + ")") +
+                   "button " + n + " is also " + (k == i ? other : "the deadman (" + other + ")") +
                        ": the deadman must be a button of its own, held for motion and for nothing else");
         }
         rep.fail(key, "button " + n + " is also " + other + ": one function per button");
       }
     }
-    const std::pair<const char*, int> axes[] = {{"left_x", d.left_x.number},
-                                                {"left_y", d.left_y.number},
-                                                {"right_x", d.right_x.number},
-                                                {"right_y", d.right_y.number}};
-    for (std::size_t i = 0; i < std::size(axes); ++i) {
-      for (std::size_t j = i + 1; j < std::size(axes); ++j) {
-        if (axes[i].second != axes[j].second) continue;
-        const std::string a = dev + "." + axes[i].first;
-        const std::string c = dev + "." + axes[j].first;
-        const std::string key = named(a, c);
-        rep.fail(key, "axis " + std::to_string(axes[i].second) + " is also " + (key == a ? c : a) +
-                          ": one lever per axis (one stick would move two joints)");
-      }
-    }
+  }
+  static void check_device(const char* device, const DeviceMap& d, const DeviceMap& built_in,
+                           const cfg::Reporter& rep) {
+    const std::string dev = device;
+    check_unique(dev + ".buttons.", buttons_of(d.buttons), buttons_of(built_in.buttons), true, rep);
+    check_unique(dev + ".", axes_of(d), axes_of(built_in), false, rep);
   }
   static void check_functions(const TeleopMap& m, const cfg::Reporter& rep) {
-    check_device("js", m.js, rep);
-    check_device("evdev", m.evdev, rep);
+    const TeleopMap built_in;
+    check_device("js", m.js, built_in.js, rep);
+    check_device("evdev", m.evdev, built_in.evdev, rep);
   }
   static constexpr std::array<cfg::Check<TeleopMap>, 3> kChecks{{{"abs range", &check_ranges},
                                                                  {"repeat timing", &check_repeat},

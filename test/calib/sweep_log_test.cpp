@@ -224,7 +224,9 @@ TEST(SweepLog, BadFilesNameTheFileAndTheEvent) {
   const fs::path empty = temp("empty.lcmlog");
   put(empty, "");
   EXPECT_EQ(error_of(empty), empty.string() + ": empty log file");
-  EXPECT_EQ(error_of(temp("missing.lcmlog")), temp("missing.lcmlog").string() + ": cannot open the log file");
+  // (The log is opened as every outside input now: the message names the reason.)
+  EXPECT_EQ(error_of(temp("missing.lcmlog")),
+            temp("missing.lcmlog").string() + ": cannot be read: No such file or directory");
   const fs::path none = temp("none.lcmlog");
   {
     fs::remove(none);
