@@ -3,12 +3,14 @@
 // flags the multi-process test uses still serve the plant.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <vector>
 
 #include "program_run.hpp"
 
@@ -217,18 +219,27 @@ TEST_F(ExcSimInput, AnOutputThatIsThePlantFileIsRefusedAndThePlantKept) {
 TEST_F(ExcSimInput, ACsvOutputThatIsNotARegularFileIsRefusedWithoutBlocking) {
   const std::string fifo = (dir_ / "out.fifo").string();
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  for (const std::string& args :
-       {"--sweep-csv " + fifo, "--truth-csv " + fifo + " --bus cannelloni:127.0.0.1:21994 --duration 0.01",
-        std::string("--sweep-csv /dev/null")}) {
+  std::vector<std::string> runs{"--sweep-csv " + fifo,
+                                "--truth-csv " + fifo + " --bus cannelloni:127.0.0.1:21994 --duration 0.01"};
+  // As root a device node of our own, never the system's /dev/null (a regression would replace it).
+  const std::string dev = (dir_ / "null").string();
+  const bool root = ::geteuid() == 0;
+  if (root) {
+    ASSERT_EQ(::mknod(dev.c_str(), S_IFCHR | 0600, ::makedev(1, 3)), 0);
+    runs.push_back("--sweep-csv " + dev);
+  }
+  for (const std::string& args : runs) {
     const ProgramRun r = sim(args);
     EXPECT_EQ(r.code, 1) << args << ": " << r.out;
     EXPECT_NE(r.out.find("expected a regular file to replace; not written"), std::string::npos) << r.out;
   }
   EXPECT_EQ(std::filesystem::status(fifo).type(), std::filesystem::file_type::fifo);
-  EXPECT_EQ(std::filesystem::status("/dev/null").type(), std::filesystem::file_type::character);
+  if (root) {
+    EXPECT_EQ(std::filesystem::symlink_status(dev).type(), std::filesystem::file_type::character);
+  }
   int entries = 0;
   for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir_)) ++entries;
-  EXPECT_EQ(entries, 1);  // no temporary left
+  EXPECT_EQ(entries, root ? 2 : 1);  // no temporary left
 }
 
 }  // namespace

@@ -96,22 +96,20 @@ TEST_F(FileOutput, RefusesAFifoAndLeavesItAFifo) {
 }
 
 TEST_F(FileOutput, RefusesACharacterDeviceAndLeavesItADevice) {
-  // /dev/null itself: the refusal comes before anything is created beside it, so nothing is
-  // written in /dev even as root.
-  EXPECT_EQ(refusal("/dev/null"), "is a character device, expected a regular file to replace; not written");
-  struct stat st {};
-  ASSERT_EQ(::lstat("/dev/null", &st), 0);
-  EXPECT_TRUE(S_ISCHR(st.st_mode));
-  // As root: a device node of our own (the one /dev/full was replaced by a rename).
+  // Never the system's /dev/null as root: a regression would replace it. As root a node of our
+  // own (the numbers of /dev/full, the device a save replaced); otherwise /dev/null, which a
+  // non-root user cannot replace whatever the code does.
+  std::string dev = "/dev/null";
   if (::geteuid() == 0) {
-    const std::string dev = path("full");
+    dev = path("full");
     ASSERT_EQ(::mknod(dev.c_str(), S_IFCHR | 0600, ::makedev(1, 7)), 0);
-    EXPECT_EQ(refusal(dev, SaveOptions{.keep_backup = true}),
-              "is a character device, expected a regular file to replace; not written");
-    ASSERT_EQ(::lstat(dev.c_str(), &st), 0);
-    EXPECT_TRUE(S_ISCHR(st.st_mode));
-    EXPECT_TRUE(leftovers({"full"}).empty());
   }
+  for (const SaveOptions o : {SaveOptions{}, SaveOptions{.keep_backup = true}})
+    EXPECT_EQ(refusal(dev, o), "is a character device, expected a regular file to replace; not written");
+  struct stat st {};
+  ASSERT_EQ(::lstat(dev.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISCHR(st.st_mode));
+  EXPECT_TRUE(leftovers({"full"}).empty());
 }
 
 TEST_F(FileOutput, RefusesASocketAndADirectory) {
@@ -143,12 +141,13 @@ TEST_F(FileOutput, WritesThroughASymlinkToItsRegularTargetAndKeepsTheLink) {
   EXPECT_TRUE(leftovers({"real", "machine.yaml"}).empty());
 }
 
-TEST_F(FileOutput, RefusesASymlinkToADeviceOrToNothing) {
-  const std::string to_dev = path("to-null");
-  fs::create_symlink("/dev/null", to_dev);
-  EXPECT_EQ(refusal(to_dev),
-            "is a character device (the link's target /dev/null), expected a regular file to replace; not "
-            "written");
+TEST_F(FileOutput, RefusesASymlinkToAFifoOrToNothing) {
+  const std::string to_dev = path("to-fifo");
+  ASSERT_EQ(::mkfifo(path("fifo").c_str(), 0600), 0);
+  fs::create_symlink(path("fifo"), to_dev);
+  EXPECT_EQ(refusal(to_dev), "is a FIFO (named pipe) (the link's target " + path("fifo") +
+                                 "), expected a regular file to replace; not written");
+  EXPECT_EQ(fs::symlink_status(path("fifo")).type(), fs::file_type::fifo);
   EXPECT_TRUE(fs::is_symlink(to_dev));
   const std::string dangling = path("dangling");
   fs::create_symlink(path("nowhere/x"), dangling);
@@ -207,12 +206,13 @@ TEST_F(FileOutput, ABackupNameThatIsNotARegularFileIsRefused) {
 }
 
 TEST_F(FileOutput, IsAStdSystemErrorForCallersThatCatchThat) {
+  fs::create_directory(path("d"));
   try {
-    atomic_save("/dev/null", "x");
-    FAIL() << "saved over /dev/null";
+    atomic_save(path("d"), "x");
+    FAIL() << "saved over a directory";
   } catch (const std::system_error& e) {
     EXPECT_EQ(std::string(e.what()),
-              "/dev/null: is a character device, expected a regular file to replace; not written");
+              path("d") + ": is a directory, expected a regular file to replace; not written");
   }
 }
 

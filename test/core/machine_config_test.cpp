@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <stdlib.h>
 #include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -829,11 +830,19 @@ TEST_F(MachineConfigFiles, SaveOverAFifoOrADeviceIsRefusedAndLeavesItAsItWas) {
   EXPECT_THROW(save_machine_config(good, fifo), std::system_error);
   EXPECT_EQ(fs::status(fifo).type(), fs::file_type::fifo);
   EXPECT_FALSE(fs::exists(dir_ / "machine.yaml.bak"));
-  EXPECT_THROW(save_machine_config(good, "/dev/null"), std::system_error);
-  EXPECT_EQ(fs::status("/dev/null").type(), fs::file_type::character);
+  int want = 1;
+  // A device node of our own (the null device's numbers), never the system's: the old save,
+  // run as root, replaced the device it was given by a plain file.
+  if (::geteuid() == 0) {
+    const fs::path dev = dir_ / "null";
+    ASSERT_EQ(::mknod(dev.c_str(), S_IFCHR | 0600, ::makedev(1, 3)), 0);
+    EXPECT_THROW(save_machine_config(good, dev), std::system_error);
+    EXPECT_EQ(fs::symlink_status(dev).type(), fs::file_type::character);
+    want = 2;
+  }
   int entries = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_)) ++entries;
-  EXPECT_EQ(entries, 1);  // the FIFO only: no temporary left behind
+  EXPECT_EQ(entries, want);  // the special files only: no temporary, no backup left behind
 }
 
 TEST(MachineConfigValidation, InMemoryRulesMatchTheFileRules) {
