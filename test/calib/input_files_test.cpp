@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <future>
@@ -58,6 +59,13 @@ TEST_F(CalibInputFiles, ALogThatIsAFifoOrAnEndlessDeviceIsRefusedAtOnce) {
             fifo + ": is a FIFO (named pipe), expected a lcm-logger log file (a regular file)");
   EXPECT_EQ(log_error("/dev/zero"),
             "/dev/zero: is a character device, expected a lcm-logger log file (a regular file)");
+}
+
+TEST_F(CalibInputFiles, AnOverSizeLogIsRefusedBeforeItIsRead) {
+  const std::string p = (dir_ / "huge.lcmlog").string();
+  { std::ofstream(p) << "x"; }
+  fs::resize_file(p, (std::uint64_t{1} << 30) + 1);  // sparse: no disk used, nothing read
+  EXPECT_EQ(log_error(p), p + ": is 1073741825 bytes, more than the 1024 MiB a lcm-logger log file may have");
 }
 
 TEST_F(CalibInputFiles, ACsvWithAByteOrderMarkLoads) {
