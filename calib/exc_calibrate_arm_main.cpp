@@ -19,6 +19,7 @@
 #include "exc/calib/lcm_link.hpp"
 #include "exc/calib/report.hpp"
 #include "exc/lcm/channels.hpp"
+#include "exc/lcm/url_check.hpp"
 #include "exc_cli.hpp"
 
 namespace {
@@ -159,7 +160,7 @@ int main(int argc, char** argv) {
   c->add_option("--out", ca.out, "data CSV to write (D.csv.partial while collecting)")->required();
   c->add_option("--key", ca.key_file, "this station's key file (as exc-teleop --key)")->required();
   c->add_option("--client-id", ca.client_id, "client id the key belongs to");
-  c->add_option("--lcm", ca.lcm_url, "LCM URL of the daemon");
+  c->add_option("--lcm", ca.lcm_url, "LCM URL of the daemon")->check(exc::lcm::lcm_url_validator());
   c->add_option("--plan", ca.plan_file, "plan CSV (default: plan --poses/--bucket-poses now)");
   c->add_option("--poses", cpo.poses, "without --plan: stick-end poses")->check(CLI::Range(3, 100));
   c->add_option("--bucket-poses", cpo.bucket_poses, "without --plan: bucket-tip poses")

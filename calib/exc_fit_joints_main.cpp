@@ -18,6 +18,7 @@
 #include "exc/calib/lcm_link.hpp"
 #include "exc/calib/report.hpp"
 #include "exc/lcm/channels.hpp"
+#include "exc/lcm/url_check.hpp"
 #include "exc_cli.hpp"
 
 namespace {
@@ -93,7 +94,7 @@ int main(int argc, char** argv) {
   c->add_option("--out", ca.out, "sweep CSV to write (SWEEPS.csv.partial if interrupted)")->required();
   c->add_option("--key", ca.key_file, "this station's key file (as exc-teleop --key)")->required();
   c->add_option("--client-id", ca.client_id, "client id the key belongs to");
-  c->add_option("--lcm", ca.lcm_url, "LCM URL of the daemon");
+  c->add_option("--lcm", ca.lcm_url, "LCM URL of the daemon")->check(exc::lcm::lcm_url_validator());
   c->add_option("--p-ref", ca.o.p_ref, "reference duty of stage 1")->check(CLI::Range(0.05, 1.0));
   c->add_option("--levels", ca.o.levels, "stage-2 duties, comma-separated")
       ->delimiter(',')

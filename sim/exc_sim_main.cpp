@@ -35,6 +35,7 @@
 #include "exc/core/run_program.hpp"
 #include "exc/lcm/channels.hpp"
 #include "exc/lcm/transport.hpp"
+#include "exc/lcm/url_check.hpp"
 #include "exc/sim/linkage.hpp"
 #include "exc/sim/plant.hpp"
 #include "exc/sim/plant_config.hpp"
@@ -114,7 +115,8 @@ void build(CLI::App& app, Options& o) {
   cli::add_text(app, "--truth-csv", o.truth_csv, "FILE", "with --bus: log the ground truth to this CSV file");
   cli::add_text(app, "--lcm", o.lcm_url, "URL",
                 "with --bus: publish the ground truth on EXC_SIM_TRUTH at 100 Hz (benchmarks only; "
-                "default: none)");
+                "default: none)")
+      ->check(exc::lcm::lcm_url_validator());
   // 0, or at least one 1 ms step (1e-12 rounded to 0 ns and ran for ever) and at most a year
   // (the end time in ns must fit an int64: 1e300 wrapped).
   cli::add_number(app, "--duration", o.duration_s, cli::zero_or_between(1e-3, kMaxDurationS), "S",

@@ -212,7 +212,46 @@ void ControlLoop::read_commands(std::int64_t now_ns) noexcept {
   tasks_.begin_cycle();
   lcm::TaskCommand task;
   // Bounded: the receiver's queue holds at most kTaskQueueCapacity commands.
-  for (int i = 0; i < kMaxTasksPerCycle && commands_.read_task(task); ++i) handle_task(task);
+  for (int i = 0; i < kMaxTasksPerCycle && commands_.read_task(task); ++i) {
+    handle_task(task);
+    note_verdict(task);
+  }
+}
+
+void ControlLoop::note_verdict(const lcm::TaskCommand& t) noexcept {
+  static_assert(std::tuple_size_v<decltype(verdicts_)> >= kMaxTasksPerCycle, "one verdict per task read");
+  if (verdict_count_ >= verdicts_.size()) return;
+  lcm::CommandVerdict& v = verdicts_[verdict_count_++];
+  v.client = t.client;
+  v.seq = t.seq;
+  v.kind = t.kind;
+  const TaskStatus& a = tasks_.last_answer();
+  const bool refused = a.state == TaskState::kRejected || a.state == TaskState::kFailed;
+  v.result = refused ? lcm::ReplyResult::kRejected : lcm::ReplyResult::kAccepted;
+  v.set_reason(a.message.data());
+}
+
+void ControlLoop::send_verdicts() noexcept {
+  // After the supervisor and the controllers: a command accepted by the task layer may have been
+  // refused in this same cycle (an enable the supervisor refused, a dig it aborted because the
+  // machine is not enabled). The task status still about the command says so.
+  const TaskStatus& st = tasks_.status();
+  for (std::size_t i = 0; i < verdict_count_; ++i) {
+    lcm::CommandVerdict& v = verdicts_[i];
+    const bool current = st.seq == v.seq && to_wire(st.type) == static_cast<std::int8_t>(v.kind);
+    if (v.result == lcm::ReplyResult::kAccepted && current) {
+      const bool ok = v.kind == lcm::TaskKind::kEnable
+                          ? st.state == TaskState::kSucceeded
+                          : st.state != TaskState::kRejected && st.state != TaskState::kFailed;
+      v.result = ok ? lcm::ReplyResult::kAccepted : lcm::ReplyResult::kRejected;
+      v.set_reason(st.message.data());
+    } else if (v.result == lcm::ReplyResult::kAccepted && v.kind == lcm::TaskKind::kEnable) {
+      v.result = lcm::ReplyResult::kRejected;
+      v.set_reason("enable superseded by a later command in the same cycle");
+    }
+    commands_.answer(v);
+  }
+  verdict_count_ = 0;
 }
 
 void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
@@ -285,6 +324,7 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
 
   // 5. Control. Neutral unless the supervisor allows motion in a mode this loop can drive.
   control(control_est_, sup, now_ns);
+  send_verdicts();  // every task command read this cycle is answered, now its fate is known
 
   // 6. Encode and send. A refused frame is counted; the PLC watchdog neutralises if it persists.
   const can::CanFrame cmd = plc_.command_frame(duty_, sup.request_plc_enable);

@@ -55,6 +55,9 @@ class CommandSource {
   virtual bool read_task(lcm::TaskCommand& out) noexcept = 0;
   /// Commands refused so far (bad MAC, replay, second client, malformed).
   [[nodiscard]] virtual std::uint64_t dropped() const noexcept = 0;
+  /// The loop's verdict on a task command it read, for the station's answer (EXC_REPLY). Must
+  /// not block or allocate; a source that answers nobody ignores it.
+  virtual void answer(const lcm::CommandVerdict& /*verdict*/) noexcept {}
 };
 
 /// Where the loop's state goes (the LCM publisher thread, or a test). Must never block.
@@ -196,6 +199,11 @@ class ControlLoop {
   void read_commands(std::int64_t now_ns) noexcept;
   /// A task_cmd_t: decoded (loop_mapping.hpp) and handed to the task state machine.
   void handle_task(const lcm::TaskCommand& t) noexcept;
+  /// The station's answer to t, from what handle_task left (an enable's waits for the supervisor).
+  void note_verdict(const lcm::TaskCommand& t) noexcept;
+  /// After the controllers: each verdict of the cycle, corrected by what the supervisor and the
+  /// task layer made of its command in this cycle, to the source.
+  void send_verdicts() noexcept;
   /// The state machine's status with the loop's fields (who holds control, enabled).
   [[nodiscard]] lcm::TaskStatusSnapshot wire_status(const TaskStatus& s) const noexcept;
   /// Step 5: the mode manager's controllers, then the task state machine on their outcome.
@@ -219,7 +227,9 @@ class ControlLoop {
 
   lcm::TeleopCommand teleop_{};
   bool have_teleop_ = false;
-  std::uint32_t control_epoch_ = 0;  // the gate's, from the newest command (supervisor rule 8)
+  std::uint32_t control_epoch_ = 0;                 // the gate's, from the newest command (supervisor rule 8)
+  std::array<lcm::CommandVerdict, 16> verdicts_{};  // this cycle's, one per task read (at most 16)
+  std::size_t verdict_count_ = 0;
   std::array<double, 3> duty_{};
   bool bench_velocity_ = false;
   Eigen::Vector3d bench_omega_ = Eigen::Vector3d::Zero();

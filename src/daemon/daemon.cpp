@@ -247,8 +247,9 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
       << c.tx_failures << ", faults latched " << c.faults
       << ", last: " << control::to_string(loop->supervision().fault) << "\n"
       << "summary: teleop samples used " << c.teleop_accepted << ", tasks " << c.tasks_accepted
-      << " (rejected " << c.tasks_rejected << "), commands dropped " << rc.gate.dropped_total()
-      << ", tip path " << tip_path_m << " m\n";
+      << " (rejected " << c.tasks_rejected << "), commands dropped " << rc.gate.dropped_abnormal()
+      << ", not in control " << rc.gate.of(lcm::DropReason::kNotController) << ", lost "
+      << rc.gate.lost_teleop << ", answers " << rc.replies_sent << ", tip path " << tip_path_m << " m\n";
   out << std::flush;
   return 0;
 }

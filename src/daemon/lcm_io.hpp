@@ -17,10 +17,15 @@ class LcmIo final : public CommandSource, public StateSink {
 
   bool read_teleop(lcm::TeleopCommand& out) noexcept override { return receiver_.try_read(out); }
   bool read_task(lcm::TaskCommand& out) noexcept override { return receiver_.try_read(out); }
+  /// EXC_STATE.commands_dropped: the drops that tell of trouble (every reason but
+  /// not_controller, which an idle station streaming before its enable causes at 50 Hz) plus the
+  /// accepted tasks the loop's queue had no room for.
   [[nodiscard]] std::uint64_t dropped() const noexcept override {
     const lcm::ReceiverCounts c = receiver_.counts();
-    return c.gate.dropped_total() + c.task_queue_full;
+    return c.gate.dropped_abnormal() + c.task_queue_full;
   }
+  /// The loop's verdict goes back to the receiver thread, which signs and publishes the answer.
+  void answer(const lcm::CommandVerdict& v) noexcept override { (void)receiver_.post_verdict(v); }
   void publish_state(const lcm::ArmStateSnapshot& s) noexcept override {
     // The LCM side's part of EXC_STATE: the session id and the drops by reason. The daemon time
     // is noted before it goes out, so a client's echo of it is never "ahead" at the gate.

@@ -5,6 +5,7 @@
 
 #include "daemon_config.hpp"
 #include "exc/can/cannelloni.hpp"
+#include "exc/lcm/url_check.hpp"
 #include "exc_cli.hpp"
 
 #ifndef EXC_SOURCE_DIR
@@ -54,7 +55,8 @@ void build(CLI::App& app, Options& o, std::string& realtime) {
                 "socketcan:IFACE | cannelloni:HOST:PORT[:LOCAL_PORT] | sim[:PLANT.yaml] | replay:FILE.log "
                 "(sim: the embedded simulated excavator)")
       ->check(CLI::Validator(check_bus, "", "BUS"));
-  cli::add_text(app, "--lcm", o.lcm_url, "URL", "LCM URL (memq:// in-process)");
+  cli::add_text(app, "--lcm", o.lcm_url, "URL", "LCM URL (memq:// in-process)")
+      ->check(lcm::lcm_url_validator());
   cli::add_text(app, "--key", o.key_file, "FILE",
                 "32-byte MAC key for commands (default: none, and then every command is refused)");
   cli::add_switch(app, "--lockstep", o.lockstep,
@@ -129,6 +131,9 @@ Options parse_options(int argc, const char* const* argv) {
   Options o;
   if (!first.config_file.empty()) load_daemon_config_file(first.config_file, o);
   (void)parse_into(argc, argv, o);
+  // --lcm was checked by its validator; a URL still bad here came from the config file.
+  if (const std::string why = lcm::lcm_url_problem(o.lcm_url); !why.empty())
+    throw std::runtime_error(first.config_file + ": lcm: LCM URL " + why + ", got '" + o.lcm_url + "'");
   if (o.machine_file.empty()) o.machine_file = default_machine_file();
   if (o.lockstep && o.bus.rfind("sim", 0) != 0)
     throw std::runtime_error("--lockstep: needs the sim bus (--bus sim[:PLANT])");

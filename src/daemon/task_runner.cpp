@@ -51,6 +51,7 @@ void TaskRunner::open(TaskType type, std::int64_t seq) noexcept {
 
 void TaskRunner::close() noexcept {
   dirty_ = true;
+  answer_ = status_;
   if (was_busy_ && status_.state == TaskState::kRejected) {
     // The running task's status would overwrite the refusal before it was published: the refusal
     // goes out this cycle on its own, the running task's status (still that task's) resumes next.

@@ -143,6 +143,10 @@ class TaskRunner {
   /// A command refused while another task ran: its status, once (true), to be published this
   /// cycle instead of the running task's, which stays dirty and follows next cycle.
   bool take_rejection(TaskStatus& out) noexcept;
+  /// The status the last command left behind for itself (its own, also when it was refused while
+  /// another task ran): what the station is answered (EXC_REPLY). An enable's outcome is the
+  /// supervisor's: status() after note_enable.
+  [[nodiscard]] const TaskStatus& last_answer() const noexcept { return answer_; }
 
   [[nodiscard]] bool trajectory_running() const noexcept { return trajectory_running_; }
   [[nodiscard]] bool sweep_running() const noexcept { return sweep_running_; }
@@ -198,6 +202,7 @@ class TaskRunner {
   TaskStatus status_before_{};
   TaskStatus rejection_{};
   bool rejection_pending_ = false;
+  TaskStatus answer_{};
 };
 
 }  // namespace exc::daemon

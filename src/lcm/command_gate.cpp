@@ -126,15 +126,35 @@ std::optional<DropReason> CommandGate::admit(std::string_view channel, std::span
   return std::nullopt;
 }
 
+void CommandGate::count_teleop_loss(const exc::teleop_cmd_t& msg, std::int64_t now_ns) noexcept {
+  // The station numbers its samples contiguously (teleop_cmd_t.lcm), so a gap between two
+  // authentic samples of one client is what the network (or a full socket buffer) lost. Gate
+  // drops (stale, replayed, ...) are authentic samples too and so are no gap: they are counted
+  // under their own reason. A gap larger than the time since the previous sample allows at
+  // kMaxTeleopRateHz is a new stream (the station restarted and seeded its seq again), not a
+  // loss. Only clients already in the table are followed (the first sample opens no gap).
+  Client* client = nullptr;
+  for (std::size_t i = 0; i < client_count_ && client == nullptr; ++i) {
+    if (clients_[i].id.view() == msg.client_id) client = &clients_[i];
+  }
+  if (client == nullptr) return;
+  const std::int64_t prev = client->auth_teleop_seq;
+  if (prev != 0 && msg.seq > prev + 1) {
+    const std::int64_t gap = msg.seq - prev - 1;
+    const std::int64_t elapsed_ns = std::max<std::int64_t>(0, now_ns - client->auth_teleop_ns);
+    const std::int64_t possible = elapsed_ns / (1'000'000'000 / kMaxTeleopRateHz) + kLossSlack;
+    if (gap <= possible) lost_teleop_.fetch_add(static_cast<std::uint64_t>(gap), std::memory_order_relaxed);
+  }
+  client->auth_teleop_seq = msg.seq;
+  client->auth_teleop_ns = now_ns;
+}
+
 bool CommandGate::holds_control(const ClientId& id, std::int64_t now_ns) const noexcept {
   return controller_ && *controller_ == id && now_ns - controller_last_ns_ <= config_.control_timeout_ns;
 }
 
 void CommandGate::set_controller(const ClientId& id, std::int64_t now_ns) noexcept {
-  if (!controller_ || !(*controller_ == id)) {
-    ++control_epoch_;
-    last_teleop_seen_ = 0;
-  }
+  if (!controller_ || !(*controller_ == id)) ++control_epoch_;
   controller_ = id;
   controller_last_ns_ = now_ns;
 }
@@ -154,17 +174,15 @@ std::optional<DropReason> CommandGate::check_teleop(std::string_view channel,
                                                     const exc::teleop_cmd_t& msg, std::int64_t now_ns,
                                                     TeleopCommand& out) {
   auto verdict = admit(channel, bytes, msg, out, &Client::last_teleop_seq, &to_teleop_command);
+  if (!verdict || (*verdict != DropReason::kUnsigned && *verdict != DropReason::kUnknownClient &&
+                   *verdict != DropReason::kBadMac)) {
+    count_teleop_loss(msg, now_ns);
+  }
   if (!verdict && !holds_control(out.client, now_ns)) verdict = DropReason::kNotController;
   if (verdict) {
     bump(*verdict);
     return verdict;
   }
-  // Samples lost on the way (or dropped above) show as gaps in the holder's stream.
-  if (last_teleop_seen_ != 0 && out.seq > last_teleop_seen_ + 1) {
-    lost_teleop_.fetch_add(static_cast<std::uint64_t>(out.seq - last_teleop_seen_ - 1),
-                           std::memory_order_relaxed);
-  }
-  last_teleop_seen_ = out.seq;
   controller_last_ns_ = now_ns;
   out.receive_time_ns = now_ns;
   out.control_epoch = control_epoch_;

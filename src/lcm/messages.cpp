@@ -137,6 +137,38 @@ const char* to_task_command(const exc::task_cmd_t& msg, TaskCommand& out) noexce
   return nullptr;
 }
 
+const char* to_string(ReplyResult r) noexcept {
+  switch (r) {
+    case ReplyResult::kAccepted:
+      return "accepted";
+    case ReplyResult::kNotController:
+      return "not the controller";
+    case ReplyResult::kStale:
+      return "stale";
+    case ReplyResult::kWrongSession:
+      return "wrong session";
+    case ReplyResult::kReplayed:
+      return "replayed";
+    case ReplyResult::kOutOfOrder:
+      return "out of order";
+    case ReplyResult::kSeqJump:
+      return "seq jump";
+    case ReplyResult::kMalformed:
+      return "malformed";
+    case ReplyResult::kTooManyClients:
+      return "too many clients";
+    case ReplyResult::kQueueFull:
+      return "queue full";
+    case ReplyResult::kRejected:
+      return "rejected";
+  }
+  return "unknown";
+}
+
+void CommandVerdict::set_reason(std::string_view text) noexcept {
+  copy_truncated(reason, text);
+}
+
 void ArmStateSnapshot::set_fault_text(std::string_view text) noexcept {
   copy_truncated(fault_text, text);
 }

@@ -9,7 +9,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <limits>
@@ -145,7 +147,131 @@ void check_file_url(const std::string& url) {
 
 }  // namespace
 
+namespace {
+
+bool all_digits(std::string_view s) noexcept {
+  return !s.empty() && s.size() <= 18 &&
+         std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// A decimal port 1..65535, no sign, no leading zero; "" if good.
+std::string port_problem(std::string_view port) {
+  if (port.empty()) return "needs a port: HOST:PORT with PORT 1..65535";
+  if (!all_digits(port) || port[0] == '0' || std::stoll(std::string(port)) > 65535)
+    return "port '" + std::string(port) + "' is not a number 1..65535";
+  return "";
+}
+
+// Dotted IPv4 in 224.0.0.0/4; "" if good.
+std::string multicast_problem(std::string_view host) {
+  if (host.empty()) return "needs a multicast group address: udpm://GROUP:PORT";
+  const std::string not_ipv4 = "group '" + std::string(host) + "' is not a dotted IPv4 address";
+  std::vector<int> octets;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t dot = host.find('.', start);
+    const std::string_view part = host.substr(start, dot == std::string_view::npos ? host.npos : dot - start);
+    if (!all_digits(part) || part.size() > 3 || (part.size() > 1 && part[0] == '0')) return not_ipv4;
+    octets.push_back(std::stoi(std::string(part)));
+    if (octets.back() > 255) return not_ipv4;
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  if (octets.size() != 4) return not_ipv4;
+  if (octets[0] < 224 || octets[0] > 239)
+    return "group '" + std::string(host) + "' is not a multicast address (224.0.0.0 - 239.255.255.255)";
+  return "";
+}
+
+}  // namespace
+
+std::string lcm_url_problem(const std::string& url) {
+  if (url.empty()) return "is empty; expected udpm://GROUP:PORT, memq://, file://PATH or tcpq://HOST:PORT";
+  const std::size_t sep = url.find("://");
+  if (sep == std::string::npos)
+    return "has no provider: expected udpm://GROUP:PORT, memq://, file://PATH or tcpq://HOST:PORT";
+  const std::string scheme = url.substr(0, sep);
+  const std::size_t q = url.find('?', sep + 3);
+  const std::string address = url.substr(sep + 3, q == std::string::npos ? std::string::npos : q - sep - 3);
+  // The options: key=value&key=value, each key known to the provider and given once.
+  std::vector<std::pair<std::string, std::string>> options;
+  if (q != std::string::npos) {
+    const std::string text = url.substr(q + 1);
+    if (text.empty()) return "has an empty option list after '?'";
+    std::size_t start = 0;
+    for (;;) {
+      const std::size_t amp = text.find('&', start);
+      const std::string item = text.substr(start, amp == std::string::npos ? std::string::npos : amp - start);
+      const std::size_t eq = item.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == item.size())
+        return "option '" + item + "' is not key=value";
+      for (const auto& [k, v] : options) {
+        if (k == item.substr(0, eq)) return "option '" + k + "' is given twice";
+      }
+      options.emplace_back(item.substr(0, eq), item.substr(eq + 1));
+      if (amp == std::string::npos) break;
+      start = amp + 1;
+    }
+  }
+  const auto unknown = [&](const std::string& key, const char* known) {
+    return "option '" + key + "' is unknown to " + scheme + ":// (" + known + ")";
+  };
+  if (scheme == "udpm") {
+    const std::size_t colon = address.rfind(':');
+    if (colon == std::string::npos) return "needs a port: udpm://GROUP:PORT, e.g. udpm://239.255.76.67:7667";
+    if (std::string why = multicast_problem(std::string_view(address).substr(0, colon)); !why.empty())
+      return why;
+    if (std::string why = port_problem(std::string_view(address).substr(colon + 1)); !why.empty()) return why;
+    for (const auto& [k, v] : options) {
+      if (k == "ttl") {
+        if (!all_digits(v) || std::stoll(v) > 255) return "option ttl='" + v + "' is not an integer 0..255";
+      } else if (k == "recv_buf_size") {
+        if (!all_digits(v) || std::stoll(v) <= 0 || std::stoll(v) > std::numeric_limits<int>::max())
+          return "option recv_buf_size='" + v + "' is not a positive number of bytes";
+      } else {
+        return unknown(k, "ttl, recv_buf_size");
+      }
+    }
+    return "";
+  }
+  if (scheme == "memq") {
+    if (!address.empty()) return "memq:// takes no address, got '" + address + "'";
+    if (!options.empty()) return unknown(options.front().first, "none");
+    return "";
+  }
+  if (scheme == "file") {
+    if (address.empty()) return "needs a path: file://PATH";
+    for (const auto& [k, v] : options) {
+      if (k == "mode") {
+        if (v != "r" && v != "w" && v != "a") return "option mode='" + v + "' is not r, w or a";
+      } else if (k == "speed") {
+        char* end = nullptr;
+        const double x = std::strtod(v.c_str(), &end);
+        if (end != v.c_str() + v.size() || !(x >= 0) || !std::isfinite(x))
+          return "option speed='" + v + "' is not a number >= 0";
+      } else if (k == "start_timestamp") {
+        if (!all_digits(v)) return "option start_timestamp='" + v + "' is not a whole number";
+      } else {
+        return unknown(k, "mode, speed, start_timestamp");
+      }
+    }
+    return "";
+  }
+  if (scheme == "tcpq") {
+    const std::size_t colon = address.rfind(':');
+    if (colon == std::string::npos || colon == 0) return "needs HOST:PORT: tcpq://HOST:PORT";
+    if (std::string why = port_problem(std::string_view(address).substr(colon + 1)); !why.empty()) return why;
+    if (!options.empty()) return unknown(options.front().first, "none");
+    return "";
+  }
+  return "provider '" + scheme + "://' is not one of udpm://, memq://, file://, tcpq://";
+}
+
 LcmTransport::LcmTransport(const std::string& url) : url_(url) {
+  // Checked before lcm_create: a udpm:// URL without a port hung inside it (no timeout, no signal
+  // heard), and liblcm only warns about options it does not know.
+  if (std::string why = lcm_url_problem(url); !why.empty())
+    throw std::runtime_error("LCM: URL '" + url + "': " + why);
   check_file_url(url);
   lcm_ = lcm_create(with_receive_buffer(url).c_str());
   if (lcm_ == nullptr) {

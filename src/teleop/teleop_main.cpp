@@ -8,10 +8,11 @@
 //   exc-teleop keygen FILE                         write a new key file (mode 0600)
 //
 // Every command is signed with the key file (--key) and carries the daemon's session id, the
-// newest daemon time heard on EXC_STATE and a seq seeded from it (session.hpp): nothing is sent
-// before the daemon has been heard. Teleop samples go out at a fixed rate; losing the terminal
-// (SIGHUP, end of input) or the joystick (read error, unplugged, its FIFO closed) sends the stop
-// (deadman released, then DISABLE; command_stream.hpp) and exits 1.
+// daemon time and a seq seeded from it (session.hpp): nothing is sent before the daemon has been
+// heard, and once it has answered (EXC_REPLY, signed) only its answers are believed. The
+// one-shots wait for the answer (exit 0 accepted, 1 refused, 3 no answer). Teleop samples go out at a fixed
+// rate; losing the terminal (SIGHUP, end of input) or the joystick (read error, unplugged, its FIFO closed)
+// sends the stop (deadman released, then DISABLE; command_stream.hpp) and exits 1.
 #include <poll.h>
 #include <sys/ioctl.h>
 #include <unistd.h>
@@ -25,17 +26,20 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "command_stream.hpp"
 #include "exc/arm_state_t.hpp"
+#include "exc/command_reply_t.hpp"
 #include "exc/core/config_schema.hpp"
 #include "exc/lcm/auth.hpp"
 #include "exc/lcm/channels.hpp"
 #include "exc/lcm/command_receiver.hpp"  // monotonic_now_ns
 #include "exc/lcm/transport.hpp"
+#include "exc/lcm/url_check.hpp"
 #include "exc/sim_truth_t.hpp"
 #include "exc/task_status_t.hpp"
 #include "exc_cli.hpp"
@@ -55,6 +59,7 @@ using exc::teleop::TeleopSample;
 constexpr int kExitOk = exc::cli::kExitOk;
 constexpr int kExitError = exc::cli::kExitFailure;
 constexpr int kExitUsage = exc::cli::kExitUsage;
+constexpr int kExitNoAnswer = 3;  ///< a one-shot got no signed answer: wrong key, or no daemon
 
 volatile std::sig_atomic_t g_signal = 0;
 void on_signal(int sig) {
@@ -112,16 +117,20 @@ maps and patterns.
   exc-teleop [OPTIONS] task grade X_M Z_M SLOPE_RAD LENGTH_M
   exc-teleop [OPTIONS] task trajectory FILE | T_S TH1 TH2 TH3 [T_S TH1 TH2 TH3 ...]
   exc-teleop keygen FILE
-`task trajectory` waits for the trajectory's end in EXC_TASK_STATUS, prints it and exits 0 on
+Every `task` command waits for the daemon's signed answer on EXC_REPLY and prints it: exit 0 when
+accepted, 1 with the daemon's reason when refused, 3 when no answer came (a stop is sent again).
+`task trajectory` then waits for the trajectory's end in EXC_TASK_STATUS, prints it and exits 0 on
 SUCCEEDED, 1 with the daemon's reason otherwise (the deadman must be held meanwhile, e.g. by a
 station streaming with the same --client-id: the daemon needs it for every automation task).
 )";
 
 constexpr const char* kExitStatus =
-    "Exit status: 0 ok; 1 runtime failure (key file refused, LCM or publishing failed, script, joystick\n"
-    "or trajectory unreadable, the terminal or the joystick lost: the stop was sent; `task trajectory`\n"
-    "REJECTED, FAILED, CANCELLED or no answer); 2 bad arguments or a bad map file (or standard input\n"
-    "not a terminal for the keyboard).";
+    "Exit status: 0 ok (a `task` command: the daemon accepted it); 1 runtime failure (key file refused,\n"
+    "LCM or publishing failed, script, joystick or trajectory unreadable, the terminal or the joystick\n"
+    "lost: the stop was sent; a stop the daemon did not confirm; a `task` command refused by the daemon,\n"
+    "with its reason; `task trajectory` FAILED, CANCELLED or no status); 2 bad arguments or a bad map\n"
+    "file (or standard input not a terminal for the keyboard); 3 a `task` command got no signed answer\n"
+    "(\"no answer: wrong key or no daemon?\").";
 
 struct Text {
   std::string key_out;            ///< keygen FILE
@@ -137,7 +146,7 @@ void build(CLI::App& app, Options& o, Text& t) {
   app.fallthrough();  // options of the program may also follow the subcommand
   cli::add_text(app, "--key", o.key_file, "FILE",
                 "key file (64 hex characters, mode 0600 or 0400, see keygen); required but for keygen");
-  cli::add_text(app, "--lcm", o.url, "URL", "LCM URL");
+  cli::add_text(app, "--lcm", o.url, "URL", "LCM URL")->check(exc::lcm::lcm_url_validator());
   cli::add_text(app, "--client-id", o.client_id, "ID", "client id, 1..31 printable characters without spaces")
       ->check(CLI::Validator(
           [](const std::string& s) {
@@ -370,27 +379,47 @@ int wait_for_trajectory(const Options& o, const exc::task_cmd_t& sent, exc::lcm:
 }
 
 int run_task(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& lcm) {
+  namespace ts = exc::teleop;
   exc::task_cmd_t msg{};
   if (const int code = task_message(o, msg); code >= 0) return code;
   std::string error;
-  exc::teleop::CommandStream stream(lcm, key, o.client_id);
+  ts::CommandStream stream(lcm, key, o.client_id);
   exc::lcm::subscribe_message<exc::arm_state_t>(lcm, exc::lcm::kStateChannel,
                                                 [&](const exc::arm_state_t& m) { stream.on_state(m); });
   std::optional<exc::task_status_t> status;
   exc::lcm::subscribe_message<exc::task_status_t>(lcm, exc::lcm::kTaskStatusChannel,
                                                   [&](const exc::task_status_t& m) { status = m; });
-  if (!exc::teleop::wait_for_daemon(lcm, stream.session(), 3000)) {
+  lcm.subscribe(exc::lcm::kReplyChannel,
+                [&](std::string_view, std::span<const std::uint8_t> bytes) { stream.on_reply(bytes); });
+  if (!ts::wait_for_daemon(lcm, stream.session(), 3000)) {
     std::cerr << "exc-teleop: no EXC_STATE from excavatord within 3 s on " << o.url << "; nothing sent\n";
     return kExitError;
   }
-  if (!stream.send(msg, error)) {
-    std::cerr << "exc-teleop: " << error << " (" << o.url << ")\n";
-    return kExitError;
+  // Wait for the daemon's answer (command_stream.hpp): success only when it says so.
+  exc::command_reply_t answer;
+  const std::string what = o.positional[1];
+  switch (stream.send_and_wait(msg, answer, error, [] { return g_signal != 0; })) {
+    case ts::TaskOutcome::kNotSent:
+      std::cerr << "exc-teleop: " << error << " (" << o.url << ")\n";
+      return kExitError;
+    case ts::TaskOutcome::kNoAnswer:
+      std::cerr << "exc-teleop: task " << what << ": " << error << " (no signed answer on "
+                << exc::lcm::kReplyChannel << " for client '" << o.client_id << "' on " << o.url << ")\n";
+      return kExitNoAnswer;
+    case ts::TaskOutcome::kRefused:
+      std::cerr << "exc-teleop: " << what << " "
+                << (answer.result == exc::command_reply_t::RESULT_REJECTED
+                        ? std::string("REJECTED")
+                        : std::string("refused (") + ts::result_name(answer.result) + ")")
+                << ": " << answer.reason << "\n";
+      return kExitError;
+    case ts::TaskOutcome::kAccepted:
+      break;
   }
-  if (!o.quiet) std::cout << "sent task " << o.positional[1] << " as " << o.client_id << "\n";
+  if (!o.quiet)
+    std::cout << "task " << what << " accepted as " << o.client_id << ": " << answer.reason << "\n";
   if (msg.kind != exc::task_cmd_t::KIND_TRAJECTORY) return kExitOk;
-  msg.seq = stream.last_task_seq();  // the stream stamped its own copy
-  status.reset();                    // only what comes after the command counts
+  msg.seq = answer.seq;  // the stream stamped its own copy; what arrived meanwhile is kept
   return wait_for_trajectory(o, msg, lcm, status);
 }
 
@@ -485,6 +514,9 @@ int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& 
   exc::lcm::subscribe_message<exc::sim_truth_t>(
       lcm, exc::lcm::kSimTruthChannel,
       [&](const exc::sim_truth_t& m) { model.on_truth(m, monotonic_now_ns()); });
+  lcm.subscribe(exc::lcm::kReplyChannel,
+                [&](std::string_view, std::span<const std::uint8_t> bytes) { stream.on_reply(bytes); });
+  std::int8_t teleop_result_shown = exc::command_reply_t::RESULT_ACCEPTED;
 
   const auto period_ns = static_cast<std::int64_t>(1e9 / o.rate_hz);
   const std::int64_t start = monotonic_now_ns();
@@ -549,11 +581,22 @@ int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& 
     for (const exc::task_cmd_t& t : station.take_tasks()) {
       std::string why;
       if (stream.send(t, why)) {
+        stream.track(t, now);
         station.note("sent " + station.message());
       } else {
         station.note(std::string(exc::teleop::task_kind_name(t.kind)) + " not sent: " + why);
         if (!o.quiet && !screen_on) std::fprintf(stderr, "exc-teleop: %s\n", station.message().c_str());
       }
+    }
+    // What the daemon answered: the task commands, and a change in how it takes the stream.
+    for (const std::string& note : stream.poll_tasks(now)) {
+      station.note(note);
+      if (!o.quiet && !screen_on) std::fprintf(stderr, "exc-teleop: %s\n", note.c_str());
+    }
+    if (const auto& a = stream.last_teleop_answer(); a && a->result != teleop_result_shown) {
+      teleop_result_shown = a->result;
+      station.note(std::string("teleop ") + exc::teleop::result_name(a->result) + ": " + a->reason);
+      if (!o.quiet && !screen_on) std::fprintf(stderr, "exc-teleop: %s\n", station.message().c_str());
     }
     if (now >= next) {
       stream.send(sample);
@@ -585,7 +628,9 @@ int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& 
   // Leave the machine stopped. A script that ran to its end only releases the deadman (the
   // control stays, as after any sample); every other way out also gives control back.
   const bool disable = *end != End::kScriptDone;
-  stream.stop(sample.mode, disable);
+  const bool confirmed = stream.stop(sample.mode, disable);
+  // A daemon that answers this station must also confirm its stop (command_stream.hpp).
+  const bool unconfirmed = stream.session().verified() && !confirmed;
   if (screen_on) write_all(STDOUT_FILENO, screen.leave());
   exc::teleop::RawTerminal::restore_now();  // before the summary is printed
   const bool lost = *end == End::kTerminalLost || *end == End::kDeviceLost;
@@ -599,7 +644,11 @@ int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& 
                  static_cast<unsigned long long>(stream.failures()),
                  static_cast<unsigned long long>(model.states()));
   }
-  if (lost) return kExitError;
+  if (unconfirmed) {
+    std::fprintf(stderr, "exc-teleop: the daemon did not confirm the stop (%s) within the retries\n",
+                 disable ? "deadman released, disable" : "deadman released");
+  }
+  if (lost || unconfirmed) return kExitError;
   return stream.failures() == 0 ? kExitOk : kExitError;
 }
 

@@ -37,3 +37,15 @@ if(EXC_WITH_SIM)  # exc-calib-sim-data (test/calib) needs the simulator
   target_compile_definitions(calib_cli_input_test PRIVATE EXC_CALIB_SIM_DATA_EXE="$<TARGET_FILE:exc-calib-sim-data>")
   add_dependencies(calib_cli_input_test exc-calib-sim-data)
 endif()
+
+# --lcm URLs are checked before liblcm sees them, in every program that takes one.
+exc_add_test(lcm_url_cli_test SOURCES lcm_url_cli_test.cpp LABELS cli)
+target_compile_definitions(lcm_url_cli_test PRIVATE EXCAVATORD_EXE="$<TARGET_FILE:excavatord>"
+                           EXC_TELEOP_EXE="$<TARGET_FILE:exc-teleop>"
+                           EXC_CALIBRATE_ARM_EXE="$<TARGET_FILE:exc-calibrate-arm>"
+                           EXC_FIT_JOINTS_EXE="$<TARGET_FILE:exc-fit-joints>")
+add_dependencies(lcm_url_cli_test excavatord exc-teleop exc-calibrate-arm exc-fit-joints)
+if(EXC_WITH_SIM)
+  target_compile_definitions(lcm_url_cli_test PRIVATE EXC_SIM_EXE="$<TARGET_FILE:exc-sim>")
+  add_dependencies(lcm_url_cli_test exc-sim)
+endif()

@@ -24,6 +24,8 @@ if(EXC_WITH_SIM)
 
   # KIND_TRAJECTORY signed over memq:// through the real CommandReceiver into the loop on the plant.
   exc_add_test(exc_daemon_trajectory_wire_test SOURCES trajectory_wire_test.cpp LIBS exc_daemon exc_sim LABELS daemon lcm)
+  # The loop's verdict on every task command, answered on EXC_REPLY (closed loop on the plant).
+  exc_add_test(exc_daemon_command_verdict_test SOURCES command_verdict_test.cpp LIBS exc_daemon exc_sim LABELS daemon lcm)
   # Dig and grade through the daemon on the plant (docs/TASKS.md).
   exc_add_test(exc_daemon_task_test SOURCES task_test.cpp LIBS exc_daemon exc_sim LABELS daemon tasks)
   # The e-fence in every mode, judged by the plant's truth at 1 ms (docs/SAFETY.md).

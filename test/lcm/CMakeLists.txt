@@ -12,6 +12,9 @@ exc_add_test(lcm_state_publisher_test SOURCES state_publisher_test.cpp LIBS exc_
 exc_add_test(lcm_handoff_alloc_test SOURCES handoff_alloc_test.cpp LIBS exc_lcm LABELS lcm)
 exc_add_test(teleop_input_test SOURCES teleop_input_test.cpp LIBS exc_teleop_input LABELS lcm)
 exc_add_test(teleop_session_test SOURCES teleop_session_test.cpp LIBS exc_teleop_input LABELS lcm)
+# Answers on EXC_REPLY, the loss count, and forged EXC_STATE: exc-teleop's CommandStream against
+# the real CommandReceiver in process.
+exc_add_test(lcm_command_answer_test SOURCES command_answer_test.cpp LIBS exc_teleop_input LABELS lcm)
 
 # udpm:// between processes inside a private network namespace, plus lcm-logger / lcm-logplayer.
 add_executable(lcm_probe lcm_probe.cpp)

@@ -2,7 +2,7 @@
 // daemon's command side. Runs for --duration seconds, then prints its counters as
 // "name value" lines and exits 0. With --state N it also publishes N EXC_STATE snapshots at
 // 100 Hz through a StatePublisher, with the session id and daemon time commands must echo (so
-// exc-teleop can command it at all).
+// exc-teleop can command it at all), and answers every task command it reads as accepted.
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
@@ -55,7 +55,17 @@ int main(int argc, char** argv) {
       if (t.deadman) ++deadman_samples;
       s.theta[0] = t.axes[0];
     }
-    while (rx.try_read(k)) ++tasks_read;
+    while (rx.try_read(k)) {
+      // As the daemon's loop does: every task command read is answered (EXC_REPLY).
+      ++tasks_read;
+      exc::lcm::CommandVerdict v;
+      v.client = k.client;
+      v.seq = k.seq;
+      v.kind = k.kind;
+      v.result = exc::lcm::ReplyResult::kAccepted;
+      v.set_reason("probe: read");
+      rx.post_verdict(v);
+    }
     if (cycle < states) {
       // As the daemon's LcmIo does: the session id goes out in EXC_STATE, and the daemon time is
       // noted before it is published (commands echo it; command_gate.hpp).

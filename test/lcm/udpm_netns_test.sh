@@ -62,7 +62,13 @@ sleep 0.3
   || fail "teleop script run"
 "$TELEOP" --lcm "$URL" --key "$TMP/other.key" --client-id op1 --rate 50 --quiet --script "$TMP/script.txt" \
   || fail "intruder run"
-"$TELEOP" --lcm "$URL" --key "$TMP/key" --client-id op2 --quiet task enable || fail "op2 enable"
+# op2's enable is refused (op1 holds control): the one-shot says so, exit 1 with the reason (it
+# used to print nothing and exit 0, the command fire-and-forget).
+rc=0
+"$TELEOP" --lcm "$URL" --key "$TMP/key" --client-id op2 --quiet task enable 2> "$TMP/op2.err" || rc=$?
+[ "$rc" -eq 1 ] || fail "op2's refused enable exited $rc, expected 1"
+grep -q "refused (not the controller): refused: client 'op1' holds control" "$TMP/op2.err" \
+  || fail "op2's refusal does not give the daemon's reason: $(cat "$TMP/op2.err")"
 sleep 0.3
 kill -INT "$LOGGER_PID"; wait "$LOGGER_PID" || true; LOGGER_PID=
 [ -s "$TMP/commands.lcmlog" ] || fail "lcm-logger wrote nothing"

@@ -14,3 +14,15 @@ if(EXC_DPKG_DEB)
                    ${CMAKE_BINARY_DIR}/packaging-cab "${CMAKE_CXX_COMPILER_LAUNCHER}" "${_exc_on_daemon}")
   set_tests_properties(packaging.cab_pc_deb PROPERTIES LABELS packaging RUN_SERIAL TRUE TIMEOUT 1800)
 endif()
+
+# The shipped config names the per-station key directory, and the postinst makes it (in a scratch
+# root) with a first station's key that excavatord accepts.
+if(EXC_WITH_SIM)
+  set(_exc_postinst_daemon $<TARGET_FILE:excavatord>)
+else()
+  set(_exc_postinst_daemon "")
+endif()
+add_test(NAME packaging.postinst_keys
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/postinst_keys_test.sh ${EXC_SOURCE_DIR} $<TARGET_FILE:exc-teleop>
+                 "${_exc_postinst_daemon}")
+set_tests_properties(packaging.postinst_keys PROPERTIES LABELS packaging TIMEOUT 60)

@@ -62,6 +62,7 @@ class WireIo final : public CommandSource, public StateSink {
   bool read_teleop(lcm::TeleopCommand& out) noexcept override { return rx_.try_read(out); }
   bool read_task(lcm::TaskCommand& out) noexcept override { return rx_.try_read(out); }
   [[nodiscard]] std::uint64_t dropped() const noexcept override { return rx_.counts().gate.dropped_total(); }
+  void answer(const lcm::CommandVerdict& v) noexcept override { (void)rx_.post_verdict(v); }
   void publish_state(const lcm::ArmStateSnapshot& s) noexcept override {
     state = s;
     rx_.note_daemon_time(s.time_ns);

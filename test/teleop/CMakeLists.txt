@@ -33,6 +33,18 @@ if(EXC_WITH_SIM)
                        LABELS "teleop;netns")
 endif()
 
+# Every command gets an answer (EXC_REPLY); forged EXC_STATE neither locks out nor swallows a stop:
+# excavatord on its embedded simulator, per-station keys, stations and a forger over udpm.
+add_executable(state_forger state_forger.cpp)
+target_link_libraries(state_forger PRIVATE exc_lcm exc_options)
+if(EXC_WITH_SIM)
+  add_test(NAME teleop.answers_e2e
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/answers_netns_test.sh ${CMAKE_BINARY_DIR} ${EXC_SOURCE_DIR}
+                   $<TARGET_FILE:state_forger>)
+  set_tests_properties(teleop.answers_e2e PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE
+                       LABELS "teleop;netns")
+endif()
+
 # The Java jar for lcm-spy (built by src/teleop where javac and liblcm-java are found).
 if(TARGET exc_lcm_java AND Java_JAVA_EXECUTABLE)
   add_executable(lcm_types_dump lcm_types_dump.cpp)

@@ -10,6 +10,7 @@ inline constexpr const char* kStateChannel = "EXC_STATE";             ///< exc.a
 inline constexpr const char* kTeleopChannel = "EXC_TELEOP";           ///< exc.teleop_cmd_t, 20-50 Hz
 inline constexpr const char* kTaskChannel = "EXC_TASK";               ///< exc.task_cmd_t, on demand
 inline constexpr const char* kTaskStatusChannel = "EXC_TASK_STATUS";  ///< exc.task_status_t
+inline constexpr const char* kReplyChannel = "EXC_REPLY";             ///< exc.command_reply_t, signed answers
 inline constexpr const char* kSimTruthChannel = "EXC_SIM_TRUTH";      ///< exc.sim_truth_t, sim only
 
 }  // namespace exc::lcm

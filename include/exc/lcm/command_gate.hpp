@@ -82,7 +82,15 @@ struct GateCounts {
   std::uint64_t accepted_teleop = 0;
   std::uint64_t accepted_task = 0;
   std::array<std::uint64_t, kDropReasonCount> dropped{};
-  std::uint64_t lost_teleop = 0;  ///< seq gaps in accepted teleop from the controller (lost samples)
+  /// Teleop samples lost on the way: gaps between consecutive authentic samples of a client
+  /// (stations number them contiguously), not counting a new stream's jump (count_teleop_loss).
+  std::uint64_t lost_teleop = 0;
+  /// Drops that tell of trouble (floods, replays, forgeries, lost keys): every reason but
+  /// kNotController, which is an authentic station that is simply not in control (an idle
+  /// station streaming before its enable, a second station watching).
+  [[nodiscard]] std::uint64_t dropped_abnormal() const noexcept {
+    return dropped_total() - of(DropReason::kNotController);
+  }
   [[nodiscard]] std::uint64_t dropped_total() const noexcept;
   [[nodiscard]] std::uint64_t of(DropReason r) const noexcept { return dropped[static_cast<std::size_t>(r)]; }
 };
@@ -92,6 +100,10 @@ class CommandGate {
   static constexpr std::size_t kMaxClients = 16;
   /// Largest lead of a seq over the daemon time in microseconds (a minute's worth) [us].
   static constexpr std::int64_t kMaxSeqLeadUs = 60'000'000;
+  /// Loss count: the fastest teleop stream expected (exc-teleop: 50 Hz at most) [Hz], and the gap
+  /// always taken as a loss whatever the time since the previous sample [samples].
+  static constexpr std::int64_t kMaxTeleopRateHz = 100;
+  static constexpr std::int64_t kLossSlack = 16;
 
   /// One shared key for every client.
   explicit CommandGate(const Key& key, GateConfig config = {});
@@ -118,6 +130,16 @@ class CommandGate {
     daemon_time_ns_.store(daemon_time_ns, std::memory_order_release);
   }
   [[nodiscard]] std::int64_t session_id() const noexcept { return config_.session_id; }
+  /// The newest daemon time noted (what commands must echo) [ns].
+  [[nodiscard]] std::int64_t daemon_time_ns() const noexcept {
+    return daemon_time_ns_.load(std::memory_order_acquire);
+  }
+  [[nodiscard]] const GateConfig& config() const noexcept { return config_; }
+  /// The key an answer to client_id is signed with (its own, or the shared one); nullptr if none.
+  /// Receiver thread only (as check_*).
+  [[nodiscard]] const Key* key_for(std::string_view client_id) const noexcept {
+    return keys_.find(client_id);
+  }
   /// Replaces the keys (a re-read key directory: a removed station is refused from now on).
   void set_keys(KeyRing keys) { keys_ = std::move(keys); }
   /// Counts bytes that did not decode as the channel's type.
@@ -133,7 +155,10 @@ class CommandGate {
     std::int64_t last_teleop_seq = 0;
     std::int64_t last_task_seq = 0;
     std::int64_t last_daemon_time_ns = 0;  ///< newest daemon time its recorded commands echoed
+    std::int64_t auth_teleop_seq = 0;      ///< seq of its last authentic teleop sample (loss count)
+    std::int64_t auth_teleop_ns = 0;       ///< its receive time
   };
+  void count_teleop_loss(const exc::teleop_cmd_t& msg, std::int64_t now_ns) noexcept;
   template <class Msg, class Out>
   std::optional<DropReason> admit(std::string_view channel, std::span<const std::uint8_t> bytes,
                                   const Msg& msg, Out& out, std::int64_t Client::*last_seq,
@@ -149,7 +174,6 @@ class CommandGate {
   GateConfig config_;
   std::atomic<std::int64_t> daemon_time_ns_{0};
   std::uint32_t control_epoch_ = 0;
-  std::int64_t last_teleop_seen_ = 0;  // seq of the last accepted teleop sample (loss count)
   std::array<Client, kMaxClients> clients_{};
   std::size_t client_count_ = 0;
   std::optional<ClientId> controller_;

@@ -6,8 +6,16 @@
 // the newest teleop sample (older ones are superseded) and a FIFO of task commands (none lost
 // unless kTaskQueueCapacity are pending; overflow is counted).
 //
-// Loop side: try_read() is wait-free, lock-free and allocation-free, and never throws.
-// Exactly one thread (the loop) may call the try_read() functions.
+// Answers (command_reply_t.lcm, EXC_REPLY): the receiver thread signs and publishes the answer to
+// every validly signed command, with the key of the station it answers: the gate's refusals at
+// once; an accepted teleop sample at once, then rate-limited per client (one answer per quarter
+// of the teleop timeout unless the result changes); an accepted task command when the loop has
+// handed back its verdict (post_verdict: accepted, or refused by the supervisor / task layer with
+// the reason), or at once as RESULT_QUEUE_FULL if the loop's queue is full. What is not validly
+// signed (no MAC, a bad MAC, a client without a key, undecodable bytes) gets no answer.
+//
+// Loop side: try_read() and post_verdict() are wait-free, lock-free and allocation-free, and
+// never throw. Exactly one thread (the loop) may call them.
 #pragma once
 
 #include <atomic>
@@ -16,6 +24,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "exc/lcm/channels.hpp"
 #include "exc/lcm/command_gate.hpp"
@@ -33,6 +42,11 @@ std::int64_t monotonic_now_ns() noexcept;
 struct ReceiverConfig {
   std::string teleop_channel = kTeleopChannel;
   std::string task_channel = kTaskChannel;
+  std::string reply_channel = kReplyChannel;
+  /// Teleop answers per client at most this often unless the result changes; 0 = a quarter of
+  /// gate.max_age_ns (50 ms at the shipped teleop timeout), so a station's echoed daemon time
+  /// stays well inside the age the gate allows [ns].
+  std::int64_t teleop_reply_period_ns = 0;
   int handle_timeout_ms = 20;  ///< how long one handle() may wait; bounds stop() latency [ms]
   GateConfig gate;
   /// Key file or directory the keys came from; if set, the receiver thread re-reads it every
@@ -48,6 +62,9 @@ struct ReceiverCounts {
   std::uint64_t transport_errors = 0;      ///< handle() returned an error
   std::uint64_t key_reload_failures = 0;   ///< re-reads of key_path that failed (then no key is valid)
   std::int64_t receive_buffer_drops = -1;  ///< Transport::receive_drops(): kernel drops, -1 unknown
+  std::uint64_t replies_sent = 0;          ///< answers published on EXC_REPLY
+  std::uint64_t replies_failed = 0;        ///< answers the transport refused
+  std::uint64_t verdicts_lost = 0;         ///< loop verdicts that found the hand-back queue full
 };
 
 class CommandReceiver {
@@ -69,7 +86,8 @@ class CommandReceiver {
   void start();
   /// Stops and joins it (within about handle_timeout_ms). Idempotent.
   void stop();
-  /// Without start(): pumps the transport once on the calling thread (deterministic tests).
+  /// Without start(): pumps the transport once on the calling thread (deterministic tests), and
+  /// answers the verdicts posted so far before and after.
   int poll(int timeout_ms);
   /// Re-reads config.key_path now (the thread does it periodically). Not while the thread runs.
   /// Returns false (and refuses every command from now on) if it no longer loads.
@@ -80,6 +98,15 @@ class CommandReceiver {
   bool try_read(TeleopCommand& out) noexcept { return teleop_.try_read(out); }
   /// Oldest accepted, not yet read task command; false if none pending.
   bool try_read(TaskCommand& out) noexcept { return tasks_.try_pop(out); }
+  /// Hands the loop's verdict on a task command it read back to the receiver thread, which
+  /// answers the station. False (counted) if kTaskQueueCapacity verdicts are still pending.
+  bool post_verdict(const CommandVerdict& v) noexcept {
+    if (verdicts_.try_push(v)) return true;
+    verdicts_lost_.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+  /// Without start(): answers the verdicts posted so far on the calling thread (tests).
+  void answer_verdicts();
 
   /// The newest daemon time published in EXC_STATE (wait-free; the loop side calls it) [ns].
   void note_daemon_time(std::int64_t daemon_time_ns) noexcept { gate_.note_daemon_time(daemon_time_ns); }
@@ -93,6 +120,11 @@ class CommandReceiver {
   void on_teleop(std::string_view channel, std::span<const std::uint8_t> bytes);
   void on_task(std::string_view channel, std::span<const std::uint8_t> bytes);
   void run();
+  /// Signs and publishes one answer (receiver thread). daemon_time_ns / session from the gate.
+  void reply(std::string_view channel, std::string_view client, std::int64_t seq, std::int8_t kind,
+             ReplyResult result, std::string_view reason);
+  /// Teleop answers: whether this one goes out now (rate rule above), noting it if so.
+  bool teleop_reply_due(std::string_view client, ReplyResult result, std::int64_t now_ns);
 
   Transport& transport_;
   ReceiverConfig config_;
@@ -100,6 +132,14 @@ class CommandReceiver {
   CommandGate gate_;
   LatestValue<TeleopCommand> teleop_;
   SpscQueue<TaskCommand, kTaskQueueCapacity> tasks_;
+  SpscQueue<CommandVerdict, kTaskQueueCapacity> verdicts_;
+  struct TeleopReplyState {
+    std::string client;
+    std::int64_t last_ns = 0;
+    ReplyResult last = ReplyResult::kAccepted;
+  };
+  std::vector<TeleopReplyState> teleop_replies_;  // receiver thread only; bounded (kMaxReplyClients)
+  std::atomic<std::uint64_t> replies_sent_{0}, replies_failed_{0}, verdicts_lost_{0};
   std::atomic<std::uint64_t> task_queue_full_{0};
   std::atomic<std::uint64_t> transport_errors_{0};
   std::atomic<std::uint64_t> key_reload_failures_{0};

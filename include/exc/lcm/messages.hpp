@@ -12,6 +12,7 @@
 #include <string_view>
 
 #include "exc/arm_state_t.hpp"
+#include "exc/command_reply_t.hpp"
 #include "exc/task_cmd_t.hpp"
 #include "exc/task_status_t.hpp"
 #include "exc/teleop_cmd_t.hpp"
@@ -78,6 +79,36 @@ struct TaskCommand {
   std::int64_t receive_time_ns = 0;  ///< local CLOCK_MONOTONIC receive time
   ClientId control_client;           ///< who holds control once the gate applied this command
   std::uint32_t control_epoch = 0;   ///< the gate's control epoch (+1 per change of holder)
+};
+
+/// The result of a validly signed command, as command_reply_t RESULT_* carries it.
+enum class ReplyResult : std::int8_t {
+  kAccepted = exc::command_reply_t::RESULT_ACCEPTED,
+  kNotController = exc::command_reply_t::RESULT_NOT_CONTROLLER,
+  kStale = exc::command_reply_t::RESULT_STALE,
+  kWrongSession = exc::command_reply_t::RESULT_WRONG_SESSION,
+  kReplayed = exc::command_reply_t::RESULT_REPLAYED,
+  kOutOfOrder = exc::command_reply_t::RESULT_OUT_OF_ORDER,
+  kSeqJump = exc::command_reply_t::RESULT_SEQ_JUMP,
+  kMalformed = exc::command_reply_t::RESULT_MALFORMED,
+  kTooManyClients = exc::command_reply_t::RESULT_TOO_MANY_CLIENTS,
+  kQueueFull = exc::command_reply_t::RESULT_QUEUE_FULL,
+  kRejected = exc::command_reply_t::RESULT_REJECTED,
+};
+[[nodiscard]] const char* to_string(ReplyResult r) noexcept;
+
+/// The loop's verdict on one task command it read (accepted, or refused by the supervisor or the
+/// task layer with the reason), handed back to the receiver thread, which signs and publishes
+/// the answer on EXC_REPLY (command_receiver.hpp). Plain and fixed-size: the loop fills it
+/// without allocating.
+struct CommandVerdict {
+  ClientId client;
+  std::int64_t seq = 0;
+  TaskKind kind = TaskKind::kCancel;
+  ReplyResult result = ReplyResult::kAccepted;
+  std::array<char, 64> reason{};  ///< NUL-terminated, truncated to 63 characters
+
+  void set_reason(std::string_view text) noexcept;
 };
 
 /// Checks every field of msg (client id, mode, finite axes in [-1, 1]) and fills out (except

@@ -79,6 +79,19 @@ inline constexpr int kUdpmReceiveBuffer = 4 * 1024 * 1024;  // [bytes]
 /// url with recv_buf_size=kUdpmReceiveBuffer added if it is udpm:// and names none.
 std::string with_receive_buffer(const std::string& url);
 
+/// Checks an LCM URL before liblcm sees it, with the rules of the providers this tree uses:
+///   udpm://GROUP:PORT[?opts]  GROUP a dotted IPv4 multicast address (224.0.0.0 - 239.255.255.255),
+///                             PORT 1..65535 (required: without one liblcm 1.3.1 hung in
+///                             lcm_create); opts ttl=0..255, recv_buf_size=BYTES (> 0)
+///   memq://                   no address, no options
+///   file://PATH[?opts]        PATH not empty; opts mode=r|w|a, speed=NUMBER (>= 0),
+///                             start_timestamp=INTEGER
+///   tcpq://HOST:PORT          PORT 1..65535, no options
+/// Options are key=value joined by '&', each key at most once. Returns "" if the URL is good,
+/// else what is wrong with it (a sentence without the URL; the caller names the option).
+/// Allocates (start-up code).
+[[nodiscard]] std::string lcm_url_problem(const std::string& url);
+
 class LcmTransport final : public Transport {
  public:
   explicit LcmTransport(const std::string& url);

@@ -1,0 +1,108 @@
+#!/usr/bin/env bash
+# Every command gets an answer, and a station believes only what it can verify, end to end:
+# excavatord on its embedded simulated excavator with per-station keys (a key directory),
+# exc-teleop stations and an attacker publishing forged EXC_STATE, LCM udpm in a private network
+# namespace.
+#  1. a one-shot signed with a key the daemon does not have: no answer, exit 3, "no answer: wrong
+#     key or no daemon?" (it said "sent" and exited 0);
+#  2. a dig before any enable: exit 1 with the daemon's reason (REJECTED);
+#  3. op streams the deadman with centred sticks, `task enable` as op: exit 0, "accepted";
+#  4. op2's enable while op holds control: exit 1, "refused (not the controller)" naming op;
+#  5. the attacker floods forged EXC_STATE (another session id, a daemon time a day ahead): op's
+#     running stream is not locked out (the daemon keeps using its samples), and op2's
+#     `task disable` (a stop, from a fresh station that hears the forgeries) is answered and
+#     carried out: exit 0, and a following dig by op is refused because nothing is enabled;
+#  6. the same with the real session id and the far-ahead time.
+# usage: answers_netns_test.sh BUILD_DIR SOURCE_DIR STATE_FORGER       (77 = skipped)
+set -euo pipefail
+build=$1
+src=$2
+forger=$3
+if [ "${EXC_IN_NETNS:-}" != 1 ]; then
+  unshare -n true 2>/dev/null || { echo "SKIP: unshare -n is not permitted here"; exit 77; }
+  exec unshare -n env EXC_IN_NETNS=1 bash "$0" "$@"
+fi
+ip link set lo up
+ip route add 224.0.0.0/4 dev lo
+url="udpm://239.255.76.67:7667?ttl=0"
+tmp=$(mktemp -d /tmp/exc_answers.XXXXXX)
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$tmp"' EXIT
+fail() {
+  echo "FAIL: $*"
+  for f in daemon stream one forger; do echo "--- $f"; tail -20 "$tmp/$f.log" 2>/dev/null || true; done
+  exit 1
+}
+teleop=$build/src/teleop/exc-teleop
+mkdir -m 700 "$tmp/keys"
+"$teleop" keygen "$tmp/keys/op.key" > /dev/null
+"$teleop" keygen "$tmp/keys/op2.key" > /dev/null
+"$teleop" keygen "$tmp/wrong.key" > /dev/null
+# As the rectangle test: sensor and cycle timing rules widened for a shared CI host.
+sed -e 's/^\(  sensor_stale_periods:\) 2.5/\1 15/' \
+    -e 's/^\(  consecutive_overruns_fault:\) 2 /\1 20 /' -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' \
+    "$src/config/machines/ze205e.yaml" > "$tmp/machine.yaml"
+"$build/src/daemon/excavatord" --bus sim --lcm "$url" --key "$tmp/keys" --machine "$tmp/machine.yaml" \
+  --realtime=ignore --duration 30 --status-interval 1 > "$tmp/daemon.log" 2>&1 &
+daemon=$!
+sleep 1.0
+one() {  # one KEY CLIENT ARGS...: a one-shot; its output in one.log, its exit code echoed
+  local key=$1 client=$2
+  shift 2
+  local rc=0
+  "$teleop" --lcm "$url" --key "$key" --client-id "$client" task "$@" > "$tmp/one.log" 2>&1 || rc=$?
+  cat "$tmp/one.log" >> "$tmp/all.log"
+  echo "$rc"
+}
+
+# 1.
+rc=$(one "$tmp/wrong.key" op enable)
+[ "$rc" -eq 3 ] || fail "1: a wrong key exited $rc, expected 3"
+grep -q "no answer: wrong key or no daemon?" "$tmp/one.log" || fail "1: no 'no answer' message"
+# 2.
+rc=$(one "$tmp/keys/op.key" op dig 6.5 -2.0 0.4)
+[ "$rc" -eq 1 ] || fail "2: a dig before any enable exited $rc, expected 1"
+grep -q "exc-teleop: dig REJECTED: " "$tmp/one.log" || fail "2: no REJECTED with a reason"
+# 3.
+printf '0 j 0 0 0 0 1\n40 j 0 0 0 0 1\n' > "$tmp/hold.txt"
+"$teleop" --lcm "$url" --key "$tmp/keys/op.key" --client-id op --script "$tmp/hold.txt" > "$tmp/stream.log" 2>&1 &
+sleep 0.5
+rc=$(one "$tmp/keys/op.key" op enable)
+[ "$rc" -eq 0 ] || fail "3: op's enable exited $rc"
+grep -q "task enable accepted as op: enabled" "$tmp/one.log" || fail "3: no 'accepted'"
+# 4.
+rc=$(one "$tmp/keys/op2.key" op2 enable)
+[ "$rc" -eq 1 ] || fail "4: op2's enable while op holds control exited $rc, expected 1"
+grep -q "enable refused (not the controller): refused: client 'op' holds control" "$tmp/one.log" \
+  || fail "4: the refusal does not say who holds control"
+# 5. and 6.
+for session in 4242 0; do
+  rc=$(one "$tmp/keys/op.key" op enable)  # again enabled for this round
+  [ "$rc" -eq 0 ] || fail "session $session: op's enable exited $rc"
+  used_before=$(grep -c "" "$tmp/daemon.log")
+  "$forger" --lcm "$url" --session "$session" --ahead-s 86400 --duration 4 > "$tmp/forger.log" 2>&1 &
+  forger_pid=$!
+  i=0
+  until grep -q ready "$tmp/forger.log" 2>/dev/null; do
+    i=$((i + 1)); [ $i -gt 100 ] && fail "the forger did not start"; sleep 0.05
+  done
+  sleep 1.0  # a second of forgeries: op's stream goes on
+  rc=$(one "$tmp/keys/op2.key" op2 disable)
+  [ "$rc" -eq 0 ] || fail "session $session: op2's disable among forged EXC_STATE exited $rc"
+  grep -q "task disable accepted as op2" "$tmp/one.log" || fail "session $session: the disable was not accepted"
+  rc=$(one "$tmp/keys/op.key" op dig 6.5 -2.0 0.4)
+  [ "$rc" -eq 1 ] || fail "session $session: a dig after the disable exited $rc: the stop vanished"
+  wait "$forger_pid" || fail "the forger failed"
+done
+wait "$daemon" || fail "excavatord exited with an error"
+stream_rc=0
+wait %2 2>/dev/null || stream_rc=$?
+cat "$tmp/daemon.log" | grep summary
+# The stream was never locked out: no stale or wrong-session drop of its samples. The daemon's
+# "commands dropped" (every reason but not-in-control) counts the one wrong-key command only.
+dropped=$(sed -n 's/.*commands dropped \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
+used=$(sed -n 's/.*teleop samples used \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
+echo "commands dropped $dropped, teleop samples used $used"
+[ "${dropped:-99}" -le 1 ] || fail "$dropped commands dropped: the forged EXC_STATE cost the stations commands"
+[ "${used:-0}" -ge 500 ] || fail "only ${used:-0} teleop samples used"
+grep -q "teleop not the controller\|received" "$tmp/stream.log" || true
+echo "ok: wrong key unanswered, refusals with reasons, forged EXC_STATE neither locked out nor swallowed a stop"
