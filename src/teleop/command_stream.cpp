@@ -158,9 +158,12 @@ std::vector<std::string> CommandStream::poll_tasks(std::int64_t now_ns) {
     const bool stop_kind = is_stop(it->msg.kind);
     const std::int64_t wait_ns =
         static_cast<std::int64_t>(stop_kind ? kStopRetryMs : kAnswerTimeoutMs) * 1'000'000;
+    // An unanswered stop goes again only to a daemon that answers this station: one that never
+    // did (a wrong key, a stand-in without answers) would not answer the repeats either.
+    const bool unanswered =
+        a == nullptr && stop_kind && session_.verified() && now_ns - it->sent_ns >= wait_ns;
     const bool retry =
-        it->attempts < kMaxAttempts && ((a != nullptr && is_resendable(a->result)) ||
-                                        (a == nullptr && stop_kind && now_ns - it->sent_ns >= wait_ns));
+        it->attempts < kMaxAttempts && ((a != nullptr && is_resendable(a->result)) || unanswered);
     if (retry) {
       std::string why;
       if (send(it->msg, why)) {

@@ -19,7 +19,8 @@
 // seq jump, out of order, replayed: the answer corrects the session) is sent again with the
 // corrected stamp; a stop (disable, cancel, pause) with no answer is sent again; at most
 // kMaxAttempts sends. Task commands from keys in the stream (track / poll_tasks) follow the same
-// rules without blocking the stream.
+// rules without blocking the stream, except that an unanswered stop is sent again only once the
+// daemon has answered this station at all.
 //
 // Not thread-safe; not real-time code.
 #pragma once

@@ -5,8 +5,9 @@
 # namespace.
 #  1. a one-shot signed with a key the daemon does not have: no answer, exit 3, "no answer: wrong
 #     key or no daemon?" (it said "sent" and exited 0);
-#  2. a dig before any enable: exit 1 with the daemon's reason (REJECTED);
-#  3. op streams the deadman with centred sticks, `task enable` as op: exit 0, "accepted";
+#  2. a dig before any enable: exit 1 with the daemon's reason (nobody holds control);
+#  3. op streams the deadman with centred sticks, `task enable` as op: exit 0, "accepted"; a dig
+#     out of reach: exit 1, REJECTED with the task layer's reason;
 #  4. op2's enable while op holds control: exit 1, "refused (not the controller)" naming op;
 #  5. the attacker floods forged EXC_STATE (another session id, a daemon time a day ahead): op's
 #     running stream is not locked out (the daemon keeps using its samples), and op2's
@@ -61,7 +62,8 @@ grep -q "no answer: wrong key or no daemon?" "$tmp/one.log" || fail "1: no 'no a
 # 2.
 rc=$(one "$tmp/keys/op.key" op dig 6.5 -2.0 0.4)
 [ "$rc" -eq 1 ] || fail "2: a dig before any enable exited $rc, expected 1"
-grep -q "exc-teleop: dig REJECTED: " "$tmp/one.log" || fail "2: no REJECTED with a reason"
+grep -q "exc-teleop: dig refused (not the controller): refused: nobody holds control" "$tmp/one.log" \
+  || fail "2: the refusal does not give the gate's reason"
 # 3.
 printf '0 j 0 0 0 0 1\n40 j 0 0 0 0 1\n' > "$tmp/hold.txt"
 "$teleop" --lcm "$url" --key "$tmp/keys/op.key" --client-id op --script "$tmp/hold.txt" > "$tmp/stream.log" 2>&1 &
@@ -69,6 +71,10 @@ sleep 0.5
 rc=$(one "$tmp/keys/op.key" op enable)
 [ "$rc" -eq 0 ] || fail "3: op's enable exited $rc"
 grep -q "task enable accepted as op: enabled" "$tmp/one.log" || fail "3: no 'accepted'"
+# 3b. the task layer refuses a dig out of reach: exit 1, REJECTED with its reason.
+rc=$(one "$tmp/keys/op.key" op dig 1000 0 0.4)
+[ "$rc" -eq 1 ] || fail "3b: a dig out of reach exited $rc, expected 1"
+grep -q "exc-teleop: dig REJECTED: ." "$tmp/one.log" || fail "3b: no REJECTED with a reason"
 # 4.
 rc=$(one "$tmp/keys/op2.key" op2 enable)
 [ "$rc" -eq 1 ] || fail "4: op2's enable while op holds control exited $rc, expected 1"
@@ -91,18 +97,21 @@ for session in 4242 0; do
   grep -q "task disable accepted as op2" "$tmp/one.log" || fail "session $session: the disable was not accepted"
   rc=$(one "$tmp/keys/op.key" op dig 6.5 -2.0 0.4)
   [ "$rc" -eq 1 ] || fail "session $session: a dig after the disable exited $rc: the stop vanished"
+  grep -q "exc-teleop: dig REJECTED: " "$tmp/one.log" || fail "session $session: the dig's refusal has no reason"
   wait "$forger_pid" || fail "the forger failed"
 done
 wait "$daemon" || fail "excavatord exited with an error"
-stream_rc=0
-wait %2 2>/dev/null || stream_rc=$?
-cat "$tmp/daemon.log" | grep summary
-# The stream was never locked out: no stale or wrong-session drop of its samples. The daemon's
-# "commands dropped" (every reason but not-in-control) counts the one wrong-key command only.
+grep summary "$tmp/daemon.log"
+# The stream was never locked out: none of its samples dropped or lost. The daemon's "commands
+# dropped" (every reason but not-in-control) is the wrong-key command, and at most one first
+# attempt of each one-shot run among the forgeries (op2's disable and op's dig, two rounds: sent
+# with the forged session or time, answered, corrected and sent again); a stream taken in by the
+# forgeries would add hundreds.
 dropped=$(sed -n 's/.*commands dropped \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
+lost=$(sed -n 's/.*, lost \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
 used=$(sed -n 's/.*teleop samples used \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
-echo "commands dropped $dropped, teleop samples used $used"
-[ "${dropped:-99}" -le 1 ] || fail "$dropped commands dropped: the forged EXC_STATE cost the stations commands"
+echo "commands dropped $dropped, lost $lost, teleop samples used $used"
+[ "${dropped:-99}" -le 5 ] || fail "$dropped commands dropped: the forged EXC_STATE cost the stations commands"
+[ "${lost:-99}" -eq 0 ] || fail "$lost teleop samples counted lost on loopback"
 [ "${used:-0}" -ge 500 ] || fail "only ${used:-0} teleop samples used"
-grep -q "teleop not the controller\|received" "$tmp/stream.log" || true
 echo "ok: wrong key unanswered, refusals with reasons, forged EXC_STATE neither locked out nor swallowed a stop"
