@@ -1,5 +1,6 @@
 // Proves the loop-side calls allocate nothing: StatePublisher::try_publish and
-// CommandReceiver::try_read, while both LCM threads run and allocate on their own threads.
+// CommandReceiver::try_read / post_verdict, while both LCM threads run and allocate on their own
+// threads.
 //
 // malloc and friends are interposed in this test binary (glibc exports __libc_malloc & co.), and
 // allocations are counted per thread, so only the calling ("loop") thread's count is checked.
@@ -126,7 +127,16 @@ TEST(Handoff, LoopSideCallsDoNotAllocate) {
     const std::size_t before = t_allocations;
     rx.note_daemon_time(kDaemonTime);
     if (rx.try_read(teleop)) ++teleops;
-    while (rx.try_read(task)) ++tasks;
+    while (rx.try_read(task)) {
+      ++tasks;
+      // The verdict goes back as the daemon's loop sends it (the receiver thread answers).
+      CommandVerdict v;
+      v.client = task.client;
+      v.seq = task.seq;
+      v.kind = task.kind;
+      v.set_reason("accepted");
+      rx.post_verdict(v);
+    }
     snapshot.seq = cycle;
     snapshot.theta[0] = teleop.axes[0];
     snapshot.set_fault_text("ok");
@@ -144,6 +154,9 @@ TEST(Handoff, LoopSideCallsDoNotAllocate) {
   EXPECT_EQ(loop_allocations, 0u);
   // The handoff really carried traffic while we counted (else the test proves nothing).
   EXPECT_EQ(tasks, 1u);
+  // Answers (the task's and the teleop stream's) were signed and published off the loop thread.
+  EXPECT_GE(rx.counts().replies_sent, 2u);
+  EXPECT_EQ(rx.counts().verdicts_lost, 0u);
   EXPECT_GT(teleops, 20u);
   EXPECT_GT(states_seen, 30u);
 }
