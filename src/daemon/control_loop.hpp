@@ -24,6 +24,10 @@
 // time on the sim bus; commands are stamped with that clock when the loop first reads them, so
 // the 200 ms teleop rule is judged by local receive time in one clock domain.
 //
+// Every task command read gets a verdict (CommandSource::answer, after the cycle's controllers:
+// accepted, or refused with the supervisor's / task layer's reason), which the LCM side signs
+// and publishes on EXC_REPLY off this thread.
+//
 // The task state machine (which task runs, its start, refusal, pause, cancel, end and status) is
 // task_runner.hpp's; the wire's constants and the decoding of task_cmd_t parameters are
 // loop_mapping.hpp's. This file is the cycle.

@@ -114,4 +114,8 @@ echo "commands dropped $dropped, lost $lost, teleop samples used $used"
 [ "${dropped:-99}" -le 5 ] || fail "$dropped commands dropped: the forged EXC_STATE cost the stations commands"
 [ "${lost:-99}" -eq 0 ] || fail "$lost teleop samples counted lost on loopback"
 [ "${used:-0}" -ge 500 ] || fail "only ${used:-0} teleop samples used"
+# op2's refused enable and op's samples before its first enable are "not in control", apart from
+# the drops that tell of trouble.
+nic=$(sed -n 's/.*not in control \([0-9]*\),.*/\1/p' "$tmp/daemon.log")
+[ "${nic:-0}" -ge 2 ] || fail "not in control ${nic:-0}: the refusals were not counted apart"
 echo "ok: wrong key unanswered, refusals with reasons, forged EXC_STATE neither locked out nor swallowed a stop"
