@@ -29,6 +29,8 @@ if(EXC_WITH_SIM)
   exc_add_test(exc_daemon_handover_test SOURCES handover_wire_test.cpp neutral_restart_test.cpp LIBS exc_daemon exc_sim LABELS daemon lcm)
   # What EXC_STATE says about the sensors: never heard (no pose), each fault named with its numbers.
   exc_add_test(exc_daemon_sensor_report_test SOURCES sensor_report_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
+  # The loop's verdict on every task command, answered on EXC_REPLY (closed loop on the plant).
+  exc_add_test(exc_daemon_command_verdict_test SOURCES command_verdict_test.cpp LIBS exc_daemon exc_sim LABELS daemon lcm)
   # Dig and grade through the daemon on the plant (docs/TASKS.md).
   exc_add_test(exc_daemon_task_test SOURCES task_test.cpp LIBS exc_daemon exc_sim LABELS daemon tasks)
   # The e-fence in every mode, judged by the plant's truth at 1 ms (docs/SAFETY.md).

@@ -17,3 +17,15 @@ if(EXC_DPKG_DEB)
   add_test(NAME packaging.apt_list_covers_tools COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apt_list_test.sh ${EXC_SOURCE_DIR})
   set_tests_properties(packaging.apt_list_covers_tools PROPERTIES LABELS packaging TIMEOUT 120)
 endif()
+
+# The shipped config names the per-station key directory, and the postinst makes it (in a scratch
+# root) with a first station's key that excavatord accepts.
+if(EXC_WITH_SIM)
+  set(_exc_postinst_daemon $<TARGET_FILE:excavatord>)
+else()
+  set(_exc_postinst_daemon "")
+endif()
+add_test(NAME packaging.postinst_keys
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/postinst_keys_test.sh ${EXC_SOURCE_DIR} $<TARGET_FILE:exc-teleop>
+                 "${_exc_postinst_daemon}")
+set_tests_properties(packaging.postinst_keys PROPERTIES LABELS packaging TIMEOUT 60)
