@@ -5,17 +5,24 @@
 //     (an lcm-logger file of the daemon's calibration sweep tasks: calib/README.md)
 //   exc-fit-joints collect --machine M.yaml --key KEY --out SWEEPS.csv [--levels ...] [--run-s 2.5]
 //
-// Exit codes: 0 done; 1 bad input (usage, data, machine file: nothing written); 3 writing failed
-// (the previous machine file is intact); 4 collect stopped before the end of its schedule (fault,
+// Exit codes: 0 done (a joint that misses the pwm_error goal is written and flagged on stderr and
+// in provenance.joint_model.note); 1 bad input (data, machine file: nothing written); 2 a usage
+// error or an output that is one of the inputs (nothing written); 3 writing failed (every output
+// is checked before any is replaced: the previous machine file is intact unless the message says
+// it was written); 4 collect stopped before the end of its schedule (fault,
 // Ctrl-C: the runs so far are kept in SWEEPS.csv.partial, the machine sent neutral and disabled).
 #include <CLI/CLI.hpp>
 
+#include <array>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
+#include <optional>
 
 #include "exc/calib/collect.hpp"
 #include "exc/calib/joint_fit.hpp"
 #include "exc/calib/lcm_link.hpp"
+#include "exc/calib/output_files.hpp"
 #include "exc/calib/report.hpp"
 #include "exc/lcm/channels.hpp"
 #include "exc_cli.hpp"
@@ -25,18 +32,39 @@ namespace {
 struct CollectArgs {
   std::string machine_file, out, key_file, client_id = "exc-fit-joints", lcm_url = exc::lcm::kDefaultUrl;
   std::vector<std::string> joints{"boom", "stick", "bucket"};
+  bool resume = false;
   exc::calib::SweepCollectOptions o;
 };
 
 // The sweep schedule through the running daemon (calib/README.md "exc-fit-joints collect").
 int collect(CollectArgs a) {
   using namespace exc;
+  const std::string partial = a.out + ".partial";
+  try {
+    calib::refuse_outputs_over_inputs(
+        {{"the machine file (--machine)", a.machine_file}, {"the key (--key)", a.key_file}},
+        {{"--out", a.out}, {"the partial file", partial}});
+  } catch (const calib::OutputError& e) {
+    std::cerr << "exc-fit-joints: " << e.what() << "; nothing written\n";
+    return 2;
+  }
   const core::MachineConfig machine = core::load_machine_config(a.machine_file);
   a.o.joints = {false, false, false};
   static constexpr const char* kNames[3] = {"boom", "stick", "bucket"};
   for (const std::string& j : a.joints)
     for (std::size_t k = 0; k < 3; ++k)
       if (j == kNames[k]) a.o.joints[k] = true;
+  std::optional<calib::SweepData> resumed;
+  if (a.resume) {
+    if (!std::filesystem::exists(partial)) {
+      std::cerr << "exc-fit-joints: --resume: " << partial << " does not exist (nothing to continue)\n";
+      return 1;
+    }
+    resumed = calib::load_sweep_data(partial);
+    a.o.done_runs = calib::runs_in(*resumed);
+    std::cout << "resume: " << resumed->samples.size() << " samples, " << a.o.done_runs.size()
+              << " runs from " << partial << "\n";
+  }
   calib::LcmSession session = calib::open_lcm_link(a.key_file, a.lcm_url, a.client_id);
   calib::LcmMachineLink& link = *session.link;
   std::cout << "collect: sweeps through " << link.describe() << "\n" << std::flush;
@@ -44,18 +72,43 @@ int collect(CollectArgs a) {
       calib::collect_sweeps(link, machine, a.o, &calib::stop_requested(), [](const std::string& line) {
         std::cout << line << "\n" << std::flush;
       });
-  const std::string partial = a.out + ".partial";
-  calib::write_file_atomically(r.complete ? a.out : partial, calib::to_csv(r.data));
-  std::cout << "seconds of motion: boom " << r.motion_s[0] << " s, stick " << r.motion_s[1] << " s, bucket "
-            << r.motion_s[2] << " s (" << r.runs << " runs, " << r.seconds << " s in all)\n";
+  const calib::SweepData data = resumed ? calib::append_sweeps(*resumed, r.data) : r.data;
+  try {
+    calib::PreparedFile f(r.complete ? a.out : partial, calib::to_csv(data));
+    f.commit();
+    if (r.complete && resumed) std::filesystem::remove(partial);
+  } catch (const std::system_error& e) {
+    std::cerr << "exc-fit-joints: " << e.what() << "\n";
+    return 3;
+  }
+  // The seconds of motion as the fit counts them (what provenance.joint_model records), from the
+  // data just written; the seconds with a duty applied are more (runs in the dead zone, stops).
+  std::array<double, 3> duty_s{};
+  for (std::size_t i = 1; i < data.samples.size(); ++i)
+    for (std::size_t j = 0; j < 3; ++j)
+      if (data.samples[i].duty[j] != 0.0) duty_s[j] += data.samples[i].t_s - data.samples[i - 1].t_s;
+  std::cout << std::fixed << std::setprecision(1);
+  try {
+    const calib::JointFitResult fit = calib::fit_joints(data, machine);
+    std::cout << "seconds of motion (as the fit counts them): boom " << fit.joints[0].seconds_of_motion
+              << " s, stick " << fit.joints[1].seconds_of_motion << " s, bucket "
+              << fit.joints[2].seconds_of_motion << " s\n";
+  } catch (const std::exception& e) {
+    std::cout << "seconds of motion: the fit does not take this data yet (" << e.what() << ")\n";
+  }
+  std::cout << "seconds with a duty applied: boom " << duty_s[0] << " s, stick " << duty_s[1] << " s, bucket "
+            << duty_s[2] << " s (" << r.runs << " runs, " << r.seconds << " s in all"
+            << (r.pauses > 0 ? ", " + std::to_string(r.pauses) + " pauses for a fault" : std::string())
+            << ")\n";
   for (const std::string& n : r.notes) std::cout << "note: " << n << "\n";
   if (!r.complete) {
     std::cerr << "exc-fit-joints: collect stopped: " << r.reason << "; machine sent neutral and disabled; "
-              << r.data.samples.size() << " samples kept in " << partial << "\n";
+              << data.samples.size() << " samples kept in " << partial
+              << "; continue with the same command and --resume\n";
     return 4;
   }
-  std::cout << "wrote " << a.out << ": " << r.data.samples.size()
-            << " samples; next: exc-fit-joints --machine " << a.machine_file << " --data " << a.out << "\n";
+  std::cout << "wrote " << a.out << ": " << data.samples.size() << " samples; next: exc-fit-joints --machine "
+            << a.machine_file << " --data " << a.out << "\n";
   return 0;
 }
 
@@ -83,6 +136,9 @@ int main(int argc, char** argv) {
   app.add_option("--p-ref", o.p_ref, "reference duty of stage 1")->check(CLI::Range(0.05, 1.0));
   app.add_option("--transient-s", o.transient_s, "dropped after each change of duty [s]")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--pwm-error-goal", o.pwm_error_goal,
+                 "a joint whose held-out pwm_error_p95 exceeds this is flagged (goal missed)")
+      ->check(CLI::PositiveNumber);
   app.add_flag("--no-plots", no_plots, "do not draw the PNGs");
   app.add_flag("--dry-run", dry_run, "fit and report, write nothing");
   CollectArgs ca;
@@ -99,6 +155,7 @@ int main(int argc, char** argv) {
       ->delimiter(',')
       ->check(CLI::Range(0.01, 1.0));
   c->add_option("--run-s", ca.o.run_s, "stage-2 run length [s]")->check(CLI::Range(0.5, 60.0));
+  c->add_flag("--resume", ca.resume, "continue from OUT.partial: the runs it holds are not run again");
   c->add_option("--joints", ca.joints, "joints to sweep, comma-separated")
       ->delimiter(',')
       ->check(CLI::IsMember({"boom", "stick", "bucket"}));
@@ -117,11 +174,26 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const core::MachineConfig machine = core::load_machine_config(machine_file);
     if (data_file.empty() == log_file.empty()) {
       std::cerr << "exc-fit-joints: give --data CSV or --from-log LOG\n";
       return 2;
     }
+    if (report.empty())
+      report = std::filesystem::path(machine_file).replace_extension(".fit-joints.json").string();
+    const std::string input = data_file.empty() ? log_file : data_file;
+    const std::string input_role =
+        data_file.empty() ? "the sweep log (--from-log)" : "the data file (--data)";
+    // An output over an input loses it (a report over the sweeps): refused before anything is read.
+    try {
+      calib::refuse_outputs_over_inputs(
+          {{input_role, input}, {"the machine file", machine_file}},
+          {{"--report", report}, {"the machine file's backup", machine_file + ".bak"}});
+      calib::refuse_outputs_over_inputs({{input_role, input}}, {{"--machine", machine_file}});
+    } catch (const calib::OutputError& e) {
+      std::cerr << "exc-fit-joints: " << e.what() << "; nothing written\n";
+      return 2;
+    }
+    const core::MachineConfig machine = core::load_machine_config(machine_file);
     calib::StateRowReport log_report;
     const calib::SweepData data = log_file.empty()
                                       ? calib::load_sweep_data(data_file)
@@ -129,22 +201,31 @@ int main(int argc, char** argv) {
     for (const std::string& d : log_report.dropped) std::cout << "left out: " << d << "\n";
     const calib::JointFitResult r = calib::fit_joints(data, machine, o);
     std::cout << calib::format_joint_report(r);
-    if (report.empty())
-      report = std::filesystem::path(machine_file).replace_extension(".fit-joints.json").string();
+    for (const std::string& g : r.goals_missed) std::cerr << "exc-fit-joints: goal missed: " << g << "\n";
     if (dry_run) {
       std::cout << "dry run: nothing written\n";
       return 0;
     }
     const core::MachineConfig out =
         calib::apply_joint_fit(machine, r, data.sha256_hex, calib::utc_date_today());
+    // Every output prepared before anything is replaced (the report's temporary written, the
+    // machine file's directory writable), then the machine file, then the report.
     try {
-      core::save_machine_config(out, machine_file);
       nlohmann::json rep = calib::to_json(r, data.label, data.sha256_hex);
       rep["joint_model_provenance"] =
           calib::to_json(calib::joint_model_provenance(r, data.sha256_hex, out.provenance.date));
-      calib::write_file_atomically(report, rep.dump(2) + "\n");
+      calib::PreparedFile report_file(report, rep.dump(2) + "\n");
+      calib::check_writable(machine_file);
+      core::save_machine_config(out, machine_file);
+      try {
+        report_file.commit();
+      } catch (const std::system_error& e) {
+        std::cerr << "exc-fit-joints: " << machine_file
+                  << " was written, but the report was not: " << e.what() << "\n";
+        return 3;
+      }
     } catch (const std::system_error& e) {
-      std::cerr << "exc-fit-joints: " << e.what() << "\n";
+      std::cerr << "exc-fit-joints: " << e.what() << "; " << machine_file << " is unchanged\n";
       return 3;
     }
     std::cout << "wrote " << machine_file << " (previous version kept as " << machine_file << ".bak) and "

@@ -560,6 +560,7 @@ core::MachineConfig apply_arm_calibration(const core::MachineConfig& machine, co
                                           const std::string& data_sha256_hex, const std::string& date) {
   core::MachineConfig out = machine;
   out.arm = r.arm;
+  note_calibration(out, "arm calibrated", date);
   out.provenance.date = date;
   out.provenance.source = "exc-calibrate-arm";
   out.provenance.input_digest = "sha256:" + data_sha256_hex;
@@ -569,6 +570,59 @@ core::MachineConfig apply_arm_calibration(const core::MachineConfig& machine, co
   out.provenance.arm.source = "exc-calibrate-arm";
   out.provenance.arm.input_digest = out.provenance.input_digest;
   out.provenance.arm.statistic = r.rms_m;
+  return out;
+}
+
+std::vector<std::string> implausibilities(const ArmCalibrationResult& r, const ArmData& data,
+                                          const core::MachineConfig& machine, const ArmCalibrationOptions& o,
+                                          const PlausibilityLimits& pl) {
+  std::vector<std::string> out;
+  static constexpr const char* kJointName[3] = {"boom", "stick", "bucket"};
+  const core::JointLimits& lim = machine.limits.joints;
+  int outside = 0;
+  std::string first;
+  for (const CalibPose& p : data.poses) {
+    const core::JointVector th = core::joint_angles_from_sensors(r.arm, p.phi_rad);
+    for (Eigen::Index j = 0; j < 3; ++j) {
+      // The bucket is only determined by alpha3 when tip poses were measured.
+      if (j == 2 && !r.estimated[4]) continue;
+      const double mid = 0.5 * (lim.lower[j] + lim.upper[j]);
+      const double t = mid + std::remainder(th[j] - mid, 2.0 * std::numbers::pi);  // nearest turn
+      if (t >= lim.lower[j] - pl.limit_tolerance_rad && t <= lim.upper[j] + pl.limit_tolerance_rad) continue;
+      if (outside++ == 0) {
+        std::ostringstream m;
+        m << std::fixed << std::setprecision(1) << "pose " << p.id << " (line " << p.line
+          << "): " << kJointName[j] << " " << t / kDeg << " deg, soft limits " << lim.lower[j] / kDeg << ".."
+          << lim.upper[j] / kDeg << " deg";
+        first = m.str();
+      }
+      break;
+    }
+  }
+  if (outside > 0) {
+    out.push_back(std::to_string(outside) + " of " + std::to_string(data.poses.size()) +
+                  " measured poses lie outside the soft joint limits under the solved offsets (first: " +
+                  first + "): a sign or a sensor axis of the data is wrong");
+  }
+  for (int i : {0, 1, 5}) {
+    const auto k = static_cast<std::size_t>(i);
+    if (!r.estimated[k] || !(r.nominal[k] > 0.0)) continue;
+    const double rel = r.value[k] / r.nominal[k] - 1.0;
+    if (std::abs(rel) <= pl.length_tolerance) continue;
+    std::ostringstream m;
+    m << std::fixed << std::setprecision(3) << kArmParamNames[k] << " " << r.value[k] << " m is "
+      << std::setprecision(0) << std::abs(rel) * 100 << " % " << (rel > 0 ? "above" : "below")
+      << " the machine file's " << std::setprecision(3) << r.nominal[k] << " m (more than "
+      << std::setprecision(0) << pl.length_tolerance * 100 << " %)";
+    out.push_back(m.str());
+  }
+  if (r.rms_m > pl.residual_sigmas * o.sigma_m) {
+    std::ostringstream m;
+    m << std::fixed << std::setprecision(1) << "RMS residual " << r.rms_m * 1000 << " mm is more than "
+      << pl.residual_sigmas << " x the measurement noise (" << o.sigma_m * 1000
+      << " mm): a gross measurement error (see the outliers named above)";
+    out.push_back(m.str());
+  }
   return out;
 }
 
@@ -596,17 +650,25 @@ std::string format_arm_report(const ArmCalibrationResult& r) {
   return o.str();
 }
 
-Plan plan_poses(const core::MachineConfig& machine, const PlanOptions& po) {
+Plan plan_poses(const core::MachineConfig& file_machine, const PlanOptions& po) {
   if (po.poses < 3) throw DataError("plan", 0, 0, "--poses must be >= 3 (Eq. 7 needs three poses)");
   if (po.bucket_poses != 0 && po.bucket_poses < 3)
     throw DataError("plan", 0, 0, "--bucket-poses must be 0 or >= 3");
+  // The ground is a floor of the box the poses and the paths between them keep to.
+  core::MachineConfig machine = file_machine;
+  if (std::isfinite(po.ground_z_m)) {
+    double& floor = machine.limits.workspace.z_min_m;
+    floor = std::max(floor, po.ground_z_m + po.ground_clearance_m);
+    if (floor >= machine.limits.workspace.z_max_m)
+      throw DataError("plan", 0, 0, "the ground (--ground-z-m) lies above the workspace box's ceiling");
+  }
   const core::ArmParameters& arm = machine.arm;
   const std::vector<Candidate> cands = candidate_poses(
       machine, arm, po.grid, po.margin, po.workspace_margin_m, false, core::JointVector::Zero());
   if (static_cast<int>(cands.size()) < po.poses) {
-    throw DataError(
-        "plan", 0, 0,
-        "the soft limits and workspace box leave only " + std::to_string(cands.size()) + " candidate poses");
+    throw DataError("plan", 0, 0,
+                    "the soft limits, the workspace box and the ground leave only " +
+                        std::to_string(cands.size()) + " candidate poses");
   }
   // Greedy D-optimal design over all pairs of the chosen poses (absolute positions; a laser
   // measuring each pose against the first gives the same ranking in practice).
@@ -691,6 +753,37 @@ Plan plan_poses(const core::MachineConfig& machine, const PlanOptions& po) {
     plan.predicted_stddev[k] = est[k] ? ratio[k] * kArmParamGoal[k] : kNaN;
   }
   return plan;
+}
+
+std::string unreachable_reason(const core::MachineConfig& m, const PlannedPose& p, double ground_z_m,
+                               double clearance_m) {
+  static constexpr const char* kJointName[3] = {"boom", "stick", "bucket"};
+  const core::JointLimits& lim = m.limits.joints;
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(1);
+  for (Eigen::Index j = 0; j < 3; ++j) {
+    if (p.theta_rad[j] >= lim.lower[j] && p.theta_rad[j] <= lim.upper[j]) continue;
+    o << "pose " << p.id << ": " << kJointName[j] << " " << p.theta_rad[j] / kDeg
+      << " deg is outside the machine file's soft joint limits " << lim.lower[j] / kDeg << ".."
+      << lim.upper[j] / kDeg << " deg (joint " << j + 1 << ")";
+    return o.str();
+  }
+  if (std::isfinite(ground_z_m)) {
+    const core::ArmPose pose = core::forward_kinematics(m.arm, p.theta_rad);
+    const double tip_below = ground_z_m + clearance_m - pose.bucket_tip_m.y();
+    const double pin_below = ground_z_m + clearance_m - pose.stick_end_m.y();
+    if (tip_below > 0.0 || pin_below > 0.0) {
+      const bool tip = tip_below >= pin_below;
+      const double z = tip ? pose.bucket_tip_m.y() : pose.stick_end_m.y();
+      o << std::setprecision(2) << "pose " << p.id << ": the " << (tip ? "bucket tip" : "stick end")
+        << " would be at z = " << z << " m, "
+        << (z < ground_z_m ? std::abs(ground_z_m - z) : std::abs(z - ground_z_m)) << " m "
+        << (z < ground_z_m ? "below" : "above") << " the ground (z = " << ground_z_m << " m, " << clearance_m
+        << " m clearance needed)";
+      return o.str();
+    }
+  }
+  return {};
 }
 
 std::string plan_to_csv(const Plan& plan) {

@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <deque>
+#include <fstream>
 #include <iomanip>
 #include <istream>
 #include <limits>
@@ -49,7 +50,21 @@ class ArmRun {
     d.timeout_s = o_.move_timeout_s;
     const std::string why =
         calib::drive_to(link_, m_, {p.theta_rad[0], p.theta_rad[1], p.theta_rad[2]}, d, stop_);
-    return why.empty() ? why : "pose " + p.id + ": " + why;
+    if (why.empty()) return why;
+    // Where the bucket is: what a blocked arm most often meets is the ground.
+    std::ostringstream m;
+    m << std::fixed << std::setprecision(2);
+    if (link_.state() && link_.state()->mode != kModeFault) {
+      const core::ArmPose target = core::forward_kinematics(m_.arm, p.theta_rad);
+      m << "; tip at z = " << link_.state()->tip_m.y()
+        << " m (EXC_STATE), the target puts it at z = " << target.bucket_tip_m.y() << " m";
+      if (std::isfinite(o_.ground_z_m) && target.bucket_tip_m.y() < o_.ground_z_m)
+        m << ", " << o_.ground_z_m - target.bucket_tip_m.y() << " m below the ground (z = " << o_.ground_z_m
+          << " m)";
+      if (link_.truth() && link_.truth()->tip_depth_m > 0.0)
+        m << "; EXC_SIM_TRUTH: the tip is " << link_.truth()->tip_depth_m << " m deep in the soil";
+    }
+    return "pose " + p.id + ": " + why + m.str();
   }
 
   // Waits for a still window and averages over it (one step: the window that is judged still is
@@ -216,10 +231,44 @@ std::optional<Eigen::Vector2d> parse_displacement(const std::string& text, const
   return Eigen::Vector2d(v[0], v[1]);
 }
 
+std::string resume_refs_csv(const ArmResume& r) {
+  std::ostringstream o;
+  o << std::setprecision(17);
+  for (std::size_t k = 0; k < 2; ++k) {
+    if (!r.has_ref[k]) continue;
+    o << "# resume-ref," << to_string(static_cast<MeasuredPoint>(k)) << ',' << r.ref_m[k].x() << ','
+      << r.ref_m[k].y() << '\n';
+  }
+  return o.str();
+}
+
+ArmResume load_arm_resume(const std::filesystem::path& partial) {
+  const CsvFile f = read_csv(partial);
+  ArmResume r;
+  r.data = parse_arm_data(f);
+  // The reference lines are comments to every other reader; read them from the raw text.
+  std::ifstream in(partial, std::ios::binary);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line) && n < 100000) {
+    ++n;
+    if (line.rfind("# resume-ref,", 0) != 0) continue;
+    const CsvFile row = parse_csv(line.substr(2), partial.string() + ":" + std::to_string(n));
+    if (row.rows.empty() || row.rows[0].fields.size() != 4)
+      throw DataError(partial.string(), n, 0, "resume-ref: expected POINT,X_M,Z_M");
+    const std::string& point = row.rows[0].fields[1].text;
+    const std::size_t k = point == "tip" ? 1 : (point == "stick_end" ? 0 : 2);
+    if (k > 1) throw DataError(partial.string(), n, 0, "resume-ref: point must be stick_end or tip");
+    r.ref_m[k] = {field_real(row, row.rows[0], 2, "x_m"), field_real(row, row.rows[0], 3, "z_m")};
+    r.has_ref[k] = true;
+  }
+  return r;
+}
+
 ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machine, const Plan& plan,
                              const ArmCollectOptions& o, Operator& op,
                              const std::atomic<bool>* stop_requested,
-                             const std::function<void(const ArmData&)>& on_pose) {
+                             const std::function<void(const ArmResume&)>& on_pose, const ArmResume* resume) {
   ArmCollectResult r;
   r.poses_planned = static_cast<int>(plan.poses.size());
   r.data.label = "collect (" + link.describe() + ")";
@@ -232,16 +281,40 @@ ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machi
     r.reason = interrupted ? "stop requested (Ctrl-C)" : std::move(why);
     stop_machine(link);
     if (link.state() && std::isfinite(t_start)) r.seconds = link.state()->time_s - t_start;
+    r.resume.data = r.data;
     return r;
   };
-  if (o.drive) {
-    const core::JointLimits& lim = machine.limits.joints;
-    for (const PlannedPose& p : plan.poses)
-      for (Eigen::Index j = 0; j < 3; ++j)
-        if (p.theta_rad[j] < lim.lower[j] || p.theta_rad[j] > lim.upper[j])
-          return finish("pose " + p.id + " lies outside the machine file's soft joint limits (joint " +
-                        std::to_string(j + 1) + ")");
+  // Every pose checked before anything moves (the operator is not sent to boom 80 deg when the
+  // file allows 58, nor the tool into the ground).
+  for (const PlannedPose& p : plan.poses)
+    if (std::string why = unreachable_reason(machine, p, o.ground_z_m, 0.1); !why.empty())
+      return finish(why + ": refused before anything moved");
+
+  std::array<int, 2> first{-1, -1};
+  std::array<Eigen::Vector2d, 2> first_pos{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  if (resume != nullptr) {
+    // The poses taken before, as they were; the displacements go on against the same first poses.
+    r.data.poses = resume->data.poses;
+    r.data.pairs = resume->data.pairs;
+    for (std::size_t i = 0; i < r.data.poses.size(); ++i) {
+      const auto k = static_cast<std::size_t>(r.data.poses[i].point);
+      if (first[k] < 0) first[k] = static_cast<int>(i);
+    }
+    for (std::size_t k = 0; k < 2; ++k) {
+      if (first[k] < 0) continue;
+      if (o.sim_truth && !resume->has_ref[k])
+        return finish("--resume: the partial file has no resume-ref line for " +
+                      std::string(to_string(static_cast<MeasuredPoint>(k))) +
+                      " (its --sim-truth reference position); collect those poses again");
+      first_pos[k] = resume->ref_m[k];
+      r.resume.has_ref[k] = true;
+      r.resume.ref_m[k] = first_pos[k];
+    }
   }
+  auto taken = [&](const std::string& id) {
+    return std::any_of(r.data.poses.begin(), r.data.poses.end(),
+                       [&](const CalibPose& c) { return c.id == id; });
+  };
 
   if (o.drive) {
     std::string why;
@@ -254,23 +327,21 @@ ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machi
   t_start = link.state()->time_s;
   r.reached_theta_rad.reserve(plan.poses.size());
 
-  std::array<int, 2> first{-1, -1};
-  std::array<Eigen::Vector2d, 2> first_pos{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  auto pause = [&](const std::string& pose_id, const std::string& why) -> std::string {
+    std::string cant = pause_for_fault(link, "pose " + pose_id + ": " + why, o.fault_wait_s, o.fault_clear_s,
+                                       o.drive, stop_requested, [&](const std::string& l) { op.say(l); });
+    if (!cant.empty()) return cant;
+    ++r.pauses;
+    op.say(o.drive ? "pose " + pose_id + ": retrying the pose"
+                   : "pose " + pose_id + ": enable your station again and bring the arm back");
+    return {};
+  };
+
   int typed_lines = 0;
   for (const PlannedPose& p : plan.poses) {
+    if (taken(p.id)) continue;
     const std::array<double, 3> target{p.theta_rad[0], p.theta_rad[1], p.theta_rad[2]};
     const char* point = p.point == MeasuredPoint::kTip ? "bucket tip" : "stick end";
-    if (o.drive) {
-      if (std::string why = run.drive_to(p); !why.empty()) return finish(why);
-    } else {
-      op.say("pose " + p.id + ": bring the arm to " + format_theta_deg(target) + " (now " +
-             format_theta_deg(link.state()->theta_rad) + ")" +
-             (p.point == MeasuredPoint::kTip ? ", boom and stick held, only the bucket turned" : ""));
-      const std::optional<std::string> ans = op.ask("press Enter when the arm is there (q to stop): ");
-      ++typed_lines;
-      if (!ans) return finish("end of input at pose " + p.id);
-      if (*ans == "q" || *ans == "Q") return finish("stopped by the operator at pose " + p.id);
-    }
     CalibPose cp;
     cp.id = p.id;
     cp.point = p.point;
@@ -278,9 +349,30 @@ ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machi
     std::array<double, 3> theta{};
     Stillness judged;
     double waited_s = 0.0;
-    if (std::string why = run.still_average(cp.phi_rad, stick_end, tip, theta, judged, waited_s);
-        !why.empty())
-      return finish("pose " + p.id + ": " + why);
+    for (int faults = 0;; ++faults) {
+      std::string why;
+      if (o.drive) {
+        why = run.drive_to(p);
+      } else {
+        op.say("pose " + p.id + ": bring the arm to " + format_theta_deg(target) + " (now " +
+               format_theta_deg(link.state()->theta_rad) + ")" +
+               (p.point == MeasuredPoint::kTip ? ", boom and stick held, only the bucket turned" : ""));
+        const std::optional<std::string> ans = op.ask("press Enter when the arm is there (q to stop): ");
+        ++typed_lines;
+        if (!ans) return finish("end of input at pose " + p.id);
+        if (*ans == "q" || *ans == "Q") return finish("stopped by the operator at pose " + p.id);
+      }
+      if (why.empty()) {
+        why = run.still_average(cp.phi_rad, stick_end, tip, theta, judged, waited_s);
+        if (!why.empty()) why = "pose " + p.id + ": " + why;
+      }
+      if (why.empty()) break;
+      if (!transient_fault(link, stop_requested, o.drive) || faults >= o.fault_retries)
+        return finish(faults >= o.fault_retries && transient_fault(link, stop_requested, o.drive)
+                          ? why + " (fault " + std::to_string(faults + 1) + " on this pose: giving up)"
+                          : why);
+      if (std::string cant = pause(p.id, why); !cant.empty()) return finish(cant);
+    }
     const auto k = static_cast<std::size_t>(p.point);
     const Eigen::Vector2d truth_pos = p.point == MeasuredPoint::kTip ? tip : stick_end;
     const int idx = static_cast<int>(r.data.poses.size());
@@ -318,6 +410,10 @@ ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machi
     } else {
       first[k] = idx;
       first_pos[k] = truth_pos;
+      if (o.sim_truth) {
+        r.resume.has_ref[k] = true;
+        r.resume.ref_m[k] = truth_pos;
+      }
     }
     r.data.poses.push_back(cp);
     if (disp) {
@@ -329,7 +425,8 @@ ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machi
     r.wait_still_s.push_back(waited_s);
     op.say("pose " + p.id + " taken at " + format_theta_deg(theta) + " (" +
            std::to_string(r.data.poses.size()) + "/" + std::to_string(plan.poses.size()) + ")");
-    if (on_pose) on_pose(r.data);
+    r.resume.data = r.data;
+    if (on_pose) on_pose(r.resume);
   }
   r.complete = true;
   return finish({});

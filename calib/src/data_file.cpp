@@ -137,4 +137,34 @@ std::string utc_date_today() {
   return buf;
 }
 
+void note_calibration(core::MachineConfig& m, const std::string& section, const std::string& date) {
+  constexpr const char* kNoDate = "1970-01-01";  // SectionProvenance's default: "never dated"
+  for (core::SectionProvenance* p : {&m.provenance.arm, &m.provenance.joint_model})
+    if (p->source == "nominal" && p->date == kNoDate) p->date = m.provenance.date;
+  std::string d = m.description;
+  auto erase_all = [&d](const std::string& what) {
+    for (std::size_t at = d.find(what); at != std::string::npos; at = d.find(what)) {
+      std::size_t from = at, to = at + what.size();
+      // With the separator before it (", " or "; "), or else the one after it.
+      if (from >= 2 && (d.compare(from - 2, 2, ", ") == 0 || d.compare(from - 2, 2, "; ") == 0))
+        from -= 2;
+      else if (to + 2 <= d.size() && (d.compare(to, 2, ", ") == 0 || d.compare(to, 2, "; ") == 0))
+        to += 2;
+      d.erase(from, to - from);
+    }
+  };
+  erase_all("not yet calibrated");
+  // This section's previous note (same words followed by a date).
+  for (std::size_t at = d.find(section + " "); at != std::string::npos; at = d.find(section + " ", at + 1)) {
+    const std::size_t dt = at + section.size() + 1;
+    if (dt + 10 <= d.size() && d[dt + 4] == '-' && d[dt + 7] == '-') {
+      erase_all(d.substr(at, dt + 10 - at));
+      break;
+    }
+  }
+  while (!d.empty() && (d.back() == ' ' || d.back() == ',' || d.back() == ';' || d.back() == ':'))
+    d.pop_back();
+  m.description = (d.empty() ? std::string() : d + "; ") + section + " " + date;
+}
+
 }  // namespace exc::calib

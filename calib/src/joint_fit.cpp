@@ -389,6 +389,15 @@ JointFitResult fit_joints(const SweepData& data, const core::MachineConfig& mach
         "its range and >= 3 moving duty levels (calib/README.md)");
   }
   res.pwm_error_p95 = percentile(all_errors, 0.95);
+  for (std::size_t j = 0; j < 3; ++j) {
+    const JointFit& f = res.joints[j];
+    if (!f.fitted || !(f.pwm_error_p95 > o.pwm_error_goal)) continue;
+    std::ostringstream m;
+    m << kJoint[j] << " pwm_error_p95 " << std::setprecision(2) << f.pwm_error_p95 << " above the goal "
+      << o.pwm_error_goal;
+    res.goals_missed.push_back(m.str());
+    res.warnings.push_back(m.str() + " (goal missed: more sweep data, or finer levels near the dead zone)");
+  }
   // The machine file's rules (v_n(p_ref) = 1, monotone v_n, the sign of omega_m) must accept it.
   core::MachineConfig check = machine;
   for (std::size_t j = 0; j < 3; ++j) check.joint_model[j] = res.joints[j].model;
@@ -404,6 +413,7 @@ core::MachineConfig apply_joint_fit(const core::MachineConfig& machine, const Jo
                                     const std::string& data_sha256_hex, const std::string& date) {
   core::MachineConfig out = machine;
   for (std::size_t j = 0; j < 3; ++j) out.joint_model[j] = r.joints[j].model;
+  note_calibration(out, "joint model fitted", date);
   write_joint_provenance(out, joint_model_provenance(r, data_sha256_hex, date));
   return out;
 }
@@ -414,6 +424,7 @@ JointModelProvenance joint_model_provenance(const JointFitResult& r, const std::
   p.date = date;
   p.data_digest = "sha256:" + data_sha256_hex;
   p.pwm_error_p95 = r.pwm_error_p95;
+  for (const std::string& g : r.goals_missed) p.note += (p.note.empty() ? "goal missed: " : "; ") + g;
   for (std::size_t j = 0; j < 3; ++j) {
     const JointFit& f = r.joints[j];
     JointModelProvenance::Joint& q = p.joints[j];
@@ -441,6 +452,7 @@ void write_joint_provenance(core::MachineConfig& m, const JointModelProvenance& 
   m.provenance.joint_model.source = p.source;
   m.provenance.joint_model.input_digest = p.data_digest;
   m.provenance.joint_model.statistic = p.pwm_error_p95;
+  m.provenance.joint_model.note = p.note;
   for (std::size_t k = 0; k < 3; ++k)
     m.provenance.joint_model.seconds_of_motion_s[k] = p.joints[k].seconds_of_motion;
 }
@@ -451,6 +463,7 @@ nlohmann::json to_json(const JointModelProvenance& p) {
   j["source"] = p.source;
   j["data_digest"] = p.data_digest;
   j["pwm_error_p95"] = p.pwm_error_p95;
+  j["note"] = p.note;
   for (std::size_t k = 0; k < 3; ++k) {
     const JointModelProvenance::Joint& q = p.joints[k];
     nlohmann::json e;

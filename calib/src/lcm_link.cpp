@@ -90,6 +90,7 @@ LcmMachineLink::LcmMachineLink(lcm::Transport& transport, const lcm::Key& key, L
                                              for (std::size_t j = 0; j < 3; ++j) t.theta_rad[j] = m.theta[j];
                                              t.stick_end_m = {m.stick_end_x, m.stick_end_z};
                                              t.tip_m = {m.tip_x, m.tip_z};
+                                             t.tip_depth_m = m.tip_depth;
                                              std::lock_guard<std::mutex> lock(sh->mutex);
                                              sh->truth = t;
                                            });

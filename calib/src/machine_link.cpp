@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -44,6 +45,7 @@ std::string drive_to(MachineLink& link, const core::MachineConfig& m, const std:
   const double t0 = link.state()->time_s;
   const Eigen::Vector3d vmax = m.limits.max_speed_rad_s;
   std::array<double, 3> boost{}, last_err{};
+  std::array<double, 3> last_moved{t0, t0, t0};  // when each joint last moved [s]
   double t_prev = t0;
   for (;;) {
     const MachineState& s = *link.state();
@@ -55,6 +57,7 @@ std::string drive_to(MachineLink& link, const core::MachineConfig& m, const std:
       const double err = target[j] - s.theta_rad[j];
       if (err * last_err[j] < 0.0) boost[j] = 0.0;
       last_err[j] = err;
+      if (std::abs(s.omega_rad_s[j]) >= kStuckRadS) last_moved[j] = s.time_s;
       // A pose need not be exact (phi is measured wherever the arm stops): a joint that keeps
       // hunting around its target is accepted within a tolerance that widens, to 3x in 20 s.
       const double widen = std::min(3.0, 1.0 + (s.time_s - t0) / 10.0);
@@ -70,9 +73,23 @@ std::string drive_to(MachineLink& link, const core::MachineConfig& m, const std:
     }
     if (there) return {};
     if (s.time_s - t0 > o.timeout_s) {
-      return "not reached within " + std::to_string(static_cast<int>(o.timeout_s)) + " s (at " +
-             format_theta_deg(s.theta_rad) + "; target " + format_theta_deg(target) + "; daemon mode " +
-             std::to_string(s.mode) + ", " + (s.fault_code != 0 ? s.fault_text : "no inhibit") + ")";
+      // Measured, not guessed: the joint furthest from its target (in tolerances), how far short it
+      // stopped, whether it still moved, and what the daemon said.
+      static constexpr const char* kName[3] = {"boom", "stick", "bucket"};
+      std::size_t worst = 0;
+      for (std::size_t j = 1; j < 3; ++j)
+        if (std::abs(target[j] - s.theta_rad[j]) / o.tolerance_rad[j] >
+            std::abs(target[worst] - s.theta_rad[worst]) / o.tolerance_rad[worst])
+          worst = j;
+      const double short_deg = std::abs(target[worst] - s.theta_rad[worst]) * 180.0 / std::numbers::pi;
+      const double still_s = s.time_s - last_moved[worst];
+      std::ostringstream msg;
+      msg << std::fixed << std::setprecision(1) << "not reached within " << static_cast<int>(o.timeout_s)
+          << " s: the " << kName[worst] << " stopped " << short_deg << " deg short of its target";
+      if (still_s > 2.0) msg << " (not moving for the last " << still_s << " s while driven: blocked)";
+      msg << "; at " << format_theta_deg(s.theta_rad) << ", target " << format_theta_deg(target)
+          << "; daemon mode " << s.mode << ", " << (s.fault_code != 0 ? s.fault_text : "no inhibit");
+      return msg.str();
     }
     if (std::string why = drive_step(link, axes, stop); !why.empty()) return why;
   }
@@ -150,6 +167,54 @@ std::string stop_reason(const MachineLink& link, const std::atomic<bool>* stop_r
   if (s.mode == kModeFault) return "daemon fault: " + s.fault_text;
   if (!s.enabled) return "the daemon disengaged: " + s.fault_text;
   if ((s.plc_flags & 0x01) != 0) return "the operator moved a cab lever";
+  return {};
+}
+
+bool transient_fault(const MachineLink& link, const std::atomic<bool>* stop, bool engaged) {
+  if (stop != nullptr && stop->load()) return false;
+  if (!link.state()) return false;
+  const MachineState& s = *link.state();
+  if ((s.plc_flags & 0x01) != 0) return false;  // the cab lever: the operator takes over
+  const bool sensors_ok =
+      std::all_of(s.sensor_health.begin(), s.sensor_health.end(), [](int h) { return h == 0; });
+  return !sensors_ok || s.mode == kModeFault || (engaged && !s.enabled);
+}
+
+std::string pause_for_fault(MachineLink& link, const std::string& why, double wait_s, double clear_s,
+                            bool reengage, const std::atomic<bool>* stop,
+                            const std::function<void(const std::string&)>& say) {
+  auto tell = [&](const std::string& l) {
+    if (say) say(l);
+  };
+  tell("paused: " + why + "; machine sent neutral; waiting up to " +
+       std::to_string(static_cast<int>(wait_s)) + " s for the fault to clear");
+  stop_machine(link);
+  if (!link.state()) return why;
+  const double t0 = link.state()->time_s;
+  double healthy_since = std::numeric_limits<double>::quiet_NaN();
+  for (;;) {
+    if (!link.advance()) return why + "; then the daemon went silent (" + link.describe() + ")";
+    if (stop != nullptr && stop->load()) return "stop requested (Ctrl-C)";
+    const MachineState& s = *link.state();
+    const bool ok =
+        std::all_of(s.sensor_health.begin(), s.sensor_health.end(), [](int h) { return h == 0; }) &&
+        (s.plc_flags & 0x01) == 0;
+    if (ok) {
+      if (!std::isfinite(healthy_since)) healthy_since = s.time_s;
+      if (s.time_s - healthy_since >= clear_s) break;
+    } else {
+      healthy_since = std::numeric_limits<double>::quiet_NaN();
+    }
+    if (s.time_s - t0 > wait_s)
+      return why + "; the fault did not clear within " + std::to_string(static_cast<int>(wait_s)) + " s (" +
+             (s.fault_text.empty() ? std::string("no reason given") : s.fault_text) + ")";
+  }
+  tell("the fault cleared after " + std::to_string(static_cast<int>(link.state()->time_s - t0 + 0.5)) + " s" +
+       (reengage ? "; enabling again" : ""));
+  if (reengage) {
+    std::string engage_why;
+    if (!engage_joint_teleop(link, engage_why)) return why + "; re-enabling after it failed: " + engage_why;
+  }
   return {};
 }
 

@@ -135,6 +135,7 @@ nlohmann::json to_json(const JointFitResult& r, const std::string& label, const 
   }
   j["sweep_seconds_per_joint"] = worst_seconds;
   j["warnings"] = r.warnings;
+  j["goals_missed"] = r.goals_missed;
   return j;
 }
 

@@ -2,6 +2,7 @@
 // calibration sweep task.
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <sstream>
 
@@ -151,6 +152,37 @@ SweepCollectResult collect_sweeps(MachineLink& link, const core::MachineConfig& 
     return {};
   };
 
+  // A fault that may clear (a stale inclinometer) pauses the schedule: neutral, wait for it to
+  // clear (bounded), enable again, back to where the step started, and the step again. The run it
+  // interrupted stays in the record, marked by the fault, and the fit's rows leave it out.
+  auto retrying = [&](const std::function<std::string()>& step) -> std::string {
+    for (int faults = 0;; ++faults) {
+      const std::array<double, 3> from = link.state()->theta_rad;
+      std::string w = step();
+      if (w.empty()) return w;
+      if (!transient_fault(link, stop, true)) return w;
+      if (faults >= o.fault_retries)
+        return w + " (fault " + std::to_string(faults + 1) + " on this run: giving up)";
+      if (std::string c = pause_for_fault(link, w, o.fault_wait_s, o.fault_clear_s, true, stop, say);
+          !c.empty())
+        return c;
+      ++r.pauses;
+      if (std::string d = drive_to(link, m, from, o.drive, stop); !d.empty()) return "after a pause: " + d;
+    }
+  };
+  auto done_before = [&](int joint, double duty) {
+    return std::any_of(o.done_runs.begin(), o.done_runs.end(), [&](const std::pair<int, double>& d) {
+      return d.first == joint && std::abs(d.second - duty) < 1e-9;
+    });
+  };
+  auto sweep = [&](int joint, double duty, double max_s) -> std::string {
+    if (done_before(joint, duty)) {
+      say("sweep " + std::string(kJointNames[joint]) + " at " + fmt(duty) + ": in the resumed data, skipped");
+      return {};
+    }
+    return retrying([&] { return run(joint, duty, max_s); });
+  };
+
   for (int joint = 0; joint < 3; ++joint) {
     if (!o.joints[static_cast<std::size_t>(joint)]) continue;
     const auto j = static_cast<Eigen::Index>(joint);
@@ -158,12 +190,20 @@ SweepCollectResult collect_sweeps(MachineLink& link, const core::MachineConfig& 
     std::array<double, 3> start = mid;
     const double low_start = lim.lower[j] + sweep_margin_rad(m, joint, -o.p_ref, o.margin_extra_rad) + 0.02;
     start[static_cast<std::size_t>(joint)] = low_start;
+    bool all_done = done_before(joint, o.p_ref) && done_before(joint, -o.p_ref);
+    for (const double level : o.levels)
+      if (std::abs(level - o.p_ref) >= 1e-9)
+        all_done = all_done && done_before(joint, level) && done_before(joint, -level);
+    if (all_done) {
+      say(std::string(kJointNames[joint]) + ": every run in the resumed data, skipped");
+      continue;
+    }
     say(std::string(kJointNames[joint]) + ": to the start, " + format_theta_deg(start));
-    if (std::string w = drive_to(link, m, start, o.drive, stop); !w.empty())
+    if (std::string w = retrying([&] { return drive_to(link, m, start, o.drive, stop); }); !w.empty())
       return finish("to the start of the " + std::string(kJointNames[joint]) + " sweeps: " + w);
     // Stage 1: +p_ref through the range, -p_ref back.
     for (const double duty : {o.p_ref, -o.p_ref})
-      if (std::string w = run(joint, duty, 1e9); !w.empty()) return finish(w);
+      if (std::string w = sweep(joint, duty, 1e9); !w.empty()) return finish(w);
     // Stage 2: each level up then down, starting near the lower limit.
     for (const double level : o.levels) {
       if (std::abs(level - o.p_ref) < 1e-9) continue;
@@ -171,14 +211,59 @@ SweepCollectResult collect_sweeps(MachineLink& link, const core::MachineConfig& 
       if (here > low_start + 0.3 * (lim.upper[j] - lim.lower[j])) {
         std::array<double, 3> back = link.state()->theta_rad;
         back[static_cast<std::size_t>(joint)] = low_start;
-        if (std::string w = drive_to(link, m, back, o.drive, stop); !w.empty()) return finish(w);
+        if (std::string w = retrying([&] { return drive_to(link, m, back, o.drive, stop); }); !w.empty())
+          return finish(w);
       }
       for (const double duty : {level, -level})
-        if (std::string w = run(joint, duty, o.run_s); !w.empty()) return finish(w);
+        if (std::string w = sweep(joint, duty, o.run_s); !w.empty()) return finish(w);
     }
   }
   r.complete = true;
   return finish({});
+}
+
+}  // namespace exc::calib
+
+namespace exc::calib {
+
+std::vector<std::pair<int, double>> runs_in(const SweepData& data, double min_s) {
+  std::vector<std::pair<int, double>> out;
+  const auto& s = data.samples;
+  for (int j = 0; j < 3; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    for (std::size_t i = 0; i < s.size();) {
+      const double p = s[i].duty[k];
+      auto alone = [&](std::size_t n) {
+        return s[n].duty[k] == p && s[n].duty[(k + 1) % 3] == 0.0 && s[n].duty[(k + 2) % 3] == 0.0;
+      };
+      if (p == 0.0 || !alone(i)) {
+        ++i;
+        continue;
+      }
+      const std::size_t b = i;
+      while (i < s.size() && alone(i)) ++i;
+      const bool known = std::any_of(out.begin(), out.end(), [&](const std::pair<int, double>& r) {
+        return r.first == j && r.second == p;
+      });
+      if (!known && s[i - 1].t_s - s[b].t_s >= min_s) out.emplace_back(j, p);
+    }
+  }
+  return out;
+}
+
+SweepData append_sweeps(const SweepData& resumed, const SweepData& more) {
+  SweepData out = resumed;
+  double shift = 0.0;
+  if (!resumed.samples.empty() && !more.samples.empty() &&
+      more.samples.front().t_s <= resumed.samples.back().t_s)
+    shift = resumed.samples.back().t_s - more.samples.front().t_s + 1.0;
+  for (std::size_t i = 0; i < more.samples.size(); ++i) {
+    SweepSample smp = more.samples[i];
+    smp.t_s += shift;
+    out.samples.push_back(smp);
+    out.lines.push_back(i < more.lines.size() ? more.lines[i] : 0);
+  }
+  return out;
 }
 
 }  // namespace exc::calib

@@ -67,10 +67,51 @@ bool parse_float(std::string_view s, T& out) {
 
 }  // namespace
 
+namespace {
+
+// A number in exponent form ("4e+01", "1.5e-05") rewritten positionally ("40", "0.000015") when
+// its decimal exponent lies in [-6, 15]: the same digits, so the same value when read back, but a
+// machine file a person reads (and diffs against the shipped one) keeps 40 as 40. Numbers beyond
+// that keep the exponent (positional form would only add zeros).
+std::string positional(const std::string& s) {
+  const std::size_t e = s.find_first_of("eE");
+  if (e == std::string::npos) return s;
+  int exp = 0;
+  const char* eb = s.data() + e + 1;
+  if (*eb == '+') ++eb;
+  if (std::from_chars(eb, s.data() + s.size(), exp).ec != std::errc()) return s;
+  if (exp < -6 || exp > 15) return s;
+  std::string sign, digits;
+  std::size_t i = 0;
+  if (s[0] == '-') sign = "-", i = 1;
+  int point = -1;  // digits before the decimal point in the mantissa
+  for (; i < e; ++i) {
+    if (s[i] == '.') {
+      point = static_cast<int>(digits.size());
+    } else {
+      digits += s[i];
+    }
+  }
+  if (point < 0) point = static_cast<int>(digits.size());
+  const int int_digits = point + exp;  // digits before the point in positional form
+  std::string out;
+  if (int_digits <= 0) {
+    out = "0." + std::string(static_cast<std::size_t>(-int_digits), '0') + digits;
+  } else if (int_digits >= static_cast<int>(digits.size())) {
+    out = digits + std::string(static_cast<std::size_t>(int_digits) - digits.size(), '0');
+  } else {
+    out = digits.substr(0, static_cast<std::size_t>(int_digits)) + "." +
+          digits.substr(static_cast<std::size_t>(int_digits));
+  }
+  return sign + out;
+}
+
+}  // namespace
+
 std::string format_real(double x) {
   char buf[64];
   const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  return std::string(buf, r.ptr);
+  return positional(std::string(buf, r.ptr));
 }
 
 bool parse_real(std::string_view s, const Unit& u, double& out) {
@@ -90,7 +131,7 @@ std::string format_scaled(double x, const Unit& u) {
   for (int digits = 1; digits <= 24; ++digits) {
     std::snprintf(buf, sizeof buf, "%.*Lg", digits, file_value);
     double back = 0;
-    if (parse_real(buf, u, back) && back == x) return buf;
+    if (parse_real(buf, u, back) && back == x) return positional(buf);
   }
   std::snprintf(buf, sizeof buf, "%.24Lg", file_value);
   return buf;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -91,6 +92,8 @@ void describe_machine(V& v, MachineConfig& c) {
           v.text("source", a.source, TextRule::kNonEmpty, "nominal | exc-calibrate-arm");
           v.text("input_digest", a.input_digest, TextRule::kAny, "sha256 of the calibration data");
           v.real("residual_rms_m", a.statistic, closed(0, 100, kMetres), "RMS residual of Eq. (7), 0 = none");
+          v.text("note", a.note, TextRule::kAny, "what the tool flagged (checks overridden with --force)",
+                 config::kOptional);
         },
         config::kOptional);
     v.section(
@@ -106,6 +109,8 @@ void describe_machine(V& v, MachineConfig& c) {
             for (std::size_t k = 0; k < 3; ++k)
               v.real(kJointNames[k], j.seconds_of_motion_s[k], closed(0, 1e5, kSeconds), "seconds of motion");
           });
+          v.text("note", j.note, TextRule::kAny, "what the tool flagged (goals the fit missed)",
+                 config::kOptional);
         },
         config::kOptional);
   });
@@ -561,8 +566,106 @@ std::string to_yaml_string(const MachineConfig& config) {
   return config::to_yaml<MachineSchema>(config);
 }
 
+std::string leading_comment_block(std::string_view text) {
+  std::size_t end = 0;
+  while (end < text.size()) {
+    const std::size_t nl = text.find('\n', end);
+    const std::string_view line = text.substr(end, nl == std::string_view::npos ? text.npos : nl - end);
+    const std::size_t first = line.find_first_not_of(" \t\r");
+    if (first != std::string_view::npos && line[first] != '#') break;
+    if (nl == std::string_view::npos) return {};  // comments only: not a machine file's header
+    end = nl + 1;
+  }
+  return std::string(text.substr(0, end));
+}
+
+namespace {
+
+// Where a line's "  # comment" starts (outside a double-quoted scalar), npos if it has none.
+std::size_t comment_start(std::string_view line) {
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted && c == '\\') {
+      ++i;
+    } else if (c == '"') {
+      quoted = !quoted;
+    } else if (!quoted && c == '#' && (i == 0 || line[i - 1] == ' ' || line[i - 1] == '\t')) {
+      return i;
+    }
+  }
+  return std::string_view::npos;
+}
+
+// Walks a block-style YAML text's key lines, calling f(line_index, key_path, comment_pos).
+template <class F>
+void for_each_key_line(const std::vector<std::string>& lines, F&& f) {
+  std::vector<std::pair<std::size_t, std::string>> stack;  // (indent, key)
+  for (std::size_t n = 0; n < lines.size(); ++n) {
+    const std::string& line = lines[n];
+    const std::size_t indent = line.find_first_not_of(' ');
+    if (indent == std::string::npos || line[indent] == '#') continue;
+    const std::size_t colon = line.find(':', indent);
+    if (colon == std::string::npos) continue;
+    while (!stack.empty() && stack.back().first >= indent) stack.pop_back();
+    stack.emplace_back(indent, line.substr(indent, colon - indent));
+    std::string path;
+    for (const auto& [i, k] : stack) path += (path.empty() ? "" : ".") + k;
+    f(n, path, comment_start(line));
+  }
+}
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t nl = text.find('\n', at);
+    out.push_back(text.substr(at, nl == std::string::npos ? std::string::npos : nl - at));
+    if (nl == std::string::npos) break;
+    at = nl + 1;
+  }
+  return out;
+}
+
+// The new text with the replaced file's own words kept: its header block and, key by key, its
+// comments (hand-written units and notes a shipped file carries beyond the schema's docs).
+std::string keep_comments(const std::string& fresh, const std::string& old) {
+  std::map<std::string, std::string> comments;
+  const std::vector<std::string> old_lines = split_lines(old);
+  for_each_key_line(old_lines, [&](std::size_t n, const std::string& path, std::size_t c) {
+    if (c != std::string::npos) comments[path] = old_lines[n].substr(c);
+  });
+  std::vector<std::string> lines = split_lines(fresh);
+  for_each_key_line(lines, [&](std::size_t n, const std::string& path, std::size_t c) {
+    const auto it = comments.find(path);
+    if (it == comments.end()) return;
+    std::string body = lines[n].substr(0, c);
+    while (!body.empty() && body.back() == ' ') body.pop_back();
+    lines[n] = body + "  " + it->second;
+  });
+  const std::string header = leading_comment_block(old);
+  std::string out = header.empty() ? leading_comment_block(fresh) : header;
+  const std::size_t skip = split_lines(leading_comment_block(fresh)).size();
+  for (std::size_t n = skip; n < lines.size(); ++n) out += lines[n] + "\n";
+  return out;
+}
+
+}  // namespace
+
 void save_machine_config(const MachineConfig& config, const std::filesystem::path& file) {
-  config::save_file<MachineSchema>(config, file);
+  // A calibration rewrites numbers, not the machine's story: the replaced file's header (which
+  // machine, what its nominal values are based on) and its comments stay. A file that cannot be
+  // read (none yet, not a regular file) gets the schema's; the save itself reports the rest.
+  std::string text = to_yaml_string(config);
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(file, ec)) {
+    try {
+      text = keep_comments(text, config::read_file(file, MachineSchema::kKind));
+    } catch (const std::exception&) {
+      text = to_yaml_string(config);
+    }
+  }
+  config::save_text<MachineSchema>(config, text, file);
 }
 
 std::string first_difference(const MachineConfig& a, const MachineConfig& b) {

@@ -180,6 +180,8 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
 
   // The helper threads must not inherit a real-time policy the service manager gave the process.
   const bool was_realtime = demote_to_normal_scheduling();
+  // A simulated bus publishes its ground truth as exc-sim --lcm does (calibration --sim-truth).
+  const std::unique_ptr<SimTruthPublisher> sim_truth = publish_sim_truth(*bus, *transport);
   receiver.start();
   publisher.start();
   Console console(io, out, o.status_interval_s);

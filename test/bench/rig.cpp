@@ -111,6 +111,7 @@ bool RigLink::advance() {
   st.theta_rad = t.theta_rad;
   st.stick_end_m = {t.stick_end_m[0], t.stick_end_m[1]};
   st.tip_m = {t.tip_m[0], t.tip_m[1]};
+  st.tip_depth_m = t.tip_depth_m;
   truth_ = st;
   return !received_.empty();
 }

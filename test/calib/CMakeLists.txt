@@ -65,7 +65,7 @@ endif()
 # The two CLIs end to end on temporary copies of a machine file.
 exc_add_test(exc_calib_cli_test
   SOURCES cli_test.cpp
-  LIBS exc_calib
+  LIBS exc_calib exc_calib_collect
   LABELS calib tools)
 target_compile_definitions(exc_calib_cli_test PRIVATE
   EXC_CALIBRATE_ARM_EXE="$<TARGET_FILE:exc-calibrate-arm>"

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "exc/calib/arm_calibration.hpp"
+#include "exc/calib/collect.hpp"
 #include "exc/calib/joint_data.hpp"
 
 namespace exc::calib {
@@ -156,8 +157,8 @@ TEST_F(CalibCli, BadArmDataExitsOneNamingFileAndLineAndLeavesTheMachineFileUntou
 }
 
 TEST_F(CalibCli, PlanWritesPosesInsideTheSoftLimits) {
-  const Result r = run(arm("plan --machine " + machine_.string() + " --poses 6 --bucket-poses 3 --out " +
-                           (dir_ / "plan.csv").string()));
+  const Result r = run(arm("plan --no-ground --machine " + machine_.string() +
+                           " --poses 6 --bucket-poses 3 --out " + (dir_ / "plan.csv").string()));
   ASSERT_EQ(r.code, 0) << r.out;
   const std::string plan = slurp(dir_ / "plan.csv");
   EXPECT_EQ(plan.rfind("format,exc-arm-plan,1\n", 0), 0u);
@@ -221,6 +222,182 @@ TEST_F(CalibCli, FitJointsUpdatesTheJointModelOrRefusesAnInterruptedSweep) {
   EXPECT_TRUE(j["joints"]["boom"]["fitted"].get<bool>());
   EXPECT_FALSE(j["joints"]["stick"]["fitted"].get<bool>());
   EXPECT_TRUE(j["pwm_error_p95"].is_number());
+}
+
+TEST_F(CalibCli, PlanSaysWhereTheGroundIsAndKeepsEveryPoseAboveIt) {
+  const Result none = run(arm("plan --machine " + machine_.string() + " --out " + (dir_ / "p.csv").string()));
+  EXPECT_EQ(none.code, 2) << none.out;
+  EXPECT_NE(none.out.find("--ground-z-m"), std::string::npos) << none.out;
+  EXPECT_FALSE(fs::exists(dir_ / "p.csv"));
+  // ze205e's boom foot pin stands 2.0 m above level ground (sim/plants/ze205e.yaml).
+  const Result r = run(arm("plan --ground-z-m -2.0 --machine " + machine_.string() +
+                           " --poses 8 --bucket-poses 4 --out " + (dir_ / "p.csv").string()));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const core::MachineConfig m = core::load_machine_config(machine_);
+  const Plan plan = load_plan(dir_ / "p.csv");
+  ASSERT_EQ(plan.poses.size(), 12u);
+  for (const PlannedPose& p : plan.poses) {
+    const core::ArmPose pose = core::forward_kinematics(m.arm, p.theta_rad);
+    EXPECT_GE(pose.bucket_tip_m.y(), -2.0 + 0.5) << p.id;
+    EXPECT_GE(pose.stick_end_m.y(), -2.0 + 0.5) << p.id;
+  }
+  // Without the ground the same plan puts tips into it (what a new user met on --bus sim).
+  ASSERT_EQ(run(arm("plan --no-ground --machine " + machine_.string() + " --poses 8 --bucket-poses 4 --out " +
+                    (dir_ / "q.csv").string()))
+                .code,
+            0);
+  double lowest = 1e9;
+  for (const PlannedPose& p : load_plan(dir_ / "q.csv").poses)
+    lowest = std::min(lowest, core::forward_kinematics(m.arm, p.theta_rad).bucket_tip_m.y());
+  EXPECT_LT(lowest, -2.0);
+}
+
+TEST_F(CalibCli, AnOutputThatIsAnInputIsRefusedAndNothingIsLost) {
+  const fs::path data = dir_ / "arm.csv";
+  spit(data, arm_csv());
+  const std::string measurements = slurp(data);
+  const std::string solve = "solve --no-plots --machine " + machine_.string() + " --data " + data.string();
+  // --report over the data file, over the machine file, through a symlink and a second spelling.
+  fs::create_symlink(data, dir_ / "link.csv");
+  for (const std::string& report : {data.string(), machine_.string(), (dir_ / "link.csv").string(),
+                                    (dir_ / "." / "arm.csv").string(), machine_.string() + ".bak"}) {
+    const Result r = run(arm(solve + " --report " + report));
+    EXPECT_EQ(r.code, 2) << report << "\n" << r.out;
+    EXPECT_TRUE(r.out.find("refusing to overwrite an input") != std::string::npos ||
+                r.out.find("two outputs cannot be one file") != std::string::npos)
+        << r.out;
+    EXPECT_EQ(slurp(data), measurements);
+    expect_untouched();
+  }
+  // The data file named as the machine file's backup is refused too (the save would replace it).
+  const Result bak =
+      run(arm("solve --no-plots --machine " + machine_.string() + " --data " + machine_.string() + ".bak"));
+  EXPECT_NE(bak.code, 0);
+  // plan --out over the machine file.
+  const Result plan =
+      run(arm("plan --no-ground --machine " + machine_.string() + " --out " + machine_.string()));
+  EXPECT_EQ(plan.code, 2) << plan.out;
+  expect_untouched();
+  // exc-fit-joints --report over its data.
+  spit(dir_ / "sweeps.csv", sweep_csv(false));
+  const std::string sweeps = slurp(dir_ / "sweeps.csv");
+  const Result fit =
+      run(std::string(EXC_FIT_JOINTS_EXE) + " --no-plots --machine " + machine_.string() + " --data " +
+          (dir_ / "sweeps.csv").string() + " --report " + (dir_ / "sweeps.csv").string());
+  EXPECT_EQ(fit.code, 2) << fit.out;
+  EXPECT_EQ(slurp(dir_ / "sweeps.csv"), sweeps);
+  expect_untouched();
+}
+
+TEST_F(CalibCli, AnUnwritableReportLeavesTheMachineFileAsItWas) {
+  spit(dir_ / "arm.csv", arm_csv());
+  const Result r =
+      run(arm("solve --no-plots --machine " + machine_.string() + " --data " + (dir_ / "arm.csv").string() +
+              " --report " + (dir_ / "no-such-dir" / "r.json").string()));
+  EXPECT_EQ(r.code, 3) << r.out;
+  EXPECT_NE(r.out.find("is unchanged"), std::string::npos) << r.out;
+  expect_untouched();
+  spit(dir_ / "sweeps.csv", sweep_csv(false));
+  const Result fit =
+      run(std::string(EXC_FIT_JOINTS_EXE) + " --no-plots --machine " + machine_.string() + " --data " +
+          (dir_ / "sweeps.csv").string() + " --report " + (dir_ / "no-such-dir" / "r.json").string());
+  EXPECT_EQ(fit.code, 3) << fit.out;
+  expect_untouched();
+  // No temporary is left behind.
+  for (const auto& e : fs::directory_iterator(dir_))
+    EXPECT_EQ(e.path().filename().string().find(".XXXX"), std::string::npos) << e.path();
+}
+
+TEST_F(CalibCli, TheSavedFileKeepsItsTextAndSaysWhatWasCalibratedWhen) {
+  spit(dir_ / "arm.csv", arm_csv());
+  ASSERT_EQ(
+      run(arm("solve --no-plots --machine " + machine_.string() + " --data " + (dir_ / "arm.csv").string()))
+          .code,
+      0);
+  const std::string text = slurp(machine_);
+  const core::MachineConfig before = core::parse_machine_config(original_, "original");
+  const core::MachineConfig m = core::load_machine_config(machine_);
+  EXPECT_EQ(text.rfind(core::leading_comment_block(original_), 0), 0u) << text.substr(0, 400);
+  EXPECT_EQ(text.find("e+0"), std::string::npos);
+  EXPECT_NE(text.find("      max_deg: 58  # upper soft limit\n"), std::string::npos);
+  EXPECT_EQ(m.description.find("not yet calibrated"), std::string::npos) << m.description;
+  EXPECT_NE(m.description.find("arm calibrated " + utc_date_today()), std::string::npos) << m.description;
+  EXPECT_EQ(m.provenance.date, utc_date_today());
+  EXPECT_EQ(m.provenance.arm.date, utc_date_today());
+  // The joint model is still the nominal one, of the nominal file's date (not 1970-01-01).
+  EXPECT_EQ(m.provenance.joint_model.source, "nominal");
+  EXPECT_EQ(m.provenance.joint_model.date, before.provenance.date);
+  // Then the joints: the description says both, the arm's record stays.
+  spit(dir_ / "sweeps.csv", sweep_csv(false));
+  const Result fit = run(std::string(EXC_FIT_JOINTS_EXE) + " --no-plots --machine " + machine_.string() +
+                         " --data " + (dir_ / "sweeps.csv").string());
+  ASSERT_EQ(fit.code, 0) << fit.out;
+  const core::MachineConfig j = core::load_machine_config(machine_);
+  EXPECT_NE(j.description.find("arm calibrated " + utc_date_today()), std::string::npos) << j.description;
+  EXPECT_NE(j.description.find("joint model fitted " + utc_date_today()), std::string::npos) << j.description;
+  EXPECT_EQ(j.provenance.joint_model.date, utc_date_today());
+  EXPECT_EQ(slurp(machine_).find("e+0"), std::string::npos);
+}
+
+TEST_F(CalibCli, AFitThatMissesItsGoalIsFlaggedInTheReportOnStderrAndInProvenance) {
+  spit(dir_ / "sweeps.csv", sweep_csv(false));
+  const std::string cmd = std::string(EXC_FIT_JOINTS_EXE) + " --no-plots --machine " + machine_.string() +
+                          " --data " + (dir_ / "sweeps.csv").string();
+  const Result met = run(cmd);
+  ASSERT_EQ(met.code, 0) << met.out;
+  const double p95 =
+      nlohmann::json::parse(slurp(dir_ / "ze205e.fit-joints.json"))["joints"]["boom"]["pwm_error_p95"];
+  EXPECT_EQ(met.out.find("goal missed"), std::string::npos) << met.out;
+  EXPECT_EQ(core::load_machine_config(machine_).provenance.joint_model.note, "");
+  // The same data against a goal it misses.
+  std::ostringstream goal;
+  goal << p95 / 2;
+  const Result missed = run(cmd + " --pwm-error-goal " + goal.str());
+  ASSERT_EQ(missed.code, 0) << missed.out;
+  EXPECT_NE(missed.out.find("exc-fit-joints: goal missed: boom pwm_error_p95"), std::string::npos)
+      << missed.out;
+  const nlohmann::json j = nlohmann::json::parse(slurp(dir_ / "ze205e.fit-joints.json"));
+  ASSERT_EQ(j["goals_missed"].size(), 1u);
+  EXPECT_NE(core::load_machine_config(machine_).provenance.joint_model.note.find("goal missed: boom"),
+            std::string::npos);
+}
+
+TEST_F(CalibCli, AnImplausibleSolutionIsRefusedUnlessForcedAndThenSaysSo) {
+  const core::MachineConfig m = core::load_machine_config(machine_);
+  // Every displacement with its signs flipped: solves at a small residual, alpha near 180 deg.
+  ArmData flipped = load_arm_data([&] {
+    spit(dir_ / "good.csv", arm_csv());
+    return dir_ / "good.csv";
+  }());
+  for (CalibPose& p : flipped.poses) p.position_m = -p.position_m;
+  spit(dir_ / "flipped.csv", to_csv(flipped));
+  const std::string solve = "solve --no-plots --machine " + machine_.string() + " --data ";
+  const Result r = run(arm(solve + (dir_ / "flipped.csv").string()));
+  EXPECT_EQ(r.code, 5) << r.out;
+  EXPECT_NE(r.out.find("outside the soft joint limits under the solved offsets"), std::string::npos) << r.out;
+  expect_untouched();
+  // One tip pose measured 0.7 m off.
+  ArmData bad = flipped;
+  bad = load_arm_data(dir_ / "good.csv");
+  for (CalibPose& p : bad.poses)
+    if (p.point == MeasuredPoint::kTip) {
+      p.position_m.x() += 0.7;
+      break;
+    }
+  spit(dir_ / "bad_tip.csv", to_csv(bad));
+  const Result b = run(arm(solve + (dir_ / "bad_tip.csv").string()));
+  EXPECT_EQ(b.code, 5) << b.out;
+  EXPECT_NE(b.out.find("RMS residual"), std::string::npos) << b.out;
+  expect_untouched();
+  // The good data passes every check.
+  const Result g = run(arm(solve + (dir_ / "good.csv").string() + " --dry-run"));
+  EXPECT_EQ(g.code, 0) << g.out;
+  EXPECT_EQ(g.out.find("implausible"), std::string::npos) << g.out;
+  // --force writes the flipped one, and the file says so.
+  const Result f = run(arm(solve + (dir_ / "flipped.csv").string() + " --force"));
+  ASSERT_EQ(f.code, 0) << f.out;
+  EXPECT_NE(core::load_machine_config(machine_).provenance.arm.note.find("--force"), std::string::npos);
+  (void)m;
 }
 
 }  // namespace

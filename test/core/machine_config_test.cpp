@@ -684,9 +684,10 @@ MachineConfig calibrated_looking() {
   c.description = "calibrated: tab\there, backslash \\ and ünïcode";
   c.provenance = {"2024-05-19T10:11:12Z", "exc-calibrate-arm", "sha256:0123abcd", r(0.001, 0.02), {}, {}};
   // The per-section records (issue 10) round-trip too.
-  c.provenance.arm = {"2024-05-18", "exc-calibrate-arm", "sha256:aa11", r(0.001, 0.02), {}};
+  c.provenance.arm = {"2024-05-18", "exc-calibrate-arm", "sha256:aa11", r(0.001, 0.02), {}, "forced: \"x\""};
   c.provenance.joint_model = {
-      "2024-05-19", "exc-fit-joints", "sha256:bb22", r(0.001, 0.02), {r(10, 90), r(10, 90), r(10, 90)}};
+      "2024-05-19",       "exc-fit-joints", "sha256:bb22", r(0.001, 0.02), {r(10, 90), r(10, 90), r(10, 90)},
+      "goal missed: boom"};
   c.arm = {r(5.6, 5.8), r(2.8, 3.0), r(-0.1, 0.1), r(-0.1, 0.1), r(-0.1, 0.1), r(1.4, 1.5), r(-0.5, 0.5)};
   const std::array<std::uint8_t, 4> addr{0x10, 0x11, 0x12, 0x13};
   for (std::size_t i = 0; i < 4; ++i) {
@@ -735,6 +736,57 @@ TEST_F(MachineConfigFiles, SaveThenLoadGivesBackEveryFieldExactly) {
   EXPECT_TRUE(original == back);
   // And the text is stable: saving what was loaded writes the same bytes.
   EXPECT_EQ(to_yaml_string(back), read_text(file));
+}
+
+TEST_F(MachineConfigFiles, SavingAShippedFileKeepsItsHeaderNumbersAndUnitComments) {
+  // What a calibration does to the shipped file's text besides the numbers it changes: nothing.
+  // Every line of the original (header comment, `max_deg: 58`, each key's comment and unit) is in
+  // the saved file as it was.
+  for (const char* name : {"ze205e.yaml", "xe75d.yaml"}) {
+    const fs::path file = dir_ / name;
+    fs::copy_file(kMachines / name, file);
+    save_machine_config(load_machine_config(file), file);
+    const std::string saved = read_text(file);
+    std::istringstream original(read_text(kMachines / name));
+    std::string line;
+    int lines = 0;
+    while (std::getline(original, line)) {
+      ++lines;
+      EXPECT_NE(saved.find(line + "\n"), std::string::npos)
+          << name << ": line " << lines << " lost: " << line;
+    }
+    EXPECT_EQ(saved.rfind(leading_comment_block(read_text(kMachines / name)), 0), 0u) << name;
+    EXPECT_EQ(saved.find("e+"), std::string::npos) << name;
+  }
+}
+
+TEST(MachineConfigText, NumbersAreWrittenShortestWithIntegersAsIntegers) {
+  MachineConfig c;
+  c.limits.joints.upper[0] = 40.0 * kDeg;                      // a _deg key: scaled, it came out as 4e+01
+  c.provenance.joint_model.seconds_of_motion_s[0] = 100000.0;  // plain: to_chars' shortest is 1e+05
+  c.arm.alpha1_rad = 1.5e-5 * kDeg;
+  const std::string text = to_yaml_string(c);
+  EXPECT_NE(text.find("max_deg: 40  #"), std::string::npos) << text;
+  EXPECT_NE(text.find("boom: 100000  #"), std::string::npos) << text;
+  EXPECT_NE(text.find("alpha1_deg: 0.000015  #"), std::string::npos) << text;
+  EXPECT_EQ(text.find("e+"), std::string::npos);
+  const MachineConfig back = parse_machine_config(text, "memory");
+  EXPECT_EQ(back.limits.joints.upper[0], c.limits.joints.upper[0]);
+  EXPECT_EQ(back.provenance.joint_model.seconds_of_motion_s[0], 100000.0);
+  EXPECT_EQ(back.arm.alpha1_rad, c.arm.alpha1_rad);
+}
+
+TEST_F(MachineConfigFiles, ANewFileGetsTheStandardHeaderAndAReplacedOneKeepsItsOwn) {
+  const MachineConfig c = load_machine_config(kMachines / "ze205e.yaml");
+  const fs::path fresh = dir_ / "fresh.yaml";
+  save_machine_config(c, fresh);
+  EXPECT_EQ(read_text(fresh).rfind("# excavatord machine configuration.", 0), 0u);
+  const fs::path mine = dir_ / "mine.yaml";
+  write_text(mine, "# my digger, measured by hand\n\n" +
+                       to_yaml_string(c).substr(leading_comment_block(to_yaml_string(c)).size()));
+  save_machine_config(c, mine);
+  EXPECT_EQ(read_text(mine).rfind("# my digger, measured by hand\n\nschema_version: 1", 0), 0u)
+      << read_text(mine);
 }
 
 TEST_F(MachineConfigFiles, ShippedFilesRoundTrip) {

@@ -485,12 +485,13 @@ void validate(const typename S::Value& x) {
   run_checks<S>(x, rep);
 }
 
+/// The file's text: `header` (a comment block; empty: the schema's kHeader) then every field.
 template <class S>
-[[nodiscard]] std::string to_yaml(const typename S::Value& x) {
+[[nodiscard]] std::string to_yaml(const typename S::Value& x, std::string_view header = {}) {
   typename S::Value copy = x;
   Writer w;
   S::describe(w, copy);
-  return std::string(S::kHeader) + w.str();
+  return std::string(header.empty() ? std::string_view(S::kHeader) : header) + w.str();
 }
 
 /// Key path of the first field where a and b differ, "" when every field is equal.
@@ -510,11 +511,11 @@ template <class S>
   return fa.size() == fb.size() ? std::string() : std::string("(field count)");
 }
 
-/// Validates, renders, proves the text reads back identically, then writes atomically.
+/// Validates x, proves `text` (x rendered, perhaps with other comments) reads back as x, then
+/// writes it atomically.
 template <class S>
-void save_file(const typename S::Value& x, const std::filesystem::path& file) {
+void save_text(const typename S::Value& x, const std::string& text, const std::filesystem::path& file) {
   validate<S>(x);
-  const std::string text = to_yaml<S>(x);
   const std::string diff =
       first_difference<S>(parse_text<S>(text, file.string() + " (about to be saved)"), x);
   if (!diff.empty()) {
@@ -522,6 +523,12 @@ void save_file(const typename S::Value& x, const std::filesystem::path& file) {
                       "internal error: the saved text would not read back identically");
   }
   atomic_write(file, text);
+}
+
+/// Validates, renders, proves the text reads back identically, then writes atomically.
+template <class S>
+void save_file(const typename S::Value& x, const std::filesystem::path& file) {
+  save_text<S>(x, to_yaml<S>(x), file);
 }
 
 }  // namespace config

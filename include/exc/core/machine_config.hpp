@@ -49,6 +49,9 @@ struct SectionProvenance {
   double statistic = 0.0;
   /// joint_model only: seconds of motion of the sweeps per joint [s] (0: none).
   std::array<double, 3> seconds_of_motion_s{};
+  /// What the tool flagged about this calibration ("" none): a goal the fit missed, a check the
+  /// operator overrode with --force. Written so that the file itself says it is not a clean one.
+  std::string note;
 };
 
 /// Where the numbers came from (written by the calibration CLIs). The top-level fields describe
@@ -200,7 +203,13 @@ void validate_machine_config(const MachineConfig& config);
 /// Validates, then writes atomically: FILE.tmp.XXXXXX in the same directory, fsync, the old FILE
 /// (if any) hard-linked to FILE.bak, rename over FILE, fsync of the directory. On any failure the
 /// previous FILE is untouched. Throws ConfigError (invalid config) or std::system_error (I/O).
+/// The comment block at the top of the FILE being replaced (the lines before the first key: what
+/// machine this is, where its numbers came from) is kept; a new file gets the standard header.
 void save_machine_config(const MachineConfig& config, const std::filesystem::path& file);
+
+/// The leading comment block of a machine file's text (every line up to the first that is neither
+/// a comment nor blank), "" when it has none.
+[[nodiscard]] std::string leading_comment_block(std::string_view yaml_text);
 
 /// Key path of the first field where a and b differ (e.g. "arm.l1_m"), "" when every field is
 /// equal. Polynomials compare degree and coefficients up to the degree.

@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -103,6 +104,27 @@ struct ArmCalibrationResult {
                                                         const std::string& data_sha256_hex,
                                                         const std::string& date);
 
+/// What a solution contradicts about the machine, one sentence each ("" none); the CLI refuses to
+/// write such a solution without --force. Checked:
+///   - every measured pose's joint angles under the solved parameters (joint_angles_from_sensors)
+///     inside the soft joint limits widened by limit_tolerance_rad: the poses were taken on the
+///     machine, which its limits kept inside them (a sign flipped on every displacement solves to
+///     alpha near 180 deg at a small residual, and puts every pose outside);
+///   - l1, l2 and (when estimated) the bucket tip radius within length_tolerance of the machine
+///     file's (nominal) values: drawings are not 10 % wrong, a bad pose can make them so;
+///   - the RMS residual at most residual_sigmas * sigma_m: a model that fits the measurements only
+///     that badly has absorbed a gross error somewhere (the outliers named in the warnings).
+struct PlausibilityLimits {
+  double limit_tolerance_rad = 5.0 * 3.14159265358979 / 180.0;
+  double length_tolerance = 0.10;
+  double residual_sigmas = 5.0;
+};
+[[nodiscard]] std::vector<std::string> implausibilities(const ArmCalibrationResult& result,
+                                                        const ArmData& data,
+                                                        const core::MachineConfig& machine,
+                                                        const ArmCalibrationOptions& options,
+                                                        const PlausibilityLimits& limits = {});
+
 /// The terminal report.
 [[nodiscard]] std::string format_arm_report(const ArmCalibrationResult& result);
 
@@ -124,6 +146,13 @@ struct PlanOptions {
   double workspace_margin_m = 0.4;
   int grid = 11;           ///< candidate grid per joint
   double sigma_m = 0.002;  ///< for the predicted standard deviations
+  /// Where the ground is, as a height in S0 (the boom foot pin's frame, z up) [m]: minus the pin's
+  /// height above the ground the machine stands on (ze205e on level ground: -2.0). Every pose's
+  /// tip and stick end (and the path to it) then stay ground_clearance_m plus the workspace margin
+  /// above it: a pose in the ground is never reached (the bucket digs in and stalls). NaN: no
+  /// ground below the workspace box (the machine on a bench or at a pit edge, a simulator in air).
+  double ground_z_m = std::numeric_limits<double>::quiet_NaN();
+  double ground_clearance_m = 0.5;  ///< the bucket's body reaches below its tip and pin [m]
 };
 
 struct Plan {
@@ -131,9 +160,17 @@ struct Plan {
   std::array<double, kArmParams> predicted_stddev{};  ///< with all pairs (absolute positions)
 };
 
-/// Proposes well-spread poses inside the soft joint limits and the workspace box, chosen greedily
-/// for the largest det(J^T J) of the residuals (D-optimal), J scaled by kArmParamGoal.
+/// Proposes well-spread poses inside the soft joint limits and the workspace box (and above the
+/// ground, when given), chosen greedily for the largest det(J^T J) of the residuals (D-optimal),
+/// J scaled by kArmParamGoal.
 [[nodiscard]] Plan plan_poses(const core::MachineConfig& machine, const PlanOptions& options = {});
+
+/// Why a planned pose cannot be taken on this machine, "" if it can: a joint outside the machine
+/// file's soft limits, or (ground_z_m finite) its tip or stick end below the ground plus the
+/// clearance, computed with the machine file's arm. E.g. "pose P01: boom 80.0 deg is outside the
+/// soft limits -39.0..58.0 deg" or "pose P01: the tip would be 1.20 m below the ground".
+[[nodiscard]] std::string unreachable_reason(const core::MachineConfig& machine, const PlannedPose& pose,
+                                             double ground_z_m, double ground_clearance_m = 0.0);
 
 /// CSV of a plan: `format,exc-arm-plan,1` then `plan,ID,POINT,THETA1_DEG,THETA2_DEG,THETA3_DEG`.
 [[nodiscard]] std::string plan_to_csv(const Plan& plan);

@@ -16,9 +16,11 @@
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "exc/calib/arm_calibration.hpp"
@@ -86,6 +88,21 @@ struct DriveOptions {
                                    const std::array<double, 3>& target, const DriveOptions& options,
                                    const std::atomic<bool>* stop_requested);
 
+/// Whether the machine's state says the procedure met a fault that may clear (an inclinometer not
+/// healthy, a latched daemon fault, with `engaged` also a lost enable) rather than an end (a stop
+/// request, the cab lever, no state at all): then the procedures pause instead of ending.
+[[nodiscard]] bool transient_fault(const MachineLink& link, const std::atomic<bool>* stop_requested,
+                                   bool engaged);
+
+/// The pause on a transient fault: sends neutral, cancel and disable (stop_machine), tells `say`
+/// why, waits until every inclinometer has been healthy (and the cab lever released) for clear_s,
+/// at most wait_s of daemon time, then with `reengage` enables again (engage_joint_teleop).
+/// Returns "" when the procedure may go on, else why not (`why` and what happened).
+[[nodiscard]] std::string pause_for_fault(MachineLink& link, const std::string& why, double wait_s,
+                                          double clear_s, bool reengage,
+                                          const std::atomic<bool>* stop_requested,
+                                          const std::function<void(const std::string&)>& say);
+
 /// "boom 10.0 deg, stick 90.0 deg, bucket 45.0 deg".
 [[nodiscard]] std::string format_theta_deg(const std::array<double, 3>& theta_rad);
 
@@ -121,7 +138,35 @@ struct ArmCollectOptions {
   double still_rms_rad = 0.001;
   double still_timeout_s = 20.0;  ///< no still window this long after the pose was reached: stop [s]
   int attempts = 3;               ///< typed displacement: refused entries before the procedure stops
+  /// The ground as a height in S0 [m] (PlanOptions::ground_z_m; NaN: none): a plan pose whose tip
+  /// or stick end lies below it is refused before anything moves, and a pose not reached names
+  /// where the tip would be against it.
+  double ground_z_m = std::numeric_limits<double>::quiet_NaN();
+  /// A fault (an inclinometer stale, a latched daemon fault, a lost enable) pauses the procedure:
+  /// neutral and disable sent, the operator told why, then it waits until every inclinometer has
+  /// been healthy for fault_clear_s, re-enables (drive) or asks the operator to bring the arm
+  /// again, and retries the pose. Bounded: a fault that does not clear within fault_wait_s, or
+  /// more than fault_retries faults on one pose, stops the procedure as before.
+  double fault_wait_s = 30.0;
+  double fault_clear_s = 0.5;
+  int fault_retries = 3;
 };
+
+/// What `collect --resume` continues from: the poses of the `.partial` file, and (--sim-truth) the
+/// simulated positions of the first pose of each point, which later displacements are taken
+/// against (written into the `.partial` file as `# resume-ref,POINT,X_M,Z_M` comments).
+struct ArmResume {
+  ArmData data;
+  std::array<bool, 2> has_ref{false, false};  ///< by MeasuredPoint
+  std::array<Eigen::Vector2d, 2> ref_m{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  /// A callback that only wants the poses takes `const ArmData&`.
+  operator const ArmData&() const noexcept { return data; }  // NOLINT(google-explicit-constructor)
+};
+
+/// The `# resume-ref` comment lines of a partial file (appended to to_csv(data) by the CLI).
+[[nodiscard]] std::string resume_refs_csv(const ArmResume& r);
+/// Reads a `.partial` file back (load_arm_data plus its resume-ref lines). Throws DataError.
+[[nodiscard]] ArmResume load_arm_resume(const std::filesystem::path& partial);
 
 /// How still the arm was over a window of EXC_STATE messages, from the inclinometer angles they
 /// carry (phi_rad: boom, stick, bucket, cab). Each phi is unwrapped against the window's first
@@ -146,6 +191,8 @@ struct Stillness {
 
 struct ArmCollectResult {
   ArmData data;           ///< every pose and pair taken (a CSV solve reads, when complete)
+  ArmResume resume;       ///< data plus the reference positions: what `--resume` continues from
+  int pauses = 0;         ///< faults that paused the procedure and cleared
   bool complete = false;  ///< all poses of the plan taken
   std::string reason;     ///< why it stopped early ("" when complete)
   int poses_planned = 0;
@@ -163,10 +210,13 @@ struct ArmCollectResult {
 /// typed), and call on_pose with the data so far (the CLI rewrites its partial file there).
 /// Ends with stop_machine in every case. Never throws for machine trouble or operator input: the
 /// result says why it stopped.
+/// With `resume`, the poses it holds (by id) are kept and not taken again; the rest of the plan
+/// follows, displacements against the same first poses. on_pose then gets resume's poses too.
 [[nodiscard]] ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machine,
                                            const Plan& plan, const ArmCollectOptions& options, Operator& op,
                                            const std::atomic<bool>* stop_requested = nullptr,
-                                           const std::function<void(const ArmData&)>& on_pose = {});
+                                           const std::function<void(const ArmResume&)>& on_pose = {},
+                                           const ArmResume* resume = nullptr);
 
 // ---- exc-fit-joints collect --------------------------------------------------------------
 
@@ -183,7 +233,22 @@ struct SweepCollectOptions {
   double margin_extra_rad = 0.02;  ///< added to the daemon's reversing margin for theta_stop [rad]
   double after_run_s = 0.5;        ///< recorded after each run ends (the stop is in the data) [s]
   DriveOptions drive{{0.03, 0.03, 0.05}, 1.5, 0.6, 60.0};  ///< positioning between runs
+  /// A fault that may clear pauses the schedule (ArmCollectOptions::fault_wait_s): wait for it to
+  /// clear, enable again, drive back to where the run started and run it again; bounded as there.
+  double fault_wait_s = 30.0;
+  double fault_clear_s = 0.5;
+  int fault_retries = 3;
+  /// Runs (joint 0..2, signed duty) already in the data being resumed: not run again.
+  std::vector<std::pair<int, double>> done_runs;
 };
+
+/// The runs a sweep data set holds: every (joint, duty) with at least min_s of constant-duty rows
+/// on that joint alone (what `exc-fit-joints collect --resume` skips).
+[[nodiscard]] std::vector<std::pair<int, double>> runs_in(const SweepData& data, double min_s = 0.5);
+
+/// `resumed` followed by `more`, the times of `more` shifted after resumed's last when the daemon
+/// clock started again (a restarted daemon): the fit needs increasing time.
+[[nodiscard]] SweepData append_sweeps(const SweepData& resumed, const SweepData& more);
 
 struct SweepCollectResult {
   SweepData data;                    ///< EXC_STATE of every run (and after_run_s after it)
@@ -192,6 +257,7 @@ struct SweepCollectResult {
   std::array<double, 3> motion_s{};  ///< seconds of data with the joint swept (non-zero duty) [s]
   double seconds = 0.0;              ///< daemon time of the whole procedure [s]
   int runs = 0;                      ///< sweep tasks sent
+  int pauses = 0;                    ///< faults that paused the schedule and cleared
   std::vector<std::string> notes;    ///< runs the daemon refused or ended early, and why
 };
 

@@ -13,6 +13,8 @@
 #include <string_view>
 #include <vector>
 
+#include "exc/core/machine_config.hpp"
+
 namespace exc::calib {
 
 /// A refused calibration input (data file, plan, option).
@@ -66,5 +68,13 @@ void expect_format(const CsvFile& f, std::string_view name, int version);
 
 /// Today's date in UTC as YYYY-MM-DD (for provenance).
 [[nodiscard]] std::string utc_date_today();
+
+/// What a calibration tool changes besides the numbers, in the machine file it writes: the
+/// description says which section was calibrated when (`"...; arm calibrated 2026-12-24"`, the
+/// phrase "not yet calibrated" and the section's previous such note removed), and a section still
+/// carrying the nominal record with no date of its own gets the file's date (the day its nominal
+/// numbers were written, not 1970-01-01). Call before provenance.date is overwritten. `section`:
+/// "arm calibrated" or "joint model fitted".
+void note_calibration(core::MachineConfig& machine, const std::string& section, const std::string& date);
 
 }  // namespace exc::calib

@@ -50,6 +50,10 @@ struct JointFitOptions {
   int max_degree_vn = 3;
   double holdout_block_s = 0.5;
   int holdout_every = 3;
+  /// The accuracy a fitted joint is meant to reach: its held-out pwm_error_p95 at most this (the
+  /// paper's 0.01 of full duty). A joint above it is still written (its model is the best the data
+  /// give) but flagged: in the report, on stderr and in provenance.joint_model.note.
+  double pwm_error_goal = 0.01;
 };
 
 struct DirectionFit {
@@ -80,6 +84,9 @@ struct JointFitResult {
   std::array<JointFit, 3> joints;
   double pwm_error_p95 = 0.0;  ///< over the held-out samples of every fitted joint
   std::vector<std::string> warnings;
+  /// Fitted joints whose pwm_error_p95 exceeds options.pwm_error_goal, one line each
+  /// ("boom pwm_error_p95 0.028 above the goal 0.01"); also in warnings.
+  std::vector<std::string> goals_missed;
 };
 
 /// Fits every joint that has runs in both directions (the others keep the machine file's model,
@@ -113,6 +120,7 @@ struct JointModelProvenance {
   std::string source = "exc-fit-joints";
   std::string data_digest;     ///< "sha256:<64 hex>" of the sweep data (CSV or log bytes)
   double pwm_error_p95 = 0.0;  ///< over every fitted joint's held-out samples
+  std::string note;            ///< "goal missed: boom pwm_error_p95 0.028 above the goal 0.01", or ""
   std::array<Joint, 3> joints;
 };
 

@@ -62,6 +62,7 @@ struct SimTruth {
   std::array<double, 3> theta_rad{};
   Eigen::Vector2d stick_end_m = Eigen::Vector2d::Zero();
   Eigen::Vector2d tip_m = Eigen::Vector2d::Zero();
+  double tip_depth_m = 0.0;  ///< how deep the tip is in the soil (0 out of it) [m]
 };
 
 class MachineLink {
