@@ -328,8 +328,8 @@ ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machi
   r.reached_theta_rad.reserve(plan.poses.size());
 
   auto pause = [&](const std::string& pose_id, const std::string& why) -> std::string {
-    std::string cant = pause_for_fault(link, "pose " + pose_id + ": " + why, o.fault_wait_s, o.fault_clear_s,
-                                       o.drive, stop_requested, [&](const std::string& l) { op.say(l); });
+    std::string cant = pause_for_fault(link, why, o.fault_wait_s, o.fault_clear_s, o.drive, stop_requested,
+                                       [&](const std::string& l) { op.say(l); });
     if (!cant.empty()) return cant;
     ++r.pauses;
     op.say(o.drive ? "pose " + pose_id + ": retrying the pose"

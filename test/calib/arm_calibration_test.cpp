@@ -201,7 +201,17 @@ TEST(ArmCalibration, TheMachineFileGetsTheArmAndProvenance) {
   EXPECT_DOUBLE_EQ(out.provenance.residual_rms_m, r.rms_m);
   EXPECT_EQ(out.arm.l1_m, r.arm.l1_m);
   EXPECT_NO_THROW(core::validate_machine_config(out));
-  EXPECT_EQ(core::first_difference(out, m), "provenance.date");
+  // The description says what was calibrated when (the first field that differs), the dates too.
+  EXPECT_EQ(core::first_difference(out, m), "description");
+  EXPECT_EQ(out.description.find("not yet calibrated"), std::string::npos) << out.description;
+  EXPECT_NE(out.description.find("arm calibrated 2026-12-15"), std::string::npos) << out.description;
+  core::MachineConfig same_words = out;
+  same_words.description = m.description;
+  EXPECT_EQ(core::first_difference(same_words, m), "provenance.date");
+  // A second calibration replaces its own note, it does not pile them up.
+  const core::MachineConfig again = apply_arm_calibration(out, r, std::string(64, 'a'), "2026-12-16");
+  EXPECT_EQ(again.description.find("2026-12-15"), std::string::npos) << again.description;
+  EXPECT_NE(again.description.find("arm calibrated 2026-12-16"), std::string::npos) << again.description;
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 // in the middle of the poses, a plan outside the soft limits.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <numbers>
@@ -256,8 +257,8 @@ TEST(ArmCollectThroughTheDaemon, APlanOutsideTheSoftLimitsIsRefusedBeforeAnythin
   ScriptedOperator op;
   const ArmCollectResult r = collect_arm(m.link, m.nominal, plan, driving(), op);
   EXPECT_FALSE(r.complete);
-  EXPECT_NE(r.reason.find("outside the machine file's soft joint limits (joint 2)"), std::string::npos)
-      << r.reason;
+  EXPECT_NE(r.reason.find("outside the machine file's soft joint limits"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("(joint 2): refused before anything moved"), std::string::npos) << r.reason;
   EXPECT_TRUE(r.data.poses.empty());
 }
 
@@ -353,6 +354,166 @@ TEST(SweepCollectThroughTheDaemon, AFaultMidSweepGoesNeutralKeepsTheDataAndSaysW
   EXPECT_FALSE(r.data.samples.empty());
   EXPECT_TRUE(m.rig.daemon_neutral());
   EXPECT_EQ(m.rig.sim.truth().duty[0], 0.0);
+}
+
+/// The rig's link with an inclinometer that stops for a while: a transient fault (a loose plug, a
+/// stalled host) injected when asked, cleared by itself after `cycles` control cycles.
+class TransientFaultLink final : public MachineLink {
+ public:
+  TransientFaultLink(bench::RigLink& inner, sim::SimBus& sim) : inner_(inner), sim_(sim) {}
+  void inject(int sensor, int cycles) {
+    sensor_ = sensor;
+    left_ = cycles;
+    ++injected;
+    sim_.set_sensor_fault(sensor, sim::SensorFault::kStopped);
+  }
+  bool advance() override {
+    const bool ok = inner_.advance();
+    if (left_ > 0 && --left_ == 0) sim_.set_sensor_fault(sensor_, sim::SensorFault::kNone);
+    received_ = inner_.received();
+    state_ = inner_.state();
+    status_ = inner_.task_status();
+    truth_ = inner_.truth();
+    return ok;
+  }
+  bool send_teleop(const std::array<double, 3>& axes, bool deadman) override {
+    return inner_.send_teleop(axes, deadman);
+  }
+  std::int64_t send_task(int kind, std::span<const double> params) override {
+    return inner_.send_task(kind, params);
+  }
+  [[nodiscard]] std::string describe() const override { return inner_.describe(); }
+  int injected = 0;
+
+ private:
+  bench::RigLink& inner_;
+  sim::SimBus& sim_;
+  int sensor_ = 0, left_ = 0;
+};
+
+TEST(ArmCollectThroughTheDaemon, ATransientFaultPausesThePoseAndTheProcedureGoesOn) {
+  Machine m("ze205e");
+  TransientFaultLink link(m.link, m.rig.sim);
+  ScriptedOperator op;
+  const ArmCollectResult r =
+      collect_arm(link, m.nominal, small_plan(m.nominal, 5), driving(), op, nullptr, [&](const ArmData& d) {
+        // The stick's inclinometer silent for 0.5 s after the second pose.
+        if (d.poses.size() == 2 && link.injected == 0) link.inject(1, 50);
+      });
+  ASSERT_EQ(link.injected, 1);
+  ASSERT_TRUE(r.complete) << r.reason << "\n" << op.said;
+  EXPECT_EQ(r.pauses, 1);
+  EXPECT_EQ(r.data.poses.size(), 5u);
+  EXPECT_NE(op.said.find("paused: pose P03: daemon fault"), std::string::npos) << op.said;
+  EXPECT_NE(op.said.find("the fault cleared"), std::string::npos) << op.said;
+  EXPECT_TRUE(m.rig.daemon_neutral());
+}
+
+TEST(ArmCollectThroughTheDaemon, AFaultThatDoesNotClearStopsAndResumeContinuesFromThePartialData) {
+  PlanOptions po;
+  po.poses = 6;
+  po.bucket_poses = 3;
+  Machine m("ze205e");
+  const Plan plan = plan_poses(m.nominal, po);
+  ArmCollectOptions o = driving();
+  o.fault_wait_s = 3.0;
+  ScriptedOperator op;
+  ArmResume partial;
+  const ArmCollectResult first =
+      collect_arm(m.link, m.nominal, plan, o, op, nullptr, [&](const ArmResume& d) {
+        partial = d;  // what the CLI writes to the .partial file
+        if (d.data.poses.size() == 4) m.rig.sim.set_sensor_fault(1, sim::SensorFault::kStopped);
+      });
+  ASSERT_FALSE(first.complete);
+  EXPECT_NE(first.reason.find("did not clear within 3 s"), std::string::npos) << first.reason;
+  ASSERT_EQ(partial.data.poses.size(), 4u);
+  // Through the file, as --resume reads it.
+  const std::string file = ::testing::TempDir() + "arm_resume.csv.partial";
+  std::ofstream(file) << to_csv(partial.data) << resume_refs_csv(partial);
+  const ArmResume back = load_arm_resume(file);
+  EXPECT_TRUE(back.has_ref[0]);
+  EXPECT_EQ(back.ref_m[0], partial.ref_m[0]);
+  // The sensor is fixed; the same daemon and plant, the rest of the plan.
+  m.rig.sim.set_sensor_fault(1, sim::SensorFault::kNone);
+  const ArmCollectResult rest = collect_arm(m.link, m.nominal, plan, o, op, nullptr, {}, &back);
+  ASSERT_TRUE(rest.complete) << rest.reason;
+  ASSERT_EQ(rest.data.poses.size(), 9u);
+  EXPECT_EQ(rest.data.pairs.size(), 7u);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(rest.data.poses[i].id, partial.data.poses[i].id);
+  // The resumed data calibrates the arm as one uninterrupted run would (plant truth).
+  const ArmCalibrationResult c = calibrate_arm(rest.data, m.nominal);
+  ASSERT_TRUE(c.usable);
+  const core::ArmParameters t = m.rig.sim.true_arm_parameters();
+  EXPECT_NEAR(c.arm.l1_m, t.l1_m, 0.02) << format_arm_report(c);
+  EXPECT_NEAR(c.arm.alpha1_rad, t.alpha1_rad, 0.4 * kDeg) << format_arm_report(c);
+  EXPECT_NEAR(c.arm.bucket_tip_m, t.bucket_tip_m, 0.02) << format_arm_report(c);
+}
+
+TEST(ArmCollectThroughTheDaemon, TheOperatorsPlanIsCheckedAgainstTheSoftLimitsAndTheGroundUpFront) {
+  Machine m("ze205e");
+  Plan plan = small_plan(m.nominal, 3);
+  plan.poses[2].theta_rad[0] = 80.0 * kDeg;  // boom 80 deg, the file allows 58
+  ArmCollectOptions o;                       // the operator drives and types
+  ScriptedOperator op({"", "0 0", "", "0 0"});
+  const ArmCollectResult r = collect_arm(m.link, m.nominal, plan, o, op);
+  EXPECT_FALSE(r.complete);
+  EXPECT_NE(r.reason.find("pose P03: boom 80.0 deg is outside the machine file's soft joint limits"),
+            std::string::npos)
+      << r.reason;
+  EXPECT_EQ(op.said, "");  // nobody was asked to bring the arm anywhere
+  // A pose whose tip is in the ground, with the ground said.
+  Plan low = small_plan(m.nominal, 3);
+  low.poses[0].theta_rad = core::JointVector(-30 * kDeg, 140 * kDeg, 60 * kDeg);
+  ArmCollectOptions g = driving();
+  g.ground_z_m = -2.0;
+  const ArmCollectResult rg = collect_arm(m.link, m.nominal, low, g, op);
+  EXPECT_FALSE(rg.complete);
+  EXPECT_NE(rg.reason.find("below the ground (z = -2.00 m"), std::string::npos) << rg.reason;
+  EXPECT_TRUE(rg.data.poses.empty());
+}
+
+TEST(ArmCollectThroughTheDaemon, APoseInTheSoilIsReportedWithTheMeasuredReason) {
+  // The plant with its soil (the ground 2 m below the boom foot), a pose 1 m into it.
+  core::MachineConfig nominal = machine_file("ze205e");
+  bench::DaemonRig rig(bench::load_plant_source(plant_file("ze205e")), nominal, 7);
+  bench::RigLink link(rig);
+  Plan plan;
+  plan.poses.push_back(
+      {"P01", MeasuredPoint::kStickEnd, core::JointVector(-30 * kDeg, 140 * kDeg, 60 * kDeg)});
+  ArmCollectOptions o = driving();
+  o.move_timeout_s = 20.0;
+  ScriptedOperator op;
+  const ArmCollectResult r = collect_arm(link, nominal, plan, o, op);
+  ASSERT_FALSE(r.complete);
+  EXPECT_NE(r.reason.find("pose P01: not reached within 20 s: the "), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("deg short of its target"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("deep in the soil"), std::string::npos) << r.reason;
+}
+
+TEST(SweepCollectThroughTheDaemon, ATransientFaultPausesTheRunAndItIsRunAgain) {
+  Machine m("ze205e", 22);
+  TransientFaultLink link(m.link, m.rig.sim);
+  SweepCollectOptions o;
+  o.levels = {0.3};
+  o.joints = {false, true, false};
+  const SweepCollectResult r = collect_sweeps(link, m.nominal, o, nullptr, [&](const std::string& line) {
+    if (link.injected == 0 && line.find("sweep stick at -0.60") != std::string::npos &&
+        line.find("running") != std::string::npos)
+      link.inject(2, 40);
+  });
+  ASSERT_EQ(link.injected, 1);
+  ASSERT_TRUE(r.complete) << r.reason;
+  EXPECT_EQ(r.pauses, 1);
+  EXPECT_EQ(r.runs, 5);  // 4 scheduled, one again
+  // The interrupted run is left out of the rows; the repeated one is there.
+  const std::vector<std::pair<int, double>> runs = runs_in(r.data);
+  EXPECT_NE(std::find(runs.begin(), runs.end(), std::pair<int, double>(1, -0.6)), runs.end());
+  // And a resume skips what the data already holds.
+  SweepCollectOptions again = o;
+  again.done_runs = runs;
+  const SweepCollectResult none = collect_sweeps(m.link, m.nominal, again);
+  EXPECT_TRUE(none.complete) << none.reason;
+  EXPECT_EQ(none.runs, 0);
 }
 
 }  // namespace

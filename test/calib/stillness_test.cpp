@@ -179,6 +179,8 @@ Plan two_poses() {
   p.poses.resize(2);
   p.poses[0].id = "P01";
   p.poses[1].id = "P02";
+  // Inside the soft limits: collect refuses a plan outside them before anything happens.
+  for (PlannedPose& q : p.poses) q.theta_rad = core::JointVector(0.3, 1.6, 0.8);
   return p;
 }
 

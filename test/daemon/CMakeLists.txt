@@ -22,6 +22,9 @@ exc_add_test(exc_daemon_task_runner_test SOURCES task_runner_test.cpp LIBS exc_d
 if(EXC_WITH_SIM)
   exc_add_test(exc_daemon_closed_loop_test SOURCES closed_loop_test.cpp daemon_test.cpp calibration_sweep_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
 
+  # excavatord --bus sim publishes EXC_SIM_TRUTH from a helper thread (bus_backends.cpp).
+  exc_add_test(exc_daemon_sim_truth_test SOURCES sim_truth_publisher_test.cpp LIBS exc_daemon exc_sim LABELS daemon sim)
+
   # KIND_TRAJECTORY signed over memq:// through the real CommandReceiver into the loop on the plant.
   exc_add_test(exc_daemon_trajectory_wire_test SOURCES trajectory_wire_test.cpp LIBS exc_daemon exc_sim LABELS daemon lcm)
   # Dig and grade through the daemon on the plant (docs/TASKS.md).
