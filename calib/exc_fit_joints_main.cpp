@@ -156,6 +156,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.01, 1.0));
   c->add_option("--run-s", ca.o.run_s, "stage-2 run length [s]")->check(CLI::Range(0.5, 60.0));
   c->add_flag("--resume", ca.resume, "continue from OUT.partial: the runs it holds are not run again");
+  c->add_option("--ground-z-m", ca.o.ground_z_m,
+                "the ground's height in the boom foot pin's frame [m]: the sweeps keep the bucket above it");
   c->add_option("--joints", ca.joints, "joints to sweep, comma-separated")
       ->delimiter(',')
       ->check(CLI::IsMember({"boom", "stick", "bucket"}));

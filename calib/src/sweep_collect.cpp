@@ -38,6 +38,51 @@ double sweep_margin_rad(const core::MachineConfig& m, int joint, double duty, do
   return kMinMarginRad + kSpeedFactor * w_max * kStopTimeS + extra;
 }
 
+SweepRange sweep_range_above_ground(const core::MachineConfig& m, int joint, double ground_z_m,
+                                    double clearance_m) {
+  const core::JointLimits& lim = m.limits.joints;
+  const auto j = static_cast<Eigen::Index>(joint);
+  constexpr int kHold = 9, kScan = 60;
+  SweepRange best;
+  best.lo_rad = 0.0;
+  best.hi_rad = -1.0;
+  double best_len = 0.0;
+  const Eigen::Index a = (j + 1) % 3, b = (j + 2) % 3;
+  auto at = [&](Eigen::Index k, int i, int n) {
+    const double span = lim.upper[k] - lim.lower[k];
+    return lim.lower[k] + span * (0.1 + 0.8 * i / (n - 1));
+  };
+  for (int ia = 0; ia < kHold; ++ia) {
+    for (int ib = 0; ib < kHold; ++ib) {
+      core::JointVector t = core::JointVector::Zero();
+      t[a] = at(a, ia, kHold);
+      t[b] = at(b, ib, kHold);
+      // The longest run of the swept joint's range with tip and stick end above the ground.
+      double run_lo = 0.0, len = 0.0, lo = 0.0, hi = -1.0;
+      bool in = false;
+      for (int k = 0; k <= kScan; ++k) {
+        t[j] = lim.lower[j] + (lim.upper[j] - lim.lower[j]) * k / kScan;
+        const core::ArmPose p = core::forward_kinematics(m.arm, t);
+        const bool clear = std::min(p.bucket_tip_m.y(), p.stick_end_m.y()) >= ground_z_m + clearance_m;
+        if (clear && !in) run_lo = t[j];
+        in = clear;
+        if (clear && t[j] - run_lo > len) {
+          len = t[j] - run_lo;
+          lo = run_lo;
+          hi = t[j];
+        }
+      }
+      if (len > best_len + 1e-9) {
+        best_len = len;
+        best.lo_rad = lo;
+        best.hi_rad = hi;
+        for (Eigen::Index k = 0; k < 3; ++k) best.hold_rad[static_cast<std::size_t>(k)] = t[k];
+      }
+    }
+  }
+  return best;
+}
+
 SweepCollectResult collect_sweeps(MachineLink& link, const core::MachineConfig& m,
                                   const SweepCollectOptions& o, const std::atomic<bool>* stop,
                                   const std::function<void(const std::string&)>& log) {
@@ -94,13 +139,20 @@ SweepCollectResult collect_sweeps(MachineLink& link, const core::MachineConfig& 
   const core::JointLimits& lim = m.limits.joints;
   std::array<double, 3> mid{};
   for (Eigen::Index j = 0; j < 3; ++j) mid[static_cast<std::size_t>(j)] = 0.5 * (lim.lower[j] + lim.upper[j]);
+  // The range each joint is swept through (the soft limits; above the ground when it is given).
+  std::array<double, 3> lo{}, hi{};
+  for (Eigen::Index j = 0; j < 3; ++j) {
+    lo[static_cast<std::size_t>(j)] = lim.lower[j];
+    hi[static_cast<std::size_t>(j)] = lim.upper[j];
+  }
 
   // One sweep task: returns "" to go on (the run ended, whatever the daemon's reason), or the
   // reason to stop the procedure.
   auto run = [&](int joint, double duty, double max_s) -> std::string {
     const auto j = static_cast<Eigen::Index>(joint);
     const double margin = sweep_margin_rad(m, joint, duty, o.margin_extra_rad);
-    const double theta_stop = duty > 0 ? lim.upper[j] - margin : lim.lower[j] + margin;
+    const double theta_stop =
+        duty > 0 ? hi[static_cast<std::size_t>(j)] - margin : lo[static_cast<std::size_t>(j)] + margin;
     const double params[3] = {static_cast<double>(joint), duty, theta_stop};
     const std::int64_t seq = link.send_task(kTaskCalibrationSweep, params);
     if (seq == 0) return "could not send the sweep task";
@@ -185,10 +237,24 @@ SweepCollectResult collect_sweeps(MachineLink& link, const core::MachineConfig& 
 
   for (int joint = 0; joint < 3; ++joint) {
     if (!o.joints[static_cast<std::size_t>(joint)]) continue;
-    const auto j = static_cast<Eigen::Index>(joint);
-    // Start near the lower limit, the others at mid-range.
+    // Start near the lower limit, the others at mid-range; with the ground given, the others
+    // where the bucket stays highest over the sweep, and the sweep only where it stays above.
     std::array<double, 3> start = mid;
-    const double low_start = lim.lower[j] + sweep_margin_rad(m, joint, -o.p_ref, o.margin_extra_rad) + 0.02;
+    if (std::isfinite(o.ground_z_m)) {
+      const SweepRange sr = sweep_range_above_ground(m, joint, o.ground_z_m, o.ground_clearance_m);
+      if (!(sr.hi_rad > sr.lo_rad))
+        return finish(
+            std::string("the ") + kJointNames[joint] +
+            " cannot be swept with the bucket above the ground (--ground-z-m): no pose of the other "
+            "joints keeps it clear");
+      start = sr.hold_rad;
+      lo[static_cast<std::size_t>(joint)] = sr.lo_rad;
+      hi[static_cast<std::size_t>(joint)] = sr.hi_rad;
+      say(std::string(kJointNames[joint]) + ": swept from " + fmt(sr.lo_rad, 3) + " to " + fmt(sr.hi_rad, 3) +
+          " rad, the bucket kept above the ground");
+    }
+    const double low_start =
+        lo[static_cast<std::size_t>(joint)] + sweep_margin_rad(m, joint, -o.p_ref, o.margin_extra_rad) + 0.02;
     start[static_cast<std::size_t>(joint)] = low_start;
     bool all_done = done_before(joint, o.p_ref) && done_before(joint, -o.p_ref);
     for (const double level : o.levels)
@@ -208,7 +274,8 @@ SweepCollectResult collect_sweeps(MachineLink& link, const core::MachineConfig& 
     for (const double level : o.levels) {
       if (std::abs(level - o.p_ref) < 1e-9) continue;
       const double here = link.state()->theta_rad[static_cast<std::size_t>(joint)];
-      if (here > low_start + 0.3 * (lim.upper[j] - lim.lower[j])) {
+      if (here >
+          low_start + 0.3 * (hi[static_cast<std::size_t>(joint)] - lo[static_cast<std::size_t>(joint)])) {
         std::array<double, 3> back = link.state()->theta_rad;
         back[static_cast<std::size_t>(joint)] = low_start;
         if (std::string w = retrying([&] { return drive_to(link, m, back, o.drive, stop); }); !w.empty())

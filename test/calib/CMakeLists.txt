@@ -58,6 +58,12 @@ if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJo
                    $<TARGET_FILE:exc-fit-joints> ${EXC_SOURCE_DIR}/config/machines/ze205e.yaml)
   set_tests_properties(calib.sweep_log_udpm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS "calib;netns")
 
+  # docs/CALIBRATION.md's walk-through, its commands extracted from the doc and run as written
+  # (excavatord --bus sim and the tools over udpm in a network namespace), judged by the truth.
+  add_test(NAME calib.walkthrough
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/walkthrough_test.sh ${CMAKE_BINARY_DIR} ${EXC_SOURCE_DIR})
+  set_tests_properties(calib.walkthrough PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS "walkthrough;netns")
+
   add_executable(exc-calib-sim-data sim_data_main.cpp)
   target_link_libraries(exc-calib-sim-data PRIVATE exc_calib_sim_collect CLI11::CLI11 exc_cli exc_options)
 endif()

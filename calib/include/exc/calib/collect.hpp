@@ -240,7 +240,22 @@ struct SweepCollectOptions {
   int fault_retries = 3;
   /// Runs (joint 0..2, signed duty) already in the data being resumed: not run again.
   std::vector<std::pair<int, double>> done_runs;
+  /// The ground as a height in S0 [m] (PlanOptions::ground_z_m; NaN: none, the other joints held
+  /// at mid-range and every joint swept between its soft limits). With it, sweep_range_above_ground.
+  double ground_z_m = std::numeric_limits<double>::quiet_NaN();
+  double ground_clearance_m = 0.9;  ///< tip and stick end kept this far above the ground [m]
 };
+
+/// Where a joint can be swept with the bucket clear of the ground: the other two joints held at
+/// the pose (of a grid inside their soft limits) that leaves the longest stretch of the joint's
+/// soft range with tip and stick end clearance_m above ground_z_m (machine file's kinematics),
+/// and that stretch. hi_rad <= lo_rad when there is none. hold_rad[joint] is unspecified.
+struct SweepRange {
+  double lo_rad = 0.0, hi_rad = 0.0;
+  std::array<double, 3> hold_rad{};
+};
+[[nodiscard]] SweepRange sweep_range_above_ground(const core::MachineConfig& machine, int joint,
+                                                  double ground_z_m, double clearance_m);
 
 /// The runs a sweep data set holds: every (joint, duty) with at least min_s of constant-duty rows
 /// on that joint alone (what `exc-fit-joints collect --resume` skips).
