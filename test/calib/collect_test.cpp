@@ -488,6 +488,7 @@ TEST(ArmCollectThroughTheDaemon, APoseInTheSoilIsReportedWithTheMeasuredReason) 
   EXPECT_NE(r.reason.find("pose P01: not reached within 20 s: the "), std::string::npos) << r.reason;
   EXPECT_NE(r.reason.find("deg short of its target"), std::string::npos) << r.reason;
   EXPECT_NE(r.reason.find("deep in the soil"), std::string::npos) << r.reason;
+  std::cout << r.reason << "\n";  // the figure docs/CALIBRATION.md quotes
 }
 
 TEST(SweepCollectThroughTheDaemon, ATransientFaultPausesTheRunAndItIsRunAgain) {

@@ -11,7 +11,7 @@ build=$1
 src=$2
 . "$src/test/support/netns.sh"
 exc_netns_enter bash "$@"
-tmp=$(mktemp -d /tmp/exc_walkthrough.XXXXXX)
+tmp=$(mktemp -d -t exc_walkthrough.XXXXXX)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$tmp"' EXIT
 fail() {
   echo "FAIL: $*"
