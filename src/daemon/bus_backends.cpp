@@ -27,11 +27,9 @@ void register_bus_backends() {
 #if EXC_WITH_SIM
 namespace {
 
-// The fields exc-sim --lcm publishes, the same way (sim/exc_sim_main.cpp). Not inlined: liblcm
-// 1.3's encode reads the doubles through int64_t pointers (lcm_coretypes.h), and with the stores
-// of this function inlined next to those loads GCC -O2's strict aliasing may read them before they
-// are written (a round trip in one function decodes zeros here); a call keeps them apart.
-[[gnu::noinline]] exc::sim_truth_t to_message(const sim::Truth& t, std::int64_t seq) {
+// The fields exc-sim --lcm publishes, the same way (sim/exc_sim_main.cpp). (liblcm's codecs pun
+// doubles as int64_t: exc_lcm's users build with -fno-strict-aliasing, src/lcm/CMakeLists.txt.)
+exc::sim_truth_t to_message(const sim::Truth& t, std::int64_t seq) {
   exc::sim_truth_t m{};  // a field added to the .lcm later is sent as 0, not as stack garbage
   m.time_ns = t.time_ns;
   m.seq = seq;

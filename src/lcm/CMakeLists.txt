@@ -34,6 +34,11 @@ target_include_directories(exc_lcm PUBLIC ${EXC_INCLUDE_DIR})
 # SYSTEM: lcm-gen's code uses C casts and narrowing that -Wold-style-cast/-Wconversion reject.
 target_include_directories(exc_lcm SYSTEM PUBLIC ${EXC_LCM_GEN_DIR}/cpp)
 target_link_libraries(exc_lcm PUBLIC PkgConfig::LCM PkgConfig::SODIUM Threads::Threads PRIVATE exc_core_io exc_options)
+# liblcm's inline codecs (lcm_coretypes.h) read doubles through int64_t pointers: under GCC's
+# strict-aliasing optimisation a message filled and encoded in one function can be encoded before
+# its doubles are stored (a round trip decoded zeros). Every user of the generated types gets the
+# flag, so no call site has to be written around it.
+target_compile_options(exc_lcm PUBLIC -fno-strict-aliasing)
 
 # Java classes and a jar, so lcm-spy can decode our channels:
 #   CLASSPATH=/usr/share/java/lcm.jar:<build>/src/lcm/exc_lcm_types.jar lcm-spy
