@@ -47,6 +47,7 @@
 #include "exc/sim/plant_family.hpp"
 #include "exc/sim/sim_bus.hpp"
 #include "exc/sim/truth_csv.hpp"
+#include "exc/sim/truth_message.hpp"
 #include "exc/sim_truth_t.hpp"
 #include "exc_cli.hpp"
 
@@ -329,29 +330,7 @@ int serve(const exc::sim::PlantConfig& cfg, const Options& o) {
   if (!o.lcm_url.empty()) {
     lcm = std::make_unique<exc::lcm::LcmTransport>(o.lcm_url);
     truth_sinks.emplace_back([&lcm, seq = std::int64_t{0}](const exc::sim::Truth& t) mutable {
-      exc::sim_truth_t m{};  // a field added to the .lcm later is sent as 0, not as stack garbage
-      m.time_ns = t.time_ns;
-      m.seq = ++seq;
-      for (int j = 0; j < 3; ++j) {
-        m.theta[j] = t.theta_rad[static_cast<std::size_t>(j)];
-        m.omega[j] = t.omega_rad_s[static_cast<std::size_t>(j)];
-      }
-      m.stick_end_x = t.stick_end_m[0];
-      m.stick_end_z = t.stick_end_m[1];
-      m.tip_x = t.tip_m[0];
-      m.tip_z = t.tip_m[1];
-      m.bucket_angle = t.bucket_angle_rad;
-      m.soil_height_at_tip = t.soil_surface_z_m;
-      m.tip_depth = t.tip_depth_m;
-      m.cut_force_x = t.soil_force_n[0];
-      m.cut_force_z = t.soil_force_n[1];
-      m.bucket_load_kg = t.bucket_load_kg;
-      m.bucket_fill_m3 = t.bucket_fill_m3;
-      m.bucket_fill_fraction = t.bucket_fill_fraction;
-      m.soil_profile_x0 = t.soil_profile_x0_m;
-      m.soil_profile_dx = t.soil_profile_dx_m;
-      for (int k = 0; k < exc::sim::kSoilProfileSamples; ++k)
-        m.soil_profile_z[k] = t.soil_profile_z_m[static_cast<std::size_t>(k)];
+      const exc::sim_truth_t m = exc::sim::to_sim_truth_message(t, ++seq);
       exc::lcm::publish_message(*lcm, exc::lcm::kSimTruthChannel, m);
     });
   }
