@@ -138,12 +138,22 @@ bool engage_joint_teleop(MachineLink& link, std::string& reason, double timeout_
     }
   }
   const double t0 = link.state()->time_s;
-  const std::int64_t seq = link.send_task(kTaskEnable);
+  std::int64_t seq = link.send_task(kTaskEnable);
   if (seq == 0) {
     reason = "could not send the enable task";
     return false;
   }
+  // Sent again, once a second, while the daemon stays disengaged without refusing it: an enable
+  // that met a fault latching in its own cycle (a loop overrun just after a pause) is not acted
+  // on, and nothing else would ever repeat it. Only while disengaged: a repeated enable of an
+  // engaged daemon is an interruption (it re-arms the sticks-centred rule).
+  double last_enable_s = t0;
   while (link.state()->time_s - t0 < timeout_s) {
+    if (!link.state()->enabled && link.state()->time_s - last_enable_s >= 1.0) {
+      const std::int64_t again = link.send_task(kTaskEnable);
+      if (again != 0) seq = again;
+      last_enable_s = link.state()->time_s;
+    }
     // An enable starts from centred sticks with the deadman held (the daemon's rule).
     (void)link.send_teleop({0, 0, 0}, true);
     if (!link.advance()) {

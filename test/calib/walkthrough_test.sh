@@ -32,7 +32,10 @@ done
 mkdir "$tmp/work"
 export PATH="$build/src/daemon:$build/src/teleop:$build/calib:$PATH" S="$src"
 start=$(date +%s)
-(cd "$tmp/work" && bash -e "$tmp/walkthrough.sh") > "$tmp/out.log" 2>&1 || fail "the doc's commands failed (exit $?)"
+# The daemon the block starts in the background is that shell's job: ended with it however the
+# block ends (a failed step skips the block's own kill), never left running after the test.
+{ echo 'trap '"'"'kill $(jobs -p) 2>/dev/null || true'"'"' EXIT'; cat "$tmp/walkthrough.sh"; } > "$tmp/run.sh"
+(cd "$tmp/work" && bash -e "$tmp/run.sh") > "$tmp/out.log" 2>&1 || fail "the doc's commands failed (exit $?)"
 took=$(( $(date +%s) - start ))
 echo "walkthrough: the doc's commands took ${took} s"
 grep -q "^wrote arm.csv: 12 poses" "$tmp/out.log" || fail "exc-calibrate-arm collect did not say it wrote arm.csv"
