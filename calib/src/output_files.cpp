@@ -8,28 +8,14 @@
 #include <system_error>
 
 namespace exc::calib {
-namespace {
 
 namespace fs = std::filesystem;
 
-// The absolute path with its directory's symlinks resolved (the name itself may not exist yet).
-fs::path resolved(const fs::path& p) {
-  std::error_code ec;
-  const fs::path abs = fs::absolute(p, ec);
-  if (ec) return p.lexically_normal();
-  const fs::path w = fs::weakly_canonical(abs, ec);
-  return ec ? abs.lexically_normal() : w;
-}
-
-}  // namespace
-
+// core's rule (same device and inode, else the same resolved path), so that every program
+// judges "this output is that input" alike.
 bool same_file(const fs::path& a, const fs::path& b) {
-  struct stat sa {
-  }, sb{};
-  // stat() follows symlinks: a link to the data file is the data file.
-  if (::stat(a.c_str(), &sa) == 0 && ::stat(b.c_str(), &sb) == 0)
-    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
-  return resolved(a) == resolved(b);
+  std::string unused;
+  return core::refuse_output_over_inputs(a.string(), {{b.string(), "input"}}, unused);
 }
 
 void refuse_outputs_over_inputs(const std::vector<NamedFile>& inputs, const std::vector<NamedFile>& outputs) {
