@@ -66,6 +66,15 @@ if(BUILD_TESTING)
                    -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/metric_names_test.cmake)
   set_tests_properties(exc_bench_issue11_metric_names PROPERTIES LABELS bench TIMEOUT 900)
+  # The figure baseline: the checker's own cases, then the repository's results against their
+  # baseline (a headline figure made worse fails unless docs/results/trades.json records the trade).
+  add_test(NAME exc_bench_figure_baseline_checker
+           COMMAND ${EXC_BENCH_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_figure_baseline_test.py
+                   ${CMAKE_CURRENT_SOURCE_DIR}/check_figure_baseline.py)
+  set_tests_properties(exc_bench_figure_baseline_checker PROPERTIES LABELS bench TIMEOUT 60)
+  add_test(NAME exc_bench_figure_baseline
+           COMMAND ${EXC_BENCH_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_figure_baseline.py ${PROJECT_SOURCE_DIR}/docs)
+  set_tests_properties(exc_bench_figure_baseline PROPERTIES LABELS bench TIMEOUT 60)
   add_test(NAME exc_bench_rejects_unknown_experiment COMMAND exc-bench no_such_experiment)
   set_tests_properties(exc_bench_rejects_unknown_experiment PROPERTIES LABELS bench WILL_FAIL TRUE)
 endif()
