@@ -53,6 +53,11 @@ constexpr std::array<cfg::Choice<InclinometerModel>, 2> kInclinometerModels{
 constexpr std::array<cfg::Choice<bool>, 2> kBooleans{{{"true", true}, {"false", false}}};
 constexpr std::array<cfg::Choice<SoilModel>, 3> kSoilModels{
     {{"none", SoilModel::kNone}, {"tip", SoilModel::kTip}, {"earthmoving", SoilModel::kEarthmoving}}};
+constexpr std::array<cfg::Choice<SoilMaterial>, 4> kSoilMaterials{
+    {{"other", SoilMaterial::kOther},
+     {"loam", SoilMaterial::kLoam},
+     {"stiff_clay", SoilMaterial::kStiffClay},
+     {"sand_gravel", SoilMaterial::kSandGravel}}};
 constexpr Unit kNPerM3{"N/m^3"};
 
 template <class V>
@@ -231,6 +236,9 @@ void describe_plant(V& v, PlantConfig& c) {
         SoilConfig& s = c.soil;
         v.choice("model", s.model, kSoilModels,
                  "none | tip (force at the tip only) | earthmoving (cut surface, bucket load; docs/SOIL.md)",
+                 kOptional);
+        v.choice("material", s.material, kSoilMaterials,
+                 "other | loam | stiff_clay | sand_gravel: the class the parameters describe (a label)",
                  kOptional);
         v.real("surface_z_m", s.surface_z_m, closed(-10.0, 10.0, kMetres),
                "flat soil surface height in world", kOptional);

@@ -12,7 +12,8 @@ namespace exc::sim {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
-constexpr double kRefMassKg = 25000.0;  // the ze205e the family is scaled from
+constexpr double kRefMassKg = 25000.0;   // the ze205e the family is scaled from
+constexpr double kHysteresisMax = 0.09;  // a worn pilot stage (new proportional pilots: 3-5 %)
 
 class Draw {
  public:
@@ -195,12 +196,15 @@ PlantConfig draw_plant(std::uint64_t seed, double mass_kg, bool& ok) {
     flow_sum += std::max(v.flow_extend_m3_s, v.flow_retract_m3_s);
     v.opening_exponent = d.uniform(1.1, 1.5);
     v.regeneration = rv.regeneration > 0.0 ? rv.regeneration * d.factor(0.3) : 0.0;
-    // Valve timing and the dead zone seen from the command, per direction.
-    v.hysteresis = d.uniform(0.02, 0.08);
+    // Valve timing and the dead zone seen from the command, per direction. Wear of the pilot
+    // stage and the spool (friction, contamination) raises the floor of the timing draws, so the
+    // worn corner of the field (hysteresis 9 %, dead time 60 ms, spool lag 150 ms together) is
+    // drawn, while a new machine may still have any figure of the range.
+    v.hysteresis = d.uniform(0.02 + 0.6 * wear * (kHysteresisMax - 0.02), kHysteresisMax);
     v.deadzone_pos = d.uniform(0.15, 0.32) - 0.5 * v.hysteresis;
     v.deadzone_neg = d.uniform(0.15, 0.32) - 0.5 * v.hysteresis;
-    v.spool_tau_s = d.uniform(0.05, 0.15);
-    v.dead_time_s = d.uniform(0.02, 0.06);
+    v.spool_tau_s = d.uniform(0.05 + 0.6 * wear * 0.10, 0.15);
+    v.dead_time_s = d.uniform(0.02 + 0.6 * wear * 0.04, 0.06);
   }
   // The pump gives the two largest valves together about what they ask (as the references do).
   h.pump_flow_max_m3_s = std::min(0.7 * flow_sum * d.factor(0.1), 0.1);
@@ -233,6 +237,85 @@ PlantConfig draw_plant(std::uint64_t seed, double mass_kg, bool& ok) {
   return c;
 }
 
+// The soil's loose density [kg/m^3] (what fills the bucket).
+double loose_density(const SoilConfig& s) {
+  return s.unit_weight_n_m3 / 9.80665 / s.swell_factor;
+}
+
+// The member's sensors and soil, from their own stream of the seed: adding these dimensions left
+// every earlier draw (geometry, hydraulics, valves, mounting) of a member as it was.
+void draw_sensors_and_soil(std::uint64_t seed, PlantConfig& c) {
+  Draw d(seed ^ 0x2545F4914F6CDD1Dull);
+  // A quarter of the machines carry the cheap retrofit sensor: accelerometer only, no gyro, no
+  // compensation of the acceleration it reads as tilt.
+  if (d.uniform(0.0, 1.0) < kFamilyAccelerometerShare) {
+    c.inclinometer.model = InclinometerModel::kAccelerometer;
+    c.inclinometer.dynamic_compensation = 0.0;
+    c.inclinometer.rate_frame = false;
+  }
+  const double loam_density = loose_density(c.soil);
+  const double pick = d.uniform(0.0, 3.0);
+  const SoilMaterial material = pick < 1.0   ? SoilMaterial::kLoam
+                                : pick < 2.0 ? SoilMaterial::kStiffClay
+                                             : SoilMaterial::kSandGravel;
+  family_soil(material, c.soil);
+  // Each site differs a little from its class's figures.
+  SoilConfig& s = c.soil;
+  s.unit_weight_n_m3 *= d.factor(0.04);
+  s.cohesion_pa *= d.factor(0.15);
+  s.adhesion_pa *= d.factor(0.15);
+  s.friction_angle_rad += d.uniform(-2.0, 2.0) * kDeg;
+  // The bucket is sized to the machine (width ~ s, capacity ~ s^3, done by draw_plant) and to the
+  // material, as a dealer picks it: the same payload, so a denser loose material gets a smaller
+  // bucket (Caterpillar Performance Handbook, bucket selection by material density).
+  const double ratio = std::min(1.0, loam_density / loose_density(s));
+  s.bucket_capacity_m3 *= ratio;
+  s.bucket_width_m *= std::cbrt(ratio);
+}
+
+}  // namespace
+
+void family_soil(SoilMaterial material, SoilConfig& s) {
+  s.material = material;
+  switch (material) {
+    case SoilMaterial::kOther:
+    case SoilMaterial::kLoam:
+      // The ze205e plant's medium clay loam (the SoilConfig defaults).
+      s.material = SoilMaterial::kLoam;
+      s.unit_weight_n_m3 = 18.0e3;
+      s.cohesion_pa = 12.0e3;
+      s.friction_angle_rad = 28.0 * kDeg;
+      s.tool_friction_rad = 18.0 * kDeg;
+      s.adhesion_pa = 5.0e3;
+      s.swell_factor = 1.25;
+      s.repose_angle_rad = 35.0 * kDeg;
+      s.body_modulus_n_m3 = 3.0e7;
+      break;
+    case SoilMaterial::kStiffClay:
+      s.unit_weight_n_m3 = 20.0e3;
+      s.cohesion_pa = 40.0e3;
+      s.friction_angle_rad = 20.0 * kDeg;
+      s.tool_friction_rad = 12.0 * kDeg;
+      s.adhesion_pa = 16.0e3;
+      s.swell_factor = 1.35;
+      s.repose_angle_rad = 40.0 * kDeg;
+      s.body_modulus_n_m3 = 5.0e7;
+      break;
+    case SoilMaterial::kSandGravel:
+      s.unit_weight_n_m3 = 20.0e3;
+      s.cohesion_pa = 0.0;
+      s.friction_angle_rad = 36.0 * kDeg;
+      s.tool_friction_rad = 24.0 * kDeg;
+      s.adhesion_pa = 0.0;
+      s.swell_factor = 1.12;
+      s.repose_angle_rad = 34.0 * kDeg;
+      s.body_modulus_n_m3 = 6.0e7;
+      break;
+  }
+}
+
+namespace {
+
 double mass_for(std::uint64_t seed) {
   Draw d(seed ^ 0x5DEECE66Dull);
   // Log-uniform in 5-40 t: as many small as large machines per factor of size.
@@ -253,6 +336,7 @@ PlantConfig make_family_plant(std::uint64_t seed) {
     bool ok = false;
     PlantConfig c = draw_plant(seed * 1000003ull + attempt, mass, ok);
     if (!ok) continue;
+    draw_sensors_and_soil(seed, c);
     c.name = "family-" + std::to_string(seed);
     // Written by the plant file's own writer and read back through its reader: the family's
     // plants pass exactly the validation a hand-written plant file does, and can be saved as one.

@@ -197,6 +197,16 @@ enum class SoilModel : std::uint8_t {
   kEarthmoving = 2,  ///< cut surface, bucket load, spoil (exc/sim/soil.hpp, docs/SOIL.md)
 };
 
+/// What the soil's parameters describe (SoilConfig::material): a label the benches judge figures by
+/// (dig fill and cycle per soil); the model uses the parameters only. docs/SOIL.md gives the
+/// family's parameters for each and their sources.
+enum class SoilMaterial : std::uint8_t {
+  kOther = 0,       ///< parameters set by hand, no class named
+  kLoam = 1,        ///< medium (firm) clay loam: the ze205e default
+  kStiffClay = 2,   ///< stiff clay: high cohesion and adhesion, low friction angle
+  kSandGravel = 3,  ///< sand and gravel: no cohesion, dense, high friction angle
+};
+
 /// Most breakpoints of an initial profile (SoilConfig::profile_points).
 inline constexpr int kSoilProfilePoints = 8;
 inline constexpr double kSoilDeg = 3.14159265358979323846 / 180.0;
@@ -205,6 +215,7 @@ inline constexpr double kSoilDeg = 3.14159265358979323846 / 180.0;
 /// Defaults: a medium (firm) clay loam, the bucket of a 20 t machine.
 struct SoilConfig {
   SoilModel model = SoilModel::kEarthmoving;
+  SoilMaterial material = SoilMaterial::kOther;  ///< the class of soil described (a label)
   double surface_z_m = 0.0;  ///< flat initial surface height in world [m] (profile_points == 0)
   double x_min_m = 3.0;      ///< soil starts this far in front of C (S0 x) [m]
   // ---- issue 13: the earthmoving model -----------------------------------------------------

@@ -6,8 +6,12 @@
 // s^2.5 (the pressure a smaller machine runs at is lower, so its bores shrink slower than s^1.5),
 // valve and pump flows so that stroke times stay those of the class, pump power with s^3; then
 // perturbs every group by a few per cent, and draws the valve (dead zone 15-32 % per direction,
-// spool lag 50-150 ms, dead time 20-60 ms, hysteresis 2-8 %), the wear (leakage from new to worn)
-// and the sensors (mounting offsets up to +-12 deg, either axis, either sign, the cab sensor too).
+// spool lag 50-150 ms, dead time 20-60 ms, hysteresis 2-9 %; the more worn, the higher the floor
+// of these three draws), the wear (leakage from new to worn) and the sensors (mounting offsets up
+// to +-12 deg, either axis, either sign, the cab sensor too). From a stream of its own the seed
+// also draws the inclinometer model (a quarter accelerometer-only with no dynamic compensation,
+// the rest fused) and the soil (loam, stiff clay or sand/gravel, one third each, docs/SOIL.md,
+// with the bucket sized to the machine and to the material's loose density).
 // Every plant it returns has passed the plant file's validation (compute_stroke_limits and the
 // range checks of plant_config.cpp); a draw that does not is drawn again from the next sub-seed.
 //
@@ -24,6 +28,13 @@ namespace exc::sim {
 
 /// A plant of the family. name = "family-SEED", source_file = "family:SEED".
 [[nodiscard]] PlantConfig make_family_plant(std::uint64_t seed);
+
+/// Share of the family's members whose inclinometers are accelerometer-only.
+inline constexpr double kFamilyAccelerometerShare = 0.25;
+
+/// Sets the soil parameters of `s` to the family's figures for `material` (docs/SOIL.md gives
+/// them with their sources; kOther gives loam); leaves geometry and bucket alone.
+void family_soil(SoilMaterial material, SoilConfig& s);
 
 /// Operating mass of the machine make_family_plant(seed) describes [kg] (5000 .. 40000).
 [[nodiscard]] double family_operating_mass_kg(std::uint64_t seed);
@@ -62,6 +73,10 @@ inline constexpr PublishedRange kBucketPeakSpeed{0.6, 2.2, "about 0.8 average, u
 /// Spool dead zone, duty fraction; the family is drawn from 15-32 %.
 inline constexpr PublishedRange kDeadzone{0.15, 0.30, "pilot spring preload: spools open at 15-30 %"};
 inline constexpr PublishedRange kFamilyDeadzone{0.15, 0.32, "issue 9: the family's 15-32 % per direction"};
+/// The family's valve timing ranges, new to worn.
+inline constexpr PublishedRange kFamilyHysteresis{0.02, 0.09, "the family: 2 % (new) to 9 % (worn)"};
+inline constexpr PublishedRange kFamilyDeadTime{0.020, 0.060, "the family: 20 to 60 ms"};
+inline constexpr PublishedRange kFamilySpoolLag{0.050, 0.150, "the family: 50 to 150 ms"};
 inline constexpr PublishedRange kHysteresis{0.03, 0.05, "proportional pilot valves 3-5 %"};
 inline constexpr PublishedRange kDeadTime{0.020, 0.040, "main spool dead time 20-40 ms"};
 inline constexpr PublishedRange kSpoolLag{0.060, 0.120, "main spool first-order lag 60-120 ms"};
