@@ -32,6 +32,7 @@ add_executable(exc-bench
   exp_grade.cpp
   exp_commission.cpp
   exp_calibration.cpp
+  exp_generalization.cpp
 )
 target_compile_definitions(exc-bench PRIVATE
   EXC_SOURCE_DIR="${EXC_SOURCE_DIR}"
@@ -66,6 +67,21 @@ if(BUILD_TESTING)
                    -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/metric_names_test.cmake)
   set_tests_properties(exc_bench_issue11_metric_names PROPERTIES LABELS bench TIMEOUT 900)
+  # generalization's aggregation (median, worst and its seed, per soil, failures counted and named).
+  exc_add_test(exc_bench_generalization_test
+    SOURCES generalization_test.cpp exp_generalization.cpp report.cpp exp_commission.cpp
+    LIBS exc_bench_rig nlohmann_json::nlohmann_json
+    LABELS bench sim)
+  # The CI-sized generalization run: three unseen members, every headline experiment; checks
+  # the gen_ metric names (figures are not judged: goals, not thresholds).
+  add_test(NAME exc_bench_generalization_smoke
+           COMMAND ${CMAKE_COMMAND}
+                   -DBENCH=$<TARGET_FILE:exc-bench>
+                   -DPYTHON=${EXC_BENCH_PYTHON}
+                   -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/check_bench_json.py
+                   -DJSON=${CMAKE_CURRENT_BINARY_DIR}/generalization_smoke.json
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/generalization_smoke.cmake)
+  set_tests_properties(exc_bench_generalization_smoke PROPERTIES LABELS bench TIMEOUT 1800)
   add_test(NAME exc_bench_rejects_unknown_experiment COMMAND exc-bench no_such_experiment)
   set_tests_properties(exc_bench_rejects_unknown_experiment PROPERTIES LABELS bench WILL_FAIL TRUE)
 endif()

@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
@@ -64,6 +65,8 @@ struct Result {
   std::vector<Trace> traces;
   std::vector<std::pair<std::string, std::string>> plots;  ///< (png file name, caption)
   double wall_time_s = 0.0;                                ///< how long the experiment took
+  /// Further members of the JSON object: (key, JSON text), e.g. generalization's "plants" array.
+  std::vector<std::pair<std::string, std::string>> json_sections;
 
   void metric(const std::string& name, double value) { metrics.emplace_back(name, value); }
   void paper_value(const std::string& name, double value) { paper.emplace_back(name, value); }
@@ -147,6 +150,52 @@ const std::vector<Goal>& goals();
 std::set<std::string> goal_experiments();
 /// "family:7" -> "family_7": a plant spec as a directory name.
 std::string sanitize_plant(const std::string& plant);
+
+// ---- generalization (exp_generalization.cpp) ----------------------------------------------
+
+/// One member of the plant family as `exc-bench generalization` measured it.
+struct GenPlant {
+  std::uint64_t seed = 0;
+  double mass_kg = std::numeric_limits<double>::quiet_NaN();
+  std::string sensor;              ///< its inclinometer.model ("fused", "accelerometer")
+  std::string soil;                ///< its soil.material ("loam", "stiff_clay", "sand_gravel")
+  std::string commission_failure;  ///< why commissioning failed ("" = commissioned)
+  /// Daemon time of both commissioning procedures (arm collect + joint sweeps) [s]; NaN if failed.
+  double commission_motion_s = std::numeric_limits<double>::quiet_NaN();
+  PlantResults runs;  ///< the headline experiments (none when commissioning failed)
+};
+
+/// A headline figure: the experiment's own metric name, which way is bad, the goals and the paper.
+struct GenFigure {
+  std::string experiment;
+  std::string metric;
+  bool at_most = true;  ///< an error or a time (worst = largest); false: a fill (worst = smallest)
+  double goal_median;   ///< the goal for the median over unseen members (NaN: none)
+  double goal_worst;    ///< the goal for the worst unseen member (NaN: none)
+  double paper;         ///< the paper's figure when the experiment reports none (NaN: none)
+};
+
+/// Median and worst of one figure over the members that delivered it (non-finite values left out).
+struct GenStat {
+  double median = std::numeric_limits<double>::quiet_NaN();
+  double worst = std::numeric_limits<double>::quiet_NaN();
+  std::uint64_t worst_seed = 0;  ///< the member that gave `worst` (the first such)
+  int n = 0;                     ///< members that delivered the figure
+};
+
+/// The headline figures, in the order of the table.
+const std::vector<GenFigure>& generalization_figures();
+/// The experiments they come from.
+std::set<std::string> generalization_experiments();
+/// The soils dig is judged by separately ("loam", "stiff_clay", "sand_gravel").
+std::vector<std::string> generalization_soils();
+/// Median and worst of (seed, value) pairs; `at_most` says worst = largest.
+GenStat gen_stat(const std::vector<std::pair<std::uint64_t, double>>& values, bool at_most);
+/// The generalization Result: metrics gen_<metric>_median / _worst / _worst_seed per figure (dig also
+/// per soil), gen_commission_motion_s_*, gen_plants, gen_commission_failures, gen_task_failures
+/// (an experiment that threw or left a headline figure NaN); tables; the JSON "plants" array.
+/// `seeds_note` (Markdown) says which seeds were measured and which were used for tuning.
+Result summarize_generalization(const std::vector<GenPlant>& plants, const std::string& seeds_note);
 
 /// docs/RESULTS.md text for these results; `plants` (the main one first) fills the goals table.
 std::string results_markdown(const std::vector<Result>& results, const Options& o, double total_wall_s,

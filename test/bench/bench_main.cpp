@@ -3,7 +3,8 @@
 //   exc-bench EXPERIMENT [--plant FILE|NAME|family:SEED] [--machine FILE] [--seed N] [--duration S]
 //                        [--json FILE] [--out DIR]
 //   exc-bench list
-//   exc-bench all [--out DIR] [--plant ...] [--seed N] [--plants LIST]   (default DIR: docs)
+//   exc-bench all [--out DIR] [--plant ...] [--seed N] [--plants LIST] [--gen-seeds N]   (default DIR: docs)
+//   exc-bench generalization [--seeds N] [--first S] [--duration S] [--json FILE] [--out DIR]
 //
 // Exit status: 0 done, 1 an experiment failed, 2 bad usage or input.
 #include <algorithm>
@@ -82,12 +83,24 @@ constexpr const char* kDescription =
     "  exc-bench all [--out DIR] [--plant FILE|NAME|family:SEED] [--machine FILE] [--seed N] [--duration "
     "S]\n"
     "                [--plants LIST]   (RESULTS.md's goals table on further plants; default\n"
-    "                                   xe75d,family:7,family:11; `all` always commissions)\n";
+    "                                   xe75d,family:7,family:11; `all` always commissions)\n"
+    "                [--gen-seeds N]   (RESULTS.md's generalization section on N unseen family members)\n"
+    "  exc-bench generalization [--seeds N] [--first S] [--duration S] [--json FILE] [--out DIR]\n"
+    "                (commissions family:S .. family:S+N-1 from their installers' nominal files, runs the\n"
+    "                 headline experiments on each; median and worst per figure, failures named)\n";
 
 constexpr const char* kExitStatus =
     "Exit status: 0 done; 1 an experiment failed; 2 bad arguments, or a bad plant or machine file.";
 
 using UsageError = cli::UsageError;
+
+// The seeds the gains and goals were tuned on: the family members of RESULTS.md's goals table
+// (family:7, family:11) and the shipped plants. The generalization's default range starts far
+// above them, so its figures are on machines nobody tuned for.
+constexpr std::uint64_t kTuningSeeds[] = {7, 11};
+constexpr std::uint64_t kGenFirstSeed = 1000;
+// `all`'s generalization section: a few members only (each costs minutes of wall time).
+constexpr std::uint64_t kAllGenSeeds = 3;
 
 std::string resolve_plant(const std::string& arg) {
   std::error_code ec;
@@ -122,6 +135,11 @@ struct Command {
   bool no_commission = false;
   /// `all` only: the further plants of the goals table ("none": just the main plant).
   std::string plants = "xe75d,family:7,family:11";
+  /// generalization: members family:first .. family:first+seeds-1.
+  std::uint64_t gen_seeds = 10;
+  std::uint64_t gen_first = kGenFirstSeed;
+  /// all only: members of the generalization section (0: none).
+  std::uint64_t all_gen_seeds = kAllGenSeeds;
 };
 
 void build(CLI::App& app, Command& c) {
@@ -150,6 +168,13 @@ void build(CLI::App& app, Command& c) {
                 "all only: further plants, comma-separated, on which the experiments with goals run again "
                 "(commissioned) for RESULTS.md's goals table; 'none' for none (default: "
                 "xe75d,family:7,family:11)");
+  cli::add_unsigned(app, "--seeds", c.gen_seeds, "generalization only: how many family members (default 10)");
+  cli::add_unsigned(
+      app, "--first", c.gen_first,
+      "generalization only: the first member's seed (default 1000: above the tuning seeds 7, 11)");
+  cli::add_unsigned(app, "--gen-seeds", c.all_gen_seeds,
+                    "all only: family members of RESULTS.md's generalization section, from seed 1000 "
+                    "(default 3; 0: none)");
   app.add_flag("--no-commission", c.no_commission,
                "with --plant and a nominal machine file: benchmark the nominal file as it is");
   for (const Experiment& e : experiments()) app.add_subcommand(e.name, e.description);
@@ -157,6 +182,9 @@ void build(CLI::App& app, Command& c) {
       "commission",
       "calibrate --machine (nominal) on --plant through the in-process daemon; write --out FILE");
   app.add_subcommand("list", "print the experiments, one a line: NAME<TAB>DESCRIPTION");
+  app.add_subcommand("generalization",
+                     "commission --seeds members of the plant family from --first and run the headline "
+                     "experiments on each: median and worst per figure");
   app.add_subcommand("all", "run every experiment and write DIR/RESULTS.md");
 }
 
@@ -254,15 +282,16 @@ void save_outputs(const Result& r, const Options& o, bool plot) {
   }
 }
 
-/// The experiments the goals table needs, run on one further plant (commissioned first).
+/// The experiments `wanted` (default: those the goals table needs), run on one further plant
+/// (commissioned first); their JSON goes to OUT/results/plants/PLANT/ unless out_dir is empty.
 PlantResults run_on_plant(const Command& base, const std::string& plant, bool duration_given,
-                          const std::string& out_dir) {
+                          const std::string& out_dir,
+                          const std::set<std::string>& wanted = goal_experiments()) {
   Command c = base;
   c.plant = plant;
   c.o.machine_file.clear();  // each plant's own (or its installer's nominal) file
   PlantResults pr;
   pr.plant = plant;
-  const std::set<std::string> wanted = goal_experiments();
   bool commissioned = false;
   for (const Experiment& e : experiments()) {
     if (wanted.count(e.name) == 0) continue;
@@ -275,8 +304,10 @@ PlantResults run_on_plant(const Command& base, const std::string& plant, bool du
       o.quiet = true;
       Result r = run_one(e, o);
       std::cerr << " " << fmt(r.wall_time_s, 1) << " s\n";
-      const std::string dir = out_dir + "/results/plants/" + sanitize_plant(plant);
-      write_text_file(dir + "/" + r.experiment + ".json", result_json(r));
+      if (!out_dir.empty()) {
+        const std::string dir = out_dir + "/results/plants/" + sanitize_plant(plant);
+        write_text_file(dir + "/" + r.experiment + ".json", result_json(r));
+      }
       if (pr.machine.empty() && !o.nominal_machine_file.empty()) pr.machine = o.machine_file;
       pr.results.push_back(std::move(r));
     } catch (const std::exception& ex) {
@@ -286,6 +317,67 @@ PlantResults run_on_plant(const Command& base, const std::string& plant, bool du
   }
   if (!commissioned) pr.machine = "(not commissioned)";
   return pr;
+}
+
+std::string seed_list(std::uint64_t first, std::uint64_t n) {
+  if (n == 0) return "none";
+  return n == 1 ? "family:" + std::to_string(first)
+                : "family:" + std::to_string(first) + " .. family:" + std::to_string(first + n - 1);
+}
+
+/// Commissions family:first .. family:first+n-1 from their installers' nominal files and runs the
+/// headline experiments on each through run_on_plant (the path of `all --plants`); a member whose
+/// commissioning fails is kept with its reason, its experiments not run.
+Result run_generalization(const Command& base, std::uint64_t first, std::uint64_t n, bool duration_given,
+                          const std::string& out_dir) {
+  if (n == 0) throw UsageError("generalization: --seeds must be at least 1");
+  const std::int64_t t0 = monotonic_ns();
+  std::vector<GenPlant> plants;
+  for (std::uint64_t seed = first; seed < first + n; ++seed) {
+    const std::string spec = "family:" + std::to_string(seed);
+    GenPlant p;
+    p.seed = seed;
+    p.runs.plant = spec;
+    Command c = base;
+    c.plant = spec;
+    c.o.machine_file.clear();
+    // The plant file and its installer's nominal file, not yet commissioned.
+    const Options o = resolve_for(c, "commission", true, duration_given);
+    const sim::PlantConfig plant = load_plant_source(o.plant_file);
+    p.mass_kg = sim::family_operating_mass_kg(seed);
+    p.sensor = plant.inclinometer.model == sim::InclinometerModel::kFused ? "fused" : "accelerometer";
+    p.soil = plant.soil.material == sim::SoilMaterial::kLoam         ? "loam"
+             : plant.soil.material == sim::SoilMaterial::kStiffClay  ? "stiff_clay"
+             : plant.soil.material == sim::SoilMaterial::kSandGravel ? "sand_gravel"
+                                                                     : "other";
+    std::cerr << "exc-bench: generalization: " << spec << " (" << fmt(p.mass_kg / 1000.0, 1) << " t, "
+              << p.sensor << ", " << p.soil << "): commissioning ..." << std::flush;
+    try {
+      const Commissioning& cm = commissioning_for(o.plant_file, o.machine_file, o.seed);
+      p.commission_motion_s = cm.arm.seconds + cm.sweeps.seconds;
+      std::cerr << " " << fmt(cm.wall_s, 1) << " s\n";
+    } catch (const std::exception& e) {
+      p.commission_failure = e.what();
+      std::cerr << " failed: " << e.what() << "\n";
+    }
+    if (p.commission_failure.empty()) {
+      p.runs = run_on_plant(base, spec, duration_given, out_dir, generalization_experiments());
+    }
+    plants.push_back(std::move(p));
+  }
+  bool overlap = false;
+  for (const std::uint64_t t : kTuningSeeds) overlap = overlap || (t >= first && t < first + n);
+  const std::string note =
+      "Measured on " + seed_list(first, n) +
+      ". Tuned on: the shipped plants ze205e and xe75d and the family members family:7 and family:11 (the "
+      "goals table's plants); " +
+      (overlap ? "**this range includes a tuning seed: its figures are not unseen.**"
+               : "none of the measured members was used for tuning.");
+  Result r = summarize_generalization(plants, note);
+  r.seed = base.o.seed;
+  r.plant = seed_list(first, n);
+  r.wall_time_s = static_cast<double>(monotonic_ns() - t0) * 1e-9;
+  return r;
 }
 
 int run_all(Options o, const Command& c, bool duration_given) {
@@ -323,6 +415,17 @@ int run_all(Options o, const Command& c, bool duration_given) {
     plants.push_back(run_on_plant(c, p, duration_given, o.out_dir));
     failed += static_cast<int>(plants.back().failed.size());
   }
+  if (c.all_gen_seeds > 0) {
+    std::cerr << "exc-bench: generalization (" << seed_list(kGenFirstSeed, c.all_gen_seeds) << ") ...\n";
+    try {
+      Result g = run_generalization(c, kGenFirstSeed, c.all_gen_seeds, duration_given, o.out_dir);
+      save_outputs(g, o, false);
+      results.push_back(std::move(g));
+    } catch (const std::exception& ex) {
+      std::cerr << "exc-bench: generalization failed: " << ex.what() << "\n";
+      ++failed;
+    }
+  }
   const double total = static_cast<double>(monotonic_ns() - t0) * 1e-9;
   write_text_file(o.out_dir + "/RESULTS.md", results_markdown(results, o, total, plants));
   std::cerr << "exc-bench: wrote " << o.out_dir << "/RESULTS.md (" << fmt(total, 1) << " s)\n";
@@ -359,6 +462,16 @@ int main_impl(int argc, char** argv) {
     const Options o = resolve(app, c);
     split_plants(c.plants);  // refuse a malformed list before an hour of experiments
     return run_all(o, c, app.count("--duration") > 0);
+  }
+  if (what == "generalization") {
+    if (!c.o.machine_file.empty() || app.count("--plant") > 0)
+      throw UsageError(
+          "generalization: the members' plants and nominal files are its own (no --plant, --machine)");
+    const Result r =
+        run_generalization(c, c.gen_first, c.gen_seeds, app.count("--duration") > 0, c.o.out_dir);
+    print_result(r);
+    save_outputs(r, c.o, false);
+    return 0;
   }
   if (what == "commission") {
     const Options o = resolve(app, c);

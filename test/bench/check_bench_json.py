@@ -3,7 +3,9 @@
 
 The object must have exactly the documented top-level keys (DESIGN.md "exc-bench output":
 experiment, plant, seed, metrics, paper; plus machine), name EXPERIMENT, and hold every listed
-metric as a finite number. Metric names must be snake_case. Exit 0 when it does, 1 otherwise.
+metric as a finite number (a METRIC written ?NAME must be present, a number or null: a figure no
+plant delivered). Metric names must be snake_case. `generalization` also carries "plants", an
+array of per-plant objects. Exit 0 when it does, 1 otherwise.
 """
 import json
 import math
@@ -28,6 +30,10 @@ def main():
     if not isinstance(obj, dict):
         fail(f"{path}: not a JSON object")
     keys = {"experiment", "plant", "machine", "seed", "metrics", "paper"}
+    if experiment == "generalization":
+        keys.add("plants")
+        if not isinstance(obj.get("plants"), list) or not all(isinstance(p, dict) for p in obj["plants"]):
+            fail(f"{path}: plants is not an array of objects")
     if set(obj) != keys:
         fail(f"{path}: keys {sorted(obj)} != {sorted(keys)}")
     if obj["experiment"] != experiment:
@@ -43,6 +49,10 @@ def main():
             if value is not None and not isinstance(value, (int, float)):
                 fail(f"{path}: {section}.{name}: not a number")
     for name in wanted:
+        if name.startswith("?"):
+            if name[1:] not in obj["metrics"]:
+                fail(f"{path}: metrics.{name[1:]} missing")
+            continue
         v = obj["metrics"].get(name)
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
             fail(f"{path}: metrics.{name} missing or not a finite number ({v!r})")

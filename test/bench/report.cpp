@@ -192,6 +192,7 @@ std::string result_json(const Result& r) {
   j["seed"] = r.seed;
   j["metrics"] = json_object(r.metrics);
   j["paper"] = json_object(r.paper);
+  for (const auto& [key, text] : r.json_sections) j[key] = nlohmann::ordered_json::parse(text);
   return j.dump(2) + "\n";
 }
 
