@@ -99,8 +99,8 @@ using UsageError = cli::UsageError;
 // above them, so its figures are on machines nobody tuned for.
 constexpr std::uint64_t kTuningSeeds[] = {7, 11};
 constexpr std::uint64_t kGenFirstSeed = 1000;
-// `all`'s generalization section: a few members only (each costs minutes of wall time).
-constexpr std::uint64_t kAllGenSeeds = 3;
+// `all`'s generalization section: ten members (about 20 s of wall time each when commissioned).
+constexpr std::uint64_t kAllGenSeeds = 10;
 
 std::string resolve_plant(const std::string& arg) {
   std::error_code ec;
@@ -174,7 +174,7 @@ void build(CLI::App& app, Command& c) {
       "generalization only: the first member's seed (default 1000: above the tuning seeds 7, 11)");
   cli::add_unsigned(app, "--gen-seeds", c.all_gen_seeds,
                     "all only: family members of RESULTS.md's generalization section, from seed 1000 "
-                    "(default 3; 0: none)");
+                    "(default 10; 0: none)");
   app.add_flag("--no-commission", c.no_commission,
                "with --plant and a nominal machine file: benchmark the nominal file as it is");
   for (const Experiment& e : experiments()) app.add_subcommand(e.name, e.description);

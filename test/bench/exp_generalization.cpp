@@ -84,9 +84,9 @@ std::string bound(double goal, bool at_most) {
 }  // namespace
 
 const std::vector<GenFigure>& generalization_figures() {
-  // Goals: the issue's Goals table (median over unseen plants, worst unseen plant); the calibration
-  // figures' goals are issue 10's (no worst goal set). Paper figures where the paper gives one
-  // (the experiments' own `paper` values take precedence when they report one).
+  // Goals: the generalization goals (median over unseen plants, worst unseen plant); the calibration
+  // figures' goals are those of RESULTS.md's goals table (goals(), no worst goal set). Paper figures where
+  // the paper gives one (the experiments' own `paper` values take precedence when they report one).
   static const std::vector<GenFigure> list = {
       {"grade", "grade_rms_deviation_m", true, 0.012, 0.02, 0.018},
       {"grade", "grade_max_deviation_m", true, 0.025, 0.04, kNone},
@@ -198,7 +198,7 @@ Result summarize_generalization(const std::vector<GenPlant>& plants, const std::
     add(f.metric, "`" + f.metric + "` (" + f.experiment + ")", gen_stat(values, f.at_most), f.at_most,
         f.goal_median, f.goal_worst, paper_of(plants, f));
   }
-  // Dig per soil: the issue's fill goals differ by soil (loam >= 0.9, the others >= 0.8; worst 0.75).
+  // Dig per soil: the fill goals differ by soil (loam >= 0.9, the others >= 0.8; worst 0.75).
   for (const std::string& soil : generalization_soils()) {
     for (const bool fill : {false, true}) {
       const std::string metric = fill ? "dig_bucket_fill_fraction" : "dig_cycle_time_s";

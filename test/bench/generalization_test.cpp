@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,7 @@ std::string real_commission_failure() {
 TEST(Generalization, CountsAndNamesFailuresAndJudgesTheRest) {
   const std::string why = real_commission_failure();
   ASSERT_FALSE(why.empty());
+  std::printf("commissioning with a mistyped address: %s\n", why.c_str());
   EXPECT_NE(why.find("commission"), std::string::npos) << why;
 
   std::vector<GenPlant> plants(4);
@@ -153,7 +155,7 @@ TEST(Generalization, CountsAndNamesFailuresAndJudgesTheRest) {
   EXPECT_EQ(j["metrics"]["gen_task_failures"], 2);
 }
 
-TEST(Generalization, EveryFigureOfTheIssueHasItsMetrics) {
+TEST(Generalization, EveryHeadlineFigureHasItsMetrics) {
   const std::vector<std::string> names = {"grade_rms_deviation_m",
                                           "grade_max_deviation_m",
                                           "line_horizontal_max_tip_error_m",
