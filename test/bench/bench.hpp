@@ -34,6 +34,9 @@ struct Options {
   std::string json_file;             ///< --json: write the result object here
   std::string out_dir;               ///< --out: traces (and plots) go to OUT/results/
   bool quiet = false;                ///< no table on stdout (used by `all`)
+  /// generalization: the family members family:gen_first .. family:gen_first+gen_seeds-1.
+  std::uint64_t gen_seeds = 10;
+  std::uint64_t gen_first = 1000;
 };
 
 /// One table: header and rows of already formatted cells.
@@ -99,6 +102,8 @@ Result run_dig(const Options& o);
 Result run_grade(const Options& o);
 Result run_calibration(const Options& o);
 Result run_joint_model(const Options& o);
+/// bench_main.cpp: commissions each member and runs the headline experiments (run_on_plant).
+Result run_generalization_experiment(const Options& o);
 
 // ---- small shared helpers -----------------------------------------------------------------
 /// Fixed-point text of v with `digits` decimals ("n/a" for NaN).

@@ -61,6 +61,10 @@ const std::vector<Experiment>& experiments() {
        run_calibration},
       {"joint_model", "exc-fit-joints sweeps through the daemon: held-out PWM error, seconds of motion",
        run_joint_model},
+      {"generalization",
+       "commissions unseen family members (--seeds N, --first S) and runs the headline experiments on each: "
+       "median and worst per figure, failures named",
+       run_generalization_experiment},
   };
   return list;
 }
@@ -182,9 +186,6 @@ void build(CLI::App& app, Command& c) {
       "commission",
       "calibrate --machine (nominal) on --plant through the in-process daemon; write --out FILE");
   app.add_subcommand("list", "print the experiments, one a line: NAME<TAB>DESCRIPTION");
-  app.add_subcommand("generalization",
-                     "commission --seeds members of the plant family from --first and run the headline "
-                     "experiments on each: median and worst per figure");
   app.add_subcommand("all", "run every experiment and write DIR/RESULTS.md");
 }
 
@@ -262,9 +263,11 @@ Result run_one(const Experiment& e, const Options& o) {
   const std::int64_t t0 = monotonic_ns();
   Result r = e.run(o);
   r.experiment = e.name;
-  r.plant = o.plant_file;
-  r.machine = o.machine_file;
-  if (!o.nominal_machine_file.empty())
+  // An experiment over plants of its own (generalization) names them itself.
+  const bool on_this_plant = r.plant.empty();
+  if (on_this_plant) r.plant = o.plant_file;
+  if (r.machine.empty()) r.machine = o.machine_file;
+  if (on_this_plant && !o.nominal_machine_file.empty())
     r.notes.push_back("Machine file `" + o.machine_file + "`: commissioned on this plant from the nominal `" +
                       o.nominal_machine_file + "` (exc-bench commission; " + commission_key_note() + ").");
   r.seed = o.seed;
@@ -376,6 +379,7 @@ Result run_generalization(const Command& base, std::uint64_t first, std::uint64_
   Result r = summarize_generalization(plants, note);
   r.seed = base.o.seed;
   r.plant = seed_list(first, n);
+  r.machine = "each member's commissioned file (plants[].machine)";
   r.wall_time_s = static_cast<double>(monotonic_ns() - t0) * 1e-9;
   return r;
 }
@@ -387,7 +391,10 @@ int run_all(Options o, const Command& c, bool duration_given) {
   std::vector<Result> results;
   std::vector<std::string> names;
   int failed = 0;
+  o.gen_seeds = c.all_gen_seeds;
+  o.gen_first = kGenFirstSeed;
   for (const Experiment& e : experiments()) {
+    if (e.name == "generalization" && o.gen_seeds == 0) continue;
     std::cerr << "exc-bench: " << e.name << " ..." << std::flush;
     try {
       Result r = run_one(e, o);
@@ -414,17 +421,6 @@ int run_all(Options o, const Command& c, bool duration_given) {
     if (p == c.plant) continue;
     plants.push_back(run_on_plant(c, p, duration_given, o.out_dir));
     failed += static_cast<int>(plants.back().failed.size());
-  }
-  if (c.all_gen_seeds > 0) {
-    std::cerr << "exc-bench: generalization (" << seed_list(kGenFirstSeed, c.all_gen_seeds) << ") ...\n";
-    try {
-      Result g = run_generalization(c, kGenFirstSeed, c.all_gen_seeds, duration_given, o.out_dir);
-      save_outputs(g, o, false);
-      results.push_back(std::move(g));
-    } catch (const std::exception& ex) {
-      std::cerr << "exc-bench: generalization failed: " << ex.what() << "\n";
-      ++failed;
-    }
   }
   const double total = static_cast<double>(monotonic_ns() - t0) * 1e-9;
   write_text_file(o.out_dir + "/RESULTS.md", results_markdown(results, o, total, plants));
@@ -467,10 +463,16 @@ int main_impl(int argc, char** argv) {
     if (!c.o.machine_file.empty() || app.count("--plant") > 0)
       throw UsageError(
           "generalization: the members' plants and nominal files are its own (no --plant, --machine)");
-    const Result r =
-        run_generalization(c, c.gen_first, c.gen_seeds, app.count("--duration") > 0, c.o.out_dir);
-    print_result(r);
-    save_outputs(r, c.o, false);
+    Options o = c.o;
+    if (app.count("--duration") > 0) o.duration_s = c.duration_s;
+    o.gen_seeds = c.gen_seeds;
+    o.gen_first = c.gen_first;
+    for (const Experiment& e : experiments()) {
+      if (e.name != what) continue;
+      const Result r = run_one(e, o);
+      print_result(r);
+      save_outputs(r, o, false);
+    }
     return 0;
   }
   if (what == "commission") {
@@ -501,6 +503,20 @@ int main_impl(int argc, char** argv) {
 }
 
 }  // namespace
+
+Result run_generalization_experiment(const Options& o) {
+  // The members' plants and nominal files are the experiment's own; the rest of the options
+  // (seed, duration, output directory) go to every member's experiments.
+  Command c;
+  c.o = o;
+  c.o.plant_file.clear();
+  c.o.machine_file.clear();
+  c.o.nominal_machine_file.clear();
+  c.o.json_file.clear();
+  if (o.duration_s) c.duration_s = *o.duration_s;
+  return run_generalization(c, o.gen_first, o.gen_seeds, o.duration_s.has_value(), o.out_dir);
+}
+
 }  // namespace exc::bench
 
 int main(int argc, char** argv) {
