@@ -78,7 +78,7 @@ std::string verdict(double v, double goal, bool at_most) {
 }
 
 std::string bound(double goal, bool at_most) {
-  return std::isfinite(goal) ? std::string(at_most ? "<= " : ">= ") + cell(goal) : "—";
+  return std::isfinite(goal) ? std::string(at_most ? "<= " : ">= ") + cell(goal) : "-";
 }
 
 }  // namespace
@@ -189,7 +189,7 @@ Result summarize_generalization(const std::vector<GenPlant>& plants, const std::
     t.rows.push_back(
         {label, verdict(s.median, goal_median, at_most), bound(goal_median, at_most),
          s.n > 0 ? verdict(s.worst, goal_worst, at_most) + " (" + std::to_string(s.worst_seed) + ")" : "n/a",
-         bound(goal_worst, at_most), std::isfinite(paper) ? cell(paper) : "—",
+         bound(goal_worst, at_most), std::isfinite(paper) ? cell(paper) : "-",
          std::to_string(s.n) + " of " + std::to_string(plants.size())});
   };
   for (const GenFigure& f : generalization_figures()) {
@@ -218,9 +218,9 @@ Result summarize_generalization(const std::vector<GenPlant>& plants, const std::
     add("commission_motion_s", "commissioning, daemon time of both procedures [s]", gen_stat(values, true),
         true, 600.0, 900.0, kNone);
   }
-  t.rows.push_back({"commissioning that failed", std::to_string(commission_failures), "0", "", "0", "—",
+  t.rows.push_back({"commissioning that failed", std::to_string(commission_failures), "0", "", "0", "-",
                     std::to_string(plants.size())});
-  t.rows.push_back({"tasks that did not finish", std::to_string(task_failures), "0", "", "0", "—",
+  t.rows.push_back({"tasks that did not finish", std::to_string(task_failures), "0", "", "0", "-",
                     std::to_string(plants.size())});
   r.tables.push_back(std::move(t));
 
