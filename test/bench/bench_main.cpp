@@ -3,7 +3,8 @@
 //   exc-bench EXPERIMENT [--plant FILE|NAME|family:SEED] [--machine FILE] [--seed N] [--duration S]
 //                        [--json FILE] [--out DIR]
 //   exc-bench list
-//   exc-bench all [--out DIR] [--plant ...] [--seed N] [--plants LIST]   (default DIR: docs)
+//   exc-bench all [--out DIR] [--plant ...] [--seed N] [--plants LIST] [--gen-seeds N]   (default DIR: docs)
+//   exc-bench generalization [--seeds N] [--first S] [--duration S] [--json FILE] [--out DIR]
 //
 // Exit status: 0 done, 1 an experiment failed, 2 bad usage or input.
 #include <algorithm>
@@ -60,6 +61,10 @@ const std::vector<Experiment>& experiments() {
        run_calibration},
       {"joint_model", "exc-fit-joints sweeps through the daemon: held-out PWM error, seconds of motion",
        run_joint_model},
+      {"generalization",
+       "commissions unseen family members (--seeds N, --first S) and runs the headline experiments on each: "
+       "median and worst per figure, failures named",
+       run_generalization_experiment},
   };
   return list;
 }
@@ -82,12 +87,24 @@ constexpr const char* kDescription =
     "  exc-bench all [--out DIR] [--plant FILE|NAME|family:SEED] [--machine FILE] [--seed N] [--duration "
     "S]\n"
     "                [--plants LIST]   (RESULTS.md's goals table on further plants; default\n"
-    "                                   xe75d,family:7,family:11; `all` always commissions)\n";
+    "                                   xe75d,family:7,family:11; `all` always commissions)\n"
+    "                [--gen-seeds N]   (RESULTS.md's generalization section on N unseen family members)\n"
+    "  exc-bench generalization [--seeds N] [--first S] [--duration S] [--json FILE] [--out DIR]\n"
+    "                (commissions family:S .. family:S+N-1 from their installers' nominal files, runs the\n"
+    "                 headline experiments on each; median and worst per figure, failures named)\n";
 
 constexpr const char* kExitStatus =
     "Exit status: 0 done; 1 an experiment failed; 2 bad arguments, or a bad plant or machine file.";
 
 using UsageError = cli::UsageError;
+
+// The seeds the gains and goals were tuned on: the family members of RESULTS.md's goals table
+// (family:7, family:11) and the shipped plants. The generalization's default range starts far
+// above them, so its figures are on machines nobody tuned for.
+constexpr std::uint64_t kTuningSeeds[] = {7, 11};
+constexpr std::uint64_t kGenFirstSeed = 1000;
+// `all`'s generalization section: ten members (about 20 s of wall time each when commissioned).
+constexpr std::uint64_t kAllGenSeeds = 10;
 
 std::string resolve_plant(const std::string& arg) {
   std::error_code ec;
@@ -122,6 +139,11 @@ struct Command {
   bool no_commission = false;
   /// `all` only: the further plants of the goals table ("none": just the main plant).
   std::string plants = "xe75d,family:7,family:11";
+  /// generalization: members family:first .. family:first+seeds-1.
+  std::uint64_t gen_seeds = 10;
+  std::uint64_t gen_first = kGenFirstSeed;
+  /// all only: members of the generalization section (0: none).
+  std::uint64_t all_gen_seeds = kAllGenSeeds;
 };
 
 void build(CLI::App& app, Command& c) {
@@ -150,6 +172,13 @@ void build(CLI::App& app, Command& c) {
                 "all only: further plants, comma-separated, on which the experiments with goals run again "
                 "(commissioned) for RESULTS.md's goals table; 'none' for none (default: "
                 "xe75d,family:7,family:11)");
+  cli::add_unsigned(app, "--seeds", c.gen_seeds, "generalization only: how many family members (default 10)");
+  cli::add_unsigned(
+      app, "--first", c.gen_first,
+      "generalization only: the first member's seed (default 1000: above the tuning seeds 7, 11)");
+  cli::add_unsigned(app, "--gen-seeds", c.all_gen_seeds,
+                    "all only: family members of RESULTS.md's generalization section, from seed 1000 "
+                    "(default 10; 0: none)");
   app.add_flag("--no-commission", c.no_commission,
                "with --plant and a nominal machine file: benchmark the nominal file as it is");
   for (const Experiment& e : experiments()) app.add_subcommand(e.name, e.description);
@@ -234,9 +263,11 @@ Result run_one(const Experiment& e, const Options& o) {
   const std::int64_t t0 = monotonic_ns();
   Result r = e.run(o);
   r.experiment = e.name;
-  r.plant = o.plant_file;
-  r.machine = o.machine_file;
-  if (!o.nominal_machine_file.empty())
+  // An experiment over plants of its own (generalization) names them itself.
+  const bool on_this_plant = r.plant.empty();
+  if (on_this_plant) r.plant = o.plant_file;
+  if (r.machine.empty()) r.machine = o.machine_file;
+  if (on_this_plant && !o.nominal_machine_file.empty())
     r.notes.push_back("Machine file `" + o.machine_file + "`: commissioned on this plant from the nominal `" +
                       o.nominal_machine_file + "` (exc-bench commission; " + commission_key_note() + ").");
   r.seed = o.seed;
@@ -254,15 +285,16 @@ void save_outputs(const Result& r, const Options& o, bool plot) {
   }
 }
 
-/// The experiments the goals table needs, run on one further plant (commissioned first).
+/// The experiments `wanted` (default: those the goals table needs), run on one further plant
+/// (commissioned first); their JSON goes to OUT/results/plants/PLANT/ unless out_dir is empty.
 PlantResults run_on_plant(const Command& base, const std::string& plant, bool duration_given,
-                          const std::string& out_dir) {
+                          const std::string& out_dir,
+                          const std::set<std::string>& wanted = goal_experiments()) {
   Command c = base;
   c.plant = plant;
   c.o.machine_file.clear();  // each plant's own (or its installer's nominal) file
   PlantResults pr;
   pr.plant = plant;
-  const std::set<std::string> wanted = goal_experiments();
   bool commissioned = false;
   for (const Experiment& e : experiments()) {
     if (wanted.count(e.name) == 0) continue;
@@ -275,8 +307,10 @@ PlantResults run_on_plant(const Command& base, const std::string& plant, bool du
       o.quiet = true;
       Result r = run_one(e, o);
       std::cerr << " " << fmt(r.wall_time_s, 1) << " s\n";
-      const std::string dir = out_dir + "/results/plants/" + sanitize_plant(plant);
-      write_text_file(dir + "/" + r.experiment + ".json", result_json(r));
+      if (!out_dir.empty()) {
+        const std::string dir = out_dir + "/results/plants/" + sanitize_plant(plant);
+        write_text_file(dir + "/" + r.experiment + ".json", result_json(r));
+      }
       if (pr.machine.empty() && !o.nominal_machine_file.empty()) pr.machine = o.machine_file;
       pr.results.push_back(std::move(r));
     } catch (const std::exception& ex) {
@@ -288,6 +322,68 @@ PlantResults run_on_plant(const Command& base, const std::string& plant, bool du
   return pr;
 }
 
+std::string seed_list(std::uint64_t first, std::uint64_t n) {
+  if (n == 0) return "none";
+  return n == 1 ? "family:" + std::to_string(first)
+                : "family:" + std::to_string(first) + " .. family:" + std::to_string(first + n - 1);
+}
+
+/// Commissions family:first .. family:first+n-1 from their installers' nominal files and runs the
+/// headline experiments on each through run_on_plant (the path of `all --plants`); a member whose
+/// commissioning fails is kept with its reason, its experiments not run.
+Result run_generalization(const Command& base, std::uint64_t first, std::uint64_t n, bool duration_given,
+                          const std::string& out_dir) {
+  if (n == 0) throw UsageError("generalization: --seeds must be at least 1");
+  const std::int64_t t0 = monotonic_ns();
+  std::vector<GenPlant> plants;
+  for (std::uint64_t seed = first; seed < first + n; ++seed) {
+    const std::string spec = "family:" + std::to_string(seed);
+    GenPlant p;
+    p.seed = seed;
+    p.runs.plant = spec;
+    Command c = base;
+    c.plant = spec;
+    c.o.machine_file.clear();
+    // The plant file and its installer's nominal file, not yet commissioned.
+    const Options o = resolve_for(c, "commission", true, duration_given);
+    const sim::PlantConfig plant = load_plant_source(o.plant_file);
+    p.mass_kg = sim::family_operating_mass_kg(seed);
+    p.sensor = plant.inclinometer.model == sim::InclinometerModel::kFused ? "fused" : "accelerometer";
+    p.soil = plant.soil.material == sim::SoilMaterial::kLoam         ? "loam"
+             : plant.soil.material == sim::SoilMaterial::kStiffClay  ? "stiff_clay"
+             : plant.soil.material == sim::SoilMaterial::kSandGravel ? "sand_gravel"
+                                                                     : "other";
+    std::cerr << "exc-bench: generalization: " << spec << " (" << fmt(p.mass_kg / 1000.0, 1) << " t, "
+              << p.sensor << ", " << p.soil << "): commissioning ..." << std::flush;
+    try {
+      const Commissioning& cm = commissioning_for(o.plant_file, o.machine_file, o.seed);
+      p.commission_motion_s = cm.arm.seconds + cm.sweeps.seconds;
+      std::cerr << " " << fmt(cm.wall_s, 1) << " s\n";
+    } catch (const std::exception& e) {
+      p.commission_failure = e.what();
+      std::cerr << " failed: " << e.what() << "\n";
+    }
+    if (p.commission_failure.empty()) {
+      p.runs = run_on_plant(base, spec, duration_given, out_dir, generalization_experiments());
+    }
+    plants.push_back(std::move(p));
+  }
+  bool overlap = false;
+  for (const std::uint64_t t : kTuningSeeds) overlap = overlap || (t >= first && t < first + n);
+  const std::string note =
+      "Measured on " + seed_list(first, n) +
+      ". Tuned on: the shipped plants ze205e and xe75d and the family members family:7 and family:11 (the "
+      "goals table's plants); " +
+      (overlap ? "**this range includes a tuning seed: its figures are not unseen.**"
+               : "none of the measured members was used for tuning.");
+  Result r = summarize_generalization(plants, note);
+  r.seed = base.o.seed;
+  r.plant = seed_list(first, n);
+  r.machine = "each member's commissioned file (plants[].machine)";
+  r.wall_time_s = static_cast<double>(monotonic_ns() - t0) * 1e-9;
+  return r;
+}
+
 int run_all(Options o, const Command& c, bool duration_given) {
   if (!o.json_file.empty()) throw UsageError("all: --json is per experiment; use --out");
   if (o.out_dir.empty()) o.out_dir = "docs";
@@ -295,7 +391,10 @@ int run_all(Options o, const Command& c, bool duration_given) {
   std::vector<Result> results;
   std::vector<std::string> names;
   int failed = 0;
+  o.gen_seeds = c.all_gen_seeds;
+  o.gen_first = kGenFirstSeed;
   for (const Experiment& e : experiments()) {
+    if (e.name == "generalization" && o.gen_seeds == 0) continue;
     std::cerr << "exc-bench: " << e.name << " ..." << std::flush;
     try {
       Result r = run_one(e, o);
@@ -360,6 +459,22 @@ int main_impl(int argc, char** argv) {
     split_plants(c.plants);  // refuse a malformed list before an hour of experiments
     return run_all(o, c, app.count("--duration") > 0);
   }
+  if (what == "generalization") {
+    if (!c.o.machine_file.empty() || app.count("--plant") > 0)
+      throw UsageError(
+          "generalization: the members' plants and nominal files are its own (no --plant, --machine)");
+    Options o = c.o;
+    if (app.count("--duration") > 0) o.duration_s = c.duration_s;
+    o.gen_seeds = c.gen_seeds;
+    o.gen_first = c.gen_first;
+    for (const Experiment& e : experiments()) {
+      if (e.name != what) continue;
+      const Result r = run_one(e, o);
+      print_result(r);
+      save_outputs(r, o, false);
+    }
+    return 0;
+  }
   if (what == "commission") {
     const Options o = resolve(app, c);
     if (o.out_dir.empty()) throw UsageError("commission: --out CALIBRATED.yaml is required");
@@ -388,6 +503,20 @@ int main_impl(int argc, char** argv) {
 }
 
 }  // namespace
+
+Result run_generalization_experiment(const Options& o) {
+  // The members' plants and nominal files are the experiment's own; the rest of the options
+  // (seed, duration, output directory) go to every member's experiments.
+  Command c;
+  c.o = o;
+  c.o.plant_file.clear();
+  c.o.machine_file.clear();
+  c.o.nominal_machine_file.clear();
+  c.o.json_file.clear();
+  if (o.duration_s) c.duration_s = *o.duration_s;
+  return run_generalization(c, o.gen_first, o.gen_seeds, o.duration_s.has_value(), o.out_dir);
+}
+
 }  // namespace exc::bench
 
 int main(int argc, char** argv) {
