@@ -56,6 +56,13 @@ hydraulics:
   tank_pressure_pa: 0.2e6
   air_fraction: 0.001                # entrained air at 1 bar (well bled): beta falls at low pressure
   line_loss_pa: 0.6e6                   # work-port line drop at its largest flow
+  # The valve block's port valves on every work port (docs/PLANT.md): port reliefs 8 % above the
+  # main relief, make-up checks from the return line, the seat leakage of the pair.
+  port_relief_ratio: 1.08
+  port_relief_override: 0.10          # the relief passes its port's rated flow 10 % above cracking
+  makeup_cracking_pa: 0.03e6          # opens 0.03 MPa below tank
+  makeup_dp_pa: 0.1e6                 # 0.1 MPa more at the port's rated flow
+  port_valve_leakage_m3_s_pa: 5.0e-15
 sensors:                             # alpha_deg is alpha_i of Eq. (1) (exc/core/arm_model.hpp)
   boom: {address: 0xE2, axis: pitch, sign: 1, alpha_deg: 2.1, position_m: [3.00, 0.45],
          bias_deg: 0.03, other_axis_deg: 0.12, phase_ms: 1.3}

@@ -70,6 +70,14 @@ Hydraulics::Hydraulics(const PlantConfig& config, const JointRanges& ranges) : c
     const double q_b = std::max(v.flow_retract_m3_s, v.flow_extend_m3_s * area_b_[j] / area_a_[j]);
     r_line_a_[j] = cfg_.hydraulics.line_loss_pa / (q_a * q_a);
     r_line_b_[j] = cfg_.hydraulics.line_loss_pa / (q_b * q_b);
+    // The port valves are sized for the largest flow their port carries (as the lines): the
+    // make-up check passes it at makeup_dp beyond cracking, the port relief at its override.
+    const HydraulicConfig& hc = cfg_.hydraulics;
+    const double p_crack = hc.relief_pressure_pa * hc.port_relief_ratio;
+    k_makeup_a_[j] = q_a / hc.makeup_dp_pa;
+    k_makeup_b_[j] = q_b / hc.makeup_dp_pa;
+    k_relief_a_[j] = q_a / (hc.port_relief_override * p_crack);
+    k_relief_b_[j] = q_b / (hc.port_relief_override * p_crack);
   }
   p_pump_ = cfg_.hydraulics.standby_pressure_pa;
 }
@@ -227,14 +235,29 @@ void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
       fb -= cl * (s.p_b_pa - hc.tank_pressure_pa), dfb -= cl;
       if (p_pump_ > s.p_a_pa) fa += cl * (p_pump_ - s.p_a_pa), dfa -= cl;
       if (p_pump_ > s.p_b_pa) fb += cl * (p_pump_ - s.p_b_pa), dfb -= cl;
+      // The port valves. Make-up check: tank -> chamber once the chamber is makeup_cracking below
+      // tank (linear beyond cracking: a poppet whose opening grows with the pressure difference).
+      // Port relief: chamber -> tank above its cracking pressure, linear over its override.
+      // Seat leakage of both: laminar, chamber -> tank. All enter the implicit step with their
+      // slopes, so a wide-open valve on a small chamber stays stable.
+      const double p_makeup = hc.tank_pressure_pa - hc.makeup_cracking_pa;
+      const double p_port = hc.relief_pressure_pa * hc.port_relief_ratio;
+      const double cs = hc.port_valve_leakage_m3_s_pa;
+      fa -= cs * (s.p_a_pa - hc.tank_pressure_pa), dfa -= cs;
+      fb -= cs * (s.p_b_pa - hc.tank_pressure_pa), dfb -= cs;
+      if (s.p_a_pa < p_makeup) fa += k_makeup_a_[j] * (p_makeup - s.p_a_pa), dfa -= k_makeup_a_[j];
+      if (s.p_b_pa < p_makeup) fb += k_makeup_b_[j] * (p_makeup - s.p_b_pa), dfb -= k_makeup_b_[j];
+      if (s.p_a_pa > p_port) fa -= k_relief_a_[j] * (s.p_a_pa - p_port), dfa -= k_relief_a_[j];
+      if (s.p_b_pa > p_port) fb -= k_relief_b_[j] * (s.p_b_pa - p_port), dfb -= k_relief_b_[j];
       s.q_in_m3_s = q_in;
       const double ka = beta_a[j] / va, kb = beta_b[j] / vb;
       // Linearly implicit Euler: p' = p + h k f / (1 - h k df/dp), df/dp <= 0.
       s.p_a_pa += h * ka * fa / (1.0 - h * ka * std::min(dfa, 0.0));
       s.p_b_pa += h * kb * fb / (1.0 - h * kb * std::min(dfb, 0.0));
-      // Port reliefs cap the pressure; anti-cavitation check valves refill from tank.
-      s.p_a_pa = std::clamp(s.p_a_pa, 0.0, hc.relief_pressure_pa);
-      s.p_b_pa = std::clamp(s.p_b_pa, 0.0, hc.relief_pressure_pa);
+      // Absolute zero of the oil's vapour pressure on the gauge scale; with the make-up checks a
+      // chamber gets there only if its port valves are configured shut.
+      s.p_a_pa = std::max(s.p_a_pa, 0.0);
+      s.p_b_pa = std::max(s.p_b_pa, 0.0);
     }
   }
 

@@ -166,6 +166,17 @@ void describe_plant(V& v, PlantConfig& c) {
            kOptional);
     v.real("line_loss_pa", h.line_loss_pa, closed(0.0, 5e6, kPa), "work-port line drop at its largest flow",
            kOptional);
+    // Port valves of the valve block: make-up checks, port reliefs, their seat leakage (docs/PLANT.md).
+    v.real("port_relief_ratio", h.port_relief_ratio, closed(1.0, 1.3),
+           "port relief cracking / main relief (5-10 % above)", kOptional);
+    v.real("port_relief_override", h.port_relief_override, closed(0.01, 0.5),
+           "port relief rise above cracking at rated flow, fraction of cracking", kOptional);
+    v.real("makeup_cracking_pa", h.makeup_cracking_pa, closed(0.0, 0.2e6, kPa),
+           "make-up check opens this far below the return line", kOptional);
+    v.real("makeup_dp_pa", h.makeup_dp_pa, closed(1e4, 1e6, kPa), "open make-up check's drop at rated flow",
+           kOptional);
+    v.real("port_valve_leakage_m3_s_pa", h.port_valve_leakage_m3_s_pa, closed(0.0, 1e-11, kLeak),
+           "seat leakage of each port's relief + make-up, port -> tank", kOptional);
   });
   v.section("sensors", "alpha_deg is alpha_i of Eq. (1) (exc/core/arm_model.hpp)", [&] {
     for (int i = 0; i < kSensors; ++i) {
@@ -360,6 +371,14 @@ void check_soil(const PlantConfig& c, const Reporter& rep) {
     rep.fail("soil.dump_begin_deg", "must exceed dump_end_deg");
 }
 
+// A make-up check that opened only below 0 Pa gauge would never open before the oil cavitates.
+void check_port_valves(const PlantConfig& c, const Reporter& rep) {
+  const HydraulicConfig& h = c.hydraulics;
+  if (h.makeup_cracking_pa > h.tank_pressure_pa)
+    rep.fail("hydraulics.makeup_cracking_pa",
+             "must not exceed tank_pressure_pa (" + cfg::format_real(h.tank_pressure_pa) + " Pa)");
+}
+
 void check_timestep(const PlantConfig& c, const Reporter& rep) {
   if (std::fmod(std::round(c.timestep_s * 1e9), 1e4) != 0.0)
     rep.fail("simulation.timestep_s", "must be a whole number of 10 microseconds");
@@ -400,12 +419,13 @@ struct PlantSchema {
   static void describe(V& v, PlantConfig& c) {
     describe_plant(v, c);
   }
-  static constexpr std::array<cfg::Check<PlantConfig>, 6> kChecks{{
+  static constexpr std::array<cfg::Check<PlantConfig>, 7> kChecks{{
       {"soil: profile points increasing, dump angles ordered", check_soil},
       {"cylinders: rod below bore, stroke > 5 cm", check_cylinders},
       {"inclinometer: rate frame needs a gyro, filter crossovers", check_inclinometer},
       {"sensors: one address each, no cab offset", check_sensors},
       {"simulation: timestep in 10 us steps", check_timestep},
+      {"hydraulics: make-up checks open above 0 Pa", check_port_valves},
       {"linkage closes over the strokes, start pose inside", check_linkage},
   }};
 };

@@ -1,7 +1,9 @@
 // plant_realism: the plant's own figures beside their published ranges (issue 9), for any plant:
 // full-stroke times and joint speeds, the boom's up/down time ratio, dead zones and hysteresis per
 // valve and direction, the spool's dead time and lag, the residual oscillation after a full-speed
-// boom stop and after a PLC watchdog stop at 80 % duty, and the drift at zero duty.
+// mid-stroke stop of every joint in both directions (coast, fall-back, first bounce, zeta, settle,
+// the chamber pressures the valve block's make-up checks and port reliefs bound), a PLC watchdog
+// stop of the boom at 80 % duty, and the drift at zero duty.
 //
 // Open-loop PLC frames (PlcRig), soil forces off (strokes over the whole range). The plant is read
 // through its truth: these are properties of the simulated machine, not of the daemon's estimates.
@@ -84,6 +86,7 @@ class Bench {
 
 struct Stroke {
   double time_s = NAN, mean_speed = NAN, peak_speed = 0.0;
+  double p_min_pa = INFINITY, p_max_pa = 0.0;  // the joint's two chambers over the stroke
 };
 
 // From one stroke end to within 1 % of the other at full duty (as exp_stroke_times).
@@ -107,6 +110,8 @@ Stroke stroke(Bench& b, int j, bool up) {
     ++ms;
     const double w = std::abs(t.omega_rad_s[ju]);
     s.peak_speed = std::max(s.peak_speed, w);
+    s.p_min_pa = std::min({s.p_min_pa, t.p_a_pa[ju], t.p_b_pa[ju]});
+    s.p_max_pa = std::max({s.p_max_pa, t.p_a_pa[ju], t.p_b_pa[ju]});
     const double frac = (t.theta_rad[ju] - b.lim.lower[j]) / range;
     if (frac > 0.1 && frac < 0.9) mid.push_back(w);
     if (std::abs(t.cylinder_length_m[ju] - l_end) <= tol) {
@@ -182,32 +187,49 @@ std::array<double, 2> spool_step(Bench& b, int j) {
   return {t0, t63 - t0};
 }
 
-// What the boom does after its duty is cut at full speed (or its frames stop: watchdog).
+// What a joint does after its duty is cut at full speed mid-stroke (or its frames stop: watchdog).
 struct Stop {
   double coast_deg = NAN, amplitude_deg = NAN, frequency_hz = NAN, settle_s = NAN, damping = NAN,
-         ringout_s = NAN;
+         ringout_s = NAN, fall_back_deg = NAN;
   double speed_before = NAN, rebound_speed = NAN;
+  double p_min_pa = INFINITY, p_max_pa = 0.0;  // the joint's two chambers over the drive and the stop
 };
-Stop boom_stop(Bench& b, double duty, bool watchdog) {
+Stop joint_stop(Bench& b, int j, double duty, bool watchdog) {
+  const auto ju = static_cast<std::size_t>(j);
   const bool up = duty > 0;
-  // The arm stretched out as it starts (the initial pose): the largest inertia the boom carries
-  // in normal work, the lowest and least damped boom mode.
-  std::array<double, 3> pose = b.initial;
-  pose[0] = up ? b.lim.lower[0] + 0.2 : b.lim.upper[0] - 0.2;
+  // The boom with the arm stretched out as it starts (the initial pose): the largest inertia the
+  // boom carries in normal work, the lowest and least damped boom mode; it is driven for a fixed
+  // time from 0.2 rad off its stop (to about mid-stroke). The stick and the bucket (boom raised)
+  // start 0.1 rad off a stop and are cut as they cross the middle of their range.
+  std::array<double, 3> pose = j == 0 ? b.initial : b.pose_for(j);
+  const double off = j == 0 ? 0.2 : 0.1;
+  pose[ju] = up ? b.lim.lower[j] + off : b.lim.upper[j] - off;
   b.rest(pose);
-  const int drive_ms =
-      static_cast<int>(std::min(1500.0, 0.45 * (b.lim.upper[0] - b.lim.lower[0]) / 0.7 * 1e3));
-  b.run(drive_ms, {duty, 0, 0}, [](const sim::Truth&) { return true; });
   Stop s;
+  auto watch = [&](const sim::Truth& t) {
+    s.p_min_pa = std::min({s.p_min_pa, t.p_a_pa[ju], t.p_b_pa[ju]});
+    s.p_max_pa = std::max({s.p_max_pa, t.p_a_pa[ju], t.p_b_pa[ju]});
+  };
+  const double mid = 0.5 * (b.lim.lower[j] + b.lim.upper[j]);
+  std::array<double, 3> d{0, 0, 0};
+  d[ju] = duty;
+  if (j == 0) {
+    const int drive_ms =
+        static_cast<int>(std::min(1500.0, 0.45 * (b.lim.upper[0] - b.lim.lower[0]) / 0.7 * 1e3));
+    b.run(drive_ms, d, [&](const sim::Truth& t) { return watch(t), true; });
+  } else {
+    b.run(4000, d, [&](const sim::Truth& t) { return watch(t), up ? t.theta_rad[ju] < mid : t.theta_rad[ju] > mid; });
+  }
   const sim::Truth at_cut = b.rig.sim.truth();
-  const double th0 = at_cut.theta_rad[0];
-  s.speed_before = std::abs(at_cut.omega_rad_s[0]);
+  const double th0 = at_cut.theta_rad[ju];
+  s.speed_before = std::abs(at_cut.omega_rad_s[ju]);
   std::vector<double> th, w;
   b.run(
       4000, {0, 0, 0},
       [&](const sim::Truth& t) {
-        th.push_back(t.theta_rad[0]);
-        w.push_back(t.omega_rad_s[0]);
+        watch(t);
+        th.push_back(t.theta_rad[ju]);
+        w.push_back(t.omega_rad_s[ju]);
         return true;
       },
       !watchdog);
@@ -222,8 +244,14 @@ Stop boom_stop(Bench& b, double duty, bool watchdog) {
       ext.push_back(i);
     }
   }
-  if (!ext.empty()) {
+  if (ext.empty()) {  // came to rest without turning back
+    s.coast_deg = sgn * (final - th0) / kDeg;
+    s.fall_back_deg = 0.0;
+    s.rebound_speed = 0.0;
+  } else {
     s.coast_deg = sgn * (th[ext[0]] - th0) / kDeg;
+    // How far the joint comes back from the end of its coast to where it rests.
+    s.fall_back_deg = sgn * (th[ext[0]] - final) / kDeg;
     double rb = 0.0;
     for (std::size_t i = ext[0]; i < w.size(); ++i) rb = std::max(rb, -sgn * w[i]);
     s.rebound_speed = rb;
@@ -264,10 +292,13 @@ Result run_plant_realism(const Options& o) {
   const std::array<PublishedRange, 3> up_range{pub::kBoomUp, pub::kStickOut, pub::kBucketCurl};
   const std::array<PublishedRange, 3> down_range{pub::kBoomDown, pub::kStickIn, pub::kBucketDump};
   double boom_up_s = NAN, boom_down_s = NAN;
+  double p_min = INFINITY, p_max = 0.0;  // every chamber over every stroke and stop
   for (int j = 0; j < 3; ++j) {
     const auto ju = static_cast<std::size_t>(j);
     for (bool up : {true, false}) {
       const Stroke s = stroke(b, j, up);
+      p_min = std::min(p_min, s.p_min_pa);
+      p_max = std::max(p_max, s.p_max_pa);
       const std::string key = std::string(kJointName[ju]) + "_" + (up ? kUpName[ju] : kDownName[ju]);
       rows.push_back({key + "_stroke_time", "s", s.time_s, up ? up_range[ju] : down_range[ju], 2});
       if (j == 0) (up ? boom_up_s : boom_down_s) = s.time_s;
@@ -294,20 +325,48 @@ Result run_plant_realism(const Options& o) {
     rows.push_back({std::string(kJointName[ju]) + "_spool_lag", "s", st[1], pub::kSpoolLag, 3});
   }
 
-  // Stops.
+  // Stops: every joint at full duty in both directions, cut mid-stroke (the boom's figures keep
+  // their names of issue 9; the stick's and the bucket's, and the fall-back and chamber pressures,
+  // follow the same pattern).
   const PublishedRange any{0.0, 1e9, "(reported)"};
-  for (double duty : {1.0, -1.0}) {
-    const Stop s = boom_stop(b, duty, false);
-    const std::string key = std::string("boom_") + (duty > 0 ? "up" : "down") + "_stop";
-    rows.push_back({key + "_residual_amplitude", "deg", s.amplitude_deg, pub::kResidualAmplitude, 2});
-    rows.push_back({key + "_residual_frequency", "hz", s.frequency_hz, any, 2});
-    rows.push_back({key + "_damping_ratio", "", s.damping, any, 2});
-    rows.push_back({key + "_settle_time", "s", s.settle_s, pub::kSettleTime, 2});
-    rows.push_back({key + "_ringout_time", "s", s.ringout_s, any, 2});
-    rows.push_back({key + "_coast", "deg", s.coast_deg, any, 2});
+  const PublishedRange chamber{pub::kMinChamberPressure.lo, pub::kMinChamberPressure.hi,
+                               pub::kMinChamberPressure.source};
+  const double port_relief_mpa = cfg.hydraulics.relief_pressure_pa * cfg.hydraulics.port_relief_ratio / 1e6;
+  const PublishedRange port_band{0.0, port_relief_mpa * (1.0 + cfg.hydraulics.port_relief_override),
+                                 "at most the port relief at its override"};
+  double zeta_min = INFINITY, settle_max = 0.0;
+  for (int j = 0; j < 3; ++j) {
+    const auto ju = static_cast<std::size_t>(j);
+    double joint_zeta = INFINITY, joint_settle = 0.0;
+    for (double duty : {1.0, -1.0}) {
+      const Stop s = joint_stop(b, j, duty, false);
+      const std::string key = std::string(kJointName[ju]) + "_" + (duty > 0 ? kUpName[ju] : kDownName[ju]) + "_stop";
+      rows.push_back({key + "_residual_amplitude", "deg", s.amplitude_deg, pub::kResidualAmplitude, 2});
+      rows.push_back({key + "_residual_frequency", "hz", s.frequency_hz, any, 2});
+      rows.push_back({key + "_damping_ratio", "", s.damping, pub::kStopDamping, 2});
+      rows.push_back({key + "_settle_time", "s", s.settle_s, pub::kSettleTime, 2});
+      rows.push_back({key + "_ringout_time", "s", s.ringout_s, any, 2});
+      rows.push_back({key + "_coast", "deg", s.coast_deg, pub::kStopCoast, 2});
+      rows.push_back({key + "_fall_back", "deg", s.fall_back_deg, pub::kStopFallBack, 2});
+      rows.push_back({key + "_speed_before", "rad_s", s.speed_before, any, 2});
+      rows.push_back({key + "_min_chamber_pressure", "mpa", s.p_min_pa / 1e6, chamber, 3});
+      rows.push_back({key + "_max_chamber_pressure", "mpa", s.p_max_pa / 1e6, port_band, 1});
+      p_min = std::min(p_min, s.p_min_pa);
+      p_max = std::max(p_max, s.p_max_pa);
+      // An undamped-looking stop (no third extreme) has no zeta; it does not lower the minimum.
+      if (std::isfinite(s.damping)) joint_zeta = std::min(joint_zeta, s.damping);
+      joint_settle = std::max(joint_settle, s.settle_s);
+    }
+    rows.push_back({std::string(kJointName[ju]) + "_stop_zeta", "", std::isfinite(joint_zeta) ? joint_zeta : NAN,
+                    pub::kStopDamping, 2});
+    rows.push_back({std::string(kJointName[ju]) + "_stop_settle", "s", joint_settle, pub::kSettleTime, 2});
+    zeta_min = std::min(zeta_min, joint_zeta);
+    settle_max = std::max(settle_max, joint_settle);
   }
+  rows.push_back({"stop_zeta_min", "", std::isfinite(zeta_min) ? zeta_min : NAN, pub::kStopDamping, 2});
+  rows.push_back({"stop_settle_max", "s", settle_max, pub::kSettleTime, 2});
   {
-    const Stop s = boom_stop(b, 0.8, true);
+    const Stop s = joint_stop(b, 0, 0.8, true);
     rows.push_back({"boom_watchdog_stop_coast", "deg", s.coast_deg, any, 2});
     rows.push_back({"boom_watchdog_stop_speed_before", "rad_s", s.speed_before, any, 3});
     rows.push_back({"boom_watchdog_stop_rebound_speed", "rad_s", s.rebound_speed, any, 3});
@@ -332,6 +391,9 @@ Result run_plant_realism(const Options& o) {
                       std::abs(th_end[j] - th5[j]) / kDeg * 2.0, pub::kDrift, 3});
   }
 
+  rows.push_back({"min_chamber_pressure", "mpa", p_min / 1e6, chamber, 3});
+  rows.push_back({"max_chamber_pressure", "mpa", p_max / 1e6, port_band, 1});
+
   Table t;
   t.header = {"figure", "ours", "published range", "source", "verdict"};
   int within = 0, judged = 0;
@@ -353,6 +415,7 @@ Result run_plant_realism(const Options& o) {
                                    : row.unit == "deg_min"                      ? " deg/min"
                                    : row.unit == "fraction" || row.unit.empty() ? ""
                                    : row.unit == "hz"                           ? " Hz"
+                                   : row.unit == "mpa"                          ? " MPa"
                                                                                 : " " + row.unit;
     t.rows.push_back(
         {row.figure, fmt(row.value, row.digits) + shown_unit,
@@ -367,9 +430,13 @@ Result run_plant_realism(const Options& o) {
       "duty from one end stop to within 1 % of the other. Dead zone: the duty at which the joint starts to "
       "move (> 0.002 rad/s) on a 2 %/s ramp from rest; hysteresis: that duty minus the one at which it "
       "stops again on the way back. Dead time and lag: the spool's response to a full-duty step. Stops: "
-      "the boom at full duty, then duty 0 (frames continue) or no frames at all (the PLC's watchdog cuts "
-      "after its timeout); amplitude is half the first peak-to-peak bounce, settle time the last moment the "
-      "boom is more than 0.2 deg from where it ends (ring-out time: 0.02 deg). Drift: 30 s at zero duty from "
+      "each joint at full duty in each direction, cut mid-stroke (duty 0, frames continue; the boom also "
+      "with no frames at all, the PLC's watchdog cutting after its timeout); coast is the travel after the "
+      "cut to the first turn, fall-back how far the joint then comes back to where it rests, amplitude half "
+      "the first peak-to-peak bounce, zeta from the decrement of the first two peaks, settle time the last "
+      "moment the joint is more than 0.2 deg from where it ends (ring-out time: 0.02 deg); chamber "
+      "pressures are the joint's lowest and highest over the drive and the stop (and over every stroke). "
+      "Drift: 30 s at zero duty from "
       "the initial pose. "
       "Ranges: shared/reference/plant-parameters.md and docs/PLANT.md (sources beside each row).";
   r.notes.push_back(

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -300,6 +301,107 @@ TEST(Plant, DeadZonesSeenFromTheCommandAreInsideThePublishedRange) {
         EXPECT_GE(dz, published::kDeadzone.lo) << name << " " << j << " " << pos;
         EXPECT_LE(dz, published::kDeadzone.hi) << name << " " << j << " " << pos;
       }
+  }
+}
+
+
+// ---- the valve block's make-up checks, port reliefs and trapped-oil leakage ----------------------
+
+namespace valve_block {
+
+struct StopFigures {
+  double p_min_pa = 1e12;  // lowest chamber pressure of the boom over the drive and the stop
+  double p_max_pa = 0.0;   // highest
+  double coast_deg = 0.0;  // travel after the cut until the boom first turns
+};
+
+// Mid-stroke full-speed boom stop, the arm stretched out: drive 1.0 s at `duty` from 0.2 rad off
+// the stop the motion leaves, then duty 0 for 3 s.
+StopFigures full_speed_stop(Plant& p, double duty) {
+  const auto lim = p.joint_limits();
+  std::array<double, kJoints> pose = p.config().initial_theta_rad;
+  pose[kBoom] = duty > 0 ? lim.lower[kBoom] + 0.2 : lim.upper[kBoom] - 0.2;
+  p.set_pose(pose);
+  StopFigures f;
+  auto watch = [&] {
+    const Truth t = p.truth();
+    f.p_min_pa = std::min({f.p_min_pa, t.p_a_pa[kBoom], t.p_b_pa[kBoom]});
+    f.p_max_pa = std::max({f.p_max_pa, t.p_a_pa[kBoom], t.p_b_pa[kBoom]});
+  };
+  p.set_duty({duty, 0.0, 0.0});
+  for (int k = 0; k < 1000; ++k) p.step(), watch();
+  const double th0 = p.theta()[kBoom];
+  p.set_duty({0.0, 0.0, 0.0});
+  bool turned = false;
+  for (int k = 0; k < 3000; ++k) {
+    p.step(), watch();
+    if (!turned && std::copysign(1.0, duty) * p.omega()[kBoom] < 0.0) {
+      turned = true;
+      f.coast_deg = std::abs(p.theta()[kBoom] - th0) / kDeg;
+    }
+  }
+  return f;
+}
+
+}  // namespace valve_block
+
+TEST(Plant, MakeUpChecksKeepTheBoomChambersAboveTankThroughAFullSpeedStop) {
+  // Without make-up checks the chamber the coasting piston leaves fell to 0 (below the return
+  // line's pressure) for up to 0.6 s. A make-up check refills it from tank once it is its cracking
+  // pressure below tank; the drop across it at the flows of a stop is ~0.1 MPa.
+  for (const char* name : {"ze205e", "xe75d"}) {
+    Plant p(test::no_load(name));
+    const double floor = p.config().hydraulics.tank_pressure_pa - 0.15e6;
+    for (double duty : {1.0, -1.0}) {
+      const auto f = valve_block::full_speed_stop(p, duty);
+      std::printf("%s boom stop %+.0f: chambers %.3f .. %.2f MPa, coast %.2f deg\n", name, duty, f.p_min_pa / 1e6,
+                  f.p_max_pa / 1e6, f.coast_deg);
+      EXPECT_GE(f.p_min_pa, floor) << name << " " << duty;
+    }
+  }
+}
+
+TEST(Plant, BoomDownStrokeAtSixtyPercentDoesNotCavitateTheRodSide) {
+  // ze205e lowered its boom at 60 % duty with the rod side at 0.0 MPa for 95 % of the stroke: the
+  // running-away load outran the meter-in flow and nothing refilled the rod side.
+  Plant p(test::no_load("ze205e"));
+  const auto lim = p.joint_limits();
+  std::array<double, kJoints> pose = p.config().initial_theta_rad;
+  pose[kBoom] = lim.upper[kBoom] - 0.05;
+  p.set_pose(pose);
+  p.set_duty({-0.6, 0.0, 0.0});
+  const double floor = p.config().hydraulics.tank_pressure_pa - 0.15e6;
+  double p_min = 1e12;
+  int below = 0, n = 0;
+  while (p.theta()[kBoom] > lim.lower[kBoom] + 0.1 && n < 10000) {
+    p.step();
+    ++n;
+    const Truth t = p.truth();
+    p_min = std::min({p_min, t.p_a_pa[kBoom], t.p_b_pa[kBoom]});
+    below += t.p_b_pa[kBoom] < floor ? 1 : 0;
+  }
+  std::printf("ze205e boom down at 60 %%: %d ms, rod side below %.2f MPa for %d ms, lowest %.3f MPa\n", n,
+              floor / 1e6, below, p_min / 1e6);
+  EXPECT_LT(n, 10000);
+  EXPECT_GE(p_min, floor);
+}
+
+TEST(Plant, PortReliefsNotTheMainReliefCapAFullSpeedStop) {
+  // The chamber the coasting piston squeezes is relieved by its port relief, set a little above
+  // the main relief (the pump never gets there), and never beyond that relief's override.
+  for (const char* name : {"ze205e", "xe75d"}) {
+    Plant p(test::no_load(name));
+    const HydraulicConfig& h = p.config().hydraulics;
+    const double port = h.relief_pressure_pa * h.port_relief_ratio;
+    double p_max = 0.0;
+    for (double duty : {1.0, -1.0}) p_max = std::max(p_max, valve_block::full_speed_stop(p, duty).p_max_pa);
+    std::printf("%s: highest boom chamber pressure %.2f MPa (main relief %.2f, port relief %.2f MPa)\n", name,
+                p_max / 1e6, h.relief_pressure_pa / 1e6, port / 1e6);
+    // ze205e's boom-down stop reaches the main relief (the old clamp); xe75d's stays below it.
+    if (std::string(name) == "ze205e") {
+      EXPECT_GT(p_max, h.relief_pressure_pa + 0.5e6) << name;
+    }
+    EXPECT_LE(p_max, port * (1.0 + h.port_relief_override) + 0.2e6) << name;
   }
 }
 

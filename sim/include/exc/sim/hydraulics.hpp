@@ -13,6 +13,11 @@
 // across the overlapped lands of a centred spool (P -> A/B, A/B -> T), an A -> B regeneration
 // check valve on retract where fitted, and seal friction with a Stribeck breakaway, a Coulomb
 // level that grows with the sealed pressure and a smooth (tanh) zero crossing.
+// The valve block's port valves, on every work port: a make-up (anti-cavitation) check from the
+// return line that opens once the chamber falls its cracking pressure below tank pressure, a port
+// (secondary) relief to tank that cracks a few per cent above the main relief, and the small seat
+// leakage of the two. Relieved and made-up oil go to / come from tank: nothing is created or lost
+// by clamping (a 0 Pa floor stays only as the vapour-pressure limit of the gauge scale).
 // Pressures are integrated with a linearly implicit Euler step per chamber, so small chamber
 // volumes near the stroke ends stay stable at the MuJoCo step.
 //
@@ -79,6 +84,10 @@ class Hydraulics {
   std::array<double, kJoints> k_out_ret_{};  // from A when retracting
   std::array<double, kJoints> r_line_a_{};   // turbulent line resistance of the A line [Pa/(m^3/s)^2]
   std::array<double, kJoints> r_line_b_{};   // same, B line
+  std::array<double, kJoints> k_makeup_a_{};  // open make-up check, tank -> A, linear [m^3/(s Pa)]
+  std::array<double, kJoints> k_makeup_b_{};  // same, tank -> B
+  std::array<double, kJoints> k_relief_a_{};  // open port relief, A -> tank, linear [m^3/(s Pa)]
+  std::array<double, kJoints> k_relief_b_{};  // same, B -> tank
   std::array<ValveCylinderState, kJoints> st_{};
   std::array<std::array<double, kDelaySlots>, kJoints> delay_{};
   int delay_head_ = 0;

@@ -132,6 +132,21 @@ struct HydraulicConfig {
   /// largest flow the line carries [Pa].
   double line_loss_pa = 0.6e6;
   // ---- end issue 9 --------------------------------------------------------------------------
+  // ---- the valve block's port valves (docs/PLANT.md "Make-up checks, port reliefs") ---------
+  // Every work port (A and B of each section) has a make-up (anti-cavitation) check from the
+  // return line and a port (secondary) relief to it; their poppet seats leak a little.
+  /// Port relief cracking pressure / relief_pressure_pa: 5-10 % above the main relief, so the
+  /// pump never opens it; only a load that drives the piston does (a stop, a blow) [-].
+  double port_relief_ratio = 1.08;
+  /// Pressure rise above cracking at which a port relief passes its port's rated flow, as a
+  /// fraction of the cracking pressure (the override of a direct-acting relief) [-].
+  double port_relief_override = 0.10;
+  /// The make-up check opens once the chamber is this far below the return line [Pa].
+  double makeup_cracking_pa = 0.03e6;
+  /// Further drop across the open make-up check at the port's rated flow (linear) [Pa].
+  double makeup_dp_pa = 0.1e6;
+  /// Laminar seat leakage of each port's relief + make-up pair, port -> tank [m^3/(s Pa)].
+  double port_valve_leakage_m3_s_pa = 5e-15;
 };
 
 enum class SensorAxis : std::uint8_t { kPitch = 0, kRoll = 1 };

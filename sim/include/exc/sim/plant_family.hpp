@@ -71,6 +71,19 @@ inline constexpr PublishedRange kSettleTime{0.0, 1.5, "a short bounce: settled w
 inline constexpr PublishedRange kResidualAmplitude{0.0, 0.6, "first bounce <= 0.6 deg (docs/PLANT.md)"};
 /// Boom drift at zero duty, loaded arm [deg/min] (docs/PLANT.md: shop-manual cylinder drift limits).
 inline constexpr PublishedRange kDrift{0.0, 0.5, "cylinder drift of a few mm per minute at most"};
+/// Full-speed mid-stroke stops (exc-bench plant_realism; argued in docs/PLANT.md "Stops").
+/// Coast: the spool closes over its dead time and about two lags (0.15-0.25 s) while the joint
+/// decelerates against its port relief, so a joint at 0.4-0.8 rad/s travels a few degrees.
+inline constexpr PublishedRange kStopCoast{0.0, 5.0, "a few deg: speed x valve closing time / 2 + relief stop"};
+/// Fall-back after the coast: the holding chamber is compressed from tank to holding pressure
+/// (V dp / beta); with make-up checks it starts at tank, not at a vacuum.
+/// Negative: the joint crept on after its first turn instead (no fall-back).
+inline constexpr PublishedRange kStopFallBack{-0.5, 1.0, "holding chamber recompressed from tank: <= 1 deg"};
+/// Damping ratio of a cylinder-load mode with cross-port relief, leakage and seal friction.
+inline constexpr PublishedRange kStopDamping{0.1, 0.3, "valve-controlled cylinder with load: 0.1-0.3"};
+/// Lowest chamber pressure over strokes and stops [MPa]: make-up checks hold every chamber near
+/// tank (0.2 MPa minus 0.02-0.05 cracking minus the drop at the make-up flow).
+inline constexpr PublishedRange kMinChamberPressure{0.05, 1.0, "make-up checks: tank - cracking - flow drop"};
 }  // namespace published
 
 }  // namespace exc::sim
