@@ -179,11 +179,16 @@ bool Inclinometer::update(std::int64_t now_ns, double dt_s, const std::array<dou
       p = in_plane + common_.noise_rad * rng_.gaussian();
       o = out_of_plane + common_.noise_rad * rng_.gaussian();
     }
+    // A real sensor's output is its angle in [-180, 180] deg: the bias, a jump and the noise are
+    // added inside the sensor, before its output wraps (a link near the seam must not read 180.5
+    // deg, nor a jump take it to -225 deg).
+    p = wrap(sensor_.sign * p);
+    o = wrap(o);
     if (sensor_.axis == SensorAxis::kPitch) {
-      pitch = quantise(sensor_.sign * p);
+      pitch = quantise(p);
       roll = quantise(o);
     } else {
-      roll = quantise(sensor_.sign * p);
+      roll = quantise(p);
       pitch = quantise(o);
     }
     last_pitch_ = pitch;

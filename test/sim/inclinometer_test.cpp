@@ -67,6 +67,36 @@ TEST(Inclinometer, StaticAngleOnTheConfiguredAxisAndSign) {
   EXPECT_NEAR(r.pitch_rad, 0.0, ic.quant_rad);  // the other axis: level
 }
 
+TEST(Inclinometer, OutputWrapsToPlusMinus180LikeARealSensor) {
+  // A bucket link turns through the +-180 deg seam of its sensor (a link at +135 deg with a sign
+  // -1 mounting, or past the vertical): a real inclinometer's output is its angle in [-180, 180]
+  // deg, never -225 deg; the J1939 SSI2 range (-250 .. +251 deg) would carry either, so the
+  // wrapping is the sensor's, not the encoder's.
+  for (const InclinometerModel model : {InclinometerModel::kFused, InclinometerModel::kAccelerometer}) {
+    for (const int sign : {1, -1}) {
+      for (double deg = 100.0; deg <= 260.0; deg += 20.0) {
+        InclinometerConfig ic;
+        ic.model = model;
+        ic.noise_rad = 0.0;
+        SensorConfig sc = bucket_like();
+        sc.sign = sign;
+        sc.bias_rad = 0.5 * kDeg;  // a bias must not push the output past the seam either
+        Inclinometer s(sc, ic, 7);
+        const double phi = deg * kDeg;
+        s.reset(gravity_at(phi));
+        const Collected c = run(s, 0.5, gravity_at(phi));
+        ASSERT_FALSE(c.frames.empty());
+        exc::can::SlopeReading r;
+        ASSERT_EQ(exc::can::decode_ssi2(c.frames.back(), r), exc::can::DecodeStatus::kOk);
+        const double expect = std::remainder(sign * (phi + sc.bias_rad), 2.0 * 3.14159265358979323846);
+        EXPECT_LE(std::abs(r.roll_rad), 3.14159265358979323846 + ic.quant_rad) << deg << " sign " << sign;
+        EXPECT_NEAR(std::remainder(r.roll_rad - expect, 2.0 * 3.14159265358979323846), 0.0, 3.0 * ic.quant_rad)
+            << deg << " sign " << sign;
+      }
+    }
+  }
+}
+
 TEST(Inclinometer, OwnPhaseAndCanDelay) {
   InclinometerConfig ic;
   Inclinometer s(bucket_like(), ic, 7);
