@@ -218,7 +218,8 @@ Stop joint_stop(Bench& b, int j, double duty, bool watchdog) {
         static_cast<int>(std::min(1500.0, 0.45 * (b.lim.upper[0] - b.lim.lower[0]) / 0.7 * 1e3));
     b.run(drive_ms, d, [&](const sim::Truth& t) { return watch(t), true; });
   } else {
-    b.run(4000, d, [&](const sim::Truth& t) { return watch(t), up ? t.theta_rad[ju] < mid : t.theta_rad[ju] > mid; });
+    b.run(4000, d,
+          [&](const sim::Truth& t) { return watch(t), up ? t.theta_rad[ju] < mid : t.theta_rad[ju] > mid; });
   }
   const sim::Truth at_cut = b.rig.sim.truth();
   const double th0 = at_cut.theta_rad[ju];
@@ -259,7 +260,9 @@ Stop joint_stop(Bench& b, int j, double duty, bool watchdog) {
   s.amplitude_deg = ext.size() >= 2 ? 0.5 * std::abs(th[ext[0]] - th[ext[1]]) / kDeg : 0.0;
   if (ext.size() >= 3)
     s.frequency_hz = 1.0 / ((static_cast<double>(ext[2]) - static_cast<double>(ext[0])) * 1e-3);
-  if (ext.size() >= 3) {
+  // zeta from a bounce that is there: below 0.05 deg the 'peaks' are the creep of friction and
+  // leakage, and their ratio says nothing about a damping ratio.
+  if (ext.size() >= 3 && s.amplitude_deg >= 0.05) {
     const double x1 = std::abs(th[ext[0]] - final), x3 = std::abs(th[ext[2]] - final);
     if (x3 > 0 && x1 > x3) {
       const double dlt = std::log(x1 / x3);
@@ -274,6 +277,26 @@ Stop joint_stop(Bench& b, int j, double duty, bool watchdog) {
   }
   if (watchdog && !b.rig.enable()) throw std::runtime_error("plant_realism: the PLC did not re-enable");
   return s;
+}
+
+// The bucket pressed against its curl stop at full duty for 1 s, the spool centred for 3 s, then a
+// full dump: the bore pressure pressed and 3 s later (what leakage drains of the trapped oil) and
+// the dump's peak speed in its first 0.8 s.
+struct Trapped {
+  double pressed_pa = NAN, after_3s_pa = NAN, dump_peak_rad_s = NAN;
+};
+Trapped trapped_curl(Bench& b) {
+  std::array<double, 3> pose = b.pose_for(2);
+  pose[2] = b.lim.upper[2] - 0.3;
+  b.rest(pose);
+  Trapped r;
+  b.run(2500, {0, 0, 1.0}, [&](const sim::Truth& t) { return r.pressed_pa = t.p_a_pa[2], true; });
+  b.run(3000, {0, 0, 0}, [&](const sim::Truth& t) { return r.after_3s_pa = t.p_a_pa[2], true; });
+  double peak = 0.0;
+  b.run(800, {0, 0, -1.0},
+        [&](const sim::Truth& t) { return peak = std::max(peak, std::abs(t.omega_rad_s[2])), true; });
+  r.dump_peak_rad_s = peak;
+  return r;
 }
 
 }  // namespace
@@ -340,13 +363,19 @@ Result run_plant_realism(const Options& o) {
     double joint_zeta = INFINITY, joint_settle = 0.0;
     for (double duty : {1.0, -1.0}) {
       const Stop s = joint_stop(b, j, duty, false);
-      const std::string key = std::string(kJointName[ju]) + "_" + (duty > 0 ? kUpName[ju] : kDownName[ju]) + "_stop";
+      const std::string key =
+          std::string(kJointName[ju]) + "_" + (duty > 0 ? kUpName[ju] : kDownName[ju]) + "_stop";
       rows.push_back({key + "_residual_amplitude", "deg", s.amplitude_deg, pub::kResidualAmplitude, 2});
       rows.push_back({key + "_residual_frequency", "hz", s.frequency_hz, any, 2});
       rows.push_back({key + "_damping_ratio", "", s.damping, pub::kStopDamping, 2});
       rows.push_back({key + "_settle_time", "s", s.settle_s, pub::kSettleTime, 2});
       rows.push_back({key + "_ringout_time", "s", s.ringout_s, any, 2});
       rows.push_back({key + "_coast", "deg", s.coast_deg, pub::kStopCoast, 2});
+      // What the spool's closing alone lets through: a dead time then a first-order lag pass
+      // speed x (dead time + lag) of travel after the cut, before any pressure decelerates.
+      const sim::ValveConfig& vj = cfg.valves[ju];
+      rows.push_back({key + "_coast_valve_closing", "deg",
+                      s.speed_before * (vj.dead_time_s + vj.spool_tau_s) / kDeg, any, 2});
       rows.push_back({key + "_fall_back", "deg", s.fall_back_deg, pub::kStopFallBack, 2});
       rows.push_back({key + "_speed_before", "rad_s", s.speed_before, any, 2});
       rows.push_back({key + "_min_chamber_pressure", "mpa", s.p_min_pa / 1e6, chamber, 3});
@@ -357,11 +386,18 @@ Result run_plant_realism(const Options& o) {
       if (std::isfinite(s.damping)) joint_zeta = std::min(joint_zeta, s.damping);
       joint_settle = std::max(joint_settle, s.settle_s);
     }
-    rows.push_back({std::string(kJointName[ju]) + "_stop_zeta", "", std::isfinite(joint_zeta) ? joint_zeta : NAN,
-                    pub::kStopDamping, 2});
+    rows.push_back({std::string(kJointName[ju]) + "_stop_zeta", "",
+                    std::isfinite(joint_zeta) ? joint_zeta : NAN, pub::kStopDamping, 2});
     rows.push_back({std::string(kJointName[ju]) + "_stop_settle", "s", joint_settle, pub::kSettleTime, 2});
     zeta_min = std::min(zeta_min, joint_zeta);
     settle_max = std::max(settle_max, joint_settle);
+  }
+  {
+    const Trapped tr = trapped_curl(b);
+    rows.push_back({"bucket_curl_pressed_bore_pressure", "mpa", tr.pressed_pa / 1e6, any, 1});
+    rows.push_back({"bucket_curl_trapped_bore_pressure_after_3s", "mpa", tr.after_3s_pa / 1e6, any, 1});
+    rows.push_back(
+        {"bucket_dump_after_pressed_curl_peak_speed", "rad_s", tr.dump_peak_rad_s, pub::kBucketPeakSpeed, 2});
   }
   rows.push_back({"stop_zeta_min", "", std::isfinite(zeta_min) ? zeta_min : NAN, pub::kStopDamping, 2});
   rows.push_back({"stop_settle_max", "s", settle_max, pub::kSettleTime, 2});

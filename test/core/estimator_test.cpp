@@ -151,5 +151,40 @@ TEST(Estimator, ALinkCrossingThePlusMinusPiSeamIsNotAJump) {
   EXPECT_LT(worst_rate_error, 1e-6);
 }
 
+TEST(Estimator, ABucketSweepingThroughTheSensorSeamGivesAContinuousTheta) {
+  // The plant's bucket sensor wraps its output to +-180 deg as a real one does: a bucket sweeping
+  // through the seam reads +179 deg, then -179 deg. theta_3 (Eq. 1) must follow the truth through
+  // it without a step, and the sensor must not be judged to have jumped.
+  EstimatorConfig c = config();
+  Estimator e(c);
+  bool crossed = false;
+  double last_raw = 0.0, worst = 0.0, worst_rate = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    const double t = k * 0.01;
+    // A curling bucket: phi_3 = theta_1 + theta_2 - pi - theta_3 + ... passes -180 deg near
+    // theta_3 = 1.96 rad.
+    const JointVector truth{0.3, 1.6, 1.5 + 0.5 * t};
+    const SensorAngles phi = sensors_from_joint_angles(c.arm, truth, 0.01);
+    const std::int64_t ts = static_cast<std::int64_t>(t * 1e9);
+    for (int s = 0; s < 4; ++s) {
+      const double raw = std::remainder(phi[s], 2.0 * M_PI);  // what the SSI2 frame carries
+      if (s == kBucketSensor) {
+        if (k > 0 && std::abs(raw - last_raw) > M_PI) crossed = true;
+        last_raw = raw;
+      }
+      e.add_sample(static_cast<Sensor>(s), {raw, ts, false});
+    }
+    const EstimatedState& st = e.update(ts + kMs, {false, false, true});
+    ASSERT_NE(st.health[kBucketSensor], SensorHealth::kJump) << "sample " << k;
+    if (k > 8) {
+      worst = std::max(worst, std::abs(st.theta[2] - truth[2]));  // no 2 pi step hidden either
+      worst_rate = std::max(worst_rate, std::abs(st.omega[2] - 0.5));
+    }
+  }
+  EXPECT_TRUE(crossed) << "the sweep did not cross the +-180 deg seam";
+  EXPECT_LT(worst, 0.01);
+  EXPECT_LT(worst_rate, 0.01);
+}
+
 }  // namespace
 }  // namespace exc::core

@@ -90,7 +90,8 @@ TEST(Inclinometer, OutputWrapsToPlusMinus180LikeARealSensor) {
         ASSERT_EQ(exc::can::decode_ssi2(c.frames.back(), r), exc::can::DecodeStatus::kOk);
         const double expect = std::remainder(sign * (phi + sc.bias_rad), 2.0 * 3.14159265358979323846);
         EXPECT_LE(std::abs(r.roll_rad), 3.14159265358979323846 + ic.quant_rad) << deg << " sign " << sign;
-        EXPECT_NEAR(std::remainder(r.roll_rad - expect, 2.0 * 3.14159265358979323846), 0.0, 3.0 * ic.quant_rad)
+        EXPECT_NEAR(std::remainder(r.roll_rad - expect, 2.0 * 3.14159265358979323846), 0.0,
+                    3.0 * ic.quant_rad)
             << deg << " sign " << sign;
       }
     }

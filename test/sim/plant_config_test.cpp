@@ -108,6 +108,20 @@ TEST(PlantConfig, RodMustBeThinnerThanBore) {
   EXPECT_EQ(e.line(), line_of("rod_m: 0.100"));
 }
 
+TEST(PlantConfig, PortValveKeysLoadAndBadValuesAreNamed) {
+  const PlantConfig c = load_plant(test::plant_file("ze205e"));
+  EXPECT_DOUBLE_EQ(c.hydraulics.port_relief_ratio, 1.08);
+  EXPECT_DOUBLE_EQ(c.hydraulics.makeup_cracking_pa, 0.03e6);
+  auto e = error_after_edit("port_relief_ratio: 1.08", "port_relief_ratio: 0.95");
+  EXPECT_EQ(e.key_path(), "hydraulics.port_relief_ratio") << e.what();
+  EXPECT_EQ(e.line(), line_of("port_relief_ratio: 1.08"));
+  e = error_after_edit("makeup_cracking_pa: 0.03e6", "makeup_cracking_pa: 0.25e6");
+  EXPECT_EQ(e.key_path(), "hydraulics.makeup_cracking_pa") << e.what();
+  // A make-up check that opens only below 0 Pa gauge never opens before the oil cavitates.
+  e = error_after_edit("tank_pressure_pa: 0.2e6", "tank_pressure_pa: 0.02e6");
+  EXPECT_EQ(e.key_path(), "hydraulics.makeup_cracking_pa") << e.what();
+}
+
 TEST(PlantConfig, UnreachableStrokeIsRejected) {
   const auto e = error_after_edit("length_max_m: 3.23", "length_max_m: 4.50");
   EXPECT_NE(e.rule().find("boom cylinder"), std::string::npos) << e.what();

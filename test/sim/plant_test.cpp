@@ -304,7 +304,6 @@ TEST(Plant, DeadZonesSeenFromTheCommandAreInsideThePublishedRange) {
   }
 }
 
-
 // ---- the valve block's make-up checks, port reliefs and trapped-oil leakage ----------------------
 
 namespace valve_block {
@@ -354,8 +353,8 @@ TEST(Plant, MakeUpChecksKeepTheBoomChambersAboveTankThroughAFullSpeedStop) {
     const double floor = p.config().hydraulics.tank_pressure_pa - 0.15e6;
     for (double duty : {1.0, -1.0}) {
       const auto f = valve_block::full_speed_stop(p, duty);
-      std::printf("%s boom stop %+.0f: chambers %.3f .. %.2f MPa, coast %.2f deg\n", name, duty, f.p_min_pa / 1e6,
-                  f.p_max_pa / 1e6, f.coast_deg);
+      std::printf("%s boom stop %+.0f: chambers %.3f .. %.2f MPa, coast %.2f deg\n", name, duty,
+                  f.p_min_pa / 1e6, f.p_max_pa / 1e6, f.coast_deg);
       EXPECT_GE(f.p_min_pa, floor) << name << " " << duty;
     }
   }

@@ -80,10 +80,10 @@ class Hydraulics {
   std::array<int, kJoints> extend_sign_{};
   std::array<double, kJoints> area_a_{};
   std::array<double, kJoints> area_b_{};
-  std::array<double, kJoints> k_out_ext_{};  // meter-out orifice coefficient from B when extending
-  std::array<double, kJoints> k_out_ret_{};  // from A when retracting
-  std::array<double, kJoints> r_line_a_{};   // turbulent line resistance of the A line [Pa/(m^3/s)^2]
-  std::array<double, kJoints> r_line_b_{};   // same, B line
+  std::array<double, kJoints> k_out_ext_{};   // meter-out orifice coefficient from B when extending
+  std::array<double, kJoints> k_out_ret_{};   // from A when retracting
+  std::array<double, kJoints> r_line_a_{};    // turbulent line resistance of the A line [Pa/(m^3/s)^2]
+  std::array<double, kJoints> r_line_b_{};    // same, B line
   std::array<double, kJoints> k_makeup_a_{};  // open make-up check, tank -> A, linear [m^3/(s Pa)]
   std::array<double, kJoints> k_makeup_b_{};  // same, tank -> B
   std::array<double, kJoints> k_relief_a_{};  // open port relief, A -> tank, linear [m^3/(s Pa)]

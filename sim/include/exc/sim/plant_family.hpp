@@ -74,7 +74,8 @@ inline constexpr PublishedRange kDrift{0.0, 0.5, "cylinder drift of a few mm per
 /// Full-speed mid-stroke stops (exc-bench plant_realism; argued in docs/PLANT.md "Stops").
 /// Coast: the spool closes over its dead time and about two lags (0.15-0.25 s) while the joint
 /// decelerates against its port relief, so a joint at 0.4-0.8 rad/s travels a few degrees.
-inline constexpr PublishedRange kStopCoast{0.0, 5.0, "a few deg: speed x valve closing time / 2 + relief stop"};
+inline constexpr PublishedRange kStopCoast{0.0, 5.0,
+                                           "a few deg: speed x valve closing time / 2 + relief stop"};
 /// Fall-back after the coast: the holding chamber is compressed from tank to holding pressure
 /// (V dp / beta); with make-up checks it starts at tank, not at a vacuum.
 /// Negative: the joint crept on after its first turn instead (no fall-back).
