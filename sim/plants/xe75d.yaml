@@ -59,7 +59,7 @@ hydraulics:
   port_relief_override: 0.10          # the relief passes its port's rated flow 10 % above cracking
   makeup_cracking_pa: 0.03e6          # opens 0.03 MPa below tank
   makeup_dp_pa: 0.1e6                 # 0.1 MPa more at the port's rated flow
-  port_valve_leakage_m3_s_pa: 5.0e-15
+  port_valve_leakage_m3_s_pa: 0.0      # poppet seats: leak-free when new
 sensors:
   boom: {address: 0xE2, axis: pitch, sign: 1, alpha_deg: -1.2, position_m: [2.00, 0.30],
          bias_deg: -0.02, other_axis_deg: 0.10, phase_ms: 0.9}

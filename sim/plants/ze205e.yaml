@@ -62,7 +62,7 @@ hydraulics:
   port_relief_override: 0.10          # the relief passes its port's rated flow 10 % above cracking
   makeup_cracking_pa: 0.03e6          # opens 0.03 MPa below tank
   makeup_dp_pa: 0.1e6                 # 0.1 MPa more at the port's rated flow
-  port_valve_leakage_m3_s_pa: 5.0e-15
+  port_valve_leakage_m3_s_pa: 0.0      # poppet seats: leak-free when new
 sensors:                             # alpha_deg is alpha_i of Eq. (1) (exc/core/arm_model.hpp)
   boom: {address: 0xE2, axis: pitch, sign: 1, alpha_deg: 2.1, position_m: [3.00, 0.45],
          bias_deg: 0.03, other_axis_deg: 0.12, phase_ms: 1.3}

@@ -230,15 +230,15 @@ PlantConfig draw_plant(std::uint64_t seed, double mass_kg, bool& ok) {
   // The valve block's port valves, from a stream of their own so every other draw of a seed stays
   // what it was: port reliefs 5-10 % above the main relief (their override 8-15 %), make-up checks
   // cracking 0.02-0.05 MPa below tank with 0.05-0.15 MPa more at the port's rated flow (the valves
-  // are sized by flow, so no size scaling beyond that), seat leakage growing with wear like the
-  // spool lands'.
+  // are sized by flow, so no size scaling beyond that); the poppet seats leak nothing when new and
+  // up to 5e-14 m^3/(s Pa) (half a worn spool land's) at full wear.
   {
     Draw pv(seed ^ 0x9E3779B97F4A7C15ull);
     h.port_relief_ratio = pv.uniform(1.05, 1.10);
     h.port_relief_override = pv.uniform(0.08, 0.15);
     h.makeup_cracking_pa = pv.uniform(0.02e6, 0.05e6);
     h.makeup_dp_pa = pv.uniform(0.05e6, 0.15e6);
-    h.port_valve_leakage_m3_s_pa = 5e-15 * s * (1.0 + 9.0 * wear);
+    h.port_valve_leakage_m3_s_pa = 5e-14 * s * wear;
   }
   c.soil.bucket_capacity_m3 = ref.soil.bucket_capacity_m3 * s * s * s;
   c.soil.load_com_m = scaled(ref.soil.load_com_m, s);

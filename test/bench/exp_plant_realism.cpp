@@ -349,7 +349,7 @@ Result run_plant_realism(const Options& o) {
   }
 
   // Stops: every joint at full duty in both directions, cut mid-stroke (the boom's figures keep
-  // their names of issue 9; the stick's and the bucket's, and the fall-back and chamber pressures,
+  // their earlier names; the stick's and the bucket's, the fall-back and the chamber pressures
   // follow the same pattern).
   const PublishedRange any{0.0, 1e9, "(reported)"};
   const PublishedRange chamber{pub::kMinChamberPressure.lo, pub::kMinChamberPressure.hi,

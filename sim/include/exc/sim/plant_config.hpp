@@ -145,8 +145,9 @@ struct HydraulicConfig {
   double makeup_cracking_pa = 0.03e6;
   /// Further drop across the open make-up check at the port's rated flow (linear) [Pa].
   double makeup_dp_pa = 0.1e6;
-  /// Laminar seat leakage of each port's relief + make-up pair, port -> tank [m^3/(s Pa)].
-  double port_valve_leakage_m3_s_pa = 5e-15;
+  /// Laminar seat leakage of each port's relief + make-up pair, port -> tank [m^3/(s Pa)]: poppet
+  /// seats are leak-free when new (0); worn or contaminated seats leak (the family draws it).
+  double port_valve_leakage_m3_s_pa = 0.0;
 };
 
 enum class SensorAxis : std::uint8_t { kPitch = 0, kRoll = 1 };
