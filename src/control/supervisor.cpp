@@ -59,6 +59,7 @@ const char* validate(const SupervisorConfig& c) noexcept {
   if (!positive_finite(c.max_plausible_rate_rad_s)) {
     return "supervisor: max_plausible_rate_rad_s must be finite and > 0";
   }
+  if (!positive_finite(c.misreading_time_s)) return "supervisor: misreading_time_s must be finite and > 0";
   return nullptr;
 }
 
@@ -72,6 +73,7 @@ SupervisorConfig supervisor_config_from(const core::MachineConfig& m, double pla
   c.max_plausible_rate_rad_s = m.safety.max_sensor_rate_rad_s;
   c.frozen_time_s = m.safety.frozen_time_s;
   c.max_jump_rad = m.safety.max_jump_rad;
+  c.misreading_time_s = m.safety.misreading_time_s;
   c.plc_status_timeout_s = m.plc.status_timeout_s;
   c.cycle_period_s = m.plc.command_period_s;
   c.plausible_range.lower = m.limits.joints.lower.array() - plausible_margin_rad;
@@ -179,21 +181,44 @@ Supervisor::Condition Supervisor::evaluate_conditions(const core::EstimatedState
     }
   }
   // Angles and rates are only meaningful from good sensors; otherwise the sensor fault says it.
-  if (sensors_ok) {
-    for (int j = 0; j < 3; ++j) {
-      const double th = e.theta[j];
-      if (!std::isfinite(th) || th < config_.plausible_range.lower[j] ||
-          th > config_.plausible_range.upper[j]) {
-        const bool low = th < config_.plausible_range.lower[j];
-        add(Fault::kAngleImplausible, j, th,
-            low ? config_.plausible_range.lower[j] : config_.plausible_range.upper[j]);
-      }
+  // Rule 10: joint j's angle and rate come from the sensors of Eq. (1): theta_1 from the boom and
+  // cab sensors, theta_2 from boom and stick, theta_3 from stick and bucket. While one of them is
+  // an accelerometer sensor on a moving link, an implausible value counts once it has persisted.
+  constexpr std::array<std::array<int, 2>, 3> kJointSensors{{{0, 3}, {0, 1}, {1, 2}}};
+  const auto persist_ns = to_ns(config_.misreading_time_s);
+  auto persisted = [&](std::int64_t& since, bool bad, int j) {
+    if (!bad) {
+      since = 0;
+      return false;
     }
-    for (int j = 0; j < 3; ++j) {
-      const double w = e.omega[j];
-      if (!std::isfinite(w) || std::abs(w) > config_.max_plausible_rate_rad_s)
-        add(Fault::kRateImplausible, j, w, config_.max_plausible_rate_rad_s);
+    if (since == 0) since = now;
+    const auto& s = kJointSensors[static_cast<std::size_t>(j)];
+    const bool dynamic =
+        e.dynamic[static_cast<std::size_t>(s[0])] || e.dynamic[static_cast<std::size_t>(s[1])];
+    return !dynamic || now - since > persist_ns;
+  };
+  for (int j = 0; j < 3; ++j) {
+    auto& angle_since = angle_bad_since_ns_[static_cast<std::size_t>(j)];
+    auto& rate_since = rate_bad_since_ns_[static_cast<std::size_t>(j)];
+    if (!sensors_ok) {
+      angle_since = rate_since = 0;
+      continue;
     }
+    const double th = e.theta[j];
+    const bool angle_bad =
+        !std::isfinite(th) || th < config_.plausible_range.lower[j] || th > config_.plausible_range.upper[j];
+    if (persisted(angle_since, angle_bad, j)) {
+      const bool low = th < config_.plausible_range.lower[j];
+      add(Fault::kAngleImplausible, j, th,
+          low ? config_.plausible_range.lower[j] : config_.plausible_range.upper[j]);
+    }
+  }
+  for (int j = 0; j < 3; ++j) {
+    if (!sensors_ok) continue;
+    const double w = e.omega[j];
+    const bool rate_bad = !std::isfinite(w) || std::abs(w) > config_.max_plausible_rate_rad_s;
+    if (persisted(rate_bad_since_ns_[static_cast<std::size_t>(j)], rate_bad, j))
+      add(Fault::kRateImplausible, j, w, config_.max_plausible_rate_rad_s);
   }
   if (!e.valid || estimate_age > slack_ns || estimate_age < -slack_ns)
     add(Fault::kEstimatorInvalid, kNoJoint);

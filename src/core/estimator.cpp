@@ -80,13 +80,85 @@ bool Estimator::add_rate_sample(Sensor s, const RateSample& sample) noexcept {
   return true;
 }
 
+bool Estimator::dynamic(const Channel& c, int i, std::int64_t now_ns,
+                        std::int64_t misreading_ns) const noexcept {
+  return config_.accelerometer[static_cast<std::size_t>(i)] && c.moved &&
+         now_ns - c.moved_ns <= misreading_ns;
+}
+
+bool Estimator::jump_fault(Channel& c, int i, std::int64_t now_ns, bool arm_moving, bool excess, double phi,
+                           std::int64_t misreading_ns) noexcept {
+  if (arm_moving) {
+    c.moved = true;
+    c.moved_ns = now_ns;
+  }
+  if (!dynamic(c, i, now_ns, misreading_ns)) {
+    // A fused sensor, the cab, or an accelerometer sensor on a link that has been still for
+    // misreading_time_s: its reading is the tilt, so an excess is a fault at once. An episode
+    // still open is judged by where the reading landed.
+    bool fault = excess;
+    if (c.episode && !excess) fault = landed_too_far(c, i, now_ns, phi);
+    c.episode = false;
+    c.excess_since_ns = 0;
+    if (!fault) {
+      c.good_phi = phi;
+      c.good_ns = now_ns;
+      c.have_good = true;
+    }
+    return fault;
+  }
+  if (excess) {
+    if (!c.episode) {
+      c.episode = true;
+      if (!c.have_good) {  // no plausible reading yet: the episode starts from this one
+        c.good_phi = phi;
+        c.good_ns = now_ns;
+        c.have_good = true;
+      }
+    }
+    if (c.excess_since_ns == 0) c.excess_since_ns = now_ns;
+    c.plausible_since_ns = 0;
+    // A misreading follows the site's acceleration, which a moving arm does not hold for long; a
+    // sensor that keeps stepping or racing is broken.
+    return now_ns - c.excess_since_ns > misreading_ns;
+  }
+  c.excess_since_ns = 0;
+  if (c.episode) {
+    if (c.plausible_since_ns == 0) c.plausible_since_ns = now_ns;
+    // Closed once plausible for a quarter of the window: the swing of a misreading turns round
+    // within a few frames (its slope passes through zero at the peak), so one plausible update
+    // is no end of it.
+    if (now_ns - c.plausible_since_ns < misreading_ns / 4) return false;
+    c.episode = false;
+    if (landed_too_far(c, i, now_ns, phi)) return true;
+  }
+  c.good_phi = phi;
+  c.good_ns = now_ns;
+  c.have_good = true;
+  return false;
+}
+
+bool Estimator::landed_too_far(const Channel& c, int i, std::int64_t now_ns, double phi) const noexcept {
+  // Where the link can have turned to since the last plausible reading: its fastest rate over the
+  // time since, plus the step a frame may show anyway. Beyond it the reading did not come back: a
+  // real step, not the arm's acceleration.
+  const double dt = static_cast<double>(now_ns - c.good_ns) * 1e-9;
+  const double speed = config_.link_speed_rad_s[static_cast<std::size_t>(i < 3 ? i : 0)];
+  return std::abs(std::remainder(phi - c.good_phi, 2.0 * std::numbers::pi)) >
+         config_.max_jump_rad + speed * dt;
+}
+
 const EstimatedState& Estimator::update(std::int64_t now_ns,
                                         const std::array<bool, 3>& joint_moving) noexcept {
   const auto stale_ns = static_cast<std::int64_t>(config_.stale_periods * config_.sensor_period_s * 1e9);
   const auto frozen_ns = static_cast<std::int64_t>(config_.frozen_time_s * 1e9);
+  const auto misreading_ns = static_cast<std::int64_t>(config_.misreading_time_s * 1e9);
   SensorAngles phi = state_.phi;
   SensorAngles rate = SensorAngles::Zero();
   bool all_ok = true;
+  // Any joint driven shakes the whole arm and the upper structure (the reaction of its cylinder):
+  // every accelerometer sensor may then read acceleration, not only those outboard of the joint.
+  const bool arm_moving = joint_moving[0] || joint_moving[1] || joint_moving[2];
   for (int i = 0; i < kSensorCount; ++i) {
     Channel& c = ch_[static_cast<std::size_t>(i)];
     SensorHealth h = SensorHealth::kOk;
@@ -104,7 +176,8 @@ const EstimatedState& Estimator::update(std::int64_t now_ns,
     } else if (now_ns - c.last_receive_ns > stale_ns) {
       // Judged on when frames arrive: the latency a sensor reports dates its samples, not its link.
       h = SensorHealth::kStale;
-    } else if (c.jumped || (have_fit && std::abs(slope) > max_rate)) {
+    } else if (jump_fault(c, i, now_ns, arm_moving, c.jumped || (have_fit && std::abs(slope) > max_rate),
+                          have_fit ? value : c.last_phi, misreading_ns)) {
       h = SensorHealth::kJump;
     } else if (should_change && now_ns - c.changed_time_ns > frozen_ns) {
       h = SensorHealth::kFrozen;
@@ -115,6 +188,9 @@ const EstimatedState& Estimator::update(std::int64_t now_ns,
       h = SensorHealth::kRateStale;
     }
     c.jumped = false;
+    if (!c.seen || c.error) c.episode = false;  // a sensor that went silent starts afresh
+    state_.dynamic[static_cast<std::size_t>(i)] = dynamic(c, i, now_ns, misreading_ns);
+    state_.misreading[static_cast<std::size_t>(i)] = h == SensorHealth::kOk && c.episode;
     if (!should_change) c.changed_time_ns = c.last_time_ns;  // a still link may repeat its value
     state_.health[static_cast<std::size_t>(i)] = h;
     state_.sample_age_ns[static_cast<std::size_t>(i)] = c.seen ? now_ns - c.last_receive_ns : kNeverHeardNs;

@@ -104,6 +104,8 @@ JointKalmanConfig joint_kalman_config(const MachineConfig& m,
   // the strikes (its output filter attenuates the 10-20 Hz ringing). accel_noise stays 0.5 with
   // rates: 0.25 helped boom and standstill but cost the bucket, 1.5 cost every joint.
   c.rate_noise_rad_s = 0.003;
+  for (std::size_t i = 0; i < 4; ++i)
+    c.accelerometer[i] = m.sensors.sensor[i].model == SensorModel::kAccelerometer;
   return c;
 }
 
@@ -119,6 +121,8 @@ void JointKalman::reset() noexcept {
   p_.setZero();
   spool_ = {0.0, 0.0, 0.0};
   model_speed_ = {0.0, 0.0, 0.0};
+  model_accel_ = {0.0, 0.0, 0.0};
+  artefact_rad_ = {0.0, 0.0, 0.0};
   t_ns_ = 0;
   initialised_ = false;
   queued_ = 0;
@@ -283,6 +287,29 @@ void JointKalman::propagate_covariance(const Vec& x, double dt) noexcept {
   }
 }
 
+void JointKalman::note_artefact(double dt) noexcept {
+  // The acceleration an accelerometer sensor's site sees, from the model's joint accelerations and
+  // rates, with levers from the arm's lengths (where on its link the sensor sits is not in the
+  // machine file: the levers are the far end of each link's share, an upper estimate): the boom
+  // sensor half the boom; the stick sensor the boom, and half the stick; the bucket sensor boom and
+  // stick, and half the pin-to-tip. Tangential |alpha| r and centripetal omega^2 r, over g: the
+  // tilt error it reads. It is held with a decay (the sensor's filter and the arm's ringing carry
+  // it past the acceleration).
+  constexpr double kG = 9.81;
+  const double l1 = c_.arm.l1_m, l2 = c_.arm.l2_m, tip = c_.arm.bucket_tip_m;
+  const std::array<std::array<double, 3>, 3> lever{
+      {{0.5 * l1, 0.0, 0.0}, {l1, 0.5 * l2, 0.0}, {l1 + l2, l2, 0.5 * tip}}};
+  const double keep = std::exp(-dt / c_.artefact_decay_s);
+  for (std::size_t k = 0; k < 3; ++k) {
+    double a = 0.0;
+    for (std::size_t j = 0; j < 3; ++j) {
+      const double w = x_[om(static_cast<int>(j))];
+      a += lever[k][j] * (std::abs(model_accel_[j]) + w * w);
+    }
+    artefact_rad_[k] = std::max(a / kG, artefact_rad_[k] * keep);
+  }
+}
+
 void JointKalman::correct(const Pending& s) noexcept {
   const double age_meas = static_cast<double>(t_ns_ - s.time_ns) * 1e-9;
   if (!(age_meas >= 0.0 && age_meas <= c_.max_sample_age_s)) return;  // too old
@@ -312,8 +339,15 @@ void JointKalman::correct(const Pending& s) noexcept {
   for (int k = 0; k < kCab; ++k) {
     if (hrow[k] != 0.0) ph.noalias() += p_.col(k) * hrow[k];
   }
-  const double sv = hrow.dot(ph) + r;
+  double sv = hrow.dot(ph) + r;
   if (!(sv > 0.0) || !std::isfinite(residual)) return;
+  if (!s.rate && s.sensor < kCabSensor && c_.accelerometer[s.sensor]) {
+    // An accelerometer-only sensor: the artefact the model's motion predicts, and a residual beyond
+    // what that and the filter's spread explain, are variance, not angle (JointKalmanConfig).
+    const double art = artefact_rad_[s.sensor];
+    sv += art * art;
+    sv += c_.misreading_weight * std::max(0.0, residual * residual - 9.0 * sv);
+  }
   // P - ph ph^T / s is symmetric by construction: no re-symmetrising.
   x_.noalias() += (residual / sv) * ph;
   p_.noalias() -= (1.0 / sv) * ph * ph.transpose();
@@ -357,8 +391,12 @@ const JointKalmanState& JointKalman::update(std::int64_t now_ns) noexcept {
     const Pending& s = queue_[static_cast<std::size_t>(i)];
     if (s.time_ns > now_ns) continue;  // stamped in the future: not believable
     if (s.time_ns > t_ns_) {
-      propagate_covariance(x_, static_cast<double>(s.time_ns - t_ns_) * 1e-9);
+      const double dt = static_cast<double>(s.time_ns - t_ns_) * 1e-9;
+      propagate_covariance(x_, dt);
+      const std::array<double, 3> before = model_speed_;
       propagate(x_, spool_, t_ns_, s.time_ns, &model_speed_);
+      for (std::size_t j = 0; j < 3; ++j) model_accel_[j] = (model_speed_[j] - before[j]) / dt;
+      note_artefact(dt);
       t_ns_ = s.time_ns;
     }
     correct(s);

@@ -43,6 +43,9 @@ constexpr std::array<config::Choice<AntiWindup>, 3> kAntiWindupChoices{
 constexpr std::array<config::Choice<VelocityEstimatorKind>, 2> kEstimatorChoices{
     {{"slope", VelocityEstimatorKind::kSlope}, {"kalman", VelocityEstimatorKind::kKalman}}};
 
+constexpr std::array<config::Choice<SensorModel>, 2> kSensorModelChoices{
+    {{"fused", SensorModel::kFused}, {"accelerometer", SensorModel::kAccelerometer}}};
+
 constexpr std::array<config::Choice<bool>, 2> kOnOffChoices{{{"true", true}, {"false", false}}};
 
 constexpr std::array<const char*, 3> kJointNames{"boom", "stick", "bucket"};
@@ -135,6 +138,10 @@ void describe_machine(V& v, MachineConfig& c) {
         v.real("period_s", s.period_s, open_closed(0, 1, kSeconds), "transmit period");
         // Optional so that files written before the key load (as false: angles only).
         v.choice("rate_frame", s.rate_frame, kOnOffChoices, "true | false: also sends ARI (PGN 61482)",
+                 config::kOptional);
+        // Optional so that files written before the key load (as fused: the sensor they assumed).
+        v.choice("model", s.model, kSensorModelChoices,
+                 "fused (accelerometer + gyro) | accelerometer (no gyro: reads acceleration as tilt)",
                  config::kOptional);
       });
     }
@@ -313,6 +320,10 @@ void describe_machine(V& v, MachineConfig& c) {
            "implausible step between frames");
     v.real("frozen_time_s", c.safety.frozen_time_s, open_closed(0, 600, kSeconds),
            "unchanged while moving -> frozen");
+    // Optional so that files written before the key load (with the default).
+    v.real("misreading_time_s", c.safety.misreading_time_s, open_closed(0, 10, kSeconds),
+           "an accelerometer-only sensor may read implausibly this long while its link moves and after",
+           config::kOptional);
     v.real("teleop_timeout_s", c.safety.teleop_timeout_s, open_closed(0, 10, kSeconds),
            "teleop command too old -> stop");
     v.integer("consecutive_overruns_fault", c.safety.consecutive_overruns_fault, 1, 1000,
@@ -522,6 +533,10 @@ const char* to_string(SlopeAxis a) noexcept {
   return a == SlopeAxis::kRoll ? "roll" : "pitch";
 }
 
+const char* to_string(SensorModel m) noexcept {
+  return m == SensorModel::kAccelerometer ? "accelerometer" : "fused";
+}
+
 JointModels nominal_joint_models() {
   // plant-parameters.md, 20 t class: boom ~0.4 rad/s up / 0.7 down, stick 0.6-0.85 (out is the
   // cylinder's faster rod-side stroke), bucket ~0.8 curl / faster dump.
@@ -545,8 +560,18 @@ EstimatorConfig estimator_config(const MachineConfig& config) noexcept {
   e.max_jump_rad = config.safety.max_jump_rad;
   e.max_rate_rad_s = config.safety.max_sensor_rate_rad_s;
   e.frozen_time_s = config.safety.frozen_time_s;
-  for (std::size_t i = 0; i < e.rate_frames.size(); ++i)
+  for (std::size_t i = 0; i < e.rate_frames.size(); ++i) {
     e.rate_frames[i] = config.sensors.sensor[i].rate_frame;
+    e.accelerometer[i] = config.sensors.sensor[i].model == SensorModel::kAccelerometer;
+  }
+  e.misreading_time_s = config.safety.misreading_time_s;
+  // The fastest each link can turn: the sum of the soft speed limits of the joints inboard of it
+  // (the limits stage caps every command at them), with a quarter for a load or gravity overrun.
+  for (std::size_t i = 0; i < 3; ++i) {
+    double v = 0.0;
+    for (std::size_t j = 0; j <= i; ++j) v += config.limits.max_speed_rad_s(static_cast<Eigen::Index>(j));
+    e.link_speed_rad_s[i] = 1.25 * v;
+  }
   return e;
 }
 

@@ -69,7 +69,10 @@ ControlLoop::ControlLoop(const core::MachineConfig& machine, can::CanBus& bus, C
       plc_(machine.plc),
       supervisor_(checked_supervisor_config(machine)),
       modes_(machine.joint_model, machine.arm, mode_manager_settings(machine)),
-      tasks_(machine, modes_, counts_.tasks_accepted, counts_.tasks_rejected) {}
+      tasks_(machine, modes_, counts_.tasks_accepted, counts_.tasks_rejected) {
+  for (const core::SensorMapping& s : machine.sensors.sensor)
+    any_accelerometer_ = any_accelerometer_ || s.model == core::SensorModel::kAccelerometer;
+}
 
 std::array<std::uint32_t, 9> ControlLoop::rx_ids(const core::MachineConfig& machine) noexcept {
   const SensorFrontend frontend(machine.sensors);
@@ -296,6 +299,15 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   if (machine_.velocity_estimate.kind == core::VelocityEstimatorKind::kKalman && kf.valid &&
       kf.omega.allFinite()) {
     control_est_.omega = kf.omega;
+  }
+  // Accelerometer-only sensors read the arm's acceleration as tilt (tens of degrees at a hard start
+  // or stop): the angles control uses come from the Kalman filter, which weighs those readings by
+  // the artefact the valve model predicts (core::JointKalmanConfig::accelerometer), once every
+  // sensor is healthy. The supervisor keeps judging the sensors' own readings.
+  if (any_accelerometer_ && est.valid && kf.valid && kf.theta.allFinite()) {
+    control_est_.theta = kf.theta;
+    control_est_.omega = kf.omega;
+    control_est_.pose = core::forward_kinematics(machine_.arm, kf.theta);
   }
 
   // 3. Commands.

@@ -223,6 +223,7 @@ class ControlLoop {
   StateSink& sink_;
   core::Estimator estimator_;
   core::JointKalman kalman_;
+  bool any_accelerometer_ = false;  ///< a sensor is accelerometer-only: control takes the Kalman angles
   core::EstimatedState control_est_{};
   SensorFrontend frontend_;
   PlcLink plc_;

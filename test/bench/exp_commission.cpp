@@ -78,9 +78,15 @@ bool is_nominal(const core::MachineConfig& m) {
          m.provenance.joint_model.source == "nominal";
 }
 
-Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfig& nominal,
+Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfig& nominal_file,
                          std::uint64_t seed) {
   const std::int64_t t0 = monotonic_ns();
+  // What kind of inclinometer is mounted is the installer's knowledge, like its address: a nominal
+  // file given for a plant whose sensors are accelerometer-only says so (sensors.*.model).
+  core::MachineConfig nominal = nominal_file;
+  if (plant.inclinometer.model == sim::InclinometerModel::kAccelerometer) {
+    for (core::SensorMapping& s : nominal.sensors.sensor) s.model = core::SensorModel::kAccelerometer;
+  }
   Commissioning c;
   c.nominal = nominal;
   const std::string date = calib::utc_date_today();

@@ -56,6 +56,11 @@
 //      with the deadman (rule 6) is under the same rule: tasks are driven with centred sticks.
 //   7. motion_allowed also needs the PLC to report enabled (the valves ignore us otherwise); while
 //      we wait for it, the inhibit is kPlcNotEnabled.
+//  10. Sensors without a gyro: a joint whose angle comes from an accelerometer-only sensor that is
+//      dynamic (its link commanded to move within misreading_time_s) may read an implausible angle
+//      or rate for a while (the arm's own acceleration read as tilt): that condition is a fault
+//      once it has lasted misreading_time_s without a break; otherwise, and always for fused
+//      sensors, at once. The estimator bounds the sensor's own misreading (core::Estimator).
 //   Limits (soft joint, velocity, workspace) are enforced on every command by exc/control/limits.hpp,
 //   not latched here.
 #pragma once
@@ -138,7 +143,11 @@ struct SupervisorConfig {
                                     core::JointVector(1.38, 2.81, 2.7)};  ///< beyond -> implausible [rad]
   double max_plausible_rate_rad_s =
       core::SafetyConfig{}.max_sensor_rate_rad_s;  ///< |omega| above -> implausible [rad/s]
-  bool automation_requires_deadman = true;         ///< automation needs a fresh teleop deadman too
+  /// While a joint's angle or rate comes from an accelerometer-only sensor that is dynamic
+  /// (core::EstimatedState::dynamic), its implausible angle or rate is a fault only once it has
+  /// lasted this long without a break (the machine file's safety.misreading_time_s) [s].
+  double misreading_time_s = core::SafetyConfig{}.misreading_time_s;
+  bool automation_requires_deadman = true;  ///< automation needs a fresh teleop deadman too
   /// Modes the caller has a controller for (bit i = Mode i); a request for another mode is refused
   /// as kInvalidRequest instead of being granted and driving nothing.
   std::uint32_t drivable_modes = 0xFFFFFFFFu;
@@ -217,6 +226,9 @@ class Supervisor {
   bool automation_blocked_ = false;     ///< a stopped automation request must go to kNeutral first
   bool have_time_ = false;
   std::int64_t last_now_ns_ = 0;
+  /// Rule 10: since when joint j's angle / rate has been implausible without a break (0 = it is not).
+  std::array<std::int64_t, 3> angle_bad_since_ns_{};
+  std::array<std::int64_t, 3> rate_bad_since_ns_{};
 };
 
 }  // namespace exc::control

@@ -64,6 +64,11 @@ struct SafetyConfig {
   double max_jump_rad = 0.15009831567151236;  ///< larger steps between two frames are implausible
                                               ///< [rad] (YAML max_jump_deg, default 8.6 deg)
   double frozen_time_s = 0.5;                 ///< unchanged reading this long while commanded to move [s]
+  /// An accelerometer-only inclinometer (sensors.<s>.model: accelerometer) reads its site's
+  /// acceleration as tilt: while its link is commanded to move, and this long after, an
+  /// implausible step or rate of it is a misreading as long as it lasts at most this long and the
+  /// reading then lands where the link can have turned to; beyond, a fault (docs/SAFETY.md) [s].
+  double misreading_time_s = 1.0;
   double teleop_timeout_s = 0.2;       ///< teleop command older than this (local receive time) -> stop [s]
   int consecutive_overruns_fault = 2;  ///< this many missed cycles in a row -> fault
 };

@@ -72,6 +72,13 @@ struct EstimatedState {
   /// [ns]; kNeverHeardNs otherwise.
   std::array<std::int64_t, kSensorCount> rate_age_ns{kNeverHeardNs, kNeverHeardNs, kNeverHeardNs,
                                                      kNeverHeardNs};
+  /// An accelerometer-only sensor (EstimatorConfig::accelerometer) while any joint was commanded to
+  /// move within misreading_time_s: its reading may be its site's acceleration, so an implausible step
+  /// or rate of it (and the joint angles and rates made from it) is judged by persistence.
+  std::array<bool, kSensorCount> dynamic{};
+  /// Such a sensor's reading is implausible now and tolerated as a misreading (an episode, bounded
+  /// by misreading_time_s and by where the reading lands: Estimator). Health stays kOk meanwhile.
+  std::array<bool, kSensorCount> misreading{};
   /// Every sensor kOk: theta, omega and pose may be used for control. While a sensor has never
   /// been heard, the angles that depend on it, and the pose, are NaN (unknown), not a guess.
   bool valid = false;
@@ -95,6 +102,14 @@ struct EstimatorConfig {
   /// Sensors the machine file says also send angular-rate frames (sensors.*.rate_frame): their
   /// rate stream is judged for staleness and plausibility like their angles.
   std::array<bool, 4> rate_frames{};
+  /// Sensors the machine file says are accelerometer-only (sensors.*.model: accelerometer).
+  std::array<bool, 4> accelerometer{};
+  /// SafetyConfig::misreading_time_s [s].
+  double misreading_time_s = SafetyConfig{}.misreading_time_s;
+  /// The fastest the boom, stick and bucket link can turn [rad/s]: where an accelerometer sensor's
+  /// reading may land after a misreading (estimator_config: the soft speed limits inboard, +25 %);
+  /// the cab sensor's bound is the boom link's (the upper structure rocks with the arm).
+  std::array<double, 3> link_speed_rad_s{1.0, 2.25, 4.75};
 };
 
 /// phi -> theta (Eq. 1), omega, pose (Eq. 2) and sensor health, once per control cycle.
@@ -102,6 +117,19 @@ struct EstimatorConfig {
 /// Velocities come from a least-squares slope over each sensor's own recent samples, at its own
 /// time stamps (the four sensors run on their own phases), combined by the derivative of Eq. (1):
 /// omega_1 = phi1' - phi4', omega_2 = phi2' - phi1', omega_3 = phi2' - phi3'.
+///
+/// Jump and rate rules. A fused sensor: a step beyond max_jump_rad between two frames, or a fitted
+/// rate beyond its bound, is kJump at the next update. An accelerometer-only sensor reads its
+/// site's acceleration a as tilt (about a/g rad through its filter; tens of degrees, and steps
+/// beyond 90 deg per frame, at a hard start or stop), so while it is `dynamic` (any joint
+/// commanded to move now or within misreading_time_s: one cylinder shakes the whole arm and the
+/// upper structure) such an excess opens a misreading
+/// episode instead. The episode is a fault (kJump) when the excess lasts longer than
+/// misreading_time_s without a break, or when, once the reading has been plausible for a quarter
+/// of misreading_time_s (or the link is no longer dynamic), it lands further from where it was
+/// before the episode than max_jump_rad plus link_speed_rad_s times the episode's duration: a
+/// misreading comes back, a step stays. Outside the dynamic window the fused rule applies. The
+/// frozen rule is the same for both.
 class Estimator {
  public:
   explicit Estimator(const EstimatorConfig& config) noexcept;
@@ -138,7 +166,25 @@ class Estimator {
     bool rate_seen = false;             // an accepted angular-rate frame since reset
     std::int64_t rate_receive_ns = 0;   // receive time of the newest one
     std::int64_t first_receive_ns = 0;  // receive time of the first angle (the rate stream's grace)
+    // Accelerometer-only sensors: the misreading episode (see the class comment).
+    bool moved = false;                   // its link has been commanded to move since reset
+    std::int64_t moved_ns = 0;            // the last update at which it was
+    bool episode = false;                 // a misreading episode is open
+    std::int64_t excess_since_ns = 0;     // start of the current unbroken excess (0 = none)
+    std::int64_t plausible_since_ns = 0;  // the reading plausible again since (episode open)
+    double good_phi = 0.0;                // the reading at the last plausible update outside episodes
+    std::int64_t good_ns = 0;             // and when
+    bool have_good = false;
   };
+
+  /// Channel i is an accelerometer sensor whose link was commanded to move within the window.
+  [[nodiscard]] bool dynamic(const Channel& c, int i, std::int64_t now_ns,
+                             std::int64_t misreading_ns) const noexcept;
+  /// The jump / rate verdict of one update (the class comment's rules); `excess` is the fused rule's
+  /// verdict, phi the reading now.
+  bool jump_fault(Channel& c, int i, std::int64_t now_ns, bool arm_moving, bool excess, double phi,
+                  std::int64_t misreading_ns) noexcept;
+  [[nodiscard]] bool landed_too_far(const Channel& c, int i, std::int64_t now_ns, double phi) const noexcept;
 
   EstimatorConfig config_;
   std::array<Channel, kSensorCount> ch_;

@@ -69,6 +69,16 @@ struct JointKalmanConfig {
   double gain_max = 1.6;
   double cab_noise = 0.01;        ///< c's random walk [rad / sqrt(s)]
   double max_sample_age_s = 0.1;  ///< older samples are dropped [s]
+  /// Accelerometer-only sensors (sensors.*.model: accelerometer), boom, stick, bucket, cab. Their
+  /// angle reads the site's acceleration a as tilt (about a/g rad), so their variance grows by the
+  /// artefact the model's own joint accelerations and rates predict at the site (a lever of the
+  /// link lengths, Correction below) and by misreading_weight times the residual's excess over its
+  /// expected spread: a reading far from the valve model is mostly acceleration, and its pull on the
+  /// estimate stays bounded (ph / (misreading_weight residual)) until the model's own uncertainty
+  /// has grown to match it.
+  std::array<bool, 4> accelerometer{};
+  double misreading_weight = 4.0;  ///< [1]
+  double artefact_decay_s = 0.1;   ///< the predicted artefact's hold-off (the sensor's filter, ringing) [s]
 };
 
 /// nullptr when c is usable, otherwise a static message naming the bad field.
@@ -139,6 +149,8 @@ class JointKalman {
   /// Predicts p_ over dt_s from the mean x (the Jacobian at x, the model speeds m).
   void propagate_covariance(const Vec& x, double dt_s) noexcept;
   void correct(const Pending& p) noexcept;
+  /// Updates artefact_rad_ from model_accel_ and the rates after a step of dt_s.
+  void note_artefact(double dt_s) noexcept;
   void publish(std::int64_t now_ns, const Vec& x) noexcept;
 
   JointKalmanConfig c_;
@@ -147,7 +159,9 @@ class JointKalman {
   Vec x_ = Vec::Zero();
   Mat p_ = Mat::Zero();
   std::array<double, 3> spool_{};
-  std::array<double, 3> model_speed_{};  // Eq. (9) at the newest mean step, for the Jacobian [rad/s]
+  std::array<double, 3> model_speed_{};   // Eq. (9) at the newest mean step, for the Jacobian [rad/s]
+  std::array<double, 3> model_accel_{};   // its change per second over the newest step [rad/s^2]
+  std::array<double, 3> artefact_rad_{};  // the accelerometer artefact expected per link sensor [rad]
   std::int64_t t_ns_ = 0;
   bool initialised_ = false;
   std::array<Pending, kQueueCapacity> queue_{};

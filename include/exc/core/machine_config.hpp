@@ -81,6 +81,16 @@ enum class SlopeAxis : std::uint8_t {
 [[nodiscard]] const char* to_string(SlopePgn p) noexcept;
 [[nodiscard]] const char* to_string(SlopeAxis a) noexcept;
 
+/// How an inclinometer gets its angle (YAML sensors.<s>.model). It decides how the supervisor's
+/// plausibility rules and the estimator read it (docs/SENSORS.md, docs/SAFETY.md).
+enum class SensorModel : std::uint8_t {
+  kFused = 0,          ///< YAML: fused — accelerometer + gyro fused inside the sensor (dynamic)
+  kAccelerometer = 1,  ///< YAML: accelerometer — no gyro: reads its site's acceleration a as tilt
+                       ///< (about a/g rad, through the sensor's filter) while the link moves
+};
+
+[[nodiscard]] const char* to_string(SensorModel m) noexcept;
+
 /// Mapping of one inclinometer to phi_i of Eq. (1): phi_i = sign * (reading of `axis`).
 struct SensorMapping {
   std::uint8_t source_address = 0xE2;  ///< J1939 source address, 0..253
@@ -93,6 +103,9 @@ struct SensorMapping {
   /// daemon feeds the in-plane rate (same axis and sign) to the velocity estimate, and a missing
   /// rate stream is a stale sensor (docs/SENSORS.md).
   bool rate_frame = false;
+  /// What the sensor is (YAML model, optional, default fused: files written before the key load as
+  /// the sensor they were written for).
+  SensorModel model = SensorModel::kFused;
 };
 
 /// The four inclinometers, indexed by exc::core::Sensor (boom, stick, bucket, cab). The defaults
