@@ -36,6 +36,12 @@ if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJo
     LIBS exc_bench_rig exc_calib_collect
     LABELS calib sim)
 
+  # Accelerometer-only inclinometers: commissioning end to end and the sensor faults' bounds.
+  exc_add_test(exc_calib_accelerometer_sensors_test
+    SOURCES accelerometer_sensors_test.cpp
+    LIBS exc_bench_rig exc_calib_collect
+    LABELS calib sim safety)
+
   # The LCM link against the daemon's own LCM side and loop, in-process over memq:// (real time).
   exc_add_test(exc_calib_lcm_link_test
     SOURCES lcm_link_test.cpp

@@ -587,6 +587,43 @@ TEST(SupervisorSensors, ImplausibleRateFaultsThatJoint) {
   EXPECT_EQ(r.out.fault_joint, 2);
 }
 
+// Rule 10: an accelerometer-only sensor on a moving arm may read an implausible angle or rate for
+// up to misreading_time_s; beyond that, and at once for a fused (or a still) sensor, it is a fault.
+TEST(SupervisorSensors, AnImplausibleRateFromADynamicAccelerometerSensorFaultsOnlyOnceItPersists) {
+  Rig r;
+  r.engage();
+  const double window = SupervisorConfig{}.misreading_time_s;
+  const int cycles = static_cast<int>(std::lround(window * 1e9 / static_cast<double>(kCycle)));
+  r.est.dynamic[2] = true;  // the bucket sensor: theta_3 and its rate come from stick and bucket
+  r.est.omega[2] = 6.0;
+  r.steps(cycles);
+  EXPECT_TRUE(r.out.motion_allowed) << to_string(r.out.inhibit);
+  r.steps(2);
+  expect_stopped(r.out);
+  EXPECT_EQ(r.out.fault, Fault::kRateImplausible);
+  EXPECT_EQ(r.out.fault_joint, 2);
+}
+
+TEST(SupervisorSensors, ABreakInTheImplausibleRateRestartsTheWindowAndAStillSensorFaultsAtOnce) {
+  Rig r;
+  r.engage();
+  const double window = SupervisorConfig{}.misreading_time_s;
+  const int cycles = static_cast<int>(std::lround(window * 1e9 / static_cast<double>(kCycle)));
+  r.est.dynamic[0] = true;  // the boom sensor: theta_1 and theta_2
+  r.est.theta[1] = 3.5;     // beyond the plausible range
+  r.steps(cycles - 5);
+  r.est.theta[1] = 1.5;  // back: the misreading ended
+  r.step();
+  r.est.theta[1] = 3.5;
+  r.steps(cycles - 5);
+  EXPECT_TRUE(r.out.motion_allowed) << to_string(r.out.inhibit);
+  r.est.dynamic[0] = false;  // the arm has been still for the window: the reading is the tilt
+  r.step();
+  expect_stopped(r.out);
+  EXPECT_EQ(r.out.fault, Fault::kAngleImplausible);
+  EXPECT_EQ(r.out.fault_joint, 1);
+}
+
 TEST(SupervisorSensors, NonFiniteAngleIsImplausible) {
   Rig r;
   r.engage();

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 namespace exc::core {
 namespace {
@@ -149,6 +150,125 @@ TEST(Estimator, ALinkCrossingThePlusMinusPiSeamIsNotAJump) {
   }
   // theta_3 = phi_2 - phi_3 + ..., so its rate is -1 rad/s throughout.
   EXPECT_LT(worst_rate_error, 1e-6);
+}
+
+}  // namespace
+}  // namespace exc::core
+
+// Sensors without a gyro (EstimatorConfig::accelerometer): the jump and rate rules tell the arm's
+// own acceleration read as tilt (a swing that comes back) from a real step (that stays), and keep
+// the frozen rule as it is.
+namespace exc::core {
+namespace {
+
+// The stick sensor reads `offset(t)` on top of a still arm's angles; the other sensors read true.
+// Returns the first time [s] the stick sensor's health was not kOk (NaN: never) and the health.
+struct Verdict {
+  double t_s = std::numeric_limits<double>::quiet_NaN();
+  SensorHealth health = SensorHealth::kOk;
+  bool misreading_seen = false;
+};
+
+template <class Offset>
+Verdict run_stick(const EstimatorConfig& c, double t_end, std::array<bool, 3> moving_until_s_mask,
+                  double moving_until_s, Offset offset) {
+  Estimator e(c);
+  Verdict v;
+  const JointVector still(0.4, 1.6, 1.0);
+  const SensorAngles phi = sensors_from_joint_angles(c.arm, still, 0.01);
+  for (int k = 0; k * 10 <= static_cast<int>(t_end * 1000); ++k) {
+    const double t = k * 0.01;
+    for (int s = 0; s < 4; ++s) {
+      double reading = phi[s] + (s == kStickSensor ? offset(t) : 0.0);
+      // Noise the size of a real sensor's, so that a still reading is not frozen.
+      reading += 1e-4 * ((k + s) % 2 == 0 ? 1.0 : -1.0);
+      e.add_sample(static_cast<Sensor>(s),
+                   {reading, static_cast<std::int64_t>((t + s * 0.0023) * 1e9), false});
+    }
+    const std::array<bool, 3> moving =
+        t < moving_until_s ? moving_until_s_mask : std::array<bool, 3>{false, false, false};
+    const EstimatedState& st = e.update(static_cast<std::int64_t>((t + 0.009) * 1e9), moving);
+    if (st.misreading[kStickSensor]) v.misreading_seen = true;
+    if (st.health[kStickSensor] != SensorHealth::kOk && std::isnan(v.t_s)) {
+      v.t_s = t + 0.009;
+      v.health = st.health[kStickSensor];
+    }
+  }
+  return v;
+}
+
+EstimatorConfig accelerometer_config() {
+  EstimatorConfig c = config();
+  c.accelerometer = {true, true, true, true};
+  return c;
+}
+
+// A hard start's misreading: 60 degrees out and back within 0.2 s (steps of up to 0.5 rad per
+// frame), the bucket commanded (any joint shakes the arm).
+double swing(double t) {
+  const double x = (t - 0.5) / 0.2;
+  return x > 0.0 && x < 1.0 ? 1.05 * std::sin(M_PI * x) * std::sin(M_PI * x) : 0.0;
+}
+
+TEST(EstimatorAccelerometer, AMisreadingWhileTheArmMovesIsNoFaultButTheSameOnAFusedSensorIs) {
+  const Verdict accel = run_stick(accelerometer_config(), 2.5, {false, false, true}, 2.0, swing);
+  EXPECT_TRUE(std::isnan(accel.t_s)) << "faulted at " << accel.t_s << " s: " << to_string(accel.health);
+  EXPECT_TRUE(accel.misreading_seen);
+  const Verdict fused = run_stick(config(), 2.5, {false, false, true}, 2.0, swing);
+  EXPECT_EQ(fused.health, SensorHealth::kJump);
+  EXPECT_LT(fused.t_s, 0.6);
+}
+
+TEST(EstimatorAccelerometer, AStepOnAStillArmFaultsAtTheNextUpdate) {
+  // The arm last moved at 0.3 s; misreading_time_s (1 s) later a step of 10 deg (beyond 8.6).
+  auto step = [](double t) { return t >= 1.5 ? 10.0 * M_PI / 180.0 : 0.0; };
+  const Verdict v = run_stick(accelerometer_config(), 2.0, {true, true, true}, 0.3, step);
+  EXPECT_EQ(v.health, SensorHealth::kJump);
+  EXPECT_NEAR(v.t_s, 1.509, 1e-6);
+}
+
+TEST(EstimatorAccelerometer, AStepWhileTheArmMovesFaultsWhenTheReadingDoesNotComeBack) {
+  // 1 rad at 0.5 s while the bucket moves, and it stays: once the reading has been plausible for a
+  // quarter of misreading_time_s, it lands beyond max_jump + the stick link's speed (2.25 rad/s)
+  // times the 0.31 s since its last plausible reading (0.85 rad).
+  auto step = [](double t) { return t >= 0.5 ? 1.0 : 0.0; };
+  const EstimatorConfig c = accelerometer_config();
+  const Verdict v = run_stick(c, 2.5, {false, false, true}, 2.0, step);
+  EXPECT_EQ(v.health, SensorHealth::kJump);
+  EXPECT_GT(v.t_s, 0.5 + 0.25 * c.misreading_time_s);
+  EXPECT_LT(v.t_s, 0.5 + 0.4 * c.misreading_time_s);
+}
+
+TEST(EstimatorAccelerometer, AnExcessThatLastsLongerThanTheWindowIsAFault) {
+  // A sensor racing at 15 rad/s (beyond the stick link's 8 rad/s bound) for good.
+  auto race = [](double t) { return t >= 0.5 ? std::remainder(15.0 * (t - 0.5), 2.0 * M_PI) : 0.0; };
+  const EstimatorConfig c = accelerometer_config();
+  const Verdict v = run_stick(c, 2.5, {true, true, true}, 2.5, race);
+  EXPECT_EQ(v.health, SensorHealth::kJump);
+  EXPECT_NEAR(v.t_s, 0.5 + c.misreading_time_s, 0.06);
+}
+
+TEST(EstimatorAccelerometer, AStuckSensorIsFrozenWithinFrozenTime) {
+  const EstimatorConfig c = accelerometer_config();
+  Estimator e(c);
+  double frozen_at = std::numeric_limits<double>::quiet_NaN();
+  double stuck = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    const double t = k * 0.01;
+    const SensorAngles phi = sensors_from_joint_angles(c.arm, motion(t), 0.01);
+    if (k == 50) stuck = phi[kStickSensor];  // from 0.5 s on it repeats this reading
+    for (int s = 0; s < 4; ++s) {
+      const double reading = s == kStickSensor && k >= 50 ? stuck : phi[s];
+      e.add_sample(static_cast<Sensor>(s), {reading, static_cast<std::int64_t>(t * 1e9), false});
+    }
+    const EstimatedState& st = e.update(static_cast<std::int64_t>((t + 0.009) * 1e9), {true, true, true});
+    if (st.health[kStickSensor] != SensorHealth::kOk && std::isnan(frozen_at)) {
+      frozen_at = t + 0.009;
+      EXPECT_EQ(st.health[kStickSensor], SensorHealth::kFrozen);
+    }
+  }
+  ASSERT_FALSE(std::isnan(frozen_at));
+  EXPECT_LE(frozen_at, 0.5 + c.frozen_time_s + 0.02);
 }
 
 }  // namespace
