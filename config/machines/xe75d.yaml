@@ -30,6 +30,7 @@ sensors:  # inclinometers: phi_i = sign * reading(axis)
     sign: +1  # +1 | -1
     period_s: 0.01  # transmit period [s]
     rate_frame: false  # true | false: also sends ARI (PGN 61482)
+    model: fused  # fused (accelerometer + gyro) | accelerometer (no gyro: reads acceleration as tilt)
   stick:
     source_address: 0xE3  # J1939 source address, 0..253
     pgn: ssi2  # ssi2 (PGN 61481) | ssi (PGN 61459)
@@ -37,6 +38,7 @@ sensors:  # inclinometers: phi_i = sign * reading(axis)
     sign: +1  # +1 | -1
     period_s: 0.01  # transmit period [s]
     rate_frame: false  # true | false: also sends ARI (PGN 61482)
+    model: fused  # fused (accelerometer + gyro) | accelerometer (no gyro: reads acceleration as tilt)
   bucket:
     source_address: 0xE4  # J1939 source address, 0..253
     pgn: ssi2  # ssi2 (PGN 61481) | ssi (PGN 61459)
@@ -44,6 +46,7 @@ sensors:  # inclinometers: phi_i = sign * reading(axis)
     sign: -1  # +1 | -1
     period_s: 0.01  # transmit period [s]
     rate_frame: false  # true | false: also sends ARI (PGN 61482)
+    model: fused  # fused (accelerometer + gyro) | accelerometer (no gyro: reads acceleration as tilt)
   cab:
     source_address: 0xE5  # J1939 source address, 0..253
     pgn: ssi2  # ssi2 (PGN 61481) | ssi (PGN 61459)
@@ -51,6 +54,7 @@ sensors:  # inclinometers: phi_i = sign * reading(axis)
     sign: +1  # +1 | -1
     period_s: 0.01  # transmit period [s]
     rate_frame: false  # true | false: also sends ARI (PGN 61482)
+    model: fused  # fused (accelerometer + gyro) | accelerometer (no gyro: reads acceleration as tilt)
 limits:  # soft limits, enforced in every mode
   joints:  # theta convention of exc/core/arm_model.hpp
     boom:
@@ -246,6 +250,7 @@ safety:  # supervisor thresholds
   max_sensor_rate_rad_s: 4  # implausible joint rate [rad/s]; a link sensor may see the sum of its joints
   max_jump_deg: 8.6  # implausible step between frames
   frozen_time_s: 0.5  # unchanged while moving -> frozen [s]
+  misreading_time_s: 1  # an accelerometer-only sensor may read implausibly this long while the arm moves and after [s]
   teleop_timeout_s: 0.2  # teleop command too old -> stop [s]
   consecutive_overruns_fault: 2  # missed cycles in a row -> fault
 plc:  # PLC link (PGN 0xFF10 command, 0xFF11 status)

@@ -322,7 +322,7 @@ void describe_machine(V& v, MachineConfig& c) {
            "unchanged while moving -> frozen");
     // Optional so that files written before the key load (with the default).
     v.real("misreading_time_s", c.safety.misreading_time_s, open_closed(0, 10, kSeconds),
-           "an accelerometer-only sensor may read implausibly this long while its link moves and after",
+           "an accelerometer-only sensor may read implausibly this long while the arm moves and after",
            config::kOptional);
     v.real("teleop_timeout_s", c.safety.teleop_timeout_s, open_closed(0, 10, kSeconds),
            "teleop command too old -> stop");

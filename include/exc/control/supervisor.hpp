@@ -57,7 +57,7 @@
 //   7. motion_allowed also needs the PLC to report enabled (the valves ignore us otherwise); while
 //      we wait for it, the inhibit is kPlcNotEnabled.
 //  10. Sensors without a gyro: a joint whose angle comes from an accelerometer-only sensor that is
-//      dynamic (its link commanded to move within misreading_time_s) may read an implausible angle
+//      dynamic (any joint commanded to move within misreading_time_s) may read an implausible angle
 //      or rate for a while (the arm's own acceleration read as tilt): that condition is a fault
 //      once it has lasted misreading_time_s without a break; otherwise, and always for fused
 //      sensors, at once. The estimator bounds the sensor's own misreading (core::Estimator).

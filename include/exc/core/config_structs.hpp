@@ -65,7 +65,7 @@ struct SafetyConfig {
                                               ///< [rad] (YAML max_jump_deg, default 8.6 deg)
   double frozen_time_s = 0.5;                 ///< unchanged reading this long while commanded to move [s]
   /// An accelerometer-only inclinometer (sensors.<s>.model: accelerometer) reads its site's
-  /// acceleration as tilt: while its link is commanded to move, and this long after, an
+  /// acceleration as tilt: while any joint is commanded to move, and this long after, an
   /// implausible step or rate of it is a misreading as long as it lasts at most this long and the
   /// reading then lands where the link can have turned to; beyond, a fault (docs/SAFETY.md) [s].
   double misreading_time_s = 1.0;
