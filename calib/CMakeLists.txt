@@ -14,6 +14,7 @@ add_library(exc_calib STATIC
   src/joint_fit.cpp
   src/report.cpp
   src/output_files.cpp
+  src/gain_design.cpp
 )
 target_include_directories(exc_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(exc_calib PUBLIC exc_core Ceres::ceres nlohmann_json::nlohmann_json

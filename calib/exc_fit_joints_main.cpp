@@ -4,6 +4,10 @@
 //   exc-fit-joints --machine M.yaml --from-log EXC_STATE.lcmlog [--drop-interrupted] ...
 //     (an lcm-logger file of the daemon's calibration sweep tasks: calib/README.md)
 //   exc-fit-joints collect --machine M.yaml --key KEY --out SWEEPS.csv [--levels ...] [--run-s 2.5]
+//   exc-fit-joints derive --machine M.yaml --out G.yaml   (every gain from M's model, nothing fitted)
+//
+// The fit re-derives every gain from the fitted model (exc/calib/gain_design.hpp; --keep-gains
+// leaves them), keeping the keys provenance.gains.overrides names.
 //
 // Exit codes: 0 done (a joint that misses the pwm_error goal is written and flagged on stderr and
 // in provenance.joint_model.note); 1 bad input (data, machine file: nothing written); 2 a usage
@@ -20,6 +24,7 @@
 #include <optional>
 
 #include "exc/calib/collect.hpp"
+#include "exc/calib/gain_design.hpp"
 #include "exc/calib/joint_fit.hpp"
 #include "exc/calib/lcm_link.hpp"
 #include "exc/calib/output_files.hpp"
@@ -113,6 +118,47 @@ int collect(CollectArgs a) {
   return 0;
 }
 
+// exc-fit-joints derive: the gains from the machine file's model alone (after a hand edit of the
+// valve timing, or to see what the rule gives): M is read, G written (G may be M: then M.bak).
+int derive(const std::string& machine_file, const std::string& out_file, bool dry_run) {
+  using namespace exc;
+  try {
+    calib::refuse_outputs_over_inputs({}, {{"--out", out_file}, {"the output's backup", out_file + ".bak"}});
+    const core::MachineConfig machine = core::load_machine_config(machine_file);
+    const calib::PlantModel plant = calib::valve_model_from(machine);
+    const calib::DerivedGains d = calib::derive_gains(plant, machine);
+    std::cout << calib::format_derivation(plant, d);
+    core::MachineConfig out = calib::apply_derived_gains(machine, d);
+    if (!out.provenance.gains.overrides.empty())
+      std::cout << "kept as set by hand: " << out.provenance.gains.overrides << "\n";
+    if (dry_run) {
+      std::cout << "dry run: nothing written\n";
+      return 0;
+    }
+    out.provenance.date = calib::utc_date_today();
+    out.provenance.source = "exc-fit-joints derive";
+    calib::check_writable(out_file);
+    // A new file starts as a copy of the machine file, so that the save keeps its header and
+    // comments (what machine this is) as it does when G is M.
+    std::error_code ec;
+    if (!std::filesystem::exists(out_file, ec)) std::filesystem::copy_file(machine_file, out_file);
+    core::save_machine_config(out, out_file);
+    std::cout << "wrote " << out_file << "\n";
+    return 0;
+  } catch (const calib::OutputError& e) {
+    std::cerr << "exc-fit-joints: " << e.what() << "; nothing written\n";
+    return 2;
+  } catch (const core::ConfigError& e) {
+    std::cerr << e.what() << "\nexc-fit-joints: nothing written\n";
+  } catch (const std::system_error& e) {
+    std::cerr << "exc-fit-joints: " << e.what() << "; " << out_file << " is unchanged\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "exc-fit-joints: " << e.what() << "; nothing written\n";
+  }
+  return 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -142,6 +188,16 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_flag("--no-plots", no_plots, "do not draw the PNGs");
   app.add_flag("--dry-run", dry_run, "fit and report, write nothing");
+  bool keep_gains = false;
+  app.add_flag("--keep-gains", keep_gains, "write the fitted model only: leave every gain as the file has it");
+  std::string derive_machine, derive_out;
+  bool derive_dry = false;
+  CLI::App* dv = app.add_subcommand(
+      "derive", "every gain from the machine file's model (valve timing, joint model), nothing fitted");
+  dv->add_option("--machine", derive_machine, "machine file with the identified model")->required();
+  dv->add_option("--out", derive_out, "machine file to write (may be --machine: the old one kept as .bak)")
+      ->required();
+  dv->add_flag("--dry-run", derive_dry, "derive and print, write nothing");
   CollectArgs ca;
   CLI::App* c =
       app.add_subcommand("collect", "run the sweeps through the running daemon (LCM) into a data file");
@@ -164,6 +220,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"boom", "stick", "bucket"}));
   // Strict numbers and exit 2 on a usage error (exc_cli; CLI11_PARSE took "1e30" for --seed).
   if (const int code = exc::cli::parse_or_exit(app, argc, argv, "exc-fit-joints"); code >= 0) return code;
+  if (dv->parsed()) return derive(derive_machine, derive_out, derive_dry);
   if (c->parsed()) {
     try {
       return collect(ca);
@@ -209,8 +266,14 @@ int main(int argc, char** argv) {
       std::cout << "dry run: nothing written\n";
       return 0;
     }
-    const core::MachineConfig out =
-        calib::apply_joint_fit(machine, r, data.sha256_hex, calib::utc_date_today());
+    core::MachineConfig out = calib::apply_joint_fit(machine, r, data.sha256_hex, calib::utc_date_today());
+    if (!keep_gains) {
+      // The gains follow the model just fitted (the keys set by hand stay, named in the file).
+      const calib::PlantModel plant = calib::valve_model_from(out);
+      const calib::DerivedGains d = calib::derive_gains(plant, out);
+      std::cout << calib::format_derivation(plant, d);
+      out = calib::apply_derived_gains(out, d);
+    }
     // Every output prepared before anything is replaced (the report's temporary written, the
     // machine file's directory writable), then the machine file, then the report.
     try {

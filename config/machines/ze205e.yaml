@@ -99,6 +99,7 @@ joint_model:  # Eq. (9): omega = omega_m(theta) * v_n(|p|); duty p as a fraction
       omega_m_rad_s: [-0.7]  # omega_m(theta [rad]) [rad/s], ascending powers
       v_n: [-0.5, 2.5]  # v_n(|p|), ascending powers, v_n(p_ref) = 1
       deadzone: 0.2  # |duty| where motion starts
+    mode_hz: 1.6  # the boom's ringing after a stop, with closed valves (docs/SAFETY.md) [Hz]
   stick:
     p_ref: 0.6  # reference duty of the omega_m fit
     theta_min_deg: 30  # fit valid from

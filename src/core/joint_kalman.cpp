@@ -96,7 +96,10 @@ JointKalmanConfig joint_kalman_config(const MachineConfig& m,
   // and stick: 30 ms there cut its lag from 30 to 23 ms on ze205e with its RMS error no worse on
   // any of the four plants, where 30 ms on the boom would cost it 0.002-0.004 rad/s.
   c.model_time_constant_s = {0.05, 0.05, 0.03};
-  c.accel_noise = 0.5;
+  // The noise figures are the machine file's (velocity_estimate.noise: 0.5 and 2.5e-4 rad unless a
+  // derivation from the sensor's noise and the joint model's error wrote others).
+  c.accel_noise = m.velocity_estimate.accel_noise;
+  c.angle_noise_rad = m.velocity_estimate.angle_noise_rad;
   // Angular-rate samples (ARI, where the machine file says a sensor sends them), tuned on the truth
   // of family:7 and family:11 (exc-bench estimator, docs/CONTROL.md): 0.003 rad/s beat 0.01 and
   // 0.03 on every joint but one (family:7's stick, 0.0380 against 0.0378). The plant's gyro noise

@@ -113,6 +113,19 @@ void describe_machine(V& v, MachineConfig& c) {
                  config::kOptional);
         },
         config::kOptional);
+    // The gains' own record: derived by a rule, or the template's; keys set by hand are named.
+    v.section(
+        "gains", "where the gains, the estimator's noise and the stop model came from",
+        [&] {
+          GainsProvenance& g = c.provenance.gains;
+          v.text("source", g.source, TextRule::kNonEmpty, "nominal | derived");
+          v.text("rule", g.rule, TextRule::kAny, "derivation rule and version, \"\" when nominal");
+          v.text("overrides", g.overrides, TextRule::kAny,
+                 "key paths set by hand, kept by the derivation, comma-separated");
+          v.text("note", g.note, TextRule::kAny, "what the rule left as it was (not in the model)",
+                 config::kOptional);
+        },
+        config::kOptional);
   });
   v.section("arm", "simplified arm model, Eq. (1)-(2)", [&] {
     v.real("l1_m", c.arm.l1_m, open_closed(0, 50, kMetres), "boom link, foot pin -> boom/stick pin");
@@ -203,6 +216,9 @@ void describe_machine(V& v, MachineConfig& c) {
                 v.real("deadzone", d.deadzone, closed_open(0, 1, kNoUnit), "|duty| where motion starts");
               });
         }
+        // Optional: files without it have no mode below the loops (0).
+        v.real("mode_hz", c.joint_mode_hz[j], closed(0, 100, Unit{"Hz"}),
+               "the arm's ringing after a stop, 0 = none below the loops' bandwidth", config::kOptional);
       });
     }
   });
@@ -303,6 +319,27 @@ void describe_machine(V& v, MachineConfig& c) {
     });
     v.section("bucket_lock", "Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]",
               [&] { describe_pid(v, c.gains.bucket_lock, 10.0, kRadPerS); });
+    // Optional (absent: the controllers' defaults, as before the keys existed).
+    v.section(
+        "cartesian", "Eq. (14): Cartesian teleop's joint position error [rad] -> velocity [rad/s]",
+        [&] {
+          for (std::size_t j = 0; j < 3; ++j) {
+            v.section(kJointNames[j], nullptr, [&] { describe_pid(v, c.gains.cartesian[j], 10.0, kRadPerS); });
+          }
+        },
+        config::kOptional);
+    v.section(
+        "task", "dig/grade controller: joint position error [rad] -> velocity correction [rad/s]",
+        [&] {
+          for (std::size_t j = 0; j < 3; ++j) {
+            v.section(kJointNames[j], nullptr, [&] {
+              GainsConfig::TaskGains& g = c.gains.task[j];
+              v.real("kp_per_s", g.kp_per_s, closed(0, 100, Unit{"1/s"}), "position feedback");
+              v.real("ki_per_s2", g.ki_per_s2, closed(0, 1000, Unit{"1/s^2"}), "its integral (soil loads, gravity)");
+            });
+          }
+        },
+        config::kOptional);
   });
   v.section("safety", "supervisor thresholds", [&] {
     v.real("sensor_stale_periods", c.safety.sensor_stale_periods, closed(1, 100, Unit{"periods"}),
@@ -345,6 +382,16 @@ void describe_machine(V& v, MachineConfig& c) {
             });
           }
         });
+        // Optional (absent: the filter's tuned defaults).
+        v.section(
+            "noise", "the Kalman estimate's measurement and process noise",
+            [&] {
+              v.real("angle_noise_deg", c.velocity_estimate.angle_noise_rad, open_closed(0, 5, kDegrees),
+                     "an angle sample's std dev (sensor noise and quantisation)");
+              v.real("accel_noise", c.velocity_estimate.accel_noise, open_closed(0, 100, Unit{"rad/s^2/sqrt(Hz)"}),
+                     "omega's process noise density (the joint model's error)");
+            },
+            config::kOptional);
       },
       config::kOptional);
 }

@@ -197,7 +197,13 @@ control::ModeManagerSettings mode_manager_settings(const core::MachineConfig& m)
   s.trajectory.joints = m.limits.joints;
   s.trajectory.max_speed_rad_s = m.limits.max_speed_rad_s;
   s.cartesian.joints = m.limits.joints;
+  s.cartesian.position = m.gains.cartesian;
   s.bucket_lock.pid = m.gains.bucket_lock;
+  for (std::size_t j = 0; j < 3; ++j) {
+    const auto i = static_cast<Eigen::Index>(j);
+    s.task.kp_per_s[i] = m.gains.task[j].kp_per_s;
+    s.task.ki_per_s2[i] = m.gains.task[j].ki_per_s2;
+  }
   if (const char* err = control::validate(s)) {
     throw std::invalid_argument(std::string("machine file '") + m.name + "': controller settings: " + err);
   }

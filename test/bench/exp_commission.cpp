@@ -13,6 +13,7 @@
 
 #include "bench.hpp"
 #include "exc/calib/data_file.hpp"
+#include "exc/calib/gain_design.hpp"
 #include "exc/calib/report.hpp"
 #include "plant_source.hpp"
 #include "rig.hpp"
@@ -117,6 +118,8 @@ Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfi
     c.sweeps.data.sha256_hex = calib::sha256_hex(c.sweeps_csv);
     c.joint_fit = calib::fit_joints(c.sweeps.data, c.calibrated);
     c.calibrated = calib::apply_joint_fit(c.calibrated, c.joint_fit, c.sweeps.data.sha256_hex, date);
+    // As exc-fit-joints does after its fit: every gain from the model just identified.
+    c.calibrated = calib::rederive_gains(c.calibrated);
   }
   c.calibrated.description = nominal.description + " (commissioned by exc-bench on plant " + plant.name + ")";
   core::validate_machine_config(c.calibrated);

@@ -54,6 +54,19 @@ struct SectionProvenance {
   std::string note;
 };
 
+/// Where the gains came from (provenance.gains): "nominal" (the template's hand-tuned values) or
+/// "derived" (exc/calib/gain_design.hpp's rule from the identified model), and which keys a person
+/// set by hand: the derivation keeps those and names them here.
+struct GainsProvenance {
+  std::string source = "nominal";  ///< "nominal" | "derived"
+  std::string rule;                ///< the rule and its version ("" when nominal), e.g. "simc-pm60/1"
+  /// Key paths set by hand that the derivation keeps, comma-separated, e.g.
+  /// "gains.trajectory.boom.kp, limits.joints.boom.deceleration_rad_s2" ("" none).
+  std::string overrides;
+  /// What the rule could not derive from the model and left as it was ("" nothing).
+  std::string note;
+};
+
 /// Where the numbers came from (written by the calibration CLIs). The top-level fields describe
 /// the file's last change (whichever tool wrote it); `arm` and `joint_model` say separately where
 /// each calibrated section came from. Both are optional in the file (files written before they
@@ -65,6 +78,7 @@ struct Provenance {
   double residual_rms_m = 0.0;      ///< RMS residual of the fit that produced the file [m] (0: none)
   SectionProvenance arm;            ///< the arm section (exc-calibrate-arm)
   SectionProvenance joint_model;    ///< the joint_model section (exc-fit-joints)
+  GainsProvenance gains;            ///< the gains, the estimator's noise and the stop model
 };
 
 /// Which J1939 slope frame an inclinometer sends.
@@ -150,6 +164,19 @@ struct GainsConfig {
                                       {2.0, 0.1, 0.0, -0.5, 0.5, kCond, 0.0}}};
   /// Bucket lock of Eq. (15): bucket-angle error [rad] -> bucket joint velocity [rad/s].
   PidGains bucket_lock{3.0, 0.2, 0.0, -1.0, 1.0, kCond, 0.0};
+  /// Cartesian teleop's position PID of Eq. (14), per joint (YAML gains.cartesian, optional):
+  /// joint error [rad] -> velocity correction [rad/s]; kp [1/s], ki [1/s^2], kd [1], clamp [rad/s].
+  /// Defaults: exc/control/cartesian_teleop.hpp's CartesianTeleopSettings::position.
+  std::array<PidGains, 3> cartesian{{{2.5, 0.0, 0.0, -0.3, 0.3, kCond, 0.0},
+                                     {2.5, 0.0, 0.0, -0.3, 0.3, kCond, 0.0},
+                                     {2.5, 0.0, 0.0, -0.4, 0.4, kCond, 0.0}}};
+  /// The dig/grade controller's joint position feedback (YAML gains.task, optional;
+  /// exc/control/dig_grade_controller.hpp's TaskControllerSettings kp_per_s / ki_per_s2).
+  struct TaskGains {
+    double kp_per_s = 2.5;   ///< position feedback [1/s]
+    double ki_per_s2 = 1.5;  ///< its integral [1/s^2]
+  };
+  std::array<TaskGains, 3> task{};
 };
 
 /// Which joint velocity estimate the control loop feeds back (exc/core/estimator.hpp's slope over
@@ -166,6 +193,9 @@ struct ValveTimingConfig {
 struct VelocityEstimateConfig {
   VelocityEstimatorKind kind = VelocityEstimatorKind::kKalman;
   std::array<ValveTimingConfig, 3> valve{};  ///< boom, stick, bucket
+  /// The Kalman estimate's noise (YAML velocity_estimate.noise, optional; core::JointKalmanConfig):
+  double angle_noise_rad = 2.5e-4;  ///< measurement: an angle sample's std dev [rad]
+  double accel_noise = 0.5;         ///< process: omega's noise density [rad/s^2 / sqrt(Hz)]
 };
 
 /// Nominal joint models of a 20 t class machine (plant-parameters.md speeds, dead zone 0.2,
@@ -182,6 +212,10 @@ struct MachineConfig {
   SensorsConfig sensors;                                    ///< inclinometer mapping
   LimitsConfig limits;                                      ///< joint, speed and workspace limits
   JointModels joint_model = nominal_joint_models();         ///< Eq. (9) per joint (boom, stick, bucket)
+  /// The arm's lightly damped mode each joint's motion rings at after a stop (YAML
+  /// joint_model.<joint>.mode_hz, optional) [Hz]; 0 = none below the loops' bandwidth. The gain
+  /// derivation keeps that joint's velocity loop well below it (exc/calib/gain_design.hpp).
+  std::array<double, 3> joint_mode_hz{};
   GainsConfig gains;                                        ///< controller gains
   SafetyConfig safety;                                      ///< supervisor thresholds
   PlcConfig plc;                                            ///< PLC link

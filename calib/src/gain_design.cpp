@@ -1,0 +1,392 @@
+// The gain rule of exc/calib/gain_design.hpp: SIMC on the identified valve chain and joint model.
+// docs/CONTROL.md, "How every gain follows from the model", carries the same formulas with the
+// argument for each; keep the two in step.
+#include "exc/calib/gain_design.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace exc::calib {
+
+namespace {
+
+constexpr std::array<const char*, 3> kJoint{"boom", "stick", "bucket"};
+constexpr double kPi = 3.14159265358979323846;
+
+std::string num(double x) {
+  std::ostringstream s;
+  s.precision(6);
+  s << x;
+  return s.str();
+}
+
+void require(bool ok, const std::string& where, const std::string& rule, double got) {
+  if (!ok) throw std::invalid_argument("gain derivation: " + where + " " + rule + " (is " + num(got) + ")");
+}
+
+void check_plant(const PlantModel& p) {
+  auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
+  auto non_negative = [](double x) { return std::isfinite(x) && x >= 0.0; };
+  require(positive(p.command_period_s), "command_period_s", "must be finite and > 0", p.command_period_s);
+  require(positive(p.sensor_period_s), "sensor_period_s", "must be finite and > 0", p.sensor_period_s);
+  require(non_negative(p.sensor_delay_s), "sensor_delay_s", "must be finite and >= 0", p.sensor_delay_s);
+  for (std::size_t j = 0; j < 3; ++j) {
+    const JointPlant& m = p.joint[j];
+    const std::string at = std::string(kJoint[j]) + ".";
+    require(non_negative(m.dead_time_s), at + "dead_time_s", "must be finite and >= 0", m.dead_time_s);
+    // A zero lag would make SIMC's proportional gain zero: the rule needs the spool's dynamics.
+    require(positive(m.lag_s), at + "lag_s", "must be finite and > 0 (the spool's time constant)", m.lag_s);
+    require(std::isfinite(m.hysteresis) && m.hysteresis >= 0.0 && m.hysteresis < 0.5, at + "hysteresis",
+            "must be in [0, 0.5) duty", m.hysteresis);
+    require(std::isfinite(m.deadzone_pos) && m.deadzone_pos >= 0.0 && m.deadzone_pos < 1.0,
+            at + "deadzone_pos", "must be in [0, 1) duty", m.deadzone_pos);
+    require(std::isfinite(m.deadzone_neg) && m.deadzone_neg >= 0.0 && m.deadzone_neg < 1.0,
+            at + "deadzone_neg", "must be in [0, 1) duty", m.deadzone_neg);
+    require(positive(m.omega_ref_rad_s), at + "omega_ref_rad_s", "must be finite and > 0 (the joint moves)",
+            m.omega_ref_rad_s);
+    require(positive(m.omega_max_rad_s) && m.omega_max_rad_s >= m.omega_ref_rad_s, at + "omega_max_rad_s",
+            "must be finite and >= omega_ref_rad_s", m.omega_max_rad_s);
+    require(positive(m.vn_slope_per_duty), at + "vn_slope_per_duty",
+            "must be finite and > 0 (v_n rises with duty, Eq. (9))", m.vn_slope_per_duty);
+    require(non_negative(m.model_error), at + "model_error", "must be finite and >= 0", m.model_error);
+    require(positive(m.sensor_noise_rad), at + "sensor_noise_rad", "must be finite and > 0",
+            m.sensor_noise_rad);
+    require(non_negative(m.mode_hz), at + "mode_hz", "must be finite and >= 0 (0 = none)", m.mode_hz);
+  }
+}
+
+// SIMC for a first-order-plus-dead-time plant k e^{-theta s} / (tau s + 1) with tau_c: PI.
+core::PidGains simc_fopdt(double k, double theta, double tau, double tau_c) {
+  core::PidGains g;
+  g.kp = tau / (k * (tau_c + theta));
+  const double ti = std::min(tau + theta / 3.0, 4.0 * (tau_c + theta));
+  g.ki = g.kp / ti;
+  g.kd = 0.0;
+  return g;
+}
+
+// SIMC for an integrating plant k e^{-theta s} / s with tau_c: PI.
+core::PidGains simc_integrating(double k, double theta, double tau_c) {
+  core::PidGains g;
+  g.kp = 1.0 / (k * (tau_c + theta));
+  g.ki = g.kp / (4.0 * (tau_c + theta));
+  g.kd = 0.0;
+  return g;
+}
+
+void check_margins(const LoopMargins& m, const GainRule& r, const std::string& loop) {
+  if (!(m.phase_margin_deg >= r.min_phase_margin_deg) || !(m.gain_margin >= r.min_gain_margin)) {
+    throw std::invalid_argument("gain derivation: " + loop + " misses the rule's margins (phase " +
+                                num(m.phase_margin_deg) + " deg, want >= " + num(r.min_phase_margin_deg) +
+                                "; gain " + num(m.gain_margin) + ", want >= " + num(r.min_gain_margin) + ")");
+  }
+}
+
+// Paths -> fields the derivation writes, in file order (one list for derived_key_paths and apply).
+std::vector<std::pair<std::string, double*>> slots(core::MachineConfig& m) {
+  std::vector<std::pair<std::string, double*>> s;
+  auto pid = [&](const std::string& base, core::PidGains& g, const char* kp, const char* ki, const char* kd) {
+    s.emplace_back(base + "." + kp, &g.kp);
+    s.emplace_back(base + "." + ki, &g.ki);
+    s.emplace_back(base + "." + kd, &g.kd);
+  };
+  for (std::size_t j = 0; j < 3; ++j) {
+    pid(std::string("gains.velocity.") + kJoint[j], m.gains.velocity[j], "kp_per_normalised",
+        "ki_per_normalised_s", "kd_s_per_normalised");
+  }
+  for (std::size_t j = 0; j < 3; ++j) {
+    pid(std::string("gains.velocity_pid.") + kJoint[j], m.gains.velocity_pid[j], "kp_duty_per_normalised",
+        "ki_duty_per_normalised_s", "kd_duty_s_per_normalised");
+  }
+  for (std::size_t j = 0; j < 3; ++j)
+    s.emplace_back(std::string("gains.velocity_lead.") + kJoint[j] + ".target_s", &m.gains.velocity_lead[j].target_s);
+  for (std::size_t j = 0; j < 3; ++j)
+    pid(std::string("gains.trajectory.") + kJoint[j], m.gains.trajectory[j], "kp", "ki", "kd");
+  pid("gains.bucket_lock", m.gains.bucket_lock, "kp", "ki", "kd");
+  for (std::size_t j = 0; j < 3; ++j)
+    pid(std::string("gains.cartesian.") + kJoint[j], m.gains.cartesian[j], "kp", "ki", "kd");
+  for (std::size_t j = 0; j < 3; ++j) {
+    s.emplace_back(std::string("gains.task.") + kJoint[j] + ".kp_per_s", &m.gains.task[j].kp_per_s);
+    s.emplace_back(std::string("gains.task.") + kJoint[j] + ".ki_per_s2", &m.gains.task[j].ki_per_s2);
+  }
+  s.emplace_back("velocity_estimate.noise.angle_noise_deg", &m.velocity_estimate.angle_noise_rad);
+  return s;
+}
+
+// What the rule leaves as the file has it, and why (provenance.gains.note).
+constexpr const char* kNotDerived =
+    "kept from the file: output clamps (speed limits), gains.velocity_lead enabled/release, gains.velocity_edge "
+    "(low-speed stage), velocity_estimate.noise.accel_noise and limits.*.deceleration_* (the model carries "
+    "neither its dynamic error nor the arm's coast on its oil columns)";
+
+}  // namespace
+
+const char* gain_rule_name() noexcept {
+  return "simc/1";
+}
+
+LoopMargins loop_margins(const core::PidGains& c, double k, double theta_s, double tau_s, bool integrating) {
+  // Magnitude and (unwrapped) phase in closed form, on a log grid refined by bisection.
+  auto mag = [&](double w) {
+    const std::complex<double> s(0.0, w);
+    std::complex<double> l = (c.kp + c.ki / s + c.kd * s) * k / (tau_s * s + 1.0);
+    if (integrating) l /= s;
+    return std::abs(l);
+  };
+  auto phase = [&](double w) {
+    const double pid = std::atan2(c.kd * w - c.ki / w, c.kp);  // in (-pi/2, pi/2)
+    return pid - w * theta_s - std::atan(w * tau_s) - (integrating ? kPi / 2.0 : 0.0);
+  };
+  auto bisect = [](auto f, double lo, double hi) {
+    for (int i = 0; i < 80; ++i) {
+      const double mid = std::sqrt(lo * hi);
+      (f(mid) > 0.0 ? lo : hi) = mid;
+    }
+    return std::sqrt(lo * hi);
+  };
+  LoopMargins m;
+  m.gain_margin = std::numeric_limits<double>::infinity();
+  constexpr int kN = 4000;
+  constexpr double kLo = 1e-3, kHi = 1e4;
+  double prev_w = kLo;
+  bool have_crossover = false, have_180 = false;
+  for (int i = 1; i <= kN; ++i) {
+    const double w = kLo * std::pow(kHi / kLo, static_cast<double>(i) / kN);
+    if (!have_crossover && mag(prev_w) >= 1.0 && mag(w) < 1.0) {
+      m.crossover_rad_s = bisect([&](double x) { return mag(x) - 1.0; }, prev_w, w);
+      m.phase_margin_deg = 180.0 + phase(m.crossover_rad_s) * 180.0 / kPi;
+      have_crossover = true;
+    }
+    if (!have_180 && phase(prev_w) > -kPi && phase(w) <= -kPi) {
+      const double w180 = bisect([&](double x) { return phase(x) + kPi; }, prev_w, w);
+      m.gain_margin = 1.0 / mag(w180);
+      have_180 = true;
+    }
+    prev_w = w;
+  }
+  if (!have_crossover) {
+    throw std::invalid_argument("gain derivation: the loop has no gain crossover in [1e-3, 1e4] rad/s (kp " +
+                                num(c.kp) + ", ki " + num(c.ki) + ")");
+  }
+  return m;
+}
+
+DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, const GainRule& r) {
+  check_plant(p);
+  require(std::isfinite(r.velocity_tau_c_per_theta) && r.velocity_tau_c_per_theta > 0.0,
+          "rule velocity_tau_c_per_theta", "must be > 0", r.velocity_tau_c_per_theta);
+  require(std::isfinite(r.mode_bandwidth_factor) && r.mode_bandwidth_factor > 0.0, "rule mode_bandwidth_factor",
+          "must be > 0", r.mode_bandwidth_factor);
+  require(std::isfinite(r.position_tau_c_per_delay) && r.position_tau_c_per_delay > 0.0,
+          "rule position_tau_c_per_delay", "must be > 0", r.position_tau_c_per_delay);
+  DerivedGains d;
+  d.gains = base.gains;
+  d.not_derived = kNotDerived;
+  // The feedback's age: the newest sample is on average half a period old, plus its transport.
+  const double t_meas = p.sensor_delay_s + 0.5 * p.sensor_period_s;
+  for (std::size_t j = 0; j < 3; ++j) {
+    const JointPlant& m = p.joint[j];
+    const std::string name = kJoint[j];
+    // Velocity loop's dead time: the valve's, a command period (the frame waits for its slot and
+    // the PLC holds it), and the feedback's age.
+    const double theta = m.dead_time_s + p.command_period_s + t_meas;
+    const double tau = m.lag_s;
+    d.velocity_theta_s[j] = theta;
+    // FF-PID: the correction u (normalised velocity) goes through the feedforward's inverse v_n^-1,
+    // so the plant from u to the normalised velocity has gain 1 (joint_velocity_controller.cpp).
+    // Designed against the spool's own lag, not the lead's target: the lead saturates at full duty
+    // and releases near zero, exactly where the loop has to work.
+    // SIMC's tight tau_c = theta, unless the joint rings at a mode the FOPDT model leaves out: then
+    // the velocity loop's bandwidth 1 / (tau_c + theta) stays mode_bandwidth_factor below it (the
+    // velocity loop feeds back the rate, where the ringing is w_r / w_c times larger than in the
+    // angle the position loops feed back; those keep their design).
+    double tau_c = r.velocity_tau_c_per_theta * theta;
+    if (m.mode_hz > 0.0) tau_c = std::max(tau_c, r.mode_bandwidth_factor / (2.0 * kPi * m.mode_hz) - theta);
+    d.velocity_tau_c_s[j] = tau_c;
+    const core::PidGains ff = simc_fopdt(1.0, theta, tau, tau_c);
+    d.gains.velocity[j].kp = ff.kp;
+    d.gains.velocity[j].ki = ff.ki;
+    d.gains.velocity[j].kd = 0.0;
+    d.velocity[j] = loop_margins(d.gains.velocity[j], 1.0, theta, tau, false);
+    check_margins(d.velocity[j], r, "the " + name + " velocity loop");
+    // PID alone: error -> duty, so the plant's gain is the valve curve's slope dv_n/dp at p_ref.
+    const core::PidGains pid = simc_fopdt(m.vn_slope_per_duty, theta, tau, tau_c);
+    d.gains.velocity_pid[j].kp = pid.kp;
+    d.gains.velocity_pid[j].ki = pid.ki;
+    d.gains.velocity_pid[j].kd = 0.0;
+    check_margins(loop_margins(d.gains.velocity_pid[j], m.vn_slope_per_duty, theta, tau, false), r,
+                  "the " + name + " PID-alone loop");
+    // The lead's target: a third of the spool's lag (an opening overdriven at most threefold stays
+    // inside the duty range for demands up to a third of full), never faster than two periods.
+    d.gains.velocity_lead[j].target_s = std::max(2.0 * p.command_period_s, tau / 3.0);
+    const double tau_eff = p.lead_enabled[j] ? d.gains.velocity_lead[j].target_s : tau;
+    // The outer loops see the closed velocity loop as its dead time plus the (compensated) lag.
+    const double t_v = theta + tau_eff;
+    d.velocity_delay_s[j] = t_v;
+    const core::PidGains pos = simc_integrating(1.0, t_v, r.position_tau_c_per_delay * t_v);
+    d.gains.trajectory[j].kp = pos.kp;
+    d.gains.trajectory[j].ki = pos.ki;
+    d.gains.trajectory[j].kd = 0.0;
+    d.position[j] = loop_margins(d.gains.trajectory[j], 1.0, theta, tau_eff, true);
+    check_margins(d.position[j], r, "the " + name + " position loop");
+    // Eq. (14): the same loop on the same joint; no integral, because the operator's reference is
+    // re-anchored every second (CartesianTeleopSettings::reanchor_period_s), sooner than the
+    // integral's time 4 (tau_c + T_v) would act, so it would integrate an error the re-anchor drops.
+    d.gains.cartesian[j].kp = pos.kp;
+    d.gains.cartesian[j].ki = 0.0;
+    d.gains.cartesian[j].kd = 0.0;
+    // Dig/grade: the same position loop (soil loads and gravity are what its integral is for).
+    d.gains.task[j].kp_per_s = pos.kp;
+    d.gains.task[j].ki_per_s2 = pos.ki;
+    d.stop_reaction_s[j] = m.dead_time_s + m.lag_s + p.command_period_s;
+    if (j == 2) {
+      // Eq. (15): the bucket angle is moved by the bucket joint alone (boom and stick are its
+      // disturbance), so the lock is the bucket's position loop.
+      d.gains.bucket_lock.kp = pos.kp;
+      d.gains.bucket_lock.ki = pos.ki;
+      d.gains.bucket_lock.kd = 0.0;
+      d.bucket_lock = d.position[j];
+    }
+  }
+  // Measurement noise: the sensors' own (datasheet) noise with their quantisation (a uniform
+  // rounding error has variance LSB^2 / 12); the filter takes one figure, the worst joint's.
+  double noise = 0.0;
+  for (std::size_t j = 0; j < 3; ++j) {
+    const double lsb_deg = base.sensors.sensor[j].pgn == core::SlopePgn::kSsi ? 0.002 : 1.0 / 32768.0;
+    const double lsb = lsb_deg * kPi / 180.0;
+    noise = std::max(noise, std::sqrt(p.joint[j].sensor_noise_rad * p.joint[j].sensor_noise_rad + lsb * lsb / 12.0));
+  }
+  d.angle_noise_rad = noise;
+  return d;
+}
+
+PlantModel valve_model_from(const core::MachineConfig& m) {
+  // The one adapter from the machine file to the rule's input: valve timing from
+  // velocity_estimate.valves and the play from gains.velocity_edge (until the identified valve
+  // model has its own section), the joint model's shape at mid-range.
+  PlantModel p;
+  p.command_period_s = m.plc.command_period_s;
+  p.sensor_period_s = 0.0;
+  for (const core::SensorMapping& s : m.sensors.sensor) p.sensor_period_s = std::max(p.sensor_period_s, s.period_s);
+  for (std::size_t j = 0; j < 3; ++j) {
+    JointPlant& q = p.joint[j];
+    const core::JointModel& jm = m.joint_model[j];
+    q.dead_time_s = m.velocity_estimate.valve[j].dead_time_s;
+    q.lag_s = m.velocity_estimate.valve[j].lag_s;
+    q.hysteresis = m.gains.velocity_edge[j].hysteresis;
+    q.deadzone_pos = jm.positive.deadzone;
+    q.deadzone_neg = jm.negative.deadzone;
+    const double mid = 0.5 * (jm.theta_min_rad + jm.theta_max_rad);
+    q.omega_ref_rad_s = std::min(std::abs(jm.omega_m(mid, 1)), std::abs(jm.omega_m(mid, -1)));
+    q.omega_max_rad_s = std::max(std::abs(jm.velocity(mid, 1.0)), std::abs(jm.velocity(mid, -1.0)));
+    q.omega_max_rad_s = std::max(q.omega_max_rad_s, q.omega_ref_rad_s);
+    // dv_n/dp at p_ref, the steeper direction (the larger plant gain is the one to be robust to).
+    auto slope = [&](const core::JointDirectionModel& d) {
+      const double h = 1e-4;
+      return (d.v_n(jm.p_ref + h) - d.v_n(jm.p_ref - h)) / (2.0 * h);
+    };
+    q.vn_slope_per_duty = std::max(slope(jm.positive), slope(jm.negative));
+    q.model_error = m.provenance.joint_model.statistic > 0.0 ? m.provenance.joint_model.statistic : 0.01;
+    q.sensor_noise_rad = 2.5e-4;  // the inclinometers' datasheet noise class (0.014 deg), 1 sigma
+    q.mode_hz = m.joint_mode_hz[j];
+    p.lead_enabled[j] = m.gains.velocity_lead[j].enabled;
+  }
+  return p;
+}
+
+std::vector<std::string> derived_key_paths() {
+  core::MachineConfig m;
+  std::vector<std::string> out;
+  for (const auto& [path, ptr] : slots(m)) out.push_back(path);
+  return out;
+}
+
+std::vector<std::string> parse_overrides(const std::string& text) {
+  std::vector<std::string> out;
+  const std::vector<std::string> known = derived_key_paths();
+  std::size_t at = 0;
+  while (at <= text.size()) {
+    std::size_t end = text.find(',', at);
+    if (end == std::string::npos) end = text.size();
+    std::string item = text.substr(at, end - at);
+    const std::size_t a = item.find_first_not_of(" \t");
+    const std::size_t b = item.find_last_not_of(" \t");
+    item = a == std::string::npos ? std::string() : item.substr(a, b - a + 1);
+    if (!item.empty()) {
+      if (std::find(known.begin(), known.end(), item) == known.end()) {
+        throw std::invalid_argument("provenance.gains.overrides: '" + item +
+                                    "' is not a key the gain derivation writes (e.g. gains.trajectory.boom.kp)");
+      }
+      if (std::find(out.begin(), out.end(), item) == out.end()) out.push_back(item);
+    }
+    at = end + 1;
+  }
+  return out;
+}
+
+namespace {
+
+// Three significant digits: the rule's inputs are known to a few per cent, and a file that reads
+// 0.8 rather than 0.7999999999999999 can be checked by eye.
+double round3(double x) {
+  if (!(x != 0.0) || !std::isfinite(x)) return x;
+  const double scale = std::pow(10.0, 2 - static_cast<int>(std::floor(std::log10(std::abs(x)))));
+  return std::round(x * scale) / scale;
+}
+
+}  // namespace
+
+core::MachineConfig apply_derived_gains(const core::MachineConfig& m, const DerivedGains& d) {
+  const std::vector<std::string> overrides = parse_overrides(m.provenance.gains.overrides);
+  core::MachineConfig derived = m;
+  derived.gains = d.gains;
+  derived.velocity_estimate.angle_noise_rad = d.angle_noise_rad;
+  core::MachineConfig out = m;
+  auto from = slots(derived);
+  auto to = slots(out);
+  for (std::size_t i = 0; i < to.size(); ++i) {
+    if (std::find(overrides.begin(), overrides.end(), to[i].first) != overrides.end()) continue;  // by hand
+    *to[i].second = round3(*from[i].second);
+  }
+  out.provenance.gains.source = "derived";
+  out.provenance.gains.rule = gain_rule_name();
+  std::string list;
+  for (const std::string& o : overrides) list += (list.empty() ? "" : ", ") + o;
+  out.provenance.gains.overrides = list;
+  out.provenance.gains.note = d.not_derived;
+  core::validate_machine_config(out);
+  return out;
+}
+
+std::string format_derivation(const PlantModel& p, const DerivedGains& d) {
+  std::ostringstream s;
+  s << std::fixed;
+  s.precision(3);
+  s << "gain rule " << gain_rule_name() << " (SIMC, Skogestad 2003; docs/CONTROL.md)\n";
+  s << "joint   L [s]  tau [s]  theta_v [s]  tau_c [s]  vel kp   vel ki   w_c [rad/s]  PM [deg]  GM    T_v [s]  pos kp   pos ki   PM [deg]\n";
+  for (std::size_t j = 0; j < 3; ++j) {
+    s << std::left;
+    s.width(8);
+    s << kJoint[j] << std::right;
+    s << p.joint[j].dead_time_s << "  " << p.joint[j].lag_s << "    " << d.velocity_theta_s[j] << "        "
+      << d.velocity_tau_c_s[j] << "      " << d.gains.velocity[j].kp << "    " << d.gains.velocity[j].ki << "    "
+      << d.velocity[j].crossover_rad_s << "        " << d.velocity[j].phase_margin_deg << "    "
+      << d.velocity[j].gain_margin << "  " << d.velocity_delay_s[j] << "    " << d.gains.trajectory[j].kp << "    "
+      << d.gains.trajectory[j].ki << "    " << d.position[j].phase_margin_deg << "\n";
+  }
+  s << "bucket lock: kp " << d.gains.bucket_lock.kp << ", ki " << d.gains.bucket_lock.ki << " (PM "
+    << d.bucket_lock.phase_margin_deg << " deg); angle noise " << std::scientific << d.angle_noise_rad
+    << " rad\n";
+  s << d.not_derived << "\n";
+  return s.str();
+}
+
+core::MachineConfig rederive_gains(const core::MachineConfig& m, const GainRule& rule) {
+  return apply_derived_gains(m, derive_gains(valve_model_from(m), m, rule));
+}
+
+}  // namespace exc::calib
