@@ -189,7 +189,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-plots", no_plots, "do not draw the PNGs");
   app.add_flag("--dry-run", dry_run, "fit and report, write nothing");
   bool keep_gains = false;
-  app.add_flag("--keep-gains", keep_gains, "write the fitted model only: leave every gain as the file has it");
+  app.add_flag("--keep-gains", keep_gains,
+               "write the fitted model only: leave every gain as the file has it");
   std::string derive_machine, derive_out;
   bool derive_dry = false;
   CLI::App* dv = app.add_subcommand(

@@ -69,11 +69,12 @@ core::PidGains simc_fopdt(double k, double theta, double tau, double tau_c) {
   return g;
 }
 
-// SIMC for an integrating plant k e^{-theta s} / s with tau_c: PI.
-core::PidGains simc_integrating(double k, double theta, double tau_c) {
+// SIMC for an integrating plant k e^{-theta s} / s with tau_c: P, or PI with ti = 4 (tau_c + theta)
+// where a load disturbance enters at the plant's input.
+core::PidGains simc_integrating(double k, double theta, double tau_c, bool integral) {
   core::PidGains g;
   g.kp = 1.0 / (k * (tau_c + theta));
-  g.ki = g.kp / (4.0 * (tau_c + theta));
+  g.ki = integral ? g.kp / (4.0 * (tau_c + theta)) : 0.0;
   g.kd = 0.0;
   return g;
 }
@@ -84,6 +85,26 @@ void check_margins(const LoopMargins& m, const GainRule& r, const std::string& l
                                 num(m.phase_margin_deg) + " deg, want >= " + num(r.min_phase_margin_deg) +
                                 "; gain " + num(m.gain_margin) + ", want >= " + num(r.min_gain_margin) + ")");
   }
+}
+
+// SIMC's tau_c, raised in 5 % steps from its tight value until the modelled loop has the rule's
+// margins (SIMC's tight tau_c = theta gives a PI on an integrating plant only ~47 deg).
+template <class Design, class Margins>
+core::PidGains design_for_margins(Design design, Margins margins, double tau_c0, const GainRule& r,
+                                  const std::string& loop, double* tau_c_out, LoopMargins* m_out) {
+  double tau_c = tau_c0;
+  for (int k = 0; k < 200; ++k, tau_c *= 1.05) {
+    const core::PidGains g = design(tau_c);
+    const LoopMargins m = margins(g);
+    if (m.phase_margin_deg >= r.min_phase_margin_deg && m.gain_margin >= r.min_gain_margin) {
+      if (tau_c_out != nullptr) *tau_c_out = tau_c;
+      if (m_out != nullptr) *m_out = m;
+      return g;
+    }
+  }
+  const LoopMargins m = margins(design(tau_c0));
+  check_margins(m, r, loop);  // throws: no tau_c up to 17000 times theta reaches them
+  return design(tau_c0);
 }
 
 // Paths -> fields the derivation writes, in file order (one list for derived_key_paths and apply).
@@ -103,7 +124,8 @@ std::vector<std::pair<std::string, double*>> slots(core::MachineConfig& m) {
         "ki_duty_per_normalised_s", "kd_duty_s_per_normalised");
   }
   for (std::size_t j = 0; j < 3; ++j)
-    s.emplace_back(std::string("gains.velocity_lead.") + kJoint[j] + ".target_s", &m.gains.velocity_lead[j].target_s);
+    s.emplace_back(std::string("gains.velocity_lead.") + kJoint[j] + ".target_s",
+                   &m.gains.velocity_lead[j].target_s);
   for (std::size_t j = 0; j < 3; ++j)
     pid(std::string("gains.trajectory.") + kJoint[j], m.gains.trajectory[j], "kp", "ki", "kd");
   pid("gains.bucket_lock", m.gains.bucket_lock, "kp", "ki", "kd");
@@ -119,7 +141,8 @@ std::vector<std::pair<std::string, double*>> slots(core::MachineConfig& m) {
 
 // What the rule leaves as the file has it, and why (provenance.gains.note).
 constexpr const char* kNotDerived =
-    "kept from the file: output clamps (speed limits), gains.velocity_lead enabled/release, gains.velocity_edge "
+    "kept from the file: output clamps (speed limits), gains.velocity_lead enabled/release, "
+    "gains.velocity_edge "
     "(low-speed stage), velocity_estimate.noise.accel_noise and limits.*.deceleration_* (the model carries "
     "neither its dynamic error nor the arm's coast on its oil columns)";
 
@@ -179,8 +202,8 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
   check_plant(p);
   require(std::isfinite(r.velocity_tau_c_per_theta) && r.velocity_tau_c_per_theta > 0.0,
           "rule velocity_tau_c_per_theta", "must be > 0", r.velocity_tau_c_per_theta);
-  require(std::isfinite(r.mode_bandwidth_factor) && r.mode_bandwidth_factor > 0.0, "rule mode_bandwidth_factor",
-          "must be > 0", r.mode_bandwidth_factor);
+  require(std::isfinite(r.mode_bandwidth_factor) && r.mode_bandwidth_factor > 0.0,
+          "rule mode_bandwidth_factor", "must be > 0", r.mode_bandwidth_factor);
   require(std::isfinite(r.position_tau_c_per_delay) && r.position_tau_c_per_delay > 0.0,
           "rule position_tau_c_per_delay", "must be > 0", r.position_tau_c_per_delay);
   DerivedGains d;
@@ -206,51 +229,84 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
     // angle the position loops feed back; those keep their design).
     double tau_c = r.velocity_tau_c_per_theta * theta;
     if (m.mode_hz > 0.0) tau_c = std::max(tau_c, r.mode_bandwidth_factor / (2.0 * kPi * m.mode_hz) - theta);
-    d.velocity_tau_c_s[j] = tau_c;
-    const core::PidGains ff = simc_fopdt(1.0, theta, tau, tau_c);
+    const core::PidGains ff = design_for_margins(
+        [&](double tc) { return simc_fopdt(1.0, theta, tau, tc); },
+        [&](const core::PidGains& g) { return loop_margins(g, 1.0, theta, tau, false); }, tau_c, r,
+        "the " + name + " velocity loop", &d.velocity_tau_c_s[j], &d.velocity[j]);
+    tau_c = d.velocity_tau_c_s[j];
     d.gains.velocity[j].kp = ff.kp;
     d.gains.velocity[j].ki = ff.ki;
     d.gains.velocity[j].kd = 0.0;
-    d.velocity[j] = loop_margins(d.gains.velocity[j], 1.0, theta, tau, false);
-    check_margins(d.velocity[j], r, "the " + name + " velocity loop");
     // PID alone: error -> duty, so the plant's gain is the valve curve's slope dv_n/dp at p_ref.
-    const core::PidGains pid = simc_fopdt(m.vn_slope_per_duty, theta, tau, tau_c);
+    const core::PidGains pid = design_for_margins(
+        [&](double tc) { return simc_fopdt(m.vn_slope_per_duty, theta, tau, tc); },
+        [&](const core::PidGains& g) { return loop_margins(g, m.vn_slope_per_duty, theta, tau, false); },
+        tau_c, r, "the " + name + " PID-alone loop", nullptr, nullptr);
     d.gains.velocity_pid[j].kp = pid.kp;
     d.gains.velocity_pid[j].ki = pid.ki;
     d.gains.velocity_pid[j].kd = 0.0;
-    check_margins(loop_margins(d.gains.velocity_pid[j], m.vn_slope_per_duty, theta, tau, false), r,
-                  "the " + name + " PID-alone loop");
     // The lead's target: a third of the spool's lag (an opening overdriven at most threefold stays
-    // inside the duty range for demands up to a third of full), never faster than two periods.
-    d.gains.velocity_lead[j].target_s = std::max(2.0 * p.command_period_s, tau / 3.0);
+    // inside the duty range for demands up to a third of full), never faster than three control
+    // periods (a discrete first-order target faster than that is a step, not a lag).
+    d.gains.velocity_lead[j].target_s = std::max(3.0 * p.command_period_s, tau / 3.0);
     const double tau_eff = p.lead_enabled[j] ? d.gains.velocity_lead[j].target_s : tau;
     // The outer loops see the closed velocity loop as its dead time plus the (compensated) lag.
     const double t_v = theta + tau_eff;
     d.velocity_delay_s[j] = t_v;
-    const core::PidGains pos = simc_integrating(1.0, t_v, r.position_tau_c_per_delay * t_v);
-    d.gains.trajectory[j].kp = pos.kp;
-    d.gains.trajectory[j].ki = pos.ki;
-    d.gains.trajectory[j].kd = 0.0;
-    d.position[j] = loop_margins(d.gains.trajectory[j], 1.0, theta, tau_eff, true);
-    check_margins(d.position[j], r, "the " + name + " position loop");
-    // Eq. (14): the same loop on the same joint; no integral, because the operator's reference is
-    // re-anchored every second (CartesianTeleopSettings::reanchor_period_s), sooner than the
-    // integral's time 4 (tau_c + T_v) would act, so it would integrate an error the re-anchor drops.
-    d.gains.cartesian[j].kp = pos.kp;
-    d.gains.cartesian[j].ki = 0.0;
-    d.gains.cartesian[j].kd = 0.0;
-    // Dig/grade: the same position loop (soil loads and gravity are what its integral is for).
-    d.gains.task[j].kp_per_s = pos.kp;
-    d.gains.task[j].ki_per_s2 = pos.ki;
     d.stop_reaction_s[j] = m.dead_time_s + m.lag_s + p.command_period_s;
-    if (j == 2) {
-      // Eq. (15): the bucket angle is moved by the bucket joint alone (boom and stick are its
-      // disturbance), so the lock is the bucket's position loop.
-      d.gains.bucket_lock.kp = pos.kp;
-      d.gains.bucket_lock.ki = pos.ki;
-      d.gains.bucket_lock.kd = 0.0;
-      d.bucket_lock = d.position[j];
-    }
+  }
+  // The tip-path loops (Eq. (13) lines and letters, Eq. (14), dig/grade) move the three joints
+  // together through the inverse kinematics: a joint that follows its reference faster than
+  // another bends the tip's path, so all three get the slowest joint's bandwidth.
+  const double t_max = *std::max_element(d.velocity_delay_s.begin(), d.velocity_delay_s.end());
+  // No integral of their own in Eq. (13) and (14): the load (gravity) enters at the velocity
+  // loop's input and its integral removes it, and an integrating plant tracks a setpoint with P
+  // alone without offset (Skogestad 2003, section 4.3); a second integrator only adds lag.
+  // Designed on the slowest joint's loop (the others have more margin with the same gains).
+  std::size_t slowest = 0;
+  for (std::size_t j = 1; j < 3; ++j)
+    if (d.velocity_delay_s[j] > d.velocity_delay_s[slowest]) slowest = j;
+  const double th_s = d.velocity_theta_s[slowest];
+  const double tau_s = t_max - th_s;
+  auto slowest_margins = [&](const core::PidGains& g) { return loop_margins(g, 1.0, th_s, tau_s, true); };
+  const core::PidGains path = design_for_margins(
+      [&](double tc) { return simc_integrating(1.0, t_max, tc, r.position_integral); }, slowest_margins,
+      r.position_tau_c_per_delay * t_max, r, "the tip-path position loop", nullptr, nullptr);
+  // The dig/grade controller's soil loads exceed what the velocity loop's clamped correction can
+  // take (the valves saturate in the cut), so its position loop keeps SIMC's integral for an
+  // input disturbance, ti = 4 (tau_c + T).
+  const core::PidGains task =
+      design_for_margins([&](double tc) { return simc_integrating(1.0, t_max, tc, true); }, slowest_margins,
+                         r.position_tau_c_per_delay * t_max, r, "the dig/grade loop", nullptr, nullptr);
+  for (std::size_t j = 0; j < 3; ++j) {
+    const std::string name = kJoint[j];
+    const double tau_eff = d.velocity_delay_s[j] - d.velocity_theta_s[j];
+    d.gains.trajectory[j].kp = path.kp;
+    d.gains.trajectory[j].ki = path.ki;
+    d.gains.trajectory[j].kd = 0.0;
+    d.position[j] = loop_margins(d.gains.trajectory[j], 1.0, d.velocity_theta_s[j], tau_eff, true);
+    check_margins(d.position[j], r, "the " + name + " position loop");
+    d.gains.cartesian[j].kp = path.kp;
+    d.gains.cartesian[j].ki = 0.0;  // also: its reference is re-anchored every second
+    d.gains.cartesian[j].kd = 0.0;
+    d.gains.task[j].kp_per_s = task.kp;
+    d.gains.task[j].ki_per_s2 = task.ki;
+    check_margins(loop_margins(core::PidGains{task.kp, task.ki, 0.0, -1.0, 1.0, core::AntiWindup::kNone, 0.0},
+                               1.0, d.velocity_theta_s[j], tau_eff, true),
+                  r, "the " + name + " dig/grade loop");
+  }
+  // Eq. (15): the bucket angle is moved by the bucket joint alone (boom and stick are its
+  // disturbance, not a path it shares), so the lock is the bucket's own loop, P as above.
+  {
+    const double tv = d.velocity_delay_s[2];
+    const double th = d.velocity_theta_s[2];
+    const core::PidGains lock =
+        design_for_margins([&](double tc) { return simc_integrating(1.0, tv, tc, r.position_integral); },
+                           [&](const core::PidGains& g) { return loop_margins(g, 1.0, th, tv - th, true); },
+                           r.position_tau_c_per_delay * tv, r, "the bucket lock", nullptr, &d.bucket_lock);
+    d.gains.bucket_lock.kp = lock.kp;
+    d.gains.bucket_lock.ki = lock.ki;
+    d.gains.bucket_lock.kd = 0.0;
   }
   // Measurement noise: the sensors' own (datasheet) noise with their quantisation (a uniform
   // rounding error has variance LSB^2 / 12); the filter takes one figure, the worst joint's.
@@ -258,7 +314,8 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
   for (std::size_t j = 0; j < 3; ++j) {
     const double lsb_deg = base.sensors.sensor[j].pgn == core::SlopePgn::kSsi ? 0.002 : 1.0 / 32768.0;
     const double lsb = lsb_deg * kPi / 180.0;
-    noise = std::max(noise, std::sqrt(p.joint[j].sensor_noise_rad * p.joint[j].sensor_noise_rad + lsb * lsb / 12.0));
+    noise = std::max(noise,
+                     std::sqrt(p.joint[j].sensor_noise_rad * p.joint[j].sensor_noise_rad + lsb * lsb / 12.0));
   }
   d.angle_noise_rad = noise;
   return d;
@@ -271,7 +328,8 @@ PlantModel valve_model_from(const core::MachineConfig& m) {
   PlantModel p;
   p.command_period_s = m.plc.command_period_s;
   p.sensor_period_s = 0.0;
-  for (const core::SensorMapping& s : m.sensors.sensor) p.sensor_period_s = std::max(p.sensor_period_s, s.period_s);
+  for (const core::SensorMapping& s : m.sensors.sensor)
+    p.sensor_period_s = std::max(p.sensor_period_s, s.period_s);
   for (std::size_t j = 0; j < 3; ++j) {
     JointPlant& q = p.joint[j];
     const core::JointModel& jm = m.joint_model[j];
@@ -318,8 +376,9 @@ std::vector<std::string> parse_overrides(const std::string& text) {
     item = a == std::string::npos ? std::string() : item.substr(a, b - a + 1);
     if (!item.empty()) {
       if (std::find(known.begin(), known.end(), item) == known.end()) {
-        throw std::invalid_argument("provenance.gains.overrides: '" + item +
-                                    "' is not a key the gain derivation writes (e.g. gains.trajectory.boom.kp)");
+        throw std::invalid_argument(
+            "provenance.gains.overrides: '" + item +
+            "' is not a key the gain derivation writes (e.g. gains.trajectory.boom.kp)");
       }
       if (std::find(out.begin(), out.end(), item) == out.end()) out.push_back(item);
     }
@@ -367,17 +426,20 @@ std::string format_derivation(const PlantModel& p, const DerivedGains& d) {
   s << std::fixed;
   s.precision(3);
   s << "gain rule " << gain_rule_name() << " (SIMC, Skogestad 2003; docs/CONTROL.md)\n";
-  s << "joint   L [s]  tau [s]  theta_v [s]  tau_c [s]  vel kp   vel ki   w_c [rad/s]  PM [deg]  GM    T_v [s]  pos kp   pos ki   PM [deg]\n";
+  s << "joint   L [s]  tau [s]  theta_v [s]  tau_c [s]  vel kp   vel ki   w_c [rad/s]  PM [deg]  GM    T_v "
+       "[s]  pos kp   pos ki   PM [deg]\n";
   for (std::size_t j = 0; j < 3; ++j) {
     s << std::left;
     s.width(8);
     s << kJoint[j] << std::right;
     s << p.joint[j].dead_time_s << "  " << p.joint[j].lag_s << "    " << d.velocity_theta_s[j] << "        "
-      << d.velocity_tau_c_s[j] << "      " << d.gains.velocity[j].kp << "    " << d.gains.velocity[j].ki << "    "
-      << d.velocity[j].crossover_rad_s << "        " << d.velocity[j].phase_margin_deg << "    "
-      << d.velocity[j].gain_margin << "  " << d.velocity_delay_s[j] << "    " << d.gains.trajectory[j].kp << "    "
-      << d.gains.trajectory[j].ki << "    " << d.position[j].phase_margin_deg << "\n";
+      << d.velocity_tau_c_s[j] << "      " << d.gains.velocity[j].kp << "    " << d.gains.velocity[j].ki
+      << "    " << d.velocity[j].crossover_rad_s << "        " << d.velocity[j].phase_margin_deg << "    "
+      << d.velocity[j].gain_margin << "  " << d.velocity_delay_s[j] << "    " << d.gains.trajectory[j].kp
+      << "    " << d.gains.trajectory[j].ki << "    " << d.position[j].phase_margin_deg << "\n";
   }
+  s << "dig/grade: kp " << d.gains.task[0].kp_per_s << ", ki " << d.gains.task[0].ki_per_s2
+    << "; Cartesian teleop: kp " << d.gains.cartesian[0].kp << "\n";
   s << "bucket lock: kp " << d.gains.bucket_lock.kp << ", ki " << d.gains.bucket_lock.ki << " (PM "
     << d.bucket_lock.phase_margin_deg << " deg); angle noise " << std::scientific << d.angle_noise_rad
     << " rad\n";

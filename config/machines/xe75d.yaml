@@ -14,6 +14,11 @@ provenance:  # where these numbers came from
   source: "nominal"  # nominal | exc-calibrate-arm | exc-fit-joints | ...
   input_digest: ""  # digest of the calibration input data
   residual_rms_m: 0  # RMS residual of the fit, 0 = none [m]
+  gains:  # where the gains, the estimator's noise and the stop model came from
+    source: "nominal"  # nominal | derived
+    rule: ""  # derivation rule and version, "" when nominal
+    overrides: ""  # key paths set by hand, kept by the derivation, comma-separated
+    note: "the hand-tuned template (exc-bench on ze205e, xe75d, family:7, family:11); commissioning (exc-fit-joints) derives every gain from the identified model, docs/CONTROL.md"  # what the rule left as it was (not in the model)
 arm:  # simplified arm model, Eq. (1)-(2)
   l1_m: 3.7  # boom link, foot pin -> boom/stick pin [m]
   l2_m: 1.95  # stick link, boom/stick pin -> stick/bucket pin [m]
@@ -242,6 +247,41 @@ gains:  # controller gains
     output_max: 1  # upper output clamp [rad/s]
     anti_windup: conditional_integration  # none | conditional_integration | back_calculation
     tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
+  cartesian:  # Eq. (14): Cartesian teleop's joint position error [rad] -> velocity [rad/s]; hand-tuned (exc-fit-joints derives them from the model)
+    boom:
+      kp: 2.5  # proportional gain
+      ki: 0  # integral gain
+      kd: 0  # derivative gain
+      output_min: -0.3  # lower output clamp [rad/s]
+      output_max: 0.3  # upper output clamp [rad/s]
+      anti_windup: conditional_integration  # none | conditional_integration | back_calculation
+      tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
+    stick:
+      kp: 2.5  # proportional gain
+      ki: 0  # integral gain
+      kd: 0  # derivative gain
+      output_min: -0.3  # lower output clamp [rad/s]
+      output_max: 0.3  # upper output clamp [rad/s]
+      anti_windup: conditional_integration  # none | conditional_integration | back_calculation
+      tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
+    bucket:
+      kp: 2.5  # proportional gain
+      ki: 0  # integral gain
+      kd: 0  # derivative gain
+      output_min: -0.4  # lower output clamp [rad/s]
+      output_max: 0.4  # upper output clamp [rad/s]
+      anti_windup: conditional_integration  # none | conditional_integration | back_calculation
+      tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
+  task:  # dig/grade controller: joint position error [rad] -> velocity correction [rad/s]
+    boom:
+      kp_per_s: 2.5  # position feedback [1/s]
+      ki_per_s2: 1.5  # its integral (soil loads, gravity) [1/s^2]
+    stick:
+      kp_per_s: 2.5  # position feedback [1/s]
+      ki_per_s2: 1.5  # its integral (soil loads, gravity) [1/s^2]
+    bucket:
+      kp_per_s: 2.5  # position feedback [1/s]
+      ki_per_s2: 1.5  # its integral (soil loads, gravity) [1/s^2]
 safety:  # supervisor thresholds
   sensor_stale_periods: 2.5  # stale after this many sensor periods without a frame [periods]
   max_sensor_rate_rad_s: 4  # implausible joint rate [rad/s]; a link sensor may see the sum of its joints
@@ -266,3 +306,6 @@ velocity_estimate:  # the joint velocity estimate control feeds back
     bucket:
       dead_time_s: 0.03  # command frame -> spool moves [s]
       lag_s: 0.08  # spool first-order time constant [s]
+  noise:  # the Kalman estimate's measurement and process noise
+    angle_noise_deg: 0.01432394487827058  # an angle sample's std dev (sensor noise and quantisation)
+    accel_noise: 0.5  # omega's process noise density (the joint model's error) [rad/s^2/sqrt(Hz)]

@@ -324,7 +324,8 @@ void describe_machine(V& v, MachineConfig& c) {
         "cartesian", "Eq. (14): Cartesian teleop's joint position error [rad] -> velocity [rad/s]",
         [&] {
           for (std::size_t j = 0; j < 3; ++j) {
-            v.section(kJointNames[j], nullptr, [&] { describe_pid(v, c.gains.cartesian[j], 10.0, kRadPerS); });
+            v.section(kJointNames[j], nullptr,
+                      [&] { describe_pid(v, c.gains.cartesian[j], 10.0, kRadPerS); });
           }
         },
         config::kOptional);
@@ -335,7 +336,8 @@ void describe_machine(V& v, MachineConfig& c) {
             v.section(kJointNames[j], nullptr, [&] {
               GainsConfig::TaskGains& g = c.gains.task[j];
               v.real("kp_per_s", g.kp_per_s, closed(0, 100, Unit{"1/s"}), "position feedback");
-              v.real("ki_per_s2", g.ki_per_s2, closed(0, 1000, Unit{"1/s^2"}), "its integral (soil loads, gravity)");
+              v.real("ki_per_s2", g.ki_per_s2, closed(0, 1000, Unit{"1/s^2"}),
+                     "its integral (soil loads, gravity)");
             });
           }
         },
@@ -388,7 +390,8 @@ void describe_machine(V& v, MachineConfig& c) {
             [&] {
               v.real("angle_noise_deg", c.velocity_estimate.angle_noise_rad, open_closed(0, 5, kDegrees),
                      "an angle sample's std dev (sensor noise and quantisation)");
-              v.real("accel_noise", c.velocity_estimate.accel_noise, open_closed(0, 100, Unit{"rad/s^2/sqrt(Hz)"}),
+              v.real("accel_noise", c.velocity_estimate.accel_noise,
+                     open_closed(0, 100, Unit{"rad/s^2/sqrt(Hz)"}),
                      "omega's process noise density (the joint model's error)");
             },
             config::kOptional);

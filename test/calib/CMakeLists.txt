@@ -7,6 +7,7 @@ exc_add_test(exc_calib_test
     arm_calibration_test.cpp
     joint_fit_test.cpp
     data_file_test.cpp
+    gain_design_test.cpp
   LIBS exc_calib
   LABELS calib)
 

@@ -14,6 +14,7 @@
 
 #include "exc/calib/arm_calibration.hpp"
 #include "exc/calib/collect.hpp"
+#include "exc/calib/gain_design.hpp"
 #include "exc/calib/joint_data.hpp"
 
 namespace exc::calib {
@@ -222,6 +223,54 @@ TEST_F(CalibCli, FitJointsUpdatesTheJointModelOrRefusesAnInterruptedSweep) {
   EXPECT_TRUE(j["joints"]["boom"]["fitted"].get<bool>());
   EXPECT_FALSE(j["joints"]["stick"]["fitted"].get<bool>());
   EXPECT_TRUE(j["pwm_error_p95"].is_number());
+}
+
+TEST_F(CalibCli, FitJointsWritesTheGainsItsRuleDerivesFromTheFittedModelAndKeepsOverrides) {
+  // The valves of this machine are slower than the template's; one gain was set by hand.
+  core::MachineConfig start = core::load_machine_config(machine_);
+  start.velocity_estimate.valve[0].dead_time_s = 0.05;
+  start.velocity_estimate.valve[0].lag_s = 0.12;
+  start.gains.trajectory[1].kp = 3.75;
+  start.provenance.gains.overrides = "gains.trajectory.stick.kp";
+  core::save_machine_config(start, machine_);
+  spit(dir_ / "sweeps.csv", sweep_csv(false));
+  const Result fit = run(std::string(EXC_FIT_JOINTS_EXE) + " --no-plots --machine " + machine_.string() +
+                         " --data " + (dir_ / "sweeps.csv").string());
+  ASSERT_EQ(fit.code, 0) << fit.out;
+  EXPECT_NE(fit.out.find("gain rule"), std::string::npos) << fit.out;
+  const core::MachineConfig m = core::load_machine_config(machine_);
+  EXPECT_EQ(m.provenance.gains.source, "derived");
+  EXPECT_EQ(m.provenance.gains.rule, gain_rule_name());
+  EXPECT_EQ(m.provenance.gains.overrides, "gains.trajectory.stick.kp");
+  EXPECT_EQ(m.gains.trajectory[1].kp, 3.75);
+  // The written gains are the rule's on the written model (deriving again changes nothing), and
+  // the boom's follow its own slower valve: below the stick's position bandwidth.
+  EXPECT_EQ(core::first_difference(rederive_gains(m), m), "");
+  EXPECT_LT(m.gains.trajectory[0].kp, rederive_gains(start).gains.trajectory[2].kp);
+  EXPECT_NE(m.gains.bucket_lock.kp, start.gains.bucket_lock.kp);  // the template's hand-tuned 8
+
+  // derive alone: from a model edited by hand; a degenerate one refused, nothing written.
+  core::MachineConfig edited = m;
+  edited.velocity_estimate.valve[2].lag_s = 0.0;
+  core::save_machine_config(edited, dir_ / "bad.yaml");
+  const Result bad = run(std::string(EXC_FIT_JOINTS_EXE) + " derive --machine " +
+                         (dir_ / "bad.yaml").string() + " --out " + (dir_ / "out.yaml").string());
+  EXPECT_EQ(bad.code, 1) << bad.out;
+  EXPECT_NE(bad.out.find("bucket.lag_s"), std::string::npos) << bad.out;
+  EXPECT_FALSE(fs::exists(dir_ / "out.yaml"));
+  edited.velocity_estimate.valve[2].lag_s = 0.2;
+  core::save_machine_config(edited, dir_ / "slow.yaml");
+  const Result good = run(std::string(EXC_FIT_JOINTS_EXE) + " derive --machine " +
+                          (dir_ / "slow.yaml").string() + " --out " + (dir_ / "out.yaml").string());
+  ASSERT_EQ(good.code, 0) << good.out;
+  const core::MachineConfig out = core::load_machine_config(dir_ / "out.yaml");
+  // derive writes what the rule gives, and says so in the file's own record.
+  EXPECT_EQ(out.provenance.source, "exc-fit-joints derive");
+  core::MachineConfig expected = rederive_gains(edited);
+  expected.provenance.date = out.provenance.date;
+  expected.provenance.source = out.provenance.source;
+  EXPECT_EQ(core::first_difference(expected, out), "");
+  EXPECT_LT(out.gains.bucket_lock.kp, m.gains.bucket_lock.kp);
 }
 
 TEST_F(CalibCli, PlanSaysWhereTheGroundIsAndKeepsEveryPoseAboveIt) {

@@ -216,10 +216,10 @@ struct MachineConfig {
   /// joint_model.<joint>.mode_hz, optional) [Hz]; 0 = none below the loops' bandwidth. The gain
   /// derivation keeps that joint's velocity loop well below it (exc/calib/gain_design.hpp).
   std::array<double, 3> joint_mode_hz{};
-  GainsConfig gains;                                        ///< controller gains
-  SafetyConfig safety;                                      ///< supervisor thresholds
-  PlcConfig plc;                                            ///< PLC link
-  VelocityEstimateConfig velocity_estimate;                 ///< the estimate control feeds back
+  GainsConfig gains;                         ///< controller gains
+  SafetyConfig safety;                       ///< supervisor thresholds
+  PlcConfig plc;                             ///< PLC link
+  VelocityEstimateConfig velocity_estimate;  ///< the estimate control feeds back
 };
 
 /// Reads, parses and validates a machine file. Throws ConfigError (file, line, column, rule).

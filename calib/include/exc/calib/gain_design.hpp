@@ -11,9 +11,11 @@
 //   - velocity loop (first order plus dead time, gain k): tau_c = theta_v,
 //     kc = tau / (k (tau_c + theta_v)), ti = min(tau + theta_v / 3, 4 (tau_c + theta_v));
 //   - position loops (an integrator behind the closed velocity loop, seen as a delay
-//     T_v = theta_v + tau_eff): tau_c = 1.5 T_v, kc = 1 / (tau_c + T_v), ti = 4 (tau_c + T_v).
-// Each designed loop's phase and gain margin are computed on the model (loop_margins) and a design
-// that misses the rule's targets is refused, not written.
+//     T_v = theta_v + tau_eff): tau_c = T_v, kc = 1 / (tau_c + T_v), no integral (the velocity
+//     loop's integral takes the load).
+// Each designed loop's phase and gain margin are computed on the model (loop_margins); where SIMC's
+// tight tau_c misses the rule's targets (PM >= 55 deg, GM >= 2) tau_c is raised until they hold,
+// and a loop that cannot reach them is refused, not written.
 //
 // Units: SI (s, rad, rad/s); duty as a fraction of full. Pure functions: they allocate and throw
 // (std::invalid_argument naming the bad input); tool-side only, never in the 100 Hz loop.
@@ -30,15 +32,15 @@ namespace exc::calib {
 
 /// One joint as the rule sees it.
 struct JointPlant {
-  double dead_time_s = 0.03;      ///< valve dead time: command frame -> spool moves [s]
-  double lag_s = 0.08;            ///< spool first-order time constant [s]
-  double hysteresis = 0.0;        ///< the pilot's play [duty]
-  double deadzone_pos = 0.2;      ///< |duty| where motion starts, duty > 0 [duty]
-  double deadzone_neg = 0.2;      ///< ... duty < 0 [duty]
-  double omega_ref_rad_s = 0.5;   ///< |omega_m| at p_ref, the slower direction, mid-range [rad/s]
-  double omega_max_rad_s = 1.0;   ///< |omega| at full duty, the faster direction, mid-range [rad/s]
-  double vn_slope_per_duty = 2.5; ///< dv_n/dp at p_ref, the steeper direction [1/duty]
-  double model_error = 0.01;      ///< the joint model's error, fraction of full duty (pwm_error_p95)
+  double dead_time_s = 0.03;         ///< valve dead time: command frame -> spool moves [s]
+  double lag_s = 0.08;               ///< spool first-order time constant [s]
+  double hysteresis = 0.0;           ///< the pilot's play [duty]
+  double deadzone_pos = 0.2;         ///< |duty| where motion starts, duty > 0 [duty]
+  double deadzone_neg = 0.2;         ///< ... duty < 0 [duty]
+  double omega_ref_rad_s = 0.5;      ///< |omega_m| at p_ref, the slower direction, mid-range [rad/s]
+  double omega_max_rad_s = 1.0;      ///< |omega| at full duty, the faster direction, mid-range [rad/s]
+  double vn_slope_per_duty = 2.5;    ///< dv_n/dp at p_ref, the steeper direction [1/duty]
+  double model_error = 0.01;         ///< the joint model's error, fraction of full duty (pwm_error_p95)
   double sensor_noise_rad = 2.5e-4;  ///< angle sample std dev of the joint's sensor(s) [rad]
   /// A lightly damped mode the joint rings at after a stop (the boom on its oil columns) [Hz];
   /// 0 = none below the loops. Not in the FOPDT model: the velocity loop is kept a factor
@@ -58,12 +60,16 @@ struct PlantModel {
 /// The rule's design targets (the defaults are the documented rule; tests vary them).
 struct GainRule {
   double velocity_tau_c_per_theta = 1.0;  ///< SIMC's tight choice tau_c = theta for the velocity loop
-  double position_tau_c_per_delay = 1.5;  ///< outer loops: tau_c = 1.5 T_v
+  double position_tau_c_per_delay = 1.0;  ///< outer loops: SIMC's tight tau_c = T_v
+  /// Outer loops with SIMC's integral ti = 4 (tau_c + T_v) (false: P, the inner loop's integral
+  /// takes the load).
+  bool position_integral = false;
   /// A joint with a mode at w_r: its velocity loop's closed-loop time constant tau_c + theta is at
   /// least this many times 1 / w_r (its bandwidth this factor below the mode).
   double mode_bandwidth_factor = 8.0;
-  double min_phase_margin_deg = 45.0;     ///< every designed loop at least this [deg]
-  double min_gain_margin = 2.0;           ///< and at least this [1]
+  /// Every designed loop at least this [deg]: tau_c is raised from SIMC's tight value until met.
+  double min_phase_margin_deg = 55.0;
+  double min_gain_margin = 2.0;  ///< and at least this [1]
 };
 
 /// Margins of one modelled loop L(s) = C(s) G(s), C = kp + ki/s + kd s,
@@ -78,13 +84,13 @@ struct LoopMargins {
 
 /// What the rule designed, and the figures that justify it.
 struct DerivedGains {
-  core::GainsConfig gains;                            ///< every gain section (clamps: see below)
+  core::GainsConfig gains;  ///< every gain section (clamps: see below)
   /// The stop model's reaction time T of w T + w^2 / 2a per joint [s] (what limits.cpp computes from
   /// the valve timing: dead time + lag + a command period + the estimate's lag), for the report.
   /// Its deceleration a is the arm's coast on its oil columns, which neither the valve nor the
   /// joint model carries: limits.*.deceleration_* are kept as the file has them (not_derived).
   std::array<double, 3> stop_reaction_s{};
-  double angle_noise_rad = 0.0;                       ///< velocity_estimate.noise.angle_noise_deg
+  double angle_noise_rad = 0.0;  ///< velocity_estimate.noise.angle_noise_deg
   // Per joint: the velocity loop's effective dead time theta_v, the delay the outer loops see
   // T_v, and the margins of the designed velocity and position loops.
   std::array<double, 3> velocity_theta_s{};

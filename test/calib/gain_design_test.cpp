@@ -1,0 +1,245 @@
+// The gain rule (exc/calib/gain_design.hpp): model in -> gains out by SIMC's formulas, monotone in
+// dead time and lag where the rule says so, every modelled loop at least at the rule's margins,
+// degenerate models refused with the field named, and the provenance of a derivation (overrides
+// kept and named) through a save and a load.
+#include "exc/calib/gain_design.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace exc::calib {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+core::MachineConfig base() {
+  core::MachineConfig m;
+  return m;
+}
+
+PlantModel plant(double dead, double lag) {
+  PlantModel p;
+  for (JointPlant& j : p.joint) {
+    j.dead_time_s = dead;
+    j.lag_s = lag;
+  }
+  return p;
+}
+
+std::string refusal(const PlantModel& p) {
+  try {
+    (void)derive_gains(p, base());
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(GainDesign, LoopMarginsMatchTheClosedFormOfAnIntegratorWithDelay) {
+  // L = kp e^{-theta s} / s: crossover kp, phase margin 90 deg - kp theta, gain margin
+  // (pi / 2) / (kp theta) at w = pi / (2 theta).
+  core::PidGains c;
+  c.kp = 3.0;
+  c.ki = 0.0;
+  const double theta = 0.1;
+  const LoopMargins m = loop_margins(c, 1.0, theta, 0.0, true);
+  EXPECT_NEAR(m.crossover_rad_s, 3.0, 1e-6);
+  EXPECT_NEAR(m.phase_margin_deg, 90.0 - 3.0 * theta * 180.0 / kPi, 1e-4);
+  EXPECT_NEAR(m.gain_margin, (kPi / 2.0) / (3.0 * theta), 1e-4);
+}
+
+TEST(GainDesign, VelocityAndPositionGainsAreSimcOnTheModel) {
+  const PlantModel p = plant(0.04, 0.09);
+  const DerivedGains d = derive_gains(p, base());
+  const double theta = 0.04 + p.command_period_s + p.sensor_delay_s + 0.5 * p.sensor_period_s;
+  for (std::size_t j = 0; j < 3; ++j) {
+    SCOPED_TRACE(j);
+    EXPECT_NEAR(d.velocity_theta_s[j], theta, 1e-12);
+    // FF-PID: k = 1, tau_c = theta: kc = tau / (2 theta), ti = tau + theta / 3.
+    EXPECT_NEAR(d.gains.velocity[j].kp, 0.09 / (2 * theta), 1e-12);
+    EXPECT_NEAR(d.gains.velocity[j].ki, d.gains.velocity[j].kp / (0.09 + theta / 3), 1e-9);
+    EXPECT_EQ(d.gains.velocity[j].kd, 0.0);
+    // PID alone: the plant's gain is v_n's slope.
+    EXPECT_NEAR(d.gains.velocity_pid[j].kp, d.gains.velocity[j].kp / p.joint[j].vn_slope_per_duty, 1e-12);
+    // The closed velocity loop as the outer loops see it: T_v = theta + (lead target or lag).
+    const double tau_eff = p.lead_enabled[j] ? d.gains.velocity_lead[j].target_s : 0.09;
+    EXPECT_NEAR(d.velocity_delay_s[j], theta + tau_eff, 1e-12);
+  }
+  // Tip-path loops: the slowest joint's T (the boom's, no lead), tau_c = T, P alone; the
+  // dig/grade loop with SIMC's integral ti = 4 (tau_c + T).
+  const double tmax = theta + 0.09;
+  for (std::size_t j = 0; j < 3; ++j) {
+    EXPECT_NEAR(d.gains.trajectory[j].kp, 1.0 / (2.0 * tmax), 1e-12);
+    EXPECT_EQ(d.gains.trajectory[j].ki, 0.0);
+    EXPECT_EQ(d.gains.cartesian[j].kp, d.gains.trajectory[j].kp);
+    EXPECT_EQ(d.gains.cartesian[j].ki, 0.0);
+    // SIMC PI, tau_c raised from T until the margin holds: kp = 1 / (tau_c + T), ti = 4 / kp.
+    EXPECT_LT(d.gains.task[j].kp_per_s, 1.0 / (2.0 * tmax));
+    EXPECT_NEAR(d.gains.task[j].ki_per_s2, d.gains.task[j].kp_per_s * d.gains.task[j].kp_per_s / 4.0, 1e-12);
+    const LoopMargins tm = loop_margins(
+        core::PidGains{d.gains.task[j].kp_per_s, d.gains.task[j].ki_per_s2, 0.0}, 1.0, theta, 0.09, true);
+    EXPECT_GE(tm.phase_margin_deg, GainRule{}.min_phase_margin_deg - 1e-9);
+    EXPECT_LT(tm.phase_margin_deg, GainRule{}.min_phase_margin_deg + 3.0);  // the smallest tau_c that does
+  }
+  // The bucket lock: the bucket joint's own T.
+  EXPECT_NEAR(d.gains.bucket_lock.kp, 1.0 / (2.0 * d.velocity_delay_s[2]), 1e-12);
+  EXPECT_EQ(d.gains.bucket_lock.ki, 0.0);
+  // With SIMC's integral for input disturbances: ti = 4 (tau_c + T) = 8 T.
+  GainRule pi;
+  pi.position_integral = true;
+  const DerivedGains with_integral = derive_gains(p, base(), pi);
+  EXPECT_NEAR(with_integral.gains.trajectory[0].ki,
+              with_integral.gains.trajectory[0].kp * with_integral.gains.trajectory[0].kp / 4.0, 1e-12);
+  EXPECT_LT(with_integral.gains.trajectory[0].kp, d.gains.trajectory[0].kp);  // tau_c raised for the margin
+  // Clamps are the file's, not the rule's.
+  EXPECT_EQ(d.gains.trajectory[0].output_max, base().gains.trajectory[0].output_max);
+}
+
+TEST(GainDesign, MoreDeadTimeLowersTheVelocityLoopAndMoreDeadTimeOrLagThePositionLoop) {
+  const DerivedGains ref = derive_gains(plant(0.03, 0.08), base());
+  const DerivedGains dead = derive_gains(plant(0.06, 0.08), base());
+  const DerivedGains lag = derive_gains(plant(0.03, 0.15), base());
+  for (std::size_t j = 0; j < 3; ++j) {
+    SCOPED_TRACE(j);
+    EXPECT_LT(dead.gains.velocity[j].kp, ref.gains.velocity[j].kp);
+    EXPECT_LT(dead.gains.velocity[j].ki, ref.gains.velocity[j].ki);
+    EXPECT_LT(dead.velocity[j].crossover_rad_s, ref.velocity[j].crossover_rad_s);
+    EXPECT_LT(dead.gains.trajectory[j].kp, ref.gains.trajectory[j].kp);
+    EXPECT_LT(dead.position[j].crossover_rad_s, ref.position[j].crossover_rad_s);
+    // A slower spool: the closed velocity loop the outer loops see is slower, so are they. (The
+    // velocity PI's own kc grows with the lag, kc = tau / (2 theta): it cancels the lag.)
+    EXPECT_LT(lag.gains.trajectory[j].kp, ref.gains.trajectory[j].kp);
+    EXPECT_LT(lag.position[j].crossover_rad_s, ref.position[j].crossover_rad_s);
+    EXPECT_LE(lag.velocity[j].crossover_rad_s, ref.velocity[j].crossover_rad_s * 1.1);
+  }
+  EXPECT_LT(dead.gains.bucket_lock.kp, ref.gains.bucket_lock.kp);
+  EXPECT_LT(lag.gains.bucket_lock.kp, ref.gains.bucket_lock.kp);
+}
+
+TEST(GainDesign, EveryModelledLoopMeetsTheRulesMargins) {
+  const GainRule rule;
+  for (double dead : {0.0, 0.02, 0.06, 0.12}) {
+    for (double lag : {0.02, 0.08, 0.15, 0.3}) {
+      SCOPED_TRACE("dead " + std::to_string(dead) + " lag " + std::to_string(lag));
+      const PlantModel p = plant(dead, lag);
+      const DerivedGains d = derive_gains(p, base());
+      const LoopMargins lock = loop_margins(d.gains.bucket_lock, 1.0, d.velocity_theta_s[2],
+                                            d.velocity_delay_s[2] - d.velocity_theta_s[2], true);
+      EXPECT_GE(lock.phase_margin_deg, rule.min_phase_margin_deg);
+      for (std::size_t j = 0; j < 3; ++j) {
+        // Recomputed here from the written gains and the model, not taken from d.
+        const double theta = d.velocity_theta_s[j];
+        const LoopMargins v = loop_margins(d.gains.velocity[j], 1.0, theta, lag, false);
+        EXPECT_GE(v.phase_margin_deg, rule.min_phase_margin_deg);
+        EXPECT_GE(v.gain_margin, rule.min_gain_margin);
+        const LoopMargins pid =
+            loop_margins(d.gains.velocity_pid[j], p.joint[j].vn_slope_per_duty, theta, lag, false);
+        EXPECT_GE(pid.phase_margin_deg, rule.min_phase_margin_deg);
+        const double tau_eff = p.lead_enabled[j] ? d.gains.velocity_lead[j].target_s : lag;
+        const LoopMargins pos = loop_margins(d.gains.trajectory[j], 1.0, theta, tau_eff, true);
+        EXPECT_GE(pos.phase_margin_deg, rule.min_phase_margin_deg);
+        EXPECT_GE(pos.gain_margin, rule.min_gain_margin);
+        const core::PidGains task{d.gains.task[j].kp_per_s, d.gains.task[j].ki_per_s2, 0.0};
+        const LoopMargins dig = loop_margins(task, 1.0, theta, tau_eff, true);
+        EXPECT_GE(dig.phase_margin_deg, rule.min_phase_margin_deg);
+        EXPECT_GE(dig.gain_margin, rule.min_gain_margin);
+      }
+    }
+  }
+}
+
+TEST(GainDesign, AModeBelowTheLoopKeepsThatJointsVelocityLoopAFactorBelowIt) {
+  PlantModel p = plant(0.03, 0.08);
+  const DerivedGains free = derive_gains(p, base());
+  p.joint[0].mode_hz = 1.6;
+  const DerivedGains ringing = derive_gains(p, base());
+  const GainRule rule;
+  const double wr = 2 * kPi * 1.6;
+  EXPECT_GE(ringing.velocity_tau_c_s[0] + ringing.velocity_theta_s[0],
+            rule.mode_bandwidth_factor / wr - 1e-12);
+  EXPECT_LT(ringing.velocity[0].crossover_rad_s, 1.5 * wr / rule.mode_bandwidth_factor);
+  EXPECT_LT(ringing.gains.velocity[0].kp, 0.2 * free.gains.velocity[0].kp);
+  // The other joints and the boom's position loop are not the mode's business.
+  EXPECT_EQ(ringing.gains.velocity[1].kp, free.gains.velocity[1].kp);
+  EXPECT_EQ(ringing.gains.trajectory[0].kp, free.gains.trajectory[0].kp);
+}
+
+TEST(GainDesign, ADegenerateModelIsRefusedNamingTheField) {
+  PlantModel p = plant(0.03, 0.08);
+  p.joint[1].lag_s = 0.0;
+  EXPECT_NE(refusal(p).find("stick.lag_s"), std::string::npos) << refusal(p);
+  p = plant(0.03, 0.08);
+  p.joint[0].dead_time_s = std::nan("");
+  EXPECT_NE(refusal(p).find("boom.dead_time_s"), std::string::npos) << refusal(p);
+  p = plant(0.03, 0.08);
+  p.joint[2].omega_ref_rad_s = 0.0;
+  EXPECT_NE(refusal(p).find("bucket.omega_ref_rad_s"), std::string::npos) << refusal(p);
+  p = plant(0.03, 0.08);
+  p.joint[2].vn_slope_per_duty = -1.0;
+  EXPECT_NE(refusal(p).find("bucket.vn_slope_per_duty"), std::string::npos) << refusal(p);
+  p = plant(0.03, 0.08);
+  p.command_period_s = 0.0;
+  EXPECT_NE(refusal(p).find("command_period_s"), std::string::npos) << refusal(p);
+  // A rule that asks more margin than SIMC gives is refused, not written.
+  GainRule greedy;
+  greedy.min_gain_margin = 1e6;
+  try {
+    (void)derive_gains(plant(0.03, 0.08), base(), greedy);
+    ADD_FAILURE() << "a design below the margins was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("misses the rule's margins"), std::string::npos) << e.what();
+  }
+}
+
+TEST(GainDesign, TheAdapterReadsTheValveTimingAndTheJointModel) {
+  core::MachineConfig m = base();
+  m.velocity_estimate.valve[1].dead_time_s = 0.05;
+  m.velocity_estimate.valve[1].lag_s = 0.12;
+  m.gains.velocity_edge[1].hysteresis = 0.03;
+  m.joint_mode_hz[0] = 1.6;
+  const PlantModel p = valve_model_from(m);
+  EXPECT_EQ(p.joint[1].dead_time_s, 0.05);
+  EXPECT_EQ(p.joint[1].lag_s, 0.12);
+  EXPECT_EQ(p.joint[1].hysteresis, 0.03);
+  EXPECT_EQ(p.joint[0].mode_hz, 1.6);
+  // Nominal v_n = -0.5 + 2.5 p: slope 2.5; boom omega_m 0.4 up / 0.7 down.
+  EXPECT_NEAR(p.joint[0].vn_slope_per_duty, 2.5, 1e-6);
+  EXPECT_NEAR(p.joint[0].omega_ref_rad_s, 0.4, 1e-9);
+  EXPECT_EQ(p.command_period_s, m.plc.command_period_s);
+}
+
+TEST(GainDesign, OverridesAreKeptNamedAndSurviveASaveAndALoad) {
+  core::MachineConfig m = base();
+  m.gains.trajectory[0].kp = 7.25;  // set by hand
+  m.gains.bucket_lock.ki = 0.2;     // set by hand
+  m.provenance.gains.overrides = "gains.trajectory.boom.kp ,gains.bucket_lock.ki";
+  const core::MachineConfig d = rederive_gains(m);
+  EXPECT_EQ(d.gains.trajectory[0].kp, 7.25);
+  EXPECT_EQ(d.gains.bucket_lock.ki, 0.2);
+  EXPECT_NE(d.gains.trajectory[1].kp, m.gains.trajectory[1].kp);  // not overridden: derived
+  EXPECT_NE(d.gains.bucket_lock.kp, m.gains.bucket_lock.kp);
+  EXPECT_EQ(d.provenance.gains.source, "derived");
+  EXPECT_EQ(d.provenance.gains.rule, gain_rule_name());
+  EXPECT_EQ(d.provenance.gains.overrides, "gains.trajectory.boom.kp, gains.bucket_lock.ki");
+  EXPECT_FALSE(d.provenance.gains.note.empty());
+  // Through the file: every field, the record included, comes back; a second derivation changes
+  // nothing (the rule's output is a fixed point) and still keeps the overrides.
+  const core::MachineConfig back = core::parse_machine_config(core::to_yaml_string(d), "derived.yaml");
+  EXPECT_EQ(core::first_difference(back, d), "");
+  EXPECT_EQ(core::first_difference(rederive_gains(back), d), "");
+  // A key the derivation does not write cannot be an override (a typo would keep nothing).
+  m.provenance.gains.overrides = "gains.trajectory.boom.kq";
+  try {
+    (void)rederive_gains(m);
+    ADD_FAILURE() << "an unknown override was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("gains.trajectory.boom.kq"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace exc::calib
