@@ -244,9 +244,10 @@ TEST_F(CalibCli, FitJointsWritesTheGainsItsRuleDerivesFromTheFittedModelAndKeeps
   EXPECT_EQ(m.provenance.gains.overrides, "gains.trajectory.stick.kp");
   EXPECT_EQ(m.gains.trajectory[1].kp, 3.75);
   // The written gains are the rule's on the written model (deriving again changes nothing), and
-  // the boom's follow its own slower valve: below the stick's position bandwidth.
+  // the slower boom valve slows the position loops below what the template's valves allow.
   EXPECT_EQ(core::first_difference(rederive_gains(m), m), "");
-  EXPECT_LT(m.gains.trajectory[0].kp, rederive_gains(start).gains.trajectory[2].kp);
+  const core::MachineConfig template_valves = core::parse_machine_config(original_, "ze205e.yaml");
+  EXPECT_LT(m.gains.trajectory[0].kp, rederive_gains(template_valves).gains.trajectory[0].kp);
   EXPECT_NE(m.gains.bucket_lock.kp, start.gains.bucket_lock.kp);  // the template's hand-tuned 8
 
   // derive alone: from a model edited by hand; a degenerate one refused, nothing written.

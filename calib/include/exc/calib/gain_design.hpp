@@ -14,7 +14,7 @@
 //     T_v = theta_v + tau_eff): tau_c = T_v, kc = 1 / (tau_c + T_v), no integral (the velocity
 //     loop's integral takes the load).
 // Each designed loop's phase and gain margin are computed on the model (loop_margins); where SIMC's
-// tight tau_c misses the rule's targets (PM >= 55 deg, GM >= 2) tau_c is raised until they hold,
+// tight tau_c misses the rule's targets (PM >= 60 deg, GM >= 2) tau_c is raised until they hold,
 // and a loop that cannot reach them is refused, not written.
 //
 // Units: SI (s, rad, rad/s); duty as a fraction of full. Pure functions: they allocate and throw
@@ -68,7 +68,7 @@ struct GainRule {
   /// least this many times 1 / w_r (its bandwidth this factor below the mode).
   double mode_bandwidth_factor = 8.0;
   /// Every designed loop at least this [deg]: tau_c is raised from SIMC's tight value until met.
-  double min_phase_margin_deg = 55.0;
+  double min_phase_margin_deg = 60.0;
   double min_gain_margin = 2.0;  ///< and at least this [1]
 };
 
