@@ -209,6 +209,19 @@ gains:  # controller gains
       max_fraction: 0.25  # learn while |omega_d| <= this fraction of |omega_m|
       settle_s: 0.3  # not within this long of a start or reversal [s]
       hysteresis: 0  # the pilot's play the duty is corrected for, 0 = off [duty]
+  velocity_dither:  # FF-PID's low-speed dither at the dead-zone edge (beyond the paper): a corrected demand slower than the on-level's model speed is sent as pulses between an off-level (dead zone - off_margin) and an on-level (dead zone + margin), density = demand / on-level speed; rule: margin = h, off_margin = 2 h, h the pilot's play (the class figure 0.04 until the valves' hysteresis is identified), min_on_s = 0
+    boom:
+      margin: 0.04  # on-level beyond the fitted dead zone, 0 = off [duty]
+      off_margin: 0.08  # off-level this far inside the dead zone (>= it: 0) [duty]
+      min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
+    stick:
+      margin: 0.04  # on-level beyond the fitted dead zone, 0 = off [duty]
+      off_margin: 0.08  # off-level this far inside the dead zone (>= it: 0) [duty]
+      min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
+    bucket:
+      margin: 0.04  # on-level beyond the fitted dead zone, 0 = off [duty]
+      off_margin: 0.08  # off-level this far inside the dead zone (>= it: 0) [duty]
+      min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
   trajectory:  # Eq. (13): position error [rad] -> velocity [rad/s]
     boom:
       kp: 4  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)

@@ -18,6 +18,9 @@ bool finite_pos(double x) noexcept {
 // away only as evidence accumulates ((rad/s)^2: a slow joint's squared speed).
 constexpr double kPriorWeight = 0.0025;
 
+// EdgeDither's accumulator when full: dither_step clamps it to one pulse.
+constexpr double kDitherFull = 1e9;
+
 // The valve's opening beyond the dead zone of the duty's side, signed like the duty [-1, 1]: the
 // model's dead zone is where the joint starts to move, i.e. where the spool starts to open.
 double opening_of(const core::JointModel& m, double duty) noexcept {
@@ -108,6 +111,11 @@ const char* validate(const JointVelocitySettings& s) noexcept {
              ">= 0, "
              "0 <= hysteresis <= 0.2";
     }
+    if (!(std::isfinite(g.dither.margin) && g.dither.margin >= 0.0 && g.dither.margin < 0.5 &&
+          std::isfinite(g.dither.off_margin) && g.dither.off_margin >= 0.0 && g.dither.off_margin <= 1.0 &&
+          std::isfinite(g.dither.min_on_s) && g.dither.min_on_s >= 0.0 && g.dither.min_on_s <= 0.5)) {
+      return "joint velocity: dither needs 0 <= margin < 0.5, 0 <= off_margin <= 1, 0 <= min_on_s <= 0.5";
+    }
     if (!(std::isfinite(g.zero_demand_rad_s) && g.zero_demand_rad_s >= 0.0)) {
       return "joint velocity: zero_demand_rad_s must be finite and >= 0";
     }
@@ -150,7 +158,42 @@ void JointVelocityController::reset() noexcept {
     j.spool = 0.0;
     j.since_start_s = 0.0;
     j.pilot = 0.0;
+    j.dither_acc = -1.0;  // closed: dither_reset(j, false)
+    j.dither_on_left = 0;
   }
+}
+
+void JointVelocityController::dither_reset(int j, bool open) noexcept {
+  Joint& jt = joints_[static_cast<std::size_t>(j)];
+  // From an open valve (a demand falling below the on-level's speed) full: dither_step clamps it
+  // to one pulse and the first pulsing cycle fires at once, no gap in the flow. From a closed
+  // valve (a start or a reversal) half a pulse: the first pulse comes after half a pulse period,
+  // so a slow start does not wait a whole one, and a position loop dithering its demand's sign
+  // about zero (a joint at rest on its path) fires no pulse on every sign change.
+  jt.dither_acc = open ? kDitherFull : -1.0;
+  jt.dither_on_left = 0;
+}
+
+double JointVelocityController::dither_step(int j, double f, double p_on, double p_off, double dt_s) noexcept {
+  const auto k = static_cast<std::size_t>(j);
+  Joint& jt = joints_[k];
+  const double n = std::max(1.0, std::round(settings_.joint[k].dither.min_on_s / dt_s));
+  // First-order sigma-delta: the on-cycles sent so far trail f times the cycles by less than one
+  // pulse, so the pulse density is f over any window of a few pulses (no drift, no limit cycle
+  // of its own); the accumulator never holds more than one pulse, so a density that falls does
+  // not leave a debt of pulses to pay out.
+  if (jt.dither_acc < 0.0) jt.dither_acc = 0.5 * n;  // dither_reset from a closed valve
+  jt.dither_acc = std::min(jt.dither_acc + std::clamp(f, 0.0, 1.0), n);
+  if (jt.dither_on_left > 0) {
+    --jt.dither_on_left;
+    return p_on;
+  }
+  if (jt.dither_acc >= n) {
+    jt.dither_acc -= n;
+    jt.dither_on_left = static_cast<int>(n) - 1;
+    return p_on;
+  }
+  return p_off;
 }
 
 double JointVelocityController::hysteresis_step(int j, double duty) noexcept {
@@ -167,6 +210,18 @@ double JointVelocityController::hysteresis_step(int j, double duty) noexcept {
   if (u > jt.pilot + half) jt.pilot = u - half;  // the play operator, as the valve applies it
   if (u < jt.pilot - half) jt.pilot = u + half;
   return u;
+}
+
+void JointVelocityController::pulse_models_step(int j, double sent, double dt_s) noexcept {
+  const auto k = static_cast<std::size_t>(j);
+  Joint& jt = joints_[k];
+  const JointVelocityGains& g = settings_.joint[k];
+  const double half = 0.5 * g.edge.hysteresis;
+  if (sent > jt.pilot + half) jt.pilot = sent - half;  // the play operator, as in hysteresis_step
+  if (sent < jt.pilot - half) jt.pilot = sent + half;
+  if (g.lead.lag_s > g.lead.target_s) {
+    jt.spool += (opening_of(models_[k], sent) - jt.spool) * (1.0 - std::exp(-dt_s / g.lead.lag_s));
+  }
 }
 
 double JointVelocityController::lead_step(int j, double duty, double p_f, double dt_s) noexcept {
@@ -216,6 +271,9 @@ void JointVelocityController::bumpless(int joint, double duty_now, double theta,
   const int s = std::abs(omega_desired) < settings_.joint[k].zero_demand_rad_s ? 0 : sign_of(omega_desired);
   // The model pilot where the outgoing duty holds it: the next duty equal to duty_now is sent as is.
   jt.pilot = std::clamp(duty_now, -1.0, 1.0);
+  // Pulsing continues from an open valve at once, from a closed one after half a pulse period.
+  jt.dither_acc = duty_now != 0.0 ? kDitherFull : -1.0;
+  jt.dither_on_left = 0;
   // The spool-lag compensation's modelled spool: where the outgoing duty holds it (long enough
   // ago) at a stop, else where the feedforward asks for, so the lead adds nothing at the switch.
   jt.spool = s == 0 ? opening_of(models_[k], std::clamp(duty_now, -1.0, 1.0))
@@ -288,6 +346,7 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
       jt.last_sign = 0;
       jt.spool = 0.0;
       (void)hysteresis_step(j, 0.0);  // the model pilot sees the zero duty sent
+      dither_reset(j, false);
       continue;
     }
     if (std::abs(wd) < g.zero_demand_rad_s) {
@@ -295,6 +354,7 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
       // compensation the spool is first braked shut (a few cycles), then the duty is zero.
       jt.pid.reset();
       jt.last_sign = 0;
+      dither_reset(j, false);
       r.duty[k] = hysteresis_step(j, lead_step(j, 0.0, 0.0, dt_s));
       r.lead[k] = r.duty[k];
       if (g.adapt.enabled) adapt_step(j, th, w, r.duty[k], dt_s);
@@ -303,6 +363,7 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
     const int s = sign_of(wd);
     // A reversal or a start: the integrator's content belongs to the other side of the dead zone.
     if (s != jt.last_sign && (jt.last_sign == 0 || g.reset_on_reversal)) jt.pid.reset();
+    if (s != jt.last_sign) dither_reset(j, false);  // the pulses belong to the valve side they opened
     jt.since_start_s = s == jt.last_sign ? jt.since_start_s + dt_s : 0.0;
     jt.last_sign = s;
     const double wm = std::abs(m.omega_m(th, s));
@@ -319,6 +380,9 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
     const double delta = use_ff && use_pid ? jt.edge[dir] : 0.0;
     const double p_f = use_ff ? edge_shift(m, m.feedforward_duty(th, w_ff), delta) : 0.0;
     double duty = p_f;
+    double density = 0.0;  // EdgeDither's pulse density, 0 = the continuous duty
+    double p_on = 0.0;
+    double p_off = 0.0;
     if (use_pid) {
       const double e_n = (wd - w) / wm;  // Eq. (11): normalised velocity error
       core::PidGains pg = g.pid;
@@ -342,6 +406,19 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
         // A corrected demand at (or within rounding of) zero is a closed valve, not the edge of
         // the dead zone that any positive demand opens to.
         duty = w_cmd * s > g.zero_demand_rad_s ? edge_shift(m, m.feedforward_duty(th, w_cmd), delta) : 0.0;
+        // EdgeDither: a corrected demand slower than the on-level's model speed is a pulse train
+        // at the on-level, density |w_cmd| / w_on; continuous with the duty above it (at w_on the
+        // continuous duty is p_on itself).
+        if (g.dither.margin > 0.0 && duty != 0.0) {
+          const double dz = s > 0 ? m.positive.deadzone : m.negative.deadzone;
+          const double p_on_model = s * std::min(dz + g.dither.margin, 1.0);
+          const double w_on = std::abs(m.velocity(th, p_on_model));
+          if (w_on > g.zero_demand_rad_s && s * w_cmd < w_on) {
+            density = s * w_cmd / w_on;
+            p_on = edge_shift(m, p_on_model, delta);
+            p_off = edge_shift(m, s * std::max(dz - g.dither.off_margin, 0.0), delta);
+          }
+        }
         // DeadZoneEdge: learn the edge while the demand is slow, the valve open and past the
         // start's dead time and lag. Too fast at the edge lowers it, too slow raises it.
         const DeadZoneEdge& e = g.edge;
@@ -361,9 +438,19 @@ JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega
     }
     const double p_pid = duty - p_f;     // Eq. (12)'s split of the duty, for the logs
     duty = std::clamp(duty, -1.0, 1.0);  // Eq. (12)
-    const double sent = lead_step(j, duty, p_f, dt_s);
-    r.lead[k] = sent - duty;
-    duty = hysteresis_step(j, sent);
+    if (density > 0.0) {
+      // Pulsing: the on-level or exactly zero, neither overdriven by the lead nor corrected for
+      // the play (each pulse crosses both anyway; the loop closes around their density), but
+      // their models follow the duties sent so that they take over where the valve is.
+      duty = dither_step(j, density, p_on, p_off, dt_s);
+      pulse_models_step(j, duty, dt_s);
+      r.dither[k] = density;
+    } else {
+      dither_reset(j, true);
+      const double sent = lead_step(j, duty, p_f, dt_s);
+      r.lead[k] = sent - duty;
+      duty = hysteresis_step(j, sent);
+    }
     r.duty[k] = duty;
     r.feedforward[k] = p_f;
     r.feedback[k] = p_pid;

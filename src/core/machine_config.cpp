@@ -296,6 +296,28 @@ void describe_machine(V& v, MachineConfig& c) {
           }
         },
         config::kOptional);
+    v.section(
+        "velocity_dither",
+        "FF-PID's low-speed dither at the dead-zone edge (beyond the paper): a demand slower than the "
+        "on-level's speed is a pulse train between an off-level inside the dead zone and an on-level "
+        "beyond it; rule: margin = h, off_margin = 2 h (h the pilot's play), min_on_s = 0 (docs/CONTROL.md)",
+        [&] {
+          for (std::size_t j = 0; j < 3; ++j) {
+            v.section(
+                kJointNames[j], nullptr,
+                [&] {
+                  GainsConfig::VelocityDither& d = c.gains.velocity_dither[j];
+                  v.real("margin", d.margin, closed_open(0, 0.5, Unit{"duty"}),
+                         "on-level beyond the fitted dead zone, 0 = off", config::kOptional);
+                  v.real("off_margin", d.off_margin, closed(0, 1, Unit{"duty"}),
+                         "off-level this far inside the dead zone (>= it: 0)", config::kOptional);
+                  v.real("min_on_s", d.min_on_s, closed(0, 0.5, kSeconds),
+                         "shortest on-pulse, 0 = one control period", config::kOptional);
+                },
+                config::kOptional);
+          }
+        },
+        config::kOptional);
     v.section("trajectory", "Eq. (13): position error [rad] -> velocity [rad/s]", [&] {
       for (std::size_t j = 0; j < 3; ++j) {
         v.section(kJointNames[j], nullptr, [&] { describe_pid(v, c.gains.trajectory[j], 10.0, kRadPerS); });

@@ -191,6 +191,8 @@ control::ModeManagerSettings mode_manager_settings(const core::MachineConfig& m)
     const core::GainsConfig::VelocityEdge& edge = m.gains.velocity_edge[j];
     s.velocity.joint[j].edge = {edge.gain_per_s, edge.band, edge.max_fraction, edge.settle_s,
                                 edge.hysteresis};
+    const core::GainsConfig::VelocityDither& dither = m.gains.velocity_dither[j];
+    s.velocity.joint[j].dither = {dither.margin, dither.off_margin, dither.min_on_s};
     s.velocity.joint[j].pid_only = m.gains.velocity_pid[j];
   }
   s.trajectory.position = m.gains.trajectory;

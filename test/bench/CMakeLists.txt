@@ -66,6 +66,15 @@ if(BUILD_TESTING)
                    -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/metric_names_test.cmake)
   set_tests_properties(exc_bench_issue11_metric_names PROPERTIES LABELS bench TIMEOUT 900)
+  # Slow lines at the boom's dead-zone edge on two family members (not the tuning set's), by the truth.
+  add_test(NAME exc_bench_slow_line_at_the_edge
+           COMMAND ${CMAKE_COMMAND}
+                   -DBENCH=$<TARGET_FILE:exc-bench>
+                   -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}
+                   "-DSEEDS=3;5"
+                   -DBOUND=0.03
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/slow_line_test.cmake)
+  set_tests_properties(exc_bench_slow_line_at_the_edge PROPERTIES LABELS "bench;control" TIMEOUT 300)
   add_test(NAME exc_bench_rejects_unknown_experiment COMMAND exc-bench no_such_experiment)
   set_tests_properties(exc_bench_rejects_unknown_experiment PROPERTIES LABELS bench WILL_FAIL TRUE)
 endif()

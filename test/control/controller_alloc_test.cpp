@@ -48,6 +48,7 @@ TEST(ControllerNoAllocation, EveryControllerAndTheEstimatorAllocateNothingPerCyc
   s.velocity.joint[2].lead.lag_s = 0.08;      // and the spool-lag compensation's
   s.velocity.joint[0].edge.gain_per_s = 1.0;  // the learnt dead-zone edge and the hysteresis inverse
   s.velocity.joint[0].edge.hysteresis = 0.03;
+  for (auto& j : s.velocity.joint) j.dither = {0.04, 0.08, 0.0};  // the low-speed dither on every joint
   ModeManager m(testing::test_models(), arm, s);
   // The same with an e-fence just around the arm (tip and stick end 0.2 m from the fences): the
   // e-fence's stop model on the estimate, its corrections and corner solves.
@@ -119,6 +120,9 @@ TEST(ControllerNoAllocation, EveryControllerAndTheEstimatorAllocateNothingPerCyc
   ControllerCommand vel;
   vel.omega = {0.1, 0.2, -0.3};
   cycles(ControllerKind::kJointVelocity, 100, vel, false);
+  ControllerCommand slow;  // slower than the on-levels: the dither's pulses
+  slow.omega = {0.01, 0.02, -0.02};
+  cycles(ControllerKind::kJointVelocity, 100, slow, false);
   cycles(ControllerKind::kCartesianTeleop, 200, teleop, true);
   ASSERT_EQ(m.load_trajectory(traj), nullptr);
   cycles(ControllerKind::kTrajectory, 150, ControllerCommand{}, false);

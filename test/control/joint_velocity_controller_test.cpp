@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <string>
 
 #include "sim_joint.hpp"
 
@@ -546,6 +547,166 @@ TEST(JointVelocityClosedLoop, ALowSpeedDemandCreepsInsteadOfStickingAndSlipping)
   std::printf("0.005-0.035 rad/s: mean |error| without / with edge and hysteresis %.4f / %.4f rad/s\n", plain,
               edge);
   EXPECT_LT(edge, 0.7 * plain);
+}
+
+
+// ---- low speed: the dither at the dead-zone edge (EdgeDither) -------------------------------
+
+// The test models' dead zone 0.2 with margin 0.04 and off_margin 0.08, as the controller sums them.
+constexpr double kOn = 0.2 + 0.04;
+constexpr double kOff = 0.2 - 0.08;
+
+JointVelocitySettings with_dither(double margin, double off_margin, double min_on_s = 0.0) {
+  JointVelocitySettings s = settings(VelocityControlMode::kFfPid);
+  for (auto& j : s.joint) j.dither = {margin, off_margin, min_on_s};
+  return s;
+}
+
+TEST(JointVelocityController, TheDitherPulsesBetweenItsTwoLevelsAtTheDemandedDensity) {
+  // Stick, model dead zone 0.2: on-level 0.24, off-level 0.12. A demand of 0.3 times the
+  // on-level's model speed is on 30 % of the cycles, the first at once; no other duty is sent,
+  // and nothing beyond the on-level whatever the PID asks (bounded amplitude).
+  const core::JointModels m = test_models();
+  JointVelocitySettings s = with_dither(0.04, 0.08);
+  s.joint[1].pid.kp = s.joint[1].pid.ki = 0.0;  // the feedforward's density alone
+  JointVelocityController c(m, s);
+  const double w_on = m[1].velocity(kMid[1], kOn);
+  ASSERT_GT(w_on, 0.0);
+  int on = 0;
+  for (int i = 0; i < 100; ++i) {
+    const JointVelocityResult r = c.update(demand(0, 0.3 * w_on, 0), kMid, demand(0, 0, 0), 0.01);
+    if (i == 0) {
+      EXPECT_DOUBLE_EQ(r.duty[1], kOff) << "a start: half a pulse period (1 / 0.6 cycles) first";
+    }
+    if (i == 1) {
+      EXPECT_DOUBLE_EQ(r.duty[1], kOn);
+    }
+    EXPECT_TRUE(r.duty[1] == kOn || r.duty[1] == kOff) << r.duty[1];
+    EXPECT_NEAR(r.dither[1], 0.3, 1e-12);
+    on += r.duty[1] == kOn ? 1 : 0;
+  }
+  EXPECT_NEAR(on, 30, 1);
+  // With the PID pushing (the joint reads standing still), the density rises, never the level.
+  JointVelocityController p(m, with_dither(0.04, 0.08));
+  double largest = 0.0;
+  for (int i = 0; i < 100; ++i) {
+    const JointVelocityResult r = p.update(demand(0, 0.3 * w_on, 0), kMid, demand(0, 0, 0), 0.01);
+    if (r.dither[1] > 0.0) largest = std::max(largest, r.duty[1]);
+  }
+  EXPECT_DOUBLE_EQ(largest, kOn);
+  // Just above the on-level's speed the continuous duty takes over at (nearly) the same duty.
+  JointVelocityController q(m, s);
+  const JointVelocityResult r = q.update(demand(0, 1.001 * w_on, 0), kMid, demand(0, 0, 0), 0.01);
+  EXPECT_EQ(r.dither[1], 0.0);
+  EXPECT_NEAR(r.duty[1], kOn, 0.002);
+}
+
+TEST(JointVelocityController, TheDitherStopsAtZeroDutyAndReversesFromTheOtherSide) {
+  const core::JointModels m = test_models();
+  JointVelocityController c(m, with_dither(0.04, 0.08));
+  const double w_on = m[1].velocity(kMid[1], kOn);
+  for (int i = 0; i < 37; ++i) (void)c.update(demand(0, 0.4 * w_on, 0), kMid, demand(0, 0, 0), 0.01);
+  // A stop: exactly zero duty, at once, whatever phase the pulses were in.
+  const JointVelocityResult stop = c.update(demand(0, 0, 0), kMid, demand(0, 0.01, 0), 0.01);
+  EXPECT_EQ(stop.duty[1], 0.0);
+  EXPECT_EQ(stop.dither[1], 0.0);
+  // A slow demand the other way: only the other side's levels (its dead zone 0.2), the first
+  // pulse after half a pulse period (density 0.2: the third cycle).
+  const double w_on_neg = std::abs(m[1].velocity(kMid[1], -kOn));
+  for (int i = 0; i < 3; ++i) {
+    const JointVelocityResult back = c.update(demand(0, -0.2 * w_on_neg, 0), kMid, demand(0, 0, 0), 0.01);
+    EXPECT_DOUBLE_EQ(back.duty[1], i < 2 ? -kOff : -kOn) << i;
+  }
+  for (int i = 0; i < 50; ++i) {
+    const JointVelocityResult r = c.update(demand(0, -0.2 * w_on_neg, 0), kMid, demand(0, 0, 0), 0.01);
+    EXPECT_TRUE(r.duty[1] == -kOn || r.duty[1] == -kOff) << r.duty[1];
+  }
+  // A direct reversal (no stop between): at once the new side's levels, never the old side's.
+  for (int i = 0; i < 3; ++i) {
+    const JointVelocityResult rev = c.update(demand(0, 0.2 * w_on, 0), kMid, demand(0, 0, 0), 0.01);
+    EXPECT_DOUBLE_EQ(rev.duty[1], i < 2 ? kOff : kOn) << i;
+  }
+  // A tiny demand whose sign flips every cycle (a position loop at rest on its path) fires nothing.
+  for (int i = 0; i < 20; ++i) {
+    const double sign = i % 2 == 0 ? 1.0 : -1.0;
+    const JointVelocityResult r = c.update(demand(0, sign * 0.1 * w_on, 0), kMid, demand(0, 0, 0), 0.01);
+    EXPECT_DOUBLE_EQ(std::abs(r.duty[1]), kOff) << i;
+  }
+  // Off (margin 0): the plain FF-PID, never a duty inside the dead zone.
+  JointVelocityController off(m, settings(VelocityControlMode::kFfPid));
+  const JointVelocityResult r0 = off.update(demand(0, 0.2 * w_on, 0), kMid, demand(0, 0, 0), 0.01);
+  EXPECT_EQ(r0.dither[1], 0.0);
+  EXPECT_GE(r0.duty[1], 0.2);
+}
+
+TEST(JointVelocityController, TheDitherHoldsItsShortestPulseAndValidates) {
+  // min_on_s 0.03 at 10 ms: pulses of three cycles, density kept (0.25 -> 3 on, 9 off), the
+  // first after half a pulse period.
+  const core::JointModels m = test_models();
+  JointVelocitySettings s = with_dither(0.04, 1.0, 0.03);
+  s.joint[1].pid.kp = s.joint[1].pid.ki = 0.0;
+  JointVelocityController c(m, s);
+  const double w_on = m[1].velocity(kMid[1], kOn);
+  std::string seq;
+  for (int i = 0; i < 24; ++i) {
+    const JointVelocityResult r = c.update(demand(0, 0.25 * w_on, 0), kMid, demand(0, 0, 0), 0.01);
+    seq += r.duty[1] == kOn ? '1' : (r.duty[1] == 0.0 ? '0' : '?');
+  }
+  EXPECT_EQ(seq, "000001110000000001110000") << "off_margin >= the dead zone: the off-level is zero";
+  JointVelocitySettings bad = with_dither(0.5, 0.08);
+  EXPECT_NE(validate(bad), nullptr);
+  bad = with_dither(0.04, -0.1);
+  EXPECT_NE(validate(bad), nullptr);
+  bad = with_dither(0.04, 0.08, 0.6);
+  EXPECT_NE(validate(bad), nullptr);
+  bad = with_dither(std::numeric_limits<double>::quiet_NaN(), 0.08);
+  EXPECT_NE(validate(bad), nullptr);
+  EXPECT_EQ(validate(with_dither(0.04, 0.08, 0.02)), nullptr);
+}
+
+TEST(JointVelocityClosedLoop, TheDitherTracksASlowDemandBelowTheEdgeOnAnOverlappedSpool) {
+  // The simulated spool has its dead zone behind its lag (an overlapped spool: each pulse must
+  // carry the spool across the overlap) and 0.03 of backlash; its dead zone is 0.03 below the
+  // model's, so the fitted edge already runs the joint too fast. A slow demand (0.005-0.035 rad/s)
+  // with the boom's weak gains: the position the joint reaches stays closer to the demand's
+  // integral with the dither than without (where the joint can only stick and slip).
+  auto run = [](const JointVelocitySettings& base, double* mean_err) {
+    JointVelocitySettings s = base;
+    s.joint[1].pid.kp = 0.1;
+    s.joint[1].pid.ki = 1.0;
+    JointVelocityController c(test_models(), s);
+    std::array<testing::SimJointParams, 3> p{};
+    for (auto& q : p) {
+      q.gravity = 0.0;
+      q.gain = 1.0;
+      q.deadzone = 0.17;
+    }
+    SimArm arm(kMid, p);
+    double target = kMid[1], worst = 0.0, err = 0.0;
+    int n = 0;
+    for (int i = 0; i < 800; ++i) {
+      const double t = i * 0.01;
+      const double wd = 0.02 + 0.015 * std::sin(2.0 * M_PI * t / 2.0);
+      const core::EstimatedState e = arm.estimate();
+      const JointVelocityResult r = c.update(demand(0, wd, 0), e.theta, e.omega, 0.01);
+      arm.step(r.duty, 0.01);
+      target += wd * 0.01;
+      if (i >= 200) {
+        err += std::abs(arm.omega()[1] - wd);
+        ++n;
+      }
+      worst = std::max(worst, std::abs(arm.estimate().theta[1] - target));
+    }
+    *mean_err = err / n;
+    return worst;
+  };
+  double e_plain = 0.0, e_dither = 0.0;
+  const double plain = run(settings(VelocityControlMode::kFfPid), &e_plain);
+  const double dither = run(with_dither(0.04, 0.08), &e_dither);
+  std::printf("0.005-0.035 rad/s: mean |omega error| without / with the dither %.4f / %.4f rad/s; largest "
+              "angle drift %.4f / %.4f rad\n",
+              e_plain, e_dither, plain, dither);
+  EXPECT_LT(e_dither, 0.7 * e_plain);
 }
 
 }  // namespace

@@ -46,6 +46,10 @@
 //     spool on its demand; the PID's correction is added unamplified;
 //   - beyond the paper, FF-PID only (edge.gain_per_s > 0, edge.hysteresis > 0): the learnt
 //     dead-zone edge and the hysteresis inverse (DeadZoneEdge) for slow demands;
+//   - beyond the paper, FF-PID only (dither.margin > 0): slow demands are met by pulsing the valve
+//     between closed (exactly zero duty) and a fixed opening a margin beyond the fitted dead zone
+//     (EdgeDither), the pulse density set by the corrected demand: bounded amplitude, no learnt
+//     state, a stop or a reversal is a closed valve at once;
 //   - PID alone uses its own gains (pid_only) when set: the paper's plain PID tuned as one;
 //   - bumpless(): initialises the integrator so the first duty equals the outgoing controller's
 //     (and the modelled spool so the compensation adds nothing at the switch, and the model pilot
@@ -124,6 +128,43 @@ struct DeadZoneEdge {
   double hysteresis = 0.0;     ///< the pilot's play width h the duty is corrected for [duty]; 0 = off
 };
 
+/// Low-speed dither at the dead-zone edge (beyond the paper; FF-PID only). The fitted dead zone
+/// of Eq. (9) is where the sweep saw motion start, and v_n rises from zero there; the valve's true
+/// edge is a few per cent of duty off it (the pilot's play h moves it by h/2, the fit by more), so
+/// at the fitted edge a boom already runs at 0.02-0.05 rad/s and no continuous duty the FF-PID can
+/// send gives the 0.005-0.02 rad/s a line or a grade asks for: the duty can only be 0 or >= the
+/// edge. Instead, a corrected demand w_cmd slower than the on-level's speed w_on is sent as a
+/// pulse train (PWM on the PWM frame) between an off-level inside the dead zone and an on-level
+/// beyond it:
+///   p_on  = dead zone + margin (plus DeadZoneEdge's offset)       the on-level, signed [duty]
+///   p_off = max(dead zone - off_margin, 0), same side              the off-level [duty]
+///   w_on  = |Eq. (9) at p_on, theta|                               the model's speed there [rad/s]
+///   f     = |w_cmd| / w_on in (0, 1)                               the pulse density [1]
+///   each cycle acc += f (acc <= n); an on-pulse of n = max(1, round(min_on_s / dt)) cycles at
+///   p_on starts when acc >= n (acc -= n), else the duty is p_off
+/// The spool's lag averages the pulses: the mean opening, hence the mean speed, rises continuously
+/// with f from the off-level's (zero: it is inside the dead zone) to w_on at f = 1, where the
+/// continuous v_n^-1 takes over at the same duty p_on. Why the off-level is not zero: where the
+/// spool's overlap (the dead zone) lies behind its lag, as on a real spool, a pulse from zero is
+/// spent crossing the overlap; from just inside it the pulses cross the edge and the mean spool
+/// position moves through it (classic dither of an overlapped valve). Where the dead zone lies
+/// before the lag (a pilot preload), each pulse opens the valve at once and any off-level inside
+/// the dead zone is closed. The off-level must stay closed through the play and the fit's error,
+/// hence off_margin about twice the play. The FF-PID's loop closes around the pulse density (its
+/// integrator corrects the model's speed at p_on as it corrects everything else): nothing is
+/// learnt, whatever the PID asks the valve is never driven beyond p_on while the demand is slow,
+/// and a demand of zero (a stop) is exactly zero duty in the same cycle, a reversal starts from
+/// the other side's levels. A start or a reversal fires its first pulse after half a pulse period
+/// (the accumulator starts half full: a position loop flipping a tiny demand's sign about zero
+/// fires nothing), a demand falling from the continuous range below w_on at once (full). The spool-lag
+/// compensation and the hysteresis inverse are bypassed while pulsing (their models still see
+/// the duties sent). Off when margin = 0.
+struct EdgeDither {
+  double margin = 0.0;      ///< on-level beyond the fitted dead zone [duty fraction]; 0 = off
+  double off_margin = 1.0;  ///< off-level this far inside the dead zone [duty fraction]; >= it: 0
+  double min_on_s = 0.0;    ///< shortest on-pulse [s]; 0 = one control period
+};
+
 /// Settings of one joint.
 struct JointVelocityGains {
   /// Eq. (11) on the normalised error: kp [1 / unit normalised velocity], ki [1 / (unit n.v. s)],
@@ -133,6 +174,7 @@ struct JointVelocityGains {
   bool reset_on_reversal = true;    ///< clear the integrator on a demanded sign change
   SpoolLead lead;                   ///< FF-PID's spool-lag compensation (off by default)
   DeadZoneEdge edge;                ///< FF-PID's learnt dead-zone edge (off by default)
+  EdgeDither dither;                ///< FF-PID's low-speed dither at the edge (off by default)
   /// PID alone's own gains (the paper's plain PID: the normalised error to the duty, no
   /// feedforward): kp [duty / unit n.v.], ki [duty / (unit n.v. s)], kd [duty s / unit n.v.],
   /// clamp in duty. Unset (all gains 0) = the FF-PID's `pid` (how earlier files behaved).
@@ -155,6 +197,7 @@ struct JointVelocityResult {
   std::array<double, 3> feedback{};           ///< p_pid of Eq. (11)
   std::array<double, 3> lead{};               ///< duty the spool-lag compensation added
   std::array<double, 3> gain{1.0, 1.0, 1.0};  ///< k_s used by the feedforward this cycle
+  std::array<double, 3> dither{};             ///< EdgeDither's pulse density f this cycle, 0 = not pulsing
 };
 
 class JointVelocityController {
@@ -201,11 +244,16 @@ class JointVelocityController {
     std::array<double, 2> edge{};  // learnt dead-zone edge offsets [positive, negative] (DeadZoneEdge)
     double since_start_s = 0.0;    // time moving in last_sign's direction [s]
     double pilot = 0.0;            // model pilot under the duties sent (DeadZoneEdge::hysteresis)
+    double dither_acc = -1.0;      // EdgeDither's pulse accumulator [cycles of on-pulse]; < 0: closed start
+    int dither_on_left = 0;        // cycles of the current on-pulse still to send
     Adapt adapt;
   };
   void reset_adapt(Adapt& a) const noexcept;
   double lead_step(int j, double duty, double p_f, double dt_s) noexcept;
   double hysteresis_step(int j, double duty) noexcept;
+  double dither_step(int j, double density, double p_on, double p_off, double dt_s) noexcept;
+  void dither_reset(int j, bool open) noexcept;
+  void pulse_models_step(int j, double sent, double dt_s) noexcept;
   void adapt_step(int j, double theta, double omega, double duty, double dt_s) noexcept;
 
   core::JointModels models_;

@@ -143,6 +143,14 @@ struct GainsConfig {
     double hysteresis = 0.0;     ///< the pilot's play the duty is corrected for [duty]; 0 = off
   };
   std::array<VelocityEdge, 3> velocity_edge{};
+  /// FF-PID's low-speed dither at the dead-zone edge per joint (YAML gains.velocity_dither,
+  /// optional; EdgeDither): margin 0 = off.
+  struct VelocityDither {
+    double margin = 0.0;      ///< on-level beyond the fitted dead zone [duty]
+    double off_margin = 1.0;  ///< off-level this far inside the dead zone [duty]; >= it: 0
+    double min_on_s = 0.0;    ///< shortest on-pulse [s]; 0 = one control period
+  };
+  std::array<VelocityDither, 3> velocity_dither{};
   /// Trajectory position PID of Eq. (13), per joint: error [rad] -> velocity correction [rad/s];
   /// kp [1/s], ki [1/s^2], kd [1], output clamp [rad/s].
   std::array<PidGains, 3> trajectory{{{2.0, 0.1, 0.0, -0.5, 0.5, kCond, 0.0},
