@@ -174,16 +174,17 @@ void JointVelocityController::dither_reset(int j, bool open) noexcept {
   jt.dither_on_left = 0;
 }
 
-double JointVelocityController::dither_step(int j, double f, double p_on, double p_off, double dt_s) noexcept {
+double JointVelocityController::dither_step(int j, double f, double p_on, double p_off,
+                                            double dt_s) noexcept {
   const auto k = static_cast<std::size_t>(j);
   Joint& jt = joints_[k];
   const double n = std::max(1.0, std::round(settings_.joint[k].dither.min_on_s / dt_s));
   // First-order sigma-delta: the on-cycles sent so far trail f times the cycles by less than one
   // pulse, so the pulse density is f over any window of a few pulses (no drift, no limit cycle
-  // of its own); the accumulator never holds more than one pulse, so a density that falls does
-  // not leave a debt of pulses to pay out.
+  // of its own); the accumulator holds less than one pulse beyond the one due (a full one is
+  // clamped to it), so a density that falls does not leave a debt of pulses to pay out.
   if (jt.dither_acc < 0.0) jt.dither_acc = 0.5 * n;  // dither_reset from a closed valve
-  jt.dither_acc = std::min(jt.dither_acc + std::clamp(f, 0.0, 1.0), n);
+  jt.dither_acc = std::min(jt.dither_acc, n) + std::clamp(f, 0.0, 1.0);
   if (jt.dither_on_left > 0) {
     --jt.dither_on_left;
     return p_on;

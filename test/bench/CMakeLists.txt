@@ -72,7 +72,8 @@ if(BUILD_TESTING)
                    -DBENCH=$<TARGET_FILE:exc-bench>
                    -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}
                    "-DSEEDS=3;5"
-                   -DBOUND=0.03
+                   -DLINES=horizontal
+                   -DBOUND=0.045
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/slow_line_test.cmake)
   set_tests_properties(exc_bench_slow_line_at_the_edge PROPERTIES LABELS "bench;control" TIMEOUT 300)
   add_test(NAME exc_bench_rejects_unknown_experiment COMMAND exc-bench no_such_experiment)

@@ -470,6 +470,11 @@ TEST_F(MachineConfigFiles, VelocityStageKeysAreReadOptionalAndChecked) {
   EXPECT_EQ(shipped.gains.velocity_edge[0].gain_per_s, 0.0);  // off: see the file's comment
   EXPECT_EQ(shipped.gains.velocity_edge[0].hysteresis, 0.0);
   EXPECT_EQ(shipped.gains.velocity_edge[1].gain_per_s, 0.0);
+  for (std::size_t j = 0; j < 3; ++j) {  // the low-speed dither: on the boom, by the rule margin h, off_margin 2h
+    EXPECT_EQ(shipped.gains.velocity_dither[j].margin, j == 0 ? 0.04 : 0.0);
+    EXPECT_EQ(shipped.gains.velocity_dither[j].off_margin, 0.08);
+    EXPECT_EQ(shipped.gains.velocity_dither[j].min_on_s, 0.0);
+  }
   {
     // Without the three sections: the defaults.
     std::string text = base_;
@@ -488,6 +493,7 @@ TEST_F(MachineConfigFiles, VelocityStageKeysAreReadOptionalAndChecked) {
       EXPECT_EQ(old.gains.velocity_lead[j].enabled, d.velocity_lead[j].enabled);
       EXPECT_EQ(old.gains.velocity_edge[j].gain_per_s, 0.0);
       EXPECT_EQ(old.gains.velocity_edge[j].hysteresis, 0.0);
+      EXPECT_EQ(old.gains.velocity_dither[j].margin, 0.0);  // no section: the dither off, as before it
     }
     EXPECT_FALSE(old.gains.velocity_lead[0].enabled);
     EXPECT_TRUE(old.gains.velocity_lead[1].enabled);
@@ -498,6 +504,13 @@ TEST_F(MachineConfigFiles, VelocityStageKeysAreReadOptionalAndChecked) {
     text.replace(at, 13, "hysteresis: 0.5");
     const auto [line, col] = position(text, "hysteresis: 0.5", 12);
     expect_refused(text, line, col, "gains.velocity_edge.boom.hysteresis", "must be in [0, 0.2]");
+  }
+  {
+    std::string text = base_;
+    const std::size_t at = text.find("off_margin: 0.08", text.find("  velocity_dither:"));
+    text.replace(at, 16, "off_margin: 1.5");
+    const auto [line, col] = position(text, "off_margin: 1.5", 12);
+    expect_refused(text, line, col, "gains.velocity_dither.boom.off_margin", "must be in [0, 1]");
   }
   {
     std::string text = base_;
