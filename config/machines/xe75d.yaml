@@ -208,17 +208,17 @@ gains:  # controller gains
       max_fraction: 0.25  # learn while |omega_d| <= this fraction of |omega_m|
       settle_s: 0.3  # not within this long of a start or reversal [s]
       hysteresis: 0  # the pilot's play the duty is corrected for, 0 = off [duty]
-  velocity_dither:  # FF-PID's low-speed dither at the dead-zone edge (beyond the paper): a corrected demand slower than the on-level's model speed is sent as pulses between an off-level (dead zone - off_margin) and an on-level (dead zone + margin), density = demand / on-level speed; rule: margin = h, off_margin = 2 h, h the pilot's play (the class figure 0.04 until the valves' hysteresis is identified), min_on_s = 0; on the boom only: on stick and bucket too (better grade on family:11, 0.026 -> 0.013 m RMS) the e-fence test's trajectory stopped 0.268 m short of its floor (efence_test), so margin 0 there
+  velocity_dither:  # FF-PID's low-speed dither at the dead-zone edge (beyond the paper): a corrected demand slower than the on-level's model speed is sent as pulses between an off-level (dead zone - off_margin) and an on-level (dead zone + margin), density = demand / on-level speed; rule: margin = h, off_margin = 2 h, h the pilot's play (the class figure 0.04 until the valves' hysteresis is identified), min_on_s = 0
     boom:
       margin: 0.04  # on-level beyond the fitted dead zone, 0 = off [duty]
       off_margin: 0.08  # off-level this far inside the dead zone (>= it: 0) [duty]
       min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
     stick:
-      margin: 0  # on-level beyond the fitted dead zone, 0 = off [duty]
+      margin: 0.04  # on-level beyond the fitted dead zone, 0 = off [duty]
       off_margin: 0.08  # off-level this far inside the dead zone (>= it: 0) [duty]
       min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
     bucket:
-      margin: 0  # on-level beyond the fitted dead zone, 0 = off [duty]
+      margin: 0.04  # on-level beyond the fitted dead zone, 0 = off [duty]
       off_margin: 0.08  # off-level this far inside the dead zone (>= it: 0) [duty]
       min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
   trajectory:  # Eq. (13): position error [rad] -> velocity [rad/s]

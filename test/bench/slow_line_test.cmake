@@ -3,9 +3,9 @@
 # nominal file first, as a user would) draws tip lines at 0.15 m/s; on the horizontal one the boom
 # is lowered at 0.009-0.024 rad/s, below what its fitted dead-zone edge gives, and the max
 # distance of the true tip to the path must stay within BOUND metres on every seed. Without the
-# velocity stage's low-speed dither (gains.velocity_dither.boom.margin 0) the horizontal line
-# missed by 0.063 m (family:3) and 0.057 m (family:5); with it 0.038 / 0.029 m. (The vertical
-# line, boom raised, did not move: 0.037 / 0.044 m either way; docs/CONTROL.md.)
+# velocity stage's low-speed dither (gains.velocity_dither.*.margin 0) the horizontal line
+# missed by 0.063 m (family:3) and 0.057 m (family:5); with it 0.039 / 0.030 m. (The vertical
+# line, boom raised, did not move: 0.037 / 0.044 m before, 0.037 / 0.042 m after; docs/CONTROL.md.)
 foreach(_seed ${SEEDS})
   set(_json ${OUT_DIR}/slow_line_family${_seed}.json)
   file(REMOVE ${_json})

@@ -470,8 +470,8 @@ TEST_F(MachineConfigFiles, VelocityStageKeysAreReadOptionalAndChecked) {
   EXPECT_EQ(shipped.gains.velocity_edge[0].gain_per_s, 0.0);  // off: see the file's comment
   EXPECT_EQ(shipped.gains.velocity_edge[0].hysteresis, 0.0);
   EXPECT_EQ(shipped.gains.velocity_edge[1].gain_per_s, 0.0);
-  for (std::size_t j = 0; j < 3; ++j) {  // the low-speed dither: on the boom, by the rule margin h, off_margin 2h
-    EXPECT_EQ(shipped.gains.velocity_dither[j].margin, j == 0 ? 0.04 : 0.0);
+  for (std::size_t j = 0; j < 3; ++j) {  // the low-speed dither: on, by the rule margin h, off_margin 2h
+    EXPECT_EQ(shipped.gains.velocity_dither[j].margin, 0.04);
     EXPECT_EQ(shipped.gains.velocity_dither[j].off_margin, 0.08);
     EXPECT_EQ(shipped.gains.velocity_dither[j].min_on_s, 0.0);
   }

@@ -49,7 +49,7 @@
 //   - beyond the paper, FF-PID only (dither.margin > 0): slow demands are met by pulsing the valve
 //     between closed (exactly zero duty) and a fixed opening a margin beyond the fitted dead zone
 //     (EdgeDither), the pulse density set by the corrected demand: bounded amplitude, no learnt
-//     state, a stop or a reversal is a closed valve at once;
+//     state, a stop is exactly zero duty at once, a reversal sends only the new side's levels;
 //   - PID alone uses its own gains (pid_only) when set: the paper's plain PID tuned as one;
 //   - bumpless(): initialises the integrator so the first duty equals the outgoing controller's
 //     (and the modelled spool so the compensation adds nothing at the switch, and the model pilot
@@ -128,7 +128,8 @@ struct DeadZoneEdge {
   double hysteresis = 0.0;     ///< the pilot's play width h the duty is corrected for [duty]; 0 = off
 };
 
-/// Low-speed dither at the dead-zone edge (beyond the paper; FF-PID only). The fitted dead zone
+/// Low-speed dither at the dead-zone edge (beyond the paper; FF-PID only; docs/CONTROL.md has the
+/// rule from the valve model and the measured figures). The fitted dead zone
 /// of Eq. (9) is where the sweep saw motion start, and v_n rises from zero there; the valve's true
 /// edge is a few per cent of duty off it (the pilot's play h moves it by h/2, the fit by more), so
 /// at the fitted edge a boom already runs at 0.02-0.05 rad/s and no continuous duty the FF-PID can
