@@ -1,0 +1,25 @@
+# Slow lines at the dead-zone edge, closed loop on members of the plant family, judged by the
+# plant's truth: `exc-bench trajectory --plant family:SEED` (commissioned from the installer's
+# nominal file first, as a user would) draws tip lines at 0.15 m/s; on the horizontal one the boom
+# is lowered at 0.009-0.024 rad/s, below what its fitted dead-zone edge gives, and the max
+# distance of the true tip to the path must stay within BOUND metres on every seed. Without the
+# velocity stage's low-speed dither (gains.velocity_dither.*.margin 0) the horizontal line
+# missed by 0.063 m (family:3) and 0.057 m (family:5); with it 0.039 / 0.030 m. (The vertical
+# line, boom raised, did not move: 0.037 / 0.044 m before, 0.037 / 0.042 m after; docs/CONTROL.md.)
+foreach(_seed ${SEEDS})
+  set(_json ${OUT_DIR}/slow_line_family${_seed}.json)
+  file(REMOVE ${_json})
+  execute_process(COMMAND ${BENCH} trajectory --plant family:${_seed} --json ${_json}
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "exc-bench trajectory --plant family:${_seed} exited with ${rc}: ${err}")
+  endif()
+  file(READ ${_json} _text)
+  foreach(_line ${LINES})
+    string(JSON _v GET "${_text}" metrics line_${_line}_max_tip_error_m)
+    message(STATUS "family:${_seed} ${_line} line: max tip error ${_v} m (bound ${BOUND} m)")
+    if(NOT _v LESS_EQUAL ${BOUND})
+      message(SEND_ERROR "family:${_seed}: the ${_line} slow line missed by ${_v} m (truth), more than ${BOUND} m")
+    endif()
+  endforeach()
+endforeach()
