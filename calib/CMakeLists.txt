@@ -14,6 +14,7 @@ add_library(exc_calib STATIC
   src/joint_fit.cpp
   src/report.cpp
   src/output_files.cpp
+  src/valve_timing.cpp
 )
 target_include_directories(exc_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(exc_calib PUBLIC exc_core Ceres::ceres nlohmann_json::nlohmann_json
@@ -29,6 +30,7 @@ add_library(exc_calib_collect STATIC
   src/lcm_link.cpp
   src/arm_collect.cpp
   src/sweep_collect.cpp
+  src/timing_collect.cpp
 )
 target_include_directories(exc_calib_collect PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(exc_calib_collect PUBLIC exc_calib exc_lcm PRIVATE exc_teleop_input exc_options)

@@ -4,6 +4,10 @@
 //   exc-fit-joints --machine M.yaml --from-log EXC_STATE.lcmlog [--drop-interrupted] ...
 //     (an lcm-logger file of the daemon's calibration sweep tasks: calib/README.md)
 //   exc-fit-joints collect --machine M.yaml --key KEY --out SWEEPS.csv [--levels ...] [--run-s 2.5]
+//   exc-fit-joints collect-timing --machine M.yaml --key KEY --out TIMING.csv [--resume] [--joints ...]
+//   exc-fit-joints fit-timing --machine M.yaml --data TIMING.csv [--report R.json] [--dry-run]
+//     (the valves' timing per joint and direction: dead time, spool lag, hysteresis, dead-zone
+//     edge; written to velocity_estimate.valves with provenance.valves; docs/CALIBRATION.md)
 //
 // Exit codes: 0 done (a joint that misses the pwm_error goal is written and flagged on stderr and
 // in provenance.joint_model.note); 1 bad input (data, machine file: nothing written); 2 a usage
@@ -24,6 +28,7 @@
 #include "exc/calib/lcm_link.hpp"
 #include "exc/calib/output_files.hpp"
 #include "exc/calib/report.hpp"
+#include "exc/calib/valve_timing.hpp"
 #include "exc/lcm/channels.hpp"
 #include "exc/lcm/url_check.hpp"
 #include "exc_cli.hpp"
@@ -113,6 +118,121 @@ int collect(CollectArgs a) {
   return 0;
 }
 
+struct TimingArgs {
+  std::string machine_file, out, key_file, client_id = "exc-fit-joints", lcm_url = exc::lcm::kDefaultUrl;
+  std::vector<std::string> joints{"boom", "stick", "bucket"};
+  bool resume = false;
+  exc::calib::TimingCollectOptions o;
+};
+
+// The valve-timing excitations through the running daemon (docs/CALIBRATION.md).
+int collect_timing(TimingArgs a) {
+  using namespace exc;
+  const std::string partial = a.out + ".partial";
+  try {
+    calib::refuse_outputs_over_inputs(
+        {{"the machine file (--machine)", a.machine_file}, {"the key (--key)", a.key_file}},
+        {{"--out", a.out}, {"the partial file", partial}});
+  } catch (const calib::OutputError& e) {
+    std::cerr << "exc-fit-joints: " << e.what() << "; nothing written\n";
+    return 2;
+  }
+  const core::MachineConfig machine = core::load_machine_config(a.machine_file);
+  a.o.joints = {false, false, false};
+  static constexpr const char* kNames[3] = {"boom", "stick", "bucket"};
+  for (const std::string& j : a.joints)
+    for (std::size_t k = 0; k < 3; ++k)
+      if (j == kNames[k]) a.o.joints[k] = true;
+  std::optional<calib::TimingData> resumed;
+  if (a.resume) {
+    if (!std::filesystem::exists(partial)) {
+      std::cerr << "exc-fit-joints: --resume: " << partial << " does not exist (nothing to continue)\n";
+      return 1;
+    }
+    resumed = calib::load_timing_data(partial);
+    a.o.done_runs = calib::timing_runs_in(*resumed);
+    std::cout << "resume: " << resumed->samples.size() << " samples, " << a.o.done_runs.size() << " runs from "
+              << partial << "\n";
+  }
+  calib::LcmSession session = calib::open_lcm_link(a.key_file, a.lcm_url, a.client_id);
+  calib::LcmMachineLink& link = *session.link;
+  std::cout << "collect-timing: through " << link.describe() << "\n" << std::flush;
+  const calib::TimingCollectResult r =
+      calib::collect_timing(link, machine, a.o, &calib::stop_requested(), [](const std::string& line) {
+        std::cout << line << "\n" << std::flush;
+      });
+  const calib::TimingData data = resumed ? calib::append_timing(*resumed, r.data) : r.data;
+  try {
+    calib::PreparedFile f(r.complete ? a.out : partial, calib::to_csv(data));
+    f.commit();
+    if (r.complete && resumed) std::filesystem::remove(partial);
+  } catch (const std::system_error& e) {
+    std::cerr << "exc-fit-joints: " << e.what() << "\n";
+    return 3;
+  }
+  std::cout << std::fixed << std::setprecision(1) << "seconds with a duty applied: boom " << r.motion_s[0]
+            << " s, stick " << r.motion_s[1] << " s, bucket " << r.motion_s[2] << " s (" << r.runs << " runs, "
+            << r.seconds << " s in all)\n";
+  for (const std::string& n : r.notes) std::cout << "note: " << n << "\n";
+  if (!r.complete) {
+    std::cerr << "exc-fit-joints: collect-timing stopped: " << r.reason << "; machine sent neutral and disabled; "
+              << data.samples.size() << " samples kept in " << partial
+              << "; continue with the same command and --resume\n";
+    return 4;
+  }
+  std::cout << "wrote " << a.out << ": " << data.samples.size()
+            << " samples; next: exc-fit-joints fit-timing --machine " << a.machine_file << " --data " << a.out
+            << "\n";
+  return 0;
+}
+
+struct FitTimingArgs {
+  std::string machine_file, data_file, report;
+  bool dry_run = false;
+};
+
+int fit_timing(FitTimingArgs a) {
+  using namespace exc;
+  if (a.report.empty())
+    a.report = std::filesystem::path(a.machine_file).replace_extension(".fit-timing.json").string();
+  try {
+    calib::refuse_outputs_over_inputs(
+        {{"the data file (--data)", a.data_file}, {"the machine file", a.machine_file}},
+        {{"--report", a.report}, {"the machine file's backup", a.machine_file + ".bak"}});
+    calib::refuse_outputs_over_inputs({{"the data file (--data)", a.data_file}}, {{"--machine", a.machine_file}});
+  } catch (const calib::OutputError& e) {
+    std::cerr << "exc-fit-joints: " << e.what() << "; nothing written\n";
+    return 2;
+  }
+  const core::MachineConfig machine = core::load_machine_config(a.machine_file);
+  const calib::TimingData data = calib::load_timing_data(a.data_file);
+  const calib::ValveTimingFit fit = calib::fit_valve_timing(data, machine);
+  std::cout << calib::format_timing_report(fit);
+  if (a.dry_run) {
+    std::cout << "dry run: nothing written\n";
+    return 0;
+  }
+  const core::MachineConfig out = calib::apply_valve_timing(machine, fit, data.sha256_hex, calib::utc_date_today());
+  try {
+    calib::PreparedFile report_file(a.report, calib::to_json(fit, data.label, data.sha256_hex).dump(2) + "\n");
+    calib::check_writable(a.machine_file);
+    core::save_machine_config(out, a.machine_file);
+    try {
+      report_file.commit();
+    } catch (const std::system_error& e) {
+      std::cerr << "exc-fit-joints: " << a.machine_file << " was written, but the report was not: " << e.what()
+                << "\n";
+      return 3;
+    }
+  } catch (const std::system_error& e) {
+    std::cerr << "exc-fit-joints: " << e.what() << "; " << a.machine_file << " is unchanged\n";
+    return 3;
+  }
+  std::cout << "wrote " << a.machine_file << " (previous version kept as " << a.machine_file << ".bak) and "
+            << a.report << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -162,8 +282,43 @@ int main(int argc, char** argv) {
   c->add_option("--joints", ca.joints, "joints to sweep, comma-separated")
       ->delimiter(',')
       ->check(CLI::IsMember({"boom", "stick", "bucket"}));
+  TimingArgs ta;
+  CLI::App* ct = app.add_subcommand(
+      "collect-timing",
+      "run the valve-timing excitations (duty steps from rest, staircases through each dead zone at two "
+      "postures) through the running daemon into a data file; after the joint fit (its dead zones place "
+      "the staircases)");
+  ct->add_option("--machine", ta.machine_file, "machine file (soft limits, joint model)")->required();
+  ct->add_option("--out", ta.out, "timing CSV to write (TIMING.csv.partial if interrupted)")->required();
+  ct->add_option("--key", ta.key_file, "this station's key file (as exc-teleop --key)")->required();
+  ct->add_option("--client-id", ta.client_id, "client id the key belongs to");
+  ct->add_option("--lcm", ta.lcm_url, "LCM URL of the daemon")->check(exc::lcm::lcm_url_validator());
+  ct->add_flag("--resume", ta.resume, "continue from OUT.partial: the runs it holds are not run again");
+  ct->add_option("--joints", ta.joints, "joints to excite, comma-separated")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"boom", "stick", "bucket"}));
+  FitTimingArgs fa;
+  CLI::App* ft = app.add_subcommand(
+      "fit-timing",
+      "fit dead time, spool lag, hysteresis and dead-zone edge per joint and direction from collect-timing "
+      "data; writes velocity_estimate.valves and provenance.valves");
+  ft->add_option("--machine", fa.machine_file, "machine file to update (atomically; FILE.bak keeps the old one)")
+      ->required();
+  ft->add_option("--data", fa.data_file, "timing CSV of collect-timing")->required();
+  ft->add_option("--report", fa.report, "JSON statistics (default: MACHINE.fit-timing.json)");
+  ft->add_flag("--dry-run", fa.dry_run, "fit and report, write nothing");
   // Strict numbers and exit 2 on a usage error (exc_cli; CLI11_PARSE took "1e30" for --seed).
   if (const int code = exc::cli::parse_or_exit(app, argc, argv, "exc-fit-joints"); code >= 0) return code;
+  if (ct->parsed() || ft->parsed()) {
+    try {
+      return ct->parsed() ? collect_timing(ta) : fit_timing(fa);
+    } catch (const calib::DataError& e) {
+      std::cerr << e.what() << "\nexc-fit-joints: nothing written\n";
+    } catch (const std::exception& e) {
+      std::cerr << "exc-fit-joints: " << e.what() << "\nexc-fit-joints: nothing written\n";
+    }
+    return 1;
+  }
   if (c->parsed()) {
     try {
       return collect(ca);

@@ -16,6 +16,19 @@ bool valid_joint(int j) noexcept {
 
 }  // namespace
 
+double sweep_duty_at(const CalibrationSweep& s, double elapsed_s) noexcept {
+  if (!(s.step_s > 0.0)) return s.duty;
+  if (!(elapsed_s >= 0.0)) return 0.0;
+  const double k = std::floor(elapsed_s / s.step_s);
+  if (k > 2.0 * s.steps) return 0.0;
+  const double level = std::min(k, 2.0 * s.steps - k);
+  return (s.duty > 0.0 ? 1.0 : -1.0) * (std::abs(s.duty) + level * s.step_duty);
+}
+
+double sweep_peak_duty(const CalibrationSweep& s) noexcept {
+  return s.step_s > 0.0 ? std::abs(s.duty) + s.steps * s.step_duty : std::abs(s.duty);
+}
+
 const char* validate(const CalibrationSweepSettings& s) noexcept {
   if (!(s.min_margin_rad > 0.0 && std::isfinite(s.min_margin_rad)))
     return "sweep: min_margin_rad must be > 0";
@@ -57,6 +70,18 @@ const char* CalibrationSweepController::set_sweep(const CalibrationSweep& s, dou
     return "rejected: duty must be a fraction with 0 < |duty| <= 1";
   }
   if (!std::isfinite(s.theta_stop_rad)) return "rejected: theta_stop_rad must be finite";
+  const bool profile = s.step_s != 0.0 || s.steps != 0 || s.step_duty != 0.0;
+  if (profile) {
+    if (!(s.step_s > 0.0 && s.step_s <= kMaxSweepStepS))
+      return "rejected: profile step_s must be within (0, 10] s";
+    if (s.steps < 0 || s.steps > kMaxSweepSteps) return "rejected: profile steps must be within 0..40";
+    if (!(std::isfinite(s.step_duty) && s.step_duty >= 0.0 && (s.steps == 0 || s.step_duty > 0.0)))
+      return "rejected: profile step_duty must be > 0 (>= 0 with no steps)";
+    if (!(sweep_peak_duty(s) <= 1.0)) return "rejected: profile peak |duty| exceeds 1";
+    if (!((2.0 * s.steps + 1.0) * s.step_s <= s_.max_duration_s))
+      return "rejected: profile longer than max_duration_s";
+  }
+  const double peak = profile ? (s.duty > 0.0 ? 1.0 : -1.0) * sweep_peak_duty(s) : s.duty;
   const int j = s.joint;
   const core::JointModel& model = models_[static_cast<std::size_t>(j)];
   const double deadzone = s.duty > 0.0 ? model.positive.deadzone : model.negative.deadzone;
@@ -69,7 +94,7 @@ const char* CalibrationSweepController::set_sweep(const CalibrationSweep& s, dou
     return refusal_.data();
   }
   const double lo = limits_.joints.lower[j], hi = limits_.joints.upper[j];
-  const double margin = margin_rad(j, s.duty);
+  const double margin = margin_rad(j, peak);
   if (s.duty > 0.0 ? s.theta_stop_rad > hi - margin : s.theta_stop_rad < lo + margin) {
     return "rejected: theta_stop inside the reversing margin of this duty";
   }
@@ -95,7 +120,10 @@ void CalibrationSweepController::activate(const core::EstimatedState& estimate,
   // A re-activation (the supervisor paused the mode) starts the stall and duration clocks again
   // from here, but progress keeps the first start.
   const double th = estimate.theta[sweep_.joint];
-  if (!started_) theta_start_ = th;
+  if (!started_) {
+    theta_start_ = th;
+    profile_start_ns_ = time_ns;
+  }
   started_ = true;
   stall_ref_theta_ = th;
   stall_ref_ns_ = time_ns;
@@ -104,6 +132,7 @@ void CalibrationSweepController::activate(const core::EstimatedState& estimate,
 
 ControlOutput CalibrationSweepController::stopped(ControllerStatus status, const char* reason) noexcept {
   done_ = true;
+  duty_now_ = 0.0;
   final_status_ = status;
   final_reason_ = reason;
   ControlOutput out;
@@ -151,10 +180,18 @@ ControlOutput CalibrationSweepController::update(const ControlInput& in) noexcep
     return stopped(ControllerStatus::kToleranceViolated,
                    "stopped short of the soft limit: faster than the margin allows");
   }
+  const bool profile = sweep_.step_s > 0.0;
+  const double elapsed_s = static_cast<double>(in.time_ns - profile_start_ns_) / kNsPerS;
+  const double duty = sweep_duty_at(sweep_, elapsed_s);
+  if (profile && duty == 0.0) {
+    ControlOutput o = stopped(ControllerStatus::kFinished, "profile done: valves neutral");
+    o.progress = 1.0;
+    return o;
+  }
   if (std::abs(th - stall_ref_theta_) >= s_.stall_rad) {
     stall_ref_theta_ = th;
     stall_ref_ns_ = in.time_ns;
-  } else if (static_cast<double>(in.time_ns - stall_ref_ns_) >= s_.stall_s * kNsPerS) {
+  } else if (!profile && static_cast<double>(in.time_ns - stall_ref_ns_) >= s_.stall_s * kNsPerS) {
     return stopped(ControllerStatus::kToleranceViolated,
                    "stopped: joint still for stall_s (dead zone, load, end stop)");
   }
@@ -162,10 +199,12 @@ ControlOutput CalibrationSweepController::update(const ControlInput& in) noexcep
     return stopped(ControllerStatus::kToleranceViolated,
                    "stopped: the sweep took longer than max_duration_s");
   }
-  out.duty[static_cast<std::size_t>(j)] = sweep_.duty;
+  duty_now_ = duty;
+  out.duty[static_cast<std::size_t>(j)] = duty;
   out.status = ControllerStatus::kOk;
   out.reason = "sweeping";
-  out.progress = std::clamp((th - theta_start_) * dir / total, 0.0, 1.0);
+  out.progress = profile ? std::clamp(elapsed_s / ((2.0 * sweep_.steps + 1.0) * sweep_.step_s), 0.0, 1.0)
+                         : std::clamp((th - theta_start_) * dir / total, 0.0, 1.0);
   return out;
 }
 

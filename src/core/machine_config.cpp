@@ -113,6 +113,22 @@ void describe_machine(V& v, MachineConfig& c) {
                  config::kOptional);
         },
         config::kOptional);
+    v.section(
+        "valves", "where velocity_estimate.valves came from",
+        [&] {
+          SectionProvenance& j = c.provenance.valves;
+          v.text("date", j.date, TextRule::kDate, "ISO 8601 date of the fit");
+          v.text("source", j.source, TextRule::kNonEmpty, "nominal | exc-fit-joints fit-timing | hand");
+          v.text("input_digest", j.input_digest, TextRule::kAny, "sha256 of the timing data");
+          v.real("fit_rms_rad_s", j.statistic, closed(0, 100, kRadPerS),
+                 "RMS of the fitted responses' joint speed, 0 = none");
+          v.section("seconds_of_motion_s", "timing excitations per joint [s]", [&] {
+            for (std::size_t k = 0; k < 3; ++k)
+              v.real(kJointNames[k], j.seconds_of_motion_s[k], closed(0, 1e5, kSeconds), "seconds of motion");
+          });
+          v.text("note", j.note, TextRule::kAny, "what the tool flagged", config::kOptional);
+        },
+        config::kOptional);
   });
   v.section("arm", "simplified arm model, Eq. (1)-(2)", [&] {
     v.real("l1_m", c.arm.l1_m, open_closed(0, 50, kMetres), "boom link, foot pin -> boom/stick pin");
@@ -342,6 +358,23 @@ void describe_machine(V& v, MachineConfig& c) {
                      "command frame -> spool moves");
               v.real("lag_s", c.velocity_estimate.valve[j].lag_s, closed(0, 1, kSeconds),
                      "spool first-order time constant");
+              // Per direction, as commissioning identifies them (core::ValveDirectionTiming).
+              for (const bool pos : {true, false}) {
+                ValveDirectionTiming& d = pos ? c.velocity_estimate.valve[j].positive
+                                              : c.velocity_estimate.valve[j].negative;
+                v.section(pos ? "positive" : "negative", pos ? "duty > 0 (theta up)" : "duty < 0 (theta down)",
+                          [&] {
+                            v.real("dead_time_s", d.dead_time_s, closed(0, 0.3, kSeconds),
+                                   "command frame -> first motion");
+                            v.real("lag_s", d.lag_s, closed(0, 1, kSeconds), "spool first-order time constant");
+                            v.real("hysteresis", d.hysteresis, closed(0, 0.3, kNoUnit),
+                                   "pilot play, full width [duty]");
+                            v.real("deadzone", d.deadzone, closed(0, 0.9, kNoUnit),
+                                   "edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)");
+                            v.real("deadzone_span", d.deadzone_span, closed(0, 0.5, kNoUnit),
+                                   "edge's spread over the postures and loads measured");
+                          });
+              }
             });
           }
         });

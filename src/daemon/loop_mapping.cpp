@@ -169,6 +169,11 @@ control::CalibrationSweep to_sweep(const lcm::TaskCommand& t) noexcept {
   s.joint = static_cast<int>(t.params[0]);
   s.duty = t.params[1];
   s.theta_stop_rad = t.params[2];
+  if (t.num_params >= 6) {  // the timed profile (task_cmd_t.lcm); the controller validates it
+    s.step_duty = t.params[3];
+    s.step_s = t.params[4];
+    s.steps = std::abs(t.params[5]) <= 1e6 ? static_cast<int>(t.params[5]) : -1;
+  }
   return s;
 }
 

@@ -356,7 +356,7 @@ void TaskRunner::update_sweep(const control::SupervisorOutput& sup, const contro
   if (out.active != control::ControllerKind::kCalibrationSweep) return;  // waiting for the PLC
   const control::CalibrationSweep& run = modes_.sweep().sweep();
   const auto j = static_cast<std::size_t>(run.joint);
-  if (out.status == control::ControllerStatus::kOk && out.duty[j] != run.duty) {
+  if (out.status == control::ControllerStatus::kOk && out.duty[j] != modes_.sweep().duty_now()) {
     // The limits changed the duty (workspace box, speed): the run is no longer at constant duty,
     // and it is heading for a limit. Neutral in this cycle, not one later.
     duty = {0.0, 0.0, 0.0};

@@ -96,6 +96,7 @@ Result run_dig(const Options& o);
 Result run_grade(const Options& o);
 Result run_calibration(const Options& o);
 Result run_joint_model(const Options& o);
+Result run_valve_timing(const Options& o);
 
 // ---- small shared helpers -----------------------------------------------------------------
 /// Fixed-point text of v with `digits` decimals ("n/a" for NaN).

@@ -4,6 +4,7 @@
 // 2 mm noise as the rangefinder, solve); the result is judged against the plant's truth: the arm
 // parameters (alpha = mounting offset + sensor bias, what Eq. (1) sees) and the daemon's tip
 // estimate over 50 random still poses, calibrated beside nominal.
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -140,6 +141,78 @@ Result run_joint_model(const Options& o) {
   r.tables.push_back(tb);
   for (const std::string& w : c.joint_fit.warnings) r.notes.push_back("fit: " + w);
   for (const std::string& n : c.sweeps.notes) r.notes.push_back("sweep ended early: " + n);
+  return r;
+}
+
+}  // namespace exc::bench
+
+namespace exc::bench {
+
+Result run_valve_timing(const Options& o) {
+  Result r;
+  r.title = "Valve timing identified by commissioning, against the plant's truth";
+  const std::string nominal_file = o.nominal_machine_file.empty() ? o.machine_file : o.nominal_machine_file;
+  const Commissioning& c = commissioning_for(o.plant_file, nominal_file, o.seed);
+  const sim::PlantConfig plant = load_plant_source(o.plant_file);
+  r.summary =
+      "`exc-fit-joints collect-timing` through the in-process daemon on the joint-fitted file (duty steps "
+      "from rest at 0.5 and 0.8, 0.25 s staircases of 0.01 through each dead zone at two postures, as "
+      "KIND_CALIBRATION_SWEEP tasks with a timed profile), then `fit-timing`. Truth: the plant's "
+      "ValveConfig. The dead time identified is command frame -> first motion in the inclinometers: the "
+      "valve's plus the loop's transport and sensing delay (the observable); its error is against the "
+      "plant's dead time plus the median over joints and directions of that offset (the loop latency, "
+      "reported beside it). Dead zone in pilot duty (the plant's deadzone_pos/neg), hysteresis full width.";
+  static constexpr const char* kNames[3] = {"boom", "stick", "bucket"};
+  static constexpr const char* kDir[2] = {"+", "-"};
+  std::vector<double> offsets;
+  for (std::size_t j = 0; j < 3; ++j)
+    for (std::size_t d = 0; d < 2; ++d)
+      if (c.timing_fit.joints[j][d].fitted)
+        offsets.push_back(c.timing_fit.joints[j][d].timing.dead_time_s - plant.valves[j].dead_time_s);
+  std::sort(offsets.begin(), offsets.end());
+  const double latency = offsets.empty() ? 0.0 : offsets[offsets.size() / 2];
+  double e_dt = 0.0, e_lag = 0.0, e_h = 0.0, e_dz = 0.0;
+  Table tb;
+  tb.header = {"joint dir", "dead time id / plant [s]", "lag id / plant [s]", "hysteresis id / plant",
+               "dead zone id / plant (span)", "fit RMS [rad/s]"};
+  for (std::size_t j = 0; j < 3; ++j)
+    for (std::size_t d = 0; d < 2; ++d) {
+      const calib::DirectionTimingFit& f = c.timing_fit.joints[j][d];
+      if (!f.fitted) continue;
+      const sim::ValveConfig& v = plant.valves[j];
+      const double dz = d == 0 ? v.deadzone_pos : v.deadzone_neg;
+      e_dt = std::max(e_dt, std::abs(f.timing.dead_time_s - latency - v.dead_time_s));
+      e_lag = std::max(e_lag, std::abs(f.timing.lag_s - v.spool_tau_s));
+      e_h = std::max(e_h, std::abs(f.timing.hysteresis - v.hysteresis));
+      e_dz = std::max(e_dz, std::abs(f.timing.deadzone - dz));
+      tb.rows.push_back({std::string(kNames[j]) + " " + kDir[d],
+                         fmt(f.timing.dead_time_s, 3) + " / " + fmt(v.dead_time_s, 3) + " + " + fmt(latency, 3),
+                         fmt(f.timing.lag_s, 3) + " / " + fmt(v.spool_tau_s, 3),
+                         fmt(f.timing.hysteresis, 3) + " / " + fmt(v.hysteresis, 3),
+                         fmt(f.timing.deadzone, 3) + " / " + fmt(dz, 3) + " (" + fmt(f.timing.deadzone_span, 3) + ")",
+                         fmt(f.rms_rad_s, 4)});
+    }
+  r.tables.push_back(tb);
+  double timing_motion = 0.0, sweep_motion = 0.0;
+  for (std::size_t j = 0; j < 3; ++j) {
+    timing_motion += c.timing.motion_s[j];
+    sweep_motion += c.sweeps.motion_s[j];
+  }
+  r.metric("valve_dead_time_error_s", e_dt);
+  r.metric("valve_loop_latency_s", latency);
+  r.metric("valve_lag_error_s", e_lag);
+  r.metric("valve_hysteresis_error", e_h);
+  r.metric("valve_deadzone_error", e_dz);
+  r.metric("valve_fit_rms_rad_s", c.timing_fit.rms_rad_s);
+  r.metric("valve_timing_motion_s", timing_motion);
+  r.metric("valve_timing_collect_s", c.timing.seconds);
+  // The arm's collect drives between still poses: its daemon time bounds its motion from above.
+  r.metric("commission_motion_s", c.arm.seconds + sweep_motion + timing_motion);
+  r.notes.push_back("Commissioning: arm collect " + fmt(c.arm.seconds, 1) + " s (daemon time, poses held still "
+                    "included), sweeps " + fmt(sweep_motion, 1) + " s with a duty, timing " +
+                    fmt(timing_motion, 1) + " s with a duty (" + std::to_string(c.timing.runs) + " runs, " +
+                    fmt(c.timing.seconds, 1) + " s of daemon time).");
+  for (const std::string& n : c.timing.notes) r.notes.push_back("timing run ended early: " + n);
   return r;
 }
 

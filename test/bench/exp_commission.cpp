@@ -118,6 +118,21 @@ Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfi
     c.joint_fit = calib::fit_joints(c.sweeps.data, c.calibrated);
     c.calibrated = calib::apply_joint_fit(c.calibrated, c.joint_fit, c.sweeps.data.sha256_hex, date);
   }
+  {  // Procedure 3: the valves' timing, on the joint-fitted file (its dead zones place the staircases).
+    DaemonRig rig(air, c.calibrated, seed + 2);
+    RigLink link(rig);
+    c.timing = calib::collect_timing(link, c.calibrated, calib::TimingCollectOptions{});
+    if (!c.timing.complete)
+      throw std::runtime_error("commission: exc-fit-joints collect-timing stopped: " + c.timing.reason);
+    c.timing_csv = calib::to_csv(c.timing.data);
+    c.timing.data.sha256_hex = calib::sha256_hex(c.timing_csv);
+    try {
+      c.timing_fit = calib::fit_valve_timing(c.timing.data, c.calibrated);
+    } catch (const calib::DataError& e) {
+      throw std::runtime_error(std::string("commission: exc-fit-joints fit-timing refused: ") + e.what());
+    }
+    c.calibrated = calib::apply_valve_timing(c.calibrated, c.timing_fit, c.timing.data.sha256_hex, date);
+  }
   c.calibrated.description = nominal.description + " (commissioned by exc-bench on plant " + plant.name + ")";
   core::validate_machine_config(c.calibrated);
   c.wall_s = static_cast<double>(monotonic_ns() - t0) * 1e-9;
@@ -129,6 +144,7 @@ void write_commissioning(const Commissioning& c, const std::string& out_file) {
   const std::string stem = (out.parent_path() / out.stem()).string();
   calib::write_file_atomically(stem + ".arm.csv", c.arm_csv);
   calib::write_file_atomically(stem + ".sweeps.csv", c.sweeps_csv);
+  calib::write_file_atomically(stem + ".timing.csv", c.timing_csv);
   core::save_machine_config(c.calibrated, out);
 }
 

@@ -20,6 +20,7 @@
 #include "control_loop.hpp"
 #include "exc/calib/arm_calibration.hpp"
 #include "exc/calib/collect.hpp"
+#include "exc/calib/valve_timing.hpp"
 #include "exc/calib/joint_fit.hpp"
 #include "exc/calib/machine_link.hpp"
 #include "exc/can/j1939.hpp"
@@ -163,13 +164,16 @@ struct Commissioning {
   calib::ArmCalibrationResult arm_fit;  ///< Eq. (7)-(8)
   calib::SweepCollectResult sweeps;     ///< sweeps through the daemon (arm-calibrated file)
   calib::JointFitResult joint_fit;      ///< Eq. (9)-(10)
-  std::string arm_csv, sweeps_csv;      ///< the data as written beside the machine file
+  calib::TimingCollectResult timing;    ///< valve-timing excitations (joint-fitted file)
+  calib::ValveTimingFit timing_fit;     ///< dead time, lag, hysteresis, edge per joint/direction
+  std::string arm_csv, sweeps_csv, timing_csv;  ///< the data as written beside the machine file
   double wall_s = 0.0;
 };
 
 /// Commissions the plant as a user would (calib/README.md, docs/CALIBRATION.md): exc-calibrate-arm
 /// plan (8 + 4 poses) and collect with the tool driving and the truth + 2 mm noise as the
-/// rangefinder, solve; then, on the arm-calibrated file, exc-fit-joints collect and fit. The plant
+/// rangefinder, solve; then, on the arm-calibrated file, exc-fit-joints collect and fit; then, on
+/// the joint-fitted file, exc-fit-joints collect-timing and fit-timing. The plant
 /// runs in air (no soil forces). Throws std::runtime_error naming the step that failed.
 [[nodiscard]] Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfig& nominal,
                                        std::uint64_t seed);

@@ -10,6 +10,9 @@ exc_add_test(exc_calib_test
   LIBS exc_calib
   LABELS calib)
 
+# The valve-timing fit on synthetic responses with known timing (exc-fit-joints fit-timing).
+exc_add_test(exc_calib_valve_timing_test SOURCES valve_timing_test.cpp LIBS exc_calib LABELS calib)
+
 # EXC_STATE samples -> rows and the lcm-logger reader (logs written with liblcm's LogFile).
 exc_add_test(exc_calib_log_test SOURCES sweep_log_test.cpp LIBS exc_calib exc_lcm LABELS calib)
 

@@ -24,14 +24,19 @@
 //     exc-fit-joints collect probes below the file's dead zone on purpose, to measure where
 //     motion starts (its levels start at 0.1; the nominal file says 0.2, a commissioned one up to
 //     0.28, test/daemon/data/ze205e.commissioned.yaml): a third keeps every level it sends.
+//   - a profile (step_s > 0): 0 < step_s <= kMaxSweepStepS, 0 <= steps <= kMaxSweepSteps,
+//     step_duty >= 0 (> 0 when steps > 0), its peak |duty| <= 1, its length (2 steps + 1) step_s
+//     within max_duration_s; the margin and the speed check above use its peak duty.
 //
 // Statuses (ControlOutput::status / reason, all static strings):
 //   kOk                "sweeping"
-//   kFinished          "theta_stop passed: valves neutral" / "cancelled: valves neutral"
+//   kFinished          "theta_stop passed: valves neutral" / "cancelled: valves neutral" /
+//                      "profile done: valves neutral"
 //   kToleranceViolated "stopped short of the soft limit: faster than the margin allows" (at any
 //                      cycle, theta + |omega| * stop_time_s beyond the soft limit less
 //                      min_margin_rad: the measured speed, not the model's, is judged) /
-//                      "stopped: joint still for stall_s (dead zone, load, end stop)" /
+//                      "stopped: joint still for stall_s (dead zone, load, end stop)" (not for a
+//                      profile: it probes the dead zone on purpose and its length is bounded) /
 //                      "stopped: the sweep took longer than max_duration_s"
 //   kRefused           "no sweep" / "sweep starts past theta_stop" / "estimate not valid"
 // Every status but kOk gives zero duty on all three joints from that cycle on (finished, refused
@@ -54,12 +59,32 @@
 
 namespace exc::control {
 
-/// One constant-duty run: the three parameters of task_cmd_t KIND_CALIBRATION_SWEEP.
+/// One run: the three parameters of task_cmd_t KIND_CALIBRATION_SWEEP (constant duty until
+/// theta_stop), or its six (a timed duty profile: the valve-timing excitations of exc-fit-joints
+/// collect-timing). With step_s > 0 the duty is held step_s at each level of a staircase that
+/// climbs `steps` levels of step_duty away from zero and comes back down the same levels:
+///   level i (i = floor(t / step_s), t from the run's start): |duty| + min(i, 2 steps - i) step_duty
+/// in the sign of duty, and the run ends (finished) after (2 steps + 1) step_s. steps = 0 is one
+/// step of step_s from rest (a duty step of known length). theta_stop still ends it early.
 struct CalibrationSweep {
   int joint = 0;              ///< 0 boom, 1 stick, 2 bucket
   double duty = 0.0;          ///< signed fraction, 0 < |duty| <= 1; positive moves theta up
   double theta_stop_rad = 0;  ///< the run ends when theta passes it [rad]
+  double step_duty = 0.0;     ///< profile: |duty| change per level, >= 0 [fraction]
+  double step_s = 0.0;        ///< profile: time at each level [s]; 0 = constant duty (no profile)
+  int steps = 0;              ///< profile: levels climbed (and as many descended), 0..kMaxSweepSteps
 };
+
+/// The most levels a profile climbs, and its longest step [s] (the whole profile also stays
+/// within CalibrationSweepSettings::max_duration_s).
+inline constexpr int kMaxSweepSteps = 40;
+inline constexpr double kMaxSweepStepS = 10.0;
+
+/// The duty of a profile at `elapsed_s` since its start, 0 once it is over (and always `duty` for a
+/// sweep without a profile). Pure; the collect procedure and the fit use it too.
+[[nodiscard]] double sweep_duty_at(const CalibrationSweep& s, double elapsed_s) noexcept;
+/// The largest |duty| the run commands.
+[[nodiscard]] double sweep_peak_duty(const CalibrationSweep& s) noexcept;
 
 /// The smallest |duty| of a sweep: this fraction of the joint model's dead zone [1] ...
 inline constexpr double kMinSweepDutyOfDeadzone = 1.0 / 3.0;
@@ -98,6 +123,8 @@ class CalibrationSweepController final : public Controller {
 
   [[nodiscard]] bool has_sweep() const noexcept { return have_sweep_; }
   [[nodiscard]] const CalibrationSweep& sweep() const noexcept { return sweep_; }
+  /// The duty the last update() commanded on the swept joint (the profile's current level).
+  [[nodiscard]] double duty_now() const noexcept { return duty_now_; }
 
  private:
   ControlOutput stopped(ControllerStatus status, const char* reason) noexcept;
@@ -115,6 +142,8 @@ class CalibrationSweepController final : public Controller {
   double stall_ref_theta_ = 0.0;
   std::int64_t stall_ref_ns_ = 0;
   std::int64_t start_ns_ = 0;
+  std::int64_t profile_start_ns_ = 0;  // a profile's clock: from the first start, a pause included
+  double duty_now_ = 0.0;
   bool started_ = false;
 };
 

@@ -65,6 +65,9 @@ struct Provenance {
   double residual_rms_m = 0.0;      ///< RMS residual of the fit that produced the file [m] (0: none)
   SectionProvenance arm;            ///< the arm section (exc-calibrate-arm)
   SectionProvenance joint_model;    ///< the joint_model section (exc-fit-joints)
+  /// velocity_estimate.valves (exc-fit-joints fit-timing); statistic: RMS of the fitted responses'
+  /// joint speed over all excitations [rad/s]; seconds_of_motion_s: the excitations' per joint.
+  SectionProvenance valves;
 };
 
 /// Which J1939 slope frame an inclinometer sends.
@@ -157,9 +160,25 @@ struct GainsConfig {
 enum class VelocityEstimatorKind : std::uint8_t { kSlope = 0, kKalman = 1 };
 
 /// One joint's valve chain as the Kalman estimate models it (core::ValveDynamics).
+/// One direction of one valve as commissioning identifies it (exc-fit-joints fit-timing, from the
+/// duty steps and dead-zone staircases of collect-timing; docs/CALIBRATION.md). The model: the
+/// command passes the pilot's play (width `hysteresis`), the spool target opens past `deadzone`
+/// (in pilot duty: the command opens at deadzone + hysteresis/2 rising and closes at
+/// deadzone - hysteresis/2 falling), follows it `dead_time_s` later through a first-order lag of
+/// `lag_s`, and the joint speed is the opening's power law times omega_m(theta) of the joint model.
+struct ValveDirectionTiming {
+  double dead_time_s = 0.03;   ///< command frame -> first motion in the inclinometers [s]
+  double lag_s = 0.08;         ///< spool first-order time constant [s]
+  double hysteresis = 0.04;    ///< the pilot's play, full width [fraction of duty]
+  double deadzone = 0.18;      ///< dead-zone edge in pilot duty (the play's centre) [fraction]
+  double deadzone_span = 0.0;  ///< edge's spread over the postures/loads measured [fraction]
+};
+
 struct ValveTimingConfig {
-  double dead_time_s = 0.03;  ///< command frame -> spool starts to move [s]
-  double lag_s = 0.08;        ///< first-order time constant of the spool [s]
+  double dead_time_s = 0.03;  ///< command frame -> spool starts to move [s] (the Kalman estimate's)
+  double lag_s = 0.08;        ///< first-order time constant of the spool [s] (the Kalman estimate's)
+  ValveDirectionTiming positive;  ///< duty > 0 (theta up)
+  ValveDirectionTiming negative;  ///< duty < 0 (theta down)
 };
 
 /// The velocity estimate used for control (YAML section velocity_estimate, optional).

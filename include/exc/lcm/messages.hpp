@@ -68,6 +68,8 @@ inline constexpr std::size_t kWaypointParams = 4;  ///< t_s, theta boom, stick, 
 inline constexpr std::size_t kMaxTaskParams = kMaxWaypoints * kWaypointParams;
 /// KIND_CALIBRATION_SWEEP: joint (0, 1, 2), duty (0 < |duty| <= 1), theta_stop_rad.
 inline constexpr std::size_t kSweepParams = 3;
+/// ... or those and a timed profile: step_duty, step_s, steps (whole number).
+inline constexpr std::size_t kSweepProfileParams = 6;
 
 /// One accepted task command. params[0..num_params) as documented in task_cmd_t.lcm.
 struct TaskCommand {

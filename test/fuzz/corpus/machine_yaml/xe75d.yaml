@@ -180,9 +180,45 @@ velocity_estimate:  # the joint velocity estimate control feeds back
     boom:
       dead_time_s: 0.03  # command frame -> spool moves [s]
       lag_s: 0.08  # spool first-order time constant [s]
+      positive:  # duty > 0 (theta up)
+        dead_time_s: 0.03  # command frame -> first motion [s]
+        lag_s: 0.08  # spool first-order time constant [s]
+        hysteresis: 0.04  # pilot play, full width [duty]
+        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0  # edge's spread over the postures and loads measured
+      negative:  # duty < 0 (theta down)
+        dead_time_s: 0.03  # command frame -> first motion [s]
+        lag_s: 0.08  # spool first-order time constant [s]
+        hysteresis: 0.04  # pilot play, full width [duty]
+        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0  # edge's spread over the postures and loads measured
     stick:
       dead_time_s: 0.03  # command frame -> spool moves [s]
       lag_s: 0.08  # spool first-order time constant [s]
+      positive:  # duty > 0 (theta up)
+        dead_time_s: 0.03  # command frame -> first motion [s]
+        lag_s: 0.08  # spool first-order time constant [s]
+        hysteresis: 0.04  # pilot play, full width [duty]
+        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0  # edge's spread over the postures and loads measured
+      negative:  # duty < 0 (theta down)
+        dead_time_s: 0.03  # command frame -> first motion [s]
+        lag_s: 0.08  # spool first-order time constant [s]
+        hysteresis: 0.04  # pilot play, full width [duty]
+        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0  # edge's spread over the postures and loads measured
     bucket:
       dead_time_s: 0.03  # command frame -> spool moves [s]
       lag_s: 0.08  # spool first-order time constant [s]
+      positive:  # duty > 0 (theta up)
+        dead_time_s: 0.03  # command frame -> first motion [s]
+        lag_s: 0.08  # spool first-order time constant [s]
+        hysteresis: 0.04  # pilot play, full width [duty]
+        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0  # edge's spread over the postures and loads measured
+      negative:  # duty < 0 (theta down)
+        dead_time_s: 0.03  # command frame -> first motion [s]
+        lag_s: 0.08  # spool first-order time constant [s]
+        hysteresis: 0.04  # pilot play, full width [duty]
+        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0  # edge's spread over the postures and loads measured

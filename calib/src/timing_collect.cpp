@@ -1,0 +1,240 @@
+// exc-fit-joints collect-timing (exc/calib/valve_timing.hpp): the valve-timing excitations through
+// the daemon's calibration sweep task with a timed duty profile.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "exc/calib/valve_timing.hpp"
+
+namespace exc::calib {
+namespace {
+
+constexpr const char* kJointNames[3] = {"boom", "stick", "bucket"};
+// control::kMinSweepDutyOfDeadzone: the daemon refuses a first level below a third of the file's
+// dead zone (exc_calib does not depend on the control room).
+constexpr double kMinDutyOfDeadzone = 1.0 / 3.0;
+
+}  // namespace
+
+std::array<double, 3> timing_start_pose(const core::MachineConfig& m, int joint, double posture_fraction) {
+  const core::JointLimits& lim = m.limits.joints;
+  std::array<double, 3> pose{};
+  for (Eigen::Index k = 0; k < 3; ++k) {
+    const double f = k == joint ? 0.5 : posture_fraction;
+    pose[static_cast<std::size_t>(k)] = lim.lower[k] + f * (lim.upper[k] - lim.lower[k]);
+  }
+  return pose;
+}
+
+std::vector<TimingRun> timing_schedule(const core::MachineConfig& m, const TimingCollectOptions& o) {
+  std::vector<TimingRun> runs;
+  int id = 0;
+  for (int j = 0; j < 3; ++j) {
+    if (!o.joints[static_cast<std::size_t>(j)]) continue;
+    const core::JointModel& jm = m.joint_model[static_cast<std::size_t>(j)];
+    for (std::size_t p = 0; p < o.postures.size(); ++p) {
+      // Steps from rest (dead time, lag, metering) at the first posture, both directions in turn
+      // so that the joint comes back to where it started.
+      if (p == 0)
+        for (const double d : o.step_duties)
+          for (const double sign : {1.0, -1.0}) {
+            TimingRun r;
+            r.id = ++id;
+            r.joint = j;
+            r.posture = static_cast<int>(p);
+            r.duty = sign * d;
+            r.step_s = o.step_s;
+            runs.push_back(r);
+          }
+      // A staircase per direction through the file's dead zone of that direction (the joint fit's
+      // rising edge): up from inside it to past it and back down to where it started.
+      for (const double sign : {1.0, -1.0}) {
+        const double dz = sign > 0 ? jm.positive.deadzone : jm.negative.deadzone;
+        const double lo =
+            std::max({dz - o.stair_below, dz * kMinDutyOfDeadzone + 0.005, 0.02});
+        const double hi = std::min(dz + o.stair_above, 1.0);
+        TimingRun r;
+        r.id = ++id;
+        r.joint = j;
+        r.posture = static_cast<int>(p);
+        r.duty = sign * lo;
+        r.step_duty = o.stair_step_duty;
+        r.step_s = o.stair_step_s;
+        r.steps = std::clamp(static_cast<int>(std::floor((hi - lo) / o.stair_step_duty + 1e-9)), 1, 40);
+        runs.push_back(r);
+      }
+    }
+  }
+  return runs;
+}
+
+TimingCollectResult collect_timing(MachineLink& link, const core::MachineConfig& m, const TimingCollectOptions& o,
+                                   const std::atomic<bool>* stop, const std::function<void(const std::string&)>& log) {
+  TimingCollectResult r;
+  r.data.label = "collect-timing (" + link.describe() + ")";
+  double t_start = std::numeric_limits<double>::quiet_NaN();
+  auto say = [&](const std::string& line) {
+    if (log) log(line);
+  };
+  int current_run = 0;
+  std::size_t run_first = 0;  // the current run's first sample (dropped when it fails)
+  auto record = [&] {
+    for (const MachineState& s : link.received()) {
+      if (!r.data.samples.empty() && s.time_s <= r.data.samples.back().t_s) continue;
+      TimingSample smp;
+      smp.t_s = s.time_s;
+      smp.phi = s.phi_rad;
+      smp.duty = s.duty;
+      smp.run = current_run;
+      smp.fault = s.fault_code != 0 || s.mode == kModeFault;
+      r.data.samples.push_back(smp);
+    }
+  };
+  auto finish = [&](std::string why) {
+    r.reason = std::move(why);
+    stop_machine(link);
+    if (link.state() && std::isfinite(t_start)) r.seconds = link.state()->time_s - t_start;
+    const auto& s = r.data.samples;
+    for (std::size_t i = 1; i < s.size(); ++i)
+      for (std::size_t j = 0; j < 3; ++j)
+        if (s[i].duty[j] != 0.0) r.motion_s[j] += s[i].t_s - s[i - 1].t_s;
+    return r;
+  };
+  // A run that did not finish cleanly leaves no rows marked with its id (resume runs it again).
+  auto forget_run = [&] {
+    for (std::size_t i = run_first; i < r.data.samples.size(); ++i) r.data.samples[i].run = 0;
+  };
+
+  std::string why;
+  if (!engage_joint_teleop(link, why)) return finish(why);
+  t_start = link.state()->time_s;
+  const core::JointLimits& lim = m.limits.joints;
+
+  // One run: "" when it ended as planned (or the daemon refused it: a note), else why to stop.
+  auto run = [&](const TimingRun& tr) -> std::string {
+    const auto j = static_cast<Eigen::Index>(tr.joint);
+    const double peak = std::abs(tr.duty) + tr.steps * tr.step_duty;
+    const double margin = sweep_margin_rad(m, tr.joint, tr.duty > 0 ? peak : -peak, 0.02);
+    const double theta_stop = tr.duty > 0 ? lim.upper[j] - margin : lim.lower[j] + margin;
+    const double params[6] = {static_cast<double>(tr.joint), tr.duty, theta_stop, tr.step_duty, tr.step_s,
+                              static_cast<double>(tr.steps)};
+    current_run = tr.id;
+    run_first = r.data.samples.size();
+    const std::int64_t seq = link.send_task(kTaskCalibrationSweep, params);
+    if (seq == 0) {
+      current_run = 0;
+      return "could not send the run " + tr.describe();
+    }
+    ++r.runs;
+    const double planned = (2.0 * tr.steps + 1.0) * tr.step_s;
+    const double t_sent = link.state()->time_s;
+    bool running = false;
+    for (;;) {
+      if (std::string stop_why = drive_step(link, {0, 0, 0}, stop); !stop_why.empty()) {
+        record();
+        forget_run();
+        current_run = 0;
+        return stop_why + " (during " + tr.describe() + ")";
+      }
+      record();
+      const double now = link.state()->time_s;
+      if (now - t_sent > planned + 10.0) {
+        forget_run();
+        current_run = 0;
+        return "the run " + tr.describe() + " did not end within " + std::to_string(static_cast<int>(now - t_sent)) +
+               " s";
+      }
+      const auto& ts = link.task_status();
+      if (!ts || ts->task_seq != seq) {
+        if (!running && now - t_sent > 2.0) {
+          forget_run();
+          current_run = 0;
+          return "the daemon did not answer the run " + tr.describe();
+        }
+        continue;
+      }
+      if (ts->state == kStateRunning && !running) {
+        running = true;
+        say(tr.describe() + ": running");
+      }
+      if (ts->state == kStateSucceeded || ts->state == kStateCancelled || ts->state == kStateFailed ||
+          ts->state == kStateRejected) {
+        say(tr.describe() + ": " + ts->message);
+        if (ts->state != kStateSucceeded) {
+          r.notes.push_back(tr.describe() + ": " + ts->message);
+          forget_run();
+        }
+        break;
+      }
+    }
+    // The stop belongs to the response: recorded under the run's id.
+    const double t_end = link.state()->time_s;
+    while (link.state()->time_s - t_end < o.after_run_s) {
+      if (std::string stop_why = drive_step(link, {0, 0, 0}, stop); !stop_why.empty()) {
+        record();
+        forget_run();
+        current_run = 0;
+        return stop_why;
+      }
+      record();
+    }
+    current_run = 0;
+    return {};
+  };
+  auto retrying = [&](const std::function<std::string()>& step) -> std::string {
+    for (int faults = 0;; ++faults) {
+      const std::array<double, 3> from = link.state()->theta_rad;
+      std::string w = step();
+      if (w.empty()) return w;
+      if (!transient_fault(link, stop, true)) return w;
+      if (faults >= o.fault_retries) return w + " (fault " + std::to_string(faults + 1) + " on this run: giving up)";
+      if (std::string c = pause_for_fault(link, w, o.fault_wait_s, o.fault_clear_s, true, stop, say); !c.empty())
+        return c;
+      ++r.pauses;
+      if (std::string d = drive_to(link, m, from, o.drive, stop); !d.empty()) return "after a pause: " + d;
+    }
+  };
+  auto done = [&](int id) { return std::find(o.done_runs.begin(), o.done_runs.end(), id) != o.done_runs.end(); };
+
+  const std::vector<TimingRun> schedule = timing_schedule(m, o);
+  for (std::size_t i = 0; i < schedule.size();) {
+    // The runs of one joint at one posture share a start pose.
+    std::size_t k = i;
+    while (k < schedule.size() && schedule[k].joint == schedule[i].joint && schedule[k].posture == schedule[i].posture)
+      ++k;
+    const bool all_done = std::all_of(schedule.begin() + static_cast<std::ptrdiff_t>(i),
+                                      schedule.begin() + static_cast<std::ptrdiff_t>(k),
+                                      [&](const TimingRun& t) { return done(t.id); });
+    const int joint = schedule[i].joint;
+    const double frac = o.postures[static_cast<std::size_t>(schedule[i].posture)];
+    if (all_done) {
+      say(std::string(kJointNames[joint]) + " posture " + std::to_string(schedule[i].posture + 1) +
+          ": every run in the resumed data, skipped");
+      i = k;
+      continue;
+    }
+    const std::array<double, 3> start = timing_start_pose(m, joint, frac);
+    say(std::string(kJointNames[joint]) + " posture " + std::to_string(schedule[i].posture + 1) + ": to " +
+        format_theta_deg(start));
+    if (std::string w = retrying([&] { return drive_to(link, m, start, o.drive, stop); }); !w.empty())
+      return finish("to the start of the " + std::string(kJointNames[joint]) + " timing runs: " + w);
+    for (; i < k; ++i) {
+      const TimingRun& tr = schedule[i];
+      if (done(tr.id)) {
+        say(tr.describe() + ": in the resumed data, skipped");
+        continue;
+      }
+      // Every run starts from the posture (the steps and staircases move the joint a little).
+      const std::array<double, 3> here = link.state()->theta_rad;
+      if (std::abs(here[static_cast<std::size_t>(joint)] - start[static_cast<std::size_t>(joint)]) > 0.15)
+        if (std::string w = retrying([&] { return drive_to(link, m, start, o.drive, stop); }); !w.empty())
+          return finish(w);
+      if (std::string w = retrying([&] { return run(tr); }); !w.empty()) return finish(w);
+    }
+  }
+  r.complete = true;
+  return finish({});
+}
+
+}  // namespace exc::calib
