@@ -191,10 +191,11 @@ std::vector<double> simulate_valve_speed(const core::ValveDirectionTiming& tm, d
     pilot = play(pilot, duty[i] * sign, tm.hysteresis);  // in the direction's own sign
     target[i] = pilot > dz ? std::min((pilot - dz) / (1.0 - dz), 1.0) : 0.0;
   }
+  std::size_t at = 0;  // the sample interval the delayed time lies in (it only moves forward)
   auto target_at = [&](double t) {  // the target the spool saw at time t (0 before the data)
     if (t < t_s[0]) return 0.0;
-    const auto it = std::upper_bound(t_s.begin(), t_s.end(), t);
-    return target[static_cast<std::size_t>(it - t_s.begin()) - 1];
+    while (at + 1 < n && t_s[at + 1] <= t) ++at;
+    return target[at];
   };
   constexpr double kH = 1e-3;
   const double a = 1.0 - std::exp(-kH / std::max(tm.lag_s, 1e-4));
@@ -405,13 +406,13 @@ ValveTimingFit fit_valve_timing(const TimingData& data, const core::MachineConfi
       Params best{};
       double best_cost = std::numeric_limits<double>::infinity();
       const std::array<double, 6> scale{0.02, 0.04, 0.03, 0.02, 0.2, 0.2};
-      for (const double td0 : {0.04, 0.08, 0.14}) {
+      for (const double td0 : {0.04, 0.1}) {
         for (const double n0 : {1.0, 1.5}) {
           Params p0{td0, 0.08, dz0, h0, 1.0 / std::pow(open_ref, n0), n0};
           // The gain first (it scales everything), then all six, twice from the best so far.
           p0 = nelder_mead(cost, p0, {4}, scale, 60);
-          Params p = nelder_mead(cost, p0, {0, 1, 2, 3, 4, 5}, scale, 500);
-          p = nelder_mead(cost, p, {0, 1, 2, 3, 4, 5}, scale, 400);
+          Params p = nelder_mead(cost, p0, {0, 1, 2, 3, 4, 5}, scale, 400);
+          p = nelder_mead(cost, p, {0, 1, 2, 3, 4, 5}, scale, 300);
           const double c = cost(p);
           if (c < best_cost) {
             best_cost = c;

@@ -34,7 +34,7 @@ void append_run(TimingData& d, const core::MachineConfig& m, const Truth& tr, in
   const double t0 = d.samples.empty() ? 0.0 : d.samples.back().t_s + 1.0;
   double next_sample = 0.0;
   for (double t = 0.0; t < lead + total + after; t += h) {
-    const double tr_s = t - lead;
+    const double tr_s = t - lead + 1e-7;  // the duty changes at a sample (the daemon's cycle)
     double duty = 0.0;
     if (tr_s >= 0.0 && tr_s < total) {
       const double k = std::floor(tr_s / step_s);
