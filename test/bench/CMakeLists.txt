@@ -66,6 +66,18 @@ if(BUILD_TESTING)
                    -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/metric_names_test.cmake)
   set_tests_properties(exc_bench_issue11_metric_names PROPERTIES LABELS bench TIMEOUT 900)
+  # Commissioning identifies the valves' timing: three plants judged by their truth.
+  foreach(_plant ze205e family:7 family:23)
+    string(REPLACE ":" "_" _tag ${_plant})
+    add_test(NAME exc_bench_valve_timing_${_tag}
+             COMMAND ${CMAKE_COMMAND}
+                     -DBENCH=$<TARGET_FILE:exc-bench>
+                     -DPYTHON=${EXC_BENCH_PYTHON}
+                     -DPLANT=${_plant}
+                     -DJSON=${CMAKE_CURRENT_BINARY_DIR}/valve_timing_${_tag}.json
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/valve_timing_test.cmake)
+    set_tests_properties(exc_bench_valve_timing_${_tag} PROPERTIES LABELS "bench;calib" TIMEOUT 600)
+  endforeach()
   add_test(NAME exc_bench_rejects_unknown_experiment COMMAND exc-bench no_such_experiment)
   set_tests_properties(exc_bench_rejects_unknown_experiment PROPERTIES LABELS bench WILL_FAIL TRUE)
 endif()

@@ -38,6 +38,11 @@ if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJo
     SOURCES collect_test.cpp
     LIBS exc_bench_rig exc_calib_collect
     LABELS calib sim)
+  # collect-timing through the same rig: stop, resume, fit against the plant's truth, a refusal.
+  exc_add_test(exc_calib_timing_collect_test
+    SOURCES timing_collect_test.cpp
+    LIBS exc_bench_rig exc_calib_collect
+    LABELS calib sim)
 
   # The LCM link against the daemon's own LCM side and loop, in-process over memq:// (real time).
   exc_add_test(exc_calib_lcm_link_test

@@ -218,3 +218,58 @@ TEST(CalibrationSweep, TheModeManagerDrivesItWithoutTheBucketLock) {
 
 }  // namespace
 }  // namespace exc::control
+
+namespace exc::control {
+namespace {
+
+// The timed profile of the valve-timing excitations: a staircase through the dead zone (the joint
+// may stay still for seconds: no stall stop), levels up then down, finished at its end.
+TEST(CalibrationSweepProfile, ClimbsAndDescendsTheStaircaseThenFinishesWithoutAStallStop) {
+  CalibrationSweepController c(test_models(), limits(), {});
+  CalibrationSweep s{0, 0.05, 0.9, 0.01, 0.25, 10};
+  ASSERT_EQ(c.set_sweep(s, 0.0), nullptr);
+  core::EstimatedState e = at({0.0, 1.5, 0.9});  // never moves: the whole profile in a dead zone
+  c.activate(e, 0);
+  ControlOutput o;
+  std::int64_t t = 0;
+  for (; t < 5'250'000'000LL; t += 10'000'000) {
+    o = c.update(input(e, t));
+    ASSERT_EQ(o.status, ControllerStatus::kOk) << o.reason << " at " << t;
+    const double k = std::floor(static_cast<double>(t) * 1e-9 / 0.25 + 1e-9);
+    EXPECT_NEAR(o.duty[0], 0.05 + 0.01 * std::min(k, 20.0 - k), 1e-12) << t;
+    EXPECT_EQ(c.duty_now(), o.duty[0]);
+  }
+  o = c.update(input(e, t));
+  EXPECT_EQ(o.status, ControllerStatus::kFinished);
+  EXPECT_STREQ(o.reason, "profile done: valves neutral");
+  EXPECT_EQ(o.duty[0], 0.0);
+}
+
+TEST(CalibrationSweepProfile, AStepFromRestLastsStepS) {
+  CalibrationSweepController c(test_models(), limits(), {});
+  ASSERT_EQ(c.set_sweep({1, -0.5, 0.9, 0.0, 0.7, 0}, 1.8), nullptr);
+  core::EstimatedState e = at({0.2, 1.8, 0.9});
+  c.activate(e, 0);
+  EXPECT_EQ(c.update(input(e, 690'000'000)).duty[1], -0.5);
+  EXPECT_EQ(c.update(input(e, 700'000'000)).status, ControllerStatus::kFinished);
+}
+
+TEST(CalibrationSweepProfile, RefusesABadProfileWithItsReason) {
+  CalibrationSweepController c(test_models(), limits(), {});
+  EXPECT_STREQ(c.set_sweep({0, 0.5, 0.9, 0.02, 0.0, 3}, 0.0), "rejected: profile step_s must be within (0, 10] s");
+  EXPECT_STREQ(c.set_sweep({0, 0.5, 0.9, 0.02, 0.25, 41}, 0.0), "rejected: profile steps must be within 0..40");
+  EXPECT_STREQ(c.set_sweep({0, 0.5, 0.9, 0.0, 0.25, 3}, 0.0),
+               "rejected: profile step_duty must be > 0 (>= 0 with no steps)");
+  EXPECT_STREQ(c.set_sweep({0, 0.9, 0.9, 0.02, 0.25, 10}, 0.0), "rejected: profile peak |duty| exceeds 1");
+  EXPECT_STREQ(c.set_sweep({0, 0.2, 0.9, 0.01, 10.0, 10}, 0.0), "rejected: profile longer than max_duration_s");
+  EXPECT_FALSE(c.has_sweep());
+  // The margin is the peak duty's: a theta_stop fine for 0.3 is too close for a staircase to 0.7.
+  const double hi = limits().joints.upper[0];
+  const double stop = hi - c.margin_rad(0, 0.3);
+  ASSERT_EQ(c.set_sweep({0, 0.3, stop}, 0.0), nullptr);
+  EXPECT_STREQ(c.set_sweep({0, 0.3, stop, 0.02, 0.25, 20}, 0.0),
+               "rejected: theta_stop inside the reversing margin of this duty");
+}
+
+}  // namespace
+}  // namespace exc::control
