@@ -39,11 +39,24 @@ std::vector<TimingRun> timing_schedule(const core::MachineConfig& m, const Timin
       if (p == 0)
         for (const double d : o.step_duties)
           for (const double sign : {1.0, -1.0}) {
+            // Below the duty whose predicted speed the daemon refuses (max_speed, with the sweep
+            // margin's 1.5 for a slow model): a step the limiter would scale measures nothing.
+            double duty = d;
+            auto w_max = [&](double x) {
+              const double lo = m.limits.joints.lower[j], hi = m.limits.joints.upper[j];
+              double w = 0.0;
+              for (int k = 0; k <= 32; ++k) {
+                const double v = std::abs(jm.velocity(lo + (hi - lo) * k / 32.0, x));
+                if (std::isfinite(v)) w = std::max(w, v);
+              }
+              return w;
+            };
+            while (duty > 0.3 && w_max(sign * duty) > 0.95 * m.limits.max_speed_rad_s[j]) duty -= 0.05;
             TimingRun r;
             r.id = ++id;
             r.joint = j;
             r.posture = static_cast<int>(p);
-            r.duty = sign * d;
+            r.duty = sign * duty;
             r.step_s = o.step_s;
             runs.push_back(r);
           }
@@ -117,6 +130,19 @@ TimingCollectResult collect_timing(MachineLink& link, const core::MachineConfig&
     const double peak = std::abs(tr.duty) + tr.steps * tr.step_duty;
     const double margin = sweep_margin_rad(m, tr.joint, tr.duty > 0 ? peak : -peak, 0.02);
     const double theta_stop = tr.duty > 0 ? lim.upper[j] - margin : lim.lower[j] + margin;
+    // From rest: the previous run or the drive leaves the arm ringing for a while (the boom's
+    // hydraulic mode), which would read as motion in the dead zone. Neutral until the joint has
+    // been still for settle_still_s (its estimated speed), at most settle_max_s.
+    {
+      const double t0 = link.state()->time_s;
+      double still_since = t0;
+      while (link.state()->time_s - t0 < o.settle_max_s && link.state()->time_s - still_since < o.settle_still_s) {
+        if (std::string stop_why = drive_step(link, {0, 0, 0}, stop); !stop_why.empty()) return stop_why;
+        record();
+        if (std::abs(link.state()->omega_rad_s[static_cast<std::size_t>(tr.joint)]) > o.settle_rad_s)
+          still_since = link.state()->time_s;
+      }
+    }
     const double params[6] = {static_cast<double>(tr.joint), tr.duty, theta_stop, tr.step_duty, tr.step_s,
                               static_cast<double>(tr.steps)};
     current_run = tr.id;

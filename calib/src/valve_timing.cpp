@@ -38,36 +38,43 @@ double play(double out, double in, double width) {
 }
 
 // The parameters a direction is fitted over, with their bounds.
+// The load's mode (wn, zeta): the arm on its oil columns between the flow and the joint's speed
+// (the boom rings at 1-2 Hz); where the data do not show one it goes fast and drops out.
+constexpr std::size_t kNumParams = 8;
 struct Params {
-  double dead_time_s, lag_s, deadzone, hysteresis, gain, exponent;
+  double dead_time_s, lag_s, deadzone, hysteresis, gain, exponent, wn_rad_s, zeta;
 };
-constexpr Params kLo{0.0, 0.005, 0.0, 0.0, 0.02, 0.7};
-constexpr Params kHi{0.3, 0.6, 0.8, 0.2, 50.0, 2.5};
+// The mode is held underdamped (zeta <= 0.5, the arm's oil-column mode is lightly damped): a
+// well-damped second-order stage would imitate a dead time and take its place.
+constexpr Params kLo{0.0, 0.005, 0.0, 0.0, 0.02, 0.7, 4.0, 0.03};
+constexpr Params kHi{0.3, 0.6, 0.8, 0.2, 50.0, 2.5, 150.0, 0.5};
+using ParamArray = std::array<double, kNumParams>;
 
-std::array<double, 6> as_array(const Params& p) {
-  return {p.dead_time_s, p.lag_s, p.deadzone, p.hysteresis, p.gain, p.exponent};
+ParamArray as_array(const Params& p) {
+  return {p.dead_time_s, p.lag_s, p.deadzone, p.hysteresis, p.gain, p.exponent, p.wn_rad_s, p.zeta};
 }
-Params from_array(const std::array<double, 6>& a) {
-  return {a[0], a[1], a[2], a[3], a[4], a[5]};
+Params from_array(const ParamArray& a) {
+  return {a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]};
 }
 Params clamp(const Params& p) {
   const auto a = as_array(p), lo = as_array(kLo), hi = as_array(kHi);
-  std::array<double, 6> c{};
-  for (std::size_t i = 0; i < 6; ++i) c[i] = std::clamp(a[i], lo[i], hi[i]);
+  ParamArray c{};
+  for (std::size_t i = 0; i < kNumParams; ++i) c[i] = std::clamp(a[i], lo[i], hi[i]);
+  if (p.wn_rad_s == 0.0) c[6] = 0.0;  // no load mode (a fit without it)
   return from_array(c);
 }
 
-// Nelder-Mead over the coordinates `free` (indices into the 6), each scaled by `scale`.
+// Nelder-Mead over the coordinates `free` (indices into Params), each scaled by `scale`.
 Params nelder_mead(const std::function<double(const Params&)>& cost, Params start, const std::vector<int>& free,
-                   const std::array<double, 6>& scale, int iterations) {
+                   const ParamArray& scale, int iterations) {
   const std::size_t n = free.size();
   auto point = [&](const std::vector<double>& x) {
-    std::array<double, 6> a = as_array(start);
+    ParamArray a = as_array(start);
     for (std::size_t i = 0; i < n; ++i) a[static_cast<std::size_t>(free[i])] = x[i];
     return clamp(from_array(a));
   };
   std::vector<std::vector<double>> simplex(n + 1, std::vector<double>(n));
-  const std::array<double, 6> a0 = as_array(start);
+  const ParamArray a0 = as_array(start);
   for (std::size_t k = 0; k <= n; ++k)
     for (std::size_t i = 0; i < n; ++i)
       simplex[k][i] = a0[static_cast<std::size_t>(free[i])] +
@@ -152,7 +159,8 @@ std::vector<double> model_windowed(const Params& p, const core::JointModel& mode
   tm.lag_s = p.lag_s;
   tm.deadzone = p.deadzone;
   tm.hysteresis = p.hysteresis;
-  const std::vector<double> v = simulate_valve_speed(tm, p.gain, p.exponent, model, sign, e.t, e.duty, e.theta);
+  const std::vector<double> v =
+      simulate_valve_speed(tm, p.gain, p.exponent, model, sign, e.t, e.duty, e.theta, p.wn_rad_s, p.zeta);
   std::vector<double> th(v.size(), 0.0);
   for (std::size_t i = 1; i < v.size(); ++i) th[i] = th[i - 1] + 0.5 * (v[i] + v[i - 1]) * (e.t[i] - e.t[i - 1]);
   return windowed(e.t, th, w);
@@ -179,7 +187,8 @@ double sum_sq(const Params& p, const core::JointModel& model, double sign, const
 
 std::vector<double> simulate_valve_speed(const core::ValveDirectionTiming& tm, double gain, double exponent,
                                          const core::JointModel& model, double sign, const std::vector<double>& t_s,
-                                         const std::vector<double>& duty, const std::vector<double>& theta) {
+                                         const std::vector<double>& duty, const std::vector<double>& theta,
+                                         double wn_rad_s, double zeta) {
   const std::size_t n = t_s.size();
   std::vector<double> out(n, 0.0);
   if (n == 0) return out;
@@ -200,13 +209,20 @@ std::vector<double> simulate_valve_speed(const core::ValveDirectionTiming& tm, d
   constexpr double kH = 1e-3;
   const double a = 1.0 - std::exp(-kH / std::max(tm.lag_s, 1e-4));
   double spool = 0.0, t = t_s[0];
+  double y = 0.0, dy = 0.0;  // the load's mode: normalised speed and its rate
+  const bool mode = std::isfinite(wn_rad_s) && wn_rad_s > 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     while (t + 0.5 * kH < t_s[i]) {
       spool += (target_at(t + 0.5 * kH - tm.dead_time_s) - spool) * a;
+      if (mode) {  // semi-implicit Euler: stable for wn h << 1 (wn <= 150 rad/s, h = 1 ms)
+        const double u = std::pow(std::max(spool, 0.0), exponent);
+        dy += kH * wn_rad_s * wn_rad_s * (u - y) - kH * 2.0 * zeta * wn_rad_s * dy;
+        y += kH * dy;
+      }
       t += kH;
     }
     const double wm = std::abs(model.omega_m(theta[i], sign));
-    out[i] = sign * gain * (std::isfinite(wm) ? wm : 0.0) * std::pow(std::max(spool, 0.0), exponent);
+    out[i] = sign * gain * (std::isfinite(wm) ? wm : 0.0) * (mode ? y : std::pow(std::max(spool, 0.0), exponent));
   }
   return out;
 }
@@ -372,16 +388,27 @@ ValveTimingFit fit_valve_timing(const TimingData& data, const core::MachineConfi
       // Every staircase must start still and end moving, else its edges lie outside it.
       for (const Excitation& e : list) {
         if (!e.staircase) continue;
-        double first_level_speed = 0.0, peak = 0.0;
-        int nfirst = 0;
+        // Net travel over the first level (ringing left from before averages out), and the peak.
+        double peak = 0.0, first_t0 = 0.0, first_t1 = 0.0, first_th0 = 0.0, first_th1 = 0.0;
+        bool in_first = false, first_done = false;
         for (std::size_t i = 0; i < e.t.size(); ++i) {
-          if (!std::isfinite(e.speed[i])) continue;
-          if (e.duty[i] == e.first_duty && e.t[i] - e.t.front() < 0.5 * (e.t.back() - e.t.front())) {
-            first_level_speed += std::abs(e.speed[i]);
-            ++nfirst;
+          if (std::isfinite(e.speed[i])) peak = std::max(peak, e.speed[i] * sign);
+          if (first_done) continue;
+          if (e.duty[i] == e.first_duty) {
+            if (!in_first) {
+              in_first = true;
+              first_t0 = e.t[i];
+              first_th0 = e.theta[i];
+            }
+            first_t1 = e.t[i];
+            first_th1 = e.theta[i];
+          } else if (in_first) {
+            first_done = true;
           }
-          peak = std::max(peak, e.speed[i] * sign);
         }
+        const double first_level_speed =
+            first_t1 > first_t0 ? std::abs(first_th1 - first_th0) / (first_t1 - first_t0) : 0.0;
+        const int nfirst = first_t1 > first_t0 ? 1 : 0;
         const double still = 0.004 + 0.02 * std::abs(model.omega_m(e.start_theta[ju], sign));
         if (peak < 2.0 * still)
           throw DataError(data.label, 0, 0,
@@ -389,7 +416,7 @@ ValveTimingFit fit_valve_timing(const TimingData& data, const core::MachineConfi
                               fmt(std::abs(e.peak_duty), 2) +
                               "): the dead zone lies above it; fit the joint model first (its dead zone places "
                               "the staircase)");
-        if (nfirst > 0 && first_level_speed / nfirst > still)
+        if (nfirst > 0 && first_level_speed > still)
           throw DataError(data.label, 0, 0,
                           what + ": the joint moves at the staircase's first level (|duty| " +
                               fmt(std::abs(e.first_duty), 2) + ", run " + std::to_string(e.run) +
@@ -403,22 +430,36 @@ ValveTimingFit fit_valve_timing(const TimingData& data, const core::MachineConfi
       const double open_ref = std::max((model.p_ref - h0 / 2 - dz0) / (1.0 - dz0), 0.05);
       std::size_t n = 0;
       auto cost = [&](const Params& p) { return sum_sq(p, model, sign, list, o.window_samples); };
-      Params best{};
-      double best_cost = std::numeric_limits<double>::infinity();
-      const std::array<double, 6> scale{0.02, 0.04, 0.03, 0.02, 0.2, 0.2};
-      for (const double td0 : {0.04, 0.1}) {
-        for (const double n0 : {1.0, 1.5}) {
-          Params p0{td0, 0.08, dz0, h0, 1.0 / std::pow(open_ref, n0), n0};
-          // The gain first (it scales everything), then all six, twice from the best so far.
-          p0 = nelder_mead(cost, p0, {4}, scale, 60);
-          Params p = nelder_mead(cost, p0, {0, 1, 2, 3, 4, 5}, scale, 400);
-          p = nelder_mead(cost, p, {0, 1, 2, 3, 4, 5}, scale, 300);
-          const double c = cost(p);
-          if (c < best_cost) {
-            best_cost = c;
-            best = p;
+      const ParamArray scale{0.02, 0.04, 0.03, 0.02, 0.2, 0.2, 8.0, 0.2};
+      // First the valve alone (no load mode), then with the mode; the mode is kept only when the
+      // data demand it: the residual falls by more than mode_gain (a ringing boom), else it would
+      // trade against the dead time within the noise.
+      auto fit_from = [&](bool mode) {
+        Params b{};
+        double bc = std::numeric_limits<double>::infinity();
+        std::vector<int> free{0, 1, 2, 3, 4, 5};
+        if (mode) free = {0, 1, 2, 3, 4, 5, 6, 7};
+        for (const double td0 : {0.04, 0.1}) {
+          for (const double n0 : {1.0, 1.5}) {
+            Params p0{td0, 0.08, dz0, h0, 1.0 / std::pow(open_ref, n0), n0, mode ? 25.0 : 0.0, 0.3};
+            // The gain first (it scales everything), then all of them, twice from the best so far.
+            p0 = nelder_mead(cost, p0, {4}, scale, 60);
+            Params p = nelder_mead(cost, p0, free, scale, 400);
+            p = nelder_mead(cost, p, free, scale, 300);
+            const double c = cost(p);
+            if (c < bc) {
+              bc = c;
+              b = p;
+            }
           }
         }
+        return std::pair<Params, double>(b, bc);
+      };
+      auto [best, best_cost] = fit_from(false);
+      const auto [with_mode, mode_cost] = fit_from(true);
+      if (mode_cost < (1.0 - o.mode_gain) * (1.0 - o.mode_gain) * best_cost) {
+        best = with_mode;
+        best_cost = mode_cost;
       }
       const double sq = sum_sq(best, model, sign, list, o.window_samples, &n);
       double signal = 0.0;
@@ -456,6 +497,8 @@ ValveTimingFit fit_valve_timing(const TimingData& data, const core::MachineConfi
       f.timing.deadzone_span = *hi - *lo;
       f.gain = best.gain;
       f.exponent = best.exponent;
+      f.load_wn_rad_s = best.wn_rad_s;
+      f.load_zeta = best.zeta;
       f.excitations = static_cast<int>(list.size());
       total_sq += sq;
       total_n += n;
@@ -516,6 +559,8 @@ nlohmann::json to_json(const ValveTimingFit& fit, const std::string& label, cons
       o["deadzone_span"] = f.timing.deadzone_span;
       o["gain"] = f.gain;
       o["exponent"] = f.exponent;
+      o["load_wn_rad_s"] = f.load_wn_rad_s;
+      o["load_zeta"] = f.load_zeta;
       o["rms_rad_s"] = f.rms_rad_s;
       o["signal_rms_rad_s"] = f.signal_rms_rad_s;
       o["excitations"] = f.excitations;

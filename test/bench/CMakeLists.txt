@@ -67,7 +67,7 @@ if(BUILD_TESTING)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/metric_names_test.cmake)
   set_tests_properties(exc_bench_issue11_metric_names PROPERTIES LABELS bench TIMEOUT 900)
   # Commissioning identifies the valves' timing: three plants judged by their truth.
-  foreach(_plant ze205e family:7 family:23)
+  foreach(_plant ze205e family:7 family:11)
     string(REPLACE ":" "_" _tag ${_plant})
     add_test(NAME exc_bench_valve_timing_${_tag}
              COMMAND ${CMAKE_COMMAND}

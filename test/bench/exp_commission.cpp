@@ -129,7 +129,12 @@ Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfi
     try {
       c.timing_fit = calib::fit_valve_timing(c.timing.data, c.calibrated);
     } catch (const calib::DataError& e) {
-      throw std::runtime_error(std::string("commission: exc-fit-joints fit-timing refused: ") + e.what());
+      // The data the fit refused, kept for a look (as collect-timing would have written it).
+      const std::filesystem::path kept =
+          std::filesystem::temp_directory_path() / ("excavatord-refused-timing-" + plant.name + ".csv");
+      calib::write_file_atomically(kept.string(), c.timing_csv);
+      throw std::runtime_error(std::string("commission: exc-fit-joints fit-timing refused: ") + e.what() +
+                               " (the data: " + kept.string() + ")");
     }
     c.calibrated = calib::apply_valve_timing(c.calibrated, c.timing_fit, c.timing.data.sha256_hex, date);
   }

@@ -226,7 +226,7 @@ namespace {
 // may stay still for seconds: no stall stop), levels up then down, finished at its end.
 TEST(CalibrationSweepProfile, ClimbsAndDescendsTheStaircaseThenFinishesWithoutAStallStop) {
   CalibrationSweepController c(test_models(), limits(), {});
-  CalibrationSweep s{0, 0.05, 0.9, 0.01, 0.25, 10};
+  CalibrationSweep s{0, 0.08, 0.9, 0.01, 0.25, 10};
   ASSERT_EQ(c.set_sweep(s, 0.0), nullptr);
   core::EstimatedState e = at({0.0, 1.5, 0.9});  // never moves: the whole profile in a dead zone
   c.activate(e, 0);
@@ -236,7 +236,7 @@ TEST(CalibrationSweepProfile, ClimbsAndDescendsTheStaircaseThenFinishesWithoutAS
     o = c.update(input(e, t));
     ASSERT_EQ(o.status, ControllerStatus::kOk) << o.reason << " at " << t;
     const double k = std::floor(static_cast<double>(t) * 1e-9 / 0.25 + 1e-9);
-    EXPECT_NEAR(o.duty[0], 0.05 + 0.01 * std::min(k, 20.0 - k), 1e-12) << t;
+    EXPECT_NEAR(o.duty[0], 0.08 + 0.01 * std::min(k, 20.0 - k), 1e-12) << t;
     EXPECT_EQ(c.duty_now(), o.duty[0]);
   }
   o = c.update(input(e, t));

@@ -7,7 +7,10 @@
 //   pilot q   = play(command, hysteresis)               (the pilot's mechanical play, full width h)
 //   target o  = max(0, (|q| - deadzone) / (1 - deadzone)) (the spring preload, in pilot duty)
 //   spool s   : ds/dt = (o(t - dead_time) - s) / lag      (dead time, then a first-order lag)
-//   omega     = sign * gain * |omega_m(theta)| * s^exponent
+//   omega     = sign * gain * |omega_m(theta)| * y,  y'' + 2 zeta wn y' + wn^2 y = wn^2 s^exponent
+//               (the load's mode: the arm on its oil columns; the boom rings at 1-2 Hz), kept
+//               only where the data demand it (the residual falls by more than mode_gain; else y =
+//               s^exponent: the mode would trade against the dead time within the noise)
 // omega_m(theta) is the joint model's (exc-fit-joints' Eq. 9 fit: posture, cylinder geometry);
 // gain and exponent describe the metering (what v_n describes for constant duty). Observed is
 // theta from the inclinometers' raw angles (EXC_STATE phi through Eq. 1 of the machine file's arm;
@@ -84,6 +87,9 @@ struct TimingCollectOptions {
   double stair_below = 0.13;                  ///< staircase from the file's dead zone less this ...
   double stair_above = 0.06;                  ///< ... up to it plus this [duty]
   double after_run_s = 0.5;                   ///< recorded after each run (the stop) [s]
+  double settle_rad_s = 0.01;  ///< before each run, neutral until |omega| stays below this ...
+  double settle_still_s = 0.3; ///< ... for this long ...
+  double settle_max_s = 3.0;   ///< ... or this long at most [s]
   DriveOptions drive{{0.03, 0.03, 0.05}, 1.5, 0.6, 60.0};  ///< positioning between postures
   double fault_wait_s = 30.0;
   double fault_clear_s = 0.5;
@@ -128,6 +134,8 @@ struct TimingFitOptions {
   int window_samples = 3;         ///< speed = theta difference over +-this many samples
   double lead_s = 0.15;           ///< data kept before a run's first non-zero duty [s]
   double max_rms_fraction = 0.5;  ///< refused when the RMS residual exceeds this x the RMS speed
+  /// The load mode is kept only when it lowers the residual RMS by more than this fraction.
+  double mode_gain = 0.15;
 };
 
 /// One direction of one joint.
@@ -136,6 +144,8 @@ struct DirectionTimingFit {
   core::ValveDirectionTiming timing;
   double gain = 1.0;             ///< omega / |omega_m| at full opening
   double exponent = 1.0;         ///< metering power law
+  double load_wn_rad_s = 0.0;    ///< the load's mode between flow and joint speed (0: none): natural frequency ...
+  double load_zeta = 0.0;        ///< ... and damping (report only: the machine file keeps the valve's)
   double rms_rad_s = 0.0;        ///< residual RMS of the windowed speed over its excitations
   double signal_rms_rad_s = 0.0; ///< RMS of the measured windowed speed
   int excitations = 0;
@@ -168,11 +178,12 @@ struct ValveTimingFit {
 
 /// The model's joint speed at each sample time [rad/s] for the duty commanded from each sample on
 /// (the state at rest before the first), 1 ms integration steps; theta: the joint's angle per
-/// sample (for omega_m). What the fit minimises, windowed like the data.
+/// sample (for omega_m); wn_rad_s <= 0: no load mode. What the fit minimises, windowed like the data.
 [[nodiscard]] std::vector<double> simulate_valve_speed(const core::ValveDirectionTiming& timing, double gain,
                                                        double exponent, const core::JointModel& model,
                                                        double sign, const std::vector<double>& t_s,
                                                        const std::vector<double>& duty,
-                                                       const std::vector<double>& theta);
+                                                       const std::vector<double>& theta,
+                                                       double wn_rad_s = 0.0, double zeta = 1.0);
 
 }  // namespace exc::calib
