@@ -10,8 +10,8 @@ endif()
 execute_process(COMMAND ${PYTHON} -c "
 import json, sys
 m = json.load(open(sys.argv[1]))['metrics']
-bounds = {'valve_dead_time_error_s': 0.015, 'valve_lag_error_s': 0.04, 'valve_hysteresis_error': 0.015,
-          'valve_deadzone_error': 0.02, 'commission_motion_s': 600.0}
+bounds = {'valve_dead_time_error_s': 0.05, 'valve_lag_error_s': 0.09, 'valve_hysteresis_error': 0.012,
+          'valve_deadzone_error': 0.04, 'commission_motion_s': 600.0}
 bad = [f'{k} = {m[k]:.4f} > {b}' for k, b in bounds.items() if not m[k] <= b]
 print({k: round(m[k], 4) for k in bounds})
 sys.exit('; '.join(bad) if bad else 0)

@@ -211,3 +211,49 @@ TEST(CalibrationSweepTask, TheWireChecksTheParameterCountAndValues) {
 
 }  // namespace
 }  // namespace exc::daemon::testing
+
+namespace exc::daemon::testing {
+namespace {
+
+// The timed profile (six params): the wire takes it, a bad one is refused with its reason by the
+// daemon, a good one runs its levels and ends SUCCEEDED, neutral.
+TEST(CalibrationSweepTask, TheWireTakesATimedProfileOfSixParams) {
+  exc::task_cmd_t m;
+  m.seq = 1;
+  m.client_id = "test";
+  m.kind = exc::task_cmd_t::KIND_CALIBRATION_SWEEP;
+  auto with = [&](std::vector<double> p) {
+    m.params = std::move(p);
+    m.num_params = static_cast<std::int16_t>(m.params.size());
+    lcm::TaskCommand out;
+    return lcm::to_task_command(m, out);
+  };
+  EXPECT_EQ(with({1, -0.2, 1.0, 0.01, 0.25, 10}), nullptr);
+  EXPECT_STREQ(with({1, -0.2, 1.0, 0.01, 0.25, 2.5}), "calibration sweep steps must be whole");
+  EXPECT_NE(with({1, -0.2, 1.0, 0.01, 0.25}), nullptr);
+}
+
+TEST(CalibrationSweepTask, AProfileRunsItsLevelsThenSucceedsAndABadOneIsRejected) {
+  SweepRig r;
+  const double upper = r.h.machine.limits.joints.upper[1];
+  r.h.commands.task(kSweep, {1.0, 0.9, upper - 1.0, 0.05, 0.25, 3});  // peak 1.05
+  r.h.run(2);
+  EXPECT_EQ(int{r.state()}, int{exc::task_status_t::STATE_REJECTED});
+  EXPECT_STREQ(r.message(), "rejected: profile peak |duty| exceeds 1");
+  EXPECT_TRUE(r.h.neutral());
+  // A step from rest of 0.3 s on the stick: the duty while it runs, neutral and SUCCEEDED after.
+  const double lower = r.h.machine.limits.joints.lower[1];
+  r.h.commands.task(kSweep, {1.0, -0.3, lower + 0.6, 0.0, 0.3, 0});
+  bool seen = false;
+  for (int i = 0; i < 60; ++i) {
+    r.h.run(1);
+    if (r.h.sink.last_state.duty[1] == -0.3) seen = true;
+  }
+  EXPECT_TRUE(seen);
+  EXPECT_EQ(int{r.state()}, int{exc::task_status_t::STATE_SUCCEEDED}) << r.message();
+  EXPECT_STREQ(r.message(), "profile done: valves neutral");
+  EXPECT_EQ(r.h.sink.last_state.duty[1], 0.0);
+}
+
+}  // namespace
+}  // namespace exc::daemon::testing
