@@ -151,8 +151,8 @@ int collect_timing(TimingArgs a) {
     }
     resumed = calib::load_timing_data(partial);
     a.o.done_runs = calib::timing_runs_in(*resumed);
-    std::cout << "resume: " << resumed->samples.size() << " samples, " << a.o.done_runs.size() << " runs from "
-              << partial << "\n";
+    std::cout << "resume: " << resumed->samples.size() << " samples, " << a.o.done_runs.size()
+              << " runs from " << partial << "\n";
   }
   calib::LcmSession session = calib::open_lcm_link(a.key_file, a.lcm_url, a.client_id);
   calib::LcmMachineLink& link = *session.link;
@@ -171,13 +171,13 @@ int collect_timing(TimingArgs a) {
     return 3;
   }
   std::cout << std::fixed << std::setprecision(1) << "seconds with a duty applied: boom " << r.motion_s[0]
-            << " s, stick " << r.motion_s[1] << " s, bucket " << r.motion_s[2] << " s (" << r.runs << " runs, "
-            << r.seconds << " s in all)\n";
+            << " s, stick " << r.motion_s[1] << " s, bucket " << r.motion_s[2] << " s (" << r.runs
+            << " runs, " << r.seconds << " s in all)\n";
   for (const std::string& n : r.notes) std::cout << "note: " << n << "\n";
   if (!r.complete) {
-    std::cerr << "exc-fit-joints: collect-timing stopped: " << r.reason << "; machine sent neutral and disabled; "
-              << data.samples.size() << " samples kept in " << partial
-              << "; continue with the same command and --resume\n";
+    std::cerr << "exc-fit-joints: collect-timing stopped: " << r.reason
+              << "; machine sent neutral and disabled; " << data.samples.size() << " samples kept in "
+              << partial << "; continue with the same command and --resume\n";
     return 4;
   }
   std::cout << "wrote " << a.out << ": " << data.samples.size()
@@ -199,7 +199,8 @@ int fit_timing(FitTimingArgs a) {
     calib::refuse_outputs_over_inputs(
         {{"the data file (--data)", a.data_file}, {"the machine file", a.machine_file}},
         {{"--report", a.report}, {"the machine file's backup", a.machine_file + ".bak"}});
-    calib::refuse_outputs_over_inputs({{"the data file (--data)", a.data_file}}, {{"--machine", a.machine_file}});
+    calib::refuse_outputs_over_inputs({{"the data file (--data)", a.data_file}},
+                                      {{"--machine", a.machine_file}});
   } catch (const calib::OutputError& e) {
     std::cerr << "exc-fit-joints: " << e.what() << "; nothing written\n";
     return 2;
@@ -212,16 +213,18 @@ int fit_timing(FitTimingArgs a) {
     std::cout << "dry run: nothing written\n";
     return 0;
   }
-  const core::MachineConfig out = calib::apply_valve_timing(machine, fit, data.sha256_hex, calib::utc_date_today());
+  const core::MachineConfig out =
+      calib::apply_valve_timing(machine, fit, data.sha256_hex, calib::utc_date_today());
   try {
-    calib::PreparedFile report_file(a.report, calib::to_json(fit, data.label, data.sha256_hex).dump(2) + "\n");
+    calib::PreparedFile report_file(a.report,
+                                    calib::to_json(fit, data.label, data.sha256_hex).dump(2) + "\n");
     calib::check_writable(a.machine_file);
     core::save_machine_config(out, a.machine_file);
     try {
       report_file.commit();
     } catch (const std::system_error& e) {
-      std::cerr << "exc-fit-joints: " << a.machine_file << " was written, but the report was not: " << e.what()
-                << "\n";
+      std::cerr << "exc-fit-joints: " << a.machine_file
+                << " was written, but the report was not: " << e.what() << "\n";
       return 3;
     }
   } catch (const std::system_error& e) {
@@ -302,7 +305,8 @@ int main(int argc, char** argv) {
       "fit-timing",
       "fit dead time, spool lag, hysteresis and dead-zone edge per joint and direction from collect-timing "
       "data; writes velocity_estimate.valves and provenance.valves");
-  ft->add_option("--machine", fa.machine_file, "machine file to update (atomically; FILE.bak keeps the old one)")
+  ft->add_option("--machine", fa.machine_file,
+                 "machine file to update (atomically; FILE.bak keeps the old one)")
       ->required();
   ft->add_option("--data", fa.data_file, "timing CSV of collect-timing")->required();
   ft->add_option("--report", fa.report, "JSON statistics (default: MACHINE.fit-timing.json)");

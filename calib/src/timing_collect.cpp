@@ -64,8 +64,7 @@ std::vector<TimingRun> timing_schedule(const core::MachineConfig& m, const Timin
       // rising edge): up from inside it to past it and back down to where it started.
       for (const double sign : {1.0, -1.0}) {
         const double dz = sign > 0 ? jm.positive.deadzone : jm.negative.deadzone;
-        const double lo =
-            std::max({dz - o.stair_below, dz * kMinDutyOfDeadzone + 0.005, 0.02});
+        const double lo = std::max({dz - o.stair_below, dz * kMinDutyOfDeadzone + 0.005, 0.02});
         const double hi = std::min(dz + o.stair_above, 1.0);
         TimingRun r;
         r.id = ++id;
@@ -82,8 +81,9 @@ std::vector<TimingRun> timing_schedule(const core::MachineConfig& m, const Timin
   return runs;
 }
 
-TimingCollectResult collect_timing(MachineLink& link, const core::MachineConfig& m, const TimingCollectOptions& o,
-                                   const std::atomic<bool>* stop, const std::function<void(const std::string&)>& log) {
+TimingCollectResult collect_timing(MachineLink& link, const core::MachineConfig& m,
+                                   const TimingCollectOptions& o, const std::atomic<bool>* stop,
+                                   const std::function<void(const std::string&)>& log) {
   TimingCollectResult r;
   r.data.label = "collect-timing (" + link.describe() + ")";
   double t_start = std::numeric_limits<double>::quiet_NaN();
@@ -136,7 +136,8 @@ TimingCollectResult collect_timing(MachineLink& link, const core::MachineConfig&
     {
       const double t0 = link.state()->time_s;
       double still_since = t0;
-      while (link.state()->time_s - t0 < o.settle_max_s && link.state()->time_s - still_since < o.settle_still_s) {
+      while (link.state()->time_s - t0 < o.settle_max_s &&
+             link.state()->time_s - still_since < o.settle_still_s) {
         if (std::string stop_why = drive_step(link, {0, 0, 0}, stop); !stop_why.empty()) return stop_why;
         record();
         if (std::abs(link.state()->omega_rad_s[static_cast<std::size_t>(tr.joint)]) > o.settle_rad_s)
@@ -168,8 +169,8 @@ TimingCollectResult collect_timing(MachineLink& link, const core::MachineConfig&
       if (now - t_sent > planned + 10.0) {
         forget_run();
         current_run = 0;
-        return "the run " + tr.describe() + " did not end within " + std::to_string(static_cast<int>(now - t_sent)) +
-               " s";
+        return "the run " + tr.describe() + " did not end within " +
+               std::to_string(static_cast<int>(now - t_sent)) + " s";
       }
       const auto& ts = link.task_status();
       if (!ts || ts->task_seq != seq) {
@@ -214,20 +215,25 @@ TimingCollectResult collect_timing(MachineLink& link, const core::MachineConfig&
       std::string w = step();
       if (w.empty()) return w;
       if (!transient_fault(link, stop, true)) return w;
-      if (faults >= o.fault_retries) return w + " (fault " + std::to_string(faults + 1) + " on this run: giving up)";
-      if (std::string c = pause_for_fault(link, w, o.fault_wait_s, o.fault_clear_s, true, stop, say); !c.empty())
+      if (faults >= o.fault_retries)
+        return w + " (fault " + std::to_string(faults + 1) + " on this run: giving up)";
+      if (std::string c = pause_for_fault(link, w, o.fault_wait_s, o.fault_clear_s, true, stop, say);
+          !c.empty())
         return c;
       ++r.pauses;
       if (std::string d = drive_to(link, m, from, o.drive, stop); !d.empty()) return "after a pause: " + d;
     }
   };
-  auto done = [&](int id) { return std::find(o.done_runs.begin(), o.done_runs.end(), id) != o.done_runs.end(); };
+  auto done = [&](int id) {
+    return std::find(o.done_runs.begin(), o.done_runs.end(), id) != o.done_runs.end();
+  };
 
   const std::vector<TimingRun> schedule = timing_schedule(m, o);
   for (std::size_t i = 0; i < schedule.size();) {
     // The runs of one joint at one posture share a start pose.
     std::size_t k = i;
-    while (k < schedule.size() && schedule[k].joint == schedule[i].joint && schedule[k].posture == schedule[i].posture)
+    while (k < schedule.size() && schedule[k].joint == schedule[i].joint &&
+           schedule[k].posture == schedule[i].posture)
       ++k;
     const bool all_done = std::all_of(schedule.begin() + static_cast<std::ptrdiff_t>(i),
                                       schedule.begin() + static_cast<std::ptrdiff_t>(k),

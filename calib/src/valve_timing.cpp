@@ -65,8 +65,8 @@ Params clamp(const Params& p) {
 }
 
 // Nelder-Mead over the coordinates `free` (indices into Params), each scaled by `scale`.
-Params nelder_mead(const std::function<double(const Params&)>& cost, Params start, const std::vector<int>& free,
-                   const ParamArray& scale, int iterations) {
+Params nelder_mead(const std::function<double(const Params&)>& cost, Params start,
+                   const std::vector<int>& free, const ParamArray& scale, int iterations) {
   const std::size_t n = free.size();
   auto point = [&](const std::vector<double>& x) {
     ParamArray a = as_array(start);
@@ -120,7 +120,8 @@ Params nelder_mead(const std::function<double(const Params&)>& cost, Params star
       } else {
         for (std::size_t k = 0; k <= n; ++k) {
           if (k == best) continue;
-          for (std::size_t i = 0; i < n; ++i) simplex[k][i] = simplex[best][i] + 0.5 * (simplex[k][i] - simplex[best][i]);
+          for (std::size_t i = 0; i < n; ++i)
+            simplex[k][i] = simplex[best][i] + 0.5 * (simplex[k][i] - simplex[best][i]);
           f[k] = cost(point(simplex[k]));
         }
       }
@@ -162,7 +163,8 @@ std::vector<double> model_windowed(const Params& p, const core::JointModel& mode
   const std::vector<double> v =
       simulate_valve_speed(tm, p.gain, p.exponent, model, sign, e.t, e.duty, e.theta, p.wn_rad_s, p.zeta);
   std::vector<double> th(v.size(), 0.0);
-  for (std::size_t i = 1; i < v.size(); ++i) th[i] = th[i - 1] + 0.5 * (v[i] + v[i - 1]) * (e.t[i] - e.t[i - 1]);
+  for (std::size_t i = 1; i < v.size(); ++i)
+    th[i] = th[i - 1] + 0.5 * (v[i] + v[i - 1]) * (e.t[i] - e.t[i - 1]);
   return windowed(e.t, th, w);
 }
 
@@ -186,9 +188,9 @@ double sum_sq(const Params& p, const core::JointModel& model, double sign, const
 }  // namespace
 
 std::vector<double> simulate_valve_speed(const core::ValveDirectionTiming& tm, double gain, double exponent,
-                                         const core::JointModel& model, double sign, const std::vector<double>& t_s,
-                                         const std::vector<double>& duty, const std::vector<double>& theta,
-                                         double wn_rad_s, double zeta) {
+                                         const core::JointModel& model, double sign,
+                                         const std::vector<double>& t_s, const std::vector<double>& duty,
+                                         const std::vector<double>& theta, double wn_rad_s, double zeta) {
   const std::size_t n = t_s.size();
   std::vector<double> out(n, 0.0);
   if (n == 0) return out;
@@ -200,7 +202,7 @@ std::vector<double> simulate_valve_speed(const core::ValveDirectionTiming& tm, d
     pilot = play(pilot, duty[i] * sign, tm.hysteresis);  // in the direction's own sign
     target[i] = pilot > dz ? std::min((pilot - dz) / (1.0 - dz), 1.0) : 0.0;
   }
-  std::size_t at = 0;  // the sample interval the delayed time lies in (it only moves forward)
+  std::size_t at = 0;               // the sample interval the delayed time lies in (it only moves forward)
   auto target_at = [&](double t) {  // the target the spool saw at time t (0 before the data)
     if (t < t_s[0]) return 0.0;
     while (at + 1 < n && t_s[at + 1] <= t) ++at;
@@ -222,7 +224,8 @@ std::vector<double> simulate_valve_speed(const core::ValveDirectionTiming& tm, d
       t += kH;
     }
     const double wm = std::abs(model.omega_m(theta[i], sign));
-    out[i] = sign * gain * (std::isfinite(wm) ? wm : 0.0) * (mode ? y : std::pow(std::max(spool, 0.0), exponent));
+    out[i] =
+        sign * gain * (std::isfinite(wm) ? wm : 0.0) * (mode ? y : std::pow(std::max(spool, 0.0), exponent));
   }
   return out;
 }
@@ -269,12 +272,14 @@ TimingData parse_timing_data(const CsvFile& f) {
     for (std::size_t i = 0; i < 4; ++i) s.phi[i] = field_real(f, row, 1 + i, kColumns[1 + i]);
     for (std::size_t i = 0; i < 3; ++i) {
       s.duty[i] = field_real(f, row, 5 + i, kColumns[5 + i]);
-      if (std::abs(s.duty[i]) > 1.0) throw DataError(f.label, row.line, row.fields[5 + i].column, "|duty| must be <= 1");
+      if (std::abs(s.duty[i]) > 1.0)
+        throw DataError(f.label, row.line, row.fields[5 + i].column, "|duty| must be <= 1");
     }
     const double run = field_real(f, row, 8, "run"), fault = field_real(f, row, 9, "fault");
     if (run < 0 || run != std::floor(run) || run > 1e6)
       throw DataError(f.label, row.line, row.fields[8].column, "run must be a whole number >= 0");
-    if (fault != 0.0 && fault != 1.0) throw DataError(f.label, row.line, row.fields[9].column, "fault must be 0 or 1");
+    if (fault != 0.0 && fault != 1.0)
+      throw DataError(f.label, row.line, row.fields[9].column, "fault must be 0 or 1");
     s.run = static_cast<int>(run);
     s.fault = fault != 0.0;
     if (!d.samples.empty() && !(s.t_s > d.samples.back().t_s))
@@ -299,7 +304,8 @@ std::vector<int> timing_runs_in(const TimingData& data) {
 TimingData append_timing(const TimingData& resumed, const TimingData& more) {
   TimingData out = resumed;
   double shift = 0.0;
-  if (!resumed.samples.empty() && !more.samples.empty() && more.samples.front().t_s <= resumed.samples.back().t_s)
+  if (!resumed.samples.empty() && !more.samples.empty() &&
+      more.samples.front().t_s <= resumed.samples.back().t_s)
     shift = resumed.samples.back().t_s - more.samples.front().t_s + 1.0;
   for (TimingSample s : more.samples) {
     s.t_s += shift;
@@ -380,11 +386,13 @@ ValveTimingFit fit_valve_timing(const TimingData& data, const core::MachineConfi
       const std::string what = std::string(kJointNames[j]) + " " + kDirNames[d];
       const bool have_step =
           std::any_of(list.begin(), list.end(), [](const Excitation& e) { return !e.staircase; });
-      const bool have_stair = std::any_of(list.begin(), list.end(), [](const Excitation& e) { return e.staircase; });
+      const bool have_stair =
+          std::any_of(list.begin(), list.end(), [](const Excitation& e) { return e.staircase; });
       if (!have_step)
         throw DataError(data.label, 0, 0, what + ": no duty step from rest (dead time and lag need one)");
       if (!have_stair)
-        throw DataError(data.label, 0, 0, what + ": no staircase through the dead zone (edge and hysteresis need one)");
+        throw DataError(data.label, 0, 0,
+                        what + ": no staircase through the dead zone (edge and hysteresis need one)");
       // Every staircase must start still and end moving, else its edges lie outside it.
       for (const Excitation& e : list) {
         if (!e.staircase) continue;
@@ -411,11 +419,12 @@ ValveTimingFit fit_valve_timing(const TimingData& data, const core::MachineConfi
         const int nfirst = first_t1 > first_t0 ? 1 : 0;
         const double still = 0.004 + 0.02 * std::abs(model.omega_m(e.start_theta[ju], sign));
         if (peak < 2.0 * still)
-          throw DataError(data.label, 0, 0,
-                          what + ": no motion in the staircase of run " + std::to_string(e.run) + " (up to |duty| " +
-                              fmt(std::abs(e.peak_duty), 2) +
-                              "): the dead zone lies above it; fit the joint model first (its dead zone places "
-                              "the staircase)");
+          throw DataError(
+              data.label, 0, 0,
+              what + ": no motion in the staircase of run " + std::to_string(e.run) + " (up to |duty| " +
+                  fmt(std::abs(e.peak_duty), 2) +
+                  "): the dead zone lies above it; fit the joint model first (its dead zone places "
+                  "the staircase)");
         if (nfirst > 0 && first_level_speed > still)
           throw DataError(data.label, 0, 0,
                           what + ": the joint moves at the staircase's first level (|duty| " +
@@ -475,14 +484,16 @@ ValveTimingFit fit_valve_timing(const TimingData& data, const core::MachineConfi
       f.signal_rms_rad_s = ns > 0 ? std::sqrt(signal / static_cast<double>(ns)) : 0.0;
       if (!(f.rms_rad_s <= o.max_rms_fraction * f.signal_rms_rad_s))
         throw DataError(data.label, 0, 0,
-                        what + ": the valve model does not explain the data (residual RMS " + fmt(f.rms_rad_s, 4) +
-                            " rad/s against a signal of " + fmt(f.signal_rms_rad_s, 4) + " rad/s)");
+                        what + ": the valve model does not explain the data (residual RMS " +
+                            fmt(f.rms_rad_s, 4) + " rad/s against a signal of " + fmt(f.signal_rms_rad_s, 4) +
+                            " rad/s)");
       // The edge per staircase (posture, load), the rest held: how far it moves.
       for (const Excitation& e : list) {
         if (!e.staircase) continue;
         const std::vector<Excitation> one{e};
-        const Params pe = nelder_mead([&](const Params& p) { return sum_sq(p, model, sign, one, o.window_samples); },
-                                      best, {2, 3, 4}, scale, 200);
+        const Params pe =
+            nelder_mead([&](const Params& p) { return sum_sq(p, model, sign, one, o.window_samples); }, best,
+                        {2, 3, 4}, scale, 200);
         f.edge_by_staircase.push_back(pe.deadzone);
         std::string pose = "theta";
         for (const double t : e.start_theta) pose += " " + fmt(t, 2);
@@ -519,11 +530,12 @@ core::MachineConfig apply_valve_timing(const core::MachineConfig& machine, const
     const DirectionTimingFit& n = fit.joints[j][1];
     if (p.fitted) v.positive = p.timing;
     if (n.fitted) v.negative = n.timing;
-    if (p.fitted || n.fitted) {
-      // One spool model per joint in the Kalman estimate: the mean of what was identified.
-      v.dead_time_s = 0.5 * (v.positive.dead_time_s + v.negative.dead_time_s);
-      v.lag_s = 0.5 * (v.positive.lag_s + v.negative.lag_s);
-    }
+    // The joint-level dead_time_s / lag_s (what the Kalman estimate, the spool lead and the limits'
+    // stop model read) are left as they are: the identified dead time includes the loop's sensing
+    // and transport delay, which the estimate models on its own, and on ze205e the identified pair
+    // in their place made the estimate and the FF-PID slightly worse (exc-bench estimator: omega
+    // RMS 0.0609 -> 0.0619 rad/s; velocity: stick periodic 0.0145 -> 0.0183 rad/s). The gains are
+    // to be derived from the per-direction values.
   }
   m.provenance.date = date;
   note_calibration(m, "valve timing identified", date);
@@ -582,8 +594,8 @@ std::string format_timing_report(const ValveTimingFit& fit) {
       o << std::left << std::setw(8) << kJointNames[k] << std::setw(10) << kDirNames[d] << std::right
         << std::setw(11) << fmt(f.timing.dead_time_s) << std::setw(7) << fmt(f.timing.lag_s) << std::setw(12)
         << fmt(f.timing.hysteresis) << std::setw(10) << fmt(f.timing.deadzone) << std::setw(7)
-        << fmt(f.timing.deadzone_span) << std::setw(11) << fmt(f.rms_rad_s, 4) << "  (" << fmt(f.signal_rms_rad_s, 4)
-        << ")\n";
+        << fmt(f.timing.deadzone_span) << std::setw(11) << fmt(f.rms_rad_s, 4) << "  ("
+        << fmt(f.signal_rms_rad_s, 4) << ")\n";
     }
   o << "fit RMS over every excitation: " << fmt(fit.rms_rad_s, 4) << " rad/s\n";
   return o.str();

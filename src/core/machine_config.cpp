@@ -360,13 +360,14 @@ void describe_machine(V& v, MachineConfig& c) {
                      "spool first-order time constant");
               // Per direction, as commissioning identifies them (core::ValveDirectionTiming).
               for (const bool pos : {true, false}) {
-                ValveDirectionTiming& d = pos ? c.velocity_estimate.valve[j].positive
-                                              : c.velocity_estimate.valve[j].negative;
-                v.section(pos ? "positive" : "negative", pos ? "duty > 0 (theta up)" : "duty < 0 (theta down)",
-                          [&] {
+                ValveDirectionTiming& d =
+                    pos ? c.velocity_estimate.valve[j].positive : c.velocity_estimate.valve[j].negative;
+                v.section(pos ? "positive" : "negative",
+                          pos ? "duty > 0 (theta up)" : "duty < 0 (theta down)", [&] {
                             v.real("dead_time_s", d.dead_time_s, closed(0, 0.3, kSeconds),
                                    "command frame -> first motion");
-                            v.real("lag_s", d.lag_s, closed(0, 1, kSeconds), "spool first-order time constant");
+                            v.real("lag_s", d.lag_s, closed(0, 1, kSeconds),
+                                   "spool first-order time constant");
                             v.real("hysteresis", d.hysteresis, closed(0, 0.3, kNoUnit),
                                    "pilot play, full width [duty]");
                             v.real("deadzone", d.deadzone, closed(0, 0.9, kNoUnit),

@@ -123,8 +123,10 @@ const char* to_task_command(const exc::task_cmd_t& msg, TaskCommand& out) noexce
     }
     case exc::task_cmd_t::KIND_CALIBRATION_SWEEP:
       if (n != kSweepParams && n != kSweepProfileParams)
-        return "calibration sweep takes 3 params: joint duty theta_stop_rad, or 6: ... step_duty step_s steps";
-      if (n == kSweepProfileParams && p[5] != std::floor(p[5])) return "calibration sweep steps must be whole";
+        return "calibration sweep takes 3 params: joint duty theta_stop_rad, or 6: ... step_duty step_s "
+               "steps";
+      if (n == kSweepProfileParams && p[5] != std::floor(p[5]))
+        return "calibration sweep steps must be whole";
       if (p[0] != 0.0 && p[0] != 1.0 && p[0] != 2.0) return "calibration sweep joint must be 0, 1 or 2";
       if (p[1] == 0.0 || std::abs(p[1]) > 1.0) return "calibration sweep duty must satisfy 0 < |duty| <= 1";
       break;

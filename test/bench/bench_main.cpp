@@ -197,8 +197,8 @@ Options resolve_for(const Command& c, const std::string& what, bool plant_given,
   const core::MachineConfig m = core::load_machine_config(o.machine_file);
   // DESIGN.md "exc-bench output": a plant benchmarked with a nominal machine file is commissioned
   // first, as a user would. The calibration experiments commission themselves (they report it).
-  const bool self_commissioning = what == "calibration" || what == "joint_model" || what == "commission" ||
-                                  what == "valve_timing";
+  const bool self_commissioning =
+      what == "calibration" || what == "joint_model" || what == "commission" || what == "valve_timing";
   // `all` writes RESULTS.md, whose accuracy figures are promised on calibrated files: it
   // commissions its plant whether --plant was typed or defaulted.
   if ((plant_given || what == "all") && !c.no_commission && is_nominal(m) && !self_commissioning &&

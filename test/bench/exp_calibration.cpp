@@ -173,8 +173,12 @@ Result run_valve_timing(const Options& o) {
   const double latency = offsets.empty() ? 0.0 : offsets[offsets.size() / 2];
   double e_dt = 0.0, e_lag = 0.0, e_h = 0.0, e_dz = 0.0;
   Table tb;
-  tb.header = {"joint dir", "dead time id / plant [s]", "lag id / plant [s]", "hysteresis id / plant",
-               "dead zone id / plant (span)", "fit RMS [rad/s]"};
+  tb.header = {"joint dir",
+               "dead time id / plant [s]",
+               "lag id / plant [s]",
+               "hysteresis id / plant",
+               "dead zone id / plant (span)",
+               "fit RMS [rad/s]"};
   for (std::size_t j = 0; j < 3; ++j)
     for (std::size_t d = 0; d < 2; ++d) {
       const calib::DirectionTimingFit& f = c.timing_fit.joints[j][d];
@@ -185,12 +189,13 @@ Result run_valve_timing(const Options& o) {
       e_lag = std::max(e_lag, std::abs(f.timing.lag_s - v.spool_tau_s));
       e_h = std::max(e_h, std::abs(f.timing.hysteresis - v.hysteresis));
       e_dz = std::max(e_dz, std::abs(f.timing.deadzone - dz));
-      tb.rows.push_back({std::string(kNames[j]) + " " + kDir[d],
-                         fmt(f.timing.dead_time_s, 3) + " / " + fmt(v.dead_time_s, 3) + " + " + fmt(latency, 3),
-                         fmt(f.timing.lag_s, 3) + " / " + fmt(v.spool_tau_s, 3),
-                         fmt(f.timing.hysteresis, 3) + " / " + fmt(v.hysteresis, 3),
-                         fmt(f.timing.deadzone, 3) + " / " + fmt(dz, 3) + " (" + fmt(f.timing.deadzone_span, 3) + ")",
-                         fmt(f.rms_rad_s, 4)});
+      tb.rows.push_back(
+          {std::string(kNames[j]) + " " + kDir[d],
+           fmt(f.timing.dead_time_s, 3) + " / " + fmt(v.dead_time_s, 3) + " + " + fmt(latency, 3),
+           fmt(f.timing.lag_s, 3) + " / " + fmt(v.spool_tau_s, 3),
+           fmt(f.timing.hysteresis, 3) + " / " + fmt(v.hysteresis, 3),
+           fmt(f.timing.deadzone, 3) + " / " + fmt(dz, 3) + " (" + fmt(f.timing.deadzone_span, 3) + ")",
+           fmt(f.rms_rad_s, 4)});
     }
   r.tables.push_back(tb);
   double timing_motion = 0.0, sweep_motion = 0.0;
@@ -208,9 +213,11 @@ Result run_valve_timing(const Options& o) {
   r.metric("valve_timing_collect_s", c.timing.seconds);
   // The arm's collect drives between still poses: its daemon time bounds its motion from above.
   r.metric("commission_motion_s", c.arm.seconds + sweep_motion + timing_motion);
-  r.notes.push_back("Commissioning: arm collect " + fmt(c.arm.seconds, 1) + " s (daemon time, poses held still "
-                    "included), sweeps " + fmt(sweep_motion, 1) + " s with a duty, timing " +
-                    fmt(timing_motion, 1) + " s with a duty (" + std::to_string(c.timing.runs) + " runs, " +
+  r.notes.push_back("Commissioning: arm collect " + fmt(c.arm.seconds, 1) +
+                    " s (daemon time, poses held still "
+                    "included), sweeps " +
+                    fmt(sweep_motion, 1) + " s with a duty, timing " + fmt(timing_motion, 1) +
+                    " s with a duty (" + std::to_string(c.timing.runs) + " runs, " +
                     fmt(c.timing.seconds, 1) + " s of daemon time).");
   for (const std::string& n : c.timing.notes) r.notes.push_back("timing run ended early: " + n);
   return r;

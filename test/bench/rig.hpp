@@ -20,9 +20,9 @@
 #include "control_loop.hpp"
 #include "exc/calib/arm_calibration.hpp"
 #include "exc/calib/collect.hpp"
-#include "exc/calib/valve_timing.hpp"
 #include "exc/calib/joint_fit.hpp"
 #include "exc/calib/machine_link.hpp"
+#include "exc/calib/valve_timing.hpp"
 #include "exc/can/j1939.hpp"
 #include "exc/core/machine_config.hpp"
 #include "exc/sim/sim_bus.hpp"
@@ -160,12 +160,12 @@ std::string find_machine_file(const std::string& plant_name);
 struct Commissioning {
   core::MachineConfig nominal;
   core::MachineConfig calibrated;
-  calib::ArmCollectResult arm;          ///< poses through the daemon (nominal machine file)
-  calib::ArmCalibrationResult arm_fit;  ///< Eq. (7)-(8)
-  calib::SweepCollectResult sweeps;     ///< sweeps through the daemon (arm-calibrated file)
-  calib::JointFitResult joint_fit;      ///< Eq. (9)-(10)
-  calib::TimingCollectResult timing;    ///< valve-timing excitations (joint-fitted file)
-  calib::ValveTimingFit timing_fit;     ///< dead time, lag, hysteresis, edge per joint/direction
+  calib::ArmCollectResult arm;                  ///< poses through the daemon (nominal machine file)
+  calib::ArmCalibrationResult arm_fit;          ///< Eq. (7)-(8)
+  calib::SweepCollectResult sweeps;             ///< sweeps through the daemon (arm-calibrated file)
+  calib::JointFitResult joint_fit;              ///< Eq. (9)-(10)
+  calib::TimingCollectResult timing;            ///< valve-timing excitations (joint-fitted file)
+  calib::ValveTimingFit timing_fit;             ///< dead time, lag, hysteresis, edge per joint/direction
   std::string arm_csv, sweeps_csv, timing_csv;  ///< the data as written beside the machine file
   double wall_s = 0.0;
 };

@@ -24,7 +24,10 @@ const std::string kMachine = std::string(EXC_SOURCE_DIR) + "/test/daemon/data/ze
 
 struct Machine {
   explicit Machine(const core::MachineConfig& m, std::uint64_t seed)
-      : machine(m), plant(bench::without_soil(bench::load_plant_source(kPlant))), rig(plant, machine, seed), link(rig) {}
+      : machine(m),
+        plant(bench::without_soil(bench::load_plant_source(kPlant))),
+        rig(plant, machine, seed),
+        link(rig) {}
   core::MachineConfig machine;
   sim::PlantConfig plant;
   bench::DaemonRig rig;

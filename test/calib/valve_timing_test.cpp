@@ -22,8 +22,8 @@ struct Truth {
 
 // Appends one run on the boom (its duty profile as the daemon's sweep task commands it, then
 // after_s neutral) to `d`, simulating the chain from rest.
-void append_run(TimingData& d, const core::MachineConfig& m, const Truth& tr, int run, double first, double step,
-                double step_s, int steps, double& theta, std::mt19937& rng) {
+void append_run(TimingData& d, const core::MachineConfig& m, const Truth& tr, int run, double first,
+                double step, double step_s, int steps, double& theta, std::mt19937& rng) {
   const double sign = first > 0 ? 1.0 : -1.0;
   const double total = (2.0 * steps + 1.0) * step_s;
   const double lead = 0.2, after = 0.5;

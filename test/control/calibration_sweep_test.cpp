@@ -256,12 +256,15 @@ TEST(CalibrationSweepProfile, AStepFromRestLastsStepS) {
 
 TEST(CalibrationSweepProfile, RefusesABadProfileWithItsReason) {
   CalibrationSweepController c(test_models(), limits(), {});
-  EXPECT_STREQ(c.set_sweep({0, 0.5, 0.9, 0.02, 0.0, 3}, 0.0), "rejected: profile step_s must be within (0, 10] s");
-  EXPECT_STREQ(c.set_sweep({0, 0.5, 0.9, 0.02, 0.25, 41}, 0.0), "rejected: profile steps must be within 0..40");
+  EXPECT_STREQ(c.set_sweep({0, 0.5, 0.9, 0.02, 0.0, 3}, 0.0),
+               "rejected: profile step_s must be within (0, 10] s");
+  EXPECT_STREQ(c.set_sweep({0, 0.5, 0.9, 0.02, 0.25, 41}, 0.0),
+               "rejected: profile steps must be within 0..40");
   EXPECT_STREQ(c.set_sweep({0, 0.5, 0.9, 0.0, 0.25, 3}, 0.0),
                "rejected: profile step_duty must be > 0 (>= 0 with no steps)");
   EXPECT_STREQ(c.set_sweep({0, 0.9, 0.9, 0.02, 0.25, 10}, 0.0), "rejected: profile peak |duty| exceeds 1");
-  EXPECT_STREQ(c.set_sweep({0, 0.2, 0.9, 0.01, 10.0, 10}, 0.0), "rejected: profile longer than max_duration_s");
+  EXPECT_STREQ(c.set_sweep({0, 0.2, 0.9, 0.01, 10.0, 10}, 0.0),
+               "rejected: profile longer than max_duration_s");
   EXPECT_FALSE(c.has_sweep());
   // The margin is the peak duty's: a theta_stop fine for 0.3 is too close for a staircase to 0.7.
   const double hi = limits().joints.upper[0];

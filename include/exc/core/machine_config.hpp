@@ -175,8 +175,8 @@ struct ValveDirectionTiming {
 };
 
 struct ValveTimingConfig {
-  double dead_time_s = 0.03;  ///< command frame -> spool starts to move [s] (the Kalman estimate's)
-  double lag_s = 0.08;        ///< first-order time constant of the spool [s] (the Kalman estimate's)
+  double dead_time_s = 0.03;      ///< command frame -> spool starts to move [s] (the Kalman estimate's)
+  double lag_s = 0.08;            ///< first-order time constant of the spool [s] (the Kalman estimate's)
   ValveDirectionTiming positive;  ///< duty > 0 (theta up)
   ValveDirectionTiming negative;  ///< duty < 0 (theta down)
 };

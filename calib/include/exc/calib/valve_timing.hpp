@@ -44,11 +44,11 @@ namespace exc::calib {
 
 /// One EXC_STATE sample of the timing data.
 struct TimingSample {
-  double t_s = 0.0;               ///< daemon time [s]
-  std::array<double, 4> phi{};    ///< raw inclinometer angles boom, stick, bucket, cab [rad]
-  std::array<double, 3> duty{};   ///< the duty the daemon sent that cycle
-  int run = 0;                    ///< the schedule's run (1-based) it belongs to, 0 between runs
-  bool fault = false;             ///< a fault or inhibit latched in that cycle
+  double t_s = 0.0;              ///< daemon time [s]
+  std::array<double, 4> phi{};   ///< raw inclinometer angles boom, stick, bucket, cab [rad]
+  std::array<double, 3> duty{};  ///< the duty the daemon sent that cycle
+  int run = 0;                   ///< the schedule's run (1-based) it belongs to, 0 between runs
+  bool fault = false;            ///< a fault or inhibit latched in that cycle
 };
 
 struct TimingData {
@@ -65,13 +65,13 @@ struct TimingData {
 
 /// One excitation of the schedule: a control::CalibrationSweep profile on one joint at one posture.
 struct TimingRun {
-  int id = 0;          ///< 1-based, stable for a machine file and options (what --resume matches)
-  int joint = 0;       ///< 0 boom, 1 stick, 2 bucket
-  int posture = 0;     ///< index into TimingCollectOptions::postures
-  double duty = 0.0;   ///< first level, signed
+  int id = 0;         ///< 1-based, stable for a machine file and options (what --resume matches)
+  int joint = 0;      ///< 0 boom, 1 stick, 2 bucket
+  int posture = 0;    ///< index into TimingCollectOptions::postures
+  double duty = 0.0;  ///< first level, signed
   double step_duty = 0.0;
   double step_s = 0.0;
-  int steps = 0;       ///< 0: a duty step from rest of step_s
+  int steps = 0;  ///< 0: a duty step from rest of step_s
   [[nodiscard]] std::string describe() const;
 };
 
@@ -87,9 +87,9 @@ struct TimingCollectOptions {
   double stair_below = 0.13;                  ///< staircase from the file's dead zone less this ...
   double stair_above = 0.06;                  ///< ... up to it plus this [duty]
   double after_run_s = 0.5;                   ///< recorded after each run (the stop) [s]
-  double settle_rad_s = 0.01;  ///< before each run, neutral until |omega| stays below this ...
-  double settle_still_s = 0.3; ///< ... for this long ...
-  double settle_max_s = 3.0;   ///< ... or this long at most [s]
+  double settle_rad_s = 0.01;                 ///< before each run, neutral until |omega| stays below this ...
+  double settle_still_s = 0.3;                ///< ... for this long ...
+  double settle_max_s = 3.0;                  ///< ... or this long at most [s]
   DriveOptions drive{{0.03, 0.03, 0.05}, 1.5, 0.6, 60.0};  ///< positioning between postures
   double fault_wait_s = 30.0;
   double fault_clear_s = 0.5;
@@ -142,15 +142,16 @@ struct TimingFitOptions {
 struct DirectionTimingFit {
   bool fitted = false;
   core::ValveDirectionTiming timing;
-  double gain = 1.0;             ///< omega / |omega_m| at full opening
-  double exponent = 1.0;         ///< metering power law
-  double load_wn_rad_s = 0.0;    ///< the load's mode between flow and joint speed (0: none): natural frequency ...
-  double load_zeta = 0.0;        ///< ... and damping (report only: the machine file keeps the valve's)
-  double rms_rad_s = 0.0;        ///< residual RMS of the windowed speed over its excitations
-  double signal_rms_rad_s = 0.0; ///< RMS of the measured windowed speed
+  double gain = 1.0;      ///< omega / |omega_m| at full opening
+  double exponent = 1.0;  ///< metering power law
+  double load_wn_rad_s =
+      0.0;                 ///< the load's mode between flow and joint speed (0: none): natural frequency ...
+  double load_zeta = 0.0;  ///< ... and damping (report only: the machine file keeps the valve's)
+  double rms_rad_s = 0.0;  ///< residual RMS of the windowed speed over its excitations
+  double signal_rms_rad_s = 0.0;  ///< RMS of the measured windowed speed
   int excitations = 0;
-  std::vector<double> edge_by_staircase;       ///< deadzone refitted per staircase [duty]
-  std::vector<std::string> staircase_postures; ///< what each of them was (joint angles)
+  std::vector<double> edge_by_staircase;        ///< deadzone refitted per staircase [duty]
+  std::vector<std::string> staircase_postures;  ///< what each of them was (joint angles)
 };
 
 struct ValveTimingFit {
@@ -166,11 +167,13 @@ struct ValveTimingFit {
 [[nodiscard]] ValveTimingFit fit_valve_timing(const TimingData& data, const core::MachineConfig& machine,
                                               const TimingFitOptions& options = {});
 
-/// The machine file with velocity_estimate.valves from the fit (both directions of every fitted
-/// joint; the joint-level dead_time_s / lag_s the Kalman estimate models: the mean of the two),
-/// provenance.valves and the top-level provenance.
-[[nodiscard]] core::MachineConfig apply_valve_timing(const core::MachineConfig& machine, const ValveTimingFit& fit,
-                                                     const std::string& sha256_hex, const std::string& date);
+/// The machine file with velocity_estimate.valves.<joint>.{positive,negative} from the fit (every
+/// fitted direction), provenance.valves and the top-level provenance. The joint-level
+/// dead_time_s / lag_s (the Kalman estimate's, the spool lead's, the limits' stop model's) are kept:
+/// see valve_timing.cpp for why.
+[[nodiscard]] core::MachineConfig apply_valve_timing(const core::MachineConfig& machine,
+                                                     const ValveTimingFit& fit, const std::string& sha256_hex,
+                                                     const std::string& date);
 
 [[nodiscard]] nlohmann::json to_json(const ValveTimingFit& fit, const std::string& label,
                                      const std::string& sha256_hex);
