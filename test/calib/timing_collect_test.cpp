@@ -72,10 +72,13 @@ TEST(TimingCollectThroughTheDaemon, StopsNeutralResumesWhatIsMissingAndTheFitMat
     ASSERT_TRUE(x.fitted);
     EXPECT_NEAR(x.timing.hysteresis, v.hysteresis, 0.015) << d;
     EXPECT_NEAR(x.timing.deadzone, d == 0 ? v.deadzone_pos : v.deadzone_neg, 0.02) << d;
-    EXPECT_NEAR(x.timing.lag_s, v.spool_tau_s, 0.04) << d;
-    // The observable: the valve's dead time plus the loop's transport and sensing (< 60 ms).
+    // The observable: the valve's dead time plus the loop's transport and sensing (~30 ms), which
+    // the first-order lag trades against (docs/CALIBRATION.md: the lag comes out short, the dead
+    // time long by as much; their sum holds).
+    EXPECT_NEAR(x.timing.lag_s, v.spool_tau_s, 0.06) << d;
     EXPECT_GT(x.timing.dead_time_s, v.dead_time_s - 0.005) << d;
-    EXPECT_LT(x.timing.dead_time_s, v.dead_time_s + 0.06) << d;
+    EXPECT_LT(x.timing.dead_time_s, v.dead_time_s + 0.08) << d;
+    EXPECT_NEAR(x.timing.dead_time_s + x.timing.lag_s, v.dead_time_s + v.spool_tau_s + 0.03, 0.03) << d;
   }
 }
 
