@@ -297,6 +297,8 @@ int main(int argc, char** argv) {
   ct->add_option("--client-id", ta.client_id, "client id the key belongs to");
   ct->add_option("--lcm", ta.lcm_url, "LCM URL of the daemon")->check(exc::lcm::lcm_url_validator());
   ct->add_flag("--resume", ta.resume, "continue from OUT.partial: the runs it holds are not run again");
+  ct->add_option("--ground-z-m", ta.o.ground_z_m,
+                 "the ground's height in the boom foot pin's frame [m]: the runs keep the bucket above it");
   ct->add_option("--joints", ta.joints, "joints to excite, comma-separated")
       ->delimiter(',')
       ->check(CLI::IsMember({"boom", "stick", "bucket"}));

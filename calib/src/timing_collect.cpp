@@ -246,7 +246,33 @@ TimingCollectResult collect_timing(MachineLink& link, const core::MachineConfig&
       i = k;
       continue;
     }
-    const std::array<double, 3> start = timing_start_pose(m, joint, frac);
+    std::array<double, 3> start = timing_start_pose(m, joint, frac);
+    if (std::isfinite(o.ground_z_m)) {
+      // Clear of the ground over the runs' travel (the joint +-0.3 rad about its start)?
+      auto clear = [&](std::array<double, 3> pose) {
+        const auto j = static_cast<Eigen::Index>(joint);
+        for (int step = -3; step <= 3; ++step) {
+          core::JointVector t(pose[0], pose[1], pose[2]);
+          t[j] = std::clamp(pose[static_cast<std::size_t>(joint)] + 0.1 * step, lim.lower[j], lim.upper[j]);
+          const core::ArmPose p = core::forward_kinematics(m.arm, t);
+          if (std::min(p.bucket_tip_m.y(), p.stick_end_m.y()) < o.ground_z_m + o.ground_clearance_m)
+            return false;
+        }
+        return true;
+      };
+      if (!clear(start)) {
+        const SweepRange sr = sweep_range_above_ground(m, joint, o.ground_z_m, o.ground_clearance_m);
+        std::array<double, 3> held = sr.hold_rad;
+        held[static_cast<std::size_t>(joint)] = 0.5 * (sr.lo_rad + sr.hi_rad);
+        if (!(sr.hi_rad > sr.lo_rad) || !clear(held))
+          return finish(std::string("the ") + kJointNames[joint] +
+                        " timing runs cannot keep the bucket above the ground (--ground-z-m): no pose of the "
+                        "other joints keeps it clear");
+        say(std::string(kJointNames[joint]) + " posture " + std::to_string(schedule[i].posture + 1) +
+            ": would bring the bucket near the ground; the pose that keeps it highest instead");
+        start = held;
+      }
+    }
     say(std::string(kJointNames[joint]) + " posture " + std::to_string(schedule[i].posture + 1) + ": to " +
         format_theta_deg(start));
     if (std::string w = retrying([&] { return drive_to(link, m, start, o.drive, stop); }); !w.empty())

@@ -31,6 +31,7 @@
 #include <atomic>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -95,6 +96,11 @@ struct TimingCollectOptions {
   double fault_clear_s = 0.5;
   int fault_retries = 3;
   std::vector<int> done_runs;  ///< run ids in the data being resumed: not run again
+  /// The ground as a height in S0 [m] (NaN: none, the arm in air). With it, a posture whose runs
+  /// would bring tip or stick end within ground_clearance_m of it (the joint +-0.3 rad about its
+  /// start) is replaced by the pose sweep_range_above_ground holds the other joints at.
+  double ground_z_m = std::numeric_limits<double>::quiet_NaN();
+  double ground_clearance_m = 0.9;
 };
 
 /// The schedule for a machine file (deterministic: the same file and options give the same ids).
