@@ -135,6 +135,12 @@ std::vector<std::pair<std::string, double*>> slots(core::MachineConfig& m) {
     s.emplace_back(std::string("gains.task.") + kJoint[j] + ".kp_per_s", &m.gains.task[j].kp_per_s);
     s.emplace_back(std::string("gains.task.") + kJoint[j] + ".ki_per_s2", &m.gains.task[j].ki_per_s2);
   }
+  for (std::size_t j = 0; j < 3; ++j) {
+    s.emplace_back(std::string("gains.velocity_dither.") + kJoint[j] + ".margin",
+                   &m.gains.velocity_dither[j].margin);
+    s.emplace_back(std::string("gains.velocity_dither.") + kJoint[j] + ".off_margin",
+                   &m.gains.velocity_dither[j].off_margin);
+  }
   s.emplace_back("velocity_estimate.noise.angle_noise_deg", &m.velocity_estimate.angle_noise_rad);
   return s;
 }
@@ -143,7 +149,8 @@ std::vector<std::pair<std::string, double*>> slots(core::MachineConfig& m) {
 constexpr const char* kNotDerived =
     "kept from the file: output clamps (speed limits), gains.velocity_lead enabled/release, "
     "gains.velocity_edge "
-    "(low-speed stage), velocity_estimate.noise.accel_noise and limits.*.deceleration_* (the model carries "
+    "(low-speed stage), gains.velocity_dither min_on_s and where its margin is 0 (off), "
+    "velocity_estimate.noise.accel_noise and limits.*.deceleration_* (the model carries "
     "neither its dynamic error nor the arm's coast on its oil columns)";
 
 }  // namespace
@@ -254,6 +261,17 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
     const double t_v = theta + tau_eff;
     d.velocity_delay_s[j] = t_v;
     d.stop_reaction_s[j] = m.dead_time_s + m.lag_s + p.command_period_s;
+    // The low-speed dither at the dead-zone edge (EdgeDither), where the file has it on: its
+    // on-level must clear the pilot's play (h/2 past the edge's centre) and the edge's uncertainty
+    // (half its measured spread, at least h/2, the fit's typical error), and its off-level sits
+    // twice that inside the edge, so a pulse's end closes the valve through the same play.
+    if (base.gains.velocity_dither[j].margin > 0.0) {
+      const double margin = 0.5 * m.hysteresis + std::max(0.5 * m.deadzone_span, 0.5 * m.hysteresis);
+      if (margin > 0.0) {
+        d.gains.velocity_dither[j].margin = margin;
+        d.gains.velocity_dither[j].off_margin = 2.0 * margin;
+      }
+    }
   }
   // The tip-path loops (Eq. (13) lines and letters, Eq. (14), dig/grade) move the three joints
   // together through the inverse kinematics: a joint that follows its reference faster than
@@ -333,9 +351,23 @@ PlantModel valve_model_from(const core::MachineConfig& m) {
   for (std::size_t j = 0; j < 3; ++j) {
     JointPlant& q = p.joint[j];
     const core::JointModel& jm = m.joint_model[j];
-    q.dead_time_s = m.velocity_estimate.valve[j].dead_time_s;
-    q.lag_s = m.velocity_estimate.valve[j].lag_s;
-    q.hysteresis = m.gains.velocity_edge[j].hysteresis;
+    const core::ValveTimingConfig& vt = m.velocity_estimate.valve[j];
+    if (m.provenance.valves.source != "nominal" && !m.provenance.valves.source.empty()) {
+      // Identified by exc-fit-joints fit-timing, per direction. Its dead time runs from the command
+      // frame to the first motion the inclinometers show, so it already holds the command period
+      // and the feedback's age that the rule adds to the valve's own (derive_gains: theta); those
+      // are taken off here. The slower direction's dead time (the loop must be stable in both),
+      // the mean lag (SIMC's kc grows with tau: neither direction's extreme), the wider play.
+      const double loop = p.command_period_s + p.sensor_delay_s + 0.5 * p.sensor_period_s;
+      q.dead_time_s = std::max(0.0, std::max(vt.positive.dead_time_s, vt.negative.dead_time_s) - loop);
+      q.lag_s = 0.5 * (vt.positive.lag_s + vt.negative.lag_s);
+      q.hysteresis = std::max(vt.positive.hysteresis, vt.negative.hysteresis);
+      q.deadzone_span = std::max(vt.positive.deadzone_span, vt.negative.deadzone_span);
+    } else {
+      q.dead_time_s = vt.dead_time_s;
+      q.lag_s = vt.lag_s;
+      q.hysteresis = m.gains.velocity_edge[j].hysteresis;
+    }
     q.deadzone_pos = jm.positive.deadzone;
     q.deadzone_neg = jm.negative.deadzone;
     const double mid = 0.5 * (jm.theta_min_rad + jm.theta_max_rad);

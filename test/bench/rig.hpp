@@ -22,6 +22,7 @@
 #include "exc/calib/collect.hpp"
 #include "exc/calib/joint_fit.hpp"
 #include "exc/calib/machine_link.hpp"
+#include "exc/calib/valve_timing.hpp"
 #include "exc/can/j1939.hpp"
 #include "exc/core/machine_config.hpp"
 #include "exc/sim/sim_bus.hpp"
@@ -159,17 +160,20 @@ std::string find_machine_file(const std::string& plant_name);
 struct Commissioning {
   core::MachineConfig nominal;
   core::MachineConfig calibrated;
-  calib::ArmCollectResult arm;          ///< poses through the daemon (nominal machine file)
-  calib::ArmCalibrationResult arm_fit;  ///< Eq. (7)-(8)
-  calib::SweepCollectResult sweeps;     ///< sweeps through the daemon (arm-calibrated file)
-  calib::JointFitResult joint_fit;      ///< Eq. (9)-(10)
-  std::string arm_csv, sweeps_csv;      ///< the data as written beside the machine file
+  calib::ArmCollectResult arm;                  ///< poses through the daemon (nominal machine file)
+  calib::ArmCalibrationResult arm_fit;          ///< Eq. (7)-(8)
+  calib::SweepCollectResult sweeps;             ///< sweeps through the daemon (arm-calibrated file)
+  calib::JointFitResult joint_fit;              ///< Eq. (9)-(10)
+  calib::TimingCollectResult timing;            ///< valve-timing excitations (joint-fitted file)
+  calib::ValveTimingFit timing_fit;             ///< dead time, lag, hysteresis, edge per joint/direction
+  std::string arm_csv, sweeps_csv, timing_csv;  ///< the data as written beside the machine file
   double wall_s = 0.0;
 };
 
 /// Commissions the plant as a user would (calib/README.md, docs/CALIBRATION.md): exc-calibrate-arm
 /// plan (8 + 4 poses) and collect with the tool driving and the truth + 2 mm noise as the
-/// rangefinder, solve; then, on the arm-calibrated file, exc-fit-joints collect and fit. The plant
+/// rangefinder, solve; then, on the arm-calibrated file, exc-fit-joints collect and fit; then, on
+/// the joint-fitted file, exc-fit-joints collect-timing and fit-timing. The plant
 /// runs in air (no soil forces). Throws std::runtime_error naming the step that failed.
 [[nodiscard]] Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfig& nominal,
                                        std::uint64_t seed);

@@ -11,6 +11,9 @@ exc_add_test(exc_calib_test
   LIBS exc_calib
   LABELS calib)
 
+# The valve-timing fit on synthetic responses with known timing (exc-fit-joints fit-timing).
+exc_add_test(exc_calib_valve_timing_test SOURCES valve_timing_test.cpp LIBS exc_calib LABELS calib)
+
 # EXC_STATE samples -> rows and the lcm-logger reader (logs written with liblcm's LogFile).
 exc_add_test(exc_calib_log_test SOURCES sweep_log_test.cpp LIBS exc_calib exc_lcm LABELS calib)
 
@@ -34,6 +37,11 @@ if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJo
   # The collect procedures through the in-process lock-step daemon (exc-bench's rig and link).
   exc_add_test(exc_calib_collect_test
     SOURCES collect_test.cpp
+    LIBS exc_bench_rig exc_calib_collect
+    LABELS calib sim)
+  # collect-timing through the same rig: stop, resume, fit against the plant's truth, a refusal.
+  exc_add_test(exc_calib_timing_collect_test
+    SOURCES timing_collect_test.cpp
     LIBS exc_bench_rig exc_calib_collect
     LABELS calib sim)
 

@@ -212,6 +212,40 @@ TEST(GainDesign, TheAdapterReadsTheValveTimingAndTheJointModel) {
   EXPECT_EQ(p.command_period_s, m.plc.command_period_s);
 }
 
+TEST(GainDesign, IdentifiedValveTimingFeedsTheRuleAndTheDitherFollowsThePlay) {
+  core::MachineConfig m = base();
+  m.provenance.valves.source = "exc-fit-joints fit-timing";
+  core::ValveTimingConfig& vt = m.velocity_estimate.valve[0];
+  vt.positive.dead_time_s = 0.060;  // command frame -> first motion: holds the loop's own delay
+  vt.negative.dead_time_s = 0.045;
+  vt.positive.lag_s = 0.10;
+  vt.negative.lag_s = 0.14;
+  vt.positive.hysteresis = 0.05;
+  vt.negative.hysteresis = 0.07;
+  vt.negative.deadzone_span = 0.10;
+  const PlantModel p = valve_model_from(m);
+  const double loop = p.command_period_s + p.sensor_delay_s + 0.5 * p.sensor_period_s;
+  EXPECT_NEAR(p.joint[0].dead_time_s, 0.060 - loop, 1e-12);  // the slower direction, loop taken off
+  EXPECT_NEAR(p.joint[0].lag_s, 0.12, 1e-12);
+  EXPECT_EQ(p.joint[0].hysteresis, 0.07);
+  EXPECT_EQ(p.joint[0].deadzone_span, 0.10);
+  // Nominal valve provenance: the joint-level timing and the edge knob, as before.
+  core::MachineConfig n = m;
+  n.provenance.valves.source = "nominal";
+  EXPECT_EQ(valve_model_from(n).joint[0].dead_time_s, n.velocity_estimate.valve[0].dead_time_s);
+
+  // The dither's levels clear the play and the edge's spread; more play, wider levels; off stays off.
+  m.gains.velocity_dither[0].margin = 0.04;
+  m.gains.velocity_dither[1].margin = 0.0;
+  const core::MachineConfig d = rederive_gains(m);
+  EXPECT_NEAR(d.gains.velocity_dither[0].margin, 0.5 * 0.07 + 0.5 * 0.10, 1e-12);
+  EXPECT_NEAR(d.gains.velocity_dither[0].off_margin, 2.0 * (0.5 * 0.07 + 0.5 * 0.10), 1e-12);
+  EXPECT_EQ(d.gains.velocity_dither[1].margin, 0.0);
+  vt.negative.hysteresis = 0.09;
+  vt.negative.deadzone_span = 0.0;
+  EXPECT_GT(rederive_gains(m).gains.velocity_dither[0].margin, 0.5 * 0.07 + 0.5 * 0.07);
+}
+
 TEST(GainDesign, OverridesAreKeptNamedAndSurviveASaveAndALoad) {
   core::MachineConfig m = base();
   m.gains.trajectory[0].kp = 7.25;  // set by hand

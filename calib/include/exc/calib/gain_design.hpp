@@ -46,6 +46,9 @@ struct JointPlant {
   /// 0 = none below the loops. Not in the FOPDT model: the velocity loop is kept a factor
   /// GainRule::mode_bandwidth_factor below it.
   double mode_hz = 0.0;
+  /// The dead-zone edge's spread over the postures and loads commissioning measured [duty]
+  /// (velocity_estimate.valves.<joint>.<direction>.deadzone_span, the larger direction).
+  double deadzone_span = 0.0;
 };
 
 /// The machine as the rule sees it: three joints and the loop's timing.
