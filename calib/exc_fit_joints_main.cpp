@@ -235,6 +235,7 @@ int collect_timing(TimingArgs a) {
 struct FitTimingArgs {
   std::string machine_file, data_file, report;
   bool dry_run = false;
+  bool keep_gains = false;
 };
 
 int fit_timing(FitTimingArgs a) {
@@ -259,8 +260,10 @@ int fit_timing(FitTimingArgs a) {
     std::cout << "dry run: nothing written\n";
     return 0;
   }
-  const core::MachineConfig out =
-      calib::apply_valve_timing(machine, fit, data.sha256_hex, calib::utc_date_today());
+  // Every gain again from the timing just identified (keys provenance.gains.overrides names kept),
+  // as the joint fit does; --keep-gains leaves them.
+  core::MachineConfig out = calib::apply_valve_timing(machine, fit, data.sha256_hex, calib::utc_date_today());
+  if (!a.keep_gains) out = calib::rederive_gains(out);
   try {
     calib::PreparedFile report_file(a.report,
                                     calib::to_json(fit, data.label, data.sha256_hex).dump(2) + "\n");
@@ -370,6 +373,7 @@ int main(int argc, char** argv) {
   ft->add_option("--data", fa.data_file, "timing CSV of collect-timing")->required();
   ft->add_option("--report", fa.report, "JSON statistics (default: MACHINE.fit-timing.json)");
   ft->add_flag("--dry-run", fa.dry_run, "fit and report, write nothing");
+  ft->add_flag("--keep-gains", fa.keep_gains, "leave the gains as the file has them (no re-derivation)");
   // Strict numbers and exit 2 on a usage error (exc_cli; CLI11_PARSE took "1e30" for --seed).
   if (const int code = exc::cli::parse_or_exit(app, argc, argv, "exc-fit-joints"); code >= 0) return code;
   if (dv->parsed()) return derive(derive_machine, derive_out, derive_dry);

@@ -92,11 +92,13 @@ if(BUILD_TESTING)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/generalization_smoke.cmake)
   set_tests_properties(exc_bench_generalization_smoke PROPERTIES LABELS bench TIMEOUT 1800)
   # Slow lines at the boom's dead-zone edge on two family members (not the tuning set's), by the truth.
+  # Both have fused inclinometers: the test is the velocity stage's at the edge, not the sensors'
+  # (family:2's line: 0.047 m with the dither off, 0.034 m on; family:5: 0.057 / 0.031 m).
   add_test(NAME exc_bench_slow_line_at_the_edge
            COMMAND ${CMAKE_COMMAND}
                    -DBENCH=$<TARGET_FILE:exc-bench>
                    -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}
-                   "-DSEEDS=3;5"
+                   "-DSEEDS=2;5"
                    -DLINES=horizontal
                    -DBOUND=0.045
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/slow_line_test.cmake)

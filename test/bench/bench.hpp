@@ -166,7 +166,9 @@ struct GenPlant {
   std::string sensor;              ///< its inclinometer.model ("fused", "accelerometer")
   std::string soil;                ///< its soil.material ("loam", "stiff_clay", "sand_gravel")
   std::string commission_failure;  ///< why commissioning failed ("" = commissioned)
-  /// Daemon time of both commissioning procedures (arm collect + joint sweeps) [s]; NaN if failed.
+  std::string timing_refusal;      ///< why fit-timing refused ("" = fitted; nominal timing kept)
+  /// Daemon time of the three commissioning procedures (arm collect, joint sweeps, valve-timing
+  /// excitations) [s]; NaN if failed.
   double commission_motion_s = std::numeric_limits<double>::quiet_NaN();
   PlantResults runs;  ///< the headline experiments (none when commissioning failed)
 };

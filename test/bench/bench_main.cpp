@@ -360,7 +360,8 @@ Result run_generalization(const Command& base, std::uint64_t first, std::uint64_
               << p.sensor << ", " << p.soil << "): commissioning ..." << std::flush;
     try {
       const Commissioning& cm = commissioning_for(o.plant_file, o.machine_file, o.seed);
-      p.commission_motion_s = cm.arm.seconds + cm.sweeps.seconds;
+      p.commission_motion_s = cm.arm.seconds + cm.sweeps.seconds + cm.timing.seconds;
+      p.timing_refusal = cm.timing_refusal;
       std::cerr << " " << fmt(cm.wall_s, 1) << " s\n";
     } catch (const std::exception& e) {
       p.commission_failure = e.what();

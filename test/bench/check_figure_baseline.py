@@ -15,7 +15,8 @@ the family members nobody tuned for. The baseline is RESULTS_DIR/results/baselin
    "figures": {"<plant>/<experiment>/<metric>": {"value": v, "better": "lower" | "higher"}}}
 
 A headline figure is one of the goals table of RESULTS.md (HEADLINE below) or a generalization
-figure (gen_*_median, gen_*_worst, gen_commission_failures, gen_task_failures). A figure is worse
+figure (gen_*_median, gen_*_worst, gen_commission_failures, gen_task_failures,
+gen_timing_fit_refusals). A figure is worse
 when it is past its baseline by more than max(r |baseline|, a): the simulation is deterministic for
 one build, but another compiler's rounding moves a closed-loop figure by a little.
 
@@ -95,7 +96,7 @@ def generalization_better(metric):
 
 
 def is_generalization_headline(metric):
-    if metric in ("gen_commission_failures", "gen_task_failures"):
+    if metric in ("gen_commission_failures", "gen_task_failures", "gen_timing_fit_refusals"):
         return True
     return metric.startswith("gen_") and (metric.endswith("_median") or metric.endswith("_worst"))
 

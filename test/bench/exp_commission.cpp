@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -137,15 +138,21 @@ Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfi
     c.timing.data.sha256_hex = calib::sha256_hex(c.timing_csv);
     try {
       c.timing_fit = calib::fit_valve_timing(c.timing.data, c.calibrated);
+      c.calibrated = calib::apply_valve_timing(c.calibrated, c.timing_fit, c.timing.data.sha256_hex, date);
+      // As exc-fit-joints fit-timing does: the gains from the timing just identified.
+      c.calibrated = calib::rederive_gains(c.calibrated);
     } catch (const calib::DataError& e) {
-      // The data the fit refused, kept for a look (as collect-timing would have written it).
+      // The data the fit refused, kept for a look (as collect-timing would have written it); the
+      // file keeps its nominal valve timing and says why in provenance.valves.note.
       const std::filesystem::path kept =
           std::filesystem::temp_directory_path() / ("excavatord-refused-timing-" + plant.name + ".csv");
       calib::write_file_atomically(kept.string(), c.timing_csv);
-      throw std::runtime_error(std::string("commission: exc-fit-joints fit-timing refused: ") + e.what() +
-                               " (the data: " + kept.string() + ")");
+      c.timing_refusal = std::string(e.what()) + " (the data: " + kept.string() + ")";
+      c.calibrated.provenance.valves.note =
+          "fit-timing refused, nominal timing kept: " + std::string(e.what());
+      std::cerr << "exc-bench: commission: exc-fit-joints fit-timing refused: " << c.timing_refusal
+                << "; the valve timing stays nominal\n";
     }
-    c.calibrated = calib::apply_valve_timing(c.calibrated, c.timing_fit, c.timing.data.sha256_hex, date);
   }
   c.calibrated.description = nominal.description + " (commissioned by exc-bench on plant " + plant.name + ")";
   core::validate_machine_config(c.calibrated);

@@ -158,7 +158,7 @@ Result summarize_generalization(const std::vector<GenPlant>& plants, const std::
       "counted and named below; its figures are missing from the median and the worst, never replaced. " +
       seeds_note;
 
-  int commission_failures = 0, task_failures = 0;
+  int commission_failures = 0, task_failures = 0, timing_refusals = 0;
   Table failures;
   failures.header = {"seed", "what", "reason"};
   for (const GenPlant& p : plants) {
@@ -166,6 +166,10 @@ Result summarize_generalization(const std::vector<GenPlant>& plants, const std::
       ++commission_failures;
       failures.rows.push_back({std::to_string(p.seed), "commissioning", p.commission_failure});
       continue;
+    }
+    if (!p.timing_refusal.empty()) {
+      ++timing_refusals;
+      failures.rows.push_back({std::to_string(p.seed), "valve timing (nominal kept)", p.timing_refusal});
     }
     for (const std::string& e : generalization_experiments()) {
       const std::string why = task_failure(p.runs, e);
@@ -177,6 +181,7 @@ Result summarize_generalization(const std::vector<GenPlant>& plants, const std::
   r.metric("gen_plants", static_cast<double>(plants.size()));
   r.metric("gen_commission_failures", commission_failures);
   r.metric("gen_task_failures", task_failures);
+  r.metric("gen_timing_fit_refusals", timing_refusals);
 
   Table t;
   t.header = {"figure (experiment)", "median", "goal (median)", "worst (seed)",
@@ -215,8 +220,8 @@ Result summarize_generalization(const std::vector<GenPlant>& plants, const std::
   {
     std::vector<std::pair<std::uint64_t, double>> values;
     for (const GenPlant& p : plants) values.emplace_back(p.seed, p.commission_motion_s);
-    add("commission_motion_s", "commissioning, daemon time of both procedures [s]", gen_stat(values, true),
-        true, 600.0, 900.0, kNone);
+    add("commission_motion_s", "commissioning, daemon time of the three procedures [s]",
+        gen_stat(values, true), true, 600.0, 900.0, kNone);
   }
   t.rows.push_back({"commissioning that failed", std::to_string(commission_failures), "0", "", "0", "-",
                     std::to_string(plants.size())});

@@ -97,6 +97,7 @@ TEST(Generalization, CountsAndNamesFailuresAndJudgesTheRest) {
   plants[3].seed = 1003;  // good, loam, the lowest fill
   plants[3].soil = "loam";
   plants[3].commission_motion_s = 400.0;
+  plants[3].timing_refusal = "boom positive: the valve model does not explain the data";
   plants[3].runs = runs(1003, 0.015,
                         {{"line_horizontal_max_tip_error_m", 0.040},
                          {"dig_bucket_fill_fraction", 0.70},
@@ -106,6 +107,8 @@ TEST(Generalization, CountsAndNamesFailuresAndJudgesTheRest) {
   EXPECT_EQ(metric(r, "gen_plants"), 4);
   EXPECT_EQ(metric(r, "gen_commission_failures"), 1);
   EXPECT_EQ(metric(r, "gen_task_failures"), 2);
+  // A refused timing fit is counted and named, and its member's figures still count (nominal timing).
+  EXPECT_EQ(metric(r, "gen_timing_fit_refusals"), 1);
   // Over the three commissioned members; the worst is the largest error, with its seed.
   EXPECT_DOUBLE_EQ(metric(r, "gen_line_horizontal_max_tip_error_m_median"), 0.040);
   EXPECT_DOUBLE_EQ(metric(r, "gen_line_horizontal_max_tip_error_m_worst"), 0.050);

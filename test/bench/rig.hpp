@@ -167,6 +167,10 @@ struct Commissioning {
   calib::TimingCollectResult timing;            ///< valve-timing excitations (joint-fitted file)
   calib::ValveTimingFit timing_fit;             ///< dead time, lag, hysteresis, edge per joint/direction
   std::string arm_csv, sweeps_csv, timing_csv;  ///< the data as written beside the machine file
+  /// Why fit-timing refused the data ("" = it fitted). The commissioning then goes on with the
+  /// nominal valve timing (provenance.valves.note says so) instead of stopping: the arm and the joint
+  /// model are good without it, and a technician's next step is the same (repeat collect-timing).
+  std::string timing_refusal;
   double wall_s = 0.0;
 };
 
@@ -174,7 +178,9 @@ struct Commissioning {
 /// plan (8 + 4 poses) and collect with the tool driving and the truth + 2 mm noise as the
 /// rangefinder, solve; then, on the arm-calibrated file, exc-fit-joints collect and fit; then, on
 /// the joint-fitted file, exc-fit-joints collect-timing and fit-timing. The plant
-/// runs in air (no soil forces). Throws std::runtime_error naming the step that failed.
+/// runs in air (no soil forces). Throws std::runtime_error naming the step that failed; a refused
+/// timing fit is not a failure (Commissioning::timing_refusal). Every gain is derived again after
+/// each fit that changes the model (exc/calib/gain_design.hpp), as the CLIs do.
 [[nodiscard]] Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfig& nominal,
                                        std::uint64_t seed);
 

@@ -4,8 +4,9 @@
 # is lowered at 0.009-0.024 rad/s, below what its fitted dead-zone edge gives, and the max
 # distance of the true tip to the path must stay within BOUND metres on every seed. Without the
 # velocity stage's low-speed dither (gains.velocity_dither.*.margin 0) the horizontal line
-# missed by 0.063 m (family:3) and 0.057 m (family:5); with it 0.039 / 0.030 m. (The vertical
-# line, boom raised, did not move: 0.037 / 0.044 m before, 0.037 / 0.042 m after; docs/CONTROL.md.)
+# missed by 0.047 m (family:2) and 0.057 m (family:5); with it 0.034 / 0.031 m. (The vertical
+# line, boom raised, hardly moved; docs/CONTROL.md.) family:3, the first choice, drew
+# accelerometer-only inclinometers once the family gained them: its line is the sensors' problem.
 foreach(_seed ${SEEDS})
   set(_json ${OUT_DIR}/slow_line_family${_seed}.json)
   file(REMOVE ${_json})

@@ -697,7 +697,8 @@ MachineConfig calibrated_looking() {
   MachineConfig c;
   c.name = "ze205e-#7 \"test\"";
   c.description = "calibrated: tab\there, backslash \\ and ünïcode";
-  c.provenance = {"2024-05-19T10:11:12Z", "exc-calibrate-arm", "sha256:0123abcd", r(0.001, 0.02), {}, {}, {}, {}};
+  c.provenance = {
+      "2024-05-19T10:11:12Z", "exc-calibrate-arm", "sha256:0123abcd", r(0.001, 0.02), {}, {}, {}, {}};
   // The per-section records (issue 10) round-trip too.
   c.provenance.arm = {"2024-05-18", "exc-calibrate-arm", "sha256:aa11", r(0.001, 0.02), {}, "forced: \"x\""};
   c.provenance.joint_model = {
