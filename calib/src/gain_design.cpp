@@ -131,10 +131,8 @@ std::vector<std::pair<std::string, double*>> slots(core::MachineConfig& m) {
   pid("gains.bucket_lock", m.gains.bucket_lock, "kp", "ki", "kd");
   for (std::size_t j = 0; j < 3; ++j)
     pid(std::string("gains.cartesian.") + kJoint[j], m.gains.cartesian[j], "kp", "ki", "kd");
-  for (std::size_t j = 0; j < 3; ++j) {
-    s.emplace_back(std::string("gains.task.") + kJoint[j] + ".kp_per_s", &m.gains.task[j].kp_per_s);
-    s.emplace_back(std::string("gains.task.") + kJoint[j] + ".ki_per_s2", &m.gains.task[j].ki_per_s2);
-  }
+  // gains.task (the dig/grade loop) is designed (DerivedGains, the report) but not written: see
+  // kNotDerived.
   for (std::size_t j = 0; j < 3; ++j) {
     s.emplace_back(std::string("gains.velocity_dither.") + kJoint[j] + ".margin",
                    &m.gains.velocity_dither[j].margin);
@@ -149,14 +147,16 @@ std::vector<std::pair<std::string, double*>> slots(core::MachineConfig& m) {
 constexpr const char* kNotDerived =
     "kept from the file: output clamps (speed limits), gains.velocity_lead enabled/release, "
     "gains.velocity_edge "
-    "(low-speed stage), gains.velocity_dither min_on_s and where its margin is 0 (off), "
+    "(low-speed stage), gains.velocity_dither min_on_s and where its margin is 0 (off), gains.task (the "
+    "dig/grade loop: SIMC's PI for an integrating plant graded ze205e worse than the file's gains, "
+    "0.021-0.031 m RMS against 0.014 m; the rule's design is reported, not applied), "
     "velocity_estimate.noise.accel_noise and limits.*.deceleration_* (the model carries "
     "neither its dynamic error nor the arm's coast on its oil columns)";
 
 }  // namespace
 
 const char* gain_rule_name() noexcept {
-  return "simc/1";
+  return "simc/2";
 }
 
 LoopMargins loop_margins(const core::PidGains& c, double k, double theta_s, double tau_s, bool integrating) {

@@ -133,17 +133,20 @@ TEST(Generalization, CountsAndNamesFailuresAndJudgesTheRest) {
   // Named in the failures table: seed, what, reason.
   ASSERT_EQ(r.tables.size(), 3u);
   const Table& failures = r.tables.back();
-  ASSERT_EQ(failures.rows.size(), 3u);
+  ASSERT_EQ(failures.rows.size(), 4u);  // the commissioning, the dig, the grade, the timing refusal
   EXPECT_EQ(failures.rows[0][0], "1001");
   EXPECT_EQ(failures.rows[0][1], "commissioning");
   EXPECT_EQ(failures.rows[0][2], why);
-  bool dig = false, grade = false;
+  bool dig = false, grade = false, timing = false;
   for (const auto& row : failures.rows) {
+    timing = timing || (row[0] == "1003" && row[1].find("valve timing") != std::string::npos &&
+                        row[2].find("does not explain") != std::string::npos);
     dig = dig || (row[0] == "1002" && row[1] == "dig" && row[2].find("did not engage") != std::string::npos);
     grade = grade || (row[0] == "1002" && row[1] == "grade" &&
                       row[2].find("grade_rms_deviation_m") != std::string::npos);
   }
   EXPECT_TRUE(dig);
+  EXPECT_TRUE(timing);
   EXPECT_TRUE(grade);
 
   // And in the JSON's per-plant array.
