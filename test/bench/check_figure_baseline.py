@@ -109,8 +109,15 @@ def measured_figures(results_dir):
         raise Failure(f"{res}: no such directory (run exc-bench all --out {results_dir})")
     plants = [("main", res)]
     pdir = os.path.join(res, "plants")
+    gen = os.path.join(res, "generalization.json")
+    # The generalization's members are judged through its medians and worsts (below), not one by one.
+    members = set()
+    if os.path.exists(gen):
+        for entry in load_json(gen).get("plants") or []:
+            if isinstance(entry, dict) and isinstance(entry.get("seed"), int):
+                members.add(f"family_{entry['seed']}")
     if os.path.isdir(pdir):
-        plants += [(p, os.path.join(pdir, p)) for p in sorted(os.listdir(pdir))]
+        plants += [(p, os.path.join(pdir, p)) for p in sorted(os.listdir(pdir)) if p not in members]
     for plant, d in plants:
         for experiment, metric, lower in HEADLINE:
             path = os.path.join(d, experiment + ".json")
@@ -119,7 +126,6 @@ def measured_figures(results_dir):
             m = metrics_of(path)
             if metric in m and finite(m[metric]):
                 out[f"{plant}/{experiment}/{metric}"] = (float(m[metric]), "lower" if lower else "higher")
-    gen = os.path.join(res, "generalization.json")
     if os.path.exists(gen):
         for metric, v in sorted(metrics_of(gen).items()):
             if is_generalization_headline(metric) and finite(v):

@@ -441,6 +441,14 @@ std::string results_markdown(const std::vector<Result>& results, const Options& 
         "truth.\n\n";
   md << "Metric names in the JSON are snake_case with the SI unit as suffix and are stable once "
         "published; `paper` holds the paper's (or a published) figure where one exists.\n\n";
+  md << "**The figure baseline.** `results/baseline.json` holds the best measured value of every "
+        "headline figure (the goals table's on each plant, and the generalization's medians, worsts and "
+        "failure counts); the CTest test `exc_bench_figure_baseline` fails when a figure here is worse "
+        "than its baseline (by more than 3 %, another build's rounding) unless `results/trades.json` "
+        "records the trade (figure, from, to, and what was traded for what), and when a figure got "
+        "better without being locked in. After `exc-bench all`, lock the figures in with `python3 "
+        "test/bench/check_figure_baseline.py docs --update`."
+        "\n\n";
 
   if (!plants.empty()) md << goals_markdown(plants);
 
