@@ -128,6 +128,9 @@ std::int64_t monotonic_ns() noexcept;
 void print_result(const Result& r);
 /// The object of DESIGN.md: {"experiment","plant","seed","metrics","paper"} (+ "machine").
 std::string result_json(const Result& r);
+/// `text` with the temporary directory written as $TMPDIR/ and the working directory's files
+/// relative to it: what files under --out (committed as docs/) say of paths.
+std::string portable_paths(std::string text);
 void write_text_file(const std::string& path, const std::string& text);
 /// Writes every trace of r to dir/<name>.trace.json.
 void write_traces(const Result& r, const std::string& dir);

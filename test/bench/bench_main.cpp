@@ -282,7 +282,7 @@ void save_outputs(const Result& r, const Options& o, bool plot) {
   if (!o.json_file.empty()) write_text_file(o.json_file, result_json(r));
   if (!o.out_dir.empty()) {
     const std::string dir = o.out_dir + "/results";
-    write_text_file(dir + "/" + r.experiment + ".json", result_json(r));
+    write_text_file(dir + "/" + r.experiment + ".json", portable_paths(result_json(r)));
     write_traces(r, dir);
     if (plot && !r.plots.empty()) run_plot_script(dir, {r.experiment});
   }
@@ -312,7 +312,7 @@ PlantResults run_on_plant(const Command& base, const std::string& plant, bool du
       std::cerr << " " << fmt(r.wall_time_s, 1) << " s\n";
       if (!out_dir.empty()) {
         const std::string dir = out_dir + "/results/plants/" + sanitize_plant(plant);
-        write_text_file(dir + "/" + r.experiment + ".json", result_json(r));
+        write_text_file(dir + "/" + r.experiment + ".json", portable_paths(result_json(r)));
       }
       if (pr.machine.empty() && !o.nominal_machine_file.empty()) pr.machine = o.machine_file;
       pr.results.push_back(std::move(r));
@@ -427,7 +427,7 @@ int run_all(Options o, const Command& c, bool duration_given) {
     failed += static_cast<int>(plants.back().failed.size());
   }
   const double total = static_cast<double>(monotonic_ns() - t0) * 1e-9;
-  write_text_file(o.out_dir + "/RESULTS.md", results_markdown(results, o, total, plants));
+  write_text_file(o.out_dir + "/RESULTS.md", portable_paths(results_markdown(results, o, total, plants)));
   std::cerr << "exc-bench: wrote " << o.out_dir << "/RESULTS.md (" << fmt(total, 1) << " s)\n";
   return failed == 0 ? 0 : 1;
 }

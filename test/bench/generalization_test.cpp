@@ -4,6 +4,7 @@
 // installer's nominal file with the boom sensor's source address mistyped (a wiring error the
 // commissioning must stop on, not work around).
 #include <gtest/gtest.h>
+#include <filesystem>
 
 #include <algorithm>
 #include <cmath>
@@ -195,6 +196,25 @@ TEST(Generalization, EveryHeadlineFigureHasItsMetrics) {
     }
   }
   EXPECT_EQ(metric(r, "gen_task_failures"), 0);
+}
+
+}  // namespace
+}  // namespace exc::bench
+
+namespace exc::bench {
+namespace {
+
+TEST(BenchOutput, CommittedFilesNameNoPathOfTheMachineThatRanTheBench) {
+  const std::string tmp = std::filesystem::temp_directory_path().string();
+  const std::string cwd = std::filesystem::current_path().string();
+  const std::string text = "plant " + cwd + "/sim/plants/ze205e.yaml, machine " + tmp +
+                           "/excavatord-commission/0123.yaml; elsewhere /opt/x.yaml";
+  const std::string out = portable_paths(text);
+  EXPECT_EQ(out.find(cwd + "/"), std::string::npos) << out;
+  EXPECT_EQ(out.find(tmp + "/"), std::string::npos) << out;
+  EXPECT_NE(out.find("plant sim/plants/ze205e.yaml"), std::string::npos) << out;
+  EXPECT_NE(out.find("machine $TMPDIR/excavatord-commission/0123.yaml"), std::string::npos) << out;
+  EXPECT_NE(out.find("/opt/x.yaml"), std::string::npos) << out;  // not the checkout's: as it was
 }
 
 }  // namespace

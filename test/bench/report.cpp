@@ -196,6 +196,23 @@ std::string result_json(const Result& r) {
   return j.dump(2) + "\n";
 }
 
+std::string portable_paths(std::string text) {
+  // Files under --out are committed (docs/): they name the checkout's files relative to it and the
+  // commission cache as $TMPDIR, never a path of the machine that ran the bench.
+  auto replace_all = [&](std::string from, const std::string& to) {
+    if (from.empty() || from == "/") return;
+    if (from.back() != '/') from += '/';
+    for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+      text.replace(at, from.size(), to);
+  };
+  std::error_code ec;
+  const std::filesystem::path tmp = std::filesystem::temp_directory_path(ec);
+  if (!ec) replace_all(tmp.string(), "$TMPDIR/");
+  const std::filesystem::path cwd = std::filesystem::current_path(ec);
+  if (!ec) replace_all(cwd.string(), "");
+  return text;
+}
+
 void write_text_file(const std::string& path, const std::string& text) {
   const std::filesystem::path p(path);
   if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
@@ -217,7 +234,7 @@ void write_traces(const Result& r, const std::string& dir) {
         column.push_back(std::isfinite(v) ? json_number(six_digits(v)) : json_number(v));
       j["columns"][name] = std::move(column);
     }
-    write_text_file(dir + "/" + t.name + ".trace.json", j.dump() + "\n");
+    write_text_file(dir + "/" + t.name + ".trace.json", portable_paths(j.dump() + "\n"));
   }
 }
 
