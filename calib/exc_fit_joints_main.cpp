@@ -40,6 +40,62 @@
 
 namespace {
 
+// What the two collect commands (sweeps, valve timing) share: the outputs-over-inputs rule, the
+// joints named on the command line, the --resume read of the partial file, and the save of what
+// was collected (complete: --out; stopped: the partial file the next --resume continues).
+
+// False (the reason printed) when an output would overwrite an input.
+bool collect_outputs_allowed(const std::string& machine_file, const std::string& key_file,
+                             const std::string& out, const std::string& partial) {
+  try {
+    exc::calib::refuse_outputs_over_inputs(
+        {{"the machine file (--machine)", machine_file}, {"the key (--key)", key_file}},
+        {{"--out", out}, {"the partial file", partial}});
+    return true;
+  } catch (const exc::calib::OutputError& e) {
+    std::cerr << "exc-fit-joints: " << e.what() << "; nothing written\n";
+    return false;
+  }
+}
+
+std::array<bool, 3> joint_mask(const std::vector<std::string>& joints) {
+  static constexpr const char* kNames[3] = {"boom", "stick", "bucket"};
+  std::array<bool, 3> mask{false, false, false};
+  for (const std::string& j : joints)
+    for (std::size_t k = 0; k < 3; ++k)
+      if (j == kNames[k]) mask[k] = true;
+  return mask;
+}
+
+// --resume: the partial file's data and the run numbers it holds; false (said why) when there is none.
+template <class Data, class Load, class Runs, class DoneRuns>
+bool resume_partial(const std::string& partial, Load load, Runs runs, std::optional<Data>& resumed,
+                    DoneRuns& done_runs) {
+  if (!std::filesystem::exists(partial)) {
+    std::cerr << "exc-fit-joints: --resume: " << partial << " does not exist (nothing to continue)\n";
+    return false;
+  }
+  resumed = load(partial);
+  done_runs = runs(*resumed);
+  std::cout << "resume: " << resumed->samples.size() << " samples, " << done_runs.size() << " runs from "
+            << partial << "\n";
+  return true;
+}
+
+// Writes the collected CSV atomically; false (said why) when it could not.
+bool save_collected(bool complete, bool resumed, const std::string& out, const std::string& partial,
+                    const std::string& csv) {
+  try {
+    exc::calib::PreparedFile f(complete ? out : partial, csv);
+    f.commit();
+    if (complete && resumed) std::filesystem::remove(partial);
+    return true;
+  } catch (const std::system_error& e) {
+    std::cerr << "exc-fit-joints: " << e.what() << "\n";
+    return false;
+  }
+}
+
 struct CollectArgs {
   std::string machine_file, out, key_file, client_id = "exc-fit-joints", lcm_url = exc::lcm::kDefaultUrl;
   std::vector<std::string> joints{"boom", "stick", "bucket"};
@@ -51,31 +107,14 @@ struct CollectArgs {
 int collect(CollectArgs a) {
   using namespace exc;
   const std::string partial = a.out + ".partial";
-  try {
-    calib::refuse_outputs_over_inputs(
-        {{"the machine file (--machine)", a.machine_file}, {"the key (--key)", a.key_file}},
-        {{"--out", a.out}, {"the partial file", partial}});
-  } catch (const calib::OutputError& e) {
-    std::cerr << "exc-fit-joints: " << e.what() << "; nothing written\n";
-    return 2;
-  }
+  if (!collect_outputs_allowed(a.machine_file, a.key_file, a.out, partial)) return 2;
   const core::MachineConfig machine = core::load_machine_config(a.machine_file);
-  a.o.joints = {false, false, false};
-  static constexpr const char* kNames[3] = {"boom", "stick", "bucket"};
-  for (const std::string& j : a.joints)
-    for (std::size_t k = 0; k < 3; ++k)
-      if (j == kNames[k]) a.o.joints[k] = true;
+  a.o.joints = joint_mask(a.joints);
   std::optional<calib::SweepData> resumed;
-  if (a.resume) {
-    if (!std::filesystem::exists(partial)) {
-      std::cerr << "exc-fit-joints: --resume: " << partial << " does not exist (nothing to continue)\n";
-      return 1;
-    }
-    resumed = calib::load_sweep_data(partial);
-    a.o.done_runs = calib::runs_in(*resumed);
-    std::cout << "resume: " << resumed->samples.size() << " samples, " << a.o.done_runs.size()
-              << " runs from " << partial << "\n";
-  }
+  if (a.resume && !resume_partial(
+                      partial, [](const std::string& f) { return calib::load_sweep_data(f); },
+                      [](const calib::SweepData& d) { return calib::runs_in(d); }, resumed, a.o.done_runs))
+    return 1;
   calib::LcmSession session = calib::open_lcm_link(a.key_file, a.lcm_url, a.client_id);
   calib::LcmMachineLink& link = *session.link;
   std::cout << "collect: sweeps through " << link.describe() << "\n" << std::flush;
@@ -84,14 +123,7 @@ int collect(CollectArgs a) {
         std::cout << line << "\n" << std::flush;
       });
   const calib::SweepData data = resumed ? calib::append_sweeps(*resumed, r.data) : r.data;
-  try {
-    calib::PreparedFile f(r.complete ? a.out : partial, calib::to_csv(data));
-    f.commit();
-    if (r.complete && resumed) std::filesystem::remove(partial);
-  } catch (const std::system_error& e) {
-    std::cerr << "exc-fit-joints: " << e.what() << "\n";
-    return 3;
-  }
+  if (!save_collected(r.complete, resumed.has_value(), a.out, partial, calib::to_csv(data))) return 3;
   // The seconds of motion as the fit counts them (what provenance.joint_model records), from the
   // data just written; the seconds with a duty applied are more (runs in the dead zone, stops).
   std::array<double, 3> duty_s{};
@@ -175,31 +207,15 @@ struct TimingArgs {
 int collect_timing(TimingArgs a) {
   using namespace exc;
   const std::string partial = a.out + ".partial";
-  try {
-    calib::refuse_outputs_over_inputs(
-        {{"the machine file (--machine)", a.machine_file}, {"the key (--key)", a.key_file}},
-        {{"--out", a.out}, {"the partial file", partial}});
-  } catch (const calib::OutputError& e) {
-    std::cerr << "exc-fit-joints: " << e.what() << "; nothing written\n";
-    return 2;
-  }
+  if (!collect_outputs_allowed(a.machine_file, a.key_file, a.out, partial)) return 2;
   const core::MachineConfig machine = core::load_machine_config(a.machine_file);
-  a.o.joints = {false, false, false};
-  static constexpr const char* kNames[3] = {"boom", "stick", "bucket"};
-  for (const std::string& j : a.joints)
-    for (std::size_t k = 0; k < 3; ++k)
-      if (j == kNames[k]) a.o.joints[k] = true;
+  a.o.joints = joint_mask(a.joints);
   std::optional<calib::TimingData> resumed;
-  if (a.resume) {
-    if (!std::filesystem::exists(partial)) {
-      std::cerr << "exc-fit-joints: --resume: " << partial << " does not exist (nothing to continue)\n";
-      return 1;
-    }
-    resumed = calib::load_timing_data(partial);
-    a.o.done_runs = calib::timing_runs_in(*resumed);
-    std::cout << "resume: " << resumed->samples.size() << " samples, " << a.o.done_runs.size()
-              << " runs from " << partial << "\n";
-  }
+  if (a.resume &&
+      !resume_partial(
+          partial, [](const std::string& f) { return calib::load_timing_data(f); },
+          [](const calib::TimingData& d) { return calib::timing_runs_in(d); }, resumed, a.o.done_runs))
+    return 1;
   calib::LcmSession session = calib::open_lcm_link(a.key_file, a.lcm_url, a.client_id);
   calib::LcmMachineLink& link = *session.link;
   std::cout << "collect-timing: through " << link.describe() << "\n" << std::flush;
@@ -208,14 +224,7 @@ int collect_timing(TimingArgs a) {
         std::cout << line << "\n" << std::flush;
       });
   const calib::TimingData data = resumed ? calib::append_timing(*resumed, r.data) : r.data;
-  try {
-    calib::PreparedFile f(r.complete ? a.out : partial, calib::to_csv(data));
-    f.commit();
-    if (r.complete && resumed) std::filesystem::remove(partial);
-  } catch (const std::system_error& e) {
-    std::cerr << "exc-fit-joints: " << e.what() << "\n";
-    return 3;
-  }
+  if (!save_collected(r.complete, resumed.has_value(), a.out, partial, calib::to_csv(data))) return 3;
   std::cout << std::fixed << std::setprecision(1) << "seconds with a duty applied: boom " << r.motion_s[0]
             << " s, stick " << r.motion_s[1] << " s, bucket " << r.motion_s[2] << " s (" << r.runs
             << " runs, " << r.seconds << " s in all)\n";

@@ -150,7 +150,7 @@ struct Goal {
   std::string metric;
   double bound = 0.0;
   bool at_most = true;  ///< metric <= bound (else >= bound)
-  std::string issue;    ///< e.g. "#11"
+  std::string issue;    ///< the goal set it belongs to, e.g. "control"
 };
 
 /// The issues' goals, in the order of the table.

@@ -474,7 +474,7 @@ Result run_plant_realism(const Options& o) {
       "pressures are the joint's lowest and highest over the drive and the stop (and over every stroke). "
       "Drift: 30 s at zero duty from "
       "the initial pose. "
-      "Ranges: shared/reference/plant-parameters.md and docs/PLANT.md (sources beside each row).";
+      "Ranges: docs/PLANT.md (sources beside each row).";
   r.notes.push_back(
       "The dead-zone and hysteresis figures include what a ramp test on a machine includes: the spool's "
       "lag (2 %/s x ~0.1 s = 0.2 % of duty) and the flow needed to reach 0.002 rad/s; the plant's "

@@ -168,7 +168,8 @@ Result run_safety_latency(const Options& o) {
       " ms control cycle. *Daemon neutral*: the "
       "first cycle whose command has all duties zero; *PLC applied neutral*: the first 1 ms plant step at "
       "which the valve duty the plant applies is zero (the PLC acts on a frame at the next plant step). "
-      "Bounds are the worst cases that DESIGN.md's rules allow with this plant's timing (sensor period " +
+      "Bounds are the worst cases that the safety rules (docs/SAFETY.md) allow with this plant's timing "
+      "(sensor period " +
       fmt_ms(sensor_period, 0) + " ms, CAN delay " + fmt_ms(can_delay, 0) + " ms, PLC status every " +
       fmt_ms(status_period, 0) + " ms, PLC watchdog " + fmt_ms(watchdog, 0) +
       " ms). The paper reports no safety timings; the rules are the product's own (DESIGN.md \"Safety\").";

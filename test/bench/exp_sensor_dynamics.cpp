@@ -33,8 +33,8 @@ struct Variant {
 constexpr std::array<Variant, 3> kVariants{{
     {"fused", "fused accelerometer + gyro (default)", sim::InclinometerModel::kFused, 0.9},
     {"plain", "plain accelerometer (no gyro)", sim::InclinometerModel::kAccelerometer, 0.0},
-    {"before", "before issue 9 (accelerometer, compensation 0.9)", sim::InclinometerModel::kAccelerometer,
-     0.9},
+    {"before", "the earlier sensor model (accelerometer, compensation 0.9)",
+     sim::InclinometerModel::kAccelerometer, 0.9},
 }};
 
 // Schedule of the open-loop boom test [s]. The up and down phases stay clear of the boom's stroke
@@ -298,8 +298,8 @@ Result run_sensor_dynamics(const Options& o) {
     r.metric(n + "_bucket_omega_rms_error_rad_s", w[2]);
     vel.rows.push_back({v.label, fmt(w[0], 3), fmt(w[1], 3), fmt(w[2], 3)});
   }
-  boom.rows.push_back({"issue 9 report (before)", "1.3 - 3.8", "", "~10", "", "3.2 - 3.8", ""});
-  vel.rows.push_back({"issue 9 report (before)", "0.12", "0.08", "0.26"});
+  boom.rows.push_back({"reported for the earlier model", "1.3 - 3.8", "", "~10", "", "3.2 - 3.8", ""});
+  vel.rows.push_back({"reported for the earlier model", "0.12", "0.08", "0.26"});
   vel.rows.push_back(
       {"true RMS rate (this run)", fmt(true_rms[0], 3), fmt(true_rms[1], 3), fmt(true_rms[2], 3)});
   r.paper_value("before_boom_start_wrong_way_min_rad", 1.3 * kDeg);

@@ -151,7 +151,8 @@ Result run_stroke_times(const Options& o) {
       "writes itself (open-loop: the daemon's soft limits would stop short of the stops), one cylinder at "
       "a time so the pump is not shared. Time from the first full-duty frame until the cylinder is within "
       "1 % of its stroke from the end, dead time and spool lag included. Published figures: "
-      "shared/reference/plant-parameters.md (CAT 323F and Hyundai R300LC-9S full-stroke times). The class "
+      "the manufacturers' full-stroke times of the CAT 323F and the Hyundai R300LC-9S (ranges in "
+      "docs/PLANT.md). The class "
       "range is the 20 t class span quoted with them (boom up 3-4.5 s, stick 2.5-4 s) widened to both "
       "machines' figures, or for the other rows the span between the two machines.";
   r.notes.push_back(

@@ -255,7 +255,7 @@ Result run_trajectory(const Options& o) {
   r.paper_value("line_vertical_max_tip_error_m", 0.05);
   r.tables.push_back(t);
   r.notes.push_back(
-      "Goals (issue 11): lines <= 2 cm, letters <= 3 cm max tip error (paper: 5 cm on lines). The absolute "
+      "Goals: lines <= 2 cm, letters <= 3 cm max tip error (paper: 5 cm on lines). The absolute "
       "error "
       "includes the machine file's arm-model tip error (the path is placed by the machine file's forward "
       "kinematics, the truth is the plant's); the relative column compares displacements from the start.");

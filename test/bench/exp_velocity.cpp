@@ -368,7 +368,7 @@ Result run_velocity(const Options& o) {
 
   r.metric("loop_compute_p99_s", quantile(compute, 0.99));
   r.notes.push_back(
-      "Goals (issue 11): FF-PID mean error <= 0.025 (steps) / 0.03 (periodic) rad/s, ordering FF-PID < PID < "
+      "Goals: FF-PID mean error <= 0.025 (steps) / 0.03 (periodic) rad/s, ordering FF-PID < PID < "
       "FF on every joint, settling <= 0.4 s. `ordering_ffpid_pid_ff_count` counts the joint x signal cases "
       "(of 6) where the ordering holds. `loop_compute_p99_s`: the daemon's cycle() compute time, timed "
       "around the call, over every cycle of this experiment; settling time n/a = not within 5 % "

@@ -266,42 +266,43 @@ bool run_plot_script(const std::string& results_dir, const std::vector<std::stri
 }
 
 const std::vector<Goal>& goals() {
-  // From the issues' figure tables (calibration #10, control #11, dig and grade #13).
+  // The goals of the calibration, control and earthmoving figures (docs/CALIBRATION.md, docs/CONTROL.md,
+  // docs/TASKS.md).
   static const std::vector<Goal> list = {
-      {"calibration", "l1_error_m", 0.01, true, "#10"},
-      {"calibration", "l2_error_m", 0.01, true, "#10"},
-      {"calibration", "alpha1_error_deg", 0.2, true, "#10"},
-      {"calibration", "alpha2_error_deg", 0.2, true, "#10"},
-      {"calibration", "alpha3_error_deg", 0.5, true, "#10"},
-      {"calibration", "tip_error_mean_m", 0.015, true, "#10"},
-      {"calibration", "poses_used", 12, true, "#10"},
-      {"joint_model", "pwm_error_p95", 0.01, true, "#10"},
-      {"joint_model", "sweep_seconds_per_joint", 180, true, "#10"},
-      {"estimator", "boom_omega_rms_error_rad_s", 0.03, true, "#11"},
-      {"estimator", "stick_omega_rms_error_rad_s", 0.03, true, "#11"},
-      {"estimator", "bucket_omega_rms_error_rad_s", 0.05, true, "#11"},
-      {"estimator", "boom_omega_lag_s", 0.025, true, "#11"},
-      {"estimator", "stick_omega_lag_s", 0.025, true, "#11"},
-      {"estimator", "bucket_omega_lag_s", 0.025, true, "#11"},
-      {"velocity", "ffpid_boom_mean_abs_error_steps_rad_s", 0.025, true, "#11"},
-      {"velocity", "ffpid_stick_mean_abs_error_steps_rad_s", 0.025, true, "#11"},
-      {"velocity", "ffpid_bucket_mean_abs_error_steps_rad_s", 0.025, true, "#11"},
-      {"velocity", "ffpid_boom_mean_abs_error_periodic_rad_s", 0.03, true, "#11"},
-      {"velocity", "ffpid_stick_mean_abs_error_periodic_rad_s", 0.03, true, "#11"},
-      {"velocity", "ffpid_bucket_mean_abs_error_periodic_rad_s", 0.03, true, "#11"},
-      {"velocity", "ordering_ffpid_pid_ff_count", 6, false, "#11"},
-      {"velocity", "ffpid_stick_settling_time_s", 0.4, true, "#11"},
-      {"trajectory", "line_horizontal_max_tip_error_m", 0.02, true, "#11"},
-      {"trajectory", "line_vertical_max_tip_error_m", 0.02, true, "#11"},
-      {"trajectory", "letters_max_tip_error_m", 0.03, true, "#11"},
-      {"teleop", "rectangle_mean_tip_error_m", 0.015, true, "#11"},
-      {"bucket_lock", "bucket_lock_slow_mean_error_deg", 0.5, true, "#11"},
-      {"bucket_lock", "bucket_lock_fast_mean_error_deg", 1.5, true, "#11"},
-      {"", "loop_compute_p99_s", 20e-6, true, "#11"},
-      {"dig", "dig_cycle_time_s", 12, true, "#13"},
-      {"dig", "dig_bucket_fill_fraction", 0.8, false, "#13"},
-      {"grade", "grade_rms_deviation_m", 0.015, true, "#13"},
-      {"grade", "grade_max_deviation_m", 0.03, true, "#13"},
+      {"calibration", "l1_error_m", 0.01, true, "calibration"},
+      {"calibration", "l2_error_m", 0.01, true, "calibration"},
+      {"calibration", "alpha1_error_deg", 0.2, true, "calibration"},
+      {"calibration", "alpha2_error_deg", 0.2, true, "calibration"},
+      {"calibration", "alpha3_error_deg", 0.5, true, "calibration"},
+      {"calibration", "tip_error_mean_m", 0.015, true, "calibration"},
+      {"calibration", "poses_used", 12, true, "calibration"},
+      {"joint_model", "pwm_error_p95", 0.01, true, "calibration"},
+      {"joint_model", "sweep_seconds_per_joint", 180, true, "calibration"},
+      {"estimator", "boom_omega_rms_error_rad_s", 0.03, true, "control"},
+      {"estimator", "stick_omega_rms_error_rad_s", 0.03, true, "control"},
+      {"estimator", "bucket_omega_rms_error_rad_s", 0.05, true, "control"},
+      {"estimator", "boom_omega_lag_s", 0.025, true, "control"},
+      {"estimator", "stick_omega_lag_s", 0.025, true, "control"},
+      {"estimator", "bucket_omega_lag_s", 0.025, true, "control"},
+      {"velocity", "ffpid_boom_mean_abs_error_steps_rad_s", 0.025, true, "control"},
+      {"velocity", "ffpid_stick_mean_abs_error_steps_rad_s", 0.025, true, "control"},
+      {"velocity", "ffpid_bucket_mean_abs_error_steps_rad_s", 0.025, true, "control"},
+      {"velocity", "ffpid_boom_mean_abs_error_periodic_rad_s", 0.03, true, "control"},
+      {"velocity", "ffpid_stick_mean_abs_error_periodic_rad_s", 0.03, true, "control"},
+      {"velocity", "ffpid_bucket_mean_abs_error_periodic_rad_s", 0.03, true, "control"},
+      {"velocity", "ordering_ffpid_pid_ff_count", 6, false, "control"},
+      {"velocity", "ffpid_stick_settling_time_s", 0.4, true, "control"},
+      {"trajectory", "line_horizontal_max_tip_error_m", 0.02, true, "control"},
+      {"trajectory", "line_vertical_max_tip_error_m", 0.02, true, "control"},
+      {"trajectory", "letters_max_tip_error_m", 0.03, true, "control"},
+      {"teleop", "rectangle_mean_tip_error_m", 0.015, true, "control"},
+      {"bucket_lock", "bucket_lock_slow_mean_error_deg", 0.5, true, "control"},
+      {"bucket_lock", "bucket_lock_fast_mean_error_deg", 1.5, true, "control"},
+      {"", "loop_compute_p99_s", 20e-6, true, "control"},
+      {"dig", "dig_cycle_time_s", 12, true, "dig and grade"},
+      {"dig", "dig_bucket_fill_fraction", 0.8, false, "dig and grade"},
+      {"grade", "grade_rms_deviation_m", 0.015, true, "dig and grade"},
+      {"grade", "grade_max_deviation_m", 0.03, true, "dig and grade"},
   };
   return list;
 }
@@ -362,15 +363,15 @@ std::string goal_cell(const Goal& g, double v) {
 std::string goals_markdown(const std::vector<PlantResults>& plants) {
   std::ostringstream md;
   md << "## Goals across plants\n\n"
-        "The issues' goals (goals to reach and report, not test thresholds), measured on the main plant "
+        "The goals (goals to reach and report, not test thresholds), measured on the main plant "
         "and again on each further plant of `exc-bench all --plants`. Every plant is *commissioned* first "
         "(`exc-bench commission`: both calibration procedures through the in-process daemon, then solve and "
         "fit), so each column is the figure a user gets from the machine file the calibration tools "
         "produced, judged against that plant's truth; `family:N` plants are generated members of the plant "
         "family that nobody tuned for. `loop_compute_p99_s` is the worst over the experiments that report "
-        "it. A missed goal is reported as missed; the sections below and the issues' notes say why.\n\n";
+        "it. A missed goal is reported as missed; the sections below say why.\n\n";
   Table t;
-  t.header = {"metric", "issue", "goal", "paper"};
+  t.header = {"metric", "goal set", "goal", "paper"};
   for (const PlantResults& p : plants) t.header.push_back(p.plant);
   int met = 0;
   int measured = 0;
