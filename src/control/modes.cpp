@@ -72,7 +72,7 @@ const char* to_string(Fault f) noexcept {
     case Fault::kInvalidRequest:
       return "command requested a mode it may not select";
     case Fault::kOverrun:
-      return "control loop overrun: consecutive cycles missed";
+      return "control loop overrun: command later than the PLC deadline";
     case Fault::kBusOff:
       return "CAN bus-off";
     case Fault::kClockError:
@@ -117,6 +117,10 @@ const char* describe_fault(Fault f, int joint, double value, double limit, char*
   const bool sensor = joint >= 0 && joint <= 3;
   const bool link = joint >= 0 && joint <= 2;
   switch (f) {
+    case Fault::kOverrun:
+      if (!has_value || !has_limit) break;
+      std::snprintf(buf, size, "loop overrun: no command for %s (PLC deadline %s)", age, lim);
+      return buf;
     case Fault::kSensorMissing:
       if (!sensor) break;
       std::snprintf(buf, size, "%s inclinometer missing: never heard since start-up", who);

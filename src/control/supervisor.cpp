@@ -51,7 +51,8 @@ const char* validate(const SupervisorConfig& c) noexcept {
   if (!positive_finite(c.plc_enable_timeout_s))
     return "supervisor: plc_enable_timeout_s must be finite and > 0";
   if (!positive_finite(c.cycle_period_s)) return "supervisor: cycle_period_s must be finite and > 0";
-  if (c.consecutive_overruns_fault < 1) return "supervisor: consecutive_overruns_fault must be >= 1";
+  if (!positive_finite(c.command_deadline_s) || !(c.command_deadline_s > c.cycle_period_s))
+    return "supervisor: command_deadline_s (plc.watchdog_s) must be finite and longer than the period";
   if (!c.plausible_range.lower.allFinite() || !c.plausible_range.upper.allFinite() ||
       !(c.plausible_range.lower.array() < c.plausible_range.upper.array()).all()) {
     return "supervisor: plausible_range must be finite with lower < upper for every joint";
@@ -69,12 +70,12 @@ SupervisorConfig supervisor_config_from(const core::MachineConfig& m, double pla
     c.sensor_period_s[i] = m.sensors.sensor[i].period_s;
   c.sensor_stale_periods = m.safety.sensor_stale_periods;
   c.teleop_timeout_s = m.safety.teleop_timeout_s;
-  c.consecutive_overruns_fault = m.safety.consecutive_overruns_fault;
   c.max_plausible_rate_rad_s = m.safety.max_sensor_rate_rad_s;
   c.frozen_time_s = m.safety.frozen_time_s;
   c.max_jump_rad = m.safety.max_jump_rad;
   c.misreading_time_s = m.safety.misreading_time_s;
   c.plc_status_timeout_s = m.plc.status_timeout_s;
+  c.command_deadline_s = m.plc.watchdog_s;
   c.cycle_period_s = m.plc.command_period_s;
   c.plausible_range.lower = m.limits.joints.lower.array() - plausible_margin_rad;
   c.plausible_range.upper = m.limits.joints.upper.array() + plausible_margin_rad;
@@ -130,7 +131,11 @@ Supervisor::Condition Supervisor::evaluate_conditions(const core::EstimatedState
   if (plc_fresh && (in.plc.state == PlcState::kEStop || in.plc.estop_input)) add(Fault::kPlcEStop, kNoJoint);
   if (plc_fresh && in.plc.operator_lever) add(Fault::kOperatorOverride, kNoJoint);
   if (in.bus_off) add(Fault::kBusOff, kNoJoint);
-  if (in.consecutive_overruns >= config_.consecutive_overruns_fault) add(Fault::kOverrun, kNoJoint);
+  // The PLC's watchdog neutralises the valves when no command frame reaches it within its deadline;
+  // a loop that stood still that long latches here too (a single slow cycle within it does not).
+  if (static_cast<double>(in.command_gap_ns) / kNsPerS > config_.command_deadline_s) {
+    add(Fault::kOverrun, kNoJoint, static_cast<double>(in.command_gap_ns) / kNsPerS, config_.command_deadline_s);
+  }
   if (!plc_fresh) add(Fault::kPlcStatusStale, kNoJoint);
   if (plc_fresh && !in.plc.key_on) add(Fault::kPlcKeyOff, kNoJoint);
 

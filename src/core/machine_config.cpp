@@ -403,8 +403,10 @@ void describe_machine(V& v, MachineConfig& c) {
            config::kOptional);
     v.real("teleop_timeout_s", c.safety.teleop_timeout_s, open_closed(0, 10, kSeconds),
            "teleop command too old -> stop");
+    // Retired (no rule reads it): optional so that files without it load, still validated so
+    // that a file carrying it loads as before.
     v.integer("consecutive_overruns_fault", c.safety.consecutive_overruns_fault, 1, 1000,
-              "missed cycles in a row -> fault");
+              "retired, no effect (the loop faults on plc.watchdog_s)", config::kOptional);
   });
   v.section("plc", "PLC link (PGN 0xFF10 command, 0xFF11 status)", [&] {
     v.address("source_address", c.plc.source_address, "the PLC's J1939 source address");
@@ -417,6 +419,9 @@ void describe_machine(V& v, MachineConfig& c) {
            "command frame period = control period (well inside the PLC's 50 ms watchdog)");
     v.real("status_timeout_s", c.plc.status_timeout_s, open_closed(0, 10, kSeconds),
            "no status this long -> fault");
+    // Optional so that files written before the key load (with the default, the PLC's 50 ms).
+    v.real("watchdog_s", c.plc.watchdog_s, closed(0.005, 1, kSeconds),
+           "the PLC's command watchdog: commands further apart -> fault", config::kOptional);
   });
   v.section(
       "velocity_estimate", "the joint velocity estimate control feeds back",

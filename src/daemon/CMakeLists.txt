@@ -14,6 +14,7 @@ add_library(exc_daemon STATIC
   notify.cpp
   options.cpp
   pacer.cpp
+  plant_thread_bus.cpp
   plc_link.cpp
   sensor_frontend.cpp
 )

@@ -160,7 +160,10 @@ void ControlLoop::drain_bus() noexcept {
     for (std::size_t i = 0; i < n; ++i) {
       const can::CanFrame& f = rx_[i];
       ++counts_.frames_rx;
-      if (frontend_.handle(f, estimator_, &kalman_)) continue;
+      if (frontend_.handle(f, estimator_, &kalman_)) {
+        newest_sensor_arrival_ns_ = std::max(newest_sensor_arrival_ns_, f.timestamp_ns);
+        continue;
+      }
       if (plc_.handle(f)) continue;
       ++counts_.frames_unknown;
     }
@@ -196,6 +199,8 @@ void ControlLoop::note_sensor_age(std::int64_t send_ns) noexcept {
     age_.newest_ns = 0;
     return;
   }
+  rt_.sensor_to_command.add(age_.newest_ns);
+  rt_.sensor_to_command_oldest.add(age_.oldest_ns);
   ++counts_.age_cycles;
   counts_.age_oldest_sum_ns += age_.oldest_ns;
   counts_.age_newest_sum_ns += age_.newest_ns;
@@ -347,7 +352,10 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   // Bus-off, or the bus refusing our command frames cycle after cycle: either way the PLC no longer
   // hears us, so stop (and let its watchdog, which is already counting, do the rest).
   in.bus_off = bus_.state() == can::BusState::kBusOff || tx_failure_streak_ >= kTxFailuresFault;
-  in.consecutive_overruns = pacer.consecutive_overruns;
+  // The PLC's deadline: how long since the previous command frame left (in the loop's clock: the
+  // bus's time, CLOCK_MONOTONIC on the machine). The start-up neutral does not count: the PLC is
+  // neutral then whatever it hears.
+  in.command_gap_ns = have_sent_ ? now_ns - last_send_ns_ + pacer.stall_ns : 0;
   in.control_epoch = control_epoch_;
   const control::SupervisorOutput& sup = supervisor_.update(est, in);
   if (sup.fault != control::Fault::kNone && sup.fault != last_fault_) ++counts_.faults;
@@ -365,7 +373,11 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   kalman_.command(duty_, now_ns);  // the process model's input: the duty as it leaves
   // The loop's clock is the bus's (sample stamps are in it); within the cycle it stands still, so
   // the compute so far is added: the frame leaves that much after now_ns.
-  note_sensor_age(now_ns + (monotonic_ns() - cycle_start));
+  const std::int64_t send_ns = now_ns + (monotonic_ns() - cycle_start);
+  note_sensor_age(send_ns);
+  if (newest_sensor_arrival_ns_ > 0) rt_.arrival_to_command.add(send_ns - newest_sensor_arrival_ns_);
+  last_send_ns_ = send_ns;
+  have_sent_ = true;
   if (bus_.send(cmd) == can::IoStatus::kOk) {
     tx_failure_streak_ = 0;
   } else {
@@ -375,7 +387,7 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   // The watchdog's health check: on time and still on the bus. A latched fault is not
   // unhealthy: the daemon is doing its job holding the valves neutral, and a restart would not
   // help; a daemon that cannot reach the bus is, and systemd restarts it.
-  healthy_ = pacer.consecutive_overruns < machine_.safety.consecutive_overruns_fault &&
+  healthy_ = static_cast<double>(in.command_gap_ns) * 1e-9 <= machine_.plc.watchdog_s &&
              bus_.state() != can::BusState::kBusOff && tx_failure_streak_ < kTxFailuresFault;
 
   ++counts_.cycles;
@@ -400,6 +412,7 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   }
   const std::int64_t spent = monotonic_ns() - cycle_start;
   if (spent > counts_.max_cycle_ns) counts_.max_cycle_ns = spent;
+  rt_.compute.add(spent);
 }
 
 void ControlLoop::command_joint_velocity(const Eigen::Vector3d& omega_rad_s) noexcept {
@@ -514,8 +527,24 @@ void ControlLoop::fill_snapshot(std::int64_t now_ns, const PacerStats& pacer,
   std::array<char, 64> text{};  // the wire's fault_text holds 63 characters
   s.set_fault_text(control::describe_fault(shown, joint, value, limit, text.data(), text.size()));
   s.cycle_time_s = static_cast<double>(monotonic_ns() - cycle_start_ns) * 1e-9;
-  s.jitter_s = static_cast<double>(pacer.last_jitter_ns) * 1e-9;
-  s.overrun_count = pacer.overruns;
+  s.jitter_s = static_cast<double>(pacer.last_lateness_ns) * 1e-9;
+  s.overrun_count = pacer.late_cycles;
+  rt_.add_lateness(pacer.last_lateness_ns);
+  rt_.late_cycles = pacer.late_cycles;
+  s.lateness_histogram = rt_.lateness_classes;
+  s.lateness_max_s = static_cast<double>(rt_.lateness.max_ns()) * 1e-9;
+  s.arrival_to_command_s = newest_sensor_arrival_ns_ > 0
+                               ? static_cast<double>(last_send_ns_ - newest_sensor_arrival_ns_) * 1e-9
+                               : std::numeric_limits<double>::quiet_NaN();
+  s.sensor_to_command_s =
+      age_.valid ? static_cast<double>(age_.newest_ns) * 1e-9 : std::numeric_limits<double>::quiet_NaN();
+  // Percentiles scan the histograms' buckets (a few microseconds): once every 100 cycles.
+  if (seq_ % 100 == 1) {
+    s.lateness_p99_s = static_cast<double>(rt_.lateness.percentile_ns(0.99)) * 1e-9;
+    s.compute_p99_s = static_cast<double>(rt_.compute.percentile_ns(0.99)) * 1e-9;
+    s.arrival_to_command_p99_s = static_cast<double>(rt_.arrival_to_command.percentile_ns(0.99)) * 1e-9;
+    s.sensor_to_command_p99_s = static_cast<double>(rt_.sensor_to_command.percentile_ns(0.99)) * 1e-9;
+  }
   if (plc_.have_status()) {
     const can::PlcStatus& p = plc_.status();
     s.plc_state = static_cast<std::int8_t>(p.state);

@@ -46,6 +46,7 @@
 #include "exc/planning/tasks.hpp"
 #include "pacer.hpp"
 #include "plc_link.hpp"
+#include "rt_stats.hpp"
 #include "sensor_frontend.hpp"
 #include "task_runner.hpp"
 
@@ -192,9 +193,11 @@ class ControlLoop {
   [[nodiscard]] const LoopCounts& counts() const noexcept { return counts_; }
   /// The last cycle's sensor-to-command age.
   [[nodiscard]] const SensorCommandAge& sensor_command_age() const noexcept { return age_; }
+  /// The loop's own real-time measurements since construction (rt_stats.hpp).
+  [[nodiscard]] const RealtimeStats& realtime() const noexcept { return rt_; }
   [[nodiscard]] const PlcLink& plc() const noexcept { return plc_; }
   [[nodiscard]] const SensorFrontend& sensors() const noexcept { return frontend_; }
-  /// Healthy for the systemd watchdog: the loop runs on time and still reaches the bus.
+  /// Healthy for the systemd watchdog: its commands meet the PLC's deadline and reach the bus.
   [[nodiscard]] bool healthy() const noexcept { return healthy_; }
 
  private:
@@ -251,6 +254,10 @@ class ControlLoop {
   LoopCounts counts_;
   TaskRunner tasks_;  // after counts_ and modes_: it counts into the one and drives the other
   SensorCommandAge age_{};
+  RealtimeStats rt_{};
+  std::int64_t newest_sensor_arrival_ns_ = 0;  // receive stamp of the newest sensor frame routed
+  std::int64_t last_send_ns_ = 0;              // when the last cycle's command frame left
+  bool have_sent_ = false;                     // a cycle has sent a command frame
   std::array<std::uint64_t, core::kSensorCount> frames_at_cycle_{};  // sensor frames at the last cycle
   std::int64_t seq_ = 0;
   int tx_failure_streak_ = 0;  // command frames refused in a row

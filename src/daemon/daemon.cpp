@@ -28,6 +28,7 @@
 #include "loop_runner.hpp"
 #include "notify.hpp"
 #include "pacer.hpp"
+#include "plant_thread_bus.hpp"
 #include "realtime.hpp"
 
 namespace exc::daemon {
@@ -106,10 +107,31 @@ std::string status_line(const lcm::ArmStateSnapshot& s) {
   } else {
     line += "sensors: " + bad;
   }
+  // The loop's real-time figures since start (p99 refreshed once a second).
+  std::snprintf(buf, sizeof buf, "  late %lld (max %.1f ms) p99 lateness %.2f ms, arrival-to-command %.2f ms",
+                static_cast<long long>(s.overrun_count), 1e3 * s.lateness_max_s, 1e3 * s.lateness_p99_s,
+                1e3 * s.arrival_to_command_p99_s);
+  line += buf;
   line += "  ";
   line += s.fault_code != 0 ? s.fault_text.data() : "ok";
   line += "\n";
   return line;
+}
+
+// The plant thread's step: the simulator's own (exc-sim paces the same 1 ms).
+constexpr std::int64_t kPlantStepNs = 1'000'000;
+
+// The loop's real-time percentiles (rt_stats.hpp), for the summary: p50 / p99 / max in ms.
+std::string realtime_line(const RealtimeStats& r) {
+  auto fig = [](const char* name, const LatencyHistogram& h) {
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "%s %.3f / %.3f / %.3f", name, static_cast<double>(h.percentile_ns(0.5)) * 1e-6,
+                  static_cast<double>(h.percentile_ns(0.99)) * 1e-6, static_cast<double>(h.max_ns()) * 1e-6);
+    return std::string(buf);
+  };
+  return "real time p50 / p99 / max [ms]: " + fig("lateness", r.lateness) + ", compute " +
+         fig("", r.compute).substr(1) + ", arrival-to-command " + fig("", r.arrival_to_command).substr(1) +
+         ", sensor-to-command " + fig("", r.sensor_to_command).substr(1);
 }
 
 // The summary's verdict on each inclinometer at the end: "boom ok, stick never heard, ...".
@@ -211,7 +233,15 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
     err << "excavatord: bus '" << o.bus << "': " << e.what() << "\n";
     return 2;
   }
-  // The time the loop lives in: the bus's own (a simulator's) or CLOCK_MONOTONIC.
+  // A simulator paced in real time runs on a thread of its own behind the bus (the loop meets it
+  // as it meets a machine, in CLOCK_MONOTONIC); in lock-step the runner steps it between cycles.
+  PlantThreadBus* plant_thread = nullptr;
+  if (bus->own_time() != nullptr && !o.lockstep) {
+    auto threaded = std::make_unique<PlantThreadBus>(std::move(bus), kPlantStepNs);
+    plant_thread = threaded.get();
+    bus = std::move(threaded);
+  }
+  // The time the loop lives in: the bus's own (a lock-step simulator's) or CLOCK_MONOTONIC.
   can::TimeSource& time = bus->own_time() != nullptr ? *bus->own_time() : can::monotonic_time();
 
   std::unique_ptr<lcm::Transport> transport;
@@ -241,7 +271,10 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   // The helper threads must not inherit a real-time policy the service manager gave the process.
   const bool was_realtime = demote_to_normal_scheduling();
   // A simulated bus publishes its ground truth as exc-sim --lcm does (calibration --sim-truth).
-  const std::unique_ptr<SimTruthPublisher> sim_truth = publish_sim_truth(*bus, *transport);
+  // (On the simulator itself: its truth hook then runs on the plant thread, which is stopped
+  // before this publisher goes.)
+  const std::unique_ptr<SimTruthPublisher> sim_truth =
+      publish_sim_truth(plant_thread != nullptr ? plant_thread->inner() : *bus, *transport);
   receiver.start();
   publisher.start();
   Console console(io, out, o.status_interval_s);
@@ -258,6 +291,13 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
     return 2;
   }
 
+  if (plant_thread != nullptr) {
+    plant_thread->start();
+    // The machine does not wait for the loop: on a real-time host the plant gets a priority too,
+    // one below the loop's.
+    if (rt.fifo && !plant_thread->set_realtime_priority(std::max(1, o.priority - 1)))
+      err << "excavatord: warning: the plant thread could not get SCHED_FIFO\n";
+  }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   SystemdNotifier notifier;
@@ -292,6 +332,7 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
     if (i < 2) runner.finish_period();
   }
   if (neutral_sent == 0) err << "excavatord: warning: no neutral frame reached the bus at shutdown\n";
+  if (plant_thread != nullptr) plant_thread->stop();  // the neutral frames reach the plant first
   notifier.stopping();
   console.stop();
   receiver.stop();
@@ -306,9 +347,10 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   control::describe_fault(sup.fault, sup.fault_joint, sup.fault_value, sup.fault_limit, last_fault,
                           sizeof last_fault);
   out << "summary: " << c.cycles << " cycles (" << static_cast<double>(c.cycles) * runner.period_s()
-      << " s of control, " << wall_s << " s wall), moving in " << c.cycles_moving << ", overruns "
-      << p.overruns << ", max jitter " << static_cast<double>(p.max_jitter_ns) * 1e-6 << " ms, max cycle "
-      << static_cast<double>(c.max_cycle_ns) * 1e-6 << " ms\n"
+      << " s of control, " << wall_s << " s wall), moving in " << c.cycles_moving << ", late cycles "
+      << p.late_cycles << ", max lateness " << static_cast<double>(p.max_lateness_ns) * 1e-6
+      << " ms, max cycle " << static_cast<double>(c.max_cycle_ns) * 1e-6 << " ms\n"
+      << "summary: " << realtime_line(loop->realtime()) << "\n"
       << "summary: frames rx " << c.frames_rx << " (unknown " << c.frames_unknown << "), tx failures "
       << c.tx_failures << ", faults latched " << c.faults << ", last: " << last_fault << "\n"
       << "summary: sensors: " << sensors_summary(loop->estimate()) << "\n"
@@ -316,6 +358,12 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
       << " (rejected " << c.tasks_rejected << "), commands dropped " << rc.gate.dropped_abnormal()
       << ", not in control " << rc.gate.of(lcm::DropReason::kNotController) << ", lost "
       << rc.gate.lost_teleop << ", answers " << rc.replies_sent << ", tip path " << tip_path_m << " m\n";
+  if (plant_thread != nullptr) {
+    const PlantThreadStats ps = plant_thread->plant_stats();
+    out << "summary: plant thread: " << ps.steps << " steps, late wake-ups " << ps.late_wakeups
+        << ", max lateness " << static_cast<double>(ps.max_lateness_ns) * 1e-6 << " ms, slipped "
+        << static_cast<double>(ps.slipped_ns) * 1e-6 << " ms in " << ps.slips << "\n";
+  }
   out << std::flush;
   return 0;
 }

@@ -28,7 +28,8 @@ void LoopRunner::start() noexcept {
 void LoopRunner::cycle() noexcept {
   cycle_start_ns_ = monotonic_ns();
   PacerStats stats = pacer_.stats();
-  if (forced_overruns_ > 0) stats.consecutive_overruns = forced_overruns_;
+  stats.stall_ns = forced_stall_ns_;
+  forced_stall_ns_ = 0;
   loop_.cycle(time_.now_ns(), stats);
   ++cycles_;
 }
@@ -75,7 +76,6 @@ void LoopRunner::finish_triggered() noexcept {
   }
   constexpr std::int64_t kPollNs = 250'000;
   const std::int64_t start = cycle_start_ns_;
-  const bool late = monotonic_ns() - start > latest;  // the cycle itself ran past the fallback
   for (;;) {
     const std::int64_t now = monotonic_ns();
     if (now - start >= latest) break;
@@ -83,7 +83,7 @@ void LoopRunner::finish_triggered() noexcept {
     sleep_until_ns(std::min(now + kPollNs, start + latest));
   }
   advanced_ns_ = 0;
-  pacer_.tick_triggered(late, monotonic_ns() - start - period_ns_);
+  pacer_.tick_triggered(monotonic_ns() - start - latest);  // > 0: past the fallback deadline
 }
 
 std::int64_t LoopRunner::cycles_in(double seconds) const noexcept {

@@ -15,7 +15,7 @@
 //                 timer is the fallback deadline, so a lost sensor never stops the loop (the
 //                 supervisor judges the staleness). With sensors at the loop's rate the cycles
 //                 lock to the group's phase and the command frame leaves on the freshest samples.
-//                 In real time, a cycle whose compute ends past that deadline is an overrun.
+//                 In real time, a cycle that starts past that deadline is late by the excess.
 // excavatord (--lockstep or not), the closed-loop tests (test/daemon/harness.hpp) and exc-bench's
 // rigs (test/bench/rig.hpp) all step the loop through it; none of them knows a period of its own.
 //
@@ -32,7 +32,7 @@
 namespace exc::daemon {
 
 enum class Pacing : std::uint8_t {
-  kRealTime,  ///< sleep to each period's deadline (CLOCK_MONOTONIC), overruns counted
+  kRealTime,  ///< sleep to each period's deadline (CLOCK_MONOTONIC), lateness measured
   kLockstep,  ///< next cycle as soon as this one is done: simulated time, tests, benchmarks
 };
 
@@ -77,9 +77,10 @@ class LoopRunner {
   void set_trigger(Trigger t) noexcept { trigger_ = t; }
   [[nodiscard]] Trigger trigger() const noexcept { return trigger_; }
 
-  /// Makes the loop see `n` consecutive missed deadlines from the next cycle on, until set back
-  /// to 0: the overrun rule, in tests of a lock-step run (which never misses a deadline).
-  void force_consecutive_overruns(int n) noexcept { forced_overruns_ = n; }
+  /// Makes the next cycle see its previous command frame `stall_ns` older than it is, as if the
+  /// loop had stood still that long: the PLC command-deadline rule, in tests and benchmarks of a
+  /// lock-step run (which never stalls). One cycle only.
+  void force_stall(std::int64_t stall_ns) noexcept { forced_stall_ns_ = stall_ns; }
 
   [[nodiscard]] std::int64_t period_ns() const noexcept { return period_ns_; }
   [[nodiscard]] double period_s() const noexcept { return static_cast<double>(period_ns_) * 1e-9; }
@@ -101,7 +102,7 @@ class LoopRunner {
   std::int64_t cycle_start_ns_ = 0;  // CLOCK_MONOTONIC at the last cycle's start (real time)
   std::int64_t advanced_ns_ = 0;     // advanced within the current period so far
   std::int64_t cycles_ = 0;
-  int forced_overruns_ = 0;
+  std::int64_t forced_stall_ns_ = 0;
 };
 
 }  // namespace exc::daemon

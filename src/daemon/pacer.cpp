@@ -26,8 +26,15 @@ void Pacer::start(std::int64_t now_ns) noexcept {
   stats_ = PacerStats{};
 }
 
+void Pacer::note_lateness(std::int64_t lateness_ns) noexcept {
+  stats_.last_lateness_ns = lateness_ns;
+  stats_.max_lateness_ns = std::max(stats_.max_lateness_ns, lateness_ns);
+  if (lateness_ns > late_threshold_ns()) ++stats_.late_cycles;
+}
+
 int Pacer::wait() noexcept {
   std::int64_t now = now_();
+  const std::int64_t due = next_ns_;  // the deadline the next cycle was due at
   int missed = 0;
   if (now > next_ns_) {
     // The cycle's work ran past its deadline: that deadline is gone. Skip to the first one in
@@ -37,28 +44,24 @@ int Pacer::wait() noexcept {
   }
   sleep_until_(next_ns_);
   now = now_();
-  stats_.last_jitter_ns = now - next_ns_;
-  stats_.max_jitter_ns = std::max(stats_.max_jitter_ns, stats_.last_jitter_ns);
-  stats_.overruns += missed;
-  stats_.consecutive_overruns = missed > 0 ? stats_.consecutive_overruns + missed : 0;
+  // Late against the deadline it was due at, not the one it skipped to: a 30 ms stall makes the
+  // next cycle one late cycle (about 30 ms late), not three missed ones.
+  note_lateness(now - due);
+  stats_.missed_deadlines += missed;
   ++stats_.cycles;
   next_ns_ += period_ns_;
   return missed;
 }
 
-void Pacer::tick_triggered(bool late, std::int64_t offset_ns) noexcept {
+void Pacer::tick_triggered(std::int64_t lateness_ns) noexcept {
   ++stats_.cycles;
-  stats_.overruns += late ? 1 : 0;
-  stats_.consecutive_overruns = late ? stats_.consecutive_overruns + 1 : 0;
-  stats_.last_jitter_ns = offset_ns;
-  stats_.max_jitter_ns = std::max(stats_.max_jitter_ns, offset_ns);
+  note_lateness(std::max<std::int64_t>(lateness_ns, 0));
   next_ns_ = now_() + period_ns_;  // a switch back to the timer starts from here
 }
 
 void Pacer::tick_lockstep() noexcept {
   ++stats_.cycles;
-  stats_.consecutive_overruns = 0;
-  stats_.last_jitter_ns = 0;
+  stats_.last_lateness_ns = 0;
   next_ns_ += period_ns_;
 }
 

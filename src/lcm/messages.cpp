@@ -202,6 +202,14 @@ void to_message(const ArmStateSnapshot& s, exc::arm_state_t& m) {
   m.cycle_time_s = s.cycle_time_s;
   m.jitter_s = s.jitter_s;
   m.overrun_count = s.overrun_count;
+  std::copy(s.lateness_histogram.begin(), s.lateness_histogram.end(), m.lateness_histogram);
+  m.lateness_max_s = s.lateness_max_s;
+  m.arrival_to_command_s = s.arrival_to_command_s;
+  m.sensor_to_command_s = s.sensor_to_command_s;
+  m.lateness_p99_s = s.lateness_p99_s;
+  m.compute_p99_s = s.compute_p99_s;
+  m.arrival_to_command_p99_s = s.arrival_to_command_p99_s;
+  m.sensor_to_command_p99_s = s.sensor_to_command_p99_s;
   m.plc_state = s.plc_state;
   m.plc_flags = s.plc_flags;
   m.commands_dropped = s.commands_dropped;

@@ -33,6 +33,7 @@ add_executable(exc-bench
   exp_commission.cpp
   exp_calibration.cpp
   exp_generalization.cpp
+  exp_realtime.cpp
 )
 target_compile_definitions(exc-bench PRIVATE
   EXC_SOURCE_DIR="${EXC_SOURCE_DIR}"
@@ -58,6 +59,15 @@ if(BUILD_TESTING)
                    -DJSON=${CMAKE_CURRENT_BINARY_DIR}/sim_speed_smoke.json
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.cmake)
   set_tests_properties(exc_bench_sim_speed_smoke PROPERTIES LABELS bench TIMEOUT 120)
+  # The realtime experiment, 3 s: the paced daemon with the plant on its thread, under its own load.
+  add_test(NAME exc_bench_realtime_smoke
+           COMMAND ${CMAKE_COMMAND}
+                   -DBENCH=$<TARGET_FILE:exc-bench>
+                   -DPYTHON=${EXC_BENCH_PYTHON}
+                   -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/check_bench_json.py
+                   -DJSON=${CMAKE_CURRENT_BINARY_DIR}/realtime_smoke.json
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/realtime_smoke.cmake)
+  set_tests_properties(exc_bench_realtime_smoke PROPERTIES LABELS bench RUN_SERIAL TRUE TIMEOUT 120)
   # Issue 11's JSON metric names, produced by the five experiments that report them.
   add_test(NAME exc_bench_issue11_metric_names
            COMMAND ${CMAKE_COMMAND}

@@ -105,6 +105,7 @@ Result run_joint_model(const Options& o);
 /// bench_main.cpp: commissions each member and runs the headline experiments (run_on_plant).
 Result run_generalization_experiment(const Options& o);
 Result run_valve_timing(const Options& o);
+Result run_realtime(const Options& o);
 
 // ---- small shared helpers -----------------------------------------------------------------
 /// Fixed-point text of v with `digits` decimals ("n/a" for NaN).

@@ -67,6 +67,10 @@ const std::vector<Experiment>& experiments() {
        run_generalization_experiment},
       {"valve_timing", "exc-fit-joints collect-timing/fit-timing through the daemon: valve timing vs truth",
        run_valve_timing},
+      {"realtime",
+       "the paced daemon, the plant on its own thread, 60 s (--seconds S) under 2 busy processes: lateness, "
+       "arrival-to-command, faults",
+       run_realtime},
   };
   return list;
 }
@@ -165,7 +169,7 @@ void build(CLI::App& app, Command& c) {
   cli::add_text(app, "--machine", c.o.machine_file, "FILE",
                 "machine file the daemon believes (default: config/machines/<plant name>.yaml)");
   cli::add_unsigned(app, "--seed", c.o.seed, "plant noise seed");
-  cli::add_number(app, "--duration", c.duration_s, cli::Range{0.0, 3600.0, true, "in (0, 3600]"}, "S",
+  cli::add_number(app, "--duration,--seconds", c.duration_s, cli::Range{0.0, 3600.0, true, "in (0, 3600]"}, "S",
                   "experiment length override, in (0, 3600] s (sim_speed: simulated seconds; default: the "
                   "experiment's own)")
       ->default_str("");

@@ -114,8 +114,9 @@ Result run_safety_latency(const Options& o) {
          g.commands.teleop({0.4, 0.4, 0.4}, false);
        },
        cyc, cyc + step, "next cycle"},
-      {"loop_overrun", "two control cycles missed in a row",
-       [](DaemonRig& g) { g.runner.force_consecutive_overruns(2); }, cyc, cyc + step, "next cycle"},
+      {"loop_overrun", "the loop stood still past the PLC's command deadline",
+       [watchdog](DaemonRig& g) { g.runner.force_stall(static_cast<std::int64_t>(watchdog * 1e9)); }, cyc,
+       cyc + step, "next cycle"},
   };
 
   Table t;

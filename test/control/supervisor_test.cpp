@@ -89,7 +89,7 @@ TEST(SupervisorSetup, DefaultsAreTheMachineFilesDefaults) {
   EXPECT_EQ(from_file.teleop_timeout_s, defaults.teleop_timeout_s);
   EXPECT_EQ(from_file.plc_status_timeout_s, defaults.plc_status_timeout_s);
   EXPECT_EQ(from_file.cycle_period_s, defaults.cycle_period_s);
-  EXPECT_EQ(from_file.consecutive_overruns_fault, defaults.consecutive_overruns_fault);
+  EXPECT_EQ(from_file.command_deadline_s, defaults.command_deadline_s);
   EXPECT_EQ(from_file.max_plausible_rate_rad_s, defaults.max_plausible_rate_rad_s);
   const core::EstimatorConfig e = core::estimator_config(m);
   const core::EstimatorConfig e_defaults;
@@ -937,17 +937,24 @@ TEST(SupervisorAutomation, FaultDuringAutomationAbortsTheTask) {
 
 // ---- the loop and the bus ---------------------------------------------------------------------
 
-TEST(SupervisorLoop, TwoConsecutiveOverrunsFaultOneDoesNot) {
+TEST(SupervisorLoop, ACommandGapBeyondThePlcDeadlineFaultsOneWithinItDoesNot) {
   Rig r;
   r.engage();
-  r.in.consecutive_overruns = 1;
+  const SupervisorConfig c;
+  // A 40 ms gap (a 30 ms stall on a 10 ms period) is inside the PLC's 50 ms: no fault.
+  r.in.command_gap_ns = static_cast<std::int64_t>(c.command_deadline_s * 1e9) - 10'000'000;
   r.step();
   EXPECT_TRUE(r.out.motion_allowed);
-  r.in.consecutive_overruns = 2;
+  r.in.command_gap_ns = static_cast<std::int64_t>(c.command_deadline_s * 1e9);  // at the deadline: on time
+  r.step();
+  EXPECT_TRUE(r.out.motion_allowed);
+  r.in.command_gap_ns = static_cast<std::int64_t>(c.command_deadline_s * 1e9) + 1'000'000;
   r.step();
   expect_stopped(r.out);
   EXPECT_EQ(r.out.fault, Fault::kOverrun);
-  r.in.consecutive_overruns = 0;
+  EXPECT_DOUBLE_EQ(r.out.fault_limit, c.command_deadline_s);
+  EXPECT_NEAR(r.out.fault_value, c.command_deadline_s + 0.001, 1e-12);
+  r.in.command_gap_ns = 10'000'000;
   r.steps(3);
   EXPECT_EQ(r.out.fault, Fault::kOverrun);
   expect_stopped(r.out);
@@ -981,7 +988,7 @@ TEST(SupervisorLoop, TimeGoingBackwardsFaults) {
 TEST(SupervisorLatch, FirstFaultIsKeptAndEveryConditionIsReported) {
   Rig r;
   r.engage();
-  r.in.consecutive_overruns = 5;
+  r.in.command_gap_ns = 500'000'000;
   r.step();
   r.in.bus_off = true;
   r.step();
@@ -1022,7 +1029,7 @@ TEST(SupervisorLatch, SameInputsGiveTheSameOutputs) {
   Rig b = a;  // a snapshot of supervisor and inputs
   for (int i = 0; i < 40; ++i) {
     if (i == 10) a.in.teleop.deadman = b.in.teleop.deadman = false;
-    if (i == 20) a.in.consecutive_overruns = b.in.consecutive_overruns = 3;
+    if (i == 20) a.in.command_gap_ns = b.in.command_gap_ns = 90'000'000;
     a.step();
     b.step();
     ASSERT_EQ(a.out.motion_allowed, b.out.motion_allowed);
@@ -1048,14 +1055,14 @@ TEST(SupervisorConfigFrom, MirrorsTheMachineFilesSafetySettings) {
   core::MachineConfig m;
   m.safety.teleop_timeout_s = 0.3;
   m.safety.sensor_stale_periods = 3.0;
-  m.safety.consecutive_overruns_fault = 4;
+  m.plc.watchdog_s = 0.08;
   m.plc.status_timeout_s = 0.15;
   m.sensors.sensor[2].period_s = 0.02;
   const SupervisorConfig c = supervisor_config_from(m, 0.25);
   EXPECT_EQ(validate(c), nullptr);
   EXPECT_EQ(c.teleop_timeout_s, 0.3);
   EXPECT_EQ(c.sensor_stale_periods, 3.0);
-  EXPECT_EQ(c.consecutive_overruns_fault, 4);
+  EXPECT_EQ(c.command_deadline_s, 0.08);
   EXPECT_EQ(c.plc_status_timeout_s, 0.15);
   EXPECT_EQ(c.sensor_period_s[2], 0.02);
   EXPECT_DOUBLE_EQ(c.plausible_range.upper[1], m.limits.joints.upper[1] + 0.25);

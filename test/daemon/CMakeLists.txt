@@ -52,6 +52,35 @@ if(EXC_WITH_SIM)
   # The sensors' angular-rate frames end to end on the plant, judged by the truth.
   exc_add_test(exc_daemon_rate_frame_closed_loop_test SOURCES rate_frame_closed_loop_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
 
+  # The plant on a thread of its own behind the bus, the loop paced in real time: the hand-off, a
+  # stall that is no fault, a stuck loop that still ends in PLC neutral. Serial: real time.
+  exc_add_test(exc_daemon_plant_thread_test SOURCES plant_thread_bus_test.cpp paced_loop_test.cpp
+               LIBS exc_daemon exc_sim LABELS daemon sim)
+  # The same hand-off under ThreadSanitizer: the bus, the pacer, the PLC link and the test
+  # instrumented (the plant, uninstrumented, runs on the plant thread alone). Not in an ASan build
+  # (one sanitizer runtime per process) and only where the toolchain links -fsanitize=thread.
+  include(CheckCXXSourceCompiles)
+  set(CMAKE_REQUIRED_FLAGS -fsanitize=thread)
+  set(CMAKE_REQUIRED_LINK_OPTIONS -fsanitize=thread)
+  check_cxx_source_compiles("int main() { return 0; }" EXC_HAVE_TSAN)
+  unset(CMAKE_REQUIRED_FLAGS)
+  unset(CMAKE_REQUIRED_LINK_OPTIONS)
+  if(EXC_HAVE_TSAN AND NOT EXC_SANITIZE)
+    add_executable(exc_daemon_plant_thread_tsan_test plant_thread_bus_test.cpp
+                   ${EXC_SOURCE_DIR}/src/daemon/plant_thread_bus.cpp ${EXC_SOURCE_DIR}/src/daemon/pacer.cpp
+                   ${EXC_SOURCE_DIR}/src/daemon/plc_link.cpp)
+    target_include_directories(exc_daemon_plant_thread_tsan_test PRIVATE ${EXC_SOURCE_DIR}/src/daemon)
+    target_compile_options(exc_daemon_plant_thread_tsan_test PRIVATE -fsanitize=thread -g -O1)
+    target_link_options(exc_daemon_plant_thread_tsan_test PRIVATE -fsanitize=thread)
+    target_compile_definitions(exc_daemon_plant_thread_tsan_test PRIVATE EXC_SOURCE_DIR="${EXC_SOURCE_DIR}")
+    target_link_libraries(exc_daemon_plant_thread_tsan_test PRIVATE exc_sim exc_lcm exc_can exc_core
+                          GTest::gtest GTest::gtest_main Threads::Threads)
+    add_test(NAME daemon.plant_thread_tsan COMMAND exc_daemon_plant_thread_tsan_test)
+    # halt_on_error: a race is a failure, not a warning in the log.
+    set_tests_properties(daemon.plant_thread_tsan PROPERTIES LABELS "daemon;sim;tsan" RUN_SERIAL TRUE TIMEOUT 120
+                         ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1 second_deadlock_stack=1")
+  endif()
+
   # Its own binary: it interposes malloc for the whole process.
   exc_add_test(exc_daemon_alloc_test SOURCES alloc_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
 

@@ -143,8 +143,8 @@ const FaultCase kFaultCases[] = {
      [](Harness& h) { h.sim.set_operator_lever(false); }, Fault::kOperatorOverride},
     {"CAN bus-off", [](Harness& h) { h.sim.set_bus_off(true); }, [](Harness& h) { h.sim.set_bus_off(false); },
      Fault::kBusOff},
-    {"two missed cycles", [](Harness& h) { h.runner.force_consecutive_overruns(2); },
-     [](Harness& h) { h.runner.force_consecutive_overruns(0); }, Fault::kOverrun},
+    {"command deadline missed", [](Harness& h) { h.runner.force_stall(60'000'000); },
+     [](Harness& h) { h.runner.force_stall(0); }, Fault::kOverrun},
 };
 
 INSTANTIATE_TEST_SUITE_P(Daemon, SafetyRule, ::testing::ValuesIn(kFaultCases),

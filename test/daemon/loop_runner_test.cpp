@@ -81,7 +81,7 @@ TEST_F(RunnerTest, ThePeriodComesFromTheMachineFileAndReachesTheBusTime) {
   EXPECT_EQ(loop.counts().cycles, 50);
   EXPECT_EQ(bus.now_ns(), 1'000'000'000);
   EXPECT_EQ(runner.pacer().cycles, 50);
-  EXPECT_EQ(runner.pacer().overruns, 0);
+  EXPECT_EQ(runner.pacer().late_cycles, 0);
   // One command frame per cycle, stamped at the cycle's time: 0, 20 ms, 40 ms, ...
   ASSERT_EQ(bus.sends_ns.size(), 50u);
   for (std::size_t i = 0; i < bus.sends_ns.size(); ++i)
@@ -120,15 +120,18 @@ TEST_F(RunnerTest, RealTimePacingSleepsOnTheWallClockWhileTheBusTimeAdvancesByTh
   EXPECT_EQ(runner.pacer().cycles, 3);
 }
 
-TEST_F(RunnerTest, AForcedOverrunReachesTheLoopAsTheOverrunRule) {
+TEST_F(RunnerTest, AForcedStallReachesTheLoopAsTheCommandDeadlineRule) {
   LoopRunner runner(loop, control_period_ns(machine), bus, Pacing::kLockstep);
   runner.run(2);
   EXPECT_TRUE(loop.healthy());
-  runner.force_consecutive_overruns(machine.safety.consecutive_overruns_fault);
+  // Within the PLC's deadline (the command gap is the stall plus one period): healthy.
+  runner.force_stall(static_cast<std::int64_t>(machine.plc.watchdog_s * 1e9) - control_period_ns(machine));
+  runner.run(1);
+  EXPECT_TRUE(loop.healthy());
+  runner.force_stall(static_cast<std::int64_t>(machine.plc.watchdog_s * 1e9));
   runner.run(1);
   EXPECT_FALSE(loop.healthy());  // the systemd watchdog would stop being fed
-  runner.force_consecutive_overruns(0);
-  runner.run(1);
+  runner.run(1);                 // one cycle only: the next gap is a period again
   EXPECT_TRUE(loop.healthy());
 }
 

@@ -1,4 +1,4 @@
-// The pacer on a fake clock: the schedule, overrun counting, no burst after a late cycle.
+// The pacer on a fake clock: the schedule, lateness and late cycles, no burst after a late cycle.
 #include "pacer.hpp"
 
 #include <gtest/gtest.h>
@@ -37,30 +37,48 @@ TEST_F(PacerTest, SleepsToAbsoluteDeadlinesAndMeasuresJitter) {
     g_now += 3'000'000;  // 3 ms of work
     EXPECT_EQ(p.wait(), 0);
   }
-  EXPECT_EQ(p.stats().overruns, 0);
+  EXPECT_EQ(p.stats().late_cycles, 0);
+  EXPECT_EQ(p.stats().missed_deadlines, 0);
   EXPECT_EQ(p.stats().cycles, 100);
-  EXPECT_EQ(p.stats().last_jitter_ns, 50'000);
+  EXPECT_EQ(p.stats().last_lateness_ns, 50'000);
+  EXPECT_EQ(p.stats().max_lateness_ns, 50'000);
   // Absolute deadlines: latency does not accumulate into drift.
   EXPECT_EQ(g_now, t0 + 100 * kPeriod + 50'000);
 }
 
-TEST_F(PacerTest, ALateCycleIsCountedAndTheScheduleSkipsInsteadOfBursting) {
+TEST_F(PacerTest, AStallIsOneLateCycleWithItsLatenessAndTheScheduleSkipsInsteadOfBursting) {
   Pacer p(kPeriod, fake_now, fake_sleep_until);
   p.start(g_now);
   p.wait();
   const std::int64_t deadline = p.deadline_ns();
   g_now += 35'000'000;  // a 35 ms cycle runs past its deadline and the two after it
   EXPECT_EQ(p.wait(), 3);
-  EXPECT_EQ(p.stats().overruns, 3);
-  EXPECT_EQ(p.stats().consecutive_overruns, 3);
+  EXPECT_EQ(p.stats().missed_deadlines, 3);
+  // One late cycle, late by the time since the deadline it was due at (not three overruns).
+  EXPECT_EQ(p.stats().late_cycles, 1);
+  EXPECT_EQ(p.stats().last_lateness_ns, 3 * kPeriod + 50'000);
+  EXPECT_EQ(p.stats().max_lateness_ns, 3 * kPeriod + 50'000);
   // It woke on the first deadline still in the future, not on the missed ones.
   EXPECT_EQ(g_now, deadline + 3 * kPeriod + 50'000);
-  // The next, on-time cycle sleeps a full period again and clears the run of misses.
+  // The next, on-time cycle sleeps a full period again and is not late.
   const std::int64_t before = g_now;
   g_now += 1'000'000;
   EXPECT_EQ(p.wait(), 0);
   EXPECT_EQ(g_now - before, kPeriod);
-  EXPECT_EQ(p.stats().consecutive_overruns, 0);
+  EXPECT_EQ(p.stats().late_cycles, 1);
+  EXPECT_EQ(p.stats().last_lateness_ns, 50'000);
+}
+
+TEST_F(PacerTest, ACycleIsLateOnlyBeyondAFifthOfAPeriod) {
+  Pacer p(kPeriod, fake_now, fake_sleep_until);
+  p.start(g_now);
+  g_latency = kPeriod / 5;  // exactly at the threshold: on time
+  p.wait();
+  EXPECT_EQ(p.stats().late_cycles, 0);
+  g_latency = kPeriod / 5 + 1;
+  p.wait();
+  EXPECT_EQ(p.stats().late_cycles, 1);
+  EXPECT_EQ(p.stats().max_lateness_ns, kPeriod / 5 + 1);
 }
 
 TEST_F(PacerTest, TheRealClockSleepsToo) {

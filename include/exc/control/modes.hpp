@@ -67,7 +67,7 @@ enum class Fault : std::uint16_t {
   kNotEnabled = 19,       ///< no explicit enable since start-up, the last fault, or a disable
   kInvalidRequest = 20,   ///< a teleop or task command asked for a mode it may not select
   // The loop itself.
-  kOverrun = 21,            ///< consecutive_overruns_fault control cycles missed in a row
+  kOverrun = 21,            ///< command frames further apart than the PLC's deadline (watchdog)
   kBusOff = 22,             ///< the CAN controller is bus-off
   kClockError = 23,         ///< the injected time went backwards
   kConfigInvalid = 24,      ///< the supervisor was built with a configuration validate() refuses

@@ -20,7 +20,8 @@
 //        from sample_age_ns against sensor_stale_periods, in case the estimate itself is old),
 //        implausible angle or rate (per joint), estimator invalid, PLC status stale, PLC watchdog
 //        tripped, PLC e-stop, PLC not enabling (or dropping to neutral) while we request enable,
-//        key off, operator moving a cab lever, consecutive overruns, CAN bus-off, time going back.
+//        key off, operator moving a cab lever, a command frame later than the PLC's command deadline
+//        (its watchdog: the time since the previous one), CAN bus-off, time going back.
 //   3. Re-enable only by an explicit enable request, and only once no fault condition is present
 //      (the refused request is reported with the blocking condition). PLC watchdog / not-enabled
 //      do not block: our enable request is what brings the PLC back, and the PLC is then given
@@ -117,7 +118,9 @@ struct SupervisorInputs {
   TeleopInput teleop;
   TaskInput task;
   bool bus_off = false;             ///< the CAN bus backend reports bus-off
-  int consecutive_overruns = 0;     ///< control cycles missed in a row, 0 after an on-time cycle
+  /// Time from the previous command frame's send to this cycle [ns] (0 before the first): a gap
+  /// beyond command_deadline_s means the PLC's watchdog has had no frame in time.
+  std::int64_t command_gap_ns = 0;
   std::uint32_t control_epoch = 0;  ///< changes whenever the controlling client changes (rule 8)
 };
 
@@ -134,8 +137,9 @@ struct SupervisorConfig {
   double cycle_period_s = core::PlcConfig{}.command_period_s;  ///< control period; command receive
                                                                ///< times up to one period after now_ns
                                                                ///< are accepted (stamped mid-cycle) [s]
-  int consecutive_overruns_fault =
-      core::SafetyConfig{}.consecutive_overruns_fault;  ///< missed in a row -> fault
+  /// The PLC's command deadline (its watchdog, the machine file's plc.watchdog_s): a command
+  /// gap beyond it -> kOverrun [s]. Late cycles alone never fault.
+  double command_deadline_s = core::PlcConfig{}.watchdog_s;
   double frozen_time_s =
       core::SafetyConfig{}.frozen_time_s;                   ///< the estimator's frozen limit (fault text) [s]
   double max_jump_rad = core::SafetyConfig{}.max_jump_rad;  ///< the estimator's jump limit (fault text) [rad]

@@ -70,7 +70,9 @@ struct SafetyConfig {
   /// reading then lands where the link can have turned to; beyond, a fault (docs/SAFETY.md) [s].
   double misreading_time_s = 1.0;
   double teleop_timeout_s = 0.2;       ///< teleop command older than this (local receive time) -> stop [s]
-  int consecutive_overruns_fault = 2;  ///< this many missed cycles in a row -> fault
+  /// Retired: read so that machine files that carry it still load; no rule uses it (late cycles
+  /// are counted, not faulted; the loop faults on the PLC's command deadline, PlcConfig::watchdog_s).
+  int consecutive_overruns_fault = 2;
 };
 
 struct PlcConfig {
@@ -78,6 +80,9 @@ struct PlcConfig {
   std::uint8_t daemon_address = 0x27;  ///< our source address on command frames, 0..253
   double command_period_s = 0.01;      ///< period of the PLC command frame [s]
   double status_timeout_s = 0.1;       ///< no PLC status for this long -> fault [s]
+  /// The PLC's command watchdog: it neutralises the valves when no command frame arrives for this
+  /// long; the loop faults (kOverrun) when its commands are further apart than this [s].
+  double watchdog_s = 0.05;
 };
 
 }  // namespace exc::core

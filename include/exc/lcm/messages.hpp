@@ -151,6 +151,12 @@ struct ArmStateSnapshot {
   std::int64_t dropped_queue_full = 0;
   std::int64_t commands_lost = 0;
   std::int64_t receive_buffer_drops = -1;
+  // The loop's real-time figures (arm_state_t.lcm).
+  std::array<std::int64_t, 6> lateness_histogram{};
+  double lateness_max_s = 0;
+  double arrival_to_command_s = 0;
+  double sensor_to_command_s = 0;
+  double lateness_p99_s = 0, compute_p99_s = 0, arrival_to_command_p99_s = 0, sensor_to_command_p99_s = 0;
 
   /// Copies text into fault_text, truncating. Real-time safe.
   void set_fault_text(std::string_view text) noexcept;

@@ -1,0 +1,121 @@
+// The daemon's loop paced in real time against the plant on its own thread (PlantThreadBus), as
+// `excavatord --bus sim` runs without --lockstep: one 30 ms stall is a late cycle, counted with its
+// lateness, and no fault; a loop that really stops still ends in PLC neutral within the PLC's
+// watchdog (the plant's own PLC, judged on the plant thread), and latches the command-deadline
+// fault when it comes back. Real time on a shared host: the bounds leave the scheduler room.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <memory>
+#include <thread>
+
+#include "control_loop.hpp"
+#include "exc/sim/sim_bus.hpp"
+#include "harness.hpp"
+#include "loop_runner.hpp"
+#include "pacer.hpp"
+#include "plant_thread_bus.hpp"
+
+namespace exc::daemon {
+namespace {
+
+using testing::FakeCommands;
+using testing::RecordingSink;
+
+struct PacedRig {
+  explicit PacedRig(std::uint64_t seed = 9)
+      : machine(core::load_machine_config(testing::kDefaultMachineFile)),
+        bus(make_sim(seed, plc_state, tripped_at_ns), 1'000'000),
+        loop(machine, bus, commands, sink),
+        runner(loop, control_period_ns(machine), can::monotonic_time(), Pacing::kRealTime) {
+    bus.start();
+    runner.start();
+  }
+  ~PacedRig() { bus.stop(); }
+
+  static std::unique_ptr<sim::SimBus> make_sim(std::uint64_t seed, std::atomic<int>& state,
+                                               std::atomic<std::int64_t>& tripped) {
+    auto sim = std::make_unique<sim::SimBus>(sim::default_plant_path(), seed);
+    sim->set_truth_callback(
+        [&state, &tripped](const sim::Truth& t) {
+          state.store(t.plc_state);
+          std::int64_t zero = 0;
+          if (t.plc_state == static_cast<std::uint8_t>(can::PlcState::kWatchdogTripped))
+            tripped.compare_exchange_strong(zero, monotonic_ns());
+        },
+        1'000'000);
+    return sim;
+  }
+
+  void run_s(double s) { runner.run_s(s); }
+  // Enabled under joint teleop with the deadman held, the boom raised slowly.
+  void engage_and_move() {
+    run_s(0.3);
+    commands.teleop({0, 0, 0}, true);
+    commands.task(lcm::TaskKind::kEnable);
+    run_s(0.2);
+    commands.teleop({0.2, 0.0, 0.0}, true);
+    run_s(0.3);
+  }
+
+  std::atomic<int> plc_state{0};
+  std::atomic<std::int64_t> tripped_at_ns{0};
+  core::MachineConfig machine;
+  FakeCommands commands;
+  RecordingSink sink;
+  PlantThreadBus bus;
+  ControlLoop loop;
+  LoopRunner runner;
+};
+
+TEST(PacedLoop, AThirtyMillisecondStallIsALateCycleAndNoFault) {
+  PacedRig r;
+  r.engage_and_move();
+  ASSERT_EQ(r.loop.supervision().fault, control::Fault::kNone) << r.sink.last_state.fault_text.data();
+  ASSERT_TRUE(r.loop.supervision().motion_allowed) << control::to_string(r.loop.supervision().inhibit);
+  const std::int64_t late_before = r.runner.pacer().late_cycles;
+  // One cycle stalls for 30 ms after its command left (a scheduler hiccup, a page fault).
+  r.runner.cycle();
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  r.runner.finish_period();
+  r.run_s(0.5);
+  EXPECT_EQ(r.loop.counts().faults, 0) << r.sink.last_state.fault_text.data();
+  EXPECT_EQ(r.loop.supervision().fault, control::Fault::kNone) << r.sink.last_state.fault_text.data();
+  EXPECT_TRUE(r.loop.supervision().motion_allowed) << control::to_string(r.loop.supervision().inhibit);
+  EXPECT_FALSE(r.sink.last_state.duty[0] == 0.0);  // still driving the boom
+  // Counted and published: at least the stalled one late, by about the stall.
+  EXPECT_GE(r.runner.pacer().late_cycles, late_before + 1);
+  EXPECT_GE(r.runner.pacer().max_lateness_ns, 25'000'000);
+  EXPECT_GE(r.sink.last_state.overrun_count, late_before + 1);
+  EXPECT_GE(r.sink.last_state.lateness_max_s, 0.025);
+  std::int64_t beyond_10ms = r.sink.last_state.lateness_histogram[5];
+  EXPECT_GE(beyond_10ms, 1);
+  EXPECT_EQ(r.loop.realtime().lateness.count(), r.loop.counts().cycles);
+  EXPECT_EQ(r.plc_state.load(), static_cast<int>(can::PlcState::kEnabled));
+}
+
+TEST(PacedLoop, AStuckLoopEndsInPlcNeutralWithinTheWatchdogAndLatchesTheDeadlineFault) {
+  PacedRig r;
+  r.engage_and_move();
+  ASSERT_TRUE(r.loop.supervision().motion_allowed) << control::to_string(r.loop.supervision().inhibit);
+  ASSERT_FALSE(r.sink.last_state.duty[0] == 0.0);
+  // The loop stops dead after a moving command: no frame for 300 ms.
+  r.runner.cycle();
+  const std::int64_t last_command = monotonic_ns();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // The machine went neutral on its own, the PLC's 50 ms after the last command (and the step and
+  // hand-off on top), not later.
+  EXPECT_EQ(r.plc_state.load(), static_cast<int>(can::PlcState::kWatchdogTripped));
+  const double trip_s = static_cast<double>(r.tripped_at_ns.load() - last_command) * 1e-9;
+  EXPECT_GT(trip_s, 0.045);
+  EXPECT_LT(trip_s, r.machine.plc.watchdog_s + 0.03) << "neutral came late";
+  // Back: the loop itself latches the command deadline it missed, neutral in that cycle.
+  r.runner.finish_period();
+  r.runner.step();
+  EXPECT_EQ(r.loop.supervision().fault, control::Fault::kOverrun) << r.sink.last_state.fault_text.data();
+  EXPECT_EQ(r.sink.last_state.duty[0], 0.0);
+  EXPECT_FALSE(r.loop.healthy());
+}
+
+}  // namespace
+}  // namespace exc::daemon
