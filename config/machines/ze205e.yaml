@@ -307,12 +307,13 @@ safety:  # supervisor thresholds
   frozen_time_s: 0.5  # unchanged while moving -> frozen [s]
   misreading_time_s: 1  # an accelerometer-only sensor may read implausibly this long while the arm moves and after [s]
   teleop_timeout_s: 0.2  # teleop command too old -> stop [s]
-  consecutive_overruns_fault: 2  # missed cycles in a row -> fault
+  consecutive_overruns_fault: 2  # retired, no effect: late cycles are counted; plc.watchdog_s faults
 plc:  # PLC link (PGN 0xFF10 command, 0xFF11 status)
   source_address: 0x21  # the PLC's J1939 source address
   daemon_address: 0x27  # our source address on command frames
   command_period_s: 0.01  # command frame period [s]
   status_timeout_s: 0.1  # no status this long -> fault [s]
+  watchdog_s: 0.05  # the PLC's command watchdog: commands further apart -> fault [s]
 velocity_estimate:  # the joint velocity estimate control feeds back
   kind: kalman  # slope (least squares over the samples) | kalman (model-based, Eq. (9) through the valves)
   valves:  # valve chain timing the Kalman estimate models (nominal: calibration comes later)

@@ -23,14 +23,16 @@ fail() {
   exit 1
 }
 teleop=$build/src/teleop/exc-teleop
-# The machine file with its timing rules widened: two real-time processes on a shared CI VM can be
+# The machine file with its staleness rules widened: two real-time processes on a shared CI VM can be
 # stalled for ~100 ms (measured here: a bare SCHED_FIFO sleeper saw 93 ms), and this test is about
 # the processes, the bus and the commands, not the timing rules (those are tested deterministically
-# in lock-step, closed_loop_test.cpp). Each rule stays active, just with room for the host.
+# in lock-step, closed_loop_test.cpp). Each rule stays active, just with room for the host. The
+# loop's own rule is the shipped one: a late cycle is counted, not a fault; what faults is a
+# command gap beyond the PLC's watchdog, which stops the machine anyway.
 sed -e 's/^\(  sensor_stale_periods:\) 2.5/\1 15/' -e 's/^\(  teleop_timeout_s:\) 0.2/\1 0.5/' \
-    -e 's/^\(  consecutive_overruns_fault:\) 2 /\1 20 /' -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' \
+    -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' \
     "$src/config/machines/ze205e.yaml" > "$tmp/machine.yaml"
-for rule in "sensor_stale_periods: 15" "teleop_timeout_s: 0.5" "consecutive_overruns_fault: 20" "status_timeout_s: 0.3"; do
+for rule in "sensor_stale_periods: 15" "teleop_timeout_s: 0.5" "status_timeout_s: 0.3"; do
   grep -q "$rule" "$tmp/machine.yaml" || fail "could not widen $rule in the machine file"
 done
 "$teleop" keygen "$tmp/key" >/dev/null
@@ -49,10 +51,10 @@ SCRIPT
 check() {  # check STATUS MESSAGE: a failure counts as timing-induced when either process
   [ "$1" -eq 0 ] && return 0  # reported missed cycles (the host stalled it), and is retried
   local d s
-  d=$(sed -n 's/.*, overruns \([0-9]*\),.*/\1/p' "$tmp/daemon.log" 2>/dev/null)
+  d=$(sed -n 's/.*, late cycles \([0-9]*\),.*/\1/p' "$tmp/daemon.log" 2>/dev/null)
   s=$(sed -n 's/.*, \([0-9]*\) overruns$/\1/p' "$tmp/sim.log" 2>/dev/null)
   if [ "${d:-0}" -gt 0 ] || [ "${s:-0}" -gt 0 ]; then
-    echo "retry: $2, in a run with missed cycles (daemon ${d:-0}, plant ${s:-0}):" \
+    echo "retry: $2, in a run with late cycles (daemon ${d:-0}, plant overruns ${s:-0}):" \
       "$(sed -n 's/.*faults latched [0-9]*, last: //p' "$tmp/daemon.log")"
     return 3
   fi

@@ -154,7 +154,7 @@ PY
 for attempt in 1 2 3; do
   rc=0; run_once || rc=$?
   [ "$rc" -eq 0 ] && { echo "PASS"; exit 0; }
-  d=$(sed -n 's/.*, overruns \([0-9]*\),.*/\1/p' "$tmp/daemon.log" 2>/dev/null | tail -1)
+  d=$(sed -n 's/.*, late cycles \([0-9]*\),.*/\1/p' "$tmp/daemon.log" 2>/dev/null | tail -1)
   s=$(sed -n 's/.*, \([0-9]*\) overruns$/\1/p' "$tmp/sim.log" 2>/dev/null | tail -1)
   # A run where the host stalled a real-time process (missed cycles) is retried, as in
   # daemon.multiprocess_cannelloni_udpm; any other failure fails at once.

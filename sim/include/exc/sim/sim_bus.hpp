@@ -14,7 +14,9 @@
 // Deterministic for a given plant and seed. send(), receive(), drain(), advance(), truth() and
 // the fault setters never allocate or throw (ring buffers are preallocated; the truth callback
 // is a std::function set up front). Construction allocates and throws (bad plant file:
-// PlantConfigError; MuJoCo failure: std::runtime_error). One thread at a time.
+// PlantConfigError; MuJoCo failure: std::runtime_error). One thread at a time: paced in real time,
+// excavatord gives it a thread of its own behind the bus (daemon::PlantThreadBus), and the truth
+// callback then runs on that thread.
 //
 // Ground truth (truth(), true_arm_parameters()) is for benchmarks and tests only: controllers
 // must read only the CAN frames.
