@@ -134,7 +134,8 @@ Supervisor::Condition Supervisor::evaluate_conditions(const core::EstimatedState
   // The PLC's watchdog neutralises the valves when no command frame reaches it within its deadline;
   // a loop that stood still that long latches here too (a single slow cycle within it does not).
   if (static_cast<double>(in.command_gap_ns) / kNsPerS > config_.command_deadline_s) {
-    add(Fault::kOverrun, kNoJoint, static_cast<double>(in.command_gap_ns) / kNsPerS, config_.command_deadline_s);
+    add(Fault::kOverrun, kNoJoint, static_cast<double>(in.command_gap_ns) / kNsPerS,
+        config_.command_deadline_s);
   }
   if (!plc_fresh) add(Fault::kPlcStatusStale, kNoJoint);
   if (plc_fresh && !in.plc.key_on) add(Fault::kPlcKeyOff, kNoJoint);

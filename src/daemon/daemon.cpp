@@ -125,7 +125,8 @@ constexpr std::int64_t kPlantStepNs = 1'000'000;
 std::string realtime_line(const RealtimeStats& r) {
   auto fig = [](const char* name, const LatencyHistogram& h) {
     char buf[128];
-    std::snprintf(buf, sizeof buf, "%s %.3f / %.3f / %.3f", name, static_cast<double>(h.percentile_ns(0.5)) * 1e-6,
+    std::snprintf(buf, sizeof buf, "%s %.3f / %.3f / %.3f", name,
+                  static_cast<double>(h.percentile_ns(0.5)) * 1e-6,
                   static_cast<double>(h.percentile_ns(0.99)) * 1e-6, static_cast<double>(h.max_ns()) * 1e-6);
     return std::string(buf);
   };

@@ -142,7 +142,8 @@ can::BusStats PlantThreadBus::stats() const noexcept {
   s.tx_frames = tx_frames_.load(std::memory_order_relaxed);
   s.tx_dropped = tx_dropped_.load(std::memory_order_relaxed);
   s.tx_errors = inner_tx_errors_.load(std::memory_order_relaxed);
-  s.rx_dropped = rx_dropped_.load(std::memory_order_relaxed) + inner_rx_dropped_.load(std::memory_order_relaxed);
+  s.rx_dropped =
+      rx_dropped_.load(std::memory_order_relaxed) + inner_rx_dropped_.load(std::memory_order_relaxed);
   s.error_frames = error_frames_.load(std::memory_order_relaxed);
   return s;
 }

@@ -36,10 +36,10 @@ namespace exc::daemon {
 
 /// What the plant thread did (any thread may read it).
 struct PlantThreadStats {
-  std::int64_t steps = 0;          ///< plant steps taken
-  std::int64_t late_wakeups = 0;   ///< wake-ups more than one step late
-  std::int64_t slips = 0;          ///< times the plant's time was let slip (the thread fell behind)
-  std::int64_t slipped_ns = 0;     ///< plant time given up in all [ns]
+  std::int64_t steps = 0;            ///< plant steps taken
+  std::int64_t late_wakeups = 0;     ///< wake-ups more than one step late
+  std::int64_t slips = 0;            ///< times the plant's time was let slip (the thread fell behind)
+  std::int64_t slipped_ns = 0;       ///< plant time given up in all [ns]
   std::int64_t max_lateness_ns = 0;  ///< the latest wake-up [ns]
 };
 

@@ -72,7 +72,7 @@ class LatencyHistogram {
 /// Upper edges of the coarse lateness classes published on EXC_STATE (arm_state_t
 /// lateness_histogram): < 0.5 ms, < 1 ms, < 2 ms, < 5 ms, < 10 ms, and the rest.
 inline constexpr std::array<std::int64_t, 5> kLatenessClassEdgesNs{500'000, 1'000'000, 2'000'000, 5'000'000,
-                                                                    10'000'000};
+                                                                   10'000'000};
 
 struct RealtimeStats {
   LatencyHistogram lateness;

@@ -169,7 +169,8 @@ void build(CLI::App& app, Command& c) {
   cli::add_text(app, "--machine", c.o.machine_file, "FILE",
                 "machine file the daemon believes (default: config/machines/<plant name>.yaml)");
   cli::add_unsigned(app, "--seed", c.o.seed, "plant noise seed");
-  cli::add_number(app, "--duration,--seconds", c.duration_s, cli::Range{0.0, 3600.0, true, "in (0, 3600]"}, "S",
+  cli::add_number(app, "--duration,--seconds", c.duration_s, cli::Range{0.0, 3600.0, true, "in (0, 3600]"},
+                  "S",
                   "experiment length override, in (0, 3600] s (sim_speed: simulated seconds; default: the "
                   "experiment's own)")
       ->default_str("");

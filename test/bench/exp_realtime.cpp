@@ -141,19 +141,20 @@ Result run_realtime(const Options& o) {
   r.metric("rt_loop_fifo", rt.fifo ? 1.0 : 0.0);
   r.metric("rt_plant_slipped_s", s_of(ps.slipped_ns));
 
-  r.summary = fmt(seconds, 0) + " s of the daemon's ControlLoop paced in real time (CLOCK_MONOTONIC, " +
-              fmt(1.0 / period_s, 0) + " Hz) with the plant (in air) on its own thread behind the bus, under " +
-              std::to_string(load.started()) +
-              " busy processes at normal priority; joint teleop streaming sinusoids (the arm moved in " +
-              fmt(100.0 * static_cast<double>(moving) / static_cast<double>(std::max<std::int64_t>(cycles, 1)), 0) +
-              " % of the cycles). Loop " + (rt.fifo ? "SCHED_FIFO 80" : "SCHED_OTHER (FIFO refused)") +
-              ", plant " + (plant_fifo ? "SCHED_FIFO 79" : "SCHED_OTHER") +
-              ". Every figure is the daemon's own (rt_stats.hpp); percentiles are upper bucket edges (10 us).";
+  r.summary =
+      fmt(seconds, 0) + " s of the daemon's ControlLoop paced in real time (CLOCK_MONOTONIC, " +
+      fmt(1.0 / period_s, 0) + " Hz) with the plant (in air) on its own thread behind the bus, under " +
+      std::to_string(load.started()) +
+      " busy processes at normal priority; joint teleop streaming sinusoids (the arm moved in " +
+      fmt(100.0 * static_cast<double>(moving) / static_cast<double>(std::max<std::int64_t>(cycles, 1)), 0) +
+      " % of the cycles). Loop " + (rt.fifo ? "SCHED_FIFO 80" : "SCHED_OTHER (FIFO refused)") + ", plant " +
+      (plant_fifo ? "SCHED_FIFO 79" : "SCHED_OTHER") +
+      ". Every figure is the daemon's own (rt_stats.hpp); percentiles are upper bucket edges (10 us).";
   Table t;
   t.header = {"measure", "p50 [ms]", "p99 [ms]", "max [ms]"};
   auto row = [&](const std::string& name, const daemon::LatencyHistogram& h) {
-    t.rows.push_back({name, fmt(s_of(h.percentile_ns(0.5)) * 1e3, 3), fmt(s_of(h.percentile_ns(0.99)) * 1e3, 3),
-                      fmt(s_of(h.max_ns()) * 1e3, 3)});
+    t.rows.push_back({name, fmt(s_of(h.percentile_ns(0.5)) * 1e3, 3),
+                      fmt(s_of(h.percentile_ns(0.99)) * 1e3, 3), fmt(s_of(h.max_ns()) * 1e3, 3)});
   };
   row("cycle lateness (start - deadline)", st.lateness);
   row("cycle compute", st.compute);
@@ -166,11 +167,13 @@ Result run_realtime(const Options& o) {
   c.rows.push_back({"cycles", std::to_string(st.lateness.count())});
   c.rows.push_back({"late cycles (> 1/5 period)", std::to_string(runner.pacer().late_cycles)});
   c.rows.push_back({"faults latched", std::to_string(faults)});
-  c.rows.push_back({"plant thread: late wake-ups / slips", std::to_string(ps.late_wakeups) + " / " +
-                                                                std::to_string(ps.slips)});
+  c.rows.push_back({"plant thread: late wake-ups / slips",
+                    std::to_string(ps.late_wakeups) + " / " + std::to_string(ps.slips)});
   r.tables.push_back(c);
-  if (!engaged) r.notes.push_back("**Warning:** the daemon did not engage joint teleop; the loop ran neutral.");
-  if (faults > 0) r.notes.push_back("**Finding:** " + std::to_string(faults) + " fault(s), the first: " + first_fault);
+  if (!engaged)
+    r.notes.push_back("**Warning:** the daemon did not engage joint teleop; the loop ran neutral.");
+  if (faults > 0)
+    r.notes.push_back("**Finding:** " + std::to_string(faults) + " fault(s), the first: " + first_fault);
   if (!rt.fifo) r.notes.push_back("Real-time scheduling was refused: " + rt.message);
   return r;
 }

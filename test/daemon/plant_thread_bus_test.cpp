@@ -47,7 +47,8 @@ TEST(PlantThreadBus, RefusesABusWithoutATimeOfItsOwn) {
 }
 
 TEST(PlantThreadBus, FramesCrossBothWaysInRealTimeAndThePlcWatchdogTripsWhenCommandsStop) {
-  const core::MachineConfig machine = core::load_machine_config(EXC_SOURCE_DIR "/config/machines/ze205e.yaml");
+  const core::MachineConfig machine =
+      core::load_machine_config(EXC_SOURCE_DIR "/config/machines/ze205e.yaml");
   PlcWitness w;
   std::unique_ptr<PlantThreadBus> bus = make_bus(w);
   EXPECT_EQ(bus->own_time(), nullptr);  // the loop lives in CLOCK_MONOTONIC, as on the machine
@@ -92,7 +93,8 @@ TEST(PlantThreadBus, FramesCrossBothWaysInRealTimeAndThePlcWatchdogTripsWhenComm
 }
 
 TEST(PlantThreadBus, StopHandsTheLastCommandsToThePlant) {
-  const core::MachineConfig machine = core::load_machine_config(EXC_SOURCE_DIR "/config/machines/ze205e.yaml");
+  const core::MachineConfig machine =
+      core::load_machine_config(EXC_SOURCE_DIR "/config/machines/ze205e.yaml");
   PlcWitness w;
   std::unique_ptr<PlantThreadBus> bus = make_bus(w);
   PlcLink plc(machine.plc);

@@ -117,7 +117,7 @@ struct SupervisorInputs {
   PlcInput plc;
   TeleopInput teleop;
   TaskInput task;
-  bool bus_off = false;             ///< the CAN bus backend reports bus-off
+  bool bus_off = false;  ///< the CAN bus backend reports bus-off
   /// Time from the previous command frame's send to this cycle [ns] (0 before the first): a gap
   /// beyond command_deadline_s means the PLC's watchdog has had no frame in time.
   std::int64_t command_gap_ns = 0;

@@ -69,7 +69,7 @@ struct SafetyConfig {
   /// implausible step or rate of it is a misreading as long as it lasts at most this long and the
   /// reading then lands where the link can have turned to; beyond, a fault (docs/SAFETY.md) [s].
   double misreading_time_s = 1.0;
-  double teleop_timeout_s = 0.2;       ///< teleop command older than this (local receive time) -> stop [s]
+  double teleop_timeout_s = 0.2;  ///< teleop command older than this (local receive time) -> stop [s]
   /// Retired: read so that machine files that carry it still load; no rule uses it (late cycles
   /// are counted, not faulted; the loop faults on the PLC's command deadline, PlcConfig::watchdog_s).
   int consecutive_overruns_fault = 2;
