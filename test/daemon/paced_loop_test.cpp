@@ -68,53 +68,67 @@ struct PacedRig {
   LoopRunner runner;
 };
 
+// This VM's host can stall a SCHED_FIFO thread for ~100 ms under load (a bare FIFO sleeper beside
+// two busy processes saw 100 ms). An attempt in which the host stalled the loop or the plant
+// beyond what the test injects is no verdict on the daemon and is run again, at most three times.
+constexpr int kAttempts = 3;
+
 TEST(PacedLoop, AThirtyMillisecondStallIsALateCycleAndNoFault) {
-  PacedRig r;
-  r.engage_and_move();
-  ASSERT_EQ(r.loop.supervision().fault, control::Fault::kNone) << r.sink.last_state.fault_text.data();
-  ASSERT_TRUE(r.loop.supervision().motion_allowed) << control::to_string(r.loop.supervision().inhibit);
-  const std::int64_t late_before = r.runner.pacer().late_cycles;
-  // One cycle stalls for 30 ms after its command left (a scheduler hiccup, a page fault).
-  r.runner.cycle();
-  std::this_thread::sleep_for(std::chrono::milliseconds(30));
-  r.runner.finish_period();
-  r.run_s(0.5);
-  EXPECT_EQ(r.loop.counts().faults, 0) << r.sink.last_state.fault_text.data();
-  EXPECT_EQ(r.loop.supervision().fault, control::Fault::kNone) << r.sink.last_state.fault_text.data();
-  EXPECT_TRUE(r.loop.supervision().motion_allowed) << control::to_string(r.loop.supervision().inhibit);
-  EXPECT_FALSE(r.sink.last_state.duty[0] == 0.0);  // still driving the boom
-  // Counted and published: at least the stalled one late, by about the stall.
-  EXPECT_GE(r.runner.pacer().late_cycles, late_before + 1);
-  EXPECT_GE(r.runner.pacer().max_lateness_ns, 25'000'000);
-  EXPECT_GE(r.sink.last_state.overrun_count, late_before + 1);
-  EXPECT_GE(r.sink.last_state.lateness_max_s, 0.025);
-  std::int64_t beyond_10ms = r.sink.last_state.lateness_histogram[5];
-  EXPECT_GE(beyond_10ms, 1);
-  EXPECT_EQ(r.loop.realtime().lateness.count(), r.loop.counts().cycles);
-  EXPECT_EQ(r.plc_state.load(), static_cast<int>(can::PlcState::kEnabled));
+  for (int attempt = 1;; ++attempt) {
+    PacedRig r;
+    r.engage_and_move();
+    const std::int64_t late_before = r.runner.pacer().late_cycles;
+    const std::int64_t max_before = r.runner.pacer().max_lateness_ns;
+    // One cycle stalls for 30 ms after its command left (a scheduler hiccup, a page fault).
+    r.runner.cycle();
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    r.runner.finish_period();
+    r.run_s(0.5);
+    const bool host_stalled = max_before > 10'000'000 || r.runner.pacer().max_lateness_ns > 45'000'000 ||
+                              r.bus.plant_stats().max_lateness_ns > 20'000'000;
+    if (host_stalled && attempt < kAttempts) continue;
+    ASSERT_FALSE(host_stalled) << "the host stalled every attempt";
+    EXPECT_EQ(r.loop.counts().faults, 0) << r.sink.last_state.fault_text.data();
+    EXPECT_EQ(r.loop.supervision().fault, control::Fault::kNone) << r.sink.last_state.fault_text.data();
+    EXPECT_TRUE(r.loop.supervision().motion_allowed) << control::to_string(r.loop.supervision().inhibit);
+    EXPECT_FALSE(r.sink.last_state.duty[0] == 0.0);  // still driving the boom
+    // Counted and published: at least the stalled one late, by about the stall.
+    EXPECT_GE(r.runner.pacer().late_cycles, late_before + 1);
+    EXPECT_GE(r.runner.pacer().max_lateness_ns, 25'000'000);
+    EXPECT_GE(r.sink.last_state.overrun_count, late_before + 1);
+    EXPECT_GE(r.sink.last_state.lateness_max_s, 0.025);
+    EXPECT_GE(r.sink.last_state.lateness_histogram[5], 1);  // the >= 10 ms class
+    EXPECT_EQ(r.loop.realtime().lateness.count(), r.loop.counts().cycles);
+    EXPECT_EQ(r.plc_state.load(), static_cast<int>(can::PlcState::kEnabled));
+    return;
+  }
 }
 
 TEST(PacedLoop, AStuckLoopEndsInPlcNeutralWithinTheWatchdogAndLatchesTheDeadlineFault) {
-  PacedRig r;
-  r.engage_and_move();
-  ASSERT_TRUE(r.loop.supervision().motion_allowed) << control::to_string(r.loop.supervision().inhibit);
-  ASSERT_FALSE(r.sink.last_state.duty[0] == 0.0);
-  // The loop stops dead after a moving command: no frame for 300 ms.
-  r.runner.cycle();
-  const std::int64_t last_command = monotonic_ns();
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  // The machine went neutral on its own, the PLC's 50 ms after the last command (and the step and
-  // hand-off on top), not later.
-  EXPECT_EQ(r.plc_state.load(), static_cast<int>(can::PlcState::kWatchdogTripped));
-  const double trip_s = static_cast<double>(r.tripped_at_ns.load() - last_command) * 1e-9;
-  EXPECT_GT(trip_s, 0.045);
-  EXPECT_LT(trip_s, r.machine.plc.watchdog_s + 0.03) << "neutral came late";
-  // Back: the loop itself latches the command deadline it missed, neutral in that cycle.
-  r.runner.finish_period();
-  r.runner.step();
-  EXPECT_EQ(r.loop.supervision().fault, control::Fault::kOverrun) << r.sink.last_state.fault_text.data();
-  EXPECT_EQ(r.sink.last_state.duty[0], 0.0);
-  EXPECT_FALSE(r.loop.healthy());
+  for (int attempt = 1;; ++attempt) {
+    PacedRig r;
+    r.engage_and_move();
+    ASSERT_TRUE(r.loop.supervision().motion_allowed) << control::to_string(r.loop.supervision().inhibit);
+    ASSERT_FALSE(r.sink.last_state.duty[0] == 0.0);
+    // The loop stops dead after a moving command: no frame for 300 ms.
+    r.runner.cycle();
+    const std::int64_t last_command = monotonic_ns();
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    if (r.bus.plant_stats().max_lateness_ns > 20'000'000 && attempt < kAttempts) continue;
+    // The machine went neutral on its own, the PLC's 50 ms after the last command (and the step
+    // and hand-off on top), not later.
+    EXPECT_EQ(r.plc_state.load(), static_cast<int>(can::PlcState::kWatchdogTripped));
+    const double trip_s = static_cast<double>(r.tripped_at_ns.load() - last_command) * 1e-9;
+    EXPECT_GT(trip_s, 0.045);
+    EXPECT_LT(trip_s, r.machine.plc.watchdog_s + 0.03) << "neutral came late";
+    // Back: the loop itself latches the command deadline it missed, neutral in that cycle.
+    r.runner.finish_period();
+    r.runner.step();
+    EXPECT_EQ(r.loop.supervision().fault, control::Fault::kOverrun) << r.sink.last_state.fault_text.data();
+    EXPECT_EQ(r.sink.last_state.duty[0], 0.0);
+    EXPECT_FALSE(r.loop.healthy());
+    return;
+  }
 }
 
 }  // namespace
