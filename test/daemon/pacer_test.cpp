@@ -1,5 +1,6 @@
 // The pacer on a fake clock: the schedule, lateness and late cycles, no burst after a late cycle.
 #include "pacer.hpp"
+#include "rt_stats.hpp"
 
 #include <gtest/gtest.h>
 
@@ -79,6 +80,32 @@ TEST_F(PacerTest, ACycleIsLateOnlyBeyondAFifthOfAPeriod) {
   p.wait();
   EXPECT_EQ(p.stats().late_cycles, 1);
   EXPECT_EQ(p.stats().max_lateness_ns, kPeriod / 5 + 1);
+}
+
+TEST(LatencyHistogram, PercentilesAreBucketUpperEdgesCappedByTheExactMaximum) {
+  LatencyHistogram h;
+  EXPECT_EQ(h.percentile_ns(0.99), 0);
+  for (int i = 0; i < 99; ++i) h.add(45'000);  // 45 us: the 40-50 us bucket
+  h.add(30'000'000);                           // one 30 ms stall: a 0.5 ms coarse bucket
+  EXPECT_EQ(h.count(), 100);
+  EXPECT_EQ(h.percentile_ns(0.5), 50'000);
+  EXPECT_EQ(h.percentile_ns(0.99), 50'000);  // 99 of 100 are at most 50 us
+  EXPECT_EQ(h.percentile_ns(1.0), 30'000'000);
+  EXPECT_EQ(h.max_ns(), 30'000'000);
+  h.add(400'000'000);  // beyond the last bucket: the maximum is still exact
+  EXPECT_EQ(h.percentile_ns(1.0), 400'000'000);
+  h.add(-5);  // a negative duration counts as 0
+  EXPECT_EQ(h.percentile_ns(0.0), 10'000);
+}
+
+TEST(RealtimeStats, LatenessClassesAreThoseOfTheWire) {
+  RealtimeStats r;
+  for (std::int64_t ns :
+       {0LL, 499'999LL, 500'000LL, 1'500'000LL, 4'000'000LL, 9'999'999LL, 10'000'000LL, 80'000'000LL})
+    r.add_lateness(ns);
+  const std::array<std::int64_t, 6> want{2, 1, 1, 1, 1, 2};
+  EXPECT_EQ(r.lateness_classes, want);
+  EXPECT_EQ(r.lateness.count(), 8);
 }
 
 TEST_F(PacerTest, TheRealClockSleepsToo) {

@@ -161,5 +161,31 @@ TEST(StateMessage, DropsByReasonSessionAndLossesGoOutByName) {
   EXPECT_EQ(m.receive_buffer_drops, 9);
 }
 
+TEST(StateMessage, TheLoopsRealTimeFiguresGoOutByName) {
+  ArmStateSnapshot s;
+  s.overrun_count = 3;
+  s.jitter_s = 0.031;
+  s.lateness_histogram = {10, 5, 4, 3, 2, 1};
+  s.lateness_max_s = 0.0312;
+  s.arrival_to_command_s = 0.0004;
+  s.sensor_to_command_s = 0.009;
+  s.lateness_p99_s = 0.0002;
+  s.compute_p99_s = 0.00004;
+  s.arrival_to_command_p99_s = 0.0008;
+  s.sensor_to_command_p99_s = 0.0095;
+  exc::arm_state_t m;
+  to_message(s, m);
+  EXPECT_EQ(m.overrun_count, 3);
+  EXPECT_EQ(m.jitter_s, 0.031);
+  for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(m.lateness_histogram[i], s.lateness_histogram[i]);
+  EXPECT_EQ(m.lateness_max_s, 0.0312);
+  EXPECT_EQ(m.arrival_to_command_s, 0.0004);
+  EXPECT_EQ(m.sensor_to_command_s, 0.009);
+  EXPECT_EQ(m.lateness_p99_s, 0.0002);
+  EXPECT_EQ(m.compute_p99_s, 0.00004);
+  EXPECT_EQ(m.arrival_to_command_p99_s, 0.0008);
+  EXPECT_EQ(m.sensor_to_command_p99_s, 0.0095);
+}
+
 }  // namespace
 }  // namespace exc::lcm
