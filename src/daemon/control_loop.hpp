@@ -139,9 +139,10 @@ class ControlLoop {
   /// A cancel: the running trajectory decelerates to rest and finishes as cancelled.
   void cancel_trajectory() noexcept;
   // ---- dig and grade (docs/TASKS.md) ----------------------------------------------------------
-  /// Starts a dig (as KIND_DIG would): plans its first cycle from the current pose on this thread
-  /// (allocation-free, bounded) and requests the supervisor's kDig. nullptr when accepted, else the
-  /// reason (also published as REJECTED).
+  /// Starts a dig (as KIND_DIG would): has its first cycle planned from the current pose on the
+  /// planning worker and, once the plan is loaded, requests the supervisor's kDig. nullptr when
+  /// accepted, else the reason (also published as REJECTED; with PlanHandoff::kAsync a plan that
+  /// fails ends the task REJECTED when it arrives).
   const char* start_dig(const planning::DigRequest& r) noexcept;
   /// Starts a grade (as KIND_GRADE would).
   const char* start_grade(const planning::GradeRequest& r) noexcept;
@@ -153,7 +154,9 @@ class ControlLoop {
   [[nodiscard]] int task_cycle() const noexcept { return tasks_.task_cycle(); }
   /// The plan being played (the current dig cycle, or the grade).
   [[nodiscard]] const control::TaskPlan& task_plan() const noexcept { return modes_.task().plan(); }
-  [[nodiscard]] const planning::Planner& planner() const noexcept { return tasks_.planner(); }
+  /// How dig and grade plans reach the loop (TaskRunner: kWait, the default, for lock-step runs;
+  /// kAsync for the daemon paced in real time). Start-up.
+  void set_plan_handoff(PlanHandoff h) noexcept { tasks_.set_plan_handoff(h); }
   /// The grade's locked bucket angle [rad] (NaN before a grade).
   [[nodiscard]] double grade_bucket_angle() const noexcept { return tasks_.grade_bucket_angle(); }
 

@@ -237,6 +237,9 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
     return 2;
   }
   loop->send_neutral();  // start-up is neutral, before anything else happens
+  // Paced in real time the loop never waits for the planning worker; in lock-step it does, with
+  // simulated time standing still (a run stays reproducible).
+  loop->set_plan_handoff(o.lockstep ? PlanHandoff::kWait : PlanHandoff::kAsync);
 
   // The helper threads must not inherit a real-time policy the service manager gave the process.
   const bool was_realtime = demote_to_normal_scheduling();
@@ -316,6 +319,11 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
       << " (rejected " << c.tasks_rejected << "), commands dropped " << rc.gate.dropped_abnormal()
       << ", not in control " << rc.gate.of(lcm::DropReason::kNotController) << ", lost "
       << rc.gate.lost_teleop << ", answers " << rc.replies_sent << ", tip path " << tip_path_m << " m\n";
+  const PlanStats& plans = loop->tasks().plan_stats();
+  out << "summary: plans " << plans.plans << " (on the planning worker), planning time max "
+      << static_cast<double>(plans.max_ns) * 1e-6 << " ms, mean "
+      << (plans.plans > 0 ? static_cast<double>(plans.sum_ns) * 1e-6 / static_cast<double>(plans.plans) : 0.0)
+      << " ms\n";
   out << std::flush;
   return 0;
 }

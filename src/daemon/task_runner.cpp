@@ -32,8 +32,11 @@ TaskRunner::TaskRunner(const core::MachineConfig& machine, control::ModeManager&
     : modes_(modes),
       accepted_(accepted),
       rejected_(rejected),
-      planner_(machine.arm, machine.joint_model, planning::plan_settings_from(machine.limits)),
+      arm_(machine.arm),
       dig_settings_(planning::dig_settings_for(machine.arm)),
+      worker_(
+          planning::Planner(machine.arm, machine.joint_model, planning::plan_settings_from(machine.limits)),
+          dig_settings_, grade_settings_),
       grade_bucket_rad_(std::nan("")) {
   status_.set_message("idle");
 }
@@ -97,6 +100,9 @@ void TaskRunner::end(TaskState state, const char* reason) noexcept {
   if (task_running_) modes_.set_task_paused(false);
   task_running_ = false;
   task_cancel_ = false;
+  // A plan still being computed is of no use now: its outcome, when it comes, is dropped.
+  planning_ = false;
+  job_pending_ = false;
   input_.automation_mode = control::Mode::kNeutral;
   status_.state = state;
   status_.set_message(reason);
@@ -123,7 +129,11 @@ void TaskRunner::request_disable(std::int64_t seq) noexcept {
 
 void TaskRunner::cancel(std::int64_t seq) noexcept {
   open(TaskType::kCancel, seq);
-  if (sweep_running_) {
+  if (planning_) {
+    // Waiting for a plan, the arm is at rest (nothing requested yet, or a finished dig cycle
+    // holding its end pose): there is nothing to decelerate.
+    end(TaskState::kCancelled, "cancelled: at rest, while planning");
+  } else if (sweep_running_) {
     // A constant-duty run has no path to decelerate on: neutral now (the mode manager's sweep
     // controller stops driving once the automation mode is gone).
     end(TaskState::kCancelled, "cancelled: valves neutral");
@@ -206,18 +216,17 @@ const char* TaskRunner::start_dig(const planning::DigRequest& r, const core::Est
   if (why == nullptr) {
     if (const char* e = planning::validate(r)) {
       why = refuse(e);
-    } else if (const char* far = planning::check_reach(planner_.arm(), r, reason_text_)) {
+    } else if (const char* far = planning::check_reach(arm_, r, reason_text_)) {
       why = refuse(far);
     } else {
-      const planning::PlanResult res =
-          planning::plan_dig_cycle(planner_, r, dig_settings_, 0, est.theta, plan_scratch_);
-      const char* e2 = res.ok() ? modes_.load_task_plan(plan_scratch_) : res.reason;
-      if (e2 != nullptr) {
-        why = refuse(e2);
-      } else {
-        dig_ = r;
-        run_dig_grade(control::Mode::kDig, "dig accepted");
-      }
+      job_ = planning::PlanJob{};
+      job_.kind = planning::PlanJob::Kind::kDigCycle;
+      job_.theta_now = est.theta;
+      job_.dig = r;
+      job_.cycle = 0;
+      dig_ = r;
+      begin_planning(control::Mode::kDig, "dig: planning");
+      why = plan_refusal_;
     }
   }
   close();
@@ -229,25 +238,101 @@ const char* TaskRunner::start_grade(const planning::GradeRequest& r, const core:
   open(TaskType::kGrade, seq);
   const char* why = begin_dig_grade(est);
   if (why == nullptr) {
-    double bucket = 0.0;
     if (const char* e = planning::validate(r)) {
       why = refuse(e);
-    } else if (const char* far = planning::check_reach(planner_.arm(), r, reason_text_)) {
+    } else if (const char* far = planning::check_reach(arm_, r, reason_text_)) {
       why = refuse(far);
     } else {
-      const planning::PlanResult res =
-          planning::plan_grade(planner_, r, grade_settings_, est.theta, plan_scratch_, bucket);
-      const char* e2 = res.ok() ? modes_.load_task_plan(plan_scratch_) : res.reason;
-      if (e2 != nullptr) {
-        why = refuse(e2);
-      } else {
-        grade_bucket_rad_ = bucket;
-        run_dig_grade(control::Mode::kGrade, "grade accepted");
-      }
+      job_ = planning::PlanJob{};
+      job_.kind = planning::PlanJob::Kind::kGrade;
+      job_.theta_now = est.theta;
+      job_.grade = r;
+      begin_planning(control::Mode::kGrade, "grade: planning");
+      why = plan_refusal_;
     }
   }
   close();
   return why;
+}
+
+void TaskRunner::begin_planning(control::Mode mode, const char* message) noexcept {
+  // The task is this one from now on (a second start is refused, a cancel or a stop ends it), but
+  // no automation mode is asked for until its plan is loaded: the arm keeps what it had.
+  task_mode_ = mode;
+  task_cycle_ = 0;
+  task_running_ = true;
+  task_cancel_ = false;
+  plan_refusal_ = nullptr;
+  status_.state = TaskState::kAccepted;
+  status_.set_message(message);
+  request_plan();
+}
+
+void TaskRunner::request_plan() noexcept {
+  planning_ = true;
+  job_.ticket = ++ticket_;
+  if (handoff_ == PlanHandoff::kWait) {
+    // Lock-step: the worker plans while this thread (and simulated time) waits. A job of a task
+    // that ended while it was planned may still be in flight: it finishes and is dropped first.
+    for (;;) {
+      worker_.wait();
+      if (worker_.ready() != nullptr) worker_.release();
+      if (worker_.post(job_)) break;
+    }
+    job_pending_ = false;
+    worker_.wait();
+    if (const planning::PlanOutcome* o = worker_.ready()) {
+      take_plan(*o);
+      worker_.release();
+    }
+    return;
+  }
+  if (const planning::PlanOutcome* o = worker_.ready(); o != nullptr && o->ticket != ticket_)
+    worker_.release();
+  job_pending_ = !worker_.post(job_);  // else posted by service_worker once the stale job is done
+}
+
+void TaskRunner::service_worker() noexcept {
+  if (const planning::PlanOutcome* o = worker_.ready()) {
+    if (planning_ && !job_pending_ && o->ticket == ticket_) take_plan(*o);
+    worker_.release();
+  }
+  if (job_pending_ && worker_.post(job_)) job_pending_ = false;
+}
+
+void TaskRunner::take_plan(const planning::PlanOutcome& o) noexcept {
+  planning_ = false;
+  ++plan_stats_.plans;
+  plan_stats_.last_ns = o.planning_ns;
+  plan_stats_.sum_ns += o.planning_ns;
+  if (o.planning_ns > plan_stats_.max_ns) plan_stats_.max_ns = o.planning_ns;
+  last_plan_thread_ = o.planned_on;
+  status_.planning_time_s = static_cast<double>(o.planning_ns) * 1e-9;
+  dirty_ = true;
+  const bool first = job_.kind == planning::PlanJob::Kind::kGrade || job_.cycle == 0;
+  const char* e = o.result.ok() ? modes_.load_task_plan(o.plan) : o.result.reason;
+  if (first) {
+    if (e != nullptr) {
+      // Never started: the start is refused with the planner's (or the controller's) reason.
+      ++rejected_;
+      plan_refusal_ = e;
+      end(TaskState::kRejected, e);
+      return;
+    }
+    const bool dig = task_mode_ == control::Mode::kDig;
+    if (!dig) grade_bucket_rad_ = o.bucket_rad;
+    std::snprintf(plan_text_.data(), plan_text_.size(), "%s accepted: planned in %.1f ms",
+                  dig ? "dig" : "grade", static_cast<double>(o.planning_ns) * 1e-6);
+    run_dig_grade(task_mode_, plan_text_.data());
+    return;
+  }
+  // The next dig cycle (or the end of the dig, when the layer below cannot be planned).
+  dig_ = o.dig;
+  if (e != nullptr) {
+    end(TaskState::kFailed, e);
+    return;
+  }
+  ++task_cycle_;
 }
 
 void TaskRunner::set_paused(bool paused) noexcept {
@@ -278,6 +363,8 @@ void TaskRunner::pause(bool paused, std::int64_t seq) noexcept {
 void TaskRunner::begin_cycle() noexcept {
   input_.enable = false;
   input_.disable = false;
+  // A plan finished since the last cycle runs from this one (kAsync; with kWait none is left over).
+  service_worker();
 }
 
 void TaskRunner::preempt_by_teleop(bool deadman, bool axes_centred) noexcept {
@@ -384,6 +471,7 @@ void TaskRunner::update_dig_grade(const control::SupervisorOutput& sup, const co
     end(TaskState::kFailed, stop_reason(sup));
     return;
   }
+  if (planning_) return;  // the plan (the first, or the next cycle's) is not here yet
   const bool mine =
       out.active == control::ControllerKind::kDig || out.active == control::ControllerKind::kGrade;
   if (!mine) return;  // waiting for the PLC
@@ -399,26 +487,29 @@ void TaskRunner::update_dig_grade(const control::SupervisorOutput& sup, const co
     if (done && dig && task_cycle_ + 1 < cycles) {
       // The next cycle, planned from where this one ended (the layer below; thinner after a stall).
       // After a stall in the drag the layer below may lie beyond the limits: then the stalled
-      // layer again, thinner (what is left of it beyond where the drag stood).
+      // layer again, thinner (what is left of it beyond where the drag stood). The finished
+      // controller holds the end pose while the worker plans.
       const bool stalled = modes_.task().stalls() > 0;
       const bool at_depth = modes_.task().stall_phase() == control::TaskPhase::kDrag;
-      planning::DigRequest next = dig_;
-      planning::adapt_after_cycle(next, dig_settings_, task_cycle_, stalled, at_depth);
-      planning::PlanResult res =
-          planning::plan_dig_cycle(planner_, next, dig_settings_, task_cycle_ + 1, est.theta, plan_scratch_);
-      if (!res.ok() && stalled && at_depth) {
-        next = dig_;
-        planning::adapt_after_cycle(next, dig_settings_, task_cycle_, true, false);
-        res = planning::plan_dig_cycle(planner_, next, dig_settings_, task_cycle_ + 1, est.theta,
-                                       plan_scratch_);
+      job_ = planning::PlanJob{};
+      job_.kind = planning::PlanJob::Kind::kDigCycle;
+      job_.theta_now = est.theta;
+      job_.cycle = task_cycle_ + 1;
+      job_.dig = dig_;
+      planning::adapt_after_cycle(job_.dig, dig_settings_, task_cycle_, stalled, at_depth);
+      job_.has_fallback = stalled && at_depth;
+      if (job_.has_fallback) {
+        job_.fallback = dig_;
+        planning::adapt_after_cycle(job_.fallback, dig_settings_, task_cycle_, true, false);
       }
-      dig_ = next;
-      const char* e = res.ok() ? modes_.load_task_plan(plan_scratch_) : res.reason;
-      if (e != nullptr) {
-        end(TaskState::kFailed, e);
-        return;
+      if (handoff_ == PlanHandoff::kAsync) {
+        // (With kWait the plan is here before this cycle's status goes out: nothing to say.)
+        std::snprintf(task_text_.data(), task_text_.size(), "dig cycle %d/%d: planning", task_cycle_ + 2,
+                      cycles);
+        status_.set_message(task_text_.data());
+        dirty_ = true;
       }
-      ++task_cycle_;
+      request_plan();
       return;
     }
     end(state, out.reason);

@@ -22,9 +22,19 @@
 //   - a dig runs its cycles one after the other, each planned from where the last ended (after a
 //     stall, a thinner layer: planning::adapt_after_cycle).
 //
-// Real-time contract: every member function neither allocates, locks nor throws (tasks are
-// planned on the loop thread by the allocation-free, bounded planner; docs/PLANNING.md); the
-// constructor runs at start-up only.
+// Planning is not on the loop thread: a dig's or grade's plan, and every re-plan between dig
+// cycles, is computed by the planning worker (exc/planning/plan_worker.hpp) and handed over
+// through its preallocated mailbox. Until the plan arrives the task is ACCEPTED with the message
+// "... planning" and the arm keeps what it had: no automation mode is requested for a new task
+// (valves neutral, or the operator's teleop), and between dig cycles the finished controller
+// holds the cycle's end pose. With PlanHandoff::kWait (the default: lock-step runs, tests,
+// exc-bench) the loop waits for the worker inside the call that posted the job, so simulated
+// time stands still and a run is bit-for-bit what planning inline gave; the daemon paced in real
+// time uses kAsync and never waits. Each plan's planning time is in the status
+// (TaskStatus::planning_time_s) and its maximum in plan_stats().
+//
+// Real-time contract: every member function neither allocates, locks nor throws (in kAsync mode
+// none waits either); the constructor starts the worker thread (start-up only).
 #pragma once
 
 #include <array>
@@ -35,6 +45,7 @@
 #include "exc/control/supervisor.hpp"
 #include "exc/core/estimator.hpp"
 #include "exc/core/machine_config.hpp"
+#include "exc/planning/plan_worker.hpp"
 #include "exc/planning/planner.hpp"
 #include "exc/planning/tasks.hpp"
 
@@ -71,7 +82,23 @@ struct TaskStatus {
   TaskState state = TaskState::kIdle;
   double progress = 0.0;           ///< 0..1 of the running task
   std::array<char, 64> message{};  ///< NUL-terminated, truncated to 63 characters
+  /// The last plan's planning time on the worker [s] (0 before a dig or grade was planned).
+  double planning_time_s = 0.0;
   void set_message(std::string_view text) noexcept;
+};
+
+/// How a plan reaches the loop (see the file comment).
+enum class PlanHandoff : std::uint8_t {
+  kWait,   ///< lock-step: the posting call waits for the worker (deterministic)
+  kAsync,  ///< real time: polled at the start of each cycle, never waited for
+};
+
+/// Plans computed so far and their planning time on the worker.
+struct PlanStats {
+  std::int64_t plans = 0;
+  std::int64_t max_ns = 0;   ///< the longest [ns]
+  std::int64_t last_ns = 0;  ///< the latest [ns]
+  std::int64_t sum_ns = 0;
 };
 
 /// The controller's status of a finished or running automation controller as a task state:
@@ -84,6 +111,10 @@ class TaskRunner {
   /// every refusal into `rejected` (the loop's LoopCounts). Start-up only.
   TaskRunner(const core::MachineConfig& machine, control::ModeManager& modes, std::int64_t& accepted,
              std::int64_t& rejected);
+
+  /// Start-up (or between tasks): how plans reach the loop. Default kWait.
+  void set_plan_handoff(PlanHandoff h) noexcept { handoff_ = h; }
+  [[nodiscard]] PlanHandoff plan_handoff() const noexcept { return handoff_; }
 
   // ---- commands: each sets the status (seq and type) it answers with ------------------------
   /// Sequence number meaning "keep the current one" (in-process starts: the bench, tests).
@@ -100,10 +131,10 @@ class TaskRunner {
   /// Validates `s` against the soft limits and the current angle, then asks for kCalibrationSweep.
   const char* start_sweep(const control::CalibrationSweep& s, const core::EstimatedState& est,
                           std::int64_t seq) noexcept;
-  /// Plans the first cycle from `est` (the cycle's pose) and asks for kDig.
+  /// Has the first cycle planned from `est` (the cycle's pose) and, once planned, asks for kDig.
   const char* start_dig(const planning::DigRequest& r, const core::EstimatedState& est,
                         std::int64_t seq) noexcept;
-  /// Plans the grade from `est` and asks for kGrade.
+  /// Has the grade planned from `est` and, once planned, asks for kGrade.
   const char* start_grade(const planning::GradeRequest& r, const core::EstimatedState& est,
                           std::int64_t seq) noexcept;
   /// KIND_PAUSE (true) / KIND_RESUME (false) of a running dig or grade, else REJECTED.
@@ -117,7 +148,8 @@ class TaskRunner {
   void cancel_trajectory() noexcept;
 
   // ---- the cycle ---------------------------------------------------------------------------
-  /// Before the cycle's commands: this cycle's enable / disable events are cleared.
+  /// Before the cycle's commands: this cycle's enable / disable events are cleared, and a plan the
+  /// worker finished is taken over (kAsync).
   void begin_cycle() noexcept;
   /// The operator deflecting a stick with the deadman held ends a dig or grade before the
   /// supervisor runs, so the same cycle is already the operator's. `axes_centred`: every axis
@@ -155,7 +187,13 @@ class TaskRunner {
   [[nodiscard]] bool busy() const noexcept { return task_running_ || trajectory_running_ || sweep_running_; }
   /// The running dig's cycle (0-based).
   [[nodiscard]] int task_cycle() const noexcept { return task_cycle_; }
-  [[nodiscard]] const planning::Planner& planner() const noexcept { return planner_; }
+  /// A dig or grade waits for its plan (the first, or the next dig cycle's).
+  [[nodiscard]] bool planning() const noexcept { return planning_; }
+  [[nodiscard]] const PlanStats& plan_stats() const noexcept { return plan_stats_; }
+  /// The worker's thread (tests: planning is never on the loop's).
+  [[nodiscard]] std::thread::id planner_thread() const noexcept { return worker_.thread_id(); }
+  /// The thread that computed the last plan taken over.
+  [[nodiscard]] std::thread::id last_plan_thread() const noexcept { return last_plan_thread_; }
   /// The grade's locked bucket angle [rad] (NaN before a grade).
   [[nodiscard]] double grade_bucket_angle() const noexcept { return grade_bucket_rad_; }
 
@@ -176,15 +214,31 @@ class TaskRunner {
                     std::array<double, 3>& duty) noexcept;
   void update_dig_grade(const control::SupervisorOutput& sup, const control::ModeManagerOutput& out,
                         const core::EstimatedState& est) noexcept;
+  /// A dig or grade whose job_ is set up: ACCEPTED, "planning", and the plan requested.
+  void begin_planning(control::Mode mode, const char* message) noexcept;
+  /// Hands job_ (its ticket set here) to the worker; kWait: waits and takes the outcome over.
+  void request_plan() noexcept;
+  /// Posts a pending job and takes a finished outcome over (stale ones are dropped).
+  void service_worker() noexcept;
+  /// A plan of the current ticket arrived: loaded and run, or the task ends with its reason.
+  void take_plan(const planning::PlanOutcome& o) noexcept;
 
   control::ModeManager& modes_;
   std::int64_t& accepted_;
   std::int64_t& rejected_;
-  planning::Planner planner_;
+  core::ArmParameters arm_;
   planning::DigSettings dig_settings_;
   planning::GradeSettings grade_settings_;
+  planning::PlanWorker worker_;  // owns the planner; plans off the loop thread
+  PlanHandoff handoff_ = PlanHandoff::kWait;
+  planning::PlanJob job_{};   // the job being planned (or waiting for the worker)
+  bool job_pending_ = false;  // job_ not yet posted: the worker still had a stale one
+  bool planning_ = false;     // the running dig / grade waits for job_'s plan
+  std::uint64_t ticket_ = 0;  // job_'s; a finished outcome of another is stale
+  PlanStats plan_stats_{};
+  std::thread::id last_plan_thread_{};
+  const char* plan_refusal_ = nullptr;  // why the first plan was refused (kWait: the start's answer)
   planning::DigRequest dig_{};
-  control::TaskPlan plan_scratch_{};  // the planner's output, loaded into the mode manager
 
   control::TaskInput input_{};
   bool trajectory_running_ = false;
@@ -197,6 +251,7 @@ class TaskRunner {
   double grade_bucket_rad_;
   std::array<char, 64> task_text_{};
   std::array<char, 64> reason_text_{};  // a formatted reason (out of reach, a fault's numbers)
+  std::array<char, 64> plan_text_{};    // the message of a plan taken over (its planning time)
 
   TaskStatus status_{};
   bool dirty_ = true;

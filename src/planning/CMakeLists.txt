@@ -4,5 +4,6 @@ add_library(exc_planning STATIC
   path.cpp
   planner.cpp
   tasks.cpp
+  plan_worker.cpp
 )
-target_link_libraries(exc_planning PUBLIC exc_core exc_control PRIVATE exc_options)
+target_link_libraries(exc_planning PUBLIC exc_core exc_control Threads::Threads PRIVATE exc_options)

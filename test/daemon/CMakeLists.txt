@@ -36,6 +36,8 @@ if(EXC_WITH_SIM)
   exc_add_test(exc_daemon_command_verdict_test SOURCES command_verdict_test.cpp LIBS exc_daemon exc_sim LABELS daemon lcm)
   # Dig and grade through the daemon on the plant (docs/TASKS.md).
   exc_add_test(exc_daemon_task_test SOURCES task_test.cpp LIBS exc_daemon exc_sim LABELS daemon tasks)
+  # Dig and grade planned on the worker thread, the loop's cycle time unchanged meanwhile.
+  exc_add_test(exc_daemon_planning_worker_test SOURCES planning_worker_test.cpp LIBS exc_daemon exc_sim LABELS daemon tasks)
   # The e-fence in every mode, judged by the plant's truth at 1 ms (docs/SAFETY.md).
   exc_add_test(exc_daemon_efence_test SOURCES efence_test.cpp LIBS exc_daemon exc_sim LABELS daemon tasks)
   # The soft joint limits at full lever and full speed, judged by the plant's truth at 1 ms.

@@ -6,8 +6,10 @@
 // calibration_sweep_test and pause_resume_wire_test.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <set>
 #include <string>
+#include <thread>
 
 #include "exc/core/machine_config.hpp"
 #include "loop_mapping.hpp"
@@ -166,6 +168,84 @@ TEST(TaskRunner, ADigNeedsAValidEstimateAndATeleopStickTakesOver) {
   EXPECT_FALSE(r.tasks.task_running());
   r.tasks.preempt_by_teleop(true, false);  // nothing running: nothing to end
   EXPECT_EQ(r.tasks.status().state, TaskState::kRejected);
+}
+
+planning::DigRequest reachable_dig() {
+  planning::DigRequest dig;
+  dig.point = Eigen::Vector2d(7.0, -2.0);
+  dig.depth_m = 0.3;
+  return dig;
+}
+
+// Cycles (begin_cycle) until the worker's plan has been taken over, at most 5 s.
+bool wait_for_plan(Rig& r) {
+  for (int i = 0; i < 5000 && r.tasks.planning(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    r.tasks.begin_cycle();
+  }
+  return !r.tasks.planning();
+}
+
+TEST(TaskRunner, TheLockStepHandOffPlansOnTheWorkerWithinTheStartingCall) {
+  Rig r;
+  ASSERT_EQ(r.tasks.plan_handoff(), PlanHandoff::kWait) << "the default keeps lock-step runs deterministic";
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 1), nullptr) << r.message();
+  EXPECT_FALSE(r.tasks.planning());
+  EXPECT_EQ(r.tasks.input().automation_mode, control::Mode::kDig);
+  EXPECT_EQ(r.tasks.status().state, TaskState::kAccepted);
+  EXPECT_EQ(r.message().rfind("dig accepted: planned in ", 0), 0u) << r.message();
+  EXPECT_GT(r.tasks.status().planning_time_s, 0.0);
+  EXPECT_EQ(r.tasks.plan_stats().plans, 1);
+  EXPECT_EQ(r.tasks.last_plan_thread(), r.tasks.planner_thread());
+  EXPECT_NE(r.tasks.last_plan_thread(), std::this_thread::get_id());
+}
+
+TEST(TaskRunner, AnAsyncPlanIsPublishedAsPlanningAndRequestsNoModeUntilItArrives) {
+  Rig r;
+  r.tasks.set_plan_handoff(PlanHandoff::kAsync);
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 1), nullptr) << r.message();
+  EXPECT_TRUE(r.tasks.task_running());
+  EXPECT_EQ(r.tasks.status().state, TaskState::kAccepted);
+  EXPECT_EQ(r.message(), "dig: planning");
+  EXPECT_EQ(r.tasks.input().automation_mode, control::Mode::kNeutral) << "no mode before the plan";
+  // A second start while it plans is refused like any other while a task runs.
+  EXPECT_STREQ(r.tasks.start_grade(planning::GradeRequest{}, r.est, 2),
+               "rejected: a task is already running");
+  r.tasks.clear_dirty();
+  ASSERT_TRUE(wait_for_plan(r));
+  EXPECT_TRUE(r.tasks.dirty()) << "the plan's arrival is published";
+  EXPECT_EQ(r.tasks.input().automation_mode, control::Mode::kDig);
+  EXPECT_EQ(r.tasks.status().seq, 1);
+  EXPECT_EQ(r.message().rfind("dig accepted: planned in ", 0), 0u) << r.message();
+  EXPECT_EQ(r.tasks.plan_stats().plans, 1);
+  EXPECT_EQ(r.tasks.plan_stats().max_ns, r.tasks.plan_stats().last_ns);
+  EXPECT_NE(r.tasks.last_plan_thread(), std::this_thread::get_id());
+}
+
+TEST(TaskRunner, ACancelWhilePlanningEndsAtRestAndTheLatePlanIsDropped) {
+  Rig r;
+  r.tasks.set_plan_handoff(PlanHandoff::kAsync);
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 1), nullptr) << r.message();
+  r.tasks.cancel(2);
+  EXPECT_EQ(r.tasks.status().state, TaskState::kCancelled);
+  EXPECT_EQ(r.message(), "cancelled: at rest, while planning");
+  EXPECT_FALSE(r.tasks.busy());
+  // The cancelled task's plan comes in later and is dropped; a new task plans afresh.
+  for (int i = 0; i < 200; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    r.tasks.begin_cycle();
+  }
+  EXPECT_EQ(r.tasks.input().automation_mode, control::Mode::kNeutral);
+  EXPECT_EQ(r.tasks.status().state, TaskState::kCancelled);
+  EXPECT_EQ(r.tasks.plan_stats().plans, 0) << "the stale plan was taken over";
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 3), nullptr) << r.message();
+  r.tasks.cancel(4);
+  // Started again while the first cancelled job may still be in flight: it waits for the worker.
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 5), nullptr) << r.message();
+  ASSERT_TRUE(wait_for_plan(r));
+  EXPECT_EQ(r.tasks.status().seq, 5);
+  EXPECT_EQ(r.tasks.input().automation_mode, control::Mode::kDig);
+  EXPECT_EQ(r.tasks.plan_stats().plans, 1);
 }
 
 TEST(TaskRunner, EveryStateAndKindHasItsOwnWireValue) {

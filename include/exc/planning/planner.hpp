@@ -20,7 +20,8 @@
 // This is exact for the discretised problem and takes O(samples * joints): no optimiser needed.
 //
 // Real time: plan() allocates nothing, takes no lock, never throws, and its work is bounded by
-// kMaxSamples (measured in docs/PLANNING.md), so the daemon plans on the loop thread at task start.
+// kMaxSamples (measured in docs/PLANNING.md); the daemon plans on its planning worker
+// (plan_worker.hpp), never on the loop thread.
 // Units: m, rad, rad/s, rad/s^2, s; frame S0.
 #pragma once
 

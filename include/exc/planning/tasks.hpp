@@ -40,7 +40,8 @@
 // the whole line: a bounded 1-D search over a grid, refined by golden section (allocation-free).
 //
 // Everything here is allocation-free and bounded (the Planner's fixed arrays); the daemon plans on
-// the loop thread in the cycle the task arrives (docs/PLANNING.md). Units: m, rad; frame S0.
+// its planning worker (plan_worker.hpp), off the loop thread (docs/PLANNING.md). Units: m, rad;
+// frame S0.
 #pragma once
 
 #include <Eigen/Core>
