@@ -12,5 +12,6 @@ add_library(exc_control STATIC
   mode_manager.cpp
   calibration_sweep.cpp
   dig_grade_controller.cpp
+  goal.cpp
 )
 target_link_libraries(exc_control PUBLIC exc_core PRIVATE exc_options)

@@ -46,47 +46,57 @@ const char* to_string(ControllerStatus s) noexcept {
   return "unknown";
 }
 
-const char* to_string(ControllerKind k) noexcept {
-  switch (k) {
-    case ControllerKind::kNone:
-      return "none";
-    case ControllerKind::kJointTeleop:
-      return "joint teleop";
-    case ControllerKind::kJointVelocity:
-      return "joint velocity";
-    case ControllerKind::kCartesianTeleop:
-      return "cartesian teleop";
-    case ControllerKind::kTrajectory:
-      return "trajectory";
-    case ControllerKind::kCalibrationSweep:
-      return "calibration sweep";
-    case ControllerKind::kDig:
-      return "dig";
-    case ControllerKind::kGrade:
-      return "grade";
-    case ControllerKind::kCount:
-      break;
+const char* to_string(Lifecycle l) noexcept {
+  switch (l) {
+    case Lifecycle::kUnconfigured:
+      return "unconfigured";
+    case Lifecycle::kInactive:
+      return "inactive";
+    case Lifecycle::kActive:
+      return "active";
   }
   return "unknown";
 }
 
-ControllerKind controller_for(Mode m) noexcept {
-  switch (m) {
-    case Mode::kJointTeleop:
-      return ControllerKind::kJointTeleop;
-    case Mode::kCartesianTeleop:
-      return ControllerKind::kCartesianTeleop;
-    case Mode::kTrajectory:
-      return ControllerKind::kTrajectory;
-    case Mode::kCalibrationSweep:
-      return ControllerKind::kCalibrationSweep;
-    case Mode::kDig:
-      return ControllerKind::kDig;
-    case Mode::kGrade:
-      return ControllerKind::kGrade;
-    default:
-      return ControllerKind::kNone;
+const char* to_string(ControlChain c) noexcept {
+  switch (c) {
+    case ControlChain::kVelocityStage:
+      return "limits -> velocity stage -> PWM";
+    case ControlChain::kDutyOrVelocity:
+      return "limits -> (velocity stage or open-loop duty) -> PWM";
   }
+  return "unknown";
+}
+
+namespace {
+constexpr bool registry_in_kind_order() noexcept {
+  for (std::size_t i = 0; i < kControllers.size(); ++i) {
+    if (static_cast<std::size_t>(kControllers[i].kind) != i) return false;
+  }
+  return true;
+}
+static_assert(registry_in_kind_order(), "kControllers: one row per ControllerKind, in its order");
+}  // namespace
+
+const char* to_string(ControllerKind k) noexcept {
+  const auto i = static_cast<std::size_t>(k);
+  return i < kControllers.size() ? kControllers[i].name : "unknown";
+}
+
+ControllerKind controller_for(Mode m) noexcept {
+  if (m == Mode::kNeutral) return ControllerKind::kNone;
+  for (const ControllerEntry& e : kControllers) {
+    if (e.mode == m) return e.kind;
+  }
+  return ControllerKind::kNone;
+}
+
+std::uint32_t drivable_modes() noexcept {
+  std::uint32_t mask = 0;
+  for (const ControllerEntry& e : kControllers) {
+    if (e.mode != Mode::kNeutral) mask |= 1u << static_cast<unsigned>(e.mode);
+  }
+  return mask;
 }
 
 const char* validate(const ModeManagerSettings& s) noexcept {
@@ -115,7 +125,37 @@ ModeManager::ModeManager(const core::JointModels& models, const core::ArmParamet
       sweep_(models_, settings.limits, settings.sweep),
       dig_grade_(arm, task_settings(settings)),
       bucket_lock_(settings.bucket_lock),
-      velocity_(models_, settings.velocity) {}
+      velocity_(models_, settings.velocity) {
+  // Configure every registered controller once; a refusal is the manager's configuration error
+  // (every cycle neutral, kRefused), as an invalid setting is.
+  for (const ControllerEntry& e : kControllers) {
+    Controller* c = controller(e.kind);
+    if (c == nullptr) continue;
+    const char* err = c->configure();
+    lifecycle_[static_cast<std::size_t>(e.kind)] =
+        err == nullptr ? Lifecycle::kInactive : Lifecycle::kUnconfigured;
+    if (err != nullptr && config_error_ == nullptr) config_error_ = err;
+  }
+}
+
+Lifecycle ModeManager::lifecycle(ControllerKind k) const noexcept {
+  const auto i = static_cast<std::size_t>(k);
+  return i < lifecycle_.size() ? lifecycle_[i] : Lifecycle::kUnconfigured;
+}
+
+void ModeManager::switch_to(ControllerKind k, const core::EstimatedState* est,
+                            std::int64_t time_ns) noexcept {
+  if (active_ != ControllerKind::kNone) {
+    if (Controller* out = controller(active_)) out->deactivate();
+    lifecycle_[static_cast<std::size_t>(active_)] = Lifecycle::kInactive;
+  }
+  active_ = ControllerKind::kNone;
+  Controller* in = controller(k);
+  if (in == nullptr || est == nullptr || lifecycle(k) == Lifecycle::kUnconfigured) return;
+  in->activate(*est, time_ns);
+  active_ = k;
+  lifecycle_[static_cast<std::size_t>(k)] = Lifecycle::kActive;
+}
 
 void ModeManager::set_velocity_mode(VelocityControlMode mode) noexcept {
   s_.velocity.mode = mode;
@@ -130,23 +170,28 @@ void ModeManager::set_velocity_adaptation(bool on) noexcept {
 const char* ModeManager::load_trajectory(const JointTrajectory& t, const core::JointVector* pose) noexcept {
   const char* err = trajectory_.set_trajectory(t, pose);
   // A new trajectory while one runs: re-activate next cycle (a bumpless take-over).
-  if (err == nullptr && active_ == ControllerKind::kTrajectory) active_ = ControllerKind::kNone;
+  if (err == nullptr && active_ == ControllerKind::kTrajectory) switch_to(ControllerKind::kNone, nullptr, 0);
   return err;
 }
 
 const char* ModeManager::load_sweep(const CalibrationSweep& s, double theta_now_rad) noexcept {
   const char* err = sweep_.set_sweep(s, theta_now_rad);
   // A new run while one is active: re-activate next cycle, anchoring it at the pose of then.
-  if (err == nullptr && active_ == ControllerKind::kCalibrationSweep) active_ = ControllerKind::kNone;
+  if (err == nullptr && active_ == ControllerKind::kCalibrationSweep)
+    switch_to(ControllerKind::kNone, nullptr, 0);
   return err;
 }
 
 const char* ModeManager::load_task_plan(const TaskPlan& p) noexcept {
   const char* err = dig_grade_.load(p);
   if (err == nullptr && (active_ == ControllerKind::kDig || active_ == ControllerKind::kGrade)) {
-    active_ = ControllerKind::kNone;
+    switch_to(ControllerKind::kNone, nullptr, 0);
   }
   return err;
+}
+
+const Controller* ModeManager::controller(ControllerKind k) const noexcept {
+  return const_cast<ModeManager*>(this)->controller(k);
 }
 
 Controller* ModeManager::controller(ControllerKind k) noexcept {
@@ -170,7 +215,7 @@ Controller* ModeManager::controller(ControllerKind k) noexcept {
 }
 
 void ModeManager::neutral(ModeManagerOutput& out, const char* reason) noexcept {
-  active_ = ControllerKind::kNone;
+  switch_to(ControllerKind::kNone, nullptr, 0);
   bucket_lock_.unlock();
   velocity_.reset();
   prev_duty_ = {0.0, 0.0, 0.0};
@@ -185,8 +230,9 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
   // The lock switch does not apply where the task owns the bucket: a sweep's bucket runs are open
   // loop at constant duty, and a dig or grade plans its bucket (the curl, the grade's own locked
   // rake); overriding the plan would leave the cut to the operator's switch.
-  const bool lock_wanted = in.bucket_lock && in.kind != ControllerKind::kCalibrationSweep &&
-                           in.kind != ControllerKind::kDig && in.kind != ControllerKind::kGrade;
+  const auto kind_index = static_cast<std::size_t>(in.kind);
+  const bool lock_wanted =
+      in.bucket_lock && kind_index < kControllers.size() && kControllers[kind_index].bucket_lock;
   const bool lock_rising = lock_wanted && !lock_request_prev_;
   lock_request_prev_ = lock_wanted;
   if (config_error_ != nullptr) {
@@ -212,8 +258,12 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
     return out;
   }
   if (in.kind != active_) {
-    ctl->activate(*est, c.time_ns);
-    active_ = in.kind;
+    switch_to(in.kind, est, c.time_ns);
+    if (active_ != in.kind) {
+      neutral(out, "controller not configured");
+      out.status = ControllerStatus::kRefused;
+      return out;
+    }
     out.switched = true;
   }
   // A controller whose bucket the lock takes over judges no tolerance on it (a trajectory with the
@@ -221,6 +271,17 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
   ControlInput ci = c;
   ci.command.bucket_locked = lock_wanted;
   ControlOutput co = ctl->update(ci);
+  // The chain is the controller's declaration: a duty from a controller that declared only the
+  // velocity stage would bypass the stage it said it feeds.
+  if (ctl->output_chain() == ControlChain::kVelocityStage) {
+    for (DemandKind k : co.kind) {
+      if (k != DemandKind::kVelocity) {
+        neutral(out, "a duty from a controller whose chain is the velocity stage");
+        out.status = ControllerStatus::kRefused;
+        return out;
+      }
+    }
+  }
   const core::JointVector& theta = est->theta;
 
   // Bucket lock overlay, Eq. (15). A rising edge (or the first allowed cycle with the switch on)

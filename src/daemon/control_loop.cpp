@@ -26,15 +26,9 @@ constexpr int kTxFailuresFault = 2;
 
 control::SupervisorConfig checked_supervisor_config(const core::MachineConfig& m) {
   control::SupervisorConfig c = control::supervisor_config_from(m);
-  // The modes this loop has a controller for (control::controller_for); dig, grade and the
-  // (the calibration sweep is driven since issue 10; dig and grade since issue 13) are refused by
-  // the supervisor rather than granted and driving nothing.
-  c.drivable_modes = 0;
-  for (const control::Mode mode :
-       {control::Mode::kJointTeleop, control::Mode::kCartesianTeleop, control::Mode::kTrajectory,
-        control::Mode::kCalibrationSweep, control::Mode::kDig, control::Mode::kGrade}) {
-    c.drivable_modes |= 1u << static_cast<unsigned>(mode);
-  }
+  // The modes a registered controller drives (control::kControllers); any other is refused by the
+  // supervisor rather than granted and driving nothing.
+  c.drivable_modes = control::drivable_modes();
   if (const char* err = control::validate(c)) {
     throw std::invalid_argument(std::string("machine file '") + m.name + "': supervisor settings: " + err);
   }

@@ -9,6 +9,7 @@ exc_add_test(exc_control_test
     cartesian_teleop_test.cpp
     mode_manager_test.cpp
     calibration_sweep_test.cpp
+    goal_test.cpp
   LIBS exc_control
   LABELS control)
 

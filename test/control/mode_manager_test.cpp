@@ -326,3 +326,91 @@ TEST(ModeManager, ClosedLoopJointTeleopGoesThroughTheVelocityStage) {
 
 }  // namespace
 }  // namespace exc::control
+
+namespace exc::control {
+namespace {
+
+// The lifecycle (controller.hpp): configured at construction, then exactly one controller active
+// at a time, the outgoing one deactivated by the same switch that activates the incoming one.
+TEST(ModeManagerLifecycle, TheSwitchDeactivatesTheOutgoingAndActivatesTheIncomingController) {
+  ModeManager m(test_models(), kArm, free_space());
+  EXPECT_EQ(m.lifecycle(ControllerKind::kNone), Lifecycle::kUnconfigured) << "no controller to configure";
+  for (const ControllerEntry& e : kControllers) {
+    if (e.kind != ControllerKind::kNone) {
+      EXPECT_EQ(m.lifecycle(e.kind), Lifecycle::kInactive) << e.name;
+    }
+  }
+  const core::EstimatedState est = at(kMid);
+  std::int64_t t = 0;
+  for (const ControllerEntry& a : kControllers) {
+    for (const ControllerEntry& b : kControllers) {
+      if (a.kind == ControllerKind::kNone || b.kind == ControllerKind::kNone || a.kind == b.kind) continue;
+      (void)m.update(input(a.kind, est, t += 10'000'000));
+      ASSERT_EQ(m.active(), a.kind) << a.name;
+      EXPECT_EQ(m.lifecycle(a.kind), Lifecycle::kActive) << a.name;
+      (void)m.update(input(b.kind, est, t += 10'000'000));
+      EXPECT_EQ(m.active(), b.kind) << a.name << " -> " << b.name;
+      EXPECT_EQ(m.lifecycle(b.kind), Lifecycle::kActive) << a.name << " -> " << b.name;
+      for (const ControllerEntry& c : kControllers) {
+        if (c.kind != b.kind && c.kind != ControllerKind::kNone) {
+          EXPECT_EQ(m.lifecycle(c.kind), Lifecycle::kInactive)
+              << a.name << " -> " << b.name << ": " << c.name;
+        }
+      }
+      ModeManagerInput stop = input(b.kind, est, t += 10'000'000);
+      stop.motion_allowed = false;
+      (void)m.update(stop);
+      EXPECT_EQ(m.active(), ControllerKind::kNone);
+      EXPECT_EQ(m.lifecycle(b.kind), Lifecycle::kInactive) << "neutral deactivates " << b.name;
+    }
+  }
+}
+
+TEST(ModeManagerLifecycle, ARefusedConfigurationLeavesEveryCycleNeutral) {
+  ModeManagerSettings s = free_space();
+  s.cartesian.reanchor_period_s = 0.0;
+  ModeManager m(test_models(), kArm, s);
+  const core::EstimatedState est = at(kMid);
+  (void)m.update(input(ControllerKind::kTrajectory, est, 0));
+  EXPECT_EQ(m.active(), ControllerKind::kNone);
+  EXPECT_EQ(m.lifecycle(ControllerKind::kTrajectory), Lifecycle::kInactive);
+}
+
+// Registration: one row per kind, from which the mode mapping, the names, the modes the supervisor
+// may grant and the bucket-lock rule are read.
+TEST(ModeManagerRegistry, EveryRowNamesItsKindModeAndRules) {
+  std::uint32_t expected = 0;
+  for (const ControllerEntry& e : kControllers) {
+    EXPECT_STREQ(to_string(e.kind), e.name);
+    if (e.mode == Mode::kNeutral) continue;
+    EXPECT_EQ(controller_for(e.mode), e.kind) << e.name;
+    expected |= 1u << static_cast<unsigned>(e.mode);
+  }
+  EXPECT_EQ(drivable_modes(), expected);
+  EXPECT_EQ(drivable_modes() & (1u << static_cast<unsigned>(Mode::kNeutral)), 0u);
+  for (Mode mode : {Mode::kJointTeleop, Mode::kCartesianTeleop, Mode::kTrajectory, Mode::kDig, Mode::kGrade,
+                    Mode::kCalibrationSweep}) {
+    EXPECT_NE(drivable_modes() & (1u << static_cast<unsigned>(mode)), 0u) << to_string(mode);
+  }
+  EXPECT_FALSE(kControllers[static_cast<std::size_t>(ControllerKind::kDig)].bucket_lock);
+  EXPECT_TRUE(kControllers[static_cast<std::size_t>(ControllerKind::kTrajectory)].bucket_lock);
+}
+
+// The chain each controller declares: open-loop duty only where the controller says so.
+TEST(ModeManagerRegistry, EachControllerDeclaresTheStagesItFeeds) {
+  ModeManager m(test_models(), kArm, free_space());
+  EXPECT_EQ(m.trajectory().output_chain(), ControlChain::kVelocityStage);
+  EXPECT_EQ(m.cartesian().output_chain(), ControlChain::kVelocityStage);
+  EXPECT_EQ(m.task().output_chain(), ControlChain::kVelocityStage);
+  EXPECT_EQ(m.sweep().output_chain(), ControlChain::kDutyOrVelocity);
+  // Joint teleop open loop: its duties pass the limits straight to the PWM stage.
+  const core::EstimatedState est = at(kMid);
+  ModeManagerInput in = input(ControllerKind::kJointTeleop, est, 0);
+  in.control.command.axes = {0.5, 0.0, 0.0};
+  const ModeManagerOutput o = m.update(in);
+  EXPECT_EQ(o.status, ControllerStatus::kOk) << o.reason;
+  EXPECT_NE(o.duty[0], 0.0);
+}
+
+}  // namespace
+}  // namespace exc::control

@@ -120,6 +120,8 @@ class CalibrationSweepController final : public Controller {
   void activate(const core::EstimatedState& estimate, std::int64_t time_ns) noexcept override;
   [[nodiscard]] ControlOutput update(const ControlInput& in) noexcept override;
   [[nodiscard]] const char* name() const noexcept override { return "calibration sweep"; }
+  /// A constant duty, open loop, straight to the PWM stage.
+  [[nodiscard]] ControlChain output_chain() const noexcept override { return ControlChain::kDutyOrVelocity; }
 
   [[nodiscard]] bool has_sweep() const noexcept { return have_sweep_; }
   [[nodiscard]] const CalibrationSweep& sweep() const noexcept { return sweep_; }

@@ -7,6 +7,13 @@
 // workspace limits once on the velocity demand, and turns velocity demands into duties through
 // the joint velocity controller of Eq. (10)-(12).
 //
+// Lifecycle (ros2_control's): unconfigured --configure--> inactive --activate--> active
+// --deactivate--> inactive. The ModeManager is the only caller: configure() once at its
+// construction (a refusal makes it refuse every cycle, neutral), activate() when the controller
+// takes over, deactivate() when another one (or none: neutral) does. update() is called only on
+// the active controller. What it drives is declared by output_chain(): the stages between its
+// demands and the valves (ControlChain), which the ModeManager runs for it.
+//
 // Contract for every implementation
 //   - configure-time allocation only: objects hold fixed-size state; activate() and update()
 //     neither allocate, lock nor throw (100 Hz loop safe; test/control/controller_alloc_test.cpp);
@@ -74,6 +81,28 @@ struct ControlOutput {
   double progress = 0.0;        ///< finite tasks: fraction of the trajectory time done, in [0, 1]
 };
 
+/// The lifecycle state of a controller (ModeManager::lifecycle).
+enum class Lifecycle : std::uint8_t {
+  kUnconfigured = 0,  ///< configure() not called, or refused
+  kInactive = 1,      ///< configured, not driving
+  kActive = 2,        ///< driving: update() is called each cycle
+};
+
+[[nodiscard]] const char* to_string(Lifecycle l) noexcept;
+
+/// The stages between a controller's demands and the valves, declared by the controller (its
+/// output interface) and chained by the ModeManager: the limits always, then
+enum class ControlChain : std::uint8_t {
+  /// joint velocity demands [rad/s] -> velocity stage (FF-PID, Eq. 10-12) -> PWM duty. A position
+  /// loop of its own (trajectory, Eq. 13; dig / grade) feeds its velocity demands.
+  kVelocityStage = 0,
+  /// per joint, a velocity demand (as kVelocityStage) or a duty straight to the PWM stage (open
+  /// loop: linearised joint teleop, a calibration sweep's constant duty).
+  kDutyOrVelocity = 1,
+};
+
+[[nodiscard]] const char* to_string(ControlChain c) noexcept;
+
 /// The one interface every controller implements.
 class Controller {
  public:
@@ -84,9 +113,18 @@ class Controller {
   Controller& operator=(Controller&&) = default;
   virtual ~Controller() = default;
 
+  /// Once, before the first activate (the mode manager's construction): nullptr when the
+  /// controller's settings let it run, else the static reason (it never becomes active). A
+  /// controller whose settings its constructor already checked has nothing to add.
+  [[nodiscard]] virtual const char* configure() noexcept { return nullptr; }
   /// Called by the mode manager when this controller takes over, with the estimate of that cycle:
   /// references are anchored at the current pose so the switch starts with zero position error.
   virtual void activate(const core::EstimatedState& estimate, std::int64_t time_ns) noexcept = 0;
+  /// Called by the mode manager when another controller (or neutral) takes over from this one.
+  /// The next activate() starts afresh; a controller with nothing to release keeps the default.
+  virtual void deactivate() noexcept {}
+  /// What its demands go through (see ControlChain).
+  [[nodiscard]] virtual ControlChain output_chain() const noexcept { return ControlChain::kVelocityStage; }
   /// One control cycle. Never called with an invalid estimate or dt_s <= 0.
   [[nodiscard]] virtual ControlOutput update(const ControlInput& in) noexcept = 0;
   [[nodiscard]] virtual const char* name() const noexcept = 0;

@@ -26,6 +26,8 @@ class JointTeleopController final : public Controller {
   void activate(const core::EstimatedState& estimate, std::int64_t time_ns) noexcept override;
   [[nodiscard]] ControlOutput update(const ControlInput& in) noexcept override;
   [[nodiscard]] const char* name() const noexcept override { return "joint teleop"; }
+  /// Open loop: the linearised duty goes straight to the PWM stage (closed loop: velocities).
+  [[nodiscard]] ControlChain output_chain() const noexcept override { return ControlChain::kDutyOrVelocity; }
   [[nodiscard]] bool closed_loop() const noexcept { return closed_loop_; }
 
  private:

@@ -19,6 +19,11 @@
 //      demand changes kind or controller this cycle is taken over bumplessly: the stage's
 //      integrator starts so that its first duty is the duty sent the cycle before.
 //
+// Controllers are registered in kControllers (name, mode, bucket-lock rule) and owned here as
+// members (controller()); the manager runs their lifecycle (controller.hpp: configured at
+// construction, activated / deactivated by switch_to, the only writer of the active controller)
+// and the stages each one's output_chain() declares.
+//
 // The manager knows neither CAN nor LCM nor the supervisor's rules: the daemon passes
 // SupervisorOutput::motion_allowed and maps the supervisor's Mode to a ControllerKind
 // (controller_for). Trajectories are loaded with load_trajectory() before the mode is entered.
@@ -54,10 +59,39 @@ enum class ControllerKind : std::uint8_t {
   kCount = 8,
 };
 
+/// The registration of one controller: what the mode manager needs to know about it. One row
+/// per ControllerKind (kControllers), in ControllerKind order; everything about a kind that is not
+/// in its controller (its name, the mode that selects it, whether the bucket-lock overlay may
+/// take its bucket over) is read from here.
+struct ControllerEntry {
+  ControllerKind kind;
+  const char* name;
+  Mode mode;         ///< the supervisor's mode it drives (kNeutral: none selects it directly)
+  bool bucket_lock;  ///< the operator's bucket lock (Eq. 15) may override its bucket demand
+};
+
+inline constexpr std::array<ControllerEntry, static_cast<std::size_t>(ControllerKind::kCount)> kControllers{{
+    {ControllerKind::kNone, "none", Mode::kNeutral, false},
+    {ControllerKind::kJointTeleop, "joint teleop", Mode::kJointTeleop, true},
+    // The bench's and tests' joint velocity demands, under joint teleop's rules (no mode of its own).
+    {ControllerKind::kJointVelocity, "joint velocity", Mode::kNeutral, true},
+    {ControllerKind::kCartesianTeleop, "cartesian teleop", Mode::kCartesianTeleop, true},
+    {ControllerKind::kTrajectory, "trajectory", Mode::kTrajectory, true},
+    // A sweep's bucket runs are open loop at constant duty: no lock.
+    {ControllerKind::kCalibrationSweep, "calibration sweep", Mode::kCalibrationSweep, false},
+    // A dig or grade plans its bucket (the curl, the grade's locked rake): no lock.
+    {ControllerKind::kDig, "dig", Mode::kDig, false},
+    {ControllerKind::kGrade, "grade", Mode::kGrade, false},
+}};
+
 [[nodiscard]] const char* to_string(ControllerKind k) noexcept;
 
 /// The controller that drives the supervisor's mode m (kNone for modes without one yet).
 [[nodiscard]] ControllerKind controller_for(Mode m) noexcept;
+
+/// The modes some registered controller drives, as a bit mask of 1u << Mode (the supervisor's
+/// SupervisorConfig::drivable_modes: a mode without a controller is refused, not granted).
+[[nodiscard]] std::uint32_t drivable_modes() noexcept;
 
 struct ModeManagerSettings {
   LimitSettings limits;
@@ -133,9 +167,17 @@ class ModeManager {
   [[nodiscard]] const BucketLock& bucket_lock() const noexcept { return bucket_lock_; }
   [[nodiscard]] const CalibrationSweepController& sweep() const noexcept { return sweep_; }
   [[nodiscard]] const DigGradeController& task() const noexcept { return dig_grade_; }
+  /// Where kind k's controller is in its lifecycle (controller.hpp). kDig and kGrade share one.
+  [[nodiscard]] Lifecycle lifecycle(ControllerKind k) const noexcept;
+  /// The active controller's kind (kNone: neutral). Only update() and the loads change it.
+  [[nodiscard]] ControllerKind active() const noexcept { return active_; }
 
  private:
   Controller* controller(ControllerKind k) noexcept;
+  [[nodiscard]] const Controller* controller(ControllerKind k) const noexcept;
+  /// The one place the active controller changes: the outgoing one is deactivated, the incoming
+  /// one (kNone: none) activated at `est`.
+  void switch_to(ControllerKind k, const core::EstimatedState* est, std::int64_t time_ns) noexcept;
   void neutral(ModeManagerOutput& out, const char* reason) noexcept;
 
   core::JointModels models_;
@@ -151,6 +193,7 @@ class ModeManager {
   BucketLock bucket_lock_;
   JointVelocityController velocity_;
   ControllerKind active_ = ControllerKind::kNone;
+  std::array<Lifecycle, static_cast<std::size_t>(ControllerKind::kCount)> lifecycle_{};
   bool lock_request_prev_ = false;
   std::array<double, 3> prev_duty_{};
   std::array<DemandKind, 3> prev_kind_{DemandKind::kDuty, DemandKind::kDuty, DemandKind::kDuty};
