@@ -85,23 +85,27 @@ void TaskRunner::accept(control::Mode mode, const char* message) noexcept {
   status_.set_message(message);
 }
 
-void TaskRunner::run_dig_grade(control::Mode mode, const char* message) noexcept {
-  task_mode_ = mode;
+void TaskRunner::run_dig_grade(const char* message) noexcept {
   task_cycle_ = 0;
-  task_running_ = true;
-  task_cancel_ = false;
-  accept(mode, message);
+  (void)goal_.to(control::GoalState::kAccepted, message);
+  accept(control::goal_mode(goal_.kind()), message);
+}
+
+void TaskRunner::note_executing(const char* reason) noexcept {
+  if (goal_.state() == control::GoalState::kAccepted) (void)goal_.to(control::GoalState::kExecuting, reason);
 }
 
 void TaskRunner::end(TaskState state, const char* reason) noexcept {
-  trajectory_running_ = false;
-  trajectory_cancel_ = false;
-  sweep_running_ = false;
-  if (task_running_) modes_.set_task_paused(false);
-  task_running_ = false;
-  task_cancel_ = false;
+  if (task_running()) modes_.set_task_paused(false);
+  if (goal_.live()) {
+    control::GoalState outcome = control::GoalState::kAborted;
+    if (state == TaskState::kSucceeded) outcome = control::GoalState::kSucceeded;
+    if (state == TaskState::kCancelled) outcome = control::GoalState::kCancelled;
+    if (state == TaskState::kRejected) outcome = control::GoalState::kRejected;
+    // Every end ends the goal: an outcome the table does not allow from here is an abort.
+    if (!goal_.to(outcome, reason)) (void)goal_.abort(reason);
+  }
   // A plan still being computed is of no use now: its outcome, when it comes, is dropped.
-  planning_ = false;
   job_pending_ = false;
   input_.automation_mode = control::Mode::kNeutral;
   status_.state = state;
@@ -129,17 +133,17 @@ void TaskRunner::request_disable(std::int64_t seq) noexcept {
 
 void TaskRunner::cancel(std::int64_t seq) noexcept {
   open(TaskType::kCancel, seq);
-  if (planning_) {
+  if (planning()) {
     // Waiting for a plan, the arm is at rest (nothing requested yet, or a finished dig cycle
     // holding its end pose): there is nothing to decelerate.
     end(TaskState::kCancelled, "cancelled: at rest, while planning");
-  } else if (sweep_running_) {
+  } else if (sweep_running()) {
     // A constant-duty run has no path to decelerate on: neutral now (the mode manager's sweep
     // controller stops driving once the automation mode is gone).
     end(TaskState::kCancelled, "cancelled: valves neutral");
-  } else if (task_running_ || trajectory_running_) {
+  } else if (busy()) {
     // A running dig, grade or trajectory decelerates on its path and reports "cancelled: at rest".
-    (task_running_ ? task_cancel_ : trajectory_cancel_) = true;
+    if (!cancel_requested()) (void)goal_.to(control::GoalState::kCancelling, "cancelling: decelerating");
     status_.state = TaskState::kRunning;
     status_.set_message("cancelling: decelerating");
   } else {
@@ -151,7 +155,8 @@ void TaskRunner::cancel(std::int64_t seq) noexcept {
 }
 
 void TaskRunner::cancel_trajectory() noexcept {
-  if (trajectory_running_) trajectory_cancel_ = true;
+  if (trajectory_running() && !cancel_requested())
+    (void)goal_.to(control::GoalState::kCancelling, "cancelling: decelerating");
 }
 
 void TaskRunner::reject(TaskType type, std::int64_t seq, const char* reason) noexcept {
@@ -164,15 +169,14 @@ const char* TaskRunner::start_trajectory(const control::JointTrajectory& t, cons
                                          std::int64_t seq) noexcept {
   open(TaskType::kTrajectory, seq);
   const char* why = nullptr;
-  if (trajectory_running_) {
+  if (trajectory_running()) {
     why = refuse("rejected: a trajectory is already running");
   } else if (busy()) {
     why = refuse("rejected: a task is already running");
   } else if (const char* e = modes_.load_trajectory(t, pose)) {
     why = refuse(e);
   } else {
-    trajectory_running_ = true;
-    trajectory_cancel_ = false;
+    (void)goal_.start(control::GoalKind::kTrajectory, control::GoalState::kAccepted, "trajectory accepted");
     accept(control::Mode::kTrajectory, "trajectory accepted");
   }
   close();
@@ -186,16 +190,17 @@ const char* TaskRunner::start_sweep(const control::CalibrationSweep& s, const co
                                ? est.theta[s.joint]
                                : std::numeric_limits<double>::quiet_NaN();
   const char* why = nullptr;
-  if (sweep_running_) {
+  if (sweep_running()) {
     why = refuse("rejected: a calibration sweep is already running");
-  } else if (trajectory_running_) {
+  } else if (trajectory_running()) {
     why = refuse("rejected: a trajectory is running");
-  } else if (task_running_) {
+  } else if (task_running()) {
     why = refuse("rejected: a task is already running");
   } else if (const char* e = modes_.load_sweep(s, theta_now)) {
     why = refuse(e);
   } else {
-    sweep_running_ = true;
+    (void)goal_.start(control::GoalKind::kCalibrationSweep, control::GoalState::kAccepted,
+                      "calibration sweep accepted");
     accept(control::Mode::kCalibrationSweep, "calibration sweep accepted");
   }
   close();
@@ -203,8 +208,7 @@ const char* TaskRunner::start_sweep(const control::CalibrationSweep& s, const co
 }
 
 const char* TaskRunner::begin_dig_grade(const core::EstimatedState& est) noexcept {
-  if (task_running_ || trajectory_running_ || sweep_running_)
-    return refuse("rejected: a task is already running");
+  if (busy()) return refuse("rejected: a task is already running");
   if (!est.valid || !est.theta.allFinite()) return refuse("rejected: no valid estimate");
   return nullptr;
 }
@@ -225,7 +229,7 @@ const char* TaskRunner::start_dig(const planning::DigRequest& r, const core::Est
       job_.dig = r;
       job_.cycle = 0;
       dig_ = r;
-      begin_planning(control::Mode::kDig, "dig: planning");
+      begin_planning(control::GoalKind::kDig, "dig: planning");
       why = plan_refusal_;
     }
   }
@@ -247,7 +251,7 @@ const char* TaskRunner::start_grade(const planning::GradeRequest& r, const core:
       job_.kind = planning::PlanJob::Kind::kGrade;
       job_.theta_now = est.theta;
       job_.grade = r;
-      begin_planning(control::Mode::kGrade, "grade: planning");
+      begin_planning(control::GoalKind::kGrade, "grade: planning");
       why = plan_refusal_;
     }
   }
@@ -255,13 +259,11 @@ const char* TaskRunner::start_grade(const planning::GradeRequest& r, const core:
   return why;
 }
 
-void TaskRunner::begin_planning(control::Mode mode, const char* message) noexcept {
+void TaskRunner::begin_planning(control::GoalKind kind, const char* message) noexcept {
   // The task is this one from now on (a second start is refused, a cancel or a stop ends it), but
   // no automation mode is asked for until its plan is loaded: the arm keeps what it had.
-  task_mode_ = mode;
+  (void)goal_.start(kind, control::GoalState::kPlanning, message);
   task_cycle_ = 0;
-  task_running_ = true;
-  task_cancel_ = false;
   plan_refusal_ = nullptr;
   status_.state = TaskState::kAccepted;
   status_.set_message(message);
@@ -269,7 +271,6 @@ void TaskRunner::begin_planning(control::Mode mode, const char* message) noexcep
 }
 
 void TaskRunner::request_plan() noexcept {
-  planning_ = true;
   job_.ticket = ++ticket_;
   if (handoff_ == PlanHandoff::kWait) {
     // Lock-step: the worker plans while this thread (and simulated time) waits. A job of a task
@@ -294,14 +295,13 @@ void TaskRunner::request_plan() noexcept {
 
 void TaskRunner::service_worker() noexcept {
   if (const planning::PlanOutcome* o = worker_.ready()) {
-    if (planning_ && !job_pending_ && o->ticket == ticket_) take_plan(*o);
+    if (planning() && !job_pending_ && o->ticket == ticket_) take_plan(*o);
     worker_.release();
   }
   if (job_pending_ && worker_.post(job_)) job_pending_ = false;
 }
 
 void TaskRunner::take_plan(const planning::PlanOutcome& o) noexcept {
-  planning_ = false;
   ++plan_stats_.plans;
   plan_stats_.last_ns = o.planning_ns;
   plan_stats_.sum_ns += o.planning_ns;
@@ -319,11 +319,11 @@ void TaskRunner::take_plan(const planning::PlanOutcome& o) noexcept {
       end(TaskState::kRejected, e);
       return;
     }
-    const bool dig = task_mode_ == control::Mode::kDig;
+    const bool dig = goal_.kind() == control::GoalKind::kDig;
     if (!dig) grade_bucket_rad_ = o.bucket_rad;
     std::snprintf(plan_text_.data(), plan_text_.size(), "%s accepted: planned in %.1f ms",
                   dig ? "dig" : "grade", static_cast<double>(o.planning_ns) * 1e-6);
-    run_dig_grade(task_mode_, plan_text_.data());
+    run_dig_grade(plan_text_.data());
     return;
   }
   // The next dig cycle (or the end of the dig, when the layer below cannot be planned).
@@ -332,11 +332,12 @@ void TaskRunner::take_plan(const planning::PlanOutcome& o) noexcept {
     end(TaskState::kFailed, e);
     return;
   }
+  (void)goal_.to(control::GoalState::kExecuting, "next dig cycle planned");
   ++task_cycle_;
 }
 
 void TaskRunner::set_paused(bool paused) noexcept {
-  if (!task_running_) return;
+  if (!task_running()) return;
   modes_.set_task_paused(paused);
   dirty_ = true;
 }
@@ -345,10 +346,10 @@ void TaskRunner::pause(bool paused, std::int64_t seq) noexcept {
   // Only a dig or grade has a path to hold on: a trajectory is timed (it is cancelled instead), a
   // sweep is at constant duty. The status answers this command (its seq and kind, as a cancel).
   open(paused ? TaskType::kPause : TaskType::kResume, seq);
-  if (!task_running_) {
+  if (!task_running()) {
     (void)refuse(paused ? "rejected: pause: no dig or grade running"
                         : "rejected: resume: no dig or grade running");
-  } else if (!paused && task_cancel_) {
+  } else if (!paused && cancel_requested()) {
     (void)refuse("rejected: resume: the task is cancelling");
   } else {
     set_paused(paused);
@@ -368,7 +369,7 @@ void TaskRunner::begin_cycle() noexcept {
 }
 
 void TaskRunner::preempt_by_teleop(bool deadman, bool axes_centred) noexcept {
-  if (task_running_ && deadman && !axes_centred)
+  if (task_running() && deadman && !axes_centred)
     end(TaskState::kCancelled, "operator teleop input took over");
 }
 
@@ -395,9 +396,21 @@ void TaskRunner::note_enable(const control::SupervisorOutput& sup) noexcept {
 
 void TaskRunner::after_control(const control::SupervisorOutput& sup, const control::ModeManagerOutput& out,
                                const core::EstimatedState& est, std::array<double, 3>& duty) noexcept {
-  if (sweep_running_) update_sweep(sup, out, duty);
-  if (task_running_) update_dig_grade(sup, out, est);
-  if (trajectory_running_) update_trajectory(sup, out);
+  // The one live goal, judged by the rules of its kind.
+  switch (goal_.live() ? goal_.kind() : control::GoalKind::kNone) {
+    case control::GoalKind::kCalibrationSweep:
+      update_sweep(sup, out, duty);
+      break;
+    case control::GoalKind::kDig:
+    case control::GoalKind::kGrade:
+      update_dig_grade(sup, out, est);
+      break;
+    case control::GoalKind::kTrajectory:
+      update_trajectory(sup, out);
+      break;
+    case control::GoalKind::kNone:
+      break;
+  }
 }
 
 void TaskRunner::update_trajectory(const control::SupervisorOutput& sup,
@@ -412,11 +425,12 @@ void TaskRunner::update_trajectory(const control::SupervisorOutput& sup,
   if (out.active != control::ControllerKind::kTrajectory) return;  // waiting for the PLC
   const TaskState state = task_state_for(out.status);
   if (state != TaskState::kRunning) {
-    end(trajectory_cancel_ && out.status == control::ControllerStatus::kFinished ? TaskState::kCancelled
+    end(cancel_requested() && out.status == control::ControllerStatus::kFinished ? TaskState::kCancelled
                                                                                  : state,
         out.reason);
     return;
   }
+  note_executing(out.reason);
   if (status_.state != TaskState::kRunning) {
     status_.state = TaskState::kRunning;
     dirty_ = true;
@@ -457,6 +471,7 @@ void TaskRunner::update_sweep(const control::SupervisorOutput& sup, const contro
     status_.progress = progress;
     return;
   }
+  note_executing(out.reason);
   if (status_.state != TaskState::kRunning) {
     status_.state = TaskState::kRunning;
     status_.set_message(out.reason);
@@ -471,16 +486,16 @@ void TaskRunner::update_dig_grade(const control::SupervisorOutput& sup, const co
     end(TaskState::kFailed, stop_reason(sup));
     return;
   }
-  if (planning_) return;  // the plan (the first, or the next cycle's) is not here yet
+  if (planning()) return;  // the plan (the first, or the next cycle's) is not here yet
   const bool mine =
       out.active == control::ControllerKind::kDig || out.active == control::ControllerKind::kGrade;
   if (!mine) return;  // waiting for the PLC
-  const bool dig = task_mode_ == control::Mode::kDig;
+  const bool dig = goal_.kind() == control::GoalKind::kDig;
   const int cycles = dig ? dig_.cycles : 1;
   const TaskState state = task_state_for(out.status);
   if (state != TaskState::kRunning) {
     const bool done = out.status == control::ControllerStatus::kFinished;
-    if (done && task_cancel_) {
+    if (done && cancel_requested()) {
       end(TaskState::kCancelled, out.reason);
       return;
     }
@@ -509,12 +524,15 @@ void TaskRunner::update_dig_grade(const control::SupervisorOutput& sup, const co
         status_.set_message(task_text_.data());
         dirty_ = true;
       }
+      note_executing(out.reason);  // (a cycle that finished in its first cycle of control)
+      (void)goal_.to(control::GoalState::kPlanning, "planning the next dig cycle");
       request_plan();
       return;
     }
     end(state, out.reason);
     return;
   }
+  note_executing(out.reason);
   if (status_.state != TaskState::kRunning) status_.state = TaskState::kRunning;
   const double progress = (task_cycle_ + out.progress) / cycles;
   if (dig) {

@@ -41,6 +41,7 @@
 #include <cstdint>
 #include <string_view>
 
+#include "exc/control/goal.hpp"
 #include "exc/control/mode_manager.hpp"
 #include "exc/control/supervisor.hpp"
 #include "exc/core/estimator.hpp"
@@ -160,7 +161,9 @@ class TaskRunner {
   /// After the supervisor: the outcome of this cycle's enable request, if any.
   void note_enable(const control::SupervisorOutput& sup) noexcept;
   /// The controllers are asked to decelerate to rest (a cancel is under way).
-  [[nodiscard]] bool cancel_requested() const noexcept { return trajectory_cancel_ || task_cancel_; }
+  [[nodiscard]] bool cancel_requested() const noexcept {
+    return goal_.state() == control::GoalState::kCancelling;
+  }
   /// After the mode manager ran: judges the running task on the supervisor's and the controller's
   /// outputs, ends it (neutral `duty` where the end must be neutral in this cycle) or plans the
   /// next dig cycle from `est`.
@@ -180,15 +183,23 @@ class TaskRunner {
   /// supervisor's: status() after note_enable.
   [[nodiscard]] const TaskStatus& last_answer() const noexcept { return answer_; }
 
-  [[nodiscard]] bool trajectory_running() const noexcept { return trajectory_running_; }
-  [[nodiscard]] bool sweep_running() const noexcept { return sweep_running_; }
+  /// The task as a goal (exc/control/goal.hpp): its kind, state and the reason of its last step.
+  [[nodiscard]] const control::GoalHandle& goal() const noexcept { return goal_; }
+  [[nodiscard]] bool trajectory_running() const noexcept {
+    return goal_.live(control::GoalKind::kTrajectory);
+  }
+  [[nodiscard]] bool sweep_running() const noexcept {
+    return goal_.live(control::GoalKind::kCalibrationSweep);
+  }
   /// A dig or grade is requested and has not ended.
-  [[nodiscard]] bool task_running() const noexcept { return task_running_; }
-  [[nodiscard]] bool busy() const noexcept { return task_running_ || trajectory_running_ || sweep_running_; }
+  [[nodiscard]] bool task_running() const noexcept {
+    return goal_.live(control::GoalKind::kDig) || goal_.live(control::GoalKind::kGrade);
+  }
+  [[nodiscard]] bool busy() const noexcept { return goal_.live(); }
   /// The running dig's cycle (0-based).
   [[nodiscard]] int task_cycle() const noexcept { return task_cycle_; }
   /// A dig or grade waits for its plan (the first, or the next dig cycle's).
-  [[nodiscard]] bool planning() const noexcept { return planning_; }
+  [[nodiscard]] bool planning() const noexcept { return goal_.state() == control::GoalState::kPlanning; }
   [[nodiscard]] const PlanStats& plan_stats() const noexcept { return plan_stats_; }
   /// The worker's thread (tests: planning is never on the loop's).
   [[nodiscard]] std::thread::id planner_thread() const noexcept { return worker_.thread_id(); }
@@ -204,8 +215,11 @@ class TaskRunner {
   const char* begin_dig_grade(const core::EstimatedState& est) noexcept;
   void accept(control::Mode mode, const char* message) noexcept;
   /// A planned dig or grade, loaded: it runs from its first cycle.
-  void run_dig_grade(control::Mode mode, const char* message) noexcept;
+  void run_dig_grade(const char* message) noexcept;
+  /// The goal's one outcome (kSucceeded, kFailed = aborted, kCancelled, kRejected), published.
   void end(TaskState state, const char* reason) noexcept;
+  /// The goal moves on to executing once its controller drives (its first cycle).
+  void note_executing(const char* reason) noexcept;
   /// Why the supervisor stopped the running task, with the fault's numbers (reason_text_).
   const char* stop_reason(const control::SupervisorOutput& sup) noexcept;
   void update_trajectory(const control::SupervisorOutput& sup,
@@ -215,7 +229,7 @@ class TaskRunner {
   void update_dig_grade(const control::SupervisorOutput& sup, const control::ModeManagerOutput& out,
                         const core::EstimatedState& est) noexcept;
   /// A dig or grade whose job_ is set up: ACCEPTED, "planning", and the plan requested.
-  void begin_planning(control::Mode mode, const char* message) noexcept;
+  void begin_planning(control::GoalKind kind, const char* message) noexcept;
   /// Hands job_ (its ticket set here) to the worker; kWait: waits and takes the outcome over.
   void request_plan() noexcept;
   /// Posts a pending job and takes a finished outcome over (stale ones are dropped).
@@ -233,7 +247,6 @@ class TaskRunner {
   PlanHandoff handoff_ = PlanHandoff::kWait;
   planning::PlanJob job_{};   // the job being planned (or waiting for the worker)
   bool job_pending_ = false;  // job_ not yet posted: the worker still had a stale one
-  bool planning_ = false;     // the running dig / grade waits for job_'s plan
   std::uint64_t ticket_ = 0;  // job_'s; a finished outcome of another is stale
   PlanStats plan_stats_{};
   std::thread::id last_plan_thread_{};
@@ -241,12 +254,7 @@ class TaskRunner {
   planning::DigRequest dig_{};
 
   control::TaskInput input_{};
-  bool trajectory_running_ = false;
-  bool trajectory_cancel_ = false;
-  bool sweep_running_ = false;
-  bool task_running_ = false;  // dig or grade
-  bool task_cancel_ = false;
-  control::Mode task_mode_ = control::Mode::kNeutral;
+  control::GoalHandle goal_;  // the one task: its kind and state (no flags beside it)
   int task_cycle_ = 0;
   double grade_bucket_rad_;
   std::array<char, 64> task_text_{};

@@ -248,6 +248,52 @@ TEST(TaskRunner, ACancelWhilePlanningEndsAtRestAndTheLatePlanIsDropped) {
   EXPECT_EQ(r.tasks.plan_stats().plans, 1);
 }
 
+// The task is one goal (exc/control/goal.hpp): its state follows the task's life step by step and
+// ends in exactly one outcome with the reason the status publishes; no step is ever refused.
+TEST(TaskRunner, EachTaskIsAGoalThatEndsInExactlyOneOutcome) {
+  Rig r;
+  using control::GoalState;
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kNone);
+  ASSERT_EQ(r.tasks.start_trajectory(short_move(r.est.theta), nullptr, 1), nullptr);
+  EXPECT_EQ(r.tasks.goal().kind(), control::GoalKind::kTrajectory);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kAccepted);
+  control::SupervisorOutput sup;
+  sup.motion_allowed = true;
+  control::ModeManagerOutput out;
+  out.active = control::ControllerKind::kTrajectory;
+  out.status = control::ControllerStatus::kOk;
+  out.reason = "tracking";
+  r.tasks.after_control(sup, out, r.est, r.duty);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kExecuting);
+  r.tasks.cancel(2);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kCancelling);
+  out.status = control::ControllerStatus::kFinished;
+  out.reason = "cancelled: at rest";
+  r.tasks.after_control(sup, out, r.est, r.duty);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kCancelled);
+  EXPECT_STREQ(r.tasks.goal().reason(), "cancelled: at rest");
+  r.tasks.after_control(sup, out, r.est, r.duty);  // nothing live: nothing judged again
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kCancelled);
+
+  // A dig: planned (lock-step: within the start), accepted, then a supervisor stop aborts it.
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 3), nullptr) << r.message();
+  EXPECT_EQ(r.tasks.goal().kind(), control::GoalKind::kDig);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kAccepted);
+  sup.abort_task = true;
+  sup.inhibit = control::Fault::kDeadmanReleased;
+  r.tasks.after_control(sup, out, r.est, r.duty);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kAborted);
+  EXPECT_EQ(r.tasks.status().state, TaskState::kFailed) << "aborted is FAILED on the wire";
+
+  // Async: planning first; the operator's stick while planning cancels it.
+  r.tasks.set_plan_handoff(PlanHandoff::kAsync);
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 4), nullptr) << r.message();
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kPlanning);
+  r.tasks.preempt_by_teleop(true, false);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kCancelled);
+  EXPECT_EQ(r.tasks.goal().refused(), 0u) << "a step the goal table refuses";
+}
+
 TEST(TaskRunner, EveryStateAndKindHasItsOwnWireValue) {
   std::set<int> states;
   for (TaskState s : {TaskState::kIdle, TaskState::kAccepted, TaskState::kRunning, TaskState::kSucceeded,
