@@ -22,6 +22,10 @@
 //   - a dig runs its cycles one after the other, each planned from where the last ended (after a
 //     stall, a thinner layer: planning::adapt_after_cycle).
 //
+// The running task is one goal (exc/control/goal.hpp's GoalHandle: its kind and GoalState, whose
+// transition table is the whole state machine); every question about it (busy, running, cancel
+// requested, planning) is asked of the goal, and every end is its one outcome with its reason.
+//
 // Planning is not on the loop thread: a dig's or grade's plan, and every re-plan between dig
 // cycles, is computed by the planning worker (exc/planning/plan_worker.hpp) and handed over
 // through its preallocated mailbox. Until the plan arrives the task is ACCEPTED with the message
