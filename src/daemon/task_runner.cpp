@@ -32,8 +32,11 @@ TaskRunner::TaskRunner(const core::MachineConfig& machine, control::ModeManager&
     : modes_(modes),
       accepted_(accepted),
       rejected_(rejected),
-      planner_(machine.arm, machine.joint_model, planning::plan_settings_from(machine.limits)),
+      arm_(machine.arm),
       dig_settings_(planning::dig_settings_for(machine.arm)),
+      worker_(
+          planning::Planner(machine.arm, machine.joint_model, planning::plan_settings_from(machine.limits)),
+          dig_settings_, grade_settings_),
       grade_bucket_rad_(std::nan("")) {
   status_.set_message("idle");
 }
@@ -82,21 +85,28 @@ void TaskRunner::accept(control::Mode mode, const char* message) noexcept {
   status_.set_message(message);
 }
 
-void TaskRunner::run_dig_grade(control::Mode mode, const char* message) noexcept {
-  task_mode_ = mode;
+void TaskRunner::run_dig_grade(const char* message) noexcept {
   task_cycle_ = 0;
-  task_running_ = true;
-  task_cancel_ = false;
-  accept(mode, message);
+  (void)goal_.to(control::GoalState::kAccepted, message);
+  accept(control::goal_mode(goal_.kind()), message);
+}
+
+void TaskRunner::note_executing(const char* reason) noexcept {
+  if (goal_.state() == control::GoalState::kAccepted) (void)goal_.to(control::GoalState::kExecuting, reason);
 }
 
 void TaskRunner::end(TaskState state, const char* reason) noexcept {
-  trajectory_running_ = false;
-  trajectory_cancel_ = false;
-  sweep_running_ = false;
-  if (task_running_) modes_.set_task_paused(false);
-  task_running_ = false;
-  task_cancel_ = false;
+  if (task_running()) modes_.set_task_paused(false);
+  if (goal_.live()) {
+    control::GoalState outcome = control::GoalState::kAborted;
+    if (state == TaskState::kSucceeded) outcome = control::GoalState::kSucceeded;
+    if (state == TaskState::kCancelled) outcome = control::GoalState::kCancelled;
+    if (state == TaskState::kRejected) outcome = control::GoalState::kRejected;
+    // Every end ends the goal: an outcome the table does not allow from here is an abort.
+    if (!goal_.to(outcome, reason)) (void)goal_.abort(reason);
+  }
+  // A plan still being computed is of no use now: its outcome, when it comes, is dropped.
+  job_pending_ = false;
   input_.automation_mode = control::Mode::kNeutral;
   status_.state = state;
   status_.set_message(reason);
@@ -123,13 +133,17 @@ void TaskRunner::request_disable(std::int64_t seq) noexcept {
 
 void TaskRunner::cancel(std::int64_t seq) noexcept {
   open(TaskType::kCancel, seq);
-  if (sweep_running_) {
+  if (planning()) {
+    // Waiting for a plan, the arm is at rest (nothing requested yet, or a finished dig cycle
+    // holding its end pose): there is nothing to decelerate.
+    end(TaskState::kCancelled, "cancelled: at rest, while planning");
+  } else if (sweep_running()) {
     // A constant-duty run has no path to decelerate on: neutral now (the mode manager's sweep
     // controller stops driving once the automation mode is gone).
     end(TaskState::kCancelled, "cancelled: valves neutral");
-  } else if (task_running_ || trajectory_running_) {
+  } else if (busy()) {
     // A running dig, grade or trajectory decelerates on its path and reports "cancelled: at rest".
-    (task_running_ ? task_cancel_ : trajectory_cancel_) = true;
+    if (!cancel_requested()) (void)goal_.to(control::GoalState::kCancelling, "cancelling: decelerating");
     status_.state = TaskState::kRunning;
     status_.set_message("cancelling: decelerating");
   } else {
@@ -141,7 +155,8 @@ void TaskRunner::cancel(std::int64_t seq) noexcept {
 }
 
 void TaskRunner::cancel_trajectory() noexcept {
-  if (trajectory_running_) trajectory_cancel_ = true;
+  if (trajectory_running() && !cancel_requested())
+    (void)goal_.to(control::GoalState::kCancelling, "cancelling: decelerating");
 }
 
 void TaskRunner::reject(TaskType type, std::int64_t seq, const char* reason) noexcept {
@@ -154,15 +169,14 @@ const char* TaskRunner::start_trajectory(const control::JointTrajectory& t, cons
                                          std::int64_t seq) noexcept {
   open(TaskType::kTrajectory, seq);
   const char* why = nullptr;
-  if (trajectory_running_) {
+  if (trajectory_running()) {
     why = refuse("rejected: a trajectory is already running");
   } else if (busy()) {
     why = refuse("rejected: a task is already running");
   } else if (const char* e = modes_.load_trajectory(t, pose)) {
     why = refuse(e);
   } else {
-    trajectory_running_ = true;
-    trajectory_cancel_ = false;
+    (void)goal_.start(control::GoalKind::kTrajectory, control::GoalState::kAccepted, "trajectory accepted");
     accept(control::Mode::kTrajectory, "trajectory accepted");
   }
   close();
@@ -176,16 +190,17 @@ const char* TaskRunner::start_sweep(const control::CalibrationSweep& s, const co
                                ? est.theta[s.joint]
                                : std::numeric_limits<double>::quiet_NaN();
   const char* why = nullptr;
-  if (sweep_running_) {
+  if (sweep_running()) {
     why = refuse("rejected: a calibration sweep is already running");
-  } else if (trajectory_running_) {
+  } else if (trajectory_running()) {
     why = refuse("rejected: a trajectory is running");
-  } else if (task_running_) {
+  } else if (task_running()) {
     why = refuse("rejected: a task is already running");
   } else if (const char* e = modes_.load_sweep(s, theta_now)) {
     why = refuse(e);
   } else {
-    sweep_running_ = true;
+    (void)goal_.start(control::GoalKind::kCalibrationSweep, control::GoalState::kAccepted,
+                      "calibration sweep accepted");
     accept(control::Mode::kCalibrationSweep, "calibration sweep accepted");
   }
   close();
@@ -193,8 +208,7 @@ const char* TaskRunner::start_sweep(const control::CalibrationSweep& s, const co
 }
 
 const char* TaskRunner::begin_dig_grade(const core::EstimatedState& est) noexcept {
-  if (task_running_ || trajectory_running_ || sweep_running_)
-    return refuse("rejected: a task is already running");
+  if (busy()) return refuse("rejected: a task is already running");
   if (!est.valid || !est.theta.allFinite()) return refuse("rejected: no valid estimate");
   return nullptr;
 }
@@ -206,18 +220,17 @@ const char* TaskRunner::start_dig(const planning::DigRequest& r, const core::Est
   if (why == nullptr) {
     if (const char* e = planning::validate(r)) {
       why = refuse(e);
-    } else if (const char* far = planning::check_reach(planner_.arm(), r, reason_text_)) {
+    } else if (const char* far = planning::check_reach(arm_, r, reason_text_)) {
       why = refuse(far);
     } else {
-      const planning::PlanResult res =
-          planning::plan_dig_cycle(planner_, r, dig_settings_, 0, est.theta, plan_scratch_);
-      const char* e2 = res.ok() ? modes_.load_task_plan(plan_scratch_) : res.reason;
-      if (e2 != nullptr) {
-        why = refuse(e2);
-      } else {
-        dig_ = r;
-        run_dig_grade(control::Mode::kDig, "dig accepted");
-      }
+      job_ = planning::PlanJob{};
+      job_.kind = planning::PlanJob::Kind::kDigCycle;
+      job_.theta_now = est.theta;
+      job_.dig = r;
+      job_.cycle = 0;
+      dig_ = r;
+      begin_planning(control::GoalKind::kDig, "dig: planning");
+      why = plan_refusal_;
     }
   }
   close();
@@ -229,29 +242,102 @@ const char* TaskRunner::start_grade(const planning::GradeRequest& r, const core:
   open(TaskType::kGrade, seq);
   const char* why = begin_dig_grade(est);
   if (why == nullptr) {
-    double bucket = 0.0;
     if (const char* e = planning::validate(r)) {
       why = refuse(e);
-    } else if (const char* far = planning::check_reach(planner_.arm(), r, reason_text_)) {
+    } else if (const char* far = planning::check_reach(arm_, r, reason_text_)) {
       why = refuse(far);
     } else {
-      const planning::PlanResult res =
-          planning::plan_grade(planner_, r, grade_settings_, est.theta, plan_scratch_, bucket);
-      const char* e2 = res.ok() ? modes_.load_task_plan(plan_scratch_) : res.reason;
-      if (e2 != nullptr) {
-        why = refuse(e2);
-      } else {
-        grade_bucket_rad_ = bucket;
-        run_dig_grade(control::Mode::kGrade, "grade accepted");
-      }
+      job_ = planning::PlanJob{};
+      job_.kind = planning::PlanJob::Kind::kGrade;
+      job_.theta_now = est.theta;
+      job_.grade = r;
+      begin_planning(control::GoalKind::kGrade, "grade: planning");
+      why = plan_refusal_;
     }
   }
   close();
   return why;
 }
 
+void TaskRunner::begin_planning(control::GoalKind kind, const char* message) noexcept {
+  // The task is this one from now on (a second start is refused, a cancel or a stop ends it), but
+  // no automation mode is asked for until its plan is loaded: the arm keeps what it had.
+  (void)goal_.start(kind, control::GoalState::kPlanning, message);
+  task_cycle_ = 0;
+  plan_refusal_ = nullptr;
+  status_.state = TaskState::kAccepted;
+  status_.set_message(message);
+  request_plan();
+}
+
+void TaskRunner::request_plan() noexcept {
+  job_.ticket = ++ticket_;
+  if (handoff_ == PlanHandoff::kWait) {
+    // Lock-step: the worker plans while this thread (and simulated time) waits. A job of a task
+    // that ended while it was planned may still be in flight: it finishes and is dropped first.
+    for (;;) {
+      worker_.wait();
+      if (worker_.ready() != nullptr) worker_.release();
+      if (worker_.post(job_)) break;
+    }
+    job_pending_ = false;
+    worker_.wait();
+    if (const planning::PlanOutcome* o = worker_.ready()) {
+      take_plan(*o);
+      worker_.release();
+    }
+    return;
+  }
+  if (const planning::PlanOutcome* o = worker_.ready(); o != nullptr && o->ticket != ticket_)
+    worker_.release();
+  job_pending_ = !worker_.post(job_);  // else posted by service_worker once the stale job is done
+}
+
+void TaskRunner::service_worker() noexcept {
+  if (const planning::PlanOutcome* o = worker_.ready()) {
+    if (planning() && !job_pending_ && o->ticket == ticket_) take_plan(*o);
+    worker_.release();
+  }
+  if (job_pending_ && worker_.post(job_)) job_pending_ = false;
+}
+
+void TaskRunner::take_plan(const planning::PlanOutcome& o) noexcept {
+  ++plan_stats_.plans;
+  plan_stats_.last_ns = o.planning_ns;
+  plan_stats_.sum_ns += o.planning_ns;
+  if (o.planning_ns > plan_stats_.max_ns) plan_stats_.max_ns = o.planning_ns;
+  last_plan_thread_ = o.planned_on;
+  status_.planning_time_s = static_cast<double>(o.planning_ns) * 1e-9;
+  dirty_ = true;
+  const bool first = job_.kind == planning::PlanJob::Kind::kGrade || job_.cycle == 0;
+  const char* e = o.result.ok() ? modes_.load_task_plan(o.plan) : o.result.reason;
+  if (first) {
+    if (e != nullptr) {
+      // Never started: the start is refused with the planner's (or the controller's) reason.
+      ++rejected_;
+      plan_refusal_ = e;
+      end(TaskState::kRejected, e);
+      return;
+    }
+    const bool dig = goal_.kind() == control::GoalKind::kDig;
+    if (!dig) grade_bucket_rad_ = o.bucket_rad;
+    std::snprintf(plan_text_.data(), plan_text_.size(), "%s accepted: planned in %.1f ms",
+                  dig ? "dig" : "grade", static_cast<double>(o.planning_ns) * 1e-6);
+    run_dig_grade(plan_text_.data());
+    return;
+  }
+  // The next dig cycle (or the end of the dig, when the layer below cannot be planned).
+  dig_ = o.dig;
+  if (e != nullptr) {
+    end(TaskState::kFailed, e);
+    return;
+  }
+  (void)goal_.to(control::GoalState::kExecuting, "next dig cycle planned");
+  ++task_cycle_;
+}
+
 void TaskRunner::set_paused(bool paused) noexcept {
-  if (!task_running_) return;
+  if (!task_running()) return;
   modes_.set_task_paused(paused);
   dirty_ = true;
 }
@@ -260,10 +346,10 @@ void TaskRunner::pause(bool paused, std::int64_t seq) noexcept {
   // Only a dig or grade has a path to hold on: a trajectory is timed (it is cancelled instead), a
   // sweep is at constant duty. The status answers this command (its seq and kind, as a cancel).
   open(paused ? TaskType::kPause : TaskType::kResume, seq);
-  if (!task_running_) {
+  if (!task_running()) {
     (void)refuse(paused ? "rejected: pause: no dig or grade running"
                         : "rejected: resume: no dig or grade running");
-  } else if (!paused && task_cancel_) {
+  } else if (!paused && cancel_requested()) {
     (void)refuse("rejected: resume: the task is cancelling");
   } else {
     set_paused(paused);
@@ -278,10 +364,12 @@ void TaskRunner::pause(bool paused, std::int64_t seq) noexcept {
 void TaskRunner::begin_cycle() noexcept {
   input_.enable = false;
   input_.disable = false;
+  // A plan finished since the last cycle runs from this one (kAsync; with kWait none is left over).
+  service_worker();
 }
 
 void TaskRunner::preempt_by_teleop(bool deadman, bool axes_centred) noexcept {
-  if (task_running_ && deadman && !axes_centred)
+  if (task_running() && deadman && !axes_centred)
     end(TaskState::kCancelled, "operator teleop input took over");
 }
 
@@ -308,9 +396,21 @@ void TaskRunner::note_enable(const control::SupervisorOutput& sup) noexcept {
 
 void TaskRunner::after_control(const control::SupervisorOutput& sup, const control::ModeManagerOutput& out,
                                const core::EstimatedState& est, std::array<double, 3>& duty) noexcept {
-  if (sweep_running_) update_sweep(sup, out, duty);
-  if (task_running_) update_dig_grade(sup, out, est);
-  if (trajectory_running_) update_trajectory(sup, out);
+  // The one live goal, judged by the rules of its kind.
+  switch (goal_.live() ? goal_.kind() : control::GoalKind::kNone) {
+    case control::GoalKind::kCalibrationSweep:
+      update_sweep(sup, out, duty);
+      break;
+    case control::GoalKind::kDig:
+    case control::GoalKind::kGrade:
+      update_dig_grade(sup, out, est);
+      break;
+    case control::GoalKind::kTrajectory:
+      update_trajectory(sup, out);
+      break;
+    case control::GoalKind::kNone:
+      break;
+  }
 }
 
 void TaskRunner::update_trajectory(const control::SupervisorOutput& sup,
@@ -325,11 +425,12 @@ void TaskRunner::update_trajectory(const control::SupervisorOutput& sup,
   if (out.active != control::ControllerKind::kTrajectory) return;  // waiting for the PLC
   const TaskState state = task_state_for(out.status);
   if (state != TaskState::kRunning) {
-    end(trajectory_cancel_ && out.status == control::ControllerStatus::kFinished ? TaskState::kCancelled
+    end(cancel_requested() && out.status == control::ControllerStatus::kFinished ? TaskState::kCancelled
                                                                                  : state,
         out.reason);
     return;
   }
+  note_executing(out.reason);
   if (status_.state != TaskState::kRunning) {
     status_.state = TaskState::kRunning;
     dirty_ = true;
@@ -370,6 +471,7 @@ void TaskRunner::update_sweep(const control::SupervisorOutput& sup, const contro
     status_.progress = progress;
     return;
   }
+  note_executing(out.reason);
   if (status_.state != TaskState::kRunning) {
     status_.state = TaskState::kRunning;
     status_.set_message(out.reason);
@@ -384,46 +486,53 @@ void TaskRunner::update_dig_grade(const control::SupervisorOutput& sup, const co
     end(TaskState::kFailed, stop_reason(sup));
     return;
   }
+  if (planning()) return;  // the plan (the first, or the next cycle's) is not here yet
   const bool mine =
       out.active == control::ControllerKind::kDig || out.active == control::ControllerKind::kGrade;
   if (!mine) return;  // waiting for the PLC
-  const bool dig = task_mode_ == control::Mode::kDig;
+  const bool dig = goal_.kind() == control::GoalKind::kDig;
   const int cycles = dig ? dig_.cycles : 1;
   const TaskState state = task_state_for(out.status);
   if (state != TaskState::kRunning) {
     const bool done = out.status == control::ControllerStatus::kFinished;
-    if (done && task_cancel_) {
+    if (done && cancel_requested()) {
       end(TaskState::kCancelled, out.reason);
       return;
     }
     if (done && dig && task_cycle_ + 1 < cycles) {
       // The next cycle, planned from where this one ended (the layer below; thinner after a stall).
       // After a stall in the drag the layer below may lie beyond the limits: then the stalled
-      // layer again, thinner (what is left of it beyond where the drag stood).
+      // layer again, thinner (what is left of it beyond where the drag stood). The finished
+      // controller holds the end pose while the worker plans.
       const bool stalled = modes_.task().stalls() > 0;
       const bool at_depth = modes_.task().stall_phase() == control::TaskPhase::kDrag;
-      planning::DigRequest next = dig_;
-      planning::adapt_after_cycle(next, dig_settings_, task_cycle_, stalled, at_depth);
-      planning::PlanResult res =
-          planning::plan_dig_cycle(planner_, next, dig_settings_, task_cycle_ + 1, est.theta, plan_scratch_);
-      if (!res.ok() && stalled && at_depth) {
-        next = dig_;
-        planning::adapt_after_cycle(next, dig_settings_, task_cycle_, true, false);
-        res = planning::plan_dig_cycle(planner_, next, dig_settings_, task_cycle_ + 1, est.theta,
-                                       plan_scratch_);
+      job_ = planning::PlanJob{};
+      job_.kind = planning::PlanJob::Kind::kDigCycle;
+      job_.theta_now = est.theta;
+      job_.cycle = task_cycle_ + 1;
+      job_.dig = dig_;
+      planning::adapt_after_cycle(job_.dig, dig_settings_, task_cycle_, stalled, at_depth);
+      job_.has_fallback = stalled && at_depth;
+      if (job_.has_fallback) {
+        job_.fallback = dig_;
+        planning::adapt_after_cycle(job_.fallback, dig_settings_, task_cycle_, true, false);
       }
-      dig_ = next;
-      const char* e = res.ok() ? modes_.load_task_plan(plan_scratch_) : res.reason;
-      if (e != nullptr) {
-        end(TaskState::kFailed, e);
-        return;
+      if (handoff_ == PlanHandoff::kAsync) {
+        // (With kWait the plan is here before this cycle's status goes out: nothing to say.)
+        std::snprintf(task_text_.data(), task_text_.size(), "dig cycle %d/%d: planning", task_cycle_ + 2,
+                      cycles);
+        status_.set_message(task_text_.data());
+        dirty_ = true;
       }
-      ++task_cycle_;
+      note_executing(out.reason);  // (a cycle that finished in its first cycle of control)
+      (void)goal_.to(control::GoalState::kPlanning, "planning the next dig cycle");
+      request_plan();
       return;
     }
     end(state, out.reason);
     return;
   }
+  note_executing(out.reason);
   if (status_.state != TaskState::kRunning) status_.state = TaskState::kRunning;
   const double progress = (task_cycle_ + out.progress) / cycles;
   if (dig) {

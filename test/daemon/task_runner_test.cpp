@@ -6,8 +6,10 @@
 // calibration_sweep_test and pause_resume_wire_test.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <set>
 #include <string>
+#include <thread>
 
 #include "exc/core/machine_config.hpp"
 #include "loop_mapping.hpp"
@@ -166,6 +168,130 @@ TEST(TaskRunner, ADigNeedsAValidEstimateAndATeleopStickTakesOver) {
   EXPECT_FALSE(r.tasks.task_running());
   r.tasks.preempt_by_teleop(true, false);  // nothing running: nothing to end
   EXPECT_EQ(r.tasks.status().state, TaskState::kRejected);
+}
+
+planning::DigRequest reachable_dig() {
+  planning::DigRequest dig;
+  dig.point = Eigen::Vector2d(7.0, -2.0);
+  dig.depth_m = 0.3;
+  return dig;
+}
+
+// Cycles (begin_cycle) until the worker's plan has been taken over, at most 5 s.
+bool wait_for_plan(Rig& r) {
+  for (int i = 0; i < 5000 && r.tasks.planning(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    r.tasks.begin_cycle();
+  }
+  return !r.tasks.planning();
+}
+
+TEST(TaskRunner, TheLockStepHandOffPlansOnTheWorkerWithinTheStartingCall) {
+  Rig r;
+  ASSERT_EQ(r.tasks.plan_handoff(), PlanHandoff::kWait) << "the default keeps lock-step runs deterministic";
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 1), nullptr) << r.message();
+  EXPECT_FALSE(r.tasks.planning());
+  EXPECT_EQ(r.tasks.input().automation_mode, control::Mode::kDig);
+  EXPECT_EQ(r.tasks.status().state, TaskState::kAccepted);
+  EXPECT_EQ(r.message().rfind("dig accepted: planned in ", 0), 0u) << r.message();
+  EXPECT_GT(r.tasks.status().planning_time_s, 0.0);
+  EXPECT_EQ(r.tasks.plan_stats().plans, 1);
+  EXPECT_EQ(r.tasks.last_plan_thread(), r.tasks.planner_thread());
+  EXPECT_NE(r.tasks.last_plan_thread(), std::this_thread::get_id());
+}
+
+TEST(TaskRunner, AnAsyncPlanIsPublishedAsPlanningAndRequestsNoModeUntilItArrives) {
+  Rig r;
+  r.tasks.set_plan_handoff(PlanHandoff::kAsync);
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 1), nullptr) << r.message();
+  EXPECT_TRUE(r.tasks.task_running());
+  EXPECT_EQ(r.tasks.status().state, TaskState::kAccepted);
+  EXPECT_EQ(r.message(), "dig: planning");
+  EXPECT_EQ(r.tasks.input().automation_mode, control::Mode::kNeutral) << "no mode before the plan";
+  // A second start while it plans is refused like any other while a task runs.
+  EXPECT_STREQ(r.tasks.start_grade(planning::GradeRequest{}, r.est, 2),
+               "rejected: a task is already running");
+  r.tasks.clear_dirty();
+  ASSERT_TRUE(wait_for_plan(r));
+  EXPECT_TRUE(r.tasks.dirty()) << "the plan's arrival is published";
+  EXPECT_EQ(r.tasks.input().automation_mode, control::Mode::kDig);
+  EXPECT_EQ(r.tasks.status().seq, 1);
+  EXPECT_EQ(r.message().rfind("dig accepted: planned in ", 0), 0u) << r.message();
+  EXPECT_EQ(r.tasks.plan_stats().plans, 1);
+  EXPECT_EQ(r.tasks.plan_stats().max_ns, r.tasks.plan_stats().last_ns);
+  EXPECT_NE(r.tasks.last_plan_thread(), std::this_thread::get_id());
+}
+
+TEST(TaskRunner, ACancelWhilePlanningEndsAtRestAndTheLatePlanIsDropped) {
+  Rig r;
+  r.tasks.set_plan_handoff(PlanHandoff::kAsync);
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 1), nullptr) << r.message();
+  r.tasks.cancel(2);
+  EXPECT_EQ(r.tasks.status().state, TaskState::kCancelled);
+  EXPECT_EQ(r.message(), "cancelled: at rest, while planning");
+  EXPECT_FALSE(r.tasks.busy());
+  // The cancelled task's plan comes in later and is dropped; a new task plans afresh.
+  for (int i = 0; i < 200; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    r.tasks.begin_cycle();
+  }
+  EXPECT_EQ(r.tasks.input().automation_mode, control::Mode::kNeutral);
+  EXPECT_EQ(r.tasks.status().state, TaskState::kCancelled);
+  EXPECT_EQ(r.tasks.plan_stats().plans, 0) << "the stale plan was taken over";
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 3), nullptr) << r.message();
+  r.tasks.cancel(4);
+  // Started again while the first cancelled job may still be in flight: it waits for the worker.
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 5), nullptr) << r.message();
+  ASSERT_TRUE(wait_for_plan(r));
+  EXPECT_EQ(r.tasks.status().seq, 5);
+  EXPECT_EQ(r.tasks.input().automation_mode, control::Mode::kDig);
+  EXPECT_EQ(r.tasks.plan_stats().plans, 1);
+}
+
+// The task is one goal (exc/control/goal.hpp): its state follows the task's life step by step and
+// ends in exactly one outcome with the reason the status publishes; no step is ever refused.
+TEST(TaskRunner, EachTaskIsAGoalThatEndsInExactlyOneOutcome) {
+  Rig r;
+  using control::GoalState;
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kNone);
+  ASSERT_EQ(r.tasks.start_trajectory(short_move(r.est.theta), nullptr, 1), nullptr);
+  EXPECT_EQ(r.tasks.goal().kind(), control::GoalKind::kTrajectory);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kAccepted);
+  control::SupervisorOutput sup;
+  sup.motion_allowed = true;
+  control::ModeManagerOutput out;
+  out.active = control::ControllerKind::kTrajectory;
+  out.status = control::ControllerStatus::kOk;
+  out.reason = "tracking";
+  r.tasks.after_control(sup, out, r.est, r.duty);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kExecuting);
+  r.tasks.cancel(2);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kCancelling);
+  out.status = control::ControllerStatus::kFinished;
+  out.reason = "cancelled: at rest";
+  r.tasks.after_control(sup, out, r.est, r.duty);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kCancelled);
+  EXPECT_STREQ(r.tasks.goal().reason(), "cancelled: at rest");
+  r.tasks.after_control(sup, out, r.est, r.duty);  // nothing live: nothing judged again
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kCancelled);
+
+  // A dig: planned (lock-step: within the start), accepted, then a supervisor stop aborts it.
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 3), nullptr) << r.message();
+  EXPECT_EQ(r.tasks.goal().kind(), control::GoalKind::kDig);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kAccepted);
+  sup.abort_task = true;
+  sup.inhibit = control::Fault::kDeadmanReleased;
+  r.tasks.after_control(sup, out, r.est, r.duty);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kAborted);
+  EXPECT_EQ(r.tasks.status().state, TaskState::kFailed) << "aborted is FAILED on the wire";
+
+  // Async: planning first; the operator's stick while planning cancels it.
+  r.tasks.set_plan_handoff(PlanHandoff::kAsync);
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 4), nullptr) << r.message();
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kPlanning);
+  r.tasks.preempt_by_teleop(true, false);
+  EXPECT_EQ(r.tasks.goal().state(), GoalState::kCancelled);
+  EXPECT_EQ(r.tasks.goal().refused(), 0u) << "a step the goal table refuses";
 }
 
 TEST(TaskRunner, EveryStateAndKindHasItsOwnWireValue) {
