@@ -79,6 +79,7 @@ Result run_realtime(const Options& o) {
   BenchCommands commands;
   LastStateSink sink;
   daemon::ControlLoop loop(machine, bus, commands, sink);
+  loop.set_plan_handoff(daemon::PlanHandoff::kAsync);  // as excavatord paced in real time
   loop.send_neutral();
   bus.start();
   // As excavatord: the loop thread FIFO (this thread), the plant one below it.
@@ -115,11 +116,22 @@ Result run_realtime(const Options& o) {
     const auto& d = sink.last.duty;
     if (d[0] != 0.0 || d[1] != 0.0 || d[2] != 0.0) ++moving;
   }
+  // The planner under the same load: a grade (the live demo's, on the ZE205E's ground) is planned
+  // on the daemon's worker while the loop goes on cycling; the task is cancelled as soon as its
+  // plan is in. On a plant where that grade is out of reach it is refused and the figure is null.
+  const std::array<double, 4> grade{7.0, -2.05, 0.0, 3.0};
+  commands.task(lcm::TaskKind::kGrade, grade);
+  for (std::int64_t i = 0; i < runner.cycles_in(5.0) && loop.tasks().plan_stats().plans == 0; ++i) {
+    commands.teleop({0, 0, 0}, true);
+    runner.step();
+  }
+  commands.task(lcm::TaskKind::kCancel);
   for (int i = 0; i < 3; ++i) {
     loop.send_neutral();
     runner.finish_period();
   }
   bus.stop();
+  const daemon::PlanStats& plans = loop.tasks().plan_stats();
   // Back to normal scheduling for what follows in this process (the report, other experiments).
   (void)core::demote_to_normal_scheduling();
 
@@ -135,8 +147,9 @@ Result run_realtime(const Options& o) {
   r.metric("rt_sensor_to_command_age_p99_s", s_of(st.sensor_to_command.percentile_ns(0.99)));
   r.metric("rt_late_cycles", static_cast<double>(runner.pacer().late_cycles));
   r.metric("rt_faults", faults);
-  // The planner's time, once the daemon publishes one; not measured here.
-  r.metric("planning_time_max_s", std::numeric_limits<double>::quiet_NaN());
+  r.metric("planning_time_max_s",
+           plans.plans > 0 ? s_of(plans.max_ns) : std::numeric_limits<double>::quiet_NaN());
+  r.metric("planning_plans", static_cast<double>(plans.plans));
   r.metric("rt_load_processes", load.started());
   r.metric("rt_loop_fifo", rt.fifo ? 1.0 : 0.0);
   r.metric("rt_plant_slipped_s", s_of(ps.slipped_ns));
