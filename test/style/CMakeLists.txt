@@ -8,3 +8,14 @@ endif()
 add_test(NAME style.clang_format
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${EXC_SOURCE_DIR} ${EXC_CLANG_FORMAT})
 set_tests_properties(style.clang_format PROPERTIES LABELS style SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+# References that lead outside the repository (ticket numbers, a design document or shared folder
+# that is not in it, absolute paths of this machine): check_references.sh explains the rules. The
+# self-test plants one of each in a scratch tree and requires every one to be named.
+add_test(NAME style.references
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_references.sh ${EXC_SOURCE_DIR})
+set_tests_properties(style.references PROPERTIES LABELS style TIMEOUT 120)
+add_test(NAME style.references_selftest
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_references_selftest.sh
+                 ${CMAKE_CURRENT_SOURCE_DIR}/check_references.sh)
+set_tests_properties(style.references_selftest PROPERTIES LABELS style TIMEOUT 60)
