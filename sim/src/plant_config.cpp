@@ -443,6 +443,13 @@ struct PlantSchema {
       {"hydraulics: make-up checks open above 0 Pa", check_port_valves},
       {"linkage closes over the strokes, start pose inside", check_linkage},
   }};
+  // A plant file is the simulated machine's truth, not a setting: whoever models a machine writes
+  // it from published figures (docs/PLANT.md, docs/SENSORS.md, docs/SOIL.md); family:N plants are
+  // generated from a seed (sim/src/plant_family.cpp).
+  static constexpr std::array<cfg::Owner, 2> kOwners{{
+      {"", "expert (plant modeller); family:N: the family generator"},
+      {"simulation", "expert, or the caller (exc-sim, exc-bench flags)"},
+  }};
 };
 
 std::string resolve(const std::string& name) {
@@ -459,6 +466,10 @@ std::string resolve(const std::string& name) {
 }
 
 }  // namespace
+
+std::string plant_config_reference() {
+  return cfg::reference<PlantSchema>();
+}
 
 PlantConfig load_plant(const std::string& path) {
   PlantConfig c = cfg::load_file<PlantSchema>(path);

@@ -225,20 +225,18 @@ bool in_range(double v, const Range& r) {
 }
 }  // namespace
 
+std::string range_text(const Range& r, bool with_unit) {
+  const std::string unit = with_unit && *r.unit.name ? std::string(" ") + r.unit.name : "";
+  if (std::isinf(r.lo) && std::isinf(r.hi)) return "any finite number";
+  if (std::isinf(r.lo)) return std::string(r.hi_open ? "< " : "<= ") + format_real(r.hi) + unit;
+  if (std::isinf(r.hi)) return std::string(r.lo_open ? "> " : ">= ") + format_real(r.lo) + unit;
+  return std::string("in ") + (r.lo_open ? "(" : "[") + format_real(r.lo) + ", " + format_real(r.hi) +
+         (r.hi_open ? ")" : "]") + unit;
+}
+
 std::string range_rule(const Range& r, const std::string& got) {
-  std::string s;
-  const std::string unit = *r.unit.name ? std::string(" ") + r.unit.name : "";
-  if (std::isinf(r.lo) && std::isinf(r.hi)) {
-    s = "must be a finite number";
-  } else if (std::isinf(r.lo)) {
-    s = std::string("must be ") + (r.hi_open ? "< " : "<= ") + format_real(r.hi) + unit;
-  } else if (std::isinf(r.hi)) {
-    s = std::string("must be ") + (r.lo_open ? "> " : ">= ") + format_real(r.lo) + unit;
-  } else {
-    s = std::string("must be in ") + (r.lo_open ? "(" : "[") + format_real(r.lo) + ", " + format_real(r.hi) +
-        (r.hi_open ? ")" : "]") + unit;
-  }
-  return s + " (got " + got + ")";
+  const std::string t = range_text(r);
+  return (t == "any finite number" ? "must be a finite number" : "must be " + t) + " (got " + got + ")";
 }
 
 const char* text_rule_violation(const std::string& s, TextRule rule) {
@@ -702,6 +700,134 @@ void Flattener::poly(const char* key, const Polynomial& p, const char*, Need) {
     v.push_back(p.c[static_cast<std::size_t>(i)]);
   add(key, static_cast<long long>(p.degree));
   add(key, std::move(v));
+}
+
+// ---- Documenter --------------------------------------------------------------------------------
+
+Documenter::Row Documenter::row(std::string type, std::string unit, std::string range, std::string value) {
+  Row r;
+  r.type = std::move(type);
+  r.unit = std::move(unit);
+  r.range = std::move(range);
+  r.value = std::move(value);
+  return r;
+}
+
+Documenter::Row Documenter::section_row() {
+  Row r;
+  r.section = true;
+  r.type = "section";
+  return r;
+}
+
+void Documenter::add(const char* key, const char* doc, Need need, Row row) {
+  std::string p;
+  for (const char* k : path_) p = join(p, k);
+  row.path = join(p, key);
+  row.doc = doc ? doc : "";
+  const bool in_optional = std::find(optional_.begin(), optional_.end(), true) != optional_.end();
+  if (need == kOptional) {
+    row.need = "optional";
+  } else if (in_optional) {
+    row.need = "with its section";  // absent with an optional section: keeps the default too
+  } else {
+    row.need = "required";
+  }
+  if (row.section || row.need == "required") row.value.clear();
+  rows.push_back(std::move(row));
+}
+
+void Documenter::text(const char* key, const std::string& x, TextRule rule, const char* doc, Need need) {
+  const char* range = rule == TextRule::kNonEmpty ? "not empty"
+                      : rule == TextRule::kDate   ? "ISO 8601 date, YYYY-MM-DD[Thh:mm:ss...]"
+                                                  : "any";
+  // An empty optional text is written as absent (Writer::text): its default is "none".
+  add(key, doc, need,
+      row("string", "", range, x.empty() && rule == TextRule::kNonEmpty ? std::string("(none)") : quote(x)));
+}
+
+void Documenter::poly(const char* key, const Polynomial& p, const char* doc, Need need) {
+  std::string v = "[";
+  for (int i = 0; i <= p.degree; ++i) v += (i ? ", " : "") + format_real(p.c[static_cast<std::size_t>(i)]);
+  add(key, doc, need,
+      row("polynomial", "",
+          "1 to " + std::to_string(Polynomial::kMaxDegree + 1) + " coefficients, ascending powers", v + "]"));
+}
+
+std::string owner_of(const std::string& path, const Owner* owners, std::size_t n) {
+  auto split = [](const std::string& s) {
+    std::vector<std::string> out;
+    std::size_t at = 0;
+    while (!s.empty() && at <= s.size()) {
+      const std::size_t dot = s.find('.', at);
+      out.push_back(s.substr(at, dot == std::string::npos ? std::string::npos : dot - at));
+      if (dot == std::string::npos) break;
+      at = dot + 1;
+    }
+    return out;
+  };
+  const std::vector<std::string> keys = split(path);
+  std::string best;
+  std::size_t best_len = 0;
+  bool found = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::vector<std::string> pat = split(owners[i].pattern);
+    if (pat.size() > keys.size() || (found && pat.size() < best_len)) continue;
+    bool match = true;
+    for (std::size_t k = 0; k < pat.size() && match; ++k) match = pat[k] == "*" || pat[k] == keys[k];
+    if (match) {
+      best = owners[i].who;
+      best_len = pat.size();
+      found = true;
+    }
+  }
+  return best;
+}
+
+namespace {
+// A Markdown table cell: '|' would end it, a newline would end the row.
+std::string cell(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    if (c == '|') {
+      out += "\\|";
+    } else if (c == '\n') {
+      out += ' ';
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+}  // namespace
+
+std::string reference_table(const std::vector<Documenter::Row>& rows, const Owner* owners, std::size_t n) {
+  std::size_t keys = 0;
+  std::size_t optional = 0;
+  std::size_t with_section = 0;
+  for (const Documenter::Row& r : rows) {
+    if (r.section) continue;
+    ++keys;
+    optional += r.need == "optional" ? 1 : 0;
+    with_section += r.need == "with its section" ? 1 : 0;
+  }
+  std::string md = std::to_string(keys) + " keys: " + std::to_string(keys - optional - with_section) +
+                   " required, " + std::to_string(optional) + " optional, " + std::to_string(with_section) +
+                   " required only when their optional section is present.\n\n";
+  md += "| Key | Type | Unit | Allowed | Need | Default | Set by | Meaning |\n";
+  md += "|---|---|---|---|---|---|---|---|\n";
+  for (const Documenter::Row& r : rows) {
+    const std::string who = owner_of(r.path, owners, n);
+    if (r.section) {
+      md += "| **`" + r.path + "`** | section | | | " + r.need + " | | " + cell(who) + " | " + cell(r.doc) +
+            " |\n";
+      continue;
+    }
+    md += "| `" + r.path + "` | " + cell(r.type) + " | " + cell(r.unit) + " | " + cell(r.range) + " | " +
+          r.need + " | " + (r.value.empty() ? std::string() : "`" + cell(r.value) + "`") + " | " + cell(who) +
+          " | " + cell(r.doc) + " |\n";
+  }
+  return md;
 }
 
 }  // namespace config

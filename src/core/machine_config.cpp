@@ -4,6 +4,7 @@
 #include "exc/core/machine_config.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <string>
@@ -51,19 +52,25 @@ constexpr std::array<config::Choice<bool>, 2> kOnOffChoices{{{"true", true}, {"f
 constexpr std::array<const char*, 3> kJointNames{"boom", "stick", "bucket"};
 constexpr std::array<const char*, 4> kSensorNames{"boom", "stick", "bucket", "cab"};
 
-// The PID's gain keys: plain kp/ki/kd, or names that carry their units (the velocity PID of
-// Eq. (11) works on the normalised error omega / omega_m(theta), not on rad/s).
+// The PID's gain keys and units. The position loops (trajectory, bucket lock, Cartesian) turn an
+// angle error [rad] into a velocity [rad/s]: kp [1/s], ki [1/s^2], kd dimensionless. The velocity
+// PID of Eq. (11) works on the normalised error (omega_d - omega) / |omega_m(theta)|, whose unit is
+// the reference duty's speed at that angle ("unit normalised velocity", n.v.), so its keys carry
+// that unit in their names and comments.
 struct PidKeys {
   const char* kp = "kp";
   const char* ki = "ki";
   const char* kd = "kd";
+  Unit kp_unit{"1/s"};
+  Unit ki_unit{"1/s^2"};
+  Unit kd_unit{};
 };
 
 template <class V>
 void describe_pid(V& v, PidGains& p, double max_output, Unit out_unit, const PidKeys& keys = {}) {
-  v.real(keys.kp, p.kp, closed(0, 1e4, kNoUnit), "proportional gain");
-  v.real(keys.ki, p.ki, closed(0, 1e4, kNoUnit), "integral gain");
-  v.real(keys.kd, p.kd, closed(0, 1e4, kNoUnit), "derivative gain");
+  v.real(keys.kp, p.kp, closed(0, 1e4, keys.kp_unit), "proportional gain");
+  v.real(keys.ki, p.ki, closed(0, 1e4, keys.ki_unit), "integral gain");
+  v.real(keys.kd, p.kd, closed(0, 1e4, keys.kd_unit), "derivative gain");
   v.real("output_min", p.output_min, closed(-max_output, max_output, out_unit), "lower output clamp");
   v.real("output_max", p.output_max, closed(-max_output, max_output, out_unit), "upper output clamp");
   v.choice("anti_windup", p.anti_windup, kAntiWindupChoices,
@@ -71,6 +78,12 @@ void describe_pid(V& v, PidGains& p, double max_output, Unit out_unit, const Pid
   v.real("tracking_gain_per_s", p.tracking_gain, closed(0, 1e4, Unit{"1/s"}),
          "back-calculation kb, 0 = ki/kp");
 }
+
+// The FF-PID's velocity PID: gains per unit normalised velocity (n.v.); its output u is a
+// correction of the normalised demand in FF-PID, a duty when it runs alone (exc/control/
+// joint_velocity_controller.hpp).
+const PidKeys kVelocityPidKeys{"kp_per_normalised", "ki_per_normalised_s", "kd_s_per_normalised",
+                               Unit{"1/n.v."},      Unit{"1/(n.v. s)"},    Unit{"s/n.v."}};
 
 template <class V>
 void describe_machine(V& v, MachineConfig& c) {
@@ -247,18 +260,19 @@ void describe_machine(V& v, MachineConfig& c) {
   });
   v.section("gains", "controller gains", [&] {
     v.section("velocity",
-              "Eq. (11)-(12): normalised velocity error (omega_d - omega) / |omega_m(theta)| -> duty "
-              "[fraction]; kp [duty], ki [duty/s], kd [duty s] per unit normalised velocity",
+              "Eq. (11)-(12): normalised velocity error (omega_d - omega) / |omega_m(theta)| -> a "
+              "correction of the normalised demand, through v_n^-1 with the feedforward",
               [&] {
                 for (std::size_t j = 0; j < 3; ++j) {
                   v.section(kJointNames[j], nullptr, [&] {
-                    describe_pid(v, c.gains.velocity[j], 1.0, Unit{"duty"},
-                                 PidKeys{"kp_per_normalised", "ki_per_normalised_s", "kd_s_per_normalised"});
+                    describe_pid(v, c.gains.velocity[j], 1.0, Unit{"n.v.; duty for PID alone"},
+                                 kVelocityPidKeys);
                   });
                 }
               });
-    // Beyond gains.velocity (issue 11, session 6): plain PID's own gains, the spool lead and the
-    // learnt dead-zone edge, all optional (absent keys keep GainsConfig's defaults).
+    // Beyond gains.velocity: plain PID's own gains, the spool lead, the learnt dead-zone edge and
+    // the dither, all optional so that files written before they existed still load (absent keys
+    // keep GainsConfig's defaults, which reproduce the behaviour before the keys).
     v.section(
         "velocity_pid",
         "PID alone (the paper's comparison, Eq. (11) without feedforward): normalised velocity error -> "
@@ -269,12 +283,12 @@ void describe_machine(V& v, MachineConfig& c) {
                 kJointNames[j], nullptr,
                 [&] {
                   PidGains& p = c.gains.velocity_pid[j];
-                  v.real("kp_duty_per_normalised", p.kp, closed(0, 1e4, kNoUnit),
-                         "proportional gain [duty per unit normalised velocity]", config::kOptional);
-                  v.real("ki_duty_per_normalised_s", p.ki, closed(0, 1e4, kNoUnit),
-                         "integral gain [duty / (unit normalised velocity s)]", config::kOptional);
-                  v.real("kd_duty_s_per_normalised", p.kd, closed(0, 1e4, kNoUnit),
-                         "derivative gain [duty s / unit normalised velocity]", config::kOptional);
+                  v.real("kp_duty_per_normalised", p.kp, closed(0, 1e4, Unit{"duty/n.v."}),
+                         "proportional gain", config::kOptional);
+                  v.real("ki_duty_per_normalised_s", p.ki, closed(0, 1e4, Unit{"duty/(n.v. s)"}),
+                         "integral gain", config::kOptional);
+                  v.real("kd_duty_s_per_normalised", p.kd, closed(0, 1e4, Unit{"duty s/n.v."}),
+                         "derivative gain", config::kOptional);
                   v.real("output_min", p.output_min, closed(-1, 1, Unit{"duty"}), "lower duty clamp",
                          config::kOptional);
                   v.real("output_max", p.output_max, closed(-1, 1, Unit{"duty"}), "upper duty clamp",
@@ -610,8 +624,9 @@ struct MachineSchema {
   using Value = MachineConfig;
   static constexpr const char* kKind = "machine file";
   static constexpr const char* kHeader =
-      "# excavatord machine configuration. Every key is required; units are in the key names:\n"
-      "# _deg degrees, _m metres, _s seconds, _rad_s rad/s. Frames and signs: docs/FRAMES.md.\n";
+      "# excavatord machine configuration. Units are in the key names (_deg degrees, _m metres,\n"
+      "# _s seconds, _rad_s rad/s) or in [brackets]; n.v. = unit normalised velocity (Eq. (11)).\n"
+      "# Every key, its range, default and who sets it: docs/CONFIG.md. Frames: docs/FRAMES.md.\n";
   // Deepest valid path: root, joint_model, joint, direction, coefficient list.
   static constexpr int kMaxDepth = 5;
   template <class V>
@@ -626,6 +641,49 @@ struct MachineSchema {
       {"gains: output_max above output_min, PID rules", check_gains},
       {"joint model: Eq. (9) shape", check_joint_models},
   }};
+  // Who sets what (docs/CONFIG.md "Set by"). The technician installs the machine: names, wiring,
+  // the site's limits. The calibration tools write what they measure or derive (exc-fit-joints
+  // derive: the gains of calib/src/gain_design.cpp's slots()). "expert" keys follow from tests
+  // across plants, not from this machine: change them only with the figures that justify it.
+  static constexpr auto kOwners = std::to_array<config::Owner>({
+      {"", "technician"},
+      {"schema_version", "every tool (the format's version)"},
+      {"provenance", "the tool that wrote the section"},
+      {"provenance.arm", "exc-calibrate-arm"},
+      {"provenance.joint_model", "exc-fit-joints"},
+      {"provenance.gains", "exc-fit-joints (fit, derive)"},
+      {"provenance.gains.overrides", "expert (keys the derivation keeps as set by hand)"},
+      {"provenance.valves", "exc-fit-joints fit-timing"},
+      {"arm", "exc-calibrate-arm (nominal: technician, from the maker's drawing)"},
+      {"sensors", "technician (wiring)"},
+      {"limits", "technician (site)"},
+      {"limits.joints.*.stop_margin_deg", "expert"},
+      {"limits.joints.*.deceleration_rad_s2", "expert"},
+      {"limits.efence.stop_margin_m", "expert"},
+      {"limits.efence.deceleration_m_s2", "expert"},
+      {"joint_model", "exc-fit-joints"},
+      {"joint_model.*.mode_hz", "expert"},
+      {"gains", "exc-fit-joints (derive, rule simc/3)"},
+      {"gains.*.*.output_min", "expert (speed limits)"},
+      {"gains.*.*.output_max", "expert (speed limits)"},
+      {"gains.bucket_lock.output_min", "expert (speed limits)"},
+      {"gains.bucket_lock.output_max", "expert (speed limits)"},
+      {"gains.*.*.anti_windup", "expert"},
+      {"gains.*.*.tracking_gain_per_s", "expert"},
+      {"gains.velocity_lead.*.enabled", "expert"},
+      {"gains.velocity_lead.*.lag_s", "expert"},
+      {"gains.velocity_lead.*.release", "expert"},
+      {"gains.velocity_edge", "expert (derive writes the boom's gain_per_s and hysteresis)"},
+      {"gains.velocity_dither.*.min_on_s", "expert"},
+      {"gains.task", "expert (designed and reported by derive, not written)"},
+      {"safety", "expert"},
+      {"plc.command_period_s", "expert"},
+      {"velocity_estimate", "expert"},
+      {"gains.velocity_edge.boom.gain_per_s", "exc-fit-joints (derive)"},
+      {"gains.velocity_edge.boom.hysteresis", "exc-fit-joints (derive)"},
+      {"velocity_estimate.valves", "exc-fit-joints fit-timing"},
+      {"velocity_estimate.noise.angle_noise_deg", "exc-fit-joints (derive)"},
+  });
 };
 
 }  // namespace
@@ -801,6 +859,11 @@ void save_machine_config(const MachineConfig& config, const std::filesystem::pat
 
 std::string first_difference(const MachineConfig& a, const MachineConfig& b) {
   return config::first_difference<MachineSchema>(a, b);
+}
+
+std::string machine_config_reference() {
+  // Defaults of a value-initialised MachineConfig: what an absent optional key keeps.
+  return config::reference<MachineSchema>();
 }
 
 }  // namespace exc::core

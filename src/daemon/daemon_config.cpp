@@ -41,6 +41,8 @@ struct DaemonSchema {
            "console status line period, 0 = none", kOptional);
   }
   static constexpr std::array<cfg::Check<Options>, 0> kChecks{};
+  // The installer's file: the service's bus, LCM URL, key and scheduling (flags override it).
+  static constexpr std::array<cfg::Owner, 1> kOwners{{{"", "technician (installer)"}}};
 };
 
 }  // namespace
@@ -87,6 +89,11 @@ void load_daemon_config_file(const std::string& file, Options& o) {
 
 std::string daemon_config_to_yaml(const Options& o) {
   return cfg::to_yaml<DaemonSchema>(o);
+}
+
+std::string daemon_config_reference() {
+  // Defaults: Options' own, what excavatord uses when neither the file nor a flag sets a key.
+  return cfg::reference<DaemonSchema>();
 }
 
 }  // namespace exc::daemon

@@ -33,4 +33,7 @@ void parse_daemon_config(const std::string& text, const std::string& label, Opti
 /// The commented YAML of the file keys of `o` (every key written).
 [[nodiscard]] std::string daemon_config_to_yaml(const Options& o);
 
+/// The daemon config file's key reference (docs/CONFIG.md's table), from the schema itself.
+[[nodiscard]] std::string daemon_config_reference();
+
 }  // namespace exc::daemon

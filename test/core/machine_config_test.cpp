@@ -454,7 +454,7 @@ TEST_F(MachineConfigFiles, GainsAreChecked) {
         "  bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]\n    kp: 8.45",
         "  bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]\n    kp: -3");
     const auto [line, col] = position(text, "kp: -3", 4);
-    expect_refused(text, line, col, "gains.bucket_lock.kp", "must be in [0, 10000] (got -3)");
+    expect_refused(text, line, col, "gains.bucket_lock.kp", "must be in [0, 10000] 1/s (got -3)");
   }
 }
 
@@ -779,6 +779,44 @@ TEST_F(MachineConfigFiles, SavingAShippedFileKeepsItsHeaderNumbersAndUnitComment
     EXPECT_EQ(saved.rfind(leading_comment_block(read_text(kMachines / name)), 0), 0u) << name;
     EXPECT_EQ(saved.find("e+"), std::string::npos) << name;
   }
+}
+
+TEST(MachineConfigText, ANewFileCarriesTheGainsTrueUnits) {
+  // The comments a tool writes come from the schema. The velocity PID of Eq. (11) works on the
+  // normalised error (unit normalised velocity, n.v.) and its output corrects the normalised
+  // demand; the position loops turn rad into rad/s. A saved file once called these gains duties.
+  const std::string text = to_yaml_string(MachineConfig{});
+  auto comment_of = [&](const std::string& key_line_start) {
+    const std::size_t at = text.find(key_line_start);
+    if (at == std::string::npos) return std::string("(no line ") + key_line_start + ")";
+    const std::size_t end = text.find('\n', at);
+    const std::size_t hash = text.find("  # ", at);
+    return hash < end ? text.substr(hash + 4, end - hash - 4) : std::string("(no comment)");
+  };
+  const std::size_t velocity = text.find("\n  velocity:");
+  ASSERT_NE(velocity, std::string::npos) << text;
+  const std::string after = text.substr(velocity);
+  auto in_velocity = [&](const std::string& key) {
+    const std::size_t at = after.find(key);
+    if (at == std::string::npos) return std::string("(missing)");
+    const std::size_t end = after.find('\n', at);
+    const std::size_t hash = after.find("  # ", at);
+    return hash < end ? after.substr(hash + 4, end - hash - 4) : std::string("(no comment)");
+  };
+  EXPECT_EQ(in_velocity("kp_per_normalised:"), "proportional gain [1/n.v.]");
+  EXPECT_EQ(in_velocity("ki_per_normalised_s:"), "integral gain [1/(n.v. s)]");
+  EXPECT_EQ(in_velocity("kd_s_per_normalised:"), "derivative gain [s/n.v.]");
+  EXPECT_EQ(in_velocity("output_max:"), "upper output clamp [n.v.; duty for PID alone]");
+  EXPECT_EQ(comment_of("      kp_duty_per_normalised:"), "proportional gain [duty/n.v.]");
+  const std::size_t trajectory = text.find("\n  trajectory:");
+  ASSERT_NE(trajectory, std::string::npos);
+  const std::string traj = text.substr(trajectory);
+  EXPECT_NE(traj.find("# proportional gain [1/s]\n"), std::string::npos) << traj.substr(0, 400);
+  EXPECT_NE(traj.find("# integral gain [1/s^2]\n"), std::string::npos) << traj.substr(0, 400);
+  EXPECT_NE(traj.find("# upper output clamp [rad/s]\n"), std::string::npos) << traj.substr(0, 400);
+  // And the header no longer claims every key is required (optional keys exist: docs/CONFIG.md).
+  EXPECT_EQ(text.find("Every key is required"), std::string::npos);
+  EXPECT_NE(text.find("docs/CONFIG.md"), std::string::npos);
 }
 
 TEST(MachineConfigText, NumbersAreWrittenShortestWithIntegersAsIntegers) {

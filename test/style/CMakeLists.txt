@@ -19,3 +19,18 @@ add_test(NAME style.references_selftest
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_references_selftest.sh
                  ${CMAKE_CURRENT_SOURCE_DIR}/check_references.sh)
 set_tests_properties(style.references_selftest PROPERTIES LABELS style TIMEOUT 60)
+
+# docs/CONFIG.md, the reference of every key of the machine, plant and daemon config files, is
+# generated from their schemas by exc-config-reference; style.config_reference fails when the
+# committed page differs from what the schemas say (`cmake --build build --target config-reference`
+# regenerates it).
+if(TARGET exc_sim AND TARGET exc_daemon)
+  add_executable(exc-config-reference config_reference_main.cpp)
+  target_link_libraries(exc-config-reference PRIVATE exc_daemon exc_sim exc_core)
+  add_custom_target(config-reference
+                    COMMAND exc-config-reference --out ${EXC_SOURCE_DIR}/docs/CONFIG.md
+                    COMMENT "Writing docs/CONFIG.md from the config schemas")
+  add_test(NAME style.config_reference
+           COMMAND exc-config-reference --check ${EXC_SOURCE_DIR}/docs/CONFIG.md)
+  set_tests_properties(style.config_reference PROPERTIES LABELS "style;docs" TIMEOUT 60)
+endif()

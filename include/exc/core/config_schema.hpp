@@ -12,6 +12,7 @@
 //   static constexpr int kMaxDepth;        // deepest mapping/list nesting a valid file has
 //   template <class V> static void describe(V& v, T& x);  // the fields, in file order
 //   static constexpr std::array<Check<T>, N> kChecks;      // cross-field rules, by name
+//   static constexpr std::array<Owner, N> kOwners;         // who sets which keys (docs/CONFIG.md)
 //
 // describe() calls, once per field, one of these (V is the reader, the writer, the checker or
 // the comparer; all take the same arguments, so a field is one line):
@@ -34,6 +35,11 @@
 //
 // Optional fields keep the struct's in-class default when absent: defaults live in one place, the
 // struct. Saving always writes every field.
+//
+// The reference (docs/CONFIG.md) is one more visitor, the Documenter: every key with its meaning
+// (the doc string), unit, range, required or optional, default (the struct's, rendered as a saved
+// file would write it) and who sets it (kOwners). The comments a saved file carries are the same
+// doc strings and units (the Writer), so the reference and the files cannot disagree.
 //
 // What every file kind refuses (ConfigError, what() = `FILE:LINE:COL: key.path: rule`, 1-based;
 // `FILE: (no position): key.path: rule` when the node has no mark: missing file, directory,
@@ -191,6 +197,15 @@ struct Check {
   void (*run)(const T& value, const Reporter& rep);
 };
 
+/// Who sets the keys a pattern matches: the technician who installs the machine, a named tool,
+/// or nobody but an expert (a key whose value follows from tests, not from this machine). A
+/// pattern is a key path whose segments may be `*` (any one key); it matches the key paths that
+/// start with it. The most specific pattern (most segments) wins; "" matches every key.
+struct Owner {
+  const char* pattern;
+  const char* who;
+};
+
 // ---- number text (exact round trip) ------------------------------------------------------------
 
 /// Shortest decimal that parses back to the same double.
@@ -207,6 +222,9 @@ struct Check {
 /// `why` gets the reason when false.
 [[nodiscard]] bool parse_integer(std::string_view s, bool allow_hex, long long& out, std::string& why);
 [[nodiscard]] std::string range_rule(const Range& r, const std::string& got);
+/// The interval alone, as range_rule words it: "in [0, 1] m", ">= 0 s", "any finite number"
+/// (without the unit when with_unit is false).
+[[nodiscard]] std::string range_text(const Range& r, bool with_unit = true);
 [[nodiscard]] const char* text_rule_violation(const std::string& s, TextRule rule);
 [[nodiscard]] std::string join(const std::string& parent, std::string_view key);
 [[nodiscard]] std::string describe_node(const YAML::Node& n);
@@ -441,6 +459,83 @@ class Flattener {
   std::vector<const char*> path_;
 };
 
+/// Lists every key of a schema for the reference (docs/CONFIG.md): key path, what it is, unit,
+/// range, required or optional, default, meaning. Given a default-constructed value, the default
+/// column is what an absent optional key keeps.
+class Documenter {
+ public:
+  struct Row {
+    std::string path;
+    bool section = false;
+    std::string type;   ///< "number", "integer", "one of: a, b", ...
+    std::string unit;   ///< the file's unit ("" dimensionless or not a number)
+    std::string range;  ///< allowed values, in the file's unit
+    std::string need;   ///< "required", "optional", "required in PARENT"
+    std::string value;  ///< the struct's default, as a saved file writes it
+    std::string doc;
+  };
+  template <class F>
+  void section(const char* key, const char* doc, F&& body, Need need = kRequired) {
+    add(key, doc, need, section_row());
+    path_.push_back(key);
+    optional_.push_back(need == kOptional);
+    body();
+    optional_.pop_back();
+    path_.pop_back();
+  }
+  void real(const char* key, const double& x, const Range& r, const char* doc, Need need = kRequired) {
+    add(key, doc, need, row("number", r.unit.name, range_text(r, false), format_scaled(x, r.unit)));
+  }
+  template <class T>
+  void integer(const char* key, const T& x, long long lo, long long hi, const char* doc,
+               Need need = kRequired) {
+    add(key, doc, need, row("integer", "", range_text(closed(double(lo), double(hi))), std::to_string(x)));
+  }
+  void address(const char* key, const std::uint8_t& x, const char* doc, Need need = kRequired) {
+    add(key, doc, need, row("J1939 address (decimal or 0x hex)", "", "in [0, 253]", format_hex(x)));
+  }
+  void sign(const char* key, const int& x, const char* doc, Need need = kRequired) {
+    add(key, doc, need, row("sign", "", "+1 or -1", x < 0 ? "-1" : "+1"));
+  }
+  void text(const char* key, const std::string& x, TextRule rule, const char* doc, Need need = kRequired);
+  template <class E, std::size_t N>
+  void choice(const char* key, const E& x, const std::array<Choice<E>, N>& choices, const char* doc,
+              Need need = kRequired) {
+    std::string names;
+    std::string value;
+    for (const auto& c : choices) {
+      names += (names.empty() ? "" : ", ") + std::string(c.name);
+      if (c.value == x) value = c.name;
+    }
+    add(key, doc, need, row("choice", "", "one of: " + names, value));
+  }
+  template <std::size_t N>
+  void list(const char* key, const std::array<double*, N>& xs, const Range& r, const char* doc,
+            Need need = kRequired) {
+    std::string v = "[";
+    for (std::size_t i = 0; i < N; ++i) v += (i ? ", " : "") + format_scaled(*xs[i], r.unit);
+    add(key, doc, need,
+        row("list of " + std::to_string(N) + " numbers", r.unit.name, "each " + range_text(r, false),
+            v + "]"));
+  }
+  void poly(const char* key, const Polynomial& p, const char* doc, Need need = kRequired);
+  std::vector<Row> rows;
+
+ private:
+  static Row row(std::string type, std::string unit, std::string range, std::string value);
+  static Row section_row();
+  void add(const char* key, const char* doc, Need need, Row row);
+  std::vector<const char*> path_;
+  std::vector<bool> optional_;
+};
+
+/// The owner of `path` among `owners` (the most specific pattern that matches; "" if none does).
+[[nodiscard]] std::string owner_of(const std::string& path, const Owner* owners, std::size_t n);
+
+/// A Markdown reference of a file kind: a table of every key (see Documenter), with who sets it.
+[[nodiscard]] std::string reference_table(const std::vector<Documenter::Row>& rows, const Owner* owners,
+                                          std::size_t n);
+
 // ---- the operations, for any schema S -------------------------------------------------------------
 
 template <class S>
@@ -530,6 +625,16 @@ void save_text(const typename S::Value& x, const std::string& text, const std::f
 template <class S>
 void save_file(const typename S::Value& x, const std::filesystem::path& file) {
   save_text<S>(x, to_yaml<S>(x), file);
+}
+
+/// The Markdown reference of the schema's keys (docs/CONFIG.md): defaults from a value-initialised
+/// S::Value, owners from S::kOwners.
+template <class S>
+[[nodiscard]] std::string reference(const typename S::Value& defaults = typename S::Value{}) {
+  typename S::Value copy = defaults;
+  Documenter d;
+  S::describe(d, copy);
+  return reference_table(d.rows, S::kOwners.data(), S::kOwners.size());
 }
 
 }  // namespace config

@@ -289,6 +289,10 @@ void save_machine_config(const MachineConfig& config, const std::filesystem::pat
 /// equal. Polynomials compare degree and coefficients up to the degree.
 [[nodiscard]] std::string first_difference(const MachineConfig& a, const MachineConfig& b);
 
+/// The machine file's key reference (docs/CONFIG.md's table): every key with its type, unit,
+/// range, required or optional, default and who sets it, from the schema itself.
+[[nodiscard]] std::string machine_config_reference();
+
 /// The estimator's settings from a machine file: arm, safety thresholds, and the longest sensor
 /// period (staleness is judged against the slowest sensor). velocity_window keeps its default.
 [[nodiscard]] EstimatorConfig estimator_config(const MachineConfig& config) noexcept;

@@ -311,6 +311,9 @@ using PlantConfigError = core::ConfigError;
 /// Loads and validates a plant file. Throws PlantConfigError (bad content) naming file, line,
 /// column and rule; unknown keys are errors too (a typo must not silently fall back to a default).
 [[nodiscard]] PlantConfig load_plant(const std::string& path);
+
+/// The plant file's key reference (docs/CONFIG.md's table), from the schema itself.
+[[nodiscard]] std::string plant_config_reference();
 /// Same from YAML text; `name_for_errors` stands in for the file name in messages.
 [[nodiscard]] PlantConfig load_plant_from_string(const std::string& yaml, const std::string& name_for_errors);
 /// The per-key rules and cross-field checks of load_plant on an in-memory plant (no position).
