@@ -9,10 +9,10 @@
 FROM debian:bookworm
 ENV DEBIAN_FRONTEND=noninteractive
 # The packages first, in their own layer, read by the same reader as .ci/setup (.ci/packages).
-COPY .ci/apt-packages.txt .ci/packages /tmp/ci/
+COPY .ci/apt-packages.txt .ci/packages /var/tmp/ci/
 RUN apt-get update \
- && bash /tmp/ci/packages | xargs apt-get install -y --no-install-recommends \
- && rm -rf /var/lib/apt/lists/* /tmp/ci
+ && bash /var/tmp/ci/packages | xargs apt-get install -y --no-install-recommends \
+ && rm -rf /var/lib/apt/lists/* /var/tmp/ci
 WORKDIR /src/excavatord
 COPY . .
 RUN bash .ci/setup

@@ -6,7 +6,7 @@
 1. fault injection: `exc-bench safety_latency --json` (every fault at every 1 ms offset);
 2. fuzzing: test/fuzz/run_fuzzers.sh SECONDS (clang, ASan + UBSan; executions per target);
 3. soak: `exc-bench soak --json` (2 simulated hours by default; --soak-seconds S <= 3600 for less);
-4. the attack table of issue 12 and the service lock-down: each row's tests run now with ctest
+4. the attack table and the service lock-down: each row's tests run now with ctest
    (their verdicts go into the table), `systemd-analyze security` of the unit, and the system
    calls of the daemon (test/service/syscalls_test.sh);
 5. the input cases of docs/RELIABILITY-inputs.md, included when that file exists.
@@ -24,7 +24,7 @@ import time
 
 SRC = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-# The attacks and careless inputs of issue 12, each with the outcome the tree claims and the tests
+# The attacks and careless inputs, each with the outcome the tree claims and the tests
 # that prove it (CTest names). The verdicts are filled in by running those tests.
 ATTACKS = [
     ("Unsigned, wrong-key, tampered, oversized, garbled commands",
@@ -245,7 +245,7 @@ def main():
     names = sorted({t for _, _, ts in ATTACKS for t in ts if not t.startswith("fuzz:")})
     verdicts, ctest_out = ctest_verdicts(build, names)
     fuzz_ok = {name: "passed" for name, *_ in rows}
-    md.append("## Attacks and careless inputs of issue 12 (the commands, the key file, the service)\n")
+    md.append("## Attacks and careless inputs (the commands, the key file, the service)\n")
     md.append("Each outcome is what the tree does now; each test was run by this script (`ctest -R`), its verdict "
               "beside it.\n")
     md.append("| attack | outcome | proof (verdict now) |")
@@ -270,7 +270,7 @@ def main():
     rc, out, _ = run(["systemd-analyze", "security", "--offline=true", unit], 120)
     score = re.search(r"Overall exposure level for \S+: ([\d.]+ \w+)", out)
     md.append(f"`systemd-analyze security --offline=true config/systemd/excavatord.service`: "
-              f"**{score.group(1) if score else 'no score'}** (8.0 EXPOSED before issue 12; bound in "
+              f"**{score.group(1) if score else 'no score'}** (8.0 EXPOSED before the lock-down; bound in "
               "`service.unit_security`: 2.0). What stays open, and why (each is explained in the unit):\n")
     md.append("```")
     md.extend(l.rstrip() for l in out.splitlines() if "✗" in l)
@@ -286,7 +286,7 @@ def main():
         failures.append("syscall filter")
 
     # ---- 5. inputs ----------------------------------------------------------------------------------
-    md.append("## Outside inputs that crashed, hung or were misread (issue 12, \"Inputs\")\n")
+    md.append("## Outside inputs that crashed, hung or were misread\n")
     inputs = os.path.join(SRC, "docs", "RELIABILITY-inputs.md")
     if os.path.exists(inputs):
         text = open(inputs).read()

@@ -262,7 +262,7 @@ int side_view(const exc::sim::PlantConfig& cfg, const std::string& png) {
   }
   std::fprintf(f, "-1,ground,%.4f,%.4f\n", cfg.soil.x_min_m,
                cfg.soil.surface_z_m - cfg.geometry.boom_foot_world_m.z);
-  // The earthmoving soil's surface (issue 13): plot_plant.py draws these rows as the profile.
+  // The earthmoving soil's surface (docs/SOIL.md): plot_plant.py draws these rows as the profile.
   if (const exc::sim::Soil* soil = plant.soil()) {
     for (int i = 0; i < soil->cells(); i += 5)
       std::fprintf(f, "-1,soil,%.4f,%.4f\n", soil->x0() + soil->dx() * i, soil->cell_surface_z(i));

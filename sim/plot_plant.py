@@ -48,7 +48,7 @@ def side_view(path, out):
             if k == 1:
                 ax.annotate(name, (x, z), textcoords="offset points", xytext=(4, 4), fontsize=8)
     if soil:
-        # The earthmoving soil's surface profile (issue 13), filled down to the plot's bottom.
+        # The earthmoving soil's surface profile (docs/SOIL.md), filled down to the plot's bottom.
         xs, zs = zip(*soil)
         bottom = min(min(zs) - 1.0, ax.get_ylim()[0])
         ax.fill_between(xs, zs, bottom, color="saddlebrown", alpha=0.3, lw=0)

@@ -164,7 +164,7 @@ std::string draw_plots(const std::string& kind, const std::filesystem::path& rep
   // Debian's interpreter first: that is where python3-matplotlib installs (a python3 earlier on
   // PATH, e.g. a pyenv shim, may not have it).
   const std::string python = std::filesystem::exists("/usr/bin/python3", ec) ? "/usr/bin/python3" : "python3";
-  // An argument vector, no shell (issue 12: no std::system in the tree).
+  // An argument vector, no shell: a path with a quote or ';' in it must not become a command.
   const core::ProgramResult run =
       core::run_program({python, script, kind, report_json.string(), out_dir.string()});
   if (!run.started || run.exit_code < 0) return "plots skipped: python3 could not be run";

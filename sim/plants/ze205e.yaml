@@ -18,7 +18,7 @@ geometry:
   stick_cylinder_rod_m: [-0.85, 0.30]  # E, stick frame
   bucket_cylinder_base_m: [0.35, 0.55] # I, stick frame
   rocker_pivot_m: [2.438, 0.0]         # K, stick frame (0.5 m before G)
-  rocker_length_m: 0.80                # K-J (issue 9: longer links keep the moment arm near full
+  rocker_length_m: 0.80                # K-J (longer links keep the moment arm near full
   coupler_length_m: 0.75               # J-L  curl, so the dump starts below ~2.3 rad/s)
   bucket_link_radius_m: 0.50           # G-L
   bucket_link_angle_deg: 110         # G-L direction in the bucket frame
@@ -73,8 +73,8 @@ sensors:                             # alpha_deg is alpha_i of Eq. (1) (exc/core
   cab: {address: 0xE5, axis: pitch, sign: 1, alpha_deg: 0.0, position_m: [-0.80, 0.60],
         bias_deg: 0.01, other_axis_deg: 0.05, phase_ms: 8.6}
 inclinometer: {rate_hz: 100, lpf_hz: 10, noise_deg: 0.01, quant_deg: 0.01, can_delay_ms: 5,
-               dynamic_compensation: 0.9,   # accelerometer model only (0.9: the pre-issue-9 sensor)
-               # issue 9: a dynamic inclinometer, MEMS accelerometer + gyro fused inside the sensor
+               dynamic_compensation: 0.9,   # accelerometer model only (0.9: the first plant's sensor)
+               # a dynamic inclinometer, MEMS accelerometer + gyro fused inside the sensor
                # (docs/SENSORS.md); `model: accelerometer` with dynamic_compensation: 0 is the plain one.
                model: fused, crossover_hz: 0.1, output_lpf_hz: 20, accel_noise_ug_rthz: 60,
                gyro_arw_deg_rth: 0.2, gyro_bias_deg_s: 0.1, gyro_bias_instability_deg_h: 5,

@@ -228,7 +228,7 @@ PlantConfig draw_plant(std::uint64_t seed, double mass_kg, bool& ok) {
   c.soil.cutting_n_per_m *= s * s;
   c.soil.bearing_n_per_m *= s * s;
   c.soil.damping_ns_per_m2 *= s * s;
-  // Issue 13, the earthmoving soil: the bucket (width ~ s, heaped capacity ~ s^3) and the profile.
+  // The earthmoving soil: the bucket (width ~ s, heaped capacity ~ s^3) and the profile.
   c.soil.length_m = ref.soil.length_m * s;
   c.soil.bucket_width_m = ref.soil.bucket_width_m * s;
   // The valve block's port valves, from a stream of their own so every other draw of a seed stays

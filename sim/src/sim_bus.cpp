@@ -125,7 +125,7 @@ void SimBus::advance(std::int64_t dt_ns) noexcept {
     for (int i = 0; i < kSensors; ++i)
       if (sensors_[i].update(t, dt_s, plant_->specific_force(i), plant_->static_specific_force(i), f)) {
         enqueue(f);
-        // issue 9: a gyro-aided sensor's Angular Rate Information, right behind its SSI2 frame.
+        // A gyro-aided sensor's Angular Rate Information, right behind its SSI2 frame.
         if (sensors_[i].rate_frame(f)) enqueue(f);
       }
     if (truth_cb_ && t >= next_truth_ns_) {

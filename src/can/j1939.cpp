@@ -1,5 +1,5 @@
-// J1939 identifiers, slope-sensor (SSI, SSI2) and PLC frame codecs. Layouts: DESIGN.md "Wire
-// protocol", shared/reference/can-and-safety.md and config/excavator.dbc (keep all three in step).
+// J1939 identifiers, slope-sensor (SSI, SSI2) and PLC frame codecs. Layouts: docs/DESIGN.md
+// "Wire protocol" and config/excavator.dbc (keep the three in step).
 #include "exc/can/j1939.hpp"
 
 #include <cmath>

@@ -15,7 +15,7 @@ namespace {
 // must not trip its final check and zero a good command.
 constexpr double kSpeedTolerance = 1e-9;
 
-// The velocity estimate's lag behind the truth (issue 11's estimator figures: 11-28 ms), counted in
+// The velocity estimate's lag behind the truth (exc-bench estimator: 11-28 ms), counted in
 // the e-fence's reaction time.
 constexpr double kEstimateLagS = 0.02;
 // The joint angle estimate's age at the cycle (Eq. (1) from each sensor's newest sample: up to a

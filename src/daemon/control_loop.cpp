@@ -26,9 +26,8 @@ constexpr int kTxFailuresFault = 2;
 
 control::SupervisorConfig checked_supervisor_config(const core::MachineConfig& m) {
   control::SupervisorConfig c = control::supervisor_config_from(m);
-  // The modes this loop has a controller for (control::controller_for); dig, grade and the
-  // (the calibration sweep is driven since issue 10; dig and grade since issue 13) are refused by
-  // the supervisor rather than granted and driving nothing.
+  // The modes this loop has a controller for (control::controller_for): a request for any other
+  // mode is refused by the supervisor rather than granted and driving nothing.
   c.drivable_modes = 0;
   for (const control::Mode mode :
        {control::Mode::kJointTeleop, control::Mode::kCartesianTeleop, control::Mode::kTrajectory,

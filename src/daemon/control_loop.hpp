@@ -1,4 +1,4 @@
-// One 10 ms control cycle of excavatord (docs/ARCHITECTURE.md "Data flow"):
+// One 10 ms control cycle of excavatord (docs/ARCHITECTURE.md "One control cycle"):
 //   drain CAN -> decode (SSI2 / PLC status) -> estimate (Eq. 1-2) -> read commands ->
 //   supervise -> control (the ModeManager of exc/control/mode_manager.hpp: joint teleop,
 //   Cartesian teleop Eq. (14), joint trajectories Eq. (13), the bucket-lock overlay Eq. (15), the

@@ -187,7 +187,7 @@ control::ModeManagerSettings mode_manager_settings(const core::MachineConfig& m)
     // The FF-PID's spool-lag compensation models the spool the velocity estimate models; not on
     // the boom, whose 1.6 Hz ringing the sharper start and brake excite (exc-bench velocity on four
     // commissioned plants: boom steps 0.036-0.057 rad/s without, 0.050-0.076 with).
-    // Machine-file keys since session 6 (gains.velocity_lead / velocity_edge / velocity_pid).
+    // Optional machine-file keys (gains.velocity_lead / velocity_edge / velocity_pid, docs/CONFIG.md).
     const core::GainsConfig::VelocityLead& lead = m.gains.velocity_lead[j];
     s.velocity.joint[j].lead.lag_s =
         !lead.enabled ? 0.0 : (lead.lag_s > 0.0 ? lead.lag_s : m.velocity_estimate.valve[j].lag_s);

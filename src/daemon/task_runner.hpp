@@ -1,4 +1,4 @@
-// The daemon's task state machine (docs/ARCHITECTURE.md "Tasks"): which automation task runs —
+// The daemon's task state machine (docs/TASKS.md): which automation task runs —
 // a joint trajectory (Eq. 13), a calibration sweep (Section III-B), a dig or a grade (Section V-D)
 // — how it starts, is refused, paused, cancelled and ends, and the status it reports.
 //

@@ -4,7 +4,7 @@
 // at receipt: no clock is shared with the daemon), a trail of the tip and the soil surface.
 //
 // The soil surface: where this build's sim_truth_t carries a sampled profile (soil_profile_x0,
-// soil_profile_dx, soil_profile_z[], the earthmoving soil of issue 13) the view draws it whole;
+// soil_profile_dx, soil_profile_z[], the earthmoving soil of docs/SOIL.md) the view draws it whole;
 // otherwise the model keeps the newest soil_height_at_tip per 0.1 m of x where the tip has been,
 // so the view draws the surface the bucket has passed over. Frames and units: S0, metres,
 // radians (arm_state_t.lcm).

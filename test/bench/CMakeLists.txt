@@ -1,4 +1,4 @@
-# exc-bench: the product's figures measured in simulation (DESIGN.md "exc-bench output"). A
+# exc-bench: the product's figures measured in simulation (docs/DESIGN.md "exc-bench output"). A
 # product tool, built with or without BUILD_TESTING; its smoke test joins CTest when testing is on.
 find_package(CLI11 CONFIG REQUIRED)         # the command line, through exc_cli (src/tools)
 find_package(nlohmann_json 3 REQUIRED)      # the JSON of report.cpp
@@ -58,15 +58,15 @@ if(BUILD_TESTING)
                    -DJSON=${CMAKE_CURRENT_BINARY_DIR}/sim_speed_smoke.json
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.cmake)
   set_tests_properties(exc_bench_sim_speed_smoke PROPERTIES LABELS bench TIMEOUT 120)
-  # Issue 11's JSON metric names, produced by the five experiments that report them.
-  add_test(NAME exc_bench_issue11_metric_names
+  # The JSON metric names the velocity, trajectory and estimator figures are published under, produced by the five experiments that report them.
+  add_test(NAME exc_bench_metric_names
            COMMAND ${CMAKE_COMMAND}
                    -DBENCH=$<TARGET_FILE:exc-bench>
                    -DPYTHON=${EXC_BENCH_PYTHON}
                    -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/check_bench_json.py
                    -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/metric_names_test.cmake)
-  set_tests_properties(exc_bench_issue11_metric_names PROPERTIES LABELS bench TIMEOUT 900)
+  set_tests_properties(exc_bench_metric_names PROPERTIES LABELS bench TIMEOUT 900)
   # The figure baseline: the checker's own cases, then the repository's results against their
   # baseline (a headline figure made worse fails unless docs/results/trades.json records the trade).
   add_test(NAME exc_bench_figure_baseline_checker

@@ -1,5 +1,5 @@
-// calibration: exc-calibrate-arm through the daemon on the simulated plant (Section III-A, the
-// figures of issue 10). The plant is commissioned as a user would (exp_commission.cpp: plan 8 + 4
+// calibration: exc-calibrate-arm through the daemon on the simulated plant (Section III-A, its
+// accuracy figures). The plant is commissioned as a user would (exp_commission.cpp: plan 8 + 4
 // poses, collect through the in-process daemon with the tool driving joint teleop and the truth +
 // 2 mm noise as the rangefinder, solve); the result is judged against the plant's truth: the arm
 // parameters (alpha = mounting offset + sensor bias, what Eq. (1) sees) and the daemon's tip

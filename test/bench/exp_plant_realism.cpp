@@ -1,4 +1,4 @@
-// plant_realism: the plant's own figures beside their published ranges (issue 9), for any plant:
+// plant_realism: the plant's own figures beside their published ranges, for any plant:
 // full-stroke times and joint speeds, the boom's up/down time ratio, dead zones and hysteresis per
 // valve and direction, the spool's dead time and lag, the residual oscillation after a full-speed
 // mid-stroke stop of every joint in both directions (coast, fall-back, first bounce, zeta, settle,

@@ -21,7 +21,7 @@ struct FaultCase {
   const char* key;          // metric name stem
   const char* description;  // table text
   std::function<void(DaemonRig&)> inject;
-  double daemon_bound_s;  // worst case from DESIGN.md's rules and the plant's timing
+  double daemon_bound_s;  // worst case from docs/SAFETY.md's rules and the plant's timing
   double plc_bound_s;
   const char* bound_why;
 };

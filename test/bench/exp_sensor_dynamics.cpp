@@ -3,8 +3,8 @@
 // daemon's joint-velocity estimate while moving, for three sensor models of the plant file:
 //   fused   MEMS accelerometer + gyro in the sensor (the plant's default, docs/SENSORS.md),
 //   plain   accelerometer only (`model: accelerometer`, dynamic_compensation 0: the hard case),
-//   before  the pre-issue-9 model (`model: accelerometer`, dynamic_compensation 0.9), beside the
-//           figures issue 9 reported for it.
+//   before  the first plant's model (`model: accelerometer`, dynamic_compensation 0.9), beside
+//           the figures reported for it (docs/SENSORS.md).
 // The plant is driven open-loop by the bench's own PLC frames (SimBus API only); the velocity
 // figures come from the daemon's ControlLoop on the same schedule as `exc-bench estimator`.
 #include <algorithm>

@@ -1,5 +1,5 @@
 // stroke_times: full-duty extend and retract stroke time of each cylinder, no load, against the
-// published figures of 20 t class machines (shared/reference/plant-parameters.md).
+// published figures of 20 t class machines (sim/include/exc/sim/plant_family.hpp, published::).
 //
 // The plant is driven open-loop by the bench's own PLC frames (full duty, enable bit, alive
 // counter): the daemon's soft limits would stop short of the end stops. The arm starts at rest at

@@ -364,7 +364,7 @@ Result run_velocity(const Options& o) {
       {"FF (open loop)", fmt(b.rise), fmt(b.settle), fmt(b.steady_error), "0.137 / 0.668 / -0.103"});
   r.tables.push_back(ti);
 
-  // Low speed (issue 11): what line tracking at 0.15 m/s tip speed asks of a joint, 0.01-0.05
+  // Low speed: what line tracking at 0.15 m/s tip speed asks of a joint, 0.01-0.05
   // rad/s, where the feedforward sits at the dead zone's edge. Small steps (+w, 0, -w, 0 at
   // kLowSpeed, 2 s each) and a slow ramp (a triangle through zero, +-kLowRampPeak over 8 s), FF-PID
   // and FF alone; the mean |omega_true - omega_d| over every cycle.

@@ -1,4 +1,4 @@
-# Issue 11's JSON metric names: runs `exc-bench velocity | trajectory | teleop | bucket_lock |
+# The published JSON metric names: runs `exc-bench velocity | trajectory | teleop | bucket_lock |
 # estimator --json` (the shipped machine file, no commissioning: names, not figures) and checks each
 # JSON with check_bench_json.py for every name the issue lists. ffpid_stick_settling_time_s is
 # written as null when the step does not settle within 5 % inside the run (n/a), so its presence is
@@ -27,6 +27,6 @@ foreach(_exp velocity trajectory teleop bucket_lock estimator)
   endif()
   execute_process(COMMAND ${PYTHON} ${CHECK} ${_json} ${_exp} ${_names_${_exp}} RESULT_VARIABLE rc)
   if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "exc-bench ${_exp}: a metric name of issue 11 is missing")
+    message(FATAL_ERROR "exc-bench ${_exp}: a published metric name is missing")
   endif()
 endforeach()

@@ -24,7 +24,7 @@ sim::PlantConfig without_soil(sim::PlantConfig c) {
   c.soil.cutting_n_per_m = 0.0;
   c.soil.bearing_n_per_m = 0.0;
   c.soil.damping_ns_per_m2 = 0.0;
-  c.soil.model = sim::SoilModel::kNone;  // issue 13: the earthmoving soil off too
+  c.soil.model = sim::SoilModel::kNone;  // the earthmoving soil off too
   return c;
 }
 

@@ -1,4 +1,4 @@
-// Output of exc-bench: the printed tables, the JSON object of DESIGN.md, trace files for the
+// Output of exc-bench: the printed tables, the JSON object of docs/DESIGN.md, trace files for the
 // plotting script, and docs/RESULTS.md. JSON is written with nlohmann-json (escaping, numbers,
 // non-finite values as null), never by hand.
 #include <sys/utsname.h>
@@ -458,7 +458,7 @@ std::string results_markdown(const std::vector<Result>& results, const Options& 
         "cmake --build build --target exc-bench\n"
         "build/test/bench/exc-bench all --out docs        # this file, docs/results/*.json and *.png\n"
         "build/test/bench/exc-bench list                  # the experiments\n"
-        "build/test/bench/exc-bench stroke_times --plant sim/plants/xe75d.yaml --json /tmp/x.json\n"
+        "build/test/bench/exc-bench stroke_times --plant sim/plants/xe75d.yaml --json $TMPDIR/x.json\n"
         "```\n\n"
         "Plots need `/usr/bin/python3` with matplotlib (Debian `python3-matplotlib`); the script is "
         "`test/bench/plot_results.py` and reads the `*.trace.json` files next to the plots.\n\n";

@@ -57,7 +57,7 @@ if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJo
     LIBS exc_bench_rig exc_calib_collect exc_daemon
     LABELS calib sim lcm)
 
-  # The figures of issue 10 on a simulated plant: writes the data files the CLIs read, and
+  # The calibration's accuracy figures on a simulated plant: writes the data files the CLIs read, and
   # evaluates a calibrated machine file against the plant's truth (not a test, a bench tool).
   # The daemon's own sweep tasks on the simulated plant, fitted (collect's path, one joint).
   exc_add_test(exc_calib_daemon_sweep_test

@@ -1,7 +1,7 @@
 // The full procedures against the simulated plant in lock-step: poses from `plan`, phi averaged
 // from the inclinometers' SSI2 frames, displacements from sim.truth() plus 2 mm seeded noise; and
 // constant-duty sweeps through PLC command frames with theta and omega from the daemon's
-// estimator. Loose bounds: the goals of issue 10 are figures for exc-bench, not thresholds here.
+// estimator. Loose bounds: the calibration's goals are figures for exc-bench, not thresholds here.
 #include <gtest/gtest.h>
 
 #include <numbers>

@@ -1,5 +1,5 @@
-// Calibration data taken from the simulated plant in lock-step (tests and the figures of
-// issue 10): what the operator and the measuring device would record, from the CAN frames the
+// Calibration data taken from the simulated plant in lock-step (tests and the calibration's
+// accuracy figures): what the operator and the measuring device would record, from the CAN frames the
 // inclinometers send and, for the displacement, the plant's truth plus seeded noise.
 // Stands in for the `collect` procedures through the daemon until they exist.
 #pragma once

@@ -1,4 +1,4 @@
-// exc-calib-sim-data: calibration data from a simulated plant, and the figures of issue 10 for a
+// exc-calib-sim-data: calibration data from a simulated plant, and the accuracy figures of a
 // calibrated machine file (a bench tool for the simulated machine; on a real one the data come
 // from `collect`).
 //
@@ -17,7 +17,8 @@
 
 int main(int argc, char** argv) {
   using namespace exc;
-  CLI::App app{"exc-calib-sim-data: calibration data from the simulated plant, and the figures of issue 10"};
+  CLI::App app{
+      "exc-calib-sim-data: calibration data from the simulated plant, and a calibration's accuracy figures"};
   app.require_subcommand(1);
   std::string plant, machine_file, out, nominal_file;
   int poses = 10, bucket_poses = 4, tip_poses = 50;

@@ -16,7 +16,7 @@ MACHINE=$3
 exc_netns_enter sh "$@"
 URL=$EXC_UDPM_URL
 
-TMP=$(mktemp -d /tmp/exc_sweep_log_test.XXXXXX)
+TMP=$(mktemp -d -t exc_sweep_log_test.XXXXXX)
 LOGGER_PID=
 cleanup() {
   [ -n "$LOGGER_PID" ] && kill "$LOGGER_PID" 2>/dev/null || true

@@ -1,4 +1,4 @@
-// Bus URLs and replay logs from outside (issue 12): a mistyped cannelloni host is refused rather
+// Bus URLs and replay logs from outside (docs/RELIABILITY.md): a mistyped cannelloni host is refused rather
 // than read as some address, and a replay log that is a FIFO, a device, huge, or all garbage is
 // refused or summarised instead of hanging, growing without bound or passing silently.
 #include <gtest/gtest.h>

@@ -23,12 +23,12 @@ if(EXC_WITH_SIM)
   add_dependencies(exc_bench_cli_test exc-bench)
 endif()
 
-# excavatord's outside inputs (issue 12), run as the program.
+# excavatord's outside inputs (docs/RELIABILITY.md), run as the program.
 exc_add_test(excavatord_input_test SOURCES excavatord_input_test.cpp LABELS cli)
 target_compile_definitions(excavatord_input_test PRIVATE EXCAVATORD_EXE="$<TARGET_FILE:excavatord>")
 add_dependencies(excavatord_input_test excavatord)
 
-# The calibration programs' numbers (issue 12), run as programs.
+# The calibration programs' numbers (docs/RELIABILITY.md), run as programs.
 exc_add_test(calib_cli_input_test SOURCES calib_cli_input_test.cpp LABELS cli calib)
 target_compile_definitions(calib_cli_input_test PRIVATE EXC_CALIBRATE_ARM_EXE="$<TARGET_FILE:exc-calibrate-arm>"
                            EXC_FIT_JOINTS_EXE="$<TARGET_FILE:exc-fit-joints>")

@@ -1,4 +1,4 @@
-// The calibration programs' numbers, run as programs (issue 12): declared with plain CLI11, they
+// The calibration programs' numbers, run as programs: declared with plain CLI11, they
 // took "--seed 1e30" through an undefined cast, "--seed -1" as 2^64 - 1 and "--sigma-m nan" past
 // PositiveNumber, and a usage error exited 105. Through exc_cli::parse_or_exit: exit 2, the flag
 // and the value named.

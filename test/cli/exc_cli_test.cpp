@@ -151,7 +151,7 @@ TEST(ExcCli, AMissingSubcommandIsNamedWithTheChoices) {
   EXPECT_EQ(error_of(app, {"task"}), "task: needs a subcommand: enable | cancel");
 }
 
-// ---- issue 12: plain CLI11 options, zero-or-range, and whatever escapes a main --------------
+// ---- plain CLI11 options, zero-or-range, and whatever escapes a main ---------------------------
 
 TEST(ExcCliHarden, PlainCli11NumericOptionsBecomeStrict) {
   // As exc-calibrate-arm and exc-calib-sim-data declare them: plain add_option on variables.

@@ -40,13 +40,13 @@ TEST(ExcSimCli, VersionIsTheProjectVersion) {
 
 TEST(ExcSimCli, BadValuesExitTwoNamingTheFlag) {
   const std::string bus = " --bus cannelloni:127.0.0.1:21990";
+  const std::string png = (std::filesystem::temp_directory_path() / "x.png").string();
   for (const std::string& args :
        {"--seed 1e30" + bus, "--seed inf" + bus, "--seed 1.5" + bus, "--seed -1" + bus,
         "--duration inf" + bus, "--duration nan" + bus, "--duration -1" + bus,
         std::string("--bus cannelloni:127.0.0.1:999999"), std::string("--bus cannelloni:127.0.0.1"),
         std::string("--bus="), std::string("--bus ''"), "--plant=" + bus, "--truth-csv=" + bus,
-        std::string("--joint arm --sweep /tmp/x.png"), "--sweep /tmp/x.png" + bus,
-        std::string("--frobnicate")}) {
+        "--joint arm --sweep " + png, "--sweep " + png + bus, std::string("--frobnicate")}) {
     const ProgramRun r = sim(args);
     EXPECT_EQ(r.code, 2) << args << ": " << r.out;
     EXPECT_EQ(r.out.rfind("exc-sim: error: ", 0), 0u) << args << ": " << r.out;
@@ -81,7 +81,7 @@ TEST(ExcSimCli, TheMultiprocessFlagsStillServeThePlant) {
   std::filesystem::remove(csv);
 }
 
-// ---- outside inputs (issue 12): each case crashed, hung, ran a command or was misread --------
+// ---- outside inputs: each case crashed, hung, ran a command or was misread --------
 
 /// Text for the shell program_run uses, delivering `s` to the program as one argument.
 std::string quoted(const std::string& s) {

@@ -1,4 +1,4 @@
-// excavatord's outside inputs, run as the program (issue 12): each case aborted, hung, or was
+// excavatord's outside inputs, run as the program: each case aborted, hung, or was
 // misread before; now each is refused at start-up with exit 2 and a message naming the input.
 #include <gtest/gtest.h>
 #include <sys/stat.h>

@@ -29,7 +29,7 @@ Eigen::Vector2d tip(const core::JointVector& theta) {
   return core::forward_kinematics(kArm, theta).bucket_tip_m;
 }
 
-// One struct per concept (issue 8): the limiter's workspace is the machine file's, and a
+// One struct per concept: the limiter's workspace is the machine file's, and a
 // default-constructed LimitSettings carries the machine file's defaults, not a second set.
 TEST(LimitSettingsDefaults, AreTheMachineFilesDefaults) {
   static_assert(std::is_same_v<Workspace, core::WorkspaceLimits>);

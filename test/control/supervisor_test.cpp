@@ -1,4 +1,4 @@
-// The safety supervisor, rule by rule (DESIGN.md "Safety"), as timelines of inputs and expected
+// The safety supervisor, rule by rule (docs/SAFETY.md), as timelines of inputs and expected
 // outputs in injected time, like PX4's failsafe_test.cpp. A tiny fake PLC in the rig enables
 // when the supervisor asks (one status period late) so the scenarios read like the real link.
 #include "exc/control/supervisor.hpp"
@@ -79,7 +79,7 @@ void expect_stopped(const SupervisorOutput& o) {
   EXPECT_EQ(o.mode, Mode::kNeutral);
 }
 
-// One default per concept (issue 8): the supervisor's and the estimator's thresholds default to
+// One default per concept: the supervisor's and the estimator's thresholds default to
 // the machine file's safety and PLC sections, so a default MachineConfig changes nothing.
 TEST(SupervisorSetup, DefaultsAreTheMachineFilesDefaults) {
   const core::MachineConfig m;
@@ -222,7 +222,7 @@ struct SensorCase {
   Fault fault;
 };
 
-// Rule 8 (issue 12, item 3): client A engaged and went silent; client B takes control (the gate
+// Rule 8 (hand-over): client A engaged and went silent; client B takes control (the gate
 // increments the control epoch) and enables with the stick at full deflection. B's enable must
 // not inherit A's engagement: disengaged, then a fresh enable that waits for centred sticks.
 TEST(SupervisorHandOver, AChangeOfControllingClientDisengagesAndNeedsCentredSticks) {

@@ -187,7 +187,8 @@ TEST(KinematicsCli, FkThenIkRoundTripsOverTheWorkspace) {
           const double angle = json_numbers(fk.out, "bucket_angle_rad")[0];
           const CliRun ik = cli({"ik", "--machine", machine, "--tip", str(tip[0]), str(tip[1]),
                                  "--bucket-angle", str(angle), "--json"});
-          // A grid point outside the workspace box is solved and reported, but exit 1 (issue 12).
+          // A grid point outside the workspace box is solved and reported, but exit 1 (the caller must see
+          // it).
           const bool inside = fk.out.find("\"within_workspace\":true") != std::string::npos;
           ASSERT_EQ(ik.code, inside ? kExitOk : kExitNoSolution) << ik.err;
           const auto theta = json_numbers(ik.out, "theta_rad");

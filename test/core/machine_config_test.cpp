@@ -260,7 +260,7 @@ TEST_F(MachineConfigFiles, ChoicesSignsAndAddressesAreChecked) {
   }
 }
 
-// The defects issue 8 found when tried as a new user, each refused by the one engine.
+// The defects a new user's first tries found, each refused by the one engine.
 TEST_F(MachineConfigFiles, DoubledSignsAndNonIntegersAreRefused) {
   {
     // std::from_chars after the first '-' would read "-1" and flip it to +1.
@@ -458,7 +458,7 @@ TEST_F(MachineConfigFiles, GainsAreChecked) {
   }
 }
 
-// gains.velocity_pid / velocity_lead / velocity_edge (issue 11, session 6): read, optional (a file
+// gains.velocity_pid / velocity_lead / velocity_edge: read, optional (a file
 // without them keeps the defaults: plain PID on gains.velocity, the lead on stick and bucket, no
 // edge), and checked with the file's position.
 TEST_F(MachineConfigFiles, VelocityStageKeysAreReadOptionalAndChecked) {
@@ -704,7 +704,7 @@ MachineConfig calibrated_looking() {
   c.description = "calibrated: tab\there, backslash \\ and ünïcode";
   c.provenance = {
       "2024-05-19T10:11:12Z", "exc-calibrate-arm", "sha256:0123abcd", r(0.001, 0.02), {}, {}, {}, {}};
-  // The per-section records (issue 10) round-trip too.
+  // The per-section records round-trip too.
   c.provenance.arm = {"2024-05-18", "exc-calibrate-arm", "sha256:aa11", r(0.001, 0.02), {}, "forced: \"x\""};
   c.provenance.joint_model = {
       "2024-05-19",       "exc-fit-joints", "sha256:bb22", r(0.001, 0.02), {r(10, 90), r(10, 90), r(10, 90)},

@@ -1,4 +1,4 @@
-// The machine file's stop-model keys of the limits (issue 11): limits.joints.<joint>.stop_margin_deg
+// The machine file's stop-model keys of the limits: limits.joints.<joint>.stop_margin_deg
 // and deceleration_rad_s2, limits.efence.stop_margin_m and deceleration_m_s2. Optional (older files
 // keep core::LimitsConfig's and core::EfenceConfig's defaults), range-checked with file, line,
 // column, key and rule, and shipped in config/machines/*.yaml.

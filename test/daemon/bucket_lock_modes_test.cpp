@@ -1,5 +1,5 @@
-// The bucket lock (Eq. 15) under Cartesian teleop and under a task (issue 11: "usable under joint
-// and Cartesian teleop and under tasks"), through the daemon on the simulated plant, judged by the
+// The bucket lock (Eq. 15) under Cartesian teleop and under a task (it must hold
+// under joint and Cartesian teleop and under tasks), through the daemon on the simulated plant, judged by the
 // plant's truth (closed_loop_test.cpp has it under joint teleop). Each test runs the same drive
 // with the lock switch off as well: the bucket angle to the horizontal then moves, so the check
 // is not vacuous.

@@ -1,5 +1,5 @@
 // The daemon's loop on the simulated excavator, driven through CAN frames as on the machine:
-// joint teleop moves the arm, and every safety rule of DESIGN.md takes the valves to neutral
+// joint teleop moves the arm, and every safety rule of docs/SAFETY.md takes the valves to neutral
 // within one cycle, publishes a reason, and needs an explicit enable afterwards.
 #include <gtest/gtest.h>
 
@@ -213,7 +213,7 @@ TEST(BucketLock, HoldsTheBucketAngleWhileTheBoomMoves) {
   const double boom_moved = h.sim.truth().theta_rad[0] - boom0;
   EXPECT_GT(boom_moved, 0.1) << "the boom must move for the test to mean anything";
   // Without the lock Theta would follow the boom one to one; held within a few degrees on the
-  // shipped (uncalibrated) machine file (the fused inclinometers of issue 9: ~4 deg at worst).
+  // shipped (uncalibrated) machine file (the fused inclinometers, docs/SENSORS.md: ~4 deg at worst).
   EXPECT_LT(worst, 0.35 * boom_moved);
   EXPECT_LT(worst, 0.1);
   // Switch off: no longer claimed.

@@ -173,7 +173,7 @@ void expect_no_crossing_and_fences_reached(const Fenced& f, int fences_reached, 
 }
 
 TEST(Efence, JointTeleopOnTheCommissionedJointModelCrossesNoFence) {
-  // The drive that crossed the floor by 0.10 m when the fence trusted the demand (issue 13).
+  // The drive that crossed the floor by 0.10 m when the fence trusted the demand.
   Harness h(42, [](const sim::SimBus& b) {
     return machine_for(b, kDefaultMachineFile, JointModel::kCommissioned);
   });

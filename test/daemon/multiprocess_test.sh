@@ -4,7 +4,7 @@
 # signed commands over LCM udpm, all inside a private network namespace (nothing leaves it).
 # Checks: control is taken by a signed enable, the arm moves under joint teleop (the plant's own
 # truth log says so), an unsigned client is dropped, and the daemon ends neutral and fault-free.
-# Then the attack of issue 12 item 1: the session recorded by lcm-logger is played back with
+# Then a replay attack: the session recorded by lcm-logger is played back with
 # lcm-logplayer to a restarted daemon: every command is of another session, nothing moves.
 # usage: multiprocess_test.sh BUILD_DIR SOURCE_DIR      (exit 77 = skipped: no namespaces)
 set -euo pipefail
@@ -13,7 +13,7 @@ src=$2
 . "$(dirname "$0")/../support/netns.sh"
 exc_netns_enter bash "$@"
 url=$EXC_UDPM_URL
-tmp=$(mktemp -d /tmp/exc_multiprocess.XXXXXX)
+tmp=$(mktemp -d -t exc_multiprocess.XXXXXX)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$tmp"' EXIT
 fail() {
   echo "FAIL: $*"

@@ -78,7 +78,7 @@ TEST(Options, AnEmptyValueIsAnErrorNamingTheFlag) {
        {"--bus=", "--lcm=", "--key=", "--config=", "--realtime=", "--seed=", "--duration="})
     EXPECT_EQ(error_of({flag}).rfind(std::string(flag, std::strlen(flag) - 1) + ": ", 0), 0u)
         << flag << ": " << error_of({flag});
-  EXPECT_EQ(parse({"--machine=/tmp/m.yaml"}).machine_file, "/tmp/m.yaml");
+  EXPECT_EQ(parse({"--machine=/srv/m.yaml"}).machine_file, "/srv/m.yaml");
 }
 
 TEST(Options, NumbersAreFiniteInRangeAndIntegralWhereTheyMustBe) {
@@ -131,7 +131,7 @@ TEST(Options, HelpAndVersionAreAnswersNotErrors) {
 
 TEST(Options, ConfigFileIsReadAndFlagsOverrideIt) {
   const std::string f =
-      write_temp("excd_ok.yaml", "bus: replay:/tmp/x.log\nlcm: memq://\nrealtime: ignore\npriority: 40\n");
+      write_temp("excd_ok.yaml", "bus: replay:/srv/x.log\nlcm: memq://\nrealtime: ignore\npriority: 40\n");
   const Options o = parse({"--config", f.c_str(), "--bus", "sim"});
   EXPECT_EQ(o.bus, "sim");
   EXPECT_EQ(o.lcm_url, "memq://");
@@ -139,7 +139,7 @@ TEST(Options, ConfigFileIsReadAndFlagsOverrideIt) {
   // A flag before --config wins too, and a flag the file also sets overrides it.
   const Options p = parse({"--priority", "70", "--config", f.c_str()});
   EXPECT_EQ(p.priority, 70);
-  EXPECT_EQ(p.bus, "replay:/tmp/x.log");
+  EXPECT_EQ(p.bus, "replay:/srv/x.log");
   EXPECT_EQ(p.realtime, RealtimePolicy::kIgnore);
   EXPECT_EQ(parse({"--config", f.c_str(), "--realtime=enforce"}).realtime, RealtimePolicy::kEnforce);
   // A bad flag is reported even though the file is fine.

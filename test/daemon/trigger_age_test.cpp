@@ -1,5 +1,5 @@
-// The sensor-to-command age (issue 11: "measure how old the newest sensor sample is when its
-// command frame leaves") and the sensor-group trigger (LoopRunner's Trigger::kSensorGroup), in
+// The sensor-to-command age (how old the newest sensor sample is when its command frame
+// leaves) and the sensor-group trigger (LoopRunner's Trigger::kSensorGroup), in
 // lock-step on the simulated plant: the ages are what the sensors' period and reported latency make
 // them, the trigger starts the cycles on the group (younger samples) and falls back to the timer
 // when a sensor stops, so the loop goes on and the supervisor judges the staleness.

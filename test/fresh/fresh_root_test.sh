@@ -3,7 +3,7 @@
 # runs them, on a minimal Debian 12 root (debootstrap --variant=minbase bookworm) holding nothing
 # but what .ci/apt-packages.txt installs; then a negative check that the same root fails to
 # configure once a needed package is dropped from the list (libyaml-cpp-dev, then the GL trio
-# libgl-dev/libglx-dev/libopengl-dev that issue 8 found missing).
+# libgl-dev/libglx-dev/libopengl-dev, once missing from it).
 #
 # usage: fresh_root_test.sh SOURCE_DIR
 #   SOURCE_DIR is a git checkout; its *committed* HEAD is cloned into the root (as CI has it: a

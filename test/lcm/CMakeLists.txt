@@ -1,6 +1,6 @@
 # Tests of exc_lcm and exc-teleop's input mapping. Label "lcm".
 exc_add_test(lcm_transport_test SOURCES transport_test.cpp LIBS exc_lcm LABELS lcm)
-# tcpq:// without a server: liblcm aborted in FD_SET(-1); its own binary (issue 12).
+# tcpq:// without a server: liblcm aborted in FD_SET(-1); its own binary.
 exc_add_test(lcm_transport_fd_test SOURCES transport_fd_test.cpp LIBS exc_lcm LABELS lcm)
 exc_add_test(lcm_auth_test SOURCES auth_test.cpp LIBS exc_lcm LABELS lcm)
 exc_add_test(lcm_command_gate_test SOURCES command_gate_test.cpp LIBS exc_lcm LABELS lcm)

@@ -208,7 +208,7 @@ TEST_F(Gate, UnsignedCommandsDoNotTouchState) {
   enable("A", 1);  // seq 50 was not recorded
 }
 
-// ---- issue 12: session, staleness, per-client keys, seq bound, eviction, control client -----
+// ---- session, staleness, per-client keys, seq bound, eviction, control client ---------------
 
 TEST_F(Gate, ReplayIntoAnotherSessionIsDropped) {
   // Item 1: what a recorder captured from this daemon, played to the next one (new session).

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <thread>
 
 #include "signed_messages.hpp"
@@ -123,8 +124,8 @@ TEST_F(Receiver, MacIsCheckedOverTheBytesAsReceived) {
 
 TEST(ReceiverKeys, RemovingAStationsKeyFileRevokesIt) {
   // Item 4: per-client keys, revocable by removing the file (re-read by the receiver).
-  char tmpl[] = "/tmp/exc_receiver_keys_XXXXXX";
-  ASSERT_NE(::mkdtemp(tmpl), nullptr);
+  std::string tmpl = (std::filesystem::temp_directory_path() / "exc_receiver_keys_XXXXXX").string();
+  ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
   const std::string dir = tmpl;
   const Key ka = Key::generate(), kb = Key::generate();
   std::string err;

@@ -6,7 +6,7 @@
 //
 // The dig is paused in its first phase (the approach through the air to the excavation point):
 // that phase moves the arm on every plant and soil, so the pause is judged on a moving arm
-// whatever becomes of the later phases on the current soil (issue 13).
+// whatever becomes of the later phases on the current soil (docs/SOIL.md).
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// LCM URLs whose provider cannot give a descriptor (issue 12): tcpq:// with no server listening
+// LCM URLs whose provider cannot give a descriptor: tcpq:// with no server listening
 // made liblcm abort the process in FD_SET(-1) on the first handle(); now the transport refuses
 // to be built, naming the URL. Its own binary: before the fix the abort took the process down.
 #include <gtest/gtest.h>

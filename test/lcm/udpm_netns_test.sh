@@ -19,7 +19,7 @@ PROBE=$2
 exc_netns_enter sh "$@"
 URL=$EXC_UDPM_URL
 
-TMP=$(mktemp -d /tmp/exc_udpm_test.XXXXXX)
+TMP=$(mktemp -d -t exc_udpm_test.XXXXXX)
 PROBE_PID=
 LOGGER_PID=
 cleanup() {
@@ -76,7 +76,7 @@ kill -INT "$LOGGER_PID"; wait "$LOGGER_PID" || true; LOGGER_PID=
 lcm-logplayer --speed=2 --lcm-url="$URL" "$TMP/commands.lcmlog" || fail "lcm-logplayer"
 wait "$PROBE_PID" || fail "probe exited with an error"; PROBE_PID=
 
-# The daemon restarted: the same recording played to a new session (issue 12, item 1).
+# The daemon restarted: the same recording played to a new session (a replay across a restart).
 "$PROBE" --lcm "$URL" --key "$TMP/key" --duration 3 --state 300 > "$TMP/probe2.out" 2>&1 &
 PROBE_PID=$!
 i=0

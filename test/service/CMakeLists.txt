@@ -1,4 +1,4 @@
-# The service unit's lock-down (issue 12): its systemd-analyze exposure and verify, and its
+# The service unit's lock-down (docs/RELIABILITY.md): its systemd-analyze exposure and verify, and its
 # system call filter against what the daemon really calls. Label "service".
 add_test(NAME service.unit_security
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/unit_security.sh ${EXC_SOURCE_DIR}/config/systemd/excavatord.service

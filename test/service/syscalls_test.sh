@@ -21,7 +21,7 @@ exc_netns_try sh "$@"
 lcm="memq://"
 if [ "${EXC_IN_NETNS:-}" = 1 ]; then lcm=$EXC_UDPM_URL; fi
 
-tmp=$(mktemp -d /tmp/exc_syscalls_test.XXXXXX)
+tmp=$(mktemp -d -t exc_syscalls_test.XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
 (umask 077 && printf '%064d\n' 0 | tr 0 a >"$tmp/command.key")
 

@@ -1,5 +1,5 @@
 #!/bin/sh
-# The service unit's sandbox (issue 12): `systemd-analyze security --offline=true` must rate
+# The service unit's sandbox: `systemd-analyze security --offline=true` must rate
 # config/systemd/excavatord.service at most MAX (2.0), and `systemd-analyze verify` must accept it
 # without a single warning (an unknown key or syscall group is only a warning there, and a
 # silently ignored hardening line is exactly what this test is for). The loop's real-time needs
@@ -15,7 +15,7 @@ command -v systemd-analyze >/dev/null 2>&1 || { echo "SKIP: no systemd-analyze (
 fail() { echo "FAIL: $*" >&2; exit 1; }
 [ -f "$unit" ] || fail "no unit file $unit"
 
-tmp=$(mktemp -d /tmp/exc_unit_test.XXXXXX)
+tmp=$(mktemp -d -t exc_unit_test.XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
 
 # verify: the unit as installed, with ExecStart pointing at this build's daemon (verify checks

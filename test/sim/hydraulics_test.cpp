@@ -104,7 +104,7 @@ TEST(Hydraulics, ExtendAndRetractAreasDiffer) {
   EXPECT_GT(ratio, 1.9);
 }
 
-// ---- issue 9 -------------------------------------------------------------------------------
+// ---- damping terms and port valves (docs/PLANT.md) -------------------------------------------
 
 TEST(Hydraulics, SealFrictionGrowsWithTheSealedPressure) {
   // Same rod speed, two load pressures: the seals press harder at the higher one.

@@ -326,7 +326,7 @@ TEST(FusedInclinometer, PlainLegacyOptionStillMisreadsAsBefore) {
   const DynamicRun p = run_start_hold_stop(raw, 0.2, 0.03);
   EXPECT_GT(p.max_err_start, 1.5 * kDeg);
   EXPECT_NEAR(l.max_err_start, 0.1 * p.max_err_start, 0.03 * p.max_err_start);
-  EXPECT_LT(l.min_signed_start, 0.0);  // the wrong way first, as reported in issue 9
+  EXPECT_LT(l.min_signed_start, 0.0);  // the wrong way first, as reported for the first model
 }
 
 TEST(FusedInclinometer, RateFrameCarriesTheLinkRateOnTheConfiguredAxis) {

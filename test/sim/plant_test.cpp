@@ -218,7 +218,7 @@ TEST(Plant, MjcfNamesTheModelParts) {
   EXPECT_EQ(p.model()->ntendon, 2);
 }
 
-// ---- issue 9: stops, boom-down regeneration, bucket dump, dead zones ----------------------------
+// ---- stops, boom-down regeneration, bucket dump, dead zones (docs/PLANT.md) ---------------------
 
 // Boom at full duty from near its lower stop, arm stretched out, then duty 0: what the boom does
 // after the cut. Returns the time until it stays within 0.2 deg of where it ends [s] and the
@@ -246,7 +246,7 @@ std::pair<double, double> boom_stop(Plant& p, double duty) {
 }
 
 TEST(Plant, BoomStopsWithAShortBounce) {
-  // Issue 9: the boom rang for ~5 s (zeta 0.03-0.045) and rebounded at 90 % of its speed. A real
+  // The first plant's boom rang for ~5 s (zeta 0.03-0.045) and rebounded at 90 % of its speed. A real
   // boom bounces once or twice: settled within 0.2 deg in well under 2 s, rebound well below the
   // speed it had.
   for (const char* name : {"ze205e", "xe75d"}) {
@@ -278,7 +278,7 @@ TEST(Plant, SmallMachineBoomLowersFasterByRegeneration) {
 }
 
 TEST(Plant, BucketDumpNearFullCurlStaysNearTwoRadPerSecond) {
-  // Issue 9: 3.6 rad/s at the start of a dump from full curl; published ~2 rad/s at most.
+  // The first plant: 3.6 rad/s at the start of a dump from full curl; published ~2 rad/s at most.
   for (const char* name : {"ze205e", "xe75d"}) {
     Plant p(test::no_load(name));
     const auto lim = p.joint_limits();

@@ -72,8 +72,8 @@ void drag(Soil& soil, double x0, double z0, double x1, double z1, double speed, 
 
 // ---- the equation ----------------------------------------------------------------------------
 
-// Hand values: /tmp/fee_hand.py of the session that wrote this (docs/SOIL.md, "Checking the
-// equation"), Eqs. (S2)-(S6) typed in again and evaluated in Python at alpha 45 deg, beta 30 deg.
+// Hand values (docs/SOIL.md, "Checking the equation"): Eqs. (S2)-(S6) typed in again and evaluated in Python
+// at alpha 45 deg, beta 30 deg.
 TEST(EarthmovingEquation, FactorsMatchTheHandComputation) {
   const EarthmovingFactors f = earthmoving_factors(45.0 * kDeg, 30.0 * kDeg, 28.0 * kDeg, 18.0 * kDeg);
   EXPECT_NEAR(f.n_gamma, 1.3514925756, 1e-9);

@@ -20,8 +20,8 @@ cd "$root"
 # Perl regular expressions (grep -P), written with bracket expressions so that this file does not
 # match its own patterns.
 patterns=(
-  '\b[Ii]ssues? #?[0-9]+\b'          'a ticket number (say why the code is so, not which ticket asked)'
-  '\b[Ss]essions? #?[0-9]+\b'        'a work-log number (say why the code is so, not which session did it)'
+  '(?<![A-Za-z])[Ii]ssues? ?#?[0-9]+(?![0-9A-Za-z])'    'a ticket number (say why the code is so, not which ticket asked)'
+  '(?<![A-Za-z])[Ss]essions? ?#?[0-9]+(?![0-9A-Za-z])'  'a work-log number (say why the code is so, not which session did it)'
   '(?<!docs/)DESIGN[.]md'            'a design document outside the repository (the design is docs/DESIGN.md: cite it by that path)'
   '\bshared[/]'                      'a folder of shared files outside the repository'
   '(?<![\w}$.-])[/]work[/]'          'an absolute path of the machine it was written on'

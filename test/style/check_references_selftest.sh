@@ -10,12 +10,12 @@ trap 'rm -rf "$tmp"' EXIT
 w_issue="iss""ue"; w_session="sess""ion"; design="DES""IGN.md"; slash="/"
 mkdir -p "$tmp/src"
 printf '// ok\n// see %s 12 for why\n' "$w_issue" > "$tmp/src/a.cpp"
-printf '# line one\n# %s 3 tuned this\n' "$w_session" > "$tmp/src/b.sh"
+printf '# line one\n# %s 3 tuned this\nadd_test(NAME bench_%s11_names)\n' "$w_session" "$w_issue" > "$tmp/src/b.sh"
 printf 'The layout is in %s "Wire".\n' "$design" > "$tmp/c.md"
 printf 'see ..%sshared%sreference\n' "$slash" "$slash" > "$tmp/d.md"
 printf 'cache: %stmp%sh-x%sm.yaml\n' "$slash" "$slash" "$slash" > "$tmp/e.md"
 printf 'built in %swork%smain\n' "$slash" "$slash" > "$tmp/f.md"
-printf 'clean: docs/%s, $TMPDIR/x, session 044e8be1, sessions are MACed\n' "$design" > "$tmp/g.md"
+printf 'clean: docs/%s, $TMPDIR/x, session 044e8be1, sessions are MACed, tissue 3\n' "$design" > "$tmp/g.md"
 set +e
 out=$(bash "$check" "$tmp" 2>&1)
 rc=$?
@@ -23,7 +23,7 @@ set -e
 echo "$out"
 fail() { echo "check_references_selftest: $*" >&2; exit 1; }
 [ "$rc" -eq 1 ] || fail "expected exit 1 on the planted tree, got $rc"
-for want in src/a.cpp:2: src/b.sh:2: c.md:1: d.md:1: e.md:1: f.md:1:; do
+for want in src/a.cpp:2: src/b.sh:2: src/b.sh:3: c.md:1: d.md:1: e.md:1: f.md:1:; do
   grep -q "^\./$want\|^$want" <<<"$out" || fail "the planted line $want was not named"
 done
 if grep -q 'g.md' <<<"$out"; then fail "the clean file g.md was refused"; fi

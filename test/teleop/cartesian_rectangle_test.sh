@@ -27,7 +27,7 @@ recorder=$3
 . "$(dirname "$0")/../support/netns.sh"
 exc_netns_enter bash "$@"
 url=$EXC_UDPM_URL
-tmp=$(mktemp -d /tmp/exc_teleop_e2e.XXXXXX)
+tmp=$(mktemp -d -t exc_teleop_e2e.XXXXXX)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$tmp"' EXIT
 fail() {
   echo "FAIL: $*"

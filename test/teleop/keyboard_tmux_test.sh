@@ -16,14 +16,14 @@ tmux_exe=$3
 . "$(dirname "$0")/../support/netns.sh"
 exc_netns_enter bash "$@"
 url=$EXC_UDPM_URL
-tmp=$(mktemp -d /tmp/exc_teleop_tmux.XXXXXX)
+tmp=$(mktemp -d -t exc_teleop_tmux.XXXXXX)
 tm() { "$tmux_exe" -S "$tmp/tmux.sock" "$@"; }
 trap 'tm kill-server 2>/dev/null || true; kill $(jobs -p) 2>/dev/null || true; rm -rf "$tmp"' EXIT
 fail() {
   echo "FAIL: $*"
   echo "--- screen"; cat "$tmp/screen.txt" 2>/dev/null || tm capture-pane -p -t op 2>/dev/null || true
   echo "--- exc-teleop stderr"; cat "$tmp/teleop.err" 2>/dev/null || true
-  echo "--- commands (last 30)"; tail -30 "$tmp/cmd.csv" 2>/dev/null || true; cp "$tmp/cmd.csv" /tmp/exc_teleop_tmux_last.csv 2>/dev/null || true
+  echo "--- commands (last 30)"; tail -30 "$tmp/cmd.csv" 2>/dev/null || true; cp "$tmp/cmd.csv" "${TMPDIR:-/tmp}/exc_teleop_tmux_last.csv" 2>/dev/null || true
   exit 1
 }
 "$teleop" keygen "$tmp/key" > /dev/null

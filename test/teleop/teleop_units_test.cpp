@@ -486,7 +486,7 @@ TEST(Screen, APausedDigShowsPaused) {
   EXPECT_FALSE(model.task_paused());
 }
 
-// A truth message with issue 13's sampled soil profile (the fields another branch adds to
+// A truth message with the earthmoving soil's sampled profile (the fields another branch adds to
 // sim_truth_t): found at compile time, drawn whole.
 struct TruthWithProfile {
   double soil_profile_x0 = 4.0;

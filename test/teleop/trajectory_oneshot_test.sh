@@ -23,7 +23,7 @@ fi
 ip link set lo up
 ip route add 224.0.0.0/4 dev lo
 url="udpm://239.255.76.67:7667?ttl=0"
-tmp=$(mktemp -d /tmp/exc_teleop_traj.XXXXXX)
+tmp=$(mktemp -d -t exc_teleop_traj.XXXXXX)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$tmp"' EXIT
 fail() {
   echo "FAIL: $*"

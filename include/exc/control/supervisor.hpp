@@ -1,4 +1,4 @@
-// The daemon's safety supervisor (DESIGN.md "Safety"): turns what one control cycle knows —
+// The daemon's safety supervisor (docs/DESIGN.md "Safety"): turns what one control cycle knows —
 // estimated state and sensor health, PLC status, teleop and task commands, bus and loop health —
 // into whether the valves may move, in which mode, and which fault stopped them.
 //
@@ -121,7 +121,7 @@ struct SupervisorInputs {
   std::uint32_t control_epoch = 0;  ///< changes whenever the controlling client changes (rule 8)
 };
 
-/// Thresholds (defaults = DESIGN.md and the machine file's safety section).
+/// Thresholds (defaults = the machine file's safety section, docs/CONFIG.md).
 struct SupervisorConfig {
   std::array<double, core::kSensorCount> sensor_period_s{0.01, 0.01, 0.01, 0.01};  ///< nominal [s]
   // Defaults: the machine file's structs (exc/core/config_structs.hpp), defined once there.

@@ -1,5 +1,5 @@
 // Cartesian paths in the arm plane for the bucket tip or the stick end (the stick/bucket pin),
-// with the bucket angle Theta free, fixed or scheduled (exc_planning, DESIGN.md's table).
+// with the bucket angle Theta free, fixed or scheduled (exc_planning, docs/ARCHITECTURE.md "Rooms").
 //
 // A path starts at a point with a bucket angle and runs through up to kMaxSegments pieces, each a
 // straight line or a circular arc. Pieces may have zero length: a pure bucket rotation (curl or

@@ -38,7 +38,7 @@ struct ArmCalibrationOptions {
   int surface_points = 31;           ///< loss-surface grid size per axis (Fig. 6)
 };
 
-/// Accuracy the figures of issue 10 ask for, per parameter (SI units): the scale in which
+/// Accuracy the calibration must reach, per parameter (SI units): the scale in which
 /// excitation is judged. A standard deviation above it is reported as a weak parameter.
 inline constexpr std::array<double, kArmParams> kArmParamGoal{0.01,
                                                               0.01,

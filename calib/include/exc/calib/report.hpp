@@ -13,7 +13,7 @@
 
 namespace exc::calib {
 
-/// Every statistic of an arm calibration (metric names of issue 10 where they exist).
+/// Every statistic of an arm calibration (exc-bench's metric names where it reports the same figure).
 [[nodiscard]] nlohmann::json to_json(const ArmCalibrationResult& r, const std::string& data_label,
                                      const std::string& data_sha256_hex);
 [[nodiscard]] nlohmann::json to_json(const JointFitResult& r, const std::string& data_label,

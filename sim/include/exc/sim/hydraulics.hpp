@@ -8,7 +8,7 @@
 //
 // Orifice: Q = K a(x) sqrt(dp), linear below 2 bar. Chambers (plant-parameters.md):
 //   dp_A/dt = beta(p_A) / (V_A0 + A_A (L - L_min)) (Q_A - A_A Ldot - C_leak (p_A - p_B)), likewise B.
-// The damping terms of issue 9 (values and sources: docs/PLANT.md): beta(p) of aerated oil (soft
+// The damping terms (values and sources: docs/PLANT.md): beta(p) of aerated oil (soft
 // at low pressure), turbulent line losses in series with every valve orifice, laminar leakage
 // across the overlapped lands of a centred spool (P -> A/B, A/B -> T), an A -> B regeneration
 // check valve on retract where fitted, and seal friction with a Stribeck breakaway, a Coulomb

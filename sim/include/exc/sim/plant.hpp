@@ -44,7 +44,7 @@ struct Truth {
   double soil_x_min_m = 0.0;                  ///< soil starts at this S0 x
   double tip_depth_m = 0.0;                   ///< > 0: tip below the soil surface (cut depth)
   std::array<double, 2> soil_force_n{};       ///< force of the soil on the tip (x, z) [N]
-  // ---- issue 13: the earthmoving soil (all 0 unless soil.model is earthmoving) -------------
+  // ---- the earthmoving soil, docs/SOIL.md (all 0 unless soil.model is earthmoving) -------------
   double bucket_load_kg = 0.0;        ///< material in the bucket
   double bucket_fill_m3 = 0.0;        ///< its loose volume
   double bucket_fill_fraction = 0.0;  ///< of the heaped capacity

@@ -81,7 +81,7 @@ struct CylinderConfig {
   double coulomb_friction_n = 3000.0;  ///< seal friction (all cylinders) [N]
   double viscous_friction_ns_m = 2e4;  ///< [N s/m]
   double leakage_m3_s_pa = 1e-13;      ///< piston leakage A <-> B [m^3/(s Pa)]
-  // ---- issue 9: seal friction (docs/PLANT.md) ----------------------------------------------
+  // ---- seal friction (docs/PLANT.md) -------------------------------------------------------
   // F = [F_c(p) + (F_s - F_c(p)) exp(-(v/v_s)^2)] tanh(v/v_t) + b v, with the Coulomb level
   // F_c(p) = coulomb_friction + seal_pressure_friction * (|p_A - p_B| pi bore + p_B pi rod) * count:
   // the seal lips press harder on the bore and the rod the more pressure they seal.
@@ -89,7 +89,7 @@ struct CylinderConfig {
   double stribeck_velocity_m_s = 0.01;     ///< v_s: the breakaway excess decays over this speed [m/s]
   double seal_pressure_friction_m = 5e-4;  ///< mu x seal contact width [m] (N per Pa per m of seal)
   double friction_smoothing_m_s = 0.004;   ///< v_t of the smooth zero crossing [m/s]
-  // ---- end issue 9 --------------------------------------------------------------------------
+  // ---- end of the damping terms -----------------------------------------------------------
 };
 
 struct ValveConfig {
@@ -103,7 +103,7 @@ struct ValveConfig {
   double meter_out_dp_extend_pa = 1.0e6;   ///< meter-out pressure drop at full extend flow
   double meter_out_dp_retract_pa = 1.0e6;  ///< same, retracting (large = load-holding notch)
   double opening_exponent = 1.3;           ///< area ~ spool^n: progressive metering notches
-  // ---- issue 9: closed-spool leakage and regeneration (docs/PLANT.md) -----------------------
+  // ---- closed-spool leakage and regeneration (docs/PLANT.md) --------------------------------
   /// Laminar leakage across each overlapped land, P -> A/B and A/B -> T (annular clearance
   /// flow, pi d c^3 / (12 mu L)): new valves about 1e-14, worn ones 1e-13 [m^3/(s Pa)].
   double centre_leakage_m3_s_pa = 1e-14;
@@ -111,7 +111,7 @@ struct ValveConfig {
   /// meter-out notch (0 = none). Boom-down regeneration lets the bore-side oil refill the rod
   /// side, so the boom lowers faster than the pump alone would allow.
   double regeneration = 0.0;
-  // ---- end issue 9 --------------------------------------------------------------------------
+  // ---- end of the damping terms -----------------------------------------------------------
 };
 
 struct HydraulicConfig {
@@ -123,7 +123,7 @@ struct HydraulicConfig {
   double ls_margin_pa = 2.5e6;     ///< load-sensing compensator margin
   double bulk_modulus_pa = 1.0e9;  ///< effective (oil + hoses)
   double tank_pressure_pa = 0.2e6;
-  // ---- issue 9: aerated oil and line losses (docs/PLANT.md) ---------------------------------
+  // ---- aerated oil and line losses (docs/PLANT.md) ------------------------------------------
   /// Entrained (undissolved) air at atmospheric pressure, volume fraction. With it the effective
   /// bulk modulus falls at low pressure: 1/beta(p) = 1/bulk_modulus + x(p) / (n p_abs),
   /// x(p) = air_fraction (p_atm / p_abs)^(1/n), n = 1.4 (adiabatic at these frequencies).
@@ -131,7 +131,7 @@ struct HydraulicConfig {
   /// Pressure drop of one work-port line (hose, pipes, valve passages; turbulent, ~Q^2) at the
   /// largest flow the line carries [Pa].
   double line_loss_pa = 0.6e6;
-  // ---- end issue 9 --------------------------------------------------------------------------
+  // ---- end of the damping terms -----------------------------------------------------------
   // ---- the valve block's port valves (docs/PLANT.md "Make-up checks, port reliefs") ---------
   // Every work port (A and B of each section) has a make-up (anti-cavitation) check from the
   // return line and a port (secondary) relief to it; their poppet seats leak a little.
@@ -194,7 +194,7 @@ struct InclinometerConfig {
   /// pre-issue-9 "dynamic" sensor (kept so its figures can be reproduced).
   double dynamic_compensation = 0.9;
 
-  // ---- issue 9: the gyro-aided (fused) dynamic inclinometer (docs/SENSORS.md) ------------------
+  // ---- the gyro-aided (fused) dynamic inclinometer (docs/SENSORS.md) ---------------------------
   /// `model: fused` (MEMS accelerometer + gyro, complementary filter inside the sensor) or
   /// `model: accelerometer` (no gyro: specific force -> lpf_hz low-pass -> angle; the hard case).
   InclinometerModel model = InclinometerModel::kFused;
@@ -217,7 +217,7 @@ struct InclinometerConfig {
   double bias_update_max_rate_rad_s = 0.0175;
   /// Also send Angular Rate Information (PGN 61482) every sample (fused model only: it has a gyro).
   bool rate_frame = false;
-  // ---- end issue 9 ------------------------------------------------------------------------------
+  // ---- end of the fused inclinometer --------------------------------------------------------
 };
 
 /// Which soil the plant simulates (SoilConfig::model).
@@ -248,7 +248,7 @@ struct SoilConfig {
   SoilMaterial material = SoilMaterial::kOther;  ///< the class of soil described (a label)
   double surface_z_m = 0.0;  ///< flat initial surface height in world [m] (profile_points == 0)
   double x_min_m = 3.0;      ///< soil starts this far in front of C (S0 x) [m]
-  // ---- issue 13: the earthmoving model -----------------------------------------------------
+  // ---- the earthmoving model (docs/SOIL.md) ------------------------------------------------
   double length_m = 9.0;       ///< the profile runs from x_min_m over this length [m]
   double resolution_m = 0.02;  ///< cell width [m]
   /// Initial shape: 0 = flat at surface_z_m; 2..8 = piecewise linear through the first N points

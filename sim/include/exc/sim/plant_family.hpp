@@ -1,5 +1,5 @@
-// A seeded family of plausible excavator plants (issue 9), and the published ranges a plant's
-// figures are judged against (exc-bench plant_realism, the sim tests).
+// A seeded family of plausible excavator plants (nothing may be tuned to one machine), and the published
+// ranges a plant's figures are judged against (exc-bench plant_realism, the sim tests).
 //
 // make_family_plant(seed) scales the ze205e plant (25 t) to an operating mass drawn from 5-40 t:
 // lengths with s = (m / 25 t)^(1/3), link masses with s^3, inertias with s^5, cylinder areas with
@@ -53,7 +53,8 @@ struct PublishedRange {
   [[nodiscard]] bool contains(double v) const noexcept { return v >= lo && v <= hi; }
 };
 
-/// The published figures of shared/reference/plant-parameters.md and docs/PLANT.md.
+/// Published figures of 20 t class machines (maker data sheets named in each entry) and the
+/// literature ranges of docs/PLANT.md.
 namespace published {
 // Full-stroke times [s], no load (CAT 323F and Hyundai R300LC-9S, widened to the 20 t class
 // spans quoted with them). Index: joint; [0] = theta up (boom up, stick out, bucket curl).
@@ -72,7 +73,7 @@ inline constexpr PublishedRange kStickSpeed{0.45, 1.1, "0.6-0.85 rad/s"};
 inline constexpr PublishedRange kBucketPeakSpeed{0.6, 2.2, "about 0.8 average, up to about 2 near full curl"};
 /// Spool dead zone, duty fraction; the family is drawn from 15-32 %.
 inline constexpr PublishedRange kDeadzone{0.15, 0.30, "pilot spring preload: spools open at 15-30 %"};
-inline constexpr PublishedRange kFamilyDeadzone{0.15, 0.32, "issue 9: the family's 15-32 % per direction"};
+inline constexpr PublishedRange kFamilyDeadzone{0.15, 0.32, "the family: 15-32 % per direction"};
 /// The family's valve timing ranges, new to worn.
 inline constexpr PublishedRange kFamilyHysteresis{0.02, 0.09, "the family: 2 % (new) to 9 % (worn)"};
 inline constexpr PublishedRange kFamilyDeadTime{0.020, 0.060, "the family: 20 to 60 ms"};
@@ -81,7 +82,7 @@ inline constexpr PublishedRange kHysteresis{0.03, 0.05, "proportional pilot valv
 inline constexpr PublishedRange kDeadTime{0.020, 0.040, "main spool dead time 20-40 ms"};
 inline constexpr PublishedRange kSpoolLag{0.060, 0.120, "main spool first-order lag 60-120 ms"};
 /// After a full-speed boom stop: time until the boom stays within 0.2 deg of where it ends [s],
-/// and the first bounce (half peak-to-peak) [deg]: "a short bounce" (issue 9, docs/PLANT.md).
+/// and the first bounce (half peak-to-peak) [deg]: "a short bounce" (docs/PLANT.md).
 inline constexpr PublishedRange kSettleTime{0.0, 1.5, "a short bounce: settled within 0.2 deg in <= 1.5 s"};
 inline constexpr PublishedRange kResidualAmplitude{0.0, 0.6, "first bounce <= 0.6 deg (docs/PLANT.md)"};
 /// Boom drift at zero duty, loaded arm [deg/min] (docs/PLANT.md: shop-manual cylinder drift limits).

@@ -1,4 +1,4 @@
-// The soil of the simulated plant (issue 13, docs/SOIL.md): a height profile along the arm plane
+// The soil of the simulated plant (docs/SOIL.md): a height profile along the arm plane
 // that the bucket's cutting edge cuts, material that fills the bucket up to its heaped capacity
 // and leaves it when the bucket is opened out of the ground, spoil that settles at its angle of
 // repose. Cutting resistance: the fundamental earthmoving equation (Reece 1964; McKyes 1985,

@@ -1,7 +1,7 @@
 // Ground-truth CSV log of the simulator (exc-sim --truth-csv, sweeps; read by plot_plant.py).
 // One header line, then one row per Truth: SI units, angles in radians, time in seconds.
 // Columns: t_s, theta1..3, omega1..3, stick_x, stick_z, tip_x, tip_z, bucket_angle, tip_depth,
-// duty1..3, spool1..3, pa1..3, pb1..3, pump_pa, flow_share, plc_state, then the soil (issue 13):
+// duty1..3, spool1..3, pa1..3, pb1..3, pump_pa, flow_share, plc_state, then the soil (docs/SOIL.md):
 // soil_fx, soil_fz (force on the edge, N), surface_z (at the tip's x), load_kg, fill_m3,
 // fill_fraction, soil_mass_kg, profile_x0, profile_dx, z0..z63 (the sampled surface, S0).
 //

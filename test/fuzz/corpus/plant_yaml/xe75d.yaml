@@ -63,8 +63,8 @@ sensors:
   cab: {address: 0xE5, axis: pitch, sign: 1, alpha_deg: 0.0, position_m: [-0.50, 0.40],
         bias_deg: -0.01, other_axis_deg: -0.04, phase_ms: 2.5}
 inclinometer: {rate_hz: 100, lpf_hz: 10, noise_deg: 0.01, quant_deg: 0.01, can_delay_ms: 5,
-               dynamic_compensation: 0.9,   # accelerometer model only (0.9: the pre-issue-9 sensor)
-               # issue 9: a dynamic inclinometer, MEMS accelerometer + gyro fused inside the sensor
+               dynamic_compensation: 0.9,   # accelerometer model only (0.9: the first plant's sensor)
+               # a dynamic inclinometer, MEMS accelerometer + gyro fused inside the sensor
                # (docs/SENSORS.md); `model: accelerometer` with dynamic_compensation: 0 is the plain one.
                model: fused, crossover_hz: 0.1, output_lpf_hz: 20, accel_noise_ug_rthz: 60,
                gyro_arw_deg_rth: 0.2, gyro_bias_deg_s: 0.1, gyro_bias_instability_deg_h: 5,
