@@ -34,3 +34,16 @@ if(TARGET exc_sim AND TARGET exc_daemon)
            COMMAND exc-config-reference --check ${EXC_SOURCE_DIR}/docs/CONFIG.md)
   set_tests_properties(style.config_reference PROPERTIES LABELS "style;docs" TIMEOUT 60)
 endif()
+
+# The figures README.md quotes against the generated docs/RESULTS.md and docs/results/*.json
+# (check_readme_figures.py says what it reads); the self-test plants a wrong figure of each kind.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME style.readme_figures
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_readme_figures.py ${EXC_SOURCE_DIR})
+  set_tests_properties(style.readme_figures PROPERTIES LABELS "style;docs" TIMEOUT 60)
+  add_test(NAME style.readme_figures_selftest
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_readme_figures_selftest.sh ${EXC_SOURCE_DIR}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/check_readme_figures.py)
+  set_tests_properties(style.readme_figures_selftest PROPERTIES LABELS "style;docs" TIMEOUT 60)
+endif()
