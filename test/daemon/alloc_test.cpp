@@ -1,6 +1,8 @@
 // Proves the loop allocates nothing: malloc, calloc, realloc and operator new are counted while
 // the guard is armed, around thousands of control cycles on the simulated excavator (teleop,
-// faults, re-enable). The plant's own stepping is outside the guard: it is not the daemon.
+// faults, re-enable). The guard covers each whole lock-step step (the runner, the loop and the
+// simulated bus's advance, which steps the plant): stricter than the daemon alone, so a count
+// above zero may also be the plant's, and the test then says so by failing.
 #include <dlfcn.h>
 #include <gtest/gtest.h>
 
@@ -45,7 +47,7 @@ TEST(NoAllocation, ThousandsOfCyclesAllocateNothing) {
       h.runner.step();
     }
   };
-  cycles(100);  // warm-up outside the count is not needed, but the first cycles see every path
+  cycles(100);  // start-up (the sensors' first frames, the estimate filling): run, not counted
   const long before = g_allocations;
   h.commands.teleop({0, 0, 0}, true);
   h.commands.task(lcm::TaskKind::kEnable);

@@ -82,7 +82,37 @@ struct FaultCase {
   void (*inject)(Harness&);
   void (*clear)(Harness&);
   Fault expected;
+  /// The rule's own detection time for this fault [s], from the machine file and the plant's
+  /// timing: how long after the cause the loop can know of it (docs/SAFETY.md).
+  double (*detect_s)(const Harness&);
 };
+
+// The rules' detection times. A sensor fault is seen in the first frame after it (one sensor
+// period, the frame already in flight counted), a stale sensor after safety.sensor_stale_periods
+// periods without a frame after the last one that arrived, a frozen one after frozen_time_s; the
+// PLC's e-stop and cab-lever flags in its next status frame; bus-off after two refused command
+// frames (one per cycle); the overrun rule at once.
+double sensor_period_s(const Harness& h) {
+  return h.machine.sensors.sensor[0].period_s;
+}
+double next_frame_s(const Harness& h) {
+  return 2.0 * sensor_period_s(h);
+}
+double stale_s(const Harness& h) {
+  return (h.machine.safety.sensor_stale_periods + 1.0) * sensor_period_s(h);
+}
+double frozen_s(const Harness& h) {
+  return h.machine.safety.frozen_time_s + sensor_period_s(h);
+}
+double plc_status_s(const Harness& h) {
+  return 1e-3 * h.sim.plant().config().plc_status_period_ms;
+}
+double bus_off_s(const Harness& h) {
+  return 2.0 * h.period_s();
+}
+double at_once_s(const Harness&) {
+  return 0.0;
+}
 
 class SafetyRule : public ::testing::TestWithParam<FaultCase> {};
 
@@ -94,13 +124,18 @@ TEST_P(SafetyRule, NeutralWithinOneCycleThenOnlyAnExplicitEnableRestarts) {
   h.run(30);
   ASSERT_FALSE(h.neutral()) << "the arm must be moving before the fault";
   c.inject(h);
-  // Within the detection time of the rule, then one cycle to neutral.
+  // Within the detection time of the rule, then neutral in the cycle that detects it: the
+  // published duty is zero no later than the first cycle after the detection time has passed.
+  const int bound = static_cast<int>(std::ceil(c.detect_s(h) / h.period_s() - 1e-9)) + 1;
   int cycles = 0;
-  while (!h.neutral() && cycles < 60) {
+  while (!h.neutral() && cycles < 200) {
     h.run(1);
     ++cycles;
   }
   ASSERT_TRUE(h.neutral()) << c.name;
+  EXPECT_LE(cycles, bound) << c.name << ": neutral " << cycles
+                           << " cycles after the fault; the rule's detection time " << c.detect_s(h)
+                           << " s allows " << bound;
   EXPECT_EQ(h.loop.supervision().fault, c.expected)
       << c.name << ": latched " << control::to_string(h.loop.supervision().fault);
   EXPECT_EQ(h.sink.last_state.fault_code, static_cast<int>(c.expected));
@@ -130,21 +165,22 @@ TEST_P(SafetyRule, NeutralWithinOneCycleThenOnlyAnExplicitEnableRestarts) {
 
 const FaultCase kFaultCases[] = {
     {"stale boom sensor", [](Harness& h) { h.sim.set_sensor_fault(0, sim::SensorFault::kStopped); },
-     [](Harness& h) { h.sim.set_sensor_fault(0, sim::SensorFault::kNone); }, Fault::kSensorStale},
+     [](Harness& h) { h.sim.set_sensor_fault(0, sim::SensorFault::kNone); }, Fault::kSensorStale, stale_s},
     {"frozen stick sensor", [](Harness& h) { h.sim.set_sensor_fault(1, sim::SensorFault::kFrozen); },
-     [](Harness& h) { h.sim.set_sensor_fault(1, sim::SensorFault::kNone); }, Fault::kSensorFrozen},
+     [](Harness& h) { h.sim.set_sensor_fault(1, sim::SensorFault::kNone); }, Fault::kSensorFrozen, frozen_s},
     {"bucket sensor error", [](Harness& h) { h.sim.set_sensor_fault(2, sim::SensorFault::kError); },
-     [](Harness& h) { h.sim.set_sensor_fault(2, sim::SensorFault::kNone); }, Fault::kSensorError},
+     [](Harness& h) { h.sim.set_sensor_fault(2, sim::SensorFault::kNone); }, Fault::kSensorError,
+     next_frame_s},
     {"jumping boom sensor", [](Harness& h) { h.sim.add_sensor_jump(0, 0.4); }, [](Harness&) {},
-     Fault::kSensorJump},
+     Fault::kSensorJump, next_frame_s},
     {"PLC e-stop", [](Harness& h) { h.sim.set_plc_estop(true); },
-     [](Harness& h) { h.sim.set_plc_estop(false); }, Fault::kPlcEStop},
+     [](Harness& h) { h.sim.set_plc_estop(false); }, Fault::kPlcEStop, plc_status_s},
     {"operator moves a cab lever", [](Harness& h) { h.sim.set_operator_lever(true); },
-     [](Harness& h) { h.sim.set_operator_lever(false); }, Fault::kOperatorOverride},
+     [](Harness& h) { h.sim.set_operator_lever(false); }, Fault::kOperatorOverride, plc_status_s},
     {"CAN bus-off", [](Harness& h) { h.sim.set_bus_off(true); }, [](Harness& h) { h.sim.set_bus_off(false); },
-     Fault::kBusOff},
+     Fault::kBusOff, bus_off_s},
     {"two missed cycles", [](Harness& h) { h.runner.force_consecutive_overruns(2); },
-     [](Harness& h) { h.runner.force_consecutive_overruns(0); }, Fault::kOverrun},
+     [](Harness& h) { h.runner.force_consecutive_overruns(0); }, Fault::kOverrun, at_once_s},
 };
 
 INSTANTIATE_TEST_SUITE_P(Daemon, SafetyRule, ::testing::ValuesIn(kFaultCases),
@@ -322,6 +358,8 @@ TEST(Trajectory, ACabLeverMidTrajectoryStopsItWithinOneCycle) {
     ++cycles;
   }
   ASSERT_TRUE(h.loop.plc().status().operator_lever);
+  EXPECT_LE(cycles, static_cast<int>(std::ceil(plc_status_s(h) / h.period_s() - 1e-9)))
+      << "the lever must arrive in the PLC's next status frame";
   EXPECT_TRUE(h.neutral());
   EXPECT_FALSE(h.loop.trajectory_running());
   EXPECT_EQ(int{h.sink.last_status.state}, int{exc::task_status_t::STATE_FAILED});

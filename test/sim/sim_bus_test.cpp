@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -268,12 +269,23 @@ TEST(SimBus, LockStepSpeed) {
   SimBus bus(test::no_load(), 2);
   MiniDaemon d{bus};
   d.enable();
+  const std::int64_t start_ns = bus.now_ns();
+  double boom_min = bus.truth().theta_rad[0];
+  double boom_max = boom_min;
   const auto t0 = std::chrono::steady_clock::now();
-  for (int i = 0; i < 2000; ++i)
+  for (int i = 0; i < 2000; ++i) {
     d.cycle({static_cast<std::int16_t>(i % 400 < 200 ? 700 : -700), 400, -300}, true);
+    boom_min = std::min(boom_min, bus.truth().theta_rad[0]);
+    boom_max = std::max(boom_max, bus.truth().theta_rad[0]);
+  }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("lock-step: 20 s simulated in %.3f s wall = %.0fx real time\n", wall, 20.0 / wall);
-  EXPECT_GT(wall, 0.0);
+  // What the closed-loop tests rely on: lock-step advances exactly the simulated time asked for,
+  // really simulates it (the boom, driven up and down, moves), and runs faster than real time
+  // (about 190x here, exc-bench sim_speed; a sanitizer build keeps a wide margin).
+  EXPECT_EQ(bus.now_ns() - start_ns, 2000 * 10 * kMs);
+  EXPECT_GT(boom_max - boom_min, 0.05) << "the boom did not move: nothing was simulated";
+  EXPECT_LT(wall, 20.0) << "lock-step ran slower than real time";
 }
 
 }  // namespace
