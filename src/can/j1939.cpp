@@ -1,4 +1,4 @@
-// J1939 identifiers, slope-sensor (SSI, SSI2) and PLC frame codecs. Layouts: docs/DESIGN.md
+// J1939 identifiers, slope-sensor (SSI, SSI2) and PLC frame codecs. Layouts: docs/OVERVIEW.md
 // "Wire protocol" and config/excavator.dbc (keep the three in step).
 #include "exc/can/j1939.hpp"
 

@@ -21,7 +21,7 @@ Fault sensor_fault(core::SensorHealth h) noexcept {
     case core::SensorHealth::kNeverSeen:
       return Fault::kSensorMissing;
     case core::SensorHealth::kStale:
-    case core::SensorHealth::kRateStale:  // a configured rate stream missing: a stale sensor (DESIGN)
+    case core::SensorHealth::kRateStale:  // a configured rate stream missing: a stale sensor (docs/SAFETY.md)
       return Fault::kSensorStale;
     case core::SensorHealth::kFrozen:
       return Fault::kSensorFrozen;

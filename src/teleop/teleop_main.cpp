@@ -1,4 +1,4 @@
-// exc-teleop: the operator's station for excavatord (docs/DESIGN.md "LCM", docs/TELEOP.md).
+// exc-teleop: the operator's station for excavatord (docs/OVERVIEW.md "LCM", docs/TELEOP.md).
 //
 //   exc-teleop [OPTIONS]                           keyboard in this terminal, live status view
 //   exc-teleop --joystick DEV [OPTIONS]            a gamepad (/dev/input/js* or /dev/input/event*)

@@ -1,4 +1,4 @@
-# exc-bench: the product's figures measured in simulation (docs/DESIGN.md "exc-bench output"). A
+# exc-bench: the product's figures measured in simulation (docs/OVERVIEW.md "exc-bench output"). A
 # product tool, built with or without BUILD_TESTING; its smoke test joins CTest when testing is on.
 find_package(CLI11 CONFIG REQUIRED)         # the command line, through exc_cli (src/tools)
 find_package(nlohmann_json 3 REQUIRED)      # the JSON of report.cpp

@@ -1,4 +1,4 @@
-// exc-bench: the product's figures measured in simulation (docs/DESIGN.md "exc-bench output").
+// exc-bench: the product's figures measured in simulation (docs/OVERVIEW.md "exc-bench output").
 //
 // Every experiment is a function Options -> Result. A Result holds
 //   - metrics: measured values, snake_case names with the SI unit as suffix (_s, _rad, _rad_s, _m;
@@ -126,7 +126,7 @@ std::int64_t monotonic_ns() noexcept;
 
 // ---- output -------------------------------------------------------------------------------
 void print_result(const Result& r);
-/// The object of docs/DESIGN.md "exc-bench output": {"experiment","plant","seed","metrics","paper"} (+
+/// The object of docs/OVERVIEW.md "exc-bench output": {"experiment","plant","seed","metrics","paper"} (+
 /// "machine").
 std::string result_json(const Result& r);
 /// `text` with the temporary directory written as $TMPDIR/ and the working directory's files

@@ -227,7 +227,7 @@ Options resolve_for(const Command& c, const std::string& what, bool plant_given,
   }
   // Refuse a bad machine file here, with its file:line:column message, not inside an experiment.
   const core::MachineConfig m = core::load_machine_config(o.machine_file);
-  // docs/DESIGN.md "exc-bench output": a plant benchmarked with a nominal machine file is commissioned
+  // docs/OVERVIEW.md "exc-bench output": a plant benchmarked with a nominal machine file is commissioned
   // first, as a user would. The calibration experiments commission themselves (they report it).
   const bool self_commissioning =
       what == "calibration" || what == "joint_model" || what == "commission" || what == "valve_timing";

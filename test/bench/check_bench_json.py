@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Checks one exc-bench JSON result: check_bench_json.py FILE EXPERIMENT [METRIC ...].
 
-The object must have exactly the documented top-level keys (docs/DESIGN.md "exc-bench output":
+The object must have exactly the documented top-level keys (docs/OVERVIEW.md "exc-bench output":
 experiment, plant, seed, metrics, paper; plus machine), name EXPERIMENT, and hold every listed
 metric as a finite number (a METRIC written ?NAME must be present, a number or null: a figure no
 plant delivered). Metric names must be snake_case. `generalization` also carries "plants", an

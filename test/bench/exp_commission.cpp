@@ -1,4 +1,4 @@
-// Commissioning a plant nobody has calibrated (docs/DESIGN.md "exc-bench output"): both
+// Commissioning a plant nobody has calibrated (docs/OVERVIEW.md "exc-bench output"): both
 // calibration procedures through the in-process daemon, exactly as the CLIs run them against
 // excavatord over LCM (the same collect_arm / collect_sweeps over a MachineLink), then the solve
 // and the fit, and the calibrated machine file with per-section provenance.

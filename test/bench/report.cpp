@@ -1,4 +1,4 @@
-// Output of exc-bench: the printed tables, the JSON object of docs/DESIGN.md, trace files for the
+// Output of exc-bench: the printed tables, the JSON object of docs/OVERVIEW.md, trace files for the
 // plotting script, and docs/RESULTS.md. JSON is written with nlohmann-json (escaping, numbers,
 // non-finite values as null), never by hand.
 #include <sys/utsname.h>

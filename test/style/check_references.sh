@@ -4,7 +4,7 @@
 #   - a ticket or work-log number (the word issue or session followed by a number): the history is
 #     not in the repository; a comment says why the code is as it is, not who asked for it;
 #   - the name of a design document kept outside the repository, or a folder of shared files
-#     beside the checkout: the design lives in docs/ (docs/DESIGN.md);
+#     beside the checkout: the design lives in docs/ (docs/OVERVIEW.md);
 #   - an absolute path of the machine the text was written on (a folder under the work or the
 #     temporary directory root): generated pages print paths relative to the checkout or as
 #     $TMPDIR/..., tests take their scratch folder from TMPDIR.
@@ -22,7 +22,7 @@ cd "$root"
 patterns=(
   '(?<![A-Za-z])[Ii]ssues? ?#?[0-9]+(?![0-9A-Za-z])'    'a ticket number (say why the code is so, not which ticket asked)'
   '(?<![A-Za-z])[Ss]essions? ?#?[0-9]+(?![0-9A-Za-z])'  'a work-log number (say why the code is so, not which session did it)'
-  '(?<!docs/)DESIGN[.]md'            'a design document outside the repository (the design is docs/DESIGN.md: cite it by that path)'
+  '\bDESIGN\b'                       'a design document outside the repository (the design the code follows is docs/OVERVIEW.md)'
   '\bshared[/]'                      'a folder of shared files outside the repository'
   '(?<![\w}$.-])[/]work[/]'          'an absolute path of the machine it was written on'
   '(?<![\w}$.-])[/]tmp[/]'           'an absolute temporary path (use $TMPDIR, mktemp -t, or a path relative to the checkout)'

@@ -11,11 +11,11 @@ w_issue="iss""ue"; w_session="sess""ion"; design="DES""IGN.md"; slash="/"
 mkdir -p "$tmp/src"
 printf '// ok\n// see %s 12 for why\n' "$w_issue" > "$tmp/src/a.cpp"
 printf '# line one\n# %s 3 tuned this\nadd_test(NAME bench_%s11_names)\n' "$w_session" "$w_issue" > "$tmp/src/b.sh"
-printf 'The layout is in %s "Wire".\n' "$design" > "$tmp/c.md"
+printf 'The layout is in %s "Wire", as %s says.\n' "$design" "DES""IGN" > "$tmp/c.md"
 printf 'see ..%sshared%sreference\n' "$slash" "$slash" > "$tmp/d.md"
 printf 'cache: %stmp%sh-x%sm.yaml\n' "$slash" "$slash" "$slash" > "$tmp/e.md"
 printf 'built in %swork%smain\n' "$slash" "$slash" > "$tmp/f.md"
-printf 'clean: docs/%s, $TMPDIR/x, session 044e8be1, sessions are MACed, tissue 3\n' "$design" > "$tmp/g.md"
+printf 'clean: docs/OVERVIEW.md, $TMPDIR/x, session 044e8be1, sessions are MACed, tissue 3\n' > "$tmp/g.md"
 set +e
 out=$(bash "$check" "$tmp" 2>&1)
 rc=$?

@@ -1,7 +1,7 @@
 // J1939 identifiers and the frames excavatord speaks: inclinometer slope frames (SSI2 PGN 61481,
 // SSI PGN 61459), the gyro's angular rate frame (ARI PGN 61482) and the PLC command / status frames
 // (proprietary B, PGN 0xFF10 / 0xFF11).
-// Wire layouts: docs/DESIGN.md "Wire protocol" and config/excavator.dbc.
+// Wire layouts: docs/OVERVIEW.md "Wire protocol" and config/excavator.dbc.
 //
 // Pure functions, no allocation, no exceptions: safe in the 100 Hz loop. Decoders never turn an
 // error or not-available range into an angle; they return a status instead.

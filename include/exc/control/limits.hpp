@@ -1,4 +1,4 @@
-// Motion limits applied to every joint-velocity command, in every mode (docs/DESIGN.md "Safety"):
+// Motion limits applied to every joint-velocity command, in every mode (docs/OVERVIEW.md "Safety"):
 // soft joint limits with a slow-down band, joint speed limits, and a workspace box for the
 // bucket tip (depth floor z_min, ceiling z_max, virtual walls x_min / x_max, all in S0).
 //

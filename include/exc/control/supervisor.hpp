@@ -1,4 +1,4 @@
-// The daemon's safety supervisor (docs/DESIGN.md "Safety"): turns what one control cycle knows —
+// The daemon's safety supervisor (docs/OVERVIEW.md "Safety"): turns what one control cycle knows —
 // estimated state and sensor health, PLC status, teleop and task commands, bus and loop health —
 // into whether the valves may move, in which mode, and which fault stopped them.
 //

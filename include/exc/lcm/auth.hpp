@@ -1,4 +1,4 @@
-// Message authentication for commands (docs/DESIGN.md "LCM"): 32-byte keys, libsodium crypto_auth
+// Message authentication for commands (docs/OVERVIEW.md "LCM"): 32-byte keys, libsodium crypto_auth
 // (HMAC-SHA512-256) over a canonical byte string, constant-time verification.
 //
 // What is authenticated (the "MAC input"), in this order:

@@ -1,4 +1,4 @@
-// LCM channel names and the default URL of excavatord (docs/DESIGN.md "LCM").
+// LCM channel names and the default URL of excavatord (docs/OVERVIEW.md "LCM").
 #pragma once
 
 namespace exc::lcm {

@@ -1,4 +1,4 @@
-// CommandGate: decides which received commands reach the control loop (docs/DESIGN.md "LCM").
+// CommandGate: decides which received commands reach the control loop (docs/OVERVIEW.md "LCM").
 //
 // A command is accepted only if, in this order:
 //  1. it is signed (auth = AUTH_HMAC_SHA512_256)                        else kUnsigned

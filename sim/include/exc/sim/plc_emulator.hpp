@@ -1,5 +1,5 @@
 // The PLC between the cab PC and the pilot solenoids, as the simulator plays it
-// (docs/DESIGN.md "Wire protocol"). The PLC, not the daemon, is the safety:
+// (docs/OVERVIEW.md "Wire protocol"). The PLC, not the daemon, is the safety:
 //   - Accepts command frames PGN 0xFF10 from kDaemonAddress with good length, CRC and duty
 //     range whose alive counter advanced (exc::can::AliveCounter, modulo 16). Anything else is
 //     ignored and counted, and does not feed the watchdog.
