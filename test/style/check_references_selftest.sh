@@ -15,7 +15,7 @@ printf 'The layout is in %s "Wire", as %s says.\n' "$design" "DES""IGN" > "$tmp/
 printf 'see ..%sshared%sreference\n' "$slash" "$slash" > "$tmp/d.md"
 printf 'cache: %stmp%sh-x%sm.yaml\n' "$slash" "$slash" "$slash" > "$tmp/e.md"
 printf 'built in %swork%smain\n' "$slash" "$slash" > "$tmp/f.md"
-printf 'clean: docs/OVERVIEW.md, $TMPDIR/x, session 044e8be1, sessions are MACed, tissue 3\n' > "$tmp/g.md"
+printf 'clean: docs/OVERVIEW.md, $TMPDIR/x, %s 044e8be1, sessions are MACed, tissue 3\n' "$w_session" > "$tmp/g.md"
 set +e
 out=$(bash "$check" "$tmp" 2>&1)
 rc=$?
