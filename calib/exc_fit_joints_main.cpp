@@ -103,7 +103,7 @@ struct CollectArgs {
   exc::calib::SweepCollectOptions o;
 };
 
-// The sweep schedule through the running daemon (calib/README.md "exc-fit-joints collect").
+// The sweep schedule through the running daemon (calib/README.md "exc-fit-joints", "collect").
 int collect(CollectArgs a) {
   using namespace exc;
   const std::string partial = a.out + ".partial";

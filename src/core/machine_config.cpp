@@ -641,8 +641,8 @@ struct MachineSchema {
       {"gains: output_max above output_min, PID rules", check_gains},
       {"joint model: Eq. (9) shape", check_joint_models},
   }};
-  // Who sets what (docs/CONFIG.md "Set by"). The technician installs the machine: names, wiring,
-  // the site's limits. The calibration tools write what they measure or derive (exc-fit-joints
+  // Who sets what (the "Set by" column of docs/CONFIG.md). The technician installs the machine: names,
+  // wiring, the site's limits. The calibration tools write what they measure or derive (exc-fit-joints
   // derive: the gains of calib/src/gain_design.cpp's slots()). "expert" keys follow from tests
   // across plants, not from this machine: change them only with the figures that justify it.
   static constexpr auto kOwners = std::to_array<config::Owner>({

@@ -3,7 +3,7 @@
 // memq:// into the daemon's ControlLoop on the simulated excavator, in lock-step. Judged by the
 // plant's truth (the boom angle) and by the PLC command frames on the bus.
 //
-// The rule (docs/SAFETY.md "Hand-over", supervisor rule 8): after a change of holder the new
+// The rule (docs/SAFETY.md "Starting motion", supervisor rule 8): after a change of holder the new
 // holder's motion waits for a centred-sticks sample of its OWN. Station A's last sample (centred,
 // deadman held) is still fresh in the loop when B enables ~100 ms later; it must not arm B.
 #include <gtest/gtest.h>

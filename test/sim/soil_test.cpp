@@ -72,7 +72,7 @@ void drag(Soil& soil, double x0, double z0, double x1, double z1, double speed, 
 
 // ---- the equation ----------------------------------------------------------------------------
 
-// Hand values (docs/SOIL.md, "Checking the equation"): Eqs. (S2)-(S6) typed in again and evaluated in Python
+// Hand values (docs/SOIL.md "Cutting resistance"): Eqs. (S2)-(S6) typed in again and evaluated in Python
 // at alpha 45 deg, beta 30 deg.
 TEST(EarthmovingEquation, FactorsMatchTheHandComputation) {
   const EarthmovingFactors f = earthmoving_factors(45.0 * kDeg, 30.0 * kDeg, 28.0 * kDeg, 18.0 * kDeg);

@@ -47,3 +47,10 @@ if(Python3_Interpreter_FOUND)
                    ${CMAKE_CURRENT_SOURCE_DIR}/check_readme_figures.py)
   set_tests_properties(style.readme_figures_selftest PROPERTIES LABELS "style;docs" TIMEOUT 60)
 endif()
+
+# Every `page.md "Section"` citation names a section the page has (check_section_citations.py).
+if(Python3_Interpreter_FOUND)
+  add_test(NAME style.section_citations
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_section_citations.py ${EXC_SOURCE_DIR})
+  set_tests_properties(style.section_citations PROPERTIES LABELS "style;docs" TIMEOUT 60)
+endif()

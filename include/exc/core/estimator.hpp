@@ -29,7 +29,7 @@ enum class SensorHealth : std::uint8_t {
   kError,      ///< the sensor itself reports an error / not-available value
   /// The machine file says the sensor sends angular-rate frames (ARI, PGN 61482) and none came for
   /// stale_periods sensor periods (or none since its first angle): the supervisor treats it like a
-  /// stale sensor (docs/SENSORS.md "Angular-rate frames" says why it does not degrade instead).
+  /// stale sensor (docs/SENSORS.md "The daemon reads ARI" says why it does not degrade instead).
   kRateStale,
 };
 

@@ -259,7 +259,7 @@ struct ArmCollectResult {
 
 // ---- exc-fit-joints collect --------------------------------------------------------------
 
-/// The sweep schedule (calib/README.md "exc-fit-joints collect"): per joint, with the other two
+/// The sweep schedule (calib/README.md "exc-fit-joints", "collect"): per joint, with the other two
 /// held at mid-range, stage 1 at +p_ref from near the lower soft limit to near the upper one and
 /// -p_ref back; stage 2 each level of `levels` (but p_ref) up for run_s then down for run_s, from
 /// near the lower limit. Each run is one KIND_CALIBRATION_SWEEP task; the daemon ends it at

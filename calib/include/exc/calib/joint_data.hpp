@@ -1,6 +1,6 @@
 // The data of exc-fit-joints: constant-duty runs of each joint (the paper's Fig. 3(a)), as a
 // time series of what the daemon's EXC_STATE carries: t, theta, omega and the applied duty of the
-// three joints, and the supervisor's status (calib/README.md, "Joint sweep data").
+// three joints, and the supervisor's status (calib/README.md, "Sweep data").
 //
 //   format,exc-joint-sweeps,1
 //   t_s,theta1_rad,theta2_rad,theta3_rad,omega1_rad_s,omega2_rad_s,omega3_rad_s,duty1,duty2,duty3,status
