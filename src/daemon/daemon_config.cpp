@@ -25,7 +25,8 @@ struct DaemonSchema {
   static void describe(V& v, Options& o) {
     using cfg::kOptional;
     using cfg::TextRule;
-    v.text("machine", o.machine_file, TextRule::kNonEmpty, "machine file (relative to this file)", kOptional);
+    v.text("machine", o.machine_file, TextRule::kNonEmpty,
+           "machine file (relative to this file); none: the installed default", kOptional);
     v.text("bus", o.bus, TextRule::kNonEmpty,
            "socketcan:IF | cannelloni:HOST:PORT[:LOCAL] | sim[:PLANT] | replay:FILE (PLANT, FILE relative to "
            "this file)",

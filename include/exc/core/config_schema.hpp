@@ -489,7 +489,8 @@ class Documenter {
   template <class T>
   void integer(const char* key, const T& x, long long lo, long long hi, const char* doc,
                Need need = kRequired) {
-    add(key, doc, need, row("integer", "", range_text(closed(double(lo), double(hi))), std::to_string(x)));
+    add(key, doc, need,
+        row("integer", "", "in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]", std::to_string(x)));
   }
   void address(const char* key, const std::uint8_t& x, const char* doc, Need need = kRequired) {
     add(key, doc, need, row("J1939 address (decimal or 0x hex)", "", "in [0, 253]", format_hex(x)));
