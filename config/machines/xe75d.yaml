@@ -4,7 +4,7 @@
 # the small machine's joints move somewhat faster. exc-calibrate-arm and exc-fit-joints replace
 # these nominal values with measured ones.
 #
-# Every key is required and unknown keys are refused; units are in the key names:
+# Unknown keys are refused; which keys are optional: docs/CONFIG.md. Units are in the key names:
 # _deg degrees, _m metres, _s seconds, _rad_s rad/s. Frames and signs: docs/FRAMES.md.
 schema_version: 1  # format of this file
 name: "xe75d"  # short machine id

@@ -1,5 +1,5 @@
 # XCMG XE75D, 7 t class: the paper's small machine, as the simulator's TRUTH.
-# Geometry: the 20 t reference pins of reference/plant-parameters.md scaled by 0.65, with the
+# Geometry: the 20 t class reference pins (as in ze205e.yaml) scaled by 0.65, with the
 # published boom (~3.7 m) and stick (~1.95 m); one boom cylinder. Units and frames: ze205e.yaml.
 plant:
   name: xe75d

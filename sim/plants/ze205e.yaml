@@ -3,7 +3,7 @@
 # calibration has to find the true lengths and the sensor mounting offsets below.
 # Units are in the key names (_m, _kg, _pa, _m3_s, _s, _ms, _deg, ...); no suffix = dimensionless.
 # Frames and the key rules: sim/include/exc/sim/plant_config.hpp.
-# Pin coordinates are not published by any maker: designed from reference/plant-parameters.md to
+# Pin coordinates are not published by any maker: designed from published 20 t figures to
 # match the published lengths, cylinder sizes and working envelope.
 plant:
   name: ze205e

@@ -702,7 +702,7 @@ const char* to_string(SensorModel m) noexcept {
 }
 
 JointModels nominal_joint_models() {
-  // plant-parameters.md, 20 t class: boom ~0.4 rad/s up / 0.7 down, stick 0.6-0.85 (out is the
+  // Published 20 t class figures: boom ~0.4 rad/s up / 0.7 down, stick 0.6-0.85 (out is the
   // cylinder's faster rod-side stroke), bucket ~0.8 curl / faster dump.
   JointModels m{nominal_joint_model(0.4, 0.7, 0.2, 0.6), nominal_joint_model(0.85, 0.6, 0.2, 0.6),
                 nominal_joint_model(0.8, 1.0, 0.2, 0.6)};

@@ -26,7 +26,7 @@ TEST(Linkage, StrokeLimitsHitTheCylinderEnds) {
   EXPECT_EQ(r.extend_sign_theta[kBoom], 1);
   EXPECT_EQ(r.extend_sign_theta[kStick], -1);
   EXPECT_EQ(r.extend_sign_theta[kBucket], 1);
-  // The working envelope of a 20 t class arm (reference/plant-parameters.md).
+  // The working envelope of a 20 t class arm (published figures).
   EXPECT_NEAR(q_to_theta(kBoom, r.q_lower[kBoom]) / test::kDeg, -43.0, 3.0);
   EXPECT_NEAR(q_to_theta(kBoom, r.q_upper[kBoom]) / test::kDeg, 62.0, 3.0);
 }

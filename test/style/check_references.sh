@@ -24,6 +24,7 @@ patterns=(
   '(?<![A-Za-z])[Ss]essions? ?#?[0-9]+(?![0-9A-Za-z])'  'a work-log number (say why the code is so, not which session did it)'
   '\bDESIGN\b'                       'a design document outside the repository (the design the code follows is docs/OVERVIEW.md)'
   '\bshared[/]'                      'a folder of shared files outside the repository'
+  '(plant-parameters|can-and-safety)[.]md'  'reference notes outside the repository (cite the source they name, or docs/PLANT.md)'
   '(?<![\w}$.-])[/]work[/]'          'an absolute path of the machine it was written on'
   '(?<![\w}$.-])[/]tmp[/]'           'an absolute temporary path (use $TMPDIR, mktemp -t, or a path relative to the checkout)'
 )

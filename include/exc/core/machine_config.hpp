@@ -2,7 +2,8 @@
 // mapping, limits, joint model, gains, safety and PLC settings), loaded from config/machines/*.yaml.
 //
 // File format (schema_version 1, written out in config/machines/ze205e.yaml):
-//   - every key is required and every unknown key is refused, at every nesting level; keys carry
+//   - every required key must be present (docs/CONFIG.md: which are optional, their defaults) and
+//     every unknown key is refused, at every nesting level; keys carry
 //     their unit as a suffix: `_deg` angles in degrees, `_m` metres, `_s` seconds, `_rad_s`
 //     angular rates in rad/s. The structs below hold SI units (radians, metres, seconds).
 //   - polynomial coefficients are lists in ascending powers; omega_m's argument is theta in rad.
@@ -238,7 +239,7 @@ struct VelocityEstimateConfig {
   double accel_noise = 0.5;         ///< process: omega's noise density [rad/s^2 / sqrt(Hz)]
 };
 
-/// Nominal joint models of a 20 t class machine (plant-parameters.md speeds, dead zone 0.2,
+/// Nominal joint models of a 20 t class machine (published speeds, dead zone 0.2,
 /// p_ref 0.6), valid over the default joint limits.
 [[nodiscard]] JointModels nominal_joint_models();
 

@@ -1,4 +1,4 @@
-# excavatord machine configuration. Every key is required; units are in the key names:
+# excavatord machine configuration. Units are in the key names (optional keys: docs/CONFIG.md):
 # _deg degrees, _m metres, _s seconds, _rad_s rad/s. Frames and signs: docs/FRAMES.md.
 schema_version: 1  # format of this file
 name: "ze205e"  # short machine id
@@ -119,59 +119,59 @@ joint_model:  # Eq. (9): omega = omega_m(theta) * v_n(|p|); duty p as a fraction
       v_n: [-0.697278497682843, 2.213634640462391, 1.0252714261261349]  # v_n(|p|), ascending powers, v_n(p_ref) = 1
       deadzone: 0.2789519974451614  # |duty| where motion starts
 gains:  # controller gains
-  velocity:  # Eq. (11)-(12): normalised velocity error (omega_d - omega) / |omega_m(theta)| -> duty [fraction]; kp [duty], ki [duty/s], kd [duty s] per unit normalised velocity
+  velocity:  # Eq. (11)-(12): normalised velocity error (omega_d - omega) / |omega_m(theta)| -> a correction of the normalised demand, through v_n^-1 with the feedforward
     boom:
-      kp_per_normalised: 0.1  # proportional gain
-      ki_per_normalised_s: 1  # integral gain
-      kd_s_per_normalised: 0  # derivative gain
-      output_min: -0.5  # lower output clamp [duty]
-      output_max: 0.5  # upper output clamp [duty]
+      kp_per_normalised: 0.1  # proportional gain [1/n.v.]
+      ki_per_normalised_s: 1  # integral gain [1/(n.v. s)]
+      kd_s_per_normalised: 0  # derivative gain [s/n.v.]
+      output_min: -0.5  # lower output clamp [n.v.; duty for PID alone]
+      output_max: 0.5  # upper output clamp [n.v.; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp_per_normalised: 0.8  # proportional gain
-      ki_per_normalised_s: 6  # integral gain
-      kd_s_per_normalised: 0  # derivative gain
-      output_min: -0.8  # lower output clamp [duty]
-      output_max: 0.8  # upper output clamp [duty]
+      kp_per_normalised: 0.8  # proportional gain [1/n.v.]
+      ki_per_normalised_s: 6  # integral gain [1/(n.v. s)]
+      kd_s_per_normalised: 0  # derivative gain [s/n.v.]
+      output_min: -0.8  # lower output clamp [n.v.; duty for PID alone]
+      output_max: 0.8  # upper output clamp [n.v.; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp_per_normalised: 0.8  # proportional gain
-      ki_per_normalised_s: 8  # integral gain
-      kd_s_per_normalised: 0  # derivative gain
-      output_min: -0.6  # lower output clamp [duty]
-      output_max: 0.6  # upper output clamp [duty]
+      kp_per_normalised: 0.8  # proportional gain [1/n.v.]
+      ki_per_normalised_s: 8  # integral gain [1/(n.v. s)]
+      kd_s_per_normalised: 0  # derivative gain [s/n.v.]
+      output_min: -0.6  # lower output clamp [n.v.; duty for PID alone]
+      output_max: 0.6  # upper output clamp [n.v.; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   trajectory:  # Eq. (13): position error [rad] -> velocity [rad/s]
     boom:
-      kp: 2  # proportional gain
-      ki: 0.1  # integral gain
+      kp: 2  # proportional gain [1/s]
+      ki: 0.1  # integral gain [1/s^2]
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
       output_max: 0.5  # upper output clamp [rad/s]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp: 2  # proportional gain
-      ki: 0.1  # integral gain
+      kp: 2  # proportional gain [1/s]
+      ki: 0.1  # integral gain [1/s^2]
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
       output_max: 0.5  # upper output clamp [rad/s]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp: 2  # proportional gain
-      ki: 0.1  # integral gain
+      kp: 2  # proportional gain [1/s]
+      ki: 0.1  # integral gain [1/s^2]
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
       output_max: 0.5  # upper output clamp [rad/s]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]
-    kp: 5  # proportional gain
-    ki: 0.2  # integral gain
+    kp: 5  # proportional gain [1/s]
+    ki: 0.2  # integral gain [1/s^2]
     kd: 0  # derivative gain
     output_min: -1  # lower output clamp [rad/s]
     output_max: 1  # upper output clamp [rad/s]

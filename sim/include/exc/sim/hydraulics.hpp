@@ -6,7 +6,7 @@
 // its flow is limited by displacement and engine power, and when the valves ask for more than it
 // gives, every valve gets the same fraction (flow sharing).
 //
-// Orifice: Q = K a(x) sqrt(dp), linear below 2 bar. Chambers (plant-parameters.md):
+// Orifice: Q = K a(x) sqrt(dp), linear below 2 bar. Chambers (docs/PLANT.md):
 //   dp_A/dt = beta(p_A) / (V_A0 + A_A (L - L_min)) (Q_A - A_A Ldot - C_leak (p_A - p_B)), likewise B.
 // The damping terms (values and sources: docs/PLANT.md): beta(p) of aerated oil (soft
 // at low pressure), turbulent line losses in series with every valve orifice, laminar leakage

@@ -66,7 +66,7 @@ inline constexpr PublishedRange kBucketCurl{2.2, 4.0, "CAT 323F 3.8 s, Hyundai 2
 inline constexpr PublishedRange kBucketDump{1.5, 2.6, "CAT 323F 2.0 s, Hyundai 2.4 s"};
 /// Boom up time / boom down time (CAT 323F 1.72, Hyundai 1.60).
 inline constexpr PublishedRange kBoomUpDownRatio{1.35, 1.9, "CAT 323F 1.72, Hyundai R300LC-9S 1.60"};
-/// Peak joint speeds at full duty [rad/s] (plant-parameters.md "Typical joint speeds").
+/// Peak joint speeds at full duty [rad/s] (maker figures, docs/PLANT.md).
 inline constexpr PublishedRange kBoomUpSpeed{0.25, 0.6, "about 0.4 rad/s up"};
 inline constexpr PublishedRange kBoomDownSpeed{0.4, 1.0, "about 0.7 rad/s down"};
 inline constexpr PublishedRange kStickSpeed{0.45, 1.1, "0.6-0.85 rad/s"};

@@ -3,9 +3,9 @@
 # calibration found 5.746 m and 2.938 m), sensor mounting angles 0, bucket tip radius 1.47 m.
 # Joint limits in the theta convention of include/exc/core/arm_model.hpp (theta_2 = 180 deg +
 # relative stick angle). Joint speeds and the nominal joint model follow the 20 t class figures
-# of plant-parameters.md; exc-calibrate-arm and exc-fit-joints replace them with measured ones.
+# published (sim/include/exc/sim/plant_family.hpp); exc-calibrate-arm and exc-fit-joints replace them with measured ones.
 #
-# Every key is required and unknown keys are refused; units are in the key names:
+# Unknown keys are refused; which keys are optional: docs/CONFIG.md. Units are in the key names:
 # _deg degrees, _m metres, _s seconds, _rad_s rad/s. Frames and signs: docs/FRAMES.md.
 schema_version: 1  # format of this file
 name: "ze205e"  # short machine id
