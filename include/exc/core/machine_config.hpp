@@ -2,7 +2,8 @@
 // mapping, limits, joint model, gains, safety and PLC settings), loaded from config/machines/*.yaml.
 //
 // File format (schema_version 1, written out in config/machines/ze205e.yaml):
-//   - every key is required and every unknown key is refused, at every nesting level; keys carry
+//   - every required key must be present (docs/CONFIG.md: which are optional, their defaults) and
+//     every unknown key is refused, at every nesting level; keys carry
 //     their unit as a suffix: `_deg` angles in degrees, `_m` metres, `_s` seconds, `_rad_s`
 //     angular rates in rad/s. The structs below hold SI units (radians, metres, seconds).
 //   - polynomial coefficients are lists in ascending powers; omega_m's argument is theta in rad.
@@ -238,7 +239,7 @@ struct VelocityEstimateConfig {
   double accel_noise = 0.5;         ///< process: omega's noise density [rad/s^2 / sqrt(Hz)]
 };
 
-/// Nominal joint models of a 20 t class machine (plant-parameters.md speeds, dead zone 0.2,
+/// Nominal joint models of a 20 t class machine (published speeds, dead zone 0.2,
 /// p_ref 0.6), valid over the default joint limits.
 [[nodiscard]] JointModels nominal_joint_models();
 
@@ -288,6 +289,10 @@ void save_machine_config(const MachineConfig& config, const std::filesystem::pat
 /// Key path of the first field where a and b differ (e.g. "arm.l1_m"), "" when every field is
 /// equal. Polynomials compare degree and coefficients up to the degree.
 [[nodiscard]] std::string first_difference(const MachineConfig& a, const MachineConfig& b);
+
+/// The machine file's key reference (docs/CONFIG.md's table): every key with its type, unit,
+/// range, required or optional, default and who sets it, from the schema itself.
+[[nodiscard]] std::string machine_config_reference();
 
 /// The estimator's settings from a machine file: arm, safety thresholds, and the longest sensor
 /// period (staleness is judged against the slowest sensor). velocity_window keeps its default.
