@@ -140,25 +140,68 @@ void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
   // ---- pressures, in substeps ---------------------------------------------------------------
   // The aerated bulk modulus is taken once per mechanics step (a pow per chamber): over 1 ms the
   // pressure moves it by a few per cent at most, except through cavitation, where it is tiny anyway.
-  std::array<double, kJoints> beta_a{}, beta_b{};
-  for (int j = 0; j < kJoints; ++j) {
-    beta_a[j] = bulk_modulus(hc.bulk_modulus_pa, hc.air_fraction, st_[j].p_a_pa);
-    beta_b[j] = bulk_modulus(hc.bulk_modulus_pa, hc.air_fraction, st_[j].p_b_pa);
-  }
+  // Everything that depends only on the spool, the cylinder length and the bulk modulus (all held
+  // over the substeps) is evaluated here once, with exactly the expressions the substeps used, so
+  // the substeps compute the same numbers with a fraction of the pow, sqrt and divide calls.
   const int n = std::max(cfg_.hydraulic_substeps, 1);
   const double h = dt_s / n;
+  const double tw = hc.hose_relaxation_s;
+  const double h_tw = h / tw;
+  const double p_makeup = hc.tank_pressure_pa - hc.makeup_cracking_pa;
+  const double p_port = hc.relief_pressure_pa * hc.port_relief_ratio;
+  const double sqrt_margin = std::sqrt(hc.ls_margin_pa);
+  struct Held {
+    double a = 0.0;       // valve opening a(x)
+    bool open = false;    // a > 1e-6
+    double r_in = 0.0;    // line resistance on the meter-in side
+    double qmax = 0.0;    // rated meter-in flow in the present direction
+    double scale = 0.0;   // qmax a / sqrt(margin)
+    double k_out = 0.0;   // meter-out orifice with its line
+    double k_reg = 0.0;   // regeneration check with its lines (retract only)
+    double c1a = 0.0, c1b = 0.0, c1a_tw = 0.0, c1b_tw = 0.0;
+    double ka = 0.0, kb = 0.0;
+  };
+  std::array<Held, kJoints> held{};
+  for (int j = 0; j < kJoints; ++j) {
+    const ValveCylinderState& s = st_[j];
+    const CylinderConfig& c = cfg_.cylinders[j];
+    const ValveConfig& v = cfg_.valves[j];
+    Held& k = held[j];
+    k.a = std::pow(std::abs(s.spool), v.opening_exponent);
+    k.open = k.a > 1e-6;
+    k.r_in = s.spool > 0.0 ? r_line_a_[j] : r_line_b_[j];
+    k.qmax = s.spool > 0.0 ? v.flow_extend_m3_s : v.flow_retract_m3_s;
+    k.scale = k.qmax * k.a / sqrt_margin;
+    if (s.spool > 0.0 && k.open) {
+      k.k_out = with_line(k_out_ext_[j] * k.a, r_line_b_[j]);
+    } else if (s.spool < 0.0 && k.open) {
+      k.k_out = with_line(k_out_ret_[j] * k.a, r_line_a_[j]);
+      if (v.regeneration > 0.0)
+        k.k_reg = with_line(v.regeneration * k_out_ret_[j] * k.a, r_line_a_[j] + r_line_b_[j]);
+    }
+    const double len = std::clamp(length_m[j], c.length_min_m, c.length_max_m);
+    const double va = c.dead_volume_m3 + area_a_[j] * (len - c.length_min_m);
+    const double vb = c.dead_volume_m3 + area_b_[j] * (c.length_max_m - len);
+    k.c1a = hc.hose_viscoelastic_fraction * va / hc.bulk_modulus_pa;
+    k.c1b = hc.hose_viscoelastic_fraction * vb / hc.bulk_modulus_pa;
+    k.c1a_tw = k.c1a / tw;
+    k.c1b_tw = k.c1b / tw;
+    // beta(p) <= beta_high and the fraction <= 0.5, so the instantaneous compliance stays >= half.
+    const double beta_a = bulk_modulus(hc.bulk_modulus_pa, hc.air_fraction, s.p_a_pa);
+    const double beta_b = bulk_modulus(hc.bulk_modulus_pa, hc.air_fraction, s.p_b_pa);
+    k.ka = 1.0 / (va / beta_a - k.c1a);
+    k.kb = 1.0 / (vb / beta_b - k.c1b);
+  }
   for (int sub = 0; sub < n; ++sub) {
     // Pump pressure follows the highest meter-in chamber pressure plus the LS margin.
     double p_ls = 0.0;
     bool any = false;
-    std::array<double, kJoints> a{};
     for (int j = 0; j < kJoints; ++j) {
       const ValveCylinderState& s = st_[j];
-      a[j] = std::pow(std::abs(s.spool), cfg_.valves[j].opening_exponent);
-      if (a[j] > 1e-6) {
+      if (held[j].open) {
         any = true;
         // The LS signal is the work-port pressure at the valve: the cylinder's plus the line drop.
-        const double r = s.spool > 0.0 ? r_line_a_[j] : r_line_b_[j];
+        const double r = held[j].r_in;
         p_ls = std::max(p_ls, (s.spool > 0.0 ? s.p_a_pa : s.p_b_pa) + r * s.q_in_m3_s * s.q_in_m3_s);
       }
     }
@@ -181,15 +224,14 @@ void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
     double q_sum = 0.0;
     for (int j = 0; j < kJoints; ++j) {
       const ValveCylinderState& s = st_[j];
-      if (a[j] <= 1e-6) continue;
-      const ValveConfig& v = cfg_.valves[j];
-      const double qmax = s.spool > 0.0 ? v.flow_extend_m3_s : v.flow_retract_m3_s;
-      const double r = s.spool > 0.0 ? r_line_a_[j] : r_line_b_[j];
+      const Held& k = held[j];
+      if (k.a <= 1e-6) continue;
+      const double r = k.r_in;
       const double p_in = s.spool > 0.0 ? s.p_a_pa : s.p_b_pa;
       const double dp = std::min(p_pump_ - p_in - r * s.q_in_m3_s * s.q_in_m3_s, hc.ls_margin_pa);
       double slope = 0.0;
       const double root = orifice(dp, slope);
-      const double scale = qmax * a[j] / std::sqrt(hc.ls_margin_pa);
+      const double scale = k.scale;
       // A real compensator droops: its flow falls slightly with load pressure. That flow-pressure
       // coefficient is also what damps the hydraulic resonance of the arm.
       const double droop = 1.0 - kCompensatorDroop * std::clamp(p_in / hc.relief_pressure_pa, 0.0, 1.0);
@@ -207,11 +249,9 @@ void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
       ValveCylinderState& s = st_[j];
       const CylinderConfig& c = cfg_.cylinders[j];
       const ValveConfig& v = cfg_.valves[j];
+      const Held& k = held[j];
       const double aa = area_a_[j], ab = area_b_[j];
-      const double len = std::clamp(length_m[j], c.length_min_m, c.length_max_m);
       const double vel = velocity_m_s[j];
-      const double va = c.dead_volume_m3 + aa * (len - c.length_min_m);
-      const double vb = c.dead_volume_m3 + ab * (c.length_max_m - len);
       const double leak = c.leakage_m3_s_pa * (s.p_a_pa - s.p_b_pa);
 
       // Net flow into each chamber f(p) and its derivative df/dp (for the implicit step).
@@ -220,21 +260,18 @@ void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
       const double q_in = q_demand[j] * share_;
       const double dq_in = dq_demand[j] * share_;
       double slope = 0.0;
-      if (s.spool > 0.0 && a[j] > 1e-6) {  // P -> A, B -> T
+      if (s.spool > 0.0 && k.open) {  // P -> A, B -> T
         fa += q_in, dfa += dq_in;
-        const double k = with_line(k_out_ext_[j] * a[j], r_line_b_[j]);
-        const double q_out = k * orifice(s.p_b_pa - hc.tank_pressure_pa, slope);
-        fb -= q_out, dfb -= k * slope;
-      } else if (s.spool < 0.0 && a[j] > 1e-6) {  // P -> B, A -> T
+        const double q_out = k.k_out * orifice(s.p_b_pa - hc.tank_pressure_pa, slope);
+        fb -= q_out, dfb -= k.k_out * slope;
+      } else if (s.spool < 0.0 && k.open) {  // P -> B, A -> T
         fb += q_in, dfb += dq_in;
-        const double k = with_line(k_out_ret_[j] * a[j], r_line_a_[j]);
-        const double q_out = k * orifice(s.p_a_pa - hc.tank_pressure_pa, slope);
-        fa -= q_out, dfa -= k * slope;
+        const double q_out = k.k_out * orifice(s.p_a_pa - hc.tank_pressure_pa, slope);
+        fa -= q_out, dfa -= k.k_out * slope;
         if (v.regeneration > 0.0) {
           // Regeneration check valve A -> B: opens only while the bore side is the higher.
-          const double kr = with_line(v.regeneration * k_out_ret_[j] * a[j], r_line_a_[j] + r_line_b_[j]);
-          const double q_r = kr * orifice(s.p_a_pa - s.p_b_pa, slope);
-          fa -= q_r, dfa -= kr * slope;
+          const double q_r = k.k_reg * orifice(s.p_a_pa - s.p_b_pa, slope);
+          fa -= q_r, dfa -= k.k_reg * slope;
           fb += q_r;
         }
       }
@@ -251,8 +288,6 @@ void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
       // Port relief: chamber -> tank above its cracking pressure, linear over its override.
       // Seat leakage of both: laminar, chamber -> tank. All enter the implicit step with their
       // slopes, so a wide-open valve on a small chamber stays stable.
-      const double p_makeup = hc.tank_pressure_pa - hc.makeup_cracking_pa;
-      const double p_port = hc.relief_pressure_pa * hc.port_relief_ratio;
       const double cs = hc.port_valve_leakage_m3_s_pa;
       fa -= cs * (s.p_a_pa - hc.tank_pressure_pa), dfa -= cs;
       fb -= cs * (s.p_b_pa - hc.tank_pressure_pa), dfb -= cs;
@@ -264,13 +299,9 @@ void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
       // Hose walls (standard linear solid): the delayed compliance c1 = fraction x V / beta_high
       // takes the flow c1 (p - p_wall) / tau while p_wall relaxes toward p; the instantaneous rest,
       // V / beta(p) - c1, sets how fast p moves. Statically the chamber is as stiff as before.
-      const double tw = hc.hose_relaxation_s;
-      const double c1a = hc.hose_viscoelastic_fraction * va / hc.bulk_modulus_pa;
-      const double c1b = hc.hose_viscoelastic_fraction * vb / hc.bulk_modulus_pa;
-      fa -= c1a * (s.p_a_pa - s.p_wall_a_pa) / tw, dfa -= c1a / tw;
-      fb -= c1b * (s.p_b_pa - s.p_wall_b_pa) / tw, dfb -= c1b / tw;
-      // beta(p) <= beta_high and the fraction <= 0.5, so the instantaneous compliance stays >= half.
-      const double ka = 1.0 / (va / beta_a[j] - c1a), kb = 1.0 / (vb / beta_b[j] - c1b);
+      fa -= k.c1a * (s.p_a_pa - s.p_wall_a_pa) / tw, dfa -= k.c1a_tw;
+      fb -= k.c1b * (s.p_b_pa - s.p_wall_b_pa) / tw, dfb -= k.c1b_tw;
+      const double ka = k.ka, kb = k.kb;
       // Linearly implicit Euler: p' = p + h k f / (1 - h k df/dp), df/dp <= 0.
       s.p_a_pa += h * ka * fa / (1.0 - h * ka * std::min(dfa, 0.0));
       s.p_b_pa += h * kb * fb / (1.0 - h * kb * std::min(dfb, 0.0));
@@ -279,8 +310,8 @@ void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
       s.p_a_pa = std::max(s.p_a_pa, 0.0);
       s.p_b_pa = std::max(s.p_b_pa, 0.0);
       // The walls relax toward the new pressure (implicit: stable for any h / tau).
-      s.p_wall_a_pa = (s.p_wall_a_pa + h / tw * s.p_a_pa) / (1.0 + h / tw);
-      s.p_wall_b_pa = (s.p_wall_b_pa + h / tw * s.p_b_pa) / (1.0 + h / tw);
+      s.p_wall_a_pa = (s.p_wall_a_pa + h_tw * s.p_a_pa) / (1.0 + h_tw);
+      s.p_wall_b_pa = (s.p_wall_b_pa + h_tw * s.p_b_pa) / (1.0 + h_tw);
     }
   }
 

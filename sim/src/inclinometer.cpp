@@ -11,7 +11,11 @@ namespace {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
+// remainder(a, 2 pi) is a itself for |a| <= pi (the quotient rounds to 0; at exactly pi the tie
+// goes to the even quotient 0), so the libm call, ~40 % of the fused filter's time, is only made
+// for angles outside that range: the same bits, at a compare's cost for the usual small angles.
 double wrap(double a) noexcept {
+  if (std::abs(a) <= std::numbers::pi) return a;
   return std::remainder(a, kTwoPi);
 }
 
@@ -59,6 +63,20 @@ double Inclinometer::filtered_angle_rad() const noexcept {
   return in_plane + sensor_.bias_rad;
 }
 
+void Inclinometer::refresh_constants(double dt_s) noexcept {
+  // Exactly the expressions the filters used to evaluate every step; they depend on the step
+  // length only, and the plant's step is fixed, so they are evaluated once.
+  k_.dt_s = dt_s;
+  k_.rho = std::exp(-dt_s / common_.gyro_bias_tau_s);
+  k_.gm_drive = common_.gyro_bias_instability_rad_s * std::sqrt(1.0 - k_.rho * k_.rho);
+  k_.rate_sigma = common_.gyro_arw_rad_rts / std::sqrt(dt_s);
+  k_.acc_sigma = common_.accel_noise_mps2_rthz * std::sqrt(0.5 / dt_s);
+  k_.lpf_a = lpf_gain(common_.lpf_hz, dt_s);
+  k_.lpf_b = lpf_gain(common_.output_lpf_hz, dt_s);
+  k_.kp = kTwoPi * common_.crossover_hz;
+  k_.ki = k_.kp / common_.bias_estimator_tau_s;
+}
+
 void Inclinometer::step_accelerometer(double dt_s, const std::array<double, 3>& specific_force,
                                       const std::array<double, 3>& static_force) noexcept {
   // No gyro. dynamic_compensation > 0 stands in for a fusion that removes that fraction of the
@@ -66,7 +84,8 @@ void Inclinometer::step_accelerometer(double dt_s, const std::array<double, 3>& 
   // pre-issue-9 model, kept to reproduce its figures.
   const double keep = 1.0 - common_.dynamic_compensation;
   // First-order low-pass on the specific force, as the sensor's DSP does at ~1 kHz.
-  const double a = lpf_gain(common_.lpf_hz, dt_s);
+  if (dt_s != k_.dt_s) refresh_constants(dt_s);
+  const double a = k_.lpf_a;
   for (int k = 0; k < 3; ++k) {
     const double f = static_force[k] + keep * (specific_force[k] - static_force[k]);
     f_[k] += a * (f - f_[k]);
@@ -86,9 +105,10 @@ void Inclinometer::step_fused(double dt_s, const std::array<double, 3>& specific
   // 2. Gyro: rate + turn-on bias + bias instability (first-order Gauss-Markov, stationary RMS
   //    gyro_bias_instability, correlation time gyro_bias_tau) + white rate noise whose integral is
   //    the angle random walk (sigma per sample = ARW / sqrt(dt)).
-  const double rho = std::exp(-dt_s / common_.gyro_bias_tau_s);
-  const double gm_drive = common_.gyro_bias_instability_rad_s * std::sqrt(1.0 - rho * rho);
-  const double rate_sigma = common_.gyro_arw_rad_rts / std::sqrt(dt_s);
+  if (dt_s != k_.dt_s) refresh_constants(dt_s);
+  const double rho = k_.rho;
+  const double gm_drive = k_.gm_drive;
+  const double rate_sigma = k_.rate_sigma;
   std::array<double, 3> gyro{};
   for (int k = 0; k < 3; ++k) {
     gm_[k] = rho * gm_[k] + gm_drive * rng_.gaussian();
@@ -97,8 +117,8 @@ void Inclinometer::step_fused(double dt_s, const std::array<double, 3>& specific
 
   // 3. Accelerometer: specific force + white noise (one-sided density n over the Nyquist band:
   //    sigma = n sqrt(fs / 2)), through the DSP's anti-alias low-pass.
-  const double acc_sigma = common_.accel_noise_mps2_rthz * std::sqrt(0.5 / dt_s);
-  const double a = lpf_gain(common_.lpf_hz, dt_s);
+  const double acc_sigma = k_.acc_sigma;
+  const double a = k_.lpf_a;
   for (int k = 0; k < 3; ++k) f_[k] += a * (specific_force[k] + acc_sigma * rng_.gaussian() - f_[k]);
   const std::array<double, 2> acc_angle{std::atan2(f_[0], f_[2]), std::atan2(f_[1], f_[2])};
 
@@ -113,8 +133,8 @@ void Inclinometer::step_fused(double dt_s, const std::array<double, 3>& specific
   //    Accelerations that keep |f| ~ g (centripetal at constant speed, slow ones) still leak in.
   //    And the correction is clamped (innovation_limit): an accelerometer angle far from the
   //    gyro's is an acceleration, and may move the estimate only slowly.
-  const double kp = kTwoPi * common_.crossover_hz;
-  const double ki = kp / common_.bias_estimator_tau_s;
+  const double kp = k_.kp;
+  const double ki = k_.ki;
   constexpr double kG = 9.80665;
   const double excess = std::abs(std::sqrt(f_[0] * f_[0] + f_[1] * f_[1] + f_[2] * f_[2]) - kG) / kG;
   const double weight =
@@ -129,7 +149,7 @@ void Inclinometer::step_fused(double dt_s, const std::array<double, 3>& specific
   }
 
   // 5. The sensor's own output filter on angles and rates (yaw rate: turn-on bias removed only).
-  const double b = lpf_gain(common_.output_lpf_hz, dt_s);
+  const double b = k_.lpf_b;
   // Wrapped like est_: a real sensor reports its angle in [-180, 180] deg, and an unwrapped
   // output past +252 deg (a bucket sensor whose range spans the seam) would be sent as an SSI2
   // error code (found by exc-bench soak: the bucket faulted ~8 times a second).

@@ -31,6 +31,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 
 #include "exc/can/can_frame.hpp"
 #include "exc/sim/plant_config.hpp"
@@ -85,6 +86,16 @@ class Inclinometer {
                   const std::array<double, 3>& static_force) noexcept;
   void step_accelerometer(double dt_s, const std::array<double, 3>& specific_force,
                           const std::array<double, 3>& static_force) noexcept;
+  void refresh_constants(double dt_s) noexcept;
+
+  /// The filters' coefficients for one step length (dt_s: the step they were computed for; NaN
+  /// until the first step, so the first call computes them).
+  struct StepConstants {
+    double dt_s = std::numeric_limits<double>::quiet_NaN();
+    double rho = 0.0, gm_drive = 0.0, rate_sigma = 0.0, acc_sigma = 0.0;
+    double lpf_a = 0.0, lpf_b = 0.0, kp = 0.0, ki = 0.0;
+  };
+  StepConstants k_{};
 
   SensorConfig sensor_;
   InclinometerConfig common_;
