@@ -164,6 +164,8 @@ Soil::Soil(const SoilConfig& config, double boom_foot_world_z_m) : cfg_(config) 
   datum_z_ = *std::min_element(initial_.begin(), initial_.end()) - 1.0;
   bank_ = initial_;
   loose_.assign(n, 0.0);
+  pair_moved_.assign(n, 0);
+  repose_slope_ = std::tan(cfg_.repose_angle_rad);
 }
 
 void Soil::reset() noexcept {
@@ -222,7 +224,7 @@ void Soil::deposit(double x_m, double kg, int wall_cell, int wall_dir) noexcept 
   int ic = std::clamp(cell_of(xp), 0, n - 1);
   if (wall_dir != 0 && (ic - wall_cell) * wall_dir <= 0) ic = std::clamp(wall_cell + wall_dir, 0, n - 1);
   const double area = kg / (loose_density_ * cfg_.bucket_width_m);  // m^2 in the arm plane
-  const double slope = std::tan(cfg_.repose_angle_rad);
+  const double slope = repose_slope_;
   auto add_at = [&](int i, double h) {
     if (wall_dir != 0 && (i - wall_cell) * wall_dir <= 0) return 0.0;
     return std::max(0.0, h - std::abs(x0_ + dx_ * i - xp) * slope - cell_surface_z(i));
@@ -272,28 +274,46 @@ void Soil::settle(int wall_cell) noexcept {
   // the excess at a time (the pair's mean), at most a few sweeps per step over the cells touched.
   if (dirty_hi_ < dirty_lo_) return;
   const int n = cells();
-  const double lim = std::tan(cfg_.repose_angle_rad) * dx_;
+  const double lim = repose_slope_ * dx_;
   int lo = std::max(0, dirty_lo_ - 1), hi = std::min(n - 1, dirty_hi_ + 1);
   bool moved = false;
+  // A pair whose two cells have not changed since it last moved nothing moves nothing again, so
+  // after the first sweep only the pairs next to a move are evaluated: pair i is stale when it
+  // moved itself or its right neighbour moved in the previous sweep (after i was visited), or its
+  // left neighbour moved in this one (before). The rest would compute m = 0; skipping them gives
+  // the same cells bit for bit at a fraction of the cost on a long dirty range.
+  // pair_moved_[i] holds bit 1 << (sweep % 2) when pair (i, i + 1) moved in that sweep.
+  int prev_lo = 0, prev_hi = -1;  // the pairs the previous sweep visited: [prev_lo, prev_hi)
   for (int sweep = 0; sweep < 4; ++sweep) {
     moved = false;
+    const std::uint8_t cur = (sweep % 2) != 0 ? 2 : 1, prev = cur ^ 3;
+    bool left_moved = false;
+    const int start_lo = lo;
     for (int i = lo; i < hi; ++i) {
-      if (wall_cell >= 0 && (i == wall_cell || i + 1 == wall_cell)) continue;
       const auto a = static_cast<std::size_t>(i), b = a + 1;
-      const double diff = cell_surface_z(i) - cell_surface_z(i + 1);
-      double m = 0.0;
-      if (diff > lim + 1e-12)
-        m = std::min(0.5 * (diff - lim), loose_[a]);
-      else if (-diff > lim + 1e-12)
-        m = -std::min(0.5 * (-diff - lim), loose_[b]);
-      if (m != 0.0) {
-        loose_[a] -= m;
-        loose_[b] += m;
-        moved = true;
-        if (i == lo) lo = std::max(0, lo - 1);
-        if (i + 1 == hi) hi = std::min(n - 1, hi + 1);
+      const bool stale = sweep == 0 || i < prev_lo || i >= prev_hi || left_moved ||
+                         ((pair_moved_[a] | pair_moved_[b]) & prev) != 0;
+      bool moved_here = false;
+      if (stale && !(wall_cell >= 0 && (i == wall_cell || i + 1 == wall_cell))) {
+        const double diff = cell_surface_z(i) - cell_surface_z(i + 1);
+        double m = 0.0;
+        if (diff > lim + 1e-12)
+          m = std::min(0.5 * (diff - lim), loose_[a]);
+        else if (-diff > lim + 1e-12)
+          m = -std::min(0.5 * (-diff - lim), loose_[b]);
+        if (m != 0.0) {
+          loose_[a] -= m;
+          loose_[b] += m;
+          moved = true;
+          moved_here = true;
+          if (i == lo) lo = std::max(0, lo - 1);
+          if (i + 1 == hi) hi = std::min(n - 1, hi + 1);
+        }
       }
+      pair_moved_[a] = static_cast<std::uint8_t>((pair_moved_[a] & prev) | (moved_here ? cur : 0));
+      left_moved = moved_here;
     }
+    prev_lo = start_lo, prev_hi = hi;
     if (!moved) break;
   }
   if (moved) {

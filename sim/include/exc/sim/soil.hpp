@@ -180,6 +180,8 @@ class Soil {
   std::vector<double> initial_;
   std::vector<double> bank_;
   std::vector<double> loose_;
+  std::vector<std::uint8_t> pair_moved_;  ///< settle(): which pairs moved in its last two sweeps
+  double repose_slope_ = 0.0;             ///< tan(repose angle)
   double load_kg_ = 0.0;
   double off_strip_kg_ = 0.0;
   double prev_x_ = 0.0;
