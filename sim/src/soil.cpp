@@ -164,7 +164,8 @@ Soil::Soil(const SoilConfig& config, double boom_foot_world_z_m) : cfg_(config) 
   datum_z_ = *std::min_element(initial_.begin(), initial_.end()) - 1.0;
   bank_ = initial_;
   loose_.assign(n, 0.0);
-  pair_moved_.assign(n, 0);
+  move_a_.assign(n, 0);
+  move_b_.assign(n, 0);
   repose_slope_ = std::tan(cfg_.repose_angle_rad);
 }
 
@@ -277,44 +278,55 @@ void Soil::settle(int wall_cell) noexcept {
   const double lim = repose_slope_ * dx_;
   int lo = std::max(0, dirty_lo_ - 1), hi = std::min(n - 1, dirty_hi_ + 1);
   bool moved = false;
-  // A pair whose two cells have not changed since it last moved nothing moves nothing again, so
-  // after the first sweep only the pairs next to a move are evaluated: pair i is stale when it
-  // moved itself or its right neighbour moved in the previous sweep (after i was visited), or its
-  // left neighbour moved in this one (before). The rest would compute m = 0; skipping them gives
-  // the same cells bit for bit at a fraction of the cost on a long dirty range.
-  // pair_moved_[i] holds bit 1 << (sweep % 2) when pair (i, i + 1) moved in that sweep.
-  int prev_lo = 0, prev_hi = -1;  // the pairs the previous sweep visited: [prev_lo, prev_hi)
-  for (int sweep = 0; sweep < 4; ++sweep) {
+  // One pair (i, i + 1), in sweep order; records i when it moves.
+  auto relax = [&](int i, int* moves, int& count) __attribute__((always_inline)) {
+    if (wall_cell >= 0 && (i == wall_cell || i + 1 == wall_cell)) return false;
+    const auto a = static_cast<std::size_t>(i), b = a + 1;
+    const double diff = cell_surface_z(i) - cell_surface_z(i + 1);
+    double m = 0.0;
+    if (diff > lim + 1e-12)
+      m = std::min(0.5 * (diff - lim), loose_[a]);
+    else if (-diff > lim + 1e-12)
+      m = -std::min(0.5 * (-diff - lim), loose_[b]);
+    if (m == 0.0) return false;
+    loose_[a] -= m;
+    loose_[b] += m;
+    moved = true;
+    if (i == lo) lo = std::max(0, lo - 1);
+    if (i + 1 == hi) hi = std::min(n - 1, hi + 1);
+    moves[count++] = i;
+    return true;
+  };
+  // The first sweep visits every pair of the range. A pair whose two cells have not changed since
+  // it last moved nothing moves nothing again, so the later sweeps visit only the pairs a move can
+  // have unsettled, in the same order: j - 1 and j for each pair j that moved in the previous
+  // sweep (j's cells changed after j - 1 was visited), i + 1 after pair i moves in this sweep,
+  // and the pair the range grew by at its low end. The pairs left out would compute m = 0, so the
+  // cells come out bit for bit as with full sweeps, at a fraction of the cost on a long range.
+  int* prev = move_a_.data();
+  int* next = move_b_.data();
+  int n_prev = 0;
+  int prev_lo = lo;
+  for (int i = lo; i < hi; ++i) relax(i, prev, n_prev);
+  for (int sweep = 1; sweep < 4 && moved; ++sweep) {
     moved = false;
-    const std::uint8_t cur = (sweep % 2) != 0 ? 2 : 1, prev = cur ^ 3;
-    bool left_moved = false;
+    int n_next = 0;
+    int last = lo - 1;  // the last pair visited in this sweep
+    int k = 0;          // into prev
+    int pending = lo < prev_lo ? lo : n;  // next pair a move of this sweep (or the growth) asks for
     const int start_lo = lo;
-    for (int i = lo; i < hi; ++i) {
-      const auto a = static_cast<std::size_t>(i), b = a + 1;
-      const bool stale = sweep == 0 || i < prev_lo || i >= prev_hi || left_moved ||
-                         ((pair_moved_[a] | pair_moved_[b]) & prev) != 0;
-      bool moved_here = false;
-      if (stale && !(wall_cell >= 0 && (i == wall_cell || i + 1 == wall_cell))) {
-        const double diff = cell_surface_z(i) - cell_surface_z(i + 1);
-        double m = 0.0;
-        if (diff > lim + 1e-12)
-          m = std::min(0.5 * (diff - lim), loose_[a]);
-        else if (-diff > lim + 1e-12)
-          m = -std::min(0.5 * (-diff - lim), loose_[b]);
-        if (m != 0.0) {
-          loose_[a] -= m;
-          loose_[b] += m;
-          moved = true;
-          moved_here = true;
-          if (i == lo) lo = std::max(0, lo - 1);
-          if (i + 1 == hi) hi = std::min(n - 1, hi + 1);
-        }
-      }
-      pair_moved_[a] = static_cast<std::uint8_t>((pair_moved_[a] & prev) | (moved_here ? cur : 0));
-      left_moved = moved_here;
+    for (;;) {
+      while (k < n_prev && prev[k] <= last) ++k;
+      int cand = pending;
+      if (k < n_prev) cand = std::min(cand, std::max(prev[k] - 1, last + 1));
+      if (cand >= hi) break;
+      pending = n;
+      if (relax(cand, next, n_next)) pending = cand + 1;
+      last = cand;
     }
-    prev_lo = start_lo, prev_hi = hi;
-    if (!moved) break;
+    prev_lo = start_lo;
+    std::swap(prev, next);
+    n_prev = n_next;
   }
   if (moved) {
     dirty_lo_ = lo, dirty_hi_ = hi;

@@ -19,7 +19,6 @@
 #pragma once
 
 #include <array>
-#include <cstdint>
 #include <vector>
 
 #include "exc/sim/plant_config.hpp"
@@ -180,8 +179,9 @@ class Soil {
   std::vector<double> initial_;
   std::vector<double> bank_;
   std::vector<double> loose_;
-  std::vector<std::uint8_t> pair_moved_;  ///< settle(): which pairs moved in its last two sweeps
-  double repose_slope_ = 0.0;             ///< tan(repose angle)
+  std::vector<int> move_a_;   ///< settle(): the pairs that moved in one sweep (ascending)
+  std::vector<int> move_b_;   ///< and in the next
+  double repose_slope_ = 0.0;  ///< tan(repose angle)
   double load_kg_ = 0.0;
   double off_strip_kg_ = 0.0;
   double prev_x_ = 0.0;
