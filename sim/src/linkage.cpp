@@ -41,10 +41,10 @@ Frames frames(const GeometryConfig& geo, const std::array<double, kJoints>& q) {
 
 // Four-bar closure in the stick frame: J at distance rocker from K and coupler from L, on the
 // left of K -> L. Returns false when the circles do not meet.
-bool rocker_pin(const GeometryConfig& g, double q3, Vec2& j_stick, Vec2& l_stick) {
+// `link_local` is G -> L in the bucket frame (bucket_link_local()).
+bool rocker_pin(const GeometryConfig& g, Vec2 link_local, double q3, Vec2& j_stick, Vec2& l_stick) {
   const Vec2 gpin{g.stick_length_m, 0.0};
-  l_stick = add(gpin, rot(q3, {g.bucket_link_radius_m * std::cos(g.bucket_link_angle_rad),
-                               g.bucket_link_radius_m * std::sin(g.bucket_link_angle_rad)}));
+  l_stick = add(gpin, rot(q3, link_local));
   const Vec2 dv = sub(l_stick, g.rocker_pivot_m);
   const double dd = norm(dv);
   if (dd < 1e-9) return false;
@@ -58,7 +58,16 @@ bool rocker_pin(const GeometryConfig& g, double q3, Vec2& j_stick, Vec2& l_stick
   return true;
 }
 
+bool rocker_pin(const GeometryConfig& g, double q3, Vec2& j_stick, Vec2& l_stick) {
+  return rocker_pin(g, bucket_link_local(g), q3, j_stick, l_stick);
+}
+
 }  // namespace
+
+Vec2 bucket_link_local(const GeometryConfig& g) noexcept {
+  return {g.bucket_link_radius_m * std::cos(g.bucket_link_angle_rad),
+          g.bucket_link_radius_m * std::sin(g.bucket_link_angle_rad)};
+}
 
 double theta_to_q(int joint, double theta) noexcept {
   switch (joint) {
@@ -102,7 +111,7 @@ ArmPins arm_pins(const GeometryConfig& g, const std::array<double, kJoints>& q) 
   return p;
 }
 
-bool cylinder_length(const GeometryConfig& g, int joint, double q, double& length_m) noexcept {
+bool cylinder_length(const GeometryConfig& g, Vec2 link_local, int joint, double q, double& length_m) noexcept {
   switch (joint) {
     case kBoom:
       length_m = norm(sub(rot(q, g.boom_cyl_rod_m), g.boom_cyl_base_m));
@@ -115,19 +124,28 @@ bool cylinder_length(const GeometryConfig& g, int joint, double q, double& lengt
     }
     default: {
       Vec2 j{}, l{};
-      if (!rocker_pin(g, q, j, l)) return false;
+      if (!rocker_pin(g, link_local, q, j, l)) return false;
       length_m = norm(sub(j, g.bucket_cyl_base_m));
       return true;
     }
   }
 }
 
-bool cylinder_moment_arm(const GeometryConfig& g, int joint, double q, double& dl_dq) noexcept {
+bool cylinder_length(const GeometryConfig& g, int joint, double q, double& length_m) noexcept {
+  return cylinder_length(g, bucket_link_local(g), joint, q, length_m);
+}
+
+bool cylinder_moment_arm(const GeometryConfig& g, Vec2 link_local, int joint, double q, double& dl_dq) noexcept {
   constexpr double h = 1e-6;
   double lp = 0.0, lm = 0.0;
-  if (!cylinder_length(g, joint, q + h, lp) || !cylinder_length(g, joint, q - h, lm)) return false;
+  if (!cylinder_length(g, link_local, joint, q + h, lp) || !cylinder_length(g, link_local, joint, q - h, lm))
+    return false;
   dl_dq = (lp - lm) / (2.0 * h);
   return true;
+}
+
+bool cylinder_moment_arm(const GeometryConfig& g, int joint, double q, double& dl_dq) noexcept {
+  return cylinder_moment_arm(g, bucket_link_local(g), joint, q, dl_dq);
 }
 
 bool compute_stroke_limits(const PlantConfig& c, JointRanges& out, std::string& why) {

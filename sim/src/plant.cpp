@@ -135,6 +135,7 @@ std::string generate_mjcf(const PlantConfig& c, const JointRanges& r) {
 Plant::Plant(PlantConfig config)
     : cfg_(std::move(config)), ranges_(checked_ranges(cfg_)), hyd_(cfg_, ranges_) {
   mjcf_ = generate_mjcf(cfg_, ranges_);
+  link_local_ = bucket_link_local(cfg_.geometry);
 
   // Load from memory through a virtual file system (mjVFS is ~2 MB: keep it on the heap).
   auto vfs = std::make_unique<mjVFS>();
@@ -182,7 +183,8 @@ void Plant::cylinder_kinematics(std::array<double, kJoints>& len, std::array<dou
   for (int j = 0; j < kJoints; ++j) {
     const double q = d_->qpos[j];
     double l = 0.0, a = 0.0;
-    if (!cylinder_length(cfg_.geometry, j, q, l) || !cylinder_moment_arm(cfg_.geometry, j, q, a)) {
+    if (!cylinder_length(cfg_.geometry, link_local_, j, q, l) ||
+        !cylinder_moment_arm(cfg_.geometry, link_local_, j, q, a)) {
       // The range check at load time guarantees closure inside the stroke; outside it (joint-
       // limit overshoot by a hair) keep the stroke end.
       l = j == kBucket ? cfg_.cylinders[j].length_min_m : l;

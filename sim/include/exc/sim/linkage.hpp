@@ -42,6 +42,15 @@ struct ArmPins {
 /// dL/dq by central differences [m/rad]: the moment arm of the cylinder about its joint.
 [[nodiscard]] bool cylinder_moment_arm(const GeometryConfig& g, int joint, double q, double& dl_dq) noexcept;
 
+/// G -> L (the bucket's link pin) in the bucket frame: the constant the four-bar closure rotates
+/// by q3. The overloads below that take it let a caller that evaluates the linkage every step
+/// (the plant) compute its cos and sin once; they give the same bits as the ones without.
+[[nodiscard]] Vec2 bucket_link_local(const GeometryConfig& g) noexcept;
+[[nodiscard]] bool cylinder_length(const GeometryConfig& g, Vec2 bucket_link_local, int joint, double q,
+                                   double& length_m) noexcept;
+[[nodiscard]] bool cylinder_moment_arm(const GeometryConfig& g, Vec2 bucket_link_local, int joint, double q,
+                                       double& dl_dq) noexcept;
+
 /// Solves for the hinge angles where each cylinder reaches length_min / length_max. Fails (with a
 /// reason) when a stroke end is unreachable or the length is not monotonic over the stroke.
 [[nodiscard]] bool compute_stroke_limits(const PlantConfig& c, JointRanges& out, std::string& why);

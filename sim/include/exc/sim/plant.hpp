@@ -149,6 +149,7 @@ class Plant {
   std::array<double, 3> bucket_ipos_{};
   double bucket_inertia_ = 0.0;
   double applied_load_kg_ = -1.0;  ///< load last written into the model
+  Vec2 link_local_{};              ///< bucket_link_local(geometry), once
 };
 
 }  // namespace exc::sim
