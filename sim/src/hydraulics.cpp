@@ -151,13 +151,13 @@ void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
   const double p_port = hc.relief_pressure_pa * hc.port_relief_ratio;
   const double sqrt_margin = std::sqrt(hc.ls_margin_pa);
   struct Held {
-    double a = 0.0;       // valve opening a(x)
-    bool open = false;    // a > 1e-6
-    double r_in = 0.0;    // line resistance on the meter-in side
-    double qmax = 0.0;    // rated meter-in flow in the present direction
-    double scale = 0.0;   // qmax a / sqrt(margin)
-    double k_out = 0.0;   // meter-out orifice with its line
-    double k_reg = 0.0;   // regeneration check with its lines (retract only)
+    double a = 0.0;      // valve opening a(x)
+    bool open = false;   // a > 1e-6
+    double r_in = 0.0;   // line resistance on the meter-in side
+    double qmax = 0.0;   // rated meter-in flow in the present direction
+    double scale = 0.0;  // qmax a / sqrt(margin)
+    double k_out = 0.0;  // meter-out orifice with its line
+    double k_reg = 0.0;  // regeneration check with its lines (retract only)
     double c1a = 0.0, c1b = 0.0, c1a_tw = 0.0, c1b_tw = 0.0;
     double ka = 0.0, kb = 0.0;
   };

@@ -111,7 +111,8 @@ ArmPins arm_pins(const GeometryConfig& g, const std::array<double, kJoints>& q) 
   return p;
 }
 
-bool cylinder_length(const GeometryConfig& g, Vec2 link_local, int joint, double q, double& length_m) noexcept {
+bool cylinder_length(const GeometryConfig& g, Vec2 link_local, int joint, double q,
+                     double& length_m) noexcept {
   switch (joint) {
     case kBoom:
       length_m = norm(sub(rot(q, g.boom_cyl_rod_m), g.boom_cyl_base_m));
@@ -135,7 +136,8 @@ bool cylinder_length(const GeometryConfig& g, int joint, double q, double& lengt
   return cylinder_length(g, bucket_link_local(g), joint, q, length_m);
 }
 
-bool cylinder_moment_arm(const GeometryConfig& g, Vec2 link_local, int joint, double q, double& dl_dq) noexcept {
+bool cylinder_moment_arm(const GeometryConfig& g, Vec2 link_local, int joint, double q,
+                         double& dl_dq) noexcept {
   constexpr double h = 1e-6;
   double lp = 0.0, lm = 0.0;
   if (!cylinder_length(g, link_local, joint, q + h, lp) || !cylinder_length(g, link_local, joint, q - h, lm))

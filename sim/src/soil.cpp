@@ -311,8 +311,8 @@ void Soil::settle(int wall_cell) noexcept {
   for (int sweep = 1; sweep < 4 && moved; ++sweep) {
     moved = false;
     int n_next = 0;
-    int last = lo - 1;  // the last pair visited in this sweep
-    int k = 0;          // into prev
+    int last = lo - 1;                    // the last pair visited in this sweep
+    int k = 0;                            // into prev
     int pending = lo < prev_lo ? lo : n;  // next pair a move of this sweep (or the growth) asks for
     const int start_lo = lo;
     for (;;) {

@@ -179,8 +179,8 @@ class Soil {
   std::vector<double> initial_;
   std::vector<double> bank_;
   std::vector<double> loose_;
-  std::vector<int> move_a_;   ///< settle(): the pairs that moved in one sweep (ascending)
-  std::vector<int> move_b_;   ///< and in the next
+  std::vector<int> move_a_;    ///< settle(): the pairs that moved in one sweep (ascending)
+  std::vector<int> move_b_;    ///< and in the next
   double repose_slope_ = 0.0;  ///< tan(repose angle)
   double load_kg_ = 0.0;
   double off_strip_kg_ = 0.0;
