@@ -43,10 +43,15 @@ JointRanges checked_ranges(const PlantConfig& c) {
 
 }  // namespace
 
-std::string generate_mjcf(const PlantConfig& c, const JointRanges& r) {
+std::string generate_mjcf(const PlantConfig& c, const JointRanges& r, bool visual) {
   const GeometryConfig& g = c.geometry;
   std::ostringstream x;
   x << std::setprecision(12);
+  auto num = [](double v) {
+    std::ostringstream o;
+    o << std::setprecision(12) << v;
+    return o.str();
+  };
   auto p3 = [&](Vec2 v) {
     std::ostringstream o;
     o << std::setprecision(12) << v.x << " 0 " << v.z;
@@ -74,14 +79,15 @@ std::string generate_mjcf(const PlantConfig& c, const JointRanges& r) {
     << "    <flag contact=\"disable\"/>\n  </option>\n"
     << "  <default><geom contype=\"0\" conaffinity=\"0\" rgba=\"0.9 0.7 0.1 1\"/>"
     << "<joint limited=\"true\" solreflimit=\"0.004 1\" damping=\"100\"/></default>\n"
-    << "  <worldbody>\n"
-    << "    <geom name=\"ground\" type=\"plane\" size=\"30 5 0.1\" rgba=\"0.5 0.5 0.5 1\"/>\n"
-    << "    <geom name=\"soil\" type=\"box\" pos=\"" << cw.x + c.soil.x_min_m + 10.0 << " 0 "
-    << c.soil.surface_z_m - soil_depth / 2 << "\" size=\"10 2 " << soil_depth / 2
-    << "\" rgba=\"0.55 0.4 0.25 0.5\"/>\n"
-    << "    <geom name=\"chassis\" type=\"box\" pos=\"" << cw.x - 1.0 << " 0 " << 0.5 * cw.z
-    << "\" size=\"1.5 1.2 " << 0.5 * cw.z << "\" rgba=\"0.3 0.3 0.3 1\"/>\n"
-    << "    <site name=\"boom_cyl_base\" pos=\""
+    << "  <worldbody>\n";
+  if (visual)
+    x << "    <geom name=\"ground\" type=\"plane\" size=\"30 5 0.1\" rgba=\"0.5 0.5 0.5 1\"/>\n"
+      << "    <geom name=\"soil\" type=\"box\" pos=\"" << cw.x + c.soil.x_min_m + 10.0 << " 0 "
+      << c.soil.surface_z_m - soil_depth / 2 << "\" size=\"10 2 " << soil_depth / 2
+      << "\" rgba=\"0.55 0.4 0.25 0.5\"/>\n"
+      << "    <geom name=\"chassis\" type=\"box\" pos=\"" << cw.x - 1.0 << " 0 " << 0.5 * cw.z
+      << "\" size=\"1.5 1.2 " << 0.5 * cw.z << "\" rgba=\"0.3 0.3 0.3 1\"/>\n";
+  x << "    <site name=\"boom_cyl_base\" pos=\""
     << p3({cw.x + g.boom_cyl_base_m.x, cw.z + g.boom_cyl_base_m.z}) << "\"/>\n"
     << "    <site name=\"cab_sensor\" pos=\""
     << p3({cw.x + c.sensors[kCabSensor].position_m.x, cw.z + c.sensors[kCabSensor].position_m.z})
@@ -90,7 +96,9 @@ std::string generate_mjcf(const PlantConfig& c, const JointRanges& r) {
     << "      <joint name=\"boom\" type=\"hinge\" axis=\"0 -1 0\" range=\"" << r.q_lower[0] << ' '
     << r.q_upper[0] << "\"/>\n"
     << "      " << inertial(c.links[kBoom]) << "\n"
-    << "      <geom type=\"capsule\" fromto=\"0 0 0 " << g.boom_length_m << " 0 0\" size=\"0.2\"/>\n"
+    << (visual ? "      <geom type=\"capsule\" fromto=\"0 0 0 " + num(g.boom_length_m) +
+                     " 0 0\" size=\"0.2\"/>\n"
+               : std::string())
     << "      <site name=\"boom_cyl_rod\" pos=\"" << p3(g.boom_cyl_rod_m) << "\"/>\n"
     << "      <site name=\"stick_cyl_base\" pos=\"" << p3(g.stick_cyl_base_m) << "\"/>\n"
     << "      " << sensor_site(kBoomSensor) << "\n"
@@ -98,18 +106,21 @@ std::string generate_mjcf(const PlantConfig& c, const JointRanges& r) {
     << "        <joint name=\"stick\" type=\"hinge\" axis=\"0 -1 0\" range=\"" << r.q_lower[1] << ' '
     << r.q_upper[1] << "\"/>\n"
     << "        " << inertial(c.links[kStick]) << "\n"
-    << "        <geom type=\"capsule\" fromto=\"" << g.stick_cyl_rod_m.x << " 0 " << g.stick_cyl_rod_m.z
-    << ' ' << g.stick_length_m << " 0 0\" size=\"0.15\"/>\n"
+    << (visual ? "        <geom type=\"capsule\" fromto=\"" + num(g.stick_cyl_rod_m.x) + " 0 " +
+                     num(g.stick_cyl_rod_m.z) + ' ' + num(g.stick_length_m) + " 0 0\" size=\"0.15\"/>\n"
+               : std::string())
     << "        <site name=\"stick_cyl_rod\" pos=\"" << p3(g.stick_cyl_rod_m) << "\"/>\n"
-    << "        <site name=\"bucket_cyl_base\" pos=\"" << p3(g.bucket_cyl_base_m) << "\"/>\n"
-    << "        <site name=\"rocker_pivot\" pos=\"" << p3(g.rocker_pivot_m) << "\"/>\n"
+    << (visual ? "        <site name=\"bucket_cyl_base\" pos=\"" + p3(g.bucket_cyl_base_m) + "\"/>\n" +
+                     "        <site name=\"rocker_pivot\" pos=\"" + p3(g.rocker_pivot_m) + "\"/>\n"
+               : std::string())
     << "        " << sensor_site(kStickSensor) << "\n"
     << "        <body name=\"bucket\" pos=\"" << g.stick_length_m << " 0 0\">\n"
     << "          <joint name=\"bucket\" type=\"hinge\" axis=\"0 -1 0\" range=\"" << r.q_lower[2] << ' '
     << r.q_upper[2] << "\"/>\n"
     << "          " << inertial(c.links[kBucket]) << "\n"
-    << "          <geom type=\"capsule\" fromto=\"0 0 0 " << g.bucket_tip_radius_m
-    << " 0 0\" size=\"0.1\"/>\n"
+    << (visual ? "          <geom type=\"capsule\" fromto=\"0 0 0 " + num(g.bucket_tip_radius_m) +
+                     " 0 0\" size=\"0.1\"/>\n"
+               : std::string())
     << "          <site name=\"tip\" pos=\"" << g.bucket_tip_radius_m << " 0 0\" size=\"0.05\"/>\n"
     << "          " << sensor_site(kBucketSensor) << "\n"
     << "        </body>\n      </body>\n    </body>\n  </worldbody>\n"
@@ -134,17 +145,20 @@ std::string generate_mjcf(const PlantConfig& c, const JointRanges& r) {
 
 Plant::Plant(PlantConfig config)
     : cfg_(std::move(config)), ranges_(checked_ranges(cfg_)), hyd_(cfg_, ranges_) {
-  mjcf_ = generate_mjcf(cfg_, ranges_);
+  mjcf_ = generate_mjcf(cfg_, ranges_, true);
+  // MuJoCo places every geom and site every step; the visual ones (no contacts, no inertia from
+  // geoms, no reader) would cost a third of its kinematics, so the simulated model leaves them out.
+  const std::string physics = generate_mjcf(cfg_, ranges_, false);
   link_local_ = bucket_link_local(cfg_.geometry);
 
   // Load from memory through a virtual file system (mjVFS is ~2 MB: keep it on the heap).
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());
   const std::string fname = "plant.xml";
-  if (mj_makeEmptyFileVFS(vfs.get(), fname.c_str(), static_cast<int>(mjcf_.size())) != 0)
+  if (mj_makeEmptyFileVFS(vfs.get(), fname.c_str(), static_cast<int>(physics.size())) != 0)
     throw std::runtime_error("exc_sim: cannot create the MuJoCo VFS file");
   const int idx = mj_findFileVFS(vfs.get(), fname.c_str());
-  std::memcpy(vfs->filedata[idx], mjcf_.data(), mjcf_.size());
+  std::memcpy(vfs->filedata[idx], physics.data(), physics.size());
   char err[1000] = "";
   m_ = mj_loadXML(fname.c_str(), vfs.get(), err, sizeof err);
   mj_deleteVFS(vfs.get());

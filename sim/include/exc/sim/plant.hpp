@@ -64,8 +64,12 @@ struct Truth {
   std::uint8_t plc_state = 0;  ///< exc::can::PlcState (filled by SimBus)
 };
 
-/// MJCF text for a plant (ranges from compute_stroke_limits).
-[[nodiscard]] std::string generate_mjcf(const PlantConfig& config, const JointRanges& ranges);
+/// MJCF text for a plant (ranges from compute_stroke_limits). `visual` adds the geoms (ground,
+/// soil box, chassis, link capsules) and the sites no physics reads (bucket_cyl_base,
+/// rocker_pivot): for a viewer. The plant simulates the model without them, which has the same
+/// dynamics (contacts disabled, inertias given explicitly) at less kinematics per step.
+[[nodiscard]] std::string generate_mjcf(const PlantConfig& config, const JointRanges& ranges,
+                                        bool visual = true);
 
 class Plant {
  public:
@@ -118,6 +122,7 @@ class Plant {
   /// readings satisfy Eq. (1) exactly), the tip radius and bucket floor angle.
   [[nodiscard]] exc::core::ArmParameters true_arm_parameters() const noexcept;
 
+  /// The model with its visual geoms (generate_mjcf(..., true)); model() is the same without them.
   [[nodiscard]] const std::string& mjcf() const noexcept { return mjcf_; }
   [[nodiscard]] const mjModel_* model() const noexcept { return m_; }
   [[nodiscard]] const mjData_* data() const noexcept { return d_; }
