@@ -8,7 +8,8 @@
 // between their pin sites with a motor actuator each (ctrl = rod force [N]); the bucket cylinder
 // acts through the computed four-bar linkage (linkage.hpp) as a generalised force on the bucket
 // hinge; accelerometer sensors at the four inclinometer sites measure specific force; a ground
-// plane and a visual soil box. Contacts are disabled: the soil is a computed force at the bucket's
+// plane and a visual soil box (in mjcf() only: the simulated model omits what only a viewer
+// needs, see generate_mjcf). Contacts are disabled: the soil is a computed force at the bucket's
 // cutting edge (the tip site): with soil.model earthmoving the Soil of soil.hpp (surface cut,
 // bucket load added to the bucket body's mass, spoil), with model tip the old depth-proportional
 // force, with none nothing.
