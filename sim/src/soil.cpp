@@ -164,6 +164,9 @@ Soil::Soil(const SoilConfig& config, double boom_foot_world_z_m) : cfg_(config) 
   datum_z_ = *std::min_element(initial_.begin(), initial_.end()) - 1.0;
   bank_ = initial_;
   loose_.assign(n, 0.0);
+  move_a_.assign(n, 0);
+  move_b_.assign(n, 0);
+  repose_slope_ = std::tan(cfg_.repose_angle_rad);
 }
 
 void Soil::reset() noexcept {
@@ -222,7 +225,7 @@ void Soil::deposit(double x_m, double kg, int wall_cell, int wall_dir) noexcept 
   int ic = std::clamp(cell_of(xp), 0, n - 1);
   if (wall_dir != 0 && (ic - wall_cell) * wall_dir <= 0) ic = std::clamp(wall_cell + wall_dir, 0, n - 1);
   const double area = kg / (loose_density_ * cfg_.bucket_width_m);  // m^2 in the arm plane
-  const double slope = std::tan(cfg_.repose_angle_rad);
+  const double slope = repose_slope_;
   auto add_at = [&](int i, double h) {
     if (wall_dir != 0 && (i - wall_cell) * wall_dir <= 0) return 0.0;
     return std::max(0.0, h - std::abs(x0_ + dx_ * i - xp) * slope - cell_surface_z(i));
@@ -272,29 +275,58 @@ void Soil::settle(int wall_cell) noexcept {
   // the excess at a time (the pair's mean), at most a few sweeps per step over the cells touched.
   if (dirty_hi_ < dirty_lo_) return;
   const int n = cells();
-  const double lim = std::tan(cfg_.repose_angle_rad) * dx_;
+  const double lim = repose_slope_ * dx_;
   int lo = std::max(0, dirty_lo_ - 1), hi = std::min(n - 1, dirty_hi_ + 1);
   bool moved = false;
-  for (int sweep = 0; sweep < 4; ++sweep) {
+  // One pair (i, i + 1), in sweep order; records i when it moves.
+  auto relax = [&](int i, int* moves, int& count) __attribute__((always_inline)) {
+    if (wall_cell >= 0 && (i == wall_cell || i + 1 == wall_cell)) return false;
+    const auto a = static_cast<std::size_t>(i), b = a + 1;
+    const double diff = cell_surface_z(i) - cell_surface_z(i + 1);
+    double m = 0.0;
+    if (diff > lim + 1e-12)
+      m = std::min(0.5 * (diff - lim), loose_[a]);
+    else if (-diff > lim + 1e-12)
+      m = -std::min(0.5 * (-diff - lim), loose_[b]);
+    if (m == 0.0) return false;
+    loose_[a] -= m;
+    loose_[b] += m;
+    moved = true;
+    if (i == lo) lo = std::max(0, lo - 1);
+    if (i + 1 == hi) hi = std::min(n - 1, hi + 1);
+    moves[count++] = i;
+    return true;
+  };
+  // The first sweep visits every pair of the range. A pair whose two cells have not changed since
+  // it last moved nothing moves nothing again, so the later sweeps visit only the pairs a move can
+  // have unsettled, in the same order: j - 1 and j for each pair j that moved in the previous
+  // sweep (j's cells changed after j - 1 was visited), i + 1 after pair i moves in this sweep,
+  // and the pair the range grew by at its low end. The pairs left out would compute m = 0, so the
+  // cells come out bit for bit as with full sweeps, at a fraction of the cost on a long range.
+  int* prev = move_a_.data();
+  int* next = move_b_.data();
+  int n_prev = 0;
+  int prev_lo = lo;
+  for (int i = lo; i < hi; ++i) relax(i, prev, n_prev);
+  for (int sweep = 1; sweep < 4 && moved; ++sweep) {
     moved = false;
-    for (int i = lo; i < hi; ++i) {
-      if (wall_cell >= 0 && (i == wall_cell || i + 1 == wall_cell)) continue;
-      const auto a = static_cast<std::size_t>(i), b = a + 1;
-      const double diff = cell_surface_z(i) - cell_surface_z(i + 1);
-      double m = 0.0;
-      if (diff > lim + 1e-12)
-        m = std::min(0.5 * (diff - lim), loose_[a]);
-      else if (-diff > lim + 1e-12)
-        m = -std::min(0.5 * (-diff - lim), loose_[b]);
-      if (m != 0.0) {
-        loose_[a] -= m;
-        loose_[b] += m;
-        moved = true;
-        if (i == lo) lo = std::max(0, lo - 1);
-        if (i + 1 == hi) hi = std::min(n - 1, hi + 1);
-      }
+    int n_next = 0;
+    int last = lo - 1;                    // the last pair visited in this sweep
+    int k = 0;                            // into prev
+    int pending = lo < prev_lo ? lo : n;  // next pair a move of this sweep (or the growth) asks for
+    const int start_lo = lo;
+    for (;;) {
+      while (k < n_prev && prev[k] <= last) ++k;
+      int cand = pending;
+      if (k < n_prev) cand = std::min(cand, std::max(prev[k] - 1, last + 1));
+      if (cand >= hi) break;
+      pending = n;
+      if (relax(cand, next, n_next)) pending = cand + 1;
+      last = cand;
     }
-    if (!moved) break;
+    prev_lo = start_lo;
+    std::swap(prev, next);
+    n_prev = n_next;
   }
   if (moved) {
     dirty_lo_ = lo, dirty_hi_ = hi;

@@ -8,7 +8,8 @@
 // between their pin sites with a motor actuator each (ctrl = rod force [N]); the bucket cylinder
 // acts through the computed four-bar linkage (linkage.hpp) as a generalised force on the bucket
 // hinge; accelerometer sensors at the four inclinometer sites measure specific force; a ground
-// plane and a visual soil box. Contacts are disabled: the soil is a computed force at the bucket's
+// plane and a visual soil box (in mjcf() only: the simulated model omits what only a viewer
+// needs, see generate_mjcf). Contacts are disabled: the soil is a computed force at the bucket's
 // cutting edge (the tip site): with soil.model earthmoving the Soil of soil.hpp (surface cut,
 // bucket load added to the bucket body's mass, spoil), with model tip the old depth-proportional
 // force, with none nothing.
@@ -64,8 +65,12 @@ struct Truth {
   std::uint8_t plc_state = 0;  ///< exc::can::PlcState (filled by SimBus)
 };
 
-/// MJCF text for a plant (ranges from compute_stroke_limits).
-[[nodiscard]] std::string generate_mjcf(const PlantConfig& config, const JointRanges& ranges);
+/// MJCF text for a plant (ranges from compute_stroke_limits). `visual` adds the geoms (ground,
+/// soil box, chassis, link capsules) and the sites no physics reads (bucket_cyl_base,
+/// rocker_pivot): for a viewer. The plant simulates the model without them, which has the same
+/// dynamics (contacts disabled, inertias given explicitly) at less kinematics per step.
+[[nodiscard]] std::string generate_mjcf(const PlantConfig& config, const JointRanges& ranges,
+                                        bool visual = true);
 
 class Plant {
  public:
@@ -118,6 +123,7 @@ class Plant {
   /// readings satisfy Eq. (1) exactly), the tip radius and bucket floor angle.
   [[nodiscard]] exc::core::ArmParameters true_arm_parameters() const noexcept;
 
+  /// The model with its visual geoms (generate_mjcf(..., true)); model() is the same without them.
   [[nodiscard]] const std::string& mjcf() const noexcept { return mjcf_; }
   [[nodiscard]] const mjModel_* model() const noexcept { return m_; }
   [[nodiscard]] const mjData_* data() const noexcept { return d_; }
@@ -149,6 +155,7 @@ class Plant {
   std::array<double, 3> bucket_ipos_{};
   double bucket_inertia_ = 0.0;
   double applied_load_kg_ = -1.0;  ///< load last written into the model
+  Vec2 link_local_{};              ///< bucket_link_local(geometry), once
 };
 
 }  // namespace exc::sim
