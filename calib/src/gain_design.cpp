@@ -150,8 +150,10 @@ std::vector<std::pair<std::string, double*>> slots(core::MachineConfig& m) {
   pid("gains.bucket_lock", m.gains.bucket_lock, "kp", "ki", "kd");
   for (std::size_t j = 0; j < 3; ++j)
     pid(std::string("gains.cartesian.") + kJoint[j], m.gains.cartesian[j], "kp", "ki", "kd");
-  // gains.task (the dig/grade loop) is designed (DerivedGains, the report) but not written: see
-  // kNotDerived.
+  for (std::size_t j = 0; j < 3; ++j) {
+    s.emplace_back(std::string("gains.task.") + kJoint[j] + ".kp_per_s", &m.gains.task[j].kp_per_s);
+    s.emplace_back(std::string("gains.task.") + kJoint[j] + ".ki_per_s2", &m.gains.task[j].ki_per_s2);
+  }
   for (std::size_t j = 0; j < 3; ++j) {
     s.emplace_back(std::string("gains.velocity_dither.") + kJoint[j] + ".margin",
                    &m.gains.velocity_dither[j].margin);
@@ -161,24 +163,25 @@ std::vector<std::pair<std::string, double*>> slots(core::MachineConfig& m) {
   s.emplace_back("gains.velocity_edge.boom.gain_per_s", &m.gains.velocity_edge[0].gain_per_s);
   s.emplace_back("gains.velocity_edge.boom.hysteresis", &m.gains.velocity_edge[0].hysteresis);
   s.emplace_back("velocity_estimate.noise.angle_noise_deg", &m.velocity_estimate.angle_noise_rad);
+  s.emplace_back("velocity_estimate.noise.accel_noise", &m.velocity_estimate.accel_noise);
+  for (std::size_t j = 0; j < 3; ++j) {
+    s.emplace_back(std::string("limits.joints.") + kJoint[j] + ".deceleration_rad_s2",
+                   &m.limits.joint_deceleration_rad_s2(static_cast<Eigen::Index>(j)));
+  }
   return s;
 }
 
 // What the rule leaves as the file has it, and why (provenance.gains.note).
 constexpr const char* kNotDerived =
-    "kept from the file: output clamps (speed limits), gains.velocity_lead enabled/release, "
-    "gains.velocity_edge "
-    "but the boom's gain_per_s and hysteresis (stick and bucket: their passes do not turn), "
-    "gains.velocity_dither min_on_s and where its margin is 0 (off), gains.task (the "
-    "dig/grade loop: the rule's PI at PM 55 deg graded ze205e at 0.028 m RMS against 0.018 m and dug "
-    "family:11 in 13.4 s against 12.1 s with the file's gains; designed and reported, not applied), "
-    "velocity_estimate.noise.accel_noise and limits.*.deceleration_* (the model carries "
-    "neither its dynamic error nor the arm's coast on its oil columns)";
+    "kept from the file: output clamps (the technician's speed limits), gains.velocity_lead "
+    "enabled/release, gains.velocity_edge but the boom's gain_per_s and hysteresis (stick and bucket: "
+    "their passes do not turn), gains.velocity_dither min_on_s and where its margin is 0 (off), "
+    "limits.efence.deceleration_m_s2 (the tip's, a sum over the joints' levers)";
 
 }  // namespace
 
 const char* gain_rule_name() noexcept {
-  return "simc/3";
+  return "simc/4";
 }
 
 LoopMargins loop_margins(const core::PidGains& c, double k, double theta_s, double tau_s, bool integrating) {
@@ -365,7 +368,7 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
   // the two, task_min_phase_margin_deg (55), the smallest tau_c from T up that reaches it.
   const core::PidGains task =
       design_for_margins([&](double tc) { return simc_integrating(1.0, t_max, tc, true); }, slowest_margins,
-                         r.position_tau_c_per_delay * t_max, r, "the dig/grade loop", nullptr, nullptr, false,
+                         r.position_tau_c_per_delay * t_max, r, "the dig/grade loop", nullptr, &d.task, true,
                          0.0, r.task_min_phase_margin_deg);
   for (std::size_t j = 0; j < 3; ++j) {
     const std::string name = kJoint[j];
@@ -416,6 +419,38 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
                      std::sqrt(p.joint[j].sensor_noise_rad * p.joint[j].sensor_noise_rad + lsb * lsb / 12.0));
   }
   d.angle_noise_rad = noise;
+  // Process noise: the filter's bandwidth, not a guess of the model's error. The steady-state
+  // Kalman filter of an angle with a random-walk rate (process density q, samples of std dev sigma
+  // every T_s, R = sigma^2 T_s) is a second-order loop with w_n = sqrt(q / sqrt(R)), damping
+  // 1/sqrt(2), and its rate estimate lags by sqrt(2) / w_n. A lag below one sample period cannot be
+  // had from the samples (the filter only passes their noise); a larger one adds to every loop's
+  // dead time theta_v. So the lag is estimate_lag_periods T_s and q = w_n^2 sigma sqrt(T_s), which
+  // also sizes q to the model's error where it matters: how fast the estimate leaves the model
+  // for the measurement. (0.5 on a 0.014-deg sensor at 100 Hz, the figure exc-bench estimator
+  // found best by hand.)
+  require(std::isfinite(r.estimate_lag_periods) && r.estimate_lag_periods > 0.0, "rule estimate_lag_periods",
+          "must be > 0", r.estimate_lag_periods);
+  {
+    const double ts = p.sensor_period_s;
+    const double wn = std::sqrt(2.0) / (r.estimate_lag_periods * ts);
+    d.accel_noise = wn * wn * noise * std::sqrt(ts);
+  }
+  // The stop model s(w) = w T + w^2 / 2a (limits.cpp): T covers the valve chain's reaction (dead
+  // time, then a first-order spool closes from w over w tau), so a is what the joint does besides:
+  // (1) a joint with a mode w_r (the boom on its oil columns) overshoots a stop by w / w_r, the
+  //     coast of a mass hitting its oil spring at w: matched at full speed, a = omega_max w_r / 2;
+  // (2) a chain cannot take the flow away faster than it opens it: a <= omega_max / (L + tau), the
+  //     full speed over the chain's response, whatever the mode (a bound on how far past the
+  //     closing a joint without a mode is trusted to stop).
+  // More dead time or lag, a slower a: a larger predicted stopping distance, the limiter slows
+  // earlier. (exc-bench plant_realism on ze205e, boom down from 0.84 rad/s: 0.134 rad to rest; the
+  // model with a = 4.0 predicts 0.22, the template's 3 predicted 0.25.)
+  for (std::size_t j = 0; j < 3; ++j) {
+    const JointPlant& m = p.joint[j];
+    double a = m.omega_max_rad_s / (m.dead_time_s + m.lag_s);
+    if (m.mode_hz > 0.0) a = std::min(a, 0.5 * m.omega_max_rad_s * 2.0 * kPi * m.mode_hz);
+    d.stop_deceleration_rad_s2[j] = a;
+  }
   return d;
 }
 
@@ -518,6 +553,9 @@ core::MachineConfig apply_derived_gains(const core::MachineConfig& m, const Deri
   core::MachineConfig derived = m;
   derived.gains = d.gains;
   derived.velocity_estimate.angle_noise_rad = d.angle_noise_rad;
+  derived.velocity_estimate.accel_noise = d.accel_noise;
+  for (std::size_t j = 0; j < 3; ++j)
+    derived.limits.joint_deceleration_rad_s2(static_cast<Eigen::Index>(j)) = d.stop_deceleration_rad_s2[j];
   core::MachineConfig out = m;
   auto from = slots(derived);
   auto to = slots(out);
@@ -552,11 +590,15 @@ std::string format_derivation(const PlantModel& p, const DerivedGains& d) {
       << d.velocity[j].gain_margin << "  " << d.velocity_delay_s[j] << "    " << d.gains.trajectory[j].kp
       << "    " << d.gains.trajectory[j].ki << "    " << d.position[j].phase_margin_deg << "\n";
   }
-  s << "dig/grade: kp " << d.gains.task[0].kp_per_s << ", ki " << d.gains.task[0].ki_per_s2
+  s << "dig/grade: kp " << d.gains.task[0].kp_per_s << ", ki " << d.gains.task[0].ki_per_s2 << " (PM "
+    << d.task.phase_margin_deg << " deg)"
     << "; Cartesian teleop: kp " << d.gains.cartesian[0].kp << "\n";
   s << "bucket lock: kp " << d.gains.bucket_lock.kp << ", ki " << d.gains.bucket_lock.ki << " (PM "
     << d.bucket_lock.phase_margin_deg << " deg); angle noise " << std::scientific << d.angle_noise_rad
-    << " rad\n";
+    << " rad, accel noise " << std::fixed << d.accel_noise << " rad/s^2/sqrt(Hz)\n";
+  s << "stop model: deceleration boom " << d.stop_deceleration_rad_s2[0] << ", stick "
+    << d.stop_deceleration_rad_s2[1] << ", bucket " << d.stop_deceleration_rad_s2[2] << " rad/s^2; reaction "
+    << d.stop_reaction_s[0] << " / " << d.stop_reaction_s[1] << " / " << d.stop_reaction_s[2] << " s\n";
   s << d.not_derived << "\n";
   return s.str();
 }

@@ -90,7 +90,11 @@ struct GainRule {
   double regulator_min_phase_margin_deg = 45.0;
   /// The dig/grade loop (PI: a planned path to track and the soil's load to reject): at least this
   /// phase margin [deg], between the trackers' and the regulator's, and min_gain_margin.
-  double task_min_phase_margin_deg = 55.0;
+  double task_min_phase_margin_deg = 50.0;
+  /// The Kalman estimate's velocity lag the process noise is chosen for, in sensor periods: a lag of
+  /// one period is the fastest the samples can support (a faster filter passes their noise, a slower
+  /// one adds its lag to every loop that feeds the estimate back) [1].
+  double estimate_lag_periods = 1.0;
 };
 
 /// Margins of one modelled loop L(s) = C(s) G(s), C = kp + ki/s + kd s,
@@ -108,10 +112,16 @@ struct DerivedGains {
   core::GainsConfig gains;  ///< every gain section (clamps: see below)
   /// The stop model's reaction time T of w T + w^2 / 2a per joint [s] (what limits.cpp computes from
   /// the valve timing: dead time + lag + a command period + the estimate's lag), for the report.
-  /// Its deceleration a is the arm's coast on its oil columns, which neither the valve nor the
-  /// joint model carries: limits.*.deceleration_* are kept as the file has them (not_derived).
   std::array<double, 3> stop_reaction_s{};
+  /// The stop model's deceleration a per joint (limits.joints.<joint>.deceleration_rad_s2)
+  /// [rad/s^2]: the smaller of the valve chain's own, omega_max / (L + tau), and, for a joint with a
+  /// mode, omega_max w_r / 2 (the oil column's coast w / w_r at full speed).
+  std::array<double, 3> stop_deceleration_rad_s2{};
   double angle_noise_rad = 0.0;  ///< velocity_estimate.noise.angle_noise_deg
+  /// velocity_estimate.noise.accel_noise [rad/s^2 / sqrt(Hz)]: q = w_n^2 sigma sqrt(T_s) with
+  /// w_n = sqrt(2) / (estimate_lag_periods T_s), the steady-state filter's velocity lag sqrt(2)/w_n.
+  double accel_noise = 0.0;
+  LoopMargins task{};  ///< the dig/grade loop's margins on the slowest joint
   // Per joint: the velocity loop's effective dead time theta_v, the delay the outer loops see
   // T_v, and the margins of the designed velocity and position loops.
   std::array<double, 3> velocity_theta_s{};
