@@ -250,11 +250,12 @@ TEST(GainDesign, TheBucketLockIsTheTightestRegulatorTheMarginsAllow) {
             derive_gains(plant(0.03, 0.02), base()).gains.bucket_lock.kp);
 }
 
-TEST(GainDesign, TheDigGradeLoopIsDesignedAtItsMarginAndSlowsWithTheChainButNotWritten) {
-  // The dig/grade loop's PI is designed (the report) at the smallest tau_c with PM >= 55 deg; more
-  // dead time or lag, a slower loop; ki = kp^2 / 4 is SIMC's ti = 4 (tau_c + T). It is not written
-  // (gains.task stays the file's: the design dug and graded worse than the template, CONTROL.md).
+TEST(GainDesign, TheDigGradeLoopIsDesignedAtItsMarginSlowsWithTheChainAndIsWritten) {
+  // The dig/grade loop's PI is designed at the smallest tau_c with PM >= 50 deg (a tracker of the
+  // planned path and a regulator of the soil's load); more dead time or lag, a slower loop; ki =
+  // kp^2 / 4 is SIMC's ti = 4 (tau_c + T). It is written to gains.task (it used to stay the file's).
   const GainRule rule;
+  EXPECT_EQ(rule.task_min_phase_margin_deg, 50.0);
   core::MachineConfig m = base();
   for (auto& t : m.gains.task) t = {9.0, 9.0};
   const DerivedGains ref = derive_gains(plant(0.03, 0.08), m);
@@ -262,14 +263,17 @@ TEST(GainDesign, TheDigGradeLoopIsDesignedAtItsMarginAndSlowsWithTheChainButNotW
   const double t_max = *std::max_element(ref.velocity_delay_s.begin(), ref.velocity_delay_s.end());
   for (std::size_t j = 0; j < 3; ++j) {
     SCOPED_TRACE(j);
-    EXPECT_EQ(written.gains.task[j].kp_per_s, 9.0);
-    EXPECT_EQ(written.gains.task[j].ki_per_s2, 9.0);
+    EXPECT_NEAR(written.gains.task[j].kp_per_s, ref.gains.task[j].kp_per_s,
+                6e-3 * ref.gains.task[j].kp_per_s);
+    EXPECT_NEAR(written.gains.task[j].ki_per_s2, ref.gains.task[j].ki_per_s2,
+                6e-3 * ref.gains.task[j].ki_per_s2);
     const core::PidGains pi{ref.gains.task[j].kp_per_s, ref.gains.task[j].ki_per_s2, 0.0};
     const LoopMargins lm =
         loop_margins(pi, 1.0, ref.velocity_theta_s[0], t_max - ref.velocity_theta_s[0], true);
     EXPECT_GE(lm.phase_margin_deg, rule.task_min_phase_margin_deg - 1e-9);
     EXPECT_LT(lm.phase_margin_deg, rule.task_min_phase_margin_deg + 3.0);
     EXPECT_GE(lm.gain_margin, rule.min_gain_margin);
+    EXPECT_NEAR(ref.task.phase_margin_deg, lm.phase_margin_deg, 1e-9);
     EXPECT_NEAR(ref.gains.task[j].ki_per_s2, ref.gains.task[j].kp_per_s * ref.gains.task[j].kp_per_s / 4.0,
                 1e-12);
     EXPECT_LT(ref.gains.task[j].kp_per_s, 1.0 / (2.0 * t_max));
@@ -280,6 +284,76 @@ TEST(GainDesign, TheDigGradeLoopIsDesignedAtItsMarginAndSlowsWithTheChainButNotW
   EXPECT_LT(dead.gains.task[0].ki_per_s2, ref.gains.task[0].ki_per_s2);
   EXPECT_LT(lag.gains.task[0].kp_per_s, ref.gains.task[0].kp_per_s);
   EXPECT_LT(lag.gains.task[0].ki_per_s2, ref.gains.task[0].ki_per_s2);
+}
+
+TEST(GainDesign, TheEstimatorsProcessNoiseGivesAVelocityLagOfOneSensorPeriod) {
+  // The steady-state Kalman filter of an angle with a random-walk rate is a second-order loop with
+  // w_n = sqrt(q / (sigma sqrt(T_s))), damping 1/sqrt(2); its rate lags by sqrt(2) / w_n. The rule
+  // sets that lag to one sensor period and writes q to velocity_estimate.noise.accel_noise.
+  core::MachineConfig m = base();
+  m.velocity_estimate.accel_noise = 7.0;
+  PlantModel p = plant(0.03, 0.08);
+  const DerivedGains d = derive_gains(p, m);
+  const double ts = p.sensor_period_s;
+  const double wn = std::sqrt(d.accel_noise / (d.angle_noise_rad * std::sqrt(ts)));
+  EXPECT_NEAR(std::sqrt(2.0) / wn, ts, 1e-9);
+  // The datasheet class (0.014 deg) at 100 Hz: the 0.5 the estimator experiment found best by hand.
+  EXPECT_NEAR(d.accel_noise, 0.5, 0.01);
+  const core::MachineConfig written = apply_derived_gains(m, d);
+  EXPECT_NEAR(written.velocity_estimate.accel_noise, d.accel_noise, 6e-3 * d.accel_noise);
+  // Noisier samples: a larger q for the same lag (the ratio q / sqrt(R) sets the filter); slower
+  // samples: a slower filter, a smaller q. The valve timing does not enter it.
+  PlantModel noisy = p;
+  for (JointPlant& j : noisy.joint) j.sensor_noise_rad *= 4.0;
+  EXPECT_GT(derive_gains(noisy, m).accel_noise, 3.0 * d.accel_noise);
+  PlantModel slow = p;
+  slow.sensor_period_s = 0.02;
+  EXPECT_LT(derive_gains(slow, m).accel_noise, d.accel_noise);
+  EXPECT_DOUBLE_EQ(derive_gains(plant(0.06, 0.15), m).accel_noise, d.accel_noise);
+}
+
+TEST(GainDesign, TheStopModelsDecelerationFollowsTheValveChainAndTheMode) {
+  // a = omega_max / (L + tau) (the chain cannot take the flow away faster), and for a joint with a
+  // mode at w_r also <= omega_max w_r / 2 (its oil column's coast w / w_r at full speed); written
+  // to limits.joints.<joint>.deceleration_rad_s2 (they used to stay the file's).
+  core::MachineConfig m = base();
+  m.limits.joint_deceleration_rad_s2 = Eigen::Vector3d(77.0, 77.0, 77.0);
+  PlantModel p = plant(0.03, 0.08);
+  p.joint[0].mode_hz = 1.6;
+  p.joint[0].omega_max_rad_s = 0.8;
+  p.joint[2].omega_max_rad_s = 2.0;
+  const DerivedGains d = derive_gains(p, m);
+  EXPECT_NEAR(d.stop_deceleration_rad_s2[0], std::min(0.8 / 0.11, 0.5 * 0.8 * 2.0 * kPi * 1.6), 1e-12);
+  EXPECT_NEAR(d.stop_deceleration_rad_s2[0], 0.5 * 0.8 * 2.0 * kPi * 1.6, 1e-12);  // the mode bounds it
+  EXPECT_NEAR(d.stop_deceleration_rad_s2[1], 1.0 / 0.11, 1e-12);
+  EXPECT_NEAR(d.stop_deceleration_rad_s2[2], 2.0 / 0.11, 1e-12);
+  const core::MachineConfig written = apply_derived_gains(m, d);
+  for (std::size_t j = 0; j < 3; ++j) {
+    SCOPED_TRACE(j);
+    EXPECT_NEAR(written.limits.joint_deceleration_rad_s2(static_cast<Eigen::Index>(j)),
+                d.stop_deceleration_rad_s2[j], 6e-3 * d.stop_deceleration_rad_s2[j]);
+  }
+  // More dead time or lag: a smaller deceleration, a longer predicted stop (never shorter).
+  PlantModel dead = p, lag = p;
+  for (JointPlant& j : dead.joint) j.dead_time_s = 0.06;
+  for (JointPlant& j : lag.joint) j.lag_s = 0.15;
+  const DerivedGains dd = derive_gains(dead, m), dl = derive_gains(lag, m);
+  for (std::size_t j = 1; j < 3; ++j) {
+    SCOPED_TRACE(j);
+    EXPECT_LT(dd.stop_deceleration_rad_s2[j], d.stop_deceleration_rad_s2[j]);
+    EXPECT_LT(dl.stop_deceleration_rad_s2[j], d.stop_deceleration_rad_s2[j]);
+  }
+  EXPECT_LE(dd.stop_deceleration_rad_s2[0], d.stop_deceleration_rad_s2[0]);
+  EXPECT_LE(dl.stop_deceleration_rad_s2[0], d.stop_deceleration_rad_s2[0]);
+  // A hand value stays and is named.
+  m.provenance.gains.overrides =
+      "limits.joints.stick.deceleration_rad_s2, velocity_estimate.noise.accel_noise";
+  const core::MachineConfig kept = apply_derived_gains(m, d);
+  EXPECT_EQ(kept.limits.joint_deceleration_rad_s2(1), 77.0);
+  EXPECT_EQ(kept.velocity_estimate.accel_noise, m.velocity_estimate.accel_noise);
+  EXPECT_NE(kept.limits.joint_deceleration_rad_s2(0), 77.0);
+  EXPECT_NE(kept.provenance.gains.overrides.find("limits.joints.stick.deceleration_rad_s2"),
+            std::string::npos);
 }
 
 TEST(GainDesign, TheLeadsTargetIsAThirdOfTheLagTheLeadModels) {
