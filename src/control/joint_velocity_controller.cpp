@@ -203,6 +203,11 @@ double JointVelocityController::hysteresis_step(int j, double duty) noexcept {
   const double h = settings_.mode == VelocityControlMode::kFfPid ? settings_.joint[k].edge.hysteresis : 0.0;
   if (!(h > 0.0)) return duty;
   const double half = 0.5 * h;
+  if (!play_inverse_) {  // the model pilot keeps following the valve's play under the plain duty
+    if (duty > jt.pilot + half) jt.pilot = duty - half;
+    if (duty < jt.pilot - half) jt.pilot = duty + half;
+    return duty;
+  }
   // The inverse of the play: a duty away from the model pilot is sent h/2 beyond it, so the
   // pilot (which trails the duty by h/2 once it moves) lands on it; a stop stays exactly zero.
   double u = duty;

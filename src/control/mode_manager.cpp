@@ -290,6 +290,9 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
       }
     }
   }
+  // The boom's play inverse serves the slow level passes (grade, lines); in Cartesian teleop it
+  // costs tip accuracy (JointVelocityController::set_play_inverse).
+  velocity_.set_play_inverse(active_ != ControllerKind::kCartesianTeleop);
   out.velocity = velocity_.update(stage_demand, theta, est->omega, c.dt_s);
 
   for (int j = 0; j < 3; ++j) {

@@ -417,6 +417,26 @@ TEST(JointVelocityController, TheHysteresisInverseLandsThePilotOnTheDutyAndKeeps
   EXPECT_DOUBLE_EQ(rf.duty[1], test_models()[1].feedforward_duty(kMid[1], 0.3));
 }
 
+TEST(JointVelocityController, ThePlayInverseOffSendsThePlainDutyWhileItsPilotFollowsThePlay) {
+  // Off (ModeManager: Cartesian teleop), the duty goes out as the stage computed it; the model
+  // pilot still follows the valve's play, so switched on again the inverse corrects from where the
+  // pilot really is: after 0.3 then 0.1 rad/s sent plain, the pilot sits h/2 above the 0.1 duty,
+  // and the next 0.1 is sent h/2 below it (a pilot left at the centre would send it h/2 above).
+  JointVelocityController plain(test_models(), settings(VelocityControlMode::kFfPid));
+  JointVelocityController c(test_models(), with_edge(0.0, 0.04));
+  c.set_play_inverse(false);
+  for (double w : {0.3, 0.3, 0.1}) {
+    const JointVelocityResult a = plain.update(demand(0, w, 0), kMid, demand(0, w, 0), 0.01);
+    const JointVelocityResult b = c.update(demand(0, w, 0), kMid, demand(0, w, 0), 0.01);
+    EXPECT_DOUBLE_EQ(b.duty[1], a.duty[1]) << "plain duty at " << w << " rad/s";
+  }
+  c.set_play_inverse(true);
+  const JointVelocityResult a = plain.update(demand(0, 0.1, 0), kMid, demand(0, 0.1, 0), 0.01);
+  const JointVelocityResult b = c.update(demand(0, 0.1, 0), kMid, demand(0, 0.1, 0), 0.01);
+  ASSERT_GT(a.duty[1], 0.04);
+  EXPECT_NEAR(b.duty[1], a.duty[1] - 0.02, 1e-12);
+}
+
 TEST(JointVelocityController, ADirectionChangeCrossesTheDeadZoneWithoutAKick) {
   // +0.2 -> -0.2 rad/s with the hysteresis inverse on: the first duty of the new direction is the
   // new direction's feedforward plus h/2 (the play), no proportional or integral kick from the

@@ -326,3 +326,47 @@ TEST(ModeManager, ClosedLoopJointTeleopGoesThroughTheVelocityStage) {
 
 }  // namespace
 }  // namespace exc::control
+
+namespace exc::control {
+namespace {
+
+// The boom's play inverse (gains.velocity_edge.boom.hysteresis) acts where the arm follows a plan
+// (joint velocity, trajectory, dig, grade) and not in Cartesian teleop, where it doubled the
+// rectangle's tip error on commissioned plants: there the duty is the stage's own.
+TEST(ModeManager, TheBoomsPlayInverseIsOffInCartesianTeleopOnly) {
+  ModeManagerSettings s;
+  s.limits.workspace_enabled = false;
+  s.joint_teleop.axis_deadband = 0.0;
+  s.velocity.mode = VelocityControlMode::kFfPid;
+  s.velocity.joint[0].edge.hysteresis = 0.04;
+  core::EstimatedState e;
+  e.theta = core::JointVector(0.2, 1.5, 0.9);
+  e.omega = Eigen::Vector3d::Zero();
+  e.valid = true;
+  e.pose = core::forward_kinematics(core::ArmParameters{}, e.theta);
+  ModeManagerInput in;
+  in.motion_allowed = true;
+  in.control.estimate = &e;
+  in.control.dt_s = 0.01;
+  {
+    ModeManager m(testing::test_models(), core::ArmParameters{}, s);
+    in.kind = ControllerKind::kCartesianTeleop;
+    in.control.command.axes = {0.0, 1.0, 0.0};  // tip up: the boom opens from the centre
+    const ModeManagerOutput o = m.update(in);
+    ASSERT_GT(std::abs(o.velocity.duty[0]), 0.0);
+    EXPECT_NEAR(o.velocity.duty[0], o.velocity.feedforward[0] + o.velocity.feedback[0], 1e-12)
+        << "Cartesian teleop: no h/2 beyond the stage's duty";
+  }
+  {
+    ModeManager m(testing::test_models(), core::ArmParameters{}, s);
+    in.kind = ControllerKind::kJointVelocity;
+    in.control.command.omega = {0.2, 0.0, 0.0};
+    const ModeManagerOutput o = m.update(in);
+    ASSERT_GT(o.velocity.duty[0], 0.0);
+    EXPECT_NEAR(o.velocity.duty[0], o.velocity.feedforward[0] + o.velocity.feedback[0] + 0.02, 1e-12)
+        << "joint velocity: the inverse sends h/2 beyond";
+  }
+}
+
+}  // namespace
+}  // namespace exc::control

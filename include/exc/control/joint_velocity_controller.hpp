@@ -220,6 +220,13 @@ class JointVelocityController {
   /// Adapted gains back to 1 as well.
   void reset_adaptation() noexcept;
 
+  /// The play inverse of gains.velocity_edge.<joint>.hysteresis on (default) or off. Off, the duty is
+  /// sent as the stage computed it and the model pilot still follows the play (so the inverse picks up
+  /// from the valve's true state when it is switched on again). ModeManager turns it off in Cartesian
+  /// teleop: the operator's tip-speed loop (Eq. 14) closes around the play itself there, and the
+  /// inverse's h/2 step at every boom reversal doubled the rectangle's tip error on a commissioned
+  /// family plant (docs/CONTROL.md).
+  void set_play_inverse(bool on) noexcept { play_inverse_ = on; }
   [[nodiscard]] const JointVelocitySettings& settings() const noexcept { return settings_; }
   [[nodiscard]] bool ok() const noexcept { return ok_; }
   /// Adapted gain of joint j in the direction of sign (> 0 positive).
@@ -260,6 +267,7 @@ class JointVelocityController {
   core::JointModels models_;
   JointVelocitySettings settings_;
   bool ok_ = false;
+  bool play_inverse_ = true;  // set_play_inverse
   std::array<Joint, 3> joints_;
 };
 
