@@ -16,9 +16,9 @@ provenance:  # where these numbers came from
   residual_rms_m: 0  # RMS residual of the fit, 0 = none [m]
   gains:  # where the gains, the estimator's noise and the stop model came from
     source: "derived"  # nominal | derived
-    rule: "simc/3"  # derivation rule and version, "" when nominal
+    rule: "simc/4"  # derivation rule and version, "" when nominal
     overrides: ""  # key paths set by hand, kept by the derivation, comma-separated
-    note: "derived by exc-fit-joints derive (rule simc/3) on the valve timing and joint model that exc-bench commission identified on the simulated xe75d (seed 42), not on this file's nominal class timing (30 ms dead, 80 ms lag: the rule on it gives a chain 30 ms faster than the machine's, stick/bucket kp 1.38); commissioning derives every gain again from the machine's own timing; kept from the file: output clamps, the lead's on/off and release, gains.velocity_edge, the dither's min_on_s, gains.task (the rule's PI dug and graded worse), accel_noise and limits.*.deceleration_*; docs/CONTROL.md"  # what the rule left as it was (not in the model)
+    note: "kept from the file: output clamps (the technician's speed limits), gains.velocity_lead enabled/release, gains.velocity_edge but the boom's gain_per_s and hysteresis (stick and bucket: their passes do not turn), gains.velocity_dither min_on_s and where its margin is 0 (off), limits.efence.deceleration_m_s2 (the tip's, a sum over the joints' levers)"  # what the rule left as it was (not in the model)
 arm:  # simplified arm model, Eq. (1)-(2)
   l1_m: 3.7  # boom link, foot pin -> boom/stick pin [m]
   l2_m: 1.95  # stick link, boom/stick pin -> stick/bucket pin [m]
@@ -67,19 +67,19 @@ limits:  # soft limits, enforced in every mode
       max_deg: 58  # upper soft limit
       max_speed_rad_s: 1  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 3  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 8.04  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
     stick:
       min_deg: 32  # lower soft limit
       max_deg: 139  # upper soft limit
       max_speed_rad_s: 1.2  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 8  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 16.4  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
     bucket:
       min_deg: -44  # lower soft limit
       max_deg: 105  # upper soft limit
       max_speed_rad_s: 2.5  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 12  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 21.8  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
   workspace:  # bucket tip box in S0
     z_min_m: -4  # depth floor [m]
     z_max_m: 5  # ceiling [m]
@@ -135,24 +135,24 @@ joint_model:  # Eq. (9): omega = omega_m(theta) * v_n(|p|); duty p as a fraction
 gains:  # controller gains
   velocity:  # Eq. (11)-(12): normalised velocity error (omega_d - omega) / |omega_m(theta)| -> a correction of the normalised demand, through v_n^-1 with the feedforward
     boom:
-      kp_per_normalised: 0.105  # proportional gain [per unit normalised velocity]
-      ki_per_normalised_s: 0.835  # integral gain [1 / (unit normalised velocity s)]
+      kp_per_normalised: 0.101  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 0.773  # integral gain [1 / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
       output_min: -0.5  # lower output clamp [unit normalised velocity; duty for PID alone]
       output_max: 0.5  # upper output clamp [unit normalised velocity; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp_per_normalised: 0.695  # proportional gain [per unit normalised velocity]
-      ki_per_normalised_s: 6.53  # integral gain [1 / (unit normalised velocity s)]
+      kp_per_normalised: 1.38  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 10.6  # integral gain [1 / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
       output_min: -0.8  # lower output clamp [unit normalised velocity; duty for PID alone]
       output_max: 0.8  # upper output clamp [unit normalised velocity; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp_per_normalised: 0.887  # proportional gain [per unit normalised velocity]
-      ki_per_normalised_s: 8.34  # integral gain [1 / (unit normalised velocity s)]
+      kp_per_normalised: 1.38  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 10.6  # integral gain [1 / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
       output_min: -0.6  # lower output clamp [unit normalised velocity; duty for PID alone]
       output_max: 0.6  # upper output clamp [unit normalised velocity; duty for PID alone]
@@ -160,24 +160,24 @@ gains:  # controller gains
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   velocity_pid:  # PID alone (the paper's comparison, Eq. (11) without feedforward): normalised velocity error -> duty; all gains 0 = use gains.velocity (exc-bench velocity, four commissioned plants: tuned as a plain PID, not the FF-PID's correction gains)
     boom:
-      kp_duty_per_normalised: 0.028  # proportional gain [duty per unit normalised velocity]
-      ki_duty_per_normalised_s: 0.223  # integral gain [duty / (unit normalised velocity s)]
+      kp_duty_per_normalised: 0.0402  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 0.309  # integral gain [duty / (unit normalised velocity s)]
       kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -1  # lower duty clamp [duty]
       output_max: 1  # upper duty clamp [duty]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp_duty_per_normalised: 0.178  # proportional gain [duty per unit normalised velocity]
-      ki_duty_per_normalised_s: 1.67  # integral gain [duty / (unit normalised velocity s)]
+      kp_duty_per_normalised: 0.553  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 4.25  # integral gain [duty / (unit normalised velocity s)]
       kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -1  # lower duty clamp [duty]
       output_max: 1  # upper duty clamp [duty]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp_duty_per_normalised: 0.253  # proportional gain [duty per unit normalised velocity]
-      ki_duty_per_normalised_s: 2.38  # integral gain [duty / (unit normalised velocity s)]
+      kp_duty_per_normalised: 0.553  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 4.25  # integral gain [duty / (unit normalised velocity s)]
       kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -1  # lower duty clamp [duty]
       output_max: 1  # upper duty clamp [duty]
@@ -233,7 +233,7 @@ gains:  # controller gains
       min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
   trajectory:  # Eq. (13): position error [rad] -> velocity [rad/s]
     boom:
-      kp: 3.97  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
+      kp: 3.85  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -241,7 +241,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp: 3.97  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
+      kp: 3.85  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -249,7 +249,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp: 3.97  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
+      kp: 3.85  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -257,7 +257,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]
-    kp: 9.32  # proportional gain
+    kp: 10.3  # proportional gain
     ki: 0  # integral gain
     kd: 0  # derivative gain
     output_min: -1  # lower output clamp [rad/s]
@@ -266,7 +266,7 @@ gains:  # controller gains
     tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   cartesian:  # Eq. (14): Cartesian teleop's joint position error [rad] -> velocity [rad/s]; hand-tuned (exc-fit-joints derives them from the model)
     boom:
-      kp: 3.97  # proportional gain
+      kp: 3.85  # proportional gain
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.3  # lower output clamp [rad/s]
@@ -274,7 +274,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp: 3.97  # proportional gain
+      kp: 3.85  # proportional gain
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.3  # lower output clamp [rad/s]
@@ -282,7 +282,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp: 3.97  # proportional gain
+      kp: 3.85  # proportional gain
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.4  # lower output clamp [rad/s]
@@ -291,14 +291,14 @@ gains:  # controller gains
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   task:  # dig/grade controller: joint position error [rad] -> velocity correction [rad/s]
     boom:
-      kp_per_s: 2.5  # position feedback [1/s]
-      ki_per_s2: 1.5  # its integral (soil loads, gravity) [1/s^2]
+      kp_per_s: 3.47  # position feedback [1/s]
+      ki_per_s2: 3.01  # its integral (soil loads, gravity) [1/s^2]
     stick:
-      kp_per_s: 2.5  # position feedback [1/s]
-      ki_per_s2: 1.5  # its integral (soil loads, gravity) [1/s^2]
+      kp_per_s: 3.47  # position feedback [1/s]
+      ki_per_s2: 3.01  # its integral (soil loads, gravity) [1/s^2]
     bucket:
-      kp_per_s: 2.5  # position feedback [1/s]
-      ki_per_s2: 1.5  # its integral (soil loads, gravity) [1/s^2]
+      kp_per_s: 3.47  # position feedback [1/s]
+      ki_per_s2: 3.01  # its integral (soil loads, gravity) [1/s^2]
 safety:  # supervisor thresholds
   sensor_stale_periods: 2.5  # stale after this many sensor periods without a frame [periods]
   max_sensor_rate_rad_s: 4  # implausible joint rate [rad/s]; a link sensor may see the sum of its joints

@@ -17,9 +17,9 @@ provenance:  # where these numbers came from
   residual_rms_m: 0  # RMS residual of the fit, 0 = none [m]
   gains:  # where the gains, the estimator's noise and the stop model came from
     source: "derived"  # nominal | derived
-    rule: "simc/3"  # derivation rule and version, "" when nominal
+    rule: "simc/4"  # derivation rule and version, "" when nominal
     overrides: ""  # key paths set by hand, kept by the derivation, comma-separated
-    note: "derived by exc-fit-joints derive (rule simc/3) on the valve timing and joint model that exc-bench commission identified on the simulated ze205e (seed 42), not on this file's nominal class timing (30 ms dead, 80 ms lag: the rule on it gives a chain 30 ms faster than the machine's, stick/bucket kp 1.38); commissioning derives every gain again from the machine's own timing; kept from the file: output clamps, the lead's on/off and release, gains.velocity_edge, the dither's min_on_s, gains.task (the rule's PI dug and graded worse), accel_noise and limits.*.deceleration_*; docs/CONTROL.md"  # what the rule left as it was (not in the model)
+    note: "kept from the file: output clamps (the technician's speed limits), gains.velocity_lead enabled/release, gains.velocity_edge but the boom's gain_per_s and hysteresis (stick and bucket: their passes do not turn), gains.velocity_dither min_on_s and where its margin is 0 (off), limits.efence.deceleration_m_s2 (the tip's, a sum over the joints' levers)"  # what the rule left as it was (not in the model)
 arm:  # simplified arm model, Eq. (1)-(2)
   l1_m: 5.7  # boom link, foot pin -> boom/stick pin [m]
   l2_m: 2.925  # stick link, boom/stick pin -> stick/bucket pin [m]
@@ -68,19 +68,19 @@ limits:  # soft limits, enforced in every mode
       max_deg: 58  # upper soft limit
       max_speed_rad_s: 0.8  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 3  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 7.04  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
     stick:
       min_deg: 40  # lower soft limit
       max_deg: 144  # upper soft limit
       max_speed_rad_s: 1  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 8  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 15.5  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
     bucket:
       min_deg: -31  # lower soft limit
       max_deg: 126  # upper soft limit
       max_speed_rad_s: 2  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 12  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 18.2  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
   workspace:  # bucket tip box in S0
     z_min_m: -6  # depth floor [m]
     z_max_m: 7  # ceiling [m]
@@ -136,24 +136,24 @@ joint_model:  # Eq. (9): omega = omega_m(theta) * v_n(|p|); duty p as a fraction
 gains:  # controller gains
   velocity:  # Eq. (11)-(12): normalised velocity error (omega_d - omega) / |omega_m(theta)| -> a correction of the normalised demand, through v_n^-1 with the feedforward
     boom:
-      kp_per_normalised: 0.125  # proportional gain [per unit normalised velocity]
-      ki_per_normalised_s: 0.828  # integral gain [1 / (unit normalised velocity s)]
+      kp_per_normalised: 0.101  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 0.773  # integral gain [1 / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
       output_min: -0.5  # lower output clamp [unit normalised velocity; duty for PID alone]
       output_max: 0.5  # upper output clamp [unit normalised velocity; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp_per_normalised: 0.681  # proportional gain [per unit normalised velocity]
-      ki_per_normalised_s: 5.39  # integral gain [1 / (unit normalised velocity s)]
+      kp_per_normalised: 1.38  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 10.6  # integral gain [1 / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
       output_min: -0.8  # lower output clamp [unit normalised velocity; duty for PID alone]
       output_max: 0.8  # upper output clamp [unit normalised velocity; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp_per_normalised: 0.931  # proportional gain [per unit normalised velocity]
-      ki_per_normalised_s: 7.39  # integral gain [1 / (unit normalised velocity s)]
+      kp_per_normalised: 1.38  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 10.6  # integral gain [1 / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
       output_min: -0.6  # lower output clamp [unit normalised velocity; duty for PID alone]
       output_max: 0.6  # upper output clamp [unit normalised velocity; duty for PID alone]
@@ -161,24 +161,24 @@ gains:  # controller gains
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   velocity_pid:  # PID alone (the paper's comparison, Eq. (11) without feedforward): normalised velocity error -> duty; all gains 0 = use gains.velocity (exc-bench velocity, four commissioned plants: tuned as a plain PID, not the FF-PID's correction gains)
     boom:
-      kp_duty_per_normalised: 0.0358  # proportional gain [duty per unit normalised velocity]
-      ki_duty_per_normalised_s: 0.237  # integral gain [duty / (unit normalised velocity s)]
+      kp_duty_per_normalised: 0.0402  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 0.309  # integral gain [duty / (unit normalised velocity s)]
       kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -1  # lower duty clamp [duty]
       output_max: 1  # upper duty clamp [duty]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp_duty_per_normalised: 0.18  # proportional gain [duty per unit normalised velocity]
-      ki_duty_per_normalised_s: 1.42  # integral gain [duty / (unit normalised velocity s)]
+      kp_duty_per_normalised: 0.553  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 4.25  # integral gain [duty / (unit normalised velocity s)]
       kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -1  # lower duty clamp [duty]
       output_max: 1  # upper duty clamp [duty]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp_duty_per_normalised: 0.271  # proportional gain [duty per unit normalised velocity]
-      ki_duty_per_normalised_s: 2.15  # integral gain [duty / (unit normalised velocity s)]
+      kp_duty_per_normalised: 0.553  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 4.25  # integral gain [duty / (unit normalised velocity s)]
       kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -1  # lower duty clamp [duty]
       output_max: 1  # upper duty clamp [duty]
@@ -234,7 +234,7 @@ gains:  # controller gains
       min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
   trajectory:  # Eq. (13): position error [rad] -> velocity [rad/s]
     boom:
-      kp: 3.31  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
+      kp: 3.85  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -242,7 +242,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp: 3.31  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
+      kp: 3.85  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -250,7 +250,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp: 3.31  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
+      kp: 3.85  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -258,7 +258,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]
-    kp: 8.45  # proportional gain
+    kp: 10.3  # proportional gain
     ki: 0  # integral gain
     kd: 0  # derivative gain
     output_min: -1  # lower output clamp [rad/s]
@@ -267,7 +267,7 @@ gains:  # controller gains
     tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   cartesian:  # Eq. (14): Cartesian teleop's joint position error [rad] -> velocity [rad/s]; hand-tuned (exc-fit-joints derives them from the model)
     boom:
-      kp: 3.31  # proportional gain
+      kp: 3.85  # proportional gain
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.3  # lower output clamp [rad/s]
@@ -275,7 +275,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp: 3.31  # proportional gain
+      kp: 3.85  # proportional gain
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.3  # lower output clamp [rad/s]
@@ -283,7 +283,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp: 3.31  # proportional gain
+      kp: 3.85  # proportional gain
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.4  # lower output clamp [rad/s]
@@ -292,14 +292,14 @@ gains:  # controller gains
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   task:  # dig/grade controller: joint position error [rad] -> velocity correction [rad/s]
     boom:
-      kp_per_s: 2.5  # position feedback [1/s]
-      ki_per_s2: 1.5  # its integral (soil loads, gravity) [1/s^2]
+      kp_per_s: 3.47  # position feedback [1/s]
+      ki_per_s2: 3.01  # its integral (soil loads, gravity) [1/s^2]
     stick:
-      kp_per_s: 2.5  # position feedback [1/s]
-      ki_per_s2: 1.5  # its integral (soil loads, gravity) [1/s^2]
+      kp_per_s: 3.47  # position feedback [1/s]
+      ki_per_s2: 3.01  # its integral (soil loads, gravity) [1/s^2]
     bucket:
-      kp_per_s: 2.5  # position feedback [1/s]
-      ki_per_s2: 1.5  # its integral (soil loads, gravity) [1/s^2]
+      kp_per_s: 3.47  # position feedback [1/s]
+      ki_per_s2: 3.01  # its integral (soil loads, gravity) [1/s^2]
 safety:  # supervisor thresholds
   sensor_stale_periods: 2.5  # stale after this many sensor periods without a frame [periods]
   max_sensor_rate_rad_s: 4  # implausible joint rate [rad/s]; a link sensor may see the sum of its joints

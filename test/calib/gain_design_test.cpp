@@ -506,3 +506,42 @@ TEST(GainDesign, OverridesAreKeptNamedAndSurviveASaveAndALoad) {
 
 }  // namespace
 }  // namespace exc::calib
+
+namespace exc::calib {
+namespace {
+
+// The shipped machine files carry what the rule gives on them: `exc-fit-joints derive` on
+// config/machines/<m>.yaml changes no value it writes (every gain, lead target, dither level, the
+// estimator's noise and the stop decelerations), and their provenance names the rule. (They used to
+// carry gains derived on a commissioned model while keeping nominal valve timing, so derive on the
+// shipped file gave other gains.)
+TEST(GainDesign, DeriveOnAShippedMachineFileReproducesIt) {
+  for (const char* name : {"ze205e", "xe75d"}) {
+    SCOPED_TRACE(name);
+    const core::MachineConfig shipped =
+        core::load_machine_config(std::string(EXC_SOURCE_DIR) + "/config/machines/" + name + ".yaml");
+    EXPECT_EQ(shipped.provenance.gains.source, "derived");
+    EXPECT_EQ(shipped.provenance.gains.rule, gain_rule_name());
+    const core::MachineConfig again = rederive_gains(shipped);
+    EXPECT_EQ(again.gains.task[0].kp_per_s, shipped.gains.task[0].kp_per_s);
+    EXPECT_EQ(again.velocity_estimate.accel_noise, shipped.velocity_estimate.accel_noise);
+    EXPECT_EQ(again.limits.joint_deceleration_rad_s2, shipped.limits.joint_deceleration_rad_s2);
+    for (std::size_t j = 0; j < 3; ++j) {
+      SCOPED_TRACE(j);
+      EXPECT_EQ(again.gains.velocity[j].kp, shipped.gains.velocity[j].kp);
+      EXPECT_EQ(again.gains.velocity[j].ki, shipped.gains.velocity[j].ki);
+      EXPECT_EQ(again.gains.velocity_pid[j].kp, shipped.gains.velocity_pid[j].kp);
+      EXPECT_EQ(again.gains.velocity_lead[j].target_s, shipped.gains.velocity_lead[j].target_s);
+      EXPECT_EQ(again.gains.trajectory[j].kp, shipped.gains.trajectory[j].kp);
+      EXPECT_EQ(again.gains.cartesian[j].kp, shipped.gains.cartesian[j].kp);
+      EXPECT_EQ(again.gains.task[j].kp_per_s, shipped.gains.task[j].kp_per_s);
+      EXPECT_EQ(again.gains.task[j].ki_per_s2, shipped.gains.task[j].ki_per_s2);
+      EXPECT_EQ(again.gains.velocity_dither[j].margin, shipped.gains.velocity_dither[j].margin);
+    }
+    EXPECT_EQ(again.gains.bucket_lock.kp, shipped.gains.bucket_lock.kp);
+    EXPECT_EQ(again.gains.velocity_edge[0].hysteresis, shipped.gains.velocity_edge[0].hysteresis);
+  }
+}
+
+}  // namespace
+}  // namespace exc::calib

@@ -82,14 +82,18 @@ TEST_F(LimitsKeys, TheShippedFilesCarryTheStopModel) {
   for (const char* name : {"ze205e.yaml", "xe75d.yaml"}) {
     const MachineConfig m = load_machine_config(kMachines / name);
     for (int j = 0; j < 3; ++j) EXPECT_NEAR(m.limits.joint_stop_margin_rad[j], 1.0 * kDeg, 1e-15) << name;
-    EXPECT_EQ(m.limits.joint_deceleration_rad_s2, Eigen::Vector3d(3.0, 8.0, 12.0)) << name;
+    // The joints' decelerations are the gain rule's (exc-fit-joints derive; GainDesign tests the
+    // values): here only that the files carry them.
+    EXPECT_TRUE((m.limits.joint_deceleration_rad_s2.array() > 0.0).all()) << name;
+    EXPECT_NE(m.limits.joint_deceleration_rad_s2, LimitsConfig{}.joint_deceleration_rad_s2) << name;
     EXPECT_EQ(m.limits.efence.stop_margin_m, 0.12) << name;
     EXPECT_EQ(m.limits.efence.deceleration_m_s2, 6.0) << name;
   }
 }
 
 TEST_F(LimitsKeys, AFileWithoutThemKeepsTheDefaults) {
-  // Today's shipped values are the structs' defaults; drop every new key and load.
+  // The shipped margins are the structs' defaults (the decelerations are derived); drop every
+  // new key and load.
   std::string text;
   std::istringstream in(base_);
   for (std::string line; std::getline(in, line);) {
@@ -109,8 +113,10 @@ TEST_F(LimitsKeys, AFileWithoutThemKeepsTheDefaults) {
   EXPECT_EQ(m.limits.efence.deceleration_m_s2, EfenceConfig{}.deceleration_m_s2);
   // And a file that sets them gets its values, field for field, through a save and a load.
   std::string set = mutate("stop_margin_deg: 1 ", "stop_margin_deg: 2.5 ", 1);
-  const std::string d = "deceleration_rad_s2: 12 ";
-  set.replace(set.find(d), d.size(), "deceleration_rad_s2: 20 ");
+  const std::string d = "deceleration_rad_s2: ";  // the bucket's, the third
+  const std::size_t at = set.find(d, set.find(d, set.find(d) + 1) + 1);
+  ASSERT_NE(at, std::string::npos);
+  set.replace(at, set.find(' ', at + d.size()) - at, "deceleration_rad_s2: 20");
   const std::string e = "stop_margin_m: 0.12 ";
   set.replace(set.find(e), e.size(), "stop_margin_m: 0.2 ");
   const MachineConfig s = load_text(set);

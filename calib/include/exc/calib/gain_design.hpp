@@ -5,7 +5,7 @@
 // lock of Eq. (15), the dig/grade controller's joint feedback, the Kalman estimate's noise and the
 // limits' stop model out.
 //
-// The rule ("simc/3") is Skogestad's SIMC (S. Skogestad, "Simple analytic rules for model
+// The rule ("simc/4") is Skogestad's SIMC (S. Skogestad, "Simple analytic rules for model
 // reduction and PID controller tuning", J. Process Control 13 (2003) 291-309) with the improved
 // integral time of Grimholt & Skogestad (2018), tau_I = min(tau + theta/3, 4 (tau_c + theta)):
 //   - velocity loop (first order plus dead time, gain k): ti = theta_v + tau (the chain's response
@@ -16,8 +16,10 @@
 //     T_v = theta_v + tau_eff): tau_c = T_v, kc = 1 / (tau_c + T_v), no integral (the velocity
 //     loop's integral takes the load);
 //   - the bucket lock, a regulator: the tightest P loop with PM >= 45 deg;
-//   - the dig/grade loop, PI ti = 4 (tau_c + T_v): the smallest tau_c with PM >= 55 deg (designed
-//     and reported, not written: it dug and graded worse than the template).
+//   - the dig/grade loop (gains.task), PI ti = 4 (tau_c + T_v): the smallest tau_c with PM >= 50 deg;
+//   - the Kalman estimate's process noise (accel_noise): the filter whose rate lags one sensor period;
+//   - the limits' stop deceleration per joint: the valve chain's omega_max / (L + tau), and for a
+//     joint with a mode w_r at most omega_max w_r / 2 (its oil column's coast).
 // Each designed loop's phase and gain margin are computed on the model (loop_margins); where SIMC's
 // tight tau_c misses the rule's targets (PM >= 60 deg, GM >= 2; the lock's and the task's above)
 // tau_c is raised until they hold, and a loop that cannot reach them is refused, not written.
