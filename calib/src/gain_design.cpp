@@ -438,8 +438,8 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
   // The stop model s(w) = w T + w^2 / 2a (limits.cpp): T covers the valve chain's reaction (dead
   // time, then a first-order spool closes from w over w tau), so a is what the joint does besides:
   // (1) a joint with a mode w_r (the boom on its oil columns) overshoots a stop by w / w_r, the
-  //     coast of a mass hitting its oil spring at w: matched at full speed, a = omega_max w_r / 2;
-  // (2) a chain cannot take the flow away faster than it opens it: a <= omega_max / (L + tau), the
+  //     coast of a mass hitting its oil spring at w: matched at full speed, a = w_top w_r / 2;
+  // (2) a chain cannot take the flow away faster than it opens it: a <= w_top / (L + tau), the
   //     full speed over the chain's response, whatever the mode (a bound on how far past the
   //     closing a joint without a mode is trusted to stop).
   // More dead time or lag, a slower a: a larger predicted stopping distance, the limiter slows
@@ -447,8 +447,15 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
   // model with a = 4.0 predicts 0.22, the template's 3 predicted 0.25.)
   for (std::size_t j = 0; j < 3; ++j) {
     const JointPlant& m = p.joint[j];
-    double a = m.omega_max_rad_s / (m.dead_time_s + m.lag_s);
-    if (m.mode_hz > 0.0) a = std::min(a, 0.5 * m.omega_max_rad_s * 2.0 * kPi * m.mode_hz);
+    // Matched at the fastest the joint is let to move: the limiter caps every demand at max_speed,
+    // and a joint model faster than that (a nominal file's) would set a deceleration no stop at the
+    // allowed speeds reaches (test/daemon/soft_limit_test.cpp: the shipped ze205e's boom matched at
+    // its nominal model's 1.4 rad/s, a = 7.0, ran 0.005 rad past its upper limit; at its 0.8 cap,
+    // a = 4.0, it stops 0.015 rad inside).
+    const double w_top =
+        m.max_speed_rad_s > 0.0 ? std::min(m.max_speed_rad_s, m.omega_max_rad_s) : m.omega_max_rad_s;
+    double a = w_top / (m.dead_time_s + m.lag_s);
+    if (m.mode_hz > 0.0) a = std::min(a, 0.5 * w_top * 2.0 * kPi * m.mode_hz);
     d.stop_deceleration_rad_s2[j] = a;
   }
   return d;
@@ -495,6 +502,7 @@ PlantModel valve_model_from(const core::MachineConfig& m) {
       return (d.v_n(jm.p_ref + h) - d.v_n(jm.p_ref - h)) / (2.0 * h);
     };
     q.vn_slope_per_duty = std::max(slope(jm.positive), slope(jm.negative));
+    q.max_speed_rad_s = m.limits.max_speed_rad_s[static_cast<Eigen::Index>(j)];
     q.model_error = m.provenance.joint_model.statistic > 0.0 ? m.provenance.joint_model.statistic : 0.01;
     q.sensor_noise_rad = 2.5e-4;  // the inclinometers' datasheet noise class (0.014 deg), 1 sigma
     q.mode_hz = m.joint_mode_hz[j];

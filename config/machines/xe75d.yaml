@@ -67,13 +67,13 @@ limits:  # soft limits, enforced in every mode
       max_deg: 58  # upper soft limit
       max_speed_rad_s: 1  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 8.04  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 5.03  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
     stick:
       min_deg: 32  # lower soft limit
       max_deg: 139  # upper soft limit
       max_speed_rad_s: 1.2  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 16.4  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 10.9  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
     bucket:
       min_deg: -44  # lower soft limit
       max_deg: 105  # upper soft limit

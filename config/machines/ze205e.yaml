@@ -68,13 +68,13 @@ limits:  # soft limits, enforced in every mode
       max_deg: 58  # upper soft limit
       max_speed_rad_s: 0.8  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 7.04  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 4.02  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
     stick:
       min_deg: 40  # lower soft limit
       max_deg: 144  # upper soft limit
       max_speed_rad_s: 1  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 15.5  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 9.09  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
     bucket:
       min_deg: -31  # lower soft limit
       max_deg: 126  # upper soft limit

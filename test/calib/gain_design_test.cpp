@@ -327,6 +327,13 @@ TEST(GainDesign, TheStopModelsDecelerationFollowsTheValveChainAndTheMode) {
   EXPECT_NEAR(d.stop_deceleration_rad_s2[0], 0.5 * 0.8 * 2.0 * kPi * 1.6, 1e-12);  // the mode bounds it
   EXPECT_NEAR(d.stop_deceleration_rad_s2[1], 1.0 / 0.11, 1e-12);
   EXPECT_NEAR(d.stop_deceleration_rad_s2[2], 2.0 / 0.11, 1e-12);
+  // Matched at the fastest the joint is let to move: a soft-limit cap below the model's full-duty
+  // speed sets it.
+  PlantModel capped = p;
+  capped.joint[2].max_speed_rad_s = 1.5;
+  EXPECT_NEAR(derive_gains(capped, m).stop_deceleration_rad_s2[2], 1.5 / 0.11, 1e-12);
+  capped.joint[2].max_speed_rad_s = 3.0;
+  EXPECT_NEAR(derive_gains(capped, m).stop_deceleration_rad_s2[2], 2.0 / 0.11, 1e-12);
   const core::MachineConfig written = apply_derived_gains(m, d);
   for (std::size_t j = 0; j < 3; ++j) {
     SCOPED_TRACE(j);

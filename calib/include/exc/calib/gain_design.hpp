@@ -18,8 +18,9 @@
 //   - the bucket lock, a regulator: the tightest P loop with PM >= 45 deg;
 //   - the dig/grade loop (gains.task), PI ti = 4 (tau_c + T_v): the smallest tau_c with PM >= 50 deg;
 //   - the Kalman estimate's process noise (accel_noise): the filter whose rate lags one sensor period;
-//   - the limits' stop deceleration per joint: the valve chain's omega_max / (L + tau), and for a
-//     joint with a mode w_r at most omega_max w_r / 2 (its oil column's coast).
+//   - the limits' stop deceleration per joint: the valve chain's w_top / (L + tau), and for a
+//     joint with a mode w_r at most w_top w_r / 2 (its oil column's coast); w_top the joint's top
+//     speed, min(the soft limits' cap, the joint model's full-duty speed).
 // Each designed loop's phase and gain margin are computed on the model (loop_margins); where SIMC's
 // tight tau_c misses the rule's targets (PM >= 60 deg, GM >= 2; the lock's and the task's above)
 // tau_c is raised until they hold, and a loop that cannot reach them is refused, not written.
@@ -39,14 +40,17 @@ namespace exc::calib {
 
 /// One joint as the rule sees it.
 struct JointPlant {
-  double dead_time_s = 0.03;         ///< valve dead time: command frame -> spool moves [s]
-  double lag_s = 0.08;               ///< spool first-order time constant [s]
-  double hysteresis = 0.0;           ///< the pilot's play [duty]
-  double deadzone_pos = 0.2;         ///< |duty| where motion starts, duty > 0 [duty]
-  double deadzone_neg = 0.2;         ///< ... duty < 0 [duty]
-  double omega_ref_rad_s = 0.5;      ///< |omega_m| at p_ref, the slower direction, mid-range [rad/s]
-  double omega_max_rad_s = 1.0;      ///< |omega| at full duty, the faster direction, mid-range [rad/s]
-  double vn_slope_per_duty = 2.5;    ///< dv_n/dp at p_ref, the steeper direction [1/duty]
+  double dead_time_s = 0.03;       ///< valve dead time: command frame -> spool moves [s]
+  double lag_s = 0.08;             ///< spool first-order time constant [s]
+  double hysteresis = 0.0;         ///< the pilot's play [duty]
+  double deadzone_pos = 0.2;       ///< |duty| where motion starts, duty > 0 [duty]
+  double deadzone_neg = 0.2;       ///< ... duty < 0 [duty]
+  double omega_ref_rad_s = 0.5;    ///< |omega_m| at p_ref, the slower direction, mid-range [rad/s]
+  double omega_max_rad_s = 1.0;    ///< |omega| at full duty, the faster direction, mid-range [rad/s]
+  double vn_slope_per_duty = 2.5;  ///< dv_n/dp at p_ref, the steeper direction [1/duty]
+  /// The soft limits' speed cap (limits.joints.<joint>.max_speed_rad_s) [rad/s]; 0 = none. The stop
+  /// model is matched at the fastest the joint is let to move, min(this, omega_max_rad_s).
+  double max_speed_rad_s = 0.0;
   double model_error = 0.01;         ///< the joint model's error, fraction of full duty (pwm_error_p95)
   double sensor_noise_rad = 2.5e-4;  ///< angle sample std dev of the joint's sensor(s) [rad]
   /// A lightly damped mode the joint rings at after a stop (the boom on its oil columns) [Hz];
@@ -116,8 +120,9 @@ struct DerivedGains {
   /// the valve timing: dead time + lag + a command period + the estimate's lag), for the report.
   std::array<double, 3> stop_reaction_s{};
   /// The stop model's deceleration a per joint (limits.joints.<joint>.deceleration_rad_s2)
-  /// [rad/s^2]: the smaller of the valve chain's own, omega_max / (L + tau), and, for a joint with a
-  /// mode, omega_max w_r / 2 (the oil column's coast w / w_r at full speed).
+  /// [rad/s^2]: the smaller of the valve chain's own, w_top / (L + tau), and, for a joint with a
+  /// mode, w_top w_r / 2 (the oil column's coast w / w_r at full speed); w_top = min(max_speed_rad_s,
+  /// omega_max_rad_s), the fastest the joint is let to move.
   std::array<double, 3> stop_deceleration_rad_s2{};
   double angle_noise_rad = 0.0;  ///< velocity_estimate.noise.angle_noise_deg
   /// velocity_estimate.noise.accel_noise [rad/s^2 / sqrt(Hz)]: q = w_n^2 sigma sqrt(T_s) with
