@@ -56,6 +56,8 @@ void check_plant(const PlantModel& p) {
     require(positive(m.sensor_noise_rad), at + "sensor_noise_rad", "must be finite and > 0",
             m.sensor_noise_rad);
     require(non_negative(m.mode_hz), at + "mode_hz", "must be finite and >= 0 (0 = none)", m.mode_hz);
+    require(non_negative(m.max_speed_rad_s), at + "max_speed_rad_s", "must be finite and >= 0 (0 = none)",
+            m.max_speed_rad_s);
   }
 }
 
@@ -365,7 +367,10 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
   // take (the valves saturate in the cut), so its position loop keeps SIMC's integral for an
   // input disturbance, ti = 4 (tau_c + T). It is both a tracker (the planned path: overshoot into
   // the design surface is a gouge) and a regulator (the soil's load): its phase margin sits between
-  // the two, task_min_phase_margin_deg (55), the smallest tau_c from T up that reaches it.
+  // the two, task_min_phase_margin_deg (50), the smallest tau_c that reaches it. (Grade RMS on the
+  // commissioned ze205e / xe75d / family:7 / family:11, five seeds: 0.0129 / 0.0155 / 0.0129 /
+  // 0.0189 m at 50 deg against the hand-tuned 2.5 / 1.5's 0.0124 / 0.0141 / 0.0126 / 0.0228; 55 deg
+  // graded ze205e and family:7 at 0.0153 and 0.0181, 45 deg all four worse; docs/CONTROL.md.)
   const core::PidGains task =
       design_for_margins([&](double tc) { return simc_integrating(1.0, t_max, tc, true); }, slowest_margins,
                          r.position_tau_c_per_delay * t_max, r, "the dig/grade loop", nullptr, &d.task, true,
