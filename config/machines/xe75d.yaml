@@ -19,6 +19,16 @@ provenance:  # where these numbers came from
     rule: "simc/4"  # derivation rule and version, "" when nominal
     overrides: ""  # key paths set by hand, kept by the derivation, comma-separated
     note: "kept from the file: output clamps (the technician's speed limits), gains.velocity_lead enabled/release, gains.velocity_edge but the boom's gain_per_s and hysteresis (stick and bucket: their passes do not turn), gains.velocity_dither min_on_s and where its margin is 0 (off), limits.efence.deceleration_m_s2 (the tip's, a sum over the joints' levers)"  # what the rule left as it was (not in the model)
+  valves:  # where velocity_estimate.valves came from
+    date: "2026-12-25"  # ISO 8601 date of the fit
+    source: "exc-fit-joints fit-timing"  # nominal | exc-fit-joints fit-timing | hand
+    input_digest: "sha256:6ce9830a85da6757f7ec30cf685f7130ea04f6a80c66b66b1b485c28df5ff21d"  # sha256 of the timing data
+    fit_rms_rad_s: 0.008758298534510591  # RMS of the fitted responses' joint speed, 0 = none [rad/s]
+    seconds_of_motion_s:  # timing excitations per joint [s]
+      boom: 41.8  # seconds of motion [s]
+      stick: 41.8  # seconds of motion [s]
+      bucket: 41.8  # seconds of motion [s]
+    note: "identified by exc-bench commission on the simulated xe75d (seed 42; the daemon's own fit-timing through the in-process rig); the rest of this file is nominal, and commissioning identifies the machine's own"  # what the tool flagged
 arm:  # simplified arm model, Eq. (1)-(2)
   l1_m: 3.7  # boom link, foot pin -> boom/stick pin [m]
   l2_m: 1.95  # stick link, boom/stick pin -> stick/bucket pin [m]
@@ -73,13 +83,13 @@ limits:  # soft limits, enforced in every mode
       max_deg: 139  # upper soft limit
       max_speed_rad_s: 1.2  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 10.9  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 12  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
     bucket:
       min_deg: -44  # lower soft limit
       max_deg: 105  # upper soft limit
       max_speed_rad_s: 2.5  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 21.8  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 26.7  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
   workspace:  # bucket tip box in S0
     z_min_m: -4  # depth floor [m]
     z_max_m: 5  # ceiling [m]
@@ -135,24 +145,24 @@ joint_model:  # Eq. (9): omega = omega_m(theta) * v_n(|p|); duty p as a fraction
 gains:  # controller gains
   velocity:  # Eq. (11)-(12): normalised velocity error (omega_d - omega) / |omega_m(theta)| -> a correction of the normalised demand, through v_n^-1 with the feedforward
     boom:
-      kp_per_normalised: 0.101  # proportional gain [per unit normalised velocity]
-      ki_per_normalised_s: 0.773  # integral gain [1 / (unit normalised velocity s)]
+      kp_per_normalised: 0.125  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 0.873  # integral gain [1 / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
       output_min: -0.5  # lower output clamp [unit normalised velocity; duty for PID alone]
       output_max: 0.5  # upper output clamp [unit normalised velocity; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp_per_normalised: 1.38  # proportional gain [per unit normalised velocity]
-      ki_per_normalised_s: 10.6  # integral gain [1 / (unit normalised velocity s)]
+      kp_per_normalised: 0.796  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 6.64  # integral gain [1 / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
       output_min: -0.8  # lower output clamp [unit normalised velocity; duty for PID alone]
       output_max: 0.8  # upper output clamp [unit normalised velocity; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp_per_normalised: 1.38  # proportional gain [per unit normalised velocity]
-      ki_per_normalised_s: 10.6  # integral gain [1 / (unit normalised velocity s)]
+      kp_per_normalised: 0.948  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 8.62  # integral gain [1 / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
       output_min: -0.6  # lower output clamp [unit normalised velocity; duty for PID alone]
       output_max: 0.6  # upper output clamp [unit normalised velocity; duty for PID alone]
@@ -160,24 +170,24 @@ gains:  # controller gains
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   velocity_pid:  # PID alone (the paper's comparison, Eq. (11) without feedforward): normalised velocity error -> duty; all gains 0 = use gains.velocity (exc-bench velocity, four commissioned plants: tuned as a plain PID, not the FF-PID's correction gains)
     boom:
-      kp_duty_per_normalised: 0.0402  # proportional gain [duty per unit normalised velocity]
-      ki_duty_per_normalised_s: 0.309  # integral gain [duty / (unit normalised velocity s)]
+      kp_duty_per_normalised: 0.05  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 0.349  # integral gain [duty / (unit normalised velocity s)]
       kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -1  # lower duty clamp [duty]
       output_max: 1  # upper duty clamp [duty]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp_duty_per_normalised: 0.553  # proportional gain [duty per unit normalised velocity]
-      ki_duty_per_normalised_s: 4.25  # integral gain [duty / (unit normalised velocity s)]
+      kp_duty_per_normalised: 0.318  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 2.66  # integral gain [duty / (unit normalised velocity s)]
       kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -1  # lower duty clamp [duty]
       output_max: 1  # upper duty clamp [duty]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp_duty_per_normalised: 0.553  # proportional gain [duty per unit normalised velocity]
-      ki_duty_per_normalised_s: 4.25  # integral gain [duty / (unit normalised velocity s)]
+      kp_duty_per_normalised: 0.379  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 3.45  # integral gain [duty / (unit normalised velocity s)]
       kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -1  # lower duty clamp [duty]
       output_max: 1  # upper duty clamp [duty]
@@ -199,13 +209,13 @@ gains:  # controller gains
       lag_s: 0  # spool time constant, 0 = velocity_estimate.valves lag_s [s]
       target_s: 0.03  # time constant the compensated spool follows with [s]
       release: 0.01  # |modelled opening| below which a stop is zero duty
-  velocity_edge:  # FF-PID's learnt dead-zone edge and hysteresis inverse (beyond the paper): the boom's slow motion (line tracking, the grade) crosses its valve's edge and play; not measured on stick and bucket (off); off on the boom too, since gain 1 with hysteresis 0.03 (better lines and grade) let Cartesian teleop cross the e-fence by 0.012 m in efence_test
+  velocity_edge:  # FF-PID's learnt dead-zone edge and hysteresis inverse (beyond the paper): the boom's slow motion (line tracking, the grade) crosses its valve's edge and play; not measured on stick and bucket (off); on the boom at the gain rule's values (the identified play), its play inverse off in Cartesian teleop (there it let the tip cross the e-fence by 0.012 m in efence_test and bent the rectangle)
     boom:
-      gain_per_s: 0  # learning rate, 0 = off [duty/(n.v. s)]
+      gain_per_s: 1  # learning rate, 0 = off [duty/(n.v. s)]
       band: 0.05  # largest |offset| [duty]
       max_fraction: 0.25  # learn while |omega_d| <= this fraction of |omega_m|
       settle_s: 0.3  # not within this long of a start or reversal [s]
-      hysteresis: 0  # the pilot's play the duty is corrected for, 0 = off [duty]
+      hysteresis: 0.0413  # the pilot's play the duty is corrected for, 0 = off [duty]
     stick:
       gain_per_s: 0  # learning rate, 0 = off [duty/(n.v. s)]
       band: 0.05  # largest |offset| [duty]
@@ -220,20 +230,20 @@ gains:  # controller gains
       hysteresis: 0  # the pilot's play the duty is corrected for, 0 = off [duty]
   velocity_dither:  # FF-PID's low-speed dither at the dead-zone edge (beyond the paper): a corrected demand slower than the on-level's model speed is sent as pulses between an off-level (dead zone - off_margin) and an on-level (dead zone + margin), density = demand / on-level speed; rule: margin = h, off_margin = 2 h, h the pilot's play (the class figure 0.04 until the valves' hysteresis is identified), min_on_s = 0
     boom:
-      margin: 0.0471  # on-level beyond the fitted dead zone, 0 = off [duty]
-      off_margin: 0.0942  # off-level this far inside the dead zone (>= it: 0) [duty]
+      margin: 0.0413  # on-level beyond the fitted dead zone, 0 = off [duty]
+      off_margin: 0.0826  # off-level this far inside the dead zone (>= it: 0) [duty]
       min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
     stick:
-      margin: 0.0387  # on-level beyond the fitted dead zone, 0 = off [duty]
-      off_margin: 0.0774  # off-level this far inside the dead zone (>= it: 0) [duty]
+      margin: 0.0388  # on-level beyond the fitted dead zone, 0 = off [duty]
+      off_margin: 0.0775  # off-level this far inside the dead zone (>= it: 0) [duty]
       min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
     bucket:
-      margin: 0.0407  # on-level beyond the fitted dead zone, 0 = off [duty]
-      off_margin: 0.0815  # off-level this far inside the dead zone (>= it: 0) [duty]
+      margin: 0.0412  # on-level beyond the fitted dead zone, 0 = off [duty]
+      off_margin: 0.0823  # off-level this far inside the dead zone (>= it: 0) [duty]
       min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
   trajectory:  # Eq. (13): position error [rad] -> velocity [rad/s]
     boom:
-      kp: 3.85  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
+      kp: 3.49  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -241,7 +251,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp: 3.85  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
+      kp: 3.49  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -249,7 +259,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp: 3.85  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
+      kp: 3.49  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -257,7 +267,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]
-    kp: 10.3  # proportional gain
+    kp: 9.42  # proportional gain
     ki: 0  # integral gain
     kd: 0  # derivative gain
     output_min: -1  # lower output clamp [rad/s]
@@ -266,7 +276,7 @@ gains:  # controller gains
     tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   cartesian:  # Eq. (14): Cartesian teleop's joint position error [rad] -> velocity [rad/s]; hand-tuned (exc-fit-joints derives them from the model)
     boom:
-      kp: 3.85  # proportional gain
+      kp: 3.49  # proportional gain
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.3  # lower output clamp [rad/s]
@@ -274,7 +284,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp: 3.85  # proportional gain
+      kp: 3.49  # proportional gain
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.3  # lower output clamp [rad/s]
@@ -282,7 +292,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp: 3.85  # proportional gain
+      kp: 3.49  # proportional gain
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.4  # lower output clamp [rad/s]
@@ -291,14 +301,14 @@ gains:  # controller gains
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   task:  # dig/grade controller: joint position error [rad] -> velocity correction [rad/s]
     boom:
-      kp_per_s: 3.47  # position feedback [1/s]
-      ki_per_s2: 3.01  # its integral (soil loads, gravity) [1/s^2]
+      kp_per_s: 3.23  # position feedback [1/s]
+      ki_per_s2: 2.61  # its integral (soil loads, gravity) [1/s^2]
     stick:
-      kp_per_s: 3.47  # position feedback [1/s]
-      ki_per_s2: 3.01  # its integral (soil loads, gravity) [1/s^2]
+      kp_per_s: 3.23  # position feedback [1/s]
+      ki_per_s2: 2.61  # its integral (soil loads, gravity) [1/s^2]
     bucket:
-      kp_per_s: 3.47  # position feedback [1/s]
-      ki_per_s2: 3.01  # its integral (soil loads, gravity) [1/s^2]
+      kp_per_s: 3.23  # position feedback [1/s]
+      ki_per_s2: 2.61  # its integral (soil loads, gravity) [1/s^2]
 safety:  # supervisor thresholds
   sensor_stale_periods: 2.5  # stale after this many sensor periods without a frame [periods]
   max_sensor_rate_rad_s: 4  # implausible joint rate [rad/s]; a link sensor may see the sum of its joints
@@ -319,47 +329,47 @@ velocity_estimate:  # the joint velocity estimate control feeds back
       dead_time_s: 0.03  # command frame -> spool moves [s]
       lag_s: 0.08  # spool first-order time constant [s]
       positive:  # duty > 0 (theta up)
-        dead_time_s: 0.03  # command frame -> first motion [s]
-        lag_s: 0.08  # spool first-order time constant [s]
-        hysteresis: 0.04  # pilot play, full width [duty]
-        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
-        deadzone_span: 0  # edge's spread over the postures and loads measured
+        dead_time_s: 0.04376313518343401  # command frame -> first motion [s]
+        lag_s: 0.07585322870666356  # spool first-order time constant [s]
+        hysteresis: 0.04129760776696352  # pilot play, full width [duty]
+        deadzone: 0.23774974805984878  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0.00015234953784015737  # edge's spread over the postures and loads measured
       negative:  # duty < 0 (theta down)
-        dead_time_s: 0.03  # command frame -> first motion [s]
-        lag_s: 0.08  # spool first-order time constant [s]
-        hysteresis: 0.04  # pilot play, full width [duty]
-        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
-        deadzone_span: 0  # edge's spread over the postures and loads measured
+        dead_time_s: 0.04242018279599347  # command frame -> first motion [s]
+        lag_s: 0.12327214366904365  # spool first-order time constant [s]
+        hysteresis: 0.03767674427682495  # pilot play, full width [duty]
+        deadzone: 0.22245061283244322  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0.0001600614180554405  # edge's spread over the postures and loads measured
     stick:
       dead_time_s: 0.03  # command frame -> spool moves [s]
       lag_s: 0.08  # spool first-order time constant [s]
       positive:  # duty > 0 (theta up)
-        dead_time_s: 0.03  # command frame -> first motion [s]
-        lag_s: 0.08  # spool first-order time constant [s]
-        hysteresis: 0.04  # pilot play, full width [duty]
-        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
-        deadzone_span: 0  # edge's spread over the postures and loads measured
+        dead_time_s: 0.06021557847357705  # command frame -> first motion [s]
+        lag_s: 0.06202238424866958  # spool first-order time constant [s]
+        hysteresis: 0.03875157783833788  # pilot play, full width [duty]
+        deadzone: 0.24726925641870368  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0.002897304443696347  # edge's spread over the postures and loads measured
       negative:  # duty < 0 (theta down)
-        dead_time_s: 0.03  # command frame -> first motion [s]
-        lag_s: 0.08  # spool first-order time constant [s]
-        hysteresis: 0.04  # pilot play, full width [duty]
-        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
-        deadzone_span: 0  # edge's spread over the postures and loads measured
+        dead_time_s: 0.07069134387579586  # command frame -> first motion [s]
+        lag_s: 0.03630066969731035  # spool first-order time constant [s]
+        hysteresis: 0.03683718968599961  # pilot play, full width [duty]
+        deadzone: 0.2412750821481337  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0.0016252463079058643  # edge's spread over the postures and loads measured
     bucket:
       dead_time_s: 0.03  # command frame -> spool moves [s]
       lag_s: 0.08  # spool first-order time constant [s]
       positive:  # duty > 0 (theta up)
-        dead_time_s: 0.03  # command frame -> first motion [s]
-        lag_s: 0.08  # spool first-order time constant [s]
-        hysteresis: 0.04  # pilot play, full width [duty]
-        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
-        deadzone_span: 0  # edge's spread over the postures and loads measured
+        dead_time_s: 0.05696268810491661  # command frame -> first motion [s]
+        lag_s: 0.052138215534108925  # spool first-order time constant [s]
+        hysteresis: 0.03986350925178671  # pilot play, full width [duty]
+        deadzone: 0.2070534955418648  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0.0003332484481274045  # edge's spread over the postures and loads measured
       negative:  # duty < 0 (theta down)
-        dead_time_s: 0.03  # command frame -> first motion [s]
-        lag_s: 0.08  # spool first-order time constant [s]
-        hysteresis: 0.04  # pilot play, full width [duty]
-        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
-        deadzone_span: 0  # edge's spread over the postures and loads measured
+        dead_time_s: 0.05655463071621242  # command frame -> first motion [s]
+        lag_s: 0.053752696878959144  # spool first-order time constant [s]
+        hysteresis: 0.041157188319053656  # pilot play, full width [duty]
+        deadzone: 0.24373464249379156  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0.0027876057411852506  # edge's spread over the postures and loads measured
   noise:  # the Kalman estimate's measurement and process noise
     angle_noise_deg: 0.01432394487827058  # an angle sample's std dev (sensor noise and quantisation)
     accel_noise: 0.5  # omega's process noise density (the joint model's error) [rad/s^2/sqrt(Hz)]

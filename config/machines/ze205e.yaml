@@ -20,6 +20,16 @@ provenance:  # where these numbers came from
     rule: "simc/4"  # derivation rule and version, "" when nominal
     overrides: ""  # key paths set by hand, kept by the derivation, comma-separated
     note: "kept from the file: output clamps (the technician's speed limits), gains.velocity_lead enabled/release, gains.velocity_edge but the boom's gain_per_s and hysteresis (stick and bucket: their passes do not turn), gains.velocity_dither min_on_s and where its margin is 0 (off), limits.efence.deceleration_m_s2 (the tip's, a sum over the joints' levers)"  # what the rule left as it was (not in the model)
+  valves:  # where velocity_estimate.valves came from
+    date: "2026-12-25"  # ISO 8601 date of the fit
+    source: "exc-fit-joints fit-timing"  # nominal | exc-fit-joints fit-timing | hand
+    input_digest: "sha256:484d54aa6d5bef3c192a31147d179aa93f305c25bc7c8fed7c551b4a9d5504f2"  # sha256 of the timing data
+    fit_rms_rad_s: 0.008160275683317253  # RMS of the fitted responses' joint speed, 0 = none [rad/s]
+    seconds_of_motion_s:  # timing excitations per joint [s]
+      boom: 41.8  # seconds of motion [s]
+      stick: 41.8  # seconds of motion [s]
+      bucket: 41.8  # seconds of motion [s]
+    note: "identified by exc-bench commission on the simulated ze205e (seed 42; the daemon's own fit-timing through the in-process rig); the rest of this file is nominal, and commissioning identifies the machine's own"  # what the tool flagged
 arm:  # simplified arm model, Eq. (1)-(2)
   l1_m: 5.7  # boom link, foot pin -> boom/stick pin [m]
   l2_m: 2.925  # stick link, boom/stick pin -> stick/bucket pin [m]
@@ -74,13 +84,13 @@ limits:  # soft limits, enforced in every mode
       max_deg: 144  # upper soft limit
       max_speed_rad_s: 1  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 9.09  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 8.1  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
     bucket:
       min_deg: -31  # lower soft limit
       max_deg: 126  # upper soft limit
       max_speed_rad_s: 2  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 18.2  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 17.9  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
   workspace:  # bucket tip box in S0
     z_min_m: -6  # depth floor [m]
     z_max_m: 7  # ceiling [m]
@@ -136,24 +146,24 @@ joint_model:  # Eq. (9): omega = omega_m(theta) * v_n(|p|); duty p as a fraction
 gains:  # controller gains
   velocity:  # Eq. (11)-(12): normalised velocity error (omega_d - omega) / |omega_m(theta)| -> a correction of the normalised demand, through v_n^-1 with the feedforward
     boom:
-      kp_per_normalised: 0.101  # proportional gain [per unit normalised velocity]
-      ki_per_normalised_s: 0.773  # integral gain [1 / (unit normalised velocity s)]
+      kp_per_normalised: 0.197  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 1.11  # integral gain [1 / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
       output_min: -0.5  # lower output clamp [unit normalised velocity; duty for PID alone]
       output_max: 0.5  # upper output clamp [unit normalised velocity; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp_per_normalised: 1.38  # proportional gain [per unit normalised velocity]
-      ki_per_normalised_s: 10.6  # integral gain [1 / (unit normalised velocity s)]
+      kp_per_normalised: 0.866  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 6.04  # integral gain [1 / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
       output_min: -0.8  # lower output clamp [unit normalised velocity; duty for PID alone]
       output_max: 0.8  # upper output clamp [unit normalised velocity; duty for PID alone]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp_per_normalised: 1.38  # proportional gain [per unit normalised velocity]
-      ki_per_normalised_s: 10.6  # integral gain [1 / (unit normalised velocity s)]
+      kp_per_normalised: 0.977  # proportional gain [per unit normalised velocity]
+      ki_per_normalised_s: 7.41  # integral gain [1 / (unit normalised velocity s)]
       kd_s_per_normalised: 0  # derivative gain [s / unit normalised velocity]
       output_min: -0.6  # lower output clamp [unit normalised velocity; duty for PID alone]
       output_max: 0.6  # upper output clamp [unit normalised velocity; duty for PID alone]
@@ -161,24 +171,24 @@ gains:  # controller gains
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   velocity_pid:  # PID alone (the paper's comparison, Eq. (11) without feedforward): normalised velocity error -> duty; all gains 0 = use gains.velocity (exc-bench velocity, four commissioned plants: tuned as a plain PID, not the FF-PID's correction gains)
     boom:
-      kp_duty_per_normalised: 0.0402  # proportional gain [duty per unit normalised velocity]
-      ki_duty_per_normalised_s: 0.309  # integral gain [duty / (unit normalised velocity s)]
+      kp_duty_per_normalised: 0.079  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 0.446  # integral gain [duty / (unit normalised velocity s)]
       kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -1  # lower duty clamp [duty]
       output_max: 1  # upper duty clamp [duty]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp_duty_per_normalised: 0.553  # proportional gain [duty per unit normalised velocity]
-      ki_duty_per_normalised_s: 4.25  # integral gain [duty / (unit normalised velocity s)]
+      kp_duty_per_normalised: 0.347  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 2.41  # integral gain [duty / (unit normalised velocity s)]
       kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -1  # lower duty clamp [duty]
       output_max: 1  # upper duty clamp [duty]
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp_duty_per_normalised: 0.553  # proportional gain [duty per unit normalised velocity]
-      ki_duty_per_normalised_s: 4.25  # integral gain [duty / (unit normalised velocity s)]
+      kp_duty_per_normalised: 0.391  # proportional gain [duty per unit normalised velocity]
+      ki_duty_per_normalised_s: 2.96  # integral gain [duty / (unit normalised velocity s)]
       kd_duty_s_per_normalised: 0  # derivative gain [duty s / unit normalised velocity]
       output_min: -1  # lower duty clamp [duty]
       output_max: 1  # upper duty clamp [duty]
@@ -200,13 +210,13 @@ gains:  # controller gains
       lag_s: 0  # spool time constant, 0 = velocity_estimate.valves lag_s [s]
       target_s: 0.03  # time constant the compensated spool follows with [s]
       release: 0.01  # |modelled opening| below which a stop is zero duty
-  velocity_edge:  # FF-PID's learnt dead-zone edge and hysteresis inverse (beyond the paper): the boom's slow motion (line tracking, the grade) crosses its valve's edge and play; not measured on stick and bucket (off); off on the boom too, since gain 1 with hysteresis 0.03 (better lines and grade) let Cartesian teleop cross the e-fence by 0.012 m in efence_test
+  velocity_edge:  # FF-PID's learnt dead-zone edge and hysteresis inverse (beyond the paper): the boom's slow motion (line tracking, the grade) crosses its valve's edge and play; not measured on stick and bucket (off); on the boom at the gain rule's values (the identified play), its play inverse off in Cartesian teleop (there it let the tip cross the e-fence by 0.012 m in efence_test and bent the rectangle)
     boom:
-      gain_per_s: 0  # learning rate, 0 = off [duty/(n.v. s)]
+      gain_per_s: 1  # learning rate, 0 = off [duty/(n.v. s)]
       band: 0.05  # largest |offset| [duty]
       max_fraction: 0.25  # learn while |omega_d| <= this fraction of |omega_m|
       settle_s: 0.3  # not within this long of a start or reversal [s]
-      hysteresis: 0  # the pilot's play the duty is corrected for, 0 = off [duty]
+      hysteresis: 0.0424  # the pilot's play the duty is corrected for, 0 = off [duty]
     stick:
       gain_per_s: 0  # learning rate, 0 = off [duty/(n.v. s)]
       band: 0.05  # largest |offset| [duty]
@@ -221,20 +231,20 @@ gains:  # controller gains
       hysteresis: 0  # the pilot's play the duty is corrected for, 0 = off [duty]
   velocity_dither:  # FF-PID's low-speed dither at the dead-zone edge (beyond the paper): a corrected demand slower than the on-level's model speed is sent as pulses between an off-level (dead zone - off_margin) and an on-level (dead zone + margin), density = demand / on-level speed; rule: margin = h, off_margin = 2 h, h the pilot's play (the class figure 0.04 until the valves' hysteresis is identified), min_on_s = 0
     boom:
-      margin: 0.0465  # on-level beyond the fitted dead zone, 0 = off [duty]
-      off_margin: 0.093  # off-level this far inside the dead zone (>= it: 0) [duty]
+      margin: 0.0424  # on-level beyond the fitted dead zone, 0 = off [duty]
+      off_margin: 0.0847  # off-level this far inside the dead zone (>= it: 0) [duty]
       min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
     stick:
-      margin: 0.0333  # on-level beyond the fitted dead zone, 0 = off [duty]
-      off_margin: 0.0667  # off-level this far inside the dead zone (>= it: 0) [duty]
+      margin: 0.0326  # on-level beyond the fitted dead zone, 0 = off [duty]
+      off_margin: 0.0653  # off-level this far inside the dead zone (>= it: 0) [duty]
       min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
     bucket:
-      margin: 0.0398  # on-level beyond the fitted dead zone, 0 = off [duty]
-      off_margin: 0.0795  # off-level this far inside the dead zone (>= it: 0) [duty]
+      margin: 0.0395  # on-level beyond the fitted dead zone, 0 = off [duty]
+      off_margin: 0.079  # off-level this far inside the dead zone (>= it: 0) [duty]
       min_on_s: 0  # shortest on-pulse, 0 = one control period [s]
   trajectory:  # Eq. (13): position error [rad] -> velocity [rad/s]
     boom:
-      kp: 3.85  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
+      kp: 2.82  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -242,7 +252,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp: 3.85  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
+      kp: 2.82  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -250,7 +260,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp: 3.85  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
+      kp: 2.82  # proportional gain [1/s] (2 before the hold-instead-of-reversing, docs/CONTROL.md)
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.5  # lower output clamp [rad/s]
@@ -258,7 +268,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]
-    kp: 10.3  # proportional gain
+    kp: 8.39  # proportional gain
     ki: 0  # integral gain
     kd: 0  # derivative gain
     output_min: -1  # lower output clamp [rad/s]
@@ -267,7 +277,7 @@ gains:  # controller gains
     tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   cartesian:  # Eq. (14): Cartesian teleop's joint position error [rad] -> velocity [rad/s]; hand-tuned (exc-fit-joints derives them from the model)
     boom:
-      kp: 3.85  # proportional gain
+      kp: 2.82  # proportional gain
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.3  # lower output clamp [rad/s]
@@ -275,7 +285,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     stick:
-      kp: 3.85  # proportional gain
+      kp: 2.82  # proportional gain
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.3  # lower output clamp [rad/s]
@@ -283,7 +293,7 @@ gains:  # controller gains
       anti_windup: conditional_integration  # none | conditional_integration | back_calculation
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
     bucket:
-      kp: 3.85  # proportional gain
+      kp: 2.82  # proportional gain
       ki: 0  # integral gain
       kd: 0  # derivative gain
       output_min: -0.4  # lower output clamp [rad/s]
@@ -292,14 +302,14 @@ gains:  # controller gains
       tracking_gain_per_s: 0  # back-calculation kb, 0 = ki/kp [1/s]
   task:  # dig/grade controller: joint position error [rad] -> velocity correction [rad/s]
     boom:
-      kp_per_s: 3.47  # position feedback [1/s]
-      ki_per_s2: 3.01  # its integral (soil loads, gravity) [1/s^2]
+      kp_per_s: 2.69  # position feedback [1/s]
+      ki_per_s2: 1.8  # its integral (soil loads, gravity) [1/s^2]
     stick:
-      kp_per_s: 3.47  # position feedback [1/s]
-      ki_per_s2: 3.01  # its integral (soil loads, gravity) [1/s^2]
+      kp_per_s: 2.69  # position feedback [1/s]
+      ki_per_s2: 1.8  # its integral (soil loads, gravity) [1/s^2]
     bucket:
-      kp_per_s: 3.47  # position feedback [1/s]
-      ki_per_s2: 3.01  # its integral (soil loads, gravity) [1/s^2]
+      kp_per_s: 2.69  # position feedback [1/s]
+      ki_per_s2: 1.8  # its integral (soil loads, gravity) [1/s^2]
 safety:  # supervisor thresholds
   sensor_stale_periods: 2.5  # stale after this many sensor periods without a frame [periods]
   max_sensor_rate_rad_s: 4  # implausible joint rate [rad/s]; a link sensor may see the sum of its joints
@@ -320,47 +330,47 @@ velocity_estimate:  # the joint velocity estimate control feeds back
       dead_time_s: 0.03  # command frame -> spool moves [s]
       lag_s: 0.08  # spool first-order time constant [s]
       positive:  # duty > 0 (theta up)
-        dead_time_s: 0.03  # command frame -> first motion [s]
-        lag_s: 0.08  # spool first-order time constant [s]
-        hysteresis: 0.04  # pilot play, full width [duty]
-        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
-        deadzone_span: 0  # edge's spread over the postures and loads measured
+        dead_time_s: 0.015023728556170972  # command frame -> first motion [s]
+        lag_s: 0.12318254338275986  # spool first-order time constant [s]
+        hysteresis: 0.04235659306772125  # pilot play, full width [duty]
+        deadzone: 0.22071362621382054  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0.0008295175275163935  # edge's spread over the postures and loads measured
       negative:  # duty < 0 (theta down)
-        dead_time_s: 0.03  # command frame -> first motion [s]
-        lag_s: 0.08  # spool first-order time constant [s]
-        hysteresis: 0.04  # pilot play, full width [duty]
-        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
-        deadzone_span: 0  # edge's spread over the postures and loads measured
+        dead_time_s: 0.019844176993074433  # command frame -> first motion [s]
+        lag_s: 0.19106372575485192  # spool first-order time constant [s]
+        hysteresis: 0.03813096501021483  # pilot play, full width [duty]
+        deadzone: 0.18279270560649355  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0.00034580343596468666  # edge's spread over the postures and loads measured
     stick:
       dead_time_s: 0.03  # command frame -> spool moves [s]
       lag_s: 0.08  # spool first-order time constant [s]
       positive:  # duty > 0 (theta up)
-        dead_time_s: 0.03  # command frame -> first motion [s]
-        lag_s: 0.08  # spool first-order time constant [s]
-        hysteresis: 0.04  # pilot play, full width [duty]
-        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
-        deadzone_span: 0  # edge's spread over the postures and loads measured
+        dead_time_s: 0.07092816789497705  # command frame -> first motion [s]
+        lag_s: 0.07744458206660165  # spool first-order time constant [s]
+        hysteresis: 0.032632535227208256  # pilot play, full width [duty]
+        deadzone: 0.2494627186499591  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0.006033038000307217  # edge's spread over the postures and loads measured
       negative:  # duty < 0 (theta down)
-        dead_time_s: 0.03  # command frame -> first motion [s]
-        lag_s: 0.08  # spool first-order time constant [s]
-        hysteresis: 0.04  # pilot play, full width [duty]
-        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
-        deadzone_span: 0  # edge's spread over the postures and loads measured
+        dead_time_s: 0.07948396005901263  # command frame -> first motion [s]
+        lag_s: 0.05056589108009368  # spool first-order time constant [s]
+        hysteresis: 0.030445097015501486  # pilot play, full width [duty]
+        deadzone: 0.2079229320621262  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0.00056082234913718  # edge's spread over the postures and loads measured
     bucket:
       dead_time_s: 0.03  # command frame -> spool moves [s]
       lag_s: 0.08  # spool first-order time constant [s]
       positive:  # duty > 0 (theta up)
-        dead_time_s: 0.03  # command frame -> first motion [s]
-        lag_s: 0.08  # spool first-order time constant [s]
-        hysteresis: 0.04  # pilot play, full width [duty]
-        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
-        deadzone_span: 0  # edge's spread over the postures and loads measured
+        dead_time_s: 0.06680364996396147  # command frame -> first motion [s]
+        lag_s: 0.061240756621574716  # spool first-order time constant [s]
+        hysteresis: 0.03904835673204664  # pilot play, full width [duty]
+        deadzone: 0.18910007401031675  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0.00014647845309639917  # edge's spread over the postures and loads measured
       negative:  # duty < 0 (theta down)
-        dead_time_s: 0.03  # command frame -> first motion [s]
-        lag_s: 0.08  # spool first-order time constant [s]
-        hysteresis: 0.04  # pilot play, full width [duty]
-        deadzone: 0.18  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
-        deadzone_span: 0  # edge's spread over the postures and loads measured
+        dead_time_s: 0.06565609572263889  # command frame -> first motion [s]
+        lag_s: 0.06874121540643358  # spool first-order time constant [s]
+        hysteresis: 0.039481117151506054  # pilot play, full width [duty]
+        deadzone: 0.24130861407980764  # edge in pilot duty (opens at +h/2 rising, closes at -h/2 falling)
+        deadzone_span: 0.0034666697852104855  # edge's spread over the postures and loads measured
   noise:  # the Kalman estimate's measurement and process noise
     angle_noise_deg: 0.01432394487827058  # an angle sample's std dev (sensor noise and quantisation)
     accel_noise: 0.5  # omega's process noise density (the joint model's error) [rad/s^2/sqrt(Hz)]

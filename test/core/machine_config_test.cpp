@@ -251,10 +251,11 @@ TEST_F(MachineConfigFiles, ChoicesSignsAndAddressesAreChecked) {
   }
   {
     const std::string text = mutate("source_address: 0xE3", "source_address: 0xE2");
-    const std::string stick_part = text.substr(text.find("  stick:"));
+    const std::size_t stick_at = text.find("  stick:", text.find("sensors:"));  // not provenance's
+    const std::string stick_part = text.substr(stick_at);
     const auto [line, col] = position(stick_part, "source_address: 0xE2", 16);
-    const int stick_line = static_cast<int>(
-        std::count(text.begin(), text.begin() + static_cast<long>(text.find("  stick:")), '\n'));
+    const int stick_line =
+        static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(stick_at), '\n'));
     expect_refused(text, stick_line + line, col, "sensors.stick.source_address",
                    "address 0xE2 is already used by sensors.boom.source_address");
   }
@@ -370,8 +371,8 @@ TEST_F(MachineConfigFiles, UnknownKeysAreRefusedAtEveryLevel) {
   {
     std::string text = base_;
     const std::size_t at = text.find("      deadzone: 0.2", text.find("joint_model:"));
-    text.insert(at, "      hysteresis: 0.03\n");
-    const auto [line, col] = position(text, "hysteresis: 0.03");
+    text.insert(at, "      hysteresis: 0.077\n");
+    const auto [line, col] = position(text, "hysteresis: 0.077");
     expect_refused(text, line, col, "joint_model.boom.positive.hysteresis", "unknown key");
   }
   {
@@ -451,7 +452,7 @@ TEST_F(MachineConfigFiles, GainsAreChecked) {
   }
   {
     const std::string text = mutate(
-        "  bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]\n    kp: 8.45",
+        "  bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]\n    kp: 8.39",
         "  bucket_lock:  # Eq. (15): bucket angle error [rad] -> bucket velocity [rad/s]\n    kp: -3");
     const auto [line, col] = position(text, "kp: -3", 4);
     expect_refused(text, line, col, "gains.bucket_lock.kp", "must be in [0, 10000] (got -3)");
@@ -465,12 +466,14 @@ TEST_F(MachineConfigFiles, VelocityStageKeysAreReadOptionalAndChecked) {
   const MachineConfig shipped = load_machine_config(kMachines / "ze205e.yaml");
   // The shipped gains are the gain rule's (provenance.gains, docs/CONTROL.md), written to three digits.
   EXPECT_EQ(shipped.provenance.gains.source, "derived");
-  EXPECT_EQ(shipped.gains.velocity_pid[1].kp, 0.18);
-  EXPECT_EQ(shipped.gains.velocity_pid[1].ki, 1.42);
+  EXPECT_EQ(shipped.gains.velocity_pid[1].kp, 0.347);
+  EXPECT_EQ(shipped.gains.velocity_pid[1].ki, 2.41);
   EXPECT_FALSE(shipped.gains.velocity_lead[0].enabled);
   EXPECT_TRUE(shipped.gains.velocity_lead[2].enabled);
-  EXPECT_EQ(shipped.gains.velocity_edge[0].gain_per_s, 0.0);  // off: see the file's comment
-  EXPECT_EQ(shipped.gains.velocity_edge[0].hysteresis, 0.0);
+  // The boom's learnt edge and play inverse: on at the rule's values (the identified play; the
+  // inverse is off in Cartesian teleop, see the file's comment).
+  EXPECT_EQ(shipped.gains.velocity_edge[0].gain_per_s, 1.0);
+  EXPECT_EQ(shipped.gains.velocity_edge[0].hysteresis, 0.0424);
   EXPECT_EQ(shipped.gains.velocity_edge[1].gain_per_s, 0.0);
   for (std::size_t j = 0; j < 3;
        ++j) {  // the low-speed dither: on, by the rule margin ~h, off_margin 2 margin
@@ -505,15 +508,16 @@ TEST_F(MachineConfigFiles, VelocityStageKeysAreReadOptionalAndChecked) {
   }
   {
     std::string text = base_;
+    // The stick's (the boom's carries the rule's play).
     const std::size_t at = text.find("hysteresis: 0  #", text.find("  velocity_edge:"));
     text.replace(at, 13, "hysteresis: 0.5");
     const auto [line, col] = position(text, "hysteresis: 0.5", 12);
-    expect_refused(text, line, col, "gains.velocity_edge.boom.hysteresis", "must be in [0, 0.2]");
+    expect_refused(text, line, col, "gains.velocity_edge.stick.hysteresis", "must be in [0, 0.2]");
   }
   {
     std::string text = base_;
-    const std::size_t at = text.find("off_margin: 0.093", text.find("  velocity_dither:"));
-    text.replace(at, 17, "off_margin: 1.5");
+    const std::size_t at = text.find("off_margin: ", text.find("  velocity_dither:"));  // the boom's
+    text.replace(at, text.find(' ', at + 12) - at, "off_margin: 1.5");
     const auto [line, col] = position(text, "off_margin: 1.5", 12);
     expect_refused(text, line, col, "gains.velocity_dither.boom.off_margin", "must be in [0, 1]");
   }
@@ -594,8 +598,8 @@ TEST_F(MachineConfigFiles, OtherDocumentShapesAreRefused) {
     expect_refused(text, line, col, "schema_version", "must be in [1, 1] (got 2)");
   }
   {
-    const std::string text = mutate("date: \"", "date: \"14.12.");
-    const auto [line, col] = position(text, "date: \"14.12.", 6);
+    const std::string text = mutate("\n  date: \"", "\n  date: \"14.12.");  // the file's, not a section's
+    const auto [line, col] = position(text, "\n  date: \"14.12.", 9);
     expect_refused(text, line, col, "provenance.date", "must be an ISO 8601 date");
   }
 }
