@@ -5,7 +5,7 @@
 // lock of Eq. (15), the dig/grade controller's joint feedback, the Kalman estimate's noise and the
 // limits' stop model out.
 //
-// The rule ("simc/3") is Skogestad's SIMC (S. Skogestad, "Simple analytic rules for model
+// The rule ("simc/4") is Skogestad's SIMC (S. Skogestad, "Simple analytic rules for model
 // reduction and PID controller tuning", J. Process Control 13 (2003) 291-309) with the improved
 // integral time of Grimholt & Skogestad (2018), tau_I = min(tau + theta/3, 4 (tau_c + theta)):
 //   - velocity loop (first order plus dead time, gain k): ti = theta_v + tau (the chain's response
@@ -16,8 +16,11 @@
 //     T_v = theta_v + tau_eff): tau_c = T_v, kc = 1 / (tau_c + T_v), no integral (the velocity
 //     loop's integral takes the load);
 //   - the bucket lock, a regulator: the tightest P loop with PM >= 45 deg;
-//   - the dig/grade loop, PI ti = 4 (tau_c + T_v): the smallest tau_c with PM >= 55 deg (designed
-//     and reported, not written: it dug and graded worse than the template).
+//   - the dig/grade loop (gains.task), PI ti = 4 (tau_c + T_v): the smallest tau_c with PM >= 50 deg;
+//   - the Kalman estimate's process noise (accel_noise): the filter whose rate lags one sensor period;
+//   - the limits' stop deceleration per joint: the valve chain's w_top / (L + tau), and for a
+//     joint with a mode w_r at most w_top w_r / 2 (its oil column's coast); w_top the joint's top
+//     speed, min(the soft limits' cap, the joint model's full-duty speed).
 // Each designed loop's phase and gain margin are computed on the model (loop_margins); where SIMC's
 // tight tau_c misses the rule's targets (PM >= 60 deg, GM >= 2; the lock's and the task's above)
 // tau_c is raised until they hold, and a loop that cannot reach them is refused, not written.
@@ -37,14 +40,17 @@ namespace exc::calib {
 
 /// One joint as the rule sees it.
 struct JointPlant {
-  double dead_time_s = 0.03;         ///< valve dead time: command frame -> spool moves [s]
-  double lag_s = 0.08;               ///< spool first-order time constant [s]
-  double hysteresis = 0.0;           ///< the pilot's play [duty]
-  double deadzone_pos = 0.2;         ///< |duty| where motion starts, duty > 0 [duty]
-  double deadzone_neg = 0.2;         ///< ... duty < 0 [duty]
-  double omega_ref_rad_s = 0.5;      ///< |omega_m| at p_ref, the slower direction, mid-range [rad/s]
-  double omega_max_rad_s = 1.0;      ///< |omega| at full duty, the faster direction, mid-range [rad/s]
-  double vn_slope_per_duty = 2.5;    ///< dv_n/dp at p_ref, the steeper direction [1/duty]
+  double dead_time_s = 0.03;       ///< valve dead time: command frame -> spool moves [s]
+  double lag_s = 0.08;             ///< spool first-order time constant [s]
+  double hysteresis = 0.0;         ///< the pilot's play [duty]
+  double deadzone_pos = 0.2;       ///< |duty| where motion starts, duty > 0 [duty]
+  double deadzone_neg = 0.2;       ///< ... duty < 0 [duty]
+  double omega_ref_rad_s = 0.5;    ///< |omega_m| at p_ref, the slower direction, mid-range [rad/s]
+  double omega_max_rad_s = 1.0;    ///< |omega| at full duty, the faster direction, mid-range [rad/s]
+  double vn_slope_per_duty = 2.5;  ///< dv_n/dp at p_ref, the steeper direction [1/duty]
+  /// The soft limits' speed cap (limits.joints.<joint>.max_speed_rad_s) [rad/s]; 0 = none. The stop
+  /// model is matched at the fastest the joint is let to move, min(this, omega_max_rad_s).
+  double max_speed_rad_s = 0.0;
   double model_error = 0.01;         ///< the joint model's error, fraction of full duty (pwm_error_p95)
   double sensor_noise_rad = 2.5e-4;  ///< angle sample std dev of the joint's sensor(s) [rad]
   /// A lightly damped mode the joint rings at after a stop (the boom on its oil columns) [Hz];
@@ -90,7 +96,11 @@ struct GainRule {
   double regulator_min_phase_margin_deg = 45.0;
   /// The dig/grade loop (PI: a planned path to track and the soil's load to reject): at least this
   /// phase margin [deg], between the trackers' and the regulator's, and min_gain_margin.
-  double task_min_phase_margin_deg = 55.0;
+  double task_min_phase_margin_deg = 50.0;
+  /// The Kalman estimate's velocity lag the process noise is chosen for, in sensor periods: a lag of
+  /// one period is the fastest the samples can support (a faster filter passes their noise, a slower
+  /// one adds its lag to every loop that feeds the estimate back) [1].
+  double estimate_lag_periods = 1.0;
 };
 
 /// Margins of one modelled loop L(s) = C(s) G(s), C = kp + ki/s + kd s,
@@ -108,10 +118,17 @@ struct DerivedGains {
   core::GainsConfig gains;  ///< every gain section (clamps: see below)
   /// The stop model's reaction time T of w T + w^2 / 2a per joint [s] (what limits.cpp computes from
   /// the valve timing: dead time + lag + a command period + the estimate's lag), for the report.
-  /// Its deceleration a is the arm's coast on its oil columns, which neither the valve nor the
-  /// joint model carries: limits.*.deceleration_* are kept as the file has them (not_derived).
   std::array<double, 3> stop_reaction_s{};
+  /// The stop model's deceleration a per joint (limits.joints.<joint>.deceleration_rad_s2)
+  /// [rad/s^2]: the smaller of the valve chain's own, w_top / (L + tau), and, for a joint with a
+  /// mode, w_top w_r / 2 (the oil column's coast w / w_r at full speed); w_top = min(max_speed_rad_s,
+  /// omega_max_rad_s), the fastest the joint is let to move.
+  std::array<double, 3> stop_deceleration_rad_s2{};
   double angle_noise_rad = 0.0;  ///< velocity_estimate.noise.angle_noise_deg
+  /// velocity_estimate.noise.accel_noise [rad/s^2 / sqrt(Hz)]: q = w_n^2 sigma sqrt(T_s) with
+  /// w_n = sqrt(2) / (estimate_lag_periods T_s), the steady-state filter's velocity lag sqrt(2)/w_n.
+  double accel_noise = 0.0;
+  LoopMargins task{};  ///< the dig/grade loop's margins on the slowest joint
   // Per joint: the velocity loop's effective dead time theta_v, the delay the outer loops see
   // T_v, and the margins of the designed velocity and position loops.
   std::array<double, 3> velocity_theta_s{};
