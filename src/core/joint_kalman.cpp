@@ -21,7 +21,8 @@ constexpr int gn(int j) noexcept {
   return 3 * j + 2;
 }
 constexpr int kCab = 9;
-constexpr double kMaxSubstepS = 0.005;  // the valve chain's sub-step: well below its 50-150 ms lag
+constexpr double kMaxArtefactRad = 1.0;  // the bound on a predicted artefact [rad]
+constexpr double kMaxSubstepS = 0.005;   // the valve chain's sub-step: well below its 50-150 ms lag
 
 bool finite_pos(double x) noexcept {
   return std::isfinite(x) && x > 0.0;
@@ -54,7 +55,35 @@ double link_offset(const ArmParameters& a, int sensor) noexcept {
   }
 }
 
+// The absolute direction of each link in S0 tilted by the cab (the link sensor's angle without its
+// mounting offset), from the joint angles and the cab angle.
+std::array<double, 3> link_directions(const Eigen::Vector3d& theta, double cab) noexcept {
+  return {theta[0] + cab, theta[0] + theta[1] - kPi + cab, theta[0] + theta[1] - theta[2] - kPi + cab};
+}
+
 }  // namespace
+
+double artefact_reading(int sensor, const std::array<double, 3>& dir, const std::array<double, 3>& rate,
+                        const std::array<double, 3>& accel, double l1_m, double l2_m,
+                        const Eigen::Vector2d& lever_m) noexcept {
+  constexpr double kG = 9.81;
+  if (sensor < 0 || sensor > 2) return 0.0;
+  // d^2/dt^2 [R(psi) r] = R(psi) (psi'' J r - psi'^2 r), J the quarter turn towards +z: each link
+  // below the sensor's carries the next pin round its own pin, the sensor's own link its site.
+  double ax = 0.0, az = 0.0;
+  const auto add = [&](std::size_t m, double rx, double rz) {
+    const double c = std::cos(dir[m]), s = std::sin(dir[m]);
+    const double w2 = rate[m] * rate[m], al = accel[m];
+    const double lx = -al * rz - w2 * rx;  // in the link's frame
+    const double lz = al * rx - w2 * rz;
+    ax += c * lx - s * lz;
+    az += s * lx + c * lz;
+  };
+  const std::array<double, 2> len{l1_m, l2_m};
+  for (int m = 0; m < sensor; ++m) add(static_cast<std::size_t>(m), len[static_cast<std::size_t>(m)], 0.0);
+  add(static_cast<std::size_t>(sensor), lever_m.x(), lever_m.y());
+  return std::atan2(ax, kG + az);
+}
 
 const char* validate(const JointKalmanConfig& c) noexcept {
   for (const ValveDynamics& v : c.valve) {
@@ -82,6 +111,14 @@ const char* validate(const JointKalmanConfig& c) noexcept {
   if (!finite_pos(c.misreading_time_s)) return "joint kalman: misreading_time_s must be > 0";
   if (!finite_pos(c.max_omega_rad_s)) return "joint kalman: max_omega_rad_s must be > 0";
   if (!finite_pos(c.artefact_scale)) return "joint kalman: artefact_scale must be > 0";
+  if (!finite_pos(c.artefact_accel_filter_s)) return "joint kalman: artefact_accel_filter_s must be > 0";
+  for (const Eigen::Vector2d& r : c.lever_m) {
+    // NaN is "not known" (the default); anything else must be a plausible place on a link.
+    if ((std::isfinite(r.x()) && std::abs(r.x()) > 20.0) ||
+        (std::isfinite(r.y()) && std::abs(r.y()) > 20.0) || std::isinf(r.x()) || std::isinf(r.y())) {
+      return "joint kalman: lever_m must be within 20 m of its link's pin";
+    }
+  }
   return nullptr;
 }
 
@@ -121,6 +158,11 @@ JointKalman::JointKalman(const JointKalmanConfig& c) noexcept
     : c_(c),
       ok_(validate(c) == nullptr),
       delay_ns_(ok_ ? static_cast<std::int64_t>(c.sensor_delay_s * 1e9) : 0) {
+  const std::array<double, 3> half{0.5 * c.arm.l1_m, 0.5 * c.arm.l2_m, 0.5 * c.arm.bucket_tip_m};
+  for (std::size_t k = 0; k < 3; ++k) {
+    const Eigen::Vector2d& r = c.lever_m[k];
+    lever_[k] = std::isfinite(r.x()) && std::isfinite(r.y()) ? r : Eigen::Vector2d(half[k], 0.0);
+  }
   reset();
 }
 
@@ -130,6 +172,8 @@ void JointKalman::reset() noexcept {
   spool_ = {0.0, 0.0, 0.0};
   model_speed_ = {0.0, 0.0, 0.0};
   model_accel_ = {0.0, 0.0, 0.0};
+  fast_accel_ = {0.0, 0.0, 0.0};
+  open_omega_ = {0.0, 0.0, 0.0};
   artefact_rad_ = {0.0, 0.0, 0.0};
   excess_since_ns_ = {0, 0, 0};
   in_excess_ = {false, false, false};
@@ -349,7 +393,30 @@ void JointKalman::correct(const Pending& s) noexcept {
     for (int j = 0; j < 3; ++j) hrow[om(j)] = g[j];
     r = c_.rate_noise_rad_s * c_.rate_noise_rad_s + g.squaredNorm() * qa * age_meas;
   }
-  const double predicted = hrow.dot(x_) + (s.rate ? 0.0 : link_offset(c_.arm, s.sensor));
+  double predicted = hrow.dot(x_) + (s.rate ? 0.0 : link_offset(c_.arm, s.sensor));
+  const bool accel_only = !s.rate && s.sensor < kCabSensor && c_.accelerometer[s.sensor];
+  if (accel_only && c_.predict_artefact) {
+    // The reading is the link's direction plus the tilt its site's acceleration gives the specific
+    // force (artefact_reading): the joints' rates and accelerations below the sensor, from the
+    // valve model's open-loop motion (update), chained through the links. It is an input of the
+    // measurement, not a state function in h: it must not depend on what the correction moves.
+    const Eigen::Vector3d theta(x_[th(0)], x_[th(1)], x_[th(2)]);
+    const std::array<double, 3> dir = link_directions(theta, x_[kCab]);
+    std::array<double, 3> rate{}, accel{};
+    for (std::size_t m = 0; m < 3; ++m) {
+      const Eigen::Vector3d gm = link_coefficients(static_cast<int>(m));
+      for (std::size_t j = 0; j < 3; ++j) {
+        rate[m] += gm[static_cast<int>(j)] * open_omega_[j];
+        accel[m] += gm[static_cast<int>(j)] * fast_accel_[j];
+      }
+    }
+    // Bounded: the valve model's motion is an input here, and a model far off (a nominal file)
+    // must not move the reading's mean by more than the largest artefact a plain accelerometer
+    // shows on these arms in a hard reversal (docs/SENSORS.md).
+    predicted += std::clamp(artefact_reading(s.sensor, dir, rate, accel, c_.arm.l1_m, c_.arm.l2_m,
+                                             lever_[static_cast<std::size_t>(s.sensor)]),
+                            -kMaxArtefactRad, kMaxArtefactRad);
+  }
   double residual = s.value - predicted;
   if (!s.rate && std::abs(residual) > kPi) residual = std::remainder(residual, 2.0 * kPi);  // the +-pi seam
   // P h over h's non-zeros only (the link's joints and the cab).
@@ -359,7 +426,7 @@ void JointKalman::correct(const Pending& s) noexcept {
   }
   double sv = hrow.dot(ph) + r;
   if (!(sv > 0.0) || !std::isfinite(residual)) return;
-  if (!s.rate && s.sensor < kCabSensor && c_.accelerometer[s.sensor]) {
+  if (accel_only) {
     // An accelerometer-only sensor: the artefact the model's motion predicts, and a residual beyond
     // what that and the filter's spread explain, are variance, not angle (JointKalmanConfig).
     // Past either bound (a still arm, an excess that outlasts a misreading) the reading is the
@@ -443,6 +510,21 @@ const JointKalmanState& JointKalman::update(std::int64_t now_ns) noexcept {
       const double f = 1.0 - std::exp(-dt / c_.artefact_decay_s);
       for (std::size_t j = 0; j < 3; ++j)
         model_accel_[j] += f * ((x_[om(static_cast<int>(j))] - before[j]) / dt - model_accel_[j]);
+      // The motion the artefact is predicted from: the valve model's own, open loop (m_j through
+      // the flow's lag), neither the corrected omega nor the learnt gain k. Taken from the
+      // corrected state, a residual that moved omega changed the predicted artefact, which changed
+      // the residual: on family:4 that loop ran the estimate off by thousands of degrees within the
+      // first calibration pose. Through k it closed again, slower: on the synthetic swinging arm
+      // (PredictingTheArtefactFromAKnownLeverRemovesIt) the predicted accelerations then rang at
+      // several rad/s^2 within a second, 0.39 rad of angle error against 0.0025 without k.
+      const double ff = 1.0 - std::exp(-dt / c_.artefact_accel_filter_s);
+      for (std::size_t j = 0; j < 3; ++j) {
+        const double a = 1.0 - std::exp(-dt / c_.model_time_constant_s[j]);
+        const double target = model_speed_[j];
+        const double next = open_omega_[j] + a * (target - open_omega_[j]);
+        fast_accel_[j] += ff * ((next - open_omega_[j]) / dt - fast_accel_[j]);
+        open_omega_[j] = next;
+      }
       note_artefact(dt);
       t_ns_ = s.time_ns;
     }

@@ -9,9 +9,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <deque>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <vector>
@@ -326,6 +325,19 @@ TEST(JointKalman, BadConfigurationIsRefused) {
   JointKalman kf(c);
   EXPECT_FALSE(kf.config_ok());
   EXPECT_FALSE(kf.update(1).valid);
+  // The accelerometer artefact's settings: a lever not known (NaN, the default) is fine, one that
+  // is infinite or far off any link is not, nor a filter time of zero.
+  JointKalmanConfig a;
+  EXPECT_EQ(validate(a), nullptr);
+  a.lever_m[1] = Eigen::Vector2d(1.0, 0.2);
+  EXPECT_EQ(validate(a), nullptr);
+  a.lever_m[1] = Eigen::Vector2d(std::numeric_limits<double>::infinity(), 0.0);
+  EXPECT_NE(validate(a), nullptr);
+  a.lever_m[1] = Eigen::Vector2d(25.0, 0.0);
+  EXPECT_NE(validate(a), nullptr);
+  JointKalmanConfig b;
+  b.artefact_accel_filter_s = 0.0;
+  EXPECT_NE(validate(b), nullptr);
 }
 
 // ---- convergence, tracking, noise, stale sensor ----------------------------------------------
@@ -559,6 +571,78 @@ TEST(JointKalmanBehaviour, StaysBoundedAndFlaggedUnderAStaleSensor) {
   EXPECT_EQ(e.update(95'000'000, {false, false, false}).health[kBucketSensor], SensorHealth::kStale);
 }
 
+// ---- the accelerometer's artefact model -------------------------------------------------------
+// The site of sensor k: the pins of the links below it, then its lever on its own link.
+Eigen::Vector2d site_position(int sensor, const std::array<double, 3>& dir, double l1, double l2,
+                              const Eigen::Vector2d& lever) {
+  const std::array<double, 2> len{l1, l2};
+  Eigen::Vector2d p = Eigen::Vector2d::Zero();
+  for (int m = 0; m < sensor; ++m) {
+    const auto k = static_cast<std::size_t>(m);
+    p += len[k] * Eigen::Vector2d(std::cos(dir[k]), std::sin(dir[k]));
+  }
+  const double c = std::cos(dir[static_cast<std::size_t>(sensor)]),
+               s = std::sin(dir[static_cast<std::size_t>(sensor)]);
+  return p + Eigen::Vector2d(c * lever.x() - s * lever.y(), s * lever.x() + c * lever.y());
+}
+
+// Known levers and a known motion of every link (directions as sines of time): the predicted
+// reading is the tilt of the specific force the site feels, f = a + g z with a the site position's
+// second difference, a = atan2(a_x, g + a_z); and an accelerometer so placed really reads its link
+// plus that (the angle of its x axis from the horizontal that f defines).
+TEST(JointKalmanArtefact, PredictsTheTiltOfTheSpecificForceAtAKnownLever) {
+  const double l1 = 5.7, l2 = 2.9;
+  const std::array<Eigen::Vector2d, 3> lever{Eigen::Vector2d(3.0, 0.45), Eigen::Vector2d(1.0, 0.25),
+                                             Eigen::Vector2d(0.4, 0.35)};
+  const auto dir_at = [](double t) {
+    return std::array<double, 3>{0.4 + 0.3 * std::sin(1.7 * t), -0.8 + 0.6 * std::sin(2.3 * t + 0.5),
+                                 -2.0 + 1.1 * std::sin(3.1 * t + 1.0)};
+  };
+  const double h = 1e-4;
+  double largest = 0.0;
+  for (double t = 0.0; t < 3.0; t += 0.05) {
+    const std::array<double, 3> d0 = dir_at(t - h), d1 = dir_at(t), d2 = dir_at(t + h);
+    std::array<double, 3> rate{}, accel{};
+    for (std::size_t m = 0; m < 3; ++m) {
+      rate[m] = (d2[m] - d0[m]) / (2.0 * h);
+      accel[m] = (d2[m] - 2.0 * d1[m] + d0[m]) / (h * h);
+    }
+    for (int k = 0; k < 3; ++k) {
+      const auto kk = static_cast<std::size_t>(k);
+      const Eigen::Vector2d a =
+          (site_position(k, d2, l1, l2, lever[kk]) - 2.0 * site_position(k, d1, l1, l2, lever[kk]) +
+           site_position(k, d0, l1, l2, lever[kk])) /
+          (h * h);
+      const Eigen::Vector2d f = a + Eigen::Vector2d(0.0, 9.81);  // specific force (x, z)
+      // The sensor's x axis along its link; its reading: the angle of that axis from the
+      // horizontal f defines (f's normal), positive towards f.
+      const Eigen::Vector2d ex(std::cos(d1[kk]), std::sin(d1[kk]));
+      const Eigen::Vector2d up = f.normalized(), horizontal(up.y(), -up.x());
+      const double reading = std::atan2(ex.dot(up), ex.dot(horizontal));
+      const double predicted = d1[kk] + artefact_reading(k, d1, rate, accel, l1, l2, lever[kk]);
+      EXPECT_NEAR(std::remainder(reading - predicted, 2.0 * kPi), 0.0, 2e-4) << "sensor " << k << " t " << t;
+      EXPECT_NEAR(artefact_reading(k, d1, rate, accel, l1, l2, lever[kk]), std::atan2(a.x(), 9.81 + a.y()),
+                  2e-4);
+      largest = std::max(largest, std::abs(artefact_reading(k, d1, rate, accel, l1, l2, lever[kk])));
+    }
+  }
+  std::printf("largest predicted artefact over the motion: %.3f rad\n", largest);
+  EXPECT_GT(largest, 0.3);  // the motion is one whose artefact matters
+  // Standing still: no artefact at any lever.
+  EXPECT_EQ(artefact_reading(2, dir_at(0.0), {0, 0, 0}, {0, 0, 0}, l1, l2, lever[2]), 0.0);
+  // A boom turning up at constant rate: the boom sensor's site is pulled towards the pin
+  // (centripetal omega^2 r), which at a horizontal boom tilts f backwards: the reading is low by
+  // about omega^2 r / g.
+  const double w = 0.5, beta = artefact_reading(0, {0.0, 0.0, 0.0}, {w, 0, 0}, {0, 0, 0}, l1, l2, {3.0, 0.0});
+  EXPECT_NEAR(beta, std::atan2(-w * w * 3.0, 9.81), 1e-12);
+  // Boom and stick link both accelerating at 1 rad/s^2, the boom horizontal, the stick hanging
+  // down: the stick sensor feels the boom's pin pushed up (5.7 m/s^2) and its own site pushed
+  // forward (1 m/s^2, its lever 1 m): the chain through the links below it.
+  const double beta_up =
+      artefact_reading(1, {0.0, -kPi / 2, 0.0}, {0, 0, 0}, {1.0, 1.0, 0}, l1, l2, {1.0, 0.0});
+  EXPECT_NEAR(beta_up, std::atan2(1.0, 9.81 + 5.7), 1e-12);
+}
+
 // ---- accelerometer-only sensors ---------------------------------------------------------------
 // Runs the synthetic arm with every sensor accelerometer-only (exact angles: the synthetic sensor
 // has no artefact) under duty(t_ms) for `ms`; returns the largest |theta error| over the last
@@ -677,6 +761,73 @@ TEST(JointKalmanAccelerometer, AShortMisreadingWhileMovingIsStillDiscounted) {
       "sensor's reading: %.4f)\n",
       accel, fused);
   EXPECT_LT(accel, 0.6 * fused);
+}
+
+// The synthetic arm with accelerometer-only sensors that read what such a sensor reads: their link's
+// angle plus the tilt of the specific force at their site (artefact_reading from the arm's TRUE
+// rates and accelerations, each sensor at a known lever). The joints swing (0.25 Hz duty), so the
+// artefact is large. With the filter's valve model right (the synthetic arm runs on it), predicting
+// the artefact's mean from that model's motion leaves the estimate on the true angles; only
+// widening the reading's variance lets it follow the misreading far more.
+TEST(JointKalmanAccelerometer, PredictingTheArtefactFromAKnownLeverRemovesIt) {
+  const auto run = [](bool predict) {
+    Synthetic sy;
+    sy.config.accelerometer = {true, true, true, true};
+    sy.config.predict_artefact = predict;
+    // The synthetic sensor averages the acceleration over its anti-alias filter (16 ms, 10 Hz); the
+    // filter's omega follows the model at once, as the synthetic arm's does.
+    sy.config.artefact_accel_filter_s = 0.016;
+    sy.config.model_time_constant_s = {0.001, 0.001, 0.001};
+    sy.config.lever_m = {Eigen::Vector2d(3.0, 0.45), Eigen::Vector2d(1.0, 0.25), Eigen::Vector2d(0.4, 0.35)};
+    JointKalman kf(sy.config);
+    EXPECT_TRUE(kf.config_ok());
+    const ArmParameters& arm = sy.config.arm;
+    std::array<double, 3> u{};
+    Eigen::Vector3d w_prev = Eigen::Vector3d::Zero(), alpha = Eigen::Vector3d::Zero();
+    double worst = 0.0, largest_artefact = 0.0;
+    const std::array<int, 4> phase{0, 3, 6, 9};
+    for (int t = 0; t < 6000; ++t) {
+      const std::int64_t now = static_cast<std::int64_t>(t) * 1'000'000;
+      if (t % 10 == 0) {
+        const JointKalmanState& k = kf.update(now);
+        if (t >= 2000)
+          for (int j = 0; j < 3; ++j) worst = std::max(worst, std::abs(k.theta[j] - sy.theta[j]));
+        const double sn = std::sin(2.0 * kPi * 0.25 * t * 1e-3);
+        u = {0.45 * sn, -0.45 * sn, 0.45 * sn};
+        kf.command(u, now);
+      }
+      const Eigen::Vector3d w = sy.step(u);
+      alpha += (1.0 - std::exp(-1e-3 / 0.016)) * ((w - w_prev) / 1e-3 - alpha);
+      w_prev = w;
+      const SensorAngles phi = sensors_from_joint_angles(arm, sy.theta, 0.01);
+      // The links' absolute directions, rates and accelerations (Eq. 1 without the mountings).
+      const std::array<double, 3> dir{sy.theta[0] + 0.01, sy.theta[0] + sy.theta[1] - kPi + 0.01,
+                                      sy.theta[0] + sy.theta[1] - sy.theta[2] - kPi + 0.01};
+      const std::array<double, 3> rate{w[0], w[0] + w[1], w[0] + w[1] - w[2]};
+      const std::array<double, 3> accel{alpha[0], alpha[0] + alpha[1], alpha[0] + alpha[1] - alpha[2]};
+      for (int i = 0; i < 4; ++i) {
+        if (t % 10 != phase[static_cast<std::size_t>(i)]) continue;
+        const double artefact = i < 3 ? artefact_reading(i, dir, rate, accel, arm.l1_m, arm.l2_m,
+                                                         sy.config.lever_m[static_cast<std::size_t>(i)])
+                                      : 0.0;
+        largest_artefact = std::max(largest_artefact, std::abs(artefact));
+        SensorSample s;
+        s.phi_rad = std::remainder(phi[i] + artefact, 2.0 * kPi);
+        s.time_ns = now;
+        s.receive_time_ns = now;
+        kf.add_sample(static_cast<Sensor>(i), s);
+      }
+    }
+    return std::array<double, 2>{worst, largest_artefact};
+  };
+  const std::array<double, 2> on = run(true), off = run(false);
+  std::printf(
+      "swinging arm, accelerometer artefact up to %.3f rad: theta error %.4f rad predicted, %.4f rad "
+      "variance only\n",
+      on[1], on[0], off[0]);
+  EXPECT_GT(on[1], 0.05);  // the artefact matters
+  EXPECT_LT(on[0], 0.5 * off[0]);
+  EXPECT_LT(on[0], 0.01);
 }
 
 }  // namespace

@@ -35,6 +35,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "exc/core/arm_model.hpp"
@@ -94,6 +95,28 @@ struct JointKalmanConfig {
   /// its commissioning was refused. 1 keeps every member commissionable (docs/SENSORS.md).
   double artefact_scale = 1.0;     ///< [1]
   double misreading_time_s = 1.0;  ///< the longest misreading (safety.misreading_time_s) [s]
+  /// Where each accelerometer-only link sensor sits on its link, boom, stick, bucket: (along the
+  /// link from its proximal pin towards the next pin or the tip, normal to it towards +z when the
+  /// link points along +x) [m]. The filter predicts the reading's artefact from it (below). A
+  /// component that is not finite means "not known": then the lever is half the link along its
+  /// line (half the boom, half the stick, half pin-to-tip), the middle of where a sensor is bolted.
+  std::array<Eigen::Vector2d, 3> lever_m{
+      {Eigen::Vector2d::Constant(NAN), Eigen::Vector2d::Constant(NAN), Eigen::Vector2d::Constant(NAN)}};
+  /// Predict the mean of an accelerometer-only reading, not only widen its variance: the sensor
+  /// measures specific force f = a_site + g z (S0 tilted by the cab angle), so its angle reads the
+  /// link's direction plus beta = atan2(a_x, g + a_z), the tilt of f from the vertical, where
+  /// a_site is the site's acceleration chained through the links below it (artefact_reading
+  /// below). The motion it is computed from is the valve model's own, open loop (m_j through the
+  /// flow's lag, without the learnt gain k): from the corrected omega (or k), a residual that moved
+  /// it moved the prediction, which moved the residual (on family:4 the estimate ran off by
+  /// thousands of degrees in the first calibration pose). Off by default: on the plant the valve model's
+  /// motion is not the arm's (its ringing on the oil columns, the pump's sharing, a limit cycle it does not
+  /// predict), and with it on family:4's lines and letters came out no better (docs/SENSORS.md);
+  /// with the motion right (the synthetic arm of the unit tests) it removes the artefact.
+  bool predict_artefact = false;
+  /// The joint accelerations the prediction uses are the change of the valve model's omega
+  /// averaged over this [s] (0.1 gave family:4's estimate the smallest tip error of 0.02-0.2).
+  double artefact_accel_filter_s = 0.1;
   /// The fastest a joint can turn (safety.max_sensor_rate_rad_s, the supervisor's rate bound): omega
   /// is kept within it. A reading that moves the estimate far at once (a link set down elsewhere
   /// while no valve drove it, taken at full weight) would otherwise lend omega hundreds of rad/s
@@ -101,6 +124,15 @@ struct JointKalmanConfig {
   /// no longer see the error [rad/s].
   double max_omega_rad_s = 3.0;
 };
+
+/// The tilt an accelerometer-only sensor reads beyond its link's direction, beta [rad] (positive
+/// towards +z, like every absolute angle of S0): beta = atan2(a_x, g + a_z) with a the world
+/// acceleration of the sensor's site. Links 0..sensor: dir (their absolute directions, cab angle
+/// included) [rad], rate and accel (of those directions) [rad/s, rad/s^2]; the site is at
+/// sum_{m < sensor} R(dir_m) (len_m, 0) + R(dir_sensor) lever, len = (l1, l2). Pure; RT safe.
+[[nodiscard]] double artefact_reading(int sensor, const std::array<double, 3>& dir,
+                                      const std::array<double, 3>& rate, const std::array<double, 3>& accel,
+                                      double l1_m, double l2_m, const Eigen::Vector2d& lever_m) noexcept;
 
 /// nullptr when c is usable, otherwise a static message naming the bad field.
 [[nodiscard]] const char* validate(const JointKalmanConfig& c) noexcept;
@@ -180,9 +212,12 @@ class JointKalman {
   Vec x_ = Vec::Zero();
   Mat p_ = Mat::Zero();
   std::array<double, 3> spool_{};
-  std::array<double, 3> model_speed_{};   // Eq. (9) at the newest mean step, for the Jacobian [rad/s]
-  std::array<double, 3> model_accel_{};   // omega's change per second, averaged (note_artefact) [rad/s^2]
-  std::array<double, 3> artefact_rad_{};  // the accelerometer artefact expected per link sensor [rad]
+  std::array<double, 3> model_speed_{};     // Eq. (9) at the newest mean step, for the Jacobian [rad/s]
+  std::array<double, 3> model_accel_{};     // omega's change per second, averaged (note_artefact) [rad/s^2]
+  std::array<double, 3> open_omega_{};      // the valve model's omega, open loop (no corrections) [rad/s]
+  std::array<double, 3> fast_accel_{};      // its change per second over the sensor's filter [rad/s^2]
+  std::array<Eigen::Vector2d, 3> lever_{};  // lever_m with the defaults filled in [m]
+  std::array<double, 3> artefact_rad_{};    // the accelerometer artefact expected per link sensor [rad]
   std::array<std::int64_t, 3> excess_since_ns_{};  // since when a link sensor's residual exceeds its gate
   std::array<bool, 3> in_excess_{};
   std::int64_t driven_ns_ = 0;  // the newest command that drove a joint beyond its dead zone [ns]
