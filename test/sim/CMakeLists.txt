@@ -11,3 +11,5 @@ exc_add_test(exc_sim_sim_bus_test SOURCES sim_bus_test.cpp LIBS exc_sim LABELS s
 exc_add_test(exc_sim_plant_family_test SOURCES plant_family_test.cpp LIBS exc_sim LABELS sim)
 exc_add_test(exc_sim_truth_csv_test SOURCES truth_csv_test.cpp LIBS exc_sim LABELS sim)
 exc_add_test(exc_sim_soil_test SOURCES soil_test.cpp LIBS exc_sim exc_can LABELS sim)
+# The daemon filter's accelerometer artefact model against the plant's MuJoCo accelerometers.
+exc_add_test(exc_sim_accelerometer_artefact_test SOURCES accelerometer_artefact_test.cpp LIBS exc_sim exc_core LABELS sim)
