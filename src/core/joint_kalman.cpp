@@ -109,6 +109,8 @@ const char* validate(const JointKalmanConfig& c) noexcept {
   }
   if (!finite_pos(c.max_sample_age_s)) return "joint kalman: max_sample_age_s must be > 0";
   if (!finite_pos(c.misreading_time_s)) return "joint kalman: misreading_time_s must be > 0";
+  if (!(c.accelerometer_crossover_hz >= 0.0 && c.accelerometer_crossover_hz <= 10.0))
+    return "joint kalman: accelerometer_crossover_hz must be in [0, 10]";
   if (!finite_pos(c.max_omega_rad_s)) return "joint kalman: max_omega_rad_s must be > 0";
   if (!finite_pos(c.artefact_scale)) return "joint kalman: artefact_scale must be > 0";
   if (!finite_pos(c.artefact_accel_filter_s)) return "joint kalman: artefact_accel_filter_s must be > 0";
@@ -150,6 +152,10 @@ JointKalmanConfig joint_kalman_config(const MachineConfig& m,
   for (std::size_t i = 0; i < 4; ++i)
     c.accelerometer[i] = m.sensors.sensor[i].model == SensorModel::kAccelerometer;
   c.misreading_time_s = m.safety.misreading_time_s;
+  // The cap presumes a joint model that carries the moving arm: the identified one. While the sweeps
+  // identify it (a nominal joint model) the readings must lead, as before.
+  if (m.provenance.joint_model.source != "nominal")
+    c.accelerometer_crossover_hz = m.velocity_estimate.accelerometer_crossover_hz;
   c.max_omega_rad_s = m.safety.max_sensor_rate_rad_s;
   return c;
 }
@@ -175,6 +181,7 @@ void JointKalman::reset() noexcept {
   fast_accel_ = {0.0, 0.0, 0.0};
   open_omega_ = {0.0, 0.0, 0.0};
   artefact_rad_ = {0.0, 0.0, 0.0};
+  last_accel_ns_ = {0, 0, 0};
   excess_since_ns_ = {0, 0, 0};
   in_excess_ = {false, false, false};
   driven_ns_ = 0;
@@ -424,7 +431,8 @@ void JointKalman::correct(const Pending& s) noexcept {
   for (int k = 0; k < kCab; ++k) {
     if (hrow[k] != 0.0) ph.noalias() += p_.col(k) * hrow[k];
   }
-  double sv = hrow.dot(ph) + r;
+  const double hph = hrow.dot(ph);  // the reading's variance the state alone gives
+  double sv = hph + r;
   if (!(sv > 0.0) || !std::isfinite(residual)) return;
   if (accel_only) {
     // An accelerometer-only sensor: the artefact the model's motion predicts, and a residual beyond
@@ -448,6 +456,16 @@ void JointKalman::correct(const Pending& s) noexcept {
       if (dynamic && transient) sv += c_.misreading_weight * excess;
     } else {
       in_excess_[i] = false;
+    }
+    // The crossover cap (JointKalmanConfig::accelerometer_crossover_hz): h P h' / sv is the share of
+    // the residual this sample moves the estimate's reading by; keep it below one step of a
+    // first-order filter of corner f. Scaling sv scales the whole correction (theta, omega, k, c) and
+    // the covariance's reduction alike, so P keeps saying how little the readings told.
+    const double dt_s = std::clamp(static_cast<double>(s.time_ns - last_accel_ns_[i]) * 1e-9, 0.0, 0.1);
+    last_accel_ns_[i] = s.time_ns;
+    if (dynamic && c_.accelerometer_crossover_hz > 0.0) {
+      const double share = 1.0 - std::exp(-2.0 * kPi * c_.accelerometer_crossover_hz * dt_s);
+      if (hph > 0.0 && share > 0.0) sv = std::max(sv, hph / share);
     }
   }
   // P - ph ph^T / s is symmetric by construction: no re-symmetrising.

@@ -462,6 +462,11 @@ void describe_machine(V& v, MachineConfig& c) {
                      "omega's process noise density (the joint model's error)");
             },
             config::kOptional);
+        v.real("accelerometer_crossover_hz", c.velocity_estimate.accelerometer_crossover_hz,
+               closed(0, 1, Unit{"Hz"}),
+               "accelerometer-only sensors: slowest correction of the moving arm's model estimate, "
+               "and the position loops' cap (0 = none)",
+               config::kOptional);
       },
       config::kOptional);
 }

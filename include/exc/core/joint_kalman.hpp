@@ -95,6 +95,17 @@ struct JointKalmanConfig {
   /// its commissioning was refused. 1 keeps every member commissionable (docs/SENSORS.md).
   double artefact_scale = 1.0;     ///< [1]
   double misreading_time_s = 1.0;  ///< the longest misreading (safety.misreading_time_s) [s]
+  /// While the arm is dynamic (above), an accelerometer-only reading corrects the estimate no faster
+  /// than a first-order filter of this corner: the measurement-space gain per sample is capped at
+  /// 1 - exp(-2 pi f dt) (dt the time since that sensor's previous sample), so the valve model's
+  /// motion carries the estimate and the readings pull it back only below f. Why: a link turning
+  /// about a pin a height dz below the sensor reads about theta - (dz/g) theta'', blind near
+  /// sqrt(g/dz)/2pi (0.2-0.5 Hz on these arms) and inverted above it, and the links ring on their
+  /// oil columns there; a correction faster than that follows the artefact, and a loop closed on it
+  /// limit-cycles. A still arm (not dynamic) is corrected at the reading's own variance. 0 = no cap
+  /// (joint_kalman_config sets it only once the joint model is identified: on a nominal model the
+  /// readings must lead) [Hz].
+  double accelerometer_crossover_hz = 0.0;
   /// Where each accelerometer-only link sensor sits on its link, boom, stick, bucket: (along the
   /// link from its proximal pin towards the next pin or the tip, normal to it towards +z when the
   /// link points along +x) [m]. The filter predicts the reading's artefact from it (below). A
@@ -220,6 +231,7 @@ class JointKalman {
   std::array<double, 3> artefact_rad_{};    // the accelerometer artefact expected per link sensor [rad]
   std::array<std::int64_t, 3> excess_since_ns_{};  // since when a link sensor's residual exceeds its gate
   std::array<bool, 3> in_excess_{};
+  std::array<std::int64_t, 3> last_accel_ns_{};  // a link sensor's previous angle sample (the cap's dt)
   std::int64_t driven_ns_ = 0;  // the newest command that drove a joint beyond its dead zone [ns]
   bool driven_ = false;
   std::int64_t t_ns_ = 0;

@@ -236,6 +236,12 @@ struct VelocityEstimateConfig {
   /// The Kalman estimate's noise (YAML velocity_estimate.noise, optional; core::JointKalmanConfig):
   double angle_noise_rad = 2.5e-4;  ///< measurement: an angle sample's std dev [rad]
   double accel_noise = 0.5;         ///< process: omega's noise density [rad/s^2 / sqrt(Hz)]
+  /// Accelerometer-only sensors (YAML velocity_estimate.accelerometer_crossover_hz, optional): while
+  /// the arm moves, their readings correct the identified joint model's estimate no faster than a
+  /// first-order filter of this corner (core::JointKalmanConfig::accelerometer_crossover_hz), and
+  /// the position loops close no faster than it allows (the daemon's loop mapping); 0 = no cap
+  /// (the readings weighed by their predicted artefact alone) [Hz].
+  double accelerometer_crossover_hz = 0.05;
 };
 
 /// Nominal joint models of a 20 t class machine (plant-parameters.md speeds, dead zone 0.2,
