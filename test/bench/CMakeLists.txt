@@ -146,8 +146,20 @@ if(BUILD_TESTING)
                    -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}
                    -DSEED=4
                    -DTIP_BOUND=0.015
+                   -DLINE_BOUND=0.5
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/accelerometer_line_test.cmake)
   set_tests_properties(exc_bench_accelerometer_line PROPERTIES LABELS "bench;control" TIMEOUT 300)
+  # The dig on an accelerometer-only member (family:3), by the truth: it must finish within CYCLE
+  # seconds a cycle and fill at least FILL (accelerometer_dig_test.cmake).
+  add_test(NAME exc_bench_accelerometer_dig
+           COMMAND ${CMAKE_COMMAND}
+                   -DBENCH=$<TARGET_FILE:exc-bench>
+                   -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}
+                   -DSEED=3
+                   -DCYCLE=15.0
+                   -DFILL=0.4
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/accelerometer_dig_test.cmake)
+  set_tests_properties(exc_bench_accelerometer_dig PROPERTIES LABELS "bench;tasks" TIMEOUT 300)
   # Commissioning identifies the valves' timing: three plants judged by their truth.
   foreach(_plant ze205e family:7 family:11)
     string(REPLACE ":" "_" _tag ${_plant})

@@ -6,12 +6,15 @@
 #   - the daemon's tip estimate over 50 still poses must be within TIP_BOUND of the truth (it
 #     was metres off: the joint Kalman filter kept discounting the readings of a still arm as
 #     acceleration, docs/SENSORS.md);
-#   - the horizontal and vertical lines must each give a figure (the trajectory task ran on the
-#     commissioned file); their max tip error is reported, not judged. Control on accelerometer-only
-#     machines is not solved: the lines miss by 0.3-0.8 m (0.73 / 0.79 m before the filter's fix,
-#     0.32 / 0.83 m after it on today's plant, which rings less and lags its pump), against the
-#     0.02 m goal the fused members approach; no bound on that would mean anything yet
-#     (docs/SENSORS.md says what is left). LINE_BOUND, when given, is checked.
+#   - the horizontal and vertical lines must each finish ("goal reached": before the estimate of a
+#     moving arm rode on the identified joint model, both broke off on the path tolerance, the
+#     boom limit-cycling at +-0.2 rad/s and ~1 Hz against a planned -0.014 rad/s, and the vertical
+#     one missed by 0.83 m) and miss by at most LINE_BOUND (truth). The bound is what the
+#     model-dominant estimate reaches with a quarter to spare (0.39 / 0.07 m on family:4, 0.12 /
+#     0.21 m on family:3, 0.27 / 0.14 m on family:25), not the 0.02 m goal the fused members
+#     approach: while the arm moves, the readings correct the joint model only below
+#     velocity_estimate.accelerometer_crossover_hz (0.05 Hz, a 3.2 s time constant), so a joint model
+#     a few per cent off in speed drifts the tip by decimetres over a line (docs/SENSORS.md).
 include(${CMAKE_CURRENT_LIST_DIR}/bench_run.cmake)
 exc_bench_json(calibration family:${SEED} ${OUT_DIR}/accelerometer_calibration_family${SEED}.json _text _out)
 string(JSON _tip GET "${_text}" metrics tip_error_mean_m)
@@ -33,9 +36,10 @@ foreach(_line horizontal vertical)
     endif()
   endif()
 endforeach()
-# Whether each line finished is reported, not judged: on this member the horizontal one still breaks
-# off on the path tolerance now and then.
 foreach(_line "horizontal line" "vertical line")
   string(REGEX MATCH "${_line}[^\n]*" _row "${out}")
   message(STATUS "family:${SEED}: ${_row}")
+  if(NOT _row MATCHES "goal reached")
+    message(SEND_ERROR "family:${SEED}: the ${_line} did not finish: ${_row}")
+  endif()
 endforeach()
