@@ -830,5 +830,58 @@ TEST(JointKalmanAccelerometer, PredictingTheArtefactFromAKnownLeverRemovesIt) {
   EXPECT_LT(on[0], 0.01);
 }
 
+// The links ring on their oil columns in the band where an accelerometer-only sensor misreads them
+// (a 1 Hz, 0.1 rad swing on every link sensor's reading while the arm moves on a right valve model).
+// With the crossover cap (accelerometer_crossover_hz 0.05) the readings correct the moving arm's
+// estimate only below it, so the estimate stays on the model's motion; weighed by the predicted
+// artefact alone, the estimate follows much of the ringing (what a position loop closed on it then
+// chases). Once the arm stands still the readings are taken at their own variance again.
+TEST(JointKalmanAccelerometer, TheCrossoverCapKeepsTheMovingEstimateOffTheRinging) {
+  const auto run = [](double crossover_hz) {
+    Synthetic sy;
+    sy.config.accelerometer = {true, true, true, true};
+    sy.config.accelerometer_crossover_hz = crossover_hz;
+    JointKalman kf(sy.config);
+    EXPECT_TRUE(kf.config_ok());
+    std::array<double, 3> u{};
+    double moving = 0.0, still = 0.0;
+    const std::array<int, 4> phase{0, 3, 6, 9};
+    for (int t = 0; t < 9000; ++t) {
+      const std::int64_t now = static_cast<std::int64_t>(t) * 1'000'000;
+      const bool drive = t < 6000;
+      if (t % 10 == 0) {
+        const JointKalmanState& k = kf.update(now);
+        for (int j = 0; j < 3; ++j) {
+          const double e = std::abs(k.theta[j] - sy.theta[j]);
+          if (t >= 2000 && drive) moving = std::max(moving, e);
+          if (t >= 8500) still = std::max(still, e);
+        }
+        u = drive ? std::array<double, 3>{0.4, -0.4, 0.4} : std::array<double, 3>{0.0, 0.0, 0.0};
+        kf.command(u, now);
+      }
+      sy.step(u);
+      const SensorAngles phi = sensors_from_joint_angles(sy.config.arm, sy.theta, 0.01);
+      const double ring = drive && t >= 500 ? 0.1 * std::sin(2.0 * kPi * 1.0 * t * 1e-3) : 0.0;
+      for (int i = 0; i < 4; ++i) {
+        if (t % 10 != phase[static_cast<std::size_t>(i)]) continue;
+        SensorSample s;
+        s.phi_rad = std::remainder(phi[i] + (i < 3 ? ring : 0.0), 2.0 * kPi);
+        s.time_ns = now;
+        s.receive_time_ns = now;
+        kf.add_sample(static_cast<Sensor>(i), s);
+      }
+    }
+    return std::array<double, 2>{moving, still};
+  };
+  const std::array<double, 2> capped = run(0.05), uncapped = run(0.0);
+  std::printf(
+      "1 Hz 0.1 rad ringing while moving: theta error %.4f rad capped at 0.05 Hz, %.4f rad uncapped; "
+      "still afterwards %.5f / %.5f rad\n",
+      capped[0], uncapped[0], capped[1], uncapped[1]);
+  EXPECT_LT(capped[0], 0.5 * uncapped[0]);
+  EXPECT_LT(capped[0], 0.03);  // 0.022 measured; uncapped 0.073
+  EXPECT_LT(capped[1], 0.002);
+}
+
 }  // namespace
 }  // namespace exc::core
