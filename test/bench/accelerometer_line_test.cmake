@@ -1,6 +1,6 @@
 # Accelerometer-only inclinometers, closed loop on a member of the plant family that drew them
-# (not one the estimator's accelerometer settings were tuned on: those were family:3 and
-# family:25), judged by the plant's truth. `exc-bench calibration` and `exc-bench trajectory
+# (family:4, one of the members the crossover velocity_estimate.accelerometer_crossover_hz was
+# chosen on, with family:3, 8 and 25), judged by the plant's truth. `exc-bench calibration` and `exc-bench trajectory
 # --plant family:SEED` commission it from the installer's nominal file first, through the
 # in-process daemon (both calibration procedures and the valve timing, as a user would); then:
 #   - the daemon's tip estimate over 50 still poses must be within TIP_BOUND of the truth (it
