@@ -210,6 +210,12 @@ const char* TaskRunner::start_sweep(const control::CalibrationSweep& s, const co
 const char* TaskRunner::begin_dig_grade(const core::EstimatedState& est) noexcept {
   if (busy()) return refuse("rejected: a task is already running");
   if (!est.valid || !est.theta.allFinite()) return refuse("rejected: no valid estimate");
+  // Refused now, not once its plan is in: a plan takes cycles on the worker, and a client told
+  // "planning" would take a dig on a machine nobody enabled (or one just disabled) as accepted.
+  // An enable in this same cycle is judged by the supervisor after this; if it is refused, the
+  // task ends with the supervisor's stop like any other.
+  if (have_supervision_ && !last_supervision_.engaged && !input_.enable)
+    return refuse(stop_reason(last_supervision_));
   return nullptr;
 }
 
@@ -396,6 +402,8 @@ void TaskRunner::note_enable(const control::SupervisorOutput& sup) noexcept {
 
 void TaskRunner::after_control(const control::SupervisorOutput& sup, const control::ModeManagerOutput& out,
                                const core::EstimatedState& est, std::array<double, 3>& duty) noexcept {
+  last_supervision_ = sup;
+  have_supervision_ = true;
   // The one live goal, judged by the rules of its kind.
   switch (goal_.live() ? goal_.kind() : control::GoalKind::kNone) {
     case control::GoalKind::kCalibrationSweep:

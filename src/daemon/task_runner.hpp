@@ -272,6 +272,10 @@ class TaskRunner {
   TaskStatus status_before_{};
   TaskStatus rejection_{};
   bool rejection_pending_ = false;
+  // The supervisor's verdict of the last cycle: a dig or grade is refused at once on a machine that
+  // is not engaged (begin_dig_grade), not after its plan has come back from the worker.
+  control::SupervisorOutput last_supervision_{};
+  bool have_supervision_ = false;
   TaskStatus answer_{};
 };
 

@@ -228,8 +228,13 @@ TEST_F(CalibCli, FitJointsUpdatesTheJointModelOrRefusesAnInterruptedSweep) {
 TEST_F(CalibCli, FitJointsWritesTheGainsItsRuleDerivesFromTheFittedModelAndKeepsOverrides) {
   // The valves of this machine are slower than the template's; one gain was set by hand.
   core::MachineConfig start = core::load_machine_config(machine_);
-  start.velocity_estimate.valve[0].dead_time_s = 0.05;
-  start.velocity_estimate.valve[0].lag_s = 0.12;
+  // (The shipped file carries identified, per-direction timing: the rule reads those; its dead
+  // time counts from the command frame, so it holds the loop's own delay too.)
+  for (core::ValveDirectionTiming* d :
+       {&start.velocity_estimate.valve[0].positive, &start.velocity_estimate.valve[0].negative}) {
+    d->dead_time_s = 0.09;
+    d->lag_s = 0.2;
+  }
   start.gains.trajectory[1].kp = 3.75;
   start.provenance.gains.overrides = "gains.trajectory.stick.kp";
   core::save_machine_config(start, machine_);
@@ -248,17 +253,22 @@ TEST_F(CalibCli, FitJointsWritesTheGainsItsRuleDerivesFromTheFittedModelAndKeeps
   EXPECT_EQ(core::first_difference(rederive_gains(m), m), "");
   const core::MachineConfig template_valves = core::parse_machine_config(original_, "ze205e.yaml");
   EXPECT_LT(m.gains.trajectory[0].kp, rederive_gains(template_valves).gains.trajectory[0].kp);
-  EXPECT_NE(m.gains.bucket_lock.kp, start.gains.bucket_lock.kp);  // the template's hand-tuned 8
+  // The bucket lock acts on the bucket's loop: the boom's slower valve leaves it as it was.
+  EXPECT_EQ(m.gains.bucket_lock.kp, rederive_gains(template_valves).gains.bucket_lock.kp);
 
   // derive alone: from a model edited by hand; a degenerate one refused, nothing written.
   core::MachineConfig edited = m;
-  edited.velocity_estimate.valve[2].lag_s = 0.0;
+  edited.velocity_estimate.valve[2].positive.lag_s = 0.0;
+  edited.velocity_estimate.valve[2].negative.lag_s = 0.0;
   core::save_machine_config(edited, dir_ / "bad.yaml");
   const Result bad = run(std::string(EXC_FIT_JOINTS_EXE) + " derive --machine " +
                          (dir_ / "bad.yaml").string() + " --out " + (dir_ / "out.yaml").string());
   EXPECT_EQ(bad.code, 1) << bad.out;
   EXPECT_NE(bad.out.find("bucket.lag_s"), std::string::npos) << bad.out;
   EXPECT_FALSE(fs::exists(dir_ / "out.yaml"));
+  // A slower bucket spool, per direction and in the lag the velocity lead and the estimate model.
+  edited.velocity_estimate.valve[2].positive.lag_s = 0.2;
+  edited.velocity_estimate.valve[2].negative.lag_s = 0.2;
   edited.velocity_estimate.valve[2].lag_s = 0.2;
   core::save_machine_config(edited, dir_ / "slow.yaml");
   const Result good = run(std::string(EXC_FIT_JOINTS_EXE) + " derive --machine " +

@@ -104,6 +104,7 @@ TEST(TaskRunner, ACancelDeceleratesATrajectoryAndEndsItCancelledAtRest) {
   ASSERT_EQ(r.tasks.start_trajectory(short_move(r.est.theta), nullptr, 1), nullptr);
   control::SupervisorOutput sup;
   sup.motion_allowed = true;
+  sup.engaged = true;
   control::ModeManagerOutput out;
   out.active = control::ControllerKind::kTrajectory;
   out.status = control::ControllerStatus::kOk;
@@ -250,6 +251,31 @@ TEST(TaskRunner, ACancelWhilePlanningEndsAtRestAndTheLatePlanIsDropped) {
 
 // The task is one goal (exc/control/goal.hpp): its state follows the task's life step by step and
 // ends in exactly one outcome with the reason the status publishes; no step is ever refused.
+// A dig or grade on a machine the supervisor has not engaged (never enabled, or just disabled) is
+// refused in the cycle that asks, with the supervisor's reason: not accepted as "planning" first,
+// which a client would read as an accepted task.
+TEST(TaskRunner, ADigOnAMachineNotEngagedIsRefusedAtOnceNotAfterItsPlan) {
+  Rig r;
+  r.tasks.set_plan_handoff(PlanHandoff::kAsync);
+  control::SupervisorOutput sup;
+  sup.engaged = false;
+  sup.inhibit = control::Fault::kNotEnabled;
+  control::ModeManagerOutput out;
+  r.tasks.after_control(sup, out, r.est, r.duty);
+  const char* why = r.tasks.start_dig(reachable_dig(), r.est, 1);
+  ASSERT_NE(why, nullptr);
+  EXPECT_EQ(r.tasks.status().state, TaskState::kRejected);
+  EXPECT_NE(std::string(why).find("enable"), std::string::npos) << why;
+  EXPECT_EQ(r.tasks.goal().state(), control::GoalState::kNone) << "no goal was started";
+  // Engaged: the same dig is taken, planning on the worker.
+  sup.engaged = true;
+  sup.motion_allowed = true;
+  sup.inhibit = control::Fault::kNone;
+  r.tasks.after_control(sup, out, r.est, r.duty);
+  ASSERT_EQ(r.tasks.start_dig(reachable_dig(), r.est, 2), nullptr) << r.message();
+  EXPECT_EQ(r.tasks.goal().state(), control::GoalState::kPlanning);
+}
+
 TEST(TaskRunner, EachTaskIsAGoalThatEndsInExactlyOneOutcome) {
   Rig r;
   using control::GoalState;
@@ -259,6 +285,7 @@ TEST(TaskRunner, EachTaskIsAGoalThatEndsInExactlyOneOutcome) {
   EXPECT_EQ(r.tasks.goal().state(), GoalState::kAccepted);
   control::SupervisorOutput sup;
   sup.motion_allowed = true;
+  sup.engaged = true;
   control::ModeManagerOutput out;
   out.active = control::ControllerKind::kTrajectory;
   out.status = control::ControllerStatus::kOk;

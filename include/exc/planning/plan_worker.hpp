@@ -1,6 +1,6 @@
 // The planning worker: the dig and grade planners (tasks.hpp) on a thread of their own, so that
 // the 100 Hz loop carries nothing but its cycle. A plan's IK searches and time scaling take
-// milliseconds (docs/PLANNING.md "Planning time"); on the loop thread they would stretch the
+// milliseconds (docs/PLANNING.md "Where planning runs"); on the loop thread they would stretch the
 // cycle that accepts a task, or ends a dig cycle, by that much.
 //
 // The hand-off is one preallocated slot of each kind, owned in turn by the loop and the worker
