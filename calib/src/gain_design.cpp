@@ -178,7 +178,11 @@ constexpr const char* kNotDerived =
     "kept from the file: output clamps (the technician's speed limits), gains.velocity_lead "
     "enabled/release, gains.velocity_edge but the boom's gain_per_s and hysteresis (stick and bucket: "
     "their passes do not turn), gains.velocity_dither min_on_s and where its margin is 0 (off), "
-    "limits.efence.deceleration_m_s2 (the tip's, a sum over the joints' levers)";
+    "limits.efence.deceleration_m_s2 (the tip's, a sum over the joints' levers), gains.task (the "
+    "dig/grade loop: the rule's PI, designed on the valve chain alone, under-rejects the soil's load "
+    "and left a grade uncut; designed and reported, not applied), "
+    "limits.joints.*.deceleration_rad_s2 of a joint without an identified mode (it stops with its "
+    "flow; the stop model's reaction time carries its valve chain)";
 
 }  // namespace
 
@@ -386,8 +390,14 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
     d.gains.cartesian[j].kp = path.kp;
     d.gains.cartesian[j].ki = 0.0;  // also: its reference is re-anchored every second
     d.gains.cartesian[j].kd = 0.0;
-    d.gains.task[j].kp_per_s = task.kp;
-    d.gains.task[j].ki_per_s2 = task.ki;
+    // Designed and reported (d.task_pi), not applied: gains.task stays the file's. Applied, the
+    // rule's PI (kp 1.96, ki 0.96 on the commissioned family:1002, against the file's 2.5 / 1.5)
+    // left that machine's bucket above the soil for the whole grade (RMS = max = the 0.05 m of an
+    // uncut surface), where the file's gains grade it at 0.010 m; on ze205e it graded 0.0102 m RMS
+    // but 0.029 m max against the file's 0.0103 / 0.021 (`exc-bench grade --plant P --machine` the
+    // commissioned file with each set). What the loop lacks is the soil's load in the model: the
+    // rule sees only the valve chain, and a PI sized for tracking under-rejects the cut's force.
+    d.task_pi[j] = core::PidGains{task.kp, task.ki, 0.0};
     GainRule task_rule = r;
     task_rule.min_phase_margin_deg = r.task_min_phase_margin_deg;
     check_margins(loop_margins(core::PidGains{task.kp, task.ki, 0.0, -1.0, 1.0, core::AntiWindup::kNone, 0.0},
@@ -441,15 +451,15 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
     d.accel_noise = wn * wn * noise * std::sqrt(ts);
   }
   // The stop model s(w) = w T + w^2 / 2a (limits.cpp): T covers the valve chain's reaction (dead
-  // time, then a first-order spool closes from w over w tau), so a is what the joint does besides:
-  // (1) a joint with a mode w_r (the boom on its oil columns) overshoots a stop by w / w_r, the
-  //     coast of a mass hitting its oil spring at w: matched at full speed, a = w_top w_r / 2;
-  // (2) a chain cannot take the flow away faster than it opens it: a <= w_top / (L + tau), the
-  //     full speed over the chain's response, whatever the mode (a bound on how far past the
-  //     closing a joint without a mode is trusted to stop).
-  // More dead time or lag, a slower a: a larger predicted stopping distance, the limiter slows
-  // earlier. (exc-bench plant_realism on ze205e, boom down from 0.84 rad/s: 0.134 rad to rest; the
-  // model with a = 4.0 predicts 0.22, the template's 3 predicted 0.25.)
+  // time, then a first-order spool closes from w over w tau: stop_reaction_s), so a is what the
+  // joint does after its flow is gone. A joint with an identified mode w_r (the boom on its oil
+  // columns) overshoots a stop by w / w_r, the coast of a mass on its oil spring at w: matched at
+  // full speed, a = w_top w_r / 2. A joint without one stops with its flow, so the model has no a
+  // for it: the file's stays (NaN here, kept by apply_derived_gains). An earlier bound, a <= w_top /
+  // (L + tau), counted the spool's closing twice (it is in T): the commissioned ze205e's stick
+  // predicted 0.127 rad to rest against 0.073 measured (exc-bench plant_realism), and the limiter's
+  // early slowing graded the ze205e at 0.0175 m RMS against 0.0102 m with the file's 8 rad/s^2.
+  // More dead time or lag lengthens every predicted stop through T, not through a.
   for (std::size_t j = 0; j < 3; ++j) {
     const JointPlant& m = p.joint[j];
     // Matched at the fastest the joint is let to move: the limiter caps every demand at max_speed,
@@ -459,9 +469,8 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
     // a = 4.0, it stops 0.015 rad inside).
     const double w_top =
         m.max_speed_rad_s > 0.0 ? std::min(m.max_speed_rad_s, m.omega_max_rad_s) : m.omega_max_rad_s;
-    double a = w_top / (m.dead_time_s + m.lag_s);
-    if (m.mode_hz > 0.0) a = std::min(a, 0.5 * w_top * 2.0 * kPi * m.mode_hz);
-    d.stop_deceleration_rad_s2[j] = a;
+    d.stop_deceleration_rad_s2[j] =
+        m.mode_hz > 0.0 ? 0.5 * w_top * 2.0 * kPi * m.mode_hz : std::numeric_limits<double>::quiet_NaN();
   }
   return d;
 }
@@ -568,7 +577,8 @@ core::MachineConfig apply_derived_gains(const core::MachineConfig& m, const Deri
   derived.velocity_estimate.angle_noise_rad = d.angle_noise_rad;
   derived.velocity_estimate.accel_noise = d.accel_noise;
   for (std::size_t j = 0; j < 3; ++j)
-    derived.limits.joint_deceleration_rad_s2(static_cast<Eigen::Index>(j)) = d.stop_deceleration_rad_s2[j];
+    if (std::isfinite(d.stop_deceleration_rad_s2[j]))  // else no mode: the file's stays
+      derived.limits.joint_deceleration_rad_s2(static_cast<Eigen::Index>(j)) = d.stop_deceleration_rad_s2[j];
   core::MachineConfig out = m;
   auto from = slots(derived);
   auto to = slots(out);
@@ -603,15 +613,24 @@ std::string format_derivation(const PlantModel& p, const DerivedGains& d) {
       << d.velocity[j].gain_margin << "  " << d.velocity_delay_s[j] << "    " << d.gains.trajectory[j].kp
       << "    " << d.gains.trajectory[j].ki << "    " << d.position[j].phase_margin_deg << "\n";
   }
-  s << "dig/grade: kp " << d.gains.task[0].kp_per_s << ", ki " << d.gains.task[0].ki_per_s2 << " (PM "
+  s << "dig/grade (designed, not applied): kp " << d.task_pi[0].kp << ", ki " << d.task_pi[0].ki << " (PM "
     << d.task.phase_margin_deg << " deg)"
     << "; Cartesian teleop: kp " << d.gains.cartesian[0].kp << "\n";
   s << "bucket lock: kp " << d.gains.bucket_lock.kp << ", ki " << d.gains.bucket_lock.ki << " (PM "
     << d.bucket_lock.phase_margin_deg << " deg); angle noise " << std::scientific << d.angle_noise_rad
     << " rad, accel noise " << std::fixed << d.accel_noise << " rad/s^2/sqrt(Hz)\n";
-  s << "stop model: deceleration boom " << d.stop_deceleration_rad_s2[0] << ", stick "
-    << d.stop_deceleration_rad_s2[1] << ", bucket " << d.stop_deceleration_rad_s2[2] << " rad/s^2; reaction "
-    << d.stop_reaction_s[0] << " / " << d.stop_reaction_s[1] << " / " << d.stop_reaction_s[2] << " s\n";
+  auto decel = [&](std::size_t j) {
+    std::ostringstream o;
+    o.copyfmt(s);
+    if (std::isfinite(d.stop_deceleration_rad_s2[j]))
+      o << d.stop_deceleration_rad_s2[j];
+    else
+      o << "the file's (no mode)";
+    return o.str();
+  };
+  s << "stop model: deceleration boom " << decel(0) << ", stick " << decel(1) << ", bucket " << decel(2)
+    << " rad/s^2; reaction " << d.stop_reaction_s[0] << " / " << d.stop_reaction_s[1] << " / "
+    << d.stop_reaction_s[2] << " s\n";
   s << d.not_derived << "\n";
   return s.str();
 }

@@ -17,8 +17,8 @@ provenance:  # where these numbers came from
   gains:  # where the gains, the estimator's noise and the stop model came from
     source: "derived"  # nominal | derived
     rule: "simc/4"  # derivation rule and version, "" when nominal
-    overrides: ""  # key paths set by hand, kept by the derivation, comma-separated
-    note: "kept from the file: output clamps (the technician's speed limits), gains.velocity_lead enabled/release, gains.velocity_edge but the boom's gain_per_s and hysteresis (stick and bucket: their passes do not turn), gains.velocity_dither min_on_s and where its margin is 0 (off), limits.efence.deceleration_m_s2 (the tip's, a sum over the joints' levers)"  # what the rule left as it was (not in the model)
+    overrides: "gains.task.boom.kp_per_s, gains.task.boom.ki_per_s2, gains.task.stick.kp_per_s, gains.task.stick.ki_per_s2, gains.task.bucket.kp_per_s, gains.task.bucket.ki_per_s2"  # key paths set by hand, kept by the derivation, comma-separated
+    note: "kept from the file: output clamps (the technician's speed limits), gains.velocity_lead enabled/release, gains.velocity_edge but the boom's gain_per_s and hysteresis (stick and bucket: their passes do not turn), gains.velocity_dither min_on_s and where its margin is 0 (off), limits.efence.deceleration_m_s2 (the tip's, a sum over the joints' levers), gains.task (the dig/grade loop: the rule's PI, designed on the valve chain alone, under-rejects the soil's load and left a grade uncut; designed and reported, not applied), limits.joints.*.deceleration_rad_s2 of a joint without an identified mode (it stops with its flow; the stop model's reaction time carries its valve chain)"  # what the rule left as it was (not in the model)
   valves:  # where velocity_estimate.valves came from
     date: "2026-12-25"  # ISO 8601 date of the fit
     source: "exc-fit-joints fit-timing"  # nominal | exc-fit-joints fit-timing | hand
@@ -83,13 +83,13 @@ limits:  # soft limits, enforced in every mode
       max_deg: 139  # upper soft limit
       max_speed_rad_s: 1.2  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 12  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 8  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
     bucket:
       min_deg: -44  # lower soft limit
       max_deg: 105  # upper soft limit
       max_speed_rad_s: 2.5  # max |omega| [rad/s]
       stop_margin_deg: 1  # the limiter stops the joint this far inside its soft limits [deg]
-      deceleration_rad_s2: 26.7  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
+      deceleration_rad_s2: 12  # deceleration once the valve has closed (stopping distance w T + w^2 / 2a) [rad/s^2]
   workspace:  # bucket tip box in S0
     z_min_m: -4  # depth floor [m]
     z_max_m: 5  # ceiling [m]

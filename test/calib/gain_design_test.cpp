@@ -87,10 +87,10 @@ TEST(GainDesign, VelocityAndPositionGainsAreSimcOnTheModel) {
     EXPECT_EQ(d.gains.cartesian[j].kp, d.gains.trajectory[j].kp);
     EXPECT_EQ(d.gains.cartesian[j].ki, 0.0);
     // SIMC PI, tau_c raised from T until the margin holds: kp = 1 / (tau_c + T), ti = 4 / kp.
-    EXPECT_LT(d.gains.task[j].kp_per_s, 1.0 / (2.0 * tmax));
-    EXPECT_NEAR(d.gains.task[j].ki_per_s2, d.gains.task[j].kp_per_s * d.gains.task[j].kp_per_s / 4.0, 1e-12);
-    const LoopMargins tm = loop_margins(
-        core::PidGains{d.gains.task[j].kp_per_s, d.gains.task[j].ki_per_s2, 0.0}, 1.0, theta, 0.09, true);
+    EXPECT_LT(d.task_pi[j].kp, 1.0 / (2.0 * tmax));
+    EXPECT_NEAR(d.task_pi[j].ki, d.task_pi[j].kp * d.task_pi[j].kp / 4.0, 1e-12);
+    const LoopMargins tm =
+        loop_margins(core::PidGains{d.task_pi[j].kp, d.task_pi[j].ki, 0.0}, 1.0, theta, 0.09, true);
     EXPECT_GE(tm.phase_margin_deg, simc.task_min_phase_margin_deg - 1e-9);
     EXPECT_LT(tm.phase_margin_deg,
               simc.task_min_phase_margin_deg + 3.0);  // the smallest tau_c that does
@@ -156,7 +156,7 @@ TEST(GainDesign, EveryModelledLoopMeetsTheRulesMargins) {
         const LoopMargins pos = loop_margins(d.gains.trajectory[j], 1.0, theta, tau_eff, true);
         EXPECT_GE(pos.phase_margin_deg, rule.min_phase_margin_deg);
         EXPECT_GE(pos.gain_margin, rule.min_gain_margin);
-        const core::PidGains task{d.gains.task[j].kp_per_s, d.gains.task[j].ki_per_s2, 0.0};
+        const core::PidGains task{d.task_pi[j].kp, d.task_pi[j].ki, 0.0};
         const LoopMargins dig = loop_margins(task, 1.0, theta, tau_eff, true);
         EXPECT_GE(dig.phase_margin_deg, rule.task_min_phase_margin_deg);
         EXPECT_GE(dig.gain_margin, rule.min_gain_margin);
@@ -250,10 +250,11 @@ TEST(GainDesign, TheBucketLockIsTheTightestRegulatorTheMarginsAllow) {
             derive_gains(plant(0.03, 0.02), base()).gains.bucket_lock.kp);
 }
 
-TEST(GainDesign, TheDigGradeLoopIsDesignedAtItsMarginSlowsWithTheChainAndIsWritten) {
+TEST(GainDesign, TheDigGradeLoopIsDesignedAtItsMarginSlowsWithTheChainAndIsNotApplied) {
   // The dig/grade loop's PI is designed at the smallest tau_c with PM >= 50 deg (a tracker of the
   // planned path and a regulator of the soil's load); more dead time or lag, a slower loop; ki =
-  // kp^2 / 4 is SIMC's ti = 4 (tau_c + T). It is written to gains.task (it used to stay the file's).
+  // kp^2 / 4 is SIMC's ti = 4 (tau_c + T). It is reported (task_pi), not written: gains.task stays
+  // the file's, since the model lacks the soil's load (gain_design.cpp).
   const GainRule rule;
   EXPECT_EQ(rule.task_min_phase_margin_deg, 50.0);
   core::MachineConfig m = base();
@@ -263,27 +264,24 @@ TEST(GainDesign, TheDigGradeLoopIsDesignedAtItsMarginSlowsWithTheChainAndIsWritt
   const double t_max = *std::max_element(ref.velocity_delay_s.begin(), ref.velocity_delay_s.end());
   for (std::size_t j = 0; j < 3; ++j) {
     SCOPED_TRACE(j);
-    EXPECT_NEAR(written.gains.task[j].kp_per_s, ref.gains.task[j].kp_per_s,
-                6e-3 * ref.gains.task[j].kp_per_s);
-    EXPECT_NEAR(written.gains.task[j].ki_per_s2, ref.gains.task[j].ki_per_s2,
-                6e-3 * ref.gains.task[j].ki_per_s2);
-    const core::PidGains pi{ref.gains.task[j].kp_per_s, ref.gains.task[j].ki_per_s2, 0.0};
+    EXPECT_EQ(written.gains.task[j].kp_per_s, 9.0);
+    EXPECT_EQ(written.gains.task[j].ki_per_s2, 9.0);
+    const core::PidGains& pi = ref.task_pi[j];
     const LoopMargins lm =
         loop_margins(pi, 1.0, ref.velocity_theta_s[0], t_max - ref.velocity_theta_s[0], true);
     EXPECT_GE(lm.phase_margin_deg, rule.task_min_phase_margin_deg - 1e-9);
     EXPECT_LT(lm.phase_margin_deg, rule.task_min_phase_margin_deg + 3.0);
     EXPECT_GE(lm.gain_margin, rule.min_gain_margin);
     EXPECT_NEAR(ref.task.phase_margin_deg, lm.phase_margin_deg, 1e-9);
-    EXPECT_NEAR(ref.gains.task[j].ki_per_s2, ref.gains.task[j].kp_per_s * ref.gains.task[j].kp_per_s / 4.0,
-                1e-12);
-    EXPECT_LT(ref.gains.task[j].kp_per_s, 1.0 / (2.0 * t_max));
+    EXPECT_NEAR(pi.ki, pi.kp * pi.kp / 4.0, 1e-12);
+    EXPECT_LT(pi.kp, 1.0 / (2.0 * t_max));
   }
   const DerivedGains dead = derive_gains(plant(0.06, 0.08), m);
   const DerivedGains lag = derive_gains(plant(0.03, 0.15), m);
-  EXPECT_LT(dead.gains.task[0].kp_per_s, ref.gains.task[0].kp_per_s);
-  EXPECT_LT(dead.gains.task[0].ki_per_s2, ref.gains.task[0].ki_per_s2);
-  EXPECT_LT(lag.gains.task[0].kp_per_s, ref.gains.task[0].kp_per_s);
-  EXPECT_LT(lag.gains.task[0].ki_per_s2, ref.gains.task[0].ki_per_s2);
+  EXPECT_LT(dead.task_pi[0].kp, ref.task_pi[0].kp);
+  EXPECT_LT(dead.task_pi[0].ki, ref.task_pi[0].ki);
+  EXPECT_LT(lag.task_pi[0].kp, ref.task_pi[0].kp);
+  EXPECT_LT(lag.task_pi[0].ki, ref.task_pi[0].ki);
 }
 
 TEST(GainDesign, TheEstimatorsProcessNoiseGivesAVelocityLagOfOneSensorPeriod) {
@@ -313,9 +311,9 @@ TEST(GainDesign, TheEstimatorsProcessNoiseGivesAVelocityLagOfOneSensorPeriod) {
 }
 
 TEST(GainDesign, TheStopModelsDecelerationFollowsTheValveChainAndTheMode) {
-  // a = omega_max / (L + tau) (the chain cannot take the flow away faster), and for a joint with a
-  // mode at w_r also <= omega_max w_r / 2 (its oil column's coast w / w_r at full speed); written
-  // to limits.joints.<joint>.deceleration_rad_s2 (they used to stay the file's).
+  // A joint with a mode at w_r: a = w_top w_r / 2 (its oil column's coast w / w_r at full speed),
+  // written to limits.joints.<joint>.deceleration_rad_s2; a joint without one stops with its flow
+  // (the reaction time T carries its valve chain), so the model gives no a and the file's stays.
   core::MachineConfig m = base();
   m.limits.joint_deceleration_rad_s2 = Eigen::Vector3d(77.0, 77.0, 77.0);
   PlantModel p = plant(0.03, 0.08);
@@ -323,43 +321,40 @@ TEST(GainDesign, TheStopModelsDecelerationFollowsTheValveChainAndTheMode) {
   p.joint[0].omega_max_rad_s = 0.8;
   p.joint[2].omega_max_rad_s = 2.0;
   const DerivedGains d = derive_gains(p, m);
-  EXPECT_NEAR(d.stop_deceleration_rad_s2[0], std::min(0.8 / 0.11, 0.5 * 0.8 * 2.0 * kPi * 1.6), 1e-12);
-  EXPECT_NEAR(d.stop_deceleration_rad_s2[0], 0.5 * 0.8 * 2.0 * kPi * 1.6, 1e-12);  // the mode bounds it
-  EXPECT_NEAR(d.stop_deceleration_rad_s2[1], 1.0 / 0.11, 1e-12);
-  EXPECT_NEAR(d.stop_deceleration_rad_s2[2], 2.0 / 0.11, 1e-12);
+  EXPECT_NEAR(d.stop_deceleration_rad_s2[0], 0.5 * 0.8 * 2.0 * kPi * 1.6, 1e-12);
+  EXPECT_TRUE(std::isnan(d.stop_deceleration_rad_s2[1]));
+  EXPECT_TRUE(std::isnan(d.stop_deceleration_rad_s2[2]));
   // Matched at the fastest the joint is let to move: a soft-limit cap below the model's full-duty
   // speed sets it.
   PlantModel capped = p;
-  capped.joint[2].max_speed_rad_s = 1.5;
-  EXPECT_NEAR(derive_gains(capped, m).stop_deceleration_rad_s2[2], 1.5 / 0.11, 1e-12);
-  capped.joint[2].max_speed_rad_s = 3.0;
-  EXPECT_NEAR(derive_gains(capped, m).stop_deceleration_rad_s2[2], 2.0 / 0.11, 1e-12);
+  capped.joint[0].max_speed_rad_s = 0.5;
+  EXPECT_NEAR(derive_gains(capped, m).stop_deceleration_rad_s2[0], 0.5 * 0.5 * 2.0 * kPi * 1.6, 1e-12);
+  capped.joint[0].max_speed_rad_s = 3.0;
+  EXPECT_NEAR(derive_gains(capped, m).stop_deceleration_rad_s2[0], 0.5 * 0.8 * 2.0 * kPi * 1.6, 1e-12);
   const core::MachineConfig written = apply_derived_gains(m, d);
-  for (std::size_t j = 0; j < 3; ++j) {
-    SCOPED_TRACE(j);
-    EXPECT_NEAR(written.limits.joint_deceleration_rad_s2(static_cast<Eigen::Index>(j)),
-                d.stop_deceleration_rad_s2[j], 6e-3 * d.stop_deceleration_rad_s2[j]);
-  }
-  // More dead time or lag: a smaller deceleration, a longer predicted stop (never shorter).
+  EXPECT_NEAR(written.limits.joint_deceleration_rad_s2(0), d.stop_deceleration_rad_s2[0],
+              6e-3 * d.stop_deceleration_rad_s2[0]);
+  EXPECT_EQ(written.limits.joint_deceleration_rad_s2(1), 77.0);
+  EXPECT_EQ(written.limits.joint_deceleration_rad_s2(2), 77.0);
+  // More dead time or lag: a longer predicted stop, through the reaction time T (never shorter).
   PlantModel dead = p, lag = p;
   for (JointPlant& j : dead.joint) j.dead_time_s = 0.06;
   for (JointPlant& j : lag.joint) j.lag_s = 0.15;
   const DerivedGains dd = derive_gains(dead, m), dl = derive_gains(lag, m);
-  for (std::size_t j = 1; j < 3; ++j) {
+  for (std::size_t j = 0; j < 3; ++j) {
     SCOPED_TRACE(j);
-    EXPECT_LT(dd.stop_deceleration_rad_s2[j], d.stop_deceleration_rad_s2[j]);
-    EXPECT_LT(dl.stop_deceleration_rad_s2[j], d.stop_deceleration_rad_s2[j]);
+    EXPECT_GT(dd.stop_reaction_s[j], d.stop_reaction_s[j]);
+    EXPECT_GT(dl.stop_reaction_s[j], d.stop_reaction_s[j]);
   }
-  EXPECT_LE(dd.stop_deceleration_rad_s2[0], d.stop_deceleration_rad_s2[0]);
-  EXPECT_LE(dl.stop_deceleration_rad_s2[0], d.stop_deceleration_rad_s2[0]);
+  EXPECT_EQ(dd.stop_deceleration_rad_s2[0], d.stop_deceleration_rad_s2[0]);
+  EXPECT_EQ(dl.stop_deceleration_rad_s2[0], d.stop_deceleration_rad_s2[0]);
   // A hand value stays and is named.
   m.provenance.gains.overrides =
-      "limits.joints.stick.deceleration_rad_s2, velocity_estimate.noise.accel_noise";
+      "limits.joints.boom.deceleration_rad_s2, velocity_estimate.noise.accel_noise";
   const core::MachineConfig kept = apply_derived_gains(m, d);
-  EXPECT_EQ(kept.limits.joint_deceleration_rad_s2(1), 77.0);
+  EXPECT_EQ(kept.limits.joint_deceleration_rad_s2(0), 77.0);
   EXPECT_EQ(kept.velocity_estimate.accel_noise, m.velocity_estimate.accel_noise);
-  EXPECT_NE(kept.limits.joint_deceleration_rad_s2(0), 77.0);
-  EXPECT_NE(kept.provenance.gains.overrides.find("limits.joints.stick.deceleration_rad_s2"),
+  EXPECT_NE(kept.provenance.gains.overrides.find("limits.joints.boom.deceleration_rad_s2"),
             std::string::npos);
 }
 

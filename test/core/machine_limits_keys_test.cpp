@@ -131,7 +131,7 @@ TEST_F(LimitsKeys, AFileWithoutThemKeepsTheDefaults) {
 TEST_F(LimitsKeys, OutOfRangeValuesAreRefusedWithTheirPosition) {
   expect_refused(mutate("stop_margin_deg: 1 ", "stop_margin_deg: -1 "), "stop_margin_deg: -1",
                  "limits.joints.boom.stop_margin_deg", "must be in [0, 10] deg (got -1)");
-  expect_refused(mutate("deceleration_rad_s2: 8.1 ", "deceleration_rad_s2: 0 "), "deceleration_rad_s2: 0",
+  expect_refused(mutate("deceleration_rad_s2: 8 ", "deceleration_rad_s2: 0 "), "deceleration_rad_s2: 0",
                  "limits.joints.stick.deceleration_rad_s2", "(got 0)");
   expect_refused(mutate("stop_margin_m: 0.12 ", "stop_margin_m: 3 "), "stop_margin_m: 3",
                  "limits.efence.stop_margin_m", "must be in [0, 2] m (got 3)");

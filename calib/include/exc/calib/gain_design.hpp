@@ -16,11 +16,12 @@
 //     T_v = theta_v + tau_eff): tau_c = T_v, kc = 1 / (tau_c + T_v), no integral (the velocity
 //     loop's integral takes the load);
 //   - the bucket lock, a regulator: the tightest P loop with PM >= 45 deg;
-//   - the dig/grade loop (gains.task), PI ti = 4 (tau_c + T_v): the smallest tau_c with PM >= 50 deg;
+//   - the dig/grade loop, PI ti = 4 (tau_c + T_v): the smallest tau_c with PM >= 50 deg, designed and
+//     reported (DerivedGains::task_pi), not applied: gains.task stays the file's;
 //   - the Kalman estimate's process noise (accel_noise): the filter whose rate lags one sensor period;
-//   - the limits' stop deceleration per joint: the valve chain's w_top / (L + tau), and for a
-//     joint with a mode w_r at most w_top w_r / 2 (its oil column's coast); w_top the joint's top
-//     speed, min(the soft limits' cap, the joint model's full-duty speed).
+//   - the limits' stop deceleration of a joint with a mode w_r: w_top w_r / 2 (its oil column's
+//     coast); w_top the joint's top speed, min(the soft limits' cap, the joint model's full-duty
+//     speed); a joint without one keeps the file's.
 // Each designed loop's phase and gain margin are computed on the model (loop_margins); where SIMC's
 // tight tau_c misses the rule's targets (PM >= 60 deg, GM >= 2; the lock's and the task's above)
 // tau_c is raised until they hold, and a loop that cannot reach them is refused, not written.
@@ -120,15 +121,18 @@ struct DerivedGains {
   /// the valve timing: dead time + lag + a command period + the estimate's lag), for the report.
   std::array<double, 3> stop_reaction_s{};
   /// The stop model's deceleration a per joint (limits.joints.<joint>.deceleration_rad_s2)
-  /// [rad/s^2]: the smaller of the valve chain's own, w_top / (L + tau), and, for a joint with a
-  /// mode, w_top w_r / 2 (the oil column's coast w / w_r at full speed); w_top = min(max_speed_rad_s,
-  /// omega_max_rad_s), the fastest the joint is let to move.
+  /// [rad/s^2]: for a joint with an identified mode w_r, w_top w_r / 2 (the oil column's coast
+  /// w / w_r at full speed; w_top = min(max_speed_rad_s, omega_max_rad_s), the fastest the joint is
+  /// let to move); NaN for a joint without one (it stops with its flow: the file's value stays).
   std::array<double, 3> stop_deceleration_rad_s2{};
   double angle_noise_rad = 0.0;  ///< velocity_estimate.noise.angle_noise_deg
   /// velocity_estimate.noise.accel_noise [rad/s^2 / sqrt(Hz)]: q = w_n^2 sigma sqrt(T_s) with
   /// w_n = sqrt(2) / (estimate_lag_periods T_s), the steady-state filter's velocity lag sqrt(2)/w_n.
   double accel_noise = 0.0;
   LoopMargins task{};  ///< the dig/grade loop's margins on the slowest joint
+  /// The dig/grade loop's PI the rule designs per joint [1/s, 1/s^2], reported, not applied:
+  /// gains.task stays the file's (the model lacks the soil's load, see gain_design.cpp).
+  std::array<core::PidGains, 3> task_pi{};
   // Per joint: the velocity loop's effective dead time theta_v, the delay the outer loops see
   // T_v, and the margins of the designed velocity and position loops.
   std::array<double, 3> velocity_theta_s{};
