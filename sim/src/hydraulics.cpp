@@ -117,9 +117,22 @@ void Hydraulics::set_duty(const std::array<double, kJoints>& duty) noexcept {
 
 void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
                       const std::array<double, kJoints>& velocity_m_s) noexcept {
-  const HydraulicConfig& hc = cfg_.hydraulics;
+  step_spools(dt_s);
+  // The aerated bulk modulus is taken once per mechanics step (a pow per chamber): over 1 ms the
+  // pressure moves it by a few per cent at most, except through cavitation, where it is tiny anyway.
+  const int n = std::max(cfg_.hydraulic_substeps, 1);
+  const double h = dt_s / n;
+  const std::array<HeldTerms, kJoints> held = hold_terms(length_m);
+  for (int sub = 0; sub < n; ++sub) {
+    Demand demand;
+    step_pump(h, held, demand);
+    step_chambers(h, held, demand, velocity_m_s);
+  }
+  update_forces(velocity_m_s);
+}
 
-  // ---- pilot stage and spool, once per mechanics step --------------------------------------
+void Hydraulics::step_spools(double dt_s) noexcept {
+  // Pilot stage and spool, once per mechanics step (the substeps hold them).
   delay_head_ = (delay_head_ + 1) % kDelaySlots;
   for (int j = 0; j < kJoints; ++j) {
     const ValveConfig& v = cfg_.valves[j];
@@ -136,37 +149,22 @@ void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
     const double delayed = delay_[j][(delay_head_ - lag_steps + kDelaySlots) % kDelaySlots];
     s.spool += (delayed - s.spool) * std::min(dt_s / v.spool_tau_s, 1.0);
   }
+}
 
-  // ---- pressures, in substeps ---------------------------------------------------------------
-  // The aerated bulk modulus is taken once per mechanics step (a pow per chamber): over 1 ms the
-  // pressure moves it by a few per cent at most, except through cavitation, where it is tiny anyway.
+std::array<Hydraulics::HeldTerms, kJoints> Hydraulics::hold_terms(
+    const std::array<double, kJoints>& length_m) const noexcept {
   // Everything that depends only on the spool, the cylinder length and the bulk modulus (all held
   // over the substeps) is evaluated here once, with exactly the expressions the substeps used, so
   // the substeps compute the same numbers with a fraction of the pow, sqrt and divide calls.
-  const int n = std::max(cfg_.hydraulic_substeps, 1);
-  const double h = dt_s / n;
+  const HydraulicConfig& hc = cfg_.hydraulics;
   const double tw = hc.hose_relaxation_s;
-  const double h_tw = h / tw;
-  const double p_makeup = hc.tank_pressure_pa - hc.makeup_cracking_pa;
-  const double p_port = hc.relief_pressure_pa * hc.port_relief_ratio;
   const double sqrt_margin = std::sqrt(hc.ls_margin_pa);
-  struct Held {
-    double a = 0.0;      // valve opening a(x)
-    bool open = false;   // a > 1e-6
-    double r_in = 0.0;   // line resistance on the meter-in side
-    double qmax = 0.0;   // rated meter-in flow in the present direction
-    double scale = 0.0;  // qmax a / sqrt(margin)
-    double k_out = 0.0;  // meter-out orifice with its line
-    double k_reg = 0.0;  // regeneration check with its lines (retract only)
-    double c1a = 0.0, c1b = 0.0, c1a_tw = 0.0, c1b_tw = 0.0;
-    double ka = 0.0, kb = 0.0;
-  };
-  std::array<Held, kJoints> held{};
+  std::array<HeldTerms, kJoints> held{};
   for (int j = 0; j < kJoints; ++j) {
     const ValveCylinderState& s = st_[j];
     const CylinderConfig& c = cfg_.cylinders[j];
     const ValveConfig& v = cfg_.valves[j];
-    Held& k = held[j];
+    HeldTerms& k = held[j];
     k.a = std::pow(std::abs(s.spool), v.opening_exponent);
     k.open = k.a > 1e-6;
     k.r_in = s.spool > 0.0 ? r_line_a_[j] : r_line_b_[j];
@@ -192,129 +190,140 @@ void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
     k.ka = 1.0 / (va / beta_a - k.c1a);
     k.kb = 1.0 / (vb / beta_b - k.c1b);
   }
-  for (int sub = 0; sub < n; ++sub) {
-    // Pump pressure follows the highest meter-in chamber pressure plus the LS margin.
-    double p_ls = 0.0;
-    bool any = false;
-    for (int j = 0; j < kJoints; ++j) {
-      const ValveCylinderState& s = st_[j];
-      if (held[j].open) {
-        any = true;
-        // The LS signal is the work-port pressure at the valve: the cylinder's plus the line drop.
-        const double r = held[j].r_in;
-        p_ls = std::max(p_ls, (s.spool > 0.0 ? s.p_a_pa : s.p_b_pa) + r * s.q_in_m3_s * s.q_in_m3_s);
-      }
-    }
-    // The pump cannot jump from standby to a high load pressure: its swash plate upstrokes and its
-    // line fills (a first-order lag, pump_response_s). That is also what lets a trapped chamber
-    // vent through its meter-out notch before the other side is driven to the relief. It falls at
-    // once: destroking and the LS line's drain to tank are much faster.
-    const double p_target =
-        any ? std::min(std::max(p_ls + hc.ls_margin_pa, hc.standby_pressure_pa), hc.relief_pressure_pa)
-            : hc.standby_pressure_pa;
-    if (hc.pump_response_s > 0.0 && p_target > p_pump_)
-      p_pump_ += (p_target - p_pump_) * std::min(h / hc.pump_response_s, 1.0);
-    else
-      p_pump_ = p_target;
+  return held;
+}
 
-    // Compensated meter-in demand: the compensator holds the margin across the spool, so the
-    // flow depends on the opening only, until the pump cannot keep the margin.
-    std::array<double, kJoints> q_demand{};
-    std::array<double, kJoints> dq_demand{};  // d q / d p_in (<= 0)
-    double q_sum = 0.0;
-    for (int j = 0; j < kJoints; ++j) {
-      const ValveCylinderState& s = st_[j];
-      const Held& k = held[j];
-      if (k.a <= 1e-6) continue;
-      const double r = k.r_in;
-      const double p_in = s.spool > 0.0 ? s.p_a_pa : s.p_b_pa;
-      const double dp = std::min(p_pump_ - p_in - r * s.q_in_m3_s * s.q_in_m3_s, hc.ls_margin_pa);
-      double slope = 0.0;
-      const double root = orifice(dp, slope);
-      const double scale = k.scale;
-      // A real compensator droops: its flow falls slightly with load pressure. That flow-pressure
-      // coefficient is also what damps the hydraulic resonance of the arm.
-      const double droop = 1.0 - kCompensatorDroop * std::clamp(p_in / hc.relief_pressure_pa, 0.0, 1.0);
-      q_demand[j] = scale * root * droop;
-      dq_demand[j] = (p_pump_ - p_in < hc.ls_margin_pa ? -scale * slope * droop : 0.0) -
-                     scale * root * kCompensatorDroop / hc.relief_pressure_pa;
-      q_sum += q_demand[j];
-    }
-    const double q_avail =
-        std::min(hc.pump_flow_max_m3_s, hc.pump_efficiency * hc.pump_power_w / std::max(p_pump_, 1e6));
-    share_ = q_sum > q_avail ? q_avail / q_sum : 1.0;
-    q_pump_ = std::min(q_sum, q_avail);
-
-    for (int j = 0; j < kJoints; ++j) {
-      ValveCylinderState& s = st_[j];
-      const CylinderConfig& c = cfg_.cylinders[j];
-      const ValveConfig& v = cfg_.valves[j];
-      const Held& k = held[j];
-      const double aa = area_a_[j], ab = area_b_[j];
-      const double vel = velocity_m_s[j];
-      const double leak = c.leakage_m3_s_pa * (s.p_a_pa - s.p_b_pa);
-
-      // Net flow into each chamber f(p) and its derivative df/dp (for the implicit step).
-      double fa = -aa * vel - leak, dfa = -c.leakage_m3_s_pa;
-      double fb = ab * vel + leak, dfb = -c.leakage_m3_s_pa;
-      const double q_in = q_demand[j] * share_;
-      const double dq_in = dq_demand[j] * share_;
-      double slope = 0.0;
-      if (s.spool > 0.0 && k.open) {  // P -> A, B -> T
-        fa += q_in, dfa += dq_in;
-        const double q_out = k.k_out * orifice(s.p_b_pa - hc.tank_pressure_pa, slope);
-        fb -= q_out, dfb -= k.k_out * slope;
-      } else if (s.spool < 0.0 && k.open) {  // P -> B, A -> T
-        fb += q_in, dfb += dq_in;
-        const double q_out = k.k_out * orifice(s.p_a_pa - hc.tank_pressure_pa, slope);
-        fa -= q_out, dfa -= k.k_out * slope;
-        if (v.regeneration > 0.0) {
-          // Regeneration check valve A -> B: opens only while the bore side is the higher.
-          const double q_r = k.k_reg * orifice(s.p_a_pa - s.p_b_pa, slope);
-          fa -= q_r, dfa -= k.k_reg * slope;
-          fb += q_r;
-        }
-      }
-      // Laminar leakage across the overlapped lands (always there; it matters when centred):
-      // each port to tank, and from the pump into a port below pump pressure (load-check valves
-      // keep a loaded port from leaking back into the pump line).
-      const double cl = v.centre_leakage_m3_s_pa;
-      fa -= cl * (s.p_a_pa - hc.tank_pressure_pa), dfa -= cl;
-      fb -= cl * (s.p_b_pa - hc.tank_pressure_pa), dfb -= cl;
-      if (p_pump_ > s.p_a_pa) fa += cl * (p_pump_ - s.p_a_pa), dfa -= cl;
-      if (p_pump_ > s.p_b_pa) fb += cl * (p_pump_ - s.p_b_pa), dfb -= cl;
-      // The port valves. Make-up check: tank -> chamber once the chamber is makeup_cracking below
-      // tank (linear beyond cracking: a poppet whose opening grows with the pressure difference).
-      // Port relief: chamber -> tank above its cracking pressure, linear over its override.
-      // Seat leakage of both: laminar, chamber -> tank. All enter the implicit step with their
-      // slopes, so a wide-open valve on a small chamber stays stable.
-      const double cs = hc.port_valve_leakage_m3_s_pa;
-      fa -= cs * (s.p_a_pa - hc.tank_pressure_pa), dfa -= cs;
-      fb -= cs * (s.p_b_pa - hc.tank_pressure_pa), dfb -= cs;
-      if (s.p_a_pa < p_makeup) fa += k_makeup_a_[j] * (p_makeup - s.p_a_pa), dfa -= k_makeup_a_[j];
-      if (s.p_b_pa < p_makeup) fb += k_makeup_b_[j] * (p_makeup - s.p_b_pa), dfb -= k_makeup_b_[j];
-      if (s.p_a_pa > p_port) fa -= k_relief_a_[j] * (s.p_a_pa - p_port), dfa -= k_relief_a_[j];
-      if (s.p_b_pa > p_port) fb -= k_relief_b_[j] * (s.p_b_pa - p_port), dfb -= k_relief_b_[j];
-      s.q_in_m3_s = q_in;
-      // Hose walls (standard linear solid): the delayed compliance c1 = fraction x V / beta_high
-      // takes the flow c1 (p - p_wall) / tau while p_wall relaxes toward p; the instantaneous rest,
-      // V / beta(p) - c1, sets how fast p moves. Statically the chamber is as stiff as before.
-      fa -= k.c1a * (s.p_a_pa - s.p_wall_a_pa) / tw, dfa -= k.c1a_tw;
-      fb -= k.c1b * (s.p_b_pa - s.p_wall_b_pa) / tw, dfb -= k.c1b_tw;
-      const double ka = k.ka, kb = k.kb;
-      // Linearly implicit Euler: p' = p + h k f / (1 - h k df/dp), df/dp <= 0.
-      s.p_a_pa += h * ka * fa / (1.0 - h * ka * std::min(dfa, 0.0));
-      s.p_b_pa += h * kb * fb / (1.0 - h * kb * std::min(dfb, 0.0));
-      // Absolute zero of the oil's vapour pressure on the gauge scale; with the make-up checks a
-      // chamber gets there only if its port valves are configured shut.
-      s.p_a_pa = std::max(s.p_a_pa, 0.0);
-      s.p_b_pa = std::max(s.p_b_pa, 0.0);
-      // The walls relax toward the new pressure (implicit: stable for any h / tau).
-      s.p_wall_a_pa = (s.p_wall_a_pa + h_tw * s.p_a_pa) / (1.0 + h_tw);
-      s.p_wall_b_pa = (s.p_wall_b_pa + h_tw * s.p_b_pa) / (1.0 + h_tw);
+void Hydraulics::step_pump(double h, const std::array<HeldTerms, kJoints>& held, Demand& demand) noexcept {
+  const HydraulicConfig& hc = cfg_.hydraulics;
+  // Pump pressure follows the highest meter-in chamber pressure plus the LS margin.
+  double p_ls = 0.0;
+  bool any = false;
+  for (int j = 0; j < kJoints; ++j) {
+    const ValveCylinderState& s = st_[j];
+    if (held[j].open) {
+      any = true;
+      // The LS signal is the work-port pressure at the valve: the cylinder's plus the line drop.
+      const double r = held[j].r_in;
+      p_ls = std::max(p_ls, (s.spool > 0.0 ? s.p_a_pa : s.p_b_pa) + r * s.q_in_m3_s * s.q_in_m3_s);
     }
   }
+  // The pump cannot jump from standby to a high load pressure: its swash plate upstrokes and its
+  // line fills (a first-order lag, pump_response_s). That is also what lets a trapped chamber
+  // vent through its meter-out notch before the other side is driven to the relief. It falls at
+  // once: destroking and the LS line's drain to tank are much faster.
+  const double p_target =
+      any ? std::min(std::max(p_ls + hc.ls_margin_pa, hc.standby_pressure_pa), hc.relief_pressure_pa)
+          : hc.standby_pressure_pa;
+  if (hc.pump_response_s > 0.0 && p_target > p_pump_)
+    p_pump_ += (p_target - p_pump_) * std::min(h / hc.pump_response_s, 1.0);
+  else
+    p_pump_ = p_target;
 
+  // Compensated meter-in demand: the compensator holds the margin across the spool, so the
+  // flow depends on the opening only, until the pump cannot keep the margin.
+  double q_sum = 0.0;
+  for (int j = 0; j < kJoints; ++j) {
+    const ValveCylinderState& s = st_[j];
+    const HeldTerms& k = held[j];
+    if (k.a <= 1e-6) continue;
+    const double r = k.r_in;
+    const double p_in = s.spool > 0.0 ? s.p_a_pa : s.p_b_pa;
+    const double dp = std::min(p_pump_ - p_in - r * s.q_in_m3_s * s.q_in_m3_s, hc.ls_margin_pa);
+    double slope = 0.0;
+    const double root = orifice(dp, slope);
+    const double scale = k.scale;
+    // A real compensator droops: its flow falls slightly with load pressure. That flow-pressure
+    // coefficient is also what damps the hydraulic resonance of the arm.
+    const double droop = 1.0 - kCompensatorDroop * std::clamp(p_in / hc.relief_pressure_pa, 0.0, 1.0);
+    demand.q[j] = scale * root * droop;
+    demand.dq_dp[j] = (p_pump_ - p_in < hc.ls_margin_pa ? -scale * slope * droop : 0.0) -
+                      scale * root * kCompensatorDroop / hc.relief_pressure_pa;
+    q_sum += demand.q[j];
+  }
+  const double q_avail =
+      std::min(hc.pump_flow_max_m3_s, hc.pump_efficiency * hc.pump_power_w / std::max(p_pump_, 1e6));
+  share_ = q_sum > q_avail ? q_avail / q_sum : 1.0;
+  q_pump_ = std::min(q_sum, q_avail);
+}
+
+void Hydraulics::step_chambers(double h, const std::array<HeldTerms, kJoints>& held, const Demand& demand,
+                               const std::array<double, kJoints>& velocity_m_s) noexcept {
+  const HydraulicConfig& hc = cfg_.hydraulics;
+  const double tw = hc.hose_relaxation_s;
+  const double h_tw = h / tw;
+  const double p_makeup = hc.tank_pressure_pa - hc.makeup_cracking_pa;
+  const double p_port = hc.relief_pressure_pa * hc.port_relief_ratio;
+  for (int j = 0; j < kJoints; ++j) {
+    ValveCylinderState& s = st_[j];
+    const CylinderConfig& c = cfg_.cylinders[j];
+    const ValveConfig& v = cfg_.valves[j];
+    const HeldTerms& k = held[j];
+    const double aa = area_a_[j], ab = area_b_[j];
+    const double vel = velocity_m_s[j];
+    const double leak = c.leakage_m3_s_pa * (s.p_a_pa - s.p_b_pa);
+
+    // Net flow into each chamber f(p) and its derivative df/dp (for the implicit step).
+    double fa = -aa * vel - leak, dfa = -c.leakage_m3_s_pa;
+    double fb = ab * vel + leak, dfb = -c.leakage_m3_s_pa;
+    const double q_in = demand.q[j] * share_;
+    const double dq_in = demand.dq_dp[j] * share_;
+    double slope = 0.0;
+    if (s.spool > 0.0 && k.open) {  // P -> A, B -> T
+      fa += q_in, dfa += dq_in;
+      const double q_out = k.k_out * orifice(s.p_b_pa - hc.tank_pressure_pa, slope);
+      fb -= q_out, dfb -= k.k_out * slope;
+    } else if (s.spool < 0.0 && k.open) {  // P -> B, A -> T
+      fb += q_in, dfb += dq_in;
+      const double q_out = k.k_out * orifice(s.p_a_pa - hc.tank_pressure_pa, slope);
+      fa -= q_out, dfa -= k.k_out * slope;
+      if (v.regeneration > 0.0) {
+        // Regeneration check valve A -> B: opens only while the bore side is the higher.
+        const double q_r = k.k_reg * orifice(s.p_a_pa - s.p_b_pa, slope);
+        fa -= q_r, dfa -= k.k_reg * slope;
+        fb += q_r;
+      }
+    }
+    // Laminar leakage across the overlapped lands (always there; it matters when centred):
+    // each port to tank, and from the pump into a port below pump pressure (load-check valves
+    // keep a loaded port from leaking back into the pump line).
+    const double cl = v.centre_leakage_m3_s_pa;
+    fa -= cl * (s.p_a_pa - hc.tank_pressure_pa), dfa -= cl;
+    fb -= cl * (s.p_b_pa - hc.tank_pressure_pa), dfb -= cl;
+    if (p_pump_ > s.p_a_pa) fa += cl * (p_pump_ - s.p_a_pa), dfa -= cl;
+    if (p_pump_ > s.p_b_pa) fb += cl * (p_pump_ - s.p_b_pa), dfb -= cl;
+    // The port valves. Make-up check: tank -> chamber once the chamber is makeup_cracking below
+    // tank (linear beyond cracking: a poppet whose opening grows with the pressure difference).
+    // Port relief: chamber -> tank above its cracking pressure, linear over its override.
+    // Seat leakage of both: laminar, chamber -> tank. All enter the implicit step with their
+    // slopes, so a wide-open valve on a small chamber stays stable.
+    const double cs = hc.port_valve_leakage_m3_s_pa;
+    fa -= cs * (s.p_a_pa - hc.tank_pressure_pa), dfa -= cs;
+    fb -= cs * (s.p_b_pa - hc.tank_pressure_pa), dfb -= cs;
+    if (s.p_a_pa < p_makeup) fa += k_makeup_a_[j] * (p_makeup - s.p_a_pa), dfa -= k_makeup_a_[j];
+    if (s.p_b_pa < p_makeup) fb += k_makeup_b_[j] * (p_makeup - s.p_b_pa), dfb -= k_makeup_b_[j];
+    if (s.p_a_pa > p_port) fa -= k_relief_a_[j] * (s.p_a_pa - p_port), dfa -= k_relief_a_[j];
+    if (s.p_b_pa > p_port) fb -= k_relief_b_[j] * (s.p_b_pa - p_port), dfb -= k_relief_b_[j];
+    s.q_in_m3_s = q_in;
+    // Hose walls (standard linear solid): the delayed compliance c1 = fraction x V / beta_high
+    // takes the flow c1 (p - p_wall) / tau while p_wall relaxes toward p; the instantaneous rest,
+    // V / beta(p) - c1, sets how fast p moves. Statically the chamber is as stiff as before.
+    fa -= k.c1a * (s.p_a_pa - s.p_wall_a_pa) / tw, dfa -= k.c1a_tw;
+    fb -= k.c1b * (s.p_b_pa - s.p_wall_b_pa) / tw, dfb -= k.c1b_tw;
+    const double ka = k.ka, kb = k.kb;
+    // Linearly implicit Euler: p' = p + h k f / (1 - h k df/dp), df/dp <= 0.
+    s.p_a_pa += h * ka * fa / (1.0 - h * ka * std::min(dfa, 0.0));
+    s.p_b_pa += h * kb * fb / (1.0 - h * kb * std::min(dfb, 0.0));
+    // Absolute zero of the oil's vapour pressure on the gauge scale; with the make-up checks a
+    // chamber gets there only if its port valves are configured shut.
+    s.p_a_pa = std::max(s.p_a_pa, 0.0);
+    s.p_b_pa = std::max(s.p_b_pa, 0.0);
+    // The walls relax toward the new pressure (implicit: stable for any h / tau).
+    s.p_wall_a_pa = (s.p_wall_a_pa + h_tw * s.p_a_pa) / (1.0 + h_tw);
+    s.p_wall_b_pa = (s.p_wall_b_pa + h_tw * s.p_b_pa) / (1.0 + h_tw);
+  }
+}
+
+void Hydraulics::update_forces(const std::array<double, kJoints>& velocity_m_s) noexcept {
   for (int j = 0; j < kJoints; ++j) {
     const CylinderConfig& c = cfg_.cylinders[j];
     ValveCylinderState& s = st_[j];

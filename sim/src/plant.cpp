@@ -135,11 +135,16 @@ std::string generate_mjcf(const PlantConfig& c, const JointRanges& r, bool visua
     << "  <actuator>\n"
     << "    <motor name=\"boom_cyl\" tendon=\"boom_cyl\" gear=\"1\"/>\n"
     << "    <motor name=\"stick_cyl\" tendon=\"stick_cyl\" gear=\"1\"/>\n"
-    << "  </actuator>\n"
-    << "  <sensor>\n";
-  for (int i = 0; i < kSensors; ++i)
-    x << "    <accelerometer name=\"" << kSensorSite[i] << "\" site=\"" << kSensorSite[i] << "\"/>\n";
-  x << "  </sensor>\n</mujoco>\n";
+    << "  </actuator>\n";
+  // The simulated model carries no sensors: Plant::measure_specific_forces() computes what these
+  // accelerometers read, at a fraction of their cost.
+  if (visual) {
+    x << "  <sensor>\n";
+    for (int i = 0; i < kSensors; ++i)
+      x << "    <accelerometer name=\"" << kSensorSite[i] << "\" site=\"" << kSensorSite[i] << "\"/>\n";
+    x << "  </sensor>\n";
+  }
+  x << "</mujoco>\n";
   return x.str();
 }
 
@@ -166,11 +171,12 @@ Plant::Plant(PlantConfig config)
     throw std::runtime_error(cfg_.source_file + ": MuJoCo rejected the generated MJCF: " + err);
   d_ = mj_makeData(m_);
   step_ns_ = static_cast<std::int64_t>(std::llround(m_->opt.timestep * 1e9));
-  for (int i = 0; i < kSensors; ++i) {
-    const int id = mj_name2id(m_, mjOBJ_SENSOR, kSensorSite[i]);
-    sensor_adr_[i] = m_->sensor_adr[id];
-    sensor_site_[i] = mj_name2id(m_, mjOBJ_SITE, kSensorSite[i]);
-  }
+  for (int i = 0; i < kSensors; ++i) sensor_site_[i] = mj_name2id(m_, mjOBJ_SITE, kSensorSite[i]);
+  // measure_specific_forces() propagates one hinge per body.
+  for (int b = 1; b < m_->nbody; ++b)
+    if (m_->body_dofnum[b] != 1)
+      throw std::runtime_error(cfg_.source_file +
+                               ": the generated model has a body without exactly one hinge");
   tip_site_ = mj_name2id(m_, mjOBJ_SITE, "tip");
   bucket_body_ = mj_name2id(m_, mjOBJ_BODY, "bucket");
   bucket_mass_kg_ = m_->body_mass[bucket_body_];
@@ -218,6 +224,7 @@ void Plant::set_pose(const std::array<double, kJoints>& theta_rad) noexcept {
     d_->qpos[j] = std::clamp(q, ranges_.q_lower[j] + margin, ranges_.q_upper[j] - margin);
   }
   mj_forward(m_, d_);
+  measure_specific_forces();
   // Static hold: gravity's generalised force divided by each cylinder's moment arm.
   std::array<double, kJoints> len{}, vel{}, arm{}, force{};
   cylinder_kinematics(len, vel, arm);
@@ -348,8 +355,39 @@ void Plant::step() noexcept {
   mju_zero(d_->qfrc_applied, m_->nv);
   d_->qfrc_applied[kBucket] = hyd_.force(kBucket) * arm[kBucket];
   apply_soil();
-  mj_step(m_, d_);
+  // mj_step (MuJoCo 2.2, Euler) is these four calls then mj_Euler; the accelerometers are read
+  // between them, where MuJoCo's own sensor stage read them: the state the step integrates from.
+  mj_checkPos(m_, d_);
+  mj_checkVel(m_, d_);
+  mj_forward(m_, d_);
+  mj_checkAcc(m_, d_);
+  measure_specific_forces();
+  mj_Euler(m_, d_);
   time_ns_ += step_ns_;
+}
+
+void Plant::measure_specific_forces() noexcept {
+  // What MuJoCo 2.2's accelerometer sensors give (mj_sensorAcc: mj_rnePostConstraint, then
+  // mj_objectAcceleration at each site), from the same library calls in the same order, so the
+  // same bits. mj_rnePostConstraint also builds every body's external and internal forces
+  // (cfrc_ext, cfrc_int), which nothing reads; its body accelerations are all a sensor needs.
+  mjtNum* cacc = d_->cacc;
+  mju_zero(cacc, 6);
+  if ((m_->opt.disableflags & mjDSBL_GRAVITY) == 0) mju_scl3(cacc + 3, m_->opt.gravity, -1);
+  mjtNum tmp[6];
+  for (int b = 1; b < m_->nbody; ++b) {
+    // cacc = cacc_parent + cdof_dot qvel + cdof qacc (one dof per body: mju_mulDofVec's mju_scl).
+    const int dof = m_->body_dofadr[b];
+    mju_scl(tmp, d_->cdof_dot + 6 * dof, d_->qvel[dof], 6);
+    mju_add(cacc + 6 * b, cacc + 6 * m_->body_parentid[b], tmp, 6);
+    mju_scl(tmp, d_->cdof + 6 * dof, d_->qacc[dof], 6);
+    mju_addTo(cacc + 6 * b, tmp, 6);
+  }
+  for (int i = 0; i < kSensors; ++i) {
+    mjtNum a[6];  // rotational : translational acceleration in the site frame
+    mj_objectAcceleration(m_, d_, mjOBJ_SITE, sensor_site_[i], a, 1);
+    specific_force_[i] = {a[3], a[4], a[5]};
+  }
 }
 
 exc::core::JointLimits Plant::joint_limits() const noexcept {
@@ -371,8 +409,7 @@ std::array<double, kJoints> Plant::omega() const noexcept {
 }
 
 std::array<double, 3> Plant::specific_force(int sensor) const noexcept {
-  const mjtNum* s = d_->sensordata + sensor_adr_[sensor];
-  return {s[0], s[1], s[2]};
+  return specific_force_[sensor];
 }
 
 std::array<double, 3> Plant::static_specific_force(int sensor) const noexcept {

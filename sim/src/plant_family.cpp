@@ -94,14 +94,15 @@ PlantConfig reference_plant() {
   return c;
 }
 
-// One draw; `ok` false when the drawn linkage does not close over its strokes.
-PlantConfig draw_plant(std::uint64_t seed, double mass_kg, bool& ok) {
-  Draw d(seed);
-  const PlantConfig ref = reference_plant();
-  PlantConfig c = ref;
-  const double s = std::cbrt(mass_kg / kRefMassKg);
-  // Boom and stick proportions vary a little around the scaled reference.
-  const double sb = s * d.factor(0.04), ss = s * d.factor(0.06);
+// The scale factors of one member: s from the mass (the cube root: lengths of a machine of the same
+// build), sb and ss the boom's and the stick's own proportions around it.
+struct Scales {
+  double s = 1.0, sb = 1.0, ss = 1.0;
+};
+
+// The linkage's lengths and pins, scaled from the reference with the member's proportions.
+void draw_geometry(Draw& d, const PlantConfig& ref, const Scales& k, PlantConfig& c) {
+  const double sb = k.sb, ss = k.ss;
   GeometryConfig& g = c.geometry;
   const GeometryConfig& r = ref.geometry;
   g.boom_foot_world_m = scaled(r.boom_foot_world_m, sb);
@@ -118,24 +119,23 @@ PlantConfig draw_plant(std::uint64_t seed, double mass_kg, bool& ok) {
   g.bucket_link_radius_m = r.bucket_link_radius_m * ss;
   g.bucket_tip_radius_m = r.bucket_tip_radius_m * ss * d.factor(0.05);
   g.bucket_bottom_rad = r.bucket_bottom_rad + d.uniform(-5.0, 5.0) * kDeg;
+}
 
-  // Cylinder strokes: the pin-to-pin lengths at the reference's joint range ends, so the
-  // scaled linkage sweeps the same working range (as a designer would size them).
+// Cylinder strokes, bores and friction; false when the drawn linkage does not close at the range
+// ends. The strokes are the pin-to-pin lengths at the reference's joint range ends, so the scaled
+// linkage sweeps the same working range (as a designer would size them).
+bool draw_cylinders(Draw& d, const PlantConfig& ref, double mass_kg, const Scales& k, PlantConfig& c) {
+  const double s = k.s;
+  const GeometryConfig& g = c.geometry;
   JointRanges ref_ranges;
   std::string why;
-  if (!compute_stroke_limits(ref, ref_ranges, why)) {
-    ok = false;
-    return c;
-  }
+  if (!compute_stroke_limits(ref, ref_ranges, why)) return false;
   for (int j = 0; j < kJoints; ++j) {
     double a = 0.0, b = 0.0;
     const double span = ref_ranges.q_upper[j] - ref_ranges.q_lower[j];
     const double lo = ref_ranges.q_lower[j] + d.uniform(0.0, 0.03) * span;
     const double hi = ref_ranges.q_upper[j] - d.uniform(0.0, 0.03) * span;
-    if (!cylinder_length(g, j, lo, a) || !cylinder_length(g, j, hi, b)) {
-      ok = false;
-      return c;
-    }
+    if (!cylinder_length(g, j, lo, a) || !cylinder_length(g, j, hi, b)) return false;
     CylinderConfig& y = c.cylinders[j];
     const CylinderConfig& ry = ref.cylinders[j];
     y.length_min_m = std::min(a, b);
@@ -156,8 +156,13 @@ PlantConfig draw_plant(std::uint64_t seed, double mass_kg, bool& ok) {
     y.seal_pressure_friction_m = ry.seal_pressure_friction_m * d.factor(0.3);
     y.stribeck_ratio = d.uniform(1.15, 1.5);
   }
-  // Links.
-  const std::array<double, kJoints> ls{sb, ss, ss};
+  return true;
+}
+
+// Link masses, centres of mass and inertias.
+void draw_links(Draw& d, const PlantConfig& ref, const Scales& k, PlantConfig& c) {
+  const double s = k.s;
+  const std::array<double, kJoints> ls{k.sb, k.ss, k.ss};
   for (int j = 0; j < kJoints; ++j) {
     LinkConfig& l = c.links[j];
     const LinkConfig& rl = ref.links[j];
@@ -166,7 +171,11 @@ PlantConfig draw_plant(std::uint64_t seed, double mass_kg, bool& ok) {
     l.com_m = scaled(rl.com_m, ls[j]);
     l.inertia_kgm2 = rl.inertia_kgm2 * std::pow(ls[j], 5.0) * m;
   }
+}
 
+// The pump, the oil and the valves (flows, timing, dead zones); returns the drawn wear, which
+// the port valves' seat leakage uses too.
+double draw_hydraulics(Draw& d, const PlantConfig& ref, double mass_kg, double s, PlantConfig& c) {
   // Hydraulics: relief pressure from ~28 MPa (7 t) to ~35 MPa (25 t and up).
   HydraulicConfig& h = c.hydraulics;
   const double relief = std::clamp(28e6 + (mass_kg - 7000.0) / 18000.0 * 6.3e6, 26e6, 35e6) * d.factor(0.03);
@@ -210,8 +219,12 @@ PlantConfig draw_plant(std::uint64_t seed, double mass_kg, bool& ok) {
   h.pump_flow_max_m3_s = std::min(0.7 * flow_sum * d.factor(0.1), 0.1);
   h.pump_power_w = ref.hydraulics.pump_power_w * (h.pump_flow_max_m3_s / ref.hydraulics.pump_flow_max_m3_s) *
                    d.factor(0.1);
+  return wear;
+}
 
-  // Sensors: hidden mounting offsets, either axis, either sign (the cab's too), sites scaled.
+// Sensor mountings (hidden offsets, either axis, either sign, the cab's too), sites scaled.
+void draw_sensor_mounting(Draw& d, const PlantConfig& ref, const Scales& k, PlantConfig& c) {
+  const double s = k.s, sb = k.sb, ss = k.ss;
   for (int i = 0; i < kSensors; ++i) {
     SensorConfig& y = c.sensors[i];
     const double sc = i == kBoomSensor ? sb : i == kCabSensor ? s : ss;
@@ -223,6 +236,40 @@ PlantConfig draw_plant(std::uint64_t seed, double mass_kg, bool& ok) {
     y.other_axis_rad = d.uniform(-1.0, 1.0) * kDeg;
     y.phase_s = d.uniform(0.0, 9.9e-3);
   }
+}
+
+// The valve block's port valves, from a stream of their own so every other draw of a seed stays
+// what it was: port reliefs 5-10 % above the main relief (their override 8-15 %), make-up checks
+// cracking 0.02-0.05 MPa below tank with 0.05-0.15 MPa more at the port's rated flow (the valves
+// are sized by flow, so no size scaling beyond that); the poppet seats leak nothing when new and
+// up to 5e-14 m^3/(s Pa) (half a worn spool land's) at full wear.
+void draw_port_valves(std::uint64_t seed, double s, double wear, HydraulicConfig& h) {
+  Draw pv(seed ^ 0x9E3779B97F4A7C15ull);
+  h.port_relief_ratio = pv.uniform(1.05, 1.10);
+  h.port_relief_override = pv.uniform(0.08, 0.15);
+  h.makeup_cracking_pa = pv.uniform(0.02e6, 0.05e6);
+  h.makeup_dp_pa = pv.uniform(0.05e6, 0.15e6);
+  h.port_valve_leakage_m3_s_pa = 5e-14 * s * wear;
+}
+
+// One draw; `ok` false when the drawn linkage does not close over its strokes. The draws come in
+// a fixed order from one stream (a member is its seed), so the steps below keep that order.
+PlantConfig draw_plant(std::uint64_t seed, double mass_kg, bool& ok) {
+  Draw d(seed);
+  const PlantConfig ref = reference_plant();
+  PlantConfig c = ref;
+  Scales k;
+  k.s = std::cbrt(mass_kg / kRefMassKg);
+  const double s = k.s;
+  // Boom and stick proportions vary a little around the scaled reference.
+  k.sb = s * d.factor(0.04);
+  k.ss = s * d.factor(0.06);
+  draw_geometry(d, ref, k, c);
+  ok = draw_cylinders(d, ref, mass_kg, k, c);
+  if (!ok) return c;
+  draw_links(d, ref, k, c);
+  const double wear = draw_hydraulics(d, ref, mass_kg, s, c);
+  draw_sensor_mounting(d, ref, k, c);
   // Soil scaled with the bucket (width ~ s, depth forces ~ s^2).
   c.soil.x_min_m = ref.soil.x_min_m * s;
   c.soil.cutting_n_per_m *= s * s;
@@ -231,22 +278,9 @@ PlantConfig draw_plant(std::uint64_t seed, double mass_kg, bool& ok) {
   // The earthmoving soil: the bucket (width ~ s, heaped capacity ~ s^3) and the profile.
   c.soil.length_m = ref.soil.length_m * s;
   c.soil.bucket_width_m = ref.soil.bucket_width_m * s;
-  // The valve block's port valves, from a stream of their own so every other draw of a seed stays
-  // what it was: port reliefs 5-10 % above the main relief (their override 8-15 %), make-up checks
-  // cracking 0.02-0.05 MPa below tank with 0.05-0.15 MPa more at the port's rated flow (the valves
-  // are sized by flow, so no size scaling beyond that); the poppet seats leak nothing when new and
-  // up to 5e-14 m^3/(s Pa) (half a worn spool land's) at full wear.
-  {
-    Draw pv(seed ^ 0x9E3779B97F4A7C15ull);
-    h.port_relief_ratio = pv.uniform(1.05, 1.10);
-    h.port_relief_override = pv.uniform(0.08, 0.15);
-    h.makeup_cracking_pa = pv.uniform(0.02e6, 0.05e6);
-    h.makeup_dp_pa = pv.uniform(0.05e6, 0.15e6);
-    h.port_valve_leakage_m3_s_pa = 5e-14 * s * wear;
-  }
+  draw_port_valves(seed, s, wear, c.hydraulics);
   c.soil.bucket_capacity_m3 = ref.soil.bucket_capacity_m3 * s * s * s;
   c.soil.load_com_m = scaled(ref.soil.load_com_m, s);
-  ok = true;
   return c;
 }
 

@@ -84,6 +84,35 @@ class Hydraulics {
  private:
   static constexpr int kDelaySlots = 1024;
 
+  /// What a mechanics step holds over its pressure substeps, per valve-cylinder pair.
+  struct HeldTerms {
+    double a = 0.0;      // valve opening a(x)
+    bool open = false;   // a > 1e-6
+    double r_in = 0.0;   // line resistance on the meter-in side
+    double qmax = 0.0;   // rated meter-in flow in the present direction
+    double scale = 0.0;  // qmax a / sqrt(margin)
+    double k_out = 0.0;  // meter-out orifice with its line
+    double k_reg = 0.0;  // regeneration check with its lines (retract only)
+    double c1a = 0.0, c1b = 0.0, c1a_tw = 0.0, c1b_tw = 0.0;  // hose walls' delayed compliance
+    double ka = 0.0, kb = 0.0;                                // chambers' instantaneous stiffness
+  };
+  /// One substep's compensated meter-in demand per valve and its slope d q / d p_in (<= 0).
+  struct Demand {
+    std::array<double, kJoints> q{};
+    std::array<double, kJoints> dq_dp{};
+  };
+
+  // The stages of step(), in its order. Separate because each has its own physics (pilot and
+  // spool; the terms held over the substeps; the shared pump; each chamber's implicit pressure
+  // step; seal friction) and the step reads as that sequence.
+  void step_spools(double dt_s) noexcept;
+  [[nodiscard]] std::array<HeldTerms, kJoints> hold_terms(
+      const std::array<double, kJoints>& length_m) const noexcept;
+  void step_pump(double h, const std::array<HeldTerms, kJoints>& held, Demand& demand) noexcept;
+  void step_chambers(double h, const std::array<HeldTerms, kJoints>& held, const Demand& demand,
+                     const std::array<double, kJoints>& velocity_m_s) noexcept;
+  void update_forces(const std::array<double, kJoints>& velocity_m_s) noexcept;
+
   const PlantConfig& cfg_;  // owned by the caller (Plant), outlives this object
   std::array<int, kJoints> extend_sign_{};
   std::array<double, kJoints> area_a_{};

@@ -135,6 +135,7 @@ class Plant {
   void apply_tip_soil() noexcept;
   void apply_earthmoving_soil() noexcept;
   void set_bucket_load(double kg) noexcept;
+  void measure_specific_forces() noexcept;
 
   PlantConfig cfg_;
   JointRanges ranges_;
@@ -144,7 +145,7 @@ class Plant {
   mjData_* d_ = nullptr;
   std::int64_t time_ns_ = 0;
   std::int64_t step_ns_ = 1'000'000;
-  std::array<int, kSensors> sensor_adr_{};
+  std::array<std::array<double, 3>, kSensors> specific_force_{};  ///< at the last step's start
   std::array<int, kSensors> sensor_site_{};
   int tip_site_ = -1;
   int bucket_body_ = -1;
