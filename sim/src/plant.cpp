@@ -368,25 +368,60 @@ void Plant::step() noexcept {
 
 void Plant::measure_specific_forces() noexcept {
   // What MuJoCo 2.2's accelerometer sensors give (mj_sensorAcc: mj_rnePostConstraint, then
-  // mj_objectAcceleration at each site), from the same library calls in the same order, so the
-  // same bits. mj_rnePostConstraint also builds every body's external and internal forces
-  // (cfrc_ext, cfrc_int), which nothing reads; its body accelerations are all a sensor needs.
+  // mj_objectAcceleration at each site), written out with MuJoCo's own expressions in its order
+  // of operations (mju_scl, mju_add, mju_transformSpatial, mju_rotVecMatT, mju_cross), so the same
+  // bits: the plant's experiments give byte-identical figures with either. Two parts of that
+  // stage are left out, and they were most of its cost: mj_rnePostConstraint's external and
+  // internal body forces (cfrc_ext, cfrc_int), which no accelerometer reads, and the rotation of
+  // the site's angular acceleration, which an accelerometer does not report.
   mjtNum* cacc = d_->cacc;
-  mju_zero(cacc, 6);
-  if ((m_->opt.disableflags & mjDSBL_GRAVITY) == 0) mju_scl3(cacc + 3, m_->opt.gravity, -1);
-  mjtNum tmp[6];
+  for (int k = 0; k < 3; ++k) cacc[k] = 0.0;
+  for (int k = 0; k < 3; ++k)
+    cacc[3 + k] = (m_->opt.disableflags & mjDSBL_GRAVITY) == 0 ? m_->opt.gravity[k] * -1 : 0.0;
   for (int b = 1; b < m_->nbody; ++b) {
-    // cacc = cacc_parent + cdof_dot qvel + cdof qacc (one dof per body: mju_mulDofVec's mju_scl).
+    // cacc = cacc_parent + cdof_dot qvel + cdof qacc (one dof per body, checked at load).
     const int dof = m_->body_dofadr[b];
-    mju_scl(tmp, d_->cdof_dot + 6 * dof, d_->qvel[dof], 6);
-    mju_add(cacc + 6 * b, cacc + 6 * m_->body_parentid[b], tmp, 6);
-    mju_scl(tmp, d_->cdof + 6 * dof, d_->qacc[dof], 6);
-    mju_addTo(cacc + 6 * b, tmp, 6);
+    const mjtNum* parent = cacc + 6 * m_->body_parentid[b];
+    const mjtNum* cdof_dot = d_->cdof_dot + 6 * dof;
+    const mjtNum* cdof = d_->cdof + 6 * dof;
+    const mjtNum qv = d_->qvel[dof], qa = d_->qacc[dof];
+    mjtNum* a = cacc + 6 * b;
+    for (int k = 0; k < 6; ++k) a[k] = parent[k] + cdof_dot[k] * qv;
+    for (int k = 0; k < 6; ++k) a[k] += cdof[k] * qa;
   }
+  // mju_cross(res, u, v) and mju_rotVecMatT(res, v, R): res = R^T v, summed left to right.
+  auto cross = [](const mjtNum* u, const mjtNum* v, mjtNum* res) {
+    res[0] = u[1] * v[2] - u[2] * v[1];
+    res[1] = u[2] * v[0] - u[0] * v[2];
+    res[2] = u[0] * v[1] - u[1] * v[0];
+  };
+  auto rot_t = [](const mjtNum* r, const mjtNum* v, mjtNum* res) {
+    res[0] = r[0] * v[0] + r[3] * v[1] + r[6] * v[2];
+    res[1] = r[1] * v[0] + r[4] * v[1] + r[7] * v[2];
+    res[2] = r[2] * v[0] + r[5] * v[1] + r[8] * v[2];
+  };
   for (int i = 0; i < kSensors; ++i) {
-    mjtNum a[6];  // rotational : translational acceleration in the site frame
-    mj_objectAcceleration(m_, d_, mjOBJ_SITE, sensor_site_[i], a, 1);
-    specific_force_[i] = {a[3], a[4], a[5]};
+    const int site = sensor_site_[i];
+    const int body = m_->site_bodyid[site];
+    const mjtNum* pos = d_->site_xpos + 3 * site;
+    const mjtNum* com = d_->subtree_com + 3 * m_->body_rootid[body];
+    const mjtNum* rot = d_->site_xmat + 9 * site;
+    const mjtNum dif[3] = {pos[0] - com[0], pos[1] - com[1], pos[2] - com[2]};
+    // mju_transformSpatial(motion, no force): the translational part moves to the site, then
+    // both parts rotate into the site frame.
+    auto at_site = [&](const mjtNum* motion, mjtNum* rot_part, mjtNum* tran_part) {
+      mjtNum c[3], tran[3];
+      cross(dif, motion, c);
+      for (int k = 0; k < 3; ++k) tran[k] = motion[3 + k] - c[k];
+      if (rot_part != nullptr) rot_t(rot, motion, rot_part);
+      rot_t(rot, tran, tran_part);
+    };
+    mjtNum w[3], v[3], acc[3], correction[3];
+    at_site(d_->cvel + 6 * body, w, v);
+    at_site(cacc + 6 * body, nullptr, acc);
+    // The translational acceleration of the moving site: + omega x v.
+    cross(w, v, correction);
+    specific_force_[i] = {acc[0] + correction[0], acc[1] + correction[1], acc[2] + correction[2]};
   }
 }
 

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <memory>
 #include <numbers>
 #include <string>
 #include <utility>
@@ -84,6 +86,64 @@ TEST(Plant, TendonJacobianIsTheMomentArm) {
     ASSERT_TRUE(cylinder_moment_arm(p.config().geometry, j, p.data()->qpos[j], arm));
     EXPECT_NEAR(p.data()->ten_J[j * p.model()->nv + j], arm, 1e-6);
   }
+}
+
+// The plant computes what MuJoCo's accelerometer sensors read itself (MuJoCo's sensor stage also
+// built every body's forces: a tenth of the step's instructions). Its simulated model carries no
+// sensors, and its specific forces are bit for bit those of MuJoCo's accelerometers on the viewer
+// model (mjcf(), which keeps them) put in the state each step starts from, with the step's
+// actuator forces, applied forces (bucket cylinder, soil) and bucket load.
+TEST(Plant, AccelerometersAreMuJoCosBitForBitWithoutItsSensorStage) {
+  Plant p(load_plant(test::plant_file("ze205e")));  // with its earthmoving soil
+  EXPECT_EQ(p.model()->nsensor, 0);
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const std::string& xml = p.mjcf();
+  ASSERT_EQ(mj_makeEmptyFileVFS(vfs.get(), "twin.xml", static_cast<int>(xml.size())), 0);
+  std::memcpy(vfs->filedata[mj_findFileVFS(vfs.get(), "twin.xml")], xml.data(), xml.size());
+  char err[1000] = "";
+  mjModel* m = mj_loadXML("twin.xml", vfs.get(), err, sizeof err);
+  mj_deleteVFS(vfs.get());
+  ASSERT_NE(m, nullptr) << err;
+  mjData* d = mj_makeData(m);
+  ASSERT_EQ(m->nsensor, kSensors);
+  ASSERT_EQ(m->nbody, p.model()->nbody);
+  const mjModel* pm = p.model();
+  const mjData* pd = p.data();
+  const int nv = m->nv;
+  int compared = 0, differing = 0;
+  double largest = 0.0;
+  for (int k = 0; k < 4000; ++k) {  // 4 s, every valve moving, the bucket into the soil and out
+    const double t = 1e-3 * k;
+    p.set_duty({0.7 * std::sin(2.0 * std::numbers::pi * t / 4.0),
+                -0.7 * std::sin(2.0 * std::numbers::pi * t / 3.0),
+                0.7 * std::sin(2.0 * std::numbers::pi * t / 2.0)});
+    mju_copy(d->qpos, pd->qpos, m->nq);
+    mju_copy(d->qvel, pd->qvel, nv);
+    mju_copy(d->qacc_warmstart, pd->qacc_warmstart, nv);
+    p.step();
+    mju_copy(d->ctrl, pd->ctrl, m->nu);
+    mju_copy(d->qfrc_applied, pd->qfrc_applied, nv);
+    mju_copy(m->body_mass, pm->body_mass, m->nbody);
+    mju_copy(m->body_ipos, pm->body_ipos, 3 * m->nbody);
+    mju_copy(m->body_inertia, pm->body_inertia, 3 * m->nbody);
+    mj_forward(m, d);
+    for (int i = 0; i < kSensors; ++i) {
+      const mjtNum* s = d->sensordata + m->sensor_adr[i];
+      const auto f = p.specific_force(i);
+      for (int c = 0; c < 3; ++c) {
+        ++compared;
+        if (std::memcmp(&s[c], &f[static_cast<std::size_t>(c)], sizeof(double)) != 0) {
+          ++differing;
+          largest = std::max(largest, std::abs(s[c] - f[static_cast<std::size_t>(c)]));
+        }
+      }
+    }
+  }
+  mj_deleteData(d);
+  mj_deleteModel(m);
+  EXPECT_EQ(compared, 4000 * kSensors * 3);
+  EXPECT_EQ(differing, 0) << "largest difference " << largest << " m/s^2";
 }
 
 TEST(Plant, HoldsStillAtZeroDuty) {
