@@ -7,10 +7,11 @@
 // cylinder stroke limits (the true end stops); boom and stick cylinders are spatial tendons
 // between their pin sites with a motor actuator each (ctrl = rod force [N]); the bucket cylinder
 // acts through the computed four-bar linkage (linkage.hpp) as a generalised force on the bucket
-// hinge; accelerometer sensors at the four inclinometer sites measure specific force; a ground
-// plane and a visual soil box (in mjcf() only: the simulated model omits what only a viewer
-// needs, see generate_mjcf). Contacts are disabled: the soil is a computed force at the bucket's
-// cutting edge (the tip site): with soil.model earthmoving the Soil of soil.hpp (surface cut,
+// hinge; the specific force at the four inclinometer sites is what MuJoCo's accelerometer sensors
+// there read (mjcf() carries those sensors; the simulated model computes their reading itself, see
+// specific_force()); a ground plane and a visual soil box (in mjcf() only: the simulated model
+// omits what only a viewer needs, see generate_mjcf). Contacts are disabled: the soil is a computed force at
+// the bucket's cutting edge (the tip site): with soil.model earthmoving the Soil of soil.hpp (surface cut,
 // bucket load added to the bucket body's mass, spoil), with model tip the old depth-proportional
 // force, with none nothing.
 //
@@ -66,9 +67,10 @@ struct Truth {
 };
 
 /// MJCF text for a plant (ranges from compute_stroke_limits). `visual` adds the geoms (ground,
-/// soil box, chassis, link capsules) and the sites no physics reads (bucket_cyl_base,
-/// rocker_pivot): for a viewer. The plant simulates the model without them, which has the same
-/// dynamics (contacts disabled, inertias given explicitly) at less kinematics per step.
+/// soil box, chassis, link capsules), the sites no physics reads (bucket_cyl_base,
+/// rocker_pivot) and the four accelerometer sensors: for a viewer. The plant simulates the model
+/// without them, which has the same dynamics (contacts disabled, inertias given explicitly) at
+/// less kinematics per step, and computes the accelerometers' reading itself.
 [[nodiscard]] std::string generate_mjcf(const PlantConfig& config, const JointRanges& ranges,
                                         bool visual = true);
 
@@ -101,6 +103,8 @@ class Plant {
   [[nodiscard]] std::array<double, kJoints> omega() const noexcept;
   /// Specific force (acceleration minus gravity) at inclinometer site `sensor`, in the site
   /// frame: x = the sensor's in-plane axis, y = out of the arm plane, z = its normal [m/s^2].
+  /// Bit for bit what a MuJoCo 2.2 accelerometer sensor at the site reads, in the state the last
+  /// step() started from (as mj_step's sensor stage had it); after set_pose(), at that pose.
   [[nodiscard]] std::array<double, 3> specific_force(int sensor) const noexcept;
   /// What the sensor's accelerometer would read at rest in its present orientation: gravity
   /// (+9.81 m/s^2 up) expressed in the site frame. The reference a gyro-aided sensor tracks.
