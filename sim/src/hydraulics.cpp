@@ -131,7 +131,9 @@ void Hydraulics::step(double dt_s, const std::array<double, kJoints>& length_m,
   update_forces(velocity_m_s);
 }
 
-void Hydraulics::step_spools(double dt_s) noexcept {
+// The stages below are step()'s own code, split for reading; forced inline because as calls they
+// cost 0.3 k instructions a step (the unsplit step 5.55 k; inlined 5.62 k).
+[[gnu::always_inline]] inline void Hydraulics::step_spools(double dt_s) noexcept {
   // Pilot stage and spool, once per mechanics step (the substeps hold them).
   delay_head_ = (delay_head_ + 1) % kDelaySlots;
   for (int j = 0; j < kJoints; ++j) {
@@ -151,7 +153,7 @@ void Hydraulics::step_spools(double dt_s) noexcept {
   }
 }
 
-std::array<Hydraulics::HeldTerms, kJoints> Hydraulics::hold_terms(
+[[gnu::always_inline]] inline std::array<Hydraulics::HeldTerms, kJoints> Hydraulics::hold_terms(
     const std::array<double, kJoints>& length_m) const noexcept {
   // Everything that depends only on the spool, the cylinder length and the bulk modulus (all held
   // over the substeps) is evaluated here once, with exactly the expressions the substeps used, so
@@ -193,7 +195,8 @@ std::array<Hydraulics::HeldTerms, kJoints> Hydraulics::hold_terms(
   return held;
 }
 
-void Hydraulics::step_pump(double h, const std::array<HeldTerms, kJoints>& held, Demand& demand) noexcept {
+[[gnu::always_inline]] inline void Hydraulics::step_pump(double h, const std::array<HeldTerms, kJoints>& held,
+                                                         Demand& demand) noexcept {
   const HydraulicConfig& hc = cfg_.hydraulics;
   // Pump pressure follows the highest meter-in chamber pressure plus the LS margin.
   double p_ls = 0.0;
@@ -246,8 +249,9 @@ void Hydraulics::step_pump(double h, const std::array<HeldTerms, kJoints>& held,
   q_pump_ = std::min(q_sum, q_avail);
 }
 
-void Hydraulics::step_chambers(double h, const std::array<HeldTerms, kJoints>& held, const Demand& demand,
-                               const std::array<double, kJoints>& velocity_m_s) noexcept {
+[[gnu::always_inline]] inline void Hydraulics::step_chambers(
+    double h, const std::array<HeldTerms, kJoints>& held, const Demand& demand,
+    const std::array<double, kJoints>& velocity_m_s) noexcept {
   const HydraulicConfig& hc = cfg_.hydraulics;
   const double tw = hc.hose_relaxation_s;
   const double h_tw = h / tw;
@@ -323,7 +327,7 @@ void Hydraulics::step_chambers(double h, const std::array<HeldTerms, kJoints>& h
   }
 }
 
-void Hydraulics::update_forces(const std::array<double, kJoints>& velocity_m_s) noexcept {
+inline void Hydraulics::update_forces(const std::array<double, kJoints>& velocity_m_s) noexcept {
   for (int j = 0; j < kJoints; ++j) {
     const CylinderConfig& c = cfg_.cylinders[j];
     ValveCylinderState& s = st_[j];
