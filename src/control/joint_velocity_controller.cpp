@@ -332,137 +332,149 @@ void JointVelocityController::adapt_step(int j, double theta, double omega, doub
   if (a.sxx[dir] > 1e-9) a.k[dir] = std::clamp(a.sxy[dir] / a.sxx[dir], cfg.k_min, cfg.k_max);
 }
 
+// Eq. (11)-(12) in FF-PID: the feedback corrects the demand before the valve curve, and the
+// dither and the dead-zone edge act on that corrected demand; the longest part of a joint's cycle.
+JointVelocityController::Demand JointVelocityController::ffpid_demand(int j, const JointCycle& c,
+                                                                      double dt_s) noexcept {
+  const auto k = static_cast<std::size_t>(j);
+  const JointVelocityGains& g = settings_.joint[k];
+  const core::JointModel& m = models_[k];
+  Joint& jt = joints_[k];
+  const int s = c.sign;
+  const double e_n = (c.wd - c.w) / c.wm;  // Eq. (11): normalised velocity error
+  Demand d;
+  // FF-PID: the PID's output u is a correction of the normalised demand and goes through
+  // the same inverse valve curve as the feedforward, p' = v_n^-1((omega_d + u |omega_m|) /
+  // omega_m) (Eq. 10 applied to Eq. 11's corrected demand). The loop gain is then kp in
+  // rad/s per rad/s on every joint, angle and duty: summing duties instead (Eq. 12 as
+  // printed) multiplies it by the local slope dv_n/dp, 1 near p_ref and 4-5 at high duty
+  // on a commissioned fit, which made the stick limit-cycle at 5 Hz (exc-bench velocity).
+  // Anti-windup: u may reduce the demand to zero (a closed valve, never a reversal across
+  // the dead zone) and raise it to what a fully open valve gives here.
+  core::PidGains pg = g.pid;
+  const double v_full = m.velocity(c.th, s > 0 ? 1.0 : -1.0);
+  const double lo = s > 0 ? -c.w_ff / c.wm : (v_full - c.w_ff) / c.wm;
+  const double hi = s > 0 ? (v_full - c.w_ff) / c.wm : -c.w_ff / c.wm;
+  pg.output_min = std::max(g.pid.output_min, std::min(lo, 0.0));
+  pg.output_max = std::min(g.pid.output_max, std::max(hi, 0.0));
+  if (pg.output_min < pg.output_max) (void)jt.pid.set_gains(pg);
+  const double u = jt.pid.update(e_n, dt_s);
+  const double w_cmd = c.w_ff + u * c.wm;
+  // A corrected demand at (or within rounding of) zero is a closed valve, not the edge of
+  // the dead zone that any positive demand opens to.
+  d.duty = w_cmd * s > g.zero_demand_rad_s ? edge_shift(m, m.feedforward_duty(c.th, w_cmd), c.delta) : 0.0;
+  // EdgeDither: a corrected demand slower than the on-level's model speed is a pulse train
+  // at the on-level, density |w_cmd| / w_on; continuous with the duty above it (at w_on the
+  // continuous duty is p_on itself).
+  if (g.dither.margin > 0.0 && d.duty != 0.0) {
+    const double dz = s > 0 ? m.positive.deadzone : m.negative.deadzone;
+    const double p_on_model = s * std::min(dz + g.dither.margin, 1.0);
+    const double w_on = std::abs(m.velocity(c.th, p_on_model));
+    if (w_on > g.zero_demand_rad_s && s * w_cmd < w_on) {
+      d.density = s * w_cmd / w_on;
+      d.p_on = edge_shift(m, p_on_model, c.delta);
+      d.p_off = edge_shift(m, s * std::max(dz - g.dither.off_margin, 0.0), c.delta);
+    }
+  }
+  // DeadZoneEdge: learn the edge while the demand is slow, the valve open and past the
+  // start's dead time and lag. Too fast at the edge lowers it, too slow raises it.
+  const DeadZoneEdge& e = g.edge;
+  if (e.gain_per_s > 0.0 && d.duty != 0.0 && jt.since_start_s >= e.settle_s &&
+      std::abs(c.wd) <= e.max_fraction * c.wm) {
+    jt.edge[c.dir] =
+        std::clamp(jt.edge[c.dir] - e.gain_per_s * (s * c.w - std::abs(c.wd)) / c.wm * dt_s, -e.band, e.band);
+  }
+  return d;
+}
+
+// One joint's cycle: the guards that close the valve, then Eq. (10)-(12), then the output stage.
+void JointVelocityController::update_joint(int j, double wd, double th, double w, double dt_s,
+                                           JointVelocityResult& r) noexcept {
+  const bool use_ff = settings_.mode != VelocityControlMode::kPid;
+  const bool use_pid = settings_.mode != VelocityControlMode::kFeedforward;
+  const auto k = static_cast<std::size_t>(j);
+  const JointVelocityGains& g = settings_.joint[k];
+  const core::JointModel& m = models_[k];
+  Joint& jt = joints_[k];
+  if (!std::isfinite(wd) || !std::isfinite(th) || !std::isfinite(w)) {
+    jt.pid.reset();  // nothing to trust: a closed valve, no brake
+    jt.last_sign = 0;
+    jt.spool = 0.0;
+    (void)hysteresis_step(j, 0.0);  // the model pilot sees the zero duty sent
+    dither_reset(j, false);
+    return;
+  }
+  if (std::abs(wd) < g.zero_demand_rad_s) {
+    // A stop: the closed valve holds the cylinder; nothing to integrate. With the spool-lag
+    // compensation the spool is first braked shut (a few cycles), then the duty is zero.
+    jt.pid.reset();
+    jt.last_sign = 0;
+    dither_reset(j, false);
+    r.duty[k] = hysteresis_step(j, lead_step(j, 0.0, 0.0, dt_s));
+    r.lead[k] = r.duty[k];
+    if (g.adapt.enabled) adapt_step(j, th, w, r.duty[k], dt_s);
+    return;
+  }
+  const int s = sign_of(wd);
+  // A reversal or a start: the integrator's content belongs to the other side of the dead zone.
+  if (s != jt.last_sign && (jt.last_sign == 0 || g.reset_on_reversal)) jt.pid.reset();
+  if (s != jt.last_sign) dither_reset(j, false);  // the pulses belong to the valve side they opened
+  jt.since_start_s = s == jt.last_sign ? jt.since_start_s + dt_s : 0.0;
+  jt.last_sign = s;
+  const double wm = std::abs(m.omega_m(th, s));
+  if (!(wm > 1e-6)) {
+    jt.pid.reset();  // the model says this direction cannot move here: refuse to push
+    r.duty[k] = hysteresis_step(j, lead_step(j, 0.0, 0.0, dt_s));
+    r.lead[k] = r.duty[k];
+    return;
+  }
+  const double ks = g.adapt.enabled ? jt.adapt.k[s > 0 ? 0 : 1] : 1.0;
+  const double w_ff = wd / ks;  // what the model must deliver
+  // Eq. (10); in FF-PID through the learnt dead-zone edge (DeadZoneEdge, 0 unless learnt).
+  const std::size_t dir = s > 0 ? 0 : 1;
+  const double delta = use_ff && use_pid ? jt.edge[dir] : 0.0;
+  const double p_f = use_ff ? edge_shift(m, m.feedforward_duty(th, w_ff), delta) : 0.0;
+  Demand d;  // feedforward alone: its duty, never pulsed
+  d.duty = p_f;
+  if (use_pid && use_ff) {
+    d = ffpid_demand(j, JointCycle{wd, th, w, wm, w_ff, delta, s, dir}, dt_s);
+  } else if (use_pid) {
+    // PID alone (the paper's comparison): its output is the duty itself, with its own gains.
+    core::PidGains pg = mode_pid(g, settings_.mode);
+    pg.output_min = std::max(pg.output_min, -1.0);
+    pg.output_max = std::min(pg.output_max, 1.0);
+    if (pg.output_min < pg.output_max) (void)jt.pid.set_gains(pg);
+    d.duty = jt.pid.update((wd - w) / wm, dt_s);  // Eq. (11)'s normalised error
+  }
+  double duty = d.duty;
+  const double p_pid = duty - p_f;     // Eq. (12)'s split of the duty, for the logs
+  duty = std::clamp(duty, -1.0, 1.0);  // Eq. (12)
+  if (d.density > 0.0) {
+    // Pulsing: the on-level or exactly zero, neither overdriven by the lead nor corrected for
+    // the play (each pulse crosses both anyway; the loop closes around their density), but
+    // their models follow the duties sent so that they take over where the valve is.
+    duty = dither_step(j, d.density, d.p_on, d.p_off, dt_s);
+    pulse_models_step(j, duty, dt_s);
+    r.dither[k] = d.density;
+  } else {
+    dither_reset(j, true);
+    const double sent = lead_step(j, duty, p_f, dt_s);
+    r.lead[k] = sent - duty;
+    duty = hysteresis_step(j, sent);
+  }
+  r.duty[k] = duty;
+  r.feedforward[k] = p_f;
+  r.feedback[k] = p_pid;
+  r.gain[k] = ks;
+  if (g.adapt.enabled) adapt_step(j, th, w, duty, dt_s);
+}
+
 JointVelocityResult JointVelocityController::update(const Eigen::Vector3d& omega_desired,
                                                     const core::JointVector& theta,
                                                     const Eigen::Vector3d& omega, double dt_s) noexcept {
   JointVelocityResult r;
   if (!ok_ || !(dt_s > 0.0) || !std::isfinite(dt_s)) return r;
-  const bool use_ff = settings_.mode != VelocityControlMode::kPid;
-  const bool use_pid = settings_.mode != VelocityControlMode::kFeedforward;
-  for (int j = 0; j < 3; ++j) {
-    const auto k = static_cast<std::size_t>(j);
-    const JointVelocityGains& g = settings_.joint[k];
-    const core::JointModel& m = models_[k];
-    Joint& jt = joints_[k];
-    const double wd = omega_desired[j];
-    const double th = theta[j];
-    const double w = omega[j];
-    if (!std::isfinite(wd) || !std::isfinite(th) || !std::isfinite(w)) {
-      jt.pid.reset();  // nothing to trust: a closed valve, no brake
-      jt.last_sign = 0;
-      jt.spool = 0.0;
-      (void)hysteresis_step(j, 0.0);  // the model pilot sees the zero duty sent
-      dither_reset(j, false);
-      continue;
-    }
-    if (std::abs(wd) < g.zero_demand_rad_s) {
-      // A stop: the closed valve holds the cylinder; nothing to integrate. With the spool-lag
-      // compensation the spool is first braked shut (a few cycles), then the duty is zero.
-      jt.pid.reset();
-      jt.last_sign = 0;
-      dither_reset(j, false);
-      r.duty[k] = hysteresis_step(j, lead_step(j, 0.0, 0.0, dt_s));
-      r.lead[k] = r.duty[k];
-      if (g.adapt.enabled) adapt_step(j, th, w, r.duty[k], dt_s);
-      continue;
-    }
-    const int s = sign_of(wd);
-    // A reversal or a start: the integrator's content belongs to the other side of the dead zone.
-    if (s != jt.last_sign && (jt.last_sign == 0 || g.reset_on_reversal)) jt.pid.reset();
-    if (s != jt.last_sign) dither_reset(j, false);  // the pulses belong to the valve side they opened
-    jt.since_start_s = s == jt.last_sign ? jt.since_start_s + dt_s : 0.0;
-    jt.last_sign = s;
-    const double wm = std::abs(m.omega_m(th, s));
-    if (!(wm > 1e-6)) {
-      jt.pid.reset();  // the model says this direction cannot move here: refuse to push
-      r.duty[k] = hysteresis_step(j, lead_step(j, 0.0, 0.0, dt_s));
-      r.lead[k] = r.duty[k];
-      continue;
-    }
-    const double ks = g.adapt.enabled ? jt.adapt.k[s > 0 ? 0 : 1] : 1.0;
-    const double w_ff = wd / ks;  // what the model must deliver
-    // Eq. (10); in FF-PID through the learnt dead-zone edge (DeadZoneEdge, 0 unless learnt).
-    const std::size_t dir = s > 0 ? 0 : 1;
-    const double delta = use_ff && use_pid ? jt.edge[dir] : 0.0;
-    const double p_f = use_ff ? edge_shift(m, m.feedforward_duty(th, w_ff), delta) : 0.0;
-    double duty = p_f;
-    double density = 0.0;  // EdgeDither's pulse density, 0 = the continuous duty
-    double p_on = 0.0;
-    double p_off = 0.0;
-    if (use_pid) {
-      const double e_n = (wd - w) / wm;  // Eq. (11): normalised velocity error
-      core::PidGains pg = g.pid;
-      if (use_ff) {
-        // FF-PID: the PID's output u is a correction of the normalised demand and goes through
-        // the same inverse valve curve as the feedforward, p' = v_n^-1((omega_d + u |omega_m|) /
-        // omega_m) (Eq. 10 applied to Eq. 11's corrected demand). The loop gain is then kp in
-        // rad/s per rad/s on every joint, angle and duty: summing duties instead (Eq. 12 as
-        // printed) multiplies it by the local slope dv_n/dp, 1 near p_ref and 4-5 at high duty
-        // on a commissioned fit, which made the stick limit-cycle at 5 Hz (exc-bench velocity).
-        // Anti-windup: u may reduce the demand to zero (a closed valve, never a reversal across
-        // the dead zone) and raise it to what a fully open valve gives here.
-        const double v_full = m.velocity(th, s > 0 ? 1.0 : -1.0);
-        const double lo = s > 0 ? -w_ff / wm : (v_full - w_ff) / wm;
-        const double hi = s > 0 ? (v_full - w_ff) / wm : -w_ff / wm;
-        pg.output_min = std::max(g.pid.output_min, std::min(lo, 0.0));
-        pg.output_max = std::min(g.pid.output_max, std::max(hi, 0.0));
-        if (pg.output_min < pg.output_max) (void)jt.pid.set_gains(pg);
-        const double u = jt.pid.update(e_n, dt_s);
-        const double w_cmd = w_ff + u * wm;
-        // A corrected demand at (or within rounding of) zero is a closed valve, not the edge of
-        // the dead zone that any positive demand opens to.
-        duty = w_cmd * s > g.zero_demand_rad_s ? edge_shift(m, m.feedforward_duty(th, w_cmd), delta) : 0.0;
-        // EdgeDither: a corrected demand slower than the on-level's model speed is a pulse train
-        // at the on-level, density |w_cmd| / w_on; continuous with the duty above it (at w_on the
-        // continuous duty is p_on itself).
-        if (g.dither.margin > 0.0 && duty != 0.0) {
-          const double dz = s > 0 ? m.positive.deadzone : m.negative.deadzone;
-          const double p_on_model = s * std::min(dz + g.dither.margin, 1.0);
-          const double w_on = std::abs(m.velocity(th, p_on_model));
-          if (w_on > g.zero_demand_rad_s && s * w_cmd < w_on) {
-            density = s * w_cmd / w_on;
-            p_on = edge_shift(m, p_on_model, delta);
-            p_off = edge_shift(m, s * std::max(dz - g.dither.off_margin, 0.0), delta);
-          }
-        }
-        // DeadZoneEdge: learn the edge while the demand is slow, the valve open and past the
-        // start's dead time and lag. Too fast at the edge lowers it, too slow raises it.
-        const DeadZoneEdge& e = g.edge;
-        if (e.gain_per_s > 0.0 && duty != 0.0 && jt.since_start_s >= e.settle_s &&
-            std::abs(wd) <= e.max_fraction * wm) {
-          jt.edge[dir] =
-              std::clamp(jt.edge[dir] - e.gain_per_s * (s * w - std::abs(wd)) / wm * dt_s, -e.band, e.band);
-        }
-      } else {
-        // PID alone (the paper's comparison): its output is the duty itself, with its own gains.
-        pg = mode_pid(g, settings_.mode);
-        pg.output_min = std::max(pg.output_min, -1.0);
-        pg.output_max = std::min(pg.output_max, 1.0);
-        if (pg.output_min < pg.output_max) (void)jt.pid.set_gains(pg);
-        duty = jt.pid.update(e_n, dt_s);
-      }
-    }
-    const double p_pid = duty - p_f;     // Eq. (12)'s split of the duty, for the logs
-    duty = std::clamp(duty, -1.0, 1.0);  // Eq. (12)
-    if (density > 0.0) {
-      // Pulsing: the on-level or exactly zero, neither overdriven by the lead nor corrected for
-      // the play (each pulse crosses both anyway; the loop closes around their density), but
-      // their models follow the duties sent so that they take over where the valve is.
-      duty = dither_step(j, density, p_on, p_off, dt_s);
-      pulse_models_step(j, duty, dt_s);
-      r.dither[k] = density;
-    } else {
-      dither_reset(j, true);
-      const double sent = lead_step(j, duty, p_f, dt_s);
-      r.lead[k] = sent - duty;
-      duty = hysteresis_step(j, sent);
-    }
-    r.duty[k] = duty;
-    r.feedforward[k] = p_f;
-    r.feedback[k] = p_pid;
-    r.gain[k] = ks;
-    if (g.adapt.enabled) adapt_step(j, th, w, duty, dt_s);
-  }
+  for (int j = 0; j < 3; ++j) update_joint(j, omega_desired[j], theta[j], omega[j], dt_s, r);
   return r;
 }
 

@@ -104,6 +104,8 @@ bool violated(const Wall& w, const Eigen::Vector3d& omega) noexcept {
 }
 
 constexpr std::size_t kWalls = 8;  // floor, ceiling, near, far: for the tip, then for the stick end
+// Wall-by-wall passes before the exact solve takes over (best_vertex) [-].
+constexpr int kWallPasses = 16;
 
 bool feasible_all(const std::array<Wall, kWalls>& walls, const Eigen::Vector3d& v) noexcept {
   for (const Wall& wall : walls) {
@@ -241,6 +243,150 @@ LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSett
   return limit_joint_velocity(arm, s, theta, omega_desired, Eigen::Vector3d::Zero());
 }
 
+namespace {
+
+// Step 1, speed: one factor for all joints keeps the direction of motion.
+void limit_speed(const LimitSettings& s, Eigen::Vector3d& w, std::uint32_t& active) noexcept {
+  double scale = 1.0;
+  for (int j = 0; j < 3; ++j) {
+    if (std::abs(w[j]) > s.max_speed_rad_s[j]) scale = std::min(scale, s.max_speed_rad_s[j] / std::abs(w[j]));
+  }
+  if (scale < 1.0) {
+    w *= scale;
+    active |= limit_bit::kSpeed;
+  }
+}
+
+// Step 2, soft joint limits, judged on the demand and on the estimate (joint_allowed); only the
+// component towards the limit is capped. Per joint, so separate from the walls' coupled problem.
+void limit_joints(const LimitSettings& s, const core::JointVector& theta,
+                  const Eigen::Vector3d& omega_estimated, Eigen::Vector3d& w,
+                  std::uint32_t& active) noexcept {
+  for (int j = 0; j < 3; ++j) {
+    const double m = s.joint_stop_margin_rad[j];
+    if (w[j] > 0.0) {
+      const double cap = joint_allowed(s, j, s.joints.upper[j] - m - theta[j], omega_estimated[j]);
+      if (w[j] > cap) {
+        w[j] = cap;
+        active |= limit_bit::joint_upper(j);
+      }
+    } else if (w[j] < 0.0) {
+      const double cap = joint_allowed(s, j, theta[j] - s.joints.lower[j] - m, -omega_estimated[j]);
+      if (-w[j] > cap) {
+        w[j] = -cap;
+        active |= limit_bit::joint_lower(j);
+      }
+    }
+  }
+}
+
+// Without an e-fence and with the tip outside every band of the box no wall can act (every cap
+// is infinite): the Jacobians are not needed (cost only).
+bool box_near(const LimitSettings& s, const core::ArmPose& pose) noexcept {
+  const Workspace& b = s.workspace;
+  return pose.bucket_tip_m.y() - b.z_min_m < s.workspace_band_m ||
+         b.z_max_m - pose.bucket_tip_m.y() < s.workspace_band_m ||
+         pose.bucket_tip_m.x() - b.x_min_m < s.workspace_band_m ||
+         b.x_max_m - pose.bucket_tip_m.x() < s.workspace_band_m;
+}
+
+// Step 3's geometry: each boundary as a linear constraint on the joint speeds, with its cap.
+std::array<Wall, kWalls> workspace_walls(const core::ArmParameters& arm, const LimitSettings& s,
+                                         const core::JointVector& theta, const core::ArmPose& pose,
+                                         const Eigen::Vector3d& omega_estimated) noexcept {
+  const Workspace& b = s.workspace;
+  const core::EfenceConfig& e = s.efence;
+  const Eigen::Matrix<double, 2, 3> jt = tip_jacobian(arm, theta);
+  const Eigen::Matrix<double, 2, 3> js = core::jacobian(arm, theta).topRows<2>();
+  // Inward normals: floor and near wall push +z / +x, ceiling and far wall -z / -x.
+  const std::array<Eigen::Vector2d, 4> normal{Eigen::Vector2d(0, 1), Eigen::Vector2d(0, -1),
+                                              Eigen::Vector2d(1, 0), Eigen::Vector2d(-1, 0)};
+  const std::array<std::uint32_t, 4> bits{limit_bit::kFloor, limit_bit::kCeiling, limit_bit::kNearWall,
+                                          limit_bit::kFarWall};
+  // Signed distances inside each boundary (the tip's is the nearer of box and fence).
+  const std::array<double, 4> box{pose.bucket_tip_m.y() - b.z_min_m, b.z_max_m - pose.bucket_tip_m.y(),
+                                  pose.bucket_tip_m.x() - b.x_min_m, b.x_max_m - pose.bucket_tip_m.x()};
+  const auto fence_distance = [&](const Eigen::Vector2d& p) {
+    // The limiter stops efence.stop_margin_m short of each fence: what the valves' dead time and
+    // lag carry the arm on after the demand reaches zero (the plant's truth must stay inside).
+    const double m = e.stop_margin_m;
+    return std::array<double, 4>{p.y() - e.depth_floor_m - m, e.height_ceiling_m - p.y() - m,
+                                 p.x() - e.near_wall_m - m, e.far_wall_m - p.x() - m};
+  };
+  const std::array<double, 4> tip_fence = fence_distance(pose.bucket_tip_m);
+  const std::array<double, 4> stick_fence = fence_distance(pose.stick_end_m);
+  std::array<Wall, kWalls> walls;
+  for (std::size_t k = 0; k < 4; ++k) {
+    // Tip: the workspace box, or the e-fence where it is nearer (each with its own band).
+    const double d = box[k];
+    const double band = s.workspace_band_m;
+    std::uint32_t bit = bits[k];
+    double allowed =
+        d >= band ? std::numeric_limits<double>::infinity() : band_cap(s.approach_speed_m_s, d, band);
+    walls[k].g = normal[k].transpose() * jt;
+    if (e.enabled) {
+      const double fence = fence_allowed(s, tip_fence[k], -walls[k].g.dot(omega_estimated));
+      if (fence < allowed) {
+        allowed = fence;
+        bit |= limit_bit::kEfence;
+      }
+    }
+    walls[k].allowed = allowed;
+    walls[k].bit = bit;
+    walls[k].beyond = e.enabled && tip_fence[k] <= 0.0;  // the e-fence only: the box keeps its rule
+    // Stick end: the e-fence only.
+    Wall& w2 = walls[k + 4];
+    w2.g = normal[k].transpose() * js;
+    w2.allowed = e.enabled ? fence_allowed(s, stick_fence[k], -w2.g.dot(omega_estimated))
+                           : std::numeric_limits<double>::infinity();
+    w2.bit = bits[k] | limit_bit::kEfence | limit_bit::kStickEnd;
+    w2.beyond = e.enabled && stick_fence[k] <= 0.0;
+  }
+  return walls;
+}
+
+// Step 3's fast path: wall by wall, slowing only the joints that carry the point in.
+void slow_towards_walls(const std::array<Wall, kWalls>& walls, Eigen::Vector3d& w,
+                        std::uint32_t& active) noexcept {
+  // Each correction only slows joints (never reverses one), so joint limits stay met; a
+  // correction for one wall may slow a joint that kept another wall satisfied, hence passes.
+  for (int pass = 0; pass < kWallPasses; ++pass) {
+    bool changed = false;
+    for (const Wall& wall : walls) {
+      if (wall.beyond) {
+        // At or beyond the wall a net motion away is not enough: the joints do not follow their
+        // demands in the exact ratio (valves, load), so a joint carrying the point in would drag
+        // it further across. Each such joint stops.
+        for (int j = 0; j < 3; ++j) {
+          if (wall.g[j] * w[j] < 0.0) {
+            w[j] = 0.0;
+            active |= wall.bit;
+            changed = true;
+          }
+        }
+        continue;
+      }
+      if (!violated(wall, w)) continue;
+      double good = 0.0;  // approach contributions away from the wall (>= 0)
+      double bad = 0.0;   // contributions into it (< 0)
+      for (int j = 0; j < 3; ++j) {
+        const double c = wall.g[j] * w[j];
+        (c > 0.0 ? good : bad) += c;
+      }
+      // good + f * bad = -allowed  ->  f = (allowed + good) / -bad, in [0, 1) when violated.
+      const double f = std::clamp((wall.allowed + good) / -bad, 0.0, 1.0);
+      for (int j = 0; j < 3; ++j) {
+        if (wall.g[j] * w[j] < 0.0) w[j] *= f;
+      }
+      active |= wall.bit;
+      changed = true;
+    }
+    if (!changed) break;
+  }
+}
+
+}  // namespace
+
 LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSettings& s,
                                  const core::JointVector& theta, const Eigen::Vector3d& omega_desired,
                                  const Eigen::Vector3d& omega_estimated) noexcept {
@@ -250,136 +396,24 @@ LimitResult limit_joint_velocity(const core::ArmParameters& arm, const LimitSett
     return r;  // omega zero
   }
   Eigen::Vector3d w = omega_desired;
-
-  // 1. Speed: one factor for all joints keeps the direction of motion.
-  double scale = 1.0;
-  for (int j = 0; j < 3; ++j) {
-    if (std::abs(w[j]) > s.max_speed_rad_s[j]) scale = std::min(scale, s.max_speed_rad_s[j] / std::abs(w[j]));
-  }
-  if (scale < 1.0) {
-    w *= scale;
-    r.active |= limit_bit::kSpeed;
-  }
-
-  // 2. Soft joint limits, judged on the demand and on the estimate (joint_allowed); only the
-  // component towards the limit is capped.
-  for (int j = 0; j < 3; ++j) {
-    const double m = s.joint_stop_margin_rad[j];
-    if (w[j] > 0.0) {
-      const double cap = joint_allowed(s, j, s.joints.upper[j] - m - theta[j], omega_estimated[j]);
-      if (w[j] > cap) {
-        w[j] = cap;
-        r.active |= limit_bit::joint_upper(j);
-      }
-    } else if (w[j] < 0.0) {
-      const double cap = joint_allowed(s, j, theta[j] - s.joints.lower[j] - m, -omega_estimated[j]);
-      if (-w[j] > cap) {
-        w[j] = -cap;
-        r.active |= limit_bit::joint_lower(j);
-      }
-    }
-  }
+  limit_speed(s, w, r.active);                           // 1. speed
+  limit_joints(s, theta, omega_estimated, w, r.active);  // 2. soft joint limits
 
   // 3. Workspace walls on the bucket tip, and the site e-fence on the tip and the stick end.
-  const core::ArmPose pose = s.workspace_enabled ? core::forward_kinematics(arm, theta) : core::ArmPose{};
-  const Workspace& b = s.workspace;
-  const core::EfenceConfig& e = s.efence;
-  // Without an e-fence and with the tip outside every band of the box no wall can act (every cap
-  // is infinite): the Jacobians are not needed (cost only).
-  const bool box_near = pose.bucket_tip_m.y() - b.z_min_m < s.workspace_band_m ||
-                        b.z_max_m - pose.bucket_tip_m.y() < s.workspace_band_m ||
-                        pose.bucket_tip_m.x() - b.x_min_m < s.workspace_band_m ||
-                        b.x_max_m - pose.bucket_tip_m.x() < s.workspace_band_m;
-  if (s.workspace_enabled && (e.enabled || box_near)) {
-    const Eigen::Matrix<double, 2, 3> jt = tip_jacobian(arm, theta);
-    const Eigen::Matrix<double, 2, 3> js = core::jacobian(arm, theta).topRows<2>();
-    // Inward normals: floor and near wall push +z / +x, ceiling and far wall -z / -x.
-    const std::array<Eigen::Vector2d, 4> normal{Eigen::Vector2d(0, 1), Eigen::Vector2d(0, -1),
-                                                Eigen::Vector2d(1, 0), Eigen::Vector2d(-1, 0)};
-    const std::array<std::uint32_t, 4> bits{limit_bit::kFloor, limit_bit::kCeiling, limit_bit::kNearWall,
-                                            limit_bit::kFarWall};
-    // Signed distances inside each boundary (the tip's is the nearer of box and fence).
-    const std::array<double, 4> box{pose.bucket_tip_m.y() - b.z_min_m, b.z_max_m - pose.bucket_tip_m.y(),
-                                    pose.bucket_tip_m.x() - b.x_min_m, b.x_max_m - pose.bucket_tip_m.x()};
-    const auto fence_distance = [&](const Eigen::Vector2d& p) {
-      // The limiter stops efence.stop_margin_m short of each fence: what the valves' dead time and
-      // lag carry the arm on after the demand reaches zero (the plant's truth must stay inside).
-      const double m = e.stop_margin_m;
-      return std::array<double, 4>{p.y() - e.depth_floor_m - m, e.height_ceiling_m - p.y() - m,
-                                   p.x() - e.near_wall_m - m, e.far_wall_m - p.x() - m};
-    };
-    const std::array<double, 4> tip_fence = fence_distance(pose.bucket_tip_m);
-    const std::array<double, 4> stick_fence = fence_distance(pose.stick_end_m);
-    std::array<Wall, kWalls> walls;
-    for (std::size_t k = 0; k < 4; ++k) {
-      // Tip: the workspace box, or the e-fence where it is nearer (each with its own band).
-      const double d = box[k];
-      const double band = s.workspace_band_m;
-      std::uint32_t bit = bits[k];
-      double allowed =
-          d >= band ? std::numeric_limits<double>::infinity() : band_cap(s.approach_speed_m_s, d, band);
-      walls[k].g = normal[k].transpose() * jt;
-      if (e.enabled) {
-        const double fence = fence_allowed(s, tip_fence[k], -walls[k].g.dot(omega_estimated));
-        if (fence < allowed) {
-          allowed = fence;
-          bit |= limit_bit::kEfence;
-        }
+  if (s.workspace_enabled) {
+    const core::ArmPose pose = core::forward_kinematics(arm, theta);
+    if (s.efence.enabled || box_near(s, pose)) {
+      const std::array<Wall, kWalls> walls = workspace_walls(arm, s, theta, pose, omega_estimated);
+      slow_towards_walls(walls, w, r.active);
+      // Alternating corrections converge only geometrically when a joint helps one wall and hurts
+      // the other. Then solve the problem exactly instead: per-joint factors s in [0, 1]^3 on the
+      // current command, every wall's approach within its cap, keeping the most joint speed
+      // (max sum |w_j| s_j). It is a linear programme in three variables whose feasible set holds
+      // s = 0, so its optimum lies on a vertex: enumerate them.
+      if (!feasible_all(walls, w)) {
+        r.active |= limit_bit::kConflict;
+        w = best_vertex(walls, w);
       }
-      walls[k].allowed = allowed;
-      walls[k].bit = bit;
-      walls[k].beyond = e.enabled && tip_fence[k] <= 0.0;  // the e-fence only: the box keeps its rule
-      // Stick end: the e-fence only.
-      Wall& w2 = walls[k + 4];
-      w2.g = normal[k].transpose() * js;
-      w2.allowed = e.enabled ? fence_allowed(s, stick_fence[k], -w2.g.dot(omega_estimated))
-                             : std::numeric_limits<double>::infinity();
-      w2.bit = bits[k] | limit_bit::kEfence | limit_bit::kStickEnd;
-      w2.beyond = e.enabled && stick_fence[k] <= 0.0;
-    }
-    // Each correction only slows joints (never reverses one), so joint limits stay met; a
-    // correction for one wall may slow a joint that kept another wall satisfied, hence passes.
-    for (int pass = 0; pass < 16; ++pass) {
-      bool changed = false;
-      for (const Wall& wall : walls) {
-        if (wall.beyond) {
-          // At or beyond the wall a net motion away is not enough: the joints do not follow their
-          // demands in the exact ratio (valves, load), so a joint carrying the point in would drag
-          // it further across. Each such joint stops.
-          for (int j = 0; j < 3; ++j) {
-            if (wall.g[j] * w[j] < 0.0) {
-              w[j] = 0.0;
-              r.active |= wall.bit;
-              changed = true;
-            }
-          }
-          continue;
-        }
-        if (!violated(wall, w)) continue;
-        double good = 0.0;  // approach contributions away from the wall (>= 0)
-        double bad = 0.0;   // contributions into it (< 0)
-        for (int j = 0; j < 3; ++j) {
-          const double c = wall.g[j] * w[j];
-          (c > 0.0 ? good : bad) += c;
-        }
-        // good + f * bad = -allowed  ->  f = (allowed + good) / -bad, in [0, 1) when violated.
-        const double f = std::clamp((wall.allowed + good) / -bad, 0.0, 1.0);
-        for (int j = 0; j < 3; ++j) {
-          if (wall.g[j] * w[j] < 0.0) w[j] *= f;
-        }
-        r.active |= wall.bit;
-        changed = true;
-      }
-      if (!changed) break;
-    }
-    // Alternating corrections converge only geometrically when a joint helps one wall and hurts
-    // the other. Then solve the problem exactly instead: per-joint factors s in [0, 1]^3 on the
-    // current command, every wall's approach within its cap, keeping the most joint speed
-    // (max sum |w_j| s_j). It is a linear programme in three variables whose feasible set holds
-    // s = 0, so its optimum lies on a vertex: enumerate them.
-    if (!feasible_all(walls, w)) {
-      r.active |= limit_bit::kConflict;
-      w = best_vertex(walls, w);
     }
   }
   r.omega = w;

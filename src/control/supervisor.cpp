@@ -105,43 +105,43 @@ void Supervisor::latch(const Condition& c, std::int64_t now_ns) noexcept {
   out_.fault_limit = c.limit;
 }
 
-Supervisor::Condition Supervisor::evaluate_conditions(const core::EstimatedState& e,
-                                                      const SupervisorInputs& in) noexcept {
-  // Every present condition goes into the mask; the first in this priority order (machine
-  // stops and operator first, then the loop and links, then sensors) is the one reported.
-  Condition first;
-  std::uint32_t mask = 0;
-  constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
-  auto add = [&](Fault f, int joint, double value = std::numeric_limits<double>::quiet_NaN(),
-                 double limit = std::numeric_limits<double>::quiet_NaN()) {
-    mask |= fault_bit(f);
-    if (first.fault == Fault::kNone) first = {f, joint, value, limit};
-  };
+void Supervisor::Conditions::add(Fault f, int joint, double value, double limit) noexcept {
+  mask |= fault_bit(f);
+  if (first.fault == Fault::kNone) first = {f, joint, value, limit};
+}
+
+// The machine stops, the operator, the loop and the links: the conditions that outrank sensors.
+void Supervisor::link_conditions(const SupervisorInputs& in, Conditions& c) const noexcept {
   const std::int64_t now = in.now_ns;
   const std::int64_t slack_ns = to_ns(config_.cycle_period_s);
-
-  if (!config_ok_) add(Fault::kConfigInvalid, kNoJoint);
-  if (have_time_ && now < last_now_ns_) add(Fault::kClockError, kNoJoint);
+  if (!config_ok_) c.add(Fault::kConfigInvalid, kNoJoint);
+  if (have_time_ && now < last_now_ns_) c.add(Fault::kClockError, kNoJoint);
 
   // A PLC status is trusted only while fresh; its flags are meaningless once it is stale. A
   // receive time in the future beyond one cycle is a stamping bug, so it is not trusted either.
   const std::int64_t plc_age = now - in.plc.last_valid_ns;
   const bool plc_fresh =
       in.plc.valid && plc_age <= to_ns(config_.plc_status_timeout_s) && plc_age >= -slack_ns;
-  if (plc_fresh && (in.plc.state == PlcState::kEStop || in.plc.estop_input)) add(Fault::kPlcEStop, kNoJoint);
-  if (plc_fresh && in.plc.operator_lever) add(Fault::kOperatorOverride, kNoJoint);
-  if (in.bus_off) add(Fault::kBusOff, kNoJoint);
+  if (plc_fresh && (in.plc.state == PlcState::kEStop || in.plc.estop_input))
+    c.add(Fault::kPlcEStop, kNoJoint);
+  if (plc_fresh && in.plc.operator_lever) c.add(Fault::kOperatorOverride, kNoJoint);
+  if (in.bus_off) c.add(Fault::kBusOff, kNoJoint);
   // The PLC's watchdog neutralises the valves when no command frame reaches it within its deadline;
   // a loop that stood still that long latches here too (a single slow cycle within it does not).
   if (static_cast<double>(in.command_gap_ns) / kNsPerS > config_.command_deadline_s) {
-    add(Fault::kOverrun, kNoJoint, static_cast<double>(in.command_gap_ns) / kNsPerS,
-        config_.command_deadline_s);
+    c.add(Fault::kOverrun, kNoJoint, static_cast<double>(in.command_gap_ns) / kNsPerS,
+          config_.command_deadline_s);
   }
-  if (!plc_fresh) add(Fault::kPlcStatusStale, kNoJoint);
-  if (plc_fresh && !in.plc.key_on) add(Fault::kPlcKeyOff, kNoJoint);
+  if (!plc_fresh) c.add(Fault::kPlcStatusStale, kNoJoint);
+  if (plc_fresh && !in.plc.key_on) c.add(Fault::kPlcKeyOff, kNoJoint);
+}
 
-  // Sensors: the estimator's verdict, then staleness re-judged against this cycle's time (the
-  // estimate may be older than now if the estimator did not run).
+// Each sensor's verdict with the number it is about, for the fault text; true when all are good.
+bool Supervisor::sensor_conditions(const core::EstimatedState& e, std::int64_t now,
+                                   Conditions& c) const noexcept {
+  constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+  // The estimator's verdict, then staleness re-judged against this cycle's time (the estimate may
+  // be older than now if the estimator did not run).
   const std::int64_t estimate_age = now - e.time_ns;
   bool sensors_ok = true;
   for (int i = 0; i < core::kSensorCount; ++i) {
@@ -182,14 +182,21 @@ Supervisor::Condition Supervisor::evaluate_conditions(const core::EstimatedState
         break;
     }
     if (f != Fault::kNone) {
-      add(f, i, value, limit);
+      c.add(f, i, value, limit);
       sensors_ok = false;
     }
   }
+  return sensors_ok;
+}
+
+// Rule 10: the plausibility of angles and rates keeps per-joint timers, so it is the one part of
+// the evaluation with state of its own.
+void Supervisor::plausibility_conditions(const core::EstimatedState& e, std::int64_t now, bool sensors_ok,
+                                         Conditions& c) noexcept {
   // Angles and rates are only meaningful from good sensors; otherwise the sensor fault says it.
-  // Rule 10: joint j's angle and rate come from the sensors of Eq. (1): theta_1 from the boom and
-  // cab sensors, theta_2 from boom and stick, theta_3 from stick and bucket. While one of them is
-  // an accelerometer sensor on a moving link, an implausible value counts once it has persisted.
+  // Joint j's angle and rate come from the sensors of Eq. (1): theta_1 from the boom and cab
+  // sensors, theta_2 from boom and stick, theta_3 from stick and bucket. While one of them is an
+  // accelerometer sensor on a moving link, an implausible value counts once it has persisted.
   constexpr std::array<std::array<int, 2>, 3> kJointSensors{{{0, 3}, {0, 1}, {1, 2}}};
   const auto persist_ns = to_ns(config_.misreading_time_s);
   auto persisted = [&](std::int64_t& since, bool bad, int j) {
@@ -215,8 +222,8 @@ Supervisor::Condition Supervisor::evaluate_conditions(const core::EstimatedState
         !std::isfinite(th) || th < config_.plausible_range.lower[j] || th > config_.plausible_range.upper[j];
     if (persisted(angle_since, angle_bad, j)) {
       const bool low = th < config_.plausible_range.lower[j];
-      add(Fault::kAngleImplausible, j, th,
-          low ? config_.plausible_range.lower[j] : config_.plausible_range.upper[j]);
+      c.add(Fault::kAngleImplausible, j, th,
+            low ? config_.plausible_range.lower[j] : config_.plausible_range.upper[j]);
     }
   }
   for (int j = 0; j < 3; ++j) {
@@ -224,34 +231,39 @@ Supervisor::Condition Supervisor::evaluate_conditions(const core::EstimatedState
     const double w = e.omega[j];
     const bool rate_bad = !std::isfinite(w) || std::abs(w) > config_.max_plausible_rate_rad_s;
     if (persisted(rate_bad_since_ns_[static_cast<std::size_t>(j)], rate_bad, j))
-      add(Fault::kRateImplausible, j, w, config_.max_plausible_rate_rad_s);
+      c.add(Fault::kRateImplausible, j, w, config_.max_plausible_rate_rad_s);
   }
-  if (!e.valid || estimate_age > slack_ns || estimate_age < -slack_ns)
-    add(Fault::kEstimatorInvalid, kNoJoint);
-
-  out_.conditions = mask;
-  return first;
 }
 
-SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
-                                    const SupervisorInputs& in) noexcept {
+Supervisor::Condition Supervisor::evaluate_conditions(const core::EstimatedState& e,
+                                                      const SupervisorInputs& in) noexcept {
+  // Every present condition goes into the mask; the first in this priority order (machine
+  // stops and operator first, then the loop and links, then sensors) is the one reported.
+  Conditions c;
+  link_conditions(in, c);
+  const bool sensors_ok = sensor_conditions(e, in.now_ns, c);
+  plausibility_conditions(e, in.now_ns, sensors_ok, c);
+  const std::int64_t estimate_age = in.now_ns - e.time_ns;
+  const std::int64_t slack_ns = to_ns(config_.cycle_period_s);
+  if (!e.valid || estimate_age > slack_ns || estimate_age < -slack_ns)
+    c.add(Fault::kEstimatorInvalid, kNoJoint);
+  out_.conditions = c.mask;
+  return c.first;
+}
+
+// Rule 9's re-arm, shared by the enable and by every interruption of an engaged cycle.
+void Supervisor::require_centred(const TeleopInput& t, std::int64_t now) noexcept {
+  // From here on no motion before a neutral sample received after this cycle's (the one held now
+  // predates the interruption, whoever sent it).
+  if (sticks_centred_needed_) return;
+  sticks_centred_needed_ = true;
+  centred_after_ns_ = t.present && t.receive_ns > now ? t.receive_ns : now;
+}
+
+// Step 1 and rule 8: what ends an engagement before any request is looked at.
+void Supervisor::latch_engaged_faults(const Condition& cond, const SupervisorInputs& in) noexcept {
   const std::int64_t now = in.now_ns;
-  const Condition cond = evaluate_conditions(estimate, in);
-  have_time_ = true;
-  last_now_ns_ = now;
-
-  // Per-cycle fields; the latched fault fields persist.
-  out_.motion_allowed = false;
-  out_.mode = Mode::kNeutral;
-  out_.request_plc_enable = false;
-  out_.enable_refused = false;
-  out_.abort_task = false;
-  out_.enable_blocker = cond.fault;
-  out_.enable_blocker_joint = cond.joint;
-  out_.enable_blocker_value = cond.value;
-  out_.enable_blocker_limit = cond.limit;
-
-  // 1. Faults while engaged latch and drop to neutral in this very cycle.
+  // Faults while engaged latch and drop to neutral in this very cycle.
   if (engaged_) {
     Condition f = cond;
     if (in.plc.state == PlcState::kEnabled) plc_seen_enabled_ = true;
@@ -268,27 +280,20 @@ SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
       disengage();
     }
   }
-
   // Rule 8: another client in control (or none) never inherits this engagement.
   if (engaged_ && in.control_epoch != engaged_epoch_) disengage();
+}
 
-  // Rule 9: from here on no motion before a neutral sample received after this cycle's (the one
-  // held now predates the interruption, whoever sent it).
-  const TeleopInput& t = in.teleop;
-  auto need_centred = [&]() {
-    if (sticks_centred_needed_) return;
-    sticks_centred_needed_ = true;
-    centred_after_ns_ = t.present && t.receive_ns > now ? t.receive_ns : now;
-  };
-
-  // 2. Disable wins over enable; both are explicit operator requests.
+// Step 2: the operator's explicit requests; disable wins over enable.
+void Supervisor::handle_enable_disable(const Condition& cond, const SupervisorInputs& in) noexcept {
+  const std::int64_t now = in.now_ns;
   if (in.task.disable) {
     disengage();
   } else if (in.task.enable && engaged_) {
     // A repeated enable is answered as every enable is (rule 9): it re-arms, so the arm stops
     // until the operator has centred the sticks, instead of carrying on under a deflected stick.
     sticks_centred_needed_ = false;
-    need_centred();
+    require_centred(in.teleop, now);
   } else if (in.task.enable && !engaged_) {
     // An enable that arrives in the cycle a fault latched was sent before the operator could
     // see that fault: it does not clear it.
@@ -303,7 +308,7 @@ SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
       // be holding them from before the fault): motion waits for one centred sample, sent after
       // the enable (the sample held now may be the previous holder's, or from before the stop).
       sticks_centred_needed_ = false;
-      need_centred();
+      require_centred(in.teleop, now);
       out_.fault = Fault::kNone;
       out_.fault_joint = kNoJoint;
       out_.fault_time_ns = 0;
@@ -320,80 +325,118 @@ SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
     }
   }
   out_.engaged = engaged_;
+}
 
-  // 3. Teleop freshness by local receive time; a receive time up to one cycle after now is a
-  //    command stamped later in this cycle by the receiving thread.
-  //    Rule 8: a sample accepted under another control epoch is not this holder's command.
-  const bool teleop_present = t.present && t.control_epoch == in.control_epoch;
-  const std::int64_t teleop_age = now - t.receive_ns;
-  const bool teleop_fresh = teleop_present && teleop_age <= to_ns(config_.teleop_timeout_s) &&
-                            teleop_age >= -to_ns(config_.cycle_period_s);
-  if (teleop_present && !teleop_fresh && t.deadman && engaged_) deadman_rearm_needed_ = true;
-  if (teleop_fresh && !t.deadman) deadman_rearm_needed_ = false;
-  const bool neutral_command = teleop_fresh && t.deadman && t.axes_neutral;
-  if (neutral_command && t.receive_ns > centred_after_ns_) sticks_centred_needed_ = false;
-  auto teleop_gate = [&]() -> Fault {
-    if (!teleop_present) return Fault::kNoCommand;
-    if (!teleop_fresh) return Fault::kTeleopTimeout;
-    if (deadman_rearm_needed_) return Fault::kDeadmanRearm;
-    if (!t.deadman) return Fault::kDeadmanReleased;
-    if (sticks_centred_needed_) return Fault::kSticksNotCentred;
-    return Fault::kNone;
-  };
+// Step 3: teleop freshness by local receive time, and the deadman / centred-sticks state it moves.
+Supervisor::TeleopVerdict Supervisor::judge_teleop(const SupervisorInputs& in) noexcept {
+  // A receive time up to one cycle after now is a command stamped later in this cycle by the
+  // receiving thread. Rule 8: a sample accepted under another control epoch is not this holder's
+  // command.
+  const TeleopInput& t = in.teleop;
+  TeleopVerdict v;
+  v.present = t.present && t.control_epoch == in.control_epoch;
+  const std::int64_t teleop_age = in.now_ns - t.receive_ns;
+  v.fresh = v.present && teleop_age <= to_ns(config_.teleop_timeout_s) &&
+            teleop_age >= -to_ns(config_.cycle_period_s);
+  if (v.present && !v.fresh && t.deadman && engaged_) deadman_rearm_needed_ = true;
+  if (v.fresh && !t.deadman) deadman_rearm_needed_ = false;
+  v.neutral_command = v.fresh && t.deadman && t.axes_neutral;
+  if (v.neutral_command && t.receive_ns > centred_after_ns_) sticks_centred_needed_ = false;
+  return v;
+}
 
-  // 4. Mode selection: a task's automation mode wins over teleop.
+// Why the operator's controls do not allow motion now (kNone: they do).
+Fault Supervisor::teleop_gate(const TeleopVerdict& v, const TeleopInput& t) const noexcept {
+  if (!v.present) return Fault::kNoCommand;
+  if (!v.fresh) return Fault::kTeleopTimeout;
+  if (deadman_rearm_needed_) return Fault::kDeadmanRearm;
+  if (!t.deadman) return Fault::kDeadmanReleased;
+  if (sticks_centred_needed_) return Fault::kSticksNotCentred;
+  return Fault::kNone;
+}
+
+// Step 4: the mode asked for and what stands in its way; a task's automation mode wins over teleop.
+Supervisor::ModeChoice Supervisor::select_mode(const SupervisorInputs& in, const TeleopVerdict& v) noexcept {
+  const TeleopInput& t = in.teleop;
   const Mode task_mode = in.task.automation_mode;
-  const bool automation_requested = is_automation_mode(task_mode);
+  ModeChoice c;
+  c.automation_requested = is_automation_mode(task_mode);
   if (task_mode == Mode::kNeutral) automation_blocked_ = false;
-
-  Mode want = Mode::kNeutral;
-  Fault why = Fault::kNone;
   if (!engaged_) {
-    why = out_.fault != Fault::kNone ? out_.fault : Fault::kNotEnabled;
-  } else if (task_mode != Mode::kNeutral && !automation_requested) {
-    why = Fault::kInvalidRequest;
-  } else if (automation_requested &&
+    c.why = out_.fault != Fault::kNone ? out_.fault : Fault::kNotEnabled;
+  } else if (task_mode != Mode::kNeutral && !c.automation_requested) {
+    c.why = Fault::kInvalidRequest;
+  } else if (c.automation_requested &&
              (config_.drivable_modes & (1u << static_cast<unsigned>(task_mode))) == 0) {
-    why = Fault::kInvalidRequest;
-  } else if (automation_requested) {
+    c.why = Fault::kInvalidRequest;
+  } else if (c.automation_requested) {
     if (automation_blocked_) {
-      why = Fault::kAutomationBlocked;
+      c.why = Fault::kAutomationBlocked;
     } else {
-      why = config_.automation_requires_deadman ? teleop_gate() : Fault::kNone;
-      want = task_mode;
+      c.why = config_.automation_requires_deadman ? teleop_gate(v, t) : Fault::kNone;
+      c.want = task_mode;
     }
   } else {
-    why = teleop_gate();
-    if (why == Fault::kNone) {
+    c.why = teleop_gate(v, t);
+    if (c.why == Fault::kNone) {
       if (t.requested_mode == Mode::kNeutral) {
-        why = Fault::kNoCommand;
+        c.why = Fault::kNoCommand;
       } else if (!is_teleop_mode(t.requested_mode) ||
                  (config_.drivable_modes & (1u << static_cast<unsigned>(t.requested_mode))) == 0) {
-        why = Fault::kInvalidRequest;
+        c.why = Fault::kInvalidRequest;
       } else {
-        want = t.requested_mode;
+        c.want = t.requested_mode;
       }
     }
   }
   if (engaged_) {
     out_.request_plc_enable = true;
-    if (why == Fault::kNone && in.plc.state != PlcState::kEnabled) why = Fault::kPlcNotEnabled;
+    if (c.why == Fault::kNone && in.plc.state != PlcState::kEnabled) c.why = Fault::kPlcNotEnabled;
   }
+  return c;
+}
 
-  out_.motion_allowed = why == Fault::kNone && want != Mode::kNeutral;
-  out_.mode = out_.motion_allowed ? want : Mode::kNeutral;
-  out_.inhibit = out_.motion_allowed ? Fault::kNone : why;
+// Steps 5 and rule 9: the verdict, and what a cycle without motion does to the engagement and task.
+void Supervisor::grant(const ModeChoice& c, const SupervisorInputs& in, const TeleopVerdict& v) noexcept {
+  out_.motion_allowed = c.why == Fault::kNone && c.want != Mode::kNeutral;
+  out_.mode = out_.motion_allowed ? c.want : Mode::kNeutral;
+  out_.inhibit = out_.motion_allowed ? Fault::kNone : c.why;
 
   // Rule 9: an engaged cycle without motion is an interruption, unless it only waits for the PLC
   // (the enable already asked for centred sticks) or the operator is sending a neutral command.
-  if (engaged_ && !out_.motion_allowed && why != Fault::kPlcNotEnabled && !neutral_command) need_centred();
+  if (engaged_ && !out_.motion_allowed && c.why != Fault::kPlcNotEnabled && !v.neutral_command)
+    require_centred(in.teleop, in.now_ns);
 
-  // 5. A stopped automation task is cancelled, not paused: the trajectory it was following is
-  //    no longer where the arm is. Waiting for the PLC right after enable is not a stop.
-  if (automation_requested && !out_.motion_allowed && why != Fault::kPlcNotEnabled) {
+  // A stopped automation task is cancelled, not paused: the trajectory it was following is no
+  // longer where the arm is. Waiting for the PLC right after enable is not a stop.
+  if (c.automation_requested && !out_.motion_allowed && c.why != Fault::kPlcNotEnabled) {
     out_.abort_task = true;
     automation_blocked_ = true;
   }
+}
+
+SupervisorOutput Supervisor::update(const core::EstimatedState& estimate,
+                                    const SupervisorInputs& in) noexcept {
+  const Condition cond = evaluate_conditions(estimate, in);
+  have_time_ = true;
+  last_now_ns_ = in.now_ns;
+
+  // Per-cycle fields; the latched fault fields persist.
+  out_.motion_allowed = false;
+  out_.mode = Mode::kNeutral;
+  out_.request_plc_enable = false;
+  out_.enable_refused = false;
+  out_.abort_task = false;
+  out_.enable_blocker = cond.fault;
+  out_.enable_blocker_joint = cond.joint;
+  out_.enable_blocker_value = cond.value;
+  out_.enable_blocker_limit = cond.limit;
+
+  latch_engaged_faults(cond, in);                     // 1. faults while engaged, and rule 8's hand-over
+  handle_enable_disable(cond, in);                    // 2. the operator's requests
+  const TeleopVerdict teleop = judge_teleop(in);      // 3. the operator's controls
+  const ModeChoice choice = select_mode(in, teleop);  // 4. the mode and what blocks it
+  grant(choice, in, teleop);                          // 5. the verdict
   return out_;
 }
 

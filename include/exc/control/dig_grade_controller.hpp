@@ -152,6 +152,16 @@ class DigGradeController final : public Controller {
   [[nodiscard]] const TaskPlan& plan() const noexcept { return plan_; }
 
  private:
+  // The task's states and their transitions (each made in the one function named):
+  //   kEmpty --load--> kLoaded --activate--> kRunning (or kFailed: refused)
+  //   kRunning --advance: segment end--> kRunning (next) | kSettling (settle_tip_m > 0)
+  //                                      | kConverging (the last segment)
+  //   kRunning --stalled: the soil holds the bucket--> kBridge (first stall) | kFailed
+  //   kRunning, kBridge --stalled: stuck_time_s--> kFailed
+  //   kBridge --advance: bridge end--> kRunning at resume_segment
+  //   kSettling --settle: on the reference or settle_time_s--> kRunning (next segment)
+  //   kConverging --converge: in goal tolerance or goal_time_s--> kDone
+  //   any running state --stop_for_operator: cancelled and at rest--> kDone
   enum class State : std::uint8_t {
     kEmpty,
     kLoaded,
@@ -162,9 +172,30 @@ class DigGradeController final : public Controller {
     kDone,
     kFailed
   };
+  /// One cycle's reference and tracking error (Eq. 13's inputs).
+  struct Tracking {
+    core::JointVector theta_d = core::JointVector::Zero();  ///< reference at tau [rad]
+    Eigen::Vector3d omega_d = Eigen::Vector3d::Zero();      ///< its planned speed [rad/s]
+    Eigen::Vector3d err = Eigen::Vector3d::Zero();          ///< theta_d - theta [rad]
+    std::array<bool, 3> holding{};  ///< joints held with closed valves (inside the hold band)
+    double warp_error = 0.0;        ///< the warp's error [path / tip tolerances]
+  };
   ControlOutput hold(ControllerStatus s, const char* reason) noexcept;
   bool build_bridge(const core::JointVector& theta) noexcept;
   [[nodiscard]] const JointTrajectory& current() const noexcept;
+  // The steps of update(), in their order.
+  [[nodiscard]] Tracking track(const JointTrajectory& traj, const core::EstimatedState& est) const noexcept;
+  void ramp_rate(double warp_error, double dt) noexcept;
+  ControlOutput feedback(const Tracking& t, double dt) noexcept;
+  ControlOutput stop_for_operator(ControlOutput out, const core::EstimatedState& est) noexcept;
+  ControlOutput converge(ControlOutput out, const Tracking& t, double dt) noexcept;
+  ControlOutput settle(ControlOutput out, const Tracking& t, const core::EstimatedState& est,
+                       double dt) noexcept;
+  /// True when this cycle ends in a stall's transition (out then holds what to return).
+  bool stalled(ControlOutput& out, const core::EstimatedState& est, double dt) noexcept;
+  void advance(const JointTrajectory& traj, double dt) noexcept;
+  /// Into kDone or kFailed: the hold's status and reason from now on.
+  ControlOutput finish(ControllerStatus s, const char* reason, State end) noexcept;
 
   core::ArmParameters arm_;
   TaskControllerSettings s_;

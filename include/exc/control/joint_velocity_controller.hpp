@@ -263,6 +263,26 @@ class JointVelocityController {
   void dither_reset(int j, bool open) noexcept;
   void pulse_models_step(int j, double sent, double dt_s) noexcept;
   void adapt_step(int j, double theta, double omega, double duty, double dt_s) noexcept;
+  /// The duty a joint's feedback stage asks for, and the pulse train when it dithers.
+  struct Demand {
+    double duty = 0.0;
+    double density = 0.0;  // EdgeDither's pulse density, 0 = the continuous duty
+    double p_on = 0.0;
+    double p_off = 0.0;
+  };
+  /// One joint's cycle as the feedback stage sees it.
+  struct JointCycle {
+    double wd;        // demand [rad/s]
+    double th;        // angle [rad]
+    double w;         // estimated speed [rad/s]
+    double wm;        // |omega_m(theta)| in the demand's direction [rad/s]
+    double w_ff;      // what the model must deliver [rad/s]
+    double delta;     // learnt dead-zone edge offset [duty]
+    int sign;         // the demand's sign
+    std::size_t dir;  // 0 positive, 1 negative
+  };
+  Demand ffpid_demand(int j, const JointCycle& c, double dt_s) noexcept;
+  void update_joint(int j, double wd, double th, double w, double dt_s, JointVelocityResult& r) noexcept;
 
   core::JointModels models_;
   JointVelocitySettings settings_;

@@ -212,8 +212,38 @@ class Supervisor {
     double value = std::numeric_limits<double>::quiet_NaN();
     double limit = std::numeric_limits<double>::quiet_NaN();
   };
+  /// The conditions present this cycle: every one in the mask, the first added in `first`.
+  struct Conditions {
+    Condition first;
+    std::uint32_t mask = 0;
+    void add(Fault f, int joint, double value = std::numeric_limits<double>::quiet_NaN(),
+             double limit = std::numeric_limits<double>::quiet_NaN()) noexcept;
+  };
+  /// This cycle's teleop sample as the rules judge it (rules 4, 8, 9).
+  struct TeleopVerdict {
+    bool present = false;          ///< a sample of this control epoch
+    bool fresh = false;            ///< and younger than teleop_timeout_s
+    bool neutral_command = false;  ///< fresh, deadman held, every axis centred
+  };
+  struct ModeChoice {
+    Mode want = Mode::kNeutral;
+    Fault why = Fault::kNone;  ///< what stands in its way (kNone: nothing)
+    bool automation_requested = false;
+  };
   /// Fault conditions present now, highest priority first in `first`; fills out_.conditions.
   Condition evaluate_conditions(const core::EstimatedState& e, const SupervisorInputs& in) noexcept;
+  void link_conditions(const SupervisorInputs& in, Conditions& c) const noexcept;
+  bool sensor_conditions(const core::EstimatedState& e, std::int64_t now, Conditions& c) const noexcept;
+  void plausibility_conditions(const core::EstimatedState& e, std::int64_t now, bool sensors_ok,
+                               Conditions& c) noexcept;
+  // The steps of update(), in their order.
+  void latch_engaged_faults(const Condition& cond, const SupervisorInputs& in) noexcept;
+  void handle_enable_disable(const Condition& cond, const SupervisorInputs& in) noexcept;
+  TeleopVerdict judge_teleop(const SupervisorInputs& in) noexcept;
+  [[nodiscard]] Fault teleop_gate(const TeleopVerdict& v, const TeleopInput& t) const noexcept;
+  ModeChoice select_mode(const SupervisorInputs& in, const TeleopVerdict& v) noexcept;
+  void grant(const ModeChoice& c, const SupervisorInputs& in, const TeleopVerdict& v) noexcept;
+  void require_centred(const TeleopInput& t, std::int64_t now) noexcept;
   void latch(const Condition& c, std::int64_t now_ns) noexcept;
   void disengage() noexcept;
 
