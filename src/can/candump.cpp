@@ -61,73 +61,86 @@ struct Out {
 
 }  // namespace
 
-CandumpParse parse_candump_line(std::string_view line, CandumpRecord& out) noexcept {
-  while (!line.empty() && (line.back() == '\n' || line.back() == '\r' || is_space(line.back())))
-    line.remove_suffix(1);
-  std::size_t pos = 0;
-  while (pos < line.size() && is_space(line[pos])) ++pos;
-  if (pos == line.size() || line[pos] != '(') return {CandumpLineKind::kSkipped, nullptr, 0};
-  const auto bad = [&](const char* why) { return CandumpParse{CandumpLineKind::kMalformed, why, pos}; };
-  const auto at_end = [&] { return pos >= line.size(); };
-  ++pos;
+namespace {
 
-  // (secs.frac): seconds up to 10 digits, checked below so that nanoseconds fit an int64.
+// A position in a candump line; each step of the parse advances it and returns nullptr, or the
+// reason it stopped with pos at the offending character.
+struct Cursor {
+  std::string_view line;
+  std::size_t pos = 0;
+  [[nodiscard]] bool at_end() const noexcept { return pos >= line.size(); }
+  [[nodiscard]] char peek() const noexcept { return line[pos]; }
+  void skip_spaces() noexcept {
+    while (!at_end() && is_space(line[pos])) ++pos;
+  }
+};
+
+// "(secs.frac) ": seconds up to 10 digits, checked so that nanoseconds fit an int64.
+const char* parse_timestamp(Cursor& c, std::int64_t& time_ns) noexcept {
+  ++c.pos;  // '('
   std::int64_t secs = 0;
   std::size_t digits = 0;
-  while (!at_end() && line[pos] >= '0' && line[pos] <= '9') {
-    if (++digits > 10) return bad("timestamp seconds too long");
-    secs = secs * 10 + (line[pos++] - '0');
+  while (!c.at_end() && c.peek() >= '0' && c.peek() <= '9') {
+    if (++digits > 10) return "timestamp seconds too long";
+    secs = secs * 10 + (c.line[c.pos++] - '0');
   }
-  if (digits == 0) return bad("expected timestamp seconds after '('");
-  if (secs > 9'223'372'035) return bad("timestamp seconds out of range");  // ns must fit int64
-  if (at_end() || line[pos] != '.') return bad("expected '.' in the timestamp");
-  ++pos;
+  if (digits == 0) return "expected timestamp seconds after '('";
+  if (secs > 9'223'372'035) return "timestamp seconds out of range";  // ns must fit int64
+  if (c.at_end() || c.peek() != '.') return "expected '.' in the timestamp";
+  ++c.pos;
   std::int64_t frac_ns = 0;
   std::int64_t scale = 100'000'000;
   digits = 0;
-  while (!at_end() && line[pos] >= '0' && line[pos] <= '9') {
-    if (++digits > 9) return bad("timestamp fraction longer than 9 digits");
-    frac_ns += (line[pos++] - '0') * scale;
+  while (!c.at_end() && c.peek() >= '0' && c.peek() <= '9') {
+    if (++digits > 9) return "timestamp fraction longer than 9 digits";
+    frac_ns += (c.line[c.pos++] - '0') * scale;
     scale /= 10;
   }
-  if (digits == 0) return bad("expected timestamp fraction after '.'");
-  if (at_end() || line[pos] != ')') return bad("expected ')' after the timestamp");
-  ++pos;
+  if (digits == 0) return "expected timestamp fraction after '.'";
+  if (c.at_end() || c.peek() != ')') return "expected ')' after the timestamp";
+  ++c.pos;
+  if (c.at_end() || !is_space(c.peek())) return "expected a space after the timestamp";
+  c.skip_spaces();
+  time_ns = secs * 1'000'000'000 + frac_ns;
+  return nullptr;
+}
 
-  if (at_end() || !is_space(line[pos])) return bad("expected a space after the timestamp");
-  while (!at_end() && is_space(line[pos])) ++pos;
-  const std::size_t iface_start = pos;
-  while (!at_end() && !is_space(line[pos])) {
-    const auto c = static_cast<unsigned char>(line[pos]);
-    if (c < 0x21 || c > 0x7E) return bad("interface name must be printable ASCII");
-    ++pos;
+// The interface name: printable ASCII, shorter than the record's field.
+const char* parse_iface(Cursor& c, std::size_t capacity, std::size_t& start, std::size_t& len) noexcept {
+  start = c.pos;
+  while (!c.at_end() && !is_space(c.peek())) {
+    const auto ch = static_cast<unsigned char>(c.peek());
+    if (ch < 0x21 || ch > 0x7E) return "interface name must be printable ASCII";
+    ++c.pos;
   }
-  const std::size_t iface_len = pos - iface_start;
-  if (iface_len == 0) return bad("expected an interface name");
-  if (iface_len >= std::tuple_size_v<decltype(out.iface)>) {
-    pos = iface_start;
-    return bad("interface name longer than 15 characters");
+  len = c.pos - start;
+  if (len == 0) return "expected an interface name";
+  if (len >= capacity) {
+    c.pos = start;
+    return "interface name longer than 15 characters";
   }
-  if (at_end()) return bad("expected a frame after the interface name");
-  while (!at_end() && is_space(line[pos])) ++pos;
+  if (c.at_end()) return "expected a frame after the interface name";
+  c.skip_spaces();
+  return nullptr;
+}
 
-  // ID#DATA
-  CanFrame f;
-  const std::size_t id_start = pos;
+// "ID#": 3 hex digits standard, 8 extended (or an error frame's flag).
+const char* parse_identifier(Cursor& c, CanFrame& f) noexcept {
+  const std::size_t id_start = c.pos;
   std::uint32_t id = 0;
-  while (!at_end() && line[pos] != '#') {
-    const int h = hex_value(line[pos]);
-    if (h < 0) return bad("bad hex digit in the identifier");
-    if (pos - id_start >= 8) return bad("identifier longer than 8 hex digits");
+  while (!c.at_end() && c.peek() != '#') {
+    const int h = hex_value(c.peek());
+    if (h < 0) return "bad hex digit in the identifier";
+    if (c.pos - id_start >= 8) return "identifier longer than 8 hex digits";
     id = id << 4 | static_cast<std::uint32_t>(h);
-    ++pos;
+    ++c.pos;
   }
-  const std::size_t id_len = pos - id_start;
-  if (at_end()) return bad("expected '#' after the identifier");
+  const std::size_t id_len = c.pos - id_start;
+  if (c.at_end()) return "expected '#' after the identifier";
   if (id_len == 3) {
     if (id > CAN_SFF_MASK) {
-      pos = id_start;
-      return bad("standard identifier above 0x7FF");
+      c.pos = id_start;
+      return "standard identifier above 0x7FF";
     }
     f.id = id;
   } else if (id_len == 8) {
@@ -135,54 +148,81 @@ CandumpParse parse_candump_line(std::string_view line, CandumpRecord& out) noexc
       f.error = true;
       f.id = id & CAN_ERR_MASK;
     } else if (id > CAN_EFF_MASK) {
-      pos = id_start;
-      return bad("extended identifier above 0x1FFFFFFF");
+      c.pos = id_start;
+      return "extended identifier above 0x1FFFFFFF";
     } else {
       f.extended = true;
       f.id = id;
     }
   } else {
-    pos = id_start;
-    return bad("identifier must have 3 (standard) or 8 (extended) hex digits");
+    c.pos = id_start;
+    return "identifier must have 3 (standard) or 8 (extended) hex digits";
   }
-  ++pos;  // '#'
-  if (!at_end() && line[pos] == '#') return bad("CAN FD frames are not supported");
-  if (!at_end() && (line[pos] == 'R' || line[pos] == 'r')) {
-    if (f.error) return bad("an error frame cannot be a remote frame");
+  ++c.pos;  // '#'
+  return nullptr;
+}
+
+// After '#': a remote frame's R and length, or up to 8 data bytes in hex.
+const char* parse_payload(Cursor& c, CanFrame& f) noexcept {
+  if (!c.at_end() && c.peek() == '#') return "CAN FD frames are not supported";
+  if (!c.at_end() && (c.peek() == 'R' || c.peek() == 'r')) {
+    if (f.error) return "an error frame cannot be a remote frame";
     f.remote = true;
-    ++pos;
-    if (!at_end() && !is_space(line[pos])) {
-      const char c = line[pos];
-      if (c < '0' || c > '8') return bad("remote frame length must be one digit 0..8");
-      f.len = static_cast<std::uint8_t>(c - '0');
-      ++pos;
+    ++c.pos;
+    if (!c.at_end() && !is_space(c.peek())) {
+      const char ch = c.peek();
+      if (ch < '0' || ch > '8') return "remote frame length must be one digit 0..8";
+      f.len = static_cast<std::uint8_t>(ch - '0');
+      ++c.pos;
     }
-  } else {
-    while (!at_end() && !is_space(line[pos])) {
-      const int hi = hex_value(line[pos]);
-      if (hi < 0) return bad("bad hex digit in the data");
-      if (pos + 1 >= line.size() || is_space(line[pos + 1]))
-        return bad("odd number of hex digits in the data");
-      const int lo = hex_value(line[pos + 1]);
-      if (lo < 0) {
-        ++pos;
-        return bad("bad hex digit in the data");
-      }
-      if (f.len == 8) return bad("more than 8 data bytes");
-      f.data[f.len++] = static_cast<std::uint8_t>(hi << 4 | lo);
-      pos += 2;
-    }
+    return nullptr;
   }
-  if (!at_end()) {
-    if (!is_space(line[pos])) return bad("unexpected character after the frame");
-    while (!at_end() && is_space(line[pos])) ++pos;
-    // python-can appends the direction: " R" (received) or " T" (transmitted).
-    if (pos + 1 != line.size() ||
-        (line[pos] != 'R' && line[pos] != 'T' && line[pos] != 'r' && line[pos] != 't')) {
-      return bad("unexpected text after the frame");
+  while (!c.at_end() && !is_space(c.peek())) {
+    const int hi = hex_value(c.peek());
+    if (hi < 0) return "bad hex digit in the data";
+    if (c.pos + 1 >= c.line.size() || is_space(c.line[c.pos + 1]))
+      return "odd number of hex digits in the data";
+    const int lo = hex_value(c.line[c.pos + 1]);
+    if (lo < 0) {
+      ++c.pos;
+      return "bad hex digit in the data";
     }
+    if (f.len == 8) return "more than 8 data bytes";
+    f.data[f.len++] = static_cast<std::uint8_t>(hi << 4 | lo);
+    c.pos += 2;
   }
-  f.timestamp_ns = secs * 1'000'000'000 + frac_ns;
+  return nullptr;
+}
+
+// What may follow the frame: python-can appends the direction, " R" (received) or " T" (transmitted).
+const char* parse_trailer(Cursor& c) noexcept {
+  if (c.at_end()) return nullptr;
+  if (!is_space(c.peek())) return "unexpected character after the frame";
+  c.skip_spaces();
+  if (c.pos + 1 != c.line.size() ||
+      (c.peek() != 'R' && c.peek() != 'T' && c.peek() != 'r' && c.peek() != 't')) {
+    return "unexpected text after the frame";
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+CandumpParse parse_candump_line(std::string_view line, CandumpRecord& out) noexcept {
+  while (!line.empty() && (line.back() == '\n' || line.back() == '\r' || is_space(line.back())))
+    line.remove_suffix(1);
+  Cursor c{line};
+  c.skip_spaces();
+  if (c.at_end() || c.peek() != '(') return {CandumpLineKind::kSkipped, nullptr, 0};
+  CanFrame f;
+  std::size_t iface_start = 0;
+  std::size_t iface_len = 0;
+  const char* why = parse_timestamp(c, f.timestamp_ns);
+  if (why == nullptr) why = parse_iface(c, std::tuple_size_v<decltype(out.iface)>, iface_start, iface_len);
+  if (why == nullptr) why = parse_identifier(c, f);
+  if (why == nullptr) why = parse_payload(c, f);
+  if (why == nullptr) why = parse_trailer(c);
+  if (why != nullptr) return {CandumpLineKind::kMalformed, why, c.pos};
   out.frame = f;
   out.iface.fill('\0');
   std::copy_n(line.begin() + static_cast<std::ptrdiff_t>(iface_start), iface_len, out.iface.begin());

@@ -1,4 +1,5 @@
-// J1939 identifiers, slope-sensor (SSI, SSI2) and PLC frame codecs. Layouts: docs/OVERVIEW.md
+// J1939 identifiers, slope-sensor (SSI, SSI2: one codec on their layouts), angular-rate and PLC
+// frame codecs. Layouts: docs/OVERVIEW.md
 // "Wire protocol" and config/excavator.dbc (keep the three in step).
 #include "exc/can/j1939.hpp"
 
@@ -11,30 +12,17 @@ namespace {
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
-// SSI2 (SPN 4976/4977): 24 bit, 1/32768 deg/bit, offset -250 deg. Valid raw 0..0xFAFFFF
-// (-250 .. +252 deg); 0xFB0000..0xFDFFFF reserved, 0xFExxxx error, 0xFFxxxx not available.
-constexpr double kSsi2DegPerBit = 1.0 / 32768.0;
-constexpr double kSsi2OffsetDeg = -250.0;
-constexpr std::uint32_t kSsi2MaxValid = 0xFAFFFFu;
-constexpr std::uint32_t kSsi2Error = 0xFE0000u;
-constexpr std::uint32_t kSsi2NotAvailable = 0xFFFFFFu;
-
-// SSI (SPN 3318/3319/3322): 16 bit, 0.002 deg/bit (deg/s), offset -64. Valid raw 0..0xFAFF.
-constexpr double kSsiDegPerBit = 0.002;
-constexpr double kSsiOffsetDeg = -64.0;
-constexpr std::uint32_t kSsiMaxValid = 0xFAFFu;
-constexpr std::uint32_t kSsiError = 0xFE00u;
-constexpr std::uint32_t kSsiNotAvailable = 0xFFFFu;
-
 // ARI (PGN 61482): 16 bit, 1/128 (deg/s)/bit, offset -250 deg/s. Valid raw 0..0xFAFF; the
 // 0xFB00.. reserved, 0xFE00.. error and 0xFF00.. not-available ranges of any 2-byte J1939 value.
 // Layout from public J1939 device code (bytes 0-5 pitch/roll/yaw rate, byte 6 FoM pairs, byte 7
 // latency), see docs/SENSORS.md "Angular rate frame".
-constexpr double kAriDegSPerBit = 1.0 / 128.0;
-constexpr double kAriOffsetDegS = -250.0;
-constexpr std::uint32_t kAriMaxValid = 0xFAFFu;
-constexpr std::uint32_t kAriError = 0xFE00u;
-constexpr std::uint32_t kAriNotAvailable = 0xFFFFu;
+constexpr ValueCoding kAriCoding{.bytes = 2,
+                                 .per_bit = 1.0 / 128.0,
+                                 .offset = -250.0,
+                                 .max_valid = 0xFAFFu,
+                                 .error_min = 0xFE00u,
+                                 .na_min = 0xFF00u,
+                                 .na_raw = 0xFFFFu};
 
 // Latency byte: 0.5 ms/bit, valid 0..0xFA.
 constexpr double kLatencySPerBit = 0.0005;
@@ -85,14 +73,13 @@ constexpr bool usable(SensorStatus s) noexcept {
   return s == SensorStatus::kOk || s == SensorStatus::kDegraded;
 }
 
-/// Raw value for an angle (or rate) [deg] and its status; out-of-range or non-finite values are
-/// sent as the error indicator, never clamped into a plausible-looking angle.
-std::uint32_t encode_value(double value_deg, SensorStatus status, double deg_per_bit, double offset_deg,
-                           std::uint32_t max_valid, std::uint32_t error_raw, std::uint32_t na_raw) noexcept {
-  if (status == SensorStatus::kNotAvailable) return na_raw;
-  if (status == SensorStatus::kError || !std::isfinite(value_deg)) return error_raw;
-  const double raw = std::round((value_deg - offset_deg) / deg_per_bit);
-  if (raw < 0.0 || raw > static_cast<double>(max_valid)) return error_raw;
+/// Raw value for an angle (or rate) [deg or deg/s] and its status; out-of-range or non-finite
+/// values are sent as the error indicator, never clamped into a plausible-looking angle.
+std::uint32_t encode_value(double value, SensorStatus status, const ValueCoding& c) noexcept {
+  if (status == SensorStatus::kNotAvailable) return c.na_raw;
+  if (status == SensorStatus::kError || !std::isfinite(value)) return c.error_min;
+  const double raw = std::round((value - c.offset) / c.per_bit);
+  if (raw < 0.0 || raw > static_cast<double>(c.max_valid)) return c.error_min;
   return static_cast<std::uint32_t>(raw);
 }
 
@@ -126,6 +113,29 @@ constexpr std::int16_t get_i16(const std::array<std::uint8_t, 8>& d, std::size_t
 }
 constexpr void put_i16(std::array<std::uint8_t, 8>& d, std::size_t i, std::int16_t v) noexcept {
   put_u16(d, i, static_cast<std::uint16_t>(v));
+}
+
+/// One value field of a frame: its status from range and FoM pair, its value [rad or rad/s] set
+/// only when usable (else left as it was).
+SensorStatus decode_field(const std::array<std::uint8_t, 8>& d, std::size_t byte, const ValueCoding& c,
+                          std::uint8_t merit, std::uint8_t merit_shift, double& value) noexcept {
+  const std::uint32_t raw = c.bytes == 3 ? get_u24(d, byte) : get_u16(d, byte);
+  const SensorStatus st =
+      with_merit(range_status(raw, c.max_valid, c.error_min, c.na_min), (merit >> merit_shift) & 3u);
+  if (usable(st)) value = (raw * c.per_bit + c.offset) * kDegToRad;
+  return st;
+}
+
+/// Writes one value field [rad or rad/s] and its FoM pair into `merit` at merit_shift.
+void encode_field(std::array<std::uint8_t, 8>& d, std::size_t byte, const ValueCoding& c, double value,
+                  SensorStatus status, std::uint8_t merit_shift, std::uint8_t& merit) noexcept {
+  const std::uint32_t raw = encode_value(value * kRadToDeg, status, c);
+  if (c.bytes == 3) {
+    put_u24(d, byte, raw);
+  } else {
+    put_u16(d, byte, raw);
+  }
+  merit = static_cast<std::uint8_t>((merit & ~(3u << merit_shift)) | merit_bits_for(status) << merit_shift);
 }
 
 constexpr std::int16_t clamp_duty(std::int16_t d) noexcept {
@@ -225,19 +235,19 @@ const char* to_string(PlcState s) noexcept {
 }
 
 // ---- inclinometers ----------------------------------------------------------------------------
-DecodeStatus decode_ssi2(const CanFrame& f, SlopeReading& out) noexcept {
-  if (const DecodeStatus st = check_frame(f, kPgnSsi2); st != DecodeStatus::kOk) return st;
-  const std::uint32_t pitch_raw = get_u24(f.data, 0);
-  const std::uint32_t roll_raw = get_u24(f.data, 3);
+DecodeStatus decode_slope(const CanFrame& f, const SlopeFrameLayout& layout, SlopeReading& out) noexcept {
+  if (const DecodeStatus st = check_frame(f, layout.pgn); st != DecodeStatus::kOk) return st;
   const std::uint8_t merit = f.data[6];
   SlopeReading r;
-  // Byte 6 pairs from bit 0: pitch compensation, pitch FoM, roll compensation, roll FoM. The
-  // compensation pairs are vendor-specific and deliberately ignored.
   r.pitch_status =
-      with_merit(range_status(pitch_raw, kSsi2MaxValid, kSsi2Error, 0xFF0000u), (merit >> 2) & 3u);
-  r.roll_status = with_merit(range_status(roll_raw, kSsi2MaxValid, kSsi2Error, 0xFF0000u), (merit >> 6) & 3u);
-  if (usable(r.pitch_status)) r.pitch_rad = (pitch_raw * kSsi2DegPerBit + kSsi2OffsetDeg) * kDegToRad;
-  if (usable(r.roll_status)) r.roll_rad = (roll_raw * kSsi2DegPerBit + kSsi2OffsetDeg) * kDegToRad;
+      decode_field(f.data, layout.pitch_byte, layout.coding, merit, layout.pitch_merit_shift, r.pitch_rad);
+  r.roll_status =
+      decode_field(f.data, layout.roll_byte, layout.coding, merit, layout.roll_merit_shift, r.roll_rad);
+  if (layout.pitch_rate_byte >= 0) {
+    r.pitch_rate_status =
+        decode_field(f.data, static_cast<std::size_t>(layout.pitch_rate_byte), layout.coding, merit,
+                     layout.pitch_rate_merit_shift, r.pitch_rate_rad_s);
+  }
   r.latency_s = decode_latency(f.data[7]);
   r.source = parse_id(f.id).source;
   r.merit_bits = merit;
@@ -245,78 +255,31 @@ DecodeStatus decode_ssi2(const CanFrame& f, SlopeReading& out) noexcept {
   return DecodeStatus::kOk;
 }
 
-CanFrame encode_ssi2(const SlopeReading& r, std::uint8_t source, std::uint8_t priority) noexcept {
-  CanFrame f = make_frame(priority, kPgnSsi2, source);
-  put_u24(f.data, 0,
-          encode_value(r.pitch_rad * kRadToDeg, r.pitch_status, kSsi2DegPerBit, kSsi2OffsetDeg, kSsi2MaxValid,
-                       kSsi2Error, kSsi2NotAvailable));
-  put_u24(f.data, 3,
-          encode_value(r.roll_rad * kRadToDeg, r.roll_status, kSsi2DegPerBit, kSsi2OffsetDeg, kSsi2MaxValid,
-                       kSsi2Error, kSsi2NotAvailable));
-  // Compensation pairs sent as "not available" (we claim nothing about them).
-  f.data[6] = static_cast<std::uint8_t>(kBitsNotAvailable | merit_bits_for(r.pitch_status) << 2 |
-                                        kBitsNotAvailable << 4 | merit_bits_for(r.roll_status) << 6);
-  f.data[7] = encode_latency(r.latency_s);
-  return f;
-}
-
-DecodeStatus decode_ssi(const CanFrame& f, SlopeReading& out) noexcept {
-  if (const DecodeStatus st = check_frame(f, kPgnSsi); st != DecodeStatus::kOk) return st;
-  const std::uint32_t pitch_raw = get_u16(f.data, 0);
-  const std::uint32_t roll_raw = get_u16(f.data, 2);
-  const std::uint32_t rate_raw = get_u16(f.data, 4);
-  const std::uint8_t merit = f.data[6];
-  SlopeReading r;
-  // Byte 6 pairs from bit 0: pitch FoM, roll FoM, pitch-rate FoM, compensation (ignored).
-  r.pitch_status = with_merit(range_status(pitch_raw, kSsiMaxValid, kSsiError, 0xFF00u), merit & 3u);
-  r.roll_status = with_merit(range_status(roll_raw, kSsiMaxValid, kSsiError, 0xFF00u), (merit >> 2) & 3u);
-  r.pitch_rate_status =
-      with_merit(range_status(rate_raw, kSsiMaxValid, kSsiError, 0xFF00u), (merit >> 4) & 3u);
-  if (usable(r.pitch_status)) r.pitch_rad = (pitch_raw * kSsiDegPerBit + kSsiOffsetDeg) * kDegToRad;
-  if (usable(r.roll_status)) r.roll_rad = (roll_raw * kSsiDegPerBit + kSsiOffsetDeg) * kDegToRad;
-  if (usable(r.pitch_rate_status))
-    r.pitch_rate_rad_s = (rate_raw * kSsiDegPerBit + kSsiOffsetDeg) * kDegToRad;
-  r.latency_s = decode_latency(f.data[7]);
-  r.source = parse_id(f.id).source;
-  r.merit_bits = merit;
-  out = r;
-  return DecodeStatus::kOk;
-}
-
-CanFrame encode_ssi(const SlopeReading& r, std::uint8_t source, std::uint8_t priority) noexcept {
-  CanFrame f = make_frame(priority, kPgnSsi, source);
-  put_u16(f.data, 0,
-          encode_value(r.pitch_rad * kRadToDeg, r.pitch_status, kSsiDegPerBit, kSsiOffsetDeg, kSsiMaxValid,
-                       kSsiError, kSsiNotAvailable));
-  put_u16(f.data, 2,
-          encode_value(r.roll_rad * kRadToDeg, r.roll_status, kSsiDegPerBit, kSsiOffsetDeg, kSsiMaxValid,
-                       kSsiError, kSsiNotAvailable));
-  put_u16(f.data, 4,
-          encode_value(r.pitch_rate_rad_s * kRadToDeg, r.pitch_rate_status, kSsiDegPerBit, kSsiOffsetDeg,
-                       kSsiMaxValid, kSsiError, kSsiNotAvailable));
-  f.data[6] = static_cast<std::uint8_t>(merit_bits_for(r.pitch_status) | merit_bits_for(r.roll_status) << 2 |
-                                        merit_bits_for(r.pitch_rate_status) << 4 | kBitsNotAvailable << 6);
+CanFrame encode_slope(const SlopeReading& r, const SlopeFrameLayout& layout, std::uint8_t source,
+                      std::uint8_t priority) noexcept {
+  CanFrame f = make_frame(priority, layout.pgn, source);
+  std::uint8_t merit = 0xFF;  // pairs no value claims: "not available"
+  encode_field(f.data, layout.pitch_byte, layout.coding, r.pitch_rad, r.pitch_status,
+               layout.pitch_merit_shift, merit);
+  encode_field(f.data, layout.roll_byte, layout.coding, r.roll_rad, r.roll_status, layout.roll_merit_shift,
+               merit);
+  if (layout.pitch_rate_byte >= 0) {
+    encode_field(f.data, static_cast<std::size_t>(layout.pitch_rate_byte), layout.coding, r.pitch_rate_rad_s,
+                 r.pitch_rate_status, layout.pitch_rate_merit_shift, merit);
+  }
+  f.data[6] = merit;
   f.data[7] = encode_latency(r.latency_s);
   return f;
 }
 
 DecodeStatus decode_ari(const CanFrame& f, AngularRate& out) noexcept {
   if (const DecodeStatus st = check_frame(f, kPgnAri); st != DecodeStatus::kOk) return st;
-  const std::array<std::uint32_t, 3> raw{get_u16(f.data, 0), get_u16(f.data, 2), get_u16(f.data, 4)};
   const std::uint8_t merit = f.data[6];
   AngularRate r;
-  std::array<SensorStatus, 3> st{};
-  std::array<double, 3> v{};
-  for (std::size_t k = 0; k < 3; ++k) {
-    st[k] = with_merit(range_status(raw[k], kAriMaxValid, kAriError, 0xFF00u), (merit >> (2 * k)) & 3u);
-    if (usable(st[k])) v[k] = (raw[k] * kAriDegSPerBit + kAriOffsetDegS) * kDegToRad;
-  }
-  r.pitch_status = st[0];
-  r.roll_status = st[1];
-  r.yaw_status = st[2];
-  r.pitch_rate_rad_s = v[0];
-  r.roll_rate_rad_s = v[1];
-  r.yaw_rate_rad_s = v[2];
+  // Bytes 0-5 pitch, roll, yaw rate; byte 6 their FoM pairs from bit 0.
+  r.pitch_status = decode_field(f.data, 0, kAriCoding, merit, 0, r.pitch_rate_rad_s);
+  r.roll_status = decode_field(f.data, 2, kAriCoding, merit, 2, r.roll_rate_rad_s);
+  r.yaw_status = decode_field(f.data, 4, kAriCoding, merit, 4, r.yaw_rate_rad_s);
   r.latency_s = decode_latency(f.data[7]);
   r.source = parse_id(f.id).source;
   r.merit_bits = merit;
@@ -326,15 +289,11 @@ DecodeStatus decode_ari(const CanFrame& f, AngularRate& out) noexcept {
 
 CanFrame encode_ari(const AngularRate& r, std::uint8_t source, std::uint8_t priority) noexcept {
   CanFrame f = make_frame(priority, kPgnAri, source);
-  const auto value = [](double rad_s, SensorStatus s) {
-    return encode_value(rad_s * kRadToDeg, s, kAriDegSPerBit, kAriOffsetDegS, kAriMaxValid, kAriError,
-                        kAriNotAvailable);
-  };
-  put_u16(f.data, 0, value(r.pitch_rate_rad_s, r.pitch_status));
-  put_u16(f.data, 2, value(r.roll_rate_rad_s, r.roll_status));
-  put_u16(f.data, 4, value(r.yaw_rate_rad_s, r.yaw_status));
-  f.data[6] = static_cast<std::uint8_t>(merit_bits_for(r.pitch_status) | merit_bits_for(r.roll_status) << 2 |
-                                        merit_bits_for(r.yaw_status) << 4 | kBitsNotAvailable << 6);
+  std::uint8_t merit = 0xFF;  // bits 6-7 reserved, sent as 11
+  encode_field(f.data, 0, kAriCoding, r.pitch_rate_rad_s, r.pitch_status, 0, merit);
+  encode_field(f.data, 2, kAriCoding, r.roll_rate_rad_s, r.roll_status, 2, merit);
+  encode_field(f.data, 4, kAriCoding, r.yaw_rate_rad_s, r.yaw_status, 4, merit);
+  f.data[6] = merit;
   f.data[7] = encode_latency(r.latency_s);
   return f;
 }

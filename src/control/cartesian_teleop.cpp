@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "exc/control/reversal_guard.hpp"
+#include "exc/core/machine_config.hpp"
 
 namespace exc::control {
 namespace {
@@ -22,6 +23,19 @@ double deadbanded(double a, double db) noexcept {
 }
 
 }  // namespace
+
+CartesianTeleopSettings cartesian_teleop_settings_from(const core::MachineConfig& m) noexcept {
+  CartesianTeleopSettings s;
+  s.joints = m.limits.joints;
+  s.position = m.gains.cartesian;
+  return s;
+}
+
+BucketLockSettings bucket_lock_settings_from(const core::MachineConfig& m) noexcept {
+  BucketLockSettings s;
+  s.pid = m.gains.bucket_lock;
+  return s;
+}
 
 const char* validate(const CartesianTeleopSettings& s) noexcept {
   if (!s.max_task_velocity.allFinite() || !(s.max_task_velocity.array() > 0.0).all()) {

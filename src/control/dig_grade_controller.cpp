@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 
+#include "exc/core/machine_config.hpp"
+
 namespace exc::control {
 namespace {
 
@@ -144,6 +146,16 @@ const char* validate(const TaskPlan& p) noexcept {
     return "task plan: early exit pose not finite";
   }
   return nullptr;
+}
+
+TaskControllerSettings task_settings_from(const core::MachineConfig& m) noexcept {
+  TaskControllerSettings s;
+  for (std::size_t j = 0; j < 3; ++j) {
+    const auto i = static_cast<Eigen::Index>(j);
+    s.kp_per_s[i] = m.gains.task[j].kp_per_s;
+    s.ki_per_s2[i] = m.gains.task[j].ki_per_s2;
+  }
+  return s;
 }
 
 const char* validate(const TaskControllerSettings& s) noexcept {

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "exc/control/reversal_guard.hpp"
+#include "exc/core/machine_config.hpp"
 
 namespace exc::control {
 namespace {
@@ -138,6 +139,14 @@ Eigen::Vector3d peak_speed(const JointTrajectory& t) noexcept {
     }
   }
   return peak;
+}
+
+TrajectorySettings trajectory_settings_from(const core::MachineConfig& m) noexcept {
+  TrajectorySettings s;
+  s.position = m.gains.trajectory;
+  s.joints = m.limits.joints;
+  s.max_speed_rad_s = m.limits.max_speed_rad_s;
+  return s;
 }
 
 const char* validate(const TrajectorySettings& s) noexcept {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "exc/core/machine_config.hpp"
+
 namespace exc::control {
 namespace {
 
@@ -134,6 +136,29 @@ const char* validate(const JointVelocitySettings& s) noexcept {
     }
   }
   return nullptr;
+}
+
+JointVelocitySettings velocity_settings_from(const core::MachineConfig& m) noexcept {
+  JointVelocitySettings s;
+  // Eq. (11) feeds back the normalised error (omega_d - omega) / |omega_m(theta)|: the machine
+  // file's velocity gains are in those units (gains.velocity.*: duty per unit normalised velocity).
+  for (std::size_t j = 0; j < 3; ++j) {
+    s.joint[j].pid = m.gains.velocity[j];
+    // The FF-PID's spool-lag compensation models the spool the velocity estimate models; not on
+    // the boom, whose 1.6 Hz ringing the sharper start and brake excite (exc-bench velocity on four
+    // commissioned plants: boom steps 0.036-0.057 rad/s without, 0.050-0.076 with).
+    // Optional machine-file keys (gains.velocity_lead / velocity_edge / velocity_pid, docs/CONFIG.md).
+    const core::GainsConfig::VelocityLead& lead = m.gains.velocity_lead[j];
+    s.joint[j].lead.lag_s = !lead.enabled ? 0.0 : (lead.lag_s > 0.0 ? lead.lag_s : m.velocity_estimate.valve[j].lag_s);
+    s.joint[j].lead.target_s = lead.target_s;
+    s.joint[j].lead.release = lead.release;
+    const core::GainsConfig::VelocityEdge& edge = m.gains.velocity_edge[j];
+    s.joint[j].edge = {edge.gain_per_s, edge.band, edge.max_fraction, edge.settle_s, edge.hysteresis};
+    const core::GainsConfig::VelocityDither& dither = m.gains.velocity_dither[j];
+    s.joint[j].dither = {dither.margin, dither.off_margin, dither.min_on_s};
+    s.joint[j].pid_only = m.gains.velocity_pid[j];
+  }
+  return s;
 }
 
 JointVelocityController::JointVelocityController(const core::JointModels& models,

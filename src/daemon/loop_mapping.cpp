@@ -179,38 +179,13 @@ control::CalibrationSweep to_sweep(const lcm::TaskCommand& t) noexcept {
 
 control::ModeManagerSettings mode_manager_settings(const core::MachineConfig& m) {
   control::ModeManagerSettings s;
+  // Each component maps its own section of the machine file (next to its settings struct).
   s.limits = control::limit_settings_from(m);  // the e-fence's reaction time from the valve timing
-  // Eq. (11) feeds back the normalised error (omega_d - omega) / |omega_m(theta)|: the machine
-  // file's velocity gains are in those units (gains.velocity.*: duty per unit normalised velocity).
-  for (std::size_t j = 0; j < 3; ++j) {
-    s.velocity.joint[j].pid = m.gains.velocity[j];
-    // The FF-PID's spool-lag compensation models the spool the velocity estimate models; not on
-    // the boom, whose 1.6 Hz ringing the sharper start and brake excite (exc-bench velocity on four
-    // commissioned plants: boom steps 0.036-0.057 rad/s without, 0.050-0.076 with).
-    // Optional machine-file keys (gains.velocity_lead / velocity_edge / velocity_pid, docs/CONFIG.md).
-    const core::GainsConfig::VelocityLead& lead = m.gains.velocity_lead[j];
-    s.velocity.joint[j].lead.lag_s =
-        !lead.enabled ? 0.0 : (lead.lag_s > 0.0 ? lead.lag_s : m.velocity_estimate.valve[j].lag_s);
-    s.velocity.joint[j].lead.target_s = lead.target_s;
-    s.velocity.joint[j].lead.release = lead.release;
-    const core::GainsConfig::VelocityEdge& edge = m.gains.velocity_edge[j];
-    s.velocity.joint[j].edge = {edge.gain_per_s, edge.band, edge.max_fraction, edge.settle_s,
-                                edge.hysteresis};
-    const core::GainsConfig::VelocityDither& dither = m.gains.velocity_dither[j];
-    s.velocity.joint[j].dither = {dither.margin, dither.off_margin, dither.min_on_s};
-    s.velocity.joint[j].pid_only = m.gains.velocity_pid[j];
-  }
-  s.trajectory.position = m.gains.trajectory;
-  s.trajectory.joints = m.limits.joints;
-  s.trajectory.max_speed_rad_s = m.limits.max_speed_rad_s;
-  s.cartesian.joints = m.limits.joints;
-  s.cartesian.position = m.gains.cartesian;
-  s.bucket_lock.pid = m.gains.bucket_lock;
-  for (std::size_t j = 0; j < 3; ++j) {
-    const auto i = static_cast<Eigen::Index>(j);
-    s.task.kp_per_s[i] = m.gains.task[j].kp_per_s;
-    s.task.ki_per_s2[i] = m.gains.task[j].ki_per_s2;
-  }
+  s.velocity = control::velocity_settings_from(m);
+  s.trajectory = control::trajectory_settings_from(m);
+  s.cartesian = control::cartesian_teleop_settings_from(m);
+  s.bucket_lock = control::bucket_lock_settings_from(m);
+  s.task = control::task_settings_from(m);
   if (const char* err = control::validate(s)) {
     throw std::invalid_argument(std::string("machine file '") + m.name + "': controller settings: " + err);
   }

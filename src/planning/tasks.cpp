@@ -189,38 +189,65 @@ const char* validate(const GradeRequest& r) noexcept {
   return nullptr;
 }
 
-PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettings& s, int cycle,
-                          const core::JointVector& theta_now, control::TaskPlan& out) noexcept {
-  out = control::TaskPlan{};
-  if (const char* e = validate(r)) return refused(PlanStatus::kInvalidRequest, e);
-  if (cycle < 0 || cycle >= r.cycles) return refused(PlanStatus::kInvalidRequest, "dig: cycle out of range");
-  const core::ArmParameters& arm = planner.arm();
-  const double surface = r.point.y();
-  // Dig geometry (docs/PLANNING.md): the edge enters at the point and runs down a line psi below
-  // the horizontal, psi = penetrate_rake - clearance, so the floor, rising behind the edge at the
-  // rake, stays above the edge's own cut. Cycle k runs down the same line to (k+1) depth (the
-  // earlier cycles' slope is already cut: that stretch meets no soil), then drags at that depth.
+namespace {
+
+// The cut of one dig cycle (docs/PLANNING.md): where the edge enters, reaches depth and ends the drag.
+struct DigLine {
+  double surface = 0.0;     // the excavation point's height [m]
+  double theta_pen = 0.0;   // Theta through the penetration [rad]
+  double theta_drag = 0.0;  // Theta at the drag's end [rad]
+  Eigen::Vector2d a;        // the approach's end, above the entry on the line [m]
+  Eigen::Vector2d b;        // the penetration's end, at the cycle's depth [m]
+  Eigen::Vector2d c;        // the drag's end [m]
+};
+
+// The geometry alone, separate from the search for a dump pose and from the planning of the legs.
+DigLine dig_line(const core::ArmParameters& arm, const DigRequest& r, const DigSettings& s,
+                 int cycle) noexcept {
+  DigLine g;
+  g.surface = r.point.y();
+  // The edge enters at the point and runs down a line psi below the horizontal, psi =
+  // penetrate_rake - clearance, so the floor, rising behind the edge at the rake, stays above the
+  // edge's own cut. Cycle k runs down the same line to (k+1) depth (the earlier cycles' slope is
+  // already cut: that stretch meets no soil), then drags at that depth.
   const double psi = std::clamp(s.penetrate_rake_rad - s.penetrate_clearance_rad, 0.15, 1.4);
-  const double theta_pen = bucket_angle_for_rake(arm, s.penetrate_rake_rad);
-  const double theta_drag = bucket_angle_for_rake(arm, s.drag_rake_rad);
-  const double bottom = surface - (std::isnan(r.dug_m) ? (cycle + 1) * r.depth_m : r.dug_m + r.layer_m);
+  g.theta_pen = bucket_angle_for_rake(arm, s.penetrate_rake_rad);
+  g.theta_drag = bucket_angle_for_rake(arm, s.drag_rake_rad);
+  const double bottom = g.surface - (std::isnan(r.dug_m) ? (cycle + 1) * r.depth_m : r.dug_m + r.layer_m);
   // Cycle k > 0 enters the line where the cycles before it left off (dug below the point), not at
   // the surface: the stretch above was cut already, and above the surface lies the spoil the earlier
   // dumps spread towards the point (family:11's second penetration met it: warp 0.09, 2.3 s against
   // 1.3 s). The approach ends approach_height_m above that entry, on the line, in the open cut.
   const double dug = std::isnan(r.dug_m) ? cycle * r.depth_m : r.dug_m;
-  const Eigen::Vector2d a(r.point.x() - dug / std::tan(psi) + s.approach_height_m / std::tan(psi),
-                          surface - dug + s.approach_height_m);
-  const Eigen::Vector2d b(r.point.x() - (surface - bottom) / std::tan(psi), bottom);
-  const Eigen::Vector2d c(b.x() - s.drag_length_m, b.y());
+  g.a = Eigen::Vector2d(r.point.x() - dug / std::tan(psi) + s.approach_height_m / std::tan(psi),
+                        g.surface - dug + s.approach_height_m);
+  g.b = Eigen::Vector2d(r.point.x() - (g.surface - bottom) / std::tan(psi), bottom);
+  g.c = Eigen::Vector2d(g.b.x() - s.drag_length_m, g.b.y());
+  return g;
+}
+
+// Where the bucket is carried to and curled out.
+struct DumpPose {
+  bool found = false;
+  Eigen::Vector2d over_dump;  // the stick end over the dump point [m]
+  double carry = 0.0;         // Theta carried there [rad]
+  double dump_angle = 0.0;    // Theta curled out to [rad]
+};
+
+// A bounded search over dump points, heights and bucket angles: separate because it only asks the
+// planner's inverse kinematics, and the legs are planned once it has an answer.
+DumpPose find_dump_pose(const Planner& planner, const DigRequest& r, const DigSettings& s, double surface,
+                        const core::JointVector& theta_now) noexcept {
+  const core::ArmParameters& arm = planner.arm();
   // Without a dump point: default_dump_offset_m beyond the point, or (not reachable there) the
   // nearest of +-0.2, +-0.4, +-0.6 of it in reach-scaled steps (smaller and larger machines).
   Eigen::Vector2d dump =
       r.has_dump ? r.dump : Eigen::Vector2d(r.point.x() + s.default_dump_offset_m, surface);
   const double dump_step = 0.4 * s.default_dump_offset_m;
-  Eigen::Vector2d over_dump(dump.x(), dump.y());
-  double dump_angle = s.dump_angle_rad;
-  double carry = s.curl_angle_rad;
+  DumpPose d;
+  d.over_dump = Eigen::Vector2d(dump.x(), dump.y());
+  d.dump_angle = s.dump_angle_rad;
+  d.carry = s.curl_angle_rad;
   const double carry_min = bucket_angle_for_rake(arm, s.carry_rake_max_rad);
   const core::JointLimits& lim = planner.settings().joints;
   // Theta reachable with the stick end at `p`, the bucket joint margin_rad inside both its limits
@@ -231,7 +258,7 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
                core::IkStatus::kOk &&
            th[2] >= lim.lower[2] + s.dump_limit_margin_rad && th[2] <= lim.upper[2] - s.dump_limit_margin_rad;
   };
-  bool found = false;
+  bool& found = d.found;
   for (int shift = 0; shift <= (r.has_dump ? 0 : 6) && !found; ++shift) {
     const int sign = shift % 2 == 1 ? -1 : 1;
     if (!r.has_dump) dump.x() = r.point.x() + s.default_dump_offset_m + sign * ((shift + 1) / 2) * dump_step;
@@ -245,33 +272,53 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
     // point, every pose of the curl-out inside the limits and the fence.
     const double dump_floor = dump.y() + arm.bucket_tip_m + s.dump_height_m;
     for (int k = 0; k <= 40 && !found; ++k) {
-      over_dump = Eigen::Vector2d(dump.x(), std::max(dump_floor, surface + s.lift_clearance_m) + 0.1 * k);
+      d.over_dump = Eigen::Vector2d(dump.x(), std::max(dump_floor, surface + s.lift_clearance_m) + 0.1 * k);
       bool have_carry = false;
       for (int n = 0; !have_carry && s.curl_angle_rad - 0.1 * n >= carry_min - 1e-9; ++n) {
-        carry = s.curl_angle_rad - 0.1 * n;
-        have_carry = bucket_fits(over_dump, carry);
+        d.carry = s.curl_angle_rad - 0.1 * n;
+        have_carry = bucket_fits(d.over_dump, d.carry);
       }
       if (!have_carry) continue;
       bool have_dump = false;
       for (int step = 0; step <= 5 && !have_dump; ++step) {
-        dump_angle = s.dump_angle_rad + 0.1 * step;
-        have_dump = bucket_fits(over_dump, dump_angle);
+        d.dump_angle = s.dump_angle_rad + 0.1 * step;
+        have_dump = bucket_fits(d.over_dump, d.dump_angle);
       }
       if (!have_dump) continue;
       found = true;
       for (int i = 1; i < 8 && found; ++i) {
-        const double tb = carry + (dump_angle - carry) * i / 8.0;
+        const double tb = d.carry + (d.dump_angle - d.carry) * i / 8.0;
         core::JointVector th;
-        found = planner.solve(PathPoint::kStickEnd, BucketMode::kFixed, over_dump, tb, 0.0, theta_now, th) ==
-                    core::IkStatus::kOk &&
+        found = planner.solve(PathPoint::kStickEnd, BucketMode::kFixed, d.over_dump, tb, 0.0, theta_now,
+                              th) == core::IkStatus::kOk &&
                 fence_violation(arm, planner.settings().fence, th) == nullptr;
       }
     }
   }
-  if (!found) {
+  return d;
+}
+
+}  // namespace
+
+PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettings& s, int cycle,
+                          const core::JointVector& theta_now, control::TaskPlan& out) noexcept {
+  out = control::TaskPlan{};
+  if (const char* e = validate(r)) return refused(PlanStatus::kInvalidRequest, e);
+  if (cycle < 0 || cycle >= r.cycles) return refused(PlanStatus::kInvalidRequest, "dig: cycle out of range");
+  const core::ArmParameters& arm = planner.arm();
+  const DigLine g = dig_line(arm, r, s, cycle);
+  const double surface = g.surface;
+  const double theta_pen = g.theta_pen;
+  const double theta_drag = g.theta_drag;
+  const DumpPose dp = find_dump_pose(planner, r, s, surface, theta_now);
+  if (!dp.found) {
     return refused(PlanStatus::kUnreachable, "dig: no height over the dump point lets the bucket curl out");
   }
+  const Eigen::Vector2d& over_dump = dp.over_dump;
+  const double carry = dp.carry;
+  const double dump_angle = dp.dump_angle;
 
+  // The legs, each planned from where the previous one ends.
   core::JointVector theta = theta_now;
   const core::ArmPose now = core::forward_kinematics(arm, theta_now);
   control::JointTrajectory scratch;
@@ -285,30 +332,34 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
     p.bucket_tip_m = arm.bucket_tip_m;
     return p;
   };
+  auto stick_end_path = [&](const Eigen::Vector2d& from, double b0) {
+    CartesianPath p;
+    p.point = PathPoint::kStickEnd;
+    p.bucket = BucketMode::kScheduled;
+    p.start = from;
+    p.bucket_start_rad = b0;
+    p.bucket_tip_m = arm.bucket_tip_m;
+    return p;
+  };
   {  // approach
     CartesianPath p = tip_path(now.bucket_tip_m, now.bucket_angle_rad);
-    (void)p.line_to(a, theta_pen);
+    (void)p.line_to(g.a, theta_pen);
     if (!(last = add_approach(planner, out, p, theta, scratch)).ok()) return last;
   }
   {  // penetrate
-    CartesianPath p = tip_path(a, theta_pen);
-    (void)p.line_to(b, theta_pen);
+    CartesianPath p = tip_path(g.a, theta_pen);
+    (void)p.line_to(g.b, theta_pen);
     if (!(last = add(planner, out, control::TaskPhase::kPenetrate, true, p, theta, scratch)).ok())
       return last;
   }
   {  // drag
-    CartesianPath p = tip_path(b, theta_pen);
-    (void)p.line_to(c, theta_drag);
+    CartesianPath p = tip_path(g.b, theta_pen);
+    (void)p.line_to(g.c, theta_drag);
     if (!(last = add(planner, out, control::TaskPhase::kDrag, true, p, theta, scratch)).ok()) return last;
   }
-  const Eigen::Vector2d se_c = stick_end_for(arm, c, theta_drag);
+  const Eigen::Vector2d se_c = stick_end_for(arm, g.c, theta_drag);
   {  // curl: the stick end stands, the bucket closes the cut
-    CartesianPath p;
-    p.point = PathPoint::kStickEnd;
-    p.bucket = BucketMode::kScheduled;
-    p.start = se_c;
-    p.bucket_start_rad = theta_drag;
-    p.bucket_tip_m = arm.bucket_tip_m;
+    CartesianPath p = stick_end_path(se_c, theta_drag);
     (void)p.rotate_bucket_to(carry);
     if (!(last = add(planner, out, control::TaskPhase::kCurl, false, p, theta, scratch)).ok()) return last;
   }
@@ -317,12 +368,7 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   // (the load stays in), while the arm carries it; the dump then has only the rest to turn.
   const double opened = std::clamp(bucket_angle_for_rake(arm, s.carry_out_rake_rad), dump_angle, carry);
   {  // lift out (the bucket fixed while in the ground) and carry over the dump point
-    CartesianPath p;
-    p.point = PathPoint::kStickEnd;
-    p.bucket = BucketMode::kScheduled;
-    p.start = se_c;
-    p.bucket_start_rad = carry;
-    p.bucket_tip_m = arm.bucket_tip_m;
+    CartesianPath p = stick_end_path(se_c, carry);
     // Straight up to lift_clearance_m above the surface, when the curl has not already taken the
     // stick end higher (it had: the leg went DOWN 0.6 m first, back towards the cut, 2026-12-15).
     const double up = std::min(std::max(se_c.y(), surface + s.lift_clearance_m), over_dump.y());
@@ -333,12 +379,7 @@ PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettin
   out.early_exit_theta = theta;
   out.curl_bucket_angle_rad = carry;
   {  // dump: curl out over the dump point
-    CartesianPath p;
-    p.point = PathPoint::kStickEnd;
-    p.bucket = BucketMode::kScheduled;
-    p.start = over_dump;
-    p.bucket_start_rad = opened;
-    p.bucket_tip_m = arm.bucket_tip_m;
+    CartesianPath p = stick_end_path(over_dump, opened);
     (void)p.rotate_bucket_to(dump_angle);
     out.resume_segment = out.count;
     if (!(last = add(planner, out, control::TaskPhase::kDump, false, p, theta, scratch)).ok()) return last;

@@ -264,6 +264,48 @@ TEST(Ssi, RoundTripsAndReportsRangeAndMerit) {
 }
 
 // ---- angular rate (ARI, PGN 61482) ----------------------------------------------------------
+// ---- the slope codec on a layout ------------------------------------------------------------
+// SSI and SSI2 are one codec on two layouts; a third layout (SSI's coding, fields moved, no pitch
+// rate) shows the codec reads everything from the layout and writes the pairs no value claims as 11.
+TEST(SlopeCodec, ReadsAndWritesWhatTheLayoutSays) {
+  constexpr SlopeFrameLayout kMoved{.pgn = kPgnSsi,
+                                    .coding = kSsiLayout.coding,
+                                    .pitch_byte = 2,
+                                    .roll_byte = 4,
+                                    .pitch_rate_byte = -1,
+                                    .pitch_merit_shift = 4,
+                                    .roll_merit_shift = 0,
+                                    .pitch_rate_merit_shift = 0};
+  SlopeReading in;
+  in.pitch_rad = 10.0 * kDeg;
+  in.roll_rad = -5.0 * kDeg;
+  in.pitch_status = SensorStatus::kDegraded;
+  in.roll_status = SensorStatus::kOk;
+  in.pitch_rate_rad_s = 1.0;  // not in this layout: not sent
+  in.pitch_rate_status = SensorStatus::kOk;
+  in.latency_s = 0.004;
+  const CanFrame f = encode_slope(in, kMoved, 0xE4);
+  // 10 deg = (10 + 64) / 0.002 = 37000 = 0x9088 at bytes 2-3; -5 deg = 29500 = 0x733C at 4-5.
+  EXPECT_EQ(f.data[2], 0x88);
+  EXPECT_EQ(f.data[3], 0x90);
+  EXPECT_EQ(f.data[4], 0x3C);
+  EXPECT_EQ(f.data[5], 0x73);
+  // Pairs from bit 0: roll ok (00), unused (11), pitch degraded (01), unused (11).
+  EXPECT_EQ(f.data[6], 0b11'01'11'00);
+  EXPECT_EQ(f.data[7], 8);  // 4 ms at 0.5 ms/bit
+  SlopeReading out;
+  ASSERT_EQ(decode_slope(f, kMoved, out), DecodeStatus::kOk);
+  EXPECT_NEAR(out.pitch_rad, in.pitch_rad, 0.001 * kDeg);
+  EXPECT_NEAR(out.roll_rad, in.roll_rad, 0.001 * kDeg);
+  EXPECT_EQ(out.pitch_status, SensorStatus::kDegraded);
+  EXPECT_EQ(out.roll_status, SensorStatus::kOk);
+  EXPECT_EQ(out.pitch_rate_status, SensorStatus::kNotAvailable);  // the layout has none
+  EXPECT_EQ(out.pitch_rate_rad_s, 0.0);
+  // The named codecs are this codec on their layouts, byte for byte.
+  EXPECT_EQ(encode_ssi(in, 0xE4).data, encode_slope(in, kSsiLayout, 0xE4).data);
+  EXPECT_EQ(encode_ssi2(in, 0xE4).data, encode_slope(in, kSsi2Layout, 0xE4).data);
+}
+
 TEST(Ari, IdentifierIsPdu2WithThePgnInPs) {
   EXPECT_EQ(kPgnAri, 0xF02Au);
   EXPECT_EQ(ari_id(0xE2), 0x0CF02AE2u);

@@ -10,6 +10,7 @@ exc_add_test(exc_control_test
     mode_manager_test.cpp
     calibration_sweep_test.cpp
     goal_test.cpp
+    settings_from_test.cpp
   LIBS exc_control
   LABELS control)
 

@@ -88,21 +88,97 @@ struct SlopeReading {
          static_cast<std::int64_t>(r.latency_s * 1e9 + 0.5);  // NOLINT(bugprone-incorrect-roundings)
 }
 
-/// SSI2 (PGN 61481): 24-bit LE, 1/32768 deg/bit, offset -250 deg; >= 0xFE0000 error, >= 0xFF0000 n/a.
-/// Value status = its range (reserved 0xFB0000..0xFDFFFF counts as error) folded with its
-/// figure-of-merit pair: 01 -> kDegraded, 10 -> kError, 00 and 11 (sensor does not grade) leave
-/// it. Decoders leave `out` untouched unless they return kOk; they check PGN, not priority or
-/// source (out.source tells which sensor). Encoders send out-of-range or non-finite angles as the
-/// error indicator (never clamped into a plausible angle), kNotAvailable as 0xFF.., compensation
-/// pairs as 11, and latency clamped to 0..125 ms (0xFF when negative or non-finite).
-[[nodiscard]] DecodeStatus decode_ssi2(const CanFrame& f, SlopeReading& out) noexcept;
-[[nodiscard]] CanFrame encode_ssi2(const SlopeReading& r, std::uint8_t source,
-                                   std::uint8_t priority = 3) noexcept;
-/// SSI (PGN 61459): 16-bit LE, 0.002 deg/bit (deg/s for the pitch rate, bytes 4-5), offset -64;
-/// valid raw 0..0xFAFF (-64 .. +64.51 deg); byte 6 pairs from bit 0: pitch, roll, rate FoM.
-[[nodiscard]] DecodeStatus decode_ssi(const CanFrame& f, SlopeReading& out) noexcept;
-[[nodiscard]] CanFrame encode_ssi(const SlopeReading& r, std::uint8_t source,
-                                  std::uint8_t priority = 3) noexcept;
+/// How one J1939 value field is coded: little-endian raw, value = raw * per_bit + offset; valid raw
+/// 0..max_valid, max_valid+1..error_min-1 reserved (counts as error), error_min.. error (sent as
+/// error_min), na_min.. not available (sent as na_raw).
+struct ValueCoding {
+  std::uint8_t bytes = 2;  ///< field width: 2 or 3 bytes
+  double per_bit = 1.0;    ///< [deg/bit] or [(deg/s)/bit]
+  double offset = 0.0;     ///< [deg] or [deg/s]
+  std::uint32_t max_valid = 0;
+  std::uint32_t error_min = 0;
+  std::uint32_t na_min = 0;
+  std::uint32_t na_raw = 0;
+};
+
+/// Where a slope frame puts its values: the one slope codec (decode_slope / encode_slope) reads and
+/// writes SSI and SSI2 from this. Byte 6 carries 2-bit figure-of-merit pairs at the shifts given;
+/// its other pairs (compensation, reserved) are ignored on decode and sent as 11. Byte 7: latency.
+struct SlopeFrameLayout {
+  std::uint32_t pgn = 0;
+  ValueCoding coding;
+  std::uint8_t pitch_byte = 0;         ///< first byte of the pitch field
+  std::uint8_t roll_byte = 0;          ///< first byte of the roll field
+  std::int8_t pitch_rate_byte = -1;    ///< first byte of the pitch-rate field; -1: none
+  std::uint8_t pitch_merit_shift = 0;  ///< bit of byte 6 where the pitch FoM pair starts
+  std::uint8_t roll_merit_shift = 0;
+  std::uint8_t pitch_rate_merit_shift = 0;
+};
+
+/// SSI2 (PGN 61481, SPN 4976/4977): 24-bit LE, 1/32768 deg/bit, offset -250 deg (-250 .. +252 deg
+/// valid); byte 6 pairs from bit 0: pitch compensation, pitch FoM, roll compensation, roll FoM
+/// (compensation pairs are vendor-specific: ignored, sent as 11).
+inline constexpr SlopeFrameLayout kSsi2Layout{.pgn = kPgnSsi2,
+                                              .coding = {.bytes = 3,
+                                                         .per_bit = 1.0 / 32768.0,
+                                                         .offset = -250.0,
+                                                         .max_valid = 0xFAFFFFu,
+                                                         .error_min = 0xFE0000u,
+                                                         .na_min = 0xFF0000u,
+                                                         .na_raw = 0xFFFFFFu},
+                                              .pitch_byte = 0,
+                                              .roll_byte = 3,
+                                              .pitch_rate_byte = -1,
+                                              .pitch_merit_shift = 2,
+                                              .roll_merit_shift = 6,
+                                              .pitch_rate_merit_shift = 0};
+
+/// SSI (PGN 61459, SPN 3318/3319/3322): 16-bit LE, 0.002 deg/bit (deg/s for the pitch rate, bytes
+/// 4-5), offset -64 (-64 .. +64.51 valid); byte 6 pairs from bit 0: pitch, roll, rate FoM, then
+/// compensation (ignored, sent as 11).
+inline constexpr SlopeFrameLayout kSsiLayout{.pgn = kPgnSsi,
+                                             .coding = {.bytes = 2,
+                                                        .per_bit = 0.002,
+                                                        .offset = -64.0,
+                                                        .max_valid = 0xFAFFu,
+                                                        .error_min = 0xFE00u,
+                                                        .na_min = 0xFF00u,
+                                                        .na_raw = 0xFFFFu},
+                                             .pitch_byte = 0,
+                                             .roll_byte = 2,
+                                             .pitch_rate_byte = 4,
+                                             .pitch_merit_shift = 0,
+                                             .roll_merit_shift = 2,
+                                             .pitch_rate_merit_shift = 4};
+
+/// The slope codec. Value status = its range folded with its figure-of-merit pair: 01 ->
+/// kDegraded, 10 -> kError, 00 and 11 (sensor does not grade) leave it. Decoders leave `out`
+/// untouched unless they return kOk; they check PGN, not priority or source (out.source tells
+/// which sensor); a layout without a pitch rate leaves pitch_rate_* at their defaults. Encoders
+/// send out-of-range or non-finite angles as the error indicator (never clamped into a plausible
+/// angle), kNotAvailable as 0xFF.., unused pairs as 11, and latency clamped to 0..125 ms (0xFF
+/// when negative or non-finite).
+[[nodiscard]] DecodeStatus decode_slope(const CanFrame& f, const SlopeFrameLayout& layout,
+                                        SlopeReading& out) noexcept;
+[[nodiscard]] CanFrame encode_slope(const SlopeReading& r, const SlopeFrameLayout& layout,
+                                    std::uint8_t source, std::uint8_t priority = 3) noexcept;
+
+/// SSI2 (PGN 61481): the slope codec on kSsi2Layout.
+[[nodiscard]] inline DecodeStatus decode_ssi2(const CanFrame& f, SlopeReading& out) noexcept {
+  return decode_slope(f, kSsi2Layout, out);
+}
+[[nodiscard]] inline CanFrame encode_ssi2(const SlopeReading& r, std::uint8_t source,
+                                          std::uint8_t priority = 3) noexcept {
+  return encode_slope(r, kSsi2Layout, source, priority);
+}
+/// SSI (PGN 61459): the slope codec on kSsiLayout.
+[[nodiscard]] inline DecodeStatus decode_ssi(const CanFrame& f, SlopeReading& out) noexcept {
+  return decode_slope(f, kSsiLayout, out);
+}
+[[nodiscard]] inline CanFrame encode_ssi(const SlopeReading& r, std::uint8_t source,
+                                         std::uint8_t priority = 3) noexcept {
+  return encode_slope(r, kSsiLayout, source, priority);
+}
 
 /// Angular rate of a gyro-aided inclinometer (ARI, PGN 61482), in the sensor's own axes: pitch
 /// rate about its pitch axis, roll rate about its roll axis, yaw rate about its normal [rad/s].

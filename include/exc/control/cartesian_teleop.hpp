@@ -25,6 +25,10 @@
 #include "exc/core/arm_model.hpp"
 #include "exc/core/pid.hpp"
 
+namespace exc::core {
+struct MachineConfig;
+}
+
 namespace exc::control {
 
 struct CartesianTeleopSettings {
@@ -57,6 +61,10 @@ struct CartesianTeleopSettings {
 };
 
 [[nodiscard]] const char* validate(const CartesianTeleopSettings& s) noexcept;
+
+/// Cartesian teleop's settings from a loaded machine file: gains.cartesian (Eq. 14's position
+/// feedback) and the soft joint limits its slow-down looks at. Start-up only.
+[[nodiscard]] CartesianTeleopSettings cartesian_teleop_settings_from(const core::MachineConfig& m) noexcept;
 
 /// omega = J^T (J J^T + lambda^2 I)^-1 v with the variable damping above (Eq. 3 Jacobian).
 [[nodiscard]] Eigen::Vector3d damped_joint_velocity(const core::ArmParameters& arm,
@@ -110,6 +118,9 @@ struct BucketLockSettings {
   core::PidGains pid{3.0, 0.3, 0.0, -0.8, 0.8, core::AntiWindup::kConditionalIntegration, 0.0};
   bool feedforward = true;  ///< use omega_bar_bo + omega_bar_st (false: position feedback only)
 };
+
+/// The bucket lock's settings from a loaded machine file: gains.bucket_lock (Eq. 15). Start-up only.
+[[nodiscard]] BucketLockSettings bucket_lock_settings_from(const core::MachineConfig& m) noexcept;
 
 class BucketLock {
  public:

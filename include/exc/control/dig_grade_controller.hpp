@@ -44,6 +44,10 @@
 #include "exc/control/joint_trajectory_controller.hpp"
 #include "exc/core/arm_model.hpp"
 
+namespace exc::core {
+struct MachineConfig;
+}
+
 namespace exc::control {
 
 /// Phases of a task (values stable: published in EXC_TASK_STATUS's text and exc-bench traces).
@@ -121,6 +125,10 @@ struct TaskControllerSettings {
 };
 
 [[nodiscard]] const char* validate(const TaskControllerSettings& s) noexcept;
+
+/// The dig/grade controller's settings from a loaded machine file: gains.task (Eq. 13's PI per
+/// joint); the rest keeps its defaults (ModeManager fills the joint limits). Start-up only.
+[[nodiscard]] TaskControllerSettings task_settings_from(const core::MachineConfig& m) noexcept;
 
 class DigGradeController final : public Controller {
  public:

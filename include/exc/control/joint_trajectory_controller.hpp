@@ -30,6 +30,10 @@
 #include "exc/core/arm_model.hpp"
 #include "exc/core/pid.hpp"
 
+namespace exc::core {
+struct MachineConfig;
+}
+
 namespace exc::control {
 
 struct TrajectoryPoint {
@@ -109,6 +113,10 @@ struct TrajectorySettings {
 };
 
 [[nodiscard]] const char* validate(const TrajectorySettings& s) noexcept;
+
+/// The trajectory controller's settings from a loaded machine file: gains.trajectory (Eq. 13's
+/// position PID), the soft joint limits and limits.max_speed_rad_s. Start-up only.
+[[nodiscard]] TrajectorySettings trajectory_settings_from(const core::MachineConfig& m) noexcept;
 
 class JointTrajectoryController final : public Controller {
  public:

@@ -66,6 +66,10 @@
 #include "exc/core/joint_model.hpp"
 #include "exc/core/pid.hpp"
 
+namespace exc::core {
+struct MachineConfig;
+}
+
 namespace exc::control {
 
 enum class VelocityControlMode : std::uint8_t {
@@ -190,6 +194,11 @@ struct JointVelocitySettings {
 
 /// nullptr when s is usable, otherwise a static message naming the bad field.
 [[nodiscard]] const char* validate(const JointVelocitySettings& s) noexcept;
+
+/// The FF-PID stage's settings from a loaded machine file: gains.velocity (the FF-PID's PID, in
+/// duty per unit normalised velocity), velocity_lead (its lag from velocity_estimate.valve unless
+/// the file gives one), velocity_edge, velocity_dither and velocity_pid. Start-up only.
+[[nodiscard]] JointVelocitySettings velocity_settings_from(const core::MachineConfig& m) noexcept;
 
 /// What one update() did, per joint (for logs, tests and exc-bench).
 struct JointVelocityResult {
