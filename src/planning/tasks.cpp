@@ -403,6 +403,60 @@ void adapt_after_cycle(DigRequest& r, const DigSettings& s, int cycle, bool stal
   }
 }
 
+namespace {
+
+// The locked bucket angle when the request leaves it open, and the lower's entry height with it:
+// a bounded search of its own (grid, then golden section), apart from the legs planned on its answer.
+// False when no angle keeps the whole line inside the limits.
+bool choose_grade_bucket(const Planner& planner, const GradeRequest& r, const GradeSettings& s,
+                         double& entry_h, double& tb) noexcept {
+  // The locked bucket angle: the one keeping every joint furthest from its soft limits along the
+  // whole line (a maximin over a nonconvex, nonsmooth function of one variable: a grid finds the
+  // best basin, golden section refines it; bounded work, no allocation).
+  constexpr int kGrid = 36;
+  const double step = (s.bucket_max_rad - s.bucket_min_rad) / kGrid;
+  std::array<double, kGrid + 1> margin{};
+  double best = -std::numeric_limits<double>::infinity();
+  for (int f = 3; f >= 0 && !(best > 0.0); --f) {
+    entry_h = s.clearance_m * f / 3.0;
+    for (int k = 0; k <= kGrid; ++k) {
+      margin[static_cast<std::size_t>(k)] = grade_margin(planner, r, s, s.bucket_min_rad + step * k, entry_h);
+      best = std::max(best, margin[static_cast<std::size_t>(k)]);
+    }
+  }
+  if (!(best > 0.0)) return false;
+  // Near-ties go to the preferred angle (the operator's usual grading attitude).
+  double best_tb = s.preferred_bucket_rad;
+  bool have = false;
+  for (int k = 0; k <= kGrid; ++k) {
+    const double t = s.bucket_min_rad + step * k;
+    if (margin[static_cast<std::size_t>(k)] < best - 0.02) continue;
+    if (!have || std::abs(t - s.preferred_bucket_rad) < std::abs(best_tb - s.preferred_bucket_rad))
+      best_tb = t;
+    have = true;
+  }
+  // Golden section on the margin around the chosen grid point.
+  double lo = std::max(s.bucket_min_rad, best_tb - step);
+  double hi = std::min(s.bucket_max_rad, best_tb + step);
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  for (int it = 0; it < 20; ++it) {
+    const double x1 = hi - g * (hi - lo);
+    const double x2 = lo + g * (hi - lo);
+    if (grade_margin(planner, r, s, x1, entry_h) >= grade_margin(planner, r, s, x2, entry_h)) {
+      hi = x2;
+    } else {
+      lo = x1;
+    }
+  }
+  const double refined = 0.5 * (lo + hi);
+  tb = grade_margin(planner, r, s, refined, entry_h) > grade_margin(planner, r, s, best_tb, entry_h) + 0.02
+           ? refined
+           : best_tb;
+  return true;
+}
+
+}  // namespace
+
 PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettings& s,
                       const core::JointVector& theta_now, control::TaskPlan& out,
                       double& bucket_rad) noexcept {
@@ -416,53 +470,9 @@ PlanResult plan_grade(Planner& planner, const GradeRequest& r, const GradeSettin
   if (std::isfinite(tb)) {
     for (int f = 3; f > 0 && !(grade_margin(planner, r, s, tb, entry_h) > 0.0); --f)
       entry_h = s.clearance_m * (f - 1) / 3.0;
-  } else {
-    // The locked bucket angle: the one keeping every joint furthest from its soft limits along the
-    // whole line (a maximin over a nonconvex, nonsmooth function of one variable: a grid finds the
-    // best basin, golden section refines it; bounded work, no allocation).
-    constexpr int kGrid = 36;
-    const double step = (s.bucket_max_rad - s.bucket_min_rad) / kGrid;
-    std::array<double, kGrid + 1> margin{};
-    double best = -std::numeric_limits<double>::infinity();
-    for (int f = 3; f >= 0 && !(best > 0.0); --f) {
-      entry_h = s.clearance_m * f / 3.0;
-      for (int k = 0; k <= kGrid; ++k) {
-        margin[static_cast<std::size_t>(k)] =
-            grade_margin(planner, r, s, s.bucket_min_rad + step * k, entry_h);
-        best = std::max(best, margin[static_cast<std::size_t>(k)]);
-      }
-    }
-    if (!(best > 0.0)) {
-      return refused(PlanStatus::kUnreachable,
-                     "grade: no bucket angle lets the tip follow the whole design line inside the limits");
-    }
-    // Near-ties go to the preferred angle (the operator's usual grading attitude).
-    double best_tb = s.preferred_bucket_rad;
-    bool have = false;
-    for (int k = 0; k <= kGrid; ++k) {
-      const double t = s.bucket_min_rad + step * k;
-      if (margin[static_cast<std::size_t>(k)] < best - 0.02) continue;
-      if (!have || std::abs(t - s.preferred_bucket_rad) < std::abs(best_tb - s.preferred_bucket_rad))
-        best_tb = t;
-      have = true;
-    }
-    // Golden section on the margin around the chosen grid point.
-    double lo = std::max(s.bucket_min_rad, best_tb - step);
-    double hi = std::min(s.bucket_max_rad, best_tb + step);
-    const double g = 0.5 * (std::sqrt(5.0) - 1.0);
-    for (int it = 0; it < 20; ++it) {
-      const double x1 = hi - g * (hi - lo);
-      const double x2 = lo + g * (hi - lo);
-      if (grade_margin(planner, r, s, x1, entry_h) >= grade_margin(planner, r, s, x2, entry_h)) {
-        hi = x2;
-      } else {
-        lo = x1;
-      }
-    }
-    const double refined = 0.5 * (lo + hi);
-    tb = grade_margin(planner, r, s, refined, entry_h) > grade_margin(planner, r, s, best_tb, entry_h) + 0.02
-             ? refined
-             : best_tb;
+  } else if (!choose_grade_bucket(planner, r, s, entry_h, tb)) {
+    return refused(PlanStatus::kUnreachable,
+                   "grade: no bucket angle lets the tip follow the whole design line inside the limits");
   }
   bucket_rad = tb;
   const Eigen::Vector2d a = r.start;
