@@ -149,7 +149,8 @@ JointVelocitySettings velocity_settings_from(const core::MachineConfig& m) noexc
     // commissioned plants: boom steps 0.036-0.057 rad/s without, 0.050-0.076 with).
     // Optional machine-file keys (gains.velocity_lead / velocity_edge / velocity_pid, docs/CONFIG.md).
     const core::GainsConfig::VelocityLead& lead = m.gains.velocity_lead[j];
-    s.joint[j].lead.lag_s = !lead.enabled ? 0.0 : (lead.lag_s > 0.0 ? lead.lag_s : m.velocity_estimate.valve[j].lag_s);
+    s.joint[j].lead.lag_s =
+        !lead.enabled ? 0.0 : (lead.lag_s > 0.0 ? lead.lag_s : m.velocity_estimate.valve[j].lag_s);
     s.joint[j].lead.target_s = lead.target_s;
     s.joint[j].lead.release = lead.release;
     const core::GainsConfig::VelocityEdge& edge = m.gains.velocity_edge[j];
