@@ -66,6 +66,10 @@
 #include "exc/core/joint_model.hpp"
 #include "exc/core/pid.hpp"
 
+namespace exc::core {
+struct MachineConfig;
+}
+
 namespace exc::control {
 
 enum class VelocityControlMode : std::uint8_t {
@@ -191,6 +195,11 @@ struct JointVelocitySettings {
 /// nullptr when s is usable, otherwise a static message naming the bad field.
 [[nodiscard]] const char* validate(const JointVelocitySettings& s) noexcept;
 
+/// The FF-PID stage's settings from a loaded machine file: gains.velocity (the FF-PID's PID, in
+/// duty per unit normalised velocity), velocity_lead (its lag from velocity_estimate.valve unless
+/// the file gives one), velocity_edge, velocity_dither and velocity_pid. Start-up only.
+[[nodiscard]] JointVelocitySettings velocity_settings_from(const core::MachineConfig& m) noexcept;
+
 /// What one update() did, per joint (for logs, tests and exc-bench).
 struct JointVelocityResult {
   std::array<double, 3> duty{};               ///< p' of Eq. (12) [fraction]
@@ -263,6 +272,26 @@ class JointVelocityController {
   void dither_reset(int j, bool open) noexcept;
   void pulse_models_step(int j, double sent, double dt_s) noexcept;
   void adapt_step(int j, double theta, double omega, double duty, double dt_s) noexcept;
+  /// The duty a joint's feedback stage asks for, and the pulse train when it dithers.
+  struct Demand {
+    double duty = 0.0;
+    double density = 0.0;  // EdgeDither's pulse density, 0 = the continuous duty
+    double p_on = 0.0;
+    double p_off = 0.0;
+  };
+  /// One joint's cycle as the feedback stage sees it.
+  struct JointCycle {
+    double wd;        // demand [rad/s]
+    double th;        // angle [rad]
+    double w;         // estimated speed [rad/s]
+    double wm;        // |omega_m(theta)| in the demand's direction [rad/s]
+    double w_ff;      // what the model must deliver [rad/s]
+    double delta;     // learnt dead-zone edge offset [duty]
+    int sign;         // the demand's sign
+    std::size_t dir;  // 0 positive, 1 negative
+  };
+  Demand ffpid_demand(int j, const JointCycle& c, double dt_s) noexcept;
+  void update_joint(int j, double wd, double th, double w, double dt_s, JointVelocityResult& r) noexcept;
 
   core::JointModels models_;
   JointVelocitySettings settings_;
