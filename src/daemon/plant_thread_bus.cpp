@@ -78,6 +78,8 @@ void PlantThreadBus::run() noexcept {
   while (!stop_.load(std::memory_order_acquire)) {
     const std::int64_t deadline = offset + inner_time_.now_ns() + step_ns_;
     sleep_until_ns(deadline);
+    if (const std::int64_t stall = stall_once_ns_.exchange(0, std::memory_order_acq_rel); stall > 0)
+      sleep_until_ns(monotonic_ns() + stall);
     const std::int64_t now = monotonic_ns();
     const std::int64_t late = now - deadline;
     if (late > step_ns_) late_wakeups_.fetch_add(1, std::memory_order_relaxed);

@@ -47,6 +47,7 @@ class PlantThreadBus final : public can::CanBus {
  public:
   static constexpr std::size_t kRingFrames = 1024;
   static constexpr int kMaxCatchUpSteps = 20;
+  static constexpr std::int64_t kMaxPauseNs = 100'000'000;
 
   /// `inner` must carry its own time (own_time() != nullptr; else std::invalid_argument);
   /// `step_ns` is the plant step the thread paces (> 0). Does not start the thread.
@@ -76,6 +77,10 @@ class PlantThreadBus final : public can::CanBus {
   [[nodiscard]] can::CanBus& inner() noexcept { return *inner_; }
   [[nodiscard]] PlantThreadStats plant_stats() const noexcept;
 
+  /// Tests only: the plant thread stands still for `ns` once, at its next wake-up, as a host that
+  /// deschedules it would make it (any thread may call it).
+  void stall_once(std::int64_t ns) noexcept { stall_once_ns_.store(ns, std::memory_order_release); }
+
  private:
   void run() noexcept;
   void apply_commands() noexcept;
@@ -88,6 +93,7 @@ class PlantThreadBus final : public can::CanBus {
   lcm::SpscQueue<can::CanFrame, kRingFrames> to_loop_;
   std::atomic<std::uint8_t> state_{0};
   std::atomic<bool> stop_{false};
+  std::atomic<std::int64_t> stall_once_ns_{0};
   std::thread thread_;
   // Written by the loop thread (send / receive), read by any.
   std::atomic<std::uint64_t> rx_frames_{0}, tx_frames_{0}, tx_dropped_{0};

@@ -131,5 +131,56 @@ TEST(PacedLoop, AStuckLoopEndsInPlcNeutralWithinTheWatchdogAndLatchesTheDeadline
   }
 }
 
+// The host deschedules the plant thread alone for 30 ms while the arm moves: on the machine that is
+// no event at all (the sensors are hardware of their own); here the simulated machine pauses, and
+// a pause of the world is no sensor dropout. The loop must neither fault nor stop driving.
+TEST(PacedLoop, APlantThreadStalledThirtyMillisecondsIsNoSensorFault) {
+  for (int attempt = 1;; ++attempt) {
+    PacedRig r;
+    r.engage_and_move();
+    ASSERT_TRUE(r.loop.supervision().motion_allowed) << control::to_string(r.loop.supervision().inhibit);
+    const std::int64_t loop_late_before = r.runner.pacer().max_lateness_ns;
+    r.bus.stall_once(30'000'000);
+    r.run_s(0.5);
+    // Proof the stall happened on the plant thread: its latest wake-up about 30 ms late.
+    ASSERT_GE(r.bus.plant_stats().max_lateness_ns, 29'000'000);
+    // An attempt in which the host also stalled the loop, or the plant beyond the injection, is
+    // no verdict on the daemon.
+    const bool host_stalled = loop_late_before > 10'000'000 || r.runner.pacer().max_lateness_ns > 10'000'000 ||
+                              r.bus.plant_stats().max_lateness_ns > 45'000'000;
+    if (host_stalled && attempt < kAttempts) continue;
+    ASSERT_FALSE(host_stalled) << "the host stalled every attempt";
+    EXPECT_EQ(r.loop.counts().faults, 0) << r.sink.last_state.fault_text.data();
+    EXPECT_EQ(r.loop.supervision().fault, control::Fault::kNone) << r.sink.last_state.fault_text.data();
+    EXPECT_TRUE(r.loop.supervision().motion_allowed) << control::to_string(r.loop.supervision().inhibit);
+    EXPECT_FALSE(r.sink.last_state.duty[0] == 0.0);  // still driving the boom
+    EXPECT_EQ(r.plc_state.load(), static_cast<int>(can::PlcState::kEnabled));
+    return;
+  }
+}
+
+// A plant thread that stays stalled is a machine whose sensors went silent, and the stale-sensor
+// rule keeps its bound: latched within the longest pause the loop takes for the world's
+// (PlantThreadBus::kMaxPauseNs) plus the stale limit and a cycle, neutral in that cycle.
+TEST(PacedLoop, APlantThreadStalledForGoodStillFaultsTheSensorsStaleWithinTheirBound) {
+  PacedRig r;
+  r.engage_and_move();
+  ASSERT_TRUE(r.loop.supervision().motion_allowed) << control::to_string(r.loop.supervision().inhibit);
+  r.bus.stall_once(600'000'000);
+  const std::int64_t stall_start = monotonic_ns();
+  std::int64_t latched_at = 0;
+  for (int i = 0; i < 60 && latched_at == 0; ++i) {
+    r.runner.step();
+    if (r.loop.supervision().fault != control::Fault::kNone) latched_at = monotonic_ns();
+  }
+  ASSERT_NE(latched_at, 0) << "no fault while the plant stood still";
+  EXPECT_EQ(r.loop.supervision().fault, control::Fault::kSensorStale) << r.sink.last_state.fault_text.data();
+  EXPECT_EQ(r.sink.last_state.duty[0], 0.0);
+  const double stale_limit_s = r.machine.safety.sensor_stale_periods * r.machine.sensors.sensor[0].period_s;
+  const double bound_s = static_cast<double>(PlantThreadBus::kMaxPauseNs) * 1e-9 + stale_limit_s +
+                         r.machine.plc.command_period_s + 0.005;  // and a scheduler's few ms
+  EXPECT_LT(static_cast<double>(latched_at - stall_start) * 1e-9, bound_s);
+}
+
 }  // namespace
 }  // namespace exc::daemon
