@@ -235,15 +235,19 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
     return 2;
   }
   // A simulator paced in real time runs on a thread of its own behind the bus (the loop meets it
-  // as it meets a machine, in CLOCK_MONOTONIC); in lock-step the runner steps it between cycles.
+  // as it meets a machine, in the simulated machine's time: CLOCK_MONOTONIC that pauses when the
+  // plant's thread is held up); in lock-step the runner steps it between cycles.
   PlantThreadBus* plant_thread = nullptr;
   if (bus->own_time() != nullptr && !o.lockstep) {
     auto threaded = std::make_unique<PlantThreadBus>(std::move(bus), kPlantStepNs);
     plant_thread = threaded.get();
     bus = std::move(threaded);
   }
-  // The time the loop lives in: the bus's own (a lock-step simulator's) or CLOCK_MONOTONIC.
-  can::TimeSource& time = bus->own_time() != nullptr ? *bus->own_time() : can::monotonic_time();
+  // The time the loop lives in: the plant thread's world, the bus's own (a lock-step simulator's)
+  // or CLOCK_MONOTONIC.
+  can::TimeSource& time = plant_thread != nullptr   ? plant_thread->world_time()
+                          : bus->own_time() != nullptr ? *bus->own_time()
+                                                       : can::monotonic_time();
 
   std::unique_ptr<lcm::Transport> transport;
   try {

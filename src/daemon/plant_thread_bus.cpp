@@ -35,7 +35,24 @@ PlantThreadBus::~PlantThreadBus() {
 void PlantThreadBus::start() {
   if (thread_.joinable()) return;
   stop_.store(false);
-  thread_ = std::thread([this] { run(); });
+  // The world's time starts as CLOCK_MONOTONIC now: plant time + base = the world instant.
+  const std::int64_t base = monotonic_ns() - inner_time_.now_ns();
+  world_reached_ns_.store(inner_time_.now_ns() + base, std::memory_order_release);
+  thread_ = std::thread([this, base] { run(base); });
+}
+
+std::int64_t PlantThreadBus::WorldTime::now_ns() const noexcept {
+  // Slips first: the plant stores them after the steps they follow (see world_reached_ns_).
+  const std::int64_t slipped = bus_.slipped_ns_.load(std::memory_order_acquire);
+  const std::int64_t reached = bus_.world_reached_ns_.load(std::memory_order_acquire);
+  std::int64_t w = monotonic_ns() - slipped;  // the world's time while the plant keeps up
+  // Two steps of lateness are the plant thread's ordinary wake-up; beyond them it stands still,
+  // and so does the world, for kMaxPauseNs at most.
+  const std::int64_t lag = w - reached - 2 * bus_.step_ns_;
+  if (lag > 0) w -= std::min(lag, kMaxPauseNs);
+  // A slip taken after a pause moves the estimate back by up to the grace: hold the clock instead.
+  last_ns_ = std::max(last_ns_, w);
+  return last_ns_;
 }
 
 void PlantThreadBus::stop() noexcept {
@@ -57,9 +74,8 @@ void PlantThreadBus::apply_commands() noexcept {
   while (to_plant_.try_pop(f)) (void)inner_->send(f);  // the inner bus counts its own refusals
 }
 
-void PlantThreadBus::hand_over_frames() noexcept {
+void PlantThreadBus::hand_over_frames(std::int64_t arrival) noexcept {
   std::array<can::CanFrame, 64> batch{};
-  const std::int64_t arrival = monotonic_ns();
   for (;;) {
     const std::size_t n = inner_->drain(batch);
     for (std::size_t i = 0; i < n; ++i) {
@@ -71,10 +87,11 @@ void PlantThreadBus::hand_over_frames() noexcept {
   }
 }
 
-void PlantThreadBus::run() noexcept {
+void PlantThreadBus::run(std::int64_t base_ns) noexcept {
   // The plant's time is locked to CLOCK_MONOTONIC: plant time + offset = the wall-clock instant
-  // it stands for. Deadlines are absolute, so a late wake-up does not drift the schedule.
-  std::int64_t offset = monotonic_ns() - inner_time_.now_ns();
+  // it stands for (offset - base_ns = the time slipped so far); plant time + base_ns = the world's.
+  // Deadlines are absolute, so a late wake-up does not drift the schedule.
+  std::int64_t offset = base_ns;
   while (!stop_.load(std::memory_order_acquire)) {
     const std::int64_t deadline = offset + inner_time_.now_ns() + step_ns_;
     sleep_until_ns(deadline);
@@ -89,7 +106,9 @@ void PlantThreadBus::run() noexcept {
     while (inner_time_.now_ns() + offset + step_ns_ <= now && taken < kMaxCatchUpSteps) {
       apply_commands();
       inner_time_.advance(step_ns_);
-      hand_over_frames();
+      const std::int64_t world = inner_time_.now_ns() + base_ns;
+      hand_over_frames(world);
+      world_reached_ns_.store(world, std::memory_order_release);
       ++taken;
     }
     steps_.fetch_add(taken, std::memory_order_relaxed);
@@ -98,7 +117,7 @@ void PlantThreadBus::run() noexcept {
       // Too far behind to catch up without racing: the plant's time gives the rest up.
       offset += behind;
       slips_.fetch_add(1, std::memory_order_relaxed);
-      slipped_ns_.fetch_add(behind, std::memory_order_relaxed);
+      slipped_ns_.fetch_add(behind, std::memory_order_release);
     }
     const can::BusStats s = inner_->stats();
     inner_tx_errors_.store(s.tx_errors, std::memory_order_relaxed);

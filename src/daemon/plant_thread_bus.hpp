@@ -1,16 +1,31 @@
 // PlantThreadBus: a bus that carries its own time (the simulator: SimBus) run in real time on a
 // thread of its own, so that the control loop meets the plant as it meets a machine: through the
-// bus alone, in CLOCK_MONOTONIC (own_time() is nullptr), never paying for a plant step.
+// bus alone, never paying for a plant step.
 //
 //   the plant thread   sleeps to absolute 1-step deadlines (CLOCK_MONOTONIC), hands the loop's
 //                      queued command frames to the inner bus at the plant's current instant,
 //                      steps it (advance(step)), and pushes every frame it delivered into the
-//                      receive ring stamped with the CLOCK_MONOTONIC time of that hand-off (the
-//                      frame's arrival at the daemon, as a kernel stamps a SocketCAN frame). A
-//                      thread more than kMaxCatchUpSteps behind lets the plant's time slip
-//                      (counted in plant_stats()) rather than racing it to catch up.
+//                      receive ring stamped with the world time of that step (below), as a kernel
+//                      stamps a SocketCAN frame on arrival. A thread more than kMaxCatchUpSteps
+//                      behind lets the plant's time slip (counted in plant_stats()) rather than
+//                      racing it to catch up.
 //   the loop thread    send() pushes into the transmit ring; receive() / drain() pop from the
-//                      receive ring; state() and stats() read atomics.
+//                      receive ring; state() and stats() read atomics; world_time() is its clock.
+//
+// The world's time. On the machine the sensors and the PLC are hardware of their own: a host that
+// deschedules the daemon delays nothing they do, and the loop lives in CLOCK_MONOTONIC. Here the
+// whole machine (sensors, PLC, valves, soil) is this one thread: a host that deschedules it pauses
+// the machine. Judged in CLOCK_MONOTONIC such a pause looked to the loop like every sensor
+// dropping out at once (a 30 ms stall latched "inclinometer stale" on a healthy host). So the loop
+// lives in the world's time (world_time()): CLOCK_MONOTONIC less the time the plant has given up
+// (slips) and less the plant thread's current lateness beyond two steps, up to kMaxPauseNs. While
+// the plant keeps up it is CLOCK_MONOTONIC shifted by the slips; while the plant stands still it
+// stands still (nothing ages: the sensors' frames, the PLC's watchdog and the teleop timeout all
+// pause with the machine), for kMaxPauseNs at most: a plant that stays stuck longer is a machine
+// whose sensors went silent, and the stale-sensor rule then latches as on the machine. A stalled
+// loop thread (the plant keeping time) is judged as before: its command gap grows in the world's
+// time exactly as the plant's PLC sees it.
+//
 // The hand-off is two wait-free single-producer / single-consumer rings (exc::lcm::SpscQueue) and
 // a few atomics: neither side ever waits for the other, locks or allocates. A full ring drops the
 // newest frame and counts it (tx_dropped / rx_dropped), as a full socket would.
@@ -20,7 +35,7 @@
 //
 // Threading: construct, set up the inner bus (truth callback, faults, pose), then start(); from
 // then on only the plant thread touches the inner bus until stop() returns. send(), receive(),
-// drain(), stats() and state() are for one (loop) thread; plant_stats() for any.
+// drain(), stats(), state() and world_time() are for one (loop) thread; plant_stats() for any.
 #pragma once
 
 #include <atomic>
@@ -47,6 +62,8 @@ class PlantThreadBus final : public can::CanBus {
  public:
   static constexpr std::size_t kRingFrames = 1024;
   static constexpr int kMaxCatchUpSteps = 20;
+  /// The longest pause of the plant thread the world's time takes as the machine's own [ns]
+  /// (docs/SAFETY.md): beyond it, time runs on and the sensors age.
   static constexpr std::int64_t kMaxPauseNs = 100'000'000;
 
   /// `inner` must carry its own time (own_time() != nullptr; else std::invalid_argument);
@@ -73,6 +90,10 @@ class PlantThreadBus final : public can::CanBus {
     return static_cast<can::BusState>(state_.load(std::memory_order_acquire));
   }
 
+  /// The loop's clock (see the file comment): stamps of the frames receive() and drain() give are
+  /// in it. Non-decreasing; advance() does nothing. For the loop thread.
+  [[nodiscard]] can::TimeSource& world_time() noexcept { return world_; }
+
   /// The bus inside (set-up before start() and inspection after stop() only).
   [[nodiscard]] can::CanBus& inner() noexcept { return *inner_; }
   [[nodiscard]] PlantThreadStats plant_stats() const noexcept;
@@ -82,9 +103,20 @@ class PlantThreadBus final : public can::CanBus {
   void stall_once(std::int64_t ns) noexcept { stall_once_ns_.store(ns, std::memory_order_release); }
 
  private:
-  void run() noexcept;
+  class WorldTime final : public can::TimeSource {
+   public:
+    explicit WorldTime(const PlantThreadBus& bus) noexcept : bus_(bus) {}
+    [[nodiscard]] std::int64_t now_ns() const noexcept override;
+    void advance(std::int64_t) noexcept override {}
+
+   private:
+    const PlantThreadBus& bus_;
+    mutable std::int64_t last_ns_ = 0;  // the loop thread's: the clock never goes back
+  };
+
+  void run(std::int64_t base_ns) noexcept;
   void apply_commands() noexcept;
-  void hand_over_frames() noexcept;
+  void hand_over_frames(std::int64_t arrival_ns) noexcept;
 
   std::unique_ptr<can::CanBus> inner_;
   can::TimeSource& inner_time_;
@@ -100,6 +132,10 @@ class PlantThreadBus final : public can::CanBus {
   // Written by the plant thread, read by any.
   std::atomic<std::uint64_t> rx_dropped_{0}, inner_tx_errors_{0}, inner_rx_dropped_{0}, error_frames_{0};
   std::atomic<std::int64_t> steps_{0}, late_wakeups_{0}, slips_{0}, slipped_ns_{0}, max_lateness_ns_{0};
+  // The world time of the plant's latest step [ns] (plant thread, read by world_time()); slipped_ns_
+  // is stored after it, so a reader that sees a slip sees the steps before it.
+  std::atomic<std::int64_t> world_reached_ns_{0};
+  WorldTime world_{*this};
 };
 
 }  // namespace exc::daemon

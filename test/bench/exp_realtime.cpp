@@ -85,7 +85,7 @@ Result run_realtime(const Options& o) {
   // As excavatord: the loop thread FIFO (this thread), the plant one below it.
   const core::RealtimeResult rt = core::configure_realtime(core::RealtimePolicy::kTry, kLoopPriority);
   const bool plant_fifo = rt.fifo && bus.set_realtime_priority(kLoopPriority - 1);
-  daemon::LoopRunner runner(loop, daemon::control_period_ns(machine), can::monotonic_time(),
+  daemon::LoopRunner runner(loop, daemon::control_period_ns(machine), bus.world_time(),
                             daemon::Pacing::kRealTime);
 
   const double period_s = runner.period_s();

@@ -27,7 +27,7 @@ struct PacedRig {
       : machine(core::load_machine_config(testing::kDefaultMachineFile)),
         bus(make_sim(seed, plc_state, tripped_at_ns), 1'000'000),
         loop(machine, bus, commands, sink),
-        runner(loop, control_period_ns(machine), can::monotonic_time(), Pacing::kRealTime) {
+        runner(loop, control_period_ns(machine), bus.world_time(), Pacing::kRealTime) {
     bus.start();
     runner.start();
   }

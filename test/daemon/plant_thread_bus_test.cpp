@@ -1,5 +1,6 @@
 // The simulator on a thread of its own behind the bus (PlantThreadBus): frames cross the two
-// wait-free rings both ways, stamped on CLOCK_MONOTONIC at the hand-off, in real time; the PLC
+// wait-free rings both ways, stamped in the world's time at the hand-off, in real time; the world's
+// time pauses with the plant thread (for PlantThreadBus::kMaxPauseNs at most); the PLC
 // emulator on the plant thread hears the loop's command frames (it enables) and its watchdog trips
 // when they stop. Also built with ThreadSanitizer (exc_daemon_plant_thread_tsan_test): the bus,
 // the pacer and this file instrumented, so a race in the hand-off fails the run.
@@ -51,7 +52,7 @@ TEST(PlantThreadBus, FramesCrossBothWaysInRealTimeAndThePlcWatchdogTripsWhenComm
       core::load_machine_config(EXC_SOURCE_DIR "/config/machines/ze205e.yaml");
   PlcWitness w;
   std::unique_ptr<PlantThreadBus> bus = make_bus(w);
-  EXPECT_EQ(bus->own_time(), nullptr);  // the loop lives in CLOCK_MONOTONIC, as on the machine
+  EXPECT_EQ(bus->own_time(), nullptr);  // the loop lives in real time (world_time()), not the plant's
   PlcLink plc(machine.plc);
   const std::int64_t t0 = monotonic_ns();
   bus->start();
@@ -66,7 +67,8 @@ TEST(PlantThreadBus, FramesCrossBothWaysInRealTimeAndThePlcWatchdogTripsWhenComm
     const std::size_t n = bus->drain(rx);
     const std::int64_t now = monotonic_ns();
     for (std::size_t i = 0; i < n; ++i) {
-      // Stamped at the hand-off: after the start, never ahead of the drain, in order.
+      // Stamped at the hand-off in the world's time (never ahead of CLOCK_MONOTONIC): after the
+      // start, never ahead of the drain, in order.
       if (rx[i].timestamp_ns < last_stamp || rx[i].timestamp_ns > now) stamps_ok = false;
       last_stamp = rx[i].timestamp_ns;
     }
@@ -103,6 +105,55 @@ TEST(PlantThreadBus, StopHandsTheLastCommandsToThePlant) {
   bus->stop();  // at once: the frame may still be in the ring
   auto& sim = dynamic_cast<sim::SimBus&>(bus->inner());
   EXPECT_EQ(sim.plc().state(), can::PlcState::kEnabled);
+}
+
+// The loop's clock pauses while the plant thread is held up (the simulated machine pauses with it)
+// and runs on with CLOCK_MONOTONIC once it is back; a plant held up for good pauses it no longer
+// than kMaxPauseNs. Bounds leave a loaded host a few milliseconds.
+TEST(PlantThreadBus, TheWorldsTimePausesWithThePlantThreadForItsLongestPauseAtMost) {
+  PlcWitness w;
+  std::unique_ptr<PlantThreadBus> bus = make_bus(w);
+  can::TimeSource& world = bus->world_time();
+  bus->start();
+  sleep_until_ns(monotonic_ns() + 20'000'000);
+  auto gap = [&](std::int64_t w0, std::int64_t m0) {  // how far the world fell behind since (w0, m0)
+    return static_cast<double>((monotonic_ns() - m0) - (world.now_ns() - w0)) * 1e-9;
+  };
+  // Keeping up: the world runs with CLOCK_MONOTONIC.
+  std::int64_t w0 = world.now_ns(), m0 = monotonic_ns();
+  sleep_until_ns(m0 + 20'000'000);
+  EXPECT_LT(gap(w0, m0), 0.004);
+  // A 40 ms stall: 30 ms into it the world has stood still for all but the first step and the
+  // two steps' grace.
+  w0 = world.now_ns();
+  m0 = monotonic_ns();
+  bus->stall_once(40'000'000);
+  sleep_until_ns(m0 + 30'000'000);
+  const double paused = gap(w0, m0);
+  EXPECT_GT(paused, 0.020);
+  EXPECT_LT(paused, 0.031);
+  // Back (the plant catches up kMaxCatchUpSteps and gives the rest up): the world runs with
+  // CLOCK_MONOTONIC again, never having gone back.
+  sleep_until_ns(m0 + 80'000'000);
+  std::int64_t w1 = world.now_ns(), m1 = monotonic_ns();
+  EXPECT_GE(w1, w0);
+  sleep_until_ns(m1 + 20'000'000);
+  EXPECT_LT(gap(w1, m1), 0.004);
+  // Held up for 400 ms: the world pauses for kMaxPauseNs, then runs on.
+  w1 = world.now_ns();
+  m1 = monotonic_ns();
+  bus->stall_once(400'000'000);
+  sleep_until_ns(m1 + 300'000'000);
+  const double held = gap(w1, m1);
+  EXPECT_GT(held, 0.090);
+  EXPECT_LT(held, static_cast<double>(PlantThreadBus::kMaxPauseNs) * 1e-9 + 0.003);
+  // The frames the plant delivers are never ahead of the loop's clock.
+  sleep_until_ns(m1 + 500'000'000);
+  std::array<can::CanFrame, 128> rx{};
+  const std::size_t n = bus->drain(rx);
+  const std::int64_t now = world.now_ns();
+  for (std::size_t i = 0; i < n; ++i) EXPECT_LE(rx[i].timestamp_ns, now);
+  bus->stop();
 }
 
 }  // namespace
