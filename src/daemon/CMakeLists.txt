@@ -31,7 +31,8 @@ target_link_libraries(exc_daemon
 # exc_daemon that want the simulator's API (tests, exc-bench) link exc_sim themselves.
 if(EXC_WITH_SIM)
   target_link_libraries(exc_daemon PRIVATE exc_sim)
-  set_source_files_properties(bus_backends.cpp PROPERTIES COMPILE_DEFINITIONS EXC_WITH_SIM=1)
+  # options.cpp: the build's defaults (options.hpp, BuildDefaults): the simulator, or the machine's bus.
+  set_source_files_properties(bus_backends.cpp options.cpp PROPERTIES COMPILE_DEFINITIONS EXC_WITH_SIM=1)
 endif()
 
 add_executable(excavatord main.cpp)

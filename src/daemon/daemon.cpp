@@ -245,7 +245,7 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   }
   // The time the loop lives in: the plant thread's world, the bus's own (a lock-step simulator's)
   // or CLOCK_MONOTONIC.
-  can::TimeSource& time = plant_thread != nullptr   ? plant_thread->world_time()
+  can::TimeSource& time = plant_thread != nullptr      ? plant_thread->world_time()
                           : bus->own_time() != nullptr ? *bus->own_time()
                                                        : can::monotonic_time();
 

@@ -87,6 +87,10 @@ const char* policy_name(RealtimePolicy p) {
   return "try";
 }
 
+std::string installed_machine_file() {
+  return std::string(EXC_INSTALL_SYSCONFDIR) + "/excavatord/machine.yaml";
+}
+
 /// One pass over argv into `o`: flags that are given overwrite what `o` holds.
 cli::Parsed parse_into(int argc, const char* const* argv, Options& o) {
   std::string realtime = policy_name(o.realtime);
@@ -100,9 +104,24 @@ cli::Parsed parse_into(int argc, const char* const* argv, Options& o) {
 
 }  // namespace
 
-std::string default_machine_file() {
-  std::string installed = std::string(EXC_INSTALL_SYSCONFDIR) + "/excavatord/machine.yaml";
+BuildDefaults build_defaults(bool with_simulator) {
+  if (with_simulator) return {"sim", true};
+  return {"socketcan:can0", false};
+}
+
+const BuildDefaults& build_defaults() {
+#ifdef EXC_WITH_SIM
+  static const BuildDefaults d = build_defaults(true);
+#else
+  static const BuildDefaults d = build_defaults(false);
+#endif
+  return d;
+}
+
+std::string default_machine_file(const BuildDefaults& d) {
+  std::string installed = installed_machine_file();
   if (std::filesystem::exists(installed)) return installed;
+  if (!d.source_machine) return "";
   return std::string(EXC_SOURCE_DIR) + "/config/machines/ze205e.yaml";
 }
 
@@ -135,6 +154,12 @@ Options parse_options(int argc, const char* const* argv) {
   if (const std::string why = lcm::lcm_url_problem(o.lcm_url); !why.empty())
     throw std::runtime_error(first.config_file + ": lcm: LCM URL " + why + ", got '" + o.lcm_url + "'");
   if (o.machine_file.empty()) o.machine_file = default_machine_file();
+  if (o.machine_file.empty()) {
+    throw std::runtime_error("--machine: no machine file given and none installed at " +
+                             installed_machine_file() +
+                             " (this build has no simulator, so no built-in file: install the machine's "
+                             "commissioned file there, or pass --machine FILE)");
+  }
   if (o.lockstep && o.bus.rfind("sim", 0) != 0)
     throw std::runtime_error("--lockstep: needs the sim bus (--bus sim[:PLANT])");
   return o;

@@ -10,10 +10,23 @@
 
 namespace exc::daemon {
 
+/// What a build starts on when no flag or config file says: a build with the simulator (the dev
+/// build, -DEXC_WITH_SIM=ON) the embedded simulated excavator and the source tree's ze205e machine
+/// file; the cab PC's build (-DEXC_WITH_SIM=OFF) the machine's own bus, socketcan:can0 (as the
+/// shipped /etc/excavatord/excavatord.yaml), and only the installed machine file: on the machine a
+/// nominal file of another excavator is never a fallback, so a missing one refuses the start.
+struct BuildDefaults {
+  std::string bus;              ///< "sim" or "socketcan:can0"
+  bool source_machine = false;  ///< fall back to the source tree's machine file
+};
+[[nodiscard]] BuildDefaults build_defaults(bool with_simulator);
+/// This build's (EXC_WITH_SIM as configured).
+[[nodiscard]] const BuildDefaults& build_defaults();
+
 struct Options {
-  std::string config_file;   ///< daemon config file ("" = none)
-  std::string machine_file;  ///< machine file (config/machines/*.yaml)
-  std::string bus = "sim";   ///< socketcan:IF | cannelloni:H:P[:L] | sim[:PLANT] | replay:FILE
+  std::string config_file;                 ///< daemon config file ("" = none)
+  std::string machine_file;                ///< machine file (config/machines/*.yaml)
+  std::string bus = build_defaults().bus;  ///< socketcan:IF | cannelloni:H:P[:L] | sim[:PLANT] | replay:FILE
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   std::string key_file;     ///< MAC key; without one every command is refused
   bool lockstep = false;    ///< sim bus only: advance simulated time instead of sleeping
@@ -37,7 +50,8 @@ Options parse_options(int argc, const char* const* argv);
 /// The text of --help: every flag with its built-in default.
 std::string usage();
 
-/// Machine file to use when none is given: the installed default, else the source tree's.
-std::string default_machine_file();
+/// Machine file to use when none is given: the installed one, else (a build with the simulator
+/// only) the source tree's; "" when there is none.
+std::string default_machine_file(const BuildDefaults& d = build_defaults());
 
 }  // namespace exc::daemon

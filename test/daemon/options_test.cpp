@@ -33,10 +33,24 @@ std::string error_of(std::vector<const char*> args) {
 }
 
 TEST(Options, DefaultsAreTheEmbeddedSimulator) {
+  if (!build_defaults().source_machine) GTEST_SKIP() << "the cab PC's build: no simulator";
   const Options o = parse({});
   EXPECT_EQ(o.bus, "sim");
   EXPECT_FALSE(o.lockstep);
   EXPECT_NE(o.machine_file.find("ze205e.yaml"), std::string::npos);
+}
+
+// The cab PC's build (no simulator) starts on the machine's bus, and without an installed machine
+// file it has none: never the nominal file of the source tree. (packaging.cab_pc_deb runs that
+// build's excavatord itself.)
+TEST(Options, TheCabBuildDefaultsToTheMachinesBusAndHasNoMachineFileOfItsOwn) {
+  EXPECT_EQ(build_defaults(false).bus, "socketcan:can0");
+  EXPECT_FALSE(build_defaults(false).source_machine);
+  EXPECT_EQ(build_defaults(true).bus, "sim");
+  // This test host has no installed machine file (the prefix's etc/excavatord/machine.yaml).
+  EXPECT_EQ(default_machine_file(build_defaults(false)), "");
+  EXPECT_NE(default_machine_file(build_defaults(true)).find("config/machines/ze205e.yaml"),
+            std::string::npos);
 }
 
 TEST(Options, FlagsInBothSpellings) {

@@ -146,7 +146,8 @@ TEST(PacedLoop, APlantThreadStalledThirtyMillisecondsIsNoSensorFault) {
     ASSERT_GE(r.bus.plant_stats().max_lateness_ns, 29'000'000);
     // An attempt in which the host also stalled the loop, or the plant beyond the injection, is
     // no verdict on the daemon.
-    const bool host_stalled = loop_late_before > 10'000'000 || r.runner.pacer().max_lateness_ns > 10'000'000 ||
+    const bool host_stalled = loop_late_before > 10'000'000 ||
+                              r.runner.pacer().max_lateness_ns > 10'000'000 ||
                               r.bus.plant_stats().max_lateness_ns > 45'000'000;
     if (host_stalled && attempt < kAttempts) continue;
     ASSERT_FALSE(host_stalled) << "the host stalled every attempt";

@@ -61,9 +61,21 @@ for bin in "$dir/src/daemon/excavatord" "$root/usr/bin/excavatord"; do
   if ldd "$bin" | grep "not found" >/dev/null; then ldd "$bin"; fail "$bin has unresolved libraries"; fi
 done
 
+# The cab PC build starts on the machine's bus (socketcan:can0), and refuses to start without a
+# machine file rather than fall back to the source tree's nominal one.
+"$dir/src/daemon/excavatord" --help | grep -F "(default: socketcan:can0)" >/dev/null ||
+  fail "the cab build's --help does not show socketcan:can0 as the default bus"
+set +e
+msg=$("$dir/src/daemon/excavatord" --lcm memq:// --duration 0.1 2>&1)
+rc=$?
+set -e
+echo "excavatord without --machine: exit $rc: $msg"
+[ "$rc" -eq 2 ] || fail "excavatord without a machine file exited $rc, expected 2"
+echo "$msg" | grep "no machine file given and none installed" >/dev/null ||
+  fail "excavatord without a machine file did not say so"
 # `--bus sim` on the cab PC build: exit 2 and say why.
 set +e
-msg=$("$dir/src/daemon/excavatord" --bus sim --lcm memq:// --duration 0.1 2>&1)
+msg=$("$dir/src/daemon/excavatord" --bus sim --machine "$src/config/machines/ze205e.yaml" --lcm memq:// --duration 0.1 2>&1)
 rc=$?
 set -e
 echo "excavatord --bus sim: exit $rc: $msg"

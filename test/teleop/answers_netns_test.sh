@@ -38,9 +38,9 @@ mkdir -m 700 "$tmp/keys"
 "$teleop" keygen "$tmp/keys/op.key" > /dev/null
 "$teleop" keygen "$tmp/keys/op2.key" > /dev/null
 "$teleop" keygen "$tmp/wrong.key" > /dev/null
-# As the rectangle test: sensor and cycle timing rules widened for a shared CI host.
+# As the rectangle test: sensor and PLC-status timing rules widened for a shared CI host.
 sed -e 's/^\(  sensor_stale_periods:\) 2.5/\1 15/' \
-    -e 's/^\(  consecutive_overruns_fault:\) 2 /\1 20 /' -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' \
+    -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' \
     "$src/config/machines/ze205e.yaml" > "$tmp/machine.yaml"
 "$build/src/daemon/excavatord" --bus sim --lcm "$url" --key "$tmp/keys" --machine "$tmp/machine.yaml" \
   --realtime=ignore --duration 30 --status-interval 1 > "$tmp/daemon.log" 2>&1 &

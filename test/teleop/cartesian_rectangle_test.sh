@@ -35,10 +35,10 @@ fail() {
   exit 1
 }
 teleop=$build/src/teleop/exc-teleop
-# As daemon.multiprocess_cannelloni_udpm: the machine file's sensor and cycle timing rules widened
-# for a shared CI host (each rule stays active). The teleop timeout is the shipped one.
+# As daemon.multiprocess_cannelloni_udpm: the machine file's sensor and PLC-status timing rules
+# widened for a shared CI host (each rule stays active). The teleop timeout is the shipped one.
 sed -e 's/^\(  sensor_stale_periods:\) 2.5/\1 15/' \
-    -e 's/^\(  consecutive_overruns_fault:\) 2 /\1 20 /' -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' \
+    -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' \
     "$src/config/machines/ze205e.yaml" > "$tmp/machine.yaml"
 timeout_s=$(sed -n 's/^  teleop_timeout_s: \([0-9.]*\).*/\1/p' "$tmp/machine.yaml")
 [ -n "$timeout_s" ] || fail "no teleop_timeout_s in the machine file"

@@ -31,10 +31,10 @@ fail() {
   exit 1
 }
 teleop=$build/src/teleop/exc-teleop
-# The sensor and cycle timing rules widened for a shared CI host, as the rectangle test; the teleop
-# timeout is the shipped one.
+# The sensor and PLC-status timing rules widened for a shared CI host, as the rectangle test; the
+# teleop timeout is the shipped one.
 sed -e 's/^\(  sensor_stale_periods:\) 2.5/\1 15/' \
-    -e 's/^\(  consecutive_overruns_fault:\) 2 /\1 20 /' -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' \
+    -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' \
     "$src/config/machines/ze205e.yaml" > "$tmp/machine.yaml"
 "$teleop" keygen "$tmp/key" > /dev/null
 op=(--lcm "$url" --key "$tmp/key" --client-id op)
