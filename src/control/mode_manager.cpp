@@ -224,45 +224,39 @@ void ModeManager::neutral(ModeManagerOutput& out, const char* reason) noexcept {
   out.reason = reason;
 }
 
-ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
-  ModeManagerOutput out;
-  const ControlInput& c = in.control;
-  // The lock switch does not apply where the task owns the bucket: a sweep's bucket runs are open
-  // loop at constant duty, and a dig or grade plans its bucket (the curl, the grade's own locked
-  // rake); overriding the plan would leave the cut to the operator's switch.
-  const auto kind_index = static_cast<std::size_t>(in.kind);
-  const bool lock_wanted =
-      in.bucket_lock && kind_index < kControllers.size() && kControllers[kind_index].bucket_lock;
-  const bool lock_rising = lock_wanted && !lock_request_prev_;
-  lock_request_prev_ = lock_wanted;
+// Step 1 of update(): every reason not to drive (each neutral with its reason), the switch of the
+// active controller, its demand and the check of its declared chain. False: neutral, `out` says why.
+bool ModeManager::run_active_controller(const ModeManagerInput& in, bool lock_wanted, ModeManagerOutput& out,
+                                        ControlOutput& co) noexcept {
   if (config_error_ != nullptr) {
     neutral(out, config_error_);
     out.status = ControllerStatus::kRefused;
-    return out;
+    return false;
   }
   if (!in.motion_allowed || in.kind == ControllerKind::kNone) {
     neutral(out, "neutral");
-    return out;
+    return false;
   }
+  const ControlInput& c = in.control;
   const core::EstimatedState* est = c.estimate;
   if (est == nullptr || !est->valid || !est->theta.allFinite() || !est->omega.allFinite() ||
       !(c.dt_s > 0.0) || !std::isfinite(c.dt_s)) {
     neutral(out, "no valid estimate or period");
     out.status = ControllerStatus::kRefused;
-    return out;
+    return false;
   }
   Controller* ctl = controller(in.kind);
   if (ctl == nullptr) {
     neutral(out, "no controller for this kind");
     out.status = ControllerStatus::kRefused;
-    return out;
+    return false;
   }
   if (in.kind != active_) {
     switch_to(in.kind, est, c.time_ns);
     if (active_ != in.kind) {
       neutral(out, "controller not configured");
       out.status = ControllerStatus::kRefused;
-      return out;
+      return false;
     }
     out.switched = true;
   }
@@ -270,7 +264,7 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
   // lock on still tracks boom and stick and ends on their goal).
   ControlInput ci = c;
   ci.command.bucket_locked = lock_wanted;
-  ControlOutput co = ctl->update(ci);
+  co = ctl->update(ci);
   // The chain is the controller's declaration: a duty from a controller that declared only the
   // velocity stage would bypass the stage it said it feeds.
   if (ctl->output_chain() == ControlChain::kVelocityStage) {
@@ -278,12 +272,18 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
       if (k != DemandKind::kVelocity) {
         neutral(out, "a duty from a controller whose chain is the velocity stage");
         out.status = ControllerStatus::kRefused;
-        return out;
+        return false;
       }
     }
   }
-  const core::JointVector& theta = est->theta;
+  return true;
+}
 
+// Step 2: the velocity each joint is asked for, with the bucket lock's overlay (Eq. 15), which
+// turns the bucket's demand into a velocity (co.kind[2]).
+Eigen::Vector3d ModeManager::velocity_demand(ControlOutput& co, const core::EstimatedState& est,
+                                             bool lock_wanted, bool lock_rising, double dt_s) noexcept {
+  const core::JointVector& theta = est.theta;
   // Bucket lock overlay, Eq. (15). A rising edge (or the first allowed cycle with the switch on)
   // locks at the current bucket angle.
   if (!lock_wanted) {
@@ -304,17 +304,22 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
     // by a duty (open-loop joint teleop) has no velocity demand: its estimated velocity is the
     // motion the bucket must counter (Eq. (9) at that duty is only as good as the joint model, and
     // a nominal one can be off by a factor of four).
-    const double w_bo = co.kind[0] == DemandKind::kDuty ? est->omega[0] : co.omega[0];
-    const double w_st = co.kind[1] == DemandKind::kDuty ? est->omega[1] : co.omega[1];
+    const double w_bo = co.kind[0] == DemandKind::kDuty ? est.omega[0] : co.omega[0];
+    const double w_st = co.kind[1] == DemandKind::kDuty ? est.omega[1] : co.omega[1];
     co.kind[2] = DemandKind::kVelocity;
-    omega[2] = bucket_lock_.update(theta, w_bo, w_st, c.dt_s);
+    omega[2] = bucket_lock_.update(theta, w_bo, w_st, dt_s);
   }
-  out.omega_unlimited = omega;
+  return omega;
+}
 
+// Step 3: the joint, velocity and workspace limits, once, on whichever controller's demand, with
+// the soft-limit stop held while the demand still points into the limit.
+LimitResult ModeManager::limit_demand(const core::JointVector& theta, const Eigen::Vector3d& omega,
+                                      const Eigen::Vector3d& omega_est) noexcept {
   // Limits, once, on the velocity demand of whichever controller is active.
   // The e-fence judges the approach by the estimated velocity too: the demand is not what a joint
   // with an imperfect model obtains, and the valves carry the arm on after the demand drops.
-  LimitResult lim = limit_joint_velocity(arm_, s_.limits, theta, omega, est->omega);
+  LimitResult lim = limit_joint_velocity(arm_, s_.limits, theta, omega, omega_est);
   // A joint the soft limit has stopped towards it stays stopped while its demand still points that
   // way: the next approach starts when the operator (or task) lets go or turns away. Without this a
   // joint whose model is off at small duties rings back from the stop, is let in again at the speed
@@ -337,9 +342,15 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
       }
     }
   }
-  out.limits = lim.active;
-  out.omega_demand = lim.omega;
+  return lim;
+}
 
+// Step 4: the velocity stage (JointVelocityController) on the joints whose demand is a velocity,
+// taken over bumplessly from a duty.
+void ModeManager::run_velocity_stage(const ControlOutput& co, const LimitResult& lim,
+                                     const core::EstimatedState& est, double dt_s,
+                                     ModeManagerOutput& out) noexcept {
+  const core::JointVector& theta = est.theta;
   Eigen::Vector3d stage_demand = Eigen::Vector3d::Zero();
   for (int j = 0; j < 3; ++j) {
     const auto k = static_cast<std::size_t>(j);
@@ -354,8 +365,13 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
   // The boom's play inverse serves the slow level passes (grade, lines); in Cartesian teleop it
   // costs tip accuracy (JointVelocityController::set_play_inverse).
   velocity_.set_play_inverse(active_ != ControllerKind::kCartesianTeleop);
-  out.velocity = velocity_.update(stage_demand, theta, est->omega, c.dt_s);
+  out.velocity = velocity_.update(stage_demand, theta, est.omega, dt_s);
+}
 
+// Step 5: the PWM duty per joint: the velocity stage's, or the controller's own duty slowed (never
+// reversed) by the limits.
+void ModeManager::write_duties(const ControlOutput& co, const LimitResult& lim, const Eigen::Vector3d& omega,
+                               ModeManagerOutput& out) noexcept {
   for (int j = 0; j < 3; ++j) {
     const auto k = static_cast<std::size_t>(j);
     double duty = 0.0;
@@ -375,6 +391,32 @@ ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
     prev_duty_[k] = out.duty[k];
     prev_kind_[k] = co.kind[k];
   }
+}
+
+// The output chain in five steps, each a function of its own above so that this one reads as the
+// chain: the active controller's demand, the bucket lock's overlay, the limits, the velocity stage,
+// the duties.
+ModeManagerOutput ModeManager::update(const ModeManagerInput& in) noexcept {
+  ModeManagerOutput out;
+  const ControlInput& c = in.control;
+  // The lock switch does not apply where the task owns the bucket: a sweep's bucket runs are open
+  // loop at constant duty, and a dig or grade plans its bucket (the curl, the grade's own locked
+  // rake); overriding the plan would leave the cut to the operator's switch.
+  const auto kind_index = static_cast<std::size_t>(in.kind);
+  const bool lock_wanted =
+      in.bucket_lock && kind_index < kControllers.size() && kControllers[kind_index].bucket_lock;
+  const bool lock_rising = lock_wanted && !lock_request_prev_;
+  lock_request_prev_ = lock_wanted;
+  ControlOutput co;
+  if (!run_active_controller(in, lock_wanted, out, co)) return out;
+  const core::EstimatedState& est = *c.estimate;
+  const Eigen::Vector3d omega = velocity_demand(co, est, lock_wanted, lock_rising, c.dt_s);
+  out.omega_unlimited = omega;
+  const LimitResult lim = limit_demand(est.theta, omega, est.omega);
+  out.limits = lim.active;
+  out.omega_demand = lim.omega;
+  run_velocity_stage(co, lim, est, c.dt_s, out);
+  write_duties(co, lim, omega, out);
   out.active = active_;
   out.status = co.status;
   out.reason = co.reason;

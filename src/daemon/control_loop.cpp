@@ -284,7 +284,47 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   drain_bus();
   frames_at_cycle_ = frontend_.counts().frames;
 
-  // 2. Estimate. A joint counts as moving while its duty is beyond the valve's dead zone.
+  // 2. Estimate.
+  const core::EstimatedState& est = estimate_arm(now_ns);
+
+  // 3. Commands.
+  read_commands(now_ns);
+  if (have_teleop_) {
+    bool centred = true;
+    for (double a : teleop_.axes) {
+      if (!(std::abs(a) <= kCentredAxis)) centred = false;
+    }
+    tasks_.preempt_by_teleop(teleop_.deadman, centred);
+  }
+
+  // 4. Supervise.
+  const control::SupervisorInputs in = supervisor_inputs(now_ns, pacer);
+  const control::SupervisorOutput& sup = supervisor_.update(est, in);
+  if (sup.fault != control::Fault::kNone && sup.fault != last_fault_) ++counts_.faults;
+  last_fault_ = sup.fault;
+  tasks_.note_enable(sup);
+  // The status carries `enabled`: a change of it is news even when the task's is not.
+  if (published_enabled_ != sup.engaged) status_changed_ = true;
+
+  // 5. Control. Neutral unless the supervisor allows motion in a mode this loop can drive.
+  control(control_est_, sup, now_ns);
+  send_verdicts();  // every task command read this cycle is answered, now its fate is known
+
+  // 6. Encode and send.
+  send_command(sup, now_ns, cycle_start, in.command_gap_ns);
+  ++counts_.cycles;
+  if (duty_[0] != 0.0 || duty_[1] != 0.0 || duty_[2] != 0.0) ++counts_.cycles_moving;
+
+  // 7. Hand the state over; the publisher thread does the encoding and the I/O.
+  publish_cycle(now_ns, pacer, cycle_start);
+  const std::int64_t spent = monotonic_ns() - cycle_start;
+  if (spent > counts_.max_cycle_ns) counts_.max_cycle_ns = spent;
+  rt_.compute.add(spent);
+}
+
+// Step 2 of a cycle on its own: two estimators and the choice of which one control reads.
+const core::EstimatedState& ControlLoop::estimate_arm(std::int64_t now_ns) noexcept {
+  // A joint counts as moving while its duty is beyond the valve's dead zone.
   std::array<bool, 3> moving{};
   for (std::size_t j = 0; j < 3; ++j) {
     const core::JointModel& m = machine_.joint_model[j];
@@ -308,18 +348,13 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
     control_est_.omega = kf.omega;
     control_est_.pose = core::forward_kinematics(machine_.arm, kf.theta);
   }
+  return est;
+}
 
-  // 3. Commands.
-  read_commands(now_ns);
-  if (have_teleop_) {
-    bool centred = true;
-    for (double a : teleop_.axes) {
-      if (!(std::abs(a) <= kCentredAxis)) centred = false;
-    }
-    tasks_.preempt_by_teleop(teleop_.deadman, centred);
-  }
-
-  // 4. Supervise.
+// Step 4's inputs on their own: the translation of PLC frames, teleop and task commands and the
+// bus's health into the supervisor's plain structs (exc_control knows no CAN or LCM).
+control::SupervisorInputs ControlLoop::supervisor_inputs(std::int64_t now_ns,
+                                                         const PacerStats& pacer) noexcept {
   control::SupervisorInputs in;
   in.now_ns = now_ns;
   if (plc_.have_status()) {
@@ -351,23 +386,18 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   // neutral then whatever it hears.
   in.command_gap_ns = have_sent_ ? now_ns - last_send_ns_ + pacer.stall_ns : 0;
   in.control_epoch = control_epoch_;
-  const control::SupervisorOutput& sup = supervisor_.update(est, in);
-  if (sup.fault != control::Fault::kNone && sup.fault != last_fault_) ++counts_.faults;
-  last_fault_ = sup.fault;
-  tasks_.note_enable(sup);
-  // The status carries `enabled`: a change of it is news even when the task's is not.
-  if (published_enabled_ != sup.engaged) status_changed_ = true;
+  return in;
+}
 
-  // 5. Control. Neutral unless the supervisor allows motion in a mode this loop can drive.
-  control(control_est_, sup, now_ns);
-  send_verdicts();  // every task command read this cycle is answered, now its fate is known
-
-  // 6. Encode and send. A refused frame is counted; the PLC watchdog neutralises if it persists.
+// Step 6 on its own: the frame, its send time and ages, and the health the service watchdog reads.
+// A refused frame is counted; the PLC watchdog neutralises if it persists.
+void ControlLoop::send_command(const control::SupervisorOutput& sup, std::int64_t now_ns,
+                               std::int64_t cycle_start_ns, std::int64_t command_gap_ns) noexcept {
   const can::CanFrame cmd = plc_.command_frame(duty_, sup.request_plc_enable);
   kalman_.command(duty_, now_ns);  // the process model's input: the duty as it leaves
   // The loop's clock is the bus's (sample stamps are in it); within the cycle it stands still, so
   // the compute so far is added: the frame leaves that much after now_ns.
-  const std::int64_t send_ns = now_ns + (monotonic_ns() - cycle_start);
+  const std::int64_t send_ns = now_ns + (monotonic_ns() - cycle_start_ns);
   note_sensor_age(send_ns);
   if (newest_sensor_arrival_ns_ > 0) rt_.arrival_to_command.add(send_ns - newest_sensor_arrival_ns_);
   last_send_ns_ = send_ns;
@@ -381,14 +411,14 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   // The watchdog's health check: on time and still on the bus. A latched fault is not
   // unhealthy: the daemon is doing its job holding the valves neutral, and a restart would not
   // help; a daemon that cannot reach the bus is, and systemd restarts it.
-  healthy_ = static_cast<double>(in.command_gap_ns) * 1e-9 <= machine_.plc.watchdog_s &&
+  healthy_ = static_cast<double>(command_gap_ns) * 1e-9 <= machine_.plc.watchdog_s &&
              bus_.state() != can::BusState::kBusOff && tx_failure_streak_ < kTxFailuresFault;
+}
 
-  ++counts_.cycles;
-  if (duty_[0] != 0.0 || duty_[1] != 0.0 || duty_[2] != 0.0) ++counts_.cycles_moving;
-
-  // 7. Hand the state over; the publisher thread does the encoding and the I/O.
-  fill_snapshot(now_ns, pacer, cycle_start);
+// Step 7 on its own: the state snapshot every cycle, and at most one task status.
+void ControlLoop::publish_cycle(std::int64_t now_ns, const PacerStats& pacer,
+                                std::int64_t cycle_start_ns) noexcept {
+  fill_snapshot(now_ns, pacer, cycle_start_ns);
   sink_.publish_state(snapshot_);
   // One task status per cycle (the publisher keeps only the newest): a command refused while
   // another task ran goes out first, the running task's status (still dirty) follows next cycle.
@@ -404,9 +434,6 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
     status_changed_ = false;
     published_enabled_ = w.enabled;
   }
-  const std::int64_t spent = monotonic_ns() - cycle_start;
-  if (spent > counts_.max_cycle_ns) counts_.max_cycle_ns = spent;
-  rt_.compute.add(spent);
 }
 
 void ControlLoop::command_joint_velocity(const Eigen::Vector3d& omega_rad_s) noexcept {

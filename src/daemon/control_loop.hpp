@@ -205,6 +205,12 @@ class ControlLoop {
 
  private:
   void drain_bus() noexcept;
+  // The steps of cycle() (control_loop.cpp says why each stands alone).
+  const core::EstimatedState& estimate_arm(std::int64_t now_ns) noexcept;
+  control::SupervisorInputs supervisor_inputs(std::int64_t now_ns, const PacerStats& pacer) noexcept;
+  void send_command(const control::SupervisorOutput& sup, std::int64_t now_ns, std::int64_t cycle_start_ns,
+                    std::int64_t command_gap_ns) noexcept;
+  void publish_cycle(std::int64_t now_ns, const PacerStats& pacer, std::int64_t cycle_start_ns) noexcept;
   void note_sensor_age(std::int64_t send_ns) noexcept;
   void read_commands(std::int64_t now_ns) noexcept;
   /// The gate's control epoch of a command just read; a newer one drops the held teleop sample.

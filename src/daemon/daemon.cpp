@@ -192,6 +192,137 @@ class Console {
   std::thread thread_;
 };
 
+// Start-up steps of run_daemon, each its own function so that run_daemon reads as the service's
+// life: refuse what cannot run (exit 2 with the reason), run the loop, stop neutral, summarise.
+
+// The command keys: a file is one shared key, a directory one <client_id>.key per operator station
+// (auth.hpp); no file, a random key nobody else knows (every command fails authentication).
+std::optional<lcm::KeyRing> command_keys(const Options& o, std::ostream& err) {
+  if (o.key_file.empty()) {
+    std::array<std::uint8_t, lcm::kKeyBytes> random{};
+    randombytes_buf(random.data(), random.size());
+    err << "excavatord: no --key given: every command will be refused (monitor only)\n";
+    return lcm::KeyRing::shared(lcm::Key(random));
+  }
+  std::string why;
+  std::optional<lcm::KeyRing> k = lcm::load_keys(o.key_file, why);
+  if (!k) err << "excavatord: key file refused: " << why << "\n";
+  return k;
+}
+
+// The bus and the time the loop lives in. A simulator paced in real time runs on a thread of its
+// own behind the bus (the loop meets it as it meets a machine, in the simulated machine's time:
+// CLOCK_MONOTONIC that pauses when the plant's thread is held up); in lock-step the runner steps it
+// between cycles.
+struct OpenedBus {
+  std::unique_ptr<can::CanBus> bus;
+  PlantThreadBus* plant_thread = nullptr;  // inside `bus` when the plant has a thread
+  can::TimeSource* time = nullptr;
+};
+
+std::optional<OpenedBus> open_daemon_bus(const Options& o, const core::MachineConfig& machine,
+                                         std::ostream& err) {
+  OpenedBus b;
+  try {
+    register_bus_backends();
+    const auto ids = ControlLoop::rx_ids(machine);
+    b.bus = can::open_bus(o.bus, ids, can::BusOptions{.seed = o.seed});
+  } catch (const std::exception& e) {
+    err << "excavatord: bus '" << o.bus << "': " << e.what() << "\n";
+    return std::nullopt;
+  }
+  if (b.bus->own_time() != nullptr && !o.lockstep) {
+    auto threaded = std::make_unique<PlantThreadBus>(std::move(b.bus), kPlantStepNs);
+    b.plant_thread = threaded.get();
+    b.bus = std::move(threaded);
+  }
+  // The plant thread's world, the bus's own (a lock-step simulator's) or CLOCK_MONOTONIC.
+  b.time = b.plant_thread != nullptr      ? &b.plant_thread->world_time()
+           : b.bus->own_time() != nullptr ? b.bus->own_time()
+                                          : &can::monotonic_time();
+  return b;
+}
+
+// What the service's run measured, for the summary.
+struct RunTally {
+  double wall_s = 0.0;
+  double tip_path_m = 0.0;
+};
+
+// The loop until SIGTERM / SIGINT / --duration: a cycle, the service manager's watchdog, the
+// tip's path, the rest of the period.
+RunTally run_cycles(const Options& o, ControlLoop& loop, LoopRunner& runner, SystemdNotifier& notifier) {
+  const std::int64_t max_cycles = o.duration_s > 0 ? runner.cycles_in(o.duration_s) : -1;
+  const auto wall_start = std::chrono::steady_clock::now();
+  RunTally t;
+  Eigen::Vector2d last_tip = Eigen::Vector2d::Zero();
+  bool have_tip = false;
+  while (!g_stop_requested.load(std::memory_order_relaxed) &&
+         (max_cycles < 0 || runner.cycles() < max_cycles)) {
+    runner.cycle();
+    if (runner.cycles() == 1) notifier.ready();
+    notifier.cycle(monotonic_ns(), loop.healthy());
+    const core::EstimatedState& e = loop.estimate();
+    if (e.valid) {
+      if (have_tip) t.tip_path_m += (e.pose.bucket_tip_m - last_tip).norm();
+      last_tip = e.pose.bucket_tip_m;
+      have_tip = true;
+    }
+    runner.finish_period();
+  }
+  t.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return t;
+}
+
+// Shutdown: neutral with the enable bit clear, a few times over, one period apart (each frame
+// advances the alive counter), so one refused frame cannot leave the last duty standing until the
+// PLC watchdog.
+void send_shutdown_neutral(ControlLoop& loop, LoopRunner& runner, std::ostream& err) {
+  int neutral_sent = 0;
+  for (int i = 0; i < 3; ++i) {
+    if (loop.send_neutral()) ++neutral_sent;
+    if (i < 2) runner.finish_period();
+  }
+  if (neutral_sent == 0) err << "excavatord: warning: no neutral frame reached the bus at shutdown\n";
+}
+
+// The summary lines the service prints when it stops.
+void print_summary(std::ostream& out, const ControlLoop& loop, const LoopRunner& runner,
+                   const lcm::CommandReceiver& receiver, const PlantThreadBus* plant_thread,
+                   const RunTally& t) {
+  const LoopCounts& c = loop.counts();
+  const PacerStats& p = runner.pacer();
+  const lcm::ReceiverCounts rc = receiver.counts();
+  const control::SupervisorOutput& sup = loop.supervision();
+  char last_fault[64];
+  control::describe_fault(sup.fault, sup.fault_joint, sup.fault_value, sup.fault_limit, last_fault,
+                          sizeof last_fault);
+  out << "summary: " << c.cycles << " cycles (" << static_cast<double>(c.cycles) * runner.period_s()
+      << " s of control, " << t.wall_s << " s wall), moving in " << c.cycles_moving << ", late cycles "
+      << p.late_cycles << ", max lateness " << static_cast<double>(p.max_lateness_ns) * 1e-6
+      << " ms, max cycle " << static_cast<double>(c.max_cycle_ns) * 1e-6 << " ms\n"
+      << "summary: " << realtime_line(loop.realtime()) << "\n"
+      << "summary: frames rx " << c.frames_rx << " (unknown " << c.frames_unknown << "), tx failures "
+      << c.tx_failures << ", faults latched " << c.faults << ", last: " << last_fault << "\n"
+      << "summary: sensors: " << sensors_summary(loop.estimate()) << "\n"
+      << "summary: teleop samples used " << c.teleop_accepted << ", tasks " << c.tasks_accepted
+      << " (rejected " << c.tasks_rejected << "), commands dropped " << rc.gate.dropped_abnormal()
+      << ", not in control " << rc.gate.of(lcm::DropReason::kNotController) << ", lost "
+      << rc.gate.lost_teleop << ", answers " << rc.replies_sent << ", tip path " << t.tip_path_m << " m\n";
+  if (plant_thread != nullptr) {
+    const PlantThreadStats ps = plant_thread->plant_stats();
+    out << "summary: plant thread: " << ps.steps << " steps, late wake-ups " << ps.late_wakeups
+        << ", max lateness " << static_cast<double>(ps.max_lateness_ns) * 1e-6 << " ms, slipped "
+        << static_cast<double>(ps.slipped_ns) * 1e-6 << " ms in " << ps.slips << "\n";
+  }
+  const PlanStats& plans = loop.tasks().plan_stats();
+  out << "summary: plans " << plans.plans << " (on the planning worker), planning time max "
+      << static_cast<double>(plans.max_ns) * 1e-6 << " ms, mean "
+      << (plans.plans > 0 ? static_cast<double>(plans.sum_ns) * 1e-6 / static_cast<double>(plans.plans) : 0.0)
+      << " ms\n";
+  out << std::flush;
+}
+
 }  // namespace
 
 int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
@@ -202,52 +333,16 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
     err << "excavatord: machine file refused: " << e.what() << "\n";
     return 2;
   }
-
   if (!lcm::sodium_ready()) {
     err << "excavatord: libsodium failed to initialise\n";
     return 2;
   }
-  lcm::KeyRing keys;
-  if (!o.key_file.empty()) {
-    // A file: one shared key; a directory: one <client_id>.key per operator station (auth.hpp).
-    std::string why;
-    std::optional<lcm::KeyRing> k = lcm::load_keys(o.key_file, why);
-    if (!k) {
-      err << "excavatord: key file refused: " << why << "\n";
-      return 2;
-    }
-    keys = std::move(*k);
-  } else {
-    // No key: a random one nobody else knows, so every command fails authentication.
-    std::array<std::uint8_t, lcm::kKeyBytes> random{};
-    randombytes_buf(random.data(), random.size());
-    keys = lcm::KeyRing::shared(lcm::Key(random));
-    err << "excavatord: no --key given: every command will be refused (monitor only)\n";
-  }
-
-  std::unique_ptr<can::CanBus> bus;
-  try {
-    register_bus_backends();
-    const auto ids = ControlLoop::rx_ids(machine);
-    bus = can::open_bus(o.bus, ids, can::BusOptions{.seed = o.seed});
-  } catch (const std::exception& e) {
-    err << "excavatord: bus '" << o.bus << "': " << e.what() << "\n";
-    return 2;
-  }
-  // A simulator paced in real time runs on a thread of its own behind the bus (the loop meets it
-  // as it meets a machine, in the simulated machine's time: CLOCK_MONOTONIC that pauses when the
-  // plant's thread is held up); in lock-step the runner steps it between cycles.
-  PlantThreadBus* plant_thread = nullptr;
-  if (bus->own_time() != nullptr && !o.lockstep) {
-    auto threaded = std::make_unique<PlantThreadBus>(std::move(bus), kPlantStepNs);
-    plant_thread = threaded.get();
-    bus = std::move(threaded);
-  }
-  // The time the loop lives in: the plant thread's world, the bus's own (a lock-step simulator's)
-  // or CLOCK_MONOTONIC.
-  can::TimeSource& time = plant_thread != nullptr      ? plant_thread->world_time()
-                          : bus->own_time() != nullptr ? *bus->own_time()
-                                                       : can::monotonic_time();
+  std::optional<lcm::KeyRing> keys = command_keys(o, err);
+  if (!keys) return 2;
+  std::optional<OpenedBus> opened = open_daemon_bus(o, machine, err);
+  if (!opened) return 2;
+  can::CanBus& bus = *opened->bus;
+  PlantThreadBus* const plant_thread = opened->plant_thread;
 
   std::unique_ptr<lcm::Transport> transport;
   try {
@@ -260,13 +355,13 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   lcm::ReceiverConfig receiver_config;
   receiver_config.gate.max_age_ns = static_cast<std::int64_t>(machine.safety.teleop_timeout_s * 1e9);
   receiver_config.key_path = o.key_file;  // re-read every 2 s: removing a station's key revokes it
-  lcm::CommandReceiver receiver(*transport, std::move(keys), receiver_config);
+  lcm::CommandReceiver receiver(*transport, std::move(*keys), receiver_config);
   lcm::StatePublisher publisher(*transport);
   LcmIo io(receiver, publisher);
 
   std::optional<ControlLoop> loop;
   try {
-    loop.emplace(machine, *bus, io, io);
+    loop.emplace(machine, bus, io, io);
   } catch (const std::exception& e) {
     err << "excavatord: " << e.what() << "\n";
     return 2;
@@ -282,7 +377,7 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   // (On the simulator itself: its truth hook then runs on the plant thread, which is stopped
   // before this publisher goes.)
   const std::unique_ptr<SimTruthPublisher> sim_truth =
-      publish_sim_truth(plant_thread != nullptr ? plant_thread->inner() : *bus, *transport);
+      publish_sim_truth(plant_thread != nullptr ? plant_thread->inner() : bus, *transport);
   receiver.start();
   publisher.start();
   Console console(io, out, o.status_interval_s);
@@ -311,73 +406,16 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   SystemdNotifier notifier;
   // One cycle per PLC command frame: the runner owns the machine file's period (10 ms = 100 Hz as
   // shipped) and hands it to the loop and the bus's time.
-  LoopRunner runner(*loop, control_period_ns(machine), time,
+  LoopRunner runner(*loop, control_period_ns(machine), *opened->time,
                     o.lockstep ? Pacing::kLockstep : Pacing::kRealTime);
-  const std::int64_t max_cycles = o.duration_s > 0 ? runner.cycles_in(o.duration_s) : -1;
-  const auto wall_start = std::chrono::steady_clock::now();
-  double tip_path_m = 0.0;
-  Eigen::Vector2d last_tip = Eigen::Vector2d::Zero();
-  bool have_tip = false;
-  while (!g_stop_requested.load(std::memory_order_relaxed) &&
-         (max_cycles < 0 || runner.cycles() < max_cycles)) {
-    runner.cycle();
-    if (runner.cycles() == 1) notifier.ready();
-    notifier.cycle(monotonic_ns(), loop->healthy());
-    const core::EstimatedState& e = loop->estimate();
-    if (e.valid) {
-      if (have_tip) tip_path_m += (e.pose.bucket_tip_m - last_tip).norm();
-      last_tip = e.pose.bucket_tip_m;
-      have_tip = true;
-    }
-    runner.finish_period();
-  }
-  // Shutdown: neutral with the enable bit clear, a few times over, one period apart (each frame
-  // advances the alive counter), so one refused frame cannot leave the last duty standing until
-  // the PLC watchdog.
-  int neutral_sent = 0;
-  for (int i = 0; i < 3; ++i) {
-    if (loop->send_neutral()) ++neutral_sent;
-    if (i < 2) runner.finish_period();
-  }
-  if (neutral_sent == 0) err << "excavatord: warning: no neutral frame reached the bus at shutdown\n";
+  const RunTally tally = run_cycles(o, *loop, runner, notifier);
+  send_shutdown_neutral(*loop, runner, err);
   if (plant_thread != nullptr) plant_thread->stop();  // the neutral frames reach the plant first
   notifier.stopping();
   console.stop();
   receiver.stop();
   publisher.stop();
-
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  const LoopCounts& c = loop->counts();
-  const PacerStats& p = runner.pacer();
-  const lcm::ReceiverCounts rc = receiver.counts();
-  const control::SupervisorOutput& sup = loop->supervision();
-  char last_fault[64];
-  control::describe_fault(sup.fault, sup.fault_joint, sup.fault_value, sup.fault_limit, last_fault,
-                          sizeof last_fault);
-  out << "summary: " << c.cycles << " cycles (" << static_cast<double>(c.cycles) * runner.period_s()
-      << " s of control, " << wall_s << " s wall), moving in " << c.cycles_moving << ", late cycles "
-      << p.late_cycles << ", max lateness " << static_cast<double>(p.max_lateness_ns) * 1e-6
-      << " ms, max cycle " << static_cast<double>(c.max_cycle_ns) * 1e-6 << " ms\n"
-      << "summary: " << realtime_line(loop->realtime()) << "\n"
-      << "summary: frames rx " << c.frames_rx << " (unknown " << c.frames_unknown << "), tx failures "
-      << c.tx_failures << ", faults latched " << c.faults << ", last: " << last_fault << "\n"
-      << "summary: sensors: " << sensors_summary(loop->estimate()) << "\n"
-      << "summary: teleop samples used " << c.teleop_accepted << ", tasks " << c.tasks_accepted
-      << " (rejected " << c.tasks_rejected << "), commands dropped " << rc.gate.dropped_abnormal()
-      << ", not in control " << rc.gate.of(lcm::DropReason::kNotController) << ", lost "
-      << rc.gate.lost_teleop << ", answers " << rc.replies_sent << ", tip path " << tip_path_m << " m\n";
-  if (plant_thread != nullptr) {
-    const PlantThreadStats ps = plant_thread->plant_stats();
-    out << "summary: plant thread: " << ps.steps << " steps, late wake-ups " << ps.late_wakeups
-        << ", max lateness " << static_cast<double>(ps.max_lateness_ns) * 1e-6 << " ms, slipped "
-        << static_cast<double>(ps.slipped_ns) * 1e-6 << " ms in " << ps.slips << "\n";
-  }
-  const PlanStats& plans = loop->tasks().plan_stats();
-  out << "summary: plans " << plans.plans << " (on the planning worker), planning time max "
-      << static_cast<double>(plans.max_ns) * 1e-6 << " ms, mean "
-      << (plans.plans > 0 ? static_cast<double>(plans.sum_ns) * 1e-6 / static_cast<double>(plans.plans) : 0.0)
-      << " ms\n";
-  out << std::flush;
+  print_summary(out, *loop, runner, receiver, plant_thread, tally);
   return 0;
 }
 

@@ -179,6 +179,17 @@ class ModeManager {
   /// one (kNone: none) activated at `est`.
   void switch_to(ControllerKind k, const core::EstimatedState* est, std::int64_t time_ns) noexcept;
   void neutral(ModeManagerOutput& out, const char* reason) noexcept;
+  // The steps of update() (mode_manager.cpp says why each stands alone).
+  bool run_active_controller(const ModeManagerInput& in, bool lock_wanted, ModeManagerOutput& out,
+                             ControlOutput& co) noexcept;
+  Eigen::Vector3d velocity_demand(ControlOutput& co, const core::EstimatedState& est, bool lock_wanted,
+                                  bool lock_rising, double dt_s) noexcept;
+  LimitResult limit_demand(const core::JointVector& theta, const Eigen::Vector3d& omega,
+                           const Eigen::Vector3d& omega_est) noexcept;
+  void run_velocity_stage(const ControlOutput& co, const LimitResult& lim, const core::EstimatedState& est,
+                          double dt_s, ModeManagerOutput& out) noexcept;
+  void write_duties(const ControlOutput& co, const LimitResult& lim, const Eigen::Vector3d& omega,
+                    ModeManagerOutput& out) noexcept;
 
   core::JointModels models_;
   core::ArmParameters arm_;
