@@ -107,9 +107,9 @@ void ControlLoop::handle_task(const lcm::TaskCommand& t) noexcept {
       break;
     case lcm::TaskKind::kTrajectory:
       if (const char* why = to_trajectory(t, machine_, wire_trajectory_)) {
-        tasks_.reject(TaskType::kTrajectory, seq, why);
+        tasks_.reject(CommandKind::kTrajectory, seq, why);
       } else if (!control_est_.valid) {
-        tasks_.reject(TaskType::kTrajectory, seq, "rejected: no valid estimate of the pose");
+        tasks_.reject(CommandKind::kTrajectory, seq, "rejected: no valid estimate of the pose");
       } else {
         (void)tasks_.start_trajectory(wire_trajectory_, &control_est_.theta, seq);
       }
@@ -117,7 +117,7 @@ void ControlLoop::handle_task(const lcm::TaskCommand& t) noexcept {
     case lcm::TaskKind::kDig: {
       planning::DigRequest r;
       if (const char* why = to_dig_request(t, r)) {
-        tasks_.reject(TaskType::kDig, seq, why);
+        tasks_.reject(CommandKind::kDig, seq, why);
       } else {
         (void)tasks_.start_dig(r, control_est_, seq);
       }

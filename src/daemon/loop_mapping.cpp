@@ -63,54 +63,54 @@ std::int8_t to_wire(TaskState s) noexcept {
   return exc::task_status_t::STATE_FAILED;
 }
 
-std::int8_t to_wire(TaskType t) noexcept {
+std::int8_t to_wire(CommandKind t) noexcept {
   switch (t) {
-    case TaskType::kNone:
+    case CommandKind::kNone:
       return 0;
-    case TaskType::kEnable:
+    case CommandKind::kEnable:
       return exc::task_cmd_t::KIND_ENABLE;
-    case TaskType::kDisable:
+    case CommandKind::kDisable:
       return exc::task_cmd_t::KIND_DISABLE;
-    case TaskType::kCancel:
+    case CommandKind::kCancel:
       return exc::task_cmd_t::KIND_CANCEL;
-    case TaskType::kTrajectory:
+    case CommandKind::kTrajectory:
       return exc::task_cmd_t::KIND_TRAJECTORY;
-    case TaskType::kDig:
+    case CommandKind::kDig:
       return exc::task_cmd_t::KIND_DIG;
-    case TaskType::kGrade:
+    case CommandKind::kGrade:
       return exc::task_cmd_t::KIND_GRADE;
-    case TaskType::kCalibrationSweep:
+    case CommandKind::kCalibrationSweep:
       return exc::task_cmd_t::KIND_CALIBRATION_SWEEP;
-    case TaskType::kPause:
+    case CommandKind::kPause:
       return exc::task_cmd_t::KIND_PAUSE;
-    case TaskType::kResume:
+    case CommandKind::kResume:
       return exc::task_cmd_t::KIND_RESUME;
   }
   return 0;
 }
 
-TaskType to_task_type(lcm::TaskKind k) noexcept {
+CommandKind to_task_type(lcm::TaskKind k) noexcept {
   switch (k) {
     case lcm::TaskKind::kEnable:
-      return TaskType::kEnable;
+      return CommandKind::kEnable;
     case lcm::TaskKind::kDisable:
-      return TaskType::kDisable;
+      return CommandKind::kDisable;
     case lcm::TaskKind::kCancel:
-      return TaskType::kCancel;
+      return CommandKind::kCancel;
     case lcm::TaskKind::kDig:
-      return TaskType::kDig;
+      return CommandKind::kDig;
     case lcm::TaskKind::kGrade:
-      return TaskType::kGrade;
+      return CommandKind::kGrade;
     case lcm::TaskKind::kTrajectory:
-      return TaskType::kTrajectory;
+      return CommandKind::kTrajectory;
     case lcm::TaskKind::kCalibrationSweep:
-      return TaskType::kCalibrationSweep;
+      return CommandKind::kCalibrationSweep;
     case lcm::TaskKind::kPause:
-      return TaskType::kPause;
+      return CommandKind::kPause;
     case lcm::TaskKind::kResume:
-      return TaskType::kResume;
+      return CommandKind::kResume;
   }
-  return TaskType::kNone;
+  return CommandKind::kNone;
 }
 
 const char* to_trajectory(const lcm::TaskCommand& t, const core::MachineConfig& m,

@@ -30,9 +30,9 @@ namespace exc::daemon {
 /// The task state machine's state -> task_status_t's STATE_* byte.
 [[nodiscard]] std::int8_t to_wire(TaskState s) noexcept;
 /// The command a task status answers -> task_status_t.kind (task_cmd_t's KIND_*, 0 for none).
-[[nodiscard]] std::int8_t to_wire(TaskType t) noexcept;
+[[nodiscard]] std::int8_t to_wire(CommandKind t) noexcept;
 /// task_cmd_t's kind -> the task state machine's command type.
-[[nodiscard]] TaskType to_task_type(lcm::TaskKind k) noexcept;
+[[nodiscard]] CommandKind to_task_type(lcm::TaskKind k) noexcept;
 
 // task_cmd_t parameters -> the plain requests of exc_planning / exc_control. The command gate
 // (lcm::to_task_command) has already checked each kind's parameter count and finiteness; these

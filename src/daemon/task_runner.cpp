@@ -43,26 +43,26 @@ TaskRunner::TaskRunner(const core::MachineConfig& machine, control::ModeManager&
 
 // ---- the frame of every command ---------------------------------------------------------------
 
-void TaskRunner::open(TaskType type, std::int64_t seq) noexcept {
-  was_busy_ = busy();
-  if (was_busy_) status_before_ = status_;  // fixed-size copy
+void TaskRunner::begin_status(CommandKind type, std::int64_t seq) noexcept {
+  was_automating_ = automation_running();
+  if (was_automating_) status_before_ = status_;  // fixed-size copy
   ++accepted_;
   if (seq != kKeepSeq) status_.seq = seq;
   status_.type = type;
   status_.progress = 0.0;
 }
 
-void TaskRunner::close() noexcept {
+void TaskRunner::publish_status() noexcept {
   dirty_ = true;
   answer_ = status_;
-  if (was_busy_ && status_.state == TaskState::kRejected) {
+  if (was_automating_ && status_.state == TaskState::kRejected) {
     // The running task's status would overwrite the refusal before it was published: the refusal
     // goes out this cycle on its own, the running task's status (still that task's) resumes next.
     rejection_ = status_;
     rejection_pending_ = true;
     status_ = status_before_;
   }
-  was_busy_ = false;
+  was_automating_ = false;
 }
 
 bool TaskRunner::take_rejection(TaskStatus& out) noexcept {
@@ -116,23 +116,23 @@ void TaskRunner::end(TaskState state, const char* reason) noexcept {
 // ---- commands ---------------------------------------------------------------------------------
 
 void TaskRunner::request_enable(std::int64_t seq) noexcept {
-  open(TaskType::kEnable, seq);
+  begin_status(CommandKind::kEnable, seq);
   input_.enable = true;
   status_.state = TaskState::kAccepted;
   status_.set_message("enable requested");
-  close();
+  publish_status();
 }
 
 void TaskRunner::request_disable(std::int64_t seq) noexcept {
-  open(TaskType::kDisable, seq);
+  begin_status(CommandKind::kDisable, seq);
   input_.disable = true;
   status_.state = TaskState::kSucceeded;
   status_.set_message("disabled: valves neutral");
-  close();
+  publish_status();
 }
 
 void TaskRunner::cancel(std::int64_t seq) noexcept {
-  open(TaskType::kCancel, seq);
+  begin_status(CommandKind::kCancel, seq);
   if (planning()) {
     // Waiting for a plan, the arm is at rest (nothing requested yet, or a finished dig cycle
     // holding its end pose): there is nothing to decelerate.
@@ -141,7 +141,7 @@ void TaskRunner::cancel(std::int64_t seq) noexcept {
     // A constant-duty run has no path to decelerate on: neutral now (the mode manager's sweep
     // controller stops driving once the automation mode is gone).
     end(TaskState::kCancelled, "cancelled: valves neutral");
-  } else if (busy()) {
+  } else if (automation_running()) {
     // A running dig, grade or trajectory decelerates on its path and reports "cancelled: at rest".
     if (!cancel_requested()) (void)goal_.to(control::GoalState::kCancelling, "cancelling: decelerating");
     status_.state = TaskState::kRunning;
@@ -151,7 +151,7 @@ void TaskRunner::cancel(std::int64_t seq) noexcept {
     status_.state = TaskState::kCancelled;
     status_.set_message("cancelled: no task running");
   }
-  close();
+  publish_status();
 }
 
 void TaskRunner::cancel_trajectory() noexcept {
@@ -159,19 +159,19 @@ void TaskRunner::cancel_trajectory() noexcept {
     (void)goal_.to(control::GoalState::kCancelling, "cancelling: decelerating");
 }
 
-void TaskRunner::reject(TaskType type, std::int64_t seq, const char* reason) noexcept {
-  open(type, seq);
+void TaskRunner::reject(CommandKind type, std::int64_t seq, const char* reason) noexcept {
+  begin_status(type, seq);
   (void)refuse(reason);
-  close();
+  publish_status();
 }
 
 const char* TaskRunner::start_trajectory(const control::JointTrajectory& t, const core::JointVector* pose,
                                          std::int64_t seq) noexcept {
-  open(TaskType::kTrajectory, seq);
+  begin_status(CommandKind::kTrajectory, seq);
   const char* why = nullptr;
   if (trajectory_running()) {
     why = refuse("rejected: a trajectory is already running");
-  } else if (busy()) {
+  } else if (automation_running()) {
     why = refuse("rejected: a task is already running");
   } else if (const char* e = modes_.load_trajectory(t, pose)) {
     why = refuse(e);
@@ -179,13 +179,13 @@ const char* TaskRunner::start_trajectory(const control::JointTrajectory& t, cons
     (void)goal_.start(control::GoalKind::kTrajectory, control::GoalState::kAccepted, "trajectory accepted");
     accept(control::Mode::kTrajectory, "trajectory accepted");
   }
-  close();
+  publish_status();
   return why;
 }
 
 const char* TaskRunner::start_sweep(const control::CalibrationSweep& s, const core::EstimatedState& est,
                                     std::int64_t seq) noexcept {
-  open(TaskType::kCalibrationSweep, seq);
+  begin_status(CommandKind::kCalibrationSweep, seq);
   const double theta_now = est.valid && s.joint >= 0 && s.joint < 3
                                ? est.theta[s.joint]
                                : std::numeric_limits<double>::quiet_NaN();
@@ -203,12 +203,12 @@ const char* TaskRunner::start_sweep(const control::CalibrationSweep& s, const co
                       "calibration sweep accepted");
     accept(control::Mode::kCalibrationSweep, "calibration sweep accepted");
   }
-  close();
+  publish_status();
   return why;
 }
 
 const char* TaskRunner::begin_dig_grade(const core::EstimatedState& est) noexcept {
-  if (busy()) return refuse("rejected: a task is already running");
+  if (automation_running()) return refuse("rejected: a task is already running");
   if (!est.valid || !est.theta.allFinite()) return refuse("rejected: no valid estimate");
   // Refused now, not once its plan is in: a plan takes cycles on the worker, and a client told
   // "planning" would take a dig on a machine nobody enabled (or one just disabled) as accepted.
@@ -221,7 +221,7 @@ const char* TaskRunner::begin_dig_grade(const core::EstimatedState& est) noexcep
 
 const char* TaskRunner::start_dig(const planning::DigRequest& r, const core::EstimatedState& est,
                                   std::int64_t seq) noexcept {
-  open(TaskType::kDig, seq);
+  begin_status(CommandKind::kDig, seq);
   const char* why = begin_dig_grade(est);
   if (why == nullptr) {
     if (const char* e = planning::validate(r)) {
@@ -239,13 +239,13 @@ const char* TaskRunner::start_dig(const planning::DigRequest& r, const core::Est
       why = plan_refusal_;
     }
   }
-  close();
+  publish_status();
   return why;
 }
 
 const char* TaskRunner::start_grade(const planning::GradeRequest& r, const core::EstimatedState& est,
                                     std::int64_t seq) noexcept {
-  open(TaskType::kGrade, seq);
+  begin_status(CommandKind::kGrade, seq);
   const char* why = begin_dig_grade(est);
   if (why == nullptr) {
     if (const char* e = planning::validate(r)) {
@@ -261,7 +261,7 @@ const char* TaskRunner::start_grade(const planning::GradeRequest& r, const core:
       why = plan_refusal_;
     }
   }
-  close();
+  publish_status();
   return why;
 }
 
@@ -351,7 +351,7 @@ void TaskRunner::set_paused(bool paused) noexcept {
 void TaskRunner::pause(bool paused, std::int64_t seq) noexcept {
   // Only a dig or grade has a path to hold on: a trajectory is timed (it is cancelled instead), a
   // sweep is at constant duty. The status answers this command (its seq and kind, as a cancel).
-  open(paused ? TaskType::kPause : TaskType::kResume, seq);
+  begin_status(paused ? CommandKind::kPause : CommandKind::kResume, seq);
   if (!task_running()) {
     (void)refuse(paused ? "rejected: pause: no dig or grade running"
                         : "rejected: resume: no dig or grade running");
@@ -362,7 +362,7 @@ void TaskRunner::pause(bool paused, std::int64_t seq) noexcept {
     status_.state = TaskState::kRunning;
     status_.set_message(paused ? "pausing: decelerating on the path" : "resumed");
   }
-  close();
+  publish_status();
 }
 
 // ---- the cycle --------------------------------------------------------------------------------
@@ -451,7 +451,7 @@ void TaskRunner::update_sweep(const control::SupervisorOutput& sup, const contro
                               std::array<double, 3>& duty) noexcept {
   if (input_.automation_mode != control::Mode::kCalibrationSweep) {
     // Defensive: nothing else may take the automation request while a sweep runs (every start is
-    // refused while busy()); if something did, this run is over, neutral now.
+    // refused while automation_running()); if something did, this run is over, neutral now.
     duty = {0.0, 0.0, 0.0};
     end(TaskState::kCancelled, "cancelled: another task started");
     return;

@@ -67,8 +67,12 @@ enum class TaskState : std::int8_t {
   kRejected,   ///< never started: the reason says why
 };
 
-/// What the status is about: the command that set it.
-enum class TaskType : std::int8_t {
+/// What the status is about: the command that set it. Words: a "command" is anything a station
+/// sends (this enum; enable, disable, pause among them); a "task" is a dig or grade alone
+/// (task_running(), ModeManager::task()); "automation" is any goal a controller executes
+/// (trajectory, sweep, dig, grade: automation_running()). The wire keeps its names
+/// (task_cmd_t, task_status_t): they are a contract.
+enum class CommandKind : std::int8_t {
   kNone,
   kEnable,
   kDisable,
@@ -83,7 +87,7 @@ enum class TaskType : std::int8_t {
 
 struct TaskStatus {
   std::int64_t seq = 0;  ///< the command's sequence number (the wire's task_cmd_t.seq)
-  TaskType type = TaskType::kNone;
+  CommandKind type = CommandKind::kNone;
   TaskState state = TaskState::kIdle;
   double progress = 0.0;           ///< 0..1 of the running task
   std::array<char, 64> message{};  ///< NUL-terminated, truncated to 63 characters
@@ -145,7 +149,7 @@ class TaskRunner {
   /// KIND_PAUSE (true) / KIND_RESUME (false) of a running dig or grade, else REJECTED.
   void pause(bool paused, std::int64_t seq) noexcept;
   /// A command of `type` that the wire decoding already refused (`reason`, static).
-  void reject(TaskType type, std::int64_t seq, const char* reason) noexcept;
+  void reject(CommandKind type, std::int64_t seq, const char* reason) noexcept;
   /// Holds (true) / releases (false) a running dig or grade on its path, with no status of its
   /// own (in-process: bench and tests).
   void set_paused(bool paused) noexcept;
@@ -199,7 +203,8 @@ class TaskRunner {
   [[nodiscard]] bool task_running() const noexcept {
     return goal_.live(control::GoalKind::kDig) || goal_.live(control::GoalKind::kGrade);
   }
-  [[nodiscard]] bool busy() const noexcept { return goal_.live(); }
+  /// Any automation (trajectory, sweep, dig or grade) is requested and has not ended.
+  [[nodiscard]] bool automation_running() const noexcept { return goal_.live(); }
   /// The running dig's cycle (0-based).
   [[nodiscard]] int task_cycle() const noexcept { return task_cycle_; }
   /// A dig or grade waits for its plan (the first, or the next dig cycle's).
@@ -213,8 +218,11 @@ class TaskRunner {
   [[nodiscard]] double grade_bucket_angle() const noexcept { return grade_bucket_rad_; }
 
  private:
-  void open(TaskType type, std::int64_t seq) noexcept;
-  void close() noexcept;
+  /// Frame every command's status update: begin_status() notes which command the status is now
+  /// about (and keeps a running automation's status aside), publish_status() marks it for
+  /// publication and records the answer. Not a resource: nothing is held between the two.
+  void begin_status(CommandKind type, std::int64_t seq) noexcept;
+  void publish_status() noexcept;
   const char* refuse(const char* reason) noexcept;
   const char* begin_dig_grade(const core::EstimatedState& est) noexcept;
   void accept(control::Mode mode, const char* message) noexcept;
@@ -267,8 +275,9 @@ class TaskRunner {
 
   TaskStatus status_{};
   bool dirty_ = true;
-  // open() .. close(): a command that arrived while a task ran keeps the running task's status.
-  bool was_busy_ = false;
+  // begin_status() .. publish_status(): a command that arrived while a task ran keeps the running task's
+  // status.
+  bool was_automating_ = false;
   TaskStatus status_before_{};
   TaskStatus rejection_{};
   bool rejection_pending_ = false;

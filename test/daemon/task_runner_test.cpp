@@ -83,12 +83,12 @@ TEST(TaskRunner, ASecondTaskIsRefusedWithoutOverwritingTheRunningOnesStatus) {
   EXPECT_STREQ(r.tasks.start_dig(dig, r.est, 2), "rejected: a task is already running");
   // The running trajectory's status stands; the refusal goes out once, on its own.
   EXPECT_EQ(r.tasks.status().seq, 1);
-  EXPECT_EQ(r.tasks.status().type, TaskType::kTrajectory);
+  EXPECT_EQ(r.tasks.status().type, CommandKind::kTrajectory);
   EXPECT_EQ(r.tasks.status().state, TaskState::kAccepted);
   TaskStatus refused;
   ASSERT_TRUE(r.tasks.take_rejection(refused));
   EXPECT_EQ(refused.seq, 2);
-  EXPECT_EQ(refused.type, TaskType::kDig);
+  EXPECT_EQ(refused.type, CommandKind::kDig);
   EXPECT_EQ(refused.state, TaskState::kRejected);
   EXPECT_FALSE(r.tasks.take_rejection(refused)) << "published once";
   EXPECT_TRUE(r.tasks.dirty()) << "the running task's status follows";
@@ -135,7 +135,7 @@ TEST(TaskRunner, ASupervisorStopEndsTheTaskFailedWithItsReason) {
   r.tasks.after_control(sup, out, r.est, r.duty);
   EXPECT_EQ(r.tasks.status().state, TaskState::kFailed);
   EXPECT_EQ(r.message(), control::to_string(control::Fault::kOperatorOverride));
-  EXPECT_FALSE(r.tasks.busy());
+  EXPECT_FALSE(r.tasks.automation_running());
   EXPECT_EQ(r.tasks.input().automation_mode, control::Mode::kNeutral);
 }
 
@@ -230,7 +230,7 @@ TEST(TaskRunner, ACancelWhilePlanningEndsAtRestAndTheLatePlanIsDropped) {
   r.tasks.cancel(2);
   EXPECT_EQ(r.tasks.status().state, TaskState::kCancelled);
   EXPECT_EQ(r.message(), "cancelled: at rest, while planning");
-  EXPECT_FALSE(r.tasks.busy());
+  EXPECT_FALSE(r.tasks.automation_running());
   // The cancelled task's plan comes in later and is dropped; a new task plans afresh.
   for (int i = 0; i < 200; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -335,7 +335,7 @@ TEST(TaskRunner, EveryStateAndKindHasItsOwnWireValue) {
                           lcm::TaskKind::kCalibrationSweep, lcm::TaskKind::kPause, lcm::TaskKind::kResume}) {
     EXPECT_EQ(to_wire(to_task_type(k)), static_cast<std::int8_t>(k)) << lcm::to_string(k);
   }
-  EXPECT_EQ(to_wire(TaskType::kNone), 0);
+  EXPECT_EQ(to_wire(CommandKind::kNone), 0);
 }
 
 TEST(TaskRunner, WireParametersAreDecodedOrRefusedWithTheReason) {
