@@ -119,26 +119,37 @@ TEST(PlantThreadBus, TheWorldsTimePausesWithThePlantThreadForItsLongestPauseAtMo
   auto gap = [&](std::int64_t w0, std::int64_t m0) {  // how far the world fell behind since (w0, m0)
     return static_cast<double>((monotonic_ns() - m0) - (world.now_ns() - w0)) * 1e-9;
   };
-  // Keeping up: the world runs with CLOCK_MONOTONIC.
+  // Keeping up: the world runs with CLOCK_MONOTONIC. (A host that holds the plant thread up more
+  // than a step meanwhile pauses the world by design: such a window is no verdict.)
+  auto expect_keeping_up = [&](std::int64_t w0, std::int64_t m0, std::int64_t late_before) {
+    const double g = gap(w0, m0);
+    if (bus->plant_stats().late_wakeups == late_before) {
+      EXPECT_LT(g, 0.004);
+    }
+  };
+  std::int64_t late = bus->plant_stats().late_wakeups;
   std::int64_t w0 = world.now_ns(), m0 = monotonic_ns();
   sleep_until_ns(m0 + 20'000'000);
-  EXPECT_LT(gap(w0, m0), 0.004);
-  // A 40 ms stall: 30 ms into it the world has stood still for all but the first step and the
-  // two steps' grace.
+  expect_keeping_up(w0, m0, late);
+  // A 60 ms stall: 30 ms into it (or later, if this thread woke late) the world has stood still
+  // for all but the first step and the two steps' grace, and never for longer than has passed.
   w0 = world.now_ns();
   m0 = monotonic_ns();
-  bus->stall_once(40'000'000);
+  bus->stall_once(60'000'000);
   sleep_until_ns(m0 + 30'000'000);
+  const double elapsed = static_cast<double>(monotonic_ns() - m0) * 1e-9;
   const double paused = gap(w0, m0);
-  EXPECT_GT(paused, 0.020);
-  EXPECT_LT(paused, 0.031);
+  ASSERT_LT(elapsed, 0.055) << "this thread woke after the stall: no verdict";
+  EXPECT_GT(paused, elapsed - 0.005);
+  EXPECT_LE(paused, elapsed + 0.001);
   // Back (the plant catches up kMaxCatchUpSteps and gives the rest up): the world runs with
   // CLOCK_MONOTONIC again, never having gone back.
-  sleep_until_ns(m0 + 80'000'000);
+  sleep_until_ns(m0 + 100'000'000);
+  late = bus->plant_stats().late_wakeups;
   std::int64_t w1 = world.now_ns(), m1 = monotonic_ns();
   EXPECT_GE(w1, w0);
   sleep_until_ns(m1 + 20'000'000);
-  EXPECT_LT(gap(w1, m1), 0.004);
+  expect_keeping_up(w1, m1, late);
   // Held up for 400 ms: the world pauses for kMaxPauseNs, then runs on.
   w1 = world.now_ns();
   m1 = monotonic_ns();
