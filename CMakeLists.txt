@@ -38,8 +38,8 @@ pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 find_program(LCM_GEN lcm-gen REQUIRED)
-find_package(Java COMPONENTS Development QUIET)
-find_file(LCM_JAR lcm.jar PATHS /usr/share/java NO_DEFAULT_PATH)
+find_package(Java COMPONENTS Runtime Development QUIET)  # the LCM types' jar (src/lcm) and its test
+find_file(LCM_JAR lcm.jar PATHS /usr/share/java /usr/local/share/java NO_DEFAULT_PATH)
 
 # ---- warnings and sanitizers, applied per target through exc_options ---------------------------
 add_library(exc_options INTERFACE)
@@ -64,6 +64,7 @@ add_subdirectory(src/can)       # exc_can: frames, buses, J1939 codecs, logs
 add_subdirectory(src/control)   # exc_control: supervisor, controllers (knows neither CAN nor LCM)
 add_subdirectory(src/planning)  # exc_planning: Cartesian paths, time scaling, dig and grade planners
 add_subdirectory(src/lcm)       # exc_lcm: generated types, transport interface, authentication
+add_subdirectory(src/cli)       # exc_cli: the command-line conventions every program shares
 if(EXC_WITH_SIM)
   add_subdirectory(sim)         # exc_sim: MuJoCo hydraulic plant speaking CAN
 endif()
@@ -71,6 +72,10 @@ add_subdirectory(src/tools)     # exc-kinematics
 add_subdirectory(src/daemon)    # excavatord
 add_subdirectory(src/teleop)    # exc-teleop
 add_subdirectory(calib)         # exc_calib, exc-calibrate-arm, exc-fit-joints (Ceres)
+if(EXC_WITH_SIM)
+  add_subdirectory(src/rig)     # exc_rig: the daemon in lock-step with the simulated plant
+  add_subdirectory(src/bench)   # exc-bench: the product's figures, measured in simulation
+endif()
 
 if(BUILD_TESTING)
   enable_testing()
@@ -86,9 +91,6 @@ if(BUILD_TESTING)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
   endfunction()
   add_subdirectory(test)
-endif()
-if(EXC_WITH_SIM)
-  add_subdirectory(test/bench)  # exc-bench is a product tool, built with or without tests
 endif()
 
 if(EXC_FUZZ)

@@ -102,7 +102,7 @@ def ctest_verdicts(build, names):
 def bench(build, experiment, extra, timeout):
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, experiment + ".json")
-        cmd = [os.path.join(build, "test/bench/exc-bench"), experiment, "--json", path] + extra
+        cmd = [os.path.join(build, "src/bench/exc-bench"), experiment, "--json", path] + extra
         # In the temporary directory: MuJoCo writes its warning log (MUJOCO_LOG.TXT) into the
         # working directory, which would otherwise be the caller's (often the source root).
         rc, out, secs = run(cmd, timeout, cwd=tmp)

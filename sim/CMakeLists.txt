@@ -34,7 +34,7 @@ target_compile_definitions(exc_sim PRIVATE
   EXC_SIM_SOURCE_PLANT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plants"
   EXC_SIM_INSTALLED_PLANT_DIR="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/plants")
 
-find_package(CLI11 CONFIG REQUIRED)  # exc-sim's command line, through exc_cli (src/tools)
+find_package(CLI11 CONFIG REQUIRED)  # exc-sim's command line, through exc_cli (src/cli)
 add_executable(exc-sim exc_sim_main.cpp)
 # The program (not the library) publishes EXC_SIM_TRUTH, so exc_sim itself stays free of LCM.
 target_link_libraries(exc-sim PRIVATE exc_sim exc_lcm exc_cli exc_options)

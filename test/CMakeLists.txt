@@ -12,6 +12,9 @@ add_subdirectory(daemon)  # its closed-loop tests need the simulator; the others
 add_subdirectory(packaging)
 add_subdirectory(cli)       # the programs' command lines (exc_cli)
 add_subdirectory(calib)     # exc_calib (its simulated-plant tests need the simulator)
+if(EXC_WITH_SIM)
+  add_subdirectory(bench)   # exc-bench (src/bench): its smoke runs and the figures' checks
+endif()
 add_subdirectory(service)   # the systemd unit's lock-down (systemd-analyze, strace)
 add_subdirectory(style)
 add_subdirectory(fresh)

@@ -21,8 +21,7 @@
 #include "exc/sim/plant_config.hpp"
 #include "exc/sim/plant_family.hpp"
 #include "exc_cli.hpp"
-#include "plant_source.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
 
 namespace exc::bench {
 

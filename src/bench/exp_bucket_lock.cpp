@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "bench.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
 
 namespace exc::bench {
 namespace {
@@ -19,10 +19,10 @@ struct LockRun {
 
 LockRun run_lock(const Options& o, const core::MachineConfig& m, double a) {
   LockRun out;
-  DaemonRig rig(plant_without_soil(o.plant_file), m, o.seed);
+  LockstepRig rig(plant_without_soil(o.plant_file), m, o.seed);
   if (!rig.engage()) return out;
   rig.commands.teleop({0, 0, 0}, true, true, lcm::TeleopMode::kJoint, true);
-  rig.run_cycles(3);
+  rig.run(3);
   const double locked = rig.sim.truth().bucket_angle_rad;
   std::vector<double> err;
   const double period = 4.0;

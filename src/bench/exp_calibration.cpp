@@ -11,8 +11,7 @@
 
 #include "bench.hpp"
 #include "exc/sim/plant_family.hpp"
-#include "plant_source.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
 
 namespace exc::bench {
 namespace {
@@ -23,7 +22,7 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 
 double still_tip_error_mean(const std::string& plant_file, const core::MachineConfig& m, int n,
                             std::uint64_t seed) {
-  DaemonRig rig(without_soil(load_plant_source(plant_file)), m, seed);
+  LockstepRig rig(without_soil(load_plant_source(plant_file)), m, seed);
   std::mt19937_64 rng(seed);
   const core::JointLimits& l = m.limits.joints;
   double sum = 0.0;
@@ -37,7 +36,7 @@ double still_tip_error_mean(const std::string& plant_file, const core::MachineCo
     const int cycles = 50;
     for (int c = 0; c < cycles; ++c) {
       rig.cycle();
-      est += Eigen::Vector2d(rig.sink.last.tip_x, rig.sink.last.tip_z);
+      est += Eigen::Vector2d(rig.sink.last_state.tip_x, rig.sink.last_state.tip_z);
       const sim::Truth t = rig.sim.truth();
       tru += Eigen::Vector2d(t.tip_m[0], t.tip_m[1]);
     }
@@ -52,7 +51,7 @@ Result run_calibration(const Options& o) {
   const std::string nominal_file = o.nominal_machine_file.empty() ? o.machine_file : o.nominal_machine_file;
   const Commissioning& c = commissioning_for(o.plant_file, nominal_file, o.seed);
   const core::ArmParameters t =
-      DaemonRig(without_soil(load_plant_source(o.plant_file)), c.nominal, o.seed).sim.true_arm_parameters();
+      LockstepRig(without_soil(load_plant_source(o.plant_file)), c.nominal, o.seed).sim.true_arm_parameters();
   const core::ArmParameters& a = c.calibrated.arm;
   const core::ArmParameters& n = c.nominal.arm;
   r.summary =

@@ -16,8 +16,14 @@
 #include "exc/calib/data_file.hpp"
 #include "exc/calib/gain_design.hpp"
 #include "exc/calib/report.hpp"
-#include "plant_source.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
+
+#ifndef EXC_SOURCE_DIR
+#define EXC_SOURCE_DIR ""
+#endif
+#ifndef EXC_BENCH_MACHINE_DIR
+#define EXC_BENCH_MACHINE_DIR "/usr/share/excavatord/machines"
+#endif
 
 namespace exc::bench {
 namespace {
@@ -94,7 +100,7 @@ Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfi
   const std::string date = calib::utc_date_today();
   const sim::PlantConfig air = without_soil(plant);
   {  // Procedure 1: the arm, on the nominal file.
-    DaemonRig rig(air, nominal, seed);
+    LockstepRig rig(air, nominal, seed);
     RigLink link(rig);
     calib::PlanOptions po;
     po.poses = 8;
@@ -116,7 +122,7 @@ Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfi
     c.calibrated = calib::apply_arm_calibration(nominal, c.arm_fit, c.arm.data.sha256_hex, date);
   }
   {  // Procedure 2: the joints, on the arm-calibrated file (theta as the daemon will compute it).
-    DaemonRig rig(air, c.calibrated, seed + 1);
+    LockstepRig rig(air, c.calibrated, seed + 1);
     RigLink link(rig);
     c.sweeps = calib::collect_sweeps(link, c.calibrated, calib::SweepCollectOptions{});
     if (!c.sweeps.complete)
@@ -129,7 +135,7 @@ Commissioning commission(const sim::PlantConfig& plant, const core::MachineConfi
     c.calibrated = calib::rederive_gains(c.calibrated);
   }
   {  // Procedure 3: the valves' timing, on the joint-fitted file (its dead zones place the staircases).
-    DaemonRig rig(air, c.calibrated, seed + 2);
+    LockstepRig rig(air, c.calibrated, seed + 2);
     RigLink link(rig);
     c.timing = calib::collect_timing(link, c.calibrated, calib::TimingCollectOptions{});
     if (!c.timing.complete)
@@ -223,5 +229,19 @@ std::string commissioned_machine_file(const std::string& plant_file, const std::
         fmt(c.wall_s, 1) + " s; " + commission_key_note() + ")";
   return file.string();
 }
+
+std::string find_machine_file(const std::string& plant_name) {
+  namespace fs = std::filesystem;
+  const std::string file = plant_name + ".yaml";
+  const std::string source_dir = EXC_SOURCE_DIR;
+  for (const std::string& dir : {source_dir.empty() ? std::string() : source_dir + "/config/machines",
+                                 std::string(EXC_BENCH_MACHINE_DIR)}) {
+    if (dir.empty()) continue;
+    std::error_code ec;
+    if (fs::is_regular_file(fs::path(dir) / file, ec)) return (fs::path(dir) / file).string();
+  }
+  return {};
+}
+
 
 }  // namespace exc::bench

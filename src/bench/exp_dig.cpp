@@ -14,8 +14,7 @@
 
 #include "bench.hpp"
 #include "bounds.hpp"
-#include "plant_source.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
 
 namespace exc::bench {
 
@@ -24,11 +23,11 @@ Result run_dig(const Options& o) {
   r.title = "Semi-automatic dig (Section V-D, Fig. 13(a))";
   const sim::PlantConfig plant = load_plant_source(o.plant_file);
   const core::MachineConfig m = core::load_machine_config(o.machine_file);
-  DaemonRig rig(plant, m, o.seed);
+  LockstepRig rig(plant, m, o.seed);
   const int cycles = 2;
   if (!rig.engage()) throw std::runtime_error("dig: the daemon did not engage");
   rig.commands.teleop({0, 0, 0}, true);  // the operator holds the deadman
-  rig.run_cycles(5);
+  rig.run(5);
   const sim::Truth t0 = rig.sim.truth();
   const double reach = m.arm.l1_m + m.arm.l2_m;
   planning::DigRequest req;
@@ -85,7 +84,7 @@ Result run_dig(const Options& o) {
     }
   }
   const double total = rig.t_s() - start;
-  const bool ok = rig.sink.status.state == exc::task_status_t::STATE_SUCCEEDED;
+  const bool ok = rig.sink.last_status.state == exc::task_status_t::STATE_SUCCEEDED;
   if (soil != nullptr) {
     for (int i = 0; i < soil->cells(); i += 5)
       tr.column("surface_after_m").push_back(soil->cell_surface_z(i));
@@ -101,8 +100,8 @@ Result run_dig(const Options& o) {
       "KIND_DIG at x = 0.75 reach on the surface, depth 0.035 reach per cycle, " + std::to_string(cycles) +
       " cycles, dump in front of the cut; the daemon plans each cycle in its loop (exc_planning) and the "
       "dig/grade controller follows it (Eq. 13 with a time warp). Machine file: " +
-      o.machine_file + ". Ended: " + std::string(rig.sink.status.message.data()) + ".";
-  r.notes.push_back("Ended: " + std::string(rig.sink.status.message.data()) +
+      o.machine_file + ". Ended: " + std::string(rig.sink.last_status.message.data()) + ".";
+  r.notes.push_back("Ended: " + std::string(rig.sink.last_status.message.data()) +
                     ". Phases (cycle:phase@s):" + phases + ". Excavated cross-section " +
                     fmt(soil != nullptr ? soil->excavated_area_m2() : 0.0, 2) + " m^2.");
   Table t;

@@ -12,9 +12,9 @@
 #include <vector>
 
 #include "bench.hpp"
+#include "commission.hpp"
 #include "exc/core/arm_model.hpp"
 #include "exc/core/joint_model.hpp"
-#include "rig.hpp"
 
 namespace exc::bench {
 namespace {
@@ -130,7 +130,7 @@ RatePass run_with_rates(const Options& o, core::MachineConfig machine) {
   sim::PlantConfig plant = sim::load_plant(o.plant_file);
   plant.inclinometer.rate_frame = true;
   for (core::SensorMapping& s : machine.sensors.sensor) s.rate_frame = true;
-  DaemonRig rig(std::move(plant), machine, o.seed);
+  LockstepRig rig(std::move(plant), machine, o.seed);
   if (!rig.engage()) throw std::runtime_error("estimator: with rate frames, the daemon did not engage");
   const double total = 2.0 + 4 * 6.0;
   const auto cycles = static_cast<int>(rig.runner.cycles_in(total));
@@ -183,34 +183,31 @@ RatePass run_with_rates(const Options& o, core::MachineConfig machine) {
   return out;
 }
 
-}  // namespace
-
-Result run_estimator(const Options& o) {
-  Result r;
-  r.title = "State estimation: velocity and angle";
-  const core::MachineConfig machine = core::load_machine_config(o.machine_file);
-  DaemonRig rig(o.plant_file, machine, o.seed);
-  if (!rig.engage()) throw std::runtime_error("estimator: the daemon did not engage joint teleop");
-  const core::ArmParameters truth_arm = rig.sim.true_arm_parameters();
-  const bool kalman_used = machine.velocity_estimate.kind == core::VelocityEstimatorKind::kKalman;
-
-  // Schedule: 2 s standstill, then 6 s sinusoidal moves of each joint alone, then 6 s of all three.
-  constexpr double kStill = 2.0, kSeg = 6.0;
-  const double total = kStill + 4 * kSeg;
-  const auto cycles = static_cast<int>(rig.runner.cycles_in(total));
-
-  // est_w / true_w_cycle: every moving cycle; seg_*: only the joint's own single-joint segment (the
-  // lag is measured there, where its rate is the only motion).
+/// What the schedule recorded through the daemon: est_w / true_w_cycle every moving cycle; seg_*:
+/// only the joint's own single-joint segment (the lag is measured there, where its rate is the only
+/// motion); move_true_ms: the truth every 1 ms over the moving phase (cycle k of it at index 10 k);
+/// model_*: the joint model's own prediction at each moving cycle.
+struct Recording {
   std::array<std::vector<double>, 3> other_w, seg_other, est_w, true_w_cycle, seg_est, seg_true_ms, still_w,
       err_theta_nom, err_theta_true;
   std::vector<double> err_stick_end_nom, err_stick_end_true;
   std::array<std::int64_t, 4> max_age_ns{};
-  // For the error breakdown: the truth every 1 ms over the moving phase (cycle k of it at index
-  // 10 k), the joint model's own prediction at each moving cycle (driven by the valve duty the plant
-  // applied, through the plant's true valve timing, and through the machine file's), and the tip's
-  // depth in the soil.
-  const sim::PlantConfig& plant_cfg = rig.sim.plant().config();
   std::array<std::vector<double>, 3> move_true_ms, model_plant_valves, model_file_valves;
+  Trace tr;
+};
+
+// The one pass of the daemon through the schedule; every figure below is computed from what it
+// recorded, so it is separate from the figures.
+Recording record_schedule(LockstepRig& rig, const core::MachineConfig& machine, bool kalman_used,
+                          const core::ArmParameters& truth_arm) {
+  // Schedule: 2 s standstill, then 6 s sinusoidal moves of each joint alone, then 6 s of all three.
+  constexpr double kStill = 2.0, kSeg = 6.0;
+  const double total = kStill + 4 * kSeg;
+  const auto cycles = static_cast<int>(rig.runner.cycles_in(total));
+  Recording rec;
+  // The joint model's own prediction at each moving cycle, for the error breakdown: driven by the
+  // valve duty the plant applied, through the plant's true valve timing, and through the machine file's.
+  const sim::PlantConfig& plant_cfg = rig.sim.plant().config();
   std::vector<ModelPrediction> pred_plant, pred_file;
   for (std::size_t j = 0; j < 3; ++j) {
     pred_plant.emplace_back(machine.joint_model[j], plant_cfg.valves[j].dead_time_s,
@@ -219,9 +216,8 @@ Result run_estimator(const Options& o) {
                            machine.velocity_estimate.valve[j].lag_s);
   }
   std::array<double, 3> pred_a{}, pred_b{};
-  Trace tr;
-  tr.name = "estimator";
-  tr.attributes = {{"omega_unit", "rad/s"}, {"time_unit", "s"}};
+  rec.tr.name = "estimator";
+  rec.tr.attributes = {{"omega_unit", "rad/s"}, {"time_unit", "s"}};
   const double t_begin = rig.t_s();
   for (int i = 0; i < cycles; ++i) {
     const double t = static_cast<double>(i) * rig.period_s();
@@ -231,7 +227,7 @@ Result run_estimator(const Options& o) {
     // The estimate the loop feeds back (the machine file's velocity_estimate.kind) and the other.
     const Eigen::Vector3d w_used = rig.loop.control_estimate().omega;
     const Eigen::Vector3d w_other = kalman_used ? e.omega : Eigen::Vector3d(rig.loop.kalman().omega);
-    for (std::size_t s = 0; s < 4; ++s) max_age_ns[s] = std::max(max_age_ns[s], e.sample_age_ns[s]);
+    for (std::size_t s = 0; s < 4; ++s) rec.max_age_ns[s] = std::max(rec.max_age_ns[s], e.sample_age_ns[s]);
     const sim::Truth tru = rig.sim.truth();
     const bool moving_phase = t >= kStill;
     const int segment = moving_phase ? std::min(3, static_cast<int>((t - kStill) / kSeg)) : -1;
@@ -241,50 +237,59 @@ Result run_estimator(const Options& o) {
     for (std::size_t j = 0; j < 3; ++j) {
       const auto ji = static_cast<Eigen::Index>(j);
       if (moving_phase) {
-        model_plant_valves[j].push_back(pred_a[j]);
-        model_file_valves[j].push_back(pred_b[j]);
-        est_w[j].push_back(w_used[ji]);
-        other_w[j].push_back(w_other[ji]);
-        true_w_cycle[j].push_back(tru.omega_rad_s[j]);
+        rec.model_plant_valves[j].push_back(pred_a[j]);
+        rec.model_file_valves[j].push_back(pred_b[j]);
+        rec.est_w[j].push_back(w_used[ji]);
+        rec.other_w[j].push_back(w_other[ji]);
+        rec.true_w_cycle[j].push_back(tru.omega_rad_s[j]);
       }
       if (segment == static_cast<int>(j)) {
-        seg_est[j].push_back(w_used[ji]);
-        seg_other[j].push_back(w_other[ji]);
+        rec.seg_est[j].push_back(w_used[ji]);
+        rec.seg_other[j].push_back(w_other[ji]);
       }
-      if (settled_still) still_w[j].push_back(w_used[ji]);
+      if (settled_still) rec.still_w[j].push_back(w_used[ji]);
       if (t >= 0.5) {
-        err_theta_nom[j].push_back(e.theta[ji] - tru.theta_rad[j]);
-        err_theta_true[j].push_back(theta_true_par[ji] - tru.theta_rad[j]);
+        rec.err_theta_nom[j].push_back(e.theta[ji] - tru.theta_rad[j]);
+        rec.err_theta_true[j].push_back(theta_true_par[ji] - tru.theta_rad[j]);
       }
     }
     if (t >= 0.5) {
-      err_stick_end_nom.push_back(std::hypot(e.pose.stick_end_m.x() - tru.stick_end_m[0],
-                                             e.pose.stick_end_m.y() - tru.stick_end_m[1]));
-      err_stick_end_true.push_back(
+      rec.err_stick_end_nom.push_back(std::hypot(e.pose.stick_end_m.x() - tru.stick_end_m[0],
+                                                 e.pose.stick_end_m.y() - tru.stick_end_m[1]));
+      rec.err_stick_end_true.push_back(
           std::hypot(end_true_par.x() - tru.stick_end_m[0], end_true_par.y() - tru.stick_end_m[1]));
     }
-    tr.column("t_s").push_back(rig.t_s() - t_begin);
-    tr.column("tip_depth_m").push_back(tru.tip_depth_m);
+    rec.tr.column("t_s").push_back(rig.t_s() - t_begin);
+    rec.tr.column("tip_depth_m").push_back(tru.tip_depth_m);
     for (std::size_t j = 0; j < 3; ++j) {
-      tr.column(std::string(kJoint[j]) + "_omega_est").push_back(w_used[static_cast<Eigen::Index>(j)]);
-      tr.column(std::string(kJoint[j]) + "_omega_true").push_back(tru.omega_rad_s[j]);
+      rec.tr.column(std::string(kJoint[j]) + "_omega_est").push_back(w_used[static_cast<Eigen::Index>(j)]);
+      rec.tr.column(std::string(kJoint[j]) + "_omega_true").push_back(tru.omega_rad_s[j]);
     }
     // Truth at 1 ms through the cycle, for the lag estimate.
     for (int ms = 0; ms < rig.substeps_per_cycle(); ++ms) {
       const sim::Truth tm = rig.sim.truth();
       for (std::size_t j = 0; j < 3; ++j) {
-        if (moving_phase) move_true_ms[j].push_back(tm.omega_rad_s[j]);
+        if (moving_phase) rec.move_true_ms[j].push_back(tm.omega_rad_s[j]);
         pred_a[j] = pred_plant[j].step(tm.duty[j], tm.theta_rad[j]);
         pred_b[j] = pred_file[j].step(tm.duty[j], tm.theta_rad[j]);
       }
       if (segment >= 0 && segment < 3) {
-        seg_true_ms[static_cast<std::size_t>(segment)].push_back(
+        rec.seg_true_ms[static_cast<std::size_t>(segment)].push_back(
             rig.sim.truth().omega_rad_s[static_cast<std::size_t>(segment)]);
       }
       rig.substep();
     }
   }
+  return rec;
+}
 
+struct VelocityTables {
+  Table vel, oth, ang;
+};
+
+// The velocity and angle figures of the estimate the loop feeds back, and of the other estimator
+// on the same run: one table each, built from the recording alone.
+VelocityTables velocity_figures(Result& r, const Recording& rec, bool kalman_used) {
   Table vel;
   vel.header = {"joint",
                 "RMS error moving [rad/s]",
@@ -298,11 +303,11 @@ Result run_estimator(const Options& o) {
                 "true parameters: mean error [deg]", "max abs error [deg]"};
   std::vector<double> all_err;
   for (std::size_t j = 0; j < 3; ++j) {
-    std::vector<double> err(est_w[j].size());
-    for (std::size_t k = 0; k < err.size(); ++k) err[k] = est_w[j][k] - true_w_cycle[j][k];
+    std::vector<double> err(rec.est_w[j].size());
+    for (std::size_t k = 0; k < err.size(); ++k) err[k] = rec.est_w[j][k] - rec.true_w_cycle[j][k];
     all_err.insert(all_err.end(), err.begin(), err.end());
     double peak = 0.0;
-    const double lag = xcorr_lag_s(seg_est[j], seg_true_ms[j], 200, &peak);
+    const double lag = xcorr_lag_s(rec.seg_est[j], rec.seg_true_ms[j], 200, &peak);
     std::vector<double> abs_err(err.size());
     for (std::size_t k = 0; k < err.size(); ++k) abs_err[k] = std::abs(err[k]);
     const double p95 = quantile(abs_err, 0.95);
@@ -310,16 +315,17 @@ Result run_estimator(const Options& o) {
     r.metric(n + "_omega_rms_error_rad_s", rms(err));
     r.metric(n + "_omega_p95_abs_error_rad_s", p95);
     r.metric(n + "_omega_lag_s", lag);
-    r.metric(n + "_omega_standstill_noise_rad_s", stddev(still_w[j]));
-    r.metric(n + "_theta_mean_error_nominal_rad", mean(err_theta_nom[j]));
-    r.metric(n + "_theta_max_abs_error_nominal_rad", max_abs(err_theta_nom[j]));
-    r.metric(n + "_theta_mean_error_true_params_rad", mean(err_theta_true[j]));
-    r.metric(n + "_theta_max_abs_error_true_params_rad", max_abs(err_theta_true[j]));
-    vel.rows.push_back({n, fmt(rms(err), 4), fmt(p95, 4), fmt(rms(true_w_cycle[j]), 3), fmt_ms(lag, 0),
-                        fmt(peak, 3), fmt(stddev(still_w[j]), 5)});
+    r.metric(n + "_omega_standstill_noise_rad_s", stddev(rec.still_w[j]));
+    r.metric(n + "_theta_mean_error_nominal_rad", mean(rec.err_theta_nom[j]));
+    r.metric(n + "_theta_max_abs_error_nominal_rad", max_abs(rec.err_theta_nom[j]));
+    r.metric(n + "_theta_mean_error_true_params_rad", mean(rec.err_theta_true[j]));
+    r.metric(n + "_theta_max_abs_error_true_params_rad", max_abs(rec.err_theta_true[j]));
+    vel.rows.push_back({n, fmt(rms(err), 4), fmt(p95, 4), fmt(rms(rec.true_w_cycle[j]), 3), fmt_ms(lag, 0),
+                        fmt(peak, 3), fmt(stddev(rec.still_w[j]), 5)});
     constexpr double deg = 180.0 / std::numbers::pi;
-    ang.rows.push_back({n, fmt(mean(err_theta_nom[j]) * deg, 2), fmt(max_abs(err_theta_nom[j]) * deg, 2),
-                        fmt(mean(err_theta_true[j]) * deg, 2), fmt(max_abs(err_theta_true[j]) * deg, 2)});
+    ang.rows.push_back(
+        {n, fmt(mean(rec.err_theta_nom[j]) * deg, 2), fmt(max_abs(rec.err_theta_nom[j]) * deg, 2),
+         fmt(mean(rec.err_theta_true[j]) * deg, 2), fmt(max_abs(rec.err_theta_true[j]) * deg, 2)});
   }
   r.metric("omega_rms_error_rad_s", rms(all_err));
   // The other estimator, on the same run (it sees the same frames and commands, but does not close
@@ -330,24 +336,35 @@ Result run_estimator(const Options& o) {
   oth.header = {"joint", "used: " + std::string(kalman_used ? "kalman" : "slope") + " RMS [rad/s] / lag [ms]",
                 "other: " + other + " RMS [rad/s] / lag [ms]"};
   for (std::size_t j = 0; j < 3; ++j) {
-    std::vector<double> err(other_w[j].size()), err_used(est_w[j].size());
-    for (std::size_t k = 0; k < err.size(); ++k) err[k] = other_w[j][k] - true_w_cycle[j][k];
-    for (std::size_t k = 0; k < err_used.size(); ++k) err_used[k] = est_w[j][k] - true_w_cycle[j][k];
-    const double lag = xcorr_lag_s(seg_other[j], seg_true_ms[j], 200);
-    const double lag_used = xcorr_lag_s(seg_est[j], seg_true_ms[j], 200);
+    std::vector<double> err(rec.other_w[j].size()), err_used(rec.est_w[j].size());
+    for (std::size_t k = 0; k < err.size(); ++k) err[k] = rec.other_w[j][k] - rec.true_w_cycle[j][k];
+    for (std::size_t k = 0; k < err_used.size(); ++k) err_used[k] = rec.est_w[j][k] - rec.true_w_cycle[j][k];
+    const double lag = xcorr_lag_s(rec.seg_other[j], rec.seg_true_ms[j], 200);
+    const double lag_used = xcorr_lag_s(rec.seg_est[j], rec.seg_true_ms[j], 200);
     r.metric(other + "_" + kJoint[j] + "_omega_rms_error_rad_s", rms(err));
     r.metric(other + "_" + kJoint[j] + "_omega_lag_s", lag);
     oth.rows.push_back({kJoint[j], fmt(rms(err_used), 4) + " / " + fmt_ms(lag_used, 0),
                         fmt(rms(err), 4) + " / " + fmt_ms(lag, 0)});
   }
+  return {vel, oth, ang};
+}
+
+struct Breakdown {
+  Table why;
+  std::string note;
+};
+
+// Where the error comes from (impacts against the rest, lag, bias, noise, the model alone): the
+// figures that explain the RMS, a table of their own. `sub`: sub-steps per control cycle.
+Breakdown error_breakdown(Result& r, const Recording& rec, const sim::PlantConfig& plant_cfg, int sub,
+                          double period_s) {
   // Where the error comes from. Impacts: cycles within 0.2 s of a true joint acceleration above
   // 20 rad/s^2 on any joint (the arm stopping hard, the tip striking the soil: the joints ring on
   // their oil columns, uncommanded, at 10-20 Hz); an operator's sinusoid or a valve start reaches a
   // few rad/s^2. Their floor: the error of a perfect angle path that is only late by the sensors'
   // own latency (CAN delay + output filter group delay), truth(t) - truth(t - latency).
-  const std::size_t n_mov = est_w[0].size();
-  const int sub = rig.substeps_per_cycle();
-  const std::vector<bool> impact = impact_cycles_of(true_w_cycle, rig.period_s());
+  const std::size_t n_mov = rec.est_w[0].size();
+  const std::vector<bool> impact = impact_cycles_of(rec.true_w_cycle, period_s);
   std::vector<bool> smooth(n_mov);
   for (std::size_t k = 0; k < n_mov; ++k) smooth[k] = !impact[k];
   double impact_cycles = 0;
@@ -369,13 +386,13 @@ Result run_estimator(const Options& o) {
   for (std::size_t j = 0; j < 3; ++j) {
     std::vector<double> err(n_mov), floor_err(n_mov), ea(n_mov), eb(n_mov);
     for (std::size_t k = 0; k < n_mov; ++k) {
-      err[k] = est_w[j][k] - true_w_cycle[j][k];
+      err[k] = rec.est_w[j][k] - rec.true_w_cycle[j][k];
       const long i = static_cast<long>(k) * sub;
-      floor_err[k] = i - latency_ms >= 0 ? move_true_ms[j][static_cast<std::size_t>(i)] -
-                                               move_true_ms[j][static_cast<std::size_t>(i - latency_ms)]
+      floor_err[k] = i - latency_ms >= 0 ? rec.move_true_ms[j][static_cast<std::size_t>(i)] -
+                                               rec.move_true_ms[j][static_cast<std::size_t>(i - latency_ms)]
                                          : 0.0;
-      ea[k] = model_plant_valves[j][k] - true_w_cycle[j][k];
-      eb[k] = model_file_valves[j][k] - true_w_cycle[j][k];
+      ea[k] = rec.model_plant_valves[j][k] - rec.true_w_cycle[j][k];
+      eb[k] = rec.model_file_valves[j][k] - rec.true_w_cycle[j][k];
     }
     double ms_all = 0.0, ms_imp = 0.0;
     for (std::size_t k = 0; k < n_mov; ++k) {
@@ -392,7 +409,7 @@ Result run_estimator(const Options& o) {
       for (std::size_t k = 0; k < n_mov; ++k) {
         const long i = static_cast<long>(k) * sub - d;
         if (!smooth[k] || i < 0) continue;
-        const double e = est_w[j][k] - move_true_ms[j][static_cast<std::size_t>(i)];
+        const double e = rec.est_w[j][k] - rec.move_true_ms[j][static_cast<std::size_t>(i)];
         sq += e * e;
         ++n;
       }
@@ -406,8 +423,8 @@ Result run_estimator(const Options& o) {
     std::vector<double> pos, neg, hf;
     for (std::size_t k = 0; k < n_mov; ++k) {
       if (!smooth[k]) continue;
-      if (true_w_cycle[j][k] > 0.05) pos.push_back(err[k]);
-      if (true_w_cycle[j][k] < -0.05) neg.push_back(err[k]);
+      if (rec.true_w_cycle[j][k] > 0.05) pos.push_back(err[k]);
+      if (rec.true_w_cycle[j][k] < -0.05) neg.push_back(err[k]);
       if (k >= 2 && k + 2 < n_mov) {
         const double m5 = (err[k - 2] + err[k - 1] + err[k] + err[k + 1] + err[k + 2]) / 5.0;
         hf.push_back(err[k] - m5);
@@ -433,53 +450,7 @@ Result run_estimator(const Options& o) {
          fmt(rms_rest, 4), fmt(best, 4) + " (" + std::to_string(best_lag) + " ms)",
          fmt(mean(pos), 4) + " / " + fmt(mean(neg), 4), fmt(rms(hf), 4), fmt(ma, 3) + " / " + fmt(mb, 3)});
   }
-  r.tables.push_back(why);
-  // The same schedule with the sensors' angular-rate frames on (plant and machine file), when the
-  // plant's sensors have a gyro to send them from.
-  if (plant_cfg.inclinometer.model == sim::InclinometerModel::kFused) {
-    const RatePass wr = run_with_rates(o, machine);
-    const auto metric_of = [&r](const std::string& name) {
-      for (const auto& [k, v] : r.metrics)
-        if (k == name) return v;
-      return std::nan("");
-    };
-    Table rt;
-    rt.header = {
-        "joint",     "RMS: angles only / with rates", "lag [ms]: angles only / with rates", "impacts: RMS",
-        "rest: RMS", "standstill noise (std)"};
-    for (std::size_t j = 0; j < 3; ++j) {
-      const std::string n = kJoint[j];
-      r.metric(n + "_omega_rms_error_with_rates_rad_s", wr.rms[j]);
-      r.metric(n + "_omega_lag_with_rates_s", wr.lag[j]);
-      r.metric(n + "_omega_rms_error_impacts_with_rates_rad_s", wr.impacts[j]);
-      r.metric(n + "_omega_rms_error_smooth_with_rates_rad_s", wr.smooth[j]);
-      r.metric(n + "_omega_standstill_noise_with_rates_rad_s", wr.still[j]);
-      const double base = metric_of(n + "_omega_rms_error_rad_s");
-      const double base_lag = metric_of(n + "_omega_lag_s");
-      const double base_imp = metric_of(n + "_omega_rms_error_impacts_rad_s");
-      const double base_smooth = metric_of(n + "_omega_rms_error_smooth_rad_s");
-      const double base_still = metric_of(n + "_omega_standstill_noise_rad_s");
-      rt.rows.push_back({n, fmt(base, 4) + " / " + fmt(wr.rms[j], 4),
-                         fmt_ms(base_lag, 0) + " / " + fmt_ms(wr.lag[j], 0),
-                         fmt(base_imp, 4) + " / " + fmt(wr.impacts[j], 4),
-                         fmt(base_smooth, 4) + " / " + fmt(wr.smooth[j], 4),
-                         fmt(base_still, 5) + " / " + fmt(wr.still[j], 5)});
-    }
-    r.metric("omega_rms_error_with_rates_rad_s", wr.all_rms);
-    r.metric("rate_frames_fed_with_rates", static_cast<double>(wr.rate_frames));
-    r.metric("rate_frames_dropped_with_rates", static_cast<double>(wr.rate_dropped));
-    r.tables.push_back(rt);
-    r.notes.push_back(
-        "With rate frames: the same schedule again, on the plant with `inclinometer.rate_frame: true` "
-        "(its fused sensors send ARI, PGN 61482, right behind each angle frame) and the same machine "
-        "file with `sensors.*.rate_frame: true` (commissioning reads the angle frames only, so the "
-        "calibrated file is the same but for that key). The daemon fed " +
-        std::to_string(wr.rate_frames) + " rate samples to the Kalman filter and dropped " +
-        std::to_string(wr.rate_dropped) +
-        ". Each cell: angles only / with rates. The gyro's rate reaches the daemon as late as the angle "
-        "(the same output filter and CAN delay), so it cannot lower the impacts' latency floor.");
-  }
-  r.notes.push_back(
+  std::string note =
       "Where the error comes from (all in rad/s, over the moving phases). Impacts: the cycles within "
       "0.2 s of a true joint acceleration above 20 rad/s^2 on any joint (" +
       fmt(100.0 * (n_mov > 0 ? impact_cycles / static_cast<double>(n_mov) : 0.0), 0) +
@@ -492,17 +463,60 @@ Result run_estimator(const Options& o) {
       "against the truth shifted by the lag that minimises it; bias is the mean error while the joint "
       "moves each way; noise the error less its centred 5-cycle mean. Model alone: Eq. (9) with the "
       "machine file's fitted joint model at the true angle, driven by the plant's applied duty through "
-      "the plant's true valve timing, or through the file's.");
-  r.metric("stick_end_mean_error_nominal_m", mean(err_stick_end_nom));
-  r.metric("stick_end_max_error_nominal_m", max_abs(err_stick_end_nom));
-  r.metric("stick_end_max_error_true_params_m", max_abs(err_stick_end_true));
-  r.paper_value("ffpid_step_mean_abs_error_rad_s", 0.051);  // the closed-loop figure this estimate serves
-  r.tables.push_back(vel);
-  r.tables.push_back(oth);
-  r.tables.push_back(ang);
+      "the plant's true valve timing, or through the file's.";
+  return {why, note};
+}
 
+// The schedule again with the sensors' angular-rate frames on (plant and machine file): a second
+// run, its figures beside the first's.
+void rate_frame_figures(Result& r, const Options& o, const core::MachineConfig& machine) {
+  const RatePass wr = run_with_rates(o, machine);
+  const auto metric_of = [&r](const std::string& name) {
+    for (const auto& [k, v] : r.metrics)
+      if (k == name) return v;
+    return std::nan("");
+  };
+  Table rt;
+  rt.header = {
+      "joint",     "RMS: angles only / with rates", "lag [ms]: angles only / with rates", "impacts: RMS",
+      "rest: RMS", "standstill noise (std)"};
+  for (std::size_t j = 0; j < 3; ++j) {
+    const std::string n = kJoint[j];
+    r.metric(n + "_omega_rms_error_with_rates_rad_s", wr.rms[j]);
+    r.metric(n + "_omega_lag_with_rates_s", wr.lag[j]);
+    r.metric(n + "_omega_rms_error_impacts_with_rates_rad_s", wr.impacts[j]);
+    r.metric(n + "_omega_rms_error_smooth_with_rates_rad_s", wr.smooth[j]);
+    r.metric(n + "_omega_standstill_noise_with_rates_rad_s", wr.still[j]);
+    const double base = metric_of(n + "_omega_rms_error_rad_s");
+    const double base_lag = metric_of(n + "_omega_lag_s");
+    const double base_imp = metric_of(n + "_omega_rms_error_impacts_rad_s");
+    const double base_smooth = metric_of(n + "_omega_rms_error_smooth_rad_s");
+    const double base_still = metric_of(n + "_omega_standstill_noise_rad_s");
+    rt.rows.push_back(
+        {n, fmt(base, 4) + " / " + fmt(wr.rms[j], 4), fmt_ms(base_lag, 0) + " / " + fmt_ms(wr.lag[j], 0),
+         fmt(base_imp, 4) + " / " + fmt(wr.impacts[j], 4), fmt(base_smooth, 4) + " / " + fmt(wr.smooth[j], 4),
+         fmt(base_still, 5) + " / " + fmt(wr.still[j], 5)});
+  }
+  r.metric("omega_rms_error_with_rates_rad_s", wr.all_rms);
+  r.metric("rate_frames_fed_with_rates", static_cast<double>(wr.rate_frames));
+  r.metric("rate_frames_dropped_with_rates", static_cast<double>(wr.rate_dropped));
+  r.tables.push_back(rt);
+  r.notes.push_back(
+      "With rate frames: the same schedule again, on the plant with `inclinometer.rate_frame: true` "
+      "(its fused sensors send ARI, PGN 61482, right behind each angle frame) and the same machine "
+      "file with `sensors.*.rate_frame: true` (commissioning reads the angle frames only, so the "
+      "calibrated file is the same but for that key). The daemon fed " +
+      std::to_string(wr.rate_frames) + " rate samples to the Kalman filter and dropped " +
+      std::to_string(wr.rate_dropped) +
+      ". Each cell: angles only / with rates. The gyro's rate reaches the daemon as late as the angle "
+      "(the same output filter and CAN delay), so it cannot lower the impacts' latency floor.");
+}
+
+// What the nominal file does not know, for the reader (the daemon never sees it): the plant's
+// hidden parameters and the stick-end error they cause.
+void hidden_truth_tables(Result& r, const sim::PlantConfig& pc, const core::ArmParameters& truth_arm,
+                         const core::MachineConfig& machine, const Recording& rec) {
   // The hidden truth the nominal file does not know (for the reader; the daemon never sees it).
-  const sim::PlantConfig& pc = rig.sim.plant().config();
   Table hidden;
   hidden.header = {"plant (hidden truth)", "boom", "stick", "bucket", "cab"};
   std::vector<std::string> a{"sensor mounting offset alpha + bias [deg]"};
@@ -520,11 +534,22 @@ Result run_estimator(const Options& o) {
   Table pos;
   pos.header = {"stick-end position (Eq. 2)", "mean error [m]", "max error [m]"};
   pos.rows.push_back(
-      {"nominal machine file", fmt(mean(err_stick_end_nom), 3), fmt(max_abs(err_stick_end_nom), 3)});
-  pos.rows.push_back(
-      {"plant's true parameters", fmt(mean(err_stick_end_true), 3), fmt(max_abs(err_stick_end_true), 3)});
+      {"nominal machine file", fmt(mean(rec.err_stick_end_nom), 3), fmt(max_abs(rec.err_stick_end_nom), 3)});
+  pos.rows.push_back({"plant's true parameters", fmt(mean(rec.err_stick_end_true), 3),
+                      fmt(max_abs(rec.err_stick_end_true), 3)});
   r.tables.push_back(pos);
+}
 
+/// The latency the sensors report in byte 7 [s]: the group delay of the fused sensor's output
+/// filter, else of the plain one's low-pass.
+double latency_byte_s_of(const sim::InclinometerConfig& inc) {
+  const bool fused = inc.model == sim::InclinometerModel::kFused;
+  return 1.0 / (2.0 * std::numbers::pi * (fused ? inc.output_lpf_hz : inc.lpf_hz));
+}
+
+// How close normal operation comes to the stale rule: its own table, metric and note.
+void sample_age_figures(Result& r, const core::MachineConfig& machine, const Recording& rec,
+                        const sim::InclinometerConfig& inc) {
   // How close normal operation comes to the stale rule: the age the supervisor judges is the time
   // since the newest frame of that sensor arrived.
   Table age;
@@ -534,7 +559,7 @@ Result run_estimator(const Options& o) {
   constexpr std::array<const char*, 4> kSensorName{"boom", "stick", "bucket", "cab"};
   double min_margin = 1e9;
   for (std::size_t s = 0; s < 4; ++s) {
-    const double age_s = static_cast<double>(max_age_ns[s]) * 1e-9;
+    const double age_s = static_cast<double>(rec.max_age_ns[s]) * 1e-9;
     r.metric(std::string(kSensorName[s]) + "_sensor_max_sample_age_s", age_s);
     min_margin = std::min(min_margin, stale_s - age_s);
     row.push_back(fmt_ms(age_s, 1));
@@ -543,9 +568,8 @@ Result run_estimator(const Options& o) {
   age.rows.push_back(row);
   r.tables.push_back(age);
   r.metric("stale_rule_min_margin_s", min_margin);
-  const sim::InclinometerConfig& inc = plant_cfg.inclinometer;
   const bool fused = inc.model == sim::InclinometerModel::kFused;
-  const double latency_byte_s = 1.0 / (2.0 * std::numbers::pi * (fused ? inc.output_lpf_hz : inc.lpf_hz));
+  const double latency_byte_s = latency_byte_s_of(inc);
   r.notes.push_back(
       "Sample age: the time since the newest frame of each sensor arrived, which is what the stale rule "
       "judges. (Both estimators date each sample earlier, at its arrival minus the latency the sensor "
@@ -553,8 +577,10 @@ Result run_estimator(const Options& o) {
       std::string(fused ? "output filter's" : "low-pass's") + " group delay, " + fmt_ms(latency_byte_s, 1) +
       " ms.) In normal operation the smallest margin to the " + fmt_ms(stale_s, 0) + " ms stale limit was " +
       fmt_ms(min_margin, 1) + " ms in this run.");
+}
 
-  r.traces.push_back(tr);
+// The experiment's prose: how the run was made and how to read its figures.
+void describe(Result& r, const core::MachineConfig& machine, const sim::InclinometerConfig& inc) {
   r.plots.emplace_back("estimator.png", "Estimated vs true joint rates during the joint-teleop moves");
   r.summary =
       "The daemon engaged in joint teleop on the plant: 2 s standstill, then 6 s of sinusoidal axis "
@@ -578,12 +604,45 @@ Result run_estimator(const Options& o) {
       "calibration (Eq. 7-8, exc-calibrate-arm; exc-bench commission before the experiment) has left. "
       "The angles are the slope estimator's (Eq. (1) from each sensor's fitted newest value).");
   r.notes.push_back(
-      "Lag sources, for reading the figure: the sensors' own latency (" + fmt_ms(latency_byte_s, 0) +
+      "Lag sources, for reading the figure: the sensors' own latency (" + fmt_ms(latency_byte_s_of(inc), 0) +
       " ms output filter, dated away by the latency byte, and " + fmt_ms(inc.can_delay_s, 0) +
       " ms CAN delay, which the Kalman filter models as `sensor_delay_s`); the Kalman filter's pull "
       "towards the joint model (`model_time_constant_s`); for the slope estimator its 6-sample window "
       "(~25 ms). Around the soil strikes the lag figure is the sensors' latency itself: see the "
       "breakdown table.");
+}
+
+}  // namespace
+
+Result run_estimator(const Options& o) {
+  Result r;
+  r.title = "State estimation: velocity and angle";
+  const core::MachineConfig machine = core::load_machine_config(o.machine_file);
+  LockstepRig rig(o.plant_file, machine, o.seed);
+  if (!rig.engage()) throw std::runtime_error("estimator: the daemon did not engage joint teleop");
+  const core::ArmParameters truth_arm = rig.sim.true_arm_parameters();
+  const bool kalman_used = machine.velocity_estimate.kind == core::VelocityEstimatorKind::kKalman;
+  const sim::PlantConfig& plant_cfg = rig.sim.plant().config();
+
+  const Recording rec = record_schedule(rig, machine, kalman_used, truth_arm);
+  const VelocityTables t = velocity_figures(r, rec, kalman_used);
+  const Breakdown bd = error_breakdown(r, rec, plant_cfg, rig.substeps_per_cycle(), rig.period_s());
+  r.tables.push_back(bd.why);
+  // The same schedule with the sensors' angular-rate frames on (plant and machine file), when the
+  // plant's sensors have a gyro to send them from.
+  if (plant_cfg.inclinometer.model == sim::InclinometerModel::kFused) rate_frame_figures(r, o, machine);
+  r.notes.push_back(bd.note);
+  r.metric("stick_end_mean_error_nominal_m", mean(rec.err_stick_end_nom));
+  r.metric("stick_end_max_error_nominal_m", max_abs(rec.err_stick_end_nom));
+  r.metric("stick_end_max_error_true_params_m", max_abs(rec.err_stick_end_true));
+  r.paper_value("ffpid_step_mean_abs_error_rad_s", 0.051);  // the closed-loop figure this estimate serves
+  r.tables.push_back(t.vel);
+  r.tables.push_back(t.oth);
+  r.tables.push_back(t.ang);
+  hidden_truth_tables(r, rig.sim.plant().config(), truth_arm, machine, rec);
+  sample_age_figures(r, machine, rec, plant_cfg.inclinometer);
+  r.traces.push_back(rec.tr);
+  describe(r, machine, plant_cfg.inclinometer);
   return r;
 }
 

@@ -98,6 +98,201 @@ std::string bound(double goal, bool at_most) {
   return std::isfinite(goal) ? std::string(at_most ? "<= " : ">= ") + cell(goal) : "-";
 }
 
+using Values = std::vector<std::pair<std::uint64_t, double>>;
+
+// The lower bound beside a figure (bounds.hpp: `<metric>_bound` of each member's experiment):
+// its median over the members, and the median of each member's figure / its own bound. `bounds`
+// empty: the experiment names no bound for the figure; all NaN: it has none (null).
+//
+// One figure's row of the summary table and its gen_ metrics (a function of its own: every figure,
+// the dig's per soil and commissioning's go through it alike).
+void add_figure(Result& r, Table& t, std::size_t n_plants, const std::string& name, const std::string& label,
+                const GenStat& s, bool at_most, double goal_median, double goal_worst, double paper,
+                const Values& bounds = {}, const Values& ratios = {}) {
+  r.metric("gen_" + name + "_median", s.median);
+  r.metric("gen_" + name + "_worst", s.worst);
+  r.metric("gen_" + name + "_worst_seed", s.n > 0 ? static_cast<double>(s.worst_seed) : kNone);
+  std::string bound_cell = "-", ratio_cell = "-";
+  if (!bounds.empty()) {
+    const GenStat b = gen_stat(bounds, true), q = gen_stat(ratios, true);
+    r.metric("gen_" + name + "_bound_median", b.median);
+    r.metric("gen_" + name + "_over_bound_median", q.median);
+    bound_cell = b.n > 0 ? fmt_bound(b.median) : "none";
+    ratio_cell = q.n > 0 ? fmt_ratio(q.median, 1.0) : (b.n > 0 ? "n/a" : "none");
+  }
+  t.rows.push_back(
+      {label, verdict(s.median, goal_median, at_most), bound(goal_median, at_most),
+       s.n > 0 ? verdict(s.worst, goal_worst, at_most) + " (" + std::to_string(s.worst_seed) + ")" : "n/a",
+       bound(goal_worst, at_most), std::isfinite(paper) ? cell(paper) : "-", bound_cell, ratio_cell,
+       std::to_string(s.n) + " of " + std::to_string(n_plants)});
+}
+
+// A figure's members' bounds and figure / bound, when its experiment names a bound.
+void bounds_of(const std::vector<GenPlant>& plants, const std::string& experiment, const std::string& metric,
+               const std::string& soil, Values& bounds, Values& ratios) {
+  if (!reported(plants, experiment, metric + "_bound")) return;
+  for (const GenPlant& p : plants) {
+    if (!soil.empty() && p.soil != soil) continue;
+    const double b = figure_of(p.runs, experiment, metric + "_bound");
+    bounds.emplace_back(p.seed, b);
+    ratios.emplace_back(p.seed, over_bound(figure_of(p.runs, experiment, metric), b));
+  }
+}
+
+/// The members that failed, and how many of each kind.
+struct Failures {
+  Table table;
+  int commission = 0, task = 0, timing_refusals = 0;
+};
+
+// Who could not be commissioned, whose valve timing was refused, which task did not finish.
+Failures count_failures(const std::vector<GenPlant>& plants) {
+  Failures f;
+  auto& [failures, commission_failures, task_failures, timing_refusals] = f;
+  failures.header = {"seed", "what", "reason"};
+  for (const GenPlant& p : plants) {
+    if (!p.commission_failure.empty()) {
+      ++commission_failures;
+      failures.rows.push_back({std::to_string(p.seed), "commissioning", p.commission_failure});
+      continue;
+    }
+    if (!p.timing_refusal.empty()) {
+      ++timing_refusals;
+      failures.rows.push_back({std::to_string(p.seed), "valve timing (nominal kept)", p.timing_refusal});
+    }
+    for (const std::string& e : generalization_experiments()) {
+      const std::string why = task_failure(p.runs, e);
+      if (why.empty()) continue;
+      ++task_failures;
+      failures.rows.push_back({std::to_string(p.seed), e, why});
+    }
+  }
+  return f;
+}
+
+// The summary: median and worst of every figure against its goals, with its bound.
+Table summary_table(Result& r, const std::vector<GenPlant>& plants, const Failures& fl) {
+  const int commission_failures = fl.commission, task_failures = fl.task;
+  Table t;
+  t.header = {"figure (experiment)",
+              "median",
+              "goal (median)",
+              "worst (seed)",
+              "goal (worst)",
+              "paper",
+              "bound (median)",
+              "figure / bound (median)",
+              "plants"};
+  for (const GenFigure& f : generalization_figures()) {
+    Values values, bounds, ratios;
+    for (const GenPlant& p : plants) values.emplace_back(p.seed, figure_of(p.runs, f.experiment, f.metric));
+    bounds_of(plants, f.experiment, f.metric, "", bounds, ratios);
+    add_figure(r, t, plants.size(), f.metric, "`" + f.metric + "` (" + f.experiment + ")",
+               gen_stat(values, f.at_most), f.at_most, f.goal_median, f.goal_worst, paper_of(plants, f),
+               bounds, ratios);
+  }
+  // Dig per soil: the fill goals differ by soil (loam >= 0.9, the others >= 0.8; worst 0.75).
+  for (const std::string& soil : generalization_soils()) {
+    for (const bool fill : {false, true}) {
+      const std::string metric = fill ? "dig_bucket_fill_fraction" : "dig_cycle_time_s";
+      Values values, bounds, ratios;
+      for (const GenPlant& p : plants) {
+        if (p.soil == soil) values.emplace_back(p.seed, figure_of(p.runs, "dig", metric));
+      }
+      bounds_of(plants, "dig", metric, soil, bounds, ratios);
+      const double goal_median = fill ? (soil == "loam" ? 0.9 : 0.8) : 11.0;
+      const double goal_worst = fill ? 0.75 : 13.0;
+      add_figure(r, t, plants.size(), metric + "_" + soil, "`" + metric + "` (dig, " + soil + ")",
+                 gen_stat(values, !fill), !fill, goal_median, goal_worst, fill ? kNone : 12.0, bounds,
+                 ratios);
+    }
+  }
+  {
+    std::vector<std::pair<std::uint64_t, double>> values;
+    for (const GenPlant& p : plants) values.emplace_back(p.seed, p.commission_motion_s);
+    add_figure(r, t, plants.size(), "commission_motion_s",
+               "commissioning, daemon time of the three procedures [s]", gen_stat(values, true), true, 600.0,
+               900.0, kNone);
+  }
+  t.rows.push_back({"commissioning that failed", std::to_string(commission_failures), "0", "", "0", "-",
+                    std::to_string(plants.size())});
+  t.rows.push_back({"tasks that did not finish", std::to_string(task_failures), "0", "", "0", "-",
+                    std::to_string(plants.size())});
+  return t;
+}
+
+// Every member's figures, one column each (the JSON's "plants" array has the same).
+Table per_member_table(const std::vector<GenPlant>& plants) {
+  Table per;
+  per.header = {"figure"};
+  for (const GenPlant& p : plants) per.header.push_back(std::to_string(p.seed));
+  auto row = [&](const std::string& label, auto value) {
+    std::vector<std::string> cells{label};
+    for (const GenPlant& p : plants) cells.push_back(value(p));
+    per.rows.push_back(std::move(cells));
+  };
+  row("mass [t]", [](const GenPlant& p) { return fmt(p.mass_kg / 1000.0, 1); });
+  row("inclinometer", [](const GenPlant& p) { return p.sensor; });
+  row("soil", [](const GenPlant& p) { return p.soil; });
+  row("commissioning [s]", [](const GenPlant& p) {
+    return p.commission_failure.empty() ? fmt(p.commission_motion_s, 0) : std::string("**failed**");
+  });
+  for (const GenFigure& f : generalization_figures()) {
+    row("`" + f.metric + "`",
+        [&](const GenPlant& p) { return cell(figure_of(p.runs, f.experiment, f.metric)); });
+    if (!reported(plants, f.experiment, f.metric + "_bound")) continue;
+    row("bound (figure / bound)", [&](const GenPlant& p) {
+      const double b = figure_of(p.runs, f.experiment, f.metric + "_bound");
+      const double q = over_bound(figure_of(p.runs, f.experiment, f.metric), b);
+      if (!std::isfinite(b)) return std::string(p.runs.results.empty() ? "n/a" : "none");
+      return fmt_bound(b) + (std::isfinite(q) ? " (" + fmt_ratio(q, 1.0) + ")" : "");
+    });
+  }
+  return per;
+}
+
+// The JSON's "plants" array: every member's figures, bounds and failures.
+std::string plants_json(const std::vector<GenPlant>& plants) {
+  nlohmann::ordered_json array = nlohmann::ordered_json::array();
+  for (const GenPlant& p : plants) {
+    nlohmann::ordered_json j;
+    j["seed"] = p.seed;
+    j["plant"] = "family:" + std::to_string(p.seed);
+    j["mass_kg"] =
+        std::isfinite(p.mass_kg) ? nlohmann::ordered_json(p.mass_kg) : nlohmann::ordered_json(nullptr);
+    j["inclinometer"] = p.sensor;
+    j["soil"] = p.soil;
+    j["machine"] = p.runs.machine;
+    j["commissioned"] = p.commission_failure.empty();
+    j["commission_failure"] = p.commission_failure;
+    j["commission_motion_s"] =
+        std::isfinite(p.commission_motion_s) ? nlohmann::ordered_json(p.commission_motion_s) : nullptr;
+    nlohmann::ordered_json m = nlohmann::ordered_json::object();
+    for (const GenFigure& f : generalization_figures()) {
+      const double v = figure_of(p.runs, f.experiment, f.metric);
+      m[f.metric] = std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+    }
+    j["metrics"] = std::move(m);
+    nlohmann::ordered_json b = nlohmann::ordered_json::object();  // `<metric>_bound` where one is named
+    for (const GenFigure& f : generalization_figures()) {
+      if (!reported(plants, f.experiment, f.metric + "_bound")) continue;
+      const double v = figure_of(p.runs, f.experiment, f.metric + "_bound");
+      b[f.metric + "_bound"] = std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+    }
+    j["bounds"] = std::move(b);
+    nlohmann::ordered_json fails = nlohmann::ordered_json::array();
+    if (p.commission_failure.empty()) {
+      for (const std::string& e : generalization_experiments()) {
+        const std::string why = task_failure(p.runs, e);
+        if (!why.empty()) fails.push_back(e + ": " + why);
+      }
+    }
+    j["task_failures"] = std::move(fails);
+    array.push_back(std::move(j));
+  }
+  return array.dump();
+}
+
 }  // namespace
 
 const std::vector<GenFigure>& generalization_figures() {
@@ -175,177 +370,17 @@ Result summarize_generalization(const std::vector<GenPlant>& plants, const std::
       "counted and named below; its figures are missing from the median and the worst, never replaced. " +
       seeds_note;
 
-  int commission_failures = 0, task_failures = 0, timing_refusals = 0;
-  Table failures;
-  failures.header = {"seed", "what", "reason"};
-  for (const GenPlant& p : plants) {
-    if (!p.commission_failure.empty()) {
-      ++commission_failures;
-      failures.rows.push_back({std::to_string(p.seed), "commissioning", p.commission_failure});
-      continue;
-    }
-    if (!p.timing_refusal.empty()) {
-      ++timing_refusals;
-      failures.rows.push_back({std::to_string(p.seed), "valve timing (nominal kept)", p.timing_refusal});
-    }
-    for (const std::string& e : generalization_experiments()) {
-      const std::string why = task_failure(p.runs, e);
-      if (why.empty()) continue;
-      ++task_failures;
-      failures.rows.push_back({std::to_string(p.seed), e, why});
-    }
-  }
+  const Failures fl = count_failures(plants);
+  const int commission_failures = fl.commission, task_failures = fl.task;
   r.metric("gen_plants", static_cast<double>(plants.size()));
   r.metric("gen_commission_failures", commission_failures);
   r.metric("gen_task_failures", task_failures);
-  r.metric("gen_timing_fit_refusals", timing_refusals);
+  r.metric("gen_timing_fit_refusals", fl.timing_refusals);
 
-  Table t;
-  t.header = {"figure (experiment)",
-              "median",
-              "goal (median)",
-              "worst (seed)",
-              "goal (worst)",
-              "paper",
-              "bound (median)",
-              "figure / bound (median)",
-              "plants"};
-  // The lower bound beside a figure (bounds.hpp: `<metric>_bound` of each member's experiment):
-  // its median over the members, and the median of each member's figure / its own bound. `bounds`
-  // empty: the experiment names no bound for the figure; all NaN: it has none (null).
-  using Values = std::vector<std::pair<std::uint64_t, double>>;
-  auto add = [&](const std::string& name, const std::string& label, const GenStat& s, bool at_most,
-                 double goal_median, double goal_worst, double paper, const Values& bounds = {},
-                 const Values& ratios = {}) {
-    r.metric("gen_" + name + "_median", s.median);
-    r.metric("gen_" + name + "_worst", s.worst);
-    r.metric("gen_" + name + "_worst_seed", s.n > 0 ? static_cast<double>(s.worst_seed) : kNone);
-    std::string bound_cell = "-", ratio_cell = "-";
-    if (!bounds.empty()) {
-      const GenStat b = gen_stat(bounds, true), q = gen_stat(ratios, true);
-      r.metric("gen_" + name + "_bound_median", b.median);
-      r.metric("gen_" + name + "_over_bound_median", q.median);
-      bound_cell = b.n > 0 ? fmt_bound(b.median) : "none";
-      ratio_cell = q.n > 0 ? fmt_ratio(q.median, 1.0) : (b.n > 0 ? "n/a" : "none");
-    }
-    t.rows.push_back(
-        {label, verdict(s.median, goal_median, at_most), bound(goal_median, at_most),
-         s.n > 0 ? verdict(s.worst, goal_worst, at_most) + " (" + std::to_string(s.worst_seed) + ")" : "n/a",
-         bound(goal_worst, at_most), std::isfinite(paper) ? cell(paper) : "-", bound_cell, ratio_cell,
-         std::to_string(s.n) + " of " + std::to_string(plants.size())});
-  };
-  // A figure's members' bounds and figure / bound, when its experiment names a bound.
-  auto bounds_of = [&](const std::string& experiment, const std::string& metric, const std::string& soil,
-                       Values& bounds, Values& ratios) {
-    if (!reported(plants, experiment, metric + "_bound")) return;
-    for (const GenPlant& p : plants) {
-      if (!soil.empty() && p.soil != soil) continue;
-      const double b = figure_of(p.runs, experiment, metric + "_bound");
-      bounds.emplace_back(p.seed, b);
-      ratios.emplace_back(p.seed, over_bound(figure_of(p.runs, experiment, metric), b));
-    }
-  };
-  for (const GenFigure& f : generalization_figures()) {
-    Values values, bounds, ratios;
-    for (const GenPlant& p : plants) values.emplace_back(p.seed, figure_of(p.runs, f.experiment, f.metric));
-    bounds_of(f.experiment, f.metric, "", bounds, ratios);
-    add(f.metric, "`" + f.metric + "` (" + f.experiment + ")", gen_stat(values, f.at_most), f.at_most,
-        f.goal_median, f.goal_worst, paper_of(plants, f), bounds, ratios);
-  }
-  // Dig per soil: the fill goals differ by soil (loam >= 0.9, the others >= 0.8; worst 0.75).
-  for (const std::string& soil : generalization_soils()) {
-    for (const bool fill : {false, true}) {
-      const std::string metric = fill ? "dig_bucket_fill_fraction" : "dig_cycle_time_s";
-      Values values, bounds, ratios;
-      for (const GenPlant& p : plants) {
-        if (p.soil == soil) values.emplace_back(p.seed, figure_of(p.runs, "dig", metric));
-      }
-      bounds_of("dig", metric, soil, bounds, ratios);
-      const double goal_median = fill ? (soil == "loam" ? 0.9 : 0.8) : 11.0;
-      const double goal_worst = fill ? 0.75 : 13.0;
-      add(metric + "_" + soil, "`" + metric + "` (dig, " + soil + ")", gen_stat(values, !fill), !fill,
-          goal_median, goal_worst, fill ? kNone : 12.0, bounds, ratios);
-    }
-  }
-  {
-    std::vector<std::pair<std::uint64_t, double>> values;
-    for (const GenPlant& p : plants) values.emplace_back(p.seed, p.commission_motion_s);
-    add("commission_motion_s", "commissioning, daemon time of the three procedures [s]",
-        gen_stat(values, true), true, 600.0, 900.0, kNone);
-  }
-  t.rows.push_back({"commissioning that failed", std::to_string(commission_failures), "0", "", "0", "-",
-                    std::to_string(plants.size())});
-  t.rows.push_back({"tasks that did not finish", std::to_string(task_failures), "0", "", "0", "-",
-                    std::to_string(plants.size())});
-  r.tables.push_back(std::move(t));
-
-  // Every member's figures, one column each (the JSON's "plants" array has the same).
-  Table per;
-  per.header = {"figure"};
-  for (const GenPlant& p : plants) per.header.push_back(std::to_string(p.seed));
-  auto row = [&](const std::string& label, auto value) {
-    std::vector<std::string> cells{label};
-    for (const GenPlant& p : plants) cells.push_back(value(p));
-    per.rows.push_back(std::move(cells));
-  };
-  row("mass [t]", [](const GenPlant& p) { return fmt(p.mass_kg / 1000.0, 1); });
-  row("inclinometer", [](const GenPlant& p) { return p.sensor; });
-  row("soil", [](const GenPlant& p) { return p.soil; });
-  row("commissioning [s]", [](const GenPlant& p) {
-    return p.commission_failure.empty() ? fmt(p.commission_motion_s, 0) : std::string("**failed**");
-  });
-  for (const GenFigure& f : generalization_figures()) {
-    row("`" + f.metric + "`",
-        [&](const GenPlant& p) { return cell(figure_of(p.runs, f.experiment, f.metric)); });
-    if (!reported(plants, f.experiment, f.metric + "_bound")) continue;
-    row("bound (figure / bound)", [&](const GenPlant& p) {
-      const double b = figure_of(p.runs, f.experiment, f.metric + "_bound");
-      const double q = over_bound(figure_of(p.runs, f.experiment, f.metric), b);
-      if (!std::isfinite(b)) return std::string(p.runs.results.empty() ? "n/a" : "none");
-      return fmt_bound(b) + (std::isfinite(q) ? " (" + fmt_ratio(q, 1.0) + ")" : "");
-    });
-  }
-  r.tables.push_back(std::move(per));
-  if (!failures.rows.empty()) r.tables.push_back(std::move(failures));
-
-  nlohmann::ordered_json array = nlohmann::ordered_json::array();
-  for (const GenPlant& p : plants) {
-    nlohmann::ordered_json j;
-    j["seed"] = p.seed;
-    j["plant"] = "family:" + std::to_string(p.seed);
-    j["mass_kg"] =
-        std::isfinite(p.mass_kg) ? nlohmann::ordered_json(p.mass_kg) : nlohmann::ordered_json(nullptr);
-    j["inclinometer"] = p.sensor;
-    j["soil"] = p.soil;
-    j["machine"] = p.runs.machine;
-    j["commissioned"] = p.commission_failure.empty();
-    j["commission_failure"] = p.commission_failure;
-    j["commission_motion_s"] =
-        std::isfinite(p.commission_motion_s) ? nlohmann::ordered_json(p.commission_motion_s) : nullptr;
-    nlohmann::ordered_json m = nlohmann::ordered_json::object();
-    for (const GenFigure& f : generalization_figures()) {
-      const double v = figure_of(p.runs, f.experiment, f.metric);
-      m[f.metric] = std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
-    }
-    j["metrics"] = std::move(m);
-    nlohmann::ordered_json b = nlohmann::ordered_json::object();  // `<metric>_bound` where one is named
-    for (const GenFigure& f : generalization_figures()) {
-      if (!reported(plants, f.experiment, f.metric + "_bound")) continue;
-      const double v = figure_of(p.runs, f.experiment, f.metric + "_bound");
-      b[f.metric + "_bound"] = std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
-    }
-    j["bounds"] = std::move(b);
-    nlohmann::ordered_json fails = nlohmann::ordered_json::array();
-    if (p.commission_failure.empty()) {
-      for (const std::string& e : generalization_experiments()) {
-        const std::string why = task_failure(p.runs, e);
-        if (!why.empty()) fails.push_back(e + ": " + why);
-      }
-    }
-    j["task_failures"] = std::move(fails);
-    array.push_back(std::move(j));
-  }
-  r.json_sections.emplace_back("plants", array.dump());
+  r.tables.push_back(summary_table(r, plants, fl));
+  r.tables.push_back(per_member_table(plants));
+  if (!fl.table.rows.empty()) r.tables.push_back(fl.table);
+  r.json_sections.emplace_back("plants", plants_json(plants));
   r.notes.push_back(
       "Bounds (`bound (median)`, `figure / bound (median)`; per member in the second table; JSON "
       "`gen_<metric>_bound_median`, `gen_<metric>_over_bound_median` and each member's `bounds`): the least "

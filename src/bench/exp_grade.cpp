@@ -8,8 +8,7 @@
 #include <cstdlib>
 
 #include "bench.hpp"
-#include "plant_source.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
 
 namespace exc::bench {
 
@@ -18,10 +17,10 @@ Result run_grade(const Options& o) {
   r.title = "Semi-automatic grade (Section V-D, Fig. 13(b))";
   const sim::PlantConfig plant = load_plant_source(o.plant_file);
   const core::MachineConfig m = core::load_machine_config(o.machine_file);
-  DaemonRig rig(plant, m, o.seed);
+  LockstepRig rig(plant, m, o.seed);
   if (!rig.engage()) throw std::runtime_error("grade: the daemon did not engage");
   rig.commands.teleop({0, 0, 0}, true);
-  rig.run_cycles(5);
+  rig.run(5);
   const double reach = m.arm.l1_m + m.arm.l2_m;
   planning::GradeRequest g;
   g.start = Eigen::Vector2d(0.8 * reach, rig.sim.truth().soil_surface_z_m - 0.05);
@@ -79,7 +78,7 @@ Result run_grade(const Options& o) {
     }
   }
   const double total = rig.t_s() - start;
-  const bool ok = rig.sink.status.state == exc::task_status_t::STATE_SUCCEEDED;
+  const bool ok = rig.sink.last_status.state == exc::task_status_t::STATE_SUCCEEDED;
   sim::SurfaceDeviation dev;
   if (soil != nullptr) {
     // The design line's ends are where the bucket is lowered and lifted: 5 % in from each end.
@@ -107,7 +106,7 @@ Result run_grade(const Options& o) {
       "surface (the soil's profile, " +
       std::to_string(dev.samples) +
       " cells over the middle 90 % of the line) against the design line. Machine file: " + o.machine_file +
-      ". Ended: " + std::string(rig.sink.status.message.data()) + ".";
+      ". Ended: " + std::string(rig.sink.last_status.message.data()) + ".";
   Table t;
   t.header = {"metric", "measured", "best published", "goal"};
   t.rows.push_back({"RMS deviation [m]", fmt(dev.rms_m, 4), "0.018 (0.047 commercial)", "<= 0.015"});

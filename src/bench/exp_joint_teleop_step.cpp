@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "bench.hpp"
+#include "commission.hpp"
 #include "exc/control/joint_teleop.hpp"
 #include "exc/control/modes.hpp"
-#include "rig.hpp"
 
 namespace exc::bench {
 namespace {
@@ -54,18 +54,97 @@ StepMetrics analyse(const std::vector<double>& t, const std::vector<double>& w, 
   return m;
 }
 
-}  // namespace
+struct StepRun {
+  double axis = 0, w_pred = 0, duty = 0;
+  std::vector<double> tt, wt, te, we;  // truth every 1 ms, estimate every cycle
+  std::string stopped_by;              // who changed the feedforward duty, and when ("" none)
+};
 
-Result run_joint_teleop_step(const Options& o) {
-  Result r;
-  r.title = "Joint-teleop steps (open-loop feedforward)";
-  const core::MachineConfig machine = core::load_machine_config(o.machine_file);
+/// What every step shares: the machine file, the plant in air, a JointTeleop built as the daemon
+/// builds its own.
+struct StepBench {
+  const core::MachineConfig& machine;
+  const sim::PlantConfig& no_soil;
+  const control::JointTeleop& teleop;
+};
+
+// One step of joint j towards sgn at |target| rad/s from `pose` (its joint j entry is replaced
+// by a start well inside the soft limits, outside their slow-down band, on the side the step
+// moves away from). In air: the soil's forces are off, so this is the no-load response.
+StepRun run_step(const StepBench& b, int j, int sgn, double target, std::array<double, 3> pose,
+                 std::uint64_t seed) {
+  const core::MachineConfig& machine = b.machine;
   const core::JointLimits& soft = machine.limits.joints;
-  const sim::PlantConfig no_soil = plant_without_soil(o.plant_file);
-  const control::JointTeleop teleop(machine.joint_model, machine.arm,
-                                    control::limit_settings_from(machine.limits));
+  const control::JointTeleop& teleop = b.teleop;
+  const auto ju = static_cast<std::size_t>(j);
+  const double w_d = sgn * target;
+  StepRun s;
+  LockstepRig rig(no_soil, machine, seed);
+  const double margin = 0.3;
+  pose[ju] = sgn > 0 ? soft.lower[j] + margin : soft.upper[j] - margin;
+  rig.sim.set_pose(pose);
+  if (!rig.engage()) throw std::runtime_error("joint_teleop_step: the daemon did not engage joint teleop");
 
+  // The axis whose linearised duty the machine file's joint model says gives w_d at this angle
+  // (Eq. 9), found on a JointTeleop built exactly as the daemon builds its own.
+  const core::JointModel& jm = machine.joint_model[ju];
+  const double theta0 = rig.loop.estimate().theta[j];
+  auto predicted = [&](double a) { return jm.velocity(theta0, teleop.linearised_duty(j, a)); };
+  double a_lo = 0.0, a_hi = sgn;
+  for (int it = 0; it < 60; ++it) {
+    const double a_mid = 0.5 * (a_lo + a_hi);
+    (std::abs(predicted(a_mid)) < std::abs(w_d) ? a_lo : a_hi) = a_mid;
+  }
+  s.axis = a_hi;
+  s.w_pred = predicted(s.axis);
+  std::array<double, 3> axes{0, 0, 0};
+  axes[ju] = s.axis;
+  rig.commands.teleop(axes, true);
+
+  const std::int64_t t0 = rig.sim.now_ns();
+  const auto n_cycles = static_cast<int>(rig.runner.cycles_in(kStepS));
+  for (int c = 0; c < n_cycles; ++c) {
+    rig.cycle_only();
+    if (c == 5) s.duty = rig.sink.last_state.duty[ju];
+    // The step is meant to be pure feedforward: note when a limit or the supervisor changed the
+    // duty the linearisation gives, and why.
+    if (std::abs(rig.sink.last_state.duty[ju] - teleop.linearised_duty(j, s.axis)) > 1e-9 &&
+        s.stopped_by.empty()) {
+      const control::SupervisorOutput& sup = rig.loop.supervision();
+      s.stopped_by = !sup.motion_allowed
+                         ? control::to_string(sup.fault != control::Fault::kNone ? sup.fault : sup.inhibit)
+                         : "a soft or workspace limit";
+      if (!sup.motion_allowed && sup.fault_joint >= 0 && sup.fault_joint < 4) {
+        constexpr std::array<const char*, 4> kSensorName{"boom", "stick", "bucket", "cab"};
+        s.stopped_by +=
+            std::string(" [") + kSensorName[static_cast<std::size_t>(sup.fault_joint)] + " sensor]";
+      }
+      s.stopped_by += " at " + fmt(static_cast<double>(c) * rig.period_s(), 2) + " s";
+    }
+    s.te.push_back(static_cast<double>(rig.sim.now_ns() - t0) * 1e-9);
+    s.we.push_back(rig.loop.estimate().omega[j]);
+    for (int ms = 0; ms < rig.substeps_per_cycle(); ++ms) {
+      s.tt.push_back(static_cast<double>(rig.sim.now_ns() - t0) * 1e-9);
+      s.wt.push_back(rig.sim.truth().omega_rad_s[ju]);
+      rig.substep();
+    }
+  }
+  return s;
+}
+
+/// The step table (every joint, both ways, each target), the stick's trace, and what it counted.
+struct StepTable {
   Table t;
+  Trace tr;
+  std::vector<double> stick_abs_err;
+  int limited = 0;
+};
+
+// Every joint's steps from the usual poses, one table row and a set of metrics each.
+StepTable step_table(Result& r, const Options& o, const StepBench& b) {
+  StepTable st;
+  auto& [t, tr, stick_abs_err, limited] = st;
+  const std::array<double, 3> initial = b.no_soil.initial_theta_rad;
   t.header = {"joint",
               "target [rad/s]",
               "axis",
@@ -77,77 +156,8 @@ Result run_joint_teleop_step(const Options& o) {
               "t_r / t_s from estimate [s]",
               "paper FF t_r / t_s / e_ss (stick)",
               "duty changed by"};
-  Trace tr;
   tr.name = "joint_teleop_step";
   tr.attributes = {{"joint", "stick"}, {"omega_unit", "rad/s"}};
-  std::vector<double> stick_abs_err;
-  int limited = 0;
-
-  struct StepRun {
-    double axis = 0, w_pred = 0, duty = 0;
-    std::vector<double> tt, wt, te, we;  // truth every 1 ms, estimate every cycle
-    std::string stopped_by;              // who changed the feedforward duty, and when ("" none)
-  };
-  // One step of joint j towards sgn at |target| rad/s from `pose` (its joint j entry is replaced
-  // by a start well inside the soft limits, outside their slow-down band, on the side the step
-  // moves away from). In air: the soil's forces are off, so this is the no-load response.
-  auto run_step = [&](int j, int sgn, double target, std::array<double, 3> pose, std::uint64_t seed) {
-    const auto ju = static_cast<std::size_t>(j);
-    const double w_d = sgn * target;
-    StepRun s;
-    DaemonRig rig(no_soil, machine, seed);
-    const double margin = 0.3;
-    pose[ju] = sgn > 0 ? soft.lower[j] + margin : soft.upper[j] - margin;
-    rig.sim.set_pose(pose);
-    if (!rig.engage()) throw std::runtime_error("joint_teleop_step: the daemon did not engage joint teleop");
-
-    // The axis whose linearised duty the machine file's joint model says gives w_d at this angle
-    // (Eq. 9), found on a JointTeleop built exactly as the daemon builds its own.
-    const core::JointModel& jm = machine.joint_model[ju];
-    const double theta0 = rig.loop.estimate().theta[j];
-    auto predicted = [&](double a) { return jm.velocity(theta0, teleop.linearised_duty(j, a)); };
-    double a_lo = 0.0, a_hi = sgn;
-    for (int it = 0; it < 60; ++it) {
-      const double a_mid = 0.5 * (a_lo + a_hi);
-      (std::abs(predicted(a_mid)) < std::abs(w_d) ? a_lo : a_hi) = a_mid;
-    }
-    s.axis = a_hi;
-    s.w_pred = predicted(s.axis);
-    std::array<double, 3> axes{0, 0, 0};
-    axes[ju] = s.axis;
-    rig.commands.teleop(axes, true);
-
-    const std::int64_t t0 = rig.sim.now_ns();
-    const auto n_cycles = static_cast<int>(rig.runner.cycles_in(kStepS));
-    for (int c = 0; c < n_cycles; ++c) {
-      rig.cycle_only();
-      if (c == 5) s.duty = rig.sink.last.duty[ju];
-      // The step is meant to be pure feedforward: note when a limit or the supervisor changed the
-      // duty the linearisation gives, and why.
-      if (std::abs(rig.sink.last.duty[ju] - teleop.linearised_duty(j, s.axis)) > 1e-9 &&
-          s.stopped_by.empty()) {
-        const control::SupervisorOutput& sup = rig.loop.supervision();
-        s.stopped_by = !sup.motion_allowed
-                           ? control::to_string(sup.fault != control::Fault::kNone ? sup.fault : sup.inhibit)
-                           : "a soft or workspace limit";
-        if (!sup.motion_allowed && sup.fault_joint >= 0 && sup.fault_joint < 4) {
-          constexpr std::array<const char*, 4> kSensorName{"boom", "stick", "bucket", "cab"};
-          s.stopped_by +=
-              std::string(" [") + kSensorName[static_cast<std::size_t>(sup.fault_joint)] + " sensor]";
-        }
-        s.stopped_by += " at " + fmt(static_cast<double>(c) * rig.period_s(), 2) + " s";
-      }
-      s.te.push_back(static_cast<double>(rig.sim.now_ns() - t0) * 1e-9);
-      s.we.push_back(rig.loop.estimate().omega[j]);
-      for (int ms = 0; ms < rig.substeps_per_cycle(); ++ms) {
-        s.tt.push_back(static_cast<double>(rig.sim.now_ns() - t0) * 1e-9);
-        s.wt.push_back(rig.sim.truth().omega_rad_s[ju]);
-        rig.substep();
-      }
-    }
-    return s;
-  };
-  const std::array<double, 3> initial = no_soil.initial_theta_rad;
 
   for (int j = 0; j < 3; ++j) {
     const auto ju = static_cast<std::size_t>(j);
@@ -162,7 +172,7 @@ Result run_joint_teleop_step(const Options& o) {
         } else {
           pose[0] = 0.7;
         }
-        StepRun run = run_step(j, sgn, kTargets[k], pose, o.seed + ju * 10 + k);
+        StepRun run = run_step(b, j, sgn, kTargets[k], pose, o.seed + ju * 10 + k);
         const double axis = run.axis, w_pred = run.w_pred, duty = run.duty;
         const std::vector<double>&tt = run.tt, &wt = run.wt, &te = run.te, &we = run.we;
         const std::string& stopped_by = run.stopped_by;
@@ -200,9 +210,13 @@ Result run_joint_teleop_step(const Options& o) {
       }
     }
   }
-  // The same boom-up steps from a low boom with the stick and bucket stretched out (the arm's
-  // largest gravity moment): does the daemon keep its feedforward, or does a safety rule trip?
-  Table ext;
+  return st;
+}
+
+// The boom-up steps from a low boom with the arm stretched out (the largest gravity moment): does
+// the daemon keep its feedforward, or does a safety rule trip? Returns the stops.
+int extended_pose_steps(const Options& o, const StepBench& b, Table& ext) {
+  const std::array<double, 3> initial = b.no_soil.initial_theta_rad;
   ext.header = {"boom up from a low pose, stick out (theta2 1.9, theta3 1.6 rad)", "duty", "steady [rad/s]",
                 "outcome"};
   int trips = 0;
@@ -210,12 +224,31 @@ Result run_joint_teleop_step(const Options& o) {
     std::array<double, 3> pose = initial;
     pose[1] = 1.9;
     pose[2] = 1.6;
-    const StepRun run = run_step(0, +1, kTargets[k], pose, o.seed + 100 + k);
+    const StepRun run = run_step(b, 0, +1, kTargets[k], pose, o.seed + 100 + k);
     const StepMetrics m = analyse(run.tt, run.wt, run.w_pred);
     if (!run.stopped_by.empty()) ++trips;
     ext.rows.push_back({"target " + fmt(kTargets[k], 1) + " rad/s", fmt(run.duty, 3), fmt(m.steady, 3),
                         run.stopped_by.empty() ? "feedforward held" : "stopped: " + run.stopped_by});
   }
+  return trips;
+}
+
+}  // namespace
+
+Result run_joint_teleop_step(const Options& o) {
+  Result r;
+  r.title = "Joint-teleop steps (open-loop feedforward)";
+  const core::MachineConfig machine = core::load_machine_config(o.machine_file);
+  const sim::PlantConfig no_soil = plant_without_soil(o.plant_file);
+  const control::JointTeleop teleop(machine.joint_model, machine.arm,
+                                    control::limit_settings_from(machine.limits));
+  const StepBench setup{machine, no_soil, teleop};
+
+  StepTable st = step_table(r, o, setup);
+  const std::vector<double>& stick_abs_err = st.stick_abs_err;
+  const int limited = st.limited;
+  Table ext;
+  const int trips = extended_pose_steps(o, setup, ext);
   r.metric("boom_up_extended_pose_stops", trips);
   for (std::size_t k = 0; k < kTargets.size(); ++k) {
     const std::string key = "ff_stick_" + name_number(kTargets[k], 1);
@@ -227,9 +260,9 @@ Result run_joint_teleop_step(const Options& o) {
   r.paper_value("ffpid_step_mean_abs_error_rad_s", 0.051);
   r.metric("stick_pos_step_mean_abs_error_rad_s", mean(stick_abs_err));
   r.metric("steps_changed_by_limits", limited);
-  r.tables.push_back(t);
+  r.tables.push_back(st.t);
   r.tables.push_back(ext);
-  r.traces.push_back(tr);
+  r.traces.push_back(st.tr);
   r.plots.emplace_back(
       "joint_teleop_step.png",
       "Stick steps to 0.2 / 0.4 / 0.6 rad/s through joint teleop (open-loop feedforward): true and "

@@ -18,9 +18,8 @@
 #include <vector>
 
 #include "bench.hpp"
+#include "commission.hpp"
 #include "exc/sim/plant_family.hpp"
-#include "plant_source.hpp"
-#include "rig.hpp"
 
 namespace exc::bench {
 namespace {
@@ -308,23 +307,27 @@ Trapped trapped_curl(Bench& b) {
   return r;
 }
 
-}  // namespace
+/// The ranges the stops' and the pressures' rows are judged by (the plant's own reliefs).
+struct PressureRanges {
+  PublishedRange any, chamber, port_band;
+  double port_relief_mpa = 0.0;
+};
 
-Result run_plant_realism(const Options& o) {
-  Result r;
-  r.title = "Plant realism: the simulated machine against published figures";
-  // The PLC frames go at the machine file's command period; a plant with no machine file yet (a
-  // family member before commissioning) is driven at the PLC's standard 10 ms.
-  const std::int64_t period_ns = o.machine_file.empty() ? 10'000'000 : machine_period_ns(o.machine_file);
-  Bench b(without_soil(load_plant_source(o.plant_file)), o.seed, period_ns);
-  const sim::PlantConfig& cfg = b.rig.sim.plant().config();
-  std::vector<Row> rows;
+PressureRanges pressure_ranges(const sim::PlantConfig& cfg) {
+  const PublishedRange any{0.0, 1e9, "(reported)"};
+  const PublishedRange chamber{pub::kMinChamberPressure.lo, pub::kMinChamberPressure.hi,
+                               pub::kMinChamberPressure.source};
+  const double port_relief_mpa = cfg.hydraulics.relief_pressure_pa * cfg.hydraulics.port_relief_ratio / 1e6;
+  const PublishedRange port_band{0.0, port_relief_mpa * (1.0 + cfg.hydraulics.port_relief_override),
+                                 "at most the port relief at its override"};
+  return {any, chamber, port_band, port_relief_mpa};
+}
 
-  // Strokes and speeds.
+// Strokes and speeds, full duty end to end; every chamber's extremes into p_min / p_max.
+void stroke_rows(Bench& b, std::vector<Row>& rows, double& p_min, double& p_max) {
   const std::array<PublishedRange, 3> up_range{pub::kBoomUp, pub::kStickOut, pub::kBucketCurl};
   const std::array<PublishedRange, 3> down_range{pub::kBoomDown, pub::kStickIn, pub::kBucketDump};
   double boom_up_s = NAN, boom_down_s = NAN;
-  double p_min = INFINITY, p_max = 0.0;  // every chamber over every stroke and stop
   for (int j = 0; j < 3; ++j) {
     const auto ju = static_cast<std::size_t>(j);
     for (bool up : {true, false}) {
@@ -342,8 +345,10 @@ Result run_plant_realism(const Options& o) {
     }
   }
   rows.push_back({"boom_up_down_stroke_time_ratio", "", boom_up_s / boom_down_s, pub::kBoomUpDownRatio, 2});
+}
 
-  // Valves: dead zones, hysteresis, dead time, lag.
+// Valves: dead zones, hysteresis, dead time, lag.
+void valve_rows(Bench& b, std::vector<Row>& rows) {
   for (int j = 0; j < 3; ++j) {
     const auto ju = static_cast<std::size_t>(j);
     for (double sign : {1.0, -1.0}) {
@@ -356,16 +361,18 @@ Result run_plant_realism(const Options& o) {
     rows.push_back({std::string(kJointName[ju]) + "_dead_time", "s", st[0], pub::kDeadTime, 3});
     rows.push_back({std::string(kJointName[ju]) + "_spool_lag", "s", st[1], pub::kSpoolLag, 3});
   }
+}
 
-  // Stops: every joint at full duty in both directions, cut mid-stroke (the boom's figures keep
-  // their earlier names; the stick's and the bucket's, the fall-back and the chamber pressures
-  // follow the same pattern).
-  const PublishedRange any{0.0, 1e9, "(reported)"};
-  const PublishedRange chamber{pub::kMinChamberPressure.lo, pub::kMinChamberPressure.hi,
-                               pub::kMinChamberPressure.source};
-  const double port_relief_mpa = cfg.hydraulics.relief_pressure_pa * cfg.hydraulics.port_relief_ratio / 1e6;
-  const PublishedRange port_band{0.0, port_relief_mpa * (1.0 + cfg.hydraulics.port_relief_override),
-                                 "at most the port relief at its override"};
+// Stops: every joint at full duty in both directions, cut mid-stroke (the boom's figures keep
+// their earlier names; the stick's and the bucket's, the fall-back and the chamber pressures
+// follow the same pattern).
+// The trapped curl and the watchdog's stop follow.
+void stop_rows(Bench& b, const sim::PlantConfig& cfg, const PressureRanges& pr, std::vector<Row>& rows,
+               double& p_min, double& p_max) {
+  const PublishedRange& any = pr.any;
+  const PublishedRange& chamber = pr.chamber;
+  const PublishedRange& port_band = pr.port_band;
+  const double port_relief_mpa = pr.port_relief_mpa;
   double zeta_min = INFINITY, settle_max = 0.0;
   for (int j = 0; j < 3; ++j) {
     const auto ju = static_cast<std::size_t>(j);
@@ -433,8 +440,10 @@ Result run_plant_realism(const Options& o) {
     rows.push_back({"boom_watchdog_stop_settle_time", "s", s.settle_s, pub::kSettleTime, 2});
     rows.push_back({"boom_watchdog_stop_ringout_time", "s", s.ringout_s, any, 2});
   }
+}
 
-  // Drift at zero duty, from the initial pose (arm out, loaded by its own weight).
+// Drift at zero duty, from the initial pose (arm out, loaded by its own weight).
+void drift_rows(Bench& b, std::vector<Row>& rows) {
   {
     b.rest(b.initial);
     std::array<double, 3> th5{}, th_end{};
@@ -448,10 +457,10 @@ Result run_plant_realism(const Options& o) {
       rows.push_back({std::string(kJointName[j]) + "_drift", "deg_min",
                       std::abs(th_end[j] - th5[j]) / kDeg * 2.0, pub::kDrift, 3});
   }
+}
 
-  rows.push_back({"min_chamber_pressure", "mpa", p_min / 1e6, chamber, 3});
-  rows.push_back({"max_chamber_pressure", "mpa", p_max / 1e6, port_band, 1});
-
+// Every row judged against its range: a metric (and the range as paper values) and a table row.
+Table judge_rows(Result& r, const std::vector<Row>& rows) {
   Table t;
   t.header = {"figure", "ours", "published range", "source", "verdict"};
   int within = 0, judged = 0;
@@ -481,7 +490,33 @@ Result run_plant_realism(const Options& o) {
          row.range.source, verdict});
   }
   r.metric("figures_within_published_range_fraction", static_cast<double>(within) / judged);
-  r.tables.push_back(t);
+  return t;
+}
+
+}  // namespace
+
+Result run_plant_realism(const Options& o) {
+  Result r;
+  r.title = "Plant realism: the simulated machine against published figures";
+  // The PLC frames go at the machine file's command period; a plant with no machine file yet (a
+  // family member before commissioning) is driven at the PLC's standard 10 ms.
+  const std::int64_t period_ns = o.machine_file.empty() ? 10'000'000 : machine_period_ns(o.machine_file);
+  Bench b(without_soil(load_plant_source(o.plant_file)), o.seed, period_ns);
+  const sim::PlantConfig& cfg = b.rig.sim.plant().config();
+  std::vector<Row> rows;
+
+  double p_min = INFINITY, p_max = 0.0;  // every chamber over every stroke and stop
+  const PressureRanges pr = pressure_ranges(cfg);
+  const PublishedRange& chamber = pr.chamber;
+  const PublishedRange& port_band = pr.port_band;
+  stroke_rows(b, rows, p_min, p_max);
+  valve_rows(b, rows);
+  stop_rows(b, cfg, pr, rows, p_min, p_max);
+  drift_rows(b, rows);
+  rows.push_back({"min_chamber_pressure", "mpa", p_min / 1e6, chamber, 3});
+  rows.push_back({"max_chamber_pressure", "mpa", p_max / 1e6, port_band, 1});
+
+  r.tables.push_back(judge_rows(r, rows));
   r.summary =
       "The plant (" + cfg.name +
       ") driven open-loop by the bench's PLC frames, soil forces off, read through its truth. Strokes: full "

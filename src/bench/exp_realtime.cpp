@@ -22,12 +22,12 @@
 #include <vector>
 
 #include "bench.hpp"
+#include "commission.hpp"
 #include "exc/core/machine_config.hpp"
 #include "exc/core/realtime.hpp"
 #include "exc/sim/sim_bus.hpp"
 #include "loop_runner.hpp"
 #include "plant_thread_bus.hpp"
-#include "rig.hpp"
 
 namespace exc::bench {
 namespace {
@@ -64,6 +64,81 @@ double s_of(std::int64_t ns) {
   return static_cast<double>(ns) * 1e-9;
 }
 
+/// What the teleop run under load counted.
+struct SineRun {
+  int faults = 0;
+  std::string first_fault;
+  std::int64_t moving = 0;  // cycles the daemon commanded motion
+};
+
+// Joint teleop streaming sinusoids for `cycles`, re-enabled after each fault (the operator's part).
+SineRun run_sines(daemon::LoopRunner& runner, const daemon::ControlLoop& loop, InjectedCommands& commands,
+                  const RecordingSink& sink, std::int64_t cycles, double period_s) {
+  SineRun sr;
+  auto& [faults, first_fault, moving] = sr;
+  control::Fault last = control::Fault::kNone;
+  for (std::int64_t i = 0; i < cycles; ++i) {
+    const double t = static_cast<double>(i) * period_s;
+    constexpr double kTwoPi = 6.283185307179586;
+    commands.teleop({0.35 * std::sin(kTwoPi * t / 40.0), 0.35 * std::sin(kTwoPi * t / 30.0),
+                     0.4 * std::sin(kTwoPi * t / 25.0)},
+                    true);
+    runner.step();
+    const control::Fault f = loop.supervision().fault;
+    if (f != control::Fault::kNone && last == control::Fault::kNone) {
+      ++faults;
+      if (first_fault.empty()) first_fault = sink.last_state.fault_text.data();
+      commands.task(lcm::TaskKind::kEnable);  // an operator re-enables, so the run goes on
+    }
+    last = f;
+    const auto& d = sink.last_state.duty;
+    if (d[0] != 0.0 || d[1] != 0.0 || d[2] != 0.0) ++moving;
+  }
+  return sr;
+}
+
+// The planner under the same load: a grade (the live demo's, on the ZE205E's ground) is planned
+// on the daemon's worker while the loop goes on cycling; the task is cancelled as soon as its
+// plan is in. On a plant where that grade is out of reach it is refused and the figure is null.
+void plan_a_grade(daemon::LoopRunner& runner, daemon::ControlLoop& loop, InjectedCommands& commands) {
+  const std::array<double, 4> grade{7.0, -2.05, 0.0, 3.0};
+  commands.task(lcm::TaskKind::kGrade, grade);
+  for (std::int64_t i = 0; i < runner.cycles_in(5.0) && loop.tasks().plan_stats().plans == 0; ++i) {
+    commands.teleop({0, 0, 0}, true);
+    runner.step();
+  }
+  commands.task(lcm::TaskKind::kCancel);
+  for (int i = 0; i < 3; ++i) {
+    loop.send_neutral();
+    runner.finish_period();
+  }
+}
+
+// The daemon's own latency figures (rt_stats.hpp) and counts, as tables.
+void latency_tables(Result& r, const daemon::RealtimeStats& st, std::int64_t late_cycles, int faults,
+                    const daemon::PlantThreadStats& ps) {
+  Table t;
+  t.header = {"measure", "p50 [ms]", "p99 [ms]", "max [ms]"};
+  auto row = [&](const std::string& name, const daemon::LatencyHistogram& h) {
+    t.rows.push_back({name, fmt(s_of(h.percentile_ns(0.5)) * 1e3, 3),
+                      fmt(s_of(h.percentile_ns(0.99)) * 1e3, 3), fmt(s_of(h.max_ns()) * 1e3, 3)});
+  };
+  row("cycle lateness (start - deadline)", st.lateness);
+  row("cycle compute", st.compute);
+  row("arrival-to-command (software)", st.arrival_to_command);
+  row("sensor-to-command age (newest sample)", st.sensor_to_command);
+  row("sensor-to-command age (oldest sensor)", st.sensor_to_command_oldest);
+  r.tables.push_back(t);
+  Table c;
+  c.header = {"count", "value"};
+  c.rows.push_back({"cycles", std::to_string(st.lateness.count())});
+  c.rows.push_back({"late cycles (> 1/5 period)", std::to_string(late_cycles)});
+  c.rows.push_back({"faults latched", std::to_string(faults)});
+  c.rows.push_back({"plant thread: late wake-ups / slips",
+                    std::to_string(ps.late_wakeups) + " / " + std::to_string(ps.slips)});
+  r.tables.push_back(c);
+}
+
 }  // namespace
 
 Result run_realtime(const Options& o) {
@@ -76,8 +151,8 @@ Result run_realtime(const Options& o) {
 
   auto sim = std::make_unique<sim::SimBus>(plant_without_soil(o.plant_file), o.seed);
   daemon::PlantThreadBus bus(std::move(sim), kSubstepNs);
-  BenchCommands commands;
-  LastStateSink sink;
+  InjectedCommands commands;
+  RecordingSink sink;
   daemon::ControlLoop loop(machine, bus, commands, sink);
   loop.set_plan_handoff(daemon::PlanHandoff::kAsync);  // as excavatord paced in real time
   loop.send_neutral();
@@ -95,41 +170,10 @@ Result run_realtime(const Options& o) {
   commands.task(lcm::TaskKind::kEnable);
   runner.run_s(0.2);
   const bool engaged = loop.supervision().motion_allowed;
-  int faults = 0;
-  std::string first_fault;
-  std::int64_t moving = 0;
-  control::Fault last = control::Fault::kNone;
-  for (std::int64_t i = 0; i < cycles; ++i) {
-    const double t = static_cast<double>(i) * period_s;
-    constexpr double kTwoPi = 6.283185307179586;
-    commands.teleop({0.35 * std::sin(kTwoPi * t / 40.0), 0.35 * std::sin(kTwoPi * t / 30.0),
-                     0.4 * std::sin(kTwoPi * t / 25.0)},
-                    true);
-    runner.step();
-    const control::Fault f = loop.supervision().fault;
-    if (f != control::Fault::kNone && last == control::Fault::kNone) {
-      ++faults;
-      if (first_fault.empty()) first_fault = sink.last.fault_text.data();
-      commands.task(lcm::TaskKind::kEnable);  // an operator re-enables, so the run goes on
-    }
-    last = f;
-    const auto& d = sink.last.duty;
-    if (d[0] != 0.0 || d[1] != 0.0 || d[2] != 0.0) ++moving;
-  }
-  // The planner under the same load: a grade (the live demo's, on the ZE205E's ground) is planned
-  // on the daemon's worker while the loop goes on cycling; the task is cancelled as soon as its
-  // plan is in. On a plant where that grade is out of reach it is refused and the figure is null.
-  const std::array<double, 4> grade{7.0, -2.05, 0.0, 3.0};
-  commands.task(lcm::TaskKind::kGrade, grade);
-  for (std::int64_t i = 0; i < runner.cycles_in(5.0) && loop.tasks().plan_stats().plans == 0; ++i) {
-    commands.teleop({0, 0, 0}, true);
-    runner.step();
-  }
-  commands.task(lcm::TaskKind::kCancel);
-  for (int i = 0; i < 3; ++i) {
-    loop.send_neutral();
-    runner.finish_period();
-  }
+  const SineRun sr = run_sines(runner, loop, commands, sink, cycles, period_s);
+  const int faults = sr.faults;
+  const std::int64_t moving = sr.moving;
+  plan_a_grade(runner, loop, commands);
   bus.stop();
   const daemon::PlanStats& plans = loop.tasks().plan_stats();
   // Back to normal scheduling for what follows in this process (the report, other experiments).
@@ -163,30 +207,11 @@ Result run_realtime(const Options& o) {
       " % of the cycles). Loop " + (rt.fifo ? "SCHED_FIFO 80" : "SCHED_OTHER (FIFO refused)") + ", plant " +
       (plant_fifo ? "SCHED_FIFO 79" : "SCHED_OTHER") +
       ". Every figure is the daemon's own (rt_stats.hpp); percentiles are upper bucket edges (10 us).";
-  Table t;
-  t.header = {"measure", "p50 [ms]", "p99 [ms]", "max [ms]"};
-  auto row = [&](const std::string& name, const daemon::LatencyHistogram& h) {
-    t.rows.push_back({name, fmt(s_of(h.percentile_ns(0.5)) * 1e3, 3),
-                      fmt(s_of(h.percentile_ns(0.99)) * 1e3, 3), fmt(s_of(h.max_ns()) * 1e3, 3)});
-  };
-  row("cycle lateness (start - deadline)", st.lateness);
-  row("cycle compute", st.compute);
-  row("arrival-to-command (software)", st.arrival_to_command);
-  row("sensor-to-command age (newest sample)", st.sensor_to_command);
-  row("sensor-to-command age (oldest sensor)", st.sensor_to_command_oldest);
-  r.tables.push_back(t);
-  Table c;
-  c.header = {"count", "value"};
-  c.rows.push_back({"cycles", std::to_string(st.lateness.count())});
-  c.rows.push_back({"late cycles (> 1/5 period)", std::to_string(runner.pacer().late_cycles)});
-  c.rows.push_back({"faults latched", std::to_string(faults)});
-  c.rows.push_back({"plant thread: late wake-ups / slips",
-                    std::to_string(ps.late_wakeups) + " / " + std::to_string(ps.slips)});
-  r.tables.push_back(c);
+  latency_tables(r, st, runner.pacer().late_cycles, faults, ps);
   if (!engaged)
     r.notes.push_back("**Warning:** the daemon did not engage joint teleop; the loop ran neutral.");
   if (faults > 0)
-    r.notes.push_back("**Finding:** " + std::to_string(faults) + " fault(s), the first: " + first_fault);
+    r.notes.push_back("**Finding:** " + std::to_string(faults) + " fault(s), the first: " + sr.first_fault);
   if (!rt.fifo) r.notes.push_back("Real-time scheduling was refused: " + rt.message);
   return r;
 }

@@ -12,7 +12,7 @@
 
 #include "bench.hpp"
 #include "exc/control/modes.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
 
 namespace exc::bench {
 namespace {
@@ -20,7 +20,7 @@ namespace {
 struct FaultCase {
   const char* key;          // metric name stem
   const char* description;  // table text
-  std::function<void(DaemonRig&)> inject;
+  std::function<void(LockstepRig&)> inject;
   double daemon_bound_s;  // worst case from docs/SAFETY.md's rules and the plant's timing
   double plc_bound_s;
   const char* bound_why;
@@ -37,12 +37,12 @@ struct Trial {
 
 Trial run_trial(const Options& o, const core::MachineConfig& machine, const FaultCase& c, int offset_ms,
                 std::uint64_t seed) {
-  DaemonRig rig(o.plant_file, machine, seed);
+  LockstepRig rig(o.plant_file, machine, seed);
   if (!rig.engage()) throw std::runtime_error("safety_latency: the daemon did not engage joint teleop");
   const std::array<double, 3> axes{0.4, 0.4, 0.4};  // every joint commanded to move
   rig.commands.teleop(axes, true);
-  rig.run_cycles(rig.runner.cycles_in(0.3));
-  if (rig.daemon_neutral())
+  rig.run(rig.runner.cycles_in(0.3));
+  if (rig.neutral())
     throw std::runtime_error("safety_latency: the arm is not moving before the fault");
   Trial tr;
   rig.cycle_only();
@@ -54,7 +54,7 @@ Trial run_trial(const Options& o, const core::MachineConfig& machine, const Faul
     if (ms == rig.substeps_per_cycle()) {
       ms = 0;
       rig.cycle_only();
-      if (!std::isfinite(tr.daemon_s) && rig.daemon_neutral()) {
+      if (!std::isfinite(tr.daemon_s) && rig.neutral()) {
         tr.daemon_s = static_cast<double>(rig.sim.now_ns() - t_inj) * 1e-9;
         const control::SupervisorOutput& sup = rig.loop.supervision();
         tr.reason = control::to_string(sup.fault != control::Fault::kNone ? sup.fault : sup.inhibit);
@@ -85,37 +85,37 @@ Result run_safety_latency(const Options& o) {
 
   const std::vector<FaultCase> cases = {
       {"sensor_stopped", "boom inclinometer stops sending",
-       [](DaemonRig& g) { g.sim.set_sensor_fault(0, sim::SensorFault::kStopped); }, can_delay + stale + cyc,
+       [](LockstepRig& g) { g.sim.set_sensor_fault(0, sim::SensorFault::kStopped); }, can_delay + stale + cyc,
        can_delay + stale + cyc + step,
        "the last frame still in flight (CAN delay), stale 2.5 periods after its arrival, + 1 cycle"},
       {"sensor_frozen", "stick inclinometer frozen (same value, fresh frames)",
-       [](DaemonRig& g) { g.sim.set_sensor_fault(1, sim::SensorFault::kFrozen); },
+       [](LockstepRig& g) { g.sim.set_sensor_fault(1, sim::SensorFault::kFrozen); },
        machine.safety.frozen_time_s + next_frame + cyc,
        machine.safety.frozen_time_s + next_frame + cyc + step,
        "frozen_time while moving from the last changed frame, + 1 cycle"},
       {"sensor_error", "bucket inclinometer reports error",
-       [](DaemonRig& g) { g.sim.set_sensor_fault(2, sim::SensorFault::kError); }, next_frame + cyc,
+       [](LockstepRig& g) { g.sim.set_sensor_fault(2, sim::SensorFault::kError); }, next_frame + cyc,
        next_frame + cyc + step, "next frame (period + CAN delay), + 1 cycle"},
       {"sensor_jump", "boom inclinometer jumps by 0.4 rad",
-       [](DaemonRig& g) { g.sim.add_sensor_jump(0, 0.4); }, next_frame + cyc, next_frame + cyc + step,
+       [](LockstepRig& g) { g.sim.add_sensor_jump(0, 0.4); }, next_frame + cyc, next_frame + cyc + step,
        "next frame, + 1 cycle"},
-      {"plc_estop", "hard-wired e-stop pressed (PLC input)", [](DaemonRig& g) { g.sim.set_plc_estop(true); },
+      {"plc_estop", "hard-wired e-stop pressed (PLC input)", [](LockstepRig& g) { g.sim.set_plc_estop(true); },
        status_period + cyc, step, "PLC: its next step; daemon: next PLC status, + 1 cycle"},
       {"cab_lever", "operator moves a cab lever (PLC flag)",
-       [](DaemonRig& g) { g.sim.set_operator_lever(true); }, status_period + cyc, status_period + cyc + step,
+       [](LockstepRig& g) { g.sim.set_operator_lever(true); }, status_period + cyc, status_period + cyc + step,
        "next PLC status, + 1 cycle; the PLC follows the daemon's neutral frame"},
-      {"bus_off", "CAN bus-off", [](DaemonRig& g) { g.sim.set_bus_off(true); }, cyc, watchdog + step,
+      {"bus_off", "CAN bus-off", [](LockstepRig& g) { g.sim.set_bus_off(true); }, cyc, watchdog + step,
        "daemon: next cycle; PLC: its 50 ms watchdog (no frame reaches it)"},
-      {"teleop_silence", "teleop client goes silent (link lost)", [](DaemonRig& g) { g.commands.silence(); },
+      {"teleop_silence", "teleop client goes silent (link lost)", [](LockstepRig& g) { g.commands.silence(); },
        machine.safety.teleop_timeout_s + cyc, machine.safety.teleop_timeout_s + cyc + step,
        "200 ms after the last command the loop read, + 1 cycle"},
       {"deadman_release", "operator releases the deadman",
-       [](DaemonRig& g) {
+       [](LockstepRig& g) {
          g.commands.teleop({0.4, 0.4, 0.4}, false);
        },
        cyc, cyc + step, "next cycle"},
       {"loop_overrun", "the loop stood still past the PLC's command deadline",
-       [watchdog](DaemonRig& g) { g.runner.force_stall(static_cast<std::int64_t>(watchdog * 1e9)); }, cyc,
+       [watchdog](LockstepRig& g) { g.runner.force_stall(static_cast<std::int64_t>(watchdog * 1e9)); }, cyc,
        cyc + step, "next cycle"},
   };
 

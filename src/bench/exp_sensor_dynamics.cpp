@@ -16,7 +16,7 @@
 
 #include "bench.hpp"
 #include "exc/core/machine_config.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
 
 namespace exc::bench {
 namespace {
@@ -178,7 +178,7 @@ class BoomRun {
 std::array<double, 3> omega_rms_error(const sim::PlantConfig& plant, const core::MachineConfig& machine,
                                       std::uint64_t seed, std::array<double, 3>& true_rms,
                                       std::int64_t& frames_unknown, std::int64_t& rate_unexpected) {
-  DaemonRig rig(plant, machine, seed);
+  LockstepRig rig(plant, machine, seed);
   if (!rig.engage()) throw std::runtime_error("sensor_dynamics: the daemon did not engage joint teleop");
   constexpr double kStill = 2.0, kSeg = 6.0;
   const double two_pi = 2.0 * std::numbers::pi;

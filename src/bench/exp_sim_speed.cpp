@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "bench.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
 #include "teleop_run.hpp"
 
 namespace exc::bench {
@@ -41,7 +41,7 @@ Result run_sim_speed(const Options& o) {
 
   // B: the daemon's loop in lock-step with the plant, joint teleop streaming every cycle.
   const core::MachineConfig machine = core::load_machine_config(o.machine_file);
-  DaemonRig rig(o.plant_file, machine, o.seed);
+  LockstepRig rig(o.plant_file, machine, o.seed);
   const bool engaged = rig.engage();
   std::vector<double> cycle_s;
   cycle_s.reserve(static_cast<std::size_t>(cycles));

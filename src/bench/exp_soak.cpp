@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "bench.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
 #include "teleop_run.hpp"
 
 namespace exc::bench {
@@ -57,7 +57,7 @@ Result run_soak(const Options& o) {
   const std::int64_t window = std::min<std::int64_t>(std::llround(60.0 / period_s), cycles / 2);
 
   const core::MachineConfig machine = core::load_machine_config(o.machine_file);
-  DaemonRig rig(plant_without_soil(o.plant_file), machine, o.seed);
+  LockstepRig rig(plant_without_soil(o.plant_file), machine, o.seed);
   const bool engaged = rig.engage();
   Window start, end;
   start.cycle_s.reserve(static_cast<std::size_t>(window));

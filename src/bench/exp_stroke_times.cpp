@@ -12,7 +12,7 @@
 #include <cmath>
 
 #include "bench.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
 
 namespace exc::bench {
 namespace {

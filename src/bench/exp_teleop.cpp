@@ -10,7 +10,7 @@
 
 #include "bench.hpp"
 #include "bounds.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
 
 namespace exc::bench {
 namespace {
@@ -29,7 +29,7 @@ Result run_teleop(const Options& o) {
   Result r;
   r.title = "Cartesian teleoperation (Eq. 14): a rectangle";
   const core::MachineConfig m = core::load_machine_config(o.machine_file);
-  DaemonRig rig(plant_without_soil(o.plant_file), m, o.seed);
+  LockstepRig rig(plant_without_soil(o.plant_file), m, o.seed);
   r.summary =
       "Cartesian teleop of a 0.6 m x 0.4 m rectangle (in, up, out, down) at 0.15 m/s per side, bucket "
       "angle rate zero, streamed as teleop_cmd in Cartesian mode; mean distance of the true tip to the "
@@ -72,7 +72,7 @@ Result run_teleop(const Options& o) {
     }
   }
   rig.commands.teleop({0, 0, 0}, true, true, lcm::TeleopMode::kCartesian);
-  rig.run_cycles(20);
+  rig.run(20);
   const Vec2 end = tip();
   r.metric("rectangle_mean_tip_error_m", mean(err));
   // The operator's three turns are not announced (bounds.hpp: unannounced_corner_bound).

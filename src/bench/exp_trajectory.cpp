@@ -12,8 +12,8 @@
 
 #include "bench.hpp"
 #include "bounds.hpp"
+#include "commission.hpp"
 #include "exc/core/arm_model.hpp"
-#include "rig.hpp"
 
 namespace exc::bench {
 namespace {
@@ -119,10 +119,80 @@ Vec2 offset_into_limits(const core::MachineConfig& m, double bucket, const std::
   return Vec2::Zero();
 }
 
+// The path as a joint trajectory: IK of each point at the start bucket angle, the velocities by
+// central differences, and the bound of the joints it moves (a step of its own: it can refuse the
+// path, and says why in out.reason; returns false then).
+bool plan_trajectory(const core::MachineConfig& m, const core::JointVector& theta0,
+                     const core::ArmPose& pose0, const Vec2& tip0, const std::vector<Vec2>& poly,
+                     double duration, control::JointTrajectory& traj, Outcome& out) {
+  const double point_every = std::max(kMinPointEvery, duration / 120.0);
+  const int n = static_cast<int>(std::ceil(duration / point_every));
+  std::vector<core::JointVector> thetas;
+  for (int i = 0; i <= n; ++i) {
+    bool measured = false;
+    const Vec2 p = path_point(tip0, poly, std::min(duration, i * point_every), &measured);
+    core::JointVector th;
+    if (i == 0) {
+      th = theta0;
+    } else if (core::inverse_kinematics_tip(m.arm, m.limits.joints, p, pose0.bucket_angle_rad, th) !=
+               core::IkStatus::kOk) {
+      out.reason = "a path point is out of reach";
+      return false;
+    }
+    thetas.push_back(th);
+  }
+  {
+    // The joints the path moves start from rest at its start (bounds.hpp: previewed_start_bound).
+    std::array<bool, 3> moving{};
+    for (const core::JointVector& th : thetas)
+      for (int j = 0; j < 3; ++j) moving[static_cast<std::size_t>(j)] |= std::abs(th[j] - theta0[j]) > 1e-3;
+    out.bound_m = previewed_start_bound(m, theta0, moving);
+  }
+  for (int i = 0; i <= n; ++i) {
+    control::TrajectoryPoint pt;
+    pt.time_s = i * point_every;
+    pt.theta = thetas[static_cast<std::size_t>(i)];
+    if (i > 0 && i < n) {
+      pt.omega = (thetas[static_cast<std::size_t>(i + 1)] - thetas[static_cast<std::size_t>(i - 1)]) /
+                 (2 * point_every);
+    }
+    if (!traj.push(pt)) {
+      out.reason = "more than 128 points";
+      return false;
+    }
+  }
+  return true;
+}
+
+// One cycle's trace columns: the plan, the errors, the demands, estimates and duties per joint.
+void trace_columns(Outcome& out, LockstepRig& rig, const control::JointTrajectory& traj, double t,
+                   const core::JointVector& th_true, const core::JointVector& th_cycle,
+                   const core::JointVector& th_est, const core::JointVector& th_d) {
+  core::JointVector th_plan;
+  Eigen::Vector3d omega_plan;
+  traj.sample(t, th_plan, omega_plan);
+  for (int j = 0; j < 3; ++j) {
+    static const char* const kName[3] = {"boom", "stick", "bucket"};
+    out.trace.column(std::string(kName[j]) + "_omega_plan_rad_s").push_back(omega_plan[j]);
+    out.trace.column(std::string(kName[j]) + "_error_rad").push_back(th_d[j] - th_true[j]);
+    out.trace.column(std::string(kName[j]) + "_estimate_error_rad").push_back(th_est[j] - th_cycle[j]);
+    out.trace.column(std::string(kName[j]) + "_omega_d_rad_s")
+        .push_back(rig.loop.control_output().omega_demand[j]);
+    out.trace.column(std::string(kName[j]) + "_omega_true_rad_s")
+        .push_back(rig.sim.truth().omega_rad_s[static_cast<std::size_t>(j)]);
+    out.trace.column(std::string(kName[j]) + "_omega_est_rad_s")
+        .push_back(rig.loop.control_estimate().omega[j]);
+    const control::JointVelocityResult& v = rig.loop.control_output().velocity;
+    out.trace.column(std::string(kName[j]) + "_duty").push_back(v.duty[static_cast<std::size_t>(j)]);
+    out.trace.column(std::string(kName[j]) + "_duty_ff")
+        .push_back(v.feedforward[static_cast<std::size_t>(j)]);
+  }
+}
+
 // Draws `poly` (tip points in S0, relative to the start tip when `relative`) at the start bucket angle.
 Outcome draw(const Options& o, const core::MachineConfig& m, std::vector<Vec2> poly, bool relative) {
   Outcome out;
-  DaemonRig rig(plant_without_soil(o.plant_file), m, o.seed);
+  LockstepRig rig(plant_without_soil(o.plant_file), m, o.seed);
   if (!rig.engage()) {
     out.reason = "engage failed";
     return out;
@@ -144,42 +214,7 @@ Outcome draw(const Options& o, const core::MachineConfig& m, std::vector<Vec2> p
   }
   const double duration = kApproachS + path_length(poly) / kSpeed;
   control::JointTrajectory traj;
-  const double point_every = std::max(kMinPointEvery, duration / 120.0);
-  const int n = static_cast<int>(std::ceil(duration / point_every));
-  std::vector<core::JointVector> thetas;
-  for (int i = 0; i <= n; ++i) {
-    bool measured = false;
-    const Vec2 p = path_point(tip0, poly, std::min(duration, i * point_every), &measured);
-    core::JointVector th;
-    if (i == 0) {
-      th = theta0;
-    } else if (core::inverse_kinematics_tip(m.arm, m.limits.joints, p, pose0.bucket_angle_rad, th) !=
-               core::IkStatus::kOk) {
-      out.reason = "a path point is out of reach";
-      return out;
-    }
-    thetas.push_back(th);
-  }
-  {
-    // The joints the path moves start from rest at its start (bounds.hpp: previewed_start_bound).
-    std::array<bool, 3> moving{};
-    for (const core::JointVector& th : thetas)
-      for (int j = 0; j < 3; ++j) moving[static_cast<std::size_t>(j)] |= std::abs(th[j] - theta0[j]) > 1e-3;
-    out.bound_m = previewed_start_bound(m, theta0, moving);
-  }
-  for (int i = 0; i <= n; ++i) {
-    control::TrajectoryPoint pt;
-    pt.time_s = i * point_every;
-    pt.theta = thetas[static_cast<std::size_t>(i)];
-    if (i > 0 && i < n) {
-      pt.omega = (thetas[static_cast<std::size_t>(i + 1)] - thetas[static_cast<std::size_t>(i - 1)]) /
-                 (2 * point_every);
-    }
-    if (!traj.push(pt)) {
-      out.reason = "more than 128 points";
-      return out;
-    }
-  }
+  if (!plan_trajectory(m, theta0, pose0, tip0, poly, duration, traj, out)) return out;
   if (const char* why = rig.loop.start_trajectory(traj)) {
     out.reason = why;
     return out;
@@ -222,28 +257,10 @@ Outcome draw(const Options& o, const core::MachineConfig& m, std::vector<Vec2> p
     joint.push_back((th_d - th_true).cwiseAbs().maxCoeff());
     out.trace.column("t_s").push_back(t);
     out.trace.column("error_m").push_back(err.back());
-    core::JointVector th_plan;
-    Eigen::Vector3d omega_plan;
-    traj.sample(t, th_plan, omega_plan);
-    for (int j = 0; j < 3; ++j) {
-      static const char* const kName[3] = {"boom", "stick", "bucket"};
-      out.trace.column(std::string(kName[j]) + "_omega_plan_rad_s").push_back(omega_plan[j]);
-      out.trace.column(std::string(kName[j]) + "_error_rad").push_back(th_d[j] - th_true[j]);
-      out.trace.column(std::string(kName[j]) + "_estimate_error_rad").push_back(th_est[j] - th_cycle[j]);
-      out.trace.column(std::string(kName[j]) + "_omega_d_rad_s")
-          .push_back(rig.loop.control_output().omega_demand[j]);
-      out.trace.column(std::string(kName[j]) + "_omega_true_rad_s")
-          .push_back(rig.sim.truth().omega_rad_s[static_cast<std::size_t>(j)]);
-      out.trace.column(std::string(kName[j]) + "_omega_est_rad_s")
-          .push_back(rig.loop.control_estimate().omega[j]);
-      const control::JointVelocityResult& v = rig.loop.control_output().velocity;
-      out.trace.column(std::string(kName[j]) + "_duty").push_back(v.duty[static_cast<std::size_t>(j)]);
-      out.trace.column(std::string(kName[j]) + "_duty_ff")
-          .push_back(v.feedforward[static_cast<std::size_t>(j)]);
-    }
+    trace_columns(out, rig, traj, t, th_true, th_cycle, th_est, th_d);
   }
-  out.ok = rig.sink.status.state == exc::task_status_t::STATE_SUCCEEDED;
-  out.reason = rig.sink.status.message.data();
+  out.ok = rig.sink.last_status.state == exc::task_status_t::STATE_SUCCEEDED;
+  out.reason = rig.sink.last_status.message.data();
   if (out.offset_m.norm() > 0.0) {
     out.reason += " (placed " + fmt(out.offset_m.x(), 2) + ", " + fmt(out.offset_m.y(), 2) +
                   " m from the rest pose's tip: inside the limits)";

@@ -13,7 +13,7 @@
 
 #include "bench.hpp"
 #include "bounds.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
 
 namespace exc::bench {
 namespace {
@@ -64,7 +64,7 @@ template <class Demand>
 Run run_demand(const Options& o, const core::MachineConfig& m, control::VelocityControlMode mode, int j,
                double duration, Demand demand, Variant v = {}) {
   Run r;
-  DaemonRig rig(plant_without_soil(o.plant_file), m, o.seed);
+  LockstepRig rig(plant_without_soil(o.plant_file), m, o.seed);
   rig.loop.set_velocity_mode(mode);
   rig.loop.set_velocity_adaptation(v.adapt);
   if (!rig.engage()) return r;
@@ -168,37 +168,19 @@ StepMetrics analyse_step(const Run& r, double w_d, double length_s) {
   return m;
 }
 
-}  // namespace
+/// The three modes' mean errors per joint (steps, periodic) and what the FF-PID runs measured beside.
+struct ModeComparison {
+  std::array<std::array<double, 3>, 3> steps{}, periodic{};
+  std::vector<double> compute;
+  Run timer_ages_steps, timer_ages_periodic;  // the FF-PID runs' sensor-to-command ages (timer)
+};
 
-Result run_velocity(const Options& o) {
-  Result r;
-  r.title = "Joint velocity control: FF, PID, FF-PID (Eq. 10-12)";
-  const core::MachineConfig m = core::load_machine_config(o.machine_file);
-  r.summary =
-      "The daemon's loop drives each joint through the velocity stage of Eq. (10)-(12) with the three "
-      "modes of the paper's comparison, on the plant without soil. Steps: +w, 0, -w, 0 (1.5 s each, w = "
-      "0.2 / 0.4 / 0.6 rad/s for boom / stick / bucket); periodic: w sin(2 pi t / 4 s) for 8 s. Errors "
-      "are mean |omega_true - omega_d| over every cycle, from the plant's truth. The controllers feed back "
-      "the loop's velocity estimate (`velocity_estimate.kind` = " +
-      std::string(m.velocity_estimate.kind == core::VelocityEstimatorKind::kKalman ? "kalman" : "slope") +
-      "). The machine file is the one printed below: with --plant, the nominal file commissioned on this "
-      "plant by the calibration tools (exc-bench commission), so FF alone is the fitted joint model's "
-      "feedforward, far better than the paper's (stick steps 0.141 rad/s). `*_steps_transient_error_rad_s` "
-      "is the part of the steps figure accumulated within 0.3 s of each change of the demand: what the "
-      "valve's dead time and spool lag cost before any feedback can act. FF-PID here adds, beyond the "
-      "paper, the spool-lag compensation of the stick and bucket valves (JointVelocityController's "
-      "SpoolLead) and, on the boom, the learnt dead-zone edge and the valve-play inverse (DeadZoneEdge); FF "
-      "is the "
-      "paper's, PID alone the paper's structure with its own machine-file gains (`gains.velocity_pid`). "
-      "`*_low_speed_mean_abs_error_rad_s`: steps +-0.03 rad/s (2 s each, what line tracking at 0.15 m/s "
-      "asks); `*_slow_ramp_mean_abs_error_rad_s`: a triangle through zero, +-0.05 rad/s over 8 s. Table I's "
-      "stick step starts 0.06 rad from the stick's nearer soft limit and runs 1.5 s towards the far one "
-      "(from mid-range a 2 s step reached the far limit's slow-down).";
+// The paper's comparison, FF / PID / FF-PID on every joint: the runs the other tables compare with.
+ModeComparison compare_modes(Result& r, const Options& o, const core::MachineConfig& m) {
+  ModeComparison c;
+  auto& [steps, periodic, compute, timer_ages_steps, timer_ages_periodic] = c;
   Table t;
   t.header = {"joint", "mode", "steps [rad/s]", "periodic [rad/s]", "paper (stick) steps / periodic"};
-  std::vector<double> compute;
-  std::array<std::array<double, 3>, 3> steps{}, periodic{};
-  Run timer_ages_steps, timer_ages_periodic;  // the FF-PID runs' sensor-to-command ages (timer)
   for (int j = 0; j < 3; ++j) {
     const double w = kAmplitude[static_cast<std::size_t>(j)];
     for (std::size_t k = 0; k < kModes.size(); ++k) {
@@ -229,8 +211,14 @@ Result run_velocity(const Options& o) {
     }
   }
   r.tables.push_back(t);
-  // What no causal controller beats on this plant (bounds.hpp, docs/CONTROL.md "Bounds"): the
-  // same demands, sampled as the runs sample them.
+  return c;
+}
+
+// What no causal controller beats on this plant (bounds.hpp, docs/CONTROL.md "Bounds"): the
+// same demands, sampled as the runs sample them, beside the FF-PID figures.
+void bound_figures(Result& r, const Options& o, const core::MachineConfig& m, const ModeComparison& c) {
+  const auto& steps = c.steps;
+  const auto& periodic = c.periodic;
   Table tb;
   tb.header = {"joint", "signal", "FF-PID [rad/s]", "bound [rad/s]", "FF-PID / bound"};
   for (int j = 0; j < 3; ++j) {
@@ -262,13 +250,15 @@ Result run_velocity(const Options& o) {
       "grid as the figure is. The periodic demand is smooth: after its start a causal controller can predict "
       "it from its past, so the only unavoidable error is its start's dead time; its bound is near zero and "
       "the periodic figure is not limited by the plant's timing.");
-  int ordered = 0;
-  for (std::size_t j = 0; j < 3; ++j) {
-    if (steps[j][2] < steps[j][1] && steps[j][1] < steps[j][0]) ++ordered;
-    if (periodic[j][2] < periodic[j][1] && periodic[j][1] < periodic[j][0]) ++ordered;
-  }
-  r.metric("ordering_ffpid_pid_ff_count", ordered);  // of 6 (3 joints x steps / periodic)
+}
 
+// Beyond the paper: the same signals with the feedforward's gain adapted online, and with the
+// cycle started by the sensor group; then the sensor-to-command ages of timer against trigger.
+void variant_figures(Result& r, const Options& o, const core::MachineConfig& m, const ModeComparison& mc) {
+  const auto& steps = mc.steps;
+  const auto& periodic = mc.periodic;
+  const Run& timer_ages_steps = mc.timer_ages_steps;
+  const Run& timer_ages_periodic = mc.timer_ages_periodic;
   // Beyond the paper (adapt_*: FF and FF-PID with the online adaptation of k_s) and the cycle
   // started on the sensor group's arrival (trigger_*: FF-PID), the same signals.
   Table tv;
@@ -326,14 +316,15 @@ Result run_velocity(const Options& o) {
   ta.rows.push_back({"sensor group", fmt_ms(mean(age_trig_old), 1), fmt_ms(quantile(age_trig_old, 1.0), 1),
                      fmt_ms(mean(age_trig_new), 1)});
   r.tables.push_back(ta);
-  r.paper_value("ffpid_stick_mean_abs_error_steps_rad_s", 0.051);
-  r.paper_value("ffpid_stick_mean_abs_error_periodic_rad_s", 0.052);
-  r.paper_value("ff_stick_mean_abs_error_steps_rad_s", 0.141);
-  r.paper_value("ff_stick_mean_abs_error_periodic_rad_s", 0.111);
-  r.paper_value("pid_stick_mean_abs_error_steps_rad_s", 0.070);
-  r.paper_value("pid_stick_mean_abs_error_periodic_rad_s", 0.093);
+}
 
-  // Table I at 0.4 rad/s, stick: FF-PID beside the open-loop FF.
+/// Table I's stick step: FF-PID and the open-loop FF (their traces go into the result last).
+struct StepRuns {
+  Run ffpid, ff;
+};
+
+// Table I at 0.4 rad/s on the stick, from the preposition towards the farther limit.
+StepRuns table_one_step(Result& r, const Options& o, const core::MachineConfig& m) {
   // 1.5 s at 0.4 rad/s is 0.6 rad: inside the stick's range from the preposition (its far end
   // is what the soft limit's slow-down would otherwise put into the steady state).
   constexpr double kLen = 1.5;
@@ -364,6 +355,11 @@ Result run_velocity(const Options& o) {
       {"FF (open loop)", fmt(b.rise), fmt(b.settle), fmt(b.steady_error), "0.137 / 0.668 / -0.103"});
   r.tables.push_back(ti);
 
+  return {ffpid, ff};
+}
+
+// Low speed: the small steps and the slow ramp through the dead zone, FF-PID and FF alone.
+void low_speed_figures(Result& r, const Options& o, const core::MachineConfig& m) {
   // Low speed: what line tracking at 0.15 m/s tip speed asks of a joint, 0.01-0.05
   // rad/s, where the feedforward sits at the dead zone's edge. Small steps (+w, 0, -w, 0 at
   // kLowSpeed, 2 s each) and a slow ramp (a triangle through zero, +-kLowRampPeak over 8 s), FF-PID
@@ -399,8 +395,57 @@ Result run_velocity(const Options& o) {
   tlow.column("omega_estimate_rad_s") = low_boom.w_est;
   tlow.column("duty") = low_boom.duty;
   r.traces.push_back(tlow);
+}
 
-  r.metric("loop_compute_p99_s", quantile(compute, 0.99));
+}  // namespace
+
+Result run_velocity(const Options& o) {
+  Result r;
+  r.title = "Joint velocity control: FF, PID, FF-PID (Eq. 10-12)";
+  const core::MachineConfig m = core::load_machine_config(o.machine_file);
+  r.summary =
+      "The daemon's loop drives each joint through the velocity stage of Eq. (10)-(12) with the three "
+      "modes of the paper's comparison, on the plant without soil. Steps: +w, 0, -w, 0 (1.5 s each, w = "
+      "0.2 / 0.4 / 0.6 rad/s for boom / stick / bucket); periodic: w sin(2 pi t / 4 s) for 8 s. Errors "
+      "are mean |omega_true - omega_d| over every cycle, from the plant's truth. The controllers feed back "
+      "the loop's velocity estimate (`velocity_estimate.kind` = " +
+      std::string(m.velocity_estimate.kind == core::VelocityEstimatorKind::kKalman ? "kalman" : "slope") +
+      "). The machine file is the one printed below: with --plant, the nominal file commissioned on this "
+      "plant by the calibration tools (exc-bench commission), so FF alone is the fitted joint model's "
+      "feedforward, far better than the paper's (stick steps 0.141 rad/s). `*_steps_transient_error_rad_s` "
+      "is the part of the steps figure accumulated within 0.3 s of each change of the demand: what the "
+      "valve's dead time and spool lag cost before any feedback can act. FF-PID here adds, beyond the "
+      "paper, the spool-lag compensation of the stick and bucket valves (JointVelocityController's "
+      "SpoolLead) and, on the boom, the learnt dead-zone edge and the valve-play inverse (DeadZoneEdge); FF "
+      "is the "
+      "paper's, PID alone the paper's structure with its own machine-file gains (`gains.velocity_pid`). "
+      "`*_low_speed_mean_abs_error_rad_s`: steps +-0.03 rad/s (2 s each, what line tracking at 0.15 m/s "
+      "asks); `*_slow_ramp_mean_abs_error_rad_s`: a triangle through zero, +-0.05 rad/s over 8 s. Table I's "
+      "stick step starts 0.06 rad from the stick's nearer soft limit and runs 1.5 s towards the far one "
+      "(from mid-range a 2 s step reached the far limit's slow-down).";
+  const ModeComparison c = compare_modes(r, o, m);
+  bound_figures(r, o, m, c);
+  int ordered = 0;
+  for (std::size_t j = 0; j < 3; ++j) {
+    if (c.steps[j][2] < c.steps[j][1] && c.steps[j][1] < c.steps[j][0]) ++ordered;
+    if (c.periodic[j][2] < c.periodic[j][1] && c.periodic[j][1] < c.periodic[j][0]) ++ordered;
+  }
+  r.metric("ordering_ffpid_pid_ff_count", ordered);  // of 6 (3 joints x steps / periodic)
+
+  variant_figures(r, o, m, c);
+  r.paper_value("ffpid_stick_mean_abs_error_steps_rad_s", 0.051);
+  r.paper_value("ffpid_stick_mean_abs_error_periodic_rad_s", 0.052);
+  r.paper_value("ff_stick_mean_abs_error_steps_rad_s", 0.141);
+  r.paper_value("ff_stick_mean_abs_error_periodic_rad_s", 0.111);
+  r.paper_value("pid_stick_mean_abs_error_steps_rad_s", 0.070);
+  r.paper_value("pid_stick_mean_abs_error_periodic_rad_s", 0.093);
+
+  // Table I at 0.4 rad/s, stick: FF-PID beside the open-loop FF.
+  const StepRuns step = table_one_step(r, o, m);
+  const Run& ffpid = step.ffpid;
+  const Run& ff = step.ff;
+  low_speed_figures(r, o, m);
+  r.metric("loop_compute_p99_s", quantile(c.compute, 0.99));
   r.notes.push_back(
       "Goals: FF-PID mean error <= 0.025 (steps) / 0.03 (periodic) rad/s, ordering FF-PID < PID < "
       "FF on every joint, settling <= 0.4 s. `ordering_ffpid_pid_ff_count` counts the joint x signal cases "

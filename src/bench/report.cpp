@@ -242,7 +242,7 @@ void write_traces(const Result& r, const std::string& dir) {
 bool run_plot_script(const std::string& results_dir, const std::vector<std::string>& names) {
   std::string script;
   for (const std::string& cand :
-       {std::string(EXC_SOURCE_DIR) + "/test/bench/plot_results.py", std::string(EXC_BENCH_PLOT_SCRIPT)}) {
+       {std::string(EXC_SOURCE_DIR) + "/src/bench/plot_results.py", std::string(EXC_BENCH_PLOT_SCRIPT)}) {
     std::error_code ec;
     if (!cand.empty() && std::filesystem::is_regular_file(cand, ec)) {
       script = cand;
@@ -456,12 +456,12 @@ std::string results_markdown(const std::vector<Result>& results, const Options& 
   md << "## How to reproduce\n\n```sh\n"
         "cmake -S . -B build -G Ninja\n"
         "cmake --build build --target exc-bench\n"
-        "build/test/bench/exc-bench all --out docs        # this file, docs/results/*.json and *.png\n"
-        "build/test/bench/exc-bench list                  # the experiments\n"
-        "build/test/bench/exc-bench stroke_times --plant sim/plants/xe75d.yaml --json $TMPDIR/x.json\n"
+        "build/src/bench/exc-bench all --out docs        # this file, docs/results/*.json and *.png\n"
+        "build/src/bench/exc-bench list                  # the experiments\n"
+        "build/src/bench/exc-bench stroke_times --plant sim/plants/xe75d.yaml --json $TMPDIR/x.json\n"
         "```\n\n"
         "Plots need `/usr/bin/python3` with matplotlib (Debian `python3-matplotlib`); the script is "
-        "`test/bench/plot_results.py` and reads the `*.trace.json` files next to the plots.\n\n";
+        "`src/bench/plot_results.py` and reads the `*.trace.json` files next to the plots.\n\n";
   md << "**Machine files and calibration.** `exc-bench all` (this file) always commissions its plants, so "
         "every figure here comes from the machine file the calibration tools produced on that plant. "
         "Run alone, without `--plant`, an experiment uses the shipped "

@@ -12,7 +12,7 @@ namespace {
 constexpr std::array<const char*, 4> kSensorName{"boom", "stick", "bucket", "cab"};
 }  // namespace
 
-TeleopRunResult run_teleop_sines(DaemonRig& rig, std::int64_t cycles, double period_s,
+TeleopRunResult run_teleop_sines(LockstepRig& rig, std::int64_t cycles, double period_s,
                                  const TeleopSines& sines,
                                  const std::function<void(std::int64_t, double)>& on_cycle) {
   TeleopRunResult r;
@@ -49,7 +49,7 @@ TeleopRunResult run_teleop_sines(DaemonRig& rig, std::int64_t cycles, double per
     rig.cycle_only();
     const double c = static_cast<double>(monotonic_ns() - c0) * 1e-9;
     if (on_cycle) on_cycle(i, c);
-    if (!rig.daemon_neutral()) ++r.moving_cycles;
+    if (!rig.neutral()) ++r.moving_cycles;
     rig.runner.finish_period();
   }
   r.wall_s = static_cast<double>(monotonic_ns() - t0) * 1e-9;

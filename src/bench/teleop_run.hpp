@@ -12,7 +12,7 @@
 #include <map>
 #include <string>
 
-#include "rig.hpp"
+#include "commission.hpp"
 
 namespace exc::bench {
 
@@ -28,9 +28,9 @@ struct TeleopRunResult {
   double wall_s = 0.0;                 ///< wall time of the whole run [s]
 };
 
-/// Runs `cycles` control periods of `period_s` on an engaged rig (DaemonRig::engage()).
+/// Runs `cycles` control periods of `period_s` on an engaged rig (LockstepRig::engage()).
 /// on_cycle(i, seconds) gets each cycle's compute time: CLOCK_MONOTONIC around rig.cycle_only().
-TeleopRunResult run_teleop_sines(DaemonRig& rig, std::int64_t cycles, double period_s,
+TeleopRunResult run_teleop_sines(LockstepRig& rig, std::int64_t cycles, double period_s,
                                  const TeleopSines& sines,
                                  const std::function<void(std::int64_t, double)>& on_cycle);
 

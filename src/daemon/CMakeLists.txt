@@ -1,7 +1,7 @@
 # excavatord: the control daemon (100 Hz as shipped: the machine file's plc.command_period_s).
 # exc_daemon holds the loop and its parts so that tests drive the same code the service runs;
 # main.cpp is a thin wrapper.
-find_package(CLI11 CONFIG REQUIRED)  # options.cpp, through exc_cli (src/tools)
+find_package(CLI11 CONFIG REQUIRED)  # options.cpp, through exc_cli (src/cli)
 
 add_library(exc_daemon STATIC
   bus_backends.cpp

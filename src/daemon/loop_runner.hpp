@@ -16,8 +16,8 @@
 //                 supervisor judges the staleness). With sensors at the loop's rate the cycles
 //                 lock to the group's phase and the command frame leaves on the freshest samples.
 //                 In real time, a cycle that starts past that deadline is late by the excess.
-// excavatord (--lockstep or not), the closed-loop tests (test/daemon/harness.hpp) and exc-bench's
-// rigs (test/bench/rig.hpp) all step the loop through it; none of them knows a period of its own.
+// excavatord (--lockstep or not) and the lock-step rig (exc/rig/lockstep_rig.hpp: the closed-loop
+// tests, exc-bench) all step the loop through it; none of them knows a period of its own.
 //
 // Real-time contract: everything but the constructor neither allocates, locks nor throws.
 #pragma once

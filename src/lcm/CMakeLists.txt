@@ -40,9 +40,10 @@ target_link_libraries(exc_lcm PUBLIC PkgConfig::LCM PkgConfig::SODIUM Threads::T
 # flag, so no call site has to be written around it.
 target_compile_options(exc_lcm PUBLIC -fno-strict-aliasing)
 
-# Java classes and a jar, so lcm-spy can decode our channels:
+# Java classes and a jar, so lcm-spy can decode our channels (optional: only where javac, jar and
+# liblcm-java's lcm.jar are found); the one rule for it, installed, tested by teleop.lcm_java_jar:
 #   CLASSPATH=/usr/share/java/lcm.jar:<build>/src/lcm/exc_lcm_types.jar lcm-spy
-if(Java_FOUND AND LCM_JAR)
+if(Java_JAVAC_EXECUTABLE AND Java_JAR_EXECUTABLE AND LCM_JAR)
   include(UseJava)
   set(_java_sources "")
   foreach(t IN LISTS EXC_LCM_TYPES)
@@ -56,4 +57,7 @@ if(Java_FOUND AND LCM_JAR)
     VERBATIM)
   add_jar(exc_lcm_types_jar SOURCES ${_java_sources} INCLUDE_JARS ${LCM_JAR} OUTPUT_NAME exc_lcm_types)
   install_jar(exc_lcm_types_jar DESTINATION ${CMAKE_INSTALL_DATADIR}/java)
+  message(STATUS "exc LCM types: Java jar for lcm-spy (${LCM_JAR})")
+else()
+  message(STATUS "exc LCM types: no Java jar (needs javac, jar and liblcm-java's lcm.jar)")
 endif()

@@ -1,38 +1,34 @@
-#include "rig.hpp"
-
-#include "exc/calib/lcm_link.hpp"
+// The one lock-step rig (exc/rig/lockstep_rig.hpp).
+#include "exc/rig/lockstep_rig.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
+#include <stdexcept>
 #include <utility>
 
-#ifndef EXC_SOURCE_DIR
-#define EXC_SOURCE_DIR ""
-#endif
-#ifndef EXC_BENCH_MACHINE_DIR
-#define EXC_BENCH_MACHINE_DIR "/usr/share/excavatord/machines"
-#endif
+#include "exc/calib/lcm_link.hpp"
+#include "exc/lcm/channels.hpp"
+#include "exc/rig/plant_source.hpp"
 
-namespace exc::bench {
+namespace exc::rig {
 
-bool BenchCommands::read_teleop(lcm::TeleopCommand& out) noexcept {
+bool InjectedCommands::read_teleop(lcm::TeleopCommand& out) noexcept {
   if (!fresh_) return false;
   out = teleop_;
   if (!streaming_) fresh_ = false;
   return true;
 }
 
-bool BenchCommands::read_task(lcm::TaskCommand& out) noexcept {
+bool InjectedCommands::read_task(lcm::TaskCommand& out) noexcept {
   if (head_ == tail_) return false;
   out = tasks_[head_++ % tasks_.size()];
   return true;
 }
 
-void BenchCommands::teleop(std::array<double, 3> axes, bool deadman, bool streaming, lcm::TeleopMode mode,
+void InjectedCommands::teleop(std::array<double, 3> axes, bool deadman, bool streaming, lcm::TeleopMode mode,
                            bool bucket_lock) {
   teleop_.seq++;
-  teleop_.client.assign("exc-bench");
+  teleop_.client.assign(client_);
   teleop_.axes = axes;
   teleop_.deadman = deadman;
   teleop_.mode = mode;
@@ -41,16 +37,16 @@ void BenchCommands::teleop(std::array<double, 3> axes, bool deadman, bool stream
   streaming_ = streaming;
 }
 
-void BenchCommands::silence() noexcept {
+void InjectedCommands::silence() noexcept {
   fresh_ = false;
   streaming_ = false;
 }
 
-std::int64_t BenchCommands::task(lcm::TaskKind kind, std::span<const double> params) {
+std::int64_t InjectedCommands::task(lcm::TaskKind kind, std::span<const double> params) {
   lcm::TaskCommand t;
   t.seq = ++task_seq_;
-  t.client.assign("exc-bench");
-  t.control_client.assign("exc-bench");
+  t.client.assign(client_);
+  t.control_client.assign(client_);
   t.kind = kind;
   t.num_params = static_cast<std::int32_t>(std::min(params.size(), t.params.size()));
   std::copy_n(params.begin(), t.num_params, t.params.begin());
@@ -62,19 +58,52 @@ std::int64_t machine_period_ns(const std::string& machine_file) {
   return daemon::control_period_ns(core::load_machine_config(machine_file));
 }
 
-DaemonRig::DaemonRig(const std::string& plant_file, const core::MachineConfig& m, std::uint64_t seed)
-    : machine(m),
-      sim(plant_file, seed),
-      loop(machine, sim, commands, sink),
+// The loop's bus, command source and state sink as the options ask (the rig's own by default).
+namespace {
+can::CanBus& bus_of(sim::SimBus& sim, TapBus& tap, const RigOptions& o) {
+  return o.tap_plc_frames ? static_cast<can::CanBus&>(tap) : static_cast<can::CanBus&>(sim);
+}
+}  // namespace
+
+// Four constructors, one member list each: a SimBus is built in place (neither copied nor moved),
+// from a plant file or a PlantConfig, and the machine file may be made from that SimBus.
+LockstepRig::LockstepRig(const std::string& plant_file, const core::MachineConfig& m, std::uint64_t seed,
+                         RigOptions o)
+    : sim(plant_file, seed),
+      machine(m),
+      tap(sim),
+      commands(o.client),
+      loop(machine, bus_of(sim, tap, o), o.source ? *o.source : commands, o.sink ? *o.sink : sink),
       runner(loop, daemon::control_period_ns(machine), sim, daemon::Pacing::kLockstep) {}
 
-DaemonRig::DaemonRig(sim::PlantConfig plant, const core::MachineConfig& m, std::uint64_t seed)
-    : machine(m),
-      sim(std::move(plant), seed),
-      loop(machine, sim, commands, sink),
+LockstepRig::LockstepRig(sim::PlantConfig plant, const core::MachineConfig& m, std::uint64_t seed,
+                         RigOptions o)
+    : sim(std::move(plant), seed),
+      machine(m),
+      tap(sim),
+      commands(o.client),
+      loop(machine, bus_of(sim, tap, o), o.source ? *o.source : commands, o.sink ? *o.sink : sink),
       runner(loop, daemon::control_period_ns(machine), sim, daemon::Pacing::kLockstep) {}
 
-bool DaemonRig::engage() {
+LockstepRig::LockstepRig(const std::string& plant_file, std::uint64_t seed, const MachineFor& machine_for,
+                         RigOptions o)
+    : sim(plant_file, seed),
+      machine(machine_for(sim)),
+      tap(sim),
+      commands(o.client),
+      loop(machine, bus_of(sim, tap, o), o.source ? *o.source : commands, o.sink ? *o.sink : sink),
+      runner(loop, daemon::control_period_ns(machine), sim, daemon::Pacing::kLockstep) {}
+
+LockstepRig::LockstepRig(sim::PlantConfig plant, std::uint64_t seed, const MachineFor& machine_for,
+                         RigOptions o)
+    : sim(std::move(plant), seed),
+      machine(machine_for(sim)),
+      tap(sim),
+      commands(o.client),
+      loop(machine, bus_of(sim, tap, o), o.source ? *o.source : commands, o.sink ? *o.sink : sink),
+      runner(loop, daemon::control_period_ns(machine), sim, daemon::Pacing::kLockstep) {}
+
+bool LockstepRig::engage() {
   runner.run_s(0.3);  // an operator enables once the sensors have reported for a while
   commands.teleop({0, 0, 0}, true);
   commands.task(lcm::TaskKind::kEnable);
@@ -82,15 +111,15 @@ bool DaemonRig::engage() {
   return loop.supervision().motion_allowed && loop.supervision().mode == control::Mode::kJointTeleop;
 }
 
-bool DaemonRig::daemon_neutral() const noexcept {
-  const auto& d = sink.last.duty;
+bool LockstepRig::neutral() const noexcept {
+  const auto& d = sink.last_state.duty;
   return d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0;
 }
 
 bool RigLink::advance() {
   received_.clear();
   rig_.cycle();
-  const lcm::ArmStateSnapshot& s = rig_.sink.last;
+  const lcm::ArmStateSnapshot& s = rig_.sink.last_state;
   if (s.seq != last_seq_) {
     last_seq_ = s.seq;
     exc::arm_state_t msg{};
@@ -98,7 +127,7 @@ bool RigLink::advance() {
     received_.push_back(calib::machine_state_from(msg));
     state_ = received_.back();
   }
-  const lcm::TaskStatusSnapshot& ts = rig_.sink.status;
+  const lcm::TaskStatusSnapshot& ts = rig_.sink.last_status;
   if (ts.time_ns != last_status_time_ns_ && ts.time_ns != 0) {
     last_status_time_ns_ = ts.time_ns;
     exc::task_status_t msg{};
@@ -135,22 +164,22 @@ PlcRig::PlcRig(sim::PlantConfig plant, std::uint64_t seed, std::int64_t period_n
     : sim(std::move(plant), seed), period_ns_(period_ns) {}
 
 sim::PlantConfig plant_without_soil(const std::string& plant_file) {
-  sim::PlantConfig c = sim::load_plant(plant_file);
-  c.soil.cutting_n_per_m = 0.0;
-  c.soil.bearing_n_per_m = 0.0;
-  c.soil.damping_ns_per_m2 = 0.0;
-  c.soil.model = sim::SoilModel::kNone;  // the earthmoving soil off too
-  return c;
+  return without_soil(sim::load_plant(plant_file));
 }
 
-void PlcRig::command(const std::array<double, 3>& duty, bool enable) noexcept {
+void send_plc_command(can::CanBus& bus, const std::array<double, 3>& duty, bool enable,
+                      std::uint8_t& counter) noexcept {
   can::PlcCommand c;
   for (std::size_t j = 0; j < 3; ++j)
     c.duty[j] = static_cast<std::int16_t>(std::lround(duty[j] * can::kDutyMax));
-  c.counter = counter_;
-  counter_ = static_cast<std::uint8_t>((counter_ + 1) & 0x0F);
+  c.counter = counter;
+  counter = static_cast<std::uint8_t>((counter + 1) & 0x0F);
   c.enable = enable;
-  (void)sim.send(can::encode_plc_command(c));
+  (void)bus.send(can::encode_plc_command(c));
+}
+
+void PlcRig::command(const std::array<double, 3>& duty, bool enable) noexcept {
+  send_plc_command(sim, duty, enable, counter_);
   // Nobody reads the sensors here: empty the receive queue so it never fills.
   while (sim.drain(rx_) == rx_.size()) {
   }
@@ -164,17 +193,77 @@ bool PlcRig::enable() {
   return sim.plc().state() == can::PlcState::kEnabled;
 }
 
-std::string find_machine_file(const std::string& plant_name) {
-  namespace fs = std::filesystem;
-  const std::string file = plant_name + ".yaml";
-  const std::string source_dir = EXC_SOURCE_DIR;
-  for (const std::string& dir : {source_dir.empty() ? std::string() : source_dir + "/config/machines",
-                                 std::string(EXC_BENCH_MACHINE_DIR)}) {
-    if (dir.empty()) continue;
-    std::error_code ec;
-    if (fs::is_regular_file(fs::path(dir) / file, ec)) return (fs::path(dir) / file).string();
+can::IoStatus TapBus::send(const can::CanFrame& f) noexcept {
+  can::PlcCommand c;
+  if (can::decode_plc_command(f, c) == can::DecodeStatus::kOk) {
+    last_duty = c.duty;
+    ++commands;
   }
-  return {};
+  return sim_.send(f);
 }
 
-}  // namespace exc::bench
+WireStation::WireStation(lcm::NanoClock clock)
+    : transport("memq://"),
+      key(lcm::Key::generate()),
+      rx(transport, key, lcm::ReceiverConfig{}, std::move(clock)),
+      io(rx) {}
+
+WireRig::WireRig(std::uint64_t seed, const MachineFor& machine_for)
+    : WireStation([this] { return sim.now_ns(); }),
+      LockstepRig(sim::default_plant_path(), seed, machine_for,
+                  RigOptions{.client = "station", .tap_plc_frames = true, .source = &io, .sink = &io}) {}
+
+std::int64_t WireRig::next_seq() {
+  const std::int64_t s = std::max(last_seq + 1, io.state.time_ns / 1000);
+  last_seq = s;
+  return s;
+}
+
+exc::task_cmd_t WireRig::signed_task(std::int8_t kind, std::vector<double> p, const char* client) {
+  exc::task_cmd_t m{};
+  m.seq = next_seq();
+  m.client_id = client;
+  m.session_id = rx.session_id();
+  m.daemon_time_ns = io.state.time_ns;
+  m.kind = kind;
+  m.num_params = static_cast<std::int16_t>(p.size());
+  m.params = std::move(p);
+  lcm::sign(key, lcm::kTaskChannel, m);
+  return m;
+}
+
+void WireRig::send(const exc::task_cmd_t& m) {
+  if (!lcm::publish_message(transport, lcm::kTaskChannel, m))
+    throw std::runtime_error("WireRig: memq:// refused a task_cmd_t");
+}
+
+void WireRig::teleop_deadman() {
+  exc::teleop_cmd_t m{};
+  m.seq = next_seq();
+  m.client_id = "station";
+  m.session_id = rx.session_id();
+  m.daemon_time_ns = io.state.time_ns;
+  m.mode = exc::teleop_cmd_t::MODE_JOINT;
+  m.deadman = true;
+  lcm::sign(key, lcm::kTeleopChannel, m);
+  if (!lcm::publish_message(transport, lcm::kTeleopChannel, m))
+    throw std::runtime_error("WireRig: memq:// refused a teleop_cmd_t");
+}
+
+void WireRig::cycle() {
+  teleop_deadman();
+  while (rx.poll(0) > 0) {
+  }
+  runner.step();
+}
+
+void WireRig::run_s(double s) { cycles(static_cast<int>(std::lround(s / runner.period_s()))); }
+
+void WireRig::engage() {
+  runner.run_s(0.3);  // the sensors report
+  cycle();            // EXC_STATE heard: the station knows the daemon time
+  task(exc::task_cmd_t::KIND_ENABLE);
+  cycles(10);
+}
+
+}  // namespace exc::rig

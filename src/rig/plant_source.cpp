@@ -1,10 +1,10 @@
-#include "plant_source.hpp"
+#include "exc/rig/plant_source.hpp"
 
 #include <stdexcept>
 
 #include "exc/sim/plant_family.hpp"
 
-namespace exc::bench {
+namespace exc::rig {
 
 std::optional<std::uint64_t> family_seed(const std::string& spec) {
   const std::string prefix = "family:";
@@ -28,4 +28,4 @@ sim::PlantConfig without_soil(sim::PlantConfig c) {
   return c;
 }
 
-}  // namespace exc::bench
+}  // namespace exc::rig

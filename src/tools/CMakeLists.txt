@@ -1,15 +1,7 @@
-# exc_cli: the command-line conventions shared by every exc program (on CLI11).
 # exc-kinematics: forward / inverse kinematics of a machine file for a person at a terminal.
 # The command line is a small library so that tests can run it in-process as well as as a program.
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-
-add_library(exc_cli STATIC
-  exc_cli.cpp
-)
-target_include_directories(exc_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_include_directories(exc_cli PRIVATE ${CMAKE_BINARY_DIR}/generated)  # exc/core/version.hpp
-target_link_libraries(exc_cli PUBLIC CLI11::CLI11 PRIVATE exc_core_io exc_options)
 
 add_library(exc_kinematics_cli STATIC
   kinematics_cli.cpp

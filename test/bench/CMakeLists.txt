@@ -1,49 +1,6 @@
-# exc-bench: the product's figures measured in simulation (docs/OVERVIEW.md "exc-bench output"). A
-# product tool, built with or without BUILD_TESTING; its smoke test joins CTest when testing is on.
-find_package(CLI11 CONFIG REQUIRED)         # the command line, through exc_cli (src/tools)
-find_package(nlohmann_json 3 REQUIRED)      # the JSON of report.cpp
-# The rigs (the in-process lock-step daemon, its calibration MachineLink) and the plant sources,
-# also used by the calibration tests in test/calib.
-add_library(exc_bench_rig STATIC rig.cpp plant_source.cpp bounds.cpp)
-target_include_directories(exc_bench_rig PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(exc_bench_rig PRIVATE
-  EXC_SOURCE_DIR="${EXC_SOURCE_DIR}"
-  EXC_BENCH_MACHINE_DIR="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/machines")
-target_link_libraries(exc_bench_rig PUBLIC exc_daemon exc_sim exc_calib_collect exc_core exc_can PRIVATE exc_options)
-
-add_executable(exc-bench
-  bench_main.cpp
-  report.cpp
-  exp_sim_speed.cpp
-  exp_stroke_times.cpp
-  exp_pwm_sweep.cpp
-  exp_estimator.cpp
-  exp_sensor_dynamics.cpp
-  exp_joint_teleop_step.cpp
-  exp_safety_latency.cpp
-  exp_plant_realism.cpp
-  exp_velocity.cpp
-  exp_trajectory.cpp
-  exp_teleop.cpp
-  exp_bucket_lock.cpp
-  exp_soak.cpp
-  teleop_run.cpp
-  exp_dig.cpp
-  exp_grade.cpp
-  exp_commission.cpp
-  exp_calibration.cpp
-  exp_generalization.cpp
-  exp_realtime.cpp
-)
-target_compile_definitions(exc-bench PRIVATE
-  EXC_SOURCE_DIR="${EXC_SOURCE_DIR}"
-  EXC_BENCH_MACHINE_DIR="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/machines"
-  EXC_BENCH_PLOT_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/plot_results.py")
-target_link_libraries(exc-bench PRIVATE exc_bench_rig exc_daemon exc_sim exc_control exc_core exc_can exc_cli
-                      nlohmann_json::nlohmann_json exc_options)
-install(TARGETS exc-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(PROGRAMS plot_results.py DESTINATION ${CMAKE_INSTALL_DATADIR}/excavatord)
-
+# exc-bench's tests (the program is src/bench): smoke runs of its experiments, the figures judged
+# by the plants' truth, the figure baseline, and unit tests of its aggregation and bounds. Added by
+# test/CMakeLists.txt, so BUILD_TESTING is on here.
 if(BUILD_TESTING)
   # Smoke test: a short sim_speed run must write a JSON object with the documented keys. No timing
   # is asserted (the machine is shared); check_bench_json.py fails on a missing key or bad JSON.
@@ -88,13 +45,13 @@ if(BUILD_TESTING)
   set_tests_properties(exc_bench_figure_baseline PROPERTIES LABELS bench TIMEOUT 60)
   # generalization's aggregation (median, worst and its seed, per soil, failures counted and named).
   exc_add_test(exc_bench_generalization_test
-    SOURCES generalization_test.cpp exp_generalization.cpp report.cpp exp_commission.cpp
-    LIBS exc_bench_rig nlohmann_json::nlohmann_json
+    SOURCES generalization_test.cpp
+    LIBS exc_bench
     LABELS bench sim)
   # The figures' lower bounds (bounds.hpp): known valve model in, bound out, monotone in dead time and lag.
   exc_add_test(exc_bench_bounds_test
     SOURCES bounds_test.cpp
-    LIBS exc_bench_rig
+    LIBS exc_bench
     LABELS bench)
   # The CI-sized generalization run: three unseen members, every headline experiment; checks
   # the gen_ metric names (figures are not judged: goals, not thresholds).

@@ -17,7 +17,7 @@
 #include "bench.hpp"
 #include "exc/core/machine_config.hpp"
 #include "exc/sim/plant_family.hpp"
-#include "rig.hpp"
+#include "commission.hpp"
 
 namespace exc::bench {
 namespace {

@@ -26,7 +26,7 @@ exc_add_test(exc_calib_stillness_test SOURCES stillness_test.cpp LIBS exc_calib_
 if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJoCo
   add_library(exc_calib_sim_collect STATIC sim_collect.cpp)
   target_include_directories(exc_calib_sim_collect PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(exc_calib_sim_collect PUBLIC exc_calib exc_sim exc_can exc_bench_rig PRIVATE exc_options)
+  target_link_libraries(exc_calib_sim_collect PUBLIC exc_calib exc_sim exc_can exc_rig PRIVATE exc_options)
 
   # Against the simulated plant in lock-step (MuJoCo): a few simulated minutes each.
   exc_add_test(exc_calib_sim_test
@@ -37,24 +37,24 @@ if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJo
   # The collect procedures through the in-process lock-step daemon (exc-bench's rig and link).
   exc_add_test(exc_calib_collect_test
     SOURCES collect_test.cpp
-    LIBS exc_bench_rig exc_calib_collect
+    LIBS exc_rig exc_calib_collect
     LABELS calib sim)
   # collect-timing through the same rig: stop, resume, fit against the plant's truth, a refusal.
   exc_add_test(exc_calib_timing_collect_test
     SOURCES timing_collect_test.cpp
-    LIBS exc_bench_rig exc_calib_collect
+    LIBS exc_rig exc_calib_collect
     LABELS calib sim)
 
   # Accelerometer-only inclinometers: commissioning end to end and the sensor faults' bounds.
   exc_add_test(exc_calib_accelerometer_sensors_test
     SOURCES accelerometer_sensors_test.cpp
-    LIBS exc_bench_rig exc_calib_collect
+    LIBS exc_rig exc_calib_collect
     LABELS calib sim safety)
 
   # The LCM link against the daemon's own LCM side and loop, in-process over memq:// (real time).
   exc_add_test(exc_calib_lcm_link_test
     SOURCES lcm_link_test.cpp
-    LIBS exc_bench_rig exc_calib_collect exc_daemon
+    LIBS exc_rig exc_calib_collect exc_daemon
     LABELS calib sim lcm)
 
   # The calibration's accuracy figures on a simulated plant: writes the data files the CLIs read, and
@@ -62,7 +62,7 @@ if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJo
   # The daemon's own sweep tasks on the simulated plant, fitted (collect's path, one joint).
   exc_add_test(exc_calib_daemon_sweep_test
     SOURCES daemon_sweep_fit_test.cpp
-    LIBS exc_calib exc_daemon exc_sim
+    LIBS exc_calib exc_rig
     LABELS calib sim daemon)
   target_include_directories(exc_calib_daemon_sweep_test PRIVATE ${EXC_SOURCE_DIR}/test/daemon)
 
@@ -70,7 +70,7 @@ if(EXC_WITH_SIM)  # the simulated-plant procedure and the figures tool need MuJo
   add_executable(exc_sweep_state_pub sweep_state_pub.cpp)
   target_include_directories(exc_sweep_state_pub PRIVATE ${EXC_SOURCE_DIR}/test/daemon)
   target_compile_definitions(exc_sweep_state_pub PRIVATE EXC_SOURCE_DIR="${EXC_SOURCE_DIR}")
-  target_link_libraries(exc_sweep_state_pub PRIVATE exc_calib exc_daemon exc_sim exc_lcm exc_options)
+  target_link_libraries(exc_sweep_state_pub PRIVATE exc_calib exc_rig exc_lcm exc_options)
   add_test(NAME calib.sweep_log_udpm
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sweep_log_udpm_test.sh $<TARGET_FILE:exc_sweep_state_pub>
                    $<TARGET_FILE:exc-fit-joints> ${EXC_SOURCE_DIR}/config/machines/ze205e.yaml)

@@ -1,7 +1,7 @@
 // Sensors without a gyro, closed loop: ze205e with accelerometer-only inclinometers (the plant's
 // `model: accelerometer`, dynamic_compensation 0: a plain static inclinometer that reads its site's
 // acceleration as tilt) commissioned end to end through the in-process daemon (exc-bench's
-// DaemonRig and RigLink: the ControlLoop excavatord runs, CAN frames to the simulated plant), judged
+// LockstepRig and RigLink: the ControlLoop excavatord runs, CAN frames to the simulated plant), judged
 // by the plant's truth; and the supervisor's sensor faults (a real jump, a stuck sensor) still
 // stopping the arm within their bounds, with accelerometer sensors and with fused ones.
 #include <gtest/gtest.h>
@@ -12,15 +12,15 @@
 #include "exc/calib/arm_calibration.hpp"
 #include "exc/calib/collect.hpp"
 #include "exc/calib/joint_fit.hpp"
-#include "plant_source.hpp"
-#include "rig.hpp"
+#include "exc/rig/plant_source.hpp"
+#include "exc/rig/lockstep_rig.hpp"
 
 namespace exc::calib {
 namespace {
 
 sim::PlantConfig plant(bool accelerometer) {
   sim::PlantConfig p =
-      bench::without_soil(bench::load_plant_source(std::string(EXC_SOURCE_DIR) + "/sim/plants/ze205e.yaml"));
+      rig::without_soil(rig::load_plant_source(std::string(EXC_SOURCE_DIR) + "/sim/plants/ze205e.yaml"));
   if (accelerometer) {
     p.inclinometer.model = sim::InclinometerModel::kAccelerometer;
     p.inclinometer.dynamic_compensation = 0.0;
@@ -49,8 +49,8 @@ TEST(AccelerometerSensors, Ze205eIsCommissionedEndToEndAndTheArmMatchesTheTruth)
   core::MachineConfig calibrated;
   core::ArmParameters truth;
   {
-    bench::DaemonRig rig(p, nom, 42);
-    bench::RigLink link(rig);
+    rig::LockstepRig rig(p, nom, 42);
+    rig::RigLink link(rig);
     PlanOptions po;
     po.poses = 8;
     po.bucket_poses = 4;
@@ -70,8 +70,8 @@ TEST(AccelerometerSensors, Ze205eIsCommissionedEndToEndAndTheArmMatchesTheTruth)
     calibrated = apply_arm_calibration(nom, fit, "test", "2026-01-01");
   }
   {
-    bench::DaemonRig rig(p, calibrated, 43);
-    bench::RigLink link(rig);
+    rig::LockstepRig rig(p, calibrated, 43);
+    rig::RigLink link(rig);
     const SweepCollectResult sweeps = collect_sweeps(link, calibrated, SweepCollectOptions{});
     ASSERT_TRUE(sweeps.complete) << sweeps.reason;
     const JointFitResult jf = fit_joints(sweeps.data, calibrated);
@@ -87,16 +87,16 @@ TEST(AccelerometerSensors, Ze205eIsCommissionedEndToEndAndTheArmMatchesTheTruth)
 // returns the time [s] from the injection to the daemon's neutral, NaN if it did not stop in 3 s.
 template <class Inject>
 double time_to_neutral(bool accelerometer, Inject inject, control::Fault& fault) {
-  bench::DaemonRig rig(plant(accelerometer), nominal(accelerometer), 5);
+  rig::LockstepRig rig(plant(accelerometer), nominal(accelerometer), 5);
   EXPECT_TRUE(rig.engage());
   rig.commands.teleop({0.4, 0.4, 0.4}, true);
-  rig.run_cycles(rig.runner.cycles_in(0.3));
-  EXPECT_FALSE(rig.daemon_neutral()) << "the arm is not moving before the fault";
+  rig.run(rig.runner.cycles_in(0.3));
+  EXPECT_FALSE(rig.neutral()) << "the arm is not moving before the fault";
   const double t0 = rig.t_s();
   inject(rig);
   for (int i = 0; i < 300; ++i) {
     rig.cycle();
-    if (rig.daemon_neutral()) {
+    if (rig.neutral()) {
       fault = rig.loop.supervision().fault;
       return rig.t_s() - t0;
     }
@@ -109,7 +109,7 @@ TEST(AccelerometerSensors, AStuckSensorFaultsWithinFrozenTimeOnBothSensorKinds) 
   for (const bool accel : {false, true}) {
     control::Fault f = control::Fault::kNone;
     const double t = time_to_neutral(
-        accel, [](bench::DaemonRig& g) { g.sim.set_sensor_fault(1, sim::SensorFault::kFrozen); }, f);
+        accel, [](rig::LockstepRig& g) { g.sim.set_sensor_fault(1, sim::SensorFault::kFrozen); }, f);
     EXPECT_EQ(f, control::Fault::kSensorFrozen) << (accel ? "accelerometer" : "fused");
     // frozen_time from the last changed frame, the next frame (period + CAN delay), one cycle.
     EXPECT_LE(t, frozen + 0.01 + 0.005 + 0.01 + 1e-9) << (accel ? "accelerometer" : "fused");
@@ -126,7 +126,7 @@ TEST(AccelerometerSensors, ARealJumpFaultsWithinItsBoundOnBothSensorKinds) {
   for (const auto& [accel, bound] : cases) {
     control::Fault f = control::Fault::kNone;
     const double t = time_to_neutral(
-        accel, [](bench::DaemonRig& g) { g.sim.add_sensor_jump(0, 0.6); }, f);
+        accel, [](rig::LockstepRig& g) { g.sim.add_sensor_jump(0, 0.6); }, f);
     EXPECT_EQ(f, control::Fault::kSensorJump) << (accel ? "accelerometer" : "fused");
     EXPECT_LE(t, bound) << (accel ? "accelerometer" : "fused");
     std::cout << (accel ? "accelerometer" : "fused") << ": 0.6 rad boom jump -> neutral after " << t

@@ -1,5 +1,5 @@
 // The collect procedure of exc-calibrate-arm through the daemon: the in-process lock-step daemon
-// (exc-bench's DaemonRig and its RigLink: the ControlLoop excavatord runs, CAN frames to the
+// (exc_rig's LockstepRig and its RigLink: the ControlLoop excavatord runs, CAN frames to the
 // simulated plant), the tool driving the arm by joint teleop, displacements from the plant's
 // truth plus 2 mm noise. And what happens on bad input: garbage typed by the operator, a fault
 // in the middle of the poses, a plan outside the soft limits.
@@ -14,8 +14,8 @@
 #include "exc/calib/arm_calibration.hpp"
 #include "exc/calib/collect.hpp"
 #include "exc/calib/joint_fit.hpp"
-#include "plant_source.hpp"
-#include "rig.hpp"
+#include "exc/rig/plant_source.hpp"
+#include "exc/rig/lockstep_rig.hpp"
 
 namespace exc::calib {
 namespace {
@@ -50,11 +50,11 @@ class ScriptedOperator final : public Operator {
 struct Machine {
   explicit Machine(const std::string& name, std::uint64_t seed = 7)
       : nominal(machine_file(name)),
-        rig(bench::without_soil(bench::load_plant_source(plant_file(name))), nominal, seed),
+        rig(rig::without_soil(rig::load_plant_source(plant_file(name))), nominal, seed),
         link(rig) {}
   core::MachineConfig nominal;
-  bench::DaemonRig rig;
-  bench::RigLink link;
+  rig::LockstepRig rig;
+  rig::RigLink link;
 };
 
 Plan small_plan(const core::MachineConfig& m, int poses) {
@@ -120,7 +120,7 @@ TEST(ArmCollectThroughTheDaemon, RecoversTheHiddenOffsetsOfZe205e) {
   ASSERT_EQ(r.stillness.size(), 12u);
   for (const Stillness& s : r.stillness) EXPECT_TRUE(s.still(driving())) << s.describe(driving());
   // Stopped at the end: neutral, disabled.
-  EXPECT_TRUE(m.rig.daemon_neutral());
+  EXPECT_TRUE(m.rig.neutral());
   EXPECT_FALSE(m.link.state()->enabled);
 
   const ArmCalibrationResult c = calibrate_arm(r.data, m.nominal);
@@ -219,7 +219,7 @@ TEST(ArmCollectThroughTheDaemon, GarbageTypedByTheOperatorIsRefusedThenStopsTheP
   ASSERT_EQ(r.data.poses.size(), 2u);
   ASSERT_EQ(r.data.pairs.size(), 1u);
   EXPECT_EQ(r.data.pairs[0].delta_m, Eigen::Vector2d(0.40, -0.10));
-  EXPECT_TRUE(m.rig.daemon_neutral());
+  EXPECT_TRUE(m.rig.neutral());
   EXPECT_FALSE(m.link.state()->enabled);
 }
 
@@ -234,7 +234,7 @@ TEST(ArmCollectThroughTheDaemon, AFaultMidCollectStopsNeutralKeepsTheDataAndSays
   EXPECT_FALSE(r.complete);
   EXPECT_NE(r.reason.find("fault"), std::string::npos) << r.reason;
   EXPECT_EQ(r.data.poses.size(), 2u);
-  EXPECT_TRUE(m.rig.daemon_neutral());
+  EXPECT_TRUE(m.rig.neutral());
   EXPECT_NEAR(m.rig.sim.truth().duty[0], 0.0, 1e-12);
 }
 
@@ -247,7 +247,7 @@ TEST(ArmCollectThroughTheDaemon, AStopRequestEndsItAtOnce) {
   EXPECT_FALSE(r.complete);
   EXPECT_EQ(r.reason, "stop requested (Ctrl-C)");
   EXPECT_EQ(r.data.poses.size(), 1u);
-  EXPECT_TRUE(m.rig.daemon_neutral());
+  EXPECT_TRUE(m.rig.neutral());
 }
 
 TEST(ArmCollectThroughTheDaemon, APlanOutsideTheSoftLimitsIsRefusedBeforeAnythingMoves) {
@@ -326,7 +326,7 @@ TEST(SweepCollectThroughTheDaemon, RunsTheScheduleAsSweepTasksAndTheFitUsesIt) {
     for (double d : s.duty) moving += d != 0.0 ? 1 : 0;
     EXPECT_LE(moving, 1);
   }
-  EXPECT_TRUE(m.rig.daemon_neutral());
+  EXPECT_TRUE(m.rig.neutral());
   const JointFitResult f = fit_joints(r.data, m.nominal);
   for (std::size_t j = 0; j < 3; ++j) {
     ASSERT_TRUE(f.joints[j].fitted) << format_joint_report(f) << all;
@@ -352,7 +352,7 @@ TEST(SweepCollectThroughTheDaemon, AFaultMidSweepGoesNeutralKeepsTheDataAndSaysW
   EXPECT_NE(r.reason.find("fault"), std::string::npos) << r.reason;
   EXPECT_NE(r.reason.find("during the sweep boom at -0.60"), std::string::npos) << r.reason;
   EXPECT_FALSE(r.data.samples.empty());
-  EXPECT_TRUE(m.rig.daemon_neutral());
+  EXPECT_TRUE(m.rig.neutral());
   EXPECT_EQ(m.rig.sim.truth().duty[0], 0.0);
 }
 
@@ -360,7 +360,7 @@ TEST(SweepCollectThroughTheDaemon, AFaultMidSweepGoesNeutralKeepsTheDataAndSaysW
 /// stalled host) injected when asked, cleared by itself after `cycles` control cycles.
 class TransientFaultLink final : public MachineLink {
  public:
-  TransientFaultLink(bench::RigLink& inner, sim::SimBus& sim) : inner_(inner), sim_(sim) {}
+  TransientFaultLink(rig::RigLink& inner, sim::SimBus& sim) : inner_(inner), sim_(sim) {}
   void inject(int sensor, int cycles) {
     sensor_ = sensor;
     left_ = cycles;
@@ -386,7 +386,7 @@ class TransientFaultLink final : public MachineLink {
   int injected = 0;
 
  private:
-  bench::RigLink& inner_;
+  rig::RigLink& inner_;
   sim::SimBus& sim_;
   int sensor_ = 0, left_ = 0;
 };
@@ -406,7 +406,7 @@ TEST(ArmCollectThroughTheDaemon, ATransientFaultPausesThePoseAndTheProcedureGoes
   EXPECT_EQ(r.data.poses.size(), 5u);
   EXPECT_NE(op.said.find("paused: pose P03: daemon fault"), std::string::npos) << op.said;
   EXPECT_NE(op.said.find("the fault cleared"), std::string::npos) << op.said;
-  EXPECT_TRUE(m.rig.daemon_neutral());
+  EXPECT_TRUE(m.rig.neutral());
 }
 
 TEST(ArmCollectThroughTheDaemon, AFaultThatDoesNotClearStopsAndResumeContinuesFromThePartialData) {
@@ -475,8 +475,8 @@ TEST(ArmCollectThroughTheDaemon, TheOperatorsPlanIsCheckedAgainstTheSoftLimitsAn
 TEST(ArmCollectThroughTheDaemon, APoseInTheSoilIsReportedWithTheMeasuredReason) {
   // The plant with its soil (the ground 2 m below the boom foot), a pose 1 m into it.
   core::MachineConfig nominal = machine_file("ze205e");
-  bench::DaemonRig rig(bench::load_plant_source(plant_file("ze205e")), nominal, 7);
-  bench::RigLink link(rig);
+  rig::LockstepRig rig(rig::load_plant_source(plant_file("ze205e")), nominal, 7);
+  rig::RigLink link(rig);
   Plan plan;
   plan.poses.push_back(
       {"P01", MeasuredPoint::kStickEnd, core::JointVector(-30 * kDeg, 140 * kDeg, 60 * kDeg)});

@@ -24,7 +24,7 @@
 #include "exc/sim_truth_t.hpp"
 #include "lcm_io.hpp"
 #include "loop_runner.hpp"
-#include "plant_source.hpp"
+#include "exc/rig/plant_source.hpp"
 
 namespace exc::calib {
 namespace {
@@ -34,8 +34,8 @@ class InProcessDaemon {
  public:
   InProcessDaemon(lcm::Transport& transport, const lcm::Key& key)
       : machine_(core::load_machine_config(std::string(EXC_SOURCE_DIR) + "/config/machines/ze205e.yaml")),
-        bus_(bench::without_soil(
-                 bench::load_plant_source(std::string(EXC_SOURCE_DIR) + "/sim/plants/ze205e.yaml")),
+        bus_(rig::without_soil(
+                 rig::load_plant_source(std::string(EXC_SOURCE_DIR) + "/sim/plants/ze205e.yaml")),
              5),
         // The gate's clock is the plant's, as the loop's: lock-step time throughout.
         receiver_(transport, lcm::KeyRing::shared(key), receiver_config(machine_),

@@ -34,16 +34,6 @@ void for_each_sample(sim::SimBus& bus, const core::MachineConfig& m, F&& f) {
   }
 }
 
-void command(sim::SimBus& bus, const std::array<double, 3>& duty, bool enable, std::uint8_t& counter) {
-  can::PlcCommand c;
-  for (std::size_t j = 0; j < 3; ++j)
-    c.duty[j] = static_cast<std::int16_t>(std::lround(duty[j] * can::kDutyMax));
-  c.counter = counter;
-  counter = static_cast<std::uint8_t>((counter + 1) & 0x0F);
-  c.enable = enable;
-  (void)bus.send(can::encode_plc_command(c));
-}
-
 std::array<double, 3> mid_pose(const core::MachineConfig& m) {
   const core::JointLimits& l = m.limits.joints;
   return {0.5 * (l.lower[0] + l.upper[0]), 0.5 * (l.lower[1] + l.upper[1]), 0.5 * (l.lower[2] + l.upper[2])};
@@ -114,7 +104,7 @@ SweepData collect_sweeps(sim::SimBus& bus, const core::MachineConfig& m, double 
   bool moving_cmd = false;
   // One 10 ms cycle: command, advance, feed the estimator, record a sample.
   auto cycle = [&](bool record) {
-    command(bus, duty, true, counter);
+    rig::send_plc_command(bus, duty, true, counter);
     bus.advance(kCycleNs);
     for_each_sample(bus, m, [&](int s, double phi, std::int64_t t_meas, std::int64_t t_rx) {
       core::SensorSample smp;
@@ -138,7 +128,7 @@ SweepData collect_sweeps(sim::SimBus& bus, const core::MachineConfig& m, double 
     return st;
   };
   // PLC enable: a rising edge of the enable bit.
-  command(bus, {0, 0, 0}, false, counter);
+  rig::send_plc_command(bus, {0, 0, 0}, false, counter);
   bus.advance(kCycleNs);
   const core::JointLimits& lim = m.limits.joints;
   auto run = [&](std::size_t j, double p, double max_s) {

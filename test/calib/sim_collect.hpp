@@ -12,13 +12,13 @@
 #include "exc/calib/joint_data.hpp"
 #include "exc/core/machine_config.hpp"
 #include "exc/sim/sim_bus.hpp"
-#include "rig.hpp"
+#include "exc/rig/lockstep_rig.hpp"
 
 namespace exc::calib::testing {
 
 /// The plant of `plant_file` without soil forces (the arm moves in air over its whole range):
-/// exc-bench's own, so the calibration figures and the bench take the same plant.
-using bench::plant_without_soil;
+/// the rig's own, so the calibration figures and exc-bench take the same plant.
+using rig::plant_without_soil;
 
 /// Averaged phi of the four sensors over `seconds` of frames (mapped by the machine file).
 [[nodiscard]] core::SensorAngles average_phi(sim::SimBus& bus, const core::MachineConfig& machine,

@@ -1,4 +1,4 @@
-// exc-fit-joints collect-timing through the in-process lock-step daemon (exc-bench's DaemonRig and
+// exc-fit-joints collect-timing through the in-process lock-step daemon (exc_rig's LockstepRig and
 // RigLink) on the ze205e plant, with the commissioned machine file (its fitted dead zones place the
 // staircases): the schedule runs as calibration sweep tasks with a timed profile; a stop request
 // ends it neutral with the data so far; --resume (through the CSV, as the CLI reads it) runs only
@@ -13,8 +13,8 @@
 #include <string>
 
 #include "exc/calib/valve_timing.hpp"
-#include "plant_source.hpp"
-#include "rig.hpp"
+#include "exc/rig/plant_source.hpp"
+#include "exc/rig/lockstep_rig.hpp"
 
 namespace exc::calib {
 namespace {
@@ -25,13 +25,13 @@ const std::string kMachine = std::string(EXC_SOURCE_DIR) + "/test/daemon/data/ze
 struct Machine {
   explicit Machine(const core::MachineConfig& m, std::uint64_t seed)
       : machine(m),
-        plant(bench::without_soil(bench::load_plant_source(kPlant))),
+        plant(rig::without_soil(rig::load_plant_source(kPlant))),
         rig(plant, machine, seed),
         link(rig) {}
   core::MachineConfig machine;
   sim::PlantConfig plant;
-  bench::DaemonRig rig;
-  bench::RigLink link;
+  rig::LockstepRig rig;
+  rig::RigLink link;
 };
 
 TEST(TimingCollectThroughTheDaemon, StopsNeutralResumesWhatIsMissingAndTheFitMatchesTheTruth) {
@@ -50,7 +50,7 @@ TEST(TimingCollectThroughTheDaemon, StopsNeutralResumesWhatIsMissingAndTheFitMat
     });
     ASSERT_FALSE(r.complete);
     EXPECT_FALSE(r.reason.empty());
-    EXPECT_TRUE(a.rig.daemon_neutral());
+    EXPECT_TRUE(a.rig.neutral());
     // Through the file, as --resume reads it: the run the stop interrupted is not in it.
     partial = parse_timing_data(parse_csv(to_csv(r.data), "partial"));
     const std::vector<int> done = timing_runs_in(partial);

@@ -20,44 +20,44 @@ exc_add_test(exc_daemon_rate_frame_test SOURCES rate_frame_test.cpp LIBS exc_dae
 exc_add_test(exc_daemon_task_runner_test SOURCES task_runner_test.cpp LIBS exc_daemon LABELS daemon tasks)
 
 if(EXC_WITH_SIM)
-  exc_add_test(exc_daemon_closed_loop_test SOURCES closed_loop_test.cpp daemon_test.cpp calibration_sweep_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
+  exc_add_test(exc_daemon_closed_loop_test SOURCES closed_loop_test.cpp daemon_test.cpp calibration_sweep_test.cpp LIBS exc_rig LABELS daemon)
 
   # excavatord --bus sim publishes EXC_SIM_TRUTH from a helper thread (bus_backends.cpp).
-  exc_add_test(exc_daemon_sim_truth_test SOURCES sim_truth_publisher_test.cpp LIBS exc_daemon exc_sim LABELS daemon sim)
+  exc_add_test(exc_daemon_sim_truth_test SOURCES sim_truth_publisher_test.cpp LIBS exc_rig LABELS daemon sim)
 
   # KIND_TRAJECTORY signed over memq:// through the real CommandReceiver into the loop on the plant.
-  exc_add_test(exc_daemon_trajectory_wire_test SOURCES trajectory_wire_test.cpp LIBS exc_daemon exc_sim LABELS daemon lcm)
+  exc_add_test(exc_daemon_trajectory_wire_test SOURCES trajectory_wire_test.cpp LIBS exc_rig LABELS daemon lcm)
   # Hand-over between two signed stations and restart from neutral after every interruption
   # (docs/SAFETY.md), judged by the plant's truth.
-  exc_add_test(exc_daemon_handover_test SOURCES handover_wire_test.cpp neutral_restart_test.cpp LIBS exc_daemon exc_sim LABELS daemon lcm)
+  exc_add_test(exc_daemon_handover_test SOURCES handover_wire_test.cpp neutral_restart_test.cpp LIBS exc_rig LABELS daemon lcm)
   # What EXC_STATE says about the sensors: never heard (no pose), each fault named with its numbers.
-  exc_add_test(exc_daemon_sensor_report_test SOURCES sensor_report_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
+  exc_add_test(exc_daemon_sensor_report_test SOURCES sensor_report_test.cpp LIBS exc_rig LABELS daemon)
   # The loop's verdict on every task command, answered on EXC_REPLY (closed loop on the plant).
-  exc_add_test(exc_daemon_command_verdict_test SOURCES command_verdict_test.cpp LIBS exc_daemon exc_sim LABELS daemon lcm)
+  exc_add_test(exc_daemon_command_verdict_test SOURCES command_verdict_test.cpp LIBS exc_rig LABELS daemon lcm)
   # Dig and grade through the daemon on the plant (docs/TASKS.md).
-  exc_add_test(exc_daemon_task_test SOURCES task_test.cpp LIBS exc_daemon exc_sim LABELS daemon tasks)
+  exc_add_test(exc_daemon_task_test SOURCES task_test.cpp LIBS exc_rig LABELS daemon tasks)
   # Dig and grade planned on the worker thread, the loop's cycle time unchanged meanwhile.
-  exc_add_test(exc_daemon_planning_worker_test SOURCES planning_worker_test.cpp LIBS exc_daemon exc_sim LABELS daemon tasks)
+  exc_add_test(exc_daemon_planning_worker_test SOURCES planning_worker_test.cpp LIBS exc_rig LABELS daemon tasks)
   # The e-fence in every mode, judged by the plant's truth at 1 ms (docs/SAFETY.md).
-  exc_add_test(exc_daemon_efence_test SOURCES efence_test.cpp LIBS exc_daemon exc_sim LABELS daemon tasks)
+  exc_add_test(exc_daemon_efence_test SOURCES efence_test.cpp LIBS exc_rig LABELS daemon tasks)
   # The soft joint limits at full lever and full speed, judged by the plant's truth at 1 ms.
-  exc_add_test(exc_daemon_soft_limit_test SOURCES soft_limit_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
+  exc_add_test(exc_daemon_soft_limit_test SOURCES soft_limit_test.cpp LIBS exc_rig LABELS daemon)
   # The bucket lock under Cartesian teleop and under a trajectory, judged by the plant's truth.
-  exc_add_test(exc_daemon_bucket_lock_modes_test SOURCES bucket_lock_modes_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
+  exc_add_test(exc_daemon_bucket_lock_modes_test SOURCES bucket_lock_modes_test.cpp LIBS exc_rig LABELS daemon)
   # The sensor-to-command age and the sensor-group trigger (lock-step, simulated time).
-  exc_add_test(exc_daemon_trigger_age_test SOURCES trigger_age_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
+  exc_add_test(exc_daemon_trigger_age_test SOURCES trigger_age_test.cpp LIBS exc_rig LABELS daemon)
 
   # The daemon config file on the config engine, and one error format across the three file kinds
   # (the cross-kind test reads a plant file, so it needs the simulator).
-  exc_add_test(exc_daemon_config_test SOURCES daemon_config_test.cpp LIBS exc_daemon exc_sim LABELS daemon config)
+  exc_add_test(exc_daemon_config_test SOURCES daemon_config_test.cpp LIBS exc_rig LABELS daemon config)
 
   # The sensors' angular-rate frames end to end on the plant, judged by the truth.
-  exc_add_test(exc_daemon_rate_frame_closed_loop_test SOURCES rate_frame_closed_loop_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
+  exc_add_test(exc_daemon_rate_frame_closed_loop_test SOURCES rate_frame_closed_loop_test.cpp LIBS exc_rig LABELS daemon)
 
   # The plant on a thread of its own behind the bus, the loop paced in real time: the hand-off, a
   # stall that is no fault, a stuck loop that still ends in PLC neutral. Serial: real time.
   exc_add_test(exc_daemon_plant_thread_test SOURCES plant_thread_bus_test.cpp paced_loop_test.cpp
-               LIBS exc_daemon exc_sim LABELS daemon sim)
+               LIBS exc_rig LABELS daemon sim)
   # The same hand-off under ThreadSanitizer: the bus, the pacer, the PLC link and the test
   # instrumented (the plant, uninstrumented, runs on the plant thread alone). Not in an ASan build
   # (one sanitizer runtime per process) and only where the toolchain links -fsanitize=thread.
@@ -84,7 +84,7 @@ if(EXC_WITH_SIM)
   endif()
 
   # Its own binary: it interposes malloc for the whole process.
-  exc_add_test(exc_daemon_alloc_test SOURCES alloc_test.cpp LIBS exc_daemon exc_sim LABELS daemon)
+  exc_add_test(exc_daemon_alloc_test SOURCES alloc_test.cpp LIBS exc_rig LABELS daemon)
 
   # exc-sim and excavatord as two processes over cannelloni UDP, teleop over udpm in a private
   # network namespace. Serial: it runs in real time and the loop's overrun rule is strict.

@@ -11,14 +11,14 @@
 #include <string>
 #include <vector>
 
-#include "../support/wire_rig.hpp"
+#include "exc/rig/lockstep_rig.hpp"
 #include "exc/command_reply_t.hpp"
 #include "exc/core/machine_config.hpp"
 
 namespace exc::daemon {
 namespace {
 
-using testing::WireRig;
+using rig::WireRig;
 
 constexpr std::int8_t kAccepted = exc::command_reply_t::RESULT_ACCEPTED;
 constexpr std::int8_t kRejected = exc::command_reply_t::RESULT_REJECTED;

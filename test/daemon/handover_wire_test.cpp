@@ -12,14 +12,14 @@
 #include <cmath>
 #include <cstdio>
 
-#include "../support/wire_rig.hpp"
+#include "exc/rig/lockstep_rig.hpp"
 #include "exc/control/modes.hpp"
 #include "exc/core/machine_config.hpp"
 
 namespace exc::daemon {
 namespace {
 
-using testing::WireRig;
+using rig::WireRig;
 
 struct Rig : WireRig {
   Rig()

@@ -19,7 +19,7 @@
 namespace exc::daemon {
 namespace {
 
-using testing::FakeCommands;
+using testing::InjectedCommands;
 using testing::RecordingSink;
 
 struct PacedRig {
@@ -61,7 +61,7 @@ struct PacedRig {
   std::atomic<int> plc_state{0};
   std::atomic<std::int64_t> tripped_at_ns{0};
   core::MachineConfig machine;
-  FakeCommands commands;
+  InjectedCommands commands;
   RecordingSink sink;
   PlantThreadBus bus;
   ControlLoop loop;

@@ -41,7 +41,7 @@ void expect_no_pose(const lcm::ArmStateSnapshot& s) {
 TEST(SensorReport, OnABusWithNoFramesThereIsNoPoseAndEverySensorIsNeverHeard) {
   const core::MachineConfig m = load_machine(kDefaultMachineFile, 0);
   SilentBus bus;
-  FakeCommands commands;
+  InjectedCommands commands;
   RecordingSink sink;
   ControlLoop loop(m, bus, commands, sink);
   const std::int64_t period = control_period_ns(m);

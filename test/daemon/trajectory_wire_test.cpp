@@ -9,13 +9,13 @@
 #include <cstdio>
 #include <vector>
 
-#include "../support/wire_rig.hpp"
+#include "exc/rig/lockstep_rig.hpp"
 #include "exc/core/machine_config.hpp"
 
 namespace exc::daemon {
 namespace {
 
-using testing::WireRig;
+using rig::WireRig;
 
 struct Rig : WireRig {
   Rig()

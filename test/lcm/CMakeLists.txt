@@ -31,6 +31,6 @@ endif()
 # KIND_PAUSE / KIND_RESUME signed over memq:// through the real CommandReceiver into the daemon's
 # loop on the simulated plant (needs the simulator).
 if(EXC_WITH_SIM)
-  exc_add_test(lcm_pause_resume_wire_test SOURCES pause_resume_wire_test.cpp LIBS exc_daemon exc_sim
+  exc_add_test(lcm_pause_resume_wire_test SOURCES pause_resume_wire_test.cpp LIBS exc_rig
                LABELS lcm daemon)
 endif()

@@ -15,13 +15,13 @@
 #include <string>
 #include <vector>
 
-#include "../support/wire_rig.hpp"
+#include "exc/rig/lockstep_rig.hpp"
 #include "exc/core/machine_config.hpp"
 
 namespace exc::daemon {
 namespace {
 
-using testing::WireRig;
+using rig::WireRig;
 
 // The daemon with the arm commissioned (the plant's true arm parameters, what exc-calibrate-arm
 // finds to < 3 cm), so the dig is planned where the plant's soil is.

@@ -54,3 +54,11 @@ if(Python3_Interpreter_FOUND)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_section_citations.py ${EXC_SOURCE_DIR})
   set_tests_properties(style.section_citations PROPERTIES LABELS "style;docs" TIMEOUT 60)
 endif()
+
+# Where things live (docs/ARCHITECTURE.md "Rooms"): nothing installed from test/, one rule for the
+# LCM Java jar, exc_cli in its own room, one lock-step rig (check_rooms.py says what it reads).
+if(Python3_Interpreter_FOUND)
+  add_test(NAME style.rooms
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_rooms.py ${EXC_SOURCE_DIR})
+  set_tests_properties(style.rooms PROPERTIES LABELS style TIMEOUT 60)
+endif()

@@ -48,13 +48,13 @@ if(EXC_WITH_SIM)
                        LABELS "teleop;netns")
 endif()
 
-# The Java jar for lcm-spy (built by src/teleop where javac and liblcm-java are found).
-if(TARGET exc_lcm_java AND Java_JAVA_EXECUTABLE)
+# The Java jar for lcm-spy (built by src/lcm where javac and liblcm-java are found).
+if(TARGET exc_lcm_types_jar AND Java_JAVA_EXECUTABLE)
   add_executable(lcm_types_dump lcm_types_dump.cpp)
   target_link_libraries(lcm_types_dump PRIVATE exc_lcm)
   add_test(NAME teleop.lcm_java_jar
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/lcm_java_jar_test.sh ${Java_JAVAC_EXECUTABLE} ${Java_JAVA_EXECUTABLE}
-                   ${LCM_JAR} ${CMAKE_BINARY_DIR}/src/teleop/exc_lcm_types.jar $<TARGET_FILE:lcm_types_dump>
+                   ${LCM_JAR} $<TARGET_PROPERTY:exc_lcm_types_jar,JAR_FILE> $<TARGET_FILE:lcm_types_dump>
                    ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(teleop.lcm_java_jar PROPERTIES LABELS teleop TIMEOUT 120)
 endif()

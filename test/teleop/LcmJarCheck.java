@@ -1,4 +1,4 @@
-// teleop.lcm_java_jar: the jar lcm-spy loads (build/src/teleop/exc_lcm_types.jar) decodes the C++
+// teleop.lcm_java_jar: the jar lcm-spy loads (build/src/lcm/exc_lcm_types.jar) decodes the C++
 // side's bytes, and each class's fingerprint (what lcm-spy matches a channel's messages by) is the
 // C++ one. usage: java -cp lcm.jar:exc_lcm_types.jar:. LcmJarCheck STATE_BYTES_FILE < HASHES
 import java.io.BufferedReader;

@@ -1,5 +1,6 @@
-// Where exc-bench gets a plant from: a plant file, a plant name ("ze205e"), or a member of the
-// seeded family ("family:SEED", exc/sim/plant_family.hpp). bench_main resolves --plant with these.
+// Where a rig gets its plant from: a plant file, a plant name ("ze205e"), or a member of the
+// seeded family ("family:SEED", exc/sim/plant_family.hpp). exc-bench resolves --plant with
+// these; the calibration tests load theirs the same way.
 #pragma once
 
 #include <cstdint>
@@ -8,7 +9,7 @@
 
 #include "exc/sim/plant_config.hpp"
 
-namespace exc::bench {
+namespace exc::rig {
 
 /// The seed of a "family:SEED" spec, or nullopt when `spec` is not one. Throws
 /// std::invalid_argument for "family:" followed by anything but a decimal number.
@@ -21,4 +22,4 @@ namespace exc::bench {
 /// The soil's forces switched off (cutting, bearing, damping 0): the arm moves in air.
 [[nodiscard]] sim::PlantConfig without_soil(sim::PlantConfig c);
 
-}  // namespace exc::bench
+}  // namespace exc::rig

@@ -5,7 +5,7 @@
 // advance(), so one procedure runs unchanged
 //   - over LCM against the running excavatord (LcmMachineLink, exc/calib/lcm_link.hpp): advance()
 //     waits for the next EXC_STATE, commands are signed as exc-teleop signs them;
-//   - in-process against the bench's lock-step daemon (exc-bench's RigLink, test/bench/rig.hpp):
+//   - in-process against the lock-step daemon (RigLink, exc/rig/lockstep_rig.hpp):
 //     advance() runs one control cycle of the daemon's ControlLoop on the simulated plant.
 //
 // Units and frames as src/lcm/types/*.lcm: S0 (x forward, z up), radians, metres, seconds of the
