@@ -17,11 +17,11 @@
 #include <vector>
 
 #include "bench.hpp"
+#include "commission.hpp"
 #include "exc/core/machine_config.hpp"
 #include "exc/sim/plant_config.hpp"
 #include "exc/sim/plant_family.hpp"
 #include "exc_cli.hpp"
-#include "commission.hpp"
 
 namespace exc::bench {
 

@@ -34,7 +34,6 @@ using rig::without_soil;
 /// or the installed share directory; empty when none exists.
 std::string find_machine_file(const std::string& plant_name);
 
-
 /// What commissioning a plant produced: both procedures through the in-process daemon (RigLink),
 /// the solve and the fit, and the calibrated machine file.
 struct Commissioning {

@@ -10,8 +10,8 @@
 #include <random>
 
 #include "bench.hpp"
-#include "exc/sim/plant_family.hpp"
 #include "commission.hpp"
+#include "exc/sim/plant_family.hpp"
 
 namespace exc::bench {
 namespace {

@@ -13,10 +13,10 @@
 #include <tuple>
 
 #include "bench.hpp"
+#include "commission.hpp"
 #include "exc/calib/data_file.hpp"
 #include "exc/calib/gain_design.hpp"
 #include "exc/calib/report.hpp"
-#include "commission.hpp"
 
 #ifndef EXC_SOURCE_DIR
 #define EXC_SOURCE_DIR ""
@@ -242,6 +242,5 @@ std::string find_machine_file(const std::string& plant_name) {
   }
   return {};
 }
-
 
 }  // namespace exc::bench

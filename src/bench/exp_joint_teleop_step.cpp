@@ -79,7 +79,7 @@ StepRun run_step(const StepBench& b, int j, int sgn, double target, std::array<d
   const auto ju = static_cast<std::size_t>(j);
   const double w_d = sgn * target;
   StepRun s;
-  LockstepRig rig(no_soil, machine, seed);
+  LockstepRig rig(b.no_soil, machine, seed);
   const double margin = 0.3;
   pose[ju] = sgn > 0 ? soft.lower[j] + margin : soft.upper[j] - margin;
   rig.sim.set_pose(pose);

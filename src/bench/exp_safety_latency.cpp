@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "bench.hpp"
-#include "exc/control/modes.hpp"
 #include "commission.hpp"
+#include "exc/control/modes.hpp"
 
 namespace exc::bench {
 namespace {
@@ -42,8 +42,7 @@ Trial run_trial(const Options& o, const core::MachineConfig& machine, const Faul
   const std::array<double, 3> axes{0.4, 0.4, 0.4};  // every joint commanded to move
   rig.commands.teleop(axes, true);
   rig.run(rig.runner.cycles_in(0.3));
-  if (rig.neutral())
-    throw std::runtime_error("safety_latency: the arm is not moving before the fault");
+  if (rig.neutral()) throw std::runtime_error("safety_latency: the arm is not moving before the fault");
   Trial tr;
   rig.cycle_only();
   for (int ms = 0; ms < offset_ms; ++ms) rig.substep();
@@ -99,15 +98,17 @@ Result run_safety_latency(const Options& o) {
       {"sensor_jump", "boom inclinometer jumps by 0.4 rad",
        [](LockstepRig& g) { g.sim.add_sensor_jump(0, 0.4); }, next_frame + cyc, next_frame + cyc + step,
        "next frame, + 1 cycle"},
-      {"plc_estop", "hard-wired e-stop pressed (PLC input)", [](LockstepRig& g) { g.sim.set_plc_estop(true); },
-       status_period + cyc, step, "PLC: its next step; daemon: next PLC status, + 1 cycle"},
+      {"plc_estop", "hard-wired e-stop pressed (PLC input)",
+       [](LockstepRig& g) { g.sim.set_plc_estop(true); }, status_period + cyc, step,
+       "PLC: its next step; daemon: next PLC status, + 1 cycle"},
       {"cab_lever", "operator moves a cab lever (PLC flag)",
-       [](LockstepRig& g) { g.sim.set_operator_lever(true); }, status_period + cyc, status_period + cyc + step,
-       "next PLC status, + 1 cycle; the PLC follows the daemon's neutral frame"},
+       [](LockstepRig& g) { g.sim.set_operator_lever(true); }, status_period + cyc,
+       status_period + cyc + step, "next PLC status, + 1 cycle; the PLC follows the daemon's neutral frame"},
       {"bus_off", "CAN bus-off", [](LockstepRig& g) { g.sim.set_bus_off(true); }, cyc, watchdog + step,
        "daemon: next cycle; PLC: its 50 ms watchdog (no frame reaches it)"},
-      {"teleop_silence", "teleop client goes silent (link lost)", [](LockstepRig& g) { g.commands.silence(); },
-       machine.safety.teleop_timeout_s + cyc, machine.safety.teleop_timeout_s + cyc + step,
+      {"teleop_silence", "teleop client goes silent (link lost)",
+       [](LockstepRig& g) { g.commands.silence(); }, machine.safety.teleop_timeout_s + cyc,
+       machine.safety.teleop_timeout_s + cyc + step,
        "200 ms after the last command the loop read, + 1 cycle"},
       {"deadman_release", "operator releases the deadman",
        [](LockstepRig& g) {

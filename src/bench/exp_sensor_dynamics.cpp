@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "bench.hpp"
-#include "exc/core/machine_config.hpp"
 #include "commission.hpp"
+#include "exc/core/machine_config.hpp"
 
 namespace exc::bench {
 namespace {

@@ -26,7 +26,7 @@ bool InjectedCommands::read_task(lcm::TaskCommand& out) noexcept {
 }
 
 void InjectedCommands::teleop(std::array<double, 3> axes, bool deadman, bool streaming, lcm::TeleopMode mode,
-                           bool bucket_lock) {
+                              bool bucket_lock) {
   teleop_.seq++;
   teleop_.client.assign(client_);
   teleop_.axes = axes;
@@ -257,7 +257,9 @@ void WireRig::cycle() {
   runner.step();
 }
 
-void WireRig::run_s(double s) { cycles(static_cast<int>(std::lround(s / runner.period_s()))); }
+void WireRig::run_s(double s) {
+  cycles(static_cast<int>(std::lround(s / runner.period_s())));
+}
 
 void WireRig::engage() {
   runner.run_s(0.3);  // the sensors report

@@ -15,9 +15,9 @@
 #include <nlohmann/json.hpp>
 
 #include "bench.hpp"
+#include "commission.hpp"
 #include "exc/core/machine_config.hpp"
 #include "exc/sim/plant_family.hpp"
-#include "commission.hpp"
 
 namespace exc::bench {
 namespace {

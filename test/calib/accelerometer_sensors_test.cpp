@@ -12,8 +12,8 @@
 #include "exc/calib/arm_calibration.hpp"
 #include "exc/calib/collect.hpp"
 #include "exc/calib/joint_fit.hpp"
-#include "exc/rig/plant_source.hpp"
 #include "exc/rig/lockstep_rig.hpp"
+#include "exc/rig/plant_source.hpp"
 
 namespace exc::calib {
 namespace {

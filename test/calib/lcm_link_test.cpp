@@ -20,11 +20,11 @@
 #include "exc/lcm/channels.hpp"
 #include "exc/lcm/command_receiver.hpp"
 #include "exc/lcm/state_publisher.hpp"
+#include "exc/rig/plant_source.hpp"
 #include "exc/sim/sim_bus.hpp"
 #include "exc/sim_truth_t.hpp"
 #include "lcm_io.hpp"
 #include "loop_runner.hpp"
-#include "exc/rig/plant_source.hpp"
 
 namespace exc::calib {
 namespace {

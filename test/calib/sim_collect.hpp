@@ -11,8 +11,8 @@
 #include "exc/calib/arm_calibration.hpp"
 #include "exc/calib/joint_data.hpp"
 #include "exc/core/machine_config.hpp"
-#include "exc/sim/sim_bus.hpp"
 #include "exc/rig/lockstep_rig.hpp"
+#include "exc/sim/sim_bus.hpp"
 
 namespace exc::calib::testing {
 

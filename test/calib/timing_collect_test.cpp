@@ -12,9 +12,10 @@
 #include <cmath>
 #include <string>
 
+#include "exc/calib/collect.hpp"
 #include "exc/calib/valve_timing.hpp"
-#include "exc/rig/plant_source.hpp"
 #include "exc/rig/lockstep_rig.hpp"
+#include "exc/rig/plant_source.hpp"
 
 namespace exc::calib {
 namespace {

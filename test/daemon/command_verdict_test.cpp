@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "exc/rig/lockstep_rig.hpp"
 #include "exc/command_reply_t.hpp"
 #include "exc/core/machine_config.hpp"
+#include "exc/rig/lockstep_rig.hpp"
 
 namespace exc::daemon {
 namespace {

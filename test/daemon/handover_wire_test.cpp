@@ -12,9 +12,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "exc/rig/lockstep_rig.hpp"
 #include "exc/control/modes.hpp"
 #include "exc/core/machine_config.hpp"
+#include "exc/rig/lockstep_rig.hpp"
 
 namespace exc::daemon {
 namespace {

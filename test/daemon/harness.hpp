@@ -26,11 +26,16 @@ inline core::MachineConfig load_machine(const char* machine_file, double period_
 inline constexpr const char* kDefaultMachineFile = EXC_SOURCE_DIR "/config/machines/ze205e.yaml";
 
 /// The tests' commands carry the client id "test".
-inline rig::RigOptions test_client() { return rig::RigOptions{.client = "test"}; }
+inline rig::RigOptions test_client() {
+  rig::RigOptions o;
+  o.client = "test";
+  return o;
+}
 
 struct Harness : rig::LockstepRig {
   /// `period_s` > 0 runs the loop at that period instead of the machine file's.
-  explicit Harness(std::uint64_t seed = 42, const char* machine_file = kDefaultMachineFile, double period_s = 0)
+  explicit Harness(std::uint64_t seed = 42, const char* machine_file = kDefaultMachineFile,
+                   double period_s = 0)
       : LockstepRig(sim::default_plant_path(), load_machine(machine_file, period_s), seed, test_client()) {}
   /// The machine file made from the plant (e.g. the shipped file with the plant's true arm).
   Harness(std::uint64_t seed, const MachineFor& machine_for)

@@ -9,8 +9,8 @@
 #include <cstdio>
 #include <vector>
 
-#include "exc/rig/lockstep_rig.hpp"
 #include "exc/core/machine_config.hpp"
+#include "exc/rig/lockstep_rig.hpp"
 
 namespace exc::daemon {
 namespace {

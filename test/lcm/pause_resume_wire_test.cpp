@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "exc/rig/lockstep_rig.hpp"
 #include "exc/core/machine_config.hpp"
+#include "exc/rig/lockstep_rig.hpp"
 
 namespace exc::daemon {
 namespace {
