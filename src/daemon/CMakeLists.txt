@@ -9,6 +9,7 @@ add_library(exc_daemon STATIC
   task_runner.cpp
   daemon_config.cpp
   daemon.cpp
+  guidance.cpp
   loop_mapping.cpp
   loop_runner.cpp
   notify.cpp

@@ -63,7 +63,8 @@ ControlLoop::ControlLoop(const core::MachineConfig& machine, can::CanBus& bus, C
       plc_(machine.plc),
       supervisor_(checked_supervisor_config(machine)),
       modes_(machine.joint_model, machine.arm, mode_manager_settings(machine)),
-      tasks_(machine, modes_, counts_.tasks_accepted, counts_.tasks_rejected) {
+      tasks_(machine, modes_, counts_.tasks_accepted, counts_.tasks_rejected),
+      guidance_(machine) {
   for (const core::SensorMapping& s : machine.sensors.sensor)
     any_accelerometer_ = any_accelerometer_ || s.model == core::SensorModel::kAccelerometer;
 }
@@ -238,6 +239,7 @@ void ControlLoop::read_commands(std::int64_t now_ns) noexcept {
   for (int i = 0; i < kMaxTasksPerCycle && commands_.read_task(task); ++i) {
     handle_task(task);
     note_verdict(task);
+    guidance_.note_task(task, tasks_.last_answer());
   }
 }
 
@@ -390,6 +392,8 @@ void ControlLoop::cycle(std::int64_t now_ns, const PacerStats& pacer) noexcept {
   // 7. Hand the state over; the publisher thread does the encoding and the I/O.
   fill_snapshot(now_ns, pacer, cycle_start);
   sink_.publish_state(snapshot_);
+  sink_.publish_guidance(guidance_.fill(now_ns, seq_, control_est_, supervisor_.last(), control_out_,
+                                        modes_.task(), tasks_.task_running(), tasks_.grade_bucket_angle()));
   // One task status per cycle (the publisher keeps only the newest): a command refused while
   // another task ran goes out first, the running task's status (still dirty) follows next cycle.
   if (TaskStatus refused; tasks_.take_rejection(refused)) {

@@ -44,6 +44,7 @@
 #include "exc/lcm/messages.hpp"
 #include "exc/planning/planner.hpp"
 #include "exc/planning/tasks.hpp"
+#include "guidance.hpp"
 #include "pacer.hpp"
 #include "plc_link.hpp"
 #include "rt_stats.hpp"
@@ -71,6 +72,8 @@ class StateSink {
   virtual ~StateSink() = default;
   virtual void publish_state(const lcm::ArmStateSnapshot& s) noexcept = 0;
   virtual void publish_task_status(const lcm::TaskStatusSnapshot& s) noexcept = 0;
+  /// EXC_GUIDANCE, with every state (a sink without a display ignores it).
+  virtual void publish_guidance(const lcm::GuidanceSnapshot& /*g*/) noexcept {}
 };
 
 /// How old the inclinometers' newest samples are when a cycle's command frame leaves: the send
@@ -179,6 +182,8 @@ class ControlLoop {
   [[nodiscard]] bool sweep_running() const noexcept { return tasks_.sweep_running(); }
 
   [[nodiscard]] const lcm::ArmStateSnapshot& snapshot() const noexcept { return snapshot_; }
+  /// This cycle's EXC_GUIDANCE (guidance.hpp).
+  [[nodiscard]] const lcm::GuidanceSnapshot& guidance() const noexcept { return guidance_.snapshot(); }
   /// The task status as published on EXC_TASK_STATUS (the running task's, or the last one's).
   [[nodiscard]] lcm::TaskStatusSnapshot task_status() const noexcept { return wire_status(tasks_.status()); }
   /// The task state machine.
@@ -255,7 +260,8 @@ class ControlLoop {
   bool published_enabled_ = false;  // `enabled` as last published on EXC_TASK_STATUS
   bool status_changed_ = false;     // the loop's part of the status changed (enabled)
   LoopCounts counts_;
-  TaskRunner tasks_;  // after counts_ and modes_: it counts into the one and drives the other
+  TaskRunner tasks_;         // after counts_ and modes_: it counts into the one and drives the other
+  GuidanceFiller guidance_;  // EXC_GUIDANCE: the design of the last accepted dig / grade
   SensorCommandAge age_{};
   RealtimeStats rt_{};
   std::int64_t newest_sensor_arrival_ns_ = 0;  // receive stamp of the newest sensor frame routed

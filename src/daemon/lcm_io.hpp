@@ -46,6 +46,8 @@ class LcmIo final : public CommandSource, public StateSink {
     console_status_.write(s);
   }
 
+  void publish_guidance(const lcm::GuidanceSnapshot& g) noexcept override { publisher_.try_publish(g); }
+
   /// The console thread's side: the newest state (and task status) since its last read.
   bool read_console(lcm::ArmStateSnapshot& out) noexcept { return console_.try_read(out); }
   bool read_console(lcm::TaskStatusSnapshot& out) noexcept { return console_status_.try_read(out); }

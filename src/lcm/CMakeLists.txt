@@ -2,7 +2,8 @@
 # with liblcm and in-memory implementations, message authentication (libsodium) and the
 # real-time-safe handoff threads between the 100 Hz loop and LCM.
 
-set(EXC_LCM_TYPES arm_state_t teleop_cmd_t task_cmd_t task_status_t sim_truth_t command_reply_t)
+set(EXC_LCM_TYPES arm_state_t teleop_cmd_t task_cmd_t task_status_t sim_truth_t command_reply_t
+                  guidance_t)
 set(EXC_LCM_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 set(_lcm_sources "")

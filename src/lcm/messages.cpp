@@ -244,4 +244,37 @@ void to_message(const TaskStatusSnapshot& s, std::int64_t seq, exc::task_status_
   m.message = std::string(view_of(s.message));
 }
 
+void to_message(const GuidanceSnapshot& s, exc::guidance_t& m) {
+  m.time_ns = s.time_ns;
+  m.seq = s.seq;
+  m.version = exc::guidance_t::GUIDANCE_VERSION;
+  m.boom_m = s.boom_m;
+  m.stick_m = s.stick_m;
+  m.bucket_tip_m = s.bucket_tip_m;
+  m.workspace_x_min = s.workspace_x_min;
+  m.workspace_x_max = s.workspace_x_max;
+  m.workspace_z_min = s.workspace_z_min;
+  m.workspace_z_max = s.workspace_z_max;
+  m.efence_enabled = s.efence_enabled;
+  m.efence_near_wall = s.efence_near_wall;
+  m.efence_far_wall = s.efence_far_wall;
+  m.efence_floor = s.efence_floor;
+  m.efence_ceiling = s.efence_ceiling;
+  m.design_kind = s.design_kind;
+  m.design_task_seq = s.design_task_seq;
+  m.design_points =
+      std::clamp(s.design_points, std::int8_t{0}, static_cast<std::int8_t>(GuidanceSnapshot::kDesignPoints));
+  std::copy(s.design_x.begin(), s.design_x.end(), m.design_x);
+  std::copy(s.design_z.begin(), s.design_z.end(), m.design_z);
+  m.cut_fill_m = s.cut_fill_m;
+  m.bucket_target_rad = s.bucket_target_rad;
+  m.phase = s.phase;
+  m.phase_name = std::string(view_of(s.phase_name));
+  m.limit_bits = s.limit_bits;
+  m.limit_text = std::string(view_of(s.limit_text));
+  m.limit_distance_m = s.limit_distance_m;
+  m.limit_nearest = std::string(view_of(s.limit_nearest));
+  m.stop_rule = std::string(view_of(s.stop_rule));
+}
+
 }  // namespace exc::lcm

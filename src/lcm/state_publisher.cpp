@@ -52,6 +52,13 @@ bool StatePublisher::try_publish(const TaskStatusSnapshot& snapshot) noexcept {
   return fresh;
 }
 
+bool StatePublisher::try_publish(const GuidanceSnapshot& snapshot) noexcept {
+  const bool fresh = guidance_.write(snapshot);
+  if (!fresh) skipped_.fetch_add(1, std::memory_order_relaxed);
+  wake();
+  return fresh;
+}
+
 void StatePublisher::start() {
   if (running_.exchange(true)) return;
   thread_ = std::thread([this] { run(); });
@@ -70,6 +77,13 @@ bool StatePublisher::drain(bool& have_status, TaskStatusSnapshot& status, std::i
     exc::arm_state_t msg;
     to_message(snapshot, msg);
     (publish_message(transport_, config_.state_channel, msg) ? state_published_ : publish_failures_)
+        .fetch_add(1, std::memory_order_relaxed);
+    any = true;
+  }
+  if (GuidanceSnapshot g; guidance_.try_read(g)) {
+    exc::guidance_t msg;
+    to_message(g, msg);
+    (publish_message(transport_, config_.guidance_channel, msg) ? guidance_published_ : publish_failures_)
         .fetch_add(1, std::memory_order_relaxed);
     any = true;
   }
@@ -122,6 +136,7 @@ PublisherCounts StatePublisher::counts() const noexcept {
   PublisherCounts c;
   c.state_published = state_published_.load(std::memory_order_relaxed);
   c.status_published = status_published_.load(std::memory_order_relaxed);
+  c.guidance_published = guidance_published_.load(std::memory_order_relaxed);
   c.skipped = skipped_.load(std::memory_order_relaxed);
   c.publish_failures = publish_failures_.load(std::memory_order_relaxed);
   return c;

@@ -11,6 +11,7 @@ inline constexpr const char* kTeleopChannel = "EXC_TELEOP";           ///< exc.t
 inline constexpr const char* kTaskChannel = "EXC_TASK";               ///< exc.task_cmd_t, on demand
 inline constexpr const char* kTaskStatusChannel = "EXC_TASK_STATUS";  ///< exc.task_status_t
 inline constexpr const char* kReplyChannel = "EXC_REPLY";             ///< exc.command_reply_t, signed answers
+inline constexpr const char* kGuidanceChannel = "EXC_GUIDANCE";       ///< exc.guidance_t, with EXC_STATE
 inline constexpr const char* kSimTruthChannel = "EXC_SIM_TRUTH";      ///< exc.sim_truth_t, sim only
 
 }  // namespace exc::lcm

@@ -13,6 +13,7 @@
 
 #include "exc/arm_state_t.hpp"
 #include "exc/command_reply_t.hpp"
+#include "exc/guidance_t.hpp"
 #include "exc/task_cmd_t.hpp"
 #include "exc/task_status_t.hpp"
 #include "exc/teleop_cmd_t.hpp"
@@ -176,8 +177,43 @@ struct TaskStatusSnapshot {
   void set_message(std::string_view text) noexcept;
 };
 
+/// Guidance the loop hands to the publisher with each state snapshot; mirrors exc.guidance_t
+/// (guidance_t.lcm: units, frames, the meaning of NaN). seq is the state's (the cycle counter).
+struct GuidanceSnapshot {
+  static constexpr std::size_t kDesignPoints = 8;
+  std::int64_t time_ns = 0;
+  std::int64_t seq = 0;
+  double boom_m = 0, stick_m = 0, bucket_tip_m = 0;
+  double workspace_x_min = 0, workspace_x_max = 0, workspace_z_min = 0, workspace_z_max = 0;
+  bool efence_enabled = false;
+  double efence_near_wall = 0, efence_far_wall = 0, efence_floor = 0, efence_ceiling = 0;
+  std::int8_t design_kind = exc::guidance_t::DESIGN_NONE;
+  std::int64_t design_task_seq = 0;
+  std::int8_t design_points = 0;
+  std::array<double, kDesignPoints> design_x{}, design_z{};
+  double cut_fill_m = 0;
+  double bucket_target_rad = 0;
+  std::int8_t phase = 0;
+  std::array<char, 24> phase_name{};  ///< NUL-terminated
+  std::int32_t limit_bits = 0;
+  std::array<char, 64> limit_text{};  ///< NUL-terminated, truncated to 63 characters
+  double limit_distance_m = 0;
+  std::array<char, 32> limit_nearest{};  ///< NUL-terminated
+  std::array<char, 64> stop_rule{};      ///< NUL-terminated, truncated to 63 characters
+};
+
+/// Copies text into a fixed NUL-terminated field, truncating. Real-time safe.
+template <std::size_t N>
+void set_text(std::array<char, N>& field, std::string_view text) noexcept {
+  const std::size_t n = text.size() < N - 1 ? text.size() : N - 1;
+  for (std::size_t i = 0; i < n; ++i) field[i] = text[i];
+  field[n] = '\0';
+}
+
 /// Snapshot -> LCM message (allocates: publisher thread only).
 void to_message(const ArmStateSnapshot& s, exc::arm_state_t& msg);
+/// Snapshot -> LCM message, version set (allocates: publisher thread only).
+void to_message(const GuidanceSnapshot& s, exc::guidance_t& msg);
 /// Snapshot -> LCM message; seq is the publisher's counter (allocates: publisher thread only).
 void to_message(const TaskStatusSnapshot& s, std::int64_t seq, exc::task_status_t& msg);
 

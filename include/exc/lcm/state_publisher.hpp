@@ -4,7 +4,8 @@
 // (realtime_buffer.hpp) and a futex wake, never a wait: wait-free, lock-free, allocation-free,
 // noexcept. The thread wakes on new data, converts, encodes and publishes, so EXC_STATE goes out
 // at the loop's rate (100 Hz) and never holds the loop up. EXC_TASK_STATUS is published on every
-// new snapshot and re-published at status_period_ns (5 Hz) with the latest content.
+// new snapshot and re-published at status_period_ns (5 Hz) with the latest content. EXC_GUIDANCE
+// (guidance_t.lcm) goes out as EXC_STATE does, when the loop hands one over.
 // If the thread falls behind, older snapshots are skipped (counted), never queued.
 #pragma once
 
@@ -23,12 +24,14 @@ namespace exc::lcm {
 struct PublisherConfig {
   std::string state_channel = kStateChannel;
   std::string task_status_channel = kTaskStatusChannel;
+  std::string guidance_channel = kGuidanceChannel;
   std::int64_t status_period_ns = 200'000'000;  ///< re-publish of the task status (5 Hz) [ns]
 };
 
 struct PublisherCounts {
   std::uint64_t state_published = 0;
   std::uint64_t status_published = 0;
+  std::uint64_t guidance_published = 0;
   std::uint64_t skipped = 0;           ///< snapshots overwritten before the thread took them
   std::uint64_t publish_failures = 0;  ///< transport refused
 };
@@ -51,6 +54,8 @@ class StatePublisher {
   bool try_publish(const ArmStateSnapshot& snapshot) noexcept;
   /// Hands over a task status snapshot (same contract).
   bool try_publish(const TaskStatusSnapshot& snapshot) noexcept;
+  /// Hands over a guidance snapshot (same contract).
+  bool try_publish(const GuidanceSnapshot& snapshot) noexcept;
 
   [[nodiscard]] PublisherCounts counts() const noexcept;
 
@@ -63,9 +68,11 @@ class StatePublisher {
   PublisherConfig config_;
   LatestValue<ArmStateSnapshot> state_;
   LatestValue<TaskStatusSnapshot> status_;
+  LatestValue<GuidanceSnapshot> guidance_;
   alignas(kCacheLine) std::atomic<std::uint32_t> generation_{0};  // futex word
   std::atomic<bool> running_{false};
-  std::atomic<std::uint64_t> state_published_{0}, status_published_{0}, skipped_{0}, publish_failures_{0};
+  std::atomic<std::uint64_t> state_published_{0}, status_published_{0}, guidance_published_{0}, skipped_{0},
+      publish_failures_{0};
   std::thread thread_;
 };
 
