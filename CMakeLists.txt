@@ -70,6 +70,7 @@ endif()
 add_subdirectory(src/tools)     # exc-kinematics
 add_subdirectory(src/daemon)    # excavatord
 add_subdirectory(src/teleop)    # exc-teleop
+add_subdirectory(src/view)      # exc-view: the guidance page
 add_subdirectory(calib)         # exc_calib, exc-calibrate-arm, exc-fit-joints (Ceres)
 
 if(BUILD_TESTING)

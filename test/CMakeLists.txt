@@ -5,6 +5,7 @@ add_subdirectory(control)
 add_subdirectory(planning)  # exc_planning: paths, time scaling, dig and grade planners
 add_subdirectory(lcm)
 add_subdirectory(teleop)  # exc-teleop, the operator station (its units, tmux, joystick FIFO, end to end)
+add_subdirectory(view)    # exc-view, the guidance page (its frame, the page in headless Chromium)
 if(EXC_WITH_SIM)
   add_subdirectory(sim)
 endif()
