@@ -104,7 +104,8 @@ class Chrome:
     def eval(self, expression):
         r = self.call("Runtime.evaluate", {"expression": expression, "returnByValue": True})
         if "exceptionDetails" in r:
-            raise RuntimeError("page script: %s" % r["exceptionDetails"].get("text"))
+            e = r["exceptionDetails"]
+            raise RuntimeError("page script: %s %s" % (e.get("text"), e.get("exception", {}).get("description")))
         return r["result"].get("value")
 
     def screenshot(self, path):
@@ -137,7 +138,7 @@ def design_z(x, x0, z0, slope, length):
     return z0 + (x0 - x) * math.tan(slope)
 
 
-READ = """(() => { const d = document.getElementById('readout').dataset; return Object.assign({}, d); })()"""
+READ = """(() => { const r = document.getElementById('readout'); return r ? Object.assign({}, r.dataset) : {}; })()"""
 # Screen position of a point in the drawing's frame (metres), and back: the page's own transform.
 TO_METRES = """(() => {
   const w = document.getElementById('world').getScreenCTM().inverse();
@@ -180,23 +181,37 @@ def main():
     ap.add_argument("--sim-pid", type=int, required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--profile", required=True)
+    ap.add_argument("--start", required=True, help="script to run once the page shows the daemon (the grade)")
     a = ap.parse_args()
     failures = []
     chrome = Chrome(a.chromium, a.profile, 1280, 800)
     try:
         chrome.open(a.url)
         wait_for(chrome, "the first frame", lambda d: "stateTimeNs" in d, 20)
+        # The browser is up before the grade starts: its start-up is no load on the grade.
+        subprocess.run(["bash", a.start, os.path.dirname(a.start)], check=True)
         wait_for(chrome, "the grade's design line under the tip",
-                 lambda d: d.get("taskKind") == "GRADE" and d.get("taskState") == "RUNNING" and "cutFillCm" in d, 60)
+                 lambda d: d.get("taskState") == "RUNNING" and d.get("phase") == "grade" and "cutFillCm" in d, 60)
 
-        # 1. Cut/fill and the tip, at ten moments 0.3 s apart.
-        worst_cf, worst_tip, checked = 0.0, 0.0, 0
-        for _ in range(10):
+        # 1. Cut/fill and the tip, read every 50 ms while the tip runs along the design line (the
+        #    grade phase: a few seconds), then judged against the probe's record of those cycles.
+        readings = []
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and len(readings) < 40:
             d = chrome.eval(READ)
-            geo = chrome.eval(TO_METRES)
-            time.sleep(0.15)  # the probe's CSV is written as the datagrams arrive
-            by_time, _ = states(a.states)
+            if d.get("phase") != "grade":
+                if readings:
+                    break  # past the line: lifting off
+                time.sleep(0.02)
+                continue
+            readings.append((d, chrome.eval(TO_METRES)))
+            time.sleep(0.05)
+        time.sleep(0.3)  # the probe's CSV is written as the datagrams arrive
+        by_time, _ = states(a.states)
+        worst_cf, worst_tip, checked = 0.0, 0.0, 0
+        for d, geo in readings:
             if "cutFillCm" not in d:
+                print("  no cut/fill shown (phase %s)" % d.get("phase"))
                 continue
             row = by_time.get(int(d["cutFillTimeNs"]))
             if row is None:
@@ -204,7 +219,8 @@ def main():
                 continue
             zd = design_z(float(row["tip_x"]), *a.grade)
             if zd is None:
-                continue  # the tip beyond the line's ends (lead-in, lift-off): nothing to compare
+                print("  the tip at x %s beyond the design line" % row["tip_x"])
+                continue
             want_cm = (float(row["tip_z"]) - zd) * 100.0
             err = abs(float(d["cutFillCm"]) - want_cm)
             worst_cf = max(worst_cf, err)
@@ -217,10 +233,9 @@ def main():
                 worst_tip = max(worst_tip, e)
                 if e > 0.01:
                     failures.append("tip drawn %.3f m from EXC_STATE's" % e)
-            time.sleep(0.15)
         if checked < 5:
-            failures.append("only %d cut/fill readings on the design line (want 5 of 10)" % checked)
-        print("view_cut_fill_worst_error_cm %.3f over %d readings; view_tip_drawn_worst_error_m %.4f"
+            failures.append("only %d cut/fill readings on the design line (want at least 5)" % checked)
+        print("view_cut_fill_worst_error_cm %.3f over %d readings in the grade phase; view_tip_drawn_worst_error_m %.4f"
               % (worst_cf, checked, worst_tip))
 
         # 2. The fence where the machine file puts it.

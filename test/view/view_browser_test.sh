@@ -47,7 +47,7 @@ awk -v n="${fence[0]}" -v f="${fence[1]}" -v fl="${fence[2]}" -v c="${fence[3]}"
   in_fence && /^    height_ceiling_m:/ { print "    height_ceiling_m: " c; next }
   { print }' "$src/config/machines/ze205e.yaml" |
   sed -e 's/^\(  sensor_stale_periods:\) 2.5/\1 15/' \
-      -e 's/^\(  consecutive_overruns_fault:\) 2 /\1 20 /' -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' > "$tmp/machine.yaml"
+      -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' -e 's/^\(  watchdog_s:\) 0.05 /\1 0.3 /' > "$tmp/machine.yaml"
 grep -q "^    enabled: true" "$tmp/machine.yaml" || fail "the test could not switch the e-fence on in its machine file"
 "$teleop" keygen "$tmp/key" > /dev/null
 op=(--lcm "$url" --key "$tmp/key" --client-id op)
@@ -60,17 +60,21 @@ sim=$!
 "$build/src/view/exc-view" --lcm "$url" --listen 127.0.0.1:18080 --duration 86 > "$tmp/view.log" 2>&1 &
 for _ in $(seq 50); do grep -q "serving http" "$tmp/view.log" && break; sleep 0.1; done
 grep -q "serving http://127.0.0.1:18080/ (read-only)" "$tmp/view.log" || fail "exc-view did not start"
-sleep 1.0
-"$teleop" "${op[@]}" task enable > "$tmp/one.log" 2>&1 || fail "task enable"
-printf '0 j 0 0 0 0 1\n80 j 0 0 0 0 1\n' > "$tmp/hold.txt"
-"$teleop" "${op[@]}" --quiet --script "$tmp/hold.txt" > "$tmp/stream.log" 2>&1 &
-sleep 0.5
 grade=(7.0 -2.05 0 3.0)
-"$teleop" "${op[@]}" task grade "${grade[@]}" > "$tmp/one.log" 2>&1 || fail "task grade"
+# Run by browser_check.py once the page shows the daemon (the browser's start-up is over by then):
+# control, the deadman held with centred sticks, the grade.
+{
+  echo 'set -e'
+  printf '%q ' "$teleop" "${op[@]}" task enable; echo '> "$1/one.log" 2>&1'
+  echo 'printf "0 j 0 0 0 0 1\n80 j 0 0 0 0 1\n" > "$1/hold.txt"'
+  printf '%q ' "$teleop" "${op[@]}" --quiet --script; echo '"$1/hold.txt" > "$1/stream.log" 2>&1 &'
+  echo 'sleep 0.5'
+  printf '%q ' "$teleop" "${op[@]}" task grade "${grade[@]}"; echo '> "$1/one.log" 2>&1'
+} > "$tmp/start.sh"
 
 python3 "$src/test/view/browser_check.py" --chromium "$chromium" --url http://127.0.0.1:18080/ \
   --states "$tmp/states.csv" --grade "${grade[@]}" --efence "${fence[@]}" --sim-pid "$sim" \
-  --out "$out" --profile "$tmp" || fail "the page did not show what the daemon published"
+  --out "$out" --profile "$tmp" --start "$tmp/start.sh" || fail "the page did not show what the daemon published"
 ls "$out"/view_grade.png "$out"/view_fault.png > /dev/null || fail "no screenshot kept"
 echo "screenshots: $out/view_grade.png $out/view_fault.png"
 echo PASS
