@@ -7,11 +7,12 @@ It judges what the page shows against what the daemon published, read independen
 (view_probe's CSV of every EXC_STATE) and against the inputs the test chose itself (the grade's
 design line, the e-fence it wrote into the machine file):
   1. cut/fill: the big figure (data-cut-fill-cm) within 1 cm of tip_z - design_z(tip_x) of the
-     EXC_STATE of the same cycle (data-cut-fill-time-ns), at several moments of the grade;
+     EXC_STATE of the same cycle (data-cut-fill-time-ns), read every 50 ms while the grade
+     runs with the tip over the line's span (at least 5 readings);
      the tip marker drawn at that EXC_STATE's tip (within 1 cm, through the drawing's transform);
   2. the e-fence: each of its four lines drawn at the machine file's value (within 1 cm), shown,
      and inside the visible drawing;
-  3. a screenshot mid-grade;
+  3. a screenshot mid-grade (the tip on the line: the grade phase);
   4. a fault: the plant process is stopped (SIGSTOP: the daemon's inclinometers go silent, it
      latches a sensor fault); the page shows it within 200 ms of the first EXC_STATE that carries
      it (the page's Date.now() when it drew it against the probe's CLOCK_REALTIME at receipt);
@@ -191,21 +192,26 @@ def main():
         # The browser is up before the grade starts: its start-up is no load on the grade.
         subprocess.run(["bash", a.start, os.path.dirname(a.start)], check=True)
         wait_for(chrome, "the grade's design line under the tip",
-                 lambda d: d.get("taskState") == "RUNNING" and d.get("phase") == "grade" and "cutFillCm" in d, 60)
+                 lambda d: d.get("taskState") == "RUNNING" and d.get("taskKind") == "GRADE" and "cutFillCm" in d, 60)
 
-        # 1. Cut/fill and the tip, read every 50 ms while the tip runs along the design line (the
-        #    grade phase: a few seconds), then judged against the probe's record of those cycles.
+        # 1. Cut/fill and the tip, read every 50 ms while the grade runs (the lower onto the line,
+        #    the line, the lift-off: wherever the tip is over the line's span), then judged against
+        #    the probe's record of those cycles. 3. The screenshot once the tip runs on the line.
         readings = []
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline and len(readings) < 40:
-            d = chrome.eval(READ)
-            if d.get("phase") != "grade":
-                if readings:
-                    break  # past the line: lifting off
-                time.sleep(0.02)
-                continue
-            readings.append((d, chrome.eval(TO_METRES)))
+        shot = None
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and len(readings) < 80:
+            d, geo = chrome.eval("[%s, %s]" % (READ, TO_METRES))  # one moment of the page
+            if d.get("taskState") != "RUNNING":
+                break
+            readings.append((d, geo))
+            if shot is None and d.get("phase") == "grade":
+                shot = os.path.join(a.out, "view_grade.png")
+                chrome.screenshot(shot)
             time.sleep(0.05)
+        print("  %d readings while the grade ran; then task %s, rule %r" % (len(readings), d.get("taskState"), d.get("rule")))
+        if shot is None:
+            failures.append("the page never showed the grade phase (no mid-grade screenshot)")
         time.sleep(0.3)  # the probe's CSV is written as the datagrams arrive
         by_time, _ = states(a.states)
         worst_cf, worst_tip, checked = 0.0, 0.0, 0
@@ -234,8 +240,8 @@ def main():
                 if e > 0.01:
                     failures.append("tip drawn %.3f m from EXC_STATE's" % e)
         if checked < 5:
-            failures.append("only %d cut/fill readings on the design line (want at least 5)" % checked)
-        print("view_cut_fill_worst_error_cm %.3f over %d readings in the grade phase; view_tip_drawn_worst_error_m %.4f"
+            failures.append("only %d cut/fill readings over the design line (want at least 5)" % checked)
+        print("view_cut_fill_worst_error_cm %.3f over %d readings over the line; view_tip_drawn_worst_error_m %.4f"
               % (worst_cf, checked, worst_tip))
 
         # 2. The fence where the machine file puts it.
@@ -254,8 +260,6 @@ def main():
                                                                g["visible"], x1, z1, x2, z2))
         print("view_fence_drawn_worst_error_m %.4f" % worst_fence)
 
-        # 3. Mid-grade.
-        chrome.screenshot(os.path.join(a.out, "view_grade.png"))
 
         # 4. A fault: the plant stops talking.
         stopped_ms = time.time() * 1e3

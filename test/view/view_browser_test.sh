@@ -3,7 +3,8 @@
 # behind a cannelloni UDP bus, excavatord on its other end, exc-view serving the page, LCM udpm in
 # a private network namespace (as teleop.trajectory_oneshot_e2e). The machine file is the shipped
 # ZE205E's with the site e-fence switched on at values this test chose, and the shared-host timing
-# rules widened as in the other process tests. A station (exc-teleop --script) holds the deadman
+# rules widened as in the other process tests (sensor staleness, PLC deadline, teleop timeout:
+# the page is judged here, not the daemon's timing on a loaded host). A station (exc-teleop --script) holds the deadman
 # with centred sticks; `task enable`, then `task grade 7.0 -2.05 0 3.0`. browser_check.py then
 # reads the page's DOM against view_probe's record of EXC_STATE (its docstring lists the checks)
 # and keeps the screenshots in OUT_DIR (view_grade.png mid-grade, view_fault.png).
@@ -47,13 +48,17 @@ awk -v n="${fence[0]}" -v f="${fence[1]}" -v fl="${fence[2]}" -v c="${fence[3]}"
   in_fence && /^    height_ceiling_m:/ { print "    height_ceiling_m: " c; next }
   { print }' "$src/config/machines/ze205e.yaml" |
   sed -e 's/^\(  sensor_stale_periods:\) 2.5/\1 15/' \
-      -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' -e 's/^\(  watchdog_s:\) 0.05 /\1 0.3 /' > "$tmp/machine.yaml"
+      -e 's/^\(  status_timeout_s:\) 0.1/\1 0.3/' -e 's/^\(  watchdog_s:\) 0.05 /\1 0.3 /' \
+      -e 's/^\(  teleop_timeout_s:\) 0.2 /\1 0.5 /' > "$tmp/machine.yaml"
 grep -q "^    enabled: true" "$tmp/machine.yaml" || fail "the test could not switch the e-fence on in its machine file"
+# The plant's PLC watchdog widened as the daemon's (a loaded host stalls a cycle now and then).
+sed -e 's/^\(  plc_watchdog_ms:\) 50/\1 300/' "$src/sim/plants/ze205e.yaml" > "$tmp/plant.yaml"
+grep -q "plc_watchdog_ms: 300" "$tmp/plant.yaml" || fail "the test could not widen the plant's PLC watchdog"
 "$teleop" keygen "$tmp/key" > /dev/null
 op=(--lcm "$url" --key "$tmp/key" --client-id op)
 
 "$probe" --lcm "$url" --out "$tmp/states.csv" --duration 90 > "$tmp/probe.log" 2>&1 &
-"$build/sim/exc-sim" --bus cannelloni:127.0.0.1:22000:22001 --duration 88 --lcm "$url" > "$tmp/sim.log" 2>&1 &
+"$build/sim/exc-sim" --plant "$tmp/plant.yaml" --bus cannelloni:127.0.0.1:22000:22001 --duration 88 --lcm "$url" > "$tmp/sim.log" 2>&1 &
 sim=$!
 "$build/src/daemon/excavatord" --bus cannelloni:127.0.0.1:22001:22000 --lcm "$url" --key "$tmp/key" \
   --machine "$tmp/machine.yaml" --duration 86 --status-interval 1 > "$tmp/daemon.log" 2>&1 &
