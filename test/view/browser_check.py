@@ -20,7 +20,6 @@ design line, the e-fence it wrote into the machine file):
 Prints the figures it measured; exit 0 when every check passed, 1 otherwise.
 """
 import argparse
-import base64
 import csv
 import json
 import math
@@ -28,101 +27,10 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 
-
-class Chrome:
-    """One headless Chromium, one page, the DevTools protocol over a pipe."""
-
-    def __init__(self, chromium, profile, width, height):
-        to_chrome_r, self._to_chrome = os.pipe()
-        self._from_chrome, from_chrome_w = os.pipe()
-
-        def fds():  # Chromium reads commands on fd 3 and writes answers on fd 4
-            os.dup2(to_chrome_r, 3)
-            os.dup2(from_chrome_w, 4)
-
-        self.proc = subprocess.Popen(
-            [chromium, "--headless", "--disable-gpu", "--no-sandbox", "--disable-dev-shm-usage",
-             "--remote-debugging-pipe", "--user-data-dir=" + profile, "--no-first-run",
-             "--no-default-browser-check", "--disable-extensions", "--hide-scrollbars",
-             "--window-size=%d,%d" % (width, height), "about:blank"],
-            preexec_fn=fds, close_fds=False, stdout=subprocess.DEVNULL,
-            stderr=open(os.path.join(profile, "chromium.log"), "w"))
-        os.close(to_chrome_r)
-        os.close(from_chrome_w)
-        self._next = 0
-        self._answers = {}
-        self._cv = threading.Condition()
-        threading.Thread(target=self._read, daemon=True).start()
-        self.session = None
-        self.width, self.height = width, height
-
-    def _read(self):
-        buf = b""
-        while True:
-            chunk = os.read(self._from_chrome, 65536)
-            if not chunk:
-                return
-            buf += chunk
-            while b"\0" in buf:
-                msg, buf = buf.split(b"\0", 1)
-                m = json.loads(msg)
-                if "id" in m:
-                    with self._cv:
-                        self._answers[m["id"]] = m
-                        self._cv.notify_all()
-
-    def call(self, method, params=None, session=True, timeout=20):
-        self._next += 1
-        mid = self._next
-        m = {"id": mid, "method": method, "params": params or {}}
-        if session and self.session:
-            m["sessionId"] = self.session
-        os.write(self._to_chrome, json.dumps(m).encode() + b"\0")
-        deadline = time.monotonic() + timeout
-        with self._cv:
-            while mid not in self._answers:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    raise RuntimeError("no answer from Chromium to " + method)
-                self._cv.wait(left)
-            a = self._answers.pop(mid)
-        if "error" in a:
-            raise RuntimeError("%s: %s" % (method, a["error"]))
-        return a.get("result", {})
-
-    def open(self, url):
-        target = self.call("Target.createTarget", {"url": "about:blank"}, session=False)["targetId"]
-        self.session = self.call("Target.attachToTarget", {"targetId": target, "flatten": True},
-                                 session=False)["sessionId"]
-        self.call("Emulation.setDeviceMetricsOverride",
-                  {"width": self.width, "height": self.height, "deviceScaleFactor": 1, "mobile": False})
-        self.call("Page.enable")
-        self.call("Page.navigate", {"url": url})
-
-    def eval(self, expression):
-        r = self.call("Runtime.evaluate", {"expression": expression, "returnByValue": True})
-        if "exceptionDetails" in r:
-            e = r["exceptionDetails"]
-            raise RuntimeError("page script: %s %s" % (e.get("text"), e.get("exception", {}).get("description")))
-        return r["result"].get("value")
-
-    def screenshot(self, path):
-        data = self.call("Page.captureScreenshot", {"format": "png"})["data"]
-        with open(path, "wb") as f:
-            f.write(base64.b64decode(data))
-
-    def close(self):
-        try:
-            self.call("Browser.close", session=False, timeout=5)
-        except Exception:
-            pass
-        try:
-            self.proc.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "src", "view"))
+from view_shot import Chrome  # noqa: E402  the one DevTools-over-a-pipe driver
 
 
 def states(path):
@@ -205,7 +113,7 @@ def main():
             if d.get("taskState") != "RUNNING":
                 break
             readings.append((d, geo))
-            if shot is None and d.get("phase") == "grade":
+            if shot is None and d.get("phase") == "grade" and "cutFillCm" in d:
                 shot = os.path.join(a.out, "view_grade.png")
                 chrome.screenshot(shot)
             time.sleep(0.05)
