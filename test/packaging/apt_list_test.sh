@@ -30,7 +30,7 @@ export PATH=/usr/sbin:/usr/bin:/sbin:/bin
 TOOLS=(bash sh cmake ctest cpack ninja ccache c++ clang clang++ clang-format pkg-config
   file dpkg-deb dpkg-shlibdeps ldd strace systemd-analyze tmux ip unshare nsenter chrt mount chroot
   debootstrap git flock timeout sha256sum mkfifo stat realpath mktemp dd awk sed grep tar
-  lcm-gen lcm-logger lcm-logplayer python3)
+  lcm-gen lcm-logger lcm-logplayer python3 chromium)
 # The Python modules the suite's and the tools' scripts import (beyond the standard library).
 MODULES=(can canmatrix matplotlib numpy)
 
