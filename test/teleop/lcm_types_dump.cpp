@@ -6,6 +6,7 @@
 
 #include "exc/arm_state_t.hpp"
 #include "exc/command_reply_t.hpp"
+#include "exc/guidance_t.hpp"
 #include "exc/sim_truth_t.hpp"
 #include "exc/task_cmd_t.hpp"
 #include "exc/task_status_t.hpp"
@@ -27,5 +28,6 @@ int main(int argc, char** argv) {
   std::printf("exc.task_status_t %lld\n", static_cast<long long>(exc::task_status_t::getHash()));
   std::printf("exc.sim_truth_t %lld\n", static_cast<long long>(exc::sim_truth_t::getHash()));
   std::printf("exc.command_reply_t %lld\n", static_cast<long long>(exc::command_reply_t::getHash()));
+  std::printf("exc.guidance_t %lld\n", static_cast<long long>(exc::guidance_t::getHash()));
   return 0;
 }
