@@ -57,7 +57,8 @@ int run(int argc, char** argv) {
   CLI::App app;
   exc::cli::configure(app, "exc-view");
   app.description(kDescription);
-  app.footer("Exit status: 0 stopped (SIGINT, SIGTERM, --duration); 1 LCM or the address refused; 2 bad arguments.");
+  app.footer(
+      "Exit status: 0 stopped (SIGINT, SIGTERM, --duration); 1 LCM or the address refused; 2 bad arguments.");
   exc::cli::add_text(app, "--lcm", o.lcm_url, "URL", "LCM URL")->check(exc::lcm::lcm_url_validator());
   exc::cli::add_text(app, "--listen", listen, "ADDR:PORT",
                      "where to serve the page (0.0.0.0:PORT: every interface, for a cab screen)")

@@ -20,19 +20,21 @@ ViewServer::ViewServer(const ServerOptions& options)
       http_(std::make_unique<httplib::Server>()) {
   if (!(options_.rate_hz >= 1 && options_.rate_hz <= 100))
     throw std::invalid_argument("rate must be 1..100 Hz");
-  lcm::subscribe_message<exc::arm_state_t>(*transport_, lcm::kStateChannel, [this](const exc::arm_state_t& m) {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    model_.on_state(m, monotonic_now_ns());
-  });
+  lcm::subscribe_message<exc::arm_state_t>(*transport_, lcm::kStateChannel,
+                                           [this](const exc::arm_state_t& m) {
+                                             const std::lock_guard<std::mutex> lock(mutex_);
+                                             model_.on_state(m, monotonic_now_ns());
+                                           });
   lcm::subscribe_message<exc::task_status_t>(*transport_, lcm::kTaskStatusChannel,
                                              [this](const exc::task_status_t& m) {
                                                const std::lock_guard<std::mutex> lock(mutex_);
                                                model_.on_task(m, monotonic_now_ns());
                                              });
-  lcm::subscribe_message<exc::guidance_t>(*transport_, lcm::kGuidanceChannel, [this](const exc::guidance_t& m) {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    model_.on_guidance(m, monotonic_now_ns());
-  });
+  lcm::subscribe_message<exc::guidance_t>(*transport_, lcm::kGuidanceChannel,
+                                          [this](const exc::guidance_t& m) {
+                                            const std::lock_guard<std::mutex> lock(mutex_);
+                                            model_.on_guidance(m, monotonic_now_ns());
+                                          });
   routes();
   if (options_.port == 0) {
     port_ = http_->bind_to_any_port(options_.host);
@@ -82,8 +84,8 @@ void ViewServer::routes() {
           const auto now = std::chrono::steady_clock::now();
           if (*next < now) *next = now;
           while (running_.load() && std::chrono::steady_clock::now() < *next)
-            std::this_thread::sleep_until(std::min(*next, std::chrono::steady_clock::now() +
-                                                              std::chrono::milliseconds(50)));
+            std::this_thread::sleep_until(
+                std::min(*next, std::chrono::steady_clock::now() + std::chrono::milliseconds(50)));
           if (!running_.load()) return false;
           const std::string event = "data: " + frame_json() + "\n\n";
           return sink.write(event.data(), event.size());

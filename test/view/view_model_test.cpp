@@ -35,7 +35,8 @@ exc::daemon::TaskStatus accepted() {
 }
 
 TEST(Guidance, AGradeSetsItsLineAndTheTipIsJudgedAgainstIt) {
-  const exc::core::MachineConfig m = exc::core::load_machine_config(EXC_SOURCE_DIR "/config/machines/ze205e.yaml");
+  const exc::core::MachineConfig m =
+      exc::core::load_machine_config(EXC_SOURCE_DIR "/config/machines/ze205e.yaml");
   GuidanceFiller g(m);
   EXPECT_EQ(g.snapshot().design_kind, +exc::guidance_t::DESIGN_NONE);
   EXPECT_DOUBLE_EQ(g.snapshot().boom_m, m.arm.l1_m);
@@ -60,7 +61,8 @@ TEST(Guidance, AGradeSetsItsLineAndTheTipIsJudgedAgainstIt) {
 }
 
 TEST(Guidance, PublishedOnItsChannelAndShownByTheView) {
-  const exc::core::MachineConfig m = exc::core::load_machine_config(EXC_SOURCE_DIR "/config/machines/ze205e.yaml");
+  const exc::core::MachineConfig m =
+      exc::core::load_machine_config(EXC_SOURCE_DIR "/config/machines/ze205e.yaml");
   GuidanceFiller filler(m);
   filler.note_task(grade_command(9, 7.0, -2.05, 0.0, 3.0), accepted());
   exc::lcm::GuidanceSnapshot g = filler.snapshot();

@@ -33,9 +33,12 @@ int main(int argc, char** argv) {
   double duration_s = 60;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
-    if (a == "--lcm") url = argv[i + 1];
-    else if (a == "--out") out = argv[i + 1];
-    else if (a == "--duration") duration_s = std::atof(argv[i + 1]);
+    if (a == "--lcm")
+      url = argv[i + 1];
+    else if (a == "--out")
+      out = argv[i + 1];
+    else if (a == "--duration")
+      duration_s = std::atof(argv[i + 1]);
     else {
       std::fprintf(stderr, "view_probe: unknown option %s\n", a.c_str());
       return 2;
