@@ -13,6 +13,7 @@ written anyway, of what the page showed, and the reason printed); 2 no chromium.
 """
 import argparse
 import base64
+import fcntl
 import json
 import os
 import shutil
@@ -31,8 +32,12 @@ class Chrome:
         self._from_chrome, from_chrome_w = os.pipe()
 
         def fds():  # Chromium reads commands on fd 3 and writes answers on fd 4
-            os.dup2(to_chrome_r, 3)
-            os.dup2(from_chrome_w, 4)
+            # Out of the way first: a pipe may itself be fd 3 or 4, and dup2 onto the same number
+            # would leave it close-on-exec (Chromium: "pipe file descriptors are not open").
+            r = fcntl.fcntl(to_chrome_r, fcntl.F_DUPFD, 10)
+            w = fcntl.fcntl(from_chrome_w, fcntl.F_DUPFD, 10)
+            os.dup2(r, 3)
+            os.dup2(w, 4)
 
         self.proc = subprocess.Popen(
             [chromium, "--headless", "--disable-gpu", "--no-sandbox", "--disable-dev-shm-usage",
