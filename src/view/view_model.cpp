@@ -121,7 +121,12 @@ std::string ViewModel::frame_json(std::int64_t now_ns) const {
   f["task"] = status_.task() ? task_json(*status_.task(), status_.task_paused()) : json(nullptr);
   f["guidance"] = guidance_ ? guidance_json(*guidance_) : json(nullptr);
   json trail = json::array();
-  for (const auto& [x, z] : status_.trail()) trail.push_back({x, z});
+  // Every kTrailStride-th point (and the newest): the page keeps its own trail from the frames'
+  // tips, this only seeds a page opened mid-task, so it need not cost 400 points a frame.
+  const auto& t = status_.trail();
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (i % kTrailStride == 0 || i + 1 == t.size()) trail.push_back({t[i].first, t[i].second});
+  }
   f["trail"] = std::move(trail);
   return f.dump();
 }

@@ -17,7 +17,7 @@
 //          efence{enabled, near, far, floor, ceiling}, design{kind, task_seq, x[], z[]},
 //          cut_fill_m, bucket_target_rad, phase, phase_name, limit_bits, limit_text,
 //          limit_distance_m, limit_nearest, stop_rule}                           (null before any)
-//   trail [[x, z], ...] oldest first.
+//   trail [[x, z], ...] oldest first: every kTrailStride-th of the status model's last 400 tips.
 //
 // Not thread-safe (exc-view's server holds a mutex around it); not real-time code.
 #pragma once
@@ -35,6 +35,8 @@ namespace exc::view {
 
 class ViewModel {
  public:
+  static constexpr std::size_t kTrailStride = 8;
+
   /// Each takes the message and this program's CLOCK_MONOTONIC receive time [ns].
   void on_state(const exc::arm_state_t& m, std::int64_t now_ns);
   void on_task(const exc::task_status_t& m, std::int64_t now_ns);
