@@ -71,6 +71,7 @@ endif()
 add_subdirectory(src/tools)     # exc-kinematics
 add_subdirectory(src/daemon)    # excavatord
 add_subdirectory(src/teleop)    # exc-teleop
+add_subdirectory(src/view)      # exc-view: the guidance page
 add_subdirectory(calib)         # exc_calib, exc-calibrate-arm, exc-fit-joints (Ceres)
 if(EXC_WITH_SIM)
   add_subdirectory(src/rig)     # exc_rig: the daemon in lock-step with the simulated plant
