@@ -15,6 +15,7 @@ namespace {
 struct LockRun {
   double mean_deg = NAN, max_deg = NAN;
   std::vector<double> compute_s;
+  Trace trace;  ///< demand (the angle at the lock), truth and the daemon's estimate over time
 };
 
 LockRun run_lock(const Options& o, const core::MachineConfig& m, double a) {
@@ -24,6 +25,8 @@ LockRun run_lock(const Options& o, const core::MachineConfig& m, double a) {
   rig.commands.teleop({0, 0, 0}, true, true, lcm::TeleopMode::kJoint, true);
   rig.run_cycles(3);
   const double locked = rig.sim.truth().bucket_angle_rad;
+  out.trace.name = a < 0.5 ? "bucket_lock_slow" : "bucket_lock_fast";
+  out.trace.attributes["title"] = "bucket lock, a = " + fmt(a, 2);
   std::vector<double> err;
   const double period = 4.0;
   const int n = static_cast<int>(2 * period / rig.period_s());
@@ -38,6 +41,12 @@ LockRun run_lock(const Options& o, const core::MachineConfig& m, double a) {
     out.compute_s.push_back(static_cast<double>(daemon::monotonic_ns() - c0) * 1e-9);
     rig.runner.finish_period();
     err.push_back(std::abs(rig.sim.truth().bucket_angle_rad - locked) * 180.0 / M_PI);
+    out.trace.column("t_s").push_back(t);
+    out.trace.column("demand_deg").push_back(locked * 180.0 / M_PI);
+    out.trace.column("truth_deg").push_back(rig.sim.truth().bucket_angle_rad * 180.0 / M_PI);
+    out.trace.column("estimate_deg").push_back(rig.loop.estimate().pose.bucket_angle_rad * 180.0 / M_PI);
+    out.trace.column("boom_omega_true_rad_s").push_back(rig.sim.truth().omega_rad_s[0]);
+    out.trace.column("stick_omega_true_rad_s").push_back(rig.sim.truth().omega_rad_s[1]);
   }
   out.mean_deg = mean(err);
   out.max_deg = max_abs(err);
@@ -81,6 +90,10 @@ Result run_bucket_lock(const Options& o) {
       "lag forces an error on a causal controller. The lock as built feeds forward the boom's and stick's "
       "*measured* rates (a joint model can be off by a factor of four at a nominal file), which costs their "
       "rate x the estimate's delay: a price of that choice, not a bound of the plant.");
+  r.traces.push_back(slow.trace);
+  r.traces.push_back(fast.trace);
+  r.plots.emplace_back("bucket_lock.png",
+                       "bucket lock: the angle held (demand), the plant's truth and the daemon's estimate");
   return r;
 }
 

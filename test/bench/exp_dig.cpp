@@ -50,6 +50,7 @@ Result run_dig(const Options& o) {
   const int limit = static_cast<int>(60.0 / rig.period_s());
   std::string phases;  // "cycle:phase@t" at each change: where the time goes
   int last_phase = -1;
+  int last_cycle = -1;  // the cycle of the last step, to snapshot the surface between cycles
   std::vector<core::JointVector> ref_path;  // the task's joint reference, every cycle (the bound)
   for (int i = 0; i < limit && rig.loop.task_running(); ++i) {
     rig.cycle();
@@ -73,9 +74,18 @@ Result run_dig(const Options& o) {
                 control::to_string(rig.loop.modes().task().phase()) + "@" + fmt(rig.t_s() - start, 1);
     }
     const int c = std::clamp(rig.loop.task_cycle(), 0, cycles - 1);
+    // The cut profile each cycle leaves: the surface when the next cycle starts (the plot's
+    // cut per cycle; the last one is surface_after_m).
+    if (soil != nullptr && c > last_cycle && last_cycle >= 0) {
+      for (int k = 0; k < soil->cells(); k += 5)
+        tr.column("surface_cycle" + std::to_string(last_cycle + 1) + "_m").push_back(soil->cell_surface_z(k));
+    }
+    last_cycle = c;
     fill[static_cast<std::size_t>(c)] = std::max(fill[static_cast<std::size_t>(c)], t.bucket_fill_fraction);
     if (i % 5 == 0) {
       tr.column("t_s").push_back(rig.t_s() - start);
+      tr.column("cycle").push_back(c + 1);
+      tr.column("fill_fraction").push_back(t.bucket_fill_fraction);
       tr.column("tip_x_m").push_back(t.tip_m[0]);
       tr.column("tip_z_m").push_back(t.tip_m[1]);
       const Eigen::Vector2d ref =
@@ -90,6 +100,7 @@ Result run_dig(const Options& o) {
     for (int i = 0; i < soil->cells(); i += 5)
       tr.column("surface_after_m").push_back(soil->cell_surface_z(i));
   }
+  tr.column("fill_per_cycle") = fill;
   r.metric("dig_cycle_time_s", ok ? total / cycles : NAN);
   r.metric("dig_bucket_fill_fraction", ok ? mean(fill) : NAN);
   r.metric("dig_stalls", rig.loop.modes().task().stalls());
@@ -120,6 +131,8 @@ Result run_dig(const Options& o) {
       "(limits.max_speed_rad_s, the product's rule). A bound on this plan's strokes, not on every plan: "
       "another path could be shorter; the soil's resistance and the valves' dead times come on top.");
   r.traces.push_back(path);
+  r.plots.emplace_back("dig_profile.png",
+                       "dig: the cut each cycle left [cm] and the bucket's fill per cycle");
   r.plots.emplace_back("dig.png", "dig: tip path (truth), its reference, surface before/after");
   return r;
 }

@@ -3,6 +3,7 @@
 // the reach long, 5 cm below the surface; the bucket locked, the tip along the design line. Judged
 // on the FINISHED SURFACE (the soil's profile after the pass) against the design line over its
 // length: RMS and max deviation. The machine file as exp_dig.cpp (commissioned with --plant).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -86,6 +87,15 @@ Result run_grade(const Options& o) {
     const Eigen::Vector2d a = g.start + 0.05 * (end - g.start);
     const Eigen::Vector2d b = end - 0.05 * (end - g.start);
     dev = soil->deviation_from_line({a.x(), a.y()}, {b.x(), b.y()});
+    // The profile the figures judge, every cell of the middle 90 %: the finished surface minus
+    // the design line (what deviation_from_line sums), for the plot in centimetres.
+    for (int i = 0; i < soil->cells(); ++i) {
+      const double x = soil->x0() + i * soil->dx();
+      if (x < std::min(a.x(), b.x()) || x > std::max(a.x(), b.x())) continue;
+      tr.column("profile_x_m").push_back(x);
+      tr.column("profile_deviation_m")
+          .push_back(soil->cell_surface_z(i) - (a.y() + (b.y() - a.y()) * (x - a.x()) / (b.x() - a.x())));
+    }
     for (int i = 0; i < soil->cells(); i += 5)
       tr.column("surface_after_m").push_back(soil->cell_surface_z(i));
   }
@@ -120,7 +130,14 @@ Result run_grade(const Options& o) {
       "in advance, so the valves' timing can be planned for; what is not known is the soil's force on the "
       "bucket, whose effect on the joints' speeds the identified model does not hold (it has no load "
       "term). A bound from it would be a guess; the figure is judged by its goals alone.");
+  // What the profile plot writes on itself: the figures above and the goal's band.
+  tr.attributes["rms_m"] = fmt(ok && dev.samples > 0 ? dev.rms_m : NAN, 5);
+  tr.attributes["max_m"] = fmt(ok && dev.samples > 0 ? dev.max_abs_m : NAN, 5);
+  for (const Goal& goal : goals())
+    if (goal.metric == "grade_max_deviation_m") tr.attributes["tolerance_m"] = fmt(goal.bound, 4);
   r.traces.push_back(tr);
+  r.plots.emplace_back("grade_profile.png",
+                       "grade: the finished surface minus the design line [cm], with the goal's band");
   r.plots.emplace_back("grade.png", "grade: design line, tip path (truth), surface before/after");
   return r;
 }

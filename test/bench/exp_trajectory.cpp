@@ -353,6 +353,8 @@ Result run_trajectory(const Options& o) {
       "that speed x dead time x the joint's lever to the tip at the path's start. The arm model's own tip "
       "error (the calibration's) and the sensors' noise come on top and have no bound here; a figure far "
       "above its bound is the controller's or the calibration's, not the plant's.");
+  r.plots.emplace_back("trajectory.png",
+                       "trajectory: tip error and joint rates, demand, truth and estimate (Figs. 10, 11)");
   return r;
 }
 

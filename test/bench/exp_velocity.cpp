@@ -416,6 +416,8 @@ Result run_velocity(const Options& o) {
   tr.column("omega_ffpid_estimate_rad_s") = ffpid.w_est;
   tr.column("duty_ffpid") = ffpid.duty;
   r.traces.push_back(tr);
+  r.plots.emplace_back("velocity.png",
+                       "FF-PID joint rate: demand, truth and the daemon's estimate (Figs. 8, 9)");
   return r;
 }
 
