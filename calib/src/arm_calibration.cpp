@@ -411,6 +411,8 @@ ArmCalibrationResult calibrate_arm(const ArmData& data, const core::MachineConfi
 
   // Standard deviations from ceres::Covariance, scaled by the reduced chi^2 when it exceeds 1.
   res.stddev.fill(kNaN);
+  res.covariance.fill(kNaN);
+  res.sigma_m = o.sigma_m;
   {
     Params x = best;
     ceres::Problem problem;
@@ -434,11 +436,18 @@ ArmCalibrationResult calibrate_arm(const ArmData& data, const core::MachineConfi
       if (cov.GetCovarianceBlock(x.data(), x.data(), c4)) {
         for (int i = 0; i < 4; ++i)
           res.stddev[static_cast<std::size_t>(i)] = scale * std::sqrt(std::max(0.0, c4[i * 5]));
+        for (int i = 0; i < 4; ++i)
+          for (int k = 0; k < 4; ++k)
+            res.covariance[static_cast<std::size_t>(i * kArmParams + k)] = scale * scale * c4[i * 4 + k];
       }
       double c2[4];
       if (bucket && cov.GetCovarianceBlock(x.data() + 4, x.data() + 4, c2)) {
         res.stddev[4] = scale * std::sqrt(std::max(0.0, c2[0]));
         res.stddev[5] = scale * std::sqrt(std::max(0.0, c2[3]));
+        for (int i = 0; i < 2; ++i)
+          for (int k = 0; k < 2; ++k)
+            res.covariance[static_cast<std::size_t>((4 + i) * kArmParams + 4 + k)] =
+                scale * scale * c2[i * 2 + k];
       }
     } else {
       res.warnings.push_back("ceres::Covariance could not be computed: the solution is not well determined");

@@ -44,6 +44,7 @@ nlohmann::json to_json(const ArmCalibrationResult& r, const std::string& label, 
   j["pairs_used"] = r.pairs_used;
   j["rms_residual_m"] = r.rms_m;
   j["rms_residual_inliers_m"] = r.rms_inliers_m;
+  j["sigma_m"] = r.sigma_m;  // the residuals' sigma band in the plot
   j["starts"] = static_cast<int>(r.starts.size());
   j["starts_usable"] = r.starts_usable;
   j["starts_at_best"] = r.starts_at_best;
@@ -87,6 +88,14 @@ nlohmann::json to_json(const ArmCalibrationResult& r, const std::string& label, 
     for (double v : s.x) e["x"].push_back(display(s.param_x, v));
     for (double v : s.y) e["y"].push_back(display(s.param_y, v));
     e["loss_m2"] = s.loss_m2;
+    // The pair's 2 x 2 covariance in the displayed units: the plot's sigma ellipse (null when
+    // the solve could not compute it).
+    const auto px = static_cast<std::size_t>(s.param_x), py = static_cast<std::size_t>(s.param_y);
+    const double ux = display(s.param_x, 1.0), uy = display(s.param_y, 1.0);
+    e["covariance"] = {{num(r.covariance[px * kArmParams + px] * ux * ux),
+                        num(r.covariance[px * kArmParams + py] * ux * uy)},
+                       {num(r.covariance[py * kArmParams + px] * uy * ux),
+                        num(r.covariance[py * kArmParams + py] * uy * uy)}};
     e["optimum"] = {display(s.param_x, r.value[static_cast<std::size_t>(s.param_x)]),
                     display(s.param_y, r.value[static_cast<std::size_t>(s.param_y)])};
     j["loss_surfaces"].push_back(e);

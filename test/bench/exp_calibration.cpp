@@ -6,10 +6,12 @@
 // estimate over 50 random still poses, calibrated beside nominal.
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 #include <random>
 
 #include "bench.hpp"
+#include "exc/calib/report.hpp"
 #include "exc/sim/plant_family.hpp"
 #include "plant_source.hpp"
 #include "rig.hpp"
@@ -18,6 +20,19 @@ namespace exc::bench {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
+
+/// With --out: the calibration tool's own report (KIND.json) and its plots
+/// (calib/plot_calibration.py) in OUT/results/calibration/, the pictures a technician gets from
+/// exc-calibrate-arm solve / exc-fit-joints fit, listed in `r` for RESULTS.md.
+void write_tool_plots(Result& r, const Options& o, const std::string& kind, const nlohmann::json& report,
+                      const std::vector<std::string>& plots) {
+  if (o.out_dir.empty()) return;
+  const std::filesystem::path dir = std::filesystem::path(o.out_dir) / "results" / "calibration";
+  write_text_file((dir / (kind + ".json")).string(), portable_paths(report.dump(1) + "\n"));
+  (void)calib::draw_plots(kind, dir / (kind + ".json"), dir);
+  for (const std::string& p : plots)
+    r.plots.emplace_back("calibration/" + kind + "." + p + ".png", kind + ": " + p);
+}
 
 }  // namespace
 
@@ -101,6 +116,8 @@ Result run_calibration(const Options& o) {
   r.notes.push_back("Collect took " + fmt(c.arm.seconds, 1) + " s of daemon time for " +
                     std::to_string(c.arm.data.poses.size()) + " poses; RMS residual " +
                     fmt(c.arm_fit.rms_m * 1000, 2) + " mm.");
+  write_tool_plots(r, o, "arm", calib::to_json(c.arm_fit, c.arm.data.label, c.arm.data.sha256_hex),
+                   {"residuals", "loss_surface"});
   return r;
 }
 
@@ -141,6 +158,8 @@ Result run_joint_model(const Options& o) {
   r.tables.push_back(tb);
   for (const std::string& w : c.joint_fit.warnings) r.notes.push_back("fit: " + w);
   for (const std::string& n : c.sweeps.notes) r.notes.push_back("sweep ended early: " + n);
+  write_tool_plots(r, o, "joints", calib::to_json(c.joint_fit, c.sweeps.data.label, c.sweeps.data.sha256_hex),
+                   {"omega_m", "v_n", "pwm_error"});
   return r;
 }
 

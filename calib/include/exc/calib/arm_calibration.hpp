@@ -77,6 +77,10 @@ struct ArmCalibrationResult {
   std::array<double, kArmParams> stddev{};   ///< from ceres::Covariance (NaN: not estimated)
   std::array<double, kArmParams> spread{};   ///< max - min over the starts that reached the best cost
   std::array<bool, kArmParams> estimated{};
+  /// The parameters' covariance (SI, row-major, scaled as stddev is; NaN where not estimated):
+  /// the loss-surface plot's sigma ellipse needs the correlation stddev alone drops.
+  std::array<double, kArmParams * kArmParams> covariance{};
+  double sigma_m = 0.0;  ///< the measurement's standard deviation the solve assumed [m] (options)
   int starts_at_best = 0;
   int starts_usable = 0;
   std::vector<StartRecord> starts;
