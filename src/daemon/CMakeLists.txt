@@ -15,6 +15,7 @@ add_library(exc_daemon STATIC
   options.cpp
   pacer.cpp
   plant_thread_bus.cpp
+  session_log.cpp
   plc_link.cpp
   sensor_frontend.cpp
 )
@@ -38,3 +39,12 @@ add_executable(excavatord main.cpp)
 target_compile_definitions(excavatord PRIVATE EXC_VERSION="${PROJECT_VERSION}")
 target_link_libraries(excavatord PRIVATE exc_daemon exc_options)
 install(TARGETS excavatord RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# exc-log: a session log of excavatord --log into CSV per channel and plots (plot_log.py).
+add_executable(exc-log exc_log_main.cpp)
+target_compile_definitions(exc-log PRIVATE
+  EXC_LOG_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot_log.py"
+  EXC_LOG_INSTALLED_PLOT_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/plot_log.py")
+target_link_libraries(exc-log PRIVATE exc_lcm exc_can exc_core_io exc_cli exc_options)
+install(TARGETS exc-log RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(PROGRAMS plot_log.py DESTINATION ${CMAKE_INSTALL_DATADIR}/excavatord)

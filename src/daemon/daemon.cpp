@@ -30,6 +30,7 @@
 #include "pacer.hpp"
 #include "plant_thread_bus.hpp"
 #include "realtime.hpp"
+#include "session_log.hpp"
 
 namespace exc::daemon {
 
@@ -255,14 +256,21 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   // Commands are judged stale by the daemon time they echo, against the teleop timeout.
   lcm::ReceiverConfig receiver_config;
   receiver_config.gate.max_age_ns = static_cast<std::int64_t>(machine.safety.teleop_timeout_s * 1e9);
-  receiver_config.key_path = o.key_file;  // re-read every 2 s: removing a station's key revokes it
+  receiver_config.key_path = o.key_file;    // re-read every 2 s: removing a station's key revokes it
+  std::unique_ptr<SessionLog> session_log;  // --log DIR: frames, state and commands, events
+  try {
+    if (!o.log_dir.empty()) session_log = open_session_log(o, *transport, bus);
+  } catch (const std::exception& e) {
+    err << "excavatord: --log '" << o.log_dir << "': " << e.what() << "\n";
+    return 2;
+  }
   lcm::CommandReceiver receiver(*transport, std::move(keys), receiver_config);
   lcm::StatePublisher publisher(*transport);
   LcmIo io(receiver, publisher);
 
   std::optional<ControlLoop> loop;
   try {
-    loop.emplace(machine, *bus, io, io);
+    loop.emplace(machine, *bus, io, session_log ? session_log->sink(io) : static_cast<StateSink&>(io));
   } catch (const std::exception& e) {
     err << "excavatord: " << e.what() << "\n";
     return 2;
@@ -278,9 +286,10 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   // (On the simulator itself: its truth hook then runs on the plant thread, which is stopped
   // before this publisher goes.)
   const std::unique_ptr<SimTruthPublisher> sim_truth =
-      publish_sim_truth(plant_thread != nullptr ? plant_thread->inner() : *bus, *transport);
+      publish_sim_truth(plant_thread != nullptr ? plant_thread->inner() : unlogged(*bus), *transport);
   receiver.start();
   publisher.start();
+  if (session_log) session_log->start();
   Console console(io, out, o.status_interval_s);
   // Real-time set-up after the helper threads exist, so only this (the loop) thread is FIFO.
   const RealtimeResult rt = configure_realtime(o.lockstep ? RealtimePolicy::kIgnore : o.realtime, o.priority);
@@ -338,6 +347,7 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   if (neutral_sent == 0) err << "excavatord: warning: no neutral frame reached the bus at shutdown\n";
   if (plant_thread != nullptr) plant_thread->stop();  // the neutral frames reach the plant first
   notifier.stopping();
+  if (session_log) session_log->stop();  // after the last neutral frame
   console.stop();
   receiver.stop();
   publisher.stop();
@@ -373,6 +383,7 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
       << static_cast<double>(plans.max_ns) * 1e-6 << " ms, mean "
       << (plans.plans > 0 ? static_cast<double>(plans.sum_ns) * 1e-6 / static_cast<double>(plans.plans) : 0.0)
       << " ms\n";
+  if (session_log) out << "summary: " << session_log->summary() << "\n";
   out << std::flush;
   return 0;
 }

@@ -73,6 +73,13 @@ void build(CLI::App& app, Options& o, std::string& realtime) {
   cli::add_integer(app, "--priority", o.priority, 1, 99, "SCHED_FIFO priority of the loop thread, 1..99");
   cli::add_number(app, "--status-interval", o.status_interval_s, cli::between(0, 3600), "S",
                   "print a status line every S seconds, 0..3600 (0: none)");
+  cli::add_text(app, "--log", o.log_dir, "DIR",
+                "record a session log in DIR: CAN frames (candump), EXC_STATE and commands (LCM log), "
+                "events (text); rotated and bounded (default: none)");
+  cli::add_number(app, "--log-max-file", o.log_max_file_mb, cli::between(0.01, 1e6), "MIB",
+                  "rotate each session log file at this size");
+  cli::add_number(app, "--log-max-total", o.log_max_total_mb, cli::between(0.01, 1e7), "MIB",
+                  "delete the oldest session files in DIR above this total");
 }
 
 const char* policy_name(RealtimePolicy p) {

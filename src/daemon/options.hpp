@@ -22,6 +22,9 @@ struct Options {
   RealtimePolicy realtime = RealtimePolicy::kTry;
   int priority = 80;               ///< SCHED_FIFO priority of the loop thread
   double status_interval_s = 1.0;  ///< console status line period (0 = none)
+  std::string log_dir;             ///< --log: session log directory ("" = none; session_log.hpp)
+  double log_max_file_mb = 64;     ///< --log-max-file: rotate each log file at this size [MiB]
+  double log_max_total_mb = 1024;  ///< --log-max-total: delete the oldest session files above [MiB]
   bool help = false;
   bool version = false;
 };
