@@ -45,6 +45,8 @@
 
 namespace exc::daemon {
 
+struct Options;  // options.hpp
+
 struct SessionLogOptions {
   std::string dir;                                ///< "" = no log
   std::uint64_t max_file_bytes = 64ull << 20;     ///< rotate a stream's file at this size
@@ -159,7 +161,7 @@ class LoggingBus final : public can::CanBus {
 
 /// excavatord's hook: the log of --log (options.hpp) subscribed on `transport`, with `bus`
 /// replaced by its LoggingBus. Throws std::runtime_error as SessionLog does.
-[[nodiscard]] std::unique_ptr<SessionLog> open_session_log(const struct Options& o, lcm::Transport& transport,
+[[nodiscard]] std::unique_ptr<SessionLog> open_session_log(const Options& o, lcm::Transport& transport,
                                                            std::unique_ptr<can::CanBus>& bus);
 
 }  // namespace exc::daemon

@@ -13,6 +13,8 @@ exc_add_test(exc_daemon_test
 target_compile_definitions(exc_daemon_test PRIVATE EXCAVATORD_EXE="$<TARGET_FILE:excavatord>"
                            EXC_PROJECT_VERSION="${PROJECT_VERSION}")
 add_dependencies(exc_daemon_test excavatord)
+# The session log of excavatord --log: formats, drops without waiting, rotation and the bound.
+exc_add_test(exc_daemon_session_log_test SOURCES session_log_test.cpp LIBS exc_daemon LABELS daemon log)
 # Angular-rate frames through the sensor front end, the estimator's rate health and the supervisor.
 exc_add_test(exc_daemon_rate_frame_test SOURCES rate_frame_test.cpp LIBS exc_daemon LABELS daemon)
 
@@ -88,6 +90,12 @@ if(EXC_WITH_SIM)
 
   # exc-sim and excavatord as two processes over cannelloni UDP, teleop over udpm in a private
   # network namespace. Serial: it runs in real time and the loop's overrun rule is strict.
+  # excavatord --log, exc-log to CSV and plots, and the CAN log replayed (udpm in a namespace).
+  add_test(NAME daemon.session_log_e2e
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/session_log_e2e_test.sh ${CMAKE_BINARY_DIR} ${EXC_SOURCE_DIR})
+  set_tests_properties(daemon.session_log_e2e PROPERTIES
+    LABELS "daemon;netns;log" SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 180)
+
   add_test(NAME daemon.multiprocess_cannelloni_udpm
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/multiprocess_test.sh ${CMAKE_BINARY_DIR} ${EXC_SOURCE_DIR})
   set_tests_properties(daemon.multiprocess_cannelloni_udpm PROPERTIES
