@@ -60,6 +60,7 @@ std::string utc_stamp(const char* format) {
 // The writer thread's state: the open files and what the events are judged against.
 struct SessionLog::Impl {
   struct Stream {
+    Stream(const char* k, const char* e) : kind(k), ext(e) {}
     const char* kind;
     const char* ext;
     std::FILE* file = nullptr;  // CAN and events

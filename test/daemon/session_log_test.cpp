@@ -114,7 +114,9 @@ TEST(SessionLog, RecordsFramesStatesAndEventsInTheirFormats) {
     EXPECT_EQ(r.frame.id, 0x18FF0001u + static_cast<std::uint32_t>(n % 4));
     EXPECT_EQ(r.frame.data[0], static_cast<std::uint8_t>(n));
     EXPECT_GT(r.frame.timestamp_ns, last_t);
-    if (last_t >= 0) EXPECT_NEAR(static_cast<double>(r.frame.timestamp_ns - last_t), 2.5e6, 1e3);
+    if (last_t >= 0) {
+      EXPECT_NEAR(static_cast<double>(r.frame.timestamp_ns - last_t), 2.5e6, 1e3);
+    }
     last_t = r.frame.timestamp_ns;
     ++n;
   }
@@ -180,7 +182,7 @@ TEST(SessionLog, RotatesEachFileAndBoundsTheTotal) {
   SessionLog log(o, transport);
   log.start();
   for (int i = 0; i < 3000; ++i) {
-    log.record_frame(frame(0x18FF0001u, static_cast<std::uint8_t>(i)), i * 1'000'000);
+    log.record_frame(frame(0x18FF0001u, static_cast<std::uint8_t>(i)), std::int64_t{i} * 1'000'000);
     if (i % 50 == 49) std::this_thread::sleep_for(std::chrono::milliseconds(2));  // the ring drains
   }
   log.stop();
