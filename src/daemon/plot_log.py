@@ -23,7 +23,7 @@ except ImportError:
     sys.exit(3)
 
 JOINTS = ("boom", "stick", "bucket")
-MODES = ["neutral", "joint", "cartesian", "task", "calibration"]
+MODES = ["neutral", "joint", "cartesian", "trajectory", "dig", "grade", "calibration"]  # arm_state_t MODE_*
 KIND_DIG, KIND_GRADE = 4, 5
 GRADE_TOLERANCE_M = 0.03  # the grade goal's max deviation (docs/TASKS.md)
 
@@ -57,15 +57,16 @@ def plot_session(out, state, truth, status):
     axes[3].legend(fontsize=7, loc="upper right")
     axes[3].grid(alpha=0.3)
     ax = axes[4]
-    ax.plot(t, [float(r["mode"]) for r in state], drawstyle="steps-post", color="tab:blue", label="mode")
-    faults = [k for k, r in enumerate(state) if float(r["fault_code"]) != 0]
+    ax.plot(t, [float(r["mode"]) if r["mode"] != "7" else -1.0 for r in state], drawstyle="steps-post",
+            color="tab:blue", label="mode")
+    faults = [k for k, r in enumerate(state) if float(r["fault_code"]) != 0 or r["mode"] == "7"]
     if faults:
         ax.plot([t[k] for k in faults], [-1] * len(faults), "|", color="tab:red", ms=8, label="fault")
     for r in status:
         if r["state"] in ("3", "5", "6"):  # succeeded, failed, rejected
             ax.axvline(float(r["time_s"]), color="0.5", lw=0.6, ls=":")
-            ax.text(float(r["time_s"]), 4.3, r["message"][:30], rotation=90, fontsize=6, va="top")
-    ax.set_yticks(range(-1, 5))
+            ax.text(float(r["time_s"]), len(MODES) - 0.7, r["message"][:30], rotation=90, fontsize=6, va="top")
+    ax.set_yticks(range(-1, len(MODES)))
     ax.set_yticklabels(["fault"] + MODES, fontsize=7)
     ax.set_xlabel("loop time [s]")
     ax.grid(alpha=0.3)

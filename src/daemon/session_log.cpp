@@ -35,7 +35,9 @@ constexpr std::array<const char*, 5> kRawChannels{lcm::kTeleopChannel, lcm::kTas
 // EXC_TASK_STATUS is written from the loop's snapshots (every change, in order), not the wire's.
 constexpr std::uint8_t kWireTaskStatus = 3;
 
-constexpr const char* kMode[] = {"neutral", "joint teleop", "cartesian teleop", "task", "calibration"};
+// exc.arm_state_t MODE_* (arm_state_t.lcm).
+constexpr const char* kMode[] = {"neutral", "joint teleop", "cartesian teleop", "trajectory",
+                                 "dig",     "grade",        "calibration sweep"};
 constexpr const char* kSensor[] = {"boom", "stick", "bucket", "cab"};
 constexpr const char* kHealth[] = {"ok", "never heard", "stale", "frozen", "jump", "error", "rate stale"};
 constexpr const char* kTaskState[] = {"idle",      "accepted", "running", "succeeded",
@@ -43,7 +45,7 @@ constexpr const char* kTaskState[] = {"idle",      "accepted", "running", "succe
 
 const char* mode_name(std::int8_t m) {
   if (m == exc::arm_state_t::MODE_FAULT) return "fault";
-  return m >= 0 && m < 5 ? kMode[m] : "unknown";
+  return m >= 0 && m < 7 ? kMode[m] : "unknown";
 }
 
 std::string utc_stamp(const char* format) {

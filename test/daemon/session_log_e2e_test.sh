@@ -6,12 +6,12 @@
 #     then grades;
 #  2. exc-log DIR: state.csv holds one row per cycle the daemon's summary counts, seq without a
 #     gap; can.csv holds every frame the loop received (the summary's "frames rx") and one PLC
-#     command frame per cycle (plus the shutdown's neutral frames); task.csv the enable, dig and
+#     command frame per cycle (plus the start-up and shutdown neutral frames); task.csv the enable, dig and
 #     grade as sent, reply.csv the daemon's signed answers accepting them; the truth, the events
 #     (mode changes, the task outcomes) and the plots are there;
 #  3. the CAN log replayed into a second excavatord (--bus replay:FILE --log DIR2) and exc-log on
 #     its log: the daemon's pose estimate from the replayed frames is the logged one (joint angles
-#     within 0.01 rad at the 95th percentile once aligned on the first valid pose).
+#     within 0.002 rad at the 95th percentile once aligned in time: measured 4e-5 rad).
 # usage: session_log_e2e_test.sh BUILD_DIR SOURCE_DIR      (77 = skipped)
 set -euo pipefail
 build=$1
@@ -24,10 +24,11 @@ ip link set lo up
 ip route add 224.0.0.0/4 dev lo
 url="udpm://239.255.76.67:7667?ttl=0"
 tmp=$(mktemp -d -t exc_session_log.XXXXXX)
-trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$tmp"' EXIT
+trap 'kill $(jobs -p) 2>/dev/null || true; [ -n "${EXC_KEEP_TMP:-}" ] || rm -rf "$tmp"' EXIT
 fail() {
   echo "FAIL: $*"
   for f in daemon exclog replay exclog2; do echo "--- $f"; tail -15 "$tmp/$f.log" 2>/dev/null || true; done
+  echo "--- events"; head -40 "$tmp"/csv/events.txt 2>/dev/null || true
   exit 1
 }
 teleop=$build/src/teleop/exc-teleop
@@ -76,7 +77,7 @@ if len(state) != cycles:
 if any(b != a + 1 for a, b in zip(seq, seq[1:])):
     bad.append("a gap in EXC_STATE.seq")
 commands = sum(1 for r in can if r["id"] == "CFF1027")  # j1939.hpp kPlcCommandId
-if not cycles <= commands <= cycles + 3:
+if not cycles <= commands <= cycles + 4:  # the start-up neutral frame and the shutdown's three
     bad.append(f"{commands} PLC command frames for {cycles} cycles")
 if len(can) - commands != frames_rx:
     bad.append(f"can.csv {len(can) - commands} received frames, the daemon counted {frames_rx}")
@@ -90,7 +91,7 @@ if len(accepted) < 3:
 if len(truth) < 100:
     bad.append(f"sim_truth.csv {len(truth)} rows")
 events = open(os.path.join(out, "events.txt")).read()
-for want in ("mode neutral -> task", "task "):
+for want in (" -> dig", " -> grade", "task "):
     if want not in events:
         bad.append(f"events.txt lacks '{want}'")
 for png in ("session.png", "tip_path.png", "dig_profile.png", "grade_profile.png"):
@@ -116,17 +117,23 @@ def load(p):
     return [(float(r["time_s"]) - t0, [float(r[f"theta_{j}_rad"]) for j in ("boom", "stick", "bucket")]) for r in rows]
 a, b = load(sys.argv[1]), load(sys.argv[2])
 ta = [t for t, _ in a]
-err = []
-for t, th in b:
-    k = bisect.bisect_left(ta, t)
-    if 0 < k < len(a):
-        (t0, x0), (t1, x1) = a[k - 1], a[k]
-        w = (t - t0) / (t1 - t0) if t1 > t0 else 0.0
-        err.append(max(abs(th[j] - (x0[j] + w * (x1[j] - x0[j]))) for j in range(3)))
-err.sort()
+def errors(shift):
+    err = []
+    for t, th in b:
+        k = bisect.bisect_left(ta, t + shift)
+        if 0 < k < len(a):
+            (t0, x0), (t1, x1) = a[k - 1], a[k]
+            w = (t + shift - t0) / (t1 - t0) if t1 > t0 else 0.0
+            err.append(max(abs(th[j] - (x0[j] + w * (x1[j] - x0[j]))) for j in range(3)))
+    return sorted(err)
+# The replay's first valid pose is not at the same instant of the frames as the session's (the
+# replay starts when the daemon opens the log): aligned on the shift (10 ms steps, +-1 s) that
+# fits best, the pose must then follow the logged one.
+shift = min((k * 0.01 for k in range(-100, 101)), key=lambda s: (lambda e: e[len(e) // 2] if e else 9.0)(errors(s)))
+err = errors(shift)
 p95 = err[int(0.95 * (len(err) - 1))] if err else float("inf")
-print(f"replay: {len(err)} states compared, joint angle difference p50 {err[len(err) // 2]:.5f} "
-      f"p95 {p95:.5f} rad" if err else "replay: nothing to compare")
-sys.exit(0 if len(err) > 1000 and p95 <= 0.01 else 1)
+print(f"replay: {len(err)} states compared at shift {shift:+.2f} s, joint angle difference p50 "
+      f"{err[len(err) // 2]:.5f} p95 {p95:.5f} max {err[-1]:.5f} rad" if err else "replay: nothing to compare")
+sys.exit(0 if len(err) > 1000 and p95 <= 0.002 else 1)
 PY
 echo "PASS"
