@@ -6,7 +6,8 @@
 // NAME is a session's prefix ("session-20261225T101500Z"; default: the newest in DIR); its parts
 // are read in order (rotated files, -0000, -0001, ...). OUT (default DIR/NAME) gets state.csv
 // (EXC_STATE), task_status.csv, teleop.csv, task.csv, reply.csv, sim_truth.csv (a simulated
-// machine's truth; soil_profile.csv its soil at the first and last truth), can.csv (every frame, the candump
+// machine's truth; soil_profile.csv its soil at the first and last truth and when each dig or
+// grade ended), can.csv (every frame, the candump
 // lines) and events.txt (the parts joined), then OUT/*.png through plot_log.py. Each CSV's first column is
 // the loop's time in seconds (the state's and the truth's own stamps; the event time for the others). Prints
 // how many rows went into each file. Exit: 0 done, 2 a usage error, no such session or an unreadable file, 1
@@ -124,6 +125,9 @@ struct Tables {
   std::map<std::string, long> other;
   exc::sim_truth_t first_truth, last_truth;  // the soil before and after (soil_profile.csv)
   bool have_truth = false;
+  // The soil when each dig or grade ended ("dig_7", the truth then): the cut and the grade of
+  // that task, not of whatever came after it.
+  std::vector<std::pair<std::string, exc::sim_truth_t>> task_ends;
   explicit Tables(const fs::path& out)
       : state(
             out / "state.csv",
@@ -161,6 +165,14 @@ struct Tables {
       status.num(static_cast<double>(m.time_ns) * 1e-9).num(static_cast<double>(m.seq));
       status.num(static_cast<double>(m.task_seq)).num(m.kind).num(m.state).num(m.progress).text(m.message);
       status.end();
+      const bool ended = m.state == exc::task_status_t::STATE_SUCCEEDED ||
+                         m.state == exc::task_status_t::STATE_FAILED ||
+                         m.state == exc::task_status_t::STATE_CANCELLED;
+      if (ended && have_truth &&
+          (m.kind == exc::task_cmd_t::KIND_DIG || m.kind == exc::task_cmd_t::KIND_GRADE))
+        task_ends.emplace_back(std::string(m.kind == exc::task_cmd_t::KIND_DIG ? "dig_" : "grade_") +
+                                   std::to_string(task_ends.size() + 1),
+                               last_truth);
     } else if (ch == "EXC_TELEOP") {
       exc::teleop_cmd_t m;
       if (!decode(ev, m)) return (void)++undecodable;
@@ -273,10 +285,13 @@ int run(const std::string& dir_arg, std::string session, std::string out_arg, bo
     }
     if (t.have_truth) {
       // The simulated soil's surface at the first and the last truth: the cut and the grade.
-      Csv soil(out / "soil_profile.csv", "x_m,z_first_m,z_last_m");
+      std::string header = "x_m,z_first_m,z_last_m";
+      for (const auto& [name, truth] : t.task_ends) header += ",z_after_" + name + "_m";
+      Csv soil(out / "soil_profile.csv", header);
       for (std::size_t k = 0; k < 64; ++k) {
         soil.num(t.last_truth.soil_profile_x0 + static_cast<double>(k) * t.last_truth.soil_profile_dx);
         soil.num(t.first_truth.soil_profile_z[k]).num(t.last_truth.soil_profile_z[k]);
+        for (const auto& [name, truth] : t.task_ends) soil.num(truth.soil_profile_z[k]);
         soil.end();
       }
     }

@@ -40,13 +40,21 @@ def col(rows, key):
     return [float(r[key]) for r in rows]
 
 
+def rel(rows):
+    """Seconds from the first row: the daemon's EXC_STATE and the simulator's truth count from
+    different origins (the loop's clock, the plant's), both start with the session."""
+    t = col(rows, "time_s")
+    return [v - t[0] for v in t] if t else t
+
+
 def plot_session(out, state, truth, status):
-    t = col(state, "time_s")
+    t = rel(state)
+    t0 = float(state[0]["time_s"])
     fig, axes = plt.subplots(5, 1, figsize=(10, 11), sharex=True)
     for ax, j in zip(axes[:3], JOINTS):
         ax.plot(t, col(state, f"theta_{j}_rad"), color="tab:orange", lw=1.0, label="daemon estimate")
         if truth:
-            ax.plot(col(truth, "time_s"), col(truth, f"theta_{j}_rad"), color="k", lw=0.8, ls="--",
+            ax.plot(rel(truth), col(truth, f"theta_{j}_rad"), color="k", lw=0.8, ls="--",
                     label="truth (simulator)")
         ax.set_ylabel(f"θ {j} [rad]")
         ax.grid(alpha=0.3)
@@ -64,11 +72,11 @@ def plot_session(out, state, truth, status):
         ax.plot([t[k] for k in faults], [-1] * len(faults), "|", color="tab:red", ms=8, label="fault")
     for r in status:
         if r["state"] in ("3", "5", "6"):  # succeeded, failed, rejected
-            ax.axvline(float(r["time_s"]), color="0.5", lw=0.6, ls=":")
-            ax.text(float(r["time_s"]), len(MODES) - 0.7, r["message"][:30], rotation=90, fontsize=6, va="top")
+            ax.axvline(float(r["time_s"]) - t0, color="0.5", lw=0.6, ls=":")
+            ax.text(float(r["time_s"]) - t0, len(MODES) - 0.7, r["message"][:30], rotation=90, fontsize=6, va="top")
     ax.set_yticks(range(-1, len(MODES)))
     ax.set_yticklabels(["fault"] + MODES, fontsize=7)
-    ax.set_xlabel("loop time [s]")
+    ax.set_xlabel("time from the session's start [s]")
     ax.grid(alpha=0.3)
     axes[0].set_title("Session: joint angles, duties, modes and task outcomes")
     fig.tight_layout()
@@ -95,9 +103,9 @@ def plot_tip(out, state, truth, soil):
     plt.close(fig)
 
 
-def plot_grade(out, grade, soil):
+def plot_grade(out, grade, soil, column):
     """The last grade's design line (task_cmd_t params: start x, z, slope, length) against the
-    soil at the end, over the middle 90 % of the line (as exc-bench judges it)."""
+    soil when that grade ended (column), over the middle 90 % of the line (as exc-bench judges it)."""
     p = [float(v) for v in grade["params"].split()]
     x0, z0, slope, length = p[0], p[1], p[2], p[3]
     x1 = x0 - length * math.cos(slope)  # towards the cab (planning::grade_end)
@@ -109,7 +117,7 @@ def plot_grade(out, grade, soil):
         x = float(r["x_m"])
         if lo <= x <= hi:
             xs.append(x)
-            dev.append(100.0 * (float(r["z_last_m"]) - (z0 + (z1 - z0) * (x - x0) / (x1 - x0))))
+            dev.append(100.0 * (float(r[column]) - (z0 + (z1 - z0) * (x - x0) / (x1 - x0))))
     if not xs:
         return
     tol = 100.0 * GRADE_TOLERANCE_M
@@ -134,11 +142,11 @@ def plot_grade(out, grade, soil):
     plt.close(fig)
 
 
-def plot_dig(out, soil):
+def plot_dig(out, soil, column):
     fig, ax = plt.subplots(figsize=(8.5, 4))
     x = col(soil, "x_m")
-    ax.plot(x, [100.0 * (f - l) for f, l in zip(col(soil, "z_first_m"), col(soil, "z_last_m"))],
-            color="saddlebrown", lw=1.3, label="cut (first minus last surface)")
+    ax.plot(x, [100.0 * (f - l) for f, l in zip(col(soil, "z_first_m"), col(soil, column))],
+            color="saddlebrown", lw=1.3, label="cut (the surface before minus after the first dig)")
     ax.axhline(0.0, color="0.5", lw=0.6)
     ax.set_xlabel("x in S0 [m]")
     ax.set_ylabel("cut [cm] (+ removed, − piled)")
@@ -164,10 +172,13 @@ def main():
     plot_session(out, state, truth, status)
     plot_tip(out, state, truth, soil)
     grades = [r for r in tasks if r["kind"] == str(KIND_GRADE)]
+    ends = [k for k in (soil[0].keys() if soil else []) if k.startswith("z_after_")]
+    grade_ends = [k for k in ends if k.startswith("z_after_grade_")]
+    dig_ends = [k for k in ends if k.startswith("z_after_dig_")]
     if soil and grades:
-        plot_grade(out, grades[-1], soil)
+        plot_grade(out, grades[-1], soil, grade_ends[-1] if grade_ends else "z_last_m")
     if soil and any(r["kind"] == str(KIND_DIG) for r in tasks):
-        plot_dig(out, soil)
+        plot_dig(out, soil, dig_ends[0] if dig_ends else "z_last_m")
     for f in ("session.png", "tip_path.png", "grade_profile.png", "dig_profile.png"):
         if os.path.exists(os.path.join(out, f)):
             print(f"plot_log.py: wrote {os.path.join(out, f)}")
