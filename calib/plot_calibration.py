@@ -85,6 +85,16 @@ def arm(report, out, stem):
         e = sigma_ellipse(s.get("covariance"), (ox, oy))
         if e is not None:
             ax.plot(e[0], e[1], color="red", lw=1.4, label="1σ ellipse (covariance)")
+            # The ellipse is often far smaller than the grid: a zoom of +-4 sigma beside it.
+            sx, sy = s["covariance"][0][0] ** 0.5, s["covariance"][1][1] ** 0.5
+            if 8 * sx < (max(s["x"]) - min(s["x"])) / 5:
+                ins = ax.inset_axes([0.62, 0.62, 0.35, 0.35])
+                ins.plot(e[0], e[1], color="red", lw=1.2)
+                ins.plot([ox], [oy], "r+", ms=8)
+                ins.set_xlim(ox - 4 * sx, ox + 4 * sx)
+                ins.set_ylim(oy - 4 * sy, oy + 4 * sy)
+                ins.tick_params(labelsize=5)
+                ins.set_title("zoom ±4σ", fontsize=6)
             for k, (name, o) in enumerate(((s["x_name"], ox), (s["y_name"], oy))):
                 sd = s["covariance"][k][k] ** 0.5
                 ax.text(0.02, 0.97 - 0.06 * k, f"σ {name} = {sd:.3g}", transform=ax.transAxes, va="top",
