@@ -53,6 +53,9 @@ def arm(report, out, stem):
     if sigma_mm > 0:
         ax.axhspan(-3 * sigma_mm, 3 * sigma_mm, color="tab:green", alpha=0.08, label=f"±3σ ({3 * sigma_mm:.0f} mm)")
         ax.axhspan(-sigma_mm, sigma_mm, color="tab:green", alpha=0.18, label=f"±σ = {sigma_mm:.1f} mm (measurement)")
+    outside = sum(1 for r in res if sigma_mm > 0 and max(abs(r["dx_m"]), abs(r["dz_m"])) * 1000 > 3 * sigma_mm)
+    print(f"plot_calibration.py: residuals of {len(res)} pose pairs, sigma band {sigma_mm:.1f} mm, "
+          f"{outside} beyond 3 sigma")
     ax.bar([i - 0.2 for i in xs], [r["dx_m"] * 1000 for r in res], 0.4, label="x", color="C0")
     ax.bar([i + 0.2 for i in xs], [r["dz_m"] * 1000 for r in res], 0.4, label="z", color="C1")
     for i, r in enumerate(res):
@@ -87,6 +90,7 @@ def arm(report, out, stem):
             ax.plot(e[0], e[1], color="red", lw=1.4, label="1σ ellipse (covariance)")
             # The ellipse is often far smaller than the grid: a zoom of +-4 sigma beside it.
             sx, sy = s["covariance"][0][0] ** 0.5, s["covariance"][1][1] ** 0.5
+            print(f'plot_calibration.py: {s["x_name"]} x {s["y_name"]}: 1-sigma ellipse, sigma {sx:.3g} / {sy:.3g}')
             if 8 * sx < (max(s["x"]) - min(s["x"])) / 5:
                 ins = ax.inset_axes([0.62, 0.62, 0.35, 0.35])
                 ins.plot(e[0], e[1], color="red", lw=1.2)
@@ -192,6 +196,9 @@ def joints(report, out, stem):
         h = j["holdout"]
         ax.plot([p[0] for p in h], [p[1] - p[0] for p in h], ".", ms=3, color=f"C{k}",
                 label=f"{n}: p95 {j['pwm_error_p95']:.4f}" + (" (missed)" if j["pwm_error_p95"] > goal else ""))
+    missed = [n for n in names if report["joints"][n]["pwm_error_p95"] > goal]
+    print(f"plot_calibration.py: PWM error of {len(names)} joints on one scale, goal {goal:g}, missed: "
+          f"{', '.join(missed) if missed else 'none'}")
     ax.axhspan(-goal, goal, color="tab:green", alpha=0.12, label=f"goal: p95 of |p_f − p| ≤ {goal:g}")
     ax.axhline(goal, color="tab:green", lw=1.0)
     ax.axhline(-goal, color="tab:green", lw=1.0)

@@ -45,8 +45,9 @@ def plot_grade_profile(cols, attrs, out):
     x = cols["profile_x_m"]
     dev_cm = [100.0 * d for d in cols["profile_deviation_m"]]
     tol_cm = 100.0 * float(attrs.get("tolerance_m", "0.03"))
-    rms_cm = 100.0 * float(attrs["rms_m"]) if "rms_m" in attrs else rms(dev_cm) / 100.0
-    max_cm = 100.0 * float(attrs["max_m"]) if "max_m" in attrs else max(abs(d) for d in dev_cm) / 100.0
+    # The experiment's own figures (every cell) when it wrote them, else from the profile drawn.
+    rms_cm = 100.0 * float(attrs["rms_m"]) if "rms_m" in attrs else rms(dev_cm)
+    max_cm = 100.0 * float(attrs["max_m"]) if "max_m" in attrs else max(abs(d) for d in dev_cm)
     fig, ax = plt.subplots(figsize=(8.5, 4))
     ax.axhspan(-tol_cm, tol_cm, color="tab:green", alpha=0.12, label=f"±{tol_cm:.1f} cm tolerance (goal)")
     ax.axhline(0.0, color="k", lw=0.8, label="design line")
@@ -66,6 +67,8 @@ def plot_grade_profile(cols, attrs, out):
     ax.legend(fontsize=7, loc="lower right")
     ax.grid(alpha=0.3)
     save(fig, out, 120)
+    print(f"plot_results: {os.path.basename(out)}: RMS {rms_cm:.2f} cm, max {max_cm:.2f} cm, band ±{tol_cm:.1f} cm, "
+          f"{len(out_idx)} of {len(x)} cells outside")
 
 
 def plot_dig_profile(cols, attrs, out):

@@ -95,3 +95,8 @@ target_compile_definitions(exc_calib_cli_test PRIVATE
   EXC_CALIBRATE_ARM_EXE="$<TARGET_FILE:exc-calibrate-arm>"
   EXC_FIT_JOINTS_EXE="$<TARGET_FILE:exc-fit-joints>")
 add_dependencies(exc_calib_cli_test exc-calibrate-arm exc-fit-joints)
+
+# The plots people read (exc-bench's plot_results.py, plot_calibration.py) on inputs of known
+# content: every promised PNG, the grade profile judged in centimetres.
+add_test(NAME plots.people_read COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/plots_test.py ${EXC_SOURCE_DIR})
+set_tests_properties(plots.people_read PROPERTIES LABELS "calib;bench;plots" SKIP_RETURN_CODE 77 TIMEOUT 120)
