@@ -11,7 +11,7 @@
 #     (mode changes, the task outcomes) and the plots are there;
 #  3. the CAN log replayed into a second excavatord (--bus replay:FILE --log DIR2) and exc-log on
 #     its log: the daemon's pose estimate from the replayed frames is the logged one (joint angles
-#     within 0.002 rad at the 95th percentile once aligned in time: measured 4e-5 rad).
+#     within 0.001 rad at the median and 0.01 rad at the 95th percentile once aligned in time).
 # usage: session_log_e2e_test.sh BUILD_DIR SOURCE_DIR      (77 = skipped)
 set -euo pipefail
 build=$1
@@ -134,6 +134,9 @@ err = errors(shift)
 p95 = err[int(0.95 * (len(err) - 1))] if err else float("inf")
 print(f"replay: {len(err)} states compared at shift {shift:+.2f} s, joint angle difference p50 "
       f"{err[len(err) // 2]:.5f} p95 {p95:.5f} max {err[-1]:.5f} rad" if err else "replay: nothing to compare")
-sys.exit(0 if len(err) > 1000 and p95 <= 0.002 else 1)
+# A loaded host shifts the loop's cycles against the frames in one run and not the other (measured
+# p95 4e-5 rad on a quiet host, 0.0036 on a busy one): the bound leaves room for that, not for a
+# frame lost or changed.
+sys.exit(0 if len(err) > 1000 and err[len(err) // 2] <= 0.001 and p95 <= 0.01 else 1)
 PY
 echo "PASS"

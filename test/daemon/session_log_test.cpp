@@ -14,6 +14,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/malloc_counter.hpp"
 #include "exc/can/candump.hpp"
 #include "exc/lcm/channels.hpp"
 
@@ -166,6 +167,56 @@ TEST(SessionLog, AFullRingDropsAndCountsWithoutWaiting) {
   log.stop();
   EXPECT_EQ(log.counts().can_frames, SessionLog::kFrameRing);
   EXPECT_NE(slurp(files_of(dir, "events")).find("500 records dropped"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+// A bus that always has a frame: what the LoggingBus records on the loop's side.
+class ChattyBus final : public can::CanBus {
+ public:
+  can::IoStatus send(const can::CanFrame&) noexcept override { return can::IoStatus::kOk; }
+  can::IoStatus receive(can::CanFrame& f, std::int64_t) noexcept override {
+    f = frame(0x18F02901u, 7);
+    f.timestamp_ns = ++t_;
+    return can::IoStatus::kOk;
+  }
+  [[nodiscard]] can::BusStats stats() const noexcept override { return {}; }
+  [[nodiscard]] can::BusState state() const noexcept override { return can::BusState::kActive; }
+
+ private:
+  std::int64_t t_ = 0;
+};
+
+TEST(SessionLog, TheLoopsSideNeitherAllocatesNorWaits) {
+#ifdef EXC_NO_INTERPOSE
+  GTEST_SKIP() << "malloc is owned by the sanitizer in this build";
+#endif
+  const fs::path dir = fresh_dir("alloc");
+  lcm::InMemoryTransport transport;
+  SessionLogOptions o;
+  o.dir = dir.string();
+  SessionLog log(o, transport);  // the writer not started: the rings fill and then drop
+  struct Null final : StateSink {
+    void publish_state(const lcm::ArmStateSnapshot&) noexcept override {}
+    void publish_task_status(const lcm::TaskStatusSnapshot&) noexcept override {}
+  } inner;
+  StateSink& sink = log.sink(inner);
+  std::unique_ptr<can::CanBus> bus = log.wrap(std::make_unique<ChattyBus>());
+  const lcm::ArmStateSnapshot s = state(1, 1, 0);
+  lcm::TaskStatusSnapshot ts;
+  std::array<can::CanFrame, 8> batch{};
+  const long before = g_allocations;
+  g_armed = true;
+  for (int i = 0; i < 10000; ++i) {  // far more than every ring holds
+    (void)bus->send(frame(0x0CFF1027u, 1));
+    can::CanFrame f;
+    (void)bus->receive(f, 0);
+    (void)bus->drain(batch);
+    sink.publish_state(s);
+    sink.publish_task_status(ts);
+  }
+  g_armed = false;
+  EXPECT_EQ(g_allocations - before, 0);
+  EXPECT_GT(log.counts().dropped, 0u);
   fs::remove_all(dir);
 }
 
