@@ -30,6 +30,7 @@
 #include "pacer.hpp"
 #include "plant_thread_bus.hpp"
 #include "realtime.hpp"
+#include "session_log.hpp"
 
 namespace exc::daemon {
 
@@ -341,7 +342,6 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   if (!keys) return 2;
   std::optional<OpenedBus> opened = open_daemon_bus(o, machine, err);
   if (!opened) return 2;
-  can::CanBus& bus = *opened->bus;
   PlantThreadBus* const plant_thread = opened->plant_thread;
 
   std::unique_ptr<lcm::Transport> transport;
@@ -355,13 +355,21 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   lcm::ReceiverConfig receiver_config;
   receiver_config.gate.max_age_ns = static_cast<std::int64_t>(machine.safety.teleop_timeout_s * 1e9);
   receiver_config.key_path = o.key_file;  // re-read every 2 s: removing a station's key revokes it
+  std::unique_ptr<SessionLog> session_log;  // --log DIR: frames, state and commands, events
+  try {
+    if (!o.log_dir.empty()) session_log = open_session_log(o, *transport, opened->bus);
+  } catch (const std::exception& e) {
+    err << "excavatord: --log '" << o.log_dir << "': " << e.what() << "\n";
+    return 2;
+  }
+  can::CanBus& bus = *opened->bus;  // the LoggingBus when --log
   lcm::CommandReceiver receiver(*transport, std::move(*keys), receiver_config);
   lcm::StatePublisher publisher(*transport);
   LcmIo io(receiver, publisher);
 
   std::optional<ControlLoop> loop;
   try {
-    loop.emplace(machine, bus, io, io);
+    loop.emplace(machine, bus, io, session_log ? session_log->sink(io) : static_cast<StateSink&>(io));
   } catch (const std::exception& e) {
     err << "excavatord: " << e.what() << "\n";
     return 2;
@@ -377,9 +385,10 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   // (On the simulator itself: its truth hook then runs on the plant thread, which is stopped
   // before this publisher goes.)
   const std::unique_ptr<SimTruthPublisher> sim_truth =
-      publish_sim_truth(plant_thread != nullptr ? plant_thread->inner() : bus, *transport);
+      publish_sim_truth(plant_thread != nullptr ? plant_thread->inner() : unlogged(bus), *transport);
   receiver.start();
   publisher.start();
+  if (session_log) session_log->start();
   Console console(io, out, o.status_interval_s);
   // Real-time set-up after the helper threads exist, so only this (the loop) thread is FIFO.
   const RealtimeResult rt = configure_realtime(o.lockstep ? RealtimePolicy::kIgnore : o.realtime, o.priority);
@@ -412,10 +421,12 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   send_shutdown_neutral(*loop, runner, err);
   if (plant_thread != nullptr) plant_thread->stop();  // the neutral frames reach the plant first
   notifier.stopping();
+  if (session_log) session_log->stop();  // after the last neutral frame
   console.stop();
   receiver.stop();
   publisher.stop();
   print_summary(out, *loop, runner, receiver, plant_thread, tally);
+  if (session_log) out << "summary: " << session_log->summary() << "\n" << std::flush;
   return 0;
 }
 
