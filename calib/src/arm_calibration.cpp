@@ -249,12 +249,10 @@ double paper_loss(const ArmData& data, const Params& x) {
   return l;
 }
 
-}  // namespace
-
-ArmCalibrationResult calibrate_arm(const ArmData& data, const core::MachineConfig& machine,
-                                   const ArmCalibrationOptions& o) {
-  ArmCalibrationResult res;
-  res.nominal = params_of(machine.arm);
+// Separate so calibrate_arm reads as its steps: which pairs and poses the data holds and whether
+// that is enough for Eq. (7) (and for the bucket block). Throws DataError naming the shortfall.
+// Returns whether the bucket block (alpha3, tip radius) is estimated.
+bool check_measurement_counts(const ArmData& data, ArmCalibrationResult& res) {
   const int n_stick = data.count(MeasuredPoint::kStickEnd);
   const int n_tip = data.count(MeasuredPoint::kTip);
   int stick_poses = 0, tip_poses = 0;
@@ -285,30 +283,41 @@ ArmCalibrationResult calibrate_arm(const ArmData& data, const core::MachineConfi
   res.estimated = {true, true, true, true, bucket, bucket};
   res.poses_used = stick_poses + tip_poses;
   res.pairs_used = n_stick + n_tip;
+  return bucket;
+}
 
-  // Degenerate set: the information matrix of the estimated parameters at the nominal values.
-  {
-    const Jacobian j = scaled_jacobian(data, res.nominal, o.sigma_m);
-    const Eigen::Matrix<double, 6, 6> h = j.transpose() * j;
-    const Params ratio = stddev_ratio(h, res.estimated);
-    for (int i = 0; i < kArmParams; ++i) {
-      if (res.estimated[static_cast<std::size_t>(i)] && !std::isfinite(ratio[static_cast<std::size_t>(i)])) {
-        const int first = data.poses.empty() ? line : data.poses.front().line;
-        throw DataError(
-            data.label, first, 0,
-            "degenerate pose set: the displacements do not determine the parameters (rank-deficient "
-            "Jacobian; the poses are too close together or move only one joint): spread the boom and "
-            "stick over their range (`exc-calibrate-arm plan`)");
-      }
+// Separate because it is a refusal before any solve: a pose set whose information matrix at the
+// nominal values is singular cannot determine the parameters, whatever the starts.
+void refuse_degenerate_set(const ArmData& data, const ArmCalibrationResult& res, double sigma) {
+  const Jacobian j = scaled_jacobian(data, res.nominal, sigma);
+  const Eigen::Matrix<double, 6, 6> h = j.transpose() * j;
+  const Params ratio = stddev_ratio(h, res.estimated);
+  for (int i = 0; i < kArmParams; ++i) {
+    if (res.estimated[static_cast<std::size_t>(i)] && !std::isfinite(ratio[static_cast<std::size_t>(i)])) {
+      const int first = data.poses.empty() ? std::max(1, data.last_line) : data.poses.front().line;
+      throw DataError(
+          data.label, first, 0,
+          "degenerate pose set: the displacements do not determine the parameters (rank-deficient "
+          "Jacobian; the poses are too close together or move only one joint): spread the boom and "
+          "stick over their range (`exc-calibrate-arm plan`)");
     }
   }
+}
 
-  // Multi-start over the "reasonable interval" around the nominal values.
+struct BestStart {
+  Params x{};
+  double cost = std::numeric_limits<double>::infinity();
+  ceres::Solver::Summary summary;
+};
+
+// The multi-start over the "reasonable interval" around the nominal values: one Ceres solve per
+// start (the first at the nominal values), every start recorded in res.starts, the lowest usable
+// cost kept. Separate because the draws of the seeded generator fix which starts are tried.
+BestStart solve_from_starts(const ArmData& data, const ArmCalibrationOptions& o, bool bucket,
+                            ArmCalibrationResult& res) {
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  Params best{};
-  double best_cost = std::numeric_limits<double>::infinity();
-  ceres::Solver::Summary best_summary;
+  BestStart best;
   for (int s = 0; s < std::max(1, o.starts); ++s) {
     Params x = res.nominal;
     if (s > 0) {
@@ -331,23 +340,18 @@ ArmCalibrationResult calibrate_arm(const ArmData& data, const core::MachineConfi
     rec.usable = summary.IsSolutionUsable();
     rec.iterations = static_cast<int>(summary.iterations.size());
     res.starts.push_back(rec);
-    if (rec.usable && rec.cost < best_cost) {
-      best_cost = rec.cost;
-      best = x;
-      best_summary = summary;
+    if (rec.usable && rec.cost < best.cost) {
+      best.cost = rec.cost;
+      best.x = x;
+      best.summary = summary;
     }
   }
-  res.usable = std::isfinite(best_cost);
-  if (!res.usable) {
-    res.solver_report = res.starts.empty() ? "" : "no start gave a usable solution";
-    res.value = res.nominal;
-    return res;
-  }
-  res.solver_report = best_summary.BriefReport();
-  res.value = best;
-  res.arm = arm_of(machine.arm, best);
+  return best;
+}
 
-  // Spread of the solutions that reached the best minimum, and starts that ended elsewhere.
+// Spread of the solutions that reached the best minimum, and a warning for starts that ended
+// elsewhere: how much the answer depends on where the solver started.
+void record_start_spread(double best_cost, ArmCalibrationResult& res) {
   Params lo, hi;
   lo.fill(std::numeric_limits<double>::infinity());
   hi.fill(-std::numeric_limits<double>::infinity());
@@ -377,8 +381,12 @@ ArmCalibrationResult calibrate_arm(const ArmData& data, const core::MachineConfi
     res.warnings.push_back(std::to_string(elsewhere) + " of " + std::to_string(res.starts_usable) +
                            " starts ended in a worse local minimum (the best is kept)");
   }
+}
 
-  // Residuals per pair, outliers named.
+// Residuals per pair at the solution, the RMS with and without outliers, each outlier named with
+// its line: what the technician re-measures.
+void record_pair_residuals(const ArmData& data, const ArmCalibrationOptions& o, bool bucket,
+                           const Params& best, ArmCalibrationResult& res) {
   double ss = 0.0, ss_in = 0.0;
   int n_in = 0;
   for (const Displacement& d : data.pairs) {
@@ -408,131 +416,146 @@ ArmCalibrationResult calibrate_arm(const ArmData& data, const core::MachineConfi
   }
   res.rms_m = res.residuals.empty() ? 0.0 : std::sqrt(ss / (2.0 * static_cast<double>(res.residuals.size())));
   res.rms_inliers_m = n_in == 0 ? 0.0 : std::sqrt(ss_in / (2.0 * n_in));
+}
 
-  // Standard deviations from ceres::Covariance, scaled by the reduced chi^2 when it exceeds 1.
+// Standard deviations from ceres::Covariance at the solution, scaled by the reduced chi^2 when it
+// exceeds 1 (the measurements scatter more than sigma says). NaN where it cannot be computed.
+void record_stddev(const ArmData& data, const ArmCalibrationOptions& o, bool bucket, const BestStart& best,
+                   ArmCalibrationResult& res) {
   res.stddev.fill(kNaN);
-  {
-    Params x = best;
-    ceres::Problem problem;
-    BuildArmProblem(data, o, bucket, x, problem);
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.null_space_rank = -1;
-    co.min_reciprocal_condition_number = 1e-14;
-    ceres::Covariance cov(co);
-    std::vector<std::pair<const double*, const double*>> blocks{{x.data(), x.data()}};
-    if (bucket) {
-      blocks.emplace_back(x.data() + 4, x.data() + 4);
-      blocks.emplace_back(x.data(), x.data() + 4);
-    }
-    const int m = 2 * res.pairs_used;
-    const int n = bucket ? 6 : 4;
-    const double chi2_dof = m > n ? 2.0 * best_cost / (m - n) : 1.0;
-    const double scale = std::sqrt(std::max(1.0, chi2_dof));
-    if (cov.Compute(blocks, &problem)) {
-      double c4[16];
-      if (cov.GetCovarianceBlock(x.data(), x.data(), c4)) {
-        for (int i = 0; i < 4; ++i)
-          res.stddev[static_cast<std::size_t>(i)] = scale * std::sqrt(std::max(0.0, c4[i * 5]));
-      }
-      double c2[4];
-      if (bucket && cov.GetCovarianceBlock(x.data() + 4, x.data() + 4, c2)) {
-        res.stddev[4] = scale * std::sqrt(std::max(0.0, c2[0]));
-        res.stddev[5] = scale * std::sqrt(std::max(0.0, c2[3]));
-      }
-    } else {
-      res.warnings.push_back("ceres::Covariance could not be computed: the solution is not well determined");
-    }
+  Params x = best.x;
+  ceres::Problem problem;
+  BuildArmProblem(data, o, bucket, x, problem);
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = -1;
+  co.min_reciprocal_condition_number = 1e-14;
+  ceres::Covariance cov(co);
+  std::vector<std::pair<const double*, const double*>> blocks{{x.data(), x.data()}};
+  if (bucket) {
+    blocks.emplace_back(x.data() + 4, x.data() + 4);
+    blocks.emplace_back(x.data(), x.data() + 4);
   }
+  const int m = 2 * res.pairs_used;
+  const int n = bucket ? 6 : 4;
+  const double chi2_dof = m > n ? 2.0 * best.cost / (m - n) : 1.0;
+  const double scale = std::sqrt(std::max(1.0, chi2_dof));
+  if (cov.Compute(blocks, &problem)) {
+    double c4[16];
+    if (cov.GetCovarianceBlock(x.data(), x.data(), c4)) {
+      for (int i = 0; i < 4; ++i)
+        res.stddev[static_cast<std::size_t>(i)] = scale * std::sqrt(std::max(0.0, c4[i * 5]));
+    }
+    double c2[4];
+    if (bucket && cov.GetCovarianceBlock(x.data() + 4, x.data() + 4, c2)) {
+      res.stddev[4] = scale * std::sqrt(std::max(0.0, c2[0]));
+      res.stddev[5] = scale * std::sqrt(std::max(0.0, c2[3]));
+    }
+  } else {
+    res.warnings.push_back("ceres::Covariance could not be computed: the solution is not well determined");
+  }
+}
 
-  // Weak parameters: standard deviation above its goal; name the combination the poses do not
-  // excite (smallest singular vector of the scaled Jacobian) and poses that would fix it.
-  {
-    const Jacobian j = scaled_jacobian(data, best, o.sigma_m);
-    Eigen::Matrix<double, 6, 6> h = j.transpose() * j;
-    std::vector<int> weak;
-    for (int i = 0; i < kArmParams; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      if (res.estimated[k] && std::isfinite(res.stddev[k]) && res.stddev[k] > kArmParamGoal[k])
-        weak.push_back(i);
-    }
-    if (!weak.empty()) {
-      std::vector<int> idx;
-      for (int i = 0; i < kArmParams; ++i)
-        if (res.estimated[static_cast<std::size_t>(i)]) idx.push_back(i);
-      Eigen::MatrixXd js(j.rows(), static_cast<Eigen::Index>(idx.size()));
-      for (std::size_t c = 0; c < idx.size(); ++c) js.col(static_cast<Eigen::Index>(c)) = j.col(idx[c]);
-      Eigen::JacobiSVD<Eigen::MatrixXd> svd(js, Eigen::ComputeThinV);
-      const Eigen::VectorXd v = svd.matrixV().col(svd.matrixV().cols() - 1);
-      std::ostringstream comb;
-      comb << std::showpos << std::setprecision(2);
-      for (std::size_t c = 0; c < idx.size(); ++c) {
-        if (std::abs(v[static_cast<Eigen::Index>(c)]) > 0.2)
-          comb << " " << v[static_cast<Eigen::Index>(c)] << " "
-               << kArmParamNames[static_cast<std::size_t>(idx[c])];
-      }
-      // Poses that would help: greedily, three candidates paired with the first pose of the point.
-      const bool tip_weak = std::all_of(weak.begin(), weak.end(), [](int i) { return i >= 4; });
-      const MeasuredPoint point = tip_weak ? MeasuredPoint::kTip : MeasuredPoint::kStickEnd;
-      const CalibPose* ref = nullptr;
-      for (const CalibPose& p : data.poses)
-        if (p.point == point && ref == nullptr) ref = &p;
-      std::string hint;
-      if (ref != nullptr) {
-        const core::JointVector tref = core::joint_angles_from_sensors(res.arm, ref->phi_rad);
-        const std::vector<Candidate> cands =
-            candidate_poses(machine, res.arm, 9, 0.05, PlanOptions{}.workspace_margin_m, tip_weak, tref);
-        std::array<bool, kArmParams> est = res.estimated;
-        Params before = stddev_ratio(h, est);
-        for (int pick = 0; pick < 3 && !cands.empty(); ++pick) {
-          double best_score = std::numeric_limits<double>::infinity();
-          std::size_t best_c = 0;
-          Eigen::Matrix<double, 6, 6> best_h = h;
-          for (std::size_t c = 0; c < cands.size(); ++c) {
-            const Eigen::Matrix<double, 2, 6> rows =
-                scaled_pair_rows(point, res.arm, cands[c].theta, tref, ref->phi_rad[3], o.sigma_m);
-            const Eigen::Matrix<double, 6, 6> h2 = h + rows.transpose() * rows;
-            const Params r2 = stddev_ratio(h2, est);
-            double score = 0.0;
-            for (int w : weak) score = std::max(score, r2[static_cast<std::size_t>(w)]);
-            if (score < best_score) {
-              best_score = score;
-              best_c = c;
-              best_h = h2;
-            }
-          }
-          h = best_h;
-          hint += (pick == 0 ? "" : "; ") + theta_text(cands[best_c].theta);
-        }
-        const Params after = stddev_ratio(h, est);
-        std::ostringstream o2;
-        o2 << std::setprecision(2);
-        for (int w : weak) {
-          const auto k = static_cast<std::size_t>(w);
-          o2 << " " << kArmParamNames[k] << " " << display(w, before[k] * kArmParamGoal[k]) << " -> "
-             << display(w, after[k] * kArmParamGoal[k]) << ";";
-        }
-        hint = "poses that would fix it (" + std::string(to_string(point)) + ", measured against pose '" +
-               ref->id + "'): " + hint + " (predicted standard deviation" + o2.str() + ")";
-      }
-      std::ostringstream w;
-      w << std::setprecision(3) << "weakly excited:";
-      for (int i : weak) {
-        const auto k = static_cast<std::size_t>(i);
-        w << " " << kArmParamNames[k] << " (standard deviation " << display(i, res.stddev[k]) << " > goal "
-          << display(i, kArmParamGoal[k]) << ")";
-      }
-      w << "; the poses barely constrain the combination" << comb.str() << ". " << hint;
-      res.warnings.push_back(w.str());
-    }
+// The combination of the estimated parameters the poses excite least (the smallest singular
+// vector of the scaled Jacobian j), as text: " +0.71 l1 -0.70 alpha1".
+std::string least_excited_combination(const Jacobian& j, const ArmCalibrationResult& res) {
+  std::vector<int> idx;
+  for (int i = 0; i < kArmParams; ++i)
+    if (res.estimated[static_cast<std::size_t>(i)]) idx.push_back(i);
+  Eigen::MatrixXd js(j.rows(), static_cast<Eigen::Index>(idx.size()));
+  for (std::size_t c = 0; c < idx.size(); ++c) js.col(static_cast<Eigen::Index>(c)) = j.col(idx[c]);
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(js, Eigen::ComputeThinV);
+  const Eigen::VectorXd v = svd.matrixV().col(svd.matrixV().cols() - 1);
+  std::ostringstream comb;
+  comb << std::showpos << std::setprecision(2);
+  for (std::size_t c = 0; c < idx.size(); ++c) {
+    if (std::abs(v[static_cast<Eigen::Index>(c)]) > 0.2)
+      comb << " " << v[static_cast<Eigen::Index>(c)] << " "
+           << kArmParamNames[static_cast<std::size_t>(idx[c])];
   }
-  if (!bucket) {
-    res.warnings.push_back(
-        "no bucket-tip measurements: alpha3 and bucket_tip_m keep the machine file's values (see "
-        "calib/README.md)");
-  }
+  return comb.str();
+}
 
-  // Fig. 6: the loss around the optimum over (l1, l2) and (alpha1, alpha2).
+// Poses that would fix the weak parameters: greedily, three candidates each paired with the first
+// measured pose of the point, each chosen to lower the worst weak standard deviation most (h, the
+// information matrix, grows by each pick). "" if the data has no pose of that point.
+std::string poses_that_would_fix(const ArmData& data, const core::MachineConfig& machine,
+                                 const ArmCalibrationOptions& o, const std::vector<int>& weak,
+                                 Eigen::Matrix<double, 6, 6> h, const ArmCalibrationResult& res) {
+  const bool tip_weak = std::all_of(weak.begin(), weak.end(), [](int i) { return i >= 4; });
+  const MeasuredPoint point = tip_weak ? MeasuredPoint::kTip : MeasuredPoint::kStickEnd;
+  const CalibPose* ref = nullptr;
+  for (const CalibPose& p : data.poses)
+    if (p.point == point && ref == nullptr) ref = &p;
+  if (ref == nullptr) return {};
+  std::string hint;
+  const core::JointVector tref = core::joint_angles_from_sensors(res.arm, ref->phi_rad);
+  const std::vector<Candidate> cands =
+      candidate_poses(machine, res.arm, 9, 0.05, PlanOptions{}.workspace_margin_m, tip_weak, tref);
+  std::array<bool, kArmParams> est = res.estimated;
+  Params before = stddev_ratio(h, est);
+  for (int pick = 0; pick < 3 && !cands.empty(); ++pick) {
+    double best_score = std::numeric_limits<double>::infinity();
+    std::size_t best_c = 0;
+    Eigen::Matrix<double, 6, 6> best_h = h;
+    for (std::size_t c = 0; c < cands.size(); ++c) {
+      const Eigen::Matrix<double, 2, 6> rows =
+          scaled_pair_rows(point, res.arm, cands[c].theta, tref, ref->phi_rad[3], o.sigma_m);
+      const Eigen::Matrix<double, 6, 6> h2 = h + rows.transpose() * rows;
+      const Params r2 = stddev_ratio(h2, est);
+      double score = 0.0;
+      for (int w : weak) score = std::max(score, r2[static_cast<std::size_t>(w)]);
+      if (score < best_score) {
+        best_score = score;
+        best_c = c;
+        best_h = h2;
+      }
+    }
+    h = best_h;
+    hint += (pick == 0 ? "" : "; ") + theta_text(cands[best_c].theta);
+  }
+  const Params after = stddev_ratio(h, est);
+  std::ostringstream o2;
+  o2 << std::setprecision(2);
+  for (int w : weak) {
+    const auto k = static_cast<std::size_t>(w);
+    o2 << " " << kArmParamNames[k] << " " << display(w, before[k] * kArmParamGoal[k]) << " -> "
+       << display(w, after[k] * kArmParamGoal[k]) << ";";
+  }
+  return "poses that would fix it (" + std::string(to_string(point)) + ", measured against pose '" + ref->id +
+         "'): " + hint + " (predicted standard deviation" + o2.str() + ")";
+}
+
+// Weak parameters: standard deviation above its goal. One warning names them, the combination
+// the poses do not excite and poses that would fix it: the technician's next measurement.
+void warn_weak_parameters(const ArmData& data, const core::MachineConfig& machine,
+                          const ArmCalibrationOptions& o, const Params& best, ArmCalibrationResult& res) {
+  const Jacobian j = scaled_jacobian(data, best, o.sigma_m);
+  const Eigen::Matrix<double, 6, 6> h = j.transpose() * j;
+  std::vector<int> weak;
+  for (int i = 0; i < kArmParams; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (res.estimated[k] && std::isfinite(res.stddev[k]) && res.stddev[k] > kArmParamGoal[k])
+      weak.push_back(i);
+  }
+  if (weak.empty()) return;
+  const std::string comb = least_excited_combination(j, res);
+  const std::string hint = poses_that_would_fix(data, machine, o, weak, h, res);
+  std::ostringstream w;
+  w << std::setprecision(3) << "weakly excited:";
+  for (int i : weak) {
+    const auto k = static_cast<std::size_t>(i);
+    w << " " << kArmParamNames[k] << " (standard deviation " << display(i, res.stddev[k]) << " > goal "
+      << display(i, kArmParamGoal[k]) << ")";
+  }
+  w << "; the poses barely constrain the combination" << comb << ". " << hint;
+  res.warnings.push_back(w.str());
+}
+
+// Fig. 6: the paper's loss on a grid around the optimum over (l1, l2) and (alpha1, alpha2).
+std::vector<LossSurface> loss_surfaces(const ArmData& data, const ArmCalibrationOptions& o,
+                                       const Params& best) {
+  std::vector<LossSurface> out;
   for (const auto& [px, py, half] : {std::tuple<int, int, double>{0, 1, 0.05}, {2, 3, 1.0 * kDeg}}) {
     LossSurface s;
     s.param_x = px;
@@ -551,8 +574,41 @@ ArmCalibrationResult calibrate_arm(const ArmData& data, const core::MachineConfi
         s.loss_m2.push_back(paper_loss(data, x));
       }
     }
-    res.surfaces.push_back(std::move(s));
+    out.push_back(std::move(s));
   }
+  return out;
+}
+
+}  // namespace
+
+ArmCalibrationResult calibrate_arm(const ArmData& data, const core::MachineConfig& machine,
+                                   const ArmCalibrationOptions& o) {
+  ArmCalibrationResult res;
+  res.nominal = params_of(machine.arm);
+  const bool bucket = check_measurement_counts(data, res);
+  refuse_degenerate_set(data, res, o.sigma_m);
+
+  const BestStart best = solve_from_starts(data, o, bucket, res);
+  res.usable = std::isfinite(best.cost);
+  if (!res.usable) {
+    res.solver_report = res.starts.empty() ? "" : "no start gave a usable solution";
+    res.value = res.nominal;
+    return res;
+  }
+  res.solver_report = best.summary.BriefReport();
+  res.value = best.x;
+  res.arm = arm_of(machine.arm, best.x);
+
+  record_start_spread(best.cost, res);
+  record_pair_residuals(data, o, bucket, best.x, res);
+  record_stddev(data, o, bucket, best, res);
+  warn_weak_parameters(data, machine, o, best.x, res);
+  if (!bucket) {
+    res.warnings.push_back(
+        "no bucket-tip measurements: alpha3 and bucket_tip_m keep the machine file's values (see "
+        "calib/README.md)");
+  }
+  res.surfaces = loss_surfaces(data, o, best.x);
   return res;
 }
 

@@ -236,120 +236,126 @@ LoopMargins loop_margins(const core::PidGains& c, double k, double theta_s, doub
   return m;
 }
 
-DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, const GainRule& r) {
-  check_plant(p);
-  require(std::isfinite(r.velocity_tau_c_per_theta) && r.velocity_tau_c_per_theta > 0.0,
-          "rule velocity_tau_c_per_theta", "must be > 0", r.velocity_tau_c_per_theta);
-  require(std::isfinite(r.mode_bandwidth_factor) && r.mode_bandwidth_factor > 0.0,
-          "rule mode_bandwidth_factor", "must be > 0", r.mode_bandwidth_factor);
-  require(std::isfinite(r.position_tau_c_per_delay) && r.position_tau_c_per_delay > 0.0,
-          "rule position_tau_c_per_delay", "must be > 0", r.position_tau_c_per_delay);
-  DerivedGains d;
-  d.gains = base.gains;
-  d.not_derived = kNotDerived;
+namespace {
+
+// The identified FOPDT of a valve chain is delay-dominant (ze205e's stick: 84 ms dead in all,
+// 42 ms lag; the truth 45 ms and 80 ms): fit-timing determines the sum theta + tau well and
+// trades its split within the noise (the oil column's build-up after the spool reads as dead
+// time). SIMC's kc = tau / (tau_c + theta) and ti = tau + theta / 3 hang on the split: kc <=
+// tau / theta (0.5 there, GM 4.5 at SIMC's tight 0.25) and an integral faster than the chain.
+// So: ti = theta + tau, the chain's own response time, and kc the largest the modelled loop
+// allows with the rule's margins, and no larger than SIMC's tau / (tau_c + theta) at the
+// mode's floor (the ringing joint's bandwidth bound).
+core::PidGains tightest_velocity_pi(double theta, double tau, double mode_hz, double mode_floor,
+                                    const GainRule& r, const std::string& name, LoopMargins& margins,
+                                    double& tau_c_s) {
+  const double ti = theta + tau;
+  auto margins_at = [&](double kc) {
+    return loop_margins(core::PidGains{kc, kc / ti, 0.0}, 1.0, theta, tau, false);
+  };
+  auto holds = [&](double kc) {
+    const LoopMargins lm = margins_at(kc);
+    return lm.phase_margin_deg >= r.min_phase_margin_deg && lm.gain_margin >= r.min_gain_margin;
+  };
+  double lo = 0.01, hi = 0.01;  // a crossover above 1e-3 rad/s for any ti below 5 s
+  if (!holds(lo)) check_margins(margins_at(lo), r, "the " + name + " velocity loop");  // throws
+  while (holds(hi) && hi < 1e4) hi *= 2.0;
+  lo = hi / 2.0;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (holds(mid) ? lo : hi) = mid;
+  }
+  double kc = lo;
+  if (mode_hz > 0.0) kc = std::min(kc, tau / std::max(mode_floor + theta, 1e-9));
+  const core::PidGains ff{kc, kc / ti, 0.0};
+  margins = loop_margins(ff, 1.0, theta, tau, false);
+  tau_c_s = std::max(0.0, tau / kc - theta);  // SIMC's tau_c of the same kc
+  return ff;
+}
+
+// Joint j's velocity loop (FF-PID and PID alone), its lead's target, the dither at the dead-zone
+// edge and the boom's play inverse: the inner loop every outer loop is then designed on.
+// Separate so derive_gains reads as its loops, inner to outer.
+void design_velocity_loop(const PlantModel& p, const core::MachineConfig& base, const GainRule& r,
+                          std::size_t j, DerivedGains& d) {
   // The feedback's age: the newest sample is on average half a period old, plus its transport.
   const double t_meas = p.sensor_delay_s + 0.5 * p.sensor_period_s;
-  for (std::size_t j = 0; j < 3; ++j) {
-    const JointPlant& m = p.joint[j];
-    const std::string name = kJoint[j];
-    // Velocity loop's dead time: the valve's, a command period (the frame waits for its slot and
-    // the PLC holds it), and the feedback's age.
-    const double theta = m.dead_time_s + p.command_period_s + t_meas;
-    const double tau = m.lag_s;
-    d.velocity_theta_s[j] = theta;
-    // FF-PID: the correction u (normalised velocity) goes through the feedforward's inverse v_n^-1,
-    // so the plant from u to the normalised velocity has gain 1 (joint_velocity_controller.cpp).
-    // Designed against the spool's own lag, not the lead's target: the lead saturates at full duty
-    // and releases near zero, exactly where the loop has to work.
-    // SIMC's tight tau_c = theta, unless the joint rings at a mode the FOPDT model leaves out: then
-    // the velocity loop's bandwidth 1 / (tau_c + theta) stays mode_bandwidth_factor below it (the
-    // velocity loop feeds back the rate, where the ringing is w_r / w_c times larger than in the
-    // angle the position loops feed back; those keep their design).
-    double tau_c = r.velocity_tau_c_per_theta * theta;
-    const double mode_floor =
-        m.mode_hz > 0.0 ? r.mode_bandwidth_factor / (2.0 * kPi * m.mode_hz) - theta : 0.0;
-    tau_c = std::max(tau_c, mode_floor);
-    core::PidGains ff;
-    if (r.velocity_tightest) {
-      // The identified FOPDT of a valve chain is delay-dominant (ze205e's stick: 84 ms dead in all,
-      // 42 ms lag; the truth 45 ms and 80 ms): fit-timing determines the sum theta + tau well and
-      // trades its split within the noise (the oil column's build-up after the spool reads as dead
-      // time). SIMC's kc = tau / (tau_c + theta) and ti = tau + theta / 3 hang on the split: kc <=
-      // tau / theta (0.5 there, GM 4.5 at SIMC's tight 0.25) and an integral faster than the chain.
-      // So: ti = theta + tau, the chain's own response time, and kc the largest the modelled loop
-      // allows with the rule's margins, and no larger than SIMC's tau / (tau_c + theta) at the
-      // mode's floor (the ringing joint's bandwidth bound).
-      const double ti = theta + tau;
-      auto margins_at = [&](double kc) {
-        return loop_margins(core::PidGains{kc, kc / ti, 0.0}, 1.0, theta, tau, false);
-      };
-      auto holds = [&](double kc) {
-        const LoopMargins lm = margins_at(kc);
-        return lm.phase_margin_deg >= r.min_phase_margin_deg && lm.gain_margin >= r.min_gain_margin;
-      };
-      double lo = 0.01, hi = 0.01;  // a crossover above 1e-3 rad/s for any ti below 5 s
-      if (!holds(lo)) check_margins(margins_at(lo), r, "the " + name + " velocity loop");  // throws
-      while (holds(hi) && hi < 1e4) hi *= 2.0;
-      lo = hi / 2.0;
-      for (int i = 0; i < 60; ++i) {
-        const double mid = 0.5 * (lo + hi);
-        (holds(mid) ? lo : hi) = mid;
-      }
-      double kc = lo;
-      if (m.mode_hz > 0.0) kc = std::min(kc, tau / std::max(mode_floor + theta, 1e-9));
-      ff = core::PidGains{kc, kc / ti, 0.0};
-      d.velocity[j] = loop_margins(ff, 1.0, theta, tau, false);
-      d.velocity_tau_c_s[j] = std::max(0.0, tau / kc - theta);  // SIMC's tau_c of the same kc
-    } else {
-      ff = design_for_margins(
-          [&](double tc) { return simc_fopdt(1.0, theta, tau, tc); },
-          [&](const core::PidGains& g) { return loop_margins(g, 1.0, theta, tau, false); }, tau_c, r,
-          "the " + name + " velocity loop", &d.velocity_tau_c_s[j], &d.velocity[j]);
-    }
-    d.gains.velocity[j].kp = ff.kp;
-    d.gains.velocity[j].ki = ff.ki;
-    d.gains.velocity[j].kd = 0.0;
-    // PID alone: error -> duty, so the plant's gain is the valve curve's slope dv_n/dp at p_ref: the
-    // same loop (the same margins) with kc and ki divided by it.
-    d.gains.velocity_pid[j].kp = ff.kp / m.vn_slope_per_duty;
-    d.gains.velocity_pid[j].ki = ff.ki / m.vn_slope_per_duty;
-    d.gains.velocity_pid[j].kd = 0.0;
-    // The lead's target: a third of the lag the lead models (an opening overdriven at most threefold
-    // stays inside the duty range for demands up to a third of full), never faster than three
-    // control periods (a discrete first-order target faster than that is a step, not a lag). The
-    // lag it models is its own (gains.velocity_lead lag_s, else velocity_estimate.valves' lag_s),
-    // which is not the identified mean lag: overdrive is a ratio to the lag in the lead's model.
-    const double lead_lag = p.lead_lag_s[j] > 0.0 ? p.lead_lag_s[j] : tau;
-    d.gains.velocity_lead[j].target_s = std::max(3.0 * p.command_period_s, lead_lag / 3.0);
-    const double tau_eff = p.lead_enabled[j] ? d.gains.velocity_lead[j].target_s : tau;
-    // The outer loops see the closed velocity loop as its dead time plus the (compensated) lag.
-    const double t_v = theta + tau_eff;
-    d.velocity_delay_s[j] = t_v;
-    d.stop_reaction_s[j] = m.dead_time_s + m.lag_s + p.command_period_s;
-    // The low-speed dither at the dead-zone edge (EdgeDither), where the file has it on: its
-    // on-level must clear the pilot's play (h/2 past the edge's centre) and the edge's uncertainty
-    // (half its measured spread, at least h/2, the fit's typical error), and its off-level sits
-    // twice that inside the edge, so a pulse's end closes the valve through the same play.
-    if (base.gains.velocity_dither[j].margin > 0.0) {
-      const double margin = 0.5 * m.hysteresis + std::max(0.5 * m.deadzone_span, 0.5 * m.hysteresis);
-      if (margin > 0.0) {
-        d.gains.velocity_dither[j].margin = margin;
-        d.gains.velocity_dither[j].off_margin = 2.0 * margin;
-      }
-    }
-    // The boom's play inverse and learnt dead-zone edge (DeadZoneEdge): the boom carries the tip's
-    // height, and a level pass (the grade, a horizontal line) turns it from up to down at slow speed,
-    // through the dead zone's edge and the pilot's play. Without the inverse the task's PI has to
-    // integrate across the play h at each turn: the boom lags, then overshoots, a slow +-0.005 rad
-    // swing (+-0.04 m at the tip) along ze205e's grade that moved with any small change of the
-    // plant (exc-bench grade, seeds 42-45: 0.028-0.031 m RMS without, 0.016-0.021 m with). Stick and
-    // bucket keep the file's (their passes do not turn; the inverse on all three graded worse:
-    // 0.016 against 0.014 m at seed 42). The learning rate is the DeadZoneEdge's unit rate.
-    if (j == 0 && m.hysteresis > 0.0) {
-      d.gains.velocity_edge[j].hysteresis = m.hysteresis;
-      d.gains.velocity_edge[j].gain_per_s = 1.0;
+  const JointPlant& m = p.joint[j];
+  const std::string name = kJoint[j];
+  // Velocity loop's dead time: the valve's, a command period (the frame waits for its slot and
+  // the PLC holds it), and the feedback's age.
+  const double theta = m.dead_time_s + p.command_period_s + t_meas;
+  const double tau = m.lag_s;
+  d.velocity_theta_s[j] = theta;
+  // FF-PID: the correction u (normalised velocity) goes through the feedforward's inverse v_n^-1,
+  // so the plant from u to the normalised velocity has gain 1 (joint_velocity_controller.cpp).
+  // Designed against the spool's own lag, not the lead's target: the lead saturates at full duty
+  // and releases near zero, exactly where the loop has to work.
+  // SIMC's tight tau_c = theta, unless the joint rings at a mode the FOPDT model leaves out: then
+  // the velocity loop's bandwidth 1 / (tau_c + theta) stays mode_bandwidth_factor below it (the
+  // velocity loop feeds back the rate, where the ringing is w_r / w_c times larger than in the
+  // angle the position loops feed back; those keep their design).
+  double tau_c = r.velocity_tau_c_per_theta * theta;
+  const double mode_floor = m.mode_hz > 0.0 ? r.mode_bandwidth_factor / (2.0 * kPi * m.mode_hz) - theta : 0.0;
+  tau_c = std::max(tau_c, mode_floor);
+  core::PidGains ff;
+  if (r.velocity_tightest) {
+    ff = tightest_velocity_pi(theta, tau, m.mode_hz, mode_floor, r, name, d.velocity[j],
+                              d.velocity_tau_c_s[j]);
+  } else {
+    ff = design_for_margins([&](double tc) { return simc_fopdt(1.0, theta, tau, tc); },
+                            [&](const core::PidGains& g) { return loop_margins(g, 1.0, theta, tau, false); },
+                            tau_c, r, "the " + name + " velocity loop", &d.velocity_tau_c_s[j],
+                            &d.velocity[j]);
+  }
+  d.gains.velocity[j].kp = ff.kp;
+  d.gains.velocity[j].ki = ff.ki;
+  d.gains.velocity[j].kd = 0.0;
+  // PID alone: error -> duty, so the plant's gain is the valve curve's slope dv_n/dp at p_ref: the
+  // same loop (the same margins) with kc and ki divided by it.
+  d.gains.velocity_pid[j].kp = ff.kp / m.vn_slope_per_duty;
+  d.gains.velocity_pid[j].ki = ff.ki / m.vn_slope_per_duty;
+  d.gains.velocity_pid[j].kd = 0.0;
+  // The lead's target: a third of the lag the lead models (an opening overdriven at most threefold
+  // stays inside the duty range for demands up to a third of full), never faster than three
+  // control periods (a discrete first-order target faster than that is a step, not a lag). The
+  // lag it models is its own (gains.velocity_lead lag_s, else velocity_estimate.valves' lag_s),
+  // which is not the identified mean lag: overdrive is a ratio to the lag in the lead's model.
+  const double lead_lag = p.lead_lag_s[j] > 0.0 ? p.lead_lag_s[j] : tau;
+  d.gains.velocity_lead[j].target_s = std::max(3.0 * p.command_period_s, lead_lag / 3.0);
+  const double tau_eff = p.lead_enabled[j] ? d.gains.velocity_lead[j].target_s : tau;
+  // The outer loops see the closed velocity loop as its dead time plus the (compensated) lag.
+  const double t_v = theta + tau_eff;
+  d.velocity_delay_s[j] = t_v;
+  d.stop_reaction_s[j] = m.dead_time_s + m.lag_s + p.command_period_s;
+  // The low-speed dither at the dead-zone edge (EdgeDither), where the file has it on: its
+  // on-level must clear the pilot's play (h/2 past the edge's centre) and the edge's uncertainty
+  // (half its measured spread, at least h/2, the fit's typical error), and its off-level sits
+  // twice that inside the edge, so a pulse's end closes the valve through the same play.
+  if (base.gains.velocity_dither[j].margin > 0.0) {
+    const double margin = 0.5 * m.hysteresis + std::max(0.5 * m.deadzone_span, 0.5 * m.hysteresis);
+    if (margin > 0.0) {
+      d.gains.velocity_dither[j].margin = margin;
+      d.gains.velocity_dither[j].off_margin = 2.0 * margin;
     }
   }
+  // The boom's play inverse and learnt dead-zone edge (DeadZoneEdge): the boom carries the tip's
+  // height, and a level pass (the grade, a horizontal line) turns it from up to down at slow speed,
+  // through the dead zone's edge and the pilot's play. Without the inverse the task's PI has to
+  // integrate across the play h at each turn: the boom lags, then overshoots, a slow +-0.005 rad
+  // swing (+-0.04 m at the tip) along ze205e's grade that moved with any small change of the
+  // plant (exc-bench grade, seeds 42-45: 0.028-0.031 m RMS without, 0.016-0.021 m with). Stick and
+  // bucket keep the file's (their passes do not turn; the inverse on all three graded worse:
+  // 0.016 against 0.014 m at seed 42). The learning rate is the DeadZoneEdge's unit rate.
+  if (j == 0 && m.hysteresis > 0.0) {
+    d.gains.velocity_edge[j].hysteresis = m.hysteresis;
+    d.gains.velocity_edge[j].gain_per_s = 1.0;
+  }
+}
+
+// The tip-path position loops (trajectory, Cartesian) and the dig/grade PI, all on the slowest
+// joint's closed velocity loop; each joint's loop checked against the rule's margins.
+void design_position_loops(const GainRule& r, DerivedGains& d) {
   // The tip-path loops (Eq. (13) lines and letters, Eq. (14), dig/grade) move the three joints
   // together through the inverse kinematics: a joint that follows its reference faster than
   // another bends the tip's path, so all three get the slowest joint's bandwidth.
@@ -404,26 +410,32 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
                                1.0, d.velocity_theta_s[j], tau_eff, true),
                   task_rule, "the " + name + " dig/grade loop");
   }
-  // Eq. (15): the bucket angle is moved by the bucket joint alone (boom and stick are its
-  // disturbance, not a path it shares), so the lock is the bucket's own loop, P as above. It is a
-  // regulator, not a tracker: its set-point is the angle locked at the switch and never steps, and
-  // what it rejects is the boom and stick's motion the feedforward leaves (its estimate's lag). A
-  // set-point loop keeps 60 deg against overshoot on a step it will never see; a load-disturbance
-  // regulator is designed tighter (Astrom & Hagglund, "Advanced PID control", 2006: a maximum
-  // sensitivity Ms of 1.4-2, phase margins of 45-50 deg), so the lock is the tightest P loop with
-  // regulator_min_phase_margin_deg (45) and the rule's gain margin.
-  {
-    const double tv = d.velocity_delay_s[2];
-    const double th = d.velocity_theta_s[2];
-    const core::PidGains lock =
-        design_for_margins([&](double tc) { return simc_integrating(1.0, tv, tc, r.position_integral); },
-                           [&](const core::PidGains& g) { return loop_margins(g, 1.0, th, tv - th, true); },
-                           r.position_tau_c_per_delay * tv, r, "the bucket lock", nullptr, &d.bucket_lock,
-                           true, 0.0, r.regulator_min_phase_margin_deg);
-    d.gains.bucket_lock.kp = lock.kp;
-    d.gains.bucket_lock.ki = lock.ki;
-    d.gains.bucket_lock.kd = 0.0;
-  }
+}
+
+// Eq. (15): the bucket angle is moved by the bucket joint alone (boom and stick are its
+// disturbance, not a path it shares), so the lock is the bucket's own loop, P as above. It is a
+// regulator, not a tracker: its set-point is the angle locked at the switch and never steps, and
+// what it rejects is the boom and stick's motion the feedforward leaves (its estimate's lag). A
+// set-point loop keeps 60 deg against overshoot on a step it will never see; a load-disturbance
+// regulator is designed tighter (Astrom & Hagglund, "Advanced PID control", 2006: a maximum
+// sensitivity Ms of 1.4-2, phase margins of 45-50 deg), so the lock is the tightest P loop with
+// regulator_min_phase_margin_deg (45) and the rule's gain margin.
+void design_bucket_lock(const GainRule& r, DerivedGains& d) {
+  const double tv = d.velocity_delay_s[2];
+  const double th = d.velocity_theta_s[2];
+  const core::PidGains lock =
+      design_for_margins([&](double tc) { return simc_integrating(1.0, tv, tc, r.position_integral); },
+                         [&](const core::PidGains& g) { return loop_margins(g, 1.0, th, tv - th, true); },
+                         r.position_tau_c_per_delay * tv, r, "the bucket lock", nullptr, &d.bucket_lock, true,
+                         0.0, r.regulator_min_phase_margin_deg);
+  d.gains.bucket_lock.kp = lock.kp;
+  d.gains.bucket_lock.ki = lock.ki;
+  d.gains.bucket_lock.kd = 0.0;
+}
+
+// The velocity estimate's two noise figures: the measurement's and the process's.
+void design_estimate_noise(const PlantModel& p, const core::MachineConfig& base, const GainRule& r,
+                           DerivedGains& d) {
   // Measurement noise: the sensors' own (datasheet) noise with their quantisation (a uniform
   // rounding error has variance LSB^2 / 12); the filter takes one figure, the worst joint's.
   double noise = 0.0;
@@ -445,21 +457,22 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
   // found best by hand.)
   require(std::isfinite(r.estimate_lag_periods) && r.estimate_lag_periods > 0.0, "rule estimate_lag_periods",
           "must be > 0", r.estimate_lag_periods);
-  {
-    const double ts = p.sensor_period_s;
-    const double wn = std::sqrt(2.0) / (r.estimate_lag_periods * ts);
-    d.accel_noise = wn * wn * noise * std::sqrt(ts);
-  }
-  // The stop model s(w) = w T + w^2 / 2a (limits.cpp): T covers the valve chain's reaction (dead
-  // time, then a first-order spool closes from w over w tau: stop_reaction_s), so a is what the
-  // joint does after its flow is gone. A joint with an identified mode w_r (the boom on its oil
-  // columns) overshoots a stop by w / w_r, the coast of a mass on its oil spring at w: matched at
-  // full speed, a = w_top w_r / 2. A joint without one stops with its flow, so the model has no a
-  // for it: the file's stays (NaN here, kept by apply_derived_gains). An earlier bound, a <= w_top /
-  // (L + tau), counted the spool's closing twice (it is in T): the commissioned ze205e's stick
-  // predicted 0.127 rad to rest against 0.073 measured (exc-bench plant_realism), and the limiter's
-  // early slowing graded the ze205e at 0.0175 m RMS against 0.0102 m with the file's 8 rad/s^2.
-  // More dead time or lag lengthens every predicted stop through T, not through a.
+  const double ts = p.sensor_period_s;
+  const double wn = std::sqrt(2.0) / (r.estimate_lag_periods * ts);
+  d.accel_noise = wn * wn * noise * std::sqrt(ts);
+}
+
+// The stop model s(w) = w T + w^2 / 2a (limits.cpp): T covers the valve chain's reaction (dead
+// time, then a first-order spool closes from w over w tau: stop_reaction_s), so a is what the
+// joint does after its flow is gone. A joint with an identified mode w_r (the boom on its oil
+// columns) overshoots a stop by w / w_r, the coast of a mass on its oil spring at w: matched at
+// full speed, a = w_top w_r / 2. A joint without one stops with its flow, so the model has no a
+// for it: the file's stays (NaN here, kept by apply_derived_gains). An earlier bound, a <= w_top /
+// (L + tau), counted the spool's closing twice (it is in T): the commissioned ze205e's stick
+// predicted 0.127 rad to rest against 0.073 measured (exc-bench plant_realism), and the limiter's
+// early slowing graded the ze205e at 0.0175 m RMS against 0.0102 m with the file's 8 rad/s^2.
+// More dead time or lag lengthens every predicted stop through T, not through a.
+void design_stop_deceleration(const PlantModel& p, DerivedGains& d) {
   for (std::size_t j = 0; j < 3; ++j) {
     const JointPlant& m = p.joint[j];
     // Matched at the fastest the joint is let to move: the limiter caps every demand at max_speed,
@@ -472,6 +485,26 @@ DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, 
     d.stop_deceleration_rad_s2[j] =
         m.mode_hz > 0.0 ? 0.5 * w_top * 2.0 * kPi * m.mode_hz : std::numeric_limits<double>::quiet_NaN();
   }
+}
+
+}  // namespace
+
+DerivedGains derive_gains(const PlantModel& p, const core::MachineConfig& base, const GainRule& r) {
+  check_plant(p);
+  require(std::isfinite(r.velocity_tau_c_per_theta) && r.velocity_tau_c_per_theta > 0.0,
+          "rule velocity_tau_c_per_theta", "must be > 0", r.velocity_tau_c_per_theta);
+  require(std::isfinite(r.mode_bandwidth_factor) && r.mode_bandwidth_factor > 0.0,
+          "rule mode_bandwidth_factor", "must be > 0", r.mode_bandwidth_factor);
+  require(std::isfinite(r.position_tau_c_per_delay) && r.position_tau_c_per_delay > 0.0,
+          "rule position_tau_c_per_delay", "must be > 0", r.position_tau_c_per_delay);
+  DerivedGains d;
+  d.gains = base.gains;
+  d.not_derived = kNotDerived;
+  for (std::size_t j = 0; j < 3; ++j) design_velocity_loop(p, base, r, j, d);
+  design_position_loops(r, d);
+  design_bucket_lock(r, d);
+  design_estimate_noise(p, base, r, d);
+  design_stop_deceleration(p, d);
   return d;
 }
 

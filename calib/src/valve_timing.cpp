@@ -316,15 +316,19 @@ TimingData append_timing(const TimingData& resumed, const TimingData& more) {
 
 // ---- the fit ------------------------------------------------------------------------------------
 
-ValveTimingFit fit_valve_timing(const TimingData& data, const core::MachineConfig& machine,
+namespace {
+
+using Excitations = std::array<std::array<std::vector<Excitation>, 2>, 3>;
+
+// The Nelder-Mead steps of the eight parameters (Params order).
+constexpr ParamArray kScale{0.02, 0.04, 0.03, 0.02, 0.2, 0.2, 8.0, 0.2};
+
+// The excitations by joint and direction: each run's samples, from lead_s before its first non-zero
+// duty to its end (a faulted or short run is skipped: the collect repeats an interrupted run).
+Excitations collect_excitations(const TimingData& data, const core::MachineConfig& machine,
                                 const TimingFitOptions& o) {
-  ValveTimingFit fit;
   const auto& s = data.samples;
-  for (std::size_t i = 1; i < s.size(); ++i)
-    for (std::size_t j = 0; j < 3; ++j)
-      if (s[i].duty[j] != 0.0) fit.seconds_of_motion[j] += s[i].t_s - s[i - 1].t_s;
-  // The excitations: each run's samples, from lead_s before its first non-zero duty to its end.
-  std::array<std::array<std::vector<Excitation>, 2>, 3> ex;
+  Excitations ex;
   for (const int run : timing_runs_in(data)) {
     std::vector<std::size_t> idx;
     bool faulted = false;
@@ -372,6 +376,181 @@ ValveTimingFit fit_valve_timing(const TimingData& data, const core::MachineConfi
     e.speed = windowed(e.t, e.theta, o.window_samples);
     ex[ju][sign > 0 ? 0 : 1].push_back(std::move(e));
   }
+  return ex;
+}
+
+// Refuses (DataError) a direction's excitations that cannot place its parameters: a step from rest
+// and a staircase through the dead zone are both needed, and every staircase must start still
+// and end moving, else its edges lie outside it.
+void check_excitations(const TimingData& data, const std::string& what, const std::vector<Excitation>& list,
+                       const core::JointModel& model, std::size_t ju, double sign) {
+  const bool have_step =
+      std::any_of(list.begin(), list.end(), [](const Excitation& e) { return !e.staircase; });
+  const bool have_stair =
+      std::any_of(list.begin(), list.end(), [](const Excitation& e) { return e.staircase; });
+  if (!have_step)
+    throw DataError(data.label, 0, 0, what + ": no duty step from rest (dead time and lag need one)");
+  if (!have_stair)
+    throw DataError(data.label, 0, 0,
+                    what + ": no staircase through the dead zone (edge and hysteresis need one)");
+  for (const Excitation& e : list) {
+    if (!e.staircase) continue;
+    // Net travel over the first level (ringing left from before averages out), and the peak.
+    double peak = 0.0, first_t0 = 0.0, first_t1 = 0.0, first_th0 = 0.0, first_th1 = 0.0;
+    bool in_first = false, first_done = false;
+    for (std::size_t i = 0; i < e.t.size(); ++i) {
+      if (std::isfinite(e.speed[i])) peak = std::max(peak, e.speed[i] * sign);
+      if (first_done) continue;
+      if (e.duty[i] == e.first_duty) {
+        if (!in_first) {
+          in_first = true;
+          first_t0 = e.t[i];
+          first_th0 = e.theta[i];
+        }
+        first_t1 = e.t[i];
+        first_th1 = e.theta[i];
+      } else if (in_first) {
+        first_done = true;
+      }
+    }
+    const double first_level_speed =
+        first_t1 > first_t0 ? std::abs(first_th1 - first_th0) / (first_t1 - first_t0) : 0.0;
+    const int nfirst = first_t1 > first_t0 ? 1 : 0;
+    const double still = 0.004 + 0.02 * std::abs(model.omega_m(e.start_theta[ju], sign));
+    if (peak < 2.0 * still)
+      throw DataError(data.label, 0, 0,
+                      what + ": no motion in the staircase of run " + std::to_string(e.run) +
+                          " (up to |duty| " + fmt(std::abs(e.peak_duty), 2) +
+                          "): the dead zone lies above it; fit the joint model first (its dead zone places "
+                          "the staircase)");
+    if (nfirst > 0 && first_level_speed > still)
+      throw DataError(data.label, 0, 0,
+                      what + ": the joint moves at the staircase's first level (|duty| " +
+                          fmt(std::abs(e.first_duty), 2) + ", run " + std::to_string(e.run) +
+                          "): the dead zone lies below it");
+  }
+}
+
+// The valve model's parameters of one direction (d 0 positive, 1 negative) by least squares on
+// the windowed speed: a multi-start over all excitations, with and without the load's mode, then
+// each parameter from the excitations that show it.
+Params fit_valve_params(const core::JointModel& model, int d, double sign,
+                        const std::vector<Excitation>& list, const TimingFitOptions& o) {
+  // Starting values: the joint model's dead zone is where a steady command starts to move
+  // (the rising edge, deadzone + hysteresis/2); the gain makes p_ref give omega_m.
+  const core::JointDirectionModel& dm = d == 0 ? model.positive : model.negative;
+  const double h0 = 0.04;
+  const double dz0 = std::clamp(dm.deadzone - 0.5 * h0, 0.02, 0.7);
+  const double open_ref = std::max((model.p_ref - h0 / 2 - dz0) / (1.0 - dz0), 0.05);
+  auto cost = [&](const Params& p) { return sum_sq(p, model, sign, list, o.window_samples); };
+  // First the valve alone (no load mode), then with the mode; the mode is kept only when the
+  // data demand it: the residual falls by more than mode_gain (a ringing boom), else it would
+  // trade against the dead time within the noise.
+  auto fit_from = [&](bool mode) {
+    Params b{};
+    double bc = std::numeric_limits<double>::infinity();
+    std::vector<int> free{0, 1, 2, 3, 4, 5};
+    if (mode) free = {0, 1, 2, 3, 4, 5, 6, 7};
+    for (const double td0 : {0.04, 0.1}) {
+      for (const double n0 : {1.0, 1.5}) {
+        Params p0{td0, 0.08, dz0, h0, 1.0 / std::pow(open_ref, n0), n0, mode ? 25.0 : 0.0, 0.3};
+        // The gain first (it kScales everything), then all of them, twice from the best so far.
+        p0 = nelder_mead(cost, p0, {4}, kScale, 60);
+        Params p = nelder_mead(cost, p0, free, kScale, 400);
+        p = nelder_mead(cost, p, free, kScale, 300);
+        const double c = cost(p);
+        if (c < bc) {
+          bc = c;
+          b = p;
+        }
+      }
+    }
+    return std::pair<Params, double>(b, bc);
+  };
+  auto [best, best_cost] = fit_from(false);
+  const auto [with_mode, mode_cost] = fit_from(true);
+  if (mode_cost < (1.0 - o.mode_gain) * (1.0 - o.mode_gain) * best_cost) {
+    best = with_mode;
+    best_cost = mode_cost;
+  }
+  // Then each parameter from the excitation that shows it: the staircases are quasi-static (the
+  // pump already holds the load at every level), so they alone place the edge, the hysteresis and
+  // the metering curve; the steps from rest alone give the dead time and lag (and the gain at the
+  // large openings). Fitted jointly, a step whose rise is slower than one lag (the boom: its supply
+  // builds from standby beyond the holding pressure first) is matched by a lower edge and a
+  // steeper curve, which the staircases barely weigh against: a dead zone far below the truth.
+  std::vector<Excitation> stairs, steps;
+  for (const Excitation& e : list) (e.staircase ? stairs : steps).push_back(e);
+  best = nelder_mead([&](const Params& p) { return sum_sq(p, model, sign, stairs, o.window_samples); }, best,
+                     {2, 3, 4, 5}, kScale, 400);
+  best = nelder_mead([&](const Params& p) { return sum_sq(p, model, sign, steps, o.window_samples); }, best,
+                     {0, 1, 4}, kScale, 400);
+  return best;
+}
+
+// The fit of one direction and its figures: the residual against the signal (refused when the
+// model does not explain the data) and the edge per staircase. Adds the squared residual and its
+// sample count to sq and n.
+void fit_direction_timing(const TimingData& data, const TimingFitOptions& o, const core::JointModel& model,
+                          int d, const std::string& what, const std::vector<Excitation>& list,
+                          DirectionTimingFit& f, double& total_sq, std::size_t& total_n) {
+  const double sign = d == 0 ? 1.0 : -1.0;
+  const Params best = fit_valve_params(model, d, sign, list, o);
+  std::size_t n = 0;
+  const double sq = sum_sq(best, model, sign, list, o.window_samples, &n);
+  double signal = 0.0;
+  std::size_t ns = 0;
+  for (const Excitation& e : list)
+    for (const double v : e.speed)
+      if (std::isfinite(v)) {
+        signal += v * v;
+        ++ns;
+      }
+  f.rms_rad_s = n > 0 ? std::sqrt(sq / static_cast<double>(n)) : 0.0;
+  f.signal_rms_rad_s = ns > 0 ? std::sqrt(signal / static_cast<double>(ns)) : 0.0;
+  if (!(f.rms_rad_s <= o.max_rms_fraction * f.signal_rms_rad_s))
+    throw DataError(data.label, 0, 0,
+                    what + ": the valve model does not explain the data (residual RMS " +
+                        fmt(f.rms_rad_s, 4) + " rad/s against a signal of " + fmt(f.signal_rms_rad_s, 4) +
+                        " rad/s)");
+  // The edge per staircase (posture, load), the rest held: how far it moves.
+  for (const Excitation& e : list) {
+    if (!e.staircase) continue;
+    const std::vector<Excitation> one{e};
+    const Params pe =
+        nelder_mead([&](const Params& p) { return sum_sq(p, model, sign, one, o.window_samples); }, best,
+                    {2, 3, 4}, kScale, 200);
+    f.edge_by_staircase.push_back(pe.deadzone);
+    std::string pose = "theta";
+    for (const double t : e.start_theta) pose += " " + fmt(t, 2);
+    f.staircase_postures.push_back(pose + " rad");
+  }
+  const auto [lo, hi] = std::minmax_element(f.edge_by_staircase.begin(), f.edge_by_staircase.end());
+  f.fitted = true;
+  f.timing.dead_time_s = best.dead_time_s;
+  f.timing.lag_s = best.lag_s;
+  f.timing.hysteresis = best.hysteresis;
+  f.timing.deadzone = best.deadzone;
+  f.timing.deadzone_span = *hi - *lo;
+  f.gain = best.gain;
+  f.exponent = best.exponent;
+  f.load_wn_rad_s = best.wn_rad_s;
+  f.load_zeta = best.zeta;
+  f.excitations = static_cast<int>(list.size());
+  total_sq += sq;
+  total_n += n;
+}
+
+}  // namespace
+
+ValveTimingFit fit_valve_timing(const TimingData& data, const core::MachineConfig& machine,
+                                const TimingFitOptions& o) {
+  ValveTimingFit fit;
+  const auto& s = data.samples;
+  for (std::size_t i = 1; i < s.size(); ++i)
+    for (std::size_t j = 0; j < 3; ++j)
+      if (s[i].duty[j] != 0.0) fit.seconds_of_motion[j] += s[i].t_s - s[i - 1].t_s;
+  const Excitations ex = collect_excitations(data, machine, o);
   bool any = false;
   double total_sq = 0.0;
   std::size_t total_n = 0;
@@ -384,147 +563,9 @@ ValveTimingFit fit_valve_timing(const TimingData& data, const core::MachineConfi
       any = true;
       const double sign = d == 0 ? 1.0 : -1.0;
       const std::string what = std::string(kJointNames[j]) + " " + kDirNames[d];
-      const bool have_step =
-          std::any_of(list.begin(), list.end(), [](const Excitation& e) { return !e.staircase; });
-      const bool have_stair =
-          std::any_of(list.begin(), list.end(), [](const Excitation& e) { return e.staircase; });
-      if (!have_step)
-        throw DataError(data.label, 0, 0, what + ": no duty step from rest (dead time and lag need one)");
-      if (!have_stair)
-        throw DataError(data.label, 0, 0,
-                        what + ": no staircase through the dead zone (edge and hysteresis need one)");
-      // Every staircase must start still and end moving, else its edges lie outside it.
-      for (const Excitation& e : list) {
-        if (!e.staircase) continue;
-        // Net travel over the first level (ringing left from before averages out), and the peak.
-        double peak = 0.0, first_t0 = 0.0, first_t1 = 0.0, first_th0 = 0.0, first_th1 = 0.0;
-        bool in_first = false, first_done = false;
-        for (std::size_t i = 0; i < e.t.size(); ++i) {
-          if (std::isfinite(e.speed[i])) peak = std::max(peak, e.speed[i] * sign);
-          if (first_done) continue;
-          if (e.duty[i] == e.first_duty) {
-            if (!in_first) {
-              in_first = true;
-              first_t0 = e.t[i];
-              first_th0 = e.theta[i];
-            }
-            first_t1 = e.t[i];
-            first_th1 = e.theta[i];
-          } else if (in_first) {
-            first_done = true;
-          }
-        }
-        const double first_level_speed =
-            first_t1 > first_t0 ? std::abs(first_th1 - first_th0) / (first_t1 - first_t0) : 0.0;
-        const int nfirst = first_t1 > first_t0 ? 1 : 0;
-        const double still = 0.004 + 0.02 * std::abs(model.omega_m(e.start_theta[ju], sign));
-        if (peak < 2.0 * still)
-          throw DataError(
-              data.label, 0, 0,
-              what + ": no motion in the staircase of run " + std::to_string(e.run) + " (up to |duty| " +
-                  fmt(std::abs(e.peak_duty), 2) +
-                  "): the dead zone lies above it; fit the joint model first (its dead zone places "
-                  "the staircase)");
-        if (nfirst > 0 && first_level_speed > still)
-          throw DataError(data.label, 0, 0,
-                          what + ": the joint moves at the staircase's first level (|duty| " +
-                              fmt(std::abs(e.first_duty), 2) + ", run " + std::to_string(e.run) +
-                              "): the dead zone lies below it");
-      }
-      // Starting values: the joint model's dead zone is where a steady command starts to move
-      // (the rising edge, deadzone + hysteresis/2); the gain makes p_ref give omega_m.
-      const core::JointDirectionModel& dm = d == 0 ? model.positive : model.negative;
-      const double h0 = 0.04;
-      const double dz0 = std::clamp(dm.deadzone - 0.5 * h0, 0.02, 0.7);
-      const double open_ref = std::max((model.p_ref - h0 / 2 - dz0) / (1.0 - dz0), 0.05);
-      std::size_t n = 0;
-      auto cost = [&](const Params& p) { return sum_sq(p, model, sign, list, o.window_samples); };
-      const ParamArray scale{0.02, 0.04, 0.03, 0.02, 0.2, 0.2, 8.0, 0.2};
-      // First the valve alone (no load mode), then with the mode; the mode is kept only when the
-      // data demand it: the residual falls by more than mode_gain (a ringing boom), else it would
-      // trade against the dead time within the noise.
-      auto fit_from = [&](bool mode) {
-        Params b{};
-        double bc = std::numeric_limits<double>::infinity();
-        std::vector<int> free{0, 1, 2, 3, 4, 5};
-        if (mode) free = {0, 1, 2, 3, 4, 5, 6, 7};
-        for (const double td0 : {0.04, 0.1}) {
-          for (const double n0 : {1.0, 1.5}) {
-            Params p0{td0, 0.08, dz0, h0, 1.0 / std::pow(open_ref, n0), n0, mode ? 25.0 : 0.0, 0.3};
-            // The gain first (it scales everything), then all of them, twice from the best so far.
-            p0 = nelder_mead(cost, p0, {4}, scale, 60);
-            Params p = nelder_mead(cost, p0, free, scale, 400);
-            p = nelder_mead(cost, p, free, scale, 300);
-            const double c = cost(p);
-            if (c < bc) {
-              bc = c;
-              b = p;
-            }
-          }
-        }
-        return std::pair<Params, double>(b, bc);
-      };
-      auto [best, best_cost] = fit_from(false);
-      const auto [with_mode, mode_cost] = fit_from(true);
-      if (mode_cost < (1.0 - o.mode_gain) * (1.0 - o.mode_gain) * best_cost) {
-        best = with_mode;
-        best_cost = mode_cost;
-      }
-      // Then each parameter from the excitation that shows it: the staircases are quasi-static (the
-      // pump already holds the load at every level), so they alone place the edge, the hysteresis and
-      // the metering curve; the steps from rest alone give the dead time and lag (and the gain at the
-      // large openings). Fitted jointly, a step whose rise is slower than one lag (the boom: its supply
-      // builds from standby beyond the holding pressure first) is matched by a lower edge and a
-      // steeper curve, which the staircases barely weigh against: a dead zone far below the truth.
-      std::vector<Excitation> stairs, steps;
-      for (const Excitation& e : list) (e.staircase ? stairs : steps).push_back(e);
-      best = nelder_mead([&](const Params& p) { return sum_sq(p, model, sign, stairs, o.window_samples); },
-                         best, {2, 3, 4, 5}, scale, 400);
-      best = nelder_mead([&](const Params& p) { return sum_sq(p, model, sign, steps, o.window_samples); },
-                         best, {0, 1, 4}, scale, 400);
-      const double sq = sum_sq(best, model, sign, list, o.window_samples, &n);
-      double signal = 0.0;
-      std::size_t ns = 0;
-      for (const Excitation& e : list)
-        for (const double v : e.speed)
-          if (std::isfinite(v)) {
-            signal += v * v;
-            ++ns;
-          }
-      DirectionTimingFit& f = fit.joints[ju][static_cast<std::size_t>(d)];
-      f.rms_rad_s = n > 0 ? std::sqrt(sq / static_cast<double>(n)) : 0.0;
-      f.signal_rms_rad_s = ns > 0 ? std::sqrt(signal / static_cast<double>(ns)) : 0.0;
-      if (!(f.rms_rad_s <= o.max_rms_fraction * f.signal_rms_rad_s))
-        throw DataError(data.label, 0, 0,
-                        what + ": the valve model does not explain the data (residual RMS " +
-                            fmt(f.rms_rad_s, 4) + " rad/s against a signal of " + fmt(f.signal_rms_rad_s, 4) +
-                            " rad/s)");
-      // The edge per staircase (posture, load), the rest held: how far it moves.
-      for (const Excitation& e : list) {
-        if (!e.staircase) continue;
-        const std::vector<Excitation> one{e};
-        const Params pe =
-            nelder_mead([&](const Params& p) { return sum_sq(p, model, sign, one, o.window_samples); }, best,
-                        {2, 3, 4}, scale, 200);
-        f.edge_by_staircase.push_back(pe.deadzone);
-        std::string pose = "theta";
-        for (const double t : e.start_theta) pose += " " + fmt(t, 2);
-        f.staircase_postures.push_back(pose + " rad");
-      }
-      const auto [lo, hi] = std::minmax_element(f.edge_by_staircase.begin(), f.edge_by_staircase.end());
-      f.fitted = true;
-      f.timing.dead_time_s = best.dead_time_s;
-      f.timing.lag_s = best.lag_s;
-      f.timing.hysteresis = best.hysteresis;
-      f.timing.deadzone = best.deadzone;
-      f.timing.deadzone_span = *hi - *lo;
-      f.gain = best.gain;
-      f.exponent = best.exponent;
-      f.load_wn_rad_s = best.wn_rad_s;
-      f.load_zeta = best.zeta;
-      f.excitations = static_cast<int>(list.size());
-      total_sq += sq;
-      total_n += n;
+      check_excitations(data, what, list, model, ju, sign);
+      fit_direction_timing(data, o, model, d, what, list, fit.joints[ju][static_cast<std::size_t>(d)],
+                           total_sq, total_n);
     }
   }
   if (!any)
