@@ -18,14 +18,16 @@ add_library(exc_calib STATIC
   src/valve_timing.cpp
 )
 target_include_directories(exc_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(exc_calib PUBLIC exc_core Ceres::ceres nlohmann_json::nlohmann_json
-                      PRIVATE PkgConfig::SODIUM exc_lcm exc_options)  # exc_lcm: the generated exc.arm_state_t
+# exc_lcm: the decoded arm state (exc::lcm::ArmStateSnapshot) the machine link hands out, and the
+# generated exc.arm_state_t the log reader decodes.
+target_link_libraries(exc_calib PUBLIC exc_core exc_lcm Ceres::ceres nlohmann_json::nlohmann_json
+                      PRIVATE PkgConfig::SODIUM exc_options)
 target_compile_definitions(exc_calib PRIVATE
   EXC_CALIB_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot_calibration.py"
   EXC_CALIB_INSTALLED_PLOT_SCRIPT="${CMAKE_INSTALL_FULL_DATADIR}/excavatord/plot_calibration.py")
 
 # The collect procedures and the machine link (exc/calib/machine_link.hpp, collect.hpp): what the
-# tools see of the running daemon. Over LCM it signs as exc-teleop does (src/teleop/session.hpp).
+# tools see of the running daemon. Over LCM it signs as exc-teleop does (exc/lcm/daemon_session.hpp).
 add_library(exc_calib_collect STATIC
   src/machine_link.cpp
   src/lcm_link.cpp
@@ -34,7 +36,7 @@ add_library(exc_calib_collect STATIC
   src/timing_collect.cpp
 )
 target_include_directories(exc_calib_collect PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(exc_calib_collect PUBLIC exc_calib exc_lcm PRIVATE exc_teleop_input exc_options)
+target_link_libraries(exc_calib_collect PUBLIC exc_calib exc_lcm PRIVATE exc_options)
 
 add_executable(exc-calibrate-arm exc_calibrate_arm_main.cpp)
 target_link_libraries(exc-calibrate-arm PRIVATE exc_calib exc_calib_collect exc_lcm CLI11::CLI11 exc_cli exc_options)

@@ -294,47 +294,54 @@ int fit_timing(FitTimingArgs a) {
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  using namespace exc;
-  CLI::App app{"exc-fit-joints: omega_m(theta) and v_n(p) per joint and direction (Eq. 9-10)"};
+// The fit's own command line (no subcommand): exc-fit-joints --machine M (--data CSV | --from-log LOG).
+struct FitArgs {
   std::string machine_file, data_file, log_file, report;
-  bool no_plots = false, dry_run = false;
-  calib::StateRowOptions log_options;
-  calib::JointFitOptions o;
-  app.require_subcommand(0, 1);
-  // Required unless `collect` (which has its own): checked after parsing.
-  app.add_option("--machine", machine_file,
+  bool no_plots = false, dry_run = false, keep_gains = false;
+  exc::calib::StateRowOptions log_options;
+  exc::calib::JointFitOptions o;
+};
+
+// Each command's options, one function each, so that main reads as: the commands, then which ran.
+void add_fit_options(CLI::App& app, FitArgs& f) {
+  app.add_option("--machine", f.machine_file,
                  "machine file to update (atomically; FILE.bak keeps the old one)");
-  CLI::Option* data_opt = app.add_option("--data", data_file, "sweep CSV (calib/README.md)");
-  CLI::Option* log_opt = app.add_option("--from-log", log_file,
+  CLI::Option* data_opt = app.add_option("--data", f.data_file, "sweep CSV (calib/README.md)");
+  CLI::Option* log_opt = app.add_option("--from-log", f.log_file,
                                         "lcm-logger file with the EXC_STATE of the daemon's sweep tasks");
   data_opt->excludes(log_opt);
   log_opt->excludes(data_opt);
-  app.add_flag("--drop-interrupted", log_options.drop_interrupted,
+  app.add_flag("--drop-interrupted", f.log_options.drop_interrupted,
                "--from-log: leave out sweeps a fault or a stop ended (default: refuse the log)");
-  app.add_option("--report", report, "JSON statistics (default: MACHINE.fit-joints.json)");
-  app.add_option("--p-ref", o.p_ref, "reference duty of stage 1")->check(CLI::Range(0.05, 1.0));
-  app.add_option("--transient-s", o.transient_s, "dropped after each change of duty [s]")
+  app.add_option("--report", f.report, "JSON statistics (default: MACHINE.fit-joints.json)");
+  app.add_option("--p-ref", f.o.p_ref, "reference duty of stage 1")->check(CLI::Range(0.05, 1.0));
+  app.add_option("--transient-s", f.o.transient_s, "dropped after each change of duty [s]")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--pwm-error-goal", o.pwm_error_goal,
+  app.add_option("--pwm-error-goal", f.o.pwm_error_goal,
                  "a joint whose held-out pwm_error_p95 exceeds this is flagged (goal missed)")
       ->check(CLI::PositiveNumber);
-  app.add_flag("--no-plots", no_plots, "do not draw the PNGs");
-  app.add_flag("--dry-run", dry_run, "fit and report, write nothing");
-  bool keep_gains = false;
-  app.add_flag("--keep-gains", keep_gains,
+  app.add_flag("--no-plots", f.no_plots, "do not draw the PNGs");
+  app.add_flag("--dry-run", f.dry_run, "fit and report, write nothing");
+  app.add_flag("--keep-gains", f.keep_gains,
                "write the fitted model only: leave every gain as the file has it");
-  std::string derive_machine, derive_out;
-  bool derive_dry = false;
+}
+
+struct DeriveArgs {
+  std::string machine_file, out;
+  bool dry_run = false;
+};
+
+CLI::App* add_derive_command(CLI::App& app, DeriveArgs& d) {
   CLI::App* dv = app.add_subcommand(
       "derive", "every gain from the machine file's model (valve timing, joint model), nothing fitted");
-  dv->add_option("--machine", derive_machine, "machine file with the identified model")->required();
-  dv->add_option("--out", derive_out, "machine file to write (may be --machine: the old one kept as .bak)")
+  dv->add_option("--machine", d.machine_file, "machine file with the identified model")->required();
+  dv->add_option("--out", d.out, "machine file to write (may be --machine: the old one kept as .bak)")
       ->required();
-  dv->add_flag("--dry-run", derive_dry, "derive and print, write nothing");
-  CollectArgs ca;
+  dv->add_flag("--dry-run", d.dry_run, "derive and print, write nothing");
+  return dv;
+}
+
+CLI::App* add_collect_command(CLI::App& app, CollectArgs& ca) {
   CLI::App* c =
       app.add_subcommand("collect", "run the sweeps through the running daemon (LCM) into a data file");
   c->add_option("--machine", ca.machine_file, "machine file (soft limits, joint model for the margins)")
@@ -354,7 +361,10 @@ int main(int argc, char** argv) {
   c->add_option("--joints", ca.joints, "joints to sweep, comma-separated")
       ->delimiter(',')
       ->check(CLI::IsMember({"boom", "stick", "bucket"}));
-  TimingArgs ta;
+  return c;
+}
+
+CLI::App* add_collect_timing_command(CLI::App& app, TimingArgs& ta) {
   CLI::App* ct = app.add_subcommand(
       "collect-timing",
       "run the valve-timing excitations (duty steps from rest, staircases through each dead zone at two "
@@ -371,7 +381,10 @@ int main(int argc, char** argv) {
   ct->add_option("--joints", ta.joints, "joints to excite, comma-separated")
       ->delimiter(',')
       ->check(CLI::IsMember({"boom", "stick", "bucket"}));
-  FitTimingArgs fa;
+  return ct;
+}
+
+CLI::App* add_fit_timing_command(CLI::App& app, FitTimingArgs& fa) {
   CLI::App* ft = app.add_subcommand(
       "fit-timing",
       "fit dead time, spool lag, hysteresis and dead-zone edge per joint and direction from collect-timing "
@@ -383,12 +396,115 @@ int main(int argc, char** argv) {
   ft->add_option("--report", fa.report, "JSON statistics (default: MACHINE.fit-timing.json)");
   ft->add_flag("--dry-run", fa.dry_run, "fit and report, write nothing");
   ft->add_flag("--keep-gains", fa.keep_gains, "leave the gains as the file has them (no re-derivation)");
+  return ft;
+}
+
+// The fit itself: the data (CSV or lcm log), fit_joints, the gains re-derived unless --keep-gains,
+// then the outputs (write_fit). Exit codes as calib/README.md.
+int fit(FitArgs a) {
+  using namespace exc;
+  try {
+    if (a.data_file.empty() == a.log_file.empty()) {
+      std::cerr << "exc-fit-joints: give --data CSV or --from-log LOG\n";
+      return 2;
+    }
+    if (a.report.empty())
+      a.report = std::filesystem::path(a.machine_file).replace_extension(".fit-joints.json").string();
+    const std::string input = a.data_file.empty() ? a.log_file : a.data_file;
+    const std::string input_role =
+        a.data_file.empty() ? "the sweep log (--from-log)" : "the data file (--data)";
+    // An output over an input loses it (a report over the sweeps): refused before anything is read.
+    try {
+      calib::refuse_outputs_over_inputs(
+          {{input_role, input}, {"the machine file", a.machine_file}},
+          {{"--report", a.report}, {"the machine file's backup", a.machine_file + ".bak"}});
+      calib::refuse_outputs_over_inputs({{input_role, input}}, {{"--machine", a.machine_file}});
+    } catch (const calib::OutputError& e) {
+      std::cerr << "exc-fit-joints: " << e.what() << "; nothing written\n";
+      return 2;
+    }
+    const core::MachineConfig machine = core::load_machine_config(a.machine_file);
+    calib::StateRowReport log_report;
+    const calib::SweepData data = a.log_file.empty()
+                                      ? calib::load_sweep_data(a.data_file)
+                                      : calib::load_sweep_log(a.log_file, a.log_options, &log_report);
+    for (const std::string& d : log_report.dropped) std::cout << "left out: " << d << "\n";
+    const calib::JointFitResult r = calib::fit_joints(data, machine, a.o);
+    std::cout << calib::format_joint_report(r);
+    for (const std::string& g : r.goals_missed) std::cerr << "exc-fit-joints: goal missed: " << g << "\n";
+    if (a.dry_run) {
+      std::cout << "dry run: nothing written\n";
+      return 0;
+    }
+    core::MachineConfig out = calib::apply_joint_fit(machine, r, data.sha256_hex, calib::utc_date_today());
+    if (!a.keep_gains) {
+      // The gains follow the model just fitted (the keys set by hand stay, named in the file).
+      const calib::PlantModel plant = calib::valve_model_from(out);
+      const calib::DerivedGains d = calib::derive_gains(plant, out);
+      std::cout << calib::format_derivation(plant, d);
+      out = calib::apply_derived_gains(out, d);
+    }
+    // Every output prepared before anything is replaced (the report's temporary written, the
+    // machine file's directory writable), then the machine file, then the report.
+    try {
+      nlohmann::json rep = calib::to_json(r, data.label, data.sha256_hex);
+      rep["joint_model_provenance"] =
+          calib::to_json(calib::joint_model_provenance(r, data.sha256_hex, out.provenance.date));
+      calib::PreparedFile report_file(a.report, rep.dump(2) + "\n");
+      calib::check_writable(a.machine_file);
+      core::save_machine_config(out, a.machine_file);
+      try {
+        report_file.commit();
+      } catch (const std::system_error& e) {
+        std::cerr << "exc-fit-joints: " << a.machine_file
+                  << " was written, but the report was not: " << e.what() << "\n";
+        return 3;
+      }
+    } catch (const std::system_error& e) {
+      std::cerr << "exc-fit-joints: " << e.what() << "; " << a.machine_file << " is unchanged\n";
+      return 3;
+    }
+    std::cout << "wrote " << a.machine_file << " (previous version kept as " << a.machine_file << ".bak) and "
+              << a.report << "\n";
+    if (!a.no_plots) {
+      std::filesystem::path dir = std::filesystem::path(a.report).parent_path();
+      if (dir.empty()) dir = ".";
+      std::cout << calib::draw_plots("joints", a.report, dir) << "\n";
+    }
+    return 0;
+  } catch (const calib::DataError& e) {
+    std::cerr << e.what() << "\n";
+  } catch (const core::ConfigError& e) {
+    std::cerr << e.what() << "\n";
+  } catch (const std::exception& e) {
+    std::cerr << "exc-fit-joints: " << e.what() << "\n";
+  }
+  std::cerr << "exc-fit-joints: nothing written\n";
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace exc;
+  CLI::App app{"exc-fit-joints: omega_m(theta) and v_n(p) per joint and direction (Eq. 9-10)"};
+  app.require_subcommand(0, 1);
+  FitArgs fa;
+  add_fit_options(app, fa);
+  DeriveArgs da;
+  CLI::App* dv = add_derive_command(app, da);
+  CollectArgs ca;
+  CLI::App* c = add_collect_command(app, ca);
+  TimingArgs ta;
+  CLI::App* ct = add_collect_timing_command(app, ta);
+  FitTimingArgs fta;
+  CLI::App* ft = add_fit_timing_command(app, fta);
   // Strict numbers and exit 2 on a usage error (exc_cli; CLI11_PARSE took "1e30" for --seed).
   if (const int code = exc::cli::parse_or_exit(app, argc, argv, "exc-fit-joints"); code >= 0) return code;
-  if (dv->parsed()) return derive(derive_machine, derive_out, derive_dry);
+  if (dv->parsed()) return derive(da.machine_file, da.out, da.dry_run);
   if (ct->parsed() || ft->parsed()) {
     try {
-      return ct->parsed() ? collect_timing(ta) : fit_timing(fa);
+      return ct->parsed() ? collect_timing(ta) : fit_timing(fta);
     } catch (const calib::DataError& e) {
       std::cerr << e.what() << "\nexc-fit-joints: nothing written\n";
     } catch (const std::exception& e) {
@@ -404,86 +520,9 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  if (machine_file.empty()) {
+  if (fa.machine_file.empty()) {
     std::cerr << "exc-fit-joints: --machine is required (or: exc-fit-joints collect ...)\n";
     return 2;
   }
-  try {
-    if (data_file.empty() == log_file.empty()) {
-      std::cerr << "exc-fit-joints: give --data CSV or --from-log LOG\n";
-      return 2;
-    }
-    if (report.empty())
-      report = std::filesystem::path(machine_file).replace_extension(".fit-joints.json").string();
-    const std::string input = data_file.empty() ? log_file : data_file;
-    const std::string input_role =
-        data_file.empty() ? "the sweep log (--from-log)" : "the data file (--data)";
-    // An output over an input loses it (a report over the sweeps): refused before anything is read.
-    try {
-      calib::refuse_outputs_over_inputs(
-          {{input_role, input}, {"the machine file", machine_file}},
-          {{"--report", report}, {"the machine file's backup", machine_file + ".bak"}});
-      calib::refuse_outputs_over_inputs({{input_role, input}}, {{"--machine", machine_file}});
-    } catch (const calib::OutputError& e) {
-      std::cerr << "exc-fit-joints: " << e.what() << "; nothing written\n";
-      return 2;
-    }
-    const core::MachineConfig machine = core::load_machine_config(machine_file);
-    calib::StateRowReport log_report;
-    const calib::SweepData data = log_file.empty()
-                                      ? calib::load_sweep_data(data_file)
-                                      : calib::load_sweep_log(log_file, log_options, &log_report);
-    for (const std::string& d : log_report.dropped) std::cout << "left out: " << d << "\n";
-    const calib::JointFitResult r = calib::fit_joints(data, machine, o);
-    std::cout << calib::format_joint_report(r);
-    for (const std::string& g : r.goals_missed) std::cerr << "exc-fit-joints: goal missed: " << g << "\n";
-    if (dry_run) {
-      std::cout << "dry run: nothing written\n";
-      return 0;
-    }
-    core::MachineConfig out = calib::apply_joint_fit(machine, r, data.sha256_hex, calib::utc_date_today());
-    if (!keep_gains) {
-      // The gains follow the model just fitted (the keys set by hand stay, named in the file).
-      const calib::PlantModel plant = calib::valve_model_from(out);
-      const calib::DerivedGains d = calib::derive_gains(plant, out);
-      std::cout << calib::format_derivation(plant, d);
-      out = calib::apply_derived_gains(out, d);
-    }
-    // Every output prepared before anything is replaced (the report's temporary written, the
-    // machine file's directory writable), then the machine file, then the report.
-    try {
-      nlohmann::json rep = calib::to_json(r, data.label, data.sha256_hex);
-      rep["joint_model_provenance"] =
-          calib::to_json(calib::joint_model_provenance(r, data.sha256_hex, out.provenance.date));
-      calib::PreparedFile report_file(report, rep.dump(2) + "\n");
-      calib::check_writable(machine_file);
-      core::save_machine_config(out, machine_file);
-      try {
-        report_file.commit();
-      } catch (const std::system_error& e) {
-        std::cerr << "exc-fit-joints: " << machine_file
-                  << " was written, but the report was not: " << e.what() << "\n";
-        return 3;
-      }
-    } catch (const std::system_error& e) {
-      std::cerr << "exc-fit-joints: " << e.what() << "; " << machine_file << " is unchanged\n";
-      return 3;
-    }
-    std::cout << "wrote " << machine_file << " (previous version kept as " << machine_file << ".bak) and "
-              << report << "\n";
-    if (!no_plots) {
-      std::filesystem::path dir = std::filesystem::path(report).parent_path();
-      if (dir.empty()) dir = ".";
-      std::cout << calib::draw_plots("joints", report, dir) << "\n";
-    }
-    return 0;
-  } catch (const calib::DataError& e) {
-    std::cerr << e.what() << "\n";
-  } catch (const core::ConfigError& e) {
-    std::cerr << e.what() << "\n";
-  } catch (const std::exception& e) {
-    std::cerr << "exc-fit-joints: " << e.what() << "\n";
-  }
-  std::cerr << "exc-fit-joints: nothing written\n";
-  return 1;
+  return fit(fa);
 }

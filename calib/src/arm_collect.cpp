@@ -22,7 +22,7 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-bool sensors_ok(const MachineState& s) {
+bool sensors_ok(const lcm::ArmStateSnapshot& s) {
   return std::all_of(s.sensor_health.begin(), s.sensor_health.end(), [](int h) { return h == 0; });
 }
 
@@ -40,7 +40,7 @@ class ArmRun {
     if (!link_.advance()) return "the daemon went silent (" + link_.describe() + ")";
     if (stop_ != nullptr && stop_->load()) return "stop requested (Ctrl-C)";
     if (!sensors_ok(*link_.state()))
-      return "an inclinometer is not healthy (" + link_.state()->fault_text + ")";
+      return "an inclinometer is not healthy (" + std::string(link_.state()->fault_text_view()) + ")";
     return {};
   }
 
@@ -58,7 +58,7 @@ class ArmRun {
     m << std::fixed << std::setprecision(2);
     if (link_.state() && link_.state()->mode != kModeFault) {
       const core::ArmPose target = core::forward_kinematics(m_.arm, p.theta_rad);
-      m << "; tip at z = " << link_.state()->tip_m.y()
+      m << "; tip at z = " << link_.state()->tip_z
         << " m (EXC_STATE), the target puts it at z = " << target.bucket_tip_m.y() << " m";
       if (std::isfinite(o_.ground_z_m) && target.bucket_tip_m.y() < o_.ground_z_m)
         m << ", " << o_.ground_z_m - target.bucket_tip_m.y() << " m below the ground (z = " << o_.ground_z_m
@@ -80,17 +80,18 @@ class ArmRun {
       double time_s;
       Eigen::Vector2d stick_end, tip;
     };
-    std::vector<MachineState> window;
+    std::vector<lcm::ArmStateSnapshot> window;
     std::deque<Truth> truths;
-    const double t0 = link_.state()->time_s;
+    const double t0 = time_s(*link_.state());
     for (;;) {
       if (std::string why = step(); !why.empty()) return why;
-      for (const MachineState& s : link_.received()) window.push_back(s);
-      const double now = link_.state()->time_s;
+      for (const lcm::ArmStateSnapshot& s : link_.received()) window.push_back(s);
+      const double now = time_s(*link_.state());
       if (link_.truth()) truths.push_back({now, link_.truth()->stick_end_m, link_.truth()->tip_m});
       // Keep (now - average_s, now]: about average_s * 100 Hz messages.
-      const auto old = std::find_if(window.begin(), window.end(),
-                                    [&](const MachineState& s) { return s.time_s > now - o_.average_s; });
+      const auto old = std::find_if(window.begin(), window.end(), [&](const lcm::ArmStateSnapshot& s) {
+        return time_s(s) > now - o_.average_s;
+      });
       window.erase(window.begin(), old);
       while (!truths.empty() && truths.front().time_s <= now - o_.average_s) truths.pop_front();
       if (now - t0 >= o_.average_s && !window.empty()) {
@@ -102,11 +103,11 @@ class ArmRun {
                " s: " +
                (window.empty() ? std::string("no EXC_STATE") : measure_stillness(window).describe(o_));
     }
-    waited_s = link_.state()->time_s - t0;
+    waited_s = time_s(*link_.state()) - t0;
     for (int k = 0; k < 4; ++k) phi[k] = judged.mean_rad[static_cast<std::size_t>(k)];
     theta = {0, 0, 0};
-    for (const MachineState& s : window)
-      for (std::size_t j = 0; j < 3; ++j) theta[j] += s.theta_rad[j] / static_cast<double>(window.size());
+    for (const lcm::ArmStateSnapshot& s : window)
+      for (std::size_t j = 0; j < 3; ++j) theta[j] += s.theta[j] / static_cast<double>(window.size());
     stick_end.setZero();
     tip.setZero();
     for (const Truth& t : truths) {
@@ -127,31 +128,31 @@ class ArmRun {
 
 }  // namespace
 
-Stillness measure_stillness(std::span<const MachineState> window) {
+Stillness measure_stillness(std::span<const lcm::ArmStateSnapshot> window) {
   Stillness st;
   st.samples = static_cast<int>(window.size());
   if (window.empty()) return st;
-  st.span_s = window.back().time_s - window.front().time_s;
+  st.span_s = time_s(window.back()) - time_s(window.front());
   const double n = static_cast<double>(window.size());
   double tm = 0.0;
-  for (const MachineState& s : window) tm += s.time_s / n;
+  for (const lcm::ArmStateSnapshot& s : window) tm += time_s(s) / n;
   double stt = 0.0;
-  for (const MachineState& s : window) stt += (s.time_s - tm) * (s.time_s - tm);
+  for (const lcm::ArmStateSnapshot& s : window) stt += (time_s(s) - tm) * (time_s(s) - tm);
   for (std::size_t k = 0; k < 4; ++k) {
     // Unwrapped against the first sample: remainder() gives the nearest representation of the
     // difference, so a reading just past +pi counts as just past, not as 2 pi less.
-    const double ref = window.front().phi_rad[k];
-    auto d = [&](const MachineState& s) {
-      return std::remainder(s.phi_rad[k] - ref, 2.0 * std::numbers::pi);
+    const double ref = window.front().phi[k];
+    auto d = [&](const lcm::ArmStateSnapshot& s) {
+      return std::remainder(s.phi[k] - ref, 2.0 * std::numbers::pi);
     };
     double dm = 0.0;
-    for (const MachineState& s : window) dm += d(s) / n;
+    for (const lcm::ArmStateSnapshot& s : window) dm += d(s) / n;
     double sty = 0.0;
-    for (const MachineState& s : window) sty += (s.time_s - tm) * (d(s) - dm);
+    for (const lcm::ArmStateSnapshot& s : window) sty += (time_s(s) - tm) * (d(s) - dm);
     const double slope = stt > 0.0 ? sty / stt : 0.0;
     double ss = 0.0;
-    for (const MachineState& s : window) {
-      const double r = d(s) - dm - slope * (s.time_s - tm);
+    for (const lcm::ArmStateSnapshot& s : window) {
+      const double r = d(s) - dm - slope * (time_s(s) - tm);
       ss += r * r;
     }
     st.slope_rad_s[k] = slope;
@@ -272,171 +273,239 @@ ArmResume load_arm_resume(const std::filesystem::path& partial) {
   return r;
 }
 
+namespace {
+
+// What one pose gave: the averaged angles, the truth of the same cycles and how it was judged.
+struct PoseReading {
+  Eigen::Vector2d stick_end, tip;
+  std::array<double, 3> theta{};
+  Stillness judged;
+  double waited_s = 0.0;
+};
+
+// One exc-calibrate-arm collect: the link, the plan, the operator and the data so far. Its steps
+// are the member functions, so collect() reads as the procedure; they share the poses taken, the
+// first pose of each point (what every displacement is measured from) and the typed-line count,
+// hence a class and not free functions.
+class ArmCollect {
+ public:
+  ArmCollect(MachineLink& link, const core::MachineConfig& machine, const Plan& plan,
+             const ArmCollectOptions& o, Operator& op, const std::atomic<bool>* stop)
+      : link_(link),
+        machine_(machine),
+        plan_(plan),
+        o_(o),
+        op_(op),
+        stop_(stop),
+        run_(link, machine, o, stop),
+        rng_(o.seed),
+        noise_(0.0, o.noise_m) {
+    r_.poses_planned = static_cast<int>(plan.poses.size());
+    r_.data.label = "collect (" + link.describe() + ")";
+  }
+
+  ArmCollectResult collect(const std::function<void(const ArmResume&)>& on_pose, const ArmResume* resume) {
+    // Every pose checked before anything moves (the operator is not sent to boom 80 deg when the
+    // file allows 58, nor the tool into the ground).
+    for (const PlannedPose& p : plan_.poses)
+      if (std::string why = unreachable_reason(machine_, p, o_.ground_z_m, 0.1); !why.empty())
+        return finish(why + ": refused before anything moved");
+    if (resume != nullptr)
+      if (std::string why = take_resumed(*resume); !why.empty()) return finish(why);
+    if (std::string why = connect(); !why.empty()) return finish(why);
+    t_start_ = time_s(*link_.state());
+    r_.reached_theta_rad.reserve(plan_.poses.size());
+    for (const PlannedPose& p : plan_.poses) {
+      if (taken(p.id)) continue;
+      if (std::string why = take_pose(p); !why.empty()) return finish(why);
+      r_.resume.data = r_.data;
+      if (on_pose) on_pose(r_.resume);
+    }
+    r_.complete = true;
+    return finish({});
+  }
+
+ private:
+  // The machine stopped and the result's figures: every way out of the procedure ends here.
+  ArmCollectResult finish(std::string why) {
+    const bool interrupted = stop_ != nullptr && stop_->load() && !why.empty();
+    r_.reason = interrupted ? "stop requested (Ctrl-C)" : std::move(why);
+    stop_machine(link_);
+    if (link_.state() && std::isfinite(t_start_)) r_.seconds = time_s(*link_.state()) - t_start_;
+    r_.resume.data = r_.data;
+    return r_;
+  }
+
+  // The poses taken before, as they were; the displacements go on against the same first poses.
+  std::string take_resumed(const ArmResume& resume) {
+    r_.data.poses = resume.data.poses;
+    r_.data.pairs = resume.data.pairs;
+    for (std::size_t i = 0; i < r_.data.poses.size(); ++i) {
+      const auto k = static_cast<std::size_t>(r_.data.poses[i].point);
+      if (first_[k] < 0) first_[k] = static_cast<int>(i);
+    }
+    for (std::size_t k = 0; k < 2; ++k) {
+      if (first_[k] < 0) continue;
+      if (o_.sim_truth && !resume.has_ref[k])
+        return "--resume: the partial file has no resume-ref line for " +
+               std::string(to_string(static_cast<MeasuredPoint>(k))) +
+               " (its --sim-truth reference position); collect those poses again";
+      first_pos_[k] = resume.ref_m[k];
+      r_.resume.has_ref[k] = true;
+      r_.resume.ref_m[k] = first_pos_[k];
+    }
+    return {};
+  }
+
+  [[nodiscard]] bool taken(const std::string& id) const {
+    return std::any_of(r_.data.poses.begin(), r_.data.poses.end(),
+                       [&](const CalibPose& c) { return c.id == id; });
+  }
+
+  // Driving: take control (an enable, joint teleop). Listening: wait for the daemon's state.
+  std::string connect() {
+    if (o_.drive) {
+      std::string why;
+      if (!engage_joint_teleop(link_, why)) return why;
+      return {};
+    }
+    for (int i = 0; i < 300 && !link_.state(); ++i)
+      if (!link_.advance() && !link_.state()) break;
+    if (!link_.state()) return "no EXC_STATE from the daemon (" + link_.describe() + ")";
+    return {};
+  }
+
+  std::string pause(const std::string& pose_id, const std::string& why) {
+    std::string cant = pause_for_fault(link_, why, o_.fault_wait_s, o_.fault_clear_s, o_.drive, stop_,
+                                       [&](const std::string& l) { op_.say(l); });
+    if (!cant.empty()) return cant;
+    ++r_.pauses;
+    op_.say(o_.drive ? "pose " + pose_id + ": retrying the pose"
+                     : "pose " + pose_id + ": enable your station again and bring the arm back");
+    return {};
+  }
+
+  // The arm to pose p (driven, or by the operator), then a still window averaged into cp and
+  // reading; a fault that may clear pauses and the pose is tried again (up to fault_retries).
+  std::string reach_and_average(const PlannedPose& p, CalibPose& cp, PoseReading& reading) {
+    const std::array<double, 3> target{p.theta_rad[0], p.theta_rad[1], p.theta_rad[2]};
+    for (int faults = 0;; ++faults) {
+      std::string why;
+      if (o_.drive) {
+        why = run_.drive_to(p);
+      } else {
+        op_.say("pose " + p.id + ": bring the arm to " + format_theta_deg(target) + " (now " +
+                format_theta_deg(link_.state()->theta) + ")" +
+                (p.point == MeasuredPoint::kTip ? ", boom and stick held, only the bucket turned" : ""));
+        const std::optional<std::string> ans = op_.ask("press Enter when the arm is there (q to stop): ");
+        ++typed_lines_;
+        if (!ans) return "end of input at pose " + p.id;
+        if (*ans == "q" || *ans == "Q") return "stopped by the operator at pose " + p.id;
+      }
+      if (why.empty()) {
+        why = run_.still_average(cp.phi_rad, reading.stick_end, reading.tip, reading.theta, reading.judged,
+                                 reading.waited_s);
+        if (!why.empty()) why = "pose " + p.id + ": " + why;
+      }
+      if (why.empty()) return {};
+      if (!transient_fault(link_, stop_, o_.drive) || faults >= o_.fault_retries)
+        return faults >= o_.fault_retries && transient_fault(link_, stop_, o_.drive)
+                   ? why + " (fault " + std::to_string(faults + 1) + " on this pose: giving up)"
+                   : why;
+      if (std::string cant = pause(p.id, why); !cant.empty()) return cant;
+    }
+  }
+
+  // The displacement of pose p from the first pose of its point: the truth plus noise with
+  // --sim-truth, else typed by the operator (attempts tries). "" or why to stop.
+  std::string displacement(const PlannedPose& p, const Eigen::Vector2d& truth_pos, Displacement& disp) {
+    const auto k = static_cast<std::size_t>(p.point);
+    if (o_.sim_truth) {
+      disp.delta_m = truth_pos - first_pos_[k] + Eigen::Vector2d(noise_(rng_), noise_(rng_));
+      return {};
+    }
+    const char* point = p.point == MeasuredPoint::kTip ? "bucket tip" : "stick end";
+    const std::string& ref = r_.data.poses[static_cast<std::size_t>(first_[k])].id;
+    for (int attempt = 0; attempt < o_.attempts; ++attempt) {
+      const std::optional<std::string> line =
+          op_.ask("pose " + p.id + ": how far did the " + point + " move from " + ref +
+                  "? DX DZ in metres (x away from the cab, z up): ");
+      ++typed_lines_;
+      if (!line) return "end of input at pose " + p.id + " (its displacement was not taken)";
+      if (*line == "q" || *line == "Q") return "stopped by the operator at pose " + p.id;
+      std::string error;
+      const auto v = parse_displacement(*line, "stdin:" + std::to_string(typed_lines_), error);
+      if (v) {
+        disp.delta_m = *v;
+        return {};
+      }
+      op_.say(error);
+    }
+    return "pose " + p.id + ": no valid displacement after " + std::to_string(o_.attempts) + " attempts";
+  }
+
+  // One pose of the plan: reached, averaged, its displacement from the first pose of its point (the
+  // first one of each point is that reference) and recorded. "" or why to stop.
+  std::string take_pose(const PlannedPose& p) {
+    CalibPose cp;
+    cp.id = p.id;
+    cp.point = p.point;
+    PoseReading reading;
+    if (std::string why = reach_and_average(p, cp, reading); !why.empty()) return why;
+    const auto k = static_cast<std::size_t>(p.point);
+    const Eigen::Vector2d truth_pos = p.point == MeasuredPoint::kTip ? reading.tip : reading.stick_end;
+    const int idx = static_cast<int>(r_.data.poses.size());
+    cp.line = idx + 2;
+    std::optional<Displacement> disp;
+    if (first_[k] >= 0) {
+      disp.emplace();
+      disp->a = idx;
+      disp->b = first_[k];
+      if (std::string why = displacement(p, truth_pos, *disp); !why.empty()) return why;
+    } else {
+      first_[k] = idx;
+      first_pos_[k] = truth_pos;
+      if (o_.sim_truth) {
+        r_.resume.has_ref[k] = true;
+        r_.resume.ref_m[k] = truth_pos;
+      }
+    }
+    r_.data.poses.push_back(cp);
+    if (disp) {
+      disp->line = cp.line;
+      r_.data.pairs.push_back(*disp);
+    }
+    r_.reached_theta_rad.push_back(reading.theta);
+    r_.stillness.push_back(reading.judged);
+    r_.wait_still_s.push_back(reading.waited_s);
+    op_.say("pose " + p.id + " taken at " + format_theta_deg(reading.theta) + " (" +
+            std::to_string(r_.data.poses.size()) + "/" + std::to_string(plan_.poses.size()) + ")");
+    return {};
+  }
+
+  MachineLink& link_;
+  const core::MachineConfig& machine_;
+  const Plan& plan_;
+  const ArmCollectOptions& o_;
+  Operator& op_;
+  const std::atomic<bool>* stop_;
+  ArmRun run_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> noise_;
+  ArmCollectResult r_;
+  double t_start_ = std::numeric_limits<double>::quiet_NaN();
+  std::array<int, 2> first_{-1, -1};  // the first pose of each point: what displacements are from
+  std::array<Eigen::Vector2d, 2> first_pos_{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  int typed_lines_ = 0;
+};
+
+}  // namespace
+
 ArmCollectResult collect_arm(MachineLink& link, const core::MachineConfig& machine, const Plan& plan,
                              const ArmCollectOptions& o, Operator& op,
                              const std::atomic<bool>* stop_requested,
                              const std::function<void(const ArmResume&)>& on_pose, const ArmResume* resume) {
-  ArmCollectResult r;
-  r.poses_planned = static_cast<int>(plan.poses.size());
-  r.data.label = "collect (" + link.describe() + ")";
-  ArmRun run(link, machine, o, stop_requested);
-  std::mt19937_64 rng(o.seed);
-  std::normal_distribution<double> noise(0.0, o.noise_m);
-  double t_start = std::numeric_limits<double>::quiet_NaN();
-  auto finish = [&](std::string why) {
-    const bool interrupted = stop_requested != nullptr && stop_requested->load() && !why.empty();
-    r.reason = interrupted ? "stop requested (Ctrl-C)" : std::move(why);
-    stop_machine(link);
-    if (link.state() && std::isfinite(t_start)) r.seconds = link.state()->time_s - t_start;
-    r.resume.data = r.data;
-    return r;
-  };
-  // Every pose checked before anything moves (the operator is not sent to boom 80 deg when the
-  // file allows 58, nor the tool into the ground).
-  for (const PlannedPose& p : plan.poses)
-    if (std::string why = unreachable_reason(machine, p, o.ground_z_m, 0.1); !why.empty())
-      return finish(why + ": refused before anything moved");
-
-  std::array<int, 2> first{-1, -1};
-  std::array<Eigen::Vector2d, 2> first_pos{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
-  if (resume != nullptr) {
-    // The poses taken before, as they were; the displacements go on against the same first poses.
-    r.data.poses = resume->data.poses;
-    r.data.pairs = resume->data.pairs;
-    for (std::size_t i = 0; i < r.data.poses.size(); ++i) {
-      const auto k = static_cast<std::size_t>(r.data.poses[i].point);
-      if (first[k] < 0) first[k] = static_cast<int>(i);
-    }
-    for (std::size_t k = 0; k < 2; ++k) {
-      if (first[k] < 0) continue;
-      if (o.sim_truth && !resume->has_ref[k])
-        return finish("--resume: the partial file has no resume-ref line for " +
-                      std::string(to_string(static_cast<MeasuredPoint>(k))) +
-                      " (its --sim-truth reference position); collect those poses again");
-      first_pos[k] = resume->ref_m[k];
-      r.resume.has_ref[k] = true;
-      r.resume.ref_m[k] = first_pos[k];
-    }
-  }
-  auto taken = [&](const std::string& id) {
-    return std::any_of(r.data.poses.begin(), r.data.poses.end(),
-                       [&](const CalibPose& c) { return c.id == id; });
-  };
-
-  if (o.drive) {
-    std::string why;
-    if (!engage_joint_teleop(link, why)) return finish(why);
-  } else {
-    for (int i = 0; i < 300 && !link.state(); ++i)
-      if (!link.advance() && !link.state()) break;
-    if (!link.state()) return finish("no EXC_STATE from the daemon (" + link.describe() + ")");
-  }
-  t_start = link.state()->time_s;
-  r.reached_theta_rad.reserve(plan.poses.size());
-
-  auto pause = [&](const std::string& pose_id, const std::string& why) -> std::string {
-    std::string cant = pause_for_fault(link, why, o.fault_wait_s, o.fault_clear_s, o.drive, stop_requested,
-                                       [&](const std::string& l) { op.say(l); });
-    if (!cant.empty()) return cant;
-    ++r.pauses;
-    op.say(o.drive ? "pose " + pose_id + ": retrying the pose"
-                   : "pose " + pose_id + ": enable your station again and bring the arm back");
-    return {};
-  };
-
-  int typed_lines = 0;
-  for (const PlannedPose& p : plan.poses) {
-    if (taken(p.id)) continue;
-    const std::array<double, 3> target{p.theta_rad[0], p.theta_rad[1], p.theta_rad[2]};
-    const char* point = p.point == MeasuredPoint::kTip ? "bucket tip" : "stick end";
-    CalibPose cp;
-    cp.id = p.id;
-    cp.point = p.point;
-    Eigen::Vector2d stick_end, tip;
-    std::array<double, 3> theta{};
-    Stillness judged;
-    double waited_s = 0.0;
-    for (int faults = 0;; ++faults) {
-      std::string why;
-      if (o.drive) {
-        why = run.drive_to(p);
-      } else {
-        op.say("pose " + p.id + ": bring the arm to " + format_theta_deg(target) + " (now " +
-               format_theta_deg(link.state()->theta_rad) + ")" +
-               (p.point == MeasuredPoint::kTip ? ", boom and stick held, only the bucket turned" : ""));
-        const std::optional<std::string> ans = op.ask("press Enter when the arm is there (q to stop): ");
-        ++typed_lines;
-        if (!ans) return finish("end of input at pose " + p.id);
-        if (*ans == "q" || *ans == "Q") return finish("stopped by the operator at pose " + p.id);
-      }
-      if (why.empty()) {
-        why = run.still_average(cp.phi_rad, stick_end, tip, theta, judged, waited_s);
-        if (!why.empty()) why = "pose " + p.id + ": " + why;
-      }
-      if (why.empty()) break;
-      if (!transient_fault(link, stop_requested, o.drive) || faults >= o.fault_retries)
-        return finish(faults >= o.fault_retries && transient_fault(link, stop_requested, o.drive)
-                          ? why + " (fault " + std::to_string(faults + 1) + " on this pose: giving up)"
-                          : why);
-      if (std::string cant = pause(p.id, why); !cant.empty()) return finish(cant);
-    }
-    const auto k = static_cast<std::size_t>(p.point);
-    const Eigen::Vector2d truth_pos = p.point == MeasuredPoint::kTip ? tip : stick_end;
-    const int idx = static_cast<int>(r.data.poses.size());
-    cp.line = idx + 2;
-    std::optional<Displacement> disp;
-    if (first[k] >= 0) {
-      disp.emplace();
-      disp->a = idx;
-      disp->b = first[k];
-      if (o.sim_truth) {
-        disp->delta_m = truth_pos - first_pos[k] + Eigen::Vector2d(noise(rng), noise(rng));
-      } else {
-        const std::string& ref = r.data.poses[static_cast<std::size_t>(first[k])].id;
-        bool got = false;
-        for (int attempt = 0; attempt < o.attempts && !got; ++attempt) {
-          const std::optional<std::string> line =
-              op.ask("pose " + p.id + ": how far did the " + point + " move from " + ref +
-                     "? DX DZ in metres (x away from the cab, z up): ");
-          ++typed_lines;
-          if (!line) return finish("end of input at pose " + p.id + " (its displacement was not taken)");
-          if (*line == "q" || *line == "Q") return finish("stopped by the operator at pose " + p.id);
-          std::string error;
-          const auto v = parse_displacement(*line, "stdin:" + std::to_string(typed_lines), error);
-          if (v) {
-            disp->delta_m = *v;
-            got = true;
-          } else {
-            op.say(error);
-          }
-        }
-        if (!got)
-          return finish("pose " + p.id + ": no valid displacement after " + std::to_string(o.attempts) +
-                        " attempts");
-      }
-    } else {
-      first[k] = idx;
-      first_pos[k] = truth_pos;
-      if (o.sim_truth) {
-        r.resume.has_ref[k] = true;
-        r.resume.ref_m[k] = truth_pos;
-      }
-    }
-    r.data.poses.push_back(cp);
-    if (disp) {
-      disp->line = cp.line;
-      r.data.pairs.push_back(*disp);
-    }
-    r.reached_theta_rad.push_back(theta);
-    r.stillness.push_back(judged);
-    r.wait_still_s.push_back(waited_s);
-    op.say("pose " + p.id + " taken at " + format_theta_deg(theta) + " (" +
-           std::to_string(r.data.poses.size()) + "/" + std::to_string(plan.poses.size()) + ")");
-    r.resume.data = r.data;
-    if (on_pose) on_pose(r.resume);
-  }
-  r.complete = true;
-  return finish({});
+  return ArmCollect(link, machine, plan, o, op, stop_requested).collect(on_pose, resume);
 }
 
 Plan load_plan(const std::filesystem::path& file) {

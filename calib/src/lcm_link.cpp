@@ -8,48 +8,23 @@
 
 #include "exc/arm_state_t.hpp"
 #include "exc/lcm/channels.hpp"
+#include "exc/lcm/daemon_session.hpp"
 #include "exc/lcm/messages.hpp"
 #include "exc/sim_truth_t.hpp"
 #include "exc/task_cmd_t.hpp"
 #include "exc/task_status_t.hpp"
 #include "exc/teleop_cmd_t.hpp"
-#include "session.hpp"
 
 namespace exc::calib {
 
 struct LcmMachineLink::Shared {
   std::mutex mutex;
   std::condition_variable cv;
-  std::vector<MachineState> states;  // arrived since the last advance()
+  std::vector<lcm::ArmStateSnapshot> states;  // arrived since the last advance()
   std::optional<TaskStatus> status;
   std::optional<SimTruth> truth;
-  teleop::DaemonSession session;  // session id, newest daemon time, seq (exc-teleop's)
+  lcm::DaemonSession session;  // session id, newest daemon time, seq (as every station's)
 };
-
-MachineState machine_state_from(const exc::arm_state_t& m) {
-  MachineState s;
-  s.seq = m.seq;
-  s.time_ns = m.time_ns;
-  s.time_s = static_cast<double>(m.time_ns) * 1e-9;
-  for (std::size_t i = 0; i < 4; ++i) {
-    s.phi_rad[i] = m.phi[i];
-    s.sensor_health[i] = m.sensor_health[i];
-  }
-  for (std::size_t j = 0; j < 3; ++j) {
-    s.theta_rad[j] = m.theta[j];
-    s.omega_rad_s[j] = m.omega[j];
-    s.duty[j] = m.duty[j];
-  }
-  s.stick_end_m = {m.stick_end_x, m.stick_end_z};
-  s.tip_m = {m.tip_x, m.tip_z};
-  s.mode = m.mode;
-  s.enabled = m.enabled;
-  s.fault_code = m.fault_code;
-  s.fault_text = m.fault_text;
-  s.plc_state = m.plc_state;
-  s.plc_flags = m.plc_flags;
-  return s;
-}
 
 TaskStatus task_status_from(const exc::task_status_t& m) {
   TaskStatus t;
@@ -74,7 +49,7 @@ LcmMachineLink::LcmMachineLink(lcm::Transport& transport, const lcm::Key& key, L
   lcm::subscribe_message<exc::arm_state_t>(transport_, lcm::kStateChannel, [sh](const exc::arm_state_t& m) {
     std::lock_guard<std::mutex> lock(sh->mutex);
     sh->session.on_state(m);
-    sh->states.push_back(machine_state_from(m));
+    sh->states.push_back(lcm::from_lcm(m));
     sh->cv.notify_all();
   });
   lcm::subscribe_message<exc::task_status_t>(transport_, lcm::kTaskStatusChannel,

@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <string_view>
 
 #include "exc/calib/collect.hpp"
 #include "exc/calib/machine_link.hpp"
@@ -30,7 +31,7 @@ std::string format_theta_deg(const std::array<double, 3>& theta) {
 }
 
 std::string drive_step(MachineLink& link, const std::array<double, 3>& axes, const std::atomic<bool>* stop) {
-  const MachineState* s = link.state() ? &*link.state() : nullptr;
+  const lcm::ArmStateSnapshot* s = link.state() ? &*link.state() : nullptr;
   // After a gap in our samples (the operator typing) the daemon wants the deadman re-pressed.
   const bool rearm =
       s != nullptr && (s->fault_code == kFaultTeleopTimeout || s->fault_code == kFaultDeadmanRearm);
@@ -46,53 +47,53 @@ std::string drive_step(MachineLink& link, const std::array<double, 3>& axes, con
 std::string drive_to(MachineLink& link, const core::MachineConfig& m, const std::array<double, 3>& target,
                      const DriveOptions& o, const std::atomic<bool>* stop) {
   if (!link.state()) return "no EXC_STATE from the daemon";
-  const double t0 = link.state()->time_s;
+  const double t0 = time_s(*link.state());
   const Eigen::Vector3d vmax = m.limits.max_speed_rad_s;
   std::array<double, 3> boost{}, last_err{};
   std::array<double, 3> last_moved{t0, t0, t0};  // when each joint last moved [s]
   double t_prev = t0;
   for (;;) {
-    const MachineState& s = *link.state();
-    const double dt = std::max(0.0, s.time_s - t_prev);
-    t_prev = s.time_s;
+    const lcm::ArmStateSnapshot& s = *link.state();
+    const double dt = std::max(0.0, time_s(s) - t_prev);
+    t_prev = time_s(s);
     std::array<double, 3> axes{};
     bool there = true;
     for (std::size_t j = 0; j < 3; ++j) {
-      const double err = target[j] - s.theta_rad[j];
+      const double err = target[j] - s.theta[j];
       if (err * last_err[j] < 0.0) boost[j] = 0.0;
       last_err[j] = err;
-      if (std::abs(s.omega_rad_s[j]) >= kStuckRadS) last_moved[j] = s.time_s;
+      if (std::abs(s.omega[j]) >= kStuckRadS) last_moved[j] = time_s(s);
       // A pose need not be exact (phi is measured wherever the arm stops): a joint that keeps
       // hunting around its target is accepted within a tolerance that widens, to 3x in 20 s.
-      const double widen = std::min(3.0, 1.0 + (s.time_s - t0) / 10.0);
+      const double widen = std::min(3.0, 1.0 + (time_s(s) - t0) / 10.0);
       if (std::abs(err) <= o.tolerance_rad[j] * widen) {
         boost[j] = 0.0;
         continue;
       }
       there = false;
-      if (std::abs(s.omega_rad_s[j]) < kStuckRadS)
-        boost[j] = std::min(boost[j] + kBoostPerS * dt, o.max_axis);
+      if (std::abs(s.omega[j]) < kStuckRadS) boost[j] = std::min(boost[j] + kBoostPerS * dt, o.max_axis);
       const double a = o.gain_per_s * std::abs(err) / vmax[static_cast<Eigen::Index>(j)] + boost[j];
       axes[j] = std::copysign(std::clamp(a, kMinAxis, o.max_axis), err);
     }
     if (there) return {};
-    if (s.time_s - t0 > o.timeout_s) {
+    if (time_s(s) - t0 > o.timeout_s) {
       // Measured, not guessed: the joint furthest from its target (in tolerances), how far short it
       // stopped, whether it still moved, and what the daemon said.
       static constexpr const char* kName[3] = {"boom", "stick", "bucket"};
       std::size_t worst = 0;
       for (std::size_t j = 1; j < 3; ++j)
-        if (std::abs(target[j] - s.theta_rad[j]) / o.tolerance_rad[j] >
-            std::abs(target[worst] - s.theta_rad[worst]) / o.tolerance_rad[worst])
+        if (std::abs(target[j] - s.theta[j]) / o.tolerance_rad[j] >
+            std::abs(target[worst] - s.theta[worst]) / o.tolerance_rad[worst])
           worst = j;
-      const double short_deg = std::abs(target[worst] - s.theta_rad[worst]) * 180.0 / std::numbers::pi;
-      const double still_s = s.time_s - last_moved[worst];
+      const double short_deg = std::abs(target[worst] - s.theta[worst]) * 180.0 / std::numbers::pi;
+      const double still_s = time_s(s) - last_moved[worst];
       std::ostringstream msg;
       msg << std::fixed << std::setprecision(1) << "not reached within " << static_cast<int>(o.timeout_s)
           << " s: the " << kName[worst] << " stopped " << short_deg << " deg short of its target";
       if (still_s > 2.0) msg << " (not moving for the last " << still_s << " s while driven: blocked)";
-      msg << "; at " << format_theta_deg(s.theta_rad) << ", target " << format_theta_deg(target)
-          << "; daemon mode " << s.mode << ", " << (s.fault_code != 0 ? s.fault_text : "no inhibit");
+      msg << "; at " << format_theta_deg(s.theta) << ", target " << format_theta_deg(target)
+          << "; daemon mode " << static_cast<int>(s.mode) << ", "
+          << (s.fault_code != 0 ? s.fault_text_view() : std::string_view("no inhibit"));
       return msg.str();
     }
     if (std::string why = drive_step(link, axes, stop); !why.empty()) return why;
@@ -124,20 +125,20 @@ bool engage_joint_teleop(MachineLink& link, std::string& reason, double timeout_
     return false;
   }
   // Sensors first: an enable is refused while an inclinometer has not reported.
-  const double t_heard = link.state()->time_s;
+  const double t_heard = time_s(*link.state());
   auto sensors_ok = [&] {
     for (int h : link.state()->sensor_health)
       if (h != 0) return false;
     return true;
   };
-  while (!sensors_ok() || link.state()->time_s - t_heard < 0.3) {
+  while (!sensors_ok() || time_s(*link.state()) - t_heard < 0.3) {
     if (!link.advance()) break;
-    if (link.state()->time_s - t_heard > timeout_s) {
+    if (time_s(*link.state()) - t_heard > timeout_s) {
       reason = "the inclinometers did not all report within " + std::to_string(timeout_s) + " s";
       return false;
     }
   }
-  const double t0 = link.state()->time_s;
+  const double t0 = time_s(*link.state());
   std::int64_t seq = link.send_task(kTaskEnable);
   if (seq == 0) {
     reason = "could not send the enable task";
@@ -148,11 +149,11 @@ bool engage_joint_teleop(MachineLink& link, std::string& reason, double timeout_
   // on, and nothing else would ever repeat it. Only while disengaged: a repeated enable of an
   // engaged daemon is an interruption (it re-arms the sticks-centred rule).
   double last_enable_s = t0;
-  while (link.state()->time_s - t0 < timeout_s) {
-    if (!link.state()->enabled && link.state()->time_s - last_enable_s >= 1.0) {
+  while (time_s(*link.state()) - t0 < timeout_s) {
+    if (!link.state()->enabled && time_s(*link.state()) - last_enable_s >= 1.0) {
       const std::int64_t again = link.send_task(kTaskEnable);
       if (again != 0) seq = again;
-      last_enable_s = link.state()->time_s;
+      last_enable_s = time_s(*link.state());
     }
     // An enable starts from centred sticks with the deadman held (the daemon's rule).
     (void)link.send_teleop({0, 0, 0}, true);
@@ -165,21 +166,23 @@ bool engage_joint_teleop(MachineLink& link, std::string& reason, double timeout_
       reason = "enable refused by the daemon: " + ts->message;
       return false;
     }
-    const MachineState& s = *link.state();
+    const lcm::ArmStateSnapshot& s = *link.state();
     if (s.enabled && s.mode == kModeJointTeleop) return true;
   }
-  const MachineState& s = *link.state();
+  const lcm::ArmStateSnapshot& s = *link.state();
   reason = "the daemon did not engage joint teleop within " + std::to_string(timeout_s) + " s (mode " +
-           std::to_string(s.mode) + ", " + (s.fault_text.empty() ? "no reason given" : s.fault_text) + ")";
+           std::to_string(s.mode) + ", " +
+           (s.fault_text_view().empty() ? std::string("no reason given") : std::string(s.fault_text_view())) +
+           ")";
   return false;
 }
 
 std::string stop_reason(const MachineLink& link, const std::atomic<bool>* stop_requested) {
   if (stop_requested != nullptr && stop_requested->load()) return "stop requested (Ctrl-C)";
   if (!link.state()) return "no EXC_STATE from the daemon";
-  const MachineState& s = *link.state();
-  if (s.mode == kModeFault) return "daemon fault: " + s.fault_text;
-  if (!s.enabled) return "the daemon disengaged: " + s.fault_text;
+  const lcm::ArmStateSnapshot& s = *link.state();
+  if (s.mode == kModeFault) return "daemon fault: " + std::string(s.fault_text_view());
+  if (!s.enabled) return "the daemon disengaged: " + std::string(s.fault_text_view());
   if ((s.plc_flags & 0x01) != 0) return "the operator moved a cab lever";
   return {};
 }
@@ -187,7 +190,7 @@ std::string stop_reason(const MachineLink& link, const std::atomic<bool>* stop_r
 bool transient_fault(const MachineLink& link, const std::atomic<bool>* stop, bool engaged) {
   if (stop != nullptr && stop->load()) return false;
   if (!link.state()) return false;
-  const MachineState& s = *link.state();
+  const lcm::ArmStateSnapshot& s = *link.state();
   if ((s.plc_flags & 0x01) != 0) return false;  // the cab lever: the operator takes over
   const bool sensors_ok =
       std::all_of(s.sensor_health.begin(), s.sensor_health.end(), [](int h) { return h == 0; });
@@ -204,27 +207,29 @@ std::string pause_for_fault(MachineLink& link, const std::string& why, double wa
        std::to_string(static_cast<int>(wait_s)) + " s for the fault to clear");
   stop_machine(link);
   if (!link.state()) return why;
-  const double t0 = link.state()->time_s;
+  const double t0 = time_s(*link.state());
   double healthy_since = std::numeric_limits<double>::quiet_NaN();
   for (;;) {
     if (!link.advance()) return why + "; then the daemon went silent (" + link.describe() + ")";
     if (stop != nullptr && stop->load()) return "stop requested (Ctrl-C)";
-    const MachineState& s = *link.state();
+    const lcm::ArmStateSnapshot& s = *link.state();
     const bool ok =
         std::all_of(s.sensor_health.begin(), s.sensor_health.end(), [](int h) { return h == 0; }) &&
         (s.plc_flags & 0x01) == 0;
     if (ok) {
-      if (!std::isfinite(healthy_since)) healthy_since = s.time_s;
-      if (s.time_s - healthy_since >= clear_s) break;
+      if (!std::isfinite(healthy_since)) healthy_since = time_s(s);
+      if (time_s(s) - healthy_since >= clear_s) break;
     } else {
       healthy_since = std::numeric_limits<double>::quiet_NaN();
     }
-    if (s.time_s - t0 > wait_s)
+    if (time_s(s) - t0 > wait_s)
       return why + "; the fault did not clear within " + std::to_string(static_cast<int>(wait_s)) + " s (" +
-             (s.fault_text.empty() ? std::string("no reason given") : s.fault_text) + ")";
+             (s.fault_text_view().empty() ? std::string("no reason given")
+                                          : std::string(s.fault_text_view())) +
+             ")";
   }
-  tell("the fault cleared after " + std::to_string(static_cast<int>(link.state()->time_s - t0 + 0.5)) + " s" +
-       (reengage ? "; enabling again" : ""));
+  tell("the fault cleared after " + std::to_string(static_cast<int>(time_s(*link.state()) - t0 + 0.5)) +
+       " s" + (reengage ? "; enabling again" : ""));
   if (reengage) {
     std::string engage_why;
     if (!engage_joint_teleop(link, engage_why)) return why + "; re-enabling after it failed: " + engage_why;
@@ -241,7 +246,7 @@ std::string retry_through_faults(MachineLink& link, const core::MachineConfig& m
                                  const std::function<void(const std::string&)>& say, int& pauses,
                                  const std::function<std::string()>& step) {
   for (int faults = 0;; ++faults) {
-    const std::array<double, 3> from = link.state()->theta_rad;
+    const std::array<double, 3> from = link.state()->theta;
     std::string w = step();
     if (w.empty()) return w;
     if (!transient_fault(link, stop, true)) return w;
@@ -261,7 +266,7 @@ std::string watch_task_run(MachineLink& link, const TaskRunWatch& w, const std::
     if (say) say(line);
   };
   double t_run = std::numeric_limits<double>::quiet_NaN();  // when the daemon first said running
-  const double t_sent = link.state()->time_s;
+  const double t_sent = time_s(*link.state());
   std::int64_t cancel_seq = -1;  // the daemon reports a cancelled run under the cancel's seq
   for (;;) {
     if (std::string stop_why = drive_step(link, {0, 0, 0}, stop); !stop_why.empty()) {
@@ -269,7 +274,7 @@ std::string watch_task_run(MachineLink& link, const TaskRunWatch& w, const std::
       return stop_why + " (during " + w.name + ")";
     }
     record();
-    const double now = link.state()->time_s;
+    const double now = time_s(*link.state());
     if (now - t_sent > w.timeout_s)
       return w.name + " did not end within " + std::to_string(static_cast<int>(now - t_sent)) + " s";
     const auto& ts = link.task_status();
@@ -292,8 +297,8 @@ std::string watch_task_run(MachineLink& link, const TaskRunWatch& w, const std::
       break;
     }
   }
-  const double t_end = link.state()->time_s;
-  while (link.state()->time_s - t_end < w.after_s) {
+  const double t_end = time_s(*link.state());
+  while (time_s(*link.state()) - t_end < w.after_s) {
     if (std::string stop_why = drive_step(link, {0, 0, 0}, stop); !stop_why.empty()) return stop_why;
     record();
   }

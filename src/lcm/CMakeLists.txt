@@ -24,6 +24,7 @@ add_library(exc_lcm STATIC
   auth.cpp
   command_gate.cpp
   command_receiver.cpp
+  daemon_session.cpp
   messages.cpp
   wire_check.cpp
   state_publisher.cpp

@@ -176,11 +176,14 @@ void CommandVerdict::set_reason(std::string_view text) noexcept {
 void ArmStateSnapshot::set_fault_text(std::string_view text) noexcept {
   copy_truncated(fault_text, text);
 }
+std::string_view ArmStateSnapshot::fault_text_view() const noexcept {
+  return view_of(fault_text);
+}
 void TaskStatusSnapshot::set_message(std::string_view text) noexcept {
   copy_truncated(message, text);
 }
 
-void to_message(const ArmStateSnapshot& s, exc::arm_state_t& m) {
+void to_lcm(const ArmStateSnapshot& s, exc::arm_state_t& m) {
   m.time_ns = s.time_ns;
   m.seq = s.seq;
   std::copy(s.theta.begin(), s.theta.end(), m.theta);
@@ -232,7 +235,53 @@ void to_message(const ArmStateSnapshot& s, exc::arm_state_t& m) {
   m.receive_buffer_drops = s.receive_buffer_drops;
 }
 
-void to_message(const TaskStatusSnapshot& s, std::int64_t seq, exc::task_status_t& m) {
+ArmStateSnapshot from_lcm(const exc::arm_state_t& m) noexcept {
+  ArmStateSnapshot s;
+  s.time_ns = m.time_ns;
+  s.seq = m.seq;
+  std::copy(m.theta, m.theta + 3, s.theta.begin());
+  std::copy(m.omega, m.omega + 3, s.omega.begin());
+  std::copy(m.phi, m.phi + 4, s.phi.begin());
+  s.stick_end_x = m.stick_end_x;
+  s.stick_end_z = m.stick_end_z;
+  s.tip_x = m.tip_x;
+  s.tip_z = m.tip_z;
+  s.bucket_angle = m.bucket_angle;
+  std::copy(m.duty, m.duty + 3, s.duty.begin());
+  s.mode = m.mode;
+  s.enabled = m.enabled;
+  s.bucket_lock = m.bucket_lock;
+  s.fault_code = m.fault_code;
+  s.set_fault_text(m.fault_text);
+  std::copy(m.sensor_health, m.sensor_health + 4, s.sensor_health.begin());
+  std::copy(m.sensor_age_s, m.sensor_age_s + 4, s.sensor_age_s.begin());
+  s.cycle_time_s = m.cycle_time_s;
+  s.jitter_s = m.jitter_s;
+  s.overrun_count = m.overrun_count;
+  std::copy(m.lateness_histogram, m.lateness_histogram + 6, s.lateness_histogram.begin());
+  s.lateness_max_s = m.lateness_max_s;
+  s.arrival_to_command_s = m.arrival_to_command_s;
+  s.sensor_to_command_s = m.sensor_to_command_s;
+  s.lateness_p99_s = m.lateness_p99_s;
+  s.compute_p99_s = m.compute_p99_s;
+  s.arrival_to_command_p99_s = m.arrival_to_command_p99_s;
+  s.sensor_to_command_p99_s = m.sensor_to_command_p99_s;
+  s.plc_state = m.plc_state;
+  s.plc_flags = m.plc_flags;
+  s.commands_dropped = m.commands_dropped;
+  s.session_id = m.session_id;
+  // Index order of lcm::DropReason, as to_lcm writes them.
+  s.dropped_by_reason = {m.dropped_malformed,      m.dropped_unsigned,        m.dropped_bad_mac,
+                         m.dropped_unknown_client, m.dropped_wrong_session,   m.dropped_stale,
+                         m.dropped_replayed,       m.dropped_out_of_order,    m.dropped_seq_jump,
+                         m.dropped_not_controller, m.dropped_too_many_clients};
+  s.dropped_queue_full = m.dropped_queue_full;
+  s.commands_lost = m.commands_lost;
+  s.receive_buffer_drops = m.receive_buffer_drops;
+  return s;
+}
+
+void to_lcm(const TaskStatusSnapshot& s, std::int64_t seq, exc::task_status_t& m) {
   m.time_ns = s.time_ns;
   m.seq = seq;
   m.control_client = std::string(s.control_client.view());

@@ -68,7 +68,7 @@ bool StatePublisher::drain(bool& have_status, TaskStatusSnapshot& status, std::i
   ArmStateSnapshot snapshot;
   if (state_.try_read(snapshot)) {
     exc::arm_state_t msg;
-    to_message(snapshot, msg);
+    to_lcm(snapshot, msg);
     (publish_message(transport_, config_.state_channel, msg) ? state_published_ : publish_failures_)
         .fetch_add(1, std::memory_order_relaxed);
     any = true;
@@ -76,7 +76,7 @@ bool StatePublisher::drain(bool& have_status, TaskStatusSnapshot& status, std::i
   if (status_.try_read(status)) {
     have_status = true;
     exc::task_status_t msg;
-    to_message(status, ++status_seq, msg);
+    to_lcm(status, ++status_seq, msg);
     (publish_message(transport_, config_.task_status_channel, msg) ? status_published_ : publish_failures_)
         .fetch_add(1, std::memory_order_relaxed);
     any = true;
@@ -99,7 +99,7 @@ void StatePublisher::run() {
     } else if (have_status && now - last_status_ns >= config_.status_period_ns) {
       // 5 Hz keep-alive of the latest task status, so late joiners and lcm-spy see it.
       exc::task_status_t msg;
-      to_message(status, ++status_seq, msg);
+      to_lcm(status, ++status_seq, msg);
       (publish_message(transport_, config_.task_status_channel, msg) ? status_published_ : publish_failures_)
           .fetch_add(1, std::memory_order_relaxed);
       last_status_ns = now;

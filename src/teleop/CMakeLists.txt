@@ -2,7 +2,6 @@
 # Everything but main() lives in a library so test/teleop and test/lcm test it without a terminal.
 add_library(exc_teleop_input STATIC
   teleop_input.cpp     # script, one-shot task arguments, trajectory CSV
-  session.cpp          # the daemon's session, echoed time, seq
   teleop_map.cpp       # the input map file, dead band / expo, ISO / SAE
   input_devices.cpp    # raw terminal, key repeat, js_event / input_event
   station.cpp          # keys, buttons and the command line -> sample and task commands

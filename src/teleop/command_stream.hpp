@@ -1,5 +1,5 @@
 // exc-teleop's outgoing commands: every teleop sample and task command is bound to the daemon's
-// session, stamped with the newest daemon time and a fresh seq (session.hpp), signed with this
+// session, stamped with the newest daemon time and a fresh seq (daemon_session.hpp), signed with this
 // station's key (exc/lcm/auth.hpp) and published. Nothing goes out before the daemon was heard.
 //
 // A release (is_release) goes out at once, off the fixed rate.
@@ -8,7 +8,7 @@
 // asked, one KIND_DISABLE task command. It is what exc-teleop sends whenever it loses its
 // operator's input (SIGHUP, end of input on the terminal, the joystick unplugged or its FIFO
 // closed) and when the operator quits. Once the daemon has answered this station (a daemon that
-// answers, session.hpp), a stop is confirmed: released samples go out until one is answered
+// answers, daemon_session.hpp), a stop is confirmed: released samples go out until one is answered
 // (accepted, or "not the controller": either way the daemon heard it), the disable until it is
 // answered, each repeated for at most the confirmation time; before that (a stand-in that never
 // answers) kStopSamples released samples and one disable go out, unconfirmed.
@@ -34,10 +34,10 @@
 
 #include "exc/command_reply_t.hpp"
 #include "exc/lcm/auth.hpp"
+#include "exc/lcm/daemon_session.hpp"
 #include "exc/lcm/transport.hpp"
 #include "exc/task_cmd_t.hpp"
 #include "exc/teleop_cmd_t.hpp"
-#include "session.hpp"
 #include "teleop_input.hpp"
 
 namespace exc::teleop {
@@ -75,7 +75,7 @@ class CommandStream {
   /// key and transport must outlive this. The owner feeds every EXC_STATE to on_state().
   CommandStream(exc::lcm::Transport& transport, const exc::lcm::Key& key, std::string client_id);
 
-  [[nodiscard]] const DaemonSession& session() const noexcept { return session_; }
+  [[nodiscard]] const lcm::DaemonSession& session() const noexcept { return session_; }
   /// The session learns the daemon's session id and time from every EXC_STATE.
   void on_state(const exc::arm_state_t& m) noexcept { session_.on_state(m); }
 
@@ -117,7 +117,7 @@ class CommandStream {
   exc::lcm::Transport& transport_;
   const exc::lcm::Key& key_;
   std::string client_id_;
-  DaemonSession session_;
+  lcm::DaemonSession session_;
   exc::teleop_cmd_t teleop_{};
   TeleopSample last_;
   std::uint64_t teleop_sent_ = 0, tasks_sent_ = 0, failures_ = 0;

@@ -153,9 +153,9 @@ std::vector<std::string> render_frame(const FrameInput& in) {
   } else {
     f.push_back(m.task() ? "task   none" : "task   no EXC_TASK_STATUS yet");
   }
-  if (state && (state->fault_code != 0 || !state->fault_text.empty())) {
+  if (state && (state->fault_code != 0 || !state->fault_text_view().empty())) {
     f.push_back(format("fault  %s %d: %s", state->mode == exc::arm_state_t::MODE_FAULT ? "LATCHED" : "last",
-                       state->fault_code, state->fault_text.c_str()));
+                       state->fault_code, state->fault_text.data()));
   } else {
     f.push_back("fault  none");
   }

@@ -28,7 +28,7 @@ void StatusModel::on_state(const exc::arm_state_t& m, std::int64_t now_ns) {
   if (state_ && state_->session_id == m.session_id && m.seq > state_->seq + 1)
     lost_ += m.seq - state_->seq - 1;
   if (state_ && state_->session_id == m.session_id && m.seq <= state_->seq) return;  // late datagram
-  state_ = m;
+  state_ = exc::lcm::from_lcm(m);
   state_rx_ns_ = now_ns;
   ++states_;
   if (std::isfinite(m.tip_x) && std::isfinite(m.tip_z)) {

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "exc/arm_state_t.hpp"
+#include "exc/lcm/messages.hpp"
 #include "exc/sim_truth_t.hpp"
 #include "exc/task_status_t.hpp"
 
@@ -70,7 +71,8 @@ class StatusModel {
   void on_task(const exc::task_status_t& m, std::int64_t now_ns);
   void on_truth(const exc::sim_truth_t& m, std::int64_t now_ns);
 
-  [[nodiscard]] const std::optional<exc::arm_state_t>& state() const noexcept { return state_; }
+  /// The newest EXC_STATE, decoded (exc/lcm/messages.hpp: the one arm-state struct).
+  [[nodiscard]] const std::optional<exc::lcm::ArmStateSnapshot>& state() const noexcept { return state_; }
   [[nodiscard]] const std::optional<exc::task_status_t>& task() const noexcept { return task_; }
   /// The running dig or grade is paused or pausing (EXC_TASK_STATUS RUNNING with the daemon's
   /// "...: paused" or "pausing: ..." message): the view shows PAUSED.
@@ -93,7 +95,7 @@ class StatusModel {
   void on_profile(const SoilProfile& p);
 
  private:
-  std::optional<exc::arm_state_t> state_;
+  std::optional<exc::lcm::ArmStateSnapshot> state_;
   std::optional<exc::task_status_t> task_;
   std::optional<exc::sim_truth_t> truth_;
   std::int64_t state_rx_ns_ = 0;

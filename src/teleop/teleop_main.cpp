@@ -8,7 +8,7 @@
 //   exc-teleop keygen FILE                         write a new key file (mode 0600)
 //
 // Every command is signed with the key file (--key) and carries the daemon's session id, the
-// daemon time and a seq seeded from it (session.hpp): nothing is sent before the daemon has been
+// daemon time and a seq seeded from it (daemon_session.hpp): nothing is sent before the daemon has been
 // heard, and once it has answered (EXC_REPLY, signed) only its answers are believed. The
 // one-shots wait for the answer (exit 0 accepted, 1 refused, 3 no answer). Teleop samples go out at a fixed
 // rate; losing the terminal (SIGHUP, end of input) or the joystick (read error, unplugged, its FIFO closed)
@@ -45,7 +45,6 @@
 #include "exc_cli.hpp"
 #include "input_devices.hpp"
 #include "screen.hpp"
-#include "session.hpp"
 #include "station.hpp"
 #include "status_model.hpp"
 #include "teleop_input.hpp"
@@ -379,7 +378,7 @@ int run_task(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& lc
                                                   [&](const exc::task_status_t& m) { status = m; });
   lcm.subscribe(exc::lcm::kReplyChannel,
                 [&](std::string_view, std::span<const std::uint8_t> bytes) { stream.on_reply(bytes); });
-  if (!ts::wait_for_daemon(lcm, stream.session(), 3000)) {
+  if (!exc::lcm::wait_for_daemon(lcm, stream.session(), 3000)) {
     std::cerr << "exc-teleop: no EXC_STATE from excavatord within 3 s on " << o.url << "; nothing sent\n";
     return kExitError;
   }
@@ -439,7 +438,7 @@ std::string status_line(const exc::teleop::StatusModel& model, const TeleopSampl
                   "%s%s th=[%+.3f %+.3f %+.3f] tip=(%.2f, %.2f) m link %s%s%s",
                   exc::teleop::mode_name(st->mode), st->enabled ? " en" : "", st->theta[0], st->theta[1],
                   st->theta[2], st->tip_x, st->tip_z, exc::teleop::to_string(model.link(now)),
-                  st->fault_code != 0 ? " FAULT: " : "", st->fault_code != 0 ? st->fault_text.c_str() : "");
+                  st->fault_code != 0 ? " FAULT: " : "", st->fault_code != 0 ? st->fault_text.data() : "");
   }
   return buf;
 }

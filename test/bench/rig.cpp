@@ -93,16 +93,14 @@ bool RigLink::advance() {
   const lcm::ArmStateSnapshot& s = rig_.sink.last;
   if (s.seq != last_seq_) {
     last_seq_ = s.seq;
-    exc::arm_state_t msg{};
-    lcm::to_message(s, msg);
-    received_.push_back(calib::machine_state_from(msg));
+    received_.push_back(s);  // the decoded arm state the LCM link hands out too
     state_ = received_.back();
   }
   const lcm::TaskStatusSnapshot& ts = rig_.sink.status;
   if (ts.time_ns != last_status_time_ns_ && ts.time_ns != 0) {
     last_status_time_ns_ = ts.time_ns;
     exc::task_status_t msg{};
-    lcm::to_message(ts, 0, msg);
+    lcm::to_lcm(ts, 0, msg);
     status_ = calib::task_status_from(msg);
   }
   const sim::Truth t = rig_.sim.truth();

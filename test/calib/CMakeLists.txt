@@ -95,3 +95,11 @@ target_compile_definitions(exc_calib_cli_test PRIVATE
   EXC_CALIBRATE_ARM_EXE="$<TARGET_FILE:exc-calibrate-arm>"
   EXC_FIT_JOINTS_EXE="$<TARGET_FILE:exc-fit-joints>")
 add_dependencies(exc_calib_cli_test exc-calibrate-arm exc-fit-joints)
+
+# calib depends on the LCM room, not on exc-teleop (the session a station signs with is the LCM
+# room's): no calib file includes a src/teleop header, calib/CMakeLists.txt links none of its
+# libraries.
+add_test(NAME calib.no_teleop_dependency
+         COMMAND ${CMAKE_COMMAND} -DCALIB_DIR=${EXC_SOURCE_DIR}/calib -DTELEOP_DIR=${EXC_SOURCE_DIR}/src/teleop
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/no_teleop_dependency.cmake)
+set_tests_properties(calib.no_teleop_dependency PROPERTIES LABELS calib TIMEOUT 60)

@@ -178,12 +178,12 @@ TEST(ArmCollectThroughTheDaemon, StillnessOnTheSensorsHoldsByThePlantsTruthAcros
       const ArmCollectResult r =
           collect_arm(link, m.nominal, small_plan(m.nominal, 4), o, op, nullptr, [&](const ArmData&) {
             // The true theta over the window just averaged, as phi-like samples.
-            std::vector<MachineState> window;
+            std::vector<lcm::ArmStateSnapshot> window;
             for (const auto& [t, th] : link.theta)
-              if (t > link.state()->time_s - o.average_s) {
-                MachineState s;
-                s.time_s = t;
-                s.phi_rad = {th[0], th[1], th[2], 0.0};
+              if (t > time_s(*link.state()) - o.average_s) {
+                lcm::ArmStateSnapshot s;
+                s.time_ns = std::llround(t * 1e9);
+                s.phi = {th[0], th[1], th[2], 0.0};
                 window.push_back(s);
               }
             const Stillness truth = measure_stillness(window);

@@ -149,7 +149,7 @@ TEST(LcmMachineLink, EngagesDrivesAJointSeesStateStatusAndTruthAndStopsTheMachin
   ASSERT_TRUE(link.truth());  // EXC_SIM_TRUTH
 
   // Drive the bucket 0.25 rad up by the tool's position loop; judged by the plant's truth.
-  const std::array<double, 3> start = link.state()->theta_rad;
+  const std::array<double, 3> start = link.state()->theta;
   std::array<double, 3> target = start;
   target[2] += 0.25;
   DriveOptions d;
@@ -160,7 +160,7 @@ TEST(LcmMachineLink, EngagesDrivesAJointSeesStateStatusAndTruthAndStopsTheMachin
       "");
   EXPECT_NEAR(link.truth()->theta_rad[2] - start[2], 0.25,
               0.08);  // the nominal file's alpha3 is off by 3 deg
-  EXPECT_NEAR(link.state()->theta_rad[2], target[2], 0.03);
+  EXPECT_NEAR(link.state()->theta[2], target[2], 0.03);
   // Several messages per advance are possible, never none.
   EXPECT_FALSE(link.received().empty());
 

@@ -42,17 +42,17 @@ class SensorNoise {
   double x_ = 0.0;
 };
 
-std::vector<MachineState> play(const Motion& motion, std::uint64_t seed, double sigma_rad, double t0,
-                               double seconds) {
+std::vector<lcm::ArmStateSnapshot> play(const Motion& motion, std::uint64_t seed, double sigma_rad, double t0,
+                                        double seconds) {
   std::array<SensorNoise, 4> noise{SensorNoise(seed * 4 + 0, sigma_rad), SensorNoise(seed * 4 + 1, sigma_rad),
                                    SensorNoise(seed * 4 + 2, sigma_rad),
                                    SensorNoise(seed * 4 + 3, sigma_rad)};
-  std::vector<MachineState> out;
+  std::vector<lcm::ArmStateSnapshot> out;
   for (double t = t0; t < t0 + seconds - 1e-9; t += kDt) {
-    MachineState s;
-    s.time_s = t;
+    lcm::ArmStateSnapshot s;
+    s.time_ns = std::llround(t * 1e9);
     const std::array<double, 4> a = motion(t);
-    for (std::size_t k = 0; k < 4; ++k) s.phi_rad[k] = noise[k].read(a[k]);
+    for (std::size_t k = 0; k < 4; ++k) s.phi[k] = noise[k].read(a[k]);
     out.push_back(s);
   }
   return out;
@@ -128,9 +128,9 @@ TEST(MeasureStillness, ABucketReadingAcrossPlusMinusPiIsOneStillAngle) {
   const ArmCollectOptions o;
   std::array<double, 4> p = pose();
   p[2] = std::numbers::pi - 0.5 * kSpec;  // the noise takes it across +pi and back
-  const std::vector<MachineState> w = play(still_at(p), 9, kSpec, 10.0, o.average_s);
+  const std::vector<lcm::ArmStateSnapshot> w = play(still_at(p), 9, kSpec, 10.0, o.average_s);
   int negative = 0;
-  for (const MachineState& s : w) negative += s.phi_rad[2] < 0.0 ? 1 : 0;
+  for (const lcm::ArmStateSnapshot& s : w) negative += s.phi[2] < 0.0 ? 1 : 0;
   ASSERT_GT(negative, 0);  // the window really reads on both sides
   const Stillness s = measure_stillness(w);
   EXPECT_TRUE(s.still(o)) << s.describe(o);
@@ -161,7 +161,7 @@ class ScriptedSensorsLink final : public MachineLink {
   Motion motion_;
   std::uint64_t seed_;
   double t_ = 0.0;
-  std::vector<MachineState> pending_;
+  std::vector<lcm::ArmStateSnapshot> pending_;
   std::size_t next_ = 0;
   std::int64_t seq_ = 0;
 };
@@ -196,7 +196,7 @@ TEST(CollectStillness, ACreepingArmIsWaitedOnThenRefusedNamingTheSensorAndItsRat
             std::string::npos)
       << r.reason;
   // It waited the whole timeout before refusing.
-  EXPECT_GE(link.state()->time_s, o.still_timeout_s + o.average_s);
+  EXPECT_GE(time_s(*link.state()), o.still_timeout_s + o.average_s);
 }
 
 TEST(CollectStillness, ACreepThatEndsIsWaitedOutAndOnlyTheStillWindowIsAveraged) {

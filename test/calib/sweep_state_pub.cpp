@@ -43,7 +43,7 @@ int publish(const std::string& url, const std::string& rows_file) {
     for (int i = 0; i < n; ++i) {
       h.run(1);
       exc::arm_state_t msg;
-      lcm::to_message(h.sink.last_state, msg);
+      lcm::to_lcm(h.sink.last_state, msg);
       if (lc.publish("EXC_STATE", &msg) != 0) std::cerr << "publish failed\n";
       published.push_back(sample_of(h.sink.last_state, static_cast<int>(published.size()) + 1));
       // Paced so that the logger on the same loopback keeps up (lock-step runs ~50x real time).

@@ -11,7 +11,7 @@ exc_add_test(lcm_state_publisher_test SOURCES state_publisher_test.cpp LIBS exc_
 # Interposes malloc to prove the loop-side handoff calls allocate nothing: its own binary.
 exc_add_test(lcm_handoff_alloc_test SOURCES handoff_alloc_test.cpp LIBS exc_lcm LABELS lcm)
 exc_add_test(teleop_input_test SOURCES teleop_input_test.cpp LIBS exc_teleop_input LABELS lcm)
-exc_add_test(teleop_session_test SOURCES teleop_session_test.cpp LIBS exc_teleop_input LABELS lcm)
+exc_add_test(teleop_session_test SOURCES teleop_session_test.cpp LIBS exc_lcm LABELS lcm)
 # Answers on EXC_REPLY, the loss count, and forged EXC_STATE: exc-teleop's CommandStream against
 # the real CommandReceiver in process.
 exc_add_test(lcm_command_answer_test SOURCES command_answer_test.cpp LIBS exc_teleop_input LABELS lcm)

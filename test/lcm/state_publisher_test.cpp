@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <thread>
+#include <vector>
 
 namespace exc::lcm {
 namespace {
@@ -79,8 +80,84 @@ TEST(StatePublisher, FaultTextIsTruncatedNotOverrun) {
   ArmStateSnapshot s;
   s.set_fault_text(std::string(200, 'x'));
   exc::arm_state_t m;
-  to_message(s, m);
+  to_lcm(s, m);
   EXPECT_EQ(m.fault_text.size(), 63u);
+}
+
+// The one decoded arm state: every field of arm_state_t survives the decode and the way back
+// (what the calibration tools, exc-teleop and exc-bench read is what the daemon published).
+TEST(ArmStateSnapshot, FromLcmDecodesEveryFieldAndToLcmGivesTheSameMessage) {
+  exc::arm_state_t m{};
+  m.time_ns = 123'456'789'012;
+  m.seq = 77;
+  m.session_id = 0x1234'5678'9abc;
+  for (int j = 0; j < 3; ++j) {
+    m.theta[j] = 0.1 * (j + 1);
+    m.omega[j] = -0.2 * (j + 1);
+    m.duty[j] = 0.05 * (j + 1);
+  }
+  for (int k = 0; k < 4; ++k) {
+    m.phi[k] = 0.3 * (k + 1);
+    m.sensor_health[k] = static_cast<std::int8_t>(k);
+    m.sensor_age_s[k] = 0.01 * (k + 1);
+  }
+  m.stick_end_x = 4.5;
+  m.stick_end_z = -1.25;
+  m.tip_x = 5.75;
+  m.tip_z = -2.5;
+  m.bucket_angle = -0.7;
+  m.mode = exc::arm_state_t::MODE_CALIBRATION;
+  m.enabled = true;
+  m.bucket_lock = true;
+  m.fault_code = 26;
+  m.fault_text = "sticks not centred";
+  m.cycle_time_s = 0.0012;
+  m.jitter_s = 0.0003;
+  m.overrun_count = 5;
+  m.plc_state = 1;
+  m.plc_flags = 4;
+  m.commands_dropped = 9;
+  m.dropped_malformed = 1;
+  m.dropped_unsigned = 2;
+  m.dropped_bad_mac = 3;
+  m.dropped_unknown_client = 4;
+  m.dropped_wrong_session = 5;
+  m.dropped_stale = 6;
+  m.dropped_replayed = 7;
+  m.dropped_out_of_order = 8;
+  m.dropped_seq_jump = 9;
+  m.dropped_not_controller = 10;
+  m.dropped_too_many_clients = 11;
+  m.dropped_queue_full = 12;
+  m.commands_lost = 13;
+  m.receive_buffer_drops = 14;
+  for (int i = 0; i < 6; ++i) m.lateness_histogram[i] = 100 + i;
+  m.lateness_max_s = 0.004;
+  m.arrival_to_command_s = 0.0021;
+  m.sensor_to_command_s = 0.0031;
+  m.lateness_p99_s = 0.0005;
+  m.compute_p99_s = 0.0006;
+  m.arrival_to_command_p99_s = 0.0025;
+  m.sensor_to_command_p99_s = 0.0035;
+
+  const ArmStateSnapshot s = from_lcm(m);
+  EXPECT_EQ(s.time_ns, m.time_ns);
+  EXPECT_EQ(s.theta[2], m.theta[2]);
+  EXPECT_EQ(s.phi[3], m.phi[3]);
+  EXPECT_EQ(s.tip_z, m.tip_z);
+  EXPECT_EQ(s.mode, m.mode);
+  EXPECT_EQ(s.fault_text_view(), m.fault_text);
+  EXPECT_EQ(s.dropped_by_reason[10], m.dropped_too_many_clients);
+  EXPECT_EQ(s.sensor_to_command_p99_s, m.sensor_to_command_p99_s);
+  // Every field, by the encoded bytes: the message rebuilt from the snapshot is the same message.
+  exc::arm_state_t back;
+  to_lcm(s, back);
+  std::vector<std::uint8_t> a(static_cast<std::size_t>(m.getEncodedSize()));
+  std::vector<std::uint8_t> b(static_cast<std::size_t>(back.getEncodedSize()));
+  ASSERT_EQ(a.size(), b.size());
+  m.encode(a.data(), 0, static_cast<int>(a.size()));
+  back.encode(b.data(), 0, static_cast<int>(b.size()));
+  EXPECT_EQ(a, b);
 }
 
 TEST(StatePublisher, TaskStatusOnChangeAndAtFiveHertz) {
@@ -143,7 +220,7 @@ TEST(StateMessage, DropsByReasonSessionAndLossesGoOutByName) {
   s.commands_lost = 8;
   s.receive_buffer_drops = 9;
   exc::arm_state_t m;
-  to_message(s, m);
+  to_lcm(s, m);
   EXPECT_EQ(m.session_id, 1234);
   EXPECT_EQ(m.dropped_malformed, 100 + static_cast<int>(DropReason::kMalformed));
   EXPECT_EQ(m.dropped_unsigned, 100 + static_cast<int>(DropReason::kUnsigned));
@@ -174,7 +251,7 @@ TEST(StateMessage, TheLoopsRealTimeFiguresGoOutByName) {
   s.arrival_to_command_p99_s = 0.0008;
   s.sensor_to_command_p99_s = 0.0095;
   exc::arm_state_t m;
-  to_message(s, m);
+  to_lcm(s, m);
   EXPECT_EQ(m.overrun_count, 3);
   EXPECT_EQ(m.jitter_s, 0.031);
   for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(m.lateness_histogram[i], s.lateness_histogram[i]);

@@ -1,6 +1,7 @@
-// exc-teleop's DaemonSession: nothing is stamped before EXC_STATE, every command carries the
-// session id and the newest daemon time heard, and seq stays ahead and within the gate's bound.
-#include "session.hpp"
+// The stations' DaemonSession (exc-teleop's, the calibration tools'): nothing is stamped before
+// EXC_STATE, every command carries the session id and the newest daemon time heard, and seq stays ahead and
+// within the gate's bound.
+#include "exc/lcm/daemon_session.hpp"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +9,7 @@
 #include "exc/task_cmd_t.hpp"
 #include "exc/teleop_cmd_t.hpp"
 
-namespace exc::teleop {
+namespace exc::lcm {
 namespace {
 
 exc::arm_state_t state(std::int64_t session, std::int64_t time_ns) {
@@ -73,4 +74,4 @@ TEST(DaemonSession, ARestartedDaemonIsANewSession) {
 }
 
 }  // namespace
-}  // namespace exc::teleop
+}  // namespace exc::lcm

@@ -121,9 +121,12 @@ struct CommandVerdict {
 /// receive_time_ns). Returns nullptr if valid, else a static string naming the broken rule.
 [[nodiscard]] const char* to_task_command(const exc::task_cmd_t& msg, TaskCommand& out) noexcept;
 
-/// State snapshot the loop hands to the publisher each cycle; mirrors exc.arm_state_t field by
-/// field (see arm_state_t.lcm for units). seq is the loop's cycle counter, so gaps on EXC_STATE
-/// also reveal snapshots overwritten before the publisher thread took them.
+/// The arm state, decoded: what the loop hands to the publisher each cycle and what every reader
+/// of EXC_STATE (the calibration tools, exc-teleop, exc-bench) decodes the message into, with
+/// from_lcm / to_lcm below. Mirrors exc.arm_state_t field by field (see arm_state_t.lcm for units
+/// and frames; times in ns of the daemon's clock). Fixed-size and trivially copyable. seq is the
+/// loop's cycle counter, so gaps on EXC_STATE also reveal snapshots overwritten before the
+/// publisher thread took them.
 struct ArmStateSnapshot {
   std::int64_t time_ns = 0;
   std::int64_t seq = 0;
@@ -160,6 +163,8 @@ struct ArmStateSnapshot {
 
   /// Copies text into fault_text, truncating. Real-time safe.
   void set_fault_text(std::string_view text) noexcept;
+  /// fault_text up to its NUL.
+  [[nodiscard]] std::string_view fault_text_view() const noexcept;
 };
 
 /// Task status the loop hands to the publisher on change; mirrors exc.task_status_t.
@@ -177,8 +182,11 @@ struct TaskStatusSnapshot {
 };
 
 /// Snapshot -> LCM message (allocates: publisher thread only).
-void to_message(const ArmStateSnapshot& s, exc::arm_state_t& msg);
+void to_lcm(const ArmStateSnapshot& s, exc::arm_state_t& msg);
+/// LCM message -> snapshot, every field (fault_text truncated to 63 characters, as the daemon
+/// publishes it). Does not allocate; not for the loop all the same (it reads a decoded message).
+[[nodiscard]] ArmStateSnapshot from_lcm(const exc::arm_state_t& msg) noexcept;
 /// Snapshot -> LCM message; seq is the publisher's counter (allocates: publisher thread only).
-void to_message(const TaskStatusSnapshot& s, std::int64_t seq, exc::task_status_t& msg);
+void to_lcm(const TaskStatusSnapshot& s, std::int64_t seq, exc::task_status_t& msg);
 
 }  // namespace exc::lcm

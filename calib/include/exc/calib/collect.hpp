@@ -226,7 +226,7 @@ struct Stillness {
 };
 
 /// Least-squares line of each phi through window's (time_s, phi_rad) points.
-[[nodiscard]] Stillness measure_stillness(std::span<const MachineState> window);
+[[nodiscard]] Stillness measure_stillness(std::span<const lcm::ArmStateSnapshot> window);
 
 struct ArmCollectResult {
   ArmData data;           ///< every pose and pair taken (a CSV solve reads, when complete)

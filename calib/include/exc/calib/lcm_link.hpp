@@ -1,6 +1,6 @@
 // MachineLink over LCM: the running excavatord (exc/calib/machine_link.hpp). Subscribes
 // EXC_STATE, EXC_TASK_STATUS and EXC_SIM_TRUTH; sends EXC_TELEOP and EXC_TASK signed with this
-// client's key exactly as exc-teleop does (exc::teleop::DaemonSession for the session id, the
+// client's key exactly as exc-teleop does (exc::lcm::DaemonSession for the session id, the
 // echoed daemon time and seq; exc::lcm::sign for the MAC), so the daemon's command gate treats a
 // calibration tool like any operator station: it takes control with an enable, and any stop from
 // anyone ends its motion.
@@ -19,7 +19,6 @@
 #include <stdexcept>
 #include <string>
 
-#include "exc/arm_state_t.hpp"
 #include "exc/calib/machine_link.hpp"
 #include "exc/lcm/auth.hpp"
 #include "exc/lcm/transport.hpp"
@@ -27,9 +26,8 @@
 
 namespace exc::calib {
 
-/// The fields of an EXC_STATE / EXC_TASK_STATUS message a procedure sees (also used by the
-/// in-process link, so both links read the daemon's snapshot the same way).
-[[nodiscard]] MachineState machine_state_from(const exc::arm_state_t& m);
+/// The fields of an EXC_TASK_STATUS message a procedure sees (also used by the in-process link, so
+/// both links read the daemon's status the same way). EXC_STATE decodes by exc::lcm::from_lcm.
 [[nodiscard]] TaskStatus task_status_from(const exc::task_status_t& m);
 
 struct LcmLinkOptions {

@@ -22,27 +22,15 @@
 
 #include <Eigen/Core>
 
+#include "exc/lcm/messages.hpp"
+
 namespace exc::calib {
 
-/// One EXC_STATE message (the fields the procedures use).
-struct MachineState {
-  std::int64_t seq = 0;
-  std::int64_t time_ns = 0;             ///< daemon time [ns]
-  double time_s = 0.0;                  ///< the same [s]
-  std::array<double, 4> phi_rad{};      ///< inclinometers boom, stick, bucket, cab (arm plane, Eq. 1 sign)
-  std::array<double, 3> theta_rad{};    ///< Eq. (1)
-  std::array<double, 3> omega_rad_s{};  ///< the daemon's filtered estimate
-  std::array<double, 3> duty{};         ///< commanded duty, fraction of full, sign of docs/FRAMES.md
-  Eigen::Vector2d stick_end_m = Eigen::Vector2d::Zero();  ///< Eq. (2) in S0
-  Eigen::Vector2d tip_m = Eigen::Vector2d::Zero();
-  int mode = 0;  ///< arm_state_t::MODE_*
-  bool enabled = false;
-  int fault_code = 0;  ///< 0 none, else exc::control::Fault
-  std::string fault_text;
-  int plc_state = 0;                   ///< 0 neutral, 1 enabled, 2 watchdog, 3 e-stop
-  int plc_flags = 0;                   ///< bit 0 cab lever, bit 1 e-stop input, bit 2 key on
-  std::array<int, 4> sensor_health{};  ///< exc::core::SensorHealth, 0 ok
-};
+/// One EXC_STATE message: the daemon's decoded arm state, exc::lcm::ArmStateSnapshot (one struct
+/// for every reader of EXC_STATE; exc/lcm/messages.hpp). Its daemon time in seconds:
+[[nodiscard]] inline double time_s(const lcm::ArmStateSnapshot& s) noexcept {
+  return static_cast<double>(s.time_ns) * 1e-9;
+}
 
 /// One EXC_TASK_STATUS message.
 struct TaskStatus {
@@ -84,22 +72,22 @@ class MachineLink {
   [[nodiscard]] virtual std::string describe() const = 0;
 
   /// The EXC_STATE messages of the last advance(), oldest first.
-  [[nodiscard]] const std::vector<MachineState>& received() const noexcept { return received_; }
+  [[nodiscard]] const std::vector<lcm::ArmStateSnapshot>& received() const noexcept { return received_; }
   /// The newest EXC_STATE, if any has arrived.
-  [[nodiscard]] const std::optional<MachineState>& state() const noexcept { return state_; }
+  [[nodiscard]] const std::optional<lcm::ArmStateSnapshot>& state() const noexcept { return state_; }
   /// The newest EXC_TASK_STATUS, if any has arrived.
   [[nodiscard]] const std::optional<TaskStatus>& task_status() const noexcept { return status_; }
   /// The newest EXC_SIM_TRUTH (nullopt on a real machine).
   [[nodiscard]] const std::optional<SimTruth>& truth() const noexcept { return truth_; }
 
  protected:
-  std::vector<MachineState> received_;
-  std::optional<MachineState> state_;
+  std::vector<lcm::ArmStateSnapshot> received_;
+  std::optional<lcm::ArmStateSnapshot> state_;
   std::optional<TaskStatus> status_;
   std::optional<SimTruth> truth_;
 };
 
-/// Task kinds of task_cmd_t.lcm (the wire's numbers; exc_calib does not depend on exc_lcm).
+/// Task kinds of task_cmd_t.lcm (the wire's numbers).
 inline constexpr int kTaskEnable = 1;
 inline constexpr int kTaskDisable = 2;
 inline constexpr int kTaskCancel = 3;

@@ -1,12 +1,12 @@
-// DaemonSession: session id, echoed daemon time and seq for exc-teleop's commands.
-#include "session.hpp"
+// DaemonSession: session id, echoed daemon time and seq for a station's commands.
+#include "exc/lcm/daemon_session.hpp"
 
 #include <algorithm>
 #include <chrono>
 
 #include "exc/lcm/channels.hpp"
 
-namespace exc::teleop {
+namespace exc::lcm {
 
 void DaemonSession::new_session(std::int64_t session_id, std::int64_t time_ns) noexcept {
   session_id_ = session_id;
@@ -95,4 +95,4 @@ bool wait_for_daemon(exc::lcm::Transport& transport, const DaemonSession& sessio
   return session.heard();
 }
 
-}  // namespace exc::teleop
+}  // namespace exc::lcm

@@ -1,4 +1,5 @@
-// What exc-teleop knows about the daemon it commands (include/exc/lcm/command_gate.hpp): the
+// What an operator station (exc-teleop, the calibration tools) knows about the daemon it commands
+// (exc/lcm/command_gate.hpp, the daemon's side of the same protocol): the
 // daemon's session id (random per daemon start) and the newest daemon time. Every command
 // carries both, so the daemon drops a command recorded in another session (replay after a
 // restart) or held back longer than its teleop timeout, without the client's and the daemon's
@@ -21,7 +22,8 @@
 // forged, far-ahead time) or "out of order" / "replayed" re-seeds that channel from the answer's
 // daemon time.
 //
-// Not thread-safe; not for a real-time loop (it is the client's).
+// Not thread-safe; not for a real-time loop (it is the client's). Lives in the LCM room because
+// every station signs the same way: exc-teleop and the calibration tools' LCM link both use it.
 #pragma once
 
 #include <array>
@@ -37,7 +39,7 @@
 #include "exc/task_cmd_t.hpp"
 #include "exc/teleop_cmd_t.hpp"
 
-namespace exc::teleop {
+namespace exc::lcm {
 
 class DaemonSession {
  public:
@@ -87,4 +89,4 @@ class DaemonSession {
 /// was heard or timeout_ms passed. Returns session.heard().
 bool wait_for_daemon(exc::lcm::Transport& transport, const DaemonSession& session, int timeout_ms);
 
-}  // namespace exc::teleop
+}  // namespace exc::lcm
