@@ -146,7 +146,7 @@ class TruthRecordingLink final : public MachineLink {
     state_ = m_.link.state();
     status_ = m_.link.task_status();
     truth_ = m_.link.truth();
-    if (state_) theta.push_back({state_->time_s, m_.rig.sim.truth().theta_rad});
+    if (state_) theta.push_back({time_s(*state_), m_.rig.sim.truth().theta_rad});
     return ok;
   }
   bool send_teleop(const std::array<double, 3>& axes, bool deadman) override {

@@ -105,7 +105,7 @@ class StepLink final : public MachineLink {
     // Several states may come in one link advance, an older one first; wait for this cycle's.
     while (link_.advance()) {
       received_.insert(received_.end(), link_.received().begin(), link_.received().end());
-      if (link_.state()->time_s >= cycle_start_s - 1e-9) break;
+      if (time_s(*link_.state()) >= cycle_start_s - 1e-9) break;
     }
     state_ = link_.state();
     status_ = link_.task_status();

@@ -109,7 +109,7 @@ TEST_F(ExcTeleopCli, SubcommandMistakesExitTwo) {
 
 TEST_F(ExcTeleopCli, TaskCommandsParseWithNegativeNumbersAndOptionsAnywhere) {
   // The command lines are accepted (not a usage error, 2); with no daemon on memq:// to learn the
-  // session from (session.hpp), nothing is sent and the run fails (1), saying why.
+  // session from (exc/lcm/daemon_session.hpp), nothing is sent and the run fails (1), saying why.
   for (const std::string& args :
        {"--key " + key_ + " --lcm memq:// --client-id op task enable",
         "task dig 5 -1 0.5 --key " + key_ + " --lcm memq://",
