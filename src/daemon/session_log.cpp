@@ -345,7 +345,7 @@ void SessionLog::drain(bool final) noexcept {
         w.have_offset = true;
       }
       exc::arm_state_t msg;
-      lcm::to_message(s.state, msg);
+      lcm::to_lcm(s.state, msg);
       w.buffer.resize(static_cast<std::size_t>(msg.getEncodedSize()));
       msg.encode(w.buffer.data(), 0, static_cast<int>(w.buffer.size()));
       w.write_event(lcm::kStateChannel, s.state.time_ns, w.buffer.data(), w.buffer.size());
@@ -358,7 +358,7 @@ void SessionLog::drain(bool final) noexcept {
     StatusRecord st{};
     while (statuses_.try_pop(st)) {
       exc::task_status_t msg;
-      lcm::to_message(st.status, ++w.status_seq, msg);
+      lcm::to_lcm(st.status, ++w.status_seq, msg);
       w.buffer.resize(static_cast<std::size_t>(msg.getEncodedSize()));
       msg.encode(w.buffer.data(), 0, static_cast<int>(w.buffer.size()));
       w.write_event(lcm::kTaskStatusChannel, st.status.time_ns, w.buffer.data(), w.buffer.size());

@@ -100,3 +100,10 @@ add_dependencies(exc_calib_cli_test exc-calibrate-arm exc-fit-joints)
 # content: every promised PNG, the grade profile judged in centimetres.
 add_test(NAME plots.people_read COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/plots_test.py ${EXC_SOURCE_DIR})
 set_tests_properties(plots.people_read PROPERTIES LABELS "calib;bench;plots" SKIP_RETURN_CODE 77 TIMEOUT 120)
+# calib depends on the LCM room, not on exc-teleop (the session a station signs with is the LCM
+# room's): no calib file includes a src/teleop header, calib/CMakeLists.txt links none of its
+# libraries.
+add_test(NAME calib.no_teleop_dependency
+         COMMAND ${CMAKE_COMMAND} -DCALIB_DIR=${EXC_SOURCE_DIR}/calib -DTELEOP_DIR=${EXC_SOURCE_DIR}/src/teleop
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/no_teleop_dependency.cmake)
+set_tests_properties(calib.no_teleop_dependency PROPERTIES LABELS calib TIMEOUT 60)
