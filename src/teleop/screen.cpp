@@ -141,25 +141,49 @@ std::vector<std::string> render_frame(const FrameInput& in) {
     f.push_back("");
   }
   const TeleopSample& sent = in.stream.last_sent();
+  // The station's lock is what it asks for; the daemon holds the bucket (Eq. 15) only in cycles
+  // where a controller moves the arm, so "asked" and the daemon's "lock off" are both true.
+  const char* lock = !st.bucket_lock() ? "" : state && state->bucket_lock ? "LOCK held " : "lock asked ";
   f.push_back(format("input  %-9s %s %-11s speed %3.0f%%  axes %+.2f %+.2f %+.2f  %s%s",
                      st.mode() == exc::lcm::TeleopMode::kJoint ? "JOINT" : "CARTESIAN",
                      to_string(st.pattern()), sent.deadman ? "DEADMAN on" : "deadman off", st.speed() * 100,
-                     sent.axes[0], sent.axes[1], sent.axes[2], st.bucket_lock() ? "LOCK " : "",
+                     sent.axes[0], sent.axes[1], sent.axes[2], lock,
                      st.waiting_for_centre() ? "centre sticks" : ""));
+  // The task row names the automation task (its progress comes under the newest command about it:
+  // a PAUSE, a RESUME), the command beside it; the reason gets a full-width row of its own.
   if (const auto& tk = m.task(); tk && tk->kind != 0) {
-    f.push_back(format(
-        "task   %s #%lld %s %3.0f%%  %s", task_kind_name(tk->kind), static_cast<long long>(tk->task_seq),
-        m.task_paused() ? "PAUSED" : task_state_name(tk->state), tk->progress * 100, tk->message.c_str()));
+    const StatusModel::Automation& a = m.automation();
+    const bool about_task = !is_automation_kind(tk->kind) && a.kind != 0;
+    const std::int8_t kind = about_task ? a.kind : tk->kind;
+    const long long seq = static_cast<long long>(about_task ? a.seq : tk->task_seq);
+    std::string cmd;
+    if (about_task) {
+      cmd =
+          format("   last command %s #%lld", task_kind_name(tk->kind), static_cast<long long>(tk->task_seq));
+    }
+    f.push_back(format("task   %s #%lld %s %3.0f%%%s", task_kind_name(kind), seq,
+                       m.task_paused() ? "PAUSED" : task_state_name(tk->state), tk->progress * 100,
+                       cmd.c_str()));
+    const char* hint =
+        tk->state == exc::task_status_t::STATE_FAILED || tk->state == exc::task_status_t::STATE_REJECTED
+            ? operator_hint(tk->message)
+            : "";
+    f.push_back(format("       %s%s%s", tk->message.c_str(), *hint ? " - " : "", hint));
   } else {
     f.push_back(m.task() ? "task   none" : "task   no EXC_TASK_STATUS yet");
+    f.push_back("");
   }
-  if (state && (state->fault_code != 0 || !state->fault_text.empty())) {
-    f.push_back(format("fault  %s %d: %s", state->mode == exc::arm_state_t::MODE_FAULT ? "LATCHED" : "last",
-                       state->fault_code, state->fault_text.c_str()));
+  // A latched fault needs an enable once its cause is gone; a stop latches nothing and names
+  // what the operator can do (the deadman, an enable), so it is not shown as a fault.
+  if (state && stop_kind(*state) == StopKind::kLatched) {
+    f.push_back(format("fault  LATCHED %d: %s", state->fault_code, state->fault_text.c_str()));
+  } else if (state && stop_kind(*state) == StopKind::kStop) {
+    const char* hint = operator_hint(state->fault_text);
+    f.push_back(format("stop   %s%s%s", state->fault_text.c_str(), *hint ? " - " : "", hint));
   } else {
     f.push_back("fault  none");
   }
-  const int view_rows = kScreenRows - 10;
+  const int view_rows = kScreenRows - 11;
   std::vector<std::string> view = render_side_view(m, view_rows, kScreenCols);
   const std::string caption = format("side view (S0) | input: %s", in.input_name.c_str());
   view.front().replace(0, std::min(caption.size(), view.front().size()), caption, 0,

@@ -199,10 +199,25 @@ void Station::command(const std::string& line) {
       message_ = error;
       return;
     }
-    // Typed parameters become the presets the D / G keys send next time.
-    if (msg.kind == exc::task_cmd_t::KIND_DIG) presets_.dig = {{msg.params[0], msg.params[1], msg.params[2]}};
-    if (msg.kind == exc::task_cmd_t::KIND_GRADE)
-      presets_.grade = {{msg.params[0], msg.params[1], msg.params[2], msg.params[3]}};
+    // A dig or grade typed here only sets what the D / G keys send: the command line releases the
+    // deadman, and the daemon runs automation only while the deadman is held, so sending from
+    // here would always fail "deadman released".
+    if (msg.kind == exc::task_cmd_t::KIND_DIG || msg.kind == exc::task_cmd_t::KIND_GRADE) {
+      const bool dig = msg.kind == exc::task_cmd_t::KIND_DIG;
+      if (dig) {
+        presets_.dig = {{msg.params[0], msg.params[1], msg.params[2]}};
+      } else {
+        presets_.grade = {{msg.params[0], msg.params[1], msg.params[2], msg.params[3]}};
+      }
+      message_ = verb + " set (";
+      for (std::size_t i = 0; i < msg.params.size(); ++i) {
+        char buf[32];
+        std::snprintf(buf, sizeof(buf), "%s%g", i ? ", " : "", msg.params[i]);
+        message_ += buf;
+      }
+      message_ += dig ? "): hold space and press D to start" : "): hold space and press G to start";
+      return;
+    }
     task(msg.kind, msg.params, verb);
   }
 }

@@ -39,6 +39,30 @@ void StatusModel::on_state(const exc::arm_state_t& m, std::int64_t now_ns) {
 
 void StatusModel::on_task(const exc::task_status_t& m, std::int64_t /*now_ns*/) {
   task_ = m;
+  // A status about an automation command names the task; one about a command on it (pause,
+  // resume, cancel) keeps the task it is about.
+  if (is_automation_kind(m.kind)) automation_ = {m.kind, m.task_seq};
+}
+
+bool is_automation_kind(std::int8_t kind) noexcept {
+  return kind == exc::task_cmd_t::KIND_DIG || kind == exc::task_cmd_t::KIND_GRADE ||
+         kind == exc::task_cmd_t::KIND_TRAJECTORY || kind == exc::task_cmd_t::KIND_CALIBRATION_SWEEP;
+}
+
+StopKind stop_kind(const exc::arm_state_t& s) noexcept {
+  if (s.mode == exc::arm_state_t::MODE_FAULT) return StopKind::kLatched;
+  return s.fault_code != 0 || !s.fault_text.empty() ? StopKind::kStop : StopKind::kNone;
+}
+
+const char* operator_hint(std::string_view reason) noexcept {
+  // The daemon's words (exc::control::to_string(Fault), describe_fault): matched on the phrase the
+  // operator reads, so a reworded reason loses its hint, never gains a wrong one.
+  if (reason.find("deadman") != std::string_view::npos)
+    return "hold space (the deadman) to move, and through a dig or grade";
+  if (reason.find("not enabled") != std::string_view::npos) return "press E to take control";
+  if (reason.find("centre") != std::string_view::npos || reason.find("center") != std::string_view::npos)
+    return "let go of the sticks once";
+  return "";
 }
 
 bool StatusModel::task_paused() const noexcept {

@@ -18,6 +18,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -72,6 +73,15 @@ class StatusModel {
 
   [[nodiscard]] const std::optional<exc::arm_state_t>& state() const noexcept { return state_; }
   [[nodiscard]] const std::optional<exc::task_status_t>& task() const noexcept { return task_; }
+  /// The newest automation task (dig, grade, trajectory, calibration sweep) the daemon reported:
+  /// its kind and seq. The daemon reports a running task's progress under the seq and kind of the
+  /// newest command about it (a PAUSE, a RESUME, a CANCEL), so the view names the task from this,
+  /// and the command from task(). kind 0 before any automation task was heard of.
+  struct Automation {
+    std::int8_t kind = 0;
+    std::int64_t seq = 0;
+  };
+  [[nodiscard]] const Automation& automation() const noexcept { return automation_; }
   /// The running dig or grade is paused or pausing (EXC_TASK_STATUS RUNNING with the daemon's
   /// "...: paused" or "pausing: ..." message): the view shows PAUSED.
   [[nodiscard]] bool task_paused() const noexcept;
@@ -95,6 +105,7 @@ class StatusModel {
  private:
   std::optional<exc::arm_state_t> state_;
   std::optional<exc::task_status_t> task_;
+  Automation automation_;
   std::optional<exc::sim_truth_t> truth_;
   std::int64_t state_rx_ns_ = 0;
   std::uint64_t states_ = 0;
@@ -103,6 +114,20 @@ class StatusModel {
   std::map<int, double> soil_;
   bool profile_seen_ = false;
 };
+
+/// What an EXC_STATE fault code means to the operator: a latched fault (cleared only by an
+/// enable once its cause is gone), or why the arm does not move this cycle without anything being
+/// latched (the deadman released, no enable yet, sticks not centred, ...).
+enum class StopKind : std::uint8_t { kNone, kLatched, kStop };
+[[nodiscard]] StopKind stop_kind(const exc::arm_state_t& s) noexcept;
+
+/// What the operator can do about a daemon's reason (a fault text or a task's message), e.g.
+/// "hold space (the deadman) to move, ..." for "deadman released"; "" when the reason needs no
+/// hint.
+[[nodiscard]] const char* operator_hint(std::string_view reason) noexcept;
+
+/// True for the task command kinds that start automation (dig, grade, trajectory, sweep).
+[[nodiscard]] bool is_automation_kind(std::int8_t kind) noexcept;
 
 /// Names of arm_state_t.mode, task_status_t.state and task_cmd_t.kind ("?" if unknown).
 [[nodiscard]] const char* mode_name(std::int8_t mode) noexcept;

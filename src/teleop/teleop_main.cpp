@@ -444,47 +444,158 @@ std::string status_line(const exc::teleop::StatusModel& model, const TeleopSampl
   return buf;
 }
 
-int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& lcm) {
+// What the stream reads: a script, or a gamepad and / or this terminal's keyboard.
+struct StreamInputs {
   std::vector<exc::teleop::ScriptStep> script;
+  std::unique_ptr<exc::teleop::InputDevice> device;
+  exc::teleop::RawTerminal terminal;
+  bool keyboard = false;
+  bool scripted = false;
+  bool screen_on = false;
+  std::string name;  ///< for the view's caption
+};
+
+// Opens what the options name. Returns an exit code when one cannot be opened, nullopt when all is
+// ready (the station then knows the gamepad's numbering).
+std::optional<int> open_inputs(const Options& o, exc::teleop::Station& station, StreamInputs& in) {
   if (!o.script.empty()) {
     std::string error;
-    if (!exc::teleop::load_script_file(o.script, script, error)) {
+    if (!exc::teleop::load_script_file(o.script, in.script, error)) {
       std::cerr << "exc-teleop: " << error << "\n";
       return kExitError;
     }
   }
-  exc::teleop::Station station(o.map, o.presets);
-  std::unique_ptr<exc::teleop::InputDevice> device;
   if (!o.joystick.empty()) {
     const auto format = o.joystick_format == "js"      ? exc::teleop::DeviceFormat::kJs
                         : o.joystick_format == "evdev" ? exc::teleop::DeviceFormat::kEvdev
                                                        : exc::teleop::DeviceFormat::kAuto;
     std::string error;
-    device = exc::teleop::InputDevice::open(o.joystick, format, o.map, error);
-    if (!device) {
+    in.device = exc::teleop::InputDevice::open(o.joystick, format, o.map, error);
+    if (!in.device) {
       std::cerr << "exc-teleop: " << error << "\n";
       return kExitError;
     }
-    station.use_device(device->format());
+    station.use_device(in.device->format());
   }
-  const bool scripted = !script.empty();
+  in.scripted = !in.script.empty();
   // The keyboard: always when there is nothing else; with a joystick too if stdin is a terminal.
-  exc::teleop::RawTerminal terminal;
-  bool keyboard = false;
-  if (!scripted) {
-    keyboard = terminal.enable();
-    if (!keyboard && !device) {
+  if (!in.scripted) {
+    in.keyboard = in.terminal.enable();
+    if (!in.keyboard && !in.device) {
       std::cerr << "exc-teleop: standard input is not a terminal; use --script FILE or --joystick DEV\n";
       return kExitUsage;
     }
   }
-  const bool screen_on = !o.quiet && ::isatty(STDOUT_FILENO) && !scripted;
-  exc::teleop::TerminalScreen screen;
-  std::string input_name = scripted ? "script " + o.script
-                           : device ? std::string(exc::teleop::to_string(device->format())) + " " +
-                                          device->name() + (keyboard ? " + keyboard" : "")
-                                    : "keyboard";
+  in.screen_on = !o.quiet && ::isatty(STDOUT_FILENO) && !in.scripted;
+  in.name = in.scripted ? "script " + o.script
+            : in.device ? std::string(exc::teleop::to_string(in.device->format())) + " " + in.device->name() +
+                              (in.keyboard ? " + keyboard" : "")
+                        : "keyboard";
+  return std::nullopt;
+}
 
+// Feeds the station what the terminal and the gamepad have ready (never waits). Returns why the
+// stream must end (a signal, the terminal or the device gone) with the words for it.
+std::optional<End> read_inputs(const Options& o, StreamInputs& in, exc::teleop::Station& station,
+                               std::int64_t& now, std::string& lost_why) {
+  pollfd fds[2];
+  nfds_t n = 0;
+  if (in.keyboard) fds[n++] = {STDIN_FILENO, POLLIN, 0};
+  if (in.device) fds[n++] = {in.device->fd(), POLLIN, 0};
+  const int rc = ::poll(fds, n, 0);
+  now = monotonic_now_ns();
+  if (g_signal != 0) {
+    lost_why = g_signal == SIGHUP ? "the terminal hung up (SIGHUP)" : strsignal(g_signal);
+    return g_signal == SIGHUP ? End::kTerminalLost : End::kSignal;
+  }
+  if (rc > 0 && in.keyboard && fds[0].revents != 0) {
+    unsigned char buf[64];
+    const ssize_t r = ::read(STDIN_FILENO, buf, sizeof(buf));
+    if (r > 0) {
+      for (ssize_t i = 0; i < r; ++i) station.key(buf[i], now);
+      station.end_of_read();
+    } else if (r == 0 || (errno != EAGAIN && errno != EINTR)) {
+      lost_why = r == 0 ? "end of input on the terminal" : std::string("terminal: ") + std::strerror(errno);
+      return End::kTerminalLost;
+    }
+  }
+  if (in.device && (in.keyboard ? rc > 0 && fds[1].revents != 0 : rc > 0)) {
+    std::vector<exc::teleop::DeviceEvent> events;
+    std::string why;
+    const bool alive = in.device->read(events, why);
+    for (const auto& e : events) station.device_event(e);
+    if (!alive) {
+      lost_why = "joystick '" + o.joystick + "': " + why;
+      return End::kDeviceLost;
+    }
+  }
+  return std::nullopt;
+}
+
+// Sends the task commands the station asked for and shows what the daemon answered: to the task
+// commands, and a change in how it takes the stream. Without the view each goes to stderr.
+void exchange_tasks(const Options& o, const StreamInputs& in, exc::teleop::Station& station,
+                    exc::teleop::CommandStream& stream, std::int8_t& teleop_result_shown, std::int64_t now) {
+  const bool to_stderr = !o.quiet && !in.screen_on;
+  for (const exc::task_cmd_t& t : station.take_tasks()) {
+    std::string why;
+    if (stream.send(t, why)) {
+      stream.track(t, now);
+      station.note("sent " + station.message());
+    } else {
+      station.note(std::string(exc::teleop::task_kind_name(t.kind)) + " not sent: " + why);
+      if (to_stderr) std::fprintf(stderr, "exc-teleop: %s\n", station.message().c_str());
+    }
+  }
+  for (const std::string& note : stream.poll_tasks(now)) {
+    station.note(note);
+    if (to_stderr) std::fprintf(stderr, "exc-teleop: %s\n", note.c_str());
+  }
+  if (const auto& a = stream.last_teleop_answer(); a && a->result != teleop_result_shown) {
+    teleop_result_shown = a->result;
+    station.note(std::string("teleop ") + exc::teleop::result_name(a->result) + ": " + a->reason);
+    if (to_stderr) std::fprintf(stderr, "exc-teleop: %s\n", station.message().c_str());
+  }
+}
+
+// Leaves the machine stopped and says how the stream went; returns the exit code. A script that
+// ran to its end only releases the deadman (the control stays, as after any sample); every other
+// way out also gives control back.
+int finish_stream(const Options& o, const StreamInputs& in, End end, const std::string& lost_why,
+                  exc::lcm::TeleopMode mode, exc::teleop::CommandStream& stream,
+                  const exc::teleop::StatusModel& model, const exc::teleop::TerminalScreen& screen) {
+  const bool disable = end != End::kScriptDone;
+  const bool confirmed = stream.stop(mode, disable);
+  // A daemon that answers this station must also confirm its stop (command_stream.hpp).
+  const bool unconfirmed = stream.session().verified() && !confirmed;
+  if (in.screen_on) write_all(STDOUT_FILENO, screen.leave());
+  exc::teleop::RawTerminal::restore_now();  // before the summary is printed
+  const bool lost = end == End::kTerminalLost || end == End::kDeviceLost;
+  if (lost) std::fprintf(stderr, "exc-teleop: %s: stop sent (deadman released, disable)\n", lost_why.c_str());
+  if (!o.quiet) {
+    std::fprintf(stderr,
+                 "exc-teleop: sent %llu teleop messages and %llu task commands (%llu failed), received %llu "
+                 "EXC_STATE\n",
+                 static_cast<unsigned long long>(stream.teleop_sent()),
+                 static_cast<unsigned long long>(stream.tasks_sent()),
+                 static_cast<unsigned long long>(stream.failures()),
+                 static_cast<unsigned long long>(model.states()));
+  }
+  if (unconfirmed) {
+    std::fprintf(stderr, "exc-teleop: the daemon did not confirm the stop (%s) within the retries\n",
+                 disable ? "deadman released, disable" : "deadman released");
+  }
+  if (lost || unconfirmed) return kExitError;
+  return stream.failures() == 0 ? kExitOk : kExitError;
+}
+
+// The interactive (or scripted) station: samples at the stream rate, task commands as asked,
+// the view at 10 Hz (or a status line a second), LCM handled in between.
+int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& lcm) {
+  exc::teleop::Station station(o.map, o.presets);
+  StreamInputs in;
+  if (const auto code = open_inputs(o, station, in)) return *code;
+  exc::teleop::TerminalScreen screen;
   exc::teleop::StatusModel model;
   exc::teleop::CommandStream stream(lcm, key, o.client_id);
   exc::lcm::subscribe_message<exc::arm_state_t>(lcm, exc::lcm::kStateChannel, [&](const exc::arm_state_t& m) {
@@ -509,46 +620,12 @@ int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& 
   std::string lost_why;
   TeleopSample sample;
   TeleopSample attempted;  // the last sample handed to the stream (sent or not)
-  std::vector<exc::teleop::DeviceEvent> events;
   while (!end) {
-    // Wait for input, at most until the next sample is due, and at least every 5 ms for LCM.
-    pollfd fds[2];
-    nfds_t n = 0;
-    if (keyboard) fds[n++] = {STDIN_FILENO, POLLIN, 0};
-    if (device) fds[n++] = {device->fd(), POLLIN, 0};
-    const int rc = ::poll(fds, n, 0);
-    const std::int64_t now = monotonic_now_ns();
-    if (g_signal != 0) {
-      end = g_signal == SIGHUP ? End::kTerminalLost : End::kSignal;
-      lost_why = g_signal == SIGHUP ? "the terminal hung up (SIGHUP)" : strsignal(g_signal);
-      break;
-    }
-    if (rc > 0 && keyboard && fds[0].revents != 0) {
-      unsigned char buf[64];
-      const ssize_t r = ::read(STDIN_FILENO, buf, sizeof(buf));
-      if (r > 0) {
-        for (ssize_t i = 0; i < r; ++i) station.key(buf[i], now);
-        station.end_of_read();
-      } else if (r == 0 || (errno != EAGAIN && errno != EINTR)) {
-        end = End::kTerminalLost;
-        lost_why = r == 0 ? "end of input on the terminal" : std::string("terminal: ") + std::strerror(errno);
-        break;
-      }
-    }
-    if (device && (keyboard ? rc > 0 && fds[1].revents != 0 : rc > 0)) {
-      events.clear();
-      std::string why;
-      const bool alive = device->read(events, why);
-      for (const auto& e : events) station.device_event(e);
-      if (!alive) {
-        end = End::kDeviceLost;
-        lost_why = "joystick '" + o.joystick + "': " + why;
-        break;
-      }
-    }
+    std::int64_t now = 0;
+    if ((end = read_inputs(o, in, station, now, lost_why))) break;
     const double t_s = static_cast<double>(now - start) * 1e-9;
-    if (scripted) {
-      const auto s = exc::teleop::sample_at(script, t_s);
+    if (in.scripted) {
+      const auto s = exc::teleop::sample_at(in.script, t_s);
       if (!s) {
         end = End::kScriptDone;
         break;
@@ -560,27 +637,7 @@ int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& 
     if (station.quit()) end = End::kQuit;
     if (o.duration_s > 0 && t_s >= o.duration_s) end = End::kDuration;
     if (end) break;
-
-    for (const exc::task_cmd_t& t : station.take_tasks()) {
-      std::string why;
-      if (stream.send(t, why)) {
-        stream.track(t, now);
-        station.note("sent " + station.message());
-      } else {
-        station.note(std::string(exc::teleop::task_kind_name(t.kind)) + " not sent: " + why);
-        if (!o.quiet && !screen_on) std::fprintf(stderr, "exc-teleop: %s\n", station.message().c_str());
-      }
-    }
-    // What the daemon answered: the task commands, and a change in how it takes the stream.
-    for (const std::string& note : stream.poll_tasks(now)) {
-      station.note(note);
-      if (!o.quiet && !screen_on) std::fprintf(stderr, "exc-teleop: %s\n", note.c_str());
-    }
-    if (const auto& a = stream.last_teleop_answer(); a && a->result != teleop_result_shown) {
-      teleop_result_shown = a->result;
-      station.note(std::string("teleop ") + exc::teleop::result_name(a->result) + ": " + a->reason);
-      if (!o.quiet && !screen_on) std::fprintf(stderr, "exc-teleop: %s\n", station.message().c_str());
-    }
+    exchange_tasks(o, in, station, stream, teleop_result_shown, now);
     if (now >= next) {
       stream.send(sample);
       attempted = sample;
@@ -594,10 +651,10 @@ int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& 
       next = now + period_ns;
     }
     if (!o.quiet && now >= next_status) {
-      if (screen_on) {
+      if (in.screen_on) {
         write_all(
             STDOUT_FILENO,
-            screen.update(exc::teleop::render_frame({model, station, stream, o.client_id, input_name, now})));
+            screen.update(exc::teleop::render_frame({model, station, stream, o.client_id, in.name, now})));
         next_status = now + 100'000'000;  // 10 Hz is smooth enough and cheap over ssh
       } else {
         std::fprintf(stderr, "%s\n",
@@ -608,31 +665,7 @@ int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& 
     const std::int64_t wait_ns = std::max<std::int64_t>(0, next - monotonic_now_ns());
     lcm.handle(static_cast<int>(std::min<std::int64_t>(wait_ns / 1'000'000, 5)));
   }
-  // Leave the machine stopped. A script that ran to its end only releases the deadman (the
-  // control stays, as after any sample); every other way out also gives control back.
-  const bool disable = *end != End::kScriptDone;
-  const bool confirmed = stream.stop(sample.mode, disable);
-  // A daemon that answers this station must also confirm its stop (command_stream.hpp).
-  const bool unconfirmed = stream.session().verified() && !confirmed;
-  if (screen_on) write_all(STDOUT_FILENO, screen.leave());
-  exc::teleop::RawTerminal::restore_now();  // before the summary is printed
-  const bool lost = *end == End::kTerminalLost || *end == End::kDeviceLost;
-  if (lost) std::fprintf(stderr, "exc-teleop: %s: stop sent (deadman released, disable)\n", lost_why.c_str());
-  if (!o.quiet) {
-    std::fprintf(stderr,
-                 "exc-teleop: sent %llu teleop messages and %llu task commands (%llu failed), received %llu "
-                 "EXC_STATE\n",
-                 static_cast<unsigned long long>(stream.teleop_sent()),
-                 static_cast<unsigned long long>(stream.tasks_sent()),
-                 static_cast<unsigned long long>(stream.failures()),
-                 static_cast<unsigned long long>(model.states()));
-  }
-  if (unconfirmed) {
-    std::fprintf(stderr, "exc-teleop: the daemon did not confirm the stop (%s) within the retries\n",
-                 disable ? "deadman released, disable" : "deadman released");
-  }
-  if (lost || unconfirmed) return kExitError;
-  return stream.failures() == 0 ? kExitOk : kExitError;
+  return finish_stream(o, in, *end, lost_why, sample.mode, stream, model, screen);
 }
 
 }  // namespace

@@ -284,12 +284,21 @@ TEST(Station, TasksFromKeysAndTheCommandLine) {
   for (char c : std::string("grade 6 -1.5 0.1 2")) st.key(static_cast<unsigned char>(c), 0);
   EXPECT_FALSE(st.sample(0).deadman);
   st.key('\r', 0);
+  // A grade typed there only sets what G sends (the command line released the deadman, so sent
+  // from there it would always fail "deadman released"); G sends it.
+  EXPECT_TRUE(st.take_tasks().empty());
+  EXPECT_NE(st.message().find("hold space and press G"), std::string::npos) << st.message();
+  st.key('G', 0);
   tasks = st.take_tasks();
   ASSERT_EQ(tasks.size(), 1u);
   EXPECT_EQ(tasks[0].kind, int{exc::task_cmd_t::KIND_GRADE});
-  EXPECT_EQ(tasks[0].num_params, 4);
+  EXPECT_EQ(tasks[0].params, (std::vector<double>{6.0, -1.5, 0.1, 2.0}));
   st.command("grade 6 -1.5 0.1 -2");  // the daemon's own rules: length > 0
   EXPECT_TRUE(st.take_tasks().empty());
+  EXPECT_EQ(st.presets().grade, (std::array<double, 4>{6.0, -1.5, 0.1, 2.0}));  // a refused one sets nothing
+  st.command("dig 7 -1 0.3");
+  EXPECT_TRUE(st.take_tasks().empty());
+  EXPECT_EQ(st.presets().dig, (std::array<double, 3>{7.0, -1.0, 0.3}));
   // Pause and resume: the P / R keys and the command line, no parameters.
   st.key('P', 0);
   st.command("resume");
@@ -484,6 +493,105 @@ TEST(Screen, APausedDigShowsPaused) {
   tk.message = "rejected: pause: no dig or grade running";
   model.on_task(tk, 0);
   EXPECT_FALSE(model.task_paused());
+}
+
+namespace {
+// One frame of a station that heard m's state and task statuses, as one string.
+std::string frame_text(const StatusModel& model, const Station& station) {
+  exc::lcm::InMemoryTransport bus;
+  const exc::lcm::Key key = exc::lcm::Key::generate();
+  CommandStream stream(bus, key, "op1");
+  std::string all;
+  for (const auto& row : render_frame({model, station, stream, "op1", "keyboard", 0})) all += row + "\n";
+  return all;
+}
+}  // namespace
+
+TEST(Screen, TheTaskRowNamesTheTaskNotTheNewestCommandAboutIt) {
+  // The daemon reports a dig's progress and end under the newest command about it: the row says
+  // DIG with the command beside it, not "PAUSE ... FAILED".
+  StatusModel model;
+  exc::task_status_t tk{};
+  tk.kind = exc::task_cmd_t::KIND_DIG;
+  tk.task_seq = 12;
+  tk.state = exc::task_status_t::STATE_RUNNING;
+  tk.message = "dig cycle 1/2: approach";
+  model.on_task(tk, 0);
+  tk.kind = exc::task_cmd_t::KIND_PAUSE;
+  tk.task_seq = 13;
+  tk.message = "dig cycle 1/2: paused";
+  model.on_task(tk, 0);
+  Station station(TeleopMap{}, {});
+  std::string all = frame_text(model, station);
+  EXPECT_NE(all.find("task   DIG #12 PAUSED"), std::string::npos) << all;
+  EXPECT_NE(all.find("last command PAUSE #13"), std::string::npos) << all;
+  tk.state = exc::task_status_t::STATE_FAILED;
+  tk.message = "dig cycle 1/2: stopped: teleop deadman released";  // the wire keeps 63
+  model.on_task(tk, 0);
+  all = frame_text(model, station);
+  EXPECT_NE(all.find("task   DIG #12 FAILED"), std::string::npos) << all;
+  EXPECT_EQ(all.find("PAUSE #13 FAILED"), std::string::npos) << all;
+  // The reason is whole on its own row (it would not fit beside the task), with what to do.
+  EXPECT_NE(all.find("       " + tk.message + " - hold space"), std::string::npos) << all;
+  // A new task names itself.
+  tk.kind = exc::task_cmd_t::KIND_GRADE;
+  tk.task_seq = 14;
+  tk.state = exc::task_status_t::STATE_RUNNING;
+  tk.message = "grade: approach";
+  model.on_task(tk, 0);
+  all = frame_text(model, station);
+  EXPECT_NE(all.find("task   GRADE #14 RUNNING"), std::string::npos) << all;
+  EXPECT_EQ(all.find("last command"), std::string::npos) << all;
+}
+
+TEST(Screen, AStopThatLatchesNothingIsNotShownAsAFault) {
+  StatusModel model;
+  exc::arm_state_t st{};
+  st.seq = 1;
+  st.mode = exc::arm_state_t::MODE_NEUTRAL;
+  st.enabled = true;
+  st.fault_code = 16;
+  st.fault_text = "teleop deadman released";
+  model.on_state(st, 0);
+  Station station(TeleopMap{}, {});
+  std::string all = frame_text(model, station);
+  EXPECT_NE(all.find("stop   teleop deadman released - hold space"), std::string::npos) << all;
+  EXPECT_EQ(all.find("fault  "), std::string::npos) << all;
+  EXPECT_EQ(all.find("LATCHED"), std::string::npos) << all;
+  st.seq = 2;
+  st.enabled = false;
+  st.fault_code = 19;
+  st.fault_text = "not enabled: an explicit enable request is needed";
+  model.on_state(st, 0);
+  all = frame_text(model, station);
+  EXPECT_NE(all.find("stop   not enabled: an explicit enable request is needed - press E"), std::string::npos)
+      << all;
+  st.seq = 3;
+  st.mode = exc::arm_state_t::MODE_FAULT;
+  st.fault_code = 2;
+  st.fault_text = "boom inclinometer stale";
+  model.on_state(st, 0);
+  all = frame_text(model, station);
+  EXPECT_NE(all.find("fault  LATCHED 2: boom inclinometer stale"), std::string::npos) << all;
+}
+
+TEST(Screen, TheStationsLockSaysAskedUntilTheDaemonHoldsTheBucket) {
+  StatusModel model;
+  exc::arm_state_t st{};
+  st.seq = 1;
+  model.on_state(st, 0);
+  Station station(TeleopMap{}, {});
+  station.command("lock on");
+  std::string all = frame_text(model, station);
+  EXPECT_NE(all.find("lock asked"), std::string::npos) << all;
+  EXPECT_NE(all.find("lock off"), std::string::npos) << all;  // the daemon row: both are true
+  EXPECT_EQ(all.find("LOCK"), std::string::npos) << all;
+  st.seq = 2;
+  st.bucket_lock = true;
+  model.on_state(st, 0);
+  all = frame_text(model, station);
+  EXPECT_NE(all.find("LOCK held"), std::string::npos) << all;
+  EXPECT_NE(all.find("lock ON"), std::string::npos) << all;
 }
 
 // A truth message with the earthmoving soil's sampled profile (the fields another branch adds to
