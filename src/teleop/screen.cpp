@@ -152,8 +152,8 @@ std::vector<std::string> render_frame(const FrameInput& in) {
   // The task row names the automation task (its progress comes under the newest command about it:
   // a PAUSE, a RESUME), the command beside it; the reason gets a full-width row of its own.
   if (const auto& tk = m.task(); tk && tk->kind != 0) {
-    const StatusModel::Automation& a = m.automation();
-    const bool about_task = !is_automation_kind(tk->kind) && a.kind != 0;
+    const StatusModel::Automation a = m.automation();
+    const bool about_task = a.kind != 0;
     const std::int8_t kind = about_task ? a.kind : tk->kind;
     const long long seq = static_cast<long long>(about_task ? a.seq : tk->task_seq);
     std::string cmd;

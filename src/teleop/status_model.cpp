@@ -39,9 +39,18 @@ void StatusModel::on_state(const exc::arm_state_t& m, std::int64_t now_ns) {
 
 void StatusModel::on_task(const exc::task_status_t& m, std::int64_t /*now_ns*/) {
   task_ = m;
-  // A status about an automation command names the task; one about a command on it (pause,
-  // resume, cancel) keeps the task it is about.
-  if (is_automation_kind(m.kind)) automation_ = {m.kind, m.task_seq};
+  // A status about an automation command names the task; one about a command on a running task
+  // (pause, resume, cancel) is about that task, unless it refuses the command.
+  const bool active =
+      m.state == exc::task_status_t::STATE_ACCEPTED || m.state == exc::task_status_t::STATE_RUNNING;
+  if (is_automation_kind(m.kind)) {
+    automation_ = {m.kind, m.task_seq};
+    automation_active_ = active;
+    about_ = false;  // it names itself
+    return;
+  }
+  about_ = automation_active_ && m.state != exc::task_status_t::STATE_REJECTED;
+  if (about_ && !active) automation_active_ = false;  // the task ended under this command
 }
 
 bool is_automation_kind(std::int8_t kind) noexcept {

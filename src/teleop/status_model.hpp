@@ -73,15 +73,16 @@ class StatusModel {
 
   [[nodiscard]] const std::optional<exc::arm_state_t>& state() const noexcept { return state_; }
   [[nodiscard]] const std::optional<exc::task_status_t>& task() const noexcept { return task_; }
-  /// The newest automation task (dig, grade, trajectory, calibration sweep) the daemon reported:
-  /// its kind and seq. The daemon reports a running task's progress under the seq and kind of the
-  /// newest command about it (a PAUSE, a RESUME, a CANCEL), so the view names the task from this,
-  /// and the command from task(). kind 0 before any automation task was heard of.
+  /// The automation task (dig, grade, trajectory, calibration sweep) the newest status is about:
+  /// its kind and seq. The daemon reports a running task's progress and end under the seq and
+  /// kind of the newest command about it (a PAUSE, a RESUME, a CANCEL), so the view names the task
+  /// from this and the command from task(). kind 0 when the newest status is not about a running
+  /// task (no task accepted, or the command was refused: a refusal changes no task).
   struct Automation {
     std::int8_t kind = 0;
     std::int64_t seq = 0;
   };
-  [[nodiscard]] const Automation& automation() const noexcept { return automation_; }
+  [[nodiscard]] Automation automation() const noexcept { return about_ ? automation_ : Automation{}; }
   /// The running dig or grade is paused or pausing (EXC_TASK_STATUS RUNNING with the daemon's
   /// "...: paused" or "pausing: ..." message): the view shows PAUSED.
   [[nodiscard]] bool task_paused() const noexcept;
@@ -105,7 +106,9 @@ class StatusModel {
  private:
   std::optional<exc::arm_state_t> state_;
   std::optional<exc::task_status_t> task_;
-  Automation automation_;
+  Automation automation_;           // the newest automation task accepted
+  bool automation_active_ = false;  // ... and not ended since
+  bool about_ = false;              // the newest status is about it
   std::optional<exc::sim_truth_t> truth_;
   std::int64_t state_rx_ns_ = 0;
   std::uint64_t states_ = 0;

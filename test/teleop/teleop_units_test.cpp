@@ -542,6 +542,26 @@ TEST(Screen, TheTaskRowNamesTheTaskNotTheNewestCommandAboutIt) {
   all = frame_text(model, station);
   EXPECT_NE(all.find("task   GRADE #14 RUNNING"), std::string::npos) << all;
   EXPECT_EQ(all.find("last command"), std::string::npos) << all;
+  // A refused pause changes no task: it is shown as what it is.
+  tk.kind = exc::task_cmd_t::KIND_PAUSE;
+  tk.task_seq = 15;
+  tk.state = exc::task_status_t::STATE_REJECTED;
+  tk.message = "rejected: pause: only while moving";
+  model.on_task(tk, 0);
+  all = frame_text(model, station);
+  EXPECT_NE(all.find("task   PAUSE #15 REJECTED"), std::string::npos) << all;
+  // A rejected dig is no running task: a pause after it is not about it.
+  tk.kind = exc::task_cmd_t::KIND_DIG;
+  tk.task_seq = 16;
+  tk.message = "rejected: not enabled";
+  model.on_task(tk, 0);
+  tk.kind = exc::task_cmd_t::KIND_PAUSE;
+  tk.task_seq = 17;
+  tk.state = exc::task_status_t::STATE_RUNNING;
+  tk.message = "pausing: decelerating on the path";
+  model.on_task(tk, 0);
+  all = frame_text(model, station);
+  EXPECT_NE(all.find("task   PAUSE #17 PAUSED"), std::string::npos) << all;
 }
 
 TEST(Screen, AStopThatLatchesNothingIsNotShownAsAFault) {
