@@ -18,6 +18,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -74,6 +75,16 @@ class StatusModel {
   /// The newest EXC_STATE, decoded (exc/lcm/messages.hpp: the one arm-state struct).
   [[nodiscard]] const std::optional<exc::lcm::ArmStateSnapshot>& state() const noexcept { return state_; }
   [[nodiscard]] const std::optional<exc::task_status_t>& task() const noexcept { return task_; }
+  /// The automation task (dig, grade, trajectory, calibration sweep) the newest status is about:
+  /// its kind and seq. The daemon reports a running task's progress and end under the seq and
+  /// kind of the newest command about it (a PAUSE, a RESUME, a CANCEL), so the view names the task
+  /// from this and the command from task(). kind 0 when the newest status is not about a running
+  /// task (no task accepted, or the command was refused: a refusal changes no task).
+  struct Automation {
+    std::int8_t kind = 0;
+    std::int64_t seq = 0;
+  };
+  [[nodiscard]] Automation automation() const noexcept { return about_ ? automation_ : Automation{}; }
   /// The running dig or grade is paused or pausing (EXC_TASK_STATUS RUNNING with the daemon's
   /// "...: paused" or "pausing: ..." message): the view shows PAUSED.
   [[nodiscard]] bool task_paused() const noexcept;
@@ -97,6 +108,9 @@ class StatusModel {
  private:
   std::optional<exc::lcm::ArmStateSnapshot> state_;
   std::optional<exc::task_status_t> task_;
+  Automation automation_;           // the newest automation task accepted
+  bool automation_active_ = false;  // ... and not ended since
+  bool about_ = false;              // the newest status is about it
   std::optional<exc::sim_truth_t> truth_;
   std::int64_t state_rx_ns_ = 0;
   std::uint64_t states_ = 0;
@@ -105,6 +119,20 @@ class StatusModel {
   std::map<int, double> soil_;
   bool profile_seen_ = false;
 };
+
+/// What an EXC_STATE fault code means to the operator: a latched fault (cleared only by an
+/// enable once its cause is gone), or why the arm does not move this cycle without anything being
+/// latched (the deadman released, no enable yet, sticks not centred, ...).
+enum class StopKind : std::uint8_t { kNone, kLatched, kStop };
+[[nodiscard]] StopKind stop_kind(const exc::lcm::ArmStateSnapshot& s) noexcept;
+
+/// What the operator can do about a daemon's reason (a fault text or a task's message), e.g.
+/// "hold space (the deadman) to move, ..." for "deadman released"; "" when the reason needs no
+/// hint.
+[[nodiscard]] const char* operator_hint(std::string_view reason) noexcept;
+
+/// True for the task command kinds that start automation (dig, grade, trajectory, sweep).
+[[nodiscard]] bool is_automation_kind(std::int8_t kind) noexcept;
 
 /// Names of arm_state_t.mode, task_status_t.state and task_cmd_t.kind ("?" if unknown).
 [[nodiscard]] const char* mode_name(std::int8_t mode) noexcept;
