@@ -81,7 +81,7 @@ inclinometer: {rate_hz: 100, lpf_hz: 10, noise_deg: 0.01, quant_deg: 0.01, can_d
                gyro_bias_tau_s: 100, bias_estimator_tau_s: 30, accel_reject_g: 0.1, innovation_limit_deg: 2,
                bias_update_max_rate_deg_s: 1.0, rate_frame: false}
 soil:                                # docs/SOIL.md: model, equations, sources of these figures
-  model: earthmoving                 # none | tip (the pre-issue-13 tip force) | earthmoving
+  model: earthmoving                 # none | tip (the original tip force) | earthmoving
   surface_z_m: 0.0                   # flat initial surface, world z
   x_min_m: 3.0                       # soil from 3 m in front of C (S0 x) ...
   length_m: 9.0                      # ... over 9 m (beyond the 8.7 m reach)

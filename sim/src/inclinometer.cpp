@@ -81,7 +81,7 @@ void Inclinometer::step_accelerometer(double dt_s, const std::array<double, 3>& 
                                       const std::array<double, 3>& static_force) noexcept {
   // No gyro. dynamic_compensation > 0 stands in for a fusion that removes that fraction of the
   // arm's acceleration from the angle (residual = 1 - dynamic_compensation of a/g): the
-  // pre-issue-9 model, kept to reproduce its figures.
+  // first dynamic-sensor model, kept to reproduce its figures.
   const double keep = 1.0 - common_.dynamic_compensation;
   // First-order low-pass on the specific force, as the sensor's DSP does at ~1 kHz.
   if (dt_s != k_.dt_s) refresh_constants(dt_s);

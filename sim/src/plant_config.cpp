@@ -307,7 +307,7 @@ void describe_plant(V& v, PlantConfig& c) {
                "out of the ground, Theta below this starts the dump", kOptional);
         v.real("dump_end_deg", s.dump_end_rad, closed(-180.0, 360.0, kDegrees),
                "Theta where the bucket is empty", kOptional);
-        // The pre-issue-13 tip model (model: tip).
+        // The original tip model (model: tip).
         v.real("cutting_n_per_m", s.cutting_n_per_m, closed(0.0, 1e8, kNPerM), "resistance per m of depth",
                kOptional);
         v.real("bearing_n_per_m", s.bearing_n_per_m, closed(0.0, 1e8, kNPerM), "upward force per m of depth",

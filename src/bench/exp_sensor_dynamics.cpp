@@ -329,7 +329,7 @@ Result run_sensor_dynamics(const Options& o) {
       "ones) leak in below its crossover; the rest is its output filter's lag. The plain accelerometer reads "
       "every acceleration of its site as tilt, through its 10 Hz filter only: the hard case a controller "
       "must "
-      "survive. The issue's figures were measured from outside on an earlier plant (its boom rang more); the "
+      "survive. The first figures were measured from outside on an earlier plant (its boom rang more); the "
       "`before` row reproduces that sensor model on today's plant.");
   return r;
 }

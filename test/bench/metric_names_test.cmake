@@ -1,6 +1,6 @@
 # The published JSON metric names: runs `exc-bench velocity | trajectory | teleop | bucket_lock |
 # estimator --json` (the shipped machine file, no commissioning: names, not figures) and checks each
-# JSON with check_bench_json.py for every name the issue lists. ffpid_stick_settling_time_s is
+# JSON with check_bench_json.py for every name the metric contract lists. ffpid_stick_settling_time_s is
 # written as null when the step does not settle within 5 % inside the run (n/a), so its presence is
 # checked by the script's key rules only, not as a finite number.
 set(_ff_pid "")

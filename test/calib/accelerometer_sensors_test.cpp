@@ -75,7 +75,7 @@ TEST(AccelerometerSensors, Ze205eIsCommissionedEndToEndAndTheArmMatchesTheTruth)
     const SweepCollectResult sweeps = collect_sweeps(link, calibrated, SweepCollectOptions{});
     ASSERT_TRUE(sweeps.complete) << sweeps.reason;
     const JointFitResult jf = fit_joints(sweeps.data, calibrated);
-    // The goal is 0.012 at worst; what the plain accelerometer reaches here is ~0.13 (its
+    // The goal is 0.012 at worst; what the plain accelerometer reaches here is ~0.13 (its
     // readings while the joint moves carry the centripetal and ringing artefacts the fit sees).
     // This bounds what is reached, so that it cannot get worse unnoticed.
     std::cout << "accelerometer-only ze205e: pwm_error_p95 " << jf.pwm_error_p95 << "\n";

@@ -1,5 +1,5 @@
 // Hand-run compute figures of the controllers and the velocity estimate (not a test: speed
-// figures belong to exc-bench; this is the quick chrono loop the issue asks for).
+// figures belong to exc-bench; this is a quick chrono loop).
 //   build/test/control/exc_controller_timing [cycles]
 // Prints the median, mean, 99th percentile and maximum of ns per update for each controller kind through the
 // ModeManager (limits and the FF-PID stage included) and for JointKalman (4 angle samples and an

@@ -247,7 +247,7 @@ void print(const char* label, const Result& r) {
   }
 }
 
-// The issue's test: the joint model +-20 % off in gain (and +-10 % with posture), valve timing as
+// The estimator's robustness test: the joint model +-20 % off in gain (and +-10 % with posture), valve timing as
 // configured.
 TEST(JointKalman, MeetsTheIssueGoalsOnAGainMismatchedPlantAndBeatsTheSlopeEstimator) {
   const Result r = run(Scenario{});

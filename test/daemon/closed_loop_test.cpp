@@ -424,7 +424,7 @@ TEST(Limits, TheBucketTipStopsAtTheDepthFloor) {
   Harness h;
   h.run(30);
   // 0.5 m below the tip: its 0.3 m slow-down band starts within the ~0.33 m the tip sinks before
-  // the soil stalls it. (At 0.8 m the tip never came near the floor; only the pre-issue-9
+  // the soil stalls it. (At 0.8 m the tip never came near the floor; only the first dynamic-sensor model
   // inclinometer, misreading the soil impact by ~0.2 m, made it look as if it had.)
   const double floor = h.loop.estimate().pose.bucket_tip_m.y() - 0.5;
   h.machine.limits.workspace.z_min_m = floor;

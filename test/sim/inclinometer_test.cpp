@@ -146,7 +146,7 @@ TEST(Inclinometer, AccelerationDisturbsTheReading) {
 
 TEST(Inclinometer, LegacyCompensationRemovesItsFractionOfTheAccelerationError) {
   InclinometerConfig ic;
-  ic.model = InclinometerModel::kAccelerometer;  // the pre-issue-9 stand-in for gyro fusion
+  ic.model = InclinometerModel::kAccelerometer;  // the first stand-in for gyro fusion
   ic.noise_rad = 0.0;
   ic.quant_rad = 0.0;
   ic.dynamic_compensation = 0.9;
@@ -312,7 +312,7 @@ TEST(FusedInclinometer, DynamicErrorAtAStartAndAStopIsSmallWhereThePlainOneMisre
 }
 
 TEST(FusedInclinometer, PlainLegacyOptionStillMisreadsAsBefore) {
-  // model: accelerometer with dynamic_compensation 0.9 is the pre-issue-9 sensor: 10 % of the
+  // model: accelerometer with dynamic_compensation 0.9 is the first dynamic-sensor model: 10 % of the
   // plain sensor's acceleration error (in the linear regime: 0.2 rad/s^2, 0.6 m/s^2), the same
   // filter, the same noise stream.
   InclinometerConfig legacy = plain();

@@ -249,7 +249,7 @@ TEST(Plant, FlowSharingSlowsSimultaneousMotion) {
 }
 
 TEST(Plant, SoilResistsTheBucket) {
-  // The pre-issue-13 tip model (the earthmoving soil has its own tests in soil_test.cpp).
+  // The original tip model (the earthmoving soil has its own tests in soil_test.cpp).
   PlantConfig c = load_plant(test::plant_file("ze205e"));
   c.soil.model = SoilModel::kTip;
   Plant p(c);

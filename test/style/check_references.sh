@@ -20,7 +20,8 @@ cd "$root"
 # Perl regular expressions (grep -P), written with bracket expressions so that this file does not
 # match its own patterns.
 patterns=(
-  '(?<![A-Za-z])[Ii]ssues? ?#?[0-9]+(?![0-9A-Za-z])'    'a ticket number (say why the code is so, not which ticket asked)'
+  '(?<![A-Za-z])[Ii]ssues?[ -]?#?[0-9]+(?![0-9A-Za-z])'    'a ticket number (say why the code is so, not which ticket asked)'
+  '\b[Tt]he [i]ssue(?:'"'"'s)?\b'                  'a ticket a clone cannot read (say what the goal or the finding is)'
   '(?<![A-Za-z])[Ss]essions? ?#?[0-9]+(?![0-9A-Za-z])'  'a work-log number (say why the code is so, not which session did it)'
   '\bDESIGN\b'                       'a design document outside the repository (the design the code follows is docs/OVERVIEW.md)'
   '\bshared[/]'                      'a folder of shared files outside the repository'

@@ -152,7 +152,7 @@ const char* check_reach(const core::ArmParameters& arm, const GradeRequest& r, s
 PlanResult plan_dig_cycle(Planner& planner, const DigRequest& r, const DigSettings& s, int cycle,
                           const core::JointVector& theta_now, control::TaskPlan& out) noexcept;
 
-/// Stall adaptation across cycles (the "adapts when the soil stalls the bucket"): after
+/// Stall adaptation across cycles (the first report's "adapts when the soil stalls the bucket"): after
 /// `cycle` ended, stalled (the controller skipped the rest of its cut) or not, and for a stalled
 /// one whether the stall came in the drag (`at_depth`: the penetration had reached the layer's
 /// depth) or in the penetration. A cycle stalled in its penetration did not reach its layer's

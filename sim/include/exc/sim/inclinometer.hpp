@@ -11,7 +11,7 @@
 //                    leaves after that filter: a/g of the accelerations below the crossover.
 //   accelerometer    no gyro: specific force -> first-order low-pass (`lpf_hz`) -> angle, with
 //                    `dynamic_compensation` of the acceleration error removed by a stand-in (0 =
-//                    a plain static inclinometer, the hard case; 0.9 = the pre-issue-9 model).
+//                    a plain static inclinometer, the hard case; 0.9 = the first dynamic-sensor model).
 //
 // Both add bias, `noise_deg` white output noise (for the fused model: what its modelled sources
 // leave out, vibration and electronics) and quantisation, sample at their own 100 Hz phase, send an

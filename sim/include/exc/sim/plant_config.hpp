@@ -191,7 +191,7 @@ struct InclinometerConfig {
   double can_delay_s = 0.005;  ///< sample -> arrival on the bus
   /// model kAccelerometer only: fraction of the acceleration-induced angle error (about a/g rad)
   /// removed by a stand-in for gyro fusion: 0 = a plain accelerometer inclinometer, 0.9 the
-  /// pre-issue-9 "dynamic" sensor (kept so its figures can be reproduced).
+  /// first "dynamic" sensor model (kept so its figures can be reproduced).
   double dynamic_compensation = 0.9;
 
   // ---- the gyro-aided (fused) dynamic inclinometer (docs/SENSORS.md) ---------------------------
@@ -223,7 +223,7 @@ struct InclinometerConfig {
 /// Which soil the plant simulates (SoilConfig::model).
 enum class SoilModel : std::uint8_t {
   kNone = 0,         ///< no soil: the arm moves in air
-  kTip = 1,          ///< the pre-issue-13 tip force (depth-proportional, nothing removed)
+  kTip = 1,          ///< the original tip force (depth-proportional, nothing removed)
   kEarthmoving = 2,  ///< cut surface, bucket load, spoil (exc/sim/soil.hpp, docs/SOIL.md)
 };
 
@@ -279,7 +279,7 @@ struct SoilConfig {
   /// dump_end, linearly between (Theta of docs/FRAMES.md) [rad].
   double dump_begin_rad = 90.0 * kSoilDeg;
   double dump_end_rad = 30.0 * kSoilDeg;
-  // ---- the pre-issue-13 tip model (model: tip) ---------------------------------------------
+  // ---- the original tip model (model: tip) ---------------------------------------------
   double cutting_n_per_m = 2.0e5;    ///< resistance opposing tip motion, per m of depth [N/m]
   double bearing_n_per_m = 4.0e5;    ///< upward force per m of depth [N/m]
   double damping_ns_per_m2 = 2.0e5;  ///< viscous, per m of depth [N s/m^2]
