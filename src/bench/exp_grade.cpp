@@ -13,6 +13,47 @@
 
 namespace exc::bench {
 
+namespace {
+
+// One line of where the grade deviates (EXC_BENCH_TRACE=1, for diagnosis by hand): truth,
+// reference, estimate, joint errors, duties and the soil's force. Its own function: it is not
+// part of the experiment's measurement.
+void print_trace_line(LockstepRig& rig, const core::MachineConfig& m, const sim::Truth& t, double t_s) {
+  const control::DigGradeController& task = rig.loop.modes().task();
+  const core::JointVector& ref = task.reference();
+  const Eigen::Vector2d ref_tip = core::forward_kinematics(m.arm, ref).bucket_tip_m;
+  const core::EstimatedState& est = rig.loop.estimate();
+  const Eigen::Vector2d est_tip = core::forward_kinematics(m.arm, est.theta).bucket_tip_m;
+  std::fprintf(stderr,
+               "t %5.2f %-8s rate %.2f tip (%.3f %.3f) ref (%.3f %.3f) est (%.3f %.3f) e_true %+.4f %+.4f "
+               "%+.4f e_est %+.4f %+.4f %+.4f duty %+.2f %+.2f %+.2f depth %.3f F %.0f %.0f\n",
+               t_s, control::to_string(task.phase()), task.rate(), t.tip_m[0], t.tip_m[1], ref_tip.x(),
+               ref_tip.y(), est_tip.x(), est_tip.y(), ref[0] - t.theta_rad[0], ref[1] - t.theta_rad[1],
+               ref[2] - t.theta_rad[2], ref[0] - est.theta[0], ref[1] - est.theta[1], ref[2] - est.theta[2],
+               t.duty[0], t.duty[1], t.duty[2], t.tip_depth_m, t.soil_force_n[0], t.soil_force_n[1]);
+}
+
+// The figures' judge: the finished surface against the design line over its middle 90 % (the
+// ends are where the bucket is lowered and lifted), and the profile of every cell there minus the
+// line, for the plot in centimetres. Its own step: it reads the soil once the pass is over.
+sim::SurfaceDeviation judge_finished_surface(const sim::Soil& soil, const planning::GradeRequest& g,
+                                             const Eigen::Vector2d& end, Trace& tr) {
+  const Eigen::Vector2d a = g.start + 0.05 * (end - g.start);
+  const Eigen::Vector2d b = end - 0.05 * (end - g.start);
+  const sim::SurfaceDeviation dev = soil.deviation_from_line({a.x(), a.y()}, {b.x(), b.y()});
+  for (int i = 0; i < soil.cells(); ++i) {
+    const double x = soil.x0() + i * soil.dx();
+    if (x < std::min(a.x(), b.x()) || x > std::max(a.x(), b.x())) continue;
+    tr.column("profile_x_m").push_back(x);
+    tr.column("profile_deviation_m")
+        .push_back(soil.cell_surface_z(i) - (a.y() + (b.y() - a.y()) * (x - a.x()) / (b.x() - a.x())));
+  }
+  for (int i = 0; i < soil.cells(); i += 5) tr.column("surface_after_m").push_back(soil.cell_surface_z(i));
+  return dev;
+}
+
+}  // namespace
+
 Result run_grade(const Options& o) {
   Result r;
   r.title = "Semi-automatic grade (Section V-D, Fig. 13(b))";
@@ -56,19 +97,8 @@ Result run_grade(const Options& o) {
       const Eigen::Vector2d u = (end - g.start).normalized();
       entry_error = u.y() * (t.tip_m[0] - g.start.x()) - u.x() * (t.tip_m[1] - g.start.y());
     }
-    if (std::getenv("EXC_BENCH_TRACE") != nullptr && i % 10 == 0) {  // where the grade deviates, by hand
-      const core::EstimatedState& est = rig.loop.estimate();
-      const Eigen::Vector2d est_tip = core::forward_kinematics(m.arm, est.theta).bucket_tip_m;
-      std::fprintf(
-          stderr,
-          "t %5.2f %-8s rate %.2f tip (%.3f %.3f) ref (%.3f %.3f) est (%.3f %.3f) e_true %+.4f %+.4f "
-          "%+.4f e_est %+.4f %+.4f %+.4f duty %+.2f %+.2f %+.2f depth %.3f F %.0f %.0f\n",
-          rig.t_s() - start, control::to_string(task.phase()), task.rate(), t.tip_m[0], t.tip_m[1],
-          ref_tip.x(), ref_tip.y(), est_tip.x(), est_tip.y(), ref[0] - t.theta_rad[0],
-          ref[1] - t.theta_rad[1], ref[2] - t.theta_rad[2], ref[0] - est.theta[0], ref[1] - est.theta[1],
-          ref[2] - est.theta[2], t.duty[0], t.duty[1], t.duty[2], t.tip_depth_m, t.soil_force_n[0],
-          t.soil_force_n[1]);
-    }
+    if (std::getenv("EXC_BENCH_TRACE") != nullptr && i % 10 == 0)
+      print_trace_line(rig, m, t, rig.t_s() - start);
     if (i % 5 == 0) {
       tr.column("t_s").push_back(rig.t_s() - start);
       tr.column("tip_x_m").push_back(t.tip_m[0]);
@@ -80,24 +110,8 @@ Result run_grade(const Options& o) {
   }
   const double total = rig.t_s() - start;
   const bool ok = rig.sink.last_status.state == exc::task_status_t::STATE_SUCCEEDED;
-  sim::SurfaceDeviation dev;
-  if (soil != nullptr) {
-    // The design line's ends are where the bucket is lowered and lifted: 5 % in from each end.
-    const Eigen::Vector2d a = g.start + 0.05 * (end - g.start);
-    const Eigen::Vector2d b = end - 0.05 * (end - g.start);
-    dev = soil->deviation_from_line({a.x(), a.y()}, {b.x(), b.y()});
-    // The profile the figures judge, every cell of the middle 90 %: the finished surface minus
-    // the design line (what deviation_from_line sums), for the plot in centimetres.
-    for (int i = 0; i < soil->cells(); ++i) {
-      const double x = soil->x0() + i * soil->dx();
-      if (x < std::min(a.x(), b.x()) || x > std::max(a.x(), b.x())) continue;
-      tr.column("profile_x_m").push_back(x);
-      tr.column("profile_deviation_m")
-          .push_back(soil->cell_surface_z(i) - (a.y() + (b.y() - a.y()) * (x - a.x()) / (b.x() - a.x())));
-    }
-    for (int i = 0; i < soil->cells(); i += 5)
-      tr.column("surface_after_m").push_back(soil->cell_surface_z(i));
-  }
+  const sim::SurfaceDeviation dev =
+      soil != nullptr ? judge_finished_surface(*soil, g, end, tr) : sim::SurfaceDeviation{};
   tr.column("design_x_m") = {g.start.x(), end.x()};
   tr.column("design_z_m") = {g.start.y(), end.y()};
   r.metric("grade_rms_deviation_m", ok && dev.samples > 0 ? dev.rms_m : NAN);

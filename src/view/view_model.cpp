@@ -23,7 +23,14 @@ json nums(const double (&a)[N]) {
   return out;
 }
 
-json state_json(const exc::arm_state_t& s) {
+template <std::size_t N>
+json nums(const std::array<double, N>& a) {
+  json out = json::array();
+  for (double v : a) out.push_back(num(v));
+  return out;
+}
+
+json state_json(const exc::lcm::ArmStateSnapshot& s) {
   json health = json::array();
   for (std::int8_t h : s.sensor_health) health.push_back(h);
   return {{"time_ns", s.time_ns},
@@ -38,7 +45,7 @@ json state_json(const exc::arm_state_t& s) {
           {"enabled", s.enabled},
           {"bucket_lock", s.bucket_lock},
           {"fault_code", s.fault_code},
-          {"fault_text", s.fault_text},
+          {"fault_text", std::string(s.fault_text_view())},
           // A latched fault (the machine neutral until an explicit enable) against a reason the
           // arm may not move this cycle (deadman released, not enabled): the page shows them apart.
           {"fault_latched", s.mode == exc::arm_state_t::MODE_FAULT},

@@ -62,3 +62,9 @@ if(Python3_Interpreter_FOUND)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_rooms.py ${EXC_SOURCE_DIR})
   set_tests_properties(style.rooms PROPERTIES LABELS style TIMEOUT 60)
 endif()
+
+# docs/ARCHITECTURE.md's picture of the rooms (which library links which) is drawn from the
+# CMakeLists; style.architecture_links fails when a link changes and the picture does not.
+add_test(NAME style.architecture_links
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_architecture_links.py ${EXC_SOURCE_DIR})
+set_tests_properties(style.architecture_links PROPERTIES LABELS style TIMEOUT 60)
