@@ -457,7 +457,8 @@ void record_stddev(const ArmData& data, const ArmCalibrationOptions& o, bool buc
       res.stddev[5] = scale * std::sqrt(std::max(0.0, c2[3]));
       for (int i = 0; i < 2; ++i)
         for (int k = 0; k < 2; ++k)
-          res.covariance[static_cast<std::size_t>((4 + i) * kArmParams + 4 + k)] = scale * scale * c2[i * 2 + k];
+          res.covariance[static_cast<std::size_t>((4 + i) * kArmParams + 4 + k)] =
+              scale * scale * c2[i * 2 + k];
     }
   } else {
     res.warnings.push_back("ceres::Covariance could not be computed: the solution is not well determined");

@@ -354,7 +354,7 @@ int run_daemon(const Options& o, std::ostream& out, std::ostream& err) {
   // Commands are judged stale by the daemon time they echo, against the teleop timeout.
   lcm::ReceiverConfig receiver_config;
   receiver_config.gate.max_age_ns = static_cast<std::int64_t>(machine.safety.teleop_timeout_s * 1e9);
-  receiver_config.key_path = o.key_file;  // re-read every 2 s: removing a station's key revokes it
+  receiver_config.key_path = o.key_file;    // re-read every 2 s: removing a station's key revokes it
   std::unique_ptr<SessionLog> session_log;  // --log DIR: frames, state and commands, events
   try {
     if (!o.log_dir.empty()) session_log = open_session_log(o, *transport, opened->bus);

@@ -247,8 +247,8 @@ void print(const char* label, const Result& r) {
   }
 }
 
-// The estimator's robustness test: the joint model +-20 % off in gain (and +-10 % with posture), valve timing as
-// configured.
+// The estimator's robustness test: the joint model +-20 % off in gain (and +-10 % with posture), valve timing
+// as configured.
 TEST(JointKalman, MeetsTheIssueGoalsOnAGainMismatchedPlantAndBeatsTheSlopeEstimator) {
   const Result r = run(Scenario{});
   print("gain mismatch", r);
