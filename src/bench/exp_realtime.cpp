@@ -9,6 +9,7 @@
 // (the newest sensor frame's hand-off stamp to the command's send: the software's own share) and
 // sensor-to-command age (the newest sample's measurement to the send: the sensor's filter and CAN
 // delay on top). Real time on a shared host: the figures are this run's, not a bound.
+#include <sched.h>
 #include <signal.h>
 #include <sys/types.h>
 #include <sys/wait.h>
@@ -42,6 +43,10 @@ class CpuLoad {
     for (int i = 0; i < n; ++i) {
       const pid_t pid = fork();
       if (pid == 0) {
+        // Normal priority whatever the bench runs at: a child inherits its parent's policy, and a
+        // load spinning at the bench's SCHED_FIFO would starve everything of lower priority.
+        const sched_param normal{};
+        sched_setscheduler(0, SCHED_OTHER, &normal);
         volatile std::uint64_t x = 0;
         for (;;) x = x + 1;  // busy; never returns, never allocates
       }
