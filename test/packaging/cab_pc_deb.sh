@@ -38,7 +38,7 @@ for t in exc-sim exc-bench; do
 done
 # Only what the package installs (install() does not depend on `all` here): the programs and, where
 # Java and lcm.jar were found at configure time, the LCM types' jar that install_jar() packages.
-targets=(excavatord exc-teleop exc-kinematics exc-calibrate-arm exc-fit-joints)
+targets=(excavatord exc-teleop exc-view exc-log exc-kinematics exc-calibrate-arm exc-fit-joints)
 if ninja -C "$dir" -t targets all 2>/dev/null | grep "^exc_lcm_types_jar:" >/dev/null; then targets+=(exc_lcm_types_jar); fi
 cmake --build "$dir" -j2 --target "${targets[@]}" > "$dir/cab_pc_deb.build.log" 2>&1 ||
   { tail -50 "$dir/cab_pc_deb.build.log"; fail "build of the .deb's programs"; }
