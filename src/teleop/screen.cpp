@@ -180,6 +180,10 @@ std::vector<std::string> render_frame(const FrameInput& in) {
   } else if (state && stop_kind(*state) == StopKind::kStop) {
     const char* hint = operator_hint(state->fault_text_view());
     f.push_back(format("stop   %s%s%s", state->fault_text.data(), *hint ? " - " : "", hint));
+  } else if (!m.acting_limit().empty()) {
+    // Nothing stops the arm, but a limit changed what the sticks asked for (EXC_GUIDANCE): a lever
+    // held at a soft limit moves nothing, and the view says why.
+    f.push_back(format("limit  %s: the command is held there", m.acting_limit().c_str()));
   } else {
     f.push_back("fault  none");
   }

@@ -53,6 +53,11 @@ void StatusModel::on_task(const exc::task_status_t& m, std::int64_t /*now_ns*/) 
   if (about_ && !active) automation_active_ = false;  // the task ended under this command
 }
 
+void StatusModel::on_guidance(const exc::guidance_t& m, std::int64_t /*now_ns*/) {
+  if (m.version != exc::guidance_t::GUIDANCE_VERSION) return;
+  acting_limit_ = m.limit_bits != 0 ? (m.limit_text.empty() ? std::string("a limit") : m.limit_text) : "";
+}
+
 bool is_automation_kind(std::int8_t kind) noexcept {
   return kind == exc::task_cmd_t::KIND_DIG || kind == exc::task_cmd_t::KIND_GRADE ||
          kind == exc::task_cmd_t::KIND_TRAJECTORY || kind == exc::task_cmd_t::KIND_CALIBRATION_SWEEP;

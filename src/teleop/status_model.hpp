@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "exc/arm_state_t.hpp"
+#include "exc/guidance_t.hpp"
 #include "exc/lcm/messages.hpp"
 #include "exc/sim_truth_t.hpp"
 #include "exc/task_status_t.hpp"
@@ -71,6 +72,12 @@ class StatusModel {
   void on_state(const exc::arm_state_t& m, std::int64_t now_ns);
   void on_task(const exc::task_status_t& m, std::int64_t now_ns);
   void on_truth(const exc::sim_truth_t& m, std::int64_t now_ns);
+  /// EXC_GUIDANCE (guidance_t): what limit changed this cycle's command. A message of another
+  /// version is ignored (its fields may mean something else).
+  void on_guidance(const exc::guidance_t& m, std::int64_t now_ns);
+  /// The limit that slowed or stopped the arm in the newest guidance message, in the daemon's
+  /// words ("boom upper soft limit"), "" when none acts (or no guidance was heard).
+  [[nodiscard]] const std::string& acting_limit() const noexcept { return acting_limit_; }
 
   /// The newest EXC_STATE, decoded (exc/lcm/messages.hpp: the one arm-state struct).
   [[nodiscard]] const std::optional<exc::lcm::ArmStateSnapshot>& state() const noexcept { return state_; }
@@ -111,6 +118,7 @@ class StatusModel {
   Automation automation_;           // the newest automation task accepted
   bool automation_active_ = false;  // ... and not ended since
   bool about_ = false;              // the newest status is about it
+  std::string acting_limit_;
   std::optional<exc::sim_truth_t> truth_;
   std::int64_t state_rx_ns_ = 0;
   std::uint64_t states_ = 0;

@@ -35,6 +35,7 @@
 #include "exc/arm_state_t.hpp"
 #include "exc/command_reply_t.hpp"
 #include "exc/core/config_schema.hpp"
+#include "exc/guidance_t.hpp"
 #include "exc/lcm/auth.hpp"
 #include "exc/lcm/channels.hpp"
 #include "exc/lcm/command_receiver.hpp"  // monotonic_now_ns
@@ -607,6 +608,9 @@ int run_stream(const Options& o, const exc::lcm::Key& key, exc::lcm::Transport& 
   exc::lcm::subscribe_message<exc::sim_truth_t>(
       lcm, exc::lcm::kSimTruthChannel,
       [&](const exc::sim_truth_t& m) { model.on_truth(m, monotonic_now_ns()); });
+  exc::lcm::subscribe_message<exc::guidance_t>(
+      lcm, exc::lcm::kGuidanceChannel,
+      [&](const exc::guidance_t& m) { model.on_guidance(m, monotonic_now_ns()); });
   lcm.subscribe(exc::lcm::kReplyChannel,
                 [&](std::string_view, std::span<const std::uint8_t> bytes) { stream.on_reply(bytes); });
   std::int8_t teleop_result_shown = exc::command_reply_t::RESULT_ACCEPTED;

@@ -595,6 +595,35 @@ TEST(Screen, AStopThatLatchesNothingIsNotShownAsAFault) {
   EXPECT_NE(all.find("fault  LATCHED 2: boom inclinometer stale"), std::string::npos) << all;
 }
 
+TEST(Screen, ALimitHoldingTheCommandIsShownWhereNothingElseStopsTheArm) {
+  // Holding a lever at the boom's soft limit: axes +0.70, duty 0, and nothing latched. The view
+  // says which limit holds the command (EXC_GUIDANCE), not "no fault".
+  StatusModel model;
+  exc::arm_state_t st{};
+  st.seq = 1;
+  st.mode = exc::arm_state_t::MODE_JOINT_TELEOP;
+  st.enabled = true;
+  model.on_state(st, 0);
+  exc::guidance_t g{};
+  g.version = exc::guidance_t::GUIDANCE_VERSION;
+  g.limit_bits = 1;
+  g.limit_text = "boom upper soft limit";
+  model.on_guidance(g, 0);
+  Station station(TeleopMap{}, {});
+  std::string all = frame_text(model, station);
+  EXPECT_NE(all.find("limit  boom upper soft limit"), std::string::npos) << all;
+  EXPECT_EQ(all.find("fault  none"), std::string::npos) << all;
+  g.limit_bits = 0;
+  g.limit_text = "";
+  model.on_guidance(g, 0);
+  EXPECT_NE(frame_text(model, station).find("fault  none"), std::string::npos);
+  g.version = exc::guidance_t::GUIDANCE_VERSION + 1;  // another version: not read
+  g.limit_bits = 1;
+  g.limit_text = "boom upper soft limit";
+  model.on_guidance(g, 0);
+  EXPECT_NE(frame_text(model, station).find("fault  none"), std::string::npos);
+}
+
 TEST(Screen, TheStationsLockSaysAskedUntilTheDaemonHoldsTheBucket) {
   StatusModel model;
   exc::arm_state_t st{};
