@@ -16,13 +16,10 @@ set -euo pipefail
 build=$1
 src=$2
 recorder=$3
-if [ "${EXC_IN_NETNS:-}" != 1 ]; then
-  unshare -n true 2>/dev/null || { echo "SKIP: unshare -n is not permitted here"; exit 77; }
-  exec unshare -n env EXC_IN_NETNS=1 bash "$0" "$@"
-fi
-ip link set lo up
-ip route add 224.0.0.0/4 dev lo
-url="udpm://239.255.76.67:7667?ttl=0"
+# A private network namespace: nothing of this test leaves it (test/support/netns.sh).
+. "$(dirname "$0")/../support/netns.sh"
+exc_netns_enter bash "$@"
+url=$EXC_UDPM_URL
 tmp=$(mktemp -d -t exc_teleop_traj.XXXXXX)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$tmp"' EXIT
 fail() {
